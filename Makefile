@@ -1,0 +1,53 @@
+# The piezo part-feeder: model, firmware, host simulator, boards, tests.
+#
+#   make                      host tools into build/host/
+#   make sim                  the firmware on the simulated feeder (the main job)
+#   make test                 every test (unit, property, regression, end-to-end)
+#   make bench                benchmark figures
+#   make plots                PNG plots into build/plots/
+#   make firmware BOARD=...   a board image into build/BOARD/
+#   make flash BOARD=...      flash it (OpenOCD + ST-Link)
+#   make qemu                 boot the emulated board
+#   make fuzz                 longer fuzzing runs
+#
+# Non-recursive: each directory adds its rules through a .mk fragment.
+
+.DEFAULT_GOAL := all
+.DELETE_ON_ERROR:
+.SUFFIXES:
+
+BUILD := build
+HOST := $(BUILD)/host
+HOST_CC ?= gcc
+
+# Host C: C11 with POSIX, strict warnings.
+WARN := -Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conversion -Wstrict-prototypes \
+        -Wmissing-prototypes -Wformat=2 -Wundef
+HOST_CFLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g $(WARN) -MMD -MP
+HOST_LDLIBS := -lm
+
+$(HOST)/obj/%.o: %.c
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) $(CFLAGS_$(firstword $(subst /, ,$*))) -c $< -o $@
+
+include model/model.mk
+include model/plots/plots.mk
+include tests/tests.mk
+include tests/bench/bench.mk
+include tests/vm/vm.mk
+
+.PHONY: all test bench plots sim clean
+all: $(HOST_TOOLS)
+
+plots: $(PLOT_TARGETS)
+	@echo "plots in $(PLOTS)/:"; ls $(PLOTS)/*.png
+
+bench: $(BENCH_TARGETS)
+
+sim: $(SIM_DEPS)
+	$(SIM_CMD)
+
+clean:
+	rm -rf $(BUILD)
+
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

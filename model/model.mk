@@ -1,0 +1,24 @@
+# model/: the double-precision physics (host only) and feeder-model.
+
+MODEL_SRC := model/ini.c model/params.c model/modeshape.c model/beam.c model/modal.c \
+             model/transport.c model/feeder.c model/cli/args.c model/cli/json.c
+MODEL_OBJ := $(MODEL_SRC:%.c=$(HOST)/obj/%.o)
+MODEL_LIB := $(HOST)/libfeedermodel.a
+MODEL_LDLIBS := -lgsl -lgslcblas -lm
+FEEDER_MODEL := $(HOST)/feeder-model
+
+$(MODEL_LIB): $(MODEL_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@ && ar rcs $@ $^
+
+$(FEEDER_MODEL): $(HOST)/obj/model/cli/feeder_model.o $(MODEL_LIB)
+	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
+
+HOST_TOOLS += $(FEEDER_MODEL)
+
+# Until the host simulator exists, `make sim` runs the paper's scenario on
+# the model alone.
+SIM_DEPS ?= $(FEEDER_MODEL)
+SIM_CMD ?= $(FEEDER_MODEL) modes && $(FEEDER_MODEL) speed --voltage 150 --freq 250 && \
+           $(FEEDER_MODEL) speed --voltage 230 --freq 250 && \
+           $(FEEDER_MODEL) traverse --length-mm 34 --voltage 150 --freq 250

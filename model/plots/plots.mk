@@ -1,0 +1,36 @@
+# make plots: the model's figures (paper Figs. 4b, 7, 8, 9a, and a speed map).
+
+PLOTS := $(BUILD)/plots
+MODEL_PLOTS := $(PLOTS)/frf.png $(PLOTS)/motion-230V-250Hz.png $(PLOTS)/motion-150V-250Hz.png \
+               $(PLOTS)/traverse-34mm.png $(PLOTS)/speed-grid.png
+
+GNUPLOT := gnuplot
+PLOT = $(GNUPLOT) -e "DATA='$(1)'; OUT='$@'; TITLE='$(2)'" model/plots/$(3).gp
+
+$(PLOTS)/frf.csv: $(FEEDER_MODEL) model/params/chao2007.ini
+	@mkdir -p $(@D)
+	$(FEEDER_MODEL) frf --from 10 --to 1000 --points 2000 --csv > $@
+$(PLOTS)/frf.png: $(PLOTS)/frf.csv model/plots/frf.gp
+	$(call PLOT,$<,Horizontal FRF of the platform (default set; paper Fig. 4b),frf)
+
+$(PLOTS)/motion-%V-250Hz.csv: $(FEEDER_MODEL) model/params/chao2007.ini
+	@mkdir -p $(@D)
+	$(FEEDER_MODEL) trajectory --voltage $* --freq 250 --cycles 2 --points 2000 > $@
+$(PLOTS)/motion-230V-250Hz.png: $(PLOTS)/motion-230V-250Hz.csv model/plots/motion.gp
+	$(call PLOT,$<,230 V / 250 Hz: two cycles (paper Fig. 7),motion)
+$(PLOTS)/motion-150V-250Hz.png: $(PLOTS)/motion-150V-250Hz.csv model/plots/motion.gp
+	$(call PLOT,$<,150 V / 250 Hz: two cycles (paper Fig. 8),motion)
+
+$(PLOTS)/traverse-34mm.csv: $(FEEDER_MODEL) model/params/chao2007.ini
+	@mkdir -p $(@D)
+	$(FEEDER_MODEL) traverse --length-mm 34 --voltage 150 --freq 250 --csv --points 1000 > $@
+$(PLOTS)/traverse-34mm.png: $(PLOTS)/traverse-34mm.csv model/plots/traverse.gp
+	$(call PLOT,$<,34 mm at 150 V / 250 Hz (paper Fig. 9a),traverse)
+
+$(PLOTS)/speed-grid.csv: $(FEEDER_MODEL) model/params/chao2007.ini
+	@mkdir -p $(@D)
+	$(FEEDER_MODEL) grid --voltages 0:250:51 --freqs 60:320:131 > $@
+$(PLOTS)/speed-grid.png: $(PLOTS)/speed-grid.csv model/plots/grid.gp
+	$(call PLOT,$<,Settled transport speed (default set),grid)
+
+PLOT_TARGETS += $(MODEL_PLOTS)
