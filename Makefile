@@ -35,6 +35,10 @@ include model/plots/plots.mk
 include tests/tests.mk
 include tests/bench/bench.mk
 include tests/vm/vm.mk
+-include firmware/firmware.mk
+-include host-sim/host-sim.mk
+-include host-sim/can/can.mk
+-include boards/boards.mk
 
 .PHONY: all test bench plots sim clean
 all: $(HOST_TOOLS)

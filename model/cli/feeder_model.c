@@ -17,6 +17,7 @@
 #include "args.h"
 #include "json.h"
 #include "../beam.h"
+#include "../codegen.h"
 #include "../feeder.h"
 #include "../params.h"
 #include "../transport.h"
@@ -669,6 +670,65 @@ static int cmd_convergence(int argc, char **argv)
     return 0;
 }
 
+/* ---- codegen: the firmware's coefficients ---- */
+static int cmd_codegen(int argc, char **argv)
+{
+    OPTS({"tick-hz", 1, NULL, 0}, {"sensor-noise", 1, NULL, 0}, {"process-noise", 1, NULL, 0},
+         {"gamma-max", 1, NULL, 0}, {"out", 1, NULL, 0});
+    char err[512];
+    if (args_parse(argc, argv, 2, opts, NOPTS, err, sizeof err))
+        return fail(err);
+    codegen_options o;
+    codegen_default_options(&o);
+    int rc;
+    if ((rc = num(opts, NOPTS, "tick-hz", 0, o.tick_hz, &o.tick_hz, positive, "must be > 0")) ||
+        (rc = num(opts, NOPTS, "sensor-noise", 0, o.sensor_noise_m_s2, &o.sensor_noise_m_s2, positive, "must be > 0")) ||
+        (rc = num(opts, NOPTS, "process-noise", 0, o.process_noise_V, &o.process_noise_V, positive, "must be > 0")) ||
+        (rc = num(opts, NOPTS, "gamma-max", 0, o.gamma_max, &o.gamma_max, positive, "must be > 0")))
+        return rc;
+    const char *out_path = opt_str(opts, NOPTS, "out");
+    if (!out_path)
+        return fail("missing --out FILE");
+    feeder_params p;
+    if ((rc = load(opts, NOPTS, &p)))
+        return rc;
+    static codegen_coeffs c;
+    codegen_report rep;
+    if (codegen_compute(&p, &o, &c, &rep, err, sizeof err))
+        return fail(err);
+    char note[600];
+    snprintf(note, sizeof note, "from %s at %.0f Hz tick (sensor noise %.3g m/s^2, process noise %.3g V, Gamma max %.3g)",
+             opt_str(opts, NOPTS, "params") ? opt_str(opts, NOPTS, "params") : default_params(), o.tick_hz,
+             o.sensor_noise_m_s2, o.process_noise_V, o.gamma_max);
+    /* write to a temporary name, then rename: make never sees half a header */
+    char tmp[PATH_MAX];
+    snprintf(tmp, sizeof tmp, "%s.tmp", out_path);
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        snprintf(err, sizeof err, "--out: cannot write '%s'", out_path);
+        return fail(err);
+    }
+    codegen_write_header(f, &c, note);
+    if (fclose(f) != 0 || rename(tmp, out_path) != 0)
+        return fail("--out: write failed");
+    if (has(opts, NOPTS, "json")) {
+        json_writer j;
+        json_begin(&j, stdout);
+        json_int(&j, "tick_hz", (long)c.tick_hz);
+        json_int(&j, "modes", (long)c.n_modes);
+        json_num(&j, "resonance_hz", rep.resonance_hz);
+        json_array_begin(&j, "kalman_gain");
+        for (unsigned i = 0; i < 2 * c.n_modes; i++)
+            json_array_num(&j, rep.kalman_gain[i]);
+        json_array_end(&j);
+        json_str(&j, "out", out_path);
+        json_end(&j);
+    } else {
+        printf("%s: %u modes at %u Hz, resonance %.2f Hz\n", out_path, c.n_modes, c.tick_hz, rep.resonance_hz);
+    }
+    return 0;
+}
+
 typedef struct {
     const char *name;
     int (*fn)(int, char **);
@@ -686,6 +746,7 @@ static const subcommand CMDS[] = {
     {"trajectory", cmd_trajectory, "--voltage V --freq F [--cycles C] [--points N]   CSV of platform and part"},
     {"grid", cmd_grid, "--voltages V0:V1:N --freqs F0:F1:N   CSV of speed over the grid"},
     {"convergence", cmd_convergence, "[--voltage V] [--freq F]   n = 1..8 modes"},
+    {"codegen", cmd_codegen, "--out FILE [--tick-hz N] [--sensor-noise S] [--process-noise V]   firmware coefficients"},
 };
 
 static void usage(FILE *out)

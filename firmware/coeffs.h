@@ -1,0 +1,99 @@
+/* coeffs.h - the numbers the firmware takes from the model: the observer's
+ * exact (zero-order-hold) modal discretization, its output and correction
+ * gains, the sine table and the part-transport table.
+ *
+ * Never written by hand: `feeder-model codegen` computes them from the
+ * parameter file at build time into build/<target>/gen/feeder_coeffs.h,
+ * whose FEEDER_COEFFS_INIT initialises a fw_coeffs (coeffs.c). host-sim
+ * builds the same struct at run time from the same code (for other
+ * parameter files and tick rates); a test checks the two agree.
+ *
+ * Fixed-point units, chosen here:
+ *   LSB_Y = 2^-38 m (3.64 pm): platform displacement along the beam normal.
+ *           Range +-7.8 mm; the largest amplitude in the operating range is
+ *           ~0.1 mm, so int32 states keep 16 bits of headroom and 1e-7 of
+ *           the amplitude in resolution.
+ *   LSB_A = 2^-16 m/s^2: acceleration. Range +-32768 m/s^2.
+ *   voltages in mV (int32), the drive amplitude in 2^-10 mV.
+ *   Qm.n: a signed fixed-point number with n fraction bits.
+ *
+ * Observer states, per mode r (normalised so the update matrix is a
+ * contraction with entries of magnitude <= 1, which suits Q2.30):
+ *   p_r = c_r eta_r          the mode's share of the tip displacement (LSB_Y)
+ *   q_r = c_r eta_r' / w_r   the same, from its velocity (LSB_Y)
+ * with c_r the mode's tip participation. */
+#ifndef FW_COEFFS_H
+#define FW_COEFFS_H
+
+#include <stdint.h>
+
+enum {
+    FW_MAX_MODES = 4,
+    FW_SINE_BITS = 10,                      /* 1024-entry sine table */
+    FW_SINE_SIZE = 1 << FW_SINE_BITS,
+    FW_PHI_SIZE = 1024,                     /* entries of the speed table */
+    FW_RESP_SIZE = 512,                     /* entries of the response table */
+};
+
+typedef struct {
+    uint32_t tick_hz;
+    uint32_t n_modes;                       /* 1..FW_MAX_MODES */
+
+    /* [p q]+ = A [p q] + B u, A in Q2.30, B in LSB_Y * 2^-30 per mV. */
+    int32_t a[FW_MAX_MODES][4];             /* a11 a12 a21 a22 */
+    int32_t b[FW_MAX_MODES][2];
+
+    /* tip velocity: ydot = sum w_r q_r, w_r = omega_r in rad/s * 2^w_shift
+     * (LSB_Y/s * 2^w_shift in int64) */
+    int32_t w[FW_MAX_MODES];
+    int32_t w_shift;
+
+    /* tip acceleration (what an accelerometer along the beam normal reads):
+     * a = (sum kp_r p_r + kq_r q_r + kd u) >> k_shift, in LSB_A */
+    int32_t kp[FW_MAX_MODES], kq[FW_MAX_MODES];
+    int32_t kd;
+    int32_t k_shift;
+
+    /* sensor correction (steady-state Kalman gains of the model), with
+     * e = measured - predicted acceleration (LSB_A):
+     * p_r += (lp_r e) >> l_shift, q_r likewise */
+    int32_t lp[FW_MAX_MODES], lq[FW_MAX_MODES];
+    int32_t l_shift;
+    /* C L: what a correction by e moves the predicted acceleration, Q2.30 */
+    int32_t cl_q30;
+
+    /* The observer's own steady response at f = i * resp_step_cHz (i <
+     * FW_RESP_SIZE): the acceleration it predicts at the tick per volt
+     * commanded, as a phasor against the drive phase, LSB_A per mV in
+     * Q16.16 (real, imaginary). For the lock-in correction (observer.h). */
+    int32_t resp[FW_RESP_SIZE][2];
+    int32_t resp_step_cHz;
+
+    /* geometry and the part */
+    int32_t sin_alpha_q30;                  /* vertical = sin(alpha) x normal */
+    int32_t g_lsb_a;                        /* g in LSB_A */
+    int32_t restitution_q15;
+    int32_t resonance_cHz;                  /* first resonance (FRF peak) */
+
+    /* Throw number from the amplitude, without a square root:
+     * Gamma^2 (Q16.16) = (A2 * kw) >> 24, A2 = (y^2 + z^2) in 2^-48 m^2,
+     * kw (Q8.24) = kw_ref * (f / f_ref)^4, f_ref = phi_f_ref_cHz. */
+    int32_t kw_ref_q24;
+    int32_t f_ref_cHz;
+
+    /* Speed table: phi[i] = Phi(Gamma) (Q8.24) at Gamma^2 = 1 + i * step,
+     * step = (gamma2_max - 1) / (FW_PHI_SIZE - 1); speed = (g cot(alpha) / w) Phi.
+     * v_ref_um_s = g cot(alpha) / w_ref in um/s (Q16.16), so
+     * speed = v_ref * Phi * (f_ref / f). */
+    int32_t gamma2_max_q16;
+    int32_t phi_index_scale;                /* index = ((G2 - 1.0) * scale) >> 32, Q16 G2 */
+    int32_t v_ref_um_s_q16;
+    uint32_t phi[FW_PHI_SIZE];
+
+    int16_t sine[FW_SINE_SIZE + 1];         /* Q1.15, one extra entry for interpolation */
+} fw_coeffs;
+
+/* The build's coefficients (from the generated header). */
+extern const fw_coeffs fw_coeffs_default;
+
+#endif

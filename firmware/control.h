@@ -1,0 +1,39 @@
+/* control.h - the control loop's state and its tick.
+ *
+ * control_tick() (app.h) runs, in this order: supervisor checks (a fault
+ * turns the outputs off before anything else), drive, observer, estimator,
+ * duty output. The state lives in one control_ctx, shared by the tick
+ * (which owns the ramps and estimates) and the supervisor's commands in
+ * BACKGROUND (which set targets inside a hal_irq_save section). */
+#ifndef FW_CONTROL_H
+#define FW_CONTROL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "coeffs.h"
+#include "drive.h"
+#include "observer.h"
+#include "transport.h"
+
+typedef struct {
+    const fw_coeffs *c;
+    drive_state drive;
+    observer_state obs;
+    transport_state est;
+    uint32_t ticks;
+    bool outputs_on;            /* the bridge is driven (else 0 V is applied) */
+    /* accelerometer: a (LSB_A) = ((counts * 100 - offset) * sens_k) >> 16 */
+    bool sensor_on;
+    int32_t sens_offset_cc;     /* 0.01 count */
+    int32_t sens_k;
+    bool sensor_at_rail;
+} control_ctx;
+
+/* INIT: coefficients and board scales; the drive starts at rest. */
+void control_init(const fw_coeffs *c);
+
+/* The one instance. */
+control_ctx *control(void);
+
+#endif

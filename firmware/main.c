@@ -1,0 +1,11 @@
+/* main.c - the boards' entry (host-sim has its own). */
+#include "../hal/hal_board.h"
+#include "app.h"
+
+int main(void)
+{
+    hal_board_init();
+    app_init();
+    for (;;)
+        app_poll();
+}

@@ -1,0 +1,81 @@
+/* observer.h - the beam observer: the model's modes (up to FW_MAX_MODES),
+ * decoupled, discretized exactly (zero-order hold: the bridge output is
+ * constant over a PWM period) at the tick rate, run in fixed point
+ * (coeffs.h: states p_r, q_r in LSB_Y, coefficients Q2.30), driven by the
+ * applied voltage.
+ *
+ * With the accelerometer configured, its samples correct the observer two
+ * ways:
+ *  - the model's steady-state Kalman gains (from the model tool) pull the
+ *    states towards each sample: transients, disturbances;
+ *  - a complex input gain kappa makes the model's response at the drive
+ *    frequency equal to the measured one. Constant gains alone can not do
+ *    that: with a model whose stiffness is a few per cent off, they only
+ *    trade the error between displacement and acceleration. A lock-in
+ *    (synchronous demodulation of the measured acceleration and of the
+ *    commanded voltage with the drive phase, two first-order low-passes of
+ *    256 ticks each) gives the measured response; the model's own steady
+ *    response H(f), tabulated by the model tool, gives what it would
+ *    predict; kappa follows their ratio (BACKGROUND, observer_adapt). The
+ *    observer is driven by kappa_r u + kappa_i u_quadrature, so at the
+ *    fixed point its innovation is zero and the two corrections do not
+ *    fight.
+ *
+ * Timing (hal_tick.h): the voltage commanded in tick k is applied over
+ * [t_(k+1), t_(k+2)]; the accelerometer sample of tick k is taken at t_k,
+ * just before that period's voltage steps. So tick k corrects the estimate
+ * of x(t_k) with the sample, outputs it, and predicts x(t_(k+1)) with the
+ * voltage applied over [t_k, t_(k+1)] (commanded in tick k-1).
+ *
+ * Error: coefficient rounding (2^-30) moves the modes' frequency and
+ * damping by < 1e-8 relative; state rounding adds < 0.5 LSB_Y per tick,
+ * a few tens of LSB_Y (~0.1 nm) in steady state. */
+#ifndef FW_OBSERVER_H
+#define FW_OBSERVER_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "coeffs.h"
+
+#define OBSERVER_DEMOD_SHIFT 8
+
+/* A set of modal states. */
+typedef struct {
+    int32_t p[FW_MAX_MODES], q[FW_MAX_MODES];
+} observer_modes;
+
+typedef struct {
+    observer_modes x;       /* estimate of x(t_k) after the tick */
+    int32_t u_now_mV;       /* applied over [t_k, t_(k+1)], kappa applied */
+    int32_t u_prev_mV;      /* applied over [t_(k-1), t_k], kappa applied */
+    /* outputs at t_k */
+    int32_t y;              /* tip displacement along the beam normal, LSB_Y */
+    int64_t ydot;           /* tip velocity, LSB_Y/s * 2^w_shift */
+    int32_t accel;          /* tip acceleration just after t_k, LSB_A */
+    int32_t innovation;     /* measured - predicted acceleration, LSB_A (0 without sensor) */
+    /* input gain kappa (Q2.30), set by observer_adapt */
+    int32_t kappa_r, kappa_i;
+    /* lock-in: measured acceleration (LSB_A) and commanded voltage
+     * (mV * 256) against sin/cos of the drive phase, two low-pass stages each */
+    int32_t dm[2][2], du[2][2];         /* [stage][sin, cos] */
+} observer_state;
+
+void observer_reset(observer_state *o);
+
+/* TICK. u_next_mV, uq_next_mV: the voltage commanded in this tick and its
+ * quadrature; s_q15, c_q15: sin and cos of the drive phase; meas: the
+ * measured acceleration at t_k (LSB_A), used if have_meas. */
+void observer_tick(observer_state *o, const fw_coeffs *c, int32_t u_next_mV, int32_t uq_next_mV, int32_t s_q15,
+                   int32_t c_q15, bool have_meas, int32_t meas);
+
+/* BACKGROUND (divides; a few hundred instructions), about once a
+ * millisecond while the sensor is on, with the drive frequency f_cHz:
+ * moves kappa a quarter of the way to measured / H(f) u (a smoothing
+ * filter, not a loop: the lock-in values do not depend on kappa). Holds
+ * kappa while the predicted acceleration is below 0.5 m/s^2 (the ratio
+ * would be noise). Returns false if the ratio is outside 0.5..1.4 in
+ * magnitude (the model or the sensor is far off); kappa is then clamped. */
+bool observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz);
+
+#endif

@@ -1,0 +1,121 @@
+/* supervisor.h - states, command validation and faults.
+ *
+ * The command functions are the API the CAN protocol (protocol.c) calls,
+ * from BACKGROUND. Each validates first: a rejected command changes
+ * nothing and returns the reason. supervisor_tick() runs in TICK.
+ *
+ * States:
+ *   IDLE      outputs off (gate drivers disabled), drive at zero
+ *   RAMPING   outputs on, voltage and/or frequency moving to the setpoint
+ *   RUNNING   outputs on, at the setpoint
+ *   STOPPING  outputs on, voltage ramping to zero; then IDLE
+ *   FAULT     outputs off at once, latched until sup_clear_faults()
+ */
+#ifndef FW_SUPERVISOR_H
+#define FW_SUPERVISOR_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "../hal/hal_adc.h"
+
+typedef enum {
+    SUP_IDLE = 0,
+    SUP_RAMPING = 1,
+    SUP_RUNNING = 2,
+    SUP_STOPPING = 3,
+    SUP_FAULT = 4,
+} sup_state;
+
+/* Fault and warning bits (the Heartbeat's Faults field). The first four
+ * latch the FAULT state; the others are flags. */
+#define SUP_FAULT_BREAK        0x0001u /* hardware break (over-current comparator) tripped */
+#define SUP_FAULT_OVERCURRENT  0x0002u /* measured bridge current over the limit */
+#define SUP_FAULT_BUS_LOW      0x0004u /* DC bus below its minimum */
+#define SUP_FAULT_BUS_HIGH     0x0008u /* DC bus above its maximum */
+#define SUP_FAULT_LATCHING     0x000Fu
+#define SUP_FLAG_CMD_TIMEOUT   0x0010u /* no valid command within the timeout: ramped down */
+#define SUP_FLAG_CAN_BUS_OFF   0x0020u /* the CAN controller went bus-off (and recovered) */
+#define SUP_FLAG_CONFIG_RESET  0x0040u /* no valid stored configuration: defaults in use */
+#define SUP_FLAG_RESET_FAULT   0x0080u /* the last reset was a watchdog or CPU fault */
+#define SUP_FLAG_SENSOR_RANGE  0x0100u /* motion sensor at its ADC rail */
+#define SUP_FLAG_MODEL_RANGE   0x0200u /* throw number beyond the speed table */
+
+/* Why a command was rejected (the CommandReject's Reason). */
+typedef enum {
+    SUP_OK = 0,
+    SUP_REJ_OUT_OF_RANGE = 1,    /* a value outside its limits */
+    SUP_REJ_BAD_LENGTH = 2,      /* frame length wrong for the command */
+    SUP_REJ_WRONG_STATE = 3,     /* not allowed in the present state */
+    SUP_REJ_FAULT_ACTIVE = 4,    /* a latched fault (or its input) is active */
+    SUP_REJ_UNKNOWN_COMMAND = 5, /* no such command or parameter */
+    SUP_REJ_NEAR_RESONANCE = 6,  /* frequency at or above the guard fraction of the resonance */
+    SUP_REJ_NO_SETPOINT = 7,     /* Enable before any SetDrive */
+    SUP_REJ_READ_ONLY = 8,       /* parameter can not be written */
+    SUP_REJ_STORAGE = 9,         /* saving the configuration failed */
+    SUP_REJ_BAD_VALUE = 10,      /* malformed field (reserved bits set, ...) */
+} sup_reject;
+
+typedef struct {
+    sup_state state;
+    uint16_t faults;             /* SUP_FAULT_* | SUP_FLAG_* */
+    uint16_t voltage_dV;         /* applied (ramped) amplitude, 0.1 V */
+    uint32_t freq_cHz;           /* applied (ramped) frequency, 0.01 Hz */
+    uint16_t target_voltage_dV;
+    uint32_t target_freq_cHz;
+    int32_t amplitude_cum;       /* observer's platform amplitude (beam normal), 0.01 um */
+    int32_t speed_cmm_s;         /* estimated part speed, 0.01 mm/s (signed) */
+    int32_t distance_um;         /* estimated distance moved since start, um */
+    uint8_t part_stage;          /* transport.h: TRANSPORT_STICK/FLIGHT/IMPACT */
+    uint16_t throw_number_q8;    /* Gamma in Q8.8 */
+} sup_status;
+
+/* BACKGROUND. Sets the drive setpoint: amplitude voltage_dV (0.1 V,
+ * 0..Vmax), frequency freq_cHz (0.01 Hz, within [f_min, f_max] and below
+ * the resonance guard), reached over ramp_ms (0 = as fast as the slew
+ * limits allow; the slew limits always cap it). Allowed in every state but
+ * FAULT; while running, the drive ramps to the new setpoint. */
+sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms);
+
+/* BACKGROUND. run: ramp up to the setpoint (from IDLE; needs a setpoint
+ * and no active fault input) or ramp down and stop (from RAMPING/RUNNING;
+ * in IDLE/STOPPING it is accepted and does nothing). */
+sup_reject sup_enable(bool run);
+
+/* BACKGROUND. Clears the latched faults and flags if no fault input is
+ * active any more (then FAULT -> IDLE). */
+sup_reject sup_clear_faults(void);
+
+/* BACKGROUND. Ramps down and stops as for sup_enable(false), and raises
+ * SUP_FLAG_CMD_TIMEOUT (the protocol calls it on a command timeout). */
+void sup_command_timeout(void);
+
+/* BACKGROUND: sets or clears a flag the supervisor does not own itself
+ * (SUP_FLAG_CAN_BUS_OFF, SUP_FLAG_CONFIG_RESET, SUP_FLAG_RESET_FAULT). */
+void sup_set_flag(uint16_t flag, bool on);
+
+/* Any context: a consistent snapshot. */
+void sup_get_status(sup_status *s);
+
+/* ---- used by config.c ---- */
+
+/* BACKGROUND: may parameter index take value now? (Vmax, f_min, f_max and
+ * the guard must keep admitting the present setpoint.) */
+sup_reject sup_config_allowed(uint32_t index, int32_t value);
+
+/* BACKGROUND: a parameter changed; recompute what the tick uses. */
+void sup_apply_config(void);
+
+/* Any: true in IDLE and FAULT (gate drivers off). */
+bool sup_outputs_off(void);
+
+/* ---- wiring (app.c, control.c) ---- */
+
+/* INIT, after cfg_init() and control_init(). */
+void sup_init(void);
+
+/* TICK: fault inputs and state transitions. control_tick calls it first,
+ * so a fault turns the outputs off in the tick that sees it. */
+void sup_tick(const hal_adc_sample *s);
+
+#endif

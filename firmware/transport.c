@@ -1,0 +1,118 @@
+/* transport.c - see transport.h. */
+#include "transport.h"
+
+#include "fixed.h"
+
+/* 2^30 / (2 pi) */
+#define INV_TWO_PI_Q30 170891319u
+
+void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_cHz)
+{
+    if (f_cHz < 100)
+        f_cHz = 100; /* below 1 Hz nothing moves; keep the factors finite */
+    uint32_t f_ref = (uint32_t)c->f_ref_cHz;
+    t->inv_u_q24 = (int32_t)(((uint64_t)f_ref << 24) / f_cHz);
+    /* 1 / w = (f_ref / f) / w_ref */
+    uint32_t k_inv_w = (uint32_t)((uint64_t)INV_TWO_PI_Q30 * 100u / f_ref);
+    t->inv_w_q30 = (int32_t)(((uint64_t)(uint32_t)t->inv_u_q24 * k_inv_w) >> 24);
+    /* kw = kw_ref (f / f_ref)^4 */
+    int32_t u = (int32_t)(((uint64_t)f_cHz << 30) / f_ref);
+    int32_t u2 = fx_mul(u, u, 30), u4 = fx_mul(u2, u2, 30);
+    t->kw_q24 = fx_mul(c->kw_ref_q24, u4, 30);
+}
+
+void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz)
+{
+    *t = (transport_state){0};
+    t->k_dt2_q30 = (int32_t)(((uint64_t)1 << 52) / ((uint64_t)c->tick_hz * c->tick_hz));
+    transport_set_frequency(t, c, f_cHz);
+    t->stage = TRANSPORT_STICK;
+}
+
+static void part_tick(transport_state *t, const fw_coeffs *c, int32_t accel)
+{
+    int32_t a_v = fx_mul(accel, c->sin_alpha_q30, 30);    /* vertical, LSB_A */
+    int32_t k = c->g_lsb_a + a_v;                          /* contact force per mass */
+    if (t->stage == TRANSPORT_STICK) {
+        if (k < 0) {
+            t->stage = TRANSPORT_FLIGHT;
+            t->gap = 0;
+            t->vel = 0;
+        }
+        return;
+    }
+    /* free fall relative to the platform, LSB_Y per tick^2 */
+    int32_t a_rel = fx_mul(-k, t->k_dt2_q30, 30);
+    t->vel += a_rel;
+    t->gap += t->vel;
+    if (t->gap < 0) {
+        t->gap = 0;
+        if (t->vel < 0)
+            t->vel = -fx_mul(t->vel, c->restitution_q15, 15);
+        t->stage = TRANSPORT_IMPACT;
+        /* the next rebound would last 2 vel / -a_rel ticks: under one, rest */
+        if (k > 0 && 2 * t->vel < -a_rel)
+            t->stage = TRANSPORT_STICK;
+    }
+}
+
+void transport_tick(transport_state *t, const fw_coeffs *c, int32_t y, int64_t ydot, int32_t accel)
+{
+    /* A^2 = y^2 + (ydot / w)^2 in 2^-48 m^2 (from 2^-30 m components) */
+    int32_t y30 = y >> 8;
+    int32_t yd30 = fx_sat64(ydot >> (8 + c->w_shift));          /* m/s * 2^30 */
+    int32_t z30 = fx_mul(yd30, t->inv_w_q30, 30);
+    int64_t a2 = ((int64_t)y30 * y30 + (int64_t)z30 * z30) >> 12;
+    t->amp2 = fx_sat64(a2);
+    t->gamma2_q16 = fx_sat64(((int64_t)t->amp2 * t->kw_q24) >> 24);
+
+    /* Phi by linear interpolation in Gamma^2 */
+    uint32_t phi = 0;
+    t->out_of_table = false;
+    if (t->gamma2_q16 > 65536) {
+        int64_t pos = ((int64_t)(t->gamma2_q16 - 65536) * c->phi_index_scale) >> 16;
+        int32_t idx = (int32_t)(pos >> 16);
+        int32_t frac = (int32_t)(pos & 0xFFFF);
+        if (idx >= FW_PHI_SIZE - 1) {
+            idx = FW_PHI_SIZE - 2;
+            frac = 65535;
+            t->out_of_table = true;
+        }
+        int64_t p0 = c->phi[idx], p1 = c->phi[idx + 1];
+        phi = (uint32_t)(p0 + (((p1 - p0) * frac) >> 16));
+    }
+    /* v = v_ref * Phi * (f_ref / f): um/s in Q8 */
+    int32_t v_ref_q8 = (int32_t)(((int64_t)c->v_ref_um_s_q16 * phi) >> 32);
+    int32_t v_q8 = fx_sat64(((int64_t)v_ref_q8 * t->inv_u_q24) >> 24);
+    t->speed_q8 += (v_q8 - t->speed_q8) >> TRANSPORT_SPEED_FILTER_SHIFT;
+    t->distance_acc += t->speed_q8;
+
+    part_tick(t, c, accel);
+}
+
+int32_t transport_speed_cmm_s(const transport_state *t)
+{
+    /* Q8 um/s -> 0.01 mm/s = 10 um/s */
+    return (int32_t)(((int64_t)t->speed_q8 + 1280) / 2560);
+}
+
+int32_t transport_distance_um(const transport_state *t, uint32_t tick_hz)
+{
+    return fx_sat64(t->distance_acc / ((int64_t)256 * tick_hz));
+}
+
+int32_t transport_amplitude_cum(const transport_state *t)
+{
+    /* sqrt(A^2 * 2^16): A^2 in 2^-48 m^2, so the root is A in 2^-32 m */
+    uint64_t x = (uint64_t)(t->amp2 > 0 ? t->amp2 : 0) << 16, r = 0;
+    for (uint64_t bit = (uint64_t)1 << 62; bit; bit >>= 2) {
+        if (x >= r + bit) {
+            x -= r + bit;
+            r = (r >> 1) + bit;
+        } else {
+            r >>= 1;
+        }
+    }
+    /* 0.01 um = 1e-8 m: A * 1e8 / 2^32 */
+    return (int32_t)((r * 100000000u + ((uint64_t)1 << 31)) >> 32);
+}

@@ -1,0 +1,67 @@
+/* transport.h - the part-transport estimator: from the observer's platform
+ * motion, each tick, the throw number, the transport speed (mm/s), the
+ * distance moved and the part's stage.
+ *
+ * Speed. In steady sinusoidal motion v = (g cot(alpha) / w) Phi(Gamma, e)
+ * (Gamma = w^2 A sin(alpha) / g); the model tabulates Phi at build time.
+ * The amplitude comes from the observer's displacement y and velocity
+ * ydot as A^2 = y^2 + (ydot / w)^2, which is constant through a cycle for a
+ * sinusoid at the drive frequency w and follows ramps and frequency
+ * changes without waiting for a cycle to end; the table is indexed by
+ * Gamma^2, so no square root is needed. The result is low-pass filtered
+ * (time constant 256 ticks, 6.4 ms at 40 kHz): transients give the
+ * speed of the motion as it is, smoothed.
+ *
+ * Stage. A tick-resolution simulation of the part on the estimated
+ * platform motion: it sticks until the platform accelerates down faster
+ * than g, flies (gravity only), and on landing rebounds by e until a
+ * rebound would last less than a tick; STICK / FLIGHT (before the first
+ * landing) / IMPACT (rebounding). */
+#ifndef FW_TRANSPORT_H
+#define FW_TRANSPORT_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "coeffs.h"
+
+typedef enum { TRANSPORT_STICK = 0, TRANSPORT_FLIGHT = 1, TRANSPORT_IMPACT = 2 } transport_stage;
+
+#define TRANSPORT_SPEED_FILTER_SHIFT 8
+
+typedef struct {
+    /* frequency-dependent factors (transport_set_frequency) */
+    int32_t inv_u_q24;          /* f_ref / f, Q8.24 */
+    int32_t inv_w_q30;          /* 1 / w (s), Q2.30 */
+    int32_t kw_q24;             /* Gamma^2 factor, Q8.24 */
+    int32_t k_dt2_q30;          /* LSB_A -> LSB_Y per tick^2 */
+    /* outputs */
+    int32_t amp2;               /* A^2, 2^-48 m^2 */
+    int32_t gamma2_q16;         /* Gamma^2, Q16.16 */
+    int32_t speed_q8;           /* um/s, Q8, filtered */
+    int64_t distance_acc;       /* sum of speed_q8 over ticks */
+    bool out_of_table;          /* Gamma beyond the table (clamped) */
+    /* the tick-resolution part */
+    transport_stage stage;
+    int32_t gap;                /* part above platform, LSB_Y (vertical) */
+    int32_t vel;                /* relative vertical velocity, LSB_Y per tick */
+} transport_state;
+
+/* INIT/BACKGROUND (divides). f_cHz: the drive frequency now. */
+void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
+
+/* BACKGROUND (divides), about once a millisecond: the factors that depend
+ * on the drive frequency. During a ramp (at most a few hundred Hz/s) they
+ * lag the frequency by under a millisecond, a relative error below 1e-3
+ * in Gamma^2. Each is one word, written whole. */
+void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
+
+/* TICK. y, ydot, accel: the observer's outputs. */
+void transport_tick(transport_state *t, const fw_coeffs *c, int32_t y, int64_t ydot, int32_t accel);
+
+/* BACKGROUND helpers (divide). */
+int32_t transport_speed_cmm_s(const transport_state *t);          /* 0.01 mm/s */
+int32_t transport_distance_um(const transport_state *t, uint32_t tick_hz);
+int32_t transport_amplitude_cum(const transport_state *t);       /* 0.01 um */
+
+#endif

@@ -1,0 +1,51 @@
+/* coeffs_runtime.c - see coeffs_runtime.h. */
+#include "coeffs_runtime.h"
+
+#include <string.h>
+
+_Static_assert((int)CG_MAX_MODES == (int)FW_MAX_MODES && (int)CG_SINE_SIZE == (int)FW_SINE_SIZE && (int)CG_PHI_SIZE == (int)FW_PHI_SIZE && (int)CG_RESP_SIZE == (int)FW_RESP_SIZE,
+               "model/codegen.h and firmware/coeffs.h disagree on sizes");
+
+void coeffs_convert(const codegen_coeffs *in, fw_coeffs *out)
+{
+    memset(out, 0, sizeof *out);
+    out->tick_hz = in->tick_hz;
+    out->n_modes = in->n_modes;
+    memcpy(out->a, in->a, sizeof out->a);
+    memcpy(out->b, in->b, sizeof out->b);
+    memcpy(out->w, in->w, sizeof out->w);
+    out->w_shift = in->w_shift;
+    memcpy(out->kp, in->kp, sizeof out->kp);
+    memcpy(out->kq, in->kq, sizeof out->kq);
+    out->kd = in->kd;
+    out->k_shift = in->k_shift;
+    memcpy(out->lp, in->lp, sizeof out->lp);
+    memcpy(out->lq, in->lq, sizeof out->lq);
+    out->l_shift = in->l_shift;
+    out->cl_q30 = in->cl_q30;
+    memcpy(out->resp, in->resp, sizeof out->resp);
+    out->resp_step_cHz = in->resp_step_cHz;
+    out->sin_alpha_q30 = in->sin_alpha_q30;
+    out->g_lsb_a = in->g_lsb_a;
+    out->restitution_q15 = in->restitution_q15;
+    out->resonance_cHz = in->resonance_cHz;
+    out->kw_ref_q24 = in->kw_ref_q24;
+    out->f_ref_cHz = in->f_ref_cHz;
+    out->gamma2_max_q16 = in->gamma2_max_q16;
+    out->phi_index_scale = in->phi_index_scale;
+    out->v_ref_um_s_q16 = in->v_ref_um_s_q16;
+    memcpy(out->phi, in->phi, sizeof out->phi);
+    memcpy(out->sine, in->sine, sizeof out->sine);
+}
+
+int coeffs_for(const feeder_params *p, uint32_t tick_hz, fw_coeffs *out, char *err, size_t errlen)
+{
+    static codegen_coeffs c;
+    codegen_options o;
+    codegen_default_options(&o);
+    o.tick_hz = tick_hz;
+    if (codegen_compute(p, &o, &c, NULL, err, errlen))
+        return -1;
+    coeffs_convert(&c, out);
+    return 0;
+}

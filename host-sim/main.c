@@ -1,0 +1,397 @@
+/* host-sim: the feeder firmware's control loop on a simulated feeder.
+ *
+ *   host-sim [--params FILE] [--plant-params FILE] [--tick-hz N]
+ *            (--voltage V --freq F [--ramp-ms R] --seconds S | --scenario FILE [--seconds S])
+ *            [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N]
+ *            [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]
+ *
+ * Virtual time, as fast as the machine allows. Bad arguments: one line on
+ * stderr, exit status 2. A failed scenario check: exit status 1. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "../firmware/config.h"
+#include "../firmware/control.h"
+#include "../firmware/supervisor.h"
+#include "../model/cli/args.h"
+#include "../model/cli/json.h"
+#include "names.h"
+#include "scenario.h"
+#include "sim.h"
+#include "sim_hw.h"
+
+static int fail(const char *msg)
+{
+    fprintf(stderr, "host-sim: %s\n", msg);
+    return 2;
+}
+
+static const char *opt_value(arg_opt *opts, size_t n, const char *name)
+{
+    arg_opt *o = args_get(opts, n, name);
+    return o->given ? o->value : NULL;
+}
+
+static double wall_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+typedef struct {
+    FILE *trace;
+    unsigned trace_every;
+    int last_reject;
+    int failures;
+    const char *scn_path;
+} run_ctx;
+
+static void trace_row(run_ctx *rc)
+{
+    sim_sample s;
+    sim_sample_now(&s);
+    sup_status st;
+    sup_get_status(&st);
+    fprintf(rc->trace, "%.7f,%s,%.4f,%.4f,%.4f,%.3f,%.5f,%.5f,%.4f,%.4f,%.6f,%.4f,%.4f,%s,%d\n", s.t,
+            name_state(st.state), s.v_cmd, s.v_beam[0], s.v_beam[1], s.bus_V, s.tip_true * 1e6, s.tip_obs * 1e6,
+            s.accel_true, s.accel_meas, s.x_true * 1e3, s.speed_est * 1e3, s.gamma_est,
+            s.stage_true == PART_STICK ? "stick" : "flight", s.stage_est);
+}
+
+/* Runs until virtual time t (s), tracing and watching the distance. */
+static void run_to(run_ctx *rc, double t, double until_m, int progress, double *reached_at)
+{
+    uint64_t target = (uint64_t)llround(t * control()->c->tick_hz);
+    double next_progress = floor(sim_time() * 2 + 1) / 2;
+    while (sim_ticks() < target) {
+        uint64_t chunk = rc->trace ? rc->trace_every : 40;
+        if (sim_ticks() + chunk > target)
+            chunk = target - sim_ticks();
+        sim_run(chunk);
+        if (rc->trace)
+            trace_row(rc);
+        if (until_m > 0 && *reached_at < 0 && plant_part_x(sim_plant()) >= until_m) {
+            *reached_at = sim_time();
+            return;
+        }
+        if (progress && sim_time() >= next_progress) {
+            sim_sample s;
+            sim_sample_now(&s);
+            sup_status st;
+            sup_get_status(&st);
+            fprintf(stderr, "  t = %6.2f s  %-8s %6.1f V %7.2f Hz  part at %6.2f mm  speed est %6.2f mm/s\n",
+                    s.t, name_state(st.state), st.voltage_dV / 10.0, st.freq_cHz / 100.0, s.x_true * 1e3,
+                    s.speed_est * 1e3);
+            next_progress += 0.5;
+        }
+    }
+}
+
+static void check(run_ctx *rc, const scn_step *st, int ok, double got, double want, const char *unit)
+{
+    if (!ok) {
+        rc->failures++;
+        fprintf(stderr, "%s:%d: at %.3f s: expect %s failed: got %.4f %s, want %.4f %s\n", rc->scn_path,
+                st->line, sim_time(), st->what, got, unit, want, unit);
+    }
+}
+
+static int rel_ok(double got, double want, double tol_pct)
+{
+    return fabs(got - want) <= fabs(want) * tol_pct / 100 + 1e-12;
+}
+
+static int do_step(run_ctx *rc, const scn_step *st)
+{
+    const char *c = st->cmd;
+    if (!strcmp(c, "set")) {
+        double v = st->args[0], f = st->args[1], r = st->nargs > 2 ? st->args[2] : 0;
+        if (v < 0 || f <= 0 || r < 0)
+            rc->last_reject = SUP_REJ_OUT_OF_RANGE;
+        else
+            rc->last_reject = sup_set_drive((uint32_t)llround(v * 10), (uint32_t)llround(f * 100), (uint32_t)llround(r));
+    } else if (!strcmp(c, "start")) {
+        rc->last_reject = sup_enable(true);
+    } else if (!strcmp(c, "stop")) {
+        rc->last_reject = sup_enable(false);
+    } else if (!strcmp(c, "clear")) {
+        rc->last_reject = sup_clear_faults();
+    } else if (!strcmp(c, "save")) {
+        rc->last_reject = cfg_save();
+    } else if (!strcmp(c, "param")) {
+        rc->last_reject = SUP_REJ_UNKNOWN_COMMAND;
+        for (uint32_t i = 0; cfg_describe(i); i++)
+            if (!strcmp(cfg_describe(i)->name, st->what))
+                rc->last_reject = cfg_set(i, (int32_t)llround(st->args[0]));
+    } else if (!strcmp(c, "inject")) {
+        if (!strcmp(st->what, "break"))
+            sim_set_break(!strcmp(st->word, "on"));
+        else if (!strcmp(st->what, "overcurrent"))
+            sim_set_overcurrent(st->args[0]);
+        else
+            sim_set_bus_sag(st->args[0]);
+    } else if (!strcmp(c, "expect")) {
+        sup_status s;
+        sup_get_status(&s);
+        const char *w = st->what;
+        if (!strcmp(w, "reject")) {
+            int want = parse_reject(st->word);
+            if (want < 0)
+                return fprintf(stderr, "%s:%d: unknown reason '%s'\n", rc->scn_path, st->line, st->word), -1;
+            if (rc->last_reject != want) {
+                rc->failures++;
+                fprintf(stderr, "%s:%d: at %.3f s: expect reject %s failed: got %s\n", rc->scn_path, st->line,
+                        sim_time(), st->word, name_reject((unsigned)rc->last_reject));
+            }
+        } else if (!strcmp(w, "state")) {
+            int want = parse_state(st->word);
+            if (want < 0)
+                return fprintf(stderr, "%s:%d: unknown state '%s'\n", rc->scn_path, st->line, st->word), -1;
+            if ((int)s.state != want) {
+                rc->failures++;
+                fprintf(stderr, "%s:%d: at %.3f s: expect state %s failed: got %s\n", rc->scn_path, st->line,
+                        sim_time(), st->word, name_state(s.state));
+            }
+        } else if (!strcmp(w, "fault")) {
+            int32_t bit = parse_fault(st->word);
+            if (bit < 0)
+                return fprintf(stderr, "%s:%d: unknown fault '%s'\n", rc->scn_path, st->line, st->word), -1;
+            char buf[128];
+            if (bit ? !(s.faults & bit) : s.faults != 0) {
+                rc->failures++;
+                fprintf(stderr, "%s:%d: at %.3f s: expect fault %s failed: faults are %s\n", rc->scn_path,
+                        st->line, sim_time(), st->word, name_faults(s.faults, buf, sizeof buf));
+            }
+        } else if (!strcmp(w, "outputs")) {
+            int want = !strcmp(st->word, "on");
+            if (g_hw.enabled != want) {
+                rc->failures++;
+                fprintf(stderr, "%s:%d: at %.3f s: expect outputs %s failed\n", rc->scn_path, st->line,
+                        sim_time(), st->word);
+            }
+        } else if (!strcmp(w, "voltage")) {
+            double tol = st->nargs > 1 ? st->args[1] : 0.05;
+            check(rc, st, fabs(s.voltage_dV / 10.0 - st->args[0]) <= tol, s.voltage_dV / 10.0, st->args[0], "V");
+        } else if (!strcmp(w, "freq")) {
+            double tol = st->nargs > 1 ? st->args[1] : 0.01;
+            check(rc, st, fabs(s.freq_cHz / 100.0 - st->args[0]) <= tol + 1e-9, s.freq_cHz / 100.0, st->args[0],
+                  "Hz");
+        } else {
+            sim_figures f;
+            double win = st->nargs > 2 ? st->args[2] : 0.5;
+            sim_figures_over(win, &f);
+            double got = 0, want = st->args[0], tol = st->args[1];
+            if (!strcmp(w, "speed"))
+                got = f.est_speed * 1e3;
+            else if (!strcmp(w, "true-speed"))
+                got = f.true_speed * 1e3;
+            else if (!strcmp(w, "amplitude"))
+                got = f.obs_amplitude * 1e6;
+            else if (!strcmp(w, "true-amplitude"))
+                got = f.true_amplitude * 1e6;
+            else
+                got = f.true_distance * 1e3;
+            check(rc, st, rel_ok(got, want, tol), got, want, "");
+        }
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    arg_opt opts[] = {
+        {"params", 1, NULL, 0},      {"plant-params", 1, NULL, 0}, {"tick-hz", 1, NULL, 0},
+        {"voltage", 1, NULL, 0},     {"freq", 1, NULL, 0},         {"ramp-ms", 1, NULL, 0},
+        {"seconds", 1, NULL, 0},     {"scenario", 1, NULL, 0},     {"sensor", 1, NULL, 0},
+        {"noise", 1, NULL, 0},       {"seed", 1, NULL, 0},         {"pwm-counts", 1, NULL, 0},
+        {"trace", 1, NULL, 0},       {"trace-every", 1, NULL, 0},  {"json", 0, NULL, 0},
+        {"until-distance-mm", 1, NULL, 0}, {"progress", 0, NULL, 0}, {"bus-v", 1, NULL, 0},
+    };
+    const size_t n = sizeof opts / sizeof opts[0];
+    char err[512];
+    if (args_parse(argc, argv, 1, opts, n, err, sizeof err))
+        return fail(err);
+#define OPT(name) opt_value(opts, n, name)
+    sim_options o;
+    sim_default_options(&o);
+    if (OPT("params"))
+        o.params = OPT("params");
+    if (OPT("plant-params"))
+        o.plant_params = OPT("plant-params");
+    long lv;
+    double dv;
+    if (OPT("tick-hz")) {
+        if (args_int("tick-hz", OPT("tick-hz"), HAL_TICK_HZ_MIN, HAL_TICK_HZ_MAX, &lv, err, sizeof err))
+            return fail(err);
+        o.tick_hz = (uint32_t)lv;
+    }
+    const char *sensor = OPT("sensor");
+    if (sensor) {
+        if (!strcmp(sensor, "none"))
+            o.sensor = 0;
+        else if (!strcmp(sensor, "accel"))
+            o.sensor = 1;
+        else
+            return fail("--sensor: expected none or accel");
+    }
+    if (OPT("noise")) {
+        if (args_number("noise", OPT("noise"), &dv, err, sizeof err))
+            return fail(err);
+        if (dv < 0)
+            return fail("--noise: must be >= 0");
+        o.plant.noise_lsb = dv;
+    }
+    if (OPT("seed")) {
+        if (args_int("seed", OPT("seed"), 0, 0x7FFFFFFF, &lv, err, sizeof err))
+            return fail(err);
+        o.plant.seed = (uint64_t)lv + 1;
+    }
+    if (OPT("pwm-counts")) {
+        if (args_int("pwm-counts", OPT("pwm-counts"), 0, 65536, &lv, err, sizeof err))
+            return fail(err);
+        o.pwm_counts = (uint32_t)lv;
+    }
+    if (OPT("bus-v")) {
+        if (args_number("bus-v", OPT("bus-v"), &dv, err, sizeof err))
+            return fail(err);
+        if (!(dv > 0 && dv < 1000))
+            return fail("--bus-v: must be in (0, 1000)");
+        o.plant.bus_V = dv;
+    }
+    run_ctx rc = {.trace_every = 1, .last_reject = SUP_OK};
+    if (OPT("trace-every")) {
+        if (args_int("trace-every", OPT("trace-every"), 1, 1000000, &lv, err, sizeof err))
+            return fail(err);
+        rc.trace_every = (unsigned)lv;
+    }
+    double seconds = -1, until_mm = -1;
+    if (OPT("seconds")) {
+        if (args_number("seconds", OPT("seconds"), &seconds, err, sizeof err))
+            return fail(err);
+        if (!(seconds > 0 && seconds <= 100000))
+            return fail("--seconds: must be in (0, 100000]");
+    }
+    if (OPT("until-distance-mm")) {
+        if (args_number("until-distance-mm", OPT("until-distance-mm"), &until_mm, err, sizeof err))
+            return fail(err);
+        if (!(until_mm > 0))
+            return fail("--until-distance-mm: must be > 0");
+    }
+
+    static scenario sc;
+    const char *scn = OPT("scenario");
+    if (scn) {
+        if (OPT("voltage") || OPT("freq") || OPT("ramp-ms"))
+            return fail("--scenario and --voltage/--freq/--ramp-ms exclude each other");
+        if (scenario_load(scn, &sc, err, sizeof err))
+            return fail(err);
+        if (seconds < 0)
+            seconds = sc.end;
+        if (seconds < 0 && until_mm < 0)
+            return fail("the scenario has no 'end' line: give --seconds");
+    } else {
+        if (!OPT("voltage") || !OPT("freq"))
+            return fail("give --voltage V --freq F (and --seconds S), or --scenario FILE");
+        double v, f, r = 0;
+        if (args_number("voltage", OPT("voltage"), &v, err, sizeof err) ||
+            args_number("freq", OPT("freq"), &f, err, sizeof err))
+            return fail(err);
+        if (v < 0)
+            return fail("--voltage: must be >= 0");
+        if (!(f > 0))
+            return fail("--freq: must be > 0");
+        if (OPT("ramp-ms") && (args_number("ramp-ms", OPT("ramp-ms"), &r, err, sizeof err) || r < 0))
+            return fail(OPT("ramp-ms") && r < 0 ? "--ramp-ms: must be >= 0" : err);
+        if (seconds < 0 && until_mm < 0)
+            return fail("missing --seconds S (or --until-distance-mm X)");
+        sc.n = 2;
+        sc.s[0] = (scn_step){.t = 0, .cmd = "set", .nargs = 3, .args = {v, f, r}};
+        sc.s[1] = (scn_step){.t = 0, .cmd = "start"};
+        sc.path = "(command line)";
+    }
+    if (seconds < 0)
+        seconds = 600; /* --until-distance-mm alone: a cap */
+    if (OPT("trace")) {
+        rc.trace = fopen(OPT("trace"), "w");
+        if (!rc.trace)
+            return fail("--trace: cannot write the file");
+        fprintf(rc.trace, "t_s,state,v_cmd_V,v_beam0_V,v_beam1_V,vbus_V,tip_true_um,tip_obs_um,accel_true_m_s2,"
+                          "accel_meas_m_s2,part_x_mm,speed_est_mm_s,gamma_est,stage_true,stage_est\n");
+    }
+    rc.scn_path = sc.path;
+
+    if (sim_init(&o, err, sizeof err))
+        return fail(err);
+    int progress = args_get(opts, n, "progress")->given;
+    double reached = -1, t0 = wall_s();
+    for (int i = 0; i < sc.n && reached < 0; i++) {
+        if (sc.s[i].t > seconds)
+            break;
+        run_to(&rc, sc.s[i].t, until_mm * 1e-3, progress, &reached);
+        if (reached >= 0)
+            break;
+        if (!strcmp(sc.s[i].cmd, "end"))
+            break;
+        if (do_step(&rc, &sc.s[i]))
+            return 2;
+    }
+    if (reached < 0)
+        run_to(&rc, seconds, until_mm * 1e-3, progress, &reached);
+    double wall = wall_s() - t0;
+    if (rc.trace)
+        fclose(rc.trace);
+
+    double run_s = sim_time();
+    sim_figures f;
+    sim_figures_over(run_s >= 2 ? 1.0 : run_s / 2, &f);
+    sup_status st;
+    sup_get_status(&st);
+    double ns = wall / (double)sim_ticks() * 1e9;
+    char fb[160];
+    if (args_get(opts, n, "json")->given) {
+        json_writer j;
+        json_begin(&j, stdout);
+        json_int(&j, "ticks", (long)sim_ticks());
+        json_int(&j, "tick_hz", (long)control()->c->tick_hz);
+        json_num(&j, "seconds", run_s);
+        json_num(&j, "voltage_v", st.voltage_dV / 10.0);
+        json_num(&j, "freq_hz", st.freq_cHz / 100.0);
+        json_str(&j, "state", name_state(st.state));
+        json_int(&j, "faults", st.faults);
+        json_num(&j, "true_amplitude_um", f.true_amplitude * 1e6);
+        json_num(&j, "observer_amplitude_um", f.obs_amplitude * 1e6);
+        json_num(&j, "true_speed_mm_s", f.true_speed * 1e3);
+        json_num(&j, "estimated_speed_mm_s", f.est_speed * 1e3);
+        json_num(&j, "true_distance_mm", f.true_distance * 1e3);
+        json_num(&j, "ns_per_tick", ns);
+        json_num(&j, "window_s", f.window_s);
+        json_num(&j, "max_beam_difference_v", f.max_beam_diff);
+        json_num(&j, "reached_distance_s", reached);
+        json_int(&j, "impacts", (long)sim_plant()->impacts);
+        json_int(&j, "scenario_failures", rc.failures);
+        json_bool(&j, "watchdog_expired", g_hw.wd_expired);
+        json_end(&j);
+    } else {
+        printf("%.3f s simulated (%llu ticks at %u Hz) in %.3f s wall: %.1f ns per tick, %.0fx real time\n", run_s,
+               (unsigned long long)sim_ticks(), control()->c->tick_hz, wall, ns, run_s / wall);
+        printf("state %s, faults %s, drive %.1f V at %.2f Hz\n", name_state(st.state),
+               name_faults(st.faults, fb, sizeof fb), st.voltage_dV / 10.0, st.freq_cHz / 100.0);
+        printf("over the last %.3f s:\n", f.window_s);
+        printf("  platform amplitude  true %9.4f um   observer %9.4f um\n", f.true_amplitude * 1e6,
+               f.obs_amplitude * 1e6);
+        printf("  part speed          true %9.4f mm/s estimated %9.4f mm/s\n", f.true_speed * 1e3,
+               f.est_speed * 1e3);
+        printf("  part distance since start: %.4f mm\n", f.true_distance * 1e3);
+        if (reached >= 0)
+            printf("  reached %.3f mm at %.4f s\n", until_mm, reached);
+    }
+    if (g_hw.wd_expired)
+        fprintf(stderr, "host-sim: the watchdog expired (the background loop stalled)\n");
+    if (rc.failures)
+        fprintf(stderr, "host-sim: %d scenario check(s) failed\n", rc.failures);
+    return rc.failures ? 1 : 0;
+}

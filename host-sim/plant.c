@@ -1,0 +1,251 @@
+/* plant.c - see plant.h. */
+#include "plant.h"
+
+#include <math.h>
+#include <string.h>
+
+void plant_default_options(plant_options *o)
+{
+    o->bus_V = 300;
+    o->sensor_gain = 4.0;
+    o->sensor_offset = 2048;
+    o->noise_lsb = 0;
+    o->piezo_nF = 10;
+    o->seed = 1;
+}
+
+/* xorshift64* and Box-Muller: reproducible noise */
+static double uniform(plant *pl)
+{
+    pl->rng ^= pl->rng >> 12;
+    pl->rng ^= pl->rng << 25;
+    pl->rng ^= pl->rng >> 27;
+    return (double)((pl->rng * 2685821657736338717ull) >> 11) * 0x1.0p-53;
+}
+
+static double gauss(plant *pl)
+{
+    double u1 = uniform(pl), u2 = uniform(pl);
+    if (u1 < 1e-300)
+        u1 = 1e-300;
+    return sqrt(-2 * log(u1)) * cos(6.283185307179586 * u2);
+}
+
+static uint16_t adc(double counts)
+{
+    double c = nearbyint(counts);
+    return (uint16_t)(c < 0 ? 0 : c > 4095 ? 4095 : c);
+}
+
+/* ---- the platform's motion within the current period, for the part ---- */
+
+/* State of mode r at tau into the period: eta, eta', eta'', eta'''. */
+static void mode_at(const plant *pl, int r, double tau, double d[4])
+{
+    const modal_mode *m = &pl->mode[r];
+    double e0, e1;
+    if (tau == 0) {
+        e0 = pl->eta[r][0];
+        e1 = pl->eta[r][1];
+    } else if (tau == pl->h) {
+        e0 = pl->eta_next[r][0];
+        e1 = pl->eta_next[r][1];
+    } else {
+        modal_eval_const(m, pl->eta[r], pl->u, tau, d);
+        return;
+    }
+    double w2 = m->omega * m->omega, c = 2 * m->zeta * m->omega;
+    d[0] = e0;
+    d[1] = e1;
+    d[2] = -w2 * e0 - c * e1 + m->gain * pl->u;
+    d[3] = -w2 * e1 - c * d[2];
+}
+
+/* tau within the period for an absolute time (the end exactly) */
+static double tau_of(const plant *pl, double t)
+{
+    return t >= pl->t_next ? pl->h : t <= pl->t ? 0 : t - pl->t;
+}
+
+static void motion_eval(const platform_motion *mo, double r, double t, double d[4])
+{
+    const plant *pl = mo->ctx;
+    double tr = tau_of(pl, r), tt = tau_of(pl, t);
+    double s = t - r;
+    double a[4] = {0}, b[4] = {0};
+    for (int i = 0; i < pl->n; i++) {
+        double dr[4], dt[4], c = pl->beam.modal_tip[i];
+        mode_at(pl, i, tr, dr);
+        if (tt == tr) {
+            dt[0] = dr[0], dt[1] = dr[1], dt[2] = dr[2], dt[3] = dr[3];
+        } else {
+            mode_at(pl, i, tt, dt);
+        }
+        a[0] += c * (dt[0] - dr[0] - dr[1] * s);
+        a[1] += c * (dt[1] - dr[1]);
+        a[2] += c * dt[2];
+        a[3] += c * dt[3];
+        (void)b;
+    }
+    for (int k = 0; k < 4; k++)
+        d[k] = pl->sin_a * a[k];
+}
+
+static void compute_bounds(plant *pl)
+{
+    double j3 = 0, j4 = 0;
+    for (int i = 0; i < pl->n; i++) {
+        double c = fabs(pl->beam.modal_tip[i]);
+        j3 += c * modal_deriv_bound_const(&pl->mode[i], pl->eta[i], pl->u, 3);
+        j4 += c * modal_deriv_bound_const(&pl->mode[i], pl->eta[i], pl->u, 4);
+    }
+    pl->j3 = pl->sin_a * j3;
+    pl->j4 = pl->sin_a * j4;
+    pl->bounds_ok = true;
+}
+
+static void motion_bounds(const platform_motion *mo, double t0, double t1, double *j3, double *j4)
+{
+    (void)t0;
+    (void)t1;
+    plant *pl = mo->ctx;
+    if (!pl->bounds_ok)
+        compute_bounds(pl);
+    *j3 = pl->j3;
+    *j4 = pl->j4;
+}
+
+static void motion_taylor(const platform_motion *mo, double r, double span, double *c, double *rem)
+{
+    (void)span;
+    plant *pl = mo->ctx;
+    enum { K = PART_TAYLOR_ORDER };
+    for (int k = 0; k <= K; k++)
+        c[k] = 0;
+    double bound = 0, fact = 1;
+    for (int k = 1; k <= K + 1; k++)
+        fact *= k; /* (K+1)! */
+    double tr = tau_of(pl, r);
+    for (int i = 0; i < pl->n; i++) {
+        const modal_mode *m = &pl->mode[i];
+        double d[4], e[K + 1];
+        mode_at(pl, i, tr, d);
+        double w2 = m->omega * m->omega, zc = 2 * m->zeta * m->omega;
+        e[0] = d[0];
+        e[1] = d[1];
+        e[2] = d[2];
+        for (int k = 3; k <= K; k++)
+            e[k] = -w2 * e[k - 2] - zc * e[k - 1];
+        double cr = pl->beam.modal_tip[i], f = 1;
+        for (int k = 0; k <= K; k++) {
+            if (k > 1)
+                f *= k;
+            c[k] += pl->sin_a * cr * e[k] / f;
+        }
+        bound += fabs(cr) * modal_deriv_bound_const(m, pl->eta[i], pl->u, K + 1);
+    }
+    *rem = pl->sin_a * bound / fact;
+}
+
+int plant_init(plant *pl, const feeder_params *p, double tick_hz, const plant_options *o)
+{
+    memset(pl, 0, sizeof *pl);
+    pl->params = *p;
+    pl->opt = *o;
+    if (beam_build(p, 0, &pl->beam))
+        return -1;
+    pl->n = pl->beam.n;
+    pl->h = 1 / tick_hz;
+    for (int r = 0; r < pl->n; r++) {
+        pl->mode[r] = (modal_mode){pl->beam.omega[r], pl->beam.zeta[r], pl->beam.modal_force[r]};
+        pl->zoh[r] = modal_zoh_make(&pl->mode[r], pl->h);
+    }
+    pl->sin_a = sin(p->alpha_rad);
+    pl->cos_a = cos(p->alpha_rad);
+    pl->motion = (platform_motion){motion_eval, motion_bounds, NULL, motion_taylor, pl};
+    part_init(&pl->part, 0, p->gravity_m_s2, p->restitution, p->alpha_rad, 1e-13);
+    pl->rng = o->seed ? o->seed : 1;
+    pl->t_next = pl->h;
+    return 0;
+}
+
+double plant_tip(const plant *pl)
+{
+    double y = 0;
+    for (int r = 0; r < pl->n; r++)
+        y += pl->beam.modal_tip[r] * pl->eta[r][0];
+    return y;
+}
+
+double plant_accel_before(const plant *pl)
+{
+    double a = 0;
+    for (int r = 0; r < pl->n; r++) {
+        const modal_mode *m = &pl->mode[r];
+        double e = -m->omega * m->omega * pl->eta[r][0] - 2 * m->zeta * m->omega * pl->eta[r][1] +
+                   m->gain * pl->u_prev;
+        a += pl->beam.modal_tip[r] * e;
+    }
+    return a;
+}
+
+double plant_bus_V(const plant *pl)
+{
+    return pl->opt.bus_V * (1 - pl->sag);
+}
+
+uint16_t plant_adc_motion(plant *pl)
+{
+    double c = pl->opt.sensor_offset + pl->opt.sensor_gain * plant_accel_before(pl);
+    if (pl->opt.noise_lsb > 0)
+        c += pl->opt.noise_lsb * gauss(pl);
+    return adc(c);
+}
+
+uint16_t plant_adc_vbus(plant *pl, uint32_t uV_per_count)
+{
+    return adc(plant_bus_V(pl) * 1e6 / uV_per_count + 0.3 * gauss(pl));
+}
+
+uint16_t plant_adc_current(plant *pl, uint32_t uA_per_count, uint16_t zero)
+{
+    /* two beams' piezo capacitance charged by the last voltage step, as the
+     * period's mean current, plus any injected fault current */
+    double i = 2 * pl->opt.piezo_nF * 1e-9 * (pl->u - pl->u_prev) / pl->h + pl->extra_current_A;
+    return adc(zero + i * 1e6 / uA_per_count);
+}
+
+double plant_part_x(const plant *pl)
+{
+    return pl->cos_a * plant_tip(pl) + pl->part.x_rel - pl->x0;
+}
+
+void plant_advance(plant *pl, double volts)
+{
+    if (pl->k == 0)
+        pl->x0 = pl->cos_a * plant_tip(pl);
+    pl->u = volts;
+    for (int r = 0; r < pl->n; r++) {
+        pl->eta_next[r][0] = pl->eta[r][0];
+        pl->eta_next[r][1] = pl->eta[r][1];
+        modal_zoh_step(&pl->zoh[r], pl->eta_next[r], volts);
+    }
+    pl->bounds_ok = false;
+    part_event ev;
+    while (part_advance(&pl->part, &pl->motion, pl->t_next, &ev)) {
+        if (ev.kind == PART_EV_SEPARATION)
+            pl->separations++;
+        else if (ev.kind == PART_EV_IMPACT)
+            pl->impacts++;
+        else if (ev.kind == PART_EV_REST)
+            pl->rests++;
+    }
+    for (int r = 0; r < pl->n; r++) {
+        pl->eta[r][0] = pl->eta_next[r][0];
+        pl->eta[r][1] = pl->eta_next[r][1];
+    }
+    pl->u_prev = volts;
+    pl->k++;
+    pl->t = pl->t_next;
+    pl->t_next = (double)(pl->k + 1) * pl->h;
+}

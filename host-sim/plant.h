@@ -1,0 +1,82 @@
+/* plant.h - the simulated feeder: the beam and the part, in double
+ * precision, from a parameter file of their own (the "plant" may differ
+ * from the firmware's model, to test mismatch).
+ *
+ * The bridge output is constant over each PWM period, so the beam's modes
+ * advance exactly by their zero-order-hold step (model/modal.h). The true
+ * part is moved by the model's event-exact engine (model/transport.h) on
+ * the beam's exact motion within each period. Sensor, bus and current are
+ * sampled at the tick with noise and 12-bit quantization. */
+#ifndef SIM_PLANT_H
+#define SIM_PLANT_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "../model/beam.h"
+#include "../model/modal.h"
+#include "../model/params.h"
+#include "../model/transport.h"
+
+typedef struct {
+    double bus_V;               /* nominal DC bus */
+    double sensor_gain;         /* accelerometer counts per m/s^2 */
+    double sensor_offset;       /* counts at 0 m/s^2 */
+    double noise_lsb;           /* accelerometer noise, counts rms (then quantized) */
+    double piezo_nF;            /* capacitance of each beam's piezo pair */
+    uint64_t seed;
+} plant_options;
+
+void plant_default_options(plant_options *o);
+
+typedef struct {
+    feeder_params params;
+    beam_model beam;
+    plant_options opt;
+    int n;
+    modal_mode mode[BEAM_MAX];
+    modal_zoh zoh[BEAM_MAX];
+    double eta[BEAM_MAX][2];        /* at t */
+    double eta_next[BEAM_MAX][2];   /* at t + h, during plant_advance */
+    double h, t, t_next;
+    uint64_t k;                     /* periods advanced */
+    double u, u_prev;               /* V over [t, t+h] and the period before */
+    double sin_a, cos_a;
+    /* the true part */
+    part_state part;
+    platform_motion motion;
+    bool bounds_ok;
+    double j3, j4;
+    uint64_t separations, impacts, rests;
+    double x0;                      /* part's horizontal position at t = 0 */
+    /* faults */
+    double sag;                     /* bus sag, fraction */
+    double extra_current_A;         /* injected over-current */
+    uint64_t rng;
+} plant;
+
+/* Returns 0, or -1 (beam model has no solution). */
+int plant_init(plant *pl, const feeder_params *p, double tick_hz, const plant_options *o);
+
+/* Tip displacement along the beam normal at t (m). */
+double plant_tip(const plant *pl);
+
+/* Tip acceleration at t just before the voltage steps (what the
+ * accelerometer sees at the tick), m/s^2. */
+double plant_accel_before(const plant *pl);
+
+/* ADC samples at t (counts, 0..4095). */
+uint16_t plant_adc_motion(plant *pl);
+uint16_t plant_adc_vbus(plant *pl, uint32_t uV_per_count);
+uint16_t plant_adc_current(plant *pl, uint32_t uA_per_count, uint16_t zero);
+
+/* The bus voltage now (with sag), V. */
+double plant_bus_V(const plant *pl);
+
+/* Advances one period with volts across each piezo, moving the part. */
+void plant_advance(plant *pl, double volts);
+
+/* The part's horizontal displacement since t = 0 (m), its stage. */
+double plant_part_x(const plant *pl);
+
+#endif

@@ -1,0 +1,59 @@
+/* scenario.h - timed commands and checks for host-sim (--scenario FILE).
+ *
+ * One command per line, at a time in seconds from the start; '#' starts a
+ * comment. Lines run in file order; times must not decrease.
+ *
+ *   TIME set VOLTS HZ [RAMP_MS]      SetDrive (amplitude V, frequency Hz)
+ *   TIME start | stop | clear        Enable run=1 / run=0 / clear faults
+ *   TIME param NAME VALUE            a configuration parameter (config.h names)
+ *   TIME save                        store the configuration
+ *   TIME inject break on|off         the hardware break input
+ *   TIME inject overcurrent AMPS     extra bridge current (0 = off)
+ *   TIME inject bus-sag FRACTION     bus voltage drop (0 = off)
+ *   TIME expect WHAT ...             a check; a failed one makes host-sim exit 1
+ *   TIME end                         the run ends here
+ *
+ * expect forms:
+ *   expect reject REASON             the last command's result: ok, out-of-range,
+ *                                    near-resonance, wrong-state, fault-active,
+ *                                    no-setpoint, ...
+ *   expect state NAME                idle, ramping, running, stopping, fault
+ *   expect fault NAME                a fault/flag bit set: break, overcurrent, bus-low,
+ *                                    bus-high, cmd-timeout, ...; "expect fault none"
+ *   expect outputs on|off
+ *   expect voltage V [TOL]           applied (ramped) amplitude, V (TOL absolute, default 0.05)
+ *   expect freq HZ [TOL]             applied frequency (default 0.01 Hz)
+ *   expect speed MM_S TOL% [WINDOW_S]        estimated speed, mean over the window (default 0.5 s)
+ *   expect true-speed MM_S TOL% [WINDOW_S]   the simulated part's mean speed
+ *   expect amplitude UM TOL% [WINDOW_S]      observer amplitude (half peak-to-peak)
+ *   expect true-amplitude UM TOL% [WINDOW_S] the simulated beam's
+ *   expect distance MM TOL%          the simulated part's distance since t = 0
+ */
+#ifndef SIM_SCENARIO_H
+#define SIM_SCENARIO_H
+
+#include <stddef.h>
+
+enum { SCN_MAX_LINES = 512, SCN_MAX_ARGS = 4 };
+
+typedef struct {
+    double t;
+    int line;
+    char cmd[16];
+    char what[24];              /* expect's subject, inject's target, param's name */
+    int nargs;
+    double args[SCN_MAX_ARGS];
+    char word[16];              /* a word argument (on/off, a state, a reason) */
+} scn_step;
+
+typedef struct {
+    const char *path;
+    int n;
+    scn_step s[SCN_MAX_LINES];
+    double end;                 /* < 0: none given */
+} scenario;
+
+/* Parses a file. Returns 0, or -1 with "FILE:LINE: reason" in err. */
+int scenario_load(const char *path, scenario *sc, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,65 @@
+/* sim_hw.h - host-sim's simulated controller board: the state behind its
+ * implementation of hal/ (hal_sim.c). sim.c moves it through time.
+ *
+ * One board per process (the firmware is a singleton too). */
+#ifndef SIM_HW_H
+#define SIM_HW_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "../hal/hal.h"
+
+enum {
+    SIM_NVM_SLOT_BYTES = 16384,     /* as the STM32F405's 16 KiB sectors */
+    SIM_CAN_QUEUE = 64,
+};
+
+typedef struct {
+    hal_can_frame q[SIM_CAN_QUEUE];
+    unsigned head, count;
+} sim_can_queue;
+
+typedef struct {
+    /* tick */
+    uint32_t tick_hz;
+    hal_tick_fn tick_fn;
+    uint64_t ticks;                 /* tick periods completed: virtual time */
+    /* PWM */
+    hal_pwm_duty pending;           /* written this period, latched at the next tick */
+    hal_pwm_duty applied;           /* driving this period */
+    bool enabled;
+    bool break_input;               /* the comparator's input (fault injection) */
+    bool break_latched;
+    /* ADC */
+    hal_adc_sample adc;
+    hal_adc_scale scales;
+    /* NVM; a write or erase cut short after nvm_budget more words (-1: never) */
+    uint8_t nvm[HAL_NVM_SLOTS][SIM_NVM_SLOT_BYTES];
+    long nvm_budget;
+    unsigned nvm_writes, nvm_erases;
+    /* CAN: rx holds frames for the firmware, tx frames it sent */
+    sim_can_queue rx, tx;
+    hal_can_status can;
+    uint32_t can_bitrate;
+    hal_can_filter can_filters[HAL_CAN_MAX_FILTERS];
+    unsigned can_nfilters;
+    /* watchdog, interrupts, reset */
+    uint32_t wd_timeout_ms;
+    uint64_t wd_kick_tick;
+    bool wd_started, wd_expired;
+    uint32_t irq_depth;
+    uint32_t reset_cause;
+    unsigned reset_requests;
+} sim_hw;
+
+extern sim_hw g_hw;
+
+/* Resets the board to power-on state (erased flash unless keep_nvm). */
+void sim_hw_reset(bool keep_nvm);
+
+/* CAN frames between the transports and the firmware. */
+bool sim_can_inject(const hal_can_frame *f);    /* as received from the bus (filtered) */
+bool sim_can_collect(hal_can_frame *f);         /* a frame the firmware sent */
+
+#endif

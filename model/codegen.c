@@ -1,0 +1,322 @@
+/* codegen.c - see codegen.h. */
+#include "codegen.h"
+
+#include <complex.h>
+#include <math.h>
+#include <string.h>
+
+#include "beam.h"
+#include "modal.h"
+#include "transport.h"
+
+#define PI 3.14159265358979323846
+
+static const double LSB_Y = 3.637978807091713e-12; /* 2^-38 m */
+static const double LSB_A = 1.52587890625e-05;     /* 2^-16 m/s^2 */
+
+void codegen_default_options(codegen_options *o)
+{
+    o->tick_hz = 40000;
+    /* default accelerometer: 4 counts per m/s^2, 1 count rms noise plus
+     * quantization: sqrt(1 + 1/12) / 4 */
+    o->sensor_noise_m_s2 = 0.26;
+    o->process_noise_V = 5.0;
+    o->gamma_max = 8.0;
+    o->f_ref_hz = 500.0;
+}
+
+static int fit32(double v, int32_t *out, const char *what, char *err, size_t errlen)
+{
+    double r = nearbyint(v);
+    if (!(r >= -2147483648.0 && r <= 2147483647.0)) {
+        snprintf(err, errlen, "codegen: %s = %.6g does not fit int32", what, v);
+        return -1;
+    }
+    *out = (int32_t)r;
+    return 0;
+}
+
+/* The largest shift s <= 40 with max|v| * 2^s below 2^30 (a bit of headroom). */
+static int32_t pick_shift(const double *v, int n)
+{
+    double m = 0;
+    for (int i = 0; i < n; i++)
+        m = fmax(m, fabs(v[i]));
+    int s = 40;
+    while (s > 0 && m * ldexp(1, s) >= ldexp(1, 30))
+        s--;
+    return s;
+}
+
+/* Steady-state Kalman filter for x+ = A x + B u + w, y = C x + D u + v:
+ * iterates the Riccati recursion of the a-priori covariance to a fixed
+ * point and returns the a-posteriori gain L = P C' / (C P C' + R). */
+static int kalman(int n, const double A[8][8], const double B[8], const double C[8], double q_u,
+                  double q_x, double R, double L[8])
+{
+    double P[8][8] = {{0}}, T[8][8], PC[8];
+    for (int i = 0; i < n; i++)
+        P[i][i] = q_x;
+    for (int it = 0; it < 200000; it++) {
+        /* measurement update: M = P - P C' C P / s */
+        double s = R;
+        for (int i = 0; i < n; i++) {
+            PC[i] = 0;
+            for (int j = 0; j < n; j++)
+                PC[i] += P[i][j] * C[j];
+            s += C[i] * PC[i];
+        }
+        double M[8][8];
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n; j++)
+                M[i][j] = P[i][j] - PC[i] * PC[j] / s;
+        /* time update: P' = A M A' + q_u B B' + q_x I */
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n; j++) {
+                T[i][j] = 0;
+                for (int k = 0; k < n; k++)
+                    T[i][j] += A[i][k] * M[k][j];
+            }
+        double change = 0, size = 0;
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n; j++) {
+                double v = q_u * B[i] * B[j] + (i == j ? q_x : 0);
+                for (int k = 0; k < n; k++)
+                    v += T[i][k] * A[j][k];
+                change = fmax(change, fabs(v - P[i][j]));
+                size = fmax(size, fabs(v));
+                P[i][j] = v;
+            }
+        if (change <= 1e-13 * size && it > 10)
+            break;
+    }
+    double s = R;
+    for (int i = 0; i < n; i++) {
+        PC[i] = 0;
+        for (int j = 0; j < n; j++)
+            PC[i] += P[i][j] * C[j];
+        s += C[i] * PC[i];
+    }
+    for (int i = 0; i < n; i++)
+        L[i] = PC[i] / s;
+    return 0;
+}
+
+int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_coeffs *c,
+                    codegen_report *rep, char *err, size_t errlen)
+{
+    memset(c, 0, sizeof *c);
+    codegen_report local;
+    if (!rep)
+        rep = &local;
+    memset(rep, 0, sizeof *rep);
+    if (!(o->tick_hz >= 20000 && o->tick_hz <= 50000)) {
+        snprintf(err, errlen, "codegen: tick rate %.6g Hz outside 20000..50000", o->tick_hz);
+        return -1;
+    }
+    if (!(o->sensor_noise_m_s2 > 0) || !(o->process_noise_V > 0) || !(o->gamma_max > 1.5) ||
+        !(o->f_ref_hz > 0)) {
+        snprintf(err, errlen, "codegen: bad options");
+        return -1;
+    }
+    beam_model b;
+    if (beam_build(p, 0, &b)) {
+        snprintf(err, errlen, "codegen: the beam model has no solution");
+        return -1;
+    }
+    int n = b.n < CG_MAX_MODES ? b.n : CG_MAX_MODES;
+    double h = 1 / o->tick_hz;
+    c->tick_hz = (uint32_t)o->tick_hz;
+    c->n_modes = (uint32_t)n;
+
+    /* Modal ZOH in the normalised (p, q) coordinates. */
+    double A[8][8] = {{0}}, B[8] = {0}, Cm[8] = {0}, D = 0;
+    double wv[CG_MAX_MODES] = {0}, kpv[CG_MAX_MODES] = {0}, kqv[CG_MAX_MODES] = {0};
+    for (int r = 0; r < n; r++) {
+        double w = b.omega[r], z = b.zeta[r], cr = b.modal_tip[r];
+        modal_mode m = {w, z, b.modal_force[r]};
+        modal_zoh zh = modal_zoh_make(&m, h);
+        double a11 = zh.a11, a12 = zh.a12 * w, a21 = zh.a21 / w, a22 = zh.a22;
+        double b1 = cr * zh.b1, b2 = cr * zh.b2 / w; /* m per V */
+        A[2 * r][2 * r] = a11;
+        A[2 * r][2 * r + 1] = a12;
+        A[2 * r + 1][2 * r] = a21;
+        A[2 * r + 1][2 * r + 1] = a22;
+        B[2 * r] = b1;
+        B[2 * r + 1] = b2;
+        Cm[2 * r] = -w * w;           /* accel = -w^2 p - 2 zeta w^2 q + D u */
+        Cm[2 * r + 1] = -2 * z * w * w;
+        D += cr * b.modal_force[r];
+        const double av[4] = {a11, a12, a21, a22};
+        for (int k = 0; k < 4; k++)
+            if (fit32(av[k] * 1073741824.0, &c->a[r][k], "A", err, errlen))
+                return -1;
+        if (fit32(b1 / 1000 / LSB_Y * 1073741824.0, &c->b[r][0], "B", err, errlen) ||
+            fit32(b2 / 1000 / LSB_Y * 1073741824.0, &c->b[r][1], "B", err, errlen))
+            return -1;
+        wv[r] = w;
+        kpv[r] = Cm[2 * r] * LSB_Y / LSB_A;
+        kqv[r] = Cm[2 * r + 1] * LSB_Y / LSB_A;
+        rep->omega[r] = w;
+        rep->zeta[r] = z;
+        rep->c[r] = cr;
+    }
+    c->w_shift = pick_shift(wv, n);
+    double kall[2 * CG_MAX_MODES + 1];
+    for (int r = 0; r < n; r++) {
+        kall[2 * r] = kpv[r];
+        kall[2 * r + 1] = kqv[r];
+    }
+    double kdv = D / 1000 / LSB_A; /* LSB_A per mV */
+    kall[2 * n] = kdv;
+    c->k_shift = pick_shift(kall, 2 * n + 1);
+    for (int r = 0; r < n; r++) {
+        if (fit32(ldexp(wv[r], c->w_shift), &c->w[r], "w", err, errlen) ||
+            fit32(ldexp(kpv[r], c->k_shift), &c->kp[r], "kp", err, errlen) ||
+            fit32(ldexp(kqv[r], c->k_shift), &c->kq[r], "kq", err, errlen))
+            return -1;
+    }
+    if (fit32(ldexp(kdv, c->k_shift), &c->kd, "kd", err, errlen))
+        return -1;
+
+    /* Steady-state Kalman gains for the accelerometer. */
+    double L[8];
+    double R = o->sensor_noise_m_s2 * o->sensor_noise_m_s2;
+    double qu = o->process_noise_V * o->process_noise_V;
+    kalman(2 * n, A, B, Cm, qu, 1e-24, R, L);
+    double lv[2 * CG_MAX_MODES];
+    for (int i = 0; i < 2 * n; i++) {
+        lv[i] = L[i] * LSB_A / LSB_Y; /* LSB_Y per LSB_A */
+        rep->kalman_gain[i] = L[i];
+    }
+    c->l_shift = pick_shift(lv, 2 * n);
+    for (int r = 0; r < n; r++)
+        if (fit32(ldexp(lv[2 * r], c->l_shift), &c->lp[r], "lp", err, errlen) ||
+            fit32(ldexp(lv[2 * r + 1], c->l_shift), &c->lq[r], "lq", err, errlen))
+            return -1;
+
+    /* C L, for the corrected acceleration without a second evaluation */
+    double cl = 0;
+    for (int i = 0; i < 2 * n; i++)
+        cl += Cm[i] * L[i];
+    if (fit32(cl * 1073741824.0, &c->cl_q30, "cl", err, errlen))
+        return -1;
+
+    /* The observer's steady response, command -> predicted acceleration at
+     * the tick, exactly as its update runs: x_k+1 = A x_k + B cmd_k-1,
+     * a_k = C x_k + D cmd_k-2. With cmd_k = Im(U e^{jk theta}), theta = w h:
+     * H = C (e^{j theta} I - A)^-1 B e^{-j theta} + D e^{-2j theta}. */
+    c->resp_step_cHz = (int32_t)nearbyint(o->f_ref_hz * 100 / (CG_RESP_SIZE - 1));
+    for (int i = 0; i < CG_RESP_SIZE; i++) {
+        double th = 2 * PI * (i * c->resp_step_cHz / 100.0) * h;
+        double complex z = cexp(I * th), H = D * cexp(-2 * I * th);
+        for (int r = 0; r < n; r++) {
+            double a11 = A[2 * r][2 * r], a12 = A[2 * r][2 * r + 1], a21 = A[2 * r + 1][2 * r],
+                   a22 = A[2 * r + 1][2 * r + 1];
+            double complex det = (z - a11) * (z - a22) - a12 * a21;
+            double complex x1 = ((z - a22) * B[2 * r] + a12 * B[2 * r + 1]) / det;
+            double complex x2 = (a21 * B[2 * r] + (z - a11) * B[2 * r + 1]) / det;
+            H += (Cm[2 * r] * x1 + Cm[2 * r + 1] * x2) / z;
+        }
+        /* m/s^2 per V -> LSB_A per mV, Q16.16 */
+        double k = 1 / LSB_A / 1000 * 65536;
+        if (fit32(creal(H) * k, &c->resp[i][0], "resp", err, errlen) ||
+            fit32(cimag(H) * k, &c->resp[i][1], "resp", err, errlen))
+            return -1;
+    }
+
+    /* Geometry, the part, the resonance. */
+    double sa = sin(p->alpha_rad), cot = cos(p->alpha_rad) / sa, g = p->gravity_m_s2;
+    rep->resonance_hz = beam_resonance_hz(&b);
+    if (fit32(sa * 1073741824.0, &c->sin_alpha_q30, "sin_alpha", err, errlen) ||
+        fit32(g / LSB_A, &c->g_lsb_a, "g", err, errlen) ||
+        fit32(p->restitution * 32768.0, &c->restitution_q15, "e", err, errlen) ||
+        fit32(rep->resonance_hz * 100, &c->resonance_cHz, "resonance", err, errlen))
+        return -1;
+
+    /* Gamma^2 scaling at f_ref: K = w^4 sin^2(alpha) / g^2, kw = K * 2^-8. */
+    double wr = 2 * PI * o->f_ref_hz;
+    double K = pow(wr, 4) * sa * sa / (g * g);
+    if (fit32(K / 256.0, &c->kw_ref_q24, "kw_ref", err, errlen) ||
+        fit32(o->f_ref_hz * 100, &c->f_ref_cHz, "f_ref", err, errlen))
+        return -1;
+
+    /* The speed table, uniform in Gamma^2 (finer in Gamma where Phi is
+     * most jagged, at high Gamma). */
+    double g2max = o->gamma_max * o->gamma_max;
+    if (fit32(g2max * 65536, &c->gamma2_max_q16, "gamma2_max", err, errlen) ||
+        fit32((CG_PHI_SIZE - 1) / (g2max - 1) * 65536, &c->phi_index_scale, "phi_scale", err, errlen) ||
+        fit32(g * cot / wr * 1e6 * 65536, &c->v_ref_um_s_q16, "v_ref", err, errlen))
+        return -1;
+    for (int i = 0; i < CG_PHI_SIZE; i++) {
+        double G2 = 1 + (g2max - 1) * i / (CG_PHI_SIZE - 1);
+        double phi = transport_phi(sqrt(G2), p->restitution);
+        double q = nearbyint(phi * 16777216.0);
+        if (!(q >= 0 && q < 4294967296.0)) {
+            snprintf(err, errlen, "codegen: Phi(%.4g) = %.6g out of Q8.24", sqrt(G2), phi);
+            return -1;
+        }
+        c->phi[i] = (uint32_t)q;
+    }
+    for (int i = 0; i <= CG_SINE_SIZE; i++)
+        c->sine[i] = (int16_t)nearbyint(32767.0 * sin(2 * PI * i / CG_SINE_SIZE));
+    return 0;
+}
+
+static void ints(FILE *f, const int32_t *v, int n)
+{
+    fputc('{', f);
+    for (int i = 0; i < n; i++)
+        fprintf(f, "%s%ld", i ? ", " : "", (long)v[i]);
+    fputc('}', f);
+}
+
+int codegen_write_header(FILE *f, const codegen_coeffs *c, const char *note)
+{
+    fprintf(f, "/* Generated by feeder-model codegen: do not edit.\n * %s */\n", note ? note : "");
+    fprintf(f, "#ifndef FEEDER_COEFFS_GEN_H\n#define FEEDER_COEFFS_GEN_H\n\n");
+    fprintf(f, "#define FEEDER_GEN_TICK_HZ %lu\n#define FEEDER_GEN_N_MODES %lu\n\n", (unsigned long)c->tick_hz,
+            (unsigned long)c->n_modes);
+    fprintf(f, "#define FEEDER_COEFFS_INIT { \\\n");
+    fprintf(f, "    .tick_hz = %lu, .n_modes = %lu, \\\n", (unsigned long)c->tick_hz, (unsigned long)c->n_modes);
+    fprintf(f, "    .a = {");
+    for (unsigned r = 0; r < c->n_modes; r++) {
+        fprintf(f, r ? ", " : "");
+        ints(f, c->a[r], 4);
+    }
+    fprintf(f, "}, \\\n    .b = {");
+    for (unsigned r = 0; r < c->n_modes; r++) {
+        fprintf(f, r ? ", " : "");
+        ints(f, c->b[r], 2);
+    }
+    int n = (int)c->n_modes;
+    fprintf(f, "}, \\\n    .w = ");
+    ints(f, c->w, n);
+    fprintf(f, ", .w_shift = %ld, \\\n    .kp = ", (long)c->w_shift);
+    ints(f, c->kp, n);
+    fprintf(f, ", .kq = ");
+    ints(f, c->kq, n);
+    fprintf(f, ", .kd = %ld, .k_shift = %ld, \\\n    .lp = ", (long)c->kd, (long)c->k_shift);
+    ints(f, c->lp, n);
+    fprintf(f, ", .lq = ");
+    ints(f, c->lq, n);
+    fprintf(f, ", .l_shift = %ld, .cl_q30 = %ld, \\\n", (long)c->l_shift, (long)c->cl_q30);
+    fprintf(f, "    .resp_step_cHz = %ld, .resp = {", (long)c->resp_step_cHz);
+    for (int i = 0; i < CG_RESP_SIZE; i++)
+        fprintf(f, "%s{%ld,%ld}%s", i ? "," : "", (long)c->resp[i][0], (long)c->resp[i][1],
+                (i % 6 == 5 && i + 1 < CG_RESP_SIZE) ? " \\\n      " : "");
+    fprintf(f, "}, \\\n");
+    fprintf(f, "    .sin_alpha_q30 = %ld, .g_lsb_a = %ld, .restitution_q15 = %ld, .resonance_cHz = %ld, \\\n",
+            (long)c->sin_alpha_q30, (long)c->g_lsb_a, (long)c->restitution_q15, (long)c->resonance_cHz);
+    fprintf(f, "    .kw_ref_q24 = %ld, .f_ref_cHz = %ld, \\\n", (long)c->kw_ref_q24, (long)c->f_ref_cHz);
+    fprintf(f, "    .gamma2_max_q16 = %ld, .phi_index_scale = %ld, .v_ref_um_s_q16 = %ld, \\\n",
+            (long)c->gamma2_max_q16, (long)c->phi_index_scale, (long)c->v_ref_um_s_q16);
+    fprintf(f, "    .phi = {");
+    for (int i = 0; i < CG_PHI_SIZE; i++)
+        fprintf(f, "%s%luu%s", i ? "," : "", (unsigned long)c->phi[i], (i % 8 == 7 && i + 1 < CG_PHI_SIZE) ? " \\\n      " : "");
+    fprintf(f, "}, \\\n    .sine = {");
+    for (int i = 0; i <= CG_SINE_SIZE; i++)
+        fprintf(f, "%s%d%s", i ? "," : "", c->sine[i], (i % 16 == 15 && i < CG_SINE_SIZE) ? " \\\n      " : "");
+    fprintf(f, "} \\\n}\n\n#endif\n");
+    return ferror(f) ? -1 : 0;
+}

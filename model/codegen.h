@@ -1,0 +1,67 @@
+/* codegen.h - the firmware's fixed-point coefficients, computed from a
+ * parameter set: the observer's exact modal discretization at the tick
+ * rate, its output and steady-state Kalman gains, the sine table and the
+ * part-transport (Phi) table. Formats: firmware/coeffs.h, whose fw_coeffs
+ * this struct mirrors field for field (the model does not include firmware
+ * headers; the generated header is the interface, and host-sim converts
+ * this struct for its run-time coefficients).
+ *
+ * Host-only code. */
+#ifndef FEEDER_CODEGEN_H
+#define FEEDER_CODEGEN_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "params.h"
+
+enum {
+    CG_MAX_MODES = 4,
+    CG_SINE_SIZE = 1024,
+    CG_PHI_SIZE = 1024,
+    CG_RESP_SIZE = 512,
+};
+
+typedef struct {
+    double tick_hz;             /* 20000..50000 */
+    double sensor_noise_m_s2;   /* accelerometer noise, 1 sigma, incl. quantization */
+    double process_noise_V;     /* input-equivalent model uncertainty, 1 sigma */
+    double gamma_max;           /* extent of the speed table */
+    double f_ref_hz;            /* reference frequency of the scalings (above any drive) */
+} codegen_options;
+
+void codegen_default_options(codegen_options *o);
+
+typedef struct {
+    uint32_t tick_hz, n_modes;
+    int32_t a[CG_MAX_MODES][4], b[CG_MAX_MODES][2];
+    int32_t w[CG_MAX_MODES], w_shift;
+    int32_t kp[CG_MAX_MODES], kq[CG_MAX_MODES], kd, k_shift;
+    int32_t lp[CG_MAX_MODES], lq[CG_MAX_MODES], l_shift;
+    int32_t cl_q30;
+    int32_t resp[CG_RESP_SIZE][2];
+    int32_t resp_step_cHz;
+    int32_t sin_alpha_q30, g_lsb_a, restitution_q15, resonance_cHz;
+    int32_t kw_ref_q24, f_ref_cHz;
+    int32_t gamma2_max_q16, phi_index_scale, v_ref_um_s_q16;
+    uint32_t phi[CG_PHI_SIZE];
+    int16_t sine[CG_SINE_SIZE + 1];
+} codegen_coeffs;
+
+/* Double-precision values behind the integers, for tests and reports. */
+typedef struct {
+    double omega[CG_MAX_MODES], zeta[CG_MAX_MODES], c[CG_MAX_MODES];
+    double kalman_gain[2 * CG_MAX_MODES];   /* m per (m/s^2), (p, q) pairs */
+    double resonance_hz;
+} codegen_report;
+
+/* Computes the coefficients for the first min(n_modes, CG_MAX_MODES) modes.
+ * Returns 0, or -1 with the reason in err (a value that does not fit its
+ * format, a bad option). report may be NULL. */
+int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_coeffs *c,
+                    codegen_report *report, char *err, size_t errlen);
+
+/* Writes the header firmware/coeffs.c includes: FEEDER_COEFFS_INIT. */
+int codegen_write_header(FILE *out, const codegen_coeffs *c, const char *source_note);
+
+#endif
