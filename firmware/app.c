@@ -41,10 +41,7 @@ void app_poll(void)
     uint32_t now = app_ticks();
     if ((int32_t)(now - next_adapt) >= 0) {
         next_adapt = now + ctl->c->tick_hz / 1000u;
-        uint32_t m = hal_irq_save(); /* a 64-bit word: not atomic on a 32-bit core */
-        uint64_t inc = ctl->drive.inc;
-        hal_irq_restore(m);
-        uint32_t f_cHz = drive_freq_of(inc, ctl->c->tick_hz);
+        uint32_t f_cHz = drive_freq_of(ctl->drive.inc, ctl->c->tick_hz);
         transport_set_frequency(&ctl->est, ctl->c, f_cHz);
         if (ctl->sensor_on)
             sup_set_flag(SUP_FLAG_SENSOR_RANGE, !observer_adapt(&ctl->obs, ctl->c, f_cHz));

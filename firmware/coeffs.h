@@ -13,7 +13,8 @@
  *           Range +-7.8 mm; the largest amplitude in the operating range is
  *           ~0.1 mm, so int32 states keep 16 bits of headroom and 1e-7 of
  *           the amplitude in resolution.
- *   LSB_A = 2^-16 m/s^2: acceleration. Range +-32768 m/s^2.
+ *   LSB_A = 2^-12 m/s^2 (0.24 mm/s^2): acceleration. Range +-524288 m/s^2;
+ *           the sensor resolves ~0.25 m/s^2, so nothing is lost.
  *   voltages in mV (int32), the drive amplitude in 2^-10 mV.
  *   Qm.n: a signed fixed-point number with n fraction bits.
  *
@@ -33,32 +34,42 @@ enum {
     FW_SINE_SIZE = 1 << FW_SINE_BITS,
     FW_PHI_SIZE = 1024,                     /* entries of the speed table */
     FW_RESP_SIZE = 512,                     /* entries of the response table */
+    /* Fixed shifts of the scaled coefficients below: constants, so the
+     * tick's 64-bit shifts compile to a few instructions (the generator
+     * refuses a parameter set whose coefficients do not fit them). */
+    FW_W_SHIFT = 15,                        /* w_r: omega below 65536 rad/s (10.4 kHz) */
+    FW_K_SHIFT = 22,                        /* kp, kq: up to ~500 LSB_A per LSB_Y (stiff modes) */
+    FW_KD_SHIFT = 31,                       /* kd: the high word, doubled */
+    FW_L_SHIFT = 32,                        /* lp, lq: the high word of lp * (e << 4) */
 };
+
+/* One mode's numbers, together so the tick walks one pointer. */
+typedef struct {
+    /* [p q]+ = A [p q] + B u: A in Q1.31 (a contraction: |a| < 1), B in
+     * LSB_Y * 2^-31 per mV. The tick sums the products' high words
+     * (SMMLA) and doubles: 3 truncations of 1 LSB per state and tick,
+     * about -3 LSB_Y of bias (a constant offset of a few nm through the
+     * slowest mode) and noise far below the amplitude's resolution. */
+    int32_t a11, a12, a21, a22;
+    int32_t b1, b2;
+    /* tip velocity: ydot (m/s * 2^21) = sum (w q) >> 32, w = omega in
+     * rad/s * 2^FW_W_SHIFT (so omega below 65536 rad/s) */
+    int32_t w;
+    /* tip acceleration (an accelerometer along the beam normal), LSB_A:
+     * a = sum (kp p + kq q) >> FW_K_SHIFT + (kd u) >> FW_KD_SHIFT */
+    int32_t kp, kq;
+    /* sensor correction (steady-state Kalman gains of the model), with
+     * e = measured - predicted acceleration (LSB_A), taken as e << 4
+     * (2^-16 m/s^2) for resolution: p += (lp (e << 4)) >> FW_L_SHIFT */
+    int32_t lp, lq;
+} fw_mode_coeffs;
 
 typedef struct {
     uint32_t tick_hz;
     uint32_t n_modes;                       /* 1..FW_MAX_MODES */
+    fw_mode_coeffs mode[FW_MAX_MODES];
+    int32_t kd;                             /* the acceleration's feedthrough, >> FW_KD_SHIFT */
 
-    /* [p q]+ = A [p q] + B u, A in Q2.30, B in LSB_Y * 2^-30 per mV. */
-    int32_t a[FW_MAX_MODES][4];             /* a11 a12 a21 a22 */
-    int32_t b[FW_MAX_MODES][2];
-
-    /* tip velocity: ydot = sum w_r q_r, w_r = omega_r in rad/s * 2^w_shift
-     * (LSB_Y/s * 2^w_shift in int64) */
-    int32_t w[FW_MAX_MODES];
-    int32_t w_shift;
-
-    /* tip acceleration (what an accelerometer along the beam normal reads):
-     * a = (sum kp_r p_r + kq_r q_r + kd u) >> k_shift, in LSB_A */
-    int32_t kp[FW_MAX_MODES], kq[FW_MAX_MODES];
-    int32_t kd;
-    int32_t k_shift;
-
-    /* sensor correction (steady-state Kalman gains of the model), with
-     * e = measured - predicted acceleration (LSB_A):
-     * p_r += (lp_r e) >> l_shift, q_r likewise */
-    int32_t lp[FW_MAX_MODES], lq[FW_MAX_MODES];
-    int32_t l_shift;
     /* C L: what a correction by e moves the predicted acceleration, Q2.30 */
     int32_t cl_q30;
 

@@ -4,6 +4,7 @@
 #include "../hal/hal_adc.h"
 #include "../hal/hal_pwm.h"
 #include "app.h"
+#include "fixed.h"
 #include "supervisor.h"
 
 /* The bus voltage the reciprocal tracker starts from (mV); it converges
@@ -35,22 +36,40 @@ void control_tick(void)
 {
     hal_adc_sample s;
     hal_adc_read(&s);
-    ctl.ticks++;
+    uint32_t k = ++ctl.ticks;
     sup_tick(&s);
 
     hal_pwm_duty duty;
-    drive_tick(&ctl.drive, ctl.c, s.vbus, &duty);
-    int32_t u = ctl.outputs_on ? ctl.drive.v_mV : 0;
-    int32_t uq = ctl.outputs_on ? ctl.drive.vq_mV : 0;
+    drive_tick(&ctl.drive, ctl.c, &duty);
 
     /* accelerometer, in LSB_A */
     int32_t meas = 0;
-    ctl.sensor_at_rail = s.motion == 0 || s.motion >= HAL_ADC_MAX;
-    bool use = ctl.sensor_on && !ctl.sensor_at_rail;
+    bool rail = s.motion == 0 || s.motion >= HAL_ADC_MAX;
+    bool use = ctl.sensor_on && !rail;
     if (use)
-        meas = (int32_t)((((int64_t)s.motion * 100 - ctl.sens_offset_cc) * ctl.sens_k) >> 16);
+        meas = (int32_t)(fx_mul64((int32_t)s.motion * 100 - ctl.sens_offset_cc, ctl.sens_k) >> 16);
 
-    observer_tick(&ctl.obs, ctl.c, u, uq, ctl.drive.sin_q15, ctl.drive.cos_q15, use, meas);
-    transport_tick(&ctl.est, ctl.c, ctl.obs.y, ctl.obs.ydot, ctl.obs.accel);
+    observer_tick(&ctl.obs, ctl.c, &ctl.drive, ctl.outputs_on, use, meas);
+    transport_stage_tick(&ctl.est, ctl.c, ctl.obs.accel);
+
+    /* Slower work in turn, one piece per tick: each piece's filters are
+     * scaled for its rate (a quarter of the tick's). */
+    switch (k & 3u) {
+    case 0:
+        if (use)
+            observer_lockin(&ctl.obs, &ctl.drive, ctl.outputs_on, meas);
+        ctl.sensor_at_rail = ctl.sensor_on && rail;
+        break;
+    case 1:
+        transport_gamma_tick(&ctl.est, ctl.obs.y, ctl.obs.ydot);
+        break;
+    case 2:
+        transport_speed_tick(&ctl.est, ctl.c);
+        break;
+    default:
+        drive_bus_tick(&ctl.drive, s.vbus);
+        sup_slow_tick();
+        break;
+    }
     hal_pwm_write(&duty);
 }

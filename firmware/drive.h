@@ -1,8 +1,8 @@
 /* drive.h - the synchronous sinusoidal drive of both beams.
  *
- * One phase accumulator (Q32.32 turns per tick, so 2^-64 turn resolution;
- * the frequency resolution is tick_hz / 2^64, far below 0.01 Hz) drives
- * both beams in phase from the same sine sample. Amplitude and frequency
+ * One 32-bit phase accumulator (2^32 per turn; the frequency resolution
+ * is tick_hz / 2^32, 9.3 uHz at 40 kHz, far below 0.01 Hz) drives both
+ * beams in phase from the same sine sample. Amplitude and frequency
  * move towards their targets by a bounded step per tick (no steps in
  * either); changing the frequency changes only the increment, so the phase
  * stays continuous. The duty is the commanded voltage divided by the
@@ -26,21 +26,21 @@
 
 typedef struct {
     /* ramped state (TICK) */
-    uint64_t phase;             /* Q32.32 turns */
-    uint64_t inc;               /* Q32.32 turns per tick, applied now */
+    uint32_t phase;             /* 2^32 per turn */
+    uint32_t inc;               /* phase per tick, applied now */
     int32_t amp;                /* 2^-10 mV, applied now */
     /* targets and per-tick steps (written by the supervisor) */
-    uint64_t inc_target, inc_step;
+    uint32_t inc_target, inc_step;
     int32_t amp_target, amp_step;
     /* bus voltage */
-    int32_t vbus_mV_f16;        /* filtered bus voltage, mV * 16 */
-    int32_t vbus_recip;         /* 2^40 / vbus_mV, Newton-tracked */
+    int32_t vbus_mV_f16;        /* filtered bus voltage, mV * 16 (4 updates: 16 ticks) */
+    int32_t vbus_recip;         /* 2^35 / vbus_mV, Newton-tracked */
     uint32_t vbus_k;            /* counts -> mV: (counts * k) >> 10 */
     /* this tick's output */
     int32_t v_mV;               /* commanded voltage across each piezo */
     int32_t vq_mV;              /* its quadrature: amp * cos(phase) */
     int16_t sin_q15, cos_q15;   /* of the phase, for synchronous demodulation */
-    bool clipped;               /* |v| needed more than the bus */
+    bool clipped;               /* |v| needed more than the bus (sticky: cleared by the reader) */
 } drive_state;
 
 /* INIT. vbus_uV_per_count: the board's bus scale; vbus_nominal_mV: the
@@ -48,17 +48,23 @@ typedef struct {
 void drive_init(drive_state *d, uint32_t vbus_uV_per_count, int32_t vbus_nominal_mV);
 
 /* TICK. Advances ramps and phase, computes the output for the next PWM
- * period from the bus sample; writes the duties into *out. */
-void drive_tick(drive_state *d, const fw_coeffs *c, uint16_t vbus_counts, hal_pwm_duty *out);
+ * period; writes the duties into *out. */
+void drive_tick(drive_state *d, const fw_coeffs *c, hal_pwm_duty *out);
+
+/* TICK, every DRIVE_BUS_EVERY-th tick (in turn with other slow work):
+ * the bus voltage's filter and reciprocal. The bus is a DC link behind a
+ * capacitor; a tenth of a millisecond of lag is far below its own. */
+#define DRIVE_BUS_EVERY 4
+void drive_bus_tick(drive_state *d, uint16_t vbus_counts);
 
 /* TICK: sets the amplitude at once to zero (outputs going off). */
 void drive_zero(drive_state *d);
 
 /* The per-tick increment for f_cHz (BACKGROUND: divides). */
-uint64_t drive_inc_for(uint32_t f_cHz, uint32_t tick_hz);
+uint32_t drive_inc_for(uint32_t f_cHz, uint32_t tick_hz);
 
 /* The frequency (cHz, rounded) of an increment (BACKGROUND: divides). */
-uint32_t drive_freq_of(uint64_t inc, uint32_t tick_hz);
+uint32_t drive_freq_of(uint32_t inc, uint32_t tick_hz);
 
 /* Any: at the targets. */
 static inline bool drive_settled(const drive_state *d)

@@ -8,6 +8,65 @@
 
 #include <stdint.h>
 
+/* The 32 x 32 -> 64 product and multiply-accumulate: one SMULL / SMLAL
+ * on a Cortex-M4. GCC, seeing a loop-invariant operand, sometimes widens
+ * it to 64 bits and emits a three-instruction 64 x 64 multiply instead, so
+ * on ARM they are written out; elsewhere (host-sim) plain C. The results
+ * are the same. */
+#if defined(__ARM_ARCH_7EM__) || defined(__ARM_ARCH_7M__)
+static inline int64_t fx_mul64(int32_t a, int32_t b)
+{
+    uint32_t lo;
+    int32_t hi;
+    __asm__("smull %0, %1, %2, %3" : "=r"(lo), "=r"(hi) : "r"(a), "r"(b));
+    return (int64_t)(((uint64_t)(uint32_t)hi << 32) | lo);
+}
+
+static inline int64_t fx_mac64(int64_t acc, int32_t a, int32_t b)
+{
+    uint32_t lo = (uint32_t)acc;
+    int32_t hi = (int32_t)(acc >> 32);
+    __asm__("smlal %0, %1, %2, %3" : "+r"(lo), "+r"(hi) : "r"(a), "r"(b));
+    return (int64_t)(((uint64_t)(uint32_t)hi << 32) | lo);
+}
+
+/* (a * b) >> 32: one SMMUL */
+static inline int32_t fx_mulhi(int32_t a, int32_t b)
+{
+    int32_t r;
+    __asm__("smmul %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
+    return r;
+}
+
+/* acc + ((a * b) >> 32): one SMMLA */
+static inline int32_t fx_machi(int32_t acc, int32_t a, int32_t b)
+{
+    int32_t r;
+    __asm__("smmla %0, %1, %2, %3" : "=r"(r) : "r"(a), "r"(b), "r"(acc));
+    return r;
+}
+#else
+static inline int64_t fx_mul64(int32_t a, int32_t b)
+{
+    return (int64_t)a * (int64_t)b;
+}
+
+static inline int64_t fx_mac64(int64_t acc, int32_t a, int32_t b)
+{
+    return acc + (int64_t)a * (int64_t)b;
+}
+
+static inline int32_t fx_mulhi(int32_t a, int32_t b)
+{
+    return (int32_t)(((int64_t)a * (int64_t)b) >> 32);
+}
+
+static inline int32_t fx_machi(int32_t acc, int32_t a, int32_t b)
+{
+    return acc + (int32_t)(((int64_t)a * (int64_t)b) >> 32);
+}
+#endif
+
 /* (a * b) >> s, rounded to nearest (s >= 1) */
 static inline int32_t fx_mul(int32_t a, int32_t b, int s)
 {
@@ -33,7 +92,7 @@ static inline void fx_slew32(int32_t *x, int32_t target, int32_t step)
         *x = (*x - target > step) ? *x - step : target;
 }
 
-static inline void fx_slew64u(uint64_t *x, uint64_t target, uint64_t step)
+static inline void fx_slew32u(uint32_t *x, uint32_t target, uint32_t step)
 {
     if (*x < target)
         *x = (target - *x > step) ? *x + step : target;
@@ -43,13 +102,14 @@ static inline void fx_slew64u(uint64_t *x, uint64_t target, uint64_t step)
 
 /* One Newton step towards the reciprocal: r' = r (2 - x r), where x r is
  * 1.0 at (x * r) >> xr_shift = 2^30. Converges quadratically for
- * 0 < x r < 2; tracks a slowly moving x with one step per tick, so the
- * tick never divides. */
+ * 0 < x r < 2 (the caller keeps x within a factor two of the value r was
+ * made for); tracks a slowly moving x with one step per tick, so the tick
+ * never divides. */
 static inline int32_t fx_recip_step(int32_t r, int32_t x, int xr_shift)
 {
-    int64_t xr = ((int64_t)x * r) >> xr_shift;         /* ~ 2^30 */
-    int64_t t = ((int64_t)1 << 31) - xr;               /* 2 - x r, Q30 */
-    return fx_sat64(((int64_t)r * t) >> 30);
+    int32_t xr = (int32_t)(((int64_t)x * r) >> xr_shift); /* ~ 2^30 */
+    int32_t t = (int32_t)(0x80000000u - (uint32_t)xr);    /* 2 - x r, Q30, in (0, 2^31) */
+    return (int32_t)(((int64_t)r * t) >> 30);
 }
 
 #endif

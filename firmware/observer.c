@@ -11,74 +11,70 @@ void observer_reset(observer_state *o)
     o->kappa_r = ONE_Q30;
 }
 
-/* acceleration of a set of modes with input u over the period at hand */
-static int32_t accel_of(const observer_modes *m, const fw_coeffs *c, int32_t u)
-{
-    int64_t a = (int64_t)c->kd * u;
-    for (uint32_t r = 0; r < c->n_modes; r++)
-        a += (int64_t)c->kp[r] * m->p[r] + (int64_t)c->kq[r] * m->q[r];
-    return (int32_t)(a >> c->k_shift);
-}
-
-/* x(t_(k+1)) = A x(t_k) + B u over [t_k, t_(k+1)]. Truncating instead of
- * rounding biases each step by -0.5 LSB_Y; through the slowest mode
- * (~300 ticks) that is a constant offset below 1 nm. The states stay far
- * inside int32 (16 bits of headroom, coeffs.h), so no saturation. */
-static void predict(observer_modes *m, const fw_coeffs *c, int32_t u)
-{
-    for (uint32_t r = 0; r < c->n_modes; r++) {
-        const int32_t *a = c->a[r], *b = c->b[r];
-        int32_t p = m->p[r], q = m->q[r];
-        m->p[r] = (int32_t)(((int64_t)a[0] * p + (int64_t)a[1] * q + (int64_t)b[0] * u) >> 30);
-        m->q[r] = (int32_t)(((int64_t)a[2] * p + (int64_t)a[3] * q + (int64_t)b[1] * u) >> 30);
-    }
-}
-
 /* Two first-order low-passes of x * sin and x * cos. The increments are
  * rounded, not truncated: truncation would leave the state up to 255 LSB
  * short of its input, a bias in the phasor. */
 static void lowpass(int32_t st[2][2], int32_t x, int32_t s_q15, int32_t c_q15)
 {
     const int32_t r = 1 << (OBSERVER_DEMOD_SHIFT - 1);
-    int32_t in_s = (int32_t)(((int64_t)x * s_q15) >> 15), in_c = (int32_t)(((int64_t)x * c_q15) >> 15);
+    /* x * s >> 16: half scale, the same for both phasors of the ratio */
+    int32_t in_s = fx_mulhi(x, s_q15 << 16), in_c = fx_mulhi(x, c_q15 << 16);
     st[0][0] += (in_s - st[0][0] + r) >> OBSERVER_DEMOD_SHIFT;
     st[0][1] += (in_c - st[0][1] + r) >> OBSERVER_DEMOD_SHIFT;
     st[1][0] += (st[0][0] - st[1][0] + r) >> OBSERVER_DEMOD_SHIFT;
     st[1][1] += (st[0][1] - st[1][1] + r) >> OBSERVER_DEMOD_SHIFT;
 }
 
-void observer_tick(observer_state *o, const fw_coeffs *c, int32_t u_next_mV, int32_t uq_next_mV, int32_t s_q15,
-                   int32_t c_q15, bool have_meas, int32_t meas)
+void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, bool on, bool have_meas,
+                   int32_t meas)
 {
-    const uint32_t n = c->n_modes;
-    if (have_meas) {
-        int32_t pred = accel_of(&o->x, c, o->u_prev_mV);
-        int32_t e = meas - pred;
-        o->innovation = e;
-        for (uint32_t r = 0; r < n; r++) {
-            o->x.p[r] += (int32_t)(((int64_t)c->lp[r] * e) >> c->l_shift);
-            o->x.q[r] += (int32_t)(((int64_t)c->lq[r] * e) >> c->l_shift);
-        }
-        /* after the correction, without evaluating C x again */
-        o->accel = pred + (int32_t)(((int64_t)c->cl_q30 * e) >> 30) +
-                   (int32_t)(((int64_t)c->kd * (o->u_now_mV - o->u_prev_mV)) >> c->k_shift);
-        lowpass(o->dm, meas, s_q15, c_q15);
-        lowpass(o->du, u_next_mV << 8, s_q15, c_q15); /* mV * 256: resolution for the ratio */
-    } else {
-        o->innovation = 0;
-        o->accel = accel_of(&o->x, c, o->u_now_mV);
-    }
-    int32_t y = 0;
-    int64_t yd = 0;
-    for (uint32_t r = 0; r < n; r++) {
-        y += o->x.p[r];
-        yd += (int64_t)c->w[r] * o->x.q[r];
+    const int32_t u = o->u_now_mV;
+    /* predicted acceleration at t_k^-: C x_k (from the last prediction)
+     * plus the feedthrough of the voltage of the period before */
+    int32_t pred = o->cx + fx_mulhi(c->kd, o->u_prev_mV) * 2; /* FW_KD_SHIFT is 31 */
+    int32_t e = have_meas ? meas - pred : 0;
+    o->innovation = e;
+    /* after the correction: C (x + L e) + D u = pred + C L e + D (u - u_prev) */
+    o->accel = pred + fx_mulhi(c->cl_q30, e) * 4 + fx_mulhi(c->kd, u - o->u_prev_mV) * 2;
+
+    /* One pass per mode: correct, output, predict, and C x of the
+     * prediction for the next tick. The prediction truncates instead of
+     * rounding: -0.5 LSB_Y per step, through the slowest mode (~300 ticks)
+     * a constant offset below 1 nm. The states stay far inside int32 (16
+     * bits of headroom, coeffs.h): no saturation. */
+    int32_t y = 0, yd = 0;
+    int64_t cx = 0;
+    const int32_t e16 = e << 4; /* the gains are per 2^-16 m/s^2 */
+    int32_t(*x)[2] = o->x;
+    for (const fw_mode_coeffs *m = c->mode, *end = m + c->n_modes; m < end; m++, x++) {
+        /* correction (e = 0 without the sensor); FW_L_SHIFT is 32: the high word */
+        int32_t p = fx_machi((*x)[0], m->lp, e16);
+        int32_t q = fx_machi((*x)[1], m->lq, e16);
+        y += p;
+        yd = fx_machi(yd, m->w, q);
+        /* Q1.31: half the result in the high words, then doubled */
+        int32_t p1 = fx_machi(fx_machi(fx_mulhi(m->a11, p), m->a12, q), m->b1, u) * 2;
+        int32_t q1 = fx_machi(fx_machi(fx_mulhi(m->a21, p), m->a22, q), m->b2, u) * 2;
+        cx = fx_mac64(fx_mac64(cx, m->kp, p1), m->kq, q1);
+        (*x)[0] = p1;
+        (*x)[1] = q1;
     }
     o->y = y;
     o->ydot = yd;
-    predict(&o->x, c, o->u_now_mV);
-    o->u_prev_mV = o->u_now_mV;
-    o->u_now_mV = (int32_t)(((int64_t)o->kappa_r * u_next_mV + (int64_t)o->kappa_i * uq_next_mV) >> 30);
+    o->cx = (int32_t)(cx >> FW_K_SHIFT);
+    o->u_prev_mV = u;
+    o->u_now_mV = on ? fx_machi(fx_mulhi(o->kappa_r, d->v_mV), o->kappa_i, d->vq_mV) * 4 : 0; /* Q2.30 */
+}
+
+void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t meas)
+{
+    lowpass(o->dm, meas, d->sin_q15, d->cos_q15);
+    /* the command's phasor against the drive phase is its amplitude
+     * (real): low-passed like the measurement, so ramps lag alike */
+    const int32_t rd = 1 << (OBSERVER_DEMOD_SHIFT - 1);
+    int32_t amp_mV = on ? d->amp >> DRIVE_AMP_SHIFT : 0;
+    o->du[0] += (amp_mV * 128 - o->du[0] + rd) >> OBSERVER_DEMOD_SHIFT;
+    o->du[1] += (o->du[0] - o->du[1] + rd) >> OBSERVER_DEMOD_SHIFT;
 }
 
 /* The tabulated response at f, interpolated (Q16.16 LSB_A per mV). */
@@ -100,14 +96,17 @@ bool observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz)
     /* predicted phasor P = H U (LSB_A, from Q16 H times mV) */
     int64_t hr, hi;
     response_at(c, f_cHz, &hr, &hi);
-    int64_t ur = o->du[1][0], ui = o->du[1][1]; /* mV * 256 */
-    int64_t pr = (hr * ur - hi * ui) >> 24, pi = (hr * ui + hi * ur) >> 24;
+    /* P = H U with U = du / 128 (the phasor of amp sin is amp; the
+     * demodulation halves it, and the lock-in's products are halved once
+     * more (x s >> 16), as is the measured phasor) */
+    int64_t u = o->du[1];
+    int64_t pr = (hr * u) >> 25, pi = (hi * u) >> 25;
     int64_t mr = o->dm[1][0], mi = o->dm[1][1];
     int64_t big = pr < 0 ? -pr : pr;
     int64_t t = pi < 0 ? -pi : pi;
     if (t > big)
         big = t;
-    if (big < 32768) /* 0.5 m/s^2 */
+    if (big < 1024) /* 0.5 m/s^2 (the lock-in holds half amplitudes, halved again) */
         return true;
     /* kappa = M / P, with both scaled to ~2^15 so the products fit */
     int sh = 0;

@@ -14,7 +14,7 @@
  *    trade the error between displacement and acceleration. A lock-in
  *    (synchronous demodulation of the measured acceleration and of the
  *    commanded voltage with the drive phase, two first-order low-passes of
- *    256 ticks each) gives the measured response; the model's own steady
+ *    256 ticks each, updated every fourth tick) gives the measured response; the model's own steady
  *    response H(f), tabulated by the model tool, gives what it would
  *    predict; kappa follows their ratio (BACKGROUND, observer_adapt). The
  *    observer is driven by kappa_r u + kappa_i u_quadrature, so at the
@@ -37,37 +37,45 @@
 #include <stdint.h>
 
 #include "coeffs.h"
+#include "drive.h"
 
-#define OBSERVER_DEMOD_SHIFT 8
-
-/* A set of modal states. */
-typedef struct {
-    int32_t p[FW_MAX_MODES], q[FW_MAX_MODES];
-} observer_modes;
+/* 64 updates, every 4 ticks: 256 ticks per low-pass stage */
+#define OBSERVER_DEMOD_SHIFT 6
 
 typedef struct {
-    observer_modes x;       /* estimate of x(t_k) after the tick */
+    int32_t x[FW_MAX_MODES][2]; /* (p, q) per mode: x(t_(k+1)) as predicted at the end of tick k */
+    int32_t cx;             /* C x of that prediction, LSB_A (the next tick's
+                               predicted acceleration before its D u term) */
     int32_t u_now_mV;       /* applied over [t_k, t_(k+1)], kappa applied */
     int32_t u_prev_mV;      /* applied over [t_(k-1), t_k], kappa applied */
     /* outputs at t_k */
     int32_t y;              /* tip displacement along the beam normal, LSB_Y */
-    int64_t ydot;           /* tip velocity, LSB_Y/s * 2^w_shift */
+    int32_t ydot;           /* tip velocity, m/s * 2^21 */
     int32_t accel;          /* tip acceleration just after t_k, LSB_A */
     int32_t innovation;     /* measured - predicted acceleration, LSB_A (0 without sensor) */
     /* input gain kappa (Q2.30), set by observer_adapt */
     int32_t kappa_r, kappa_i;
-    /* lock-in: measured acceleration (LSB_A) and commanded voltage
-     * (mV * 256) against sin/cos of the drive phase, two low-pass stages each */
-    int32_t dm[2][2], du[2][2];         /* [stage][sin, cos] */
+    /* lock-in: measured acceleration (LSB_A) against sin/cos of the drive
+     * phase, two low-pass stages; the commanded amplitude (mV * 128, i.e.
+     * half the amplitude in mV * 256, as the demodulation halves) through
+     * the same two stages */
+    int32_t dm[2][2];                   /* [stage][sin, cos] */
+    int32_t du[2];
 } observer_state;
 
 void observer_reset(observer_state *o);
 
-/* TICK. u_next_mV, uq_next_mV: the voltage commanded in this tick and its
- * quadrature; s_q15, c_q15: sin and cos of the drive phase; meas: the
- * measured acceleration at t_k (LSB_A), used if have_meas. */
-void observer_tick(observer_state *o, const fw_coeffs *c, int32_t u_next_mV, int32_t uq_next_mV, int32_t s_q15,
-                   int32_t c_q15, bool have_meas, int32_t meas);
+/* TICK. d: the drive, after its tick (its command for the next period,
+ * zero if on is false: the bridge is off). meas: the measured
+ * acceleration at t_k (LSB_A), used if have_meas. */
+void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, bool on, bool have_meas,
+                   int32_t meas);
+
+/* TICK, every OBSERVER_LOCKIN_EVERY-th tick (the lock-in's low-passes are
+ * scaled for that rate; control.c runs it in turn with other slow work):
+ * feeds this tick's measurement and command to the lock-in. */
+#define OBSERVER_LOCKIN_EVERY 4
+void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t meas);
 
 /* BACKGROUND (divides; a few hundred instructions), about once a
  * millisecond while the sensor is on, with the drive frequency f_cHz:

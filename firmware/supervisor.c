@@ -21,9 +21,10 @@ typedef struct {
     /* setpoint */
     bool have_setpoint;
     uint32_t v_dV, f_cHz, ramp_ms;
-    /* tick-side limits, in ADC counts (no arithmetic in the tick) */
-    uint16_t vbus_min_counts, vbus_max_counts;
-    uint16_t i_zero, i_limit_counts;
+    /* tick-side limits, in ADC counts (no arithmetic in the tick): the bus
+     * window [min, min + span], the current window [lo, lo + span] */
+    uint32_t vbus_min_counts, vbus_span;
+    uint32_t i_lo, i_span;
 } sup_data;
 
 static sup_data sup;
@@ -38,13 +39,21 @@ void sup_apply_config(void)
     uint64_t ilim = (uint64_t)cfg_get(CFG_IMAX_MA) * 1000u / sc->current_uA_per_count;
     control_ctx *ctl = control();
     int32_t gain = cfg_get(CFG_SENSOR_GAIN); /* 0.001 count per (m/s^2) */
-    /* LSB_A per 0.01 count: 2^16 / (gain / 1000) / 100, in Q16 */
-    int32_t k = (int32_t)(((uint64_t)655360u << 16) / (uint32_t)gain);
+    /* LSB_A per 0.01 count: 2^12 / (gain / 1000) / 100, in Q16 */
+    int32_t k = (int32_t)(((uint64_t)40960u << 16) / (uint32_t)gain);
     uint32_t m = hal_irq_save();
-    sup.vbus_min_counts = (uint16_t)(vmin > HAL_ADC_MAX ? HAL_ADC_MAX : vmin);
-    sup.vbus_max_counts = (uint16_t)(vmax > HAL_ADC_MAX ? HAL_ADC_MAX : vmax);
-    sup.i_zero = sc->current_zero_count;
-    sup.i_limit_counts = (uint16_t)(ilim > HAL_ADC_MAX ? HAL_ADC_MAX : ilim);
+    if (vmin > HAL_ADC_MAX)
+        vmin = HAL_ADC_MAX;
+    if (vmax > HAL_ADC_MAX)
+        vmax = HAL_ADC_MAX;
+    if (ilim > HAL_ADC_MAX)
+        ilim = HAL_ADC_MAX;
+    sup.vbus_min_counts = (uint32_t)vmin;
+    sup.vbus_span = (uint32_t)(vmax > vmin ? vmax - vmin : 0);
+    /* a window beyond the ADC's range never trips on its own side */
+    int32_t lo = (int32_t)sc->current_zero_count - (int32_t)ilim;
+    sup.i_lo = (uint32_t)(lo < 0 ? 0 : lo);
+    sup.i_span = (uint32_t)sc->current_zero_count + (uint32_t)ilim - sup.i_lo;
     ctl->sensor_on = cfg_get(CFG_SENSOR_MODE) == 1;
     ctl->sens_offset_cc = cfg_get(CFG_SENSOR_OFFSET);
     ctl->sens_k = k;
@@ -100,13 +109,14 @@ sup_reject sup_config_allowed(uint32_t index, int32_t value)
 /* ---- steering the drive (BACKGROUND, under the mask) ---- */
 
 /* Per-tick steps so the ramp takes ramp_ms but never beats the slew limits. */
-static void program_ramp(drive_state *d, uint32_t tick_hz, int32_t amp_target, uint64_t inc_target,
+static void program_ramp(drive_state *d, uint32_t tick_hz, int32_t amp_target, uint32_t inc_target,
                          uint32_t ramp_ms)
 {
     int32_t slew_v = cfg_get(CFG_SLEW_V_PER_S), slew_hz = cfg_get(CFG_SLEW_HZ_PER_S);
-    /* V/s -> 2^-10 mV per tick; Hz/s -> increment per tick */
+    /* V/s -> 2^-10 mV per tick; Hz/s -> increment per tick (2^32 tick_hz
+     * per Hz/s, so at least 2.7 per tick at 1 Hz/s and 40 kHz) */
     int64_t amp_max = ((int64_t)slew_v * 1000 << DRIVE_AMP_SHIFT) / tick_hz;
-    uint64_t inc_max = drive_inc_for((uint32_t)slew_hz * 100u, tick_hz) / tick_hz;
+    uint64_t inc_max = ((uint64_t)slew_hz << 32) / ((uint64_t)tick_hz * tick_hz);
     uint64_t ticks = (uint64_t)ramp_ms * tick_hz / 1000u;
     int64_t damp = (int64_t)amp_target - d->amp;
     uint64_t dinc = inc_target > d->inc ? inc_target - d->inc : d->inc - inc_target;
@@ -119,7 +129,7 @@ static void program_ramp(drive_state *d, uint32_t tick_hz, int32_t amp_target, u
         inc_step = f < inc_max ? f : inc_max;
     }
     d->amp_step = (int32_t)(amp_step > 0 ? amp_step : 1);
-    d->inc_step = inc_step > 0 ? inc_step : 1;
+    d->inc_step = (uint32_t)(inc_step > 0 ? inc_step : 1);
     d->amp_target = amp_target;
     d->inc_target = inc_target;
 }
@@ -138,7 +148,7 @@ sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_m
     if (r != SUP_OK)
         return r;
     control_ctx *ctl = control();
-    uint64_t inc = drive_inc_for(freq_cHz, ctl->c->tick_hz);
+    uint32_t inc = drive_inc_for(freq_cHz, ctl->c->tick_hz);
     uint32_t m = hal_irq_save();
     sup.have_setpoint = true;
     sup.v_dV = voltage_dV;
@@ -175,7 +185,7 @@ sup_reject sup_enable(bool run)
                             cfg_get(CFG_FMAX_CHZ), cfg_get(CFG_RES_GUARD_PERMILLE));
     if (r != SUP_OK)
         return r;
-    uint64_t inc = drive_inc_for(sup.f_cHz, ctl->c->tick_hz);
+    uint32_t inc = drive_inc_for(sup.f_cHz, ctl->c->tick_hz);
     transport_state est;
     bool from_idle = sup.state == SUP_IDLE;
     if (from_idle)
@@ -236,7 +246,7 @@ void sup_get_status(sup_status *s)
     uint32_t m = hal_irq_save();
     sup_data d = sup;
     int32_t amp = ctl->drive.amp, amp_t = ctl->drive.amp_target;
-    uint64_t inc = ctl->drive.inc;
+    uint32_t inc = ctl->drive.inc;
     transport_state est = ctl->est;
     hal_irq_restore(m);
     uint32_t tick = ctl->c->tick_hz;
@@ -276,33 +286,35 @@ void sup_init(void)
 void sup_tick(const hal_adc_sample *s)
 {
     control_ctx *ctl = control();
-    uint16_t in = 0;
-    if (hal_pwm_break_latched())
-        in |= SUP_FAULT_BREAK;
-    int32_t di = (int32_t)s->current - sup.i_zero;
-    if (di > sup.i_limit_counts || -di > sup.i_limit_counts)
+    /* two-sided windows as one unsigned compare each */
+    uint32_t in = hal_pwm_break_latched() ? SUP_FAULT_BREAK : 0;
+    if ((uint32_t)(s->current - sup.i_lo) > sup.i_span)
         in |= SUP_FAULT_OVERCURRENT;
-    if (s->vbus < sup.vbus_min_counts)
-        in |= SUP_FAULT_BUS_LOW;
-    if (s->vbus > sup.vbus_max_counts)
-        in |= SUP_FAULT_BUS_HIGH;
-    sup.inputs = in;
-    bool driving = sup.state == SUP_RAMPING || sup.state == SUP_RUNNING || sup.state == SUP_STOPPING;
-    if (driving && in) {
+    if ((uint32_t)(s->vbus - sup.vbus_min_counts) > sup.vbus_span) /* below wraps to huge */
+        in |= s->vbus < sup.vbus_min_counts ? SUP_FAULT_BUS_LOW : SUP_FAULT_BUS_HIGH;
+    sup.inputs = (uint16_t)in;
+    sup_state st = sup.state;
+    if (st == SUP_IDLE || st == SUP_FAULT)
+        return;
+    if (in) {
         hal_pwm_enable(false);
         ctl->outputs_on = false;
         drive_zero(&ctl->drive);
-        sup.latched |= in;
+        sup.latched |= (uint16_t)in;
         sup.state = SUP_FAULT;
-        return;
-    }
-    if (sup.state == SUP_RAMPING && drive_settled(&ctl->drive))
-        sup.state = SUP_RUNNING;
-    else if (sup.state == SUP_STOPPING && ctl->drive.amp == 0) {
+    } else if (st == SUP_RAMPING) {
+        if (drive_settled(&ctl->drive))
+            sup.state = SUP_RUNNING;
+    } else if (st == SUP_STOPPING && ctl->drive.amp == 0) {
         hal_pwm_enable(false);
         ctl->outputs_on = false;
         sup.state = SUP_IDLE;
     }
+}
+
+void sup_slow_tick(void)
+{
+    control_ctx *ctl = control();
     sup.live = (uint16_t)((ctl->sensor_at_rail ? SUP_FLAG_SENSOR_RANGE : 0) |
                           (ctl->est.out_of_table ? SUP_FLAG_MODEL_RANGE : 0));
 }

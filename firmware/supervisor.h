@@ -118,4 +118,7 @@ void sup_init(void);
  * so a fault turns the outputs off in the tick that sees it. */
 void sup_tick(const hal_adc_sample *s);
 
+/* TICK, every fourth tick (control.c): the non-latching live flags. */
+void sup_slow_tick(void);
+
 #endif

@@ -14,7 +14,7 @@ void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_
     t->inv_u_q24 = (int32_t)(((uint64_t)f_ref << 24) / f_cHz);
     /* 1 / w = (f_ref / f) / w_ref */
     uint32_t k_inv_w = (uint32_t)((uint64_t)INV_TWO_PI_Q30 * 100u / f_ref);
-    t->inv_w_q30 = (int32_t)(((uint64_t)(uint32_t)t->inv_u_q24 * k_inv_w) >> 24);
+    t->inv_w_q31 = (int32_t)(((uint64_t)(uint32_t)t->inv_u_q24 * k_inv_w) >> 23);
     /* kw = kw_ref (f / f_ref)^4 */
     int32_t u = (int32_t)(((uint64_t)f_cHz << 30) / f_ref);
     int32_t u2 = fx_mul(u, u, 30), u4 = fx_mul(u2, u2, 30);
@@ -24,15 +24,17 @@ void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_
 void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz)
 {
     *t = (transport_state){0};
-    t->k_dt2_q30 = (int32_t)(((uint64_t)1 << 52) / ((uint64_t)c->tick_hz * c->tick_hz));
+    /* LSB_A / LSB_Y = 2^26; per tick^2, in Q30 */
+    t->k_dt2_q30 = (int32_t)(((uint64_t)1 << 56) / ((uint64_t)c->tick_hz * c->tick_hz));
     transport_set_frequency(t, c, f_cHz);
     t->stage = TRANSPORT_STICK;
 }
 
-static void part_tick(transport_state *t, const fw_coeffs *c, int32_t accel)
+void transport_stage_tick(transport_state *t, const fw_coeffs *c, int32_t accel)
 {
-    int32_t a_v = fx_mul(accel, c->sin_alpha_q30, 30);    /* vertical, LSB_A */
-    int32_t k = c->g_lsb_a + a_v;                          /* contact force per mass */
+    /* vertical acceleration: accel (LSB_A, well below 2^29) * sin(alpha) */
+    int32_t a_v = fx_mulhi(accel << 2, c->sin_alpha_q30);
+    int32_t k = c->g_lsb_a + a_v; /* contact force per mass */
     if (t->stage == TRANSPORT_STICK) {
         if (k < 0) {
             t->stage = TRANSPORT_FLIGHT;
@@ -42,13 +44,13 @@ static void part_tick(transport_state *t, const fw_coeffs *c, int32_t accel)
         return;
     }
     /* free fall relative to the platform, LSB_Y per tick^2 */
-    int32_t a_rel = fx_mul(-k, t->k_dt2_q30, 30);
+    int32_t a_rel = fx_mulhi(-k << 2, t->k_dt2_q30);
     t->vel += a_rel;
     t->gap += t->vel;
     if (t->gap < 0) {
         t->gap = 0;
-        if (t->vel < 0)
-            t->vel = -fx_mul(t->vel, c->restitution_q15, 15);
+        if (t->vel < 0) /* vel * e: the high word of vel * (e << 17), vel far below 2^31 */
+            t->vel = -fx_mulhi(t->vel, c->restitution_q15 << 17);
         t->stage = TRANSPORT_IMPACT;
         /* the next rebound would last 2 vel / -a_rel ticks: under one, rest */
         if (k > 0 && 2 * t->vel < -a_rel)
@@ -56,38 +58,41 @@ static void part_tick(transport_state *t, const fw_coeffs *c, int32_t accel)
     }
 }
 
-void transport_tick(transport_state *t, const fw_coeffs *c, int32_t y, int64_t ydot, int32_t accel)
+void transport_gamma_tick(transport_state *t, int32_t y, int32_t ydot)
 {
-    /* A^2 = y^2 + (ydot / w)^2 in 2^-48 m^2 (from 2^-30 m components) */
+    /* A^2 = y^2 + (ydot / w)^2 in 2^-48 m^2, from components in 2^-30 m
+     * (ydot is m/s * 2^21, below 2^21 for any motion here: shifted to
+     * 2^31, times 1/w in Q0.31, >> 32 gives 2^-30 m); amplitudes below
+     * 2.9 mm keep A^2 within 31 bits */
     int32_t y30 = y >> 8;
-    int32_t yd30 = fx_sat64(ydot >> (8 + c->w_shift));          /* m/s * 2^30 */
-    int32_t z30 = fx_mul(yd30, t->inv_w_q30, 30);
-    int64_t a2 = ((int64_t)y30 * y30 + (int64_t)z30 * z30) >> 12;
-    t->amp2 = fx_sat64(a2);
-    t->gamma2_q16 = fx_sat64(((int64_t)t->amp2 * t->kw_q24) >> 24);
+    int32_t z30 = fx_mulhi(ydot << 10, t->inv_w_q31);
+    int32_t a2 = (int32_t)((uint64_t)(fx_mul64(y30, y30) + fx_mul64(z30, z30)) >> 12);
+    t->amp2 = a2;
+    int64_t g2l = fx_mul64(a2, t->kw_q24) >> 24;
+    int32_t g2 = g2l > INT32_MAX ? INT32_MAX : (int32_t)g2l;
+    t->gamma2_q16 = g2;
+}
 
-    /* Phi by linear interpolation in Gamma^2 */
-    uint32_t phi = 0;
-    t->out_of_table = false;
-    if (t->gamma2_q16 > 65536) {
-        int64_t pos = ((int64_t)(t->gamma2_q16 - 65536) * c->phi_index_scale) >> 16;
-        int32_t idx = (int32_t)(pos >> 16);
-        int32_t frac = (int32_t)(pos & 0xFFFF);
-        if (idx >= FW_PHI_SIZE - 1) {
-            idx = FW_PHI_SIZE - 2;
-            frac = 65535;
-            t->out_of_table = true;
-        }
-        int64_t p0 = c->phi[idx], p1 = c->phi[idx + 1];
-        phi = (uint32_t)(p0 + (((p1 - p0) * frac) >> 16));
+void transport_speed_tick(transport_state *t, const fw_coeffs *c)
+{
+    int32_t g2 = t->gamma2_q16;
+    /* Phi by linear interpolation in Gamma^2 (clamped to the table) */
+    int32_t phi = 0;
+    t->out_of_table = g2 >= c->gamma2_max_q16;
+    if (g2 > 65536) {
+        if (t->out_of_table)
+            g2 = c->gamma2_max_q16 - 1;
+        uint32_t pos = (uint32_t)(fx_mul64(g2 - 65536, c->phi_index_scale) >> 16); /* Q16 index */
+        uint32_t idx = pos >> 16;
+        int32_t frac = (int32_t)(pos & 0xFFFFu);
+        int32_t p0 = (int32_t)c->phi[idx], p1 = (int32_t)c->phi[idx + 1]; /* Phi < 128: Q8.24 fits */
+        phi = p0 + (int32_t)(fx_mul64(p1 - p0, frac) >> 16);
     }
     /* v = v_ref * Phi * (f_ref / f): um/s in Q8 */
-    int32_t v_ref_q8 = (int32_t)(((int64_t)c->v_ref_um_s_q16 * phi) >> 32);
-    int32_t v_q8 = fx_sat64(((int64_t)v_ref_q8 * t->inv_u_q24) >> 24);
+    int32_t v_ref_q8 = fx_mulhi(c->v_ref_um_s_q16, phi);
+    int32_t v_q8 = (int32_t)(fx_mul64(v_ref_q8, t->inv_u_q24) >> 24);
     t->speed_q8 += (v_q8 - t->speed_q8) >> TRANSPORT_SPEED_FILTER_SHIFT;
-    t->distance_acc += t->speed_q8;
-
-    part_tick(t, c, accel);
+    t->distance_acc += t->speed_q8 * (int64_t)TRANSPORT_SPEED_EVERY;
 }
 
 int32_t transport_speed_cmm_s(const transport_state *t)

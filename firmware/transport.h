@@ -27,19 +27,20 @@
 
 typedef enum { TRANSPORT_STICK = 0, TRANSPORT_FLIGHT = 1, TRANSPORT_IMPACT = 2 } transport_stage;
 
-#define TRANSPORT_SPEED_FILTER_SHIFT 8
+/* 64 updates, every 4 ticks: 256 ticks (6.4 ms at 40 kHz) */
+#define TRANSPORT_SPEED_FILTER_SHIFT 6
 
 typedef struct {
     /* frequency-dependent factors (transport_set_frequency) */
     int32_t inv_u_q24;          /* f_ref / f, Q8.24 */
-    int32_t inv_w_q30;          /* 1 / w (s), Q2.30 */
+    int32_t inv_w_q31;          /* 1 / w (s), Q0.31 */
     int32_t kw_q24;             /* Gamma^2 factor, Q8.24 */
     int32_t k_dt2_q30;          /* LSB_A -> LSB_Y per tick^2 */
     /* outputs */
     int32_t amp2;               /* A^2, 2^-48 m^2 */
     int32_t gamma2_q16;         /* Gamma^2, Q16.16 */
     int32_t speed_q8;           /* um/s, Q8, filtered */
-    int64_t distance_acc;       /* sum of speed_q8 over ticks */
+    int64_t distance_acc;       /* sum of speed_q8 over ticks (4 per update) */
     bool out_of_table;          /* Gamma beyond the table (clamped) */
     /* the tick-resolution part */
     transport_stage stage;
@@ -56,8 +57,16 @@ void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
  * in Gamma^2. Each is one word, written whole. */
 void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
 
-/* TICK. y, ydot, accel: the observer's outputs. */
-void transport_tick(transport_state *t, const fw_coeffs *c, int32_t y, int64_t ydot, int32_t accel);
+/* TICK: the part's stage, from the platform's acceleration (LSB_A). */
+void transport_stage_tick(transport_state *t, const fw_coeffs *c, int32_t accel);
+
+/* TICK, every TRANSPORT_SPEED_EVERY-th tick, in two halves on
+ * consecutive ticks (in turn with other slow work, control.c): the throw
+ * number from the observer's displacement y (LSB_Y) and velocity ydot
+ * (m/s * 2^21), then the speed and distance from it. */
+#define TRANSPORT_SPEED_EVERY 4
+void transport_gamma_tick(transport_state *t, int32_t y, int32_t ydot);
+void transport_speed_tick(transport_state *t, const fw_coeffs *c);
 
 /* BACKGROUND helpers (divide). */
 int32_t transport_speed_cmm_s(const transport_state *t);          /* 0.01 mm/s */

@@ -3,7 +3,9 @@
 
 #include <string.h>
 
-_Static_assert((int)CG_MAX_MODES == (int)FW_MAX_MODES && (int)CG_SINE_SIZE == (int)FW_SINE_SIZE && (int)CG_PHI_SIZE == (int)FW_PHI_SIZE && (int)CG_RESP_SIZE == (int)FW_RESP_SIZE,
+_Static_assert((int)CG_MAX_MODES == (int)FW_MAX_MODES && (int)CG_SINE_SIZE == (int)FW_SINE_SIZE && (int)CG_PHI_SIZE == (int)FW_PHI_SIZE && (int)CG_RESP_SIZE == (int)FW_RESP_SIZE &&
+                   (int)CG_W_SHIFT == (int)FW_W_SHIFT && (int)CG_K_SHIFT == (int)FW_K_SHIFT && (int)CG_KD_SHIFT == (int)FW_KD_SHIFT &&
+                   (int)CG_L_SHIFT == (int)FW_L_SHIFT,
                "model/codegen.h and firmware/coeffs.h disagree on sizes");
 
 void coeffs_convert(const codegen_coeffs *in, fw_coeffs *out)
@@ -11,17 +13,11 @@ void coeffs_convert(const codegen_coeffs *in, fw_coeffs *out)
     memset(out, 0, sizeof *out);
     out->tick_hz = in->tick_hz;
     out->n_modes = in->n_modes;
-    memcpy(out->a, in->a, sizeof out->a);
-    memcpy(out->b, in->b, sizeof out->b);
-    memcpy(out->w, in->w, sizeof out->w);
-    out->w_shift = in->w_shift;
-    memcpy(out->kp, in->kp, sizeof out->kp);
-    memcpy(out->kq, in->kq, sizeof out->kq);
+    for (unsigned r = 0; r < FW_MAX_MODES; r++) {
+        const codegen_mode *m = &in->mode[r];
+        out->mode[r] = (fw_mode_coeffs){m->a11, m->a12, m->a21, m->a22, m->b1, m->b2, m->w, m->kp, m->kq, m->lp, m->lq};
+    }
     out->kd = in->kd;
-    out->k_shift = in->k_shift;
-    memcpy(out->lp, in->lp, sizeof out->lp);
-    memcpy(out->lq, in->lq, sizeof out->lq);
-    out->l_shift = in->l_shift;
     out->cl_q30 = in->cl_q30;
     memcpy(out->resp, in->resp, sizeof out->resp);
     out->resp_step_cHz = in->resp_step_cHz;

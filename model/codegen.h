@@ -20,6 +20,11 @@ enum {
     CG_SINE_SIZE = 1024,
     CG_PHI_SIZE = 1024,
     CG_RESP_SIZE = 512,
+    /* fixed shifts (firmware/coeffs.h FW_*_SHIFT) */
+    CG_W_SHIFT = 15,
+    CG_K_SHIFT = 22,
+    CG_KD_SHIFT = 31,
+    CG_L_SHIFT = 32,
 };
 
 typedef struct {
@@ -33,11 +38,13 @@ typedef struct {
 void codegen_default_options(codegen_options *o);
 
 typedef struct {
+    int32_t a11, a12, a21, a22, b1, b2, w, kp, kq, lp, lq;
+} codegen_mode;
+
+typedef struct {
     uint32_t tick_hz, n_modes;
-    int32_t a[CG_MAX_MODES][4], b[CG_MAX_MODES][2];
-    int32_t w[CG_MAX_MODES], w_shift;
-    int32_t kp[CG_MAX_MODES], kq[CG_MAX_MODES], kd, k_shift;
-    int32_t lp[CG_MAX_MODES], lq[CG_MAX_MODES], l_shift;
+    codegen_mode mode[CG_MAX_MODES];
+    int32_t kd;
     int32_t cl_q30;
     int32_t resp[CG_RESP_SIZE][2];
     int32_t resp_step_cHz;

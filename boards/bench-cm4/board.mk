@@ -1,0 +1,47 @@
+# boards/bench-cm4/board.mk - a Cortex-M4 build whose HAL is plain memory,
+# for counting the control tick's instructions under Unicorn (make bench).
+#
+#   make firmware BOARD=bench-cm4     build/bench-cm4/feeder.elf, .bin, .hex
+#   make bench-cm4                    the instruction counts (run_bench.py)
+
+BCM4 := bench-cm4
+BCM4_DIR := boards/bench-cm4
+BCM4_OUT := $(BUILD)/$(BCM4)
+BCM4_ELF := $(BCM4_OUT)/feeder.elf
+BCM4_GEN := $(BCM4_OUT)/gen/feeder_coeffs.h
+
+BCM4_BOARD_SRC := $(BCM4_DIR)/hal_bench.c $(BCM4_DIR)/bench.c boards/stm32f4-common/libc_mem.c
+BCM4_BOARD_OBJ := $(BCM4_BOARD_SRC:%.c=$(BCM4_OUT)/obj/%.o)
+BCM4_FW_OBJ := $(FIRMWARE_LIB_SRC:%.c=$(BCM4_OUT)/obj/%.o)
+# The same flags as the reference board, so the counts are its counts.
+BCM4_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) -O2 -fno-schedule-insns -flto -g \
+               -ffunction-sections -fdata-sections -MMD -MP
+BCM4_CPPFLAGS := -Ihal -I$(BCM4_OUT)/gen
+
+$(BCM4_OUT)/obj/boards/stm32f4-common/libc_mem.o: BCM4_CFLAGS += -fno-tree-loop-distribute-patterns -fno-lto
+$(BCM4_OUT)/obj/%.o: %.c
+	@mkdir -p $(@D)
+	$(ARM_CC) $(BCM4_CFLAGS) $(BCM4_CPPFLAGS) -c $< -o $@
+$(BCM4_FW_OBJ) $(BCM4_BOARD_OBJ): | $(BCM4_GEN)
+
+# No vector table or start-up: the runner calls the entry points directly.
+$(BCM4_ELF): $(BCM4_BOARD_OBJ) $(BCM4_FW_OBJ) $(BCM4_DIR)/link.ld
+	$(ARM_CC) $(ARM_CORTEX_M4) -O2 -fno-schedule-insns -flto -nostartfiles -nostdlib -Wl,--gc-sections -T$(BCM4_DIR)/link.ld \
+	    -Wl,--undefined=bench_setup -Wl,--undefined=control_tick -Wl,--undefined=bench_poll \
+	    -Wl,--undefined=bench_set_drive $(BCM4_BOARD_OBJ) $(BCM4_FW_OBJ) -lgcc -o $@
+	$(ARM_SIZE) $@
+$(BCM4_OUT)/feeder.bin: $(BCM4_ELF)
+	$(ARM_OBJCOPY) -O binary $< $@
+$(BCM4_OUT)/feeder.hex: $(BCM4_ELF)
+	$(ARM_OBJCOPY) -O ihex $< $@
+
+.PHONY: bench-cm4
+bench-cm4: $(BCM4_ELF)
+	/usr/bin/python3 $(BCM4_DIR)/run_bench.py $(BCM4_ELF)
+
+BOARDS += $(BCM4)
+BOARD_IMAGES_$(BCM4) := $(BCM4_ELF) $(BCM4_OUT)/feeder.bin $(BCM4_OUT)/feeder.hex
+BOARD_ELF_$(BCM4) := $(BCM4_ELF)
+BOARD_OBJS_$(BCM4) := $(BCM4_BOARD_OBJ)
+BOARD_FLASH_$(BCM4) := @echo "bench-cm4 is not a board to flash: it runs under emulation (make bench)"; exit 2
+BOARD_BUDGET_$(BCM4) := 1048576 131072

@@ -1,0 +1,97 @@
+/* hal_bench.c - the HAL as plain memory, for counting the control tick's
+ * instructions on a Cortex-M4 under emulation (run_bench.py). Nothing here
+ * touches a peripheral: ADC samples are read from bench_adc (written by
+ * the runner before each tick), duties go to bench_pwm. */
+#include <stdint.h>
+
+#include "../../hal/hal.h"
+#include "bench.h"
+
+volatile hal_adc_sample bench_adc = {2048, 3000, 2048};
+volatile hal_pwm_duty bench_pwm;
+static const hal_adc_scale SCALES = {100000, 5000, 2048}; /* as host-sim's board */
+static hal_tick_fn tick_fn;
+static uint32_t tick_hz;
+static bool enabled;
+static uint32_t irq;
+static uint8_t nvm[HAL_NVM_SLOTS][1024];
+
+void hal_board_init(void)
+{
+    for (unsigned s = 0; s < HAL_NVM_SLOTS; s++)
+        for (unsigned i = 0; i < sizeof nvm[0]; i++)
+            nvm[s][i] = 0xFF;
+}
+const char *hal_board_name(void) { return "bench-cm4"; }
+uint32_t hal_irq_save(void) { return irq++; }
+void hal_irq_restore(uint32_t saved) { irq = saved; }
+uint32_t hal_reset_cause(uint32_t *a)
+{
+    if (a)
+        *a = 0;
+    return HAL_RESET_POWER_ON;
+}
+void hal_system_reset(void) {}
+
+int hal_tick_start(uint32_t hz, hal_tick_fn fn)
+{
+    tick_hz = hz;
+    tick_fn = fn;
+    return 0;
+}
+uint32_t hal_tick_hz(void) { return tick_hz; }
+uint32_t hal_time_us(void) { return 0; }
+
+void hal_pwm_write(const hal_pwm_duty *d) { bench_pwm = *d; }
+bool hal_pwm_enable(bool on)
+{
+    enabled = on;
+    return true;
+}
+bool hal_pwm_enabled(void) { return enabled; }
+bool hal_pwm_break_latched(void) { return false; }
+bool hal_pwm_break_clear(void) { return true; }
+
+void hal_adc_read(hal_adc_sample *s) { *s = bench_adc; }
+const hal_adc_scale *hal_adc_scales(void) { return &SCALES; }
+
+uint32_t hal_nvm_slot_size(void) { return sizeof nvm[0]; }
+int hal_nvm_erase(unsigned slot)
+{
+    for (unsigned i = 0; i < sizeof nvm[0]; i++)
+        nvm[slot][i] = 0xFF;
+    return 0;
+}
+int hal_nvm_program(unsigned slot, uint32_t off, const void *data, uint32_t len)
+{
+    const uint8_t *d = data;
+    for (uint32_t i = 0; i < len; i++)
+        nvm[slot][off + i] &= d[i];
+    return 0;
+}
+void hal_nvm_read(unsigned slot, uint32_t off, void *data, uint32_t len)
+{
+    uint8_t *d = data;
+    for (uint32_t i = 0; i < len; i++)
+        d[i] = nvm[slot][off + i];
+}
+
+void hal_watchdog_start(uint32_t ms) { (void)ms; }
+void hal_watchdog_kick(void) {}
+
+int hal_can_start(uint32_t b, const hal_can_filter *f, unsigned n)
+{
+    (void)b, (void)f, (void)n;
+    return 0;
+}
+bool hal_can_receive(hal_can_frame *f)
+{
+    (void)f;
+    return false;
+}
+bool hal_can_send(const hal_can_frame *f)
+{
+    (void)f;
+    return true;
+}
+void hal_can_get_status(hal_can_status *s) { *s = (hal_can_status){0}; }
