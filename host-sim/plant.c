@@ -23,12 +23,11 @@ static double uniform(plant *pl)
     return (double)((pl->rng * 2685821657736338717ull) >> 11) * 0x1.0p-53;
 }
 
+/* Near-Gaussian noise, unit variance: the sum of four uniforms (Irwin-Hall;
+ * its tails stop at 3.5 sigma, which suits ADC noise). */
 static double gauss(plant *pl)
 {
-    double u1 = uniform(pl), u2 = uniform(pl);
-    if (u1 < 1e-300)
-        u1 = 1e-300;
-    return sqrt(-2 * log(u1)) * cos(6.283185307179586 * u2);
+    return (uniform(pl) + uniform(pl) + uniform(pl) + uniform(pl) - 2.0) * 1.7320508075688772;
 }
 
 static uint16_t adc(double counts)
@@ -67,40 +66,68 @@ static double tau_of(const plant *pl, double t)
     return t >= pl->t_next ? pl->h : t <= pl->t ? 0 : t - pl->t;
 }
 
-static void motion_eval(const platform_motion *mo, double r, double t, double d[4])
+/* z and three derivatives (absolute) at tau into the period. */
+static void z_at(const plant *pl, double tau, double z[4])
 {
-    const plant *pl = mo->ctx;
-    double tr = tau_of(pl, r), tt = tau_of(pl, t);
-    double s = t - r;
-    double a[4] = {0}, b[4] = {0};
+    z[0] = z[1] = z[2] = z[3] = 0;
     for (int i = 0; i < pl->n; i++) {
-        double dr[4], dt[4], c = pl->beam.modal_tip[i];
-        mode_at(pl, i, tr, dr);
-        if (tt == tr) {
-            dt[0] = dr[0], dt[1] = dr[1], dt[2] = dr[2], dt[3] = dr[3];
-        } else {
-            mode_at(pl, i, tt, dt);
-        }
-        a[0] += c * (dt[0] - dr[0] - dr[1] * s);
-        a[1] += c * (dt[1] - dr[1]);
-        a[2] += c * dt[2];
-        a[3] += c * dt[3];
-        (void)b;
+        double d[4], c = pl->beam.modal_tip[i];
+        mode_at(pl, i, tau, d);
+        for (int k = 0; k < 4; k++)
+            z[k] += c * d[k];
     }
     for (int k = 0; k < 4; k++)
-        d[k] = pl->sin_a * a[k];
+        z[k] *= pl->sin_a;
 }
 
+/* The two ends of the period, where the engine asks most, are cached. */
+static const double *z_end(plant *pl, double tau)
+{
+    int e = tau == 0 ? 0 : 1;
+    if (!pl->z_ok[e]) {
+        z_at(pl, e ? pl->h : 0, pl->z_cache[e]);
+        pl->z_ok[e] = true;
+    }
+    return pl->z_cache[e];
+}
+
+static void motion_eval(const platform_motion *mo, double r, double t, double d[4])
+{
+    plant *pl = mo->ctx;
+    double tr = tau_of(pl, r), tt = tau_of(pl, t);
+    double zr_buf[4], zt_buf[4];
+    const double *zr, *zt;
+    if (tr == 0 || tr == pl->h)
+        zr = z_end(pl, tr);
+    else
+        z_at(pl, tr, zr_buf), zr = zr_buf;
+    if (tt == tr)
+        zt = zr;
+    else if (tt == 0 || tt == pl->h)
+        zt = z_end(pl, tt);
+    else
+        z_at(pl, tt, zt_buf), zt = zt_buf;
+    d[0] = zt[0] - zr[0] - zr[1] * (t - r);
+    d[1] = zt[1] - zr[1];
+    d[2] = zt[2];
+    d[3] = zt[3];
+}
+
+/* Bounds of the platform's |z'''|, |z''''| and |z^(K+1)| over the period
+ * (valid for all later t under this period's input), computed once per
+ * period when the part's engine first asks. */
 static void compute_bounds(plant *pl)
 {
-    double j3 = 0, j4 = 0;
+    double j[3] = {0, 0, 0};
     for (int i = 0; i < pl->n; i++) {
-        double c = fabs(pl->beam.modal_tip[i]);
-        j3 += c * modal_deriv_bound_const(&pl->mode[i], pl->eta[i], pl->u, 3);
-        j4 += c * modal_deriv_bound_const(&pl->mode[i], pl->eta[i], pl->u, 4);
+        double b[3], c = fabs(pl->beam.modal_tip[i]);
+        modal_envelope_eval(&pl->env[i], pl->eta[i], pl->u, b);
+        for (int k = 0; k < 3; k++)
+            j[k] += c * b[k];
     }
-    pl->j3 = pl->sin_a * j3;
-    pl->j4 = pl->sin_a * j4;
+    pl->j3 = pl->sin_a * j[0];
+    pl->j4 = pl->sin_a * j[1];
+    pl->jt = pl->sin_a * j[2];
     pl->bounds_ok = true;
 }
 
@@ -122,9 +149,11 @@ static void motion_taylor(const platform_motion *mo, double r, double span, doub
     enum { K = PART_TAYLOR_ORDER };
     for (int k = 0; k <= K; k++)
         c[k] = 0;
-    double bound = 0, fact = 1;
+    double fact = 1;
     for (int k = 1; k <= K + 1; k++)
         fact *= k; /* (K+1)! */
+    if (!pl->bounds_ok)
+        compute_bounds(pl);
     double tr = tau_of(pl, r);
     for (int i = 0; i < pl->n; i++) {
         const modal_mode *m = &pl->mode[i];
@@ -142,9 +171,8 @@ static void motion_taylor(const platform_motion *mo, double r, double span, doub
                 f *= k;
             c[k] += pl->sin_a * cr * e[k] / f;
         }
-        bound += fabs(cr) * modal_deriv_bound_const(m, pl->eta[i], pl->u, K + 1);
     }
-    *rem = pl->sin_a * bound / fact;
+    *rem = pl->jt / fact;
 }
 
 int plant_init(plant *pl, const feeder_params *p, double tick_hz, const plant_options *o)
@@ -159,7 +187,15 @@ int plant_init(plant *pl, const feeder_params *p, double tick_hz, const plant_op
     for (int r = 0; r < pl->n; r++) {
         pl->mode[r] = (modal_mode){pl->beam.omega[r], pl->beam.zeta[r], pl->beam.modal_force[r]};
         pl->zoh[r] = modal_zoh_make(&pl->mode[r], pl->h);
+        static const int ks[3] = {3, 4, PART_TAYLOR_ORDER + 1};
+        modal_envelope_prepare(&pl->env[r], &pl->mode[r], ks, 3);
+        /* a voltage step du moves eta'' by f du and eta''' by -2 zeta w f du */
+        double cf = pl->beam.modal_tip[r] * pl->mode[r].gain;
+        pl->z_step[0] += cf;
+        pl->z_step[1] += -2 * pl->mode[r].zeta * pl->mode[r].omega * cf;
     }
+    pl->z_step[0] *= sin(p->alpha_rad);
+    pl->z_step[1] *= sin(p->alpha_rad);
     pl->sin_a = sin(p->alpha_rad);
     pl->cos_a = cos(p->alpha_rad);
     pl->motion = (platform_motion){motion_eval, motion_bounds, NULL, motion_taylor, pl};
@@ -231,6 +267,19 @@ void plant_advance(plant *pl, double volts)
         modal_zoh_step(&pl->zoh[r], pl->eta_next[r], volts);
     }
     pl->bounds_ok = false;
+    /* the start of this period is the end of the last, with the new
+     * voltage's step in z'' and z''' (the feedthrough) */
+    if (pl->z_ok[1]) {
+        double du = volts - pl->u_prev;
+        pl->z_cache[0][0] = pl->z_cache[1][0];
+        pl->z_cache[0][1] = pl->z_cache[1][1];
+        pl->z_cache[0][2] = pl->z_cache[1][2] + pl->z_step[0] * du;
+        pl->z_cache[0][3] = pl->z_cache[1][3] + pl->z_step[1] * du;
+        pl->z_ok[0] = true;
+    } else {
+        pl->z_ok[0] = false;
+    }
+    pl->z_ok[1] = false;
     part_event ev;
     while (part_advance(&pl->part, &pl->motion, pl->t_next, &ev)) {
         if (ev.kind == PART_EV_SEPARATION)

@@ -36,6 +36,7 @@ typedef struct {
     int n;
     modal_mode mode[BEAM_MAX];
     modal_zoh zoh[BEAM_MAX];
+    modal_envelope env[BEAM_MAX];   /* derivative bounds, prepared */
     double eta[BEAM_MAX][2];        /* at t */
     double eta_next[BEAM_MAX][2];   /* at t + h, during plant_advance */
     double h, t, t_next;
@@ -46,7 +47,10 @@ typedef struct {
     part_state part;
     platform_motion motion;
     bool bounds_ok;
-    double j3, j4;
+    bool z_ok[2];
+    double z_cache[2][4];           /* z, z', z'', z''' at the period's ends */
+    double z_step[2];               /* z'', z''' per volt of a voltage step */
+    double j3, j4, jt;          /* bounds of |z'''|, |z''''|, |z^(K+1)| this period */
     uint64_t separations, impacts, rests;
     double x0;                      /* part's horizontal position at t = 0 */
     /* faults */

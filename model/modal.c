@@ -93,6 +93,47 @@ double modal_deriv_bound_const(const modal_mode *m, const double x0[2], double u
     return pow(norm, k) * energy / w;
 }
 
+void modal_envelope_prepare(modal_envelope *env, const modal_mode *m, const int *ks, int n)
+{
+    double w = m->omega, z = m->zeta;
+    env->m = *m;
+    env->n = n;
+    env->kind = fabs(z - 1) < 0.05 ? 2 : z < 1 ? 0 : 1;
+    env->s = -z * w;
+    env->wd = env->kind == 0 ? w * sqrt(1 - z * z) : 0;
+    double r = env->kind == 1 ? w * sqrt(z * z - 1) : 0;
+    env->l1 = -z * w + r;
+    env->l2 = -z * w - r;
+    for (int i = 0; i < n; i++) {
+        env->k[i] = ks[i];
+        env->p1[i] = pow(env->kind == 0 ? w : fabs(env->l1), ks[i]);
+        env->p2[i] = pow(fabs(env->l2), ks[i]);
+    }
+}
+
+void modal_envelope_eval(const modal_envelope *env, const double x0[2], double u, double *out)
+{
+    const modal_mode *m = &env->m;
+    double w = m->omega;
+    double e0 = x0[0] - m->gain * u / (w * w), e1 = x0[1];
+    if (env->kind == 2) {
+        for (int i = 0; i < env->n; i++)
+            out[i] = modal_deriv_bound_const(m, x0, u, env->k[i]);
+    } else if (env->kind == 0) {
+        /* e(t) = e^{s t} (a cos wd t + b sin wd t): |e^(k)| <= |(a, b)| w^k */
+        double b = (e1 - env->s * e0) / env->wd;
+        double amp = sqrt(e0 * e0 + b * b);
+        for (int i = 0; i < env->n; i++)
+            out[i] = amp * env->p1[i];
+    } else {
+        /* e(t) = c1 e^{l1 t} + c2 e^{l2 t}, both decaying */
+        double d = env->l1 - env->l2;
+        double c1 = fabs((e1 - env->l2 * e0) / d), c2 = fabs((env->l1 * e0 - e1) / d);
+        for (int i = 0; i < env->n; i++)
+            out[i] = c1 * env->p1[i] + c2 * env->p2[i];
+    }
+}
+
 void modal_steady_sine(const modal_mode *m, double amp, double W, double *X, double *phase)
 {
     double re = m->omega * m->omega - W * W, im = 2 * m->zeta * m->omega * W;

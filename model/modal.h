@@ -41,6 +41,24 @@ void modal_eval_const(const modal_mode *m, const double x0[2], double u, double 
  * from the static state. */
 double modal_deriv_bound_const(const modal_mode *m, const double x0[2], double u, int k);
 
+/* Bounds of |eta^(k)(t)| over all t >= 0, for up to 4 orders k, under
+ * constant input u from x0, from the exact solution's envelope:
+ * under-damped, the complex amplitude times omega^k; over-damped, the two
+ * real exponentials' amplitudes times |lambda|^k. Near critical damping
+ * (|zeta - 1| < 0.05), where those amplitudes are ill-conditioned, the
+ * energy bound. Much tighter than the energy bound for over-damped modes.
+ * Prepared once per mode (the powers), evaluated per state. */
+typedef struct {
+    modal_mode m;
+    int n, kind;                /* 0 under-damped, 1 over-damped, 2 near critical */
+    int k[4];
+    double s, wd, l1, l2;
+    double p1[4], p2[4];        /* omega^k or |l1|^k; |l2|^k */
+} modal_envelope;
+
+void modal_envelope_prepare(modal_envelope *env, const modal_mode *m, const int *ks, int n);
+void modal_envelope_eval(const modal_envelope *env, const double x0[2], double u, double *out);
+
 /* Exact response to u(t) = amp sin(W t) from state x0 at t = 0: eta and
  * three derivatives at time t. */
 void modal_eval_sine(const modal_mode *m, const double x0[2], double amp, double W, double t, double d[4]);

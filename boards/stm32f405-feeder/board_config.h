@@ -1,0 +1,68 @@
+/* board_config.h - the stm32f405-feeder board: pin-out, bridge timing, ADC
+ * front end, interrupt priorities. The README has the schematic-level
+ * description; the numbers live here, once. */
+#ifndef FEEDER_BOARD_CONFIG_H
+#define FEEDER_BOARD_CONFIG_H
+
+#include <stdint.h>
+
+#include "regs_adc.h"
+#include "regs_gpio.h"
+
+#define FEEDER_BOARD_NAME "stm32f405-feeder"
+
+/* ---- clocks: 8 MHz crystal, PLL M=8 N=336 P=2 Q=7 -> 168 MHz ---- */
+#define FEEDER_HSE_HZ   8000000u
+#define FEEDER_PLL_M    8u
+#define FEEDER_PLL_N    336u
+#define FEEDER_PLL_P    2u
+#define FEEDER_PLL_Q    7u
+#define FEEDER_AHB_DIV  1u
+#define FEEDER_APB1_DIV 4u      /* 42 MHz: bxCAN, TIM2 (84 MHz) */
+#define FEEDER_APB2_DIV 2u      /* 84 MHz: ADC, TIM1/TIM8 (168 MHz) */
+
+/* ---- bridges ----
+ * TIM1 drives beam 0, TIM8 beam 1 (the STM32F405 has no TIM1_CH4N: a
+ * fourth complementary pair with dead time needs the second advanced
+ * timer). Channel 1 = leg A, channel 2 = leg B; CHx drives the leg's high
+ * side, CHxN its low side, both active high. */
+#define FEEDER_DEAD_TIME_NS    500u   /* between one switch off and the other on */
+#define FEEDER_MIN_PULSE_NS    250u   /* shortest on-time a switch is given (else none) */
+
+/* TIM1 (AF1): CH1 PA8, CH2 PA9, CH1N PB13, CH2N PB14, BKIN PB12 */
+#define FEEDER_AF_TIM1 1u
+/* TIM8 (AF3): CH1 PC6, CH2 PC7, CH1N PA7, CH2N PB0, BKIN PA6 */
+#define FEEDER_AF_TIM8 3u
+
+#define FEEDER_BKIN_TIM1_PORT GPIO_PORT_B
+#define FEEDER_BKIN_TIM1_PIN  12u
+#define FEEDER_BKIN_TIM8_PORT GPIO_PORT_A
+#define FEEDER_BKIN_TIM8_PIN  6u
+/* The break net (over-current comparators, emergency stop) is active low:
+ * open-drain, pulled up; a trip pulls it low (BDTR.BKP = 0). */
+
+/* ---- ADC1 injected group, triggered by TIM1 TRGO (update) ----
+ * Four conversions: current, motion, bus voltage, current again. The two
+ * current samples bracket the others; their mean is taken at the same
+ * instant as the mean of motion and bus. */
+#define FEEDER_ADC_CH_MOTION  10u   /* PC0 = ADC123_IN10 */
+#define FEEDER_ADC_CH_VBUS    11u   /* PC1 = ADC123_IN11 */
+#define FEEDER_ADC_CH_CURRENT 12u   /* PC2 = ADC123_IN12 */
+#define FEEDER_ADC_SMP        ADC_SMP_15  /* 15 ADCCLK sampling: 0.71 us at 21 MHz */
+#define FEEDER_ADC_SMP_CYCLES 15u
+#define FEEDER_ADCCLK_MAX_HZ  36000000u   /* datasheet, VDDA 2.4..3.6 V */
+
+/* Front end (README): VREF+ = VDDA = 3.300 V (tied inside the LQFP64). */
+#define FEEDER_VREF_uV           3300000u
+#define FEEDER_VBUS_DIVIDER      101u     /* 1 Mohm over 10 kohm: 333 V full scale */
+#define FEEDER_SHUNT_uOHM        100000u  /* 0.1 ohm in the bridge supply return */
+#define FEEDER_ISENSE_GAIN       10u      /* bidirectional, output at VREF/2 for 0 A */
+
+/* ---- CAN1 (AF9): RX PB8, TX PB9 ---- */
+#define FEEDER_AF_CAN1 9u
+
+/* ---- interrupt priorities (0 most urgent; faults stay at 0) ---- */
+#define FEEDER_PRIO_TICK 1u     /* ADC JEOC: the control tick */
+#define FEEDER_PRIO_CAN  4u
+
+#endif
