@@ -39,8 +39,10 @@ include tests/vm/vm.mk
 -include host-sim/host-sim.mk
 -include host-sim/can/can.mk
 -include boards/boards.mk
+-include tests/e2e/e2e.mk
+-include tests/sim/sim.mk
 
-.PHONY: all test bench plots sim clean
+.PHONY: all bench plots sim clean
 all: $(HOST_TOOLS)
 
 plots: $(PLOT_TARGETS)
@@ -53,5 +55,22 @@ sim: $(SIM_DEPS)
 
 clean:
 	rm -rf $(BUILD)
+
+# ---- the test suite (after every fragment has added to TEST_PROGRAMS and
+# TEST_SCRIPTS). Runs each, counts the results, fails if any did.
+.PHONY: test test-programs fuzz
+test-programs: $(TEST_PROGRAMS) $(HOST_TOOLS)
+
+test: test-programs
+	@pass=0; fail=0; failed=""; \
+	for t in $(TEST_PROGRAMS) $(TEST_SCRIPTS); do \
+	  echo "== $$t"; \
+	  if $$t; then pass=$$((pass+1)); else fail=$$((fail+1)); failed="$$failed $$t"; fi; \
+	done; \
+	echo; echo "$$pass passed, $$fail failed"; \
+	if [ $$fail -ne 0 ]; then echo "failed:$$failed"; exit 1; fi
+
+# make fuzz: the longer fuzzing runs of every fragment's FUZZ_TARGETS.
+fuzz: $(FUZZ_TARGETS)
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

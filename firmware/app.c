@@ -4,6 +4,7 @@
 #include "../hal/hal.h"
 #include "config.h"
 #include "control.h"
+#include "protocol.h"
 #include "supervisor.h"
 
 /* The watchdog outlasts the longest blocking call of the main loop (a
@@ -12,6 +13,9 @@
 
 static const fw_coeffs *coeffs = &fw_coeffs_default;
 
+/* BACKGROUND work paced in ticks (the tick is the firmware's clock). */
+static uint32_t next_adapt;
+
 void app_use_coeffs(const fw_coeffs *c)
 {
     coeffs = c;
@@ -19,6 +23,7 @@ void app_use_coeffs(const fw_coeffs *c)
 
 void app_init(void)
 {
+    next_adapt = 0;
     bool loaded = cfg_init();
     control_init(coeffs);
     sup_init();
@@ -28,12 +33,10 @@ void app_init(void)
     uint32_t cause = hal_reset_cause(&fault_addr);
     if (cause == HAL_RESET_WATCHDOG || cause == HAL_RESET_HARD_FAULT)
         sup_set_flag(SUP_FLAG_RESET_FAULT, true);
+    protocol_init();
     hal_watchdog_start(WATCHDOG_MS);
     hal_tick_start(coeffs->tick_hz, control_tick);
 }
-
-/* BACKGROUND work paced in ticks (the tick is the firmware's clock). */
-static uint32_t next_adapt;
 
 void app_poll(void)
 {
@@ -46,5 +49,6 @@ void app_poll(void)
         if (ctl->sensor_on)
             sup_set_flag(SUP_FLAG_SENSOR_RANGE, !observer_adapt(&ctl->obs, ctl->c, f_cHz));
     }
+    protocol_poll();
     hal_watchdog_kick();
 }

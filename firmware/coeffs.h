@@ -34,19 +34,22 @@ enum {
     FW_SINE_SIZE = 1 << FW_SINE_BITS,
     FW_PHI_SIZE = 1024,                     /* entries of the speed table */
     FW_RESP_SIZE = 512,                     /* entries of the response table */
+    FW_LOCKIN_AVG = 4,                      /* ticks the lock-in's input averages (observer.h) */
     /* Fixed shifts of the scaled coefficients below: constants, so the
      * tick's 64-bit shifts compile to a few instructions (the generator
      * refuses a parameter set whose coefficients do not fit them). */
     FW_W_SHIFT = 15,                        /* w_r: omega below 65536 rad/s (10.4 kHz) */
     FW_K_SHIFT = 22,                        /* kp, kq: up to ~500 LSB_A per LSB_Y (stiff modes) */
-    FW_KD_SHIFT = 31,                       /* kd: the high word, doubled */
+    FW_U_SHIFT = 2,                         /* the observer's input u in 2^-2 mV (so B fits at 20 kHz) */
+    FW_KD_SHIFT = 33,                       /* kd: the high word, halved */
     FW_L_SHIFT = 32,                        /* lp, lq: the high word of lp * (e << 4) */
 };
 
 /* One mode's numbers, together so the tick walks one pointer. */
 typedef struct {
     /* [p q]+ = A [p q] + B u: A in Q1.31 (a contraction: |a| < 1), B in
-     * LSB_Y * 2^-31 per mV. The tick sums the products' high words
+     * LSB_Y * 2^-31 per input unit (u in 2^-FW_U_SHIFT mV: at 20 kHz the
+     * stiffest mode's B is 1.4 LSB_Y per mV, over Q1.31 per mV). The tick sums the products' high words
      * (SMMLA) and doubles: 3 truncations of 1 LSB per state and tick,
      * about -3 LSB_Y of bias (a constant offset of a few nm through the
      * slowest mode) and noise far below the amplitude's resolution. */
@@ -56,7 +59,7 @@ typedef struct {
      * rad/s * 2^FW_W_SHIFT (so omega below 65536 rad/s) */
     int32_t w;
     /* tip acceleration (an accelerometer along the beam normal), LSB_A:
-     * a = sum (kp p + kq q) >> FW_K_SHIFT + (kd u) >> FW_KD_SHIFT */
+     * a = sum (kp p + kq q) >> FW_K_SHIFT + (kd u) >> FW_KD_SHIFT, u as for B */
     int32_t kp, kq;
     /* sensor correction (steady-state Kalman gains of the model), with
      * e = measured - predicted acceleration (LSB_A), taken as e << 4
@@ -74,9 +77,10 @@ typedef struct {
     int32_t cl_q30;
 
     /* The observer's own steady response at f = i * resp_step_cHz (i <
-     * FW_RESP_SIZE): the acceleration it predicts at the tick per volt
-     * commanded, as a phasor against the drive phase, LSB_A per mV in
-     * Q16.16 (real, imaginary). For the lock-in correction (observer.h). */
+     * FW_RESP_SIZE): the mean of the accelerations it predicts at the last
+     * FW_LOCKIN_AVG ticks per volt commanded, as a phasor against the
+     * drive phase, LSB_A per mV in Q16.16 (real, imaginary). For the
+     * lock-in correction (observer.h), which demodulates that mean. */
     int32_t resp[FW_RESP_SIZE][2];
     int32_t resp_step_cHz;
 

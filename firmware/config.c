@@ -17,7 +17,9 @@ static const cfg_info INFO[CFG_COUNT] = {
     [CFG_FMIN_CHZ] = {"fmin_cHz", 100, 50000, 6000},
     [CFG_FMAX_CHZ] = {"fmax_cHz", 100, 50000, 31000},
     [CFG_SENSOR_MODE] = {"sensor_mode", 0, 1, 1},
-    [CFG_SENSOR_GAIN] = {"sensor_gain_mcount_per_m_s2", 100, 1000000, 4000},
+    /* at least 0.5 count per m/s^2 (full scale +-4096 m/s^2): the measured
+     * acceleration then stays below 2^25 LSB_A, as observer.c needs */
+    [CFG_SENSOR_GAIN] = {"sensor_gain_mcount_per_m_s2", 500, 1000000, 4000},
     [CFG_SENSOR_OFFSET] = {"sensor_offset_ccount", 0, 409500, 204800},
     [CFG_SLEW_V_PER_S] = {"slew_V_per_s", 1, 100000, 1000},
     [CFG_SLEW_HZ_PER_S] = {"slew_Hz_per_s", 1, 10000, 200},

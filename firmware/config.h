@@ -26,7 +26,7 @@ typedef enum {
     CFG_FMIN_CHZ = 6,           /* lowest drive frequency, 0.01 Hz */
     CFG_FMAX_CHZ = 7,           /* highest drive frequency, 0.01 Hz */
     CFG_SENSOR_MODE = 8,        /* 0: none (open-loop observer), 1: accelerometer */
-    CFG_SENSOR_GAIN = 9,        /* accelerometer gain, 0.001 count per (m/s^2), > 0 */
+    CFG_SENSOR_GAIN = 9,        /* accelerometer gain, 0.001 count per (m/s^2), 500..1000000 */
     CFG_SENSOR_OFFSET = 10,     /* accelerometer zero, 0.01 count */
     CFG_SLEW_V_PER_S = 11,      /* amplitude slew limit, V/s */
     CFG_SLEW_HZ_PER_S = 12,     /* frequency slew limit, Hz/s */

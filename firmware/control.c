@@ -50,17 +50,22 @@ void control_tick(void)
         meas = (int32_t)(fx_mul64((int32_t)s.motion * 100 - ctl.sens_offset_cc, ctl.sens_k) >> 16);
 
     observer_tick(&ctl.obs, ctl.c, &ctl.drive, ctl.outputs_on, use, meas);
+    ctl.meas_sum += meas;
+    ctl.meas_sum_ok &= use;
     transport_stage_tick(&ctl.est, ctl.c, ctl.obs.accel);
 
     /* Slower work in turn, one piece per tick: each piece's filters are
      * scaled for its rate (a quarter of the tick's). */
     switch (k & 3u) {
     case 0:
-        if (use)
-            observer_lockin(&ctl.obs, &ctl.drive, ctl.outputs_on, meas);
+        if (ctl.meas_sum_ok) /* a group with a sample at the rail is skipped */
+            observer_lockin(&ctl.obs, &ctl.drive, ctl.outputs_on, ctl.meas_sum);
+        ctl.meas_sum = 0;
+        ctl.meas_sum_ok = true;
         ctl.sensor_at_rail = ctl.sensor_on && rail;
         break;
     case 1:
+        observer_lockin_out(&ctl.obs);
         transport_gamma_tick(&ctl.est, ctl.obs.y, ctl.obs.ydot);
         break;
     case 2:

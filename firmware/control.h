@@ -28,6 +28,10 @@ typedef struct {
     int32_t sens_offset_cc;     /* 0.01 count */
     int32_t sens_k;
     bool sensor_at_rail;
+    /* the lock-in's input: the sum of the samples since its last update,
+     * and whether all of them were usable */
+    int32_t meas_sum;
+    bool meas_sum_ok;
 } control_ctx;
 
 /* INIT: coefficients and board scales; the drive starts at rest. */

@@ -66,12 +66,12 @@ void drive_tick(drive_state *d, const fw_coeffs *c, hal_pwm_duty *out)
     d->sin_q15 = (int16_t)s;
     d->cos_q15 = (int16_t)co;
     /* amp (2^-10 mV) * sin (Q15) >> 25 = mV: the high word of amp * (s << 7) */
-    d->v_mV = fx_mulhi(d->amp, s << 7);
-    d->vq_mV = fx_mulhi(d->amp, co << 7);
+    d->v_mV = fx_mulhi(d->amp, s * 128);
+    d->vq_mV = fx_mulhi(d->amp, co * 128);
 
     /* half the modulation: v / (2 Vbus) in Q0.16 = (v * 2^15) / Vbus: the
      * high word of (v << 12) * (2^35 / Vbus), for |v| below 524 V */
-    int32_t half = fx_mulhi(d->v_mV << 12, d->vbus_recip);
+    int32_t half = fx_mulhi(d->v_mV * 4096, d->vbus_recip);
     if (half > 32767 || half < -32767) {
         d->clipped = true;
         half = half > 0 ? 32767 : -32767;

@@ -9,33 +9,29 @@ void observer_reset(observer_state *o)
 {
     *o = (observer_state){0};
     o->kappa_r = ONE_Q30;
+    o->demod_shift = OBSERVER_DEMOD_SHIFT_MIN;
 }
 
-/* Two first-order low-passes of x * sin and x * cos. The increments are
- * rounded, not truncated: truncation would leave the state up to 255 LSB
- * short of its input, a bias in the phasor. */
-static void lowpass(int32_t st[2][2], int32_t x, int32_t s_q15, int32_t c_q15)
-{
-    const int32_t r = 1 << (OBSERVER_DEMOD_SHIFT - 1);
-    /* x * s >> 16: half scale, the same for both phasors of the ratio */
-    int32_t in_s = fx_mulhi(x, s_q15 << 16), in_c = fx_mulhi(x, c_q15 << 16);
-    st[0][0] += (in_s - st[0][0] + r) >> OBSERVER_DEMOD_SHIFT;
-    st[0][1] += (in_c - st[0][1] + r) >> OBSERVER_DEMOD_SHIFT;
-    st[1][0] += (st[0][0] - st[1][0] + r) >> OBSERVER_DEMOD_SHIFT;
-    st[1][1] += (st[0][1] - st[1][1] + r) >> OBSERVER_DEMOD_SHIFT;
-}
+/* The lock-in's values carry LOCKIN_BITS more fraction bits than their
+ * inputs: a stage can settle up to 2^(shift-1) units away from its input
+ * (rounded increments), which must stay far below the weakest phasor used
+ * (0.5 m/s^2: 0.2 % at the longest stages). Its input is the sum of
+ * FW_LOCKIN_AVG = 4 samples (2 bits of the 5); |meas| < 2^25 (config.h's
+ * least sensor gain), so the sum times 8 fits. */
+#define LOCKIN_BITS 5
+_Static_assert(FW_LOCKIN_AVG == 4 && OBSERVER_LOCKIN_EVERY == 4, "the lock-in's input is a sum of 4");
 
 void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, bool on, bool have_meas,
                    int32_t meas)
 {
-    const int32_t u = o->u_now_mV;
+    const int32_t u = o->u_now;
     /* predicted acceleration at t_k^-: C x_k (from the last prediction)
      * plus the feedthrough of the voltage of the period before */
-    int32_t pred = o->cx + fx_mulhi(c->kd, o->u_prev_mV) * 2; /* FW_KD_SHIFT is 31 */
+    int32_t pred = o->cx + (fx_mulhi(c->kd, o->u_prev) >> 1); /* FW_KD_SHIFT is 33 */
     int32_t e = have_meas ? meas - pred : 0;
     o->innovation = e;
     /* after the correction: C (x + L e) + D u = pred + C L e + D (u - u_prev) */
-    o->accel = pred + fx_mulhi(c->cl_q30, e) * 4 + fx_mulhi(c->kd, u - o->u_prev_mV) * 2;
+    o->accel = pred + fx_mulhi(c->cl_q30, e) * 4 + (fx_mulhi(c->kd, u - o->u_prev) >> 1);
 
     /* One pass per mode: correct, output, predict, and C x of the
      * prediction for the next tick. The prediction truncates instead of
@@ -44,7 +40,7 @@ void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, 
      * bits of headroom, coeffs.h): no saturation. */
     int32_t y = 0, yd = 0;
     int64_t cx = 0;
-    const int32_t e16 = e << 4; /* the gains are per 2^-16 m/s^2 */
+    const int32_t e16 = e * 16; /* the gains are per 2^-16 m/s^2 */
     int32_t(*x)[2] = o->x;
     for (const fw_mode_coeffs *m = c->mode, *end = m + c->n_modes; m < end; m++, x++) {
         /* correction (e = 0 without the sensor); FW_L_SHIFT is 32: the high word */
@@ -62,19 +58,40 @@ void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, 
     o->y = y;
     o->ydot = yd;
     o->cx = (int32_t)(cx >> FW_K_SHIFT);
-    o->u_prev_mV = u;
-    o->u_now_mV = on ? fx_machi(fx_mulhi(o->kappa_r, d->v_mV), o->kappa_i, d->vq_mV) * 4 : 0; /* Q2.30 */
+    o->u_prev = u;
+    /* kappa is Q2.30 (x4), u in 2^-FW_U_SHIFT mV (x4): |u| < 2^22 */
+    o->u_now = on ? fx_machi(fx_mulhi(o->kappa_r, d->v_mV), o->kappa_i, d->vq_mV) * (4 << FW_U_SHIFT) : 0;
 }
 
-void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t meas)
+/* The lock-in's first-order stages. The increments are rounded, not
+ * truncated: truncation would leave a stage up to 2^shift units short of
+ * its input, a bias in the phasor. */
+static inline int32_t stage(int32_t st, int32_t in, int32_t sh)
 {
-    lowpass(o->dm, meas, d->sin_q15, d->cos_q15);
+    return st + ((in - st + (1 << (sh - 1))) >> sh);
+}
+
+void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t meas_sum)
+{
+    const int32_t sh = o->demod_shift;
+    /* (mean << LOCKIN_BITS) * sin >> 16: half scale, the same for both
+     * phasors of the ratio; meas_sum is the sum of 4 samples */
+    int32_t x = meas_sum * (1 << (LOCKIN_BITS - 2));
+    o->dm[0][0] = stage(o->dm[0][0], fx_mulhi(x, d->sin_q15 * 65536), sh);
+    o->dm[0][1] = stage(o->dm[0][1], fx_mulhi(x, d->cos_q15 * 65536), sh);
     /* the command's phasor against the drive phase is its amplitude
-     * (real): low-passed like the measurement, so ramps lag alike */
-    const int32_t rd = 1 << (OBSERVER_DEMOD_SHIFT - 1);
-    int32_t amp_mV = on ? d->amp >> DRIVE_AMP_SHIFT : 0;
-    o->du[0] += (amp_mV * 128 - o->du[0] + rd) >> OBSERVER_DEMOD_SHIFT;
-    o->du[1] += (o->du[0] - o->du[1] + rd) >> OBSERVER_DEMOD_SHIFT;
+     * (real): low-passed like the measurement, so ramps lag alike.
+     * mV * 128 << LOCKIN_BITS = amp (2^-10 mV) << 2; below 2^31 up to 524 V */
+    _Static_assert(DRIVE_AMP_SHIFT + 2 == 7 + LOCKIN_BITS, "the command's lock-in scale");
+    o->du[0] = stage(o->du[0], on ? d->amp * 4 : 0, sh);
+}
+
+void observer_lockin_out(observer_state *o)
+{
+    const int32_t sh = o->demod_shift;
+    o->dm[1][0] = stage(o->dm[1][0], o->dm[0][0], sh);
+    o->dm[1][1] = stage(o->dm[1][1], o->dm[0][1], sh);
+    o->du[1] = stage(o->du[1], o->du[0], sh);
 }
 
 /* The tabulated response at f, interpolated (Q16.16 LSB_A per mV). */
@@ -91,14 +108,25 @@ static void response_at(const fw_coeffs *c, uint32_t f_cHz, int64_t *hr, int64_t
     *hi = a[1] + ((((int64_t)b[1] - a[1]) * frac) >> 16);
 }
 
+/* The lock-in's stage length for f (observer.h): the least shift with
+ * 2^shift >= tick_hz / (2.76 f), i.e. 2^shift * 276 f_cHz >= tick_hz * 10^4. */
+static int32_t demod_shift_for(uint32_t tick_hz, uint32_t f_cHz)
+{
+    int32_t sh = OBSERVER_DEMOD_SHIFT_MIN;
+    while (sh < OBSERVER_DEMOD_SHIFT_MAX && ((uint64_t)276u * f_cHz << sh) < (uint64_t)tick_hz * 10000u)
+        sh++;
+    return sh;
+}
+
 bool observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz)
 {
+    o->demod_shift = demod_shift_for(c->tick_hz, f_cHz);
     /* predicted phasor P = H U (LSB_A, from Q16 H times mV) */
     int64_t hr, hi;
     response_at(c, f_cHz, &hr, &hi);
     /* P = H U with U = du / 128 (the phasor of amp sin is amp; the
      * demodulation halves it, and the lock-in's products are halved once
-     * more (x s >> 16), as is the measured phasor) */
+     * more (x s >> 16), as is the measured phasor); both carry LOCKIN_BITS */
     int64_t u = o->du[1];
     int64_t pr = (hr * u) >> 25, pi = (hi * u) >> 25;
     int64_t mr = o->dm[1][0], mi = o->dm[1][1];
@@ -106,24 +134,41 @@ bool observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz)
     int64_t t = pi < 0 ? -pi : pi;
     if (t > big)
         big = t;
-    if (big < 1024) /* 0.5 m/s^2 (the lock-in holds half amplitudes, halved again) */
+    /* 0.5 m/s^2 of amplitude (2 counts of the default sensor): the
+     * lock-in holds quarter amplitudes, so 512 LSB_A */
+    if (big < (512 << LOCKIN_BITS))
         return true;
-    /* kappa = M / P, with both scaled to ~2^15 so the products fit */
-    int sh = 0;
-    while ((big >> sh) > 32767)
-        sh++;
-    mr >>= sh, mi >>= sh, pr >>= sh, pi >>= sh;
-    int64_t den = pr * pr + pi * pi;
-    int64_t kr = ((mr * pr + mi * pi) * ONE_Q30) / den;
-    int64_t ki = ((mi * pr - mr * pi) * ONE_Q30) / den;
+    /* A measured phasor more than twice the predicted one in either
+     * component is beyond any ratio accepted below (and would overflow
+     * the products): out of range at once. */
+    int64_t bigm = mr < 0 ? -mr : mr;
+    t = mi < 0 ? -mi : mi;
+    if (t > bigm)
+        bigm = t;
+    int64_t kr, ki;
+    if (bigm > 2 * big) {
+        kr = 2 * (int64_t)ONE_Q30; /* clamped below */
+        ki = 0;
+    } else {
+        /* kappa = M / P, P scaled to below 2^15 (M then below 2^16), so
+         * (mr pr + mi pi) < 2^33 and times 2^30 fits; den >= 2^28 */
+        int sh = 0;
+        while ((big >> sh) > 32767)
+            sh++;
+        mr >>= sh, mi >>= sh, pr >>= sh, pi >>= sh;
+        int64_t den = pr * pr + pi * pi;
+        kr = ((mr * pr + mi * pi) * ONE_Q30) / den;
+        ki = ((mi * pr - mr * pi) * ONE_Q30) / den;
+    }
     bool ok = true;
-    int64_t mag2 = (kr * kr + ki * ki) >> 30;
+    /* |kappa|^2 in Q30, from 15-bit-shifted parts (|kappa| < 3: no overflow) */
+    int64_t mag2 = (kr >> 15) * (kr >> 15) + (ki >> 15) * (ki >> 15);
     if (mag2 < ONE_Q30 / 4 || mag2 > 2 * (int64_t)ONE_Q30) {
         ok = false;
         kr = kr < ONE_Q30 / 2 ? ONE_Q30 / 2 : kr > 2 * (int64_t)ONE_Q30 - 1 ? 2 * (int64_t)ONE_Q30 - 1 : kr;
         ki = 0;
     }
-    o->kappa_r += (int32_t)((kr - o->kappa_r) >> 2);
-    o->kappa_i += (int32_t)((ki - o->kappa_i) >> 2);
+    o->kappa_r += (int32_t)((kr - o->kappa_r) >> 3);
+    o->kappa_i += (int32_t)((ki - o->kappa_i) >> 3);
     return ok;
 }

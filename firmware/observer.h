@@ -1,7 +1,7 @@
 /* observer.h - the beam observer: the model's modes (up to FW_MAX_MODES),
  * decoupled, discretized exactly (zero-order hold: the bridge output is
  * constant over a PWM period) at the tick rate, run in fixed point
- * (coeffs.h: states p_r, q_r in LSB_Y, coefficients Q2.30), driven by the
+ * (coeffs.h: states p_r, q_r in LSB_Y, update matrices Q1.31), driven by the
  * applied voltage.
  *
  * With the accelerometer configured, its samples correct the observer two
@@ -13,10 +13,10 @@
  *    that: with a model whose stiffness is a few per cent off, they only
  *    trade the error between displacement and acceleration. A lock-in
  *    (synchronous demodulation of the measured acceleration and of the
- *    commanded voltage with the drive phase, two first-order low-passes of
- *    256 ticks each, updated every fourth tick) gives the measured response; the model's own steady
- *    response H(f), tabulated by the model tool, gives what it would
- *    predict; kappa follows their ratio (BACKGROUND, observer_adapt). The
+ *    commanded voltage with the drive phase, two first-order low-passes
+ *    updated every fourth tick, longer at lower drive frequencies) gives
+ *    the measured response; the model's own steady response H(f),
+ *    tabulated by the model tool, gives what it would predict; kappa follows their ratio (BACKGROUND, observer_adapt). The
  *    observer is driven by kappa_r u + kappa_i u_quadrature, so at the
  *    fixed point its innovation is zero and the two corrections do not
  *    fight.
@@ -39,15 +39,22 @@
 #include "coeffs.h"
 #include "drive.h"
 
-/* 64 updates, every 4 ticks: 256 ticks per low-pass stage */
-#define OBSERVER_DEMOD_SHIFT 6
+/* The lock-in's low-pass stages: 2^shift updates (every 4 ticks) each,
+ * the shift chosen by observer_adapt for the drive frequency so that the
+ * demodulation's ripple at twice the drive frequency, after both stages,
+ * stays below 0.3 % of the phasor: a corner at most 0.11 f, i.e.
+ * 2^shift >= tick_hz / (2.76 f). At 40 kHz: 64 (6.4 ms) from 227 Hz,
+ * 128 from 114 Hz, 256 (25.6 ms) below; longer stages also average the
+ * sensor's noise over more samples where the acceleration is weakest. */
+#define OBSERVER_DEMOD_SHIFT_MIN 6
+#define OBSERVER_DEMOD_SHIFT_MAX 9
 
 typedef struct {
     int32_t x[FW_MAX_MODES][2]; /* (p, q) per mode: x(t_(k+1)) as predicted at the end of tick k */
     int32_t cx;             /* C x of that prediction, LSB_A (the next tick's
                                predicted acceleration before its D u term) */
-    int32_t u_now_mV;       /* applied over [t_k, t_(k+1)], kappa applied */
-    int32_t u_prev_mV;      /* applied over [t_(k-1), t_k], kappa applied */
+    int32_t u_now;          /* applied over [t_k, t_(k+1)], kappa applied, 2^-FW_U_SHIFT mV */
+    int32_t u_prev;         /* applied over [t_(k-1), t_k], the same */
     /* outputs at t_k */
     int32_t y;              /* tip displacement along the beam normal, LSB_Y */
     int32_t ydot;           /* tip velocity, m/s * 2^21 */
@@ -58,9 +65,10 @@ typedef struct {
     /* lock-in: measured acceleration (LSB_A) against sin/cos of the drive
      * phase, two low-pass stages; the commanded amplitude (mV * 128, i.e.
      * half the amplitude in mV * 256, as the demodulation halves) through
-     * the same two stages */
+     * the same two stages; both with 5 more fraction bits (observer.c) */
     int32_t dm[2][2];                   /* [stage][sin, cos] */
     int32_t du[2];
+    int32_t demod_shift;                /* OBSERVER_DEMOD_SHIFT_MIN..MAX (observer_adapt) */
 } observer_state;
 
 void observer_reset(observer_state *o);
@@ -73,9 +81,16 @@ void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, 
 
 /* TICK, every OBSERVER_LOCKIN_EVERY-th tick (the lock-in's low-passes are
  * scaled for that rate; control.c runs it in turn with other slow work):
- * feeds this tick's measurement and command to the lock-in. */
+ * feeds the sum of the last four measurements (LSB_A; the response table
+ * is for their mean, coeffs.h) and this tick's command to the lock-in.
+ * Every sample counts: the sensor's noise averages over all of them. */
 #define OBSERVER_LOCKIN_EVERY 4
-void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t meas);
+void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t meas_sum);
+
+/* TICK, every OBSERVER_LOCKIN_EVERY-th tick, on another tick than
+ * observer_lockin (the tick's slow work is spread over its slots): the
+ * lock-in's second stages. */
+void observer_lockin_out(observer_state *o);
 
 /* BACKGROUND (divides; a few hundred instructions), about once a
  * millisecond while the sensor is on, with the drive frequency f_cHz:

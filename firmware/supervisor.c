@@ -168,7 +168,8 @@ sup_reject sup_enable(bool run)
     if (!run) {
         uint32_t m = hal_irq_save();
         if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) {
-            program_ramp(&ctl->drive, ctl->c->tick_hz, 0, ctl->drive.inc, sup.ramp_ms);
+            /* down at the slew limit: a stop is never stretched */
+            program_ramp(&ctl->drive, ctl->c->tick_hz, 0, ctl->drive.inc, 0);
             sup.state = SUP_STOPPING;
         }
         hal_irq_restore(m);

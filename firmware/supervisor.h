@@ -78,8 +78,9 @@ typedef struct {
 sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms);
 
 /* BACKGROUND. run: ramp up to the setpoint (from IDLE; needs a setpoint
- * and no active fault input) or ramp down and stop (from RAMPING/RUNNING;
- * in IDLE/STOPPING it is accepted and does nothing). */
+ * and no active fault input) or ramp down at the amplitude slew limit and
+ * stop (from RAMPING/RUNNING; in IDLE/STOPPING it is accepted and does
+ * nothing). */
 sup_reject sup_enable(bool run);
 
 /* BACKGROUND. Clears the latched faults and flags if no fault input is

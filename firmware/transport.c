@@ -33,7 +33,7 @@ void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz)
 void transport_stage_tick(transport_state *t, const fw_coeffs *c, int32_t accel)
 {
     /* vertical acceleration: accel (LSB_A, well below 2^29) * sin(alpha) */
-    int32_t a_v = fx_mulhi(accel << 2, c->sin_alpha_q30);
+    int32_t a_v = fx_mulhi(accel * 4, c->sin_alpha_q30);
     int32_t k = c->g_lsb_a + a_v; /* contact force per mass */
     if (t->stage == TRANSPORT_STICK) {
         if (k < 0) {
@@ -44,9 +44,18 @@ void transport_stage_tick(transport_state *t, const fw_coeffs *c, int32_t accel)
         return;
     }
     /* free fall relative to the platform, LSB_Y per tick^2 */
-    int32_t a_rel = fx_mulhi(-k << 2, t->k_dt2_q30);
+    int32_t a_rel = fx_mulhi(-k * 4, t->k_dt2_q30);
     t->vel += a_rel;
     t->gap += t->vel;
+    if (t->gap > TRANSPORT_GAP_MAX) {
+        /* no real part flies this high (the platform moves tens of um): the
+         * estimated motion is far off (a misconfigured sensor zero, say).
+         * Land the estimate; it also keeps vel and gap bounded. */
+        t->stage = TRANSPORT_STICK;
+        t->gap = 0;
+        t->vel = 0;
+        return;
+    }
     if (t->gap < 0) {
         t->gap = 0;
         if (t->vel < 0) /* vel * e: the high word of vel * (e << 17), vel far below 2^31 */
@@ -65,7 +74,7 @@ void transport_gamma_tick(transport_state *t, int32_t y, int32_t ydot)
      * 2^31, times 1/w in Q0.31, >> 32 gives 2^-30 m); amplitudes below
      * 2.9 mm keep A^2 within 31 bits */
     int32_t y30 = y >> 8;
-    int32_t z30 = fx_mulhi(ydot << 10, t->inv_w_q31);
+    int32_t z30 = fx_mulhi(ydot * 1024, t->inv_w_q31);
     int32_t a2 = (int32_t)((uint64_t)(fx_mul64(y30, y30) + fx_mul64(z30, z30)) >> 12);
     t->amp2 = a2;
     int64_t g2l = fx_mul64(a2, t->kw_q24) >> 24;
@@ -92,7 +101,9 @@ void transport_speed_tick(transport_state *t, const fw_coeffs *c)
     int32_t v_ref_q8 = fx_mulhi(c->v_ref_um_s_q16, phi);
     int32_t v_q8 = (int32_t)(fx_mul64(v_ref_q8, t->inv_u_q24) >> 24);
     t->speed_q8 += (v_q8 - t->speed_q8) >> TRANSPORT_SPEED_FILTER_SHIFT;
-    t->distance_acc += t->speed_q8 * (int64_t)TRANSPORT_SPEED_EVERY;
+    /* the distance from the unfiltered speed: the filter's lag would
+     * otherwise cost tau * (change in speed) of distance for good */
+    t->distance_acc += v_q8 * (int64_t)TRANSPORT_SPEED_EVERY;
 }
 
 int32_t transport_speed_cmm_s(const transport_state *t)

@@ -27,6 +27,10 @@
 
 typedef enum { TRANSPORT_STICK = 0, TRANSPORT_FLIGHT = 1, TRANSPORT_IMPACT = 2 } transport_stage;
 
+/* The stage simulation's ceiling: a part estimated higher than this above
+ * the platform (1 mm; real flights are a few um) lands at once. */
+#define TRANSPORT_GAP_MAX (1 << 28) /* LSB_Y (2^-38 m): 0.98 mm */
+
 /* 64 updates, every 4 ticks: 256 ticks (6.4 ms at 40 kHz) */
 #define TRANSPORT_SPEED_FILTER_SHIFT 6
 
@@ -40,7 +44,7 @@ typedef struct {
     int32_t amp2;               /* A^2, 2^-48 m^2 */
     int32_t gamma2_q16;         /* Gamma^2, Q16.16 */
     int32_t speed_q8;           /* um/s, Q8, filtered */
-    int64_t distance_acc;       /* sum of speed_q8 over ticks (4 per update) */
+    int64_t distance_acc;       /* sum of the unfiltered speed (Q8 um/s) over ticks (4 per update) */
     bool out_of_table;          /* Gamma beyond the table (clamped) */
     /* the tick-resolution part */
     transport_stage stage;

@@ -3,8 +3,8 @@
 
 #include <string.h>
 
-_Static_assert((int)CG_MAX_MODES == (int)FW_MAX_MODES && (int)CG_SINE_SIZE == (int)FW_SINE_SIZE && (int)CG_PHI_SIZE == (int)FW_PHI_SIZE && (int)CG_RESP_SIZE == (int)FW_RESP_SIZE &&
-                   (int)CG_W_SHIFT == (int)FW_W_SHIFT && (int)CG_K_SHIFT == (int)FW_K_SHIFT && (int)CG_KD_SHIFT == (int)FW_KD_SHIFT &&
+_Static_assert((int)CG_MAX_MODES == (int)FW_MAX_MODES && (int)CG_SINE_SIZE == (int)FW_SINE_SIZE && (int)CG_PHI_SIZE == (int)FW_PHI_SIZE && (int)CG_RESP_SIZE == (int)FW_RESP_SIZE && (int)CG_LOCKIN_AVG == (int)FW_LOCKIN_AVG &&
+                   (int)CG_W_SHIFT == (int)FW_W_SHIFT && (int)CG_K_SHIFT == (int)FW_K_SHIFT && (int)CG_KD_SHIFT == (int)FW_KD_SHIFT && (int)CG_U_SHIFT == (int)FW_U_SHIFT &&
                    (int)CG_L_SHIFT == (int)FW_L_SHIFT,
                "model/codegen.h and firmware/coeffs.h disagree on sizes");
 
@@ -36,12 +36,23 @@ void coeffs_convert(const codegen_coeffs *in, fw_coeffs *out)
 
 int coeffs_for(const feeder_params *p, uint32_t tick_hz, fw_coeffs *out, char *err, size_t errlen)
 {
+    /* The last set, kept: tests start many simulations on one parameter
+     * set, and the speed table takes a few hundred milliseconds. */
     static codegen_coeffs c;
-    codegen_options o;
-    codegen_default_options(&o);
-    o.tick_hz = tick_hz;
-    if (codegen_compute(p, &o, &c, NULL, err, errlen))
-        return -1;
+    static feeder_params last_p;
+    static uint32_t last_tick;
+    static int have;
+    if (!have || last_tick != tick_hz || memcmp(&last_p, p, sizeof *p) != 0) {
+        codegen_options o;
+        codegen_default_options(&o);
+        o.tick_hz = tick_hz;
+        have = 0;
+        if (codegen_compute(p, &o, &c, NULL, err, errlen))
+            return -1;
+        last_p = *p;
+        last_tick = tick_hz;
+        have = 1;
+    }
     coeffs_convert(&c, out);
     return 0;
 }

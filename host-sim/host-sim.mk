@@ -1,7 +1,8 @@
-# host-sim/: the Linux HAL with the simulated feeder, and its CLI.
+# host-sim/: the Linux HAL with the simulated feeder, its CLI (with --can:
+# can_bridge.c) and feederctl, the CAN host tool.
 
 HOSTSIM_SRC := host-sim/hal_sim.c host-sim/plant.c host-sim/sim.c host-sim/scenario.c host-sim/names.c \
-               host-sim/coeffs_runtime.c
+               host-sim/coeffs_runtime.c host-sim/param_names.c
 HOSTSIM_OBJ := $(HOSTSIM_SRC:%.c=$(HOST)/obj/%.o)
 HOSTSIM_LIB := $(HOST)/libhostsim.a
 HOST_SIM := $(HOST)/host-sim
@@ -12,7 +13,25 @@ $(HOSTSIM_LIB): $(HOSTSIM_OBJ)
 	@mkdir -p $(@D)
 	rm -f $@ && ar rcs $@ $^
 
-$(HOST_SIM): $(HOST)/obj/host-sim/main.o $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(MODEL_LIB)
+# libcanport.a by its path: can.mk (CANPORT_LIB) is included after this file.
+HOSTSIM_MAIN_OBJ := $(HOST)/obj/host-sim/main.o $(HOST)/obj/host-sim/can_bridge.o
+$(HOST_SIM): $(HOSTSIM_MAIN_OBJ) $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(HOST)/libcanport.a $(MODEL_LIB)
 	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
 
-HOST_TOOLS += $(HOST_SIM)
+# feederctl: the firmware's own codec (firmware/protocol.c without the
+# handler), names and parameters from libhostsim, the transports.
+FEEDERCTL := $(HOST)/feederctl
+PROTO_CODEC_OBJ := $(HOST)/obj/host-sim/proto_codec.o
+$(PROTO_CODEC_OBJ): firmware/protocol.c
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) -DPROTOCOL_CODEC_ONLY -c $< -o $@
+FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(PROTO_CODEC_OBJ)
+$(FEEDERCTL): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(HOST)/libcanport.a
+	$(HOST_CC) $^ $(HOST_LDLIBS) -o $@
+
+HOST_TOOLS += $(HOST_SIM) $(FEEDERCTL)
+
+# make sim (the README's main job): the firmware on host-sim crosses the
+# 34 mm platform at 150 V / 250 Hz; summary beside the paper, and a plot.
+SIM_DEPS := $(HOST_SIM) $(FEEDER_MODEL)
+SIM_CMD := host-sim/make-sim.sh $(BUILD)

@@ -4,6 +4,11 @@
  *            (--voltage V --freq F [--ramp-ms R] --seconds S | --scenario FILE [--seconds S])
  *            [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N]
  *            [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]
+ *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--seconds S]
+ *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
+ *
+ * With --can: commanded over CAN, in real time (can_bridge.c), until
+ * SIGINT/SIGTERM or --seconds.
  *
  * Virtual time, as fast as the machine allows. Bad arguments: one line on
  * stderr, exit status 2. A failed scenario check: exit status 1. */
@@ -15,9 +20,11 @@
 
 #include "../firmware/config.h"
 #include "../firmware/control.h"
+#include "../firmware/protocol.h"
 #include "../firmware/supervisor.h"
 #include "../model/cli/args.h"
 #include "../model/cli/json.h"
+#include "can_bridge.h"
 #include "names.h"
 #include "scenario.h"
 #include "sim.h"
@@ -56,10 +63,13 @@ static void trace_row(run_ctx *rc)
     sim_sample_now(&s);
     sup_status st;
     sup_get_status(&st);
-    fprintf(rc->trace, "%.7f,%s,%.4f,%.4f,%.4f,%.3f,%.5f,%.5f,%.4f,%.4f,%.6f,%.4f,%.4f,%s,%d\n", s.t,
+    const plant *pl = sim_plant();
+    double z_platform = s.tip_true * pl->sin_a;
+    fprintf(rc->trace, "%.7f,%s,%.4f,%.4f,%.4f,%.3f,%.5f,%.5f,%.4f,%.4f,%.6f,%.4f,%.4f,%s,%d,%.5f,%.5f,%.4f\n", s.t,
             name_state(st.state), s.v_cmd, s.v_beam[0], s.v_beam[1], s.bus_V, s.tip_true * 1e6, s.tip_obs * 1e6,
             s.accel_true, s.accel_meas, s.x_true * 1e3, s.speed_est * 1e3, s.gamma_est,
-            s.stage_true == PART_STICK ? "stick" : "flight", s.stage_est);
+            s.stage_true == PART_STICK ? "stick" : "flight", s.stage_est, z_platform * 1e6,
+            (z_platform + pl->part.gap) * 1e6, st.distance_um * 1e-3);
 }
 
 /* Runs until virtual time t (s), tracing and watching the distance. */
@@ -210,6 +220,7 @@ int main(int argc, char **argv)
         {"noise", 1, NULL, 0},       {"seed", 1, NULL, 0},         {"pwm-counts", 1, NULL, 0},
         {"trace", 1, NULL, 0},       {"trace-every", 1, NULL, 0},  {"json", 0, NULL, 0},
         {"until-distance-mm", 1, NULL, 0}, {"progress", 0, NULL, 0}, {"bus-v", 1, NULL, 0},
+        {"can", 1, NULL, 0},         {"node", 1, NULL, 0},
     };
     const size_t n = sizeof opts / sizeof opts[0];
     char err[512];
@@ -282,6 +293,41 @@ int main(int argc, char **argv)
             return fail("--until-distance-mm: must be > 0");
     }
 
+    /* ---- --can: real time, commanded over CAN (can_bridge.c) ---- */
+    if (OPT("can")) {
+        static const char *const excl[] = {"scenario", "voltage", "freq", "ramp-ms", "trace", "trace-every",
+                                           "until-distance-mm", "progress", "json"};
+        for (size_t i = 0; i < sizeof excl / sizeof excl[0]; i++)
+            if (args_get(opts, n, excl[i])->given) {
+                snprintf(err, sizeof err, "--can: commanded over CAN in real time, so --%s does not apply",
+                         excl[i]);
+                return fail(err);
+            }
+        long node = 0;
+        if (OPT("node") && args_int("node", OPT("node"), 1, 63, &node, err, sizeof err))
+            return fail(err);
+        if (sim_init(&o, err, sizeof err))
+            return fail(err);
+        if (node) {
+            /* as a board whose stored configuration has this node id */
+            cfg_set(CFG_NODE_ID, (int32_t)node);
+            protocol_init();
+        }
+        if (can_bridge_run(OPT("can"), seconds, stdout, err, sizeof err)) {
+            char msg[600];
+            snprintf(msg, sizeof msg, "--can %s: %s", OPT("can"), err);
+            return fail(msg);
+        }
+        sup_status cs;
+        sup_get_status(&cs);
+        char cfb[160];
+        printf("state %s, faults %s, drive %.1f V at %.2f Hz\n", name_state(cs.state),
+               name_faults(cs.faults, cfb, sizeof cfb), cs.voltage_dV / 10.0, cs.freq_cHz / 100.0);
+        return 0;
+    }
+    if (OPT("node"))
+        return fail("--node needs --can");
+
     static scenario sc;
     const char *scn = OPT("scenario");
     if (scn) {
@@ -320,7 +366,8 @@ int main(int argc, char **argv)
         if (!rc.trace)
             return fail("--trace: cannot write the file");
         fprintf(rc.trace, "t_s,state,v_cmd_V,v_beam0_V,v_beam1_V,vbus_V,tip_true_um,tip_obs_um,accel_true_m_s2,"
-                          "accel_meas_m_s2,part_x_mm,speed_est_mm_s,gamma_est,stage_true,stage_est\n");
+                          "accel_meas_m_s2,part_x_mm,speed_est_mm_s,gamma_est,stage_true,stage_est,platform_z_um,"
+                          "part_z_um,distance_est_mm\n");
     }
     rc.scn_path = sc.path;
 

@@ -21,7 +21,10 @@ void codegen_default_options(codegen_options *o)
     /* default accelerometer: 4 counts per m/s^2, 1 count rms noise plus
      * quantization: sqrt(1 + 1/12) / 4 */
     o->sensor_noise_m_s2 = 0.26;
-    o->process_noise_V = 5.0;
+    /* the model's error as an input-equivalent voltage: 1 V rms. Larger
+     * makes the gains chase the sensor's noise (the lock-in's kappa, not
+     * these gains, takes out a steady model error: observer.h) */
+    o->process_noise_V = 1.0;
     o->gamma_max = 8.0;
     o->f_ref_hz = 500.0;
 }
@@ -141,8 +144,8 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
         const double q31 = 2147483648.0;
         if (fit32(a11 * q31, &cm->a11, "A", err, errlen) || fit32(a12 * q31, &cm->a12, "A", err, errlen) ||
             fit32(a21 * q31, &cm->a21, "A", err, errlen) || fit32(a22 * q31, &cm->a22, "A", err, errlen) ||
-            fit32(b1 / 1000 / LSB_Y * q31, &cm->b1, "B", err, errlen) ||
-            fit32(b2 / 1000 / LSB_Y * q31, &cm->b2, "B", err, errlen))
+            fit32(ldexp(b1 / 1000 / LSB_Y * q31, -CG_U_SHIFT), &cm->b1, "B", err, errlen) ||
+            fit32(ldexp(b2 / 1000 / LSB_Y * q31, -CG_U_SHIFT), &cm->b2, "B", err, errlen))
             return -1;
         wv[r] = w;
         kpv[r] = Cm[2 * r] * LSB_Y / LSB_A;
@@ -158,7 +161,7 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
             fit32(ldexp(kqv[r], CG_K_SHIFT), &c->mode[r].kq, "kq", err, errlen))
             return -1;
     }
-    if (fit32(ldexp(kdv, CG_KD_SHIFT), &c->kd, "kd", err, errlen))
+    if (fit32(ldexp(kdv, CG_KD_SHIFT - CG_U_SHIFT), &c->kd, "kd", err, errlen))
         return -1;
 
     /* Steady-state Kalman gains for the accelerometer. */
@@ -199,6 +202,12 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
             double complex x2 = (a21 * B[2 * r] + (z - a11) * B[2 * r + 1]) / det;
             H += (Cm[2 * r] * x1 + Cm[2 * r + 1] * x2) / z;
         }
+        /* the lock-in sees the mean of the last CG_LOCKIN_AVG samples,
+         * a_(k-j) = Im(H U e^{j(k-j) theta}): H times the mean of e^{-j i theta} */
+        double complex avg = 0;
+        for (int j = 0; j < CG_LOCKIN_AVG; j++)
+            avg += cexp(-I * (double)j * th);
+        H *= avg / CG_LOCKIN_AVG;
         /* m/s^2 per V -> LSB_A per mV, Q16.16 */
         double k = 1 / LSB_A / 1000 * 65536;
         if (fit32(creal(H) * k, &c->resp[i][0], "resp", err, errlen) ||

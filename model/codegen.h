@@ -20,10 +20,12 @@ enum {
     CG_SINE_SIZE = 1024,
     CG_PHI_SIZE = 1024,
     CG_RESP_SIZE = 512,
+    CG_LOCKIN_AVG = 4,  /* the lock-in demodulates the mean of this many ticks' samples */
     /* fixed shifts (firmware/coeffs.h FW_*_SHIFT) */
     CG_W_SHIFT = 15,
     CG_K_SHIFT = 22,
-    CG_KD_SHIFT = 31,
+    CG_U_SHIFT = 2,
+    CG_KD_SHIFT = 33,
     CG_L_SHIFT = 32,
 };
 

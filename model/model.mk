@@ -16,9 +16,3 @@ $(FEEDER_MODEL): $(HOST)/obj/model/cli/feeder_model.o $(MODEL_LIB)
 
 HOST_TOOLS += $(FEEDER_MODEL)
 
-# Until the host simulator exists, `make sim` runs the paper's scenario on
-# the model alone.
-SIM_DEPS ?= $(FEEDER_MODEL)
-SIM_CMD ?= $(FEEDER_MODEL) modes && $(FEEDER_MODEL) speed --voltage 150 --freq 250 && \
-           $(FEEDER_MODEL) speed --voltage 230 --freq 250 && \
-           $(FEEDER_MODEL) traverse --length-mm 34 --voltage 150 --freq 250

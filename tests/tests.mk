@@ -20,15 +20,5 @@ $(MODEL_TEST_BINS): $(TEST_BIN)/%: $(HOST)/obj/tests/%.o $(MODEL_LIB)
 TEST_PROGRAMS += $(MODEL_TEST_BINS)
 TEST_SCRIPTS += tests/cli/test_feeder_model.sh
 
-.PHONY: test test-programs
-test-programs: $(TEST_PROGRAMS) $(HOST_TOOLS)
-
-# Runs every test program and script, counts the results, fails if any did.
-test: test-programs
-	@pass=0; fail=0; failed=""; \
-	for t in $(TEST_PROGRAMS) $(TEST_SCRIPTS); do \
-	  echo "== $$t"; \
-	  if $$t; then pass=$$((pass+1)); else fail=$$((fail+1)); failed="$$failed $$t"; fi; \
-	done; \
-	echo; echo "$$pass passed, $$fail failed"; \
-	if [ $$fail -ne 0 ]; then echo "failed:$$failed"; exit 1; fi
+# The rules that run them (test, test-programs) are in the top-level
+# Makefile, after every fragment has added its programs.

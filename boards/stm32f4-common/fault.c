@@ -60,7 +60,9 @@ static bool frame_readable(const uint32_t *frame)
         && f + 8u * sizeof(uint32_t) <= (uintptr_t)__ram_end;
 }
 
-STM32F4_EARLY
+/* used: only the assembly above refers to it (link-time optimisation
+ * would drop it otherwise). */
+STM32F4_EARLY __attribute__((used))
 void stm32f4_fault_handler(const uint32_t *frame, uint32_t exception)
 {
     /* The bridge first: nothing below may be trusted to finish. */

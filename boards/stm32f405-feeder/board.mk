@@ -26,21 +26,27 @@ F405_FW_OBJ := $(FIRMWARE_SRC:%.c=$(F405_OUT)/obj/%.o)
 
 # -O2 rather than -Os: the control tick runs 20..50 thousand times a second
 # and its time is what the period has to hold; -O2 is a few KiB larger,
-# well within the 48 KiB budget (see the README for both figures).
-F405_OPT ?= -O2
+# well within the 48 KiB budget (see the README for both figures). With
+# link-time optimisation the tick's modules inline into control_tick, and
+# without the pre-RA scheduler GCC keeps the modes' multiply chains in
+# registers: together about 15 % fewer instructions per tick. bench-cm4
+# builds with the same flags, so its counts are this board's.
+F405_OPT ?= -O2 -fno-schedule-insns -flto
 F405_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(F405_OPT) -g \
                -ffunction-sections -fdata-sections -fstack-usage -MMD -MP
 F405_CPPFLAGS := -Ihal -I$(F405_COMMON) -I$(F405_DIR) $(FIRMWARE_CPPFLAGS)
 # No C library and no start files: start-up, memcpy & co are ours; libgcc
 # only for integer helpers (no heap: nothing defines _sbrk).
-F405_LDFLAGS := $(ARM_CORTEX_M4) -nostartfiles -nostdlib -Wl,--gc-sections -Wl,--fatal-warnings \
+F405_LDFLAGS := $(ARM_CORTEX_M4) $(F405_OPT) -nostartfiles -nostdlib -Wl,--gc-sections -Wl,--fatal-warnings \
                 -Wl,--print-memory-usage -Wl,-Map=$(F405_MAP) -L$(F405_COMMON) -T$(F405_DIR)/feeder.ld
 F405_LDLIBS := -lgcc
 F405_LDSCRIPTS := $(F405_DIR)/feeder.ld $(F405_COMMON)/stm32f405xg-memory.ld $(F405_COMMON)/sections.ld
 
-# GCC turns byte loops into calls to memcpy/memset; not in those two.
+# GCC turns byte loops into calls to memcpy/memset; not in those two. They
+# stay out of link-time optimisation too: the compiler would recognise
+# memcpy's own loop, and the reset handler runs before .data exists.
 $(F405_OUT)/obj/$(F405_COMMON)/libc_mem.o $(F405_OUT)/obj/$(F405_COMMON)/startup.o: \
-    F405_CFLAGS += -fno-tree-loop-distribute-patterns
+    F405_CFLAGS += -fno-tree-loop-distribute-patterns -fno-lto
 
 $(F405_OUT)/obj/%.o: %.c
 	@mkdir -p $(@D)

@@ -72,7 +72,5 @@ fuzz: fuzz-slcan
 # ---- make test ------------------------------------------------------------
 TEST_PROGRAMS += $(CAN_TESTS)
 TEST_SCRIPTS += tests/can/fuzz-slcan.sh tests/can/test_python_can.py tests/can/test-socketcan-vm.sh
-# tests.mk's `test-programs: $(TEST_PROGRAMS)` was expanded before this
-# fragment appended to TEST_PROGRAMS, so name them here; the rest are built
-# for the scripts above (not run directly).
+# What the scripts above run, built before the tests start (not run directly).
 test-programs: $(CAN_TESTS) $(SLCAN_ECHO) $(CAN_VM_TEST) $(FUZZ_SLCAN)

@@ -51,9 +51,8 @@ endef
 $(foreach t,$(BT_TESTS),$(eval $(call bt_test_rule,$(t))))
 
 TEST_PROGRAMS += $(BT_PROGRAMS)
-# tests/tests.mk read TEST_PROGRAMS into test-programs' prerequisites before
-# this file was included: add ours to them.
-test-programs: $(BT_PROGRAMS)
+# the board image's flash/RAM/heap/float budgets, and that the check bites
+TEST_SCRIPTS += tests/boards/test-budgets.sh
 
 .PHONY: test-boards
 test-boards: $(BT_PROGRAMS)

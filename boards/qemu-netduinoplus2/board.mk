@@ -1,0 +1,109 @@
+# boards/qemu-netduinoplus2/board.mk - the firmware on QEMU's netduinoplus2
+# machine (an STM32F405): TIM2 tick, SLCAN on USART1, outputs and sensor as
+# memory. See the README.
+#
+#   make firmware BOARD=qemu-netduinoplus2
+#       build/qemu-netduinoplus2/feeder.elf, .bin, .hex (+ .map), sizes printed
+#   make qemu [QEMU_PORT=7010 | PORT=7010]
+#       boots it; USART1 (the SLCAN adapter) on 127.0.0.1:QEMU_PORT
+#   make test
+#       runs tests/qemu/test_slcan_dev (host) and tests/qemu/test_qemu_e2e.py
+#
+# The image is this board's sources, parts of boards/stm32f4-common/ and the
+# portable firmware ($(FIRMWARE_SRC), firmware/firmware.mk), built with the
+# flags of the other ARM boards (bench-cm4: -O2 -fno-schedule-insns -flto).
+
+QNP2 := qemu-netduinoplus2
+QNP2_DIR := boards/qemu-netduinoplus2
+QNP2_COMMON := boards/stm32f4-common
+QNP2_OUT := $(BUILD)/$(QNP2)
+QNP2_ELF := $(QNP2_OUT)/feeder.elf
+QNP2_MAP := $(QNP2_OUT)/feeder.map
+QNP2_GEN := $(QNP2_OUT)/gen/feeder_coeffs.h
+
+# From the common code: start-up, faults and reset cause, PRIMASK and the
+# software reset, memcpy & co. Not clock.c (no RCC under QEMU), flash.c /
+# nvm.c (no flash interface), iwdg.c / watchdog.c (no IWDG), timebase.c
+# (TIM2 is the tick here), gpio.c (no GPIO model; nothing to route).
+QNP2_COMMON_SRC := $(addprefix $(QNP2_COMMON)/, startup.c fault.c reset_cause.c core.c libc_mem.c)
+QNP2_BOARD_SRC := $(QNP2_COMMON_SRC) $(addprefix $(QNP2_DIR)/, hal_board.c hal_tick.c hal_time.c \
+                  hal_adc.c hal_nvm.c hal_watchdog.c hal_can.c slcan_dev.c)
+QNP2_BOARD_OBJ := $(QNP2_BOARD_SRC:%.c=$(QNP2_OUT)/obj/%.o)
+QNP2_FW_OBJ := $(FIRMWARE_SRC:%.c=$(QNP2_OUT)/obj/%.o)
+
+QNP2_OPT := -O2 -fno-schedule-insns -flto
+QNP2_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(QNP2_OPT) -g \
+               -ffunction-sections -fdata-sections -MMD -MP
+QNP2_CPPFLAGS := -Ihal -I$(QNP2_COMMON) -I$(QNP2_DIR) -I$(QNP2_OUT)/gen
+QNP2_LDFLAGS := $(ARM_CORTEX_M4) $(QNP2_OPT) -nostartfiles -nostdlib -Wl,--gc-sections \
+                -Wl,--fatal-warnings -Wl,--print-memory-usage -Wl,-Map=$(QNP2_MAP) \
+                -L$(QNP2_COMMON) -T$(QNP2_DIR)/qemu.ld
+QNP2_LDSCRIPTS := $(QNP2_DIR)/qemu.ld $(QNP2_COMMON)/stm32f405xg-memory.ld $(QNP2_COMMON)/sections.ld
+
+# memcpy & co and the start-up: GCC would turn their loops back into calls
+# (memcpy's own, and the reset handler's before .data exists); outside
+# link-time optimisation, as on the reference board.
+QNP2_NOLTO := $(addprefix $(QNP2_OUT)/obj/$(QNP2_COMMON)/, libc_mem.o startup.o)
+$(QNP2_NOLTO): QNP2_CFLAGS += -fno-lto -fno-tree-loop-distribute-patterns
+
+$(QNP2_OUT)/obj/%.o: %.c
+	@mkdir -p $(@D)
+	$(ARM_CC) $(QNP2_CFLAGS) $(QNP2_CPPFLAGS) -c $< -o $@
+
+$(QNP2_FW_OBJ) $(QNP2_BOARD_OBJ): | $(QNP2_GEN)
+
+$(QNP2_ELF): $(QNP2_BOARD_OBJ) $(QNP2_FW_OBJ) $(QNP2_LDSCRIPTS)
+	$(if $(FIRMWARE_SRC),,$(error $@ needs the firmware: FIRMWARE_SRC is empty (firmware/firmware.mk)))
+	$(ARM_CC) $(QNP2_LDFLAGS) $(QNP2_BOARD_OBJ) $(QNP2_FW_OBJ) -lgcc -o $@
+	$(ARM_SIZE) $@
+
+$(QNP2_OUT)/feeder.bin: $(QNP2_ELF)
+	$(ARM_OBJCOPY) -O binary --gap-fill 0xff $< $@
+
+$(QNP2_OUT)/feeder.hex: $(QNP2_ELF)
+	$(ARM_OBJCOPY) -O ihex $< $@
+
+BOARDS += $(QNP2)
+BOARD_IMAGES_$(QNP2) := $(QNP2_ELF) $(QNP2_OUT)/feeder.bin $(QNP2_OUT)/feeder.hex
+BOARD_ELF_$(QNP2) := $(QNP2_ELF)
+BOARD_OBJS_$(QNP2) := $(QNP2_BOARD_OBJ)
+BOARD_FLASH_$(QNP2) := @echo "qemu-netduinoplus2 is not a board to flash: it runs under QEMU (make qemu)"; exit 2
+# The reference board's budgets: the same MCU, the same firmware.
+BOARD_BUDGET_$(QNP2) := 49152 16384
+
+# ---- make qemu: boot it, USART1 on a local TCP port ----
+# -icount shift=3,sleep=off: one instruction = 8 ns of virtual time and no
+# waiting for the host clock, so the 40 kHz tick runs at full rate (about
+# 1.7x faster than wall time here) instead of crawling (~300 ticks per wall
+# second without it). Periods in the firmware are ticks: virtual time.
+QEMU_SYSTEM_ARM ?= qemu-system-arm
+QEMU_PORT ?= 7010
+# `make qemu PORT=N` too (from the command line only: PORT in the
+# environment is too common a name to trust)
+ifeq ($(origin PORT),command line)
+QEMU_PORT := $(PORT)
+endif
+QEMU_ARGS = -M netduinoplus2 -nographic -kernel $(QNP2_ELF) -icount shift=3,sleep=off \
+            -serial tcp:127.0.0.1:$(QEMU_PORT),server,nowait -monitor stdio
+
+.PHONY: qemu
+qemu: $(QNP2_ELF)
+	@echo "qemu: USART1 (the SLCAN adapter) on 127.0.0.1:$(QEMU_PORT)"
+	@echo "  python-can: can.Bus(interface='slcan', channel='socket://127.0.0.1:$(QEMU_PORT)', bitrate=500000, sleep_after_open=0)"
+	@echo "  the QEMU monitor is on this terminal: 'quit' ends it, 'system_reset' resets the MCU"
+	$(QEMU_SYSTEM_ARM) $(QEMU_ARGS)
+
+# ---- tests ----
+# The device-side SLCAN codec on the host (pure C), and the end-to-end run
+# under QEMU (needs the image and host-sim, so they are built by
+# test-programs).
+QNP2_TEST_BIN := $(HOST)/tests/qemu
+QNP2_SLCAN_TEST := $(QNP2_TEST_BIN)/test_slcan_dev
+$(QNP2_SLCAN_TEST): tests/qemu/test_slcan_dev.c $(QNP2_DIR)/slcan_dev.c $(QNP2_DIR)/slcan_dev.h hal/hal_can.h
+	@mkdir -p $(@D)
+	$(HOST_CC) $(filter-out -MMD -MP,$(HOST_CFLAGS)) -Ihal -I$(QNP2_DIR) $(filter %.c,$^) -o $@
+
+TEST_PROGRAMS += $(QNP2_SLCAN_TEST)
+TEST_SCRIPTS += tests/qemu/test_qemu_e2e.py
+# The end-to-end test's inputs, built before the tests start.
+test-programs: $(QNP2_SLCAN_TEST) $(QNP2_ELF) $(HOST)/host-sim

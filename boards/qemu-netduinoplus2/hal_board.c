@@ -1,0 +1,36 @@
+/* hal_board.c - hal_board_init(), hal_board_name() and the board's safe
+ * state. (hal_irq_save/restore, hal_system_reset: stm32f4-common/core.c;
+ * hal_reset_cause: stm32f4-common/fault.c, which reads RCC_CSR: 0 under
+ * QEMU, so a reset without a fault record reports HAL_RESET_OTHER.) */
+#include "early.h"
+#include "fault.h"
+#include "hal_board.h"
+#include "qemu_board.h"
+
+/* The outputs are memory: off is a store (the fault handlers' rule: no
+ * waits, no locks). */
+STM32F4_EARLY void stm32f4_board_safe_outputs(void)
+{
+    qemu_pwm_on = false;
+}
+
+void hal_board_init(void)
+{
+    /* Before anything can reset again: why the last run ended. */
+    stm32f4_reset_capture();
+
+    /* No clock set-up: QEMU does not model the RCC (every register reads
+     * 0, so the ready bits never come), and its clocks are fixed anyway
+     * (qemu_board.h). boards/stm32f4-common/clock.c would give up after
+     * its bounded waits and stay on the HSI; skipping it saves those. */
+
+    qemu_diag.magic = QEMU_DIAG_MAGIC;
+    qemu_nvm_init();
+    qemu_timebase_init();
+    qemu_can_init();
+}
+
+const char *hal_board_name(void)
+{
+    return QEMU_BOARD_NAME;
+}

@@ -1,0 +1,10 @@
+/* qemu.ld - the qemu-netduinoplus2 image: the STM32F405xG memory map and
+ * the common output sections (boards/stm32f4-common/, on the linker's -L
+ * path), as on the real board. QEMU loads the flash parts as ROM; the two
+ * flash configuration sectors stay empty (the slots are RAM, hal_nvm.c). */
+
+STACK_SIZE = 4K;     /* main loop + the tick + the USART interrupt, with margin */
+NOINIT_SIZE = 2176;  /* the fault record (36 bytes) and the RAM slots (4 + 2 x 1 KiB) */
+
+INCLUDE stm32f405xg-memory.ld
+INCLUDE sections.ld

@@ -1,0 +1,535 @@
+/* protocol.c - see protocol.h.
+ *
+ * First the codec (pure, shared with the host tools), then the handler
+ * (firmware only: left out with -DPROTOCOL_CODEC_ONLY). */
+#include "protocol.h"
+
+/* ---- the codec ---- */
+
+static void put16(uint8_t *d, unsigned at, uint16_t v)
+{
+    d[at] = (uint8_t)v;
+    d[at + 1] = (uint8_t)(v >> 8);
+}
+
+static void put32(uint8_t *d, unsigned at, uint32_t v)
+{
+    for (unsigned i = 0; i < 4; i++)
+        d[at + i] = (uint8_t)(v >> (8 * i));
+}
+
+static uint16_t get16(const uint8_t *d, unsigned at)
+{
+    return (uint16_t)(d[at] | (unsigned)d[at + 1] << 8);
+}
+
+static uint32_t get32(const uint8_t *d, unsigned at)
+{
+    return (uint32_t)d[at] | (uint32_t)d[at + 1] << 8 | (uint32_t)d[at + 2] << 16 | (uint32_t)d[at + 3] << 24;
+}
+
+int proto_dlc(unsigned cmd)
+{
+    switch (cmd) {
+    case PROTO_ENABLE:
+    case PROTO_HEARTBEAT_REQUEST:
+    case PROTO_GET_PARAM:
+    case PROTO_CONFIG_COMMAND:
+    case PROTO_COMMAND_ACK:
+        return 1;
+    case PROTO_COMMAND_REJECT:
+        return 2;
+    case PROTO_SET_PARAM:
+    case PROTO_PARAM_VALUE:
+    case PROTO_HEARTBEAT:
+        return 5;
+    case PROTO_SET_DRIVE:
+        return 6;
+    case PROTO_STATUS:
+        return 8;
+    default:
+        return -1;
+    }
+}
+
+const char *proto_cmd_name(unsigned cmd)
+{
+    switch (cmd) {
+    case PROTO_ENABLE: return "Enable";
+    case PROTO_SET_DRIVE: return "SetDrive";
+    case PROTO_HEARTBEAT_REQUEST: return "HeartbeatRequest";
+    case PROTO_GET_PARAM: return "GetParam";
+    case PROTO_SET_PARAM: return "SetParam";
+    case PROTO_CONFIG_COMMAND: return "ConfigCommand";
+    case PROTO_HEARTBEAT: return "Heartbeat";
+    case PROTO_COMMAND_REJECT: return "CommandReject";
+    case PROTO_COMMAND_ACK: return "CommandAck";
+    case PROTO_STATUS: return "Status";
+    case PROTO_PARAM_VALUE: return "ParamValue";
+    default: return 0;
+    }
+}
+
+int proto_encode(const proto_msg *m, hal_can_frame *f)
+{
+    int dlc = proto_dlc(m->cmd);
+    if (dlc < 0 || m->node > PROTO_NODE_MAX)
+        return -1;
+    uint8_t d[HAL_CAN_MAX_DLC] = {0};
+    switch (m->cmd) {
+    case PROTO_ENABLE:
+        if (m->u.enable.run > PROTO_RUN_KEEP || m->u.enable.clear_faults > 1)
+            return -1;
+        d[0] = (uint8_t)(m->u.enable.run | m->u.enable.clear_faults << 2);
+        break;
+    case PROTO_SET_DRIVE:
+        put16(d, 0, m->u.set_drive.voltage_dV);
+        put16(d, 2, m->u.set_drive.freq_cHz);
+        put16(d, 4, m->u.set_drive.ramp_ms);
+        break;
+    case PROTO_HEARTBEAT_REQUEST:
+        if (m->u.hb_request.heartbeat > 1 || m->u.hb_request.status > 1)
+            return -1;
+        d[0] = (uint8_t)(m->u.hb_request.heartbeat | m->u.hb_request.status << 1);
+        break;
+    case PROTO_GET_PARAM:
+        d[0] = m->u.param.index;
+        break;
+    case PROTO_SET_PARAM:
+    case PROTO_PARAM_VALUE:
+        d[0] = m->u.param.index;
+        put32(d, 1, (uint32_t)m->u.param.value);
+        break;
+    case PROTO_CONFIG_COMMAND:
+        d[0] = m->u.action;
+        break;
+    case PROTO_HEARTBEAT:
+        d[0] = m->u.heartbeat.state;
+        put16(d, 1, m->u.heartbeat.faults);
+        d[3] = m->u.heartbeat.last_reject;
+        d[4] = m->u.heartbeat.counter;
+        break;
+    case PROTO_COMMAND_REJECT:
+        d[0] = m->u.answer.command;
+        d[1] = m->u.answer.reason;
+        break;
+    case PROTO_COMMAND_ACK:
+        d[0] = m->u.answer.command;
+        break;
+    case PROTO_STATUS:
+        put16(d, 0, m->u.status.voltage_dV);
+        put16(d, 2, m->u.status.freq_cHz);
+        put16(d, 4, m->u.status.amplitude_cum);
+        put16(d, 6, (uint16_t)m->u.status.speed_cmm_s);
+        break;
+    default:
+        return -1;
+    }
+    f->id = proto_id(m->node, m->cmd);
+    f->len = (uint8_t)dlc;
+    f->flags = 0;
+    for (unsigned i = 0; i < HAL_CAN_MAX_DLC; i++)
+        f->data[i] = d[i];
+    return 0;
+}
+
+sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
+{
+    if ((f->flags & HAL_CAN_FLAG_EXT) || f->id > 0x7FFu)
+        return SUP_REJ_UNKNOWN_COMMAND;
+    unsigned cmd = proto_id_cmd(f->id);
+    int dlc = proto_dlc(cmd);
+    if (dlc < 0)
+        return SUP_REJ_UNKNOWN_COMMAND;
+    /* a remote frame carries no data, so no message fits it */
+    if ((f->flags & HAL_CAN_FLAG_RTR) || f->len != (unsigned)dlc)
+        return SUP_REJ_BAD_LENGTH;
+    const uint8_t *d = f->data;
+    m->cmd = (uint8_t)cmd;
+    m->node = (uint8_t)proto_id_node(f->id);
+    switch (cmd) {
+    case PROTO_ENABLE:
+        /* reserved bits must be zero, so they can mean something later */
+        if ((d[0] & 0xF8u) || (d[0] & 3u) == 3u)
+            return SUP_REJ_BAD_VALUE;
+        m->u.enable.run = d[0] & 3u;
+        m->u.enable.clear_faults = (d[0] >> 2) & 1u;
+        break;
+    case PROTO_SET_DRIVE:
+        m->u.set_drive.voltage_dV = get16(d, 0);
+        m->u.set_drive.freq_cHz = get16(d, 2);
+        m->u.set_drive.ramp_ms = get16(d, 4);
+        break;
+    case PROTO_HEARTBEAT_REQUEST:
+        if (d[0] & 0xFCu)
+            return SUP_REJ_BAD_VALUE;
+        m->u.hb_request.heartbeat = d[0] & 1u;
+        m->u.hb_request.status = (d[0] >> 1) & 1u;
+        break;
+    case PROTO_GET_PARAM:
+        m->u.param.index = d[0];
+        m->u.param.value = 0;
+        break;
+    case PROTO_SET_PARAM:
+    case PROTO_PARAM_VALUE:
+        m->u.param.index = d[0];
+        m->u.param.value = (int32_t)get32(d, 1);
+        break;
+    case PROTO_CONFIG_COMMAND:
+        m->u.action = d[0];
+        break;
+    case PROTO_HEARTBEAT:
+        m->u.heartbeat.state = d[0];
+        m->u.heartbeat.faults = get16(d, 1);
+        m->u.heartbeat.last_reject = d[3];
+        m->u.heartbeat.counter = d[4];
+        break;
+    case PROTO_COMMAND_REJECT:
+        m->u.answer.command = d[0];
+        m->u.answer.reason = d[1];
+        break;
+    case PROTO_COMMAND_ACK:
+        m->u.answer.command = d[0];
+        m->u.answer.reason = 0;
+        break;
+    default: /* PROTO_STATUS: the only one left with a length */
+        m->u.status.voltage_dV = get16(d, 0);
+        m->u.status.freq_cHz = get16(d, 2);
+        m->u.status.amplitude_cum = get16(d, 4);
+        m->u.status.speed_cmm_s = (int16_t)get16(d, 6);
+        break;
+    }
+    return SUP_OK;
+}
+
+#ifndef PROTOCOL_CODEC_ONLY
+/* ---- the handler ---- */
+
+#include "app.h"
+#include "config.h"
+#include "control.h"
+
+typedef struct {
+    uint8_t node;
+    uint8_t last_reject;        /* Heartbeat.LastReject */
+    uint8_t hb_counter;         /* Heartbeat.Counter */
+    bool armed;                 /* a command was accepted: the timeout watches */
+    bool was_bus_off;
+    uint32_t ticks_per_ms;
+    uint32_t last_cmd;          /* tick of the last keep-alive (or of "nothing to watch") */
+    uint32_t next_hb, next_status;
+    uint32_t hb_period, status_period; /* ticks, as scheduled (0: Status off) */
+    uint32_t bus_off_seen;      /* the driver's bus_off_count last seen */
+    protocol_stats st;
+} proto_state;
+
+static proto_state P;
+
+/* Tick counts wrap; an interval is the unsigned difference, and "due"
+ * holds for deadlines up to 2^31 ticks (15 h at 40 kHz) in the past. */
+static bool due(uint32_t now, uint32_t deadline)
+{
+    return (int32_t)(now - deadline) >= 0;
+}
+
+static uint32_t ms_ticks(int32_t ms)
+{
+    return ms > 0 ? (uint32_t)ms * P.ticks_per_ms : 0;
+}
+
+static void send(const proto_msg *m)
+{
+    hal_can_frame f;
+    if (proto_encode(m, &f) != 0 || !hal_can_send(&f))
+        P.st.tx_dropped++;
+}
+
+static void send_heartbeat(void)
+{
+    sup_status s;
+    sup_get_status(&s);
+    proto_msg m = {.cmd = PROTO_HEARTBEAT, .node = P.node};
+    m.u.heartbeat.state = (uint8_t)s.state;
+    m.u.heartbeat.faults = s.faults;
+    m.u.heartbeat.last_reject = P.last_reject;
+    m.u.heartbeat.counter = P.hb_counter++;
+    send(&m);
+}
+
+static uint16_t sat_u16(int64_t v)
+{
+    return (uint16_t)(v < 0 ? 0 : v > 0xFFFF ? 0xFFFF : v);
+}
+
+static int16_t sat_s16(int32_t v)
+{
+    return (int16_t)(v < -32768 ? -32768 : v > 32767 ? 32767 : v);
+}
+
+static void send_status(void)
+{
+    sup_status s;
+    sup_get_status(&s);
+    proto_msg m = {.cmd = PROTO_STATUS, .node = P.node};
+    m.u.status.voltage_dV = s.voltage_dV;
+    m.u.status.freq_cHz = sat_u16(s.freq_cHz);
+    m.u.status.amplitude_cum = sat_u16(s.amplitude_cum);
+    m.u.status.speed_cmm_s = sat_s16(s.speed_cmm_s);
+    send(&m);
+}
+
+static void answer(uint8_t out_cmd, unsigned cmd, sup_reject reason)
+{
+    proto_msg m = {.cmd = out_cmd, .node = P.node};
+    m.u.answer.command = (uint8_t)cmd;
+    m.u.answer.reason = (uint8_t)reason;
+    send(&m);
+}
+
+static void send_param(uint8_t index)
+{
+    proto_msg m = {.cmd = PROTO_PARAM_VALUE, .node = P.node};
+    m.u.param.index = index;
+    m.u.param.value = cfg_get((cfg_index)index);
+    send(&m);
+}
+
+/* An accepted SetDrive / Enable / HeartbeatRequest: the host is there. */
+static void keep_alive(void)
+{
+    P.armed = true;
+    P.last_cmd = app_ticks();
+}
+
+static sup_reject do_enable(const proto_enable *e)
+{
+    /* Clearing could succeed and the start then fail: the frame would be
+     * rejected having changed something. So a frame does one or the other. */
+    if (e->clear_faults && e->run == PROTO_RUN_START)
+        return SUP_REJ_BAD_VALUE;
+    if (e->clear_faults) {
+        sup_reject r = sup_clear_faults();
+        if (r != SUP_OK)
+            return r;
+        P.last_reject = SUP_OK;
+    }
+    if (e->run != PROTO_RUN_KEEP) {
+        /* a stop is always accepted, so after a clear nothing can fail */
+        sup_reject r = sup_enable(e->run == PROTO_RUN_START);
+        if (r != SUP_OK)
+            return r;
+    }
+    return SUP_OK;
+}
+
+static sup_reject do_config(uint8_t action)
+{
+    if (action == PROTO_ACTION_SAVE)
+        return cfg_save();
+    if (action != PROTO_ACTION_RESET_DEFAULTS)
+        return SUP_REJ_BAD_VALUE;
+    /* the defaults' limits need not admit a running drive's setpoint */
+    if (!sup_outputs_off())
+        return SUP_REJ_WRONG_STATE;
+    cfg_reset_defaults();
+    sup_apply_config();
+    return SUP_OK;
+}
+
+/* Carries out a decoded command and sends its answer; or returns why not
+ * (nothing done, nothing sent). */
+static sup_reject execute(const proto_msg *m)
+{
+    sup_reject r = SUP_OK;
+    switch (m->cmd) {
+    case PROTO_SET_DRIVE:
+        r = sup_set_drive(m->u.set_drive.voltage_dV, m->u.set_drive.freq_cHz, m->u.set_drive.ramp_ms);
+        if (r == SUP_OK) {
+            keep_alive();
+            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+        }
+        return r;
+    case PROTO_ENABLE:
+        r = do_enable(&m->u.enable);
+        if (r == SUP_OK) {
+            keep_alive();
+            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+        }
+        return r;
+    case PROTO_HEARTBEAT_REQUEST:
+        keep_alive();
+        if (m->u.hb_request.heartbeat)
+            send_heartbeat();
+        if (m->u.hb_request.status)
+            send_status();
+        return SUP_OK;
+    case PROTO_GET_PARAM:
+        if (!cfg_describe(m->u.param.index))
+            return SUP_REJ_UNKNOWN_COMMAND;
+        send_param(m->u.param.index);
+        return SUP_OK;
+    case PROTO_SET_PARAM:
+        r = cfg_set(m->u.param.index, m->u.param.value);
+        if (r == SUP_OK) {
+            if (m->u.param.index == CFG_CMD_TIMEOUT_MS)
+                P.last_cmd = app_ticks();
+            send_param(m->u.param.index);
+        }
+        return r;
+    case PROTO_CONFIG_COMMAND:
+        r = do_config(m->u.action);
+        if (r == SUP_OK)
+            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+        return r;
+    default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
+        return SUP_REJ_UNKNOWN_COMMAND;
+    }
+}
+
+void protocol_handle(const hal_can_frame *f)
+{
+    unsigned node = proto_id_node(f->id), cmd = proto_id_cmd(f->id);
+    /* Not a command for us: stay silent (a feeder that answered another's
+     * output would start an endless exchange with a duplicate node id). */
+    if ((f->flags & HAL_CAN_FLAG_EXT) || f->id > 0x7FFu || (node != P.node && node != PROTO_NODE_BROADCAST) ||
+        cmd >= PROTO_TO_FEEDER_LIMIT) {
+        P.st.ignored++;
+        return;
+    }
+    proto_msg m;
+    sup_reject r = proto_decode(f, &m);
+    if (r == SUP_OK)
+        r = execute(&m);
+    if (r == SUP_OK) {
+        P.st.accepted++;
+        return;
+    }
+    P.st.rejected++;
+    P.last_reject = (uint8_t)r;
+    answer(PROTO_COMMAND_REJECT, cmd, r);
+}
+
+/* Bus-off: raise the flag on each new one; report at once when back. */
+static bool check_bus(uint32_t now)
+{
+    hal_can_status cs;
+    hal_can_get_status(&cs);
+    bool off = cs.state == HAL_CAN_BUS_OFF;
+    bool new_event = cs.bus_off_count != P.bus_off_seen || (off && !P.was_bus_off);
+    if (new_event) {
+        P.bus_off_seen = cs.bus_off_count;
+        P.st.bus_off_events++;
+        sup_set_flag(SUP_FLAG_CAN_BUS_OFF, true);
+    }
+    if (!off && (P.was_bus_off || new_event))
+        P.next_hb = now;
+    P.was_bus_off = off;
+    return off;
+}
+
+static void check_timeout(uint32_t now)
+{
+    int32_t ms = cfg_get(CFG_CMD_TIMEOUT_MS);
+    /* nothing to watch: the interval starts afresh when there is */
+    if (!P.armed || ms <= 0 || sup_outputs_off()) {
+        P.last_cmd = now;
+        return;
+    }
+    /* Signed, as due(): a keep-alive handled in this poll is stamped with a
+     * later tick than now (the tick runs on meanwhile), and an unsigned
+     * now - last_cmd would wrap to a huge interval. */
+    if (!due(now, P.last_cmd + ms_ticks(ms)))
+        return;
+    P.last_cmd = now;
+    sup_status s;
+    sup_get_status(&s);
+    /* a drive already stopping is left to its ramp */
+    if (s.state == SUP_RAMPING || s.state == SUP_RUNNING) {
+        sup_command_timeout();
+        P.st.timeouts++;
+    }
+}
+
+/* The deadline after a send: one period after the last deadline (a late
+ * poll does not make the period drift); more than a period late, one
+ * period from now (the missed one is skipped, not sent in a burst). */
+static uint32_t after_send(uint32_t deadline, uint32_t period, uint32_t now)
+{
+    deadline += period;
+    return due(now, deadline) ? now + period : deadline;
+}
+
+static void periodic(uint32_t now, bool bus_off)
+{
+    /* a changed period counts from the last send (unsigned: wraps right) */
+    uint32_t hb = ms_ticks(cfg_get(CFG_HEARTBEAT_MS));
+    if (hb != P.hb_period) {
+        P.next_hb += hb - P.hb_period;
+        P.hb_period = hb;
+    }
+    if (due(now, P.next_hb)) {
+        /* frames queued while off the bus would go out stale */
+        if (!bus_off)
+            send_heartbeat();
+        P.next_hb = after_send(P.next_hb, hb, now);
+    }
+    uint32_t st = ms_ticks(cfg_get(CFG_STATUS_MS)); /* 0: off */
+    if (st != P.status_period) {
+        P.next_status = P.status_period ? P.next_status + (st - P.status_period) : now;
+        P.status_period = st;
+    }
+    if (st && due(now, P.next_status)) {
+        if (!bus_off)
+            send_status();
+        P.next_status = after_send(P.next_status, st, now);
+    }
+}
+
+void protocol_poll(void)
+{
+    uint32_t now = app_ticks();
+    bool off = check_bus(now);
+    hal_can_frame f;
+    for (unsigned i = 0; i < PROTO_RX_PER_POLL && hal_can_receive(&f); i++) {
+        P.st.rx_frames++;
+        protocol_handle(&f);
+    }
+    check_timeout(now);
+    periodic(now, off);
+}
+
+void protocol_init(void)
+{
+    P = (proto_state){0};
+    P.node = (uint8_t)cfg_get(CFG_NODE_ID);
+    P.ticks_per_ms = control()->c->tick_hz / 1000u;
+    uint32_t now = app_ticks();
+    P.last_cmd = now;
+    /* the first Heartbeat (and Status) at the first poll: "I am here" */
+    P.hb_period = ms_ticks(cfg_get(CFG_HEARTBEAT_MS));
+    P.next_hb = now;
+    P.status_period = ms_ticks(cfg_get(CFG_STATUS_MS));
+    P.next_status = now;
+    /* This node's commands and the broadcast ones; the cmd range 0x10..0x1F
+     * (feeders' output) never reaches the handler. */
+    const hal_can_filter filters[2] = {
+        {.match = (uint16_t)proto_id(P.node, 0), .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT},
+        {.match = (uint16_t)proto_id(PROTO_NODE_BROADCAST, 0), .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT},
+    };
+    P.st.can_started = hal_can_start((uint32_t)cfg_get(CFG_BITRATE), filters, 2) == 0 ||
+                       hal_can_start(500000u, filters, 2) == 0;
+    hal_can_status cs;
+    hal_can_get_status(&cs);
+    P.bus_off_seen = cs.bus_off_count;
+}
+
+uint8_t protocol_node(void)
+{
+    return P.node;
+}
+
+void protocol_get_stats(protocol_stats *s)
+{
+    *s = P.st;
+}
+#endif

@@ -1,0 +1,219 @@
+/* protocol.h - the feeder's CAN protocol: the codec and the frame handler.
+ *
+ * Classic CAN, 11-bit identifiers id = (node << 5) | cmd: node 1..63 (the
+ * configuration's node id, CFG_NODE_ID), node 0 = broadcast (commands
+ * only); cmd 0x00..0x0F travel host -> feeder, 0x10..0x1F feeder -> host.
+ * Every field is little-endian with a fixed scale; every message has one
+ * fixed length. firmware/feeder.dbc describes node 1 and firmware/PROTOCOL.md
+ * every message, field, range and reason.
+ *
+ *   cmd   message            dir  len  fields (byte offset: width)
+ *   0x01  Enable             ->    1   0: Run (bits 0-1: 0 stop, 1 run, 2 keep)
+ *                                         ClearFaults (bit 2); bits 3-7 zero
+ *   0x02  SetDrive           ->    6   0: Voltage_V u16 0.1 V, 2: Frequency_Hz
+ *                                         u16 0.01 Hz, 4: RampTime_ms u16 1 ms
+ *   0x03  HeartbeatRequest   ->    1   0: ReplyHeartbeat (bit 0), ReplyStatus
+ *                                         (bit 1); bits 2-7 zero
+ *   0x04  GetParam           ->    1   0: Index u8
+ *   0x05  SetParam           ->    5   0: Index u8, 1: Value i32
+ *   0x06  ConfigCommand      ->    1   0: Action u8 (1 save, 2 reset defaults)
+ *   0x10  Heartbeat          <-    5   0: State u8, 1: Faults u16, 3: LastReject
+ *                                         u8, 4: Counter u8
+ *   0x11  CommandReject      <-    2   0: Command u8 (the cmd), 1: Reason u8
+ *   0x12  CommandAck         <-    1   0: Command u8
+ *   0x13  Status             <-    8   0: Voltage_V u16 0.1 V, 2: Frequency_Hz
+ *                                         u16 0.01 Hz, 4: EstAmplitude_um u16
+ *                                         0.01 um, 6: EstSpeed_mm_s i16 0.01 mm/s
+ *   0x14  ParamValue         <-    5   0: Index u8, 1: Value i32
+ *
+ * The codec (proto_encode, proto_decode and the id helpers) is pure: no
+ * state, no I/O, no allocation; any context. Host tools (feederctl, the
+ * tests) use the same code: compiled with -DPROTOCOL_CODEC_ONLY this file's
+ * .c holds the codec alone, without the handler (which needs the
+ * supervisor, the configuration and the HAL).
+ *
+ * The handler (protocol_init, protocol_poll, protocol_handle) runs in
+ * BACKGROUND (app_poll) and INIT, never in the tick. Counted in ticks
+ * (app_ticks(), the firmware's clock); it never allocates, and each call is
+ * bounded (protocol_poll handles at most PROTO_RX_PER_POLL frames). */
+#ifndef FW_PROTOCOL_H
+#define FW_PROTOCOL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "../hal/hal_can.h"
+#include "supervisor.h"
+
+enum {
+    PROTO_NODE_BROADCAST = 0,
+    PROTO_NODE_MIN = 1,
+    PROTO_NODE_MAX = 63,
+    PROTO_CMD_BITS = 5,
+    PROTO_CMD_MASK = 0x1F,
+    PROTO_NODE_MASK = 0x7E0,        /* the node's bits of an identifier */
+    PROTO_TO_FEEDER_LIMIT = 0x10,   /* cmd below: host -> feeder */
+    PROTO_RX_PER_POLL = 8,          /* frames handled per protocol_poll() */
+};
+
+typedef enum {
+    /* host -> feeder */
+    PROTO_ENABLE = 0x01,
+    PROTO_SET_DRIVE = 0x02,
+    PROTO_HEARTBEAT_REQUEST = 0x03,
+    PROTO_GET_PARAM = 0x04,
+    PROTO_SET_PARAM = 0x05,
+    PROTO_CONFIG_COMMAND = 0x06,
+    /* feeder -> host */
+    PROTO_HEARTBEAT = 0x10,
+    PROTO_COMMAND_REJECT = 0x11,
+    PROTO_COMMAND_ACK = 0x12,
+    PROTO_STATUS = 0x13,
+    PROTO_PARAM_VALUE = 0x14,
+} proto_cmd;
+
+/* Enable.Run */
+enum { PROTO_RUN_STOP = 0, PROTO_RUN_START = 1, PROTO_RUN_KEEP = 2 };
+/* ConfigCommand.Action */
+enum { PROTO_ACTION_SAVE = 1, PROTO_ACTION_RESET_DEFAULTS = 2 };
+
+typedef struct {
+    uint8_t run;                /* PROTO_RUN_*: 0 ramp down and stop, 1 run, 2 leave as is */
+    uint8_t clear_faults;       /* 0 or 1 */
+} proto_enable;
+
+typedef struct {
+    uint16_t voltage_dV;        /* amplitude, 0.1 V (0..Vmax) */
+    uint16_t freq_cHz;          /* 0.01 Hz (f_min..f_max, below the resonance guard) */
+    uint16_t ramp_ms;           /* 0 = as fast as the slew limits allow; <= 60000 */
+} proto_set_drive;
+
+typedef struct {
+    uint8_t heartbeat;          /* 1: answer with a Heartbeat now */
+    uint8_t status;             /* 1: answer with a Status now */
+} proto_hb_request;
+
+typedef struct {
+    uint8_t index;              /* cfg_index */
+    int32_t value;              /* the parameter's own unit (config.h) */
+} proto_param;                  /* SetParam, ParamValue; GetParam uses index only */
+
+typedef struct {
+    uint8_t state;              /* sup_state */
+    uint16_t faults;            /* SUP_FAULT_* | SUP_FLAG_* */
+    uint8_t last_reject;        /* sup_reject of the last CommandReject; 0 none (cleared by ClearFaults) */
+    uint8_t counter;            /* +1 per Heartbeat sent (wraps): lost ones show */
+} proto_heartbeat;
+
+typedef struct {
+    uint8_t command;            /* the cmd of the frame answered */
+    uint8_t reason;             /* sup_reject (CommandReject only) */
+} proto_answer;                 /* CommandReject, CommandAck */
+
+typedef struct {
+    uint16_t voltage_dV;        /* applied (ramped) amplitude, 0.1 V */
+    uint16_t freq_cHz;          /* applied (ramped) frequency, 0.01 Hz */
+    uint16_t amplitude_cum;     /* observer's platform amplitude, 0.01 um (saturates) */
+    int16_t speed_cmm_s;        /* estimated part speed, 0.01 mm/s, signed (saturates) */
+} proto_status;
+
+typedef struct {
+    uint8_t cmd;                /* proto_cmd */
+    uint8_t node;               /* 0..63: the addressee (->) or the sender (<-) */
+    union {
+        proto_enable enable;
+        proto_set_drive set_drive;
+        proto_hb_request hb_request;
+        proto_param param;      /* GetParam (index), SetParam, ParamValue */
+        uint8_t action;         /* ConfigCommand */
+        proto_heartbeat heartbeat;
+        proto_answer answer;    /* CommandReject, CommandAck */
+        proto_status status;
+    } u;
+} proto_msg;
+
+/* ---- the codec (pure; any context) ---- */
+
+static inline uint32_t proto_id(unsigned node, unsigned cmd)
+{
+    return ((uint32_t)node << PROTO_CMD_BITS) | (cmd & PROTO_CMD_MASK);
+}
+static inline unsigned proto_id_node(uint32_t id) { return (id >> PROTO_CMD_BITS) & 0x3Fu; }
+static inline unsigned proto_id_cmd(uint32_t id) { return id & PROTO_CMD_MASK; }
+
+/* The frame length of cmd's message, or -1 for an unassigned cmd. */
+int proto_dlc(unsigned cmd);
+
+/* The DBC name of cmd's message ("SetDrive", ...), or NULL. */
+const char *proto_cmd_name(unsigned cmd);
+
+/* Fills *f (a standard data frame) from *m. Returns 0, or -1 if m->cmd is
+ * unassigned, m->node > 63 or a field does not fit its bits (Enable.run > 2,
+ * a flag > 1): the frame is then untouched. */
+int proto_encode(const proto_msg *m, hal_can_frame *f);
+
+/* Decodes *f into *m. Returns SUP_OK, or the reason the frame is not a
+ * message of this protocol (*m then undefined):
+ *   SUP_REJ_UNKNOWN_COMMAND  extended identifier or unassigned cmd
+ *   SUP_REJ_BAD_LENGTH       a remote frame, or a length other than the message's
+ *   SUP_REJ_BAD_VALUE        reserved bits set (Enable, HeartbeatRequest), Run = 3
+ * Ranges (voltage, frequency, parameters) are the handler's business. */
+sup_reject proto_decode(const hal_can_frame *f, proto_msg *m);
+
+#ifndef PROTOCOL_CODEC_ONLY
+/* ---- the handler (firmware) ---- */
+
+typedef struct {
+    uint32_t rx_frames;         /* frames taken from the CAN receive queue */
+    uint32_t ignored;           /* not for us: feeder -> host cmds, other nodes, extended */
+    uint32_t accepted;          /* commands carried out */
+    uint32_t rejected;          /* CommandReject sent (or attempted) */
+    uint32_t tx_dropped;        /* hal_can_send refused (queue full, controller stopped) */
+    uint32_t timeouts;          /* command timeouts that ramped the drive down */
+    uint32_t bus_off_events;    /* bus-off seen (each also raises SUP_FLAG_CAN_BUS_OFF) */
+    bool can_started;           /* hal_can_start succeeded (at the configured rate or 500k) */
+} protocol_stats;
+
+/* INIT, after cfg_init() and sup_init() (app_init). Reads the node id and
+ * bit rate from the configuration (so a changed one takes effect here,
+ * i.e. after save + reset), starts CAN with two acceptance filters (the
+ * node's commands, the broadcast commands; falls back to 500 kbit/s if the
+ * configured rate fails), schedules the first Heartbeat and Status for the
+ * first poll. Calling it again restarts the protocol as after a reset. */
+void protocol_init(void);
+
+/* BACKGROUND, every pass of the main loop. In order: CAN bus-off
+ * (SUP_FLAG_CAN_BUS_OFF raised on each bus-off; no periodic frames are
+ * queued while off, a Heartbeat goes out as soon as it is back); up to
+ * PROTO_RX_PER_POLL received frames (protocol_handle); the command timeout;
+ * the periodic Heartbeat and Status (CFG_HEARTBEAT_MS, CFG_STATUS_MS in
+ * ticks; a late poll does not make them drift, one missed by more than a
+ * period is skipped). */
+void protocol_poll(void);
+
+/* BACKGROUND: handles one received frame. A command is validated whole
+ * (length, fields, ranges, state) before anything acts; an invalid one
+ * changes nothing and is answered with CommandReject (Command, Reason).
+ * Answers: SetDrive, Enable, ConfigCommand -> CommandAck; GetParam,
+ * SetParam -> ParamValue; HeartbeatRequest -> the Heartbeat and/or Status
+ * it asks for (none if neither). Frames outside the command range (0x10..
+ * 0x1F: another feeder's output), for other nodes, or extended are ignored
+ * without an answer, so two nodes never answer each other.
+ *
+ * Command timeout: once armed by the first accepted SetDrive, Enable or
+ * HeartbeatRequest (a board nobody commanded has nothing to time out, and
+ * host-sim's stand-alone runs command the supervisor directly), a drive
+ * that is RAMPING or RUNNING with no accepted SetDrive/Enable/
+ * HeartbeatRequest for CFG_CMD_TIMEOUT_MS (0 = never) is ramped down by
+ * sup_command_timeout(), which raises SUP_FLAG_CMD_TIMEOUT. Writing
+ * CFG_CMD_TIMEOUT_MS restarts the interval. */
+void protocol_handle(const hal_can_frame *f);
+
+/* Any: the node id in use (from the last protocol_init). */
+uint8_t protocol_node(void);
+
+/* BACKGROUND (a plain copy): counters since protocol_init. */
+void protocol_get_stats(protocol_stats *s);
+#endif
+
+#endif

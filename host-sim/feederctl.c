@@ -1,0 +1,607 @@
+/* feederctl: the feeder's host tool, over CAN (firmware/PROTOCOL.md).
+ *
+ *   feederctl --can TRANSPORT [--node N] [--timeout-ms T] [--bitrate B] COMMAND
+ *     status                              state, faults, drive, estimates
+ *     set --voltage V --freq F [--ramp-ms R]
+ *     start | stop | clear-faults
+ *     get PARAM | set-param PARAM VALUE   PARAM: a name (node_id, ...) or an index
+ *     save | reset-defaults               the configuration: to flash / defaults in RAM
+ *     monitor [--csv]                     live values until interrupted
+ *     scan                                the nodes that answer (Heartbeat)
+ *
+ * TRANSPORT: socketcan:IFACE, slcan-tcp:HOST:PORT, slcan-pty:PATH. Every
+ * frame is encoded and decoded with the firmware's own codec (protocol.h).
+ * Arguments are checked before anything is sent. Each command waits for its
+ * answer (CommandAck / CommandReject / ParamValue / Heartbeat + Status) up
+ * to the timeout; --node 0 broadcasts (the commands that change something)
+ * and collects the answers of every node until the timeout.
+ *
+ * Exit status: 0 done; 1 rejected (the reason is printed); 2 bad arguments
+ * (one line on stderr); 3 no answer (timeout, no node); 4 the transport
+ * failed. */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "../firmware/protocol.h"
+#include "can/can_port.h"
+#include "names.h"
+#include "param_names.h"
+
+enum { EXIT_REJECTED = 1, EXIT_USAGE = 2, EXIT_NO_ANSWER = 3, EXIT_TRANSPORT = 4 };
+
+static const char USAGE[] =
+    "usage: feederctl --can TRANSPORT [--node N] [--timeout-ms T] [--bitrate B] COMMAND\n"
+    "  TRANSPORT  socketcan:IFACE | slcan-tcp:HOST:PORT | slcan-pty:PATH\n"
+    "  --node N   1..63 (default 1); 0 broadcasts set/start/stop/clear-faults/set-param/save/reset-defaults\n"
+    "  COMMAND    status | set --voltage V --freq F [--ramp-ms R] | start | stop | clear-faults |\n"
+    "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] | scan\n"
+    "exit status: 0 ok, 1 rejected, 2 bad arguments, 3 no answer, 4 transport failed\n";
+
+static int usage_error(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("feederctl: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputs(" (feederctl --help)\n", stderr);
+    va_end(ap);
+    return EXIT_USAGE;
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- strict numbers ---- */
+
+static int parse_double(const char *s, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end == s || *end != '\0' || errno || !isfinite(v))
+        return -1;
+    *out = v;
+    return 0;
+}
+
+static int parse_long(const char *s, long min, long max, long *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (end == s || *end != '\0' || errno || v < min || v > max)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+/* ---- the session ---- */
+
+typedef struct {
+    can_port *port;
+    unsigned node;
+    int timeout_ms;
+} session;
+
+static volatile sig_atomic_t interrupted;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    interrupted = 1;
+}
+
+static int transport_failed(session *s)
+{
+    fprintf(stderr, "feederctl: %s\n", can_port_error(s->port));
+    return EXIT_TRANSPORT;
+}
+
+static int send_msg(session *s, const proto_msg *m)
+{
+    hal_can_frame f;
+    if (proto_encode(m, &f) != 0) { /* the arguments were checked: a bug */
+        fprintf(stderr, "feederctl: internal error: %s does not encode\n", proto_cmd_name(m->cmd));
+        return EXIT_TRANSPORT;
+    }
+    if (can_port_send(s->port, &f) != 0)
+        return transport_failed(s);
+    return 0;
+}
+
+/* Receives the next protocol message until deadline (now_s() time).
+ * 1: *m filled; 0: deadline passed (or interrupted); -1: transport failed. */
+static int recv_msg(session *s, proto_msg *m, double deadline)
+{
+    for (;;) {
+        if (interrupted)
+            return 0;
+        double left = deadline - now_s();
+        if (left <= 0)
+            return 0;
+        /* short waits, so SIGINT is seen promptly */
+        int ms = left > 0.1 ? 100 : (int)ceil(left * 1000);
+        hal_can_frame f;
+        int r = can_port_recv(s->port, &f, ms);
+        if (r < 0)
+            return -1;
+        if (r == 1 && proto_decode(&f, m) == SUP_OK)
+            return 1;
+    }
+}
+
+static const char *reason_name(unsigned r)
+{
+    return name_reject(r);
+}
+
+/* The exit status of a command once its answers are in: r from the last
+ * recv_msg (< 0: the transport failed). */
+static int answers_result(session *s, int r, int answers, int rejected, const char *what)
+{
+    if (r < 0)
+        return transport_failed(s);
+    if (!answers) {
+        fprintf(stderr, "feederctl: %s: no answer from %s%u within %d ms\n", what,
+                s->node ? "node " : "any node (broadcast to ", s->node, s->timeout_ms);
+        return EXIT_NO_ANSWER;
+    }
+    return rejected ? EXIT_REJECTED : 0;
+}
+
+/* A command answered by CommandAck or CommandReject. */
+static int simple_command(session *s, const proto_msg *req, const char *what)
+{
+    int rc = send_msg(s, req);
+    if (rc)
+        return rc;
+    double deadline = now_s() + s->timeout_ms / 1000.0;
+    int answers = 0, rejected = 0;
+    proto_msg m;
+    int r;
+    while ((r = recv_msg(s, &m, deadline)) == 1) {
+        if ((m.cmd != PROTO_COMMAND_ACK && m.cmd != PROTO_COMMAND_REJECT) || m.u.answer.command != req->cmd)
+            continue;
+        if (s->node != PROTO_NODE_BROADCAST && m.node != s->node)
+            continue;
+        answers++;
+        if (m.cmd == PROTO_COMMAND_ACK) {
+            printf("node %u: %s: accepted\n", m.node, what);
+        } else {
+            rejected++;
+            printf("node %u: %s: rejected: %s\n", m.node, what, reason_name(m.u.answer.reason));
+        }
+        if (s->node != PROTO_NODE_BROADCAST)
+            break;
+    }
+    return answers_result(s, r, answers, rejected, what);
+}
+
+static void print_param(unsigned node, unsigned index, int32_t value)
+{
+    const param_name *p = param_at(index);
+    if (p)
+        printf("node %u: %s = %ld%s%s%s\n", node, p->name, (long)value, *p->unit ? " (" : "", p->unit,
+               *p->unit ? ")" : "");
+    else
+        printf("node %u: parameter %u = %ld\n", node, index, (long)value);
+}
+
+/* GetParam / SetParam, answered by ParamValue or CommandReject. */
+static int param_command(session *s, const proto_msg *req)
+{
+    int rc = send_msg(s, req);
+    if (rc)
+        return rc;
+    const param_name *p = param_at(req->u.param.index);
+    char what[64];
+    snprintf(what, sizeof what, "%s %s", req->cmd == PROTO_GET_PARAM ? "get" : "set-param",
+             p ? p->name : "?");
+    double deadline = now_s() + s->timeout_ms / 1000.0;
+    int answers = 0, rejected = 0;
+    proto_msg m;
+    int r;
+    while ((r = recv_msg(s, &m, deadline)) == 1) {
+        if (s->node != PROTO_NODE_BROADCAST && m.node != s->node)
+            continue;
+        if (m.cmd == PROTO_PARAM_VALUE && m.u.param.index == req->u.param.index) {
+            print_param(m.node, m.u.param.index, m.u.param.value);
+        } else if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == req->cmd) {
+            rejected++;
+            printf("node %u: %s: rejected: %s\n", m.node, what, reason_name(m.u.answer.reason));
+        } else {
+            continue;
+        }
+        answers++;
+        if (s->node != PROTO_NODE_BROADCAST)
+            break;
+    }
+    return answers_result(s, r, answers, rejected, what);
+}
+
+static void format_status(char *buf, size_t n, const proto_heartbeat *hb, const proto_status *st)
+{
+    char fb[160];
+    snprintf(buf, n, "%s, faults %s, last reject %s; %.1f V %.2f Hz, amplitude %.2f um, speed %.2f mm/s",
+             name_state(hb->state), name_faults(hb->faults, fb, sizeof fb),
+             hb->last_reject ? name_reject(hb->last_reject) : "none", st->voltage_dV / 10.0,
+             st->freq_cHz / 100.0, st->amplitude_cum / 100.0, st->speed_cmm_s / 100.0);
+}
+
+/* HeartbeatRequest (Heartbeat + Status) and wait for both. */
+static int cmd_status(session *s)
+{
+    proto_msg req = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = (uint8_t)s->node};
+    req.u.hb_request.heartbeat = 1;
+    req.u.hb_request.status = 1;
+    int rc = send_msg(s, &req);
+    if (rc)
+        return rc;
+    double deadline = now_s() + s->timeout_ms / 1000.0;
+    proto_heartbeat hb = {0};
+    proto_status st = {0};
+    int have = 0, r = 0;
+    proto_msg m;
+    while (have != 3 && (r = recv_msg(s, &m, deadline)) == 1) {
+        if (m.node != s->node)
+            continue;
+        if (m.cmd == PROTO_HEARTBEAT) {
+            hb = m.u.heartbeat;
+            have |= 1;
+        } else if (m.cmd == PROTO_STATUS) {
+            st = m.u.status;
+            have |= 2;
+        }
+    }
+    if (have != 3) {
+        if (r < 0)
+            return transport_failed(s);
+        fprintf(stderr, "feederctl: status: no answer from node %u within %d ms\n", s->node, s->timeout_ms);
+        return EXIT_NO_ANSWER;
+    }
+    char line[320];
+    format_status(line, sizeof line, &hb, &st);
+    printf("node %u: %s\n", s->node, line);
+    return 0;
+}
+
+/* Every node's Heartbeat, after a broadcast request. */
+static int cmd_scan(session *s)
+{
+    proto_msg req = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = PROTO_NODE_BROADCAST};
+    req.u.hb_request.heartbeat = 1;
+    int rc = send_msg(s, &req);
+    if (rc)
+        return rc;
+    double deadline = now_s() + s->timeout_ms / 1000.0;
+    proto_heartbeat seen[PROTO_NODE_MAX + 1];
+    int have[PROTO_NODE_MAX + 1] = {0};
+    proto_msg m;
+    int r;
+    while ((r = recv_msg(s, &m, deadline)) == 1)
+        if (m.cmd == PROTO_HEARTBEAT && m.node >= PROTO_NODE_MIN) {
+            seen[m.node] = m.u.heartbeat;
+            have[m.node] = 1;
+        }
+    if (r < 0)
+        return transport_failed(s);
+    int count = 0;
+    for (unsigned n = PROTO_NODE_MIN; n <= PROTO_NODE_MAX; n++)
+        if (have[n]) {
+            char fb[160];
+            printf("node %u: %s, faults %s\n", n, name_state(seen[n].state),
+                   name_faults(seen[n].faults, fb, sizeof fb));
+            count++;
+        }
+    if (!count) {
+        fprintf(stderr, "feederctl: scan: no node answered within %d ms\n", s->timeout_ms);
+        return EXIT_NO_ANSWER;
+    }
+    return 0;
+}
+
+/* Live values until SIGINT/SIGTERM: CSV, one row per Status; or one line
+ * per Heartbeat with the latest Status. Listens only (after one request
+ * to see the node is there), so it does not keep a drive alive. */
+static int cmd_monitor(session *s, int csv)
+{
+    proto_msg req = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = (uint8_t)s->node};
+    req.u.hb_request.heartbeat = 1;
+    req.u.hb_request.status = 1;
+    int rc = send_msg(s, &req);
+    if (rc)
+        return rc;
+    setvbuf(stdout, NULL, _IOLBF, 0);
+    if (csv)
+        printf("t_s,node,state,faults,last_reject,voltage_V,freq_Hz,amplitude_um,speed_mm_s\n");
+    double t0 = now_s();
+    proto_heartbeat hb = {0};
+    proto_status st = {0};
+    int have_hb = 0, seen_any = 0;
+    while (!interrupted) {
+        proto_msg m;
+        double wait = seen_any ? 3600 : s->timeout_ms / 1000.0;
+        int r = recv_msg(s, &m, now_s() + wait);
+        if (r < 0)
+            return transport_failed(s);
+        if (r == 0) {
+            if (interrupted)
+                break;
+            if (!seen_any) {
+                fprintf(stderr, "feederctl: monitor: no answer from node %u within %d ms\n", s->node,
+                        s->timeout_ms);
+                return EXIT_NO_ANSWER;
+            }
+            continue;
+        }
+        if (m.node != s->node)
+            continue;
+        seen_any = 1;
+        double t = now_s() - t0;
+        if (m.cmd == PROTO_HEARTBEAT) {
+            hb = m.u.heartbeat;
+            have_hb = 1;
+            if (!csv) {
+                char line[320];
+                format_status(line, sizeof line, &hb, &st);
+                printf("%9.3f s  %s\n", t, line);
+            }
+        } else if (m.cmd == PROTO_STATUS) {
+            st = m.u.status;
+            if (csv && have_hb) {
+                char fb[160];
+                printf("%.4f,%u,%s,%s,%s,%.1f,%.2f,%.2f,%.2f\n", t, s->node, name_state(hb.state),
+                       name_faults(hb.faults, fb, sizeof fb), name_reject(hb.last_reject), st.voltage_dV / 10.0,
+                       st.freq_cHz / 100.0, st.amplitude_cum / 100.0, st.speed_cmm_s / 100.0);
+            }
+        } else if (m.cmd == PROTO_COMMAND_REJECT && !csv) {
+            const char *c = proto_cmd_name(m.u.answer.command);
+            printf("%9.3f s  rejected %s: %s\n", t, c ? c : "?", name_reject(m.u.answer.reason));
+        }
+    }
+    return 0;
+}
+
+/* ---- arguments ---- */
+
+typedef struct {
+    const char *can;
+    long node;
+    long timeout_ms;
+    long bitrate;
+    const char *voltage, *freq, *ramp;
+    int csv;
+    const char *pos[4];
+    int npos;
+} args;
+
+static int take_value(int argc, char **argv, int *i, const char **out)
+{
+    if (*i + 1 >= argc)
+        return -1;
+    *out = argv[++*i];
+    return 0;
+}
+
+/* The transport's form (the port checks the rest when it opens it): so a
+ * malformed one is a usage error (2), not a failed transport (4). */
+static int check_spec(const char *spec)
+{
+    if (!strncmp(spec, "socketcan:", 10))
+        return spec[10] && strlen(spec + 10) < 16 ? 0 : -1; /* IFNAMSIZ */
+    if (!strncmp(spec, "slcan-pty:", 10))
+        return spec[10] ? 0 : -1;
+    if (strncmp(spec, "slcan-tcp:", 10))
+        return -1;
+    const char *colon = strrchr(spec + 10, ':');
+    long port;
+    if (!colon || colon == spec + 10 || parse_long(colon + 1, 1, 65535, &port))
+        return -1;
+    return 0;
+}
+
+static int parse_args(int argc, char **argv, args *a)
+{
+    memset(a, 0, sizeof *a);
+    a->node = 1;
+    a->timeout_ms = 1000;
+    a->bitrate = 500000;
+    const char *node = NULL, *timeout = NULL, *bitrate = NULL;
+    for (int i = 1; i < argc; i++) {
+        const char *o = argv[i];
+        const char **slot = NULL;
+        if (!strcmp(o, "--can"))
+            slot = &a->can;
+        else if (!strcmp(o, "--node"))
+            slot = &node;
+        else if (!strcmp(o, "--timeout-ms"))
+            slot = &timeout;
+        else if (!strcmp(o, "--bitrate"))
+            slot = &bitrate;
+        else if (!strcmp(o, "--voltage"))
+            slot = &a->voltage;
+        else if (!strcmp(o, "--freq"))
+            slot = &a->freq;
+        else if (!strcmp(o, "--ramp-ms"))
+            slot = &a->ramp;
+        else if (!strcmp(o, "--csv")) {
+            if (a->csv)
+                return usage_error("--csv given twice");
+            a->csv = 1;
+            continue;
+        } else if (!strncmp(o, "--", 2)) {
+            return usage_error("unknown option '%s'", o);
+        } else {
+            if (a->npos == 4)
+                return usage_error("too many arguments ('%s')", o);
+            a->pos[a->npos++] = o;
+            continue;
+        }
+        if (*slot)
+            return usage_error("%s given twice", o);
+        if (take_value(argc, argv, &i, slot))
+            return usage_error("%s needs a value", o);
+    }
+    if (node && parse_long(node, 0, PROTO_NODE_MAX, &a->node))
+        return usage_error("--node: expected 0..63, got '%s'", node);
+    if (timeout && parse_long(timeout, 1, 60000, &a->timeout_ms))
+        return usage_error("--timeout-ms: expected 1..60000, got '%s'", timeout);
+    if (bitrate && (parse_long(bitrate, 1, 1000000, &a->bitrate) ||
+                    (a->bitrate != 125000 && a->bitrate != 250000 && a->bitrate != 500000 && a->bitrate != 1000000)))
+        return usage_error("--bitrate: expected 125000, 250000, 500000 or 1000000, got '%s'", bitrate);
+    if (!a->npos)
+        return usage_error("no command");
+    if (!a->can)
+        return usage_error("missing --can TRANSPORT");
+    if (check_spec(a->can))
+        return usage_error("--can: expected socketcan:IFACE, slcan-tcp:HOST:PORT or slcan-pty:PATH, got '%s'", a->can);
+    return 0;
+}
+
+/* The request for the command, checked whole; 0 or EXIT_USAGE. */
+static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
+{
+    const char *c = a->pos[0];
+    int want_pos = 1;
+    int broadcast_ok = 1;
+    memset(req, 0, sizeof *req);
+    req->node = (uint8_t)a->node;
+    if (!strcmp(c, "set")) {
+        if (!a->voltage || !a->freq)
+            return usage_error("set: needs --voltage V and --freq F");
+        double v, f, r = 0;
+        if (parse_double(a->voltage, &v) || v < 0 || v > 6553.5)
+            return usage_error("set: --voltage: expected 0..6553.5 V, got '%s'", a->voltage);
+        if (parse_double(a->freq, &f) || f <= 0 || f > 655.35)
+            return usage_error("set: --freq: expected a frequency in (0, 655.35] Hz, got '%s'", a->freq);
+        long rl = 0;
+        if (a->ramp && (parse_long(a->ramp, 0, 60000, &rl)))
+            return usage_error("set: --ramp-ms: expected 0..60000 ms, got '%s'", a->ramp);
+        r = (double)rl;
+        req->cmd = PROTO_SET_DRIVE;
+        req->u.set_drive.voltage_dV = (uint16_t)lround(v * 10);
+        req->u.set_drive.freq_cHz = (uint16_t)lround(f * 100);
+        req->u.set_drive.ramp_ms = (uint16_t)rl;
+        if (req->u.set_drive.freq_cHz == 0)
+            return usage_error("set: --freq: %s Hz is 0 at 0.01 Hz resolution", a->freq);
+        snprintf(what, wn, "set %.1f V %.2f Hz ramp %.0f ms", req->u.set_drive.voltage_dV / 10.0,
+                 req->u.set_drive.freq_cHz / 100.0, r);
+    } else if (!strcmp(c, "start") || !strcmp(c, "stop") || !strcmp(c, "clear-faults")) {
+        req->cmd = PROTO_ENABLE;
+        /* clear-faults leaves the drive as it is (Run = keep) */
+        req->u.enable.run = !strcmp(c, "start") ? PROTO_RUN_START : !strcmp(c, "stop") ? PROTO_RUN_STOP : PROTO_RUN_KEEP;
+        req->u.enable.clear_faults = !strcmp(c, "clear-faults");
+        snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "save") || !strcmp(c, "reset-defaults")) {
+        req->cmd = PROTO_CONFIG_COMMAND;
+        req->u.action = !strcmp(c, "save") ? PROTO_ACTION_SAVE : PROTO_ACTION_RESET_DEFAULTS;
+        snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "get") || !strcmp(c, "set-param")) {
+        int set = !strcmp(c, "set-param");
+        want_pos = set ? 3 : 2;
+        broadcast_ok = set;
+        if (a->npos < want_pos)
+            return usage_error(set ? "set-param: needs PARAM VALUE" : "get: needs PARAM");
+        int idx = param_lookup(a->pos[1]);
+        if (idx < 0) {
+            char names[600] = "";
+            for (unsigned i = 0; i < param_count(); i++) {
+                strncat(names, i ? ", " : "", sizeof names - strlen(names) - 1);
+                strncat(names, param_at(i)->name, sizeof names - strlen(names) - 1);
+            }
+            return usage_error("%s: unknown parameter '%s' (known: %s; or an index 0..%u)", c, a->pos[1], names,
+                               param_count() - 1);
+        }
+        req->cmd = set ? PROTO_SET_PARAM : PROTO_GET_PARAM;
+        req->u.param.index = (uint8_t)idx;
+        if (set) {
+            const param_name *p = param_at((unsigned)idx);
+            long v;
+            if (parse_long(a->pos[2], p->min, p->max, &v))
+                return usage_error("set-param %s: expected an integer in %ld..%ld (%s), got '%s'", p->name,
+                                   (long)p->min, (long)p->max, *p->unit ? p->unit : "no unit", a->pos[2]);
+            req->u.param.value = (int32_t)v;
+        }
+        snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "status") || !strcmp(c, "monitor") || !strcmp(c, "scan")) {
+        req->cmd = PROTO_HEARTBEAT_REQUEST;
+        broadcast_ok = !strcmp(c, "scan");
+        snprintf(what, wn, "%s", c);
+    } else {
+        return usage_error("unknown command '%s'", c);
+    }
+    if (a->npos > want_pos)
+        return usage_error("%s: unexpected argument '%s'", c, a->pos[want_pos]);
+    if ((a->voltage || a->freq || a->ramp) && strcmp(c, "set"))
+        return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'", c);
+    if (a->csv && strcmp(c, "monitor"))
+        return usage_error("%s: --csv belongs to 'monitor'", c);
+    if (a->node == PROTO_NODE_BROADCAST && !broadcast_ok)
+        return usage_error("%s: needs one node (--node 1..63)", c);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            fputs(USAGE, stdout);
+            return 0;
+        }
+    args a;
+    int rc = parse_args(argc, argv, &a);
+    if (rc)
+        return rc;
+    proto_msg req;
+    char what[96];
+    rc = build_request(&a, &req, what, sizeof what);
+    if (rc)
+        return rc;
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+
+    /* Only what the command's answers come from: the node's output range,
+     * or every node's (broadcast, scan). */
+    const char *c = a.pos[0];
+    hal_can_filter filt;
+    if (a.node == PROTO_NODE_BROADCAST || !strcmp(c, "scan"))
+        filt = (hal_can_filter){.match = PROTO_TO_FEEDER_LIMIT, .mask = PROTO_TO_FEEDER_LIMIT};
+    else
+        filt = (hal_can_filter){.match = (uint16_t)proto_id((unsigned)a.node, PROTO_TO_FEEDER_LIMIT),
+                                .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT};
+    char err[300];
+    session s = {.node = (unsigned)a.node, .timeout_ms = (int)a.timeout_ms};
+    s.port = can_port_open(a.can, CAN_PORT_CLIENT, (uint32_t)a.bitrate, &filt, 1, err, sizeof err);
+    if (!s.port) {
+        fprintf(stderr, "feederctl: %s\n", err);
+        return EXIT_TRANSPORT;
+    }
+    if (!strcmp(c, "status"))
+        rc = cmd_status(&s);
+    else if (!strcmp(c, "scan"))
+        rc = cmd_scan(&s);
+    else if (!strcmp(c, "monitor"))
+        rc = cmd_monitor(&s, a.csv);
+    else if (req.cmd == PROTO_GET_PARAM || req.cmd == PROTO_SET_PARAM)
+        rc = param_command(&s, &req);
+    else
+        rc = simple_command(&s, &req, what);
+    fflush(stdout);
+    can_port_close(s.port);
+    return rc;
+}

@@ -1,0 +1,30 @@
+# tests/e2e/: the CAN interface end to end (host-sim, feederctl, python-can,
+# SocketCAN in the test VM), and tests/protocol/ (included here, so the top
+# Makefile needs one line: -include tests/e2e/e2e.mk, after the firmware,
+# host-sim and CAN fragments).
+#
+#   test_feederctl.sh        host-sim on slcan-tcp driven by feederctl
+#   test_python_can_e2e.py   the same through python-can 4 + the DBC (canmatrix)
+#   test-socketcan-vm.sh     one VM boot: host-sim on vcan0, cansend/candump and
+#                            feederctl --can socketcan:vcan0 (static binaries)
+#
+# Debian packages: python3-can, python3-canmatrix; for the VM those of
+# tests/vm/README.md (qemu-system-x86, busybox-static, can-utils).
+
+include tests/protocol/protocol.mk
+
+# Static builds for the VM (no libraries there). glibc warns that
+# getaddrinfo (slcan-tcp, unused in the VM) would need the shared NSS
+# libraries at run time: the only warning, and it does not apply.
+E2E_STATIC := $(HOST)/static
+E2E_HOST_SIM_STATIC := $(E2E_STATIC)/host-sim
+E2E_FEEDERCTL_STATIC := $(E2E_STATIC)/feederctl
+$(E2E_HOST_SIM_STATIC): $(HOSTSIM_MAIN_OBJ) $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(CANPORT_LIB) $(MODEL_LIB)
+	@mkdir -p $(@D)
+	$(HOST_CC) -static $^ $(MODEL_LDLIBS) -Wl,--no-warnings -o $@
+$(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(CANPORT_LIB)
+	@mkdir -p $(@D)
+	$(HOST_CC) -static $^ $(HOST_LDLIBS) -Wl,--no-warnings -o $@
+
+TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
+test-programs: $(HOST_SIM) $(FEEDERCTL) $(E2E_HOST_SIM_STATIC) $(E2E_FEEDERCTL_STATIC)

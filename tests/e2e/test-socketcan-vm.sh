@@ -1,0 +1,129 @@
+#!/bin/bash
+# test-socketcan-vm.sh - SocketCAN for real: one boot of the test VM
+# (tests/vm/run-in-vm.sh, ~6 s) in which the static host-sim runs on vcan0
+# (--can socketcan:vcan0) and is driven
+#   1. by can-utils: cansend SetDrive/Enable, candump sees the CommandAcks,
+#      the periodic Heartbeat (0x030) and Status (0x033); a bad frame is
+#      answered CommandReject (0x031 02 02); frames for node 2 get nothing;
+#      the kernel holds host-sim's CAN_RAW filters (node 1 and broadcast
+#      commands only);
+#   2. by feederctl --can socketcan:vcan0 (static): status until the
+#      estimated speed settles near 6.8 mm/s, get/set-param, a rejection,
+#      scan, stop.
+# Usage: tests/e2e/test-socketcan-vm.sh [run-in-vm.sh options]
+# Needs build/host/static/host-sim and build/host/static/feederctl (make
+# test-programs) and the VM's packages (tests/vm/README.md).
+set -u
+cd "$(dirname "$0")/../.."
+HS=build/host/static/host-sim
+FC=build/host/static/feederctl
+for b in "$HS" "$FC"; do
+	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
+done
+
+start=$(date +%s%N)
+tests/vm/run-in-vm.sh "$@" --bin "$HS" --bin "$FC" --file model/params/chao2007.ini:/vm/params.ini - <<'VM'
+# --- runs inside the VM (busybox sh) ---
+set -u
+fail() { echo "FAIL: $*"; [ -f /tmp/hs.out ] && cat /tmp/hs.out; exit 1; }
+# waits until file $1 has a line matching the basic regex $2 (5 s)
+wait_for() {
+	i=0
+	until grep -q "$2" "$1" 2>/dev/null; do
+		i=$((i + 1)); [ "$i" -le 100 ] || fail "no '$2' in $1: $(tail -5 "$1")"
+		sleep 0.05
+	done
+}
+F() { feederctl --can socketcan:vcan0 "$@"; }
+
+host-sim --params /vm/params.ini --can socketcan:vcan0 --seconds 60 >/tmp/hs.out 2>&1 &
+hs=$!
+wait_for /tmp/hs.out "^host-sim: CAN on vcan0 (socketcan), node 1, 500000 bit/s, real time$"
+echo "$(head -1 /tmp/hs.out)"
+candump -L vcan0 >/tmp/dump &
+dump=$!
+i=0
+until [ "$(grep -c '^ *vcan0 .* raw$' /proc/net/can/rcvlist_all)" -ge 1 ] && [ -s /tmp/dump ]; do
+	i=$((i + 1)); [ "$i" -le 100 ] || fail "candump does not listen"
+	sleep 0.05
+done
+
+echo "== 1. can-utils"
+echo "host-sim's filters in the kernel (/proc/net/can/rcvlist_fil):"
+grep -i "vcan0" /proc/net/can/rcvlist_fil | sed 's/^/  /'
+# mask 800007f0: CAN_EFF_FLAG (standard frames only) | 0x7F0
+grep -qi "vcan0 *020 *800007f0 " /proc/net/can/rcvlist_fil || fail "no filter 020/7F0 (node 1's commands)"
+grep -qi "vcan0 *000 *800007f0 " /proc/net/can/rcvlist_fil || fail "no filter 000/7F0 (broadcast commands)"
+cansend vcan0 022#DC05A8610000 || fail "cansend SetDrive"   # 150.0 V, 250.00 Hz, ramp 0
+wait_for /tmp/dump " vcan0 032#02$"
+cansend vcan0 021#01 || fail "cansend Enable"
+wait_for /tmp/dump " vcan0 032#01$"
+cansend vcan0 022#00 || fail "cansend bad SetDrive"          # 1 byte: BadLength
+wait_for /tmp/dump " vcan0 031#0202$"
+cansend vcan0 042#DC05A8610000                                # node 2: not us
+cansend vcan0 033#0000000000000000                            # a Status: not a command
+sleep 0.3
+hb=$(grep -c " vcan0 030#" /tmp/dump)
+st=$(grep -c " vcan0 033#" /tmp/dump)
+[ "$hb" -ge 3 ] || fail "only $hb Heartbeats"
+[ "$st" -ge 15 ] || fail "only $st Status frames"
+grep -q " vcan0 05[0-9A-F]#" /tmp/dump && fail "node 2's frame was answered"
+[ "$(grep -c ' vcan0 031#' /tmp/dump)" -eq 1 ] || fail "more than one CommandReject"
+echo "candump: SetDrive and Enable acknowledged (032#02, 032#01), bad length rejected (031#0202), $hb Heartbeats, $st Status; last:"
+grep " vcan0 03[0-3]#" /tmp/dump | tail -3 | sed 's/^([0-9.]*) /  /'
+
+echo "== 2. feederctl --can socketcan:vcan0"
+settled=""
+prev=""
+stable=0
+i=0
+while [ "$i" -lt 40 ]; do
+	i=$((i + 1))
+	line=$(F status) || fail "feederctl status: $line"
+	speed=$(echo "$line" | sed -n 's/.*speed \(-\{0,1\}[0-9.]*\) mm\/s$/\1/p')
+	case $line in *": running,"*) ;; *) sleep 0.2; continue ;; esac
+	if [ -n "$prev" ] && awk -v a="$speed" -v b="$prev" 'BEGIN { d = a - b; exit !(d <= 0.05 && d >= -0.05) }'; then
+		stable=$((stable + 1))
+	else
+		stable=0
+	fi
+	prev=$speed
+	if [ "$stable" -ge 3 ]; then settled=$speed; break; fi
+	sleep 0.2
+done
+[ -n "$settled" ] || fail "the speed did not settle: $line"
+awk -v s="$settled" 'BEGIN { exit !(s >= 6.2 && s <= 7.5) }' || fail "settled at $settled mm/s, not near 6.8"
+echo "$line"
+echo "settled at $settled mm/s"
+out=$(F get vmax_dV) && [ "$out" = "node 1: vmax_dV = 2500 (0.1 V)" ] || fail "get: $out"
+echo "$out"
+out=$(F set-param status_ms 50) && [ "$out" = "node 1: status_ms = 50 (ms (0 off))" ] || fail "set-param: $out"
+echo "$out"
+out=$(F set --voltage 150 --freq 320); rc=$?
+[ "$rc" -eq 1 ] && [ "$out" = "node 1: set 150.0 V 320.00 Hz ramp 0 ms: rejected: out-of-range" ] || fail "rejection: $rc $out"
+echo "$out (exit $rc)"
+out=$(F --timeout-ms 300 scan) && [ "$out" = "node 1: running, faults config-reset" ] || fail "scan: $out"
+echo "scan: $out"
+out=$(F stop) && [ "$out" = "node 1: stop: accepted" ] || fail "stop: $out"
+echo "$out"
+sleep 0.4
+out=$(F status) && case $out in "node 1: idle,"*) ;; *) fail "not idle: $out" ;; esac
+echo "$out"
+out=$(F --node 9 --timeout-ms 300 status 2>&1); rc=$?
+[ "$rc" -eq 3 ] || fail "node 9: exit $rc: $out"
+echo "node 9: exit 3 ($out)"
+
+kill "$dump"
+kill -TERM "$hs"
+wait "$hs" || fail "host-sim exit status $?"
+tail -2 /tmp/hs.out
+echo "all socketcan checks passed"
+VM
+rc=$?
+ms=$((($(date +%s%N) - start) / 1000000))
+if [ "$rc" -eq 0 ]; then
+	echo "PASS: host-sim on vcan0 with can-utils and feederctl in the VM ($((ms / 1000)).$((ms % 1000 / 100)) s)"
+else
+	echo "FAIL: host-sim on vcan0 in the VM (exit status $rc)"
+fi
+exit "$rc"

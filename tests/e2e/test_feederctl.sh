@@ -1,0 +1,296 @@
+#!/bin/bash
+# test_feederctl.sh - host-sim on slcan-tcp, driven by feederctl, end to end:
+#   1. bad arguments: exit 2, one line on stderr, nothing sent (checked
+#      against a port where nothing listens: a connect would exit 4);
+#   2. status; set 150 V / 250 Hz; start; status until the estimated speed
+#      settles (near 6.8 mm/s); rejections with their reasons (exit 1);
+#      parameters; scan; monitor (CSV and text); stop;
+#   3. the command timeout (cmd-timeout in the faults) and clear-faults;
+#   4. no node (exit 3), no transport (exit 4), another node id (--node),
+#      host-sim on slcan-pty with feederctl on slcan-pty:PATH;
+#   5. malformed SLCAN from a raw TCP client: BEL answers, host-sim keeps
+#      time and keeps serving.
+# Usage: tests/e2e/test_feederctl.sh. Needs build/host/host-sim and
+# build/host/feederctl. Prints PASS/FAIL lines; exits 0 if all pass.
+set -u
+cd "$(dirname "$0")/../.."
+HS=build/host/host-sim
+FC=build/host/feederctl
+for b in "$HS" "$FC"; do
+	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
+done
+PY=/usr/bin/python3
+tmp=$(mktemp -d)
+pids=()
+cleanup() {
+	for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
+	wait 2>/dev/null
+	rm -rf "$tmp"
+}
+trap cleanup EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+pass() { echo "PASS: $*"; }
+start_s=$(date +%s%N)
+
+# run WANT_RC feederctl-args...: runs feederctl, output in $tmp/out, $tmp/err
+run() {
+	local want=$1
+	shift
+	"$FC" "$@" >"$tmp/out" 2>"$tmp/err"
+	local rc=$?
+	if [ "$rc" -ne "$want" ]; then
+		fail "feederctl $* exited $rc, want $want: $(cat "$tmp/out" "$tmp/err")"
+		return 1
+	fi
+	return 0
+}
+
+# ---- 1. bad arguments, before any host-sim ---------------------------------
+# a free port: nothing listens there, so a connect attempt would give 4
+free_port=$($PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+NOHOST=slcan-tcp:127.0.0.1:$free_port
+bad=0
+while IFS= read -r args; do
+	# shellcheck disable=SC2086
+	"$FC" $args >"$tmp/out" 2>"$tmp/err"
+	rc=$?
+	if [ "$rc" -ne 2 ] || [ -s "$tmp/out" ] || [ "$(wc -l <"$tmp/err")" -ne 1 ]; then
+		fail "bad arguments '$args': exit $rc, stdout '$(cat "$tmp/out")', stderr '$(cat "$tmp/err")'"
+		bad=$((bad + 1))
+	fi
+done <<EOF
+
+--can $NOHOST
+status
+--can foo status
+--can slcan-tcp:127.0.0.1 status
+--can slcan-tcp:127.0.0.1:99999 status
+--can socketcan: status
+--can $NOHOST frobnicate
+--can $NOHOST set --voltage 150
+--can $NOHOST set --freq 250
+--can $NOHOST set --voltage -1 --freq 250
+--can $NOHOST set --voltage abc --freq 250
+--can $NOHOST set --voltage 150 --freq 0
+--can $NOHOST set --voltage 150 --freq 700
+--can $NOHOST set --voltage 150 --freq 250 --ramp-ms 70000
+--can $NOHOST set --voltage 150 --freq 250 --ramp-ms 1.5
+--can $NOHOST set --voltage 150 --voltage 150 --freq 250
+--can $NOHOST start now
+--can $NOHOST --ramp-ms 5 start
+--can $NOHOST --node 64 status
+--can $NOHOST --node x status
+--can $NOHOST --node 0 status
+--can $NOHOST --node 0 monitor
+--can $NOHOST --node 0 get vmax_dV
+--can $NOHOST --timeout-ms 0 status
+--can $NOHOST --bitrate 300000 status
+--can $NOHOST get
+--can $NOHOST get nope
+--can $NOHOST get 17
+--can $NOHOST set-param vmax_dV
+--can $NOHOST set-param vmax_dV 99999
+--can $NOHOST set-param vmax_dV 1.5
+--can $NOHOST set-param node_id 0
+--can $NOHOST status --csv
+--can $NOHOST monitor --csv --csv
+--can $NOHOST --wat status
+EOF
+[ "$bad" -eq 0 ] && pass "bad arguments: exit 2, one line on stderr, nothing sent"
+run 0 --help && grep -q "^usage: feederctl" "$tmp/out" && pass "--help"
+run 4 --can "$NOHOST" status && grep -q "feederctl: slcan-tcp: connect" "$tmp/err" && pass "no transport: exit 4 ($(cat "$tmp/err"))"
+
+# ---- host-sim ---------------------------------------------------------------
+# start_sim OUT [host-sim args]: starts host-sim on an ephemeral port; sets PORT
+start_sim() {
+	local out=$1
+	shift
+	"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 120 "$@" >"$out" 2>&1 &
+	pids+=($!)
+	SIM_PID=$!
+	for _ in $(seq 100); do
+		PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$out")
+		[ -n "$PORT" ] && return 0
+		sleep 0.05
+	done
+	echo "FAIL: host-sim did not start: $(cat "$out")"
+	exit 1
+}
+start_sim "$tmp/hs.out"
+C=(--can "slcan-tcp:127.0.0.1:$PORT")
+
+# ---- 2. a session -------------------------------------------------------------
+run 0 "${C[@]}" status && grep -q "^node 1: idle, faults config-reset, last reject none; 0.0 V" "$tmp/out" &&
+	pass "status: $(cat "$tmp/out")"
+run 1 "${C[@]}" start && grep -q "^node 1: start: rejected: no-setpoint$" "$tmp/out" && pass "start before set: rejected (no-setpoint), exit 1"
+run 0 "${C[@]}" set --voltage 150 --freq 250 && grep -q "^node 1: set 150.0 V 250.00 Hz ramp 0 ms: accepted$" "$tmp/out" &&
+	pass "set --voltage 150 --freq 250: accepted"
+run 0 "${C[@]}" start && grep -q "^node 1: start: accepted$" "$tmp/out" && pass "start: accepted"
+settled=""
+prev=""
+stable=0
+for i in $(seq 40); do
+	sleep 0.2
+	run 0 "${C[@]}" status || break
+	line=$(cat "$tmp/out")
+	speed=$(sed -n 's/.*speed \(-\{0,1\}[0-9.]*\) mm\/s$/\1/p' "$tmp/out")
+	case $line in *": running,"*) ;; *) prev=""; stable=0; continue ;; esac
+	if [ -n "$prev" ] && $PY -c "import sys; sys.exit(0 if abs($speed - $prev) <= 0.05 else 1)"; then
+		stable=$((stable + 1))
+	else
+		stable=0
+	fi
+	prev=$speed
+	if [ "$stable" -ge 3 ]; then
+		settled=$speed
+		break
+	fi
+done
+if [ -n "$settled" ] && $PY -c "import sys; sys.exit(0 if 6.2 <= $settled <= 7.5 else 1)"; then
+	pass "the estimated speed settles at $settled mm/s (4 readings within 0.05 mm/s; model: 6.85): $line"
+else
+	fail "the speed did not settle near 6.8 mm/s (last: $line)"
+fi
+run 1 "${C[@]}" set --voltage 400 --freq 250 && grep -q "rejected: out-of-range$" "$tmp/out" && pass "set 400 V: $(cat "$tmp/out")"
+run 1 "${C[@]}" set --voltage 150 --freq 320 && grep -q "rejected: out-of-range$" "$tmp/out" && pass "set 320 Hz: $(cat "$tmp/out")"
+run 1 "${C[@]}" set-param fmin_cHz 40000 && grep -q "rejected: out-of-range$" "$tmp/out" && pass "set-param fmin_cHz 40000 (above f_max): $(cat "$tmp/out")"
+run 1 "${C[@]}" set-param fmax_cHz 20000 && grep -q "rejected: wrong-state$" "$tmp/out" && pass "set-param fmax_cHz below the running setpoint: $(cat "$tmp/out")"
+run 1 "${C[@]}" save && grep -q "^node 1: save: rejected: wrong-state$" "$tmp/out" && pass "save while running: $(cat "$tmp/out")"
+run 0 "${C[@]}" status && grep -q "running, faults config-reset, last reject wrong-state" "$tmp/out" && pass "the Heartbeat's last reject: $(cat "$tmp/out")"
+run 0 "${C[@]}" get vmax_dV && grep -q "^node 1: vmax_dV = 2500 (0.1 V)$" "$tmp/out" && pass "get vmax_dV: $(cat "$tmp/out")"
+run 0 "${C[@]}" get 4 && grep -q "^node 1: cmd_timeout_ms = 1000 " "$tmp/out" && pass "get 4: $(cat "$tmp/out")"
+run 0 "${C[@]}" set-param status_ms 10 && grep -q "^node 1: status_ms = 10 " "$tmp/out" && pass "set-param status_ms 10: $(cat "$tmp/out")"
+run 0 "${C[@]}" --timeout-ms 300 scan && grep -q "^node 1: running, faults config-reset$" "$tmp/out" && [ "$(wc -l <"$tmp/out")" -eq 1 ] &&
+	pass "scan: $(cat "$tmp/out")"
+run 0 "${C[@]}" status # keep-alive: the monitor only listens
+timeout -s INT --preserve-status 0.6 "$FC" "${C[@]}" monitor --csv >"$tmp/csv" 2>"$tmp/err"
+rc=$?
+rows=$(($(wc -l <"$tmp/csv") - 1))
+if [ "$rc" -eq 0 ] && head -1 "$tmp/csv" | grep -qx "t_s,node,state,faults,last_reject,voltage_V,freq_Hz,amplitude_um,speed_mm_s" &&
+	[ "$rows" -ge 40 ] && $PY - "$tmp/csv" <<'PY'; then
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+ok = all(r["state"] == "running" and r["voltage_V"] == "150.0" and r["freq_Hz"] == "250.00"
+         and 6.0 < float(r["speed_mm_s"]) < 8.0 for r in rows)
+sys.exit(0 if ok else 1)
+PY
+	pass "monitor --csv: $rows rows in 0.6 s (Status every 10 ms), exit 0 on SIGINT; e.g. $(sed -n 3p "$tmp/csv")"
+else
+	fail "monitor --csv: exit $rc, $rows rows: $(head -3 "$tmp/csv") $(cat "$tmp/err")"
+fi
+run 0 "${C[@]}" status # keep-alive
+run 0 "${C[@]}" set-param status_ms 20
+timeout -s INT --preserve-status 0.45 "$FC" "${C[@]}" monitor >"$tmp/mon" 2>"$tmp/err"
+rc=$?
+if [ "$rc" -eq 0 ] && [ "$(grep -c " s  running, faults config-reset" "$tmp/mon")" -ge 3 ]; then
+	pass "monitor: $(wc -l <"$tmp/mon") lines (one per Heartbeat), e.g. '$(sed -n 2p "$tmp/mon")'"
+else
+	fail "monitor: exit $rc: $(cat "$tmp/mon" "$tmp/err")"
+fi
+run 0 "${C[@]}" stop && grep -q "^node 1: stop: accepted$" "$tmp/out" && pass "stop: accepted"
+idle=""
+for i in $(seq 20); do
+	run 0 "${C[@]}" status
+	if grep -q "^node 1: idle," "$tmp/out"; then idle=1; break; fi
+	sleep 0.1
+done
+[ -n "$idle" ] && pass "after stop: $(cat "$tmp/out")" || fail "not idle after stop: $(cat "$tmp/out")"
+
+# ---- 3. the command timeout -----------------------------------------------------
+run 0 "${C[@]}" start
+sleep 0.4
+run 0 "${C[@]}" status && grep -q ": running," "$tmp/out" || fail "not running again: $(cat "$tmp/out")"
+sleep 1.5 # no command for over 1 s
+run 0 "${C[@]}" status
+if grep -q "^node 1: \(stopping\|idle\), faults cmd-timeout,config-reset" "$tmp/out"; then
+	pass "command timeout (1 s without a command): $(cat "$tmp/out")"
+else
+	fail "no command timeout: $(cat "$tmp/out")"
+fi
+run 0 "${C[@]}" clear-faults && grep -q "^node 1: clear-faults: accepted$" "$tmp/out" && pass "clear-faults: accepted"
+run 0 "${C[@]}" status && grep -q ", faults none, last reject none;" "$tmp/out" && pass "after clear-faults: $(cat "$tmp/out")"
+run 0 "${C[@]}" --node 0 set --voltage 120 --freq 240 && grep -q "^node 1: set 120.0 V 240.00 Hz ramp 0 ms: accepted$" "$tmp/out" &&
+	pass "broadcast (--node 0) set: $(cat "$tmp/out")"
+
+# ---- 4. no node, another node -------------------------------------------------------
+run 3 "${C[@]}" --node 5 status && grep -q "no answer from node 5 within 1000 ms" "$tmp/err" && pass "no node 5: exit 3 ($(cat "$tmp/err"))"
+run 3 "${C[@]}" --node 5 --timeout-ms 200 start && pass "no node 5, start: exit 3"
+start_sim "$tmp/hs5.out" --node 5
+C5=(--can "slcan-tcp:127.0.0.1:$PORT")
+grep -q "node 5, 500000 bit/s" "$tmp/hs5.out" || fail "host-sim --node 5: $(cat "$tmp/hs5.out")"
+run 0 "${C5[@]}" --node 5 status && grep -q "^node 5: idle" "$tmp/out" && pass "host-sim --node 5: $(cat "$tmp/out")"
+run 3 "${C5[@]}" status && pass "node 1 on host-sim --node 5: no answer (exit 3)"
+run 0 "${C5[@]}" scan && grep -qx "node 5: idle, faults config-reset" "$tmp/out" && pass "scan: $(cat "$tmp/out")"
+kill "$SIM_PID"
+
+# ---- slcan-pty ----------------------------------------------------------------------
+"$HS" --can slcan-pty --seconds 20 >"$tmp/pty.out" 2>&1 &
+pids+=($!)
+PTY_PID=$!
+for _ in $(seq 100); do
+	PTY=$(sed -n 's/^slcan-pty: \(\/dev\/.*\)$/\1/p' "$tmp/pty.out")
+	[ -n "$PTY" ] && break
+	sleep 0.05
+done
+if [ -n "$PTY" ] && run 0 --can "slcan-pty:$PTY" set --voltage 100 --freq 200 &&
+	run 0 --can "slcan-pty:$PTY" status && grep -q "^node 1: idle, faults config-reset" "$tmp/out"; then
+	pass "host-sim --can slcan-pty ($PTY), feederctl --can slcan-pty:$PTY: $(cat "$tmp/out")"
+else
+	fail "slcan-pty: $(cat "$tmp/pty.out" "$tmp/out" "$tmp/err" 2>/dev/null)"
+fi
+kill "$PTY_PID"
+
+# ---- 5. malformed SLCAN ----------------------------------------------------------------
+PORT1=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) .*/\1/p' "$tmp/hs.out")
+C=(--can "slcan-tcp:127.0.0.1:$PORT1")
+if $PY - "$PORT1" <<'PY'; then
+import os, socket, sys, time
+s = socket.create_connection(("127.0.0.1", int(sys.argv[1])), timeout=2)
+def ask(data, want):
+    s.sendall(data)
+    got = b""
+    while len(got) < len(want):
+        got += s.recv(len(want) - len(got))
+    assert got == want, (data, got, want)
+ask(b"V\r", b"V1001\r")
+for bad in (b"xyz\r", b"t12\r", b"t1238\r", b"S9\r", b"t12311\r", b"T\r", b"\x01\xff\r", b"O1\r", b"t9995AA\r",
+            b"r12Z\r", b"Z\r"):
+    ask(bad, b"\a")
+ask(b"A" * 5000 + b"\r", b"\a")          # an over-long line: one BEL
+# 200 kB of random bytes without a CR (the channel closed, so nothing comes
+# back meanwhile), then a CR: one BEL, and the server is in step again
+s.sendall(os.urandom(200000).replace(b"\r", b"x"))
+ask(b"\r", b"\a")
+ask(b"V\r", b"V1001\r")
+# open: the simulated feeder's frames arrive (a Heartbeat within 0.1 s)
+ask(b"O\r", b"\r")
+buf, t0 = b"", time.time()
+while b"t0305" not in buf and time.time() - t0 < 2:
+    buf += s.recv(4096)
+assert b"t0305" in buf, buf[:200]
+s.close()
+PY
+	pass "malformed SLCAN answered with BEL (11 kinds, an over-long line, 200 kB of noise), frames flow after"
+else
+	fail "malformed SLCAN"
+fi
+run 0 "${C[@]}" status && pass "host-sim still serves: $(cat "$tmp/out")"
+kill -TERM "${pids[0]}"
+wait "${pids[0]}"
+rc=$?
+# real time: a slip is a stall of over 100 ms (a very loaded machine may
+# cause one; more means host-sim itself does not keep up)
+slips=$(sed -n 's/^host-sim: CAN: .*, \([0-9]*\) slips$/\1/p' "$tmp/hs.out")
+if [ "$rc" -eq 0 ] && [ -n "$slips" ] && [ "$slips" -le 2 ]; then
+	pass "host-sim: SIGTERM, exit 0, kept real time: $(grep '^host-sim: CAN:' "$tmp/hs.out")"
+else
+	fail "host-sim exit $rc: $(cat "$tmp/hs.out")"
+fi
+
+ms=$((($(date +%s%N) - start_s) / 1000000))
+if [ "$failures" -ne 0 ]; then
+	echo "FAIL: test_feederctl: $failures check(s) failed ($((ms / 1000)).$((ms % 1000 / 100)) s)"
+	exit 1
+fi
+echo "PASS: test_feederctl: all checks ($((ms / 1000)).$((ms % 1000 / 100)) s)"

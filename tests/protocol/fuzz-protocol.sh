@@ -1,0 +1,66 @@
+#!/bin/sh
+# fuzz-protocol.sh - run the frame handler's libFuzzer target
+# (tests/protocol/fuzz_protocol.c: the firmware on host-sim's HAL, under
+# ASan and UBSan, with the handler's invariants).
+#
+#   tests/protocol/fuzz-protocol.sh              short run for `make test`
+#   tests/protocol/fuzz-protocol.sh --seconds N  longer (`make fuzz-protocol`)
+#
+# Seeds (written here, into build/: a command session at 150 V / 250 Hz,
+# parameters, a timeout, bus-off) and what the fuzzer finds stay in
+# build/host/fuzz/; crashes go to build/host/fuzz/crash-*.
+set -eu
+cd "$(dirname "$0")/../.."
+FUZZER=build/host/fuzz/fuzz_protocol
+[ -x "$FUZZER" ] || { echo "FAIL: $FUZZER not built (make $FUZZER; needs clang)"; exit 1; }
+
+if [ "${1:-}" = --seconds ]; then
+	limit="-max_total_time=$2"
+else
+	limit="-runs=50000 -max_total_time=20"
+fi
+seeds=build/host/fuzz/seeds-protocol
+corpus=build/host/fuzz/corpus-protocol
+mkdir -p "$seeds" "$corpus"
+# 12-byte records (see fuzz_protocol.c): op, id lo, id hi, len, 8 data bytes
+/usr/bin/python3 - "$seeds" <<'PY'
+import os, struct, sys
+d = sys.argv[1]
+def frame(cmd, data, node=1, op=0, flags=0):
+    i = node << 5 | cmd
+    return bytes([op | flags << 2, i & 0xFF, i >> 8, len(data)]) + bytes(data).ljust(8, b"\0")
+def ticks(n):
+    return bytes([2, n - 1, 0, 0]) + bytes(8)
+def jump(t):
+    return bytes([0x82, t & 0xFF, t >> 8 & 0xFF, t >> 16 & 0xFF]) + bytes(8)
+def can(state, boff=0, brk=0):
+    return bytes([3, state, boff, brk]) + bytes(8)
+sd = frame(2, struct.pack("<HHH", 1500, 25000, 0))
+run = frame(1, [1])
+seeds = {
+    "session": sd + run + ticks(64) * 4 + frame(3, [3]) + frame(4, [5]) + frame(1, [0]) + ticks(64),
+    "params": frame(5, b"\x0b" + struct.pack("<i", 100000)) + sd + run + ticks(64) * 2 + frame(5, b"\x07" + struct.pack("<i", 24000))
+              + frame(6, [1]) + frame(6, [2]) + frame(1, [0]) + ticks(64) * 3 + frame(6, [1]) + frame(6, [2]),
+    "timeout": sd + run + ticks(64) + jump(40000) + ticks(8) + frame(1, [6]) + frame(3, [1]),
+    "busoff": sd + run + can(3, 1) + jump(4000) + can(0) + frame(3, [1]) + can(4) + frame(4, [2]),
+    "fault": sd + run + ticks(16) + can(0, 0, 1) + ticks(8) + frame(1, [4]) + can(0) + frame(1, [6]) + frame(1, [1]),
+    "queue": b"".join(frame(4, [i], op=1) for i in range(20)) + frame(2, b"\x01", node=0) + frame(0x13, bytes(8)),
+    "bad": frame(2, bytes(5)) + frame(1, [0xFF]) + frame(7, [1]) + frame(2, bytes(6), flags=1) + frame(2, bytes(6), flags=2),
+}
+for name, data in seeds.items():
+    with open(os.path.join(d, name), "wb") as f:
+        f.write(data)
+PY
+log=build/host/fuzz/fuzz-protocol.log
+start=$(date +%s%N)
+# shellcheck disable=SC2086
+if "$FUZZER" $limit -max_len=1152 -timeout=5 -print_final_stats=1 \
+	-artifact_prefix=build/host/fuzz/ "$corpus" "$seeds" >"$log" 2>&1; then
+	ms=$((($(date +%s%N) - start) / 1000000))
+	runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+	echo "PASS: fuzz_protocol: ${runs:-?} inputs in $((ms / 1000)).$((ms % 1000 / 100)) s, no crash"
+else
+	tail -n 30 "$log"
+	echo "FAIL: fuzz_protocol found a crash (see $log and build/host/fuzz/crash-*)"
+	exit 1
+fi

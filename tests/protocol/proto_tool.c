@@ -1,0 +1,224 @@
+/* proto-tool: the firmware's codec (firmware/protocol.c) as a line-based
+ * filter, so a Python test can compare it with the DBC through canmatrix
+ * (tests/protocol/test_dbc.py).
+ *
+ * Reads commands from stdin, one per line, answers each with one line:
+ *   list                        "msg NAME CMD DLC SIG..." per message, then
+ *                               "param INDEX NAME" per configuration
+ *                               parameter (cfg_describe), "state I NAME"
+ *                               and "reason I NAME" (host-sim/names.c),
+ *                               then "end"
+ *   encode NODE NAME SIG=RAW... "ok ID HEX" (the frame), or "error ..."
+ *   decode ID HEX               "ok NODE NAME SIG=RAW ..." (every signal,
+ *                               raw integer values), or "reject REASON"
+ * Signal names are the DBC's; values are raw (unscaled) integers. */
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../../firmware/config.h"
+#include "../../firmware/protocol.h"
+#include "../../host-sim/names.h"
+
+typedef enum { U8, U16, S16, I32 } ftype;
+
+typedef struct {
+    const char *name;
+    size_t offset; /* in proto_msg */
+    ftype type;
+} field;
+
+typedef struct {
+    unsigned cmd;
+    field f[4];
+} layout;
+
+#define F(n, member, t) {n, offsetof(proto_msg, u.member), t}
+
+static const layout LAYOUTS[] = {
+    {PROTO_ENABLE, {F("Run", enable.run, U8), F("ClearFaults", enable.clear_faults, U8)}},
+    {PROTO_SET_DRIVE,
+     {F("Voltage_V", set_drive.voltage_dV, U16), F("Frequency_Hz", set_drive.freq_cHz, U16),
+      F("RampTime_ms", set_drive.ramp_ms, U16)}},
+    {PROTO_HEARTBEAT_REQUEST, {F("ReplyHeartbeat", hb_request.heartbeat, U8), F("ReplyStatus", hb_request.status, U8)}},
+    {PROTO_GET_PARAM, {F("Index", param.index, U8)}},
+    {PROTO_SET_PARAM, {F("Index", param.index, U8), F("Value", param.value, I32)}},
+    {PROTO_CONFIG_COMMAND, {F("Action", action, U8)}},
+    {PROTO_HEARTBEAT,
+     {F("State", heartbeat.state, U8), F("Faults", heartbeat.faults, U16),
+      F("LastReject", heartbeat.last_reject, U8), F("Counter", heartbeat.counter, U8)}},
+    {PROTO_COMMAND_REJECT, {F("Command", answer.command, U8), F("Reason", answer.reason, U8)}},
+    {PROTO_COMMAND_ACK, {F("Command", answer.command, U8)}},
+    {PROTO_STATUS,
+     {F("Voltage_V", status.voltage_dV, U16), F("Frequency_Hz", status.freq_cHz, U16),
+      F("EstAmplitude_um", status.amplitude_cum, U16), F("EstSpeed_mm_s", status.speed_cmm_s, S16)}},
+    {PROTO_PARAM_VALUE, {F("Index", param.index, U8), F("Value", param.value, I32)}},
+};
+#define NLAYOUTS (sizeof LAYOUTS / sizeof LAYOUTS[0])
+
+static const layout *by_cmd(unsigned cmd)
+{
+    for (size_t i = 0; i < NLAYOUTS; i++)
+        if (LAYOUTS[i].cmd == cmd)
+            return &LAYOUTS[i];
+    return NULL;
+}
+
+static const layout *by_name(const char *name)
+{
+    for (size_t i = 0; i < NLAYOUTS; i++)
+        if (!strcmp(proto_cmd_name(LAYOUTS[i].cmd), name))
+            return &LAYOUTS[i];
+    return NULL;
+}
+
+static long long get_field(const proto_msg *m, const field *f)
+{
+    const char *p = (const char *)m + f->offset;
+    switch (f->type) {
+    case U8: return *(const uint8_t *)p;
+    case U16: return *(const uint16_t *)p;
+    case S16: return *(const int16_t *)p;
+    default: return *(const int32_t *)p;
+    }
+}
+
+/* 0, or -1 if v does not fit the field's type. */
+static int set_field(proto_msg *m, const field *f, long long v)
+{
+    char *p = (char *)m + f->offset;
+    switch (f->type) {
+    case U8:
+        if (v < 0 || v > 0xFF)
+            return -1;
+        *(uint8_t *)p = (uint8_t)v;
+        return 0;
+    case U16:
+        if (v < 0 || v > 0xFFFF)
+            return -1;
+        *(uint16_t *)p = (uint16_t)v;
+        return 0;
+    case S16:
+        if (v < -32768 || v > 32767)
+            return -1;
+        *(int16_t *)p = (int16_t)v;
+        return 0;
+    default:
+        if (v < -2147483648LL || v > 2147483647LL)
+            return -1;
+        *(int32_t *)p = (int32_t)v;
+        return 0;
+    }
+}
+
+static void do_list(void)
+{
+    for (size_t i = 0; i < NLAYOUTS; i++) {
+        const layout *l = &LAYOUTS[i];
+        printf("msg %s %u %d", proto_cmd_name(l->cmd), l->cmd, proto_dlc(l->cmd));
+        for (int k = 0; k < 4 && l->f[k].name; k++)
+            printf(" %s", l->f[k].name);
+        printf("\n");
+    }
+    for (uint32_t i = 0; cfg_describe(i); i++)
+        printf("param %u %s\n", (unsigned)i, cfg_describe(i)->name);
+    /* the firmware's enumerations, as host-sim names them */
+    for (unsigned i = 0; strcmp(name_state(i), "unknown"); i++)
+        printf("state %u %s\n", i, name_state(i));
+    for (unsigned i = 0; strcmp(name_reject(i), "unknown"); i++)
+        printf("reason %u %s\n", i, name_reject(i));
+    printf("end\n");
+}
+
+static void do_encode(char *args)
+{
+    char *save;
+    char *node_s = strtok_r(args, " ", &save), *name = strtok_r(NULL, " ", &save);
+    const layout *l = name ? by_name(name) : NULL;
+    if (!node_s || !l) {
+        printf("error unknown message\n");
+        return;
+    }
+    proto_msg m;
+    memset(&m, 0, sizeof m);
+    m.cmd = (uint8_t)l->cmd;
+    m.node = (uint8_t)atoi(node_s);
+    for (char *kv; (kv = strtok_r(NULL, " ", &save));) {
+        char *eq = strchr(kv, '=');
+        if (!eq) {
+            printf("error bad argument %s\n", kv);
+            return;
+        }
+        *eq = '\0';
+        const field *f = NULL;
+        for (int k = 0; k < 4 && l->f[k].name; k++)
+            if (!strcmp(l->f[k].name, kv))
+                f = &l->f[k];
+        if (!f || set_field(&m, f, strtoll(eq + 1, NULL, 10))) {
+            printf("error bad signal %s\n", kv);
+            return;
+        }
+    }
+    hal_can_frame fr;
+    if (proto_encode(&m, &fr)) {
+        printf("error does not encode\n");
+        return;
+    }
+    printf("ok %u ", (unsigned)fr.id);
+    for (int i = 0; i < fr.len; i++)
+        printf("%02X", fr.data[i]);
+    printf("\n");
+}
+
+static void do_decode(char *args)
+{
+    char *save;
+    char *id_s = strtok_r(args, " ", &save), *hex = strtok_r(NULL, " ", &save);
+    if (!id_s) {
+        printf("error no id\n");
+        return;
+    }
+    hal_can_frame fr;
+    memset(&fr, 0, sizeof fr);
+    fr.id = (uint32_t)strtoul(id_s, NULL, 10);
+    size_t n = hex ? strlen(hex) / 2 : 0;
+    if (n > 8) {
+        printf("error too long\n");
+        return;
+    }
+    for (size_t i = 0; i < n; i++) {
+        char b[3] = {hex[2 * i], hex[2 * i + 1], 0};
+        fr.data[i] = (uint8_t)strtoul(b, NULL, 16);
+    }
+    fr.len = (uint8_t)n;
+    proto_msg m;
+    sup_reject r = proto_decode(&fr, &m);
+    if (r != SUP_OK) {
+        printf("reject %d\n", (int)r);
+        return;
+    }
+    const layout *l = by_cmd(m.cmd);
+    printf("ok %u %s", m.node, proto_cmd_name(m.cmd));
+    for (int k = 0; k < 4 && l->f[k].name; k++)
+        printf(" %s=%lld", l->f[k].name, get_field(&m, &l->f[k]));
+    printf("\n");
+}
+
+int main(void)
+{
+    char line[512];
+    while (fgets(line, sizeof line, stdin)) {
+        line[strcspn(line, "\r\n")] = '\0';
+        if (!strcmp(line, "list"))
+            do_list();
+        else if (!strncmp(line, "encode ", 7))
+            do_encode(line + 7);
+        else if (!strncmp(line, "decode ", 7))
+            do_decode(line + 7);
+        else
+            printf("error unknown command\n");
+        fflush(stdout);
+    }
+    return 0;
+}

@@ -1,0 +1,60 @@
+# tests/protocol/: the CAN protocol (firmware/protocol.c, firmware/feeder.dbc).
+# Included by tests/e2e/e2e.mk (after the firmware, host-sim and CAN
+# fragments, whose variables it uses).
+#
+#   test_protocol      cmocka: codec, handler, rejects, timeout, bus-off, periods
+#   proto-tool         the firmware's codec as a filter, for test_dbc.py
+#   test_dbc.py        the DBC in canmatrix against the firmware's codec
+#   fuzz_protocol      libFuzzer + ASan + UBSan on the frame handler
+#                      (fuzz-protocol.sh: short in make test; make fuzz-protocol
+#                      FUZZ_SECONDS=N, part of make fuzz)
+#   bench_protocol     make bench: command-to-applied latency, bus load
+#
+# Debian packages: libcmocka-dev, python3-canmatrix, clang, libclang-rt-14-dev.
+
+PROTO_BIN := $(HOST)/tests/protocol
+PROTO_SIM_LIBS := $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(MODEL_LIB)
+
+PROTO_TEST := $(PROTO_BIN)/test_protocol
+$(PROTO_TEST): $(HOST)/obj/tests/protocol/test_protocol.o $(PROTO_SIM_LIBS)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
+
+PROTO_TOOL := $(PROTO_BIN)/proto-tool
+# (the firmware before host-sim's HAL: nothing else pulls hal_sim.o in)
+$(PROTO_TOOL): $(HOST)/obj/tests/protocol/proto_tool.o $(FIRMWARE_HOST_LIB) $(HOSTSIM_LIB)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ -o $@
+
+# libFuzzer: the portable firmware and host-sim's HAL, built with clang.
+FUZZ_CC ?= clang
+FUZZ_PROTOCOL := $(HOST)/fuzz/fuzz_protocol
+FUZZ_PROTOCOL_SRC := tests/protocol/fuzz_protocol.c host-sim/hal_sim.c $(FIRMWARE_LIB_SRC)
+FUZZ_SECONDS ?= 300
+FUZZ_PROTOCOL_IGNORE := tests/protocol/fuzz-ubsan-ignore.txt
+$(FUZZ_PROTOCOL): $(FUZZ_PROTOCOL_SRC) $(FW_HOST_GEN) $(FUZZ_PROTOCOL_IGNORE) $(wildcard firmware/*.h hal/*.h host-sim/sim_hw.h)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \
+	  -fno-sanitize-recover=all -fsanitize-ignorelist=$(FUZZ_PROTOCOL_IGNORE) $(WARN) -Wno-missing-prototypes \
+	  -I$(HOST)/gen $(FUZZ_PROTOCOL_SRC) -o $@
+
+.PHONY: fuzz-protocol
+fuzz-protocol: $(FUZZ_PROTOCOL)
+	tests/protocol/fuzz-protocol.sh --seconds $(FUZZ_SECONDS)
+FUZZ_TARGETS += fuzz-protocol
+fuzz: fuzz-protocol
+
+# make bench
+BENCH_PROTOCOL := $(HOST)/bench/bench_protocol
+$(BENCH_PROTOCOL): $(HOST)/obj/tests/protocol/bench_protocol.o $(PROTO_SIM_LIBS)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
+
+.PHONY: bench-protocol
+bench-protocol: $(BENCH_PROTOCOL)
+	$(BENCH_PROTOCOL)
+BENCH_TARGETS += bench-protocol
+
+TEST_PROGRAMS += $(PROTO_TEST)
+TEST_SCRIPTS += tests/protocol/test_dbc.py tests/protocol/fuzz-protocol.sh
+test-programs: $(PROTO_TOOL) $(FUZZ_PROTOCOL)

@@ -1,0 +1,223 @@
+#!/usr/bin/python3
+"""firmware/feeder.dbc against the firmware's own codec.
+
+Loads the DBC with canmatrix (Debian's python3-canmatrix) and fails on any
+warning or error it logs. Then, through build/host/tests/protocol/proto-tool
+(firmware/protocol.c as a line filter):
+  - the same messages: names, identifiers (node 1: 32 + cmd), lengths,
+    signal names, standard identifiers;
+  - the value tables: State and Reason as the firmware's enumerations
+    (host-sim's names), the parameter Index as cfg_describe();
+  - every message, at its signals' edges and at random values: encoded by
+    canmatrix and decoded by the firmware, and encoded by the firmware and
+    decoded by canmatrix, give the same values and the same bytes; the
+    firmware's frame for node N is the DBC's identifier moved to node N;
+  - every other length is refused by the firmware (BadLength).
+
+Run from anywhere with Debian's python (the #! line). Exits 0 if all pass.
+"""
+import decimal
+import logging
+import os
+import random
+import re
+import subprocess
+import sys
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+DBC = os.path.join(ROOT, "firmware", "feeder.dbc")
+TOOL = os.path.join(ROOT, "build", "host", "tests", "protocol", "proto-tool")
+SAMPLES = 300
+
+try:
+    import canmatrix.formats
+except ImportError:
+    print("FAIL: canmatrix missing: apt-get install python3-canmatrix (and run with /usr/bin/python3)")
+    sys.exit(1)
+
+
+class Records(logging.Handler):
+    def __init__(self):
+        super().__init__(level=logging.WARNING)
+        self.records = []
+
+    def emit(self, record):
+        self.records.append(record)
+
+
+def camel(words):
+    """'out-of-range' -> 'OutOfRange' (host-sim's names vs the DBC's)."""
+    return "".join(w.capitalize() for w in words.split("-"))
+
+
+class Tool:
+    def __init__(self):
+        if not os.access(TOOL, os.X_OK):
+            raise RuntimeError(f"{TOOL} not built (make {os.path.relpath(TOOL, ROOT)})")
+        self.p = subprocess.Popen([TOOL], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+    def ask(self, line):
+        self.p.stdin.write(line + "\n")
+        self.p.stdin.flush()
+        return self.p.stdout.readline().strip()
+
+    def listing(self):
+        self.p.stdin.write("list\n")
+        self.p.stdin.flush()
+        out = []
+        for line in self.p.stdout:
+            line = line.strip()
+            if line == "end":
+                return out
+            out.append(line.split())
+        raise RuntimeError("proto-tool ended early")
+
+    def close(self):
+        self.p.stdin.close()
+        self.p.wait(timeout=5)
+
+
+failures = 0
+
+
+def check(cond, what):
+    global failures
+    if not cond:
+        failures += 1
+        print(f"FAIL: {what}")
+    return cond
+
+
+def raw_range(sig):
+    """The raw integer range the DBC gives a signal ([min|max] physical)."""
+    lo = int((decimal.Decimal(sig.min) - sig.offset) / sig.factor)
+    hi = int((decimal.Decimal(sig.max) - sig.offset) / sig.factor)
+    return lo, hi
+
+
+def main():
+    rec = Records()
+    logging.getLogger().addHandler(rec)
+    logging.getLogger().setLevel(logging.INFO)
+    db = canmatrix.formats.loadp_flat(DBC)
+    problems = [f"{r.name}: {r.getMessage()}" for r in rec.records]
+    check(not problems, f"canmatrix logged problems loading the DBC: {problems}")
+    check(db is not None and len(db.frames) > 0, "the DBC has messages")
+    # canmatrix skips a line it can not parse without a word: every BO_ and
+    # SG_ line of the file must have become a message or a signal
+    text = open(DBC, encoding="iso-8859-1").read()
+    n_bo = len(re.findall(r"^BO_ ", text, re.M))
+    n_sg = len(re.findall(r"^ SG_ ", text, re.M))
+    check(n_bo == len(db.frames), f"{n_bo} BO_ lines, {len(db.frames)} messages loaded")
+    check(n_sg == sum(len(f.signals) for f in db.frames),
+          f"{n_sg} SG_ lines, {sum(len(f.signals) for f in db.frames)} signals loaded")
+
+    tool = Tool()
+    listing = tool.listing()
+    msgs = {l[1]: (int(l[2]), int(l[3]), l[4:]) for l in listing if l[0] == "msg"}
+    params = {int(l[1]): l[2] for l in listing if l[0] == "param"}
+    states = {int(l[1]): l[2] for l in listing if l[0] == "state"}
+    reasons = {int(l[1]): l[2] for l in listing if l[0] == "reason"}
+
+    # the issue's names must be there
+    for name in ("Heartbeat", "SetDrive", "Enable", "Status", "CommandReject", "GetParam", "SetParam",
+                 "ParamValue"):
+        check(name in msgs, f"the codec has {name}")
+    frames = {f.name: f for f in db.frames}
+    check(set(frames) == set(msgs), f"same messages: DBC {sorted(frames)} codec {sorted(msgs)}")
+    for name, (cmd, dlc, sigs) in msgs.items():
+        f = frames.get(name)
+        if not f:
+            continue
+        check(f.arbitration_id.id == (1 << 5) | cmd, f"{name}: id 0x{f.arbitration_id.id:X} = (1 << 5) | 0x{cmd:X}")
+        check(not f.arbitration_id.extended, f"{name}: standard id")
+        check(f.size == dlc, f"{name}: length {f.size} = {dlc}")
+        check(sorted(s.name for s in f.signals) == sorted(sigs),
+              f"{name}: signals {sorted(s.name for s in f.signals)} = {sorted(sigs)}")
+        for s in f.signals:
+            check(s.is_little_endian, f"{name}.{s.name}: little-endian")
+    issue = {"Heartbeat": ["State", "Faults", "LastReject"], "SetDrive": ["Voltage_V", "Frequency_Hz", "RampTime_ms"],
+             "Enable": ["Run", "ClearFaults"],
+             "Status": ["Voltage_V", "Frequency_Hz", "EstAmplitude_um", "EstSpeed_mm_s"],
+             "CommandReject": ["Command", "Reason"]}
+    for name, sigs in issue.items():
+        if name in frames:
+            have = {s.name for s in frames[name].signals}
+            check(set(sigs) <= have, f"{name} has {sigs}")
+    # scales the issue fixes
+    scale = {("SetDrive", "Voltage_V"): "0.1", ("SetDrive", "Frequency_Hz"): "0.01", ("Status", "Voltage_V"): "0.1",
+             ("Status", "Frequency_Hz"): "0.01", ("Status", "EstAmplitude_um"): "0.01",
+             ("Status", "EstSpeed_mm_s"): "0.01"}
+    for (m, s), fac in scale.items():
+        sig = frames[m].signal_by_name(s)
+        check(sig.factor == decimal.Decimal(fac), f"{m}.{s}: factor {sig.factor} = {fac}")
+    check(frames["Status"].signal_by_name("EstSpeed_mm_s").is_signed, "EstSpeed_mm_s is signed")
+
+    # value tables
+    st = frames["Heartbeat"].signal_by_name("State").values
+    check({k: v for k, v in st.items()} == {k: camel(v) for k, v in states.items()},
+          f"State table {st} = firmware {states}")
+    want_reasons = {k: camel(v) for k, v in reasons.items() if k}
+    want_reasons[0] = "None"
+    for m, s in (("CommandReject", "Reason"), ("Heartbeat", "LastReject")):
+        vals = frames[m].signal_by_name(s).values
+        check(dict(vals) == want_reasons, f"{m}.{s} table {vals} = firmware {want_reasons}")
+    for m in ("GetParam", "SetParam", "ParamValue"):
+        vals = frames[m].signal_by_name("Index").values
+        check(dict(vals) == params, f"{m}.Index table = cfg_describe {params}")
+    cmd_names = {cmd: name for name, (cmd, _, _) in msgs.items()}
+    for m in ("CommandReject", "CommandAck"):
+        vals = frames[m].signal_by_name("Command").values
+        check(dict(vals) == cmd_names, f"{m}.Command table {vals} = {cmd_names}")
+    check(frames["Heartbeat"].cycle_time == 100 and frames["Status"].cycle_time == 20,
+          "cycle times 100 ms (Heartbeat), 20 ms (Status)")
+
+    # values both ways
+    rnd = random.Random(4)
+    compared = 0
+    for name, (cmd, dlc, sigs) in sorted(msgs.items()):
+        f = frames[name]
+        ranges = {s.name: raw_range(s) for s in f.signals}
+        samples = [{n: lo for n, (lo, hi) in ranges.items()}, {n: hi for n, (lo, hi) in ranges.items()}]
+        for _ in range(SAMPLES):
+            samples.append({n: rnd.randint(lo, hi) for n, (lo, hi) in ranges.items()})
+        for raw in samples:
+            node = rnd.randint(0, 63)
+            # from physical values: canmatrix scales (phys2raw) and packs
+            # (its Frame.encode takes raw values, as of 0.9.5)
+            phys = {s.name: decimal.Decimal(raw[s.name]) * s.factor + s.offset for s in f.signals}
+            data = bytes(f.encode({s.name: s.phys2raw(phys[s.name]) for s in f.signals}))
+            ans = tool.ask(f"decode {f.arbitration_id.id} {data.hex().upper()}")
+            want = "ok 1 " + name + "".join(f" {n}={raw[n]}" for n in sigs)
+            if not check(ans == want, f"{name} {raw}: canmatrix {data.hex()} -> firmware '{ans}', want '{want}'"):
+                break
+            # the firmware encodes (node N), canmatrix decodes (node 1's id)
+            ans = tool.ask(f"encode {node} {name} " + " ".join(f"{n}={raw[n]}" for n in sigs))
+            parts = ans.split()
+            if not check(len(parts) == 3 and parts[0] == "ok", f"{name} {raw}: firmware encode '{ans}'"):
+                break
+            fid, fdata = int(parts[1]), bytes.fromhex(parts[2])
+            check(fid == (node << 5) | (f.arbitration_id.id - 32), f"{name} node {node}: id {fid}")
+            check(fdata == data, f"{name} {raw}: firmware bytes {fdata.hex()} = canmatrix {data.hex()}")
+            dec = f.decode(fdata)
+            got = {n: int(d.raw_value) for n, d in dec.items()}
+            check(got == raw, f"{name}: canmatrix decodes the firmware's frame as {got}, want {raw}")
+            got_phys = {n: d.phys_value for n, d in dec.items()}
+            check(got_phys == phys, f"{name}: physical {got_phys}, want {phys}")
+            compared += 1
+        # every other length is refused
+        for n in range(9):
+            if n != dlc:
+                ans = tool.ask(f"decode {f.arbitration_id.id} {'00' * n}")
+                check(ans == "reject 2", f"{name} with {n} bytes: '{ans}' (want BadLength)")
+    tool.close()
+    print(f"{compared} messages compared both ways over {len(msgs)} message types")
+    if failures:
+        print(f"FAIL: test_dbc: {failures} check(s) failed")
+        return 1
+    print("PASS: feeder.dbc loads in canmatrix without problems and agrees with the firmware's codec")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

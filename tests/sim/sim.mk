@@ -1,0 +1,25 @@
+# tests/sim/: the firmware's control loop on host-sim (issue 3's figures),
+# the configuration store, the generated coefficients, and the regression
+# scenarios.
+
+SIM_TESTS := sim/test_control sim/test_config_store sim/test_coeffs
+SIM_TEST_BINS := $(SIM_TESTS:%=$(TEST_BIN)/%)
+
+$(SIM_TEST_BINS): $(TEST_BIN)/%: $(HOST)/obj/tests/%.o $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(MODEL_LIB)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
+
+TEST_PROGRAMS += $(SIM_TEST_BINS)
+TEST_SCRIPTS += tests/scenarios/run-scenarios.sh
+
+# make bench: the tick on the host and host-sim against real time.
+BENCH_SIM := $(HOST)/bench/bench_sim
+$(BENCH_SIM): $(HOST)/obj/tests/bench/bench_sim.o $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(MODEL_LIB)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
+
+.PHONY: bench-sim
+bench-sim: $(BENCH_SIM)
+	$(BENCH_SIM)
+
+BENCH_TARGETS += bench-sim bench-cm4
