@@ -4,13 +4,15 @@
  *            (--voltage V --freq F [--ramp-ms R] --seconds S | --scenario FILE [--seconds S])
  *            [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N]
  *            [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]
+ *            [--realtime]
  *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--seconds S]
  *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
  *
  * With --can: commanded over CAN, in real time (can_bridge.c), until
  * SIGINT/SIGTERM or --seconds.
  *
- * Virtual time, as fast as the machine allows. Bad arguments: one line on
+ * Virtual time, as fast as the machine allows (--realtime: paced to the
+ * wall clock, 1 ms at a time). Bad arguments: one line on
  * stderr, exit status 2. A failed scenario check: exit status 1. */
 #include <math.h>
 #include <stdio.h>
@@ -55,7 +57,18 @@ typedef struct {
     int last_reject;
     int failures;
     const char *scn_path;
+    double realtime_wall0;      /* > 0: --realtime, the wall clock at t = 0 */
 } run_ctx;
+
+/* --realtime: waits until the wall clock has caught up with virtual time. */
+static void pace(const run_ctx *rc)
+{
+    double ahead = sim_time() - (wall_s() - rc->realtime_wall0);
+    if (ahead > 0) {
+        struct timespec ts = {(time_t)ahead, (long)((ahead - (double)(time_t)ahead) * 1e9)};
+        nanosleep(&ts, NULL);
+    }
+}
 
 static void trace_row(run_ctx *rc)
 {
@@ -82,6 +95,8 @@ static void run_to(run_ctx *rc, double t, double until_m, int progress, double *
         if (sim_ticks() + chunk > target)
             chunk = target - sim_ticks();
         sim_run(chunk);
+        if (rc->realtime_wall0 > 0)
+            pace(rc);
         if (rc->trace)
             trace_row(rc);
         if (until_m > 0 && *reached_at < 0 && plant_part_x(sim_plant()) >= until_m) {
@@ -220,6 +235,7 @@ int main(int argc, char **argv)
         {"noise", 1, NULL, 0},       {"seed", 1, NULL, 0},         {"pwm-counts", 1, NULL, 0},
         {"trace", 1, NULL, 0},       {"trace-every", 1, NULL, 0},  {"json", 0, NULL, 0},
         {"until-distance-mm", 1, NULL, 0}, {"progress", 0, NULL, 0}, {"bus-v", 1, NULL, 0},
+        {"realtime", 0, NULL, 0},
         {"can", 1, NULL, 0},         {"node", 1, NULL, 0},
     };
     const size_t n = sizeof opts / sizeof opts[0];
@@ -375,6 +391,8 @@ int main(int argc, char **argv)
         return fail(err);
     int progress = args_get(opts, n, "progress")->given;
     double reached = -1, t0 = wall_s();
+    if (args_get(opts, n, "realtime")->given)
+        rc.realtime_wall0 = t0;
     for (int i = 0; i < sc.n && reached < 0; i++) {
         if (sc.s[i].t > seconds)
             break;
@@ -385,6 +403,17 @@ int main(int argc, char **argv)
             break;
         if (do_step(&rc, &sc.s[i]))
             return 2;
+        /* from the command line (no scenario to expect it), a refused
+         * SetDrive or Enable is the user's error: say so and stop */
+        if (!scn && rc.last_reject != SUP_OK) {
+            char msg[200];
+            snprintf(msg, sizeof msg, "the firmware refused %s: %s (vmax_dV %ld, fmin_cHz %ld, fmax_cHz %ld, "
+                     "resonance guard %ld permille of %.2f Hz)", i == 0 ? "SetDrive" : "Enable",
+                     name_reject((unsigned)rc.last_reject), (long)cfg_get(CFG_VMAX_DV), (long)cfg_get(CFG_FMIN_CHZ),
+                     (long)cfg_get(CFG_FMAX_CHZ), (long)cfg_get(CFG_RES_GUARD_PERMILLE),
+                     control()->c->resonance_cHz / 100.0);
+            return fail(msg);
+        }
     }
     if (reached < 0)
         run_to(&rc, seconds, until_mm * 1e-3, progress, &reached);

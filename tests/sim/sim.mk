@@ -10,7 +10,7 @@ $(SIM_TEST_BINS): $(TEST_BIN)/%: $(HOST)/obj/tests/%.o $(HOSTSIM_LIB) $(FIRMWARE
 	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
 
 TEST_PROGRAMS += $(SIM_TEST_BINS)
-TEST_SCRIPTS += tests/scenarios/run-scenarios.sh
+TEST_SCRIPTS += tests/cli/test_host_sim.sh tests/scenarios/run-scenarios.sh
 
 # make bench: the tick on the host and host-sim against real time.
 BENCH_SIM := $(HOST)/bench/bench_sim
