@@ -19,7 +19,7 @@
  *   Qm.n: a signed fixed-point number with n fraction bits.
  *
  * Observer states, per mode r (normalised so the update matrix is a
- * contraction with entries of magnitude <= 1, which suits Q2.30):
+ * contraction with entries of magnitude < 1, which suits Q1.31):
  *   p_r = c_r eta_r          the mode's share of the tip displacement (LSB_Y)
  *   q_r = c_r eta_r' / w_r   the same, from its velocity (LSB_Y)
  * with c_r the mode's tip participation. */

@@ -35,9 +35,8 @@ void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, 
 
     /* One pass per mode: correct, output, predict, and C x of the
      * prediction for the next tick. The prediction truncates instead of
-     * rounding: -0.5 LSB_Y per step, through the slowest mode (~300 ticks)
-     * a constant offset below 1 nm. The states stay far inside int32 (16
-     * bits of headroom, coeffs.h): no saturation. */
+     * rounding (observer.h: a constant offset of about 3 nm). The states
+     * stay far inside int32 (16 bits of headroom, coeffs.h): no saturation. */
     int32_t y = 0, yd = 0;
     int64_t cx = 0;
     const int32_t e16 = e * 16; /* the gains are per 2^-16 m/s^2 */

@@ -27,9 +27,11 @@
  * of x(t_k) with the sample, outputs it, and predicts x(t_(k+1)) with the
  * voltage applied over [t_k, t_(k+1)] (commanded in tick k-1).
  *
- * Error: coefficient rounding (2^-30) moves the modes' frequency and
- * damping by < 1e-8 relative; state rounding adds < 0.5 LSB_Y per tick,
- * a few tens of LSB_Y (~0.1 nm) in steady state. */
+ * Error: coefficient rounding (2^-31) moves the modes' frequency and
+ * damping by < 1e-8 relative; the update truncates three high words per
+ * state and tick (about -3 LSB_Y), through the slowest mode (time
+ * constant ~310 ticks) a constant offset of about 3 nm: 2e-4 of a 16 um
+ * amplitude, and no change of the amplitude itself. */
 #ifndef FW_OBSERVER_H
 #define FW_OBSERVER_H
 
