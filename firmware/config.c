@@ -1,33 +1,16 @@
 /* config.c - see config.h. */
 #include "config.h"
 
+#include "config_params.h"
 #include "config_store.h"
 
 /* Version of the stored layout: a stored block of another version is not
  * loaded (the defaults are used and flagged). */
 #define CFG_LAYOUT_VERSION 1u
 
-static const cfg_info INFO[CFG_COUNT] = {
-    [CFG_NODE_ID] = {"node_id", 1, 63, 1},
-    [CFG_BITRATE] = {"bitrate", 125000, 1000000, 500000},
-    [CFG_HEARTBEAT_MS] = {"heartbeat_ms", 10, 10000, 100},
-    [CFG_STATUS_MS] = {"status_ms", 0, 10000, 20},
-    [CFG_CMD_TIMEOUT_MS] = {"cmd_timeout_ms", 0, 60000, 1000},
-    [CFG_VMAX_DV] = {"vmax_dV", 0, 3000, 2500},
-    [CFG_FMIN_CHZ] = {"fmin_cHz", 100, 50000, 6000},
-    [CFG_FMAX_CHZ] = {"fmax_cHz", 100, 50000, 31000},
-    [CFG_SENSOR_MODE] = {"sensor_mode", 0, 1, 1},
-    /* at least 0.5 count per m/s^2 (full scale +-4096 m/s^2): the measured
-     * acceleration then stays below 2^25 LSB_A, as observer.c needs */
-    [CFG_SENSOR_GAIN] = {"sensor_gain_mcount_per_m_s2", 500, 1000000, 4000},
-    [CFG_SENSOR_OFFSET] = {"sensor_offset_ccount", 0, 409500, 204800},
-    [CFG_SLEW_V_PER_S] = {"slew_V_per_s", 1, 100000, 1000},
-    [CFG_SLEW_HZ_PER_S] = {"slew_Hz_per_s", 1, 10000, 200},
-    [CFG_IMAX_MA] = {"imax_mA", 10, 20000, 2000},
-    [CFG_VBUS_MIN_DV] = {"vbus_min_dV", 0, 4000, 2600},
-    [CFG_VBUS_MAX_DV] = {"vbus_max_dV", 0, 4000, 3400},
-    [CFG_RES_GUARD_PERMILLE] = {"res_guard_permille", 500, 990, 950},
-};
+#define CFG_INFO_ROW(index, name, unit, min, max, dflt) [index] = {name, min, max, dflt},
+static const cfg_info INFO[CFG_COUNT] = {CFG_PARAMS(CFG_INFO_ROW)};
+#undef CFG_INFO_ROW
 
 static int32_t values[CFG_COUNT];
 

@@ -238,13 +238,19 @@ static void format_status(char *buf, size_t n, const proto_heartbeat *hb, const 
              st->freq_cHz / 100.0, st->amplitude_cum / 100.0, st->speed_cmm_s / 100.0);
 }
 
-/* HeartbeatRequest (Heartbeat + Status) and wait for both. */
-static int cmd_status(session *s)
+/* A HeartbeatRequest asking for both the Heartbeat and the Status. */
+static int request_heartbeat_status(session *s)
 {
     proto_msg req = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = (uint8_t)s->node};
     req.u.hb_request.heartbeat = 1;
     req.u.hb_request.status = 1;
-    int rc = send_msg(s, &req);
+    return send_msg(s, &req);
+}
+
+/* HeartbeatRequest (Heartbeat + Status) and wait for both. */
+static int cmd_status(session *s)
+{
+    int rc = request_heartbeat_status(s);
     if (rc)
         return rc;
     double deadline = now_s() + s->timeout_ms / 1000.0;
@@ -315,10 +321,7 @@ static int cmd_scan(session *s)
  * to see the node is there), so it does not keep a drive alive. */
 static int cmd_monitor(session *s, int csv)
 {
-    proto_msg req = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = (uint8_t)s->node};
-    req.u.hb_request.heartbeat = 1;
-    req.u.hb_request.status = 1;
-    int rc = send_msg(s, &req);
+    int rc = request_heartbeat_status(s);
     if (rc)
         return rc;
     setvbuf(stdout, NULL, _IOLBF, 0);

@@ -37,11 +37,8 @@ print()
 print("summary (host-sim --json: %s)" % sys.argv[1])
 print("  simulated %.3f s (%d ticks at %d Hz) at %.0f ns per tick with the trace written: %.0fx real time"
       % (s["seconds"], s["ticks"], s["tick_hz"], s["ns_per_tick"], 1e9 / s["ns_per_tick"] / s["tick_hz"]))
-bits = {0x1: "break", 0x2: "overcurrent", 0x4: "bus-low", 0x8: "bus-high", 0x10: "cmd-timeout",
-        0x20: "can-bus-off", 0x40: "config-reset (nothing stored: defaults)", 0x80: "reset-fault",
-        0x100: "sensor-range", 0x200: "model-range"}
-flags = ", ".join(n for b, n in bits.items() if s["faults"] & b) or "none"
-print("  state %s, flags %s; drive %.1f V at %.2f Hz" % (s["state"], flags, s["voltage_v"], s["freq_hz"]))
+note = " (nothing stored: defaults in use)" if "config-reset" in s["fault_names"] else ""
+print("  state %s, flags %s%s; drive %.1f V at %.2f Hz" % (s["state"], s["fault_names"], note, s["voltage_v"], s["freq_hz"]))
 print("                                 this run     model (steady)   paper")
 print("  time over 34 mm (s)           %8.3f     %8.4f          4.96 predicted, 5.01 measured"
       % (t, m["time_s"]))

@@ -1,8 +1,8 @@
 /* param_names.h - the firmware's configuration parameters (config.h) by
  * name, unit and limits, for host tools that do not link the firmware
- * (feederctl). A test (tests/protocol/test_protocol.c) checks this table
- * against the firmware's cfg_describe(), index by index, so the two can
- * not drift apart. Host only. */
+ * (feederctl). Built from the firmware's own table
+ * (firmware/config_params.h); a test (tests/protocol/test_protocol.c)
+ * still checks it against cfg_describe(), index by index. Host only. */
 #ifndef SIM_PARAM_NAMES_H
 #define SIM_PARAM_NAMES_H
 

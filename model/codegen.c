@@ -40,6 +40,18 @@ static int fit32(double v, int32_t *out, const char *what, char *err, size_t err
     return 0;
 }
 
+/* P C' into PC, and returns the innovation variance C P C' + R. */
+static double innovation(int n, const double P[8][8], const double C[8], double R, double PC[8])
+{
+    double s = R;
+    for (int i = 0; i < n; i++) {
+        PC[i] = 0;
+        for (int j = 0; j < n; j++)
+            PC[i] += P[i][j] * C[j];
+        s += C[i] * PC[i];
+    }
+    return s;
+}
 
 /* Steady-state Kalman filter for x+ = A x + B u + w, y = C x + D u + v:
  * iterates the Riccati recursion of the a-priori covariance to a fixed
@@ -52,13 +64,7 @@ static int kalman(int n, const double A[8][8], const double B[8], const double C
         P[i][i] = q_x;
     for (int it = 0; it < 200000; it++) {
         /* measurement update: M = P - P C' C P / s */
-        double s = R;
-        for (int i = 0; i < n; i++) {
-            PC[i] = 0;
-            for (int j = 0; j < n; j++)
-                PC[i] += P[i][j] * C[j];
-            s += C[i] * PC[i];
-        }
+        double s = innovation(n, P, C, R, PC);
         double M[8][8];
         for (int i = 0; i < n; i++)
             for (int j = 0; j < n; j++)
@@ -83,13 +89,7 @@ static int kalman(int n, const double A[8][8], const double B[8], const double C
         if (change <= 1e-13 * size && it > 10)
             break;
     }
-    double s = R;
-    for (int i = 0; i < n; i++) {
-        PC[i] = 0;
-        for (int j = 0; j < n; j++)
-            PC[i] += P[i][j] * C[j];
-        s += C[i] * PC[i];
-    }
+    double s = innovation(n, P, C, R, PC);
     for (int i = 0; i < n; i++)
         L[i] = PC[i] / s;
     return 0;

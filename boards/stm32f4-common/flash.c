@@ -98,17 +98,27 @@ static void dcache_restore(const stm32f4_flash *f, uint32_t was)
     reg_set(&f->regs->ACR, was);
 }
 
-int stm32f4_flash_erase_sector(const stm32f4_flash *f, unsigned n)
+/* Before an erase or a program: not busy, stale flags cleared, unlocked,
+ * the data cache off (its previous state in *dc, for dcache_restore). */
+static int begin(const stm32f4_flash *f, uint32_t *dc)
 {
-    uint32_t start, size;
-    if (stm32f4_flash_sector_span(n, &start, &size) != 0)
-        return -1;
     if (!idle(f, IDLE_TIMEOUT_US))
         return -1;
     clear_flags(f);
     if (unlock(f) != 0)
         return -1;
-    uint32_t dc = dcache_off(f);
+    *dc = dcache_off(f);
+    return 0;
+}
+
+int stm32f4_flash_erase_sector(const stm32f4_flash *f, unsigned n)
+{
+    uint32_t start, size;
+    if (stm32f4_flash_sector_span(n, &start, &size) != 0)
+        return -1;
+    uint32_t dc;
+    if (begin(f, &dc) != 0)
+        return -1;
 
     /* 3.6.3: SER with the sector number, then STRT; PSIZE sets the erase
      * parallelism (x32 for 2.7..3.6 V). */
@@ -132,12 +142,9 @@ int stm32f4_flash_program(const stm32f4_flash *f, uint32_t off, const void *data
         return 0;
     if (off >= FLASH_SIZE || len > FLASH_SIZE - off)
         return -1;
-    if (!idle(f, IDLE_TIMEOUT_US))
+    uint32_t dc;
+    if (begin(f, &dc) != 0)
         return -1;
-    clear_flags(f);
-    if (unlock(f) != 0)
-        return -1;
-    uint32_t dc = dcache_off(f);
 
     /* 3.6.4: PG set, then one write of the programming width (32 bits for
      * PSIZE x32; another width sets PGPERR), then wait for BSY. */

@@ -16,18 +16,24 @@
 #define CAN1_BANKS_MASK 0x3FFFu
 #define HAL_BANKS_MASK ((1u << BXCAN_FILTER_MAX_BANKS) - 1u)
 
-void bxcan_dev_init(bxcan_dev *d, stm32f4_can_regs *regs)
+/* The bus state and the event counters, as after power-on. */
+static void reset_counters(bxcan_dev *d)
 {
-    d->regs = regs;
-    can_ring_reset(&d->rx);
-    can_ring_reset(&d->tx);
-    d->started = false;
     d->in_bus_off = false;
     d->bus_off_count = 0;
     d->rx_overflow = 0;
     d->fifo_overruns = 0;
     d->tx_overflow = 0;
     d->tx_failed = 0;
+}
+
+void bxcan_dev_init(bxcan_dev *d, stm32f4_can_regs *regs)
+{
+    d->regs = regs;
+    can_ring_reset(&d->rx);
+    can_ring_reset(&d->tx);
+    d->started = false;
+    reset_counters(d);
 }
 
 static bool supported_rate(uint32_t bitrate)
@@ -102,12 +108,7 @@ int bxcan_start(bxcan_dev *d, uint32_t pclk_hz, uint32_t bitrate, const hal_can_
     reg_wr(&c->MCR, CAN_MCR_INRQ | CAN_MCR_ABOM | CAN_MCR_TXFP | CAN_MCR_RFLM | CAN_MCR_DBF);
     set_filters(c, &fc);
 
-    d->in_bus_off = false;
-    d->bus_off_count = 0;
-    d->rx_overflow = 0;
-    d->fifo_overruns = 0;
-    d->tx_overflow = 0;
-    d->tx_failed = 0;
+    reset_counters(d);
     reg_wr(&c->IER, CAN_IER_FMPIE0 | CAN_IER_FOVIE0 | CAN_IER_TMEIE | CAN_IER_EWGIE
                         | CAN_IER_EPVIE | CAN_IER_BOFIE | CAN_IER_ERRIE);
     d->started = true;

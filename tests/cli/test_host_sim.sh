@@ -8,17 +8,7 @@ cd "$(dirname "$0")/../.." || exit 2
 B=${HOST_SIM:-build/host/host-sim}
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
-
-refused() {
-    "$B" "$@" >"$T/out" 2>"$T/err"
-    rc=$?
-    lines=$(wc -l <"$T/err")
-    if [ $rc -eq 2 ] && [ ! -s "$T/out" ] && [ "$lines" -eq 1 ]; then ok; else
-        bad "refused $* (rc=$rc, stdout $(wc -c <"$T/out") bytes, stderr $lines lines: $(head -c 200 "$T/err"))"; fi
-}
+. tests/cli/lib.sh
 
 printf '[beam]\nlength_mm = -3\n' >"$T/broken.ini"
 printf '0 set 150 250\n0 warp 9\n' >"$T/bad.scn"

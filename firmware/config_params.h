@@ -1,0 +1,33 @@
+/* config_params.h - the configuration's parameters as one table: index
+ * (config.h's cfg_index), name, unit, limits and default. config.c builds
+ * its limits from it; host tools that do not link the firmware (feederctl,
+ * through host-sim/param_names.c) take names and units from the same rows,
+ * so the two can not drift apart. Header only, no code.
+ *
+ *   CFG_PARAMS(X) expands X(index, name, unit, min, max, default) per row. */
+#ifndef FW_CONFIG_PARAMS_H
+#define FW_CONFIG_PARAMS_H
+
+/* sensor_gain_mcount_per_m_s2: at least 0.5 count per m/s^2 (full scale
+ * +-4096 m/s^2), so the measured acceleration stays below 2^25 LSB_A, as
+ * observer.c needs. bitrate: one of 125k, 250k, 500k, 1M (config.c). */
+#define CFG_PARAMS(X)                                                                       \
+    X(CFG_NODE_ID, "node_id", "", 1, 63, 1)                                                 \
+    X(CFG_BITRATE, "bitrate", "bit/s", 125000, 1000000, 500000)                             \
+    X(CFG_HEARTBEAT_MS, "heartbeat_ms", "ms", 10, 10000, 100)                               \
+    X(CFG_STATUS_MS, "status_ms", "ms (0 off)", 0, 10000, 20)                               \
+    X(CFG_CMD_TIMEOUT_MS, "cmd_timeout_ms", "ms (0 off)", 0, 60000, 1000)                   \
+    X(CFG_VMAX_DV, "vmax_dV", "0.1 V", 0, 3000, 2500)                                       \
+    X(CFG_FMIN_CHZ, "fmin_cHz", "0.01 Hz", 100, 50000, 6000)                                \
+    X(CFG_FMAX_CHZ, "fmax_cHz", "0.01 Hz", 100, 50000, 31000)                               \
+    X(CFG_SENSOR_MODE, "sensor_mode", "0 none, 1 accelerometer", 0, 1, 1)                   \
+    X(CFG_SENSOR_GAIN, "sensor_gain_mcount_per_m_s2", "0.001 count per m/s^2", 500, 1000000, 4000) \
+    X(CFG_SENSOR_OFFSET, "sensor_offset_ccount", "0.01 count", 0, 409500, 204800)           \
+    X(CFG_SLEW_V_PER_S, "slew_V_per_s", "V/s", 1, 100000, 1000)                             \
+    X(CFG_SLEW_HZ_PER_S, "slew_Hz_per_s", "Hz/s", 1, 10000, 200)                            \
+    X(CFG_IMAX_MA, "imax_mA", "mA", 10, 20000, 2000)                                        \
+    X(CFG_VBUS_MIN_DV, "vbus_min_dV", "0.1 V", 0, 4000, 2600)                               \
+    X(CFG_VBUS_MAX_DV, "vbus_max_dV", "0.1 V", 0, 4000, 3400)                               \
+    X(CFG_RES_GUARD_PERMILLE, "res_guard_permille", "1/1000 of the resonance", 500, 990, 950)
+
+#endif
