@@ -5,6 +5,7 @@
 #include "config.h"
 #include "control.h"
 #include "protocol.h"
+#include "sensor_check.h"
 #include "supervisor.h"
 
 /* The watchdog outlasts the longest blocking call of the main loop (a
@@ -46,8 +47,7 @@ void app_poll(void)
         next_adapt = now + ctl->c->tick_hz / 1000u;
         uint32_t f_cHz = drive_freq_of(ctl->drive.inc, ctl->c->tick_hz);
         transport_set_frequency(&ctl->est, ctl->c, f_cHz);
-        if (ctl->sensor_on)
-            sup_set_flag(SUP_FLAG_SENSOR_RANGE, !observer_adapt(&ctl->obs, ctl->c, f_cHz));
+        sensor_check_poll(f_cHz);
     }
     protocol_poll();
     hal_watchdog_kick();

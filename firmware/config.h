@@ -34,6 +34,10 @@ typedef enum {
     CFG_VBUS_MIN_DV = 14,       /* bus voltage window, 0.1 V */
     CFG_VBUS_MAX_DV = 15,
     CFG_RES_GUARD_PERMILLE = 16,/* frequency must stay below this fraction of the resonance */
+    CFG_AMP_MAX_CUM = 17,       /* (safety-core branch) platform amplitude limit, 0.01 um */
+    CFG_ACCEL_MAX = 18,         /* (safety-core branch) platform acceleration limit, m/s^2 */
+    CFG_SENSOR_NOISE = 19,      /* the accelerometer's noise, 0.01 count rms (sensor_check.h:
+                                   a residual far above it is a sensor fault) */
     CFG_COUNT
 } cfg_index;
 

@@ -28,6 +28,11 @@
     X(CFG_IMAX_MA, "imax_mA", "mA", 10, 20000, 2000)                                        \
     X(CFG_VBUS_MIN_DV, "vbus_min_dV", "0.1 V", 0, 4000, 2600)                               \
     X(CFG_VBUS_MAX_DV, "vbus_max_dV", "0.1 V", 0, 4000, 3400)                               \
-    X(CFG_RES_GUARD_PERMILLE, "res_guard_permille", "1/1000 of the resonance", 500, 990, 950)
+    X(CFG_RES_GUARD_PERMILLE, "res_guard_permille", "1/1000 of the resonance", 500, 990, 950) \
+    /* rows 17, 18: placeholders on branch h2 only (the safety-core branch \
+     * defines amp_max_cum and accel_max_m_s2 with their limits: take those) */ \
+    X(CFG_AMP_MAX_CUM, "amp_max_cum", "0.01 um", 0, 0, 0)                                   \
+    X(CFG_ACCEL_MAX, "accel_max_m_s2", "m/s^2", 0, 0, 0)                                    \
+    X(CFG_SENSOR_NOISE, "sensor_noise_ccount", "0.01 count rms", 10, 100000, 150)
 
 #endif

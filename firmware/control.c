@@ -24,6 +24,7 @@ void control_init(const fw_coeffs *c)
     ctl.c = c;
     drive_init(&ctl.drive, hal_adc_scales()->vbus_uV_per_count, VBUS_NOMINAL_MV);
     observer_reset(&ctl.obs);
+    sensor_check_reset(&ctl.sc);
     transport_init(&ctl.est, c, (uint32_t)c->f_ref_cHz);
 }
 
@@ -47,9 +48,11 @@ void control_tick(void)
     bool rail = s.motion == 0 || s.motion >= HAL_ADC_MAX;
     bool use = ctl.sensor_on && !rail;
     if (use)
-        meas = (int32_t)(fx_mul64((int32_t)s.motion * 100 - ctl.sens_offset_cc, ctl.sens_k) >> 16);
+        meas = (int32_t)(fx_mul64((int32_t)s.motion * 100 - ctl.sens_zero_cc, ctl.sens_k) >> 16);
 
-    observer_tick(&ctl.obs, ctl.c, &ctl.drive, ctl.outputs_on, use, meas);
+    /* the lock-in and the sensor check see every usable sample; the
+     * observer only a trusted sensor's */
+    observer_tick(&ctl.obs, ctl.c, &ctl.drive, ctl.outputs_on, use && ctl.sensor_use, meas);
     ctl.meas_sum += meas;
     ctl.meas_sum_ok &= use;
     transport_stage_tick(&ctl.est, ctl.c, ctl.obs.accel);
@@ -74,6 +77,8 @@ void control_tick(void)
     default:
         drive_bus_tick(&ctl.drive, s.vbus);
         sup_slow_tick();
+        if (ctl.sensor_on)
+            ctl.sens_zero_cc = ctl.sens_offset_cc + sensor_check_slow_tick(&ctl.sc, ctl.obs.innovation, ctl.meas_sum_ok);
         break;
     }
     hal_pwm_write(&duty);

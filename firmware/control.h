@@ -14,6 +14,7 @@
 #include "coeffs.h"
 #include "drive.h"
 #include "observer.h"
+#include "sensor_check.h"
 #include "transport.h"
 
 typedef struct {
@@ -23,11 +24,16 @@ typedef struct {
     transport_state est;
     uint32_t ticks;
     bool outputs_on;            /* the bridge is driven (else 0 V is applied) */
-    /* accelerometer: a (LSB_A) = ((counts * 100 - offset) * sens_k) >> 16 */
+    /* accelerometer: a (LSB_A) = ((counts * 100 - zero) * sens_k) >> 16,
+     * zero = the configured offset plus the tracked drift (sensor_check.h) */
     bool sensor_on;
-    int32_t sens_offset_cc;     /* 0.01 count */
+    bool sensor_use;            /* its samples correct the observer (sensor_check.c:
+                                   false while SUP_FLAG_SENSOR_FAULT) */
+    int32_t sens_offset_cc;     /* 0.01 count, configured */
+    int32_t sens_zero_cc;       /* 0.01 count, in use (TICK, slot 3) */
     int32_t sens_k;
     bool sensor_at_rail;
+    sensor_check_state sc;
     /* the lock-in's input: the sum of the samples since its last update,
      * and whether all of them were usable */
     int32_t meas_sum;

@@ -28,8 +28,9 @@ void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, 
     /* predicted acceleration at t_k^-: C x_k (from the last prediction)
      * plus the feedthrough of the voltage of the period before */
     int32_t pred = o->cx + (fx_mulhi(c->kd, o->u_prev) >> 1); /* FW_KD_SHIFT is 33 */
-    int32_t e = have_meas ? meas - pred : 0;
-    o->innovation = e;
+    int32_t r = meas - pred;
+    o->innovation = r;
+    int32_t e = have_meas ? r : 0;
     /* after the correction: C (x + L e) + D u = pred + C L e + D (u - u_prev) */
     o->accel = pred + fx_mulhi(c->cl_q30, e) * 4 + (fx_mulhi(c->kd, u - o->u_prev) >> 1);
 
@@ -117,8 +118,17 @@ static int32_t demod_shift_for(uint32_t tick_hz, uint32_t f_cHz)
     return sh;
 }
 
-bool observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz)
+void observer_reset_kappa(observer_state *o)
 {
+    o->kappa_r = ONE_Q30;
+    o->kappa_i = 0;
+}
+
+void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool move_kappa, observer_ratio *r)
+{
+    r->valid = false;
+    r->kr = ONE_Q30;
+    r->ki = 0;
     o->demod_shift = demod_shift_for(c->tick_hz, f_cHz);
     /* predicted phasor P = H U (LSB_A, from Q16 H times mV) */
     int64_t hr, hi;
@@ -136,7 +146,7 @@ bool observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz)
     /* 0.5 m/s^2 of amplitude (2 counts of the default sensor): the
      * lock-in holds quarter amplitudes, so 512 LSB_A */
     if (big < (512 << LOCKIN_BITS))
-        return true;
+        return;
     /* A measured phasor more than twice the predicted one in either
      * component is beyond any ratio accepted below (and would overflow
      * the products): out of range at once. */
@@ -159,15 +169,20 @@ bool observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz)
         kr = ((mr * pr + mi * pi) * ONE_Q30) / den;
         ki = ((mi * pr - mr * pi) * ONE_Q30) / den;
     }
-    bool ok = true;
+    /* the ratio as measured, for the sensor check (kr, ki within +-2 as
+     * above: |M| <= 2 |P| per component bounds them) */
+    const int64_t two = 2 * (int64_t)ONE_Q30 - 1;
+    r->valid = true;
+    r->kr = (int32_t)(kr < -two ? -two : kr > two ? two : kr);
+    r->ki = (int32_t)(ki < -two ? -two : ki > two ? two : ki);
+    if (!move_kappa)
+        return;
     /* |kappa|^2 in Q30, from 15-bit-shifted parts (|kappa| < 3: no overflow) */
     int64_t mag2 = (kr >> 15) * (kr >> 15) + (ki >> 15) * (ki >> 15);
     if (mag2 < ONE_Q30 / 4 || mag2 > 2 * (int64_t)ONE_Q30) {
-        ok = false;
-        kr = kr < ONE_Q30 / 2 ? ONE_Q30 / 2 : kr > 2 * (int64_t)ONE_Q30 - 1 ? 2 * (int64_t)ONE_Q30 - 1 : kr;
+        kr = kr < ONE_Q30 / 2 ? ONE_Q30 / 2 : kr > two ? two : kr;
         ki = 0;
     }
     o->kappa_r += (int32_t)((kr - o->kappa_r) >> 3);
     o->kappa_i += (int32_t)((ki - o->kappa_i) >> 3);
-    return ok;
 }

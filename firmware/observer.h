@@ -61,7 +61,9 @@ typedef struct {
     int32_t y;              /* tip displacement along the beam normal, LSB_Y */
     int32_t ydot;           /* tip velocity, m/s * 2^21 */
     int32_t accel;          /* tip acceleration just after t_k, LSB_A */
-    int32_t innovation;     /* measured - predicted acceleration, LSB_A (0 without sensor) */
+    int32_t innovation;     /* measured - predicted acceleration, LSB_A: the residual
+                               (computed from meas even when it does not correct the
+                               states, so the sensor can be checked while excluded) */
     /* input gain kappa (Q2.30), set by observer_adapt */
     int32_t kappa_r, kappa_i;
     /* lock-in: measured acceleration (LSB_A) against sin/cos of the drive
@@ -77,7 +79,8 @@ void observer_reset(observer_state *o);
 
 /* TICK. d: the drive, after its tick (its command for the next period,
  * zero if on is false: the bridge is off). meas: the measured
- * acceleration at t_k (LSB_A), used if have_meas. */
+ * acceleration at t_k (LSB_A): always gives the residual (innovation);
+ * corrects the states only if have_meas. */
 void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, bool on, bool have_meas,
                    int32_t meas);
 
@@ -94,13 +97,24 @@ void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t m
  * lock-in's second stages. */
 void observer_lockin_out(observer_state *o);
 
+/* The lock-in's measured response against the model's own, H(f) u. */
+typedef struct {
+    bool valid;             /* the predicted acceleration is at least 0.5 m/s^2 */
+    int32_t kr, ki;         /* measured / predicted, Q2.30, each clamped to +-2 */
+} observer_ratio;
+
 /* BACKGROUND (divides; a few hundred instructions), about once a
  * millisecond while the sensor is on, with the drive frequency f_cHz:
- * moves kappa a quarter of the way to measured / H(f) u (a smoothing
- * filter, not a loop: the lock-in values do not depend on kappa). Holds
- * kappa while the predicted acceleration is below 0.5 m/s^2 (the ratio
- * would be noise). Returns false if the ratio is outside 0.5..1.4 in
- * magnitude (the model or the sensor is far off); kappa is then clamped. */
-bool observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz);
+ * computes the ratio measured / H(f) u into *r and, if move_kappa, moves
+ * kappa an eighth of the way to it (a smoothing filter, not a loop: the
+ * lock-in values do not depend on kappa). Holds kappa while the predicted
+ * acceleration is below 0.5 m/s^2 (the ratio would be noise). A ratio
+ * outside 0.5..1.4 in magnitude clamps kappa's target to that range
+ * (sensor_check.h flags beyond +-30 % long before). */
+void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool move_kappa, observer_ratio *r);
+
+/* BACKGROUND, under the caller's mask or with the sensor excluded: kappa
+ * back to the model's own (1). */
+void observer_reset_kappa(observer_state *o);
 
 #endif

@@ -11,6 +11,7 @@
 #include "../hal/hal_pwm.h"
 #include "config.h"
 #include "control.h"
+#include "fixed.h"
 
 typedef struct {
     /* state */
@@ -56,6 +57,8 @@ void sup_apply_config(void)
     sup.i_span = (uint32_t)sc->current_zero_count + (uint32_t)ilim - sup.i_lo;
     ctl->sensor_on = cfg_get(CFG_SENSOR_MODE) == 1;
     ctl->sens_offset_cc = cfg_get(CFG_SENSOR_OFFSET);
+    /* the zero in use keeps the tracked drift (sensor_check.h) */
+    ctl->sens_zero_cc = ctl->sens_offset_cc + fx_mulhi(ctl->sc.dc_q8, ctl->sc.cc_per_q8);
     ctl->sens_k = k;
     hal_irq_restore(m);
 }
@@ -261,6 +264,7 @@ void sup_get_status(sup_status *s)
     s->speed_cmm_s = transport_speed_cmm_s(&est);
     s->distance_um = transport_distance_um(&est, tick);
     s->part_stage = (uint8_t)est.stage;
+    s->model_only = !ctl->sensor_use;
     int32_t g2 = est.gamma2_q16 > 0 ? est.gamma2_q16 : 0;
     /* Gamma in Q8.8 = sqrt(Gamma^2 Q16) */
     uint32_t x = (uint32_t)g2, r = 0;

@@ -40,6 +40,9 @@ typedef enum {
 #define SUP_FLAG_RESET_FAULT   0x0080u /* the last reset was a watchdog or CPU fault */
 #define SUP_FLAG_SENSOR_RANGE  0x0100u /* motion sensor at its ADC rail */
 #define SUP_FLAG_MODEL_RANGE   0x0200u /* throw number beyond the speed table */
+#define SUP_FLAG_SENSOR_FAULT  0x0800u /* the accelerometer's response is implausible
+                                          (sensor_check.h): the estimate runs on the
+                                          model alone until it looks right and is cleared */
 
 /* Why a command was rejected (the CommandReject's Reason). */
 typedef enum {
@@ -68,6 +71,8 @@ typedef struct {
     int32_t distance_um;         /* estimated distance moved since start, um */
     uint8_t part_stage;          /* transport.h: TRANSPORT_STICK/FLIGHT/IMPACT */
     uint16_t throw_number_q8;    /* Gamma in Q8.8 */
+    bool model_only;             /* the estimate runs on the model alone: no sensor
+                                    configured, or SUP_FLAG_SENSOR_FAULT */
 } sup_status;
 
 /* BACKGROUND. Sets the drive setpoint: amplitude voltage_dV (0.1 V,

@@ -157,6 +157,11 @@ static int do_step(run_ctx *rc, const scn_step *st)
             sim_set_break(!strcmp(st->word, "on"));
         else if (!strcmp(st->what, "overcurrent"))
             sim_set_overcurrent(st->args[0]);
+        else if (!strcmp(st->what, "sensor")) {
+            if (sim_inject_sensor(st->word, st->nargs, st->args))
+                return fprintf(stderr, "%s:%d: inject sensor: unknown kind '%s' or wrong arguments\n",
+                               rc->scn_path, st->line, st->word), -1;
+        }
         else
             sim_set_bus_sag(st->args[0]);
     } else if (!strcmp(c, "expect")) {

@@ -201,6 +201,7 @@ int plant_init(plant *pl, const feeder_params *p, double tick_hz, const plant_op
     pl->motion = (platform_motion){motion_eval, motion_bounds, NULL, motion_taylor, pl};
     part_init(&pl->part, 0, p->gravity_m_s2, p->restitution, p->alpha_rad, 1e-13);
     pl->rng = o->seed ? o->seed : 1;
+    pl->sensor = (plant_sensor_fault){.mode = PLANT_SENSOR_OK, .gain = 1, .noise_lsb = -1};
     pl->t_next = pl->h;
     return 0;
 }
@@ -230,12 +231,44 @@ double plant_bus_V(const plant *pl)
     return pl->opt.bus_V * (1 - pl->sag);
 }
 
+double plant_sensor_offset_now(const plant *pl)
+{
+    return pl->sensor.offset_m_s2 + pl->sensor.drift_m_s2_per_s * (pl->t - pl->sensor.t0);
+}
+
+static uint16_t sensor_reading(plant *pl)
+{
+    const plant_sensor_fault *f = &pl->sensor;
+    double a = f->gain * plant_accel_before(pl) + plant_sensor_offset_now(pl);
+    double c = pl->opt.sensor_offset + pl->opt.sensor_gain * a;
+    double noise = f->noise_lsb >= 0 ? f->noise_lsb : pl->opt.noise_lsb;
+    if (noise > 0)
+        c += noise * gauss(pl);
+    return adc(c);
+}
+
 uint16_t plant_adc_motion(plant *pl)
 {
-    double c = pl->opt.sensor_offset + pl->opt.sensor_gain * plant_accel_before(pl);
-    if (pl->opt.noise_lsb > 0)
-        c += pl->opt.noise_lsb * gauss(pl);
-    return adc(c);
+    switch (pl->sensor.mode) {
+    case PLANT_SENSOR_FLAT:
+        return adc(pl->opt.sensor_offset);
+    case PLANT_SENSOR_STUCK:
+        return pl->sensor.stuck_count;
+    case PLANT_SENSOR_RAIL:
+        return 4095;
+    default:
+        return sensor_reading(pl);
+    }
+}
+
+void plant_set_sensor_fault(plant *pl, const plant_sensor_fault *f)
+{
+    pl->sensor = *f;
+    if (f->mode == PLANT_SENSOR_STUCK) {
+        pl->sensor.mode = PLANT_SENSOR_OK;
+        pl->sensor.stuck_count = sensor_reading(pl);
+        pl->sensor.mode = PLANT_SENSOR_STUCK;
+    }
 }
 
 uint16_t plant_adc_vbus(plant *pl, uint32_t uV_per_count)

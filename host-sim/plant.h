@@ -29,6 +29,24 @@ typedef struct {
 
 void plant_default_options(plant_options *o);
 
+/* Accelerometer failures host-sim can inject (plant_set_sensor_fault). */
+typedef enum {
+    PLANT_SENSOR_OK = 0,        /* reads the acceleration (with gain/offset/noise errors below) */
+    PLANT_SENSOR_FLAT,          /* a constant mid-scale (the zero-g count): a dead sensor, as on QEMU */
+    PLANT_SENSOR_STUCK,         /* holds the count it read when the fault was injected */
+    PLANT_SENSOR_RAIL,          /* at the ADC's top rail (4095) */
+} plant_sensor_mode;
+
+typedef struct {
+    plant_sensor_mode mode;
+    double gain;                /* factor on the sensor's gain (1: right; -1: wrong sign) */
+    double offset_m_s2;         /* DC offset of the reading, m/s^2, at t0 */
+    double drift_m_s2_per_s;    /* its rate of change from t0 */
+    double t0;
+    double noise_lsb;           /* < 0: the options' noise; else this, counts rms */
+    uint16_t stuck_count;
+} plant_sensor_fault;
+
 typedef struct {
     feeder_params params;
     beam_model beam;
@@ -56,6 +74,7 @@ typedef struct {
     /* faults */
     double sag;                     /* bus sag, fraction */
     double extra_current_A;         /* injected over-current */
+    plant_sensor_fault sensor;      /* injected accelerometer errors */
     uint64_t rng;
 } plant;
 
@@ -73,6 +92,13 @@ double plant_accel_before(const plant *pl);
 uint16_t plant_adc_motion(plant *pl);
 uint16_t plant_adc_vbus(plant *pl, uint32_t uV_per_count);
 uint16_t plant_adc_current(plant *pl, uint32_t uA_per_count, uint16_t zero);
+
+/* Sets the accelerometer's injected errors (PLANT_SENSOR_STUCK holds the
+ * count it would read now). */
+void plant_set_sensor_fault(plant *pl, const plant_sensor_fault *f);
+
+/* The accelerometer's DC offset now (m/s^2), from the injected offset and drift. */
+double plant_sensor_offset_now(const plant *pl);
 
 /* The bus voltage now (with sag), V. */
 double plant_bus_V(const plant *pl);

@@ -34,6 +34,7 @@ static const form FORMS[] = {
     {"inject", "break", 0, 0, 1},
     {"inject", "overcurrent", 1, 1, 0},
     {"inject", "bus-sag", 1, 1, 0},
+    {"inject", "sensor", 0, 2, 1},
     {"expect", "reject", 0, 0, 1},
     {"expect", "state", 0, 0, 1},
     {"expect", "fault", 0, 0, 1},
@@ -116,11 +117,21 @@ int scenario_load(const char *path, scenario *sc, char *err, size_t errlen)
         }
         int rest = nt - a;
         if (fm->word) {
-            if (rest != 1) {
-                snprintf(err, errlen, "%s:%d: '%s %s' takes one word", path, line, tok[1], st->what);
+            /* a word, then (some forms) numbers */
+            if (rest < 1 || rest - 1 < fm->min_num || rest - 1 > fm->max_num) {
+                if (fm->max_num == 0)
+                    snprintf(err, errlen, "%s:%d: '%s %s' takes one word", path, line, tok[1], st->what);
+                else
+                    snprintf(err, errlen, "%s:%d: '%s %s' takes a word and %d..%d numbers", path, line, tok[1],
+                             st->what, fm->min_num, fm->max_num);
                 goto bad;
             }
             snprintf(st->word, sizeof st->word, "%s", tok[a]);
+            a++;
+            rest--;
+        }
+        if (fm->word && rest == 0) {
+            st->nargs = 0;
         } else {
             if (rest < fm->min_num || rest > fm->max_num) {
                 snprintf(err, errlen, "%s:%d: '%s%s%s' takes %d..%d numbers", path, line, tok[1],

@@ -10,6 +10,11 @@
  *   TIME inject break on|off         the hardware break input
  *   TIME inject overcurrent AMPS     extra bridge current (0 = off)
  *   TIME inject bus-sag FRACTION     bus voltage drop (0 = off)
+ *   TIME inject sensor KIND [X [R]]  accelerometer failures (sim.h sim_inject_sensor):
+ *                                    flat (constant mid-scale), stuck (holds its count),
+ *                                    rail (reads 4095), gain X (factor; -1: wrong sign),
+ *                                    noise X (counts rms), offset X [R] (X m/s^2 of DC
+ *                                    offset now, drifting at R m/s^2 per s), ok (all off)
  *   TIME expect WHAT ...             a check; a failed one makes host-sim exit 1
  *   TIME end                         the run ends here
  *

@@ -123,6 +123,44 @@ void sim_set_bus_sag(double fraction)
     S.pl.sag = fraction;
 }
 
+int sim_inject_sensor(const char *kind, int nargs, const double *args)
+{
+    plant_sensor_fault f = S.pl.sensor;
+    int want = 0;
+    if (!strcmp(kind, "ok")) {
+        f = (plant_sensor_fault){.mode = PLANT_SENSOR_OK, .gain = 1, .noise_lsb = -1};
+    } else if (!strcmp(kind, "flat")) {
+        f.mode = PLANT_SENSOR_FLAT;
+    } else if (!strcmp(kind, "stuck")) {
+        f.mode = PLANT_SENSOR_STUCK;
+    } else if (!strcmp(kind, "rail")) {
+        f.mode = PLANT_SENSOR_RAIL;
+    } else if (!strcmp(kind, "gain")) {
+        want = 1;
+        if (nargs == 1)
+            f.gain = args[0];
+    } else if (!strcmp(kind, "noise")) {
+        want = 1;
+        if (nargs == 1 && args[0] < 0)
+            return -1;
+        if (nargs == 1)
+            f.noise_lsb = args[0];
+    } else if (!strcmp(kind, "offset")) {
+        if (nargs < 1 || nargs > 2)
+            return -1;
+        want = nargs;
+        f.offset_m_s2 = args[0];
+        f.drift_m_s2_per_s = nargs > 1 ? args[1] : 0;
+        f.t0 = S.pl.t;
+    } else {
+        return -1;
+    }
+    if (nargs != want)
+        return -1;
+    plant_set_sensor_fault(&S.pl, &f);
+    return 0;
+}
+
 /* The bridge's output across beam b for the duties applied this period. */
 static double bridge_out(int b, double bus)
 {

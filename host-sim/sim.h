@@ -45,6 +45,14 @@ void sim_set_break(bool on);
 void sim_set_overcurrent(double amps);
 void sim_set_bus_sag(double fraction);
 
+/* Accelerometer faults (scenario.h's `inject sensor`): kind "ok" (no
+ * error at all), "flat", "stuck", "rail", "gain" X (factor; -1 is the
+ * wrong sign), "noise" X (counts rms), "offset" X [RATE] (m/s^2 now, then
+ * RATE m/s^2 per s). flat/stuck/rail replace the reading; gain, noise and
+ * offset combine. Returns 0, or -1 (unknown kind or wrong arguments:
+ * nothing changed). */
+int sim_inject_sensor(const char *kind, int nargs, const double *args);
+
 /* Live values. */
 typedef struct {
     double t;

@@ -1,0 +1,117 @@
+/* sensor_check.c - see sensor_check.h. */
+#include "sensor_check.h"
+
+#include "../hal/hal_board.h"
+#include "config.h"
+#include "control.h"
+#include "supervisor.h"
+
+void sensor_check_reset(sensor_check_state *sc)
+{
+    int32_t cc = sc->cc_per_q8;
+    *sc = (sensor_check_state){0};
+    sc->cc_per_q8 = cc;
+}
+
+/* The limits for the configured sensor (BACKGROUND: divides). */
+static void scale(sensor_check_state *sc)
+{
+    int64_t gain = cfg_get(CFG_SENSOR_GAIN); /* 0.001 count per m/s^2, >= 500 */
+    /* 1 LSB_A = 2^-12 m/s^2 = gain / 4096000 count = gain / 40960 0.01
+     * count; per LSB_A * 256, in Q32: gain * 2^32 / (40960 * 256) =
+     * gain * 409.6 (below 2^31 up to the largest gain, 10^6) */
+    int32_t cc = (int32_t)(gain * 2048 / 5);
+    /* noise sigma (0.01 count) in LSB_A: sigma * 40960 / gain; the mean
+     * |second difference| of white noise is sqrt(6) sqrt(2 / pi) = 1.954
+     * sigma (2001 / 1024) */
+    int64_t sigma = (int64_t)cfg_get(CFG_SENSOR_NOISE) * 40960 / gain;
+    int64_t lim = sigma * 2001 / 1024 * SENSOR_NOISE_FACTOR;
+    uint32_t m = hal_irq_save();
+    sc->cc_per_q8 = cc;
+    hal_irq_restore(m);
+    sc->noise_limit = (int32_t)(lim > INT32_MAX ? INT32_MAX : lim);
+}
+
+/* Sensor state back to the model's (kappa 1, tracker and check cleared);
+ * the sensor trusted again if on. */
+static void restart(control_ctx *ctl, bool on)
+{
+    uint32_t m = hal_irq_save();
+    observer_reset_kappa(&ctl->obs);
+    sensor_check_reset(&ctl->sc);
+    ctl->sc.was_on = on;
+    ctl->sensor_use = on;
+    hal_irq_restore(m);
+    sup_set_flag(SUP_FLAG_SENSOR_FAULT, false);
+}
+
+static sensor_reason judge(const sensor_check_state *sc, bool rail, const observer_ratio *r, bool *good)
+{
+    *good = false;
+    if (rail)
+        return SENSOR_BAD_RAIL;
+    if (sc->noise > sc->noise_limit)
+        return SENSOR_BAD_NOISE;
+    if (!r->valid)
+        return SENSOR_OK; /* too little motion to tell */
+    if (r->kr < 0)
+        return SENSOR_BAD_SIGN;
+    int64_t mag2 = ((int64_t)(r->kr >> 15) * (r->kr >> 15) + (int64_t)(r->ki >> 15) * (r->ki >> 15));
+    if (mag2 < SENSOR_RATIO2_MIN || mag2 > SENSOR_RATIO2_MAX)
+        return SENSOR_BAD_GAIN;
+    *good = true;
+    return SENSOR_OK;
+}
+
+void sensor_check_poll(uint32_t f_cHz)
+{
+    control_ctx *ctl = control();
+    sensor_check_state *sc = &ctl->sc;
+    bool on = ctl->sensor_on;
+    if (on != sc->was_on)
+        restart(ctl, on);
+    if (!on)
+        return;
+    scale(sc);
+    observer_ratio r;
+    observer_adapt(&ctl->obs, ctl->c, f_cHz, !sc->faulted, &r);
+    if (r.valid) {
+        sc->ratio_r = r.kr;
+        sc->ratio_i = r.ki;
+    }
+    bool good;
+    sensor_reason why = judge(sc, ctl->sensor_at_rail, &r, &good);
+    /* good only with the drive running: at rest a dead sensor looks like a still beam */
+    good = good && !sup_outputs_off();
+    sc->reason = why;
+    sc->bad_ms = why != SENSOR_OK ? (sc->bad_ms < UINT32_MAX ? sc->bad_ms + 1 : sc->bad_ms) : 0;
+    sc->good_ms = good ? (sc->good_ms < UINT32_MAX ? sc->good_ms + 1 : sc->good_ms) : 0;
+    if (!sc->faulted) {
+        if (sc->bad_ms >= SENSOR_BAD_MS) {
+            uint32_t m = hal_irq_save();
+            ctl->sensor_use = false;
+            observer_reset_kappa(&ctl->obs);
+            hal_irq_restore(m);
+            sc->faulted = true;
+            sc->last_reason = why;
+            sc->good_ms = 0;
+            sup_set_flag(SUP_FLAG_SENSOR_FAULT, true);
+        }
+        return;
+    }
+    sup_status st;
+    sup_get_status(&st);
+    if (st.faults & SUP_FLAG_SENSOR_FAULT)
+        return; /* not cleared */
+    if (sc->good_ms >= SENSOR_GOOD_MS) {
+        /* cleared, and the sensor agrees again: trusted, kappa from 1 */
+        uint32_t m = hal_irq_save();
+        observer_reset_kappa(&ctl->obs);
+        ctl->sensor_use = true;
+        hal_irq_restore(m);
+        sc->faulted = false;
+        sc->bad_ms = 0;
+    } else {
+        sup_set_flag(SUP_FLAG_SENSOR_FAULT, true); /* cleared too early: still wrong */
+    }
+}
