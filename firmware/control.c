@@ -73,6 +73,7 @@ void control_tick(void)
         break;
     case 2:
         transport_speed_tick(&ctl.est, ctl.c);
+        sensor_check_noise_tick(&ctl.sc, ctl.obs.innovation);
         break;
     default:
         drive_bus_tick(&ctl.drive, s.vbus);

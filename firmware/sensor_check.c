@@ -8,9 +8,9 @@
 
 void sensor_check_reset(sensor_check_state *sc)
 {
-    int32_t cc = sc->cc_per_q8;
+    int32_t cc = sc->cc_per_q4;
     *sc = (sensor_check_state){0};
-    sc->cc_per_q8 = cc;
+    sc->cc_per_q4 = (int32_t)cc;
 }
 
 /* The limits for the configured sensor (BACKGROUND: divides). */
@@ -18,16 +18,19 @@ static void scale(sensor_check_state *sc)
 {
     int64_t gain = cfg_get(CFG_SENSOR_GAIN); /* 0.001 count per m/s^2, >= 500 */
     /* 1 LSB_A = 2^-12 m/s^2 = gain / 4096000 count = gain / 40960 0.01
-     * count; per LSB_A * 256, in Q32: gain * 2^32 / (40960 * 256) =
-     * gain * 409.6 (below 2^31 up to the largest gain, 10^6) */
-    int32_t cc = (int32_t)(gain * 2048 / 5);
+     * count; per LSB_A * 16, in Q32: gain * 2^32 / (40960 * 16) =
+     * gain * 6553.6 (below 2^31 up to gain 327680, 328 counts per m/s^2:
+     * a full scale of +-6 m/s^2, below any use here; clamped) */
+    int64_t cc = gain * 32768 / 5;
+    if (cc > INT32_MAX)
+        cc = INT32_MAX;
     /* noise sigma (0.01 count) in LSB_A: sigma * 40960 / gain; the mean
      * |second difference| of white noise is sqrt(6) sqrt(2 / pi) = 1.954
      * sigma (2001 / 1024) */
     int64_t sigma = (int64_t)cfg_get(CFG_SENSOR_NOISE) * 40960 / gain;
     int64_t lim = sigma * 2001 / 1024 * SENSOR_NOISE_FACTOR;
     uint32_t m = hal_irq_save();
-    sc->cc_per_q8 = cc;
+    sc->cc_per_q4 = (int32_t)cc;
     hal_irq_restore(m);
     sc->noise_limit = (int32_t)(lim > INT32_MAX ? INT32_MAX : lim);
 }
@@ -43,6 +46,26 @@ static void restart(control_ctx *ctl, bool on)
     ctl->sensor_use = on;
     hal_irq_restore(m);
     sup_set_flag(SUP_FLAG_SENSOR_FAULT, false);
+}
+
+/* The mean |second difference| since the last poll, low-passed. Updates
+ * are the ticks with k & 3 == 2 (control.c). A gap of more than 64 updates
+ * (a stalled main loop) is skipped: the sum could have wrapped. */
+static void noise_update(control_ctx *ctl)
+{
+    sensor_check_state *sc = &ctl->sc;
+    uint32_t m = hal_irq_save();
+    uint32_t acc = sc->noise_acc, k = ctl->ticks;
+    hal_irq_restore(m);
+    uint32_t n = ((k + 2) >> 2) - ((sc->noise_ticks_last + 2) >> 2);
+    uint32_t d = acc - sc->noise_acc_last;
+    sc->noise_acc_last = acc;
+    sc->noise_ticks_last = k;
+    if (n == 0 || n > 64)
+        return;
+    uint32_t q = d / n;
+    int32_t mean = (int32_t)(q > (uint32_t)INT32_MAX / 2 ? (uint32_t)INT32_MAX / 2 : q);
+    sc->noise += (mean - sc->noise) / 16;
 }
 
 static sensor_reason judge(const sensor_check_state *sc, bool rail, const observer_ratio *r, bool *good)
@@ -79,6 +102,7 @@ void sensor_check_poll(uint32_t f_cHz)
         sc->ratio_r = r.kr;
         sc->ratio_i = r.ki;
     }
+    noise_update(ctl);
     bool good;
     sensor_reason why = judge(sc, ctl->sensor_at_rail, &r, &good);
     /* good only with the drive running: at rest a dead sensor looks like a still beam */

@@ -67,14 +67,16 @@ typedef enum {
 
 typedef struct {
     /* TICK (sensor_check_slow_tick) */
-    int32_t dc_q8;               /* the tracked DC error of the measurement, LSB_A * 256 */
+    int32_t dc_q4;               /* the tracked DC error of the measurement, LSB_A * 16 */
     int32_t dc_int;              /* its integral path: sum of residuals, LSB_A */
     int32_t r1, r2;              /* the last two decimated residuals, LSB_A */
-    int32_t noise;               /* low-passed |second difference| of the residual, LSB_A */
+    uint32_t noise_acc;          /* sum of |second difference| of the residual, LSB_A (wraps) */
     /* BACKGROUND, read by the tick */
-    int32_t cc_per_q8;           /* 0.01 count per LSB_A * 256, Q32 (fx_mulhi) */
+    int32_t cc_per_q4;           /* 0.01 count per LSB_A * 16, Q32 (fx_mulhi) */
     /* BACKGROUND only */
+    int32_t noise;               /* mean |second difference|, low-passed (16 ms), LSB_A */
     int32_t noise_limit;         /* noise above this (LSB_A) is a fault */
+    uint32_t noise_acc_last, noise_ticks_last;
     bool was_on;
     bool faulted;
     uint32_t bad_ms, good_ms;
@@ -87,26 +89,47 @@ void sensor_check_reset(sensor_check_state *sc);
 
 /* TICK, every fourth tick (control.c's slot 3), while the sensor is on:
  * resid is the observer's last residual (LSB_A), ok whether the samples
- * since the last call were all usable (none at the rail). Updates the
- * offset tracker and the noise measure; returns the zero correction to add
- * to the configured zero, 0.01 count. No division; a few tens of
- * instructions. Residuals stay below 2^23 (|meas| < 2^25 / 4 at the
- * least sensor gain and any plausible motion), so nothing overflows; the
- * tracker saturates at +-2^30. */
+ * since the last group started were all usable (none at the rail).
+ * Updates the offset tracker; returns the zero correction to add to the
+ * configured zero, 0.01 count. No division; about 15 instructions.
+ * Residuals stay below 2^26 (|meas| < 2^25, config_params.h), so the sums
+ * do not overflow; the tracker saturates at +-2^30. */
+/* x saturated to +-2^30 (one SSAT on a Cortex-M4). */
+static inline int32_t sensor_sat31(int32_t x)
+{
+#if defined(__ARM_ARCH_7EM__) || defined(__ARM_ARCH_7M__)
+    int32_t r;
+    __asm__("ssat %0, #31, %1" : "=r"(r) : "r"(x));
+    return r;
+#else
+    return x > (1 << 30) - 1 ? (1 << 30) - 1 : x < -(1 << 30) ? -(1 << 30) : x;
+#endif
+}
+
 static inline int32_t sensor_check_slow_tick(sensor_check_state *sc, int32_t resid, bool ok)
 {
     if (ok) {
-        /* P: 2^-8 per update (Q8: the residual itself), I: 2^-17 (the
-         * sum >> 9 in Q8): natural frequency 2^-8.5 per update, damping 0.7 */
-        sc->dc_int = fx_clamp(sc->dc_int + resid, -(1 << 30), 1 << 30);
-        sc->dc_q8 = fx_clamp(sc->dc_q8 + resid + (sc->dc_int >> 9), -(1 << 30), 1 << 30);
-        int32_t d2 = resid - 2 * sc->r1 + sc->r2;
-        d2 = d2 < 0 ? -d2 : d2;
-        sc->noise += (d2 - sc->noise) >> 8; /* 25.6 ms at 40 kHz */
-        sc->r2 = sc->r1;
-        sc->r1 = resid;
+        /* P: 2^-8 per update (Q4: the residual >> 4), I: 2^-17 (the sum
+         * >> 13 in Q4): natural frequency 2^-8.5 per update, damping 0.7.
+         * Q4 keeps the largest zero error (2048 counts at the least gain,
+         * 2^24 LSB_A) within the saturation. */
+        sc->dc_int = sensor_sat31(sc->dc_int + resid);
+        sc->dc_q4 = sensor_sat31(sc->dc_q4 + (resid >> 4) + (sc->dc_int >> 13));
     }
-    return fx_mulhi(sc->dc_q8, sc->cc_per_q8);
+    return fx_mulhi(sc->dc_q4, sc->cc_per_q4);
+}
+
+/* TICK, every fourth tick (control.c's slot 2, the other slots being
+ * full), the same residual, with or without the sensor (unused then): the
+ * noise measure's sum of |second differences|, free-running (it wraps; the
+ * background takes differences). About 12 instructions. Samples at the
+ * rail make it large for a few updates (the rail is a fault of its own). */
+static inline void sensor_check_noise_tick(sensor_check_state *sc, int32_t resid)
+{
+    int32_t d2 = resid - 2 * sc->r1 + sc->r2;
+    sc->r2 = sc->r1;
+    sc->r1 = resid;
+    sc->noise_acc += (uint32_t)(d2 < 0 ? -d2 : d2);
 }
 
 /* BACKGROUND, once a millisecond (app_poll), with the drive frequency:

@@ -58,7 +58,7 @@ void sup_apply_config(void)
     ctl->sensor_on = cfg_get(CFG_SENSOR_MODE) == 1;
     ctl->sens_offset_cc = cfg_get(CFG_SENSOR_OFFSET);
     /* the zero in use keeps the tracked drift (sensor_check.h) */
-    ctl->sens_zero_cc = ctl->sens_offset_cc + fx_mulhi(ctl->sc.dc_q8, ctl->sc.cc_per_q8);
+    ctl->sens_zero_cc = ctl->sens_offset_cc + fx_mulhi(ctl->sc.dc_q4, ctl->sc.cc_per_q4);
     ctl->sens_k = k;
     hal_irq_restore(m);
 }

@@ -87,8 +87,9 @@ def main():
         t = k / tick_hz
         if k == n // 2:
             call("bench_set_drive", 1500, 26000, 100)
-        # a plausible accelerometer signal: 70 m/s^2 at the drive frequency
-        accel = 2048 + round(4 * 70 * min(t / 0.15, 1) * math.sin(2 * math.pi * 250 * t))
+        # a plausible accelerometer signal: 42 m/s^2 at the drive frequency (the
+        # model's response at 150 V / 250 Hz, so the sensor check trusts it)
+        accel = 2048 + round(4 * 42 * min(t / 0.15, 1) * math.sin(2 * math.pi * 250 * t))
         uc.mem_write(adc, int(accel).to_bytes(2, "little") + (3000).to_bytes(2, "little")
                      + (2048).to_bytes(2, "little"))
         _, c = call("control_tick")

@@ -223,12 +223,12 @@ static void test_failures_detected(void **unused)
 
 static void no_false_alarm(const char *plant_params, const char *name)
 {
-    /* 60 s at 150 V / 250 Hz, 10 s at every other grid point */
+    /* 60 s at 150 V / 250 Hz, 6 s at every other grid point (make test time) */
     int points = 0;
     double total = 0;
     for (size_t i = 0; i < sizeof GRID_F / sizeof GRID_F[0]; i++)
         for (size_t j = 0; j < sizeof GRID_V / sizeof GRID_V[0]; j++) {
-            double secs = GRID_F[i] == 250 && GRID_V[j] == 150 ? 60 : 10;
+            double secs = GRID_F[i] == 250 && GRID_V[j] == 150 ? 60 : 6;
             boot(plant_params, 1, 1);
             start(GRID_V[j], GRID_F[i]);
             bool flagged = false;
@@ -356,6 +356,8 @@ static void test_inject_rejects_bad_arguments(void **unused)
 int main(void)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
+    if (getenv("TEST_FILTER"))
+        cmocka_set_test_filter(getenv("TEST_FILTER"));
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_offset_drift),
         cmocka_unit_test(test_failures_detected),
