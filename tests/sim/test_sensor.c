@@ -120,6 +120,7 @@ static void test_offset_drift(void **unused)
     printf("  150 V / 250 Hz, 1 LSB noise, accelerometer offset injected at 1 s; every 0.5 s window\n"
            "  from 0.1 s after the injection to 2 s after the drift ends: worst errors\n");
     printf("  %-36s %14s %14s %s\n", "offset", "amplitude %", "speed %", "");
+    bool all_ok = true;
     for (size_t c = 0; c < sizeof CASES / sizeof CASES[0]; c++) {
         const drift_case *k = &CASES[c];
         boot(NULL, 1, 1);
@@ -137,15 +138,16 @@ static void test_offset_drift(void **unused)
             double amp = run_status_amplitude(0.5, &flagged);
             sim_figures f;
             sim_figures_over(0.5, &f);
-            worst_a = fmax(worst_a, fabs(amp / f.true_amplitude - 1));
-            worst_v = fmax(worst_v, fabs(f.est_speed / f.true_speed - 1));
+            if (fabs(amp / f.true_amplitude - 1) > fabs(worst_a))
+                worst_a = amp / f.true_amplitude - 1;
+            if (fabs(f.est_speed / f.true_speed - 1) > fabs(worst_v))
+                worst_v = f.est_speed / f.true_speed - 1;
         }
-        printf("  %-36s %+14.3f %14.3f %s\n", k->what, 100 * worst_a, 100 * worst_v,
+        printf("  %-36s %+14.3f %+14.3f %s\n", k->what, 100 * worst_a, 100 * worst_v,
                flagged ? "sensor-fault!" : "");
-        assert_false(flagged);
-        assert_true(worst_a < 0.01);
-        assert_true(worst_v < 0.05);
+        all_ok &= !flagged && fabs(worst_a) < 0.01 && fabs(worst_v) < 0.05;
     }
+    assert_true(all_ok);
 }
 
 /* ---- failures ----------------------------------------------------------- */
@@ -180,8 +182,9 @@ static void test_failures_detected(void **unused)
     printf("  sensor_mode 0 at 150 V / 250 Hz: speed error %.4f mm/s of %.4f mm/s\n", err0 * 1e3, vt0 * 1e3);
     printf("  150 V / 250 Hz, 1 LSB noise, failure injected at 1.5 s (Heartbeat sensor-fault within 100 ms;\n"
            "  speed over 1 s from 0.5 s after the injection against the true part)\n");
-    printf("  %-10s %12s %12s %12s %12s %s\n", "failure", "detected ms", "true mm/s", "est mm/s", "error mm/s",
-           "model only");
+    printf("  %-10s %11s %9s %9s %10s %10s %s\n", "failure", "detected ms", "true mm/s", "est mm/s", "error mm/s",
+           "amplitude", "model only");
+    bool all_ok = true;
     for (size_t i = 0; i < sizeof FAILURES / sizeof FAILURES[0]; i++) {
         const failure *k = &FAILURES[i];
         boot(NULL, 1, 1);
@@ -201,22 +204,22 @@ static void test_failures_detected(void **unused)
             }
         }
         run_s(0.5 - (sim_time() - t0));
-        run_s(1.0);
+        double amp = run_status_amplitude(1.0, NULL);
         sim_figures f;
         sim_figures_over(1.0, &f);
         sup_get_status(&st);
         char name[24];
         snprintf(name, sizeof name, k->nargs ? "%s %g" : "%s", k->kind, k->arg);
         double err = fabs(f.est_speed - f.true_speed);
-        printf("  %-10s %12.1f %12.4f %12.4f %12.4f %s\n", name, t_det * 1e3, f.true_speed * 1e3,
-               f.est_speed * 1e3, err * 1e3, st.model_only ? "yes" : "no");
-        assert_true(t_det >= 0 && t_det <= 0.100);
-        assert_true(st.faults & SUP_FLAG_SENSOR_FAULT);
-        assert_true(st.model_only);
-        /* the model's accuracy: the no-sensor error, plus the part's own
-         * variation between two runs (0.5 % of the speed) */
-        assert_true(err <= err0 + 0.005 * fabs(vt0));
+        printf("  %-10s %11.1f %9.4f %9.4f %10.4f %+9.2f%% %s\n", name, t_det * 1e3, f.true_speed * 1e3,
+               f.est_speed * 1e3, err * 1e3, 100 * (amp / f.true_amplitude - 1), st.model_only ? "yes" : "no");
+        /* detected within 100 ms, still flagged, the model alone, as
+         * accurate as the no-sensor run (its error, plus the part's own
+         * variation between two runs: 0.5 % of the speed) */
+        all_ok &= t_det >= 0 && t_det <= 0.100 && (st.faults & SUP_FLAG_SENSOR_FAULT) && st.model_only &&
+                  err <= err0 + 0.005 * fabs(vt0);
     }
+    assert_true(all_ok);
 }
 
 /* ---- no false alarms ---------------------------------------------------- */
@@ -225,7 +228,7 @@ static void no_false_alarm(const char *plant_params, const char *name)
 {
     /* 60 s at 150 V / 250 Hz, 6 s at every other grid point (make test time) */
     int points = 0;
-    double total = 0;
+    double total = 0, rmin = 10, rmax = 0, nmax = 0;
     for (size_t i = 0; i < sizeof GRID_F / sizeof GRID_F[0]; i++)
         for (size_t j = 0; j < sizeof GRID_V / sizeof GRID_V[0]; j++) {
             double secs = GRID_F[i] == 250 && GRID_V[j] == 150 ? 60 : 6;
@@ -235,6 +238,13 @@ static void no_false_alarm(const char *plant_params, const char *name)
             for (double t = 0; t < secs && !flagged; t += 0.01) {
                 sim_run(400);
                 flagged = sensor_fault();
+                const sensor_check_state *sc = &control()->sc;
+                if (t > 0.5 && (sc->ratio_r || sc->ratio_i)) { /* after the ramp; where the ratio is known */
+                    double r = hypot(sc->ratio_r, sc->ratio_i) * 0x1p-30;
+                    rmin = fmin(rmin, r);
+                    rmax = fmax(rmax, r);
+                    nmax = fmax(nmax, (double)sc->noise / sc->noise_limit);
+                }
             }
             if (flagged)
                 printf("  %s: false sensor-fault at %.0f Hz / %.0f V after %.3f s (ratio %.3f%+.3fi, noise %d)\n",
@@ -244,7 +254,9 @@ static void no_false_alarm(const char *plant_params, const char *name)
             points++;
             total += secs;
         }
-    printf("  %s plant, 1 LSB noise: no sensor-fault at %d grid points (%.0f s simulated)\n", name, points, total);
+    printf("  %s plant, 1 LSB noise: no sensor-fault at %d grid points (%.0f s simulated); |measured / model|\n"
+           "  %.3f..%.3f (limits 0.7..1.3), noise measure at most %.2f of its limit\n", name, points, total, rmin, rmax,
+           nmax);
 }
 
 static void test_no_false_alarm_nominal(void **unused)
