@@ -11,8 +11,9 @@ commanded over CAN-on-SLCAN with python-can, as a user would.
      bitrate 500000: its C S6 O O set-up), asks the adapter's version and
      serial number (the SLCAN smoke test), and waits for the first Heartbeat;
   4. over the protocol of firmware/feeder.dbc (encoded and decoded with
-     canmatrix): SetParam sensor_mode = 0 (no feeder under QEMU: the
-     accelerometer reads a flat zero, so the observer runs on the model
+     canmatrix): sensor_mode left at 1 (no feeder under QEMU: the
+     accelerometer reads a flat mid-scale, which the firmware must flag as
+     sensor-fault while running, and then run the observer on the model
      alone); two bad commands, a SetDrive above f_max and a SetDrive of the
      wrong length, each answered by a CommandReject (OutOfRange, BadLength);
      SetDrive 150 V / 250 Hz and Enable, each answered by a CommandAck;
@@ -451,12 +452,9 @@ def run():
               f"faults 0x{hb['Faults'][0]:04x})")
         check(state == "Idle", f"Heartbeat state {state} after boot")
 
-        # -- the observer on the model alone --
-        sensor_mode = proto.frame("SetParam").signal_by_name("Index").values
-        idx = next(k for k, v in sensor_mode.items() if v == "sensor_mode")
-        link.send("SetParam", Index=idx, Value=0)
-        pv = link.wait_for("ParamValue", "SetParam sensor_mode", match=lambda s: s["Index"][0] == idx)
-        check(pv["Value"][0] == 0, f"ParamValue sensor_mode = {pv['Value'][0]}")
+        # -- the accelerometer left on (sensor_mode 1, the default): the board's
+        # motion input is a constant mid-scale, a dead sensor, which the firmware
+        # must flag (sensor-fault, 0x0800) and then estimate from the model alone --
         link.send("GetParam", Index=3)  # status_ms: the virtual clock of this test
         pv = link.wait_for("ParamValue", "GetParam status_ms", match=lambda s: s["Index"][0] == 3)
         check(pv["Value"][0] == STATUS_MS, f"status_ms = {pv['Value'][0]}")
@@ -506,6 +504,8 @@ def run():
         print(f"  ramp: setpoint reached after {reached * STATUS_MS} ms virtual")
         hb = link.wait_for("Heartbeat", "heartbeat while running")
         check(hb["State"][2] == "Running", f"Heartbeat state {hb['State'][2]} while running")
+        check(hb["Faults"][0] & 0x0800 != 0,
+              f"the flat motion input flagged: Heartbeat faults 0x{hb['Faults'][0]:04x} (sensor-fault 0x0800)")
         # the outputs, as the board keeps them (hal_pwm.h in memory)
         duties = set()
         for _ in range(4):
