@@ -11,6 +11,7 @@ void plant_default_options(plant_options *o)
     o->sensor_offset = 2048;
     o->noise_lsb = 0;
     o->piezo_nF = 10;
+    o->no_part = false;
     o->seed = 1;
 }
 
@@ -314,7 +315,7 @@ void plant_advance(plant *pl, double volts)
     }
     pl->z_ok[1] = false;
     part_event ev;
-    while (part_advance(&pl->part, &pl->motion, pl->t_next, &ev)) {
+    while (!pl->opt.no_part && part_advance(&pl->part, &pl->motion, pl->t_next, &ev)) {
         if (ev.kind == PART_EV_SEPARATION)
             pl->separations++;
         else if (ev.kind == PART_EV_IMPACT)

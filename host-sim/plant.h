@@ -24,6 +24,8 @@ typedef struct {
     double sensor_offset;       /* counts at 0 m/s^2 */
     double noise_lsb;           /* accelerometer noise, counts rms (then quantized) */
     double piezo_nF;            /* capacitance of each beam's piezo pair */
+    bool no_part;               /* no part on the platform (its event engine is most of
+                                   the cost near chatter; the beam does not feel it) */
     uint64_t seed;
 } plant_options;
 

@@ -9,7 +9,8 @@
  *    100 ms; the estimate is then the model's (as accurate as with
  *    sensor_mode 0) and the status says model only;
  *  - no false alarm over the accuracy test's grid (1 LSB of noise), on the
- *    nominal plant and on the 5 % stiffer one;
+ *    nominal plant (60 s at 150 V / 250 Hz, 20 s at the other points) and
+ *    on the 5 % stiffer one (60 s, 10 s);
  *  - a clear while the sensor is still wrong keeps the flag; once the
  *    sensor is right again and the drive has run on it, a clear is
  *    accepted, kappa restarts at 1 and the sensor corrects the observer
@@ -39,10 +40,11 @@
 static const double GRID_F[] = {60, 100, 150, 200, 250, 300};
 static const double GRID_V[] = {50, 150, 230};
 
-static void boot(const char *plant_params, int sensor, double noise_lsb)
+static void boot_part(const char *plant_params, int sensor, double noise_lsb, bool part)
 {
     sim_options o;
     sim_default_options(&o);
+    o.plant.no_part = !part;
     o.params = NOMINAL;
     o.plant_params = plant_params;
     o.sensor = sensor;
@@ -52,6 +54,11 @@ static void boot(const char *plant_params, int sensor, double noise_lsb)
         fprintf(stderr, "sim_init: %s\n", err);
         fail();
     }
+}
+
+static void boot(const char *plant_params, int sensor, double noise_lsb)
+{
+    boot_part(plant_params, sensor, noise_lsb, true);
 }
 
 static void start(double volts, double hz)
@@ -224,15 +231,17 @@ static void test_failures_detected(void **unused)
 
 /* ---- no false alarms ---------------------------------------------------- */
 
-static void no_false_alarm(const char *plant_params, const char *name)
+/* 60 s at 150 V / 250 Hz, other_s at every other grid point (make test
+ * time: the beam alone runs at ~9 ms per simulated second, each boot
+ * costs 0.2 s) */
+static void no_false_alarm(const char *plant_params, const char *name, double other_s)
 {
-    /* 60 s at 150 V / 250 Hz, 6 s at every other grid point (make test time) */
     int points = 0;
     double total = 0, rmin = 10, rmax = 0, nmax = 0;
     for (size_t i = 0; i < sizeof GRID_F / sizeof GRID_F[0]; i++)
         for (size_t j = 0; j < sizeof GRID_V / sizeof GRID_V[0]; j++) {
-            double secs = GRID_F[i] == 250 && GRID_V[j] == 150 ? 60 : 6;
-            boot(plant_params, 1, 1);
+            double secs = GRID_F[i] == 250 && GRID_V[j] == 150 ? 60 : other_s;
+            boot_part(plant_params, 1, 1, false); /* the beam alone: the part does not move it */
             start(GRID_V[j], GRID_F[i]);
             bool flagged = false;
             for (double t = 0; t < secs && !flagged; t += 0.01) {
@@ -262,13 +271,13 @@ static void no_false_alarm(const char *plant_params, const char *name)
 static void test_no_false_alarm_nominal(void **unused)
 {
     (void)unused;
-    no_false_alarm(NULL, "nominal");
+    no_false_alarm(NULL, "nominal", 20);
 }
 
 static void test_no_false_alarm_stiffer(void **unused)
 {
     (void)unused;
-    no_false_alarm(STIFFER, "5 % stiffer");
+    no_false_alarm(STIFFER, "5 % stiffer", 10);
 }
 
 /* ---- clearing ----------------------------------------------------------- */
