@@ -68,6 +68,14 @@ static void noise_update(control_ctx *ctl)
     sc->noise += (mean - sc->noise) / 16;
 }
 
+void sensor_check_cleared(void)
+{
+    control_ctx *ctl = control();
+    uint32_t m = hal_irq_save();
+    observer_reset_kappa(&ctl->obs);
+    hal_irq_restore(m);
+}
+
 static sensor_reason judge(const sensor_check_state *sc, bool rail, const observer_ratio *r, bool *good)
 {
     *good = false;

@@ -132,6 +132,13 @@ static inline void sensor_check_noise_tick(sensor_check_state *sc, int32_t resid
     sc->noise_acc += (uint32_t)(d2 < 0 ? -d2 : d2);
 }
 
+/* BACKGROUND, from sup_clear_faults() after it cleared: kappa back to 1
+ * (it re-adapts within ~50 ms from the lock-in, which is kept), so a kappa
+ * pulled by a sensor that was wrong does not outlive the clear. A
+ * sensor-fault itself stays excluded until the sensor looks right
+ * (sensor_check_poll). */
+void sensor_check_cleared(void);
+
 /* BACKGROUND, once a millisecond (app_poll), with the drive frequency:
  * runs observer_adapt (kappa moves only while the sensor is trusted), the
  * checks above, raises or re-raises SUP_FLAG_SENSOR_FAULT, and sets

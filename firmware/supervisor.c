@@ -12,6 +12,7 @@
 #include "config.h"
 #include "control.h"
 #include "fixed.h"
+#include "sensor_check.h"
 
 typedef struct {
     /* state */
@@ -225,6 +226,7 @@ sup_reject sup_clear_faults(void)
     if (sup.state == SUP_FAULT)
         sup.state = SUP_IDLE;
     hal_irq_restore(m);
+    sensor_check_cleared(); /* kappa back to the model's (sensor_check.h) */
     return SUP_OK;
 }
 

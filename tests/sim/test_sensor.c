@@ -325,6 +325,25 @@ static void test_clear_needs_a_good_sensor(void **unused)
     assert_true(fabs(kappa_after - kappa_before) < 0.02);
 }
 
+static void test_clear_resets_kappa(void **unused)
+{
+    (void)unused;
+    boot(STIFFER, 1, 1);
+    start(150, 250);
+    run_s(1.0);
+    double k = control()->obs.kappa_r * 0x1p-30;
+    assert_true(fabs(k - 1) > 0.01);
+    assert_int_equal(sup_clear_faults(), SUP_OK);
+    int32_t at_clear = control()->obs.kappa_r;
+    run_s(0.3);
+    double again = control()->obs.kappa_r * 0x1p-30;
+    printf("  kappa %.4f on the 5 %% stiffer plant; a clear sets it to %.4f; 0.3 s later %.4f\n", k,
+           at_clear * 0x1p-30, again);
+    assert_int_equal(at_clear, 1 << 30);
+    assert_true(fabs(again - k) < 0.01);
+    assert_false(sensor_fault());
+}
+
 static void test_mode_change_resets_kappa(void **unused)
 {
     (void)unused;
@@ -384,6 +403,7 @@ int main(void)
         cmocka_unit_test(test_failures_detected),
         cmocka_unit_test(test_flat_from_boot),
         cmocka_unit_test(test_clear_needs_a_good_sensor),
+        cmocka_unit_test(test_clear_resets_kappa),
         cmocka_unit_test(test_mode_change_resets_kappa),
         cmocka_unit_test(test_inject_rejects_bad_arguments),
         cmocka_unit_test(test_no_false_alarm_nominal),
