@@ -58,7 +58,9 @@ void control_tick(void)
     transport_stage_tick(&ctl.est, ctl.c, ctl.obs.accel);
 
     /* Slower work in turn, one piece per tick: each piece's filters are
-     * scaled for its rate (a quarter of the tick's). */
+     * scaled for its rate (a quarter of the tick's). The sensor check's
+     * pieces (sensor_check.h) sit where the Cortex-M4 budget has room:
+     * the noise measure in slot 2, the zero tracker in slot 3. */
     switch (k & 3u) {
     case 0:
         if (ctl.meas_sum_ok) /* a group with a sample at the rail is skipped */
