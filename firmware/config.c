@@ -1,6 +1,7 @@
 /* config.c - see config.h. */
 #include "config.h"
 
+#include "../hal/hal_adc.h"
 #include "config_params.h"
 #include "config_store.h"
 
@@ -24,10 +25,29 @@ int32_t cfg_get(cfg_index i)
     return values[i];
 }
 
+/* The trip limits' defaults belong to the board (its ADC's range). */
+static void board_limit_defaults(int32_t *v)
+{
+    const hal_adc_scale *sc = hal_adc_scales();
+    v[CFG_IMAX_MA] = sc->imax_default_mA;
+    v[CFG_VBUS_MIN_DV] = sc->vbus_min_default_dV;
+    v[CFG_VBUS_MAX_DV] = sc->vbus_max_default_dV;
+}
+
+int32_t cfg_default(cfg_index i)
+{
+    int32_t v[CFG_COUNT];
+    for (int k = 0; k < CFG_COUNT; k++)
+        v[k] = INFO[k].dflt;
+    board_limit_defaults(v);
+    return v[i];
+}
+
 void cfg_reset_defaults(void)
 {
     for (int i = 0; i < CFG_COUNT; i++)
         values[i] = INFO[i].dflt;
+    board_limit_defaults(values);
 }
 
 /* Range, then the rules across parameters, for a candidate set. */
@@ -44,6 +64,9 @@ static sup_reject check(const int32_t *v)
     if (v[CFG_CMD_TIMEOUT_MS] != 0 && v[CFG_CMD_TIMEOUT_MS] < 50)
         return SUP_REJ_OUT_OF_RANGE;
     if (v[CFG_FMIN_CHZ] >= v[CFG_FMAX_CHZ] || v[CFG_VBUS_MIN_DV] >= v[CFG_VBUS_MAX_DV])
+        return SUP_REJ_OUT_OF_RANGE;
+    /* a limit the ADC can not measure would never trip at the rail */
+    if (sup_limits_measurable(v[CFG_VBUS_MIN_DV], v[CFG_VBUS_MAX_DV], v[CFG_IMAX_MA]) != SUP_OK)
         return SUP_REJ_OUT_OF_RANGE;
     /* the bridge can not put out more than the bus */
     if (v[CFG_VMAX_DV] > v[CFG_VBUS_MIN_DV])
@@ -81,9 +104,18 @@ bool cfg_init(void)
         for (int i = 0; i < CFG_COUNT; i++)
             cand[i] = (int32_t)words[1 + i];
         ok = check(cand) == SUP_OK;
-        if (ok)
+        if (!ok) {
+            /* limits this board can not measure (a store written for other
+             * scales): the board's defaults for them, the rest kept, and
+             * flagged as a configuration reset */
+            board_limit_defaults(cand);
+            if (check(cand) == SUP_OK)
+                for (int i = 0; i < CFG_COUNT; i++)
+                    values[i] = cand[i];
+        } else {
             for (int i = 0; i < CFG_COUNT; i++)
                 values[i] = cand[i];
+        }
     }
     return ok;
 }

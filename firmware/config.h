@@ -43,14 +43,18 @@ typedef struct {
 } cfg_info;
 
 /* INIT. Loads the stored configuration, or the defaults if there is none
- * valid (then SUP_FLAG_CONFIG_RESET is raised). Returns true if loaded. */
+ * valid (then SUP_FLAG_CONFIG_RESET is raised). Returns true if loaded.
+ * A stored set whose trip limits (imax_mA, vbus_min_dV, vbus_max_dV) this
+ * board's ADC can not measure is loaded with the board's defaults for
+ * those three, and false is returned (flagged). */
 bool cfg_init(void);
 
 /* Any context. The value in effect. */
 int32_t cfg_get(cfg_index i);
 
 /* BACKGROUND. Validates (range, and consistency: f_min < f_max,
- * vbus_min < vbus_max, Vmax within the bus) and sets. */
+ * vbus_min < vbus_max, Vmax within the bus, the trip limits measurable
+ * by the board's ADC: sup_limits_measurable) and sets. */
 sup_reject cfg_set(uint32_t index, int32_t value);
 
 /* Any. NULL for an unknown index. */
@@ -59,6 +63,11 @@ const cfg_info *cfg_describe(uint32_t index);
 /* BACKGROUND, outputs off (IDLE or FAULT): writes the configuration to
  * flash. SUP_REJ_WRONG_STATE while running, SUP_REJ_STORAGE on a flash error. */
 sup_reject cfg_save(void);
+
+/* Any. The default of parameter i: the table's (config_params.h), except
+ * imax_mA, vbus_min_dV and vbus_max_dV, which the board supplies
+ * (hal_adc_scales()). */
+int32_t cfg_default(cfg_index i);
 
 /* BACKGROUND: back to the defaults in RAM (not saved). */
 void cfg_reset_defaults(void);

@@ -10,7 +10,12 @@
 
 /* sensor_gain_mcount_per_m_s2: at least 0.5 count per m/s^2 (full scale
  * +-4096 m/s^2), so the measured acceleration stays below 2^25 LSB_A, as
- * observer.c needs. bitrate: one of 125k, 250k, 500k, 1M (config.c). */
+ * observer.c needs. bitrate: one of 125k, 250k, 500k, 1M (config.c).
+ * imax_mA, vbus_min_dV, vbus_max_dV: the limits below are the widest any
+ * board may take; config.c also refuses a value the board's ADC can not
+ * measure (sup_limits_measurable), and the defaults in effect are the
+ * board's (hal_adc_scales(); the reference board's, 1.5 A and 260..320 V,
+ * are repeated here for the host tools). */
 #define CFG_PARAMS(X)                                                                       \
     X(CFG_NODE_ID, "node_id", "", 1, 63, 1)                                                 \
     X(CFG_BITRATE, "bitrate", "bit/s", 125000, 1000000, 500000)                             \
@@ -25,9 +30,9 @@
     X(CFG_SENSOR_OFFSET, "sensor_offset_ccount", "0.01 count", 0, 409500, 204800)           \
     X(CFG_SLEW_V_PER_S, "slew_V_per_s", "V/s", 1, 100000, 1000)                             \
     X(CFG_SLEW_HZ_PER_S, "slew_Hz_per_s", "Hz/s", 1, 10000, 200)                            \
-    X(CFG_IMAX_MA, "imax_mA", "mA", 10, 20000, 2000)                                        \
+    X(CFG_IMAX_MA, "imax_mA", "mA", 10, 20000, 1500)                                        \
     X(CFG_VBUS_MIN_DV, "vbus_min_dV", "0.1 V", 0, 4000, 2600)                               \
-    X(CFG_VBUS_MAX_DV, "vbus_max_dV", "0.1 V", 0, 4000, 3400)                               \
+    X(CFG_VBUS_MAX_DV, "vbus_max_dV", "0.1 V", 0, 4000, 3200)                               \
     X(CFG_RES_GUARD_PERMILLE, "res_guard_permille", "1/1000 of the resonance", 500, 990, 950)
 
 #endif

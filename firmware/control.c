@@ -7,10 +7,6 @@
 #include "fixed.h"
 #include "supervisor.h"
 
-/* The bus voltage the reciprocal tracker starts from (mV); it converges
- * within a few ticks from anywhere within a factor two of the real bus. */
-#define VBUS_NOMINAL_MV 300000
-
 static control_ctx ctl;
 
 control_ctx *control(void)
@@ -22,7 +18,11 @@ void control_init(const fw_coeffs *c)
 {
     ctl = (control_ctx){0};
     ctl.c = c;
-    drive_init(&ctl.drive, hal_adc_scales()->vbus_uV_per_count, VBUS_NOMINAL_MV);
+    /* the reciprocal starts from the bus as read now (0 before the first
+     * conversion: then it settles once the bus is measured) */
+    hal_adc_sample s;
+    hal_adc_read(&s);
+    drive_init(&ctl.drive, hal_adc_scales()->vbus_uV_per_count, s.vbus);
     observer_reset(&ctl.obs);
     transport_init(&ctl.est, c, (uint32_t)c->f_ref_cHz);
 }

@@ -3,12 +3,22 @@
 
 #include "fixed.h"
 
-void drive_init(drive_state *d, uint32_t vbus_uV_per_count, int32_t vbus_nominal_mV)
+/* The reciprocal tracker's floor: no bus reads as 1 V (the supervisor
+ * trips on it; the tracker stays finite). */
+#define VBUS_FLOOR_MV 1000
+
+void drive_init(drive_state *d, uint32_t vbus_uV_per_count, uint16_t vbus_counts)
 {
     *d = (drive_state){0};
     d->vbus_k = (uint32_t)(((uint64_t)vbus_uV_per_count * 1024u + 500u) / 1000u);
-    d->vbus_mV_f16 = vbus_nominal_mV * 16;
-    d->vbus_recip = (int32_t)(((int64_t)1 << 35) / vbus_nominal_mV);
+    int32_t mv = (int32_t)((vbus_counts * d->vbus_k) >> 10);
+    if (mv < VBUS_FLOOR_MV)
+        mv = VBUS_FLOOR_MV;
+    d->vbus_mV_f16 = mv * 16;
+    d->vbus_recip = (int32_t)(((int64_t)1 << 35) / mv);
+    /* exact for a bus that is there; no bus yet: settle once it is read */
+    d->bus_settled = mv > VBUS_FLOOR_MV;
+    d->vbus_recip_out = d->bus_settled ? d->vbus_recip : 0;
 }
 
 uint32_t drive_inc_for(uint32_t f_cHz, uint32_t tick_hz)
@@ -44,12 +54,37 @@ static inline void sincos_at(const fw_coeffs *c, uint32_t ph, int32_t *s, int32_
 
 void drive_bus_tick(drive_state *d, uint16_t vbus_counts)
 {
-    int32_t vbus_mV = (int32_t)((vbus_counts * d->vbus_k) >> 10);
-    d->vbus_mV_f16 += (vbus_mV - (d->vbus_mV_f16 >> 4)) * 4; /* x 4: every 4th tick */
+    int32_t vbus_mV = (int32_t)((vbus_counts * d->vbus_k) >> 10); /* 0..333 V: < 2^19 */
+    int32_t f = d->vbus_mV_f16 >> 4;
+    int32_t dv = vbus_mV - f;
+    if (dv > (f >> 4) || -dv > (f >> 4)) {
+        /* a step: follow it at once, and hold the duties until settled */
+        d->vbus_mV_f16 = vbus_mV * 16;
+        d->bus_settled = false;
+        d->vbus_recip_out = 0;
+    } else {
+        d->vbus_mV_f16 += dv * 4; /* x 4: every 4th tick */
+    }
     int32_t vbus_f = d->vbus_mV_f16 >> 4;
-    if (vbus_f < 1000)
-        vbus_f = 1000; /* no bus: keep the tracker finite; the supervisor trips */
-    d->vbus_recip = fx_recip_step(d->vbus_recip, vbus_f, 5);
+    if (vbus_f < VBUS_FLOOR_MV)
+        vbus_f = VBUS_FLOOR_MV;
+    int32_t r = d->vbus_recip;
+    int64_t xr = fx_recip_xr(r, vbus_f, 5);
+    /* outside [0.75, 1.5]: too far for Newton's iteration, reseed */
+    if (xr < (3 << 28) || xr > (3 << 29))
+        r = fx_recip_seed(vbus_f, 5);
+    r = fx_recip_step(r, vbus_f, 5);
+    d->vbus_recip = r;
+    if (!d->bus_settled) {
+        int32_t mv = vbus_mV < VBUS_FLOOR_MV ? VBUS_FLOOR_MV : vbus_mV;
+        int64_t e = fx_recip_xr(r, mv, 5) - (1 << 30);
+        if (e < (1 << 23) && e > -(1 << 23)) { /* 2^-7 */
+            d->bus_settled = true;
+            d->vbus_recip_out = r;
+        }
+    } else {
+        d->vbus_recip_out = r;
+    }
 }
 
 void drive_tick(drive_state *d, const fw_coeffs *c, hal_pwm_duty *out)
@@ -70,8 +105,9 @@ void drive_tick(drive_state *d, const fw_coeffs *c, hal_pwm_duty *out)
     d->vq_mV = fx_mulhi(d->amp, co * 128);
 
     /* half the modulation: v / (2 Vbus) in Q0.16 = (v * 2^15) / Vbus: the
-     * high word of (v << 12) * (2^35 / Vbus), for |v| below 524 V */
-    int32_t half = fx_mulhi(d->v_mV * 4096, d->vbus_recip);
+     * high word of (v << 12) * (2^35 / Vbus), for |v| below 524 V; 0 (50 %
+     * duties) while the bus reciprocal settles */
+    int32_t half = fx_mulhi(d->v_mV * 4096, d->vbus_recip_out); /* 0 until settled */
     if (half > 32767 || half < -32767) {
         d->clipped = true;
         half = half > 0 ? 32767 : -32767;

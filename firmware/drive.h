@@ -34,7 +34,9 @@ typedef struct {
     int32_t amp_target, amp_step;
     /* bus voltage */
     int32_t vbus_mV_f16;        /* filtered bus voltage, mV * 16 (4 updates: 16 ticks) */
-    int32_t vbus_recip;         /* 2^35 / vbus_mV, Newton-tracked */
+    int32_t vbus_recip;         /* 2^35 / vbus_mV, Newton-tracked, > 0 */
+    int32_t vbus_recip_out;     /* what the duty uses: vbus_recip once settled, else 0 (50 % duties) */
+    bool bus_settled;           /* the reciprocal is within 0.8 % of the measured bus */
     uint32_t vbus_k;            /* counts -> mV: (counts * k) >> 10 */
     /* this tick's output */
     int32_t v_mV;               /* commanded voltage across each piezo */
@@ -43,9 +45,11 @@ typedef struct {
     bool clipped;               /* |v| needed more than the bus (sticky: cleared by the reader) */
 } drive_state;
 
-/* INIT. vbus_uV_per_count: the board's bus scale; vbus_nominal_mV: the
- * first guess of the reciprocal (the tracker converges from within 2x). */
-void drive_init(drive_state *d, uint32_t vbus_uV_per_count, int32_t vbus_nominal_mV);
+/* INIT (divides). vbus_uV_per_count: the board's bus scale; vbus_counts:
+ * the bus reading now. The filter and the reciprocal start exact for it
+ * (settled); a bus under 1 V (no conversion yet, or no bus) starts from
+ * 1 V and settles once the bus is there. */
+void drive_init(drive_state *d, uint32_t vbus_uV_per_count, uint16_t vbus_counts);
 
 /* TICK. Advances ramps and phase, computes the output for the next PWM
  * period; writes the duties into *out. */
@@ -53,7 +57,14 @@ void drive_tick(drive_state *d, const fw_coeffs *c, hal_pwm_duty *out);
 
 /* TICK, every DRIVE_BUS_EVERY-th tick (in turn with other slow work):
  * the bus voltage's filter and reciprocal. The bus is a DC link behind a
- * capacitor; a tenth of a millisecond of lag is far below its own. */
+ * capacitor; a tenth of a millisecond of lag is far below its own.
+ * A reading more than 1/16 away from the filtered bus is a step, not
+ * ripple: the filter jumps to it and the reciprocal is reseeded whenever
+ * x r leaves [0.75, 1.5] (never diverges, never negative). Until the
+ * reciprocal agrees with the measured bus within 2^-7 (0.8 %), bus_settled
+ * is false and the duties stay at 50 % (no voltage across the piezo);
+ * the supervisor refuses Enable (SUP_FLAG_BUS_SETTLING). From any start,
+ * settled within 5 updates (20 ticks, 0.5 ms at 40 kHz) of a step. */
 #define DRIVE_BUS_EVERY 4
 void drive_bus_tick(drive_state *d, uint16_t vbus_counts);
 

@@ -100,16 +100,46 @@ static inline void fx_slew32u(uint32_t *x, uint32_t target, uint32_t step)
         *x = (*x - target > step) ? *x - step : target;
 }
 
-/* One Newton step towards the reciprocal: r' = r (2 - x r), where x r is
- * 1.0 at (x * r) >> xr_shift = 2^30. Converges quadratically for
- * 0 < x r < 2 (the caller keeps x within a factor two of the value r was
- * made for); tracks a slowly moving x with one step per tick, so the tick
- * never divides. */
+/* The reciprocal by Newton's iteration, for a tick that never divides.
+ * Fixed point: r is a reciprocal of x when (x * r) >> xr_shift = 2^30
+ * ("x r = 1.0"). Both x and r are positive.
+ *
+ * fx_recip_seed(x, s): a first guess from the position of x's leading one
+ * (one CLZ on a Cortex-M4): for x in [2^k, 2^(k+1)), r = 0.75 * 2^(30+s-k),
+ * so x r lies in [0.75, 1.5): within 50 % of the reciprocal, from which four
+ * Newton steps reach 1.5e-5 (errors 0.5, 0.25, 0.063, 0.0039, 1.5e-5).
+ * Saturates at INT32_MAX where the guess does not fit (x below 2^(s+1)).
+ * x >= 1. */
+static inline int32_t fx_recip_seed(int32_t x, int xr_shift)
+{
+    int k = 31 - __builtin_clz((uint32_t)(x > 0 ? x : 1));
+    int sh = 30 + xr_shift - k - 2; /* 3 << sh = 0.75 * 2^(30+s-k) */
+    if (sh > 29)
+        return INT32_MAX;
+    return (int32_t)(3u << sh);
+}
+
+/* x r in the fixed point above, as int64: 2^30 is 1.0. */
+static inline int64_t fx_recip_xr(int32_t r, int32_t x, int xr_shift)
+{
+    return ((int64_t)x * r) >> xr_shift;
+}
+
+/* One Newton step: r' = r (2 - x r). Converges quadratically for
+ * 0 < x r < 2; the caller reseeds (fx_recip_seed) when x r is outside
+ * [0.75, 1.5], so it is only ever used within 50 %. It can not overflow
+ * from any start: x r is saturated to [0, 2], 2 - x r to [2^-30, 2], the
+ * result to [1, INT32_MAX], so it is never negative or zero. r, x > 0. */
 static inline int32_t fx_recip_step(int32_t r, int32_t x, int xr_shift)
 {
-    int32_t xr = (int32_t)(((int64_t)x * r) >> xr_shift); /* ~ 2^30 */
-    int32_t t = (int32_t)(0x80000000u - (uint32_t)xr);    /* 2 - x r, Q30, in (0, 2^31) */
-    return (int32_t)(((int64_t)r * t) >> 30);
+    int64_t xr = fx_recip_xr(r, x, xr_shift); /* ~ 2^30 */
+    if (xr > ((int64_t)1 << 31) - 1)
+        xr = ((int64_t)1 << 31) - 1;
+    if (xr < 0)
+        xr = 0;
+    int64_t t = ((int64_t)1 << 31) - xr;      /* 2 - x r, Q30, in [1, 2^31] */
+    int64_t r2 = ((int64_t)r * t) >> 30;
+    return r2 > INT32_MAX ? INT32_MAX : r2 < 1 ? 1 : (int32_t)r2;
 }
 
 #endif

@@ -31,29 +31,65 @@ static sup_data sup;
 
 /* ---- configuration -> limits ---- */
 
+/* Limits in ADC counts, floored: a reading equal to the count is inside. */
+typedef struct {
+    uint64_t vmin, vmax, ilim;
+} limit_counts;
+
+static limit_counts counts_of(int32_t vmin_dV, int32_t vmax_dV, int32_t imax_mA)
+{
+    const hal_adc_scale *sc = hal_adc_scales();
+    limit_counts c;
+    c.vmin = (uint64_t)(uint32_t)vmin_dV * 100000u / sc->vbus_uV_per_count;
+    c.vmax = (uint64_t)(uint32_t)vmax_dV * 100000u / sc->vbus_uV_per_count;
+    c.ilim = (uint64_t)(uint32_t)imax_mA * 1000u / sc->current_uA_per_count;
+    return c;
+}
+
+/* The largest current window half-width (counts) that keeps both rails
+ * outside: zero - ilim >= 1 and zero + ilim <= HAL_ADC_MAX - 1. */
+static uint64_t ilim_max(void)
+{
+    uint32_t z = hal_adc_scales()->current_zero_count;
+    uint32_t up = HAL_ADC_MAX - 1u - z, down = z - 1u;
+    return up < down ? up : down;
+}
+
+sup_reject sup_limits_measurable(int32_t vbus_min_dV, int32_t vbus_max_dV, int32_t imax_mA)
+{
+    if (vbus_min_dV < 0 || vbus_max_dV < 0 || imax_mA < 0)
+        return SUP_REJ_OUT_OF_RANGE;
+    limit_counts c = counts_of(vbus_min_dV, vbus_max_dV, imax_mA);
+    /* bus: 0 counts must read as under-voltage, 4095 as over-voltage */
+    if (c.vmin < 1u || c.vmax > HAL_ADC_MAX - 1u)
+        return SUP_REJ_OUT_OF_RANGE;
+    if (c.ilim > ilim_max())
+        return SUP_REJ_OUT_OF_RANGE;
+    return SUP_OK;
+}
+
 void sup_apply_config(void)
 {
     const hal_adc_scale *sc = hal_adc_scales();
-    uint64_t vmin = (uint64_t)cfg_get(CFG_VBUS_MIN_DV) * 100000u / sc->vbus_uV_per_count;
-    uint64_t vmax = (uint64_t)cfg_get(CFG_VBUS_MAX_DV) * 100000u / sc->vbus_uV_per_count;
-    uint64_t ilim = (uint64_t)cfg_get(CFG_IMAX_MA) * 1000u / sc->current_uA_per_count;
+    limit_counts c = counts_of(cfg_get(CFG_VBUS_MIN_DV), cfg_get(CFG_VBUS_MAX_DV), cfg_get(CFG_IMAX_MA));
+    /* config.c admits only measurable limits (sup_limits_measurable); should
+     * one slip through, it is pulled inside the range, never onto the rail,
+     * so a reading at the rail still trips */
+    if (c.vmin < 1u)
+        c.vmin = 1u;
+    if (c.vmax > HAL_ADC_MAX - 1u)
+        c.vmax = HAL_ADC_MAX - 1u;
+    if (c.ilim > ilim_max())
+        c.ilim = ilim_max();
     control_ctx *ctl = control();
     int32_t gain = cfg_get(CFG_SENSOR_GAIN); /* 0.001 count per (m/s^2) */
     /* LSB_A per 0.01 count: 2^12 / (gain / 1000) / 100, in Q16 */
     int32_t k = (int32_t)(((uint64_t)40960u << 16) / (uint32_t)gain);
     uint32_t m = hal_irq_save();
-    if (vmin > HAL_ADC_MAX)
-        vmin = HAL_ADC_MAX;
-    if (vmax > HAL_ADC_MAX)
-        vmax = HAL_ADC_MAX;
-    if (ilim > HAL_ADC_MAX)
-        ilim = HAL_ADC_MAX;
-    sup.vbus_min_counts = (uint32_t)vmin;
-    sup.vbus_span = (uint32_t)(vmax > vmin ? vmax - vmin : 0);
-    /* a window beyond the ADC's range never trips on its own side */
-    int32_t lo = (int32_t)sc->current_zero_count - (int32_t)ilim;
-    sup.i_lo = (uint32_t)(lo < 0 ? 0 : lo);
-    sup.i_span = (uint32_t)sc->current_zero_count + (uint32_t)ilim - sup.i_lo;
+    sup.vbus_min_counts = (uint32_t)c.vmin;
+    sup.vbus_span = (uint32_t)(c.vmax > c.vmin ? c.vmax - c.vmin : 0);
+    sup.i_lo = (uint32_t)sc->current_zero_count - (uint32_t)c.ilim;
+    sup.i_span = 2u * (uint32_t)c.ilim;
     ctl->sensor_on = cfg_get(CFG_SENSOR_MODE) == 1;
     ctl->sens_offset_cc = cfg_get(CFG_SENSOR_OFFSET);
     ctl->sens_k = k;
@@ -139,22 +175,39 @@ static int32_t amp_of(uint32_t v_dV)
     return (int32_t)(v_dV * 100u) << DRIVE_AMP_SHIFT;
 }
 
+/* What refuses an Enable now: a latched fault, a fault input, the break,
+ * a bus reciprocal still settling. Called inside the mask, so the answer
+ * holds when the command commits. */
+static bool enable_blocked(const control_ctx *ctl)
+{
+    return sup.state == SUP_FAULT || sup.inputs != 0 || hal_pwm_break_latched() || !ctl->drive.bus_settled;
+}
+
 sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms)
 {
     if (sup.state == SUP_FAULT)
-        return SUP_REJ_FAULT_ACTIVE;
+        return SUP_REJ_FAULT_ACTIVE; /* early answer; re-checked under the mask */
     sup_reject r = validate(voltage_dV, freq_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ),
                             cfg_get(CFG_FMAX_CHZ), cfg_get(CFG_RES_GUARD_PERMILLE));
     if (r != SUP_OK)
         return r;
     control_ctx *ctl = control();
-    uint32_t inc = drive_inc_for(freq_cHz, ctl->c->tick_hz);
+    uint32_t inc = drive_inc_for(freq_cHz, ctl->c->tick_hz); /* divides: outside the mask */
     uint32_t m = hal_irq_save();
+    /* a tick may have latched a fault since the check above */
+    if (sup.state == SUP_FAULT) {
+        hal_irq_restore(m);
+        return SUP_REJ_FAULT_ACTIVE;
+    }
+    /* the same setpoint again (the keep-alive) leaves a ramp in progress
+     * alone: re-programming it would stretch it each time */
+    bool same = sup.have_setpoint && sup.v_dV == voltage_dV && sup.f_cHz == freq_cHz;
     sup.have_setpoint = true;
     sup.v_dV = voltage_dV;
     sup.f_cHz = freq_cHz;
     sup.ramp_ms = ramp_ms;
-    if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) {
+    if ((sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) && !same) {
+        /* from the present value, over the ramp time given */
         program_ramp(&ctl->drive, ctl->c->tick_hz, amp_of(voltage_dV), inc, ramp_ms);
         sup.state = SUP_RAMPING;
     }
@@ -175,24 +228,39 @@ sup_reject sup_enable(bool run)
         hal_irq_restore(m);
         return SUP_OK;
     }
-    if (sup.state == SUP_FAULT || sup.inputs != 0 || hal_pwm_break_latched())
+    /* early answers (a command that can not succeed prepares nothing);
+     * everything is checked again under the mask */
+    if (enable_blocked(ctl))
         return SUP_REJ_FAULT_ACTIVE;
     if (!sup.have_setpoint)
         return SUP_REJ_NO_SETPOINT;
     if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING)
         return SUP_OK;
-    /* the limits may have changed since the setpoint was accepted */
-    sup_reject r = validate(sup.v_dV, sup.f_cHz, sup.ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ),
+    /* the limits may have changed since the setpoint was accepted (the
+     * configuration and the setpoint change only in BACKGROUND: this
+     * answer still holds under the mask) */
+    uint32_t v_dV = sup.v_dV, f_cHz = sup.f_cHz, ramp_ms = sup.ramp_ms;
+    sup_reject r = validate(v_dV, f_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ),
                             cfg_get(CFG_FMAX_CHZ), cfg_get(CFG_RES_GUARD_PERMILLE));
     if (r != SUP_OK)
         return r;
-    uint32_t inc = drive_inc_for(sup.f_cHz, ctl->c->tick_hz);
+    /* divides: outside the mask, whether or not it is used */
+    uint32_t inc = drive_inc_for(f_cHz, ctl->c->tick_hz);
     transport_state est;
-    bool from_idle = sup.state == SUP_IDLE;
-    if (from_idle)
-        transport_init(&est, ctl->c, sup.f_cHz); /* divides: outside the mask */
+    transport_init(&est, ctl->c, f_cHz);
     uint32_t m = hal_irq_save();
-    if (from_idle) {
+    /* the tick may have run since the checks above: state, fault inputs,
+     * the break and the bus are taken again, and the command commits
+     * only on what holds now */
+    if (enable_blocked(ctl)) {
+        hal_irq_restore(m);
+        return SUP_REJ_FAULT_ACTIVE;
+    }
+    if (sup.state != SUP_IDLE && sup.state != SUP_STOPPING) {
+        hal_irq_restore(m);
+        return SUP_OK; /* already ramping or running */
+    }
+    if (sup.state == SUP_IDLE) {
         /* at zero amplitude the frequency may be set at once; the phase
          * runs on continuously */
         ctl->drive.inc = inc;
@@ -200,11 +268,13 @@ sup_reject sup_enable(bool run)
         est.distance_acc = ctl->est.distance_acc;
         ctl->est = est;
     }
-    program_ramp(&ctl->drive, ctl->c->tick_hz, amp_of(sup.v_dV), inc, sup.ramp_ms);
+    program_ramp(&ctl->drive, ctl->c->tick_hz, amp_of(v_dV), inc, ramp_ms);
     bool on = hal_pwm_enable(true);
     if (on) {
         ctl->outputs_on = true;
         sup.state = SUP_RAMPING;
+    } else {
+        drive_zero(&ctl->drive);
     }
     hal_irq_restore(m);
     return on ? SUP_OK : SUP_REJ_FAULT_ACTIVE;
@@ -217,6 +287,12 @@ sup_reject sup_clear_faults(void)
     if (hal_pwm_break_latched() && !hal_pwm_break_clear())
         return SUP_REJ_FAULT_ACTIVE;
     uint32_t m = hal_irq_save();
+    /* a tick since the check may have seen a new fault input: then the
+     * latched faults stay */
+    if (sup.inputs & ~SUP_FAULT_BREAK) {
+        hal_irq_restore(m);
+        return SUP_REJ_FAULT_ACTIVE;
+    }
     sup.latched = 0;
     sup.inputs = 0;
     if (sup.state == SUP_FAULT)
@@ -248,11 +324,12 @@ void sup_get_status(sup_status *s)
     sup_data d = sup;
     int32_t amp = ctl->drive.amp, amp_t = ctl->drive.amp_target;
     uint32_t inc = ctl->drive.inc;
+    bool bus_settled = ctl->drive.bus_settled;
     transport_state est = ctl->est;
     hal_irq_restore(m);
     uint32_t tick = ctl->c->tick_hz;
     s->state = d.state;
-    s->faults = (uint16_t)(d.latched | d.inputs | d.live);
+    s->faults = (uint16_t)(d.latched | d.inputs | d.live | (bus_settled ? 0 : SUP_FLAG_BUS_SETTLING));
     s->voltage_dV = (uint16_t)((amp >> DRIVE_AMP_SHIFT) / 100);
     s->freq_cHz = drive_freq_of(inc, tick);
     s->target_voltage_dV = (uint16_t)((amp_t >> DRIVE_AMP_SHIFT) / 100);

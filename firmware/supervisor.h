@@ -40,6 +40,7 @@ typedef enum {
 #define SUP_FLAG_RESET_FAULT   0x0080u /* the last reset was a watchdog or CPU fault */
 #define SUP_FLAG_SENSOR_RANGE  0x0100u /* motion sensor at its ADC rail */
 #define SUP_FLAG_MODEL_RANGE   0x0200u /* throw number beyond the speed table */
+#define SUP_FLAG_BUS_SETTLING  0x4000u /* bus reciprocal not converged yet (drive.h): duties at 50 %, Enable refused */
 
 /* Why a command was rejected (the CommandReject's Reason). */
 typedef enum {
@@ -74,13 +75,21 @@ typedef struct {
  * 0..Vmax), frequency freq_cHz (0.01 Hz, within [f_min, f_max] and below
  * the resonance guard), reached over ramp_ms (0 = as fast as the slew
  * limits allow; the slew limits always cap it). Allowed in every state but
- * FAULT; while running, the drive ramps to the new setpoint. */
+ * FAULT; while running, the drive ramps from where it is to the new
+ * setpoint over ramp_ms. The setpoint in effect sent again (the
+ * keep-alive) changes nothing: a ramp in progress goes on as programmed. */
 sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms);
 
-/* BACKGROUND. run: ramp up to the setpoint (from IDLE; needs a setpoint
- * and no active fault input) or ramp down at the amplitude slew limit and
- * stop (from RAMPING/RUNNING; in IDLE/STOPPING it is accepted and does
- * nothing). */
+/* BACKGROUND. run: ramp up to the setpoint (from IDLE or STOPPING; needs a
+ * setpoint, no active fault input and a settled bus reciprocal, else
+ * SUP_REJ_FAULT_ACTIVE) or ramp down at the amplitude slew limit and stop
+ * (from RAMPING/RUNNING; in IDLE/STOPPING it is accepted and does
+ * nothing).
+ *
+ * Every command below checks and commits atomically: what decides the
+ * answer is read again inside its hal_irq_save() section, so a tick that
+ * latches a fault between a command's first checks and its commit is never
+ * overwritten (the work that divides is done before the section). */
 sup_reject sup_enable(bool run);
 
 /* BACKGROUND. Clears the latched faults and flags if no fault input is
@@ -103,6 +112,14 @@ void sup_get_status(sup_status *s);
 /* BACKGROUND: may parameter index take value now? (Vmax, f_min, f_max and
  * the guard must keep admitting the present setpoint.) */
 sup_reject sup_config_allowed(uint32_t index, int32_t value);
+
+/* Any: can the board's ADC measure these limits? SUP_OK if the bus window
+ * ends strictly inside the ADC's range (at least 1 count, at most
+ * HAL_ADC_MAX - 1) and the current window too on both sides of the zero,
+ * so a reading at either rail is always outside the window (bus: 4095 is
+ * over-voltage, 0 under; current: both rails are over-current); else
+ * SUP_REJ_OUT_OF_RANGE. */
+sup_reject sup_limits_measurable(int32_t vbus_min_dV, int32_t vbus_max_dV, int32_t imax_mA);
 
 /* BACKGROUND: a parameter changed; recompute what the tick uses. */
 void sup_apply_config(void);

@@ -19,16 +19,26 @@ typedef struct {
     uint16_t current;       /* bridge supply current, counts */
 } hal_adc_sample;
 
+/* The board's front end: scales, what it can measure, and the default
+ * trip limits the board's designer chose inside that range. The firmware
+ * refuses limits the ADC can not measure (a trip window must end strictly
+ * inside 1..HAL_ADC_MAX-1 so that a reading at either rail is outside it)
+ * and takes its defaults for imax_mA / vbus_min_dV / vbus_max_dV from here. */
 typedef struct {
     uint32_t vbus_uV_per_count;     /* bus divider: mV = counts * this / 1000 */
     uint32_t current_uA_per_count;  /* shunt amplifier gain */
-    uint16_t current_zero_count;    /* counts at zero current (bipolar amplifier) */
+    uint16_t current_zero_count;    /* counts at zero current (bipolar amplifier), 1..HAL_ADC_MAX-1 */
+    uint32_t vbus_full_scale_mV;    /* the bus at HAL_ADC_MAX counts */
+    uint32_t current_full_scale_mA; /* |current| at the rail nearer the zero */
+    uint16_t vbus_min_default_dV;   /* default bus window, 0.1 V, inside the range */
+    uint16_t vbus_max_default_dV;
+    uint16_t imax_default_mA;       /* default software current limit, inside the range */
 } hal_adc_scale;
 
 /* TICK. The samples of this tick's conversion. O(1). */
 void hal_adc_read(hal_adc_sample *s);
 
-/* Any context. The board's scales (constant). */
+/* Any context. The board's scales, ranges and default limits (constant). */
 const hal_adc_scale *hal_adc_scales(void);
 
 #endif

@@ -5,6 +5,7 @@
  * pass the acceptance filters into a bounded queue. */
 #include <string.h>
 
+#include "../boards/stm32f405-feeder/board_analog.h"
 #include "sim_hw.h"
 
 sim_hw g_hw;
@@ -21,11 +22,19 @@ void sim_hw_reset(bool keep_nvm)
         memset(g_hw.nvm, 0xFF, sizeof g_hw.nvm);
     g_hw.nvm_budget = -1;
     g_hw.can.state = HAL_CAN_STOPPED;
-    /* the simulated board's front end: 100 mV per count on the bus (409.5 V
-     * full scale), 5 mA per count on a bipolar shunt amplifier */
-    g_hw.scales.vbus_uV_per_count = 100000;
-    g_hw.scales.current_uA_per_count = 5000;
-    g_hw.scales.current_zero_count = 2048;
+    /* the reference board's front end, from its own header: 81.37 mV per
+     * count on the bus (333.2 V full scale), 806 uA per count on a bipolar
+     * shunt amplifier (+-1.65 A), and its default limits */
+    g_hw.scales = (hal_adc_scale){
+        .vbus_uV_per_count = FEEDER_VBUS_uV_PER_COUNT,
+        .current_uA_per_count = FEEDER_CURRENT_uA_PER_COUNT,
+        .current_zero_count = FEEDER_CURRENT_ZERO_COUNT,
+        .vbus_full_scale_mV = FEEDER_VBUS_FULL_SCALE_mV,
+        .current_full_scale_mA = FEEDER_CURRENT_FULL_SCALE_mA,
+        .vbus_min_default_dV = FEEDER_VBUS_MIN_DEFAULT_dV,
+        .vbus_max_default_dV = FEEDER_VBUS_MAX_DEFAULT_dV,
+        .imax_default_mA = FEEDER_IMAX_DEFAULT_mA,
+    };
     for (int b = 0; b < HAL_BEAMS; b++)
         g_hw.pending.leg_a[b] = g_hw.pending.leg_b[b] = g_hw.applied.leg_a[b] = g_hw.applied.leg_b[b] = 32768;
 }

@@ -6,10 +6,21 @@
 
 #include "../../hal/hal.h"
 #include "bench.h"
+#include "../stm32f405-feeder/board_analog.h"
 
-volatile hal_adc_sample bench_adc = {2048, 3000, 2048};
+volatile hal_adc_sample bench_adc = {2048, 3687, 2048}; /* bus 300 V */
 volatile hal_pwm_duty bench_pwm;
-static const hal_adc_scale SCALES = {100000, 5000, 2048}; /* as host-sim's board */
+/* the reference board's front end, as host-sim's */
+static const hal_adc_scale SCALES = {
+    .vbus_uV_per_count = FEEDER_VBUS_uV_PER_COUNT,
+    .current_uA_per_count = FEEDER_CURRENT_uA_PER_COUNT,
+    .current_zero_count = FEEDER_CURRENT_ZERO_COUNT,
+    .vbus_full_scale_mV = FEEDER_VBUS_FULL_SCALE_mV,
+    .current_full_scale_mA = FEEDER_CURRENT_FULL_SCALE_mA,
+    .vbus_min_default_dV = FEEDER_VBUS_MIN_DEFAULT_dV,
+    .vbus_max_default_dV = FEEDER_VBUS_MAX_DEFAULT_dV,
+    .imax_default_mA = FEEDER_IMAX_DEFAULT_mA,
+};
 static hal_tick_fn tick_fn;
 static uint32_t tick_hz;
 static bool enabled;

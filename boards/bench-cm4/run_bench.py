@@ -89,7 +89,7 @@ def main():
             call("bench_set_drive", 1500, 26000, 100)
         # a plausible accelerometer signal: 70 m/s^2 at the drive frequency
         accel = 2048 + round(4 * 70 * min(t / 0.15, 1) * math.sin(2 * math.pi * 250 * t))
-        uc.mem_write(adc, int(accel).to_bytes(2, "little") + (3000).to_bytes(2, "little")
+        uc.mem_write(adc, int(accel).to_bytes(2, "little") + (3687).to_bytes(2, "little")
                      + (2048).to_bytes(2, "little"))
         _, c = call("control_tick")
         counts.append(c)

@@ -90,11 +90,11 @@ typedef struct {
 #define QEMU_USART1_BRR ((8u << 4) | 11u)
 
 /* ---- the fixed analog front end (hal_adc.c) ----
- * host-sim's scales: 100 mV per bus count, 5 mA per current count around
- * 2048. The samples: accelerometer at its zero offset, the bus at 300 V,
- * no current. */
+ * the reference board's scales (board_analog.h): 81.37 mV per bus count,
+ * 806 uA per current count around 2048. The samples: accelerometer at its
+ * zero offset, the bus at 300 V (3687 counts), no current. */
 #define QEMU_ADC_MOTION   2048u
-#define QEMU_ADC_VBUS     3000u
+#define QEMU_ADC_VBUS     3687u
 #define QEMU_ADC_CURRENT  2048u
 
 /* ---- board internals shared between the board's files ---- */

@@ -52,11 +52,9 @@
 #define FEEDER_ADC_SMP_CYCLES 15u
 #define FEEDER_ADCCLK_MAX_HZ  36000000u   /* datasheet, VDDA 2.4..3.6 V */
 
-/* Front end (README): VREF+ = VDDA = 3.300 V (tied inside the LQFP64). */
-#define FEEDER_VREF_uV           3300000u
-#define FEEDER_VBUS_DIVIDER      101u     /* 1 Mohm over 10 kohm: 333 V full scale */
-#define FEEDER_SHUNT_uOHM        100000u  /* 0.1 ohm in the bridge supply return */
-#define FEEDER_ISENSE_GAIN       10u      /* bidirectional, output at VREF/2 for 0 A */
+/* Front end: scales, ranges and default limits in board_analog.h (shared
+ * with host-sim). */
+#include "board_analog.h"
 
 /* ---- CAN1 (AF9): RX PB8, TX PB9 ---- */
 #define FEEDER_AF_CAN1 9u

@@ -26,19 +26,18 @@ void hal_adc_read(hal_adc_sample *s)
     s->current = current;
 }
 
-/* One LSB is VREF / 4096 (12 bits). Bus: through a 1/101 divider.
- * Current: a 0.1 ohm shunt and a gain-10 amplifier, 1 V per A, centred at
- * VREF / 2 for bidirectional current. Computed at compile time. */
-#define LSB_NUM_uV ((uint64_t)FEEDER_VREF_uV)
-#define LSB_DEN    4096u
-
+/* board_analog.h: one LSB is VREF / 4096; the bus through a 1/101
+ * divider; the current through a 0.1 ohm shunt and a gain-10 amplifier,
+ * 1 V per A, centred at VREF / 2. Computed at compile time. */
 static const hal_adc_scale scales = {
-    .vbus_uV_per_count =
-        (uint32_t)((LSB_NUM_uV * FEEDER_VBUS_DIVIDER + LSB_DEN / 2u) / LSB_DEN),
-    .current_uA_per_count =
-        (uint32_t)((LSB_NUM_uV * 1000000u + (uint64_t)LSB_DEN * FEEDER_SHUNT_uOHM * FEEDER_ISENSE_GAIN / 2u)
-                   / ((uint64_t)LSB_DEN * FEEDER_SHUNT_uOHM * FEEDER_ISENSE_GAIN)),
-    .current_zero_count = LSB_DEN / 2u,
+    .vbus_uV_per_count = FEEDER_VBUS_uV_PER_COUNT,
+    .current_uA_per_count = FEEDER_CURRENT_uA_PER_COUNT,
+    .current_zero_count = FEEDER_CURRENT_ZERO_COUNT,
+    .vbus_full_scale_mV = FEEDER_VBUS_FULL_SCALE_mV,
+    .current_full_scale_mA = FEEDER_CURRENT_FULL_SCALE_mA,
+    .vbus_min_default_dV = FEEDER_VBUS_MIN_DEFAULT_dV,
+    .vbus_max_default_dV = FEEDER_VBUS_MAX_DEFAULT_dV,
+    .imax_default_mA = FEEDER_IMAX_DEFAULT_mA,
 };
 
 const hal_adc_scale *hal_adc_scales(void)
