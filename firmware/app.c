@@ -48,6 +48,7 @@ void app_poll(void)
         transport_set_frequency(&ctl->est, ctl->c, f_cHz);
         if (ctl->sensor_on)
             sup_set_flag(SUP_FLAG_SENSOR_RANGE, !observer_adapt(&ctl->obs, ctl->c, f_cHz));
+        sup_motion_check(); /* the motion limit, every ms */
     }
     protocol_poll();
     hal_watchdog_kick();

@@ -34,6 +34,8 @@ typedef enum {
     CFG_VBUS_MIN_DV = 14,       /* bus voltage window, 0.1 V */
     CFG_VBUS_MAX_DV = 15,
     CFG_RES_GUARD_PERMILLE = 16,/* frequency must stay below this fraction of the resonance */
+    CFG_AMP_MAX_CUM = 17,       /* motion limit: platform amplitude, 0.01 um (sup_motion_check) */
+    CFG_ACCEL_MAX = 18,         /* motion limit: platform acceleration amplitude, m/s^2 */
     CFG_COUNT
 } cfg_index;
 

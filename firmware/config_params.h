@@ -15,7 +15,17 @@
  * board may take; config.c also refuses a value the board's ADC can not
  * measure (sup_limits_measurable), and the defaults in effect are the
  * board's (hal_adc_scales(); the reference board's, 1.5 A and 260..320 V,
- * are repeated here for the host tools). */
+ * are repeated here for the host tools).
+ * amp_max_cum, accel_max_m_s2: the motion limit (supervisor.h,
+ * sup_motion_check): the platform amplitude the observer reports, and that
+ * amplitude times (2 pi f)^2, are capped at these and trip (overtravel) 15 %
+ * beyond. Defaults: the nominal model (chao2007.ini) at the highest drive
+ * the default limits allow, 250 V at the resonance guard 313.5 Hz (0.95 of
+ * 330 Hz), gives 79.0 um (feeder-model amplitude --voltage 250 --freq
+ * 313.5) and 306 m/s^2; 100 um and 400 m/s^2 leave 27 % and 31 % above
+ * that, so normal operation never reaches them, and stay below the 100 um
+ * the nominal beam reaches at its resonance at 250 V (the largest motion it
+ * is designed for; a feeder 30 % heavier reaches 112 um at 250 V). */
 #define CFG_PARAMS(X)                                                                       \
     X(CFG_NODE_ID, "node_id", "", 1, 63, 1)                                                 \
     X(CFG_BITRATE, "bitrate", "bit/s", 125000, 1000000, 500000)                             \
@@ -33,6 +43,8 @@
     X(CFG_IMAX_MA, "imax_mA", "mA", 10, 20000, 1500)                                        \
     X(CFG_VBUS_MIN_DV, "vbus_min_dV", "0.1 V", 0, 4000, 2600)                               \
     X(CFG_VBUS_MAX_DV, "vbus_max_dV", "0.1 V", 0, 4000, 3200)                               \
-    X(CFG_RES_GUARD_PERMILLE, "res_guard_permille", "1/1000 of the resonance", 500, 990, 950)
+    X(CFG_RES_GUARD_PERMILLE, "res_guard_permille", "1/1000 of the resonance", 500, 990, 950) \
+    X(CFG_AMP_MAX_CUM, "amp_max_cum", "0.01 um", 100, 50000, 10000)                         \
+    X(CFG_ACCEL_MAX, "accel_max_m_s2", "m/s^2", 10, 5000, 400)
 
 #endif

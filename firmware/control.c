@@ -27,6 +27,21 @@ void control_init(const fw_coeffs *c)
     transport_init(&ctl.est, c, (uint32_t)c->f_ref_cHz);
 }
 
+void control_sensor_reset(void)
+{
+    observer_state *o = &ctl.obs;
+    o->kappa_r = 1 << 30; /* 1.0 in Q2.30 */
+    o->kappa_i = 0;
+    for (int st = 0; st < 2; st++) {
+        o->dm[st][0] = o->dm[st][1] = 0;
+        o->du[st] = 0;
+    }
+    o->demod_shift = OBSERVER_DEMOD_SHIFT_MIN;
+    ctl.sensor_at_rail = false;
+    ctl.meas_sum = 0;
+    ctl.meas_sum_ok = false; /* the next lock-in group starts whole */
+}
+
 uint32_t app_ticks(void)
 {
     return ctl.ticks;

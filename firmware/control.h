@@ -37,6 +37,12 @@ typedef struct {
 /* INIT: coefficients and board scales; the drive starts at rest. */
 void control_init(const fw_coeffs *c);
 
+/* BACKGROUND, inside a hal_irq_save() section: forget what was learnt
+ * about the motion sensor (the observer's input gain kappa back to 1, the
+ * lock-in's phasors, the rail flag). Called when sensor_mode changes or
+ * the faults are cleared (supervisor.c). */
+void control_sensor_reset(void);
+
 /* The one instance. */
 control_ctx *control(void);
 

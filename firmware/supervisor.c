@@ -17,7 +17,8 @@ typedef struct {
     sup_state state;
     uint16_t latched;           /* SUP_FAULT_* latched, SUP_FLAG_* raised */
     uint16_t inputs;            /* fault inputs active in the last tick */
-    uint16_t live;              /* non-latching live flags (sensor/model range) */
+    uint16_t live;              /* non-latching live flags (sensor/model range), TICK */
+    uint16_t motion;            /* SUP_FLAG_MOTION_LIMIT while capping, BACKGROUND */
     /* setpoint */
     bool have_setpoint;
     uint32_t v_dV, f_cHz, ramp_ms;
@@ -90,7 +91,13 @@ void sup_apply_config(void)
     sup.vbus_span = (uint32_t)(c.vmax > c.vmin ? c.vmax - c.vmin : 0);
     sup.i_lo = (uint32_t)sc->current_zero_count - (uint32_t)c.ilim;
     sup.i_span = 2u * (uint32_t)c.ilim;
-    ctl->sensor_on = cfg_get(CFG_SENSOR_MODE) == 1;
+    bool sensor_on = cfg_get(CFG_SENSOR_MODE) == 1;
+    if (sensor_on != ctl->sensor_on) {
+        /* what was learnt from (or about) the old sensor no longer holds */
+        control_sensor_reset();
+        sup.latched &= (uint16_t)~SUP_FLAG_SENSOR_RANGE;
+    }
+    ctl->sensor_on = sensor_on;
     ctl->sens_offset_cc = cfg_get(CFG_SENSOR_OFFSET);
     ctl->sens_k = k;
     hal_irq_restore(m);
@@ -297,6 +304,8 @@ sup_reject sup_clear_faults(void)
     sup.inputs = 0;
     if (sup.state == SUP_FAULT)
         sup.state = SUP_IDLE;
+    /* the sensor's learnt gain and flags start again with the faults */
+    control_sensor_reset();
     hal_irq_restore(m);
     return SUP_OK;
 }
@@ -317,6 +326,78 @@ void sup_set_flag(uint16_t flag, bool on)
     hal_irq_restore(m);
 }
 
+/* ---- the motion limit (BACKGROUND, every ms) ---- */
+
+#define MOTION_TRIP_PERMILLE 1150u    /* trip 15 % beyond the limit */
+#define MOTION_RELEASE_PERMILLE 970u  /* climb back below 97 % of it */
+
+/* The limit in 0.01 um at f_cHz: min(amp_max, accel_max / w^2). */
+static uint32_t motion_limit_cum(uint32_t f_cHz)
+{
+    uint32_t amax = (uint32_t)cfg_get(CFG_AMP_MAX_CUM);
+    if (f_cHz == 0)
+        return amax;
+    /* A = a / (2 pi f)^2: in 0.01 um, a in m/s^2, f in 0.01 Hz:
+     * A = a * 1e8 * 1e4 / (4 pi^2 f_cHz^2); 1e12 / (4 pi^2) = 25330295910 */
+    uint64_t w2 = (uint64_t)f_cHz * f_cHz;
+    uint64_t acc = (uint64_t)(uint32_t)cfg_get(CFG_ACCEL_MAX) * 25330295910ull / w2;
+    return acc < amax ? (uint32_t)acc : amax;
+}
+
+void sup_motion_check(void)
+{
+    control_ctx *ctl = control();
+    uint32_t m = hal_irq_save();
+    sup_state st = sup.state;
+    transport_state est = ctl->est;
+    uint32_t inc = ctl->drive.inc;
+    hal_irq_restore(m);
+    if (st != SUP_RAMPING && st != SUP_RUNNING && st != SUP_STOPPING) {
+        sup.motion = 0;
+        return;
+    }
+    uint32_t lim = motion_limit_cum(drive_freq_of(inc, ctl->c->tick_hz));
+    int32_t a_cum = transport_amplitude_cum(&est);
+    uint32_t a = a_cum > 0 ? (uint32_t)a_cum : 0;
+    int64_t slew = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / ctl->c->tick_hz;
+    int32_t step = (int32_t)(slew > 0 ? slew : 1);
+    m = hal_irq_save();
+    /* the state may have moved on since the snapshot: act only if it still
+     * drives */
+    if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING || sup.state == SUP_STOPPING) {
+        drive_state *d = &ctl->drive;
+        int32_t set = sup.state == SUP_STOPPING ? 0 : amp_of(sup.v_dV);
+        if ((uint64_t)a * 1000u > (uint64_t)lim * MOTION_TRIP_PERMILLE) {
+            hal_pwm_enable(false);
+            ctl->outputs_on = false;
+            drive_zero(d);
+            sup.latched |= SUP_FAULT_OVERTRAVEL;
+            sup.state = SUP_FAULT;
+            sup.motion = 0;
+        } else if (a > lim) {
+            /* cut the target in proportion, from what is applied now */
+            int32_t cut = (int32_t)((int64_t)d->amp * lim / a);
+            if (cut < d->amp_target || sup.motion == 0) {
+                d->amp_target = cut < set ? cut : set;
+                d->amp_step = step;
+            }
+            sup.motion = SUP_FLAG_MOTION_LIMIT;
+        } else if (sup.motion && (uint64_t)a * 1000u < (uint64_t)lim * MOTION_RELEASE_PERMILLE) {
+            /* back towards the setpoint, 1 % of it per ms */
+            int32_t up = d->amp_target + set / 100 + 1;
+            if (up >= set) {
+                up = set;
+                sup.motion = 0;
+            }
+            d->amp_target = up;
+            d->amp_step = step;
+        }
+        if (sup.state == SUP_RUNNING && !drive_settled(d))
+            sup.state = SUP_RAMPING;
+    }
+    hal_irq_restore(m);
+}
+
 void sup_get_status(sup_status *s)
 {
     control_ctx *ctl = control();
@@ -329,7 +410,7 @@ void sup_get_status(sup_status *s)
     hal_irq_restore(m);
     uint32_t tick = ctl->c->tick_hz;
     s->state = d.state;
-    s->faults = (uint16_t)(d.latched | d.inputs | d.live | (bus_settled ? 0 : SUP_FLAG_BUS_SETTLING));
+    s->faults = (uint16_t)(d.latched | d.inputs | d.live | d.motion | (bus_settled ? 0 : SUP_FLAG_BUS_SETTLING));
     s->voltage_dV = (uint16_t)((amp >> DRIVE_AMP_SHIFT) / 100);
     s->freq_cHz = drive_freq_of(inc, tick);
     s->target_voltage_dV = (uint16_t)((amp_t >> DRIVE_AMP_SHIFT) / 100);

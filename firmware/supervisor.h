@@ -33,13 +33,15 @@ typedef enum {
 #define SUP_FAULT_OVERCURRENT  0x0002u /* measured bridge current over the limit */
 #define SUP_FAULT_BUS_LOW      0x0004u /* DC bus below its minimum */
 #define SUP_FAULT_BUS_HIGH     0x0008u /* DC bus above its maximum */
-#define SUP_FAULT_LATCHING     0x000Fu
+#define SUP_FAULT_OVERTRAVEL   0x0400u /* platform motion past the motion limit's margin (sup_motion_check) */
+#define SUP_FAULT_LATCHING     (0x000Fu | SUP_FAULT_OVERTRAVEL)
 #define SUP_FLAG_CMD_TIMEOUT   0x0010u /* no valid command within the timeout: ramped down */
 #define SUP_FLAG_CAN_BUS_OFF   0x0020u /* the CAN controller went bus-off (and recovered) */
 #define SUP_FLAG_CONFIG_RESET  0x0040u /* no valid stored configuration: defaults in use */
 #define SUP_FLAG_RESET_FAULT   0x0080u /* the last reset was a watchdog or CPU fault */
 #define SUP_FLAG_SENSOR_RANGE  0x0100u /* motion sensor at its ADC rail */
 #define SUP_FLAG_MODEL_RANGE   0x0200u /* throw number beyond the speed table */
+#define SUP_FLAG_MOTION_LIMIT  0x2000u /* the motion limit is capping the drive */
 #define SUP_FLAG_BUS_SETTLING  0x4000u /* bus reciprocal not converged yet (drive.h): duties at 50 %, Enable refused */
 
 /* Why a command was rejected (the CommandReject's Reason). */
@@ -103,6 +105,17 @@ void sup_command_timeout(void);
 /* BACKGROUND: sets or clears a flag the supervisor does not own itself
  * (SUP_FLAG_CAN_BUS_OFF, SUP_FLAG_CONFIG_RESET, SUP_FLAG_RESET_FAULT). */
 void sup_set_flag(uint16_t flag, bool on);
+
+/* BACKGROUND, every millisecond (app_poll): the motion limit. The
+ * observer's platform amplitude A (0.01 um) against the limit L =
+ * min(amp_max_cum, accel_max_m_s2 / (2 pi f)^2), f the applied frequency.
+ * Above L the amplitude target is cut in proportion (L / A) so the
+ * amplitude holds at L, and SUP_FLAG_MOTION_LIMIT is raised; below 0.97 L
+ * the target climbs back towards the setpoint by 1 % of it per ms and the
+ * flag drops once it is there. Beyond 1.15 L: SUP_FAULT_OVERTRAVEL, outputs
+ * off (latching). The amplitude is the model's unless the accelerometer is
+ * on (sensor_mode 1), whose kappa makes it follow the real platform. */
+void sup_motion_check(void);
 
 /* Any context: a consistent snapshot. */
 void sup_get_status(sup_status *s);

@@ -45,12 +45,16 @@ const char *hal_board_name(void) { return "host-sim"; }
 
 uint32_t hal_irq_save(void)
 {
+    if (g_hw.irq_depth == 0 && g_hw.irq_hook)
+        g_hw.irq_hook(); /* the tick may run just before the mask is taken */
     return g_hw.irq_depth++;
 }
 
 void hal_irq_restore(uint32_t saved)
 {
     g_hw.irq_depth = saved;
+    if (saved == 0 && g_hw.irq_hook)
+        g_hw.irq_hook(); /* ... and just after it is released */
 }
 
 uint32_t hal_reset_cause(uint32_t *fault_address)

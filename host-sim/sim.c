@@ -135,7 +135,7 @@ static double bridge_out(int b, double bus)
     return (a - c) / 65536.0 * bus;
 }
 
-static void one_tick(void)
+static void one_tick(bool background)
 {
     /* update event at t_k: latch the duties, sample */
     g_hw.applied = g_hw.pending;
@@ -161,7 +161,7 @@ static void one_tick(void)
     g_hw.ticks++;
     if (g_hw.wd_started && (g_hw.ticks - g_hw.wd_kick_tick) * 1000 > (uint64_t)g_hw.wd_timeout_ms * g_hw.tick_hz)
         g_hw.wd_expired = true;
-    if (S.o.background_every && g_hw.ticks % S.o.background_every == 0)
+    if (background && S.o.background_every && g_hw.ticks % S.o.background_every == 0)
         app_poll();
 
     /* measurements */
@@ -184,7 +184,12 @@ static void one_tick(void)
 void sim_run(uint64_t n)
 {
     for (uint64_t i = 0; i < n; i++)
-        one_tick();
+        one_tick(true);
+}
+
+void sim_run_tick_interrupt(void)
+{
+    one_tick(false);
 }
 
 void sim_sample_now(sim_sample *s)

@@ -36,6 +36,11 @@ int sim_init(const sim_options *o, char *err, size_t errlen);
 /* Runs n ticks. */
 void sim_run(uint64_t n);
 
+/* One tick as its interrupt would run it, in the middle of BACKGROUND
+ * code (no app_poll): for g_hw.irq_hook (sim_hw.h), to interleave ticks
+ * into a command's path. */
+void sim_run_tick_interrupt(void);
+
 /* Virtual time (s) and ticks so far. */
 double sim_time(void);
 uint64_t sim_ticks(void);

@@ -49,6 +49,11 @@ typedef struct {
     uint64_t wd_kick_tick;
     bool wd_started, wd_expired;
     uint32_t irq_depth;
+    /* test hook: called where the tick interrupt could run inside
+     * BACKGROUND code, i.e. at hal_irq_save() before it masks and at
+     * hal_irq_restore() after it unmasks the outermost section (a tick
+     * can not run inside a section). NULL: none. */
+    void (*irq_hook)(void);
     uint32_t reset_cause;
     unsigned reset_requests;
 } sim_hw;

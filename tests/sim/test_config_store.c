@@ -217,6 +217,9 @@ static void boot(bool keep_flash)
         first = false;
     }
     sim_hw_reset(keep_flash);
+    /* the bus is there at power-on (300 V), as sim_init has it: else the
+     * bus reciprocal waits for it and Enable is refused */
+    g_hw.adc.vbus = (uint16_t)(300000000u / g_hw.scales.vbus_uV_per_count);
     app_init();
 }
 
