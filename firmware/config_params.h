@@ -20,10 +20,10 @@
  * sup_motion_check): the platform amplitude the observer reports, and that
  * amplitude times (2 pi f)^2, are capped at these and trip (overtravel) 15 %
  * beyond. Defaults: the nominal model (chao2007.ini) at the highest drive
- * the default limits allow, 250 V at the resonance guard 313.5 Hz (0.95 of
- * 330 Hz), gives 79.0 um (feeder-model amplitude --voltage 250 --freq
- * 313.5) and 306 m/s^2; 100 um and 400 m/s^2 leave 27 % and 31 % above
- * that, so normal operation never reaches them, and stay below the 100 um
+ * the limits allow, 250 V at the resonance guard 313.5 Hz (0.95 of 330 Hz;
+ * the default f_max, 310 Hz, gives 73.0 um), gives 79.0 um (feeder-model
+ * amplitude --voltage 250 --freq 313.5) and 306 m/s^2; 100 um and
+ * 400 m/s^2 leave 27 % and 31 % above that, so normal operation never reaches them, and stay below the 100 um
  * the nominal beam reaches at its resonance at 250 V (the largest motion it
  * is designed for; a feeder 30 % heavier reaches 112 um at 250 V). */
 #define CFG_PARAMS(X)                                                                       \

@@ -17,7 +17,7 @@ void drive_init(drive_state *d, uint32_t vbus_uV_per_count, uint16_t vbus_counts
     d->vbus_mV_f16 = mv * 16;
     d->vbus_recip = (int32_t)(((int64_t)1 << 35) / mv);
     /* exact for a bus that is there; no bus yet: settle once it is read */
-    d->bus_settled = mv > VBUS_FLOOR_MV;
+    d->bus_settled = (int32_t)((vbus_counts * d->vbus_k) >> 10) >= VBUS_FLOOR_MV;
     d->vbus_recip_out = d->bus_settled ? d->vbus_recip : 0;
 }
 
@@ -60,8 +60,6 @@ void drive_bus_tick(drive_state *d, uint16_t vbus_counts)
     if (dv > (f >> 4) || -dv > (f >> 4)) {
         /* a step: follow it at once, and hold the duties until settled */
         d->vbus_mV_f16 = vbus_mV * 16;
-        d->bus_settled = false;
-        d->vbus_recip_out = 0;
     } else {
         d->vbus_mV_f16 += dv * 4; /* x 4: every 4th tick */
     }
@@ -75,16 +73,19 @@ void drive_bus_tick(drive_state *d, uint16_t vbus_counts)
         r = fx_recip_seed(vbus_f, 5);
     r = fx_recip_step(r, vbus_f, 5);
     d->vbus_recip = r;
-    if (!d->bus_settled) {
-        int32_t mv = vbus_mV < VBUS_FLOOR_MV ? VBUS_FLOOR_MV : vbus_mV;
-        int64_t e = fx_recip_xr(r, mv, 5) - (1 << 30);
-        if (e < (1 << 23) && e > -(1 << 23)) { /* 2^-7 */
-            d->bus_settled = true;
-            d->vbus_recip_out = r;
-        }
-    } else {
-        d->vbus_recip_out = r;
-    }
+    /* settled: the reciprocal agrees with this very reading within 2^-7
+     * (0.8 %), and there is a bus (a reading under 1 V is not one) */
+    int64_t e = fx_recip_xr(r, vbus_mV, 5) - (1 << 30);
+    bool ok = vbus_mV >= VBUS_FLOOR_MV && e < (1 << 23) && e > -(1 << 23);
+    d->bus_settled = ok;
+    d->vbus_recip_out = ok ? r : 0;
+}
+
+bool drive_recip_matches(const drive_state *d, uint16_t vbus_counts)
+{
+    int32_t mv = (int32_t)((vbus_counts * d->vbus_k) >> 10);
+    int64_t e = fx_recip_xr(d->vbus_recip, mv, 5) - (1 << 30);
+    return d->bus_settled && mv >= VBUS_FLOOR_MV && e < (1 << 23) && e > -(1 << 23);
 }
 
 void drive_tick(drive_state *d, const fw_coeffs *c, hal_pwm_duty *out)

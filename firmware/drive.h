@@ -36,7 +36,7 @@ typedef struct {
     int32_t vbus_mV_f16;        /* filtered bus voltage, mV * 16 (4 updates: 16 ticks) */
     int32_t vbus_recip;         /* 2^35 / vbus_mV, Newton-tracked, > 0 */
     int32_t vbus_recip_out;     /* what the duty uses: vbus_recip once settled, else 0 (50 % duties) */
-    bool bus_settled;           /* the reciprocal is within 0.8 % of the measured bus */
+    bool bus_settled;           /* the reciprocal is within 0.8 % of the last bus update's reading */
     uint32_t vbus_k;            /* counts -> mV: (counts * k) >> 10 */
     /* this tick's output */
     int32_t v_mV;               /* commanded voltage across each piezo */
@@ -60,13 +60,19 @@ void drive_tick(drive_state *d, const fw_coeffs *c, hal_pwm_duty *out);
  * capacitor; a tenth of a millisecond of lag is far below its own.
  * A reading more than 1/16 away from the filtered bus is a step, not
  * ripple: the filter jumps to it and the reciprocal is reseeded whenever
- * x r leaves [0.75, 1.5] (never diverges, never negative). Until the
- * reciprocal agrees with the measured bus within 2^-7 (0.8 %), bus_settled
- * is false and the duties stay at 50 % (no voltage across the piezo);
- * the supervisor refuses Enable (SUP_FLAG_BUS_SETTLING). From any start,
- * settled within 5 updates (20 ticks, 0.5 ms at 40 kHz) of a step. */
+ * x r leaves [0.75, 1.5] (never diverges, never negative). While the
+ * reciprocal does not agree with the update's reading within 2^-7
+ * (0.8 %), or the bus reads under 1 V, bus_settled is false and the duties
+ * stay at 50 % (no voltage across the piezo); the supervisor refuses
+ * Enable (SUP_FLAG_BUS_SETTLING). From any start, within 1 % in at most 8
+ * updates (32 ticks, 0.8 ms at 40 kHz) of a step (tests/sim/test_safety.c). */
 #define DRIVE_BUS_EVERY 4
 void drive_bus_tick(drive_state *d, uint16_t vbus_counts);
+
+/* Any (the caller keeps *d still: the tick masked): settled, and the
+ * reciprocal within 2^-7 of this bus reading (the latest sample, which the
+ * bus filter may not have had yet). Enable requires it. */
+bool drive_recip_matches(const drive_state *d, uint16_t vbus_counts);
 
 /* TICK: sets the amplitude at once to zero (outputs going off). */
 void drive_zero(drive_state *d);

@@ -26,6 +26,7 @@ typedef struct {
      * window [min, min + span], the current window [lo, lo + span] */
     uint32_t vbus_min_counts, vbus_span;
     uint32_t i_lo, i_span;
+    uint16_t vbus_counts;       /* the last tick's bus sample (Enable checks the reciprocal against it) */
 } sup_data;
 
 static sup_data sup;
@@ -187,7 +188,8 @@ static int32_t amp_of(uint32_t v_dV)
  * holds when the command commits. */
 static bool enable_blocked(const control_ctx *ctl)
 {
-    return sup.state == SUP_FAULT || sup.inputs != 0 || hal_pwm_break_latched() || !ctl->drive.bus_settled;
+    return sup.state == SUP_FAULT || sup.inputs != 0 || hal_pwm_break_latched() ||
+           !drive_recip_matches(&ctl->drive, sup.vbus_counts);
 }
 
 sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms)
@@ -405,7 +407,7 @@ void sup_get_status(sup_status *s)
     sup_data d = sup;
     int32_t amp = ctl->drive.amp, amp_t = ctl->drive.amp_target;
     uint32_t inc = ctl->drive.inc;
-    bool bus_settled = ctl->drive.bus_settled;
+    bool bus_settled = drive_recip_matches(&ctl->drive, sup.vbus_counts);
     transport_state est = ctl->est;
     hal_irq_restore(m);
     uint32_t tick = ctl->c->tick_hz;
@@ -437,6 +439,9 @@ void sup_init(void)
 {
     sup = (sup_data){0};
     sup.state = SUP_IDLE;
+    hal_adc_sample s;
+    hal_adc_read(&s); /* the bus as control_init saw it */
+    sup.vbus_counts = s.vbus;
     sup_apply_config();
 }
 
@@ -452,6 +457,7 @@ void sup_tick(const hal_adc_sample *s)
     if ((uint32_t)(s->vbus - sup.vbus_min_counts) > sup.vbus_span) /* below wraps to huge */
         in |= s->vbus < sup.vbus_min_counts ? SUP_FAULT_BUS_LOW : SUP_FAULT_BUS_HIGH;
     sup.inputs = (uint16_t)in;
+    sup.vbus_counts = s->vbus;
     sup_state st = sup.state;
     if (st == SUP_IDLE || st == SUP_FAULT)
         return;
