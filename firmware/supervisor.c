@@ -331,7 +331,6 @@ void sup_set_flag(uint16_t flag, bool on)
 /* ---- the motion limit (BACKGROUND, every ms) ---- */
 
 #define MOTION_TRIP_PERMILLE 1150u    /* trip 15 % beyond the limit */
-#define MOTION_RELEASE_PERMILLE 970u  /* climb back below 97 % of it */
 
 /* The limit in 0.01 um at f_cHz: min(amp_max, accel_max / w^2). */
 static uint32_t motion_limit_cum(uint32_t f_cHz)
@@ -346,6 +345,28 @@ static uint32_t motion_limit_cum(uint32_t f_cHz)
     return acc < amax ? (uint32_t)acc : amax;
 }
 
+/* The platform amplitude the accelerometer measures, 0.01 um: the
+ * lock-in's fundamental |dm| (LSB_A = 2^-12 m/s^2, times 8: 5 fraction
+ * bits, halved by the demodulation) over w^2:
+ * A = |dm| / 8 / 4096 / (2 pi f)^2 m = |dm| * 773020 / f_cHz^2 (0.01 um;
+ * 1e12 / (4 pi^2) / 32768 = 773020.3). */
+static uint32_t measured_amp_cum(int32_t dm_s, int32_t dm_c, uint32_t f_cHz)
+{
+    uint64_t x = (uint64_t)((int64_t)dm_s * dm_s + (int64_t)dm_c * dm_c), r = 0;
+    for (uint64_t bit = (uint64_t)1 << 62; bit; bit >>= 2) {
+        if (x >= r + bit) {
+            x -= r + bit;
+            r = (r >> 1) + bit;
+        } else {
+            r >>= 1;
+        }
+    }
+    if (f_cHz < 100u)
+        f_cHz = 100u;
+    uint64_t a = r * 773020u / ((uint64_t)f_cHz * f_cHz);
+    return a > UINT32_MAX ? UINT32_MAX : (uint32_t)a;
+}
+
 void sup_motion_check(void)
 {
     control_ctx *ctl = control();
@@ -353,14 +374,27 @@ void sup_motion_check(void)
     sup_state st = sup.state;
     transport_state est = ctl->est;
     uint32_t inc = ctl->drive.inc;
+    int32_t dm_s = ctl->obs.dm[1][0], dm_c = ctl->obs.dm[1][1];
+    bool sensor = ctl->sensor_on;
     hal_irq_restore(m);
     if (st != SUP_RAMPING && st != SUP_RUNNING && st != SUP_STOPPING) {
         sup.motion = 0;
         return;
     }
-    uint32_t lim = motion_limit_cum(drive_freq_of(inc, ctl->c->tick_hz));
-    int32_t a_cum = transport_amplitude_cum(&est);
-    uint32_t a = a_cum > 0 ? (uint32_t)a_cum : 0;
+    uint32_t f_cHz = drive_freq_of(inc, ctl->c->tick_hz);
+    uint32_t lim = motion_limit_cum(f_cHz);
+    /* the amplitude: measured by the accelerometer when it is on (the real
+     * platform, whatever the model says), else the observer's model */
+    uint32_t a;
+#ifdef SUP_FLAG_SENSOR_FAULT
+    sensor = sensor && !((sup.latched | sup.live) & SUP_FLAG_SENSOR_FAULT);
+#endif
+    if (sensor) {
+        a = measured_amp_cum(dm_s, dm_c, f_cHz);
+    } else {
+        int32_t a_cum = transport_amplitude_cum(&est);
+        a = a_cum > 0 ? (uint32_t)a_cum : 0;
+    }
     int64_t slew = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / ctl->c->tick_hz;
     int32_t step = (int32_t)(slew > 0 ? slew : 1);
     m = hal_irq_save();
@@ -369,6 +403,7 @@ void sup_motion_check(void)
     if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING || sup.state == SUP_STOPPING) {
         drive_state *d = &ctl->drive;
         int32_t set = sup.state == SUP_STOPPING ? 0 : amp_of(sup.v_dV);
+        int32_t t = d->amp_target;
         if ((uint64_t)a * 1000u > (uint64_t)lim * MOTION_TRIP_PERMILLE) {
             hal_pwm_enable(false);
             ctl->outputs_on = false;
@@ -377,25 +412,33 @@ void sup_motion_check(void)
             sup.state = SUP_FAULT;
             sup.motion = 0;
         } else if (a > lim) {
-            /* cut the target in proportion, from what is applied now */
-            int32_t cut = (int32_t)((int64_t)d->amp * lim / a);
-            if (cut < d->amp_target || sup.motion == 0) {
-                d->amp_target = cut < set ? cut : set;
-                d->amp_step = step;
+            if (!sup.motion) {
+                /* first time over: stop the ramp where the drive is, cut in
+                 * proportion (the amplitude is proportional to the drive) */
+                t = (int32_t)((int64_t)d->amp * lim / a);
+                sup.motion = SUP_FLAG_MOTION_LIMIT;
+            } else {
+                /* then integral: 1/16 of the relative excess per ms (the
+                 * amplitude lags the drive by the beam's ~9 ms and the
+                 * lock-in's ~13 ms) */
+                t -= (int32_t)((int64_t)t * (a - lim) / a / 16);
             }
-            sup.motion = SUP_FLAG_MOTION_LIMIT;
-        } else if (sup.motion && (uint64_t)a * 1000u < (uint64_t)lim * MOTION_RELEASE_PERMILLE) {
-            /* back towards the setpoint, 1 % of it per ms */
-            int32_t up = d->amp_target + set / 100 + 1;
-            if (up >= set) {
-                up = set;
+        } else if (sup.motion) {
+            /* back up towards the setpoint, as far as the limit allows */
+            int64_t up = (int64_t)t * (lim - a) / lim / 16 + 1;
+            if (t + up >= set) {
+                t = set;
                 sup.motion = 0;
+            } else {
+                t += (int32_t)up;
             }
-            d->amp_target = up;
-            d->amp_step = step;
         }
-        if (sup.state == SUP_RUNNING && !drive_settled(d))
-            sup.state = SUP_RAMPING;
+        if (sup.state != SUP_FAULT && t != d->amp_target) {
+            d->amp_target = t < set ? t : set;
+            d->amp_step = step;
+            if (sup.state == SUP_RUNNING)
+                sup.state = SUP_RAMPING;
+        }
     }
     hal_irq_restore(m);
 }

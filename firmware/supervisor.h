@@ -107,14 +107,16 @@ void sup_command_timeout(void);
 void sup_set_flag(uint16_t flag, bool on);
 
 /* BACKGROUND, every millisecond (app_poll): the motion limit. The
- * observer's platform amplitude A (0.01 um) against the limit L =
+ * platform amplitude A (0.01 um) against the limit L =
  * min(amp_max_cum, accel_max_m_s2 / (2 pi f)^2), f the applied frequency.
- * Above L the amplitude target is cut in proportion (L / A) so the
- * amplitude holds at L, and SUP_FLAG_MOTION_LIMIT is raised; below 0.97 L
- * the target climbs back towards the setpoint by 1 % of it per ms and the
- * flag drops once it is there. Beyond 1.15 L: SUP_FAULT_OVERTRAVEL, outputs
- * off (latching). The amplitude is the model's unless the accelerometer is
- * on (sensor_mode 1), whose kappa makes it follow the real platform. */
+ * A is what the accelerometer measures (the lock-in's fundamental over
+ * (2 pi f)^2) when it is on (sensor_mode 1), else the observer's model
+ * amplitude (which does not see a plant that differs from the model).
+ * The first time A passes L the amplitude target is cut to
+ * applied * L / A (SUP_FLAG_MOTION_LIMIT), then moved by 1/16 of the
+ * relative error per ms so the amplitude holds at L; once the target is
+ * back at the setpoint the flag drops. Beyond 1.15 L:
+ * SUP_FAULT_OVERTRAVEL, outputs off (latching). */
 void sup_motion_check(void);
 
 /* Any context: a consistent snapshot. */

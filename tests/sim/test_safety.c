@@ -368,9 +368,9 @@ static void test_tick_interleavings(void **unused)
                 sup_enable(false);
                 break;
             case 1: /* ramping or running */
-                sup_set_drive(500 + rnd(1000), 25000, 0);
+                sup_set_drive(50 + rnd(100), 25000, 0);
                 sup_enable(true);
-                sim_run(rnd(8));
+                sim_run(rnd(16));
                 break;
             default: /* stopping */
                 sup_set_drive(1000 + rnd(1000), 25000, 0);
@@ -533,6 +533,17 @@ static void test_motion_limit_heavier_plant(void **unused)
         assert_true(peak < lim_um * 1.15);
         assert_true(flags & SUP_FLAG_MOTION_LIMIT);
     }
+
+    /* without the accelerometer the limit sees the model's amplitude only */
+    boot_opts(HEAVIER, 0, 0);
+    start(250, 293.6, 0);
+    sim_run(ticks_of(0.6));
+    sim_figures f;
+    sim_figures_over(0.1, &f);
+    st = status();
+    printf("  the same without the accelerometer (sensor_mode 0): the model says %.1f um, the plant runs at "
+           "%.1f um, motion-limit flag %s (the limit can only act on what the firmware observes)\n",
+           f.obs_amplitude * 1e6, f.true_amplitude * 1e6, st.faults & SUP_FLAG_MOTION_LIMIT ? "on" : "off");
 }
 
 int main(void)
