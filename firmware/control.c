@@ -85,10 +85,10 @@ void control_tick(void)
         break;
     case 2:
         transport_speed_tick(&ctl.est, ctl.c);
+        sup_slow_tick(); /* here, not with the bus: slot 3 is the fullest */
         break;
     default:
         drive_bus_tick(&ctl.drive, s.vbus);
-        sup_slow_tick();
         break;
     }
     hal_pwm_write(&duty);

@@ -68,10 +68,13 @@ void drive_bus_tick(drive_state *d, uint16_t vbus_counts)
         vbus_f = VBUS_FLOOR_MV;
     int32_t r = d->vbus_recip;
     int64_t xr = fx_recip_xr(r, vbus_f, 5);
-    /* outside [0.75, 1.5]: too far for Newton's iteration, reseed */
+    /* outside [0.75, 1.5]: too far for Newton's iteration, reseed (the
+     * seed's x r is in [0.75, 1.5): the next updates step from there; no
+     * more work in this one than a step) */
     if (xr < (3 << 28) || xr > (3 << 29))
         r = fx_recip_seed(vbus_f, 5);
-    r = fx_recip_step(r, vbus_f, 5);
+    else
+        r = fx_recip_newton(r, (int32_t)xr);
     d->vbus_recip = r;
     /* settled: the reciprocal agrees with this very reading within 2^-7
      * (0.8 %), and there is a bus (a reading under 1 V is not one) */

@@ -125,6 +125,14 @@ static inline int64_t fx_recip_xr(int32_t r, int32_t x, int xr_shift)
     return ((int64_t)x * r) >> xr_shift;
 }
 
+/* The Newton step for x r already computed and known to lie in
+ * [0.75, 1.5] (xr in [3 * 2^28, 3 * 2^29]): 2 - x r is then in
+ * [0.5, 1.25], r' in (0, 1.25 r]: no saturation needed. */
+static inline int32_t fx_recip_newton(int32_t r, int32_t xr)
+{
+    return (int32_t)(fx_mul64(r, (int32_t)(0x80000000u - (uint32_t)xr)) >> 30);
+}
+
 /* One Newton step: r' = r (2 - x r). Converges quadratically for
  * 0 < x r < 2; the caller reseeds (fx_recip_seed) when x r is outside
  * [0.75, 1.5], so it is only ever used within 50 %. It can not overflow

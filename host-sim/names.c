@@ -17,6 +17,8 @@ static const struct {
     {"cmd-timeout", SUP_FLAG_CMD_TIMEOUT}, {"can-bus-off", SUP_FLAG_CAN_BUS_OFF},
     {"config-reset", SUP_FLAG_CONFIG_RESET}, {"reset-fault", SUP_FLAG_RESET_FAULT},
     {"sensor-range", SUP_FLAG_SENSOR_RANGE}, {"model-range", SUP_FLAG_MODEL_RANGE},
+    {"overtravel", SUP_FAULT_OVERTRAVEL},    {"motion-limit", SUP_FLAG_MOTION_LIMIT},
+    {"bus-settling", SUP_FLAG_BUS_SETTLING},
 };
 
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))

@@ -754,7 +754,7 @@ static void inj_break(bool on)
 }
 static void inj_overcurrent(bool on)
 {
-    sim_set_overcurrent(on ? 3.0 : 0.0); /* over the 2 A software limit, under the 5 A comparator */
+    sim_set_overcurrent(on ? 1.6 : 0.0); /* over the 1.5 A software limit, inside the ADC's 1.65 A */
 }
 static void inj_hard_overcurrent(bool on)
 {
@@ -766,7 +766,7 @@ static void inj_sag(bool on)
 }
 static void inj_surge(bool on)
 {
-    sim_set_bus_sag(on ? -0.2 : 0.0); /* 360 V, over the 340 V maximum */
+    sim_set_bus_sag(on ? -0.08 : 0.0); /* 324 V, over the 320 V maximum, inside the ADC's 333 V */
 }
 
 static void test_faults_off_within_one_tick(void **unused)
@@ -774,10 +774,10 @@ static void test_faults_off_within_one_tick(void **unused)
     (void)unused;
     static const fault_case cases[] = {
         {"break input", inj_break, SUP_FAULT_BREAK, true},
-        {"over-current 3 A", inj_overcurrent, SUP_FAULT_OVERCURRENT, false},
+        {"over-current 1.6 A", inj_overcurrent, SUP_FAULT_OVERCURRENT, false},
         {"over-current 8 A", inj_hard_overcurrent, SUP_FAULT_BREAK, true},
         {"bus sag to 240 V", inj_sag, SUP_FAULT_BUS_LOW, false},
-        {"bus surge to 360 V", inj_surge, SUP_FAULT_BUS_HIGH, false},
+        {"bus surge to 324 V", inj_surge, SUP_FAULT_BUS_HIGH, false},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         const fault_case *fc = &cases[i];

@@ -262,7 +262,7 @@ static void test_no_enable_before_settled(void **unused)
         double e = recip_error(&control()->drive, c);
         if (sup_enable(true) == SUP_OK) {
             printf("  bus 0 -> 300 V: Enable refused %d times, accepted after %d ticks with the reciprocal "
-                   "%.4f %% off (flags 0x%04x before)\n", refused, ticks + 1, 100 * e, 0);
+                   "%.4f %% off\n", refused, ticks + 1, 100 * e);
             assert_true(fabs(e) < 0.01);
             break;
         }
