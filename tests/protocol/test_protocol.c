@@ -1068,7 +1068,9 @@ static void test_param_names_match_firmware(void **state)
     assert_null(param_at(CFG_COUNT));
     assert_null(cfg_describe(CFG_COUNT));
     assert_int_equal(param_lookup("nope"), -1);
-    assert_int_equal(param_lookup("17"), -1);
+    char past[8];
+    snprintf(past, sizeof past, "%u", (unsigned)CFG_COUNT); /* one past the last index */
+    assert_int_equal(param_lookup(past), -1);
     assert_int_equal(param_lookup("1x"), -1);
 }
 
