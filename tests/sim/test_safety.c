@@ -27,7 +27,9 @@
 #include <cmocka.h>
 
 #include "../../boards/stm32f405-feeder/board_analog.h"
+#include "../../firmware/app.h"
 #include "../../firmware/config.h"
+#include "../../firmware/config_store.h"
 #include "../../firmware/control.h"
 #include "../../firmware/drive.h"
 #include "../../firmware/supervisor.h"
@@ -132,6 +134,35 @@ static void test_limits_beyond_adc_refused(void **unused)
         else
             assert_int_equal(cfg_set(cases[k].i, before), SUP_OK);
     }
+}
+
+/* A stored configuration written for other scales (imax 2 A, bus up to
+ * 340 V): loaded with the board's limits for those, the rest kept, and
+ * flagged config-reset. */
+static void test_stored_limits_beyond_adc(void **unused)
+{
+    (void)unused;
+    boot();
+    uint32_t words[1 + CFG_COUNT];
+    words[0] = 1; /* the layout version (config.c) */
+    for (int i = 0; i < CFG_COUNT; i++)
+        words[1 + i] = (uint32_t)cfg_get((cfg_index)i);
+    words[1 + CFG_NODE_ID] = 5;
+    words[1 + CFG_IMAX_MA] = 2000;
+    words[1 + CFG_VBUS_MAX_DV] = 3400;
+    assert_int_equal(cfg_store_save(words, 1 + CFG_COUNT), 0);
+    uint16_t vbus = g_hw.adc.vbus;
+    sim_hw_reset(true); /* power cycle, flash kept */
+    g_hw.adc.vbus = vbus;
+    app_init();
+    sup_status st = status();
+    printf("  stored imax 2000 mA, vbus_max 3400 dV: loaded as %d mA, %d dV (node id %d kept), config-reset %s\n",
+           cfg_get(CFG_IMAX_MA), cfg_get(CFG_VBUS_MAX_DV), cfg_get(CFG_NODE_ID),
+           st.faults & SUP_FLAG_CONFIG_RESET ? "flagged" : "not flagged");
+    assert_int_equal(cfg_get(CFG_IMAX_MA), FEEDER_IMAX_DEFAULT_mA);
+    assert_int_equal(cfg_get(CFG_VBUS_MAX_DV), FEEDER_VBUS_MAX_DEFAULT_dV);
+    assert_int_equal(cfg_get(CFG_NODE_ID), 5);
+    assert_true(st.faults & SUP_FLAG_CONFIG_RESET);
 }
 
 typedef struct {
@@ -552,6 +583,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_board_scales_and_defaults),
         cmocka_unit_test(test_limits_beyond_adc_refused),
+        cmocka_unit_test(test_stored_limits_beyond_adc),
         cmocka_unit_test(test_rail_trips_within_the_tick),
         cmocka_unit_test(test_reciprocal_from_any_start),
         cmocka_unit_test(test_no_enable_before_settled),
