@@ -88,7 +88,7 @@ status
 --can $NOHOST --bitrate 300000 status
 --can $NOHOST get
 --can $NOHOST get nope
---can $NOHOST get 17
+--can $NOHOST get 99
 --can $NOHOST set-param vmax_dV
 --can $NOHOST set-param vmax_dV 99999
 --can $NOHOST set-param vmax_dV 1.5
