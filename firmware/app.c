@@ -5,50 +5,148 @@
 #include "config.h"
 #include "control.h"
 #include "protocol.h"
+#include "shared.h"
 #include "supervisor.h"
 
 /* The watchdog outlasts the longest blocking call of the main loop (a
- * 16 KiB flash sector erase, <= 0.5 s), with margin. */
-#define WATCHDOG_MS 1500u
+ * 16 KiB flash sector erase, <= 0.5 s), with margin; the tick's bound on
+ * the main loop (APP_MAIN_LOOP_MAX_MS) lies between the two, so a stalled
+ * main loop has its outputs cut by the tick before the reset. */
+_Static_assert(APP_MAIN_LOOP_MAX_MS > 500u && APP_MAIN_LOOP_MAX_MS < APP_WATCHDOG_MS,
+               "the main loop's bound: beyond a flash erase, within the watchdog");
 
 static const fw_coeffs *coeffs = &fw_coeffs_default;
 
-/* BACKGROUND work paced in ticks (the tick is the firmware's clock). */
-static uint32_t next_adapt;
+/* BACKGROUND only (the main loop's own state). */
+typedef struct {
+    uint32_t next_adapt;        /* BACKGROUND work paced in ticks (the tick is the firmware's clock) */
+    uint32_t kicked_at;         /* app_ticks() at the last watchdog kick */
+    uint32_t overruns_seen;     /* hal_tick_overruns() at the last check */
+    uint32_t reset_cause, fault_pc, fault_exception, clock_source;
+    bool tick_running, watchdog_ok;
+} app_state;
+
+static app_state A;
 
 void app_use_coeffs(const fw_coeffs *c)
 {
     coeffs = c;
 }
 
+static bool clock_degraded(uint32_t source)
+{
+    return source != HAL_CLOCK_CRYSTAL && source != HAL_CLOCK_FIXED;
+}
+
+/* The board's health into SUP_FLAG_DEGRADED: the persistent causes are
+ * raised again after a ClearFaults, a tick overrun once per new one. */
+static void check_health(void)
+{
+    uint32_t ov = hal_tick_overruns();
+    protocol_stats ps;
+    protocol_get_stats(&ps);
+    bool degraded = !A.tick_running || !A.watchdog_ok || clock_degraded(A.clock_source) || !ps.can_started ||
+                    ov != A.overruns_seen;
+    A.overruns_seen = ov;
+    if (degraded)
+        sup_set_flag(SUP_FLAG_DEGRADED, true);
+}
+
 void app_init(void)
 {
-    next_adapt = 0;
+    A = (app_state){0};
     bool loaded = cfg_init();
     control_init(coeffs);
     sup_init();
     if (!loaded)
         sup_set_flag(SUP_FLAG_CONFIG_RESET, true);
-    uint32_t fault_addr = 0;
-    uint32_t cause = hal_reset_cause(&fault_addr);
-    if (cause == HAL_RESET_WATCHDOG || cause == HAL_RESET_HARD_FAULT)
+    uint32_t fault_pc = 0;
+    A.reset_cause = hal_reset_cause(&fault_pc);
+    A.fault_pc = fault_pc;
+    A.fault_exception = hal_fault_exception();
+    A.clock_source = hal_clock_source();
+    if (A.reset_cause == HAL_RESET_WATCHDOG || A.reset_cause == HAL_RESET_HARD_FAULT)
         sup_set_flag(SUP_FLAG_RESET_FAULT, true);
     protocol_init();
-    hal_watchdog_start(WATCHDOG_MS);
-    hal_tick_start(coeffs->tick_hz, control_tick);
+    control_ctx *ctl = control();
+    /* before the tick starts: it reads them from its first period */
+    ctl->beat_limit = coeffs->tick_hz / 1000u * APP_MAIN_LOOP_MAX_MS;
+    ctl->beat_deadline = ctl->beat_limit;
+    A.watchdog_ok = hal_watchdog_start(APP_WATCHDOG_MS) == 0;
+    /* No tick, no supervision: Enable is refused (app_outputs_allowed),
+     * and the Heartbeat says degraded. */
+    A.tick_running = hal_tick_start(coeffs->tick_hz, control_tick) == 0;
+    check_health();
+}
+
+/* The frequency-dependent factors, computed outside the mask (they
+ * divide) on a copy, and stored under it so the tick never sees half of
+ * them; the observer's inputs (its lock-in, written by the tick) are taken
+ * under the mask too, so kappa comes from one consistent phasor. */
+static void adapt(control_ctx *ctl)
+{
+    uint32_t f_cHz = drive_freq_of(shared_load(&ctl->drive.inc), ctl->c->tick_hz);
+    uint32_t m = hal_irq_save();
+    transport_state est = ctl->est;
+    observer_state obs = ctl->obs;
+    hal_irq_restore(m);
+    transport_set_frequency(&est, ctl->c, f_cHz);
+    bool sensor_on = ctl->sensor_on; /* BACKGROUND writes it */
+    bool ok = !sensor_on || observer_adapt(&obs, ctl->c, f_cHz);
+    m = hal_irq_save();
+    ctl->est.inv_u_q24 = est.inv_u_q24;
+    ctl->est.inv_w_q31 = est.inv_w_q31;
+    ctl->est.kw_q24 = est.kw_q24;
+    if (sensor_on) {
+        /* what observer_adapt writes (BACKGROUND is their only writer) */
+        ctl->obs.demod_shift = obs.demod_shift;
+        ctl->obs.kappa_r = obs.kappa_r;
+        ctl->obs.kappa_i = obs.kappa_i;
+    }
+    hal_irq_restore(m);
+    if (sensor_on)
+        sup_set_flag(SUP_FLAG_SENSOR_RANGE, !ok);
 }
 
 void app_poll(void)
 {
     control_ctx *ctl = control();
     uint32_t now = app_ticks();
-    if ((int32_t)(now - next_adapt) >= 0) {
-        next_adapt = now + ctl->c->tick_hz / 1000u;
-        uint32_t f_cHz = drive_freq_of(ctl->drive.inc, ctl->c->tick_hz);
-        transport_set_frequency(&ctl->est, ctl->c, f_cHz);
-        if (ctl->sensor_on)
-            sup_set_flag(SUP_FLAG_SENSOR_RANGE, !observer_adapt(&ctl->obs, ctl->c, f_cHz));
+    if ((int32_t)(now - A.next_adapt) >= 0) {
+        A.next_adapt = now + ctl->c->tick_hz / 1000u;
+        adapt(ctl);
     }
     protocol_poll();
-    hal_watchdog_kick();
+    check_health();
+    /* The tick's evidence that the main loop (command handling) runs;
+     * BACKGROUND is its only writer. */
+    shared_store(&ctl->main_beat, ctl->main_beat + 1u);
+    /* Tick-alive: kick only if the tick ran, with its checks, since the
+     * last kick, and never again once the tick has seen this loop stall
+     * (the reset then follows: outputs off, SUP_FLAG_RESET_FAULT). */
+    uint32_t t = app_ticks();
+    if (t != A.kicked_at && !shared_load_bool(&ctl->main_stalled)) {
+        A.kicked_at = t;
+        hal_watchdog_kick();
+    }
+}
+
+bool app_outputs_allowed(void)
+{
+    return A.tick_running && !shared_load_bool(&control()->main_stalled);
+}
+
+void app_get_health(app_health *h)
+{
+    h->reset_cause = A.reset_cause;
+    h->fault_pc = A.fault_pc;
+    h->fault_exception = A.fault_exception;
+    h->clock_source = A.clock_source;
+    h->tick_running = A.tick_running;
+    h->watchdog_ok = A.watchdog_ok;
+    h->main_stalled = shared_load_bool(&control()->main_stalled);
+    h->tick_overruns = hal_tick_overruns();
+    h->tick_worst_ns = hal_tick_worst_ns();
+    uint32_t hz = coeffs->tick_hz;
+    h->uptime_s = hz ? app_ticks() / hz : 0;
 }

@@ -8,9 +8,22 @@
 #ifndef FW_APP_H
 #define FW_APP_H
 
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "coeffs.h"
+
+/* The watchdog's timeout, and the tick's bound on the main loop: a main
+ * loop (command handling, app_poll) that has not completed a pass for
+ * APP_MAIN_LOOP_MAX_MS has its outputs turned off by the tick, at once and
+ * for good; it then no longer kicks the watchdog, which resets the board
+ * within APP_WATCHDOG_MS (the next boot reports SUP_FLAG_RESET_FAULT). A
+ * tick that stops is caught the other way round: the main loop kicks only
+ * when the tick has run (with its supervisor checks) since the last kick,
+ * so the watchdog resets the board within APP_WATCHDOG_MS. The bound is
+ * beyond the main loop's longest blocking call (a flash sector erase,
+ * <= 0.5 s). */
+enum { APP_WATCHDOG_MS = 1500u, APP_MAIN_LOOP_MAX_MS = 750u };
 
 /* INIT, before app_init: run on other coefficients than the build's
  * (host-sim, for another parameter file or tick rate). */
@@ -23,7 +36,10 @@ void app_init(void);
 
 /* BACKGROUND. One pass of the main loop: received CAN frames, periodic
  * messages (heartbeat, status), command timeout, deferred configuration
- * saves, the watchdog. Returns promptly (never waits on I/O). */
+ * saves, the board's health (SUP_FLAG_DEGRADED: tick not started or
+ * overrunning, clock fallback, watchdog or CAN set-up failed), the
+ * main-loop heartbeat and the tick-alive watchdog kick. Returns promptly
+ * (never waits on I/O). */
 void app_poll(void);
 
 /* TICK: the entry the board's PWM-period interrupt calls, once per period.
@@ -32,7 +48,30 @@ void app_poll(void);
  * duties. Fixed-point only, no division, bounded, never blocks. */
 void control_tick(void);
 
-/* Ticks since app_init (wraps after 2^32; at 40 kHz, 29.8 hours). Any. */
+/* Ticks since app_init whose supervisor checks ran (wraps after 2^32; at
+ * 40 kHz, 29.8 hours). Any. */
 uint32_t app_ticks(void);
+
+/* BACKGROUND: may the outputs be enabled? False if the tick never started
+ * (nothing would supervise them) or the tick has seen the main loop stall
+ * (the reset is on its way). protocol.c refuses Enable then. */
+bool app_outputs_allowed(void);
+
+/* What the firmware knows of the board's health (the Diag message). */
+typedef struct {
+    uint32_t reset_cause;       /* HAL_RESET_* of the reset before this run */
+    uint32_t fault_pc;          /* the faulting PC for HAL_RESET_HARD_FAULT, else 0 */
+    uint32_t fault_exception;   /* hal_fault_exception(): HAL_FAULT_NONE if none */
+    uint32_t clock_source;      /* HAL_CLOCK_* */
+    bool tick_running;          /* hal_tick_start succeeded */
+    bool watchdog_ok;           /* hal_watchdog_start succeeded */
+    bool main_stalled;          /* the tick saw the main loop miss its bound */
+    uint32_t tick_overruns;     /* hal_tick_overruns() */
+    uint32_t tick_worst_ns;     /* hal_tick_worst_ns(): 0 if not measured */
+    uint32_t uptime_s;          /* since app_init, in ticks (wraps with app_ticks) */
+} app_health;
+
+/* BACKGROUND. */
+void app_get_health(app_health *h);
 
 #endif

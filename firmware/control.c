@@ -5,6 +5,7 @@
 #include "../hal/hal_pwm.h"
 #include "app.h"
 #include "fixed.h"
+#include "shared.h"
 #include "supervisor.h"
 
 /* The bus voltage the reciprocal tracker starts from (mV); it converges
@@ -29,15 +30,29 @@ void control_init(const fw_coeffs *c)
 
 uint32_t app_ticks(void)
 {
-    return ctl.ticks;
+    return shared_load(&ctl.ticks);
+}
+
+/* The main loop missed its bound: the bridge off now, and for good (the
+ * main loop stops kicking the watchdog once it sees main_stalled, so the
+ * board resets; app.c). Rare: kept out of the tick's straight path. */
+__attribute__((noinline, cold)) static void main_loop_stalled(void)
+{
+    hal_pwm_enable(false);
+    ctl.outputs_on = false;
+    drive_zero(&ctl.drive);
+    shared_store_bool(&ctl.main_stalled, true);
 }
 
 void control_tick(void)
 {
     hal_adc_sample s;
     hal_adc_read(&s);
-    uint32_t k = ++ctl.ticks;
     sup_tick(&s);
+    /* Counted after the checks: the main loop kicks the watchdog only when
+     * this has moved, i.e. the tick ran and its supervisor checks with it. */
+    uint32_t k = ctl.ticks + 1u;
+    shared_store(&ctl.ticks, k);
 
     hal_pwm_duty duty;
     drive_tick(&ctl.drive, ctl.c, &duty);
@@ -68,9 +83,18 @@ void control_tick(void)
         observer_lockin_out(&ctl.obs);
         transport_gamma_tick(&ctl.est, ctl.obs.y, ctl.obs.ydot);
         break;
-    case 2:
+    case 2: {
         transport_speed_tick(&ctl.est, ctl.c);
+        /* the main loop's heartbeat must move within beat_limit ticks */
+        uint32_t beat = shared_load(&ctl.main_beat);
+        if (beat != ctl.beat_seen) {
+            ctl.beat_seen = beat;
+            ctl.beat_deadline = k + ctl.beat_limit;
+        } else if ((int32_t)(k - ctl.beat_deadline) >= 0) {
+            main_loop_stalled();
+        }
         break;
+    }
     default:
         drive_bus_tick(&ctl.drive, s.vbus);
         sup_slow_tick();

@@ -4,7 +4,14 @@
  * turns the outputs off before anything else), drive, observer, estimator,
  * duty output. The state lives in one control_ctx, shared by the tick
  * (which owns the ramps and estimates) and the supervisor's commands in
- * BACKGROUND (which set targets inside a hal_irq_save section). */
+ * BACKGROUND (which set targets inside a hal_irq_save section).
+ *
+ * Writers (firmware/shared.h for the rules): each field below names the
+ * context that writes it. BACKGROUND reads a TICK-written word through
+ * shared_load() (one word) or under hal_irq_save() (several words: the
+ * drive's ramp, sup_get_status's snapshot); TICK reads BACKGROUND's words
+ * as they are, since it preempts BACKGROUND and BACKGROUND writes its
+ * multi-word groups under the mask. */
 #ifndef FW_CONTROL_H
 #define FW_CONTROL_H
 
@@ -17,21 +24,28 @@
 #include "transport.h"
 
 typedef struct {
-    const fw_coeffs *c;
-    drive_state drive;
-    observer_state obs;
-    transport_state est;
-    uint32_t ticks;
-    bool outputs_on;            /* the bridge is driven (else 0 V is applied) */
-    /* accelerometer: a (LSB_A) = ((counts * 100 - offset) * sens_k) >> 16 */
+    const fw_coeffs *c;         /* INIT */
+    drive_state drive;          /* TICK (phase, ramp); BACKGROUND sets targets under the mask */
+    observer_state obs;         /* TICK; BACKGROUND: kappa, demod_shift (app.c, under the mask) */
+    transport_state est;        /* TICK; BACKGROUND: frequency factors (app.c, under the mask) */
+    uint32_t ticks;             /* TICK: ticks whose supervisor checks ran (app_ticks) */
+    bool outputs_on;            /* TICK (off), BACKGROUND (on, under the mask): the bridge is driven */
+    /* accelerometer: a (LSB_A) = ((counts * 100 - offset) * sens_k) >> 16;
+     * BACKGROUND, under the mask (sup_apply_config) */
     bool sensor_on;
     int32_t sens_offset_cc;     /* 0.01 count */
     int32_t sens_k;
-    bool sensor_at_rail;
+    bool sensor_at_rail;        /* TICK */
     /* the lock-in's input: the sum of the samples since its last update,
-     * and whether all of them were usable */
+     * and whether all of them were usable; TICK only */
     int32_t meas_sum;
     bool meas_sum_ok;
+    /* the main loop's liveness, as the tick sees it (app.h) */
+    uint32_t main_beat;         /* BACKGROUND: +1 per app_poll pass, after command handling */
+    uint32_t beat_seen;         /* TICK: main_beat when it last moved */
+    uint32_t beat_deadline;     /* TICK: the tick count by which it must move again */
+    uint32_t beat_limit;        /* INIT: the bound, in ticks (APP_MAIN_LOOP_MAX_MS) */
+    bool main_stalled;          /* TICK: the bound was missed; outputs off for good */
 } control_ctx;
 
 /* INIT: coefficients and board scales; the drive starts at rest. */

@@ -35,6 +35,7 @@ int proto_dlc(unsigned cmd)
     case PROTO_HEARTBEAT_REQUEST:
     case PROTO_GET_PARAM:
     case PROTO_CONFIG_COMMAND:
+    case PROTO_DIAG_REQUEST:
     case PROTO_COMMAND_ACK:
         return 1;
     case PROTO_COMMAND_REJECT:
@@ -46,6 +47,7 @@ int proto_dlc(unsigned cmd)
     case PROTO_SET_DRIVE:
         return 6;
     case PROTO_STATUS:
+    case PROTO_DIAG:
         return 8;
     default:
         return -1;
@@ -61,12 +63,88 @@ const char *proto_cmd_name(unsigned cmd)
     case PROTO_GET_PARAM: return "GetParam";
     case PROTO_SET_PARAM: return "SetParam";
     case PROTO_CONFIG_COMMAND: return "ConfigCommand";
+    case PROTO_DIAG_REQUEST: return "DiagRequest";
     case PROTO_HEARTBEAT: return "Heartbeat";
     case PROTO_COMMAND_REJECT: return "CommandReject";
     case PROTO_COMMAND_ACK: return "CommandAck";
     case PROTO_STATUS: return "Status";
     case PROTO_PARAM_VALUE: return "ParamValue";
+    case PROTO_DIAG: return "Diag";
     default: return 0;
+    }
+}
+
+/* Diag's page fields into d[1..7] (d[0] the page); -1 for a page that
+ * does not exist or a field beyond its bits. Unused bytes stay zero. */
+static int encode_diag(const proto_diag *g, uint8_t *d)
+{
+    d[0] = g->page;
+    switch (g->page) {
+    case PROTO_DIAG_RESET:
+        d[1] = g->p.reset.cause;
+        d[2] = g->p.reset.exception;
+        put32(d, 3, g->p.reset.pc);
+        return 0;
+    case PROTO_DIAG_TIMING:
+        put32(d, 1, g->p.timing.overruns);
+        put16(d, 5, g->p.timing.worst_ns);
+        d[7] = g->p.timing.clock;
+        return 0;
+    case PROTO_DIAG_CAN:
+        d[1] = g->p.can.state;
+        d[2] = g->p.can.tec;
+        d[3] = g->p.can.rec;
+        put16(d, 4, g->p.can.bus_off);
+        return 0;
+    case PROTO_DIAG_QUEUES:
+        put16(d, 1, g->p.queues.rx_overflow);
+        put16(d, 3, g->p.queues.tx_overflow);
+        put16(d, 5, g->p.queues.tx_failed);
+        return 0;
+    case PROTO_DIAG_RUN:
+        if (g->p.run.health & ~PROTO_HEALTH_MASK)
+            return -1;
+        put32(d, 1, g->p.run.uptime_s);
+        d[5] = g->p.run.health;
+        return 0;
+    default:
+        return -1;
+    }
+}
+
+/* The inverse; SUP_REJ_BAD_VALUE for an unknown page or a reserved bit or
+ * byte that is not zero. */
+static sup_reject decode_diag(const uint8_t *d, proto_diag *g)
+{
+    g->page = d[0];
+    switch (d[0]) {
+    case PROTO_DIAG_RESET:
+        g->p.reset.cause = d[1];
+        g->p.reset.exception = d[2];
+        g->p.reset.pc = get32(d, 3);
+        return d[7] ? SUP_REJ_BAD_VALUE : SUP_OK;
+    case PROTO_DIAG_TIMING:
+        g->p.timing.overruns = get32(d, 1);
+        g->p.timing.worst_ns = get16(d, 5);
+        g->p.timing.clock = d[7];
+        return SUP_OK;
+    case PROTO_DIAG_CAN:
+        g->p.can.state = d[1];
+        g->p.can.tec = d[2];
+        g->p.can.rec = d[3];
+        g->p.can.bus_off = get16(d, 4);
+        return (d[6] | d[7]) ? SUP_REJ_BAD_VALUE : SUP_OK;
+    case PROTO_DIAG_QUEUES:
+        g->p.queues.rx_overflow = get16(d, 1);
+        g->p.queues.tx_overflow = get16(d, 3);
+        g->p.queues.tx_failed = get16(d, 5);
+        return d[7] ? SUP_REJ_BAD_VALUE : SUP_OK;
+    case PROTO_DIAG_RUN:
+        g->p.run.uptime_s = get32(d, 1);
+        g->p.run.health = d[5];
+        return ((d[5] & ~PROTO_HEALTH_MASK) | d[6] | d[7]) ? SUP_REJ_BAD_VALUE : SUP_OK;
+    default:
+        return SUP_REJ_BAD_VALUE;
     }
 }
 
@@ -102,6 +180,15 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
         break;
     case PROTO_CONFIG_COMMAND:
         d[0] = m->u.action;
+        break;
+    case PROTO_DIAG_REQUEST:
+        if (m->u.diag_page > PROTO_DIAG_PAGE_MASK)
+            return -1;
+        d[0] = m->u.diag_page;
+        break;
+    case PROTO_DIAG:
+        if (encode_diag(&m->u.diag, d) != 0)
+            return -1;
         break;
     case PROTO_HEARTBEAT:
         d[0] = m->u.heartbeat.state;
@@ -178,6 +265,13 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
     case PROTO_CONFIG_COMMAND:
         m->u.action = d[0];
         break;
+    case PROTO_DIAG_REQUEST:
+        if (d[0] & ~(unsigned)PROTO_DIAG_PAGE_MASK)
+            return SUP_REJ_BAD_VALUE;
+        m->u.diag_page = d[0];
+        break;
+    case PROTO_DIAG:
+        return decode_diag(d, &m->u.diag);
     case PROTO_HEARTBEAT:
         m->u.heartbeat.state = d[0];
         m->u.heartbeat.faults = get16(d, 1);
@@ -301,12 +395,65 @@ static void keep_alive(void)
     P.last_cmd = app_ticks();
 }
 
+static uint16_t sat16(uint32_t v)
+{
+    return (uint16_t)(v > 0xFFFFu ? 0xFFFFu : v);
+}
+
+static sup_reject send_diag(uint8_t page)
+{
+    if (page >= PROTO_DIAG_PAGES)
+        return SUP_REJ_OUT_OF_RANGE;
+    proto_msg m = {.cmd = PROTO_DIAG, .node = P.node};
+    proto_diag *g = &m.u.diag;
+    g->page = page;
+    app_health h;
+    app_get_health(&h);
+    hal_can_status cs;
+    hal_can_get_status(&cs);
+    switch (page) {
+    case PROTO_DIAG_RESET:
+        g->p.reset.cause = (uint8_t)h.reset_cause;
+        g->p.reset.exception = (uint8_t)(h.fault_exception > 0xFFu ? 0xFFu : h.fault_exception);
+        g->p.reset.pc = h.fault_pc;
+        break;
+    case PROTO_DIAG_TIMING:
+        g->p.timing.overruns = h.tick_overruns;
+        g->p.timing.worst_ns = sat16(h.tick_worst_ns);
+        g->p.timing.clock = (uint8_t)h.clock_source;
+        break;
+    case PROTO_DIAG_CAN:
+        g->p.can.state = (uint8_t)cs.state;
+        g->p.can.tec = cs.tec;
+        g->p.can.rec = cs.rec;
+        g->p.can.bus_off = sat16(cs.bus_off_count);
+        break;
+    case PROTO_DIAG_QUEUES:
+        g->p.queues.rx_overflow = sat16(cs.rx_overflow);
+        g->p.queues.tx_overflow = sat16(cs.tx_overflow);
+        g->p.queues.tx_failed = sat16(cs.tx_failed);
+        break;
+    default: /* PROTO_DIAG_RUN */
+        g->p.run.uptime_s = h.uptime_s;
+        g->p.run.health = (uint8_t)((h.tick_running ? PROTO_HEALTH_TICK_RUNNING : 0u) |
+                                    (h.watchdog_ok ? PROTO_HEALTH_WATCHDOG_OK : 0u) |
+                                    (h.main_stalled ? PROTO_HEALTH_MAIN_STALLED : 0u) |
+                                    (P.st.can_started ? PROTO_HEALTH_CAN_STARTED : 0u));
+        break;
+    }
+    send(&m);
+    return SUP_OK;
+}
+
 static sup_reject do_enable(const proto_enable *e)
 {
     /* Clearing could succeed and the start then fail: the frame would be
      * rejected having changed something. So a frame does one or the other. */
     if (e->clear_faults && e->run == PROTO_RUN_START)
         return SUP_REJ_BAD_VALUE;
+    /* no tick to supervise them, or a main loop the tick gave up on */
+    if (e->run == PROTO_RUN_START && !app_outputs_allowed())
+        return SUP_REJ_FAULT_ACTIVE;
     if (e->clear_faults) {
         sup_reject r = sup_clear_faults();
         if (r != SUP_OK)
@@ -381,6 +528,8 @@ static sup_reject execute(const proto_msg *m)
         if (r == SUP_OK)
             answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
         return r;
+    case PROTO_DIAG_REQUEST:
+        return send_diag(m->u.diag_page);
     default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
         return SUP_REJ_UNKNOWN_COMMAND;
     }

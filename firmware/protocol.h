@@ -17,6 +17,8 @@
  *   0x04  GetParam           ->    1   0: Index u8
  *   0x05  SetParam           ->    5   0: Index u8, 1: Value i32
  *   0x06  ConfigCommand      ->    1   0: Action u8 (1 save, 2 reset defaults)
+ *   0x07  DiagRequest        ->    1   0: Page u8 (bits 0-3: PROTO_DIAG_*; bits
+ *                                         4-7 zero)
  *   0x10  Heartbeat          <-    5   0: State u8, 1: Faults u16, 3: LastReject
  *                                         u8, 4: Counter u8
  *   0x11  CommandReject      <-    2   0: Command u8 (the cmd), 1: Reason u8
@@ -25,6 +27,8 @@
  *                                         u16 0.01 Hz, 4: EstAmplitude_um u16
  *                                         0.01 um, 6: EstSpeed_mm_s i16 0.01 mm/s
  *   0x14  ParamValue         <-    5   0: Index u8, 1: Value i32
+ *   0x15  Diag               <-    8   0: Page u8, 1..7: the page's fields
+ *                                         (proto_diag; PROTOCOL.md)
  *
  * The codec (proto_encode, proto_decode and the id helpers) is pure: no
  * state, no I/O, no allocation; any context. Host tools (feederctl, the
@@ -64,13 +68,33 @@ typedef enum {
     PROTO_GET_PARAM = 0x04,
     PROTO_SET_PARAM = 0x05,
     PROTO_CONFIG_COMMAND = 0x06,
+    PROTO_DIAG_REQUEST = 0x07,
     /* feeder -> host */
     PROTO_HEARTBEAT = 0x10,
     PROTO_COMMAND_REJECT = 0x11,
     PROTO_COMMAND_ACK = 0x12,
     PROTO_STATUS = 0x13,
     PROTO_PARAM_VALUE = 0x14,
+    PROTO_DIAG = 0x15,
 } proto_cmd;
+
+/* DiagRequest.Page / Diag.Page */
+enum {
+    PROTO_DIAG_RESET = 0,       /* why the last run ended */
+    PROTO_DIAG_TIMING = 1,      /* the tick's overruns and worst time, the clock */
+    PROTO_DIAG_CAN = 2,         /* the controller's error state and counters */
+    PROTO_DIAG_QUEUES = 3,      /* frames lost in the queues */
+    PROTO_DIAG_RUN = 4,         /* uptime and the set-up results */
+    PROTO_DIAG_PAGES = 5,
+    PROTO_DIAG_PAGE_MASK = 0x0F, /* bits 4-7 of the page byte are reserved (zero) */
+};
+
+/* Diag RUN page, Health bits */
+#define PROTO_HEALTH_TICK_RUNNING 0x01u  /* hal_tick_start succeeded */
+#define PROTO_HEALTH_WATCHDOG_OK  0x02u  /* hal_watchdog_start succeeded */
+#define PROTO_HEALTH_MAIN_STALLED 0x04u  /* the tick saw the main loop stall: reset coming */
+#define PROTO_HEALTH_CAN_STARTED  0x08u  /* hal_can_start succeeded */
+#define PROTO_HEALTH_MASK         0x0Fu
 
 /* Enable.Run */
 enum { PROTO_RUN_STOP = 0, PROTO_RUN_START = 1, PROTO_RUN_KEEP = 2 };
@@ -117,6 +141,37 @@ typedef struct {
     int16_t speed_cmm_s;        /* estimated part speed, 0.01 mm/s, signed (saturates) */
 } proto_status;
 
+/* Diag: one page per frame. Counters saturate at their field. */
+typedef struct {
+    uint8_t page;               /* PROTO_DIAG_* */
+    union {
+        struct {
+            uint8_t cause;      /* HAL_RESET_* of the reset before this run */
+            uint8_t exception;  /* the CPU fault's exception number, 0xFF none (hal_fault_exception) */
+            uint32_t pc;        /* its faulting PC, 0 unknown */
+        } reset;
+        struct {
+            uint32_t overruns;  /* ticks that overran since start */
+            uint16_t worst_ns;  /* the longest tick, ns (saturates; 0 not measured) */
+            uint8_t clock;      /* HAL_CLOCK_* */
+        } timing;
+        struct {
+            uint8_t state;      /* hal_can_state */
+            uint8_t tec, rec;   /* transmit / receive error counters */
+            uint16_t bus_off;   /* bus-off events since start */
+        } can;
+        struct {
+            uint16_t rx_overflow; /* received frames lost (queue full, FIFO overrun) */
+            uint16_t tx_overflow; /* frames refused: transmit queue full or stopped */
+            uint16_t tx_failed;   /* frames the controller gave up on */
+        } queues;
+        struct {
+            uint32_t uptime_s;  /* since start (wraps with the tick count: 29.8 h at 40 kHz) */
+            uint8_t health;     /* PROTO_HEALTH_* */
+        } run;
+    } p;
+} proto_diag;
+
 typedef struct {
     uint8_t cmd;                /* proto_cmd */
     uint8_t node;               /* 0..63: the addressee (->) or the sender (<-) */
@@ -126,6 +181,8 @@ typedef struct {
         proto_hb_request hb_request;
         proto_param param;      /* GetParam (index), SetParam, ParamValue */
         uint8_t action;         /* ConfigCommand */
+        uint8_t diag_page;      /* DiagRequest: PROTO_DIAG_* (0..15 encodable) */
+        proto_diag diag;
         proto_heartbeat heartbeat;
         proto_answer answer;    /* CommandReject, CommandAck */
         proto_status status;
@@ -156,7 +213,11 @@ int proto_encode(const proto_msg *m, hal_can_frame *f);
  * message of this protocol (*m then undefined):
  *   SUP_REJ_UNKNOWN_COMMAND  extended identifier or unassigned cmd
  *   SUP_REJ_BAD_LENGTH       a remote frame, or a length other than the message's
- *   SUP_REJ_BAD_VALUE        reserved bits set (Enable, HeartbeatRequest), Run = 3
+ *   SUP_REJ_BAD_VALUE        reserved bits set (Enable, HeartbeatRequest,
+ *                            DiagRequest, Diag), Run = 3, a Diag page that
+ *                            does not exist
+ * (A DiagRequest for a page that does not exist decodes: the handler
+ * answers it with OutOfRange.)
  * Ranges (voltage, frequency, parameters) are the handler's business. */
 sup_reject proto_decode(const hal_can_frame *f, proto_msg *m);
 
@@ -196,7 +257,10 @@ void protocol_poll(void);
  * changes nothing and is answered with CommandReject (Command, Reason).
  * Answers: SetDrive, Enable, ConfigCommand -> CommandAck; GetParam,
  * SetParam -> ParamValue; HeartbeatRequest -> the Heartbeat and/or Status
- * it asks for (none if neither). Frames outside the command range (0x10..
+ * it asks for (none if neither); DiagRequest -> Diag of that page
+ * (OutOfRange for a page that does not exist). Enable with Run = 1 is
+ * refused with FaultActive while app_outputs_allowed() is false (the tick
+ * never started, or it saw the main loop stall). Frames outside the command range (0x10..
  * 0x1F: another feeder's output), for other nodes, or extended are ignored
  * without an answer, so two nodes never answer each other.
  *

@@ -40,6 +40,8 @@ typedef enum {
 #define SUP_FLAG_RESET_FAULT   0x0080u /* the last reset was a watchdog or CPU fault */
 #define SUP_FLAG_SENSOR_RANGE  0x0100u /* motion sensor at its ADC rail */
 #define SUP_FLAG_MODEL_RANGE   0x0200u /* throw number beyond the speed table */
+#define SUP_FLAG_DEGRADED      0x1000u /* running but degraded: a HAL set-up failed (tick,
+                                          watchdog, CAN), clock fallback, tick overruns */
 
 /* Why a command was rejected (the CommandReject's Reason). */
 typedef enum {

@@ -12,7 +12,12 @@
  *   INIT        before hal_tick_start(), interrupts not yet running.
  * Nothing callable from TICK blocks or loops unboundedly.
  *
- * Units are in names or stated: _hz, _us, _ms, _mV, _mA, Q formats. */
+ * Units are in names or stated: _hz, _us, _ms, _mV, _mA, Q formats.
+ *
+ * Results. A call that can fail is marked HAL_MUST_CHECK (in hal_common.h,
+ * which every HAL header includes): the compiler refuses a caller that
+ * drops the result (-Werror), and the firmware turns each failure into a
+ * fault or SUP_FLAG_DEGRADED (app.c, protocol.c, config_store.c). */
 #ifndef HAL_H
 #define HAL_H
 

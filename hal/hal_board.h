@@ -20,8 +20,10 @@ uint32_t hal_irq_save(void);
 void hal_irq_restore(uint32_t saved);
 
 /* Why the previous run ended, as the fault handlers recorded it before the
- * reset (HAL_RESET_*), and the faulting address where known. INIT or
- * BACKGROUND. Cleared by reading. */
+ * reset (HAL_RESET_*), and the faulting address where known (the stacked
+ * PC of the faulting instruction for HAL_RESET_HARD_FAULT, else 0). INIT
+ * or BACKGROUND. Cleared by reading (app_init reads it once and keeps it
+ * for the Diag message). */
 enum {
     HAL_RESET_POWER_ON = 0,
     HAL_RESET_WATCHDOG = 1,
@@ -30,6 +32,28 @@ enum {
     HAL_RESET_OTHER = 4,
 };
 uint32_t hal_reset_cause(uint32_t *fault_address);
+
+/* INIT or BACKGROUND, not cleared by reading: the exception number of the
+ * CPU fault behind the last reset (ARMv7-M numbering: 2 NMI, 3 HardFault,
+ * 4 MemManage, 5 BusFault, 6 UsageFault, 16 + n an unhandled interrupt n;
+ * 0 for a board's own watchdog emulation), or HAL_FAULT_NONE if the last
+ * reset was not a fault. */
+enum { HAL_FAULT_NONE = 0xFFu };
+uint32_t hal_fault_exception(void);
+
+/* The core clock's source. Anything but HAL_CLOCK_CRYSTAL (or
+ * HAL_CLOCK_FIXED, an emulator's or simulator's clock that can not fail) is
+ * a degraded board: an RC oscillator's +-1 % moves the PWM frequency and
+ * the CAN bit timing, and the HSI alone (16 MHz, no PLL) leaves the tick
+ * far too slow to finish in its period. */
+enum {
+    HAL_CLOCK_CRYSTAL = 0,       /* the PLL on the external crystal, as designed */
+    HAL_CLOCK_INTERNAL_PLL = 1,  /* the crystal failed: the PLL on the internal RC */
+    HAL_CLOCK_INTERNAL = 2,      /* the PLL failed too: the internal RC alone */
+    HAL_CLOCK_FIXED = 3,         /* emulated or simulated: nothing to fail */
+};
+/* INIT or BACKGROUND (after hal_board_init). */
+uint32_t hal_clock_source(void);
 
 /* Resets the MCU (after a configuration change that needs it). BACKGROUND.
  * Does not return on a board; host-sim records it and returns. */

@@ -14,6 +14,8 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "hal_common.h"
+
 enum {
     HAL_CAN_MAX_DLC = 8,
     HAL_CAN_MAX_FILTERS = 8,
@@ -47,15 +49,20 @@ typedef struct {
     hal_can_state state;
     uint8_t tec, rec;            /* transmit / receive error counters */
     uint32_t bus_off_count;      /* bus-off events since start */
-    uint32_t rx_overflow;        /* frames lost: receive queue full */
+    uint32_t rx_overflow;        /* frames lost: receive queue full (or the
+                                    controller's FIFO overran, counted once
+                                    per overrun) */
     uint32_t tx_overflow;        /* hal_can_send refusals: transmit queue full */
+    uint32_t tx_failed;          /* frames the controller gave up on (a mailbox
+                                    completed without success); 0 where the
+                                    driver can not tell */
 } hal_can_status;
 
 /* INIT or BACKGROUND (with the controller stopped by it first). Sets the
  * bit rate (125000, 250000, 500000, 1000000) and the acceptance filters
  * (n <= HAL_CAN_MAX_FILTERS; n = 0 accepts nothing) and goes on the bus.
  * Returns 0, or -1 for an unsupported rate or n (controller left stopped). */
-int hal_can_start(uint32_t bitrate, const hal_can_filter *filters, unsigned n);
+HAL_MUST_CHECK int hal_can_start(uint32_t bitrate, const hal_can_filter *filters, unsigned n);
 
 /* BACKGROUND. Pops the oldest received frame; false if none. */
 bool hal_can_receive(hal_can_frame *f);

@@ -12,17 +12,19 @@
 
 #include <stdint.h>
 
+#include "hal_common.h"
+
 enum { HAL_NVM_SLOTS = 2 };
 
 /* Any context. Bytes per slot (a multiple of 4). */
 uint32_t hal_nvm_slot_size(void);
 
 /* BACKGROUND, outputs off. Returns 0 or -1. */
-int hal_nvm_erase(unsigned slot);
+HAL_MUST_CHECK int hal_nvm_erase(unsigned slot);
 
 /* BACKGROUND, outputs off. Programs len bytes at offset (both multiples of
  * 4, within the slot) in increasing address order. Returns 0 or -1. */
-int hal_nvm_program(unsigned slot, uint32_t offset, const void *data, uint32_t len);
+HAL_MUST_CHECK int hal_nvm_program(unsigned slot, uint32_t offset, const void *data, uint32_t len);
 
 /* Any context but TICK. Reads back (memory-mapped on the boards). */
 void hal_nvm_read(unsigned slot, uint32_t offset, void *data, uint32_t len);

@@ -21,6 +21,8 @@ void sim_hw_reset(bool keep_nvm)
         memset(g_hw.nvm, 0xFF, sizeof g_hw.nvm);
     g_hw.nvm_budget = -1;
     g_hw.can.state = HAL_CAN_STOPPED;
+    g_hw.clock_source = HAL_CLOCK_FIXED;
+    g_hw.fault_exception = HAL_FAULT_NONE;
     /* the simulated board's front end: 100 mV per count on the bus (409.5 V
      * full scale), 5 mA per count on a bipolar shunt amplifier */
     g_hw.scales.vbus_uV_per_count = 100000;
@@ -48,10 +50,13 @@ uint32_t hal_reset_cause(uint32_t *fault_address)
 {
     uint32_t c = g_hw.reset_cause;
     if (fault_address)
-        *fault_address = 0;
+        *fault_address = c == HAL_RESET_HARD_FAULT ? g_hw.fault_pc : 0;
     g_hw.reset_cause = HAL_RESET_POWER_ON;
     return c;
 }
+
+uint32_t hal_fault_exception(void) { return g_hw.fault_exception; }
+uint32_t hal_clock_source(void) { return g_hw.clock_source; }
 
 void hal_system_reset(void)
 {
@@ -61,7 +66,7 @@ void hal_system_reset(void)
 /* ---- tick ---- */
 int hal_tick_start(uint32_t tick_hz, hal_tick_fn fn)
 {
-    if (tick_hz < HAL_TICK_HZ_MIN || tick_hz > HAL_TICK_HZ_MAX)
+    if (g_hw.tick_fail || fn == NULL || tick_hz < HAL_TICK_HZ_MIN || tick_hz > HAL_TICK_HZ_MAX)
         return -1;
     g_hw.tick_hz = tick_hz;
     g_hw.tick_fn = fn;
@@ -69,6 +74,9 @@ int hal_tick_start(uint32_t tick_hz, hal_tick_fn fn)
 }
 
 uint32_t hal_tick_hz(void) { return g_hw.tick_hz; }
+uint32_t hal_tick_overruns(void) { return g_hw.tick_overruns; }
+/* Virtual time: a tick takes no simulated time. */
+uint32_t hal_tick_worst_ns(void) { return 0; }
 
 uint32_t hal_time_us(void)
 {
@@ -154,11 +162,14 @@ void hal_nvm_read(unsigned slot, uint32_t offset, void *data, uint32_t len)
 }
 
 /* ---- watchdog ---- */
-void hal_watchdog_start(uint32_t timeout_ms)
+int hal_watchdog_start(uint32_t timeout_ms)
 {
+    if (g_hw.wd_fail || timeout_ms == 0)
+        return -1;
     g_hw.wd_started = true;
     g_hw.wd_timeout_ms = timeout_ms;
     g_hw.wd_kick_tick = g_hw.ticks;
+    return 0;
 }
 
 void hal_watchdog_kick(void) { g_hw.wd_kick_tick = g_hw.ticks; }

@@ -17,6 +17,7 @@ static const struct {
     {"cmd-timeout", SUP_FLAG_CMD_TIMEOUT}, {"can-bus-off", SUP_FLAG_CAN_BUS_OFF},
     {"config-reset", SUP_FLAG_CONFIG_RESET}, {"reset-fault", SUP_FLAG_RESET_FAULT},
     {"sensor-range", SUP_FLAG_SENSOR_RANGE}, {"model-range", SUP_FLAG_MODEL_RANGE},
+    {"degraded", SUP_FLAG_DEGRADED},
 };
 
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))

@@ -147,7 +147,8 @@ static void one_tick(void)
         g_hw.break_latched = true;
         g_hw.enabled = false;
     }
-    g_hw.tick_fn();
+    if (!g_hw.tick_masked)
+        g_hw.tick_fn();
     double bus = plant_bus_V(&S.pl);
     double v0 = 0, v1 = 0;
     if (g_hw.enabled) {
@@ -159,8 +160,11 @@ static void one_tick(void)
     S.max_beam_diff = fmax(S.max_beam_diff, fabs(v0 - v1));
     plant_advance(&S.pl, v0);
     g_hw.ticks++;
-    if (g_hw.wd_started && (g_hw.ticks - g_hw.wd_kick_tick) * 1000 > (uint64_t)g_hw.wd_timeout_ms * g_hw.tick_hz)
+    if (g_hw.wd_started && (g_hw.ticks - g_hw.wd_kick_tick) * 1000 > (uint64_t)g_hw.wd_timeout_ms * g_hw.tick_hz) {
+        /* the MCU resets: every output off with it */
         g_hw.wd_expired = true;
+        g_hw.enabled = false;
+    }
     if (S.o.background_every && g_hw.ticks % S.o.background_every == 0)
         app_poll();
 

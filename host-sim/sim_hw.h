@@ -48,9 +48,17 @@ typedef struct {
     uint32_t wd_timeout_ms;
     uint64_t wd_kick_tick;
     bool wd_started, wd_expired;
+    bool wd_fail;                   /* injection: hal_watchdog_start fails */
     uint32_t irq_depth;
     uint32_t reset_cause;
+    uint32_t fault_pc;              /* hal_reset_cause's address for a hard fault */
+    uint32_t fault_exception;       /* hal_fault_exception (HAL_FAULT_NONE) */
     unsigned reset_requests;
+    /* the tick's health (injection): the tick interrupt masked (sim.c does
+     * not call tick_fn), hal_tick_start failing, overruns counted */
+    bool tick_masked, tick_fail;
+    uint32_t tick_overruns;
+    uint32_t clock_source;          /* HAL_CLOCK_* (HAL_CLOCK_FIXED) */
 } sim_hw;
 
 extern sim_hw g_hw;

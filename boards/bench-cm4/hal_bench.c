@@ -32,6 +32,8 @@ uint32_t hal_reset_cause(uint32_t *a)
     return HAL_RESET_POWER_ON;
 }
 void hal_system_reset(void) {}
+uint32_t hal_fault_exception(void) { return HAL_FAULT_NONE; }
+uint32_t hal_clock_source(void) { return HAL_CLOCK_FIXED; }
 
 int hal_tick_start(uint32_t hz, hal_tick_fn fn)
 {
@@ -40,6 +42,8 @@ int hal_tick_start(uint32_t hz, hal_tick_fn fn)
     return 0;
 }
 uint32_t hal_tick_hz(void) { return tick_hz; }
+uint32_t hal_tick_overruns(void) { return 0; }
+uint32_t hal_tick_worst_ns(void) { return 0; }
 uint32_t hal_time_us(void) { return 0; }
 
 void hal_pwm_write(const hal_pwm_duty *d) { bench_pwm = *d; }
@@ -76,7 +80,11 @@ void hal_nvm_read(unsigned slot, uint32_t off, void *data, uint32_t len)
         d[i] = nvm[slot][off + i];
 }
 
-void hal_watchdog_start(uint32_t ms) { (void)ms; }
+int hal_watchdog_start(uint32_t ms)
+{
+    (void)ms;
+    return 0;
+}
 void hal_watchdog_kick(void) {}
 
 int hal_can_start(uint32_t b, const hal_can_filter *f, unsigned n)

@@ -30,6 +30,12 @@ void hal_board_init(void)
     qemu_can_init();
 }
 
+/* QEMU's clocks are fixed (see above): nothing to fall back from. */
+uint32_t hal_clock_source(void)
+{
+    return HAL_CLOCK_FIXED;
+}
+
 const char *hal_board_name(void)
 {
     return QEMU_BOARD_NAME;

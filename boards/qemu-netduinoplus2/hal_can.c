@@ -267,4 +267,5 @@ void hal_can_get_status(hal_can_status *s)
     s->bus_off_count = 0;
     s->rx_overflow = rx_overflow;
     s->tx_overflow = tx_overflow;
+    s->tx_failed = 0;            /* the SLCAN device always takes a frame */
 }

@@ -134,6 +134,18 @@ int hal_tick_start(uint32_t tick_hz, hal_tick_fn fn)
     return 0;
 }
 
+uint32_t hal_tick_overruns(void)
+{
+    return qemu_diag.tick_overruns;
+}
+
+/* QEMU's cycle counter does not follow the guest's instructions (TCG): no
+ * meaningful time to report. */
+uint32_t hal_tick_worst_ns(void)
+{
+    return 0;
+}
+
 uint32_t hal_tick_hz(void)
 {
     return qemu_diag.tick_source != QEMU_TICK_NONE ? qemu_diag.tick_hz : 0;

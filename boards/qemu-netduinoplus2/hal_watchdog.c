@@ -39,13 +39,14 @@ void qemu_watchdog_arm(uint32_t tick_hz)
     qemu_diag.watchdog_limit = limit_ticks;
 }
 
-void hal_watchdog_start(uint32_t ms)
+int hal_watchdog_start(uint32_t ms)
 {
-    if (started)
-        return;                          /* the IWDG can not be reconfigured either */
+    if (started || ms == 0)
+        return -1;                       /* the IWDG can not be reconfigured either */
     timeout_ms = ms;
     started = true;
     qemu_watchdog_arm(hal_tick_hz());
+    return 0;
 }
 
 void hal_watchdog_kick(void)

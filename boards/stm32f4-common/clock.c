@@ -4,6 +4,7 @@
 #include <stddef.h>
 
 #include "early.h"
+#include "hal_board.h"
 #include "poll.h"
 #include "regs_rcc.h"
 
@@ -235,4 +236,13 @@ const stm32f4_clocks *stm32f4_clocks_get(void)
 stm32f4_clock_source stm32f4_clock_source_get(void)
 {
     return source;
+}
+
+uint32_t stm32f4_clock_hal_source(void)
+{
+    switch (source) {
+    case STM32F4_CLOCK_HSE_PLL: return HAL_CLOCK_CRYSTAL;
+    case STM32F4_CLOCK_HSI_PLL: return HAL_CLOCK_INTERNAL_PLL;
+    default: return HAL_CLOCK_INTERNAL;
+    }
 }

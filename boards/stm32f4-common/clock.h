@@ -92,4 +92,8 @@ stm32f4_clock_source stm32f4_clock_init(const stm32f4_clock_cfg *cfg, stm32f4_rc
 const stm32f4_clocks *stm32f4_clocks_get(void);
 stm32f4_clock_source stm32f4_clock_source_get(void);
 
+/* Any context: the same as hal_board.h's HAL_CLOCK_* (what
+ * hal_clock_source() reports on a board that runs stm32f4_clock_init). */
+uint32_t stm32f4_clock_hal_source(void);
+
 #endif

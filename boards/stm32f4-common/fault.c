@@ -147,6 +147,12 @@ const stm32f4_fault_record *stm32f4_last_fault(void)
     return have_last ? &last : NULL;
 }
 
+uint32_t hal_fault_exception(void)
+{
+    const stm32f4_fault_record *r = stm32f4_last_fault();
+    return r ? r->exception : HAL_FAULT_NONE;
+}
+
 uint32_t hal_reset_cause(uint32_t *fault_address)
 {
     stm32f4_reset_capture();

@@ -62,6 +62,14 @@ bool stm32f4_iwdg_start(stm32f4_iwdg_regs *w, uint32_t pr, uint32_t rlr)
     return ok;
 }
 
+int stm32f4_iwdg_setup(stm32f4_iwdg_regs *w, uint32_t timeout_ms)
+{
+    uint32_t pr, rlr;
+    bool fits = stm32f4_iwdg_config(timeout_ms, STM32F4_LSI_MAX_HZ, &pr, &rlr);
+    bool taken = stm32f4_iwdg_start(w, pr, rlr);
+    return fits && taken ? 0 : -1;
+}
+
 void stm32f4_iwdg_kick(stm32f4_iwdg_regs *w)
 {
     reg_wr(&w->KR, IWDG_KEY_RELOAD);

@@ -33,6 +33,12 @@ uint32_t stm32f4_iwdg_timeout_us(uint32_t pr, uint32_t rlr, uint32_t lsi_hz);
  * the bounded wait (the watchdog then runs on the previous ones). */
 bool stm32f4_iwdg_start(stm32f4_iwdg_regs *w, uint32_t pr, uint32_t rlr);
 
+/* INIT. hal_watchdog_start's core: stm32f4_iwdg_config at the fastest LSI
+ * (so "at least" timeout_ms holds at every LSI) and stm32f4_iwdg_start.
+ * Returns 0, or -1 if the timeout was beyond the IWDG's range (it runs on
+ * its longest) or PR/RLR were not confirmed (it runs on the old ones). */
+int stm32f4_iwdg_setup(stm32f4_iwdg_regs *w, uint32_t timeout_ms);
+
 /* Any context. Restarts the countdown. */
 void stm32f4_iwdg_kick(stm32f4_iwdg_regs *w);
 

@@ -85,6 +85,19 @@ _Static_assert(offsetof(stm32f4_nvic_regs, IPR) == 0x300, "NVIC layout");
  * (RM0090 12.1: 16 programmable priority levels). */
 #define STM32F4_NVIC_PRIO_BITS 4u
 
+/* The data watchpoint and trace unit's cycle counter (ARMv7-M C1.8): on
+ * once DEMCR.TRCENA and DWT_CTRL.CYCCNTENA are set, counting core clocks
+ * (wraps every 25.6 s at 168 MHz; differences of up to that are exact). */
+typedef struct {
+    reg32 CTRL;    /* 0x00 */
+    reg32 CYCCNT;  /* 0x04 */
+} stm32f4_dwt_regs;
+
+#define STM32F4_DWT STM32F4_PERIPH(stm32f4_dwt_regs, 0xE0001000u)
+#define DWT_CTRL_CYCCNTENA (1u << 0)
+#define STM32F4_DEMCR STM32F4_PERIPH(reg32, 0xE000EDFCu)
+#define DEMCR_TRCENA (1u << 24)
+
 /* Debug MCU, 0xE0042000 (RM0090 38.16.4/38.16.5). */
 typedef struct {
     reg32 IDCODE;  /* 0x00 */

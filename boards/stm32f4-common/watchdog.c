@@ -8,16 +8,16 @@
 
 static bool started;
 
-void hal_watchdog_start(uint32_t timeout_ms)
+int hal_watchdog_start(uint32_t timeout_ms)
 {
-    uint32_t pr, rlr;
-    /* "At least timeout_ms": computed at the fastest LSI. */
-    (void)stm32f4_iwdg_config(timeout_ms, STM32F4_LSI_MAX_HZ, &pr, &rlr);
     /* Stopped while a debugger halts the core, so a breakpoint does not
      * reset the board (no effect without a debugger). */
     reg_set(&STM32F4_DBGMCU->APB1_FZ, DBGMCU_APB1_FZ_IWDG_STOP);
-    (void)stm32f4_iwdg_start(STM32F4_IWDG, pr, rlr);
+    /* Running even when the set-up failed (the IWDG can not be stopped):
+     * the kicks must go on, and the firmware reports the failure. */
+    int r = stm32f4_iwdg_setup(STM32F4_IWDG, timeout_ms);
     started = true;
+    return r;
 }
 
 void hal_watchdog_kick(void)

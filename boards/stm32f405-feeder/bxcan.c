@@ -248,4 +248,5 @@ void bxcan_get_status(const bxcan_dev *d, hal_can_status *s)
     s->bus_off_count = d->bus_off_count;
     s->rx_overflow = d->rx_overflow;
     s->tx_overflow = d->tx_overflow;
+    s->tx_failed = d->tx_failed;
 }

@@ -38,6 +38,8 @@ void hal_board_init(void)
     /* Before anything can reset again: why the last run ended. */
     stm32f4_reset_capture();
 
+    /* A fallback (no crystal, or no PLL) is kept by clock.c and reported
+     * through hal_clock_source(): the firmware raises SUP_FLAG_DEGRADED. */
     (void)stm32f4_clock_init(&clock_cfg, STM32F4_RCC, STM32F4_FLASH_REGS, STM32F4_PWR);
     const stm32f4_clocks *ck = stm32f4_clocks_get();
 
@@ -55,6 +57,11 @@ void hal_board_init(void)
     (void)reg_rd(&STM32F4_RCC->APB1ENR);
 
     feeder_can_init();
+}
+
+uint32_t hal_clock_source(void)
+{
+    return stm32f4_clock_hal_source();
 }
 
 const char *hal_board_name(void)

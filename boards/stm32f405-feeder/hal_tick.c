@@ -21,6 +21,7 @@
 #include "board_config.h"
 #include "bridge_pwm.h"
 #include "clock.h"
+#include "cycles.h"
 #include "feeder.h"
 #include "hal_board.h"
 #include "hal_pwm.h"
@@ -29,6 +30,7 @@
 #include "nvic.h"
 #include "poll.h"
 #include "regs_adc.h"
+#include "regs_core.h"
 #include "regs_tim.h"
 #include "timebase.h"
 
@@ -41,6 +43,7 @@ static uint32_t ccr_min;
 static uint32_t tick_hz_actual;
 static volatile hal_tick_fn tick_fn;
 static volatile uint32_t overruns;
+static volatile uint32_t worst_cycles;   /* TICK writes, BACKGROUND reads: one word */
 
 int hal_tick_start(uint32_t tick_hz, hal_tick_fn fn)
 {
@@ -82,6 +85,10 @@ int hal_tick_start(uint32_t tick_hz, hal_tick_fn fn)
 
     tick_fn = fn;
     overruns = 0;
+    worst_cycles = 0;
+    /* The cycle counter, for the tick's worst time (hal_tick_worst_ns). */
+    reg_set(STM32F4_DEMCR, DEMCR_TRCENA);
+    reg_set(&STM32F4_DWT->CTRL, DWT_CTRL_CYCCNTENA);
     nvic_set_priority(IRQN_ADC, FEEDER_PRIO_TICK);
     nvic_clear_pending(IRQN_ADC);
     nvic_enable(IRQN_ADC);
@@ -111,8 +118,21 @@ uint32_t feeder_tick_overruns(void)
     return overruns;
 }
 
+uint32_t hal_tick_overruns(void)
+{
+    return overruns;
+}
+
+uint32_t hal_tick_worst_ns(void)
+{
+    return stm32f4_cycles_to_ns(worst_cycles, stm32f4_clocks_get()->hclk_hz);
+}
+
 void ADC_IRQHandler(void)
 {
+    /* From here to the end: the tick's time less the interrupt entry (12
+     * cycles, not counted). */
+    uint32_t t0 = reg_rd(&STM32F4_DWT->CYCCNT);
     stm32f4_adc_regs *adc = STM32F4_ADC1;
     if (!(reg_rd(&adc->SR) & ADC_SR_JEOC))
         return;
@@ -123,6 +143,7 @@ void ADC_IRQHandler(void)
         fn();
     if (reg_rd(&adc->SR) & ADC_SR_JEOC)
         overruns++;
+    worst_cycles = stm32f4_cycles_worst(worst_cycles, t0, reg_rd(&STM32F4_DWT->CYCCNT));
 }
 
 /* ---- hal_pwm.h ---- */
