@@ -165,7 +165,7 @@ static void one_tick(void)
         g_hw.wd_expired = true;
         g_hw.enabled = false;
     }
-    if (S.o.background_every && g_hw.ticks % S.o.background_every == 0)
+    if (S.o.background_every && !g_hw.main_stuck && g_hw.ticks % S.o.background_every == 0)
         app_poll();
 
     /* measurements */

@@ -57,6 +57,7 @@ typedef struct {
     /* the tick's health (injection): the tick interrupt masked (sim.c does
      * not call tick_fn), hal_tick_start failing, overruns counted */
     bool tick_masked, tick_fail;
+    bool main_stuck;                /* injection: sim.c does not call app_poll */
     uint32_t tick_overruns;
     uint32_t clock_source;          /* HAL_CLOCK_* (HAL_CLOCK_FIXED) */
 } sim_hw;
