@@ -48,11 +48,12 @@ void control_tick(void)
 {
     hal_adc_sample s;
     hal_adc_read(&s);
+    /* The main loop kicks the watchdog only when this has moved: the tick
+     * ran, and its supervisor checks with it (sup_tick runs on every tick,
+     * and BACKGROUND sees the count only once the tick has returned). A
+     * plain store: one aligned word (shared.h), read by app_ticks(). */
+    uint32_t k = ++ctl.ticks;
     sup_tick(&s);
-    /* Counted after the checks: the main loop kicks the watchdog only when
-     * this has moved, i.e. the tick ran and its supervisor checks with it. */
-    uint32_t k = ctl.ticks + 1u;
-    shared_store(&ctl.ticks, k);
 
     hal_pwm_duty duty;
     drive_tick(&ctl.drive, ctl.c, &duty);
