@@ -403,6 +403,10 @@ static void test_tx_abort_counted(void **state)
     assert_int_equal(bus_tx_complete(false), 0);   /* RQCP without TXOK */
     bxcan_tx_isr(&dev);
     assert_int_equal(dev.tx_failed, 1);
+    /* and it reaches hal_can_get_status (the Diag message) */
+    hal_can_status s;
+    bxcan_get_status(&dev, &s);
+    assert_int_equal(s.tx_failed, 1);
 }
 
 /* ---- receive ---- */

@@ -13,6 +13,7 @@
 #include <cmocka.h>
 
 #include "clock.h"
+#include "cycles.h"
 #include "hal_board.h"
 #include "poll.h"
 #include "regs_flash.h"
@@ -197,6 +198,7 @@ static void test_clock_init_hse(void **state)
     (void)state;
     assert_int_equal(stm32f4_clock_init(&feeder, &rcc, &flash, &pwr), STM32F4_CLOCK_HSE_PLL);
     assert_int_equal(stm32f4_clock_source_get(), STM32F4_CLOCK_HSE_PLL);
+    assert_int_equal(stm32f4_clock_hal_source(), HAL_CLOCK_CRYSTAL);
     assert_int_equal(rcc.PLLCFGR, 0x07405408u);
     assert_int_equal(fk.pllcfgr_while_on, 0);
     assert_int_equal(rcc.CFGR & 0xF, (RCC_CFGR_SRC_PLL << 2) | RCC_CFGR_SRC_PLL);
@@ -227,6 +229,8 @@ static void test_clock_init_no_crystal(void **state)
     (void)state;
     fk.hse_dead = true;          /* bounded wait, then the HSI feeds the PLL */
     assert_int_equal(stm32f4_clock_init(&feeder, &rcc, &flash, &pwr), STM32F4_CLOCK_HSI_PLL);
+    /* what hal_clock_source() reports: the firmware raises `degraded` */
+    assert_int_equal(stm32f4_clock_hal_source(), HAL_CLOCK_INTERNAL_PLL);
     assert_int_equal(rcc.PLLCFGR, 16u | (336u << 6) | (7u << 24));   /* PLLSRC = HSI */
     assert_false(rcc.CR & RCC_CR_HSEON);
     assert_false(rcc.CR & RCC_CR_CSSON);
@@ -240,6 +244,7 @@ static void test_clock_init_no_pll(void **state)
     (void)state;
     fk.pll_dead = true;          /* bounded wait, then stay on the HSI */
     assert_int_equal(stm32f4_clock_init(&feeder, &rcc, &flash, &pwr), STM32F4_CLOCK_HSI);
+    assert_int_equal(stm32f4_clock_hal_source(), HAL_CLOCK_INTERNAL);
     assert_int_equal(rcc.CFGR & 0xF, 0);           /* HSI */
     assert_int_equal(rcc.CFGR & (0x3Fu << 10), 0); /* APB dividers /1 */
     assert_false(rcc.CR & RCC_CR_PLLON);
@@ -247,6 +252,27 @@ static void test_clock_init_no_pll(void **state)
     assert_int_equal(c->hclk_hz, 16000000u);
     assert_int_equal(c->pclk1_hz, 16000000u);
     assert_int_equal(c->tim_apb2_hz, 16000000u);
+}
+
+/* ---- the tick's worst time on the DWT cycle counter (cycles.h) ---- */
+
+static void test_cycles_worst(void **state)
+{
+    (void)state;
+    uint32_t w = 0;
+    w = stm32f4_cycles_worst(w, 1000, 1400);
+    assert_int_equal(w, 400);
+    w = stm32f4_cycles_worst(w, 5000, 5300);      /* shorter: kept */
+    assert_int_equal(w, 400);
+    w = stm32f4_cycles_worst(w, 0xFFFFFF00u, 0x00000100u); /* across the wrap */
+    assert_int_equal(w, 0x200);
+    /* at 168 MHz: 0x200 cycles = 3047.6 ns; one cycle 6 ns */
+    assert_int_equal(stm32f4_cycles_to_ns(0x200, 168000000u), 3048);
+    assert_int_equal(stm32f4_cycles_to_ns(1, 168000000u), 6);
+    /* on the 16 MHz HSI the same tick takes 10.5 times as long */
+    assert_int_equal(stm32f4_cycles_to_ns(0x200, 16000000u), 32000);
+    assert_int_equal(stm32f4_cycles_to_ns(0xFFFFFFFFu, 1000u), 0xFFFFFFFFu); /* saturates */
+    assert_int_equal(stm32f4_cycles_to_ns(100, 0), 0);
 }
 
 /* ---- reset cause ---- */
@@ -330,6 +356,7 @@ int main(void)
         cmocka_unit_test_setup(test_clock_init_hse, setup_rcc),
         cmocka_unit_test_setup(test_clock_init_no_crystal, setup_rcc),
         cmocka_unit_test_setup(test_clock_init_no_pll, setup_rcc),
+        cmocka_unit_test(test_cycles_worst),
         cmocka_unit_test(test_reset_decode),
         cmocka_unit_test(test_fault_check_covers_fields),
     };

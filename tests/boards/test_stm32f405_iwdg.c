@@ -163,6 +163,36 @@ static void test_start_update_stuck(void **state)
     assert_true(fake.running);           /* started anyway (can not be undone) */
 }
 
+/* hal_watchdog_start's result (stm32f4_iwdg_setup): 0 only if the timeout
+ * fits and PR/RLR were confirmed. */
+static void test_setup_result(void **state)
+{
+    (void)state;
+    fake.busy_reads = 3;
+    assert_int_equal(stm32f4_iwdg_setup(&w, 1500), 0);
+    assert_true(fake.running);
+    /* the value for 1500 ms at the fastest LSI: at least 1500 ms there */
+    assert_true(stm32f4_iwdg_timeout_us(w.PR, w.RLR, STM32F4_LSI_MAX_HZ) >= 1500000u);
+}
+
+static void test_setup_result_stuck(void **state)
+{
+    (void)state;
+    fake.stuck = true;
+    assert_int_equal(stm32f4_iwdg_setup(&w, 1500), -1);
+    assert_true(fake.running);
+}
+
+static void test_setup_result_too_long(void **state)
+{
+    (void)state;
+    /* beyond 4096 * 256 / 47 kHz = 22.3 s: runs on its longest, reports it */
+    assert_int_equal(stm32f4_iwdg_setup(&w, 30000), -1);
+    assert_true(fake.running);
+    assert_int_equal(w.PR, 6);
+    assert_int_equal(w.RLR, 4095);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -171,6 +201,9 @@ int main(void)
         cmocka_unit_test_setup(test_config_property, setup),
         cmocka_unit_test_setup(test_start_sequence, setup),
         cmocka_unit_test_setup(test_start_update_stuck, setup),
+        cmocka_unit_test_setup(test_setup_result, setup),
+        cmocka_unit_test_setup(test_setup_result_stuck, setup),
+        cmocka_unit_test_setup(test_setup_result_too_long, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
