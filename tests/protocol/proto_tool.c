@@ -11,7 +11,9 @@
  *   encode NODE NAME SIG=RAW... "ok ID HEX" (the frame), or "error ..."
  *   decode ID HEX               "ok NODE NAME SIG=RAW ..." (every signal,
  *                               raw integer values), or "reject REASON"
- * Signal names are the DBC's; values are raw (unscaled) integers. */
+ * Signal names are the DBC's; values are raw (unscaled) integers. A
+ * multiplexed message (Diag) lists every signal; decode prints its Page and
+ * that page's signals only, in the listed order. */
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,20 +23,26 @@
 #include "../../firmware/protocol.h"
 #include "../../host-sim/names.h"
 
-typedef enum { U8, U16, S16, I32 } ftype;
+typedef enum { U8, U16, S16, I32, U32, BIT } ftype;
+
+enum { MAX_FIELDS = 20, ANY_PAGE = -1 };
 
 typedef struct {
     const char *name;
     size_t offset; /* in proto_msg */
     ftype type;
+    int page;      /* Diag: the page the signal belongs to (ANY_PAGE: all; 0 is page 0 only in Diag) */
+    unsigned bit;  /* BIT: the bit of the byte at offset */
 } field;
 
 typedef struct {
     unsigned cmd;
-    field f[4];
+    field f[MAX_FIELDS];
 } layout;
 
-#define F(n, member, t) {n, offsetof(proto_msg, u.member), t}
+#define F(n, member, t) {n, offsetof(proto_msg, u.member), t, ANY_PAGE, 0}
+#define D(n, member, t, pg) {n, offsetof(proto_msg, u.diag.p.member), t, pg, 0}
+#define DB(n, bitv) {n, offsetof(proto_msg, u.diag.p.run.health), BIT, PROTO_DIAG_RUN, bitv}
 
 static const layout LAYOUTS[] = {
     {PROTO_ENABLE, {F("Run", enable.run, U8), F("ClearFaults", enable.clear_faults, U8)}},
@@ -54,6 +62,18 @@ static const layout LAYOUTS[] = {
      {F("Voltage_V", status.voltage_dV, U16), F("Frequency_Hz", status.freq_cHz, U16),
       F("EstAmplitude_um", status.amplitude_cum, U16), F("EstSpeed_mm_s", status.speed_cmm_s, S16)}},
     {PROTO_PARAM_VALUE, {F("Index", param.index, U8), F("Value", param.value, I32)}},
+    {PROTO_DIAG_REQUEST, {F("Page", diag_page, U8)}},
+    {PROTO_DIAG,
+     {F("Page", diag.page, U8), D("ResetCause", reset.cause, U8, PROTO_DIAG_RESET),
+      D("FaultException", reset.exception, U8, PROTO_DIAG_RESET), D("FaultPC", reset.pc, U32, PROTO_DIAG_RESET),
+      D("TickOverruns", timing.overruns, U32, PROTO_DIAG_TIMING),
+      D("TickWorst_ns", timing.worst_ns, U16, PROTO_DIAG_TIMING),
+      D("ClockSource", timing.clock, U8, PROTO_DIAG_TIMING), D("CanState", can.state, U8, PROTO_DIAG_CAN),
+      D("TEC", can.tec, U8, PROTO_DIAG_CAN), D("REC", can.rec, U8, PROTO_DIAG_CAN),
+      D("BusOffCount", can.bus_off, U16, PROTO_DIAG_CAN), D("RxOverflow", queues.rx_overflow, U16, PROTO_DIAG_QUEUES),
+      D("TxOverflow", queues.tx_overflow, U16, PROTO_DIAG_QUEUES),
+      D("TxFailed", queues.tx_failed, U16, PROTO_DIAG_QUEUES), D("Uptime_s", run.uptime_s, U32, PROTO_DIAG_RUN),
+      DB("TickRunning", 0), DB("WatchdogOk", 1), DB("MainLoopStalled", 2), DB("CanStarted", 3)}},
 };
 #define NLAYOUTS (sizeof LAYOUTS / sizeof LAYOUTS[0])
 
@@ -80,6 +100,8 @@ static long long get_field(const proto_msg *m, const field *f)
     case U8: return *(const uint8_t *)p;
     case U16: return *(const uint16_t *)p;
     case S16: return *(const int16_t *)p;
+    case U32: return *(const uint32_t *)p;
+    case BIT: return (*(const uint8_t *)p >> f->bit) & 1u;
     default: return *(const int32_t *)p;
     }
 }
@@ -104,6 +126,16 @@ static int set_field(proto_msg *m, const field *f, long long v)
             return -1;
         *(int16_t *)p = (int16_t)v;
         return 0;
+    case U32:
+        if (v < 0 || v > 0xFFFFFFFFLL)
+            return -1;
+        *(uint32_t *)p = (uint32_t)v;
+        return 0;
+    case BIT:
+        if (v < 0 || v > 1)
+            return -1;
+        *(uint8_t *)p = (uint8_t)((*(uint8_t *)p & ~(1u << f->bit)) | (unsigned)v << f->bit);
+        return 0;
     default:
         if (v < -2147483648LL || v > 2147483647LL)
             return -1;
@@ -117,7 +149,7 @@ static void do_list(void)
     for (size_t i = 0; i < NLAYOUTS; i++) {
         const layout *l = &LAYOUTS[i];
         printf("msg %s %u %d", proto_cmd_name(l->cmd), l->cmd, proto_dlc(l->cmd));
-        for (int k = 0; k < 4 && l->f[k].name; k++)
+        for (int k = 0; k < MAX_FIELDS && l->f[k].name; k++)
             printf(" %s", l->f[k].name);
         printf("\n");
     }
@@ -152,7 +184,7 @@ static void do_encode(char *args)
         }
         *eq = '\0';
         const field *f = NULL;
-        for (int k = 0; k < 4 && l->f[k].name; k++)
+        for (int k = 0; k < MAX_FIELDS && l->f[k].name; k++)
             if (!strcmp(l->f[k].name, kv))
                 f = &l->f[k];
         if (!f || set_field(&m, f, strtoll(eq + 1, NULL, 10))) {
@@ -200,8 +232,9 @@ static void do_decode(char *args)
     }
     const layout *l = by_cmd(m.cmd);
     printf("ok %u %s", m.node, proto_cmd_name(m.cmd));
-    for (int k = 0; k < 4 && l->f[k].name; k++)
-        printf(" %s=%lld", l->f[k].name, get_field(&m, &l->f[k]));
+    for (int k = 0; k < MAX_FIELDS && l->f[k].name; k++)
+        if (l->f[k].page == ANY_PAGE || (m.cmd == PROTO_DIAG && l->f[k].page == m.u.diag.page))
+            printf(" %s=%lld", l->f[k].name, get_field(&m, &l->f[k]));
     printf("\n");
 }
 

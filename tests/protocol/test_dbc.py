@@ -12,6 +12,9 @@ warning or error it logs. Then, through build/host/tests/protocol/proto-tool
     canmatrix and decoded by the firmware, and encoded by the firmware and
     decoded by canmatrix, give the same values and the same bytes; the
     firmware's frame for node N is the DBC's identifier moved to node N;
+  - a multiplexed message (Diag): every page, with its own signals, both
+    ways; the DiagPage, ResetCause, ClockSource and CanState tables as the
+    firmware's numbering;
   - every other length is refused by the firmware (BadLength).
 
 Run from anywhere with Debian's python (the #! line). Exits 0 if all pass.
@@ -95,6 +98,15 @@ def raw_range(sig):
     return lo, hi
 
 
+def mux_groups(f, sigs):
+    """[(mux value or None, the signals active then, in the listing's order)]."""
+    if not f.is_multiplexed:
+        return [(None, list(sigs))]
+    vals = sorted({s.mux_val for s in f.signals if s.mux_val is not None})
+    return [(v, [n for n in sigs if f.signal_by_name(n).is_multiplexer or f.signal_by_name(n).mux_val in (None, v)])
+            for v in vals]
+
+
 def main():
     rec = Records()
     logging.getLogger().addHandler(rec)
@@ -121,7 +133,7 @@ def main():
 
     # the issue's names must be there
     for name in ("Heartbeat", "SetDrive", "Enable", "Status", "CommandReject", "GetParam", "SetParam",
-                 "ParamValue"):
+                 "ParamValue", "DiagRequest", "Diag"):
         check(name in msgs, f"the codec has {name}")
     frames = {f.name: f for f in db.frames}
     check(set(frames) == set(msgs), f"same messages: DBC {sorted(frames)} codec {sorted(msgs)}")
@@ -169,42 +181,29 @@ def main():
     for m in ("CommandReject", "CommandAck"):
         vals = frames[m].signal_by_name("Command").values
         check(dict(vals) == cmd_names, f"{m}.Command table {vals} = {cmd_names}")
+    # Diag: multiplexed by Page, one group per page, and its tables
+    diag = frames.get("Diag")
+    if check(diag is not None and diag.is_multiplexed, "Diag is multiplexed"):
+        pages = {v for v, _ in mux_groups(diag, msgs["Diag"][2])}
+        check(pages == {0, 1, 2, 3, 4}, f"Diag pages {sorted(pages)}")
+        tables = {"Page": {0: "Reset", 1: "Timing", 2: "Can", 3: "Queues", 4: "Run"},
+                  "ResetCause": {0: "PowerOn", 1: "Watchdog", 2: "HardFault", 3: "Software", 4: "Other"},
+                  "ClockSource": {0: "Crystal", 1: "InternalPll", 2: "Internal", 3: "Fixed"},
+                  "CanState": {0: "ErrorActive", 1: "ErrorWarning", 2: "ErrorPassive", 3: "BusOff", 4: "Stopped"}}
+        for s, want in tables.items():
+            vals = dict(diag.signal_by_name(s).values)
+            check(vals == want, f"Diag.{s} table {vals} = {want}")
+        check(dict(frames["DiagRequest"].signal_by_name("Page").values) == tables["Page"], "DiagRequest.Page table")
     check(frames["Heartbeat"].cycle_time == 100 and frames["Status"].cycle_time == 20,
           "cycle times 100 ms (Heartbeat), 20 ms (Status)")
 
     # values both ways
     rnd = random.Random(4)
     compared = 0
-    for name, (cmd, dlc, sigs) in sorted(msgs.items()):
+    for name, (cmd, dlc, all_sigs) in sorted(msgs.items()):
         f = frames[name]
-        ranges = {s.name: raw_range(s) for s in f.signals}
-        samples = [{n: lo for n, (lo, hi) in ranges.items()}, {n: hi for n, (lo, hi) in ranges.items()}]
-        for _ in range(SAMPLES):
-            samples.append({n: rnd.randint(lo, hi) for n, (lo, hi) in ranges.items()})
-        for raw in samples:
-            node = rnd.randint(0, 63)
-            # from physical values: canmatrix scales (phys2raw) and packs
-            # (its Frame.encode takes raw values, as of 0.9.5)
-            phys = {s.name: decimal.Decimal(raw[s.name]) * s.factor + s.offset for s in f.signals}
-            data = bytes(f.encode({s.name: s.phys2raw(phys[s.name]) for s in f.signals}))
-            ans = tool.ask(f"decode {f.arbitration_id.id} {data.hex().upper()}")
-            want = "ok 1 " + name + "".join(f" {n}={raw[n]}" for n in sigs)
-            if not check(ans == want, f"{name} {raw}: canmatrix {data.hex()} -> firmware '{ans}', want '{want}'"):
-                break
-            # the firmware encodes (node N), canmatrix decodes (node 1's id)
-            ans = tool.ask(f"encode {node} {name} " + " ".join(f"{n}={raw[n]}" for n in sigs))
-            parts = ans.split()
-            if not check(len(parts) == 3 and parts[0] == "ok", f"{name} {raw}: firmware encode '{ans}'"):
-                break
-            fid, fdata = int(parts[1]), bytes.fromhex(parts[2])
-            check(fid == (node << 5) | (f.arbitration_id.id - 32), f"{name} node {node}: id {fid}")
-            check(fdata == data, f"{name} {raw}: firmware bytes {fdata.hex()} = canmatrix {data.hex()}")
-            dec = f.decode(fdata)
-            got = {n: int(d.raw_value) for n, d in dec.items()}
-            check(got == raw, f"{name}: canmatrix decodes the firmware's frame as {got}, want {raw}")
-            got_phys = {n: d.phys_value for n, d in dec.items()}
-            check(got_phys == phys, f"{name}: physical {got_phys}, want {phys}")
-            compared += 1
+        for mux, sigs in mux_groups(f, all_sigs):
+            compared += both_ways(tool, rnd, name, f, mux, sigs)
         # every other length is refused
         for n in range(9):
             if n != dlc:
@@ -217,6 +216,45 @@ def main():
         return 1
     print("PASS: feeder.dbc loads in canmatrix without problems and agrees with the firmware's codec")
     return 0
+
+
+def both_ways(tool, rnd, name, f, mux, sigs):
+    """Samples of message f (for multiplexer value mux: its signals sigs)
+    encoded by each side and decoded by the other; the number compared."""
+    compared = 0
+    active = [f.signal_by_name(n) for n in sigs]
+    ranges = {s.name: raw_range(s) for s in active}
+    if mux is not None:
+        mux_name = next(s.name for s in active if s.is_multiplexer)
+        ranges[mux_name] = (mux, mux)
+    samples = [{n: lo for n, (lo, hi) in ranges.items()}, {n: hi for n, (lo, hi) in ranges.items()}]
+    for _ in range(SAMPLES):
+        samples.append({n: rnd.randint(lo, hi) for n, (lo, hi) in ranges.items()})
+    for raw in samples:
+        node = rnd.randint(0, 63)
+        # from physical values: canmatrix scales (phys2raw) and packs
+        # (its Frame.encode takes raw values, as of 0.9.5)
+        phys = {s.name: decimal.Decimal(raw[s.name]) * s.factor + s.offset for s in active}
+        data = bytes(f.encode({s.name: s.phys2raw(phys[s.name]) for s in active}))
+        ans = tool.ask(f"decode {f.arbitration_id.id} {data.hex().upper()}")
+        want = "ok 1 " + name + "".join(f" {n}={raw[n]}" for n in sigs)
+        if not check(ans == want, f"{name} {raw}: canmatrix {data.hex()} -> firmware '{ans}', want '{want}'"):
+            break
+        # the firmware encodes (node N), canmatrix decodes (node 1's id)
+        ans = tool.ask(f"encode {node} {name} " + " ".join(f"{n}={raw[n]}" for n in sigs))
+        parts = ans.split()
+        if not check(len(parts) == 3 and parts[0] == "ok", f"{name} {raw}: firmware encode '{ans}'"):
+            break
+        fid, fdata = int(parts[1]), bytes.fromhex(parts[2])
+        check(fid == (node << 5) | (f.arbitration_id.id - 32), f"{name} node {node}: id {fid}")
+        check(fdata == data, f"{name} {raw}: firmware bytes {fdata.hex()} = canmatrix {data.hex()}")
+        dec = f.decode(fdata)
+        got = {n: int(d.raw_value) for n, d in dec.items()}
+        check(got == raw, f"{name}: canmatrix decodes the firmware's frame as {got}, want {raw}")
+        got_phys = {n: d.phys_value for n, d in dec.items()}
+        check(got_phys == phys, f"{name}: physical {got_phys}, want {phys}")
+        compared += 1
+    return compared
 
 
 if __name__ == "__main__":
