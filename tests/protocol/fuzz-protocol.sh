@@ -45,6 +45,8 @@ seeds = {
     "busoff": sd + run + can(3, 1) + jump(4000) + can(0) + frame(3, [1]) + can(4) + frame(4, [2]),
     "fault": sd + run + ticks(16) + can(0, 0, 1) + ticks(8) + frame(1, [4]) + can(0) + frame(1, [6]) + frame(1, [1]),
     "queue": b"".join(frame(4, [i], op=1) for i in range(20)) + frame(2, b"\x01", node=0) + frame(0x13, bytes(8)),
+    "diag": sd + run + ticks(64) + b"".join(frame(7, [p]) for p in range(6)) + frame(7, [0x10]) + frame(7, [0, 0])
+            + frame(0x15, bytes(8)),
     "bad": frame(2, bytes(5)) + frame(1, [0xFF]) + frame(7, [1]) + frame(2, bytes(6), flags=1) + frame(2, bytes(6), flags=2),
 }
 for name, data in seeds.items():
