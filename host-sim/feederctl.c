@@ -40,7 +40,8 @@ static const char USAGE[] =
     "  TRANSPORT  socketcan:IFACE | slcan-tcp:HOST:PORT | slcan-pty:PATH\n"
     "  --node N   1..63 (default 1); 0 broadcasts set/start/stop/clear-faults/set-param/save/reset-defaults\n"
     "  COMMAND    status | set --voltage V --freq F [--ramp-ms R] | start | stop | clear-faults |\n"
-    "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] | scan\n"
+    "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] | scan |\n"
+    "             diag [--json]\n"
     "exit status: 0 ok, 1 rejected, 2 bad arguments, 3 no answer, 4 transport failed\n";
 
 static int usage_error(const char *fmt, ...)
@@ -316,6 +317,106 @@ static int cmd_scan(session *s)
     return 0;
 }
 
+/* ---- diag: every page of the Diag message ---- */
+
+static const char *table_name(const char *const *names, unsigned n, unsigned v)
+{
+    return v < n ? names[v] : "unknown";
+}
+
+static const char *const RESET_NAMES[] = {"power-on", "watchdog", "hard-fault", "software", "other"};
+static const char *const CLOCK_NAMES[] = {"crystal", "internal-pll", "internal", "fixed"};
+static const char *const CAN_STATE_NAMES[] = {"error-active", "error-warning", "error-passive", "bus-off",
+                                              "stopped"};
+
+static const char *exception_name(unsigned e)
+{
+    static const char *const n[] = {"emulated-watchdog", "?", "nmi", "hard-fault", "mem-manage", "bus-fault",
+                                    "usage-fault"};
+    if (e == 0xFF)
+        return "none";
+    if (e < 7)
+        return n[e];
+    return e >= 16 ? "unhandled-interrupt" : "other";
+}
+
+#define NAMES(t, v) table_name(t, sizeof t / sizeof t[0], v)
+
+static void print_diag(unsigned node, const proto_diag p[PROTO_DIAG_PAGES], int json)
+{
+    const proto_diag *r = &p[PROTO_DIAG_RESET], *t = &p[PROTO_DIAG_TIMING], *c = &p[PROTO_DIAG_CAN],
+                     *q = &p[PROTO_DIAG_QUEUES], *u = &p[PROTO_DIAG_RUN];
+    unsigned h = u->p.run.health;
+#define YN(bit) ((h & (bit)) ? "true" : "false")
+    if (json) {
+        printf("{\"node\": %u, \"reset_cause\": \"%s\", \"fault_exception\": %u, \"fault_exception_name\": \"%s\", "
+               "\"fault_pc\": %lu, \"tick_overruns\": %lu, \"tick_worst_ns\": %u, \"clock_source\": \"%s\", "
+               "\"can_state\": \"%s\", \"tec\": %u, \"rec\": %u, \"bus_off_count\": %u, \"rx_overflow\": %u, "
+               "\"tx_overflow\": %u, \"tx_failed\": %u, \"uptime_s\": %lu, \"tick_running\": %s, "
+               "\"watchdog_ok\": %s, \"main_loop_stalled\": %s, \"can_started\": %s}\n",
+               node, NAMES(RESET_NAMES, r->p.reset.cause), r->p.reset.exception,
+               exception_name(r->p.reset.exception), (unsigned long)r->p.reset.pc,
+               (unsigned long)t->p.timing.overruns, t->p.timing.worst_ns, NAMES(CLOCK_NAMES, t->p.timing.clock),
+               NAMES(CAN_STATE_NAMES, c->p.can.state), c->p.can.tec, c->p.can.rec, c->p.can.bus_off,
+               q->p.queues.rx_overflow, q->p.queues.tx_overflow, q->p.queues.tx_failed,
+               (unsigned long)u->p.run.uptime_s, YN(PROTO_HEALTH_TICK_RUNNING), YN(PROTO_HEALTH_WATCHDOG_OK),
+               YN(PROTO_HEALTH_MAIN_STALLED), YN(PROTO_HEALTH_CAN_STARTED));
+        return;
+    }
+#undef YN
+#define YN(bit, y, n) ((h & (bit)) ? (y) : (n))
+    printf("node %u: reset cause: %s (fault exception %u %s, fault PC 0x%08lX)\n", node,
+           NAMES(RESET_NAMES, r->p.reset.cause), r->p.reset.exception, exception_name(r->p.reset.exception),
+           (unsigned long)r->p.reset.pc);
+    printf("node %u: tick: %lu overruns, worst %u ns%s; clock source %s\n", node,
+           (unsigned long)t->p.timing.overruns, t->p.timing.worst_ns,
+           t->p.timing.worst_ns ? "" : " (not measured on this board)", NAMES(CLOCK_NAMES, t->p.timing.clock));
+    printf("node %u: CAN: %s, TEC %u, REC %u, %u bus-off events\n", node, NAMES(CAN_STATE_NAMES, c->p.can.state),
+           c->p.can.tec, c->p.can.rec, c->p.can.bus_off);
+    printf("node %u: CAN frames lost: %u received (rx overflow), %u refused (tx overflow), %u failed (tx failed)\n",
+           node, q->p.queues.rx_overflow, q->p.queues.tx_overflow, q->p.queues.tx_failed);
+    printf("node %u: uptime %lu s; tick %s, watchdog %s, main loop %s, CAN %s\n", node,
+           (unsigned long)u->p.run.uptime_s, YN(PROTO_HEALTH_TICK_RUNNING, "running", "NOT RUNNING"),
+           YN(PROTO_HEALTH_WATCHDOG_OK, "ok", "SET-UP FAILED"), YN(PROTO_HEALTH_MAIN_STALLED, "STALLED", "ok"),
+           YN(PROTO_HEALTH_CAN_STARTED, "started", "NOT STARTED"));
+#undef YN
+}
+
+/* DiagRequest for each page in turn; each answered by Diag or CommandReject. */
+static int cmd_diag(session *s, int json)
+{
+    proto_diag pages[PROTO_DIAG_PAGES];
+    for (unsigned page = 0; page < PROTO_DIAG_PAGES; page++) {
+        proto_msg req = {.cmd = PROTO_DIAG_REQUEST, .node = (uint8_t)s->node};
+        req.u.diag_page = (uint8_t)page;
+        int rc = send_msg(s, &req);
+        if (rc)
+            return rc;
+        double deadline = now_s() + s->timeout_ms / 1000.0;
+        proto_msg m;
+        int r = 0, got = 0;
+        while (!got && (r = recv_msg(s, &m, deadline)) == 1) {
+            if (m.node != s->node)
+                continue;
+            if (m.cmd == PROTO_DIAG && m.u.diag.page == page) {
+                pages[page] = m.u.diag;
+                got = 1;
+            } else if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == PROTO_DIAG_REQUEST) {
+                printf("node %u: diag page %u: rejected: %s\n", m.node, page, reason_name(m.u.answer.reason));
+                return EXIT_REJECTED;
+            }
+        }
+        if (!got) {
+            if (r < 0)
+                return transport_failed(s);
+            fprintf(stderr, "feederctl: diag: no answer from node %u within %d ms\n", s->node, s->timeout_ms);
+            return EXIT_NO_ANSWER;
+        }
+    }
+    print_diag(s->node, pages, json);
+    return 0;
+}
+
 /* Live values until SIGINT/SIGTERM: CSV, one row per Status; or one line
  * per Heartbeat with the latest Status. Listens only (after one request
  * to see the node is there), so it does not keep a drive alive. */
@@ -384,6 +485,7 @@ typedef struct {
     long bitrate;
     const char *voltage, *freq, *ramp;
     int csv;
+    int json;                   /* diag --json */
     const char *pos[4];
     int npos;
 } args;
@@ -441,6 +543,11 @@ static int parse_args(int argc, char **argv, args *a)
             if (a->csv)
                 return usage_error("--csv given twice");
             a->csv = 1;
+            continue;
+        } else if (!strcmp(o, "--json")) {
+            if (a->json)
+                return usage_error("--json given twice");
+            a->json = 1;
             continue;
         } else if (!strncmp(o, "--", 2)) {
             return usage_error("unknown option '%s'", o);
@@ -536,6 +643,9 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
             req->u.param.value = (int32_t)v;
         }
         snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "diag")) {
+        req->cmd = PROTO_DIAG_REQUEST;
+        snprintf(what, wn, "%s", c);
     } else if (!strcmp(c, "status") || !strcmp(c, "monitor") || !strcmp(c, "scan")) {
         req->cmd = PROTO_HEARTBEAT_REQUEST;
         broadcast_ok = !strcmp(c, "scan");
@@ -549,6 +659,8 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
         return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'", c);
     if (a->csv && strcmp(c, "monitor"))
         return usage_error("%s: --csv belongs to 'monitor'", c);
+    if (a->json && strcmp(c, "diag"))
+        return usage_error("%s: --json belongs to 'diag'", c);
     if (a->node == PROTO_NODE_BROADCAST && !broadcast_ok)
         return usage_error("%s: needs one node (--node 1..63)", c);
     return 0;
@@ -600,6 +712,8 @@ int main(int argc, char **argv)
         rc = cmd_scan(&s);
     else if (!strcmp(c, "monitor"))
         rc = cmd_monitor(&s, a.csv);
+    else if (!strcmp(c, "diag"))
+        rc = cmd_diag(&s, a.json);
     else if (req.cmd == PROTO_GET_PARAM || req.cmd == PROTO_SET_PARAM)
         rc = param_command(&s, &req);
     else

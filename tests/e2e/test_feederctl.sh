@@ -123,6 +123,18 @@ C=(--can "slcan-tcp:127.0.0.1:$PORT")
 # ---- 2. a session -------------------------------------------------------------
 run 0 "${C[@]}" status && grep -q "^node 1: idle, faults config-reset, last reject none; 0.0 V" "$tmp/out" &&
 	pass "status: $(cat "$tmp/out")"
+run 0 "${C[@]}" diag && grep -q "^node 1: reset cause: power-on (fault exception 255 none" "$tmp/out" &&
+	grep -q "^node 1: tick: 0 overruns, worst 0 ns (not measured on this board); clock source fixed$" "$tmp/out" &&
+	grep -q "^node 1: CAN: error-active, TEC 0, REC 0, 0 bus-off events$" "$tmp/out" &&
+	grep -q "^node 1: uptime [0-9]* s; tick running, watchdog ok, main loop ok, CAN started$" "$tmp/out" &&
+	pass "diag: $(tr '\n' '|' <"$tmp/out")"
+run 0 "${C[@]}" diag --json && $PY - "$tmp/out" <<'PY' && pass "diag --json: $(cat "$tmp/out")"
+import json, sys
+d = json.load(open(sys.argv[1]))
+sys.exit(0 if d["reset_cause"] == "power-on" and d["clock_source"] == "fixed" and d["tick_running"]
+         and d["watchdog_ok"] and not d["main_loop_stalled"] and d["can_state"] == "error-active" else 1)
+PY
+run 2 "${C[@]}" status --json && pass "--json belongs to diag: $(cat "$tmp/err")"
 run 1 "${C[@]}" start && grep -q "^node 1: start: rejected: no-setpoint$" "$tmp/out" && pass "start before set: rejected (no-setpoint), exit 1"
 run 0 "${C[@]}" set --voltage 150 --freq 250 && grep -q "^node 1: set 150.0 V 250.00 Hz ramp 0 ms: accepted$" "$tmp/out" &&
 	pass "set --voltage 150 --freq 250: accepted"
