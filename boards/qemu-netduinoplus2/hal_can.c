@@ -133,6 +133,8 @@ static void rx_byte(uint8_t b)
     dev_mode = dev.mode;
     if (o.has_frame)
         bus_frame(&o.frame);
+    if (o.stop_tick && !qemu_tick_stop())
+        o.reply[0] = '\a';                      /* BEL: not on this tick source */
     for (unsigned i = 0; i < o.reply_len; i++)   /* room checked by the caller */
         rpl[rpl_head++ & (RPL_BYTES - 1)] = (uint8_t)o.reply[i];
 }

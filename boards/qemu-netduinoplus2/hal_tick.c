@@ -47,10 +47,10 @@ static volatile hal_tick_fn tick_fn;
 
 static void tick(void)
 {
-    uint32_t n = qemu_diag.ticks + 1u;
-    qemu_diag.ticks = n;
+    qemu_diag.ticks = qemu_diag.ticks + 1u;
     qemu_pwm_latch();
-    qemu_watchdog_tick(n);
+    if (qemu_diag.tick_source == QEMU_TICK_SYSTICK)
+        qemu_watchdog_count();           /* no other clock for it (hal_watchdog.c) */
     tick_fn();
 }
 
@@ -69,6 +69,10 @@ void TIM2_IRQHandler(void)
 void SysTick_Handler(void);
 void SysTick_Handler(void)
 {
+    if (qemu_diag.tick_source != QEMU_TICK_SYSTICK) {
+        qemu_watchdog_count();           /* the watchdog's own 1 kHz clock */
+        return;
+    }
     tick();
     if (reg_rd(&STM32F4_SCB->ICSR) & SCB_ICSR_PENDSTSET)
         qemu_diag.tick_overruns++;
@@ -103,6 +107,18 @@ static bool tim2_start(uint32_t arr, uint32_t period_us)
     return false;
 }
 
+/* SysTick's interrupt every reload core cycles, at the tick's priority. */
+static void systick_start(uint32_t reload)
+{
+    qemu_systick_regs *st = QEMU_SYSTICK;
+    reg_mod(&STM32F4_SCB->SHPR[2], 0xFFu << SCB_SHPR3_SYSTICK_POS,
+            (QEMU_PRIO_TICK << (8u - STM32F4_NVIC_PRIO_BITS)) << SCB_SHPR3_SYSTICK_POS);
+    reg_wr(&st->CTRL, 0);
+    reg_wr(&st->LOAD, reload - 1u);
+    reg_wr(&st->VAL, 0);
+    reg_wr(&st->CTRL, SYSTICK_CTRL_CLKSOURCE | SYSTICK_CTRL_TICKINT | SYSTICK_CTRL_ENABLE);
+}
+
 int hal_tick_start(uint32_t tick_hz, hal_tick_fn fn)
 {
     if (qemu_diag.tick_source != QEMU_TICK_NONE || fn == NULL || tick_hz < HAL_TICK_HZ_MIN
@@ -118,20 +134,24 @@ int hal_tick_start(uint32_t tick_hz, hal_tick_fn fn)
         nvic_set_priority(QEMU_IRQN_TIM2, QEMU_PRIO_TICK);
         nvic_clear_pending(QEMU_IRQN_TIM2);
         nvic_enable(QEMU_IRQN_TIM2);
+        systick_start(QEMU_CORE_HZ / QEMU_WDG_CLOCK_HZ);   /* the watchdog's clock */
+        qemu_watchdog_arm(QEMU_WDG_CLOCK_HZ);
     } else {
         uint32_t reload = (QEMU_CORE_HZ + tick_hz / 2u) / tick_hz;
         qemu_diag.tick_hz = QEMU_CORE_HZ / reload;
         qemu_diag.tick_source = QEMU_TICK_SYSTICK;
-        qemu_systick_regs *st = QEMU_SYSTICK;
-        reg_mod(&STM32F4_SCB->SHPR[2], 0xFFu << SCB_SHPR3_SYSTICK_POS,
-                (QEMU_PRIO_TICK << (8u - STM32F4_NVIC_PRIO_BITS)) << SCB_SHPR3_SYSTICK_POS);
-        reg_wr(&st->CTRL, 0);
-        reg_wr(&st->LOAD, reload - 1u);
-        reg_wr(&st->VAL, 0);
-        reg_wr(&st->CTRL, SYSTICK_CTRL_CLKSOURCE | SYSTICK_CTRL_TICKINT | SYSTICK_CTRL_ENABLE);
+        systick_start(reload);
+        qemu_watchdog_arm(qemu_diag.tick_hz);
     }
-    qemu_watchdog_arm(qemu_diag.tick_hz);
     return 0;
+}
+
+bool qemu_tick_stop(void)
+{
+    if (qemu_diag.tick_source != QEMU_TICK_TIM2)
+        return false;
+    nvic_disable(QEMU_IRQN_TIM2);
+    return true;
 }
 
 uint32_t hal_tick_overruns(void)

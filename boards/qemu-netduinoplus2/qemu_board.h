@@ -105,9 +105,17 @@ extern volatile hal_pwm_duty qemu_pwm_applied;
 void qemu_pwm_latch(void);
 extern volatile bool qemu_pwm_on;       /* the outputs' enable: a store turns them off */
 
-/* hal_watchdog.c: the watchdog counted in ticks. */
-void qemu_watchdog_arm(uint32_t tick_hz);  /* INIT: the tick rate is known */
-void qemu_watchdog_tick(uint32_t ticks);   /* TICK */
+/* hal_watchdog.c: the watchdog counted on its own clock (hal_tick.c:
+ * SysTick at QEMU_WDG_CLOCK_HZ while the tick is TIM2; the tick itself
+ * when SysTick is the tick). */
+#define QEMU_WDG_CLOCK_HZ 1000u
+void qemu_watchdog_arm(uint32_t clock_hz); /* INIT: the clock is known */
+void qemu_watchdog_count(void);            /* the watchdog's clock interrupt */
+
+/* hal_tick.c: masks the tick's interrupt (the SLCAN debug command !T, for
+ * the watchdog test: the watchdog then resets the board). false, nothing
+ * done, if the watchdog's clock is the tick itself (SysTick fall-back). */
+bool qemu_tick_stop(void);
 
 /* hal_nvm.c: the RAM slots' power-on state. */
 void qemu_nvm_init(void);

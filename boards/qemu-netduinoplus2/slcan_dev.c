@@ -108,6 +108,7 @@ static bool parse_frame(const char *l, unsigned n, hal_can_frame *f)
 static void run_line(slcan_dev *d, const char *l, unsigned n, slcan_dev_out *o)
 {
     o->has_frame = false;
+    o->stop_tick = false;
     reply1(o, BEL);
     switch (l[0]) {
     case 'S':
@@ -139,6 +140,12 @@ static void run_line(slcan_dev *d, const char *l, unsigned n, slcan_dev_out *o)
     case 'N':
         if (n == 1)
             reply_text(o, "NQEMU");
+        break;
+    case '!':
+        if (n == 2 && l[1] == 'T') {
+            o->stop_tick = true;
+            reply1(o, CR);
+        }
         break;
     case 'F':
         if (n == 1 && d->mode != SLCAN_DEV_CLOSED) {

@@ -16,6 +16,11 @@
  *   V                   V2001 CR (hardware 20, software 01, decimal)
  *   N                   NQEMU CR
  *   F                   Fxx CR, the status flags, then cleared; BEL if closed
+ *   !T                  CR, and out->stop_tick set: a debug command of this
+ *                       board only (not Lawicel), for the watchdog test:
+ *                       the board masks its control tick's interrupt, and
+ *                       its watchdog resets it (outputs off). BEL if the
+ *                       board can not (hal_can.c decides the reply)
  *   tiiildd.. / riiil   z CR, the frame goes on the bus, if open; else BEL
  *   Tiiiiiiiildd.. / R  Z CR, likewise (never passes the node's filters)
  *   anything malformed  BEL
@@ -65,6 +70,7 @@ typedef struct {
 typedef struct {
     uint8_t reply_len;           /* 1..SLCAN_DEV_MAX_REPLY */
     bool has_frame;              /* a frame the host put on the bus */
+    bool stop_tick;              /* !T: the host asks to stop the tick (debug) */
     char reply[SLCAN_DEV_MAX_REPLY];
     hal_can_frame frame;
 } slcan_dev_out;

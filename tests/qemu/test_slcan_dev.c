@@ -225,6 +225,38 @@ static void test_framing(void)
     CHECK(strcmp(whole.text, acc) == 0, "bytewise \"%s\" vs \"%s\"", acc, whole.text);
 }
 
+/* !T, the board's debug command that stops the tick (the watchdog test):
+ * in any mode, only the exact line, and no other line asks for it. */
+static void test_stop_tick(void)
+{
+    slcan_dev d;
+    slcan_dev_init(&d);
+    const char *lines[] = {"!T\r", "O\r", "!T\r", "!T\r"};
+    for (unsigned i = 0; i < 4; i++) {
+        unsigned stops = 0;
+        for (const char *p = lines[i]; *p; p++) {
+            slcan_dev_out o;
+            memset(&o, 0x5A, sizeof o);
+            if (slcan_dev_feed(&d, (uint8_t)*p, &o) && o.stop_tick) {
+                stops++;
+                CHECK(o.reply_len == 1 && o.reply[0] == '\r', "!T answers CR");
+                CHECK(!o.has_frame, "!T puts nothing on the bus");
+            }
+        }
+        CHECK(stops == (i == 1 ? 0u : 1u), "line %u: %u stops", i, stops);
+    }
+    const char *not_stop[] = {"!\r", "!t\r", "!TT\r", "!X\r", "V\r", "t1230\r", "F\r", "C\r"};
+    for (unsigned i = 0; i < sizeof not_stop / sizeof not_stop[0]; i++) {
+        for (const char *p = not_stop[i]; *p; p++) {
+            slcan_dev_out o;
+            memset(&o, 0x5A, sizeof o);
+            if (slcan_dev_feed(&d, (uint8_t)*p, &o))
+                CHECK(!o.stop_tick, "%s does not stop the tick", not_stop[i]);
+        }
+    }
+    expect(&d, "!T0\r", "\a");
+}
+
 static void test_encode(void)
 {
     char line[SLCAN_DEV_FRAME_LINE + 1];
@@ -257,6 +289,7 @@ int main(void)
     test_malformed();
     test_framing();
     test_encode();
+    test_stop_tick();
     printf("%s: test_slcan_dev: %d checks, %d failed\n", failures ? "FAIL" : "PASS", checks, failures);
     return failures ? 1 : 0;
 }
