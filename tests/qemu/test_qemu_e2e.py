@@ -27,13 +27,18 @@ commanded over CAN-on-SLCAN with python-can, as a user would.
   6. Enable Run = 0 (CommandAck), the drive ramps down to Idle and the
      outputs are disabled; the board's diagnostics block (qemu_diag): the
      tick came from TIM2 at 40000 Hz without an overrun;
-  7. SetParam heartbeat_ms = 50 and ConfigCommand Save; then, through
-     QEMU's gdb stub, the CPU is put into an endless loop in thread mode
-     (the main loop stuck, the tick running): the board's watchdog resets
-     the MCU after its 1.5 s of ticks; python-can reopens the channel and
-     the first Heartbeat reports the reset (0x0080) and no configuration
-     reset, heartbeat_ms is still 50 (the RAM slots survive a reset), and
-     the tick now runs from SysTick (hal_tick.c: TIM2 can not after a reset).
+  7. SetParam heartbeat_ms = 50 and ConfigCommand Save; then the board's
+     debug SLCAN command !T masks the tick's interrupt (the main loop runs
+     on): the main loop stops kicking (the tick count no longer moves) and
+     the watchdog, on its own clock (SysTick while the tick is TIM2), resets
+     the MCU; python-can reopens the channel and the first Heartbeat reports
+     the reset (0x0080) and no configuration reset, heartbeat_ms is still 50
+     (the RAM slots survive a reset), Diag says why (HardFault with
+     exception 0: the emulated watchdog), and the tick now runs from SysTick
+     (hal_tick.c: TIM2 can not after a reset);
+  8. through QEMU's gdb stub, the CPU is put into an endless loop in thread
+     mode (the main loop stuck, the tick running): the watchdog resets the
+     MCU again after its 1.5 s of ticks, reported as in 7.
 
 Periods in the firmware are ticks: virtual time, which under -icount runs
 at its own pace (about 1-2 virtual seconds per wall second on this
@@ -418,6 +423,45 @@ def stick_main_loop(qemu, loop_at):
         gdb.close()
 
 
+def wait_reset(link, proto, t0, what):
+    """After a stall that must end in a watchdog reset: silence (what was sent
+    before still arriving first), then, reopening the adapter the reset
+    closed, the first Heartbeat. Checks it reports the reset and the saved
+    configuration; returns it."""
+    quiet_from = time.monotonic()
+    while time.monotonic() - quiet_from < 0.3 and time.monotonic() - t0 < 5:
+        if link.poll(0.05)[0] is not None:
+            quiet_from = time.monotonic()
+    check(time.monotonic() - quiet_from >= 0.3, f"{what}: no periodic frames")
+    hb = None
+    while hb is None and time.monotonic() - t0 < 20:
+        link.bus.open()                          # the reset closed the adapter
+        deadline = time.monotonic() + 0.2
+        while time.monotonic() < deadline:
+            name, sig = link.poll(0.05)
+            if name == "Heartbeat":
+                hb = sig
+                break
+    if hb is None:
+        raise Fail(f"no Heartbeat after {what} (no watchdog reset?)")
+    print(f"watchdog: {what}; the next Heartbeat {time.monotonic() - t0:.2f} s wall later: {hb['State'][2]}, "
+          f"faults 0x{hb['Faults'][0]:04x} = {proto.fault_names(hb['Faults'][0])}")
+    check(hb["Faults"][0] & 0x0080, f"{what}: the reset is reported (last reset by watchdog or CPU fault)")
+    check(not hb["Faults"][0] & 0x0040, f"{what}: the saved configuration was loaded (no config reset)")
+    # the first Heartbeat heard after the reset: the adapter is reopened
+    # in 0.2 s windows, so under load a few (every 50 ms) go unheard
+    check(hb["Counter"][0] < 20, f"{what}: the Heartbeat counter restarted ({hb['Counter'][0]})")
+    link.send("GetParam", Index=2)
+    pv = link.wait_for("ParamValue", "GetParam heartbeat_ms", match=lambda s: s["Index"][0] == 2)
+    check(pv["Value"][0] == 50, f"{what}: heartbeat_ms = {pv['Value'][0]} after the reset (RAM slots kept)")
+    return hb
+
+
+def ask_diag(link, page):
+    link.send("DiagRequest", Page=page)
+    return link.wait_for("Diag", f"DiagRequest page {page}", match=lambda s: s["Page"][0] == page)
+
+
 def run():
     can, formats = load_modules()
     if not os.path.exists(DBC):
@@ -549,40 +593,32 @@ def run():
         link.send("ConfigCommand", Action="Save")
         kind, reason = link.expect_answer("ConfigCommand", "ConfigCommand Save")
         check(kind == "ack", f"ConfigCommand Save: {kind} {reason or ''}".strip())
-        stuck_s = stick_main_loop(qemu, sym["__noinit_end"] - 4)
-        t_stuck = time.monotonic()
-        # what was sent before is still arriving; then silence (the main loop
-        # sends nothing), until the watchdog resets the MCU
-        quiet_from = time.monotonic()
-        while time.monotonic() - quiet_from < 0.3 and time.monotonic() - t_stuck < 5:
-            if link.poll(0.05)[0] is not None:
-                quiet_from = time.monotonic()
-        check(time.monotonic() - quiet_from >= 0.3, "the stuck main loop sends nothing")
-        hb = None
-        while hb is None and time.monotonic() - t_stuck < 20:
-            link.bus.open()                          # the reset closed the adapter
-            deadline = time.monotonic() + 0.2
-            while time.monotonic() < deadline:
-                name, sig = link.poll(0.05)
-                if name == "Heartbeat":
-                    hb = sig
-                    break
-        if hb is None:
-            raise Fail("no Heartbeat after the main loop was stuck (no watchdog reset?)")
-        print(f"watchdog: main loop stuck (thread mode, after {stuck_s:.2f} s of tries); the "
-              f"next Heartbeat {time.monotonic() - t_stuck:.2f} s wall later: {hb['State'][2]}, "
-              f"faults 0x{hb['Faults'][0]:04x} = {proto.fault_names(hb['Faults'][0])}")
-        check(hb["Faults"][0] & 0x0080, "the reset is reported (last reset by watchdog or CPU fault)")
-        check(not hb["Faults"][0] & 0x0040, "the saved configuration was loaded (no config reset)")
-        # the first Heartbeat heard after the reset: the adapter is reopened
-        # in 0.2 s windows, so under load a few (every 50 ms) go unheard
-        check(hb["Counter"][0] < 20, f"the Heartbeat counter restarted ({hb['Counter'][0]})")
-        link.send("GetParam", Index=2)
-        pv = link.wait_for("ParamValue", "GetParam heartbeat_ms", match=lambda s: s["Index"][0] == 2)
-        check(pv["Value"][0] == 50, f"heartbeat_ms = {pv['Value'][0]} after the reset (RAM slots kept)")
+        # Diag before: a power-on, the tick from TIM2, nothing lost
+        d = ask_diag(link, 0)
+        check(d["FaultException"][0] == 255, f"Diag before the resets: no fault record ({d})")
+        d = ask_diag(link, 4)
+        check(d["TickRunning"][0] == 1 and d["WatchdogOk"][0] == 1 and d["MainLoopStalled"][0] == 0,
+              f"Diag Run page: tick running, watchdog ok ({d})")
+        # the tick interrupt stops (the main loop runs on)
+        link.bus._write("!T")
+        t_stop = time.monotonic()
+        wait_reset(link, proto, t_stop, "tick interrupt masked (SLCAN !T)")
+        d = ask_diag(link, 0)
+        print(f"  Diag after it: reset cause {proto.value_name('Diag', 'ResetCause', d['ResetCause'][0])}, "
+              f"exception {d['FaultException'][0]}, PC 0x{d['FaultPC'][0]:08x}")
+        check(d["ResetCause"][0] == 2 and d["FaultException"][0] == 0,
+              "Diag: the reset was the emulated watchdog (HardFault, exception 0)")
+        d = ask_diag(link, 1)
+        check(d["ClockSource"][0] == 3, f"Diag: clock source Fixed ({d['ClockSource'][0]})")
         magic, source, hz, ticks, overruns, wd_limit, unheard, ore = qemu.read_words(sym["qemu_diag"], 8)
         check(source == 2 and hz == 40000,
               f"after the reset the tick runs from SysTick at {hz} Hz (TIM2's origin moved, hal_tick.c)")
+
+        # the main loop stuck (the tick running, on SysTick now)
+        stuck_s = stick_main_loop(qemu, sym["__noinit_end"] - 4)
+        wait_reset(link, proto, time.monotonic(), f"main loop stuck (thread mode, after {stuck_s:.2f} s of tries)")
+        magic, source, hz, ticks, overruns, wd_limit, unheard, ore = qemu.read_words(sym["qemu_diag"], 8)
+        check(source == 2 and hz == 40000, f"the tick runs from SysTick at {hz} Hz")
         print(f"frames received: {dict(sorted(link.counts.items()))}")
     finally:
         if link is not None:
