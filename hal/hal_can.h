@@ -65,11 +65,11 @@ typedef struct {
 HAL_MUST_CHECK int hal_can_start(uint32_t bitrate, const hal_can_filter *filters, unsigned n);
 
 /* BACKGROUND. Pops the oldest received frame; false if none. */
-bool hal_can_receive(hal_can_frame *f);
+HAL_MUST_CHECK bool hal_can_receive(hal_can_frame *f);
 
 /* BACKGROUND. Queues a frame for sending; false (frame dropped, counted)
  * if the transmit queue is full or the controller is stopped. */
-bool hal_can_send(const hal_can_frame *f);
+HAL_MUST_CHECK bool hal_can_send(const hal_can_frame *f);
 
 /* Any context. */
 void hal_can_get_status(hal_can_status *s);

@@ -26,7 +26,9 @@ void hal_pwm_write(const hal_pwm_duty *d);
 /* TICK or BACKGROUND. Enables the gate drivers (outputs follow the duties
  * from the next period) or disables them at once (all switches off, so the
  * piezo floats). Enabling is refused (returns false) while the hardware
- * break input is latched (hal_pwm_break_latched()). */
+ * break input is latched (hal_pwm_break_latched()). Disabling can not
+ * fail (returns true), so hal_pwm_enable(false) needs no check; a caller
+ * that enables must check the result. */
 bool hal_pwm_enable(bool on);
 bool hal_pwm_enabled(void);
 
