@@ -100,6 +100,7 @@ static int encode_diag(const proto_diag *g, uint8_t *d)
         put16(d, 1, g->p.queues.rx_overflow);
         put16(d, 3, g->p.queues.tx_overflow);
         put16(d, 5, g->p.queues.tx_failed);
+        d[7] = g->p.queues.fifo_overruns;
         return 0;
     case PROTO_DIAG_RUN:
         if (g->p.run.health & ~PROTO_HEALTH_MASK)
@@ -138,7 +139,8 @@ static sup_reject decode_diag(const uint8_t *d, proto_diag *g)
         g->p.queues.rx_overflow = get16(d, 1);
         g->p.queues.tx_overflow = get16(d, 3);
         g->p.queues.tx_failed = get16(d, 5);
-        return d[7] ? SUP_REJ_BAD_VALUE : SUP_OK;
+        g->p.queues.fifo_overruns = d[7];
+        return SUP_OK;
     case PROTO_DIAG_RUN:
         g->p.run.uptime_s = get32(d, 1);
         g->p.run.health = d[5];
@@ -432,6 +434,7 @@ static sup_reject send_diag(uint8_t page)
         g->p.queues.rx_overflow = sat16(cs.rx_overflow);
         g->p.queues.tx_overflow = sat16(cs.tx_overflow);
         g->p.queues.tx_failed = sat16(cs.tx_failed);
+        g->p.queues.fifo_overruns = (uint8_t)(cs.rx_fifo_overruns > 0xFFu ? 0xFFu : cs.rx_fifo_overruns);
         break;
     default: /* PROTO_DIAG_RUN */
         g->p.run.uptime_s = h.uptime_s;

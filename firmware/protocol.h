@@ -164,6 +164,7 @@ typedef struct {
             uint16_t rx_overflow; /* received frames lost (queue full, FIFO overrun) */
             uint16_t tx_overflow; /* frames refused: transmit queue full or stopped */
             uint16_t tx_failed;   /* frames the controller gave up on */
+            uint8_t fifo_overruns; /* of rx_overflow: controller FIFO overruns (saturates at 255) */
         } queues;
         struct {
             uint32_t uptime_s;  /* since start (wraps with the tick count: 29.8 h at 40 kHz) */

@@ -52,6 +52,9 @@ typedef struct {
     uint32_t rx_overflow;        /* frames lost: receive queue full (or the
                                     controller's FIFO overran, counted once
                                     per overrun) */
+    uint32_t rx_fifo_overruns;   /* of rx_overflow: the controller's own FIFO
+                                    overran (the receive interrupt was late);
+                                    0 where the driver has no such FIFO */
     uint32_t tx_overflow;        /* hal_can_send refusals: transmit queue full */
     uint32_t tx_failed;          /* frames the controller gave up on (a mailbox
                                     completed without success); 0 where the

@@ -352,13 +352,13 @@ static void print_diag(unsigned node, const proto_diag p[PROTO_DIAG_PAGES], int 
         printf("{\"node\": %u, \"reset_cause\": \"%s\", \"fault_exception\": %u, \"fault_exception_name\": \"%s\", "
                "\"fault_pc\": %lu, \"tick_overruns\": %lu, \"tick_worst_ns\": %u, \"clock_source\": \"%s\", "
                "\"can_state\": \"%s\", \"tec\": %u, \"rec\": %u, \"bus_off_count\": %u, \"rx_overflow\": %u, "
-               "\"tx_overflow\": %u, \"tx_failed\": %u, \"uptime_s\": %lu, \"tick_running\": %s, "
+               "\"tx_overflow\": %u, \"tx_failed\": %u, \"rx_fifo_overruns\": %u, \"uptime_s\": %lu, \"tick_running\": %s, "
                "\"watchdog_ok\": %s, \"main_loop_stalled\": %s, \"can_started\": %s}\n",
                node, NAMES(RESET_NAMES, r->p.reset.cause), r->p.reset.exception,
                exception_name(r->p.reset.exception), (unsigned long)r->p.reset.pc,
                (unsigned long)t->p.timing.overruns, t->p.timing.worst_ns, NAMES(CLOCK_NAMES, t->p.timing.clock),
                NAMES(CAN_STATE_NAMES, c->p.can.state), c->p.can.tec, c->p.can.rec, c->p.can.bus_off,
-               q->p.queues.rx_overflow, q->p.queues.tx_overflow, q->p.queues.tx_failed,
+               q->p.queues.rx_overflow, q->p.queues.tx_overflow, q->p.queues.tx_failed, q->p.queues.fifo_overruns,
                (unsigned long)u->p.run.uptime_s, YN(PROTO_HEALTH_TICK_RUNNING), YN(PROTO_HEALTH_WATCHDOG_OK),
                YN(PROTO_HEALTH_MAIN_STALLED), YN(PROTO_HEALTH_CAN_STARTED));
         return;
@@ -373,8 +373,9 @@ static void print_diag(unsigned node, const proto_diag p[PROTO_DIAG_PAGES], int 
            t->p.timing.worst_ns ? "" : " (not measured on this board)", NAMES(CLOCK_NAMES, t->p.timing.clock));
     printf("node %u: CAN: %s, TEC %u, REC %u, %u bus-off events\n", node, NAMES(CAN_STATE_NAMES, c->p.can.state),
            c->p.can.tec, c->p.can.rec, c->p.can.bus_off);
-    printf("node %u: CAN frames lost: %u received (rx overflow), %u refused (tx overflow), %u failed (tx failed)\n",
-           node, q->p.queues.rx_overflow, q->p.queues.tx_overflow, q->p.queues.tx_failed);
+    printf("node %u: CAN frames lost: %u received (rx overflow, %u of them controller FIFO overruns), %u refused "
+           "(tx overflow), %u failed (tx failed)\n",
+           node, q->p.queues.rx_overflow, q->p.queues.fifo_overruns, q->p.queues.tx_overflow, q->p.queues.tx_failed);
     printf("node %u: uptime %lu s; tick %s, watchdog %s, main loop %s, CAN %s\n", node,
            (unsigned long)u->p.run.uptime_s, YN(PROTO_HEALTH_TICK_RUNNING, "running", "NOT RUNNING"),
            YN(PROTO_HEALTH_WATCHDOG_OK, "ok", "SET-UP FAILED"), YN(PROTO_HEALTH_MAIN_STALLED, "STALLED", "ok"),

@@ -270,4 +270,5 @@ void hal_can_get_status(hal_can_status *s)
     s->rx_overflow = rx_overflow;
     s->tx_overflow = tx_overflow;
     s->tx_failed = 0;            /* the SLCAN device always takes a frame */
+    s->rx_fifo_overruns = qemu_diag.usart_overruns; /* the adapter's line: bytes lost at USART1 */
 }

@@ -249,4 +249,5 @@ void bxcan_get_status(const bxcan_dev *d, hal_can_status *s)
     s->rx_overflow = d->rx_overflow;
     s->tx_overflow = d->tx_overflow;
     s->tx_failed = d->tx_failed;
+    s->rx_fifo_overruns = d->fifo_overruns;
 }

@@ -484,6 +484,7 @@ static void test_rx_fifo_overrun(void **state)
     /* one overrun event (the hardware does not say how many frames) */
     assert_int_equal(s.rx_overflow, 1);
     assert_int_equal(dev.fifo_overruns, 1);
+    assert_int_equal(s.rx_fifo_overruns, 1);   /* and it reaches the bus (Diag) */
     hal_can_frame f;
     for (unsigned i = 0; i < 3; i++) {
         assert_true(bxcan_receive(&dev, &f));

@@ -72,7 +72,8 @@ static const layout LAYOUTS[] = {
       D("TEC", can.tec, U8, PROTO_DIAG_CAN), D("REC", can.rec, U8, PROTO_DIAG_CAN),
       D("BusOffCount", can.bus_off, U16, PROTO_DIAG_CAN), D("RxOverflow", queues.rx_overflow, U16, PROTO_DIAG_QUEUES),
       D("TxOverflow", queues.tx_overflow, U16, PROTO_DIAG_QUEUES),
-      D("TxFailed", queues.tx_failed, U16, PROTO_DIAG_QUEUES), D("Uptime_s", run.uptime_s, U32, PROTO_DIAG_RUN),
+      D("TxFailed", queues.tx_failed, U16, PROTO_DIAG_QUEUES),
+      D("RxFifoOverruns", queues.fifo_overruns, U8, PROTO_DIAG_QUEUES), D("Uptime_s", run.uptime_s, U32, PROTO_DIAG_RUN),
       DB("TickRunning", 0), DB("WatchdogOk", 1), DB("MainLoopStalled", 2), DB("CanStarted", 3)}},
 };
 #define NLAYOUTS (sizeof LAYOUTS / sizeof LAYOUTS[0])

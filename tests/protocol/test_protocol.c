@@ -271,6 +271,7 @@ static proto_msg random_msg(unsigned cmd)
             m.u.diag.p.queues.rx_overflow = (uint16_t)rnd();
             m.u.diag.p.queues.tx_overflow = (uint16_t)rnd();
             m.u.diag.p.queues.tx_failed = (uint16_t)rnd();
+            m.u.diag.p.queues.fifo_overruns = (uint8_t)rnd();
             break;
         default:
             m.u.diag.p.run.uptime_s = rnd() ^ rnd() << 16;
@@ -352,6 +353,7 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
             assert_int_equal(a->u.diag.p.queues.rx_overflow, b->u.diag.p.queues.rx_overflow);
             assert_int_equal(a->u.diag.p.queues.tx_overflow, b->u.diag.p.queues.tx_overflow);
             assert_int_equal(a->u.diag.p.queues.tx_failed, b->u.diag.p.queues.tx_failed);
+            assert_int_equal(a->u.diag.p.queues.fifo_overruns, b->u.diag.p.queues.fifo_overruns);
             break;
         default:
             assert_int_equal(a->u.diag.p.run.uptime_s, b->u.diag.p.run.uptime_s);
@@ -1164,7 +1166,7 @@ static void test_diag_codec(void **state)
     const struct {
         uint8_t page, byte, value;
     } reserved[] = {{PROTO_DIAG_RESET, 7, 1}, {PROTO_DIAG_CAN, 6, 1}, {PROTO_DIAG_CAN, 7, 0x80},
-                    {PROTO_DIAG_QUEUES, 7, 1}, {PROTO_DIAG_RUN, 5, 0x10}, {PROTO_DIAG_RUN, 6, 1},
+                    {PROTO_DIAG_RUN, 5, 0x10}, {PROTO_DIAG_RUN, 6, 1},
                     {PROTO_DIAG_RUN, 7, 1}};
     for (size_t i = 0; i < sizeof reserved / sizeof reserved[0]; i++) {
         hal_can_frame g = {.id = 0x35, .len = 8, .data = {reserved[i].page}};
@@ -1224,7 +1226,9 @@ static void test_diag_pages(void **state)
     g_hw.can.rx_overflow = 3;
     g_hw.can.tx_overflow = 4;
     g_hw.can.tx_failed = 5;
+    g_hw.can.rx_fifo_overruns = 300; /* saturates at 255 */
     d = ask_diag(PROTO_DIAG_QUEUES);
+    assert_int_equal(d.p.queues.fifo_overruns, 255);
     assert_int_equal(d.p.queues.rx_overflow, 3);
     assert_int_equal(d.p.queues.tx_overflow, 4);
     assert_int_equal(d.p.queues.tx_failed, 5);
