@@ -434,7 +434,9 @@ def wait_reset(link, proto, t0, what):
             quiet_from = time.monotonic()
     check(time.monotonic() - quiet_from >= 0.3, f"{what}: no periodic frames")
     hb = None
-    while hb is None and time.monotonic() - t0 < 20:
+    # generous: on the SysTick tick (after the first reset) the 1.5 virtual
+    # seconds took up to 12 s wall on this loaded 2-core machine
+    while hb is None and time.monotonic() - t0 < 45:
         link.bus.open()                          # the reset closed the adapter
         deadline = time.monotonic() + 0.2
         while time.monotonic() < deadline:
