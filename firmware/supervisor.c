@@ -12,6 +12,16 @@
 #include "config.h"
 #include "control.h"
 
+/* Writers (firmware/shared.h's rules):
+ *   state      BACKGROUND (commands, under the mask) and TICK (transitions)
+ *   latched    BACKGROUND (sup_set_flag, clear, under the mask) and TICK (faults)
+ *   inputs     TICK (each tick); BACKGROUND only clears it, under the mask
+ *   live       TICK (sup_slow_tick)
+ *   setpoint (have_setpoint, v_dV, f_cHz, ramp_ms) and the limits in
+ *   counts     BACKGROUND only, under the mask; TICK reads the limits
+ * BACKGROUND reads several of them together only under the mask
+ * (sup_get_status); single reads outside it (sup_outputs_off) are of one
+ * aligned word. */
 typedef struct {
     /* state */
     sup_state state;
