@@ -20,8 +20,8 @@
  *   setpoint (have_setpoint, v_dV, f_cHz, ramp_ms) and the limits in
  *   counts     BACKGROUND only, under the mask; TICK reads the limits
  * BACKGROUND reads several of them together only under the mask
- * (sup_get_status); single reads outside it (sup_outputs_off) are of one
- * aligned word. */
+ * (sup_get_status); a single read outside it (sup_outputs_off) is one
+ * aligned access (an enum: a word, or a byte with short enums). */
 typedef struct {
     /* state */
     sup_state state;
