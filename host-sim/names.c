@@ -19,6 +19,7 @@ static const struct {
     {"sensor-range", SUP_FLAG_SENSOR_RANGE}, {"model-range", SUP_FLAG_MODEL_RANGE},
     {"overtravel", SUP_FAULT_OVERTRAVEL},    {"motion-limit", SUP_FLAG_MOTION_LIMIT},
     {"bus-settling", SUP_FLAG_BUS_SETTLING},
+    {"degraded", SUP_FLAG_DEGRADED},
 };
 
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
