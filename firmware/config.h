@@ -34,8 +34,8 @@ typedef enum {
     CFG_VBUS_MIN_DV = 14,       /* bus voltage window, 0.1 V */
     CFG_VBUS_MAX_DV = 15,
     CFG_RES_GUARD_PERMILLE = 16,/* frequency must stay below this fraction of the resonance */
-    CFG_AMP_MAX_CUM = 17,       /* (safety-core branch) platform amplitude limit, 0.01 um */
-    CFG_ACCEL_MAX = 18,         /* (safety-core branch) platform acceleration limit, m/s^2 */
+    CFG_AMP_MAX_CUM = 17,       /* motion limit: platform amplitude, 0.01 um (sup_motion_check) */
+    CFG_ACCEL_MAX = 18,         /* motion limit: platform acceleration amplitude, m/s^2 */
     CFG_SENSOR_NOISE = 19,      /* the accelerometer's noise, 0.01 count rms (sensor_check.h:
                                    a residual far above it is a sensor fault) */
     CFG_COUNT
@@ -47,14 +47,18 @@ typedef struct {
 } cfg_info;
 
 /* INIT. Loads the stored configuration, or the defaults if there is none
- * valid (then SUP_FLAG_CONFIG_RESET is raised). Returns true if loaded. */
+ * valid (then SUP_FLAG_CONFIG_RESET is raised). Returns true if loaded.
+ * A stored set whose trip limits (imax_mA, vbus_min_dV, vbus_max_dV) this
+ * board's ADC can not measure is loaded with the board's defaults for
+ * those three, and false is returned (flagged). */
 bool cfg_init(void);
 
 /* Any context. The value in effect. */
 int32_t cfg_get(cfg_index i);
 
 /* BACKGROUND. Validates (range, and consistency: f_min < f_max,
- * vbus_min < vbus_max, Vmax within the bus) and sets. */
+ * vbus_min < vbus_max, Vmax within the bus, the trip limits measurable
+ * by the board's ADC: sup_limits_measurable) and sets. */
 sup_reject cfg_set(uint32_t index, int32_t value);
 
 /* Any. NULL for an unknown index. */
@@ -63,6 +67,11 @@ const cfg_info *cfg_describe(uint32_t index);
 /* BACKGROUND, outputs off (IDLE or FAULT): writes the configuration to
  * flash. SUP_REJ_WRONG_STATE while running, SUP_REJ_STORAGE on a flash error. */
 sup_reject cfg_save(void);
+
+/* Any. The default of parameter i: the table's (config_params.h), except
+ * imax_mA, vbus_min_dV and vbus_max_dV, which the board supplies
+ * (hal_adc_scales()). */
+int32_t cfg_default(cfg_index i);
 
 /* BACKGROUND: back to the defaults in RAM (not saved). */
 void cfg_reset_defaults(void);

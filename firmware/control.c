@@ -5,11 +5,8 @@
 #include "../hal/hal_pwm.h"
 #include "app.h"
 #include "fixed.h"
+#include "shared.h"
 #include "supervisor.h"
-
-/* The bus voltage the reciprocal tracker starts from (mV); it converges
- * within a few ticks from anywhere within a factor two of the real bus. */
-#define VBUS_NOMINAL_MV 300000
 
 static control_ctx ctl;
 
@@ -22,21 +19,55 @@ void control_init(const fw_coeffs *c)
 {
     ctl = (control_ctx){0};
     ctl.c = c;
-    drive_init(&ctl.drive, hal_adc_scales()->vbus_uV_per_count, VBUS_NOMINAL_MV);
+    /* the reciprocal starts from the bus as read now (0 before the first
+     * conversion: then it settles once the bus is measured) */
+    hal_adc_sample s;
+    hal_adc_read(&s);
+    drive_init(&ctl.drive, hal_adc_scales()->vbus_uV_per_count, s.vbus);
     observer_reset(&ctl.obs);
     sensor_check_reset(&ctl.sc);
     transport_init(&ctl.est, c, (uint32_t)c->f_ref_cHz);
 }
 
+void control_sensor_reset(void)
+{
+    observer_state *o = &ctl.obs;
+    o->kappa_r = 1 << 30; /* 1.0 in Q2.30 */
+    o->kappa_i = 0;
+    for (int st = 0; st < 2; st++) {
+        o->dm[st][0] = o->dm[st][1] = 0;
+        o->du[st] = 0;
+    }
+    o->demod_shift = OBSERVER_DEMOD_SHIFT_MIN;
+    ctl.sensor_at_rail = false;
+    ctl.meas_sum = 0;
+    ctl.meas_sum_ok = false; /* the next lock-in group starts whole */
+}
+
 uint32_t app_ticks(void)
 {
-    return ctl.ticks;
+    return shared_load(&ctl.ticks);
+}
+
+/* The main loop missed its bound: the bridge off now, and for good (the
+ * main loop stops kicking the watchdog once it sees main_stalled, so the
+ * board resets; app.c). Rare: kept out of the tick's straight path. */
+__attribute__((noinline, cold)) static void main_loop_stalled(void)
+{
+    hal_pwm_enable(false);
+    ctl.outputs_on = false;
+    drive_zero(&ctl.drive);
+    shared_store_bool(&ctl.main_stalled, true);
 }
 
 void control_tick(void)
 {
     hal_adc_sample s;
     hal_adc_read(&s);
+    /* The main loop kicks the watchdog only when this has moved: the tick
+     * ran, and its supervisor checks with it (sup_tick runs on every tick,
+     * and BACKGROUND sees the count only once the tick has returned). A
+     * plain store: one aligned word (shared.h), read by app_ticks(). */
     uint32_t k = ++ctl.ticks;
     sup_tick(&s);
 
@@ -73,13 +104,22 @@ void control_tick(void)
         observer_lockin_out(&ctl.obs);
         transport_gamma_tick(&ctl.est, ctl.obs.y, ctl.obs.ydot);
         break;
-    case 2:
+    case 2: {
         transport_speed_tick(&ctl.est, ctl.c);
+        sup_slow_tick(); /* here, not with the bus: slot 3 is the fullest */
+        /* the main loop's heartbeat must move within beat_limit ticks */
+        uint32_t beat = shared_load(&ctl.main_beat);
+        if (beat != ctl.beat_seen) {
+            ctl.beat_seen = beat;
+            ctl.beat_deadline = k + ctl.beat_limit;
+        } else if ((int32_t)(k - ctl.beat_deadline) >= 0) {
+            main_loop_stalled();
+        }
         sensor_check_noise_tick(&ctl.sc, ctl.obs.innovation);
         break;
+    }
     default:
         drive_bus_tick(&ctl.drive, s.vbus);
-        sup_slow_tick();
         if (ctl.sensor_on)
             ctl.sens_zero_cc = ctl.sens_offset_cc + sensor_check_slow_tick(&ctl.sc, ctl.obs.innovation, ctl.meas_sum_ok);
         break;

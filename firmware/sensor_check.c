@@ -68,14 +68,6 @@ static void noise_update(control_ctx *ctl)
     sc->noise += (mean - sc->noise) / 16;
 }
 
-void sensor_check_cleared(void)
-{
-    control_ctx *ctl = control();
-    uint32_t m = hal_irq_save();
-    observer_reset_kappa(&ctl->obs);
-    hal_irq_restore(m);
-}
-
 static sensor_reason judge(const sensor_check_state *sc, bool rail, const observer_ratio *r, bool *good)
 {
     *good = false;
@@ -104,8 +96,18 @@ void sensor_check_poll(uint32_t f_cHz)
     if (!on)
         return;
     scale(sc);
+    /* the lock-in as one snapshot; what observer_adapt writes (kappa, the
+     * stage length: BACKGROUND is their only writer) back under the mask */
+    uint32_t m = hal_irq_save();
+    observer_state obs = ctl->obs;
+    hal_irq_restore(m);
     observer_ratio r;
-    observer_adapt(&ctl->obs, ctl->c, f_cHz, !sc->faulted, &r);
+    observer_adapt(&obs, ctl->c, f_cHz, !sc->faulted, &r);
+    m = hal_irq_save();
+    ctl->obs.demod_shift = obs.demod_shift;
+    ctl->obs.kappa_r = obs.kappa_r;
+    ctl->obs.kappa_i = obs.kappa_i;
+    hal_irq_restore(m);
     if (r.valid) {
         sc->ratio_r = r.kr;
         sc->ratio_i = r.ki;
@@ -116,11 +118,12 @@ void sensor_check_poll(uint32_t f_cHz)
     /* good only with the drive running: at rest a dead sensor looks like a still beam */
     good = good && !sup_outputs_off();
     sc->reason = why;
+    uint32_t good_before = sc->good_ms; /* a clear restarts the lock-in (control_sensor_reset) */
     sc->bad_ms = why != SENSOR_OK ? (sc->bad_ms < UINT32_MAX ? sc->bad_ms + 1 : sc->bad_ms) : 0;
     sc->good_ms = good ? (sc->good_ms < UINT32_MAX ? sc->good_ms + 1 : sc->good_ms) : 0;
     if (!sc->faulted) {
         if (sc->bad_ms >= SENSOR_BAD_MS) {
-            uint32_t m = hal_irq_save();
+            m = hal_irq_save();
             ctl->sensor_use = false;
             observer_reset_kappa(&ctl->obs);
             hal_irq_restore(m);
@@ -135,9 +138,9 @@ void sensor_check_poll(uint32_t f_cHz)
     sup_get_status(&st);
     if (st.faults & SUP_FLAG_SENSOR_FAULT)
         return; /* not cleared */
-    if (sc->good_ms >= SENSOR_GOOD_MS) {
+    if (good_before >= SENSOR_GOOD_MS) {
         /* cleared, and the sensor agrees again: trusted, kappa from 1 */
-        uint32_t m = hal_irq_save();
+        m = hal_irq_save();
         observer_reset_kappa(&ctl->obs);
         ctl->sensor_use = true;
         hal_irq_restore(m);

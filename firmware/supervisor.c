@@ -14,12 +14,23 @@
 #include "fixed.h"
 #include "sensor_check.h"
 
+/* Writers (firmware/shared.h's rules):
+ *   state      BACKGROUND (commands, under the mask) and TICK (transitions)
+ *   latched    BACKGROUND (sup_set_flag, clear, under the mask) and TICK (faults)
+ *   inputs     TICK (each tick); BACKGROUND only clears it, under the mask
+ *   live       TICK (sup_slow_tick)
+ *   setpoint (have_setpoint, v_dV, f_cHz, ramp_ms) and the limits in
+ *   counts     BACKGROUND only, under the mask; TICK reads the limits
+ * BACKGROUND reads several of them together only under the mask
+ * (sup_get_status); a single read outside it (sup_outputs_off) is one
+ * aligned access (an enum: a word, or a byte with short enums). */
 typedef struct {
     /* state */
     sup_state state;
     uint16_t latched;           /* SUP_FAULT_* latched, SUP_FLAG_* raised */
     uint16_t inputs;            /* fault inputs active in the last tick */
-    uint16_t live;              /* non-latching live flags (sensor/model range) */
+    uint16_t live;              /* non-latching live flags (sensor/model range), TICK */
+    uint16_t motion;            /* SUP_FLAG_MOTION_LIMIT while capping, BACKGROUND */
     /* setpoint */
     bool have_setpoint;
     uint32_t v_dV, f_cHz, ramp_ms;
@@ -27,36 +38,79 @@ typedef struct {
      * window [min, min + span], the current window [lo, lo + span] */
     uint32_t vbus_min_counts, vbus_span;
     uint32_t i_lo, i_span;
+    uint16_t vbus_counts;       /* the last tick's bus sample (Enable checks the reciprocal against it) */
 } sup_data;
 
 static sup_data sup;
 
 /* ---- configuration -> limits ---- */
 
+/* Limits in ADC counts, floored: a reading equal to the count is inside. */
+typedef struct {
+    uint64_t vmin, vmax, ilim;
+} limit_counts;
+
+static limit_counts counts_of(int32_t vmin_dV, int32_t vmax_dV, int32_t imax_mA)
+{
+    const hal_adc_scale *sc = hal_adc_scales();
+    limit_counts c;
+    c.vmin = (uint64_t)(uint32_t)vmin_dV * 100000u / sc->vbus_uV_per_count;
+    c.vmax = (uint64_t)(uint32_t)vmax_dV * 100000u / sc->vbus_uV_per_count;
+    c.ilim = (uint64_t)(uint32_t)imax_mA * 1000u / sc->current_uA_per_count;
+    return c;
+}
+
+/* The largest current window half-width (counts) that keeps both rails
+ * outside: zero - ilim >= 1 and zero + ilim <= HAL_ADC_MAX - 1. */
+static uint64_t ilim_max(void)
+{
+    uint32_t z = hal_adc_scales()->current_zero_count;
+    uint32_t up = HAL_ADC_MAX - 1u - z, down = z - 1u;
+    return up < down ? up : down;
+}
+
+sup_reject sup_limits_measurable(int32_t vbus_min_dV, int32_t vbus_max_dV, int32_t imax_mA)
+{
+    if (vbus_min_dV < 0 || vbus_max_dV < 0 || imax_mA < 0)
+        return SUP_REJ_OUT_OF_RANGE;
+    limit_counts c = counts_of(vbus_min_dV, vbus_max_dV, imax_mA);
+    /* bus: 0 counts must read as under-voltage, 4095 as over-voltage */
+    if (c.vmin < 1u || c.vmax > HAL_ADC_MAX - 1u)
+        return SUP_REJ_OUT_OF_RANGE;
+    if (c.ilim > ilim_max())
+        return SUP_REJ_OUT_OF_RANGE;
+    return SUP_OK;
+}
+
 void sup_apply_config(void)
 {
     const hal_adc_scale *sc = hal_adc_scales();
-    uint64_t vmin = (uint64_t)cfg_get(CFG_VBUS_MIN_DV) * 100000u / sc->vbus_uV_per_count;
-    uint64_t vmax = (uint64_t)cfg_get(CFG_VBUS_MAX_DV) * 100000u / sc->vbus_uV_per_count;
-    uint64_t ilim = (uint64_t)cfg_get(CFG_IMAX_MA) * 1000u / sc->current_uA_per_count;
+    limit_counts c = counts_of(cfg_get(CFG_VBUS_MIN_DV), cfg_get(CFG_VBUS_MAX_DV), cfg_get(CFG_IMAX_MA));
+    /* config.c admits only measurable limits (sup_limits_measurable); should
+     * one slip through, it is pulled inside the range, never onto the rail,
+     * so a reading at the rail still trips */
+    if (c.vmin < 1u)
+        c.vmin = 1u;
+    if (c.vmax > HAL_ADC_MAX - 1u)
+        c.vmax = HAL_ADC_MAX - 1u;
+    if (c.ilim > ilim_max())
+        c.ilim = ilim_max();
     control_ctx *ctl = control();
     int32_t gain = cfg_get(CFG_SENSOR_GAIN); /* 0.001 count per (m/s^2) */
     /* LSB_A per 0.01 count: 2^12 / (gain / 1000) / 100, in Q16 */
     int32_t k = (int32_t)(((uint64_t)40960u << 16) / (uint32_t)gain);
     uint32_t m = hal_irq_save();
-    if (vmin > HAL_ADC_MAX)
-        vmin = HAL_ADC_MAX;
-    if (vmax > HAL_ADC_MAX)
-        vmax = HAL_ADC_MAX;
-    if (ilim > HAL_ADC_MAX)
-        ilim = HAL_ADC_MAX;
-    sup.vbus_min_counts = (uint32_t)vmin;
-    sup.vbus_span = (uint32_t)(vmax > vmin ? vmax - vmin : 0);
-    /* a window beyond the ADC's range never trips on its own side */
-    int32_t lo = (int32_t)sc->current_zero_count - (int32_t)ilim;
-    sup.i_lo = (uint32_t)(lo < 0 ? 0 : lo);
-    sup.i_span = (uint32_t)sc->current_zero_count + (uint32_t)ilim - sup.i_lo;
-    ctl->sensor_on = cfg_get(CFG_SENSOR_MODE) == 1;
+    sup.vbus_min_counts = (uint32_t)c.vmin;
+    sup.vbus_span = (uint32_t)(c.vmax > c.vmin ? c.vmax - c.vmin : 0);
+    sup.i_lo = (uint32_t)sc->current_zero_count - (uint32_t)c.ilim;
+    sup.i_span = 2u * (uint32_t)c.ilim;
+    bool sensor_on = cfg_get(CFG_SENSOR_MODE) == 1;
+    if (sensor_on != ctl->sensor_on) {
+        /* what was learnt from (or about) the old sensor no longer holds */
+        control_sensor_reset();
+        sup.latched &= (uint16_t)~SUP_FLAG_SENSOR_RANGE;
+    }
+    ctl->sensor_on = sensor_on;
     ctl->sens_offset_cc = cfg_get(CFG_SENSOR_OFFSET);
     /* the zero in use keeps the tracked drift (sensor_check.h) */
     ctl->sens_zero_cc = ctl->sens_offset_cc + fx_mulhi(ctl->sc.dc_q4, ctl->sc.cc_per_q4);
@@ -143,22 +197,40 @@ static int32_t amp_of(uint32_t v_dV)
     return (int32_t)(v_dV * 100u) << DRIVE_AMP_SHIFT;
 }
 
+/* What refuses an Enable now: a latched fault, a fault input, the break,
+ * a bus reciprocal still settling. Called inside the mask, so the answer
+ * holds when the command commits. */
+static bool enable_blocked(const control_ctx *ctl)
+{
+    return sup.state == SUP_FAULT || sup.inputs != 0 || hal_pwm_break_latched() ||
+           !drive_recip_matches(&ctl->drive, sup.vbus_counts);
+}
+
 sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms)
 {
     if (sup.state == SUP_FAULT)
-        return SUP_REJ_FAULT_ACTIVE;
+        return SUP_REJ_FAULT_ACTIVE; /* early answer; re-checked under the mask */
     sup_reject r = validate(voltage_dV, freq_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ),
                             cfg_get(CFG_FMAX_CHZ), cfg_get(CFG_RES_GUARD_PERMILLE));
     if (r != SUP_OK)
         return r;
     control_ctx *ctl = control();
-    uint32_t inc = drive_inc_for(freq_cHz, ctl->c->tick_hz);
+    uint32_t inc = drive_inc_for(freq_cHz, ctl->c->tick_hz); /* divides: outside the mask */
     uint32_t m = hal_irq_save();
+    /* a tick may have latched a fault since the check above */
+    if (sup.state == SUP_FAULT) {
+        hal_irq_restore(m);
+        return SUP_REJ_FAULT_ACTIVE;
+    }
+    /* the same setpoint again (the keep-alive) leaves a ramp in progress
+     * alone: re-programming it would stretch it each time */
+    bool same = sup.have_setpoint && sup.v_dV == voltage_dV && sup.f_cHz == freq_cHz;
     sup.have_setpoint = true;
     sup.v_dV = voltage_dV;
     sup.f_cHz = freq_cHz;
     sup.ramp_ms = ramp_ms;
-    if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) {
+    if ((sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) && !same) {
+        /* from the present value, over the ramp time given */
         program_ramp(&ctl->drive, ctl->c->tick_hz, amp_of(voltage_dV), inc, ramp_ms);
         sup.state = SUP_RAMPING;
     }
@@ -179,24 +251,39 @@ sup_reject sup_enable(bool run)
         hal_irq_restore(m);
         return SUP_OK;
     }
-    if (sup.state == SUP_FAULT || sup.inputs != 0 || hal_pwm_break_latched())
+    /* early answers (a command that can not succeed prepares nothing);
+     * everything is checked again under the mask */
+    if (enable_blocked(ctl))
         return SUP_REJ_FAULT_ACTIVE;
     if (!sup.have_setpoint)
         return SUP_REJ_NO_SETPOINT;
     if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING)
         return SUP_OK;
-    /* the limits may have changed since the setpoint was accepted */
-    sup_reject r = validate(sup.v_dV, sup.f_cHz, sup.ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ),
+    /* the limits may have changed since the setpoint was accepted (the
+     * configuration and the setpoint change only in BACKGROUND: this
+     * answer still holds under the mask) */
+    uint32_t v_dV = sup.v_dV, f_cHz = sup.f_cHz, ramp_ms = sup.ramp_ms;
+    sup_reject r = validate(v_dV, f_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ),
                             cfg_get(CFG_FMAX_CHZ), cfg_get(CFG_RES_GUARD_PERMILLE));
     if (r != SUP_OK)
         return r;
-    uint32_t inc = drive_inc_for(sup.f_cHz, ctl->c->tick_hz);
+    /* divides: outside the mask, whether or not it is used */
+    uint32_t inc = drive_inc_for(f_cHz, ctl->c->tick_hz);
     transport_state est;
-    bool from_idle = sup.state == SUP_IDLE;
-    if (from_idle)
-        transport_init(&est, ctl->c, sup.f_cHz); /* divides: outside the mask */
+    transport_init(&est, ctl->c, f_cHz);
     uint32_t m = hal_irq_save();
-    if (from_idle) {
+    /* the tick may have run since the checks above: state, fault inputs,
+     * the break and the bus are taken again, and the command commits
+     * only on what holds now */
+    if (enable_blocked(ctl)) {
+        hal_irq_restore(m);
+        return SUP_REJ_FAULT_ACTIVE;
+    }
+    if (sup.state != SUP_IDLE && sup.state != SUP_STOPPING) {
+        hal_irq_restore(m);
+        return SUP_OK; /* already ramping or running */
+    }
+    if (sup.state == SUP_IDLE) {
         /* at zero amplitude the frequency may be set at once; the phase
          * runs on continuously */
         ctl->drive.inc = inc;
@@ -204,11 +291,13 @@ sup_reject sup_enable(bool run)
         est.distance_acc = ctl->est.distance_acc;
         ctl->est = est;
     }
-    program_ramp(&ctl->drive, ctl->c->tick_hz, amp_of(sup.v_dV), inc, sup.ramp_ms);
+    program_ramp(&ctl->drive, ctl->c->tick_hz, amp_of(v_dV), inc, ramp_ms);
     bool on = hal_pwm_enable(true);
     if (on) {
         ctl->outputs_on = true;
         sup.state = SUP_RAMPING;
+    } else {
+        drive_zero(&ctl->drive);
     }
     hal_irq_restore(m);
     return on ? SUP_OK : SUP_REJ_FAULT_ACTIVE;
@@ -221,12 +310,19 @@ sup_reject sup_clear_faults(void)
     if (hal_pwm_break_latched() && !hal_pwm_break_clear())
         return SUP_REJ_FAULT_ACTIVE;
     uint32_t m = hal_irq_save();
+    /* a tick since the check may have seen a new fault input: then the
+     * latched faults stay */
+    if (sup.inputs & ~SUP_FAULT_BREAK) {
+        hal_irq_restore(m);
+        return SUP_REJ_FAULT_ACTIVE;
+    }
     sup.latched = 0;
     sup.inputs = 0;
     if (sup.state == SUP_FAULT)
         sup.state = SUP_IDLE;
+    /* the sensor's learnt gain and flags start again with the faults */
+    control_sensor_reset();
     hal_irq_restore(m);
-    sensor_check_cleared(); /* kappa back to the model's (sensor_check.h) */
     return SUP_OK;
 }
 
@@ -246,6 +342,124 @@ void sup_set_flag(uint16_t flag, bool on)
     hal_irq_restore(m);
 }
 
+/* ---- the motion limit (BACKGROUND, every ms) ---- */
+
+#define MOTION_TRIP_PERMILLE 1150u    /* trip 15 % beyond the limit */
+
+/* The limit in 0.01 um at f_cHz: min(amp_max, accel_max / w^2). */
+static uint32_t motion_limit_cum(uint32_t f_cHz)
+{
+    uint32_t amax = (uint32_t)cfg_get(CFG_AMP_MAX_CUM);
+    if (f_cHz == 0)
+        return amax;
+    /* A = a / (2 pi f)^2: in 0.01 um, a in m/s^2, f in 0.01 Hz:
+     * A = a * 1e8 * 1e4 / (4 pi^2 f_cHz^2); 1e12 / (4 pi^2) = 25330295910 */
+    uint64_t w2 = (uint64_t)f_cHz * f_cHz;
+    uint64_t acc = (uint64_t)(uint32_t)cfg_get(CFG_ACCEL_MAX) * 25330295910ull / w2;
+    return acc < amax ? (uint32_t)acc : amax;
+}
+
+/* The platform amplitude the accelerometer measures, 0.01 um: the
+ * lock-in's fundamental |dm| (LSB_A = 2^-12 m/s^2, times 8: 5 fraction
+ * bits, halved by the demodulation) over w^2:
+ * A = |dm| / 8 / 4096 / (2 pi f)^2 m = |dm| * 773020 / f_cHz^2 (0.01 um;
+ * 1e12 / (4 pi^2) / 32768 = 773020.3). */
+static uint32_t measured_amp_cum(int32_t dm_s, int32_t dm_c, uint32_t f_cHz)
+{
+    uint64_t x = (uint64_t)((int64_t)dm_s * dm_s + (int64_t)dm_c * dm_c), r = 0;
+    for (uint64_t bit = (uint64_t)1 << 62; bit; bit >>= 2) {
+        if (x >= r + bit) {
+            x -= r + bit;
+            r = (r >> 1) + bit;
+        } else {
+            r >>= 1;
+        }
+    }
+    if (f_cHz < 100u)
+        f_cHz = 100u;
+    uint64_t a = r * 773020u / ((uint64_t)f_cHz * f_cHz);
+    return a > UINT32_MAX ? UINT32_MAX : (uint32_t)a;
+}
+
+void sup_motion_check(void)
+{
+    control_ctx *ctl = control();
+    uint32_t m = hal_irq_save();
+    sup_state st = sup.state;
+    transport_state est = ctl->est;
+    uint32_t inc = ctl->drive.inc;
+    int32_t dm_s = ctl->obs.dm[1][0], dm_c = ctl->obs.dm[1][1];
+    bool sensor = ctl->sensor_on;
+    hal_irq_restore(m);
+    if (st != SUP_RAMPING && st != SUP_RUNNING && st != SUP_STOPPING) {
+        sup.motion = 0;
+        return;
+    }
+    uint32_t f_cHz = drive_freq_of(inc, ctl->c->tick_hz);
+    uint32_t lim = motion_limit_cum(f_cHz);
+    /* the amplitude: measured by the accelerometer when it is on (the real
+     * platform, whatever the model says), else the observer's model */
+    uint32_t a;
+    int32_t a_cum = transport_amplitude_cum(&est);
+    uint32_t a_model = a_cum > 0 ? (uint32_t)a_cum : 0;
+    if (sensor && ((sup.latched | sup.live) & SUP_FLAG_SENSOR_FAULT)) {
+        /* a sensor judged implausible (sensor_check.h) may be a plant far
+         * from the model as well as a bad sensor: the larger of the two */
+        uint32_t a_meas = measured_amp_cum(dm_s, dm_c, f_cHz);
+        a = a_meas > a_model ? a_meas : a_model;
+    } else if (sensor) {
+        a = measured_amp_cum(dm_s, dm_c, f_cHz);
+    } else {
+        a = a_model;
+    }
+    int64_t slew = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / ctl->c->tick_hz;
+    int32_t step = (int32_t)(slew > 0 ? slew : 1);
+    m = hal_irq_save();
+    /* the state may have moved on since the snapshot: act only if it still
+     * drives */
+    if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING || sup.state == SUP_STOPPING) {
+        drive_state *d = &ctl->drive;
+        int32_t set = sup.state == SUP_STOPPING ? 0 : amp_of(sup.v_dV);
+        int32_t t = d->amp_target;
+        if ((uint64_t)a * 1000u > (uint64_t)lim * MOTION_TRIP_PERMILLE) {
+            hal_pwm_enable(false);
+            ctl->outputs_on = false;
+            drive_zero(d);
+            sup.latched |= SUP_FAULT_OVERTRAVEL;
+            sup.state = SUP_FAULT;
+            sup.motion = 0;
+        } else if (a > lim) {
+            if (!sup.motion) {
+                /* first time over: stop the ramp where the drive is, cut in
+                 * proportion (the amplitude is proportional to the drive) */
+                t = (int32_t)((int64_t)d->amp * lim / a);
+                sup.motion = SUP_FLAG_MOTION_LIMIT;
+            } else {
+                /* then integral: 1/16 of the relative excess per ms (the
+                 * amplitude lags the drive by the beam's ~9 ms and the
+                 * lock-in's ~13 ms) */
+                t -= (int32_t)((int64_t)t * (a - lim) / a / 16);
+            }
+        } else if (sup.motion) {
+            /* back up towards the setpoint, as far as the limit allows */
+            int64_t up = (int64_t)t * (lim - a) / lim / 16 + 1;
+            if (t + up >= set) {
+                t = set;
+                sup.motion = 0;
+            } else {
+                t += (int32_t)up;
+            }
+        }
+        if (sup.state != SUP_FAULT && t != d->amp_target) {
+            d->amp_target = t < set ? t : set;
+            d->amp_step = step;
+            if (sup.state == SUP_RUNNING)
+                sup.state = SUP_RAMPING;
+        }
+    }
+    hal_irq_restore(m);
+}
+
 void sup_get_status(sup_status *s)
 {
     control_ctx *ctl = control();
@@ -253,11 +467,12 @@ void sup_get_status(sup_status *s)
     sup_data d = sup;
     int32_t amp = ctl->drive.amp, amp_t = ctl->drive.amp_target;
     uint32_t inc = ctl->drive.inc;
+    bool bus_settled = drive_recip_matches(&ctl->drive, sup.vbus_counts);
     transport_state est = ctl->est;
     hal_irq_restore(m);
     uint32_t tick = ctl->c->tick_hz;
     s->state = d.state;
-    s->faults = (uint16_t)(d.latched | d.inputs | d.live);
+    s->faults = (uint16_t)(d.latched | d.inputs | d.live | d.motion | (bus_settled ? 0 : SUP_FLAG_BUS_SETTLING));
     s->voltage_dV = (uint16_t)((amp >> DRIVE_AMP_SHIFT) / 100);
     s->freq_cHz = drive_freq_of(inc, tick);
     s->target_voltage_dV = (uint16_t)((amp_t >> DRIVE_AMP_SHIFT) / 100);
@@ -285,6 +500,9 @@ void sup_init(void)
 {
     sup = (sup_data){0};
     sup.state = SUP_IDLE;
+    hal_adc_sample s;
+    hal_adc_read(&s); /* the bus as control_init saw it */
+    sup.vbus_counts = s.vbus;
     sup_apply_config();
 }
 
@@ -300,6 +518,7 @@ void sup_tick(const hal_adc_sample *s)
     if ((uint32_t)(s->vbus - sup.vbus_min_counts) > sup.vbus_span) /* below wraps to huge */
         in |= s->vbus < sup.vbus_min_counts ? SUP_FAULT_BUS_LOW : SUP_FAULT_BUS_HIGH;
     sup.inputs = (uint16_t)in;
+    sup.vbus_counts = s->vbus;
     sup_state st = sup.state;
     if (st == SUP_IDLE || st == SUP_FAULT)
         return;

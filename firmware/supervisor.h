@@ -33,7 +33,8 @@ typedef enum {
 #define SUP_FAULT_OVERCURRENT  0x0002u /* measured bridge current over the limit */
 #define SUP_FAULT_BUS_LOW      0x0004u /* DC bus below its minimum */
 #define SUP_FAULT_BUS_HIGH     0x0008u /* DC bus above its maximum */
-#define SUP_FAULT_LATCHING     0x000Fu
+#define SUP_FAULT_OVERTRAVEL   0x0400u /* platform motion past the motion limit's margin (sup_motion_check) */
+#define SUP_FAULT_LATCHING     (0x000Fu | SUP_FAULT_OVERTRAVEL)
 #define SUP_FLAG_CMD_TIMEOUT   0x0010u /* no valid command within the timeout: ramped down */
 #define SUP_FLAG_CAN_BUS_OFF   0x0020u /* the CAN controller went bus-off (and recovered) */
 #define SUP_FLAG_CONFIG_RESET  0x0040u /* no valid stored configuration: defaults in use */
@@ -43,6 +44,10 @@ typedef enum {
 #define SUP_FLAG_SENSOR_FAULT  0x0800u /* the accelerometer's response is implausible
                                           (sensor_check.h): the estimate runs on the
                                           model alone until it looks right and is cleared */
+#define SUP_FLAG_DEGRADED      0x1000u /* running but degraded: a HAL set-up failed (tick,
+                                          watchdog, CAN), clock fallback, tick overruns */
+#define SUP_FLAG_MOTION_LIMIT  0x2000u /* the motion limit is capping the drive */
+#define SUP_FLAG_BUS_SETTLING  0x4000u /* bus reciprocal not converged yet (drive.h): duties at 50 %, Enable refused */
 
 /* Why a command was rejected (the CommandReject's Reason). */
 typedef enum {
@@ -79,13 +84,21 @@ typedef struct {
  * 0..Vmax), frequency freq_cHz (0.01 Hz, within [f_min, f_max] and below
  * the resonance guard), reached over ramp_ms (0 = as fast as the slew
  * limits allow; the slew limits always cap it). Allowed in every state but
- * FAULT; while running, the drive ramps to the new setpoint. */
+ * FAULT; while running, the drive ramps from where it is to the new
+ * setpoint over ramp_ms. The setpoint in effect sent again (the
+ * keep-alive) changes nothing: a ramp in progress goes on as programmed. */
 sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms);
 
-/* BACKGROUND. run: ramp up to the setpoint (from IDLE; needs a setpoint
- * and no active fault input) or ramp down at the amplitude slew limit and
- * stop (from RAMPING/RUNNING; in IDLE/STOPPING it is accepted and does
- * nothing). */
+/* BACKGROUND. run: ramp up to the setpoint (from IDLE or STOPPING; needs a
+ * setpoint, no active fault input and a settled bus reciprocal, else
+ * SUP_REJ_FAULT_ACTIVE) or ramp down at the amplitude slew limit and stop
+ * (from RAMPING/RUNNING; in IDLE/STOPPING it is accepted and does
+ * nothing).
+ *
+ * Every command below checks and commits atomically: what decides the
+ * answer is read again inside its hal_irq_save() section, so a tick that
+ * latches a fault between a command's first checks and its commit is never
+ * overwritten (the work that divides is done before the section). */
 sup_reject sup_enable(bool run);
 
 /* BACKGROUND. Clears the latched faults and flags if no fault input is
@@ -100,6 +113,19 @@ void sup_command_timeout(void);
  * (SUP_FLAG_CAN_BUS_OFF, SUP_FLAG_CONFIG_RESET, SUP_FLAG_RESET_FAULT). */
 void sup_set_flag(uint16_t flag, bool on);
 
+/* BACKGROUND, every millisecond (app_poll): the motion limit. The
+ * platform amplitude A (0.01 um) against the limit L =
+ * min(amp_max_cum, accel_max_m_s2 / (2 pi f)^2), f the applied frequency.
+ * A is what the accelerometer measures (the lock-in's fundamental over
+ * (2 pi f)^2) when it is on (sensor_mode 1), else the observer's model
+ * amplitude (which does not see a plant that differs from the model).
+ * The first time A passes L the amplitude target is cut to
+ * applied * L / A (SUP_FLAG_MOTION_LIMIT), then moved by 1/16 of the
+ * relative error per ms so the amplitude holds at L; once the target is
+ * back at the setpoint the flag drops. Beyond 1.15 L:
+ * SUP_FAULT_OVERTRAVEL, outputs off (latching). */
+void sup_motion_check(void);
+
 /* Any context: a consistent snapshot. */
 void sup_get_status(sup_status *s);
 
@@ -108,6 +134,14 @@ void sup_get_status(sup_status *s);
 /* BACKGROUND: may parameter index take value now? (Vmax, f_min, f_max and
  * the guard must keep admitting the present setpoint.) */
 sup_reject sup_config_allowed(uint32_t index, int32_t value);
+
+/* Any: can the board's ADC measure these limits? SUP_OK if the bus window
+ * ends strictly inside the ADC's range (at least 1 count, at most
+ * HAL_ADC_MAX - 1) and the current window too on both sides of the zero,
+ * so a reading at either rail is always outside the window (bus: 4095 is
+ * over-voltage, 0 under; current: both rails are over-current); else
+ * SUP_REJ_OUT_OF_RANGE. */
+sup_reject sup_limits_measurable(int32_t vbus_min_dV, int32_t vbus_max_dV, int32_t imax_mA);
 
 /* BACKGROUND: a parameter changed; recompute what the tick uses. */
 void sup_apply_config(void);

@@ -5,6 +5,7 @@
  * pass the acceptance filters into a bounded queue. */
 #include <string.h>
 
+#include "../boards/stm32f405-feeder/board_analog.h"
 #include "sim_hw.h"
 
 sim_hw g_hw;
@@ -21,11 +22,21 @@ void sim_hw_reset(bool keep_nvm)
         memset(g_hw.nvm, 0xFF, sizeof g_hw.nvm);
     g_hw.nvm_budget = -1;
     g_hw.can.state = HAL_CAN_STOPPED;
-    /* the simulated board's front end: 100 mV per count on the bus (409.5 V
-     * full scale), 5 mA per count on a bipolar shunt amplifier */
-    g_hw.scales.vbus_uV_per_count = 100000;
-    g_hw.scales.current_uA_per_count = 5000;
-    g_hw.scales.current_zero_count = 2048;
+    /* the reference board's front end, from its own header: 81.37 mV per
+     * count on the bus (333.2 V full scale), 806 uA per count on a bipolar
+     * shunt amplifier (+-1.65 A), and its default limits */
+    g_hw.scales = (hal_adc_scale){
+        .vbus_uV_per_count = FEEDER_VBUS_uV_PER_COUNT,
+        .current_uA_per_count = FEEDER_CURRENT_uA_PER_COUNT,
+        .current_zero_count = FEEDER_CURRENT_ZERO_COUNT,
+        .vbus_full_scale_mV = FEEDER_VBUS_FULL_SCALE_mV,
+        .current_full_scale_mA = FEEDER_CURRENT_FULL_SCALE_mA,
+        .vbus_min_default_dV = FEEDER_VBUS_MIN_DEFAULT_dV,
+        .vbus_max_default_dV = FEEDER_VBUS_MAX_DEFAULT_dV,
+        .imax_default_mA = FEEDER_IMAX_DEFAULT_mA,
+    };
+    g_hw.clock_source = HAL_CLOCK_FIXED;
+    g_hw.fault_exception = HAL_FAULT_NONE;
     for (int b = 0; b < HAL_BEAMS; b++)
         g_hw.pending.leg_a[b] = g_hw.pending.leg_b[b] = g_hw.applied.leg_a[b] = g_hw.applied.leg_b[b] = 32768;
 }
@@ -36,22 +47,29 @@ const char *hal_board_name(void) { return "host-sim"; }
 
 uint32_t hal_irq_save(void)
 {
+    if (g_hw.irq_depth == 0 && g_hw.irq_hook)
+        g_hw.irq_hook(); /* the tick may run just before the mask is taken */
     return g_hw.irq_depth++;
 }
 
 void hal_irq_restore(uint32_t saved)
 {
     g_hw.irq_depth = saved;
+    if (saved == 0 && g_hw.irq_hook)
+        g_hw.irq_hook(); /* ... and just after it is released */
 }
 
 uint32_t hal_reset_cause(uint32_t *fault_address)
 {
     uint32_t c = g_hw.reset_cause;
     if (fault_address)
-        *fault_address = 0;
+        *fault_address = c == HAL_RESET_HARD_FAULT ? g_hw.fault_pc : 0;
     g_hw.reset_cause = HAL_RESET_POWER_ON;
     return c;
 }
+
+uint32_t hal_fault_exception(void) { return g_hw.fault_exception; }
+uint32_t hal_clock_source(void) { return g_hw.clock_source; }
 
 void hal_system_reset(void)
 {
@@ -61,7 +79,7 @@ void hal_system_reset(void)
 /* ---- tick ---- */
 int hal_tick_start(uint32_t tick_hz, hal_tick_fn fn)
 {
-    if (tick_hz < HAL_TICK_HZ_MIN || tick_hz > HAL_TICK_HZ_MAX)
+    if (g_hw.tick_fail || fn == NULL || tick_hz < HAL_TICK_HZ_MIN || tick_hz > HAL_TICK_HZ_MAX)
         return -1;
     g_hw.tick_hz = tick_hz;
     g_hw.tick_fn = fn;
@@ -69,6 +87,9 @@ int hal_tick_start(uint32_t tick_hz, hal_tick_fn fn)
 }
 
 uint32_t hal_tick_hz(void) { return g_hw.tick_hz; }
+uint32_t hal_tick_overruns(void) { return g_hw.tick_overruns; }
+/* Virtual time: a tick takes no simulated time. */
+uint32_t hal_tick_worst_ns(void) { return 0; }
 
 uint32_t hal_time_us(void)
 {
@@ -154,11 +175,14 @@ void hal_nvm_read(unsigned slot, uint32_t offset, void *data, uint32_t len)
 }
 
 /* ---- watchdog ---- */
-void hal_watchdog_start(uint32_t timeout_ms)
+int hal_watchdog_start(uint32_t timeout_ms)
 {
+    if (g_hw.wd_fail || timeout_ms == 0)
+        return -1;
     g_hw.wd_started = true;
     g_hw.wd_timeout_ms = timeout_ms;
     g_hw.wd_kick_tick = g_hw.ticks;
+    return 0;
 }
 
 void hal_watchdog_kick(void) { g_hw.wd_kick_tick = g_hw.ticks; }

@@ -18,6 +18,9 @@ static const struct {
     {"config-reset", SUP_FLAG_CONFIG_RESET}, {"reset-fault", SUP_FLAG_RESET_FAULT},
     {"sensor-range", SUP_FLAG_SENSOR_RANGE}, {"model-range", SUP_FLAG_MODEL_RANGE},
     {"sensor-fault", SUP_FLAG_SENSOR_FAULT},
+    {"overtravel", SUP_FAULT_OVERTRAVEL},    {"motion-limit", SUP_FLAG_MOTION_LIMIT},
+    {"bus-settling", SUP_FLAG_BUS_SETTLING},
+    {"degraded", SUP_FLAG_DEGRADED},
 };
 
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))

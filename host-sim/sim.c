@@ -173,7 +173,7 @@ static double bridge_out(int b, double bus)
     return (a - c) / 65536.0 * bus;
 }
 
-static void one_tick(void)
+static void one_tick(bool background)
 {
     /* update event at t_k: latch the duties, sample */
     g_hw.applied = g_hw.pending;
@@ -185,7 +185,8 @@ static void one_tick(void)
         g_hw.break_latched = true;
         g_hw.enabled = false;
     }
-    g_hw.tick_fn();
+    if (!g_hw.tick_masked)
+        g_hw.tick_fn();
     double bus = plant_bus_V(&S.pl);
     double v0 = 0, v1 = 0;
     if (g_hw.enabled) {
@@ -197,9 +198,12 @@ static void one_tick(void)
     S.max_beam_diff = fmax(S.max_beam_diff, fabs(v0 - v1));
     plant_advance(&S.pl, v0);
     g_hw.ticks++;
-    if (g_hw.wd_started && (g_hw.ticks - g_hw.wd_kick_tick) * 1000 > (uint64_t)g_hw.wd_timeout_ms * g_hw.tick_hz)
+    if (g_hw.wd_started && (g_hw.ticks - g_hw.wd_kick_tick) * 1000 > (uint64_t)g_hw.wd_timeout_ms * g_hw.tick_hz) {
+        /* the MCU resets: every output off with it */
         g_hw.wd_expired = true;
-    if (S.o.background_every && g_hw.ticks % S.o.background_every == 0)
+        g_hw.enabled = false;
+    }
+    if (background && S.o.background_every && !g_hw.main_stuck && g_hw.ticks % S.o.background_every == 0)
         app_poll();
 
     /* measurements */
@@ -222,7 +226,12 @@ static void one_tick(void)
 void sim_run(uint64_t n)
 {
     for (uint64_t i = 0; i < n; i++)
-        one_tick();
+        one_tick(true);
+}
+
+void sim_run_tick_interrupt(void)
+{
+    one_tick(false);
 }
 
 void sim_sample_now(sim_sample *s)

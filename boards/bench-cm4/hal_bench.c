@@ -6,10 +6,21 @@
 
 #include "../../hal/hal.h"
 #include "bench.h"
+#include "../stm32f405-feeder/board_analog.h"
 
-volatile hal_adc_sample bench_adc = {2048, 3000, 2048};
+volatile hal_adc_sample bench_adc = {2048, 3687, 2048}; /* bus 300 V */
 volatile hal_pwm_duty bench_pwm;
-static const hal_adc_scale SCALES = {100000, 5000, 2048}; /* as host-sim's board */
+/* the reference board's front end, as host-sim's */
+static const hal_adc_scale SCALES = {
+    .vbus_uV_per_count = FEEDER_VBUS_uV_PER_COUNT,
+    .current_uA_per_count = FEEDER_CURRENT_uA_PER_COUNT,
+    .current_zero_count = FEEDER_CURRENT_ZERO_COUNT,
+    .vbus_full_scale_mV = FEEDER_VBUS_FULL_SCALE_mV,
+    .current_full_scale_mA = FEEDER_CURRENT_FULL_SCALE_mA,
+    .vbus_min_default_dV = FEEDER_VBUS_MIN_DEFAULT_dV,
+    .vbus_max_default_dV = FEEDER_VBUS_MAX_DEFAULT_dV,
+    .imax_default_mA = FEEDER_IMAX_DEFAULT_mA,
+};
 static hal_tick_fn tick_fn;
 static uint32_t tick_hz;
 static bool enabled;
@@ -32,6 +43,8 @@ uint32_t hal_reset_cause(uint32_t *a)
     return HAL_RESET_POWER_ON;
 }
 void hal_system_reset(void) {}
+uint32_t hal_fault_exception(void) { return HAL_FAULT_NONE; }
+uint32_t hal_clock_source(void) { return HAL_CLOCK_FIXED; }
 
 int hal_tick_start(uint32_t hz, hal_tick_fn fn)
 {
@@ -40,6 +53,8 @@ int hal_tick_start(uint32_t hz, hal_tick_fn fn)
     return 0;
 }
 uint32_t hal_tick_hz(void) { return tick_hz; }
+uint32_t hal_tick_overruns(void) { return 0; }
+uint32_t hal_tick_worst_ns(void) { return 0; }
 uint32_t hal_time_us(void) { return 0; }
 
 void hal_pwm_write(const hal_pwm_duty *d) { bench_pwm = *d; }
@@ -76,7 +91,11 @@ void hal_nvm_read(unsigned slot, uint32_t off, void *data, uint32_t len)
         d[i] = nvm[slot][off + i];
 }
 
-void hal_watchdog_start(uint32_t ms) { (void)ms; }
+int hal_watchdog_start(uint32_t ms)
+{
+    (void)ms;
+    return 0;
+}
 void hal_watchdog_kick(void) {}
 
 int hal_can_start(uint32_t b, const hal_can_filter *f, unsigned n)

@@ -90,7 +90,7 @@ def main():
         # a plausible accelerometer signal: 42 m/s^2 at the drive frequency (the
         # model's response at 150 V / 250 Hz, so the sensor check trusts it)
         accel = 2048 + round(4 * 42 * min(t / 0.15, 1) * math.sin(2 * math.pi * 250 * t))
-        uc.mem_write(adc, int(accel).to_bytes(2, "little") + (3000).to_bytes(2, "little")
+        uc.mem_write(adc, int(accel).to_bytes(2, "little") + (3687).to_bytes(2, "little")
                      + (2048).to_bytes(2, "little"))
         _, c = call("control_tick")
         counts.append(c)
