@@ -104,6 +104,7 @@ static void adapt(control_ctx *ctl)
 void app_poll(void)
 {
     control_ctx *ctl = control();
+    sensor_check_sample(); /* every pass: the zero tracker's residual samples */
     uint32_t now = app_ticks();
     if ((int32_t)(now - A.next_adapt) >= 0) {
         A.next_adapt = now + ctl->c->tick_hz / 1000u;

@@ -82,16 +82,16 @@ void control_tick(void)
         meas = (int32_t)(fx_mul64((int32_t)s.motion * 100 - ctl.sens_zero_cc, ctl.sens_k) >> 16);
 
     /* the lock-in and the sensor check see every usable sample; the
-     * observer only a trusted sensor's */
-    observer_tick(&ctl.obs, ctl.c, &ctl.drive, ctl.outputs_on, use && ctl.sensor_use, meas);
+     * observer's states only a trusted sensor's (observer.h e_mask) */
+    observer_tick(&ctl.obs, ctl.c, &ctl.drive, ctl.outputs_on, use, meas);
     ctl.meas_sum += meas;
     ctl.meas_sum_ok &= use;
     transport_stage_tick(&ctl.est, ctl.c, ctl.obs.accel);
 
     /* Slower work in turn, one piece per tick: each piece's filters are
      * scaled for its rate (a quarter of the tick's). The sensor check's
-     * pieces (sensor_check.h) sit where the Cortex-M4 budget has room:
-     * the noise measure in slot 2, the zero tracker in slot 3. */
+     * noise measure (sensor_check.h) sits in slot 1, where the Cortex-M4
+     * budget has room; its zero tracker runs in BACKGROUND. */
     switch (k & 3u) {
     case 0:
         if (ctl.meas_sum_ok) /* a group with a sample at the rail is skipped */
@@ -103,6 +103,7 @@ void control_tick(void)
     case 1:
         observer_lockin_out(&ctl.obs);
         transport_gamma_tick(&ctl.est, ctl.obs.y, ctl.obs.ydot);
+        sensor_check_noise_tick(&ctl.sc, ctl.obs.innovation);
         break;
     case 2: {
         transport_speed_tick(&ctl.est, ctl.c);
@@ -115,13 +116,10 @@ void control_tick(void)
         } else if ((int32_t)(k - ctl.beat_deadline) >= 0) {
             main_loop_stalled();
         }
-        sensor_check_noise_tick(&ctl.sc, ctl.obs.innovation);
         break;
     }
     default:
         drive_bus_tick(&ctl.drive, s.vbus);
-        if (ctl.sensor_on)
-            ctl.sens_zero_cc = ctl.sens_offset_cc + sensor_check_slow_tick(&ctl.sc, ctl.obs.innovation, ctl.meas_sum_ok);
         break;
     }
     hal_pwm_write(&duty);

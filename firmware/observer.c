@@ -10,6 +10,7 @@ void observer_reset(observer_state *o)
     *o = (observer_state){0};
     o->kappa_r = ONE_Q30;
     o->demod_shift = OBSERVER_DEMOD_SHIFT_MIN;
+    o->e_mask = -1;
 }
 
 /* The lock-in's values carry LOCKIN_BITS more fraction bits than their
@@ -30,7 +31,7 @@ void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, 
     int32_t pred = o->cx + (fx_mulhi(c->kd, o->u_prev) >> 1); /* FW_KD_SHIFT is 33 */
     int32_t r = meas - pred;
     o->innovation = r;
-    int32_t e = have_meas ? r : 0;
+    int32_t e = have_meas ? r & o->e_mask : 0;
     /* after the correction: C (x + L e) + D u = pred + C L e + D (u - u_prev) */
     o->accel = pred + fx_mulhi(c->cl_q30, e) * 4 + (fx_mulhi(c->kd, u - o->u_prev) >> 1);
 

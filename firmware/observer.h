@@ -64,6 +64,8 @@ typedef struct {
     int32_t innovation;     /* measured - predicted acceleration, LSB_A: the residual
                                (computed from meas even when it does not correct the
                                states, so the sensor can be checked while excluded) */
+    int32_t e_mask;         /* -1: a measurement corrects the states; 0: the sensor is
+                               excluded (BACKGROUND, sensor_check.c: one AND in the tick) */
     /* input gain kappa (Q2.30), set by observer_adapt */
     int32_t kappa_r, kappa_i;
     /* lock-in: measured acceleration (LSB_A) against sin/cos of the drive
@@ -80,7 +82,7 @@ void observer_reset(observer_state *o);
 /* TICK. d: the drive, after its tick (its command for the next period,
  * zero if on is false: the bridge is off). meas: the measured
  * acceleration at t_k (LSB_A): always gives the residual (innovation);
- * corrects the states only if have_meas. */
+ * corrects the states only if have_meas and e_mask is set. */
 void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, bool on, bool have_meas,
                    int32_t meas);
 

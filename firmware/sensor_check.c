@@ -4,6 +4,7 @@
 #include "../hal/hal_board.h"
 #include "config.h"
 #include "control.h"
+#include "shared.h"
 #include "supervisor.h"
 
 void sensor_check_reset(sensor_check_state *sc)
@@ -44,6 +45,7 @@ static void restart(control_ctx *ctl, bool on)
     sensor_check_reset(&ctl->sc);
     ctl->sc.was_on = on;
     ctl->sensor_use = on;
+    ctl->obs.e_mask = on ? -1 : 0;
     hal_irq_restore(m);
     sup_set_flag(SUP_FLAG_SENSOR_FAULT, false);
 }
@@ -66,6 +68,37 @@ static void noise_update(control_ctx *ctl)
     uint32_t q = d / n;
     int32_t mean = (int32_t)(q > (uint32_t)INT32_MAX / 2 ? (uint32_t)INT32_MAX / 2 : q);
     sc->noise += (mean - sc->noise) / 16;
+}
+
+void sensor_check_sample(void)
+{
+    control_ctx *ctl = control();
+    sensor_check_state *sc = &ctl->sc;
+    if (!ctl->sensor_on || ctl->sensor_at_rail)
+        return;
+    sc->res_sum += (int32_t)shared_load((const uint32_t *)&ctl->obs.innovation);
+    sc->res_n++;
+}
+
+/* The zero tracker's per-ms update (sensor_check.h). */
+static void track_zero(control_ctx *ctl)
+{
+    sensor_check_state *sc = &ctl->sc;
+    if (sc->res_n == 0)
+        return;
+    int64_t mean = sc->res_sum / (int64_t)sc->res_n; /* LSB_A */
+    sc->res_sum = 0;
+    sc->res_n = 0;
+    const int64_t lim = (int64_t)1 << 30;
+    sc->dc_int += mean;
+    sc->dc_int = sc->dc_int > lim ? lim : sc->dc_int < -lim ? -lim : sc->dc_int;
+    /* Q4: P 1/32 is mean / 2, I 1/2048 is dc_int / 128 */
+    int64_t dc = (int64_t)sc->dc_q4 + mean / 2 + sc->dc_int / 128;
+    sc->dc_q4 = (int32_t)(dc > lim ? lim : dc < -lim ? -lim : dc);
+    int32_t zero = ctl->sens_offset_cc + fx_mulhi(sc->dc_q4, sc->cc_per_q4);
+    uint32_t m = hal_irq_save();
+    ctl->sens_zero_cc = zero;
+    hal_irq_restore(m);
 }
 
 static sensor_reason judge(const sensor_check_state *sc, bool rail, const observer_ratio *r, bool *good)
@@ -96,6 +129,7 @@ void sensor_check_poll(uint32_t f_cHz)
     if (!on)
         return;
     scale(sc);
+    track_zero(ctl);
     /* the lock-in as one snapshot; what observer_adapt writes (kappa, the
      * stage length: BACKGROUND is their only writer) back under the mask */
     uint32_t m = hal_irq_save();
@@ -125,6 +159,7 @@ void sensor_check_poll(uint32_t f_cHz)
         if (sc->bad_ms >= SENSOR_BAD_MS) {
             m = hal_irq_save();
             ctl->sensor_use = false;
+            ctl->obs.e_mask = 0;
             observer_reset_kappa(&ctl->obs);
             hal_irq_restore(m);
             sc->faulted = true;
@@ -143,6 +178,7 @@ void sensor_check_poll(uint32_t f_cHz)
         m = hal_irq_save();
         observer_reset_kappa(&ctl->obs);
         ctl->sensor_use = true;
+        ctl->obs.e_mask = -1;
         hal_irq_restore(m);
         sc->faulted = false;
         sc->bad_ms = 0;

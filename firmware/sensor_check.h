@@ -35,12 +35,13 @@
  * DC offset: the accelerometer's zero drifts (+-100 m/s^2 at most). A DC
  * error in the measurement moves the observer's displacement by about
  * a / omega_1^2 (0.25 um per m/s^2), so the zero is tracked: a second-order
- * (proportional + integral) loop on the residual, sampled every fourth
- * tick, corner about 6 Hz (well below the lowest drive frequency, 60 Hz,
- * where the residual has almost nothing anyway: kappa makes the model
- * match), zero steady error for a ramp of the offset. The tracked offset is
- * folded into the zero the tick subtracts (0.01 count), so the tick pays
- * nothing for it. */
+ * (proportional 1/32 + integral 1/2048 per ms: about 3.5 Hz, damping 0.7)
+ * loop in BACKGROUND on the mean residual, sampled on every main-loop pass
+ * (well below the lowest drive frequency, 60 Hz, where the residual has
+ * almost nothing anyway: kappa makes the model match), zero steady error
+ * for a ramp of the offset. The tracked offset is folded into the zero the
+ * tick subtracts (0.01 count), so the tick pays nothing for it; a stalled
+ * main loop only pauses it. */
 #ifndef FW_SENSOR_CHECK_H
 #define FW_SENSOR_CHECK_H
 
@@ -66,14 +67,15 @@ typedef enum {
 } sensor_reason;
 
 typedef struct {
-    /* TICK (sensor_check_slow_tick) */
-    int32_t dc_q4;               /* the tracked DC error of the measurement, LSB_A * 16 */
-    int32_t dc_int;              /* its integral path: sum of residuals, LSB_A */
+    /* TICK (sensor_check_noise_tick) */
     int32_t r1, r2;              /* the last two decimated residuals, LSB_A */
     uint32_t noise_acc;          /* sum of |second difference| of the residual, LSB_A (wraps) */
-    /* BACKGROUND, read by the tick */
-    int32_t cc_per_q4;           /* 0.01 count per LSB_A * 16, Q32 (fx_mulhi) */
     /* BACKGROUND only */
+    int32_t dc_q4;               /* the tracked DC error of the measurement, LSB_A * 16 */
+    int64_t dc_int;              /* its integral path: sum of the per-ms mean residuals, LSB_A */
+    int64_t res_sum;             /* residual samples since the last poll (sensor_check_sample) */
+    uint32_t res_n;
+    int32_t cc_per_q4;           /* 0.01 count per LSB_A * 16, Q32 (fx_mulhi) */
     int32_t noise;               /* mean |second difference|, low-passed (16 ms), LSB_A */
     int32_t noise_limit;         /* noise above this (LSB_A) is a fault */
     uint32_t noise_acc_last, noise_ticks_last;
@@ -94,36 +96,12 @@ void sensor_check_reset(sensor_check_state *sc);
  * configured zero, 0.01 count. No division; about 15 instructions.
  * Residuals stay below 2^26 (|meas| < 2^25, config_params.h), so the sums
  * do not overflow; the tracker saturates at +-2^30. */
-/* x saturated to +-2^30 (one SSAT on a Cortex-M4). */
-static inline int32_t sensor_sat31(int32_t x)
-{
-#if defined(__ARM_ARCH_7EM__) || defined(__ARM_ARCH_7M__)
-    int32_t r;
-    __asm__("ssat %0, #31, %1" : "=r"(r) : "r"(x));
-    return r;
-#else
-    return x > (1 << 30) - 1 ? (1 << 30) - 1 : x < -(1 << 30) ? -(1 << 30) : x;
-#endif
-}
-
-static inline int32_t sensor_check_slow_tick(sensor_check_state *sc, int32_t resid, bool ok)
-{
-    if (ok) {
-        /* P: 2^-8 per update (Q4: the residual >> 4), I: 2^-17 (the sum
-         * >> 13 in Q4): natural frequency 2^-8.5 per update, damping 0.7.
-         * Q4 keeps the largest zero error (2048 counts at the least gain,
-         * 2^24 LSB_A) within the saturation. */
-        sc->dc_int = sensor_sat31(sc->dc_int + resid);
-        sc->dc_q4 = sensor_sat31(sc->dc_q4 + (resid >> 4) + (sc->dc_int >> 13));
-    }
-    return fx_mulhi(sc->dc_q4, sc->cc_per_q4);
-}
-
-/* TICK, every fourth tick (control.c's slot 2, the other slots being
- * full), the same residual, with or without the sensor (unused then): the
- * noise measure's sum of |second differences|, free-running (it wraps; the
- * background takes differences). About 12 instructions. Samples at the
- * rail make it large for a few updates (the rail is a fault of its own). */
+/* TICK, every fourth tick (control.c's slot 1, the other slots being
+ * full), the observer's last residual (LSB_A), with or without the sensor
+ * (unused then): the noise measure's sum of |second differences|,
+ * free-running (it wraps; the background takes differences). About 12
+ * instructions. Samples at the rail make it large for a few updates (the
+ * rail is a fault of its own). */
 static inline void sensor_check_noise_tick(sensor_check_state *sc, int32_t resid)
 {
     int32_t d2 = resid - 2 * sc->r1 + sc->r2;
@@ -131,6 +109,11 @@ static inline void sensor_check_noise_tick(sensor_check_state *sc, int32_t resid
     sc->r1 = resid;
     sc->noise_acc += (uint32_t)(d2 < 0 ? -d2 : d2);
 }
+
+/* BACKGROUND, on every main-loop pass (app_poll): one sample of the
+ * observer's residual (a word the tick writes) for the zero tracker. The
+ * passes are not locked to the drive, so their mean is the residual's DC. */
+void sensor_check_sample(void);
 
 /* BACKGROUND, once a millisecond (app_poll), with the drive frequency:
  * runs observer_adapt (kappa moves only while the sensor is trusted), the
