@@ -89,13 +89,6 @@ typedef struct {
 /* INIT / on a sensor mode change. */
 void sensor_check_reset(sensor_check_state *sc);
 
-/* TICK, every fourth tick (control.c's slot 3), while the sensor is on:
- * resid is the observer's last residual (LSB_A), ok whether the samples
- * since the last group started were all usable (none at the rail).
- * Updates the offset tracker; returns the zero correction to add to the
- * configured zero, 0.01 count. No division; about 15 instructions.
- * Residuals stay below 2^26 (|meas| < 2^25, config_params.h), so the sums
- * do not overflow; the tracker saturates at +-2^30. */
 /* TICK, every fourth tick (control.c's slot 1, the other slots being
  * full), the observer's last residual (LSB_A), with or without the sensor
  * (unused then): the noise measure's sum of |second differences|,
@@ -112,7 +105,9 @@ static inline void sensor_check_noise_tick(sensor_check_state *sc, int32_t resid
 
 /* BACKGROUND, on every main-loop pass (app_poll): one sample of the
  * observer's residual (a word the tick writes) for the zero tracker. The
- * passes are not locked to the drive, so their mean is the residual's DC. */
+ * passes are not locked to the drive, so their mean is the residual's DC.
+ * Residuals stay below 2^26 (|meas| < 2^25, config_params.h): the int64
+ * sums do not overflow; the tracker saturates at +-2^30. */
 void sensor_check_sample(void);
 
 /* BACKGROUND, once a millisecond (app_poll), with the drive frequency:
