@@ -98,11 +98,18 @@ bool cfg_init(void)
 {
     uint32_t words[1 + CFG_COUNT];
     cfg_reset_defaults();
-    bool ok = cfg_store_load(words, 1 + CFG_COUNT) == 0 && words[0] == CFG_LAYOUT_VERSION;
+    /* A record of another length is another firmware's: parameters are
+     * only ever appended (config_params.h), so an older, shorter record
+     * gives the first parameters and the new ones keep their defaults; a
+     * newer, longer one gives all of ours. An update never loses the node
+     * id, the limits or the sensor's calibration. */
+    int n = cfg_store_load(words, 1 + CFG_COUNT);
+    bool ok = n >= 1 && words[0] == CFG_LAYOUT_VERSION;
     if (ok) {
         int32_t cand[CFG_COUNT];
+        int stored = n - 1 < CFG_COUNT ? n - 1 : CFG_COUNT;
         for (int i = 0; i < CFG_COUNT; i++)
-            cand[i] = (int32_t)words[1 + i];
+            cand[i] = i < stored ? (int32_t)words[1 + i] : values[i];
         ok = check(cand) == SUP_OK;
         if (!ok) {
             /* limits this board can not measure (a store written for other

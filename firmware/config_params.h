@@ -4,7 +4,14 @@
  * through host-sim/param_names.c) take names and units from the same rows,
  * so the two can not drift apart. Header only, no code.
  *
- *   CFG_PARAMS(X) expands X(index, name, unit, min, max, default) per row. */
+ *   CFG_PARAMS(X) expands X(index, name, unit, min, max, default) per row.
+ *
+ * Rows are only ever appended, never reordered or removed (a parameter
+ * that goes out of use keeps its row): the stored configuration is the
+ * values in index order, and a firmware loads a record written by an
+ * older one (fewer rows: the new ones get their defaults) or a newer one
+ * (more rows: the extra ones are ignored) without losing a value
+ * (config.c cfg_init). */
 #ifndef FW_CONFIG_PARAMS_H
 #define FW_CONFIG_PARAMS_H
 

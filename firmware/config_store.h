@@ -17,9 +17,13 @@
 
 enum { CFG_STORE_MAX_WORDS = 64 };
 
-/* Loads the newest valid record of exactly n_words payload words into
- * words. Returns 0, or -1 if there is none (words untouched). */
-int cfg_store_load(uint32_t *words, uint32_t n_words);
+/* Loads the newest valid record, of whatever length, into words: its
+ * first min(length, max_words) payload words. Returns the record's length
+ * in words (which may be more or less than max_words: a record written by
+ * a firmware with another parameter count), or -1 if there is none (words
+ * untouched). A save never overwrites the slot holding the newest valid
+ * record, whatever its length. */
+int cfg_store_load(uint32_t *words, uint32_t max_words);
 
 /* Saves n_words (<= CFG_STORE_MAX_WORDS). Returns 0, or -1 if the flash
  * failed (erase, program or read-back): the previous record still stands. */

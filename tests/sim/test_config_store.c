@@ -19,7 +19,7 @@
 #include "../../host-sim/sim.h"
 #include "../../host-sim/sim_hw.h"
 
-enum { N = 18 }; /* the configuration's size: version + 17 parameters */
+enum { N = 18 }; /* a record's size here (any will do for the store) */
 
 static void fill(uint32_t *w, uint32_t seed)
 {
@@ -53,11 +53,15 @@ static void test_empty_and_roundtrip(void **unused)
     for (uint32_t k = 1; k <= 5; k++) {
         fill(w, k);
         assert_int_equal(cfg_store_save(w, N), 0);
-        assert_int_equal(cfg_store_load(r, N), 0);
+        assert_int_equal(cfg_store_load(r, N), N);
         assert_memory_equal(r, w, sizeof w);
     }
-    /* a record of another length is not this configuration */
-    assert_int_equal(cfg_store_load(r, N - 1), -1);
+    /* a record of another length still loads: its length is returned,
+     * and no more than asked for is copied */
+    memset(r, 0x5A, sizeof r);
+    assert_int_equal(cfg_store_load(r, N - 1), N);
+    assert_memory_equal(r, w, 4 * (N - 1));
+    assert_int_equal(r[N - 1], 0x5A5A5A5Au);
     /* too big for the store */
     assert_int_equal(cfg_store_save(w, CFG_STORE_MAX_WORDS + 1), -1);
 }
@@ -77,7 +81,7 @@ static void test_alternates_slots(void **unused)
     assert_memory_equal(g_hw.nvm[0], slot0, sizeof slot0); /* the first record still stands */
     /* destroy the newest: the older one loads */
     g_hw.nvm[1][12] ^= 0x10;
-    assert_int_equal(cfg_store_load(r, N), 0);
+    assert_int_equal(cfg_store_load(r, N), N);
     fill(w, 1);
     assert_memory_equal(r, w, sizeof w);
 }
@@ -113,13 +117,13 @@ static void cut_everywhere(int saves_before)
             if (saves_before == 0) {
                 assert_int_equal(lr, -1);
             } else {
-                assert_int_equal(lr, 0);
+                assert_int_equal(lr, N);
                 assert_memory_equal(r, old, sizeof r);
             }
             kept++;
         } else {
             assert_int_equal(rc, 0);
-            assert_int_equal(lr, 0);
+            assert_int_equal(lr, N);
             assert_memory_equal(r, neu, sizeof r);
             took++;
         }
@@ -128,7 +132,7 @@ static void cut_everywhere(int saves_before)
             uint32_t again[N];
             fill(again, 9000u + (uint32_t)b);
             assert_int_equal(cfg_store_save(again, N), 0);
-            assert_int_equal(cfg_store_load(r, N), 0);
+            assert_int_equal(cfg_store_load(r, N), N);
             assert_memory_equal(r, again, sizeof r);
         }
     }
@@ -162,7 +166,7 @@ static void test_bit_flips(void **unused)
         for (int bit = 0; bit < 8; bit++) {
             memcpy(g_hw.nvm[1], before, sizeof before);
             g_hw.nvm[1][byte] ^= (uint8_t)(1u << bit);
-            assert_int_equal(cfg_store_load(r, N), 0);
+            assert_int_equal(cfg_store_load(r, N), N);
             /* a flip in the sequence number leaves a valid record only if
              * the CRC covers it: it does, so always the older one */
             assert_memory_equal(r, a, sizeof r);
@@ -191,7 +195,7 @@ static void test_sequence_wraps(void **unused)
     uint32_t r[N], w[N];
     put_record(0, 0xFFFFFFFFu, 1);
     put_record(1, 0x00000000u, 2);
-    assert_int_equal(cfg_store_load(r, N), 0);
+    assert_int_equal(cfg_store_load(r, N), N);
     fill(w, 2);
     assert_memory_equal(r, w, sizeof r);
     /* the next save goes to slot 0 with sequence 1 */
@@ -200,7 +204,7 @@ static void test_sequence_wraps(void **unused)
     uint32_t seq;
     memcpy(&seq, g_hw.nvm[0], 4);
     assert_int_equal(seq, 1);
-    assert_int_equal(cfg_store_load(r, N), 0);
+    assert_int_equal(cfg_store_load(r, N), N);
     assert_memory_equal(r, w, sizeof r);
 }
 
@@ -293,6 +297,79 @@ static void test_config_invalid_stored(void **unused)
     assert_true(st.faults & SUP_FLAG_CONFIG_RESET);
 }
 
+/* A firmware update that adds parameters: the record the older firmware
+ * wrote (fewer parameters) loads, its values kept and the new parameters
+ * at their defaults, not flagged as a reset; the first save writes the
+ * new length, and a power cut during that save leaves the old record
+ * loading. A newer firmware's longer record loads too (a downgrade). */
+enum { OLD_PARAMS = 17 }; /* the parameter count before issue 8 */
+
+static void store_old_record(uint32_t n_params)
+{
+    uint32_t words[1 + CFG_STORE_MAX_WORDS];
+    words[0] = 1; /* the layout version */
+    for (uint32_t i = 0; i < n_params; i++)
+        words[1 + i] = i < CFG_COUNT ? (uint32_t)cfg_get((cfg_index)i) : 0xC0FFEEu;
+    words[1 + CFG_NODE_ID] = 5;
+    words[1 + CFG_VMAX_DV] = 2000;
+    words[1 + CFG_SENSOR_GAIN] = 4321;
+    assert_int_equal(cfg_store_save(words, 1 + n_params), 0);
+}
+
+static void assert_old_values(void)
+{
+    assert_int_equal(cfg_get(CFG_NODE_ID), 5);
+    assert_int_equal(cfg_get(CFG_VMAX_DV), 2000);
+    assert_int_equal(cfg_get(CFG_SENSOR_GAIN), 4321);
+    for (int i = OLD_PARAMS; i < CFG_COUNT; i++)
+        assert_int_equal(cfg_get((cfg_index)i), cfg_default((cfg_index)i));
+}
+
+static void test_config_upgrade_keeps_values(void **unused)
+{
+    (void)unused;
+    boot(false);
+    store_old_record(OLD_PARAMS);
+    boot(true);
+    sup_status st;
+    sup_get_status(&st);
+    assert_false(st.faults & SUP_FLAG_CONFIG_RESET);
+    assert_old_values();
+    /* the first save after the update, cut short anywhere: the old
+     * record still loads (it is never the slot being written) */
+    static uint8_t before[HAL_NVM_SLOTS][SIM_NVM_SLOT_BYTES];
+    memcpy(before, g_hw.nvm, sizeof before);
+    int cuts = 0;
+    for (long b = 0; b < SIM_NVM_SLOT_BYTES / 4 + 2 * (CFG_COUNT + 5); b += 61) {
+        memcpy(g_hw.nvm, before, sizeof before);
+        boot(true);
+        g_hw.nvm_budget = b;
+        assert_int_equal(cfg_save(), SUP_REJ_STORAGE);
+        g_hw.nvm_budget = -1;
+        boot(true);
+        assert_old_values();
+        cuts++;
+    }
+    /* uncut: the new length, the same values */
+    memcpy(g_hw.nvm, before, sizeof before);
+    boot(true);
+    assert_int_equal(cfg_save(), SUP_OK);
+    uint32_t r[1 + CFG_STORE_MAX_WORDS];
+    assert_int_equal(cfg_store_load(r, 1 + CFG_STORE_MAX_WORDS), 1 + CFG_COUNT);
+    boot(true);
+    assert_old_values();
+    printf("  a %d-parameter record loads into %d parameters; %d cuts of the first save keep it\n", OLD_PARAMS,
+           CFG_COUNT, cuts);
+    /* a newer firmware's longer record: ours are taken, the rest ignored */
+    boot(false);
+    store_old_record(CFG_COUNT + 4);
+    boot(true);
+    sup_get_status(&st);
+    assert_false(st.faults & SUP_FLAG_CONFIG_RESET);
+    assert_int_equal(cfg_get(CFG_NODE_ID), 5);
+    assert_int_equal(cfg_get(CFG_SENSOR_GAIN), 4321);
+}
+
 /* Saving only with the outputs off (flash writes stall the CPU). */
 static void test_config_save_needs_outputs_off(void **unused)
 {
@@ -319,6 +396,7 @@ int main(void)
         cmocka_unit_test(test_config_persists),
         cmocka_unit_test(test_config_power_cut),
         cmocka_unit_test(test_config_invalid_stored),
+        cmocka_unit_test(test_config_upgrade_keeps_values),
         cmocka_unit_test(test_config_save_needs_outputs_off),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
