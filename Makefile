@@ -10,11 +10,27 @@
 #   make qemu                 boot the emulated board
 #   make fuzz                 longer fuzzing runs
 #
+# make sim and make test first install the missing Debian packages
+# (.ci/install-deps.sh; NO_DEPS=1 skips that).
+#
 # Non-recursive: each directory adds its rules through a .mk fragment.
 
 .DEFAULT_GOAL := all
 .DELETE_ON_ERROR:
 .SUFFIXES:
+
+# make sim / make test on a fresh Debian 12 machine: first install the
+# packages they need (.ci/install-deps.sh: one dpkg-query when all are
+# there). Run while the Makefile is read, so before anything is compiled
+# even under -j. NO_DEPS=1 skips it.
+ifeq ($(NO_DEPS),)
+ifneq ($(filter sim test,$(MAKECMDGOALS)),)
+DEPS_RC := $(shell .ci/install-deps.sh >&2; echo $$?)
+ifneq ($(DEPS_RC),0)
+$(error the Debian packages are missing (see above); NO_DEPS=1 skips this check)
+endif
+endif
+endif
 
 BUILD := build
 HOST := $(BUILD)/host

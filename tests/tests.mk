@@ -18,7 +18,7 @@ $(MODEL_TEST_BINS): $(TEST_BIN)/%: $(HOST)/obj/tests/%.o $(MODEL_LIB)
 	$(HOST_CC) $^ -lcmocka -lquadmath $(MODEL_LDLIBS) -o $@
 
 TEST_PROGRAMS += $(MODEL_TEST_BINS)
-TEST_SCRIPTS += tests/cli/test_feeder_model.sh
+TEST_SCRIPTS += tests/cli/test_feeder_model.sh tests/cli/test_install_deps.sh
 
 # The rules that run them (test, test-programs) are in the top-level
 # Makefile, after every fragment has added its programs.
