@@ -5,6 +5,7 @@
  *            [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N]
  *            [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]
  *            [--realtime]
+ *   host-sim --help                     every option (HELP below)
  *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--seconds S]
  *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
  *
@@ -31,6 +32,47 @@
 #include "scenario.h"
 #include "sim.h"
 #include "sim_hw.h"
+
+/* --help: every option the parser below accepts (tests/cli/test_host_sim.sh
+ * checks that against the option table). */
+static const char HELP[] =
+    "usage: host-sim [--params FILE] [--plant-params FILE] [--tick-hz N]\n"
+    "                (--voltage V --freq F [--ramp-ms R] --seconds S | --scenario FILE [--seconds S])\n"
+    "                [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N] [--bus-v V]\n"
+    "                [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]\n"
+    "                [--realtime]\n"
+    "       host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--seconds S]\n"
+    "                [--params ...] [--plant-params ...] [--tick-hz ...] [--sensor ...] [--noise ...]\n"
+    "                [--seed ...] [--pwm-counts ...] [--bus-v ...]\n"
+    "       host-sim --help\n"
+    "The feeder firmware's control loop on a simulated feeder, in virtual time (as fast as the machine\n"
+    "allows) or, with --can, commanded over CAN in real time.\n"
+    "  --params FILE          the feeder's parameters, which the firmware's coefficients come from\n"
+    "                         (default model/params/chao2007.ini)\n"
+    "  --plant-params FILE    the simulated feeder's own parameters, if not those (a model mismatch)\n"
+    "  --tick-hz N            the control tick rate, a multiple of 1000 Hz (default 40000)\n"
+    "  --voltage V            drive amplitude, V (>= 0), with --freq: SetDrive + Enable at t = 0\n"
+    "  --freq F               drive frequency, Hz (> 0)\n"
+    "  --ramp-ms R            ramp time of that SetDrive, ms (>= 0, default 0)\n"
+    "  --seconds S            how long to run, s of feeder time (0, 100000]; with --can, then exit\n"
+    "  --scenario FILE        a timed script of commands, injections and checks (tests/scenarios/)\n"
+    "  --sensor none|accel    the motion sensor mode (the configuration's sensor_mode)\n"
+    "  --noise LSB            accelerometer noise, ADC counts rms (>= 0)\n"
+    "  --seed N               the noise generator's seed, 0..2147483647\n"
+    "  --pwm-counts N         duties quantised to a PWM period of N counts (0..65536; 0: not quantised)\n"
+    "  --bus-v V              the DC bus, V (0, 1000)\n"
+    "  --until-distance-mm X  stop when the part has travelled X mm\n"
+    "  --progress             a progress line every 0.5 s of feeder time, on stderr\n"
+    "  --trace FILE.csv       a CSV row per --trace-every ticks (default every tick)\n"
+    "  --trace-every N        1..1000000\n"
+    "  --json                 the summary as one JSON object\n"
+    "  --realtime             pace the simulation to the wall clock\n"
+    "  --can SPEC             commanded over CAN in real time until SIGINT/SIGTERM or --seconds:\n"
+    "                         socketcan:IFACE, slcan-tcp:HOST:PORT (PORT 0: any free one, printed),\n"
+    "                         slcan-pty (its path printed); SLCAN frames are paced at the bus's bit rate\n"
+    "  --node N               with --can: the node id, 1..63 (default 1)\n"
+    "  --help, -h             this text\n"
+    "Exit status: 0 done, 1 a scenario check failed, 2 bad arguments (one line on stderr).\n";
 
 static int fail(const char *msg)
 {
@@ -239,6 +281,11 @@ int main(int argc, char **argv)
         {"can", 1, NULL, 0},         {"node", 1, NULL, 0},
     };
     const size_t n = sizeof opts / sizeof opts[0];
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            fputs(HELP, stdout);
+            return 0;
+        }
     char err[512];
     if (args_parse(argc, argv, 1, opts, n, err, sizeof err))
         return fail(err);

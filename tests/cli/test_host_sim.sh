@@ -69,5 +69,24 @@ t1=$(date +%s.%N)
 if awk -v a="$t0" -v b="$t1" 'BEGIN { d = b - a; exit !(d >= 0.5 && d < 1.5) }'; then ok; else
     bad "realtime: 0.5 s simulated took $(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }') s"; fi
 
+# --help (and -h): exit 0, on stdout, nothing on stderr, and it names every
+# option the parser accepts (the option table in host-sim/main.c)
+for h in --help -h; do
+    "$B" $h >"$T/help" 2>"$T/err"
+    rc=$?
+    [ $rc -eq 0 ] && [ -s "$T/help" ] && [ ! -s "$T/err" ] && ok || bad "$h: rc $rc, stdout $(wc -c <"$T/help") bytes, stderr '$(cat "$T/err")'"
+done
+"$B" --voltage 150 --help >"$T/help2" 2>&1 && cmp -s "$T/help" "$T/help2" && ok || bad "--help after other options"
+optnames=$(sed -n '/arg_opt opts\[\] = {/,/};/p' host-sim/main.c | grep -o '{"[a-z-]*", [01]' | sed 's/{"\([a-z-]*\)".*/\1/')
+nopts=$(echo "$optnames" | wc -w)
+[ "$nopts" -ge 20 ] && ok || bad "found only $nopts options in host-sim/main.c's table"
+for o in $optnames; do
+    grep -q -- "--$o\b" "$T/help" && ok || bad "--help does not list --$o"
+done
+# and nothing it lists is unknown to the parser
+for o in $(grep -o -- '--[a-z][a-z-]*' "$T/help" | sort -u); do
+    case " help $(echo $optnames) " in *" ${o#--} "*) ok ;; *) bad "--help lists $o, which the parser does not know" ;; esac
+done
+
 echo "test_host_sim: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -13,6 +13,13 @@
 # Usage: tests/e2e/test-socketcan-vm.sh [run-in-vm.sh options]
 # Needs build/host/static/host-sim and build/host/static/feederctl (make
 # test-programs) and the VM's packages (tests/vm/README.md).
+#
+# Every wait inside the VM is a budget on this host times VM_SLOWDOWN (the
+# VM's speed, measured at boot by tests/vm/vm-init.sh): under TCG on a
+# loaded two-core machine host-sim's start-up alone (the model's
+# coefficients and beam modes, ~0.6 s here) took more than the 5 s the
+# test used to allow, and printed nothing in time. A slow machine now gives
+# a slower pass.
 set -u
 cd "$(dirname "$0")/../.."
 HS=build/host/static/host-sim
@@ -22,29 +29,39 @@ for b in "$HS" "$FC"; do
 done
 
 start=$(date +%s%N)
-tests/vm/run-in-vm.sh "$@" --bin "$HS" --bin "$FC" --file model/params/chao2007.ini:/vm/params.ini - <<'VM'
+tests/vm/run-in-vm.sh --timeout 900 "$@" --bin "$HS" --bin "$FC" --file model/params/chao2007.ini:/vm/params.ini - <<'VM'
 # --- runs inside the VM (busybox sh) ---
 set -u
 fail() { echo "FAIL: $*"; [ -f /tmp/hs.out ] && cat /tmp/hs.out; exit 1; }
-# waits until file $1 has a line matching the basic regex $2 (5 s)
+S=${VM_SLOWDOWN:-1}
+echo "VM_SLOWDOWN $S (the VM against the host: every wait below is scaled by it)"
+now_cs() { read -r up _ </proc/uptime; echo "${up%.*}${up#*.}"; }
+# sleeps $1 seconds (of this host) times S
+ssleep() { sleep "$(awk -v t="$1" -v s="$S" 'BEGIN { printf "%.2f", t * s }')"; }
+# waits until file $1 has a line matching the basic regex $2, for up to $3
+# seconds (default 5) times S
 wait_for() {
 	i=0
+	n=$(((${3:-5} * 20) * S))
 	until grep -q "$2" "$1" 2>/dev/null; do
-		i=$((i + 1)); [ "$i" -le 100 ] || fail "no '$2' in $1: $(tail -5 "$1")"
+		i=$((i + 1)); [ "$i" -le "$n" ] || fail "no '$2' in $1 within ${3:-5} s x $S: $(tail -5 "$1")"
 		sleep 0.05
 	done
 }
-F() { feederctl --can socketcan:vcan0 "$@"; }
+# feederctl's answer timeout: 1 s x S (at most its 60 s)
+TMO=$((1000 * S)); [ "$TMO" -le 60000 ] || TMO=60000
+F() { feederctl --can socketcan:vcan0 --timeout-ms "$TMO" "$@"; }
 
 host-sim --params /vm/params.ini --can socketcan:vcan0 --seconds 60 >/tmp/hs.out 2>&1 &
 hs=$!
+t0=$(now_cs)
 wait_for /tmp/hs.out "^host-sim: CAN on vcan0 (socketcan), node 1, 500000 bit/s, real time$"
-echo "$(head -1 /tmp/hs.out)"
+echo "$(head -1 /tmp/hs.out) (after $(((($(now_cs) - t0)) * 10)) ms)"
 candump -L vcan0 >/tmp/dump &
 dump=$!
 i=0
 until [ "$(grep -c '^ *vcan0 .* raw$' /proc/net/can/rcvlist_all)" -ge 1 ] && [ -s /tmp/dump ]; do
-	i=$((i + 1)); [ "$i" -le 100 ] || fail "candump does not listen"
+	i=$((i + 1)); [ "$i" -le $((100 * S)) ] || fail "candump does not listen"
 	sleep 0.05
 done
 
@@ -62,7 +79,7 @@ cansend vcan0 022#00 || fail "cansend bad SetDrive"          # 1 byte: BadLength
 wait_for /tmp/dump " vcan0 031#0202$"
 cansend vcan0 042#DC05A8610000                                # node 2: not us
 cansend vcan0 033#0000000000000000                            # a Status: not a command
-sleep 0.3
+ssleep 0.3
 hb=$(grep -c " vcan0 030#" /tmp/dump)
 st=$(grep -c " vcan0 033#" /tmp/dump)
 [ "$hb" -ge 3 ] || fail "only $hb Heartbeats"
@@ -77,11 +94,11 @@ settled=""
 prev=""
 stable=0
 i=0
-while [ "$i" -lt 40 ]; do
+while [ "$i" -lt $((40 * S)) ]; do
 	i=$((i + 1))
 	line=$(F status) || fail "feederctl status: $line"
 	speed=$(echo "$line" | sed -n 's/.*speed \(-\{0,1\}[0-9.]*\) mm\/s$/\1/p')
-	case $line in *": running,"*) ;; *) sleep 0.2; continue ;; esac
+	case $line in *": running,"*) ;; *) ssleep 0.2; continue ;; esac
 	if [ -n "$prev" ] && awk -v a="$speed" -v b="$prev" 'BEGIN { d = a - b; exit !(d <= 0.05 && d >= -0.05) }'; then
 		stable=$((stable + 1))
 	else
@@ -89,7 +106,7 @@ while [ "$i" -lt 40 ]; do
 	fi
 	prev=$speed
 	if [ "$stable" -ge 3 ]; then settled=$speed; break; fi
-	sleep 0.2
+	ssleep 0.2
 done
 [ -n "$settled" ] || fail "the speed did not settle: $line"
 awk -v s="$settled" 'BEGIN { exit !(s >= 6.2 && s <= 7.5) }' || fail "settled at $settled mm/s, not near 6.8"
@@ -102,14 +119,14 @@ echo "$out"
 out=$(F set --voltage 150 --freq 320); rc=$?
 [ "$rc" -eq 1 ] && [ "$out" = "node 1: set 150.0 V 320.00 Hz ramp 0 ms: rejected: out-of-range" ] || fail "rejection: $rc $out"
 echo "$out (exit $rc)"
-out=$(F --timeout-ms 300 scan) && [ "$out" = "node 1: running, faults config-reset" ] || fail "scan: $out"
+out=$(feederctl --can socketcan:vcan0 --timeout-ms $((300 * S)) scan) && [ "$out" = "node 1: running, faults config-reset" ] || fail "scan: $out"
 echo "scan: $out"
 out=$(F stop) && [ "$out" = "node 1: stop: accepted" ] || fail "stop: $out"
 echo "$out"
-sleep 0.4
+ssleep 0.4
 out=$(F status) && case $out in "node 1: idle,"*) ;; *) fail "not idle: $out" ;; esac
 echo "$out"
-out=$(F --node 9 --timeout-ms 300 status 2>&1); rc=$?
+out=$(feederctl --can socketcan:vcan0 --node 9 --timeout-ms 300 status 2>&1); rc=$?
 [ "$rc" -eq 3 ] || fail "node 9: exit $rc: $out"
 echo "node 9: exit 3 ($out)"
 

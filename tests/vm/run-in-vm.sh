@@ -377,6 +377,19 @@ for f in ${FILES[@]+"${FILES[@]}"}; do
 	mkdir -p "$ov$(dirname "$dest")"
 	cp -a "$src" "$ov$dest"
 done
+# The VM's speed: vm-init.sh times the same busybox loop before the script
+# and exports VM_SLOWDOWN (how many times slower than this host, >= 1), so
+# the scripts scale their waits by it (under TCG on a loaded machine the
+# VM runs 10-50x slower than the host). The host's time: the best of three.
+host_ms=""
+for _ in 1 2 3; do
+	t0=$(date +%s%N)
+	"$BUSYBOX" sh -c "$(sed -n 's/^CALIB_LOOP=//p' "$INIT_SRC" | tr -d "'")"
+	ms=$((($(date +%s%N) - t0) / 1000000))
+	[ "$ms" -ge 1 ] || ms=1
+	if [ -z "$host_ms" ] || [ "$ms" -lt "$host_ms" ]; then host_ms=$ms; fi
+done
+echo "$host_ms" >"$ov/vm/host-calib-ms"
 mkcpio "$ov" "$TMP/overlay.cpio.gz"
 cat "$BASE" "$TMP/overlay.cpio.gz" >"$TMP/initrd.img"
 

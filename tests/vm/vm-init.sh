@@ -88,5 +88,21 @@ HOME=/tmp
 export HOME
 cd /tmp || setup_failed "cd /tmp"
 
+# The VM's speed against the host's (run-in-vm.sh timed the same loop in
+# /vm/host-calib-ms): VM_SLOWDOWN, a whole factor >= 1, for the scripts to
+# scale their waits with, so a slow machine gives a slower pass, not a
+# timeout. /proc/uptime counts in 10 ms, fine for a loop of ~1 s here.
+CALIB_LOOP='i=0; while [ $i -lt 30000 ]; do i=$((i + 1)); done'
+uptime_cs() { read -r up _ </proc/uptime; echo "${up%.*}${up#*.}"; }
+c0=$(uptime_cs)
+sh -c "$CALIB_LOOP"
+vm_ms=$((($(uptime_cs) - c0) * 10))
+host_ms=$(cat /vm/host-calib-ms 2>/dev/null || echo 0)
+VM_SLOWDOWN=1
+if [ "$host_ms" -gt 0 ]; then VM_SLOWDOWN=$(((vm_ms + host_ms - 1) / host_ms)); fi
+[ "$VM_SLOWDOWN" -ge 1 ] || VM_SLOWDOWN=1
+export VM_SLOWDOWN
+echo "run-in-vm: VM_SLOWDOWN=$VM_SLOWDOWN (calibration loop: $vm_ms ms in the VM, $host_ms ms on the host)"
+
 sh /vm/script.sh </dev/null >/dev/ttyS1 2>/dev/ttyS2
 finish $?
