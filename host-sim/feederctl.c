@@ -6,7 +6,9 @@
  *     start | stop | clear-faults
  *     get PARAM | set-param PARAM VALUE   PARAM: a name (node_id, ...) or an index
  *     save | reset-defaults               the configuration: to flash / defaults in RAM
- *     monitor [--csv]                     live values until interrupted
+ *     monitor [--csv] [--keep-alive]      live values until interrupted; --keep-alive also
+ *                                         keeps the drive alive (HeartbeatRequest, a quarter
+ *                                         of cmd_timeout_ms)
  *     scan                                the nodes that answer (Heartbeat)
  *
  * TRANSPORT: socketcan:IFACE, slcan-tcp:HOST:PORT, slcan-pty:PATH. Every
@@ -40,7 +42,10 @@ static const char USAGE[] =
     "  TRANSPORT  socketcan:IFACE | slcan-tcp:HOST:PORT | slcan-pty:PATH\n"
     "  --node N   1..63 (default 1); 0 broadcasts set/start/stop/clear-faults/set-param/save/reset-defaults\n"
     "  COMMAND    status | set --voltage V --freq F [--ramp-ms R] | start | stop | clear-faults |\n"
-    "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] | scan\n"
+    "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] [--keep-alive] |\n"
+    "             scan\n"
+    "  A started drive stops after cmd_timeout_ms (default 1000) without a command: keep it alive with\n"
+    "  'monitor --keep-alive' (HeartbeatRequests at a quarter of it), or 'set-param cmd_timeout_ms 0'.\n"
     "exit status: 0 ok, 1 rejected, 2 bad arguments, 3 no answer, 4 transport failed\n";
 
 static int usage_error(const char *fmt, ...)
@@ -316,14 +321,87 @@ static int cmd_scan(session *s)
     return 0;
 }
 
-/* Live values until SIGINT/SIGTERM: CSV, one row per Status; or one line
- * per Heartbeat with the latest Status. Listens only (after one request
- * to see the node is there), so it does not keep a drive alive. */
-static int cmd_monitor(session *s, int csv)
+/* The node's cmd_timeout_ms (GetParam), within the session's timeout.
+ * 0 with *ms set; EXIT_NO_ANSWER / EXIT_TRANSPORT / EXIT_REJECTED. */
+static int read_cmd_timeout(session *s, long *ms)
 {
-    int rc = request_heartbeat_status(s);
+    proto_msg req = {.cmd = PROTO_GET_PARAM, .node = (uint8_t)s->node};
+    req.u.param.index = (uint8_t)param_lookup("cmd_timeout_ms");
+    int rc = send_msg(s, &req);
     if (rc)
         return rc;
+    double deadline = now_s() + s->timeout_ms / 1000.0;
+    proto_msg m;
+    int r;
+    while ((r = recv_msg(s, &m, deadline)) == 1) {
+        if (m.node != s->node)
+            continue;
+        if (m.cmd == PROTO_PARAM_VALUE && m.u.param.index == req.u.param.index) {
+            *ms = m.u.param.value;
+            return 0;
+        }
+        if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == PROTO_GET_PARAM)
+            return EXIT_REJECTED;
+    }
+    return r < 0 ? transport_failed(s) : EXIT_NO_ANSWER;
+}
+
+/* The keep-alive period for a command timeout: a quarter of it, so that one
+ * lost or late HeartbeatRequest (PROTOCOL.md asks for one at least every
+ * half timeout) still leaves a margin; never below 10 ms. 0: none needed. */
+static double keep_alive_period_s(long timeout_ms)
+{
+    if (timeout_ms <= 0)
+        return 0;
+    return timeout_ms / 4 < 10 ? 0.010 : (double)(timeout_ms / 4) / 1000.0;
+}
+
+/* start: how the drive stays alive (stderr, so stdout stays one line). */
+static void start_note(session *s)
+{
+    long ms = -1;
+    if (read_cmd_timeout(s, &ms) == 0 && ms == 0)
+        return; /* no timeout: nothing to keep alive */
+    char t[40] = "cmd_timeout_ms";
+    if (ms > 0)
+        snprintf(t, sizeof t, "cmd_timeout_ms (%ld ms)", ms);
+    fprintf(stderr, "feederctl: note: node %u stops the drive after %s without a command: keep it alive "
+                    "with 'feederctl ... monitor --keep-alive', or set 'cmd_timeout_ms 0'\n",
+            s->node, t);
+}
+
+/* Live values until SIGINT/SIGTERM: CSV, one row per Status; or one line
+ * per Heartbeat with the latest Status. Without keep_alive it listens only
+ * (after one request to see the node is there), so it does not keep a drive
+ * alive; with it, it reads cmd_timeout_ms first and sends a HeartbeatRequest
+ * (both bits 0: no answer) every keep_alive_period_s() of it, following a
+ * new cmd_timeout_ms when a ParamValue for it goes by. */
+static int cmd_monitor(session *s, int csv, int keep_alive)
+{
+    int rc;
+    double period = 0;
+    const unsigned timeout_index = (unsigned)param_lookup("cmd_timeout_ms");
+    if (keep_alive) {
+        long ms;
+        rc = read_cmd_timeout(s, &ms);
+        if (rc) {
+            if (rc == EXIT_NO_ANSWER)
+                fprintf(stderr, "feederctl: monitor: no answer from node %u within %d ms\n", s->node,
+                        s->timeout_ms);
+            return rc;
+        }
+        period = keep_alive_period_s(ms);
+        if (period > 0)
+            fprintf(stderr, "feederctl: monitor: keep-alive: a HeartbeatRequest every %.0f ms (cmd_timeout_ms %ld)\n",
+                    period * 1000, ms);
+        else
+            fprintf(stderr, "feederctl: monitor: keep-alive: cmd_timeout_ms is 0, nothing to keep alive\n");
+    }
+    rc = request_heartbeat_status(s);
+    if (rc)
+        return rc;
+    const proto_msg ka = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = (uint8_t)s->node};
+    double next_ka = now_s() + period;
     setvbuf(stdout, NULL, _IOLBF, 0);
     if (csv)
         printf("t_s,node,state,faults,last_reject,voltage_V,freq_Hz,amplitude_um,speed_mm_s\n");
@@ -331,16 +409,27 @@ static int cmd_monitor(session *s, int csv)
     proto_heartbeat hb = {0};
     proto_status st = {0};
     int have_hb = 0, seen_any = 0;
+    double give_up = now_s() + s->timeout_ms / 1000.0;
     while (!interrupted) {
         proto_msg m;
-        double wait = seen_any ? 3600 : s->timeout_ms / 1000.0;
-        int r = recv_msg(s, &m, now_s() + wait);
+        double deadline = seen_any ? now_s() + 3600 : give_up;
+        if (period > 0 && next_ka < deadline)
+            deadline = next_ka;
+        int r = recv_msg(s, &m, deadline);
         if (r < 0)
             return transport_failed(s);
+        if (period > 0 && now_s() >= next_ka) {
+            rc = send_msg(s, &ka);
+            if (rc)
+                return rc;
+            next_ka += period;
+            if (next_ka < now_s()) /* stalled (a stopped process): not a burst */
+                next_ka = now_s() + period;
+        }
         if (r == 0) {
             if (interrupted)
                 break;
-            if (!seen_any) {
+            if (!seen_any && now_s() >= give_up) {
                 fprintf(stderr, "feederctl: monitor: no answer from node %u within %d ms\n", s->node,
                         s->timeout_ms);
                 return EXIT_NO_ANSWER;
@@ -367,6 +456,14 @@ static int cmd_monitor(session *s, int csv)
                        name_faults(hb.faults, fb, sizeof fb), name_reject(hb.last_reject), st.voltage_dV / 10.0,
                        st.freq_cHz / 100.0, st.amplitude_cum / 100.0, st.speed_cmm_s / 100.0);
             }
+        } else if (m.cmd == PROTO_PARAM_VALUE && m.u.param.index == timeout_index && keep_alive) {
+            double p = keep_alive_period_s(m.u.param.value);
+            if (p != period) {
+                fprintf(stderr, "feederctl: monitor: keep-alive: cmd_timeout_ms now %ld: %s\n",
+                        (long)m.u.param.value, p > 0 ? "following it" : "nothing to keep alive");
+                period = p;
+                next_ka = now_s() + period;
+            }
         } else if (m.cmd == PROTO_COMMAND_REJECT && !csv) {
             const char *c = proto_cmd_name(m.u.answer.command);
             printf("%9.3f s  rejected %s: %s\n", t, c ? c : "?", name_reject(m.u.answer.reason));
@@ -384,6 +481,7 @@ typedef struct {
     long bitrate;
     const char *voltage, *freq, *ramp;
     int csv;
+    int keep_alive;
     const char *pos[4];
     int npos;
 } args;
@@ -441,6 +539,11 @@ static int parse_args(int argc, char **argv, args *a)
             if (a->csv)
                 return usage_error("--csv given twice");
             a->csv = 1;
+            continue;
+        } else if (!strcmp(o, "--keep-alive")) {
+            if (a->keep_alive)
+                return usage_error("--keep-alive given twice");
+            a->keep_alive = 1;
             continue;
         } else if (!strncmp(o, "--", 2)) {
             return usage_error("unknown option '%s'", o);
@@ -549,6 +652,8 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
         return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'", c);
     if (a->csv && strcmp(c, "monitor"))
         return usage_error("%s: --csv belongs to 'monitor'", c);
+    if (a->keep_alive && strcmp(c, "monitor"))
+        return usage_error("%s: --keep-alive belongs to 'monitor'", c);
     if (a->node == PROTO_NODE_BROADCAST && !broadcast_ok)
         return usage_error("%s: needs one node (--node 1..63)", c);
     return 0;
@@ -599,11 +704,16 @@ int main(int argc, char **argv)
     else if (!strcmp(c, "scan"))
         rc = cmd_scan(&s);
     else if (!strcmp(c, "monitor"))
-        rc = cmd_monitor(&s, a.csv);
+        rc = cmd_monitor(&s, a.csv, a.keep_alive);
     else if (req.cmd == PROTO_GET_PARAM || req.cmd == PROTO_SET_PARAM)
         rc = param_command(&s, &req);
-    else
+    else {
         rc = simple_command(&s, &req, what);
+        if (rc == 0 && !strcmp(c, "start") && a.node != PROTO_NODE_BROADCAST) {
+            fflush(stdout);
+            start_note(&s);
+        }
+    }
     fflush(stdout);
     can_port_close(s.port);
     return rc;

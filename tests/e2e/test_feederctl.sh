@@ -6,6 +6,8 @@
 #      settles (near 6.8 mm/s); rejections with their reasons (exit 1);
 #      parameters; scan; monitor (CSV and text); stop;
 #   3. the command timeout (cmd-timeout in the faults) and clear-faults;
+#      start's note on how to keep the drive alive; monitor --keep-alive
+#      keeps it running past the timeout, plain monitor does not;
 #   4. no node (exit 3), no transport (exit 4), another node id (--node),
 #      host-sim on slcan-pty with feederctl on slcan-pty:PATH;
 #   5. malformed SLCAN from a raw TCP client: BEL answers, host-sim keeps
@@ -95,6 +97,8 @@ status
 --can $NOHOST set-param node_id 0
 --can $NOHOST status --csv
 --can $NOHOST monitor --csv --csv
+--can $NOHOST monitor --keep-alive --keep-alive
+--can $NOHOST status --keep-alive
 --can $NOHOST --wat status
 EOF
 [ "$bad" -eq 0 ] && pass "bad arguments: exit 2, one line on stderr, nothing sent"
@@ -210,6 +214,39 @@ else
 fi
 run 0 "${C[@]}" clear-faults && grep -q "^node 1: clear-faults: accepted$" "$tmp/out" && pass "clear-faults: accepted"
 run 0 "${C[@]}" status && grep -q ", faults none, last reject none;" "$tmp/out" && pass "after clear-faults: $(cat "$tmp/out")"
+# ---- 3b. keep-alive: start says how; monitor --keep-alive keeps the drive
+# running past the timeout (2.5 s, the timeout 1 s); plain monitor does not
+run 0 "${C[@]}" start && grep -q "cmd_timeout_ms (1000 ms) without a command: keep it alive with 'feederctl ... monitor --keep-alive', or set 'cmd_timeout_ms 0'" "$tmp/err" &&
+	[ "$(cat "$tmp/out")" = "node 1: start: accepted" ] && pass "start says how the drive stays alive: $(cat "$tmp/err")" ||
+	fail "start: no keep-alive note: $(cat "$tmp/out" "$tmp/err")"
+timeout -s INT --preserve-status 2.5 "$FC" "${C[@]}" monitor >"$tmp/mon" 2>"$tmp/err"
+if grep -q " s  \(stopping\|idle\), faults cmd-timeout" "$tmp/mon"; then
+	pass "monitor without --keep-alive: the drive stops (cmd-timeout): '$(grep -m1 "cmd-timeout" "$tmp/mon")'"
+else
+	fail "monitor without --keep-alive: no cmd-timeout in 2.5 s: $(tail -3 "$tmp/mon")"
+fi
+run 0 "${C[@]}" clear-faults
+run 0 "${C[@]}" start
+timeout -s INT --preserve-status 2.5 "$FC" "${C[@]}" monitor --keep-alive >"$tmp/mon" 2>"$tmp/err"
+rc=$?
+last=$(tail -1 "$tmp/mon")
+if [ "$rc" -eq 0 ] && grep -q "keep-alive: a HeartbeatRequest every 250 ms (cmd_timeout_ms 1000)" "$tmp/err" &&
+	! grep -q "cmd-timeout\|stopping\|idle" "$tmp/mon" && $PY - "$last" <<'PY'; then
+import sys
+t, rest = sys.argv[1].split(" s  ", 1)
+sys.exit(0 if float(t) >= 2.3 and rest.startswith("running, faults none") else 1)
+PY
+	pass "monitor --keep-alive: running for 2.5 s past the 1 s timeout ($(wc -l <"$tmp/mon") Heartbeats, last '$last'); $(cat "$tmp/err")"
+else
+	fail "monitor --keep-alive: exit $rc, last '$last', $(grep -c "cmd-timeout" "$tmp/mon") cmd-timeout lines, stderr $(cat "$tmp/err")"
+fi
+run 0 "${C[@]}" status && grep -q "^node 1: running, faults none" "$tmp/out" && pass "still running after the keep-alive: $(cat "$tmp/out")" ||
+	fail "not running after the keep-alive: $(cat "$tmp/out")"
+run 0 "${C[@]}" set-param cmd_timeout_ms 0
+run 0 "${C[@]}" start && [ ! -s "$tmp/err" ] && pass "start with cmd_timeout_ms 0: no note" || fail "start with cmd_timeout_ms 0: $(cat "$tmp/err")"
+run 0 "${C[@]}" set-param cmd_timeout_ms 1000
+run 0 "${C[@]}" stop
+sleep 0.3
 run 0 "${C[@]}" --node 0 set --voltage 120 --freq 240 && grep -q "^node 1: set 120.0 V 240.00 Hz ramp 0 ms: accepted$" "$tmp/out" &&
 	pass "broadcast (--node 0) set: $(cat "$tmp/out")"
 
