@@ -10,7 +10,10 @@
 
 #include "../firmware/control.h"
 #include "../firmware/protocol.h"
+#include "../firmware/supervisor.h"
+#include "can/can_bits.h"
 #include "can/can_port.h"
+#include "names.h"
 #include "sim.h"
 #include "sim_hw.h"
 
@@ -31,20 +34,231 @@ static double wall_s(void)
 
 typedef struct {
     uint64_t rx, tx, rx_dropped, tx_dropped, slips;
+    uint64_t host_overruns;         /* host frames dropped: the bridge's host queue was full */
+    uint64_t bus_frames;            /* frames carried by the simulated bus */
+    uint64_t bus_bits;              /* their bits on the wire */
+    uint64_t peak_frames, peak_bits; /* the most in one window of BRIDGE_WINDOW_NS */
 } bridge_counts;
 
-/* Port -> the controller's receive queue (only as much as it has room for:
- * the rest waits in the port's buffer), then the transmit queue -> port.
- * Returns -1 if the port failed. */
-static int pump(can_port *p, bridge_counts *c)
+/* ---- the simulated bus (SLCAN transports) ----
+ *
+ * Two transmitters share it: the host's adapter (a queue of BRIDGE_HOST_QUEUE
+ * frames, sent lowest identifier first, as a controller with that many
+ * transmit mailboxes in identifier-priority mode, e.g. bxCAN's default) and
+ * the node's controller (the firmware's transmit queue, g_hw.tx, in order).
+ * When the bus is free the pending frame with the lower identifier wins
+ * arbitration, and the bus is busy for can_frame_bits() bit times at the
+ * controller's bit rate; the frame reaches the other side when its last bit
+ * has passed, in feeder time. A host frame arriving at a full host queue
+ * takes the place of the queued frame with the highest identifier if its
+ * own is lower (so a Stop is never lost behind a flood), else it is
+ * dropped; either way one frame is lost and counted (host_overruns), as a
+ * real adapter overruns. A frame reaching a full receive queue in the
+ * simulated controller is lost and counted there (hal_can_status
+ * rx_overflow), as a controller's receive overrun. */
+enum { BRIDGE_HOST_QUEUE = 64 };
+#define BRIDGE_WINDOW_NS 100000000ull /* 100 ms: the peak-rate window */
+
+typedef struct {
+    hal_can_frame f;
+    uint64_t seq;                   /* arrival order, for FIFO among equal identifiers */
+    uint64_t queued_ns;             /* feeder time it entered the queue */
+} host_frame;
+
+typedef struct {
+    int paced;                      /* 1: the bridge is the bus (SLCAN); 0: socketcan's interface is */
+    uint32_t bitrate;               /* bit/s */
+    host_frame hq[BRIDGE_HOST_QUEUE];
+    unsigned hn;
+    uint64_t seq;
+    uint64_t free_ns;               /* feeder time from which the bus is free */
+    int busy, wire_from_host;
+    hal_can_frame wire;             /* the frame on the bus */
+    uint64_t wire_end_ns, wire_queued_ns;
+    uint64_t node_ready_ns[SIM_CAN_QUEUE]; /* when each g_hw.tx frame was first seen (by index) */
+    unsigned node_seen;             /* g_hw.tx's first node_seen frames are stamped */
+    uint64_t win_start_ns, win_frames, win_bits;
+    FILE *log;                      /* can_bridge_run's log, or NULL */
+    unsigned last_state;
+} bus_model;
+
+/* The arbitration field as a number: lower wins. Standard: 11-bit id, RTR,
+ * IDE = 0; extended: base id, SRR = 1, IDE = 1, 18-bit id, RTR. */
+static uint64_t arb_key(const hal_can_frame *f)
+{
+    uint64_t rtr = (f->flags & HAL_CAN_FLAG_RTR) ? 1u : 0u;
+    if (f->flags & HAL_CAN_FLAG_EXT)
+        return (uint64_t)(f->id >> 18 & 0x7FFu) << 21 | 1u << 20 | 1u << 19 | (uint64_t)(f->id & 0x3FFFFu) << 1 | rtr;
+    return (uint64_t)(f->id & 0x7FFu) << 21 | rtr << 20;
+}
+
+static void log_frame(bus_model *b, uint64_t t_ns, const char *dir, const hal_can_frame *f, const char *note)
+{
+    if (!b->log)
+        return;
+    fprintf(b->log, "%.6f %s %0*X#", (double)t_ns * 1e-9, dir, (f->flags & HAL_CAN_FLAG_EXT) ? 8 : 3,
+            (unsigned)f->id);
+    if (f->flags & HAL_CAN_FLAG_RTR)
+        fprintf(b->log, "R%u", f->len);
+    else
+        for (unsigned i = 0; i < f->len && i < 8; i++)
+            fprintf(b->log, "%02X", f->data[i]);
+    fprintf(b->log, "%s\n", note);
+}
+
+/* The index of the host queue's next frame among those queued by feeder
+ * time t_ns (lowest key, then oldest), or BRIDGE_HOST_QUEUE if none; with
+ * worst set, of the frame a full queue gives up (highest key, then newest). */
+static unsigned host_pick(const bus_model *b, int worst, uint64_t t_ns)
+{
+    unsigned best = BRIDGE_HOST_QUEUE;
+    for (unsigned i = 0; i < b->hn; i++) {
+        if (!worst && b->hq[i].queued_ns > t_ns)
+            continue;
+        if (best == BRIDGE_HOST_QUEUE) {
+            best = i;
+            continue;
+        }
+        uint64_t ki = arb_key(&b->hq[i].f), kb = arb_key(&b->hq[best].f);
+        int before = ki < kb || (ki == kb && b->hq[i].seq < b->hq[best].seq);
+        if (worst ? !before : before)
+            best = i;
+    }
+    return best;
+}
+
+static void host_enqueue(bus_model *b, const hal_can_frame *f, uint64_t now_ns, bridge_counts *c)
+{
+    host_frame h = {.f = *f, .seq = b->seq++, .queued_ns = now_ns};
+    if (b->hn < BRIDGE_HOST_QUEUE) {
+        b->hq[b->hn++] = h;
+        return;
+    }
+    c->host_overruns++;
+    unsigned w = host_pick(b, 1, 0);
+    if (arb_key(f) < arb_key(&b->hq[w].f)) {
+        log_frame(b, now_ns, "drop", &b->hq[w].f, " (host queue full: displaced)");
+        b->hq[w] = h;
+    } else {
+        log_frame(b, now_ns, "drop", f, " (host queue full)");
+    }
+}
+
+/* Delivers the frame on the bus to its receiver. */
+static void deliver(bus_model *b, can_port *p, bridge_counts *c)
+{
+    c->bus_frames++;
+    unsigned bits = can_frame_bits(&b->wire);
+    c->bus_bits += bits;
+    if (b->wire_end_ns - b->win_start_ns >= BRIDGE_WINDOW_NS) {
+        b->win_start_ns = b->wire_end_ns;
+        b->win_frames = b->win_bits = 0;
+    }
+    b->win_frames++;
+    b->win_bits += bits;
+    if (b->win_frames > c->peak_frames)
+        c->peak_frames = b->win_frames;
+    if (b->win_bits > c->peak_bits)
+        c->peak_bits = b->win_bits;
+    if (b->wire_from_host) {
+        int ok = sim_can_inject(&b->wire);
+        if (ok)
+            c->rx++;
+        else
+            c->rx_dropped++;
+        if (b->log) {
+            char note[64];
+            snprintf(note, sizeof note, " q=%.6f%s", (double)b->wire_queued_ns * 1e-9,
+                     ok ? "" : " (refused by the controller)");
+            log_frame(b, b->wire_end_ns, "h>n", &b->wire, note);
+        }
+    } else {
+        /* no host (SLCAN: none connected or channel closed): the frame is
+         * lost, as on a bus where nobody listens */
+        if (can_port_send(p, &b->wire) == 0)
+            c->tx++;
+        else
+            c->tx_dropped++;
+        log_frame(b, b->wire_end_ns, "n>h", &b->wire, "");
+    }
+}
+
+/* Runs the bus up to feeder time now_ns: delivers the frames whose last bit
+ * has passed, and starts the next while the bus is free: at the later of
+ * the bus freeing and the first pending frame being ready, the frames
+ * ready by then arbitrate (the lowest key wins). Host frames are ready when
+ * queued, the node's when the bridge first saw them in g_hw.tx (at a step
+ * of the bridge: up to 0.25 ms late, never early). */
+static void bus_advance(bus_model *b, can_port *p, uint64_t now_ns, bridge_counts *c)
+{
+    /* stamp the node's new frames */
+    for (; b->node_seen < g_hw.tx.count; b->node_seen++)
+        b->node_ready_ns[(g_hw.tx.head + b->node_seen) % SIM_CAN_QUEUE] = now_ns;
+    for (;;) {
+        if (b->busy) {
+            if (b->wire_end_ns > now_ns)
+                return;
+            deliver(b, p, c);
+            b->busy = 0;
+            b->free_ns = b->wire_end_ns;
+        }
+        const int node_has = g_hw.tx.count > 0;
+        if (!b->hn && !node_has)
+            return;
+        uint64_t first = UINT64_MAX;
+        for (unsigned i = 0; i < b->hn; i++)
+            if (b->hq[i].queued_ns < first)
+                first = b->hq[i].queued_ns;
+        if (node_has && b->node_ready_ns[g_hw.tx.head] < first)
+            first = b->node_ready_ns[g_hw.tx.head];
+        uint64_t start = b->free_ns > first ? b->free_ns : first;
+        unsigned hi = host_pick(b, 0, start);
+        const hal_can_frame *nf = node_has && b->node_ready_ns[g_hw.tx.head] <= start ? &g_hw.tx.q[g_hw.tx.head] : NULL;
+        if (hi != BRIDGE_HOST_QUEUE && (!nf || arb_key(&b->hq[hi].f) <= arb_key(nf))) {
+            b->wire = b->hq[hi].f;
+            b->wire_queued_ns = b->hq[hi].queued_ns;
+            b->wire_from_host = 1;
+            b->hq[hi] = b->hq[--b->hn];
+        } else {
+            (void)sim_can_collect(&b->wire);
+            b->node_seen--;
+            b->wire_from_host = 0;
+        }
+        b->wire_end_ns = start + ((uint64_t)can_frame_bits(&b->wire) * 1000000000ull + b->bitrate - 1) / b->bitrate;
+        b->busy = 1;
+    }
+}
+
+/* The supervisor's state changes, into the log (at the bridge's steps). */
+static void log_state(bus_model *b, uint64_t now_ns)
+{
+    if (!b->log)
+        return;
+    sup_status st;
+    sup_get_status(&st);
+    if (st.state != b->last_state) {
+        fprintf(b->log, "# %.6f state %s\n", (double)now_ns * 1e-9, name_state(st.state));
+        b->last_state = st.state;
+    }
+}
+
+/* Port -> the bus (paced) or straight to the controller's receive queue
+ * (socketcan: only as much as it has room for, the rest waits in the
+ * port's buffer); then the bus, or the transmit queue -> port. Returns -1 if
+ * the port failed. */
+static int pump(bus_model *b, can_port *p, uint64_t now_ns, bridge_counts *c)
 {
     hal_can_frame f;
-    while (g_hw.rx.count < SIM_CAN_QUEUE) {
+    while (b->paced || g_hw.rx.count < SIM_CAN_QUEUE) {
         int r = can_port_recv(p, &f, 0);
         if (r < 0)
             return -1;
         if (r == 0)
             break;
+        if (b->paced) {
+            host_enqueue(b, &f, now_ns, c);
+            continue;
+        }
         /* the port applied the controller's filters already; the
          * simulated controller applies them again, as hardware would */
         if (sim_can_inject(&f))
@@ -52,18 +266,21 @@ static int pump(can_port *p, bridge_counts *c)
         else
             c->rx_dropped++;
     }
-    while (sim_can_collect(&f)) {
-        /* no host (SLCAN: none connected or channel closed): the frame is
-         * lost, as on a bus where nobody listens */
-        if (can_port_send(p, &f) == 0)
-            c->tx++;
-        else
-            c->tx_dropped++;
+    if (b->paced) {
+        bus_advance(b, p, now_ns, c);
+    } else {
+        while (sim_can_collect(&f)) {
+            if (can_port_send(p, &f) == 0)
+                c->tx++;
+            else
+                c->tx_dropped++;
+        }
     }
+    log_state(b, now_ns);
     return 0;
 }
 
-int can_bridge_run(const char *spec, double seconds, FILE *out, char *err, size_t errlen)
+int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, char *err, size_t errlen)
 {
     can_port *p = can_port_open(spec, CAN_PORT_SERVER, g_hw.can_bitrate, g_hw.can_filters, g_hw.can_nfilters,
                                 err, errlen);
@@ -82,16 +299,32 @@ int can_bridge_run(const char *spec, double seconds, FILE *out, char *err, size_
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
 
+    static bus_model b;
+    memset(&b, 0, sizeof b);
+    b.paced = strcmp(kind, "socketcan") != 0 && g_hw.can_bitrate > 0;
+    b.bitrate = g_hw.can_bitrate;
+    b.log = log;
+    b.last_state = (unsigned)-1;
+    if (log) {
+        fprintf(log, "# host-sim CAN bus log (%s, %s): feeder time s at the frame's last bit, h>n host to node "
+                     "(q= when it entered the host queue), n>h node to host, drop; '# T state S' the drive's "
+                     "state changes\n",
+                can_port_name(p), b.paced ? "paced at the bit rate" : "not paced: the interface is the bus");
+    }
+
     const uint32_t hz = control()->c->tick_hz;
-    const uint64_t chunk = hz / 1000u;          /* 1 ms of ticks between pumps */
+    /* ticks between pumps: 1 ms (socketcan), 0.25 ms when the bridge is the
+     * bus (a frame takes 0.1..0.27 ms at 500 kbit/s) */
+    const uint64_t chunk = b.paced ? (hz / 4000u ? hz / 4000u : 1u) : hz / 1000u;
     const uint64_t max_behind = hz / 10u;       /* 100 ms */
     const uint64_t k0 = sim_ticks();
     const uint64_t end = seconds > 0 ? k0 + (uint64_t)llround(seconds * hz) : UINT64_MAX;
+#define NOW_NS() ((sim_ticks() - k0) * 1000000000ull / hz)
     double t0 = wall_s();
     bridge_counts c = {0};
     int rc = 0;
     while (!stop_requested && sim_ticks() < end) {
-        if (pump(p, &c) != 0) {
+        if (pump(&b, p, NOW_NS(), &c) != 0) {
             snprintf(err, errlen, "%s", can_port_error(p));
             rc = -1;
             break;
@@ -109,21 +342,40 @@ int can_bridge_run(const char *spec, double seconds, FILE *out, char *err, size_
                 t0 = wall_s() - (double)(k - k0) / hz;
                 continue;
             }
-            sim_run(due - k < chunk ? due - k : chunk);
+            uint64_t n = due - k < chunk ? due - k : chunk;
+            if (b.busy) { /* stop where the frame on the bus ends */
+                uint64_t at = k0 + (b.wire_end_ns * hz + 999999999ull) / 1000000000ull;
+                if (at > k && at - k < n)
+                    n = at - k;
+            }
+            sim_run(n);
             continue;
         }
-        /* ahead of the clock: sleep until the next millisecond of ticks is
-         * due, or a frame arrives */
+        /* ahead of the clock: sleep until the next step of ticks is due,
+         * or a frame arrives */
         double next = (double)(k + chunk - k0) / hz;
         int ms = (int)ceil((next - elapsed) * 1000.0);
         struct pollfd pfd = {.fd = can_port_fd(p), .events = POLLIN};
         poll(&pfd, 1, ms < 0 ? 0 : ms > 10 ? 10 : ms);
     }
-    (void)pump(p, &c); /* what the last ticks sent */
+    (void)pump(&b, p, NOW_NS(), &c); /* what the last ticks sent */
+    if (b.paced) /* what is still queued goes out as the bus would carry it */
+        bus_advance(&b, p, UINT64_MAX, &c);
+#undef NOW_NS
+    double run_s = (double)(sim_ticks() - k0) / hz;
     fprintf(out, "host-sim: CAN: %.3f s, %llu frames in, %llu out (%llu not sent: no host), %llu refused by the "
                  "controller, %llu slips\n",
-            (double)(sim_ticks() - k0) / hz, (unsigned long long)c.rx, (unsigned long long)c.tx,
-            (unsigned long long)c.tx_dropped, (unsigned long long)c.rx_dropped, (unsigned long long)c.slips);
+            run_s, (unsigned long long)c.rx, (unsigned long long)c.tx, (unsigned long long)c.tx_dropped,
+            (unsigned long long)c.rx_dropped, (unsigned long long)c.slips);
+    if (b.paced)
+        fprintf(out, "host-sim: CAN bus: %llu frames, %.1f %% busy; peak in 100 ms: %llu frames (%.0f frames/s), "
+                     "%.1f %% busy; %llu host frames lost to a full host queue (%d)\n",
+                (unsigned long long)c.bus_frames,
+                run_s > 0 ? 100.0 * (double)c.bus_bits / ((double)b.bitrate * run_s) : 0.0,
+                (unsigned long long)c.peak_frames, (double)c.peak_frames * 1e9 / (double)BRIDGE_WINDOW_NS,
+                100.0 * (double)c.peak_bits / ((double)b.bitrate * 1e-9 * (double)BRIDGE_WINDOW_NS),
+                (unsigned long long)c.host_overruns, BRIDGE_HOST_QUEUE);
+    fflush(out);
     can_port_close(p);
     return rc;
 }

@@ -17,14 +17,35 @@
  * (socketcan:IFACE, slcan-tcp:HOST:PORT, slcan-pty), prints one line on
  * out naming the port ("host-sim: CAN on 127.0.0.1:40321 (slcan-tcp),
  * node 1, 500000 bit/s, real time"; slcan-pty prints its own path line
- * first), then runs the simulation in real time: every millisecond of
- * ticks, the frames received go into the controller's receive queue and
- * the frames it sent go out. Runs for seconds (<= 0: until SIGINT or
- * SIGTERM). If the machine falls more than 100 ms behind, the simulation
- * does not race to catch up (counted as a slip).
+ * first), then runs the simulation in real time, for seconds (<= 0: until
+ * SIGINT or SIGTERM). If the machine falls more than 100 ms behind, the
+ * simulation does not race to catch up (counted as a slip).
  *
- * Returns 0 when done; -1 with a one-line reason in err if the port can
- * not be opened (bad spec, busy port, no SocketCAN) or fails. */
-int can_bridge_run(const char *spec, double seconds, FILE *out, char *err, size_t errlen);
+ * SLCAN (tcp, pty): the bridge is the bus. Frames are paced at the
+ * controller's bit rate, in feeder time, in both directions: each takes
+ * can_frame_bits() (can/can_bits.h: stuff bits included) bit times, the
+ * lower identifier wins arbitration when the host and the node both have
+ * one pending, and a frame reaches the other side when its last bit has
+ * passed. So a flood arrives as a saturated bus would deliver it. The
+ * host's frames wait in a queue of 64, lowest identifier first (a full
+ * queue loses its highest-identifier frame, or the new one: counted);
+ * frames reaching a full receive queue of the simulated controller are
+ * lost there (its rx_overflow), as on a board. The bridge steps the
+ * simulation 0.25 ms at a time, and to the tick a frame ends on.
+ * socketcan: the interface is the bus (a real can0 has its own timing), so
+ * frames pass as they come, every 1 ms of ticks; frames wait in the port
+ * until the controller's receive queue has room.
+ *
+ * log (may be NULL): one line per frame on the simulated bus, candump -L
+ * style with feeder time ("0.123456 h>n 021#00 q=0.123210": delivered at
+ * 0.123456 s, entered the host queue at 0.123210 s; "n>h" the node's;
+ * "drop" lost to a full host queue), and the drive's state changes
+ * ("# 0.123700 state stopping", seen at the bridge's steps).
+ *
+ * Prints a summary on out at the end (frames in and out, slips; SLCAN: the
+ * bus's frames, load and its peak in 100 ms of feeder time, host frames
+ * lost). Returns 0 when done; -1 with a one-line reason in err if the port
+ * can not be opened (bad spec, busy port, no SocketCAN) or fails. */
+int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, char *err, size_t errlen);
 
 #endif

@@ -6,7 +6,7 @@
  *            [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]
  *            [--realtime]
  *   host-sim --help                     every option (HELP below)
- *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--seconds S]
+ *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S]
  *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
  *
  * With --can: commanded over CAN, in real time (can_bridge.c), until
@@ -41,7 +41,7 @@ static const char HELP[] =
     "                [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N] [--bus-v V]\n"
     "                [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]\n"
     "                [--realtime]\n"
-    "       host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--seconds S]\n"
+    "       host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S]\n"
     "                [--params ...] [--plant-params ...] [--tick-hz ...] [--sensor ...] [--noise ...]\n"
     "                [--seed ...] [--pwm-counts ...] [--bus-v ...]\n"
     "       host-sim --help\n"
@@ -71,6 +71,8 @@ static const char HELP[] =
     "                         socketcan:IFACE, slcan-tcp:HOST:PORT (PORT 0: any free one, printed),\n"
     "                         slcan-pty (its path printed); SLCAN frames are paced at the bus's bit rate\n"
     "  --node N               with --can: the node id, 1..63 (default 1)\n"
+    "  --can-log FILE         with --can: every frame on the bus with its feeder time, and the drive's state\n"
+    "                         changes (can_bridge.h)\n"
     "  --help, -h             this text\n"
     "Exit status: 0 done, 1 a scenario check failed, 2 bad arguments (one line on stderr).\n";
 
@@ -278,7 +280,7 @@ int main(int argc, char **argv)
         {"trace", 1, NULL, 0},       {"trace-every", 1, NULL, 0},  {"json", 0, NULL, 0},
         {"until-distance-mm", 1, NULL, 0}, {"progress", 0, NULL, 0}, {"bus-v", 1, NULL, 0},
         {"realtime", 0, NULL, 0},
-        {"can", 1, NULL, 0},         {"node", 1, NULL, 0},
+        {"can", 1, NULL, 0},         {"node", 1, NULL, 0},         {"can-log", 1, NULL, 0},
     };
     const size_t n = sizeof opts / sizeof opts[0];
     for (int i = 1; i < argc; i++)
@@ -376,7 +378,13 @@ int main(int argc, char **argv)
             cfg_set(CFG_NODE_ID, (int32_t)node);
             protocol_init();
         }
-        if (can_bridge_run(OPT("can"), seconds, stdout, err, sizeof err)) {
+        FILE *log = NULL;
+        if (OPT("can-log") && !(log = fopen(OPT("can-log"), "w")))
+            return fail("--can-log: cannot write the file");
+        int br = can_bridge_run(OPT("can"), seconds, stdout, log, err, sizeof err);
+        if (log)
+            fclose(log);
+        if (br) {
             char msg[600];
             snprintf(msg, sizeof msg, "--can %s: %s", OPT("can"), err);
             return fail(msg);
@@ -390,6 +398,8 @@ int main(int argc, char **argv)
     }
     if (OPT("node"))
         return fail("--node needs --can");
+    if (OPT("can-log"))
+        return fail("--can-log needs --can");
 
     static scenario sc;
     const char *scn = OPT("scenario");

@@ -14,7 +14,7 @@
 CAN_CFLAGS := $(HOST_CFLAGS) -D_DEFAULT_SOURCE -D_XOPEN_SOURCE=700
 
 CAN_CODEC_SRC := host-sim/can/slcan.c host-sim/can/slcan_adapter.c
-CAN_SRC := $(CAN_CODEC_SRC) host-sim/can/can_port.c host-sim/can/can_socketcan.c \
+CAN_SRC := $(CAN_CODEC_SRC) host-sim/can/can_bits.c host-sim/can/can_port.c host-sim/can/can_socketcan.c \
            host-sim/can/can_slcan_stream.c host-sim/can/can_slcan_tcp.c host-sim/can/can_slcan_pty.c
 CAN_OBJ := $(CAN_SRC:%.c=$(HOST)/obj/%.o)
 CANPORT_LIB := $(HOST)/libcanport.a

@@ -2,7 +2,7 @@
 # test-socketcan-vm.sh - SocketCAN for real: one boot of the test VM
 # (tests/vm/run-in-vm.sh, ~6 s) in which the static host-sim runs on vcan0
 # (--can socketcan:vcan0) and is driven
-#   1. by can-utils: cansend SetDrive/Enable, candump sees the CommandAcks,
+#   1. by can-utils: cansend SetParam (cmd_timeout_ms 0), SetDrive/Enable, candump sees the CommandAcks,
 #      the periodic Heartbeat (0x030) and Status (0x033); a bad frame is
 #      answered CommandReject (0x031 02 02); frames for node 2 get nothing;
 #      the kernel holds host-sim's CAN_RAW filters (node 1 and broadcast
@@ -36,8 +36,6 @@ fail() { echo "FAIL: $*"; [ -f /tmp/hs.out ] && cat /tmp/hs.out; exit 1; }
 S=${VM_SLOWDOWN:-1}
 echo "VM_SLOWDOWN $S (the VM against the host: every wait below is scaled by it)"
 now_cs() { read -r up _ </proc/uptime; echo "${up%.*}${up#*.}"; }
-# sleeps $1 seconds (of this host) times S
-ssleep() { sleep "$(awk -v t="$1" -v s="$S" 'BEGIN { printf "%.2f", t * s }')"; }
 # waits until file $1 has a line matching the basic regex $2, for up to $3
 # seconds (default 5) times S
 wait_for() {
@@ -52,7 +50,7 @@ wait_for() {
 TMO=$((1000 * S)); [ "$TMO" -le 60000 ] || TMO=60000
 F() { feederctl --can socketcan:vcan0 --timeout-ms "$TMO" "$@"; }
 
-host-sim --params /vm/params.ini --can socketcan:vcan0 --seconds 60 >/tmp/hs.out 2>&1 &
+host-sim --params /vm/params.ini --can socketcan:vcan0 --seconds $((60 * S)) >/tmp/hs.out 2>&1 &
 hs=$!
 t0=$(now_cs)
 wait_for /tmp/hs.out "^host-sim: CAN on vcan0 (socketcan), node 1, 500000 bit/s, real time$"
@@ -71,6 +69,10 @@ grep -i "vcan0" /proc/net/can/rcvlist_fil | sed 's/^/  /'
 # mask 800007f0: CAN_EFF_FLAG (standard frames only) | 0x7F0
 grep -qi "vcan0 *020 *800007f0 " /proc/net/can/rcvlist_fil || fail "no filter 020/7F0 (node 1's commands)"
 grep -qi "vcan0 *000 *800007f0 " /proc/net/can/rcvlist_fil || fail "no filter 000/7F0 (broadcast commands)"
+# cmd_timeout_ms 0 (SetParam 4 = 0): the VM's speed must not decide whether
+# the drive times out between two commands (test_feederctl.sh tests that)
+cansend vcan0 025#0400000000 || fail "cansend SetParam"
+wait_for /tmp/dump " vcan0 034#0400000000$"
 cansend vcan0 022#DC05A8610000 || fail "cansend SetDrive"   # 150.0 V, 250.00 Hz, ramp 0
 wait_for /tmp/dump " vcan0 032#02$"
 cansend vcan0 021#01 || fail "cansend Enable"
@@ -79,9 +81,11 @@ cansend vcan0 022#00 || fail "cansend bad SetDrive"          # 1 byte: BadLength
 wait_for /tmp/dump " vcan0 031#0202$"
 cansend vcan0 042#DC05A8610000                                # node 2: not us
 cansend vcan0 033#0000000000000000                            # a Status: not a command
-ssleep 0.3
-hb=$(grep -c " vcan0 030#" /tmp/dump)
-st=$(grep -c " vcan0 033#" /tmp/dump)
+i=0
+until hb=$(grep -c " vcan0 030#" /tmp/dump); st=$(grep -c " vcan0 033#" /tmp/dump); [ "$hb" -ge 3 ] && [ "$st" -ge 15 ]; do
+	i=$((i + 1)); [ "$i" -le $((100 * S)) ] || break
+	sleep 0.05
+done
 [ "$hb" -ge 3 ] || fail "only $hb Heartbeats"
 [ "$st" -ge 15 ] || fail "only $st Status frames"
 grep -q " vcan0 05[0-9A-F]#" /tmp/dump && fail "node 2's frame was answered"
@@ -98,7 +102,7 @@ while [ "$i" -lt $((40 * S)) ]; do
 	i=$((i + 1))
 	line=$(F status) || fail "feederctl status: $line"
 	speed=$(echo "$line" | sed -n 's/.*speed \(-\{0,1\}[0-9.]*\) mm\/s$/\1/p')
-	case $line in *": running,"*) ;; *) ssleep 0.2; continue ;; esac
+	case $line in *": running,"*) ;; *) sleep 0.2; continue ;; esac
 	if [ -n "$prev" ] && awk -v a="$speed" -v b="$prev" 'BEGIN { d = a - b; exit !(d <= 0.05 && d >= -0.05) }'; then
 		stable=$((stable + 1))
 	else
@@ -106,7 +110,7 @@ while [ "$i" -lt $((40 * S)) ]; do
 	fi
 	prev=$speed
 	if [ "$stable" -ge 3 ]; then settled=$speed; break; fi
-	ssleep 0.2
+	sleep 0.2
 done
 [ -n "$settled" ] || fail "the speed did not settle: $line"
 awk -v s="$settled" 'BEGIN { exit !(s >= 6.2 && s <= 7.5) }' || fail "settled at $settled mm/s, not near 6.8"
@@ -123,8 +127,11 @@ out=$(feederctl --can socketcan:vcan0 --timeout-ms $((300 * S)) scan) && [ "$out
 echo "scan: $out"
 out=$(F stop) && [ "$out" = "node 1: stop: accepted" ] || fail "stop: $out"
 echo "$out"
-ssleep 0.4
-out=$(F status) && case $out in "node 1: idle,"*) ;; *) fail "not idle: $out" ;; esac
+i=0
+until out=$(F status) && case $out in "node 1: idle,"*) true ;; *) false ;; esac; do
+	i=$((i + 1)); [ "$i" -le $((20 * S)) ] || fail "not idle: $out"
+	sleep 0.1
+done
 echo "$out"
 out=$(feederctl --can socketcan:vcan0 --node 9 --timeout-ms 300 status 2>&1); rc=$?
 [ "$rc" -eq 3 ] || fail "node 9: exit $rc: $out"

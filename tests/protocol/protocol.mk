@@ -46,7 +46,7 @@ fuzz: fuzz-protocol
 
 # make bench
 BENCH_PROTOCOL := $(HOST)/bench/bench_protocol
-$(BENCH_PROTOCOL): $(HOST)/obj/tests/protocol/bench_protocol.o $(PROTO_SIM_LIBS)
+$(BENCH_PROTOCOL): $(HOST)/obj/tests/protocol/bench_protocol.o $(PROTO_SIM_LIBS) $(CANPORT_LIB)
 	@mkdir -p $(@D)
 	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
 
