@@ -42,26 +42,29 @@ typedef struct {
 
 /* ---- the simulated bus (SLCAN transports) ----
  *
- * Two transmitters share it: the host's adapter (a queue of BRIDGE_HOST_QUEUE
- * frames, sent lowest identifier first, as a controller with that many
- * transmit mailboxes in identifier-priority mode, e.g. bxCAN's default) and
- * the node's controller (the firmware's transmit queue, g_hw.tx, in order).
- * When the bus is free the pending frame with the lower identifier wins
- * arbitration, and the bus is busy for can_frame_bits() bit times at the
- * controller's bit rate; the frame reaches the other side when its last bit
- * has passed, in feeder time. A host frame arriving at a full host queue
- * takes the place of the queued frame with the highest identifier if its
- * own is lower (so a Stop is never lost behind a flood), else it is
- * dropped; either way one frame is lost and counted (host_overruns), as a
- * real adapter overruns. A frame reaching a full receive queue in the
- * simulated controller is lost and counted there (hal_can_status
+ * Two transmitters share it: the host's adapter (a FIFO of BRIDGE_HOST_QUEUE
+ * frames, in the order the host sent them, as an SLCAN adapter keeps them)
+ * and the node's controller (the firmware's transmit queue, g_hw.tx, in
+ * order). When the bus is free the two heads arbitrate: the lower
+ * identifier wins (the host's commands, 0x020.., beat the node's own
+ * frames, 0x030..), and the bus is busy for can_frame_bits() bit times at
+ * the controller's bit rate; the frame reaches the other side when its last
+ * bit has passed, in feeder time.
+ *
+ * The bound: a host frame arriving at a full host queue takes the place of
+ * the newest queued frame with the highest identifier if its own is lower
+ * (so a Stop is never lost in a flood), else it is dropped; either way one
+ * frame is lost and counted (host_overruns), as an adapter's buffer
+ * overruns. 32 frames: a Stop then waits behind at most 31 (at most
+ * 31 x 135 bits, 8.4 ms at 500 kbit/s) and the frame on the bus, so a host
+ * flood can not hold it past 10 ms. A frame reaching a full receive queue
+ * in the simulated controller is lost and counted there (hal_can_status
  * rx_overflow), as a controller's receive overrun. */
-enum { BRIDGE_HOST_QUEUE = 64 };
+enum { BRIDGE_HOST_QUEUE = 32 };
 #define BRIDGE_WINDOW_NS 100000000ull /* 100 ms: the peak-rate window */
 
 typedef struct {
     hal_can_frame f;
-    uint64_t seq;                   /* arrival order, for FIFO among equal identifiers */
     uint64_t queued_ns;             /* feeder time it entered the queue */
 } host_frame;
 
@@ -70,7 +73,6 @@ typedef struct {
     uint32_t bitrate;               /* bit/s */
     host_frame hq[BRIDGE_HOST_QUEUE];
     unsigned hn;
-    uint64_t seq;
     uint64_t free_ns;               /* feeder time from which the bus is free */
     int busy, wire_from_host;
     hal_can_frame wire;             /* the frame on the bus */
@@ -106,42 +108,29 @@ static void log_frame(bus_model *b, uint64_t t_ns, const char *dir, const hal_ca
     fprintf(b->log, "%s\n", note);
 }
 
-/* The index of the host queue's next frame among those queued by feeder
- * time t_ns (lowest key, then oldest), or BRIDGE_HOST_QUEUE if none; with
- * worst set, of the frame a full queue gives up (highest key, then newest). */
-static unsigned host_pick(const bus_model *b, int worst, uint64_t t_ns)
+static void host_remove(bus_model *b, unsigned i)
 {
-    unsigned best = BRIDGE_HOST_QUEUE;
-    for (unsigned i = 0; i < b->hn; i++) {
-        if (!worst && b->hq[i].queued_ns > t_ns)
-            continue;
-        if (best == BRIDGE_HOST_QUEUE) {
-            best = i;
-            continue;
-        }
-        uint64_t ki = arb_key(&b->hq[i].f), kb = arb_key(&b->hq[best].f);
-        int before = ki < kb || (ki == kb && b->hq[i].seq < b->hq[best].seq);
-        if (worst ? !before : before)
-            best = i;
-    }
-    return best;
+    memmove(&b->hq[i], &b->hq[i + 1], (b->hn - i - 1) * sizeof b->hq[0]);
+    b->hn--;
 }
 
 static void host_enqueue(bus_model *b, const hal_can_frame *f, uint64_t now_ns, bridge_counts *c)
 {
-    host_frame h = {.f = *f, .seq = b->seq++, .queued_ns = now_ns};
-    if (b->hn < BRIDGE_HOST_QUEUE) {
-        b->hq[b->hn++] = h;
-        return;
-    }
-    c->host_overruns++;
-    unsigned w = host_pick(b, 1, 0);
-    if (arb_key(f) < arb_key(&b->hq[w].f)) {
+    host_frame h = {.f = *f, .queued_ns = now_ns};
+    if (b->hn == BRIDGE_HOST_QUEUE) {
+        c->host_overruns++;
+        unsigned w = 0; /* the newest of the highest identifier */
+        for (unsigned i = 1; i < b->hn; i++)
+            if (arb_key(&b->hq[i].f) >= arb_key(&b->hq[w].f))
+                w = i;
+        if (arb_key(f) >= arb_key(&b->hq[w].f)) {
+            log_frame(b, now_ns, "drop", f, " (host queue full)");
+            return;
+        }
         log_frame(b, now_ns, "drop", &b->hq[w].f, " (host queue full: displaced)");
-        b->hq[w] = h;
-    } else {
-        log_frame(b, now_ns, "drop", f, " (host queue full)");
+        host_remove(b, w);
     }
+    b->hq[b->hn++] = h;
 }
 
 /* Delivers the frame on the bus to its receiver. */
@@ -150,8 +139,9 @@ static void deliver(bus_model *b, can_port *p, bridge_counts *c)
     c->bus_frames++;
     unsigned bits = can_frame_bits(&b->wire);
     c->bus_bits += bits;
-    if (b->wire_end_ns - b->win_start_ns >= BRIDGE_WINDOW_NS) {
-        b->win_start_ns = b->wire_end_ns;
+    if (b->wire_end_ns - b->win_start_ns > BRIDGE_WINDOW_NS) {
+        /* a new window, from this frame's first bit */
+        b->win_start_ns = b->wire_end_ns - ((uint64_t)bits * 1000000000ull + b->bitrate - 1) / b->bitrate;
         b->win_frames = b->win_bits = 0;
     }
     b->win_frames++;
@@ -205,20 +195,17 @@ static void bus_advance(bus_model *b, can_port *p, uint64_t now_ns, bridge_count
         const int node_has = g_hw.tx.count > 0;
         if (!b->hn && !node_has)
             return;
-        uint64_t first = UINT64_MAX;
-        for (unsigned i = 0; i < b->hn; i++)
-            if (b->hq[i].queued_ns < first)
-                first = b->hq[i].queued_ns;
+        uint64_t first = b->hn ? b->hq[0].queued_ns : UINT64_MAX;
         if (node_has && b->node_ready_ns[g_hw.tx.head] < first)
             first = b->node_ready_ns[g_hw.tx.head];
         uint64_t start = b->free_ns > first ? b->free_ns : first;
-        unsigned hi = host_pick(b, 0, start);
+        const hal_can_frame *hf = b->hn && b->hq[0].queued_ns <= start ? &b->hq[0].f : NULL;
         const hal_can_frame *nf = node_has && b->node_ready_ns[g_hw.tx.head] <= start ? &g_hw.tx.q[g_hw.tx.head] : NULL;
-        if (hi != BRIDGE_HOST_QUEUE && (!nf || arb_key(&b->hq[hi].f) <= arb_key(nf))) {
-            b->wire = b->hq[hi].f;
-            b->wire_queued_ns = b->hq[hi].queued_ns;
+        if (hf && (!nf || arb_key(hf) <= arb_key(nf))) {
+            b->wire = *hf;
+            b->wire_queued_ns = b->hq[0].queued_ns;
             b->wire_from_host = 1;
-            b->hq[hi] = b->hq[--b->hn];
+            host_remove(b, 0);
         } else {
             (void)sim_can_collect(&b->wire);
             b->node_seen--;

@@ -27,8 +27,10 @@
  * lower identifier wins arbitration when the host and the node both have
  * one pending, and a frame reaches the other side when its last bit has
  * passed. So a flood arrives as a saturated bus would deliver it. The
- * host's frames wait in a queue of 64, lowest identifier first (a full
- * queue loses its highest-identifier frame, or the new one: counted);
+ * host's frames wait in a FIFO of 32, in the order sent (a full one loses
+ * its newest highest-identifier frame to a new frame of a lower
+ * identifier, else the new frame: counted; so a Stop waits behind at most
+ * 31 frames, <= 8.4 ms at 500 kbit/s, and is never the one lost);
  * frames reaching a full receive queue of the simulated controller are
  * lost there (its rx_overflow), as on a board. The bridge steps the
  * simulation 0.25 ms at a time, and to the tick a frame ends on.

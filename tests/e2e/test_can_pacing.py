@@ -1,0 +1,267 @@
+#!/usr/bin/python3
+"""test_can_pacing.py - host-sim's CAN bridge carries frames as a 500 kbit/s
+bus would (host-sim/can_bridge.h), over slcan-tcp, from a raw SLCAN client:
+
+  A. the node's own traffic saturates the bus (status_ms 10 and a flood of
+     HeartbeatRequests asking for a Heartbeat and a Status each, 4000/s):
+     the node's frames reach the host at no more than the bus carries
+     (bits/s of what arrives, on the wire, <= 500 kbit/s + 10 % for the
+     wall clock's jitter), and a Stop (Enable, id 0x021, which wins
+     arbitration over the node's 0x030..) sent into it is acted on within
+     10 ms of feeder time (the 20 ms before it >= 95 % busy);
+  B. a flood from the host (HeartbeatRequests without answers, 20 000/s,
+     more than twice what the bus carries), a Stop into it: the frames
+     reach the controller at no more than the bus rate for their size (in
+     any 100 ms of feeder time at most 0.1 s * 500 000 / their bits on the
+     wire), the host queue's bound is hit and each frame lost logged and
+     counted, and the Stop is acted on within 10 ms of feeder time after it
+     reached the bridge (before: 5.3 s behind the flood). How busy the bus
+     was before that Stop is printed, not checked: it depends on how
+     promptly the loaded machine runs host-sim (see below).
+
+Each phase runs ROUNDS times, the Stops checked every time; the saturation
+in A must be seen in one round at least (a round the machine's load left
+alone).
+
+Feeder times come from host-sim --can-log (each frame with the feeder time
+of its last bit and when it entered the host queue; the drive's state
+changes). Prints the figures; exit 0 if all checks pass.
+"""
+import bisect
+import os
+import re
+import select
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+HS = os.path.join(ROOT, "build", "host", "host-sim")
+BITRATE = 500000
+failures = 0
+
+
+def check(ok, what):
+    global failures
+    print(("PASS: " if ok else "FAIL: ") + what)
+    if not ok:
+        failures += 1
+
+
+def nominal_bits(dlc):
+    """A standard data frame, unstuffed, with its intermission."""
+    return 47 + 8 * dlc
+
+
+def wire_bits(id_, data):
+    """A standard data frame's bits on the wire, stuff bits and the 13-bit
+    trailer (delimiters, ACK, EOF, intermission) included: an oracle written
+    apart from host-sim/can/can_bits.c."""
+    bits = [0] + [id_ >> i & 1 for i in range(10, -1, -1)] + [0, 0, 0] + [len(data) >> i & 1 for i in range(3, -1, -1)]
+    for b in data:
+        bits += [b >> i & 1 for i in range(7, -1, -1)]
+    crc = 0
+    for b in bits:
+        nxt = b ^ (crc >> 14 & 1)
+        crc = (crc << 1) & 0x7FFF
+        if nxt:
+            crc ^= 0x4599
+    bits += [crc >> i & 1 for i in range(14, -1, -1)]
+    stuffed, run, last = 0, 0, None
+    for b in bits:
+        run = run + 1 if b == last else 1
+        last = b
+        if run == 5:
+            stuffed += 1
+            last, run = 1 - b, 1
+    return len(bits) + stuffed + 13
+
+
+def slcan(id_, data):
+    return b"t%03X%d%s\r" % (id_, len(data), data.hex().upper().encode())
+
+
+class Client:
+    """A raw SLCAN-over-TCP host: sends lines, collects the node's frames
+    (with the wall time they arrived)."""
+
+    def __init__(self, port):
+        self.s = socket.create_connection(("127.0.0.1", port), timeout=5)
+        self.s.setblocking(False)
+        self.buf = b""
+        self.frames = []  # (wall s, id, data)
+        self.out = b""
+
+    def send(self, line):
+        self.out += line
+        self.pump(0)
+
+    def flood(self, line, per_ms, seconds, stop_after):
+        """Sends line per_ms times every millisecond for seconds, and an
+        Enable Stop after stop_after s. Returns (start, end, frames sent)."""
+        t0 = time.monotonic()
+        sent, k, stop_sent = 0, 0, False
+        while time.monotonic() < t0 + seconds:
+            k += 1
+            self.send(line * per_ms)
+            sent += per_ms
+            if not stop_sent and time.monotonic() >= t0 + stop_after:
+                self.send(slcan(0x021, b"\x00"))
+                stop_sent = True
+            self.pump(max(0.0, t0 + k * 0.001 - time.monotonic()))
+        return t0, time.monotonic(), sent
+
+    def pump(self, timeout):
+        end = time.monotonic() + timeout
+        while True:
+            left = max(0.0, end - time.monotonic())
+            w = [self.s] if self.out else []
+            r, wr, _ = select.select([self.s], w, [], left)
+            if wr:
+                try:
+                    n = self.s.send(self.out)
+                    self.out = self.out[n:]
+                except BlockingIOError:
+                    pass
+            if r:
+                chunk = self.s.recv(1 << 16)
+                if not chunk:
+                    raise RuntimeError("host-sim closed the connection")
+                now = time.monotonic()
+                self.buf += chunk
+                *lines, self.buf = re.split(rb"[\r\x07]", self.buf)
+                for ln in lines:
+                    m = re.fullmatch(rb"t([0-9A-F]{3})([0-8])([0-9A-F]*)", ln)
+                    if m:
+                        self.frames.append((now, int(m.group(1), 16), bytes.fromhex(m.group(3).decode())))
+            if time.monotonic() >= end and not self.out:
+                return
+            if not r and not wr and left == 0:
+                return
+
+
+def read_log(path):
+    frames, states = [], []
+    for ln in open(path):
+        m = re.match(r"# ([0-9.]+) state (\S+)", ln)
+        if m:
+            states.append((float(m.group(1)), m.group(2)))
+            continue
+        m = re.match(r"([0-9.]+) (h>n|n>h|drop) ([0-9A-F]+)#([0-9A-F]*)(?: q=([0-9.]+))?", ln)
+        if m:
+            frames.append((float(m.group(1)), m.group(2), int(m.group(3), 16), m.group(4),
+                           float(m.group(5)) if m.group(5) else None))
+    return frames, states
+
+
+def peak_in_window(times, window=0.1):
+    """The most frames ending in any (t, t + window] with t a frame's end:
+    frames wholly inside the window."""
+    times = sorted(times)
+    return max((bisect.bisect_right(times, t + window) - bisect.bisect_right(times, t) for t in times), default=0)
+
+
+def busy_before(frames, t, span):
+    """The bus's busy fraction over (t - span, t]: bits of the frames that
+    ended in it (drops excluded)."""
+    bits = sum(wire_bits(f[2], bytes.fromhex(f[3])) for f in frames if t - span < f[0] <= t and f[1] != "drop")
+    return bits / (span * BITRATE)
+
+
+ROUNDS = 2      # each phase runs this often: the saturation needs one round the machine's load left alone
+FLOOD_S = 0.5   # a flood's length (wall time)
+STOP_AT = 0.35  # the Stop, into it
+
+
+def main():
+    tmp = os.environ.get("PACING_TMP") or tempfile.mkdtemp()
+    log = os.path.join(tmp, "bus.log")
+    hs = subprocess.Popen([HS, "--can", "slcan-tcp:127.0.0.1:0", "--seconds", "60", "--can-log", log],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    phases = []  # (name, frames sent, node frames the host got, their bits, the span they arrived in)
+    try:
+        line = hs.stdout.readline()
+        m = re.match(r"host-sim: CAN on 127\.0\.0\.1:(\d+) \(slcan-tcp\), node 1, 500000 bit/s", line)
+        if not m:
+            print("FAIL: host-sim did not start: " + line + hs.stdout.read())
+            return 1
+        c = Client(int(m.group(1)))
+        c.send(b"C\rS6\rO\r")
+        c.send(slcan(0x025, bytes([3, 10, 0, 0, 0])))        # SetParam status_ms 10
+        c.send(slcan(0x025, bytes([4, 0, 0, 0, 0])))         # SetParam cmd_timeout_ms 0
+        c.send(slcan(0x022, bytes.fromhex("DC05A8610000")))  # SetDrive 150.0 V 250.00 Hz ramp 0
+        c.pump(0.1)
+        for _ in range(ROUNDS):
+            # A: HeartbeatRequests asking for a Heartbeat and a Status, 4000/s:
+            #    the node's answers saturate the bus
+            # B: HeartbeatRequests without answers, 20 000/s: the host's
+            #    frames do
+            for name, req, per_ms in (("A", b"\x03", 4), ("B", b"\x00", 20)):
+                c.send(slcan(0x021, b"\x01"))  # Enable: run
+                c.pump(0.3)
+                n0 = len(c.frames)
+                t0, t1, sent = c.flood(slcan(0x023, req), per_ms, FLOOD_S, STOP_AT)
+                c.pump(0.1)
+                got = [f for f in c.frames[n0:] if t0 + 0.1 <= f[0] < t1]  # after the first 0.1 s
+                phases.append((name, sent, len(got), sum(wire_bits(f[1], f[2]) for f in got), t1 - t0 - 0.1))
+        c.s.close()
+    finally:
+        hs.terminate()
+        out = hs.communicate(timeout=20)[0]
+    print(out.strip())
+    frames, states = read_log(log)
+
+    # The node's frames as the host received them (A: the node saturates the
+    # bus), in wall time: at most the bus rate (+ 10 % for the clocks' jitter)
+    for name, sent, n, bits, span in phases:
+        if name == "A":
+            check(bits / span <= 1.1 * BITRATE,
+                  "A: %d requests in %.1f s; the node's frames reached the host at %.0f frames/s, %.0f bit/s on the "
+                  "wire (<= 550000)" % (sent, span + 0.1, n / span, bits / span))
+
+    # Each Stop (021#00), in order: A, B, A, B, ...: acted on (the drive's
+    # state leaves running) within 10 ms of feeder time after it entered the
+    # bridge, and how busy the bus was in the 20 ms before it
+    stops = [f for f in frames if f[1] == "h>n" and f[2] == 0x021 and f[3] == "00"]
+    check(len(stops) == 2 * ROUNDS, "%d Stops on the bus (%d sent)" % (len(stops), 2 * ROUNDS))
+    saturated = {"A": 0.0, "B": 0.0}
+    for k, st in enumerate(stops):
+        name = "AB"[k % 2]
+        q = st[4]
+        acted = [t for t, sname in states if t >= q and sname in ("stopping", "idle")]
+        lat = acted[0] - q if acted else None
+        busy = busy_before(frames, q, 0.02)
+        saturated[name] = max(saturated[name], busy)
+        check(lat is not None and lat <= 0.010,
+              "%s: Stop sent into a bus %.0f %% busy (the 20 ms before it), acted on %s later (<= 10 ms of feeder "
+              "time)" % (name, 100 * busy, "%.2f ms" % (lat * 1e3) if lat is not None else "never"))
+    check(saturated["A"] >= 0.95, "A: the node's traffic saturated the bus before a Stop in one round at least "
+          "(%.1f %% busy)" % (100 * saturated["A"]))
+    # B's load before its Stop depends on the machine: the bridge reads the
+    # port when it runs, and its host queue (32 frames, 3.7 ms of such a
+    # flood) can not bridge a process that waits for a CPU longer than that
+    print("B: the bus was at most %.1f %% busy in the 20 ms before a Stop (the host's flood, after its queue's "
+          "losses)" % (100 * saturated["B"]))
+
+    # B: the host's flood as the controller received it
+    flood_t = [f[0] for f in frames if f[1] == "h>n" and f[2] == 0x023 and f[3] == "00"]
+    dropped = sum(1 for f in frames if f[1] == "drop" and f[2] == 0x023 and f[3] == "00")
+    n_flood = sum(sent for name, sent, _, _, _ in phases if name == "B")
+    peak = peak_in_window(flood_t)
+    fb = wire_bits(0x023, b"\x00")
+    top = int(0.1 * BITRATE / fb)
+    check(peak <= top, "B: the flood reached the controller at no more than the bus rate: at most %d frames in "
+          "100 ms of feeder time (%d frames/s); the bus carries %d of them (%d bits each on the wire, %d unstuffed)"
+          % (peak, peak * 10, top, fb, nominal_bits(1)))
+    lost = re.search(r"(\d+) host frames lost to a full host queue", out)
+    check(dropped > 0 and len(flood_t) + dropped == n_flood and lost is not None and int(lost.group(1)) >= dropped,
+          "B: the host queue's bound is hit, each frame lost logged and counted: %d delivered + %d lost = %d "
+          "sent (host-sim counts %s lost)" % (len(flood_t), dropped, n_flood, lost.group(1) if lost else "?"))
+    print("test_can_pacing: %s" % ("all checks passed" if not failures else "%d check(s) failed" % failures))
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
