@@ -31,7 +31,7 @@ $(CANPORT_LIB): $(CAN_OBJ)
 # ---- tests ----------------------------------------------------------------
 CAN_TEST_BIN := $(HOST)/tests/can
 
-CAN_TESTS := $(CAN_TEST_BIN)/test_slcan $(CAN_TEST_BIN)/test_can_port
+CAN_TESTS := $(CAN_TEST_BIN)/test_slcan $(CAN_TEST_BIN)/test_can_port $(CAN_TEST_BIN)/test_can_bits
 $(CAN_TESTS): $(CAN_TEST_BIN)/%: $(HOST)/obj/tests/can/%.o $(CANPORT_LIB)
 	@mkdir -p $(@D)
 	$(HOST_CC) $^ -lcmocka -o $@
