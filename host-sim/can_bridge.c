@@ -62,6 +62,9 @@ typedef struct {
  * rx_overflow), as a controller's receive overrun. */
 enum { BRIDGE_HOST_QUEUE = 32 };
 #define BRIDGE_WINDOW_NS 100000000ull /* 100 ms: the peak-rate window */
+/* frames taken from the port per step of the bridge (0.25 ms): 4 M/s, far
+ * above any bus, and a bound on the step's work */
+enum { BRIDGE_READ_PER_STEP = 1024 };
 
 typedef struct {
     hal_can_frame f;
@@ -236,7 +239,9 @@ static void log_state(bus_model *b, uint64_t now_ns)
 static int pump(bus_model *b, can_port *p, uint64_t now_ns, bridge_counts *c)
 {
     hal_can_frame f;
-    while (b->paced || g_hw.rx.count < SIM_CAN_QUEUE) {
+    /* bounded, so a host sending faster than it is parsed can not stall
+     * the simulation (the rest waits in the port) */
+    for (unsigned n = 0; n < BRIDGE_READ_PER_STEP && (b->paced || g_hw.rx.count < SIM_CAN_QUEUE); n++) {
         int r = can_port_recv(p, &f, 0);
         if (r < 0)
             return -1;

@@ -164,10 +164,15 @@ def peak_in_window(times, window=0.1):
 
 
 def busy_before(frames, t, span):
-    """The bus's busy fraction over (t - span, t]: bits of the frames that
-    ended in it (drops excluded)."""
-    bits = sum(wire_bits(f[2], bytes.fromhex(f[3])) for f in frames if t - span < f[0] <= t and f[1] != "drop")
-    return bits / (span * BITRATE)
+    """The bus's busy fraction over (t - span, t]: the part of each frame's
+    time on the wire (from its last bit back) inside it (drops excluded)."""
+    busy = 0.0
+    for f in frames:
+        if f[1] == "drop" or not t - span - 0.001 < f[0] <= t + 0.001:
+            continue
+        start = f[0] - wire_bits(f[2], bytes.fromhex(f[3])) / BITRATE
+        busy += max(0.0, min(f[0], t) - max(start, t - span))
+    return busy / span
 
 
 ROUNDS = 2      # each phase runs this often: the saturation needs one round the machine's load left alone
