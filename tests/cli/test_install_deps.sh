@@ -130,12 +130,12 @@ run "$BIN" --bogus
 : >"$T/removed"
 : >"$T/calls"
 touch "$T/apt-fails"
-PATH=$BIN make -n sim >"$T/out" 2>&1
+PATH=$BIN env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -n NO_DEPS= sim >"$T/out" 2>&1
 rc=$?
 [ $rc -ne 0 ] && grep -q "missing" "$T/out" && [ "$(grep -c '^apt-get' "$T/calls")" -ge 1 ] && ok ||
 	bad "make -n sim with packages missing (apt-get failing): rc $rc, $(tail -2 "$T/out")"
 : >"$T/calls"
-PATH=$BIN make -n NO_DEPS=1 sim >"$T/out" 2>&1
+PATH=$BIN env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -n NO_DEPS=1 sim >"$T/out" 2>&1
 rc=$?
 [ $rc -eq 0 ] && [ ! -s "$T/calls" ] && ok || bad "make -n NO_DEPS=1 sim: rc $rc, calls $(cat "$T/calls")"
 
