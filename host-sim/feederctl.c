@@ -388,6 +388,8 @@ static int cmd_monitor(session *s, int csv, int keep_alive)
             if (rc == EXIT_NO_ANSWER)
                 fprintf(stderr, "feederctl: monitor: no answer from node %u within %d ms\n", s->node,
                         s->timeout_ms);
+            else if (rc == EXIT_REJECTED)
+                fprintf(stderr, "feederctl: monitor: node %u refused GetParam cmd_timeout_ms\n", s->node);
             return rc;
         }
         period = keep_alive_period_s(ms);
