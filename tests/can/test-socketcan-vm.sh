@@ -20,12 +20,14 @@ tests/vm/run-in-vm.sh "$@" --bin "$BIN" - <<'VM'
 # --- runs inside the VM (busybox sh) ---
 set -u
 fail() { echo "FAIL: $*"; exit 1; }
+# every wait below: a budget on the host times the VM's slowdown (tests/vm/README.md)
+S=${VM_SLOWDOWN:-1}
 # Waits until $1 raw sockets are registered on vcan0 (a receiver that is
 # not yet listening would miss the frames).
 listeners() {
 	i=0
 	until [ "$(grep -c '^ *vcan0 .* raw$' /proc/net/can/rcvlist_all)" -ge "$1" ]; do
-		i=$((i + 1)); [ "$i" -le 100 ] || fail "no listener on vcan0"
+		i=$((i + 1)); [ "$i" -le $((100 * S)) ] || fail "no listener on vcan0"
 		sleep 0.05
 	done
 }
@@ -33,13 +35,13 @@ listeners() {
 wait_line() {
 	i=0
 	until grep -qx "$2" "$1" 2>/dev/null; do
-		i=$((i + 1)); [ "$i" -le 100 ] || { cat "$1"; fail "no '$2' from can-vm-test"; }
+		i=$((i + 1)); [ "$i" -le $((100 * S)) ] || { cat "$1"; fail "no '$2' from can-vm-test"; }
 		sleep 0.05
 	done
 }
 
 echo "== 1. can_port -> candump"
-timeout 10 candump -n 4 -L vcan0 >/tmp/dump &
+timeout $((10 * S)) candump -n 4 -L vcan0 >/tmp/dump &
 dump=$!
 listeners 1
 can-vm-test send vcan0 || fail "can-vm-test send"

@@ -14,7 +14,9 @@ set +e
 # --- runs inside the VM (busybox sh) ---
 set -u
 # candump exits after one frame (-n 1); timeout stops it if none arrives.
-timeout 20 candump -n 1 vcan0 >/tmp/out &
+# waits: a budget on the host times the VM's slowdown (README.md, VM_SLOWDOWN)
+S=${VM_SLOWDOWN:-1}
+timeout $((20 * S)) candump -n 1 vcan0 >/tmp/out &
 dump=$!
 
 # Wait until candump's raw socket is registered on vcan0, otherwise the
@@ -22,7 +24,7 @@ dump=$!
 i=0
 until grep -q '^ *vcan0 .* raw$' /proc/net/can/rcvlist_all; do
 	i=$((i + 1))
-	if [ "$i" -gt 100 ]; then
+	if [ "$i" -gt $((100 * S)) ]; then
 		echo "candump did not start listening on vcan0" >&2
 		exit 1
 	fi
