@@ -53,7 +53,9 @@ F() { feederctl --can socketcan:vcan0 --timeout-ms "$TMO" "$@"; }
 host-sim --params /vm/params.ini --can socketcan:vcan0 --seconds $((60 * S)) >/tmp/hs.out 2>&1 &
 hs=$!
 t0=$(now_cs)
-wait_for /tmp/hs.out "^host-sim: CAN on vcan0 (socketcan), node 1, 500000 bit/s, real time$"
+# host-sim's start-up is floating point, slowed more than the calibration
+# (seen: 1-3.3 s per unit of VM_SLOWDOWN): 15 s x S
+wait_for /tmp/hs.out "^host-sim: CAN on vcan0 (socketcan), node 1, 500000 bit/s, real time$" 15
 echo "$(head -1 /tmp/hs.out) (after $(((($(now_cs) - t0)) * 10)) ms)"
 candump -L vcan0 >/tmp/dump &
 dump=$!

@@ -92,7 +92,10 @@ cd /tmp || setup_failed "cd /tmp"
 # /vm/host-calib-ms): VM_SLOWDOWN, a whole factor >= 1, for the scripts to
 # scale their waits with, so a slow machine gives a slower pass, not a
 # timeout. /proc/uptime counts in 10 ms, fine for a loop of ~1 s here.
-CALIB_LOOP='i=0; while [ $i -lt 30000 ]; do i=$((i + 1)); done'
+# The loop: shell arithmetic, then floating point (busybox awk: doubles),
+# which TCG emulates far more slowly than integer work (host-sim is mostly
+# floating point). No single quotes in it: run-in-vm.sh extracts it.
+CALIB_LOOP='i=0; while [ $i -lt 15000 ]; do i=$((i + 1)); done; busybox awk "BEGIN { x = 1; for (i = 0; i < 50000; i++) x = x * 1.0000001 + i / 3.7; if (x < 0) print x }"'
 uptime_cs() { read -r up _ </proc/uptime; echo "${up%.*}${up#*.}"; }
 c0=$(uptime_cs)
 sh -c "$CALIB_LOOP"
