@@ -8,13 +8,20 @@
 
 void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_cHz)
 {
-    if (f_cHz < 100)
-        f_cHz = 100; /* below 1 Hz nothing moves; keep the factors finite */
+    if (f_cHz < TRANSPORT_F_MIN_CHZ)
+        f_cHz = TRANSPORT_F_MIN_CHZ; /* below 1 Hz nothing moves; keep the factors finite */
     uint32_t f_ref = (uint32_t)c->f_ref_cHz;
-    t->inv_u_q24 = (int32_t)(((uint64_t)f_ref << 24) / f_cHz);
-    /* 1 / w = (f_ref / f) / w_ref */
-    uint32_t k_inv_w = (uint32_t)((uint64_t)INV_TWO_PI_Q30 * 100u / f_ref);
-    t->inv_w_q31 = (int32_t)(((uint64_t)(uint32_t)t->inv_u_q24 * k_inv_w) >> 23);
+    /* f_ref / f in Q8.24 holds at most 128 - 2^-24: below f_ref / 128
+     * (3.9 Hz for f_ref = 500 Hz) it saturates. That changes no output:
+     * it only scales the speed, and there Gamma < 1 for any amplitude the
+     * estimator holds (below 2.9 mm, Gamma = 1 needs f above 18 Hz), so
+     * the speed is 0 either way. */
+    uint64_t inv_u = ((uint64_t)f_ref << 24) / f_cHz;
+    t->inv_u_q24 = inv_u > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)inv_u;
+    /* 1 / w = 100 / (2 pi f_cHz) s in Q0.31, straight from f (not through
+     * the saturated f_ref / f): 0.16 s at 1 Hz, below 1 for f >= 0.16 Hz;
+     * truncation error below 2^-31 s. */
+    t->inv_w_q31 = (int32_t)(((uint64_t)INV_TWO_PI_Q30 * 200u) / f_cHz);
     /* kw = kw_ref (f / f_ref)^4 */
     int32_t u = (int32_t)(((uint64_t)f_cHz << 30) / f_ref);
     int32_t u2 = fx_mul(u, u, 30), u4 = fx_mul(u2, u2, 30);

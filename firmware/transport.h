@@ -36,7 +36,7 @@ typedef enum { TRANSPORT_STICK = 0, TRANSPORT_FLIGHT = 1, TRANSPORT_IMPACT = 2 }
 
 typedef struct {
     /* frequency-dependent factors (transport_set_frequency) */
-    int32_t inv_u_q24;          /* f_ref / f, Q8.24 */
+    int32_t inv_u_q24;          /* f_ref / f, Q8.24, saturated at INT32_MAX (f below f_ref / 128) */
     int32_t inv_w_q31;          /* 1 / w (s), Q0.31 */
     int32_t kw_q24;             /* Gamma^2 factor, Q8.24 */
     int32_t k_dt2_q30;          /* LSB_A -> LSB_Y per tick^2 */
@@ -52,13 +52,19 @@ typedef struct {
     int32_t vel;                /* relative vertical velocity, LSB_Y per tick */
 } transport_state;
 
+/* The lowest frequency the factors are computed for (0.01 Hz): lower
+ * ones (the configuration allows fmin_cHz = 100) are taken as this. */
+#define TRANSPORT_F_MIN_CHZ 100u
+
 /* INIT/BACKGROUND (divides). f_cHz: the drive frequency now. */
 void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
 
 /* BACKGROUND (divides), about once a millisecond: the factors that depend
  * on the drive frequency. During a ramp (at most a few hundred Hz/s) they
  * lag the frequency by under a millisecond, a relative error below 1e-3
- * in Gamma^2. Each is one word, written whole. */
+ * in Gamma^2. Each is one word, written whole. f_cHz: any value (below
+ * TRANSPORT_F_MIN_CHZ taken as it); c->f_ref_cHz in 1..2^31-1 and
+ * f_cHz below 2 f_ref (u = f / f_ref is Q2.30). */
 void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
 
 /* TICK: the part's stage, from the platform's acceleration (LSB_A). */

@@ -1,0 +1,78 @@
+/* test_transport_fw.c - the firmware's transport estimator's frequency
+ * factors (firmware/transport.c transport_set_frequency) over the whole
+ * configurable range, 1..500 Hz: f_ref / f in Q8.24 holds only down to
+ * f_ref / 128 (3.9 Hz); below, it used to wrap (and 1 / w, computed from
+ * it, with it), which Frama-C EVA found. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "../../firmware/coeffs.h"
+#include "../../firmware/transport.h"
+
+static void check_at(uint32_t f_cHz)
+{
+    const fw_coeffs *c = &fw_coeffs_default;
+    transport_state t;
+    transport_init(&t, c, (uint32_t)c->f_ref_cHz);
+    transport_set_frequency(&t, c, f_cHz);
+    double f = f_cHz / 100.0, f_ref = c->f_ref_cHz / 100.0;
+    /* 1 / w in Q0.31 within 1e-5 relative (near 500 Hz it is 1e6 LSB) */
+    double inv_w = t.inv_w_q31 / 2147483648.0, want = 1.0 / (2 * M_PI * f);
+    if (fabs(inv_w - want) > 1e-5 * want) {
+        print_error("f %.2f Hz: 1/w %.9g s, want %.9g s\n", f, inv_w, want);
+        fail();
+    }
+    /* f_ref / f: exact (to 2^-24) where Q8.24 holds it, else saturated,
+     * never negative */
+    double u = t.inv_u_q24 / 16777216.0, want_u = f_ref / f;
+    assert_true(t.inv_u_q24 > 0);
+    if (want_u < 128.0)
+        assert_true(fabs(u - want_u) <= 1.0 / 16777216.0 + 1e-12 * want_u);
+    else
+        assert_int_equal(t.inv_u_q24, INT32_MAX);
+    /* Gamma^2's factor: kw_ref (f / f_ref)^4, never negative */
+    assert_true(t.kw_q24 >= 0);
+}
+
+static void test_low_frequencies(void **unused)
+{
+    (void)unused;
+    /* 1 Hz (the configuration's fmin_cHz minimum) up to 5 Hz, every 0.01 Hz */
+    for (uint32_t f = 100; f <= 500; f++)
+        check_at(f);
+}
+
+static void test_whole_range(void **unused)
+{
+    (void)unused;
+    for (uint32_t f = 100; f <= 50000; f += 7)
+        check_at(f);
+    check_at(50000);
+}
+
+static void test_below_minimum_is_minimum(void **unused)
+{
+    (void)unused;
+    const fw_coeffs *c = &fw_coeffs_default;
+    transport_state a, b;
+    transport_init(&a, c, 0);
+    transport_init(&b, c, TRANSPORT_F_MIN_CHZ);
+    assert_int_equal(a.inv_u_q24, b.inv_u_q24);
+    assert_int_equal(a.inv_w_q31, b.inv_w_q31);
+    assert_int_equal(a.kw_q24, b.kw_q24);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_low_frequencies),
+        cmocka_unit_test(test_whole_range),
+        cmocka_unit_test(test_below_minimum_is_minimum),
+    };
+    return cmocka_run_group_tests_name("transport_fw", tests, NULL, NULL);
+}
