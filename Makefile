@@ -41,6 +41,7 @@ include tests/vm/vm.mk
 -include boards/boards.mk
 -include tests/e2e/e2e.mk
 -include tests/sim/sim.mk
+-include tests/analysis/analysis.mk
 
 .PHONY: all bench plots sim clean
 all: $(HOST_TOOLS)

@@ -185,8 +185,8 @@ static int do_step(run_ctx *rc, const scn_step *st)
             int32_t bit = parse_fault(st->word);
             if (bit < 0)
                 return fprintf(stderr, "%s:%d: unknown fault '%s'\n", rc->scn_path, st->line, st->word), -1;
-            char buf[128];
             if (bit ? !(s.faults & bit) : s.faults != 0) {
+                char buf[128];
                 rc->failures++;
                 fprintf(stderr, "%s:%d: at %.3f s: expect fault %s failed: faults are %s\n", rc->scn_path,
                         st->line, sim_time(), st->word, name_faults(s.faults, buf, sizeof buf));

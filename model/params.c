@@ -121,7 +121,6 @@ typedef struct {
     const char *path;
     feeder_params *p;
     int line[N_KEYS];
-    int section_line;       /* last section header seen, for missing keys */
     char *err;
     size_t errlen;
 } load_ctx;

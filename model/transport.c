@@ -303,8 +303,7 @@ static int taylor_bounce(const part_state *p, const platform_motion *m, double t
     *s_safe = sL;
     if (sU - sL > 32 * DBL_EPSILON * sU)
         return 0;
-    double roots[2] = {sL, sU};
-    double s = 0.5 * (roots[0] + roots[1]);
+    double s = 0.5 * (sL + sU);
     /* platform relative to the launch tangent, from the polynomial */
     double d0 = 0, d1 = 0, d2 = 0, d3 = 0;
     for (int k = K; k >= 2; k--) {

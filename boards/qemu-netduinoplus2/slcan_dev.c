@@ -70,7 +70,7 @@ static void reply1(slcan_dev_out *o, char c)
 static void reply_text(slcan_dev_out *o, const char *s)
 {
     uint8_t n = 0;
-    while (s[n] != '\0' && n < SLCAN_DEV_MAX_REPLY - 1) {
+    while (n < SLCAN_DEV_MAX_REPLY - 1 && s[n] != '\0') {
         o->reply[n] = s[n];
         n++;
     }

@@ -33,12 +33,6 @@ static int fail(const char *msg)
     return 2;
 }
 
-typedef struct {
-    arg_opt *opts;
-    size_t n;
-    char err[512];
-} cmd_args;
-
 #define OPTS(...) arg_opt opts[] = {{"params", 1, NULL, 0}, {"json", 0, NULL, 0}, __VA_ARGS__}
 #define NOPTS (sizeof opts / sizeof opts[0])
 

@@ -1,0 +1,82 @@
+# tests/analysis/: static analysis as a gate (make analyze; make test runs it).
+#
+#   make analyze   cppcheck, clang-tidy, gcc -fanalyzer (host and both ARM
+#                  boards), the worst-case stack depth per board image
+#                  against its budget, Frama-C EVA on the tick path; prints
+#                  per tool the files, findings, baselined and new ones, and
+#                  fails on any finding not in tests/analysis/baseline.txt
+#                  (EVA: tests/analysis/eva-alarms.txt).
+#
+# The -fanalyzer builds double as the stack-usage builds: the same flags as
+# the board images but without -flto (under which -fstack-usage writes
+# nothing), with -fstack-usage -fcallgraph-info=su, into
+# $(BUILD)/analyze/<target>/; each object's diagnostics go to <object>.log,
+# which tests/analysis/analyze.py reads (so a rebuilt-from-cache object still
+# reports its findings). -Werror is dropped there: the findings are counted
+# and gated by the baseline instead of stopping the build.
+
+AN := $(BUILD)/analyze
+AN_NOWERROR = $(filter-out -Werror -MMD -MP,$(1))
+
+# ---- host: the firmware as host-sim and the tests compile it ----
+AN_HOST_FW_OBJ := $(FIRMWARE_LIB_SRC:%.c=$(AN)/host/obj/%.o)
+$(AN)/host/obj/%.o: %.c $(FW_HOST_GEN)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(call AN_NOWERROR,$(HOST_CFLAGS)) $(CFLAGS_firmware) -fanalyzer -c $< -o $@ 2> $@.log \
+	  || { cat $@.log >&2; exit 1; }
+
+# ---- the ARM boards: board sources + firmware, without LTO ----
+AN_F405_SRC := $(F405_BOARD_SRC) $(FIRMWARE_SRC)
+AN_F405_OBJ := $(AN_F405_SRC:%.c=$(AN)/$(F405)/obj/%.o)
+AN_F405_CFLAGS := $(call AN_NOWERROR,$(filter-out -flto,$(F405_CFLAGS))) -fstack-usage -fcallgraph-info=su -fanalyzer
+$(AN)/$(F405)/obj/$(F405_COMMON)/libc_mem.o $(AN)/$(F405)/obj/$(F405_COMMON)/startup.o: \
+    AN_F405_CFLAGS += -fno-tree-loop-distribute-patterns
+$(AN)/$(F405)/obj/%.o: %.c $(BUILD)/$(F405)/gen/feeder_coeffs.h
+	@mkdir -p $(@D)
+	$(ARM_CC) $(AN_F405_CFLAGS) -Ihal -I$(F405_COMMON) -I$(F405_DIR) -I$(BUILD)/$(F405)/gen -c $< -o $@ 2> $@.log \
+	  || { cat $@.log >&2; exit 1; }
+
+AN_QNP2_SRC := $(QNP2_BOARD_SRC) $(FIRMWARE_SRC)
+AN_QNP2_OBJ := $(AN_QNP2_SRC:%.c=$(AN)/$(QNP2)/obj/%.o)
+AN_QNP2_CFLAGS := $(call AN_NOWERROR,$(filter-out -flto,$(QNP2_CFLAGS))) -fstack-usage -fcallgraph-info=su -fanalyzer
+$(addprefix $(AN)/$(QNP2)/obj/$(QNP2_COMMON)/, libc_mem.o startup.o): \
+    AN_QNP2_CFLAGS += -fno-tree-loop-distribute-patterns
+$(AN)/$(QNP2)/obj/%.o: %.c $(QNP2_GEN)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(AN_QNP2_CFLAGS) $(QNP2_CPPFLAGS) -c $< -o $@ 2> $@.log || { cat $@.log >&2; exit 1; }
+
+AN_OBJS := $(AN_HOST_FW_OBJ) $(AN_F405_OBJ) $(AN_QNP2_OBJ)
+
+# What analyze.py analyses and with which flags: from the fragments that
+# build them, so the lists can not drift from the real builds.
+export AN_DIR := $(AN)
+export AN_HOST_GEN := $(HOST)/gen
+export AN_FW_SRC := $(FIRMWARE_LIB_SRC)
+export AN_FW_MAIN := firmware/main.c
+export AN_HOSTSIM_SRC := $(HOSTSIM_SRC) host-sim/main.c host-sim/can_bridge.c host-sim/feederctl.c
+export AN_MODEL_SRC := $(MODEL_SRC) model/cli/feeder_model.c
+export AN_CAN_SRC := $(CAN_SRC)
+export AN_F405_BOARD_SRC := $(F405_BOARD_SRC)
+export AN_F405_INC := -Ihal -I$(F405_COMMON) -I$(F405_DIR) -I$(BUILD)/$(F405)/gen
+export AN_QNP2_BOARD_SRC := $(QNP2_BOARD_SRC)
+export AN_QNP2_INC := $(QNP2_CPPFLAGS)
+export AN_HOST_FLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L
+export AN_CAN_FLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -D_XOPEN_SOURCE=700
+export AN_ARM_FLAGS := -std=c11 -ffreestanding
+export AN_F405_OBJS := $(AN_F405_OBJ)
+export AN_QNP2_OBJS := $(AN_QNP2_OBJ)
+export AN_HOST_FW_OBJS := $(AN_HOST_FW_OBJ)
+export AN_F405_LD := $(F405_DIR)/feeder.ld
+export AN_QNP2_LD := $(QNP2_DIR)/qemu.ld
+
+AN_INPUTS := $(AN_OBJS) $(FW_HOST_GEN) $(BUILD)/$(F405)/gen/feeder_coeffs.h $(QNP2_GEN)
+
+.PHONY: analyze analyze-inputs
+analyze-inputs: $(AN_INPUTS)
+analyze: analyze-inputs
+	python3 tests/analysis/analyze.py
+
+# make test: the gate (run-analysis.sh calls make analyze) and its self-test
+# (a planted defect the gate must name).
+TEST_SCRIPTS += tests/analysis/run-analysis.sh tests/analysis/test-planted.sh
+test-programs: analyze-inputs
