@@ -59,7 +59,7 @@ int ini_parse_file(const char *path, ini_handler handler, void *user, int *bad_l
                 rc = -2;
                 break;
             }
-            strcpy(section, name);
+            memcpy(section, name, strlen(name) + 1); /* fits: checked above */
             continue;
         }
         char *eq = strchr(s, '=');

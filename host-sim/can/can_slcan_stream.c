@@ -459,7 +459,9 @@ static int client_setup(stream_port *s)
 {
     const int64_t deadline = can_deadline(CAN_SLCAN_SETUP_MS);
     const int code = slcan_bitrate_code(s->bitrate);
-    slcan_reply r;
+    /* set by client_command on success; refused until then (clang-tidy:
+     * it can not see that can_port_fail always returns -1) */
+    slcan_reply r = SLCAN_REPLY_ERROR;
     if (!s->is_socket) {
         (void)tcflush(s->fd, TCIFLUSH);
     }

@@ -1,0 +1,373 @@
+#!/usr/bin/env python3
+"""analyze.py - make analyze: runs the static analysers, compares their
+findings with the baselines, prints a summary, fails on anything new.
+
+Run through `make analyze` (tests/analysis/analysis.mk), which builds the
+-fanalyzer / stack-usage objects first and passes the file lists and flags
+in AN_* environment variables (from the fragments that build them).
+
+  cppcheck     firmware (host and 32-bit ARM platform), hal, boards, host-sim, model
+  clang-tidy   the same files with the real builds' flags (.clang-tidy-like
+               options below)
+  fanalyzer    the diagnostics of the -fanalyzer builds (host firmware, both
+               ARM board images), read from each object's .log
+  stack        tests/analysis/stack.py per board image (its own gate)
+  eva          Frama-C EVA on the tick path (tests/analysis/eva/), every
+               alarm listed in tests/analysis/eva-alarms.txt
+
+Baseline (tests/analysis/baseline.txt), one accepted finding per line:
+    tool | file | check id | text the message contains | reason
+A finding matches when tool, file and id are equal and the message
+contains the text (line numbers are not part of the key, so unrelated edits
+do not break it). EVA's list: file | function | kind | property | reason
+(property as EVA prints it, tmp_N written tmp_*).
+
+Options: --only TOOL[,TOOL]  run some tools only;
+         --files F...        analyse these files (with the host firmware's
+                             flags) instead of the tree: the gate's self-test.
+"""
+import csv
+import hashlib
+import os
+import re
+import shlex
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+JOBS = 2
+
+TIDY_CHECKS = ",".join([
+    "-*", "bugprone-*", "cert-*", "clang-analyzer-*", "readability-function-cognitive-complexity",
+    # Noise for this code base, each disabled for a reason:
+    # fixed-point helpers and HAL calls take several integers of one type by
+    # design (value, shift; index, value): the names say which is which.
+    "-bugprone-easily-swappable-parameters",
+    # printf/fprintf results of the host tools' diagnostics: nothing to do
+    # when stderr fails (the exit status says the rest).
+    "-cert-err33-c",
+    # Annex K (memcpy_s & co): not in glibc, not in a freestanding build.
+    "-clang-analyzer-security.insecureAPI.DeprecatedOrUnsafeBufferHandling",
+])
+TIDY_CONFIG = "{CheckOptions: [{key: readability-function-cognitive-complexity.Threshold, value: 25}]}"
+CPPCHECK = ["cppcheck", "-q", "--std=c11", "--enable=warning,style,performance,portability",
+            "--inline-suppr", "--template={file}\t{line}\t{id}\t{message}", "-j%d" % JOBS]
+
+
+def env_list(name):
+    return os.environ.get(name, "").split()
+
+
+class Finding:
+    def __init__(self, tool, file, line, ident, msg):
+        self.tool, self.file, self.line, self.id, self.msg = tool, os.path.normpath(file), line, ident, msg.strip()
+
+    def key(self):
+        return (self.tool, self.file, self.line, self.id, self.msg)
+
+    def __str__(self):
+        return "%s: %s:%s: [%s] %s" % (self.tool, self.file, self.line, self.id, self.msg)
+
+
+def run(cmd, **kw):
+    return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+# ---- a cache of tool runs: make test runs this every time, and an
+# unchanged input gives the same findings. The key is the command, the
+# file(s) it names and every header of the tree (any header change
+# reruns everything: simple and safe). build/analyze/cache/.
+_HDR = None
+
+
+def _headers_digest():
+    global _HDR
+    if _HDR is None:
+        h = hashlib.sha256()
+        for top in ("firmware", "hal", "boards", "host-sim", "model", "tests/analysis", "build/host/gen",
+                    "build/stm32f405-feeder/gen", "build/qemu-netduinoplus2/gen"):
+            for dp, dn, fn in sorted(os.walk(top)):
+                dn.sort()
+                for f in sorted(fn):
+                    if f.endswith((".h", ".py", ".txt")) or dp.startswith("tests/analysis"):
+                        path = os.path.join(dp, f)
+                        h.update(path.encode())
+                        with open(path, "rb") as fh:
+                            h.update(fh.read())
+        _HDR = h.hexdigest()
+    return _HDR
+
+
+def run_cached(cmd):
+    h = hashlib.sha256(_headers_digest().encode())
+    h.update("\0".join(cmd).encode())
+    for a in cmd:
+        if a.endswith(".c") and os.path.isfile(a):
+            with open(a, "rb") as fh:
+                h.update(fh.read())
+    d = os.path.join(os.environ.get("AN_DIR", "build/analyze"), "cache")
+    os.makedirs(d, exist_ok=True)
+    path = os.path.join(d, h.hexdigest())
+    if os.path.exists(path):
+        with open(path) as fh:
+            rc, rest = fh.read().split("\n", 1)
+        out, err = rest.split("\0", 1)
+        return subprocess.CompletedProcess(cmd, int(rc), out, err)
+    r = run(cmd)
+    if r.returncode in (0, 1):
+        with open(path + ".tmp", "w") as fh:
+            fh.write("%d\n%s\0%s" % (r.returncode, r.stdout, r.stderr))
+        os.replace(path + ".tmp", path)
+    return r
+
+
+# ---- groups: files and the flags they are built with ----
+def groups(only_files):
+    gen = os.environ.get("AN_HOST_GEN", "build/host/gen")
+    host = env_list("AN_HOST_FLAGS") or ["-std=c11", "-D_POSIX_C_SOURCE=200809L"]
+    fw_flags = host + ["-ffreestanding", "-I" + gen, "-Ifirmware", "-Ihal"]
+    if only_files:
+        return [("host-firmware", only_files, fw_flags, "host")]
+    arm = env_list("AN_ARM_FLAGS")
+    return [
+        ("host-firmware", env_list("AN_FW_SRC"), fw_flags, "host"),
+        ("host-sim+model", env_list("AN_HOSTSIM_SRC") + env_list("AN_MODEL_SRC"), host + ["-I" + gen], "host"),
+        ("host-sim/can", env_list("AN_CAN_SRC"), env_list("AN_CAN_FLAGS"), "host"),
+        ("stm32f405-feeder", env_list("AN_F405_BOARD_SRC") + env_list("AN_FW_MAIN"),
+         arm + env_list("AN_F405_INC"), "arm"),
+        ("qemu-netduinoplus2", env_list("AN_QNP2_BOARD_SRC"), arm + env_list("AN_QNP2_INC"), "arm"),
+    ]
+
+
+ARM_CLANG = ["--target=arm-none-eabi", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=soft"]
+
+
+def cppcheck(grps):
+    out, nfiles = [], 0
+    for name, files, flags, kind in grps:
+        if not files:
+            continue
+        nfiles += len(files)
+        opts = [f for f in flags if f.startswith(("-I", "-D"))]
+        plat = ["--platform=unix32", "-D__arm__"] if kind == "arm" else ["--platform=unix64"]
+        r = run_cached(CPPCHECK + plat + opts + files)
+        for line in r.stderr.splitlines():
+            p = line.split("\t")
+            if len(p) == 4:
+                out.append(Finding("cppcheck", p[0], p[1], p[2], p[3]))
+            elif line.strip():
+                out.append(Finding("cppcheck", "?", 0, "tool-output", line))
+    return out, nfiles
+
+
+TIDY_LINE = re.compile(r"^(/?[^:\s]+):(\d+):\d+: (warning|error): (.*) \[([^\]]+)\]$")
+
+
+def clang_tidy(grps):
+    jobs = []
+    for name, files, flags, kind in grps:
+        extra = ARM_CLANG if kind == "arm" else []
+        for f in files:
+            jobs.append(["clang-tidy", "-quiet", "--checks=" + TIDY_CHECKS, "--config=" + TIDY_CONFIG, f, "--"]
+                        + flags + extra)
+    out = []
+    with ThreadPoolExecutor(JOBS) as ex:
+        for r in ex.map(run_cached, jobs):
+            for line in r.stdout.splitlines():
+                m = TIDY_LINE.match(line)
+                if m:
+                    out.append(Finding("clang-tidy", os.path.relpath(m.group(1)), m.group(2), m.group(5),
+                                       m.group(4)))
+    return out, len(jobs)
+
+
+GCC_LINE = re.compile(r"^([^:\s]+):(\d+):\d+: (warning|error): (.*?)(?: \[(-W[^\]]+)\])?$")
+
+
+def fanalyzer(objs):
+    out = []
+    for o in objs:
+        try:
+            with open(o + ".log") as f:
+                text = f.read()
+        except FileNotFoundError:
+            out.append(Finding("fanalyzer", o, 0, "missing-log", "object not built by make analyze"))
+            continue
+        for line in text.splitlines():
+            m = GCC_LINE.match(line)
+            if m:
+                out.append(Finding("fanalyzer", m.group(1), m.group(2), m.group(5) or m.group(3), m.group(4)))
+    return out
+
+
+def fanalyzer_files(files, flags):
+    """The self-test: compile the given files with -fanalyzer (host)."""
+    out = []
+    for f in files:
+        r = run(["gcc", "-fanalyzer", "-O2", "-Wall", "-Wextra", "-c", f, "-o", os.devnull] + flags)
+        for line in r.stderr.splitlines():
+            m = GCC_LINE.match(line)
+            if m:
+                out.append(Finding("fanalyzer", m.group(1), m.group(2), m.group(5) or m.group(3), m.group(4)))
+    return out
+
+
+# ---- Frama-C EVA ----
+EVA_SRC = ["firmware/control.c", "firmware/drive.c", "firmware/observer.c", "firmware/transport.c",
+           "firmware/supervisor.c", "firmware/config.c", "firmware/coeffs.c"]
+
+
+def eva():
+    gen = os.environ.get("AN_HOST_GEN", "build/host/gen")
+    adir = os.environ.get("AN_DIR", "build/analyze")
+    os.makedirs(adir, exist_ok=True)
+    report = os.path.join(adir, "eva-alarms.csv")
+    inc = ["-Ihal", "-Ifirmware", "-Iboards/stm32f405-feeder", "-Iboards/stm32f4-common", "-I" + gen,
+           "-I" + os.path.join(HERE, "eva")]
+    cmd = (["frama-c", "-c11", "-machdep", "x86_32", "-cpp-extra-args=" + " ".join(inc),
+            os.path.join(HERE, "eva", "harness.c"), os.path.join(HERE, "eva", "hal_stub.c")] + EVA_SRC
+           + ["-eva", "-eva-precision", "3", "-eva-msg-key=-summary", "-then", "-report-csv", report,
+              "-report-no-proven"])
+    r = run(cmd)
+    with open(os.path.join(adir, "eva.log"), "w") as f:
+        f.write(r.stdout + r.stderr)
+    if r.returncode != 0:
+        return [Finding("eva", "?", 0, "frama-c", "frama-c failed (see %s/eva.log)" % adir)]
+    out = []
+    with open(report) as f:
+        for row in csv.DictReader(f, delimiter="\t"):
+            if row["status"] in ("Valid", "Valid under hyp.", "Considered valid"):
+                continue
+            prop = re.sub(r"\btmp_\d+\b", "tmp_*", " ".join(row["property"].split()))
+            out.append(Finding("eva", os.path.join(row["directory"], row["file"]), row["line"],
+                               row["property kind"] + "/" + row["function"], prop))
+    return out
+
+
+# ---- baselines ----
+def read_table(path, ncols):
+    rows = []
+    with open(path) as f:
+        for n, line in enumerate(f, 1):
+            line = line.strip()
+            if not line or line.startswith("#"):
+                continue
+            p = [c.strip() for c in line.split(" | ")]
+            if len(p) != ncols or not p[-1]:
+                sys.exit("%s:%d: want %d fields separated by ' | ', the last a reason" % (path, n, ncols))
+            rows.append((n, p))
+    return rows
+
+
+def match(findings, base, keyfn):
+    used, new, ok = set(), [], []
+    for fd in findings:
+        hit = None
+        for n, row in base:
+            if keyfn(fd, row):
+                hit = n
+                break
+        if hit is None:
+            new.append(fd)
+        else:
+            used.add(hit)
+            ok.append(fd)
+    stale = [(n, row) for n, row in base if n not in used]
+    return ok, new, stale
+
+
+def base_key(fd, row):
+    return row[0] == fd.tool and row[1] == fd.file and row[2] == fd.id and row[3] in fd.msg
+
+
+def eva_key(fd, row):
+    kind, func = fd.id.split("/", 1)
+    return row[0] == fd.file and row[1] == func and row[2] == kind and row[3] == fd.msg
+
+
+def dedupe(fs):
+    seen, out = set(), []
+    for f in fs:
+        if f.key() not in seen:
+            seen.add(f.key())
+            out.append(f)
+    return out
+
+
+def main(argv):
+    only, files = None, []
+    args = argv[1:]
+    while args:
+        a = args.pop(0)
+        if a == "--only":
+            only = set(args.pop(0).split(","))
+        elif a == "--files":
+            files, args = args, []
+        else:
+            sys.exit("analyze.py: unknown argument %s" % a)
+    want = lambda t: only is None or t in only
+    grps = groups(files)
+    base = read_table(os.path.join(HERE, "baseline.txt"), 5)
+    summary, failed = [], False
+
+    def gate(tool, findings, nfiles, secs):
+        nonlocal failed
+        findings = dedupe(findings)
+        ok, new, stale = match(findings, [b for b in base if b[1][0] == tool], base_key)
+        for fd in new:
+            print("NEW " + str(fd))
+        if not files:
+            for n, row in stale:
+                print("note: baseline.txt:%d (%s) matches no finding any more: remove it" % (n, " | ".join(row[:3])))
+        summary.append((tool, nfiles, len(findings), len(ok), len(new), secs))
+        failed |= bool(new)
+
+    if want("cppcheck"):
+        t = time.time()
+        fs, n = cppcheck(grps)
+        gate("cppcheck", fs, n, time.time() - t)
+    if want("clang-tidy"):
+        t = time.time()
+        fs, n = clang_tidy(grps)
+        gate("clang-tidy", fs, n, time.time() - t)
+    if want("fanalyzer"):
+        t = time.time()
+        if files:
+            fs, n = fanalyzer_files(files, grps[0][2]), len(files)
+        else:
+            objs = env_list("AN_HOST_FW_OBJS") + env_list("AN_F405_OBJS") + env_list("AN_QNP2_OBJS")
+            fs, n = fanalyzer(objs), len(objs)
+        gate("fanalyzer", fs, n, time.time() - t)
+    if want("stack") and not files:
+        t = time.time()
+        nf = 0
+        for board, ld, objs in (("stm32f405-feeder", os.environ.get("AN_F405_LD"), env_list("AN_F405_OBJS")),
+                                ("qemu-netduinoplus2", os.environ.get("AN_QNP2_LD"), env_list("AN_QNP2_OBJS"))):
+            r = run([sys.executable, os.path.join(HERE, "stack.py"), board, ld] + objs)
+            print(r.stdout + r.stderr, end="")
+            nf += len(re.findall(r"FINDING", r.stdout)) + (r.returncode != 0 and "FINDING" not in r.stdout)
+            failed |= r.returncode != 0
+        summary.append(("stack", 2, nf, 0, nf, time.time() - t))
+    if want("eva") and not files:
+        t = time.time()
+        fs = eva()
+        ebase = read_table(os.path.join(HERE, "eva-alarms.txt"), 5)
+        ok, new, stale = match(fs, ebase, eva_key)
+        for fd in new:
+            print("NEW " + str(fd))
+        for n, row in stale:
+            print("note: eva-alarms.txt:%d (%s) is no alarm any more: remove it" % (n, " | ".join(row[:4])))
+        summary.append(("eva", len(EVA_SRC) + 2, len(fs), len(ok), len(new), time.time() - t))
+        failed |= bool(new)
+
+    print("%-11s %6s %9s %10s %5s %7s" % ("tool", "files", "findings", "baselined", "new", "time"))
+    for tool, nfiles, nf, nb, nn, secs in summary:
+        print("%-11s %6d %9d %10d %5d %6.1fs" % (tool, nfiles, nf, nb, nn, secs))
+    print("analyze: %s" % ("FAILED (new findings above)" if failed else "ok (no new findings)"))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
