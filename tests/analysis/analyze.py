@@ -62,7 +62,8 @@ def env_list(name):
 
 class Finding:
     def __init__(self, tool, file, line, ident, msg):
-        self.tool, self.file, self.line, self.id, self.msg = tool, os.path.normpath(file), line, ident, msg.strip()
+        msg = msg.strip().replace("\u2018", "'").replace("\u2019", "'")
+        self.tool, self.file, self.line, self.id, self.msg = tool, os.path.normpath(file), line, ident, msg
 
     def key(self):
         return (self.tool, self.file, self.line, self.id, self.msg)
@@ -86,12 +87,13 @@ def _headers_digest():
     global _HDR
     if _HDR is None:
         h = hashlib.sha256()
-        for top in ("firmware", "hal", "boards", "host-sim", "model", "tests/analysis", "build/host/gen",
+        # (the tool options are in the command; the baselines are not inputs)
+        for top in ("firmware", "hal", "boards", "host-sim", "model", "tests/analysis/eva", "build/host/gen",
                     "build/stm32f405-feeder/gen", "build/qemu-netduinoplus2/gen"):
             for dp, dn, fn in sorted(os.walk(top)):
                 dn.sort()
                 for f in sorted(fn):
-                    if f.endswith((".h", ".py", ".txt")) or dp.startswith("tests/analysis"):
+                    if f.endswith(".h") or dp.startswith("tests/analysis/eva"):
                         path = os.path.join(dp, f)
                         h.update(path.encode())
                         with open(path, "rb") as fh:
@@ -230,13 +232,27 @@ def eva():
             os.path.join(HERE, "eva", "harness.c"), os.path.join(HERE, "eva", "hal_stub.c")] + EVA_SRC
            + ["-eva", "-eva-precision", "3", "-eva-msg-key=-summary", "-then", "-report-csv", report,
               "-report-no-proven"])
-    r = run(cmd)
-    with open(os.path.join(adir, "eva.log"), "w") as f:
-        f.write(r.stdout + r.stderr)
-    if r.returncode != 0:
-        return [Finding("eva", "?", 0, "frama-c", "frama-c failed (see %s/eva.log)" % adir)]
+    # cached like the other tools: the key covers the sources (the .c
+    # files named on the command line) and every header of the tree
+    h = hashlib.sha256(_headers_digest().encode())
+    for a in cmd:
+        h.update(a.encode())
+        if a.endswith(".c"):
+            with open(a, "rb") as fh:
+                h.update(fh.read())
+    cached = os.path.join(adir, "cache", "eva-" + h.hexdigest())
+    if not os.path.exists(cached):
+        r = run(cmd)
+        with open(os.path.join(adir, "eva.log"), "w") as f:
+            f.write(r.stdout + r.stderr)
+        if r.returncode != 0:
+            return [Finding("eva", "?", 0, "frama-c", "frama-c failed (see %s/eva.log)" % adir)]
+        os.makedirs(os.path.dirname(cached), exist_ok=True)
+        with open(report) as f, open(cached + ".tmp", "w") as g:
+            g.write(f.read())
+        os.replace(cached + ".tmp", cached)
     out = []
-    with open(report) as f:
+    with open(cached) as f:
         for row in csv.DictReader(f, delimiter="\t"):
             if row["status"] in ("Valid", "Valid under hyp.", "Considered valid"):
                 continue
