@@ -8,16 +8,19 @@
 
 void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_cHz)
 {
+    uint32_t f_ref = (uint32_t)c->f_ref_cHz;
     if (f_cHz < TRANSPORT_F_MIN_CHZ)
         f_cHz = TRANSPORT_F_MIN_CHZ; /* below 1 Hz nothing moves; keep the factors finite */
-    uint32_t f_ref = (uint32_t)c->f_ref_cHz;
-    /* f_ref / f in Q8.24 holds at most 128 - 2^-24: below f_ref / 128
-     * (3.9 Hz for f_ref = 500 Hz) it saturates. That changes no output:
-     * it only scales the speed, and there Gamma < 1 for any amplitude the
-     * estimator holds (below 2.9 mm, Gamma = 1 needs f above 18 Hz), so
-     * the speed is 0 either way. */
+    if (f_cHz > 2u * f_ref - 1u)
+        f_cHz = 2u * f_ref - 1u; /* u = f / f_ref below 2 (Q2.30); above any fmax_cHz */
+    /* f_ref / f in Q8.24, at most inv_u_max_q24 (transport_init: 128 - 2^-24,
+     * and what keeps the speed v_ref * Phi * f_ref / f within 31 bits for
+     * every Phi of the table; 91.6 here, so below 5.5 Hz) it saturates.
+     * That changes no output: it only scales the speed, and there Gamma < 1
+     * for any amplitude the estimator holds (below 2.9 mm, Gamma = 1 needs
+     * f above 18 Hz), so the speed is 0 either way. */
     uint64_t inv_u = ((uint64_t)f_ref << 24) / f_cHz;
-    t->inv_u_q24 = inv_u > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)inv_u;
+    t->inv_u_q24 = inv_u > (uint64_t)t->inv_u_max_q24 ? t->inv_u_max_q24 : (int32_t)inv_u;
     /* 1 / w = 100 / (2 pi f_cHz) s in Q0.31, straight from f (not through
      * the saturated f_ref / f): 0.16 s at 1 Hz, below 1 for f >= 0.16 Hz;
      * truncation error below 2^-31 s. */
@@ -31,6 +34,15 @@ void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_
 void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz)
 {
     *t = (transport_state){0};
+    /* the largest f_ref / f for which v_ref * Phi_max * (f_ref / f) (Q8
+     * um/s, transport_speed_tick) stays below 2^31 */
+    uint32_t phi_max = 1;
+    for (int i = 0; i < FW_PHI_SIZE; i++)
+        if (c->phi[i] > phi_max)
+            phi_max = c->phi[i];
+    uint64_t v_max_q8 = (uint64_t)fx_mulhi(c->v_ref_um_s_q16, (int32_t)phi_max) + 1u;
+    uint64_t lim = ((uint64_t)1 << 55) / v_max_q8;
+    t->inv_u_max_q24 = lim > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)lim;
     /* LSB_A / LSB_Y = 2^26; per tick^2, in Q30 */
     t->k_dt2_q30 = (int32_t)(((uint64_t)1 << 56) / ((uint64_t)c->tick_hz * c->tick_hz));
     transport_set_frequency(t, c, f_cHz);

@@ -36,7 +36,8 @@ typedef enum { TRANSPORT_STICK = 0, TRANSPORT_FLIGHT = 1, TRANSPORT_IMPACT = 2 }
 
 typedef struct {
     /* frequency-dependent factors (transport_set_frequency) */
-    int32_t inv_u_q24;          /* f_ref / f, Q8.24, saturated at INT32_MAX (f below f_ref / 128) */
+    int32_t inv_u_q24;          /* f_ref / f, Q8.24, saturated at inv_u_max_q24 */
+    int32_t inv_u_max_q24;      /* the largest f_ref / f the speed's format holds (transport_init) */
     int32_t inv_w_q31;          /* 1 / w (s), Q0.31 */
     int32_t kw_q24;             /* Gamma^2 factor, Q8.24 */
     int32_t k_dt2_q30;          /* LSB_A -> LSB_Y per tick^2 */
@@ -62,9 +63,10 @@ void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
 /* BACKGROUND (divides), about once a millisecond: the factors that depend
  * on the drive frequency. During a ramp (at most a few hundred Hz/s) they
  * lag the frequency by under a millisecond, a relative error below 1e-3
- * in Gamma^2. Each is one word, written whole. f_cHz: any value (below
- * TRANSPORT_F_MIN_CHZ taken as it); c->f_ref_cHz in 1..2^31-1 and
- * f_cHz below 2 f_ref (u = f / f_ref is Q2.30). */
+ * in Gamma^2. Each is one word, written whole. After transport_init.
+ * f_cHz: any value (below TRANSPORT_F_MIN_CHZ taken as it, from 2 f_ref
+ * on as 2 f_ref - 0.01 Hz: u = f / f_ref is Q2.30); c->f_ref_cHz in
+ * 1..2^30. */
 void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
 
 /* TICK: the part's stage, from the platform's acceleration (LSB_A). */

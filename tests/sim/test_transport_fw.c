@@ -2,7 +2,8 @@
  * factors (firmware/transport.c transport_set_frequency) over the whole
  * configurable range, 1..500 Hz: f_ref / f in Q8.24 holds only down to
  * f_ref / 128 (3.9 Hz); below, it used to wrap (and 1 / w, computed from
- * it, with it), which Frama-C EVA found. */
+ * it, with it), which Frama-C EVA found; and the speed's own format needs
+ * it below 91.6 (5.5 Hz). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -31,10 +32,12 @@ static void check_at(uint32_t f_cHz)
      * never negative */
     double u = t.inv_u_q24 / 16777216.0, want_u = f_ref / f;
     assert_true(t.inv_u_q24 > 0);
-    if (want_u < 128.0)
+    double u_max = t.inv_u_max_q24 / 16777216.0;
+    assert_true(u_max > 64.0 && u_max < 128.0);
+    if (want_u < u_max)
         assert_true(fabs(u - want_u) <= 1.0 / 16777216.0 + 1e-12 * want_u);
     else
-        assert_int_equal(t.inv_u_q24, INT32_MAX);
+        assert_int_equal(t.inv_u_q24, t.inv_u_max_q24);
     /* Gamma^2's factor: kw_ref (f / f_ref)^4, never negative */
     assert_true(t.kw_q24 >= 0);
 }
@@ -67,12 +70,39 @@ static void test_below_minimum_is_minimum(void **unused)
     assert_int_equal(a.kw_q24, b.kw_q24);
 }
 
+/* The speed v = v_ref * Phi * (f_ref / f) (Q8 um/s) over the whole Phi
+ * table at low frequencies: with f_ref / f saturated only at Q8.24's 128,
+ * v_ref * Phi_max * 128 passed 2^31 and the speed came out negative. */
+static void test_speed_fits_at_low_frequencies(void **unused)
+{
+    (void)unused;
+    const fw_coeffs *c = &fw_coeffs_default;
+    const uint32_t fs[] = {100, 300, 546, 1000, 25000, 50000};
+    for (unsigned k = 0; k < sizeof fs / sizeof fs[0]; k++) {
+        transport_state t;
+        transport_init(&t, c, fs[k]);
+        for (int32_t g2 = 65536; g2 < c->gamma2_max_q16 + 4096; g2 += 97) {
+            t.gamma2_q16 = g2;
+            t.speed_q8 = 0;
+            t.distance_acc = 0;
+            transport_speed_tick(&t, c);
+            int64_t v_q8 = t.distance_acc / TRANSPORT_SPEED_EVERY;
+            if (v_q8 < 0) {
+                print_error("f %.2f Hz, Gamma^2 %.4f: speed %lld (Q8 um/s) negative\n", fs[k] / 100.0,
+                            g2 / 65536.0, (long long)v_q8);
+                fail();
+            }
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_low_frequencies),
         cmocka_unit_test(test_whole_range),
         cmocka_unit_test(test_below_minimum_is_minimum),
+        cmocka_unit_test(test_speed_fits_at_low_frequencies),
     };
     return cmocka_run_group_tests_name("transport_fw", tests, NULL, NULL);
 }
