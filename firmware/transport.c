@@ -11,8 +11,6 @@ void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_
     uint32_t f_ref = (uint32_t)c->f_ref_cHz;
     if (f_cHz < TRANSPORT_F_MIN_CHZ)
         f_cHz = TRANSPORT_F_MIN_CHZ; /* below 1 Hz nothing moves; keep the factors finite */
-    if (f_cHz > 2u * f_ref - 1u)
-        f_cHz = 2u * f_ref - 1u; /* u = f / f_ref below 2 (Q2.30); above any fmax_cHz */
     /* f_ref / f in Q8.24, at most inv_u_max_q24 (transport_init: 128 - 2^-24,
      * and what keeps the speed v_ref * Phi * f_ref / f within 31 bits for
      * every Phi of the table; 91.6 here, so below 5.5 Hz) it saturates.
@@ -25,8 +23,11 @@ void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_
      * the saturated f_ref / f): 0.16 s at 1 Hz, below 1 for f >= 0.16 Hz;
      * truncation error below 2^-31 s. */
     t->inv_w_q31 = (int32_t)(((uint64_t)INV_TWO_PI_Q30 * 200u) / f_cHz);
-    /* kw = kw_ref (f / f_ref)^4 */
-    int32_t u = (int32_t)(((uint64_t)f_cHz << 30) / f_ref);
+    /* kw = kw_ref (f / f_ref)^4, u = f / f_ref in Q2.30: u^4 must stay
+     * below 2, so f is taken at most 1.125 f_ref (u^4 = 1.6; 562.5 Hz,
+     * above any fmax_cHz the configuration allows) */
+    uint32_t f_u = f_cHz > f_ref + f_ref / 8u ? f_ref + f_ref / 8u : f_cHz;
+    int32_t u = (int32_t)(((uint64_t)f_u << 30) / f_ref);
     int32_t u2 = fx_mul(u, u, 30), u4 = fx_mul(u2, u2, 30);
     t->kw_q24 = fx_mul(c->kw_ref_q24, u4, 30);
 }

@@ -64,9 +64,9 @@ void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
  * on the drive frequency. During a ramp (at most a few hundred Hz/s) they
  * lag the frequency by under a millisecond, a relative error below 1e-3
  * in Gamma^2. Each is one word, written whole. After transport_init.
- * f_cHz: any value (below TRANSPORT_F_MIN_CHZ taken as it, from 2 f_ref
- * on as 2 f_ref - 0.01 Hz: u = f / f_ref is Q2.30); c->f_ref_cHz in
- * 1..2^30. */
+ * f_cHz: any value (below TRANSPORT_F_MIN_CHZ taken as it; Gamma's
+ * factor taken at 1.125 f_ref above that, beyond any fmax_cHz);
+ * c->f_ref_cHz in 8..2^30. */
 void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
 
 /* TICK: the part's stage, from the platform's acceleration (LSB_A). */

@@ -230,7 +230,10 @@ def eva():
            "-I" + os.path.join(HERE, "eva")]
     cmd = (["frama-c", "-c11", "-machdep", "x86_32", "-cpp-extra-args=" + " ".join(inc),
             os.path.join(HERE, "eva", "harness.c"), os.path.join(HERE, "eva", "hal_stub.c")] + EVA_SRC
-           + ["-eva", "-eva-precision", "3", "-eva-msg-key=-summary", "-then", "-report-csv", report,
+           # -warn-signed-downcast: a value that leaves its fixed-point format
+           # on a cast to a narrower signed type (the reciprocal's and the
+           # transport's defects were of that kind)
+           + ["-warn-signed-downcast", "-eva", "-eva-precision", "3", "-eva-msg-key=-summary", "-then", "-report-csv", report,
               "-report-no-proven"])
     # cached like the other tools: the key covers the sources (the .c
     # files named on the command line) and every header of the tree

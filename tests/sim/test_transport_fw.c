@@ -56,6 +56,10 @@ static void test_whole_range(void **unused)
     for (uint32_t f = 100; f <= 50000; f += 7)
         check_at(f);
     check_at(50000);
+    /* above f_ref (no configuration gets there, but the function takes
+     * any value): Gamma's factor (f / f_ref)^4 left Q2.30 from 1.19 f_ref */
+    for (uint32_t f = 50000; f <= 200000; f += 1000)
+        check_at(f);
 }
 
 static void test_below_minimum_is_minimum(void **unused)
