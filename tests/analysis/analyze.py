@@ -76,42 +76,34 @@ def run(cmd, **kw):
     return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
-# ---- a cache of tool runs: make test runs this every time, and an
-# unchanged input gives the same findings. The key is the command, the
-# file(s) it names and every header of the tree (any header change
-# reruns everything: simple and safe). build/analyze/cache/.
-_HDR = None
-
-
-def _headers_digest():
-    global _HDR
-    if _HDR is None:
-        h = hashlib.sha256()
-        # (the tool options are in the command; the baselines are not inputs)
-        for top in ("firmware", "hal", "boards", "host-sim", "model", "tests/analysis/eva", "build/host/gen",
-                    "build/stm32f405-feeder/gen", "build/qemu-netduinoplus2/gen"):
-            for dp, dn, fn in sorted(os.walk(top)):
-                dn.sort()
-                for f in sorted(fn):
-                    if f.endswith(".h") or dp.startswith("tests/analysis/eva"):
-                        path = os.path.join(dp, f)
-                        h.update(path.encode())
-                        with open(path, "rb") as fh:
-                            h.update(fh.read())
-        _HDR = h.hexdigest()
-    return _HDR
+# ---- a cache of tool runs: make test runs this every time, and unchanged
+# inputs give the same findings. The key is the command and the contents of
+# every C file it names with every header those include (clang -MM with
+# the command's -I/-D flags, so a header change reruns only the files that
+# include it). build/analyze/cache/.
+def _inputs_digest(cmd):
+    srcs = [a for a in cmd if a.endswith(".c") and os.path.isfile(a)]
+    flags = [a for a in cmd if a.startswith(("-I", "-D"))]
+    for a in cmd:
+        if a.startswith("-cpp-extra-args="):
+            flags += [f for f in a.split("=", 1)[1].split() if f.startswith(("-I", "-D"))]
+    h = hashlib.sha256("\0".join(cmd).encode())
+    files = set(srcs)
+    if srcs:
+        r = run(["clang", "-MM", "-MG", "-w", "-ffreestanding"] + flags + srcs)
+        files |= {f for f in r.stdout.replace("\\\n", " ").split() if not f.endswith(":") and os.path.isfile(f)}
+        h.update(r.stdout.encode())
+    for f in sorted(files):
+        h.update(f.encode())
+        with open(f, "rb") as fh:
+            h.update(fh.read())
+    return h.hexdigest()
 
 
 def run_cached(cmd):
-    h = hashlib.sha256(_headers_digest().encode())
-    h.update("\0".join(cmd).encode())
-    for a in cmd:
-        if a.endswith(".c") and os.path.isfile(a):
-            with open(a, "rb") as fh:
-                h.update(fh.read())
     d = os.path.join(os.environ.get("AN_DIR", "build/analyze"), "cache")
     os.makedirs(d, exist_ok=True)
-    path = os.path.join(d, h.hexdigest())
+    path = os.path.join(d, _inputs_digest(cmd))
     if os.path.exists(path):
         with open(path) as fh:
             rc, rest = fh.read().split("\n", 1)
@@ -235,15 +227,8 @@ def eva():
            # transport's defects were of that kind)
            + ["-warn-signed-downcast", "-eva", "-eva-precision", "3", "-eva-msg-key=-summary", "-then", "-report-csv", report,
               "-report-no-proven"])
-    # cached like the other tools: the key covers the sources (the .c
-    # files named on the command line) and every header of the tree
-    h = hashlib.sha256(_headers_digest().encode())
-    for a in cmd:
-        h.update(a.encode())
-        if a.endswith(".c"):
-            with open(a, "rb") as fh:
-                h.update(fh.read())
-    cached = os.path.join(adir, "cache", "eva-" + h.hexdigest())
+    # cached like the other tools (run_cached's key)
+    cached = os.path.join(adir, "cache", "eva-" + _inputs_digest(cmd))
     if not os.path.exists(cached):
         r = run(cmd)
         with open(os.path.join(adir, "eva.log"), "w") as f:
