@@ -229,17 +229,27 @@ def eva():
               "-report-no-proven"])
     # cached like the other tools (run_cached's key)
     cached = os.path.join(adir, "cache", "eva-" + _inputs_digest(cmd))
-    if not os.path.exists(cached):
+    if not (os.path.exists(cached) and os.path.exists(cached + ".log")):
         r = run(cmd)
         with open(os.path.join(adir, "eva.log"), "w") as f:
             f.write(r.stdout + r.stderr)
         if r.returncode != 0:
             return [Finding("eva", "?", 0, "frama-c", "frama-c failed (see %s/eva.log)" % adir)]
         os.makedirs(os.path.dirname(cached), exist_ok=True)
+        with open(cached + ".log", "w") as g:
+            g.write(r.stdout + r.stderr)
         with open(report) as f, open(cached + ".tmp", "w") as g:
             g.write(f.read())
         os.replace(cached + ".tmp", cached)
     out = []
+    # a function on the path without code is taken at a guessed
+    # specification: that must be a stub of eva/hal_stub.c instead
+    with open(cached + ".log") as f:
+        for m in re.finditer(r"(?:using specification for function|Neither code nor specification for function) (\w+)",
+                             f.read()):
+            if not m.group(1).startswith("Frama_C_"):
+                out.append(Finding("eva", "tests/analysis/eva/hal_stub.c", 0, "missing-stub/" + m.group(1),
+                                   "no code for %s on the tick path: add a stub" % m.group(1)))
     with open(cached) as f:
         for row in csv.DictReader(f, delimiter="\t"):
             if row["status"] in ("Valid", "Valid under hyp.", "Considered valid"):
@@ -356,7 +366,7 @@ def main(argv):
         summary.append(("stack", 2, nf, 0, nf, time.time() - t))
     if want("eva") and not files:
         t = time.time()
-        fs = eva()
+        fs = dedupe(eva())
         ebase = read_table(os.path.join(HERE, "eva-alarms.txt"), 5)
         ok, new, stale = match(fs, ebase, eva_key)
         for fd in new:
