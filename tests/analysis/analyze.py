@@ -14,6 +14,7 @@ in AN_* environment variables (from the fragments that build them).
   stack        tests/analysis/stack.py per board image (its own gate)
   eva          Frama-C EVA on the tick path (tests/analysis/eva/), every
                alarm listed in tests/analysis/eva-alarms.txt
+  misra        cppcheck's MISRA addon on firmware/: counts, information only
 
 Baseline (tests/analysis/baseline.txt), one accepted finding per line:
     tool | file | check id | text the message contains | reason
@@ -376,9 +377,29 @@ def main(argv):
         summary.append(("eva", len(EVA_SRC) + 2, len(fs), len(ok), len(new), time.time() - t))
         failed |= bool(new)
 
+    misra = None
+    if want("misra") and not files:
+        # information only, not a gate: cppcheck's MISRA C:2012 addon on the
+        # portable firmware (rules without their texts: the addon is run
+        # without the licensed rule file)
+        t = time.time()
+        fw = env_list("AN_FW_SRC")
+        r = run_cached(["cppcheck", "-q", "--std=c11", "--addon=misra", "--template={file}\t{line}\t{id}\t{message}",
+                        "-Ihal", "-I" + os.environ.get("AN_HOST_GEN", "build/host/gen")] + fw)
+        rules = {}
+        for line in r.stderr.splitlines():
+            p = line.split("\t")
+            if len(p) == 4 and p[2].startswith("misra"):
+                rules[p[2]] = rules.get(p[2], 0) + 1
+        top = sorted(rules.items(), key=lambda kv: -kv[1])[:6]
+        print("misra (information, not gated): %d violations of %d rules in firmware/; most: %s"
+              % (sum(rules.values()), len(rules), ", ".join("%s %d" % (k[12:], v) for k, v in top)))
+        misra = (len(fw), sum(rules.values()), time.time() - t)
     print("%-11s %6s %9s %10s %5s %7s" % ("tool", "files", "findings", "baselined", "new", "time"))
     for tool, nfiles, nf, nb, nn, secs in summary:
         print("%-11s %6d %9d %10d %5d %6.1fs" % (tool, nfiles, nf, nb, nn, secs))
+    if misra:
+        print("%-11s %6d %9d %10s %5s %6.1fs" % ("misra-info", misra[0], misra[1], "-", "-", misra[2]))
     print("analyze: %s" % ("FAILED (new findings above)" if failed else "ok (no new findings)"))
     return 1 if failed else 0
 
