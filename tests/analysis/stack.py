@@ -113,7 +113,7 @@ def worst(root, frames, kinds, edges, problems):
         if fn not in frames:
             if fn in LIBGCC:
                 return LIBGCC[fn], [fn]
-            problems.append("unknown frame: %s (called from %s)" % (fn, path[-1]))
+            problems.append("unknown frame: %s (called from %s)" % (fn, path[-1] if path else "nothing: a root"))
             return 0, [fn]
         if kinds[fn] != "static":
             problems.append("%s frame in %s" % (kinds[fn], fn))
@@ -161,6 +161,9 @@ def main(argv):
           % (main_d, " + ".join("%s %d+%d" % (n, d, FRAME) for _, (d, n) in sorted(levels.items(), reverse=True)),
              total, budget))
     for root in FAULT_ROOTS:
+        if root not in frames:
+            problems.append("root %s not in the image's objects" % root)
+            continue
         d, p = worst(root, frames, kinds, edges, problems)
         print("  fault path %s (fresh stack): %d B  %s" % (root, d, " > ".join(p)))
         if d > budget:

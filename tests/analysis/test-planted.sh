@@ -2,7 +2,8 @@
 # test-planted.sh - the gate's self-test: a copy of firmware/transport.c
 # with a planted defect (tests/analysis/planted/defect.inc: an uninitialised
 # read, an out-of-bounds index) must fail the gate with each tool naming the
-# finding; the unchanged file must pass the same gate.
+# finding; the unchanged file must pass the same gate. And stack.py must
+# name each defect of a planted call graph.
 set -u
 cd "$(dirname "$0")/../.." || exit 2
 out=build/analyze/planted
@@ -34,4 +35,22 @@ for want in "cppcheck: $out/transport.c:.*\[[a-zA-Z]*[Uu]ninitvar\]" \
     fi
 done
 [ $fail -eq 0 ] || { echo "--- gate output:"; cat "$out/planted.txt"; }
+
+# the stack checker on a planted call graph (tests/analysis/planted/stack/)
+cp tests/analysis/planted/stack/planted.ci "$out/planted.ci"
+if python3 tests/analysis/stack.py stm32f405-feeder boards/stm32f405-feeder/feeder.ld "$out/planted.o" \
+        > "$out/stack.txt" 2>&1; then
+    echo "FAIL: stack.py passed the planted call graph"; cat "$out/stack.txt"; fail=1
+fi
+for want in "recursion: Reset_Handler -> main -> walk -> walk" "worst case .* over the budget" \
+            "dynamic frame in CAN1_RX0_IRQHandler" "unresolved indirect call in CAN1_TX_IRQHandler" \
+            "unknown frame: control_tick" "handler CAN1_SCE_IRQHandler not in" \
+            "root stm32f4_fault_handler not in"; do
+    if grep -q "FINDING: $want" "$out/stack.txt"; then
+        echo "ok: stack.py names: $(grep "FINDING: $want" "$out/stack.txt" | head -1 | sed 's/^ *FINDING: //')"
+    else
+        echo "FAIL: stack.py did not report '$want'"; fail=1
+    fi
+done
+[ $fail -eq 0 ] || { echo "--- stack.py output:"; cat "$out/stack.txt"; }
 exit $fail
