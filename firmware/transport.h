@@ -57,7 +57,8 @@ typedef struct {
  * ones (the configuration allows fmin_cHz = 100) are taken as this. */
 #define TRANSPORT_F_MIN_CHZ 100u
 
-/* INIT/BACKGROUND (divides). f_cHz: the drive frequency now. */
+/* INIT/BACKGROUND (divides; scans the Phi table once, FW_PHI_SIZE
+ * entries, for inv_u_max_q24). f_cHz: the drive frequency now. */
 void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
 
 /* BACKGROUND (divides), about once a millisecond: the factors that depend
