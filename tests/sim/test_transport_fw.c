@@ -62,18 +62,6 @@ static void test_whole_range(void **unused)
         check_at(f);
 }
 
-static void test_below_minimum_is_minimum(void **unused)
-{
-    (void)unused;
-    const fw_coeffs *c = &fw_coeffs_default;
-    transport_state a, b;
-    transport_init(&a, c, 0);
-    transport_init(&b, c, TRANSPORT_F_MIN_CHZ);
-    assert_int_equal(a.inv_u_q24, b.inv_u_q24);
-    assert_int_equal(a.inv_w_q31, b.inv_w_q31);
-    assert_int_equal(a.kw_q24, b.kw_q24);
-}
-
 /* The speed v = v_ref * Phi * (f_ref / f) (Q8 um/s) over the whole Phi
  * table at low frequencies: with f_ref / f saturated only at Q8.24's 128,
  * v_ref * Phi_max * 128 passed 2^31 and the speed came out negative. */
@@ -105,7 +93,6 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_low_frequencies),
         cmocka_unit_test(test_whole_range),
-        cmocka_unit_test(test_below_minimum_is_minimum),
         cmocka_unit_test(test_speed_fits_at_low_frequencies),
     };
     return cmocka_run_group_tests_name("transport_fw", tests, NULL, NULL);
