@@ -31,6 +31,7 @@ import csv
 import hashlib
 import os
 import re
+import shutil
 import shlex
 import subprocess
 import sys
@@ -323,6 +324,12 @@ def main(argv):
         else:
             sys.exit("analyze.py: unknown argument %s" % a)
     want = lambda t: only is None or t in only
+    # the tools, with the Debian packages that have them
+    need = {"cppcheck": "cppcheck", "clang-tidy": "clang-tidy", "clang": "clang", "gcc": "gcc",
+            "frama-c": "frama-c-base"}
+    missing = ["%s (Debian package %s)" % (t, pkg) for t, pkg in need.items() if shutil.which(t) is None]
+    if missing:
+        sys.exit("analyze: not installed: " + ", ".join(missing))
     grps = groups(files)
     base = read_table(os.path.join(HERE, "baseline.txt"), 5)
     summary, failed = [], False
