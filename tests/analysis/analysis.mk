@@ -73,8 +73,9 @@ AN_INPUTS := $(AN_OBJS) $(FW_HOST_GEN) $(BUILD)/$(F405)/gen/feeder_coeffs.h $(QN
 
 .PHONY: analyze analyze-inputs
 analyze-inputs: $(AN_INPUTS)
+# ANALYZE_FLAGS=--suggest: each new finding also as a baseline line
 analyze: analyze-inputs
-	python3 tests/analysis/analyze.py
+	python3 tests/analysis/analyze.py $(ANALYZE_FLAGS)
 
 # make test: the gate (run-analysis.sh calls make analyze) and its self-test
 # (a planted defect the gate must name).

@@ -24,6 +24,8 @@ do not break it). EVA's list: file | function | kind | property | reason
 (property as EVA prints it, tmp_N written tmp_*).
 
 Options: --only TOOL[,TOOL]  run some tools only;
+         --suggest           print each new finding as a baseline line (its
+                             reason to be written: REASON);
          --files F...        analyse these files (with the host firmware's
                              flags) instead of the tree: the gate's self-test.
 """
@@ -313,12 +315,14 @@ def dedupe(fs):
 
 
 def main(argv):
-    only, files = None, []
+    only, files, suggest = None, [], False
     args = argv[1:]
     while args:
         a = args.pop(0)
         if a == "--only":
             only = set(args.pop(0).split(","))
+        elif a == "--suggest":
+            suggest = True
         elif a == "--files":
             files, args = args, []
         else:
@@ -340,6 +344,8 @@ def main(argv):
         ok, new, stale = match(findings, [b for b in base if b[1][0] == tool], base_key)
         for fd in new:
             print("NEW " + str(fd))
+            if suggest:
+                print("  baseline.txt: %s | %s | %s | %s | REASON" % (fd.tool, fd.file, fd.id, fd.msg))
         if not files:
             for n, row in stale:
                 print("note: baseline.txt:%d (%s) matches no finding any more: remove it" % (n, " | ".join(row[:3])))
@@ -379,6 +385,9 @@ def main(argv):
         ok, new, stale = match(fs, ebase, eva_key)
         for fd in new:
             print("NEW " + str(fd))
+            if suggest:
+                kind, func = fd.id.split("/", 1)
+                print("  eva-alarms.txt: %s | %s | %s | %s | REASON" % (fd.file, func, kind, fd.msg))
         for n, row in stale:
             print("note: eva-alarms.txt:%d (%s) is no alarm any more: remove it" % (n, " | ".join(row[:4])))
         summary.append(("eva", len(EVA_SRC) + 2, len(fs), len(ok), len(new), time.time() - t))
