@@ -1,0 +1,56 @@
+#!/bin/sh
+# test-planted.sh - the gate's self-test: a copy of firmware/transport.c
+# with a planted defect (tests/analysis/planted/defect.inc: an uninitialised
+# read, an out-of-bounds index) must fail the gate with each tool naming the
+# finding; the unchanged file must pass the same gate. And stack.py must
+# name each defect of a planted call graph.
+set -u
+cd "$(dirname "$0")/../.." || exit 2
+out=build/analyze/planted
+mkdir -p "$out"
+cat firmware/transport.c tests/analysis/planted/defect.inc > "$out/transport.c"
+tools=cppcheck,clang-tidy,fanalyzer
+fail=0
+
+if python3 tests/analysis/analyze.py --only $tools --files firmware/transport.c > "$out/clean.txt" 2>&1; then
+    echo "ok: firmware/transport.c passes the gate"
+else
+    echo "FAIL: the unchanged firmware/transport.c fails the gate:"; cat "$out/clean.txt"; fail=1
+fi
+
+if python3 tests/analysis/analyze.py --only $tools --files "$out/transport.c" > "$out/planted.txt" 2>&1; then
+    echo "FAIL: the gate passed a planted defect:"; cat "$out/planted.txt"; fail=1
+else
+    echo "ok: the gate fails on the planted defect"
+fi
+# each tool names it (the check ids these versions use)
+for want in "cppcheck: $out/transport.c:.*\[[a-zA-Z]*[Uu]ninitvar\]" \
+            "cppcheck: $out/transport.c:.*\[arrayIndexOutOfBounds\]" \
+            "clang-tidy: $out/transport.c:.*\[clang-analyzer-" \
+            "fanalyzer: $out/transport.c:.*\[-Wanalyzer-use-of-uninitialized-value\]"; do
+    if grep -q "^NEW $want" "$out/planted.txt"; then
+        echo "ok: named: $(grep "^NEW $want" "$out/planted.txt" | head -1)"
+    else
+        echo "FAIL: no finding matching '$want'"; fail=1
+    fi
+done
+[ $fail -eq 0 ] || { echo "--- gate output:"; cat "$out/planted.txt"; }
+
+# the stack checker on a planted call graph (tests/analysis/planted/stack/)
+cp tests/analysis/planted/stack/planted.ci "$out/planted.ci"
+if python3 tests/analysis/stack.py stm32f405-feeder boards/stm32f405-feeder/feeder.ld "$out/planted.o" \
+        > "$out/stack.txt" 2>&1; then
+    echo "FAIL: stack.py passed the planted call graph"; cat "$out/stack.txt"; fail=1
+fi
+for want in "recursion: Reset_Handler -> main -> walk -> walk" "worst case .* over the budget" \
+            "dynamic frame in CAN1_RX0_IRQHandler" "unresolved indirect call in CAN1_TX_IRQHandler" \
+            "unknown frame: control_tick" "handler CAN1_SCE_IRQHandler not in" \
+            "root stm32f4_fault_handler not in"; do
+    if grep -q "FINDING: $want" "$out/stack.txt"; then
+        echo "ok: stack.py names: $(grep "FINDING: $want" "$out/stack.txt" | head -1 | sed 's/^ *FINDING: //')"
+    else
+        echo "FAIL: stack.py did not report '$want'"; fail=1
+    fi
+done
+[ $fail -eq 0 ] || { echo "--- stack.py output:"; cat "$out/stack.txt"; }
+exit $fail
