@@ -103,13 +103,14 @@ bool cfg_init(void)
      * gives the first parameters and the new ones keep their defaults; a
      * newer, longer one gives all of ours. An update never loses the node
      * id, the limits or the sensor's calibration. */
+    for (int i = 0; i < 1 + CFG_COUNT; i++)
+        words[i] = i == 0 ? 0u : (uint32_t)values[i - 1]; /* what a short record leaves */
     int n = cfg_store_load(words, 1 + CFG_COUNT);
     bool ok = n >= 1 && words[0] == CFG_LAYOUT_VERSION;
     if (ok) {
         int32_t cand[CFG_COUNT];
-        int stored = n - 1 < CFG_COUNT ? n - 1 : CFG_COUNT;
         for (int i = 0; i < CFG_COUNT; i++)
-            cand[i] = i < stored ? (int32_t)words[1 + i] : values[i];
+            cand[i] = (int32_t)words[1 + i];
         ok = check(cand) == SUP_OK;
         if (!ok) {
             /* limits this board can not measure (a store written for other

@@ -548,7 +548,7 @@ void protocol_handle(const hal_can_frame *f)
         P.st.ignored++;
         return;
     }
-    proto_msg m;
+    proto_msg m = {0}; /* every field defined, whatever the decoder fills */
     sup_reject r = proto_decode(f, &m);
     if (r == SUP_OK)
         r = execute(&m);

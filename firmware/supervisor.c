@@ -381,6 +381,57 @@ static uint32_t measured_amp_cum(int32_t dm_s, int32_t dm_c, uint32_t f_cHz)
     return a > UINT32_MAX ? UINT32_MAX : (uint32_t)a;
 }
 
+/* The amplitude the motion limit judges, 0.01 um: measured by the
+ * accelerometer when it is on (the real platform, whatever the model
+ * says), else the observer's model; with the sensor judged implausible
+ * (sensor_check.h), which may be a plant far from the model as well as a
+ * bad sensor, the larger of the two. */
+static uint32_t motion_amplitude_cum(bool sensor, const transport_state *est, int32_t dm_s, int32_t dm_c,
+                                     uint32_t f_cHz)
+{
+    int32_t a_cum = transport_amplitude_cum(est);
+    uint32_t a_model = a_cum > 0 ? (uint32_t)a_cum : 0;
+    if (!sensor)
+        return a_model;
+    uint32_t a_meas = measured_amp_cum(dm_s, dm_c, f_cHz);
+    if ((sup.latched | sup.live) & SUP_FLAG_SENSOR_FAULT)
+        return a_meas > a_model ? a_meas : a_model;
+    return a_meas;
+}
+
+/* The next amplitude target under the limit lim for amplitude a (both
+ * 0.01 um; a <= lim * MOTION_TRIP_PERMILLE / 1000): t the present target
+ * (2^-10 mV), set the setpoint's, amp the applied amplitude. Updates
+ * sup.motion (whether the limit is acting). */
+static int32_t motion_target(int32_t t, int32_t set, int32_t amp, uint32_t a, uint32_t lim)
+{
+    if (a > lim) {
+        if (!sup.motion) {
+            /* first time over: stop the ramp where the drive is, cut in
+             * proportion (the amplitude is proportional to the drive) */
+            sup.motion = SUP_FLAG_MOTION_LIMIT;
+            return (int32_t)((int64_t)amp * lim / a);
+        }
+        /* then integral: 1/16 of the relative excess per ms (the amplitude
+         * lags the drive by the beam's ~9 ms and the lock-in's ~13 ms) */
+        return t - (int32_t)((int64_t)t * (a - lim) / a / 16);
+    }
+    if (!sup.motion)
+        return t;
+    /* back up towards the setpoint, as far as the limit allows */
+    int64_t up = (int64_t)t * (lim - a) / lim / 16 + 1;
+    if (t + up >= set) {
+        sup.motion = 0;
+        return set;
+    }
+    return t + (int32_t)up;
+}
+
+static bool drive_running(sup_state st)
+{
+    return st == SUP_RAMPING || st == SUP_RUNNING || st == SUP_STOPPING;
+}
+
 void sup_motion_check(void)
 {
     control_ctx *ctl = control();
@@ -391,36 +442,20 @@ void sup_motion_check(void)
     int32_t dm_s = ctl->obs.dm[1][0], dm_c = ctl->obs.dm[1][1];
     bool sensor = ctl->sensor_on;
     hal_irq_restore(m);
-    if (st != SUP_RAMPING && st != SUP_RUNNING && st != SUP_STOPPING) {
+    if (!drive_running(st)) {
         sup.motion = 0;
         return;
     }
     uint32_t f_cHz = drive_freq_of(inc, ctl->c->tick_hz);
     uint32_t lim = motion_limit_cum(f_cHz);
-    /* the amplitude: measured by the accelerometer when it is on (the real
-     * platform, whatever the model says), else the observer's model */
-    uint32_t a;
-    int32_t a_cum = transport_amplitude_cum(&est);
-    uint32_t a_model = a_cum > 0 ? (uint32_t)a_cum : 0;
-    if (sensor && ((sup.latched | sup.live) & SUP_FLAG_SENSOR_FAULT)) {
-        /* a sensor judged implausible (sensor_check.h) may be a plant far
-         * from the model as well as a bad sensor: the larger of the two */
-        uint32_t a_meas = measured_amp_cum(dm_s, dm_c, f_cHz);
-        a = a_meas > a_model ? a_meas : a_model;
-    } else if (sensor) {
-        a = measured_amp_cum(dm_s, dm_c, f_cHz);
-    } else {
-        a = a_model;
-    }
+    uint32_t a = motion_amplitude_cum(sensor, &est, dm_s, dm_c, f_cHz);
     int64_t slew = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / ctl->c->tick_hz;
     int32_t step = (int32_t)(slew > 0 ? slew : 1);
     m = hal_irq_save();
     /* the state may have moved on since the snapshot: act only if it still
      * drives */
-    if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING || sup.state == SUP_STOPPING) {
+    if (drive_running(sup.state)) {
         drive_state *d = &ctl->drive;
-        int32_t set = sup.state == SUP_STOPPING ? 0 : amp_of(sup.v_dV);
-        int32_t t = d->amp_target;
         if ((uint64_t)a * 1000u > (uint64_t)lim * MOTION_TRIP_PERMILLE) {
             hal_pwm_enable(false);
             ctl->outputs_on = false;
@@ -428,33 +463,15 @@ void sup_motion_check(void)
             sup.latched |= SUP_FAULT_OVERTRAVEL;
             sup.state = SUP_FAULT;
             sup.motion = 0;
-        } else if (a > lim) {
-            if (!sup.motion) {
-                /* first time over: stop the ramp where the drive is, cut in
-                 * proportion (the amplitude is proportional to the drive) */
-                t = (int32_t)((int64_t)d->amp * lim / a);
-                sup.motion = SUP_FLAG_MOTION_LIMIT;
-            } else {
-                /* then integral: 1/16 of the relative excess per ms (the
-                 * amplitude lags the drive by the beam's ~9 ms and the
-                 * lock-in's ~13 ms) */
-                t -= (int32_t)((int64_t)t * (a - lim) / a / 16);
+        } else {
+            int32_t set = sup.state == SUP_STOPPING ? 0 : amp_of(sup.v_dV);
+            int32_t t = motion_target(d->amp_target, set, d->amp, a, lim);
+            if (t != d->amp_target) {
+                d->amp_target = t < set ? t : set;
+                d->amp_step = step;
+                if (sup.state == SUP_RUNNING)
+                    sup.state = SUP_RAMPING;
             }
-        } else if (sup.motion) {
-            /* back up towards the setpoint, as far as the limit allows */
-            int64_t up = (int64_t)t * (lim - a) / lim / 16 + 1;
-            if (t + up >= set) {
-                t = set;
-                sup.motion = 0;
-            } else {
-                t += (int32_t)up;
-            }
-        }
-        if (sup.state != SUP_FAULT && t != d->amp_target) {
-            d->amp_target = t < set ? t : set;
-            d->amp_step = step;
-            if (sup.state == SUP_RUNNING)
-                sup.state = SUP_RAMPING;
         }
     }
     hal_irq_restore(m);

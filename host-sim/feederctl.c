@@ -344,7 +344,7 @@ static const char *exception_name(unsigned e)
     return e >= 16 ? "unhandled-interrupt" : "other";
 }
 
-#define NAMES(t, v) table_name(t, sizeof t / sizeof t[0], v)
+#define NAMES(t, v) table_name((t), sizeof(t) / sizeof((t)[0]), (v))
 
 static void print_diag(unsigned node, const proto_diag p[PROTO_DIAG_PAGES], int json)
 {
@@ -454,7 +454,7 @@ static double keep_alive_period_s(long timeout_ms)
 {
     if (timeout_ms <= 0)
         return 0;
-    return timeout_ms / 4 < 10 ? 0.010 : (double)(timeout_ms / 4) / 1000.0;
+    return timeout_ms < 40 ? 0.010 : (double)timeout_ms / 4000.0;
 }
 
 /* start: how the drive stays alive (stderr, so stdout stays one line). */

@@ -301,6 +301,8 @@ def base_key(fd, row):
 
 
 def eva_key(fd, row):
+    if "/" not in fd.id:  # a failure of the run itself (frama-c): never baselined
+        return False
     kind, func = fd.id.split("/", 1)
     return row[0] == fd.file and row[1] == func and row[2] == kind and row[3] == fd.msg
 
