@@ -11,7 +11,7 @@ $(HOST)/obj/tests/%.o: tests/%.c
 	$(HOST_CC) $(TEST_CFLAGS) -c $< -o $@
 
 # model tests
-MODEL_TESTS := unit/test_modeshape unit/test_beam unit/test_transport unit/test_params regression/test_paper
+MODEL_TESTS := unit/test_modeshape unit/test_beam unit/test_transport unit/test_params unit/test_fit regression/test_paper
 MODEL_TEST_BINS := $(MODEL_TESTS:%=$(TEST_BIN)/%)
 $(MODEL_TEST_BINS): $(TEST_BIN)/%: $(HOST)/obj/tests/%.o $(MODEL_LIB)
 	@mkdir -p $(@D)
