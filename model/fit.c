@@ -312,6 +312,32 @@ static int accel_peak_grid(const beam_model *b, double lo, double hi, double *f_
     return 0;
 }
 
+/* The +90 deg crossing of the acceleration phase (falling through the
+ * mode), by bisection after a grid bracket; NAN if none in [lo, hi]. */
+static double phase90(const beam_model *b, double lo, double hi)
+{
+    enum { GRID = 400 };
+    double prev = carg(fit_accel_frf(b, lo)) * 180 / PI - 90, fp = lo;
+    for (int k = 1; k <= GRID; k++) {
+        double f = lo + (hi - lo) * k / GRID;
+        double d = carg(fit_accel_frf(b, f)) * 180 / PI - 90;
+        if (prev > 0 && d <= 0 && prev < 90) {
+            double a = fp, c = f;
+            for (int it = 0; it < 60; it++) {
+                double m = 0.5 * (a + c);
+                if (carg(fit_accel_frf(b, m)) * 180 / PI - 90 > 0)
+                    a = m;
+                else
+                    c = m;
+            }
+            return 0.5 * (a + c);
+        }
+        prev = d;
+        fp = f;
+    }
+    return NAN;
+}
+
 int fit_beam(const feeder_params *base, const fit_point *pts, size_t n, fit_result *r, char *err, size_t errlen)
 {
     gsl_set_error_handler_off(); /* errors are returned, not fatal */
@@ -412,6 +438,7 @@ int fit_beam(const feeder_params *base, const fit_point *pts, size_t n, fit_resu
     r->residual_rms = resid;
     r->resonance_hz = beam_resonance_hz(&b);
     accel_peak_grid(&b, pts[0].f_hz, pts[n - 1].f_hz, &r->accel_peak_hz);
+    r->phase90_hz = phase90(&b, pts[0].f_hz, pts[n - 1].f_hz);
     r->measured_peak_hz = peak_hz;
     r->zeta1 = b.zeta[0];
     r->iterations = (int)best_it;

@@ -99,6 +99,8 @@ typedef struct {
     double residual_rms;        /* rms |A_model - A_meas| / |A_meas| over the points */
     double resonance_hz;        /* fitted model's first resonance (peak of the horizontal FRF) */
     double accel_peak_hz;       /* fitted model's acceleration-gain peak */
+    double phase90_hz;          /* where the fitted acceleration phase crosses +90 deg
+                                   (~ the undamped first mode); NAN if not in the sweep */
     double measured_peak_hz;    /* the sweep's gain peak (fit_sweep_check) */
     double zeta1;               /* fitted first-mode damping ratio */
     int iterations;

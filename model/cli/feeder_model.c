@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "args.h"
@@ -19,6 +20,7 @@
 #include "../beam.h"
 #include "../codegen.h"
 #include "../feeder.h"
+#include "../fit.h"
 #include "../params.h"
 #include "../transport.h"
 
@@ -729,6 +731,311 @@ static int cmd_codegen(int argc, char **argv)
     return 0;
 }
 
+/* ---- sweep, fit, fit-speed (issue 9: commissioning) ---- */
+
+/* The model's acceleration FRF per volt in the sweep file's format
+ * (model/fit.h): what a perfect sensor measures. */
+static void write_sweep_csv(FILE *out, const beam_model *b, double f0, double f1, long np)
+{
+    fprintf(out, "freq_hz,gain_m_s2_per_V,phase_deg\n");
+    for (long k = 0; k < np; k++) {
+        double f = f0 + (f1 - f0) * (double)k / (double)(np - 1);
+        double complex a = fit_accel_frf(b, f);
+        double ph = carg(a) * 180 / PI;
+        if (ph <= -180)
+            ph += 360;
+        fprintf(out, "%.6f,%.9g,%.6f\n", f, cabs(a), ph);
+    }
+}
+
+static int cmd_sweep(int argc, char **argv)
+{
+    OPTS({"from", 1, NULL, 0}, {"to", 1, NULL, 0}, {"points", 1, NULL, 0});
+    char err[512];
+    if (args_parse(argc, argv, 2, opts, NOPTS, err, sizeof err))
+        return fail(err);
+    if (has(opts, NOPTS, "json"))
+        return fail("sweep writes CSV only (no --json)");
+    double f0, f1;
+    long np;
+    int rc;
+    if ((rc = num(opts, NOPTS, "from", 1, 0, &f0, positive, "must be > 0")) ||
+        (rc = num(opts, NOPTS, "to", 1, 0, &f1, positive, "must be > 0")))
+        return rc;
+    if (!has(opts, NOPTS, "points"))
+        return fail("missing --points");
+    if (args_int("points", opt_str(opts, NOPTS, "points"), 2, FIT_MAX_POINTS, &np, err, sizeof err))
+        return fail(err);
+    if (!(f1 > f0))
+        return fail("--to must be above --from");
+    feeder_params p;
+    beam_model b;
+    if ((rc = load(opts, NOPTS, &p)) || (rc = build(&p, 0, &b)))
+        return rc;
+    write_sweep_csv(stdout, &b, f0, f1, np);
+    return 0;
+}
+
+/* Writes a parameter file through a temporary and a rename, so that a
+ * failed write leaves no file (or the previous one). */
+static int write_params_file(const char *path, const feeder_params *p, const char *header)
+{
+    char tmp[PATH_MAX];
+    char err[PATH_MAX + 64];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
+        return fail("--out: path too long");
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        snprintf(err, sizeof err, "--out: cannot write '%s'", path);
+        return fail(err);
+    }
+    int bad = feeder_params_write(f, p, header) != 0;
+    bad |= fclose(f) != 0;
+    if (bad || rename(tmp, path) != 0) {
+        unlink(tmp);
+        snprintf(err, sizeof err, "--out: write to '%s' failed", path);
+        return fail(err);
+    }
+    return 0;
+}
+
+/* model/plots/sweep.gp from the working directory or next to the tree the
+ * executable was built in (as default_params). */
+static const char *sweep_gp(void)
+{
+    static const char rel[] = "model/plots/sweep.gp";
+    static char path[PATH_MAX];
+    if (access(rel, R_OK) == 0)
+        return rel;
+    ssize_t n = readlink("/proc/self/exe", path, sizeof path - 1);
+    if (n > 0) {
+        path[n] = '\0';
+        char *slash = strrchr(path, '/');
+        if (slash) {
+            *slash = '\0';
+            size_t used = strlen(path);
+            snprintf(path + used, sizeof path - used, "/../../%s", rel);
+            if (access(path, R_OK) == 0)
+                return path;
+        }
+    }
+    return NULL;
+}
+
+/* gnuplot model/plots/sweep.gp: measured points against the fitted model
+ * (a fine grid over the swept range). Runs gnuplot directly (no shell). */
+static int plot_sweep(const char *png, const char *sweep_path, const beam_model *b, double f0, double f1,
+                      const char *title)
+{
+    const char *gp = sweep_gp();
+    if (!gp)
+        return fail("--plot: model/plots/sweep.gp not found");
+    if (strchr(png, '\'') || strchr(sweep_path, '\'') || strchr(title, '\''))
+        return fail("--plot: paths with a quote (') are not supported");
+    char model_csv[] = "/tmp/feeder-fit-model-XXXXXX";
+    int fd = mkstemp(model_csv);
+    if (fd < 0)
+        return fail("--plot: cannot create a temporary file");
+    FILE *m = fdopen(fd, "w");
+    if (!m) {
+        close(fd);
+        unlink(model_csv);
+        return fail("--plot: cannot create a temporary file");
+    }
+    write_sweep_csv(m, b, f0, f1, 1000);
+    if (fclose(m) != 0) {
+        unlink(model_csv);
+        return fail("--plot: cannot write a temporary file");
+    }
+    char expr[3 * PATH_MAX + 512];
+    snprintf(expr, sizeof expr, "MEAS='%s'; MODEL='%s'; OUT='%s'; TITLE='%s'", sweep_path, model_csv, png, title);
+    fflush(stdout);
+    pid_t pid = fork();
+    if (pid == 0) {
+        execlp("gnuplot", "gnuplot", "-e", expr, gp, (char *)NULL);
+        _exit(127);
+    }
+    int st = -1;
+    if (pid > 0)
+        waitpid(pid, &st, 0);
+    unlink(model_csv);
+    if (pid < 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0) {
+        char err[PATH_MAX + 64];
+        snprintf(err, sizeof err, "--plot: gnuplot failed writing '%s'%s", png,
+                 WIFEXITED(st) && WEXITSTATUS(st) == 127 ? " (gnuplot not installed?)" : "");
+        return fail(err);
+    }
+    return 0;
+}
+
+static int cmd_fit(int argc, char **argv)
+{
+    OPTS({"sweep", 1, NULL, 0}, {"out", 1, NULL, 0}, {"plot", 1, NULL, 0});
+    char err[1024];
+    if (args_parse(argc, argv, 2, opts, NOPTS, err, sizeof err))
+        return fail(err);
+    const char *sweep_path = opt_str(opts, NOPTS, "sweep"), *out_path = opt_str(opts, NOPTS, "out");
+    const char *png = opt_str(opts, NOPTS, "plot");
+    if (!sweep_path)
+        return fail("missing --sweep SWEEP.csv");
+    if (!out_path)
+        return fail("missing --out FITTED.ini");
+    feeder_params base;
+    int rc;
+    if ((rc = load(opts, NOPTS, &base)))
+        return rc;
+    static fit_point pts[FIT_MAX_POINTS];
+    size_t n;
+    if (fit_sweep_load(sweep_path, pts, FIT_MAX_POINTS, &n, err, sizeof err)) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        return 2;
+    }
+    fit_result r;
+    if (fit_beam(&base, pts, n, &r, err, sizeof err)) {
+        fprintf(stderr, "%s: %s: refused: %s\n", prog, sweep_path, err);
+        return 2;
+    }
+    beam_model b0, b;
+    if ((rc = build(&base, 0, &b0)) || (rc = build(&r.fitted, 0, &b)))
+        return rc;
+    const char *base_path = opt_str(opts, NOPTS, "params") ? opt_str(opts, NOPTS, "params") : default_params();
+    if (png) {
+        char title[256];
+        snprintf(title, sizeof title, "Sweep and fitted model: resonance %.2f Hz, residual %.2f %%", r.resonance_hz,
+                 100 * r.residual_rms);
+        if ((rc = plot_sweep(png, sweep_path, &b, pts[0].f_hz, pts[n - 1].f_hz, title)))
+            return rc;
+    }
+    char header[4096];
+    snprintf(header, sizeof header,
+             "Fitted by: feeder-model fit --params %s --sweep %s\n"
+             "(%zu points, %.6g..%.6g Hz; gain peak of the sweep %.4f Hz). BASE's first resonance: %.4f Hz.\n"
+             "Fitted to the measured acceleration FRF (complex, per volt) by nonlinear least squares\n"
+             "(gsl_multifit_nlinear, trust region / Levenberg-Marquardt, %d iterations from the %s start);\n"
+             "three factors on BASE, 1-sigma from the covariance scaled by the residual variance:\n"
+             "- [calibration] leaf_spring_stiffness_factor x %.6f +- %.2g (now %.10g)\n"
+             "- [calibration] moment_per_volt_factor x %.6f +- %.2g (now %.10g)\n"
+             "- [damping] rayleigh_a_per_s and rayleigh_b_s x %.6f +- %.2g (first-mode damping ratio %.5f)\n"
+             "Residual: %.3f %% rms relative. Fitted first resonance (peak of the horizontal FRF): %.4f Hz;\n"
+             "acceleration-gain peak %.4f Hz, acceleration phase +90 deg at %.4f Hz. Nothing else differs from BASE.",
+             base_path, sweep_path, n, pts[0].f_hz, pts[n - 1].f_hz, r.measured_peak_hz, beam_resonance_hz(&b0),
+             r.iterations, r.start, r.stiffness_factor, r.sigma_stiffness, r.fitted.leaf_stiffness_factor,
+             r.moment_factor, r.sigma_moment, r.fitted.moment_factor, r.damping_factor, r.sigma_damping, r.zeta1,
+             100 * r.residual_rms, r.resonance_hz, r.accel_peak_hz, r.phase90_hz);
+    if ((rc = write_params_file(out_path, &r.fitted, header)))
+        return rc;
+    if (has(opts, NOPTS, "json")) {
+        json_writer j;
+        json_begin(&j, stdout);
+        json_num(&j, "sweep_peak_hz", r.measured_peak_hz);
+        json_num(&j, "fitted_resonance_hz", r.resonance_hz);
+        json_num(&j, "fitted_accel_peak_hz", r.accel_peak_hz);
+        json_num(&j, "fitted_phase90_hz", r.phase90_hz);
+        json_num(&j, "leaf_spring_stiffness_factor", r.fitted.leaf_stiffness_factor);
+        json_num(&j, "moment_per_volt_factor", r.fitted.moment_factor);
+        json_num(&j, "rayleigh_a_per_s", r.fitted.rayleigh_a_per_s);
+        json_num(&j, "rayleigh_b_s", r.fitted.rayleigh_b_s);
+        json_num(&j, "stiffness_ratio", r.stiffness_factor);
+        json_num(&j, "stiffness_ratio_sigma", r.sigma_stiffness);
+        json_num(&j, "moment_ratio", r.moment_factor);
+        json_num(&j, "moment_ratio_sigma", r.sigma_moment);
+        json_num(&j, "damping_ratio_factor", r.damping_factor);
+        json_num(&j, "damping_ratio_factor_sigma", r.sigma_damping);
+        json_num(&j, "zeta1", r.zeta1);
+        json_num(&j, "residual", r.residual_rms);
+        json_int(&j, "points", (long)n);
+        json_int(&j, "iterations", r.iterations);
+        json_str(&j, "out", out_path);
+        if (png)
+            json_str(&j, "plot", png);
+        json_end(&j);
+    } else {
+        printf("sweep: %zu points, %.6g..%.6g Hz, gain peak %.4f Hz\n", n, pts[0].f_hz, pts[n - 1].f_hz,
+               r.measured_peak_hz);
+        printf("fitted (factor on BASE +- 1 sigma -> value):\n");
+        printf("  leaf_spring_stiffness_factor x %.6f +- %.2g -> %.10g\n", r.stiffness_factor, r.sigma_stiffness,
+               r.fitted.leaf_stiffness_factor);
+        printf("  moment_per_volt_factor       x %.6f +- %.2g -> %.10g\n", r.moment_factor, r.sigma_moment,
+               r.fitted.moment_factor);
+        printf("  damping (a and b)            x %.6f +- %.2g -> a %.6g /s, b %.6g s (zeta1 %.5f)\n",
+               r.damping_factor, r.sigma_damping, r.fitted.rayleigh_a_per_s, r.fitted.rayleigh_b_s, r.zeta1);
+        printf("residual: %.3f %% rms relative (%d iterations, %s start)\n", 100 * r.residual_rms, r.iterations,
+               r.start);
+        printf("fitted resonance: %.4f Hz (acceleration peak %.4f Hz, phase +90 deg at %.4f Hz); BASE's %.4f Hz\n",
+               r.resonance_hz, r.accel_peak_hz, r.phase90_hz, beam_resonance_hz(&b0));
+        printf("written to %s%s%s\n", out_path, png ? ", plot " : "", png ? png : "");
+    }
+    return 0;
+}
+
+static int cmd_fit_speed(int argc, char **argv)
+{
+    OPTS({"voltage", 1, NULL, 0}, {"freq", 1, NULL, 0}, {"speed-mm-s", 1, NULL, 0}, {"out", 1, NULL, 0},
+         {"parameter", 1, NULL, 0});
+    char err[1024];
+    if (args_parse(argc, argv, 2, opts, NOPTS, err, sizeof err))
+        return fail(err);
+    double v, f, s;
+    int rc;
+    if ((rc = num(opts, NOPTS, "voltage", 1, 0, &v, positive, "must be > 0")) ||
+        (rc = num(opts, NOPTS, "freq", 1, 0, &f, positive, "must be > 0")) ||
+        (rc = num(opts, NOPTS, "speed-mm-s", 1, 0, &s, positive, "must be > 0")))
+        return rc;
+    const char *out_path = opt_str(opts, NOPTS, "out"), *which_s = opt_str(opts, NOPTS, "parameter");
+    if (!out_path)
+        return fail("missing --out OUT.ini");
+    fit_speed_param which = FIT_SPEED_TILT;
+    if (which_s && !strcmp(which_s, "restitution"))
+        which = FIT_SPEED_RESTITUTION;
+    else if (which_s && strcmp(which_s, "tilt"))
+        return fail("--parameter: expected tilt or restitution");
+    feeder_params base, out;
+    if ((rc = load(opts, NOPTS, &base)))
+        return rc;
+    double x;
+    if (fit_speed(&base, which, v, f, s * 1e-3, &out, &x, err, sizeof err)) {
+        fprintf(stderr, "%s: refused: %s\n", prog, err);
+        return 2;
+    }
+    beam_model b0, b;
+    if ((rc = build(&base, 0, &b0)) || (rc = build(&out, 0, &b)))
+        return rc;
+    feeder_operating_point op0, op;
+    feeder_operating_point_at(&base, &b0, v, f, &op0);
+    feeder_operating_point_at(&out, &b, v, f, &op);
+    const char *base_path = opt_str(opts, NOPTS, "params") ? opt_str(opts, NOPTS, "params") : default_params();
+    int tilt = which == FIT_SPEED_TILT;
+    char header[2048];
+    snprintf(header, sizeof header,
+             "Speed-calibrated by: feeder-model fit-speed --params %s --voltage %.10g --freq %.10g --speed-mm-s %.10g%s\n"
+             "One effective part parameter was fitted (Brent's method) so that the model's settled speed at\n"
+             "%.6g V, %.6g Hz is the timed %.6g mm/s (BASE gave %.6g mm/s); nothing else differs from BASE:\n"
+             "- %s = %.6f (BASE %.6f). The sensor sees the amplitude, not the tilt or the restitution;\n"
+             "  this effective value stands in for both (model/fit.h).",
+             base_path, v, f, s, tilt ? "" : " --parameter restitution", v, f, s, op0.part.speed * 1e3,
+             tilt ? "[beam] tilt_deg" : "[part] restitution", x,
+             tilt ? base.alpha_rad * 180 / PI : base.restitution);
+    if ((rc = write_params_file(out_path, &out, header)))
+        return rc;
+    if (has(opts, NOPTS, "json")) {
+        json_writer j;
+        json_begin(&j, stdout);
+        json_str(&j, "parameter", tilt ? "tilt_deg" : "restitution");
+        json_num(&j, "value", x);
+        json_num(&j, "base_value", tilt ? base.alpha_rad * 180 / PI : base.restitution);
+        json_num(&j, "speed_mm_s", op.part.speed * 1e3);
+        json_num(&j, "base_speed_mm_s", op0.part.speed * 1e3);
+        json_num(&j, "throw_number", op.part.throw_number);
+        json_str(&j, "out", out_path);
+        json_end(&j);
+    } else {
+        printf("%s = %.6f (BASE %.6f): %.6f mm/s at %.6g V, %.6g Hz (BASE %.6f mm/s); written to %s\n",
+               tilt ? "tilt_deg" : "restitution", x, tilt ? base.alpha_rad * 180 / PI : base.restitution,
+               op.part.speed * 1e3, v, f, op0.part.speed * 1e3, out_path);
+    }
+    return 0;
+}
+
 typedef struct {
     const char *name;
     int (*fn)(int, char **);
@@ -746,6 +1053,9 @@ static const subcommand CMDS[] = {
     {"trajectory", cmd_trajectory, "--voltage V --freq F [--cycles C] [--points N]   CSV of platform and part"},
     {"grid", cmd_grid, "--voltages V0:V1:N --freqs F0:F1:N   CSV of speed over the grid"},
     {"convergence", cmd_convergence, "[--voltage V] [--freq F]   n = 1..8 modes"},
+    {"sweep", cmd_sweep, "--from F0 --to F1 --points N   the acceleration FRF as a SWEEP.csv (model/fit.h)"},
+    {"fit", cmd_fit, "--sweep SWEEP.csv --out FITTED.ini [--plot SWEEP.png]   fit the beam to a sweep"},
+    {"fit-speed", cmd_fit_speed, "--voltage V --freq F --speed-mm-s S --out OUT.ini [--parameter tilt|restitution]"},
     {"codegen", cmd_codegen, "--out FILE [--tick-hz N] [--sensor-noise S] [--process-noise V]   firmware coefficients"},
 };
 
