@@ -68,5 +68,71 @@ v=$("$B" speed --voltage 150 --freq 250 --params "$T/cal.ini" --json |
     python3 -c 'import json,sys; print(round(json.load(sys.stdin)["speed_mm_s"], 6))')
 [ "$v" = 6.85 ] && ok || bad "calibrated speed $v"
 
+# ---- fit, fit-speed, sweep (issue 9) ----
+# A plant unlike the default: heavier platform, softer spring, weaker patches.
+sed -e 's/^platform_g = .*/platform_g = 130/' -e 's/^leaf_spring_stiffness_factor = .*/leaf_spring_stiffness_factor = 18/' \
+    -e 's/^moment_per_volt_factor = .*/moment_per_volt_factor = 0.9/' -e 's/^rayleigh_b_s = .*/rayleigh_b_s = 9e-5/' \
+    model/params/chao2007.ini >"$T/plant.ini"
+plant_res=$("$B" modes --params "$T/plant.ini" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["resonance_hz"])')
+"$B" sweep --params "$T/plant.ini" --from 165 --to 380 --points 80 >"$T/sweep.csv" && ok || bad "sweep failed"
+[ "$(head -1 "$T/sweep.csv")" = "freq_hz,gain_m_s2_per_V,phase_deg" ] && ok || bad "sweep header $(head -1 "$T/sweep.csv")"
+"$B" fit --sweep "$T/sweep.csv" --out "$T/fit.ini" --plot "$T/sweep.png" --json >"$T/fit.json" && ok || bad "fit failed: $(cat "$T/fit.json")"
+has_keys "$(cat "$T/fit.json")" sweep_peak_hz fitted_resonance_hz leaf_spring_stiffness_factor moment_per_volt_factor \
+    residual stiffness_ratio_sigma moment_ratio_sigma damping_ratio_factor_sigma
+[ -s "$T/sweep.png" ] && ok || bad "fit --plot wrote no PNG"
+# the fitted file loads and has the plant's resonance (within 0.5 %)
+fit_res=$("$B" modes --params "$T/fit.ini" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["resonance_hz"])')
+python3 -c "import sys; sys.exit(0 if abs($fit_res / $plant_res - 1) < 0.005 else 1)" && ok ||
+    bad "fitted resonance $fit_res, plant $plant_res"
+grep -q "^# Fitted by: feeder-model fit --params .* --sweep $T/sweep.csv" "$T/fit.ini" && ok || bad "fit header"
+grep -q "^# Residual: " "$T/fit.ini" && ok || bad "fit header: no residual"
+# reproducible: the same sweep gives the same file
+"$B" fit --sweep "$T/sweep.csv" --out "$T/fit2.ini" >/dev/null && cmp -s "$T/fit.ini" "$T/fit2.ini" && ok || bad "fit not reproducible"
+
+# refused: nothing written, one line, exit 2
+refused fit --sweep "$T/sweep.csv"
+refused fit --out "$T/x.ini"
+refused fit --sweep /nonexistent.csv --out "$T/x.ini"
+refused sweep --from 100 --to 50 --points 10
+refused fit-speed --voltage 150 --freq 250 --out "$T/x.ini"
+refused fit-speed --voltage 150 --freq 250 --speed-mm-s 7 --out "$T/x.ini" --parameter mass
+refused fit-speed --voltage 150 --freq 250 --speed-mm-s 5000 --out "$T/x.ini"
+refused fit-speed --voltage 20 --freq 250 --speed-mm-s 5 --out "$T/x.ini"
+# crafted sweeps, each with its reason
+sweep_refused() { # NAME REASON: $T/$NAME.csv refused with REASON in the message, no output file
+    refused fit --sweep "$T/$1.csv" --out "$T/$1.ini"
+    grep -q "$2" "$T/err" && ok || bad "$1: expected '$2' in: $(cat "$T/err")"
+    [ ! -e "$T/$1.ini" ] && [ ! -e "$T/$1.ini.tmp" ] && ok || bad "$1: a file was written"
+}
+head -6 "$T/sweep.csv" >"$T/few.csv"
+sweep_refused few "at least"
+head -30 "$T/sweep.csv" >"$T/edge.csv"            # stops below the resonance
+sweep_refused edge "no peak inside"
+awk -F, 'NR == 1 { print; next } { printf "%s,%.4f,%s\n", $1, 1 + 0.01 * (NR % 3), $3 }' "$T/sweep.csv" >"$T/flat.csv"
+sweep_refused flat "flat response"
+awk -F, 'NR == 1 { print; next } { printf "%s,%s,90\n", $1, $2 }' "$T/sweep.csv" >"$T/nophase.csv"
+sweep_refused nophase "does not turn"
+awk -F, 'NR == 1 { print; next } { printf "%s,%.6g,%s\n", $1, $2 * (1 + 0.4 * ((NR * 7919) % 11 - 5) / 5), $3 }' "$T/sweep.csv" >"$T/noisy.csv"
+sweep_refused noisy "residual"
+awk -F, 'NR == 1 { print; next } { printf "%s,%.6g,%s\n", $1, $2 * 50, $3 }' "$T/sweep.csv" >"$T/absurd.csv"
+sweep_refused absurd "outside 0.1..10"
+sed '5s/,[^,]*,/,abc,/' "$T/sweep.csv" >"$T/nan.csv"
+sweep_refused nan "nan.csv:5: gain: 'abc' is not a number"
+sed '1s/.*/freq,gain,phase/' "$T/sweep.csv" >"$T/hdr.csv"
+sweep_refused hdr "hdr.csv:1: expected the header"
+sed '7s/$/,20,1/' "$T/sweep.csv" >"$T/cols.csv"
+sweep_refused cols "cols.csv:7: more than 3 columns"
+
+# fit-speed: a tilted plant's timed speed gives its tilt back
+sed 's/^tilt_deg = 15/tilt_deg = 18/' model/params/chao2007.ini >"$T/tilted.ini"
+S=$("$B" speed --params "$T/tilted.ini" --voltage 150 --freq 250 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
+"$B" fit-speed --voltage 150 --freq 250 --speed-mm-s "$S" --out "$T/speed.ini" --json >"$T/speed.json" && ok || bad "fit-speed failed"
+has_keys "$(cat "$T/speed.json")" parameter value speed_mm_s base_speed_mm_s
+t=$(python3 -c 'import json,sys; print(round(json.load(open(sys.argv[1]))["value"], 3))' "$T/speed.json")
+[ "$t" = 18.0 ] && ok || bad "fit-speed tilt $t"
+v=$("$B" speed --params "$T/speed.ini" --voltage 180 --freq 240 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
+w=$("$B" speed --params "$T/tilted.ini" --voltage 180 --freq 240 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
+python3 -c "import sys; sys.exit(0 if abs($v / $w - 1) < 0.05 else 1)" && ok || bad "fit-speed: $v against $w mm/s at 180 V 240 Hz"
+
 echo "feeder-model CLI: $pass passed, $fail failed"
 [ $fail -eq 0 ]
