@@ -214,7 +214,12 @@ typedef struct {
     double complex *meas;   /* measured phasors */
 } fit_ctx;
 
-static feeder_params apply(const feeder_params *base, const double x[3])
+/* x: ln of the three factors, then the delay in units of DELAY_UNIT_S
+ * (so that every parameter the solver sees is of order 1). */
+#define NPAR 4
+#define DELAY_UNIT_S 1e-4
+
+static feeder_params apply(const feeder_params *base, const double x[NPAR])
 {
     feeder_params q = *base;
     q.leaf_stiffness_factor *= exp(x[0]);
@@ -227,8 +232,10 @@ static feeder_params apply(const feeder_params *base, const double x[3])
 static int residuals(const gsl_vector *xv, void *data, gsl_vector *f)
 {
     const fit_ctx *c = data;
-    double x[3] = {gsl_vector_get(xv, 0), gsl_vector_get(xv, 1), gsl_vector_get(xv, 2)};
-    for (int i = 0; i < 3; i++)
+    double x[NPAR];
+    for (size_t i = 0; i < NPAR; i++)
+        x[i] = gsl_vector_get(xv, i);
+    for (int i = 0; i < NPAR; i++)
         if (!(fabs(x[i]) < 10)) /* e^10: far outside anything we accept; keep the solver finite */
             return GSL_EDOM;
     feeder_params q = apply(c->base, x);
@@ -236,7 +243,9 @@ static int residuals(const gsl_vector *xv, void *data, gsl_vector *f)
     if (beam_build(&q, 0, &b))
         return GSL_EDOM;
     for (size_t k = 0; k < c->n; k++) {
-        double complex d = (fit_accel_frf(&b, c->pts[k].f_hz) - c->meas[k]) / cabs(c->meas[k]);
+        double fk = c->pts[k].f_hz;
+        double complex m = fit_accel_frf(&b, fk) * cexp(-I * 2 * PI * fk * x[3] * DELAY_UNIT_S);
+        double complex d = (m - c->meas[k]) / cabs(c->meas[k]);
         gsl_vector_set(f, 2 * k, creal(d));
         gsl_vector_set(f, 2 * k + 1, cimag(d));
     }
@@ -245,7 +254,7 @@ static int residuals(const gsl_vector *xv, void *data, gsl_vector *f)
 
 static double resonance_for(const feeder_params *base, double x0)
 {
-    double x[3] = {x0, 0, 0};
+    double x[NPAR] = {x0, 0, 0, 0};
     feeder_params q = apply(base, x);
     beam_model b;
     return beam_build(&q, 0, &b) ? NAN : beam_resonance_hz(&b);
@@ -253,19 +262,19 @@ static double resonance_for(const feeder_params *base, double x0)
 
 /* One solve from x (in/out). Returns 0 with *chisq, *iters and the scaled
  * covariance in cov, or -1. */
-static int solve(fit_ctx *c, double x[3], double *chisq, size_t *iters, double cov[3][3])
+static int solve(fit_ctx *c, double x[NPAR], double *chisq, size_t *iters, double cov[NPAR][NPAR])
 {
     size_t nres = 2 * c->n;
     gsl_multifit_nlinear_parameters prm = gsl_multifit_nlinear_default_parameters();
     prm.trs = gsl_multifit_nlinear_trs_lm;
-    gsl_multifit_nlinear_fdf fdf = {residuals, NULL, NULL, nres, 3, c, 0, 0, 0};
-    gsl_multifit_nlinear_workspace *w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &prm, nres, 3);
-    gsl_vector *x0 = gsl_vector_alloc(3);
-    gsl_matrix *covm = gsl_matrix_alloc(3, 3);
+    gsl_multifit_nlinear_fdf fdf = {residuals, NULL, NULL, nres, NPAR, c, 0, 0, 0};
+    gsl_multifit_nlinear_workspace *w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &prm, nres, NPAR);
+    gsl_vector *x0 = gsl_vector_alloc(NPAR);
+    gsl_matrix *covm = gsl_matrix_alloc(NPAR, NPAR);
     int rc = -1;
     if (!w || !x0 || !covm)
         goto out;
-    for (size_t i = 0; i < 3; i++)
+    for (size_t i = 0; i < NPAR; i++)
         gsl_vector_set(x0, i, x[i]);
     if (gsl_multifit_nlinear_init(x0, &fdf, w) != GSL_SUCCESS)
         goto out;
@@ -280,10 +289,10 @@ static int solve(fit_ctx *c, double x[3], double *chisq, size_t *iters, double c
     gsl_matrix *J = gsl_multifit_nlinear_jac(w);
     if (gsl_multifit_nlinear_covar(J, 0.0, covm) != GSL_SUCCESS)
         goto out;
-    double s2 = ss / (double)(nres - 3);
-    for (size_t i = 0; i < 3; i++) {
+    double s2 = ss / (double)(nres - NPAR);
+    for (size_t i = 0; i < NPAR; i++) {
         x[i] = gsl_vector_get(xs, i);
-        for (size_t j = 0; j < 3; j++)
+        for (size_t j = 0; j < NPAR; j++)
             cov[i][j] = gsl_matrix_get(covm, i, j) * s2;
     }
     *chisq = ss;
@@ -356,7 +365,7 @@ int fit_beam(const feeder_params *base, const fit_point *pts, size_t n, fit_resu
     /* Start 2: stiffness so that the model's resonance is on the measured
      * peak (monotone: bisect in log), then the moment to the measured gain
      * at the peak point. */
-    double xr[3] = {0, 0, 0};
+    double xr[NPAR] = {0, 0, 0, 0};
     double lo = log(FIT_FACTOR_MIN), hi = log(FIT_FACTOR_MAX);
     int have_res = resonance_for(base, lo) < peak_hz && resonance_for(base, hi) > peak_hz;
     for (int k = 0; have_res && k < 60; k++) {
@@ -378,11 +387,11 @@ int fit_beam(const feeder_params *base, const fit_point *pts, size_t n, fit_resu
             xr[1] = log(pts[ip].gain_m_s2_per_V / cabs(fit_accel_frf(&b, pts[ip].f_hz)));
     }
 
-    double best_x[3] = {0, 0, 0}, best_cov[3][3], best_chi = INFINITY;
+    double best_x[NPAR] = {0, 0, 0, 0}, best_cov[NPAR][NPAR] = {{0}}, best_chi = INFINITY;
     size_t best_it = 0;
     const char *best_start = NULL;
     for (int s = 0; s < 2; s++) {
-        double x[3] = {0, 0, 0}, cov[3][3], chi;
+        double x[NPAR] = {0, 0, 0, 0}, cov[NPAR][NPAR], chi;
         size_t it;
         if (s == 1) {
             if (!have_res)
@@ -411,6 +420,12 @@ int fit_beam(const feeder_params *base, const fit_point *pts, size_t n, fit_resu
                      fname[i], fac[i], FIT_FACTOR_MIN, FIT_FACTOR_MAX);
             return -1;
         }
+    double delay = best_x[3] * DELAY_UNIT_S;
+    if (!(fabs(delay) <= FIT_MAX_DELAY_S)) {
+        snprintf(err, errlen, "fitted sensor delay %.4g us is beyond +-%.0f us: not a sweep of this sensor chain",
+                 delay * 1e6, FIT_MAX_DELAY_S * 1e6);
+        return -1;
+    }
     if (resid > FIT_MAX_RESIDUAL) {
         snprintf(err, errlen, "residual after the fit %.2f %% > %.0f %%: the sweep is too noisy or not this model's",
                  100 * resid, 100 * FIT_MAX_RESIDUAL);
@@ -435,6 +450,8 @@ int fit_beam(const feeder_params *base, const fit_point *pts, size_t n, fit_resu
     r->sigma_stiffness = fac[0] * sqrt(best_cov[0][0]);
     r->sigma_moment = fac[1] * sqrt(best_cov[1][1]);
     r->sigma_damping = fac[2] * sqrt(best_cov[2][2]);
+    r->delay_s = delay;
+    r->sigma_delay_s = DELAY_UNIT_S * sqrt(best_cov[3][3]);
     r->residual_rms = resid;
     r->resonance_hz = beam_resonance_hz(&b);
     accel_peak_grid(&b, pts[0].f_hz, pts[n - 1].f_hz, &r->accel_peak_hz);

@@ -36,6 +36,14 @@
  *     zeta1 = (a / w1 + b w1) / 2 is observable, so fitting a and b
  *     separately would be degenerate (an unbounded covariance); scaling
  *     both keeps BASE's split between them.
+ * And a fourth, of the measurement, not of the beam: the delay tau of the
+ * sensor chain (ADC sampling, filters, the drive's update one tick late),
+ * A_meas = A e^(-j w tau). 50 us (two ticks at 40 kHz) is 5 deg at 280 Hz,
+ * and a phase error near the resonance is a frequency error (the phase
+ * falls ~1/zeta1 rad per unit of relative frequency): unfitted, it moves
+ * the fitted resonance by 0.8 % (tests/unit/test_fit.c). It is linear in
+ * f while the mode's phase is a step, so it is identifiable; it is
+ * reported, and not written into the parameter file.
  * No mass parameter: around the first mode the response is
  * A ~ -w^2 R / (w1^2 - w^2 + 2 j zeta1 w1 w), three numbers (w1, the
  * residue R and zeta1) that the three factors set independently. A
@@ -67,6 +75,7 @@ enum {
 #define FIT_MAX_RESIDUAL 0.10       /* rms relative residual after the fit */
 #define FIT_FACTOR_MIN 0.1          /* fitted factors outside [0.1, 10] of BASE: refused */
 #define FIT_FACTOR_MAX 10.0
+#define FIT_MAX_DELAY_S 1e-3        /* |fitted sensor delay| beyond: refused */
 
 typedef struct {
     double f_hz;
@@ -96,6 +105,7 @@ typedef struct {
     double moment_factor;
     double damping_factor;
     double sigma_stiffness, sigma_moment, sigma_damping; /* of the factors (same units) */
+    double delay_s, sigma_delay_s; /* the sensor chain's fitted delay (s), not part of the beam */
     double residual_rms;        /* rms |A_model - A_meas| / |A_meas| over the points */
     double resonance_hz;        /* fitted model's first resonance (peak of the horizontal FRF) */
     double accel_peak_hz;       /* fitted model's acceleration-gain peak */
@@ -107,17 +117,19 @@ typedef struct {
     const char *start;          /* "base" or "resonance": the start that won */
 } fit_result;
 
-/* Checks the sweep (fit_sweep_check) and fits the three factors by
+/* Checks the sweep (fit_sweep_check) and fits the three factors and the
+ * sensor delay by
  * nonlinear least squares (gsl_multifit_nlinear, trust region with
  * Levenberg-Marquardt steps, finite-difference Jacobian) on the complex
  * relative residual (A_model - A_meas) / |A_meas| (real and imaginary
  * parts: 2 n residuals), from two starts: BASE, and BASE with the
  * stiffness moved so that the model's resonance lies on the measured peak
  * and the moment scaled to the measured gain there. The better one wins.
- * Sigmas: sqrt(diag(covar)) scaled by the residual variance chi^2/(2n-3).
+ * Sigmas: sqrt(diag(covar)) scaled by the residual variance chi^2/(2n-4).
  * Refuses (returns -1 with the reason, *r untouched where noted) a sweep
  * the check refuses, a failed solver, a residual above FIT_MAX_RESIDUAL
- * or a factor outside [FIT_FACTOR_MIN, FIT_FACTOR_MAX]. */
+ * a factor outside [FIT_FACTOR_MIN, FIT_FACTOR_MAX] or a delay beyond
+ * FIT_MAX_DELAY_S. */
 int fit_beam(const feeder_params *base, const fit_point *pts, size_t n, fit_result *r, char *err, size_t errlen);
 
 /* Speed calibration (issue 9 item 6): the accelerometer sees the

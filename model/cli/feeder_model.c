@@ -735,12 +735,12 @@ static int cmd_codegen(int argc, char **argv)
 
 /* The model's acceleration FRF per volt in the sweep file's format
  * (model/fit.h): what a perfect sensor measures. */
-static void write_sweep_csv(FILE *out, const beam_model *b, double f0, double f1, long np)
+static void write_sweep_csv(FILE *out, const beam_model *b, double f0, double f1, long np, double delay_s)
 {
     fprintf(out, "freq_hz,gain_m_s2_per_V,phase_deg\n");
     for (long k = 0; k < np; k++) {
         double f = f0 + (f1 - f0) * (double)k / (double)(np - 1);
-        double complex a = fit_accel_frf(b, f);
+        double complex a = fit_accel_frf(b, f) * cexp(-I * 2 * PI * f * delay_s);
         double ph = carg(a) * 180 / PI;
         if (ph <= -180)
             ph += 360;
@@ -772,7 +772,7 @@ static int cmd_sweep(int argc, char **argv)
     beam_model b;
     if ((rc = load(opts, NOPTS, &p)) || (rc = build(&p, 0, &b)))
         return rc;
-    write_sweep_csv(stdout, &b, f0, f1, np);
+    write_sweep_csv(stdout, &b, f0, f1, np, 0);
     return 0;
 }
 
@@ -824,8 +824,8 @@ static const char *sweep_gp(void)
 
 /* gnuplot model/plots/sweep.gp: measured points against the fitted model
  * (a fine grid over the swept range). Runs gnuplot directly (no shell). */
-static int plot_sweep(const char *png, const char *sweep_path, const beam_model *b, double f0, double f1,
-                      const char *title)
+static int plot_sweep(const char *png, const char *sweep_path, const beam_model *b, double delay_s, double f0,
+                      double f1, const char *title)
 {
     const char *gp = sweep_gp();
     if (!gp)
@@ -842,7 +842,7 @@ static int plot_sweep(const char *png, const char *sweep_path, const beam_model 
         unlink(model_csv);
         return fail("--plot: cannot create a temporary file");
     }
-    write_sweep_csv(m, b, f0, f1, 1000);
+    write_sweep_csv(m, b, f0, f1, 1000, delay_s);
     if (fclose(m) != 0) {
         unlink(model_csv);
         return fail("--plot: cannot write a temporary file");
@@ -903,7 +903,7 @@ static int cmd_fit(int argc, char **argv)
         char title[256];
         snprintf(title, sizeof title, "Sweep and fitted model: resonance %.2f Hz, residual %.2f %%", r.resonance_hz,
                  100 * r.residual_rms);
-        if ((rc = plot_sweep(png, sweep_path, &b, pts[0].f_hz, pts[n - 1].f_hz, title)))
+        if ((rc = plot_sweep(png, sweep_path, &b, r.delay_s, pts[0].f_hz, pts[n - 1].f_hz, title)))
             return rc;
     }
     char header[4096];
@@ -916,12 +916,13 @@ static int cmd_fit(int argc, char **argv)
              "- [calibration] leaf_spring_stiffness_factor x %.6f +- %.2g (now %.10g)\n"
              "- [calibration] moment_per_volt_factor x %.6f +- %.2g (now %.10g)\n"
              "- [damping] rayleigh_a_per_s and rayleigh_b_s x %.6f +- %.2g (first-mode damping ratio %.5f)\n"
+             "and the sensor chain's delay, %.2f +- %.2g us (of the measurement; not in this file).\n"
              "Residual: %.3f %% rms relative. Fitted first resonance (peak of the horizontal FRF): %.4f Hz;\n"
              "acceleration-gain peak %.4f Hz, acceleration phase +90 deg at %.4f Hz. Nothing else differs from BASE.",
              base_path, sweep_path, n, pts[0].f_hz, pts[n - 1].f_hz, r.measured_peak_hz, beam_resonance_hz(&b0),
              r.iterations, r.start, r.stiffness_factor, r.sigma_stiffness, r.fitted.leaf_stiffness_factor,
              r.moment_factor, r.sigma_moment, r.fitted.moment_factor, r.damping_factor, r.sigma_damping, r.zeta1,
-             100 * r.residual_rms, r.resonance_hz, r.accel_peak_hz, r.phase90_hz);
+             r.delay_s * 1e6, r.sigma_delay_s * 1e6, 100 * r.residual_rms, r.resonance_hz, r.accel_peak_hz, r.phase90_hz);
     if ((rc = write_params_file(out_path, &r.fitted, header)))
         return rc;
     if (has(opts, NOPTS, "json")) {
@@ -942,6 +943,8 @@ static int cmd_fit(int argc, char **argv)
         json_num(&j, "damping_ratio_factor", r.damping_factor);
         json_num(&j, "damping_ratio_factor_sigma", r.sigma_damping);
         json_num(&j, "zeta1", r.zeta1);
+        json_num(&j, "sensor_delay_us", r.delay_s * 1e6);
+        json_num(&j, "sensor_delay_us_sigma", r.sigma_delay_s * 1e6);
         json_num(&j, "residual", r.residual_rms);
         json_int(&j, "points", (long)n);
         json_int(&j, "iterations", r.iterations);
@@ -959,6 +962,8 @@ static int cmd_fit(int argc, char **argv)
                r.fitted.moment_factor);
         printf("  damping (a and b)            x %.6f +- %.2g -> a %.6g /s, b %.6g s (zeta1 %.5f)\n",
                r.damping_factor, r.sigma_damping, r.fitted.rayleigh_a_per_s, r.fitted.rayleigh_b_s, r.zeta1);
+        printf("  sensor delay                 %.3f +- %.2g us (the measurement's; not written)\n", r.delay_s * 1e6,
+               r.sigma_delay_s * 1e6);
         printf("residual: %.3f %% rms relative (%d iterations, %s start)\n", 100 * r.residual_rms, r.iterations,
                r.start);
         printf("fitted resonance: %.4f Hz (acceleration peak %.4f Hz, phase +90 deg at %.4f Hz); BASE's %.4f Hz\n",

@@ -57,14 +57,15 @@ static double gauss(void)
 /* The phasor a lock-in measures for a true acceleration A (per volt) at
  * f_hz: samples of offset + gain * a(t) + noise, rounded and clipped to the
  * 12-bit ADC, over whole cycles (m samples per cycle, m = round(fs / f)),
- * demodulated against the drive's sine and cosine. noise: LSB, 1 sigma. */
-static double complex lock_in(double complex A, double f_hz, double noise)
+ * demodulated against the drive's sine and cosine. noise: LSB, 1 sigma;
+ * delay_s: the sensor chain's delay (the sample lags the drive). */
+static double complex lock_in(double complex A, double f_hz, double noise, double delay_s)
 {
     int m = (int)lround(SAMPLE_HZ / f_hz);
     int N = m * DWELL_CYCLES;
     double g = sensor_counts_per_m_s2(), off = sensor_offset_counts();
     double si = 0, co = 0, mean = 0;
-    double amp = cabs(A) * SWEEP_V, ph = carg(A);
+    double amp = cabs(A) * SWEEP_V, ph = carg(A) - 2 * PI * f_hz * delay_s;
     static double c[40000];
     for (int k = 0; k < N; k++) {
         double th = 2 * PI * k / m;
@@ -128,14 +129,14 @@ static feeder_params make_plant(double res_hz, double mass_factor, double moment
 }
 
 /* Sweep 0.6..1.4 x res in 1 % steps; phase wrapped into (-180, 180]. */
-static size_t sweep(const feeder_params *plant, double res, double noise, fit_point *pts)
+static size_t sweep(const feeder_params *plant, double res, double noise, double delay_s, fit_point *pts)
 {
     beam_model b;
     assert_int_equal(beam_build(plant, 0, &b), 0);
     size_t n = 0;
     for (int k = 60; k <= 140; k++) {
         double f = res * k / 100.0;
-        double complex A = noise < 0 ? fit_accel_frf(&b, f) : lock_in(fit_accel_frf(&b, f), f, noise);
+        double complex A = noise < 0 ? fit_accel_frf(&b, f) : lock_in(fit_accel_frf(&b, f), f, noise, delay_s);
         double ph = carg(A) * 180 / PI;
         if (ph <= -180)
             ph += 360;
@@ -148,14 +149,15 @@ static size_t sweep(const feeder_params *plant, double res, double noise, fit_po
 typedef struct {
     const char *name;
     double res_hz, mass, moment, damping;
+    double delay_s;     /* of the sensor chain */
 } plant_spec;
 
 static const plant_spec PLANTS[] = {
-    {"260 Hz heavy (+30 % mass), moment -30 %, damping x2", 260, 1.3, 0.7, 2.0},
-    {"280 Hz soft spring, heavier +15 %, moment -15 %, damping x1", 280, 1.15, 0.85, 1.0},
-    {"330 Hz nominal, moment +30 %, damping x0.5", 330, 1.0, 1.3, 0.5},
-    {"360 Hz light (-20 % mass), moment +10 %, damping x1.5", 360, 0.8, 1.1, 1.5},
-    {"400 Hz stiff, light (-30 % mass), moment -30 %, damping x0.5", 400, 0.7, 0.7, 0.5},
+    {"260 Hz heavy (+30 % mass), moment -30 %, damping x2", 260, 1.3, 0.7, 2.0, 50e-6},
+    {"280 Hz soft spring, heavier +15 %, moment -15 %, damping x1", 280, 1.15, 0.85, 1.0, 25e-6},
+    {"330 Hz nominal, moment +30 %, damping x0.5", 330, 1.0, 1.3, 0.5, 0},
+    {"360 Hz light (-20 % mass), moment +10 %, damping x1.5", 360, 0.8, 1.1, 1.5, 75e-6},
+    {"400 Hz stiff, light (-30 % mass), moment -30 %, damping x0.5", 400, 0.7, 0.7, 0.5, 50e-6},
 };
 
 static void fit_plants(void **state)
@@ -163,14 +165,14 @@ static void fit_plants(void **state)
     (void)state;
     feeder_params base = load_default();
     static fit_point pts[FIT_MAX_POINTS];
-    printf("  %-62s %9s %9s %7s %7s %7s %8s %8s\n", "plant", "res_Hz", "fit_Hz", "d_res%", "d250%", "d0.9R%",
-           "resid%", "iter");
+    printf("  %-62s %9s %9s %7s %7s %7s %7s %7s %5s\n", "plant", "res_Hz", "fit_Hz", "d_res%", "d250%", "d0.9R%",
+           "resid%", "tau_us", "iter");
     for (size_t i = 0; i < sizeof PLANTS / sizeof PLANTS[0]; i++) {
         const plant_spec *s = &PLANTS[i];
         feeder_params plant = make_plant(s->res_hz, s->mass, s->moment, s->damping);
         double res = resonance(&plant);
         assert_true(fabs(res / s->res_hz - 1) < 1e-6);
-        size_t n = sweep(&plant, res, NOISE_LSB, pts);
+        size_t n = sweep(&plant, res, NOISE_LSB, s->delay_s, pts);
         fit_result r;
         char err[512] = "";
         int rc = fit_beam(&base, pts, n, &r, err, sizeof err);
@@ -180,8 +182,8 @@ static void fit_plants(void **state)
         double d_res = r.resonance_hz / res - 1;
         double d250 = gain_at(&r.fitted, 250) / gain_at(&plant, 250) - 1;
         double d09 = gain_at(&r.fitted, 0.9 * res) / gain_at(&plant, 0.9 * res) - 1;
-        printf("  %-62s %9.3f %9.3f %+7.3f %+7.3f %+7.3f %8.3f %5d %s\n", s->name, res, r.resonance_hz, 100 * d_res,
-               100 * d250, 100 * d09, 100 * r.residual_rms, r.iterations, r.start);
+        printf("  %-62s %9.3f %9.3f %+7.3f %+7.3f %+7.3f %7.3f %7.2f %5d %s\n", s->name, res, r.resonance_hz,
+               100 * d_res, 100 * d250, 100 * d09, 100 * r.residual_rms, r.delay_s * 1e6, r.iterations, r.start);
         printf("    factors: stiffness %.5g +- %.2g, moment %.5g +- %.2g, damping %.5g +- %.2g (of BASE)\n",
                r.stiffness_factor, r.sigma_stiffness, r.moment_factor, r.sigma_moment, r.damping_factor,
                r.sigma_damping);
@@ -190,6 +192,10 @@ static void fit_plants(void **state)
         assert_true(fabs(d09) < 0.02);
         assert_true(r.residual_rms < 0.03);
         assert_true(r.sigma_stiffness > 0 && r.sigma_moment > 0 && r.sigma_damping > 0);
+        /* the sensor's delay found, within 2 us: the mass changes move the
+         * higher modes, which the fit has no parameter for, and a little of
+         * that goes into the delay */
+        assert_true(fabs(r.delay_s - s->delay_s) < 2e-6);
     }
 }
 
@@ -200,7 +206,7 @@ static void fit_exact(void **state)
     (void)state;
     feeder_params base = load_default();
     static fit_point pts[FIT_MAX_POINTS];
-    size_t n = sweep(&base, resonance(&base), -1, pts);
+    size_t n = sweep(&base, resonance(&base), -1, 0, pts);
     fit_result r;
     char err[512];
     assert_int_equal(fit_beam(&base, pts, n, &r, err, sizeof err), 0);
@@ -209,6 +215,7 @@ static void fit_exact(void **state)
     assert_true(fabs(r.damping_factor - 1) < 1e-6);
     assert_true(r.residual_rms < 1e-6);
     assert_true(fabs(r.resonance_hz - 330) < 1e-3);
+    assert_true(fabs(r.delay_s) < 1e-9);
 }
 
 /* The same plant swept 8 times with fresh noise (8 LSB, so that it
@@ -224,7 +231,7 @@ static void fit_statistics_are_honest(void **state)
     enum { RUNS = 8 };
     double v[RUNS], sig = 0, mean = 0, var = 0;
     for (int k = 0; k < RUNS; k++) {
-        size_t n = sweep(&plant, res, 8 * NOISE_LSB, pts);
+        size_t n = sweep(&plant, res, 8 * NOISE_LSB, 25e-6, pts);
         fit_result r;
         char err[512];
         assert_int_equal(fit_beam(&base, pts, n, &r, err, sizeof err), 0);
@@ -264,7 +271,7 @@ static void refuses_bad_sweeps(void **state)
     feeder_params plant = make_plant(300, 1, 1, 1);
     double res = resonance(&plant);
     static fit_point pts[FIT_MAX_POINTS], bad[FIT_MAX_POINTS];
-    size_t n = sweep(&plant, res, NOISE_LSB, pts);
+    size_t n = sweep(&plant, res, NOISE_LSB, 25e-6, pts);
 
     /* too few points */
     assert_true(fit_refused(pts + 35, FIT_MIN_POINTS - 1, "at least"));
@@ -306,6 +313,23 @@ static void refuses_bad_sweeps(void **state)
     for (size_t k = 0; k < n; k++)
         bad[k].gain_m_s2_per_V *= 30;
     assert_true(fit_refused(bad, n, "moment per volt factor"));
+    /* absurd: a phase lag of 2 ms worth (not a sensor's), keeping the
+     * +90 deg at the peak (the lag wraps by whole turns there) */
+    memcpy(bad, pts, sizeof pts[0] * n);
+    for (size_t k = 0; k < n; k++) {
+        double lag = 360 * (bad[k].f_hz - bad[40].f_hz) * 2e-3;
+        double ph = fmod(bad[k].phase_deg - lag, 360);
+        if (ph > 180)
+            ph -= 360;
+        if (ph <= -180)
+            ph += 360;
+        bad[k].phase_deg = ph;
+    }
+    char err[512];
+    feeder_params base = load_default();
+    fit_result r;
+    assert_int_equal(fit_beam(&base, bad, n, &r, err, sizeof err), -1);
+    printf("  2 ms of phase lag: %s\n", err);
 }
 
 /* ---- the file ---- */
