@@ -34,3 +34,17 @@ $(PLOTS)/speed-grid.png: $(PLOTS)/speed-grid.csv model/plots/grid.gp
 	$(call PLOT,$<,Settled transport speed (default set),grid)
 
 PLOT_TARGETS += $(MODEL_PLOTS)
+
+# The fit (feeder-model fit --plot): a feeder unlike the default (platform
+# 130 g, a softer leaf spring, weaker patches; resonance 268 Hz), swept by
+# the model as a perfect sensor would, fitted from the default file.
+$(PLOTS)/sweep-plant.ini: model/params/chao2007.ini
+	@mkdir -p $(@D)
+	sed -e 's/^platform_g = .*/platform_g = 130/' -e 's/^leaf_spring_stiffness_factor = .*/leaf_spring_stiffness_factor = 18/' \
+	    -e 's/^moment_per_volt_factor = .*/moment_per_volt_factor = 0.9/' $< > $@
+$(PLOTS)/sweep.csv: $(FEEDER_MODEL) $(PLOTS)/sweep-plant.ini
+	$(FEEDER_MODEL) sweep --params $(PLOTS)/sweep-plant.ini --from 160 --to 380 --points 111 > $@
+$(PLOTS)/sweep-fit.png: $(PLOTS)/sweep.csv model/plots/sweep.gp model/params/chao2007.ini
+	$(FEEDER_MODEL) fit --params model/params/chao2007.ini --sweep $< --out $(PLOTS)/sweep-fitted.ini --plot $@
+
+PLOT_TARGETS += $(PLOTS)/sweep-fit.png
