@@ -128,14 +128,16 @@ static feeder_params make_plant(double res_hz, double mass_factor, double moment
     return p;
 }
 
-/* Sweep 0.6..1.4 x res in 1 % steps; phase wrapped into (-180, 180]. */
-static size_t sweep(const feeder_params *plant, double res, double noise, double delay_s, fit_point *pts)
+/* Sweep np points evenly over [f0, f1]; phase wrapped into (-180, 180].
+ * noise < 0: the exact FRF (no lock-in). */
+static size_t sweep_range(const feeder_params *plant, double f0, double f1, int np, double noise, double delay_s,
+                          fit_point *pts)
 {
     beam_model b;
     assert_int_equal(beam_build(plant, 0, &b), 0);
     size_t n = 0;
-    for (int k = 60; k <= 140; k++) {
-        double f = res * k / 100.0;
+    for (int k = 0; k < np; k++) {
+        double f = f0 + (f1 - f0) * k / (np - 1);
         double complex A = noise < 0 ? fit_accel_frf(&b, f) : lock_in(fit_accel_frf(&b, f), f, noise, delay_s);
         double ph = carg(A) * 180 / PI;
         if (ph <= -180)
@@ -143,6 +145,12 @@ static size_t sweep(const feeder_params *plant, double res, double noise, double
         pts[n++] = (fit_point){f, cabs(A), ph, SWEEP_V};
     }
     return n;
+}
+
+/* 0.6..1.4 x res in 1 % steps. */
+static size_t sweep(const feeder_params *plant, double res, double noise, double delay_s, fit_point *pts)
+{
+    return sweep_range(plant, 0.6 * res, 1.4 * res, 81, noise, delay_s, pts);
 }
 
 /* ---- the fit on plants ---- */
@@ -196,6 +204,36 @@ static void fit_plants(void **state)
          * higher modes, which the fit has no parameter for, and a little of
          * that goes into the delay */
         assert_true(fabs(r.delay_s - s->delay_s) < 2e-6);
+    }
+}
+
+/* What a stock image sweeps: 0.6..1.4 x its own 330 Hz (198..462 Hz in
+ * 3.3 Hz steps), whatever the feeder: the 260 Hz plant sits at 0.79 of the
+ * range's ratio, the 400 Hz plant at 1.21 (its upper skirt is short). */
+static void fit_stock_range(void **state)
+{
+    (void)state;
+    feeder_params base = load_default();
+    static fit_point pts[FIT_MAX_POINTS];
+    for (size_t i = 0; i < sizeof PLANTS / sizeof PLANTS[0]; i++) {
+        const plant_spec *s = &PLANTS[i];
+        feeder_params plant = make_plant(s->res_hz, s->mass, s->moment, s->damping);
+        double res = resonance(&plant);
+        size_t n = sweep_range(&plant, 198, 462, 81, NOISE_LSB, s->delay_s, pts);
+        fit_result r;
+        char err[512] = "";
+        int rc = fit_beam(&base, pts, n, &r, err, sizeof err);
+        if (rc)
+            print_error("%s: %s\n", s->name, err);
+        assert_int_equal(rc, 0);
+        double d_res = r.resonance_hz / res - 1;
+        double d250 = gain_at(&r.fitted, 250) / gain_at(&plant, 250) - 1;
+        double d09 = gain_at(&r.fitted, 0.9 * res) / gain_at(&plant, 0.9 * res) - 1;
+        printf("  198..462 Hz: %-62s res %+7.3f %%, 250 Hz %+7.3f %%, 0.9 x res %+7.3f %%, residual %.3f %%\n",
+               s->name, 100 * d_res, 100 * d250, 100 * d09, 100 * r.residual_rms);
+        assert_true(fabs(d_res) < 0.005);
+        assert_true(fabs(d250) < 0.02);
+        assert_true(fabs(d09) < 0.02);
     }
 }
 
@@ -492,6 +530,7 @@ int main(void)
         cmocka_unit_test(sweep_file),
         cmocka_unit_test(fit_exact),
         cmocka_unit_test(fit_plants),
+        cmocka_unit_test(fit_stock_range),
         cmocka_unit_test(fit_statistics_are_honest),
         cmocka_unit_test(refuses_bad_sweeps),
         cmocka_unit_test(fit_speed_plants),
