@@ -18,6 +18,14 @@ $(MODEL_TEST_BINS): $(TEST_BIN)/%: $(HOST)/obj/tests/%.o $(MODEL_LIB)
 	$(HOST_CC) $^ -lcmocka -lquadmath $(MODEL_LDLIBS) -o $@
 
 TEST_PROGRAMS += $(MODEL_TEST_BINS)
+
+# the fit against host-sim's plant (issue 9: the sweep as host-sim will measure it)
+FIT_SIM_TEST := $(TEST_BIN)/unit/test_fit_sim
+# (host-sim.mk, which names HOSTSIM_LIB, is included after this file)
+$(FIT_SIM_TEST): $(HOST)/obj/tests/unit/test_fit_sim.o $(HOST)/libhostsim.a $(MODEL_LIB)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
+TEST_PROGRAMS += $(FIT_SIM_TEST)
 TEST_SCRIPTS += tests/cli/test_feeder_model.sh
 
 # The rules that run them (test, test-programs) are in the top-level
