@@ -12,7 +12,13 @@
  * -180 deg. The acceleration leads it by 180 deg: a(t) = |A| V sin(2 pi f t
  * + phi) with phi = arg A falling from +180 (well below the resonance)
  * through +90 deg (at the resonance) to 0 (above). The sweep file carries
- * phi in that convention, wrapped into (-180, 180].
+ * phi in that convention, wrapped into (-180, 180]. A lock-in that
+ * demodulates the samples a_k against sin and cos of the drive's phase
+ * theta_k (X = 2/N sum a_k sin theta_k, Y = 2/N sum a_k cos theta_k, over
+ * whole cycles) gives gain = hypot(X, Y) / V and phi = atan2(Y, X). Any
+ * fixed lag of the chain (the bridge applies a command one tick late, the
+ * hold adds half a period, an average of the last samples more) need not be
+ * corrected: the fit finds it (below).
  *
  * Sweep file (SWEEP.csv, as `feederctl sweep --csv` writes it):
  *
