@@ -133,6 +133,13 @@ t=$(python3 -c 'import json,sys; print(round(json.load(open(sys.argv[1]))["value
 v=$("$B" speed --params "$T/speed.ini" --voltage 180 --freq 240 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
 w=$("$B" speed --params "$T/tilted.ini" --voltage 180 --freq 240 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
 python3 -c "import sys; sys.exit(0 if abs($v / $w - 1) < 0.05 else 1)" && ok || bad "fit-speed: $v against $w mm/s at 180 V 240 Hz"
+# --parameter restitution: a plant with restitution 0.6 gives 0.6 back
+sed 's/^restitution = 0.3/restitution = 0.6/' model/params/chao2007.ini >"$T/bouncy.ini"
+S=$("$B" speed --params "$T/bouncy.ini" --voltage 150 --freq 250 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
+e=$("$B" fit-speed --voltage 150 --freq 250 --speed-mm-s "$S" --out "$T/e.ini" --parameter restitution --json |
+    python3 -c 'import json,sys; print(round(json.load(sys.stdin)["value"], 4))')
+[ "$e" = 0.6 ] && ok || bad "fit-speed --parameter restitution gave $e"
+grep -q "^restitution = 0.6" "$T/e.ini" && ok || bad "fit-speed restitution not in the file"
 
 echo "feeder-model CLI: $pass passed, $fail failed"
 [ $fail -eq 0 ]
