@@ -86,6 +86,10 @@ python3 -c "import sys; sys.exit(0 if abs($fit_res / $plant_res - 1) < 0.005 els
     bad "fitted resonance $fit_res, plant $plant_res"
 grep -q "^# Fitted by: feeder-model fit --params .* --sweep $T/sweep.csv" "$T/fit.ini" && ok || bad "fit header"
 grep -q "^# Residual: " "$T/fit.ini" && ok || bad "fit header: no residual"
+# the fitted file generates firmware coefficients at the fitted resonance
+"$B" codegen --params "$T/fit.ini" --out "$T/coeffs.c" >/dev/null && ok || bad "codegen on the fitted file"
+want=$(python3 -c "print(round($fit_res * 100))")
+grep -q "resonance_cHz = $want," "$T/coeffs.c" && ok || bad "codegen resonance: $(grep -o 'resonance_cHz = [0-9]*' "$T/coeffs.c"), want $want"
 # reproducible: the same sweep gives the same file
 "$B" fit --sweep "$T/sweep.csv" --out "$T/fit2.ini" >/dev/null && cmp -s "$T/fit.ini" "$T/fit2.ini" && ok || bad "fit not reproducible"
 
