@@ -852,6 +852,9 @@ static int plot_sweep(const char *png, const char *sweep_path, const beam_model 
     fflush(stdout);
     pid_t pid = fork();
     if (pid == 0) {
+        /* one line of ours on failure, not gnuplot's several */
+        if (!freopen("/dev/null", "w", stderr))
+            _exit(126);
         execlp("gnuplot", "gnuplot", "-e", expr, gp, (char *)NULL);
         _exit(127);
     }
