@@ -502,6 +502,47 @@ static void fit_speed_plants(void **state)
     assert_true(fabs(x - 0.6) < 1e-4);
 }
 
+/* Why the tilt (fit.h): the two other candidates on the same plants. The
+ * restitution can not reach the 18 deg plant's speed at all; a factor on
+ * g cot(alpha) (k = timed / model speed at the timed point) misses it by
+ * more than 5 % at a check point, as it does the 12 deg plant. Figures
+ * printed for the README. */
+static void speed_parameter_choice(void **state)
+{
+    (void)state;
+    feeder_params base = load_default();
+    for (size_t i = 0; i < sizeof SPEED_PLANTS / sizeof SPEED_PLANTS[0]; i++) {
+        const speed_plant *s = &SPEED_PLANTS[i];
+        feeder_params plant = base, fitted;
+        if (s->restitution > 0)
+            plant.restitution = s->restitution;
+        if (s->tilt_deg > 0)
+            plant.alpha_rad = s->tilt_deg * PI / 180;
+        double S = speed_mm_s(&plant, s->cal[0], s->cal[1]);
+        double k = S / speed_mm_s(&base, s->cal[0], s->cal[1]), x;
+        char err[512] = "";
+        int rc = fit_speed(&base, FIT_SPEED_RESTITUTION, s->cal[0], s->cal[1], S * 1e-3, &fitted, &x, err, sizeof err);
+        printf("  %-16s restitution: %s;", s->name, rc ? "out of reach" : "fits");
+        double worst_k = 0, worst_e = 0;
+        for (int j = 0; j < 2; j++) {
+            double t = speed_mm_s(&plant, s->check[j][0], s->check[j][1]);
+            double dk = k * speed_mm_s(&base, s->check[j][0], s->check[j][1]) / t - 1;
+            worst_k = fmax(worst_k, fabs(dk));
+            if (!rc)
+                worst_e = fmax(worst_e, fabs(speed_mm_s(&fitted, s->check[j][0], s->check[j][1]) / t - 1));
+        }
+        if (!rc)
+            printf(" worst check %.2f %%;", 100 * worst_e);
+        printf(" factor on g cot(alpha) %.4f: worst check %.2f %%\n", k, 100 * worst_k);
+        if (s->tilt_deg > 17) {
+            assert_int_equal(rc, -1);
+            assert_true(worst_k > 0.05);
+        }
+        if (s->tilt_deg > 0 && s->tilt_deg < 13)
+            assert_true(worst_k > 0.05);
+    }
+}
+
 static void fit_speed_refusals(void **state)
 {
     (void)state;
@@ -534,6 +575,7 @@ int main(void)
         cmocka_unit_test(fit_statistics_are_honest),
         cmocka_unit_test(refuses_bad_sweeps),
         cmocka_unit_test(fit_speed_plants),
+        cmocka_unit_test(speed_parameter_choice),
         cmocka_unit_test(fit_speed_refusals),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
