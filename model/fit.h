@@ -148,9 +148,12 @@ int fit_beam(const feeder_params *base, const fit_point *pts, size_t n, fit_resu
  *
  * FIT_SPEED_TILT (the default of `feeder-model fit-speed`): the effective
  * tilt. It reproduces a tilt change exactly (it is one) and a restitution
- * change to a few % inside the period-1 band; the restitution can not
+ * change (0.1 or 0.6 for 0.3) within 5 % at the test's check points, but
+ * by up to ~9 % at some other points of the period-1 band (e = 0.6 at
+ * 140 V / 260 Hz, timed at 150 V / 250 Hz); the restitution can not
  * reach a tilted plant's speed at all, and a factor on g cot(alpha) misses
- * a 3 deg tilt by 5..90 % because the tilt also sets the throw number.
+ * by 27..37 % at other points: a tilt also sets the throw number, and a
+ * restitution the shape of the speed against it.
  * Figures: README "fit-speed", tests/unit/test_fit.c. FIT_SPEED_RESTITUTION
  * stays available (exact for a restitution change).
  *
