@@ -180,8 +180,12 @@ int fit_sweep_check(const fit_point *pts, size_t n, double *peak_hz, char *err, 
     if (turn < FIT_MIN_PHASE_TURN_DEG || fabs(pk - 90) > FIT_PEAK_PHASE_TOL_DEG) {
         snprintf(err, errlen,
                  "the phase does not turn through +90 deg at the peak (falls %.1f deg over the sweep, at least %.0f "
-                 "needed; %.1f deg at the peak %.6g Hz, %.0f +- %.0f expected): not a resonance of the beam",
-                 turn, FIT_MIN_PHASE_TURN_DEG, pk, pts[imax].f_hz, 90.0, FIT_PEAK_PHASE_TOL_DEG);
+                 "needed; %.1f deg at the peak %.6g Hz, %.0f +- %.0f expected): not a resonance of the beam%s",
+                 turn, FIT_MIN_PHASE_TURN_DEG, pk, pts[imax].f_hz, 90.0, FIT_PEAK_PHASE_TOL_DEG,
+                 fabs(pk + 90) <= FIT_PEAK_PHASE_TOL_DEG
+                     ? " (-90 at the peak: the sensor's sign inverted, or the displacement's phase convention? "
+                       "the file's phase is the acceleration's, model/fit.h)"
+                     : "");
         return -1;
     }
     /* Parabola through the log gains of the peak and its neighbours. */
