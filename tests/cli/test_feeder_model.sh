@@ -97,6 +97,7 @@ grep -q "resonance_cHz = $want," "$T/coeffs.c" && ok || bad "codegen resonance: 
 refused fit --sweep "$T/sweep.csv"
 refused fit --out "$T/x.ini"
 refused fit --sweep /nonexistent.csv --out "$T/x.ini"
+refused fit --sweep "$T/sweep.csv" --out /nonexistent/dir/x.ini
 refused fit --sweep "$T/sweep.csv" --out "$T/noplot.ini" --plot /nonexistent/dir/x.png
 [ ! -e "$T/noplot.ini" ] && ok || bad "fit with a failed plot wrote its file"
 refused sweep --from 100 --to 50 --points 10

@@ -431,6 +431,59 @@ static void sweep_file(void **state)
     load_case(buf, ":2: phase: '170 ' is not a number");
 }
 
+/* Broken files (bytes flipped, truncated, lines cut) never crash the
+ * reader: each is loaded whole or refused with FILE:LINE, nothing half. */
+static void sweep_file_mutations(void **state)
+{
+    (void)state;
+    feeder_params plant = make_plant(300, 1, 1, 1);
+    static fit_point pts[FIT_MAX_POINTS], got[100];
+    size_t n = sweep(&plant, 300, -1, 0, pts);
+    static char good[16384];
+    size_t len = (size_t)snprintf(good, sizeof good, "freq_hz,gain_m_s2_per_V,phase_deg\n");
+    for (size_t k = 0; k < n; k++)
+        len += (size_t)snprintf(good + len, sizeof good - len, "%.6f,%.9g,%.6f\n", pts[k].f_hz,
+                                pts[k].gain_m_s2_per_V, pts[k].phase_deg);
+    static const char junk[] = ",.-+e\n\r#x0 9\xff";
+    int loaded = 0, refused = 0;
+    for (int t = 0; t < 300; t++) {
+        static char buf[16384];
+        memcpy(buf, good, len + 1);
+        size_t l = len;
+        int edits = 1 + t % 4;
+        for (int e = 0; e < edits; e++) {
+            size_t at = (size_t)(uniform() * (double)l);
+            if (t % 5 == 4)
+                l = at; /* truncated */
+            else
+                buf[at] = junk[(size_t)(uniform() * (sizeof junk - 1))];
+        }
+        buf[l] = '\0';
+        const char *path = tmp_file(buf);
+        size_t m = 12345;
+        char err[512] = "";
+        int rc = fit_sweep_load(path, got, 100, &m, err, sizeof err);
+        if (rc == 0) {
+            loaded++;
+            assert_true(m <= 100);
+            for (size_t k = 0; k < m; k++) {
+                assert_true(got[k].f_hz > 0 && got[k].gain_m_s2_per_V > 0);
+                assert_true(got[k].phase_deg > -180 && got[k].phase_deg <= 180);
+                if (k)
+                    assert_true(got[k].f_hz > got[k - 1].f_hz);
+            }
+        } else {
+            refused++;
+            assert_int_equal(rc, -1);
+            assert_int_equal(m, 0);
+            assert_non_null(strstr(err, path));
+        }
+        unlink(path);
+    }
+    printf("  300 broken files: %d loaded (still valid), %d refused\n", loaded, refused);
+    assert_true(refused > 150);
+}
+
 /* ---- the speed fit ---- */
 static double speed_mm_s(const feeder_params *p, double V, double f)
 {
@@ -569,6 +622,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(sweep_file),
+        cmocka_unit_test(sweep_file_mutations),
         cmocka_unit_test(fit_exact),
         cmocka_unit_test(fit_plants),
         cmocka_unit_test(fit_stock_range),
