@@ -19,7 +19,7 @@ set -u
 #   libgsl-dev                          the model's numerics (static libs too: host-sim in the test VM)
 #   libcmocka-dev                       the C tests
 #   python3                             the CLI and end-to-end tests (/usr/bin/python3)
-#   gnuplot-nox                         make plots, make sim's figure
+#   gnuplot-nox                         make plots, make sim's figure, feeder-model fit --plot
 #   gcc-arm-none-eabi binutils-arm-none-eabi
 #                                       the board images, their budget checks, bench-cm4
 #   python3-unicorn python3-capstone python3-pyelftools
