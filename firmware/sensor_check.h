@@ -27,10 +27,12 @@
  * Gain errors can only be told from the model's own error by another
  * measurement of the beam's motion. The bridge current is C dV/dt plus the
  * piezo's motional current theta * velocity; at 150 V / 250 Hz the
- * capacitive part of the two beams (2 x 10 nF) is 4.7 mA peak, about one
- * count of the board's 5 mA current scale, and the motional part a fraction
- * of that: the current ADC, scaled for the over-current trip, can not
- * resolve the beam's motion, so no cross-check is made with it.
+ * capacitive part of the two beams (2 x 10 nF) is 4.7 mA peak, about six
+ * counts of the reference board's 0.81 mA current scale (board_analog.h),
+ * and the motional part a fraction of that, below a count, in the supply
+ * current of a bridge switching at 40 kHz: the current ADC, scaled for the
+ * over-current trip, can not resolve the beam's motion, so no cross-check
+ * is made with it.
  *
  * DC offset: the accelerometer's zero drifts (+-100 m/s^2 at most). A DC
  * error in the measurement moves the observer's displacement by about
