@@ -7,6 +7,7 @@
 #include "protocol.h"
 #include "shared.h"
 #include "supervisor.h"
+#include "sweep.h"
 
 /* The watchdog outlasts the longest blocking call of the main loop (a
  * 16 KiB flash sector erase, <= 0.5 s), with margin; the tick's bound on
@@ -67,6 +68,7 @@ void app_init(void)
     A.clock_source = hal_clock_source();
     if (A.reset_cause == HAL_RESET_WATCHDOG || A.reset_cause == HAL_RESET_HARD_FAULT)
         sup_set_flag(SUP_FLAG_RESET_FAULT, true);
+    sweep_init();
     protocol_init();
     control_ctx *ctl = control();
     /* before the tick starts: it reads them from its first period */
@@ -116,6 +118,7 @@ void app_poll(void)
         A.next_adapt = now + ctl->c->tick_hz / 1000u;
         adapt(ctl);
         sup_motion_check(); /* the motion limit, every ms */
+        sweep_poll();       /* the identification sweep (sweep.h), every ms */
     }
     protocol_poll();
     check_health();

@@ -36,6 +36,9 @@ typedef enum {
     CFG_RES_GUARD_PERMILLE = 16,/* frequency must stay below this fraction of the resonance */
     CFG_AMP_MAX_CUM = 17,       /* motion limit: platform amplitude, 0.01 um (sup_motion_check) */
     CFG_ACCEL_MAX = 18,         /* motion limit: platform acceleration amplitude, m/s^2 */
+    CFG_SENSOR_NOISE = 19,      /* the accelerometer's noise, 0.01 count rms (sensor_check.h:
+                                   a residual far above it is a sensor fault) */
+    CFG_SWEEP_VMAX_DV = 20,     /* the identification sweep's highest voltage, 0.1 V (sweep.h) */
     CFG_COUNT
 } cfg_index;
 

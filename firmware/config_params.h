@@ -45,6 +45,17 @@
     X(CFG_VBUS_MAX_DV, "vbus_max_dV", "0.1 V", 0, 4000, 3200)                               \
     X(CFG_RES_GUARD_PERMILLE, "res_guard_permille", "1/1000 of the resonance", 500, 990, 950) \
     X(CFG_AMP_MAX_CUM, "amp_max_cum", "0.01 um", 100, 50000, 10000)                         \
-    X(CFG_ACCEL_MAX, "accel_max_m_s2", "m/s^2", 10, 5000, 400)
+    X(CFG_ACCEL_MAX, "accel_max_m_s2", "m/s^2", 10, 5000, 400)                              \
+    X(CFG_SENSOR_NOISE, "sensor_noise_ccount", "0.01 count rms", 10, 100000, 150)          \
+    X(CFG_SWEEP_VMAX_DV, "sweep_vmax_dV", "0.1 V", 10, 1000, 400)
+
+/* sensor_noise_ccount (row 19): issue 8's sensor check; repeated here
+ * verbatim from that branch so the rows after it keep their index.
+ * sweep_vmax_dV (row 20): the identification sweep's highest voltage
+ * (sweep.h). The sweep may cross the resonance guard and f_max, so it is
+ * held to a voltage where the beam's motion at its resonance stays far
+ * inside the motion limit: 40 V gives 16 um on the nominal beam and
+ * 18 um on a feeder 30 % heavier, a fifth of amp_max_cum's 100 um; 100 V
+ * (the most it takes) about half. */
 
 #endif

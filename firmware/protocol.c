@@ -48,6 +48,9 @@ int proto_dlc(unsigned cmd)
         return 6;
     case PROTO_STATUS:
     case PROTO_DIAG:
+    case PROTO_SWEEP_START:
+    case PROTO_SWEEP_POINT:
+    case PROTO_SWEEP_RESULT:
         return 8;
     default:
         return -1;
@@ -70,6 +73,9 @@ const char *proto_cmd_name(unsigned cmd)
     case PROTO_STATUS: return "Status";
     case PROTO_PARAM_VALUE: return "ParamValue";
     case PROTO_DIAG: return "Diag";
+    case PROTO_SWEEP_START: return "SweepStart";
+    case PROTO_SWEEP_POINT: return "SweepPoint";
+    case PROTO_SWEEP_RESULT: return "SweepResult";
     default: return 0;
     }
 }
@@ -211,6 +217,31 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
         put16(d, 4, m->u.status.amplitude_cum);
         put16(d, 6, (uint16_t)m->u.status.speed_cmm_s);
         break;
+    /* ---- the identification sweep (issue 9) ---- */
+    case PROTO_SWEEP_START:
+        put16(d, 0, m->u.sweep_start.f0_cHz);
+        put16(d, 2, m->u.sweep_start.f1_cHz);
+        put16(d, 4, m->u.sweep_start.step_cHz);
+        d[6] = m->u.sweep_start.dwell_4ms;
+        d[7] = m->u.sweep_start.voltage_500mV;
+        break;
+    case PROTO_SWEEP_POINT:
+        if (m->u.sweep_point.gain_10u > PROTO_GAIN24_MAX)
+            return -1;
+        put16(d, 0, m->u.sweep_point.freq_cHz);
+        put16(d, 2, (uint16_t)m->u.sweep_point.gain_10u);
+        d[4] = (uint8_t)(m->u.sweep_point.gain_10u >> 16);
+        put16(d, 5, (uint16_t)m->u.sweep_point.phase_cdeg);
+        d[7] = m->u.sweep_point.voltage_500mV;
+        break;
+    case PROTO_SWEEP_RESULT:
+        d[0] = m->u.sweep_result.status;
+        d[1] = m->u.sweep_result.reason;
+        put16(d, 2, m->u.sweep_result.resonance_cHz);
+        put16(d, 4, m->u.sweep_result.peak_gain_mg);
+        d[6] = m->u.sweep_result.points;
+        d[7] = (uint8_t)m->u.sweep_result.cross_offset_dHz;
+        break;
     default:
         return -1;
     }
@@ -288,6 +319,28 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
         m->u.answer.command = d[0];
         m->u.answer.reason = 0;
         break;
+    /* ---- the identification sweep (issue 9) ---- */
+    case PROTO_SWEEP_START:
+        m->u.sweep_start.f0_cHz = get16(d, 0);
+        m->u.sweep_start.f1_cHz = get16(d, 2);
+        m->u.sweep_start.step_cHz = get16(d, 4);
+        m->u.sweep_start.dwell_4ms = d[6];
+        m->u.sweep_start.voltage_500mV = d[7];
+        break;
+    case PROTO_SWEEP_POINT:
+        m->u.sweep_point.freq_cHz = get16(d, 0);
+        m->u.sweep_point.gain_10u = (uint32_t)get16(d, 2) | (uint32_t)d[4] << 16;
+        m->u.sweep_point.phase_cdeg = (int16_t)get16(d, 5);
+        m->u.sweep_point.voltage_500mV = d[7];
+        break;
+    case PROTO_SWEEP_RESULT:
+        m->u.sweep_result.status = d[0];
+        m->u.sweep_result.reason = d[1];
+        m->u.sweep_result.resonance_cHz = get16(d, 2);
+        m->u.sweep_result.peak_gain_mg = get16(d, 4);
+        m->u.sweep_result.points = d[6];
+        m->u.sweep_result.cross_offset_dHz = (int8_t)d[7];
+        break;
     default: /* PROTO_STATUS: the only one left with a length */
         m->u.status.voltage_dV = get16(d, 0);
         m->u.status.freq_cHz = get16(d, 2);
@@ -304,6 +357,7 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
 #include "app.h"
 #include "config.h"
 #include "control.h"
+#include "sweep.h"
 
 typedef struct {
     uint8_t node;
@@ -486,6 +540,23 @@ static sup_reject do_config(uint8_t action)
     return SUP_OK;
 }
 
+/* ---- the identification sweep (issue 9; sweep.h) ---- */
+static sup_reject do_sweep_start(const proto_sweep_start *q)
+{
+    sweep_request r = {.f0_cHz = q->f0_cHz,
+                       .f1_cHz = q->f1_cHz,
+                       .step_cHz = q->step_cHz,
+                       .dwell_4ms = q->dwell_4ms,
+                       .voltage_500mV = q->voltage_500mV};
+    return sweep_start(&r);
+}
+
+void protocol_send(proto_msg *m)
+{
+    m->node = P.node;
+    send(m);
+}
+
 /* Carries out a decoded command and sends its answer; or returns why not
  * (nothing done, nothing sent). */
 static sup_reject execute(const proto_msg *m)
@@ -533,6 +604,13 @@ static sup_reject execute(const proto_msg *m)
         return r;
     case PROTO_DIAG_REQUEST:
         return send_diag(m->u.diag_page);
+    case PROTO_SWEEP_START:
+        r = do_sweep_start(&m->u.sweep_start);
+        if (r == SUP_OK) {
+            keep_alive(); /* the sweep drives: the command timeout watches it */
+            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+        }
+        return r;
     default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
         return SUP_REJ_UNKNOWN_COMMAND;
     }

@@ -19,6 +19,10 @@
  *   0x06  ConfigCommand      ->    1   0: Action u8 (1 save, 2 reset defaults)
  *   0x07  DiagRequest        ->    1   0: Page u8 (bits 0-3: PROTO_DIAG_*; bits
  *                                         4-7 zero)
+ *   0x08  SweepStart         ->    8   0: F0_Hz u16 0.01 Hz, 2: F1_Hz u16 0.01 Hz,
+ *                                         4: Step_Hz u16 0.01 Hz, 6: Dwell_ms u8
+ *                                         4 ms, 7: Voltage_V u8 0.5 V (0: default;
+ *                                         sweep.h)
  *   0x10  Heartbeat          <-    5   0: State u8, 1: Faults u16, 3: LastReject
  *                                         u8, 4: Counter u8
  *   0x11  CommandReject      <-    2   0: Command u8 (the cmd), 1: Reason u8
@@ -29,6 +33,13 @@
  *   0x14  ParamValue         <-    5   0: Index u8, 1: Value i32
  *   0x15  Diag               <-    8   0: Page u8, 1..7: the page's fields
  *                                         (proto_diag; PROTOCOL.md)
+ *   0x16  SweepPoint         <-    8   0: Frequency_Hz u16 0.01 Hz, 2: Gain u24
+ *                                         1e-5 m/s^2/V, 5: Phase_deg i16 0.01 deg,
+ *                                         7: Voltage_V u8 0.5 V
+ *   0x17  SweepResult        <-    8   0: Status u8, 1: Reason u8, 2: Resonance_Hz
+ *                                         u16 0.01 Hz, 4: PeakGain u16 0.001
+ *                                         m/s^2/V, 6: Points u8, 7: CrossOffset_Hz
+ *                                         i8 0.1 Hz (-128 none)
  *
  * The codec (proto_encode, proto_decode and the id helpers) is pure: no
  * state, no I/O, no allocation; any context. Host tools (feederctl, the
@@ -69,6 +80,7 @@ typedef enum {
     PROTO_SET_PARAM = 0x05,
     PROTO_CONFIG_COMMAND = 0x06,
     PROTO_DIAG_REQUEST = 0x07,
+    PROTO_SWEEP_START = 0x08,       /* issue 9: the identification sweep (sweep.h) */
     /* feeder -> host */
     PROTO_HEARTBEAT = 0x10,
     PROTO_COMMAND_REJECT = 0x11,
@@ -76,6 +88,8 @@ typedef enum {
     PROTO_STATUS = 0x13,
     PROTO_PARAM_VALUE = 0x14,
     PROTO_DIAG = 0x15,
+    PROTO_SWEEP_POINT = 0x16,
+    PROTO_SWEEP_RESULT = 0x17,
 } proto_cmd;
 
 /* DiagRequest.Page / Diag.Page */
@@ -173,6 +187,32 @@ typedef struct {
     } p;
 } proto_diag;
 
+/* ---- the identification sweep (issue 9; sweep.h has the meaning) ---- */
+typedef struct {
+    uint16_t f0_cHz, f1_cHz;    /* 0.01 Hz; 0: 0.6 / 1.4 x the active resonance */
+    uint16_t step_cHz;          /* 0.01 Hz; 0: 1 % of the resonance */
+    uint8_t dwell_4ms;          /* settling per point, 4 ms; 0: 120 ms */
+    uint8_t voltage_500mV;      /* 0.5 V; 0: 20 V (at most sweep_vmax_dV) */
+} proto_sweep_start;
+
+typedef struct {
+    uint16_t freq_cHz;          /* the point's drive frequency, 0.01 Hz */
+    uint32_t gain_10u;          /* |a| / |v|, 1e-5 m/s^2 per V (24 bits, saturates) */
+    int16_t phase_cdeg;         /* acceleration against the drive, 0.01 deg, (-18000, 18000] */
+    uint8_t voltage_500mV;      /* the sweep's drive amplitude, 0.5 V */
+} proto_sweep_point;
+
+typedef struct {
+    uint8_t status;             /* 0 done, 1 done without a peak in range, 2 aborted */
+    uint8_t reason;             /* aborted: 1 stop, 2 fault, 3 host timeout, 4 acceleration limit, 5 sensor */
+    uint16_t resonance_cHz;     /* the displacement response's peak, 0.01 Hz (0: none) */
+    uint16_t peak_gain_mg;      /* gain at the peak's point, 0.001 m/s^2 per V */
+    uint8_t points;             /* points measured (and sent) */
+    int8_t cross_offset_dHz;    /* the acceleration's +-90 deg crossing minus the peak, 0.1 Hz; -128 none */
+} proto_sweep_result;
+
+enum { PROTO_GAIN24_MAX = 0xFFFFFF };
+
 typedef struct {
     uint8_t cmd;                /* proto_cmd */
     uint8_t node;               /* 0..63: the addressee (->) or the sender (<-) */
@@ -187,6 +227,9 @@ typedef struct {
         proto_heartbeat heartbeat;
         proto_answer answer;    /* CommandReject, CommandAck */
         proto_status status;
+        proto_sweep_start sweep_start;
+        proto_sweep_point sweep_point;
+        proto_sweep_result sweep_result;
     } u;
 } proto_msg;
 
@@ -279,6 +322,11 @@ uint8_t protocol_node(void);
 
 /* BACKGROUND (a plain copy): counters since protocol_init. */
 void protocol_get_stats(protocol_stats *s);
+
+/* BACKGROUND: sends *m from this node (m->node is set here); a frame the
+ * queue refuses counts in tx_dropped. For modules with messages of their
+ * own (sweep.c). */
+void protocol_send(proto_msg *m);
 #endif
 
 #endif

@@ -37,6 +37,11 @@ typedef struct {
     uint32_t vbus_min_counts, vbus_span;
     uint32_t i_lo, i_span;
     uint16_t vbus_counts;       /* the last tick's bus sample (Enable checks the reciprocal against it) */
+    /* the identification sweep (BACKGROUND only): it holds the drive; the
+     * user's setpoint kept aside meanwhile */
+    bool sweep;
+    bool saved_have;
+    uint32_t saved_v_dV, saved_f_cHz, saved_ramp_ms;
 } sup_data;
 
 static sup_data sup;
@@ -204,6 +209,8 @@ static bool enable_blocked(const control_ctx *ctl)
 
 sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms)
 {
+    if (sup.sweep)
+        return SUP_REJ_WRONG_STATE; /* the sweep holds the drive (BACKGROUND's own field) */
     if (sup.state == SUP_FAULT)
         return SUP_REJ_FAULT_ACTIVE; /* early answer; re-checked under the mask */
     sup_reject r = validate(voltage_dV, freq_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ),
@@ -247,6 +254,8 @@ sup_reject sup_enable(bool run)
         hal_irq_restore(m);
         return SUP_OK;
     }
+    if (sup.sweep)
+        return SUP_REJ_WRONG_STATE; /* the sweep holds the drive */
     /* early answers (a command that can not succeed prepares nothing);
      * everything is checked again under the mask */
     if (enable_blocked(ctl))
@@ -535,4 +544,101 @@ void sup_slow_tick(void)
     control_ctx *ctl = control();
     sup.live = (uint16_t)((ctl->sensor_at_rail ? SUP_FLAG_SENSOR_RANGE : 0) |
                           (ctl->est.out_of_table ? SUP_FLAG_MODEL_RANGE : 0));
+}
+
+/* ---- the identification sweep's drive (sweep.c; supervisor.h) ---- */
+
+static bool sweep_freq_ok(uint32_t f_cHz)
+{
+    return f_cHz >= (uint32_t)cfg_get(CFG_FMIN_CHZ) && f_cHz <= SUP_SWEEP_FMAX_CHZ;
+}
+
+sup_reject sup_sweep_begin(uint32_t v_dV, uint32_t f_cHz)
+{
+    control_ctx *ctl = control();
+    if (v_dV == 0 || v_dV > (uint32_t)cfg_get(CFG_SWEEP_VMAX_DV) || !sweep_freq_ok(f_cHz))
+        return SUP_REJ_OUT_OF_RANGE;
+    if (sup.sweep)
+        return SUP_REJ_WRONG_STATE;
+    if (enable_blocked(ctl))
+        return SUP_REJ_FAULT_ACTIVE;
+    if (sup.state != SUP_IDLE)
+        return SUP_REJ_WRONG_STATE;
+    /* divides: outside the mask */
+    uint32_t inc = drive_inc_for(f_cHz, ctl->c->tick_hz);
+    transport_state est;
+    transport_init(&est, ctl->c, f_cHz);
+    uint32_t m = hal_irq_save();
+    /* as sup_enable: what the tick may have changed is taken again */
+    if (enable_blocked(ctl) || sup.state != SUP_IDLE) {
+        sup_reject r = sup.state == SUP_IDLE || sup.state == SUP_FAULT ? SUP_REJ_FAULT_ACTIVE : SUP_REJ_WRONG_STATE;
+        hal_irq_restore(m);
+        return r;
+    }
+    ctl->drive.inc = inc;
+    ctl->drive.inc_target = inc;
+    est.distance_acc = ctl->est.distance_acc;
+    ctl->est = est;
+    program_ramp(&ctl->drive, ctl->c->tick_hz, amp_of(v_dV), inc, 0);
+    bool on = hal_pwm_enable(true);
+    if (on) {
+        sup.saved_have = sup.have_setpoint;
+        sup.saved_v_dV = sup.v_dV;
+        sup.saved_f_cHz = sup.f_cHz;
+        sup.saved_ramp_ms = sup.ramp_ms;
+        /* the motion limit and the config checks read the drive's setpoint */
+        sup.have_setpoint = true;
+        sup.v_dV = v_dV;
+        sup.f_cHz = f_cHz;
+        sup.ramp_ms = 0;
+        sup.sweep = true;
+        ctl->outputs_on = true;
+        sup.state = SUP_RAMPING;
+    } else {
+        drive_zero(&ctl->drive);
+    }
+    hal_irq_restore(m);
+    return on ? SUP_OK : SUP_REJ_FAULT_ACTIVE;
+}
+
+sup_reject sup_sweep_step(uint32_t f_cHz)
+{
+    if (!sweep_freq_ok(f_cHz))
+        return SUP_REJ_OUT_OF_RANGE;
+    control_ctx *ctl = control();
+    uint32_t inc = drive_inc_for(f_cHz, ctl->c->tick_hz); /* divides: outside the mask */
+    uint32_t m = hal_irq_save();
+    if (!sup.sweep || (sup.state != SUP_RAMPING && sup.state != SUP_RUNNING)) {
+        hal_irq_restore(m);
+        return SUP_REJ_WRONG_STATE;
+    }
+    sup.f_cHz = f_cHz;
+    /* the amplitude target as it is (the motion limit may be cutting it) */
+    program_ramp(&ctl->drive, ctl->c->tick_hz, ctl->drive.amp_target, inc, 0);
+    sup.state = SUP_RAMPING;
+    hal_irq_restore(m);
+    return SUP_OK;
+}
+
+void sup_sweep_end(void)
+{
+    if (!sup.sweep)
+        return;
+    control_ctx *ctl = control();
+    uint32_t m = hal_irq_save();
+    if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) {
+        program_ramp(&ctl->drive, ctl->c->tick_hz, 0, ctl->drive.inc, 0);
+        sup.state = SUP_STOPPING;
+    }
+    sup.have_setpoint = sup.saved_have;
+    sup.v_dV = sup.saved_v_dV;
+    sup.f_cHz = sup.saved_f_cHz;
+    sup.ramp_ms = sup.saved_ramp_ms;
+    sup.sweep = false;
+    hal_irq_restore(m);
+}
+
+bool sup_sweeping(void)
+{
+    return sup.sweep;
 }

@@ -59,6 +59,8 @@ typedef enum {
     SUP_REJ_READ_ONLY = 8,       /* parameter can not be written */
     SUP_REJ_STORAGE = 9,         /* saving the configuration failed */
     SUP_REJ_BAD_VALUE = 10,      /* malformed field (reserved bits set, ...) */
+    /* 11: taken by another part of issue 9 (left free here) */
+    SUP_REJ_NO_SENSOR = 12,      /* needs the accelerometer (sensor_mode 1): the sweep */
 } sup_reject;
 
 typedef struct {
@@ -155,5 +157,37 @@ void sup_tick(const hal_adc_sample *s);
 
 /* TICK, every fourth tick (control.c): the non-latching live flags. */
 void sup_slow_tick(void);
+
+/* ---- the identification sweep's drive (sweep.c; issue 9) ----
+ *
+ * The sweep drives the beam through the supervisor's own path (the same
+ * ramps, states, fault checks, motion limit and command timeout), with one
+ * difference: its frequency may cross the resonance guard and f_max, which
+ * protect the beam at operating voltages; the sweep's voltage is capped at
+ * CFG_SWEEP_VMAX_DV instead (default 40 V, at most 100 V: at 40 V the
+ * nominal beam reaches 16 um at its resonance, a sixth of the motion
+ * limit). While the sweep holds the drive, SetDrive and Enable(run) are
+ * refused (wrong-state); Enable(stop), a fault, the motion limit's trip and
+ * the command timeout act as always, and the sweep sees them. The user's
+ * setpoint is kept aside and back when the sweep ends. */
+
+/* BACKGROUND. From IDLE only (else SUP_REJ_WRONG_STATE; a fault:
+ * SUP_REJ_FAULT_ACTIVE): ramps up to v_dV (0.1 V, 1..CFG_SWEEP_VMAX_DV) at
+ * f_cHz (CFG_FMIN_CHZ..SUP_SWEEP_FMAX_CHZ), at the slew limits. */
+#define SUP_SWEEP_FMAX_CHZ 65535u
+sup_reject sup_sweep_begin(uint32_t v_dV, uint32_t f_cHz);
+
+/* BACKGROUND. The next sweep frequency (same range), reached at the
+ * frequency slew limit; only while the sweep drives (RAMPING/RUNNING), else
+ * SUP_REJ_WRONG_STATE. */
+sup_reject sup_sweep_step(uint32_t f_cHz);
+
+/* BACKGROUND. The sweep lets go of the drive: a drive still on ramps down
+ * at the slew limit (STOPPING, then IDLE); the user's setpoint is back.
+ * Harmless when no sweep holds the drive. */
+void sup_sweep_end(void);
+
+/* Any: a sweep holds the drive. */
+bool sup_sweeping(void);
 
 #endif
