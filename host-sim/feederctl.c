@@ -8,6 +8,9 @@
  *     save | reset-defaults               the configuration: to flash / defaults in RAM
  *     monitor [--csv]                     live values until interrupted
  *     scan                                the nodes that answer (Heartbeat)
+ *     sweep [--from F0 --to F1 --step S --dwell-ms D --voltage V] [--csv]
+ *                                         the identification sweep (sweep.h): each
+ *                                         point as it arrives, then the resonance
  *
  * TRANSPORT: socketcan:IFACE, slcan-tcp:HOST:PORT, slcan-pty:PATH. Every
  * frame is encoded and decoded with the firmware's own codec (protocol.h).
@@ -41,7 +44,12 @@ static const char USAGE[] =
     "  --node N   1..63 (default 1); 0 broadcasts set/start/stop/clear-faults/set-param/save/reset-defaults\n"
     "  COMMAND    status | set --voltage V --freq F [--ramp-ms R] | start | stop | clear-faults |\n"
     "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] | scan |\n"
-    "             diag [--json]\n"
+    "             diag [--json] |\n"
+    "             sweep [--from F0 --to F1 --step S --dwell-ms D --voltage V] [--csv]\n"
+    "  sweep      a stepped sine F0..F1 Hz (step S Hz, D ms settling per point, V volts; each\n"
+    "             omitted: the firmware's default, 0.6..1.4 x its resonance, 20 V); keeps the feeder\n"
+    "             alive meanwhile; --csv: freq_hz,gain_m_s2_per_V,phase_deg,voltage_V on stdout\n"
+    "             (the result on stderr); exit 1 if refused, aborted or no peak in range\n"
     "exit status: 0 ok, 1 rejected, 2 bad arguments, 3 no answer, 4 transport failed\n";
 
 static int usage_error(const char *fmt, ...)
@@ -477,6 +485,108 @@ static int cmd_monitor(session *s, int csv)
     return 0;
 }
 
+/* ---- the identification sweep (issue 9; firmware/sweep.h) ---- */
+
+static const char *sweep_reason_name(unsigned r)
+{
+    static const char *const N[] = {"none", "stop", "fault", "host-timeout", "acceleration-limit", "sensor"};
+    return r < sizeof N / sizeof N[0] ? N[r] : "unknown";
+}
+
+/* SweepStart, then every SweepPoint as it comes and the SweepResult; a
+ * HeartbeatRequest (asking for nothing) every 200 ms keeps the command
+ * timeout from stopping the sweep. SIGINT/SIGTERM: Enable(stop), which
+ * aborts it, and the result is still awaited. */
+static int cmd_sweep(session *s, const proto_msg *req, int csv)
+{
+    int rc = send_msg(s, req);
+    if (rc)
+        return rc;
+    setvbuf(stdout, NULL, _IOLBF, 0);
+    double t = now_s(), deadline = t + s->timeout_ms / 1000.0;
+    proto_msg m;
+    int r, accepted = 0;
+    while (!accepted && (r = recv_msg(s, &m, deadline)) == 1) {
+        if (m.node != s->node || (m.cmd != PROTO_COMMAND_ACK && m.cmd != PROTO_COMMAND_REJECT) ||
+            m.u.answer.command != PROTO_SWEEP_START)
+            continue;
+        if (m.cmd == PROTO_COMMAND_REJECT) {
+            printf("node %u: sweep: rejected: %s\n", m.node, reason_name(m.u.answer.reason));
+            return EXIT_REJECTED;
+        }
+        accepted = 1;
+    }
+    if (!accepted)
+        return answers_result(s, r, 0, 0, "sweep");
+    if (csv)
+        printf("freq_hz,gain_m_s2_per_V,phase_deg,voltage_V\n");
+    else
+        printf("node %u: sweep: accepted\n", s->node);
+    FILE *info = csv ? stderr : stdout;
+    /* the longest a point may take (1020 ms dwell + ramps) with margin */
+    const double quiet_s = 5.0 + s->timeout_ms / 1000.0;
+    double next_alive = now_s(), last_frame = now_s();
+    int points = 0, stopped = 0;
+    for (;;) {
+        if (interrupted && !stopped) {
+            proto_msg stop = {.cmd = PROTO_ENABLE, .node = (uint8_t)s->node};
+            stop.u.enable.run = PROTO_RUN_STOP;
+            interrupted = 0;
+            stopped = 1;
+            if ((rc = send_msg(s, &stop)) != 0)
+                return rc;
+        }
+        if (now_s() >= next_alive) {
+            proto_msg hb = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = (uint8_t)s->node};
+            if ((rc = send_msg(s, &hb)) != 0)
+                return rc;
+            next_alive += 0.2;
+        }
+        r = recv_msg(s, &m, now_s() + 0.05);
+        if (r < 0)
+            return transport_failed(s);
+        if (r == 0) {
+            if (now_s() - last_frame > quiet_s) {
+                fprintf(stderr, "feederctl: sweep: no point or result from node %u for %.0f s\n", s->node, quiet_s);
+                return EXIT_NO_ANSWER;
+            }
+            continue;
+        }
+        if (m.node != s->node)
+            continue;
+        if (m.cmd == PROTO_SWEEP_POINT) {
+            const proto_sweep_point *p = &m.u.sweep_point;
+            last_frame = now_s();
+            points++;
+            if (csv)
+                printf("%.2f,%.5f,%.2f,%.1f\n", p->freq_cHz / 100.0, p->gain_10u / 1e5, p->phase_cdeg / 100.0,
+                       p->voltage_500mV / 2.0);
+            else
+                printf("node %u: %7.2f Hz  gain %9.5f m/s^2/V  phase %7.2f deg  (%.1f V)\n", s->node,
+                       p->freq_cHz / 100.0, p->gain_10u / 1e5, p->phase_cdeg / 100.0, p->voltage_500mV / 2.0);
+        } else if (m.cmd == PROTO_SWEEP_RESULT) {
+            const proto_sweep_result *q = &m.u.sweep_result;
+            if (q->status == 0) {
+                fprintf(info, "node %u: sweep done: resonance %.2f Hz, peak gain %.3f m/s^2/V, ", s->node,
+                        q->resonance_cHz / 100.0, q->peak_gain_mg / 1000.0);
+                if (q->cross_offset_dHz == -128)
+                    fprintf(info, "no +-90 deg crossing, ");
+                else
+                    fprintf(info, "+-90 deg crossing at %.1f Hz, ", q->resonance_cHz / 100.0 + q->cross_offset_dHz / 10.0);
+                fprintf(info, "%u points, %.1f s\n", q->points, now_s() - t);
+            } else if (q->status == 1) {
+                fprintf(info, "node %u: sweep done: no peak inside the range (%u points)\n", s->node, q->points);
+            } else {
+                fprintf(info, "node %u: sweep aborted: %s after %u points\n", s->node, sweep_reason_name(q->reason),
+                        q->points);
+            }
+            if (q->points != points)
+                fprintf(stderr, "feederctl: sweep: %d of %u points received\n", points, q->points);
+            return q->status == 0 ? 0 : EXIT_REJECTED;
+        }
+    }
+}
+
 /* ---- arguments ---- */
 
 typedef struct {
@@ -485,6 +595,7 @@ typedef struct {
     long timeout_ms;
     long bitrate;
     const char *voltage, *freq, *ramp;
+    const char *from, *to, *step, *dwell; /* sweep */
     int csv;
     int json;                   /* diag --json */
     const char *pos[4];
@@ -540,6 +651,14 @@ static int parse_args(int argc, char **argv, args *a)
             slot = &a->freq;
         else if (!strcmp(o, "--ramp-ms"))
             slot = &a->ramp;
+        else if (!strcmp(o, "--from"))
+            slot = &a->from;
+        else if (!strcmp(o, "--to"))
+            slot = &a->to;
+        else if (!strcmp(o, "--step"))
+            slot = &a->step;
+        else if (!strcmp(o, "--dwell-ms"))
+            slot = &a->dwell;
         else if (!strcmp(o, "--csv")) {
             if (a->csv)
                 return usage_error("--csv given twice");
@@ -576,6 +695,47 @@ static int parse_args(int argc, char **argv, args *a)
         return usage_error("missing --can TRANSPORT");
     if (check_spec(a->can))
         return usage_error("--can: expected socketcan:IFACE, slcan-tcp:HOST:PORT or slcan-pty:PATH, got '%s'", a->can);
+    return 0;
+}
+
+/* A frequency option of sweep in 0.01 Hz: (0, 655.35] Hz; 0 if absent. */
+static int sweep_freq(const char *opt, const char *v, uint16_t *out)
+{
+    double f;
+    *out = 0;
+    if (!v)
+        return 0;
+    if (parse_double(v, &f) || !(f > 0) || f > 655.35 || lround(f * 100) == 0)
+        return usage_error("sweep: %s: expected a frequency in (0, 655.35] Hz, got '%s'", opt, v);
+    *out = (uint16_t)lround(f * 100);
+    return 0;
+}
+
+/* SweepStart from --from/--to/--step/--dwell-ms/--voltage (each omitted:
+ * 0, the firmware's default). The firmware checks the rest (F0 < F1 with
+ * defaults, points, its voltage limit) and says why it refuses. */
+static int build_sweep(const args *a, proto_msg *req)
+{
+    req->cmd = PROTO_SWEEP_START;
+    proto_sweep_start *q = &req->u.sweep_start;
+    int rc;
+    if ((rc = sweep_freq("--from", a->from, &q->f0_cHz)) || (rc = sweep_freq("--to", a->to, &q->f1_cHz)) ||
+        (rc = sweep_freq("--step", a->step, &q->step_cHz)))
+        return rc;
+    if (q->f0_cHz && q->f1_cHz && q->f0_cHz >= q->f1_cHz)
+        return usage_error("sweep: --from must be below --to (got %s and %s Hz)", a->from, a->to);
+    if (a->dwell) {
+        long d;
+        if (parse_long(a->dwell, 4, 1020, &d) || d % 4)
+            return usage_error("sweep: --dwell-ms: expected a multiple of 4 in 4..1020 ms, got '%s'", a->dwell);
+        q->dwell_4ms = (uint8_t)(d / 4);
+    }
+    if (a->voltage) {
+        double v;
+        if (parse_double(a->voltage, &v) || v < 0.5 || v > 127.5 || fabs(v * 2 - round(v * 2)) > 1e-9)
+            return usage_error("sweep: --voltage: expected 0.5..127.5 V in steps of 0.5 V, got '%s'", a->voltage);
+        q->voltage_500mV = (uint8_t)lround(v * 2);
+    }
     return 0;
 }
 
@@ -644,6 +804,12 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
             req->u.param.value = (int32_t)v;
         }
         snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "sweep")) {
+        int rc = build_sweep(a, req);
+        if (rc)
+            return rc;
+        broadcast_ok = 0;
+        snprintf(what, wn, "sweep");
     } else if (!strcmp(c, "diag")) {
         req->cmd = PROTO_DIAG_REQUEST;
         snprintf(what, wn, "%s", c);
@@ -656,10 +822,13 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
     }
     if (a->npos > want_pos)
         return usage_error("%s: unexpected argument '%s'", c, a->pos[want_pos]);
-    if ((a->voltage || a->freq || a->ramp) && strcmp(c, "set"))
-        return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'", c);
-    if (a->csv && strcmp(c, "monitor"))
-        return usage_error("%s: --csv belongs to 'monitor'", c);
+    if ((a->freq || a->ramp || (a->voltage && strcmp(c, "sweep"))) && strcmp(c, "set"))
+        return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'%s", c,
+                           strcmp(c, "sweep") ? "" : " (sweep takes --voltage)");
+    if ((a->from || a->to || a->step || a->dwell) && strcmp(c, "sweep"))
+        return usage_error("%s: --from/--to/--step/--dwell-ms belong to 'sweep'", c);
+    if (a->csv && strcmp(c, "monitor") && strcmp(c, "sweep"))
+        return usage_error("%s: --csv belongs to 'monitor' and 'sweep'", c);
     if (a->json && strcmp(c, "diag"))
         return usage_error("%s: --json belongs to 'diag'", c);
     if (a->node == PROTO_NODE_BROADCAST && !broadcast_ok)
@@ -715,6 +884,8 @@ int main(int argc, char **argv)
         rc = cmd_monitor(&s, a.csv);
     else if (!strcmp(c, "diag"))
         rc = cmd_diag(&s, a.json);
+    else if (!strcmp(c, "sweep"))
+        rc = cmd_sweep(&s, &req, a.csv);
     else if (req.cmd == PROTO_GET_PARAM || req.cmd == PROTO_SET_PARAM)
         rc = param_command(&s, &req);
     else

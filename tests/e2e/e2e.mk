@@ -26,5 +26,5 @@ $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(CANPORT_LIB)
 	@mkdir -p $(@D)
 	$(HOST_CC) -static $^ $(HOST_LDLIBS) -Wl,--no-warnings -o $@
 
-TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
+TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
 test-programs: $(HOST_SIM) $(FEEDERCTL) $(E2E_HOST_SIM_STATIC) $(E2E_FEEDERCTL_STATIC)
