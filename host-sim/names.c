@@ -7,7 +7,7 @@
 static const char *const STATES[] = {"idle", "ramping", "running", "stopping", "fault"};
 static const char *const REJECTS[] = {"ok",          "out-of-range",    "bad-length",     "wrong-state",
                                       "fault-active", "unknown-command", "near-resonance", "no-setpoint",
-                                      "read-only",   "storage",         "bad-value",      "reserved-11",
+                                      "read-only",   "storage",         "bad-value",      "unknown", /* 11: another part of issue 9 */
                                       "no-sensor"};
 static const struct {
     const char *name;

@@ -23,7 +23,7 @@
 #include "../../firmware/protocol.h"
 #include "../../host-sim/names.h"
 
-typedef enum { U8, U16, S16, I32, U32, BIT } ftype;
+typedef enum { U8, U16, S16, I32, U32, BIT, S8 } ftype;
 
 enum { MAX_FIELDS = 20, ANY_PAGE = -1 };
 
@@ -63,6 +63,17 @@ static const layout LAYOUTS[] = {
       F("EstAmplitude_um", status.amplitude_cum, U16), F("EstSpeed_mm_s", status.speed_cmm_s, S16)}},
     {PROTO_PARAM_VALUE, {F("Index", param.index, U8), F("Value", param.value, I32)}},
     {PROTO_DIAG_REQUEST, {F("Page", diag_page, U8)}},
+    /* the identification sweep (issue 9) */
+    {PROTO_SWEEP_START,
+     {F("F0_Hz", sweep_start.f0_cHz, U16), F("F1_Hz", sweep_start.f1_cHz, U16), F("Step_Hz", sweep_start.step_cHz, U16),
+      F("Dwell_ms", sweep_start.dwell_4ms, U8), F("Voltage_V", sweep_start.voltage_500mV, U8)}},
+    {PROTO_SWEEP_POINT,
+     {F("Frequency_Hz", sweep_point.freq_cHz, U16), F("Gain_m_s2_per_V", sweep_point.gain_10u, U32),
+      F("Phase_deg", sweep_point.phase_cdeg, S16), F("Voltage_V", sweep_point.voltage_500mV, U8)}},
+    {PROTO_SWEEP_RESULT,
+     {F("Status", sweep_result.status, U8), F("AbortReason", sweep_result.reason, U8),
+      F("Resonance_Hz", sweep_result.resonance_cHz, U16), F("PeakGain_m_s2_per_V", sweep_result.peak_gain_mg, U16),
+      F("Points", sweep_result.points, U8), F("CrossOffset_Hz", sweep_result.cross_offset_dHz, S8)}},
     {PROTO_DIAG,
      {F("Page", diag.page, U8), D("ResetCause", reset.cause, U8, PROTO_DIAG_RESET),
       D("FaultException", reset.exception, U8, PROTO_DIAG_RESET), D("FaultPC", reset.pc, U32, PROTO_DIAG_RESET),
@@ -101,6 +112,7 @@ static long long get_field(const proto_msg *m, const field *f)
     case U8: return *(const uint8_t *)p;
     case U16: return *(const uint16_t *)p;
     case S16: return *(const int16_t *)p;
+    case S8: return *(const int8_t *)p;
     case U32: return *(const uint32_t *)p;
     case BIT: return (*(const uint8_t *)p >> f->bit) & 1u;
     default: return *(const int32_t *)p;
@@ -121,6 +133,11 @@ static int set_field(proto_msg *m, const field *f, long long v)
         if (v < 0 || v > 0xFFFF)
             return -1;
         *(uint16_t *)p = (uint16_t)v;
+        return 0;
+    case S8:
+        if (v < -128 || v > 127)
+            return -1;
+        *(int8_t *)p = (int8_t)v;
         return 0;
     case S16:
         if (v < -32768 || v > 32767)
@@ -159,8 +176,10 @@ static void do_list(void)
     /* the firmware's enumerations, as host-sim names them */
     for (unsigned i = 0; strcmp(name_state(i), "unknown"); i++)
         printf("state %u %s\n", i, name_state(i));
-    for (unsigned i = 0; strcmp(name_reject(i), "unknown"); i++)
-        printf("reason %u %s\n", i, name_reject(i));
+    /* every named reason (numbers left free by one part of issue 9 are skipped) */
+    for (unsigned i = 0; i < 64; i++)
+        if (strcmp(name_reject(i), "unknown"))
+            printf("reason %u %s\n", i, name_reject(i));
     printf("end\n");
 }
 

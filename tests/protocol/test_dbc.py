@@ -133,7 +133,7 @@ def main():
 
     # the issue's names must be there
     for name in ("Heartbeat", "SetDrive", "Enable", "Status", "CommandReject", "GetParam", "SetParam",
-                 "ParamValue", "DiagRequest", "Diag"):
+                 "ParamValue", "DiagRequest", "Diag", "SweepStart", "SweepPoint", "SweepResult"):
         check(name in msgs, f"the codec has {name}")
     frames = {f.name: f for f in db.frames}
     check(set(frames) == set(msgs), f"same messages: DBC {sorted(frames)} codec {sorted(msgs)}")
@@ -159,11 +159,24 @@ def main():
     # scales the issue fixes
     scale = {("SetDrive", "Voltage_V"): "0.1", ("SetDrive", "Frequency_Hz"): "0.01", ("Status", "Voltage_V"): "0.1",
              ("Status", "Frequency_Hz"): "0.01", ("Status", "EstAmplitude_um"): "0.01",
-             ("Status", "EstSpeed_mm_s"): "0.01"}
+             ("Status", "EstSpeed_mm_s"): "0.01",
+             # the identification sweep (issue 9; firmware/sweep.h)
+             ("SweepStart", "F0_Hz"): "0.01", ("SweepStart", "F1_Hz"): "0.01", ("SweepStart", "Step_Hz"): "0.01",
+             ("SweepStart", "Dwell_ms"): "4", ("SweepStart", "Voltage_V"): "0.5",
+             ("SweepPoint", "Frequency_Hz"): "0.01", ("SweepPoint", "Gain_m_s2_per_V"): "0.00001",
+             ("SweepPoint", "Phase_deg"): "0.01", ("SweepPoint", "Voltage_V"): "0.5",
+             ("SweepResult", "Resonance_Hz"): "0.01", ("SweepResult", "PeakGain_m_s2_per_V"): "0.001",
+             ("SweepResult", "CrossOffset_Hz"): "0.1"}
     for (m, s), fac in scale.items():
         sig = frames[m].signal_by_name(s)
         check(sig.factor == decimal.Decimal(fac), f"{m}.{s}: factor {sig.factor} = {fac}")
     check(frames["Status"].signal_by_name("EstSpeed_mm_s").is_signed, "EstSpeed_mm_s is signed")
+    check(frames["SweepPoint"].signal_by_name("Phase_deg").is_signed, "SweepPoint.Phase_deg is signed")
+    check(frames["SweepResult"].signal_by_name("CrossOffset_Hz").is_signed, "SweepResult.CrossOffset_Hz is signed")
+    check(frames["SweepPoint"].signal_by_name("Gain_m_s2_per_V").size == 24, "SweepPoint.Gain: 24 bits")
+    check(dict(frames["SweepResult"].signal_by_name("AbortReason").values) ==
+          {0: "None", 1: "Stop", 2: "Fault", 3: "HostTimeout", 4: "AccelerationLimit", 5: "Sensor"},
+          "SweepResult.AbortReason table as sweep.h's SWEEP_REASON_*")
 
     # value tables
     st = frames["Heartbeat"].signal_by_name("State").values
