@@ -205,7 +205,8 @@ static const unsigned ALL_CMDS[] = {PROTO_ENABLE,         PROTO_SET_DRIVE,      
                                     PROTO_GET_PARAM,      PROTO_SET_PARAM,      PROTO_CONFIG_COMMAND,
                                     PROTO_HEARTBEAT,      PROTO_COMMAND_REJECT, PROTO_COMMAND_ACK,
                                     PROTO_STATUS,         PROTO_PARAM_VALUE,    PROTO_DIAG_REQUEST,
-                                    PROTO_DIAG};
+                                    PROTO_DIAG,           PROTO_SWEEP_START,    PROTO_SWEEP_POINT,
+                                    PROTO_SWEEP_RESULT};
 #define NCMDS (sizeof ALL_CMDS / sizeof ALL_CMDS[0])
 
 static proto_msg random_msg(unsigned cmd)
@@ -278,6 +279,18 @@ static proto_msg random_msg(unsigned cmd)
             m.u.diag.p.run.health = (uint8_t)(rnd() & PROTO_HEALTH_MASK);
             break;
         }
+        break;
+    /* the identification sweep (issue 9) */
+    case PROTO_SWEEP_START:
+        m.u.sweep_start = (proto_sweep_start){(uint16_t)rnd(), (uint16_t)rnd(), (uint16_t)rnd(), (uint8_t)rnd(),
+                                              (uint8_t)rnd()};
+        break;
+    case PROTO_SWEEP_POINT:
+        m.u.sweep_point = (proto_sweep_point){(uint16_t)rnd(), rnd() & PROTO_GAIN24_MAX, (int16_t)rnd(), (uint8_t)rnd()};
+        break;
+    case PROTO_SWEEP_RESULT:
+        m.u.sweep_result = (proto_sweep_result){(uint8_t)rnd(), (uint8_t)rnd(), (uint16_t)rnd(),
+                                                (uint16_t)rnd(), (uint8_t)rnd(), (int8_t)rnd()};
         break;
     default:
         m.u.status = (proto_status){(uint16_t)rnd(), (uint16_t)rnd(), (uint16_t)rnd(), (int16_t)rnd()};
@@ -360,6 +373,18 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
             assert_int_equal(a->u.diag.p.run.health, b->u.diag.p.run.health);
             break;
         }
+        break;
+    case PROTO_SWEEP_START:
+        assert_memory_equal(&a->u.sweep_start, &b->u.sweep_start, sizeof a->u.sweep_start);
+        break;
+    case PROTO_SWEEP_POINT:
+        assert_int_equal(a->u.sweep_point.freq_cHz, b->u.sweep_point.freq_cHz);
+        assert_int_equal(a->u.sweep_point.gain_10u, b->u.sweep_point.gain_10u);
+        assert_int_equal(a->u.sweep_point.phase_cdeg, b->u.sweep_point.phase_cdeg);
+        assert_int_equal(a->u.sweep_point.voltage_500mV, b->u.sweep_point.voltage_500mV);
+        break;
+    case PROTO_SWEEP_RESULT:
+        assert_memory_equal(&a->u.sweep_result, &b->u.sweep_result, sizeof a->u.sweep_result);
         break;
     default:
         assert_int_equal(a->u.status.voltage_dV, b->u.status.voltage_dV);
@@ -471,7 +496,7 @@ static void test_codec_decode_errors(void **state)
     assert_int_equal(proto_encode(&bad, &f), -1);
     bad = set_drive(64, 0, 0, 0);
     assert_int_equal(proto_encode(&bad, &f), -1);
-    bad.cmd = 0x08;
+    bad.cmd = 0x0E; /* unassigned (0x08 is SweepStart since issue 9) */
     bad.node = 1;
     assert_int_equal(proto_encode(&bad, &f), -1);
     proto_msg dr = {.cmd = PROTO_DIAG_REQUEST, .node = 1, .u.diag_page = 16};
