@@ -24,6 +24,7 @@
 #include "../firmware/control.h"
 #include "../firmware/protocol.h"
 #include "../firmware/supervisor.h"
+#include "../firmware/sweep.h"
 #include "../model/cli/args.h"
 #include "../model/cli/json.h"
 #include "can_bridge.h"
@@ -130,6 +131,76 @@ static int rel_ok(double got, double want, double tol_pct)
     return fabs(got - want) <= fabs(want) * tol_pct / 100 + 1e-12;
 }
 
+/* ---- the identification sweep's scenario lines (issue 9) ---- */
+
+static const char *const SWEEP_STATUS[] = {"done", "no-peak", "aborted"};
+static const char *const SWEEP_REASON[] = {"none", "stop", "fault", "host-timeout", "acceleration-limit", "sensor"};
+
+static int sweep_word(const char *const *names, int n, const char *w)
+{
+    for (int i = 0; i < n; i++)
+        if (!strcmp(names[i], w))
+            return i;
+    return -1;
+}
+
+/* sweep [F0 F1 STEP DWELL_MS VOLTS]: 0 or omitted = the default. */
+static void sweep_step(run_ctx *rc, const scn_step *st)
+{
+    double a[5] = {0};
+    for (int k = 0; k < st->nargs && k < 5; k++)
+        a[k] = st->args[k];
+    double dwell4 = a[3] / 4, half_v = a[4] * 2;
+    for (int k = 0; k < 5; k++)
+        if (a[k] < 0) {
+            rc->last_reject = SUP_REJ_OUT_OF_RANGE;
+            return;
+        }
+    if (a[0] > 655.35 || a[1] > 655.35 || a[2] > 655.35 || dwell4 > 255 || half_v > 255 ||
+        fabs(dwell4 - round(dwell4)) > 1e-9 || fabs(half_v - round(half_v)) > 1e-9) {
+        rc->last_reject = SUP_REJ_OUT_OF_RANGE; /* the frame could not carry it */
+        return;
+    }
+    sweep_request q = {(uint16_t)llround(a[0] * 100), (uint16_t)llround(a[1] * 100), (uint16_t)llround(a[2] * 100),
+                       (uint8_t)llround(dwell4), (uint8_t)llround(half_v)};
+    rc->last_reject = sweep_start(&q);
+}
+
+/* expect sweep* ; returns -1 for an unknown word */
+static int sweep_expect(run_ctx *rc, const scn_step *st)
+{
+    sweep_result r;
+    sweep_last_result(&r);
+    const char *w = st->what;
+    if (!strcmp(w, "sweep")) {
+        int running = sweep_active();
+        int want = !strcmp(st->word, "running") ? 3 : sweep_word(SWEEP_STATUS, 3, st->word);
+        if (want < 0)
+            return fprintf(stderr, "%s:%d: unknown sweep status '%s'\n", rc->scn_path, st->line, st->word), -1;
+        int got = running ? 3 : r.status;
+        if (got != want) {
+            rc->failures++;
+            fprintf(stderr, "%s:%d: at %.3f s: expect sweep %s failed: got %s\n", rc->scn_path, st->line, sim_time(),
+                    st->word, got == 3 ? "running" : SWEEP_STATUS[got < 3 ? got : 2]);
+        }
+    } else if (!strcmp(w, "sweep-reason")) {
+        int want = sweep_word(SWEEP_REASON, 6, st->word);
+        if (want < 0)
+            return fprintf(stderr, "%s:%d: unknown sweep reason '%s'\n", rc->scn_path, st->line, st->word), -1;
+        if (r.reason != want) {
+            rc->failures++;
+            fprintf(stderr, "%s:%d: at %.3f s: expect sweep-reason %s failed: got %s\n", rc->scn_path, st->line,
+                    sim_time(), st->word, r.reason < 6 ? SWEEP_REASON[r.reason] : "unknown");
+        }
+    } else if (!strcmp(w, "sweep-resonance")) {
+        check(rc, st, rel_ok(r.resonance_cHz / 100.0, st->args[0], st->args[1]), r.resonance_cHz / 100.0,
+              st->args[0], "Hz");
+    } else {
+        check(rc, st, r.points == llround(st->args[0]), r.points, st->args[0], "points");
+    }
+    return 0;
+}
+
 static int do_step(run_ctx *rc, const scn_step *st)
 {
     const char *c = st->cmd;
@@ -159,6 +230,10 @@ static int do_step(run_ctx *rc, const scn_step *st)
             sim_set_overcurrent(st->args[0]);
         else
             sim_set_bus_sag(st->args[0]);
+    } else if (!strcmp(c, "sweep")) {
+        sweep_step(rc, st);
+    } else if (!strcmp(c, "expect") && !strncmp(st->what, "sweep", 5)) {
+        return sweep_expect(rc, st);
     } else if (!strcmp(c, "expect")) {
         sup_status s;
         sup_get_status(&s);

@@ -45,6 +45,12 @@ static const form FORMS[] = {
     {"expect", "amplitude", 2, 3, 0},
     {"expect", "true-amplitude", 2, 3, 0},
     {"expect", "distance", 2, 2, 0},
+    /* the identification sweep (issue 9; firmware/sweep.h) */
+    {"sweep", NULL, 0, 5, 0},
+    {"expect", "sweep", 0, 0, 1},
+    {"expect", "sweep-reason", 0, 0, 1},
+    {"expect", "sweep-resonance", 2, 2, 0},
+    {"expect", "sweep-points", 1, 1, 0},
 };
 
 int scenario_load(const char *path, scenario *sc, char *err, size_t errlen)

@@ -28,13 +28,22 @@
  *   expect amplitude UM TOL% [WINDOW_S]      observer amplitude (half peak-to-peak)
  *   expect true-amplitude UM TOL% [WINDOW_S] the simulated beam's
  *   expect distance MM TOL%          the simulated part's distance since t = 0
+ *
+ * The identification sweep (issue 9; firmware/sweep.h):
+ *   TIME sweep [F0 F1 STEP DWELL_MS VOLTS]   SweepStart (Hz, Hz, Hz, ms, V; omitted or 0:
+ *                                    the firmware's default); its answer is the
+ *                                    last command's result (expect reject)
+ *   expect sweep running|done|no-peak|aborted   the sweep going on, or how the last ended
+ *   expect sweep-reason none|stop|fault|host-timeout|acceleration-limit|sensor
+ *   expect sweep-resonance HZ TOL%   the last sweep's resonance
+ *   expect sweep-points N            the points the last sweep measured
  */
 #ifndef SIM_SCENARIO_H
 #define SIM_SCENARIO_H
 
 #include <stddef.h>
 
-enum { SCN_MAX_LINES = 512, SCN_MAX_ARGS = 4 };
+enum { SCN_MAX_LINES = 512, SCN_MAX_ARGS = 5 };
 
 typedef struct {
     double t;
