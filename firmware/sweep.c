@@ -17,6 +17,9 @@ typedef struct {
     uint32_t dwell_ticks, ramp_ticks;
     uint32_t next;              /* point being measured */
     uint32_t due;               /* app_ticks() at which it is measured */
+    uint32_t avg_ticks;         /* the window before due over which the lock-in is averaged */
+    int64_t sum_s, sum_c, sum_u; /* the lock-in's phasors summed over the window, once per poll */
+    uint32_t n_sum;
     uint32_t end_deadline;      /* ENDING: the result goes out by then whatever the drive does */
     uint32_t timeouts0;         /* protocol_stats.timeouts at the start */
     sweep_result res;
@@ -272,6 +275,13 @@ sup_reject sweep_start(const sweep_request *q)
     S.n = n;
     S.v_dV = v;
     S.dwell_ticks = dwell * tpm;
+    /* the lock-in's output still carries a ripple at twice the drive
+     * frequency (up to 0.3 %, observer.h): averaged over the second half of
+     * the dwell, at most SWEEP_AVG_MAX_MS, it is gone (> 20 ripple periods
+     * at 40 ms and 260 Hz: below 0.01 %), and so is most of the noise */
+    S.avg_ticks = (dwell / 2u < SWEEP_AVG_MAX_MS ? dwell / 2u : SWEEP_AVG_MAX_MS) * tpm;
+    S.sum_s = S.sum_c = S.sum_u = 0;
+    S.n_sum = 0;
     /* a step's frequency ramp: step / slew (cHz over Hz/s: 10 ms per cHz per Hz/s) */
     S.ramp_ticks = (step * 10u + (uint32_t)slew_hz - 1u) / (uint32_t)slew_hz * tpm;
     S.next = 0;
@@ -349,13 +359,31 @@ static uint8_t abort_reason(void)
     return SWEEP_REASON_NONE;
 }
 
-/* The lock-in's phasors now -> one point at frequency f_cHz. */
-static void measure(uint32_t f_cHz, sweep_point *p)
+/* Adds the lock-in's phasors now to the window's sums (one consistent
+ * set, under the mask: the tick writes them). */
+static void accumulate(void)
 {
     control_ctx *ctl = control();
     uint32_t m = hal_irq_save();
-    int64_t ms = ctl->obs.dm[1][0], mc = ctl->obs.dm[1][1], du = ctl->obs.du[1];
+    int32_t ms = ctl->obs.dm[1][0], mc = ctl->obs.dm[1][1], du = ctl->obs.du[1];
     hal_irq_restore(m);
+    S.sum_s += ms;
+    S.sum_c += mc;
+    S.sum_u += du;
+    S.n_sum++;
+}
+
+/* The window's mean phasors -> one point at frequency f_cHz. */
+static void measure(uint32_t f_cHz, sweep_point *p)
+{
+    control_ctx *ctl = control();
+    if (S.n_sum == 0)
+        accumulate();
+    int64_t n = (int64_t)S.n_sum;
+    /* the means stay within int32, as each term */
+    int64_t ms = S.sum_s / n, mc = S.sum_c / n, du = S.sum_u / n;
+    S.sum_s = S.sum_c = S.sum_u = 0;
+    S.n_sum = 0;
     /* |a| = |dm| / 32768 m/s^2 (8 LSB_A per m/s^2 * 2^-12: observer.c);
      * |v| = du / 4096000 V (2^-10 mV x 4): gain = |dm| * 125 / du m/s^2
      * per V, in 1e-6: |dm| * 125e6 / du (|dm| < 2^32: fits) */
@@ -390,8 +418,11 @@ void sweep_poll(void)
         finish(why);
         return;
     }
-    if (!due_at(now, S.due))
+    if (!due_at(now, S.due)) {
+        if (due_at(now, S.due - S.avg_ticks))
+            accumulate();
         return;
+    }
     uint32_t f = S.f0 + S.next * S.step;
     measure(f, &S.pt[S.next]);
     send_point(&S.pt[S.next]);

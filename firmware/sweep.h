@@ -18,10 +18,14 @@
  * for the built-in set at 330 Hz, 25 ms for a feeder with half the damping
  * at 260 Hz (the slowest the test plants have); the lock-in then follows
  * through two first-order stages of 2^shift updates of 4 ticks
- * (observer.h: 6.4 ms each above 227 Hz, 12.8 ms below). 120 ms is 4.8 of
- * the slowest beam constant plus 9 lock-in constants: the point then
- * carries at most about 3 % of the previous point's difference, which
- * shifts the measured peak by 3 % of a step (0.03 % of R), not its value.
+ * (observer.h: 6.4 ms each above 227 Hz, 12.8 ms below). The lock-in's
+ * output is averaged over the second half of the dwell (at most 40 ms:
+ * its ripple at twice the drive frequency, up to 0.3 % of the phasor,
+ * averages out; so does the sensor's noise). At 120 ms the window starts
+ * 60 ms after the step, 2.4 of the slowest beam constant plus 5 lock-in
+ * constants: the point then carries a few per cent of the previous
+ * point's difference, which shifts the measured peak by a few per cent of
+ * a step (< 0.05 % of R), not its value.
  * The step: 1 % of R is a fifth of the narrowest half-power width
  * (2 zeta R, zeta >= 0.028 on the plants) so three points span the peak.
  * The frequency ramp between points: step / CFG_SLEW_HZ_PER_S (16.5 ms at
@@ -61,6 +65,7 @@ enum {
     SWEEP_MIN_POINTS = 3,
     SWEEP_DEFAULT_V_DV = 200,
     SWEEP_DEFAULT_DWELL_MS = 120,
+    SWEEP_AVG_MAX_MS = 40,      /* the lock-in averaged over the dwell's second half, at most this */
 };
 
 /* The request as SweepStart carries it (0: the default). */

@@ -549,12 +549,81 @@ static void test_aborts(void **unused)
     assert_int_equal(status().state, SUP_IDLE);
 }
 
+/* ---- a tick inside the start ---- */
+
+static uint32_t rng = 99;
+static unsigned rnd(unsigned n)
+{
+    rng = rng * 1664525u + 1013904223u;
+    return (rng >> 8) % n;
+}
+static unsigned hook_ticks;
+static bool hook_on;
+static void tick_hook(void)
+{
+    if (hook_on && rnd(2)) {
+        hook_ticks++;
+        sim_run_tick_interrupt();
+    }
+}
+
+/* 3000 SweepStarts from IDLE with a fault input appearing at a random
+ * moment, a tick run at each interrupt-enable point of the start's path
+ * with probability 1/2: never the outputs on with a fault latched, and an
+ * accepted start always drives (or has since faulted). */
+static void test_tick_inside_start(void **unused)
+{
+    (void)unused;
+    boot();
+    assert_int_equal(cfg_set(CFG_CMD_TIMEOUT_MS, 0), SUP_OK);
+    g_hw.irq_hook = tick_hook;
+    unsigned accepted = 0, refused = 0;
+    for (int it = 0; it < 3000; it++) {
+        sim_set_overcurrent(0);
+        sim_run(2);
+        sup_clear_faults();
+        sim_run(1);
+        int fault = rnd(3);
+        if (fault == 1)
+            sim_set_overcurrent(1.6);
+        sweep_request q = {30000, 31000, 500, 5, 40};
+        hook_on = true;
+        sup_reject r = sweep_start(&q);
+        hook_on = false;
+        sup_status st = status();
+        bool on = g_hw.enabled;
+        if (on && (st.state == SUP_FAULT || (st.faults & SUP_FAULT_LATCHING)))
+            fail_msg("iteration %d: outputs on with state %d, faults 0x%04x", it, st.state, st.faults);
+        if (r == SUP_OK) {
+            accepted++;
+            assert_true(sweep_active());
+            assert_true(st.state == SUP_RAMPING || st.state == SUP_RUNNING || st.state == SUP_FAULT);
+        } else {
+            refused++;
+            assert_false(sweep_active());
+            assert_false(sup_sweeping());
+        }
+        /* end it (Stop, or the fault) and let it finish */
+        sup_enable(false);
+        for (int k = 0; k < 100 && sweep_active(); k++)
+            run_ms(1);
+        assert_false(sweep_active());
+        assert_false(sup_sweeping());
+    }
+    g_hw.irq_hook = NULL;
+    printf("  3000 SweepStarts with ticks inside (%u ticks; %u accepted, %u refused): never outputs on with a "
+           "fault latched; every accepted start drives, every refused one left nothing\n",
+           hook_ticks, accepted, refused);
+    assert_true(hook_ticks > 1000 && accepted > 100 && refused > 100);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_codec_layout),     cmocka_unit_test(test_atan2_against_libm),
         cmocka_unit_test(test_analysis_one_mode), cmocka_unit_test(test_refusals),
-        cmocka_unit_test(test_aborts),           cmocka_unit_test(test_sweep_on_plants),
+        cmocka_unit_test(test_aborts),           cmocka_unit_test(test_tick_inside_start),
+        cmocka_unit_test(test_sweep_on_plants),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
