@@ -95,7 +95,7 @@ int32_t sweep_atan2_cdeg(int64_t y, int64_t x)
     }
     int32_t xi = (int32_t)x, yi = (int32_t)y, a = 0;
     for (int i = 0; i < 20; i++) {
-        int32_t xs = xi >> i, ys = yi >> i;
+        int32_t xs = xi / (1 << i), ys = yi / (1 << i); /* division: yi may be negative (BACKGROUND) */
         if (yi > 0) {
             xi += ys;
             yi -= xs;
@@ -166,6 +166,57 @@ static bool vertex(int64_t a, int64_t b, int64_t za, int64_t zb, int64_t *off)
     return true;
 }
 
+/* The point of the largest displacement response g / f^2 (g_i f_k^2 >
+ * g_k f_i^2; g < 2^32 and f^2 < 2^32: the products fit). */
+static unsigned largest(const sweep_point *p, unsigned n)
+{
+    unsigned k = 0;
+    for (unsigned i = 1; i < n; i++) {
+        uint64_t fi2 = (uint64_t)p[i].f_cHz * p[i].f_cHz, fk2 = (uint64_t)p[k].f_cHz * p[k].f_cHz;
+        if ((uint64_t)p[i].gain_u * fk2 > (uint64_t)p[k].gain_u * fi2)
+            k = i;
+    }
+    return k;
+}
+
+/* The peak between points k-1 and k+1 (0 < k < n-1), cHz; 0 if the
+ * values do not fit. */
+static uint32_t refine_peak(const sweep_point *p, unsigned k)
+{
+    int64_t z0, z1, z2;
+    if (!z_of(&p[k - 1], &z0) || !z_of(&p[k], &z1) || !z_of(&p[k + 1], &z2))
+        return 0;
+    int64_t u0 = (int64_t)p[k - 1].f_cHz * p[k - 1].f_cHz, u1 = (int64_t)p[k].f_cHz * p[k].f_cHz,
+            u2 = (int64_t)p[k + 1].f_cHz * p[k + 1].f_cHz;
+    int64_t off = 0;
+    if (!vertex(u0 - u1, u2 - u1, z0 - z1, z2 - z1, &off))
+        off = 0;
+    int64_t u = u1 + off;
+    u = u < u0 ? u0 : u > u2 ? u2 : u;
+    return (uint32_t)((isqrt64((uint64_t)u << 2) + 1u) >> 1); /* rounded */
+}
+
+/* Where the acceleration's phase crosses target (+-90 deg), interpolated,
+ * nearest point k within 3 points; -1 if it does not. */
+static int32_t crossing(const sweep_point *p, unsigned n, unsigned k, int32_t target)
+{
+    unsigned lo = k >= 3 ? k - 3 : 0, hi = k + 3 < n ? k + 3 : n - 1;
+    int32_t best = -1, best_f = -1;
+    for (unsigned i = lo; i < hi; i++) {
+        int32_t d0 = wrap_cdeg(p[i].phase_cdeg - target), d1 = wrap_cdeg(p[i + 1].phase_cdeg - target);
+        bool across = (d0 >= 0) != (d1 >= 0) || d0 == 0;
+        if (!across || d0 - d1 > 9000 || d1 - d0 > 9000 || d0 == d1)
+            continue; /* no crossing, or the wrap at 180 deg */
+        int32_t fc = (int32_t)p[i].f_cHz + (int32_t)(((int64_t)(p[i + 1].f_cHz - p[i].f_cHz) * d0) / (d0 - d1));
+        int32_t dist = (int32_t)(i > k ? i - k : k - i);
+        if (best < 0 || dist < best) {
+            best = dist;
+            best_f = fc;
+        }
+    }
+    return best_f;
+}
+
 void sweep_analyse(const sweep_point *p, unsigned n, sweep_result *r)
 {
     r->points = (uint8_t)n;
@@ -176,53 +227,21 @@ void sweep_analyse(const sweep_point *p, unsigned n, sweep_result *r)
     r->status = SWEEP_NO_PEAK;
     if (n < SWEEP_MIN_POINTS)
         return;
-    /* the largest displacement response g / f^2: compare g_i f_k^2 > g_k f_i^2 */
-    unsigned k = 0;
-    for (unsigned i = 1; i < n; i++) {
-        uint64_t fi2 = (uint64_t)p[i].f_cHz * p[i].f_cHz, fk2 = (uint64_t)p[k].f_cHz * p[k].f_cHz;
-        /* g < 2^32 and f^2 < 2^32: the products fit */
-        if ((uint64_t)p[i].gain_u * fk2 > (uint64_t)p[k].gain_u * fi2)
-            k = i;
-    }
+    unsigned k = largest(p, n);
     uint32_t g = p[k].gain_u;
     r->peak_gain_mg = (uint16_t)((g + 500u) / 1000u > 0xFFFFu ? 0xFFFFu : (g + 500u) / 1000u);
     if (k == 0 || k == n - 1 || g < SWEEP_MIN_PEAK_U)
         return; /* no peak inside the range */
-    int64_t z0, z1, z2;
-    if (!z_of(&p[k - 1], &z0) || !z_of(&p[k], &z1) || !z_of(&p[k + 1], &z2))
+    uint32_t f = refine_peak(p, k);
+    if (f == 0)
         return;
-    int64_t u0 = (int64_t)p[k - 1].f_cHz * p[k - 1].f_cHz, u1 = (int64_t)p[k].f_cHz * p[k].f_cHz,
-            u2 = (int64_t)p[k + 1].f_cHz * p[k + 1].f_cHz;
-    int64_t off = 0;
-    if (!vertex(u0 - u1, u2 - u1, z0 - z1, z2 - z1, &off))
-        off = 0;
-    int64_t u = u1 + off;
-    if (u < u0)
-        u = u0;
-    if (u > u2)
-        u = u2;
-    uint32_t f = (uint32_t)((isqrt64((uint64_t)u << 2) + 1u) >> 1); /* rounded */
     r->resonance_cHz = (uint16_t)f;
     r->status = SWEEP_DONE;
-    /* the acceleration's +-90 deg crossing nearest the peak (the sign of
-     * the response decides which: the phase at the peak is near it) */
-    int32_t target = p[k].phase_cdeg >= 0 ? 9000 : -9000;
-    unsigned lo = k >= 3 ? k - 3 : 0, hi = k + 3 < n ? k + 3 : n - 1;
-    int32_t best = -1;
-    uint32_t best_f = 0;
-    for (unsigned i = lo; i < hi; i++) {
-        int32_t d0 = wrap_cdeg(p[i].phase_cdeg - target), d1 = wrap_cdeg(p[i + 1].phase_cdeg - target);
-        if ((d0 > 0 && d1 > 0) || (d0 < 0 && d1 < 0) || d0 - d1 > 9000 || d1 - d0 > 9000 || d0 == d1)
-            continue;
-        uint32_t fc = p[i].f_cHz + (uint32_t)(((int64_t)(p[i + 1].f_cHz - p[i].f_cHz) * d0) / (d0 - d1));
-        int32_t dist = (int32_t)(i > k ? i - k : k - i);
-        if (best < 0 || dist < best) {
-            best = dist;
-            best_f = fc;
-        }
-    }
-    if (best >= 0) {
-        int32_t o = ((int32_t)best_f - (int32_t)f) / 10;
+    /* the sign of the response decides which crossing: the phase at the
+     * peak is near it */
+    int32_t fc = crossing(p, n, k, p[k].phase_cdeg >= 0 ? 9000 : -9000);
+    if (fc >= 0) {
+        int32_t o = (fc - (int32_t)f) / 10;
         r->cross_offset_dHz = (int8_t)(o > 127 ? 127 : o < -127 ? -127 : o);
     }
 }

@@ -493,6 +493,77 @@ static const char *sweep_reason_name(unsigned r)
     return r < sizeof N / sizeof N[0] ? N[r] : "unknown";
 }
 
+/* Waits for SweepStart's answer: 0 accepted, else the exit status. */
+static int sweep_accepted(session *s)
+{
+    double deadline = now_s() + s->timeout_ms / 1000.0;
+    proto_msg m;
+    int r;
+    while ((r = recv_msg(s, &m, deadline)) == 1) {
+        if (m.node != s->node || (m.cmd != PROTO_COMMAND_ACK && m.cmd != PROTO_COMMAND_REJECT) ||
+            m.u.answer.command != PROTO_SWEEP_START)
+            continue;
+        if (m.cmd == PROTO_COMMAND_ACK)
+            return 0;
+        printf("node %u: sweep: rejected: %s\n", m.node, reason_name(m.u.answer.reason));
+        return EXIT_REJECTED;
+    }
+    return answers_result(s, r, 0, 0, "sweep");
+}
+
+static void print_sweep_point(unsigned node, const proto_sweep_point *p, int csv)
+{
+    if (csv)
+        printf("%.2f,%.5f,%.2f,%.1f\n", p->freq_cHz / 100.0, p->gain_10u / 1e5, p->phase_cdeg / 100.0,
+               p->voltage_500mV / 2.0);
+    else
+        printf("node %u: %7.2f Hz  gain %9.5f m/s^2/V  phase %7.2f deg  (%.1f V)\n", node, p->freq_cHz / 100.0,
+               p->gain_10u / 1e5, p->phase_cdeg / 100.0, p->voltage_500mV / 2.0);
+}
+
+/* The result line; the exit status (0 only for a resonance found). */
+static int print_sweep_result(FILE *out, unsigned node, const proto_sweep_result *q, int points, double secs)
+{
+    if (q->status == 0) {
+        fprintf(out, "node %u: sweep done: resonance %.2f Hz, peak gain %.3f m/s^2/V, ", node,
+                q->resonance_cHz / 100.0, q->peak_gain_mg / 1000.0);
+        if (q->cross_offset_dHz == -128)
+            fprintf(out, "no +-90 deg crossing, ");
+        else
+            fprintf(out, "+-90 deg crossing at %.1f Hz, ", q->resonance_cHz / 100.0 + q->cross_offset_dHz / 10.0);
+        fprintf(out, "%u points, %.1f s\n", q->points, secs);
+    } else if (q->status == 1) {
+        fprintf(out, "node %u: sweep done: no peak inside the range (%u points)\n", node, q->points);
+    } else {
+        fprintf(out, "node %u: sweep aborted: %s after %u points\n", node, sweep_reason_name(q->reason), q->points);
+    }
+    if (q->points != points)
+        fprintf(stderr, "feederctl: sweep: %d of %u points received\n", points, q->points);
+    return q->status == 0 ? 0 : EXIT_REJECTED;
+}
+
+/* The keep-alive (a HeartbeatRequest asking for nothing) when it is due,
+ * and on SIGINT/SIGTERM once an Enable(stop), which aborts the sweep. */
+static int sweep_keep_alive(session *s, double *next_alive, int *stopped)
+{
+    int rc;
+    if (interrupted && !*stopped) {
+        proto_msg stop = {.cmd = PROTO_ENABLE, .node = (uint8_t)s->node};
+        stop.u.enable.run = PROTO_RUN_STOP;
+        interrupted = 0;
+        *stopped = 1;
+        if ((rc = send_msg(s, &stop)) != 0)
+            return rc;
+    }
+    if (now_s() >= *next_alive) {
+        proto_msg hb = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = (uint8_t)s->node};
+        if ((rc = send_msg(s, &hb)) != 0)
+            return rc;
+        *next_alive += 0.2;
+    }
+    return 0;
+}
+
 /* SweepStart, then every SweepPoint as it comes and the SweepResult; a
  * HeartbeatRequest (asking for nothing) every 200 ms keeps the command
  * timeout from stopping the sweep. SIGINT/SIGTERM: Enable(stop), which
@@ -503,86 +574,36 @@ static int cmd_sweep(session *s, const proto_msg *req, int csv)
     if (rc)
         return rc;
     setvbuf(stdout, NULL, _IOLBF, 0);
-    double t = now_s(), deadline = t + s->timeout_ms / 1000.0;
-    proto_msg m;
-    int r, accepted = 0;
-    while (!accepted && (r = recv_msg(s, &m, deadline)) == 1) {
-        if (m.node != s->node || (m.cmd != PROTO_COMMAND_ACK && m.cmd != PROTO_COMMAND_REJECT) ||
-            m.u.answer.command != PROTO_SWEEP_START)
-            continue;
-        if (m.cmd == PROTO_COMMAND_REJECT) {
-            printf("node %u: sweep: rejected: %s\n", m.node, reason_name(m.u.answer.reason));
-            return EXIT_REJECTED;
-        }
-        accepted = 1;
-    }
-    if (!accepted)
-        return answers_result(s, r, 0, 0, "sweep");
+    double t0 = now_s();
+    if ((rc = sweep_accepted(s)) != 0)
+        return rc;
     if (csv)
         printf("freq_hz,gain_m_s2_per_V,phase_deg,voltage_V\n");
     else
         printf("node %u: sweep: accepted\n", s->node);
-    FILE *info = csv ? stderr : stdout;
     /* the longest a point may take (1020 ms dwell + ramps) with margin */
     const double quiet_s = 5.0 + s->timeout_ms / 1000.0;
     double next_alive = now_s(), last_frame = now_s();
     int points = 0, stopped = 0;
     for (;;) {
-        if (interrupted && !stopped) {
-            proto_msg stop = {.cmd = PROTO_ENABLE, .node = (uint8_t)s->node};
-            stop.u.enable.run = PROTO_RUN_STOP;
-            interrupted = 0;
-            stopped = 1;
-            if ((rc = send_msg(s, &stop)) != 0)
-                return rc;
-        }
-        if (now_s() >= next_alive) {
-            proto_msg hb = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = (uint8_t)s->node};
-            if ((rc = send_msg(s, &hb)) != 0)
-                return rc;
-            next_alive += 0.2;
-        }
-        r = recv_msg(s, &m, now_s() + 0.05);
+        if ((rc = sweep_keep_alive(s, &next_alive, &stopped)) != 0)
+            return rc;
+        proto_msg m;
+        int r = recv_msg(s, &m, now_s() + 0.05);
         if (r < 0)
             return transport_failed(s);
-        if (r == 0) {
-            if (now_s() - last_frame > quiet_s) {
-                fprintf(stderr, "feederctl: sweep: no point or result from node %u for %.0f s\n", s->node, quiet_s);
-                return EXIT_NO_ANSWER;
-            }
-            continue;
+        if (r == 0 && now_s() - last_frame > quiet_s) {
+            fprintf(stderr, "feederctl: sweep: no point or result from node %u for %.0f s\n", s->node, quiet_s);
+            return EXIT_NO_ANSWER;
         }
-        if (m.node != s->node)
+        if (r == 0 || m.node != s->node)
             continue;
         if (m.cmd == PROTO_SWEEP_POINT) {
-            const proto_sweep_point *p = &m.u.sweep_point;
             last_frame = now_s();
             points++;
-            if (csv)
-                printf("%.2f,%.5f,%.2f,%.1f\n", p->freq_cHz / 100.0, p->gain_10u / 1e5, p->phase_cdeg / 100.0,
-                       p->voltage_500mV / 2.0);
-            else
-                printf("node %u: %7.2f Hz  gain %9.5f m/s^2/V  phase %7.2f deg  (%.1f V)\n", s->node,
-                       p->freq_cHz / 100.0, p->gain_10u / 1e5, p->phase_cdeg / 100.0, p->voltage_500mV / 2.0);
+            print_sweep_point(s->node, &m.u.sweep_point, csv);
         } else if (m.cmd == PROTO_SWEEP_RESULT) {
-            const proto_sweep_result *q = &m.u.sweep_result;
-            if (q->status == 0) {
-                fprintf(info, "node %u: sweep done: resonance %.2f Hz, peak gain %.3f m/s^2/V, ", s->node,
-                        q->resonance_cHz / 100.0, q->peak_gain_mg / 1000.0);
-                if (q->cross_offset_dHz == -128)
-                    fprintf(info, "no +-90 deg crossing, ");
-                else
-                    fprintf(info, "+-90 deg crossing at %.1f Hz, ", q->resonance_cHz / 100.0 + q->cross_offset_dHz / 10.0);
-                fprintf(info, "%u points, %.1f s\n", q->points, now_s() - t);
-            } else if (q->status == 1) {
-                fprintf(info, "node %u: sweep done: no peak inside the range (%u points)\n", s->node, q->points);
-            } else {
-                fprintf(info, "node %u: sweep aborted: %s after %u points\n", s->node, sweep_reason_name(q->reason),
-                        q->points);
-            }
-            if (q->points != points)
-                fprintf(stderr, "feederctl: sweep: %d of %u points received\n", points, q->points);
-            return q->status == 0 ? 0 : EXIT_REJECTED;
+            return print_sweep_result(csv ? stderr : stdout, s->node, &m.u.sweep_result, points, now_s() - t0);
         }
     }
 }
@@ -739,6 +760,20 @@ static int build_sweep(const args *a, proto_msg *req)
     return 0;
 }
 
+/* Options given to a command they do not belong to: EXIT_USAGE. */
+static int check_option_owners(const args *a, const char *c)
+{
+    int is_set = strcmp(c, "set") == 0, is_sweep = strcmp(c, "sweep") == 0;
+    if ((a->freq || a->ramp || (a->voltage && !is_sweep)) && !is_set)
+        return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'%s", c,
+                           is_sweep ? " (sweep takes --voltage)" : "");
+    if ((a->from || a->to || a->step || a->dwell) && !is_sweep)
+        return usage_error("%s: --from/--to/--step/--dwell-ms belong to 'sweep'", c);
+    if (a->csv && strcmp(c, "monitor") != 0 && !is_sweep)
+        return usage_error("%s: --csv belongs to 'monitor' and 'sweep'", c);
+    return 0;
+}
+
 /* The request for the command, checked whole; 0 or EXIT_USAGE. */
 static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
 {
@@ -822,13 +857,9 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
     }
     if (a->npos > want_pos)
         return usage_error("%s: unexpected argument '%s'", c, a->pos[want_pos]);
-    if ((a->freq || a->ramp || (a->voltage && strcmp(c, "sweep"))) && strcmp(c, "set"))
-        return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'%s", c,
-                           strcmp(c, "sweep") ? "" : " (sweep takes --voltage)");
-    if ((a->from || a->to || a->step || a->dwell) && strcmp(c, "sweep"))
-        return usage_error("%s: --from/--to/--step/--dwell-ms belong to 'sweep'", c);
-    if (a->csv && strcmp(c, "monitor") && strcmp(c, "sweep"))
-        return usage_error("%s: --csv belongs to 'monitor' and 'sweep'", c);
+    int rc = check_option_owners(a, c);
+    if (rc)
+        return rc;
     if (a->json && strcmp(c, "diag"))
         return usage_error("%s: --json belongs to 'diag'", c);
     if (a->node == PROTO_NODE_BROADCAST && !broadcast_ok)

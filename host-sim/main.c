@@ -166,24 +166,30 @@ static void sweep_step(run_ctx *rc, const scn_step *st)
     rc->last_reject = sweep_start(&q);
 }
 
+/* expect sweep running|done|no-peak|aborted */
+static int sweep_expect_status(run_ctx *rc, const scn_step *st, const sweep_result *r)
+{
+    int want = !strcmp(st->word, "running") ? 3 : sweep_word(SWEEP_STATUS, 3, st->word);
+    if (want < 0)
+        return fprintf(stderr, "%s:%d: unknown sweep status '%s'\n", rc->scn_path, st->line, st->word), -1;
+    int got = sweep_active() ? 3 : r->status < 3 ? r->status : 2;
+    if (got != want) {
+        rc->failures++;
+        fprintf(stderr, "%s:%d: at %.3f s: expect sweep %s failed: got %s\n", rc->scn_path, st->line, sim_time(),
+                st->word, got == 3 ? "running" : SWEEP_STATUS[got]);
+    }
+    return 0;
+}
+
 /* expect sweep* ; returns -1 for an unknown word */
 static int sweep_expect(run_ctx *rc, const scn_step *st)
 {
     sweep_result r;
     sweep_last_result(&r);
     const char *w = st->what;
-    if (!strcmp(w, "sweep")) {
-        int running = sweep_active();
-        int want = !strcmp(st->word, "running") ? 3 : sweep_word(SWEEP_STATUS, 3, st->word);
-        if (want < 0)
-            return fprintf(stderr, "%s:%d: unknown sweep status '%s'\n", rc->scn_path, st->line, st->word), -1;
-        int got = running ? 3 : r.status;
-        if (got != want) {
-            rc->failures++;
-            fprintf(stderr, "%s:%d: at %.3f s: expect sweep %s failed: got %s\n", rc->scn_path, st->line, sim_time(),
-                    st->word, got == 3 ? "running" : SWEEP_STATUS[got < 3 ? got : 2]);
-        }
-    } else if (!strcmp(w, "sweep-reason")) {
+    if (!strcmp(w, "sweep"))
+        return sweep_expect_status(rc, st, &r);
+    if (!strcmp(w, "sweep-reason")) {
         int want = sweep_word(SWEEP_REASON, 6, st->word);
         if (want < 0)
             return fprintf(stderr, "%s:%d: unknown sweep reason '%s'\n", rc->scn_path, st->line, st->word), -1;

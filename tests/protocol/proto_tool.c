@@ -178,7 +178,7 @@ static void do_list(void)
         printf("state %u %s\n", i, name_state(i));
     /* every named reason (numbers left free by one part of issue 9 are skipped) */
     for (unsigned i = 0; i < 64; i++)
-        if (strcmp(name_reject(i), "unknown"))
+        if (strcmp(name_reject(i), "unknown") != 0)
             printf("reason %u %s\n", i, name_reject(i));
     printf("end\n");
 }
