@@ -47,6 +47,10 @@ seeds = {
     "queue": b"".join(frame(4, [i], op=1) for i in range(20)) + frame(2, b"\x01", node=0) + frame(0x13, bytes(8)),
     "diag": sd + run + ticks(64) + b"".join(frame(7, [p]) for p in range(6)) + frame(7, [0x10]) + frame(7, [0, 0])
             + frame(0x15, bytes(8)),
+    # the identification sweep (issue 9): defaults, a narrow one stopped, one timed out, a bad one
+    "sweep": frame(8, bytes(8)) + ticks(64) * 8 + frame(8, bytes(8)) + frame(2, bytes(6)) + frame(3, [0])
+             + frame(1, [0]) + ticks(64) * 4 + frame(8, struct.pack("<HHHBB", 30000, 31000, 500, 5, 40))
+             + ticks(64) * 4 + jump(80000) + ticks(64) + frame(8, struct.pack("<HHHBB", 31000, 30000, 0, 0, 0)),
     "bad": frame(2, bytes(5)) + frame(1, [0xFF]) + frame(7, [1]) + frame(2, bytes(6), flags=1) + frame(2, bytes(6), flags=2),
 }
 for name, data in seeds.items():
