@@ -5,6 +5,7 @@
 #include "config.h"
 #include "control.h"
 #include "protocol.h"
+#include "sensor_check.h"
 #include "shared.h"
 #include "supervisor.h"
 #include "sweep.h"
@@ -90,29 +91,22 @@ static void adapt(control_ctx *ctl)
     uint32_t f_cHz = drive_freq_of(shared_load(&ctl->drive.inc), ctl->c->tick_hz);
     uint32_t m = hal_irq_save();
     transport_state est = ctl->est;
-    observer_state obs = ctl->obs;
     hal_irq_restore(m);
     transport_set_frequency(&est, ctl->c, f_cHz);
-    bool sensor_on = ctl->sensor_on; /* BACKGROUND writes it */
-    bool ok = !sensor_on || observer_adapt(&obs, ctl->c, f_cHz);
     m = hal_irq_save();
     ctl->est.inv_u_q24 = est.inv_u_q24;
     ctl->est.inv_w_q31 = est.inv_w_q31;
     ctl->est.kw_q24 = est.kw_q24;
-    if (sensor_on) {
-        /* what observer_adapt writes (BACKGROUND is their only writer) */
-        ctl->obs.demod_shift = obs.demod_shift;
-        ctl->obs.kappa_r = obs.kappa_r;
-        ctl->obs.kappa_i = obs.kappa_i;
-    }
     hal_irq_restore(m);
-    if (sensor_on)
-        sup_set_flag(SUP_FLAG_SENSOR_RANGE, !ok);
+    /* kappa and the sensor's plausibility (sensor_check.h: it snapshots
+     * the lock-in and writes kappa back under the mask) */
+    sensor_check_poll(f_cHz);
 }
 
 void app_poll(void)
 {
     control_ctx *ctl = control();
+    sensor_check_sample(); /* every pass: the zero tracker's residual samples */
     uint32_t now = app_ticks();
     if ((int32_t)(now - A.next_adapt) >= 0) {
         A.next_adapt = now + ctl->c->tick_hz / 1000u;

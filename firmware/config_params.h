@@ -4,7 +4,14 @@
  * through host-sim/param_names.c) take names and units from the same rows,
  * so the two can not drift apart. Header only, no code.
  *
- *   CFG_PARAMS(X) expands X(index, name, unit, min, max, default) per row. */
+ *   CFG_PARAMS(X) expands X(index, name, unit, min, max, default) per row.
+ *
+ * Rows are only ever appended, never reordered or removed (a parameter
+ * that goes out of use keeps its row): the stored configuration is the
+ * values in index order, and a firmware loads a record written by an
+ * older one (fewer rows: the new ones get their defaults) or a newer one
+ * (more rows: the extra ones are ignored) without losing a value
+ * (config.c cfg_init). */
 #ifndef FW_CONFIG_PARAMS_H
 #define FW_CONFIG_PARAMS_H
 
@@ -49,9 +56,7 @@
     X(CFG_SENSOR_NOISE, "sensor_noise_ccount", "0.01 count rms", 10, 100000, 150)          \
     X(CFG_SWEEP_VMAX_DV, "sweep_vmax_dV", "0.1 V", 10, 1000, 400)
 
-/* sensor_noise_ccount (row 19): issue 8's sensor check; repeated here
- * verbatim from that branch so the rows after it keep their index.
- * sweep_vmax_dV (row 20): the identification sweep's highest voltage
+/* sweep_vmax_dV (row 20): the identification sweep's highest voltage
  * (sweep.h). The sweep may cross the resonance guard and f_max, so it is
  * held to a voltage where the beam's motion at its resonance stays far
  * inside the motion limit: 40 V gives 16 um on the nominal beam and

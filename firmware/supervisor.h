@@ -41,6 +41,9 @@ typedef enum {
 #define SUP_FLAG_RESET_FAULT   0x0080u /* the last reset was a watchdog or CPU fault */
 #define SUP_FLAG_SENSOR_RANGE  0x0100u /* motion sensor at its ADC rail */
 #define SUP_FLAG_MODEL_RANGE   0x0200u /* throw number beyond the speed table */
+#define SUP_FLAG_SENSOR_FAULT  0x0800u /* the accelerometer's response is implausible
+                                          (sensor_check.h): the estimate runs on the
+                                          model alone until it looks right and is cleared */
 #define SUP_FLAG_DEGRADED      0x1000u /* running but degraded: a HAL set-up failed (tick,
                                           watchdog, CAN), clock fallback, tick overruns */
 #define SUP_FLAG_MOTION_LIMIT  0x2000u /* the motion limit is capping the drive */
@@ -75,6 +78,8 @@ typedef struct {
     int32_t distance_um;         /* estimated distance moved since start, um */
     uint8_t part_stage;          /* transport.h: TRANSPORT_STICK/FLIGHT/IMPACT */
     uint16_t throw_number_q8;    /* Gamma in Q8.8 */
+    bool model_only;             /* the estimate runs on the model alone: no sensor
+                                    configured, or SUP_FLAG_SENSOR_FAULT */
 } sup_status;
 
 /* BACKGROUND. Sets the drive setpoint: amplitude voltage_dV (0.1 V,

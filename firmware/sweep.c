@@ -21,6 +21,7 @@ typedef struct {
     int64_t sum_s, sum_c, sum_u; /* the lock-in's phasors summed over the window, once per poll */
     uint32_t n_sum;
     uint32_t end_deadline;      /* ENDING: the result goes out by then whatever the drive does */
+    uint32_t quiet_until;       /* ENDING, drive off: the lock-in's decay (0: not off yet) */
     uint32_t timeouts0;         /* protocol_stats.timeouts at the start */
     sweep_result res;
     sweep_point pt[SWEEP_MAX_POINTS];
@@ -277,6 +278,12 @@ sup_reject sweep_start(const sweep_request *q)
         return SUP_REJ_OUT_OF_RANGE;
     if (cfg_get(CFG_SENSOR_MODE) != 1)
         return SUP_REJ_NO_SENSOR;
+#ifdef SUP_FLAG_SENSOR_FAULT
+    sup_status st;
+    sup_get_status(&st);
+    if (st.faults & SUP_FLAG_SENSOR_FAULT)
+        return SUP_REJ_FAULT_ACTIVE; /* a sensor found implausible: not until cleared */
+#endif
     if (S.phase != SW_IDLE)
         return SUP_REJ_WRONG_STATE;
     if (!app_outputs_allowed())
@@ -350,6 +357,7 @@ static void finish(uint8_t reason)
     }
     sup_sweep_end();
     S.phase = SW_ENDING;
+    S.quiet_until = 0;
     /* 0.1 V over V/s from the sweep's voltage, plus margin: 2 s at least */
     S.end_deadline = app_ticks() + 2000u * ticks_per_ms();
 }
@@ -426,7 +434,12 @@ void sweep_poll(void)
     if (S.phase == SW_ENDING) {
         sup_status s;
         sup_get_status(&s);
-        if (s.state == SUP_IDLE || s.state == SUP_FAULT || due_at(now, S.end_deadline)) {
+        bool off = s.state == SUP_IDLE || s.state == SUP_FAULT;
+        if (off && S.quiet_until == 0)
+            S.quiet_until = now + SWEEP_QUIET_MS * ticks_per_ms();
+        /* the result once the drive is off and the lock-in has decayed
+         * (the sensor check compares with the model again only then) */
+        if ((off && S.quiet_until != 0 && due_at(now, S.quiet_until)) || due_at(now, S.end_deadline)) {
             send_result();
             S.phase = SW_IDLE;
         }

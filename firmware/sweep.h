@@ -66,6 +66,9 @@ enum {
     SWEEP_DEFAULT_V_DV = 200,
     SWEEP_DEFAULT_DWELL_MS = 120,
     SWEEP_AVG_MAX_MS = 40,      /* the lock-in averaged over the dwell's second half, at most this */
+    SWEEP_QUIET_MS = 150,       /* after the drive is off: the lock-in's phasors decay (4 stage
+                                   lengths of 2 x 12.8 ms below 0.5 m/s^2 from a 20 V peak), then
+                                   SweepResult; the sensor check waits as long (sensor_check.c) */
 };
 
 /* The request as SweepStart carries it (0: the default). */
@@ -112,15 +115,18 @@ void sweep_init(void);
  * changed: SUP_REJ_OUT_OF_RANGE (a field: F0 below f_min, F0 >= F1,
  * points outside 3..128, voltage above CFG_SWEEP_VMAX_DV),
  * SUP_REJ_NO_SENSOR (sensor_mode is not 1), SUP_REJ_WRONG_STATE (a sweep
- * or the drive is running), SUP_REJ_FAULT_ACTIVE (a fault, or the outputs
- * not allowed: app_outputs_allowed). */
+ * or the drive is running), SUP_REJ_FAULT_ACTIVE (a fault, the sensor
+ * fault flag (sensor_check.h) not cleared, or the outputs not allowed:
+ * app_outputs_allowed). While the sweep runs the sensor check judges the
+ * rail and the noise only: the model comparison can not hold on a feeder
+ * the model does not match (sensor_check.c). */
 sup_reject sweep_start(const sweep_request *req);
 
 /* BACKGROUND, once per millisecond (app_poll): watches the drive (an
  * abort on Stop, fault, command timeout, motion limit, sensor), measures
  * each point once its dwell is over and sends it (SweepPoint), steps on,
- * and at the end ramps down and, once the drive is IDLE (or FAULT), sends
- * SweepResult. Bounded: one point per call. */
+ * and at the end ramps down and, SWEEP_QUIET_MS after the drive is IDLE
+ * (or FAULT), sends SweepResult. Bounded: one point per call. */
 void sweep_poll(void);
 
 /* Any (BACKGROUND state): a sweep is running or ending. */

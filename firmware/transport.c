@@ -8,15 +8,26 @@
 
 void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_cHz)
 {
-    if (f_cHz < 100)
-        f_cHz = 100; /* below 1 Hz nothing moves; keep the factors finite */
     uint32_t f_ref = (uint32_t)c->f_ref_cHz;
-    t->inv_u_q24 = (int32_t)(((uint64_t)f_ref << 24) / f_cHz);
-    /* 1 / w = (f_ref / f) / w_ref */
-    uint32_t k_inv_w = (uint32_t)((uint64_t)INV_TWO_PI_Q30 * 100u / f_ref);
-    t->inv_w_q31 = (int32_t)(((uint64_t)(uint32_t)t->inv_u_q24 * k_inv_w) >> 23);
-    /* kw = kw_ref (f / f_ref)^4 */
-    int32_t u = (int32_t)(((uint64_t)f_cHz << 30) / f_ref);
+    if (f_cHz < TRANSPORT_F_MIN_CHZ)
+        f_cHz = TRANSPORT_F_MIN_CHZ; /* below 1 Hz nothing moves; keep the factors finite */
+    /* f_ref / f in Q8.24, at most inv_u_max_q24 (transport_init: 128 - 2^-24,
+     * and what keeps the speed v_ref * Phi * f_ref / f within 31 bits for
+     * every Phi of the table; 91.6 here, so below 5.5 Hz) it saturates.
+     * That changes no output: it only scales the speed, and there Gamma < 1
+     * for any amplitude the estimator holds (below 2.9 mm, Gamma = 1 needs
+     * f above 18 Hz), so the speed is 0 either way. */
+    uint64_t inv_u = ((uint64_t)f_ref << 24) / f_cHz;
+    t->inv_u_q24 = inv_u > (uint64_t)t->inv_u_max_q24 ? t->inv_u_max_q24 : (int32_t)inv_u;
+    /* 1 / w = 100 / (2 pi f_cHz) s in Q0.31, straight from f (not through
+     * the saturated f_ref / f): 0.16 s at 1 Hz, below 1 for f >= 0.16 Hz;
+     * truncation error below 2^-31 s. */
+    t->inv_w_q31 = (int32_t)(((uint64_t)INV_TWO_PI_Q30 * 200u) / f_cHz);
+    /* kw = kw_ref (f / f_ref)^4, u = f / f_ref in Q2.30: u^4 must stay
+     * below 2, so f is taken at most 1.125 f_ref (u^4 = 1.6; 562.5 Hz,
+     * above any fmax_cHz the configuration allows) */
+    uint32_t f_u = f_cHz > f_ref + f_ref / 8u ? f_ref + f_ref / 8u : f_cHz;
+    int32_t u = (int32_t)(((uint64_t)f_u << 30) / f_ref);
     int32_t u2 = fx_mul(u, u, 30), u4 = fx_mul(u2, u2, 30);
     t->kw_q24 = fx_mul(c->kw_ref_q24, u4, 30);
 }
@@ -24,6 +35,15 @@ void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_
 void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz)
 {
     *t = (transport_state){0};
+    /* the largest f_ref / f for which v_ref * Phi_max * (f_ref / f) (Q8
+     * um/s, transport_speed_tick) stays below 2^31 */
+    uint32_t phi_max = 1;
+    for (int i = 0; i < FW_PHI_SIZE; i++)
+        if (c->phi[i] > phi_max)
+            phi_max = c->phi[i];
+    uint64_t v_max_q8 = (uint64_t)fx_mulhi(c->v_ref_um_s_q16, (int32_t)phi_max) + 1u;
+    uint64_t lim = ((uint64_t)1 << 55) / v_max_q8;
+    t->inv_u_max_q24 = lim > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)lim;
     /* LSB_A / LSB_Y = 2^26; per tick^2, in Q30 */
     t->k_dt2_q30 = (int32_t)(((uint64_t)1 << 56) / ((uint64_t)c->tick_hz * c->tick_hz));
     transport_set_frequency(t, c, f_cHz);

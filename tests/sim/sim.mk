@@ -3,6 +3,7 @@
 # scenarios.
 
 SIM_TESTS := sim/test_control sim/test_config_store sim/test_coeffs sim/test_safety sim/test_watchdog \
+             sim/test_sensor sim/test_transport_fw \
              sim/test_sweep
 SIM_TEST_BINS := $(SIM_TESTS:%=$(TEST_BIN)/%)
 

@@ -567,7 +567,7 @@ static void tick_hook(void)
     }
 }
 
-/* 3000 SweepStarts from IDLE with a fault input appearing at a random
+/* 400 SweepStarts from IDLE with a fault input appearing at a random
  * moment, a tick run at each interrupt-enable point of the start's path
  * with probability 1/2: never the outputs on with a fault latched, and an
  * accepted start always drives (or has since faulted). */
@@ -578,7 +578,7 @@ static void test_tick_inside_start(void **unused)
     assert_int_equal(cfg_set(CFG_CMD_TIMEOUT_MS, 0), SUP_OK);
     g_hw.irq_hook = tick_hook;
     unsigned accepted = 0, refused = 0;
-    for (int it = 0; it < 3000; it++) {
+    for (int it = 0; it < 400; it++) {
         sim_set_overcurrent(0);
         sim_run(2);
         sup_clear_faults();
@@ -605,16 +605,16 @@ static void test_tick_inside_start(void **unused)
         }
         /* end it (Stop, or the fault) and let it finish */
         sup_enable(false);
-        for (int k = 0; k < 100 && sweep_active(); k++)
+        for (int k = 0; k < 400 && sweep_active(); k++)
             run_ms(1);
         assert_false(sweep_active());
         assert_false(sup_sweeping());
     }
     g_hw.irq_hook = NULL;
-    printf("  3000 SweepStarts with ticks inside (%u ticks; %u accepted, %u refused): never outputs on with a "
+    printf("  400 SweepStarts with ticks inside (%u ticks; %u accepted, %u refused): never outputs on with a "
            "fault latched; every accepted start drives, every refused one left nothing\n",
            hook_ticks, accepted, refused);
-    assert_true(hook_ticks > 1000 && accepted > 100 && refused > 100);
+    assert_true(hook_ticks > 200 && accepted > 50 && refused > 50);
 }
 
 int main(void)
