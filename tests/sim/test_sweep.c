@@ -70,13 +70,15 @@ static void boot(void)
     boot_opts(NULL, 1, 0);
 }
 
-static double model_resonance_hz(const char *path)
+/* The plant's FRF peak and its first undamped natural frequency (Hz). */
+static double model_resonance_hz(const char *path, double *natural_hz)
 {
     feeder_params p;
     char err[256];
     assert_int_equal(feeder_params_load(path, &p, err, sizeof err), 0);
     beam_model b;
     assert_int_equal(beam_build(&p, p.n_modes, &b), 0);
+    *natural_hz = b.omega[0] / (2 * M_PI);
     return beam_resonance_hz(&b);
 }
 
@@ -314,7 +316,8 @@ static void test_analysis_one_mode(void **unused)
 static void sweep_plant(const char *plant_file, double *err_pct, double *secs)
 {
     boot_opts(plant_file, 1, 0);
-    double want = model_resonance_hz(plant_file ? plant_file : NOMINAL);
+    double fn;
+    double want = model_resonance_hz(plant_file ? plant_file : NOMINAL, &fn);
     run_ms(50);
     proto_msg m = sweep_msg(0, 0, 0, 0, 0);
     seen s = command(&m);
@@ -333,11 +336,16 @@ static void sweep_plant(const char *plant_file, double *err_pct, double *secs)
     double got = s.result.resonance_cHz / 100.0;
     *err_pct = 100 * (got - want) / want;
     *secs = t;
-    printf("  %-48s FRF peak %7.2f Hz, measured %7.2f Hz (%+.3f %%), peak gain %.3f m/s^2/V, "
-           "+90 deg crossing %+.1f Hz, sweep %.2f s\n",
-           plant_file ? plant_file : NOMINAL, want, got, *err_pct, s.result.peak_gain_mg / 1000.0,
-           s.result.cross_offset_dHz / 10.0, t);
+    /* the phase's +90 deg crossing: the natural frequency, if the phase is
+     * the beam's (the firmware's own delays removed) */
+    assert_true(s.result.cross_offset_dHz != -128);
+    double cross = got + s.result.cross_offset_dHz / 10.0;
+    printf("  %-48s FRF peak %7.2f Hz, measured %7.2f Hz (%+.3f %%), peak gain %.3f m/s^2/V; "
+           "+90 deg at %.1f Hz (natural %.2f Hz, %+.2f %%); sweep %.2f s\n",
+           plant_file ? plant_file : NOMINAL, want, got, *err_pct, s.result.peak_gain_mg / 1000.0, cross, fn,
+           100 * (cross - fn) / fn, t);
     assert_true(fabs(*err_pct) <= 0.5);
+    assert_true(fabs(cross - fn) <= 0.005 * fn);
     assert_true(t <= 15.0);
     /* the drive IDLE after, outputs off, the user's state back */
     expect_idle_and_unchanged();
