@@ -555,6 +555,23 @@ static void test_aborts(void **unused)
     run_ms(50);
     abort_case(NULL, true, "sensor at its rail:", SWEEP_REASON_SENSOR);
     assert_int_equal(status().state, SUP_IDLE);
+
+    /* a dead sensor (1/1000 of its gain: its noise only) while the sensor
+     * check leaves the model comparison to the sweep's end: no peak, no
+     * resonance reported */
+    boot_opts(NULL, 1, 0.004);
+    run_ms(50);
+    proto_msg m = narrow();
+    seen s = command(&m);
+    assert_int_equal(s.acks, 1);
+    run_sweep(&s, 8, true, NULL);
+    printf("  dead sensor (gain / 1000):       SweepResult status %u, resonance %.2f Hz, peak gain %.4f m/s^2/V, "
+           "%u points; state %d\n",
+           s.result.status, s.result.resonance_cHz / 100.0, s.result.peak_gain_mg / 1000.0, s.result.points,
+           status().state);
+    assert_int_equal(s.result.status, SWEEP_NO_PEAK);
+    assert_int_equal(s.result.resonance_cHz, 0);
+    assert_int_equal(status().state, SUP_IDLE);
 }
 
 /* ---- a tick inside the start ---- */
