@@ -2,7 +2,7 @@
 # test_feederctl_sweep.sh - `feederctl sweep` end to end over host-sim's
 # slcan-tcp (issue 9, item 1), on the 280 Hz test plant with the stock image:
 #   1. bad sweep arguments: exit 2, one line on stderr, nothing sent;
-#   2. a narrow sweep (260..300 Hz, 4 Hz, 60 ms: 11 points, about 1 s real
+#   2. a narrow sweep (260..300 Hz, 4 Hz, 100 ms: 11 points, about 1.5 s real
 #      time) with --csv: exactly the header freq_hz,gain_m_s2_per_V,phase_deg,
 #      voltage_V and one row per point on stdout, the result on stderr, the
 #      resonance within 0.5 % of the plant's 280 Hz, exit 0, the drive idle;
@@ -84,7 +84,7 @@ done
 C=(--can "slcan-tcp:127.0.0.1:$PORT" --timeout-ms 3000)
 
 # ---- 2. a narrow sweep, CSV -----------------------------------------------------
-if run 0 "${C[@]}" sweep --from 260 --to 300 --step 4 --dwell-ms 60 --voltage 20 --csv; then
+if run 0 "${C[@]}" sweep --from 260 --to 300 --step 4 --dwell-ms 100 --voltage 20 --csv; then
 	if $PY - "$tmp/out" "$tmp/err" <<'PY'; then
 import sys
 rows = open(sys.argv[1]).read().splitlines()
