@@ -38,6 +38,7 @@ typedef enum {
     CFG_ACCEL_MAX = 18,         /* motion limit: platform acceleration amplitude, m/s^2 */
     CFG_SENSOR_NOISE = 19,      /* the accelerometer's noise, 0.01 count rms (sensor_check.h:
                                    a residual far above it is a sensor fault) */
+    CFG_SWEEP_VMAX_DV = 20,     /* the identification sweep's highest voltage, 0.1 V (sweep.h) */
     CFG_COUNT
 } cfg_index;
 

@@ -6,6 +6,7 @@
 #include "control.h"
 #include "shared.h"
 #include "supervisor.h"
+#include "sweep.h"
 
 void sensor_check_reset(sensor_check_state *sc)
 {
@@ -108,8 +109,14 @@ static sensor_reason judge(const sensor_check_state *sc, bool rail, const observ
         return SENSOR_BAD_RAIL;
     if (sc->noise > sc->noise_limit)
         return SENSOR_BAD_NOISE;
-    if (!r->valid)
-        return SENSOR_OK; /* too little motion to tell */
+    /* The identification sweep (sweep.h) measures a feeder the model may
+     * not match and crosses its resonance: measured / model is then far
+     * from 1, and its sign flips between the two resonances. The rail and
+     * the noise are judged; the model comparison waits for the sweep's
+     * end and the lock-in's decay after it (sweep_active(); a dead or
+     * flat sensor gives the sweep no peak: NoPeak). */
+    if (!r->valid || sweep_active())
+        return SENSOR_OK; /* too little motion to tell, or no model to tell it by */
     if (r->kr < 0)
         return SENSOR_BAD_SIGN;
     int64_t mag2 = ((int64_t)(r->kr >> 15) * (r->kr >> 15) + (int64_t)(r->ki >> 15) * (r->ki >> 15));
