@@ -49,6 +49,10 @@ int proto_dlc(unsigned cmd)
     case PROTO_STATUS:
     case PROTO_DIAG:
         return 8;
+    case PROTO_TRANSFER_CONTROL:
+    case PROTO_TRANSFER_DATA:
+    case PROTO_TRANSFER_ACK:
+        return 8;
     default:
         return -1;
     }
@@ -70,6 +74,9 @@ const char *proto_cmd_name(unsigned cmd)
     case PROTO_STATUS: return "Status";
     case PROTO_PARAM_VALUE: return "ParamValue";
     case PROTO_DIAG: return "Diag";
+    case PROTO_TRANSFER_CONTROL: return "TransferControl";
+    case PROTO_TRANSFER_DATA: return "TransferData";
+    case PROTO_TRANSFER_ACK: return "TransferAck";
     default: return 0;
     }
 }
@@ -150,6 +157,66 @@ static sup_reject decode_diag(const uint8_t *d, proto_diag *g)
     }
 }
 
+/* ---- the block transfer's messages ---- */
+
+static bool xfer_op_valid(unsigned op)
+{
+    return op >= PROTO_XFER_BEGIN && op <= PROTO_XFER_QUERY;
+}
+
+/* TransferControl: only Begin carries fields (the others: bytes 1-7 and the
+ * Target bits zero), so a frame has one meaning. -1 if a field does not fit. */
+static int encode_xfer_control(const proto_xfer_control *c, uint8_t *d)
+{
+    if (!xfer_op_valid(c->op) || c->target > PROTO_XFER_TARGET_MAX || c->length > PROTO_XFER_LENGTH_MAX)
+        return -1;
+    if (c->op != PROTO_XFER_BEGIN && (c->target | c->length | c->crc32))
+        return -1;
+    d[0] = (uint8_t)(c->op | c->target << 4);
+    d[1] = (uint8_t)c->length;
+    d[2] = (uint8_t)(c->length >> 8);
+    d[3] = (uint8_t)(c->length >> 16);
+    put32(d, 4, c->crc32);
+    return 0;
+}
+
+static sup_reject decode_xfer_control(const uint8_t *d, proto_xfer_control *c)
+{
+    c->op = d[0] & PROTO_XFER_OP_MASK;
+    c->target = d[0] >> 4;
+    c->length = (uint32_t)d[1] | (uint32_t)d[2] << 8 | (uint32_t)d[3] << 16;
+    c->crc32 = get32(d, 4);
+    if (!xfer_op_valid(c->op))
+        return SUP_REJ_BAD_VALUE;
+    if (c->op != PROTO_XFER_BEGIN && (c->target | c->length | c->crc32))
+        return SUP_REJ_BAD_VALUE;
+    return SUP_OK;
+}
+
+static int encode_xfer_ack(const proto_xfer_ack *a, uint8_t *d)
+{
+    if (a->state > PROTO_XFER_STATE_MAX)
+        return -1;
+    d[0] = a->state;
+    d[1] = a->target;
+    put16(d, 2, a->next_segment);
+    d[4] = a->error;
+    d[5] = a->detail;
+    d[6] = a->window;
+    return 0;
+}
+
+static sup_reject decode_xfer_ack(const uint8_t *d, proto_xfer_ack *a)
+{
+    a->state = d[0];
+    a->target = d[1];
+    a->next_segment = get16(d, 2);
+    a->error = d[4];
+    a->detail = d[5];
+    a->window = d[6];
+    return (d[0] > PROTO_XFER_STATE_MAX || d[7]) ? SUP_REJ_BAD_VALUE : SUP_OK;
+}
+
 int proto_encode(const proto_msg *m, hal_can_frame *f)
 {
     int dlc = proto_dlc(m->cmd);
@@ -210,6 +277,19 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
         put16(d, 2, m->u.status.freq_cHz);
         put16(d, 4, m->u.status.amplitude_cum);
         put16(d, 6, (uint16_t)m->u.status.speed_cmm_s);
+        break;
+    case PROTO_TRANSFER_CONTROL:
+        if (encode_xfer_control(&m->u.xfer_control, d) != 0)
+            return -1;
+        break;
+    case PROTO_TRANSFER_DATA:
+        put16(d, 0, m->u.xfer_data.segment);
+        for (unsigned i = 0; i < PROTO_XFER_SEGMENT_BYTES; i++)
+            d[2 + i] = m->u.xfer_data.data[i];
+        break;
+    case PROTO_TRANSFER_ACK:
+        if (encode_xfer_ack(&m->u.xfer_ack, d) != 0)
+            return -1;
         break;
     default:
         return -1;
@@ -288,6 +368,15 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
         m->u.answer.command = d[0];
         m->u.answer.reason = 0;
         break;
+    case PROTO_TRANSFER_CONTROL:
+        return decode_xfer_control(d, &m->u.xfer_control);
+    case PROTO_TRANSFER_DATA:
+        m->u.xfer_data.segment = get16(d, 0);
+        for (unsigned i = 0; i < PROTO_XFER_SEGMENT_BYTES; i++)
+            m->u.xfer_data.data[i] = d[2 + i];
+        break;
+    case PROTO_TRANSFER_ACK:
+        return decode_xfer_ack(d, &m->u.xfer_ack);
     default: /* PROTO_STATUS: the only one left with a length */
         m->u.status.voltage_dV = get16(d, 0);
         m->u.status.freq_cHz = get16(d, 2);
@@ -304,6 +393,7 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
 #include "app.h"
 #include "config.h"
 #include "control.h"
+#include "transfer.h"
 
 typedef struct {
     uint8_t node;
@@ -448,6 +538,60 @@ static sup_reject send_diag(uint8_t page)
     return SUP_OK;
 }
 
+/* ---- the block transfer's frames (transfer.h: the state machine) ---- */
+
+static void send_xfer_ack(void)
+{
+    transfer_status t;
+    transfer_get(&t);
+    proto_msg m = {.cmd = PROTO_TRANSFER_ACK, .node = P.node};
+    m.u.xfer_ack.state = (uint8_t)t.state;
+    m.u.xfer_ack.target = t.target;
+    m.u.xfer_ack.next_segment = (uint16_t)(t.next_segment > 0xFFFFu ? 0xFFFFu : t.next_segment);
+    m.u.xfer_ack.error = t.error;
+    m.u.xfer_ack.detail = t.detail;
+    m.u.xfer_ack.window = TRANSFER_WINDOW;
+    send(&m);
+}
+
+/* Every op is answered with a TransferAck, or refused. A transfer is
+ * point to point: broadcast frames are refused (BadValue), as every
+ * node's answers would collide. */
+static sup_reject do_xfer_control(const proto_msg *m)
+{
+    const proto_xfer_control *c = &m->u.xfer_control;
+    if (m->node == PROTO_NODE_BROADCAST)
+        return SUP_REJ_BAD_VALUE;
+    sup_reject r = SUP_OK;
+    switch (c->op) {
+    case PROTO_XFER_BEGIN:
+        r = transfer_begin(c->target, c->length, c->crc32);
+        break;
+    case PROTO_XFER_END:
+        r = transfer_end();
+        break;
+    case PROTO_XFER_ABORT:
+        transfer_abort();
+        break;
+    default: /* PROTO_XFER_QUERY (the codec admits no other) */
+        break;
+    }
+    if (r == SUP_OK)
+        send_xfer_ack();
+    return r;
+}
+
+static sup_reject do_xfer_data(const proto_msg *m)
+{
+    if (m->node == PROTO_NODE_BROADCAST)
+        return SUP_REJ_BAD_VALUE;
+    transfer_answer a;
+    sup_reject r = transfer_data(m->u.xfer_data.segment, m->u.xfer_data.data, &a);
+    if (r == SUP_OK && a == TRANSFER_ANSWER_ACK)
+        send_xfer_ack();
+    return r;
+}
+
 static sup_reject do_enable(const proto_enable *e)
 {
     /* Clearing could succeed and the start then fail: the frame would be
@@ -457,6 +601,9 @@ static sup_reject do_enable(const proto_enable *e)
     /* no tick to supervise them, or a main loop the tick gave up on */
     if (e->run == PROTO_RUN_START && !app_outputs_allowed())
         return SUP_REJ_FAULT_ACTIVE;
+    /* a transfer writes flash, which needs the outputs off (transfer.h) */
+    if (e->run == PROTO_RUN_START && transfer_receiving())
+        return SUP_REJ_WRONG_STATE;
     if (e->clear_faults) {
         sup_reject r = sup_clear_faults();
         if (r != SUP_OK)
@@ -533,6 +680,10 @@ static sup_reject execute(const proto_msg *m)
         return r;
     case PROTO_DIAG_REQUEST:
         return send_diag(m->u.diag_page);
+    case PROTO_TRANSFER_CONTROL:
+        return do_xfer_control(m);
+    case PROTO_TRANSFER_DATA:
+        return do_xfer_data(m);
     default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
         return SUP_REJ_UNKNOWN_COMMAND;
     }
@@ -647,6 +798,8 @@ void protocol_poll(void)
         protocol_handle(&f);
     }
     check_timeout(now);
+    if (transfer_poll())
+        send_xfer_ack(); /* timed out: the host hears why */
     periodic(now, off);
 }
 
@@ -673,6 +826,7 @@ void protocol_init(void)
     hal_can_status cs;
     hal_can_get_status(&cs);
     P.bus_off_seen = cs.bus_off_count;
+    transfer_reset();
 }
 
 uint8_t protocol_node(void)

@@ -19,6 +19,11 @@
  *   0x06  ConfigCommand      ->    1   0: Action u8 (1 save, 2 reset defaults)
  *   0x07  DiagRequest        ->    1   0: Page u8 (bits 0-3: PROTO_DIAG_*; bits
  *                                         4-7 zero)
+ *   0x09  TransferControl    ->    8   0: Op (bits 0-3: PROTO_XFER_*), Target
+ *                                         (bits 4-7; Begin only), 1: TotalLength
+ *                                         u24 bytes, 4: TotalCrc32 u32 (Begin
+ *                                         only; other ops: bytes 1-7 zero)
+ *   0x0A  TransferData       ->    8   0: Segment u16 (6-byte units), 2..7: data
  *   0x10  Heartbeat          <-    5   0: State u8, 1: Faults u16, 3: LastReject
  *                                         u8, 4: Counter u8
  *   0x11  CommandReject      <-    2   0: Command u8 (the cmd), 1: Reason u8
@@ -29,6 +34,9 @@
  *   0x14  ParamValue         <-    5   0: Index u8, 1: Value i32
  *   0x15  Diag               <-    8   0: Page u8, 1..7: the page's fields
  *                                         (proto_diag; PROTOCOL.md)
+ *   0x18  TransferAck        <-    8   0: State u8, 1: Target u8, 2: NextSegment
+ *                                         u16, 4: Error u8, 5: Detail u8 (a
+ *                                         sup_reject), 6: Window u8, 7: zero
  *
  * The codec (proto_encode, proto_decode and the id helpers) is pure: no
  * state, no I/O, no allocation; any context. Host tools (feederctl, the
@@ -69,6 +77,8 @@ typedef enum {
     PROTO_SET_PARAM = 0x05,
     PROTO_CONFIG_COMMAND = 0x06,
     PROTO_DIAG_REQUEST = 0x07,
+    PROTO_TRANSFER_CONTROL = 0x09,  /* block transfer (transfer.h) */
+    PROTO_TRANSFER_DATA = 0x0A,
     /* feeder -> host */
     PROTO_HEARTBEAT = 0x10,
     PROTO_COMMAND_REJECT = 0x11,
@@ -76,6 +86,7 @@ typedef enum {
     PROTO_STATUS = 0x13,
     PROTO_PARAM_VALUE = 0x14,
     PROTO_DIAG = 0x15,
+    PROTO_TRANSFER_ACK = 0x18,
 } proto_cmd;
 
 /* DiagRequest.Page / Diag.Page */
@@ -173,6 +184,45 @@ typedef struct {
     } p;
 } proto_diag;
 
+/* ---- the block transfer (TransferControl, TransferData, TransferAck;
+ * the state machine is firmware/transfer.h, PROTOCOL.md the exchange) ---- */
+
+/* TransferControl.Op (bits 0-3 of byte 0; 0 and 5..15 BadValue) */
+enum {
+    PROTO_XFER_BEGIN = 1,       /* Target, TotalLength, TotalCrc32: start receiving */
+    PROTO_XFER_END = 2,         /* all bytes sent: verify the CRC, commit */
+    PROTO_XFER_ABORT = 3,       /* forget the partial transfer */
+    PROTO_XFER_QUERY = 4,       /* answer a TransferAck of the state now */
+    PROTO_XFER_OP_MASK = 0x0F,
+    PROTO_XFER_TARGET_MAX = 15, /* the Target field's 4 bits */
+    PROTO_XFER_LENGTH_MAX = 0xFFFFFF, /* TotalLength's 24 bits (the handler's limit is lower) */
+    PROTO_XFER_SEGMENT_BYTES = 6, /* data bytes per TransferData */
+};
+
+/* TransferAck.State (transfer.h: transfer_state) */
+enum { PROTO_XFER_STATE_MAX = 3 };
+
+typedef struct {
+    uint8_t op;                 /* PROTO_XFER_* */
+    uint8_t target;             /* Begin: 0..15 (transfer.h: TRANSFER_TARGET_*); else 0 */
+    uint32_t length;            /* Begin: total bytes, 0..2^24-1; else 0 */
+    uint32_t crc32;             /* Begin: CRC-32 of all bytes (cfg_store_crc32); else 0 */
+} proto_xfer_control;
+
+typedef struct {
+    uint16_t segment;           /* byte offset / 6 */
+    uint8_t data[PROTO_XFER_SEGMENT_BYTES]; /* the last segment: zero-padded */
+} proto_xfer_data;
+
+typedef struct {
+    uint8_t state;              /* transfer_state: 0 idle, 1 receiving, 2 complete, 3 error */
+    uint8_t target;             /* the transfer's target (0: none since reset) */
+    uint16_t next_segment;      /* the next segment the feeder expects */
+    uint8_t error;              /* transfer_error: why it ended (0 none) */
+    uint8_t detail;             /* the sink's sup_reject for write/commit errors, else 0 */
+    uint8_t window;             /* segments per acknowledged block (TRANSFER_WINDOW) */
+} proto_xfer_ack;
+
 typedef struct {
     uint8_t cmd;                /* proto_cmd */
     uint8_t node;               /* 0..63: the addressee (->) or the sender (<-) */
@@ -187,6 +237,9 @@ typedef struct {
         proto_heartbeat heartbeat;
         proto_answer answer;    /* CommandReject, CommandAck */
         proto_status status;
+        proto_xfer_control xfer_control; /* TransferControl */
+        proto_xfer_data xfer_data;       /* TransferData */
+        proto_xfer_ack xfer_ack;         /* TransferAck */
     } u;
 } proto_msg;
 
@@ -215,8 +268,11 @@ int proto_encode(const proto_msg *m, hal_can_frame *f);
  *   SUP_REJ_UNKNOWN_COMMAND  extended identifier or unassigned cmd
  *   SUP_REJ_BAD_LENGTH       a remote frame, or a length other than the message's
  *   SUP_REJ_BAD_VALUE        reserved bits set (Enable, HeartbeatRequest,
- *                            DiagRequest, Diag), Run = 3, a Diag page that
- *                            does not exist
+ *                            DiagRequest, Diag, TransferControl,
+ *                            TransferAck), Run = 3, a Diag page that
+ *                            does not exist, a TransferControl Op other
+ *                            than 1..4 (or a Target with one other than
+ *                            Begin), a TransferAck State above 3
  * (A DiagRequest for a page that does not exist decodes: the handler
  * answers it with OutOfRange.)
  * Ranges (voltage, frequency, parameters) are the handler's business. */
