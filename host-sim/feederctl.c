@@ -8,6 +8,9 @@
  *     save | reset-defaults               the configuration: to flash / defaults in RAM
  *     monitor [--csv]                     live values until interrupted
  *     scan                                the nodes that answer (Heartbeat)
+ *     upload FILE --target coeffs|N       a block transfer of FILE to target N
+ *                                         (1..15; transfer_host.h), with progress
+ *     upload-coeffs FILE                  the same to target 1 (a coefficient set)
  *
  * TRANSPORT: socketcan:IFACE, slcan-tcp:HOST:PORT, slcan-pty:PATH. Every
  * frame is encoded and decoded with the firmware's own codec (protocol.h).
@@ -29,9 +32,11 @@
 #include <time.h>
 
 #include "../firmware/protocol.h"
+#include "../firmware/transfer.h"
 #include "can/can_port.h"
 #include "names.h"
 #include "param_names.h"
+#include "transfer_host.h"
 
 enum { EXIT_REJECTED = 1, EXIT_USAGE = 2, EXIT_NO_ANSWER = 3, EXIT_TRANSPORT = 4 };
 
@@ -41,7 +46,7 @@ static const char USAGE[] =
     "  --node N   1..63 (default 1); 0 broadcasts set/start/stop/clear-faults/set-param/save/reset-defaults\n"
     "  COMMAND    status | set --voltage V --freq F [--ramp-ms R] | start | stop | clear-faults |\n"
     "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] | scan |\n"
-    "             diag [--json]\n"
+    "             diag [--json] | upload FILE --target coeffs|N | upload-coeffs FILE\n"
     "exit status: 0 ok, 1 rejected, 2 bad arguments, 3 no answer, 4 transport failed\n";
 
 static int usage_error(const char *fmt, ...)
@@ -477,6 +482,78 @@ static int cmd_monitor(session *s, int csv)
     return 0;
 }
 
+/* ---- upload: the block transfer (transfer_host.h) ---- */
+
+static int io_send(void *ctx, const hal_can_frame *f)
+{
+    return can_port_send(((session *)ctx)->port, f) == 0 ? 0 : -1;
+}
+
+static int io_recv(void *ctx, hal_can_frame *f, int timeout_ms)
+{
+    if (interrupted)
+        return -1;
+    /* short waits, so SIGINT is seen promptly */
+    int r = can_port_recv(((session *)ctx)->port, f, timeout_ms > 100 ? 100 : timeout_ms);
+    return r < 0 ? -1 : r;
+}
+
+static double io_now(void *ctx)
+{
+    (void)ctx;
+    return now_s();
+}
+
+static void show_progress(void *user, uint32_t done, uint32_t total)
+{
+    int *last = user;
+    int pct = (int)(100.0 * done / total);
+    if (pct / 10 == *last / 10 && done < total)
+        return;
+    *last = pct;
+    fprintf(stderr, "upload: %3d %% (%u of %u bytes)\n", pct, (unsigned)done, (unsigned)total);
+}
+
+/* Reads FILE whole (1..TRANSFER_MAX_BYTES bytes) into buf. */
+static int read_upload_file(const char *path, uint8_t *buf, uint32_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return usage_error("upload: cannot read '%s': %s", path, strerror(errno));
+    size_t n = fread(buf, 1, TRANSFER_MAX_BYTES + 1, f);
+    int bad = ferror(f);
+    fclose(f);
+    if (bad)
+        return usage_error("upload: cannot read '%s'", path);
+    if (n == 0 || n > TRANSFER_MAX_BYTES)
+        return usage_error("upload: '%s' has %s bytes (1..%u)", path, n ? "too many" : "no", (unsigned)TRANSFER_MAX_BYTES);
+    *len = (uint32_t)n;
+    return 0;
+}
+
+static int cmd_upload(session *s, const uint8_t *data, uint32_t len, unsigned target)
+{
+    xfer_io io = {.ctx = s, .send = io_send, .recv = io_recv, .now_s = io_now};
+    xfer_options o;
+    xfer_default_options(&o, target);
+    o.node = s->node;
+    /* a window's ack comes within milliseconds; --timeout-ms bounds each wait */
+    o.ack_timeout_ms = s->timeout_ms < 200 ? s->timeout_ms : 200;
+    int last = -10;
+    o.progress = show_progress;
+    o.progress_user = &last;
+    xfer_result r;
+    xfer_status st = xfer_upload(&io, &o, data, len, &r);
+    if (st == XFER_OK) {
+        printf("node %u: upload: %s\n", s->node, r.msg);
+        return 0;
+    }
+    if (interrupted || st == XFER_TRANSPORT)
+        return interrupted ? EXIT_NO_ANSWER : transport_failed(s);
+    fprintf(stderr, "feederctl: node %u: upload: %s\n", s->node, r.msg);
+    return st == XFER_NO_ANSWER ? EXIT_NO_ANSWER : EXIT_REJECTED;
+}
+
 /* ---- arguments ---- */
 
 typedef struct {
@@ -485,6 +562,7 @@ typedef struct {
     long timeout_ms;
     long bitrate;
     const char *voltage, *freq, *ramp;
+    const char *target;         /* upload --target */
     int csv;
     int json;                   /* diag --json */
     const char *pos[4];
@@ -540,6 +618,8 @@ static int parse_args(int argc, char **argv, args *a)
             slot = &a->freq;
         else if (!strcmp(o, "--ramp-ms"))
             slot = &a->ramp;
+        else if (!strcmp(o, "--target"))
+            slot = &a->target;
         else if (!strcmp(o, "--csv")) {
             if (a->csv)
                 return usage_error("--csv given twice");
@@ -647,6 +727,30 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
     } else if (!strcmp(c, "diag")) {
         req->cmd = PROTO_DIAG_REQUEST;
         snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "upload") || !strcmp(c, "upload-coeffs")) {
+        /* the file is read (and its size checked) by cmd_upload, before
+         * anything is sent */
+        want_pos = 2;
+        broadcast_ok = 0;
+        if (a->npos < 2)
+            return usage_error("%s: needs FILE", c);
+        req->cmd = PROTO_TRANSFER_CONTROL;
+        if (!strcmp(c, "upload")) {
+            long t;
+            if (!a->target)
+                return usage_error("upload: needs --target coeffs|N");
+            if (!strcmp(a->target, "coeffs"))
+                t = 1;
+            else if (parse_long(a->target, 1, PROTO_XFER_TARGET_MAX, &t))
+                return usage_error("upload: --target: expected coeffs or 1..%d, got '%s'", PROTO_XFER_TARGET_MAX,
+                                   a->target);
+            req->u.xfer_control.target = (uint8_t)t;
+        } else {
+            if (a->target)
+                return usage_error("upload-coeffs: sends to target 1; --target belongs to 'upload'");
+            req->u.xfer_control.target = 1;
+        }
+        snprintf(what, wn, "%s", c);
     } else if (!strcmp(c, "status") || !strcmp(c, "monitor") || !strcmp(c, "scan")) {
         req->cmd = PROTO_HEARTBEAT_REQUEST;
         broadcast_ok = !strcmp(c, "scan");
@@ -660,6 +764,8 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
         return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'", c);
     if (a->csv && strcmp(c, "monitor"))
         return usage_error("%s: --csv belongs to 'monitor'", c);
+    if (a->target && strcmp(c, "upload"))
+        return usage_error("%s: --target belongs to 'upload'", c);
     if (a->json && strcmp(c, "diag"))
         return usage_error("%s: --json belongs to 'diag'", c);
     if (a->node == PROTO_NODE_BROADCAST && !broadcast_ok)
@@ -700,6 +806,10 @@ int main(int argc, char **argv)
     else
         filt = (hal_can_filter){.match = (uint16_t)proto_id((unsigned)a.node, PROTO_TO_FEEDER_LIMIT),
                                 .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT};
+    static uint8_t upload_buf[TRANSFER_MAX_BYTES + 1];
+    uint32_t upload_len = 0;
+    if (req.cmd == PROTO_TRANSFER_CONTROL && (rc = read_upload_file(a.pos[1], upload_buf, &upload_len)) != 0)
+        return rc;
     char err[300];
     session s = {.node = (unsigned)a.node, .timeout_ms = (int)a.timeout_ms};
     s.port = can_port_open(a.can, CAN_PORT_CLIENT, (uint32_t)a.bitrate, &filt, 1, err, sizeof err);
@@ -715,6 +825,8 @@ int main(int argc, char **argv)
         rc = cmd_monitor(&s, a.csv);
     else if (!strcmp(c, "diag"))
         rc = cmd_diag(&s, a.json);
+    else if (req.cmd == PROTO_TRANSFER_CONTROL)
+        rc = cmd_upload(&s, upload_buf, upload_len, req.u.xfer_control.target);
     else if (req.cmd == PROTO_GET_PARAM || req.cmd == PROTO_SET_PARAM)
         rc = param_command(&s, &req);
     else

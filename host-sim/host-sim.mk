@@ -2,7 +2,8 @@
 # can_bridge.c) and feederctl, the CAN host tool.
 
 HOSTSIM_SRC := host-sim/hal_sim.c host-sim/plant.c host-sim/sim.c host-sim/scenario.c host-sim/names.c \
-               host-sim/coeffs_runtime.c host-sim/param_names.c
+               host-sim/coeffs_runtime.c host-sim/param_names.c \
+               host-sim/transfer_host.c host-sim/scratch_sink.c
 HOSTSIM_OBJ := $(HOSTSIM_SRC:%.c=$(HOST)/obj/%.o)
 HOSTSIM_LIB := $(HOST)/libhostsim.a
 HOST_SIM := $(HOST)/host-sim
@@ -25,7 +26,9 @@ PROTO_CODEC_OBJ := $(HOST)/obj/host-sim/proto_codec.o
 $(PROTO_CODEC_OBJ): firmware/protocol.c
 	@mkdir -p $(@D)
 	$(HOST_CC) $(HOST_CFLAGS) -DPROTOCOL_CODEC_ONLY -c $< -o $@
-FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(PROTO_CODEC_OBJ)
+# (config_store.o: the firmware's CRC-32 for the block transfer's host side,
+# transfer_host.c; its flash calls resolve to host-sim's HAL, never called)
+FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(PROTO_CODEC_OBJ) $(HOST)/obj/firmware/config_store.o
 $(FEEDERCTL): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(HOST)/libcanport.a
 	$(HOST_CC) $^ $(HOST_LDLIBS) -o $@
 

@@ -7,9 +7,12 @@
  *            [--realtime]
  *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--seconds S]
  *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
+ *            [--scratch-out FILE]
  *
  * With --can: commanded over CAN, in real time (can_bridge.c), until
- * SIGINT/SIGTERM or --seconds.
+ * SIGINT/SIGTERM or --seconds. The block transfer's scratch target (15,
+ * scratch_sink.h) is registered; at the end a line gives its committed
+ * bytes' length and CRC-32, and --scratch-out writes them to FILE.
  *
  * Virtual time, as fast as the machine allows (--realtime: paced to the
  * wall clock, 1 ms at a time). Bad arguments: one line on
@@ -21,14 +24,17 @@
 #include <time.h>
 
 #include "../firmware/config.h"
+#include "../firmware/config_store.h"
 #include "../firmware/control.h"
 #include "../firmware/protocol.h"
 #include "../firmware/supervisor.h"
+#include "../firmware/transfer.h"
 #include "../model/cli/args.h"
 #include "../model/cli/json.h"
 #include "can_bridge.h"
 #include "names.h"
 #include "scenario.h"
+#include "scratch_sink.h"
 #include "sim.h"
 #include "sim_hw.h"
 
@@ -237,6 +243,7 @@ int main(int argc, char **argv)
         {"until-distance-mm", 1, NULL, 0}, {"progress", 0, NULL, 0}, {"bus-v", 1, NULL, 0},
         {"realtime", 0, NULL, 0},
         {"can", 1, NULL, 0},         {"node", 1, NULL, 0},
+        {"scratch-out", 1, NULL, 0},
     };
     const size_t n = sizeof opts / sizeof opts[0];
     char err[512];
@@ -329,6 +336,7 @@ int main(int argc, char **argv)
             cfg_set(CFG_NODE_ID, (int32_t)node);
             protocol_init();
         }
+        transfer_register(TRANSFER_TARGET_SCRATCH, scratch_sink());
         if (can_bridge_run(OPT("can"), seconds, stdout, err, sizeof err)) {
             char msg[600];
             snprintf(msg, sizeof msg, "--can %s: %s", OPT("can"), err);
@@ -339,10 +347,22 @@ int main(int argc, char **argv)
         char cfb[160];
         printf("state %s, faults %s, drive %.1f V at %.2f Hz\n", name_state(cs.state),
                name_faults(cs.faults, cfb, sizeof cfb), cs.voltage_dV / 10.0, cs.freq_cHz / 100.0);
+        uint32_t slen;
+        const uint8_t *sc = scratch_content(&slen);
+        printf("scratch target: %u bytes, CRC-32 0x%08x, %u commits, %u aborts\n", (unsigned)slen,
+               (unsigned)(sc ? cfg_store_crc32(0, sc, slen) : 0), (unsigned)scratch_commits(),
+               (unsigned)scratch_aborts());
+        if (OPT("scratch-out")) {
+            FILE *so = fopen(OPT("scratch-out"), "wb");
+            if (!so || (slen && fwrite(sc, 1, slen, so) != slen) || fclose(so) != 0)
+                return fail("--scratch-out: cannot write the file");
+        }
         return 0;
     }
     if (OPT("node"))
         return fail("--node needs --can");
+    if (OPT("scratch-out"))
+        return fail("--scratch-out needs --can");
 
     static scenario sc;
     const char *scn = OPT("scenario");
