@@ -574,6 +574,7 @@ static sup_reject do_xfer_control(const proto_msg *m)
         transfer_abort();
         break;
     default: /* PROTO_XFER_QUERY (the codec admits no other) */
+        transfer_query();
         break;
     }
     if (r == SUP_OK)

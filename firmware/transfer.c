@@ -161,6 +161,12 @@ void transfer_abort(void)
         finish(TRANSFER_IDLE, TRANSFER_ERR_ABORTED, SUP_OK);
 }
 
+void transfer_query(void)
+{
+    if (T.st.state == TRANSFER_RECEIVING)
+        T.last_rx = app_ticks();
+}
+
 bool transfer_poll(void)
 {
     if (T.st.state != TRANSFER_RECEIVING)

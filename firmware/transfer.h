@@ -18,8 +18,9 @@
  *   End: all bytes in and the running CRC-32 equal to Begin's -> the sink's
  *     commit -> COMPLETE; else ERROR (truncated, crc, commit) and the
  *     sink's abort: its previous content stays.
- *   Abort: the sink's abort, IDLE. Timeout: no accepted Data/Control frame
- *     for TRANSFER_TIMEOUT_MS while RECEIVING -> ERROR(timeout), abort.
+ *   Abort: the sink's abort, IDLE. Timeout: no accepted Data frame or
+ *     Query for TRANSFER_TIMEOUT_MS while RECEIVING -> ERROR(timeout),
+ *     the sink's abort.
  *
  * The sink's write offsets are multiples of TRANSFER_BLOCK_BYTES (so of 4:
  * flash words), each write TRANSFER_BLOCK_BYTES long except the last.
@@ -123,6 +124,10 @@ sup_reject transfer_end(void);
 /* BACKGROUND. Abort: always SUP_OK; a transfer receiving is aborted (the
  * sink's abort, IDLE with TRANSFER_ERR_ABORTED). */
 void transfer_abort(void);
+
+/* BACKGROUND. Query: the host is there (while receiving, the timeout
+ * starts again). The answer is a TransferAck of transfer_get(). */
+void transfer_query(void);
 
 /* BACKGROUND, every main loop pass: true when the transfer timed out just
  * now (ERROR, sink aborted: answer with a TransferAck). */

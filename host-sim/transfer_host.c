@@ -155,15 +155,22 @@ xfer_status xfer_upload(const xfer_io *io, const xfer_options *o, const uint8_t 
     r->crc32 = cfg_store_crc32(0, data, len);
     const uint32_t nseg = (len + PROTO_XFER_SEGMENT_BYTES - 1) / PROTO_XFER_SEGMENT_BYTES;
     proto_xfer_ack a;
-    if (send_control(&x, PROTO_XFER_BEGIN, o->target, len, r->crc32) != 0)
-        return lost(&x, -1, "Begin");
-    /* no Query for Begin: its answer could be an older transfer's state */
-    int got = wait_answer(&x, o->ack_timeout_ms * (o->max_queries + 1), &a);
-    if (got != 1)
-        return lost(&x, got, "Begin");
-    if (a.state != TRANSFER_RECEIVING || a.target != o->target || a.next_segment != 0 || a.window == 0)
-        return done(&x, XFER_FAILED, "Begin answered with state %u, target %u, segment %u, window %u", a.state,
-                    a.target, a.next_segment, a.window);
+    /* Begin; after silence a Query tells whether it arrived (receiving
+     * our target at segment 0: the feeder refuses a Begin while receiving,
+     * so that is ours) or was lost (anything else: sent again). */
+    int got = 0;
+    for (int tries = 0;; tries++) {
+        if (send_control(&x, PROTO_XFER_BEGIN, o->target, len, r->crc32) != 0)
+            return lost(&x, -1, "Begin");
+        got = answer_or_query(&x, &a);
+        if (got != 1)
+            return lost(&x, got, "Begin");
+        if (a.state == TRANSFER_RECEIVING && a.target == o->target && a.next_segment == 0 && a.window > 0)
+            break;
+        if (a.state == TRANSFER_RECEIVING || tries == o->max_queries)
+            return done(&x, XFER_FAILED, "Begin answered with state %u, target %u, segment %u, window %u",
+                        a.state, a.target, a.next_segment, a.window);
+    }
     const uint32_t window = a.window;
     uint32_t pos = 0, sent_to = 0;
     while (pos < nseg) {

@@ -3,6 +3,8 @@
 # fragments, whose variables it uses).
 #
 #   test_protocol      cmocka: codec, handler, rejects, timeout, bus-off, periods
+#   test_transfer      cmocka: the block transfer (firmware/transfer.c, its frames,
+#                      host-sim/transfer_host.c in process)
 #   proto-tool         the firmware's codec as a filter, for test_dbc.py
 #   test_dbc.py        the DBC in canmatrix against the firmware's codec
 #   fuzz_protocol      libFuzzer + ASan + UBSan on the frame handler
@@ -17,6 +19,11 @@ PROTO_SIM_LIBS := $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(MODEL_LIB)
 
 PROTO_TEST := $(PROTO_BIN)/test_protocol
 $(PROTO_TEST): $(HOST)/obj/tests/protocol/test_protocol.o $(PROTO_SIM_LIBS)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
+
+PROTO_TRANSFER_TEST := $(PROTO_BIN)/test_transfer
+$(PROTO_TRANSFER_TEST): $(HOST)/obj/tests/protocol/test_transfer.o $(PROTO_SIM_LIBS)
 	@mkdir -p $(@D)
 	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
 
@@ -55,6 +62,6 @@ bench-protocol: $(BENCH_PROTOCOL)
 	$(BENCH_PROTOCOL)
 BENCH_TARGETS += bench-protocol
 
-TEST_PROGRAMS += $(PROTO_TEST)
+TEST_PROGRAMS += $(PROTO_TEST) $(PROTO_TRANSFER_TEST)
 TEST_SCRIPTS += tests/protocol/test_dbc.py tests/protocol/fuzz-protocol.sh
 test-programs: $(PROTO_TOOL) $(FUZZ_PROTOCOL)

@@ -205,7 +205,9 @@ static const unsigned ALL_CMDS[] = {PROTO_ENABLE,         PROTO_SET_DRIVE,      
                                     PROTO_GET_PARAM,      PROTO_SET_PARAM,      PROTO_CONFIG_COMMAND,
                                     PROTO_HEARTBEAT,      PROTO_COMMAND_REJECT, PROTO_COMMAND_ACK,
                                     PROTO_STATUS,         PROTO_PARAM_VALUE,    PROTO_DIAG_REQUEST,
-                                    PROTO_DIAG};
+                                    PROTO_DIAG,
+                                    /* the block transfer (test_transfer.c tests the exchange) */
+                                    PROTO_TRANSFER_CONTROL, PROTO_TRANSFER_DATA, PROTO_TRANSFER_ACK};
 #define NCMDS (sizeof ALL_CMDS / sizeof ALL_CMDS[0])
 
 static proto_msg random_msg(unsigned cmd)
@@ -278,6 +280,24 @@ static proto_msg random_msg(unsigned cmd)
             m.u.diag.p.run.health = (uint8_t)(rnd() & PROTO_HEALTH_MASK);
             break;
         }
+        break;
+    /* ---- the block transfer ---- */
+    case PROTO_TRANSFER_CONTROL:
+        m.u.xfer_control.op = (uint8_t)(1 + rnd() % 4);
+        if (m.u.xfer_control.op == PROTO_XFER_BEGIN) {
+            m.u.xfer_control.target = (uint8_t)(rnd() & 15);
+            m.u.xfer_control.length = rnd() & 0xFFFFFF;
+            m.u.xfer_control.crc32 = rnd() ^ rnd() << 16;
+        }
+        break;
+    case PROTO_TRANSFER_DATA:
+        m.u.xfer_data.segment = (uint16_t)rnd();
+        for (int i = 0; i < PROTO_XFER_SEGMENT_BYTES; i++)
+            m.u.xfer_data.data[i] = (uint8_t)rnd();
+        break;
+    case PROTO_TRANSFER_ACK:
+        m.u.xfer_ack = (proto_xfer_ack){(uint8_t)(rnd() % 4), (uint8_t)rnd(), (uint16_t)rnd(), (uint8_t)rnd(),
+                                        (uint8_t)rnd(), (uint8_t)rnd()};
         break;
     default:
         m.u.status = (proto_status){(uint16_t)rnd(), (uint16_t)rnd(), (uint16_t)rnd(), (int16_t)rnd()};
@@ -360,6 +380,25 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
             assert_int_equal(a->u.diag.p.run.health, b->u.diag.p.run.health);
             break;
         }
+        break;
+    /* ---- the block transfer ---- */
+    case PROTO_TRANSFER_CONTROL:
+        assert_int_equal(a->u.xfer_control.op, b->u.xfer_control.op);
+        assert_int_equal(a->u.xfer_control.target, b->u.xfer_control.target);
+        assert_int_equal(a->u.xfer_control.length, b->u.xfer_control.length);
+        assert_int_equal(a->u.xfer_control.crc32, b->u.xfer_control.crc32);
+        break;
+    case PROTO_TRANSFER_DATA:
+        assert_int_equal(a->u.xfer_data.segment, b->u.xfer_data.segment);
+        assert_memory_equal(a->u.xfer_data.data, b->u.xfer_data.data, PROTO_XFER_SEGMENT_BYTES);
+        break;
+    case PROTO_TRANSFER_ACK:
+        assert_int_equal(a->u.xfer_ack.state, b->u.xfer_ack.state);
+        assert_int_equal(a->u.xfer_ack.target, b->u.xfer_ack.target);
+        assert_int_equal(a->u.xfer_ack.next_segment, b->u.xfer_ack.next_segment);
+        assert_int_equal(a->u.xfer_ack.error, b->u.xfer_ack.error);
+        assert_int_equal(a->u.xfer_ack.detail, b->u.xfer_ack.detail);
+        assert_int_equal(a->u.xfer_ack.window, b->u.xfer_ack.window);
         break;
     default:
         assert_int_equal(a->u.status.voltage_dV, b->u.status.voltage_dV);
