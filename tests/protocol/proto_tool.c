@@ -12,8 +12,9 @@
  *   decode ID HEX               "ok NODE NAME SIG=RAW ..." (every signal,
  *                               raw integer values), or "reject REASON"
  * Signal names are the DBC's; values are raw (unscaled) integers. A
- * multiplexed message (Diag) lists every signal; decode prints its Page and
- * that page's signals only, in the listed order. */
+ * multiplexed message (Diag, TransferControl) lists every signal; decode
+ * prints its multiplexor (Page, Op) and that value's signals only, in the
+ * listed order. */
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -23,7 +24,7 @@
 #include "../../firmware/protocol.h"
 #include "../../host-sim/names.h"
 
-typedef enum { U8, U16, S16, I32, U32, BIT } ftype;
+typedef enum { U8, U16, S16, I32, U32, BIT, B48 } ftype; /* B48: 6 bytes, little-endian */
 
 enum { MAX_FIELDS = 20, ANY_PAGE = -1 };
 
@@ -42,6 +43,7 @@ typedef struct {
 
 #define F(n, member, t) {n, offsetof(proto_msg, u.member), t, ANY_PAGE, 0}
 #define D(n, member, t, pg) {n, offsetof(proto_msg, u.diag.p.member), t, pg, 0}
+#define X(n, member, t) {n, offsetof(proto_msg, u.member), t, PROTO_XFER_BEGIN, 0}
 #define DB(n, bitv) {n, offsetof(proto_msg, u.diag.p.run.health), BIT, PROTO_DIAG_RUN, bitv}
 
 static const layout LAYOUTS[] = {
@@ -75,6 +77,14 @@ static const layout LAYOUTS[] = {
       D("TxFailed", queues.tx_failed, U16, PROTO_DIAG_QUEUES),
       D("RxFifoOverruns", queues.fifo_overruns, U8, PROTO_DIAG_QUEUES), D("Uptime_s", run.uptime_s, U32, PROTO_DIAG_RUN),
       DB("TickRunning", 0), DB("WatchdogOk", 1), DB("MainLoopStalled", 2), DB("CanStarted", 3)}},
+    /* the block transfer: TransferControl multiplexed by Op (only Begin has fields) */
+    {PROTO_TRANSFER_CONTROL,
+     {F("Op", xfer_control.op, U8), X("Target", xfer_control.target, U8), X("TotalLength", xfer_control.length, U32),
+      X("TotalCrc32", xfer_control.crc32, U32)}},
+    {PROTO_TRANSFER_DATA, {F("Segment", xfer_data.segment, U16), F("Data", xfer_data.data, B48)}},
+    {PROTO_TRANSFER_ACK,
+     {F("State", xfer_ack.state, U8), F("Target", xfer_ack.target, U8), F("NextSegment", xfer_ack.next_segment, U16),
+      F("Error", xfer_ack.error, U8), F("Detail", xfer_ack.detail, U8), F("Window", xfer_ack.window, U8)}},
 };
 #define NLAYOUTS (sizeof LAYOUTS / sizeof LAYOUTS[0])
 
@@ -103,6 +113,12 @@ static long long get_field(const proto_msg *m, const field *f)
     case S16: return *(const int16_t *)p;
     case U32: return *(const uint32_t *)p;
     case BIT: return (*(const uint8_t *)p >> f->bit) & 1u;
+    case B48: {
+        long long v = 0;
+        for (int i = 5; i >= 0; i--)
+            v = v << 8 | ((const uint8_t *)p)[i];
+        return v;
+    }
     default: return *(const int32_t *)p;
     }
 }
@@ -131,6 +147,12 @@ static int set_field(proto_msg *m, const field *f, long long v)
         if (v < 0 || v > 0xFFFFFFFFLL)
             return -1;
         *(uint32_t *)p = (uint32_t)v;
+        return 0;
+    case B48:
+        if (v < 0 || v > 0xFFFFFFFFFFFFLL)
+            return -1;
+        for (int i = 0; i < 6; i++)
+            ((uint8_t *)p)[i] = (uint8_t)(v >> (8 * i));
         return 0;
     case BIT:
         if (v < 0 || v > 1)
@@ -233,8 +255,10 @@ static void do_decode(char *args)
     }
     const layout *l = by_cmd(m.cmd);
     printf("ok %u %s", m.node, proto_cmd_name(m.cmd));
+    /* the multiplexor's value: Diag's Page, TransferControl's Op */
+    int mux = m.cmd == PROTO_DIAG ? m.u.diag.page : m.cmd == PROTO_TRANSFER_CONTROL ? m.u.xfer_control.op : ANY_PAGE;
     for (int k = 0; k < MAX_FIELDS && l->f[k].name; k++)
-        if (l->f[k].page == ANY_PAGE || (m.cmd == PROTO_DIAG && l->f[k].page == m.u.diag.page))
+        if (l->f[k].page == ANY_PAGE || l->f[k].page == mux)
             printf(" %s=%lld", l->f[k].name, get_field(&m, &l->f[k]));
     printf("\n");
 }

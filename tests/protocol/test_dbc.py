@@ -12,8 +12,8 @@ warning or error it logs. Then, through build/host/tests/protocol/proto-tool
     canmatrix and decoded by the firmware, and encoded by the firmware and
     decoded by canmatrix, give the same values and the same bytes; the
     firmware's frame for node N is the DBC's identifier moved to node N;
-  - a multiplexed message (Diag): every page, with its own signals, both
-    ways; the DiagPage, ResetCause, ClockSource and CanState tables as the
+  - a multiplexed message (Diag; TransferControl by Op): every page, with
+    its own signals, both ways; the DiagPage, ResetCause, ClockSource and CanState tables as the
     firmware's numbering;
   - every other length is refused by the firmware (BadLength).
 
@@ -133,7 +133,7 @@ def main():
 
     # the names must be there
     for name in ("Heartbeat", "SetDrive", "Enable", "Status", "CommandReject", "GetParam", "SetParam",
-                 "ParamValue", "DiagRequest", "Diag"):
+                 "ParamValue", "DiagRequest", "Diag", "TransferControl", "TransferData", "TransferAck"):
         check(name in msgs, f"the codec has {name}")
     frames = {f.name: f for f in db.frames}
     check(set(frames) == set(msgs), f"same messages: DBC {sorted(frames)} codec {sorted(msgs)}")
@@ -194,6 +194,19 @@ def main():
             vals = dict(diag.signal_by_name(s).values)
             check(vals == want, f"Diag.{s} table {vals} = {want}")
         check(dict(frames["DiagRequest"].signal_by_name("Page").values) == tables["Page"], "DiagRequest.Page table")
+    # the block transfer: TransferControl multiplexed by Op (Begin's fields
+    # only), its tables; TransferAck.Detail is a Reason
+    tc = frames.get("TransferControl")
+    if check(tc is not None and tc.is_multiplexed, "TransferControl is multiplexed by Op"):
+        check({v for v, _ in mux_groups(tc, msgs["TransferControl"][2])} == {1}, "TransferControl: only Begin has fields")
+        check(dict(tc.signal_by_name("Op").values) == {1: "Begin", 2: "End", 3: "Abort", 4: "Query"},
+              "TransferControl.Op table")
+    ta = frames.get("TransferAck")
+    if check(ta is not None, "the DBC has TransferAck"):
+        check(dict(ta.signal_by_name("State").values) == {0: "Idle", 1: "Receiving", 2: "Complete", 3: "Error"},
+              "TransferAck.State table (transfer_state)")
+        check(dict(ta.signal_by_name("Detail").values) == want_reasons, "TransferAck.Detail table = the reasons")
+        check(len(ta.signal_by_name("Error").values) == 9, "TransferAck.Error table: transfer_error 0..8")
     check(frames["Heartbeat"].cycle_time == 100 and frames["Status"].cycle_time == 20,
           "cycle times 100 ms (Heartbeat), 20 ms (Status)")
 
