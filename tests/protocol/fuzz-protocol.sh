@@ -24,7 +24,7 @@ corpus=build/host/fuzz/corpus-protocol
 mkdir -p "$seeds" "$corpus"
 # 12-byte records (see fuzz_protocol.c): op, id lo, id hi, len, 8 data bytes
 /usr/bin/python3 - "$seeds" <<'PY'
-import os, struct, sys
+import os, struct, sys, zlib
 d = sys.argv[1]
 def frame(cmd, data, node=1, op=0, flags=0):
     i = node << 5 | cmd
@@ -47,6 +47,11 @@ seeds = {
     "queue": b"".join(frame(4, [i], op=1) for i in range(20)) + frame(2, b"\x01", node=0) + frame(0x13, bytes(8)),
     "diag": sd + run + ticks(64) + b"".join(frame(7, [p]) for p in range(6)) + frame(7, [0x10]) + frame(7, [0, 0])
             + frame(0x15, bytes(8)),
+    "transfer": (lambda blob: frame(9, bytes([0xE1]) + struct.pack("<I", len(blob))[:3] + struct.pack("<I", zlib.crc32(blob)))
+                 + b"".join(frame(10, struct.pack("<H", s) + blob[6 * s:6 * s + 6].ljust(6, b"\0")) for s in range(17) if s != 13)
+                 + b"".join(frame(10, struct.pack("<H", s) + blob[6 * s:6 * s + 6].ljust(6, b"\0")) for s in (13, 14, 3, 15, 16))
+                 + frame(9, [4]) + frame(9, [2]) + frame(9, [1 | 14 << 4, 10, 0, 0]) + jump(41000) + frame(9, [4]) + frame(9, [3])
+                 + frame(9, [1 | 14 << 4, 7, 0, 0]) + frame(10, struct.pack("<H", 1) + bytes(6)) + frame(9, [2]))(bytes(range(100))),
     "bad": frame(2, bytes(5)) + frame(1, [0xFF]) + frame(7, [1]) + frame(2, bytes(6), flags=1) + frame(2, bytes(6), flags=2),
 }
 for name, data in seeds.items():

@@ -21,7 +21,12 @@
  *     CommandAck / ParamValue (HeartbeatRequest: the Heartbeat and Status
  *     it asks for);
  *   - a rejected command changes nothing (state, faults, setpoint, drive
- *     targets, configuration, flash).
+ *     targets, configuration, flash, the block transfer's state);
+ *   - the block transfer (a contract-checking RAM sink on target 14):
+ *     TransferControl answered by one TransferAck, TransferData by at most
+ *     one; the sink sees begin, then writes at contiguous increasing
+ *     offsets within the length, then one commit or abort, and a commit
+ *     only with every byte written.
  * Run by tests/protocol/fuzz-protocol.sh (make test: short; make fuzz). */
 #include <stdint.h>
 #include <stdlib.h>
@@ -32,6 +37,7 @@
 #include "../../firmware/control.h"
 #include "../../firmware/protocol.h"
 #include "../../firmware/supervisor.h"
+#include "../../firmware/transfer.h"
 #include "../../host-sim/sim_hw.h"
 
 #define CHECK(c) do { if (!(c)) { abort(); } } while (0)
@@ -47,7 +53,51 @@ typedef struct {
     bool outputs_on, pwm;
     int32_t cfg[CFG_COUNT];
     uint32_t nvm_writes, nvm_erases;
+    transfer_status xfer;
 } snapshot;
+
+/* ---- the block transfer's sink for target 14: checks its contract ---- */
+
+enum { FUZZ_TARGET = 14 };
+static struct {
+    bool open;
+    uint32_t len, at;
+} fs;
+
+static sup_reject fs_begin(uint32_t total_len, uint32_t total_crc32)
+{
+    (void)total_crc32;
+    CHECK(!fs.open && total_len > 0 && total_len <= TRANSFER_MAX_BYTES);
+    if (total_len > 4096)
+        return SUP_REJ_OUT_OF_RANGE; /* a sink's own limit */
+    fs.open = true;
+    fs.len = total_len;
+    fs.at = 0;
+    return SUP_OK;
+}
+
+static sup_reject fs_write(uint32_t offset, const uint8_t *data, uint32_t len)
+{
+    (void)data;
+    CHECK(fs.open && offset == fs.at && len > 0 && len <= fs.len - offset && offset % TRANSFER_BLOCK_BYTES == 0);
+    fs.at += len;
+    return SUP_OK;
+}
+
+static sup_reject fs_commit(void)
+{
+    CHECK(fs.open && fs.at == fs.len);
+    fs.open = false;
+    return SUP_OK;
+}
+
+static void fs_abort(void)
+{
+    CHECK(fs.open);
+    fs.open = false;
+}
+
+static const transfer_sink fuzz_sink = {fs_begin, fs_write, fs_commit, fs_abort};
 
 static void take(snapshot *s)
 {
@@ -69,6 +119,7 @@ static void take(snapshot *s)
         s->cfg[i] = cfg_get((cfg_index)i);
     s->nvm_writes = g_hw.nvm_writes;
     s->nvm_erases = g_hw.nvm_erases;
+    transfer_get(&s->xfer);
 }
 
 static bool same(const snapshot *a, const snapshot *b)
@@ -83,7 +134,9 @@ static void boot(void)
     g_hw.adc.vbus = 3000;
     g_hw.adc.current = 2048;
     g_hw.adc.motion = 2048;
-    app_init();
+    transfer_register(FUZZ_TARGET, &fuzz_sink);
+    app_init(); /* protocol_init aborts a transfer the last input left */
+    CHECK(!fs.open);
 }
 
 static void drain(void)
@@ -122,7 +175,8 @@ static void handle_checked(const hal_can_frame *f)
     CHECK(ignored == !for_us);
     if (!accepted)
         CHECK(same(&before, &after));
-    int n = 0, rejects = 0, hbs = 0, sts = 0, others = 0;
+    int n = 0, rejects = 0, hbs = 0, sts = 0, others = 0, xacks = 0;
+    bool xfer_cmd = cmd == PROTO_TRANSFER_CONTROL || cmd == PROTO_TRANSFER_DATA;
     hal_can_frame out;
     while (sim_can_collect(&out)) {
         proto_msg m;
@@ -136,6 +190,9 @@ static void handle_checked(const hal_can_frame *f)
             hbs++;
         } else if (m.cmd == PROTO_STATUS) {
             sts++;
+        } else if (m.cmd == PROTO_TRANSFER_ACK) {
+            CHECK(xfer_cmd && m.u.xfer_ack.window == TRANSFER_WINDOW);
+            xacks++;
         } else {
             CHECK(m.cmd == PROTO_COMMAND_ACK || m.cmd == PROTO_PARAM_VALUE || m.cmd == PROTO_DIAG);
             /* a Diag answers a DiagRequest for its page */
@@ -156,6 +213,8 @@ static void handle_checked(const hal_can_frame *f)
         CHECK(n == 0);
     else if (rejected)
         CHECK(n == 1 && rejects == 1);
+    else if (xfer_cmd) /* TransferData: silent but for a window, a gap, an error */
+        CHECK(n == xacks && (cmd == PROTO_TRANSFER_DATA ? n <= 1 : n == 1));
     else if (cmd == PROTO_HEARTBEAT_REQUEST)
         CHECK(others == 0 && hbs == (f->data[0] & 1) && sts == ((f->data[0] >> 1) & 1) && same(&before, &after));
     else
