@@ -4,6 +4,8 @@
 # host-sim and CAN fragments).
 #
 #   test_feederctl.sh        host-sim on slcan-tcp driven by feederctl
+#   test_feederctl_upload.sh the block transfer: feederctl upload into host-sim's
+#                            scratch target, the bytes checked
 #   test_python_can_e2e.py   the same through python-can 4 + the DBC (canmatrix)
 #   test-socketcan-vm.sh     one VM boot: host-sim on vcan0, cansend/candump and
 #                            feederctl --can socketcan:vcan0 (static binaries)
@@ -26,5 +28,5 @@ $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(CANPORT_LIB)
 	@mkdir -p $(@D)
 	$(HOST_CC) -static $^ $(HOST_LDLIBS) -Wl,--no-warnings -o $@
 
-TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
+TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_upload.sh tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
 test-programs: $(HOST_SIM) $(FEEDERCTL) $(E2E_HOST_SIM_STATIC) $(E2E_FEEDERCTL_STATIC)

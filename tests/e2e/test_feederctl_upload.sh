@@ -1,0 +1,128 @@
+#!/bin/bash
+# test_feederctl_upload.sh - the block transfer end to end: feederctl upload
+# over slcan-tcp into host-sim's scratch target (15, host-sim only), and the
+# bytes checked on host-sim's side (--scratch-out, its CRC-32 line):
+#   1. bad arguments: exit 2, one line on stderr, nothing sent;
+#   2. a random 20000-byte file arrives byte for byte (progress on stderr,
+#      time and throughput on stdout);
+#   3. refusals with their reason, exit 1, the scratch content unchanged:
+#      a target without a sink, a transfer while the drive runs;
+#   4. a second file replaces the first; the end line gives its CRC.
+# Usage: tests/e2e/test_feederctl_upload.sh. Needs build/host/host-sim and
+# build/host/feederctl. Prints PASS/FAIL lines; exits 0 if all pass.
+set -u
+cd "$(dirname "$0")/../.."
+HS=build/host/host-sim
+FC=build/host/feederctl
+for b in "$HS" "$FC"; do
+	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
+done
+PY=/usr/bin/python3
+tmp=$(mktemp -d)
+pids=()
+cleanup() {
+	for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
+	wait 2>/dev/null
+	rm -rf "$tmp"
+}
+trap cleanup EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+pass() { echo "PASS: $*"; }
+
+run() {
+	local want=$1
+	shift
+	"$FC" "$@" >"$tmp/out" 2>"$tmp/err"
+	local rc=$?
+	if [ "$rc" -ne "$want" ]; then
+		fail "feederctl $* exited $rc, want $want: $(cat "$tmp/out" "$tmp/err")"
+		return 1
+	fi
+	return 0
+}
+crc() { $PY -c 'import sys, zlib; print("0x%08x" % zlib.crc32(open(sys.argv[1], "rb").read()))' "$1"; }
+
+head -c 20000 /dev/urandom >"$tmp/a.bin"
+head -c 777 /dev/urandom >"$tmp/b.bin"
+: >"$tmp/empty.bin"
+head -c 393217 /dev/zero >"$tmp/big.bin"
+
+# ---- 1. bad arguments (nothing listens on NOHOST: a connect would exit 4) ----
+free_port=$($PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+NOHOST=slcan-tcp:127.0.0.1:$free_port
+bad=0
+while IFS= read -r args; do
+	# shellcheck disable=SC2086
+	"$FC" $args >"$tmp/out" 2>"$tmp/err"
+	rc=$?
+	if [ "$rc" -ne 2 ] || [ -s "$tmp/out" ] || [ "$(wc -l <"$tmp/err")" -ne 1 ]; then
+		fail "bad arguments '$args': exit $rc, stdout '$(cat "$tmp/out")', stderr '$(cat "$tmp/err")'"
+		bad=$((bad + 1))
+	fi
+done <<EOT
+--can $NOHOST upload
+--can $NOHOST upload $tmp/a.bin
+--can $NOHOST upload $tmp/a.bin --target 0
+--can $NOHOST upload $tmp/a.bin --target 16
+--can $NOHOST upload $tmp/a.bin --target abc
+--can $NOHOST upload $tmp/a.bin --target 15 --target 15
+--can $NOHOST upload $tmp/none.bin --target 15
+--can $NOHOST upload $tmp/empty.bin --target 15
+--can $NOHOST upload $tmp/big.bin --target 15
+--can $NOHOST upload $tmp/a.bin $tmp/b.bin --target 15
+--can $NOHOST upload-coeffs
+--can $NOHOST upload-coeffs $tmp/a.bin --target 15
+--can $NOHOST status --target 15
+--node 0 --can $NOHOST upload $tmp/a.bin --target 15
+EOT
+[ "$bad" -eq 0 ] && pass "bad upload arguments: exit 2, one line on stderr, nothing sent"
+
+# ---- host-sim ----------------------------------------------------------------
+"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 60 --scratch-out "$tmp/scratch.bin" >"$tmp/hs.out" 2>&1 &
+pids+=($!)
+SIM_PID=$!
+PORT=
+for _ in $(seq 100); do
+	PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$tmp/hs.out")
+	[ -n "$PORT" ] && break
+	sleep 0.05
+done
+[ -n "$PORT" ] || { echo "FAIL: host-sim did not start: $(cat "$tmp/hs.out")"; exit 1; }
+C=(--can "slcan-tcp:127.0.0.1:$PORT")
+
+# ---- 2. a whole file -------------------------------------------------------------
+if run 0 "${C[@]}" upload "$tmp/a.bin" --target 15; then
+	if grep -q "^node 1: upload: 20000 bytes to node 1 target 15 in .* bytes/s), CRC-32 $(crc "$tmp/a.bin")" "$tmp/out" &&
+		grep -q "^upload: 100 % (20000 of 20000 bytes)" "$tmp/err"; then
+		pass "upload 20000 bytes: $(cat "$tmp/out")"
+	else
+		fail "upload output: $(cat "$tmp/out" "$tmp/err")"
+	fi
+fi
+
+# ---- 3. refusals -------------------------------------------------------------------
+run 1 "${C[@]}" upload "$tmp/b.bin" --target 13 && grep -q "TransferControl refused: out-of-range" "$tmp/err" &&
+	pass "a target without a sink: $(cat "$tmp/err")"
+run 0 "${C[@]}" set --voltage 100 --freq 250 && run 0 "${C[@]}" start &&
+	run 1 "${C[@]}" upload "$tmp/b.bin" --target 15 && grep -q "TransferControl refused: wrong-state" "$tmp/err" &&
+	pass "upload while the drive runs: $(cat "$tmp/err")"
+run 0 "${C[@]}" stop
+sleep 0.5
+
+# ---- 4. a second file replaces the first ------------------------------------------
+run 0 "${C[@]}" upload "$tmp/b.bin" --target 15 && pass "upload 777 bytes: $(cat "$tmp/out")"
+kill -TERM "$SIM_PID"
+wait "$SIM_PID" 2>/dev/null
+if grep -q "^scratch target: 777 bytes, CRC-32 $(crc "$tmp/b.bin"), 2 commits, 0 aborts" "$tmp/hs.out" &&
+	cmp -s "$tmp/b.bin" "$tmp/scratch.bin"; then
+	pass "host-sim holds the last file byte for byte: $(grep '^scratch target' "$tmp/hs.out")"
+else
+	fail "host-sim's scratch content: $(cat "$tmp/hs.out")"
+fi
+
+if [ "$failures" -ne 0 ]; then
+	echo "FAIL: test_feederctl_upload: $failures failure(s)"
+	exit 1
+fi
+echo "PASS: test_feederctl_upload"
