@@ -23,6 +23,7 @@
 #include "../../firmware/protocol.h"
 #include "../../host-sim/sim.h"
 #include "../../host-sim/sim_hw.h"
+#include "can_frame_bits.h"
 
 enum { POLL = 8, TRIALS = 200 };
 static const double BUS_BPS = 500000.0;
@@ -65,68 +66,7 @@ static void print_stat(const char *what, const stat *s, uint32_t hz)
            mean * 1e6 / hz);
 }
 
-/* ---- classic CAN frame bits ---- */
-
-/* The bits from SOF to the end of the CRC (the stuffed part), for a
- * standard data frame; returns their number. */
-static int frame_bits(const hal_can_frame *f, uint8_t *bits)
-{
-    int n = 0;
-    bits[n++] = 0; /* SOF */
-    for (int i = 10; i >= 0; i--)
-        bits[n++] = (uint8_t)(f->id >> i & 1);
-    bits[n++] = 0; /* RTR: data frame */
-    bits[n++] = 0; /* IDE: standard */
-    bits[n++] = 0; /* r0 */
-    for (int i = 3; i >= 0; i--)
-        bits[n++] = (uint8_t)(f->len >> i & 1);
-    for (int b = 0; b < f->len; b++)
-        for (int i = 7; i >= 0; i--)
-            bits[n++] = (uint8_t)(f->data[b] >> i & 1);
-    uint16_t crc = 0; /* CRC-15/CAN, x^15 + x^14 + x^10 + x^8 + x^7 + x^4 + x^3 + 1 */
-    for (int i = 0; i < n; i++) {
-        int next = bits[i] ^ (crc >> 14 & 1);
-        crc = (uint16_t)(crc << 1 & 0x7FFF);
-        if (next)
-            crc ^= 0x4599;
-    }
-    for (int i = 14; i >= 0; i--)
-        bits[n++] = (uint8_t)(crc >> i & 1);
-    return n;
-}
-
-static int stuff_bits(const uint8_t *bits, int n)
-{
-    int stuffed = 0, run = 0;
-    uint8_t last = 2;
-    for (int i = 0; i < n; i++) {
-        if (bits[i] == last) {
-            run++;
-        } else {
-            last = bits[i];
-            run = 1;
-        }
-        if (run == 5) { /* a complement bit goes in; it starts the next run */
-            stuffed++;
-            last = (uint8_t)!last;
-            run = 1;
-        }
-    }
-    return stuffed;
-}
-
-/* Unstuffed: SOF .. CRC (34 + 8n), then CRC delimiter, ACK slot and
- * delimiter, EOF (7) and the intermission (3): 47 + 8n bits. */
-static int nominal_bits(int dlc)
-{
-    return 47 + 8 * dlc;
-}
-
-/* Worst case: one stuff bit per 4 bits after the first of the 34 + 8n. */
-static int worst_bits(int dlc)
-{
-    return nominal_bits(dlc) + (34 + 8 * dlc - 1) / 4;
-}
+/* classic CAN frame bits: can_frame_bits.h */
 
 int main(void)
 {

@@ -11,6 +11,7 @@
 #                      (fuzz-protocol.sh: short in make test; make fuzz-protocol
 #                      FUZZ_SECONDS=N, part of make fuzz)
 #   bench_protocol     make bench: command-to-applied latency, bus load
+#   bench_transfer     make bench: the block transfer's throughput at 500 kbit/s
 #
 # Debian packages: libcmocka-dev, python3-canmatrix, clang, libclang-rt-14-dev.
 
@@ -61,6 +62,16 @@ $(BENCH_PROTOCOL): $(HOST)/obj/tests/protocol/bench_protocol.o $(PROTO_SIM_LIBS)
 bench-protocol: $(BENCH_PROTOCOL)
 	$(BENCH_PROTOCOL)
 BENCH_TARGETS += bench-protocol
+
+BENCH_TRANSFER := $(HOST)/bench/bench_transfer
+$(BENCH_TRANSFER): $(HOST)/obj/tests/protocol/bench_transfer.o $(PROTO_SIM_LIBS)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
+
+.PHONY: bench-transfer
+bench-transfer: $(BENCH_TRANSFER)
+	$(BENCH_TRANSFER)
+BENCH_TARGETS += bench-transfer
 
 TEST_PROGRAMS += $(PROTO_TEST) $(PROTO_TRANSFER_TEST)
 TEST_SCRIPTS += tests/protocol/test_dbc.py tests/protocol/fuzz-protocol.sh
