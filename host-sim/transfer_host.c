@@ -158,7 +158,7 @@ xfer_status xfer_upload(const xfer_io *io, const xfer_options *o, const uint8_t 
     /* Begin; after silence a Query tells whether it arrived (receiving
      * our target at segment 0: the feeder refuses a Begin while receiving,
      * so that is ours) or was lost (anything else: sent again). */
-    int got = 0;
+    int got;
     for (int tries = 0;; tries++) {
         if (send_control(&x, PROTO_XFER_BEGIN, o->target, len, r->crc32) != 0)
             return lost(&x, -1, "Begin");
