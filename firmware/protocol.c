@@ -540,6 +540,8 @@ static sup_reject send_diag(uint8_t page)
 
 /* ---- the block transfer's frames (transfer.h: the state machine) ---- */
 
+_Static_assert(TRANSFER_MAX_SEGMENTS <= 0xFFFF, "TransferAck.NextSegment names every segment and the end");
+
 static void send_xfer_ack(void)
 {
     transfer_status t;
@@ -547,7 +549,7 @@ static void send_xfer_ack(void)
     proto_msg m = {.cmd = PROTO_TRANSFER_ACK, .node = P.node};
     m.u.xfer_ack.state = (uint8_t)t.state;
     m.u.xfer_ack.target = t.target;
-    m.u.xfer_ack.next_segment = (uint16_t)(t.next_segment > 0xFFFFu ? 0xFFFFu : t.next_segment);
+    m.u.xfer_ack.next_segment = (uint16_t)t.next_segment; /* <= TRANSFER_MAX_SEGMENTS = 0xFFFF */
     m.u.xfer_ack.error = t.error;
     m.u.xfer_ack.detail = t.detail;
     m.u.xfer_ack.window = TRANSFER_WINDOW;

@@ -58,8 +58,9 @@ enum {
      * takes ~3 ms of bus. */
     TRANSFER_WINDOW = 12,
     TRANSFER_BLOCK_BYTES = TRANSFER_WINDOW * TRANSFER_SEGMENT_BYTES, /* 72: a multiple of 4 */
-    TRANSFER_MAX_SEGMENTS = 65536, /* the Segment field's 16 bits */
-    TRANSFER_MAX_BYTES = TRANSFER_MAX_SEGMENTS * TRANSFER_SEGMENT_BYTES, /* 384 KiB */
+    /* TransferAck's NextSegment (16 bits) must reach the end: 65535 */
+    TRANSFER_MAX_SEGMENTS = 65535,
+    TRANSFER_MAX_BYTES = TRANSFER_MAX_SEGMENTS * TRANSFER_SEGMENT_BYTES, /* 393210: 384 KiB less 6 bytes */
     TRANSFER_TIMEOUT_MS = 1000,   /* no transfer frame for this long while receiving: aborted */
 };
 

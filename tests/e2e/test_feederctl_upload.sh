@@ -46,7 +46,7 @@ crc() { $PY -c 'import sys, zlib; print("0x%08x" % zlib.crc32(open(sys.argv[1], 
 head -c 20000 /dev/urandom >"$tmp/a.bin"
 head -c 777 /dev/urandom >"$tmp/b.bin"
 : >"$tmp/empty.bin"
-head -c 393217 /dev/zero >"$tmp/big.bin"
+head -c 393211 /dev/zero >"$tmp/big.bin"
 
 # ---- 1. bad arguments (nothing listens on NOHOST: a connect would exit 4) ----
 free_port=$($PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')

@@ -23,7 +23,8 @@
  *   - the host side (host-sim/transfer_host.c) against the firmware in
  *     process: a whole upload; with frames and acks lost on the way (it
  *     resends and queries); a node that never answers (no answer, in time);
- *     a refusal reported with its reason. */
+ *     a refusal reported with its reason; the largest transfer (65535
+ *     segments) into host-sim's scratch target, and one byte more refused. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -41,6 +42,7 @@
 #include "../../firmware/supervisor.h"
 #include "../../firmware/transfer.h"
 #include "../../host-sim/sim.h"
+#include "../../host-sim/scratch_sink.h"
 #include "../../host-sim/sim_hw.h"
 #include "../../host-sim/transfer_host.h"
 
@@ -822,6 +824,36 @@ static void test_host_upload(void **state)
     assert_int_equal(xfer_upload(&io, &o, data_a, 0, &r), XFER_BAD_ARGS);
 }
 
+/* The largest transfer: 65535 segments, the last ack naming segment 65535
+ * (the end); one byte more is refused before anything is sent. */
+static void test_host_upload_largest(void **state)
+{
+    (void)state;
+    boot();
+    transfer_register(TRANSFER_TARGET_SCRATCH, scratch_sink());
+    static uint8_t big[TRANSFER_MAX_BYTES + 1];
+    fill_random(big, sizeof big, 17);
+    sim_link l = {0};
+    xfer_io io = {&l, link_send, link_recv, link_now};
+    xfer_options o;
+    xfer_default_options(&o, TRANSFER_TARGET_SCRATCH);
+    xfer_result r;
+    assert_int_equal(xfer_upload(&io, &o, big, TRANSFER_MAX_BYTES, &r), XFER_OK);
+    uint32_t n;
+    const uint8_t *c = scratch_content(&n);
+    assert_int_equal(n, TRANSFER_MAX_BYTES);
+    assert_memory_equal(c, big, TRANSFER_MAX_BYTES);
+    assert_int_equal(r.frames_sent, TRANSFER_MAX_SEGMENTS);
+    transfer_status t;
+    transfer_get(&t);
+    assert_int_equal(t.next_segment, 65535);
+    assert_int_equal(xfer_upload(&io, &o, big, TRANSFER_MAX_BYTES + 1, &r), XFER_BAD_ARGS);
+    /* and the feeder refuses such a Begin itself */
+    proto_msg b = control_msg(PROTO_XFER_BEGIN, TRANSFER_TARGET_SCRATCH, TRANSFER_MAX_BYTES + 1, 0);
+    expect_reject(&b, SUP_REJ_OUT_OF_RANGE);
+    transfer_register(TRANSFER_TARGET_SCRATCH, NULL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -837,6 +869,7 @@ int main(void)
         cmocka_unit_test(test_malformed_frames_change_nothing),
         cmocka_unit_test(test_protocol_restart_aborts),
         cmocka_unit_test(test_host_upload),
+        cmocka_unit_test(test_host_upload_largest),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
