@@ -548,8 +548,16 @@ static int cmd_upload(session *s, const uint8_t *data, uint32_t len, unsigned ta
         printf("node %u: upload: %s\n", s->node, r.msg);
         return 0;
     }
-    if (interrupted || st == XFER_TRANSPORT)
-        return interrupted ? EXIT_NO_ANSWER : transport_failed(s);
+    if (interrupted) {
+        /* Ctrl-C: leave the feeder idle, not waiting for its timeout */
+        proto_msg ab = {.cmd = PROTO_TRANSFER_CONTROL, .node = (uint8_t)s->node};
+        ab.u.xfer_control.op = PROTO_XFER_ABORT;
+        (void)send_msg(s, &ab);
+        fprintf(stderr, "feederctl: node %u: upload interrupted (Abort sent)\n", s->node);
+        return EXIT_NO_ANSWER;
+    }
+    if (st == XFER_TRANSPORT)
+        return transport_failed(s);
     fprintf(stderr, "feederctl: node %u: upload: %s\n", s->node, r.msg);
     return st == XFER_NO_ANSWER ? EXIT_NO_ANSWER : EXIT_REJECTED;
 }

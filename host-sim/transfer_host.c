@@ -32,7 +32,10 @@ typedef struct {
     const xfer_options *o;
     xfer_result *r;
     double t0, deadline;
+    int begun;                  /* Begin accepted: an unsuccessful end sends Abort */
 } run;
+
+static int send_control(run *x, unsigned op, unsigned target, uint32_t len, uint32_t crc);
 
 static xfer_status done(run *x, xfer_status s, const char *fmt, ...)
 {
@@ -42,6 +45,10 @@ static xfer_status done(run *x, xfer_status s, const char *fmt, ...)
     va_end(ap);
     x->r->status = s;
     x->r->seconds = x->io->now_s(x->io->ctx) - x->t0;
+    /* leave the feeder idle rather than waiting for its timeout (best
+     * effort: the transport may be what failed) */
+    if (s != XFER_OK && x->begun && s != XFER_TRANSPORT)
+        (void)send_control(x, PROTO_XFER_ABORT, 0, 0, 0);
     return s;
 }
 
@@ -136,8 +143,6 @@ static xfer_status lost(run *x, int got, const char *when)
     if (got == 2)
         return done(x, XFER_REJECTED, "%s refused: %s", proto_cmd_name(x->r->reject_cmd),
                     name_reject(x->r->reject_reason));
-    /* silence: leave the feeder idle rather than waiting for its timeout */
-    (void)send_control(x, PROTO_XFER_ABORT, 0, 0, 0);
     return done(x, XFER_NO_ANSWER, "no answer from node %u (%s)", x->o->node, when);
 }
 
@@ -171,6 +176,9 @@ xfer_status xfer_upload(const xfer_io *io, const xfer_options *o, const uint8_t 
             return done(&x, XFER_FAILED, "Begin answered with state %u, target %u, segment %u, window %u",
                         a.state, a.target, a.next_segment, a.window);
     }
+    /* ours from here (a refused Begin may be another host's transfer
+     * receiving: never abort that) */
+    x.begun = 1;
     const uint32_t window = a.window;
     uint32_t pos = 0, sent_to = 0;
     while (pos < nseg) {

@@ -11,7 +11,8 @@
  *   End -> TransferAck(complete), or (error, reason).
  * A CommandReject for TransferControl/TransferData, or a TransferAck in
  * state error, ends it with the feeder's reason; the overall timeout ends
- * it with an Abort sent. The progress callback follows every window.
+ * it. Every end but success (and a failed transport) sends an Abort, so
+ * the feeder does not wait for its own timeout. The progress callback follows every window.
  *
  * Transport-agnostic (xfer_io): feederctl runs it on a can_port, the tests
  * and the benchmark on host-sim in-process. Host only; not thread-safe per

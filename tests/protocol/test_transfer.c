@@ -755,6 +755,16 @@ static int link_recv(void *ctx, hal_can_frame *f, int timeout_ms)
     }
 }
 
+/* A link whose answers stop (every TransferAck lost) after n sends. */
+static sim_link *half_link;
+static int sends_before_deaf;
+static int deaf_after_send(void *ctx, const hal_can_frame *f)
+{
+    if (sends_before_deaf-- == 0)
+        half_link->drop_acks = 1000000;
+    return link_send(ctx, f);
+}
+
 static double link_now(void *ctx)
 {
     (void)ctx;
@@ -820,6 +830,20 @@ static void test_host_upload(void **state)
     double t0 = sim_time();
     assert_int_equal(xfer_upload(&io, &o, data_a, len, &r), XFER_NO_ANSWER);
     assert_true(sim_time() - t0 < (o.max_queries + 2) * o.ack_timeout_ms / 1000.0);
+    /* the feeder's answers stop reaching the host mid-way: the host gives
+     * up and sends Abort, so the feeder is not left receiving */
+    l = (sim_link){0};
+    o.max_queries = 2;
+    xfer_io half = io;
+    half_link = &l;
+    half.send = deaf_after_send;
+    sends_before_deaf = 40;
+    int aborts = S.aborts;
+    assert_int_equal(xfer_upload(&half, &o, data_a, len, &r), XFER_NO_ANSWER);
+    sim_run(POLL_EVERY * 4);
+    assert_int_equal(S.aborts, aborts + 1);
+    assert_false(transfer_receiving());
+    o.max_queries = 5;
     /* bad arguments: nothing sent */
     assert_int_equal(xfer_upload(&io, &o, data_a, 0, &r), XFER_BAD_ARGS);
 }
