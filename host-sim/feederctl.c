@@ -11,6 +11,7 @@
  *     upload FILE --target coeffs|N       a block transfer of FILE to target N
  *                                         (1..15; transfer_host.h), with progress
  *     upload-coeffs FILE                  the same to target 1 (a coefficient set)
+ *     transfer-status | transfer-abort    the block transfer's state (Query) / Abort
  *
  * TRANSPORT: socketcan:IFACE, slcan-tcp:HOST:PORT, slcan-pty:PATH. Every
  * frame is encoded and decoded with the firmware's own codec (protocol.h).
@@ -46,7 +47,8 @@ static const char USAGE[] =
     "  --node N   1..63 (default 1); 0 broadcasts set/start/stop/clear-faults/set-param/save/reset-defaults\n"
     "  COMMAND    status | set --voltage V --freq F [--ramp-ms R] | start | stop | clear-faults |\n"
     "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] | scan |\n"
-    "             diag [--json] | upload FILE --target coeffs|N | upload-coeffs FILE\n"
+    "             diag [--json] | upload FILE --target coeffs|N | upload-coeffs FILE |\n"
+    "             transfer-status | transfer-abort\n"
     "exit status: 0 ok, 1 rejected, 2 bad arguments, 3 no answer, 4 transport failed\n";
 
 static int usage_error(const char *fmt, ...)
@@ -514,6 +516,37 @@ static void show_progress(void *user, uint32_t done, uint32_t total)
     fprintf(stderr, "upload: %3d %% (%u of %u bytes)\n", pct, (unsigned)done, (unsigned)total);
 }
 
+static const char *const XFER_STATE_NAMES[] = {"idle", "receiving", "complete", "error"};
+
+/* transfer-status / transfer-abort: one TransferControl, its TransferAck
+ * printed ("node 1: transfer receiving, target 15, next segment 12, error
+ * none"). */
+static int cmd_transfer_control(session *s, const proto_msg *req)
+{
+    int rc = send_msg(s, req);
+    if (rc)
+        return rc;
+    double deadline = now_s() + s->timeout_ms / 1000.0;
+    proto_msg m;
+    int r;
+    while ((r = recv_msg(s, &m, deadline)) == 1) {
+        if (m.node != s->node)
+            continue;
+        if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == PROTO_TRANSFER_CONTROL) {
+            printf("node %u: %s: rejected: %s\n", m.node, proto_cmd_name(req->cmd), reason_name(m.u.answer.reason));
+            return EXIT_REJECTED;
+        }
+        if (m.cmd != PROTO_TRANSFER_ACK)
+            continue;
+        const proto_xfer_ack *a = &m.u.xfer_ack;
+        printf("node %u: transfer %s, target %u, next segment %u, error %s%s%s\n", m.node,
+               a->state < 4 ? XFER_STATE_NAMES[a->state] : "?", a->target, a->next_segment, xfer_error_name(a->error),
+               a->detail ? ", " : "", a->detail ? reason_name(a->detail) : "");
+        return 0;
+    }
+    return answers_result(s, r, 0, 0, req->u.xfer_control.op == PROTO_XFER_ABORT ? "transfer-abort" : "transfer-status");
+}
+
 /* Reads FILE whole (1..TRANSFER_MAX_BYTES bytes) into buf. */
 static int read_upload_file(const char *path, uint8_t *buf, uint32_t *len)
 {
@@ -759,6 +792,11 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
             req->u.xfer_control.target = 1;
         }
         snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "transfer-status") || !strcmp(c, "transfer-abort")) {
+        broadcast_ok = 0;
+        req->cmd = PROTO_TRANSFER_CONTROL;
+        req->u.xfer_control.op = !strcmp(c, "transfer-abort") ? PROTO_XFER_ABORT : PROTO_XFER_QUERY;
+        snprintf(what, wn, "%s", c);
     } else if (!strcmp(c, "status") || !strcmp(c, "monitor") || !strcmp(c, "scan")) {
         req->cmd = PROTO_HEARTBEAT_REQUEST;
         broadcast_ok = !strcmp(c, "scan");
@@ -816,7 +854,8 @@ int main(int argc, char **argv)
                                 .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT};
     static uint8_t upload_buf[TRANSFER_MAX_BYTES + 1];
     uint32_t upload_len = 0;
-    if (req.cmd == PROTO_TRANSFER_CONTROL && (rc = read_upload_file(a.pos[1], upload_buf, &upload_len)) != 0)
+    int uploading = req.cmd == PROTO_TRANSFER_CONTROL && req.u.xfer_control.op == 0;
+    if (uploading && (rc = read_upload_file(a.pos[1], upload_buf, &upload_len)) != 0)
         return rc;
     char err[300];
     session s = {.node = (unsigned)a.node, .timeout_ms = (int)a.timeout_ms};
@@ -833,6 +872,8 @@ int main(int argc, char **argv)
         rc = cmd_monitor(&s, a.csv);
     else if (!strcmp(c, "diag"))
         rc = cmd_diag(&s, a.json);
+    else if (req.cmd == PROTO_TRANSFER_CONTROL && !uploading)
+        rc = cmd_transfer_control(&s, &req);
     else if (req.cmd == PROTO_TRANSFER_CONTROL)
         rc = cmd_upload(&s, upload_buf, upload_len, req.u.xfer_control.target);
     else if (req.cmd == PROTO_GET_PARAM || req.cmd == PROTO_SET_PARAM)

@@ -7,7 +7,8 @@
 #      time and throughput on stdout);
 #   3. refusals with their reason, exit 1, the scratch content unchanged:
 #      a target without a sink, a transfer while the drive runs;
-#   4. a second file replaces the first; the end line gives its CRC.
+#   4. a second file replaces the first; the end line gives its CRC;
+#   transfer-status and transfer-abort print the feeder's TransferAck.
 # Usage: tests/e2e/test_feederctl_upload.sh. Needs build/host/host-sim and
 # build/host/feederctl. Prints PASS/FAIL lines; exits 0 if all pass.
 set -u
@@ -74,6 +75,9 @@ done <<EOT
 --can $NOHOST upload-coeffs
 --can $NOHOST upload-coeffs $tmp/a.bin --target 15
 --can $NOHOST status --target 15
+--can $NOHOST transfer-status now
+--can $NOHOST transfer-abort --target 15
+--node 0 --can $NOHOST transfer-abort
 --node 0 --can $NOHOST upload $tmp/a.bin --target 15
 EOT
 [ "$bad" -eq 0 ] && pass "bad upload arguments: exit 2, one line on stderr, nothing sent"
@@ -100,6 +104,11 @@ if run 0 "${C[@]}" upload "$tmp/a.bin" --target 15; then
 		fail "upload output: $(cat "$tmp/out" "$tmp/err")"
 	fi
 fi
+
+run 0 "${C[@]}" transfer-status && grep -q "^node 1: transfer complete, target 15, next segment 3334, error none" "$tmp/out" &&
+	pass "transfer-status: $(cat "$tmp/out")"
+run 0 "${C[@]}" transfer-abort && grep -q "^node 1: transfer complete, target 15" "$tmp/out" &&
+	pass "transfer-abort with none receiving: $(cat "$tmp/out")"
 
 # ---- 3. refusals -------------------------------------------------------------------
 run 1 "${C[@]}" upload "$tmp/b.bin" --target 13 && grep -q "TransferControl refused: out-of-range" "$tmp/err" &&
