@@ -36,6 +36,11 @@ def jump(t):
 def can(state, boff=0, brk=0):
     return bytes([3, state, boff, brk]) + bytes(8)
 sd = frame(2, struct.pack("<HHH", 1500, 25000, 0))
+# the block transfer: TransferControl (op, target, length, crc), TransferData (segment, 6 bytes)
+def xc(op, target=0, length=0, crc=0):
+    return frame(9, bytes([op | target << 4]) + struct.pack("<I", length)[:3] + struct.pack("<I", crc))
+def seg(blob, s):
+    return frame(10, struct.pack("<H", s) + blob[6 * s:6 * s + 6].ljust(6, b"\0"))
 run = frame(1, [1])
 seeds = {
     "session": sd + run + ticks(64) * 4 + frame(3, [3]) + frame(4, [5]) + frame(1, [0]) + ticks(64),
@@ -47,11 +52,12 @@ seeds = {
     "queue": b"".join(frame(4, [i], op=1) for i in range(20)) + frame(2, b"\x01", node=0) + frame(0x13, bytes(8)),
     "diag": sd + run + ticks(64) + b"".join(frame(7, [p]) for p in range(6)) + frame(7, [0x10]) + frame(7, [0, 0])
             + frame(0x15, bytes(8)),
-    "transfer": (lambda blob: frame(9, bytes([0xE1]) + struct.pack("<I", len(blob))[:3] + struct.pack("<I", zlib.crc32(blob)))
-                 + b"".join(frame(10, struct.pack("<H", s) + blob[6 * s:6 * s + 6].ljust(6, b"\0")) for s in range(17) if s != 13)
-                 + b"".join(frame(10, struct.pack("<H", s) + blob[6 * s:6 * s + 6].ljust(6, b"\0")) for s in (13, 14, 3, 15, 16))
-                 + frame(9, [4]) + frame(9, [2]) + frame(9, [1 | 14 << 4, 10, 0, 0]) + jump(41000) + frame(9, [4]) + frame(9, [3])
-                 + frame(9, [1 | 14 << 4, 7, 0, 0]) + frame(10, struct.pack("<H", 1) + bytes(6)) + frame(9, [2]))(bytes(range(100))),
+    "transfer": (lambda blob: xc(1, 14, len(blob), zlib.crc32(blob))
+                 + b"".join(seg(blob, s) for s in range(17) if s != 13)
+                 + b"".join(seg(blob, s) for s in (13, 14, 3, 15, 16))
+                 + xc(4) + xc(2) + xc(1, 14, 10) + jump(41000) + xc(4) + xc(3)
+                 + xc(1, 14, 7) + seg(bytes(7), 1) + xc(2) + xc(1, 14, 30, 1) + xc(3) + xc(1, 13, 5) + xc(2)
+                 + frame(9, [2]) + xc(1, 14, 12) + seg(bytes(12), 0) + seg(bytes(12), 1) + xc(2))(bytes(range(100))),
     "bad": frame(2, bytes(5)) + frame(1, [0xFF]) + frame(7, [1]) + frame(2, bytes(6), flags=1) + frame(2, bytes(6), flags=2),
 }
 for name, data in seeds.items():
