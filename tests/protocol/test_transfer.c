@@ -19,7 +19,8 @@
  *     (error ack, the sink aborted) just after;
  *   - malformed frames (length, RTR, reserved bits, the padding, a segment
  *     beyond the end, broadcast): CommandReject, nothing changed;
- *   - the protocol restarting mid-transfer aborts it;
+ *   - the protocol restarting mid-transfer aborts it; the drive started
+ *     behind the protocol's back ends it before the next write (Drive);
  *   - the host side (host-sim/transfer_host.c) against the firmware in
  *     process: a whole upload; with frames and acks lost on the way (it
  *     resends and queries); a node that never answers (no answer, in time);
@@ -700,6 +701,29 @@ static void test_malformed_frames_change_nothing(void **state)
     assert_memory_equal(S.content, data_a, len);
 }
 
+/* The drive started behind the protocol's back (a scenario, a local
+ * command): the next block is not written, the transfer ends (Drive). */
+static void test_drive_started_mid_transfer(void **state)
+{
+    (void)state;
+    boot();
+    fill_random(data_a, 300, 18);
+    begin(data_a, 300);
+    (void)window(data_a, 300, 0, 12);
+    int writes = S.writes;
+    assert_int_equal(sup_set_drive(1000, 25000, 0), SUP_OK);
+    assert_int_equal(sup_enable(true), SUP_OK);
+    sim_run(TICK_HZ / 10);
+    proto_msg out[8];
+    (void)answers(out, 8);
+    proto_xfer_ack a = window(data_a, 300, 12, 24);
+    assert_int_equal(a.state, TRANSFER_ERROR);
+    assert_int_equal(a.error, TRANSFER_ERR_DRIVE);
+    assert_int_equal(S.writes, writes);
+    assert_int_equal(S.aborts, 1);
+    assert_int_equal(S.commits, 0);
+}
+
 static void test_protocol_restart_aborts(void **state)
 {
     (void)state;
@@ -891,6 +915,7 @@ int main(void)
         cmocka_unit_test(test_begin_refusals),
         cmocka_unit_test(test_timeout),
         cmocka_unit_test(test_malformed_frames_change_nothing),
+        cmocka_unit_test(test_drive_started_mid_transfer),
         cmocka_unit_test(test_protocol_restart_aborts),
         cmocka_unit_test(test_host_upload),
         cmocka_unit_test(test_host_upload_largest),
