@@ -98,7 +98,15 @@ bool cfg_init(void)
 {
     uint32_t words[1 + CFG_COUNT];
     cfg_reset_defaults();
-    bool ok = cfg_store_load(words, 1 + CFG_COUNT) == 0 && words[0] == CFG_LAYOUT_VERSION;
+    /* A record of another length is another firmware's: parameters are
+     * only ever appended (config_params.h), so an older, shorter record
+     * gives the first parameters and the new ones keep their defaults; a
+     * newer, longer one gives all of ours. An update never loses the node
+     * id, the limits or the sensor's calibration. */
+    for (int i = 0; i < 1 + CFG_COUNT; i++)
+        words[i] = i == 0 ? 0u : (uint32_t)values[i - 1]; /* what a short record leaves */
+    int n = cfg_store_load(words, 1 + CFG_COUNT);
+    bool ok = n >= 1 && words[0] == CFG_LAYOUT_VERSION;
     if (ok) {
         int32_t cand[CFG_COUNT];
         for (int i = 0; i < CFG_COUNT; i++)

@@ -36,6 +36,8 @@ typedef enum {
     CFG_RES_GUARD_PERMILLE = 16,/* frequency must stay below this fraction of the resonance */
     CFG_AMP_MAX_CUM = 17,       /* motion limit: platform amplitude, 0.01 um (sup_motion_check) */
     CFG_ACCEL_MAX = 18,         /* motion limit: platform acceleration amplitude, m/s^2 */
+    CFG_SENSOR_NOISE = 19,      /* the accelerometer's noise, 0.01 count rms (sensor_check.h:
+                                   a residual far above it is a sensor fault) */
     CFG_COUNT
 } cfg_index;
 

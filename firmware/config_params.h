@@ -4,7 +4,14 @@
  * through host-sim/param_names.c) take names and units from the same rows,
  * so the two can not drift apart. Header only, no code.
  *
- *   CFG_PARAMS(X) expands X(index, name, unit, min, max, default) per row. */
+ *   CFG_PARAMS(X) expands X(index, name, unit, min, max, default) per row.
+ *
+ * Rows are only ever appended, never reordered or removed (a parameter
+ * that goes out of use keeps its row): the stored configuration is the
+ * values in index order, and a firmware loads a record written by an
+ * older one (fewer rows: the new ones get their defaults) or a newer one
+ * (more rows: the extra ones are ignored) without losing a value
+ * (config.c cfg_init). */
 #ifndef FW_CONFIG_PARAMS_H
 #define FW_CONFIG_PARAMS_H
 
@@ -45,6 +52,7 @@
     X(CFG_VBUS_MAX_DV, "vbus_max_dV", "0.1 V", 0, 4000, 3200)                               \
     X(CFG_RES_GUARD_PERMILLE, "res_guard_permille", "1/1000 of the resonance", 500, 990, 950) \
     X(CFG_AMP_MAX_CUM, "amp_max_cum", "0.01 um", 100, 50000, 10000)                         \
-    X(CFG_ACCEL_MAX, "accel_max_m_s2", "m/s^2", 10, 5000, 400)
+    X(CFG_ACCEL_MAX, "accel_max_m_s2", "m/s^2", 10, 5000, 400)                              \
+    X(CFG_SENSOR_NOISE, "sensor_noise_ccount", "0.01 count rms", 10, 100000, 150)
 
 #endif

@@ -25,6 +25,7 @@ void control_init(const fw_coeffs *c)
     hal_adc_read(&s);
     drive_init(&ctl.drive, hal_adc_scales()->vbus_uV_per_count, s.vbus);
     observer_reset(&ctl.obs);
+    sensor_check_reset(&ctl.sc);
     transport_init(&ctl.est, c, (uint32_t)c->f_ref_cHz);
 }
 
@@ -78,15 +79,19 @@ void control_tick(void)
     bool rail = s.motion == 0 || s.motion >= HAL_ADC_MAX;
     bool use = ctl.sensor_on && !rail;
     if (use)
-        meas = (int32_t)(fx_mul64((int32_t)s.motion * 100 - ctl.sens_offset_cc, ctl.sens_k) >> 16);
+        meas = (int32_t)(fx_mul64((int32_t)s.motion * 100 - ctl.sens_zero_cc, ctl.sens_k) >> 16);
 
+    /* the lock-in and the sensor check see every usable sample; the
+     * observer's states only a trusted sensor's (observer.h e_mask) */
     observer_tick(&ctl.obs, ctl.c, &ctl.drive, ctl.outputs_on, use, meas);
     ctl.meas_sum += meas;
     ctl.meas_sum_ok &= use;
     transport_stage_tick(&ctl.est, ctl.c, ctl.obs.accel);
 
     /* Slower work in turn, one piece per tick: each piece's filters are
-     * scaled for its rate (a quarter of the tick's). */
+     * scaled for its rate (a quarter of the tick's). The sensor check's
+     * noise measure (sensor_check.h) sits in slot 1, where the Cortex-M4
+     * budget has room; its zero tracker runs in BACKGROUND. */
     switch (k & 3u) {
     case 0:
         if (ctl.meas_sum_ok) /* a group with a sample at the rail is skipped */
@@ -98,6 +103,7 @@ void control_tick(void)
     case 1:
         observer_lockin_out(&ctl.obs);
         transport_gamma_tick(&ctl.est, ctl.obs.y, ctl.obs.ydot);
+        sensor_check_noise_tick(&ctl.sc, ctl.obs.innovation);
         break;
     case 2: {
         transport_speed_tick(&ctl.est, ctl.c);

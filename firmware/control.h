@@ -21,6 +21,7 @@
 #include "coeffs.h"
 #include "drive.h"
 #include "observer.h"
+#include "sensor_check.h"
 #include "transport.h"
 
 typedef struct {
@@ -30,12 +31,19 @@ typedef struct {
     transport_state est;        /* TICK; BACKGROUND: frequency factors (app.c, under the mask) */
     uint32_t ticks;             /* TICK: ticks whose supervisor checks ran (app_ticks) */
     bool outputs_on;            /* TICK (off), BACKGROUND (on, under the mask): the bridge is driven */
-    /* accelerometer: a (LSB_A) = ((counts * 100 - offset) * sens_k) >> 16;
+    /* accelerometer: a (LSB_A) = ((counts * 100 - zero) * sens_k) >> 16,
+     * zero = the configured offset plus the tracked drift (sensor_check.h);
      * BACKGROUND, under the mask (sup_apply_config) */
     bool sensor_on;
-    int32_t sens_offset_cc;     /* 0.01 count */
+    int32_t sens_offset_cc;     /* 0.01 count, configured */
     int32_t sens_k;
     bool sensor_at_rail;        /* TICK */
+    bool sensor_use;            /* BACKGROUND (sensor_check.c, under the mask): its samples
+                                   correct the observer (false while SUP_FLAG_SENSOR_FAULT) */
+    int32_t sens_zero_cc;       /* TICK (slot 3; BACKGROUND in sup_apply_config, under the
+                                   mask): the zero in use, 0.01 count */
+    sensor_check_state sc;      /* TICK: tracker and noise sums; BACKGROUND: the rest
+                                   (sensor_check.h) */
     /* the lock-in's input: the sum of the samples since its last update,
      * and whether all of them were usable; TICK only */
     int32_t meas_sum;

@@ -5,7 +5,8 @@
  *            [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N]
  *            [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]
  *            [--realtime]
- *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--seconds S]
+ *   host-sim --help                     every option (HELP below)
+ *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S]
  *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
  *            [--scratch-out FILE]
  *
@@ -37,6 +38,52 @@
 #include "scratch_sink.h"
 #include "sim.h"
 #include "sim_hw.h"
+
+/* --help: every option the parser below accepts (tests/cli/test_host_sim.sh
+ * checks that against the option table). */
+static const char HELP[] =
+    "usage: host-sim [--params FILE] [--plant-params FILE] [--tick-hz N]\n"
+    "                (--voltage V --freq F [--ramp-ms R] --seconds S | --scenario FILE [--seconds S])\n"
+    "                [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N] [--bus-v V]\n"
+    "                [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]\n"
+    "                [--realtime]\n"
+    "       host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S]\n"
+    "                [--scratch-out FILE]\n"
+    "                [--params ...] [--plant-params ...] [--tick-hz ...] [--sensor ...] [--noise ...]\n"
+    "                [--seed ...] [--pwm-counts ...] [--bus-v ...]\n"
+    "       host-sim --help\n"
+    "The feeder firmware's control loop on a simulated feeder, in virtual time (as fast as the machine\n"
+    "allows) or, with --can, commanded over CAN in real time.\n"
+    "  --params FILE          the feeder's parameters, which the firmware's coefficients come from\n"
+    "                         (default model/params/chao2007.ini)\n"
+    "  --plant-params FILE    the simulated feeder's own parameters, if not those (a model mismatch)\n"
+    "  --tick-hz N            the control tick rate, a multiple of 1000 Hz (default 40000)\n"
+    "  --voltage V            drive amplitude, V (>= 0), with --freq: SetDrive + Enable at t = 0\n"
+    "  --freq F               drive frequency, Hz (> 0)\n"
+    "  --ramp-ms R            ramp time of that SetDrive, ms (>= 0, default 0)\n"
+    "  --seconds S            how long to run, s of feeder time (0, 100000]; with --can, then exit\n"
+    "  --scenario FILE        a timed script of commands, injections and checks (tests/scenarios/)\n"
+    "  --sensor none|accel    the motion sensor mode (the configuration's sensor_mode)\n"
+    "  --noise LSB            accelerometer noise, ADC counts rms (>= 0)\n"
+    "  --seed N               the noise generator's seed, 0..2147483647\n"
+    "  --pwm-counts N         duties quantised to a PWM period of N counts (0..65536; 0: not quantised)\n"
+    "  --bus-v V              the DC bus, V (0, 1000)\n"
+    "  --until-distance-mm X  stop when the part has travelled X mm\n"
+    "  --progress             a progress line every 0.5 s of feeder time, on stderr\n"
+    "  --trace FILE.csv       a CSV row per --trace-every ticks (default every tick)\n"
+    "  --trace-every N        1..1000000\n"
+    "  --json                 the summary as one JSON object\n"
+    "  --realtime             pace the simulation to the wall clock\n"
+    "  --can SPEC             commanded over CAN in real time until SIGINT/SIGTERM or --seconds:\n"
+    "                         socketcan:IFACE, slcan-tcp:HOST:PORT (PORT 0: any free one, printed),\n"
+    "                         slcan-pty (its path printed); SLCAN frames are paced at the bus's bit rate\n"
+    "  --node N               with --can: the node id, 1..63 (default 1)\n"
+    "  --can-log FILE         with --can: every frame on the bus with its feeder time, and the drive's state\n"
+    "                         changes (can_bridge.h)\n"
+    "  --scratch-out FILE     with --can: the block transfer's scratch target (15) saved at the end (its\n"
+    "                         length and CRC-32 are printed anyway)\n"
+    "  --help, -h             this text\n"
+    "Exit status: 0 done, 1 a scenario check failed, 2 bad arguments (one line on stderr).\n";
 
 static int fail(const char *msg)
 {
@@ -163,6 +210,11 @@ static int do_step(run_ctx *rc, const scn_step *st)
             sim_set_break(!strcmp(st->word, "on"));
         else if (!strcmp(st->what, "overcurrent"))
             sim_set_overcurrent(st->args[0]);
+        else if (!strcmp(st->what, "sensor")) {
+            if (sim_inject_sensor(st->word, st->nargs, st->args))
+                return fprintf(stderr, "%s:%d: inject sensor: unknown kind '%s' or wrong arguments\n",
+                               rc->scn_path, st->line, st->word), -1;
+        }
         else
             sim_set_bus_sag(st->args[0]);
     } else if (!strcmp(c, "expect")) {
@@ -191,8 +243,8 @@ static int do_step(run_ctx *rc, const scn_step *st)
             int32_t bit = parse_fault(st->word);
             if (bit < 0)
                 return fprintf(stderr, "%s:%d: unknown fault '%s'\n", rc->scn_path, st->line, st->word), -1;
-            char buf[128];
             if (bit ? !(s.faults & bit) : s.faults != 0) {
+                char buf[128];
                 rc->failures++;
                 fprintf(stderr, "%s:%d: at %.3f s: expect fault %s failed: faults are %s\n", rc->scn_path,
                         st->line, sim_time(), st->word, name_faults(s.faults, buf, sizeof buf));
@@ -242,10 +294,15 @@ int main(int argc, char **argv)
         {"trace", 1, NULL, 0},       {"trace-every", 1, NULL, 0},  {"json", 0, NULL, 0},
         {"until-distance-mm", 1, NULL, 0}, {"progress", 0, NULL, 0}, {"bus-v", 1, NULL, 0},
         {"realtime", 0, NULL, 0},
-        {"can", 1, NULL, 0},         {"node", 1, NULL, 0},
+        {"can", 1, NULL, 0},         {"node", 1, NULL, 0},         {"can-log", 1, NULL, 0},
         {"scratch-out", 1, NULL, 0},
     };
     const size_t n = sizeof opts / sizeof opts[0];
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            fputs(HELP, stdout);
+            return 0;
+        }
     char err[512];
     if (args_parse(argc, argv, 1, opts, n, err, sizeof err))
         return fail(err);
@@ -337,7 +394,13 @@ int main(int argc, char **argv)
             protocol_init();
         }
         transfer_register(TRANSFER_TARGET_SCRATCH, scratch_sink());
-        if (can_bridge_run(OPT("can"), seconds, stdout, err, sizeof err)) {
+        FILE *log = NULL;
+        if (OPT("can-log") && !(log = fopen(OPT("can-log"), "w")))
+            return fail("--can-log: cannot write the file");
+        int br = can_bridge_run(OPT("can"), seconds, stdout, log, err, sizeof err);
+        if (log)
+            fclose(log);
+        if (br) {
             char msg[600];
             snprintf(msg, sizeof msg, "--can %s: %s", OPT("can"), err);
             return fail(msg);
@@ -361,6 +424,8 @@ int main(int argc, char **argv)
     }
     if (OPT("node"))
         return fail("--node needs --can");
+    if (OPT("can-log"))
+        return fail("--can-log needs --can");
     if (OPT("scratch-out"))
         return fail("--scratch-out needs --can");
 

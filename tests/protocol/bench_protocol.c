@@ -21,9 +21,9 @@
 #include "../../firmware/config.h"
 #include "../../firmware/control.h"
 #include "../../firmware/protocol.h"
+#include "../../host-sim/can/can_bits.h"
 #include "../../host-sim/sim.h"
 #include "../../host-sim/sim_hw.h"
-#include "can_frame_bits.h"
 
 enum { POLL = 8, TRIALS = 200 };
 static const double BUS_BPS = 500000.0;
@@ -66,7 +66,10 @@ static void print_stat(const char *what, const stat *s, uint32_t hz)
            mean * 1e6 / hz);
 }
 
-/* classic CAN frame bits: can_frame_bits.h */
+/* ---- classic CAN frame bits: host-sim/can/can_bits.h (shared with the
+ * CAN bridge, which paces frames by the same count) ---- */
+static int nominal_bits(int dlc) { return can_bits_nominal(dlc); }
+static int worst_bits(int dlc) { return can_bits_worst(dlc); }
 
 int main(void)
 {
@@ -94,7 +97,6 @@ int main(void)
     while (sim_can_collect(&f)) {
     }
     const double window = 10.0;
-    uint8_t bits[160];
     for (uint64_t k = 0; k < (uint64_t)(window * hz); k += POLL) {
         sim_run(POLL);
         if (k % (hz / 2) == 0) { /* the host's keep-alive, twice a second */
@@ -103,9 +105,8 @@ int main(void)
         }
         while (sim_can_collect(&f)) {
             unsigned c = proto_id_cmd(f.id);
-            int nb = frame_bits(&f, bits);
             load[c].n++;
-            load[c].bits += nb + stuff_bits(bits, nb) + 13; /* + delimiters, ACK, EOF, IFS */
+            load[c].bits += can_frame_bits(&f); /* stuffed, + delimiters, ACK, EOF, IFS */
             load[c].worst += worst_bits(f.len);
         }
     }

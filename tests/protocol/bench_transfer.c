@@ -3,7 +3,7 @@
  * The host side (host-sim/transfer_host.c) uploads into host-sim's scratch
  * target (15) on the firmware in process, over a modelled bus: every frame,
  * both ways, holds the one bus for its bits on the wire (real stuff bits,
- * can_frame_bits.h) at the configured bit rate, so frames queue behind each
+ * host-sim/can/can_bits.h, as the CAN bridge paces them) at the configured bit rate, so frames queue behind each
  * other; the firmware's periodic Heartbeat and Status share the bus; the
  * firmware polls every 8 ticks (200 us) as in host-sim. Printed: bytes/s,
  * the share of the bus's payload rate (8-byte frames back to back), and
@@ -16,11 +16,11 @@
 
 #include "../../firmware/config.h"
 #include "../../firmware/transfer.h"
+#include "../../host-sim/can/can_bits.h"
 #include "../../host-sim/scratch_sink.h"
 #include "../../host-sim/sim.h"
 #include "../../host-sim/sim_hw.h"
 #include "../../host-sim/transfer_host.h"
-#include "can_frame_bits.h"
 
 typedef struct {
     double bitrate;             /* bit/s */
@@ -42,7 +42,7 @@ static void run_until(double t)
 static void occupy(bus *b, const hal_can_frame *f)
 {
     double start = b->bus_free > sim_time() ? b->bus_free : sim_time();
-    int bits = wire_bits(f);
+    int bits = (int)can_frame_bits(f);
     b->bus_free = start + bits / b->bitrate;
     b->bus_bits += bits;
     b->frames++;
@@ -126,7 +126,7 @@ int main(void)
             seed = seed * 1664525u + 1013904223u;
             f.data[k] = (uint8_t)(seed >> 24);
         }
-        bits += wire_bits(&f);
+        bits += (int)can_frame_bits(&f);
     }
     bits /= 1000;
     const double bitrate = 500000;

@@ -54,7 +54,7 @@ fuzz: fuzz-protocol
 
 # make bench
 BENCH_PROTOCOL := $(HOST)/bench/bench_protocol
-$(BENCH_PROTOCOL): $(HOST)/obj/tests/protocol/bench_protocol.o $(PROTO_SIM_LIBS)
+$(BENCH_PROTOCOL): $(HOST)/obj/tests/protocol/bench_protocol.o $(PROTO_SIM_LIBS) $(CANPORT_LIB)
 	@mkdir -p $(@D)
 	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
 
@@ -64,7 +64,7 @@ bench-protocol: $(BENCH_PROTOCOL)
 BENCH_TARGETS += bench-protocol
 
 BENCH_TRANSFER := $(HOST)/bench/bench_transfer
-$(BENCH_TRANSFER): $(HOST)/obj/tests/protocol/bench_transfer.o $(PROTO_SIM_LIBS)
+$(BENCH_TRANSFER): $(HOST)/obj/tests/protocol/bench_transfer.o $(PROTO_SIM_LIBS) $(CANPORT_LIB)
 	@mkdir -p $(@D)
 	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
 

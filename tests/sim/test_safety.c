@@ -482,7 +482,9 @@ static void test_sensor_state_reset(void **unused)
         start(150, 250, 0);
         sim_run(ticks_of(0.5));
         double k_dead = control()->obs.kappa_r / 1073741824.0;
-        assert_true(k_dead < 0.9); /* it did learn the dead sensor */
+        /* it did learn the dead sensor, or (sensor_check.h) flagged it and
+         * runs on the model */
+        assert_true(k_dead < 0.9 || (status().faults & SUP_FLAG_SENSOR_FAULT));
         assert_int_equal(sup_enable(false), SUP_OK);
         sim_run(ticks_of(0.2));
         if (how == 0)
