@@ -12,6 +12,8 @@
 #                      FUZZ_SECONDS=N, part of make fuzz)
 #   bench_protocol     make bench: command-to-applied latency, bus load
 #   bench_transfer     make bench: the block transfer's throughput at 500 kbit/s
+#                      on a modelled bus (virtual time); bench-transfer-bridge.sh:
+#                      the same through host-sim's paced bridge, in real time
 #
 # Debian packages: libcmocka-dev, python3-canmatrix, clang, libclang-rt-14-dev.
 
@@ -72,6 +74,11 @@ $(BENCH_TRANSFER): $(HOST)/obj/tests/protocol/bench_transfer.o $(PROTO_SIM_LIBS)
 bench-transfer: $(BENCH_TRANSFER)
 	$(BENCH_TRANSFER)
 BENCH_TARGETS += bench-transfer
+
+.PHONY: bench-transfer-bridge
+bench-transfer-bridge: $(HOST_SIM) $(FEEDERCTL)
+	tests/protocol/bench-transfer-bridge.sh
+BENCH_TARGETS += bench-transfer-bridge
 
 TEST_PROGRAMS += $(PROTO_TEST) $(PROTO_TRANSFER_TEST)
 TEST_SCRIPTS += tests/protocol/test_dbc.py tests/protocol/fuzz-protocol.sh
