@@ -48,7 +48,6 @@ int proto_dlc(unsigned cmd)
         return 6;
     case PROTO_STATUS:
     case PROTO_DIAG:
-        return 8;
     case PROTO_TRANSFER_CONTROL:
     case PROTO_TRANSFER_DATA:
     case PROTO_TRANSFER_ACK:

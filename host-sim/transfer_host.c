@@ -146,6 +146,115 @@ static xfer_status lost(run *x, int got, const char *when)
     return done(x, XFER_NO_ANSWER, "no answer from node %u (%s)", x->o->node, when);
 }
 
+/* Begin; after silence a Query tells whether it arrived (receiving our
+ * target at segment 0: the feeder refuses a Begin while receiving, so that
+ * is ours) or was lost (anything else: sent again). XFER_OK with the
+ * feeder's window in *window, or the end (done() called). */
+static xfer_status phase_begin(run *x, uint32_t len, uint32_t *window)
+{
+    const xfer_options *o = x->o;
+    proto_xfer_ack a;
+    for (int tries = 0;; tries++) {
+        if (send_control(x, PROTO_XFER_BEGIN, o->target, len, x->r->crc32) != 0)
+            return lost(x, -1, "Begin");
+        int got = answer_or_query(x, &a);
+        if (got != 1)
+            return lost(x, got, "Begin");
+        if (a.state == TRANSFER_RECEIVING && a.target == o->target && a.next_segment == 0 && a.window > 0)
+            break;
+        if (a.state == TRANSFER_RECEIVING || tries == o->max_queries)
+            return done(x, XFER_FAILED, "Begin answered with state %u, target %u, segment %u, window %u", a.state,
+                        a.target, a.next_segment, a.window);
+    }
+    /* ours from here (a refused Begin may be another host's transfer
+     * receiving: never abort that) */
+    x->begun = 1;
+    *window = a.window;
+    return XFER_OK;
+}
+
+/* Segments [pos, end), counting those sent before as resends. */
+static int send_window(run *x, const uint8_t *data, uint32_t len, uint32_t pos, uint32_t end, uint32_t *sent_to)
+{
+    for (uint32_t s = pos; s < end; s++) {
+        if (s < *sent_to)
+            x->r->resends++;
+        if (send_segment(x, data, len, s) != 0)
+            return -1;
+    }
+    if (end > *sent_to)
+        *sent_to = end;
+    return 0;
+}
+
+/* Window by window until the feeder has every segment. */
+static xfer_status phase_data(run *x, const uint8_t *data, uint32_t len, uint32_t window)
+{
+    const xfer_options *o = x->o;
+    const uint32_t nseg = (len + PROTO_XFER_SEGMENT_BYTES - 1) / PROTO_XFER_SEGMENT_BYTES;
+    uint32_t pos = 0, sent_to = 0;
+    if (window == 0) /* phase_begin accepts none: a guard for the division */
+        return done(x, XFER_FAILED, "the feeder's window is 0");
+    while (pos < nseg) {
+        uint32_t end = (pos / window + 1) * window;
+        if (end > nseg)
+            end = nseg;
+        if (send_window(x, data, len, pos, end, &sent_to) != 0)
+            return lost(x, -1, "TransferData");
+        proto_xfer_ack a;
+        int got = answer_or_query(x, &a);
+        if (got != 1)
+            return lost(x, got, "a window's TransferAck");
+        if (a.state == TRANSFER_ERROR)
+            return failed_ack(x, &a);
+        if (a.state != TRANSFER_RECEIVING || a.target != o->target || a.next_segment > end)
+            return done(x, XFER_FAILED, "unexpected TransferAck: state %u, target %u, segment %u (sent to %u)",
+                        a.state, a.target, a.next_segment, (unsigned)end);
+        /* a gap (or our duplicate): from where the feeder is */
+        pos = a.next_segment;
+        if (o->progress) {
+            uint32_t b = pos * PROTO_XFER_SEGMENT_BYTES;
+            o->progress(o->progress_user, b > len ? len : b, len);
+        }
+    }
+    return XFER_OK;
+}
+
+/* End's answer. A repeated End that finds the transfer complete is
+ * refused (WrongState): a Query then tells. */
+static int end_answer(run *x, proto_xfer_ack *a, int ends)
+{
+    int got = answer_or_query(x, a);
+    if (got != 2 || ends == 1 || x->r->reject_cmd != PROTO_TRANSFER_CONTROL)
+        return got;
+    if (send_control(x, PROTO_XFER_QUERY, 0, 0, 0) != 0)
+        return -1;
+    got = answer_or_query(x, a);
+    return got == 1 && a->state != TRANSFER_COMPLETE && a->state != TRANSFER_ERROR ? 2 : got;
+}
+
+/* End, and its answer. A commit may write flash for a while; an End lost
+ * on the way shows as a Query's answer "receiving, all segments in": sent
+ * again. */
+static xfer_status phase_end(run *x)
+{
+    const xfer_options *o = x->o;
+    for (int ends = 1;; ends++) {
+        if (send_control(x, PROTO_XFER_END, 0, 0, 0) != 0)
+            return lost(x, -1, "End");
+        proto_xfer_ack a;
+        int got = end_answer(x, &a, ends);
+        if (got != 1)
+            return lost(x, got, "End's TransferAck");
+        if (a.state == TRANSFER_COMPLETE && a.target == o->target)
+            return XFER_OK;
+        if (a.state == TRANSFER_ERROR)
+            return failed_ack(x, &a);
+        if (a.state != TRANSFER_RECEIVING || ends > o->max_queries)
+            return done(x, XFER_FAILED, "End answered with state %u, target %u", a.state, a.target);
+    }
+}
+
 xfer_status xfer_upload(const xfer_io *io, const xfer_options *o, const uint8_t *data, uint32_t len,
                         xfer_result *r)
 {
@@ -158,84 +267,14 @@ xfer_status xfer_upload(const xfer_io *io, const xfer_options *o, const uint8_t 
         return done(&x, XFER_BAD_ARGS, "bad arguments: %u bytes (1..%u), node %u, target %u", (unsigned)len,
                     (unsigned)TRANSFER_MAX_BYTES, o->node, o->target);
     r->crc32 = cfg_store_crc32(0, data, len);
-    const uint32_t nseg = (len + PROTO_XFER_SEGMENT_BYTES - 1) / PROTO_XFER_SEGMENT_BYTES;
-    proto_xfer_ack a;
-    /* Begin; after silence a Query tells whether it arrived (receiving
-     * our target at segment 0: the feeder refuses a Begin while receiving,
-     * so that is ours) or was lost (anything else: sent again). */
-    int got;
-    for (int tries = 0;; tries++) {
-        if (send_control(&x, PROTO_XFER_BEGIN, o->target, len, r->crc32) != 0)
-            return lost(&x, -1, "Begin");
-        got = answer_or_query(&x, &a);
-        if (got != 1)
-            return lost(&x, got, "Begin");
-        if (a.state == TRANSFER_RECEIVING && a.target == o->target && a.next_segment == 0 && a.window > 0)
-            break;
-        if (a.state == TRANSFER_RECEIVING || tries == o->max_queries)
-            return done(&x, XFER_FAILED, "Begin answered with state %u, target %u, segment %u, window %u",
-                        a.state, a.target, a.next_segment, a.window);
-    }
-    /* ours from here (a refused Begin may be another host's transfer
-     * receiving: never abort that) */
-    x.begun = 1;
-    const uint32_t window = a.window;
-    uint32_t pos = 0, sent_to = 0;
-    while (pos < nseg) {
-        uint32_t end = (pos / window + 1) * window;
-        if (end > nseg)
-            end = nseg;
-        for (uint32_t s = pos; s < end; s++) {
-            if (s < sent_to)
-                r->resends++;
-            if (send_segment(&x, data, len, s) != 0)
-                return lost(&x, -1, "TransferData");
-        }
-        if (end > sent_to)
-            sent_to = end;
-        got = answer_or_query(&x, &a);
-        if (got != 1)
-            return lost(&x, got, "a window's TransferAck");
-        if (a.state == TRANSFER_ERROR)
-            return failed_ack(&x, &a);
-        if (a.state != TRANSFER_RECEIVING || a.target != o->target || a.next_segment > end)
-            return done(&x, XFER_FAILED, "unexpected TransferAck: state %u, target %u, segment %u (sent to %u)",
-                        a.state, a.target, a.next_segment, (unsigned)end);
-        /* a gap (or our duplicate): from where the feeder is */
-        pos = a.next_segment;
-        if (o->progress) {
-            uint32_t b = pos * PROTO_XFER_SEGMENT_BYTES;
-            o->progress(o->progress_user, b > len ? len : b, len);
-        }
-    }
-    if (send_control(&x, PROTO_XFER_END, 0, 0, 0) != 0)
-        return lost(&x, -1, "End");
-    /* a commit may write flash for a while; an End lost on the way shows
-     * as a Query's answer "receiving, all segments in": sent again. A
-     * repeated End that finds the transfer complete is refused
-     * (WrongState): a Query then tells. */
-    int ends = 1;
-    for (;;) {
-        got = answer_or_query(&x, &a);
-        if (got == 2 && ends > 1 && r->reject_cmd == PROTO_TRANSFER_CONTROL) {
-            if (send_control(&x, PROTO_XFER_QUERY, 0, 0, 0) != 0)
-                return lost(&x, -1, "Query");
-            got = answer_or_query(&x, &a);
-            if (got == 1 && a.state != TRANSFER_COMPLETE && a.state != TRANSFER_ERROR)
-                got = 2;
-        }
-        if (got != 1)
-            return lost(&x, got, "End's TransferAck");
-        if (a.state == TRANSFER_COMPLETE && a.target == o->target)
-            break;
-        if (a.state == TRANSFER_ERROR)
-            return failed_ack(&x, &a);
-        if (a.state != TRANSFER_RECEIVING || ends > o->max_queries)
-            return done(&x, XFER_FAILED, "End answered with state %u, target %u", a.state, a.target);
-        ends++;
-        if (send_control(&x, PROTO_XFER_END, 0, 0, 0) != 0)
-            return lost(&x, -1, "End");
-    }
+    uint32_t window = 0;
+    xfer_status st = phase_begin(&x, len, &window);
+    if (st == XFER_OK)
+        st = phase_data(&x, data, len, window);
+    if (st == XFER_OK)
+        st = phase_end(&x);
+    if (st != XFER_OK)
+        return st;
     double t = io->now_s(io->ctx) - x.t0;
     return done(&x, XFER_OK, "%u bytes to node %u target %u in %.3f s (%.0f bytes/s), CRC-32 0x%08x, %u resent, %u "
                 "queries", (unsigned)len, o->node, o->target, t, t > 0 ? len / t : 0.0, (unsigned)r->crc32,

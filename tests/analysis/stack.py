@@ -36,6 +36,16 @@ INDIRECT = {
     "ADC_IRQHandler": ["control_tick"],      # stm32f405-feeder/hal_tick.c tick_fn
     "TIM2_IRQHandler": ["control_tick"],     # qemu-netduinoplus2/hal_tick.c tick_fn
     "SysTick_Handler": [],                   # qemu: time base only, no callback
+    # The block transfer's sinks (firmware/transfer.c calls the transfer_sink
+    # registered for a target): no board image registers one yet (host-sim's
+    # scratch sink is host only), so none is reachable. A board sink (the
+    # coefficient set's, issue 10's image) adds its four functions here.
+    "transfer_begin": [],
+    "transfer_data": [],
+    "transfer_end": [],
+    "transfer_abort": [],
+    "transfer_poll": [],
+    "transfer_reset": [],
 }
 
 # libgcc's integer helpers (division, 64-bit shifts): leaf functions with
