@@ -23,6 +23,11 @@
  *                                         4: Step_Hz u16 0.01 Hz, 6: Dwell_ms u8
  *                                         4 ms, 7: Voltage_V u8 0.5 V (0: default;
  *                                         sweep.h)
+ *   0x09  TransferControl    ->    8   0: Op (bits 0-3: PROTO_XFER_*), Target
+ *                                         (bits 4-7; Begin only), 1: TotalLength
+ *                                         u24 bytes, 4: TotalCrc32 u32 (Begin
+ *                                         only; other ops: bytes 1-7 zero)
+ *   0x0A  TransferData       ->    8   0: Segment u16 (6-byte units), 2..7: data
  *   0x10  Heartbeat          <-    5   0: State u8, 1: Faults u16, 3: LastReject
  *                                         u8, 4: Counter u8
  *   0x11  CommandReject      <-    2   0: Command u8 (the cmd), 1: Reason u8
@@ -40,6 +45,9 @@
  *                                         u16 0.01 Hz, 4: PeakGain u16 0.001
  *                                         m/s^2/V, 6: Points u8, 7: CrossOffset_Hz
  *                                         i8 0.1 Hz (-128 none)
+ *   0x18  TransferAck        <-    8   0: State u8, 1: Target u8, 2: NextSegment
+ *                                         u16, 4: Error u8, 5: Detail u8 (a
+ *                                         sup_reject), 6: Window u8, 7: zero
  *
  * The codec (proto_encode, proto_decode and the id helpers) is pure: no
  * state, no I/O, no allocation; any context. Host tools (feederctl, the
@@ -81,6 +89,8 @@ typedef enum {
     PROTO_CONFIG_COMMAND = 0x06,
     PROTO_DIAG_REQUEST = 0x07,
     PROTO_SWEEP_START = 0x08,       /* issue 9: the identification sweep (sweep.h) */
+    PROTO_TRANSFER_CONTROL = 0x09,  /* block transfer (transfer.h) */
+    PROTO_TRANSFER_DATA = 0x0A,
     /* feeder -> host */
     PROTO_HEARTBEAT = 0x10,
     PROTO_COMMAND_REJECT = 0x11,
@@ -90,6 +100,7 @@ typedef enum {
     PROTO_DIAG = 0x15,
     PROTO_SWEEP_POINT = 0x16,
     PROTO_SWEEP_RESULT = 0x17,
+    PROTO_TRANSFER_ACK = 0x18,
 } proto_cmd;
 
 /* DiagRequest.Page / Diag.Page */
@@ -212,6 +223,44 @@ typedef struct {
 } proto_sweep_result;
 
 enum { PROTO_GAIN24_MAX = 0xFFFFFF };
+/* ---- the block transfer (TransferControl, TransferData, TransferAck;
+ * the state machine is firmware/transfer.h, PROTOCOL.md the exchange) ---- */
+
+/* TransferControl.Op (bits 0-3 of byte 0; 0 and 5..15 BadValue) */
+enum {
+    PROTO_XFER_BEGIN = 1,       /* Target, TotalLength, TotalCrc32: start receiving */
+    PROTO_XFER_END = 2,         /* all bytes sent: verify the CRC, commit */
+    PROTO_XFER_ABORT = 3,       /* forget the partial transfer */
+    PROTO_XFER_QUERY = 4,       /* answer a TransferAck of the state now */
+    PROTO_XFER_OP_MASK = 0x0F,
+    PROTO_XFER_TARGET_MAX = 15, /* the Target field's 4 bits */
+    PROTO_XFER_LENGTH_MAX = 0xFFFFFF, /* TotalLength's 24 bits (the handler's limit is lower) */
+    PROTO_XFER_SEGMENT_BYTES = 6, /* data bytes per TransferData */
+};
+
+/* TransferAck.State (transfer.h: transfer_state) */
+enum { PROTO_XFER_STATE_MAX = 3 };
+
+typedef struct {
+    uint8_t op;                 /* PROTO_XFER_* */
+    uint8_t target;             /* Begin: 0..15 (transfer.h: TRANSFER_TARGET_*); else 0 */
+    uint32_t length;            /* Begin: total bytes, 0..2^24-1; else 0 */
+    uint32_t crc32;             /* Begin: CRC-32 of all bytes (cfg_store_crc32); else 0 */
+} proto_xfer_control;
+
+typedef struct {
+    uint16_t segment;           /* byte offset / 6 */
+    uint8_t data[PROTO_XFER_SEGMENT_BYTES]; /* the last segment: zero-padded */
+} proto_xfer_data;
+
+typedef struct {
+    uint8_t state;              /* transfer_state: 0 idle, 1 receiving, 2 complete, 3 error */
+    uint8_t target;             /* the transfer's target (0: none since reset) */
+    uint16_t next_segment;      /* the next segment the feeder expects */
+    uint8_t error;              /* transfer_error: why it ended (0 none) */
+    uint8_t detail;             /* the sink's sup_reject for write/commit errors, else 0 */
+    uint8_t window;             /* segments per acknowledged block (TRANSFER_WINDOW) */
+} proto_xfer_ack;
 
 typedef struct {
     uint8_t cmd;                /* proto_cmd */
@@ -230,6 +279,9 @@ typedef struct {
         proto_sweep_start sweep_start;
         proto_sweep_point sweep_point;
         proto_sweep_result sweep_result;
+        proto_xfer_control xfer_control; /* TransferControl */
+        proto_xfer_data xfer_data;       /* TransferData */
+        proto_xfer_ack xfer_ack;         /* TransferAck */
     } u;
 } proto_msg;
 
@@ -258,8 +310,11 @@ int proto_encode(const proto_msg *m, hal_can_frame *f);
  *   SUP_REJ_UNKNOWN_COMMAND  extended identifier or unassigned cmd
  *   SUP_REJ_BAD_LENGTH       a remote frame, or a length other than the message's
  *   SUP_REJ_BAD_VALUE        reserved bits set (Enable, HeartbeatRequest,
- *                            DiagRequest, Diag), Run = 3, a Diag page that
- *                            does not exist
+ *                            DiagRequest, Diag, TransferControl,
+ *                            TransferAck), Run = 3, a Diag page that
+ *                            does not exist, a TransferControl Op other
+ *                            than 1..4 (or a Target with one other than
+ *                            Begin), a TransferAck State above 3
  * (A DiagRequest for a page that does not exist decodes: the handler
  * answers it with OutOfRange.)
  * Ranges (voltage, frequency, parameters) are the handler's business. */

@@ -10,6 +10,10 @@
  *                                         keeps the drive alive (HeartbeatRequest, a quarter
  *                                         of cmd_timeout_ms)
  *     scan                                the nodes that answer (Heartbeat)
+ *     upload FILE --target coeffs|N       a block transfer of FILE to target N
+ *                                         (1..15; transfer_host.h), with progress
+ *     upload-coeffs FILE                  the same to target 1 (a coefficient set)
+ *     transfer-status | transfer-abort    the block transfer's state (Query) / Abort
  *     sweep [--from F0 --to F1 --step S --dwell-ms D --voltage V] [--csv]
  *                                         the identification sweep (sweep.h): each
  *                                         point as it arrives, then the resonance
@@ -34,9 +38,11 @@
 #include <time.h>
 
 #include "../firmware/protocol.h"
+#include "../firmware/transfer.h"
 #include "can/can_port.h"
 #include "names.h"
 #include "param_names.h"
+#include "transfer_host.h"
 
 enum { EXIT_REJECTED = 1, EXIT_USAGE = 2, EXIT_NO_ANSWER = 3, EXIT_TRANSPORT = 4 };
 
@@ -46,7 +52,8 @@ static const char USAGE[] =
     "  --node N   1..63 (default 1); 0 broadcasts set/start/stop/clear-faults/set-param/save/reset-defaults\n"
     "  COMMAND    status | set --voltage V --freq F [--ramp-ms R] | start | stop | clear-faults |\n"
     "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] [--keep-alive] |\n"
-    "             scan | diag [--json] | sweep [--from F0 --to F1 --step S --dwell-ms D --voltage V] [--csv]\n"
+    "             scan | diag [--json] | sweep [--from F0 --to F1 --step S --dwell-ms D --voltage V] [--csv] |\n"
+    "             upload FILE --target coeffs|N | upload-coeffs FILE | transfer-status | transfer-abort\n"
     "  A started drive stops after cmd_timeout_ms (default 1000) without a command: keep it alive with\n"
     "  'monitor --keep-alive' (HeartbeatRequests at a quarter of it), or 'set-param cmd_timeout_ms 0'.\n"
     "  sweep      a stepped sine F0..F1 Hz (step S Hz, D ms settling per point, V volts; each\n"
@@ -705,6 +712,117 @@ static int cmd_sweep(session *s, const proto_msg *req, int csv)
     }
 }
 
+/* ---- upload: the block transfer (transfer_host.h) ---- */
+
+static int io_send(void *ctx, const hal_can_frame *f)
+{
+    return can_port_send(((session *)ctx)->port, f) == 0 ? 0 : -1;
+}
+
+static int io_recv(void *ctx, hal_can_frame *f, int timeout_ms)
+{
+    if (interrupted)
+        return -1;
+    /* short waits, so SIGINT is seen promptly */
+    int r = can_port_recv(((session *)ctx)->port, f, timeout_ms > 100 ? 100 : timeout_ms);
+    return r < 0 ? -1 : r;
+}
+
+static double io_now(void *ctx)
+{
+    (void)ctx;
+    return now_s();
+}
+
+static void show_progress(void *user, uint32_t done, uint32_t total)
+{
+    int *last = user;
+    int pct = (int)(100.0 * done / total);
+    if (pct / 10 == *last / 10 && done < total)
+        return;
+    *last = pct;
+    fprintf(stderr, "upload: %3d %% (%u of %u bytes)\n", pct, (unsigned)done, (unsigned)total);
+}
+
+static const char *const XFER_STATE_NAMES[] = {"idle", "receiving", "complete", "error"};
+
+/* transfer-status / transfer-abort: one TransferControl, its TransferAck
+ * printed ("node 1: transfer receiving, target 15, next segment 12, error
+ * none"). */
+static int cmd_transfer_control(session *s, const proto_msg *req)
+{
+    int rc = send_msg(s, req);
+    if (rc)
+        return rc;
+    double deadline = now_s() + s->timeout_ms / 1000.0;
+    proto_msg m;
+    int r;
+    while ((r = recv_msg(s, &m, deadline)) == 1) {
+        if (m.node != s->node)
+            continue;
+        if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == PROTO_TRANSFER_CONTROL) {
+            printf("node %u: %s: rejected: %s\n", m.node, proto_cmd_name(req->cmd), reason_name(m.u.answer.reason));
+            return EXIT_REJECTED;
+        }
+        if (m.cmd != PROTO_TRANSFER_ACK)
+            continue;
+        const proto_xfer_ack *a = &m.u.xfer_ack;
+        printf("node %u: transfer %s, target %u, next segment %u, error %s%s%s\n", m.node,
+               a->state < 4 ? XFER_STATE_NAMES[a->state] : "?", a->target, a->next_segment, xfer_error_name(a->error),
+               a->detail ? ", " : "", a->detail ? reason_name(a->detail) : "");
+        return 0;
+    }
+    return answers_result(s, r, 0, 0, req->u.xfer_control.op == PROTO_XFER_ABORT ? "transfer-abort" : "transfer-status");
+}
+
+/* Reads FILE whole (1..TRANSFER_MAX_BYTES bytes) into buf. */
+static int read_upload_file(const char *path, uint8_t *buf, uint32_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return usage_error("upload: cannot read '%s': %s", path, strerror(errno));
+    size_t n = fread(buf, 1, TRANSFER_MAX_BYTES + 1, f);
+    int bad = ferror(f);
+    fclose(f);
+    if (bad)
+        return usage_error("upload: cannot read '%s'", path);
+    if (n == 0 || n > TRANSFER_MAX_BYTES)
+        return usage_error("upload: '%s' has %s bytes (1..%u)", path, n ? "too many" : "no", (unsigned)TRANSFER_MAX_BYTES);
+    *len = (uint32_t)n;
+    return 0;
+}
+
+static int cmd_upload(session *s, const uint8_t *data, uint32_t len, unsigned target)
+{
+    xfer_io io = {.ctx = s, .send = io_send, .recv = io_recv, .now_s = io_now};
+    xfer_options o;
+    xfer_default_options(&o, target);
+    o.node = s->node;
+    /* a window's ack comes within milliseconds; --timeout-ms bounds each wait */
+    o.ack_timeout_ms = s->timeout_ms < 200 ? s->timeout_ms : 200;
+    int last = -10;
+    o.progress = show_progress;
+    o.progress_user = &last;
+    xfer_result r;
+    xfer_status st = xfer_upload(&io, &o, data, len, &r);
+    if (st == XFER_OK) {
+        printf("node %u: upload: %s\n", s->node, r.msg);
+        return 0;
+    }
+    if (interrupted) {
+        /* Ctrl-C: leave the feeder idle, not waiting for its timeout */
+        proto_msg ab = {.cmd = PROTO_TRANSFER_CONTROL, .node = (uint8_t)s->node};
+        ab.u.xfer_control.op = PROTO_XFER_ABORT;
+        (void)send_msg(s, &ab);
+        fprintf(stderr, "feederctl: node %u: upload interrupted (Abort sent)\n", s->node);
+        return EXIT_NO_ANSWER;
+    }
+    if (st == XFER_TRANSPORT)
+        return transport_failed(s);
+    fprintf(stderr, "feederctl: node %u: upload: %s\n", s->node, r.msg);
+    return st == XFER_NO_ANSWER ? EXIT_NO_ANSWER : EXIT_REJECTED;
+}
+
 /* ---- arguments ---- */
 
 typedef struct {
@@ -713,6 +831,7 @@ typedef struct {
     long timeout_ms;
     long bitrate;
     const char *voltage, *freq, *ramp;
+    const char *target;         /* upload --target */
     const char *from, *to, *step, *dwell; /* sweep */
     int csv;
     int json;                   /* diag --json */
@@ -770,6 +889,8 @@ static int parse_args(int argc, char **argv, args *a)
             slot = &a->freq;
         else if (!strcmp(o, "--ramp-ms"))
             slot = &a->ramp;
+        else if (!strcmp(o, "--target"))
+            slot = &a->target;
         else if (!strcmp(o, "--from"))
             slot = &a->from;
         else if (!strcmp(o, "--to"))
@@ -951,6 +1072,35 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
     } else if (!strcmp(c, "diag")) {
         req->cmd = PROTO_DIAG_REQUEST;
         snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "upload") || !strcmp(c, "upload-coeffs")) {
+        /* the file is read (and its size checked) by cmd_upload, before
+         * anything is sent */
+        want_pos = 2;
+        broadcast_ok = 0;
+        if (a->npos < 2)
+            return usage_error("%s: needs FILE", c);
+        req->cmd = PROTO_TRANSFER_CONTROL;
+        if (!strcmp(c, "upload")) {
+            long t;
+            if (!a->target)
+                return usage_error("upload: needs --target coeffs|N");
+            if (!strcmp(a->target, "coeffs"))
+                t = 1;
+            else if (parse_long(a->target, 1, PROTO_XFER_TARGET_MAX, &t))
+                return usage_error("upload: --target: expected coeffs or 1..%d, got '%s'", PROTO_XFER_TARGET_MAX,
+                                   a->target);
+            req->u.xfer_control.target = (uint8_t)t;
+        } else {
+            if (a->target)
+                return usage_error("upload-coeffs: sends to target 1; --target belongs to 'upload'");
+            req->u.xfer_control.target = 1;
+        }
+        snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "transfer-status") || !strcmp(c, "transfer-abort")) {
+        broadcast_ok = 0;
+        req->cmd = PROTO_TRANSFER_CONTROL;
+        req->u.xfer_control.op = !strcmp(c, "transfer-abort") ? PROTO_XFER_ABORT : PROTO_XFER_QUERY;
+        snprintf(what, wn, "%s", c);
     } else if (!strcmp(c, "status") || !strcmp(c, "monitor") || !strcmp(c, "scan")) {
         req->cmd = PROTO_HEARTBEAT_REQUEST;
         broadcast_ok = !strcmp(c, "scan");
@@ -963,6 +1113,8 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
     int rc = check_option_owners(a, c);
     if (rc)
         return rc;
+    if (a->target && strcmp(c, "upload"))
+        return usage_error("%s: --target belongs to 'upload'", c);
     if (a->json && strcmp(c, "diag"))
         return usage_error("%s: --json belongs to 'diag'", c);
     if (a->keep_alive && strcmp(c, "monitor"))
@@ -1005,6 +1157,11 @@ int main(int argc, char **argv)
     else
         filt = (hal_can_filter){.match = (uint16_t)proto_id((unsigned)a.node, PROTO_TO_FEEDER_LIMIT),
                                 .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT};
+    static uint8_t upload_buf[TRANSFER_MAX_BYTES + 1];
+    uint32_t upload_len = 0;
+    int uploading = req.cmd == PROTO_TRANSFER_CONTROL && req.u.xfer_control.op == 0;
+    if (uploading && (rc = read_upload_file(a.pos[1], upload_buf, &upload_len)) != 0)
+        return rc;
     char err[300];
     session s = {.node = (unsigned)a.node, .timeout_ms = (int)a.timeout_ms};
     s.port = can_port_open(a.can, CAN_PORT_CLIENT, (uint32_t)a.bitrate, &filt, 1, err, sizeof err);
@@ -1020,6 +1177,10 @@ int main(int argc, char **argv)
         rc = cmd_monitor(&s, a.csv, a.keep_alive);
     else if (!strcmp(c, "diag"))
         rc = cmd_diag(&s, a.json);
+    else if (req.cmd == PROTO_TRANSFER_CONTROL && !uploading)
+        rc = cmd_transfer_control(&s, &req);
+    else if (req.cmd == PROTO_TRANSFER_CONTROL)
+        rc = cmd_upload(&s, upload_buf, upload_len, req.u.xfer_control.target);
     else if (!strcmp(c, "sweep"))
         rc = cmd_sweep(&s, &req, a.csv);
     else if (req.cmd == PROTO_GET_PARAM || req.cmd == PROTO_SET_PARAM)

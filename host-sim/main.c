@@ -8,9 +8,12 @@
  *   host-sim --help                     every option (HELP below)
  *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S]
  *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
+ *            [--scratch-out FILE]
  *
  * With --can: commanded over CAN, in real time (can_bridge.c), until
- * SIGINT/SIGTERM or --seconds.
+ * SIGINT/SIGTERM or --seconds. The block transfer's scratch target (15,
+ * scratch_sink.h) is registered; at the end a line gives its committed
+ * bytes' length and CRC-32, and --scratch-out writes them to FILE.
  *
  * Virtual time, as fast as the machine allows (--realtime: paced to the
  * wall clock, 1 ms at a time). Bad arguments: one line on
@@ -22,15 +25,18 @@
 #include <time.h>
 
 #include "../firmware/config.h"
+#include "../firmware/config_store.h"
 #include "../firmware/control.h"
 #include "../firmware/protocol.h"
 #include "../firmware/supervisor.h"
 #include "../firmware/sweep.h"
+#include "../firmware/transfer.h"
 #include "../model/cli/args.h"
 #include "../model/cli/json.h"
 #include "can_bridge.h"
 #include "names.h"
 #include "scenario.h"
+#include "scratch_sink.h"
 #include "sim.h"
 #include "sim_hw.h"
 
@@ -43,6 +49,7 @@ static const char HELP[] =
     "                [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]\n"
     "                [--realtime]\n"
     "       host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S]\n"
+    "                [--scratch-out FILE]\n"
     "                [--params ...] [--plant-params ...] [--tick-hz ...] [--sensor ...] [--noise ...]\n"
     "                [--seed ...] [--pwm-counts ...] [--bus-v ...]\n"
     "       host-sim --help\n"
@@ -74,6 +81,8 @@ static const char HELP[] =
     "  --node N               with --can: the node id, 1..63 (default 1)\n"
     "  --can-log FILE         with --can: every frame on the bus with its feeder time, and the drive's state\n"
     "                         changes (can_bridge.h)\n"
+    "  --scratch-out FILE     with --can: the block transfer's scratch target (15) saved at the end (its\n"
+    "                         length and CRC-32 are printed anyway)\n"
     "  --help, -h             this text\n"
     "Exit status: 0 done, 1 a scenario check failed, 2 bad arguments (one line on stderr).\n";
 
@@ -367,6 +376,7 @@ int main(int argc, char **argv)
         {"until-distance-mm", 1, NULL, 0}, {"progress", 0, NULL, 0}, {"bus-v", 1, NULL, 0},
         {"realtime", 0, NULL, 0},
         {"can", 1, NULL, 0},         {"node", 1, NULL, 0},         {"can-log", 1, NULL, 0},
+        {"scratch-out", 1, NULL, 0},
     };
     const size_t n = sizeof opts / sizeof opts[0];
     for (int i = 1; i < argc; i++)
@@ -464,6 +474,7 @@ int main(int argc, char **argv)
             cfg_set(CFG_NODE_ID, (int32_t)node);
             protocol_init();
         }
+        transfer_register(TRANSFER_TARGET_SCRATCH, scratch_sink());
         FILE *log = NULL;
         if (OPT("can-log") && !(log = fopen(OPT("can-log"), "w")))
             return fail("--can-log: cannot write the file");
@@ -480,12 +491,24 @@ int main(int argc, char **argv)
         char cfb[160];
         printf("state %s, faults %s, drive %.1f V at %.2f Hz\n", name_state(cs.state),
                name_faults(cs.faults, cfb, sizeof cfb), cs.voltage_dV / 10.0, cs.freq_cHz / 100.0);
+        uint32_t slen;
+        const uint8_t *sc = scratch_content(&slen);
+        printf("scratch target: %u bytes, CRC-32 0x%08x, %u commits, %u aborts\n", (unsigned)slen,
+               (unsigned)(sc ? cfg_store_crc32(0, sc, slen) : 0), (unsigned)scratch_commits(),
+               (unsigned)scratch_aborts());
+        if (OPT("scratch-out")) {
+            FILE *so = fopen(OPT("scratch-out"), "wb");
+            if (!so || (slen && fwrite(sc, 1, slen, so) != slen) || fclose(so) != 0)
+                return fail("--scratch-out: cannot write the file");
+        }
         return 0;
     }
     if (OPT("node"))
         return fail("--node needs --can");
     if (OPT("can-log"))
         return fail("--can-log needs --can");
+    if (OPT("scratch-out"))
+        return fail("--scratch-out needs --can");
 
     static scenario sc;
     const char *scn = OPT("scenario");

@@ -3,12 +3,17 @@
 # fragments, whose variables it uses).
 #
 #   test_protocol      cmocka: codec, handler, rejects, timeout, bus-off, periods
+#   test_transfer      cmocka: the block transfer (firmware/transfer.c, its frames,
+#                      host-sim/transfer_host.c in process)
 #   proto-tool         the firmware's codec as a filter, for test_dbc.py
 #   test_dbc.py        the DBC in canmatrix against the firmware's codec
 #   fuzz_protocol      libFuzzer + ASan + UBSan on the frame handler
 #                      (fuzz-protocol.sh: short in make test; make fuzz-protocol
 #                      FUZZ_SECONDS=N, part of make fuzz)
 #   bench_protocol     make bench: command-to-applied latency, bus load
+#   bench_transfer     make bench: the block transfer's throughput at 500 kbit/s
+#                      on a modelled bus (virtual time); bench-transfer-bridge.sh:
+#                      the same through host-sim's paced bridge, in real time
 #
 # Debian packages: libcmocka-dev, python3-canmatrix, clang, libclang-rt-14-dev.
 
@@ -17,6 +22,11 @@ PROTO_SIM_LIBS := $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(MODEL_LIB)
 
 PROTO_TEST := $(PROTO_BIN)/test_protocol
 $(PROTO_TEST): $(HOST)/obj/tests/protocol/test_protocol.o $(PROTO_SIM_LIBS)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
+
+PROTO_TRANSFER_TEST := $(PROTO_BIN)/test_transfer
+$(PROTO_TRANSFER_TEST): $(HOST)/obj/tests/protocol/test_transfer.o $(PROTO_SIM_LIBS)
 	@mkdir -p $(@D)
 	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
 
@@ -55,6 +65,21 @@ bench-protocol: $(BENCH_PROTOCOL)
 	$(BENCH_PROTOCOL)
 BENCH_TARGETS += bench-protocol
 
-TEST_PROGRAMS += $(PROTO_TEST)
+BENCH_TRANSFER := $(HOST)/bench/bench_transfer
+$(BENCH_TRANSFER): $(HOST)/obj/tests/protocol/bench_transfer.o $(PROTO_SIM_LIBS) $(CANPORT_LIB)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
+
+.PHONY: bench-transfer
+bench-transfer: $(BENCH_TRANSFER)
+	$(BENCH_TRANSFER)
+BENCH_TARGETS += bench-transfer
+
+.PHONY: bench-transfer-bridge
+bench-transfer-bridge: $(HOST_SIM) $(FEEDERCTL)
+	tests/protocol/bench-transfer-bridge.sh
+BENCH_TARGETS += bench-transfer-bridge
+
+TEST_PROGRAMS += $(PROTO_TEST) $(PROTO_TRANSFER_TEST)
 TEST_SCRIPTS += tests/protocol/test_dbc.py tests/protocol/fuzz-protocol.sh
 test-programs: $(PROTO_TOOL) $(FUZZ_PROTOCOL)
