@@ -5,6 +5,8 @@
 #include "config.h"
 #include "control.h"
 #include "protocol.h"
+#include "regulator.h"
+#include "resonance.h"
 #include "shared.h"
 #include "supervisor.h"
 
@@ -57,6 +59,8 @@ void app_init(void)
     A = (app_state){0};
     bool loaded = cfg_init();
     control_init(coeffs);
+    resonance_reset(); /* issue 9: nothing tracked, open loop */
+    regulator_init();
     sup_init();
     if (!loaded)
         sup_set_flag(SUP_FLAG_CONFIG_RESET, true);
@@ -116,6 +120,9 @@ void app_poll(void)
         A.next_adapt = now + ctl->c->tick_hz / 1000u;
         adapt(ctl);
         sup_motion_check(); /* the motion limit, every ms */
+        /* issue 9: the tracked resonance, its guard and the closed loop */
+        resonance_poll();
+        regulator_poll();
     }
     protocol_poll();
     check_health();

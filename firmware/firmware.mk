@@ -14,7 +14,8 @@ FW_TICK_HZ ?= 40000
 
 FIRMWARE_LIB_SRC := firmware/app.c firmware/control.c firmware/drive.c firmware/observer.c \
                     firmware/transport.c firmware/supervisor.c firmware/config.c \
-                    firmware/config_store.c firmware/coeffs.c firmware/protocol.c
+                    firmware/config_store.c firmware/coeffs.c firmware/protocol.c \
+                    firmware/resonance.c firmware/regulator.c
 FIRMWARE_SRC := $(FIRMWARE_LIB_SRC) firmware/main.c
 FIRMWARE_CFLAGS := -std=c11 -ffreestanding $(WARN)
 

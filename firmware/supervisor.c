@@ -11,6 +11,7 @@
 #include "../hal/hal_pwm.h"
 #include "config.h"
 #include "control.h"
+#include "resonance.h"
 
 /* Writers (firmware/shared.h's rules):
  *   state      BACKGROUND (commands, under the mask) and TICK (transitions)
@@ -119,11 +120,13 @@ bool sup_outputs_off(void)
     return sup.state == SUP_IDLE || sup.state == SUP_FAULT;
 }
 
-/* The guard: f must stay below guard * resonance (both from config and
- * model; the resonance is the model's FRF peak). */
+/* The guard: f must stay below guard * resonance. The resonance is the
+ * tracked one when valid (resonance.h: the feeder's own, measured while
+ * running with the accelerometer), else the active coefficient set's FRF
+ * peak; never a parameter file's the feeder may not match. */
 static bool near_resonance(uint32_t f_cHz, int32_t guard_permille)
 {
-    uint64_t limit = (uint64_t)(uint32_t)control()->c->resonance_cHz * (uint32_t)guard_permille;
+    uint64_t limit = (uint64_t)resonance_guard_cHz() * (uint32_t)guard_permille;
     return (uint64_t)f_cHz * 1000u >= limit;
 }
 
@@ -451,6 +454,61 @@ void sup_motion_check(void)
         }
     }
     hal_irq_restore(m);
+}
+
+/* ---- for the closed loop and the tracked guard (regulator.c) ---- */
+
+sup_reject sup_regulate_amp(int32_t amp)
+{
+    control_ctx *ctl = control();
+    int32_t vmax = amp_of((uint32_t)cfg_get(CFG_VMAX_DV));
+    if (amp < 0)
+        amp = 0;
+    if (amp > vmax)
+        amp = vmax;
+    int64_t slew = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / ctl->c->tick_hz;
+    int32_t step = (int32_t)(slew > 0 ? slew : 1);
+    /* the setpoint in 0.1 V, rounded up: the motion limit caps at it */
+    uint32_t v_dV = (uint32_t)(((int64_t)amp + (100 << DRIVE_AMP_SHIFT) - 1) / (100 << DRIVE_AMP_SHIFT));
+    uint32_t m = hal_irq_save();
+    if (sup.state != SUP_RAMPING && sup.state != SUP_RUNNING) {
+        hal_irq_restore(m);
+        return SUP_REJ_WRONG_STATE;
+    }
+    sup.v_dV = v_dV;
+    /* the motion limit, while capping, owns the target (it only lowers it) */
+    if (!sup.motion && ctl->drive.amp_target != amp) {
+        ctl->drive.amp_target = amp;
+        ctl->drive.amp_step = step;
+        sup.state = SUP_RAMPING;
+    }
+    hal_irq_restore(m);
+    return SUP_OK;
+}
+
+bool sup_guard_limit(void)
+{
+    control_ctx *ctl = control();
+    uint64_t lim = (uint64_t)resonance_guard_cHz() * (uint32_t)cfg_get(CFG_RES_GUARD_PERMILLE) / 1000u;
+    if (lim < 2u)
+        return false;
+    uint32_t inc_lim = drive_inc_for((uint32_t)lim - 1u, ctl->c->tick_hz); /* strictly below */
+    uint64_t inc_max = ((uint64_t)cfg_get(CFG_SLEW_HZ_PER_S) << 32) / ((uint64_t)ctl->c->tick_hz * ctl->c->tick_hz);
+    bool limited = false;
+    uint32_t m = hal_irq_save();
+    if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING || sup.state == SUP_STOPPING) {
+        limited = (uint64_t)sup.f_cHz * 1000u >= (uint64_t)resonance_guard_cHz() * (uint32_t)cfg_get(CFG_RES_GUARD_PERMILLE);
+        if (ctl->drive.inc_target > inc_lim) {
+            /* the target moves below the guard at the slew limit */
+            ctl->drive.inc_target = inc_lim;
+            ctl->drive.inc_step = (uint32_t)(inc_max > 0 ? inc_max : 1);
+            if (sup.state == SUP_RUNNING)
+                sup.state = SUP_RAMPING;
+            limited = true;
+        }
+    }
+    hal_irq_restore(m);
+    return limited;
 }
 
 void sup_get_status(sup_status *s)

@@ -144,6 +144,22 @@ void sup_apply_config(void);
 /* Any: true in IDLE and FAULT (gate drivers off). */
 bool sup_outputs_off(void);
 
+/* ---- for the closed loop (regulator.c) and the tracked guard ---- */
+
+/* BACKGROUND, in RAMPING/RUNNING only (else SUP_REJ_WRONG_STATE): the
+ * amplitude target amp (2^-10 mV, clamped to 0..Vmax), reached at the
+ * amplitude slew limit; the setpoint becomes it (rounded up to 0.1 V). The
+ * frequency and its ramp are left alone. While the motion limit caps the
+ * drive it keeps the target (the setpoint still moves). */
+sup_reject sup_regulate_amp(int32_t amp);
+
+/* BACKGROUND, every ms: the running drive's frequency target clamped to
+ * below res_guard_permille of resonance_guard_cHz() (resonance.h: the
+ * tracked resonance when valid), approached at the frequency slew limit.
+ * Returns true if the setpoint's frequency is at or beyond that guard
+ * (the drive is held below it). */
+bool sup_guard_limit(void);
+
 /* ---- wiring (app.c, control.c) ---- */
 
 /* INIT, after cfg_init() and control_init(). */

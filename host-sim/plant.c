@@ -202,6 +202,41 @@ int plant_init(plant *pl, const feeder_params *p, double tick_hz, const plant_op
     part_init(&pl->part, 0, p->gravity_m_s2, p->restitution, p->alpha_rad, 1e-13);
     pl->rng = o->seed ? o->seed : 1;
     pl->t_next = pl->h;
+    pl->stiffness = 1;
+    return 0;
+}
+
+/* The modes' discrete steps and derivative bounds (after a change). */
+static void prepare_modes(plant *pl)
+{
+    const feeder_params *p = &pl->params;
+    pl->z_step[0] = pl->z_step[1] = 0;
+    for (int r = 0; r < pl->n; r++) {
+        pl->zoh[r] = modal_zoh_make(&pl->mode[r], pl->h);
+        static const int ks[3] = {3, 4, PART_TAYLOR_ORDER + 1};
+        modal_envelope_prepare(&pl->env[r], &pl->mode[r], ks, 3);
+        double cf = pl->beam.modal_tip[r] * pl->mode[r].gain;
+        pl->z_step[0] += cf;
+        pl->z_step[1] += -2 * pl->mode[r].zeta * pl->mode[r].omega * cf;
+    }
+    pl->z_step[0] *= sin(p->alpha_rad);
+    pl->z_step[1] *= sin(p->alpha_rad);
+}
+
+int plant_set_stiffness(plant *pl, double factor)
+{
+    if (!(factor > 0.25 && factor < 4))
+        return -1;
+    const feeder_params *p = &pl->params;
+    for (int r = 0; r < pl->n; r++) {
+        double w = pl->beam.omega[r] * sqrt(factor);
+        pl->mode[r].omega = w;
+        pl->mode[r].zeta = (p->rayleigh_a_per_s + p->rayleigh_b_s * w * w) / (2 * w);
+    }
+    pl->stiffness = factor;
+    prepare_modes(pl);
+    pl->bounds_ok = false;
+    pl->z_ok[0] = pl->z_ok[1] = false;
     return 0;
 }
 

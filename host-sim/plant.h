@@ -56,6 +56,7 @@ typedef struct {
     /* faults */
     double sag;                     /* bus sag, fraction */
     double extra_current_A;         /* injected over-current */
+    double stiffness;               /* injected stiffness factor (1 = the file's), plant_set_stiffness */
     uint64_t rng;
 } plant;
 
@@ -79,6 +80,14 @@ double plant_bus_V(const plant *pl);
 
 /* Advances one period with volts across each piezo, moving the part. */
 void plant_advance(plant *pl, double volts);
+
+/* A stiffness change during a run (issue 9: a feeder whose resonance
+ * drifts): the whole stiffness matrix K times factor (> 0; 1 = the
+ * parameter file's). The mode shapes stay (K v = w^2 M v scales), so the
+ * modal states carry on; each natural frequency moves by sqrt(factor) and
+ * the damping follows the Rayleigh law 2 zeta w = a + b w^2 of the file.
+ * Returns 0, or -1 (factor out of (0.25, 4): nothing changed). */
+int plant_set_stiffness(plant *pl, double factor);
 
 /* The part's horizontal displacement since t = 0 (m), its stage. */
 double plant_part_x(const plant *pl);

@@ -123,6 +123,11 @@ void sim_set_bus_sag(double fraction)
     S.pl.sag = fraction;
 }
 
+int sim_set_stiffness(double factor)
+{
+    return plant_set_stiffness(&S.pl, factor);
+}
+
 /* The bridge's output across beam b for the duties applied this period. */
 static double bridge_out(int b, double bus)
 {

@@ -49,6 +49,9 @@ uint64_t sim_ticks(void);
 void sim_set_break(bool on);
 void sim_set_overcurrent(double amps);
 void sim_set_bus_sag(double fraction);
+/* The plant's stiffness times factor from now on (plant_set_stiffness);
+ * returns 0, or -1 if refused. */
+int sim_set_stiffness(double factor);
 
 /* Live values. */
 typedef struct {
