@@ -45,9 +45,12 @@ int proto_dlc(unsigned cmd)
     case PROTO_HEARTBEAT:
         return 5;
     case PROTO_SET_DRIVE:
+    case PROTO_SET_SPEED:
+    case PROTO_SET_AMPLITUDE:
         return 6;
     case PROTO_STATUS:
     case PROTO_DIAG:
+    case PROTO_STATUS_EXT:
         return 8;
     default:
         return -1;
@@ -70,6 +73,9 @@ const char *proto_cmd_name(unsigned cmd)
     case PROTO_STATUS: return "Status";
     case PROTO_PARAM_VALUE: return "ParamValue";
     case PROTO_DIAG: return "Diag";
+    case PROTO_SET_SPEED: return "SetSpeed";
+    case PROTO_SET_AMPLITUDE: return "SetAmplitude";
+    case PROTO_STATUS_EXT: return "StatusExt";
     default: return 0;
     }
 }
@@ -205,6 +211,21 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
     case PROTO_COMMAND_ACK:
         d[0] = m->u.answer.command;
         break;
+    case PROTO_SET_SPEED: /* issue 9 */
+    case PROTO_SET_AMPLITUDE:
+        put16(d, 0, m->u.setpoint.value);
+        put16(d, 2, m->u.setpoint.freq_cHz);
+        put16(d, 4, m->u.setpoint.ramp_ms);
+        break;
+    case PROTO_STATUS_EXT:
+        if (m->u.status_ext.mode > 2 || (m->u.status_ext.flags & ~PROTO_STATUS_EXT_FLAGS_MASK))
+            return -1;
+        d[0] = m->u.status_ext.mode;
+        d[1] = m->u.status_ext.flags;
+        put16(d, 2, m->u.status_ext.resonance_cHz);
+        put16(d, 4, m->u.status_ext.setpoint);
+        put16(d, 6, m->u.status_ext.meas_amplitude_cum);
+        break;
     case PROTO_STATUS:
         put16(d, 0, m->u.status.voltage_dV);
         put16(d, 2, m->u.status.freq_cHz);
@@ -288,6 +309,21 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
         m->u.answer.command = d[0];
         m->u.answer.reason = 0;
         break;
+    case PROTO_SET_SPEED: /* issue 9 */
+    case PROTO_SET_AMPLITUDE:
+        m->u.setpoint.value = get16(d, 0);
+        m->u.setpoint.freq_cHz = get16(d, 2);
+        m->u.setpoint.ramp_ms = get16(d, 4);
+        break;
+    case PROTO_STATUS_EXT:
+        if (d[0] > 2 || (d[1] & ~PROTO_STATUS_EXT_FLAGS_MASK))
+            return SUP_REJ_BAD_VALUE;
+        m->u.status_ext.mode = d[0];
+        m->u.status_ext.flags = d[1];
+        m->u.status_ext.resonance_cHz = get16(d, 2);
+        m->u.status_ext.setpoint = get16(d, 4);
+        m->u.status_ext.meas_amplitude_cum = get16(d, 6);
+        break;
     default: /* PROTO_STATUS: the only one left with a length */
         m->u.status.voltage_dV = get16(d, 0);
         m->u.status.freq_cHz = get16(d, 2);
@@ -304,6 +340,7 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
 #include "app.h"
 #include "config.h"
 #include "control.h"
+#include "regulator.h"
 
 typedef struct {
     uint8_t node;
@@ -371,6 +408,21 @@ static void send_status(void)
     m.u.status.freq_cHz = sat_u16(s.freq_cHz);
     m.u.status.amplitude_cum = sat_u16(s.amplitude_cum);
     m.u.status.speed_cmm_s = sat_s16(s.speed_cmm_s);
+    send(&m);
+}
+
+/* issue 9: the closed loop's mode and flags, the tracked resonance; sent
+ * with every Status */
+static void send_status_ext(void)
+{
+    reg_status r;
+    regulator_get(&r);
+    proto_msg m = {.cmd = PROTO_STATUS_EXT, .node = P.node};
+    m.u.status_ext.mode = (uint8_t)r.mode;
+    m.u.status_ext.flags = (uint8_t)(r.flags & PROTO_STATUS_EXT_FLAGS_MASK);
+    m.u.status_ext.resonance_cHz = sat_u16(r.resonance_cHz);
+    m.u.status_ext.setpoint = sat_u16(r.setpoint);
+    m.u.status_ext.meas_amplitude_cum = sat_u16(r.mode == REG_OPEN_LOOP ? 0 : r.measured_cum);
     send(&m);
 }
 
@@ -495,6 +547,17 @@ static sup_reject execute(const proto_msg *m)
     case PROTO_SET_DRIVE:
         r = sup_set_drive(m->u.set_drive.voltage_dV, m->u.set_drive.freq_cHz, m->u.set_drive.ramp_ms);
         if (r == SUP_OK) {
+            regulator_stop(); /* issue 9: SetDrive is the open loop */
+            keep_alive();
+            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+        }
+        return r;
+    case PROTO_SET_SPEED: /* issue 9: the closed loop (regulator.h) */
+    case PROTO_SET_AMPLITUDE:
+        r = m->cmd == PROTO_SET_SPEED
+                ? regulator_set_speed(m->u.setpoint.value, m->u.setpoint.freq_cHz, m->u.setpoint.ramp_ms)
+                : regulator_set_amplitude(m->u.setpoint.value, m->u.setpoint.freq_cHz, m->u.setpoint.ramp_ms);
+        if (r == SUP_OK) {
             keep_alive();
             answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
         }
@@ -510,8 +573,10 @@ static sup_reject execute(const proto_msg *m)
         keep_alive();
         if (m->u.hb_request.heartbeat)
             send_heartbeat();
-        if (m->u.hb_request.status)
+        if (m->u.hb_request.status) {
             send_status();
+            send_status_ext(); /* issue 9 */
+        }
         return SUP_OK;
     case PROTO_GET_PARAM:
         if (!cfg_describe(m->u.param.index))
@@ -631,8 +696,10 @@ static void periodic(uint32_t now, bool bus_off)
         P.status_period = st;
     }
     if (st && due(now, P.next_status)) {
-        if (!bus_off)
+        if (!bus_off) {
             send_status();
+            send_status_ext(); /* issue 9 */
+        }
         P.next_status = after_send(P.next_status, st, now);
     }
 }

@@ -29,6 +29,16 @@
  *   0x14  ParamValue         <-    5   0: Index u8, 1: Value i32
  *   0x15  Diag               <-    8   0: Page u8, 1..7: the page's fields
  *                                         (proto_diag; PROTOCOL.md)
+ *  issue 9, the closed loop (regulator.h) and the tracked resonance:
+ *   0x0C  SetSpeed           ->    6   0: Speed_mm_s u16 0.01 mm/s, 2: Frequency_Hz
+ *                                         u16 0.01 Hz, 4: RampTime_ms u16 1 ms
+ *   0x0D  SetAmplitude       ->    6   0: Amplitude_um u16 0.01 um, 2: Frequency_Hz
+ *                                         u16 0.01 Hz, 4: RampTime_ms u16 1 ms
+ *   0x1A  StatusExt          <-    8   0: Mode u8 (0 open loop, 1 speed, 2
+ *                                         amplitude), 1: Flags u8 (REG_FLAG_*,
+ *                                         bits 4-7 zero), 2: Resonance_Hz u16
+ *                                         0.01 Hz, 4: Setpoint u16 (0.01 mm/s or
+ *                                         0.01 um), 6: MeasAmplitude_um u16 0.01 um
  *
  * The codec (proto_encode, proto_decode and the id helpers) is pure: no
  * state, no I/O, no allocation; any context. Host tools (feederctl, the
@@ -69,6 +79,8 @@ typedef enum {
     PROTO_SET_PARAM = 0x05,
     PROTO_CONFIG_COMMAND = 0x06,
     PROTO_DIAG_REQUEST = 0x07,
+    PROTO_SET_SPEED = 0x0C,         /* issue 9: closed loop on the part speed */
+    PROTO_SET_AMPLITUDE = 0x0D,     /* issue 9: closed loop on the platform amplitude */
     /* feeder -> host */
     PROTO_HEARTBEAT = 0x10,
     PROTO_COMMAND_REJECT = 0x11,
@@ -76,6 +88,7 @@ typedef enum {
     PROTO_STATUS = 0x13,
     PROTO_PARAM_VALUE = 0x14,
     PROTO_DIAG = 0x15,
+    PROTO_STATUS_EXT = 0x1A,        /* issue 9: loop mode, flags, tracked resonance */
 } proto_cmd;
 
 /* DiagRequest.Page / Diag.Page */
@@ -141,6 +154,23 @@ typedef struct {
     int16_t speed_cmm_s;        /* estimated part speed, 0.01 mm/s, signed (saturates) */
 } proto_status;
 
+/* SetSpeed / SetAmplitude (regulator.h) */
+typedef struct {
+    uint16_t value;             /* SetSpeed: 0.01 mm/s; SetAmplitude: 0.01 um */
+    uint16_t freq_cHz;          /* 0.01 Hz, as SetDrive's */
+    uint16_t ramp_ms;           /* the frequency's ramp, as SetDrive's */
+} proto_setpoint;
+
+/* StatusExt.Flags: REG_FLAG_* (regulator.h); bits 4-7 reserved */
+#define PROTO_STATUS_EXT_FLAGS_MASK 0x0Fu
+typedef struct {
+    uint8_t mode;               /* reg_mode: 0 open loop, 1 speed, 2 amplitude */
+    uint8_t flags;              /* REG_FLAG_*: saturated, guard-limited, sensor fallback, tracked valid */
+    uint16_t resonance_cHz;     /* the resonance the guard protects (tracked if valid), 0.01 Hz */
+    uint16_t setpoint;          /* 0.01 mm/s (speed) or 0.01 um (amplitude); 0 in open loop */
+    uint16_t meas_amplitude_cum; /* the accelerometer's platform amplitude, 0.01 um (saturates) */
+} proto_status_ext;
+
 /* Diag: one page per frame. Counters saturate at their field. */
 typedef struct {
     uint8_t page;               /* PROTO_DIAG_* */
@@ -187,6 +217,8 @@ typedef struct {
         proto_heartbeat heartbeat;
         proto_answer answer;    /* CommandReject, CommandAck */
         proto_status status;
+        proto_setpoint setpoint; /* SetSpeed, SetAmplitude */
+        proto_status_ext status_ext;
     } u;
 } proto_msg;
 
@@ -215,8 +247,8 @@ int proto_encode(const proto_msg *m, hal_can_frame *f);
  *   SUP_REJ_UNKNOWN_COMMAND  extended identifier or unassigned cmd
  *   SUP_REJ_BAD_LENGTH       a remote frame, or a length other than the message's
  *   SUP_REJ_BAD_VALUE        reserved bits set (Enable, HeartbeatRequest,
- *                            DiagRequest, Diag), Run = 3, a Diag page that
- *                            does not exist
+ *                            DiagRequest, Diag, StatusExt), Run = 3, a Diag
+ *                            page that does not exist, StatusExt Mode > 2
  * (A DiagRequest for a page that does not exist decodes: the handler
  * answers it with OutOfRange.)
  * Ranges (voltage, frequency, parameters) are the handler's business. */

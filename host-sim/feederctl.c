@@ -8,6 +8,10 @@
  *     save | reset-defaults               the configuration: to flash / defaults in RAM
  *     monitor [--csv]                     live values until interrupted
  *     scan                                the nodes that answer (Heartbeat)
+ *     set-speed --mm-s S --freq F [--ramp-ms R]    closed loop on the part speed (SetSpeed)
+ *     set-amplitude --um A --freq F [--ramp-ms R]  closed loop on the amplitude (SetAmplitude)
+ *     status --json                       one JSON object: state, mode, faults, voltage_v,
+ *                                         freq_hz, amplitude_um, speed_mm_s, resonance_hz, saturated
  *
  * TRANSPORT: socketcan:IFACE, slcan-tcp:HOST:PORT, slcan-pty:PATH. Every
  * frame is encoded and decoded with the firmware's own codec (protocol.h).
@@ -41,7 +45,8 @@ static const char USAGE[] =
     "  --node N   1..63 (default 1); 0 broadcasts set/start/stop/clear-faults/set-param/save/reset-defaults\n"
     "  COMMAND    status | set --voltage V --freq F [--ramp-ms R] | start | stop | clear-faults |\n"
     "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] | scan |\n"
-    "             diag [--json]\n"
+    "             diag [--json] | status --json |\n"
+    "             set-speed --mm-s S --freq F [--ramp-ms R] | set-amplitude --um A --freq F [--ramp-ms R]\n"
     "exit status: 0 ok, 1 rejected, 2 bad arguments, 3 no answer, 4 transport failed\n";
 
 static int usage_error(const char *fmt, ...)
@@ -248,8 +253,34 @@ static int request_heartbeat_status(session *s)
     return send_msg(s, &req);
 }
 
-/* HeartbeatRequest (Heartbeat + Status) and wait for both. */
-static int cmd_status(session *s)
+static const char *mode_name(unsigned mode)
+{
+    return mode == 1 ? "speed" : mode == 2 ? "amplitude" : "open-loop";
+}
+
+/* status --json (issue 9): the keys a test compares with host-sim's JSON */
+static void print_status_json(unsigned node, const proto_heartbeat *hb, const proto_status *st,
+                              const proto_status_ext *ex, int have_ext)
+{
+    char fb[160];
+    printf("{\"node\": %u, \"state\": \"%s\", \"mode\": \"%s\", \"faults\": %u, \"fault_names\": \"%s\", "
+           "\"voltage_v\": %.1f, \"freq_hz\": %.2f, \"amplitude_um\": %.2f, \"speed_mm_s\": %.2f, ",
+           node, name_state(hb->state), have_ext ? mode_name(ex->mode) : "open-loop", hb->faults,
+           name_faults(hb->faults, fb, sizeof fb), st->voltage_dV / 10.0, st->freq_cHz / 100.0,
+           st->amplitude_cum / 100.0, st->speed_cmm_s / 100.0);
+    if (have_ext)
+        printf("\"resonance_hz\": %.2f, \"resonance_tracked\": %s, \"saturated\": %s, \"guard_limited\": %s, "
+               "\"sensor_fallback\": %s, \"setpoint\": %.2f, \"measured_amplitude_um\": %.2f}\n",
+               ex->resonance_cHz / 100.0, (ex->flags & 0x08) ? "true" : "false", (ex->flags & 0x01) ? "true" : "false",
+               (ex->flags & 0x02) ? "true" : "false", (ex->flags & 0x04) ? "true" : "false", ex->setpoint / 100.0,
+               ex->meas_amplitude_cum / 100.0);
+    else
+        printf("\"resonance_hz\": null, \"saturated\": null}\n");
+}
+
+/* HeartbeatRequest (Heartbeat + Status, and StatusExt with them) and wait
+ * for them; a feeder without StatusExt is reported without its fields. */
+static int cmd_status(session *s, int json)
 {
     int rc = request_heartbeat_status(s);
     if (rc)
@@ -257,9 +288,10 @@ static int cmd_status(session *s)
     double deadline = now_s() + s->timeout_ms / 1000.0;
     proto_heartbeat hb = {0};
     proto_status st = {0};
+    proto_status_ext ex = {0};
     int have = 0, r = 0;
     proto_msg m;
-    while (have != 3 && (r = recv_msg(s, &m, deadline)) == 1) {
+    while (have != 7 && (r = recv_msg(s, &m, deadline)) == 1) {
         if (m.node != s->node)
             continue;
         if (m.cmd == PROTO_HEARTBEAT) {
@@ -268,17 +300,30 @@ static int cmd_status(session *s)
         } else if (m.cmd == PROTO_STATUS) {
             st = m.u.status;
             have |= 2;
+        } else if (m.cmd == PROTO_STATUS_EXT) {
+            ex = m.u.status_ext;
+            have |= 4;
         }
     }
-    if (have != 3) {
+    if ((have & 3) != 3) {
         if (r < 0)
             return transport_failed(s);
         fprintf(stderr, "feederctl: status: no answer from node %u within %d ms\n", s->node, s->timeout_ms);
         return EXIT_NO_ANSWER;
     }
+    if (json) {
+        print_status_json(s->node, &hb, &st, &ex, have & 4);
+        return 0;
+    }
     char line[320];
     format_status(line, sizeof line, &hb, &st);
-    printf("node %u: %s\n", s->node, line);
+    if (have & 4)
+        printf("node %u: %s; %s, resonance %.2f Hz%s%s%s%s\n", s->node, line, mode_name(ex.mode),
+               ex.resonance_cHz / 100.0, (ex.flags & 0x08) ? " (tracked)" : " (coefficient set)",
+               (ex.flags & 0x01) ? ", saturated" : "", (ex.flags & 0x02) ? ", guard-limited" : "",
+               (ex.flags & 0x04) ? ", sensor fallback" : "");
+    else
+        printf("node %u: %s\n", s->node, line);
     return 0;
 }
 
@@ -485,6 +530,7 @@ typedef struct {
     long timeout_ms;
     long bitrate;
     const char *voltage, *freq, *ramp;
+    const char *mm_s, *um;      /* set-speed, set-amplitude */
     int csv;
     int json;                   /* diag --json */
     const char *pos[4];
@@ -540,6 +586,10 @@ static int parse_args(int argc, char **argv, args *a)
             slot = &a->freq;
         else if (!strcmp(o, "--ramp-ms"))
             slot = &a->ramp;
+        else if (!strcmp(o, "--mm-s"))
+            slot = &a->mm_s;
+        else if (!strcmp(o, "--um"))
+            slot = &a->um;
         else if (!strcmp(o, "--csv")) {
             if (a->csv)
                 return usage_error("--csv given twice");
@@ -607,6 +657,31 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
             return usage_error("set: --freq: %s Hz is 0 at 0.01 Hz resolution", a->freq);
         snprintf(what, wn, "set %.1f V %.2f Hz ramp %.0f ms", req->u.set_drive.voltage_dV / 10.0,
                  req->u.set_drive.freq_cHz / 100.0, r);
+    } else if (!strcmp(c, "set-speed") || !strcmp(c, "set-amplitude")) {
+        /* issue 9: the closed loop */
+        int speed = !strcmp(c, "set-speed");
+        const char *val = speed ? a->mm_s : a->um;
+        if (!val || !a->freq)
+            return usage_error(speed ? "set-speed: needs --mm-s S and --freq F" : "set-amplitude: needs --um A and --freq F");
+        if ((speed && a->um) || (!speed && a->mm_s))
+            return usage_error(speed ? "set-speed: --um belongs to 'set-amplitude'" : "set-amplitude: --mm-s belongs to 'set-speed'");
+        double v, f;
+        if (parse_double(val, &v) || v <= 0 || v > 655.35)
+            return usage_error(speed ? "set-speed: --mm-s: expected a speed in (0, 655.35] mm/s, got '%s'"
+                                     : "set-amplitude: --um: expected an amplitude in (0, 655.35] um, got '%s'", val);
+        if (parse_double(a->freq, &f) || f <= 0 || f > 655.35)
+            return usage_error("%s: --freq: expected a frequency in (0, 655.35] Hz, got '%s'", c, a->freq);
+        long rl = 0;
+        if (a->ramp && parse_long(a->ramp, 0, 60000, &rl))
+            return usage_error("%s: --ramp-ms: expected 0..60000 ms, got '%s'", c, a->ramp);
+        req->cmd = speed ? PROTO_SET_SPEED : PROTO_SET_AMPLITUDE;
+        req->u.setpoint.value = (uint16_t)lround(v * 100);
+        req->u.setpoint.freq_cHz = (uint16_t)lround(f * 100);
+        req->u.setpoint.ramp_ms = (uint16_t)rl;
+        if (req->u.setpoint.value == 0 || req->u.setpoint.freq_cHz == 0)
+            return usage_error("%s: a value is 0 at 0.01 resolution", c);
+        snprintf(what, wn, "%s %.2f %s %.2f Hz ramp %ld ms", c, req->u.setpoint.value / 100.0, speed ? "mm/s" : "um",
+                 req->u.setpoint.freq_cHz / 100.0, rl);
     } else if (!strcmp(c, "start") || !strcmp(c, "stop") || !strcmp(c, "clear-faults")) {
         req->cmd = PROTO_ENABLE;
         /* clear-faults leaves the drive as it is (Run = keep) */
@@ -656,12 +731,15 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
     }
     if (a->npos > want_pos)
         return usage_error("%s: unexpected argument '%s'", c, a->pos[want_pos]);
-    if ((a->voltage || a->freq || a->ramp) && strcmp(c, "set"))
+    int setpoint_cmd = !strcmp(c, "set-speed") || !strcmp(c, "set-amplitude");
+    if ((a->voltage && strcmp(c, "set")) || ((a->freq || a->ramp) && strcmp(c, "set") && !setpoint_cmd))
         return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'", c);
+    if ((a->mm_s || a->um) && !setpoint_cmd)
+        return usage_error("%s: --mm-s/--um belong to 'set-speed'/'set-amplitude'", c);
     if (a->csv && strcmp(c, "monitor"))
         return usage_error("%s: --csv belongs to 'monitor'", c);
-    if (a->json && strcmp(c, "diag"))
-        return usage_error("%s: --json belongs to 'diag'", c);
+    if (a->json && strcmp(c, "diag") && strcmp(c, "status"))
+        return usage_error("%s: --json belongs to 'diag' and 'status'", c);
     if (a->node == PROTO_NODE_BROADCAST && !broadcast_ok)
         return usage_error("%s: needs one node (--node 1..63)", c);
     return 0;
@@ -708,7 +786,7 @@ int main(int argc, char **argv)
         return EXIT_TRANSPORT;
     }
     if (!strcmp(c, "status"))
-        rc = cmd_status(&s);
+        rc = cmd_status(&s, a.json);
     else if (!strcmp(c, "scan"))
         rc = cmd_scan(&s);
     else if (!strcmp(c, "monitor"))

@@ -23,6 +23,7 @@
 #include "../firmware/config.h"
 #include "../firmware/control.h"
 #include "../firmware/protocol.h"
+#include "../firmware/regulator.h"
 #include "../firmware/supervisor.h"
 #include "../model/cli/args.h"
 #include "../model/cli/json.h"
@@ -139,6 +140,17 @@ static int do_step(run_ctx *rc, const scn_step *st)
             rc->last_reject = SUP_REJ_OUT_OF_RANGE;
         else
             rc->last_reject = sup_set_drive((uint32_t)llround(v * 10), (uint32_t)llround(f * 100), (uint32_t)llround(r));
+        if (rc->last_reject == SUP_OK)
+            regulator_stop(); /* SetDrive is the open loop (as the protocol's handler) */
+    } else if (!strcmp(c, "set-speed") || !strcmp(c, "set-amplitude")) {
+        /* issue 9: as the SetSpeed / SetAmplitude frames (0.01 units) */
+        double v = st->args[0], f = st->args[1], r = st->nargs > 2 ? st->args[2] : 0;
+        if (v <= 0 || v > 655.35 || f <= 0 || f > 655.35 || r < 0 || r > 60000)
+            rc->last_reject = SUP_REJ_OUT_OF_RANGE;
+        else if (!strcmp(c, "set-speed"))
+            rc->last_reject = regulator_set_speed((uint32_t)llround(v * 100), (uint32_t)llround(f * 100), (uint32_t)llround(r));
+        else
+            rc->last_reject = regulator_set_amplitude((uint32_t)llround(v * 100), (uint32_t)llround(f * 100), (uint32_t)llround(r));
     } else if (!strcmp(c, "start")) {
         rc->last_reject = sup_enable(true);
     } else if (!strcmp(c, "stop")) {
@@ -157,6 +169,11 @@ static int do_step(run_ctx *rc, const scn_step *st)
             sim_set_break(!strcmp(st->word, "on"));
         else if (!strcmp(st->what, "overcurrent"))
             sim_set_overcurrent(st->args[0]);
+        else if (!strcmp(st->what, "stiffness")) {
+            if (sim_set_stiffness(st->args[0]))
+                return fprintf(stderr, "%s:%d: inject stiffness: %g is outside (0.25, 4)\n", rc->scn_path, st->line,
+                               st->args[0]), -1;
+        }
         else
             sim_set_bus_sag(st->args[0]);
     } else if (!strcmp(c, "expect")) {
@@ -205,6 +222,49 @@ static int do_step(run_ctx *rc, const scn_step *st)
             double tol = st->nargs > 1 ? st->args[1] : 0.01;
             check(rc, st, fabs(s.freq_cHz / 100.0 - st->args[0]) <= tol + 1e-9, s.freq_cHz / 100.0, st->args[0],
                   "Hz");
+        } else if (!strcmp(w, "mode") || !strcmp(w, "flag") || !strcmp(w, "resonance")) {
+            /* issue 9: the closed loop and the tracked resonance */
+            reg_status rg;
+            regulator_get(&rg);
+            static const char *const modes[] = {"open-loop", "speed", "amplitude"};
+            static const struct {
+                const char *name;
+                unsigned bit;
+            } flags[] = {{"saturated", REG_FLAG_SATURATED}, {"guard-limited", REG_FLAG_GUARD_LIMITED},
+                         {"sensor-fallback", REG_FLAG_SENSOR_FALLBACK}, {"tracked", REG_FLAG_TRACKED_VALID},
+                         {"none", 0}};
+            if (!strcmp(w, "resonance")) {
+                double got = rg.resonance_cHz / 100.0;
+                check(rc, st, rel_ok(got, st->args[0], st->args[1]), got, st->args[0], "Hz");
+            } else if (!strcmp(w, "mode")) {
+                int want = -1;
+                for (int k = 0; k < 3; k++)
+                    if (!strcmp(st->word, modes[k]))
+                        want = k;
+                if (want < 0)
+                    return fprintf(stderr, "%s:%d: unknown mode '%s' (open-loop, speed, amplitude)\n", rc->scn_path,
+                                   st->line, st->word), -1;
+                if ((int)rg.mode != want) {
+                    rc->failures++;
+                    fprintf(stderr, "%s:%d: at %.3f s: expect mode %s failed: got %s\n", rc->scn_path, st->line,
+                            sim_time(), st->word, modes[rg.mode]);
+                }
+            } else {
+                int k = 0;
+                while (k < 5 && strcmp(st->word, flags[k].name))
+                    k++;
+                if (k == 5)
+                    return fprintf(stderr, "%s:%d: unknown flag '%s' (saturated, guard-limited, sensor-fallback, "
+                                   "tracked, none)\n", rc->scn_path, st->line, st->word), -1;
+                bool ok = flags[k].bit ? (rg.flags & flags[k].bit) != 0
+                                       : (rg.flags & (REG_FLAG_SATURATED | REG_FLAG_GUARD_LIMITED |
+                                                      REG_FLAG_SENSOR_FALLBACK)) == 0;
+                if (!ok) {
+                    rc->failures++;
+                    fprintf(stderr, "%s:%d: at %.3f s: expect flag %s failed: flags 0x%x\n", rc->scn_path, st->line,
+                            sim_time(), st->word, rg.flags);
+                }
+            }
         } else {
             sim_figures f;
             double win = st->nargs > 2 ? st->args[2] : 0.5;
@@ -224,6 +284,49 @@ static int do_step(run_ctx *rc, const scn_step *st)
         }
     }
     return 0;
+}
+
+/* The run's JSON object (--json), with or without --can. ns: ns per tick
+ * (< 0: not measured, real time); reached: the distance's time (< 0: none). */
+static void print_json(double ns, double reached, int failures)
+{
+    double run_s = sim_time();
+    sim_figures f;
+    sim_figures_over(run_s >= 2 ? 1.0 : run_s / 2, &f);
+    sup_status st;
+    sup_get_status(&st);
+    reg_status rg;
+    regulator_get(&rg);
+    char fb[160];
+    json_writer j;
+    json_begin(&j, stdout);
+    json_int(&j, "ticks", (long)sim_ticks());
+    json_int(&j, "tick_hz", (long)control()->c->tick_hz);
+    json_num(&j, "seconds", run_s);
+    json_num(&j, "voltage_v", st.voltage_dV / 10.0);
+    json_num(&j, "freq_hz", st.freq_cHz / 100.0);
+    json_str(&j, "state", name_state(st.state));
+    json_int(&j, "faults", st.faults);
+    json_str(&j, "fault_names", name_faults(st.faults, fb, sizeof fb));
+    json_num(&j, "true_amplitude_um", f.true_amplitude * 1e6);
+    json_num(&j, "observer_amplitude_um", f.obs_amplitude * 1e6);
+    json_num(&j, "true_speed_mm_s", f.true_speed * 1e3);
+    json_num(&j, "estimated_speed_mm_s", f.est_speed * 1e3);
+    json_num(&j, "true_distance_mm", f.true_distance * 1e3);
+    json_num(&j, "ns_per_tick", ns);
+    json_num(&j, "window_s", f.window_s);
+    json_num(&j, "max_beam_difference_v", f.max_beam_diff);
+    json_num(&j, "reached_distance_s", reached);
+    json_int(&j, "impacts", (long)sim_plant()->impacts);
+    json_int(&j, "scenario_failures", failures);
+    json_bool(&j, "watchdog_expired", g_hw.wd_expired);
+    /* issue 9: the closed loop and the tracked resonance */
+    json_str(&j, "mode", rg.mode == REG_SPEED ? "speed" : rg.mode == REG_AMPLITUDE ? "amplitude" : "open-loop");
+    json_bool(&j, "saturated", (rg.flags & REG_FLAG_SATURATED) != 0);
+    json_num(&j, "resonance_hz", rg.resonance_cHz / 100.0);
+    json_bool(&j, "resonance_tracked", (rg.flags & REG_FLAG_TRACKED_VALID) != 0);
+    json_num(&j, "plant_stiffness_factor", sim_plant()->stiffness);
+    json_end(&j);
 }
 
 int main(int argc, char **argv)
@@ -312,7 +415,7 @@ int main(int argc, char **argv)
     /* ---- --can: real time, commanded over CAN (can_bridge.c) ---- */
     if (OPT("can")) {
         static const char *const excl[] = {"scenario", "voltage", "freq", "ramp-ms", "trace", "trace-every",
-                                           "until-distance-mm", "progress", "json"};
+                                           "until-distance-mm", "progress"};
         for (size_t i = 0; i < sizeof excl / sizeof excl[0]; i++)
             if (args_get(opts, n, excl[i])->given) {
                 snprintf(err, sizeof err, "--can: commanded over CAN in real time, so --%s does not apply",
@@ -333,6 +436,12 @@ int main(int argc, char **argv)
             char msg[600];
             snprintf(msg, sizeof msg, "--can %s: %s", OPT("can"), err);
             return fail(msg);
+        }
+        if (args_get(opts, n, "json")->given) {
+            /* issue 9: the same object as without --can, at the end of the
+             * real-time run (--seconds, SIGTERM or SIGINT) */
+            print_json(-1, -1, 0);
+            return 0;
         }
         sup_status cs;
         sup_get_status(&cs);
@@ -429,29 +538,7 @@ int main(int argc, char **argv)
     double ns = wall / (double)sim_ticks() * 1e9;
     char fb[160];
     if (args_get(opts, n, "json")->given) {
-        json_writer j;
-        json_begin(&j, stdout);
-        json_int(&j, "ticks", (long)sim_ticks());
-        json_int(&j, "tick_hz", (long)control()->c->tick_hz);
-        json_num(&j, "seconds", run_s);
-        json_num(&j, "voltage_v", st.voltage_dV / 10.0);
-        json_num(&j, "freq_hz", st.freq_cHz / 100.0);
-        json_str(&j, "state", name_state(st.state));
-        json_int(&j, "faults", st.faults);
-        json_str(&j, "fault_names", name_faults(st.faults, fb, sizeof fb));
-        json_num(&j, "true_amplitude_um", f.true_amplitude * 1e6);
-        json_num(&j, "observer_amplitude_um", f.obs_amplitude * 1e6);
-        json_num(&j, "true_speed_mm_s", f.true_speed * 1e3);
-        json_num(&j, "estimated_speed_mm_s", f.est_speed * 1e3);
-        json_num(&j, "true_distance_mm", f.true_distance * 1e3);
-        json_num(&j, "ns_per_tick", ns);
-        json_num(&j, "window_s", f.window_s);
-        json_num(&j, "max_beam_difference_v", f.max_beam_diff);
-        json_num(&j, "reached_distance_s", reached);
-        json_int(&j, "impacts", (long)sim_plant()->impacts);
-        json_int(&j, "scenario_failures", rc.failures);
-        json_bool(&j, "watchdog_expired", g_hw.wd_expired);
-        json_end(&j);
+        print_json(ns, reached, rc.failures);
     } else {
         printf("%.3f s simulated (%llu ticks at %u Hz) in %.3f s wall: %.1f ns per tick, %.0fx real time\n", run_s,
                (unsigned long long)sim_ticks(), control()->c->tick_hz, wall, ns, run_s / wall);

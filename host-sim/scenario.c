@@ -45,6 +45,13 @@ static const form FORMS[] = {
     {"expect", "amplitude", 2, 3, 0},
     {"expect", "true-amplitude", 2, 3, 0},
     {"expect", "distance", 2, 2, 0},
+    /* issue 9: the closed loop, the tracked resonance, a plant that drifts */
+    {"set-speed", NULL, 2, 3, 0},
+    {"set-amplitude", NULL, 2, 3, 0},
+    {"inject", "stiffness", 1, 1, 0},
+    {"expect", "mode", 0, 0, 1},
+    {"expect", "flag", 0, 0, 1},
+    {"expect", "resonance", 2, 2, 0},
 };
 
 int scenario_load(const char *path, scenario *sc, char *err, size_t errlen)

@@ -10,6 +10,9 @@
  *   TIME inject break on|off         the hardware break input
  *   TIME inject overcurrent AMPS     extra bridge current (0 = off)
  *   TIME inject bus-sag FRACTION     bus voltage drop (0 = off)
+ *   TIME set-speed MM_S HZ [RAMP_MS] SetSpeed: closed loop on the part speed (regulator.h)
+ *   TIME set-amplitude UM HZ [RAMP_MS]  SetAmplitude: closed loop on the platform amplitude
+ *   TIME inject stiffness FACTOR     the plant's stiffness times FACTOR from now (1 = the file's)
  *   TIME expect WHAT ...             a check; a failed one makes host-sim exit 1
  *   TIME end                         the run ends here
  *
@@ -28,6 +31,10 @@
  *   expect amplitude UM TOL% [WINDOW_S]      observer amplitude (half peak-to-peak)
  *   expect true-amplitude UM TOL% [WINDOW_S] the simulated beam's
  *   expect distance MM TOL%          the simulated part's distance since t = 0
+ *   expect mode NAME                 the loop: open-loop, speed, amplitude
+ *   expect flag NAME                 a loop flag set: saturated, guard-limited,
+ *                                    sensor-fallback, tracked; "expect flag none"
+ *   expect resonance HZ TOL%         the resonance the guard protects (tracked if valid)
  */
 #ifndef SIM_SCENARIO_H
 #define SIM_SCENARIO_H
