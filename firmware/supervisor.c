@@ -478,9 +478,15 @@ sup_reject sup_regulate_amp(int32_t amp)
     sup.v_dV = v_dV;
     /* the motion limit, while capping, owns the target (it only lowers it) */
     if (!sup.motion && ctl->drive.amp_target != amp) {
+        /* a trim the slew covers within the ms is regulation, not a ramp:
+         * the state stays RUNNING (the tick reaches it at once) */
+        int32_t d = amp - ctl->drive.amp;
+        if (d < 0)
+            d = -d;
+        if ((int64_t)d > slew * (int64_t)(ctl->c->tick_hz / 1000u))
+            sup.state = SUP_RAMPING;
         ctl->drive.amp_target = amp;
         ctl->drive.amp_step = step;
-        sup.state = SUP_RAMPING;
     }
     hal_irq_restore(m);
     return SUP_OK;

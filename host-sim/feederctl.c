@@ -317,13 +317,13 @@ static int cmd_status(session *s, int json)
     }
     char line[320];
     format_status(line, sizeof line, &hb, &st);
+    printf("node %u: %s\n", s->node, line);
+    /* issue 9: the loop on a line of its own (the first line stays as it was) */
     if (have & 4)
-        printf("node %u: %s; %s, resonance %.2f Hz%s%s%s%s\n", s->node, line, mode_name(ex.mode),
-               ex.resonance_cHz / 100.0, (ex.flags & 0x08) ? " (tracked)" : " (coefficient set)",
-               (ex.flags & 0x01) ? ", saturated" : "", (ex.flags & 0x02) ? ", guard-limited" : "",
-               (ex.flags & 0x04) ? ", sensor fallback" : "");
-    else
-        printf("node %u: %s\n", s->node, line);
+        printf("node %u: loop %s, setpoint %.2f, measured amplitude %.2f um, resonance %.2f Hz%s%s%s%s\n", s->node,
+               mode_name(ex.mode), ex.setpoint / 100.0, ex.meas_amplitude_cum / 100.0, ex.resonance_cHz / 100.0,
+               (ex.flags & 0x08) ? " (tracked)" : " (coefficient set)", (ex.flags & 0x01) ? ", saturated" : "",
+               (ex.flags & 0x02) ? ", guard-limited" : "", (ex.flags & 0x04) ? ", sensor fallback" : "");
     return 0;
 }
 

@@ -5,6 +5,7 @@
 #
 #   test_feederctl.sh        host-sim on slcan-tcp driven by feederctl
 #   test_python_can_e2e.py   the same through python-can 4 + the DBC (canmatrix)
+#   test_closed_loop_e2e.sh  SetSpeed over slcan-tcp: the true part (host-sim --json) against feederctl status --json
 #   test-socketcan-vm.sh     one VM boot: host-sim on vcan0, cansend/candump and
 #                            feederctl --can socketcan:vcan0 (static binaries)
 #
@@ -27,4 +28,6 @@ $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(CANPORT_LIB)
 	$(HOST_CC) -static $^ $(HOST_LDLIBS) -Wl,--no-warnings -o $@
 
 TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
+# issue 9: SetSpeed over CAN, host-sim --can --json against feederctl status --json (~4 s)
+TEST_SCRIPTS += tests/e2e/test_closed_loop_e2e.sh
 test-programs: $(HOST_SIM) $(FEEDERCTL) $(E2E_HOST_SIM_STATIC) $(E2E_FEEDERCTL_STATIC)

@@ -96,6 +96,17 @@ status
 --can $NOHOST status --csv
 --can $NOHOST monitor --csv --csv
 --can $NOHOST --wat status
+--can $NOHOST set-speed --freq 250
+--can $NOHOST set-speed --mm-s 10
+--can $NOHOST set-speed --mm-s 0 --freq 250
+--can $NOHOST set-speed --mm-s -3 --freq 250
+--can $NOHOST set-speed --mm-s 10 --freq 250 --um 5
+--can $NOHOST set-speed --mm-s 10 --freq 250 --ramp-ms 70000
+--can $NOHOST set-amplitude --um 20
+--can $NOHOST set-amplitude --um 700 --freq 250
+--can $NOHOST set-amplitude --mm-s 10 --freq 250
+--can $NOHOST set --voltage 150 --freq 250 --mm-s 3
+--can $NOHOST status --mm-s 3
 EOF
 [ "$bad" -eq 0 ] && pass "bad arguments: exit 2, one line on stderr, nothing sent"
 run 0 --help && grep -q "^usage: feederctl" "$tmp/out" && pass "--help"
@@ -134,7 +145,7 @@ d = json.load(open(sys.argv[1]))
 sys.exit(0 if d["reset_cause"] == "power-on" and d["clock_source"] == "fixed" and d["tick_running"]
          and d["watchdog_ok"] and not d["main_loop_stalled"] and d["can_state"] == "error-active" else 1)
 PY
-run 2 "${C[@]}" status --json && pass "--json belongs to diag: $(cat "$tmp/err")"
+run 2 "${C[@]}" start --json && pass "--json belongs to diag and status: $(cat "$tmp/err")"
 run 1 "${C[@]}" start && grep -q "^node 1: start: rejected: no-setpoint$" "$tmp/out" && pass "start before set: rejected (no-setpoint), exit 1"
 run 0 "${C[@]}" set --voltage 150 --freq 250 && grep -q "^node 1: set 150.0 V 250.00 Hz ramp 0 ms: accepted$" "$tmp/out" &&
 	pass "set --voltage 150 --freq 250: accepted"
