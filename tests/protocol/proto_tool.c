@@ -43,6 +43,7 @@ typedef struct {
 #define F(n, member, t) {n, offsetof(proto_msg, u.member), t, ANY_PAGE, 0}
 #define D(n, member, t, pg) {n, offsetof(proto_msg, u.diag.p.member), t, pg, 0}
 #define DB(n, bitv) {n, offsetof(proto_msg, u.diag.p.run.health), BIT, PROTO_DIAG_RUN, bitv}
+#define FB(n, member, bitv) {n, offsetof(proto_msg, u.member), BIT, ANY_PAGE, bitv}
 
 static const layout LAYOUTS[] = {
     {PROTO_ENABLE, {F("Run", enable.run, U8), F("ClearFaults", enable.clear_faults, U8)}},
@@ -75,6 +76,18 @@ static const layout LAYOUTS[] = {
       D("TxFailed", queues.tx_failed, U16, PROTO_DIAG_QUEUES),
       D("RxFifoOverruns", queues.fifo_overruns, U8, PROTO_DIAG_QUEUES), D("Uptime_s", run.uptime_s, U32, PROTO_DIAG_RUN),
       DB("TickRunning", 0), DB("WatchdogOk", 1), DB("MainLoopStalled", 2), DB("CanStarted", 3)}},
+    /* issue 9: the closed loop and the tracked resonance */
+    {PROTO_SET_SPEED,
+     {F("Speed_mm_s", setpoint.value, U16), F("Frequency_Hz", setpoint.freq_cHz, U16),
+      F("RampTime_ms", setpoint.ramp_ms, U16)}},
+    {PROTO_SET_AMPLITUDE,
+     {F("Amplitude_um", setpoint.value, U16), F("Frequency_Hz", setpoint.freq_cHz, U16),
+      F("RampTime_ms", setpoint.ramp_ms, U16)}},
+    {PROTO_STATUS_EXT,
+     {F("Mode", status_ext.mode, U8), FB("Saturated", status_ext.flags, 0), FB("GuardLimited", status_ext.flags, 1),
+      FB("SensorFallback", status_ext.flags, 2), FB("ResonanceTracked", status_ext.flags, 3),
+      F("Resonance_Hz", status_ext.resonance_cHz, U16), F("Setpoint", status_ext.setpoint, U16),
+      F("MeasAmplitude_um", status_ext.meas_amplitude_cum, U16)}},
 };
 #define NLAYOUTS (sizeof LAYOUTS / sizeof LAYOUTS[0])
 

@@ -15,7 +15,9 @@ warning or error it logs. Then, through build/host/tests/protocol/proto-tool
   - a multiplexed message (Diag): every page, with its own signals, both
     ways; the DiagPage, ResetCause, ClockSource and CanState tables as the
     firmware's numbering;
-  - every other length is refused by the firmware (BadLength).
+  - every other length is refused by the firmware (BadLength);
+  - issue 9: SetSpeed, SetAmplitude, StatusExt (scales, the Mode table,
+    StatusExt's reserved bits and Mode 3 refused: BadValue).
 
 Run from anywhere with Debian's python (the #! line). Exits 0 if all pass.
 """
@@ -196,6 +198,22 @@ def main():
         check(dict(frames["DiagRequest"].signal_by_name("Page").values) == tables["Page"], "DiagRequest.Page table")
     check(frames["Heartbeat"].cycle_time == 100 and frames["Status"].cycle_time == 20,
           "cycle times 100 ms (Heartbeat), 20 ms (Status)")
+    # issue 9: the closed loop's messages, their scales and the Mode table
+    for name in ("SetSpeed", "SetAmplitude", "StatusExt"):
+        check(name in msgs and name in frames, f"the codec and the DBC have {name}")
+    if all(n in frames for n in ("SetSpeed", "SetAmplitude", "StatusExt")):
+        for m, sname, fac in (("SetSpeed", "Speed_mm_s", "0.01"), ("SetSpeed", "Frequency_Hz", "0.01"),
+                              ("SetAmplitude", "Amplitude_um", "0.01"), ("SetAmplitude", "Frequency_Hz", "0.01"),
+                              ("StatusExt", "Resonance_Hz", "0.01"), ("StatusExt", "MeasAmplitude_um", "0.01")):
+            sig = frames[m].signal_by_name(sname)
+            check(sig is not None and sig.factor == decimal.Decimal(fac), f"{m}.{sname}: factor {fac}")
+        check(dict(frames["StatusExt"].signal_by_name("Mode").values) == {0: "OpenLoop", 1: "Speed", 2: "Amplitude"},
+              "StatusExt.Mode table")
+        check(frames["StatusExt"].cycle_time == 20, "StatusExt every 20 ms (with Status)")
+        # reserved bits and a mode that does not exist are refused by the codec
+        for data in ("0010000000000000", "0300000000000000", "0080000000000000"):
+            ans = tool.ask(f"decode {frames['StatusExt'].arbitration_id.id} {data}")
+            check(ans == "reject 10", f"StatusExt {data}: '{ans}' (want BadValue)")
 
     # values both ways
     rnd = random.Random(4)

@@ -80,7 +80,7 @@ static int answers(proto_msg *out, int max)
     proto_msg all[64];
     int n = collect(all, 64), k = 0;
     for (int i = 0; i < n && i < 64; i++)
-        if (all[i].cmd != PROTO_HEARTBEAT && all[i].cmd != PROTO_STATUS && k < max)
+        if (all[i].cmd != PROTO_HEARTBEAT && all[i].cmd != PROTO_STATUS && all[i].cmd != PROTO_STATUS_EXT && k < max)
             out[k++] = all[i];
     return k;
 }
@@ -205,7 +205,8 @@ static const unsigned ALL_CMDS[] = {PROTO_ENABLE,         PROTO_SET_DRIVE,      
                                     PROTO_GET_PARAM,      PROTO_SET_PARAM,      PROTO_CONFIG_COMMAND,
                                     PROTO_HEARTBEAT,      PROTO_COMMAND_REJECT, PROTO_COMMAND_ACK,
                                     PROTO_STATUS,         PROTO_PARAM_VALUE,    PROTO_DIAG_REQUEST,
-                                    PROTO_DIAG};
+                                    PROTO_DIAG,           PROTO_SET_SPEED,      PROTO_SET_AMPLITUDE,
+                                    PROTO_STATUS_EXT};
 #define NCMDS (sizeof ALL_CMDS / sizeof ALL_CMDS[0])
 
 static proto_msg random_msg(unsigned cmd)
@@ -278,6 +279,14 @@ static proto_msg random_msg(unsigned cmd)
             m.u.diag.p.run.health = (uint8_t)(rnd() & PROTO_HEALTH_MASK);
             break;
         }
+        break;
+    case PROTO_SET_SPEED: /* issue 9 */
+    case PROTO_SET_AMPLITUDE:
+        m.u.setpoint = (proto_setpoint){(uint16_t)rnd(), (uint16_t)rnd(), (uint16_t)rnd()};
+        break;
+    case PROTO_STATUS_EXT:
+        m.u.status_ext = (proto_status_ext){(uint8_t)(rnd() % 3), (uint8_t)(rnd() & PROTO_STATUS_EXT_FLAGS_MASK),
+                                            (uint16_t)rnd(), (uint16_t)rnd(), (uint16_t)rnd()};
         break;
     default:
         m.u.status = (proto_status){(uint16_t)rnd(), (uint16_t)rnd(), (uint16_t)rnd(), (int16_t)rnd()};
@@ -360,6 +369,19 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
             assert_int_equal(a->u.diag.p.run.health, b->u.diag.p.run.health);
             break;
         }
+        break;
+    case PROTO_SET_SPEED: /* issue 9 */
+    case PROTO_SET_AMPLITUDE:
+        assert_int_equal(a->u.setpoint.value, b->u.setpoint.value);
+        assert_int_equal(a->u.setpoint.freq_cHz, b->u.setpoint.freq_cHz);
+        assert_int_equal(a->u.setpoint.ramp_ms, b->u.setpoint.ramp_ms);
+        break;
+    case PROTO_STATUS_EXT:
+        assert_int_equal(a->u.status_ext.mode, b->u.status_ext.mode);
+        assert_int_equal(a->u.status_ext.flags, b->u.status_ext.flags);
+        assert_int_equal(a->u.status_ext.resonance_cHz, b->u.status_ext.resonance_cHz);
+        assert_int_equal(a->u.status_ext.setpoint, b->u.status_ext.setpoint);
+        assert_int_equal(a->u.status_ext.meas_amplitude_cum, b->u.status_ext.meas_amplitude_cum);
         break;
     default:
         assert_int_equal(a->u.status.voltage_dV, b->u.status.voltage_dV);
@@ -1001,7 +1023,14 @@ static void test_bus_off_reported_and_recovered(void **state)
     /* periods resume */
     run_s(0.2);
     n = collect(got, 64);
-    assert_in_range(n, 10, 14);
+    /* issue 9: a StatusExt goes with every Status */
+    int ext = 0, stat = 0;
+    for (int i = 0; i < n && i < 64; i++) {
+        ext += got[i].cmd == PROTO_STATUS_EXT;
+        stat += got[i].cmd == PROTO_STATUS;
+    }
+    assert_int_equal(ext, stat);
+    assert_in_range(n - ext, 10, 14);
     /* a bus-off that came and went between two polls still counts */
     proto_msg cl = enable(PROTO_RUN_KEEP, 1);
     expect_ack(&cl);
