@@ -10,6 +10,7 @@
 #define ONE_Q30 ((int64_t)1 << 30)
 
 static resonance_state R;
+static uint32_t last_f_cHz; /* the drive frequency at the last poll (BACKGROUND only) */
 
 /* The model's tabulated response at f (Q16.16 LSB_A per mV), interpolated
  * as observer.c does. */
@@ -147,8 +148,13 @@ void resonance_poll(void)
         return;
     }
     uint32_t f_cHz = drive_freq_of(inc, ctl->c->tick_hz);
+    /* a fast frequency ramp (over RESONANCE_MAX_RAMP_CHZ_PER_MS) leaves the
+     * beam and the lock-in behind the frequency: no update meanwhile */
+    uint32_t df = f_cHz > last_f_cHz ? f_cHz - last_f_cHz : last_f_cHz - f_cHz;
+    last_f_cHz = f_cHz;
     uint32_t est;
-    if (!on || st.state == SUP_STOPPING || !resonance_estimate(ctl->c, mr, mi, f_cHz, &est)) {
+    if (!on || st.state == SUP_STOPPING || df > RESONANCE_MAX_RAMP_CHZ_PER_MS ||
+        !resonance_estimate(ctl->c, mr, mi, f_cHz, &est)) {
         /* not measurable now: the last value stands, the count restarts */
         m = hal_irq_save();
         R.good = 0;

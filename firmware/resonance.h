@@ -38,7 +38,8 @@
  * Valid (and used by the resonance guard) only after RESONANCE_VALID_MS
  * consecutive usable updates: the accelerometer on and healthy
  * (resonance_sensor_healthy), the outputs on, the measured
- * acceleration at least 2 m/s^2 (8 counts of the default sensor), and a
+ * acceleration at least 2 m/s^2 (8 counts of the default sensor), the
+ * frequency not ramping faster than 20 Hz/s, and a
  * plausible result (x in 1/4..9/4: f1 within 0.5..1.5 f0; a phase no
  * passive mode has, Im D <= 0, is refused). Filtered: 1/16 of
  * the error per ms update (16 ms time constant). Stays valid (the last
@@ -58,6 +59,10 @@
 #include "supervisor.h"
 
 #define RESONANCE_VALID_MS 100u
+/* Updates pause while the frequency moves faster than this (20 Hz/s): the
+ * beam (~10 ms) and the lock-in (~13 ms) lag the frequency, and the phase
+ * measured would belong to where it was (at 200 Hz/s, 1.5 % low). */
+#define RESONANCE_MAX_RAMP_CHZ_PER_MS 2u
 
 typedef struct {
     uint32_t cHz;               /* tracked first resonance (FRF peak), 0.01 Hz; 0 = never measured */

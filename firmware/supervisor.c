@@ -499,19 +499,27 @@ bool sup_guard_limit(void)
     if (lim < 2u)
         return false;
     uint32_t inc_lim = drive_inc_for((uint32_t)lim - 1u, ctl->c->tick_hz); /* strictly below */
+    uint32_t f_set = sup.f_cHz; /* BACKGROUND is its only writer */
+    uint32_t inc_set = drive_inc_for(f_set, ctl->c->tick_hz);
+    uint32_t want = inc_set < inc_lim ? inc_set : inc_lim;
+    bool limited = (uint64_t)f_set * 1000u >= lim * 1000u;
     uint64_t inc_max = ((uint64_t)cfg_get(CFG_SLEW_HZ_PER_S) << 32) / ((uint64_t)ctl->c->tick_hz * ctl->c->tick_hz);
-    bool limited = false;
     uint32_t m = hal_irq_save();
-    if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING || sup.state == SUP_STOPPING) {
-        limited = (uint64_t)sup.f_cHz * 1000u >= (uint64_t)resonance_guard_cHz() * (uint32_t)cfg_get(CFG_RES_GUARD_PERMILLE);
-        if (ctl->drive.inc_target > inc_lim) {
-            /* the target moves below the guard at the slew limit */
-            ctl->drive.inc_target = inc_lim;
+    if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) {
+        /* held below the guard (at the slew limit), and back up towards
+         * the setpoint as far as the guard allows should the tracked
+         * resonance move up again; a target the guard does not touch (a
+         * SetDrive's own ramp) is left alone */
+        bool clamp = ctl->drive.inc_target > inc_lim || (limited && ctl->drive.inc_target != want);
+        if (clamp) {
+            ctl->drive.inc_target = want;
             ctl->drive.inc_step = (uint32_t)(inc_max > 0 ? inc_max : 1);
             if (sup.state == SUP_RUNNING)
                 sup.state = SUP_RAMPING;
             limited = true;
         }
+    } else {
+        limited = false;
     }
     hal_irq_restore(m);
     return limited;

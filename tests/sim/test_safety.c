@@ -532,6 +532,11 @@ static void test_motion_limit_heavier_plant(void **unused)
      * tripped within 50 ms of passing it */
     boot_opts(HEAVIER, 1, 0);
     assert_int_equal(cfg_get(CFG_SENSOR_MODE), 1);
+    /* issue 9: the guard now follows the tracked resonance, so the drive is
+     * held below 0.95 x 293.6 Hz (~74 um at 250 V, under the default 100 um
+     * limit): the limit is lowered to 60 um to exercise it there */
+    lim_um = 60;
+    assert_int_equal(cfg_set(CFG_AMP_MAX_CUM, 6000), SUP_OK);
     start(250, 293.6, 0);
     double t_over = -1, peak = 0;
     flags = 0;
@@ -556,10 +561,11 @@ static void test_motion_limit_heavier_plant(void **unused)
         assert_true(dt < 0.05);
     } else {
         double a = true_amp(0.2);
-        printf("  heavier plant, 250 V / 293.6 Hz (112 um uncapped): held at %.2f um (limit %.0f um, %+.2f %%), "
-               "peak %.1f um, drive %.1f V, motion-limit flag %s\n",
-               a, lim_um, 100 * (a / lim_um - 1), peak, st.voltage_dV / 10.0,
+        printf("  heavier plant, SetDrive 250 V / 293.6 Hz (112 um uncapped), frequency held at %.2f Hz by the "
+               "tracked guard: held at %.2f um (limit %.0f um, %+.2f %%), peak %.1f um, drive %.1f V, motion-limit flag %s\n",
+               st.freq_cHz / 100.0, a, lim_um, 100 * (a / lim_um - 1), peak, st.voltage_dV / 10.0,
                st.faults & SUP_FLAG_MOTION_LIMIT ? "on" : "off");
+        assert_true(st.freq_cHz < 0.955 * 29360);
         assert_true(fabs(a / lim_um - 1) < 0.04);
         assert_true(peak < lim_um * 1.15);
         assert_true(flags & SUP_FLAG_MOTION_LIMIT);
