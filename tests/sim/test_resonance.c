@@ -9,7 +9,9 @@
  *  - a SetDrive ramp towards 282 Hz (accepted before the tracking is valid)
  *    stops below the tracked guard (95 % of 280 Hz), flagged, never at the
  *    resonance; once valid, SetDrive at or above that guard is refused
- *    (near-resonance); without the sensor nothing is tracked.
+ *    (near-resonance); without the sensor nothing is tracked;
+ *  - a lying sensor: 20 % gain error (unchanged: phase only), stuck at
+ *    its rail (nothing tracked).
  *
  * Each test prints the figures it asserts on. */
 #include <complex.h>
@@ -207,6 +209,47 @@ static void test_no_sensor_no_tracking(void **state)
     assert_int_equal(resonance_guard_cHz(), (uint32_t)control()->c->resonance_cHz);
 }
 
+/* A lying sensor: its gain 20 % off what the configuration says (the phase
+ * is all the tracking uses: unchanged), or stuck at its ADC rail (nothing
+ * tracked, the set's resonance guards). */
+static void boot_sensor(double gain, double offset)
+{
+    sim_options o;
+    sim_default_options(&o);
+    o.params = NOMINAL;
+    o.plant_params = RES280;
+    o.sensor = 1;
+    o.plant.noise_lsb = 1;
+    o.plant.sensor_gain = gain;
+    o.plant.sensor_offset = offset;
+    char err[256];
+    if (sim_init(&o, err, sizeof err)) {
+        fprintf(stderr, "sim_init: %s\n", err);
+        fail();
+    }
+}
+
+static void test_lying_sensor(void **state)
+{
+    (void)state;
+    boot_sensor(4.8, 2048);
+    double peak = plant_peak_hz();
+    start(60, 250, 0);
+    run_s(1.0);
+    resonance_state r = tracked();
+    double err = (r.cHz / 100.0 - peak) / peak * 100;
+    printf("  sensor gain 20 %% above its configured value: tracked %.2f Hz (%+.3f %% of %.3f), valid %d\n",
+           r.cHz / 100.0, err, peak, r.valid);
+    assert_true(r.valid && fabs(err) < 1.0);
+    boot_sensor(4.0, 4095); /* stuck at the rail */
+    start(60, 250, 0);
+    run_s(0.5);
+    r = tracked();
+    printf("  sensor stuck at its rail: valid %d, the guard protects %.2f Hz\n", r.valid, resonance_guard_cHz() / 100.0);
+    assert_false(r.valid);
+    assert_int_equal(resonance_guard_cHz(), (uint32_t)control()->c->resonance_cHz);
+}
+
 /* The estimate alone: too weak a phasor, or a phase no mode gives, is no estimate. */
 static void test_estimate_refuses(void **state)
 {
@@ -229,6 +272,7 @@ int main(void)
         cmocka_unit_test(test_tracks_280),
         cmocka_unit_test(test_ramp_stops_at_tracked_guard),
         cmocka_unit_test(test_no_sensor_no_tracking),
+        cmocka_unit_test(test_lying_sensor),
         cmocka_unit_test(test_estimate_refuses),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
