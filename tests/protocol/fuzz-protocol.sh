@@ -47,6 +47,11 @@ seeds = {
     "queue": b"".join(frame(4, [i], op=1) for i in range(20)) + frame(2, b"\x01", node=0) + frame(0x13, bytes(8)),
     "diag": sd + run + ticks(64) + b"".join(frame(7, [p]) for p in range(6)) + frame(7, [0x10]) + frame(7, [0, 0])
             + frame(0x15, bytes(8)),
+    # issue 9: the closed loop (SetSpeed 0x0C, SetAmplitude 0x0D) started, changed, left by SetDrive
+    "closedloop": frame(0x0C, struct.pack("<HHH", 1000, 25000, 0)) + run + ticks(64) * 8
+                  + frame(0x0D, struct.pack("<HHH", 2000, 25000, 200)) + ticks(64) * 4
+                  + frame(0x0C, struct.pack("<HHH", 0, 25000, 0)) + frame(0x0C, struct.pack("<HHH", 60000, 25000, 0))
+                  + sd + ticks(64) + frame(0x0C, struct.pack("<HHH", 1000, 31500, 0)) + frame(1, [0]) + ticks(64),
     "bad": frame(2, bytes(5)) + frame(1, [0xFF]) + frame(7, [1]) + frame(2, bytes(6), flags=1) + frame(2, bytes(6), flags=2),
 }
 for name, data in seeds.items():

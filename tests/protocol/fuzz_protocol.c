@@ -31,6 +31,7 @@
 #include "../../firmware/config.h"
 #include "../../firmware/control.h"
 #include "../../firmware/protocol.h"
+#include "../../firmware/regulator.h"
 #include "../../firmware/supervisor.h"
 #include "../../host-sim/sim_hw.h"
 
@@ -47,6 +48,7 @@ typedef struct {
     bool outputs_on, pwm;
     int32_t cfg[CFG_COUNT];
     uint32_t nvm_writes, nvm_erases;
+    uint32_t reg_mode, reg_setpoint; /* issue 9: the closed loop */
 } snapshot;
 
 static void take(snapshot *s)
@@ -69,6 +71,10 @@ static void take(snapshot *s)
         s->cfg[i] = cfg_get((cfg_index)i);
     s->nvm_writes = g_hw.nvm_writes;
     s->nvm_erases = g_hw.nvm_erases;
+    reg_status rg;
+    regulator_get(&rg);
+    s->reg_mode = (uint32_t)rg.mode;
+    s->reg_setpoint = rg.setpoint;
 }
 
 static bool same(const snapshot *a, const snapshot *b)
@@ -122,7 +128,7 @@ static void handle_checked(const hal_can_frame *f)
     CHECK(ignored == !for_us);
     if (!accepted)
         CHECK(same(&before, &after));
-    int n = 0, rejects = 0, hbs = 0, sts = 0, others = 0;
+    int n = 0, rejects = 0, hbs = 0, sts = 0, exts = 0, others = 0;
     hal_can_frame out;
     while (sim_can_collect(&out)) {
         proto_msg m;
@@ -136,6 +142,8 @@ static void handle_checked(const hal_can_frame *f)
             hbs++;
         } else if (m.cmd == PROTO_STATUS) {
             sts++;
+        } else if (m.cmd == PROTO_STATUS_EXT) {
+            exts++; /* issue 9: with every Status */
         } else {
             CHECK(m.cmd == PROTO_COMMAND_ACK || m.cmd == PROTO_PARAM_VALUE || m.cmd == PROTO_DIAG);
             /* a Diag answers a DiagRequest for its page */
@@ -157,7 +165,8 @@ static void handle_checked(const hal_can_frame *f)
     else if (rejected)
         CHECK(n == 1 && rejects == 1);
     else if (cmd == PROTO_HEARTBEAT_REQUEST)
-        CHECK(others == 0 && hbs == (f->data[0] & 1) && sts == ((f->data[0] >> 1) & 1) && same(&before, &after));
+        CHECK(others == 0 && hbs == (f->data[0] & 1) && sts == ((f->data[0] >> 1) & 1) && exts == sts &&
+              same(&before, &after));
     else
         CHECK(n == 1 && others == 1 &&
               ((cmd != PROTO_GET_PARAM && cmd != PROTO_DIAG_REQUEST) || same(&before, &after)));
