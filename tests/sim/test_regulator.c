@@ -14,7 +14,11 @@
  *    a speed beyond the table, an amplitude beyond the motion limit, no
  *    accelerometer, a frequency at the guard;
  *  - the sensor switched off mid-run: open loop, voltage held, flagged;
- *    SetDrive: open loop.
+ *    SetDrive: open loop;
+ *  - a tick at every interrupt-enable point (probability 1/2) inside
+ *    SetSpeed, SetAmplitude and the loop's per-ms work, with a fault input
+ *    appearing: never the outputs on with a fault latched, never a target
+ *    above Vmax.
  *
  * Each test prints the figures it asserts on. */
 #include <math.h>
@@ -32,7 +36,10 @@
 #include "../../firmware/regulator.h"
 #include "../../firmware/resonance.h"
 #include "../../firmware/supervisor.h"
+#include "../../firmware/drive.h"
+#include "../../hal/hal_pwm.h"
 #include "../../host-sim/sim.h"
+#include "../../host-sim/sim_hw.h"
 
 #define NOMINAL "model/params/chao2007.ini"
 #define RES280 "tests/params/plant-res280-p5.ini"
@@ -298,6 +305,78 @@ static void test_fallback_and_setdrive(void **state)
     assert_int_equal(reg().mode, REG_OPEN_LOOP);
 }
 
+/* ---- a tick arriving mid-command ---- */
+
+static uint32_t rng = 99;
+static unsigned rnd(unsigned n)
+{
+    rng = rng * 1664525u + 1013904223u;
+    return (rng >> 8) % n;
+}
+
+static unsigned hook_permille, hook_ticks;
+static bool in_hook;
+static void tick_hook(void)
+{
+    if (in_hook || rnd(1000) >= hook_permille)
+        return;
+    in_hook = true;
+    sim_run_tick_interrupt();
+    hook_ticks++;
+    in_hook = false;
+}
+
+static void test_tick_interleavings(void **state)
+{
+    (void)state;
+    boot(NULL, 1);
+    assert_int_equal(cfg_set(CFG_CMD_TIMEOUT_MS, 0), SUP_OK);
+    assert_int_equal(cfg_set(CFG_VMAX_DV, 2000), SUP_OK);
+    int32_t vmax_amp = (int32_t)(2000 * 100) << DRIVE_AMP_SHIFT;
+    g_hw.irq_hook = tick_hook;
+    static const char *const names[4] = {"SetSpeed", "SetAmplitude", "regulator_poll", "resonance_poll"};
+    for (int cmd = 0; cmd < 4; cmd++) {
+        hook_ticks = 0;
+        for (int it = 0; it < 3000; it++) {
+            hook_permille = 0;
+            sim_set_overcurrent(0);
+            sup_clear_faults();
+            if (rnd(3)) {
+                (void)regulator_set_speed(500 + rnd(1000), 25000, 0);
+                (void)sup_enable(true);
+                sim_run(rnd(200));
+            }
+            if (rnd(3) == 0) {
+                sim_set_overcurrent(1.6); /* the next tick, wherever it runs, latches */
+                if (rnd(2))
+                    sim_run(1);
+            }
+            hook_permille = 500;
+            switch (cmd) {
+            case 0: (void)regulator_set_speed(300 + rnd(2000), 24000 + rnd(2000), rnd(2) ? 0 : 100); break;
+            case 1: (void)regulator_set_amplitude(500 + rnd(2500), 24000 + rnd(2000), 0); break;
+            case 2: regulator_poll(); break;
+            default: resonance_poll(); break;
+            }
+            hook_permille = 0;
+            for (int k = 0; k < 2; k++) {
+                sup_status st = status();
+                bool on = hal_pwm_enabled();
+                if (on && (st.state == SUP_FAULT || (st.faults & SUP_FAULT_LATCHING)))
+                    fail_msg("%s, iteration %d: outputs on with state %d, faults 0x%04x", names[cmd], it, st.state,
+                             st.faults);
+                if (control()->drive.amp_target > vmax_amp || control()->drive.amp > vmax_amp)
+                    fail_msg("%s, iteration %d: amplitude target beyond Vmax", names[cmd], it);
+                sim_run(1);
+            }
+        }
+        printf("  %-15s 3000 interleavings (%u ticks inside its path): never outputs on with a fault latched, "
+               "never beyond Vmax\n", names[cmd], hook_ticks);
+        assert_true(hook_ticks > 300);
+    }
+    g_hw.irq_hook = NULL;
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -307,6 +386,7 @@ int main(void)
         cmocka_unit_test(test_saturated_and_windup),
         cmocka_unit_test(test_refusals),
         cmocka_unit_test(test_fallback_and_setdrive),
+        cmocka_unit_test(test_tick_interleavings),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
