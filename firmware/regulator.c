@@ -251,6 +251,12 @@ void regulator_poll(void)
         return;
     }
     G.was_on = true;
+    if (st.target_freq_cHz != G.f_cHz) {
+        /* someone else set the drive (a SetDrive not through the protocol,
+         * a sweep): the loop lets go */
+        regulator_stop();
+        return;
+    }
     if (!sensor_usable(&st)) {
         /* open loop, holding the voltage in effect */
         regulator_stop();

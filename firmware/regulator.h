@@ -36,7 +36,8 @@
  * or sensor-fault), the loop drops to open loop and holds the voltage it
  * had (flag REG_FLAG_SENSOR_FALLBACK, until the next SetSpeed/SetAmplitude/
  * SetDrive). SetDrive returns to open loop (regulator_stop); so does the
- * drive going to STOPPING, IDLE or FAULT after it ran.
+ * drive going to STOPPING, IDLE or FAULT after it ran, and a frequency
+ * setpoint the loop did not set (another caller of sup_set_drive: a sweep).
  *
  * The guard (every ms, here too): sup_guard_limit() clamps the running
  * drive's frequency target below the guard of the tracked resonance
