@@ -297,6 +297,15 @@ static void test_fallback_and_setdrive(void **state)
     printf("  SetDrive 100 V: mode %d, %.1f V\n", reg().mode, status().voltage_dV / 10.0);
     assert_int_equal(reg().mode, REG_OPEN_LOOP);
     assert_int_equal(status().voltage_dV, 1000);
+    /* a caller of sup_set_drive that is not the protocol (a sweep) at
+     * another frequency: the loop lets go */
+    assert_int_equal(regulator_set_amplitude(1500, 25000, 0), SUP_OK);
+    run_s(0.2);
+    assert_int_equal(reg().mode, REG_AMPLITUDE);
+    assert_int_equal(sup_set_drive(800, 24000, 0), SUP_OK);
+    run_s(0.3);
+    assert_int_equal(reg().mode, REG_OPEN_LOOP);
+    assert_int_equal(status().voltage_dV, 800);
     /* a stop ends the loop too */
     assert_int_equal(regulator_set_amplitude(1500, 25000, 0), SUP_OK);
     assert_int_equal(sup_enable(false), SUP_OK);
