@@ -5,8 +5,9 @@
  *            [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N]
  *            [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]
  *            [--realtime]
- *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--seconds S]
+ *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--seconds S] [--json]
  *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
+ *   host-sim --help
  *
  * With --can: commanded over CAN, in real time (can_bridge.c), until
  * SIGINT/SIGTERM or --seconds.
@@ -329,8 +330,27 @@ static void print_json(double ns, double reached, int failures)
     json_end(&j);
 }
 
+static const char USAGE[] =
+    "usage: host-sim [--params FILE] [--plant-params FILE] [--tick-hz N]\n"
+    "                (--voltage V --freq F [--ramp-ms R] --seconds S | --scenario FILE [--seconds S])\n"
+    "                [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N] [--bus-v V]\n"
+    "                [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]\n"
+    "                [--realtime]\n"
+    "       host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--seconds S] [--json]\n"
+    "                [--params ...] [--plant-params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...]\n"
+    "                [--bus-v V]\n"
+    "  --json with --can: the run's JSON object at the end (--seconds, SIGTERM or SIGINT)\n"
+    "  scenario commands (host-sim/scenario.h): set, set-speed, set-amplitude, start, stop, clear, param,\n"
+    "  save, inject break|overcurrent|bus-sag|stiffness, expect ..., end\n"
+    "exit status: 0 ok, 1 a scenario check failed, 2 bad arguments or a refused command\n";
+
 int main(int argc, char **argv)
 {
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            fputs(USAGE, stdout);
+            return 0;
+        }
     arg_opt opts[] = {
         {"params", 1, NULL, 0},      {"plant-params", 1, NULL, 0}, {"tick-hz", 1, NULL, 0},
         {"voltage", 1, NULL, 0},     {"freq", 1, NULL, 0},         {"ramp-ms", 1, NULL, 0},

@@ -69,5 +69,19 @@ t1=$(date +%s.%N)
 if awk -v a="$t0" -v b="$t1" 'BEGIN { d = b - a; exit !(d >= 0.5 && d < 1.5) }'; then ok; else
     bad "realtime: 0.5 s simulated took $(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }') s"; fi
 
+# --help: exit 0, and every option of the parser's table is listed (issue 9)
+if "$B" --help >"$T/help" 2>"$T/err"; then
+    missing=""
+    for o in $(sed -n 's/.*{"\([a-z-]*\)", [01], NULL, 0}.*/\1/p; s/.*{"\([a-z-]*\)", [01], NULL, 0},  *{"\([a-z-]*\)".*/\2/p' host-sim/main.c | sort -u) \
+             $(grep -o '{"[a-z-]*", [01], NULL, 0}' host-sim/main.c | sed 's/{"\([a-z-]*\)".*/\1/' | sort -u); do
+        grep -q -- "--$o\b" "$T/help" || missing="$missing $o"
+    done
+    if [ -z "$missing" ]; then ok; else bad "--help misses:$missing"; fi
+else bad "--help: exit $?"; fi
+# --can with --json is accepted now (the object at the end of the real-time run)
+"$B" --can slcan-tcp:127.0.0.1:0 --seconds 0.3 --json >"$T/canjson" 2>"$T/err"
+if /usr/bin/python3 -c 'import json,sys; o=json.loads(open(sys.argv[1]).read().splitlines()[-1]); sys.exit(0 if o["state"] == "idle" and "true_speed_mm_s" in o and "resonance_hz" in o else 1)' "$T/canjson"; then ok; else
+    bad "--can --json: $(cat "$T/canjson" "$T/err")"; fi
+
 echo "test_host_sim: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
