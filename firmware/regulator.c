@@ -9,6 +9,7 @@
 #include "transport.h"
 
 #define REG_I_SHIFT 5           /* integral: 1/32 of the voltage error per ms */
+#define REG_P_SHIFT 3           /* proportional: 1/8 of the voltage error, on top */
 #define REG_SAT_MS 50u          /* below the setpoint at the limit this long: saturated */
 
 typedef struct {
@@ -192,7 +193,7 @@ static void regulate(const sup_status *st)
     int64_t slew = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / ctl->c->tick_hz;
     int64_t ahead = slew * (int64_t)(ctl->c->tick_hz / 1000u) * 2; /* 2 ms of slew */
     int64_t vmax = (int64_t)cfg_get(CFG_VMAX_DV) * 100 << DRIVE_AMP_SHIFT;
-    int64_t v = G.amp;
+    int64_t v = G.amp, p = 0;
     if ((uint64_t)meas * 10u < set || du <= 0) {
         /* start-up: no gain measured yet; up at the slew limit */
         v = (int64_t)applied + ahead;
@@ -201,6 +202,7 @@ static void regulate(const sup_status *st)
          * (du: the command through the lock-in, amp * 4) */
         int64_t vstar = (int64_t)du / 4 * set / meas;
         v += (vstar - v) >> REG_I_SHIFT;
+        p = (vstar - v) >> REG_P_SHIFT;
     }
     bool capped = (st->faults & SUP_FLAG_MOTION_LIMIT) != 0;
     bool at_max = false;
@@ -218,7 +220,20 @@ static void regulate(const sup_status *st)
     if (v < 0)
         v = 0;
     G.amp = (int32_t)v;
-    (void)sup_regulate_amp(G.amp);
+    /* the output: the integral plus the proportional part, within the
+     * same limits (the integral alone carries the state) */
+    int64_t out = v + p;
+    if (capped && out > v)
+        out = v;
+    if (out > applied + ahead)
+        out = applied + ahead;
+    if (out < applied - ahead)
+        out = applied - ahead;
+    if (out > vmax)
+        out = vmax;
+    if (out < 0)
+        out = 0;
+    (void)sup_regulate_amp((int32_t)out);
     /* saturated: at the limit and more than 1 % short for REG_SAT_MS */
     bool short_of = (uint64_t)meas * 100u < (uint64_t)set * 99u;
     if ((at_max || capped) && short_of) {

@@ -21,14 +21,15 @@
  *                                     the gain measured now: V_lockin is the
  *                                     command through the lock-in's filters,
  *                                     so the ratio is the plant's gain)
- *   v  += (v* - v) / 32 + P term (v* - v) / 8 on the change
- * i.e. an integral action normalised by the measured gain (loop time
- * constant ~32 ms, against the beam's ~10 ms and the lock-in's ~13 ms), in
- * 2^-10 mV (drive.h). Below 10 % of A_set (start-up: no gain measured
+ *   I  += (v* - I) / 32               (the integral: the loop's state)
+ *   v   = I + (v* - I) / 8            (plus a proportional part)
+ * i.e. a PI normalised by the measured gain (v* - I is the amplitude
+ * error times the gain's inverse; loop time constant ~32 ms, against the
+ * beam's ~10 ms and the lock-in's ~13 ms), in 2^-10 mV (drive.h). Below 10 % of A_set (start-up: no gain measured
  * yet) the voltage rises at the slew limit. Anti-windup: v never leaves
  * [0, Vmax] and never runs more than 2 ms of slew ahead of the applied
- * voltage; the integral is frozen upwards while the motion limit caps the
- * drive. `saturated` when the amplitude stays more than 1 % below A_set for
+ * voltage (I and v alike); the integral is frozen upwards while the
+ * motion limit caps the drive. `saturated` when the amplitude stays more than 1 % below A_set for
  * 50 ms with v at Vmax or the motion limit capping.
  *
  * Needs the accelerometer (sensor_mode 1, no sensor flag): refused
