@@ -422,7 +422,7 @@ static void send_status_ext(void)
     m.u.status_ext.flags = (uint8_t)(r.flags & PROTO_STATUS_EXT_FLAGS_MASK);
     m.u.status_ext.resonance_cHz = sat_u16(r.resonance_cHz);
     m.u.status_ext.setpoint = sat_u16(r.setpoint);
-    m.u.status_ext.meas_amplitude_cum = sat_u16(r.mode == REG_OPEN_LOOP ? 0 : r.measured_cum);
+    m.u.status_ext.meas_amplitude_cum = sat_u16(r.measured_cum);
     send(&m);
 }
 

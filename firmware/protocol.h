@@ -150,7 +150,7 @@ typedef struct {
 typedef struct {
     uint16_t voltage_dV;        /* applied (ramped) amplitude, 0.1 V */
     uint16_t freq_cHz;          /* applied (ramped) frequency, 0.01 Hz */
-    uint16_t amplitude_cum;     /* observer's platform amplitude, 0.01 um (saturates) */
+    uint16_t amplitude_cum;     /* observer's platform amplitude, 0.01 um (saturates; 0 without the sensor) */
     int16_t speed_cmm_s;        /* estimated part speed, 0.01 mm/s, signed (saturates) */
 } proto_status;
 
@@ -168,7 +168,7 @@ typedef struct {
     uint8_t flags;              /* REG_FLAG_*: saturated, guard-limited, sensor fallback, tracked valid */
     uint16_t resonance_cHz;     /* the resonance the guard protects (tracked if valid), 0.01 Hz */
     uint16_t setpoint;          /* 0.01 mm/s (speed) or 0.01 um (amplitude); 0 in open loop */
-    uint16_t meas_amplitude_cum; /* the accelerometer's platform amplitude, 0.01 um (saturates) */
+    uint16_t meas_amplitude_cum; /* the accelerometer's platform amplitude, 0.01 um (saturates; 0 without the sensor) */
 } proto_status_ext;
 
 /* Diag: one page per frame. Counters saturate at their field. */

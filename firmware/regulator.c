@@ -251,6 +251,16 @@ static void regulate(const sup_status *st)
 void regulator_poll(void)
 {
     bool guard = sup_guard_limit();
+    if (G.mode == REG_OPEN_LOOP) {
+        /* the accelerometer's amplitude for StatusExt, in open loop too */
+        control_ctx *ctl = control();
+        uint32_t m = hal_irq_save();
+        int32_t dm_s = ctl->obs.dm[1][0], dm_c = ctl->obs.dm[1][1];
+        uint32_t inc = ctl->drive.inc;
+        bool sensor = ctl->sensor_on;
+        hal_irq_restore(m);
+        G.measured_cum = sensor ? measured_cum(dm_s, dm_c, drive_freq_of(inc, ctl->c->tick_hz)) : 0;
+    }
     resonance_state rs;
     resonance_get(&rs);
     G.flags = (uint8_t)((G.flags & ~(REG_FLAG_GUARD_LIMITED | REG_FLAG_TRACKED_VALID)) |
