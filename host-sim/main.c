@@ -556,10 +556,10 @@ int main(int argc, char **argv)
     sup_status st;
     sup_get_status(&st);
     double ns = wall / (double)sim_ticks() * 1e9;
-    char fb[160];
     if (args_get(opts, n, "json")->given) {
         print_json(ns, reached, rc.failures);
     } else {
+        char fb[160];
         printf("%.3f s simulated (%llu ticks at %u Hz) in %.3f s wall: %.1f ns per tick, %.0fx real time\n", run_s,
                (unsigned long long)sim_ticks(), control()->c->tick_hz, wall, ns, run_s / wall);
         printf("state %s, faults %s, drive %.1f V at %.2f Hz\n", name_state(st.state),
