@@ -8,8 +8,8 @@
 #include "resonance.h"
 #include "transport.h"
 
-#define REG_I_SHIFT 5           /* integral: 1/32 of the voltage error per ms */
-#define REG_P_SHIFT 3           /* proportional: 1/8 of the voltage error, on top */
+#define REG_I_SHIFT 4           /* integral: 1/16 of the voltage error per ms */
+#define REG_P_SHIFT 2           /* proportional: 1/4 of the voltage error, on top */
 #define REG_SAT_MS 50u          /* below the setpoint at the limit this long: saturated */
 
 typedef struct {

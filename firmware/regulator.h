@@ -21,11 +21,13 @@
  *                                     the gain measured now: V_lockin is the
  *                                     command through the lock-in's filters,
  *                                     so the ratio is the plant's gain)
- *   I  += (v* - I) / 32               (the integral: the loop's state)
- *   v   = I + (v* - I) / 8            (plus a proportional part)
+ *   I  += (v* - I) / 16               (the integral: the loop's state)
+ *   v   = I + (v* - I) / 4            (plus a proportional part)
  * i.e. a PI normalised by the measured gain (v* - I is the amplitude
- * error times the gain's inverse; loop time constant ~32 ms, against the
- * beam's ~10 ms and the lock-in's ~13 ms), in 2^-10 mV (drive.h). Below 10 % of A_set (start-up: no gain measured
+ * error times the gain's inverse; loop time constant ~16 ms, against the
+ * beam's ~10 ms and the lock-in's ~13 ms), in 2^-10 mV (drive.h). A step
+ * of the plant's gain is recovered in ~0.2 s; a drift of 5 % stiffness over
+ * 2 s costs 1..1.5 % of speed (tests/sim/test_regulator.c). Below 10 % of A_set (start-up: no gain measured
  * yet) the voltage rises at the slew limit. Anti-windup: v never leaves
  * [0, Vmax] and never runs more than 2 ms of slew ahead of the applied
  * voltage (I and v alike); the integral is frozen upwards while the

@@ -135,17 +135,36 @@ static void check_speed(const char *plant_params, const char *name)
     assert_true(worst < 0.05);
     assert_false(rg.flags & REG_FLAG_SATURATED);
 
-    /* a 5 % stiffer plant, then a 10 % bus sag, during the run */
-    assert_int_equal(sim_set_stiffness(1.05), 0);
-    run_s(0.3); /* the loop's settling after the step */
-    worst = hold_worst(10.0, 1.0, &mean);
-    printf("  %s: stiffness x1.05: mean %.3f mm/s, worst 0.2 s window %.2f %% (from 0.3 s after), %.1f V\n", name, mean,
-           worst * 100, status().voltage_dV / 10.0);
-    assert_true(worst < 0.05);
+    /* the plant 5 % stiffer during the run, over 2 s (a drift: 100 steps
+     * of 0.05 %), held from its start; then a 10 % bus sag */
+    double worst_ramp = 0, sum = 0;
+    for (int w = 0; w < 12; w++) {
+        for (int k = 0; k < 10; k++) {
+            int step = w * 10 + k + 1;
+            if (step <= 100)
+                assert_int_equal(sim_set_stiffness(1 + 0.05 * step / 100), 0);
+            run_s(0.02);
+        }
+        double v = true_speed(0.2);
+        sum += v;
+        worst_ramp = fmax(worst_ramp, fabs(v - 10.0) / 10.0);
+    }
+    printf("  %s: stiffness x1.05 over 2 s: mean %.3f mm/s over 2.4 s from its start, worst 0.2 s window %.2f %%, "
+           "%.1f V\n", name, sum / 12, worst_ramp * 100, status().voltage_dV / 10.0);
+    assert_true(worst_ramp < 0.05);
     sim_set_bus_sag(0.10);
     worst = hold_worst(10.0, 1.0, &mean);
     printf("  %s: + 10 %% bus sag: mean %.3f mm/s, worst 0.2 s window %.2f %% (from the sag on), %.1f V\n", name, mean,
            worst * 100, status().voltage_dV / 10.0);
+    assert_true(worst < 0.05);
+    /* the harshest case, a 5 % step back at once: the first 0.2 s show the
+     * loop's recovery (printed); held within 5 % from 0.2 s after */
+    assert_int_equal(sim_set_stiffness(1.0), 0);
+    run_s(0.2);
+    double first = fabs(true_speed(0.2) - 10.0) / 10.0;
+    worst = hold_worst(10.0, 0.8, &mean);
+    printf("  %s: stiffness stepped back to x1.00 at once: first 0.2 s window %.2f %% off, then worst %.2f %% "
+           "(mean %.3f mm/s)\n", name, first * 100, worst * 100, mean);
     assert_true(worst < 0.05);
     assert_int_equal(status().state == SUP_FAULT, 0);
 }
