@@ -506,14 +506,17 @@ bool sup_guard_limit(void)
     uint64_t inc_max = ((uint64_t)cfg_get(CFG_SLEW_HZ_PER_S) << 32) / ((uint64_t)ctl->c->tick_hz * ctl->c->tick_hz);
     uint32_t m = hal_irq_save();
     if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) {
-        /* held below the guard (at the slew limit), and back up towards
+        /* held below the guard, and back up towards
          * the setpoint as far as the guard allows should the tracked
          * resonance move up again; a target the guard does not touch (a
          * SetDrive's own ramp) is left alone */
         bool clamp = ctl->drive.inc_target > inc_lim || (limited && ctl->drive.inc_target != want);
         if (clamp) {
             ctl->drive.inc_target = want;
-            ctl->drive.inc_step = (uint32_t)(inc_max > 0 ? inc_max : 1);
+            /* away from the resonance at the slew limit; a ramp still below
+             * the guard keeps its programmed rate, it just ends there */
+            if (ctl->drive.inc > inc_lim)
+                ctl->drive.inc_step = (uint32_t)(inc_max > 0 ? inc_max : 1);
             if (sup.state == SUP_RUNNING)
                 sup.state = SUP_RAMPING;
             limited = true;

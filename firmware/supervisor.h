@@ -155,7 +155,9 @@ sup_reject sup_regulate_amp(int32_t amp);
 
 /* BACKGROUND, every ms: the running drive's frequency target clamped to
  * below res_guard_permille of resonance_guard_cHz() (resonance.h: the
- * tracked resonance when valid), approached at the frequency slew limit.
+ * tracked resonance when valid): a drive above it moves down at the
+ * frequency slew limit, a ramp still below it keeps its rate and ends
+ * there; back up towards the setpoint should the guard rise again.
  * Returns true if the setpoint's frequency is at or beyond that guard
  * (the drive is held below it). */
 bool sup_guard_limit(void);
