@@ -11,6 +11,14 @@
 #define REG_I_SHIFT 4           /* integral: 1/16 of the voltage error per ms */
 #define REG_P_SHIFT 2           /* proportional: 1/4 of the voltage error, on top */
 #define REG_SAT_MS 50u          /* below the setpoint at the limit this long: saturated */
+/* A sensor that shows under a quarter of the model's amplitude (the
+ * observer's) at 40 V or more, for 20 ms, is not believed: a dead or
+ * disconnected accelerometer would otherwise raise the drive to Vmax (the
+ * motion limit, reading the same sensor, would not see it). The model's
+ * amplitude is within 0.5..1.4 x kappa of any plausible feeder; the
+ * lock-in's lag at the slew limit costs less than a factor 1.5 at 40 V. */
+#define REG_PLAUSIBLE_MIN_DV 400u
+#define REG_IMPLAUSIBLE_MS 20u
 
 typedef struct {
     reg_mode mode;
@@ -19,6 +27,7 @@ typedef struct {
     int32_t amp;                /* the voltage target, 2^-10 mV */
     uint32_t target_cum, measured_cum;
     uint32_t sat_ms;
+    uint32_t implausible_ms;
     bool was_on;                /* the drive has run since the loop started */
     /* the speed table's strictly increasing prefix, per coefficient set */
     const fw_coeffs *top_of;
@@ -141,6 +150,7 @@ static sup_reject start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32
     G.amp = on ? amp : 0;
     G.target_cum = a_cum;
     G.sat_ms = 0;
+    G.implausible_ms = 0;
     G.was_on = on;
     G.flags = 0;
     return SUP_OK;
@@ -171,7 +181,8 @@ void regulator_stop(void)
     G.sat_ms = 0;
 }
 
-static void regulate(const sup_status *st)
+/* Returns false if the sensor is not believed (REG_PLAUSIBLE_MIN_DV). */
+static bool regulate(const sup_status *st)
 {
     control_ctx *ctl = control();
     uint32_t m = hal_irq_save();
@@ -189,6 +200,13 @@ static void regulate(const sup_status *st)
     }
     uint32_t meas = measured_cum(dm_s, dm_c, f_cHz);
     G.measured_cum = meas;
+    if (st->voltage_dV >= REG_PLAUSIBLE_MIN_DV && st->amplitude_cum > 0 &&
+        (uint64_t)meas * 4u < (uint64_t)(uint32_t)st->amplitude_cum) {
+        if (++G.implausible_ms >= REG_IMPLAUSIBLE_MS)
+            return false;
+    } else {
+        G.implausible_ms = 0;
+    }
     uint32_t set = G.target_cum;
     int64_t slew = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / ctl->c->tick_hz;
     int64_t ahead = slew * (int64_t)(ctl->c->tick_hz / 1000u) * 2; /* 2 ms of slew */
@@ -246,6 +264,7 @@ static void regulate(const sup_status *st)
         G.flags |= REG_FLAG_SATURATED;
     else
         G.flags &= (uint8_t)~REG_FLAG_SATURATED;
+    return true;
 }
 
 void regulator_poll(void)
@@ -288,7 +307,11 @@ void regulator_poll(void)
         G.flags |= REG_FLAG_SENSOR_FALLBACK;
         return;
     }
-    regulate(&st);
+    if (!regulate(&st)) {
+        /* the sensor is not believed: open loop, holding the voltage */
+        regulator_stop();
+        G.flags |= REG_FLAG_SENSOR_FALLBACK;
+    }
 }
 
 void regulator_get(reg_status *s)

@@ -38,7 +38,9 @@
  * (wrong-state) without it. Should the sensor fail mid-run (sensor-range
  * or sensor-fault), the loop drops to open loop and holds the voltage it
  * had (flag REG_FLAG_SENSOR_FALLBACK, until the next SetSpeed/SetAmplitude/
- * SetDrive). SetDrive returns to open loop (regulator_stop); so does the
+ * SetDrive); so does a sensor that shows under a quarter of the model's
+ * amplitude at 40 V or more for 20 ms (dead or disconnected: the loop would
+ * otherwise drive to Vmax). SetDrive returns to open loop (regulator_stop); so does the
  * drive going to STOPPING, IDLE or FAULT after it ran, and a frequency
  * setpoint the loop did not set (another caller of sup_set_drive: a sweep).
  *

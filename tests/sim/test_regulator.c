@@ -15,6 +15,7 @@
  *    accelerometer, a frequency at the guard;
  *  - the sensor switched off mid-run: open loop, voltage held, flagged;
  *    SetDrive: open loop;
+ *  - a dead sensor (1 % of its gain): open loop, flagged, never near Vmax;
  *  - a tick at every interrupt-enable point (probability 1/2) inside
  *    SetSpeed, SetAmplitude and the loop's per-ms work, with a fault input
  *    appearing: never the outputs on with a fault latched, never a target
@@ -333,6 +334,38 @@ static void test_fallback_and_setdrive(void **state)
     assert_int_equal(reg().mode, REG_OPEN_LOOP);
 }
 
+/* A dead accelerometer (it reads 1 % of the motion, the configuration
+ * says full): the loop does not climb to Vmax on it. */
+static void test_dead_sensor(void **state)
+{
+    (void)state;
+    sim_options o;
+    sim_default_options(&o);
+    o.params = NOMINAL;
+    o.sensor = 1;
+    o.plant.noise_lsb = 1;
+    o.plant.sensor_gain = 0.04; /* 1 % of the configured 4 counts per m/s^2 */
+    char err[256];
+    if (sim_init(&o, err, sizeof err)) {
+        fprintf(stderr, "sim_init: %s\n", err);
+        fail();
+    }
+    assert_int_equal(regulator_set_speed(1000, 25000, 0), SUP_OK);
+    assert_int_equal(sup_enable(true), SUP_OK);
+    uint32_t vmax_seen = 0;
+    for (int i = 0; i < 100; i++) {
+        run_s(0.01);
+        if (status().voltage_dV > vmax_seen)
+            vmax_seen = status().voltage_dV;
+    }
+    reg_status rg = reg();
+    printf("  dead sensor (1 %% of its gain): mode %d, flags 0x%x, highest applied %.1f V (Vmax 250 V), held %.1f V\n",
+           rg.mode, rg.flags, vmax_seen / 10.0, status().voltage_dV / 10.0);
+    assert_int_equal(rg.mode, REG_OPEN_LOOP);
+    assert_true(rg.flags & REG_FLAG_SENSOR_FALLBACK);
+    assert_true(vmax_seen < 800);
+}
+
 /* ---- a tick arriving mid-command ---- */
 
 static uint32_t rng = 99;
@@ -414,6 +447,7 @@ int main(void)
         cmocka_unit_test(test_saturated_and_windup),
         cmocka_unit_test(test_refusals),
         cmocka_unit_test(test_fallback_and_setdrive),
+        cmocka_unit_test(test_dead_sensor),
         cmocka_unit_test(test_tick_interleavings),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
