@@ -6,6 +6,8 @@
 #include "control.h"
 #include "protocol.h"
 #include "sensor_check.h"
+#include "regulator.h"
+#include "resonance.h"
 #include "shared.h"
 #include "supervisor.h"
 #include "sweep.h"
@@ -59,6 +61,8 @@ void app_init(void)
     A = (app_state){0};
     bool loaded = cfg_init();
     control_init(coeffs);
+    resonance_reset(); /* issue 9: nothing tracked, open loop */
+    regulator_init();
     sup_init();
     if (!loaded)
         sup_set_flag(SUP_FLAG_CONFIG_RESET, true);
@@ -113,6 +117,9 @@ void app_poll(void)
         adapt(ctl);
         sup_motion_check(); /* the motion limit, every ms */
         sweep_poll();       /* the identification sweep (sweep.h), every ms */
+        /* issue 9: the tracked resonance, its guard and the closed loop */
+        resonance_poll();
+        regulator_poll();
     }
     protocol_poll();
     check_health();

@@ -48,6 +48,16 @@
  *   0x18  TransferAck        <-    8   0: State u8, 1: Target u8, 2: NextSegment
  *                                         u16, 4: Error u8, 5: Detail u8 (a
  *                                         sup_reject), 6: Window u8, 7: zero
+ *  issue 9, the closed loop (regulator.h) and the tracked resonance:
+ *   0x0C  SetSpeed           ->    6   0: Speed_mm_s u16 0.01 mm/s, 2: Frequency_Hz
+ *                                         u16 0.01 Hz, 4: RampTime_ms u16 1 ms
+ *   0x0D  SetAmplitude       ->    6   0: Amplitude_um u16 0.01 um, 2: Frequency_Hz
+ *                                         u16 0.01 Hz, 4: RampTime_ms u16 1 ms
+ *   0x1A  StatusExt          <-    8   0: Mode u8 (0 open loop, 1 speed, 2
+ *                                         amplitude), 1: Flags u8 (REG_FLAG_*,
+ *                                         bits 4-7 zero), 2: Resonance_Hz u16
+ *                                         0.01 Hz, 4: Setpoint u16 (0.01 mm/s or
+ *                                         0.01 um), 6: MeasAmplitude_um u16 0.01 um
  *
  * The codec (proto_encode, proto_decode and the id helpers) is pure: no
  * state, no I/O, no allocation; any context. Host tools (feederctl, the
@@ -91,6 +101,8 @@ typedef enum {
     PROTO_SWEEP_START = 0x08,       /* issue 9: the identification sweep (sweep.h) */
     PROTO_TRANSFER_CONTROL = 0x09,  /* block transfer (transfer.h) */
     PROTO_TRANSFER_DATA = 0x0A,
+    PROTO_SET_SPEED = 0x0C,         /* issue 9: closed loop on the part speed */
+    PROTO_SET_AMPLITUDE = 0x0D,     /* issue 9: closed loop on the platform amplitude */
     /* feeder -> host */
     PROTO_HEARTBEAT = 0x10,
     PROTO_COMMAND_REJECT = 0x11,
@@ -101,6 +113,7 @@ typedef enum {
     PROTO_SWEEP_POINT = 0x16,
     PROTO_SWEEP_RESULT = 0x17,
     PROTO_TRANSFER_ACK = 0x18,
+    PROTO_STATUS_EXT = 0x1A,        /* issue 9: loop mode, flags, tracked resonance */
 } proto_cmd;
 
 /* DiagRequest.Page / Diag.Page */
@@ -162,9 +175,26 @@ typedef struct {
 typedef struct {
     uint16_t voltage_dV;        /* applied (ramped) amplitude, 0.1 V */
     uint16_t freq_cHz;          /* applied (ramped) frequency, 0.01 Hz */
-    uint16_t amplitude_cum;     /* observer's platform amplitude, 0.01 um (saturates) */
+    uint16_t amplitude_cum;     /* observer's platform amplitude, 0.01 um (saturates; 0 without the sensor) */
     int16_t speed_cmm_s;        /* estimated part speed, 0.01 mm/s, signed (saturates) */
 } proto_status;
+
+/* SetSpeed / SetAmplitude (regulator.h) */
+typedef struct {
+    uint16_t value;             /* SetSpeed: 0.01 mm/s; SetAmplitude: 0.01 um */
+    uint16_t freq_cHz;          /* 0.01 Hz, as SetDrive's */
+    uint16_t ramp_ms;           /* the frequency's ramp, as SetDrive's */
+} proto_setpoint;
+
+/* StatusExt.Flags: REG_FLAG_* (regulator.h); bits 4-7 reserved */
+#define PROTO_STATUS_EXT_FLAGS_MASK 0x0Fu
+typedef struct {
+    uint8_t mode;               /* reg_mode: 0 open loop, 1 speed, 2 amplitude */
+    uint8_t flags;              /* REG_FLAG_*: saturated, guard-limited, sensor fallback, tracked valid */
+    uint16_t resonance_cHz;     /* the resonance the guard protects (tracked if valid), 0.01 Hz */
+    uint16_t setpoint;          /* 0.01 mm/s (speed) or 0.01 um (amplitude); 0 in open loop */
+    uint16_t meas_amplitude_cum; /* the accelerometer's platform amplitude, 0.01 um (saturates; 0 without the sensor) */
+} proto_status_ext;
 
 /* Diag: one page per frame. Counters saturate at their field. */
 typedef struct {
@@ -282,6 +312,8 @@ typedef struct {
         proto_xfer_control xfer_control; /* TransferControl */
         proto_xfer_data xfer_data;       /* TransferData */
         proto_xfer_ack xfer_ack;         /* TransferAck */
+        proto_setpoint setpoint; /* SetSpeed, SetAmplitude */
+        proto_status_ext status_ext;
     } u;
 } proto_msg;
 
@@ -311,10 +343,11 @@ int proto_encode(const proto_msg *m, hal_can_frame *f);
  *   SUP_REJ_BAD_LENGTH       a remote frame, or a length other than the message's
  *   SUP_REJ_BAD_VALUE        reserved bits set (Enable, HeartbeatRequest,
  *                            DiagRequest, Diag, TransferControl,
- *                            TransferAck), Run = 3, a Diag page that
- *                            does not exist, a TransferControl Op other
+ *                            TransferAck, StatusExt), Run = 3, a Diag page
+ *                            that does not exist, a TransferControl Op other
  *                            than 1..4 (or a Target with one other than
- *                            Begin), a TransferAck State above 3
+ *                            Begin), a TransferAck State above 3, StatusExt
+ *                            Mode > 2
  * (A DiagRequest for a page that does not exist decodes: the handler
  * answers it with OutOfRange.)
  * Ranges (voltage, frequency, parameters) are the handler's business. */

@@ -193,3 +193,16 @@ void sensor_check_poll(uint32_t f_cHz)
         sup_set_flag(SUP_FLAG_SENSOR_FAULT, true); /* cleared too early: still wrong */
     }
 }
+
+bool sensor_check_phase_ok(void)
+{
+    const sensor_check_state *sc = &control()->sc;
+    /* the rail, noise and a flipped sign make the phase meaningless; a
+     * magnitude the model does not explain does not: it is as likely the
+     * feeder's difference from the model (the resonance it is tracked
+     * for) as the sensor's gain, and a flat or stuck sensor has no
+     * phasor to speak of (the tracker's own amplitude threshold) */
+    if (sc->reason != SENSOR_OK && sc->reason != SENSOR_BAD_GAIN)
+        return false;
+    return !sc->faulted || sc->last_reason == SENSOR_BAD_GAIN;
+}

@@ -118,4 +118,11 @@ void sensor_check_sample(void);
  * control()->sensor_use. */
 void sensor_check_poll(uint32_t f_cHz);
 
+/* BACKGROUND: may the lock-in's phase be believed? False while the
+ * sensor is at its rail, too noisy or of the wrong sign (judged now, or the
+ * cause of a raised sensor-fault); true for a magnitude alone beyond
+ * +-30 % of the model's, which the resonance tracker (resonance.h) needs
+ * on a feeder the model does not match. */
+bool sensor_check_phase_ok(void);
+
 #endif

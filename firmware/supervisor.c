@@ -13,6 +13,7 @@
 #include "control.h"
 #include "fixed.h"
 #include "sensor_check.h"
+#include "resonance.h"
 
 /* Writers (firmware/shared.h's rules):
  *   state      BACKGROUND (commands, under the mask) and TICK (transitions)
@@ -128,11 +129,13 @@ bool sup_outputs_off(void)
     return sup.state == SUP_IDLE || sup.state == SUP_FAULT;
 }
 
-/* The guard: f must stay below guard * resonance (both from config and
- * model; the resonance is the model's FRF peak). */
+/* The guard: f must stay below guard * resonance. The resonance is the
+ * tracked one when valid (resonance.h: the feeder's own, measured while
+ * running with the accelerometer), else the active coefficient set's FRF
+ * peak; never a parameter file's the feeder may not match. */
 static bool near_resonance(uint32_t f_cHz, int32_t guard_permille)
 {
-    uint64_t limit = (uint64_t)(uint32_t)control()->c->resonance_cHz * (uint32_t)guard_permille;
+    uint64_t limit = (uint64_t)resonance_guard_cHz() * (uint32_t)guard_permille;
     return (uint64_t)f_cHz * 1000u >= limit;
 }
 
@@ -484,6 +487,79 @@ void sup_motion_check(void)
         }
     }
     hal_irq_restore(m);
+}
+
+/* ---- for the closed loop and the tracked guard (regulator.c) ---- */
+
+sup_reject sup_regulate_amp(int32_t amp)
+{
+    control_ctx *ctl = control();
+    int32_t vmax = amp_of((uint32_t)cfg_get(CFG_VMAX_DV));
+    if (amp < 0)
+        amp = 0;
+    if (amp > vmax)
+        amp = vmax;
+    int64_t slew = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / ctl->c->tick_hz;
+    int32_t step = (int32_t)(slew > 0 ? slew : 1);
+    /* the setpoint in 0.1 V, rounded up: the motion limit caps at it */
+    uint32_t v_dV = (uint32_t)(((int64_t)amp + (100 << DRIVE_AMP_SHIFT) - 1) / (100 << DRIVE_AMP_SHIFT));
+    uint32_t m = hal_irq_save();
+    if (sup.sweep || (sup.state != SUP_RAMPING && sup.state != SUP_RUNNING)) {
+        hal_irq_restore(m);
+        return SUP_REJ_WRONG_STATE;
+    }
+    sup.v_dV = v_dV;
+    /* the motion limit, while capping, owns the target (it only lowers it) */
+    if (!sup.motion && ctl->drive.amp_target != amp) {
+        /* a trim the slew covers within the ms is regulation, not a ramp:
+         * the state stays RUNNING (the tick reaches it at once) */
+        int32_t d = amp - ctl->drive.amp;
+        if (d < 0)
+            d = -d;
+        if ((int64_t)d > slew * (int64_t)(ctl->c->tick_hz / 1000u))
+            sup.state = SUP_RAMPING;
+        ctl->drive.amp_target = amp;
+        ctl->drive.amp_step = step;
+    }
+    hal_irq_restore(m);
+    return SUP_OK;
+}
+
+bool sup_guard_limit(void)
+{
+    control_ctx *ctl = control();
+    uint64_t lim = (uint64_t)resonance_guard_cHz() * (uint32_t)cfg_get(CFG_RES_GUARD_PERMILLE) / 1000u;
+    if (lim < 2u)
+        return false;
+    uint32_t inc_lim = drive_inc_for((uint32_t)lim - 1u, ctl->c->tick_hz); /* strictly below */
+    uint32_t f_set = sup.f_cHz; /* BACKGROUND is its only writer */
+    uint32_t inc_set = drive_inc_for(f_set, ctl->c->tick_hz);
+    uint32_t want = inc_set < inc_lim ? inc_set : inc_lim;
+    bool limited = (uint64_t)f_set * 1000u >= lim * 1000u;
+    uint64_t inc_max = ((uint64_t)cfg_get(CFG_SLEW_HZ_PER_S) << 32) / ((uint64_t)ctl->c->tick_hz * ctl->c->tick_hz);
+    uint32_t m = hal_irq_save();
+    /* a sweep crosses the resonance on purpose, at its low voltage */
+    if (!sup.sweep && (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING)) {
+        /* held below the guard, and back up towards
+         * the setpoint as far as the guard allows should the tracked
+         * resonance move up again; a target the guard does not touch (a
+         * SetDrive's own ramp) is left alone */
+        bool clamp = ctl->drive.inc_target > inc_lim || (limited && ctl->drive.inc_target != want);
+        if (clamp) {
+            ctl->drive.inc_target = want;
+            /* away from the resonance at the slew limit; a ramp still below
+             * the guard keeps its programmed rate, it just ends there */
+            if (ctl->drive.inc > inc_lim)
+                ctl->drive.inc_step = (uint32_t)(inc_max > 0 ? inc_max : 1);
+            if (sup.state == SUP_RUNNING)
+                sup.state = SUP_RAMPING;
+            limited = true;
+        }
+    } else {
+        limited = false;
+    }
+    hal_irq_restore(m);
+    return limited;
 }
 
 void sup_get_status(sup_status *s)

@@ -17,6 +17,10 @@
  *     sweep [--from F0 --to F1 --step S --dwell-ms D --voltage V] [--csv]
  *                                         the identification sweep (sweep.h): each
  *                                         point as it arrives, then the resonance
+ *     set-speed --mm-s S --freq F [--ramp-ms R]    closed loop on the part speed (SetSpeed)
+ *     set-amplitude --um A --freq F [--ramp-ms R]  closed loop on the amplitude (SetAmplitude)
+ *     status --json                       one JSON object: state, mode, faults, voltage_v,
+ *                                         freq_hz, amplitude_um, speed_mm_s, resonance_hz, saturated
  *
  * TRANSPORT: socketcan:IFACE, slcan-tcp:HOST:PORT, slcan-pty:PATH. Every
  * frame is encoded and decoded with the firmware's own codec (protocol.h).
@@ -53,7 +57,8 @@ static const char USAGE[] =
     "  COMMAND    status | set --voltage V --freq F [--ramp-ms R] | start | stop | clear-faults |\n"
     "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] [--keep-alive] |\n"
     "             scan | diag [--json] | sweep [--from F0 --to F1 --step S --dwell-ms D --voltage V] [--csv] |\n"
-    "             upload FILE --target coeffs|N | upload-coeffs FILE | transfer-status | transfer-abort\n"
+    "             upload FILE --target coeffs|N | upload-coeffs FILE | transfer-status | transfer-abort |\n"
+    "             status --json | set-speed --mm-s S --freq F [--ramp-ms R] | set-amplitude --um A --freq F [--ramp-ms R]\n"
     "  A started drive stops after cmd_timeout_ms (default 1000) without a command: keep it alive with\n"
     "  'monitor --keep-alive' (HeartbeatRequests at a quarter of it), or 'set-param cmd_timeout_ms 0'.\n"
     "  sweep      a stepped sine F0..F1 Hz (step S Hz, D ms settling per point, V volts; each\n"
@@ -266,8 +271,34 @@ static int request_heartbeat_status(session *s)
     return send_msg(s, &req);
 }
 
-/* HeartbeatRequest (Heartbeat + Status) and wait for both. */
-static int cmd_status(session *s)
+static const char *mode_name(unsigned mode)
+{
+    return mode == 1 ? "speed" : mode == 2 ? "amplitude" : "open-loop";
+}
+
+/* status --json (issue 9): the keys a test compares with host-sim's JSON */
+static void print_status_json(unsigned node, const proto_heartbeat *hb, const proto_status *st,
+                              const proto_status_ext *ex, int have_ext)
+{
+    char fb[160];
+    printf("{\"node\": %u, \"state\": \"%s\", \"mode\": \"%s\", \"faults\": %u, \"fault_names\": \"%s\", "
+           "\"voltage_v\": %.1f, \"freq_hz\": %.2f, \"amplitude_um\": %.2f, \"speed_mm_s\": %.2f, ",
+           node, name_state(hb->state), have_ext ? mode_name(ex->mode) : "open-loop", hb->faults,
+           name_faults(hb->faults, fb, sizeof fb), st->voltage_dV / 10.0, st->freq_cHz / 100.0,
+           st->amplitude_cum / 100.0, st->speed_cmm_s / 100.0);
+    if (have_ext)
+        printf("\"resonance_hz\": %.2f, \"resonance_tracked\": %s, \"saturated\": %s, \"guard_limited\": %s, "
+               "\"sensor_fallback\": %s, \"setpoint\": %.2f, \"measured_amplitude_um\": %.2f}\n",
+               ex->resonance_cHz / 100.0, (ex->flags & 0x08) ? "true" : "false", (ex->flags & 0x01) ? "true" : "false",
+               (ex->flags & 0x02) ? "true" : "false", (ex->flags & 0x04) ? "true" : "false", ex->setpoint / 100.0,
+               ex->meas_amplitude_cum / 100.0);
+    else
+        printf("\"resonance_hz\": null, \"saturated\": null}\n");
+}
+
+/* HeartbeatRequest (Heartbeat + Status, and StatusExt with them) and wait
+ * for them; a feeder without StatusExt is reported without its fields. */
+static int cmd_status(session *s, int json)
 {
     int rc = request_heartbeat_status(s);
     if (rc)
@@ -275,9 +306,10 @@ static int cmd_status(session *s)
     double deadline = now_s() + s->timeout_ms / 1000.0;
     proto_heartbeat hb = {0};
     proto_status st = {0};
+    proto_status_ext ex = {0};
     int have = 0, r = 0;
     proto_msg m;
-    while (have != 3 && (r = recv_msg(s, &m, deadline)) == 1) {
+    while (have != 7 && (r = recv_msg(s, &m, deadline)) == 1) {
         if (m.node != s->node)
             continue;
         if (m.cmd == PROTO_HEARTBEAT) {
@@ -286,17 +318,30 @@ static int cmd_status(session *s)
         } else if (m.cmd == PROTO_STATUS) {
             st = m.u.status;
             have |= 2;
+        } else if (m.cmd == PROTO_STATUS_EXT) {
+            ex = m.u.status_ext;
+            have |= 4;
         }
     }
-    if (have != 3) {
+    if ((have & 3) != 3) {
         if (r < 0)
             return transport_failed(s);
         fprintf(stderr, "feederctl: status: no answer from node %u within %d ms\n", s->node, s->timeout_ms);
         return EXIT_NO_ANSWER;
     }
+    if (json) {
+        print_status_json(s->node, &hb, &st, &ex, have & 4);
+        return 0;
+    }
     char line[320];
     format_status(line, sizeof line, &hb, &st);
     printf("node %u: %s\n", s->node, line);
+    /* issue 9: the loop on a line of its own (the first line stays as it was) */
+    if (have & 4)
+        printf("node %u: loop %s, setpoint %.2f, measured amplitude %.2f um, resonance %.2f Hz%s%s%s%s\n", s->node,
+               mode_name(ex.mode), ex.setpoint / 100.0, ex.meas_amplitude_cum / 100.0, ex.resonance_cHz / 100.0,
+               (ex.flags & 0x08) ? " (tracked)" : " (coefficient set)", (ex.flags & 0x01) ? ", saturated" : "",
+               (ex.flags & 0x02) ? ", guard-limited" : "", (ex.flags & 0x04) ? ", sensor fallback" : "");
     return 0;
 }
 
@@ -833,6 +878,7 @@ typedef struct {
     const char *voltage, *freq, *ramp;
     const char *target;         /* upload --target */
     const char *from, *to, *step, *dwell; /* sweep */
+    const char *mm_s, *um;      /* set-speed, set-amplitude */
     int csv;
     int json;                   /* diag --json */
     int keep_alive;
@@ -899,6 +945,10 @@ static int parse_args(int argc, char **argv, args *a)
             slot = &a->step;
         else if (!strcmp(o, "--dwell-ms"))
             slot = &a->dwell;
+        else if (!strcmp(o, "--mm-s"))
+            slot = &a->mm_s;
+        else if (!strcmp(o, "--um"))
+            slot = &a->um;
         else if (!strcmp(o, "--csv")) {
             if (a->csv)
                 return usage_error("--csv given twice");
@@ -988,9 +1038,11 @@ static int build_sweep(const args *a, proto_msg *req)
 static int check_option_owners(const args *a, const char *c)
 {
     int is_set = strcmp(c, "set") == 0, is_sweep = strcmp(c, "sweep") == 0;
-    if ((a->freq || a->ramp || (a->voltage && !is_sweep)) && !is_set)
+    int is_setpoint = !strcmp(c, "set-speed") || !strcmp(c, "set-amplitude");
+    if ((a->voltage && !is_set && !is_sweep) || ((a->freq || a->ramp) && !is_set && !is_setpoint))
         return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'%s", c,
-                           is_sweep ? " (sweep takes --voltage)" : "");
+                           is_sweep ? " (sweep takes --voltage)"
+                           : is_setpoint ? " (set-speed and set-amplitude take --freq and --ramp-ms)" : "");
     if ((a->from || a->to || a->step || a->dwell) && !is_sweep)
         return usage_error("%s: --from/--to/--step/--dwell-ms belong to 'sweep'", c);
     if (a->csv && strcmp(c, "monitor") != 0 && !is_sweep)
@@ -1026,6 +1078,31 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
             return usage_error("set: --freq: %s Hz is 0 at 0.01 Hz resolution", a->freq);
         snprintf(what, wn, "set %.1f V %.2f Hz ramp %.0f ms", req->u.set_drive.voltage_dV / 10.0,
                  req->u.set_drive.freq_cHz / 100.0, r);
+    } else if (!strcmp(c, "set-speed") || !strcmp(c, "set-amplitude")) {
+        /* issue 9: the closed loop */
+        int speed = !strcmp(c, "set-speed");
+        const char *val = speed ? a->mm_s : a->um;
+        if (!val || !a->freq)
+            return usage_error(speed ? "set-speed: needs --mm-s S and --freq F" : "set-amplitude: needs --um A and --freq F");
+        if ((speed && a->um) || (!speed && a->mm_s))
+            return usage_error(speed ? "set-speed: --um belongs to 'set-amplitude'" : "set-amplitude: --mm-s belongs to 'set-speed'");
+        double v, f;
+        if (parse_double(val, &v) || v <= 0 || v > 655.35)
+            return usage_error(speed ? "set-speed: --mm-s: expected a speed in (0, 655.35] mm/s, got '%s'"
+                                     : "set-amplitude: --um: expected an amplitude in (0, 655.35] um, got '%s'", val);
+        if (parse_double(a->freq, &f) || f <= 0 || f > 655.35)
+            return usage_error("%s: --freq: expected a frequency in (0, 655.35] Hz, got '%s'", c, a->freq);
+        long rl = 0;
+        if (a->ramp && parse_long(a->ramp, 0, 60000, &rl))
+            return usage_error("%s: --ramp-ms: expected 0..60000 ms, got '%s'", c, a->ramp);
+        req->cmd = speed ? PROTO_SET_SPEED : PROTO_SET_AMPLITUDE;
+        req->u.setpoint.value = (uint16_t)lround(v * 100);
+        req->u.setpoint.freq_cHz = (uint16_t)lround(f * 100);
+        req->u.setpoint.ramp_ms = (uint16_t)rl;
+        if (req->u.setpoint.value == 0 || req->u.setpoint.freq_cHz == 0)
+            return usage_error("%s: a value is 0 at 0.01 resolution", c);
+        snprintf(what, wn, "%s %.2f %s %.2f Hz ramp %ld ms", c, req->u.setpoint.value / 100.0, speed ? "mm/s" : "um",
+                 req->u.setpoint.freq_cHz / 100.0, rl);
     } else if (!strcmp(c, "start") || !strcmp(c, "stop") || !strcmp(c, "clear-faults")) {
         req->cmd = PROTO_ENABLE;
         /* clear-faults leaves the drive as it is (Run = keep) */
@@ -1115,8 +1192,10 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
         return rc;
     if (a->target && strcmp(c, "upload"))
         return usage_error("%s: --target belongs to 'upload'", c);
-    if (a->json && strcmp(c, "diag"))
-        return usage_error("%s: --json belongs to 'diag'", c);
+    if ((a->mm_s || a->um) && strcmp(c, "set-speed") && strcmp(c, "set-amplitude"))
+        return usage_error("%s: --mm-s/--um belong to 'set-speed'/'set-amplitude'", c);
+    if (a->json && strcmp(c, "diag") && strcmp(c, "status"))
+        return usage_error("%s: --json belongs to 'diag' and 'status'", c);
     if (a->keep_alive && strcmp(c, "monitor"))
         return usage_error("%s: --keep-alive belongs to 'monitor'", c);
     if (a->node == PROTO_NODE_BROADCAST && !broadcast_ok)
@@ -1170,7 +1249,7 @@ int main(int argc, char **argv)
         return EXIT_TRANSPORT;
     }
     if (!strcmp(c, "status"))
-        rc = cmd_status(&s);
+        rc = cmd_status(&s, a.json);
     else if (!strcmp(c, "scan"))
         rc = cmd_scan(&s);
     else if (!strcmp(c, "monitor"))

@@ -15,6 +15,9 @@
  *                                    rail (reads 4095), gain X (factor; -1: wrong sign),
  *                                    noise X (counts rms), offset X [R] (X m/s^2 of DC
  *                                    offset now, drifting at R m/s^2 per s), ok (all off)
+ *   TIME set-speed MM_S HZ [RAMP_MS] SetSpeed: closed loop on the part speed (regulator.h)
+ *   TIME set-amplitude UM HZ [RAMP_MS]  SetAmplitude: closed loop on the platform amplitude
+ *   TIME inject stiffness FACTOR     the plant's stiffness times FACTOR from now (1 = the file's)
  *   TIME expect WHAT ...             a check; a failed one makes host-sim exit 1
  *   TIME end                         the run ends here
  *
@@ -42,6 +45,10 @@
  *   expect sweep-reason none|stop|fault|host-timeout|acceleration-limit|sensor
  *   expect sweep-resonance HZ TOL%   the last sweep's resonance
  *   expect sweep-points N            the points the last sweep measured
+ *   expect mode NAME                 the loop: open-loop, speed, amplitude
+ *   expect flag NAME                 a loop flag set: saturated, guard-limited,
+ *                                    sensor-fallback, tracked; "expect flag none"
+ *   expect resonance HZ TOL%         the resonance the guard protects (tracked if valid)
  */
 #ifndef SIM_SCENARIO_H
 #define SIM_SCENARIO_H

@@ -161,6 +161,11 @@ int sim_inject_sensor(const char *kind, int nargs, const double *args)
     return 0;
 }
 
+int sim_set_stiffness(double factor)
+{
+    return plant_set_stiffness(&S.pl, factor);
+}
+
 /* The bridge's output across beam b for the duties applied this period. */
 static double bridge_out(int b, double bus)
 {

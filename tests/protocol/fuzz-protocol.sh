@@ -62,6 +62,11 @@ seeds = {
                  + xc(4) + xc(2) + xc(1, 14, 10) + jump(41000) + xc(4) + xc(3)
                  + xc(1, 14, 7) + seg(bytes(7), 1) + xc(2) + xc(1, 14, 30, 1) + xc(3) + xc(1, 13, 5) + xc(2)
                  + frame(9, [2]) + xc(1, 14, 12) + seg(bytes(12), 0) + seg(bytes(12), 1) + xc(2))(bytes(range(100))),
+    # issue 9: the closed loop (SetSpeed 0x0C, SetAmplitude 0x0D) started, changed, left by SetDrive
+    "closedloop": frame(0x0C, struct.pack("<HHH", 1000, 25000, 0)) + run + ticks(64) * 8
+                  + frame(0x0D, struct.pack("<HHH", 2000, 25000, 200)) + ticks(64) * 4
+                  + frame(0x0C, struct.pack("<HHH", 0, 25000, 0)) + frame(0x0C, struct.pack("<HHH", 60000, 25000, 0))
+                  + sd + ticks(64) + frame(0x0C, struct.pack("<HHH", 1000, 31500, 0)) + frame(1, [0]) + ticks(64),
     "bad": frame(2, bytes(5)) + frame(1, [0xFF]) + frame(7, [1]) + frame(2, bytes(6), flags=1) + frame(2, bytes(6), flags=2),
 }
 for name, data in seeds.items():

@@ -36,6 +36,7 @@
 #include "../../firmware/config.h"
 #include "../../firmware/control.h"
 #include "../../firmware/protocol.h"
+#include "../../firmware/regulator.h"
 #include "../../firmware/supervisor.h"
 #include "../../firmware/transfer.h"
 #include "../../host-sim/sim_hw.h"
@@ -54,6 +55,7 @@ typedef struct {
     int32_t cfg[CFG_COUNT];
     uint32_t nvm_writes, nvm_erases;
     transfer_status xfer;
+    uint32_t reg_mode, reg_setpoint; /* issue 9: the closed loop */
 } snapshot;
 
 /* ---- the block transfer's sink for target 14: checks its contract ---- */
@@ -120,6 +122,10 @@ static void take(snapshot *s)
     s->nvm_writes = g_hw.nvm_writes;
     s->nvm_erases = g_hw.nvm_erases;
     transfer_get(&s->xfer);
+    reg_status rg;
+    regulator_get(&rg);
+    s->reg_mode = (uint32_t)rg.mode;
+    s->reg_setpoint = rg.setpoint;
 }
 
 static bool same(const snapshot *a, const snapshot *b)
@@ -175,7 +181,7 @@ static void handle_checked(const hal_can_frame *f)
     CHECK(ignored == !for_us);
     if (!accepted)
         CHECK(same(&before, &after));
-    int n = 0, rejects = 0, hbs = 0, sts = 0, others = 0, xacks = 0;
+    int n = 0, rejects = 0, hbs = 0, sts = 0, exts = 0, others = 0, xacks = 0;
     bool xfer_cmd = cmd == PROTO_TRANSFER_CONTROL || cmd == PROTO_TRANSFER_DATA;
     hal_can_frame out;
     while (sim_can_collect(&out)) {
@@ -193,6 +199,8 @@ static void handle_checked(const hal_can_frame *f)
         } else if (m.cmd == PROTO_TRANSFER_ACK) {
             CHECK(xfer_cmd && m.u.xfer_ack.window == TRANSFER_WINDOW);
             xacks++;
+        } else if (m.cmd == PROTO_STATUS_EXT) {
+            exts++; /* issue 9: with every Status */
         } else {
             CHECK(m.cmd == PROTO_COMMAND_ACK || m.cmd == PROTO_PARAM_VALUE || m.cmd == PROTO_DIAG);
             /* a Diag answers a DiagRequest for its page */
@@ -216,7 +224,8 @@ static void handle_checked(const hal_can_frame *f)
     else if (xfer_cmd) /* TransferData: silent but for a window, a gap, an error */
         CHECK(n == xacks && (cmd == PROTO_TRANSFER_DATA ? n <= 1 : n == 1));
     else if (cmd == PROTO_HEARTBEAT_REQUEST)
-        CHECK(others == 0 && hbs == (f->data[0] & 1) && sts == ((f->data[0] >> 1) & 1) && same(&before, &after));
+        CHECK(others == 0 && hbs == (f->data[0] & 1) && sts == ((f->data[0] >> 1) & 1) && exts == sts &&
+              same(&before, &after));
     else
         CHECK(n == 1 && others == 1 &&
               ((cmd != PROTO_GET_PARAM && cmd != PROTO_DIAG_REQUEST) || same(&before, &after)));

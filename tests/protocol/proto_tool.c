@@ -45,6 +45,7 @@ typedef struct {
 #define D(n, member, t, pg) {n, offsetof(proto_msg, u.diag.p.member), t, pg, 0}
 #define X(n, member, t) {n, offsetof(proto_msg, u.member), t, PROTO_XFER_BEGIN, 0}
 #define DB(n, bitv) {n, offsetof(proto_msg, u.diag.p.run.health), BIT, PROTO_DIAG_RUN, bitv}
+#define FB(n, member, bitv) {n, offsetof(proto_msg, u.member), BIT, ANY_PAGE, bitv}
 
 static const layout LAYOUTS[] = {
     {PROTO_ENABLE, {F("Run", enable.run, U8), F("ClearFaults", enable.clear_faults, U8)}},
@@ -96,6 +97,18 @@ static const layout LAYOUTS[] = {
     {PROTO_TRANSFER_ACK,
      {F("State", xfer_ack.state, U8), F("Target", xfer_ack.target, U8), F("NextSegment", xfer_ack.next_segment, U16),
       F("Error", xfer_ack.error, U8), F("Detail", xfer_ack.detail, U8), F("Window", xfer_ack.window, U8)}},
+    /* issue 9: the closed loop and the tracked resonance */
+    {PROTO_SET_SPEED,
+     {F("Speed_mm_s", setpoint.value, U16), F("Frequency_Hz", setpoint.freq_cHz, U16),
+      F("RampTime_ms", setpoint.ramp_ms, U16)}},
+    {PROTO_SET_AMPLITUDE,
+     {F("Amplitude_um", setpoint.value, U16), F("Frequency_Hz", setpoint.freq_cHz, U16),
+      F("RampTime_ms", setpoint.ramp_ms, U16)}},
+    {PROTO_STATUS_EXT,
+     {F("Mode", status_ext.mode, U8), FB("Saturated", status_ext.flags, 0), FB("GuardLimited", status_ext.flags, 1),
+      FB("SensorFallback", status_ext.flags, 2), FB("ResonanceTracked", status_ext.flags, 3),
+      F("Resonance_Hz", status_ext.resonance_cHz, U16), F("Setpoint", status_ext.setpoint, U16),
+      F("MeasAmplitude_um", status_ext.meas_amplitude_cum, U16)}},
 };
 #define NLAYOUTS (sizeof LAYOUTS / sizeof LAYOUTS[0])
 

@@ -135,7 +135,7 @@ static void boot(void)
 }
 
 /* The transfer's answers (TransferAck, CommandReject) the firmware sent;
- * Heartbeat and Status skipped. */
+ * the periodic Heartbeat, Status and StatusExt skipped. */
 static int answers(proto_msg *out, int max)
 {
     int n = 0;
@@ -143,7 +143,7 @@ static int answers(proto_msg *out, int max)
     while (sim_can_collect(&f)) {
         proto_msg m;
         assert_int_equal(proto_decode(&f, &m), SUP_OK);
-        if (m.cmd == PROTO_HEARTBEAT || m.cmd == PROTO_STATUS)
+        if (m.cmd == PROTO_HEARTBEAT || m.cmd == PROTO_STATUS || m.cmd == PROTO_STATUS_EXT)
             continue;
         if (n < max)
             out[n] = m;
