@@ -101,6 +101,12 @@ static void adapt(control_ctx *ctl)
     sensor_check_poll(f_cHz);
 }
 
+void app_adapt_ms(void)
+{
+    adapt(control());
+    sup_motion_check(); /* the motion limit, every ms */
+}
+
 void app_poll(void)
 {
     control_ctx *ctl = control();
@@ -108,8 +114,7 @@ void app_poll(void)
     uint32_t now = app_ticks();
     if ((int32_t)(now - A.next_adapt) >= 0) {
         A.next_adapt = now + ctl->c->tick_hz / 1000u;
-        adapt(ctl);
-        sup_motion_check(); /* the motion limit, every ms */
+        app_adapt_ms();
     }
     protocol_poll();
     check_health();

@@ -42,6 +42,12 @@ void app_init(void);
  * (never waits on I/O). */
 void app_poll(void);
 
+/* BACKGROUND, app_poll's per-millisecond work (also the entry of the
+ * Frama-C EVA harness, tests/analysis/eva/harness.c, which interleaves it
+ * with ticks): the transport estimator's frequency factors, kappa and the
+ * sensor check (sensor_check_poll), the motion limit (sup_motion_check). */
+void app_adapt_ms(void);
+
 /* TICK: the entry the board's PWM-period interrupt calls, once per period.
  * Reads the ADC samples, advances the drive, updates the observer and the
  * part-transport estimator, runs the supervisor's checks, writes the

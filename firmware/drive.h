@@ -53,6 +53,14 @@ void drive_init(drive_state *d, uint32_t vbus_uV_per_count, uint16_t vbus_counts
 
 /* TICK. Advances ramps and phase, computes the output for the next PWM
  * period; writes the duties into *out. */
+/* The ramp's invariant (Frama-C EVA; gcc ignores it): amp slews within
+ * the hull of its start and its targets, all in [0, 2^29) (2^-10 mV: up to
+ * 524 V; supervisor.c programs at most vmax_dV <= 300 V); EVA, which
+ * widens the slew's state, checks it at the call (eva-alarms.txt). */
+/*@ requires 0 <= d->amp <= 536870911;
+    requires 0 <= d->amp_target <= 536870911;
+    requires 0 <= d->amp_step <= 536870911;
+*/
 void drive_tick(drive_state *d, const fw_coeffs *c, hal_pwm_duty *out);
 
 /* TICK, every DRIVE_BUS_EVERY-th tick (in turn with other slow work):

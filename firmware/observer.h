@@ -83,6 +83,29 @@ void observer_reset(observer_state *o);
  * zero if on is false: the bridge is off). meas: the measured
  * acceleration at t_k (LSB_A): always gives the residual (innovation);
  * corrects the states only if have_meas and e_mask is set. */
+/* The state invariant (Frama-C EVA, tests/analysis/eva-alarms.txt; gcc
+ * ignores it): the modes' states below 2^28 LSB_Y (1 mm; the worst case
+ * reached is below 2^24, tests/sim/test_bounds.c), the predicted
+ * acceleration cx below 2^26 LSB_A (16 400 m/s^2), the applied inputs
+ * below 2^23 (|u| < 2^22 above), the measurement below 2^25 LSB_A
+ * (config_params.h's least sensor gain). An interval domain can not prove
+ * the induction step of a stable linear recursion (EVA widens it): the
+ * call site's precondition alarm is that step, backed by the modes'
+ * stability and the run-time check of test_bounds.c. */
+/*@
+    requires -268435456 <= o->x[0][0] <= 268435456;
+    requires -268435456 <= o->x[0][1] <= 268435456;
+    requires -268435456 <= o->x[1][0] <= 268435456;
+    requires -268435456 <= o->x[1][1] <= 268435456;
+    requires -268435456 <= o->x[2][0] <= 268435456;
+    requires -268435456 <= o->x[2][1] <= 268435456;
+    requires -268435456 <= o->x[3][0] <= 268435456;
+    requires -268435456 <= o->x[3][1] <= 268435456;
+    requires -67108864 <= o->cx <= 67108864;
+    requires -8388608 <= o->u_now <= 8388608;
+    requires -8388608 <= o->u_prev <= 8388608;
+    requires -33554432 <= meas <= 33554432;
+*/
 void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, bool on, bool have_meas,
                    int32_t meas);
 
@@ -92,11 +115,29 @@ void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, 
  * is for their mean, coeffs.h) and this tick's command to the lock-in.
  * Every sample counts: the sensor's noise averages over all of them. */
 #define OBSERVER_LOCKIN_EVERY 4
+/* The invariant (EVA): the sum of four measurements below 2^27, the
+ * drive's amplitude below 2^29 (drive_tick), the first stages within the
+ * hull of their inputs (first-order low-passes: below 2^30). */
+/*@ requires -134217728 <= meas_sum <= 134217728;
+    requires 0 <= d->amp <= 536870911;
+    requires -1073741824 <= o->dm[0][0] <= 1073741824;
+    requires -1073741824 <= o->dm[0][1] <= 1073741824;
+    requires -1073741824 <= o->du[0] <= 1073741824;
+    requires OBSERVER_DEMOD_SHIFT_MIN <= o->demod_shift <= OBSERVER_DEMOD_SHIFT_MAX;
+*/
 void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t meas_sum);
 
 /* TICK, every OBSERVER_LOCKIN_EVERY-th tick, on another tick than
  * observer_lockin (the tick's slow work is spread over its slots): the
  * lock-in's second stages. */
+/*@ requires -1073741824 <= o->dm[0][0] <= 1073741824;
+    requires -1073741824 <= o->dm[0][1] <= 1073741824;
+    requires -1073741824 <= o->du[0] <= 1073741824;
+    requires -1073741824 <= o->dm[1][0] <= 1073741824;
+    requires -1073741824 <= o->dm[1][1] <= 1073741824;
+    requires -1073741824 <= o->du[1] <= 1073741824;
+    requires OBSERVER_DEMOD_SHIFT_MIN <= o->demod_shift <= OBSERVER_DEMOD_SHIFT_MAX;
+*/
 void observer_lockin_out(observer_state *o);
 
 /* The lock-in's measured response against the model's own, H(f) u. */

@@ -71,6 +71,16 @@ void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
 void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_cHz);
 
 /* TICK: the part's stage, from the platform's acceleration (LSB_A). */
+/* The invariants (Frama-C EVA; gcc ignores them): the part's state is
+ * reset when the gap leaves [0, TRANSPORT_GAP_MAX], so gap and vel stay
+ * bounded; the speed filter stays in the hull of its inputs (|v_q8| <
+ * 2^31, transport_init's inv_u_max_q24): EVA, which widens them, checks
+ * them at the call (eva-alarms.txt). The inputs come from the observer,
+ * bounded by observer_tick's invariant. */
+/*@ requires 0 <= t->gap <= TRANSPORT_GAP_MAX;
+    requires -268435456 <= t->vel <= 268435456;
+    requires -536870912 <= accel <= 536870912;
+*/
 void transport_stage_tick(transport_state *t, const fw_coeffs *c, int32_t accel);
 
 /* TICK, every TRANSPORT_SPEED_EVERY-th tick, in two halves on
@@ -79,6 +89,7 @@ void transport_stage_tick(transport_state *t, const fw_coeffs *c, int32_t accel)
  * (m/s * 2^21), then the speed and distance from it. */
 #define TRANSPORT_SPEED_EVERY 4
 void transport_gamma_tick(transport_state *t, int32_t y, int32_t ydot);
+/*@ requires -1073741824 <= t->speed_q8 <= 1073741824; */
 void transport_speed_tick(transport_state *t, const fw_coeffs *c);
 
 /* BACKGROUND helpers (divide). */

@@ -214,7 +214,8 @@ def fanalyzer_files(files, flags):
 
 # ---- Frama-C EVA ----
 EVA_SRC = ["firmware/control.c", "firmware/drive.c", "firmware/observer.c", "firmware/transport.c",
-           "firmware/supervisor.c", "firmware/config.c", "firmware/coeffs.c"]
+           "firmware/supervisor.c", "firmware/config.c", "firmware/coeffs.c", "firmware/app.c",
+           "firmware/sensor_check.c"]
 
 
 def eva():
@@ -229,7 +230,7 @@ def eva():
            # -warn-signed-downcast: a value that leaves its fixed-point format
            # on a cast to a narrower signed type (the reciprocal's and the
            # transport's defects were of that kind)
-           + ["-warn-signed-downcast", "-eva", "-eva-precision", "3", "-eva-msg-key=-summary", "-then", "-report-csv", report,
+           + ["-warn-signed-downcast", "-eva", "-eva-precision", "1", "-eva-msg-key=-summary", "-then", "-report-csv", report,
               "-report-no-proven"])
     # cached like the other tools (run_cached's key)
     cached = os.path.join(adir, "cache", "eva-" + _inputs_digest(cmd))

@@ -1,19 +1,44 @@
 /* harness.c - Frama-C EVA's entry point for the tick path: the firmware
  * initialised as app_init() does (defaults, then every configuration
  * parameter set to any value its row allows, through cfg_set's checks),
- * then any sequence of ticks interleaved with the BACKGROUND work that
- * changes what the tick sees (a drive command, Enable/Stop, the
- * per-millisecond frequency factors and observer adaptation). Each
- * alarm EVA raises is listed in tests/analysis/eva-alarms.txt. */
+ * then any sequence of ticks (control_tick, the real one) interleaved with
+ * the BACKGROUND work that changes what the tick reads, each the real
+ * code, not a copy:
+ *   - a drive command (sup_set_drive: any voltage, frequency, ramp),
+ *     Enable/Stop (sup_enable), ClearFaults, the command timeout;
+ *   - a configuration change at run time (cfg_set: any parameter, any
+ *     value its row allows; sup_apply_config, the sensor's scale);
+ *   - app_poll's per-pass sensor sample (sensor_check_sample) and its
+ *     per-millisecond work (app_adapt_ms, app.h: the transport estimator's
+ *     frequency factors, kappa through observer_adapt and the sensor check,
+ *     the motion limit).
+ * app_poll itself is not called: the rest of it is CAN I/O and the
+ * watchdog, which write nothing the tick reads but main_beat (a counter
+ * the tick compares for equality only). Each alarm EVA raises is listed,
+ * with its reason, in tests/analysis/eva-alarms.txt. */
 #include "__fc_builtin.h"
 
 #include "app.h"
 #include "config.h"
 #include "config_params.h"
 #include "control.h"
+#include "sensor_check.h"
 #include "supervisor.h"
 
 #define CFG_SET_ANY(index, name, unit, lo, hi, dflt) (void)cfg_set(index, Frama_C_interval(lo, hi));
+#define CFG_CASE(index, name, unit, lo, hi, dflt)                                                                   \
+    case index:                                                                                                    \
+        (void)cfg_set(index, Frama_C_interval(lo, hi));                                                            \
+        break;
+
+static void cfg_set_any(void)
+{
+    switch (Frama_C_interval(0, CFG_COUNT - 1)) {
+        CFG_PARAMS(CFG_CASE)
+    default:
+        break;
+    }
+}
 
 int main(void)
 {
@@ -21,10 +46,9 @@ int main(void)
     control_init(&fw_coeffs_default);
     sup_init();
     CFG_PARAMS(CFG_SET_ANY)
-    control_ctx *ctl = control();
     /* the loop: EVA widens it to any number of iterations */
     while (Frama_C_nondet(0, 1)) {
-        switch (Frama_C_interval(0, 4)) {
+        switch (Frama_C_interval(0, 7)) {
         case 0:
             (void)sup_set_drive((uint32_t)Frama_C_interval(0, 3000), (uint32_t)Frama_C_interval(100, 50000),
                                 (uint32_t)Frama_C_interval(0, 60000));
@@ -32,13 +56,21 @@ int main(void)
         case 1:
             (void)sup_enable(Frama_C_nondet(0, 1));
             break;
-        case 2: {
-            uint32_t f_cHz = drive_freq_of(ctl->drive.inc, ctl->c->tick_hz);
-            transport_set_frequency(&ctl->est, ctl->c, f_cHz);
-            if (ctl->sensor_on)
-                (void)observer_adapt(&ctl->obs, ctl->c, f_cHz);
+        case 2:
+            if (Frama_C_nondet(0, 1))
+                (void)sup_clear_faults();
+            else
+                sup_command_timeout();
             break;
-        }
+        case 3:
+            cfg_set_any();
+            break;
+        case 4:
+            sensor_check_sample();
+            break;
+        case 5:
+            app_adapt_ms();
+            break;
         default:
             control_tick();
             break;
