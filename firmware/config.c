@@ -79,6 +79,7 @@ sup_reject cfg_set(uint32_t index, int32_t value)
     if (index >= CFG_COUNT)
         return SUP_REJ_UNKNOWN_COMMAND;
     int32_t cand[CFG_COUNT];
+    /*@ loop unroll CFG_COUNT; */ /* Frama-C EVA: each element initialised */
     for (int i = 0; i < CFG_COUNT; i++)
         cand[i] = values[i];
     cand[index] = value;

@@ -18,6 +18,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "../hal/hal_adc.h"
 #include "coeffs.h"
 #include "drive.h"
 #include "observer.h"
@@ -67,5 +68,17 @@ void control_sensor_reset(void);
 
 /* The one instance. */
 control_ctx *control(void);
+
+/* BACKGROUND: the accelerometer's zero in use (0.01 count), the configured
+ * offset plus the tracked drift (sensor_check.h), kept within the ADC's
+ * range (a zero outside it has every reading on one side: no use). Then
+ * the tick's measurement, (counts * 100 - zero) * sens_k >> 16 with sens_k
+ * at most 40960 * 2^16 / 500 (the least sensor gain), stays below 2^25
+ * LSB_A (observer.h's invariant; Frama-C EVA proves it). */
+static inline int32_t control_sens_zero(int32_t offset_cc, int32_t drift_cc)
+{
+    int32_t z = offset_cc + drift_cc;
+    return z < 0 ? 0 : z > (int32_t)HAL_ADC_MAX * 100 ? (int32_t)HAL_ADC_MAX * 100 : z;
+}
 
 #endif

@@ -54,12 +54,12 @@ void drive_init(drive_state *d, uint32_t vbus_uV_per_count, uint16_t vbus_counts
 /* TICK. Advances ramps and phase, computes the output for the next PWM
  * period; writes the duties into *out. */
 /* The ramp's invariant (Frama-C EVA; gcc ignores it): amp slews within
- * the hull of its start and its targets, all in [0, 2^29) (2^-10 mV: up to
- * 524 V; supervisor.c programs at most vmax_dV <= 300 V); EVA, which
+ * the hull of its start and its targets, all in [0, 2^29 - 2^26] (2^-10 mV:
+ * up to 458 V; supervisor.c programs at most vmax_dV <= 300 V); EVA, which
  * widens the slew's state, checks it at the call (eva-alarms.txt). */
-/*@ requires 0 <= d->amp <= 536870911;
-    requires 0 <= d->amp_target <= 536870911;
-    requires 0 <= d->amp_step <= 536870911;
+/*@ requires 0 <= d->amp <= 469762048;
+    requires 0 <= d->amp_target <= 469762048;
+    requires 0 <= d->amp_step <= 469762048;
 */
 void drive_tick(drive_state *d, const fw_coeffs *c, hal_pwm_duty *out);
 
@@ -75,6 +75,9 @@ void drive_tick(drive_state *d, const fw_coeffs *c, hal_pwm_duty *out);
  * Enable (SUP_FLAG_BUS_SETTLING). From any start, within 1 % in at most 8
  * updates (32 ticks, 0.8 ms at 40 kHz) of a step (tests/sim/test_safety.c). */
 #define DRIVE_BUS_EVERY 4
+/* The invariant (Frama-C EVA; gcc ignores it): the bus filter (mV * 16)
+ * stays in the hull of its inputs, readings below 2^19 mV (333 V). */
+/*@ requires 0 <= d->vbus_mV_f16 <= 8388608; */
 void drive_bus_tick(drive_state *d, uint16_t vbus_counts);
 
 /* Any (the caller keeps *d still: the tick masked): settled, and the

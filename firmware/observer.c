@@ -178,6 +178,11 @@ void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool 
     r->ki = (int32_t)(ki < -two ? -two : ki > two ? two : ki);
     if (!move_kappa)
         return;
+    /* kappa's target from the clamped ratio: the same target as from the
+     * raw one (a part beyond +-2 makes |kappa|^2 > 2, clamped below
+     * either way), and kr - kappa_r then fits 32 bits for EVA too */
+    kr = r->kr;
+    ki = r->ki;
     /* |kappa|^2 in Q30, from 15-bit-shifted parts (|kappa| < 3: no overflow) */
     int64_t mag2 = (kr >> 15) * (kr >> 15) + (ki >> 15) * (ki >> 15);
     if (mag2 < ONE_Q30 / 4 || mag2 > 2 * (int64_t)ONE_Q30) {

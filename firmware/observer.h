@@ -85,7 +85,8 @@ void observer_reset(observer_state *o);
  * corrects the states only if have_meas and e_mask is set. */
 /* The state invariant (Frama-C EVA, tests/analysis/eva-alarms.txt; gcc
  * ignores it): the modes' states below 2^28 LSB_Y (1 mm; the worst case
- * reached is below 2^24, tests/sim/test_bounds.c), the predicted
+ * reached, 300 V near the resonance guard, is 2.6e7 < 2^25: test_bounds.c
+ * in tests/sim/), the predicted
  * acceleration cx below 2^26 LSB_A (16 400 m/s^2), the applied inputs
  * below 2^23 (|u| < 2^22 above), the measurement below 2^25 LSB_A
  * (config_params.h's least sensor gain). An interval domain can not prove
@@ -116,13 +117,14 @@ void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, 
  * Every sample counts: the sensor's noise averages over all of them. */
 #define OBSERVER_LOCKIN_EVERY 4
 /* The invariant (EVA): the sum of four measurements below 2^27, the
- * drive's amplitude below 2^29 (drive_tick), the first stages within the
- * hull of their inputs (first-order low-passes: below 2^30). */
+ * drive's amplitude below 2^29 - 2^26 (drive_tick; 458 V), the stages
+ * within the hull of their inputs (first-order low-passes): the
+ * measurement's below 2^30, the command's (4 amp) below 2^31 - 2^27. */
 /*@ requires -134217728 <= meas_sum <= 134217728;
-    requires 0 <= d->amp <= 536870911;
+    requires 0 <= d->amp <= 469762048;
     requires -1073741824 <= o->dm[0][0] <= 1073741824;
     requires -1073741824 <= o->dm[0][1] <= 1073741824;
-    requires -1073741824 <= o->du[0] <= 1073741824;
+    requires 0 <= o->du[0] <= 2013265920;
     requires OBSERVER_DEMOD_SHIFT_MIN <= o->demod_shift <= OBSERVER_DEMOD_SHIFT_MAX;
 */
 void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t meas_sum);
@@ -132,10 +134,10 @@ void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t m
  * lock-in's second stages. */
 /*@ requires -1073741824 <= o->dm[0][0] <= 1073741824;
     requires -1073741824 <= o->dm[0][1] <= 1073741824;
-    requires -1073741824 <= o->du[0] <= 1073741824;
+    requires 0 <= o->du[0] <= 2013265920;
     requires -1073741824 <= o->dm[1][0] <= 1073741824;
     requires -1073741824 <= o->dm[1][1] <= 1073741824;
-    requires -1073741824 <= o->du[1] <= 1073741824;
+    requires 0 <= o->du[1] <= 2013265920;
     requires OBSERVER_DEMOD_SHIFT_MIN <= o->demod_shift <= OBSERVER_DEMOD_SHIFT_MAX;
 */
 void observer_lockin_out(observer_state *o);

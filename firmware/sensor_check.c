@@ -67,7 +67,11 @@ static void noise_update(control_ctx *ctl)
         return;
     uint32_t q = d / n;
     int32_t mean = (int32_t)(q > (uint32_t)INT32_MAX / 2 ? (uint32_t)INT32_MAX / 2 : q);
-    sc->noise += (mean - sc->noise) / 16;
+    int32_t nz = sc->noise + (mean - sc->noise) / 16;
+    /* within the hull of the means [0, INT32_MAX / 2] (a first-order
+     * filter); the clamp states it for Frama-C EVA, which widens the
+     * filter's state (BACKGROUND: no tick cost) */
+    sc->noise = nz < 0 ? 0 : nz > INT32_MAX / 2 ? INT32_MAX / 2 : nz;
 }
 
 void sensor_check_sample(void)
@@ -90,12 +94,16 @@ static void track_zero(control_ctx *ctl)
     sc->res_sum = 0;
     sc->res_n = 0;
     const int64_t lim = (int64_t)1 << 30;
+    /* a residual's mean is below 2^26 (sensor_check_sample); clamped at the
+     * tracker's own range, so the sum below can not overflow whatever the
+     * sum above held (Frama-C EVA can not relate res_sum to res_n) */
+    mean = mean > lim ? lim : mean < -lim ? -lim : mean;
     sc->dc_int += mean;
     sc->dc_int = sc->dc_int > lim ? lim : sc->dc_int < -lim ? -lim : sc->dc_int;
     /* Q4: P 1/32 is mean / 2, I 1/2048 is dc_int / 128 */
     int64_t dc = (int64_t)sc->dc_q4 + mean / 2 + sc->dc_int / 128;
     sc->dc_q4 = (int32_t)(dc > lim ? lim : dc < -lim ? -lim : dc);
-    int32_t zero = ctl->sens_offset_cc + fx_mulhi(sc->dc_q4, sc->cc_per_q4);
+    int32_t zero = control_sens_zero(ctl->sens_offset_cc, fx_mulhi(sc->dc_q4, sc->cc_per_q4));
     uint32_t m = hal_irq_save();
     ctl->sens_zero_cc = zero;
     hal_irq_restore(m);

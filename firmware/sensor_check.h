@@ -95,6 +95,12 @@ void sensor_check_reset(sensor_check_state *sc);
  * free-running (it wraps; the background takes differences). About 12
  * instructions. Samples at the rail make it large for a few updates (the
  * rail is a fault of its own). */
+/* The invariant (Frama-C EVA; gcc ignores it): the residuals below 2^27
+ * (|meas| < 2^25, |cx| < 2^26: observer_tick's invariant). */
+/*@ requires -134217728 <= resid <= 134217728;
+    requires -134217728 <= sc->r1 <= 134217728;
+    requires -134217728 <= sc->r2 <= 134217728;
+*/
 static inline void sensor_check_noise_tick(sensor_check_state *sc, int32_t resid)
 {
     int32_t d2 = resid - 2 * sc->r1 + sc->r2;

@@ -113,7 +113,7 @@ void sup_apply_config(void)
     ctl->sensor_on = sensor_on;
     ctl->sens_offset_cc = cfg_get(CFG_SENSOR_OFFSET);
     /* the zero in use keeps the tracked drift (sensor_check.h) */
-    ctl->sens_zero_cc = ctl->sens_offset_cc + fx_mulhi(ctl->sc.dc_q4, ctl->sc.cc_per_q4);
+    ctl->sens_zero_cc = control_sens_zero(ctl->sens_offset_cc, fx_mulhi(ctl->sc.dc_q4, ctl->sc.cc_per_q4));
     ctl->sens_k = k;
     hal_irq_restore(m);
 }
@@ -351,12 +351,15 @@ static uint32_t motion_limit_cum(uint32_t f_cHz)
 {
     uint32_t amax = (uint32_t)cfg_get(CFG_AMP_MAX_CUM);
     if (f_cHz == 0)
-        return amax;
+        return amax > 0 ? amax : 1;
     /* A = a / (2 pi f)^2: in 0.01 um, a in m/s^2, f in 0.01 Hz:
      * A = a * 1e8 * 1e4 / (4 pi^2 f_cHz^2); 1e12 / (4 pi^2) = 25330295910 */
     uint64_t w2 = (uint64_t)f_cHz * f_cHz;
     uint64_t acc = (uint64_t)(uint32_t)cfg_get(CFG_ACCEL_MAX) * 25330295910ull / w2;
-    return acc < amax ? (uint32_t)acc : amax;
+    uint32_t lim = acc < amax ? (uint32_t)acc : amax;
+    /* >= 100 for any configuration (amp_max_cum >= 100; accel_max >= 10 at
+     * 500 Hz gives 101); never 0, a divisor of motion_target */
+    return lim > 0 ? lim : 1;
 }
 
 /* The platform amplitude the accelerometer measures, 0.01 um: the
@@ -366,7 +369,8 @@ static uint32_t motion_limit_cum(uint32_t f_cHz)
  * 1e12 / (4 pi^2) / 32768 = 773020.3). */
 static uint32_t measured_amp_cum(int32_t dm_s, int32_t dm_c, uint32_t f_cHz)
 {
-    uint64_t x = (uint64_t)((int64_t)dm_s * dm_s + (int64_t)dm_c * dm_c), r = 0;
+    /* each square below 2^62, their sum below 2^63: unsigned */
+    uint64_t x = (uint64_t)((int64_t)dm_s * dm_s) + (uint64_t)((int64_t)dm_c * dm_c), r = 0;
     for (uint64_t bit = (uint64_t)1 << 62; bit; bit >>= 2) {
         if (x >= r + bit) {
             x -= r + bit;
@@ -403,6 +407,11 @@ static uint32_t motion_amplitude_cum(bool sensor, const transport_state *est, in
  * 0.01 um; a <= lim * MOTION_TRIP_PERMILLE / 1000): t the present target
  * (2^-10 mV), set the setpoint's, amp the applied amplitude. Updates
  * sup.motion (whether the limit is acting). */
+/*@ requires 0 <= t <= 469762048;
+    requires 0 <= set <= 469762048;
+    requires 0 <= amp <= 469762048;
+    requires lim >= 1;
+*/
 static int32_t motion_target(int32_t t, int32_t set, int32_t amp, uint32_t a, uint32_t lim)
 {
     if (a > lim) {

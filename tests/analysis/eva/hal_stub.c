@@ -77,3 +77,21 @@ int cfg_store_load(uint32_t *words, uint32_t n_words)
     (void)n_words;
     return -1;
 }
+
+/* fixed.h's fx_recip_seed: gcc's count of leading zeros (one CLZ on the
+ * Cortex-M4), as code: Frama-C's own specification of the builtin has no
+ * bound on its result. x > 0 there. */
+/*@ requires x > 0;
+    ensures 0 <= \result <= 31;
+    assigns \result \from x;
+*/
+int __builtin_clz(unsigned int x)
+{
+    int n = 0;
+    /*@ loop unroll 32; */
+    while (!(x & 0x80000000u)) {
+        x <<= 1;
+        n++;
+    }
+    return n;
+}
