@@ -119,6 +119,11 @@ static int32_t demod_shift_for(uint32_t tick_hz, uint32_t f_cHz)
     return sh;
 }
 
+static inline int64_t clamp64(int64_t v, int64_t lim)
+{
+    return v < -lim ? -lim : v > lim ? lim : v;
+}
+
 void observer_reset_kappa(observer_state *o)
 {
     o->kappa_r = ONE_Q30;
@@ -166,7 +171,14 @@ void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool 
         while ((big >> sh) > 32767)
             sh++;
         mr >>= sh, mi >>= sh, pr >>= sh, pi >>= sh;
+        /* the ranges just established (|P| parts <= 32767, |M| parts <=
+         * 2 |P|), restated as clamps that change nothing, for Frama-C EVA,
+         * which can not relate them to the loop above (BACKGROUND: free) */
+        pr = clamp64(pr, 32767), pi = clamp64(pi, 32767);
+        mr = clamp64(mr, 65535), mi = clamp64(mi, 65535);
         int64_t den = pr * pr + pi * pi;
+        if (den == 0) /* never: big >> sh >= 2^14, so den >= 2^28 */
+            return;
         kr = ((mr * pr + mi * pi) * ONE_Q30) / den;
         ki = ((mi * pr - mr * pi) * ONE_Q30) / den;
     }
@@ -189,6 +201,8 @@ void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool 
         kr = kr < ONE_Q30 / 2 ? ONE_Q30 / 2 : kr > two ? two : kr;
         ki = 0;
     }
-    o->kappa_r += (int32_t)((kr - o->kappa_r) >> 3);
-    o->kappa_i += (int32_t)((ki - o->kappa_i) >> 3);
+    /* kappa stays within the hull of its targets (+-2); the clamp states
+     * it for EVA, which widens the filter */
+    o->kappa_r = (int32_t)clamp64(o->kappa_r + ((kr - o->kappa_r) >> 3), two);
+    o->kappa_i = (int32_t)clamp64(o->kappa_i + ((ki - o->kappa_i) >> 3), two);
 }

@@ -119,11 +119,12 @@ void observer_tick(observer_state *o, const fw_coeffs *c, const drive_state *d, 
 /* The invariant (EVA): the sum of four measurements below 2^27, the
  * drive's amplitude below 2^29 - 2^26 (drive_tick; 458 V), the stages
  * within the hull of their inputs (first-order low-passes): the
- * measurement's below 2^30, the command's (4 amp) below 2^31 - 2^27. */
+ * measurement's below 2^29 (|meas_sum * 8 * sin| >> 32), the command's
+ * (4 amp) below 2^31 - 2^27. */
 /*@ requires -134217728 <= meas_sum <= 134217728;
     requires 0 <= d->amp <= 469762048;
-    requires -1073741824 <= o->dm[0][0] <= 1073741824;
-    requires -1073741824 <= o->dm[0][1] <= 1073741824;
+    requires -536870912 <= o->dm[0][0] <= 536870912;
+    requires -536870912 <= o->dm[0][1] <= 536870912;
     requires 0 <= o->du[0] <= 2013265920;
     requires OBSERVER_DEMOD_SHIFT_MIN <= o->demod_shift <= OBSERVER_DEMOD_SHIFT_MAX;
 */
@@ -132,11 +133,11 @@ void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t m
 /* TICK, every OBSERVER_LOCKIN_EVERY-th tick, on another tick than
  * observer_lockin (the tick's slow work is spread over its slots): the
  * lock-in's second stages. */
-/*@ requires -1073741824 <= o->dm[0][0] <= 1073741824;
-    requires -1073741824 <= o->dm[0][1] <= 1073741824;
+/*@ requires -536870912 <= o->dm[0][0] <= 536870912;
+    requires -536870912 <= o->dm[0][1] <= 536870912;
     requires 0 <= o->du[0] <= 2013265920;
-    requires -1073741824 <= o->dm[1][0] <= 1073741824;
-    requires -1073741824 <= o->dm[1][1] <= 1073741824;
+    requires -536870912 <= o->dm[1][0] <= 536870912;
+    requires -536870912 <= o->dm[1][1] <= 536870912;
     requires 0 <= o->du[1] <= 2013265920;
     requires OBSERVER_DEMOD_SHIFT_MIN <= o->demod_shift <= OBSERVER_DEMOD_SHIFT_MAX;
 */

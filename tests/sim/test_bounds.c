@@ -30,7 +30,7 @@
 #define B_CX (1L << 26)    /* observer cx */
 #define B_U (1L << 23)     /* u_now, u_prev */
 #define B_INNO (1L << 27)  /* sensor_check_noise_tick's residual */
-#define B_LOCKIN (1L << 30) /* dm */
+#define B_LOCKIN (1L << 29) /* dm */
 #define B_DU (2013265920L)  /* du: 2^31 - 2^27 */
 #define B_AMP (469762048L)  /* 2^29 - 2^26: 458 V */
 #define AMP_300V (300000L * 1024) /* the largest amp supervisor.c programs (vmax_dV <= 3000) */
@@ -39,7 +39,7 @@
 #define MARGIN 4 /* the largest value seen must stay below bound / MARGIN */
 
 typedef struct {
-    long x, cx, u, inno, lockin, du, amp, vel, speed;
+    long x, cx, u, inno, lockin, du, amp, vel, speed, y, ydot;
 } maxima;
 
 static long mag(long v)
@@ -61,6 +61,8 @@ static void sample(maxima *m)
         for (int j = 0; j < 2; j++)
             upd(&m->x, o->x[i][j]);
     upd(&m->cx, o->cx);
+    upd(&m->y, o->y);
+    upd(&m->ydot, o->ydot);
     upd(&m->u, o->u_now);
     upd(&m->u, o->u_prev);
     upd(&m->inno, o->innovation);
@@ -115,9 +117,11 @@ static void run(maxima *m, double volts, double hz, double seconds, const char *
 static void check(const char *what, const maxima *m)
 {
     printf("  %-44s |x| %9ld (2^28 %ld) |cx| %9ld (2^26) |u| %8ld (2^23) |resid| %9ld (2^27)\n"
-           "  %-44s |dm| %10ld (2^30) du %10ld (%ld) amp %9ld (%ld) |vel| %8ld (2^28) |speed| %9ld (2^30)\n",
+           "  %-44s |dm| %10ld (2^29) du %10ld (%ld) amp %9ld (%ld) |vel| %8ld (2^28) |speed| %9ld (2^30)\n",
            what, m->x, B_X, m->cx, m->u, m->inno, "", m->lockin, m->du, B_DU, m->amp, B_AMP, m->vel, m->speed);
+    printf("  %-44s |y| %9ld |ydot| %8ld (transport.h: below 2^21)\n", "", m->y, m->ydot);
     assert_true(m->x < B_X / MARGIN);
+    assert_true(m->ydot < (1L << 21) / MARGIN);
     assert_true(m->cx < B_CX / MARGIN);
     assert_true(m->u < B_U / MARGIN);
     assert_true(m->inno < B_INNO / MARGIN);
@@ -158,6 +162,24 @@ static void test_sensor_faults(void **unused)
     }
 }
 
+/* The configuration's extreme: the resonance guard at its row's largest
+ * (0.99 of the resonance, 326.7 Hz), the motion limit at its largest
+ * (500 um, 5000 m/s^2), 300 V just below the guard. */
+static void test_guard_at_its_limit(void **unused)
+{
+    (void)unused;
+    for (int sensor = 1; sensor >= 0; sensor--) {
+        maxima m = {0};
+        boot(NULL, sensor);
+        assert_int_equal(cfg_set(CFG_RES_GUARD_PERMILLE, 990), SUP_OK);
+        assert_int_equal(cfg_set(CFG_FMAX_CHZ, 50000), SUP_OK);
+        assert_int_equal(cfg_set(CFG_AMP_MAX_CUM, 50000), SUP_OK);
+        assert_int_equal(cfg_set(CFG_ACCEL_MAX, 5000), SUP_OK);
+        run(&m, 300, 326.6, 1.5, NULL, 0);
+        check(sensor ? "guard 0.99, 300 V / 326.6 Hz, sensor" : "guard 0.99, 300 V / 326.6 Hz, no sensor", &m);
+    }
+}
+
 static void test_heavier_plant(void **unused)
 {
     (void)unused;
@@ -173,6 +195,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_vmax_near_guard),
         cmocka_unit_test(test_sensor_faults),
+        cmocka_unit_test(test_guard_at_its_limit),
         cmocka_unit_test(test_heavier_plant),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
