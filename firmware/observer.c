@@ -130,6 +130,29 @@ void observer_reset_kappa(observer_state *o)
     o->kappa_i = 0;
 }
 
+/* kappa = M / P (Q2.30), for |M| <= 2 |P| per component and the larger
+ * part of P, big, at least 2^14: P scaled to below 2^15 (M then below
+ * 2^16), so (mr pr + mi pi) < 2^33 and times 2^30 fits; den >= 2^28.
+ * False only if den were 0 (never: big >> sh >= 2^14). */
+static bool ratio_of(int64_t big, int64_t mr, int64_t mi, int64_t pr, int64_t pi, int64_t *kr, int64_t *ki)
+{
+    int sh = 0;
+    while ((big >> sh) > 32767)
+        sh++;
+    mr >>= sh, mi >>= sh, pr >>= sh, pi >>= sh;
+    /* the ranges just established (|P| parts <= 32767, |M| parts <=
+     * 2 |P|), restated as clamps that change nothing, for Frama-C EVA,
+     * which can not relate them to the loop above (BACKGROUND: free) */
+    pr = clamp64(pr, 32767), pi = clamp64(pi, 32767);
+    mr = clamp64(mr, 65535), mi = clamp64(mi, 65535);
+    int64_t den = pr * pr + pi * pi;
+    if (den == 0)
+        return false;
+    *kr = ((mr * pr + mi * pi) * ONE_Q30) / den;
+    *ki = ((mi * pr - mr * pi) * ONE_Q30) / den;
+    return true;
+}
+
 void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool move_kappa, observer_ratio *r)
 {
     r->valid = false;
@@ -160,27 +183,12 @@ void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool 
     t = mi < 0 ? -mi : mi;
     if (t > bigm)
         bigm = t;
-    int64_t kr, ki;
+    int64_t kr = ONE_Q30, ki = 0;
     if (bigm > 2 * big) {
         kr = 2 * (int64_t)ONE_Q30; /* clamped below */
         ki = 0;
-    } else {
-        /* kappa = M / P, P scaled to below 2^15 (M then below 2^16), so
-         * (mr pr + mi pi) < 2^33 and times 2^30 fits; den >= 2^28 */
-        int sh = 0;
-        while ((big >> sh) > 32767)
-            sh++;
-        mr >>= sh, mi >>= sh, pr >>= sh, pi >>= sh;
-        /* the ranges just established (|P| parts <= 32767, |M| parts <=
-         * 2 |P|), restated as clamps that change nothing, for Frama-C EVA,
-         * which can not relate them to the loop above (BACKGROUND: free) */
-        pr = clamp64(pr, 32767), pi = clamp64(pi, 32767);
-        mr = clamp64(mr, 65535), mi = clamp64(mi, 65535);
-        int64_t den = pr * pr + pi * pi;
-        if (den == 0) /* never: big >> sh >= 2^14, so den >= 2^28 */
-            return;
-        kr = ((mr * pr + mi * pi) * ONE_Q30) / den;
-        ki = ((mi * pr - mr * pi) * ONE_Q30) / den;
+    } else if (!ratio_of(big, mr, mi, pr, pi, &kr, &ki)) {
+        return;
     }
     /* the ratio as measured, for the sensor check (kr, ki within +-2 as
      * above: |M| <= 2 |P| per component bounds them) */
