@@ -229,7 +229,10 @@ def eva():
             os.path.join(HERE, "eva", "harness.c"), os.path.join(HERE, "eva", "hal_stub.c")] + EVA_SRC
            # -warn-signed-downcast: a value that leaves its fixed-point format
            # on a cast to a narrower signed type (the reciprocal's and the
-           # transport's defects were of that kind)
+           # transport's defects were of that kind). -eva-precision 1: the
+           # state invariants are ACSL preconditions (eva-alarms.txt's
+           # header) rather than what precision would have to infer; 3 took
+           # about 3 minutes here (2 shared cores), 1 takes 20 to 50 s
            + ["-warn-signed-downcast", "-eva", "-eva-precision", "1", "-eva-msg-key=-summary", "-then", "-report-csv", report,
               "-report-no-proven"])
     # cached like the other tools (run_cached's key)

@@ -1,6 +1,8 @@
 # tests/sim/: the firmware's control loop on host-sim (issue 3's figures),
-# the configuration store, the generated coefficients, and the regression
-# scenarios.
+# the configuration store, the generated coefficients, the run-time check
+# of Frama-C EVA's state invariants (test_bounds: the ACSL bounds of the tick
+# path hold with a margin in the worst cases; tests/analysis/eva-alarms.txt),
+# and the regression scenarios.
 
 SIM_TESTS := sim/test_control sim/test_config_store sim/test_coeffs sim/test_safety sim/test_watchdog \
              sim/test_sensor sim/test_transport_fw sim/test_bounds
