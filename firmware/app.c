@@ -107,6 +107,16 @@ static void adapt(control_ctx *ctl)
     sensor_check_poll(f_cHz);
 }
 
+void app_adapt_ms(void)
+{
+    adapt(control());
+    sup_motion_check(); /* the motion limit, every ms */
+    sweep_poll();       /* the identification sweep (sweep.h), every ms */
+    /* issue 9: the tracked resonance, its guard and the closed loop */
+    resonance_poll();
+    regulator_poll();
+}
+
 void app_poll(void)
 {
     control_ctx *ctl = control();
@@ -114,12 +124,7 @@ void app_poll(void)
     uint32_t now = app_ticks();
     if ((int32_t)(now - A.next_adapt) >= 0) {
         A.next_adapt = now + ctl->c->tick_hz / 1000u;
-        adapt(ctl);
-        sup_motion_check(); /* the motion limit, every ms */
-        sweep_poll();       /* the identification sweep (sweep.h), every ms */
-        /* issue 9: the tracked resonance, its guard and the closed loop */
-        resonance_poll();
-        regulator_poll();
+        app_adapt_ms();
     }
     protocol_poll();
     check_health();

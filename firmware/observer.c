@@ -119,10 +119,38 @@ static int32_t demod_shift_for(uint32_t tick_hz, uint32_t f_cHz)
     return sh;
 }
 
+static inline int64_t clamp64(int64_t v, int64_t lim)
+{
+    return v < -lim ? -lim : v > lim ? lim : v;
+}
+
 void observer_reset_kappa(observer_state *o)
 {
     o->kappa_r = ONE_Q30;
     o->kappa_i = 0;
+}
+
+/* kappa = M / P (Q2.30), for |M| <= 2 |P| per component and the larger
+ * part of P, big, at least 2^14: P scaled to below 2^15 (M then below
+ * 2^16), so (mr pr + mi pi) < 2^33 and times 2^30 fits; den >= 2^28.
+ * False only if den were 0 (never: big >> sh >= 2^14). */
+static bool ratio_of(int64_t big, int64_t mr, int64_t mi, int64_t pr, int64_t pi, int64_t *kr, int64_t *ki)
+{
+    int sh = 0;
+    while ((big >> sh) > 32767)
+        sh++;
+    mr >>= sh, mi >>= sh, pr >>= sh, pi >>= sh;
+    /* the ranges just established (|P| parts <= 32767, |M| parts <=
+     * 2 |P|), restated as clamps that change nothing, for Frama-C EVA,
+     * which can not relate them to the loop above (BACKGROUND: free) */
+    pr = clamp64(pr, 32767), pi = clamp64(pi, 32767);
+    mr = clamp64(mr, 65535), mi = clamp64(mi, 65535);
+    int64_t den = pr * pr + pi * pi;
+    if (den == 0)
+        return false;
+    *kr = ((mr * pr + mi * pi) * ONE_Q30) / den;
+    *ki = ((mi * pr - mr * pi) * ONE_Q30) / den;
+    return true;
 }
 
 void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool move_kappa, observer_ratio *r)
@@ -155,20 +183,12 @@ void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool 
     t = mi < 0 ? -mi : mi;
     if (t > bigm)
         bigm = t;
-    int64_t kr, ki;
+    int64_t kr = ONE_Q30, ki = 0;
     if (bigm > 2 * big) {
         kr = 2 * (int64_t)ONE_Q30; /* clamped below */
         ki = 0;
-    } else {
-        /* kappa = M / P, P scaled to below 2^15 (M then below 2^16), so
-         * (mr pr + mi pi) < 2^33 and times 2^30 fits; den >= 2^28 */
-        int sh = 0;
-        while ((big >> sh) > 32767)
-            sh++;
-        mr >>= sh, mi >>= sh, pr >>= sh, pi >>= sh;
-        int64_t den = pr * pr + pi * pi;
-        kr = ((mr * pr + mi * pi) * ONE_Q30) / den;
-        ki = ((mi * pr - mr * pi) * ONE_Q30) / den;
+    } else if (!ratio_of(big, mr, mi, pr, pi, &kr, &ki)) {
+        return;
     }
     /* the ratio as measured, for the sensor check (kr, ki within +-2 as
      * above: |M| <= 2 |P| per component bounds them) */
@@ -178,12 +198,19 @@ void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool 
     r->ki = (int32_t)(ki < -two ? -two : ki > two ? two : ki);
     if (!move_kappa)
         return;
+    /* kappa's target from the clamped ratio: the same target as from the
+     * raw one (a part beyond +-2 makes |kappa|^2 > 2, clamped below
+     * either way), and kr - kappa_r then fits 32 bits for EVA too */
+    kr = r->kr;
+    ki = r->ki;
     /* |kappa|^2 in Q30, from 15-bit-shifted parts (|kappa| < 3: no overflow) */
     int64_t mag2 = (kr >> 15) * (kr >> 15) + (ki >> 15) * (ki >> 15);
     if (mag2 < ONE_Q30 / 4 || mag2 > 2 * (int64_t)ONE_Q30) {
         kr = kr < ONE_Q30 / 2 ? ONE_Q30 / 2 : kr > two ? two : kr;
         ki = 0;
     }
-    o->kappa_r += (int32_t)((kr - o->kappa_r) >> 3);
-    o->kappa_i += (int32_t)((ki - o->kappa_i) >> 3);
+    /* kappa stays within the hull of its targets (+-2); the clamp states
+     * it for EVA, which widens the filter */
+    o->kappa_r = (int32_t)clamp64(o->kappa_r + ((kr - o->kappa_r) >> 3), two);
+    o->kappa_i = (int32_t)clamp64(o->kappa_i + ((ki - o->kappa_i) >> 3), two);
 }

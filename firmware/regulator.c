@@ -106,7 +106,8 @@ bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t 
  * supervisor.c's motion limit: |dm| * 773020 / f_cHz^2. */
 static uint32_t measured_cum(int32_t dm_s, int32_t dm_c, uint32_t f_cHz)
 {
-    uint64_t r = isqrt64((uint64_t)((int64_t)dm_s * dm_s + (int64_t)dm_c * dm_c));
+    /* each square below 2^62, their sum below 2^63: unsigned */
+    uint64_t r = isqrt64((uint64_t)((int64_t)dm_s * dm_s) + (uint64_t)((int64_t)dm_c * dm_c));
     if (f_cHz < 100u)
         f_cHz = 100u;
     uint64_t a = r * 773020u / ((uint64_t)f_cHz * f_cHz);
@@ -185,6 +186,19 @@ void regulator_stop(void)
     G.sat_ms = 0;
 }
 
+/* x (2^-10 mV) within 2 ms of slew (ahead) of the applied amplitude and
+ * within 0..vmax. */
+static int64_t drive_window(int64_t x, int64_t applied, int64_t ahead, int64_t vmax)
+{
+    if (x > applied + ahead)
+        x = applied + ahead;
+    if (x < applied - ahead)
+        x = applied - ahead;
+    if (x > vmax)
+        x = vmax;
+    return x < 0 ? 0 : x;
+}
+
 /* Returns false if the sensor is not believed (REG_PLAUSIBLE_MIN_DV). */
 static bool regulate(const sup_status *st)
 {
@@ -227,34 +241,18 @@ static bool regulate(const sup_status *st)
         p = (vstar - v) >> REG_P_SHIFT;
     }
     bool capped = (st->faults & SUP_FLAG_MOTION_LIMIT) != 0;
-    bool at_max = false;
     if (capped && v > G.amp)
         v = G.amp; /* frozen upwards while the motion limit caps */
     /* anti-windup: never more than 2 ms of slew from the applied voltage */
-    if (v > applied + ahead)
-        v = applied + ahead;
-    if (v < applied - ahead)
-        v = applied - ahead;
-    if (v >= vmax) {
-        v = vmax;
-        at_max = true;
-    }
-    if (v < 0)
-        v = 0;
+    v = drive_window(v, applied, ahead, vmax);
+    bool at_max = v >= vmax;
     G.amp = (int32_t)v;
     /* the output: the integral plus the proportional part, within the
      * same limits (the integral alone carries the state) */
     int64_t out = v + p;
     if (capped && out > v)
         out = v;
-    if (out > applied + ahead)
-        out = applied + ahead;
-    if (out < applied - ahead)
-        out = applied - ahead;
-    if (out > vmax)
-        out = vmax;
-    if (out < 0)
-        out = 0;
+    out = drive_window(out, applied, ahead, vmax);
     (void)sup_regulate_amp((int32_t)out);
     /* saturated: at the limit and more than 1 % short for REG_SAT_MS */
     bool short_of = (uint64_t)meas * 100u < (uint64_t)set * 99u;

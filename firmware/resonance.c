@@ -31,6 +31,11 @@ static void model_at(const fw_coeffs *c, uint32_t f_cHz, int64_t *hr, int64_t *h
 }
 
 /* Scales (r, i) down so both fit 15 bits (the ratio is all that counts). */
+static int64_t clamp15(int64_t v)
+{
+    return v > 32768 ? 32768 : v < -32768 ? -32768 : v;
+}
+
 static void norm15(int64_t *r, int64_t *i)
 {
     int64_t m = *r < 0 ? -*r : *r, t = *i < 0 ? -*i : *i;
@@ -88,8 +93,9 @@ bool resonance_estimate(const fw_coeffs *c, int32_t mr, int32_t mi, uint32_t f_c
     rotate(&m_r, &m_i, phi);
     norm15(&hr, &hi);
     norm15(&m_r, &m_i);
-    /* the denominators' phasors: D ~ (-Re H, Im H) */
-    int64_t dr0 = -hr, di0 = hi, dr1 = -m_r, di1 = m_i;
+    /* the denominators' phasors: D ~ (-Re H, Im H), below 2^15 (norm15;
+     * the clamps state it where the analysis can see it) */
+    int64_t dr0 = clamp15(-hr), di0 = clamp15(hi), dr1 = clamp15(-m_r), di1 = clamp15(m_i);
     /* a passive beam's D has a positive imaginary part (damping): a phase
      * outside (0, pi) is no mode's, a lying or mis-wired sensor */
     if (di1 <= 0 || di0 <= 0)
@@ -99,12 +105,16 @@ bool resonance_estimate(const fw_coeffs *c, int32_t mr, int32_t mi, uint32_t f_c
     int64_t rf = (wf << 30) / c->mode[0].w;
     if (rf >= 2 * ONE_Q30)
         return false;
-    int64_t s = (rf * rf) >> 30;
+    if (rf < 0)
+        return false;
+    int64_t s = (rf * rf) >> 30;            /* below 2^32 */
     int64_t a = di1 * dr0, b = di0 * dr1; /* below 2^30 each */
     int64_t den = a - ((b * (ONE_Q30 - s)) >> 30);
-    if (den == 0)
+    /* by its magnitude, so that den != 0 is an interval's bound */
+    int64_t aden = den < 0 ? -den : den;
+    if (aden == 0)
         return false;
-    int64_t x = (a * s) / den; /* Q30 */
+    int64_t x = (den < 0 ? -(a * s) : a * s) / aden; /* Q30 */
     if (x < ONE_Q30 / 4 || x > 9 * ONE_Q30 / 4)
         return false;
     uint64_t rho = isqrt64((uint64_t)x << 30); /* Q30 */
@@ -154,7 +164,7 @@ void resonance_poll(void)
      * beam and the lock-in behind the frequency: no update meanwhile */
     uint32_t df = f_cHz > last_f_cHz ? f_cHz - last_f_cHz : last_f_cHz - f_cHz;
     last_f_cHz = f_cHz;
-    uint32_t est;
+    uint32_t est = 0;
     if (!on || st.state == SUP_STOPPING || df > RESONANCE_MAX_RAMP_CHZ_PER_MS ||
         !resonance_estimate(ctl->c, mr, mi, f_cHz, &est)) {
         /* not measurable now: the last value stands, the count restarts */
@@ -165,6 +175,12 @@ void resonance_poll(void)
     }
     resonance_state r;
     resonance_get(&r);
+    /* a filter of estimates below 2^32 cHz stays in their hull: the clamp
+     * states it for the analysis and changes nothing */
+    if (r.filt < 0)
+        r.filt = 0;
+    if (r.filt > ((int64_t)UINT32_MAX << 16))
+        r.filt = (int64_t)UINT32_MAX << 16;
     if (r.good == 0 && !r.valid)
         r.filt = (int64_t)est << 16;
     else

@@ -392,7 +392,7 @@ static int do_step(run_ctx *rc, const scn_step *st)
                 }
             } else {
                 int k = 0;
-                while (k < 5 && strcmp(st->word, flags[k].name))
+                while (k < 5 && strcmp(st->word, flags[k].name) != 0)
                     k++;
                 if (k == 5)
                     return fprintf(stderr, "%s:%d: unknown flag '%s' (saturated, guard-limited, sensor-fallback, "

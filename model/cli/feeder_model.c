@@ -989,7 +989,7 @@ static int cmd_fit_speed(int argc, char **argv)
     fit_speed_param which = FIT_SPEED_TILT;
     if (which_s && !strcmp(which_s, "restitution"))
         which = FIT_SPEED_RESTITUTION;
-    else if (which_s && strcmp(which_s, "tilt"))
+    else if (which_s && strcmp(which_s, "tilt") != 0)
         return fail("--parameter: expected tilt or restitution");
     feeder_params base, out;
     if ((rc = load(opts, NOPTS, &base)))

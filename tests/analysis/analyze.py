@@ -214,7 +214,9 @@ def fanalyzer_files(files, flags):
 
 # ---- Frama-C EVA ----
 EVA_SRC = ["firmware/control.c", "firmware/drive.c", "firmware/observer.c", "firmware/transport.c",
-           "firmware/supervisor.c", "firmware/config.c", "firmware/coeffs.c"]
+           "firmware/supervisor.c", "firmware/config.c", "firmware/coeffs.c", "firmware/app.c",
+           "firmware/sensor_check.c", "firmware/sweep.c", "firmware/resonance.c", "firmware/regulator.c",
+           "firmware/protocol.c", "firmware/transfer.c", "firmware/config_store.c"]
 
 
 def eva():
@@ -228,8 +230,11 @@ def eva():
             os.path.join(HERE, "eva", "harness.c"), os.path.join(HERE, "eva", "hal_stub.c")] + EVA_SRC
            # -warn-signed-downcast: a value that leaves its fixed-point format
            # on a cast to a narrower signed type (the reciprocal's and the
-           # transport's defects were of that kind)
-           + ["-warn-signed-downcast", "-eva", "-eva-precision", "3", "-eva-msg-key=-summary", "-then", "-report-csv", report,
+           # transport's defects were of that kind). -eva-precision 1: the
+           # state invariants are ACSL preconditions (eva-alarms.txt's
+           # header) rather than what precision would have to infer; 3 took
+           # about 3 minutes here (2 shared cores), 1 takes 20 to 50 s
+           + ["-warn-signed-downcast", "-eva", "-eva-precision", "1", "-eva-msg-key=-summary", "-then", "-report-csv", report,
               "-report-no-proven"])
     # cached like the other tools (run_cached's key)
     cached = os.path.join(adir, "cache", "eva-" + _inputs_digest(cmd))
