@@ -2,6 +2,7 @@
 #include "app.h"
 
 #include "../hal/hal.h"
+#include "coeff_set.h"
 #include "config.h"
 #include "control.h"
 #include "protocol.h"
@@ -56,7 +57,9 @@ void app_init(void)
 {
     A = (app_state){0};
     bool loaded = cfg_init();
-    control_init(coeffs);
+    /* the newest activated stored coefficient set if it validates, else
+     * the built-in one (coeff_set.h; DeviceInfo tells which) */
+    control_init(coeff_set_boot(coeffs, 0));
     sup_init();
     if (!loaded)
         sup_set_flag(SUP_FLAG_CONFIG_RESET, true);

@@ -14,9 +14,13 @@ FW_TICK_HZ ?= 40000
 
 FIRMWARE_LIB_SRC := firmware/app.c firmware/control.c firmware/drive.c firmware/observer.c \
                     firmware/transport.c firmware/supervisor.c firmware/config.c \
-                    firmware/config_store.c firmware/coeffs.c firmware/protocol.c
+                    firmware/config_store.c firmware/coeffs.c firmware/protocol.c \
+                    firmware/coeff_set.c firmware/coeff_store.c
 FIRMWARE_SRC := $(FIRMWARE_LIB_SRC) firmware/main.c
-FIRMWARE_CFLAGS := -std=c11 -ffreestanding $(WARN)
+# The firmware's version string (DeviceInfo; issue 10: make firmware VERSION=x.y.z).
+VERSION ?= 0.0.0-dev
+FW_VERSION_DEF := -DFW_VERSION='"$(VERSION)"'
+FIRMWARE_CFLAGS := -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF)
 
 $(BUILD)/%/gen/feeder_coeffs.h: $(FEEDER_MODEL) $(FW_PARAMS)
 	@mkdir -p $(@D)
@@ -31,7 +35,7 @@ endif
 FW_HOST_GEN := $(HOST)/gen/feeder_coeffs.h
 FW_HOST_OBJ := $(FIRMWARE_LIB_SRC:%.c=$(HOST)/obj/%.o)
 FIRMWARE_HOST_LIB := $(HOST)/libfirmware.a
-CFLAGS_firmware := -ffreestanding -I$(HOST)/gen
+CFLAGS_firmware := -ffreestanding -I$(HOST)/gen $(FW_VERSION_DEF)
 
 $(FW_HOST_OBJ): $(FW_HOST_GEN)
 $(FIRMWARE_HOST_LIB): $(FW_HOST_OBJ)

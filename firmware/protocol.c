@@ -36,6 +36,7 @@ int proto_dlc(unsigned cmd)
     case PROTO_GET_PARAM:
     case PROTO_CONFIG_COMMAND:
     case PROTO_DIAG_REQUEST:
+    case PROTO_INFO_REQUEST:
     case PROTO_COMMAND_ACK:
         return 1;
     case PROTO_COMMAND_REJECT:
@@ -48,6 +49,7 @@ int proto_dlc(unsigned cmd)
         return 6;
     case PROTO_STATUS:
     case PROTO_DIAG:
+    case PROTO_DEVICE_INFO:
         return 8;
     default:
         return -1;
@@ -70,6 +72,8 @@ const char *proto_cmd_name(unsigned cmd)
     case PROTO_STATUS: return "Status";
     case PROTO_PARAM_VALUE: return "ParamValue";
     case PROTO_DIAG: return "Diag";
+    case PROTO_INFO_REQUEST: return "InfoRequest";
+    case PROTO_DEVICE_INFO: return "DeviceInfo";
     default: return 0;
     }
 }
@@ -150,6 +154,71 @@ static sup_reject decode_diag(const uint8_t *d, proto_diag *g)
     }
 }
 
+/* ---- DeviceInfo pages (coefficient sets, issue 9) ---- */
+static int encode_info(const proto_info *g, uint8_t *d)
+{
+    d[0] = g->page;
+    switch (g->page) {
+    case PROTO_INFO_IDENTITY:
+        put32(d, 1, g->p.identity.tick_hz);
+        d[5] = g->p.identity.pages;
+        return 0;
+    case PROTO_INFO_VERSION_A:
+    case PROTO_INFO_VERSION_B:
+    case PROTO_INFO_BOARD_A:
+    case PROTO_INFO_BOARD_B:
+        for (unsigned i = 0; i < PROTO_INFO_TEXT; i++)
+            d[1 + i] = (uint8_t)g->p.text[i];
+        return 0;
+    case PROTO_INFO_SET:
+        if (g->p.set.flags & ~PROTO_SET_FLAG_MASK)
+            return -1;
+        d[1] = g->p.set.flags;
+        d[2] = g->p.set.stored_state;
+        put32(d, 3, g->p.set.set_id);
+        return 0;
+    case PROTO_INFO_SET_CRC:
+        if (g->p.set_crc.resonance_cHz > 0xFFFFFFu)
+            return -1;
+        d[1] = (uint8_t)g->p.set_crc.resonance_cHz;
+        d[2] = (uint8_t)(g->p.set_crc.resonance_cHz >> 8);
+        d[3] = (uint8_t)(g->p.set_crc.resonance_cHz >> 16);
+        put32(d, 4, g->p.set_crc.crc);
+        return 0;
+    default:
+        return -1;
+    }
+}
+
+static sup_reject decode_info(const uint8_t *d, proto_info *g)
+{
+    g->page = d[0];
+    switch (d[0]) {
+    case PROTO_INFO_IDENTITY:
+        g->p.identity.tick_hz = get32(d, 1);
+        g->p.identity.pages = d[5];
+        return (d[6] | d[7]) ? SUP_REJ_BAD_VALUE : SUP_OK;
+    case PROTO_INFO_VERSION_A:
+    case PROTO_INFO_VERSION_B:
+    case PROTO_INFO_BOARD_A:
+    case PROTO_INFO_BOARD_B:
+        for (unsigned i = 0; i < PROTO_INFO_TEXT; i++)
+            g->p.text[i] = (char)d[1 + i];
+        return SUP_OK;
+    case PROTO_INFO_SET:
+        g->p.set.flags = d[1];
+        g->p.set.stored_state = d[2];
+        g->p.set.set_id = get32(d, 3);
+        return ((d[1] & ~PROTO_SET_FLAG_MASK) || d[7]) ? SUP_REJ_BAD_VALUE : SUP_OK;
+    case PROTO_INFO_SET_CRC:
+        g->p.set_crc.resonance_cHz = (uint32_t)d[1] | (uint32_t)d[2] << 8 | (uint32_t)d[3] << 16;
+        g->p.set_crc.crc = get32(d, 4);
+        return SUP_OK;
+    default:
+        return SUP_REJ_BAD_VALUE;
+    }
+}
+
 int proto_encode(const proto_msg *m, hal_can_frame *f)
 {
     int dlc = proto_dlc(m->cmd);
@@ -190,6 +259,15 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
         break;
     case PROTO_DIAG:
         if (encode_diag(&m->u.diag, d) != 0)
+            return -1;
+        break;
+    case PROTO_INFO_REQUEST:
+        if (m->u.info_page > PROTO_INFO_PAGE_MASK)
+            return -1;
+        d[0] = m->u.info_page;
+        break;
+    case PROTO_DEVICE_INFO:
+        if (encode_info(&m->u.info, d) != 0)
             return -1;
         break;
     case PROTO_HEARTBEAT:
@@ -274,6 +352,13 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
         break;
     case PROTO_DIAG:
         return decode_diag(d, &m->u.diag);
+    case PROTO_INFO_REQUEST:
+        if (d[0] & ~(unsigned)PROTO_INFO_PAGE_MASK)
+            return SUP_REJ_BAD_VALUE;
+        m->u.info_page = d[0];
+        break;
+    case PROTO_DEVICE_INFO:
+        return decode_info(d, &m->u.info);
     case PROTO_HEARTBEAT:
         m->u.heartbeat.state = d[0];
         m->u.heartbeat.faults = get16(d, 1);
@@ -301,9 +386,17 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
 #ifndef PROTOCOL_CODEC_ONLY
 /* ---- the handler ---- */
 
+#include "../hal/hal_board.h"
 #include "app.h"
+#include "coeff_set.h"
+#include "coeff_store.h"
 #include "config.h"
 #include "control.h"
+
+/* The firmware's version (the Makefile's VERSION; DeviceInfo). */
+#ifndef FW_VERSION
+#define FW_VERSION "0.0.0-dev"
+#endif
 
 typedef struct {
     uint8_t node;
@@ -448,6 +541,55 @@ static sup_reject send_diag(uint8_t page)
     return SUP_OK;
 }
 
+/* ---- DeviceInfo (coefficient sets, issue 9) ---- */
+static void text_page(char *dst, const char *src, unsigned from)
+{
+    unsigned i = 0, n = 0;
+    while (n < from && src[n] != '\0') /* bounded by the string's end */
+        n++;
+    for (; i < PROTO_INFO_TEXT && src[n] != '\0'; i++, n++)
+        dst[i] = src[n];
+    for (; i < PROTO_INFO_TEXT; i++)
+        dst[i] = '\0';
+}
+
+static sup_reject send_info(uint8_t page)
+{
+    if (page >= PROTO_INFO_PAGES)
+        return SUP_REJ_OUT_OF_RANGE;
+    proto_msg m = {.cmd = PROTO_DEVICE_INFO, .node = P.node};
+    proto_info *g = &m.u.info;
+    g->page = page;
+    coeff_active_info a;
+    coeff_set_active(&a);
+    const char *board = hal_board_name();
+    switch (page) {
+    case PROTO_INFO_IDENTITY:
+        g->p.identity.tick_hz = control()->c->tick_hz;
+        g->p.identity.pages = PROTO_INFO_PAGES;
+        break;
+    case PROTO_INFO_VERSION_A:
+    case PROTO_INFO_VERSION_B:
+        text_page(g->p.text, FW_VERSION, (page - PROTO_INFO_VERSION_A) * PROTO_INFO_TEXT);
+        break;
+    case PROTO_INFO_BOARD_A:
+    case PROTO_INFO_BOARD_B:
+        text_page(g->p.text, board ? board : "", (page - PROTO_INFO_BOARD_A) * PROTO_INFO_TEXT);
+        break;
+    case PROTO_INFO_SET:
+        g->p.set.flags = (uint8_t)((a.stored ? PROTO_SET_STORED : 0u) | (a.boot_fallback ? PROTO_SET_BOOT_FALLBACK : 0u));
+        g->p.set.stored_state = (uint8_t)coeff_store_state();
+        g->p.set.set_id = a.set_id;
+        break;
+    default: /* PROTO_INFO_SET_CRC */
+        g->p.set_crc.resonance_cHz = a.resonance_cHz > 0xFFFFFFu ? 0xFFFFFFu : a.resonance_cHz;
+        g->p.set_crc.crc = a.crc;
+        break;
+    }
+    send(&m);
+    return SUP_OK;
+}
+
 static sup_reject do_enable(const proto_enable *e)
 {
     /* Clearing could succeed and the start then fail: the frame would be
@@ -476,6 +618,11 @@ static sup_reject do_config(uint8_t action)
 {
     if (action == PROTO_ACTION_SAVE)
         return cfg_save();
+    /* the coefficient sets (issue 9): IDLE only, checked there */
+    if (action == PROTO_ACTION_USE_STORED_COEFFS)
+        return coeff_set_activate();
+    if (action == PROTO_ACTION_USE_BUILTIN_COEFFS)
+        return coeff_set_use_builtin();
     if (action != PROTO_ACTION_RESET_DEFAULTS)
         return SUP_REJ_BAD_VALUE;
     /* the defaults' limits need not admit a running drive's setpoint */
@@ -533,6 +680,8 @@ static sup_reject execute(const proto_msg *m)
         return r;
     case PROTO_DIAG_REQUEST:
         return send_diag(m->u.diag_page);
+    case PROTO_INFO_REQUEST:
+        return send_info(m->u.info_page);
     default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
         return SUP_REJ_UNKNOWN_COMMAND;
     }

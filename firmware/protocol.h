@@ -19,6 +19,8 @@
  *   0x06  ConfigCommand      ->    1   0: Action u8 (1 save, 2 reset defaults)
  *   0x07  DiagRequest        ->    1   0: Page u8 (bits 0-3: PROTO_DIAG_*; bits
  *                                         4-7 zero)
+ *   0x0B  InfoRequest        ->    1   0: Page u8 (bits 0-3: PROTO_INFO_*; bits
+ *                                         4-7 zero)
  *   0x10  Heartbeat          <-    5   0: State u8, 1: Faults u16, 3: LastReject
  *                                         u8, 4: Counter u8
  *   0x11  CommandReject      <-    2   0: Command u8 (the cmd), 1: Reason u8
@@ -29,6 +31,8 @@
  *   0x14  ParamValue         <-    5   0: Index u8, 1: Value i32
  *   0x15  Diag               <-    8   0: Page u8, 1..7: the page's fields
  *                                         (proto_diag; PROTOCOL.md)
+ *   0x19  DeviceInfo         <-    8   0: Page u8, 1..7: the page's fields
+ *                                         (proto_info; PROTOCOL.md)
  *
  * The codec (proto_encode, proto_decode and the id helpers) is pure: no
  * state, no I/O, no allocation; any context. Host tools (feederctl, the
@@ -69,6 +73,7 @@ typedef enum {
     PROTO_SET_PARAM = 0x05,
     PROTO_CONFIG_COMMAND = 0x06,
     PROTO_DIAG_REQUEST = 0x07,
+    PROTO_INFO_REQUEST = 0x0B,
     /* feeder -> host */
     PROTO_HEARTBEAT = 0x10,
     PROTO_COMMAND_REJECT = 0x11,
@@ -76,7 +81,47 @@ typedef enum {
     PROTO_STATUS = 0x13,
     PROTO_PARAM_VALUE = 0x14,
     PROTO_DIAG = 0x15,
+    PROTO_DEVICE_INFO = 0x19,
 } proto_cmd;
+
+/* ---- device information (InfoRequest / DeviceInfo) ---- */
+/* InfoRequest.Page / DeviceInfo.Page */
+enum {
+    PROTO_INFO_IDENTITY = 0,    /* tick rate, page count */
+    PROTO_INFO_VERSION_A = 1,   /* firmware version string, chars 0..6 */
+    PROTO_INFO_VERSION_B = 2,   /* chars 7..13 */
+    PROTO_INFO_BOARD_A = 3,     /* hal_board_name(), chars 0..6 */
+    PROTO_INFO_BOARD_B = 4,     /* chars 7..13 */
+    PROTO_INFO_SET = 5,         /* the active coefficient set: flags, stored state, id */
+    PROTO_INFO_SET_CRC = 6,     /* its resonance and CRC */
+    PROTO_INFO_PAGES = 7,
+    PROTO_INFO_PAGE_MASK = 0x0F, /* bits 4-7 of the page byte are reserved (zero) */
+    PROTO_INFO_TEXT = 7,        /* characters per text page (NUL-padded, not terminated) */
+};
+/* DeviceInfo SET page, SetFlags bits */
+#define PROTO_SET_STORED        0x01u /* a stored set runs (else the built-in) */
+#define PROTO_SET_BOOT_FALLBACK 0x02u /* an activated stored set was refused at boot */
+#define PROTO_SET_FLAG_MASK     0x03u
+
+typedef struct {
+    uint8_t page;               /* PROTO_INFO_* */
+    union {
+        struct {
+            uint32_t tick_hz;   /* the control tick's rate */
+            uint8_t pages;      /* PROTO_INFO_PAGES */
+        } identity;
+        char text[PROTO_INFO_TEXT]; /* VERSION_*, BOARD_* */
+        struct {
+            uint8_t flags;      /* PROTO_SET_* */
+            uint8_t stored_state; /* coeff_stored_state (coeff_store.h): 0 none, 1 valid, 2 active, 3 writing */
+            uint32_t set_id;    /* the active set's id (the built-in: its payload CRC) */
+        } set;
+        struct {
+            uint32_t resonance_cHz; /* the active set's first resonance, 0.01 Hz (24 bits) */
+            uint32_t crc;       /* the active set's payload CRC-32 */
+        } set_crc;
+    } p;
+} proto_info;
 
 /* DiagRequest.Page / Diag.Page */
 enum {
@@ -99,7 +144,12 @@ enum {
 /* Enable.Run */
 enum { PROTO_RUN_STOP = 0, PROTO_RUN_START = 1, PROTO_RUN_KEEP = 2 };
 /* ConfigCommand.Action */
-enum { PROTO_ACTION_SAVE = 1, PROTO_ACTION_RESET_DEFAULTS = 2 };
+enum {
+    PROTO_ACTION_SAVE = 1,
+    PROTO_ACTION_RESET_DEFAULTS = 2,
+    PROTO_ACTION_USE_STORED_COEFFS = 3,  /* IDLE only: activate the stored set (coeff_set_activate) */
+    PROTO_ACTION_USE_BUILTIN_COEFFS = 4, /* IDLE only: back to the built-in set */
+};
 
 typedef struct {
     uint8_t run;                /* PROTO_RUN_*: 0 ramp down and stop, 1 run, 2 leave as is */
@@ -184,6 +234,8 @@ typedef struct {
         uint8_t action;         /* ConfigCommand */
         uint8_t diag_page;      /* DiagRequest: PROTO_DIAG_* (0..15 encodable) */
         proto_diag diag;
+        uint8_t info_page;      /* InfoRequest: PROTO_INFO_* (0..15 encodable) */
+        proto_info info;        /* DeviceInfo */
         proto_heartbeat heartbeat;
         proto_answer answer;    /* CommandReject, CommandAck */
         proto_status status;

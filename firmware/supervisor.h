@@ -59,6 +59,7 @@ typedef enum {
     SUP_REJ_READ_ONLY = 8,       /* parameter can not be written */
     SUP_REJ_STORAGE = 9,         /* saving the configuration failed */
     SUP_REJ_BAD_VALUE = 10,      /* malformed field (reserved bits set, ...) */
+    SUP_REJ_BAD_DATA = 11,       /* a coefficient set refused: none stored, CRC, version, tick, bounds (coeff_set.h) */
 } sup_reject;
 
 typedef struct {

@@ -12,14 +12,20 @@ sim_hw g_hw;
 
 void sim_hw_reset(bool keep_nvm)
 {
-    uint8_t nvm[HAL_NVM_SLOTS][SIM_NVM_SLOT_BYTES];
-    if (keep_nvm)
+    static uint8_t nvm[HAL_NVM_SLOTS][SIM_NVM_SLOT_BYTES];
+    static uint8_t cset[HAL_CSET_SLOTS][SIM_CSET_SLOT_BYTES];
+    if (keep_nvm) {
         memcpy(nvm, g_hw.nvm, sizeof nvm);
+        memcpy(cset, g_hw.cset, sizeof cset);
+    }
     memset(&g_hw, 0, sizeof g_hw);
-    if (keep_nvm)
+    if (keep_nvm) {
         memcpy(g_hw.nvm, nvm, sizeof nvm);
-    else
+        memcpy(g_hw.cset, cset, sizeof cset);
+    } else {
         memset(g_hw.nvm, 0xFF, sizeof g_hw.nvm);
+        memset(g_hw.cset, 0xFF, sizeof g_hw.cset);
+    }
     g_hw.nvm_budget = -1;
     g_hw.can.state = HAL_CAN_STOPPED;
     /* the reference board's front end, from its own header: 81.37 mV per
@@ -170,6 +176,46 @@ void hal_nvm_read(unsigned slot, uint32_t offset, void *data, uint32_t len)
 {
     if (slot < HAL_NVM_SLOTS && offset + len <= SIM_NVM_SLOT_BYTES)
         memcpy(data, &g_hw.nvm[slot][offset], len);
+    else
+        memset(data, 0xFF, len);
+}
+
+/* ---- coefficient-set slots: as the NVM above, on g_hw.cset ---- */
+uint32_t hal_cset_slot_size(void) { return SIM_CSET_SLOT_BYTES; }
+
+int hal_cset_erase(unsigned slot)
+{
+    if (slot >= HAL_CSET_SLOTS || g_hw.enabled)
+        return -1;
+    g_hw.nvm_erases++;
+    for (uint32_t w = 0; w < SIM_CSET_SLOT_BYTES / 4; w++) {
+        if (!spend())
+            return -1;
+        memset(&g_hw.cset[slot][4 * w], 0xFF, 4);
+    }
+    return 0;
+}
+
+int hal_cset_program(unsigned slot, uint32_t offset, const void *data, uint32_t len)
+{
+    if (slot >= HAL_CSET_SLOTS || offset % 4 || len % 4 || offset > SIM_CSET_SLOT_BYTES ||
+        len > SIM_CSET_SLOT_BYTES - offset || g_hw.enabled)
+        return -1;
+    const uint8_t *src = data;
+    for (uint32_t i = 0; i < len; i += 4) {
+        if (!spend())
+            return -1;
+        g_hw.nvm_writes++;
+        for (int k = 0; k < 4; k++)
+            g_hw.cset[slot][offset + i + (uint32_t)k] &= src[i + (uint32_t)k];
+    }
+    return 0;
+}
+
+void hal_cset_read(unsigned slot, uint32_t offset, void *data, uint32_t len)
+{
+    if (slot < HAL_CSET_SLOTS && offset <= SIM_CSET_SLOT_BYTES && len <= SIM_CSET_SLOT_BYTES - offset)
+        memcpy(data, &g_hw.cset[slot][offset], len);
     else
         memset(data, 0xFF, len);
 }

@@ -7,7 +7,7 @@
 static const char *const STATES[] = {"idle", "ramping", "running", "stopping", "fault"};
 static const char *const REJECTS[] = {"ok",          "out-of-range",    "bad-length",     "wrong-state",
                                       "fault-active", "unknown-command", "near-resonance", "no-setpoint",
-                                      "read-only",   "storage",         "bad-value"};
+                                      "read-only",   "storage",         "bad-value",      "bad-data"};
 static const struct {
     const char *name;
     uint16_t bit;

@@ -12,6 +12,7 @@
 
 enum {
     SIM_NVM_SLOT_BYTES = 16384,     /* as the STM32F405's 16 KiB sectors */
+    SIM_CSET_SLOT_BYTES = 16384,    /* coefficient-set slots (hal_cset_nvm.h), as the board's usable size */
     SIM_CAN_QUEUE = 64,
 };
 
@@ -38,6 +39,9 @@ typedef struct {
     uint8_t nvm[HAL_NVM_SLOTS][SIM_NVM_SLOT_BYTES];
     long nvm_budget;
     unsigned nvm_writes, nvm_erases;
+    /* coefficient-set slots (hal_cset_nvm.h): the same semantics, and the
+     * same budget (nvm_budget) cuts their writes and erases short */
+    uint8_t cset[HAL_CSET_SLOTS][SIM_CSET_SLOT_BYTES];
     /* CAN: rx holds frames for the firmware, tx frames it sent */
     sim_can_queue rx, tx;
     hal_can_status can;

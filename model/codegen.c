@@ -290,3 +290,63 @@ int codegen_write_header(FILE *f, const codegen_coeffs *c, const char *note)
     fprintf(f, "} \\\n}\n\n#endif\n");
     return ferror(f) ? -1 : 0;
 }
+
+/* ---- the blob (firmware/coeff_set.h's layout) ---- */
+
+uint32_t codegen_crc32(uint32_t crc, const void *data, size_t len)
+{
+    const uint8_t *p = data;
+    crc = ~crc;
+    for (size_t i = 0; i < len; i++) {
+        crc ^= p[i];
+        for (int k = 0; k < 8; k++)
+            crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+    }
+    return ~crc;
+}
+
+static void put_le32(uint8_t *d, uint32_t v)
+{
+    d[0] = (uint8_t)v;
+    d[1] = (uint8_t)(v >> 8);
+    d[2] = (uint8_t)(v >> 16);
+    d[3] = (uint8_t)(v >> 24);
+}
+
+uint32_t codegen_blob(const codegen_coeffs *c, int have_id, uint32_t set_id, uint8_t out[CG_BLOB_BYTES])
+{
+    uint8_t *p = out + CG_BLOB_HEADER_BYTES;
+    size_t w = 0;
+#define PUT(v) put_le32(p + 4 * w++, (uint32_t)(v))
+    PUT(c->n_modes);
+    for (int r = 0; r < CG_MAX_MODES; r++) {
+        const codegen_mode *m = &c->mode[r];
+        PUT(m->a11); PUT(m->a12); PUT(m->a21); PUT(m->a22); PUT(m->b1); PUT(m->b2);
+        PUT(m->w); PUT(m->kp); PUT(m->kq); PUT(m->lp); PUT(m->lq);
+    }
+    PUT(c->kd);
+    PUT(c->cl_q30);
+    PUT(c->resp_step_cHz);
+    for (int i = 0; i < CG_RESP_SIZE; i++) {
+        PUT(c->resp[i][0]);
+        PUT(c->resp[i][1]);
+    }
+    PUT(c->sin_alpha_q30); PUT(c->g_lsb_a); PUT(c->restitution_q15); PUT(c->resonance_cHz);
+    PUT(c->kw_ref_q24); PUT(c->f_ref_cHz); PUT(c->gamma2_max_q16); PUT(c->phi_index_scale);
+    PUT(c->v_ref_um_s_q16);
+    for (int i = 0; i < CG_PHI_SIZE; i++)
+        PUT(c->phi[i]);
+#undef PUT
+    uint32_t crc = codegen_crc32(0, p, 4 * w);
+    if (!have_id)
+        set_id = crc;
+    put_le32(out + 0, CG_BLOB_MAGIC);
+    put_le32(out + 4, CG_BLOB_VERSION);
+    put_le32(out + 8, c->tick_hz);
+    put_le32(out + 12, (uint32_t)(4 * w));
+    put_le32(out + 16, crc);
+    put_le32(out + 20, set_id);
+    put_le32(out + 24, (uint32_t)c->resonance_cHz);
+    put_le32(out + 28, codegen_crc32(0, out, 28));
+    return set_id;
+}

@@ -73,4 +73,25 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
 /* Writes the header firmware/coeffs.c includes: FEEDER_COEFFS_INIT. */
 int codegen_write_header(FILE *out, const codegen_coeffs *c, const char *source_note);
 
+/* ---- the coefficient set as a blob (issue 9) ----
+ * The layout is firmware/coeff_set.h's (version 1), written here field by
+ * field, little-endian: a 32-byte header (magic "FCS1", version, tick_hz,
+ * payload length, payload CRC-32 (zlib's), set id, resonance in cHz,
+ * header CRC-32) and the payload (n_modes, 4 modes x 11 words, kd, cl,
+ * resp_step, resp table, 9 scalars, phi table); no sine table. */
+enum {
+    CG_BLOB_VERSION = 1,
+    CG_BLOB_HEADER_BYTES = 32,
+    CG_BLOB_PAYLOAD_WORDS = 1 + 11 * CG_MAX_MODES + 3 + 2 * CG_RESP_SIZE + 9 + CG_PHI_SIZE,
+    CG_BLOB_BYTES = CG_BLOB_HEADER_BYTES + 4 * CG_BLOB_PAYLOAD_WORDS,
+};
+#define CG_BLOB_MAGIC 0x31534346u
+
+/* CRC-32 (IEEE 802.3 reflected, zlib's crc32), continued from crc. */
+uint32_t codegen_crc32(uint32_t crc, const void *data, size_t len);
+
+/* Fills out (CG_BLOB_BYTES) with c's blob; set_id = the payload CRC unless
+ * have_id. Returns the set id. */
+uint32_t codegen_blob(const codegen_coeffs *c, int have_id, uint32_t set_id, uint8_t out[CG_BLOB_BYTES]);
+
 #endif

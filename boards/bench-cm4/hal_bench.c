@@ -91,6 +91,31 @@ void hal_nvm_read(unsigned slot, uint32_t off, void *data, uint32_t len)
         d[i] = nvm[slot][off + i];
 }
 
+/* No coefficient-set storage on the bench (the tick never touches it):
+ * an empty store that reads erased and refuses writes. */
+uint32_t hal_cset_slot_size(void) { return 0; }
+int hal_cset_erase(unsigned slot)
+{
+    (void)slot;
+    return -1;
+}
+int hal_cset_program(unsigned slot, uint32_t off, const void *data, uint32_t len)
+{
+    (void)slot;
+    (void)off;
+    (void)data;
+    (void)len;
+    return -1;
+}
+void hal_cset_read(unsigned slot, uint32_t off, void *data, uint32_t len)
+{
+    (void)slot;
+    (void)off;
+    uint8_t *d = data;
+    for (uint32_t i = 0; i < len; i++)
+        d[i] = 0xFF;
+}
+
 int hal_watchdog_start(uint32_t ms)
 {
     (void)ms;

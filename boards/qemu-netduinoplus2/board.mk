@@ -27,12 +27,12 @@ QNP2_GEN := $(QNP2_OUT)/gen/feeder_coeffs.h
 # (TIM2 is the tick here), gpio.c (no GPIO model; nothing to route).
 QNP2_COMMON_SRC := $(addprefix $(QNP2_COMMON)/, startup.c fault.c reset_cause.c core.c libc_mem.c)
 QNP2_BOARD_SRC := $(QNP2_COMMON_SRC) $(addprefix $(QNP2_DIR)/, hal_board.c hal_tick.c hal_time.c \
-                  hal_adc.c hal_nvm.c hal_watchdog.c hal_can.c slcan_dev.c)
+                  hal_adc.c hal_nvm.c hal_cset_nvm.c hal_watchdog.c hal_can.c slcan_dev.c)
 QNP2_BOARD_OBJ := $(QNP2_BOARD_SRC:%.c=$(QNP2_OUT)/obj/%.o)
 QNP2_FW_OBJ := $(FIRMWARE_SRC:%.c=$(QNP2_OUT)/obj/%.o)
 
 QNP2_OPT := -O2 -fno-schedule-insns -flto
-QNP2_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(QNP2_OPT) -g \
+QNP2_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) $(QNP2_OPT) -g \
                -ffunction-sections -fdata-sections -MMD -MP
 QNP2_CPPFLAGS := -Ihal -I$(QNP2_COMMON) -I$(QNP2_DIR) -I$(QNP2_OUT)/gen
 QNP2_LDFLAGS := $(ARM_CORTEX_M4) $(QNP2_OPT) -nostartfiles -nostdlib -Wl,--gc-sections \

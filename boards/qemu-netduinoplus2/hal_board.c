@@ -26,6 +26,7 @@ void hal_board_init(void)
 
     qemu_diag.magic = QEMU_DIAG_MAGIC;
     qemu_nvm_init();
+    qemu_cset_init();
     qemu_timebase_init();
     qemu_can_init();
 }

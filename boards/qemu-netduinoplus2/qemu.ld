@@ -4,7 +4,7 @@
  * flash configuration sectors stay empty (the slots are RAM, hal_nvm.c). */
 
 STACK_SIZE = 4K;     /* main loop + the tick + the USART interrupt, with margin */
-NOINIT_SIZE = 2176;  /* the fault record (36 bytes) and the RAM slots (4 + 2 x 1 KiB) */
+NOINIT_SIZE = 19712; /* the fault record (36 bytes), the RAM slots (4 + 2 x 1 KiB), the coefficient-set slots (4 + 2 x 8.5 KiB) */
 
 INCLUDE stm32f405xg-memory.ld
 INCLUDE sections.ld

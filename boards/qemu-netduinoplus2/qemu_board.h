@@ -119,6 +119,7 @@ bool qemu_tick_stop(void);
 
 /* hal_nvm.c: the RAM slots' power-on state. */
 void qemu_nvm_init(void);
+void qemu_cset_init(void); /* the coefficient-set RAM slots (hal_cset_nvm.c) */
 
 /* hal_time.c: TIM5 at 1 MHz. */
 void qemu_timebase_init(void);

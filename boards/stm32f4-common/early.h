@@ -4,7 +4,7 @@
  * slots, so sector 0 (16 KiB) holds only the vector table and the code that
  * runs first or must not depend on anything else: the reset handler, the
  * clock set-up and the fault handlers. STM32F4_EARLY puts a function there;
- * everything else goes to sector 3 onwards. */
+ * everything else goes to sector 5 onwards. */
 #ifndef STM32F4_EARLY_H
 #define STM32F4_EARLY_H
 

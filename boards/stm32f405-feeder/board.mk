@@ -18,7 +18,7 @@ F405_ELF := $(F405_OUT)/feeder.elf
 F405_MAP := $(F405_OUT)/feeder.map
 
 F405_COMMON_SRC := $(addprefix $(F405_COMMON)/, startup.c fault.c reset_cause.c core.c clock.c \
-                   poll.c flash.c nvm.c iwdg.c watchdog.c timebase.c gpio.c libc_mem.c)
+                   poll.c flash.c nvm.c cset_nvm.c iwdg.c watchdog.c timebase.c gpio.c libc_mem.c)
 F405_BOARD_SRC := $(F405_COMMON_SRC) $(addprefix $(F405_DIR)/, hal_board.c pins.c hal_tick.c \
                   hal_adc.c hal_can.c bridge_pwm.c adc_inj.c bxcan.c bxcan_timing.c bxcan_filter.c)
 F405_BOARD_OBJ := $(F405_BOARD_SRC:%.c=$(F405_OUT)/obj/%.o)
@@ -32,7 +32,7 @@ F405_FW_OBJ := $(FIRMWARE_SRC:%.c=$(F405_OUT)/obj/%.o)
 # registers: together about 15 % fewer instructions per tick. bench-cm4
 # builds with the same flags, so its counts are this board's.
 F405_OPT ?= -O2 -fno-schedule-insns -flto
-F405_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(F405_OPT) -g \
+F405_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) $(F405_OPT) -g \
                -ffunction-sections -fdata-sections -fstack-usage -MMD -MP
 F405_CPPFLAGS := -Ihal -I$(F405_COMMON) -I$(F405_DIR) $(FIRMWARE_CPPFLAGS)
 # No C library and no start files: start-up, memcpy & co are ours; libgcc

@@ -7,6 +7,7 @@
  * one JSON object whose keys scripts rely on. Bad arguments: one line on
  * stderr, exit status 2, nothing on stdout. */
 #include <complex.h>
+#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
@@ -674,7 +675,7 @@ static int cmd_convergence(int argc, char **argv)
 static int cmd_codegen(int argc, char **argv)
 {
     OPTS({"tick-hz", 1, NULL, 0}, {"sensor-noise", 1, NULL, 0}, {"process-noise", 1, NULL, 0},
-         {"gamma-max", 1, NULL, 0}, {"out", 1, NULL, 0});
+         {"gamma-max", 1, NULL, 0}, {"out", 1, NULL, 0}, {"blob", 1, NULL, 0}, {"set-id", 1, NULL, 0});
     char err[512];
     if (args_parse(argc, argv, 2, opts, NOPTS, err, sizeof err))
         return fail(err);
@@ -686,9 +687,26 @@ static int cmd_codegen(int argc, char **argv)
         (rc = num(opts, NOPTS, "process-noise", 0, o.process_noise_V, &o.process_noise_V, positive, "must be > 0")) ||
         (rc = num(opts, NOPTS, "gamma-max", 0, o.gamma_max, &o.gamma_max, positive, "must be > 0")))
         return rc;
-    const char *out_path = opt_str(opts, NOPTS, "out");
-    if (!out_path)
-        return fail("missing --out FILE");
+    const char *out_path = opt_str(opts, NOPTS, "out"), *blob_path = opt_str(opts, NOPTS, "blob");
+    if (!out_path && !blob_path)
+        return fail("missing --out FILE or --blob FILE");
+    /* --set-id: a u32, decimal or 0x hex, the whole argument */
+    int have_id = 0;
+    uint32_t set_id = 0;
+    const char *id_s = opt_str(opts, NOPTS, "set-id");
+    if (id_s) {
+        char *end = NULL;
+        errno = 0;
+        unsigned long long v = strtoull(id_s, &end, 0);
+        if (!blob_path)
+            return fail("--set-id: only with --blob");
+        if (errno || end == id_s || *end != '\0' || id_s[0] == '-' || v > 0xFFFFFFFFull) {
+            snprintf(err, sizeof err, "--set-id: '%s' is not an unsigned 32-bit number", id_s);
+            return fail(err);
+        }
+        have_id = 1;
+        set_id = (uint32_t)v;
+    }
     feeder_params p;
     if ((rc = load(opts, NOPTS, &p)))
         return rc;
@@ -702,15 +720,32 @@ static int cmd_codegen(int argc, char **argv)
              o.sensor_noise_m_s2, o.process_noise_V, o.gamma_max);
     /* write to a temporary name, then rename: make never sees half a header */
     char tmp[PATH_MAX];
-    snprintf(tmp, sizeof tmp, "%s.tmp", out_path);
-    FILE *f = fopen(tmp, "w");
-    if (!f) {
-        snprintf(err, sizeof err, "--out: cannot write '%s'", out_path);
-        return fail(err);
+    if (out_path) {
+        snprintf(tmp, sizeof tmp, "%s.tmp", out_path);
+        FILE *f = fopen(tmp, "w");
+        if (!f) {
+            snprintf(err, sizeof err, "--out: cannot write '%s'", out_path);
+            return fail(err);
+        }
+        codegen_write_header(f, &c, note);
+        if (fclose(f) != 0 || rename(tmp, out_path) != 0)
+            return fail("--out: write failed");
     }
-    codegen_write_header(f, &c, note);
-    if (fclose(f) != 0 || rename(tmp, out_path) != 0)
-        return fail("--out: write failed");
+    uint32_t blob_id = 0, blob_crc = 0;
+    if (blob_path) {
+        static uint8_t blob[CG_BLOB_BYTES];
+        blob_id = codegen_blob(&c, have_id, set_id, blob);
+        blob_crc = (uint32_t)blob[16] | (uint32_t)blob[17] << 8 | (uint32_t)blob[18] << 16 | (uint32_t)blob[19] << 24;
+        snprintf(tmp, sizeof tmp, "%s.tmp", blob_path);
+        FILE *f = fopen(tmp, "wb");
+        if (!f) {
+            snprintf(err, sizeof err, "--blob: cannot write '%s'", blob_path);
+            return fail(err);
+        }
+        size_t wr = fwrite(blob, 1, sizeof blob, f);
+        if (fclose(f) != 0 || wr != sizeof blob || rename(tmp, blob_path) != 0)
+            return fail("--blob: write failed");
+    }
     if (has(opts, NOPTS, "json")) {
         json_writer j;
         json_begin(&j, stdout);
@@ -721,10 +756,20 @@ static int cmd_codegen(int argc, char **argv)
         for (unsigned i = 0; i < 2 * c.n_modes; i++)
             json_array_num(&j, rep.kalman_gain[i]);
         json_array_end(&j);
-        json_str(&j, "out", out_path);
+        if (out_path)
+            json_str(&j, "out", out_path);
+        if (blob_path) {
+            json_str(&j, "blob", blob_path);
+            json_int(&j, "set_id", (long)blob_id);
+            json_int(&j, "set_crc", (long)blob_crc);
+        }
         json_end(&j);
     } else {
-        printf("%s: %u modes at %u Hz, resonance %.2f Hz\n", out_path, c.n_modes, c.tick_hz, rep.resonance_hz);
+        if (out_path)
+            printf("%s: %u modes at %u Hz, resonance %.2f Hz\n", out_path, c.n_modes, c.tick_hz, rep.resonance_hz);
+        if (blob_path)
+            printf("%s: coefficient set 0x%08x (CRC 0x%08x), %u bytes, %u modes at %u Hz, resonance %.2f Hz\n",
+                   blob_path, blob_id, blob_crc, (unsigned)CG_BLOB_BYTES, c.n_modes, c.tick_hz, rep.resonance_hz);
     }
     return 0;
 }
@@ -746,7 +791,7 @@ static const subcommand CMDS[] = {
     {"trajectory", cmd_trajectory, "--voltage V --freq F [--cycles C] [--points N]   CSV of platform and part"},
     {"grid", cmd_grid, "--voltages V0:V1:N --freqs F0:F1:N   CSV of speed over the grid"},
     {"convergence", cmd_convergence, "[--voltage V] [--freq F]   n = 1..8 modes"},
-    {"codegen", cmd_codegen, "--out FILE [--tick-hz N] [--sensor-noise S] [--process-noise V]   firmware coefficients"},
+    {"codegen", cmd_codegen, "--out FILE | --blob FILE [--set-id ID] [--tick-hz N] [--sensor-noise S] [--process-noise V]   firmware coefficients (header, or a coefficient set)"},
 };
 
 static void usage(FILE *out)

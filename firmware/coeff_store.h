@@ -1,0 +1,80 @@
+/* coeff_store.h - coefficient sets (coeff_set.h) kept in the two slots of
+ * hal_cset_nvm.h so that a power cut while one is written leaves the
+ * previous one as it was; and the block transfer's sink that writes them
+ * (transfer.h, TRANSFER_TARGET_COEFFS).
+ *
+ * A slot holds one record (32-bit words, little-endian):
+ *   0            seq: +1 per set written (serial-number arithmetic)
+ *   1            len: the blob's bytes (COEFF_SET_BYTES)
+ *   2 ..         the blob, len / 4 words
+ *   2 + n        CRC-32 of words 0 .. 1 + n
+ *   3 + n        COEFF_STORE_COMMIT, programmed last
+ *   4 + n ..     COEFF_STORE_FLAG_WORDS activation words
+ * A record counts only with its commit word, length and CRC right (the
+ * sink programs the commit word only after the whole blob read back from
+ * the slot passed its CRC and coeff_set_check). The activation words start
+ * erased; each toggle of "active" programs the next one to 0, so the set
+ * is active when an odd number of them are programmed (a toggle cut short
+ * is either done or not: both are states the firmware knew). Writing the
+ * (COEFF_STORE_FLAG_WORDS + 1)th toggle of one record fails (Storage):
+ * upload the set again.
+ *
+ * The sink: begin erases the slot that does not hold the newest valid
+ * record (the newest stays, running or not, until a new one is complete);
+ * write takes the bytes in order (any chunk size: whole words are
+ * programmed, the rest waits); commit verifies and writes the commit word;
+ * abort forgets the partial one (its slot stays uncommitted: invalid).
+ *
+ * BACKGROUND only, with the outputs off (hal_cset_nvm.h). */
+#ifndef FW_COEFF_STORE_H
+#define FW_COEFF_STORE_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "coeff_set.h"
+#include "transfer.h"
+
+#define COEFF_STORE_COMMIT 0x53544643u /* "CFTS" */
+enum { COEFF_STORE_FLAG_WORDS = 32 };
+
+/* What the store holds (DeviceInfo's StoredState). */
+typedef enum {
+    COEFF_STORED_NONE = 0,       /* no valid record */
+    COEFF_STORED_VALID = 1,      /* the newest record is valid, not active */
+    COEFF_STORED_ACTIVE = 2,     /* the newest record is valid and activated */
+    COEFF_STORED_WRITING = 3,    /* a transfer is in progress */
+} coeff_stored_state;
+
+/* INIT: forget any transfer in progress (coeff_set_boot calls it). */
+void coeff_store_init(void);
+
+/* The newest valid record (active_only: the newest valid record whose
+ * activation flag is set) as a blob source in src. Returns its slot, or
+ * -1 if there is none. The blob itself is not checked here
+ * (coeff_set_check). */
+int coeff_store_find(coeff_src *src, bool active_only);
+
+/* true if a slot holds a committed, activated record that is not valid
+ * (its CRC fails: a bit flipped): a set that should run and can not
+ * (DeviceInfo's boot fallback). */
+bool coeff_store_active_invalid(void);
+
+/* on: activate the newest valid record (no record: -1); off: clear the
+ * flag of every active record. Returns 0 or -1 (flash failed, or the
+ * record's activation words are used up). */
+int coeff_store_set_active(bool on);
+
+/* What is stored (for DeviceInfo). */
+coeff_stored_state coeff_store_state(void);
+
+/* The sink for TRANSFER_TARGET_COEFFS (app.c registers it). Answers:
+ * begin: WRONG_STATE with the outputs on, OUT_OF_RANGE for a length other
+ * than COEFF_SET_BYTES, STORAGE if the erase failed; write: WRONG_STATE
+ * without a begin, OUT_OF_RANGE for an offset other than the next byte
+ * or beyond the length, STORAGE; commit: WRONG_STATE without a begin,
+ * BAD_LENGTH if bytes are missing, BAD_DATA if the total CRC or
+ * coeff_set_check fail (at the running tick), STORAGE. */
+extern const transfer_sink coeff_store_sink;
+
+#endif
