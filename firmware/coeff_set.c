@@ -236,18 +236,27 @@ uint32_t coeff_set_payload_crc(const fw_coeffs *c)
     return crc;
 }
 
+coeff_status coeff_set_check_image(const fw_coeffs *img, uint32_t tick_hz)
+{
+    if (!img || img->tick_hz != tick_hz)
+        return COEFF_BAD_TICK;
+    for (uint32_t i = 0; i < FW_SINE_SIZE + 1; i++)
+        if (img->sine[i] != fw_coeffs_default.sine[i])
+            return COEFF_BAD_TABLE;
+    return COEFF_OK;
+}
+
 /* ---- the active set ---- */
 
 typedef struct {
     const fw_coeffs *builtin;
     uint32_t builtin_crc;
-    bool stored;                 /* running stored_set */
+    const fw_coeffs *stored;     /* the stored image running, or NULL */
     bool boot_fallback;
-    coeff_set_info info;         /* of stored_set when stored */
+    coeff_set_info info;         /* of the stored set running */
 } active_state;
 
 static active_state S;
-static fw_coeffs stored_set;     /* the stored set's numbers, when loaded */
 
 /* Switches the control loop to c (IDLE: nothing driven). What depends on
  * the coefficients is rebuilt: the estimator (transport_init divides: on
@@ -266,27 +275,37 @@ static void install(const fw_coeffs *c)
     hal_irq_restore(m);
 }
 
+/* The stored set that may run: the newest (active_only: activated) valid
+ * record whose blob passes coeff_set_check and whose image
+ * coeff_set_check_image; NULL if none. */
+static const fw_coeffs *stored_candidate(bool active_only, uint32_t tick, coeff_set_info *info, bool *refused)
+{
+    coeff_src src;
+    int slot = coeff_store_find(&src, active_only);
+    *refused = false;
+    if (slot < 0)
+        return NULL;
+    const fw_coeffs *img = coeff_store_image(slot);
+    if (coeff_set_check(&src, tick, info) != COEFF_OK || coeff_set_check_image(img, tick) != COEFF_OK) {
+        *refused = true;
+        return NULL;
+    }
+    return img;
+}
+
 const fw_coeffs *coeff_set_boot(const fw_coeffs *builtin, bool *boot_fallback)
 {
     S = (active_state){0};
     S.builtin = builtin;
     S.builtin_crc = coeff_set_payload_crc(builtin);
     coeff_store_init();
-    coeff_src src;
-    const fw_coeffs *run_set = builtin;
-    if (coeff_store_find(&src, true) >= 0) {
-        if (coeff_set_parse(&src, builtin->tick_hz, &stored_set, &S.info) == COEFF_OK) {
-            S.stored = true;
-            run_set = &stored_set;
-        } else {
-            S.boot_fallback = true;
-        }
-    } else if (coeff_store_active_invalid()) {
-        S.boot_fallback = true;  /* an activated set, now broken */
-    }
+    bool refused;
+    S.stored = stored_candidate(true, builtin->tick_hz, &S.info, &refused);
+    /* an activated set that can not run: refused here, or its record broken */
+    S.boot_fallback = refused || (!S.stored && coeff_store_active_invalid());
     if (boot_fallback)
         *boot_fallback = S.boot_fallback;
-    return run_set;
+    return S.stored ? S.stored : builtin;
 }
 
 static bool idle(void)
@@ -300,20 +319,16 @@ sup_reject coeff_set_activate(void)
 {
     if (!idle())
         return SUP_REJ_WRONG_STATE;
-    coeff_src src;
-    uint32_t tick = S.builtin->tick_hz;
-    if (coeff_store_find(&src, false) < 0 || coeff_set_check(&src, tick, NULL) != COEFF_OK)
+    bool refused;
+    coeff_set_info info;
+    const fw_coeffs *img = stored_candidate(false, S.builtin->tick_hz, &info, &refused);
+    if (!img)
         return SUP_REJ_BAD_DATA;
     if (coeff_store_set_active(true) != 0)
         return SUP_REJ_STORAGE;
-    if (S.stored) {              /* stored_set is about to be overwritten */
-        install(S.builtin);
-        S.stored = false;
-    }
-    if (coeff_set_parse(&src, tick, &stored_set, &S.info) != COEFF_OK)
-        return SUP_REJ_BAD_DATA; /* the flash changed since the check: built-in runs */
-    install(&stored_set);
-    S.stored = true;
+    install(img);
+    S.stored = img;
+    S.info = info;
     S.boot_fallback = false;
     return SUP_OK;
 }
@@ -326,7 +341,7 @@ sup_reject coeff_set_use_builtin(void)
         return SUP_REJ_STORAGE;
     if (S.stored)
         install(S.builtin);
-    S.stored = false;
+    S.stored = NULL;
     S.boot_fallback = false;
     return SUP_OK;
 }

@@ -116,8 +116,14 @@ coeff_status coeff_set_check(const coeff_src *src, uint32_t tick_hz, coeff_set_i
 
 /* BACKGROUND. Checks and, only if valid, fills out (the sine table copied
  * from fw_coeffs_default). On a refusal out may be partly written: never
- * pass the set that runs. */
+ * pass the set that runs. (The firmware runs stored sets in place,
+ * coeff_store.h; this is the reference reader the tests compare with.) */
 coeff_status coeff_set_parse(const coeff_src *src, uint32_t tick_hz, fw_coeffs *out, coeff_set_info *info);
+
+/* BACKGROUND. The parts of a stored set's image (coeff_store.h) that are
+ * not in its blob: its tick_hz equal to tick_hz, its sine table the
+ * firmware's own. COEFF_OK or the failed check. */
+coeff_status coeff_set_check_image(const fw_coeffs *img, uint32_t tick_hz);
 
 /* A blob held in RAM as a source. */
 void coeff_src_mem(coeff_src *src, const uint8_t *blob, uint32_t len);
@@ -139,9 +145,11 @@ typedef struct {
  * refused. Also resets the store's transfer state. */
 const fw_coeffs *coeff_set_boot(const fw_coeffs *builtin, bool *boot_fallback);
 
-/* BACKGROUND, IDLE only (ConfigCommand action 3): re-validates the stored
- * set, loads it and switches the control loop to it under the mask
- * (control_use_coeffs), and marks it active across resets. SUP_OK or the
+/* BACKGROUND, IDLE only (ConfigCommand action 3): re-validates the newest
+ * stored set (coeff_set_check on the blob read back from the slot,
+ * coeff_set_check_image), marks it active across resets, and switches the
+ * control loop to its image in place, under the mask (the estimator and
+ * observer rebuilt for it; the resonance guard reads it). SUP_OK or the
  * reason: WRONG_STATE outside IDLE, BAD_DATA for no or an invalid stored
  * set (then the built-in set runs), STORAGE if the flag can not be kept. */
 sup_reject coeff_set_activate(void);

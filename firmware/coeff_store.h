@@ -3,24 +3,36 @@
  * previous one as it was; and the block transfer's sink that writes them
  * (transfer.h, TRANSFER_TARGET_COEFFS).
  *
- * A slot holds one record (32-bit words, little-endian):
+ * A slot holds one record (byte offsets; 32-bit little-endian words):
  *   0            seq: +1 per set written (serial-number arithmetic)
- *   1            len: the blob's bytes (COEFF_SET_BYTES)
- *   2 ..         the blob, len / 4 words
- *   2 + n        CRC-32 of words 0 .. 1 + n
- *   3 + n        COEFF_STORE_COMMIT, programmed last
- *   4 + n ..     COEFF_STORE_FLAG_WORDS activation words
- * A record counts only with its commit word, length and CRC right (the
- * sink programs the commit word only after the whole blob read back from
- * the slot passed its CRC and coeff_set_check). The activation words start
+ *   4            len: the blob's bytes (COEFF_SET_BYTES)
+ *   8            the blob's 32-byte header, as sent
+ *   40           reserved (erased)
+ *   64           the set as a fw_coeffs image, which the control loop runs
+ *                in place (hal_cset_map: no RAM copy): each payload word
+ *                of the blob is programmed at its field's offset as it
+ *                arrives; tick_hz (from the header) and the firmware's
+ *                sine table are added at commit. This image is the
+ *                firmware's own struct layout: never sent anywhere; the
+ *                blob read back from it (coeff_store_find's source) is
+ *                the blob as sent, field for field.
+ *   64 + IMG     CRC-32 of bytes 0 .. 63 + IMG (IMG = sizeof(fw_coeffs)
+ *                rounded up to 4)
+ *   68 + IMG     COEFF_STORE_COMMIT, programmed last
+ *   72 + IMG     COEFF_STORE_FLAG_WORDS activation words
+ * COEFF_STORE_RECORD_BYTES in all (10 676 bytes). A record counts only
+ * with its commit word, length and CRC right (the sink programs the commit
+ * word only after the blob read back from the slot passed the total CRC
+ * and coeff_set_check, and the image coeff_set_check_image). The activation words start
  * erased; each toggle of "active" programs the next one to 0, so the set
  * is active when an odd number of them are programmed (a toggle cut short
  * is either done or not: both are states the firmware knew). Writing the
  * (COEFF_STORE_FLAG_WORDS + 1)th toggle of one record fails (Storage):
  * upload the set again.
  *
- * The sink: begin erases the slot that does not hold the newest valid
- * record (the newest stays, running or not, until a new one is complete);
+ * The sink: begin erases the slot that does not hold the set running (if
+ * a stored set runs), else the slot that does not hold the newest valid
+ * record (what runs, or else the newest, stays until a new one is complete);
  * write takes the bytes in order (any chunk size: whole words are
  * programmed, the rest waits); commit verifies and writes the commit word;
  * abort forgets the partial one (its slot stays uncommitted: invalid).
@@ -36,7 +48,10 @@
 #include "transfer.h"
 
 #define COEFF_STORE_COMMIT 0x53544643u /* "CFTS" */
-enum { COEFF_STORE_FLAG_WORDS = 32 };
+enum {
+    COEFF_STORE_FLAG_WORDS = 32,
+    COEFF_STORE_RECORD_BYTES = 64 + ((sizeof(fw_coeffs) + 3u) & ~3u) + 8 + 4 * COEFF_STORE_FLAG_WORDS,
+};
 
 /* What the store holds (DeviceInfo's StoredState). */
 typedef enum {
@@ -54,6 +69,10 @@ void coeff_store_init(void);
  * -1 if there is none. The blob itself is not checked here
  * (coeff_set_check). */
 int coeff_store_find(coeff_src *src, bool active_only);
+
+/* Any: the fw_coeffs image in slot (memory-mapped), or NULL. Only a slot
+ * coeff_store_find returned and coeff_set_check_image accepted may run. */
+const fw_coeffs *coeff_store_image(int slot);
 
 /* true if a slot holds a committed, activated record that is not valid
  * (its CRC fails: a bit flipped): a set that should run and can not

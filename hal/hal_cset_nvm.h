@@ -10,7 +10,11 @@
  * 1 = sector 4 (64 KiB at 0x08010000, of which the first
  * hal_cset_slot_size() bytes are used). qemu-netduinoplus2 and host-sim:
  * RAM with these semantics (.noinit on QEMU: a set survives a system
- * reset, not a restart of QEMU). */
+ * reset, not a restart of QEMU).
+ *
+ * The slots are memory-mapped (hal_cset_map): the firmware runs a stored
+ * set's coefficients in place, without a RAM copy. Words may be programmed
+ * in any order, each once after an erase. */
 #ifndef HAL_CSET_NVM_H
 #define HAL_CSET_NVM_H
 
@@ -29,6 +33,11 @@ HAL_MUST_CHECK int hal_cset_erase(unsigned slot);
 /* BACKGROUND, outputs off. Programs len bytes at offset (both multiples of
  * 4, within the slot). Returns 0 or -1. */
 HAL_MUST_CHECK int hal_cset_program(unsigned slot, uint32_t offset, const void *data, uint32_t len);
+
+/* Any context. The slot's first byte in the address space (8-byte
+ * aligned; reads in place see what hal_cset_read sees), or NULL if the
+ * board has no such slot. */
+const void *hal_cset_map(unsigned slot);
 
 /* Any context but TICK. Reads back; outside the slot reads 0xFF. */
 void hal_cset_read(unsigned slot, uint32_t offset, void *data, uint32_t len);

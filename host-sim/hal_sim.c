@@ -212,6 +212,11 @@ int hal_cset_program(unsigned slot, uint32_t offset, const void *data, uint32_t 
     return 0;
 }
 
+const void *hal_cset_map(unsigned slot)
+{
+    return slot < HAL_CSET_SLOTS ? g_hw.cset[slot] : NULL;
+}
+
 void hal_cset_read(unsigned slot, uint32_t offset, void *data, uint32_t len)
 {
     if (slot < HAL_CSET_SLOTS && offset <= SIM_CSET_SLOT_BYTES && len <= SIM_CSET_SLOT_BYTES - offset)

@@ -41,7 +41,7 @@ typedef struct {
     unsigned nvm_writes, nvm_erases;
     /* coefficient-set slots (hal_cset_nvm.h): the same semantics, and the
      * same budget (nvm_budget) cuts their writes and erases short */
-    uint8_t cset[HAL_CSET_SLOTS][SIM_CSET_SLOT_BYTES];
+    _Alignas(8) uint8_t cset[HAL_CSET_SLOTS][SIM_CSET_SLOT_BYTES];
     /* CAN: rx holds frames for the firmware, tx frames it sent */
     sim_can_queue rx, tx;
     hal_can_status can;

@@ -107,6 +107,11 @@ int hal_cset_program(unsigned slot, uint32_t off, const void *data, uint32_t len
     (void)len;
     return -1;
 }
+const void *hal_cset_map(unsigned slot)
+{
+    (void)slot;
+    return 0;
+}
 void hal_cset_read(unsigned slot, uint32_t off, void *data, uint32_t len)
 {
     (void)slot;

@@ -4,21 +4,22 @@
  * In .noinit, so a stored coefficient set survives hal_system_reset() but
  * not a restart of QEMU (the first boot finds no magic and erases both).
  * Refused while the outputs are enabled, as on the real board. */
+#include <stddef.h>
 #include <stdint.h>
 
 #include "hal_cset_nvm.h"
 #include "hal_pwm.h"
 #include "qemu_board.h"
 
-enum { SLOT_BYTES = 8704 };              /* a record: 4 * (2 + 2113 + 2 + 32) = 8596 (coeff_store.h) */
+enum { SLOT_BYTES = 10752 };             /* a record: 64 + the 10476-byte image + 8 + 128 = 10676 (coeff_store.h) */
 #define CSET_MAGIC 0x43534551u           /* "QESC" */
 
 typedef struct {
-    uint32_t magic;
     uint32_t words[HAL_CSET_SLOTS][SLOT_BYTES / 4];
+    uint32_t magic;
 } ram_slots;
 
-__attribute__((section(".noinit"))) static ram_slots cset;
+__attribute__((section(".noinit"), aligned(8))) static ram_slots cset;
 
 void qemu_cset_init(void)
 {
@@ -60,6 +61,11 @@ int hal_cset_program(unsigned slot, uint32_t offset, const void *data, uint32_t 
         cset.words[slot][(offset + i) / 4] &= v;   /* programming only clears bits */
     }
     return 0;
+}
+
+const void *hal_cset_map(unsigned slot)
+{
+    return slot < HAL_CSET_SLOTS ? (const void *)cset.words[slot] : NULL;
 }
 
 void hal_cset_read(unsigned slot, uint32_t offset, void *data, uint32_t len)

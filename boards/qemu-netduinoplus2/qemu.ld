@@ -4,7 +4,7 @@
  * flash configuration sectors stay empty (the slots are RAM, hal_nvm.c). */
 
 STACK_SIZE = 4K;     /* main loop + the tick + the USART interrupt, with margin */
-NOINIT_SIZE = 19712; /* the fault record (36 bytes), the RAM slots (4 + 2 x 1 KiB), the coefficient-set slots (4 + 2 x 8.5 KiB) */
+NOINIT_SIZE = 23744; /* the fault record (36 bytes), the RAM slots (4 + 2 x 1 KiB), the coefficient-set slots (2 x 10.5 KiB + 4, 8-aligned) */
 
 INCLUDE stm32f405xg-memory.ld
 INCLUDE sections.ld

@@ -65,6 +65,11 @@ int hal_cset_program(unsigned slot, uint32_t offset, const void *data, uint32_t 
     return stm32f4_flash_program(&flash, slot_offset(slot) + offset, data, len);
 }
 
+const void *hal_cset_map(unsigned slot)
+{
+    return slot < HAL_CSET_SLOTS ? (const void *)slot_base(slot) : NULL;
+}
+
 void hal_cset_read(unsigned slot, uint32_t offset, void *data, uint32_t len)
 {
     uint8_t *d = data;

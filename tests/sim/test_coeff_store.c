@@ -21,6 +21,7 @@
 #include "../../firmware/control.h"
 #include "../../firmware/protocol.h"
 #include "../../firmware/supervisor.h"
+#include "../../host-sim/coeffs_runtime.h"
 #include "../../host-sim/sim.h"
 #include "../../host-sim/sim_hw.h"
 #include "../../model/codegen.h"
@@ -207,6 +208,44 @@ static void test_sink_refusals(void **unused)
     assert_int_equal(sup_enable(false), SUP_OK);
 }
 
+/* The stored set runs in place: the image the control loop reads is, field
+ * for field, the fw_coeffs host-sim computes at run time for the same
+ * parameters; and an upload while it runs never erases its slot. */
+static void test_runs_in_place(void **unused)
+{
+    (void)unused;
+    boot(false);
+    assert_int_equal(upload(set_a, sizeof set_a, 6), SUP_OK);  /* slot 0 */
+    assert_int_equal(coeff_set_activate(), SUP_OK);
+    const fw_coeffs *run = control()->c;
+    assert_ptr_equal(run, coeff_store_image(0));
+    feeder_params p;
+    char err[256];
+    assert_int_equal(feeder_params_load("model/params/chao2007.ini", &p, err, sizeof err), 0);
+    p.platform_kg *= 1.4;
+    static fw_coeffs rt;
+    assert_int_equal(coeffs_for(&p, 40000, &rt, err, sizeof err), 0);
+    assert_memory_equal(run, &rt, offsetof(fw_coeffs, sine) + sizeof rt.sine);
+    static fw_coeffs copy;
+    memcpy(&copy, run, sizeof copy);
+    /* B into slot 1 (newest, not activated), then C: slot 0 runs, so C
+     * replaces B, not A */
+    assert_int_equal(upload(set_b, sizeof set_b, 8), SUP_OK);
+    assert_int_equal(upload(set_c, sizeof set_c, 8), SUP_OK);
+    assert_ptr_equal(control()->c, run);
+    assert_memory_equal(control()->c, &copy, sizeof copy);
+    assert_runs(true, 0xA, res_a);
+    /* a stored set runs closed-loop as the built-in one does: a short drive */
+    assert_int_equal(sup_set_drive(1000, 25000, 0), SUP_OK);
+    assert_int_equal(sup_enable(true), SUP_OK);
+    sim_run(40000);
+    sup_status st;
+    sup_get_status(&st);
+    assert_int_equal(st.state, SUP_RUNNING);
+    assert_true(st.amplitude_cum > 0);
+    assert_int_equal(sup_enable(false), SUP_OK);
+}
+
 /* Activation only in IDLE; nothing changes otherwise. */
 static void test_activation_only_idle(void **unused)
 {
@@ -347,10 +386,10 @@ static void flips(bool older_active)
     assert_runs(true, 0xB, res_b);
     static uint8_t clean[SIM_CSET_SLOT_BYTES];
     memcpy(clean, g_hw.cset[1], sizeof clean);
-    uint32_t rec_bytes = 4 * (2 + COEFF_SET_BYTES / 4 + 2);
+    uint32_t rec_bytes = COEFF_STORE_RECORD_BYTES - 4 * COEFF_STORE_FLAG_WORDS; /* up to the commit word */
     int n = 0, flagged = 0;
     for (uint32_t byte = 0; byte < rec_bytes; byte++) {
-        if (!(byte < 8 + COEFF_SET_HEADER_BYTES || byte >= rec_bytes - 8 || byte % 29 == 0))
+        if (!(byte < 64 || byte >= rec_bytes - 8 || byte % 29 == 0))
             continue;
         for (int bit = 0; bit < 8; bit++) {
             memcpy(g_hw.cset[1], clean, sizeof clean);
@@ -508,6 +547,7 @@ int main(void)
         cmocka_unit_test(test_upload_activate_persist),
         cmocka_unit_test(test_sink_refusals),
         cmocka_unit_test(test_activation_only_idle),
+        cmocka_unit_test(test_runs_in_place),
         cmocka_unit_test(test_power_cut),
         cmocka_unit_test(test_power_cut_activation),
         cmocka_unit_test(test_bit_flips),
