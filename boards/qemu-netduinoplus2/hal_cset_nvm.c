@@ -1,8 +1,9 @@
 /* hal_cset_nvm.c - hal_cset_nvm.h on two RAM slots with flash semantics,
  * as hal_nvm.c does for the configuration (QEMU does not model the flash
  * interface): erase sets a slot to 0xFF, programming only clears bits.
- * In .noinit, so a stored coefficient set survives hal_system_reset() but
- * not a restart of QEMU (the first boot finds no magic and erases both).
+ * In .cset_slots (qemu.ld: QEMU's SRAM beyond the chip's 128 KiB, never
+ * zeroed), so a stored coefficient set survives hal_system_reset() but not
+ * a restart of QEMU (the first boot finds no magic and erases both).
  * Refused while the outputs are enabled, as on the real board. */
 #include <stddef.h>
 #include <stdint.h>
@@ -19,7 +20,7 @@ typedef struct {
     uint32_t magic;
 } ram_slots;
 
-__attribute__((section(".noinit"), aligned(8))) static ram_slots cset;
+__attribute__((section(".cset_slots"), aligned(8))) static ram_slots cset;
 
 void qemu_cset_init(void)
 {
