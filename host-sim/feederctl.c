@@ -8,6 +8,9 @@
  *     save | reset-defaults               the configuration: to flash / defaults in RAM
  *     monitor [--csv]                     live values until interrupted
  *     scan                                the nodes that answer (Heartbeat)
+ *     info [--json]                       firmware version, board, tick rate, the coefficient set running
+ *     upload-coeffs FILE                  a coefficient set (feeder-model codegen --blob) to the node
+ *     use-stored-coeffs | use-builtin-coeffs   run the stored set / the built-in one (IDLE only)
  *
  * TRANSPORT: socketcan:IFACE, slcan-tcp:HOST:PORT, slcan-pty:PATH. Every
  * frame is encoded and decoded with the firmware's own codec (protocol.h).
@@ -28,6 +31,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "../firmware/coeff_set.h"
 #include "../firmware/protocol.h"
 #include "can/can_port.h"
 #include "names.h"
@@ -41,7 +45,8 @@ static const char USAGE[] =
     "  --node N   1..63 (default 1); 0 broadcasts set/start/stop/clear-faults/set-param/save/reset-defaults\n"
     "  COMMAND    status | set --voltage V --freq F [--ramp-ms R] | start | stop | clear-faults |\n"
     "             get PARAM | set-param PARAM VALUE | save | reset-defaults | monitor [--csv] | scan |\n"
-    "             diag [--json]\n"
+    "             diag [--json] | info [--json] | upload-coeffs FILE | use-stored-coeffs |\n"
+    "             use-builtin-coeffs\n"
     "exit status: 0 ok, 1 rejected, 2 bad arguments, 3 no answer, 4 transport failed\n";
 
 static int usage_error(const char *fmt, ...)
@@ -418,6 +423,168 @@ static int cmd_diag(session *s, int json)
     return 0;
 }
 
+/* ---- coefficient sets and DeviceInfo (issue 9) ---- */
+
+static const char *const STORED_NAMES[] = {"none", "valid", "active", "writing"};
+
+/* InfoRequest for each page in turn; each answered by DeviceInfo or a
+ * CommandReject. 0 with all pages, else the exit status. */
+static int read_info(session *s, proto_info pages[PROTO_INFO_PAGES])
+{
+    for (unsigned page = 0; page < PROTO_INFO_PAGES; page++) {
+        proto_msg req = {.cmd = PROTO_INFO_REQUEST, .node = (uint8_t)s->node};
+        req.u.info_page = (uint8_t)page;
+        int rc = send_msg(s, &req);
+        if (rc)
+            return rc;
+        double deadline = now_s() + s->timeout_ms / 1000.0;
+        proto_msg m;
+        int r = 0, got = 0;
+        while (!got && (r = recv_msg(s, &m, deadline)) == 1) {
+            if (m.node != s->node)
+                continue;
+            if (m.cmd == PROTO_DEVICE_INFO && m.u.info.page == page) {
+                pages[page] = m.u.info;
+                got = 1;
+            } else if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == PROTO_INFO_REQUEST) {
+                printf("node %u: info page %u: rejected: %s\n", m.node, page, reason_name(m.u.answer.reason));
+                return EXIT_REJECTED;
+            }
+        }
+        if (!got) {
+            if (r < 0)
+                return transport_failed(s);
+            fprintf(stderr, "feederctl: info: no answer from node %u within %d ms\n", s->node, s->timeout_ms);
+            return EXIT_NO_ANSWER;
+        }
+    }
+    return 0;
+}
+
+/* The two text pages as a C string (printable ASCII kept, the rest '?'). */
+static void info_text(const proto_info *a, const proto_info *b, char out[2 * PROTO_INFO_TEXT + 1])
+{
+    unsigned n = 0;
+    for (unsigned k = 0; k < 2; k++)
+        for (unsigned i = 0; i < PROTO_INFO_TEXT; i++) {
+            char c = (k ? b : a)->p.text[i];
+            if (c == '\0')
+                goto done;
+            out[n++] = (c >= 0x20 && c < 0x7F && c != '"' && c != '\\') ? c : '?';
+        }
+done:
+    out[n] = '\0';
+}
+
+static int cmd_info(session *s, int json)
+{
+    proto_info p[PROTO_INFO_PAGES];
+    int rc = read_info(s, p);
+    if (rc)
+        return rc;
+    char ver[2 * PROTO_INFO_TEXT + 1], board[2 * PROTO_INFO_TEXT + 1];
+    info_text(&p[PROTO_INFO_VERSION_A], &p[PROTO_INFO_VERSION_B], ver);
+    info_text(&p[PROTO_INFO_BOARD_A], &p[PROTO_INFO_BOARD_B], board);
+    const proto_info *st = &p[PROTO_INFO_SET], *sc = &p[PROTO_INFO_SET_CRC];
+    int stored = (st->p.set.flags & PROTO_SET_STORED) != 0, fallback = (st->p.set.flags & PROTO_SET_BOOT_FALLBACK) != 0;
+    const char *state = NAMES(STORED_NAMES, st->p.set.stored_state);
+    if (json) {
+        printf("{\"node\": %u, \"firmware_version\": \"%s\", \"board\": \"%s\", \"tick_hz\": %lu, "
+               "\"set_source\": \"%s\", \"set_id\": %lu, \"set_crc\": %lu, \"resonance_hz\": %.2f, "
+               "\"boot_fallback\": %s, \"stored_set\": \"%s\"}\n",
+               s->node, ver, board, (unsigned long)p[PROTO_INFO_IDENTITY].p.identity.tick_hz,
+               stored ? "stored" : "built-in", (unsigned long)st->p.set.set_id, (unsigned long)sc->p.set_crc.crc,
+               sc->p.set_crc.resonance_cHz / 100.0, fallback ? "true" : "false", state);
+        return 0;
+    }
+    printf("node %u: firmware %s on %s, tick %lu Hz\n", s->node, ver, board,
+           (unsigned long)p[PROTO_INFO_IDENTITY].p.identity.tick_hz);
+    printf("node %u: coefficient set: %s, id 0x%08lX, CRC 0x%08lX, resonance %.2f Hz%s; stored set: %s\n", s->node,
+           stored ? "stored" : "built-in", (unsigned long)st->p.set.set_id, (unsigned long)sc->p.set_crc.crc,
+           sc->p.set_crc.resonance_cHz / 100.0, fallback ? " (the activated stored set was refused at boot)" : "",
+           state);
+    return 0;
+}
+
+static uint32_t crc32_ieee(uint32_t crc, const uint8_t *p, size_t len)
+{
+    crc = ~crc;
+    for (size_t i = 0; i < len; i++) {
+        crc ^= p[i];
+        for (int k = 0; k < 8; k++)
+            crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+    }
+    return ~crc;
+}
+
+static uint32_t le32(const uint8_t *b)
+{
+    return (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
+}
+
+/* The blob in path, checked as far as the host can (size, magic, version,
+ * CRCs; the node checks every bound again before it stores it). 0, or
+ * EXIT_USAGE with the reason printed. */
+enum { BLOB_BYTES = COEFF_SET_BYTES, BLOB_HEADER = COEFF_SET_HEADER_BYTES, BLOB_VERSION = COEFF_SET_VERSION };
+#define BLOB_MAGIC COEFF_SET_MAGIC
+static int load_blob(const char *path, uint8_t blob[BLOB_BYTES])
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return usage_error("upload-coeffs: cannot read '%s': %s", path, strerror(errno));
+    size_t n = fread(blob, 1, BLOB_BYTES, f);
+    int extra = fgetc(f) != EOF;
+    fclose(f);
+    if (n != BLOB_BYTES || extra)
+        return usage_error("upload-coeffs: '%s' is not a coefficient set: %s than %d bytes", path,
+                           extra ? "longer" : "shorter", BLOB_BYTES);
+    if (le32(blob) != BLOB_MAGIC)
+        return usage_error("upload-coeffs: '%s' is not a coefficient set (magic)", path);
+    if (le32(blob + 4) != BLOB_VERSION)
+        return usage_error("upload-coeffs: '%s': format version %lu, this feederctl knows %d", path,
+                           (unsigned long)le32(blob + 4), BLOB_VERSION);
+    if (crc32_ieee(0, blob, 28) != le32(blob + 28) || le32(blob + 12) != BLOB_BYTES - BLOB_HEADER ||
+        crc32_ieee(0, blob + BLOB_HEADER, BLOB_BYTES - BLOB_HEADER) != le32(blob + 16))
+        return usage_error("upload-coeffs: '%s' is damaged (CRC or length)", path);
+    return 0;
+}
+
+/* The block transfer (issue 9 item 3, TransferControl/TransferData/
+ * TransferAck) is the transfer engineer's host library: upload_coeffs
+ * calls it here once merged, with TRANSFER_TARGET_COEFFS (1). */
+static int send_block(session *s, const uint8_t *data, uint32_t len)
+{
+    (void)data;
+    fprintf(stderr, "feederctl: upload-coeffs: node %u: this build has no block transfer yet (%lu bytes not sent)\n",
+            s->node, (unsigned long)len);
+    return EXIT_TRANSPORT;
+}
+
+static int cmd_upload_coeffs(session *s, const char *path)
+{
+    static uint8_t blob[BLOB_BYTES];
+    int rc = load_blob(path, blob);
+    if (rc)
+        return rc;
+    proto_info p[PROTO_INFO_PAGES];
+    if ((rc = read_info(s, p)))
+        return rc;
+    uint32_t node_tick = p[PROTO_INFO_IDENTITY].p.identity.tick_hz, set_tick = le32(blob + 8);
+    if (node_tick != set_tick) {
+        printf("node %u: upload-coeffs: rejected: the set is for a %lu Hz tick, the node runs at %lu Hz "
+               "(feeder-model codegen --tick-hz %lu)\n",
+               s->node, (unsigned long)set_tick, (unsigned long)node_tick, (unsigned long)node_tick);
+        return EXIT_REJECTED;
+    }
+    if ((rc = send_block(s, blob, BLOB_BYTES)))
+        return rc;
+    if ((rc = read_info(s, p)))
+        return rc;
+    printf("node %u: upload-coeffs: set 0x%08lX stored (%s); run it with use-stored-coeffs\n", s->node,
+           (unsigned long)le32(blob + 20), NAMES(STORED_NAMES, p[PROTO_INFO_SET].p.set.stored_state));
+    return 0;
+}
+
 /* Live values until SIGINT/SIGTERM: CSV, one row per Status; or one line
  * per Heartbeat with the latest Status. Listens only (after one request
  * to see the node is there), so it does not keep a drive alive. */
@@ -647,6 +814,22 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
     } else if (!strcmp(c, "diag")) {
         req->cmd = PROTO_DIAG_REQUEST;
         snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "info")) {
+        req->cmd = PROTO_INFO_REQUEST;
+        broadcast_ok = 0;
+        snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "upload-coeffs")) {
+        want_pos = 2;
+        broadcast_ok = 0;
+        if (a->npos < 2)
+            return usage_error("upload-coeffs: needs FILE (feeder-model codegen --blob FILE)");
+        req->cmd = PROTO_INFO_REQUEST;
+        snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "use-stored-coeffs") || !strcmp(c, "use-builtin-coeffs")) {
+        req->cmd = PROTO_CONFIG_COMMAND;
+        req->u.action = !strcmp(c, "use-stored-coeffs") ? PROTO_ACTION_USE_STORED_COEFFS : PROTO_ACTION_USE_BUILTIN_COEFFS;
+        broadcast_ok = 0;
+        snprintf(what, wn, "%s", c);
     } else if (!strcmp(c, "status") || !strcmp(c, "monitor") || !strcmp(c, "scan")) {
         req->cmd = PROTO_HEARTBEAT_REQUEST;
         broadcast_ok = !strcmp(c, "scan");
@@ -660,8 +843,8 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
         return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'", c);
     if (a->csv && strcmp(c, "monitor"))
         return usage_error("%s: --csv belongs to 'monitor'", c);
-    if (a->json && strcmp(c, "diag"))
-        return usage_error("%s: --json belongs to 'diag'", c);
+    if (a->json && strcmp(c, "diag") && strcmp(c, "info"))
+        return usage_error("%s: --json belongs to 'diag' and 'info'", c);
     if (a->node == PROTO_NODE_BROADCAST && !broadcast_ok)
         return usage_error("%s: needs one node (--node 1..63)", c);
     return 0;
@@ -715,6 +898,10 @@ int main(int argc, char **argv)
         rc = cmd_monitor(&s, a.csv);
     else if (!strcmp(c, "diag"))
         rc = cmd_diag(&s, a.json);
+    else if (!strcmp(c, "info"))
+        rc = cmd_info(&s, a.json);
+    else if (!strcmp(c, "upload-coeffs"))
+        rc = cmd_upload_coeffs(&s, a.pos[1]);
     else if (req.cmd == PROTO_GET_PARAM || req.cmd == PROTO_SET_PARAM)
         rc = param_command(&s, &req);
     else

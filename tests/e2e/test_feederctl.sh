@@ -209,6 +209,26 @@ for i in $(seq 20); do
 done
 [ -n "$idle" ] && pass "after stop: $(cat "$tmp/out")" || fail "not idle after stop: $(cat "$tmp/out")"
 
+# ---- 2b. device information and coefficient sets (issue 9) -------------------------
+FM=build/host/feeder-model
+run 0 "${C[@]}" info && grep -q "^node 1: firmware 0.0.0-dev on host-sim, tick 40000 Hz$" "$tmp/out" &&
+	grep -q "^node 1: coefficient set: built-in, id 0x[0-9A-F]\{8\}, CRC 0x[0-9A-F]\{8\}, resonance 330.00 Hz; stored set: none$" "$tmp/out" &&
+	pass "info: $(tr '\n' ' ' <"$tmp/out")"
+run 0 "${C[@]}" info --json && $PY -c 'import json, sys; d = json.load(open(sys.argv[1])); assert d["tick_hz"] == 40000 and d["set_source"] == "built-in" and abs(d["resonance_hz"] - 330) < 0.01 and d["stored_set"] == "none", d' "$tmp/out" &&
+	pass "info --json: $(cat "$tmp/out")"
+run 1 "${C[@]}" use-stored-coeffs && grep -q "rejected: bad-data" "$tmp/out" && pass "use-stored-coeffs, nothing stored: $(cat "$tmp/out")"
+run 0 "${C[@]}" use-builtin-coeffs && grep -q "accepted" "$tmp/out" && pass "use-builtin-coeffs: $(cat "$tmp/out")"
+head -c 100 /dev/zero >"$tmp/short.bin"
+run 2 "${C[@]}" upload-coeffs "$tmp/short.bin" && grep -q "not a coefficient set" "$tmp/err" && pass "upload-coeffs, a short file: $(cat "$tmp/err")"
+if [ -x "$FM" ] && "$FM" codegen --params model/params/chao2007.ini --tick-hz 20000 --blob "$tmp/s20k.bin" >/dev/null; then
+	run 1 "${C[@]}" upload-coeffs "$tmp/s20k.bin" && grep -q "for a 20000 Hz tick, the node runs at 40000 Hz" "$tmp/out" &&
+		pass "upload-coeffs, another tick rate: $(cat "$tmp/out")"
+	cp "$tmp/s20k.bin" "$tmp/bad.bin" && printf '\x01' | dd of="$tmp/bad.bin" bs=1 seek=4000 conv=notrunc 2>/dev/null
+	run 2 "${C[@]}" upload-coeffs "$tmp/bad.bin" && grep -q "damaged" "$tmp/err" && pass "upload-coeffs, a damaged file: $(cat "$tmp/err")"
+else
+	fail "feeder-model codegen --blob failed (make $FM)"
+fi
+
 # ---- 3. the command timeout -----------------------------------------------------
 run 0 "${C[@]}" start
 sleep 0.4
