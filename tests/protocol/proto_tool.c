@@ -12,7 +12,7 @@
  *   decode ID HEX               "ok NODE NAME SIG=RAW ..." (every signal,
  *                               raw integer values), or "reject REASON"
  * Signal names are the DBC's; values are raw (unscaled) integers. A
- * multiplexed message (Diag) lists every signal; decode prints its Page and
+ * multiplexed message (Diag, DeviceInfo) lists every signal; decode prints its Page and
  * that page's signals only, in the listed order. */
 #include <stddef.h>
 #include <stdio.h>
@@ -25,7 +25,7 @@
 
 typedef enum { U8, U16, S16, I32, U32, BIT } ftype;
 
-enum { MAX_FIELDS = 20, ANY_PAGE = -1 };
+enum { MAX_FIELDS = 40, ANY_PAGE = -1 };
 
 typedef struct {
     const char *name;
@@ -43,6 +43,12 @@ typedef struct {
 #define F(n, member, t) {n, offsetof(proto_msg, u.member), t, ANY_PAGE, 0}
 #define D(n, member, t, pg) {n, offsetof(proto_msg, u.diag.p.member), t, pg, 0}
 #define DB(n, bitv) {n, offsetof(proto_msg, u.diag.p.run.health), BIT, PROTO_DIAG_RUN, bitv}
+/* DeviceInfo (multiplexed by Page as Diag is) */
+#define IN(n, member, t, pg) {n, offsetof(proto_msg, u.info.p.member), t, pg, 0}
+#define IC(n, i, pg) {n, offsetof(proto_msg, u.info.p.text) + (i), U8, pg, 0}
+#define IB(n, bitv) {n, offsetof(proto_msg, u.info.p.set.flags), BIT, PROTO_INFO_SET, bitv}
+#define TEXT7(pfx, a, pg) IC(pfx #a "0", 0, pg), IC(pfx #a "1", 1, pg), IC(pfx #a "2", 2, pg), IC(pfx #a "3", 3, pg), \
+                          IC(pfx #a "4", 4, pg), IC(pfx #a "5", 5, pg), IC(pfx #a "6", 6, pg)
 
 static const layout LAYOUTS[] = {
     {PROTO_ENABLE, {F("Run", enable.run, U8), F("ClearFaults", enable.clear_faults, U8)}},
@@ -75,6 +81,28 @@ static const layout LAYOUTS[] = {
       D("TxFailed", queues.tx_failed, U16, PROTO_DIAG_QUEUES),
       D("RxFifoOverruns", queues.fifo_overruns, U8, PROTO_DIAG_QUEUES), D("Uptime_s", run.uptime_s, U32, PROTO_DIAG_RUN),
       DB("TickRunning", 0), DB("WatchdogOk", 1), DB("MainLoopStalled", 2), DB("CanStarted", 3)}},
+    {PROTO_INFO_REQUEST, {F("Page", info_page, U8)}},
+    {PROTO_DEVICE_INFO,
+     {F("Page", info.page, U8), IN("TickRate_Hz", identity.tick_hz, U32, PROTO_INFO_IDENTITY),
+      IN("Pages", identity.pages, U8, PROTO_INFO_IDENTITY), TEXT7("VersionChar", , PROTO_INFO_VERSION_A),
+      {"VersionChar7", offsetof(proto_msg, u.info.p.text) + 0, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar8", offsetof(proto_msg, u.info.p.text) + 1, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar9", offsetof(proto_msg, u.info.p.text) + 2, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar10", offsetof(proto_msg, u.info.p.text) + 3, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar11", offsetof(proto_msg, u.info.p.text) + 4, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar12", offsetof(proto_msg, u.info.p.text) + 5, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar13", offsetof(proto_msg, u.info.p.text) + 6, U8, PROTO_INFO_VERSION_B, 0},
+      TEXT7("BoardChar", , PROTO_INFO_BOARD_A),
+      {"BoardChar7", offsetof(proto_msg, u.info.p.text) + 0, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar8", offsetof(proto_msg, u.info.p.text) + 1, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar9", offsetof(proto_msg, u.info.p.text) + 2, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar10", offsetof(proto_msg, u.info.p.text) + 3, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar11", offsetof(proto_msg, u.info.p.text) + 4, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar12", offsetof(proto_msg, u.info.p.text) + 5, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar13", offsetof(proto_msg, u.info.p.text) + 6, U8, PROTO_INFO_BOARD_B, 0},
+      IB("SetStored", 0), IB("BootFallback", 1), IN("StoredState", set.stored_state, U8, PROTO_INFO_SET),
+      IN("SetId", set.set_id, U32, PROTO_INFO_SET), IN("Resonance_Hz", set_crc.resonance_cHz, U32, PROTO_INFO_SET_CRC),
+      IN("SetCrc", set_crc.crc, U32, PROTO_INFO_SET_CRC)}},
 };
 #define NLAYOUTS (sizeof LAYOUTS / sizeof LAYOUTS[0])
 
@@ -234,7 +262,8 @@ static void do_decode(char *args)
     const layout *l = by_cmd(m.cmd);
     printf("ok %u %s", m.node, proto_cmd_name(m.cmd));
     for (int k = 0; k < MAX_FIELDS && l->f[k].name; k++)
-        if (l->f[k].page == ANY_PAGE || (m.cmd == PROTO_DIAG && l->f[k].page == m.u.diag.page))
+        if (l->f[k].page == ANY_PAGE || (m.cmd == PROTO_DIAG && l->f[k].page == m.u.diag.page) ||
+            (m.cmd == PROTO_DEVICE_INFO && l->f[k].page == m.u.info.page))
             printf(" %s=%lld", l->f[k].name, get_field(&m, &l->f[k]));
     printf("\n");
 }

@@ -15,6 +15,8 @@ warning or error it logs. Then, through build/host/tests/protocol/proto-tool
   - a multiplexed message (Diag): every page, with its own signals, both
     ways; the DiagPage, ResetCause, ClockSource and CanState tables as the
     firmware's numbering;
+  - DeviceInfo (multiplexed the same way, pages 0..6) and InfoRequest; the
+    InfoPage, StoredState and ConfigCommand Action tables;
   - every other length is refused by the firmware (BadLength).
 
 Run from anywhere with Debian's python (the #! line). Exits 0 if all pass.
@@ -133,7 +135,7 @@ def main():
 
     # the issue's names must be there
     for name in ("Heartbeat", "SetDrive", "Enable", "Status", "CommandReject", "GetParam", "SetParam",
-                 "ParamValue", "DiagRequest", "Diag"):
+                 "ParamValue", "DiagRequest", "Diag", "InfoRequest", "DeviceInfo"):
         check(name in msgs, f"the codec has {name}")
     frames = {f.name: f for f in db.frames}
     check(set(frames) == set(msgs), f"same messages: DBC {sorted(frames)} codec {sorted(msgs)}")
@@ -194,6 +196,19 @@ def main():
             vals = dict(diag.signal_by_name(s).values)
             check(vals == want, f"Diag.{s} table {vals} = {want}")
         check(dict(frames["DiagRequest"].signal_by_name("Page").values) == tables["Page"], "DiagRequest.Page table")
+    # DeviceInfo: multiplexed by Page (coefficient sets, issue 9)
+    info = frames.get("DeviceInfo")
+    if check(info is not None and info.is_multiplexed, "DeviceInfo is multiplexed"):
+        pages = {v for v, _ in mux_groups(info, msgs["DeviceInfo"][2])}
+        check(pages == set(range(7)), f"DeviceInfo pages {sorted(pages)}")
+        want = {0: "Identity", 1: "VersionA", 2: "VersionB", 3: "BoardA", 4: "BoardB", 5: "Set", 6: "SetCrc"}
+        check(dict(info.signal_by_name("Page").values) == want, "DeviceInfo.Page table")
+        check(dict(frames["InfoRequest"].signal_by_name("Page").values) == want, "InfoRequest.Page table")
+        check(dict(info.signal_by_name("StoredState").values) == {0: "None", 1: "Valid", 2: "Active", 3: "Writing"},
+              "DeviceInfo.StoredState table")
+        check(info.signal_by_name("Resonance_Hz").factor == decimal.Decimal("0.01"), "Resonance_Hz in 0.01 Hz")
+    check(dict(frames["ConfigCommand"].signal_by_name("Action").values) ==
+          {1: "Save", 2: "ResetDefaults", 3: "UseStoredCoeffs", 4: "UseBuiltinCoeffs"}, "ConfigCommand.Action table")
     check(frames["Heartbeat"].cycle_time == 100 and frames["Status"].cycle_time == 20,
           "cycle times 100 ms (Heartbeat), 20 ms (Status)")
 
