@@ -205,7 +205,7 @@ static const unsigned ALL_CMDS[] = {PROTO_ENABLE,         PROTO_SET_DRIVE,      
                                     PROTO_GET_PARAM,      PROTO_SET_PARAM,      PROTO_CONFIG_COMMAND,
                                     PROTO_HEARTBEAT,      PROTO_COMMAND_REJECT, PROTO_COMMAND_ACK,
                                     PROTO_STATUS,         PROTO_PARAM_VALUE,    PROTO_DIAG_REQUEST,
-                                    PROTO_DIAG};
+                                    PROTO_DIAG,           PROTO_INFO_REQUEST,   PROTO_DEVICE_INFO};
 #define NCMDS (sizeof ALL_CMDS / sizeof ALL_CMDS[0])
 
 static proto_msg random_msg(unsigned cmd)
@@ -247,6 +247,31 @@ static proto_msg random_msg(unsigned cmd)
         break;
     case PROTO_DIAG_REQUEST:
         m.u.diag_page = (uint8_t)(rnd() & PROTO_DIAG_PAGE_MASK);
+        break;
+    case PROTO_INFO_REQUEST:
+        m.u.info_page = (uint8_t)(rnd() & PROTO_INFO_PAGE_MASK);
+        break;
+    case PROTO_DEVICE_INFO:
+        m.u.info.page = (uint8_t)(rnd() % PROTO_INFO_PAGES);
+        switch (m.u.info.page) {
+        case PROTO_INFO_IDENTITY:
+            m.u.info.p.identity.tick_hz = rnd() ^ rnd() << 16;
+            m.u.info.p.identity.pages = (uint8_t)rnd();
+            break;
+        case PROTO_INFO_SET:
+            m.u.info.p.set.flags = (uint8_t)(rnd() & PROTO_SET_FLAG_MASK);
+            m.u.info.p.set.stored_state = (uint8_t)rnd();
+            m.u.info.p.set.set_id = rnd() ^ rnd() << 16;
+            break;
+        case PROTO_INFO_SET_CRC:
+            m.u.info.p.set_crc.resonance_cHz = rnd() & 0xFFFFFFu;
+            m.u.info.p.set_crc.crc = rnd() ^ rnd() << 16;
+            break;
+        default: /* text */
+            for (unsigned i = 0; i < PROTO_INFO_TEXT; i++)
+                m.u.info.p.text[i] = (char)rnd();
+            break;
+        }
         break;
     case PROTO_DIAG:
         m.u.diag.page = (uint8_t)(rnd() % PROTO_DIAG_PAGES);
@@ -358,6 +383,30 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
         default:
             assert_int_equal(a->u.diag.p.run.uptime_s, b->u.diag.p.run.uptime_s);
             assert_int_equal(a->u.diag.p.run.health, b->u.diag.p.run.health);
+            break;
+        }
+        break;
+    case PROTO_INFO_REQUEST:
+        assert_int_equal(a->u.info_page, b->u.info_page);
+        break;
+    case PROTO_DEVICE_INFO:
+        assert_int_equal(a->u.info.page, b->u.info.page);
+        switch (a->u.info.page) {
+        case PROTO_INFO_IDENTITY:
+            assert_int_equal(a->u.info.p.identity.tick_hz, b->u.info.p.identity.tick_hz);
+            assert_int_equal(a->u.info.p.identity.pages, b->u.info.p.identity.pages);
+            break;
+        case PROTO_INFO_SET:
+            assert_int_equal(a->u.info.p.set.flags, b->u.info.p.set.flags);
+            assert_int_equal(a->u.info.p.set.stored_state, b->u.info.p.set.stored_state);
+            assert_int_equal(a->u.info.p.set.set_id, b->u.info.p.set.set_id);
+            break;
+        case PROTO_INFO_SET_CRC:
+            assert_int_equal(a->u.info.p.set_crc.resonance_cHz, b->u.info.p.set_crc.resonance_cHz);
+            assert_int_equal(a->u.info.p.set_crc.crc, b->u.info.p.set_crc.crc);
+            break;
+        default:
+            assert_memory_equal(a->u.info.p.text, b->u.info.p.text, PROTO_INFO_TEXT);
             break;
         }
         break;
@@ -768,8 +817,19 @@ static void common_rejects(void)
     expect_reject(&p, SUP_REJ_OUT_OF_RANGE);
     proto_msg c = config_cmd(0);
     expect_reject(&c, SUP_REJ_BAD_VALUE);
-    c = config_cmd(3);
+    c = config_cmd(5);
     expect_reject(&c, SUP_REJ_BAD_VALUE);
+    /* the coefficient-set actions: nothing stored (idle), or not idle */
+    bool idle = status().state == SUP_IDLE;
+    c = config_cmd(PROTO_ACTION_USE_STORED_COEFFS);
+    expect_reject(&c, idle ? SUP_REJ_BAD_DATA : SUP_REJ_WRONG_STATE);
+    if (!idle) {
+        c = config_cmd(PROTO_ACTION_USE_BUILTIN_COEFFS);
+        expect_reject(&c, SUP_REJ_WRONG_STATE);
+    }
+    /* InfoRequest: a page that does not exist */
+    hal_can_frame ir = {.id = proto_id(NODE, PROTO_INFO_REQUEST), .len = 1, .data = {PROTO_INFO_PAGES}};
+    expect_reject_frame(&ir, SUP_REJ_OUT_OF_RANGE);
     /* not for us: no answer */
     hal_can_frame other = frame_of(&sd);
     other.id = proto_id(2, PROTO_SET_DRIVE);
