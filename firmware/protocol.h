@@ -16,7 +16,9 @@
  *                                         (bit 1); bits 2-7 zero
  *   0x04  GetParam           ->    1   0: Index u8
  *   0x05  SetParam           ->    5   0: Index u8, 1: Value i32
- *   0x06  ConfigCommand      ->    1   0: Action u8 (1 save, 2 reset defaults)
+ *   0x06  ConfigCommand      ->    1   0: Action u8 (1 save, 2 reset defaults,
+ *                                         3 use the stored coefficient set,
+ *                                         4 use the built-in set)
  *   0x07  DiagRequest        ->    1   0: Page u8 (bits 0-3: PROTO_DIAG_*; bits
  *                                         4-7 zero)
  *   0x0B  InfoRequest        ->    1   0: Page u8 (bits 0-3: PROTO_INFO_*; bits
