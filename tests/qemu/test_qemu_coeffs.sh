@@ -1,0 +1,118 @@
+#!/bin/bash
+# test_qemu_coeffs.sh - coefficient sets on the QEMU board (issue 9), with
+# feederctl over the board's SLCAN adapter (USART1 on a TCP port):
+#   1. info: tick 40000 Hz, board qemu-netduinoplus2 (cut to 14), the
+#      built-in set running with the id codegen gives the build's parameters
+#      (feeder-model codegen --blob --json: set_crc), nothing stored;
+#   2. use-stored-coeffs with nothing stored: rejected, bad-data;
+#   3. upload-coeffs of a set for a heavier platform (283.86 Hz), then
+#      use-stored-coeffs, info: the stored set runs with its id and
+#      resonance; after a system reset (QEMU's monitor) it still runs (the
+#      RAM slots survive a reset, as flash would); use-builtin-coeffs.
+#      Step 3 needs the block transfer (the transfer engineer's part of
+#      issue 9): while feederctl reports that it has none, step 3 is
+#      reported as SKIP, and steps 1-2 still decide the result.
+# Usage: tests/qemu/test_qemu_coeffs.sh. Needs build/qemu-netduinoplus2/
+# feeder.elf, build/host/feederctl, build/host/feeder-model, qemu-system-arm.
+set -u
+cd "$(dirname "$0")/../.."
+ELF=build/qemu-netduinoplus2/feeder.elf
+FC=build/host/feederctl
+FM=build/host/feeder-model
+for b in "$ELF" "$FC" "$FM"; do
+	[ -e "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
+done
+PY=/usr/bin/python3
+tmp=$(mktemp -d)
+qpid=
+cleanup() {
+	[ -n "$qpid" ] && kill "$qpid" 2>/dev/null
+	wait 2>/dev/null
+	rm -rf "$tmp"
+}
+trap cleanup EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+pass() { echo "PASS: $*"; }
+port() { $PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
+SER=$(port)
+MON=$(port)
+qemu-system-arm -M netduinoplus2 -nographic -kernel "$ELF" -icount shift=3,sleep=off \
+	-serial "tcp:127.0.0.1:$SER,server,nowait" -monitor "tcp:127.0.0.1:$MON,server,nowait" >"$tmp/qemu.out" 2>&1 &
+qpid=$!
+C=(--can "slcan-tcp:127.0.0.1:$SER" --timeout-ms 5000)
+# fc ARGS: feederctl, output in $tmp/out and $tmp/err; retried while the
+# adapter does not answer its V (QEMU starting, or slow under load: its
+# clock is -icount's); returns feederctl's exit status
+fc() {
+	local rc
+	for _ in $(seq 20); do
+		"$FC" "${C[@]}" "$@" >"$tmp/out" 2>"$tmp/err"
+		rc=$?
+		if [ "$rc" -eq 4 ] && grep -q "no reply to 'V'\|connect" "$tmp/err"; then
+			sleep 0.5
+			continue
+		fi
+		return "$rc"
+	done
+	return "$rc"
+}
+info() { fc info "$@"; }
+
+# ---- 1. info ----
+"$FM" codegen --params model/params/chao2007.ini --tick-hz 40000 --blob "$tmp/builtin.bin" --json >"$tmp/cg.json" ||
+	fail "feeder-model codegen --blob"
+want_id=$($PY -c 'import json, sys; print("0x%08X" % json.load(open(sys.argv[1]))["set_crc"])' "$tmp/cg.json")
+if info; then
+	grep -q "^node 1: firmware 0.0.0-dev on qemu-netduinop, tick 40000 Hz$" "$tmp/out" &&
+		grep -q "^node 1: coefficient set: built-in, id $want_id, CRC $want_id, resonance 330.00 Hz; stored set: none$" "$tmp/out" &&
+		pass "info: $(tr '\n' ' ' <"$tmp/out")" || fail "info: $(cat "$tmp/out")"
+else
+	fail "info: no answer: $(cat "$tmp/out" "$tmp/err")"
+fi
+
+# ---- 2. nothing stored ----
+fc use-stored-coeffs
+rc=$?
+[ "$rc" -eq 1 ] && grep -q "rejected: bad-data" "$tmp/out" && pass "use-stored-coeffs, nothing stored: $(cat "$tmp/out")" ||
+	fail "use-stored-coeffs, nothing stored: exit $rc: $(cat "$tmp/out")"
+
+# ---- 3. upload, activate, reset ----
+cp model/params/chao2007.ini "$tmp/heavy.ini"
+$PY - "$tmp/heavy.ini" <<'PYEOF'
+import re, sys
+p = sys.argv[1]
+s = open(p).read()
+m = re.search(r"^(\s*platform_g\s*=\s*)([0-9.eE+-]+)", s, re.M)
+if not m:
+    sys.exit("no platform_g in the parameter file")
+s = s[:m.start(2)] + repr(float(m.group(2)) * 1.4) + s[m.end(2):]
+open(p, "w").write(s)
+PYEOF
+"$FM" codegen --params "$tmp/heavy.ini" --tick-hz 40000 --blob "$tmp/heavy.bin" --set-id 0x00C0FFEE >/dev/null ||
+	fail "feeder-model codegen --blob (heavy)"
+fc upload-coeffs "$tmp/heavy.bin"
+rc=$?
+if [ "$rc" -eq 4 ] && grep -q "no block transfer" "$tmp/err"; then
+	echo "SKIP: upload-coeffs: $(cat "$tmp/err")"
+elif [ "$rc" -ne 0 ]; then
+	fail "upload-coeffs: exit $rc: $(cat "$tmp/out" "$tmp/err")"
+else
+	pass "upload-coeffs: $(cat "$tmp/out")"
+	fc use-stored-coeffs && pass "use-stored-coeffs: $(cat "$tmp/out")" ||
+		fail "use-stored-coeffs: $(cat "$tmp/out")"
+	info && grep -q "coefficient set: stored, id 0x00C0FFEE, CRC 0x[0-9A-F]*, resonance 283.86 Hz; stored set: active" "$tmp/out" &&
+		pass "info after activation: $(tr '\n' ' ' <"$tmp/out")" || fail "info after activation: $(cat "$tmp/out")"
+	printf 'system_reset\n' | $PY -c 'import socket, sys, time; s = socket.create_connection(("127.0.0.1", int(sys.argv[1]))); time.sleep(0.3); s.sendall(sys.stdin.buffer.read()); time.sleep(0.5)' "$MON"
+	sleep 1
+	info && grep -q "coefficient set: stored, id 0x00C0FFEE" "$tmp/out" &&
+		pass "after a system reset: $(tr '\n' ' ' <"$tmp/out")" || fail "after a system reset: $(cat "$tmp/out")"
+	fc use-builtin-coeffs && pass "use-builtin-coeffs: $(cat "$tmp/out")" ||
+		fail "use-builtin-coeffs: $(cat "$tmp/out")"
+fi
+
+if [ "$failures" -ne 0 ]; then
+	echo "FAIL: test_qemu_coeffs: $failures check(s) failed"
+	exit 1
+fi
+echo "PASS: test_qemu_coeffs"
