@@ -35,12 +35,14 @@ static uint32_t rd(const uint8_t *b, uint32_t off)
     return (uint32_t)b[off] | (uint32_t)b[off + 1] << 8 | (uint32_t)b[off + 2] << 16 | (uint32_t)b[off + 3] << 24;
 }
 
-static void make(double platform_factor, uint32_t tick, uint32_t id, uint8_t *blob, uint32_t *res)
+static void make_tilted(double platform_factor, double tilt_factor, uint32_t tick, uint32_t id, uint8_t *blob,
+                        uint32_t *res)
 {
     feeder_params p;
     char err[256];
     assert_int_equal(feeder_params_load("model/params/chao2007.ini", &p, err, sizeof err), 0);
     p.platform_kg *= platform_factor;
+    p.alpha_rad *= tilt_factor;
     static codegen_coeffs c;
     codegen_options o;
     codegen_default_options(&o);
@@ -49,6 +51,11 @@ static void make(double platform_factor, uint32_t tick, uint32_t id, uint8_t *bl
     assert_int_equal(codegen_blob(&c, 1, id, blob), id);
     if (res)
         *res = (uint32_t)c.resonance_cHz;
+}
+
+static void make(double platform_factor, uint32_t tick, uint32_t id, uint8_t *blob, uint32_t *res)
+{
+    make_tilted(platform_factor, 1.0, tick, id, blob, res);
 }
 
 static int setup(void **unused)
@@ -244,6 +251,38 @@ static void test_runs_in_place(void **unused)
     assert_int_equal(st.state, SUP_RUNNING);
     assert_true(st.amplitude_cum > 0);
     assert_int_equal(sup_enable(false), SUP_OK);
+}
+
+/* A tick arriving anywhere in the switch (at every hal_irq_save and
+ * hal_irq_restore of it): it sees the old set with the old estimator or
+ * the new set with the new one, never a mix. */
+static unsigned hook_ticks, hook_mixed;
+static void tick_in_the_middle(void)
+{
+    const control_ctx *ctl = control();
+    hook_mixed += ctl->est.kw_q24 != ctl->c->kw_ref_q24; /* transport_init at f_ref, for the set it runs */
+    hook_ticks++;
+    sim_run_tick_interrupt();
+}
+
+static void test_switch_tick_mid_command(void **unused)
+{
+    (void)unused;
+    boot(false);
+    static uint8_t tilted[COEFF_SET_BYTES];
+    uint32_t res_t;
+    make_tilted(1.4, 1.2, 40000, 0xD, tilted, &res_t); /* another tilt: another kw */
+    assert_int_equal(upload(tilted, sizeof tilted, 8), SUP_OK);
+    assert_int_not_equal(control()->c->kw_ref_q24, coeff_store_image(0)->kw_ref_q24); /* the two differ */
+    hook_ticks = hook_mixed = 0;
+    g_hw.irq_hook = tick_in_the_middle;
+    assert_int_equal(coeff_set_activate(), SUP_OK);
+    assert_int_equal(coeff_set_use_builtin(), SUP_OK);
+    assert_int_equal(coeff_set_activate(), SUP_OK);
+    g_hw.irq_hook = NULL;
+    assert_true(hook_ticks >= 6);
+    assert_int_equal(hook_mixed, 0);
+    assert_runs(true, 0xD, res_t);
 }
 
 /* Activation only in IDLE; nothing changes otherwise. */
@@ -548,6 +587,7 @@ int main(void)
         cmocka_unit_test(test_sink_refusals),
         cmocka_unit_test(test_activation_only_idle),
         cmocka_unit_test(test_runs_in_place),
+        cmocka_unit_test(test_switch_tick_mid_command),
         cmocka_unit_test(test_power_cut),
         cmocka_unit_test(test_power_cut_activation),
         cmocka_unit_test(test_bit_flips),
