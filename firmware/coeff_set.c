@@ -12,10 +12,21 @@
 
 #define Q31_ONE ((int64_t)1 << 31)
 
+static void src_read(const coeff_src *s, uint32_t off, void *dst, uint32_t len)
+{
+    if (s->mem) {
+        uint8_t *d = dst;
+        for (uint32_t i = 0; i < len; i++)
+            d[i] = s->mem[off + i];
+    } else {
+        coeff_store_read_blob(s->slot, off, dst, len);
+    }
+}
+
 static uint32_t word_at(const coeff_src *s, uint32_t byte_off)
 {
     uint8_t b[4];
-    s->read(s->ctx, byte_off, b, 4);
+    src_read(s, byte_off, b, 4);
     return (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
 }
 
@@ -30,7 +41,7 @@ static uint32_t crc_of(const coeff_src *s, uint32_t off, uint32_t len)
     uint32_t crc = 0;
     while (len > 0) {
         uint32_t n = len < sizeof buf ? len : (uint32_t)sizeof buf;
-        s->read(s->ctx, off, buf, n);
+        src_read(s, off, buf, n);
         crc = cfg_store_crc32(crc, buf, n);
         off += n;
         len -= n;
@@ -38,19 +49,9 @@ static uint32_t crc_of(const coeff_src *s, uint32_t off, uint32_t len)
     return crc;
 }
 
-static void mem_read(const void *ctx, uint32_t offset, void *dst, uint32_t len)
-{
-    const uint8_t *src = (const uint8_t *)ctx + offset;
-    uint8_t *d = dst;
-    for (uint32_t i = 0; i < len; i++)
-        d[i] = src[i];
-}
-
 void coeff_src_mem(coeff_src *src, const uint8_t *blob, uint32_t len)
 {
-    src->read = mem_read;
-    src->ctx = blob;
-    src->len = len;
+    *src = (coeff_src){.mem = blob, .slot = 0, .len = len};
 }
 
 /* Jury's test for a 2x2 matrix in Q1.31: both eigenvalues strictly inside

@@ -97,11 +97,12 @@ typedef enum {
     COEFF_BAD_SCALAR = 11,       /* geometry, scalings, resonance */
 } coeff_status;
 
-/* A source of blob bytes: reads len bytes at offset into dst (a buffer in
- * RAM, or the coefficient store's flash through hal). */
+/* Where a blob's bytes are: in RAM (mem), or read back from a slot of the
+ * coefficient store (mem NULL: coeff_store_read_blob). No function
+ * pointer, so the stack-depth analysis follows every call. */
 typedef struct {
-    void (*read)(const void *ctx, uint32_t offset, void *dst, uint32_t len);
-    const void *ctx;
+    const uint8_t *mem;          /* the blob in RAM, or NULL */
+    unsigned slot;               /* mem NULL: the store's slot */
     uint32_t len;                /* bytes available */
 } coeff_src;
 

@@ -130,13 +130,16 @@ static int newest(bool active_only, uint32_t *seq_out)
 
 /* The blob as it was sent, from what the slot holds: the header as
  * stored, each payload word from its place in the image. */
-static void slot_read(const void *ctx, uint32_t offset, void *dst, uint32_t len)
+void coeff_store_read_blob(unsigned slot, uint32_t offset, void *dst, uint32_t len)
 {
-    unsigned slot = (unsigned)*(const uint8_t *)ctx;
     uint8_t *d = dst;
     uint32_t cached = 0xFFFFFFFFu, w = 0;
     for (uint32_t k = 0; k < len; k++) {
         uint32_t p = offset + k;
+        if (p >= COEFF_SET_BYTES) {
+            d[k] = 0xFF;
+            continue;
+        }
         if (p < COEFF_SET_HEADER_BYTES) {
             w = word_at(slot, S_HDR + (p & ~3u));
         } else if (p / 4u != cached) {
@@ -147,13 +150,9 @@ static void slot_read(const void *ctx, uint32_t offset, void *dst, uint32_t len)
     }
 }
 
-static const uint8_t SLOT_IDS[HAL_CSET_SLOTS] = {0, 1};
-
 static void source_of(unsigned slot, coeff_src *src)
 {
-    src->read = slot_read;
-    src->ctx = &SLOT_IDS[slot];
-    src->len = COEFF_SET_BYTES;
+    *src = (coeff_src){.mem = NULL, .slot = slot, .len = COEFF_SET_BYTES};
 }
 
 void coeff_store_init(void)
@@ -300,7 +299,7 @@ static sup_reject sink_commit(void)
     uint8_t buf[64];
     for (uint32_t off = 0; off < T.len; off += sizeof buf) {
         uint32_t n = T.len - off < sizeof buf ? T.len - off : (uint32_t)sizeof buf;
-        src.read(src.ctx, off, buf, n);
+        coeff_store_read_blob(T.slot, off, buf, n);
         crc = cfg_store_crc32(crc, buf, n);
     }
     uint32_t tick = control()->c->tick_hz;

@@ -70,6 +70,11 @@ void coeff_store_init(void);
  * (coeff_set_check). */
 int coeff_store_find(coeff_src *src, bool active_only);
 
+/* BACKGROUND: len bytes at offset of the blob in slot, as it was sent: the
+ * header as stored, each payload word from its place in the image (for
+ * coeff_src). Beyond the blob: 0xFF. */
+void coeff_store_read_blob(unsigned slot, uint32_t offset, void *dst, uint32_t len);
+
 /* Any: the fw_coeffs image in slot (memory-mapped), or NULL. Only a slot
  * coeff_store_find returned and coeff_set_check_image accepted may run. */
 const fw_coeffs *coeff_store_image(int slot);

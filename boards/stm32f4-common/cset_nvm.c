@@ -15,9 +15,9 @@
 #include "hal_watchdog.h"
 #include "regs_flash.h"
 
-extern const uint8_t __cset_slot0[];
-extern const uint8_t __cset_slot1[];
-extern const uint8_t __cset_slot_size[];
+extern const uint8_t feeder_cset_slot0[];
+extern const uint8_t feeder_cset_slot1[];
+extern const uint8_t feeder_cset_slot_size[];
 
 static const stm32f4_flash flash = {
     .regs = STM32F4_FLASH_REGS,
@@ -26,7 +26,7 @@ static const stm32f4_flash flash = {
 
 static const uint8_t *slot_base(unsigned slot)
 {
-    return slot == 0 ? __cset_slot0 : __cset_slot1;
+    return slot == 0 ? feeder_cset_slot0 : feeder_cset_slot1;
 }
 
 static uint32_t slot_offset(unsigned slot)
@@ -36,7 +36,7 @@ static uint32_t slot_offset(unsigned slot)
 
 uint32_t hal_cset_slot_size(void)
 {
-    return (uint32_t)(uintptr_t)__cset_slot_size;
+    return (uint32_t)(uintptr_t)feeder_cset_slot_size;
 }
 
 static bool in_slot(unsigned slot, uint32_t offset, uint32_t len)

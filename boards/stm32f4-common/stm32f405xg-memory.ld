@@ -29,9 +29,9 @@ __nvm_slot_size = 16K;
 
 /* The coefficient-set slots (boards/stm32f4-common/cset_nvm.c): sector 3
  * (16 KiB) and sector 4 (64 KiB); both used up to the smaller size. */
-__cset_slot0 = ORIGIN(FLASH_CSET);
-__cset_slot1 = ORIGIN(FLASH_CSET) + 16K;
-__cset_slot_size = 16K;
+feeder_cset_slot0 = ORIGIN(FLASH_CSET);
+feeder_cset_slot1 = ORIGIN(FLASH_CSET) + 16K;
+feeder_cset_slot_size = 16K;
 
 __ram_start = ORIGIN(RAM);
 __ram_end = ORIGIN(RAM) + LENGTH(RAM);
