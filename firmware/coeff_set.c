@@ -75,8 +75,8 @@ static bool stable(int32_t a11, int32_t a12, int32_t a21, int32_t a22)
            tr < Q31_ONE + det31 - STABLE_MARGIN;
 }
 
-/* The checks of coeff_set.h, field by field; out filled when not NULL. */
-static coeff_status run(const coeff_src *s, uint32_t tick_hz, fw_coeffs *out, coeff_set_info *info)
+/* The checks of coeff_set.h, in groups. */
+static coeff_status check_header(const coeff_src *s, uint32_t tick_hz, uint32_t *crc)
 {
     if (s->len < COEFF_SET_HEADER_BYTES)
         return COEFF_BAD_LENGTH;
@@ -88,102 +88,153 @@ static coeff_status run(const coeff_src *s, uint32_t tick_hz, fw_coeffs *out, co
         return COEFF_BAD_HEADER_CRC;
     if (word_at(s, 12) != COEFF_SET_PAYLOAD_BYTES || s->len != COEFF_SET_BYTES)
         return COEFF_BAD_LENGTH;
-    uint32_t crc = crc_of(s, COEFF_SET_HEADER_BYTES, COEFF_SET_PAYLOAD_BYTES);
-    if (crc != word_at(s, 16))
+    *crc = crc_of(s, COEFF_SET_HEADER_BYTES, COEFF_SET_PAYLOAD_BYTES);
+    if (*crc != word_at(s, 16))
         return COEFF_BAD_CRC;
-    if (word_at(s, 8) != tick_hz)
-        return COEFF_BAD_TICK;
+    return word_at(s, 8) == tick_hz ? COEFF_OK : COEFF_BAD_TICK;
+}
 
+static void read_mode(const coeff_src *s, uint32_t r, int32_t m[COEFF_SET_MODE_WORDS])
+{
+    for (uint32_t k = 0; k < COEFF_SET_MODE_WORDS; k++)
+        m[k] = (int32_t)pw(s, 1 + COEFF_SET_MODE_WORDS * r + k);
+}
+
+static coeff_status check_modes(const coeff_src *s)
+{
     uint32_t n = pw(s, 0);
     if (n < 1 || n > FW_MAX_MODES)
         return COEFF_BAD_MODES;
     int32_t w_prev = 0;
     for (uint32_t r = 0; r < FW_MAX_MODES; r++) {
         int32_t m[COEFF_SET_MODE_WORDS];
-        bool any = false;
-        for (uint32_t k = 0; k < COEFF_SET_MODE_WORDS; k++) {
-            m[k] = (int32_t)pw(s, 1 + COEFF_SET_MODE_WORDS * r + k);
-            any |= m[k] != 0;
-        }
+        read_mode(s, r, m);
         if (r >= n) {
-            if (any)
-                return COEFF_BAD_MODES;
-        } else {
-            if (!stable(m[0], m[1], m[2], m[3]))
-                return COEFF_BAD_MATRIX;
-            /* w > 0, increasing; kp < 0, kq <= 0 */
-            if (m[6] <= w_prev || m[7] >= 0 || m[8] > 0)
-                return COEFF_BAD_GAIN;
-            w_prev = m[6];
+            for (uint32_t k = 0; k < COEFF_SET_MODE_WORDS; k++)
+                if (m[k] != 0)
+                    return COEFF_BAD_MODES;
+            continue;
         }
-        if (out)
-            out->mode[r] = (fw_mode_coeffs){m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10]};
+        if (!stable(m[0], m[1], m[2], m[3]))
+            return COEFF_BAD_MATRIX;
+        /* w > 0, increasing; kp < 0, kq <= 0 */
+        if (m[6] <= w_prev || m[7] >= 0 || m[8] > 0)
+            return COEFF_BAD_GAIN;
+        w_prev = m[6];
     }
-    int32_t kd = (int32_t)pw(s, COEFF_SET_W_KD), cl = (int32_t)pw(s, COEFF_SET_W_KD + 1),
-            step = (int32_t)pw(s, COEFF_SET_W_KD + 2);
+    return COEFF_OK;
+}
+
+static coeff_status check_tables(const coeff_src *s)
+{
+    int32_t cl = (int32_t)pw(s, COEFF_SET_W_KD + 1), step = (int32_t)pw(s, COEFF_SET_W_KD + 2);
+    int32_t f_ref = (int32_t)pw(s, COEFF_SET_W_SCALARS + 5);
     if (cl < 0 || cl >= (1 << 30))
         return COEFF_BAD_GAIN;
-    for (uint32_t i = 0; i < FW_RESP_SIZE; i++)
-        for (uint32_t k = 0; k < 2; k++) {
-            int32_t v = (int32_t)pw(s, COEFF_SET_W_RESP + 2 * i + k);
-            if (v <= -(1 << 30) || v >= (1 << 30))
-                return COEFF_BAD_TABLE;
-            if (out)
-                out->resp[i][k] = v;
-        }
-    int32_t sc[9];
-    for (uint32_t k = 0; k < 9; k++)
-        sc[k] = (int32_t)pw(s, COEFF_SET_W_SCALARS + k);
-    int32_t sin_a = sc[0], g = sc[1], e = sc[2], res = sc[3], kw = sc[4], f_ref = sc[5], g2max = sc[6],
-            scale = sc[7], v_ref = sc[8];
-    if (sin_a <= 0 || sin_a > (1 << 30) || g <= 0 || e < 0 || e >= (1 << 15) || kw <= 0 || v_ref <= 0)
-        return COEFF_BAD_SCALAR;
-    if (f_ref <= 0 || (uint32_t)f_ref > 50u * tick_hz)
-        return COEFF_BAD_SCALAR;
+    for (uint32_t i = 0; i < 2 * FW_RESP_SIZE; i++) {
+        int32_t v = (int32_t)pw(s, COEFF_SET_W_RESP + i);
+        if (v <= -(1 << 30) || v >= (1 << 30))
+            return COEFF_BAD_TABLE;
+    }
     int64_t reach = (int64_t)step * (FW_RESP_SIZE - 1) - f_ref;
     if (step <= 0 || reach > 256 || reach < -256)
         return COEFF_BAD_TABLE;
-    /* the resonance: 10 Hz..f_ref, within 0.5..2 x the first mode's
-     * natural frequency (w = omega 2^15, omega = 2 pi f: 2 pi 2^15 /
-     * 100 per cHz = 2058.874) */
-    int32_t w1 = (int32_t)pw(s, 1 + 6);
-    uint64_t w_of_res_k = (uint64_t)(uint32_t)res * 2058874u, w1_k = (uint64_t)(uint32_t)w1 * 1000u; /* x 1000 */
-    if (res < 1000 || res > f_ref || 2u * w1_k < w_of_res_k || w1_k > 2u * w_of_res_k)
-        return COEFF_BAD_SCALAR;
-    if (word_at(s, 24) != (uint32_t)res)
-        return COEFF_BAD_SCALAR;
-    if (g2max <= 65536 || scale <= 0)
-        return COEFF_BAD_SCALAR;
-    uint64_t prod = (uint64_t)(uint32_t)scale * (uint32_t)(g2max - 65536), want = (uint64_t)(FW_PHI_SIZE - 1) << 32;
-    if (prod > want + (want >> 10) || prod < want - (want >> 10))
-        return COEFF_BAD_SCALAR;
     for (uint32_t i = 0; i < FW_PHI_SIZE; i++) {
         uint32_t v = pw(s, COEFF_SET_W_PHI + i);
         if (v >= 0x80000000u || (i == 0 && v != 0))
             return COEFF_BAD_TABLE;
-        if (out)
-            out->phi[i] = v;
     }
-    if (out) {
-        out->tick_hz = tick_hz;
-        out->n_modes = n;
-        out->kd = kd;
-        out->cl_q30 = cl;
-        out->resp_step_cHz = step;
-        out->sin_alpha_q30 = sin_a;
-        out->g_lsb_a = g;
-        out->restitution_q15 = e;
-        out->resonance_cHz = res;
-        out->kw_ref_q24 = kw;
-        out->f_ref_cHz = f_ref;
-        out->gamma2_max_q16 = g2max;
-        out->phi_index_scale = scale;
-        out->v_ref_um_s_q16 = v_ref;
-        for (uint32_t i = 0; i < FW_SINE_SIZE + 1; i++)
-            out->sine[i] = fw_coeffs_default.sine[i];
+    return COEFF_OK;
+}
+
+/* sin_alpha g e res kw f_ref g2max scale v_ref, payload order */
+enum { SC_SIN, SC_G, SC_E, SC_RES, SC_KW, SC_FREF, SC_G2MAX, SC_SCALE, SC_VREF, SC_N };
+
+/* The resonance: 10 Hz..f_ref, within 0.5..2 x the first mode's natural
+ * frequency (w = omega 2^15, omega = 2 pi f: 2 pi 2^15 / 100 = 2058.874
+ * per cHz), and the header's copy equal. */
+static bool resonance_plausible(const coeff_src *s, int32_t res, int32_t f_ref)
+{
+    int32_t w1 = (int32_t)pw(s, 1 + 6);
+    uint64_t w_of_res_k = (uint64_t)(uint32_t)res * 2058874u, w1_k = (uint64_t)(uint32_t)w1 * 1000u; /* x 1000 */
+    return res >= 1000 && res <= f_ref && 2u * w1_k >= w_of_res_k && w1_k <= 2u * w_of_res_k &&
+           word_at(s, 24) == (uint32_t)res;
+}
+
+static coeff_status check_scalars(const coeff_src *s, uint32_t tick_hz)
+{
+    int32_t sc[SC_N];
+    for (uint32_t k = 0; k < SC_N; k++)
+        sc[k] = (int32_t)pw(s, COEFF_SET_W_SCALARS + k);
+    if (sc[SC_SIN] <= 0 || sc[SC_SIN] > (1 << 30) || sc[SC_G] <= 0 || sc[SC_E] < 0 || sc[SC_E] >= (1 << 15) ||
+        sc[SC_KW] <= 0 || sc[SC_VREF] <= 0)
+        return COEFF_BAD_SCALAR;
+    if (sc[SC_FREF] <= 0 || (uint32_t)sc[SC_FREF] > 50u * tick_hz)
+        return COEFF_BAD_SCALAR;
+    if (!resonance_plausible(s, sc[SC_RES], sc[SC_FREF]))
+        return COEFF_BAD_SCALAR;
+    if (sc[SC_G2MAX] <= 65536 || sc[SC_SCALE] <= 0)
+        return COEFF_BAD_SCALAR;
+    /* scale = (FW_PHI_SIZE - 1) / (gamma2_max - 1) in Q16: their product
+     * (FW_PHI_SIZE - 1) 2^32, within 1/1024 */
+    uint64_t prod = (uint64_t)(uint32_t)sc[SC_SCALE] * (uint32_t)(sc[SC_G2MAX] - 65536),
+             want = (uint64_t)(FW_PHI_SIZE - 1) << 32;
+    if (prod > want + (want >> 10) || prod < want - (want >> 10))
+        return COEFF_BAD_SCALAR;
+    return COEFF_OK;
+}
+
+/* A checked blob into out (the sine table the firmware's own). */
+static void fill(const coeff_src *s, uint32_t tick_hz, fw_coeffs *out)
+{
+    out->tick_hz = tick_hz;
+    out->n_modes = pw(s, 0);
+    for (uint32_t r = 0; r < FW_MAX_MODES; r++) {
+        int32_t m[COEFF_SET_MODE_WORDS];
+        read_mode(s, r, m);
+        out->mode[r] = (fw_mode_coeffs){m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10]};
     }
+    out->kd = (int32_t)pw(s, COEFF_SET_W_KD);
+    out->cl_q30 = (int32_t)pw(s, COEFF_SET_W_KD + 1);
+    out->resp_step_cHz = (int32_t)pw(s, COEFF_SET_W_KD + 2);
+    for (uint32_t i = 0; i < FW_RESP_SIZE; i++) {
+        out->resp[i][0] = (int32_t)pw(s, COEFF_SET_W_RESP + 2 * i);
+        out->resp[i][1] = (int32_t)pw(s, COEFF_SET_W_RESP + 2 * i + 1);
+    }
+    int32_t sc[SC_N];
+    for (uint32_t k = 0; k < SC_N; k++)
+        sc[k] = (int32_t)pw(s, COEFF_SET_W_SCALARS + k);
+    out->sin_alpha_q30 = sc[SC_SIN];
+    out->g_lsb_a = sc[SC_G];
+    out->restitution_q15 = sc[SC_E];
+    out->resonance_cHz = sc[SC_RES];
+    out->kw_ref_q24 = sc[SC_KW];
+    out->f_ref_cHz = sc[SC_FREF];
+    out->gamma2_max_q16 = sc[SC_G2MAX];
+    out->phi_index_scale = sc[SC_SCALE];
+    out->v_ref_um_s_q16 = sc[SC_VREF];
+    for (uint32_t i = 0; i < FW_PHI_SIZE; i++)
+        out->phi[i] = pw(s, COEFF_SET_W_PHI + i);
+    for (uint32_t i = 0; i < FW_SINE_SIZE + 1; i++)
+        out->sine[i] = fw_coeffs_default.sine[i];
+}
+
+static coeff_status run(const coeff_src *s, uint32_t tick_hz, fw_coeffs *out, coeff_set_info *info)
+{
+    uint32_t crc = 0;
+    coeff_status st = check_header(s, tick_hz, &crc);
+    if (st == COEFF_OK)
+        st = check_modes(s);
+    if (st == COEFF_OK)
+        st = check_scalars(s, tick_hz);
+    if (st == COEFF_OK)
+        st = check_tables(s); /* after f_ref's own check */
+    if (st != COEFF_OK)
+        return st;
+    if (out)
+        fill(s, tick_hz, out);
     if (info)
-        *info = (coeff_set_info){tick_hz, word_at(s, 20), crc, (uint32_t)res};
+        *info = (coeff_set_info){tick_hz, word_at(s, 20), crc, pw(s, COEFF_SET_W_SCALARS + SC_RES)};
     return COEFF_OK;
 }
 

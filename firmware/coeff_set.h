@@ -116,9 +116,9 @@ typedef struct {
 coeff_status coeff_set_check(const coeff_src *src, uint32_t tick_hz, coeff_set_info *info);
 
 /* BACKGROUND. Checks and, only if valid, fills out (the sine table copied
- * from fw_coeffs_default). On a refusal out may be partly written: never
- * pass the set that runs. (The firmware runs stored sets in place,
- * coeff_store.h; this is the reference reader the tests compare with.) */
+ * from fw_coeffs_default); on a refusal out is untouched. (The firmware
+ * runs stored sets in place, coeff_store.h; this is the reference reader
+ * the tests compare with.) */
 coeff_status coeff_set_parse(const coeff_src *src, uint32_t tick_hz, fw_coeffs *out, coeff_set_info *info);
 
 /* BACKGROUND. The parts of a stored set's image (coeff_store.h) that are

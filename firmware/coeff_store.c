@@ -13,7 +13,7 @@ enum {
     S_LEN = 4,
     S_HDR = 8,                                  /* the blob's header, 32 bytes */
     S_IMG = 64,                                 /* the fw_coeffs image, 8-aligned */
-    IMG_BYTES = (sizeof(fw_coeffs) + 3u) & ~3u,
+    IMG_BYTES = (int)((sizeof(fw_coeffs) + 3u) & ~(size_t)3u),
     S_CRC = S_IMG + IMG_BYTES,
     S_COMMIT = S_CRC + 4,
     S_FLAGS = S_COMMIT + 4,
@@ -21,7 +21,7 @@ enum {
 };
 _Static_assert((int)COEFF_STORE_RECORD_BYTES == (int)S_END, "coeff_store.h's record size");
 _Static_assert(COEFF_SET_BYTES % 4 == 0, "the blob is whole words");
-_Static_assert(sizeof(fw_mode_coeffs) == 4 * COEFF_SET_MODE_WORDS, "a mode's words as in the blob");
+_Static_assert(sizeof(fw_mode_coeffs) == (size_t)4 * COEFF_SET_MODE_WORDS, "a mode's words as in the blob");
 _Static_assert(offsetof(fw_coeffs, sine) % 4 == 0 && offsetof(fw_coeffs, resp) % 4 == 0, "word-aligned tables");
 
 /* The image offset of payload word i (coeff_set.h's order). */
@@ -273,13 +273,14 @@ static sup_reject sink_write(uint32_t offset, const uint8_t *data, uint32_t len)
 static int program_rest(unsigned slot)
 {
     uint32_t tick = word_at(slot, S_HDR + 8);
-    if (hal_cset_program(slot, S_IMG + offsetof(fw_coeffs, tick_hz), &tick, 4) != 0)
+    if (hal_cset_program(slot, (uint32_t)S_IMG + (uint32_t)offsetof(fw_coeffs, tick_hz), &tick, 4) != 0)
         return -1;
     const int16_t *sine = fw_coeffs_default.sine;
     for (uint32_t i = 0; i < FW_SINE_SIZE + 1; i += 2) {
         uint32_t lo = (uint16_t)sine[i], hi = i + 1 < FW_SINE_SIZE + 1 ? (uint16_t)sine[i + 1] : 0xFFFFu;
         uint32_t w = lo | hi << 16;
-        if (hal_cset_program(slot, S_IMG + offsetof(fw_coeffs, sine) + 2u * i, &w, 4) != 0)
+        uint32_t at = (uint32_t)S_IMG + (uint32_t)offsetof(fw_coeffs, sine) + 2u * i;
+        if (hal_cset_program(slot, at, &w, 4) != 0)
             return -1;
     }
     return 0;

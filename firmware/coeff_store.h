@@ -42,6 +42,7 @@
 #define FW_COEFF_STORE_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "coeff_set.h"
@@ -50,7 +51,7 @@
 #define COEFF_STORE_COMMIT 0x53544643u /* "CFTS" */
 enum {
     COEFF_STORE_FLAG_WORDS = 32,
-    COEFF_STORE_RECORD_BYTES = 64 + ((sizeof(fw_coeffs) + 3u) & ~3u) + 8 + 4 * COEFF_STORE_FLAG_WORDS,
+    COEFF_STORE_RECORD_BYTES = 64 + (int)((sizeof(fw_coeffs) + 3u) & ~(size_t)3u) + 8 + 4 * COEFF_STORE_FLAG_WORDS,
 };
 
 /* What the store holds (DeviceInfo's StoredState). */

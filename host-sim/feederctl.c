@@ -470,7 +470,9 @@ static void info_text(const proto_info *a, const proto_info *b, char out[2 * PRO
             char c = (k ? b : a)->p.text[i];
             if (c == '\0')
                 goto done;
-            out[n++] = (c >= 0x20 && c < 0x7F && c != '"' && c != '\\') ? c : '?';
+            if (c < 0x20 || c >= 0x7F || c == '"' || c == '\\')
+                c = '?'; /* printable, and safe inside the JSON string */
+            out[n++] = c;
         }
 done:
     out[n] = '\0';
