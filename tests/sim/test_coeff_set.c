@@ -35,22 +35,40 @@ static feeder_params load(const char *path)
 }
 
 /* The blob and the run-time fw_coeffs of p at tick_hz. */
-static void make(const feeder_params *p, uint32_t tick_hz, uint8_t *blob, fw_coeffs *rt)
+static void make_blob(const feeder_params *p, uint32_t tick_hz, int id_given, uint32_t id, uint8_t *blob, fw_coeffs *rt)
 {
+    /* the last parameter set's coefficients, kept (codegen takes ~1 s) */
     static codegen_coeffs c;
-    codegen_options o;
-    codegen_default_options(&o);
-    o.tick_hz = tick_hz;
-    char err[256];
-    assert_int_equal(codegen_compute(p, &o, &c, NULL, err, sizeof err), 0);
-    codegen_blob(&c, 0, 0, blob);
+    static feeder_params last_p;
+    static uint32_t last_tick;
+    if (last_tick != tick_hz || memcmp(&last_p, p, sizeof *p) != 0) {
+        codegen_options o;
+        codegen_default_options(&o);
+        o.tick_hz = tick_hz;
+        char err[256];
+        assert_int_equal(codegen_compute(p, &o, &c, NULL, err, sizeof err), 0);
+        last_p = *p;
+        last_tick = tick_hz;
+    }
+    codegen_blob(&c, id_given, id, blob);
     if (rt)
         coeffs_convert(&c, rt);
+}
+
+static void make(const feeder_params *p, uint32_t tick_hz, uint8_t *blob, fw_coeffs *rt)
+{
+    make_blob(p, tick_hz, 0, 0, blob, rt);
 }
 
 static uint32_t rd(const uint8_t *b, uint32_t off)
 {
     return (uint32_t)b[off] | (uint32_t)b[off + 1] << 8 | (uint32_t)b[off + 2] << 16 | (uint32_t)b[off + 3] << 24;
+}
+
+static uint32_t make_with_id(const feeder_params *p, uint32_t tick_hz, uint32_t id, uint8_t *blob)
+{
+    make_blob(p, tick_hz, 1, id, blob, NULL);
+    return rd(blob, 20);
 }
 
 static void wr(uint8_t *b, uint32_t off, uint32_t v)
@@ -148,13 +166,8 @@ static void test_builtin_id(void **unused)
     make(&p, fw_coeffs_default.tick_hz, blob, NULL);
     assert_int_equal(coeff_set_payload_crc(&fw_coeffs_default), rd(blob, 16));
     /* and an explicit id goes into the header only */
-    static codegen_coeffs c;
-    codegen_options o;
-    codegen_default_options(&o);
-    char err[256];
-    assert_int_equal(codegen_compute(&p, &o, &c, NULL, err, sizeof err), 0);
     static uint8_t b2[COEFF_SET_BYTES];
-    assert_int_equal(codegen_blob(&c, 1, 0xC0FFEEu, b2), 0xC0FFEEu);
+    assert_int_equal(make_with_id(&p, 40000, 0xC0FFEEu, b2), 0xC0FFEEu);
     coeff_src s;
     coeff_src_mem(&s, b2, sizeof b2);
     coeff_set_info info;

@@ -43,11 +43,18 @@ static void make_tilted(double platform_factor, double tilt_factor, uint32_t tic
     assert_int_equal(feeder_params_load("model/params/chao2007.ini", &p, err, sizeof err), 0);
     p.platform_kg *= platform_factor;
     p.alpha_rad *= tilt_factor;
+    /* the last parameter set's coefficients, kept (codegen takes ~1 s) */
     static codegen_coeffs c;
-    codegen_options o;
-    codegen_default_options(&o);
-    o.tick_hz = tick;
-    assert_int_equal(codegen_compute(&p, &o, &c, NULL, err, sizeof err), 0);
+    static feeder_params last_p;
+    static uint32_t last_tick;
+    if (last_tick != tick || memcmp(&last_p, &p, sizeof p) != 0) {
+        codegen_options o;
+        codegen_default_options(&o);
+        o.tick_hz = tick;
+        assert_int_equal(codegen_compute(&p, &o, &c, NULL, err, sizeof err), 0);
+        last_p = p;
+        last_tick = tick;
+    }
     assert_int_equal(codegen_blob(&c, 1, id, blob), id);
     if (res)
         *res = (uint32_t)c.resonance_cHz;
@@ -61,9 +68,11 @@ static void make(double platform_factor, uint32_t tick, uint32_t id, uint8_t *bl
 static int setup(void **unused)
 {
     (void)unused;
+    /* B and C: A's feeder under other ids (one codegen for the three);
+     * the activation tests tell them apart by id */
     make(1.4, 40000, 0xA, set_a, &res_a);
-    make(1.2, 40000, 0xB, set_b, &res_b);
-    make(0.8, 40000, 0xC, set_c, &res_c);
+    make(1.4, 40000, 0xB, set_b, &res_b);
+    make(1.4, 40000, 0xC, set_c, &res_c);
     make(1.4, 20000, 0x20, set_20k, NULL);
     return 0;
 }
@@ -182,8 +191,10 @@ static void test_sink_refusals(void **unused)
     s->abort();
     assert_int_equal(s->commit(), SUP_REJ_WRONG_STATE);
     assert_int_equal(coeff_store_state(), COEFF_STORED_ACTIVE); /* A, still */
-    /* the whole length, but the wrong total CRC */
-    assert_int_equal(s->begin(sizeof set_b, crc), SUP_OK);
+    /* the whole length, but the wrong total CRC (not set_a's: a header
+     * followed by its own CRC leaves CRC-32 in a fixed state, so blobs
+     * with one payload and other ids have one total CRC) */
+    assert_int_equal(s->begin(sizeof set_b, cfg_store_crc32(0, set_b, sizeof set_b) ^ 1u), SUP_OK);
     assert_int_equal(s->write(0, set_b, sizeof set_b), SUP_OK);
     assert_int_equal(s->write(sizeof set_b, set_b, 1), SUP_REJ_OUT_OF_RANGE); /* beyond the end */
     assert_int_equal(s->commit(), SUP_REJ_BAD_DATA);
