@@ -137,11 +137,15 @@ static void handle_checked(const hal_can_frame *f)
         } else if (m.cmd == PROTO_STATUS) {
             sts++;
         } else {
-            CHECK(m.cmd == PROTO_COMMAND_ACK || m.cmd == PROTO_PARAM_VALUE || m.cmd == PROTO_DIAG);
-            /* a Diag answers a DiagRequest for its page */
+            CHECK(m.cmd == PROTO_COMMAND_ACK || m.cmd == PROTO_PARAM_VALUE || m.cmd == PROTO_DIAG ||
+                  m.cmd == PROTO_DEVICE_INFO);
+            /* a Diag answers a DiagRequest for its page, a DeviceInfo an InfoRequest */
             CHECK((m.cmd == PROTO_DIAG) == (cmd == PROTO_DIAG_REQUEST));
+            CHECK((m.cmd == PROTO_DEVICE_INFO) == (cmd == PROTO_INFO_REQUEST));
             if (m.cmd == PROTO_DIAG)
                 CHECK(m.u.diag.page == f->data[0]);
+            if (m.cmd == PROTO_DEVICE_INFO)
+                CHECK(m.u.info.page == f->data[0]);
             if (m.cmd == PROTO_COMMAND_ACK)
                 CHECK(m.u.answer.command == cmd);
             others++;
@@ -160,7 +164,7 @@ static void handle_checked(const hal_can_frame *f)
         CHECK(others == 0 && hbs == (f->data[0] & 1) && sts == ((f->data[0] >> 1) & 1) && same(&before, &after));
     else
         CHECK(n == 1 && others == 1 &&
-              ((cmd != PROTO_GET_PARAM && cmd != PROTO_DIAG_REQUEST) || same(&before, &after)));
+              ((cmd != PROTO_GET_PARAM && cmd != PROTO_DIAG_REQUEST && cmd != PROTO_INFO_REQUEST) || same(&before, &after)));
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
