@@ -47,6 +47,9 @@ seeds = {
     "queue": b"".join(frame(4, [i], op=1) for i in range(20)) + frame(2, b"\x01", node=0) + frame(0x13, bytes(8)),
     "diag": sd + run + ticks(64) + b"".join(frame(7, [p]) for p in range(6)) + frame(7, [0x10]) + frame(7, [0, 0])
             + frame(0x15, bytes(8)),
+    # coefficient sets (issue 9): InfoRequest pages, ConfigCommand 3/4 idle and running
+    "info": b"".join(frame(0x0B, [p]) for p in range(8)) + frame(0x0B, [0x10]) + frame(6, [3]) + frame(6, [4])
+            + sd + run + ticks(64) + frame(6, [3]) + frame(6, [4]) + frame(0x0B, [5]) + frame(0x19, bytes(8)),
     "bad": frame(2, bytes(5)) + frame(1, [0xFF]) + frame(7, [1]) + frame(2, bytes(6), flags=1) + frame(2, bytes(6), flags=2),
 }
 for name, data in seeds.items():
