@@ -68,5 +68,22 @@ v=$("$B" speed --voltage 150 --freq 250 --params "$T/cal.ini" --json |
     python3 -c 'import json,sys; print(round(json.load(sys.stdin)["speed_mm_s"], 6))')
 [ "$v" = 6.85 ] && ok || bad "calibrated speed $v"
 
+# codegen --blob (coefficient sets, issue 9): the file, the id, refusals
+refused codegen
+refused codegen --blob "$T/s.bin" --set-id -1
+refused codegen --blob "$T/s.bin" --set-id 0x100000000
+refused codegen --blob "$T/s.bin" --set-id 12abc
+refused codegen --out "$T/h.h" --set-id 5
+refused codegen --blob "$T/s.bin" --tick-hz 10000
+[ ! -e "$T/s.bin" ] && ok || bad "a refused codegen --blob left a file"
+"$B" codegen --blob "$T/s.bin" --set-id 0xC0FFEE --json >"$T/cg.json" && ok || bad "codegen --blob failed"
+has_keys "$(cat "$T/cg.json")" set_id set_crc blob resonance_hz tick_hz
+id=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["set_id"])' "$T/cg.json")
+[ "$id" = 12648430 ] && ok || bad "codegen --set-id 0xC0FFEE gave id $id"
+size=$(wc -c <"$T/s.bin")
+[ "$size" = 8452 ] && ok || bad "blob of $size bytes"
+magic=$(head -c 4 "$T/s.bin")
+[ "$magic" = FCS1 ] && ok || bad "blob magic '$magic'"
+
 echo "feeder-model CLI: $pass passed, $fail failed"
 [ $fail -eq 0 ]
