@@ -3,7 +3,7 @@
 # scenarios.
 
 SIM_TESTS := sim/test_control sim/test_config_store sim/test_coeffs sim/test_safety sim/test_watchdog \
-             sim/test_coeff_set sim/test_coeff_store
+             sim/test_coeff_set sim/test_coeff_store sim/test_coeff_fit
 SIM_TEST_BINS := $(SIM_TESTS:%=$(TEST_BIN)/%)
 
 $(SIM_TEST_BINS): $(TEST_BIN)/%: $(HOST)/obj/tests/%.o $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(MODEL_LIB)
