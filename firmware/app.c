@@ -2,6 +2,8 @@
 #include "app.h"
 
 #include "../hal/hal.h"
+#include "coeff_set.h"
+#include "coeff_store.h"
 #include "config.h"
 #include "control.h"
 #include "protocol.h"
@@ -11,6 +13,7 @@
 #include "shared.h"
 #include "supervisor.h"
 #include "sweep.h"
+#include "transfer.h"
 
 /* The watchdog outlasts the longest blocking call of the main loop (a
  * 16 KiB flash sector erase, <= 0.5 s), with margin; the tick's bound on
@@ -60,9 +63,13 @@ void app_init(void)
 {
     A = (app_state){0};
     bool loaded = cfg_init();
-    control_init(coeffs);
+    /* the newest activated stored coefficient set if it validates, else
+     * the built-in one (coeff_set.h; DeviceInfo tells which) */
+    control_init(coeff_set_boot(coeffs, 0));
     resonance_reset(); /* issue 9: nothing tracked, open loop */
     regulator_init();
+    /* the coefficient-set upload's sink (TransferControl target 1) */
+    transfer_register(TRANSFER_TARGET_COEFFS, &coeff_store_sink);
     sup_init();
     if (!loaded)
         sup_set_flag(SUP_FLAG_CONFIG_RESET, true);

@@ -62,7 +62,7 @@ typedef enum {
     SUP_REJ_READ_ONLY = 8,       /* parameter can not be written */
     SUP_REJ_STORAGE = 9,         /* saving the configuration failed */
     SUP_REJ_BAD_VALUE = 10,      /* malformed field (reserved bits set, ...) */
-    /* 11: taken by another part of issue 9 (left free here) */
+    SUP_REJ_BAD_DATA = 11,       /* a coefficient set refused: none stored, CRC, version, tick, bounds (coeff_set.h) */
     SUP_REJ_NO_SENSOR = 12,      /* needs the accelerometer (sensor_mode 1): the sweep */
 } sup_reject;
 

@@ -37,15 +37,14 @@ INDIRECT = {
     "TIM2_IRQHandler": ["control_tick"],     # qemu-netduinoplus2/hal_tick.c tick_fn
     "SysTick_Handler": [],                   # qemu: time base only, no callback
     # The block transfer's sinks (firmware/transfer.c calls the transfer_sink
-    # registered for a target): no board image registers one yet (host-sim's
-    # scratch sink is host only), so none is reachable. A board sink (the
-    # coefficient set's, issue 10's image) adds its four functions here.
-    "transfer_begin": [],
-    "transfer_data": [],
-    "transfer_end": [],
-    "transfer_abort": [],
-    "transfer_poll": [],
-    "transfer_reset": [],
+    # registered for a target): in the board images the coefficient set's
+    # (coeff_store.c, registered by app_init; host-sim's scratch sink is host
+    # only). Every function of transfer.c that calls through the sink may
+    # reach any of its four (conservative: the worst path counts each).
+    **{fn: ["firmware/coeff_store.c:sink_begin", "firmware/coeff_store.c:sink_write",
+            "firmware/coeff_store.c:sink_commit", "firmware/coeff_store.c:sink_abort"]
+       for fn in ("transfer_begin", "transfer_data", "transfer_end", "transfer_abort", "transfer_poll",
+                  "transfer_reset", "firmware/transfer.c:finish", "firmware/transfer.c:flush")},
 }
 
 # libgcc's integer helpers (division, 64-bit shifts): leaf functions with

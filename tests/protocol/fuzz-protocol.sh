@@ -67,6 +67,9 @@ seeds = {
                   + frame(0x0D, struct.pack("<HHH", 2000, 25000, 200)) + ticks(64) * 4
                   + frame(0x0C, struct.pack("<HHH", 0, 25000, 0)) + frame(0x0C, struct.pack("<HHH", 60000, 25000, 0))
                   + sd + ticks(64) + frame(0x0C, struct.pack("<HHH", 1000, 31500, 0)) + frame(1, [0]) + ticks(64),
+    # coefficient sets (issue 9): InfoRequest pages, ConfigCommand 3/4 idle and running
+    "info": b"".join(frame(0x0B, [p]) for p in range(8)) + frame(0x0B, [0x10]) + frame(6, [3]) + frame(6, [4])
+            + sd + run + ticks(64) + frame(6, [3]) + frame(6, [4]) + frame(0x0B, [5]) + frame(0x19, bytes(8)),
     "bad": frame(2, bytes(5)) + frame(1, [0xFF]) + frame(7, [1]) + frame(2, bytes(6), flags=1) + frame(2, bytes(6), flags=2),
 }
 for name, data in seeds.items():

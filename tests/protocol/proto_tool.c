@@ -12,9 +12,9 @@
  *   decode ID HEX               "ok NODE NAME SIG=RAW ..." (every signal,
  *                               raw integer values), or "reject REASON"
  * Signal names are the DBC's; values are raw (unscaled) integers. A
- * multiplexed message (Diag, TransferControl) lists every signal; decode
- * prints its multiplexor (Page, Op) and that value's signals only, in the
- * listed order. */
+ * multiplexed message (Diag, TransferControl, DeviceInfo) lists every signal;
+ * decode prints its multiplexor (Page, Op) and that value's signals only, in
+ * the listed order. */
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,7 +26,7 @@
 
 typedef enum { U8, U16, S16, I32, U32, BIT, S8, B48 } ftype; /* B48: 6 bytes, little-endian */
 
-enum { MAX_FIELDS = 20, ANY_PAGE = -1 };
+enum { MAX_FIELDS = 40, ANY_PAGE = -1 };
 
 typedef struct {
     const char *name;
@@ -46,6 +46,12 @@ typedef struct {
 #define X(n, member, t) {n, offsetof(proto_msg, u.member), t, PROTO_XFER_BEGIN, 0}
 #define DB(n, bitv) {n, offsetof(proto_msg, u.diag.p.run.health), BIT, PROTO_DIAG_RUN, bitv}
 #define FB(n, member, bitv) {n, offsetof(proto_msg, u.member), BIT, ANY_PAGE, bitv}
+/* DeviceInfo (multiplexed by Page as Diag is) */
+#define IN(n, member, t, pg) {n, offsetof(proto_msg, u.info.p.member), t, pg, 0}
+#define IC(n, i, pg) {n, offsetof(proto_msg, u.info.p.text) + (i), U8, pg, 0}
+#define IB(n, bitv) {n, offsetof(proto_msg, u.info.p.set.flags), BIT, PROTO_INFO_SET, bitv}
+#define TEXT7(pfx, a, pg) IC(pfx #a "0", 0, pg), IC(pfx #a "1", 1, pg), IC(pfx #a "2", 2, pg), IC(pfx #a "3", 3, pg), \
+                          IC(pfx #a "4", 4, pg), IC(pfx #a "5", 5, pg), IC(pfx #a "6", 6, pg)
 
 static const layout LAYOUTS[] = {
     {PROTO_ENABLE, {F("Run", enable.run, U8), F("ClearFaults", enable.clear_faults, U8)}},
@@ -109,6 +115,28 @@ static const layout LAYOUTS[] = {
       FB("SensorFallback", status_ext.flags, 2), FB("ResonanceTracked", status_ext.flags, 3),
       F("Resonance_Hz", status_ext.resonance_cHz, U16), F("Setpoint", status_ext.setpoint, U16),
       F("MeasAmplitude_um", status_ext.meas_amplitude_cum, U16)}},
+    {PROTO_INFO_REQUEST, {F("Page", info_page, U8)}},
+    {PROTO_DEVICE_INFO,
+     {F("Page", info.page, U8), IN("TickRate_Hz", identity.tick_hz, U32, PROTO_INFO_IDENTITY),
+      IN("Pages", identity.pages, U8, PROTO_INFO_IDENTITY), TEXT7("VersionChar", , PROTO_INFO_VERSION_A),
+      {"VersionChar7", offsetof(proto_msg, u.info.p.text) + 0, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar8", offsetof(proto_msg, u.info.p.text) + 1, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar9", offsetof(proto_msg, u.info.p.text) + 2, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar10", offsetof(proto_msg, u.info.p.text) + 3, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar11", offsetof(proto_msg, u.info.p.text) + 4, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar12", offsetof(proto_msg, u.info.p.text) + 5, U8, PROTO_INFO_VERSION_B, 0},
+      {"VersionChar13", offsetof(proto_msg, u.info.p.text) + 6, U8, PROTO_INFO_VERSION_B, 0},
+      TEXT7("BoardChar", , PROTO_INFO_BOARD_A),
+      {"BoardChar7", offsetof(proto_msg, u.info.p.text) + 0, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar8", offsetof(proto_msg, u.info.p.text) + 1, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar9", offsetof(proto_msg, u.info.p.text) + 2, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar10", offsetof(proto_msg, u.info.p.text) + 3, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar11", offsetof(proto_msg, u.info.p.text) + 4, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar12", offsetof(proto_msg, u.info.p.text) + 5, U8, PROTO_INFO_BOARD_B, 0},
+      {"BoardChar13", offsetof(proto_msg, u.info.p.text) + 6, U8, PROTO_INFO_BOARD_B, 0},
+      IB("SetStored", 0), IB("BootFallback", 1), IN("StoredState", set.stored_state, U8, PROTO_INFO_SET),
+      IN("SetId", set.set_id, U32, PROTO_INFO_SET), IN("Resonance_Hz", set_crc.resonance_cHz, U32, PROTO_INFO_SET_CRC),
+      IN("SetCrc", set_crc.crc, U32, PROTO_INFO_SET_CRC)}},
 };
 #define NLAYOUTS (sizeof LAYOUTS / sizeof LAYOUTS[0])
 
@@ -288,7 +316,9 @@ static void do_decode(char *args)
     const layout *l = by_cmd(m.cmd);
     printf("ok %u %s", m.node, proto_cmd_name(m.cmd));
     /* the multiplexor's value: Diag's Page, TransferControl's Op */
-    int mux = m.cmd == PROTO_DIAG ? m.u.diag.page : m.cmd == PROTO_TRANSFER_CONTROL ? m.u.xfer_control.op : ANY_PAGE;
+    int mux = m.cmd == PROTO_DIAG ? m.u.diag.page
+              : m.cmd == PROTO_TRANSFER_CONTROL ? m.u.xfer_control.op
+              : m.cmd == PROTO_DEVICE_INFO ? m.u.info.page : ANY_PAGE;
     for (int k = 0; k < MAX_FIELDS && l->f[k].name; k++)
         if (l->f[k].page == ANY_PAGE || l->f[k].page == mux)
             printf(" %s=%lld", l->f[k].name, get_field(&m, &l->f[k]));
