@@ -297,6 +297,58 @@ static sup_reject decode_info(const uint8_t *d, proto_info *g)
     }
 }
 
+/* The commissioning messages (issue 9: the sweep, the closed loop's
+ * setpoints and StatusExt), apart so each encoder stays small. -1 for a
+ * field that does not fit or another message. */
+static int encode_commissioning(const proto_msg *m, uint8_t *d)
+{
+    switch (m->cmd) {
+    case PROTO_SET_SPEED: /* issue 9 */
+    case PROTO_SET_AMPLITUDE:
+        put16(d, 0, m->u.setpoint.value);
+        put16(d, 2, m->u.setpoint.freq_cHz);
+        put16(d, 4, m->u.setpoint.ramp_ms);
+        break;
+    case PROTO_STATUS_EXT:
+        if (m->u.status_ext.mode > 2 || (m->u.status_ext.flags & ~PROTO_STATUS_EXT_FLAGS_MASK))
+            return -1;
+        d[0] = m->u.status_ext.mode;
+        d[1] = m->u.status_ext.flags;
+        put16(d, 2, m->u.status_ext.resonance_cHz);
+        put16(d, 4, m->u.status_ext.setpoint);
+        put16(d, 6, m->u.status_ext.meas_amplitude_cum);
+        break;
+    /* ---- the identification sweep (issue 9) ---- */
+    case PROTO_SWEEP_START:
+        put16(d, 0, m->u.sweep_start.f0_cHz);
+        put16(d, 2, m->u.sweep_start.f1_cHz);
+        put16(d, 4, m->u.sweep_start.step_cHz);
+        d[6] = m->u.sweep_start.dwell_4ms;
+        d[7] = m->u.sweep_start.voltage_500mV;
+        break;
+    case PROTO_SWEEP_POINT:
+        if (m->u.sweep_point.gain_10u > PROTO_GAIN24_MAX)
+            return -1;
+        put16(d, 0, m->u.sweep_point.freq_cHz);
+        put16(d, 2, (uint16_t)m->u.sweep_point.gain_10u);
+        d[4] = (uint8_t)(m->u.sweep_point.gain_10u >> 16);
+        put16(d, 5, (uint16_t)m->u.sweep_point.phase_cdeg);
+        d[7] = m->u.sweep_point.voltage_500mV;
+        break;
+    case PROTO_SWEEP_RESULT:
+        d[0] = m->u.sweep_result.status;
+        d[1] = m->u.sweep_result.reason;
+        put16(d, 2, m->u.sweep_result.resonance_cHz);
+        put16(d, 4, m->u.sweep_result.peak_gain_mg);
+        d[6] = m->u.sweep_result.points;
+        d[7] = (uint8_t)m->u.sweep_result.cross_offset_dHz;
+        break;
+    default:
+        return -1;
+    }
+    return 0;
+}
+
 int proto_encode(const proto_msg *m, hal_can_frame *f)
 {
     int dlc = proto_dlc(m->cmd);
@@ -361,51 +413,11 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
     case PROTO_COMMAND_ACK:
         d[0] = m->u.answer.command;
         break;
-    case PROTO_SET_SPEED: /* issue 9 */
-    case PROTO_SET_AMPLITUDE:
-        put16(d, 0, m->u.setpoint.value);
-        put16(d, 2, m->u.setpoint.freq_cHz);
-        put16(d, 4, m->u.setpoint.ramp_ms);
-        break;
-    case PROTO_STATUS_EXT:
-        if (m->u.status_ext.mode > 2 || (m->u.status_ext.flags & ~PROTO_STATUS_EXT_FLAGS_MASK))
-            return -1;
-        d[0] = m->u.status_ext.mode;
-        d[1] = m->u.status_ext.flags;
-        put16(d, 2, m->u.status_ext.resonance_cHz);
-        put16(d, 4, m->u.status_ext.setpoint);
-        put16(d, 6, m->u.status_ext.meas_amplitude_cum);
-        break;
     case PROTO_STATUS:
         put16(d, 0, m->u.status.voltage_dV);
         put16(d, 2, m->u.status.freq_cHz);
         put16(d, 4, m->u.status.amplitude_cum);
         put16(d, 6, (uint16_t)m->u.status.speed_cmm_s);
-        break;
-    /* ---- the identification sweep (issue 9) ---- */
-    case PROTO_SWEEP_START:
-        put16(d, 0, m->u.sweep_start.f0_cHz);
-        put16(d, 2, m->u.sweep_start.f1_cHz);
-        put16(d, 4, m->u.sweep_start.step_cHz);
-        d[6] = m->u.sweep_start.dwell_4ms;
-        d[7] = m->u.sweep_start.voltage_500mV;
-        break;
-    case PROTO_SWEEP_POINT:
-        if (m->u.sweep_point.gain_10u > PROTO_GAIN24_MAX)
-            return -1;
-        put16(d, 0, m->u.sweep_point.freq_cHz);
-        put16(d, 2, (uint16_t)m->u.sweep_point.gain_10u);
-        d[4] = (uint8_t)(m->u.sweep_point.gain_10u >> 16);
-        put16(d, 5, (uint16_t)m->u.sweep_point.phase_cdeg);
-        d[7] = m->u.sweep_point.voltage_500mV;
-        break;
-    case PROTO_SWEEP_RESULT:
-        d[0] = m->u.sweep_result.status;
-        d[1] = m->u.sweep_result.reason;
-        put16(d, 2, m->u.sweep_result.resonance_cHz);
-        put16(d, 4, m->u.sweep_result.peak_gain_mg);
-        d[6] = m->u.sweep_result.points;
-        d[7] = (uint8_t)m->u.sweep_result.cross_offset_dHz;
         break;
     case PROTO_TRANSFER_CONTROL:
         if (encode_xfer_control(&m->u.xfer_control, d) != 0)
@@ -421,7 +433,9 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
             return -1;
         break;
     default:
-        return -1;
+        if (encode_commissioning(m, d) != 0)
+            return -1;
+        break;
     }
     f->id = proto_id(m->node, m->cmd);
     f->len = (uint8_t)dlc;
