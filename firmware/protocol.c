@@ -297,12 +297,21 @@ static sup_reject decode_info(const uint8_t *d, proto_info *g)
     }
 }
 
-/* The commissioning messages (issue 9: the sweep, the closed loop's
- * setpoints and StatusExt), apart so each encoder stays small. -1 for a
+/* The commissioning messages (issue 9: the device information, the sweep,
+ * the closed loop's setpoints and StatusExt), apart so each encoder stays small. -1 for a
  * field that does not fit or another message. */
 static int encode_commissioning(const proto_msg *m, uint8_t *d)
 {
     switch (m->cmd) {
+    case PROTO_INFO_REQUEST:
+        if (m->u.info_page > PROTO_INFO_PAGE_MASK)
+            return -1;
+        d[0] = m->u.info_page;
+        break;
+    case PROTO_DEVICE_INFO:
+        if (encode_info(&m->u.info, d) != 0)
+            return -1;
+        break;
     case PROTO_SET_SPEED: /* issue 9 */
     case PROTO_SET_AMPLITUDE:
         put16(d, 0, m->u.setpoint.value);
@@ -389,15 +398,6 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
         break;
     case PROTO_DIAG:
         if (encode_diag(&m->u.diag, d) != 0)
-            return -1;
-        break;
-    case PROTO_INFO_REQUEST:
-        if (m->u.info_page > PROTO_INFO_PAGE_MASK)
-            return -1;
-        d[0] = m->u.info_page;
-        break;
-    case PROTO_DEVICE_INFO:
-        if (encode_info(&m->u.info, d) != 0)
             return -1;
         break;
     case PROTO_HEARTBEAT:
