@@ -231,9 +231,9 @@ static void test_failures_detected(void **unused)
 
 /* ---- no false alarms ---------------------------------------------------- */
 
-/* 60 s at 150 V / 250 Hz, other_s at every other grid point (make test
- * time: the beam alone runs at ~9 ms per simulated second, each boot
- * costs 0.2 s) */
+/* 60 s at 150 V / 250 Hz, other_s at every other grid point (the beam
+ * alone runs at ~9 ms per simulated second, each boot costs 0.2 s: 60 s
+ * at all 18 points of the nominal grid is ~10 s of make test) */
 static void no_false_alarm(const char *plant_params, const char *name, double other_s)
 {
     int points = 0;
@@ -271,7 +271,7 @@ static void no_false_alarm(const char *plant_params, const char *name, double ot
 static void test_no_false_alarm_nominal(void **unused)
 {
     (void)unused;
-    no_false_alarm(NULL, "nominal", 20);
+    no_false_alarm(NULL, "nominal", 60); /* issue 8: 60 s at every grid point */
 }
 
 static void test_no_false_alarm_stiffer(void **unused)
