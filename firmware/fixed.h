@@ -150,4 +150,20 @@ static inline int32_t fx_recip_step(int32_t r, int32_t x, int xr_shift)
     return r2 > INT32_MAX ? INT32_MAX : r2 < 1 ? 1 : (int32_t)r2;
 }
 
+/* floor(sqrt(x)), bit by bit: 32 iterations, no division. BACKGROUND
+ * (about 200 instructions: not for the tick). */
+static inline uint64_t fx_isqrt64(uint64_t x)
+{
+    uint64_t r = 0;
+    for (uint64_t bit = (uint64_t)1 << 62; bit; bit >>= 2) {
+        if (x >= r + bit) {
+            x -= r + bit;
+            r = (r >> 1) + bit;
+        } else {
+            r >>= 1;
+        }
+    }
+    return r;
+}
+
 #endif

@@ -1,6 +1,8 @@
 /* regulator.c - see regulator.h. BACKGROUND only (divides). */
 #include "regulator.h"
 
+#include "fixed.h"
+
 #include "../hal/hal.h"
 #include "config.h"
 #include "control.h"
@@ -35,20 +37,6 @@ typedef struct {
 } reg_data;
 
 static reg_data G;
-
-static uint64_t isqrt64(uint64_t x)
-{
-    uint64_t r = 0;
-    for (uint64_t bit = (uint64_t)1 << 62; bit; bit >>= 2) {
-        if (x >= r + bit) {
-            x -= r + bit;
-            r = (r >> 1) + bit;
-        } else {
-            r >>= 1;
-        }
-    }
-    return r;
-}
 
 static uint32_t phi_top(const fw_coeffs *c)
 {
@@ -102,17 +90,6 @@ bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t 
     return true;
 }
 
-/* The accelerometer's amplitude (0.01 um) from the lock-in phasor: as
- * supervisor.c's motion limit: |dm| * 773020 / f_cHz^2. */
-static uint32_t measured_cum(int32_t dm_s, int32_t dm_c, uint32_t f_cHz)
-{
-    /* each square below 2^62, their sum below 2^63: unsigned */
-    uint64_t r = isqrt64((uint64_t)((int64_t)dm_s * dm_s) + (uint64_t)((int64_t)dm_c * dm_c));
-    if (f_cHz < 100u)
-        f_cHz = 100u;
-    uint64_t a = r * 773020u / ((uint64_t)f_cHz * f_cHz);
-    return a > UINT32_MAX ? UINT32_MAX : (uint32_t)a;
-}
 
 /* The loop holds what the accelerometer measures: it needs one the
  * plausibility check believes in every respect (a magnitude the model
@@ -216,7 +193,7 @@ static bool regulate(const sup_status *st)
         if (regulator_amp_for_speed(ctl->c, G.setpoint, f_cHz, &a))
             G.target_cum = a;
     }
-    uint32_t meas = measured_cum(dm_s, dm_c, f_cHz);
+    uint32_t meas = sup_measured_amp_cum(dm_s, dm_c, f_cHz);
     G.measured_cum = meas;
     if (st->voltage_dV >= REG_PLAUSIBLE_MIN_DV && st->amplitude_cum > 0 &&
         (uint64_t)meas * 4u < (uint64_t)(uint32_t)st->amplitude_cum) {
@@ -280,7 +257,7 @@ void regulator_poll(void)
         uint32_t inc = ctl->drive.inc;
         bool sensor = ctl->sensor_on;
         hal_irq_restore(m);
-        G.measured_cum = sensor ? measured_cum(dm_s, dm_c, drive_freq_of(inc, ctl->c->tick_hz)) : 0;
+        G.measured_cum = sensor ? sup_measured_amp_cum(dm_s, dm_c, drive_freq_of(inc, ctl->c->tick_hz)) : 0;
     }
     resonance_state rs;
     resonance_get(&rs);

@@ -1,6 +1,8 @@
 /* resonance.c - see resonance.h. BACKGROUND only (divides). */
 #include "resonance.h"
 
+#include "fixed.h"
+
 #include "sensor_check.h"
 
 #include "../hal/hal.h"
@@ -60,20 +62,6 @@ static void rotate(int64_t *r, int64_t *i, int64_t phi)
     *i = ni;
 }
 
-static uint64_t isqrt64(uint64_t x)
-{
-    uint64_t r = 0;
-    for (uint64_t bit = (uint64_t)1 << 62; bit; bit >>= 2) {
-        if (x >= r + bit) {
-            x -= r + bit;
-            r = (r >> 1) + bit;
-        } else {
-            r >>= 1;
-        }
-    }
-    return r;
-}
-
 bool resonance_estimate(const fw_coeffs *c, int32_t mr, int32_t mi, uint32_t f_cHz, uint32_t *out_cHz)
 {
     int64_t m = mr < 0 ? -(int64_t)mr : mr, t = mi < 0 ? -(int64_t)mi : mi;
@@ -117,7 +105,7 @@ bool resonance_estimate(const fw_coeffs *c, int32_t mr, int32_t mi, uint32_t f_c
     int64_t x = (den < 0 ? -(a * s) : a * s) / aden; /* Q30 */
     if (x < ONE_Q30 / 4 || x > 9 * ONE_Q30 / 4)
         return false;
-    uint64_t rho = isqrt64((uint64_t)x << 30); /* Q30 */
+    uint64_t rho = fx_isqrt64((uint64_t)x << 30); /* Q30 */
     *out_cHz = (uint32_t)(((uint64_t)(uint32_t)c->resonance_cHz * rho + (1u << 29)) >> 30);
     return true;
 }

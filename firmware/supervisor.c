@@ -379,18 +379,10 @@ static uint32_t motion_limit_cum(uint32_t f_cHz)
  * bits, halved by the demodulation) over w^2:
  * A = |dm| / 8 / 4096 / (2 pi f)^2 m = |dm| * 773020 / f_cHz^2 (0.01 um;
  * 1e12 / (4 pi^2) / 32768 = 773020.3). */
-static uint32_t measured_amp_cum(int32_t dm_s, int32_t dm_c, uint32_t f_cHz)
+uint32_t sup_measured_amp_cum(int32_t dm_s, int32_t dm_c, uint32_t f_cHz)
 {
     /* each square below 2^62, their sum below 2^63: unsigned */
-    uint64_t x = (uint64_t)((int64_t)dm_s * dm_s) + (uint64_t)((int64_t)dm_c * dm_c), r = 0;
-    for (uint64_t bit = (uint64_t)1 << 62; bit; bit >>= 2) {
-        if (x >= r + bit) {
-            x -= r + bit;
-            r = (r >> 1) + bit;
-        } else {
-            r >>= 1;
-        }
-    }
+    uint64_t r = fx_isqrt64((uint64_t)((int64_t)dm_s * dm_s) + (uint64_t)((int64_t)dm_c * dm_c));
     if (f_cHz < 100u)
         f_cHz = 100u;
     uint64_t a = r * 773020u / ((uint64_t)f_cHz * f_cHz);
@@ -409,7 +401,7 @@ static uint32_t motion_amplitude_cum(bool sensor, const transport_state *est, in
     uint32_t a_model = a_cum > 0 ? (uint32_t)a_cum : 0;
     if (!sensor)
         return a_model;
-    uint32_t a_meas = measured_amp_cum(dm_s, dm_c, f_cHz);
+    uint32_t a_meas = sup_measured_amp_cum(dm_s, dm_c, f_cHz);
     if ((sup.latched | sup.live) & SUP_FLAG_SENSOR_FAULT)
         return a_meas > a_model ? a_meas : a_model;
     return a_meas;

@@ -213,4 +213,10 @@ void sup_sweep_end(void);
 /* Any: a sweep holds the drive. */
 bool sup_sweeping(void);
 
+/* BACKGROUND: the platform amplitude the accelerometer measures, 0.01 um,
+ * from the lock-in's second-stage phasor (observer_state dm[1]) at the
+ * drive frequency f_cHz: |dm| * 773020 / f_cHz^2 (saturates). The motion
+ * limit's and the closed loop's measure (regulator.c). */
+uint32_t sup_measured_amp_cum(int32_t dm_s, int32_t dm_c, uint32_t f_cHz);
+
 #endif

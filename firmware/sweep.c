@@ -1,6 +1,8 @@
 /* sweep.c - see sweep.h. BACKGROUND only. */
 #include "sweep.h"
 
+#include "fixed.h"
+
 #include "../hal/hal_board.h"
 #include "app.h"
 #include "config.h"
@@ -53,20 +55,6 @@ unsigned sweep_points(const sweep_point **p)
 }
 
 /* ---- arithmetic (pure) ---- */
-
-static uint64_t isqrt64(uint64_t x)
-{
-    uint64_t r = 0;
-    for (uint64_t bit = (uint64_t)1 << 62; bit; bit >>= 2) {
-        if (x >= r + bit) {
-            x -= r + bit;
-            r = (r >> 1) + bit;
-        } else {
-            r >>= 1;
-        }
-    }
-    return r;
-}
 
 /* atan(2^-i) in 1e-4 deg */
 static const int32_t ATAN_TAB[20] = {450000, 265651, 140362, 71250, 35763, 17899, 8952, 4476, 2238, 1119,
@@ -194,7 +182,7 @@ static uint32_t refine_peak(const sweep_point *p, unsigned k)
         off = 0;
     int64_t u = u1 + off;
     u = u < u0 ? u0 : u > u2 ? u2 : u;
-    return (uint32_t)((isqrt64((uint64_t)u << 2) + 1u) >> 1); /* rounded */
+    return (uint32_t)((fx_isqrt64((uint64_t)u << 2) + 1u) >> 1); /* rounded */
 }
 
 /* Where the acceleration's phase crosses target (+-90 deg), interpolated,
@@ -414,7 +402,7 @@ static void measure(uint32_t f_cHz, sweep_point *p)
     /* |a| = |dm| / 32768 m/s^2 (8 LSB_A per m/s^2 * 2^-12: observer.c);
      * |v| = du / 4096000 V (2^-10 mV x 4): gain = |dm| * 125 / du m/s^2
      * per V, in 1e-6: |dm| * 125e6 / du (|dm| < 2^32: fits) */
-    uint64_t mag = isqrt64((uint64_t)(ms * ms) + (uint64_t)(mc * mc)); /* each < 2^62 */
+    uint64_t mag = fx_isqrt64((uint64_t)(ms * ms) + (uint64_t)(mc * mc)); /* each < 2^62 */
     uint64_t g = du > 0 ? mag * 125000000u / (uint64_t)du : 0;
     p->f_cHz = (uint16_t)f_cHz;
     p->gain_u = g > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)g;

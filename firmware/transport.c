@@ -140,15 +140,7 @@ int32_t transport_distance_um(const transport_state *t, uint32_t tick_hz)
 int32_t transport_amplitude_cum(const transport_state *t)
 {
     /* sqrt(A^2 * 2^16): A^2 in 2^-48 m^2, so the root is A in 2^-32 m */
-    uint64_t x = (uint64_t)(t->amp2 > 0 ? t->amp2 : 0) << 16, r = 0;
-    for (uint64_t bit = (uint64_t)1 << 62; bit; bit >>= 2) {
-        if (x >= r + bit) {
-            x -= r + bit;
-            r = (r >> 1) + bit;
-        } else {
-            r >>= 1;
-        }
-    }
+    uint64_t r = fx_isqrt64((uint64_t)(t->amp2 > 0 ? t->amp2 : 0) << 16);
     /* 0.01 um = 1e-8 m: A * 1e8 / 2^32 */
     return (int32_t)((r * 100000000u + ((uint64_t)1 << 31)) >> 32);
 }
