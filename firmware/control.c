@@ -32,8 +32,7 @@ void control_init(const fw_coeffs *c)
 void control_sensor_reset(void)
 {
     observer_state *o = &ctl.obs;
-    o->kappa_r = 1 << 30; /* 1.0 in Q2.30 */
-    o->kappa_i = 0;
+    observer_reset_kappa(o);
     for (int st = 0; st < 2; st++) {
         o->dm[st][0] = o->dm[st][1] = 0;
         o->du[st] = 0;

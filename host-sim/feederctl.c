@@ -451,36 +451,49 @@ static void print_diag(unsigned node, const proto_diag p[PROTO_DIAG_PAGES], int 
 #undef YN
 }
 
+/* One page of a paged answer (Diag, DeviceInfo): the request for page
+ * (DiagRequest or InfoRequest), then the answer for that page into *out,
+ * or the CommandReject. 0, or the exit status (printed). */
+static int request_page(session *s, unsigned req_cmd, unsigned page, const char *what, proto_msg *out)
+{
+    int diag = req_cmd == PROTO_DIAG_REQUEST;
+    unsigned ans_cmd = diag ? PROTO_DIAG : PROTO_DEVICE_INFO;
+    proto_msg req = {.cmd = (uint8_t)req_cmd, .node = (uint8_t)s->node};
+    if (diag)
+        req.u.diag_page = (uint8_t)page;
+    else
+        req.u.info_page = (uint8_t)page;
+    int rc = send_msg(s, &req);
+    if (rc)
+        return rc;
+    double deadline = now_s() + s->timeout_ms / 1000.0;
+    int r;
+    while ((r = recv_msg(s, out, deadline)) == 1) {
+        if (out->node != s->node)
+            continue;
+        if (out->cmd == ans_cmd && (diag ? out->u.diag.page : out->u.info.page) == page)
+            return 0;
+        if (out->cmd == PROTO_COMMAND_REJECT && out->u.answer.command == req_cmd) {
+            printf("node %u: %s page %u: rejected: %s\n", out->node, what, page, reason_name(out->u.answer.reason));
+            return EXIT_REJECTED;
+        }
+    }
+    if (r < 0)
+        return transport_failed(s);
+    fprintf(stderr, "feederctl: %s: no answer from node %u within %d ms\n", what, s->node, s->timeout_ms);
+    return EXIT_NO_ANSWER;
+}
+
 /* DiagRequest for each page in turn; each answered by Diag or CommandReject. */
 static int cmd_diag(session *s, int json)
 {
     proto_diag pages[PROTO_DIAG_PAGES];
     for (unsigned page = 0; page < PROTO_DIAG_PAGES; page++) {
-        proto_msg req = {.cmd = PROTO_DIAG_REQUEST, .node = (uint8_t)s->node};
-        req.u.diag_page = (uint8_t)page;
-        int rc = send_msg(s, &req);
+        proto_msg m;
+        int rc = request_page(s, PROTO_DIAG_REQUEST, page, "diag", &m);
         if (rc)
             return rc;
-        double deadline = now_s() + s->timeout_ms / 1000.0;
-        proto_msg m;
-        int r = 0, got = 0;
-        while (!got && (r = recv_msg(s, &m, deadline)) == 1) {
-            if (m.node != s->node)
-                continue;
-            if (m.cmd == PROTO_DIAG && m.u.diag.page == page) {
-                pages[page] = m.u.diag;
-                got = 1;
-            } else if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == PROTO_DIAG_REQUEST) {
-                printf("node %u: diag page %u: rejected: %s\n", m.node, page, reason_name(m.u.answer.reason));
-                return EXIT_REJECTED;
-            }
-        }
-        if (!got) {
-            if (r < 0)
-                return transport_failed(s);
-            fprintf(stderr, "feederctl: diag: no answer from node %u within %d ms\n", s->node, s->timeout_ms);
-            return EXIT_NO_ANSWER;
-        }
+        pages[page] = m.u.diag;
     }
     print_diag(s->node, pages, json);
     return 0;
@@ -544,31 +557,11 @@ static const char *const STORED_NAMES[] = {"none", "valid", "active", "writing"}
 static int read_info(session *s, proto_info pages[PROTO_INFO_PAGES])
 {
     for (unsigned page = 0; page < PROTO_INFO_PAGES; page++) {
-        proto_msg req = {.cmd = PROTO_INFO_REQUEST, .node = (uint8_t)s->node};
-        req.u.info_page = (uint8_t)page;
-        int rc = send_msg(s, &req);
+        proto_msg m;
+        int rc = request_page(s, PROTO_INFO_REQUEST, page, "info", &m);
         if (rc)
             return rc;
-        double deadline = now_s() + s->timeout_ms / 1000.0;
-        proto_msg m;
-        int r = 0, got = 0;
-        while (!got && (r = recv_msg(s, &m, deadline)) == 1) {
-            if (m.node != s->node)
-                continue;
-            if (m.cmd == PROTO_DEVICE_INFO && m.u.info.page == page) {
-                pages[page] = m.u.info;
-                got = 1;
-            } else if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == PROTO_INFO_REQUEST) {
-                printf("node %u: info page %u: rejected: %s\n", m.node, page, reason_name(m.u.answer.reason));
-                return EXIT_REJECTED;
-            }
-        }
-        if (!got) {
-            if (r < 0)
-                return transport_failed(s);
-            fprintf(stderr, "feederctl: info: no answer from node %u within %d ms\n", s->node, s->timeout_ms);
-            return EXIT_NO_ANSWER;
-        }
+        pages[page] = m.u.info;
     }
     return 0;
 }
