@@ -1,6 +1,7 @@
 #!/bin/bash
 # run-in-vm.sh - run a shell script as root inside a throw-away Linux VM that
-# has SocketCAN and an up vcan0 interface.
+# has SocketCAN and an up vcan0 interface (and the SLCAN line discipline,
+# slcand, and optional extra serial ports to run it on).
 #
 # The host kernel has no CAN support, so this boots Debian's stock kernel
 # (linux-image-amd64) under qemu-system-x86_64 (software emulation, no KVM)
@@ -13,6 +14,11 @@
 #   --file SRC:DEST    copy SRC (file or directory) to DEST in the VM
 #                      (repeatable; DEST ending in "/" keeps SRC's name)
 #   --cache DIR        cache directory (default: <repo>/build/vm)
+#   --serial BACKEND   one more serial port in the VM, wired to a qemu
+#                      chardev BACKEND (repeatable, at most 4), e.g.
+#                      socket,host=127.0.0.1,port=7010 (a TCP client) or
+#                      serial,path=/dev/pts/5 (a host tty); the first is
+#                      /dev/ttyS3, the next /dev/ttyS4.. (PCI 16550s)
 #   --timeout S        kill the VM after S seconds (default: 120)
 #   --prepare          only fill the cache (kernel, base initramfs); no boot
 #   --verbose          show the kernel console log after the run
@@ -29,9 +35,10 @@ INIT_SRC=$SELF_DIR/vm-init.sh
 
 # Kernel modules wanted in the VM; their dependencies are added
 # automatically (from each module's "depends=" field) and loaded first.
-WANT_MODULES="vcan can-raw"
+# slcan: the SLCAN line discipline (N_SLCAN), for slcand on a serial port.
+WANT_MODULES="vcan can-raw slcan"
 # can-utils programs copied into the VM.
-CAN_UTILS="cansend candump cangen"
+CAN_UTILS="cansend candump cangen slcand"
 BUSYBOX=/bin/busybox
 
 die() {
@@ -53,6 +60,7 @@ PREPARE_ONLY=0
 VERBOSE=0
 BINS=()
 FILES=()
+SERIALS=()
 SCRIPT=
 
 while [ $# -gt 0 ]; do
@@ -61,6 +69,7 @@ while [ $# -gt 0 ]; do
 	--bin) [ $# -ge 2 ] || die "--bin needs a file"; BINS+=("$2"); shift 2 ;;
 	--file) [ $# -ge 2 ] || die "--file needs SRC:DEST"; FILES+=("$2"); shift 2 ;;
 	--timeout) [ $# -ge 2 ] || die "--timeout needs seconds"; TIMEOUT=$2; shift 2 ;;
+	--serial) [ $# -ge 2 ] || die "--serial needs a chardev backend"; SERIALS+=("$2"); shift 2 ;;
 	--prepare) PREPARE_ONLY=1; shift ;;
 	--verbose) VERBOSE=1; shift ;;
 	-h | --help) usage; exit 0 ;;
@@ -79,6 +88,14 @@ fi
 case $TIMEOUT in '' | *[!0-9]*) die "--timeout wants whole seconds, got '$TIMEOUT'" ;; esac
 for b in ${BINS[@]+"${BINS[@]}"}; do
 	[ -f "$b" ] || die "--bin '$b': no such file"
+done
+[ "${#SERIALS[@]}" -le 4 ] || die "--serial: at most 4 extra serial ports (got ${#SERIALS[@]})"
+for c in ${SERIALS[@]+"${SERIALS[@]}"}; do
+	case $c in
+	*id=* | *,mux=*) die "--serial '$c': give the backend only (run-in-vm.sh sets the id)" ;;
+	[a-z]*) ;;
+	*) die "--serial '$c': expected a qemu chardev backend, e.g. socket,host=127.0.0.1,port=7010" ;;
+	esac
 done
 for f in ${FILES[@]+"${FILES[@]}"}; do
 	case $f in
@@ -409,6 +426,20 @@ mkfifo "$ERR_FIFO"
 cat "$ERR_FIFO" >&2 &
 cat_pid=$!
 
+# Extra serial ports (--serial): the first is the fourth ISA UART (ttyS3,
+# the last the pc machine has); the others are PCI 16550s (pci-serial),
+# which the kernel's built-in 8250_pci numbers ttyS4.. once 8250.nr_uarts
+# leaves room (Debian's kernel registers 4 by default).
+EXTRA=()
+for i in ${SERIALS[@]+"${!SERIALS[@]}"}; do
+	EXTRA+=(-chardev "${SERIALS[$i]},id=ext$i")
+	if [ "$i" = 0 ]; then
+		EXTRA+=(-serial chardev:ext0)
+	else
+		EXTRA+=(-device pci-serial,chardev=ext$i)
+	fi
+done
+
 set +e
 timeout --foreground -k 5 "$TIMEOUT" qemu-system-x86_64 \
 	-m 512 -smp 1 -nographic -no-reboot -nic none -monitor none \
@@ -418,7 +449,8 @@ timeout --foreground -k 5 "$TIMEOUT" qemu-system-x86_64 \
 	-chardev file,id=con,path="$LOG" -serial chardev:con \
 	-chardev stdio,id=out,signal=off -serial chardev:out \
 	-chardev file,id=err,path="$ERR_FIFO" -serial chardev:err \
-	-append "console=ttyS0 quiet loglevel=3 panic=-1 oops=panic" \
+	${EXTRA[@]+"${EXTRA[@]}"} \
+	-append "console=ttyS0 quiet loglevel=3 panic=-1 oops=panic 8250.nr_uarts=8" \
 	</dev/null
 st=$?
 # If qemu died before opening the FIFO, cat still waits in open(): open it

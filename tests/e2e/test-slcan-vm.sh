@@ -1,0 +1,249 @@
+#!/bin/bash
+# test-slcan-vm.sh - SocketCAN all the way to the image (issue 10): the
+# kernel's SLCAN line discipline in the test VM (tests/vm/run-in-vm.sh),
+# slcand on a serial port of the VM, and can-utils / feederctl on slcan0,
+# as a user with a USB-SLCAN adapter would do it. Two targets, one VM boot:
+#
+#   slcan0  /dev/ttyS3 = a TCP client of the QEMU netduinoplus2 board's
+#           USART1 (its SLCAN adapter): the STM32 image
+#           build/qemu-netduinoplus2/feeder.elf, started with the very
+#           command `make qemu` runs (taken from `make -n qemu`, monitor
+#           on stdio, which this script holds on a FIFO to say 'quit');
+#   slcan1  /dev/ttyS4 = the pty of host-sim --can slcan-pty, running on
+#           this machine (full speed), handed to the VM as a host tty.
+#
+# On each, from inside the VM, every step printed:
+#   1. the serial wire: the adapter answers V (the board drops bytes
+#      until its firmware has enabled USART1, so this also waits for it);
+#   2. slcand -o -c -f -s6 (500 kbit/s) attaches N_SLCAN; the interface is
+#      a CAN device (ARPHRD_CAN 280) and goes up;
+#   3. candump sees the Heartbeat (0x030) and Status (0x033);
+#   4. cansend: SetParam cmd_timeout_ms 0 (ParamValue), SetDrive and
+#      Enable (CommandAck 032#02, 032#01), a SetDrive of 1 byte
+#      (CommandReject 031#0202), Enable 0 (ack);
+#   5. feederctl --can socketcan:IFACE (static): info, status, set-param,
+#      set, a rejected set (exit 1), start (running at 150 V 250 Hz),
+#      stop (idle), a node that is not there (exit 3).
+# The steps are functions run per target from STEPS (see "Adding a step"
+# at the end of tests/vm/README.md: `feederctl flash` goes there).
+#
+# Usage: tests/e2e/test-slcan-vm.sh [run-in-vm.sh options]
+# Needs: the image (make firmware BOARD=qemu-netduinoplus2),
+# build/host/host-sim and build/host/static/feederctl (make test-programs),
+# qemu-system-arm and the VM's packages (tests/vm/README.md).
+# Every wait inside the VM is a budget on this host times VM_SLOWDOWN.
+set -u
+cd "$(dirname "$0")/../.."
+ELF=build/qemu-netduinoplus2/feeder.elf
+HS=build/host/host-sim
+FC=build/host/static/feederctl
+for b in "$ELF" "$HS" "$FC"; do
+	[ -e "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
+done
+
+start=$(date +%s%N)
+say() { echo "slcan-vm: $*"; }
+TMP=$(mktemp -d "${TMPDIR:-/tmp}/test-slcan-vm.XXXXXX")
+arm_pid="" hs_pid=""
+cleanup() {
+	if [ -n "$arm_pid" ]; then
+		echo quit >&7 2>/dev/null
+		for _ in $(seq 50); do kill -0 "$arm_pid" 2>/dev/null || break; sleep 0.1; done
+		kill "$arm_pid" 2>/dev/null
+	fi
+	[ -z "$hs_pid" ] || kill "$hs_pid" 2>/dev/null
+	wait 2>/dev/null
+	rm -rf "$TMP"
+}
+trap cleanup EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+
+# A free TCP port on the loopback for the board's USART1.
+port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])') ||
+	{ echo "FAIL: no free TCP port"; exit 1; }
+
+# The command `make qemu` runs, for this port (make -n: nothing is run or
+# built; a stale image would show up as build commands before it).
+qemu_cmd=$(env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -s -n qemu QEMU_PORT="$port" | grep -E '^[^ ]*qemu-system-arm ' | tail -n 1)
+case $qemu_cmd in
+*" -serial tcp:127.0.0.1:$port,server,nowait "*) ;;
+*) echo "FAIL: 'make -n qemu QEMU_PORT=$port' gave no qemu command with USART1 on port $port: '$qemu_cmd'"; exit 1 ;;
+esac
+say "board: $qemu_cmd"
+mkfifo "$TMP/monitor"
+# shellcheck disable=SC2086 # the command line from make, split as make's shell would
+$qemu_cmd <"$TMP/monitor" >"$TMP/arm.log" 2>&1 &
+arm_pid=$!
+exec 7>"$TMP/monitor" # the monitor's stdin stays open until 'quit'
+
+"$HS" --can slcan-pty --seconds 3600 >"$TMP/hs.log" 2>&1 &
+hs_pid=$!
+pty=""
+for _ in $(seq 100); do
+	pty=$(sed -n 's/^slcan-pty: //p' "$TMP/hs.log")
+	[ -z "$pty" ] || break
+	kill -0 "$hs_pid" 2>/dev/null || break
+	sleep 0.1
+done
+[ -n "$pty" ] || { echo "FAIL: host-sim printed no pty: $(cat "$TMP/hs.log")"; exit 1; }
+say "host-sim: $(tail -n 1 "$TMP/hs.log")"
+kill -0 "$arm_pid" 2>/dev/null || { echo "FAIL: the board's QEMU stopped: $(cat "$TMP/arm.log")"; exit 1; }
+
+# ttyS3: a TCP client of USART1 (reconnect: it retries if QEMU is not
+# listening yet); ttyS4: host-sim's pty as a host serial line.
+tests/vm/run-in-vm.sh --timeout 900 "$@" --bin "$FC" \
+	--serial "socket,host=127.0.0.1,port=$port,reconnect=1" \
+	--serial "serial,path=$pty" - <<'VM'
+# --- runs inside the VM (busybox sh) ---
+set -u
+S=${VM_SLOWDOWN:-1}
+T=""     # the target of the running step (for messages)
+fail() { echo "FAIL [$T]: $*"; exit 1; }
+say() { echo "[$T] $*"; }
+echo "VM_SLOWDOWN $S (the VM against the host: every wait below is scaled by it)"
+# wait_for FILE REGEX [SECONDS]: until FILE has a line matching the basic
+# REGEX, for up to SECONDS (default 5) x S
+wait_for() {
+	i=0
+	n=$(((${3:-5} * 20) * S))
+	until grep -q "$2" "$1" 2>/dev/null; do
+		i=$((i + 1)); [ "$i" -le "$n" ] || fail "no '$2' in $1 within ${3:-5} s x $S: $(tail -3 "$1")"
+		sleep 0.05
+	done
+}
+# feederctl's answer timeout: 1 s x S (at most its 60 s)
+TMO=$((1000 * S)); [ "$TMO" -le 60000 ] || TMO=60000
+F() { feederctl --can "socketcan:$IF" --timeout-ms "$TMO" "$@"; }
+
+# 1. the serial wire: V until the adapter answers V<4 hex digits>
+step_wire() {
+	stty -F "$TTY" raw -echo 115200 || fail "stty $TTY"
+	exec 3<>"$TTY"
+	: >"/tmp/$IF.v"
+	i=0
+	until grep -q "V[0-9A-Fa-f]\{4\}$(printf '\r')" "/tmp/$IF.v"; do
+		i=$((i + 1)); [ "$i" -le $((5 * S)) ] || fail "no answer to V on $TTY: $(od -c "/tmp/$IF.v" | head -2)"
+		printf '\rV\r' >&3
+		(timeout 1 cat <&3 >>"/tmp/$IF.v") 2>/dev/null # "Terminated" after 1 s
+	done
+	exec 3>&-
+	say "$TTY answers V: $(grep -o "V[0-9A-Fa-f]\{4\}" "/tmp/$IF.v" | tail -n 1)"
+}
+
+# 2. slcand attaches the line discipline at 500 kbit/s (-s6), opens the channel
+step_slcand() {
+	slcand -o -c -f -s6 -F "$TTY" "$IF" >"/tmp/$IF.slcand" 2>&1 &
+	eval "slcand_$IF=\$!"
+	i=0
+	until [ -e "/sys/class/net/$IF" ]; do
+		i=$((i + 1)); [ "$i" -le $((100 * S)) ] || fail "slcand made no $IF: $(cat "/tmp/$IF.slcand")"
+		sleep 0.05
+	done
+	[ "$(cat "/sys/class/net/$IF/type")" = 280 ] || fail "$IF is not a CAN device (type $(cat "/sys/class/net/$IF/type"))"
+	ip link set "$IF" up || fail "ip link set $IF up"
+	say "slcand -o -c -f -s6 $TTY $IF: $IF up, type 280 (ARPHRD_CAN), flags $(cat "/sys/class/net/$IF/flags")"
+	candump -L "$IF" >"/tmp/$IF.dump" &
+	eval "dump_$IF=\$!"
+}
+
+# 3. the periodic frames through the kernel
+step_periodic() {
+	i=0
+	until hb=$(grep -c " $IF 030#" "/tmp/$IF.dump"); st=$(grep -c " $IF 033#" "/tmp/$IF.dump"); [ "$hb" -ge 3 ] && [ "$st" -ge 10 ]; do
+		i=$((i + 1)); [ "$i" -le $((100 * S)) ] || fail "candump $IF: only $hb Heartbeats and $st Status"
+		sleep 0.05
+	done
+	say "candump $IF: $hb Heartbeats (030), $st Status (033); last:"
+	grep " $IF 03[03]#" "/tmp/$IF.dump" | tail -2 | sed 's/^([0-9.]*) /    /'
+}
+
+# 4. can-utils: commands answered
+step_cansend() {
+	cansend "$IF" 025#0400000000 || fail "cansend SetParam"   # cmd_timeout_ms 0
+	wait_for "/tmp/$IF.dump" " $IF 034#0400000000$"
+	say "cansend 025#0400000000 (SetParam cmd_timeout_ms 0): ParamValue 034#0400000000"
+	cansend "$IF" 022#DC05A8610000 || fail "cansend SetDrive"  # 150.0 V, 250.00 Hz, ramp 0
+	wait_for "/tmp/$IF.dump" " $IF 032#02$"
+	say "cansend 022#DC05A8610000 (SetDrive 150 V 250 Hz): CommandAck 032#02"
+	cansend "$IF" 021#01 || fail "cansend Enable"
+	wait_for "/tmp/$IF.dump" " $IF 032#01$"
+	say "cansend 021#01 (Enable): CommandAck 032#01"
+	cansend "$IF" 022#00 || fail "cansend bad SetDrive"         # 1 byte: BadLength
+	wait_for "/tmp/$IF.dump" " $IF 031#0202$"
+	say "cansend 022#00 (SetDrive of 1 byte): CommandReject 031#0202 (SetDrive, BadLength)"
+	n=$(grep -c " $IF 032#01$" "/tmp/$IF.dump")
+	cansend "$IF" 021#00 || fail "cansend Enable 0"
+	i=0
+	until [ "$(grep -c " $IF 032#01$" "/tmp/$IF.dump")" -gt "$n" ]; do
+		i=$((i + 1)); [ "$i" -le $((100 * S)) ] || fail "Enable 0 not acknowledged"
+		sleep 0.05
+	done
+	say "cansend 021#00 (Enable 0): CommandAck 032#01"
+	[ "$(grep -c " $IF 031#" "/tmp/$IF.dump")" -eq 1 ] || fail "more than one CommandReject"
+}
+
+# 5. feederctl through the kernel stack
+step_feederctl() {
+	out=$(F info) || fail "feederctl info: $out"
+	echo "$out" | sed "s/^/[$T] info: /"
+	out=$(F set-param cmd_timeout_ms 0) && [ "$out" = "node 1: cmd_timeout_ms = 0 (ms (0 off))" ] || fail "set-param: $out"
+	say "$out"
+	out=$(F status) || fail "status: $out"
+	echo "$out" | sed "s/^/[$T] status: /"
+	case $out in "node 1: idle,"*) ;; *) fail "not idle before start: $out" ;; esac
+	out=$(F set --voltage 150 --freq 320); rc=$?
+	[ "$rc" -eq 1 ] && [ "$out" = "node 1: set 150.0 V 320.00 Hz ramp 0 ms: rejected: out-of-range" ] || fail "rejection: $rc $out"
+	say "$out (exit $rc)"
+	out=$(F set --voltage 150 --freq 250) && [ "$out" = "node 1: set 150.0 V 250.00 Hz ramp 0 ms: accepted" ] || fail "set: $out"
+	say "$out"
+	out=$(F start) && [ "$out" = "node 1: start: accepted" ] || fail "start: $out"
+	say "$out"
+	i=0
+	until out=$(F status) && case $out in "node 1: running,"*"; 150.0 V 250.00 Hz,"*) true ;; *) false ;; esac; do
+		i=$((i + 1)); [ "$i" -le $((20 * S)) ] || fail "not running at 150 V 250 Hz: $out"
+		sleep 0.1
+	done
+	echo "$out" | sed "s/^/[$T] status: /"
+	out=$(F stop) && [ "$out" = "node 1: stop: accepted" ] || fail "stop: $out"
+	say "$out"
+	i=0
+	until out=$(F status) && case $out in "node 1: idle,"*) true ;; *) false ;; esac; do
+		i=$((i + 1)); [ "$i" -le $((20 * S)) ] || fail "not idle: $out"
+		sleep 0.1
+	done
+	echo "$out" | head -n 1 | sed "s/^/[$T] status: /"
+	out=$(feederctl --can "socketcan:$IF" --node 9 --timeout-ms 300 status 2>&1); rc=$?
+	[ "$rc" -eq 3 ] || fail "node 9: exit $rc: $out"
+	say "node 9: exit 3 ($out)"
+}
+
+# The steps, in order, for each target. A step is a function of the
+# target's TTY and IF; append new ones here (e.g. step_flash).
+STEPS="wire slcand periodic cansend feederctl"
+for target in "board /dev/ttyS3 slcan0" "host-sim /dev/ttyS4 slcan1"; do
+	set -- $target
+	T=$1 TTY=$2 IF=$3
+	echo "== $T: $TTY -> $IF"
+	for s in $STEPS; do
+		t0=$(sed 's/ .*//' /proc/uptime)
+		"step_$s"
+		say "step $s done ($(awk -v a="$t0" -v b="$(sed 's/ .*//' /proc/uptime)" 'BEGIN { printf "%.1f", b - a }') s in the VM)"
+	done
+done
+
+for IF in slcan0 slcan1; do
+	eval "kill \$dump_$IF \$slcand_$IF"
+done
+echo "all slcan checks passed"
+VM
+rc=$?
+ms=$((($(date +%s%N) - start) / 1000000))
+kill -0 "$arm_pid" 2>/dev/null || { echo "FAIL: the board's QEMU stopped during the test: $(tail -n 5 "$TMP/arm.log")"; rc=1; }
+kill -0 "$hs_pid" 2>/dev/null || { echo "FAIL: host-sim stopped during the test: $(tail -n 5 "$TMP/hs.log")"; rc=1; }
+if [ "$rc" -eq 0 ]; then
+	echo "PASS: slcand/slcan0 in the VM to the QEMU STM32 image and to host-sim --can slcan-pty ($((ms / 1000)).$((ms % 1000 / 100)) s)"
+else
+	echo "FAIL: slcan in the VM (exit status $rc)"
+fi
+exit "$rc"
