@@ -11,6 +11,10 @@
 #   test_closed_loop_e2e.sh  SetSpeed over slcan-tcp: the true part (host-sim --json) against feederctl status --json
 #   test-socketcan-vm.sh     one VM boot: host-sim on vcan0, cansend/candump and
 #                            feederctl --can socketcan:vcan0 (static binaries)
+#   test-slcan-vm.sh         one VM boot: slcand/slcan0 on a serial port wired to the
+#                            QEMU STM32 image's USART1 and slcan1 to host-sim --can
+#                            slcan-pty; cansend/candump and feederctl through the
+#                            kernel's SLCAN line discipline (issue 10)
 #
 # Debian packages: python3-can, python3-canmatrix; for the VM those of
 # tests/vm/README.md (qemu-system-x86, busybox-static, can-utils).
@@ -32,6 +36,9 @@ $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(CANPORT_LIB)
 
 TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh \
                 tests/e2e/test_can_pacing.py tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
+# issue 10: SocketCAN all the way to the image (~35 s: the image under
+# qemu-system-arm, host-sim, one VM boot; needs $(QNP2_ELF), built by test-programs)
+TEST_SCRIPTS += tests/e2e/test-slcan-vm.sh
 # issue 9: SetSpeed over CAN, host-sim --can --json against feederctl status --json (~4 s)
 TEST_SCRIPTS += tests/e2e/test_closed_loop_e2e.sh
 test-programs: $(HOST_SIM) $(FEEDERCTL) $(E2E_HOST_SIM_STATIC) $(E2E_FEEDERCTL_STATIC)

@@ -14,7 +14,8 @@
 #
 # On each, from inside the VM, every step printed:
 #   1. the serial wire: the adapter answers V (the board drops bytes
-#      until its firmware has enabled USART1, so this also waits for it);
+#      until its firmware has enabled USART1, so this also waits for it),
+#      refuses S5 (BEL) and accepts S6 (CR), the rate slcand asks for;
 #   2. slcand -o -c -f -s6 (500 kbit/s) attaches N_SLCAN; the interface is
 #      a CAN device (ARPHRD_CAN 280) and goes up;
 #   3. candump sees the Heartbeat (0x030) and Status (0x033);
@@ -23,7 +24,10 @@
 #      (CommandReject 031#0202), Enable 0 (ack);
 #   5. feederctl --can socketcan:IFACE (static): info, status, set-param,
 #      set, a rejected set (exit 1), start (running at 150 V 250 Hz),
-#      stop (idle), a node that is not there (exit 3).
+#      stop (idle), a node that is not there (exit 3);
+#   6. slcand ended (IF gone) and started again, the frames back: what a
+#      step that resets the board (flash) needs, since a reset closes the
+#      board's SLCAN channel.
 # The steps are functions run per target from STEPS (see "Adding a step"
 # at the end of tests/vm/README.md: `feederctl flash` goes there).
 #
@@ -105,13 +109,17 @@ echo "VM_SLOWDOWN $S (the VM against the host: every wait below is scaled by it)
 # wait_for FILE REGEX [SECONDS]: until FILE has a line matching the basic
 # REGEX, for up to SECONDS (default 5) x S
 wait_for() {
-	i=0
-	n=$(((${3:-5} * 20) * S))
+	budget "${3:-5}"
 	until grep -q "$2" "$1" 2>/dev/null; do
-		i=$((i + 1)); [ "$i" -le "$n" ] || fail "no '$2' in $1 within ${3:-5} s x $S: $(tail -3 "$1")"
+		in_budget || fail "no '$2' in $1 within ${3:-5} s x $S: $(tail -3 "$1")"
 		sleep 0.05
 	done
 }
+# budget SECONDS: start a wait of SECONDS x S (in the VM's clock, so a
+# slow check does not stretch it); in_budget: true until it is spent
+now_cs() { read -r up _ </proc/uptime; echo "${up%.*}${up#*.}"; }
+budget() { end_cs=$(($(now_cs) + $1 * 100 * S)); }
+in_budget() { [ "$(now_cs)" -le "$end_cs" ]; }
 # feederctl's answer timeout: 1 s x S (at most its 60 s)
 TMO=$((1000 * S)); [ "$TMO" -le 60000 ] || TMO=60000
 F() { feederctl --can "socketcan:$IF" --timeout-ms "$TMO" "$@"; }
@@ -121,23 +129,35 @@ step_wire() {
 	stty -F "$TTY" raw -echo 115200 || fail "stty $TTY"
 	exec 3<>"$TTY"
 	: >"/tmp/$IF.v"
-	i=0
+	budget 5
 	until grep -q "V[0-9A-Fa-f]\{4\}$(printf '\r')" "/tmp/$IF.v"; do
-		i=$((i + 1)); [ "$i" -le $((5 * S)) ] || fail "no answer to V on $TTY: $(od -c "/tmp/$IF.v" | head -2)"
+		in_budget || fail "no answer to V on $TTY: $(od -c "/tmp/$IF.v" | head -2)"
 		printf '\rV\r' >&3
-		(timeout 1 cat <&3 >>"/tmp/$IF.v") 2>/dev/null # "Terminated" after 1 s
+		(timeout 1 cat <&3 >>"/tmp/$IF.v"; true) 2>/dev/null # no "Terminated" from the shell
 	done
-	exec 3>&-
 	say "$TTY answers V: $(grep -o "V[0-9A-Fa-f]\{4\}" "/tmp/$IF.v" | tail -n 1)"
+	# the bit rate slcand will ask for: S6 (500 kbit/s) accepted (CR), S5 refused (BEL)
+	[ "$(reply S5)" = 007 ] || fail "S5 (250 kbit/s) not refused with BEL: '$(reply_was)'"
+	[ "$(reply S6)" = 015 ] || fail "S6 (500 kbit/s) not accepted with CR: '$(reply_was)'"
+	exec 3>&-
+	say "$TTY: S5 refused (BEL), S6 accepted (CR)"
 }
+# reply CMD: send CMD CR on fd 3, print the first byte of the answer (octal)
+reply() {
+	# (what V left was read by the loop above: its last read lasted 1 s)
+	printf '%s\r' "$1" >&3
+	timeout $((2 * S)) head -c 1 <&3 >/tmp/reply
+	od -An -bv /tmp/reply | tr -d ' \n'
+}
+reply_was() { od -c /tmp/reply | head -n 1; }
 
 # 2. slcand attaches the line discipline at 500 kbit/s (-s6), opens the channel
 step_slcand() {
 	slcand -o -c -f -s6 -F "$TTY" "$IF" >"/tmp/$IF.slcand" 2>&1 &
 	eval "slcand_$IF=\$!"
-	i=0
+	budget 5
 	until [ -e "/sys/class/net/$IF" ]; do
-		i=$((i + 1)); [ "$i" -le $((100 * S)) ] || fail "slcand made no $IF: $(cat "/tmp/$IF.slcand")"
+		in_budget || fail "slcand made no $IF: $(cat "/tmp/$IF.slcand")"
 		sleep 0.05
 	done
 	[ "$(cat "/sys/class/net/$IF/type")" = 280 ] || fail "$IF is not a CAN device (type $(cat "/sys/class/net/$IF/type"))"
@@ -147,11 +167,33 @@ step_slcand() {
 	eval "dump_$IF=\$!"
 }
 
+# slcan_close: stop candump and slcand on IF; the kernel removes IF when
+# slcand restores the tty's line discipline
+slcan_close() {
+	eval "kill \$dump_$IF \$slcand_$IF; wait \$dump_$IF \$slcand_$IF" 2>/dev/null
+	budget 5
+	while [ -e "/sys/class/net/$IF" ]; do
+		in_budget || fail "$IF still there after slcand ended"
+		sleep 0.05
+	done
+}
+
+# 6. close and open again, as after a reset of the board, which closes its
+# SLCAN channel (the kernel's slcan sends no O on ifup when slcand set the
+# rate): what a step that resets the image (flash) calls afterwards
+step_reopen() {
+	slcan_close
+	say "slcand ended: $IF gone"
+	step_wire
+	step_slcand
+	step_periodic
+}
+
 # 3. the periodic frames through the kernel
 step_periodic() {
-	i=0
+	budget 5
 	until hb=$(grep -c " $IF 030#" "/tmp/$IF.dump"); st=$(grep -c " $IF 033#" "/tmp/$IF.dump"); [ "$hb" -ge 3 ] && [ "$st" -ge 10 ]; do
-		i=$((i + 1)); [ "$i" -le $((100 * S)) ] || fail "candump $IF: only $hb Heartbeats and $st Status"
+		in_budget || fail "candump $IF: only $hb Heartbeats and $st Status"
 		sleep 0.05
 	done
 	say "candump $IF: $hb Heartbeats (030), $st Status (033); last:"
@@ -174,9 +216,9 @@ step_cansend() {
 	say "cansend 022#00 (SetDrive of 1 byte): CommandReject 031#0202 (SetDrive, BadLength)"
 	n=$(grep -c " $IF 032#01$" "/tmp/$IF.dump")
 	cansend "$IF" 021#00 || fail "cansend Enable 0"
-	i=0
+	budget 5
 	until [ "$(grep -c " $IF 032#01$" "/tmp/$IF.dump")" -gt "$n" ]; do
-		i=$((i + 1)); [ "$i" -le $((100 * S)) ] || fail "Enable 0 not acknowledged"
+		in_budget || fail "Enable 0 not acknowledged"
 		sleep 0.05
 	done
 	say "cansend 021#00 (Enable 0): CommandAck 032#01"
@@ -199,17 +241,17 @@ step_feederctl() {
 	say "$out"
 	out=$(F start) && [ "$out" = "node 1: start: accepted" ] || fail "start: $out"
 	say "$out"
-	i=0
+	budget 10
 	until out=$(F status) && case $out in "node 1: running,"*"; 150.0 V 250.00 Hz,"*) true ;; *) false ;; esac; do
-		i=$((i + 1)); [ "$i" -le $((20 * S)) ] || fail "not running at 150 V 250 Hz: $out"
+		in_budget || fail "not running at 150 V 250 Hz: $out"
 		sleep 0.1
 	done
 	echo "$out" | sed "s/^/[$T] status: /"
 	out=$(F stop) && [ "$out" = "node 1: stop: accepted" ] || fail "stop: $out"
 	say "$out"
-	i=0
+	budget 10
 	until out=$(F status) && case $out in "node 1: idle,"*) true ;; *) false ;; esac; do
-		i=$((i + 1)); [ "$i" -le $((20 * S)) ] || fail "not idle: $out"
+		in_budget || fail "not idle: $out"
 		sleep 0.1
 	done
 	echo "$out" | head -n 1 | sed "s/^/[$T] status: /"
@@ -220,7 +262,7 @@ step_feederctl() {
 
 # The steps, in order, for each target. A step is a function of the
 # target's TTY and IF; append new ones here (e.g. step_flash).
-STEPS="wire slcand periodic cansend feederctl"
+STEPS="wire slcand periodic cansend feederctl reopen"
 for target in "board /dev/ttyS3 slcan0" "host-sim /dev/ttyS4 slcan1"; do
 	set -- $target
 	T=$1 TTY=$2 IF=$3
@@ -232,9 +274,7 @@ for target in "board /dev/ttyS3 slcan0" "host-sim /dev/ttyS4 slcan1"; do
 	done
 done
 
-for IF in slcan0 slcan1; do
-	eval "kill \$dump_$IF \$slcand_$IF"
-done
+for IF in slcan0 slcan1; do slcan_close; done
 echo "all slcan checks passed"
 VM
 rc=$?
