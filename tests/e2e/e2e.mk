@@ -36,7 +36,7 @@ $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(CANPORT_LIB)
 
 TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh \
                 tests/e2e/test_can_pacing.py tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
-# issue 10: SocketCAN all the way to the image (~35 s: the image under
+# issue 10: SocketCAN all the way to the image (35-75 s: the image under
 # qemu-system-arm, host-sim, one VM boot; needs $(QNP2_ELF), built by test-programs)
 TEST_SCRIPTS += tests/e2e/test-slcan-vm.sh
 # issue 9: SetSpeed over CAN, host-sim --can --json against feederctl status --json (~4 s)

@@ -37,7 +37,7 @@
 # qemu-system-arm and the VM's packages (tests/vm/README.md).
 # Every wait inside the VM is a budget on this host times VM_SLOWDOWN.
 set -u
-cd "$(dirname "$0")/../.."
+cd "$(dirname "$0")/../.." || exit 1
 ELF=build/qemu-netduinoplus2/feeder.elf
 HS=build/host/host-sim
 FC=build/host/static/feederctl

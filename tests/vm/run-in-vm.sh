@@ -436,7 +436,7 @@ for i in ${SERIALS[@]+"${!SERIALS[@]}"}; do
 	if [ "$i" = 0 ]; then
 		EXTRA+=(-serial chardev:ext0)
 	else
-		EXTRA+=(-device pci-serial,chardev=ext$i)
+		EXTRA+=(-device "pci-serial,chardev=ext$i")
 	fi
 done
 
