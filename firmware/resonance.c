@@ -15,6 +15,10 @@
 
 static resonance_state R;
 static uint32_t last_f_cHz; /* the drive frequency at the last poll (BACKGROUND only) */
+/* The last valid tracked value, kept when the tracking is forgotten for an
+ * unhealthy sensor (rail, noise, sign): the guard keeps protecting it if it
+ * is below the set's (resonance_guard_cHz). BACKGROUND only; 0 none. */
+static uint32_t hold_cHz;
 
 /* The model's tabulated response at f (Q16.16 LSB_A per mV), interpolated
  * as observer.c does. */
@@ -126,11 +130,18 @@ bool resonance_sensor_healthy(const sup_status *st)
     return true;
 }
 
-void resonance_reset(void)
+/* forget the tracking; hold_cHz stays */
+static void forget(void)
 {
     uint32_t m = hal_irq_save();
     R = (resonance_state){0};
     hal_irq_restore(m);
+}
+
+void resonance_reset(void)
+{
+    forget();
+    hold_cHz = 0;
 }
 
 void resonance_poll(void)
@@ -143,8 +154,18 @@ void resonance_poll(void)
     hal_irq_restore(m);
     sup_status st;
     sup_get_status(&st);
-    if (!sensor || !resonance_sensor_healthy(&st)) {
+    if (!sensor) {
         resonance_reset();
+        return;
+    }
+    if (!resonance_sensor_healthy(&st)) {
+        /* near a feeder's resonance, far from the model, issue 8's noise
+         * check can fail on the model's residual: the value measured until
+         * then still bounds the guard (a 300 Hz feeder, stock image, had its
+         * ramp released towards the resonance; tests/sim/test_commissioned.c) */
+        if (R.valid)
+            hold_cHz = R.cHz;
+        forget();
         return;
     }
     uint32_t f_cHz = drive_freq_of(inc, ctl->c->tick_hz);
@@ -194,5 +215,8 @@ uint32_t resonance_guard_cHz(void)
 {
     resonance_state r;
     resonance_get(&r);
-    return r.valid ? r.cHz : (uint32_t)control()->c->resonance_cHz;
+    uint32_t set = (uint32_t)control()->c->resonance_cHz;
+    if (r.valid)
+        return r.cHz;
+    return hold_cHz != 0 && hold_cHz < set ? hold_cHz : set;
 }

@@ -44,7 +44,8 @@
  * passive mode has, Im D <= 0, is refused). Filtered: 1/16 of
  * the error per ms update (16 ms time constant). Stays valid (the last
  * value) while the drive is off; forgotten when the sensor is switched
- * off (sensor_mode 0) or unhealthy (at its rail, sensor-fault).
+ * off (sensor_mode 0) or unhealthy (at its rail, sensor-fault; the guard
+ * then keeps the last valid value if below the set's: resonance_guard_cHz).
  *
  * Who calls: resonance_poll from BACKGROUND (app_poll, every ms);
  * resonance_guard_cHz and resonance_get from BACKGROUND (the supervisor's
@@ -86,14 +87,19 @@ void resonance_poll(void);
  * built with it). st: a status snapshot. */
 bool resonance_sensor_healthy(const sup_status *st);
 
-/* BACKGROUND: forget (sensor changed). */
+/* BACKGROUND: forget (sensor changed, another coefficient set), the held
+ * value too. */
 void resonance_reset(void);
 
 /* Any: a copy of the instance. */
 void resonance_get(resonance_state *out);
 
 /* BACKGROUND: the resonance the guard protects, cHz: the tracked one when
- * valid, else the active coefficient set's (control()->c->resonance_cHz). */
+ * valid, else the active coefficient set's (control()->c->resonance_cHz),
+ * or, if lower, the last valid tracked value before the sensor turned
+ * unhealthy (held until resonance_reset: sensor_mode 0, a set switch,
+ * reset): a sensor that fails near the resonance does not release the
+ * guard to a set the feeder does not match. */
 uint32_t resonance_guard_cHz(void);
 
 #endif

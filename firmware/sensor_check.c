@@ -123,7 +123,12 @@ static sensor_reason judge(const sensor_check_state *sc, bool rail, const observ
      * the noise are judged; the model comparison waits for the sweep's
      * end and the lock-in's decay after it (sweep_active(); a dead or
      * flat sensor gives the sweep no peak: NoPeak). */
-    if (!r->valid || sweep_active())
+    /* With the outputs off (after a stop's ramp, before a start) the beam
+     * rings down at its own natural frequency while the model's predicted
+     * phasor is H(f) u at the drive frequency: their ratio says nothing
+     * about the sensor (a 260 Hz feeder with twice the model's damping
+     * showed 2.0 15 ms after IDLE, tests/sim/test_commissioned.c). */
+    if (!r->valid || sweep_active() || sup_outputs_off())
         return SENSOR_OK; /* too little motion to tell, or no model to tell it by */
     if (r->kr < 0)
         return SENSOR_BAD_SIGN;

@@ -8,12 +8,19 @@ SIM_TESTS := sim/test_control sim/test_config_store sim/test_coeffs sim/test_saf
              sim/test_sensor sim/test_transport_fw sim/test_bounds \
              sim/test_sweep \
              sim/test_resonance sim/test_regulator \
-             sim/test_coeff_set sim/test_coeff_store sim/test_coeff_fit
+             sim/test_coeff_set sim/test_coeff_store sim/test_coeff_fit \
+             sim/test_commissioned
 SIM_TEST_BINS := $(SIM_TESTS:%=$(TEST_BIN)/%)
+
+# test_commissioned: commissioning in process (commission_sim.c: sweep,
+# fit, blob, upload, activation by CAN frames), then issue 9's closed-loop
+# and tracking checks on every test plant.
+# (An extra prerequisite: the pattern rule links the objects before the libraries.)
+$(TEST_BIN)/sim/test_commissioned: $(HOST)/obj/tests/sim/commission_sim.o
 
 $(SIM_TEST_BINS): $(TEST_BIN)/%: $(HOST)/obj/tests/%.o $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(MODEL_LIB)
 	@mkdir -p $(@D)
-	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
+	$(HOST_CC) $(filter %.o,$^) $(filter %.a,$^) -lcmocka $(MODEL_LDLIBS) -o $@
 
 TEST_PROGRAMS += $(SIM_TEST_BINS)
 TEST_SCRIPTS += tests/cli/test_host_sim.sh tests/scenarios/run-scenarios.sh
