@@ -35,6 +35,9 @@
  *  - 400 Hz plant: at 250 Hz, 250 V (Vmax) move the part 2.4 mm/s (the
  *    model): SetSpeed 10 mm/s at 250 Hz runs at Vmax flagged `saturated`;
  *    the loop runs at 280 Hz (10 mm/s at ~190 V).
+ * And where the set can not hold the plant's third mode (360 and 400 Hz
+ * plants: commission_sim.h, 2-mode sets), the tracked resonance is held to
+ * 3 % instead of 1 % (the 400 Hz plant at 280 Hz: -2.5 %), printed.
  * f_max is configured to 480 Hz (SetParam) so that a feeder up to 400 Hz
  * can be driven near its guard: the guard, not f_max, is what refuses.
  *
