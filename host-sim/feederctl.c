@@ -48,11 +48,10 @@
 #include "../firmware/protocol.h"
 #include "../firmware/transfer.h"
 #include "can/can_port.h"
+#include "feederctl_commission.h"
 #include "names.h"
 #include "param_names.h"
 #include "transfer_host.h"
-
-enum { EXIT_REJECTED = 1, EXIT_USAGE = 2, EXIT_NO_ANSWER = 3, EXIT_TRANSPORT = 4 };
 
 static const char USAGE[] =
     "usage: feederctl --can TRANSPORT [--node N] [--timeout-ms T] [--bitrate B] COMMAND\n"
@@ -116,11 +115,7 @@ static int parse_long(const char *s, long min, long max, long *out)
 
 /* ---- the session ---- */
 
-typedef struct {
-    can_port *port;
-    unsigned node;
-    int timeout_ms;
-} session;
+/* session: feederctl_commission.h */
 
 static volatile sig_atomic_t interrupted;
 
@@ -303,7 +298,7 @@ static void print_status_json(unsigned node, const proto_heartbeat *hb, const pr
 
 /* HeartbeatRequest (Heartbeat + Status, and StatusExt with them) and wait
  * for them; a feeder without StatusExt is reported without its fields. */
-static int cmd_status(session *s, int json)
+static int read_status(session *s, proto_heartbeat *hbp, proto_status *stp, proto_status_ext *exp, int *have_ext)
 {
     int rc = request_heartbeat_status(s);
     if (rc)
@@ -334,6 +329,23 @@ static int cmd_status(session *s, int json)
         fprintf(stderr, "feederctl: status: no answer from node %u within %d ms\n", s->node, s->timeout_ms);
         return EXIT_NO_ANSWER;
     }
+    *hbp = hb;
+    *stp = st;
+    *exp = ex;
+    *have_ext = (have & 4) != 0;
+    return 0;
+}
+
+static int cmd_status(session *s, int json)
+{
+    proto_heartbeat hb;
+    proto_status st;
+    proto_status_ext ex;
+    int have_ext;
+    int rc = read_status(s, &hb, &st, &ex, &have_ext);
+    if (rc)
+        return rc;
+    int have = have_ext ? 7 : 3;
     if (json) {
         print_status_json(s->node, &hb, &st, &ex, have & 4);
         return 0;
@@ -656,14 +668,14 @@ static int load_blob(const char *path, uint8_t blob[BLOB_BYTES])
     return 0;
 }
 
-static int cmd_upload(session *s, const uint8_t *data, uint32_t len, unsigned target);
+static int cmd_upload(session *s, const uint8_t *data, uint32_t len, unsigned target, int quiet);
 
 /* The set goes by the block transfer (transfer_host.h) to target 1
  * (TRANSFER_TARGET_COEFFS), whose sink verifies it whole before it is
  * stored (coeff_store.h). */
 static int send_block(session *s, const uint8_t *data, uint32_t len)
 {
-    return cmd_upload(s, data, len, 1);
+    return cmd_upload(s, data, len, 1, 0);
 }
 
 static int cmd_upload_coeffs(session *s, const char *path)
@@ -874,27 +886,24 @@ static int sweep_keep_alive(session *s, double *next_alive, int *stopped)
     return 0;
 }
 
-/* SweepStart, then every SweepPoint as it comes and the SweepResult; a
- * HeartbeatRequest (asking for nothing) every 200 ms keeps the command
- * timeout from stopping the sweep. SIGINT/SIGTERM: Enable(stop), which
- * aborts it, and the result is still awaited. */
-static int cmd_sweep(session *s, const proto_msg *req, int csv)
+/* SweepStart, then every SweepPoint as it comes (to on_point) and the
+ * SweepResult; a HeartbeatRequest (asking for nothing) every 200 ms keeps
+ * the command timeout from stopping the sweep. SIGINT/SIGTERM:
+ * Enable(stop), which aborts it, and the result is still awaited. */
+static int sweep_run(session *s, const proto_msg *req, fc_sweep_point_fn on_point, void *user,
+                     proto_sweep_result *res, int *points)
 {
     int rc = send_msg(s, req);
     if (rc)
         return rc;
-    setvbuf(stdout, NULL, _IOLBF, 0);
-    double t0 = now_s();
     if ((rc = sweep_accepted(s)) != 0)
         return rc;
-    if (csv)
-        printf("freq_hz,gain_m_s2_per_V,phase_deg,voltage_V\n");
-    else
-        printf("node %u: sweep: accepted\n", s->node);
+    on_point(user, NULL);
     /* the longest a point may take (1020 ms dwell + ramps) with margin */
     const double quiet_s = 5.0 + s->timeout_ms / 1000.0;
     double next_alive = now_s(), last_frame = now_s();
-    int points = 0, stopped = 0;
+    int stopped = 0;
+    *points = 0;
     for (;;) {
         if ((rc = sweep_keep_alive(s, &next_alive, &stopped)) != 0)
             return rc;
@@ -910,12 +919,42 @@ static int cmd_sweep(session *s, const proto_msg *req, int csv)
             continue;
         if (m.cmd == PROTO_SWEEP_POINT) {
             last_frame = now_s();
-            points++;
-            print_sweep_point(s->node, &m.u.sweep_point, csv);
+            (*points)++;
+            on_point(user, &m.u.sweep_point);
         } else if (m.cmd == PROTO_SWEEP_RESULT) {
-            return print_sweep_result(csv ? stderr : stdout, s->node, &m.u.sweep_result, points, now_s() - t0);
+            *res = m.u.sweep_result;
+            return 0;
         }
     }
+}
+
+typedef struct {
+    unsigned node;
+    int csv;
+} sweep_print;
+
+static void sweep_print_point(void *user, const proto_sweep_point *p)
+{
+    const sweep_print *sp = user;
+    if (p)
+        print_sweep_point(sp->node, p, sp->csv);
+    else if (sp->csv)
+        printf("freq_hz,gain_m_s2_per_V,phase_deg,voltage_V\n");
+    else
+        printf("node %u: sweep: accepted\n", sp->node);
+}
+
+static int cmd_sweep(session *s, const proto_msg *req, int csv)
+{
+    setvbuf(stdout, NULL, _IOLBF, 0);
+    double t0 = now_s();
+    sweep_print sp = {.node = s->node, .csv = csv};
+    proto_sweep_result res;
+    int points;
+    int rc = sweep_run(s, req, sweep_print_point, &sp, &res, &points);
+    if (rc)
+        return rc;
+    return print_sweep_result(csv ? stderr : stdout, s->node, &res, points, now_s() - t0);
 }
 
 /* ---- upload: the block transfer (transfer_host.h) ---- */
@@ -998,7 +1037,7 @@ static int read_upload_file(const char *path, uint8_t *buf, uint32_t *len)
     return 0;
 }
 
-static int cmd_upload(session *s, const uint8_t *data, uint32_t len, unsigned target)
+static int cmd_upload(session *s, const uint8_t *data, uint32_t len, unsigned target, int quiet)
 {
     xfer_io io = {.ctx = s, .send = io_send, .recv = io_recv, .now_s = io_now};
     xfer_options o;
@@ -1012,7 +1051,8 @@ static int cmd_upload(session *s, const uint8_t *data, uint32_t len, unsigned ta
     xfer_result r;
     xfer_status st = xfer_upload(&io, &o, data, len, &r);
     if (st == XFER_OK) {
-        printf("node %u: upload: %s\n", s->node, r.msg);
+        if (!quiet)
+            printf("node %u: upload: %s\n", s->node, r.msg);
         return 0;
     }
     if (interrupted) {
@@ -1029,6 +1069,63 @@ static int cmd_upload(session *s, const uint8_t *data, uint32_t len, unsigned ta
     return st == XFER_NO_ANSWER ? EXIT_NO_ANSWER : EXIT_REJECTED;
 }
 
+/* ---- what feederctl_commission.c uses (feederctl_commission.h) ---- */
+
+int fc_usage_error(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("feederctl: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputs(" (feederctl --help)\n", stderr);
+    va_end(ap);
+    return EXIT_USAGE;
+}
+
+double fc_now_s(void) { return now_s(); }
+int fc_parse_double(const char *v, double *out) { return parse_double(v, out); }
+int fc_send(session *s, const proto_msg *m) { return send_msg(s, m); }
+int fc_recv(session *s, proto_msg *m, double deadline) { return recv_msg(s, m, deadline); }
+int fc_transport_failed(session *s) { return transport_failed(s); }
+int fc_read_info(session *s, proto_info pages[PROTO_INFO_PAGES]) { return read_info(s, pages); }
+const char *fc_reason_name(unsigned reason) { return reason_name(reason); }
+
+int fc_read_status(session *s, proto_heartbeat *hb, proto_status *st, proto_status_ext *ex, int *have_ext)
+{
+    return read_status(s, hb, st, ex, have_ext);
+}
+
+int fc_upload(session *s, const uint8_t *data, uint32_t len, unsigned target, int quiet)
+{
+    return cmd_upload(s, data, len, target, quiet);
+}
+
+int fc_sweep_run(session *s, const proto_msg *req, fc_sweep_point_fn on_point, void *user, proto_sweep_result *res,
+                 int *points)
+{
+    return sweep_run(s, req, on_point, user, res, points);
+}
+
+int fc_command(session *s, const proto_msg *req, unsigned *reason)
+{
+    int rc = send_msg(s, req);
+    if (rc)
+        return rc;
+    double deadline = now_s() + s->timeout_ms / 1000.0;
+    proto_msg m;
+    int r;
+    while ((r = recv_msg(s, &m, deadline)) == 1) {
+        if (m.node != s->node || (m.cmd != PROTO_COMMAND_ACK && m.cmd != PROTO_COMMAND_REJECT) ||
+            m.u.answer.command != req->cmd)
+            continue;
+        if (m.cmd == PROTO_COMMAND_ACK)
+            return 0;
+        *reason = m.u.answer.reason;
+        return EXIT_REJECTED;
+    }
+    return answers_result(s, r, 0, 0, proto_cmd_name(req->cmd) ? proto_cmd_name(req->cmd) : "command");
+}
+
 /* ---- arguments ---- */
 
 typedef struct {
@@ -1040,6 +1137,8 @@ typedef struct {
     const char *target;         /* upload --target */
     const char *from, *to, *step, *dwell; /* sweep */
     const char *mm_s, *um;      /* set-speed, set-amplitude */
+    const char *params, *out, *plot, *blob; /* commission, calibrate-speed */
+    int restart;                /* calibrate-speed */
     int csv;
     int json;                   /* diag --json */
     int keep_alive;
@@ -1110,6 +1209,20 @@ static int parse_args(int argc, char **argv, args *a)
             slot = &a->mm_s;
         else if (!strcmp(o, "--um"))
             slot = &a->um;
+        else if (!strcmp(o, "--params"))
+            slot = &a->params;
+        else if (!strcmp(o, "--out"))
+            slot = &a->out;
+        else if (!strcmp(o, "--plot"))
+            slot = &a->plot;
+        else if (!strcmp(o, "--blob"))
+            slot = &a->blob;
+        else if (!strcmp(o, "--restart")) {
+            if (a->restart)
+                return usage_error("--restart given twice");
+            a->restart = 1;
+            continue;
+        }
         else if (!strcmp(o, "--csv")) {
             if (a->csv)
                 return usage_error("--csv given twice");
@@ -1198,14 +1311,23 @@ static int build_sweep(const args *a, proto_msg *req)
 /* Options given to a command they do not belong to: EXIT_USAGE. */
 static int check_option_owners(const args *a, const char *c)
 {
-    int is_set = strcmp(c, "set") == 0, is_sweep = strcmp(c, "sweep") == 0;
+    int is_set = strcmp(c, "set") == 0, is_comm = strcmp(c, "commission") == 0;
+    int is_sweep = strcmp(c, "sweep") == 0 || is_comm, is_cal = strcmp(c, "calibrate-speed") == 0;
     int is_setpoint = !strcmp(c, "set-speed") || !strcmp(c, "set-amplitude");
-    if ((a->voltage && !is_set && !is_sweep) || ((a->freq || a->ramp) && !is_set && !is_setpoint))
+    if ((a->voltage && !is_set && !is_sweep && !is_cal) || (a->freq && !is_set && !is_setpoint && !is_cal) ||
+        (a->ramp && !is_set && !is_setpoint))
         return usage_error("%s: --voltage/--freq/--ramp-ms belong to 'set'%s", c,
-                           is_sweep ? " (sweep takes --voltage)"
-                           : is_setpoint ? " (set-speed and set-amplitude take --freq and --ramp-ms)" : "");
+                           is_sweep ? " (sweep and commission take --voltage)"
+                           : is_setpoint ? " (set-speed and set-amplitude take --freq and --ramp-ms)"
+                           : is_cal ? " (calibrate-speed takes --voltage and --freq)" : "");
     if ((a->from || a->to || a->step || a->dwell) && !is_sweep)
-        return usage_error("%s: --from/--to/--step/--dwell-ms belong to 'sweep'", c);
+        return usage_error("%s: --from/--to/--step/--dwell-ms belong to 'sweep' and 'commission'", c);
+    if ((a->params || a->out || a->blob) && !is_comm && !is_cal)
+        return usage_error("%s: --params/--out/--blob belong to 'commission' and 'calibrate-speed'", c);
+    if (a->plot && !is_comm)
+        return usage_error("%s: --plot belongs to 'commission'", c);
+    if (a->restart && !is_cal)
+        return usage_error("%s: --restart belongs to 'calibrate-speed'", c);
     if (a->csv && strcmp(c, "monitor") != 0 && !is_sweep)
         return usage_error("%s: --csv belongs to 'monitor' and 'sweep'", c);
     return 0;
@@ -1307,6 +1429,21 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
             return rc;
         broadcast_ok = 0;
         snprintf(what, wn, "sweep");
+    } else if (!strcmp(c, "commission")) {
+        /* the sweep's fields checked here; the rest by commission_prepare */
+        int rc = build_sweep(a, req);
+        if (rc)
+            return rc;
+        if (!a->params)
+            return usage_error("commission: needs --params BASE.ini");
+        broadcast_ok = 0;
+        snprintf(what, wn, "commission");
+    } else if (!strcmp(c, "calibrate-speed")) {
+        if (!a->params || !a->mm_s)
+            return usage_error("calibrate-speed: needs --params FITTED.ini and --mm-s S");
+        req->cmd = PROTO_HEARTBEAT_REQUEST;
+        broadcast_ok = 0;
+        snprintf(what, wn, "calibrate-speed");
     } else if (!strcmp(c, "diag")) {
         req->cmd = PROTO_DIAG_REQUEST;
         snprintf(what, wn, "%s", c);
@@ -1362,10 +1499,11 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
         return rc;
     if (a->target && strcmp(c, "upload"))
         return usage_error("%s: --target belongs to 'upload'", c);
-    if ((a->mm_s || a->um) && strcmp(c, "set-speed") && strcmp(c, "set-amplitude"))
-        return usage_error("%s: --mm-s/--um belong to 'set-speed'/'set-amplitude'", c);
-    if (a->json && strcmp(c, "diag") && strcmp(c, "status") && strcmp(c, "info"))
-        return usage_error("%s: --json belongs to 'diag', 'status' and 'info'", c);
+    if (((a->mm_s && strcmp(c, "calibrate-speed")) || a->um) && strcmp(c, "set-speed") && strcmp(c, "set-amplitude"))
+        return usage_error("%s: --mm-s/--um belong to 'set-speed'/'set-amplitude' (--mm-s: and 'calibrate-speed')", c);
+    if (a->json && strcmp(c, "diag") && strcmp(c, "status") && strcmp(c, "info") && strcmp(c, "commission") &&
+        strcmp(c, "calibrate-speed"))
+        return usage_error("%s: --json belongs to 'diag', 'status', 'info', 'commission' and 'calibrate-speed'", c);
     if (a->keep_alive && strcmp(c, "monitor"))
         return usage_error("%s: --keep-alive belongs to 'monitor'", c);
     if (a->node == PROTO_NODE_BROADCAST && !broadcast_ok)
@@ -1406,6 +1544,14 @@ int main(int argc, char **argv)
     else
         filt = (hal_can_filter){.match = (uint16_t)proto_id((unsigned)a.node, PROTO_TO_FEEDER_LIMIT),
                                 .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT};
+    /* commission / calibrate-speed: the parameter file and the numbers
+     * checked before the port is opened */
+    commission_args ca = {.params = a.params, .out = a.out, .plot = a.plot, .blob = a.blob, .sweep = req, .json = a.json};
+    calibrate_args cb = {.params = a.params, .out = a.out, .blob = a.blob, .mm_s = a.mm_s, .voltage = a.voltage,
+                         .freq = a.freq, .json = a.json, .restart = a.restart};
+    int is_comm = !strcmp(c, "commission"), is_cal = !strcmp(c, "calibrate-speed");
+    if ((is_comm && (rc = commission_prepare(&ca)) != 0) || (is_cal && (rc = calibrate_prepare(&cb)) != 0))
+        return rc;
     static uint8_t upload_buf[TRANSFER_MAX_BYTES + 1];
     uint32_t upload_len = 0;
     int uploading = req.cmd == PROTO_TRANSFER_CONTROL && req.u.xfer_control.op == 0;
@@ -1418,7 +1564,11 @@ int main(int argc, char **argv)
         fprintf(stderr, "feederctl: %s\n", err);
         return EXIT_TRANSPORT;
     }
-    if (!strcmp(c, "status"))
+    if (is_comm)
+        rc = commission_run(&s, &ca);
+    else if (is_cal)
+        rc = calibrate_run(&s, &cb);
+    else if (!strcmp(c, "status"))
         rc = cmd_status(&s, a.json);
     else if (!strcmp(c, "scan"))
         rc = cmd_scan(&s);
@@ -1433,7 +1583,7 @@ int main(int argc, char **argv)
     else if (req.cmd == PROTO_TRANSFER_CONTROL && !uploading)
         rc = cmd_transfer_control(&s, &req);
     else if (req.cmd == PROTO_TRANSFER_CONTROL)
-        rc = cmd_upload(&s, upload_buf, upload_len, req.u.xfer_control.target);
+        rc = cmd_upload(&s, upload_buf, upload_len, req.u.xfer_control.target, 0);
     else if (!strcmp(c, "sweep"))
         rc = cmd_sweep(&s, &req, a.csv);
     else if (req.cmd == PROTO_GET_PARAM || req.cmd == PROTO_SET_PARAM)

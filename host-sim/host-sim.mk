@@ -28,9 +28,13 @@ $(PROTO_CODEC_OBJ): firmware/protocol.c
 	$(HOST_CC) $(HOST_CFLAGS) -DPROTOCOL_CODEC_ONLY -c $< -o $@
 # (config_store.o: the firmware's CRC-32 for the block transfer's host side,
 # transfer_host.c; its flash calls resolve to host-sim's HAL, never called)
-FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(PROTO_CODEC_OBJ) $(HOST)/obj/firmware/config_store.o
-$(FEEDERCTL): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(HOST)/libcanport.a
-	$(HOST_CC) $^ $(HOST_LDLIBS) -o $@
+# feederctl_commission.o: commission and calibrate-speed, which fit and
+# generate the coefficient set in process (libfeedermodel, GSL).
+FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(HOST)/obj/host-sim/feederctl_commission.o $(PROTO_CODEC_OBJ) \
+                 $(HOST)/obj/firmware/config_store.o
+FEEDERCTL_LIBS := $(HOSTSIM_LIB) $(HOST)/libcanport.a $(MODEL_LIB)
+$(FEEDERCTL): $(FEEDERCTL_OBJ) $(FEEDERCTL_LIBS)
+	$(HOST_CC) $^ $(MODEL_LDLIBS) $(HOST_LDLIBS) -o $@
 
 HOST_TOOLS += $(HOST_SIM) $(FEEDERCTL)
 

@@ -22,6 +22,7 @@
 #include "../codegen.h"
 #include "../feeder.h"
 #include "../fit.h"
+#include "../fit_plot.h"
 #include "../params.h"
 #include "../transport.h"
 
@@ -772,21 +773,6 @@ static int cmd_codegen(int argc, char **argv)
 
 /* ---- sweep, fit, fit-speed (issue 9: commissioning) ---- */
 
-/* The model's acceleration FRF per volt in the sweep file's format
- * (model/fit.h): what a perfect sensor measures. */
-static void write_sweep_csv(FILE *out, const beam_model *b, double f0, double f1, long np, double delay_s)
-{
-    fprintf(out, "freq_hz,gain_m_s2_per_V,phase_deg\n");
-    for (long k = 0; k < np; k++) {
-        double f = f0 + (f1 - f0) * (double)k / (double)(np - 1);
-        double complex a = fit_accel_frf(b, f) * cexp(-I * 2 * PI * f * delay_s);
-        double ph = carg(a) * 180 / PI;
-        if (ph <= -180)
-            ph += 360;
-        fprintf(out, "%.6f,%.9g,%.6f\n", f, cabs(a), ph);
-    }
-}
-
 static int cmd_sweep(int argc, char **argv)
 {
     OPTS({"from", 1, NULL, 0}, {"to", 1, NULL, 0}, {"points", 1, NULL, 0});
@@ -811,7 +797,7 @@ static int cmd_sweep(int argc, char **argv)
     beam_model b;
     if ((rc = load(opts, NOPTS, &p)) || (rc = build(&p, 0, &b)))
         return rc;
-    write_sweep_csv(stdout, &b, f0, f1, np, 0);
+    fit_write_sweep_csv(stdout, &b, f0, f1, np, 0);
     return 0;
 }
 
@@ -838,75 +824,13 @@ static int write_params_file(const char *path, const feeder_params *p, const cha
     return 0;
 }
 
-/* model/plots/sweep.gp from the working directory or next to the tree the
- * executable was built in (as default_params). */
-static const char *sweep_gp(void)
-{
-    static const char rel[] = "model/plots/sweep.gp";
-    static char path[PATH_MAX];
-    if (access(rel, R_OK) == 0)
-        return rel;
-    ssize_t n = readlink("/proc/self/exe", path, sizeof path - 1);
-    if (n > 0) {
-        path[n] = '\0';
-        char *slash = strrchr(path, '/');
-        if (slash) {
-            *slash = '\0';
-            size_t used = strlen(path);
-            snprintf(path + used, sizeof path - used, "/../../%s", rel);
-            if (access(path, R_OK) == 0)
-                return path;
-        }
-    }
-    return NULL;
-}
-
-/* gnuplot model/plots/sweep.gp: measured points against the fitted model
- * (a fine grid over the swept range). Runs gnuplot directly (no shell). */
+/* the plot: model/fit_plot.h */
 static int plot_sweep(const char *png, const char *sweep_path, const beam_model *b, double delay_s, double f0,
                       double f1, const char *title)
 {
-    const char *gp = sweep_gp();
-    if (!gp)
-        return fail("--plot: model/plots/sweep.gp not found");
-    if (strchr(png, '\'') || strchr(sweep_path, '\'') || strchr(title, '\''))
-        return fail("--plot: paths with a quote (') are not supported");
-    char model_csv[] = "/tmp/feeder-fit-model-XXXXXX";
-    int fd = mkstemp(model_csv);
-    if (fd < 0)
-        return fail("--plot: cannot create a temporary file");
-    FILE *m = fdopen(fd, "w");
-    if (!m) {
-        close(fd);
-        unlink(model_csv);
-        return fail("--plot: cannot create a temporary file");
-    }
-    write_sweep_csv(m, b, f0, f1, 1000, delay_s);
-    if (fclose(m) != 0) {
-        unlink(model_csv);
-        return fail("--plot: cannot write a temporary file");
-    }
-    char expr[3 * PATH_MAX + 512];
-    snprintf(expr, sizeof expr, "MEAS='%s'; MODEL='%s'; OUT='%s'; TITLE='%s'", sweep_path, model_csv, png, title);
-    fflush(stdout);
-    pid_t pid = fork();
-    if (pid == 0) {
-        /* one line of ours on failure, not gnuplot's several */
-        if (!freopen("/dev/null", "w", stderr))
-            _exit(126);
-        execlp("gnuplot", "gnuplot", "-e", expr, gp, (char *)NULL);
-        _exit(127);
-    }
-    int st = -1;
-    if (pid > 0)
-        waitpid(pid, &st, 0);
-    unlink(model_csv);
-    if (pid < 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0) {
-        char err[PATH_MAX + 64];
-        snprintf(err, sizeof err, "--plot: gnuplot failed writing '%s'%s", png,
-                 WIFEXITED(st) && WEXITSTATUS(st) == 127 ? " (gnuplot not installed?)" : "");
+    char err[2 * PATH_MAX];
+    if (fit_plot_sweep(png, sweep_path, b, delay_s, f0, f1, title, err, sizeof err))
         return fail(err);
-    }
     return 0;
 }
 

@@ -26,9 +26,9 @@ E2E_FEEDERCTL_STATIC := $(E2E_STATIC)/feederctl
 $(E2E_HOST_SIM_STATIC): $(HOSTSIM_MAIN_OBJ) $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(CANPORT_LIB) $(MODEL_LIB)
 	@mkdir -p $(@D)
 	$(HOST_CC) -static $^ $(MODEL_LDLIBS) -Wl,--no-warnings -o $@
-$(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(CANPORT_LIB)
+$(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(CANPORT_LIB) $(MODEL_LIB)
 	@mkdir -p $(@D)
-	$(HOST_CC) -static $^ $(HOST_LDLIBS) -Wl,--no-warnings -o $@
+	$(HOST_CC) -static $^ $(MODEL_LDLIBS) $(HOST_LDLIBS) -Wl,--no-warnings -o $@
 
 TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh \
                 tests/e2e/test_can_pacing.py tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
