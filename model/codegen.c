@@ -118,6 +118,14 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
         return -1;
     }
     int n = b.n < CG_MAX_MODES ? b.n : CG_MAX_MODES;
+    /* A mode whose omega does not fit the firmware's w format (below
+     * 2^(31 - CG_W_SHIFT) rad/s, 10.4 kHz) is left out, with the modes above
+     * it: on a stiff feeder (a first mode near 400 Hz) the third lies
+     * there, over-damped, and adds (f / f_r)^2 ~ 0.1 % at a drive
+     * frequency f, far less than the fit's error. The first always stays. */
+    while (n > 1 && !(ldexp(b.omega[n - 1], CG_W_SHIFT) < 2147483647.0))
+        n--;
+    rep->dropped_modes = (b.n < CG_MAX_MODES ? b.n : CG_MAX_MODES) - n;
     double h = 1 / o->tick_hz;
     c->tick_hz = (uint32_t)o->tick_hz;
     c->n_modes = (uint32_t)n;

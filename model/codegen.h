@@ -62,9 +62,12 @@ typedef struct {
     double omega[CG_MAX_MODES], zeta[CG_MAX_MODES], c[CG_MAX_MODES];
     double kalman_gain[2 * CG_MAX_MODES];   /* m per (m/s^2), (p, q) pairs */
     double resonance_hz;
+    int dropped_modes;          /* modes above the w format's 10.4 kHz, left out (codegen_compute) */
 } codegen_report;
 
-/* Computes the coefficients for the first min(n_modes, CG_MAX_MODES) modes.
+/* Computes the coefficients for the first min(n_modes, CG_MAX_MODES) modes
+ * (less those whose omega does not fit the w format, >= 10.4 kHz:
+ * report->dropped_modes).
  * Returns 0, or -1 with the reason in err (a value that does not fit its
  * format, a bad option). report may be NULL. */
 int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_coeffs *c,
