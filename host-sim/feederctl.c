@@ -24,6 +24,13 @@
  *     set-amplitude --um A --freq F [--ramp-ms R]  closed loop on the amplitude (SetAmplitude)
  *     status --json                       one JSON object: state, mode, faults, voltage_v,
  *                                         freq_hz, amplitude_um, speed_mm_s, resonance_hz, saturated
+ *     commission --params BASE.ini [--from F0 --to F1 --step S --dwell-ms D --voltage V]
+ *                [--out FITTED.ini] [--plot SWEEP.png] [--blob SET.bin] [--json]
+ *                                         sweep, fit, set for the node's tick, upload, activate
+ *     calibrate-speed --params FITTED.ini --mm-s S [--voltage V --freq F] [--restart]
+ *                [--out CAL.ini] [--blob SET.bin] [--json]
+ *                                         the effective tilt from a timed speed; the set again
+ *                                         (feederctl_commission.h)
  *
  * TRANSPORT: socketcan:IFACE, slcan-tcp:HOST:PORT, slcan-pty:PATH. Every
  * frame is encoded and decoded with the firmware's own codec (protocol.h).
@@ -62,13 +69,29 @@ static const char USAGE[] =
     "             scan | diag [--json] | sweep [--from F0 --to F1 --step S --dwell-ms D --voltage V] [--csv] |\n"
     "             upload FILE --target coeffs|N | upload-coeffs FILE | transfer-status | transfer-abort |\n"
     "             status --json | set-speed --mm-s S --freq F [--ramp-ms R] | set-amplitude --um A --freq F [--ramp-ms R] |\n"
-    "             info [--json] | use-stored-coeffs | use-builtin-coeffs\n"
+    "             info [--json] | use-stored-coeffs | use-builtin-coeffs |\n"
+    "             commission --params BASE.ini [--from F0 --to F1 --step S --dwell-ms D --voltage V]\n"
+    "                 [--out FITTED.ini] [--plot SWEEP.png] [--blob SET.bin] [--json] |\n"
+    "             calibrate-speed --params FITTED.ini --mm-s S [--voltage V --freq F] [--restart]\n"
+    "                 [--out CAL.ini] [--blob SET.bin] [--json]\n"
     "  A started drive stops after cmd_timeout_ms (default 1000) without a command: keep it alive with\n"
     "  'monitor --keep-alive' (HeartbeatRequests at a quarter of it), or 'set-param cmd_timeout_ms 0'.\n"
     "  sweep      a stepped sine F0..F1 Hz (step S Hz, D ms settling per point, V volts; each\n"
     "             omitted: the firmware's default, 0.6..1.4 x its resonance, 20 V); keeps the feeder\n"
     "             alive meanwhile; --csv: freq_hz,gain_m_s2_per_V,phase_deg,voltage_V on stdout\n"
     "             (the result on stderr); exit 1 if refused, aborted or no peak in range\n"
+    "  commission the sweep (defaults as sweep's), the beam fitted to it from BASE.ini (as feeder-model\n"
+    "             fit), the coefficient set for the node's tick rate, uploaded and activated (IDLE only),\n"
+    "             DeviceInfo read back; prints the measured and fitted resonance, the fitted factors, the\n"
+    "             residual (--json: resonance_hz, fitted_resonance_hz, leaf_spring_stiffness_factor,\n"
+    "             moment_per_volt_factor, residual, set_id, set_crc, ...); --out the fitted file, --plot\n"
+    "             the sweep against the fit, --blob the set. A sweep without a resonance in range, or one\n"
+    "             the fit refuses: exit 1, nothing uploaded\n"
+    "  calibrate-speed  parts timed at S mm/s at V volts, F Hz (omitted: the running drive's point):\n"
+    "             the effective tilt fitted (as feeder-model fit-speed) on FITTED.ini (the commissioned\n"
+    "             file), the set regenerated, uploaded and activated. A set switches only in IDLE: with\n"
+    "             the drive running, exit 1 and nothing changed unless --restart (stop, upload, activate,\n"
+    "             the same SetDrive / SetSpeed / SetAmplitude again and start)\n"
     "exit status: 0 ok, 1 rejected, 2 bad arguments, 3 no answer, 4 transport failed\n";
 
 static int usage_error(const char *fmt, ...)

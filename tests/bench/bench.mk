@@ -10,3 +10,4 @@ bench-model: $(BENCH_MODEL)
 	$(BENCH_MODEL)
 
 BENCH_TARGETS += bench-model
+

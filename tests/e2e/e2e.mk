@@ -9,6 +9,8 @@
 #                            scratch target, the bytes checked
 #   test_python_can_e2e.py   the same through python-can 4 + the DBC (canmatrix)
 #   test_closed_loop_e2e.sh  SetSpeed over slcan-tcp: the true part (host-sim --json) against feederctl status --json
+#   test_commission.sh       feederctl commission on test plants, open loop after it; with
+#                            test_commission_speed.sh (calibrate-speed) in parallel
 #   test-socketcan-vm.sh     one VM boot: host-sim on vcan0, cansend/candump and
 #                            feederctl --can socketcan:vcan0 (static binaries)
 #
@@ -34,4 +36,18 @@ TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh te
                 tests/e2e/test_can_pacing.py tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
 # issue 9: SetSpeed over CAN, host-sim --can --json against feederctl status --json (~4 s)
 TEST_SCRIPTS += tests/e2e/test_closed_loop_e2e.sh
+# issue 9: feederctl commission on the 260 and 400 Hz plants and, in parallel with them,
+# calibrate-speed on the three plants of tests/params/plants-speed/ (~40 s real time)
+TEST_SCRIPTS += tests/e2e/test_commission.sh
+# all five plants of tests/params/plants/ (and the speed plants), in parallel
+.PHONY: test-commission-all
+test-commission-all: $(HOST_SIM) $(FEEDERCTL) $(FEEDER_MODEL)
+	tests/e2e/test_commission.sh 260hz-heavy-damped 280hz-heavy-weak 300hz-lightly-damped 360hz-stiff-strong \
+		400hz-light-stiff
+# make bench: the time to commission (tests/bench/bench-commission.sh; here, after
+# host-sim.mk, for the tools' names)
+.PHONY: bench-commission
+bench-commission: $(HOST_SIM) $(FEEDERCTL)
+	tests/bench/bench-commission.sh
+BENCH_TARGETS += bench-commission
 test-programs: $(HOST_SIM) $(FEEDERCTL) $(E2E_HOST_SIM_STATIC) $(E2E_FEEDERCTL_STATIC)

@@ -24,9 +24,12 @@
 #   3. a sweep the fit refuses (9 points: fewer than 10) and one without a
 #      peak in range: exit 1, the reason, nothing uploaded (DeviceInfo
 #      unchanged). Run on the first plant only.
-# Usage: [KEEP=1] tests/e2e/test_commission.sh [NAME ...] (NAME: a plant of the table
-# below; default the two that differ most, 260hz-heavy-damped and
-# 400hz-light-stiff; `make test-commission-all` gives all five).
+# tests/e2e/test_commission_speed.sh (calibrate-speed) runs alongside, in
+# parallel (NO_SPEED=1: not).
+# Usage: [KEEP=1] [NO_SPEED=1] tests/e2e/test_commission.sh [NAME ...] (NAME: a
+# plant of the table below; default the two that differ most,
+# 260hz-heavy-damped and 400hz-light-stiff; `make test-commission-all` gives
+# all five).
 set -u
 cd "$(dirname "$0")/../.."
 HS=build/host/host-sim
@@ -58,6 +61,39 @@ cleanup() {
 	[ -n "${KEEP:-}" ] && echo "kept $tmp" || rm -rf "$tmp"
 }
 trap cleanup EXIT
+
+# ---- bad arguments: exit 2, one line on stderr, nothing sent (nothing listens) ----
+free_port=$($PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+bad=0
+while IFS= read -r args; do
+	# shellcheck disable=SC2086
+	"$FC" --can "slcan-tcp:127.0.0.1:$free_port" $args >"$tmp/out" 2>"$tmp/err"
+	rc=$?
+	if [ "$rc" -ne 2 ] || [ -s "$tmp/out" ] || [ "$(wc -l <"$tmp/err")" -ne 1 ]; then
+		echo "FAIL: bad arguments '$args': exit $rc, stdout '$(cat "$tmp/out")', stderr '$(cat "$tmp/err")'"
+		bad=$((bad + 1))
+	fi
+done <<EOA
+commission
+commission --params /nonexistent.ini
+commission --params tests/e2e/test_commission.sh
+commission --params $BASE --from 300 --to 200
+commission --params $BASE --freq 250
+commission --params $BASE --plot it's.png
+commission --params $BASE --restart
+calibrate-speed --params $BASE
+calibrate-speed --mm-s 5
+calibrate-speed --params $BASE --mm-s 0
+calibrate-speed --params $BASE --mm-s abc
+calibrate-speed --params $BASE --mm-s 5 --voltage 150
+calibrate-speed --params $BASE --mm-s 5 --voltage -1 --freq 250
+calibrate-speed --params $BASE --mm-s 5 --plot x.png
+--node 0 commission --params $BASE
+sweep --params $BASE
+status --out x.ini
+EOA
+[ "$bad" -eq 0 ] && echo "PASS: commission / calibrate-speed: bad arguments: exit 2, one line on stderr, nothing sent"
+[ "$bad" -eq 0 ] || exit 1
 
 # N reads of status --json, 0.25 s apart (they keep the drive alive), into FILE
 poll() {
@@ -229,7 +265,12 @@ PY
 	return "$fails"
 }
 
+# calibrate-speed's test alongside (its plants wait in real time too)
 pids=()
+if [ -z "${NO_SPEED:-}" ]; then
+	tests/e2e/test_commission_speed.sh >"$tmp/speed.log" 2>&1 &
+	speed_pid=$!
+fi
 for n in "${PLANTS[@]}"; do
 	one_plant "$n" >"$tmp/$n.log" 2>&1 &
 	pids+=($!)
@@ -239,5 +280,9 @@ for k in "${!PLANTS[@]}"; do
 	wait "${pids[$k]}" || failures=$((failures + 1))
 	cat "$tmp/${PLANTS[$k]}.log"
 done
+if [ -n "${speed_pid:-}" ]; then
+	wait "$speed_pid" || failures=$((failures + 1))
+	cat "$tmp/speed.log"
+fi
 [ "$failures" -eq 0 ] && echo "commission e2e (${PLANTS[*]}): all passed" || echo "commission e2e: $failures plant(s) failed"
 [ "$failures" -eq 0 ]

@@ -1,0 +1,195 @@
+#!/bin/bash
+# test_commission_speed.sh - `feederctl calibrate-speed` end to end over
+# host-sim's slcan-tcp (issue 9 item 6), on the plants of
+# tests/params/plants-speed/ (the default feeder with a restitution of 0.1,
+# of 0.6, the beams tilted 18 deg instead of 15), each in parallel, the
+# stock image, the accelerometer with 1 LSB of noise:
+#   1. the estimate before: open loop at two check points (180 V / 240 Hz,
+#      200 V / 260 Hz), at least one more than 5 % off the true part (what
+#      the calibration is for: the sensor sees neither parameter);
+#   2. the parts timed at 150 V / 250 Hz while the drive runs (the true
+#      part's speed, host-sim --json in virtual time on the same plant,
+#      rounded to 0.01 mm/s as a stopwatch would give it); calibrate-speed
+#      --mm-s S --restart --json: the effective tilt fitted at the running
+#      point, the set uploaded and activated, the drive started again;
+#   3. after it, at both check points (other points that move the part):
+#      the estimated speed the feeder reports (feederctl status --json, the
+#      mean of 4 reads over the last second of 2 s) within 5 % of the true
+#      part (host-sim in virtual time, its firmware on the calibrated file;
+#      the CAN run's own truth at its last point checked against it, 1 %);
+#   4. (first plant) refusals change nothing: running without --restart
+#      (exit 1), idle without --voltage/--freq (exit 2), a speed out of reach
+#      (exit 1); DeviceInfo's set the same after each.
+# Usage: [KEEP=1] tests/e2e/test_commission_speed.sh [NAME ...]
+# (NAME: restitution-0.1, restitution-0.6, tilt-18deg; default all three).
+set -u
+cd "$(dirname "$0")/../.."
+HS=build/host/host-sim
+FC=build/host/feederctl
+PY=/usr/bin/python3
+BASE=model/params/chao2007.ini
+for b in "$HS" "$FC"; do
+	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
+done
+TIMED=(150 250)
+CHECKS=(180 240 200 260)
+PLANTS=("$@")
+[ ${#PLANTS[@]} -eq 0 ] && PLANTS=(restitution-0.1 restitution-0.6 tilt-18deg)
+for n in "${PLANTS[@]}"; do
+	[ -f "tests/params/plants-speed/plant-$n.ini" ] || { echo "FAIL: no plant tests/params/plants-speed/plant-$n.ini"; exit 1; }
+done
+tmp=$(mktemp -d)
+cleanup() {
+	for f in "$tmp"/*/hs.pid; do [ -f "$f" ] && kill "$(cat "$f")" 2>/dev/null; done
+	wait 2>/dev/null
+	[ -n "${KEEP:-}" ] && echo "kept $tmp" || rm -rf "$tmp"
+}
+trap cleanup EXIT
+
+poll() {
+	local n=$1 out=$2
+	: >"$out"
+	for _ in $(seq "$n"); do
+		sleep 0.25
+		"$FC" "${C[@]}" status --json >>"$out" 2>/dev/null
+	done
+}
+
+# at V F for 2 s, the last second's reads into FILE
+hold() {
+	"$FC" "${C[@]}" set --voltage "$1" --freq "$2" >/dev/null 2>&1 || fail "set $1 V $2 Hz"
+	poll 4 /dev/null
+	poll 4 "$3"
+}
+
+one_plant() {
+	local name=$1 d=$tmp/$1
+	local plant=tests/params/plants-speed/plant-$name.ini
+	mkdir -p "$d"
+	local fails=0
+	fail() { echo "FAIL: $name: $*"; fails=$((fails + 1)); }
+	pass() { echo "PASS: $name: $*"; }
+	"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 300 --json --noise 1 --plant-params "$plant" \
+		>"$d/hs.out" 2>"$d/hs.err" &
+	echo $! >"$d/hs.pid"
+	local port=
+	for _ in $(seq 200); do
+		port=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$d/hs.out")
+		[ -n "$port" ] && break
+		sleep 0.05
+	done
+	[ -n "$port" ] || { fail "host-sim did not start: $(cat "$d/hs.out" "$d/hs.err")"; return 1; }
+	C=(--can "slcan-tcp:127.0.0.1:$port" --timeout-ms 2000)
+	# the reads are no keep-alive to rely on when the machine is busy
+	"$FC" "${C[@]}" set-param cmd_timeout_ms 0 >/dev/null || fail "set-param cmd_timeout_ms 0"
+
+	# the stopwatch: the true part at the timed point
+	"$HS" --plant-params "$plant" --noise 1 --voltage "${TIMED[0]}" --freq "${TIMED[1]}" --seconds 3 --json >"$d/timed.json"
+	local S
+	S=$($PY -c 'import json,sys; print("%.2f" % json.load(open(sys.argv[1]))["true_speed_mm_s"])' "$d/timed.json")
+
+	# ---- 4. refusals (first plant), idle ----
+	if [ "$name" = "${PLANTS[0]}" ]; then
+		"$FC" "${C[@]}" info --json >"$d/info0.json"
+		"$FC" "${C[@]}" calibrate-speed --params "$BASE" --mm-s "$S" >"$d/r1.out" 2>"$d/r1.err"
+		local rc1=$?
+		"$FC" "${C[@]}" calibrate-speed --params "$BASE" --mm-s 900 --voltage 150 --freq 250 >"$d/r2.out" 2>"$d/r2.err"
+		local rc2=$?
+		"$FC" "${C[@]}" info --json >"$d/info1.json"
+		if [ "$rc1" -eq 2 ] && grep -q "the drive is idle: give --voltage V --freq F.*nothing changed" "$d/r1.err" &&
+			[ "$rc2" -eq 1 ] && grep -q "calibrate-speed: refused at 150.0 V, 250.00 Hz, 900.000 mm/s: .*nothing changed" "$d/r2.err" &&
+			cmp -s "$d/info0.json" "$d/info1.json"; then
+			pass "idle without a point: exit 2; out of reach: exit 1 ('$(cat "$d/r2.err")'); the set unchanged"
+		else
+			fail "refusals: exit $rc1/$rc2: $(cat "$d/r1.err" "$d/r2.err")"
+		fi
+	fi
+
+	# ---- 1. before ----
+	"$FC" "${C[@]}" set --voltage "${CHECKS[0]}" --freq "${CHECKS[1]}" >/dev/null 2>&1 && "$FC" "${C[@]}" start >/dev/null 2>&1 ||
+		fail "set/start"
+	hold "${CHECKS[0]}" "${CHECKS[1]}" "$d/before_0.json"
+	hold "${CHECKS[2]}" "${CHECKS[3]}" "$d/before_2.json"
+	# ---- 2. the parts timed at the running point, calibrated there ----
+	hold "${TIMED[0]}" "${TIMED[1]}" "$d/timed_before.json"
+	if [ "$name" = "${PLANTS[0]}" ]; then
+		"$FC" "${C[@]}" info --json >"$d/info2.json"
+		"$FC" "${C[@]}" calibrate-speed --params "$BASE" --mm-s "$S" >"$d/r3.out" 2>"$d/r3.err"
+		local rc3=$?
+		"$FC" "${C[@]}" info --json >"$d/info3.json"
+		"$FC" "${C[@]}" status --json >"$d/st3.json"
+		if [ "$rc3" -eq 1 ] && grep -q "the drive is running (150.0 V, 250.00 Hz): a coefficient set switches only in IDLE; nothing changed" "$d/r3.err" &&
+			cmp -s "$d/info2.json" "$d/info3.json" && grep -q '"state": "running"' "$d/st3.json"; then
+			pass "running without --restart: exit 1, nothing changed, still running"
+		else
+			fail "running without --restart: exit $rc3: $(cat "$d/r3.out" "$d/r3.err")"
+		fi
+	fi
+	"$FC" "${C[@]}" calibrate-speed --params "$BASE" --mm-s "$S" --restart --out "$d/cal.ini" --json >"$d/cal.json" 2>"$d/cal.err" ||
+		fail "calibrate-speed --mm-s $S --restart: $(cat "$d/cal.json" "$d/cal.err" | grep -v '^upload:')"
+	"$FC" "${C[@]}" info --json >"$d/info.json"
+	# ---- 3. after ----
+	poll 4 /dev/null
+	poll 4 "$d/timed_after.json"
+	hold "${CHECKS[0]}" "${CHECKS[1]}" "$d/after_0.json"
+	hold "${CHECKS[2]}" "${CHECKS[3]}" "$d/after_2.json"
+	for i in 0 2; do
+		"$HS" --params "$d/cal.ini" --plant-params "$plant" --noise 1 --voltage "${CHECKS[$i]}" --freq "${CHECKS[$((i + 1))]}" \
+			--seconds 3 --json >"$d/true_$i.json"
+	done
+	kill -TERM "$(cat "$d/hs.pid")"
+	wait "$(cat "$d/hs.pid")" 2>/dev/null
+	rm -f "$d/hs.pid"
+	tail -1 "$d/hs.out" >"$d/hs.json"
+	if $PY - "$d" "$name" "$S" "${CHECKS[*]}" <<'PY'; then
+import json, sys
+d, name, S, ck = sys.argv[1], sys.argv[2], float(sys.argv[3]), [float(x) for x in sys.argv[4].split()]
+def mean(path, key="speed_mm_s"):
+    rows = [json.loads(l) for l in open(path) if l.strip()]
+    assert len(rows) >= 3 and all(r["state"] == "running" for r in rows), (path, rows)
+    return sum(r[key] for r in rows) / len(rows)
+c = json.load(open(d + "/cal.json"))
+info = json.load(open(d + "/info.json"))
+ok = (c["restarted"] and c["voltage_v"] == 150 and c["freq_hz"] == 250 and info["set_source"] == "stored"
+      and info["set_id"] == c["set_id"] and info["set_crc"] == c["set_crc"])
+print("  %s: timed %.2f mm/s at 150 V / 250 Hz (estimate before %.3f, after %.3f); effective tilt %.3f deg "
+      "(was %.1f), set 0x%08X, drive restarted (%s)" % (name, S, mean(d + "/timed_before.json"),
+      mean(d + "/timed_after.json"), c["value"], c["base_value"], c["set_id"], c.get("restart")))
+ok &= abs(mean(d + "/timed_after.json") - S) <= 0.05 * S
+worst_before = 0
+for i in (0, 2):
+    t = json.load(open("%s/true_%d.json" % (d, i)))["true_speed_mm_s"]
+    b, a = mean("%s/before_%d.json" % (d, i)), mean("%s/after_%d.json" % (d, i))
+    eb, ea = 100 * (b - t) / t, 100 * (a - t) / t
+    worst_before = max(worst_before, abs(eb))
+    good = abs(ea) <= 5 and t > 1
+    ok &= good
+    print("  %s: %3.0f V %3.0f Hz: true %.3f mm/s; estimated %.3f after (%+.2f %%), %.3f before (%+.2f %%)%s" %
+          (name, ck[i], ck[i + 1], t, a, ea, b, eb, "" if good else "  <- off"))
+ok &= worst_before > 5
+hs = json.load(open(d + "/hs.json"))
+t = json.load(open(d + "/true_2.json"))
+ok &= abs(hs["true_speed_mm_s"] - t["true_speed_mm_s"]) <= 0.01 * t["true_speed_mm_s"]
+print("  %s: the CAN run's own truth at its last point %.3f mm/s (virtual-time run %.3f)" %
+      (name, hs["true_speed_mm_s"], t["true_speed_mm_s"]))
+sys.exit(0 if ok else 1)
+PY
+		pass "calibrate-speed --restart: estimate within 5 % at both check points (more than 5 % off before)"
+	else
+		fail "calibrate-speed: $(cat "$d/cal.json")"
+	fi
+	return "$fails"
+}
+
+pids=()
+for n in "${PLANTS[@]}"; do
+	one_plant "$n" >"$tmp/$n.log" 2>&1 &
+	pids+=($!)
+done
+failures=0
+for k in "${!PLANTS[@]}"; do
+	wait "${pids[$k]}" || failures=$((failures + 1))
+	cat "$tmp/${PLANTS[$k]}.log"
+done
+[ "$failures" -eq 0 ] && echo "calibrate-speed e2e (${PLANTS[*]}): all passed" || echo "calibrate-speed e2e: $failures plant(s) failed"
+[ "$failures" -eq 0 ]
