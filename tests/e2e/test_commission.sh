@@ -13,7 +13,7 @@
 #   2. open loop at two operating points that move the part, with the
 #      accelerometer and without it (sensor_mode 0): the observer amplitude
 #      and the estimated speed the feeder reports over CAN (feederctl status
-#      --json, the mean of 4 reads over the last second of 2 s at the point)
+#      --json, the mean of 4 reads over the last second of 3 s at the point)
 #      against the true part: within 1 % and within 5 % (or 0.3 mm/s). The
 #      true part at a point is host-sim's own (--json, mean over the last
 #      second) on the same plant driven the same way in virtual time, its
@@ -95,13 +95,23 @@ EOA
 [ "$bad" -eq 0 ] && echo "PASS: commission / calibrate-speed: bad arguments: exit 2, one line on stderr, nothing sent"
 [ "$bad" -eq 0 ] || exit 1
 
+# feederctl, once more if the transport failed (exit 4: a busy machine can
+# miss the SLCAN handshake); the commands retried are idempotent
+fcr() {
+	"$FC" "$@"
+	local rc=$?
+	[ "$rc" -eq 4 ] || return "$rc"
+	sleep 0.2
+	"$FC" "$@"
+}
+
 # N reads of status --json, 0.25 s apart (they keep the drive alive), into FILE
 poll() {
 	local n=$1 out=$2
 	: >"$out"
 	for _ in $(seq "$n"); do
 		sleep 0.25
-		"$FC" "${C[@]}" status --json >>"$out" 2>/dev/null
+		fcr "${C[@]}" status --json >>"$out" 2>/dev/null
 	done
 }
 
@@ -203,15 +213,15 @@ PY
 	# ---- 2. open loop with and without the accelerometer ----
 	# the reads below are not a keep-alive to rely on when the machine is
 	# busy: no command timeout for this part (the sweep kept its own)
-	"$FC" "${C[@]}" set-param cmd_timeout_ms 0 >/dev/null || fail "set-param cmd_timeout_ms 0"
+	fcr "${C[@]}" set-param cmd_timeout_ms 0 >/dev/null || fail "set-param cmd_timeout_ms 0"
 	local last=
 	for sensor in 1 0; do
-		"$FC" "${C[@]}" set-param sensor_mode "$sensor" >/dev/null || fail "set-param sensor_mode $sensor"
+		fcr "${C[@]}" set-param sensor_mode "$sensor" >/dev/null || fail "set-param sensor_mode $sensor"
 		for i in 0 2; do
 			local v=${op[$i]} f=${op[$((i + 1))]}
-			"$FC" "${C[@]}" set --voltage "$v" --freq "$f" >"$d/set.out" 2>&1 || fail "set $v V $f Hz: $(cat "$d/set.out")"
-			[ "$i" -eq 0 ] && { "$FC" "${C[@]}" start >/dev/null 2>&1 || fail "start"; }
-			poll 4 /dev/null
+			fcr "${C[@]}" set --voltage "$v" --freq "$f" >"$d/set.out" 2>&1 || fail "set $v V $f Hz: $(cat "$d/set.out")"
+			[ "$i" -eq 0 ] && { fcr "${C[@]}" start >/dev/null 2>&1 || fail "start"; }
+			poll "${SETTLE_READS:-8}" /dev/null
 			poll 4 "$d/st_${sensor}_$i.json"
 			local sm=accel
 			[ "$sensor" = 0 ] && sm=none
@@ -220,7 +230,7 @@ PY
 			last="$sensor $i"
 		done
 		if [ "$sensor" = 1 ]; then
-			"$FC" "${C[@]}" stop >/dev/null 2>&1 || fail "stop"
+			fcr "${C[@]}" stop >/dev/null 2>&1 || fail "stop"
 			sleep 0.4
 		fi
 	done

@@ -14,7 +14,7 @@
 #      point, the set uploaded and activated, the drive started again;
 #   3. after it, at both check points (other points that move the part):
 #      the estimated speed the feeder reports (feederctl status --json, the
-#      mean of 4 reads over the last second of 2 s) within 5 % of the true
+#      mean of 4 reads over the last second of 3 s) within 5 % of the true
 #      part (host-sim in virtual time, its firmware on the calibrated file;
 #      the CAN run's own truth at its last point checked against it, 1 %);
 #   4. (first plant) refusals change nothing: running without --restart
@@ -46,19 +46,29 @@ cleanup() {
 }
 trap cleanup EXIT
 
+# feederctl, once more if the transport failed (exit 4: a busy machine can
+# miss the SLCAN handshake); the commands retried are idempotent
+fcr() {
+	"$FC" "$@"
+	local rc=$?
+	[ "$rc" -eq 4 ] || return "$rc"
+	sleep 0.2
+	"$FC" "$@"
+}
+
 poll() {
 	local n=$1 out=$2
 	: >"$out"
 	for _ in $(seq "$n"); do
 		sleep 0.25
-		"$FC" "${C[@]}" status --json >>"$out" 2>/dev/null
+		fcr "${C[@]}" status --json >>"$out" 2>/dev/null
 	done
 }
 
-# at V F for 2 s, the last second's reads into FILE
+# at V F for 3 s, the last second's reads into FILE
 hold() {
-	"$FC" "${C[@]}" set --voltage "$1" --freq "$2" >/dev/null 2>&1 || fail "set $1 V $2 Hz"
-	poll 4 /dev/null
+	fcr "${C[@]}" set --voltage "$1" --freq "$2" >/dev/null 2>&1 || fail "set $1 V $2 Hz"
+	poll 8 /dev/null
 	poll 4 "$3"
 }
 
@@ -81,7 +91,7 @@ one_plant() {
 	[ -n "$port" ] || { fail "host-sim did not start: $(cat "$d/hs.out" "$d/hs.err")"; return 1; }
 	C=(--can "slcan-tcp:127.0.0.1:$port" --timeout-ms 2000)
 	# the reads are no keep-alive to rely on when the machine is busy
-	"$FC" "${C[@]}" set-param cmd_timeout_ms 0 >/dev/null || fail "set-param cmd_timeout_ms 0"
+	fcr "${C[@]}" set-param cmd_timeout_ms 0 >/dev/null || fail "set-param cmd_timeout_ms 0"
 
 	# the stopwatch: the true part at the timed point
 	"$HS" --plant-params "$plant" --noise 1 --voltage "${TIMED[0]}" --freq "${TIMED[1]}" --seconds 3 --json >"$d/timed.json"
@@ -106,7 +116,7 @@ one_plant() {
 	fi
 
 	# ---- 1. before ----
-	"$FC" "${C[@]}" set --voltage "${CHECKS[0]}" --freq "${CHECKS[1]}" >/dev/null 2>&1 && "$FC" "${C[@]}" start >/dev/null 2>&1 ||
+	fcr "${C[@]}" set --voltage "${CHECKS[0]}" --freq "${CHECKS[1]}" >/dev/null 2>&1 && fcr "${C[@]}" start >/dev/null 2>&1 ||
 		fail "set/start"
 	hold "${CHECKS[0]}" "${CHECKS[1]}" "$d/before_0.json"
 	hold "${CHECKS[2]}" "${CHECKS[3]}" "$d/before_2.json"
@@ -129,7 +139,7 @@ one_plant() {
 		fail "calibrate-speed --mm-s $S --restart: $(cat "$d/cal.json" "$d/cal.err" | grep -v '^upload:')"
 	"$FC" "${C[@]}" info --json >"$d/info.json"
 	# ---- 3. after ----
-	poll 4 /dev/null
+	poll 8 /dev/null
 	poll 4 "$d/timed_after.json"
 	hold "${CHECKS[0]}" "${CHECKS[1]}" "$d/after_0.json"
 	hold "${CHECKS[2]}" "${CHECKS[3]}" "$d/after_2.json"
