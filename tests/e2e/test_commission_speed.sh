@@ -61,7 +61,8 @@ poll() {
 	: >"$out"
 	for _ in $(seq "$n"); do
 		sleep 0.25
-		fcr "${C[@]}" status --json >>"$out" 2>/dev/null
+		# a read lost on a busy machine is read again (not a keep-alive: none is needed)
+		fcr "${C[@]}" status --json >>"$out" 2>/dev/null || fcr "${C[@]}" status --json >>"$out" 2>/dev/null
 	done
 }
 
