@@ -163,6 +163,12 @@ size=$(wc -c <"$T/s.bin")
 [ "$size" = 8452 ] && ok || bad "blob of $size bytes"
 magic=$(head -c 4 "$T/s.bin")
 [ "$magic" = FCS1 ] && ok || bad "blob magic '$magic'"
+# a stiff feeder (first mode 400 Hz): its third mode (10.7 kHz) is above the
+# firmware's modal format (10.4 kHz) and left out of the set, not refused
+"$B" codegen --params tests/params/plants/plant-400hz-light-stiff.ini --blob "$T/s400.bin" >"$T/out" 2>&1 &&
+    grep -q ", 2 modes at 40000 Hz, resonance 400.00 Hz" "$T/out" && ok || bad "codegen on the 400 Hz plant: $(cat "$T/out")"
+"$B" codegen --blob "$T/s3.bin" >"$T/out" 2>&1 && grep -q ", 3 modes at 40000 Hz" "$T/out" && ok ||
+    bad "codegen on the default: $(cat "$T/out")"
 
 echo "feeder-model CLI: $pass passed, $fail failed"
 [ $fail -eq 0 ]
