@@ -139,6 +139,27 @@ static int upload_activate(session *s, const gen_set *g, node_info *ni, double *
     return 0;
 }
 
+/* The files are written after the set runs (their headers say so): their
+ * directories are checked before anything is sent. */
+static int check_writable(const char *cmd, const char *opt, const char *path)
+{
+    if (!path)
+        return 0;
+    char dir[PATH_MAX];
+    if (snprintf(dir, sizeof dir, "%s", path) >= (int)sizeof dir - 8)
+        return fc_usage_error("%s: %s: path too long", cmd, opt);
+    char *slash = strrchr(dir, '/');
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else if (slash == dir)
+        dir[1] = '\0';
+    else
+        *slash = '\0';
+    if (access(dir, W_OK) != 0)
+        return fc_usage_error("%s: %s: cannot write into '%s': %s", cmd, opt, dir, strerror(errno));
+    return 0;
+}
+
 static int load_params(const char *cmd, const char *path)
 {
     char err[600];
@@ -155,7 +176,8 @@ static int load_params(const char *cmd, const char *path)
 int commission_prepare(const commission_args *a)
 {
     int rc = load_params("commission", a->params);
-    if (rc)
+    if (rc || (rc = check_writable("commission", "--out", a->out)) ||
+        (rc = check_writable("commission", "--blob", a->blob)) || (rc = check_writable("commission", "--plot", a->plot)))
         return rc;
     if (a->plot && (strchr(a->plot, '\'') || strlen(a->plot) > PATH_MAX - 16))
         return fc_usage_error("commission: --plot: a path with a quote (') or too long");
@@ -266,6 +288,9 @@ int commission_run(session *s, const commission_args *a)
     if ((rc = generate(&r.fitted, before.tick_hz, &g)))
         return rc;
     double fit_s = fc_now_s() - t_fit;
+    double upload_s;
+    if ((rc = upload_activate(s, &g, &after, &upload_s)))
+        return rc;
     if (a->out) {
         char header[3000];
         snprintf(header, sizeof header,
@@ -292,9 +317,6 @@ int commission_run(session *s, const commission_args *a)
     if (a->blob && (rc = write_file(a->blob, g.blob, CG_BLOB_BYTES, NULL, NULL)))
         return rc;
     if (a->plot && (rc = plot(a->plot, &c, &r)))
-        return rc;
-    double upload_s;
-    if ((rc = upload_activate(s, &g, &after, &upload_s)))
         return rc;
     double total_s = fc_now_s() - t0;
     if (a->json) {
@@ -351,7 +373,11 @@ int calibrate_prepare(const calibrate_args *a)
         if (fc_parse_double(a->freq, &cal_freq) || !(cal_freq > 0) || cal_freq > 655.35)
             return fc_usage_error("calibrate-speed: --freq: expected a frequency in (0, 655.35] Hz, got '%s'", a->freq);
     }
-    return load_params("calibrate-speed", a->params);
+    int rc = load_params("calibrate-speed", a->params);
+    if (rc || (rc = check_writable("calibrate-speed", "--out", a->out)) ||
+        (rc = check_writable("calibrate-speed", "--blob", a->blob)))
+        return rc;
+    return 0;
 }
 
 static int speed_at(const feeder_params *p, double volts, double f, double *mm_s)
@@ -484,6 +510,14 @@ int calibrate_run(session *s, const calibrate_args *a)
     if (fabs(before.set_resonance_hz - g.resonance_hz) > 0.005 * g.resonance_hz)
         fprintf(stderr, "feederctl: note: node %u runs a set for %.2f Hz, %s is a %.2f Hz feeder: is it the node's "
                         "commissioned file?\n", s->node, before.set_resonance_hz, a->params, g.resonance_hz);
+    if (running && (rc = stop_and_wait(s)))
+        return rc;
+    double upload_s;
+    if ((rc = upload_activate(s, &g, &after, &upload_s)))
+        return rc;
+    const char *how = NULL;
+    if (running && (rc = restart(s, &st, &ex, have_ext, &how)))
+        return rc;
     if (a->out) {
         char header[2000];
         snprintf(header, sizeof header,
@@ -500,14 +534,6 @@ int calibrate_run(session *s, const calibrate_args *a)
             return rc;
     }
     if (a->blob && (rc = write_file(a->blob, g.blob, CG_BLOB_BYTES, NULL, NULL)))
-        return rc;
-    if (running && (rc = stop_and_wait(s)))
-        return rc;
-    double upload_s;
-    if ((rc = upload_activate(s, &g, &after, &upload_s)))
-        return rc;
-    const char *how = NULL;
-    if (running && (rc = restart(s, &st, &ex, have_ext, &how)))
         return rc;
     if (a->json) {
         printf("{\"node\": %u, \"parameter\": \"tilt_deg\", \"value\": %.6f, \"base_value\": %.6f, \"voltage_v\": %.1f, "

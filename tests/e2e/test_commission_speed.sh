@@ -15,8 +15,10 @@
 #   3. after it, at both check points (other points that move the part):
 #      the estimated speed the feeder reports (feederctl status --json, the
 #      mean of 4 reads over the last second of 3 s) within 5 % of the true
-#      part (host-sim in virtual time, its firmware on the calibrated file;
-#      the CAN run's own truth at its last point checked against it, 1 %);
+#      part (host-sim in virtual time, its firmware on the calibrated file);
+#      then SetSpeed 10 mm/s at 250 Hz: the true part (host-sim --can --json
+#      at SIGTERM, the last second) within 10 % of 10 mm/s (the effective
+#      tilt's limit for a restitution change, README; printed);
 #   4. (first plant) refusals change nothing: running without --restart
 #      (exit 1), idle without --voltage/--freq (exit 2), a speed out of reach
 #      (exit 1); DeviceInfo's set the same after each.
@@ -148,6 +150,9 @@ one_plant() {
 		"$HS" --params "$d/cal.ini" --plant-params "$plant" --noise 1 --voltage "${CHECKS[$i]}" --freq "${CHECKS[$((i + 1))]}" \
 			--seconds 3 --json >"$d/true_$i.json"
 	done
+	# the closed loop on speed after the calibration: the true part at SIGTERM
+	fcr "${C[@]}" set-speed --mm-s 10 --freq 250 >/dev/null 2>&1 || fail "set-speed 10 mm/s at 250 Hz"
+	poll 12 "$d/loop.json"
 	kill -TERM "$(cat "$d/hs.pid")"
 	wait "$(cat "$d/hs.pid")" 2>/dev/null
 	rm -f "$d/hs.pid"
@@ -179,13 +184,17 @@ for i in (0, 2):
           (name, ck[i], ck[i + 1], t, a, ea, b, eb, "" if good else "  <- off"))
 ok &= worst_before > 5
 hs = json.load(open(d + "/hs.json"))
-t = json.load(open(d + "/true_2.json"))
-ok &= abs(hs["true_speed_mm_s"] - t["true_speed_mm_s"]) <= 0.01 * t["true_speed_mm_s"]
-print("  %s: the CAN run's own truth at its last point %.3f mm/s (virtual-time run %.3f)" %
-      (name, hs["true_speed_mm_s"], t["true_speed_mm_s"]))
+loop = [json.loads(l) for l in open(d + "/loop.json") if l.strip()][-1]
+# 10 %: the effective tilt misses a restitution change by 5..9 % at most points
+# of the band (README), and the loop holds the estimate
+good = abs(hs["true_speed_mm_s"] - 10) <= 1.0 and hs["mode"] == "speed" and loop["mode"] == "speed"
+ok &= good
+print("  %s: SetSpeed 10 mm/s at 250 Hz after it: true part %.3f mm/s (%+.2f %%) at %.1f V, reported %.2f mm/s%s" %
+      (name, hs["true_speed_mm_s"], 10 * (hs["true_speed_mm_s"] - 10), hs["voltage_v"], loop["speed_mm_s"],
+       "" if good else "  <- off"))
 sys.exit(0 if ok else 1)
 PY
-		pass "calibrate-speed --restart: estimate within 5 % at both check points (more than 5 % off before)"
+		pass "calibrate-speed --restart: estimate within 5 % at both check points (more than 5 % off before); SetSpeed holds the true part within 10 %"
 	else
 		fail "calibrate-speed: $(cat "$d/cal.json")"
 	fi
