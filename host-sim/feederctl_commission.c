@@ -250,47 +250,31 @@ static const char *sweep_reason(unsigned r)
     return r < sizeof N / sizeof N[0] ? N[r] : "unknown";
 }
 
-int commission_run(session *s, const commission_args *a)
+/* The sweep into c; 0 with a resonance in *res, else the exit status
+ * (printed: nothing is uploaded). */
+static int commission_sweep(session *s, const commission_args *a, collect *c, proto_sweep_result *res)
 {
-    static collect c;
-    double t0 = fc_now_s();
-    node_info before, after;
-    int rc = get_info(s, &before);
+    c->n = 0;
+    c->json = a->json;
+    c->node = s->node;
+    int points;
+    int rc = fc_sweep_run(s, &a->sweep, collect_point, c, res, &points);
     if (rc)
         return rc;
-    c.n = 0;
-    c.json = a->json;
-    c.node = s->node;
-    proto_sweep_result res;
-    int points;
-    if ((rc = fc_sweep_run(s, &a->sweep, collect_point, &c, &res, &points)))
-        return rc;
-    double sweep_s = fc_now_s() - t0;
-    if (res.status != 0) {
-        if (res.status == 1)
-            fprintf(stderr, "feederctl: node %u: commission: the sweep found no resonance inside the range (%u points); "
-                            "nothing uploaded (widen --from/--to)\n", s->node, res.points);
-        else
-            fprintf(stderr, "feederctl: node %u: commission: the sweep was aborted (%s) after %u points; nothing uploaded\n",
-                    s->node, sweep_reason(res.reason), res.points);
-        return EXIT_REJECTED;
-    }
-    double measured_hz = res.resonance_cHz / 100.0;
-    double t_fit = fc_now_s();
-    static fit_result r;
-    char err[600];
-    if (fit_beam(&base, c.pts, c.n, &r, err, sizeof err)) {
-        fprintf(stderr, "feederctl: node %u: commission: the fit refused the sweep (%zu points, resonance %.2f Hz): %s; "
-                        "nothing uploaded\n", s->node, c.n, measured_hz, err);
-        return EXIT_REJECTED;
-    }
-    static gen_set g;
-    if ((rc = generate(&r.fitted, before.tick_hz, &g)))
-        return rc;
-    double fit_s = fc_now_s() - t_fit;
-    double upload_s;
-    if ((rc = upload_activate(s, &g, &after, &upload_s)))
-        return rc;
+    if (res->status == 1)
+        fprintf(stderr, "feederctl: node %u: commission: the sweep found no resonance inside the range (%u points); "
+                        "nothing uploaded (widen --from/--to)\n", s->node, res->points);
+    else if (res->status != 0)
+        fprintf(stderr, "feederctl: node %u: commission: the sweep was aborted (%s) after %u points; nothing uploaded\n",
+                s->node, sweep_reason(res->reason), res->points);
+    return res->status == 0 ? 0 : EXIT_REJECTED;
+}
+
+/* --out, --blob, --plot, once the set runs. */
+static int commission_files(session *s, const commission_args *a, const collect *c, const fit_result *r,
+                            const gen_set *g, uint32_t tick_hz, double measured_hz)
+{
+    int rc;
     if (a->out) {
         char header[3000];
         snprintf(header, sizeof header,
@@ -305,20 +289,29 @@ int commission_run(session *s, const commission_args *a)
                  "Residual: %.3f %% rms relative. Fitted first resonance (peak of the horizontal FRF): %.4f Hz.\n"
                  "Coefficient set 0x%08lX (CRC 0x%08lX) for the %lu Hz tick uploaded and activated.\n"
                  "Nothing else differs from BASE.",
-                 a->params, s->node, (unsigned long)before.tick_hz, c.n, c.pts[0].f_hz, c.pts[c.n - 1].f_hz,
-                 c.pts[0].voltage_V, measured_hz, r.stiffness_factor, r.sigma_stiffness,
-                 r.fitted.leaf_stiffness_factor, r.moment_factor, r.sigma_moment, r.fitted.moment_factor,
-                 r.damping_factor, r.sigma_damping, r.zeta1, r.delay_s * 1e6, r.sigma_delay_s * 1e6,
-                 100 * r.residual_rms, r.resonance_hz, (unsigned long)g.id, (unsigned long)g.crc,
-                 (unsigned long)before.tick_hz);
-        if ((rc = write_file(a->out, NULL, 0, &r.fitted, header)))
+                 a->params, s->node, (unsigned long)tick_hz, c->n, c->pts[0].f_hz, c->pts[c->n - 1].f_hz,
+                 c->pts[0].voltage_V, measured_hz, r->stiffness_factor, r->sigma_stiffness,
+                 r->fitted.leaf_stiffness_factor, r->moment_factor, r->sigma_moment, r->fitted.moment_factor,
+                 r->damping_factor, r->sigma_damping, r->zeta1, r->delay_s * 1e6, r->sigma_delay_s * 1e6,
+                 100 * r->residual_rms, r->resonance_hz, (unsigned long)g->id, (unsigned long)g->crc,
+                 (unsigned long)tick_hz);
+        if ((rc = write_file(a->out, NULL, 0, &r->fitted, header)))
             return rc;
     }
-    if (a->blob && (rc = write_file(a->blob, g.blob, CG_BLOB_BYTES, NULL, NULL)))
+    if (a->blob && (rc = write_file(a->blob, g->blob, CG_BLOB_BYTES, NULL, NULL)))
         return rc;
-    if (a->plot && (rc = plot(a->plot, &c, &r)))
+    if (a->plot && (rc = plot(a->plot, c, r)))
         return rc;
-    double total_s = fc_now_s() - t0;
+    return 0;
+}
+
+typedef struct {
+    double sweep_s, fit_s, upload_s, total_s, measured_hz, phase90_hz;
+} commission_times;
+
+static void commission_print(session *s, const commission_args *a, const collect *c, const fit_result *r,
+                             const node_info *before, const node_info *after, const commission_times *t)
+{
     if (a->json) {
         printf("{\"node\": %u, \"resonance_hz\": %.2f, \"phase90_hz\": %.1f, \"sweep_peak_hz\": %.4f, "
                "\"fitted_resonance_hz\": %.4f, \"fitted_phase90_hz\": %.4f, "
@@ -327,12 +320,11 @@ int commission_run(session *s, const commission_args *a)
                "\"sensor_delay_us\": %.3f, \"residual\": %.6f, \"points\": %zu, \"set_id\": %lu, \"set_crc\": %lu, "
                "\"set_resonance_hz\": %.2f, \"previous_set_id\": %lu, \"tick_hz\": %lu, \"sweep_s\": %.3f, "
                "\"fit_s\": %.3f, \"upload_s\": %.3f, \"total_s\": %.3f",
-               s->node, measured_hz,
-               res.cross_offset_dHz == -128 ? 0.0 : measured_hz + res.cross_offset_dHz / 10.0, r.measured_peak_hz,
-               r.resonance_hz, r.phase90_hz, r.fitted.leaf_stiffness_factor, r.fitted.moment_factor,
-               r.stiffness_factor, r.moment_factor, r.damping_factor, r.zeta1, r.delay_s * 1e6, r.residual_rms, c.n,
-               (unsigned long)after.set_id, (unsigned long)after.set_crc, after.set_resonance_hz,
-               (unsigned long)before.set_id, (unsigned long)before.tick_hz, sweep_s, fit_s, upload_s, total_s);
+               s->node, t->measured_hz, t->phase90_hz, r->measured_peak_hz, r->resonance_hz, r->phase90_hz,
+               r->fitted.leaf_stiffness_factor, r->fitted.moment_factor, r->stiffness_factor, r->moment_factor,
+               r->damping_factor, r->zeta1, r->delay_s * 1e6, r->residual_rms, c->n, (unsigned long)after->set_id,
+               (unsigned long)after->set_crc, after->set_resonance_hz, (unsigned long)before->set_id,
+               (unsigned long)before->tick_hz, t->sweep_s, t->fit_s, t->upload_s, t->total_s);
         if (a->out)
             printf(", \"out\": \"%s\"", a->out);
         if (a->plot)
@@ -340,21 +332,53 @@ int commission_run(session *s, const commission_args *a)
         if (a->blob)
             printf(", \"blob\": \"%s\"", a->blob);
         printf("}\n");
-        return 0;
+        return;
     }
-    printf("node %u: sweep: %zu points %.2f..%.2f Hz in %.1f s, resonance %.2f Hz\n", s->node, c.n, c.pts[0].f_hz,
-           c.pts[c.n - 1].f_hz, sweep_s, measured_hz);
+    printf("node %u: sweep: %zu points %.2f..%.2f Hz in %.1f s, resonance %.2f Hz\n", s->node, c->n, c->pts[0].f_hz,
+           c->pts[c->n - 1].f_hz, t->sweep_s, t->measured_hz);
     printf("node %u: fitted: resonance %.2f Hz, leaf_spring_stiffness_factor %.6g (x%.4f), moment_per_volt_factor "
            "%.6g (x%.4f), damping x%.4f, residual %.2f %%\n",
-           s->node, r.resonance_hz, r.fitted.leaf_stiffness_factor, r.stiffness_factor, r.fitted.moment_factor,
-           r.moment_factor, r.damping_factor, 100 * r.residual_rms);
+           s->node, r->resonance_hz, r->fitted.leaf_stiffness_factor, r->stiffness_factor, r->fitted.moment_factor,
+           r->moment_factor, r->damping_factor, 100 * r->residual_rms);
     printf("node %u: coefficient set 0x%08lX (CRC 0x%08lX) for %lu Hz: uploaded in %.2f s and running, resonance "
            "%.2f Hz (was 0x%08lX, %.2f Hz); %.1f s in all\n",
-           s->node, (unsigned long)after.set_id, (unsigned long)after.set_crc, (unsigned long)after.tick_hz, upload_s,
-           after.set_resonance_hz, (unsigned long)before.set_id, before.set_resonance_hz, total_s);
+           s->node, (unsigned long)after->set_id, (unsigned long)after->set_crc, (unsigned long)after->tick_hz,
+           t->upload_s, after->set_resonance_hz, (unsigned long)before->set_id, before->set_resonance_hz, t->total_s);
     if (a->out || a->plot || a->blob)
         printf("node %u: written:%s%s%s%s%s%s\n", s->node, a->out ? " " : "", a->out ? a->out : "", a->plot ? " " : "",
                a->plot ? a->plot : "", a->blob ? " " : "", a->blob ? a->blob : "");
+}
+
+int commission_run(session *s, const commission_args *a)
+{
+    static collect c;
+    static fit_result r;
+    static gen_set g;
+    commission_times t = {0};
+    double t0 = fc_now_s();
+    node_info before, after;
+    proto_sweep_result res;
+    int rc = get_info(s, &before);
+    if (rc || (rc = commission_sweep(s, a, &c, &res)))
+        return rc;
+    t.sweep_s = fc_now_s() - t0;
+    t.measured_hz = res.resonance_cHz / 100.0;
+    t.phase90_hz = res.cross_offset_dHz == -128 ? 0.0 : t.measured_hz + res.cross_offset_dHz / 10.0;
+    double t_fit = fc_now_s();
+    char err[600];
+    if (fit_beam(&base, c.pts, c.n, &r, err, sizeof err)) {
+        fprintf(stderr, "feederctl: node %u: commission: the fit refused the sweep (%zu points, resonance %.2f Hz): %s; "
+                        "nothing uploaded\n", s->node, c.n, t.measured_hz, err);
+        return EXIT_REJECTED;
+    }
+    if ((rc = generate(&r.fitted, before.tick_hz, &g)))
+        return rc;
+    t.fit_s = fc_now_s() - t_fit;
+    if ((rc = upload_activate(s, &g, &after, &t.upload_s)) ||
+        (rc = commission_files(s, a, &c, &r, &g, before.tick_hz, t.measured_hz)))
+        return rc;
+    t.total_s = fc_now_s() - t0;
+    commission_print(s, a, &c, &r, &before, &after, &t);
     return 0;
 }
 
@@ -450,74 +474,78 @@ static int restart(session *s, const proto_status *st, const proto_status_ext *e
     return rc;
 }
 
-int calibrate_run(session *s, const calibrate_args *a)
-{
+typedef struct {
     proto_heartbeat hb;
     proto_status st;
     proto_status_ext ex;
-    int have_ext;
-    int rc = fc_read_status(s, &hb, &st, &ex, &have_ext);
+    int have_ext, running;
+    double v, f;                /* the timed point */
+} drive_now;
+
+/* The drive's state and the timed point; 0, or the exit status (printed:
+ * nothing changed). */
+static int calibrate_point(session *s, const calibrate_args *a, drive_now *d)
+{
+    int rc = fc_read_status(s, &d->hb, &d->st, &d->ex, &d->have_ext);
     if (rc)
         return rc;
-    int running = hb.state == SUP_RUNNING || hb.state == SUP_RAMPING;
-    int closed_loop = have_ext && ex.mode != 0;
-    double v = cal_volts, f = cal_freq;
-    if (hb.state == SUP_RAMPING && !closed_loop) {
+    d->running = d->hb.state == SUP_RUNNING || d->hb.state == SUP_RAMPING;
+    int closed_loop = d->have_ext && d->ex.mode != 0;
+    double applied_v = d->st.voltage_dV / 10.0, applied_f = d->st.freq_cHz / 100.0;
+    if (d->hb.state == SUP_RAMPING && !closed_loop) {
         /* open loop: the applied voltage is not the commanded one yet
          * (the point, and SetDrive again for --restart) */
         fprintf(stderr, "feederctl: node %u: calibrate-speed: the drive is still ramping (%.1f V, %.2f Hz); nothing "
-                        "changed: try again once it runs\n", s->node, st.voltage_dV / 10.0, st.freq_cHz / 100.0);
+                        "changed: try again once it runs\n", s->node, applied_v, applied_f);
         return EXIT_REJECTED;
     }
+    d->v = cal_volts;
+    d->f = cal_freq;
     if (!cal_have_point) {
-        if (!running) {
+        if (!d->running) {
             fprintf(stderr, "feederctl: node %u: calibrate-speed: the drive is %s: give --voltage V --freq F, the point "
-                            "the parts were timed at; nothing changed\n", s->node, name_state(hb.state));
+                            "the parts were timed at; nothing changed\n", s->node, name_state(d->hb.state));
             return EXIT_USAGE;
         }
-        v = st.voltage_dV / 10.0;
-        f = st.freq_cHz / 100.0;
+        d->v = applied_v;
+        d->f = applied_f;
     }
-    if (hb.state != SUP_IDLE && !(running && a->restart)) {
+    if (d->hb.state != SUP_IDLE && !(d->running && a->restart)) {
         fprintf(stderr, "feederctl: node %u: calibrate-speed: the drive is %s (%.1f V, %.2f Hz%s): a coefficient set "
                         "switches only in IDLE; nothing changed. Stop it first, or give --restart (stop, upload, "
-                        "activate, start again with the same command)\n", s->node, name_state(hb.state),
-                st.voltage_dV / 10.0, st.freq_cHz / 100.0,
-                have_ext && ex.mode ? (ex.mode == 1 ? ", closed loop on speed" : ", closed loop on amplitude") : "");
+                        "activate, start again with the same command)\n", s->node, name_state(d->hb.state),
+                applied_v, applied_f,
+                closed_loop ? (d->ex.mode == 1 ? ", closed loop on speed" : ", closed loop on amplitude") : "");
         return EXIT_REJECTED;
     }
-    node_info before, after;
-    if ((rc = get_info(s, &before)))
-        return rc;
-    static feeder_params cal;
-    double tilt;
+    return 0;
+}
+
+typedef struct {
+    double tilt, base_tilt, s0, s1; /* deg; model speeds (mm/s) at the point before and after */
+} speed_fit;
+
+/* The effective tilt for the timed speed at d's point, into *cal. */
+static int calibrate_fit(session *s, const drive_now *d, feeder_params *cal, speed_fit *sf)
+{
     char err[600];
-    if (fit_speed(&base, FIT_SPEED_TILT, v, f, cal_mm_s * 1e-3, &cal, &tilt, err, sizeof err)) {
+    if (fit_speed(&base, FIT_SPEED_TILT, d->v, d->f, cal_mm_s * 1e-3, cal, &sf->tilt, err, sizeof err)) {
         fprintf(stderr, "feederctl: node %u: calibrate-speed: refused at %.1f V, %.2f Hz, %.3f mm/s: %s; nothing changed\n",
-                s->node, v, f, cal_mm_s, err);
+                s->node, d->v, d->f, cal_mm_s, err);
         return EXIT_REJECTED;
     }
-    double base_tilt = base.alpha_rad * 180 / PI, s0 = 0, s1 = 0;
-    if (speed_at(&base, v, f, &s0) || speed_at(&cal, v, f, &s1)) {
-        fprintf(stderr, "feederctl: calibrate-speed: the model has no operating point at %.1f V, %.2f Hz\n", v, f);
+    sf->base_tilt = base.alpha_rad * 180 / PI;
+    if (speed_at(&base, d->v, d->f, &sf->s0) || speed_at(cal, d->v, d->f, &sf->s1)) {
+        fprintf(stderr, "feederctl: calibrate-speed: the model has no operating point at %.1f V, %.2f Hz\n", d->v, d->f);
         return EXIT_REJECTED;
     }
-    static gen_set g;
-    if ((rc = generate(&cal, before.tick_hz, &g)))
-        return rc;
-    /* the running set should be FITTED.ini's (commissioned): say so if its
-     * resonance is not the file's (the tilt does not move the resonance) */
-    if (fabs(before.set_resonance_hz - g.resonance_hz) > 0.005 * g.resonance_hz)
-        fprintf(stderr, "feederctl: note: node %u runs a set for %.2f Hz, %s is a %.2f Hz feeder: is it the node's "
-                        "commissioned file?\n", s->node, before.set_resonance_hz, a->params, g.resonance_hz);
-    if (running && (rc = stop_and_wait(s)))
-        return rc;
-    double upload_s;
-    if ((rc = upload_activate(s, &g, &after, &upload_s)))
-        return rc;
-    const char *how = NULL;
-    if (running && (rc = restart(s, &st, &ex, have_ext, &how)))
-        return rc;
+    return 0;
+}
+
+static int calibrate_files(session *s, const calibrate_args *a, const drive_now *d, const feeder_params *cal,
+                           const speed_fit *sf, const gen_set *g, uint32_t tick_hz)
+{
+    int rc;
     if (a->out) {
         char header[2000];
         snprintf(header, sizeof header,
@@ -528,34 +556,67 @@ int calibrate_run(session *s, const calibrate_args *a)
                  "- [beam] tilt_deg = %.6f (BASE %.6f): the sensor sees the amplitude, not the tilt or the\n"
                  "  restitution; this effective tilt stands in for both.\n"
                  "Coefficient set 0x%08lX (CRC 0x%08lX) for the %lu Hz tick uploaded and activated.",
-                 a->params, cal_mm_s, s->node, cal_mm_s, v, f, s0, tilt, base_tilt, (unsigned long)g.id,
-                 (unsigned long)g.crc, (unsigned long)before.tick_hz);
-        if ((rc = write_file(a->out, NULL, 0, &cal, header)))
+                 a->params, cal_mm_s, s->node, cal_mm_s, d->v, d->f, sf->s0, sf->tilt, sf->base_tilt,
+                 (unsigned long)g->id, (unsigned long)g->crc, (unsigned long)tick_hz);
+        if ((rc = write_file(a->out, NULL, 0, cal, header)))
             return rc;
     }
-    if (a->blob && (rc = write_file(a->blob, g.blob, CG_BLOB_BYTES, NULL, NULL)))
+    if (a->blob && (rc = write_file(a->blob, g->blob, CG_BLOB_BYTES, NULL, NULL)))
         return rc;
+    return 0;
+}
+
+static void calibrate_print(session *s, const calibrate_args *a, const drive_now *d, const speed_fit *sf,
+                            const node_info *before, const node_info *after, double upload_s, const char *how)
+{
     if (a->json) {
         printf("{\"node\": %u, \"parameter\": \"tilt_deg\", \"value\": %.6f, \"base_value\": %.6f, \"voltage_v\": %.1f, "
                "\"freq_hz\": %.2f, \"timed_mm_s\": %.4f, \"base_speed_mm_s\": %.4f, \"speed_mm_s\": %.4f, "
                "\"set_id\": %lu, \"set_crc\": %lu, \"previous_set_id\": %lu, \"upload_s\": %.3f, \"restarted\": %s",
-               s->node, tilt, base_tilt, v, f, cal_mm_s, s0, s1, (unsigned long)after.set_id,
-               (unsigned long)after.set_crc, (unsigned long)before.set_id, upload_s, how ? "true" : "false");
+               s->node, sf->tilt, sf->base_tilt, d->v, d->f, cal_mm_s, sf->s0, sf->s1, (unsigned long)after->set_id,
+               (unsigned long)after->set_crc, (unsigned long)before->set_id, upload_s, how ? "true" : "false");
         if (how)
             printf(", \"restart\": \"%s\"", how);
         if (a->out)
             printf(", \"out\": \"%s\"", a->out);
         printf("}\n");
-        return 0;
+        return;
     }
     printf("node %u: calibrate-speed: timed %.3f mm/s at %.1f V, %.2f Hz; the model said %.3f mm/s\n", s->node,
-           cal_mm_s, v, f, s0);
-    printf("node %u: effective tilt_deg %.4f -> %.4f (model speed there now %.3f mm/s)\n", s->node, base_tilt, tilt, s1);
+           cal_mm_s, d->v, d->f, sf->s0);
+    printf("node %u: effective tilt_deg %.4f -> %.4f (model speed there now %.3f mm/s)\n", s->node, sf->base_tilt,
+           sf->tilt, sf->s1);
     printf("node %u: coefficient set 0x%08lX -> 0x%08lX (CRC 0x%08lX): uploaded in %.2f s and running%s%s\n", s->node,
-           (unsigned long)before.set_id, (unsigned long)after.set_id, (unsigned long)after.set_crc, upload_s,
+           (unsigned long)before->set_id, (unsigned long)after->set_id, (unsigned long)after->set_crc, upload_s,
            how ? "; drive restarted with " : "", how ? how : "");
     if (how)
         fprintf(stderr, "feederctl: note: the restarted drive stops after cmd_timeout_ms without a command "
                         "(feederctl ... monitor --keep-alive)\n");
+}
+
+int calibrate_run(session *s, const calibrate_args *a)
+{
+    static feeder_params cal;
+    static gen_set g;
+    drive_now d;
+    speed_fit sf;
+    node_info before, after;
+    int rc = calibrate_point(s, a, &d);
+    if (rc || (rc = get_info(s, &before)) || (rc = calibrate_fit(s, &d, &cal, &sf)) ||
+        (rc = generate(&cal, before.tick_hz, &g)))
+        return rc;
+    /* the running set should be FITTED.ini's (commissioned): say so if its
+     * resonance is not the file's (the tilt does not move the resonance) */
+    if (fabs(before.set_resonance_hz - g.resonance_hz) > 0.005 * g.resonance_hz)
+        fprintf(stderr, "feederctl: note: node %u runs a set for %.2f Hz, %s is a %.2f Hz feeder: is it the node's "
+                        "commissioned file?\n", s->node, before.set_resonance_hz, a->params, g.resonance_hz);
+    /* the drive off for as short as it can be: stop, the set, the same command again */
+    double upload_s;
+    const char *how = NULL;
+    if ((d.running && (rc = stop_and_wait(s))) || (rc = upload_activate(s, &g, &after, &upload_s)) ||
+        (d.running && (rc = restart(s, &d.st, &d.ex, d.have_ext, &how))) ||
+        (rc = calibrate_files(s, a, &d, &cal, &sf, &g, before.tick_hz)))
+        return rc;
+    calibrate_print(s, a, &d, &sf, &before, &after, upload_s, how);
     return 0;
 }

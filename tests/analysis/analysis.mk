@@ -53,7 +53,8 @@ export AN_DIR := $(AN)
 export AN_HOST_GEN := $(HOST)/gen
 export AN_FW_SRC := $(FIRMWARE_LIB_SRC)
 export AN_FW_MAIN := firmware/main.c
-export AN_HOSTSIM_SRC := $(HOSTSIM_SRC) host-sim/main.c host-sim/can_bridge.c host-sim/feederctl.c
+export AN_HOSTSIM_SRC := $(HOSTSIM_SRC) host-sim/main.c host-sim/can_bridge.c host-sim/feederctl.c \
+                         host-sim/feederctl_commission.c
 export AN_MODEL_SRC := $(MODEL_SRC) model/cli/feeder_model.c
 export AN_CAN_SRC := $(CAN_SRC)
 export AN_F405_BOARD_SRC := $(F405_BOARD_SRC)
