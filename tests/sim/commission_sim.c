@@ -234,8 +234,10 @@ int commission_sim(const commission_options *o, commission_result *r, char *err,
         if (fit_beam(&base, pts, n, &r->fit, why, sizeof why))
             return failed(err, errlen, "fit (%d modes): refused: %s", base.n_modes, why);
         r->modes = base.n_modes;
-        if (codegen_compute(&r->fit.fitted, &co, &c, NULL, why, sizeof why) == 0)
+        if (codegen_compute(&r->fit.fitted, &co, &c, NULL, why, sizeof why) == 0) {
+            r->modes = (int)c.n_modes; /* codegen leaves out modes beyond the set's w format */
             break;
+        }
         /* a mode the set's format can not hold (commission_sim.h): BASE
          * with one assumed mode less, fitted again */
         if (base.n_modes <= 1 || strstr(why, "does not fit int32") == NULL)

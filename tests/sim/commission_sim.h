@@ -63,7 +63,7 @@ typedef struct {
     double sweep_s;             /* SweepStart to SweepResult, simulated s */
     double measured_resonance_hz; /* SweepResult */
     fit_result fit;             /* fit_beam's (the last fit, with modes assumed modes) */
-    int modes;                  /* BASE's assumed modes the set was made with */
+    int modes;                  /* the modes in the set (codegen leaves out those beyond its w format) */
     char codegen_refused[600];  /* codegen's refusal with more modes ("" none) */
     uint32_t set_id, set_crc;   /* the blob's header */
     double set_resonance_hz;    /* the blob's (codegen's beam_resonance_hz of the fitted feeder) */

@@ -34,10 +34,11 @@
  *    SetSpeed at 250 Hz is refused near-resonance; the loop runs at 245 Hz;
  *  - 400 Hz plant: at 250 Hz, 250 V (Vmax) move the part 2.4 mm/s (the
  *    model): SetSpeed 10 mm/s at 250 Hz runs at Vmax flagged `saturated`;
- *    the loop runs at 280 Hz (10 mm/s at ~190 V).
- * And where the set can not hold the plant's third mode (360 and 400 Hz
- * plants: commission_sim.h, 2-mode sets), the tracked resonance is held to
- * 3 % instead of 1 % (the 400 Hz plant at 280 Hz: -2.5 %), printed.
+ *    the loop runs at 300 Hz (10 mm/s at ~145 V): at 280 Hz (0.70 x its
+ *    resonance, lightly damped) the phase is too small for the tracking's
+ *    1 % (-1.8 %); at 300 Hz it holds (0.9 %).
+ * The stiff plants' sets hold 2 modes (codegen leaves out the third,
+ * beyond the set's w format; commission_sim prints the count).
  * f_max is configured to 480 Hz (SetParam) so that a feeder up to 400 Hz
  * can be driven near its guard: the guard, not f_max, is what refuses.
  *
@@ -82,7 +83,7 @@ static const plant_case PLANTS[] = {
     {"tests/params/plants/plant-280hz-heavy-weak.ini", "280 Hz", 250, {120, 180}, 250, AT250_RUNS},
     {"tests/params/plants/plant-300hz-lightly-damped.ini", "300 Hz", 250, {100, 120}, 250, AT250_RUNS},
     {"tests/params/plants/plant-360hz-stiff-strong.ini", "360 Hz", 250, {165, 180}, 250, AT250_RUNS},
-    {"tests/params/plants/plant-400hz-light-stiff.ini", "400 Hz", 280, {220, 250}, 280, AT250_SATURATED},
+    {"tests/params/plants/plant-400hz-light-stiff.ini", "400 Hz", 280, {220, 250}, 300, AT250_SATURATED},
 };
 
 #define SPEED_MM_S 10.0
@@ -430,16 +431,14 @@ static void closed_loop(const plant_case *pc)
            "tracked %.2f Hz at the end, worst %.3f %% off the plant's peak; %.1f V\n",
            pc->name, p0, p1, sum / 12, 100 * worst_ramp, tracked_hz(), 100 * worst_tr, status().voltage_dV / 10.0);
     assert_true(worst_ramp < 0.05);
-    /* 1 %; except where the set could not hold the plant's third mode
-     * (commission_sim.h: the 360 and 400 Hz plants get 2-mode sets): the
-     * mode the set lacks is not in the model's phase, and far below a
-     * lightly damped resonance (400 Hz plant at 280 Hz: 6 deg of phase)
-     * that biases the mapping low (-2.5 %, the safe side for the guard).
-     * Stated, printed, in README; the remedy is codegen's. */
-    double tr_tol = comm.modes >= sim_plant()->n ? 0.01 : 0.03;
-    if (tr_tol > 0.01)
-        printf("  %s plant: a %d-mode set on a %d-mode plant: tracking held to %.0f %%, not 1 %%\n", pc->name,
-               comm.modes, sim_plant()->n, 100 * tr_tol);
+    /* 1 % on every plant. The stiff plants' sets hold 2 modes (codegen
+     * leaves out the third, beyond the set's w format); far below a lightly
+     * damped resonance the phase is small and the mapping ill-conditioned
+     * (the 400 Hz plant at 280 Hz, 0.70 x its resonance: -1.8 %), so that
+     * plant's loop runs at 300 Hz (0.75 x: 0.9 %). */
+    double tr_tol = 0.01;
+    if (comm.modes < sim_plant()->n)
+        printf("  %s plant: a %d-mode set on a %d-mode plant\n", pc->name, comm.modes, sim_plant()->n);
     assert_true(worst_tr < tr_tol);
     sim_set_bus_sag(0.10);
     worst = worst_window(SPEED_MM_S, 1.0, &mean);
