@@ -55,6 +55,7 @@ include tests/vm/vm.mk
 -include host-sim/host-sim.mk
 -include host-sim/can/can.mk
 -include boards/boards.mk
+-include tests/boot/boot.mk
 -include tests/e2e/e2e.mk
 -include tests/sim/sim.mk
 -include tests/analysis/analysis.mk

@@ -4,22 +4,18 @@
 #include <stdbool.h>
 
 #include "../hal/hal_nvm.h"
+#include "crc32.h"
 
 #define COMMIT_WORD 0x46454544u /* "DEEF": written last */
 
 /* word offsets within a slot */
 enum { W_SEQ = 0, W_LEN = 1, W_PAYLOAD = 2 };
 
+/* The project's one CRC-32 (firmware/crc32.c); kept under this name for
+ * its callers. */
 uint32_t cfg_store_crc32(uint32_t crc, const void *data, uint32_t len)
 {
-    const uint8_t *p = data;
-    crc = ~crc;
-    for (uint32_t i = 0; i < len; i++) {
-        crc ^= p[i];
-        for (int k = 0; k < 8; k++)
-            crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
-    }
-    return ~crc;
+    return crc32_update(crc, data, len);
 }
 
 static uint32_t word_at(unsigned slot, uint32_t w)

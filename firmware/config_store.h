@@ -29,7 +29,8 @@ int cfg_store_load(uint32_t *words, uint32_t max_words);
  * failed (erase, program or read-back): the previous record still stands. */
 int cfg_store_save(const uint32_t *words, uint32_t n_words);
 
-/* CRC-32 (IEEE 802.3, reflected, as zlib's crc32). */
+/* CRC-32 (IEEE 802.3, reflected, as zlib's crc32): firmware/crc32.h's
+ * crc32_update under the name its callers know. */
 uint32_t cfg_store_crc32(uint32_t crc, const void *data, uint32_t len);
 
 #endif
