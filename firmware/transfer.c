@@ -1,16 +1,14 @@
 /* transfer.c - see transfer.h. */
 #include "transfer.h"
 
-#include "app.h"
-#include "config_store.h"
-#include "control.h"
+#include "../hal/hal_time.h"
+#include "crc32.h"
 
 typedef struct {
     transfer_status st;
     const transfer_sink *sink;    /* of the transfer receiving (or the last one) */
     uint32_t expected_crc;        /* Begin's TotalCrc32 */
-    uint32_t last_rx;             /* app_ticks() of the last accepted frame */
-    uint32_t timeout_ticks;
+    uint32_t last_rx;             /* hal_time_us() of the last accepted frame or sink call's end */
     uint32_t fill;                /* bytes in block (0..TRANSFER_BLOCK_BYTES) */
     bool resync_sent;             /* a gap/duplicate was answered: silent until one in order */
     uint8_t block[TRANSFER_BLOCK_BYTES];
@@ -41,15 +39,20 @@ void transfer_reset(void)
     if (T.st.state == TRANSFER_RECEIVING)
         finish(TRANSFER_IDLE, TRANSFER_ERR_RESET, SUP_OK);
     T = (transfer_ctx){0};
-    T.timeout_ticks = control()->c->tick_hz / 1000u * TRANSFER_TIMEOUT_MS;
 }
 
-/* The flash writes block and need the outputs off (hal_nvm.h). */
+/* The flash writes block and need the outputs off (hal_nvm.h): the image's
+ * transfer_may_write says when. */
 static bool drive_idle(void)
 {
-    sup_status s;
-    sup_get_status(&s);
-    return s.state == SUP_IDLE;
+    return transfer_may_write();
+}
+
+/* The host's silence counts from now: after a frame, and after each sink
+ * call (an erase inside one takes up to 2 s, which is not silence). */
+static void heard(void)
+{
+    T.last_rx = hal_time_us();
 }
 
 sup_reject transfer_begin(uint8_t target, uint32_t length, uint32_t crc32)
@@ -68,8 +71,7 @@ sup_reject transfer_begin(uint8_t target, uint32_t length, uint32_t crc32)
     T.expected_crc = crc32;
     T.fill = 0;
     T.resync_sent = false;
-    /* from now: the sink's begin may have erased for a while */
-    T.last_rx = app_ticks();
+    heard(); /* from now: the sink's begin may have erased for a while */
     return SUP_OK;
 }
 
@@ -87,6 +89,7 @@ static bool flush(void)
     if (end > T.st.length)
         end = T.st.length;
     sup_reject r = T.sink->write(end - T.fill, T.block, T.fill);
+    heard();
     if (r != SUP_OK) {
         finish(TRANSFER_ERROR, TRANSFER_ERR_WRITE, r);
         return false;
@@ -108,7 +111,7 @@ sup_reject transfer_data(uint32_t segment, const uint8_t data[TRANSFER_SEGMENT_B
     for (uint32_t i = n; i < TRANSFER_SEGMENT_BYTES; i++)
         if (data[i])
             return SUP_REJ_BAD_VALUE;
-    T.last_rx = app_ticks();
+    heard();
     if (segment != T.st.next_segment) {
         /* a gap (a lost frame) or a duplicate (a lost ack): tell the host
          * where to go on, once; the rest of its window is silent */
@@ -122,7 +125,7 @@ sup_reject transfer_data(uint32_t segment, const uint8_t data[TRANSFER_SEGMENT_B
     for (uint32_t i = 0; i < n; i++)
         T.block[T.fill + i] = data[i];
     T.fill += n;
-    T.st.crc = cfg_store_crc32(T.st.crc, data, n);
+    T.st.crc = crc32_update(T.st.crc, data, n);
     T.st.next_segment++;
     if (T.st.next_segment % TRANSFER_WINDOW == 0 || T.st.next_segment == T.st.segments) {
         (void)flush(); /* a failure is the ERROR state, acknowledged too */
@@ -148,6 +151,7 @@ sup_reject transfer_end(void)
         return SUP_OK;
     }
     sup_reject r = T.sink->commit();
+    heard();
     if (r != SUP_OK)
         finish(TRANSFER_ERROR, TRANSFER_ERR_COMMIT, r);
     else
@@ -164,7 +168,7 @@ void transfer_abort(void)
 void transfer_query(void)
 {
     if (T.st.state == TRANSFER_RECEIVING)
-        T.last_rx = app_ticks();
+        heard();
 }
 
 bool transfer_poll(void)
@@ -172,7 +176,7 @@ bool transfer_poll(void)
     if (T.st.state != TRANSFER_RECEIVING)
         return false;
     /* signed, as protocol.c's due(): a frame stamped after this poll began */
-    if ((int32_t)(app_ticks() - (T.last_rx + T.timeout_ticks)) < 0)
+    if ((int32_t)(hal_time_us() - (T.last_rx + TRANSFER_TIMEOUT_MS * 1000u)) < 0)
         return false;
     finish(TRANSFER_ERROR, TRANSFER_ERR_TIMEOUT, SUP_OK);
     return true;

@@ -26,8 +26,15 @@
  * flash words), each write TRANSFER_BLOCK_BYTES long except the last.
  *
  * Contexts: transfer_register INIT; everything else BACKGROUND (from
- * protocol.c's handler). Never in the tick; no allocation; every call is
- * bounded (one block copy, one sink call). Time in app_ticks(). */
+ * protocol.c's handler, or the bootloader's). Never in the tick; no
+ * allocation; every call is bounded (one block copy, one sink call).
+ *
+ * Linkable without the application (the bootloader uses it): time is
+ * hal_time_us() (the timeout counts from the last accepted frame, Query,
+ * or the return of a sink call: an erase inside one is not the host's
+ * silence), and whether the sinks may write now is transfer_may_write(),
+ * which the image provides (the application's firmware/transfer_gate.c:
+ * the drive IDLE; the bootloader's: always, it drives nothing). */
 #ifndef FW_TRANSFER_H
 #define FW_TRANSFER_H
 
@@ -96,6 +103,11 @@ typedef struct {
 
 /* How a command was answered (TransferAck or nothing). */
 typedef enum { TRANSFER_SILENT = 0, TRANSFER_ANSWER_ACK = 1 } transfer_answer;
+
+/* Provided by the image, not by transfer.c: true while the sinks may
+ * write (flash is programmed with the outputs off). BACKGROUND. Checked at
+ * Begin, before every block's write and before the commit. */
+bool transfer_may_write(void);
 
 /* INIT (before app_init's protocol_init, or host-sim/tests after it):
  * target 1..15 receives into sink (NULL: none). Other targets ignored. */

@@ -3,6 +3,8 @@
 #   test_boot_image    cmocka: a slot's state from its bytes, the boot
 #                      decision over every pair of slot states, the update
 #                      target, 10 000 random bit flips
+#   test_boot_transfer firmware/transfer.c linked without the application (a
+#                      fake clock and may-write gate) into the update writer
 #   test_update_writer cmocka: the update writer on a fake flash (programming
 #                      only clears bits): a cut after each word leaves a
 #                      bootable image, never a runnable partial one
@@ -22,3 +24,10 @@ $(BOOT_TEST_BIN)/test_update_writer: $(HOST)/obj/tests/boot/test_update_writer.o
 	$(HOST_CC) $^ -lcmocka -o $@
 
 TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_update_writer
+
+$(BOOT_TEST_BIN)/test_boot_transfer: $(HOST)/obj/tests/boot/test_boot_transfer.o $(HOST)/obj/firmware/transfer.o \
+                                     $(BOOT_CORE_HOST_OBJ)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ -lcmocka -o $@
+
+TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_transfer

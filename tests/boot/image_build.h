@@ -9,14 +9,14 @@
 
 #include "../../boards/boot/image.h"
 
-static void tb_put32(uint8_t *p, uint32_t v)
+static inline void tb_put32(uint8_t *p, uint32_t v)
 {
     for (int i = 0; i < 4; i++)
         p[i] = (uint8_t)(v >> (8 * i));
 }
 
 static uint32_t tb_rng_state = 12345u;
-static uint32_t tb_rand(void)
+static inline uint32_t tb_rand(void)
 {
     /* xorshift32: reproducible */
     uint32_t x = tb_rng_state;
@@ -29,7 +29,7 @@ static uint32_t tb_rand(void)
 /* The image file's bytes of an image linked for slot at addr, of length
  * bytes (header block included; a multiple of 4), a random body: header
  * 0..47 filled, the rest of the header block erased. */
-static void tb_build_file(uint8_t *img, uint32_t length, uint32_t board, unsigned slot, uint32_t addr,
+static inline void tb_build_file(uint8_t *img, uint32_t length, uint32_t board, unsigned slot, uint32_t addr,
                           const char *version)
 {
     memset(img, 0xFF, HAL_IMAGE_HEADER_BYTES);
@@ -51,12 +51,12 @@ static void tb_build_file(uint8_t *img, uint32_t length, uint32_t board, unsigne
 }
 
 /* Recomputes the header CRC (after a test changed a field on purpose). */
-static void tb_reseal(uint8_t *img)
+static inline void tb_reseal(uint8_t *img)
 {
     tb_put32(img + 44, boot_crc32(0, img, 44));
 }
 
-static void tb_commit(uint8_t *slot_mem, uint32_t commit)
+static inline void tb_commit(uint8_t *slot_mem, uint32_t commit)
 {
     tb_put32(slot_mem + HAL_IMAGE_OFF_COMMIT, commit);
     tb_put32(slot_mem + HAL_IMAGE_OFF_COMMIT_CHECK, ~commit);
