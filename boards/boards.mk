@@ -2,7 +2,9 @@
 #
 #   make firmware BOARD=<board>         the image(s) into build/<board>/, with sizes
 #   make flash BOARD=<board>            program it (the board's flasher, e.g. OpenOCD)
+#   make flash BOARD=<board> VIA=...    over CAN instead: BOARD_FLASH_VIA (below)
 #   make firmware-budget BOARD=<board>  flash/RAM budget, no heap, no floating point
+#                                       (the application, and the bootloader if any)
 #   make board-objs BOARD=<board>       compile the board's own sources only
 #
 # Each boards/<board>/board.mk adds its name to BOARDS and defines
@@ -11,6 +13,7 @@
 #   BOARD_OBJS_<board>     the board's objects (without the firmware)
 #   BOARD_FLASH_<board>    the command that programs the board
 #   BOARD_BUDGET_<board>   "FLASH_MAX RAM_MAX" in bytes
+#   BOARD_BOOT_ELF_<board>, BOARD_BOOT_BUDGET_<board>   the bootloader's (optional)
 
 # The bare-metal toolchain (Debian: gcc-arm-none-eabi, binutils-arm-none-eabi).
 ARM_PREFIX ?= arm-none-eabi-
@@ -23,6 +26,7 @@ ARM_SIZE := $(ARM_PREFIX)size
 ARM_CORTEX_M4 := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
 
 BOARDS :=
+include boards/boot/image.mk
 include $(sort $(wildcard boards/*/board.mk))
 
 -include tests/boards/boards-tests.mk
@@ -40,13 +44,23 @@ endef
 firmware: $(BOARD_IMAGES_$(BOARD))
 	$(board_check)
 
+# make flash BOARD=B VIA=can:socketcan:can0 (or an SLCAN transport): over
+# the bus with feederctl flash, the update file. BOARD_FLASH_VIA is the
+# update-app side's hook (its command, with $(VIA) and the file); until it
+# is set, VIA= is refused rather than silently flashing over OpenOCD.
+BOARD_FLASH_VIA ?=
 flash: $(BOARD_IMAGES_$(BOARD))
 	$(board_check)
+ifeq ($(VIA),)
 	$(BOARD_FLASH_$(BOARD))
+else
+	$(if $(BOARD_FLASH_VIA),$(BOARD_FLASH_VIA),@echo "make flash VIA=$(VIA): no over-CAN flasher (BOARD_FLASH_VIA) in this tree" >&2; exit 2)
+endif
 
-firmware-budget: $(BOARD_ELF_$(BOARD)) boards/check-budget.sh
+firmware-budget: $(BOARD_ELF_$(BOARD)) $(BOARD_BOOT_ELF_$(BOARD)) boards/check-budget.sh
 	$(board_check)
 	ARM_PREFIX=$(ARM_PREFIX) sh boards/check-budget.sh $(BOARD_ELF_$(BOARD)) $(BOARD_BUDGET_$(BOARD))
+	$(if $(BOARD_BOOT_ELF_$(BOARD)),ARM_PREFIX=$(ARM_PREFIX) sh boards/check-budget.sh $(BOARD_BOOT_ELF_$(BOARD)) $(BOARD_BOOT_BUDGET_$(BOARD)))
 
 board-objs: $(BOARD_OBJS_$(BOARD))
 	$(board_check)

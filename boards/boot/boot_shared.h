@@ -22,6 +22,10 @@
 
 #define BOOT_SHARED_MAGIC 0x52485342u /* "BSHR" */
 #define BOOT_SHARED_NONE 0xFFFFFFFFu  /* started_slot: none */
+/* request, the bootloader's own: its previous pass decided to start
+ * started_slot and reset the chip to do so from reset state
+ * (boards/boot/boot_core.h). Never left for the application to see. */
+#define BOOT_SHARED_JUMP 0x504D554Au  /* "JUMP" */
 
 typedef struct {
     uint32_t magic;        /* BOOT_SHARED_MAGIC */
@@ -46,7 +50,7 @@ static inline uint32_t boot_shared_check(uint32_t magic, uint32_t request, uint3
 static inline bool boot_shared_get(const volatile boot_shared *b, uint32_t *request, uint32_t *started_slot)
 {
     uint32_t m = b->magic, r = b->request, s = b->started_slot, c = b->check;
-    if (m != BOOT_SHARED_MAGIC || c != boot_shared_check(m, r, s) || (r != HAL_BOOT_RUN && r != HAL_BOOT_STAY) ||
+    if (m != BOOT_SHARED_MAGIC || c != boot_shared_check(m, r, s) || (r != HAL_BOOT_RUN && r != HAL_BOOT_STAY && r != BOOT_SHARED_JUMP) ||
         (s != 0u && s != 1u && s != BOOT_SHARED_NONE))
         return false;
     *request = r;

@@ -1,0 +1,122 @@
+/* boot_main.c - the qemu-netduinoplus2 bootloader (flash sector 0; the
+ * portable part is boards/boot/boot_core.c).
+ *
+ * As on the real board (boards/stm32f405-feeder/boot/boot_main.c), with
+ * QEMU's differences: no clock set-up (QEMU has no RCC model), the CAN is
+ * the SLCAN adapter on USART1 (hal_can.c, slcan_dev.c: the application's),
+ * no watchdog (QEMU does not model the IWDG; the application's is its own
+ * clock's), node 1 (the application's configuration slots are RAM inside
+ * its own .noinit, which the bootloader does not link: see README), slot A
+ * is flash and read-only to the CPU (its reject can not be written, so it
+ * is never an update target), slot B is SRAM written with flash semantics
+ * (erase = 0xFF, programming only clears bits). QEMU starts with SRAM
+ * zeroed: on a cold start (no shared block yet) slot B is erased, as new
+ * flash would be. */
+#include <stddef.h>
+#include <stdint.h>
+
+#include "boot_cm4.h"
+#include "boot_config.h"
+#include "boot_core.h"
+#include "boot_shared.h"
+#include "core.h"
+#include "fault.h"
+#include "hal_can.h"
+#include "qemu_board.h"
+
+extern const uint8_t __image_slot_a[], __image_slot_a_size[], __image_slot_b_size[];
+extern uint8_t __image_slot_b[];
+extern const uint8_t __sram_start[];
+
+static uint32_t slot_size(unsigned slot)
+{
+    return (uint32_t)(uintptr_t)(slot == 0 ? __image_slot_a_size : __image_slot_b_size);
+}
+
+static int f_erase(void *ctx, unsigned slot)
+{
+    (void)ctx;
+    if (slot != 1)
+        return -1; /* slot A: QEMU's flash is read-only to the CPU */
+    for (uint32_t i = 0; i < slot_size(1); i += 4)
+        *(volatile uint32_t *)(void *)(__image_slot_b + i) = 0xFFFFFFFFu;
+    return 0;
+}
+
+static int f_program(void *ctx, unsigned slot, uint32_t off, const void *data, uint32_t len)
+{
+    (void)ctx;
+    if (slot != 1 || off > slot_size(1) || len > slot_size(1) - off || (off | len) & 3u)
+        return -1;
+    const uint8_t *d = data;
+    for (uint32_t i = 0; i < len; i += 4) {
+        volatile uint32_t *w = (volatile uint32_t *)(void *)(__image_slot_b + off + i);
+        uint32_t v = (uint32_t)d[i] | (uint32_t)d[i + 1] << 8 | (uint32_t)d[i + 2] << 16 | (uint32_t)d[i + 3] << 24;
+        *w &= v; /* flash semantics: programming only clears bits */
+        if (*w != v)
+            return -1; /* not erased where v has ones: as flash.c's read-back */
+    }
+    return 0;
+}
+
+static int f_read(void *ctx, unsigned slot, uint32_t off, void *data, uint32_t len)
+{
+    (void)ctx;
+    if (slot >= HAL_IMAGE_SLOTS || off > slot_size(slot) || len > slot_size(slot) - off)
+        return -1;
+    const uint8_t *p = (slot == 0 ? __image_slot_a : __image_slot_b) + off;
+    uint8_t *d = data;
+    for (uint32_t i = 0; i < len; i++)
+        d[i] = p[i];
+    return 0;
+}
+
+static const upd_flash slots = {.ctx = NULL, .erase = f_erase, .program = f_program, .read = f_read};
+
+static void reset(void)
+{
+    stm32f4_reset_now();
+}
+
+static void no_watchdog(void)
+{
+}
+
+/* The bootloader drives nothing. */
+void stm32f4_board_safe_outputs(void)
+{
+}
+
+int main(void)
+{
+    const boot_board b = {
+        .board_id = HAL_IMAGE_BOARD_QEMU_NETDUINOPLUS2,
+        .board_name = QEMU_BOARD_NAME,
+        .version = FW_VERSION,
+        .slot_addr = {(uint32_t)(uintptr_t)__image_slot_a, (uint32_t)(uintptr_t)__image_slot_b},
+        .slot_size = {slot_size(0), slot_size(1)},
+        .writable = {false, true},
+        .slot_mem = {__image_slot_a, __image_slot_b},
+        .ram_start = (uint32_t)(uintptr_t)__sram_start,
+        .ram_end = (uint32_t)(uintptr_t)__image_slot_b, /* the application's RAM: 32 KiB */
+        .flash = &slots,
+        .kick = no_watchdog,
+        .reset = reset,
+        .start = boot_cm4_start,
+        .shared = &__boot_shared,
+    };
+    uint32_t vtor, sp, pc, req, started;
+    if (boot_early(&b, &vtor, &sp, &pc) >= 0)
+        boot_cm4_start(vtor, sp, pc);
+    if (!boot_shared_get(&__boot_shared, &req, &started))
+        (void)f_erase(NULL, 1); /* cold start: SRAM came up zero */
+
+    qemu_timebase_init();
+    qemu_can_init();
+    const hal_can_filter filters[2] = {{.match = BOOT_DEFAULT_NODE << 5, .mask = 0x7F0}, {.match = 0, .mask = 0x7F0}};
+    if (hal_can_start(BOOT_DEFAULT_BITRATE, filters, 2) != 0) {
+        /* the adapter serves the host either way */
+    }
+    boot_main(&b, BOOT_DEFAULT_NODE);
+    stm32f4_reset_now();
+}
