@@ -28,7 +28,8 @@ $(PROTO_CODEC_OBJ): firmware/protocol.c
 	$(HOST_CC) $(HOST_CFLAGS) -DPROTOCOL_CODEC_ONLY -c $< -o $@
 # (config_store.o: the firmware's CRC-32 for the block transfer's host side,
 # transfer_host.c; its flash calls resolve to host-sim's HAL, never called)
-FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(PROTO_CODEC_OBJ) $(HOST)/obj/firmware/config_store.o
+FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(PROTO_CODEC_OBJ) $(HOST)/obj/firmware/config_store.o \
+                 $(HOST)/obj/firmware/crc32.o
 $(FEEDERCTL): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(HOST)/libcanport.a
 	$(HOST_CC) $^ $(HOST_LDLIBS) -o $@
 

@@ -2,10 +2,13 @@
 # machine (an STM32F405): TIM2 tick, SLCAN on USART1, outputs and sensor as
 # memory. See the README.
 #
-#   make firmware BOARD=qemu-netduinoplus2
-#       build/qemu-netduinoplus2/feeder.elf, .bin, .hex (+ .map), sizes printed
+#   make firmware BOARD=qemu-netduinoplus2 [VERSION=...] [FW_EXTRA_CFLAGS=...] [FW_OUT=dir]
+#       build/qemu-netduinoplus2/: the application for slot A (feeder.elf,
+#       flash) and slot B (feeder-b.elf, SRAM), feeder.update, the
+#       bootloader boot.elf, feeder-factory.bin (boards/boot/image.mk)
 #   make qemu [QEMU_PORT=7010 | PORT=7010]
-#       boots it; USART1 (the SLCAN adapter) on 127.0.0.1:QEMU_PORT
+#       boots the bootloader with the factory slot A; USART1 (the SLCAN
+#       adapter) on 127.0.0.1:QEMU_PORT
 #   make test
 #       runs tests/qemu/test_slcan_dev (host) and tests/qemu/test_qemu_e2e.py
 #
@@ -16,16 +19,17 @@
 QNP2 := qemu-netduinoplus2
 QNP2_DIR := boards/qemu-netduinoplus2
 QNP2_COMMON := boards/stm32f4-common
-QNP2_OUT := $(BUILD)/$(QNP2)
+QNP2_OUT := $(if $(and $(FW_OUT),$(filter $(QNP2),$(BOARD))),$(FW_OUT),$(BUILD)/$(QNP2))
 QNP2_ELF := $(QNP2_OUT)/feeder.elf
-QNP2_MAP := $(QNP2_OUT)/feeder.map
-QNP2_GEN := $(QNP2_OUT)/gen/feeder_coeffs.h
+QNP2_BOOT_ELF := $(QNP2_OUT)/boot.elf
+QNP2_GEN := $(BUILD)/$(QNP2)/gen/feeder_coeffs.h
 
 # From the common code: start-up, faults and reset cause, PRIMASK and the
-# software reset, memcpy & co. Not clock.c (no RCC under QEMU), flash.c /
-# nvm.c (no flash interface), iwdg.c / watchdog.c (no IWDG), timebase.c
-# (TIM2 is the tick here), gpio.c (no GPIO model; nothing to route).
-QNP2_COMMON_SRC := $(addprefix $(QNP2_COMMON)/, startup.c fault.c reset_cause.c core.c libc_mem.c)
+# software reset, memcpy & co, the header block. Not clock.c (no RCC under
+# QEMU), flash.c / nvm.c (no flash interface), iwdg.c / watchdog.c (no
+# IWDG), timebase.c (TIM2 is the tick here), gpio.c (no GPIO model; nothing
+# to route).
+QNP2_COMMON_SRC := $(addprefix $(QNP2_COMMON)/, startup.c fault.c reset_cause.c core.c libc_mem.c image_header.c)
 QNP2_BOARD_SRC := $(QNP2_COMMON_SRC) $(addprefix $(QNP2_DIR)/, hal_board.c hal_tick.c hal_time.c \
                   hal_adc.c hal_nvm.c hal_cset_nvm.c hal_watchdog.c hal_can.c slcan_dev.c)
 QNP2_BOARD_OBJ := $(QNP2_BOARD_SRC:%.c=$(QNP2_OUT)/obj/%.o)
@@ -33,12 +37,14 @@ QNP2_FW_OBJ := $(FIRMWARE_SRC:%.c=$(QNP2_OUT)/obj/%.o)
 
 QNP2_OPT := -O2 -fno-schedule-insns -flto
 QNP2_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) $(QNP2_OPT) -g \
-               -ffunction-sections -fdata-sections -MMD -MP
-QNP2_CPPFLAGS := -Ihal -I$(QNP2_COMMON) -I$(QNP2_DIR) -I$(QNP2_OUT)/gen
+               -ffunction-sections -fdata-sections -MMD -MP $(FW_EXTRA_CFLAGS)
+QNP2_CPPFLAGS := -Ihal -I$(QNP2_COMMON) -I$(QNP2_DIR) -I$(dir $(QNP2_GEN))
 QNP2_LDFLAGS := $(ARM_CORTEX_M4) $(QNP2_OPT) -nostartfiles -nostdlib -Wl,--gc-sections \
-                -Wl,--fatal-warnings -Wl,--print-memory-usage -Wl,-Map=$(QNP2_MAP) \
-                -L$(QNP2_COMMON) -T$(QNP2_DIR)/qemu.ld
-QNP2_LDSCRIPTS := $(QNP2_DIR)/qemu.ld $(QNP2_COMMON)/stm32f405xg-memory.ld $(QNP2_COMMON)/sections.ld
+                -Wl,--fatal-warnings -Wl,--print-memory-usage \
+                -L$(QNP2_COMMON) -L$(QNP2_DIR) -T$(QNP2_DIR)/qemu.ld
+QNP2_LDLIBS := -lgcc
+QNP2_LDSCRIPTS := $(QNP2_DIR)/qemu.ld $(QNP2_DIR)/slots.ld $(QNP2_DIR)/keep.ld $(QNP2_COMMON)/stm32f405xg-memory.ld \
+                  $(QNP2_COMMON)/sections.ld
 
 # memcpy & co and the start-up: GCC would turn their loops back into calls
 # (memcpy's own, and the reset handler's before .data exists); outside
@@ -46,30 +52,42 @@ QNP2_LDSCRIPTS := $(QNP2_DIR)/qemu.ld $(QNP2_COMMON)/stm32f405xg-memory.ld $(QNP
 QNP2_NOLTO := $(addprefix $(QNP2_OUT)/obj/$(QNP2_COMMON)/, libc_mem.o startup.o)
 $(QNP2_NOLTO): QNP2_CFLAGS += -fno-lto -fno-tree-loop-distribute-patterns
 
-$(QNP2_OUT)/obj/%.o: %.c
+$(QNP2_OUT)/obj/%.o: %.c $(QNP2_OUT)/flags.stamp
 	@mkdir -p $(@D)
 	$(ARM_CC) $(QNP2_CFLAGS) $(QNP2_CPPFLAGS) -c $< -o $@
 
 $(QNP2_FW_OBJ) $(QNP2_BOARD_OBJ): | $(QNP2_GEN)
 
-$(QNP2_ELF): $(QNP2_BOARD_OBJ) $(QNP2_FW_OBJ) $(QNP2_LDSCRIPTS)
-	$(if $(FIRMWARE_SRC),,$(error $@ needs the firmware: FIRMWARE_SRC is empty (firmware/firmware.mk)))
-	$(ARM_CC) $(QNP2_LDFLAGS) $(QNP2_BOARD_OBJ) $(QNP2_FW_OBJ) -lgcc -o $@
-	$(ARM_SIZE) $@
+# ---- the bootloader (sector 0): boards/boot/ and this board's SLCAN ----
+QNP2_BOOT_SRC := $(QNP2_DIR)/boot/boot_main.c $(BOOT_PORTABLE_SRC) \
+                 $(addprefix $(QNP2_COMMON)/, startup.c fault.c reset_cause.c libc_mem.c) \
+                 $(addprefix $(QNP2_DIR)/, hal_can.c slcan_dev.c hal_time.c)
+QNP2_BOOT_OBJ := $(QNP2_BOOT_SRC:%.c=$(QNP2_OUT)/boot-obj/%.o)
+QNP2_BOOT_CPPFLAGS := -Ihal -I$(QNP2_COMMON) -I$(QNP2_DIR) -Iboards/boot
+QNP2_BOOT_LDFLAGS := $(ARM_CORTEX_M4) $(BOOT_OPT) -nostartfiles -nostdlib -Wl,--gc-sections -Wl,--fatal-warnings \
+                     -Wl,--print-memory-usage -L$(QNP2_COMMON) -L$(QNP2_DIR) -T$(QNP2_DIR)/boot/boot.ld
+QNP2_BOOT_LDSCRIPTS := $(QNP2_DIR)/boot/boot.ld $(QNP2_DIR)/slots.ld $(QNP2_DIR)/keep.ld $(QNP2_COMMON)/stm32f405xg-memory.ld \
+                       $(QNP2_COMMON)/sections.ld
+QNP2_BOOT_NOLTO := $(addprefix $(QNP2_OUT)/boot-obj/$(QNP2_COMMON)/, libc_mem.o startup.o)
+$(QNP2_BOOT_NOLTO): BOOT_CFLAGS += -fno-tree-loop-distribute-patterns -fno-lto
+$(QNP2_OUT)/boot-obj/%.o: %.c $(QNP2_OUT)/flags.stamp
+	@mkdir -p $(@D)
+	$(ARM_CC) $(BOOT_CFLAGS) $(QNP2_BOOT_CPPFLAGS) -c $< -o $@
 
-$(QNP2_OUT)/feeder.bin: $(QNP2_ELF)
-	$(ARM_OBJCOPY) -O binary --gap-fill 0xff $< $@
-
-$(QNP2_OUT)/feeder.hex: $(QNP2_ELF)
-	$(ARM_OBJCOPY) -O ihex $< $@
+$(eval $(call flags_stamp,$(QNP2_OUT)/flags.stamp,$(QNP2_CFLAGS) $(QNP2_CPPFLAGS) $(BOOT_CFLAGS)))
+# board id 2: hal_image.h HAL_IMAGE_BOARD_QEMU_NETDUINOPLUS2; the slots: slots.ld
+$(eval $(call boot_images,QNP2,2,0x08020000,131072,0x20008000,65536))
 
 BOARDS += $(QNP2)
-BOARD_IMAGES_$(QNP2) := $(QNP2_ELF) $(QNP2_OUT)/feeder.bin $(QNP2_OUT)/feeder.hex
+BOARD_IMAGES_$(QNP2) := $(QNP2_IMAGES)
 BOARD_ELF_$(QNP2) := $(QNP2_ELF)
+BOARD_BOOT_ELF_$(QNP2) := $(QNP2_BOOT_ELF)
 BOARD_OBJS_$(QNP2) := $(QNP2_BOARD_OBJ)
 BOARD_FLASH_$(QNP2) := @echo "qemu-netduinoplus2 is not a board to flash: it runs under QEMU (make qemu)"; exit 2
-# The reference board's budgets: the same MCU, the same firmware.
-BOARD_BUDGET_$(QNP2) := 49152 16384
+# The reference board's budgets: the same MCU, the same firmware (the
+# application's 48 KiB plus its 512-byte header block).
+BOARD_BUDGET_$(QNP2) := 49664 16384
+BOARD_BOOT_BUDGET_$(QNP2) := 16384 16257
 
 # ---- make qemu: boot it, USART1 on a local TCP port ----
 # -icount shift=3,sleep=off: one instruction = 8 ns of virtual time and no
@@ -83,11 +101,16 @@ QEMU_PORT ?= 7010
 ifeq ($(origin PORT),command line)
 QEMU_PORT := $(PORT)
 endif
-QEMU_ARGS = -M netduinoplus2 -nographic -kernel $(QNP2_ELF) -icount shift=3,sleep=off \
+# The bootloader as the kernel (flash sector 0, its vectors at 0), the
+# factory slot A (committed, confirmed) at 0x08020000: as a flashed board
+# starts.
+QEMU_IMAGES := $(QNP2_BOOT_ELF) $(QNP2_OUT)/feeder-factory.bin
+QEMU_ARGS = -M netduinoplus2 -nographic -kernel $(QNP2_BOOT_ELF) \
+            -device loader,file=$(QNP2_OUT)/feeder-factory.bin,addr=0x08020000,force-raw=on -icount shift=3,sleep=off \
             -serial tcp:127.0.0.1:$(QEMU_PORT),server,nowait -monitor stdio
 
 .PHONY: qemu
-qemu: $(QNP2_ELF)
+qemu: $(QEMU_IMAGES)
 	@echo "qemu: USART1 (the SLCAN adapter) on 127.0.0.1:$(QEMU_PORT)"
 	@echo "  python-can: can.Bus(interface='slcan', channel='socket://127.0.0.1:$(QEMU_PORT)', bitrate=500000, sleep_after_open=0)"
 	@echo "  the QEMU monitor is on this terminal: 'quit' ends it, 'system_reset' resets the MCU"
@@ -106,4 +129,4 @@ $(QNP2_SLCAN_TEST): tests/qemu/test_slcan_dev.c $(QNP2_DIR)/slcan_dev.c $(QNP2_D
 TEST_PROGRAMS += $(QNP2_SLCAN_TEST)
 TEST_SCRIPTS += tests/qemu/test_qemu_e2e.py tests/qemu/test_qemu_coeffs.sh
 # The end-to-end test's inputs, built before the tests start.
-test-programs: $(QNP2_SLCAN_TEST) $(QNP2_ELF) $(HOST)/host-sim $(HOST)/feederctl $(FEEDER_MODEL)
+test-programs: $(QNP2_SLCAN_TEST) $(QNP2_ELF) $(QEMU_IMAGES) $(HOST)/host-sim $(HOST)/feederctl $(FEEDER_MODEL)

@@ -22,6 +22,11 @@
  * under QEMU the host's bytes then wait in QEMU's socket (no loss); on
  * silicon a host must not outrun 115200 bit/s.
  *
+ * The channel's state (open, listen-only, closed) outlives a reset of the
+ * MCU, as a real adapter's would (keep.ld: a fixed address the bootloader
+ * and the application share), so a host that opened it while the
+ * bootloader ran keeps talking to the image it starts.
+ *
  * With the channel closed there is nobody on the bus: hal_can_send()
  * accepts and drops the frame (counted in qemu_diag.can_unheard). */
 #include <stdatomic.h>
@@ -45,6 +50,15 @@ enum {
 _Static_assert((RXQ_FRAMES & (RXQ_FRAMES - 1)) == 0, "power of two");
 _Static_assert((TXQ_BYTES & (TXQ_BYTES - 1)) == 0, "power of two");
 _Static_assert((RPL_BYTES & (RPL_BYTES - 1)) == 0, "power of two");
+
+/* The channel's mode across resets (keep.ld). */
+#define KEEP_MAGIC 0x4E41434Bu /* "KCAN" */
+typedef struct {
+    uint32_t magic;
+    uint32_t mode;               /* slcan_dev_mode */
+    uint32_t check;              /* ~(magic ^ mode) */
+} slcan_keep;
+__attribute__((section(".slcan_keep"))) static volatile slcan_keep keep;
 
 /* Interrupt state. */
 static slcan_dev dev;
@@ -75,6 +89,9 @@ static volatile uint32_t host_lost;      /* BACKGROUND: frames the host missed *
 void qemu_can_init(void)
 {
     slcan_dev_init(&dev);
+    if (keep.magic == KEEP_MAGIC && keep.check == ~(KEEP_MAGIC ^ keep.mode) &&
+        (keep.mode == SLCAN_DEV_OPEN || keep.mode == SLCAN_DEV_LISTEN))
+        dev.mode = (uint8_t)keep.mode;
     dev_mode = dev.mode;
     qemu_usart_regs *u = QEMU_USART1;
     reg_set(&STM32F4_RCC->APB2ENR, QEMU_RCC_APB2ENR_USART1EN);
@@ -131,6 +148,9 @@ static void rx_byte(uint8_t b)
     if (!slcan_dev_feed(&dev, b, &o))
         return;
     dev_mode = dev.mode;
+    keep.mode = dev.mode;
+    keep.check = ~(KEEP_MAGIC ^ (uint32_t)dev.mode);
+    keep.magic = KEEP_MAGIC;
     if (o.has_frame)
         bus_frame(&o.frame);
     if (o.stop_tick && !qemu_tick_stop())

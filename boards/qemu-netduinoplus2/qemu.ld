@@ -25,6 +25,7 @@ ASSERT(ORIGIN(IMAGE) == (IMAGE_SLOT == 0 ? IMAGE_SLOT_A : IMAGE_SLOT_B), "IMAGE 
 ASSERT(ORIGIN(RAM) + LENGTH(RAM) <= IMAGE_SLOT_B, "the application's RAM ends below slot B")
 
 INCLUDE sections.ld
+INCLUDE keep.ld
 
 /* The coefficient-set slots (hal_cset_nvm.c): the flash sectors 3 and 4
  * of the real board, emulated in RAM as the configuration slots are, but

@@ -13,13 +13,15 @@
 #      issue 9): while feederctl reports that it has none, step 3 is
 #      reported as SKIP, and steps 1-2 still decide the result.
 # Usage: tests/qemu/test_qemu_coeffs.sh. Needs build/qemu-netduinoplus2/
-# feeder.elf, build/host/feederctl, build/host/feeder-model, qemu-system-arm.
+# boot.elf and feeder-factory.bin, build/host/feederctl, build/host/feeder-model, qemu-system-arm.
 set -u
 cd "$(dirname "$0")/../.."
-ELF=build/qemu-netduinoplus2/feeder.elf
+# as a flashed board starts: the bootloader, the factory slot A (issue 10)
+BOOT=build/qemu-netduinoplus2/boot.elf
+FACTORY=build/qemu-netduinoplus2/feeder-factory.bin
 FC=build/host/feederctl
 FM=build/host/feeder-model
-for b in "$ELF" "$FC" "$FM"; do
+for b in "$BOOT" "$FACTORY" "$FC" "$FM"; do
 	[ -e "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
 PY=/usr/bin/python3
@@ -37,7 +39,8 @@ pass() { echo "PASS: $*"; }
 port() { $PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
 SER=$(port)
 MON=$(port)
-qemu-system-arm -M netduinoplus2 -nographic -kernel "$ELF" -icount shift=3,sleep=off \
+qemu-system-arm -M netduinoplus2 -nographic -kernel "$BOOT" \
+	-device "loader,file=$FACTORY,addr=0x08020000,force-raw=on" -icount shift=3,sleep=off \
 	-serial "tcp:127.0.0.1:$SER,server,nowait" -monitor "tcp:127.0.0.1:$MON,server,nowait" >"$tmp/qemu.out" 2>&1 &
 qpid=$!
 C=(--can "slcan-tcp:127.0.0.1:$SER" --timeout-ms 5000)
@@ -58,12 +61,21 @@ fc() {
 	return "$rc"
 }
 info() { fc info "$@"; }
+# until the application answers info (after a reset the bootloader runs
+# first: its window, then the jump; it answers only part of DeviceInfo)
+app_info() {
+	for _ in $(seq 20); do
+		info "$@" && return 0
+		sleep 0.5
+	done
+	return 1
+}
 
 # ---- 1. info ----
 "$FM" codegen --params model/params/chao2007.ini --tick-hz 40000 --blob "$tmp/builtin.bin" --json >"$tmp/cg.json" ||
 	fail "feeder-model codegen --blob"
 want_id=$($PY -c 'import json, sys; print("0x%08X" % json.load(open(sys.argv[1]))["set_crc"])' "$tmp/cg.json")
-if info; then
+if app_info; then
 	grep -q "^node 1: firmware 0.0.0-dev on qemu-netduinop, tick 40000 Hz$" "$tmp/out" &&
 		grep -q "^node 1: coefficient set: built-in, id $want_id, CRC $want_id, resonance 330.00 Hz; stored set: none$" "$tmp/out" &&
 		pass "info: $(tr '\n' ' ' <"$tmp/out")" || fail "info: $(cat "$tmp/out")"
@@ -105,7 +117,7 @@ else
 		pass "info after activation: $(tr '\n' ' ' <"$tmp/out")" || fail "info after activation: $(cat "$tmp/out")"
 	printf 'system_reset\n' | $PY -c 'import socket, sys, time; s = socket.create_connection(("127.0.0.1", int(sys.argv[1]))); time.sleep(0.3); s.sendall(sys.stdin.buffer.read()); time.sleep(0.5)' "$MON"
 	sleep 1
-	info && grep -q "coefficient set: stored, id 0x00C0FFEE" "$tmp/out" &&
+	app_info && grep -q "coefficient set: stored, id 0x00C0FFEE" "$tmp/out" &&
 		pass "after a system reset: $(tr '\n' ' ' <"$tmp/out")" || fail "after a system reset: $(cat "$tmp/out")"
 	fc use-builtin-coeffs && pass "use-builtin-coeffs: $(cat "$tmp/out")" ||
 		fail "use-builtin-coeffs: $(cat "$tmp/out")"

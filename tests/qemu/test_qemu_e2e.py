@@ -66,6 +66,10 @@ from decimal import Decimal
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 ELF = os.environ.get("QEMU_FEEDER_ELF") or os.path.join(ROOT, "build", "qemu-netduinoplus2", "feeder.elf")
+# QEMU boots as a flashed board starts (issue 10): the bootloader, and the
+# application's factory image in slot A (ELF above: its symbols)
+BOOT_ELF = os.path.join(os.path.dirname(ELF), "boot.elf")
+FACTORY_BIN = os.path.join(os.path.dirname(ELF), "feeder-factory.bin")
 HOST_SIM = os.path.join(ROOT, "build", "host", "host-sim")
 DBC = os.path.join(ROOT, "firmware", "feeder.dbc")
 QEMU = os.environ.get("QEMU_SYSTEM_ARM", "qemu-system-arm")
@@ -201,15 +205,17 @@ def symbols(*names):
 
 class Qemu:
     def __init__(self):
-        if not os.path.exists(ELF):
-            raise Fail(f"{ELF} not built (make firmware BOARD=qemu-netduinoplus2)")
+        for f in (ELF, BOOT_ELF, FACTORY_BIN):
+            if not os.path.exists(f):
+                raise Fail(f"{f} not built (make firmware BOARD=qemu-netduinoplus2)")
         if shutil.which(QEMU) is None:
             raise Fail(f"{QEMU} missing: apt-get install qemu-system-arm")
         for attempt in range(3):
             self.port, self.mon_port, self.gdb_port = free_port(), free_port(), free_port()
             self.log = tempfile.TemporaryFile(mode="w+")
             self.proc = subprocess.Popen(
-                [QEMU, "-M", "netduinoplus2", "-nographic", "-kernel", ELF,
+                [QEMU, "-M", "netduinoplus2", "-nographic", "-kernel", BOOT_ELF,
+                 "-device", f"loader,file={FACTORY_BIN},addr=0x08020000,force-raw=on",
                  "-icount", "shift=3,sleep=off",
                  "-serial", f"tcp:127.0.0.1:{self.port},server,nowait",
                  "-monitor", f"tcp:127.0.0.1:{self.mon_port},server,nowait",
@@ -442,7 +448,7 @@ def wait_reset(link, proto, t0, what):
         deadline = time.monotonic() + 0.2
         while time.monotonic() < deadline:
             name, sig = link.poll(0.05)
-            if name == "Heartbeat":
+            if name == "Heartbeat" and sig["State"][0] != 5:   # not the bootloader's
                 hb = sig
                 break
     if hb is None:
@@ -491,7 +497,9 @@ def run():
         check(serial == "QEMU", f"SLCAN N: serial {serial!r}")
 
         # -- the node is up --
-        hb = link.wait_for("Heartbeat", "first heartbeat after boot")
+        # (the bootloader's, State 5, come first when the adapter opens in
+        # its window: the application's is the one this waits for)
+        hb = link.wait_for("Heartbeat", "first heartbeat after boot", match=lambda s: s["State"][0] != 5)
         boot_s = time.monotonic() - qemu.started
         state = hb["State"][2] or str(hb["State"][0])
         print(f"boot: first Heartbeat {boot_s:.2f} s after QEMU started (state {state}, "

@@ -12,9 +12,10 @@ INCLUDE slots.ld
 
 MEMORY
 {
-    RAM (rwx) : ORIGIN = 0x2001C000, LENGTH = 16K - 64
+    RAM (rwx) : ORIGIN = 0x2001C000, LENGTH = 16K - 128   /* below keep.ld and the shared block */
 }
 REGION_ALIAS("IMAGE", FLASH_BOOT);
 
 INCLUDE sections.ld
+INCLUDE keep.ld
 ASSERT(ORIGIN(RAM) >= IMAGE_SLOT_B + IMAGE_SLOT_B_SIZE, "the bootloader's RAM is above slot B")

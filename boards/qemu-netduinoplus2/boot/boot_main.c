@@ -82,6 +82,41 @@ static void no_watchdog(void)
 {
 }
 
+/* SysTick at 1 kHz wakes the idle loop: under -icount sleep=off, QEMU
+ * moves the virtual clock on to the next event while the CPU waits, so
+ * the bootloader's 300 ms window and its heartbeats take virtual time,
+ * not millions of polling instructions (which, at -icount shift=3, ran
+ * several times slower than wall time). The USART's interrupt wakes it
+ * for the host's bytes. */
+void SysTick_Handler(void);
+void SysTick_Handler(void)
+{
+}
+
+static void systick_start(void)
+{
+    qemu_systick_regs *st = QEMU_SYSTICK;
+    reg_wr(&st->CTRL, 0);
+    reg_wr(&st->LOAD, QEMU_CORE_HZ / 1000u - 1u);
+    reg_wr(&st->VAL, 0);
+    reg_wr(&st->CTRL, SYSTICK_CTRL_CLKSOURCE | SYSTICK_CTRL_TICKINT | SYSTICK_CTRL_ENABLE);
+}
+
+static void idle(void)
+{
+    __asm volatile("wfi" ::: "memory");
+}
+
+/* The diagnostics block the adapter's counters go to (hal_tick.c's in the
+ * application; the bootloader's own here). */
+volatile qemu_diag_block qemu_diag;
+
+/* SLCAN !T (stop the tick, for the tests): there is no tick here. */
+bool qemu_tick_stop(void)
+{
+    return false;
+}
+
 /* The bootloader drives nothing. */
 void stm32f4_board_safe_outputs(void)
 {
@@ -101,6 +136,7 @@ int main(void)
         .ram_end = (uint32_t)(uintptr_t)__image_slot_b, /* the application's RAM: 32 KiB */
         .flash = &slots,
         .kick = no_watchdog,
+        .idle = idle,
         .reset = reset,
         .start = boot_cm4_start,
         .shared = &__boot_shared,
@@ -113,6 +149,7 @@ int main(void)
 
     qemu_timebase_init();
     qemu_can_init();
+    systick_start();
     const hal_can_filter filters[2] = {{.match = BOOT_DEFAULT_NODE << 5, .mask = 0x7F0}, {.match = 0, .mask = 0x7F0}};
     if (hal_can_start(BOOT_DEFAULT_BITRATE, filters, 2) != 0) {
         /* the adapter serves the host either way */

@@ -128,6 +128,7 @@ int main(void)
         .ram_end = (uint32_t)(uintptr_t)&__boot_shared,
         .flash = &slots,
         .kick = hal_watchdog_kick,
+        .idle = NULL, /* busy: no periodic interrupt to wake a WFI for the heartbeats */
         .reset = reset,
         .start = boot_cm4_start,
         .shared = &__boot_shared,
