@@ -408,7 +408,7 @@ void boot_main(const boot_board *b, uint32_t node)
             b->reset(); /* boot_early starts it from reset state */
             return;
         }
-        if (b->idle && ctx.staying)
-            b->idle(); /* the window polls: see boot_board.idle */
+        if (b->idle && !transfer_receiving())
+            b->idle(); /* see boot_board.idle */
     }
 }

@@ -71,10 +71,13 @@ typedef struct {
     uint32_t ram_start, ram_end; /* an image's stack pointer must lie in (ram_start, ram_end] */
     const upd_flash *flash;      /* erase, program, read of a slot */
     void (*kick)(void);          /* the watchdog */
-    /* after each pass while staying, until an interrupt (NULL: none). Not
-     * in the window, which polls: under QEMU's -icount a waiting CPU lets
-     * the virtual clock jump to the next event, and the 300 ms would pass
-     * in a few wall milliseconds, too short for a host to catch */
+    /* after each pass, until an interrupt (NULL: none), but not while a
+     * transfer receives. Under QEMU's -icount sleep=off a waiting CPU lets
+     * the virtual clock jump to the next event: the 300 ms window passes in
+     * a few wall milliseconds (a host catches it by sending BootCommand
+     * Stay from before the reset on, tests/qemu/test_qemu_boot.py, as it
+     * would on a real bus), and a transfer's 1 s timeout would pass while
+     * the host's next window is on its way, so a transfer polls */
     void (*idle)(void);
     void (*reset)(void);         /* the chip's reset; does not return on a board */
     void (*start)(uint32_t vtor, uint32_t sp, uint32_t pc); /* the jump; does not return on a board */

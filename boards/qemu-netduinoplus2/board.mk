@@ -10,7 +10,8 @@
 #       boots the bootloader with the factory slot A; USART1 (the SLCAN
 #       adapter) on 127.0.0.1:QEMU_PORT
 #   make test
-#       runs tests/qemu/test_slcan_dev (host) and tests/qemu/test_qemu_e2e.py
+#       runs tests/qemu/test_slcan_dev (host), tests/qemu/test_qemu_e2e.py,
+#       test_qemu_coeffs.sh and test_qemu_boot.py (the bootloader)
 #
 # The image is this board's sources, parts of boards/stm32f4-common/ and the
 # portable firmware ($(FIRMWARE_SRC), firmware/firmware.mk), built with the
@@ -127,6 +128,6 @@ $(QNP2_SLCAN_TEST): tests/qemu/test_slcan_dev.c $(QNP2_DIR)/slcan_dev.c $(QNP2_D
 	$(HOST_CC) $(filter-out -MMD -MP,$(HOST_CFLAGS)) -Ihal -I$(QNP2_DIR) $(filter %.c,$^) -o $@
 
 TEST_PROGRAMS += $(QNP2_SLCAN_TEST)
-TEST_SCRIPTS += tests/qemu/test_qemu_e2e.py tests/qemu/test_qemu_coeffs.sh
+TEST_SCRIPTS += tests/qemu/test_qemu_e2e.py tests/qemu/test_qemu_coeffs.sh tests/qemu/test_qemu_boot.py
 # The end-to-end test's inputs, built before the tests start.
-test-programs: $(QNP2_SLCAN_TEST) $(QNP2_ELF) $(QEMU_IMAGES) $(HOST)/host-sim $(HOST)/feederctl $(FEEDER_MODEL)
+test-programs: $(QNP2_SLCAN_TEST) $(QNP2_ELF) $(QEMU_IMAGES) $(QNP2_OUT)/feeder-b.bin $(HOST)/host-sim $(HOST)/feederctl $(FEEDER_MODEL)

@@ -31,3 +31,22 @@ $(BOOT_TEST_BIN)/test_boot_transfer: $(HOST)/obj/tests/boot/test_boot_transfer.o
 	$(HOST_CC) $^ -lcmocka -o $@
 
 TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_transfer
+
+# libFuzzer: the bootloader's frame handler (tests/protocol/fuzz_boot.c),
+# built with clang; tests/protocol/fuzz-boot.sh (make test: short; make
+# fuzz-boot FUZZ_SECONDS=N, part of make fuzz).
+FUZZ_BOOT := $(HOST)/fuzz/fuzz_boot
+FUZZ_BOOT_SRC := tests/protocol/fuzz_boot.c boards/boot/boot_core.c boards/boot/image.c \
+                 boards/boot/update_writer.c firmware/transfer.c firmware/crc32.c
+$(FUZZ_BOOT): $(FUZZ_BOOT_SRC) $(wildcard boards/boot/*.h firmware/transfer.h hal/*.h tests/boot/*.h)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \
+	  -fno-sanitize-recover=all $(WARN) -Wno-missing-prototypes $(FUZZ_BOOT_SRC) -o $@
+
+.PHONY: fuzz-boot
+fuzz-boot: $(FUZZ_BOOT)
+	tests/protocol/fuzz-boot.sh --seconds $(FUZZ_SECONDS)
+FUZZ_TARGETS += fuzz-boot
+fuzz: fuzz-boot
+TEST_SCRIPTS += tests/protocol/fuzz-boot.sh
+test-programs: $(FUZZ_BOOT)
