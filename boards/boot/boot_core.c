@@ -405,7 +405,17 @@ void boot_main(const boot_board *b, uint32_t node)
             return;
         }
         if (next == BOOT_NEXT_RUN && boot_prepare_run(&ctx)) {
-            b->reset(); /* boot_early starts it from reset state */
+            if (!b->quiesce) {
+                b->reset(); /* boot_early starts it from reset state */
+                return;
+            }
+            b->quiesce();
+            uint32_t vtor, sp, pc;
+            if (boot_early(b, &vtor, &sp, &pc) >= 0) {
+                b->start(vtor, sp, pc);
+                return;
+            }
+            b->reset(); /* the check failed: decide again from reset */
             return;
         }
         if (b->idle && !transfer_receiving())

@@ -22,7 +22,7 @@
  *      A BootCommand Stay (or a transfer receiving) keeps it in the
  *      bootloader; at the window's end the slot's trial word is programmed
  *      if it is PENDING, the shared block says JUMP and the chip resets
- *      (-> 1.).
+ *      (-> 1.), or, on a board with a quiesce hook, step 1 runs at once.
  *   5. staying: commands until BootCommand Boot (the decision again:
  *      NoImage if nothing runs) or Reset.
  *
@@ -80,6 +80,13 @@ typedef struct {
      * the host's next window is on its way, so a transfer polls */
     void (*idle)(void);
     void (*reset)(void);         /* the chip's reset; does not return on a board */
+    /* NULL: an image starts through a reset (step 1 above, from reset
+     * state: the real board, whose clock tree the application sets up
+     * from reset). Else the image starts at once after this hook has
+     * stopped what the bootloader started (its interrupts): QEMU, where a
+     * reset moves TIM2's origin and costs the application its exact tick
+     * (boards/qemu-netduinoplus2/hal_tick.c). */
+    void (*quiesce)(void);
     void (*start)(uint32_t vtor, uint32_t sp, uint32_t pc); /* the jump; does not return on a board */
     volatile void *shared;       /* the shared block (boot_shared) */
 } boot_board;

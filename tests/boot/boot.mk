@@ -50,3 +50,11 @@ FUZZ_TARGETS += fuzz-boot
 fuzz: fuzz-boot
 TEST_SCRIPTS += tests/protocol/fuzz-boot.sh
 test-programs: $(FUZZ_BOOT)
+
+# make bench: the bootloaders' sizes and the time to verify a slot
+# (tests/boot/bench_boot.py, Unicorn as bench-cm4).
+.PHONY: bench-boot
+bench-boot: $(BUILD)/stm32f405-feeder/boot.elf $(BUILD)/stm32f405-feeder/feeder-factory.bin \
+            $(BUILD)/qemu-netduinoplus2/boot.elf
+	/usr/bin/python3 tests/boot/bench_boot.py $(BUILD)
+BENCH_TARGETS += bench-boot

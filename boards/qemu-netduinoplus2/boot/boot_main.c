@@ -11,7 +11,8 @@
  * is never an update target), slot B is SRAM written with flash semantics
  * (erase = 0xFF, programming only clears bits). QEMU starts with SRAM
  * zeroed: on a cold start (no shared block yet) slot B is erased, as new
- * flash would be. */
+ * flash would be. An image starts directly, not through a reset (the
+ * reset would move TIM2's origin: boot_core.h, quiesce). */
 #include <stddef.h>
 #include <stdint.h>
 
@@ -22,7 +23,9 @@
 #include "core.h"
 #include "fault.h"
 #include "hal_can.h"
+#include "nvic.h"
 #include "qemu_board.h"
+#include "regs_core.h"
 
 extern const uint8_t __image_slot_a[], __image_slot_a_size[], __image_slot_b_size[];
 extern uint8_t __image_slot_b[];
@@ -102,6 +105,18 @@ static void systick_start(void)
     reg_wr(&st->CTRL, SYSTICK_CTRL_CLKSOURCE | SYSTICK_CTRL_TICKINT | SYSTICK_CTRL_ENABLE);
 }
 
+/* Before starting an image directly (boot_core.h): SysTick and the
+ * USART's interrupt off, nothing pending; the USART and TIM5 stay
+ * configured (the application sets both up again), TIM2 untouched. */
+static void quiesce(void)
+{
+    reg_wr(&QEMU_SYSTICK->CTRL, 0);
+    nvic_disable(QEMU_IRQN_USART1);
+    nvic_clear_pending(QEMU_IRQN_USART1);
+    reg_wr(&STM32F4_SCB->ICSR, 1u << 25); /* PENDSTCLR */
+    __asm volatile("dsb\n\tisb" ::: "memory");
+}
+
 static void idle(void)
 {
     __asm volatile("wfi" ::: "memory");
@@ -137,6 +152,7 @@ int main(void)
         .flash = &slots,
         .kick = no_watchdog,
         .idle = idle,
+        .quiesce = quiesce,
         .reset = reset,
         .start = boot_cm4_start,
         .shared = &__boot_shared,
