@@ -1,10 +1,10 @@
 /* early.h - placement of start-up code.
  *
- * The linker script keeps flash sectors 1 and 2 free for the configuration
- * slots, so sector 0 (16 KiB) holds only the vector table and the code that
- * runs first or must not depend on anything else: the reset handler, the
- * clock set-up and the fault handlers. STM32F4_EARLY puts a function there;
- * everything else goes to sector 5 onwards. */
+ * STM32F4_EARLY puts a function in .text.early, right after the vector
+ * table in the image (sections.ld): the code that runs first or must not
+ * depend on anything else: the reset handler, the clock set-up and the
+ * fault handlers. (Before issue 10 that was flash sector 0; the bootloader
+ * owns sector 0 now, and an application's .text.early is in its slot.) */
 #ifndef STM32F4_EARLY_H
 #define STM32F4_EARLY_H
 

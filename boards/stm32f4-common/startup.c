@@ -1,8 +1,10 @@
 /* startup.c - the vector table and the reset handler.
  *
  * The vector table (ARMv7-M B1.5.3; STM32F405/407 interrupts: RM0090 12.2,
- * Table 61) is placed at the start of flash by the linker script (section
- * .isr_vector); entry 0 is the initial stack pointer. Every interrupt
+ * Table 61) is placed by the linker script (section .isr_vector) at the
+ * start of the image: 0x08000000 for the bootloader, slot + 512 (after the
+ * header block) for an application, which the bootloader starts from it;
+ * entry 0 is the initial stack pointer. Every interrupt
  * handler is a weak alias of Default_Handler, so a driver defines
  * ADC_IRQHandler() and the like to take one over; an interrupt that fires
  * without a handler is treated as a fault (recorded, outputs off, reset).
