@@ -272,6 +272,34 @@ static uint8_t length_of(uint8_t cmd)
     }
 }
 
+/* A command for this node of the right length: its answer sent (an
+ * acknowledgement, a DeviceInfo, a TransferAck, a Heartbeat), or the
+ * reason to refuse it. */
+static sup_reject command(boot_ctx *c, uint8_t cmd, bool broadcast, const uint8_t *d, uint32_t now_us)
+{
+    switch (cmd) {
+    case CMD_HEARTBEAT_REQUEST:
+        if (d[0] & 0xFCu)
+            return SUP_REJ_BAD_VALUE;
+        if (d[0] & 1u)
+            heartbeat(c);
+        return SUP_OK;
+    case CMD_INFO_REQUEST:
+        return info(c, d[0]);
+    case CMD_TRANSFER_CONTROL:
+    case CMD_TRANSFER_DATA:
+        if (broadcast)
+            return SUP_REJ_BAD_VALUE; /* every node's answers would collide */
+        return cmd == CMD_TRANSFER_CONTROL ? transfer_control(c, d) : transfer_data_frame(c, d);
+    default: {
+        sup_reject r = boot_command(c, d[0], now_us);
+        if (r == SUP_OK)
+            ack(c, cmd);
+        return r;
+    }
+    }
+}
+
 void boot_frame(boot_ctx *c, const hal_can_frame *f, uint32_t now_us)
 {
     if (f->flags & HAL_CAN_FLAG_EXT || f->id > 0x7FFu)
@@ -286,23 +314,8 @@ void boot_frame(boot_ctx *c, const hal_can_frame *f, uint32_t now_us)
         r = APP_COMMANDS >> cmd & 1u ? SUP_REJ_WRONG_STATE : SUP_REJ_UNKNOWN_COMMAND;
     else if (f->flags & HAL_CAN_FLAG_RTR || f->len != want)
         r = SUP_REJ_BAD_LENGTH;
-    else if (node == 0 && (cmd == CMD_TRANSFER_CONTROL || cmd == CMD_TRANSFER_DATA))
-        r = SUP_REJ_BAD_VALUE; /* every node's answers would collide */
-    else if (cmd == CMD_HEARTBEAT_REQUEST) {
-        r = f->data[0] & 0xFCu ? SUP_REJ_BAD_VALUE : SUP_OK;
-        if (r == SUP_OK && f->data[0] & 1u)
-            heartbeat(c);
-    } else if (cmd == CMD_INFO_REQUEST)
-        r = info(c, f->data[0]);
-    else if (cmd == CMD_TRANSFER_CONTROL)
-        r = transfer_control(c, f->data);
-    else if (cmd == CMD_TRANSFER_DATA)
-        r = transfer_data_frame(c, f->data);
-    else {
-        r = boot_command(c, f->data[0], now_us);
-        if (r == SUP_OK)
-            ack(c, cmd);
-    }
+    else
+        r = command(c, cmd, node == 0, f->data, now_us);
     if (r != SUP_OK)
         reject(c, cmd, r);
 }

@@ -115,7 +115,7 @@ static int load_elf(elf_image *e, const char *path, uint32_t addr, uint32_t size
         e->off[i] = -1;
     uint32_t end = 0;
     for (unsigned k = 0; k < phnum; k++) {
-        const uint8_t *p = h + phoff + k * phentsize;
+        const uint8_t *p = h + phoff + (size_t)k * phentsize;
         uint32_t type = boot_le32(p), off = boot_le32(p + 4), paddr = boot_le32(p + 12),
                  filesz = boot_le32(p + 16);
         if (type != 1 || filesz == 0 || paddr < addr || paddr - addr >= size)
@@ -124,7 +124,7 @@ static int load_elf(elf_image *e, const char *path, uint32_t addr, uint32_t size
             return fail(path, "a segment runs over the slot");
         for (uint32_t i = 0; i < filesz; i++) {
             e->img[paddr - addr + i] = h[off + i];
-            e->off[paddr - addr + i] = (long)(off + i);
+            e->off[paddr - addr + i] = (long)off + (long)i;
         }
         if (paddr - addr + filesz > end)
             end = paddr - addr + filesz;
@@ -263,7 +263,7 @@ static uint8_t file_buf[2 * MAX_IMAGE + 64];
 static int update(int argc, char **argv)
 {
     /* update --board-id N -o OUT ELF_A ADDR_A SIZE_A ELF_B ADDR_B SIZE_B */
-    if (argc != 10 || strcmp(argv[0], "--board-id") || strcmp(argv[2], "-o"))
+    if (argc != 10 || strcmp(argv[0], "--board-id") != 0 || strcmp(argv[2], "-o") != 0)
         return fail(NULL, "usage: update --board-id N -o OUT ELF_A ADDR_A SIZE_A ELF_B ADDR_B SIZE_B") + 1;
     uint32_t board, v[4];
     if (parse_u32(argv[1], &board) || parse_u32(argv[5], &v[0]) || parse_u32(argv[6], &v[1]) ||
@@ -274,12 +274,12 @@ static int update(int argc, char **argv)
     memcpy(file_buf, UPDATE_FILE_MAGIC, UPDATE_FILE_MAGIC_BYTES);
     put32(file_buf + 8, board);
     put32(file_buf + 12, UPDATE_FILE_IMAGES);
-    for (uint32_t s = 0; s < UPDATE_FILE_IMAGES; s++) {
+    for (size_t s = 0; s < UPDATE_FILE_IMAGES; s++) {
         const char *elf = argv[4 + 3 * s];
-        if (sealed_image(elf, board, s, v[2 * s], v[2 * s + 1]) != 0)
+        if (sealed_image(elf, board, (uint32_t)s, v[2 * s], v[2 * s + 1]) != 0)
             return 1;
         uint8_t *e = file_buf + UPDATE_FILE_HEAD_BYTES + s * UPDATE_FILE_ENTRY_BYTES;
-        put32(e, s);
+        put32(e, (uint32_t)s);
         put32(e + 4, (uint32_t)at);
         put32(e + 8, E.len);
         memcpy(file_buf + at, E.img, E.len);
