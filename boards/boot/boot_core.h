@@ -71,13 +71,16 @@ typedef struct {
     uint32_t ram_start, ram_end; /* an image's stack pointer must lie in (ram_start, ram_end] */
     const upd_flash *flash;      /* erase, program, read of a slot */
     void (*kick)(void);          /* the watchdog */
-    /* after each pass, until an interrupt (NULL: none), but not while a
-     * transfer receives. Under QEMU's -icount sleep=off a waiting CPU lets
-     * the virtual clock jump to the next event: the 300 ms window passes in
-     * a few wall milliseconds (a host catches it by sending BootCommand
-     * Stay from before the reset on, tests/qemu/test_qemu_boot.py, as it
-     * would on a real bus), and a transfer's 1 s timeout would pass while
-     * the host's next window is on its way, so a transfer polls */
+    /* during the window, after each pass, until an interrupt (NULL:
+     * none). Under QEMU's -icount sleep=off a waiting CPU lets the virtual
+     * clock jump to the next event: the 300 ms window passes in a few wall
+     * milliseconds (the application starts at once; a host catches the
+     * window by sending BootCommand Stay from before the reset on,
+     * tests/qemu/test_qemu_boot.py, as it would on a real bus). Staying,
+     * the loop polls: a sleeping bootloader's virtual clock would race
+     * ahead of the host, its Heartbeats filling the adapter's queue and a
+     * transfer's 1 s timeout passing while the host's next window is on
+     * its way */
     void (*idle)(void);
     void (*reset)(void);         /* the chip's reset; does not return on a board */
     /* NULL: an image starts through a reset (step 1 above, from reset

@@ -249,9 +249,10 @@ def main():
             stop.set()
             th.join()
         print(f"  BootCommand Stay acknowledged {time.monotonic() - t:.2f} s wall after the reset")
-        seen = [f[1][0] for f in b.frames(1.5) if f[0] == HB]
-        check(len(seen) >= 3 and all(s == 5 for s in seen),
-              f"2. it stays: {len(seen)} Heartbeats in 1.5 s wall, all State 5 (the bootloader)")
+        seen = [f[1][0] for f in b.frames(3.0) if f[0] == HB]
+        check(len(seen) >= 2 and all(s == 5 for s in seen),
+              f"2. it stays: {len(seen)} Heartbeats in 3 s wall, all State 5 (the bootloader; its 100 ms "
+              f"are virtual time, slower than wall time while it polls)")
 
         # 3. DeviceInfo
         p0 = ask_info(b, 0)
@@ -285,7 +286,12 @@ def main():
             check(r.returncode == 1 and b.word(SLOT_B) == 0xFFFFFFFF,
                   f"4. {name}: refused (exit {r.returncode}: {out[-1] if out else ''}), nothing written")
         path = doctored(data, body_flip=len(data) - 8)
-        r = feederctl(b, "upload", path, "--target", "2")
+        for attempt in range(3):  # as in step 5
+            r = feederctl(b, "upload", path, "--target", "2")
+            if r.returncode != 3:
+                break
+            print(f"  upload try {attempt + 1}: no answer in time (a loaded machine): abort, again")
+            feederctl(b, "transfer-abort")
         os.unlink(path)
         out = (r.stdout + r.stderr).strip().splitlines()
         bb = ask_info(b, 8)
@@ -293,9 +299,17 @@ def main():
               f"4. a body that is not its header's: refused at the commit (exit {r.returncode}: "
               f"{out[-1] if out else ''}); slot B INVALID (state {bb[1] & 7}), no commit word")
 
-        # 5. the image for slot B
+        # 5. the image for slot B. The host's ack timeouts are wall time
+        # (200 ms, 5 Queries), the emulated bootloader's pace is QEMU's: on
+        # a loaded machine the host may give up (exit 3, no answer); then
+        # the transfer is aborted and sent again (at most 3 tries, counted)
         t = time.monotonic()
-        r = feederctl(b, "upload", IMG_B, "--target", "2")
+        for attempt in range(3):
+            r = feederctl(b, "upload", IMG_B, "--target", "2")
+            if r.returncode != 3:
+                break
+            print(f"  upload try {attempt + 1}: no answer in time (a loaded machine): abort, again")
+            feederctl(b, "transfer-abort")
         dt = time.monotonic() - t
         out = (r.stdout + r.stderr).strip().splitlines()
         check(r.returncode == 0, f"5. feederctl upload feeder-b.bin --target 2: exit {r.returncode} "

@@ -85,12 +85,12 @@ static void no_watchdog(void)
 {
 }
 
-/* SysTick at 1 kHz wakes the idle loop: under -icount sleep=off, QEMU
- * moves the virtual clock on to the next event while the CPU waits, so
- * the bootloader's 300 ms window and its heartbeats take virtual time,
- * not millions of polling instructions (which, at -icount shift=3, ran
- * several times slower than wall time). The USART's interrupt wakes it
- * for the host's bytes. */
+/* SysTick at 40 kHz, as the application's tick: under -icount QEMU hands
+ * the serial line's bytes to the USART only between the CPU's time
+ * slices, which end at the next timer event; without one every 25 us of
+ * virtual time the host's bytes trickle in one per slice (a transfer's
+ * window then takes seconds and the host gives up). It also wakes the
+ * window's WFI (boot_core.h, idle). */
 void SysTick_Handler(void);
 void SysTick_Handler(void)
 {
@@ -100,7 +100,7 @@ static void systick_start(void)
 {
     qemu_systick_regs *st = QEMU_SYSTICK;
     reg_wr(&st->CTRL, 0);
-    reg_wr(&st->LOAD, QEMU_CORE_HZ / 1000u - 1u);
+    reg_wr(&st->LOAD, QEMU_CORE_HZ / 40000u - 1u);
     reg_wr(&st->VAL, 0);
     reg_wr(&st->CTRL, SYSTICK_CTRL_CLKSOURCE | SYSTICK_CTRL_TICKINT | SYSTICK_CTRL_ENABLE);
 }
