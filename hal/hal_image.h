@@ -31,8 +31,11 @@
  *    44  u32 header_crc     CRC-32 of bytes 0..43
  *   State words: erased (0xFFFFFFFF) in the file; each is programmed once,
  *   from erased to its value, never back (flash semantics); not covered by
- *   a CRC, so only the exact value counts (one flipped bit never turns an
- *   erased word into a state):
+ *   a CRC, so only the exact value counts as the state it names (one
+ *   flipped bit never turns an erased word into a state), and a word that
+ *   is neither erased nor its value counts in the safe direction: reject
+ *   as written, trial or confirm as "tried, not confirmed" (ON_TRIAL;
+ *   boards/boot/image.h):
  *   256  u32 commit         the update's sequence number (1..0xFFFFFFFE),
  *   260  u32 commit_check   ~commit; both programmed by the writer after
  *                           the whole image was written and read back: the
