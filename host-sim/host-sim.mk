@@ -31,7 +31,7 @@ $(PROTO_CODEC_OBJ): firmware/protocol.c
 # feederctl_commission.o: commission and calibrate-speed, which fit and
 # generate the coefficient set in process (libfeedermodel, GSL).
 FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(HOST)/obj/host-sim/feederctl_commission.o $(PROTO_CODEC_OBJ) \
-                 $(HOST)/obj/firmware/config_store.o
+                 $(HOST)/obj/firmware/config_store.o $(HOST)/obj/firmware/crc32.o
 FEEDERCTL_LIBS := $(HOSTSIM_LIB) $(HOST)/libcanport.a $(MODEL_LIB)
 $(FEEDERCTL): $(FEEDERCTL_OBJ) $(FEEDERCTL_LIBS)
 	$(HOST_CC) $^ $(MODEL_LDLIBS) $(HOST_LDLIBS) -o $@
