@@ -14,6 +14,7 @@
 #include "supervisor.h"
 #include "sweep.h"
 #include "transfer.h"
+#include "update.h"
 
 /* The watchdog outlasts the longest blocking call of the main loop (a
  * 16 KiB flash sector erase, <= 0.5 s), with margin; the tick's bound on
@@ -70,6 +71,8 @@ void app_init(void)
     regulator_init();
     /* the coefficient-set upload's sink (TransferControl target 1) */
     transfer_register(TRANSFER_TARGET_COEFFS, &coeff_store_sink);
+    /* issue 10: the firmware image into the inactive slot (update.h) */
+    transfer_register(TRANSFER_TARGET_IMAGE, &update_image_sink);
     sup_init();
     if (!loaded)
         sup_set_flag(SUP_FLAG_CONFIG_RESET, true);
@@ -82,6 +85,7 @@ void app_init(void)
         sup_set_flag(SUP_FLAG_RESET_FAULT, true);
     sweep_init();
     protocol_init();
+    update_init(); /* both slots read once: on trial, it must confirm itself */
     control_ctx *ctl = control();
     /* before the tick starts: it reads them from its first period */
     ctl->beat_limit = coeffs->tick_hz / 1000u * APP_MAIN_LOOP_MAX_MS;
@@ -135,6 +139,7 @@ void app_poll(void)
     }
     protocol_poll();
     check_health();
+    update_poll(); /* issue 10: BootCommand's reset, the self-confirmation */
     /* The tick's evidence that the main loop (command handling) runs;
      * BACKGROUND is its only writer. */
     shared_store(&ctl->main_beat, ctl->main_beat + 1u);

@@ -17,7 +17,7 @@ FIRMWARE_LIB_SRC := firmware/app.c firmware/control.c firmware/drive.c firmware/
                     firmware/config_store.c firmware/coeffs.c firmware/protocol.c \
                     firmware/sensor_check.c firmware/sweep.c firmware/transfer.c \
                     firmware/resonance.c firmware/regulator.c \
-                    firmware/coeff_set.c firmware/coeff_store.c
+                    firmware/coeff_set.c firmware/coeff_store.c firmware/update.c
 FIRMWARE_SRC := $(FIRMWARE_LIB_SRC) firmware/main.c
 # The firmware's version string (DeviceInfo; issue 10: make firmware VERSION=x.y.z).
 VERSION ?= 0.0.0-dev

@@ -37,6 +37,7 @@ int proto_dlc(unsigned cmd)
     case PROTO_CONFIG_COMMAND:
     case PROTO_DIAG_REQUEST:
     case PROTO_INFO_REQUEST:
+    case PROTO_BOOT_COMMAND:
     case PROTO_COMMAND_ACK:
         return 1;
     case PROTO_COMMAND_REJECT:
@@ -92,6 +93,7 @@ const char *proto_cmd_name(unsigned cmd)
     case PROTO_SET_SPEED: return "SetSpeed";
     case PROTO_SET_AMPLITUDE: return "SetAmplitude";
     case PROTO_STATUS_EXT: return "StatusExt";
+    case PROTO_BOOT_COMMAND: return "BootCommand";
     default: return 0;
     }
 }
@@ -240,11 +242,25 @@ static int encode_info(const proto_info *g, uint8_t *d)
     case PROTO_INFO_IDENTITY:
         put32(d, 1, g->p.identity.tick_hz);
         d[5] = g->p.identity.pages;
+        d[6] = g->p.identity.board_id;
+        d[7] = g->p.identity.mode;
+        return 0;
+    case PROTO_INFO_SLOT_A:
+    case PROTO_INFO_SLOT_B:
+        if (g->p.slot.flags & ~PROTO_SLOT_FLAG_MASK)
+            return -1;
+        d[1] = g->p.slot.flags;
+        put32(d, 2, g->p.slot.body_crc);
+        put16(d, 6, g->p.slot.commit);
         return 0;
     case PROTO_INFO_VERSION_A:
     case PROTO_INFO_VERSION_B:
     case PROTO_INFO_BOARD_A:
     case PROTO_INFO_BOARD_B:
+    case PROTO_INFO_SLOT_A_VER_A:
+    case PROTO_INFO_SLOT_A_VER_B:
+    case PROTO_INFO_SLOT_B_VER_A:
+    case PROTO_INFO_SLOT_B_VER_B:
         for (unsigned i = 0; i < PROTO_INFO_TEXT; i++)
             d[1 + i] = (uint8_t)g->p.text[i];
         return 0;
@@ -275,11 +291,23 @@ static sup_reject decode_info(const uint8_t *d, proto_info *g)
     case PROTO_INFO_IDENTITY:
         g->p.identity.tick_hz = get32(d, 1);
         g->p.identity.pages = d[5];
-        return (d[6] | d[7]) ? SUP_REJ_BAD_VALUE : SUP_OK;
+        g->p.identity.board_id = d[6];
+        g->p.identity.mode = d[7];
+        return d[7] > PROTO_MODE_BOOTLOADER ? SUP_REJ_BAD_VALUE : SUP_OK;
+    case PROTO_INFO_SLOT_A:
+    case PROTO_INFO_SLOT_B:
+        g->p.slot.flags = d[1];
+        g->p.slot.body_crc = get32(d, 2);
+        g->p.slot.commit = get16(d, 6);
+        return (d[1] & ~PROTO_SLOT_FLAG_MASK) || (d[1] & PROTO_SLOT_STATE_MASK) > 5u ? SUP_REJ_BAD_VALUE : SUP_OK;
     case PROTO_INFO_VERSION_A:
     case PROTO_INFO_VERSION_B:
     case PROTO_INFO_BOARD_A:
     case PROTO_INFO_BOARD_B:
+    case PROTO_INFO_SLOT_A_VER_A:
+    case PROTO_INFO_SLOT_A_VER_B:
+    case PROTO_INFO_SLOT_B_VER_A:
+    case PROTO_INFO_SLOT_B_VER_B:
         for (unsigned i = 0; i < PROTO_INFO_TEXT; i++)
             g->p.text[i] = (char)d[1 + i];
         return SUP_OK;
@@ -388,6 +416,11 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
         d[0] = m->u.param.index;
         put32(d, 1, (uint32_t)m->u.param.value);
         break;
+    case PROTO_BOOT_COMMAND:
+        if (m->u.action & 0xF0u)
+            return -1;
+        d[0] = m->u.action;
+        break;
     case PROTO_CONFIG_COMMAND:
         d[0] = m->u.action;
         break;
@@ -490,6 +523,11 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
     case PROTO_CONFIG_COMMAND:
         m->u.action = d[0];
         break;
+    case PROTO_BOOT_COMMAND:
+        if (d[0] & 0xF0u) /* issue 10: the Action's 4 bits only */
+            return SUP_REJ_BAD_VALUE;
+        m->u.action = d[0];
+        break;
     case PROTO_DIAG_REQUEST:
         if (d[0] & ~(unsigned)PROTO_DIAG_PAGE_MASK)
             return SUP_REJ_BAD_VALUE;
@@ -586,6 +624,7 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
 #include "sweep.h"
 #include "transfer.h"
 #include "regulator.h"
+#include "update.h"
 
 /* The firmware's version (the Makefile's VERSION; DeviceInfo). */
 #ifndef FW_VERSION
@@ -819,6 +858,17 @@ static void text_page(char *dst, const char *src, unsigned from)
         dst[i] = '\0';
 }
 
+/* A slot's header version (NUL-padded, at most 15 characters), in text
+ * pages; zeros for an EMPTY slot. */
+static void slot_version_page(char *dst, uint8_t page)
+{
+    unsigned k = page - PROTO_INFO_SLOT_A_VER_A; /* 0..3 */
+    const hal_image_slot_info *si = update_slot(k / 2u);
+    unsigned from = (k % 2u) * PROTO_INFO_TEXT;
+    for (unsigned i = 0; i < PROTO_INFO_TEXT; i++)
+        dst[i] = si->state == HAL_IMAGE_EMPTY ? '\0' : (char)si->header.version[from + i];
+}
+
 static sup_reject send_info(uint8_t page)
 {
     if (page >= PROTO_INFO_PAGES)
@@ -833,6 +883,22 @@ static sup_reject send_info(uint8_t page)
     case PROTO_INFO_IDENTITY:
         g->p.identity.tick_hz = control()->c->tick_hz;
         g->p.identity.pages = PROTO_INFO_PAGES;
+        g->p.identity.board_id = (uint8_t)hal_image_board_id();
+        g->p.identity.mode = PROTO_MODE_APPLICATION;
+        break;
+    case PROTO_INFO_SLOT_A: /* issue 10: the image slots (update.h) */
+    case PROTO_INFO_SLOT_B: {
+        const hal_image_slot_info *si = update_slot(page - PROTO_INFO_SLOT_A);
+        g->p.slot.flags = update_slot_flags(page - PROTO_INFO_SLOT_A);
+        g->p.slot.body_crc = si->state == HAL_IMAGE_EMPTY ? 0 : si->header.body_crc;
+        g->p.slot.commit = (uint16_t)si->commit;
+        break;
+    }
+    case PROTO_INFO_SLOT_A_VER_A:
+    case PROTO_INFO_SLOT_A_VER_B:
+    case PROTO_INFO_SLOT_B_VER_A:
+    case PROTO_INFO_SLOT_B_VER_B:
+        slot_version_page(g->p.text, page);
         break;
     case PROTO_INFO_VERSION_A:
     case PROTO_INFO_VERSION_B:
@@ -867,6 +933,9 @@ static sup_reject do_enable(const proto_enable *e)
         return SUP_REJ_FAULT_ACTIVE;
     /* a transfer writes flash, which needs the outputs off (transfer.h) */
     if (e->run == PROTO_RUN_START && transfer_receiving())
+        return SUP_REJ_WRONG_STATE;
+    /* issue 10: a BootCommand's reset is on its way (update.h) */
+    if (e->run == PROTO_RUN_START && update_reset_pending())
         return SUP_REJ_WRONG_STATE;
     if (e->clear_faults) {
         sup_reject r = sup_clear_faults();
@@ -992,6 +1061,11 @@ static sup_reject execute(const proto_msg *m)
         return do_xfer_control(m);
     case PROTO_TRANSFER_DATA:
         return do_xfer_data(m);
+    case PROTO_BOOT_COMMAND: /* issue 10: point to point, as the transfer */
+        r = m->node == PROTO_NODE_BROADCAST ? SUP_REJ_BAD_VALUE : update_boot_command(m->u.action);
+        if (r == SUP_OK)
+            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+        return r;
     default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
         return SUP_REJ_UNKNOWN_COMMAND;
     }
@@ -1013,6 +1087,8 @@ void protocol_handle(const hal_can_frame *f)
         r = execute(&m);
     if (r == SUP_OK) {
         P.st.accepted++;
+        if (node == P.node)
+            update_heard_bus(); /* issue 10: the confirmation's "heard the bus" */
         return;
     }
     P.st.rejected++;

@@ -32,8 +32,12 @@
  *   0x0A  TransferData       ->    8   0: Segment u16 (6-byte units), 2..7: data
  *   0x0B  InfoRequest        ->    1   0: Page u8 (bits 0-3: PROTO_INFO_*; bits
  *                                         4-7 zero)
- *   0x10  Heartbeat          <-    5   0: State u8, 1: Faults u16, 3: LastReject
- *                                         u8, 4: Counter u8
+ *   0x0E  BootCommand        ->    1   0: Action (bits 0-3: 1 reset, 2 stay in the
+ *                                         bootloader, 3 rollback, 4 boot (the
+ *                                         bootloader's); bits 4-7 zero) (issue 10,
+ *                                         update.h)
+ *   0x10  Heartbeat          <-    5   0: State u8 (sup_state; 5: the bootloader),
+ *                                         1: Faults u16, 3: LastReject u8, 4: Counter u8
  *   0x11  CommandReject      <-    2   0: Command u8 (the cmd), 1: Reason u8
  *   0x12  CommandAck         <-    1   0: Command u8
  *   0x13  Status             <-    8   0: Voltage_V u16 0.1 V, 2: Frequency_Hz
@@ -110,6 +114,7 @@ typedef enum {
     PROTO_SET_SPEED = 0x0C,         /* issue 9: closed loop on the part speed */
     PROTO_SET_AMPLITUDE = 0x0D,     /* issue 9: closed loop on the platform amplitude */
     PROTO_INFO_REQUEST = 0x0B,
+    PROTO_BOOT_COMMAND = 0x0E,      /* issue 10: reset, stay in the bootloader, rollback (update.h) */
     /* feeder -> host */
     PROTO_HEARTBEAT = 0x10,
     PROTO_COMMAND_REJECT = 0x11,
@@ -134,10 +139,27 @@ enum {
     PROTO_INFO_BOARD_B = 4,     /* chars 7..13 */
     PROTO_INFO_SET = 5,         /* the active coefficient set: flags, stored state, id */
     PROTO_INFO_SET_CRC = 6,     /* its resonance and CRC */
-    PROTO_INFO_PAGES = 7,
+    PROTO_INFO_SLOT_A = 7,      /* issue 10: image slot A's state, body CRC, commit */
+    PROTO_INFO_SLOT_B = 8,      /* slot B's */
+    PROTO_INFO_SLOT_A_VER_A = 9, /* slot A's header version, chars 0..6 */
+    PROTO_INFO_SLOT_A_VER_B = 10, /* chars 7..13 */
+    PROTO_INFO_SLOT_B_VER_A = 11, /* slot B's */
+    PROTO_INFO_SLOT_B_VER_B = 12,
+    PROTO_INFO_PAGES = 13,
     PROTO_INFO_PAGE_MASK = 0x0F, /* bits 4-7 of the page byte are reserved (zero) */
     PROTO_INFO_TEXT = 7,        /* characters per text page (NUL-padded, not terminated) */
 };
+/* DeviceInfo IDENTITY page, Mode */
+enum { PROTO_MODE_APPLICATION = 0, PROTO_MODE_BOOTLOADER = 1 };
+/* Heartbeat.State of the bootloader (after sup_state's 0..4) */
+enum { PROTO_HB_STATE_BOOTLOADER = 5 };
+/* DeviceInfo SLOT pages, SlotFlags: bits 0-2 State (hal_image_state), then */
+#define PROTO_SLOT_STATE_MASK 0x07u
+#define PROTO_SLOT_RUNNING    0x08u /* this image runs from it */
+#define PROTO_SLOT_WRITABLE   0x10u /* the board can write it */
+#define PROTO_SLOT_TARGET     0x20u /* an update goes there */
+#define PROTO_SLOT_FLAG_MASK  0x3Fu
+
 /* DeviceInfo SET page, SetFlags bits */
 #define PROTO_SET_STORED        0x01u /* a stored set runs (else the built-in) */
 #define PROTO_SET_BOOT_FALLBACK 0x02u /* an activated stored set was refused at boot */
@@ -149,8 +171,15 @@ typedef struct {
         struct {
             uint32_t tick_hz;   /* the control tick's rate */
             uint8_t pages;      /* PROTO_INFO_PAGES */
+            uint8_t board_id;   /* issue 10: HAL_IMAGE_BOARD_* */
+            uint8_t mode;       /* PROTO_MODE_* */
         } identity;
-        char text[PROTO_INFO_TEXT]; /* VERSION_*, BOARD_* */
+        struct {
+            uint8_t flags;      /* PROTO_SLOT_* and the state in bits 0-2 */
+            uint32_t body_crc;  /* the header's body CRC-32 (0 if EMPTY) */
+            uint16_t commit;    /* the commit's low 16 bits (0 none) */
+        } slot;
+        char text[PROTO_INFO_TEXT]; /* VERSION_*, BOARD_*, SLOT_*_VER_* */
         struct {
             uint8_t flags;      /* PROTO_SET_* */
             uint8_t stored_state; /* coeff_stored_state (coeff_store.h): 0 none, 1 valid, 2 active, 3 writing */
@@ -352,7 +381,7 @@ typedef struct {
         proto_set_drive set_drive;
         proto_hb_request hb_request;
         proto_param param;      /* GetParam (index), SetParam, ParamValue */
-        uint8_t action;         /* ConfigCommand */
+        uint8_t action;         /* ConfigCommand; BootCommand (bits 0-3) */
         uint8_t diag_page;      /* DiagRequest: PROTO_DIAG_* (0..15 encodable) */
         proto_diag diag;
         uint8_t info_page;      /* InfoRequest: PROTO_INFO_* (0..15 encodable) */
@@ -401,7 +430,8 @@ int proto_encode(const proto_msg *m, hal_can_frame *f);
  *                            that does not exist, a TransferControl Op other
  *                            than 1..4 (or a Target with one other than
  *                            Begin), a TransferAck State above 3, StatusExt
- *                            Mode > 2
+ *                            Mode > 2, BootCommand bits 4-7, DeviceInfo
+ *                            SLOT flags bits 6-7
  * (A DiagRequest for a page that does not exist decodes: the handler
  * answers it with OutOfRange.)
  * Ranges (voltage, frequency, parameters) are the handler's business. */

@@ -143,6 +143,17 @@ uint32_t hal_image_slot_size(unsigned slot);
 /* Any context but TICK. 1 if the board can write slot (QEMU's slot A: 0). */
 int hal_image_slot_writable(unsigned slot);
 
+/* Any context but TICK. The address slot is mapped at (the header's
+ * link_addr of an image linked for it); 0 if no such slot. (Added by the
+ * update-app branch: the firmware checks an incoming header's link_addr
+ * before anything is erased.) */
+uint32_t hal_image_slot_addr(unsigned slot);
+
+/* BACKGROUND. Copies len bytes of slot from offset into buf (the read-back
+ * of an update before its commit). 0, or -1 (no such slot, beyond it).
+ * (Added by the update-app branch: the firmware can not map a slot.) */
+HAL_MUST_CHECK int hal_image_read(unsigned slot, uint32_t offset, void *buf, uint32_t len);
+
 /* BACKGROUND. The slot's state, decided as the bootloader decides it. */
 void hal_image_slot_get(unsigned slot, hal_image_slot_info *info);
 

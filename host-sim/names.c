@@ -4,11 +4,11 @@
 #include <stdio.h>
 #include <string.h>
 
-static const char *const STATES[] = {"idle", "ramping", "running", "stopping", "fault"};
+static const char *const STATES[] = {"idle", "ramping", "running", "stopping", "fault", "bootloader"};
 static const char *const REJECTS[] = {"ok",          "out-of-range",    "bad-length",     "wrong-state",
                                       "fault-active", "unknown-command", "near-resonance", "no-setpoint",
                                       "read-only",   "storage",         "bad-value",      "bad-data",
-                                      "no-sensor"};
+                                      "no-sensor",   "no-image",        "slot-read-only"};
 static const struct {
     const char *name;
     uint16_t bit;
