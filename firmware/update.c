@@ -3,7 +3,7 @@
 
 #include "app.h"
 #include "coeff_set.h"
-#include "config_store.h"
+#include "crc32.h"
 #include "control.h"
 
 enum {
@@ -55,25 +55,9 @@ static void forget(unsigned slot)
         U.info_ok[slot] = false;
 }
 
-static bool runnable(hal_image_state s)
-{
-    return s == HAL_IMAGE_PENDING || s == HAL_IMAGE_ON_TRIAL || s == HAL_IMAGE_CONFIRMED;
-}
-
 int update_target(void)
 {
-    int run = hal_image_running_slot();
-    int t;
-    if (run == 0 || run == 1) {
-        t = 1 - run;
-    } else {
-        /* not started from a slot (a debugger, host-sim): spare the slot
-         * holding the newest runnable image, as the bootloader would */
-        const hal_image_slot_info *a = update_slot(0), *b = update_slot(1);
-        bool ra = runnable(a->state), rb = runnable(b->state);
-        t = (ra && (!rb || a->commit >= b->commit)) ? 1 : 0;
-    }
-    return hal_image_slot_writable((unsigned)t) ? t : -1;
+    return hal_image_update_target();
 }
 
 uint8_t update_slot_flags(unsigned slot)
@@ -118,27 +102,17 @@ static sup_reject sink_begin(uint32_t total_len, uint32_t total_crc32)
     return SUP_OK;
 }
 
-/* The incoming header (bytes 0..47 of the first block) for this board and
- * the target slot; nothing is touched before it passed. */
+/* The incoming header (bytes 0..47 of the first block), by the
+ * bootloader's rules for the target slot and this board, and its length
+ * Begin's; nothing is touched before it passed. */
 static bool header_ok(const uint8_t *d)
 {
     hal_image_header *h = &U.hdr;
     h->magic = rd32(d, 0);
-    h->format = (uint16_t)(d[4] | d[5] << 8);
-    h->header_bytes = (uint16_t)(d[6] | d[7] << 8);
-    h->board_id = rd32(d, 8);
-    for (unsigned i = 0; i < HAL_IMAGE_VERSION_BYTES; i++)
-        h->version[i] = d[12 + i];
     h->length = rd32(d, 28);
     h->body_crc = rd32(d, 32);
-    h->link_slot = rd32(d, 36);
-    h->link_addr = rd32(d, 40);
     h->header_crc = rd32(d, 44);
-    unsigned s = (unsigned)U.slot;
-    return h->magic == HAL_IMAGE_MAGIC && h->format == HAL_IMAGE_FORMAT &&
-           h->header_bytes == HAL_IMAGE_HEADER_BYTES && h->board_id == hal_image_board_id() &&
-           h->link_slot == s && h->link_addr == hal_image_slot_addr(s) && h->length == U.length &&
-           h->header_crc == cfg_store_crc32(0, d, HDR_CRC_SPAN);
+    return hal_image_header_ok((unsigned)U.slot, d) && h->magic == HAL_IMAGE_MAGIC && h->length == U.length;
 }
 
 /* The state words travel erased: a file that carries one (a commit, a
@@ -183,7 +157,7 @@ static bool slot_crc(unsigned s, uint32_t from, uint32_t to, uint32_t *crc)
         uint32_t n = to - at < READ_CHUNK ? to - at : READ_CHUNK;
         if (hal_image_read(s, at, buf, n) != 0)
             return false;
-        c = cfg_store_crc32(c, buf, n);
+        c = crc32_update(c, buf, n);
     }
     *crc = c;
     return true;

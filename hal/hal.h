@@ -25,6 +25,7 @@
 #include "hal_board.h"
 #include "hal_can.h"
 #include "hal_cset_nvm.h"
+#include "hal_image.h"
 #include "hal_nvm.h"
 #include "hal_pwm.h"
 #include "hal_tick.h"

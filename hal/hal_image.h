@@ -143,11 +143,19 @@ uint32_t hal_image_slot_size(unsigned slot);
 /* Any context but TICK. 1 if the board can write slot (QEMU's slot A: 0). */
 int hal_image_slot_writable(unsigned slot);
 
-/* Any context but TICK. The address slot is mapped at (the header's
- * link_addr of an image linked for it); 0 if no such slot. (Added by the
- * update-app branch: the firmware checks an incoming header's link_addr
- * before anything is erased.) */
-uint32_t hal_image_slot_addr(unsigned slot);
+/* BACKGROUND. Whether header bytes 0..47 (as an update brings them, any
+ * alignment) are right for slot on this board: every field the bootloader
+ * checks but body_crc (magic, format, header_bytes, board_id, version,
+ * link_slot, link_addr, length within the slot, header_crc). 1 or 0.
+ * (Added by the update-app branch: the firmware checks an update's first
+ * block with the bootloader's rules before anything is erased.) */
+int hal_image_header_ok(unsigned slot, const uint8_t bytes[48]);
+
+/* BACKGROUND. The slot an update goes into (0/1), or -1 (none writable):
+ * the other one than the running slot; not started from a slot, the one
+ * not holding the image to keep (boards/boot/image.h, boot_update_target).
+ * (Added by the update-app branch.) */
+int hal_image_update_target(void);
 
 /* BACKGROUND. Copies len bytes of slot from offset into buf (the read-back
  * of an update before its commit). 0, or -1 (no such slot, beyond it).

@@ -17,6 +17,8 @@
  *                                         (1..15; transfer_host.h), with progress
  *     upload-coeffs FILE                  the same to target 1 (a coefficient set)
  *     transfer-status | transfer-abort    the block transfer's state (Query) / Abort
+ *     flash FILE [--no-reset] | rollback | boot-stay   issue 10: firmware update
+ *                                         (feederctl_flash.c)
  *     sweep [--from F0 --to F1 --step S --dwell-ms D --voltage V] [--csv]
  *                                         the identification sweep (sweep.h): each
  *                                         point as it arrives, then the resonance
@@ -51,8 +53,8 @@
 #include "names.h"
 #include "param_names.h"
 #include "transfer_host.h"
+#include "feederctl.h"
 
-enum { EXIT_REJECTED = 1, EXIT_USAGE = 2, EXIT_NO_ANSWER = 3, EXIT_TRANSPORT = 4 };
 
 static const char USAGE[] =
     "usage: feederctl --can TRANSPORT [--node N] [--timeout-ms T] [--bitrate B] COMMAND\n"
@@ -63,7 +65,12 @@ static const char USAGE[] =
     "             scan | diag [--json] | sweep [--from F0 --to F1 --step S --dwell-ms D --voltage V] [--csv] |\n"
     "             upload FILE --target coeffs|N | upload-coeffs FILE | transfer-status | transfer-abort |\n"
     "             status --json | set-speed --mm-s S --freq F [--ramp-ms R] | set-amplitude --um A --freq F [--ramp-ms R] |\n"
-    "             info [--json] | use-stored-coeffs | use-builtin-coeffs\n"
+    "             info [--json] | use-stored-coeffs | use-builtin-coeffs |\n"
+    "             flash FILE.update [--no-reset] | rollback | boot-stay\n"
+    "  flash      the image of the update file linked for the node's update target slot (checked first:\n"
+    "             its CRC, the node's board, an image for that slot), then BootCommand Reset (unless\n"
+    "             --no-reset) and the new image's version and slot state; rollback: back to the other\n"
+    "             confirmed image; boot-stay: reset into the bootloader and stay there\n"
     "  A started drive stops after cmd_timeout_ms (default 1000) without a command: keep it alive with\n"
     "  'monitor --keep-alive' (HeartbeatRequests at a quarter of it), or 'set-param cmd_timeout_ms 0'.\n"
     "  sweep      a stepped sine F0..F1 Hz (step S Hz, D ms settling per point, V volts; each\n"
@@ -72,7 +79,7 @@ static const char USAGE[] =
     "             (the result on stderr); exit 1 if refused, aborted or no peak in range\n"
     "exit status: 0 ok, 1 rejected, 2 bad arguments, 3 no answer, 4 transport failed\n";
 
-static int usage_error(const char *fmt, ...)
+int usage_error(const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
@@ -83,7 +90,7 @@ static int usage_error(const char *fmt, ...)
     return EXIT_USAGE;
 }
 
-static double now_s(void)
+double now_s(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -116,13 +123,7 @@ static int parse_long(const char *s, long min, long max, long *out)
 
 /* ---- the session ---- */
 
-typedef struct {
-    can_port *port;
-    unsigned node;
-    int timeout_ms;
-} session;
-
-static volatile sig_atomic_t interrupted;
+volatile sig_atomic_t interrupted;
 
 static void on_signal(int sig)
 {
@@ -130,13 +131,13 @@ static void on_signal(int sig)
     interrupted = 1;
 }
 
-static int transport_failed(session *s)
+int transport_failed(session *s)
 {
     fprintf(stderr, "feederctl: %s\n", can_port_error(s->port));
     return EXIT_TRANSPORT;
 }
 
-static int send_msg(session *s, const proto_msg *m)
+int send_msg(session *s, const proto_msg *m)
 {
     hal_can_frame f;
     if (proto_encode(m, &f) != 0) { /* the arguments were checked: a bug */
@@ -150,7 +151,7 @@ static int send_msg(session *s, const proto_msg *m)
 
 /* Receives the next protocol message until deadline (now_s() time).
  * 1: *m filled; 0: deadline passed (or interrupted); -1: transport failed. */
-static int recv_msg(session *s, proto_msg *m, double deadline)
+int recv_msg(session *s, proto_msg *m, double deadline)
 {
     for (;;) {
         if (interrupted)
@@ -169,7 +170,7 @@ static int recv_msg(session *s, proto_msg *m, double deadline)
     }
 }
 
-static const char *reason_name(unsigned r)
+const char *reason_name(unsigned r)
 {
     return name_reject(r);
 }
@@ -189,7 +190,7 @@ static int answers_result(session *s, int r, int answers, int rejected, const ch
 }
 
 /* A command answered by CommandAck or CommandReject. */
-static int simple_command(session *s, const proto_msg *req, const char *what)
+int simple_command(session *s, const proto_msg *req, const char *what)
 {
     int rc = send_msg(s, req);
     if (rc)
@@ -454,7 +455,7 @@ static void print_diag(unsigned node, const proto_diag p[PROTO_DIAG_PAGES], int 
 /* One page of a paged answer (Diag, DeviceInfo): the request for page
  * (DiagRequest or InfoRequest), then the answer for that page into *out,
  * or the CommandReject. 0, or the exit status (printed). */
-static int request_page(session *s, unsigned req_cmd, unsigned page, const char *what, proto_msg *out)
+int request_page(session *s, unsigned req_cmd, unsigned page, const char *what, proto_msg *out)
 {
     int diag = req_cmd == PROTO_DIAG_REQUEST;
     unsigned ans_cmd = diag ? PROTO_DIAG : PROTO_DEVICE_INFO;
@@ -554,7 +555,7 @@ static const char *const STORED_NAMES[] = {"none", "valid", "active", "writing"}
 
 /* InfoRequest for each page in turn; each answered by DeviceInfo or a
  * CommandReject. 0 with all pages, else the exit status. */
-static int read_info(session *s, proto_info pages[PROTO_INFO_PAGES])
+int read_info(session *s, proto_info pages[PROTO_INFO_PAGES])
 {
     for (unsigned page = 0; page < PROTO_INFO_PAGES; page++) {
         proto_msg m;
@@ -567,7 +568,7 @@ static int read_info(session *s, proto_info pages[PROTO_INFO_PAGES])
 }
 
 /* The two text pages as a C string (printable ASCII kept, the rest '?'). */
-static void info_text(const proto_info *a, const proto_info *b, char out[2 * PROTO_INFO_TEXT + 1])
+void info_text(const proto_info *a, const proto_info *b, char out[2 * PROTO_INFO_TEXT + 1])
 {
     unsigned n = 0;
     for (unsigned k = 0; k < 2; k++)
@@ -596,12 +597,14 @@ static int cmd_info(session *s, int json)
     int stored = (st->p.set.flags & PROTO_SET_STORED) != 0, fallback = (st->p.set.flags & PROTO_SET_BOOT_FALLBACK) != 0;
     const char *state = NAMES(STORED_NAMES, st->p.set.stored_state);
     if (json) {
-        printf("{\"node\": %u, \"firmware_version\": \"%s\", \"board\": \"%s\", \"tick_hz\": %lu, "
-               "\"set_source\": \"%s\", \"set_id\": %lu, \"set_crc\": %lu, \"resonance_hz\": %.2f, "
-               "\"boot_fallback\": %s, \"stored_set\": \"%s\"}\n",
-               s->node, ver, board, (unsigned long)p[PROTO_INFO_IDENTITY].p.identity.tick_hz,
+        printf("{\"node\": %u, \"version\": \"%s\", \"firmware_version\": \"%s\", \"board\": \"%s\", "
+               "\"tick_hz\": %lu, \"set_source\": \"%s\", \"set_id\": %lu, \"set_crc\": %lu, "
+               "\"resonance_hz\": %.2f, \"boot_fallback\": %s, \"stored_set\": \"%s\"",
+               s->node, ver, ver, board, (unsigned long)p[PROTO_INFO_IDENTITY].p.identity.tick_hz,
                stored ? "stored" : "built-in", (unsigned long)st->p.set.set_id, (unsigned long)sc->p.set_crc.crc,
                sc->p.set_crc.resonance_cHz / 100.0, fallback ? "true" : "false", state);
+        print_slots(s, p, 1); /* issue 10: board_id, mode, active_slot, slots */
+        printf("}\n");
         return 0;
     }
     printf("node %u: firmware %s on %s, tick %lu Hz\n", s->node, ver, board,
@@ -610,6 +613,7 @@ static int cmd_info(session *s, int json)
            stored ? "stored" : "built-in", (unsigned long)st->p.set.set_id, (unsigned long)sc->p.set_crc.crc,
            sc->p.set_crc.resonance_cHz / 100.0, fallback ? " (the activated stored set was refused at boot)" : "",
            state);
+    print_slots(s, p, 0); /* issue 10 */
     return 0;
 }
 
@@ -920,12 +924,12 @@ static int cmd_sweep(session *s, const proto_msg *req, int csv)
 
 /* ---- upload: the block transfer (transfer_host.h) ---- */
 
-static int io_send(void *ctx, const hal_can_frame *f)
+int io_send(void *ctx, const hal_can_frame *f)
 {
     return can_port_send(((session *)ctx)->port, f) == 0 ? 0 : -1;
 }
 
-static int io_recv(void *ctx, hal_can_frame *f, int timeout_ms)
+int io_recv(void *ctx, hal_can_frame *f, int timeout_ms)
 {
     if (interrupted)
         return -1;
@@ -934,7 +938,7 @@ static int io_recv(void *ctx, hal_can_frame *f, int timeout_ms)
     return r < 0 ? -1 : r;
 }
 
-static double io_now(void *ctx)
+double io_now(void *ctx)
 {
     (void)ctx;
     return now_s();
@@ -1043,6 +1047,7 @@ typedef struct {
     int csv;
     int json;                   /* diag --json */
     int keep_alive;
+    int no_reset;               /* flash --no-reset */
     const char *pos[4];
     int npos;
 } args;
@@ -1119,6 +1124,11 @@ static int parse_args(int argc, char **argv, args *a)
             if (a->json)
                 return usage_error("--json given twice");
             a->json = 1;
+            continue;
+        } else if (!strcmp(o, "--no-reset")) {
+            if (a->no_reset)
+                return usage_error("--no-reset given twice");
+            a->no_reset = 1;
             continue;
         } else if (!strcmp(o, "--keep-alive")) {
             if (a->keep_alive)
@@ -1339,6 +1349,19 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
         req->cmd = PROTO_TRANSFER_CONTROL;
         req->u.xfer_control.op = !strcmp(c, "transfer-abort") ? PROTO_XFER_ABORT : PROTO_XFER_QUERY;
         snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "flash")) {
+        /* issue 10 (feederctl_flash.c): the file is checked before anything is sent */
+        want_pos = 2;
+        broadcast_ok = 0;
+        if (a->npos < 2)
+            return usage_error("flash: needs FILE (build/BOARD/feeder.update)");
+        req->cmd = PROTO_BOOT_COMMAND;
+        snprintf(what, wn, "%s", c);
+    } else if (!strcmp(c, "rollback") || !strcmp(c, "boot-stay")) {
+        req->cmd = PROTO_BOOT_COMMAND;
+        req->u.action = !strcmp(c, "rollback") ? 3 : 2;
+        broadcast_ok = 0;
+        snprintf(what, wn, "%s", c);
     } else if (!strcmp(c, "info")) {
         req->cmd = PROTO_INFO_REQUEST;
         broadcast_ok = 0;
@@ -1366,6 +1389,8 @@ static int build_request(const args *a, proto_msg *req, char *what, size_t wn)
         return usage_error("%s: --mm-s/--um belong to 'set-speed'/'set-amplitude'", c);
     if (a->json && strcmp(c, "diag") && strcmp(c, "status") && strcmp(c, "info"))
         return usage_error("%s: --json belongs to 'diag', 'status' and 'info'", c);
+    if (a->no_reset && strcmp(c, "flash"))
+        return usage_error("%s: --no-reset belongs to 'flash'", c);
     if (a->keep_alive && strcmp(c, "monitor"))
         return usage_error("%s: --keep-alive belongs to 'monitor'", c);
     if (a->node == PROTO_NODE_BROADCAST && !broadcast_ok)
@@ -1428,6 +1453,11 @@ int main(int argc, char **argv)
         rc = cmd_diag(&s, a.json);
     else if (!strcmp(c, "info"))
         rc = cmd_info(&s, a.json);
+    else if (!strcmp(c, "flash")) {
+        flash_args fa = {.no_reset = a.no_reset};
+        rc = cmd_flash(&s, a.pos[1], &fa);
+    } else if (!strcmp(c, "rollback") || !strcmp(c, "boot-stay"))
+        rc = cmd_boot(&s, req.u.action, c);
     else if (!strcmp(c, "upload-coeffs"))
         rc = cmd_upload_coeffs(&s, a.pos[1]); /* the set checked, then the transfer to target 1 */
     else if (req.cmd == PROTO_TRANSFER_CONTROL && !uploading)

@@ -14,17 +14,26 @@ void sim_hw_reset(bool keep_nvm)
 {
     static uint8_t nvm[HAL_NVM_SLOTS][SIM_NVM_SLOT_BYTES];
     static uint8_t cset[HAL_CSET_SLOTS][SIM_CSET_SLOT_BYTES];
+    static uint8_t image[HAL_IMAGE_SLOTS][SIM_IMAGE_SLOT_BYTES];
+    int running = g_hw.image_running;
+    unsigned resets = g_hw.image_resets;
     if (keep_nvm) {
         memcpy(nvm, g_hw.nvm, sizeof nvm);
         memcpy(cset, g_hw.cset, sizeof cset);
+        memcpy(image, g_hw.image, sizeof image);
     }
     memset(&g_hw, 0, sizeof g_hw);
     if (keep_nvm) {
         memcpy(g_hw.nvm, nvm, sizeof nvm);
         memcpy(g_hw.cset, cset, sizeof cset);
+        memcpy(g_hw.image, image, sizeof image);
+        g_hw.image_running = running; /* a reset keeps the boot's choice (sim_image_boot) */
+        g_hw.image_resets = resets;
     } else {
         memset(g_hw.nvm, 0xFF, sizeof g_hw.nvm);
         memset(g_hw.cset, 0xFF, sizeof g_hw.cset);
+        memset(g_hw.image, 0xFF, sizeof g_hw.image);
+        g_hw.image_running = -1;
     }
     g_hw.nvm_budget = -1;
     g_hw.can.state = HAL_CAN_STOPPED;
@@ -134,7 +143,7 @@ const hal_adc_scale *hal_adc_scales(void) { return &g_hw.scales; }
 uint32_t hal_nvm_slot_size(void) { return SIM_NVM_SLOT_BYTES; }
 
 /* One more word may be written; false once the budget is spent (power lost). */
-static bool spend(void)
+bool sim_hw_spend(void)
 {
     if (g_hw.nvm_budget == 0)
         return false;
@@ -150,7 +159,7 @@ int hal_nvm_erase(unsigned slot)
     g_hw.nvm_erases++;
     /* an erase cut short leaves a prefix erased and the rest as it was */
     for (uint32_t w = 0; w < SIM_NVM_SLOT_BYTES / 4; w++) {
-        if (!spend())
+        if (!sim_hw_spend())
             return -1;
         memset(&g_hw.nvm[slot][4 * w], 0xFF, 4);
     }
@@ -163,7 +172,7 @@ int hal_nvm_program(unsigned slot, uint32_t offset, const void *data, uint32_t l
         return -1;
     const uint8_t *src = data;
     for (uint32_t i = 0; i < len; i += 4) {
-        if (!spend())
+        if (!sim_hw_spend())
             return -1;
         g_hw.nvm_writes++;
         for (int k = 0; k < 4; k++)
@@ -189,7 +198,7 @@ int hal_cset_erase(unsigned slot)
         return -1;
     g_hw.nvm_erases++;
     for (uint32_t w = 0; w < SIM_CSET_SLOT_BYTES / 4; w++) {
-        if (!spend())
+        if (!sim_hw_spend())
             return -1;
         memset(&g_hw.cset[slot][4 * w], 0xFF, 4);
     }
@@ -203,7 +212,7 @@ int hal_cset_program(unsigned slot, uint32_t offset, const void *data, uint32_t 
         return -1;
     const uint8_t *src = data;
     for (uint32_t i = 0; i < len; i += 4) {
-        if (!spend())
+        if (!sim_hw_spend())
             return -1;
         g_hw.nvm_writes++;
         for (int k = 0; k < 4; k++)

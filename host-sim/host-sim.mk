@@ -3,7 +3,8 @@
 
 HOSTSIM_SRC := host-sim/hal_sim.c host-sim/plant.c host-sim/sim.c host-sim/scenario.c host-sim/names.c \
                host-sim/coeffs_runtime.c host-sim/param_names.c \
-               host-sim/transfer_host.c host-sim/scratch_sink.c
+               host-sim/transfer_host.c host-sim/scratch_sink.c \
+               host-sim/hal_image_sim.c boards/boot/image.c
 HOSTSIM_OBJ := $(HOSTSIM_SRC:%.c=$(HOST)/obj/%.o)
 HOSTSIM_LIB := $(HOST)/libhostsim.a
 HOST_SIM := $(HOST)/host-sim
@@ -28,7 +29,8 @@ $(PROTO_CODEC_OBJ): firmware/protocol.c
 	$(HOST_CC) $(HOST_CFLAGS) -DPROTOCOL_CODEC_ONLY -c $< -o $@
 # (config_store.o: the firmware's CRC-32 for the block transfer's host side,
 # transfer_host.c; its flash calls resolve to host-sim's HAL, never called)
-FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(PROTO_CODEC_OBJ) $(HOST)/obj/firmware/config_store.o
+FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(HOST)/obj/host-sim/feederctl_flash.o $(PROTO_CODEC_OBJ) \
+                 $(HOST)/obj/firmware/config_store.o $(HOST)/obj/firmware/crc32.o
 $(FEEDERCTL): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(HOST)/libcanport.a
 	$(HOST_CC) $^ $(HOST_LDLIBS) -o $@
 

@@ -178,6 +178,27 @@ static double bridge_out(int b, double bus)
     return (a - c) / 65536.0 * bus;
 }
 
+/* issue 10: the chip resets (hal_image_reset): the flash, the coefficient
+ * and image slots kept, the boot modelled on the slots (sim_image_boot),
+ * the firmware started again (the same binary: host-sim runs no image),
+ * the plant as it was. */
+static void reboot(void)
+{
+    bool stay = g_hw.image_reset_req == HAL_BOOT_STAY;
+    uint64_t ticks = g_hw.ticks;
+    sim_hw_reset(true);
+    g_hw.ticks = ticks; /* the feeder's time goes on */
+    (void)sim_image_boot(stay);
+    g_hw.reset_cause = HAL_RESET_SOFTWARE;
+    g_hw.adc.vbus = plant_adc_vbus(&S.pl, g_hw.scales.vbus_uV_per_count);
+    g_hw.adc.current = g_hw.scales.current_zero_count;
+    g_hw.adc.motion = plant_adc_motion(&S.pl);
+    app_use_coeffs(&S.coeffs);
+    app_init();
+    if (S.o.sensor >= 0)
+        cfg_set(CFG_SENSOR_MODE, S.o.sensor);
+}
+
 static void one_tick(bool background)
 {
     /* update event at t_k: latch the duties, sample */
@@ -208,8 +229,11 @@ static void one_tick(bool background)
         g_hw.wd_expired = true;
         g_hw.enabled = false;
     }
-    if (background && S.o.background_every && !g_hw.main_stuck && g_hw.ticks % S.o.background_every == 0)
+    if (background && S.o.background_every && !g_hw.main_stuck && g_hw.ticks % S.o.background_every == 0) {
         app_poll();
+        if (g_hw.image_reset_pending)
+            reboot(); /* issue 10: a BootCommand's reset */
+    }
 
     /* measurements */
     control_ctx *ctl = control();

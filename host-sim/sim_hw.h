@@ -14,7 +14,13 @@ enum {
     SIM_NVM_SLOT_BYTES = 16384,     /* as the STM32F405's 16 KiB sectors */
     SIM_CSET_SLOT_BYTES = 16384,    /* coefficient-set slots (hal_cset_nvm.h), as the board's usable size */
     SIM_CAN_QUEUE = 64,
+    /* issue 10: the two image slots (hal_image.h), as the board's 128 KiB
+     * sectors, at nominal addresses (nothing runs from them: an image for
+     * host-sim is linked for these only in name) */
+    SIM_IMAGE_SLOT_BYTES = 131072,
 };
+#define SIM_IMAGE_ADDR_A 0x10000000u
+#define SIM_IMAGE_ADDR_B 0x10020000u
 
 typedef struct {
     hal_can_frame q[SIM_CAN_QUEUE];
@@ -63,6 +69,15 @@ typedef struct {
     uint32_t fault_pc;              /* hal_reset_cause's address for a hard fault */
     uint32_t fault_exception;       /* hal_fault_exception (HAL_FAULT_NONE) */
     unsigned reset_requests;
+    /* issue 10: the image slots (flash semantics, the budget above cuts
+     * their writes short too), the slot the firmware runs from (-1: not
+     * started from a slot), the last hal_image_reset (image_resets counts
+     * them; sim.c models the boot after one, sim_image_boot) */
+    uint8_t image[HAL_IMAGE_SLOTS][SIM_IMAGE_SLOT_BYTES];
+    int image_running;
+    unsigned image_resets;
+    bool image_reset_pending;
+    hal_boot_request image_reset_req;
     /* the tick's health (injection): the tick interrupt masked (sim.c does
      * not call tick_fn), hal_tick_start failing, overruns counted */
     bool tick_masked, tick_fail;
@@ -75,6 +90,17 @@ extern sim_hw g_hw;
 
 /* Resets the board to power-on state (erased flash unless keep_nvm). */
 void sim_hw_reset(bool keep_nvm);
+
+/* One more word of flash may be written; false once g_hw.nvm_budget is
+ * spent (the power is lost). hal_sim.c, hal_image_sim.c. */
+bool sim_hw_spend(void);
+
+/* issue 10: the bootloader's decision over the image slots, as the board's
+ * (boards/boot/image.h): a slot left ON_TRIAL is rejected, a PENDING one
+ * gets its trial word; returns the slot to run (g_hw.image_running is set
+ * to it), or -1 (the bootloader would stay: host-sim has none, the
+ * firmware then runs as not started from a slot). stay: the request. */
+int sim_image_boot(bool stay);
 
 /* CAN frames between the transports and the firmware. */
 bool sim_can_inject(const hal_can_frame *f);    /* as received from the bus (filtered) */
