@@ -261,10 +261,11 @@ static void confirm_poll(void)
     }
 #else
     unsigned run = (unsigned)hal_image_running_slot();
-    forget(run);
     /* a refusal (the outputs came on meanwhile) is tried again next pass */
-    if (hal_image_set_word(run, HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM) == 0)
+    if (hal_image_set_word(run, HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM) == 0) {
         U.must_confirm = false;
+        forget(run);
+    }
 #endif
 }
 

@@ -27,7 +27,8 @@ QNP2_GEN := $(QNP2_OUT)/gen/feeder_coeffs.h
 # (TIM2 is the tick here), gpio.c (no GPIO model; nothing to route).
 QNP2_COMMON_SRC := $(addprefix $(QNP2_COMMON)/, startup.c fault.c reset_cause.c core.c libc_mem.c)
 QNP2_BOARD_SRC := $(QNP2_COMMON_SRC) $(addprefix $(QNP2_DIR)/, hal_board.c hal_tick.c hal_time.c \
-                  hal_adc.c hal_nvm.c hal_cset_nvm.c hal_watchdog.c hal_can.c slcan_dev.c)
+                  hal_adc.c hal_nvm.c hal_cset_nvm.c hal_watchdog.c hal_can.c slcan_dev.c \
+                  hal_image.c) boards/boot/image.c
 QNP2_BOARD_OBJ := $(QNP2_BOARD_SRC:%.c=$(QNP2_OUT)/obj/%.o)
 QNP2_FW_OBJ := $(FIRMWARE_SRC:%.c=$(QNP2_OUT)/obj/%.o)
 

@@ -7,6 +7,7 @@
 #include "regs_core.h"
 
 static bool started;
+static uint32_t started_ms;     /* hal_watchdog_start's timeout */
 
 int hal_watchdog_start(uint32_t timeout_ms)
 {
@@ -17,6 +18,7 @@ int hal_watchdog_start(uint32_t timeout_ms)
      * the kicks must go on, and the firmware reports the failure. */
     int r = stm32f4_iwdg_setup(STM32F4_IWDG, timeout_ms);
     started = true;
+    started_ms = timeout_ms;
     return r;
 }
 
@@ -24,4 +26,12 @@ void hal_watchdog_kick(void)
 {
     if (started)
         stm32f4_iwdg_kick(STM32F4_IWDG);
+}
+
+int stm32f4_watchdog_stretch(uint32_t timeout_ms)
+{
+    if (!started)
+        return 0; /* nothing counts: nothing to stretch (and never start it here) */
+    stm32f4_iwdg_kick(STM32F4_IWDG);
+    return stm32f4_iwdg_setup(STM32F4_IWDG, timeout_ms ? timeout_ms : started_ms);
 }

@@ -20,7 +20,8 @@ F405_MAP := $(F405_OUT)/feeder.map
 F405_COMMON_SRC := $(addprefix $(F405_COMMON)/, startup.c fault.c reset_cause.c core.c clock.c \
                    poll.c flash.c nvm.c cset_nvm.c iwdg.c watchdog.c timebase.c gpio.c libc_mem.c)
 F405_BOARD_SRC := $(F405_COMMON_SRC) $(addprefix $(F405_DIR)/, hal_board.c pins.c hal_tick.c \
-                  hal_adc.c hal_can.c bridge_pwm.c adc_inj.c bxcan.c bxcan_timing.c bxcan_filter.c)
+                  hal_adc.c hal_can.c bridge_pwm.c adc_inj.c bxcan.c bxcan_timing.c bxcan_filter.c \
+                  hal_image.c) boards/boot/image.c
 F405_BOARD_OBJ := $(F405_BOARD_SRC:%.c=$(F405_OUT)/obj/%.o)
 F405_FW_OBJ := $(FIRMWARE_SRC:%.c=$(F405_OUT)/obj/%.o)
 
@@ -47,6 +48,22 @@ F405_LDSCRIPTS := $(F405_DIR)/feeder.ld $(F405_COMMON)/stm32f405xg-memory.ld $(F
 # memcpy's own loop, and the reset handler runs before .data exists.
 $(F405_OUT)/obj/$(F405_COMMON)/libc_mem.o $(F405_OUT)/obj/$(F405_COMMON)/startup.o: \
     F405_CFLAGS += -fno-tree-loop-distribute-patterns -fno-lto
+
+# Issue 10: the application must leave room for its 512-byte header block
+# within the 48 KiB budget. The modules the control tick never runs
+# (commands, storage, the transfer and the update, the 1 ms BACKGROUND
+# work, the board's set-up and drivers outside the tick) are compiled for
+# size; the tick's own (control, drive, observer, transport, supervisor,
+# sensor_check; the board's ADC, PWM, tick and core) keep F405_OPT, so the
+# tick's code is what bench-cm4 counts. Figures: the README.
+F405_SIZE_SRC := $(addprefix firmware/, protocol.c config.c config_store.c coeff_set.c coeff_store.c \
+                 transfer.c update.c crc32.c sweep.c resonance.c regulator.c app.c coeffs.c main.c) \
+                 $(addprefix $(F405_COMMON)/, fault.c reset_cause.c clock.c poll.c flash.c nvm.c cset_nvm.c \
+                 iwdg.c watchdog.c gpio.c) \
+                 $(addprefix $(F405_DIR)/, hal_board.c pins.c hal_can.c bxcan.c bxcan_timing.c bxcan_filter.c \
+                 hal_image.c) boards/boot/image.c
+F405_SIZE_OPT ?= -Os
+$(F405_SIZE_SRC:%.c=$(F405_OUT)/obj/%.o): F405_CFLAGS += $(F405_SIZE_OPT)
 
 $(F405_OUT)/obj/%.o: %.c
 	@mkdir -p $(@D)

@@ -1,0 +1,145 @@
+/* hal_image.c - hal_image.h on the STM32F405's flash: slot A = sector 5
+ * (0x08020000), slot B = sector 6 (0x08040000), 128 KiB each; a slot's
+ * state by the bootloader's own rules (boards/boot/image.h, on the mapped
+ * bytes); erase and program through flash.c.
+ *
+ * The erase of a 128 KiB sector takes up to 2 s (datasheet, x32), and
+ * every fetch from flash stalls meanwhile: no interrupt, no main loop, no
+ * kick of the IWDG, whose timeout is 1.5 s (APP_WATCHDOG_MS at the fastest
+ * LSI). The watchdog's timeout is therefore raised to ERASE_WDG_MS for the
+ * erase and set back after it (stm32f4_watchdog_stretch), rather than
+ * running a RAM-resident erase loop: the stall also stops the tick, whose
+ * outputs are off (hal_image_erase refuses otherwise), and a hang of the
+ * erase itself is still caught, later. The tick does not see the main
+ * loop stall either: it does not run.
+ *
+ * The image runs from the slot it is linked for (__image_slot, the
+ * boot build's linker symbol; weak: an image linked the old way runs from
+ * sector 5 on, i.e. slot A's space, which is then the running slot too).
+ * That slot is never erased or programmed, whatever anyone asks. */
+#include <stddef.h>
+#include <stdint.h>
+
+#include "../boot/boot_shared.h"
+#include "../boot/image.h"
+#include "flash.h"
+#include "hal_board.h"
+#include "hal_image.h"
+#include "hal_pwm.h"
+#include "iwdg.h"
+#include "regs_flash.h"
+
+enum {
+    SLOT_BYTES = 128 * 1024,
+    SLOT_A_SECTOR = 5,
+    ERASE_WDG_MS = 6000,         /* beyond flash.c's bounded wait for a 128 KiB erase (4 s) */
+};
+#define SLOT_A_ADDR 0x08020000u
+#define SLOT_B_ADDR 0x08040000u
+
+extern const char __image_slot[];
+/* Weak until every image is linked for a slot (the boot build's linker
+ * scripts): without them, slot A's space holds this code, and no shared
+ * block exists to leave a request in. */
+#pragma weak __image_slot
+#pragma weak __boot_shared
+
+static const stm32f4_flash flash = {
+    .regs = STM32F4_FLASH_REGS,
+    .mem = STM32F4_FLASH_MEM_BASE,
+};
+
+static uint32_t addr_of(unsigned slot)
+{
+    return slot == 0 ? SLOT_A_ADDR : SLOT_B_ADDR;
+}
+
+uint32_t hal_image_board_id(void) { return HAL_IMAGE_BOARD_STM32F405_FEEDER; }
+
+int hal_image_running_slot(void)
+{
+    return (uintptr_t)__image_slot == 1u ? 1 : 0;
+}
+
+uint32_t hal_image_slot_size(unsigned slot) { return slot < HAL_IMAGE_SLOTS ? SLOT_BYTES : 0; }
+int hal_image_slot_writable(unsigned slot) { return slot < HAL_IMAGE_SLOTS; }
+
+void hal_image_slot_get(unsigned slot, hal_image_slot_info *info)
+{
+    unsigned s = slot < HAL_IMAGE_SLOTS ? slot : 0;
+    boot_image_inspect((const uint8_t *)(uintptr_t)addr_of(s), SLOT_BYTES, s, HAL_IMAGE_BOARD_STM32F405_FEEDER,
+                       addr_of(s), info);
+}
+
+int hal_image_header_ok(unsigned slot, const uint8_t bytes[48])
+{
+    if (slot >= HAL_IMAGE_SLOTS)
+        return 0;
+    hal_image_header h;
+    boot_header_parse(bytes, &h);
+    return boot_header_ok(&h, HAL_IMAGE_BOARD_STM32F405_FEEDER, slot, addr_of(slot), SLOT_BYTES);
+}
+
+int hal_image_update_target(void)
+{
+    hal_image_slot_info info[HAL_IMAGE_SLOTS];
+    hal_image_slot_get(0, &info[0]);
+    hal_image_slot_get(1, &info[1]);
+    const bool writable[HAL_IMAGE_SLOTS] = {true, true};
+    return boot_update_target(info, hal_image_running_slot(), writable);
+}
+
+/* Never the slot this code runs from; never with the outputs on. */
+static bool may_write(unsigned slot)
+{
+    return slot < HAL_IMAGE_SLOTS && (int)slot != hal_image_running_slot() && !hal_pwm_enabled();
+}
+
+int hal_image_erase(unsigned slot)
+{
+    if (!may_write(slot))
+        return -1;
+    (void)stm32f4_watchdog_stretch(ERASE_WDG_MS);
+    int r = stm32f4_flash_erase_sector(&flash, SLOT_A_SECTOR + slot);
+    (void)stm32f4_watchdog_stretch(0);
+    return r;
+}
+
+int hal_image_program(unsigned slot, uint32_t offset, const void *data, uint32_t len)
+{
+    if (!may_write(slot) || ((offset | len) & 3u) || offset > SLOT_BYTES || len > SLOT_BYTES - offset)
+        return -1;
+    return stm32f4_flash_program(&flash, addr_of(slot) - STM32F4_FLASH_MEM_BASE + offset, data, len);
+}
+
+int hal_image_set_word(unsigned slot, uint32_t offset, uint32_t value)
+{
+    /* the running slot's confirm and reject too: one word, ~100 us of stall */
+    if (slot >= HAL_IMAGE_SLOTS || hal_pwm_enabled() || offset < HAL_IMAGE_OFF_COMMIT ||
+        offset > HAL_IMAGE_OFF_REJECT || (offset & 3u))
+        return -1;
+    const uint8_t *w = (const uint8_t *)(uintptr_t)(addr_of(slot) + offset);
+    if (boot_le32(w) != HAL_IMAGE_ERASED)
+        return -1;
+    const uint8_t b[4] = {(uint8_t)value, (uint8_t)(value >> 8), (uint8_t)(value >> 16), (uint8_t)(value >> 24)};
+    return stm32f4_flash_program(&flash, addr_of(slot) - STM32F4_FLASH_MEM_BASE + offset, b, 4);
+}
+
+int hal_image_read(unsigned slot, uint32_t offset, void *buf, uint32_t len)
+{
+    if (slot >= HAL_IMAGE_SLOTS || offset > SLOT_BYTES || len > SLOT_BYTES - offset)
+        return -1;
+    const uint8_t *src = (const uint8_t *)(uintptr_t)(addr_of(slot) + offset);
+    uint8_t *d = buf;
+    for (uint32_t i = 0; i < len; i++)
+        d[i] = src[i];
+    return 0;
+}
+
+void hal_image_reset(hal_boot_request req)
+{
+    hal_pwm_enable(false);
+    if (&__boot_shared != NULL)
+        boot_shared_put(&__boot_shared, (uint32_t)req, BOOT_SHARED_NONE);
+    hal_system_reset();
+}
