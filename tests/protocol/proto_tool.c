@@ -24,9 +24,9 @@
 #include "../../firmware/protocol.h"
 #include "../../host-sim/names.h"
 
-typedef enum { U8, U16, S16, I32, U32, BIT, S8, B48 } ftype; /* B48: 6 bytes, little-endian */
+typedef enum { U8, U16, S16, I32, U32, BIT, S8, B48, L3 } ftype; /* B48: 6 bytes, little-endian; L3: bits 0-2 */
 
-enum { MAX_FIELDS = 40, ANY_PAGE = -1 };
+enum { MAX_FIELDS = 96, ANY_PAGE = -1 };
 
 typedef struct {
     const char *name;
@@ -50,6 +50,16 @@ typedef struct {
 #define IN(n, member, t, pg) {n, offsetof(proto_msg, u.info.p.member), t, pg, 0}
 #define IC(n, i, pg) {n, offsetof(proto_msg, u.info.p.text) + (i), U8, pg, 0}
 #define IB(n, bitv) {n, offsetof(proto_msg, u.info.p.set.flags), BIT, PROTO_INFO_SET, bitv}
+/* issue 10: the slot pages */
+#define SL(n, t, pg, bitv) {n, offsetof(proto_msg, u.info.p.slot.flags), t, pg, bitv}
+#define SLOT_FIELDS(X, pg)                                                                                  \
+    SL("Slot" X "State", L3, pg, 0), SL("Slot" X "Running", BIT, pg, 3), SL("Slot" X "Writable", BIT, pg, 4), \
+        SL("Slot" X "UpdateTarget", BIT, pg, 5), IN("Slot" X "BodyCrc", slot.body_crc, U32, pg),            \
+        IN("Slot" X "Commit", slot.commit, U16, pg)
+#define TEXT14(pfx, pga, pgb)                                                                               \
+    IC(pfx "0", 0, pga), IC(pfx "1", 1, pga), IC(pfx "2", 2, pga), IC(pfx "3", 3, pga), IC(pfx "4", 4, pga),  \
+        IC(pfx "5", 5, pga), IC(pfx "6", 6, pga), IC(pfx "7", 0, pgb), IC(pfx "8", 1, pgb), IC(pfx "9", 2, pgb), \
+        IC(pfx "10", 3, pgb), IC(pfx "11", 4, pgb), IC(pfx "12", 5, pgb), IC(pfx "13", 6, pgb)
 #define TEXT7(pfx, a, pg) IC(pfx #a "0", 0, pg), IC(pfx #a "1", 1, pg), IC(pfx #a "2", 2, pg), IC(pfx #a "3", 3, pg), \
                           IC(pfx #a "4", 4, pg), IC(pfx #a "5", 5, pg), IC(pfx #a "6", 6, pg)
 
@@ -136,7 +146,13 @@ static const layout LAYOUTS[] = {
       {"BoardChar13", offsetof(proto_msg, u.info.p.text) + 6, U8, PROTO_INFO_BOARD_B, 0},
       IB("SetStored", 0), IB("BootFallback", 1), IN("StoredState", set.stored_state, U8, PROTO_INFO_SET),
       IN("SetId", set.set_id, U32, PROTO_INFO_SET), IN("Resonance_Hz", set_crc.resonance_cHz, U32, PROTO_INFO_SET_CRC),
-      IN("SetCrc", set_crc.crc, U32, PROTO_INFO_SET_CRC)}},
+      IN("SetCrc", set_crc.crc, U32, PROTO_INFO_SET_CRC),
+      /* issue 10 */
+      IN("BoardId", identity.board_id, U8, PROTO_INFO_IDENTITY), IN("Mode", identity.mode, U8, PROTO_INFO_IDENTITY),
+      SLOT_FIELDS("A", PROTO_INFO_SLOT_A), SLOT_FIELDS("B", PROTO_INFO_SLOT_B),
+      TEXT14("SlotAVerChar", PROTO_INFO_SLOT_A_VER_A, PROTO_INFO_SLOT_A_VER_B),
+      TEXT14("SlotBVerChar", PROTO_INFO_SLOT_B_VER_A, PROTO_INFO_SLOT_B_VER_B)}},
+    {PROTO_BOOT_COMMAND, {F("Action", action, U8)}}, /* issue 10: bits 0-3 (the codec refuses 4-7) */
 };
 #define NLAYOUTS (sizeof LAYOUTS / sizeof LAYOUTS[0])
 
@@ -166,6 +182,7 @@ static long long get_field(const proto_msg *m, const field *f)
     case S8: return *(const int8_t *)p;
     case U32: return *(const uint32_t *)p;
     case BIT: return (*(const uint8_t *)p >> f->bit) & 1u;
+    case L3: return *(const uint8_t *)p & 7u;
     case B48: {
         long long v = 0;
         for (int i = 5; i >= 0; i--)
@@ -211,6 +228,11 @@ static int set_field(proto_msg *m, const field *f, long long v)
             return -1;
         for (int i = 0; i < 6; i++)
             ((uint8_t *)p)[i] = (uint8_t)(v >> (8 * i));
+        return 0;
+    case L3:
+        if (v < 0 || v > 7)
+            return -1;
+        *(uint8_t *)p = (uint8_t)((*(uint8_t *)p & ~7u) | (unsigned)v);
         return 0;
     case BIT:
         if (v < 0 || v > 1)

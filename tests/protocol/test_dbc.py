@@ -18,8 +18,12 @@ warning or error it logs. Then, through build/host/tests/protocol/proto-tool
   - every other length is refused by the firmware (BadLength);
   - issue 9: SetSpeed, SetAmplitude, StatusExt (scales, the Mode table,
     StatusExt's reserved bits and Mode 3 refused: BadValue);
-  - DeviceInfo (multiplexed the same way, pages 0..6) and InfoRequest; the
+  - DeviceInfo (multiplexed the same way, pages 0..12) and InfoRequest; the
     InfoPage, StoredState and ConfigCommand Action tables;
+  - issue 10: BootCommand (its Action table, bits 4-7 refused), DeviceInfo's
+    BoardId, Mode and slot pages (the slot State table as hal_image_state,
+    a state 6/7 and flag bits 6-7 refused), Heartbeat State 5 Bootloader,
+    the reasons NoImage and SlotReadOnly;
 
 Run from anywhere with Debian's python (the #! line). Exits 0 if all pass.
 """
@@ -139,7 +143,7 @@ def main():
     for name in ("Heartbeat", "SetDrive", "Enable", "Status", "CommandReject", "GetParam", "SetParam",
                  "ParamValue", "DiagRequest", "Diag", "SweepStart", "SweepPoint", "SweepResult",
                  "TransferControl", "TransferData", "TransferAck",
-                 "InfoRequest", "DeviceInfo"):
+                 "InfoRequest", "DeviceInfo", "BootCommand"):
         check(name in msgs, f"the codec has {name}")
     frames = {f.name: f for f in db.frames}
     check(set(frames) == set(msgs), f"same messages: DBC {sorted(frames)} codec {sorted(msgs)}")
@@ -230,13 +234,36 @@ def main():
     info = frames.get("DeviceInfo")
     if check(info is not None and info.is_multiplexed, "DeviceInfo is multiplexed"):
         pages = {v for v, _ in mux_groups(info, msgs["DeviceInfo"][2])}
-        check(pages == set(range(7)), f"DeviceInfo pages {sorted(pages)}")
-        want = {0: "Identity", 1: "VersionA", 2: "VersionB", 3: "BoardA", 4: "BoardB", 5: "Set", 6: "SetCrc"}
+        check(pages == set(range(13)), f"DeviceInfo pages {sorted(pages)}")
+        want = {0: "Identity", 1: "VersionA", 2: "VersionB", 3: "BoardA", 4: "BoardB", 5: "Set", 6: "SetCrc",
+                7: "SlotA", 8: "SlotB", 9: "SlotAVersionA", 10: "SlotAVersionB", 11: "SlotBVersionA",
+                12: "SlotBVersionB"}
         check(dict(info.signal_by_name("Page").values) == want, "DeviceInfo.Page table")
         check(dict(frames["InfoRequest"].signal_by_name("Page").values) == want, "InfoRequest.Page table")
         check(dict(info.signal_by_name("StoredState").values) == {0: "None", 1: "Valid", 2: "Active", 3: "Writing"},
               "DeviceInfo.StoredState table")
         check(info.signal_by_name("Resonance_Hz").factor == decimal.Decimal("0.01"), "Resonance_Hz in 0.01 Hz")
+        # issue 10: the slot state as hal_image_state, the mode
+        slot_states = {0: "Empty", 1: "Invalid", 2: "Pending", 3: "OnTrial", 4: "Confirmed", 5: "Rejected"}
+        for sname in ("SlotAState", "SlotBState"):
+            check(dict(info.signal_by_name(sname).values) == slot_states, f"DeviceInfo.{sname} table")
+        check(dict(info.signal_by_name("Mode").values) == {0: "Application", 1: "Bootloader"}, "DeviceInfo.Mode table")
+        did = info.arbitration_id.id
+        for data, what in (("0706000000000000", "slot state 6"), ("0740000000000000", "slot flag bit 6"),
+                           ("0880000000000000", "slot flag bit 7"), ("0000000000000002", "mode 2")):
+            ans = tool.ask(f"decode {did} {data}")
+            check(ans == "reject 10", f"DeviceInfo {what} ({data}): '{ans}' (want BadValue)")
+    # issue 10: BootCommand, its Action table; bits 4-7 refused by the codec
+    bc = frames.get("BootCommand")
+    if check(bc is not None, "the DBC has BootCommand"):
+        check(dict(bc.signal_by_name("Action").values) == {1: "Reset", 2: "Stay", 3: "Rollback", 4: "Boot"},
+              "BootCommand.Action table")
+        check(bc.arbitration_id.id == 32 + 0x0E, "BootCommand is cmd 0x0E")
+        for data in ("10", "80", "F1"):
+            ans = tool.ask(f"decode {bc.arbitration_id.id} {data}")
+            check(ans == "reject 10", f"BootCommand {data}: '{ans}' (want BadValue)")
+    check(states.get(5) == "bootloader", f"Heartbeat State 5 is the bootloader: {states}")
+    check(reasons.get(13) == "no-image" and reasons.get(14) == "slot-read-only", f"reasons 13, 14: {reasons}")
     check(dict(frames["ConfigCommand"].signal_by_name("Action").values) ==
           {1: "Save", 2: "ResetDefaults", 3: "UseStoredCoeffs", 4: "UseBuiltinCoeffs"}, "ConfigCommand.Action table")
     check(frames["Heartbeat"].cycle_time == 100 and frames["Status"].cycle_time == 20,
