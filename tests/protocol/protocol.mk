@@ -39,7 +39,8 @@ $(PROTO_TOOL): $(HOST)/obj/tests/protocol/proto_tool.o $(FIRMWARE_HOST_LIB) $(HO
 # libFuzzer: the portable firmware and host-sim's HAL, built with clang.
 FUZZ_CC ?= clang
 FUZZ_PROTOCOL := $(HOST)/fuzz/fuzz_protocol
-FUZZ_PROTOCOL_SRC := tests/protocol/fuzz_protocol.c host-sim/hal_sim.c $(FIRMWARE_LIB_SRC)
+FUZZ_PROTOCOL_SRC := tests/protocol/fuzz_protocol.c host-sim/hal_sim.c host-sim/hal_image_sim.c boards/boot/image.c \
+                     $(FIRMWARE_LIB_SRC)
 FUZZ_SECONDS ?= 300
 FUZZ_PROTOCOL_IGNORE := tests/protocol/fuzz-ubsan-ignore.txt
 $(FUZZ_PROTOCOL): $(FUZZ_PROTOCOL_SRC) $(FW_HOST_GEN) $(FUZZ_PROTOCOL_IGNORE) $(wildcard firmware/*.h hal/*.h host-sim/sim_hw.h)

@@ -210,7 +210,7 @@ static const unsigned ALL_CMDS[] = {PROTO_ENABLE,         PROTO_SET_DRIVE,      
                                     /* the block transfer (test_transfer.c tests the exchange) */
                                     PROTO_TRANSFER_CONTROL, PROTO_TRANSFER_DATA, PROTO_TRANSFER_ACK,
                                     PROTO_SET_SPEED, PROTO_SET_AMPLITUDE, PROTO_STATUS_EXT,
-                                    PROTO_INFO_REQUEST, PROTO_DEVICE_INFO};
+                                    PROTO_INFO_REQUEST, PROTO_DEVICE_INFO, PROTO_BOOT_COMMAND};
 #define NCMDS (sizeof ALL_CMDS / sizeof ALL_CMDS[0])
 
 static proto_msg random_msg(unsigned cmd)
@@ -241,6 +241,9 @@ static proto_msg random_msg(unsigned cmd)
     case PROTO_CONFIG_COMMAND:
         m.u.action = (uint8_t)rnd();
         break;
+    case PROTO_BOOT_COMMAND: /* issue 10: bits 0-3 only */
+        m.u.action = (uint8_t)(rnd() & 0x0Fu);
+        break;
     case PROTO_HEARTBEAT:
         m.u.heartbeat = (proto_heartbeat){(uint8_t)rnd(), (uint16_t)rnd(), (uint8_t)rnd(), (uint8_t)rnd()};
         break;
@@ -262,6 +265,14 @@ static proto_msg random_msg(unsigned cmd)
         case PROTO_INFO_IDENTITY:
             m.u.info.p.identity.tick_hz = rnd() ^ rnd() << 16;
             m.u.info.p.identity.pages = (uint8_t)rnd();
+            m.u.info.p.identity.board_id = (uint8_t)rnd();
+            m.u.info.p.identity.mode = (uint8_t)(rnd() & 1);
+            break;
+        case PROTO_INFO_SLOT_A: /* issue 10 */
+        case PROTO_INFO_SLOT_B:
+            m.u.info.p.slot.flags = (uint8_t)((rnd() % 6) | (rnd() & 0x38u));
+            m.u.info.p.slot.body_crc = rnd() ^ rnd() << 16;
+            m.u.info.p.slot.commit = (uint16_t)rnd();
             break;
         case PROTO_INFO_SET:
             m.u.info.p.set.flags = (uint8_t)(rnd() & PROTO_SET_FLAG_MASK);
@@ -380,6 +391,7 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
         assert_int_equal(a->u.param.index, b->u.param.index);
         assert_int_equal(a->u.param.value, b->u.param.value);
         break;
+    case PROTO_BOOT_COMMAND:
     case PROTO_CONFIG_COMMAND:
         assert_int_equal(a->u.action, b->u.action);
         break;
@@ -482,6 +494,14 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
         case PROTO_INFO_IDENTITY:
             assert_int_equal(a->u.info.p.identity.tick_hz, b->u.info.p.identity.tick_hz);
             assert_int_equal(a->u.info.p.identity.pages, b->u.info.p.identity.pages);
+            assert_int_equal(a->u.info.p.identity.board_id, b->u.info.p.identity.board_id);
+            assert_int_equal(a->u.info.p.identity.mode, b->u.info.p.identity.mode);
+            break;
+        case PROTO_INFO_SLOT_A:
+        case PROTO_INFO_SLOT_B:
+            assert_int_equal(a->u.info.p.slot.flags, b->u.info.p.slot.flags);
+            assert_int_equal(a->u.info.p.slot.body_crc, b->u.info.p.slot.body_crc);
+            assert_int_equal(a->u.info.p.slot.commit, b->u.info.p.slot.commit);
             break;
         case PROTO_INFO_SET:
             assert_int_equal(a->u.info.p.set.flags, b->u.info.p.set.flags);
@@ -607,7 +627,7 @@ static void test_codec_decode_errors(void **state)
     assert_int_equal(proto_encode(&bad, &f), -1);
     bad = set_drive(64, 0, 0, 0);
     assert_int_equal(proto_encode(&bad, &f), -1);
-    bad.cmd = 0x0E; /* unassigned (0x08 is SweepStart since issue 9) */
+    bad.cmd = 0x0F; /* unassigned (0x08 is SweepStart since issue 9, 0x0E BootCommand since issue 10) */
     bad.node = 1;
     assert_int_equal(proto_encode(&bad, &f), -1);
     proto_msg dr = {.cmd = PROTO_DIAG_REQUEST, .node = 1, .u.diag_page = 16};
@@ -1462,6 +1482,97 @@ static void test_enable_refused_without_tick(void **state)
 
 /* ---- the host tools' parameter table ---- */
 
+/* issue 10: BootCommand's refusals, its reset after the ack, and the
+ * slot pages of DeviceInfo on host-sim's two empty RAM slots. */
+static proto_msg boot_cmd(unsigned node, uint8_t action)
+{
+    proto_msg m = {.cmd = PROTO_BOOT_COMMAND, .node = (uint8_t)node};
+    m.u.action = action;
+    return m;
+}
+
+static proto_info info_page(uint8_t page)
+{
+    drain();
+    proto_msg req = {.cmd = PROTO_INFO_REQUEST, .node = NODE, .u.info_page = page};
+    hal_can_frame f = frame_of(&req);
+    protocol_handle(&f);
+    proto_msg a[4];
+    assert_int_equal(collect(a, 4), 1);
+    assert_int_equal(a[0].cmd, PROTO_DEVICE_INFO);
+    assert_int_equal(a[0].u.info.page, page);
+    return a[0].u.info;
+}
+
+static void test_boot_command(void **state)
+{
+    (void)state;
+    boot();
+    /* the codec: bits 4-7 */
+    hal_can_frame hi = {.id = proto_id(NODE, PROTO_BOOT_COMMAND), .len = 1, .data = {0x11}};
+    expect_reject_frame(&hi, SUP_REJ_BAD_VALUE);
+    /* the handler: no such action, the bootloader's Boot, broadcast */
+    proto_msg m = boot_cmd(NODE, 0);
+    expect_reject(&m, SUP_REJ_BAD_VALUE);
+    m = boot_cmd(NODE, 5);
+    expect_reject(&m, SUP_REJ_BAD_VALUE);
+    m = boot_cmd(NODE, 4);
+    expect_reject(&m, SUP_REJ_WRONG_STATE);
+    m = boot_cmd(PROTO_NODE_BROADCAST, 1);
+    expect_reject(&m, SUP_REJ_BAD_VALUE);
+    /* not started from a slot: nothing to roll back from */
+    m = boot_cmd(NODE, 3);
+    expect_reject(&m, SUP_REJ_NO_IMAGE);
+    assert_int_equal(g_hw.image_resets, 0);
+
+    /* identity: the board and the mode; both slots empty and writable,
+     * the update goes into A (nothing to keep) */
+    proto_info id = info_page(PROTO_INFO_IDENTITY);
+    assert_int_equal(id.p.identity.pages, 13);
+    assert_int_equal(id.p.identity.board_id, HAL_IMAGE_BOARD_HOST_SIM);
+    assert_int_equal(id.p.identity.mode, PROTO_MODE_APPLICATION);
+    proto_info a = info_page(PROTO_INFO_SLOT_A), b = info_page(PROTO_INFO_SLOT_B);
+    assert_int_equal(a.p.slot.flags, HAL_IMAGE_EMPTY | PROTO_SLOT_WRITABLE | PROTO_SLOT_TARGET);
+    assert_int_equal(b.p.slot.flags, HAL_IMAGE_EMPTY | PROTO_SLOT_WRITABLE);
+    assert_int_equal(a.p.slot.body_crc, 0);
+    assert_int_equal(a.p.slot.commit, 0);
+    proto_info v = info_page(PROTO_INFO_SLOT_B_VER_B);
+    for (unsigned i = 0; i < PROTO_INFO_TEXT; i++)
+        assert_int_equal(v.p.text[i], 0);
+    hal_can_frame ir = {.id = proto_id(NODE, PROTO_INFO_REQUEST), .len = 1, .data = {13}};
+    expect_reject_frame(&ir, SUP_REJ_OUT_OF_RANGE);
+
+    /* Reset: acknowledged first, the reset 20 ms later (host-sim then
+     * models the boot and starts the firmware again) */
+    drain();
+    m = boot_cmd(NODE, 1);
+    hal_can_frame f = frame_of(&m);
+    protocol_handle(&f);
+    proto_msg ans[4];
+    assert_int_equal(answers(ans, 4), 1);
+    assert_int_equal(ans[0].cmd, PROTO_COMMAND_ACK);
+    assert_int_equal(ans[0].u.answer.command, PROTO_BOOT_COMMAND);
+    /* a second one while the reset is on its way, and an Enable: refused */
+    expect_reject(&m, SUP_REJ_WRONG_STATE);
+    sim_run(TICK_HZ / 1000 * 10);
+    assert_int_equal(g_hw.image_resets, 0);
+    sim_run(TICK_HZ / 1000 * 15);
+    assert_int_equal(g_hw.image_resets, 1);
+    assert_int_equal(g_hw.reset_cause, HAL_RESET_POWER_ON); /* read (and cleared) by the new run's app_init */
+}
+
+static void test_boot_command_refused_running(void **state)
+{
+    (void)state;
+    boot_running();
+    for (uint8_t act = 1; act <= 3; act++) {
+        proto_msg m = boot_cmd(NODE, act);
+        expect_reject(&m, SUP_REJ_WRONG_STATE);
+    }
+    /* an image transfer neither (transfer.c: the drive not IDLE) */
+    assert_int_equal(g_hw.image_resets, 0);
+}
+
 static void test_param_names_match_firmware(void **state)
 {
     (void)state;
@@ -1512,6 +1623,8 @@ int main(void)
         cmocka_unit_test(test_diag_pages),
         cmocka_unit_test(test_degraded_flag_and_health),
         cmocka_unit_test(test_enable_refused_without_tick),
+        cmocka_unit_test(test_boot_command),
+        cmocka_unit_test(test_boot_command_refused_running),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
