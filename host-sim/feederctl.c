@@ -1436,6 +1436,8 @@ int main(int argc, char **argv)
     int uploading = req.cmd == PROTO_TRANSFER_CONTROL && req.u.xfer_control.op == 0;
     if (uploading && (rc = read_upload_file(a.pos[1], upload_buf, &upload_len)) != 0)
         return rc;
+    if (!strcmp(c, "flash") && (rc = flash_load(a.pos[1])) != 0)
+        return rc; /* issue 10: the file checked before anything is sent */
     char err[300];
     session s = {.node = (unsigned)a.node, .timeout_ms = (int)a.timeout_ms};
     s.port = can_port_open(a.can, CAN_PORT_CLIENT, (uint32_t)a.bitrate, &filt, 1, err, sizeof err);
@@ -1455,7 +1457,7 @@ int main(int argc, char **argv)
         rc = cmd_info(&s, a.json);
     else if (!strcmp(c, "flash")) {
         flash_args fa = {.no_reset = a.no_reset};
-        rc = cmd_flash(&s, a.pos[1], &fa);
+        rc = cmd_flash(&s, &fa);
     } else if (!strcmp(c, "rollback") || !strcmp(c, "boot-stay"))
         rc = cmd_boot(&s, req.u.action, c);
     else if (!strcmp(c, "upload-coeffs"))

@@ -43,7 +43,10 @@ double io_now(void *ctx);
 typedef struct {
     int no_reset;               /* flash --no-reset */
 } flash_args;
-int cmd_flash(session *s, const char *path, const flash_args *fa);
+/* The update file read and checked (before the port opens): 0 or EXIT_USAGE. */
+int flash_load(const char *path);
+/* The file of flash_load to the node. */
+int cmd_flash(session *s, const flash_args *fa);
 int cmd_boot(session *s, unsigned action, const char *what);
 /* The slot lines of `info` (text) or the JSON members after "tick_hz" (json). */
 void print_slots(const session *s, const proto_info p[PROTO_INFO_PAGES], int json);

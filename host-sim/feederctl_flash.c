@@ -290,12 +290,19 @@ int cmd_boot(session *s, unsigned action, const char *what)
     return 0;
 }
 
-int cmd_flash(session *s, const char *path, const flash_args *fa)
+static update_file u;
+static const char *u_path;
+
+int flash_load(const char *path)
 {
-    static update_file u;
-    int rc = load_update(path, &u);
-    if (rc)
-        return rc;
+    u_path = path;
+    return load_update(path, &u);
+}
+
+int cmd_flash(session *s, const flash_args *fa)
+{
+    const char *path = u_path;
+    int rc;
     proto_info p[PROTO_INFO_PAGES];
     if ((rc = read_info(s, p)))
         return rc;

@@ -7,6 +7,8 @@
 #   test_can_pacing.py       the bridge paces SLCAN at the bus's bit rate: floods, Stop into a saturated bus
 #   test_feederctl_upload.sh the block transfer: feederctl upload into host-sim's
 #                            scratch target, the bytes checked
+#   test_flash.sh            issue 10: feederctl flash/info/rollback into host-sim's
+#                            image slots, every refusal (tests/e2e/mkupdate.py)
 #   test_python_can_e2e.py   the same through python-can 4 + the DBC (canmatrix)
 #   test_closed_loop_e2e.sh  SetSpeed over slcan-tcp: the true part (host-sim --json) against feederctl status --json
 #   test-socketcan-vm.sh     one VM boot: host-sim on vcan0, cansend/candump and
@@ -30,7 +32,7 @@ $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(CANPORT_LIB)
 	@mkdir -p $(@D)
 	$(HOST_CC) -static $^ $(HOST_LDLIBS) -Wl,--no-warnings -o $@
 
-TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh \
+TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh tests/e2e/test_flash.sh \
                 tests/e2e/test_can_pacing.py tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
 # issue 9: SetSpeed over CAN, host-sim --can --json against feederctl status --json (~4 s)
 TEST_SCRIPTS += tests/e2e/test_closed_loop_e2e.sh

@@ -10,7 +10,9 @@ header is the real format (hal/hal_image.h). --corrupt-crc flips one body
 byte after the file's CRC was computed; --commit-word leaves a programmed
 commit word in the image (a file lying about its state); --only-slot K
 writes one image only; --bad-header-crc breaks slot images' header_crc and
-fixes the file CRC (the file is whole, its image is not)."""
+fixes the file CRC (the file is whole, its image is not); --raw writes the
+image of --only-slot alone, for `feederctl upload --target 2` (no host-side
+checks: the node's own refusals)."""
 import argparse, random, struct, zlib
 
 HDR = 512
@@ -41,11 +43,15 @@ def main():
     ap.add_argument("--corrupt-crc", action="store_true")
     ap.add_argument("--commit-word", action="store_true")
     ap.add_argument("--bad-header-crc", action="store_true")
+    ap.add_argument("--raw", action="store_true", help="the image of --only-slot alone (feederctl upload --target 2)")
     a = ap.parse_args()
     rnd = random.Random(a.seed)
     body = bytes(rnd.getrandbits(8) for _ in range(a.body - a.body % 4))
     slots = [0, 1] if a.only_slot is None else [a.only_slot]
     imgs = [image(a.board, a.version, s, (a.addr_a, a.addr_b)[s], body, a.commit_word, a.bad_header_crc) for s in slots]
+    if a.raw:
+        open(a.out, "wb").write(imgs[0])
+        return
     head = b"FDRUPD1\0" + struct.pack("<II", a.board, len(imgs))
     off = len(head) + 16 * len(imgs)
     table, data = b"", b""

@@ -1,0 +1,209 @@
+#!/bin/bash
+# test_flash.sh - issue 10's firmware update end to end on host-sim: feederctl
+# flash over slcan-tcp into host-sim's two RAM image slots (host-sim models
+# the boot after BootCommand Reset: the boot decision of boards/boot/image.c
+# on its slots; the firmware that runs is always this build, the slot states
+# are real). Update files made by tests/e2e/mkupdate.py (board 3, host-sim's
+# slot addresses, a random body):
+#   1. bad arguments and bad files: exit 2, nothing sent (a corrupted file:
+#      its CRC; a damaged image: its header CRC);
+#   2. info: both slots empty, A the target; info --json's keys;
+#   3. flash 1.2.4: into A, progress bar on stderr, time and throughput, the
+#      reset, A runs confirmed;
+#   4. refusals before anything is written, exit 1, the slots unchanged: a
+#      file for another board, a file without an image for the target slot,
+#      the drive running (wrong-state); the node's own refusals of a lying
+#      image sent raw (upload --target 2): another board, a state word set,
+#      the wrong slot (bad-data, the target slot not erased);
+#   5. flash 1.2.5 into B, B runs; an interrupted flash (SIGINT mid-way:
+#      Abort) leaves the target invalid and the running slot untouched, and
+#      the next flash succeeds;
+#   6. rollback: A runs again, B rejected; rollback again: no-image;
+#   7. flash --no-reset: the target pending, nothing reset.
+# Usage: tests/e2e/test_flash.sh. Needs build/host/host-sim and
+# build/host/feederctl. Prints PASS/FAIL lines; exits 0 if all pass.
+set -u
+cd "$(dirname "$0")/../.."
+HS=build/host/host-sim
+FC=build/host/feederctl
+for b in "$HS" "$FC"; do
+	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
+done
+PY=/usr/bin/python3
+tmp=$(mktemp -d)
+pids=()
+cleanup() {
+	for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
+	wait 2>/dev/null
+	rm -rf "$tmp"
+}
+trap cleanup EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+pass() { echo "PASS: $*"; }
+run() {
+	local want=$1
+	shift
+	"$FC" "$@" >"$tmp/out" 2>"$tmp/err"
+	local rc=$?
+	if [ "$rc" -ne "$want" ]; then
+		fail "feederctl $* exited $rc, want $want: $(cat "$tmp/out" "$tmp/err")"
+		return 1
+	fi
+	return 0
+}
+MK() { $PY tests/e2e/mkupdate.py "$@" --addr-a 0x10000000 --addr-b 0x10020000; }
+MK "$tmp/v124.update" --board 3 --version 1.2.4 --seed 1
+MK "$tmp/v125.update" --board 3 --version 1.2.5 --seed 2
+MK "$tmp/v126.update" --board 3 --version 1.2.6 --seed 3 --body 90000
+MK "$tmp/f405.update" --board 1 --version 9.9.9 --seed 4
+MK "$tmp/corrupt.update" --board 3 --version 1.2.7 --seed 5 --corrupt-crc
+MK "$tmp/badhdr.update" --board 3 --version 1.2.7 --seed 5 --bad-header-crc
+MK "$tmp/only-a.update" --board 3 --version 1.2.8 --seed 6 --only-slot 0
+MK "$tmp/raw-board1-b.img" --board 1 --version 6.6.6 --seed 7 --only-slot 1 --raw
+MK "$tmp/raw-commit-b.img" --board 3 --version 6.6.6 --seed 7 --only-slot 1 --raw --commit-word
+MK "$tmp/raw-slot-a.img" --board 3 --version 6.6.6 --seed 7 --only-slot 0 --raw
+head -c 5000 /dev/urandom >"$tmp/junk.update"
+
+# ---- 1. bad arguments (nothing listens on NOHOST: a connect would exit 4) ----
+free_port=$($PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+NOHOST=slcan-tcp:127.0.0.1:$free_port
+bad=0
+while IFS= read -r args; do
+	# shellcheck disable=SC2086
+	"$FC" $args >"$tmp/out" 2>"$tmp/err"
+	rc=$?
+	if [ "$rc" -ne 2 ] || [ -s "$tmp/out" ] || [ "$(wc -l <"$tmp/err")" -ne 1 ]; then
+		fail "bad arguments '$args': exit $rc, stdout '$(cat "$tmp/out")', stderr '$(cat "$tmp/err")'"
+		bad=$((bad + 1))
+	fi
+done <<EOT
+--can $NOHOST flash
+--can $NOHOST flash $tmp/none.update
+--can $NOHOST flash $tmp/junk.update
+--can $NOHOST flash $tmp/corrupt.update
+--can $NOHOST flash $tmp/badhdr.update
+--can $NOHOST flash $tmp/v124.update $tmp/v125.update
+--can $NOHOST flash $tmp/v124.update --no-reset --no-reset
+--can $NOHOST status --no-reset
+--can $NOHOST rollback now
+--node 0 --can $NOHOST flash $tmp/v124.update
+--node 0 --can $NOHOST rollback
+EOT
+[ "$bad" -eq 0 ] && pass "bad flash arguments and files: exit 2, one line on stderr, nothing sent"
+grep -q "corrupted (its CRC-32 does not match)" <("$FC" --can "$NOHOST" flash "$tmp/corrupt.update" 2>&1) &&
+	pass "a corrupted file: refused by its CRC before the port opens"
+
+# ---- host-sim ----------------------------------------------------------------
+"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 120 >"$tmp/hs.out" 2>&1 &
+pids+=($!)
+PORT=
+for _ in $(seq 100); do
+	PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$tmp/hs.out")
+	[ -n "$PORT" ] && break
+	sleep 0.05
+done
+[ -n "$PORT" ] || { echo "FAIL: host-sim did not start: $(cat "$tmp/hs.out")"; exit 1; }
+C=(--can "slcan-tcp:127.0.0.1:$PORT")
+slots() { "$FC" "${C[@]}" info | grep ": slot "; }
+
+# ---- 2. info ------------------------------------------------------------------
+run 0 "${C[@]}" info && grep -q "^node 1: slot A: empty, update target$" "$tmp/out" &&
+	grep -q "^node 1: slot B: empty$" "$tmp/out" && pass "info: both slots empty, A the update target"
+if run 0 "${C[@]}" info --json; then
+	$PY - "$tmp/out" <<'PYEOF' && pass "info --json: version, board, tick_hz, active_slot, slots (version, crc, state)" || fail "info --json: $(cat "$tmp/out")"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert set(("version", "board", "tick_hz", "active_slot", "slots")) <= set(j), j
+assert j["board"] == "host-sim" and j["tick_hz"] == 40000 and j["active_slot"] is None, j
+assert [s["state"] for s in j["slots"]] == ["empty", "empty"], j
+assert all(set(("version", "crc", "state")) <= set(s) for s in j["slots"]), j
+PYEOF
+fi
+
+# ---- 3. a first image ---------------------------------------------------------
+if run 0 "${C[@]}" flash "$tmp/v124.update"; then
+	if grep -q "^node 1: flash: 32768 bytes into slot A in .* s (.* bytes/s)" "$tmp/out" &&
+		grep -q "^node 1: reset: firmware .* runs from slot A (image 1.2.4, confirmed)$" "$tmp/out" &&
+		grep -q "^node 1: flash: slot A confirmed$" "$tmp/out" &&
+		grep -q "^flash: \[#*\] 100 %" "$tmp/err"; then
+		pass "flash 1.2.4: $(head -1 "$tmp/out")"
+	else
+		fail "flash 1.2.4 output: $(cat "$tmp/out" "$tmp/err")"
+	fi
+fi
+before=$(slots)
+echo "$before" | grep -q "slot A: confirmed, version 1.2.4, .*running" && echo "$before" | grep -q "slot B: empty, update target" &&
+	pass "after the update: A confirmed and running, B the target"
+
+# ---- 4. refusals: nothing written -------------------------------------------------
+run 1 "${C[@]}" flash "$tmp/f405.update" && grep -q "rejected: .* is for board stm32f405-feeder (1), the node is host-sim (3)" "$tmp/out" &&
+	[ "$(slots)" = "$before" ] && pass "a file for another board: refused, nothing written"
+run 1 "${C[@]}" flash "$tmp/only-a.update" && grep -q "has no image linked for slot B, the update target" "$tmp/out" &&
+	[ "$(slots)" = "$before" ] && pass "a file without an image for the target slot: refused"
+run 0 "${C[@]}" set --voltage 100 --freq 250 && run 0 "${C[@]}" start &&
+	run 1 "${C[@]}" flash "$tmp/v125.update" && grep -q "TransferControl refused: wrong-state" "$tmp/out" &&
+	run 1 "${C[@]}" rollback && grep -q "rollback: rejected: wrong-state" "$tmp/out" &&
+	pass "flash and rollback while the drive runs: wrong-state"
+run 0 "${C[@]}" stop
+sleep 0.5
+[ "$(slots)" = "$before" ] && pass "the slots unchanged by the refusals with the drive running"
+# a header for another board or slot: refused at the first block, before the erase
+for raw in raw-board1-b raw-slot-a; do
+	if run 1 "${C[@]}" upload "$tmp/$raw.img" --target 2 && grep -q "ended the transfer: write, bad-data" "$tmp/err" &&
+		[ "$(slots)" = "$before" ]; then
+		pass "the node refuses a lying header ($raw) before anything is written: $(tail -1 "$tmp/err")"
+	else
+		fail "$raw: $(cat "$tmp/out" "$tmp/err"); slots $(slots)"
+	fi
+done
+# a state word set in the file (a commit it never earned): the header is
+# right, so the slot was erased; the block holding the word is refused and
+# the slot stays invalid (never pending); the running slot untouched
+if run 1 "${C[@]}" upload "$tmp/raw-commit-b.img" --target 2 && grep -q "ended the transfer: write, bad-data" "$tmp/err" &&
+	slots | grep -q "slot B: invalid" && slots | grep -q "slot A: confirmed, version 1.2.4, .*running"; then
+	pass "the node refuses an image carrying a commit word: B invalid, A untouched"
+else
+	fail "raw-commit-b: $(cat "$tmp/out" "$tmp/err"); slots $(slots)"
+fi
+
+# ---- 5. a second image, an interrupted one --------------------------------------
+run 0 "${C[@]}" flash "$tmp/v125.update" && grep -q "runs from slot B (image 1.2.5, confirmed)" "$tmp/out" &&
+	pass "flash 1.2.5 into B: $(grep 'reset: firmware' "$tmp/out")"
+"$FC" "${C[@]}" flash "$tmp/v126.update" >"$tmp/int.out" 2>"$tmp/int.err" &
+fpid=$!
+for _ in $(seq 100); do grep -q " 30 %" "$tmp/int.err" && break; sleep 0.05; done
+kill -INT "$fpid"
+wait "$fpid"
+rc=$?
+s=$(slots)
+if [ "$rc" -eq 3 ] && grep -q "flash interrupted (Abort sent)" "$tmp/int.err" &&
+	echo "$s" | grep -q "slot A: invalid" && echo "$s" | grep -q "slot B: confirmed, version 1.2.5, .*running"; then
+	pass "an interrupted flash: Abort, slot A invalid, B untouched and running"
+else
+	fail "interrupted flash: rc $rc $(cat "$tmp/int.out" "$tmp/int.err"); $s"
+fi
+if run 0 "${C[@]}" transfer-status && grep -q "transfer idle, target 2, .* error aborted" "$tmp/out"; then
+	pass "transfer-status after the interruption: $(cat "$tmp/out")"
+else
+	fail "transfer-status after the interruption: $(cat "$tmp/out" "$tmp/err")"
+fi
+run 0 "${C[@]}" flash "$tmp/v126.update" && grep -q "runs from slot A (image 1.2.6, confirmed)" "$tmp/out" &&
+	pass "flash after the interruption: $(head -1 "$tmp/out")"
+
+# ---- 6. rollback ----------------------------------------------------------------
+run 0 "${C[@]}" rollback && grep -q "rollback: firmware .* runs from slot B (image 1.2.5, confirmed)" "$tmp/out" &&
+	slots | grep -q "slot A: rejected, version 1.2.6" && pass "rollback: B (1.2.5) runs again, A rejected"
+run 1 "${C[@]}" rollback && grep -q "rollback: rejected: no-image" "$tmp/out" &&
+	pass "rollback without a confirmed other image: no-image, exit 1"
+
+# ---- 7. --no-reset ----------------------------------------------------------------
+run 0 "${C[@]}" flash "$tmp/v124.update" --no-reset && grep -q "slot A pending; it starts on trial at the next reset" "$tmp/out" &&
+	slots | grep -q "slot A: pending, version 1.2.4" && slots | grep -q "slot B: confirmed, version 1.2.5, .*running" &&
+	pass "flash --no-reset: A pending, B still runs"
+
+if [ "$failures" -ne 0 ]; then
+	echo "FAIL: test_flash: $failures failure(s)"
+	exit 1
+fi
+echo "PASS: test_flash"
