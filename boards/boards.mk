@@ -2,6 +2,7 @@
 #
 #   make firmware BOARD=<board>         the image(s) into build/<board>/, with sizes
 #   make flash BOARD=<board>            program it (the board's flasher, e.g. OpenOCD)
+#   make flash BOARD=<board> VIA=can:socketcan:can0   over CAN (feederctl flash, issue 10)
 #   make firmware-budget BOARD=<board>  flash/RAM budget, no heap, no floating point
 #   make board-objs BOARD=<board>       compile the board's own sources only
 #
@@ -40,9 +41,21 @@ endef
 firmware: $(BOARD_IMAGES_$(BOARD))
 	$(board_check)
 
+# issue 10: VIA=can:TRANSPORT (can:socketcan:can0, can:slcan-tcp:HOST:PORT,
+# can:slcan-pty:PATH) flashes over CAN: feederctl flash with the update file
+# (the image for the node's update target slot, then the reset into it; the
+# node FLASH_NODE, default 1). Without VIA: the board's own flasher.
+FLASH_NODE ?= 1
+ifneq ($(filter can:%,$(VIA)),)
+flash: $(BOARD_IMAGES_$(BOARD)) $(FEEDERCTL)
+	$(board_check)
+	$(FEEDERCTL) --can $(patsubst can:%,%,$(VIA)) --node $(FLASH_NODE) flash $(BUILD)/$(BOARD)/feeder.update
+else
 flash: $(BOARD_IMAGES_$(BOARD))
 	$(board_check)
+	$(if $(VIA),@echo "make flash: VIA=$(VIA): expected can:TRANSPORT (can:socketcan:can0, can:slcan-tcp:HOST:PORT, can:slcan-pty:PATH)" >&2; exit 2)
 	$(BOARD_FLASH_$(BOARD))
+endif
 
 firmware-budget: $(BOARD_ELF_$(BOARD)) boards/check-budget.sh
 	$(board_check)
