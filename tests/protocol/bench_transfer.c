@@ -8,8 +8,12 @@
  * firmware polls every 8 ticks (200 us) as in host-sim. Printed: bytes/s,
  * the share of the bus's payload rate (8-byte frames back to back), and
  * the time a 32 KiB image takes, for an ideal host and for one that needs
- * 1 ms to react to each answer (a USB adapter's latency). Virtual time:
- * the figures do not depend on the machine. */
+ * 1 ms to react to each answer (a USB adapter's latency). Issue 10: the
+ * same for a firmware image (target 2) into host-sim's slot A, through the
+ * image sink (header check, program, read-back, commit: the slot then
+ * PENDING), against the bus's theoretical payload rate (8 data bytes per
+ * frame of 111..135 bits). Virtual time: the figures do not depend on the
+ * machine. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,6 +25,10 @@
 #include "../../host-sim/sim.h"
 #include "../../host-sim/sim_hw.h"
 #include "../../host-sim/transfer_host.h"
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wunused-function" /* the header's other helpers */
+#include "../boot/image_build.h"
+#pragma GCC diagnostic pop
 
 typedef struct {
     double bitrate;             /* bit/s */
@@ -78,7 +86,7 @@ static double bus_now(void *ctx)
     return sim_time();
 }
 
-static int run_one(double latency_s, uint32_t len, xfer_result *r, double *bus_share)
+static int run_one(double latency_s, uint32_t len, xfer_result *r, double *bus_share, unsigned target)
 {
     sim_options o;
     sim_default_options(&o);
@@ -94,20 +102,32 @@ static int run_one(double latency_s, uint32_t len, xfer_result *r, double *bus_s
         seed = seed * 1664525u + 1013904223u;
         data[i] = (uint8_t)(seed >> 24);
     }
+    if (target == TRANSFER_TARGET_IMAGE) /* an image linked for host-sim's slot A */
+        tb_build_file(data, len, HAL_IMAGE_BOARD_HOST_SIM, 0, SIM_IMAGE_ADDR_A, "bench");
     bus b = {.bitrate = (double)cfg_get(CFG_BITRATE), .latency_s = latency_s};
     xfer_io io = {&b, bus_send, bus_recv, bus_now};
     xfer_options xo;
-    xfer_default_options(&xo, TRANSFER_TARGET_SCRATCH);
+    xfer_default_options(&xo, target);
     double t0 = sim_time();
     if (xfer_upload(&io, &xo, data, len, r) != XFER_OK) {
         fprintf(stderr, "bench_transfer: %s\n", r->msg);
         return -1;
     }
-    uint32_t got;
-    const uint8_t *c = scratch_content(&got);
-    if (got != len || memcmp(c, data, len) != 0) {
-        fprintf(stderr, "bench_transfer: the scratch target does not hold the bytes sent\n");
-        return -1;
+    if (target == TRANSFER_TARGET_IMAGE) {
+        hal_image_slot_info si;
+        hal_image_slot_get(0, &si);
+        if (si.state != HAL_IMAGE_PENDING || memcmp(g_hw.image[0], data, HAL_IMAGE_OFF_COMMIT) != 0 ||
+            memcmp(g_hw.image[0] + HAL_IMAGE_HEADER_BYTES, data + HAL_IMAGE_HEADER_BYTES, len - HAL_IMAGE_HEADER_BYTES) != 0) {
+            fprintf(stderr, "bench_transfer: slot A is not the pending image sent (state %d)\n", (int)si.state);
+            return -1;
+        }
+    } else {
+        uint32_t got;
+        const uint8_t *c = scratch_content(&got);
+        if (got != len || memcmp(c, data, len) != 0) {
+            fprintf(stderr, "bench_transfer: the scratch target does not hold the bytes sent\n");
+            return -1;
+        }
     }
     *bus_share = b.bus_bits / b.bitrate / (sim_time() - t0);
     return 0;
@@ -138,7 +158,7 @@ int main(void)
     for (size_t i = 0; i < sizeof latencies / sizeof latencies[0]; i++) {
         xfer_result r;
         double share;
-        if (run_one(latencies[i], len, &r, &share))
+        if (run_one(latencies[i], len, &r, &share, TRANSFER_TARGET_SCRATCH))
             return 1;
         double bps = len / r.seconds;
         printf("  host reacting in %.0f ms: %u bytes in %.3f s: %.0f bytes/s = %.1f %% of the payload rate "
@@ -146,5 +166,21 @@ int main(void)
                latencies[i] * 1e3, (unsigned)len, r.seconds, bps, 100 * bps / payload_rate, 100 * share,
                32768 / bps);
     }
+    /* issue 10: a firmware image, 32 KiB with its header block */
+    double th_lo = 8 * bitrate / 135, th_hi = 8 * bitrate / 111;
+    printf("firmware image (target 2) at %.0f kbit/s into host-sim's slot A (the bus's theoretical payload rate: 8 data\n"
+           "  bytes per frame of 111..135 bits = %.0f..%.0f bytes/s; a TransferData frame carries 6 of its 8 bytes)\n",
+           bitrate / 1000, th_lo, th_hi);
+    for (size_t i = 0; i < sizeof latencies / sizeof latencies[0]; i++) {
+        xfer_result r;
+        double share;
+        if (run_one(latencies[i], len, &r, &share, TRANSFER_TARGET_IMAGE))
+            return 1;
+        double bps = len / r.seconds;
+        printf("  host reacting in %.0f ms: a 32 KiB image in %.3f s: %.0f bytes/s = %.1f..%.1f %% of the theoretical rate "
+               "(bus %.0f %% busy); slot A pending\n",
+               latencies[i] * 1e3, r.seconds, bps, 100 * bps / th_hi, 100 * bps / th_lo, 100 * share);
+    }
+    printf("  (on the STM32F405 add the 128 KiB sector erase at the first block: 1..2 s, datasheet; host-sim's is instant)\n");
     return 0;
 }
