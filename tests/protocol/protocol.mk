@@ -30,6 +30,12 @@ $(PROTO_TRANSFER_TEST): $(HOST)/obj/tests/protocol/test_transfer.o $(PROTO_SIM_L
 	@mkdir -p $(@D)
 	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
 
+# issue 10: the firmware update on host-sim's image slots
+PROTO_UPDATE_TEST := $(PROTO_BIN)/test_update
+$(PROTO_UPDATE_TEST): $(HOST)/obj/tests/protocol/test_update.o $(PROTO_SIM_LIBS)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
+
 PROTO_TOOL := $(PROTO_BIN)/proto-tool
 # (the firmware before host-sim's HAL: nothing else pulls hal_sim.o in)
 $(PROTO_TOOL): $(HOST)/obj/tests/protocol/proto_tool.o $(FIRMWARE_HOST_LIB) $(HOSTSIM_LIB)
@@ -81,6 +87,6 @@ bench-transfer-bridge: $(HOST_SIM) $(FEEDERCTL)
 	tests/protocol/bench-transfer-bridge.sh
 BENCH_TARGETS += bench-transfer-bridge
 
-TEST_PROGRAMS += $(PROTO_TEST) $(PROTO_TRANSFER_TEST)
+TEST_PROGRAMS += $(PROTO_TEST) $(PROTO_TRANSFER_TEST) $(PROTO_UPDATE_TEST)
 TEST_SCRIPTS += tests/protocol/test_dbc.py tests/protocol/fuzz-protocol.sh
 test-programs: $(PROTO_TOOL) $(FUZZ_PROTOCOL)

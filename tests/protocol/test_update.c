@@ -1,0 +1,386 @@
+/* test_update: the application's firmware update (firmware/update.c) on
+ * host-sim's image slots (host-sim/hal_image_sim.c), through the block
+ * transfer's API (transfer.h) as protocol.c calls it:
+ *   - an image into the inactive slot: PENDING, the boot then runs it on
+ *     trial, it confirms itself only after 0.5 s of tick and a command
+ *     heard; without a command it stays on trial and the next boot rejects
+ *     it and runs the previous image again;
+ *   - gaps and duplicates (resent from where the feeder says) still give
+ *     the exact image;
+ *   - lying images: another board, another slot, a length other than
+ *     Begin's, a damaged header CRC: refused at the first block with the
+ *     target slot's bytes untouched (not erased); a state word carried in
+ *     the file, a wrong body CRC, a wrong total CRC: refused, the target
+ *     INVALID, never PENDING; the running slot's bytes never change;
+ *   - a power cut after each word written (every word of the programming
+ *     and the commit, sampled words of the erase): afterwards the running
+ *     image is byte for byte intact and the boot runs it, or (cut after
+ *     the last word) the new one on trial;
+ *   - the drive running: Begin refused (WrongState), Enable refused while
+ *     receiving. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "../../firmware/app.h"
+#include "../../firmware/crc32.h"
+#include "../../firmware/protocol.h"
+#include "../../firmware/transfer.h"
+#include "../../firmware/update.h"
+#include "../../host-sim/sim.h"
+#include "../../host-sim/sim_hw.h"
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wunused-function" /* the header's other helpers */
+#include "../boot/image_build.h"
+#pragma GCC diagnostic pop
+
+enum { TICK_HZ = 40000, IMG_BYTES = 4096 };
+
+static uint8_t old_a[SIM_IMAGE_SLOT_BYTES], old_b[SIM_IMAGE_SLOT_BYTES];
+static uint8_t img[IMG_BYTES];
+
+static void put32(uint8_t *p, uint32_t v)
+{
+    for (int i = 0; i < 4; i++)
+        p[i] = (uint8_t)(v >> (8 * i));
+}
+
+/* host-sim as a board that booted slot A (1.0.0, confirmed, commit 5);
+ * slot B holds an older image the bootloader rejected (so an erase of B
+ * is visible). */
+static void boot_from_a(void)
+{
+    sim_options o;
+    sim_default_options(&o);
+    char err[256];
+    assert_int_equal(sim_init(&o, err, sizeof err), 0);
+    memset(g_hw.image, 0xFF, sizeof g_hw.image);
+    tb_build_file(g_hw.image[0], 8192, HAL_IMAGE_BOARD_HOST_SIM, 0, SIM_IMAGE_ADDR_A, "1.0.0");
+    tb_commit(g_hw.image[0], 5);
+    put32(g_hw.image[0] + HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL);
+    put32(g_hw.image[0] + HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM);
+    tb_build_file(g_hw.image[1], 2048, HAL_IMAGE_BOARD_HOST_SIM, 1, SIM_IMAGE_ADDR_B, "0.9.0");
+    tb_commit(g_hw.image[1], 4);
+    put32(g_hw.image[1] + HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL);
+    put32(g_hw.image[1] + HAL_IMAGE_OFF_REJECT, HAL_IMAGE_REJECT);
+    assert_int_equal(sim_image_boot(false), 0);
+    app_init(); /* the firmware started from slot A */
+    memcpy(old_a, g_hw.image[0], sizeof old_a);
+    memcpy(old_b, g_hw.image[1], sizeof old_b);
+    tb_build_file(img, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 1, SIM_IMAGE_ADDR_B, "1.1.0");
+}
+
+static hal_image_state state_of(unsigned slot)
+{
+    hal_image_slot_info i;
+    hal_image_slot_get(slot, &i);
+    return i.state;
+}
+
+/* The whole image by the transfer's API, in order; the transfer's status. */
+static transfer_status send(const uint8_t *data, uint32_t len, uint32_t crc)
+{
+    transfer_status st;
+    sup_reject r = transfer_begin(TRANSFER_TARGET_IMAGE, len, crc);
+    if (r != SUP_OK) {
+        st = (transfer_status){.state = TRANSFER_IDLE, .detail = (uint8_t)r};
+        return st;
+    }
+    uint32_t segs = (len + TRANSFER_SEGMENT_BYTES - 1) / TRANSFER_SEGMENT_BYTES;
+    for (uint32_t k = 0; k < segs; k++) {
+        uint8_t d[TRANSFER_SEGMENT_BYTES] = {0};
+        uint32_t n = len - k * TRANSFER_SEGMENT_BYTES < TRANSFER_SEGMENT_BYTES ? len - k * TRANSFER_SEGMENT_BYTES
+                                                                              : TRANSFER_SEGMENT_BYTES;
+        memcpy(d, data + k * TRANSFER_SEGMENT_BYTES, n);
+        transfer_answer a;
+        assert_int_equal(transfer_data(k, d, &a), SUP_OK);
+        transfer_get(&st);
+        if (st.state != TRANSFER_RECEIVING)
+            return st;
+    }
+    assert_int_equal(transfer_end(), SUP_OK);
+    transfer_get(&st);
+    return st;
+}
+
+static void assert_a_untouched(void)
+{
+    assert_memory_equal(g_hw.image[0], old_a, sizeof old_a);
+    assert_int_equal(state_of(0), HAL_IMAGE_CONFIRMED);
+}
+
+static void heard(void)
+{
+    proto_msg m = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = 1};
+    hal_can_frame f;
+    assert_int_equal(proto_encode(&m, &f), 0);
+    assert_true(sim_can_inject(&f));
+}
+
+/* The chip resets: the boot on the slots, the firmware again. */
+static int reboot(void)
+{
+    uint64_t t = g_hw.ticks;
+    sim_hw_reset(true);
+    g_hw.ticks = t;
+    int run = sim_image_boot(false);
+    app_init();
+    return run;
+}
+
+static void test_update_trial_confirm(void **state)
+{
+    (void)state;
+    boot_from_a();
+    assert_int_equal(update_target(), 1);
+    transfer_status st = send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES));
+    assert_int_equal(st.state, TRANSFER_COMPLETE);
+    assert_int_equal(state_of(1), HAL_IMAGE_PENDING);
+    hal_image_slot_info b;
+    hal_image_slot_get(1, &b);
+    assert_int_equal(b.commit, 6); /* the running slot's + 1 */
+    assert_memory_equal(g_hw.image[1] + HAL_IMAGE_HEADER_BYTES, img + HAL_IMAGE_HEADER_BYTES,
+                        IMG_BYTES - HAL_IMAGE_HEADER_BYTES);
+    assert_a_untouched();
+    /* reset: B on trial; not confirmed before 0.5 s, nor without a command */
+    assert_int_equal(reboot(), 1);
+    assert_int_equal(state_of(1), HAL_IMAGE_ON_TRIAL);
+    sim_run(TICK_HZ); /* 1 s, nothing heard */
+    assert_int_equal(state_of(1), HAL_IMAGE_ON_TRIAL);
+    assert_false(update_confirmed());
+    heard();
+    sim_run(TICK_HZ / 100);
+    assert_int_equal(state_of(1), HAL_IMAGE_CONFIRMED);
+    assert_true(update_confirmed());
+    /* a command at once after the boot: the confirm waits for 0.5 s of tick */
+    boot_from_a();
+    (void)send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES));
+    assert_int_equal(reboot(), 1);
+    heard();
+    sim_run(TICK_HZ / 4);
+    assert_int_equal(state_of(1), HAL_IMAGE_ON_TRIAL);
+    sim_run(TICK_HZ / 4 + TICK_HZ / 100);
+    assert_int_equal(state_of(1), HAL_IMAGE_CONFIRMED);
+}
+
+static void test_trial_without_confirm_rolls_back(void **state)
+{
+    (void)state;
+    boot_from_a();
+    (void)send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES));
+    assert_int_equal(reboot(), 1);
+    sim_run(TICK_HZ * 2); /* the bus stays silent */
+    assert_int_equal(state_of(1), HAL_IMAGE_ON_TRIAL);
+    /* the next reset (the watchdog's on a board): B rejected, A again */
+    assert_int_equal(reboot(), 0);
+    assert_int_equal(state_of(1), HAL_IMAGE_REJECTED);
+    assert_a_untouched();
+}
+
+static void test_gaps_and_duplicates(void **state)
+{
+    (void)state;
+    boot_from_a();
+    uint32_t len = IMG_BYTES, segs = (len + 5) / 6;
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc32_update(0, img, len)), SUP_OK);
+    uint32_t k = 0, done_upto = 0; /* a fault once per segment, the resend goes through */
+    unsigned gaps = 0, dups = 0;
+    while (k < segs) {
+        bool fresh = k >= done_upto;
+        if (fresh)
+            done_upto = k + 1;
+        uint8_t d[6] = {0};
+        transfer_answer a;
+        uint32_t send_k = k;
+        if (fresh && k % 50 == 7 && k + 1 < segs) { /* a lost frame: the next one arrives first */
+            send_k = k + 1;
+            gaps++;
+        } else if (fresh && k % 50 == 20 && k > 0) { /* a duplicate of the previous one */
+            send_k = k - 1;
+            dups++;
+        }
+        uint32_t n = len - send_k * 6 < 6 ? len - send_k * 6 : 6;
+        memcpy(d, img + send_k * 6, n);
+        assert_int_equal(transfer_data(send_k, d, &a), SUP_OK);
+        transfer_status st;
+        transfer_get(&st);
+        k = st.next_segment; /* the host resends from where the feeder is */
+    }
+    assert_true(gaps > 5 && dups > 5);
+    assert_int_equal(transfer_end(), SUP_OK);
+    assert_int_equal(state_of(1), HAL_IMAGE_PENDING);
+    assert_memory_equal(g_hw.image[1], img, HAL_IMAGE_OFF_COMMIT);
+    assert_memory_equal(g_hw.image[1] + HAL_IMAGE_HEADER_BYTES, img + HAL_IMAGE_HEADER_BYTES, len - HAL_IMAGE_HEADER_BYTES);
+    assert_a_untouched();
+}
+
+/* A refused first block: B's bytes as they were (nothing erased). */
+static void expect_refused_untouched(const uint8_t *data, uint32_t len)
+{
+    transfer_status st = send(data, len, crc32_update(0, data, len));
+    assert_int_equal(st.state, TRANSFER_ERROR);
+    assert_int_equal(st.error, TRANSFER_ERR_WRITE);
+    assert_int_equal(st.detail, SUP_REJ_BAD_DATA);
+    assert_memory_equal(g_hw.image[1], old_b, sizeof old_b);
+    assert_a_untouched();
+}
+
+static void test_lying_images(void **state)
+{
+    (void)state;
+    static uint8_t bad[IMG_BYTES];
+    boot_from_a();
+    /* another board */
+    tb_build_file(bad, IMG_BYTES, HAL_IMAGE_BOARD_STM32F405_FEEDER, 1, SIM_IMAGE_ADDR_B, "1.1.0");
+    expect_refused_untouched(bad, IMG_BYTES);
+    /* linked for slot A (the running one) */
+    tb_build_file(bad, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 0, SIM_IMAGE_ADDR_A, "1.1.0");
+    expect_refused_untouched(bad, IMG_BYTES);
+    /* slot B's number with A's address */
+    tb_build_file(bad, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 1, SIM_IMAGE_ADDR_A, "1.1.0");
+    expect_refused_untouched(bad, IMG_BYTES);
+    /* a length other than Begin's (sent shorter, header says IMG_BYTES) */
+    memcpy(bad, img, IMG_BYTES);
+    expect_refused_untouched(bad, IMG_BYTES - 64);
+    /* a damaged header CRC */
+    bad[20] ^= 1;
+    expect_refused_untouched(bad, IMG_BYTES);
+    /* a commit word in the file: B erased by then, refused, INVALID */
+    memcpy(bad, img, IMG_BYTES);
+    tb_commit(bad, 99);
+    transfer_status st = send(bad, IMG_BYTES, crc32_update(0, bad, IMG_BYTES));
+    assert_int_equal(st.state, TRANSFER_ERROR);
+    assert_int_equal(st.detail, SUP_REJ_BAD_DATA);
+    assert_int_equal(state_of(1), HAL_IMAGE_INVALID);
+    assert_a_untouched();
+    /* a body that does not match its header's CRC (the header resealed) */
+    memcpy(bad, img, IMG_BYTES);
+    bad[IMG_BYTES - 1] ^= 0x80;
+    st = send(bad, IMG_BYTES, crc32_update(0, bad, IMG_BYTES));
+    assert_int_equal(st.state, TRANSFER_ERROR);
+    assert_int_equal(st.error, TRANSFER_ERR_COMMIT);
+    assert_int_equal(st.detail, SUP_REJ_BAD_DATA);
+    assert_int_equal(state_of(1), HAL_IMAGE_INVALID);
+    /* the total CRC wrong (a frame corrupted on the way) */
+    st = send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES) ^ 1);
+    assert_int_equal(st.state, TRANSFER_ERROR);
+    assert_int_equal(st.error, TRANSFER_ERR_CRC);
+    assert_int_equal(state_of(1), HAL_IMAGE_INVALID);
+    assert_a_untouched();
+    /* lengths: too short for a header, not a multiple of 4, beyond the slot */
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, 519, 0), SUP_REJ_OUT_OF_RANGE);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, 1002, 0), SUP_REJ_OUT_OF_RANGE);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, SIM_IMAGE_SLOT_BYTES + 4, 0), SUP_REJ_OUT_OF_RANGE);
+    /* and the good image still goes in after all that */
+    st = send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES));
+    assert_int_equal(st.state, TRANSFER_COMPLETE);
+    assert_int_equal(state_of(1), HAL_IMAGE_PENDING);
+}
+
+static void test_power_cut_after_every_word(void **state)
+{
+    (void)state;
+    /* the words the update writes: the erase (SIM_IMAGE_SLOT_BYTES / 4),
+     * the image, the two commit words */
+    const long erase_words = SIM_IMAGE_SLOT_BYTES / 4, total = erase_words + IMG_BYTES / 4 + 2;
+    unsigned cuts = 0, pending = 0;
+    static sim_hw booted; /* the board after boot_from_a, restored for each cut */
+    boot_from_a();
+    booted = g_hw;
+    for (long k = 0; k <= total; k = k + 997 < erase_words ? k + 997 : k < erase_words ? erase_words : k + 1) {
+        g_hw = booted;
+        app_init(); /* the firmware from slot A, as after boot_from_a */
+        g_hw.nvm_budget = k;
+        (void)send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES));
+        transfer_abort();
+        g_hw.nvm_budget = -1; /* power back */
+        hal_image_state b = state_of(1);
+        int run = reboot();
+        assert_memory_equal(g_hw.image[0], old_a, sizeof old_a);
+        if (k == total) {
+            assert_int_equal(b, HAL_IMAGE_PENDING);
+            assert_int_equal(run, 1);
+            pending++;
+        } else {
+            /* never runnable half-written: the old (rejected) B, or invalid */
+            assert_true(b == HAL_IMAGE_INVALID || b == HAL_IMAGE_REJECTED || b == HAL_IMAGE_EMPTY);
+            assert_int_equal(run, 0);
+            assert_int_equal(state_of(0), HAL_IMAGE_CONFIRMED);
+        }
+        cuts++;
+    }
+    printf("  %u power cuts (every word of the programming and the commit, every 997th of the erase): "
+           "A intact every time, B pending only after the last word (%u)\n",
+           cuts, pending);
+    assert_int_equal(pending, 1);
+}
+
+static void test_drive_running_refused(void **state)
+{
+    (void)state;
+    boot_from_a();
+    assert_int_equal(sup_set_drive(1000, 25000, 0), SUP_OK);
+    assert_int_equal(sup_enable(true), SUP_OK);
+    sim_run(TICK_HZ / 5);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, IMG_BYTES, 0), SUP_REJ_WRONG_STATE);
+    assert_int_equal(update_boot_command(UPDATE_BOOT_RESET), SUP_REJ_WRONG_STATE);
+    assert_int_equal(update_boot_command(UPDATE_BOOT_ROLLBACK), SUP_REJ_WRONG_STATE);
+    assert_memory_equal(g_hw.image[1], old_b, sizeof old_b);
+    /* stopped: a transfer receiving refuses a start (protocol.c) */
+    assert_int_equal(sup_enable(false), SUP_OK);
+    sim_run(TICK_HZ);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, IMG_BYTES, 0), SUP_OK);
+    proto_msg en = {.cmd = PROTO_ENABLE, .node = 1, .u.enable = {.run = PROTO_RUN_START}};
+    hal_can_frame f;
+    assert_int_equal(proto_encode(&en, &f), 0);
+    while (sim_can_collect(&f)) {
+    }
+    assert_int_equal(proto_encode(&en, &f), 0);
+    protocol_handle(&f);
+    hal_can_frame out;
+    bool refused = false;
+    while (sim_can_collect(&out)) {
+        proto_msg m;
+        if (proto_decode(&out, &m) == SUP_OK && m.cmd == PROTO_COMMAND_REJECT)
+            refused = m.u.answer.reason == SUP_REJ_WRONG_STATE;
+    }
+    assert_true(refused);
+    transfer_abort();
+}
+
+static void test_rollback(void **state)
+{
+    (void)state;
+    boot_from_a();
+    /* B only rejected: nothing to roll back to */
+    assert_int_equal(update_boot_command(UPDATE_BOOT_ROLLBACK), SUP_REJ_NO_IMAGE);
+    (void)send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES));
+    assert_int_equal(reboot(), 1);
+    heard();
+    sim_run(TICK_HZ);
+    assert_int_equal(state_of(1), HAL_IMAGE_CONFIRMED);
+    /* B confirmed runs; roll back to A */
+    assert_int_equal(update_boot_command(UPDATE_BOOT_ROLLBACK), SUP_OK);
+    assert_int_equal(state_of(1), HAL_IMAGE_REJECTED);
+    sim_run(TICK_HZ / 20);
+    assert_int_equal(g_hw.image_resets, 1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_update_trial_confirm),
+        cmocka_unit_test(test_trial_without_confirm_rolls_back),
+        cmocka_unit_test(test_gaps_and_duplicates),
+        cmocka_unit_test(test_lying_images),
+        cmocka_unit_test(test_power_cut_after_every_word),
+        cmocka_unit_test(test_drive_running_refused),
+        cmocka_unit_test(test_rollback),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
