@@ -345,10 +345,22 @@ int cmd_flash(session *s, const flash_args *fa)
     xfer_status st = xfer_upload(&io, &o, img, len, &r);
     if (st != XFER_OK) {
         if (interrupted) {
+            /* Ctrl-C: abort, and hear the feeder's ack of it before the port
+             * closes (the Abort queues behind the window already sent; a
+             * port closed at once may lose it, and the feeder would wait
+             * for its timeout, refusing a new flash meanwhile) */
+            interrupted = 0;
             proto_msg ab = {.cmd = PROTO_TRANSFER_CONTROL, .node = (uint8_t)s->node};
             ab.u.xfer_control.op = PROTO_XFER_ABORT;
-            (void)send_msg(s, &ab);
-            fprintf(stderr, "feederctl: node %u: flash interrupted (Abort sent)\n", s->node);
+            int acked = 0;
+            if (send_msg(s, &ab) == 0) {
+                double deadline = now_s() + s->timeout_ms / 1000.0;
+                proto_msg m;
+                while (!acked && recv_msg(s, &m, deadline) == 1)
+                    acked = m.node == s->node && m.cmd == PROTO_TRANSFER_ACK && m.u.xfer_ack.state != 1;
+            }
+            fprintf(stderr, "feederctl: node %u: flash interrupted (Abort sent%s)\n", s->node,
+                    acked ? ", acknowledged" : ", not acknowledged");
             return EXIT_NO_ANSWER;
         }
         if (st == XFER_TRANSPORT)

@@ -40,3 +40,10 @@ HOST_TOOLS += $(HOST_SIM) $(FEEDERCTL)
 # 34 mm platform at 150 V / 250 Hz; summary beside the paper, and a plot.
 SIM_DEPS := $(HOST_SIM) $(FEEDER_MODEL)
 SIM_CMD := host-sim/make-sim.sh $(BUILD)
+
+# issue 10: make flash BOARD=B VIA=can:TRANSPORT (boards/boards.mk's hook):
+# feederctl flash with the board's update file, to node FLASH_NODE (1).
+FLASH_NODE ?= 1
+BOARD_FLASH_VIA = $(if $(filter can:%,$(VIA)),$(MAKE) --no-print-directory $(FEEDERCTL) && \
+                  $(FEEDERCTL) --can $(patsubst can:%,%,$(VIA)) --node $(FLASH_NODE) flash $(BUILD)/$(BOARD)/feeder.update,\
+                  echo "make flash: VIA=$(VIA): expected can:TRANSPORT (can:socketcan:can0, can:slcan-tcp:HOST:PORT, can:slcan-pty:PATH)" >&2; exit 2)

@@ -3,6 +3,8 @@
 #   test_boot_image    cmocka: a slot's state from its bytes, the boot
 #                      decision over every pair of slot states, the update
 #                      target, 10 000 random bit flips
+#   test_boot_transfer firmware/transfer.c linked without the application (a
+#                      fake clock and may-write gate) into the update writer
 #   test_update_writer cmocka: the update writer on a fake flash (programming
 #                      only clears bits): a cut after each word leaves a
 #                      bootable image, never a runnable partial one
@@ -22,3 +24,37 @@ $(BOOT_TEST_BIN)/test_update_writer: $(HOST)/obj/tests/boot/test_update_writer.o
 	$(HOST_CC) $^ -lcmocka -o $@
 
 TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_update_writer
+
+$(BOOT_TEST_BIN)/test_boot_transfer: $(HOST)/obj/tests/boot/test_boot_transfer.o $(HOST)/obj/firmware/transfer.o \
+                                     $(BOOT_CORE_HOST_OBJ)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ -lcmocka -o $@
+
+TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_transfer
+
+# libFuzzer: the bootloader's frame handler (tests/protocol/fuzz_boot.c),
+# built with clang; tests/protocol/fuzz-boot.sh (make test: short; make
+# fuzz-boot FUZZ_SECONDS=N, part of make fuzz).
+FUZZ_BOOT := $(HOST)/fuzz/fuzz_boot
+FUZZ_BOOT_SRC := tests/protocol/fuzz_boot.c boards/boot/boot_core.c boards/boot/image.c \
+                 boards/boot/update_writer.c firmware/transfer.c firmware/crc32.c
+$(FUZZ_BOOT): $(FUZZ_BOOT_SRC) $(wildcard boards/boot/*.h firmware/transfer.h hal/*.h tests/boot/*.h)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \
+	  -fno-sanitize-recover=all $(WARN) -Wno-missing-prototypes $(FUZZ_BOOT_SRC) -o $@
+
+.PHONY: fuzz-boot
+fuzz-boot: $(FUZZ_BOOT)
+	tests/protocol/fuzz-boot.sh --seconds $(FUZZ_SECONDS)
+FUZZ_TARGETS += fuzz-boot
+fuzz: fuzz-boot
+TEST_SCRIPTS += tests/protocol/fuzz-boot.sh
+test-programs: $(FUZZ_BOOT)
+
+# make bench: the bootloaders' sizes and the time to verify a slot
+# (tests/boot/bench_boot.py, Unicorn as bench-cm4).
+.PHONY: bench-boot
+bench-boot: $(BUILD)/stm32f405-feeder/boot.elf $(BUILD)/stm32f405-feeder/feeder-factory.bin \
+            $(BUILD)/qemu-netduinoplus2/boot.elf
+	/usr/bin/python3 tests/boot/bench_boot.py $(BUILD)
+BENCH_TARGETS += bench-boot

@@ -172,12 +172,12 @@ run 0 "${C[@]}" flash "$tmp/v125.update" && grep -q "runs from slot B (image 1.2
 	pass "flash 1.2.5 into B: $(grep 'reset: firmware' "$tmp/out")"
 "$FC" "${C[@]}" flash "$tmp/v126.update" >"$tmp/int.out" 2>"$tmp/int.err" &
 fpid=$!
-for _ in $(seq 100); do grep -q " 30 %" "$tmp/int.err" && break; sleep 0.05; done
+for _ in $(seq 300); do grep -qE "\] +3[0-9] %" "$tmp/int.err" && break; sleep 0.05; done
 kill -INT "$fpid"
 wait "$fpid"
 rc=$?
 s=$(slots)
-if [ "$rc" -eq 3 ] && grep -q "flash interrupted (Abort sent)" "$tmp/int.err" &&
+if [ "$rc" -eq 3 ] && grep -q "flash interrupted (Abort sent, acknowledged)" "$tmp/int.err" &&
 	echo "$s" | grep -q "slot A: invalid" && echo "$s" | grep -q "slot B: confirmed, version 1.2.5, .*running"; then
 	pass "an interrupted flash: Abort, slot A invalid, B untouched and running"
 else
