@@ -224,6 +224,16 @@ static int probe(session *s)
     return r < 0 ? -1 : 0;
 }
 
+/* read_info, tried again on silence (a lost answer right after a reset,
+ * a lossy adapter) until the deadline. */
+static int read_info_retry(session *s, proto_info p[PROTO_INFO_PAGES], double deadline)
+{
+    int rc;
+    while ((rc = read_info(s, p)) == EXIT_NO_ANSWER && now_s() < deadline && !interrupted)
+        fprintf(stderr, "feederctl: node %u: asking again\n", s->node);
+    return rc;
+}
+
 /* After a reset: the node answers again, then (an application on trial)
  * confirms itself; the pages as last read. 0, or the exit status. */
 static int wait_up(session *s, proto_info p[PROTO_INFO_PAGES], const char *what)
@@ -239,7 +249,7 @@ static int wait_up(session *s, proto_info p[PROTO_INFO_PAGES], const char *what)
         fprintf(stderr, "feederctl: node %u: %s: no answer within %d s of the reset\n", s->node, what, WAIT_UP_S);
         return EXIT_NO_ANSWER;
     }
-    int rc = read_info(s, p);
+    int rc = read_info_retry(s, p, now_s() + WAIT_UP_S);
     if (rc)
         return rc;
     /* each InfoRequest is a command heard: the confirmation needs one */
@@ -251,7 +261,7 @@ static int wait_up(session *s, proto_info p[PROTO_INFO_PAGES], const char *what)
             interrupted)
             return 0;
         sleep_s(0.2);
-        if ((rc = read_info(s, p)))
+        if ((rc = read_info_retry(s, p, deadline + WAIT_UP_S)))
             return rc;
     }
 }
@@ -379,7 +389,7 @@ int cmd_flash(session *s, const flash_args *fa)
     if ((rc = cmd_boot(s, 1, "reset")))
         return rc;
     /* cmd_boot printed what runs; did the new image come up? */
-    if ((rc = read_info(s, p)))
+    if ((rc = read_info_retry(s, p, now_s() + WAIT_UP_S)))
         return rc;
     const proto_info *sp = &p[PROTO_INFO_SLOT_A + t];
     if (running_slot(p) != t || sp->p.slot.body_crc != rd32(img + 32)) {

@@ -54,6 +54,17 @@ QNP2_LDSCRIPTS := $(QNP2_DIR)/qemu.ld $(QNP2_DIR)/slots.ld $(QNP2_DIR)/keep.ld $
 QNP2_NOLTO := $(addprefix $(QNP2_OUT)/obj/$(QNP2_COMMON)/, libc_mem.o startup.o)
 $(QNP2_NOLTO): QNP2_CFLAGS += -fno-lto -fno-tree-loop-distribute-patterns
 
+# Issue 10: as on the reference board (its board.mk), the modules the
+# control tick never runs are compiled for size, so the image and its
+# 512-byte header fit the 48 KiB budget; the tick's keep QNP2_OPT.
+QNP2_SIZE_SRC := $(addprefix firmware/, protocol.c config.c config_store.c coeff_set.c coeff_store.c \
+                 transfer.c transfer_gate.c update.c crc32.c sweep.c resonance.c regulator.c app.c coeffs.c main.c) \
+                 $(addprefix $(QNP2_COMMON)/, fault.c reset_cause.c) \
+                 $(addprefix $(QNP2_DIR)/, hal_board.c hal_can.c slcan_dev.c hal_nvm.c hal_cset_nvm.c hal_image.c) \
+                 boards/boot/image.c
+QNP2_SIZE_OPT ?= -Os
+$(QNP2_SIZE_SRC:%.c=$(QNP2_OUT)/obj/%.o): QNP2_CFLAGS += $(QNP2_SIZE_OPT)
+
 $(QNP2_OUT)/obj/%.o: %.c $(QNP2_OUT)/flags.stamp
 	@mkdir -p $(@D)
 	$(ARM_CC) $(QNP2_CFLAGS) $(QNP2_CPPFLAGS) -c $< -o $@
