@@ -865,8 +865,11 @@ static void slot_version_page(char *dst, uint8_t page)
     unsigned k = page - PROTO_INFO_SLOT_A_VER_A; /* 0..3 */
     const hal_image_slot_info *si = update_slot(k / 2u);
     unsigned from = (k % 2u) * PROTO_INFO_TEXT;
-    for (unsigned i = 0; i < PROTO_INFO_TEXT; i++)
-        dst[i] = si->state == HAL_IMAGE_EMPTY ? '\0' : (char)si->header.version[from + i];
+    bool empty = si->state == HAL_IMAGE_EMPTY;
+    for (unsigned i = 0; i < PROTO_INFO_TEXT; i++) {
+        char c = (char)si->header.version[from + i];
+        dst[i] = empty ? (char)0 : c;
+    }
 }
 
 static sup_reject send_info(uint8_t page)
@@ -982,6 +985,18 @@ static sup_reject do_sweep_start(const proto_sweep_start *q)
     return sweep_start(&r);
 }
 
+/* issue 10 (update.h): point to point, as the transfer; the ack goes out
+ * before the reset update_poll makes later. */
+static sup_reject do_boot_command(const proto_msg *m)
+{
+    if (m->node == PROTO_NODE_BROADCAST)
+        return SUP_REJ_BAD_VALUE;
+    sup_reject r = update_boot_command(m->u.action);
+    if (r == SUP_OK)
+        answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+    return r;
+}
+
 void protocol_send(proto_msg *m)
 {
     m->node = P.node;
@@ -1061,11 +1076,8 @@ static sup_reject execute(const proto_msg *m)
         return do_xfer_control(m);
     case PROTO_TRANSFER_DATA:
         return do_xfer_data(m);
-    case PROTO_BOOT_COMMAND: /* issue 10: point to point, as the transfer */
-        r = m->node == PROTO_NODE_BROADCAST ? SUP_REJ_BAD_VALUE : update_boot_command(m->u.action);
-        if (r == SUP_OK)
-            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
-        return r;
+    case PROTO_BOOT_COMMAND:
+        return do_boot_command(m);
     default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
         return SUP_REJ_UNKNOWN_COMMAND;
     }

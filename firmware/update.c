@@ -16,6 +16,8 @@ enum {
 typedef struct {
     hal_image_slot_info info[HAL_IMAGE_SLOTS];
     bool info_ok[HAL_IMAGE_SLOTS]; /* info[] is the slot's present content */
+    int target;                  /* hal_image_update_target(), valid while target_ok */
+    bool target_ok;
     /* the transfer into a slot */
     int slot;                    /* the target of the transfer receiving, -1 none */
     uint32_t length;             /* Begin's */
@@ -53,11 +55,17 @@ static void forget(unsigned slot)
 {
     if (slot < HAL_IMAGE_SLOTS)
         U.info_ok[slot] = false;
+    U.target_ok = false;
 }
 
 int update_target(void)
 {
-    return hal_image_update_target();
+    /* the board reads both slots for it (two CRCs): once, then after writes */
+    if (!U.target_ok) {
+        U.target = hal_image_update_target();
+        U.target_ok = true;
+    }
+    return U.target;
 }
 
 uint8_t update_slot_flags(unsigned slot)
@@ -176,9 +184,10 @@ static sup_reject sink_commit(void)
     if (hcrc != U.hdr.header_crc || bcrc != U.hdr.body_crc)
         return SUP_REJ_BAD_DATA;
     /* newer than the other slot's: the bootloader runs the higher commit */
-    uint32_t commit = update_slot((unsigned)other)->commit + 1u;
-    if (commit == 0u || commit == HAL_IMAGE_ERASED)
+    uint32_t prev = update_slot((unsigned)other)->commit; /* 0 (none) .. 0xFFFFFFFE */
+    if (prev >= HAL_IMAGE_ERASED - 1u)
         return SUP_REJ_STORAGE; /* 2^32 - 2 updates: the sequence is spent */
+    uint32_t commit = prev + 1u;
     forget(s);
     if (hal_image_set_word(s, HAL_IMAGE_OFF_COMMIT, commit) != 0 ||
         hal_image_set_word(s, HAL_IMAGE_OFF_COMMIT_CHECK, ~commit) != 0)

@@ -347,7 +347,7 @@ int cmd_flash(session *s, const flash_args *fa)
     o.ack_timeout_ms = s->timeout_ms < 200 ? s->timeout_ms : 200;
     /* the first block erases the slot: a 128 KiB sector takes up to 2 s,
      * with the node's main loop (and its acks) stopped meanwhile */
-    o.max_queries = 25;
+    o.max_queries = 25 + s->timeout_ms / 200; /* --timeout-ms stretches the silence allowed too */
     bar_state b = {.last_pct = -10, .tty = isatty(2), .t0 = now_s()};
     o.progress = show_bar;
     o.progress_user = &b;

@@ -67,7 +67,7 @@ int hal_image_erase(unsigned slot)
     for (uint32_t w = 0; w < SIM_IMAGE_SLOT_BYTES / 4; w++) {
         if (!sim_hw_spend())
             return -1; /* cut short: a prefix erased, the rest as it was */
-        memset(&g_hw.image[slot][4 * w], 0xFF, 4);
+        memset(&g_hw.image[slot][(size_t)w * 4u], 0xFF, 4);
     }
     return 0;
 }

@@ -140,6 +140,7 @@ $(QNP2_SLCAN_TEST): tests/qemu/test_slcan_dev.c $(QNP2_DIR)/slcan_dev.c $(QNP2_D
 	$(HOST_CC) $(filter-out -MMD -MP,$(HOST_CFLAGS)) -Ihal -I$(QNP2_DIR) $(filter %.c,$^) -o $@
 
 TEST_PROGRAMS += $(QNP2_SLCAN_TEST)
-TEST_SCRIPTS += tests/qemu/test_qemu_e2e.py tests/qemu/test_qemu_coeffs.sh tests/qemu/test_qemu_boot.py
+TEST_SCRIPTS += tests/qemu/test_qemu_e2e.py tests/qemu/test_qemu_coeffs.sh tests/qemu/test_qemu_boot.py \
+                tests/qemu/test_qemu_update.sh
 # The end-to-end test's inputs, built before the tests start.
 test-programs: $(QNP2_SLCAN_TEST) $(QNP2_ELF) $(QEMU_IMAGES) $(QNP2_OUT)/feeder-b.bin $(HOST)/host-sim $(HOST)/feederctl $(FEEDER_MODEL)
