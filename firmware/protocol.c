@@ -867,8 +867,10 @@ static void slot_version_page(char *dst, uint8_t page)
     unsigned from = (k % 2u) * PROTO_INFO_TEXT;
     bool empty = si->state == HAL_IMAGE_EMPTY;
     for (unsigned i = 0; i < PROTO_INFO_TEXT; i++) {
-        char c = (char)si->header.version[from + i];
-        dst[i] = empty ? (char)0 : c;
+        char c = '\0';
+        if (!empty)
+            c = (char)si->header.version[from + i];
+        dst[i] = c;
     }
 }
 
