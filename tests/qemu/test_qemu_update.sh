@@ -6,7 +6,8 @@
 #      saved (configuration sectors, kept across updates);
 #   2. a corrupted file (its CRC: exit 2) and a file for another board
 #      (stm32f405-feeder: exit 1) are refused before anything is sent;
-#   3. an image that never confirms (FW_TEST_STALL_BEFORE_CONFIRM) is
+#   3. (the saved node id takes effect at this step's reset: from then on
+#      node 5) an image that never confirms (FW_TEST_STALL_BEFORE_CONFIRM) is
 #      flashed into slot B while A runs: it starts on trial, stalls where it
 #      would confirm, the watchdog resets the board, the bootloader rejects
 #      it and N runs again from A. (Order: QEMU's slot A is read-only flash,
@@ -101,7 +102,9 @@ rc=$?
 show
 NODE=5 # the saved node id took effect at the reset
 app_info && show
-if [ "$rc" -eq 1 ] && grep -q "slot A: confirmed, version 0.0.0-dev, .*running" "$tmp/out" &&
+# (feederctl waits for node 1 after the reset, which now answers as node 5:
+# exit 3, no answer; the node's own slots then say what happened)
+if [ "$rc" -eq 3 ] && grep -q "slot A: confirmed, version 0.0.0-dev, .*running" "$tmp/out" &&
 	grep -q "slot B: rejected, version 1.0.2-stall" "$tmp/out"; then
 	pass "the stalling image: on trial, watchdog reset, rejected; N runs again from A ($(( $(date +%s) - t0 )) s)"
 else
