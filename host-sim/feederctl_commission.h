@@ -30,17 +30,9 @@
 #include <stdint.h>
 
 #include "../firmware/protocol.h"
-#include "can/can_port.h"
+#include "feederctl.h"
 
-/* ---- from feederctl.c ---- */
-
-enum { EXIT_REJECTED = 1, EXIT_USAGE = 2, EXIT_NO_ANSWER = 3, EXIT_TRANSPORT = 4 };
-
-typedef struct {
-    can_port *port;
-    unsigned node;
-    int timeout_ms;
-} session;
+/* ---- from feederctl.c (session and exit codes: feederctl.h) ---- */
 
 /* "feederctl: ..." on stderr; returns EXIT_USAGE */
 int fc_usage_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));

@@ -3,7 +3,8 @@
 
 HOSTSIM_SRC := host-sim/hal_sim.c host-sim/plant.c host-sim/sim.c host-sim/scenario.c host-sim/names.c \
                host-sim/coeffs_runtime.c host-sim/param_names.c \
-               host-sim/transfer_host.c host-sim/scratch_sink.c
+               host-sim/transfer_host.c host-sim/scratch_sink.c \
+               host-sim/hal_image_sim.c boards/boot/image.c
 HOSTSIM_OBJ := $(HOSTSIM_SRC:%.c=$(HOST)/obj/%.o)
 HOSTSIM_LIB := $(HOST)/libhostsim.a
 HOST_SIM := $(HOST)/host-sim
@@ -30,7 +31,8 @@ $(PROTO_CODEC_OBJ): firmware/protocol.c
 # transfer_host.c; its flash calls resolve to host-sim's HAL, never called)
 # feederctl_commission.o: commission and calibrate-speed, which fit and
 # generate the coefficient set in process (libfeedermodel, GSL).
-FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(HOST)/obj/host-sim/feederctl_commission.o $(PROTO_CODEC_OBJ) \
+FEEDERCTL_OBJ := $(HOST)/obj/host-sim/feederctl.o $(HOST)/obj/host-sim/feederctl_commission.o \
+                 $(HOST)/obj/host-sim/feederctl_flash.o $(PROTO_CODEC_OBJ) \
                  $(HOST)/obj/firmware/config_store.o $(HOST)/obj/firmware/crc32.o
 FEEDERCTL_LIBS := $(HOSTSIM_LIB) $(HOST)/libcanport.a $(MODEL_LIB)
 $(FEEDERCTL): $(FEEDERCTL_OBJ) $(FEEDERCTL_LIBS)
@@ -42,3 +44,10 @@ HOST_TOOLS += $(HOST_SIM) $(FEEDERCTL)
 # 34 mm platform at 150 V / 250 Hz; summary beside the paper, and a plot.
 SIM_DEPS := $(HOST_SIM) $(FEEDER_MODEL)
 SIM_CMD := host-sim/make-sim.sh $(BUILD)
+
+# issue 10: make flash BOARD=B VIA=can:TRANSPORT (boards/boards.mk's hook):
+# feederctl flash with the board's update file, to node FLASH_NODE (1).
+FLASH_NODE ?= 1
+BOARD_FLASH_VIA = $(if $(filter can:%,$(VIA)),$(MAKE) --no-print-directory $(FEEDERCTL) && \
+                  $(FEEDERCTL) --can $(patsubst can:%,%,$(VIA)) --node $(FLASH_NODE) flash $(BUILD)/$(BOARD)/feeder.update,\
+                  echo "make flash: VIA=$(VIA): expected can:TRANSPORT (can:socketcan:can0, can:slcan-tcp:HOST:PORT, can:slcan-pty:PATH)" >&2; exit 2)

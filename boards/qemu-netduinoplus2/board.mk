@@ -32,7 +32,8 @@ QNP2_GEN := $(BUILD)/$(QNP2)/gen/feeder_coeffs.h
 # to route).
 QNP2_COMMON_SRC := $(addprefix $(QNP2_COMMON)/, startup.c fault.c reset_cause.c core.c libc_mem.c image_header.c)
 QNP2_BOARD_SRC := $(QNP2_COMMON_SRC) $(addprefix $(QNP2_DIR)/, hal_board.c hal_tick.c hal_time.c \
-                  hal_adc.c hal_nvm.c hal_cset_nvm.c hal_watchdog.c hal_can.c slcan_dev.c)
+                  hal_adc.c hal_nvm.c hal_cset_nvm.c hal_watchdog.c hal_can.c slcan_dev.c \
+                  hal_image.c) boards/boot/image.c
 QNP2_BOARD_OBJ := $(QNP2_BOARD_SRC:%.c=$(QNP2_OUT)/obj/%.o)
 QNP2_FW_OBJ := $(FIRMWARE_SRC:%.c=$(QNP2_OUT)/obj/%.o)
 
@@ -52,6 +53,17 @@ QNP2_LDSCRIPTS := $(QNP2_DIR)/qemu.ld $(QNP2_DIR)/slots.ld $(QNP2_DIR)/keep.ld $
 # link-time optimisation, as on the reference board.
 QNP2_NOLTO := $(addprefix $(QNP2_OUT)/obj/$(QNP2_COMMON)/, libc_mem.o startup.o)
 $(QNP2_NOLTO): QNP2_CFLAGS += -fno-lto -fno-tree-loop-distribute-patterns
+
+# Issue 10: as on the reference board (its board.mk), the modules the
+# control tick never runs are compiled for size, so the image and its
+# 512-byte header fit the 48 KiB budget; the tick's keep QNP2_OPT.
+QNP2_SIZE_SRC := $(addprefix firmware/, protocol.c config.c config_store.c coeff_set.c coeff_store.c \
+                 transfer.c transfer_gate.c update.c crc32.c sweep.c resonance.c regulator.c app.c coeffs.c main.c) \
+                 $(addprefix $(QNP2_COMMON)/, fault.c reset_cause.c) \
+                 $(addprefix $(QNP2_DIR)/, hal_board.c hal_can.c slcan_dev.c hal_nvm.c hal_cset_nvm.c hal_image.c) \
+                 boards/boot/image.c
+QNP2_SIZE_OPT ?= -Os
+$(QNP2_SIZE_SRC:%.c=$(QNP2_OUT)/obj/%.o): QNP2_CFLAGS += $(QNP2_SIZE_OPT)
 
 $(QNP2_OUT)/obj/%.o: %.c $(QNP2_OUT)/flags.stamp
 	@mkdir -p $(@D)
@@ -128,6 +140,7 @@ $(QNP2_SLCAN_TEST): tests/qemu/test_slcan_dev.c $(QNP2_DIR)/slcan_dev.c $(QNP2_D
 	$(HOST_CC) $(filter-out -MMD -MP,$(HOST_CFLAGS)) -Ihal -I$(QNP2_DIR) $(filter %.c,$^) -o $@
 
 TEST_PROGRAMS += $(QNP2_SLCAN_TEST)
-TEST_SCRIPTS += tests/qemu/test_qemu_e2e.py tests/qemu/test_qemu_coeffs.sh tests/qemu/test_qemu_boot.py
+TEST_SCRIPTS += tests/qemu/test_qemu_e2e.py tests/qemu/test_qemu_coeffs.sh tests/qemu/test_qemu_boot.py \
+                tests/qemu/test_qemu_update.sh
 # The end-to-end test's inputs, built before the tests start.
 test-programs: $(QNP2_SLCAN_TEST) $(QNP2_ELF) $(QEMU_IMAGES) $(QNP2_OUT)/feeder-b.bin $(HOST)/host-sim $(HOST)/feederctl $(FEEDER_MODEL)

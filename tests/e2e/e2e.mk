@@ -7,6 +7,8 @@
 #   test_can_pacing.py       the bridge paces SLCAN at the bus's bit rate: floods, Stop into a saturated bus
 #   test_feederctl_upload.sh the block transfer: feederctl upload into host-sim's
 #                            scratch target, the bytes checked
+#   test_flash.sh            issue 10: feederctl flash/info/rollback into host-sim's
+#                            image slots, every refusal (tests/e2e/mkupdate.py)
 #   test_python_can_e2e.py   the same through python-can 4 + the DBC (canmatrix)
 #   test_closed_loop_e2e.sh  SetSpeed over slcan-tcp: the true part (host-sim --json) against feederctl status --json
 #   test_commission.sh       feederctl commission on test plants, open loop after it; with
@@ -36,7 +38,7 @@ $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(CANPORT_LIB) $(MODEL_
 	@mkdir -p $(@D)
 	$(HOST_CC) -static $^ $(MODEL_LDLIBS) $(HOST_LDLIBS) -Wl,--no-warnings -o $@
 
-TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh \
+TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh tests/e2e/test_flash.sh \
                 tests/e2e/test_can_pacing.py tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
 # issue 10: SocketCAN all the way to the image (35-75 s: the image under
 # qemu-system-arm, host-sim, one VM boot; needs $(QNP2_ELF), built by test-programs)
