@@ -98,8 +98,8 @@ BOARD_BOOT_ELF_$(QNP2) := $(QNP2_BOOT_ELF)
 BOARD_OBJS_$(QNP2) := $(QNP2_BOARD_OBJ)
 BOARD_FLASH_$(QNP2) := @echo "qemu-netduinoplus2 is not a board to flash: it runs under QEMU (make qemu)"; exit 2
 # The reference board's budgets: the same MCU, the same firmware (the
-# application's 48 KiB plus its 512-byte header block).
-BOARD_BUDGET_$(QNP2) := 49664 16384
+# application's 48 KiB, its 512-byte header block included).
+BOARD_BUDGET_$(QNP2) := 49152 16384
 BOARD_BOOT_BUDGET_$(QNP2) := 16384 16257
 
 # ---- make qemu: boot it, USART1 on a local TCP port ----

@@ -108,10 +108,10 @@ BOARD_IMAGES_$(F405) := $(F405_IMAGES)
 BOARD_ELF_$(F405) := $(F405_ELF)
 BOARD_BOOT_ELF_$(F405) := $(F405_BOOT_ELF)
 BOARD_OBJS_$(F405) := $(F405_BOARD_OBJ)
-# The application's budget as before (48 KiB of flash) plus its 512-byte
-# header block; 16 KiB of RAM. The bootloader: its sector, and its RAM
+# The application's budget as before issue 10: 48 KiB of flash, its
+# 512-byte header block included; 16 KiB of RAM. The bootloader: its sector, and its RAM
 # region (16 KiB less the shared block).
-BOARD_BUDGET_$(F405) := 49664 16384
+BOARD_BUDGET_$(F405) := 49152 16384
 BOARD_BOOT_BUDGET_$(F405) := 16384 16321
 # OpenOCD's stock scripts (Debian: /usr/share/openocd/scripts/): the
 # bootloader and the factory slot A (sectors 0 and 5; OpenOCD erases only
