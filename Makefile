@@ -41,6 +41,10 @@ WARN := -Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conversion -Wstric
         -Wmissing-prototypes -Wformat=2 -Wundef
 HOST_CFLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g $(WARN) -MMD -MP
 HOST_LDLIBS := -lm
+# A program's linker inputs: its objects, then its archives as one group
+# (libfirmware and libhostsim call each other: host-sim's image HAL,
+# hal_image_sim.o, is needed only by the firmware's update.o).
+LINK_INPUTS = $(filter-out %.a,$^) -Wl,--start-group $(filter %.a,$^) -Wl,--end-group
 
 $(HOST)/obj/%.o: %.c
 	@mkdir -p $(@D)

@@ -18,7 +18,7 @@ $(HOSTSIM_LIB): $(HOSTSIM_OBJ)
 # libcanport.a by its path: can.mk (CANPORT_LIB) is included after this file.
 HOSTSIM_MAIN_OBJ := $(HOST)/obj/host-sim/main.o $(HOST)/obj/host-sim/can_bridge.o
 $(HOST_SIM): $(HOSTSIM_MAIN_OBJ) $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(HOST)/libcanport.a $(MODEL_LIB)
-	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
+	$(HOST_CC) $(LINK_INPUTS) $(MODEL_LDLIBS) -o $@
 
 # feederctl: the firmware's own codec (firmware/protocol.c without the
 # handler), names and parameters from libhostsim, the transports.

@@ -33,7 +33,7 @@ E2E_HOST_SIM_STATIC := $(E2E_STATIC)/host-sim
 E2E_FEEDERCTL_STATIC := $(E2E_STATIC)/feederctl
 $(E2E_HOST_SIM_STATIC): $(HOSTSIM_MAIN_OBJ) $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(CANPORT_LIB) $(MODEL_LIB)
 	@mkdir -p $(@D)
-	$(HOST_CC) -static $^ $(MODEL_LDLIBS) -Wl,--no-warnings -o $@
+	$(HOST_CC) -static $(LINK_INPUTS) $(MODEL_LDLIBS) -Wl,--no-warnings -o $@
 $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(HOSTSIM_LIB) $(CANPORT_LIB) $(MODEL_LIB)
 	@mkdir -p $(@D)
 	$(HOST_CC) -static $^ $(MODEL_LDLIBS) $(HOST_LDLIBS) -Wl,--no-warnings -o $@

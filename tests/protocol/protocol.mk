@@ -23,24 +23,24 @@ PROTO_SIM_LIBS := $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(MODEL_LIB)
 PROTO_TEST := $(PROTO_BIN)/test_protocol
 $(PROTO_TEST): $(HOST)/obj/tests/protocol/test_protocol.o $(PROTO_SIM_LIBS)
 	@mkdir -p $(@D)
-	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
+	$(HOST_CC) $(LINK_INPUTS) -lcmocka $(MODEL_LDLIBS) -o $@
 
 PROTO_TRANSFER_TEST := $(PROTO_BIN)/test_transfer
 $(PROTO_TRANSFER_TEST): $(HOST)/obj/tests/protocol/test_transfer.o $(PROTO_SIM_LIBS)
 	@mkdir -p $(@D)
-	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
+	$(HOST_CC) $(LINK_INPUTS) -lcmocka $(MODEL_LDLIBS) -o $@
 
 # issue 10: the firmware update on host-sim's image slots
 PROTO_UPDATE_TEST := $(PROTO_BIN)/test_update
 $(PROTO_UPDATE_TEST): $(HOST)/obj/tests/protocol/test_update.o $(PROTO_SIM_LIBS)
 	@mkdir -p $(@D)
-	$(HOST_CC) $^ -lcmocka $(MODEL_LDLIBS) -o $@
+	$(HOST_CC) $(LINK_INPUTS) -lcmocka $(MODEL_LDLIBS) -o $@
 
 PROTO_TOOL := $(PROTO_BIN)/proto-tool
 # (the firmware before host-sim's HAL: nothing else pulls hal_sim.o in)
 $(PROTO_TOOL): $(HOST)/obj/tests/protocol/proto_tool.o $(FIRMWARE_HOST_LIB) $(HOSTSIM_LIB)
 	@mkdir -p $(@D)
-	$(HOST_CC) $^ -o $@
+	$(HOST_CC) $(LINK_INPUTS) -o $@
 
 # libFuzzer: the portable firmware and host-sim's HAL, built with clang.
 FUZZ_CC ?= clang
@@ -65,7 +65,7 @@ fuzz: fuzz-protocol
 BENCH_PROTOCOL := $(HOST)/bench/bench_protocol
 $(BENCH_PROTOCOL): $(HOST)/obj/tests/protocol/bench_protocol.o $(PROTO_SIM_LIBS) $(CANPORT_LIB)
 	@mkdir -p $(@D)
-	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
+	$(HOST_CC) $(LINK_INPUTS) $(MODEL_LDLIBS) -o $@
 
 .PHONY: bench-protocol
 bench-protocol: $(BENCH_PROTOCOL)
@@ -75,7 +75,7 @@ BENCH_TARGETS += bench-protocol
 BENCH_TRANSFER := $(HOST)/bench/bench_transfer
 $(BENCH_TRANSFER): $(HOST)/obj/tests/protocol/bench_transfer.o $(PROTO_SIM_LIBS) $(CANPORT_LIB)
 	@mkdir -p $(@D)
-	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
+	$(HOST_CC) $(LINK_INPUTS) $(MODEL_LDLIBS) -o $@
 
 .PHONY: bench-transfer
 bench-transfer: $(BENCH_TRANSFER)

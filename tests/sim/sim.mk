@@ -20,7 +20,7 @@ $(TEST_BIN)/sim/test_commissioned: $(HOST)/obj/tests/sim/commission_sim.o
 
 $(SIM_TEST_BINS): $(TEST_BIN)/%: $(HOST)/obj/tests/%.o $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(MODEL_LIB)
 	@mkdir -p $(@D)
-	$(HOST_CC) $(filter %.o,$^) $(filter %.a,$^) -lcmocka $(MODEL_LDLIBS) -o $@
+	$(HOST_CC) $(LINK_INPUTS) -lcmocka $(MODEL_LDLIBS) -o $@
 
 TEST_PROGRAMS += $(SIM_TEST_BINS)
 TEST_SCRIPTS += tests/cli/test_host_sim.sh tests/scenarios/run-scenarios.sh
@@ -29,7 +29,7 @@ TEST_SCRIPTS += tests/cli/test_host_sim.sh tests/scenarios/run-scenarios.sh
 BENCH_SIM := $(HOST)/bench/bench_sim
 $(BENCH_SIM): $(HOST)/obj/tests/bench/bench_sim.o $(HOSTSIM_LIB) $(FIRMWARE_HOST_LIB) $(MODEL_LIB)
 	@mkdir -p $(@D)
-	$(HOST_CC) $^ $(MODEL_LDLIBS) -o $@
+	$(HOST_CC) $(LINK_INPUTS) $(MODEL_LDLIBS) -o $@
 
 .PHONY: bench-sim
 bench-sim: $(BENCH_SIM)
