@@ -18,7 +18,7 @@ FIRMWARE_LIB_SRC := firmware/app.c firmware/control.c firmware/drive.c firmware/
                     firmware/sensor_check.c firmware/sweep.c firmware/transfer.c \
                     firmware/resonance.c firmware/regulator.c \
                     firmware/coeff_set.c firmware/coeff_store.c firmware/crc32.c firmware/transfer_gate.c \
-                    firmware/update.c
+                    firmware/update.c firmware/update_writer.c
 FIRMWARE_SRC := $(FIRMWARE_LIB_SRC) firmware/main.c
 # The firmware's version string (DeviceInfo; issue 10: make firmware VERSION=x.y.z).
 VERSION ?= 0.0.0-dev

@@ -3,14 +3,8 @@
 
 #include "app.h"
 #include "coeff_set.h"
-#include "crc32.h"
 #include "control.h"
-
-enum {
-    HDR_BYTES = 48,              /* header bytes 0..47: the fields */
-    HDR_CRC_SPAN = 44,           /* header_crc covers bytes 0..43 */
-    READ_CHUNK = 64,             /* the commit's read-back, bytes per hal_image_read */
-};
+#include "update_writer.h"
 
 /* BACKGROUND only. */
 typedef struct {
@@ -20,9 +14,7 @@ typedef struct {
     bool target_ok;
     /* the transfer into a slot */
     int slot;                    /* the target of the transfer receiving, -1 none */
-    uint32_t length;             /* Begin's */
-    bool erased;                 /* the header passed and the slot was erased */
-    hal_image_header hdr;        /* the incoming header (checked at offset 0) */
+    upd_writer writer;
     /* BootCommand's reset */
     bool reset_pending;
     hal_boot_request reset_req;
@@ -33,11 +25,6 @@ typedef struct {
 } update_ctx;
 
 static update_ctx U = {.slot = -1};
-
-static uint32_t rd32(const uint8_t *d, unsigned at)
-{
-    return (uint32_t)d[at] | (uint32_t)d[at + 1] << 8 | (uint32_t)d[at + 2] << 16 | (uint32_t)d[at + 3] << 24;
-}
 
 const hal_image_slot_info *update_slot(unsigned slot)
 {
@@ -92,7 +79,35 @@ void update_heard_bus(void)
     U.heard = true;
 }
 
-/* ---- the sink ---- */
+/* ---- the sink: update_writer.c over hal_image.h ---- */
+
+static int w_erase(void *ctx, unsigned slot)
+{
+    (void)ctx;
+    forget(slot);
+    return hal_image_erase(slot);
+}
+
+static int w_program(void *ctx, unsigned slot, uint32_t offset, const void *data, uint32_t len)
+{
+    (void)ctx;
+    forget(slot);
+    return hal_image_program(slot, offset, data, len);
+}
+
+static int w_read(void *ctx, unsigned slot, uint32_t offset, void *data, uint32_t len)
+{
+    (void)ctx;
+    return hal_image_read(slot, offset, data, len);
+}
+
+static int w_header_ok(void *ctx, unsigned slot, const uint8_t bytes[48])
+{
+    (void)ctx;
+    return hal_image_header_ok(slot, bytes);
+}
+
+static const upd_flash slot_flash = {0, w_erase, w_program, w_read, w_header_ok};
 
 static sup_reject sink_begin(uint32_t total_len, uint32_t total_crc32)
 {
@@ -101,104 +116,37 @@ static sup_reject sink_begin(uint32_t total_len, uint32_t total_crc32)
         return SUP_REJ_WRONG_STATE; /* a BootCommand's reset is on its way */
     int t = update_target();
     if (t < 0)
-        return SUP_REJ_SLOT_READ_ONLY;
-    if (total_len < UPDATE_MIN_BYTES || total_len % 4u || total_len > hal_image_slot_size((unsigned)t))
-        return SUP_REJ_OUT_OF_RANGE;
-    U.slot = t;
-    U.length = total_len;
-    U.erased = false;
-    return SUP_OK;
-}
-
-/* The incoming header (bytes 0..47 of the first block), by the
- * bootloader's rules for the target slot and this board, and its length
- * Begin's; nothing is touched before it passed. */
-static bool header_ok(const uint8_t *d)
-{
-    hal_image_header *h = &U.hdr;
-    h->magic = rd32(d, 0);
-    h->length = rd32(d, 28);
-    h->body_crc = rd32(d, 32);
-    h->header_crc = rd32(d, 44);
-    return hal_image_header_ok((unsigned)U.slot, d) && h->magic == HAL_IMAGE_MAGIC && h->length == U.length;
-}
-
-/* The state words travel erased: a file that carries one (a commit, a
- * confirm) would be a state nobody decided. */
-static bool state_words_erased(uint32_t offset, const uint8_t *data, uint32_t len)
-{
-    for (uint32_t at = HAL_IMAGE_OFF_COMMIT; at <= HAL_IMAGE_OFF_REJECT; at += 4)
-        if (at >= offset && at + 4u <= offset + len && rd32(data, at - offset) != HAL_IMAGE_ERASED)
-            return false;
-    return true;
+        return upd_begin(&U.writer, &slot_flash, -1, 0, 0, total_len);
+    /* newer than the other slot's: the bootloader runs the higher commit
+     * (0, refused: the 2^32 - 2 updates of the sequence are spent) */
+    uint32_t prev = update_slot((unsigned)(1 - t))->commit; /* 0 (none) .. 0xFFFFFFFE */
+    uint32_t commit = prev < HAL_IMAGE_ERASED - 1u ? prev + 1u : 0u;
+    sup_reject r = upd_begin(&U.writer, &slot_flash, t, hal_image_slot_size((unsigned)t), commit, total_len);
+    U.slot = r == SUP_OK ? t : -1;
+    return r;
 }
 
 static sup_reject sink_write(uint32_t offset, const uint8_t *data, uint32_t len)
 {
-    if (U.slot < 0)
-        return SUP_REJ_WRONG_STATE;
-    unsigned s = (unsigned)U.slot;
-    if (offset == 0) {
-        if (len < HDR_BYTES || !header_ok(data))
-            return SUP_REJ_BAD_DATA;
-    } else if (!U.erased) {
-        return SUP_REJ_WRONG_STATE;
-    }
-    if (!state_words_erased(offset, data, len))
-        return SUP_REJ_BAD_DATA;
-    if (offset == 0) {
-        forget(s);
-        if (hal_image_erase(s) != 0)
-            return SUP_REJ_STORAGE;
-        U.erased = true;
-    }
-    forget(s);
-    return hal_image_program(s, offset, data, len) == 0 ? SUP_OK : SUP_REJ_STORAGE;
-}
-
-/* CRC-32 of the slot's bytes [from, to), read back from the board. */
-static bool slot_crc(unsigned s, uint32_t from, uint32_t to, uint32_t *crc)
-{
-    uint8_t buf[READ_CHUNK];
-    uint32_t c = 0;
-    for (uint32_t at = from; at < to; at += READ_CHUNK) { /* bounded: to <= the slot's size */
-        uint32_t n = to - at < READ_CHUNK ? to - at : READ_CHUNK;
-        if (hal_image_read(s, at, buf, n) != 0)
-            return false;
-        c = crc32_update(c, buf, n);
-    }
-    *crc = c;
-    return true;
+    return upd_write(&U.writer, offset, data, len);
 }
 
 static sup_reject sink_commit(void)
 {
-    if (U.slot < 0 || !U.erased)
-        return SUP_REJ_WRONG_STATE;
-    unsigned s = (unsigned)U.slot;
-    int other = 1 - U.slot;
+    int s = U.slot;
     U.slot = -1;
-    uint32_t hcrc, bcrc;
-    if (!slot_crc(s, 0, HDR_CRC_SPAN, &hcrc) || !slot_crc(s, HAL_IMAGE_HEADER_BYTES, U.length, &bcrc))
-        return SUP_REJ_STORAGE;
-    if (hcrc != U.hdr.header_crc || bcrc != U.hdr.body_crc)
-        return SUP_REJ_BAD_DATA;
-    /* newer than the other slot's: the bootloader runs the higher commit */
-    uint32_t prev = update_slot((unsigned)other)->commit; /* 0 (none) .. 0xFFFFFFFE */
-    if (prev >= HAL_IMAGE_ERASED - 1u)
-        return SUP_REJ_STORAGE; /* 2^32 - 2 updates: the sequence is spent */
-    uint32_t commit = prev + 1u;
-    forget(s);
-    if (hal_image_set_word(s, HAL_IMAGE_OFF_COMMIT, commit) != 0 ||
-        hal_image_set_word(s, HAL_IMAGE_OFF_COMMIT_CHECK, ~commit) != 0)
-        return SUP_REJ_STORAGE;
+    sup_reject r = upd_commit(&U.writer);
+    if (r != SUP_OK || s < 0)
+        return r;
+    forget((unsigned)s);
     /* the board's verdict, as its bootloader will decide it */
-    return update_slot(s)->state == HAL_IMAGE_PENDING ? SUP_OK : SUP_REJ_BAD_DATA;
+    return update_slot((unsigned)s)->state == HAL_IMAGE_PENDING ? SUP_OK : SUP_REJ_BAD_DATA;
 }
 
 static void sink_abort(void)
 {
     /* a slot written in part has no commit: INVALID, never run */
+    upd_abort(&U.writer);
     U.slot = -1;
 }
 

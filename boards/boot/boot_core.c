@@ -105,17 +105,31 @@ static void decide(boot_ctx *c, bool stay)
 }
 
 /* ---- the image sink (TRANSFER_TARGET_IMAGE) ---- */
+
+/* The writer's header check: the bootloader's rules for this board. */
+static int header_ok(void *ctx, unsigned slot, const uint8_t bytes[48])
+{
+    (void)ctx;
+    const boot_board *b = sink_ctx->b;
+    if (slot >= HAL_IMAGE_SLOTS)
+        return 0;
+    hal_image_header h;
+    boot_header_parse(bytes, &h);
+    return boot_header_ok(&h, b->board_id, slot, b->slot_addr[slot], b->slot_size[slot]);
+}
+
 static sup_reject sink_begin(uint32_t len, uint32_t crc)
 {
     (void)crc; /* transfer.c checks the total CRC; the writer the image's own */
     boot_ctx *c = sink_ctx;
     inspect(c);
+    c->wflash = *c->b->flash;
+    c->wflash.header_ok = header_ok;
     int t = boot_update_target(c->info, -1, c->b->writable);
     if (t < 0)
-        return upd_begin(&c->writer, c->b->flash, -1, 0, 0, 0, 0, len);
+        return upd_begin(&c->writer, &c->wflash, -1, 0, 0, len);
     uint32_t commit = boot_next_commit(&c->info[1 - t]);
-    return upd_begin(&c->writer, c->b->flash, t, c->b->slot_addr[t], c->b->slot_size[t], c->b->board_id, commit,
-                     len);
+    return upd_begin(&c->writer, &c->wflash, t, c->b->slot_size[t], commit, len);
 }
 
 static sup_reject sink_write(uint32_t off, const uint8_t *d, uint32_t len)

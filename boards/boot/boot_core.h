@@ -49,7 +49,7 @@
 
 #include "../../hal/hal_can.h"
 #include "image.h"
-#include "update_writer.h"
+#include "../../firmware/update_writer.h"
 
 enum {
     BOOT_WINDOW_MS = 300,        /* listening for BootCommand Stay after reset */
@@ -115,6 +115,7 @@ typedef struct {
     uint8_t hb_counter;
     uint8_t last_reject;
     upd_writer writer;
+    upd_flash wflash;            /* the board's flash with this board's header check */
 } boot_ctx;
 
 /* BACKGROUND, at reset before anything else: the slot step 1 starts (its

@@ -36,7 +36,7 @@ $(MKIMAGE): $(MKIMAGE_SRC) boards/boot/image.h boards/boot/update_file.h hal/hal
 HOST_TOOLS += $(MKIMAGE)
 
 # The bootloader's portable sources (both boards).
-BOOT_PORTABLE_SRC := boards/boot/boot_core.c boards/boot/image.c boards/boot/update_writer.c \
+BOOT_PORTABLE_SRC := boards/boot/boot_core.c boards/boot/image.c firmware/update_writer.c \
                      boards/boot/boot_cm4.c firmware/transfer.c firmware/crc32.c
 # -Os: the bootloader's budget is its sector (16 KiB); nothing in it is timed.
 BOOT_OPT := -Os -flto

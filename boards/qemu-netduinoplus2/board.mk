@@ -58,7 +58,7 @@ $(QNP2_NOLTO): QNP2_CFLAGS += -fno-lto -fno-tree-loop-distribute-patterns
 # control tick never runs are compiled for size, so the image and its
 # 512-byte header fit the 48 KiB budget; the tick's keep QNP2_OPT.
 QNP2_SIZE_SRC := $(addprefix firmware/, protocol.c config.c config_store.c coeff_set.c coeff_store.c \
-                 transfer.c transfer_gate.c update.c crc32.c sweep.c resonance.c regulator.c app.c coeffs.c main.c) \
+                 transfer.c transfer_gate.c update.c update_writer.c crc32.c sweep.c resonance.c regulator.c app.c coeffs.c main.c) \
                  $(addprefix $(QNP2_COMMON)/, fault.c reset_cause.c) \
                  $(addprefix $(QNP2_DIR)/, hal_board.c hal_can.c slcan_dev.c hal_nvm.c hal_cset_nvm.c hal_image.c) \
                  boards/boot/image.c

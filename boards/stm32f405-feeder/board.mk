@@ -66,7 +66,7 @@ $(F405_OUT)/obj/$(F405_COMMON)/libc_mem.o $(F405_OUT)/obj/$(F405_COMMON)/startup
 # sensor_check; the board's ADC, PWM, tick and core) keep F405_OPT, so the
 # tick's code is what bench-cm4 counts. Figures: the README.
 F405_SIZE_SRC := $(addprefix firmware/, protocol.c config.c config_store.c coeff_set.c coeff_store.c \
-                 transfer.c update.c crc32.c sweep.c resonance.c regulator.c app.c coeffs.c main.c) \
+                 transfer.c update.c update_writer.c crc32.c sweep.c resonance.c regulator.c app.c coeffs.c main.c) \
                  $(addprefix $(F405_COMMON)/, fault.c reset_cause.c clock.c poll.c flash.c nvm.c cset_nvm.c \
                  iwdg.c watchdog.c gpio.c) \
                  $(addprefix $(F405_DIR)/, hal_board.c pins.c hal_can.c bxcan.c bxcan_timing.c bxcan_filter.c \

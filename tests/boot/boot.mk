@@ -9,7 +9,7 @@
 #                      only clears bits): a cut after each word leaves a
 #                      bootable image, never a runnable partial one
 
-BOOT_CORE_SRC := boards/boot/image.c boards/boot/update_writer.c firmware/crc32.c
+BOOT_CORE_SRC := boards/boot/image.c firmware/update_writer.c firmware/crc32.c
 BOOT_CORE_HOST_OBJ := $(BOOT_CORE_SRC:%.c=$(HOST)/obj/%.o)
 BOOT_TEST_BIN := $(TEST_BIN)/boot
 
@@ -37,7 +37,7 @@ TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_transfer
 # fuzz-boot FUZZ_SECONDS=N, part of make fuzz).
 FUZZ_BOOT := $(HOST)/fuzz/fuzz_boot
 FUZZ_BOOT_SRC := tests/protocol/fuzz_boot.c boards/boot/boot_core.c boards/boot/image.c \
-                 boards/boot/update_writer.c firmware/transfer.c firmware/crc32.c
+                 firmware/update_writer.c firmware/transfer.c firmware/crc32.c
 $(FUZZ_BOOT): $(FUZZ_BOOT_SRC) $(wildcard boards/boot/*.h firmware/transfer.h hal/*.h tests/boot/*.h)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \

@@ -13,7 +13,7 @@
 
 #include <cmocka.h>
 
-#include "../../boards/boot/update_writer.h"
+#include "../../firmware/update_writer.h"
 #include "../../firmware/crc32.h"
 #include "../../firmware/transfer.h"
 #include "../../hal/hal_time.h"
@@ -66,14 +66,22 @@ static int f_read(void *ctx, unsigned slot, uint32_t off, void *data, uint32_t l
     return 0;
 }
 
-static const upd_flash FLASH = {0, f_erase, f_program, f_read};
+static int f_header_ok(void *ctx, unsigned slot, const uint8_t bytes[48])
+{
+    (void)ctx;
+    hal_image_header h;
+    boot_header_parse(bytes, &h);
+    return slot < 2 && boot_header_ok(&h, BOARD, slot, ADDR[slot], SLOT_SIZE);
+}
+
+static const upd_flash FLASH = {0, f_erase, f_program, f_read, f_header_ok};
 static upd_writer W;
 
 /* the bootloader's kind of sink: into slot B, commit after A's */
 static sup_reject s_begin(uint32_t len, uint32_t crc)
 {
     (void)crc;
-    return upd_begin(&W, &FLASH, 1, ADDR[1], SLOT_SIZE, BOARD, 2, len);
+    return upd_begin(&W, &FLASH, 1, SLOT_SIZE, 2, len);
 }
 static sup_reject s_write(uint32_t off, const uint8_t *d, uint32_t len)
 {

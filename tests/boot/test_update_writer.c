@@ -1,4 +1,4 @@
-/* test_update_writer.c - the update writer (boards/boot/update_writer.c) on
+/* test_update_writer.c - the update writer (firmware/update_writer.c) on
  * a fake flash with real flash semantics (erase sets a slot to 0xFF,
  * programming only clears bits, word-aligned): the header checks before
  * anything is erased, the commit's read-back, and a power cut after every
@@ -14,7 +14,7 @@
 
 #include <cmocka.h>
 
-#include "../../boards/boot/update_writer.h"
+#include "../../firmware/update_writer.h"
 #include "image_build.h"
 
 enum { SLOT_SIZE = 128 * 1024, BOARD = HAL_IMAGE_BOARD_STM32F405_FEEDER };
@@ -91,7 +91,17 @@ static int f_read(void *ctx, unsigned slot, uint32_t off, void *data, uint32_t l
     return 0;
 }
 
-static const upd_flash FLASH = {.ctx = 0, .erase = f_erase, .program = f_program, .read = f_read};
+/* the bootloader's header rules for this board and slot (boot_core.c's) */
+static int f_header_ok(void *ctx, unsigned slot, const uint8_t bytes[48])
+{
+    (void)ctx;
+    hal_image_header h;
+    boot_header_parse(bytes, &h);
+    return slot < 2 && boot_header_ok(&h, BOARD, slot, ADDR[slot], SLOT_SIZE);
+}
+
+static const upd_flash FLASH = {.ctx = 0, .erase = f_erase, .program = f_program, .read = f_read,
+                                .header_ok = f_header_ok};
 
 static void flash_reset(long cut_at)
 {
@@ -129,7 +139,7 @@ static void inspect(hal_image_slot_info info[2])
 static sup_reject run_update(const uint8_t *img, uint32_t len, unsigned slot, uint32_t commit)
 {
     upd_writer w;
-    sup_reject r = upd_begin(&w, &FLASH, (int)slot, ADDR[slot], SLOT_SIZE, BOARD, commit, len);
+    sup_reject r = upd_begin(&w, &FLASH, (int)slot, SLOT_SIZE, commit, len);
     for (uint32_t at = 0; r == SUP_OK && at < len; at += 72)
         r = upd_write(&w, at, img + at, len - at < 72 ? len - at : 72);
     if (r == SUP_OK)
@@ -257,12 +267,12 @@ static void test_begin_and_order(void **st)
 {
     (void)st;
     upd_writer w;
-    assert_int_equal(upd_begin(&w, &FLASH, -1, 0, SLOT_SIZE, BOARD, 1, 4096), SUP_REJ_SLOT_READ_ONLY);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, ADDR[1], SLOT_SIZE, BOARD, 1, 519), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, ADDR[1], SLOT_SIZE, BOARD, 1, SLOT_SIZE + 4), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, ADDR[1], SLOT_SIZE, BOARD, 0, 4096), SUP_REJ_OUT_OF_RANGE);
+    assert_int_equal(upd_begin(&w, &FLASH, -1, SLOT_SIZE, 1, 4096), SUP_REJ_SLOT_READ_ONLY);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 1, 519), SUP_REJ_OUT_OF_RANGE);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 1, SLOT_SIZE + 4), SUP_REJ_OUT_OF_RANGE);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 0, 4096), SUP_REJ_OUT_OF_RANGE);
     assert_int_equal(upd_write(&w, 0, file, 72), SUP_REJ_WRONG_STATE);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, ADDR[1], SLOT_SIZE, BOARD, 6, SLOT_SIZE), SUP_OK);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, SLOT_SIZE), SUP_OK);
     upd_abort(&w);
     assert_int_equal(upd_commit(&w), SUP_REJ_WRONG_STATE);
 
@@ -270,7 +280,7 @@ static void test_begin_and_order(void **st)
     tb_build_file(file, len, BOARD, 1, ADDR[1], "2.0.0");
     setup(0);
     flash_reset(-1);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, ADDR[1], SLOT_SIZE, BOARD, 6, len), SUP_OK);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, len), SUP_OK);
     assert_int_equal(upd_write(&w, 72, file + 72, 72), SUP_REJ_BAD_VALUE); /* not in order */
     assert_int_equal(F.erases + F.programs, 0);
     assert_int_equal(upd_write(&w, 0, file, 72), SUP_OK);
@@ -326,7 +336,7 @@ static void test_commit_verifies(void **st)
     setup(1);
     flash_reset(-1);
     upd_writer w;
-    assert_int_equal(upd_begin(&w, &FLASH, 1, ADDR[1], SLOT_SIZE, BOARD, 6, len), SUP_OK);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, len), SUP_OK);
     for (uint32_t at = 0; at < len; at += 72)
         assert_int_equal(upd_write(&w, at, img + at, len - at < 72 ? len - at : 72), SUP_OK);
     uint32_t bad = 3000;

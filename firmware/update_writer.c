@@ -1,27 +1,38 @@
 /* update_writer.c - see update_writer.h. */
 #include "update_writer.h"
 
-sup_reject upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t slot_addr, uint32_t slot_size,
-                     uint32_t board_id, uint32_t commit, uint32_t length)
+#include "crc32.h"
+
+enum {
+    MIN_BYTES = HAL_IMAGE_HEADER_BYTES + 8, /* a header block and two vectors */
+    HDR_BYTES = 48,                         /* bytes 0..47: hal_image_header */
+    OFF_LENGTH = 28,
+    OFF_BODY_CRC = 32,
+};
+
+static uint32_t le32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+sup_reject upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t slot_size, uint32_t commit,
+                     uint32_t length)
 {
     *w = (upd_writer){.flash = flash, .slot = -1};
     if (slot < 0 || slot >= HAL_IMAGE_SLOTS)
         return SUP_REJ_SLOT_READ_ONLY;
-    if (length < BOOT_IMAGE_MIN_BYTES || length > slot_size || commit == 0)
+    if (length < MIN_BYTES || length > slot_size || length % 4u || commit == 0)
         return SUP_REJ_OUT_OF_RANGE;
-    *w = (upd_writer){.flash = flash, .slot = slot, .board_id = board_id, .slot_addr = slot_addr,
-                      .slot_size = slot_size, .commit = commit, .length = length, .open = true};
+    *w = (upd_writer){.flash = flash, .slot = slot, .slot_size = slot_size, .commit = commit, .length = length,
+                      .open = true};
     return SUP_OK;
 }
 
 /* The first block: a header for this board and slot, of Begin's length. */
 static bool first_block_ok(const upd_writer *w, const uint8_t *data, uint32_t len)
 {
-    if (len < BOOT_HEADER_FILE_BYTES)
-        return false;
-    hal_image_header h;
-    boot_header_parse(data, &h);
-    return boot_header_ok(&h, w->board_id, (unsigned)w->slot, w->slot_addr, w->slot_size) && h.length == w->length;
+    return len >= HDR_BYTES && w->flash->header_ok(w->flash->ctx, (unsigned)w->slot, data) &&
+           le32(data + OFF_LENGTH) == w->length;
 }
 
 /* No byte of data (at offset) over the state words but erased ones: the
@@ -66,20 +77,18 @@ static sup_reject verify(const upd_writer *w)
 {
     uint8_t buf[UPD_READ_CHUNK];
     const upd_flash *f = w->flash;
-    if (f->read(f->ctx, (unsigned)w->slot, 0, buf, BOOT_HEADER_FILE_BYTES) != 0)
+    if (f->read(f->ctx, (unsigned)w->slot, 0, buf, HDR_BYTES) != 0)
         return SUP_REJ_STORAGE;
-    hal_image_header h;
-    boot_header_parse(buf, &h);
-    if (!boot_header_ok(&h, w->board_id, (unsigned)w->slot, w->slot_addr, w->slot_size) || h.length != w->length)
+    if (!f->header_ok(f->ctx, (unsigned)w->slot, buf) || le32(buf + OFF_LENGTH) != w->length)
         return SUP_REJ_BAD_DATA;
-    uint32_t crc = 0;
-    for (uint32_t at = HAL_IMAGE_HEADER_BYTES; at < h.length; at += UPD_READ_CHUNK) {
-        uint32_t n = h.length - at < UPD_READ_CHUNK ? h.length - at : UPD_READ_CHUNK;
+    uint32_t body_crc = le32(buf + OFF_BODY_CRC), crc = 0;
+    for (uint32_t at = HAL_IMAGE_HEADER_BYTES; at < w->length; at += UPD_READ_CHUNK) { /* bounded: the slot */
+        uint32_t n = w->length - at < UPD_READ_CHUNK ? w->length - at : UPD_READ_CHUNK;
         if (f->read(f->ctx, (unsigned)w->slot, at, buf, n) != 0)
             return SUP_REJ_STORAGE;
-        crc = boot_crc32(crc, buf, n);
+        crc = crc32_update(crc, buf, n);
     }
-    return crc == h.body_crc ? SUP_OK : SUP_REJ_BAD_DATA;
+    return crc == body_crc ? SUP_OK : SUP_REJ_BAD_DATA;
 }
 
 static int program_word(const upd_writer *w, uint32_t offset, uint32_t value)
@@ -89,7 +98,7 @@ static int program_word(const upd_writer *w, uint32_t offset, uint32_t value)
     const upd_flash *f = w->flash;
     if (f->program(f->ctx, (unsigned)w->slot, offset, b, 4) != 0 || f->read(f->ctx, (unsigned)w->slot, offset, r, 4) != 0)
         return -1;
-    return boot_le32(r) == value ? 0 : -1;
+    return le32(r) == value ? 0 : -1;
 }
 
 sup_reject upd_commit(upd_writer *w)

@@ -1,11 +1,12 @@
 /* update_writer.h - an update written into a slot (the block transfer's
- * TRANSFER_TARGET_IMAGE semantics of the contract, firmware/PROTOCOL.md)
- * over an abstract flash: the bootloader's image sink, and any writer of
- * a slot that has the same erase/program/read primitives.
+ * TRANSFER_TARGET_IMAGE semantics, firmware/PROTOCOL.md) over an abstract
+ * flash: the one writer of both the application's image sink
+ * (firmware/update.c, over hal_image.h) and the bootloader's
+ * (boards/boot/boot_core.c, over its board's flash driver).
  *
  *   upd_begin(length): the length range (OutOfRange: < 520, over the
  *     slot), no slot to write (SlotReadOnly). Nothing is erased.
- *   upd_write(offset 0): header bytes 0..47 checked (boot_header_ok: magic,
+ *   upd_write(offset 0): header bytes 0..47 checked (flash->header_ok: magic,
  *     format, header_bytes, board, link_slot/link_addr = the target's,
  *     header_crc) and length == Begin's; the block's bytes over the state
  *     words (256..275) erased (0xFF): else BadData and nothing is erased or
@@ -27,20 +28,24 @@
  *
  * Contexts: BACKGROUND (the transfer's sink calls); no allocation; every
  * call bounded (a read-back of at most the slot in UPD_READ_CHUNK pieces). */
-#ifndef BOOT_UPDATE_WRITER_H
-#define BOOT_UPDATE_WRITER_H
+#ifndef FW_UPDATE_WRITER_H
+#define FW_UPDATE_WRITER_H
 
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "../../firmware/supervisor.h"
-#include "image.h"
+#include "../hal/hal_image.h"
+#include "supervisor.h"
 
 typedef struct {
     void *ctx;
     int (*erase)(void *ctx, unsigned slot);                                               /* 0 / -1 */
     int (*program)(void *ctx, unsigned slot, uint32_t offset, const void *data, uint32_t len); /* 0 / -1 */
     int (*read)(void *ctx, unsigned slot, uint32_t offset, void *data, uint32_t len);          /* 0 / -1 */
+    /* 1 if bytes 0..47 are a header for this board and slot by the
+     * bootloader's rules (magic, format, header_bytes, board, link slot
+     * and address, length within the slot, header CRC), else 0 */
+    int (*header_ok)(void *ctx, unsigned slot, const uint8_t bytes[48]);
 } upd_flash;
 
 enum { UPD_READ_CHUNK = 64 };
@@ -48,8 +53,6 @@ enum { UPD_READ_CHUNK = 64 };
 typedef struct {
     const upd_flash *flash;
     int slot;            /* the target, -1 none */
-    uint32_t board_id;
-    uint32_t slot_addr;
     uint32_t slot_size;
     uint32_t commit;     /* the commit word it will get */
     uint32_t length;     /* Begin's */
@@ -59,11 +62,11 @@ typedef struct {
 } upd_writer;
 
 /* BACKGROUND. Opens an update of length bytes into slot (-1: none writable:
- * SlotReadOnly) of slot_size bytes at slot_addr, for board_id; commit is the
- * number it will carry (boot_next_commit of the other slot; 0: OutOfRange,
- * the sequence is used up). Nothing is written. */
-sup_reject upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t slot_addr, uint32_t slot_size,
-                     uint32_t board_id, uint32_t commit, uint32_t length);
+ * SlotReadOnly) of slot_size bytes; commit is the number it will carry
+ * (the other slot's + 1; 0: OutOfRange, the sequence is used up). Nothing
+ * is written. */
+sup_reject upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t slot_size, uint32_t commit,
+                     uint32_t length);
 
 /* BACKGROUND. The bytes at offset (see above). */
 sup_reject upd_write(upd_writer *w, uint32_t offset, const uint8_t *data, uint32_t len);
