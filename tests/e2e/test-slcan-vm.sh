@@ -27,9 +27,14 @@
 #      stop (idle), a node that is not there (exit 3);
 #   6. slcand ended (IF gone) and started again, the frames back: what a
 #      step that resets the board (flash) needs, since a reset closes the
-#      board's SLCAN channel.
+#      board's SLCAN channel;
+#   7. (the board only) feederctl --can socketcan:slcan0 flash --no-reset
+#      of version 1.0.1 (build/qemu-v101, built if missing) into slot B,
+#      BootCommand Reset (cansend 02E#01), step 6 again (the reset closed
+#      the board's channel), and info: firmware 1.0.1, slot B confirmed and
+#      running.
 # The steps are functions run per target from STEPS (see "Adding a step"
-# at the end of tests/vm/README.md: `feederctl flash` goes there).
+# at the end of tests/vm/README.md).
 #
 # Usage: tests/e2e/test-slcan-vm.sh [run-in-vm.sh options]
 # Needs: the image (make firmware BOARD=qemu-netduinoplus2),
@@ -44,6 +49,10 @@ FC=build/host/static/feederctl
 for b in "$ELF" "$HS" "$FC"; do
 	[ -e "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
+# version N+1 for the flash step (as tests/qemu/test_qemu_update.sh builds it)
+N1=build/qemu-v101
+[ -e $N1/feeder.update ] || make -j2 firmware BOARD=qemu-netduinoplus2 VERSION=1.0.1 FW_OUT=$N1 >/dev/null ||
+	{ echo "FAIL: make firmware BOARD=qemu-netduinoplus2 VERSION=1.0.1 FW_OUT=$N1"; exit 1; }
 
 start=$(date +%s%N)
 say() { echo "slcan-vm: $*"; }
@@ -96,7 +105,7 @@ kill -0 "$arm_pid" 2>/dev/null || { echo "FAIL: the board's QEMU stopped: $(cat 
 
 # ttyS3: a TCP client of USART1 (reconnect: it retries if QEMU is not
 # listening yet); ttyS4: host-sim's pty as a host serial line.
-tests/vm/run-in-vm.sh --timeout 900 "$@" --bin "$FC" \
+tests/vm/run-in-vm.sh --timeout 900 "$@" --bin "$FC" --file "$N1/feeder.update:/vm/feeder-v101.update" \
 	--serial "socket,host=127.0.0.1,port=$port,reconnect=1" \
 	--serial "serial,path=$pty" - <<'VM'
 # --- runs inside the VM (busybox sh) ---
@@ -260,9 +269,52 @@ step_feederctl() {
 	say "node 9: exit 3 ($out)"
 }
 
+# 7. feederctl flash through the kernel's SLCAN (the board only): version
+# 1.0.1 into slot B while the factory image (0.0.0-dev) runs from A, then
+# BootCommand Reset (cansend); the reset closes the board's SLCAN channel
+# (the board is its own adapter), so slcand is reopened (step_reopen); then
+# info: 1.0.1 from B, confirmed (the image confirms once it hears the bus).
+# QEMU's slot B is SRAM and A read-only: the one update a QEMU start allows
+# (tests/qemu/test_qemu_update.sh)
+step_flash() {
+	[ "$T" = board ] || { say "flash: the board only (host-sim has no image slots)"; return 0; }
+	out=$(F info) || fail "info before the flash: $out"
+	echo "$out" | grep "slot" | sed "s/^/[$T] before: /"
+	echo "$out" | grep -q "slot A: confirmed, version 0.0.0-dev, .*running" &&
+		echo "$out" | grep -q "slot B: .*update target" || fail "before the flash: not A running, B the target: $out"
+	# the transfer is acknowledged per 12-frame window: a slow VM wants more
+	# than F's 1 s x S of silence (~55 s here for 45 KiB; feederctl's own
+	# limit for a transfer is 120 s)
+	t0=$(sed 's/ .*//' /proc/uptime)
+	out=$(feederctl --can "socketcan:$IF" --timeout-ms $((2000 * S)) flash --no-reset /vm/feeder-v101.update 2>/tmp/flash.err); rc=$?
+	echo "$out" | sed "s/^/[$T] flash: /"
+	tail -n 1 /tmp/flash.err | sed "s/^/[$T] flash: /"
+	[ "$rc" -eq 0 ] || fail "feederctl flash: exit $rc: $(tail -n 3 /tmp/flash.err)"
+	echo "$out" | grep -q "slot B pending" || fail "flash: slot B not pending: $out"
+	say "feederctl flash --no-reset over $IF: 1.0.1 into B ($(awk -v a="$t0" -v b="$(sed 's/ .*//' /proc/uptime)" 'BEGIN { printf "%.1f", b - a }') s in the VM)"
+	n=$(grep -c " $IF 032#0E$" "/tmp/$IF.dump")
+	cansend "$IF" 02E#01 || fail "cansend BootCommand Reset"
+	budget 5
+	until [ "$(grep -c " $IF 032#0E$" "/tmp/$IF.dump")" -gt "$n" ]; do
+		in_budget || fail "BootCommand Reset not acknowledged (CommandAck 032#0E)"
+		sleep 0.05
+	done
+	say "cansend 02E#01 (BootCommand Reset): CommandAck 032#0E; the board resets into slot B"
+	step_reopen
+	budget 30
+	until out=$(F info) && echo "$out" | grep -q "slot B: confirmed, version 1.0.1, .*running"; do
+		in_budget || fail "after the reset: not 1.0.1 confirmed in B within 30 s x $S: $out"
+		sleep 0.2
+	done
+	echo "$out" | sed "s/^/[$T] after: /"
+	echo "$out" | grep -q "firmware 1.0.1 on" && echo "$out" | grep -q "slot A: confirmed, version 0.0.0-dev" ||
+		fail "after the flash: $out"
+	say "info after the reset: firmware 1.0.1, slot B confirmed and running, A kept"
+}
+
 # The steps, in order, for each target. A step is a function of the
-# target's TTY and IF; append new ones here (e.g. step_flash).
-STEPS="wire slcand periodic cansend feederctl reopen"
+# target's TTY and IF; append new ones here.
+STEPS="wire slcand periodic cansend feederctl reopen flash"
 for target in "board /dev/ttyS3 slcan0" "host-sim /dev/ttyS4 slcan1"; do
 	set -- $target
 	T=$1 TTY=$2 IF=$3
