@@ -32,8 +32,11 @@
 # build), build/stm32f405-feeder/feeder.update, build/host/feederctl,
 # build/host/feeder-model; /usr/bin/python3 with python3-can and
 # python3-canmatrix.
-# Slow: each flash takes ~80 s under QEMU (SLCAN through the emulated
-# USART, lossy: frames are resent).
+# Slow: each flash of 45 KiB takes ~30 s under QEMU (1 500-1 600 bytes/s,
+# 0 frames resent in 4 runs; the limit is QEMU's emulated USART: the same
+# feederctl upload against host-sim's slcan-tcp runs at 18 800 bytes/s);
+# `time tests/qemu/test_qemu_update.sh`: real 1m36s with a `make test`
+# running beside it.
 set -u
 cd "$(dirname "$0")/../.." || exit 1
 FC=build/host/feederctl
