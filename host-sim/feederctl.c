@@ -600,6 +600,13 @@ static const char *const STORED_NAMES[] = {"none", "valid", "active", "writing"}
 int read_info(session *s, proto_info pages[PROTO_INFO_PAGES])
 {
     for (unsigned page = 0; page < PROTO_INFO_PAGES; page++) {
+        /* the bootloader (page 0's Mode 1) runs no coefficient set: it has
+         * no pages 5-6 (PROTOCOL.md) */
+        if ((page == PROTO_INFO_SET || page == PROTO_INFO_SET_CRC) && pages[PROTO_INFO_IDENTITY].p.identity.mode) {
+            memset(&pages[page], 0, sizeof pages[page]);
+            pages[page].page = (uint8_t)page;
+            continue;
+        }
         proto_msg m;
         int rc = request_page(s, PROTO_INFO_REQUEST, page, "info", &m);
         if (rc)

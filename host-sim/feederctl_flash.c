@@ -34,6 +34,7 @@ enum {
     FILE_MAX = 1 << 20,          /* no update file is larger (two 128 KiB slots and a table) */
     WAIT_UP_S = 10,              /* after Reset: the new image answers within */
     WAIT_CONFIRM_S = 5,          /* ... and confirms within (0.5 s of its tick, a command heard) */
+    BOOT_STAY_S = 3,             /* the bootloader answering this long after its 300 ms window: it stays */
 };
 
 static const char *const SLOT_STATE_NAMES[] = {"empty", "invalid", "pending", "on-trial", "confirmed", "rejected"};
@@ -209,7 +210,9 @@ static void sleep_s(double t)
     nanosleep(&ts, NULL);
 }
 
-/* An InfoRequest for page 0 answered within 200 ms: the node is up. */
+/* An InfoRequest for page 0 answered within 200 ms: the node is up; 1 the
+ * application answered, 2 the bootloader (its window after a reset), 0
+ * none, -1 the transport failed. */
 static int probe(session *s)
 {
     proto_msg req = {.cmd = PROTO_INFO_REQUEST, .node = (uint8_t)s->node, .u.info_page = PROTO_INFO_IDENTITY};
@@ -220,7 +223,7 @@ static int probe(session *s)
     int r;
     while ((r = recv_msg(s, &m, deadline)) == 1)
         if (m.node == s->node && m.cmd == PROTO_DEVICE_INFO && m.u.info.page == PROTO_INFO_IDENTITY)
-            return 1;
+            return m.u.info.p.identity.mode ? 2 : 1;
     return r < 0 ? -1 : 0;
 }
 
@@ -240,9 +243,22 @@ static int wait_up(session *s, proto_info p[PROTO_INFO_PAGES], const char *what)
 {
     sleep_s(0.1); /* the reset follows the ack within 50 ms */
     double deadline = now_s() + WAIT_UP_S;
+    /* the bootloader answers first, in its window after the reset: wait
+     * for the application, unless the bootloader stays (BOOT_STAY_S) */
+    double boot_deadline = 0;
     int r = 0;
-    while (!interrupted && now_s() < deadline && (r = probe(s)) == 0)
+    while (!interrupted && now_s() < deadline) {
+        r = probe(s);
+        if (r < 0 || r == 1)
+            break;
+        if (r == 2) {
+            if (boot_deadline == 0)
+                boot_deadline = now_s() + BOOT_STAY_S;
+            else if (now_s() > boot_deadline)
+                break; /* it stays: report it */
+        }
         sleep_s(0.1);
+    }
     if (r < 0)
         return transport_failed(s);
     if (r == 0) {
@@ -348,6 +364,10 @@ int cmd_flash(session *s, const flash_args *fa)
     /* the first block erases the slot: a 128 KiB sector takes up to 2 s,
      * with the node's main loop (and its acks) stopped meanwhile */
     o.max_queries = 25 + s->timeout_ms / 200; /* --timeout-ms stretches the silence allowed too */
+    /* the whole transfer: at least 200 bytes/s (an emulated board's serial
+     * line under load runs at 700..1600), stretched like each wait by
+     * --timeout-ms beyond its default 1000 */
+    o.timeout_s = (60.0 + len / 200.0) * (s->timeout_ms > 1000 ? s->timeout_ms / 1000.0 : 1.0);
     bar_state b = {.last_pct = -10, .tty = isatty(2), .t0 = now_s()};
     o.progress = show_bar;
     o.progress_user = &b;

@@ -149,12 +149,11 @@ fc flash $ST/feeder.update
 rc=$?
 show
 # (feederctl waits for node 1 after the reset, which now answers as node 5:
-# exit 3, no answer; or exit 1 when it caught QEMU's bootloader, always node
-# 1 (boot_main.c), whose DeviceInfo lacks page 5; the node's own slots then
-# say what happened)
+# exit 3, no answer. QEMU's bootloader, always node 1 (boot_main.c), answers
+# in its window first: feederctl waits past it for the application)
 case $rc in
-1 | 3) echo "    feederctl flash: exit $rc after the reset (node 1 is not the application any more)" ;;
-*) fail "flash of the stalling image: exit $rc (want 3 or 1: node 5 after the reset): $(cat "$tmp/err")" ;;
+3) echo "    feederctl flash: exit $rc after the reset (node 1 is not the application any more)" ;;
+*) fail "flash of the stalling image: exit $rc (want 3: node 5 after the reset): $(cat "$tmp/err")" ;;
 esac
 NODE=5 # the saved node id took effect at the reset
 check --node 5 --wait-version 0.0.0-dev --reset-reported --version 0.0.0-dev --running A --slot A=confirmed:0.0.0-dev \
