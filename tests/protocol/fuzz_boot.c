@@ -103,7 +103,8 @@ static int f_read(void *ctx, unsigned slot, uint32_t off, void *data, uint32_t l
     return 0;
 }
 
-static const upd_flash FLASH = {0, f_erase, f_program, f_read};
+/* header_ok: boot_core.c sets its own (the board's header rules) */
+static const upd_flash FLASH = {0, f_erase, f_program, f_read, 0};
 
 static void nothing(void)
 {

@@ -74,7 +74,9 @@ static int f_read(void *ctx, unsigned slot, uint32_t off, void *data, uint32_t l
     return 0;
 }
 
-static const upd_flash slots = {.ctx = NULL, .erase = f_erase, .program = f_program, .read = f_read};
+/* header_ok: boot_core.c sets its own, from this board's boot_board */
+static const upd_flash slots = {.ctx = NULL, .erase = f_erase, .program = f_program, .read = f_read,
+                               .header_ok = NULL};
 
 static void reset(void)
 {
