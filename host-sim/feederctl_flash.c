@@ -97,7 +97,7 @@ static int load_update(const char *path, update_file *u)
     if (u->count < 1 || u->count > UPDATE_FILE_IMAGES)
         return usage_error("flash: '%s': %u images (1..%d)", path, u->count, UPDATE_FILE_IMAGES);
     for (unsigned i = 0; i < u->count; i++) {
-        const uint8_t *e = buf + UPDATE_FILE_HEAD_BYTES + i * UPDATE_FILE_ENTRY_BYTES;
+        const uint8_t *e = buf + UPDATE_FILE_HEAD_BYTES + (size_t)i * UPDATE_FILE_ENTRY_BYTES;
         uint32_t slot = rd32(e), off = rd32(e + 4), len = rd32(e + 8);
         if (slot >= HAL_IMAGE_SLOTS || off % 4 || len < HAL_IMAGE_HEADER_BYTES + 8 || len % 4 ||
             off > u->len - 4 || len > u->len - 4 - off || rd32(e + 12) != 0)
@@ -309,7 +309,7 @@ int cmd_boot(session *s, unsigned action, const char *what)
     int rc = simple_command(s, &req, what);
     if (rc)
         return rc;
-    proto_info p[PROTO_INFO_PAGES];
+    proto_info p[PROTO_INFO_PAGES] = {0};
     if ((rc = wait_up(s, p, what)))
         return rc;
     report_running(s, p, what);
@@ -329,7 +329,7 @@ int cmd_flash(session *s, const flash_args *fa)
 {
     const char *path = u_path;
     int rc;
-    proto_info p[PROTO_INFO_PAGES];
+    proto_info p[PROTO_INFO_PAGES] = {0};
     if ((rc = read_info(s, p)))
         return rc;
     uint32_t board = p[PROTO_INFO_IDENTITY].p.identity.board_id;

@@ -27,6 +27,10 @@
 #include "qemu_board.h"
 #include "regs_core.h"
 
+#ifndef FW_VERSION
+#define FW_VERSION "0.0.0-dev" /* the build's VERSION (boards/boot/image.mk), as in firmware/protocol.c */
+#endif
+
 extern const uint8_t __image_slot_a[], __image_slot_a_size[], __image_slot_b_size[];
 extern uint8_t __image_slot_b[];
 extern const uint8_t __sram_start[];

@@ -32,6 +32,10 @@
 #include "regs_rcc.h"
 #include "timebase.h"
 
+#ifndef FW_VERSION
+#define FW_VERSION "0.0.0-dev" /* the build's VERSION (boards/boot/image.mk), as in firmware/protocol.c */
+#endif
+
 /* The linker scripts' (slots.ld, stm32f405xg-memory.ld). */
 extern const uint8_t __image_slot_a[], __image_slot_b[], __image_slot_a_size[], __image_slot_b_size[];
 extern const uint8_t __sram_start[];
