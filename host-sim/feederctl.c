@@ -62,6 +62,7 @@
 #include "param_names.h"
 #include "transfer_host.h"
 #include "feederctl.h"
+#include "../firmware/crc32.h"
 
 static const char USAGE[] =
     "usage: feederctl --can TRANSPORT [--node N] [--timeout-ms T] [--bitrate B] COMMAND\n"
@@ -656,6 +657,12 @@ static int cmd_info(session *s, int json)
         printf("}\n");
         return 0;
     }
+    if (p[PROTO_INFO_IDENTITY].p.identity.mode) {
+        /* the bootloader: no tick, no coefficient set; its slots say what it would run */
+        printf("node %u: bootloader %s on %s (no application running)\n", s->node, ver, board);
+        print_slots(s, p, 0);
+        return 0;
+    }
     printf("node %u: firmware %s on %s, tick %lu Hz\n", s->node, ver, board,
            (unsigned long)p[PROTO_INFO_IDENTITY].p.identity.tick_hz);
     printf("node %u: coefficient set: %s, id 0x%08lX, CRC 0x%08lX, resonance %.2f Hz%s; stored set: %s\n", s->node,
@@ -664,17 +671,6 @@ static int cmd_info(session *s, int json)
            state);
     print_slots(s, p, 0); /* issue 10 */
     return 0;
-}
-
-static uint32_t crc32_ieee(uint32_t crc, const uint8_t *p, size_t len)
-{
-    crc = ~crc;
-    for (size_t i = 0; i < len; i++) {
-        crc ^= p[i];
-        for (int k = 0; k < 8; k++)
-            crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
-    }
-    return ~crc;
 }
 
 static uint32_t le32(const uint8_t *b)
@@ -703,8 +699,8 @@ static int load_blob(const char *path, uint8_t blob[BLOB_BYTES])
     if (le32(blob + 4) != BLOB_VERSION)
         return usage_error("upload-coeffs: '%s': format version %lu, this feederctl knows %d", path,
                            (unsigned long)le32(blob + 4), BLOB_VERSION);
-    if (crc32_ieee(0, blob, 28) != le32(blob + 28) || le32(blob + 12) != BLOB_BYTES - BLOB_HEADER ||
-        crc32_ieee(0, blob + BLOB_HEADER, BLOB_BYTES - BLOB_HEADER) != le32(blob + 16))
+    if (crc32_update(0, blob, 28) != le32(blob + 28) || le32(blob + 12) != BLOB_BYTES - BLOB_HEADER ||
+        crc32_update(0, blob + BLOB_HEADER, BLOB_BYTES - BLOB_HEADER) != le32(blob + 16))
         return usage_error("upload-coeffs: '%s' is damaged (CRC or length)", path);
     return 0;
 }
@@ -1086,6 +1082,12 @@ static int cmd_upload(session *s, const uint8_t *data, uint32_t len, unsigned ta
     o.node = s->node;
     /* a window's ack comes within milliseconds; --timeout-ms bounds each wait */
     o.ack_timeout_ms = s->timeout_ms < 200 ? s->timeout_ms : 200;
+    /* a --timeout-ms above its default stretches the silence allowed and the
+     * whole transfer's limit too, as for flash (feederctl_flash.c): an
+     * emulated board on a loaded machine */
+    if (s->timeout_ms > 1000)
+        o.max_queries = 5 + s->timeout_ms / 200;
+    o.timeout_s = (60.0 + len / 200.0) * (s->timeout_ms > 1000 ? s->timeout_ms / 1000.0 : 1.0);
     int last = -10;
     o.progress = show_progress;
     o.progress_user = &last;

@@ -286,7 +286,9 @@ step_flash() {
 	# than F's 1 s x S of silence (~55 s here for 45 KiB; feederctl's own
 	# limit for a transfer is 120 s)
 	t0=$(sed 's/ .*//' /proc/uptime)
-	out=$(feederctl --can "socketcan:$IF" --timeout-ms $((2000 * S)) flash --no-reset /vm/feeder-v101.update 2>/tmp/flash.err); rc=$?
+	# (feederctl's --timeout-ms is at most 60000)
+	ftmo=$((2000 * S)); [ "$ftmo" -le 60000 ] || ftmo=60000
+	out=$(feederctl --can "socketcan:$IF" --timeout-ms "$ftmo" flash --no-reset /vm/feeder-v101.update 2>/tmp/flash.err); rc=$?
 	echo "$out" | sed "s/^/[$T] flash: /"
 	tail -n 1 /tmp/flash.err | sed "s/^/[$T] flash: /"
 	[ "$rc" -eq 0 ] || fail "feederctl flash: exit $rc: $(tail -n 3 /tmp/flash.err)"

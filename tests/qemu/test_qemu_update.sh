@@ -107,7 +107,8 @@ check() {
 show() { sed 's/^/    /' "$tmp/out"; }
 app_info() {
 	for _ in $(seq 30); do
-		fc info && grep -q ": slot A" "$tmp/out" && return 0
+		# (the bootloader answers first, in its window after the reset)
+		fc info && grep -q ": firmware " "$tmp/out" && grep -q ": slot A" "$tmp/out" && return 0
 		sleep 0.5
 	done
 	return 1
