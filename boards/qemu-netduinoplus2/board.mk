@@ -33,7 +33,7 @@ QNP2_GEN := $(BUILD)/$(QNP2)/gen/feeder_coeffs.h
 QNP2_COMMON_SRC := $(addprefix $(QNP2_COMMON)/, startup.c fault.c reset_cause.c core.c libc_mem.c image_header.c)
 QNP2_BOARD_SRC := $(QNP2_COMMON_SRC) $(addprefix $(QNP2_DIR)/, hal_board.c hal_tick.c hal_time.c \
                   hal_adc.c hal_nvm.c hal_cset_nvm.c hal_watchdog.c hal_can.c slcan_dev.c \
-                  hal_image.c) boards/boot/image.c
+                  hal_image.c ram_flash.c) boards/boot/image.c
 QNP2_BOARD_OBJ := $(QNP2_BOARD_SRC:%.c=$(QNP2_OUT)/obj/%.o)
 QNP2_FW_OBJ := $(FIRMWARE_SRC:%.c=$(QNP2_OUT)/obj/%.o)
 
@@ -60,7 +60,7 @@ $(QNP2_NOLTO): QNP2_CFLAGS += -fno-lto -fno-tree-loop-distribute-patterns
 QNP2_SIZE_SRC := $(addprefix firmware/, protocol.c config.c config_store.c coeff_set.c coeff_store.c \
                  transfer.c transfer_gate.c update.c update_writer.c crc32.c sweep.c resonance.c regulator.c app.c coeffs.c main.c) \
                  $(addprefix $(QNP2_COMMON)/, fault.c reset_cause.c) \
-                 $(addprefix $(QNP2_DIR)/, hal_board.c hal_can.c slcan_dev.c hal_nvm.c hal_cset_nvm.c hal_image.c) \
+                 $(addprefix $(QNP2_DIR)/, hal_board.c hal_can.c slcan_dev.c hal_nvm.c hal_cset_nvm.c hal_image.c ram_flash.c) \
                  boards/boot/image.c
 QNP2_SIZE_OPT ?= -Os
 $(QNP2_SIZE_SRC:%.c=$(QNP2_OUT)/obj/%.o): QNP2_CFLAGS += $(QNP2_SIZE_OPT)
@@ -74,7 +74,7 @@ $(QNP2_FW_OBJ) $(QNP2_BOARD_OBJ): | $(QNP2_GEN)
 # ---- the bootloader (sector 0): boards/boot/ and this board's SLCAN ----
 QNP2_BOOT_SRC := $(QNP2_DIR)/boot/boot_main.c $(BOOT_PORTABLE_SRC) \
                  $(addprefix $(QNP2_COMMON)/, startup.c fault.c reset_cause.c libc_mem.c) \
-                 $(addprefix $(QNP2_DIR)/, hal_can.c slcan_dev.c hal_time.c)
+                 $(addprefix $(QNP2_DIR)/, hal_can.c slcan_dev.c hal_time.c ram_flash.c)
 QNP2_BOOT_OBJ := $(QNP2_BOOT_SRC:%.c=$(QNP2_OUT)/boot-obj/%.o)
 QNP2_BOOT_CPPFLAGS := -Ihal -I$(QNP2_COMMON) -I$(QNP2_DIR) -Iboards/boot
 QNP2_BOOT_LDFLAGS := $(ARM_CORTEX_M4) $(BOOT_OPT) -nostartfiles -nostdlib -Wl,--gc-sections -Wl,--fatal-warnings \

@@ -11,6 +11,7 @@
 #include "hal_cset_nvm.h"
 #include "hal_pwm.h"
 #include "qemu_board.h"
+#include "ram_flash.h"
 
 enum { SLOT_BYTES = 10752 };             /* a record: 64 + the 10476-byte image + 8 + 128 = 10676 (coeff_store.h) */
 #define CSET_MAGIC 0x43534551u           /* "QESC" */
@@ -27,8 +28,7 @@ void qemu_cset_init(void)
     if (cset.magic == CSET_MAGIC)
         return;
     for (unsigned s = 0; s < HAL_CSET_SLOTS; s++)
-        for (unsigned w = 0; w < SLOT_BYTES / 4; w++)
-            cset.words[s][w] = 0xFFFFFFFFu;
+        ram_flash_erase(cset.words[s], SLOT_BYTES);
     cset.magic = CSET_MAGIC;
 }
 
@@ -37,31 +37,19 @@ uint32_t hal_cset_slot_size(void)
     return SLOT_BYTES;
 }
 
-static bool in_slot(unsigned slot, uint32_t offset, uint32_t len)
-{
-    return slot < HAL_CSET_SLOTS && offset <= SLOT_BYTES && len <= SLOT_BYTES - offset;
-}
-
 int hal_cset_erase(unsigned slot)
 {
     if (slot >= HAL_CSET_SLOTS || hal_pwm_enabled())
         return -1;
-    for (unsigned w = 0; w < SLOT_BYTES / 4; w++)
-        cset.words[slot][w] = 0xFFFFFFFFu;
+    ram_flash_erase(cset.words[slot], SLOT_BYTES);
     return 0;
 }
 
 int hal_cset_program(unsigned slot, uint32_t offset, const void *data, uint32_t len)
 {
-    if (!in_slot(slot, offset, len) || ((offset | len) & 3u) || hal_pwm_enabled())
+    if (slot >= HAL_CSET_SLOTS || hal_pwm_enabled())
         return -1;
-    const uint8_t *src = data;
-    for (uint32_t i = 0; i < len; i += 4) {
-        uint32_t v = (uint32_t)src[i] | (uint32_t)src[i + 1] << 8 | (uint32_t)src[i + 2] << 16
-                   | (uint32_t)src[i + 3] << 24;
-        cset.words[slot][(offset + i) / 4] &= v;   /* programming only clears bits */
-    }
-    return 0;
+    return ram_flash_program(cset.words[slot], SLOT_BYTES, offset, data, len);
 }
 
 const void *hal_cset_map(unsigned slot)
@@ -71,13 +59,7 @@ const void *hal_cset_map(unsigned slot)
 
 void hal_cset_read(unsigned slot, uint32_t offset, void *data, uint32_t len)
 {
-    uint8_t *d = data;
-    if (!in_slot(slot, offset, len)) {
-        for (uint32_t i = 0; i < len; i++)
-            d[i] = 0xFF;
-        return;
-    }
-    const uint8_t *s = (const uint8_t *)cset.words[slot] + offset;
-    for (uint32_t i = 0; i < len; i++)
-        d[i] = s[i];
+    /* outside a slot reads as erased */
+    (void)ram_flash_read(slot < HAL_CSET_SLOTS ? cset.words[slot] : cset.words[0],
+                         slot < HAL_CSET_SLOTS ? SLOT_BYTES : 0, offset, data, len);
 }

@@ -14,6 +14,7 @@
 #include "hal_board.h"
 #include "hal_image.h"
 #include "hal_pwm.h"
+#include "ram_flash.h"
 
 enum {
     SLOT_A_BYTES = 128 * 1024,
@@ -72,9 +73,9 @@ int hal_image_update_target(void)
     return boot_update_target(info, hal_image_running_slot(), writable);
 }
 
-static volatile uint32_t *slot_b_word(uint32_t offset)
+static volatile uint32_t *slot_b(void)
 {
-    return (volatile uint32_t *)(uintptr_t)(SLOT_B_ADDR + offset);
+    return (volatile uint32_t *)(uintptr_t)SLOT_B_ADDR;
 }
 
 /* Slot B only; never the running slot; never with the outputs on. */
@@ -87,29 +88,15 @@ int hal_image_erase(unsigned slot)
 {
     if (!may_write(slot))
         return -1;
-    for (uint32_t off = 0; off < SLOT_B_BYTES; off += 4)
-        *slot_b_word(off) = 0xFFFFFFFFu;
-    return 0;
-}
-
-static int program(uint32_t offset, const uint8_t *src, uint32_t len)
-{
-    for (uint32_t i = 0; i < len; i += 4) {
-        uint32_t v = (uint32_t)src[i] | (uint32_t)src[i + 1] << 8 | (uint32_t)src[i + 2] << 16 |
-                     (uint32_t)src[i + 3] << 24;
-        volatile uint32_t *w = slot_b_word(offset + i);
-        *w &= v; /* programming only clears bits */
-        if (*w != v)
-            return -1; /* as flash.c's read-back: the word was not erased */
-    }
+    ram_flash_erase(slot_b(), SLOT_B_BYTES);
     return 0;
 }
 
 int hal_image_program(unsigned slot, uint32_t offset, const void *data, uint32_t len)
 {
-    if (!may_write(slot) || ((offset | len) & 3u) || offset > SLOT_B_BYTES || len > SLOT_B_BYTES - offset)
+    if (!may_write(slot))
         return -1;
-    return program(offset, data, len);
+    return ram_flash_program(slot_b(), SLOT_B_BYTES, offset, data, len);
 }
 
 int hal_image_set_word(unsigned slot, uint32_t offset, uint32_t value)
@@ -118,10 +105,10 @@ int hal_image_set_word(unsigned slot, uint32_t offset, uint32_t value)
      * can not be written: an image there is confirmed by the factory or
      * never (hal_image.h: -1, not writable) */
     if (slot != 1 || hal_pwm_enabled() || offset < HAL_IMAGE_OFF_COMMIT || offset > HAL_IMAGE_OFF_REJECT ||
-        (offset & 3u) || *slot_b_word(offset) != HAL_IMAGE_ERASED)
+        (offset & 3u) || slot_b()[offset / 4u] != HAL_IMAGE_ERASED)
         return -1;
     const uint8_t b[4] = {(uint8_t)value, (uint8_t)(value >> 8), (uint8_t)(value >> 16), (uint8_t)(value >> 24)};
-    return program(offset, b, 4);
+    return ram_flash_program(slot_b(), SLOT_B_BYTES, offset, b, 4);
 }
 
 int hal_image_read(unsigned slot, uint32_t offset, void *buf, uint32_t len)

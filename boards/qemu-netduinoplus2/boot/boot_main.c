@@ -24,6 +24,7 @@
 #include "fault.h"
 #include "hal_can.h"
 #include "nvic.h"
+#include "ram_flash.h"
 #include "qemu_board.h"
 #include "regs_core.h"
 
@@ -45,25 +46,16 @@ static int f_erase(void *ctx, unsigned slot)
     (void)ctx;
     if (slot != 1)
         return -1; /* slot A: QEMU's flash is read-only to the CPU */
-    for (uint32_t i = 0; i < slot_size(1); i += 4)
-        *(volatile uint32_t *)(void *)(__image_slot_b + i) = 0xFFFFFFFFu;
+    ram_flash_erase((volatile uint32_t *)(void *)__image_slot_b, slot_size(1));
     return 0;
 }
 
 static int f_program(void *ctx, unsigned slot, uint32_t off, const void *data, uint32_t len)
 {
     (void)ctx;
-    if (slot != 1 || off > slot_size(1) || len > slot_size(1) - off || (off | len) & 3u)
+    if (slot != 1)
         return -1;
-    const uint8_t *d = data;
-    for (uint32_t i = 0; i < len; i += 4) {
-        volatile uint32_t *w = (volatile uint32_t *)(void *)(__image_slot_b + off + i);
-        uint32_t v = (uint32_t)d[i] | (uint32_t)d[i + 1] << 8 | (uint32_t)d[i + 2] << 16 | (uint32_t)d[i + 3] << 24;
-        *w &= v; /* flash semantics: programming only clears bits */
-        if (*w != v)
-            return -1; /* not erased where v has ones: as flash.c's read-back */
-    }
-    return 0;
+    return ram_flash_program((volatile uint32_t *)(void *)__image_slot_b, slot_size(1), off, data, len);
 }
 
 static int f_read(void *ctx, unsigned slot, uint32_t off, void *data, uint32_t len)
