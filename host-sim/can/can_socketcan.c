@@ -18,6 +18,7 @@
 #include <string.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 typedef struct {
@@ -57,6 +58,11 @@ static int sc_send(can_port *p, const hal_can_frame *f)
     if (!(f->flags & HAL_CAN_FLAG_RTR)) {
         memcpy(cf.data, f->data, f->len);
     }
+    /* A full transmit queue (ENOBUFS: the interface's txqueuelen, 10
+     * frames on slcan, is less than a transfer window's burst of 12) drains
+     * at the bus's rate: wait for it, 1 ms at a time, up to 500 ms (poll()
+     * on a CAN_RAW socket does not signal queue space). */
+    int waits = 0;
     for (int tries = 0; tries < 3; tries++) {
         ssize_t n = write(p->fd, &cf, sizeof cf);
         if (n == (ssize_t)sizeof cf) {
@@ -69,7 +75,13 @@ static int sc_send(can_port *p, const hal_can_frame *f)
             continue;
         }
         if (errno == EAGAIN || errno == ENOBUFS) {
-            return can_port_fail(p, "socketcan %s: transmit queue full", p->name);
+            if (waits++ < 500) {
+                struct timespec ms = {0, 1000000};
+                nanosleep(&ms, NULL);
+                tries--; /* waiting for the queue is not a failed try */
+                continue;
+            }
+            return can_port_fail(p, "socketcan %s: transmit queue full for 500 ms", p->name);
         }
         if (errno == ENETDOWN) {
             return can_port_fail(p, "socketcan %s: interface is down (ip link set %s up)", p->name,
