@@ -214,13 +214,13 @@ static void sweep_step(run_ctx *rc, const scn_step *st)
     double dwell4 = a[3] / 4, half_v = a[4] * 2;
     for (int k = 0; k < 5; k++) {
         if (a[k] < 0) {
-            rc->last_reject = SUP_REJ_OUT_OF_RANGE;
+            rc->last_reject = FW_OUT_OF_RANGE;
             return;
         }
     }
     if (a[0] > 655.35 || a[1] > 655.35 || a[2] > 655.35 || dwell4 > 255 || half_v > 255 ||
         fabs(dwell4 - round(dwell4)) > 1e-9 || fabs(half_v - round(half_v)) > 1e-9) {
-        rc->last_reject = SUP_REJ_OUT_OF_RANGE; /* the frame could not carry it */
+        rc->last_reject = FW_OUT_OF_RANGE; /* the frame could not carry it */
         return;
     }
     sweep_request q = {(uint16_t)llround(a[0] * 100), (uint16_t)llround(a[1] * 100), (uint16_t)llround(a[2] * 100),
@@ -278,19 +278,19 @@ static int do_step(run_ctx *rc, const scn_step *st)
     if (!strcmp(c, "set")) {
         double v = st->args[0], f = st->args[1], r = st->nargs > 2 ? st->args[2] : 0;
         if (v < 0 || f <= 0 || r < 0) {
-            rc->last_reject = SUP_REJ_OUT_OF_RANGE;
+            rc->last_reject = FW_OUT_OF_RANGE;
         } else {
             rc->last_reject = sup_set_drive((uint32_t)llround(v * 10), (uint32_t)llround(f * 100),
                                             (uint32_t)llround(r));
         }
-        if (rc->last_reject == SUP_OK) {
+        if (rc->last_reject == FW_OK) {
             regulator_stop(); /* SetDrive is the open loop (as the protocol's handler) */
         }
     } else if (!strcmp(c, "set-speed") || !strcmp(c, "set-amplitude")) {
         /* as the SetSpeed / SetAmplitude frames (0.01 units) */
         double v = st->args[0], f = st->args[1], r = st->nargs > 2 ? st->args[2] : 0;
         if (v <= 0 || v > 655.35 || f <= 0 || f > 655.35 || r < 0 || r > 60000) {
-            rc->last_reject = SUP_REJ_OUT_OF_RANGE;
+            rc->last_reject = FW_OUT_OF_RANGE;
         } else if (!strcmp(c, "set-speed")) {
             rc->last_reject = regulator_set_speed((uint32_t)llround(v * 100), (uint32_t)llround(f * 100),
                                                   (uint32_t)llround(r));
@@ -307,7 +307,7 @@ static int do_step(run_ctx *rc, const scn_step *st)
     } else if (!strcmp(c, "save")) {
         rc->last_reject = cfg_save();
     } else if (!strcmp(c, "param")) {
-        rc->last_reject = SUP_REJ_UNKNOWN_COMMAND;
+        rc->last_reject = FW_UNKNOWN_COMMAND;
         for (uint32_t i = 0; cfg_describe(i); i++) {
             if (!strcmp(cfg_describe(i)->name, st->what)) {
                 rc->last_reject = cfg_set(i, (int32_t)llround(st->args[0]));
@@ -589,7 +589,7 @@ int main(int argc, char **argv)
         }
         o.plant.bus_V = dv;
     }
-    run_ctx rc = {.trace_every = 1, .last_reject = SUP_OK};
+    run_ctx rc = {.trace_every = 1, .last_reject = FW_OK};
     if (OPT("trace-every")) {
         if (args_int("trace-every", OPT("trace-every"), 1, 1000000, &lv, err, sizeof err)) {
             return fail(err);
@@ -763,7 +763,7 @@ int main(int argc, char **argv)
         }
         /* from the command line (no scenario to expect it), a refused
          * SetDrive or Enable is the user's error: say so and stop */
-        if (!scn && rc.last_reject != SUP_OK) {
+        if (!scn && rc.last_reject != FW_OK) {
             char msg[200];
             snprintf(msg, sizeof msg,
                      "the firmware refused %s: %s (vmax_dV %ld, fmin_cHz %ld, fmax_cHz %ld, "

@@ -8,36 +8,36 @@
 static uint8_t staged[TRANSFER_MAX_BYTES], content[TRANSFER_MAX_BYTES];
 static uint32_t staged_len, staged_at, staged_crc, content_len, commits, aborts;
 
-static sup_reject s_begin(uint32_t total_len, uint32_t total_crc32)
+static fw_status s_begin(uint32_t total_len, uint32_t total_crc32)
 {
     if (total_len == 0 || total_len > sizeof staged) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     staged_len = total_len;
     staged_at = 0;
     staged_crc = total_crc32;
-    return SUP_OK;
+    return FW_OK;
 }
 
-static sup_reject s_write(uint32_t offset, const uint8_t *data, uint32_t len)
+static fw_status s_write(uint32_t offset, const uint8_t *data, uint32_t len)
 {
     if (offset != staged_at || len > staged_len - offset) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     memcpy(staged + offset, data, len);
     staged_at += len;
-    return SUP_OK;
+    return FW_OK;
 }
 
-static sup_reject s_commit(void)
+static fw_status s_commit(void)
 {
     if (staged_at != staged_len || cfg_store_crc32(0, staged, staged_len) != staged_crc) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
     memcpy(content, staged, staged_len);
     content_len = staged_len;
     commits++;
-    return SUP_OK;
+    return FW_OK;
 }
 
 static void s_abort(void)

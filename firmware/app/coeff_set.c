@@ -415,41 +415,41 @@ static bool idle(void)
     return st.state == SUP_IDLE;
 }
 
-sup_reject coeff_set_activate(void)
+fw_status coeff_set_activate(void)
 {
     if (!idle()) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     bool refused;
     coeff_set_info info;
     const fw_coeffs *img = stored_candidate(false, S.builtin->tick_hz, &info, &refused);
     if (!img) {
-        return SUP_REJ_BAD_DATA;
+        return FW_BAD_DATA;
     }
     if (coeff_store_set_active(true) != 0) {
-        return SUP_REJ_STORAGE;
+        return FW_STORAGE;
     }
     install(img);
     S.stored = img;
     S.info = info;
     S.boot_fallback = false;
-    return SUP_OK;
+    return FW_OK;
 }
 
-sup_reject coeff_set_use_builtin(void)
+fw_status coeff_set_use_builtin(void)
 {
     if (!idle()) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     if (coeff_store_set_active(false) != 0) {
-        return SUP_REJ_STORAGE;
+        return FW_STORAGE;
     }
     if (S.stored) {
         install(S.builtin);
     }
     S.stored = NULL;
     S.boot_fallback = false;
-    return SUP_OK;
+    return FW_OK;
 }
 
 void coeff_set_active(coeff_active_info *a)

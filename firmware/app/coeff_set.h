@@ -81,7 +81,7 @@ enum {
 };
 
 /* Why a blob was refused (DeviceInfo's stored-set detail; the command's
- * answer is SUP_REJ_BAD_DATA for all of them). */
+ * answer is FW_BAD_DATA for all of them). */
 typedef enum {
     COEFF_OK = 0,
     COEFF_BAD_MAGIC = 1,
@@ -150,14 +150,14 @@ const fw_coeffs *coeff_set_boot(const fw_coeffs *builtin, bool *boot_fallback);
  * stored set (coeff_set_check on the blob read back from the slot,
  * coeff_set_check_image), marks it active across resets, and switches the
  * control loop to its image in place, under the mask (the estimator and
- * observer rebuilt for it; the resonance guard reads it). SUP_OK or the
+ * observer rebuilt for it; the resonance guard reads it). FW_OK or the
  * reason: WRONG_STATE outside IDLE, BAD_DATA for no or an invalid stored
  * set (then the built-in set runs), STORAGE if the flag can not be kept. */
-sup_reject coeff_set_activate(void);
+fw_status coeff_set_activate(void);
 
 /* BACKGROUND, IDLE only (action 4): back to the built-in set (also across
  * resets). */
-sup_reject coeff_set_use_builtin(void);
+fw_status coeff_set_use_builtin(void);
 
 /* Any: what runs. */
 void coeff_set_active(coeff_active_info *a);

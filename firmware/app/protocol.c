@@ -165,9 +165,9 @@ static int encode_diag(const proto_diag *g, uint8_t *d)
     }
 }
 
-/* The inverse; SUP_REJ_BAD_VALUE for an unknown page or a reserved bit or
+/* The inverse; FW_BAD_VALUE for an unknown page or a reserved bit or
  * byte that is not zero. */
-static sup_reject decode_diag(const uint8_t *d, proto_diag *g)
+static fw_status decode_diag(const uint8_t *d, proto_diag *g)
 {
     g->page = d[0];
     switch (d[0]) {
@@ -175,30 +175,30 @@ static sup_reject decode_diag(const uint8_t *d, proto_diag *g)
         g->p.reset.cause = d[1];
         g->p.reset.exception = d[2];
         g->p.reset.pc = get32(d, 3);
-        return d[7] ? SUP_REJ_BAD_VALUE : SUP_OK;
+        return d[7] ? FW_BAD_VALUE : FW_OK;
     case PROTO_DIAG_TIMING:
         g->p.timing.overruns = get32(d, 1);
         g->p.timing.worst_ns = get16(d, 5);
         g->p.timing.clock = d[7];
-        return SUP_OK;
+        return FW_OK;
     case PROTO_DIAG_CAN:
         g->p.can.state = d[1];
         g->p.can.tec = d[2];
         g->p.can.rec = d[3];
         g->p.can.bus_off = get16(d, 4);
-        return (d[6] | d[7]) ? SUP_REJ_BAD_VALUE : SUP_OK;
+        return (d[6] | d[7]) ? FW_BAD_VALUE : FW_OK;
     case PROTO_DIAG_QUEUES:
         g->p.queues.rx_overflow = get16(d, 1);
         g->p.queues.tx_overflow = get16(d, 3);
         g->p.queues.tx_failed = get16(d, 5);
         g->p.queues.fifo_overruns = d[7];
-        return SUP_OK;
+        return FW_OK;
     case PROTO_DIAG_RUN:
         g->p.run.uptime_s = get32(d, 1);
         g->p.run.health = d[5];
-        return ((d[5] & ~PROTO_HEALTH_MASK) | d[6] | d[7]) ? SUP_REJ_BAD_VALUE : SUP_OK;
+        return ((d[5] & ~PROTO_HEALTH_MASK) | d[6] | d[7]) ? FW_BAD_VALUE : FW_OK;
     default:
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
 }
 
@@ -227,19 +227,19 @@ static int encode_xfer_control(const proto_xfer_control *c, uint8_t *d)
     return 0;
 }
 
-static sup_reject decode_xfer_control(const uint8_t *d, proto_xfer_control *c)
+static fw_status decode_xfer_control(const uint8_t *d, proto_xfer_control *c)
 {
     c->op = d[0] & PROTO_XFER_OP_MASK;
     c->target = d[0] >> 4;
     c->length = (uint32_t)d[1] | (uint32_t)d[2] << 8 | (uint32_t)d[3] << 16;
     c->crc32 = get32(d, 4);
     if (!xfer_op_valid(c->op)) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
     if (c->op != PROTO_XFER_BEGIN && (c->target | c->length | c->crc32)) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
-    return SUP_OK;
+    return FW_OK;
 }
 
 static int encode_xfer_ack(const proto_xfer_ack *a, uint8_t *d)
@@ -256,7 +256,7 @@ static int encode_xfer_ack(const proto_xfer_ack *a, uint8_t *d)
     return 0;
 }
 
-static sup_reject decode_xfer_ack(const uint8_t *d, proto_xfer_ack *a)
+static fw_status decode_xfer_ack(const uint8_t *d, proto_xfer_ack *a)
 {
     a->state = d[0];
     a->target = d[1];
@@ -264,7 +264,7 @@ static sup_reject decode_xfer_ack(const uint8_t *d, proto_xfer_ack *a)
     a->error = d[4];
     a->detail = d[5];
     a->window = d[6];
-    return (d[0] > PROTO_XFER_STATE_MAX || d[7]) ? SUP_REJ_BAD_VALUE : SUP_OK;
+    return (d[0] > PROTO_XFER_STATE_MAX || d[7]) ? FW_BAD_VALUE : FW_OK;
 }
 
 /* ---- DeviceInfo pages (the coefficient sets, the image slots) ---- */
@@ -321,7 +321,7 @@ static int encode_info(const proto_info *g, uint8_t *d)
     }
 }
 
-static sup_reject decode_info(const uint8_t *d, proto_info *g)
+static fw_status decode_info(const uint8_t *d, proto_info *g)
 {
     g->page = d[0];
     switch (d[0]) {
@@ -330,13 +330,13 @@ static sup_reject decode_info(const uint8_t *d, proto_info *g)
         g->p.identity.pages = d[5];
         g->p.identity.board_id = d[6];
         g->p.identity.mode = d[7];
-        return d[7] > PROTO_MODE_BOOTLOADER ? SUP_REJ_BAD_VALUE : SUP_OK;
+        return d[7] > PROTO_MODE_BOOTLOADER ? FW_BAD_VALUE : FW_OK;
     case PROTO_INFO_SLOT_A:
     case PROTO_INFO_SLOT_B:
         g->p.slot.flags = d[1];
         g->p.slot.body_crc = get32(d, 2);
         g->p.slot.commit = get16(d, 6);
-        return (d[1] & ~PROTO_SLOT_FLAG_MASK) || (d[1] & PROTO_SLOT_STATE_MASK) > 5u ? SUP_REJ_BAD_VALUE : SUP_OK;
+        return (d[1] & ~PROTO_SLOT_FLAG_MASK) || (d[1] & PROTO_SLOT_STATE_MASK) > 5u ? FW_BAD_VALUE : FW_OK;
     case PROTO_INFO_VERSION_A:
     case PROTO_INFO_VERSION_B:
     case PROTO_INFO_BOARD_A:
@@ -348,18 +348,18 @@ static sup_reject decode_info(const uint8_t *d, proto_info *g)
         for (unsigned i = 0; i < PROTO_INFO_TEXT; i++) {
             g->p.text[i] = (char)d[1 + i];
         }
-        return SUP_OK;
+        return FW_OK;
     case PROTO_INFO_SET:
         g->p.set.flags = d[1];
         g->p.set.stored_state = d[2];
         g->p.set.set_id = get32(d, 3);
-        return ((d[1] & ~PROTO_SET_FLAG_MASK) || d[7]) ? SUP_REJ_BAD_VALUE : SUP_OK;
+        return ((d[1] & ~PROTO_SET_FLAG_MASK) || d[7]) ? FW_BAD_VALUE : FW_OK;
     case PROTO_INFO_SET_CRC:
         g->p.set_crc.resonance_cHz = (uint32_t)d[1] | (uint32_t)d[2] << 8 | (uint32_t)d[3] << 16;
         g->p.set_crc.crc = get32(d, 4);
-        return SUP_OK;
+        return FW_OK;
     default:
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
 }
 
@@ -531,19 +531,19 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
     return 0;
 }
 
-sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
+fw_status proto_decode(const hal_can_frame *f, proto_msg *m)
 {
     if ((f->flags & HAL_CAN_FLAG_EXT) || f->id > 0x7FFu) {
-        return SUP_REJ_UNKNOWN_COMMAND;
+        return FW_UNKNOWN_COMMAND;
     }
     unsigned cmd = proto_id_cmd(f->id);
     int dlc = proto_dlc(cmd);
     if (dlc < 0) {
-        return SUP_REJ_UNKNOWN_COMMAND;
+        return FW_UNKNOWN_COMMAND;
     }
     /* a remote frame carries no data, so no message fits it */
     if ((f->flags & HAL_CAN_FLAG_RTR) || f->len != (unsigned)dlc) {
-        return SUP_REJ_BAD_LENGTH;
+        return FW_BAD_LENGTH;
     }
     const uint8_t *d = f->data;
     m->cmd = (uint8_t)cmd;
@@ -552,7 +552,7 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
     case PROTO_ENABLE:
         /* reserved bits must be zero, so they can mean something later */
         if ((d[0] & 0xF8u) || (d[0] & 3u) == 3u) {
-            return SUP_REJ_BAD_VALUE;
+            return FW_BAD_VALUE;
         }
         m->u.enable.run = d[0] & 3u;
         m->u.enable.clear_faults = (d[0] >> 2) & 1u;
@@ -564,7 +564,7 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
         break;
     case PROTO_HEARTBEAT_REQUEST:
         if (d[0] & 0xFCu) {
-            return SUP_REJ_BAD_VALUE;
+            return FW_BAD_VALUE;
         }
         m->u.hb_request.heartbeat = d[0] & 1u;
         m->u.hb_request.status = (d[0] >> 1) & 1u;
@@ -583,13 +583,13 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
         break;
     case PROTO_BOOT_COMMAND:
         if (d[0] & 0xF0u) { /* the Action's 4 bits only: the rest is reserved */
-            return SUP_REJ_BAD_VALUE;
+            return FW_BAD_VALUE;
         }
         m->u.action = d[0];
         break;
     case PROTO_DIAG_REQUEST:
         if (d[0] & ~(unsigned)PROTO_DIAG_PAGE_MASK) {
-            return SUP_REJ_BAD_VALUE;
+            return FW_BAD_VALUE;
         }
         m->u.diag_page = d[0];
         break;
@@ -597,7 +597,7 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
         return decode_diag(d, &m->u.diag);
     case PROTO_INFO_REQUEST:
         if (d[0] & ~(unsigned)PROTO_INFO_PAGE_MASK) {
-            return SUP_REJ_BAD_VALUE;
+            return FW_BAD_VALUE;
         }
         m->u.info_page = d[0];
         break;
@@ -657,7 +657,7 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
         break;
     case PROTO_STATUS_EXT:
         if (d[0] > 2 || (d[1] & ~PROTO_STATUS_EXT_FLAGS_MASK)) {
-            return SUP_REJ_BAD_VALUE;
+            return FW_BAD_VALUE;
         }
         m->u.status_ext.mode = d[0];
         m->u.status_ext.flags = d[1];
@@ -672,7 +672,7 @@ sup_reject proto_decode(const hal_can_frame *f, proto_msg *m)
         m->u.status.speed_cmm_s = (int16_t)get16(d, 6);
         break;
     }
-    return SUP_OK;
+    return FW_OK;
 }
 
 #ifndef PROTOCOL_CODEC_ONLY
@@ -779,7 +779,7 @@ static void send_status_ext(void)
     send(&m);
 }
 
-static void answer(uint8_t out_cmd, unsigned cmd, sup_reject reason)
+static void answer(uint8_t out_cmd, unsigned cmd, fw_status reason)
 {
     proto_msg m = {.cmd = out_cmd, .node = P.node};
     m.u.answer.command = (uint8_t)cmd;
@@ -807,10 +807,10 @@ static uint16_t sat16(uint32_t v)
     return (uint16_t)(v > 0xFFFFu ? 0xFFFFu : v);
 }
 
-static sup_reject send_diag(uint8_t page)
+static fw_status send_diag(uint8_t page)
 {
     if (page >= PROTO_DIAG_PAGES) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     proto_msg m = {.cmd = PROTO_DIAG, .node = P.node};
     proto_diag *g = &m.u.diag;
@@ -851,7 +851,7 @@ static sup_reject send_diag(uint8_t page)
         break;
     }
     send(&m);
-    return SUP_OK;
+    return FW_OK;
 }
 
 /* ---- the block transfer's frames (transfer.h: the state machine) ---- */
@@ -875,13 +875,13 @@ static void send_xfer_ack(void)
 /* Every op is answered with a TransferAck, or refused. A transfer is
  * point to point: broadcast frames are refused (BadValue), as every
  * node's answers would collide. */
-static sup_reject do_xfer_control(const proto_msg *m)
+static fw_status do_xfer_control(const proto_msg *m)
 {
     const proto_xfer_control *c = &m->u.xfer_control;
     if (m->node == PROTO_NODE_BROADCAST) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
-    sup_reject r = SUP_OK;
+    fw_status r = FW_OK;
     switch (c->op) {
     case PROTO_XFER_BEGIN:
         r = transfer_begin(c->target, c->length, c->crc32);
@@ -896,20 +896,20 @@ static sup_reject do_xfer_control(const proto_msg *m)
         transfer_query();
         break;
     }
-    if (r == SUP_OK) {
+    if (r == FW_OK) {
         send_xfer_ack();
     }
     return r;
 }
 
-static sup_reject do_xfer_data(const proto_msg *m)
+static fw_status do_xfer_data(const proto_msg *m)
 {
     if (m->node == PROTO_NODE_BROADCAST) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
     transfer_answer a;
-    sup_reject r = transfer_data(m->u.xfer_data.segment, m->u.xfer_data.data, &a);
-    if (r == SUP_OK && a == TRANSFER_ANSWER_ACK) {
+    fw_status r = transfer_data(m->u.xfer_data.segment, m->u.xfer_data.data, &a);
+    if (r == FW_OK && a == TRANSFER_ANSWER_ACK) {
         send_xfer_ack();
     }
     return r;
@@ -947,10 +947,10 @@ static void slot_version_page(char *dst, uint8_t page)
     }
 }
 
-static sup_reject send_info(uint8_t page)
+static fw_status send_info(uint8_t page)
 {
     if (page >= PROTO_INFO_PAGES) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     proto_msg m = {.cmd = PROTO_DEVICE_INFO, .node = P.node};
     proto_info *g = &m.u.info;
@@ -999,46 +999,46 @@ static sup_reject send_info(uint8_t page)
         break;
     }
     send(&m);
-    return SUP_OK;
+    return FW_OK;
 }
 
-static sup_reject do_enable(const proto_enable *e)
+static fw_status do_enable(const proto_enable *e)
 {
     /* Clearing could succeed and the start then fail: the frame would be
      * rejected having changed something. So a frame does one or the other. */
     if (e->clear_faults && e->run == PROTO_RUN_START) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
     /* no tick to supervise them, or a main loop the tick gave up on */
     if (e->run == PROTO_RUN_START && !app_outputs_allowed()) {
-        return SUP_REJ_FAULT_ACTIVE;
+        return FW_FAULT_ACTIVE;
     }
     /* a transfer writes flash, which needs the outputs off (transfer.h) */
     if (e->run == PROTO_RUN_START && transfer_receiving()) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     /* a BootCommand's reset is on its way (update.h): no new start */
     if (e->run == PROTO_RUN_START && update_reset_pending()) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     if (e->clear_faults) {
-        sup_reject r = sup_clear_faults();
-        if (r != SUP_OK) {
+        fw_status r = sup_clear_faults();
+        if (r != FW_OK) {
             return r;
         }
-        P.last_reject = SUP_OK;
+        P.last_reject = FW_OK;
     }
     if (e->run != PROTO_RUN_KEEP) {
         /* a stop is always accepted, so after a clear nothing can fail */
-        sup_reject r = sup_enable(e->run == PROTO_RUN_START);
-        if (r != SUP_OK) {
+        fw_status r = sup_enable(e->run == PROTO_RUN_START);
+        if (r != FW_OK) {
             return r;
         }
     }
-    return SUP_OK;
+    return FW_OK;
 }
 
-static sup_reject do_config(uint8_t action)
+static fw_status do_config(uint8_t action)
 {
     if (action == PROTO_ACTION_SAVE) {
         return cfg_save();
@@ -1051,19 +1051,19 @@ static sup_reject do_config(uint8_t action)
         return coeff_set_use_builtin();
     }
     if (action != PROTO_ACTION_RESET_DEFAULTS) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
     /* the defaults' limits need not admit a running drive's setpoint */
     if (!sup_outputs_off()) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     cfg_reset_defaults();
     sup_apply_config();
-    return SUP_OK;
+    return FW_OK;
 }
 
 /* ---- the identification sweep (sweep.h) ---- */
-static sup_reject do_sweep_start(const proto_sweep_start *q)
+static fw_status do_sweep_start(const proto_sweep_start *q)
 {
     sweep_request r = {.f0_cHz = q->f0_cHz,
                        .f1_cHz = q->f1_cHz,
@@ -1075,14 +1075,14 @@ static sup_reject do_sweep_start(const proto_sweep_start *q)
 
 /* BootCommand (update.h): point to point, as the transfer; the ack goes out
  * before the reset update_poll makes later. */
-static sup_reject do_boot_command(const proto_msg *m)
+static fw_status do_boot_command(const proto_msg *m)
 {
     if (m->node == PROTO_NODE_BROADCAST) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
-    sup_reject r = update_boot_command(m->u.action);
-    if (r == SUP_OK) {
-        answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+    fw_status r = update_boot_command(m->u.action);
+    if (r == FW_OK) {
+        answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
     }
     return r;
 }
@@ -1095,16 +1095,16 @@ void protocol_send(proto_msg *m)
 
 /* Carries out a decoded command and sends its answer; or returns why not
  * (nothing done, nothing sent). */
-static sup_reject execute(const proto_msg *m)
+static fw_status execute(const proto_msg *m)
 {
-    sup_reject r = SUP_OK;
+    fw_status r = FW_OK;
     switch (m->cmd) {
     case PROTO_SET_DRIVE:
         r = sup_set_drive(m->u.set_drive.voltage_dV, m->u.set_drive.freq_cHz, m->u.set_drive.ramp_ms);
-        if (r == SUP_OK) {
+        if (r == FW_OK) {
             regulator_stop(); /* SetDrive is the open loop: it ends a closed one */
             keep_alive();
-            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+            answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
         }
         return r;
     case PROTO_SET_SPEED: /* the closed loop (regulator.h) */
@@ -1112,16 +1112,16 @@ static sup_reject execute(const proto_msg *m)
         r = m->cmd == PROTO_SET_SPEED
                 ? regulator_set_speed(m->u.setpoint.value, m->u.setpoint.freq_cHz, m->u.setpoint.ramp_ms)
                 : regulator_set_amplitude(m->u.setpoint.value, m->u.setpoint.freq_cHz, m->u.setpoint.ramp_ms);
-        if (r == SUP_OK) {
+        if (r == FW_OK) {
             keep_alive();
-            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+            answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
         }
         return r;
     case PROTO_ENABLE:
         r = do_enable(&m->u.enable);
-        if (r == SUP_OK) {
+        if (r == FW_OK) {
             keep_alive();
-            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+            answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
         }
         return r;
     case PROTO_INFO_REQUEST:
@@ -1135,16 +1135,16 @@ static sup_reject execute(const proto_msg *m)
             send_status();
             send_status_ext(); /* with every Status */
         }
-        return SUP_OK;
+        return FW_OK;
     case PROTO_GET_PARAM:
         if (!cfg_describe(m->u.param.index)) {
-            return SUP_REJ_UNKNOWN_COMMAND;
+            return FW_UNKNOWN_COMMAND;
         }
         send_param(m->u.param.index);
-        return SUP_OK;
+        return FW_OK;
     case PROTO_SET_PARAM:
         r = cfg_set(m->u.param.index, m->u.param.value);
-        if (r == SUP_OK) {
+        if (r == FW_OK) {
             if (m->u.param.index == CFG_CMD_TIMEOUT_MS) {
                 P.last_cmd = app_ticks();
             }
@@ -1153,17 +1153,17 @@ static sup_reject execute(const proto_msg *m)
         return r;
     case PROTO_CONFIG_COMMAND:
         r = do_config(m->u.action);
-        if (r == SUP_OK) {
-            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+        if (r == FW_OK) {
+            answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
         }
         return r;
     case PROTO_DIAG_REQUEST:
         return send_diag(m->u.diag_page);
     case PROTO_SWEEP_START:
         r = do_sweep_start(&m->u.sweep_start);
-        if (r == SUP_OK) {
+        if (r == FW_OK) {
             keep_alive(); /* the sweep drives: the command timeout watches it */
-            answer(PROTO_COMMAND_ACK, m->cmd, SUP_OK);
+            answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
         }
         return r;
     case PROTO_TRANSFER_CONTROL:
@@ -1173,7 +1173,7 @@ static sup_reject execute(const proto_msg *m)
     case PROTO_BOOT_COMMAND:
         return do_boot_command(m);
     default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
-        return SUP_REJ_UNKNOWN_COMMAND;
+        return FW_UNKNOWN_COMMAND;
     }
 }
 
@@ -1188,11 +1188,11 @@ void protocol_handle(const hal_can_frame *f)
         return;
     }
     proto_msg m = {0}; /* every field defined, whatever the decoder fills */
-    sup_reject r = proto_decode(f, &m);
-    if (r == SUP_OK) {
+    fw_status r = proto_decode(f, &m);
+    if (r == FW_OK) {
         r = execute(&m);
     }
-    if (r == SUP_OK) {
+    if (r == FW_OK) {
         P.st.accepted++;
         if (node == P.node) {
             update_heard_bus(); /* the self-confirmation's "heard the bus" */

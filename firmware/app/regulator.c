@@ -107,31 +107,31 @@ static bool sensor_usable(const sup_status *st)
     return control()->sensor_on && resonance_sensor_healthy(st) && !(st->faults & SUP_FLAG_SENSOR_FAULT);
 }
 
-static sup_reject start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32_t ramp_ms)
+static fw_status start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32_t ramp_ms)
 {
     sup_status st;
     sup_get_status(&st);
     if (st.state == SUP_FAULT) {
-        return SUP_REJ_FAULT_ACTIVE;
+        return FW_FAULT_ACTIVE;
     }
     if (!sensor_usable(&st)) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     uint32_t a_cum = setpoint;
     if (mode == REG_SPEED && !regulator_amp_for_speed(control()->c, setpoint, f_cHz, &a_cum)) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     if (a_cum == 0 || a_cum > (uint32_t)cfg_get(CFG_AMP_MAX_CUM)) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     if (G.mode == mode && G.setpoint == setpoint && G.f_cHz == f_cHz && G.ramp_ms == ramp_ms) {
-        return SUP_OK; /* the keep-alive: a ramp in progress goes on */
+        return FW_OK; /* the keep-alive: a ramp in progress goes on */
     }
     bool on = st.state == SUP_RAMPING || st.state == SUP_RUNNING;
     /* the voltage in effect (0 from IDLE: the loop raises it once running) */
     uint32_t v_dV = on ? st.voltage_dV : 0;
-    sup_reject r = sup_set_drive(v_dV, f_cHz, ramp_ms);
-    if (r != SUP_OK) {
+    fw_status r = sup_set_drive(v_dV, f_cHz, ramp_ms);
+    if (r != FW_OK) {
         return r;
     }
     control_ctx *ctl = control();
@@ -148,15 +148,15 @@ static sup_reject start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32
     G.implausible_ms = 0;
     G.was_on = on;
     G.flags = 0;
-    return SUP_OK;
+    return FW_OK;
 }
 
-sup_reject regulator_set_speed(uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t ramp_ms)
+fw_status regulator_set_speed(uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t ramp_ms)
 {
     return start(REG_SPEED, speed_cmm_s, f_cHz, ramp_ms);
 }
 
-sup_reject regulator_set_amplitude(uint32_t amp_cum, uint32_t f_cHz, uint32_t ramp_ms)
+fw_status regulator_set_amplitude(uint32_t amp_cum, uint32_t f_cHz, uint32_t ramp_ms)
 {
     return start(REG_AMPLITUDE, amp_cum, f_cHz, ramp_ms);
 }

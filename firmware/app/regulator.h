@@ -86,8 +86,8 @@ bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t 
  * Refused: FAULT (fault-active), no accelerometer (wrong-state), an
  * impossible speed or an amplitude beyond the motion limit (out-of-range),
  * anything sup_set_drive refuses; then nothing changes. */
-sup_reject regulator_set_speed(uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t ramp_ms);
-sup_reject regulator_set_amplitude(uint32_t amp_cum, uint32_t f_cHz, uint32_t ramp_ms);
+fw_status regulator_set_speed(uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t ramp_ms);
+fw_status regulator_set_amplitude(uint32_t amp_cum, uint32_t f_cHz, uint32_t ramp_ms);
 
 /* INIT: open loop, nothing set. */
 void regulator_init(void);

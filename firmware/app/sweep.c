@@ -263,7 +263,7 @@ static uint32_t ticks_per_ms(void)
     return control()->c->tick_hz / 1000u;
 }
 
-sup_reject sweep_start(const sweep_request *q)
+fw_status sweep_start(const sweep_request *q)
 {
     const fw_coeffs *c = control()->c;
     uint32_t res = (uint32_t)c->resonance_cHz;
@@ -277,30 +277,30 @@ sup_reject sweep_start(const sweep_request *q)
         f1 = SUP_SWEEP_FMAX_CHZ; /* only a default can be above: the field is 16 bits */
     }
     if (f0 < (uint32_t)cfg_get(CFG_FMIN_CHZ) || f0 >= f1 || step == 0 || v > vmax) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     uint32_t n = (f1 - f0) / step + 1u;
     if (n < SWEEP_MIN_POINTS || n > SWEEP_MAX_POINTS) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     if (cfg_get(CFG_SENSOR_MODE) != 1) {
-        return SUP_REJ_NO_SENSOR;
+        return FW_NO_SENSOR;
     }
 #ifdef SUP_FLAG_SENSOR_FAULT
     sup_status st;
     sup_get_status(&st);
     if (st.faults & SUP_FLAG_SENSOR_FAULT) {
-        return SUP_REJ_FAULT_ACTIVE; /* a sensor found implausible: not until cleared */
+        return FW_FAULT_ACTIVE; /* a sensor found implausible: not until cleared */
     }
 #endif
     if (S.phase != SW_IDLE) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     if (!app_outputs_allowed()) {
-        return SUP_REJ_FAULT_ACTIVE;
+        return FW_FAULT_ACTIVE;
     }
-    sup_reject r = sup_sweep_begin(v, f0);
-    if (r != SUP_OK) {
+    fw_status r = sup_sweep_begin(v, f0);
+    if (r != FW_OK) {
         return r;
     }
     uint32_t tpm = ticks_per_ms();
@@ -327,7 +327,7 @@ sup_reject sweep_start(const sweep_request *q)
     S.due = app_ticks() + (v * 100u + (uint32_t)slew_v - 1u) / (uint32_t)slew_v * tpm + S.dwell_ticks;
     S.timeouts0 = ps.timeouts;
     S.res = (sweep_result){.status = SWEEP_ABORTED, .cross_offset_dHz = -128};
-    return SUP_OK;
+    return FW_OK;
 }
 
 static void send_point(const sweep_point *p)
@@ -485,7 +485,7 @@ void sweep_poll(void)
         finish(SWEEP_REASON_NONE);
         return;
     }
-    if (sup_sweep_step(f + S.step) != SUP_OK) {
+    if (sup_sweep_step(f + S.step) != FW_OK) {
         /* the drive went away between the check and the step */
         uint8_t r = abort_reason();
         finish(r != SWEEP_REASON_NONE ? r : SWEEP_REASON_STOP);

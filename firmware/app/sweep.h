@@ -112,15 +112,15 @@ typedef struct {
 void sweep_init(void);
 
 /* BACKGROUND (the CAN handler). Validates and starts. Refused, nothing
- * changed: SUP_REJ_OUT_OF_RANGE (a field: F0 below f_min, F0 >= F1,
+ * changed: FW_OUT_OF_RANGE (a field: F0 below f_min, F0 >= F1,
  * points outside 3..128, voltage above CFG_SWEEP_VMAX_DV),
- * SUP_REJ_NO_SENSOR (sensor_mode is not 1), SUP_REJ_WRONG_STATE (a sweep
- * or the drive is running), SUP_REJ_FAULT_ACTIVE (a fault, the sensor
+ * FW_NO_SENSOR (sensor_mode is not 1), FW_WRONG_STATE (a sweep
+ * or the drive is running), FW_FAULT_ACTIVE (a fault, the sensor
  * fault flag (sensor_check.h) not cleared, or the outputs not allowed:
  * app_outputs_allowed). While the sweep runs the sensor check judges the
  * rail and the noise only: the model comparison can not hold on a feeder
  * the model does not match (sensor_check.c). */
-sup_reject sweep_start(const sweep_request *req);
+fw_status sweep_start(const sweep_request *req);
 
 /* BACKGROUND, once per millisecond (app_poll): watches the drive (an
  * abort on Stop, fault, command timeout, motion limit, sensor), measures

@@ -111,11 +111,11 @@ static int w_header_ok(void *ctx, unsigned slot, const uint8_t bytes[48])
 
 static const upd_flash slot_flash = {0, w_erase, w_program, w_read, w_header_ok};
 
-static sup_reject sink_begin(uint32_t total_len, uint32_t total_crc32)
+static fw_status sink_begin(uint32_t total_len, uint32_t total_crc32)
 {
     (void)total_crc32; /* the transfer checks it at End; the slot's own CRCs at commit */
     if (U.reset_pending) {
-        return SUP_REJ_WRONG_STATE; /* a BootCommand's reset is on its way */
+        return FW_WRONG_STATE; /* a BootCommand's reset is on its way */
     }
     int t = update_target();
     if (t < 0) {
@@ -125,27 +125,27 @@ static sup_reject sink_begin(uint32_t total_len, uint32_t total_crc32)
      * (0, refused: the 2^32 - 2 updates of the sequence are spent) */
     uint32_t prev = update_slot((unsigned)(1 - t))->commit; /* 0 (none) .. 0xFFFFFFFE */
     uint32_t commit = prev < HAL_IMAGE_ERASED - 1u ? prev + 1u : 0u;
-    sup_reject r = upd_begin(&U.writer, &slot_flash, t, hal_image_slot_size((unsigned)t), commit, total_len);
-    U.slot = r == SUP_OK ? t : -1;
+    fw_status r = upd_begin(&U.writer, &slot_flash, t, hal_image_slot_size((unsigned)t), commit, total_len);
+    U.slot = r == FW_OK ? t : -1;
     return r;
 }
 
-static sup_reject sink_write(uint32_t offset, const uint8_t *data, uint32_t len)
+static fw_status sink_write(uint32_t offset, const uint8_t *data, uint32_t len)
 {
     return upd_write(&U.writer, offset, data, len);
 }
 
-static sup_reject sink_commit(void)
+static fw_status sink_commit(void)
 {
     int s = U.slot;
     U.slot = -1;
-    sup_reject r = upd_commit(&U.writer);
-    if (r != SUP_OK || s < 0) {
+    fw_status r = upd_commit(&U.writer);
+    if (r != FW_OK || s < 0) {
         return r;
     }
     forget((unsigned)s);
     /* the board's verdict, as its bootloader will decide it */
-    return update_slot((unsigned)s)->state == HAL_IMAGE_PENDING ? SUP_OK : SUP_REJ_BAD_DATA;
+    return update_slot((unsigned)s)->state == HAL_IMAGE_PENDING ? FW_OK : FW_BAD_DATA;
 }
 
 static void sink_abort(void)
@@ -178,30 +178,30 @@ void update_init(void)
     U.must_confirm = (run == 0 || run == 1) && update_slot((unsigned)run)->state == HAL_IMAGE_ON_TRIAL;
 }
 
-sup_reject update_boot_command(uint8_t action)
+fw_status update_boot_command(uint8_t action)
 {
     if (action < UPDATE_BOOT_RESET || action > UPDATE_BOOT_BOOT) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
     if (action == UPDATE_BOOT_BOOT || !drive_idle() || transfer_receiving() || U.reset_pending) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     hal_boot_request req = action == UPDATE_BOOT_STAY ? HAL_BOOT_STAY : HAL_BOOT_RUN;
     if (action == UPDATE_BOOT_ROLLBACK) {
         int run = hal_image_running_slot();
         if ((run != 0 && run != 1) || update_slot((unsigned)(1 - run))->state != HAL_IMAGE_CONFIRMED) {
-            return SUP_REJ_NO_IMAGE;
+            return FW_NO_IMAGE;
         }
         forget((unsigned)run);
         if (hal_image_set_word((unsigned)run, HAL_IMAGE_OFF_REJECT, HAL_IMAGE_REJECT) != 0) {
-            return SUP_REJ_STORAGE;
+            return FW_STORAGE;
         }
         U.must_confirm = false; /* rejected: never confirm it now */
     }
     U.reset_pending = true;
     U.reset_req = req;
     U.reset_at = app_ticks() + control()->c->tick_hz / 1000u * UPDATE_RESET_DELAY_MS;
-    return SUP_OK;
+    return FW_OK;
 }
 
 static bool checks_pass(void)

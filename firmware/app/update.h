@@ -77,9 +77,9 @@ void update_poll(void);
  * BadValue (0, 5..15), WrongState (Boot; the drive not IDLE; a transfer
  * receiving; a reset already on its way), NoImage (Rollback without a
  * CONFIRMED other slot, or not started from a slot), Storage (the reject
- * word could not be programmed). SUP_OK: answer CommandAck; the reset
+ * word could not be programmed). FW_OK: answer CommandAck; the reset
  * follows UPDATE_RESET_DELAY_MS later. */
-sup_reject update_boot_command(uint8_t action);
+fw_status update_boot_command(uint8_t action);
 
 /* BACKGROUND: a BootCommand's reset is on its way (Enable refused). */
 bool update_reset_pending(void);

@@ -55,7 +55,7 @@
  *                                         i8 0.1 Hz (-128 none)
  *   0x18  TransferAck        <-    8   0: State u8, 1: Target u8, 2: NextSegment
  *                                         u16, 4: Error u8, 5: Detail u8 (a
- *                                         sup_reject), 6: Window u8, 7: zero
+ *                                         fw_status), 6: Window u8, 7: zero
  *  the closed loop (regulator.h) and the tracked resonance:
  *   0x0C  SetSpeed           ->    6   0: Speed_mm_s u16 0.01 mm/s, 2: Frequency_Hz
  *                                         u16 0.01 Hz, 4: RampTime_ms u16 1 ms
@@ -86,7 +86,7 @@
 #include <stdint.h>
 
 #include "hal/hal_can.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/base/status.h"
 
 enum {
     PROTO_NODE_BROADCAST = 0,
@@ -248,13 +248,13 @@ typedef struct {
 typedef struct {
     uint8_t state;       /* sup_state */
     uint16_t faults;     /* SUP_FAULT_* | SUP_FLAG_* */
-    uint8_t last_reject; /* sup_reject of the last CommandReject; 0 none (cleared by ClearFaults) */
+    uint8_t last_reject; /* fw_status of the last CommandReject; 0 none (cleared by ClearFaults) */
     uint8_t counter;     /* +1 per Heartbeat sent (wraps): lost ones show */
 } proto_heartbeat;
 
 typedef struct {
     uint8_t command; /* the cmd of the frame answered */
-    uint8_t reason;  /* sup_reject (CommandReject only) */
+    uint8_t reason;  /* fw_status (CommandReject only) */
 } proto_answer;      /* CommandReject, CommandAck */
 
 typedef struct {
@@ -392,7 +392,7 @@ typedef struct {
     uint8_t target;        /* the transfer's target (0: none since reset) */
     uint16_t next_segment; /* the next segment the feeder expects */
     uint8_t error;         /* transfer_error: why it ended (0 none) */
-    uint8_t detail;        /* the sink's sup_reject for write/commit errors, else 0 */
+    uint8_t detail;        /* the sink's fw_status for write/commit errors, else 0 */
     uint8_t window;        /* segments per acknowledged block (TRANSFER_WINDOW) */
 } proto_xfer_ack;
 
@@ -449,11 +449,11 @@ const char *proto_cmd_name(unsigned cmd);
  * a flag > 1): the frame is then untouched. */
 int proto_encode(const proto_msg *m, hal_can_frame *f);
 
-/* Decodes *f into *m. Returns SUP_OK, or the reason the frame is not a
+/* Decodes *f into *m. Returns FW_OK, or the reason the frame is not a
  * message of this protocol (*m then undefined):
- *   SUP_REJ_UNKNOWN_COMMAND  extended identifier or unassigned cmd
- *   SUP_REJ_BAD_LENGTH       a remote frame, or a length other than the message's
- *   SUP_REJ_BAD_VALUE        reserved bits set (Enable, HeartbeatRequest,
+ *   FW_UNKNOWN_COMMAND  extended identifier or unassigned cmd
+ *   FW_BAD_LENGTH       a remote frame, or a length other than the message's
+ *   FW_BAD_VALUE        reserved bits set (Enable, HeartbeatRequest,
  *                            DiagRequest, Diag, TransferControl,
  *                            TransferAck, StatusExt), Run = 3, a Diag page
  *                            that does not exist, a TransferControl Op other
@@ -464,7 +464,7 @@ int proto_encode(const proto_msg *m, hal_can_frame *f);
  * (A DiagRequest for a page that does not exist decodes: the handler
  * answers it with OutOfRange.)
  * Ranges (voltage, frequency, parameters) are the handler's business. */
-sup_reject proto_decode(const hal_can_frame *f, proto_msg *m);
+fw_status proto_decode(const hal_can_frame *f, proto_msg *m);
 
 #ifndef PROTOCOL_CODEC_ONLY
 /* ---- the handler (firmware) ---- */

@@ -25,7 +25,7 @@ void transfer_register(uint8_t target, const transfer_sink *sink)
 }
 
 /* Ends the transfer (the sink forgets a partial content) in state, for e. */
-static void finish(transfer_state state, transfer_error e, sup_reject detail)
+static void finish(transfer_state state, transfer_error e, fw_status detail)
 {
     if (T.st.state == TRANSFER_RECEIVING && T.sink) {
         T.sink->abort();
@@ -39,7 +39,7 @@ static void finish(transfer_state state, transfer_error e, sup_reject detail)
 void transfer_reset(void)
 {
     if (T.st.state == TRANSFER_RECEIVING) {
-        finish(TRANSFER_IDLE, TRANSFER_ERR_RESET, SUP_OK);
+        finish(TRANSFER_IDLE, TRANSFER_ERR_RESET, FW_OK);
     }
     T = (transfer_ctx){0};
 }
@@ -58,17 +58,17 @@ static void heard(void)
     T.last_rx = hal_time_us();
 }
 
-sup_reject transfer_begin(uint8_t target, uint32_t length, uint32_t crc32)
+fw_status transfer_begin(uint8_t target, uint32_t length, uint32_t crc32)
 {
     const transfer_sink *sink = target < TRANSFER_TARGETS ? sinks[target] : 0;
     if (!sink || length == 0 || length > TRANSFER_MAX_BYTES) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     if (T.st.state == TRANSFER_RECEIVING || !drive_idle()) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
-    sup_reject r = sink->begin(length, crc32);
-    if (r != SUP_OK) {
+    fw_status r = sink->begin(length, crc32);
+    if (r != FW_OK) {
         return r;
     }
     T.sink = sink;
@@ -80,7 +80,7 @@ sup_reject transfer_begin(uint8_t target, uint32_t length, uint32_t crc32)
     T.fill = 0;
     T.resync_sent = false;
     heard(); /* from now: the sink's begin may have erased for a while */
-    return SUP_OK;
+    return FW_OK;
 }
 
 /* The block to the sink (at its offset); false if that failed (ERROR). */
@@ -90,7 +90,7 @@ static bool flush(void)
         return true;
     }
     if (!drive_idle()) {
-        finish(TRANSFER_ERROR, TRANSFER_ERR_DRIVE, SUP_REJ_WRONG_STATE);
+        finish(TRANSFER_ERROR, TRANSFER_ERR_DRIVE, FW_WRONG_STATE);
         return false;
     }
     /* next_segment * 6 bytes are in, the block's fill among them */
@@ -98,9 +98,9 @@ static bool flush(void)
     if (end > T.st.length) {
         end = T.st.length;
     }
-    sup_reject r = T.sink->write(end - T.fill, T.block, T.fill);
+    fw_status r = T.sink->write(end - T.fill, T.block, T.fill);
     heard();
-    if (r != SUP_OK) {
+    if (r != FW_OK) {
         finish(TRANSFER_ERROR, TRANSFER_ERR_WRITE, r);
         return false;
     }
@@ -108,21 +108,21 @@ static bool flush(void)
     return true;
 }
 
-sup_reject transfer_data(uint32_t segment, const uint8_t data[TRANSFER_SEGMENT_BYTES], transfer_answer *answer)
+fw_status transfer_data(uint32_t segment, const uint8_t data[TRANSFER_SEGMENT_BYTES], transfer_answer *answer)
 {
     *answer = TRANSFER_SILENT;
     if (T.st.state != TRANSFER_RECEIVING) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     if (segment >= T.st.segments) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     uint32_t at = segment * TRANSFER_SEGMENT_BYTES;
     uint32_t n = T.st.length - at < TRANSFER_SEGMENT_BYTES ? T.st.length - at : TRANSFER_SEGMENT_BYTES;
     /* the last segment's padding is zero, so a frame has one meaning */
     for (uint32_t i = n; i < TRANSFER_SEGMENT_BYTES; i++) {
         if (data[i]) {
-            return SUP_REJ_BAD_VALUE;
+            return FW_BAD_VALUE;
         }
     }
     heard();
@@ -133,7 +133,7 @@ sup_reject transfer_data(uint32_t segment, const uint8_t data[TRANSFER_SEGMENT_B
             T.resync_sent = true;
             *answer = TRANSFER_ANSWER_ACK;
         }
-        return SUP_OK;
+        return FW_OK;
     }
     T.resync_sent = false;
     for (uint32_t i = 0; i < n; i++) {
@@ -146,40 +146,40 @@ sup_reject transfer_data(uint32_t segment, const uint8_t data[TRANSFER_SEGMENT_B
         (void)flush(); /* a failure is the ERROR state, acknowledged too */
         *answer = TRANSFER_ANSWER_ACK;
     }
-    return SUP_OK;
+    return FW_OK;
 }
 
-sup_reject transfer_end(void)
+fw_status transfer_end(void)
 {
     if (T.st.state != TRANSFER_RECEIVING) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     if (T.st.next_segment < T.st.segments) {
-        finish(TRANSFER_ERROR, TRANSFER_ERR_TRUNCATED, SUP_OK);
-        return SUP_OK;
+        finish(TRANSFER_ERROR, TRANSFER_ERR_TRUNCATED, FW_OK);
+        return FW_OK;
     }
     if (T.st.crc != T.expected_crc) {
-        finish(TRANSFER_ERROR, TRANSFER_ERR_CRC, SUP_OK);
-        return SUP_OK;
+        finish(TRANSFER_ERROR, TRANSFER_ERR_CRC, FW_OK);
+        return FW_OK;
     }
     if (!drive_idle()) {
-        finish(TRANSFER_ERROR, TRANSFER_ERR_DRIVE, SUP_REJ_WRONG_STATE);
-        return SUP_OK;
+        finish(TRANSFER_ERROR, TRANSFER_ERR_DRIVE, FW_WRONG_STATE);
+        return FW_OK;
     }
-    sup_reject r = T.sink->commit();
+    fw_status r = T.sink->commit();
     heard();
-    if (r != SUP_OK) {
+    if (r != FW_OK) {
         finish(TRANSFER_ERROR, TRANSFER_ERR_COMMIT, r);
     } else {
         T.st.state = TRANSFER_COMPLETE; /* no abort: the content is the sink's now */
     }
-    return SUP_OK;
+    return FW_OK;
 }
 
 void transfer_abort(void)
 {
     if (T.st.state == TRANSFER_RECEIVING) {
-        finish(TRANSFER_IDLE, TRANSFER_ERR_ABORTED, SUP_OK);
+        finish(TRANSFER_IDLE, TRANSFER_ERR_ABORTED, FW_OK);
     }
 }
 
@@ -199,7 +199,7 @@ bool transfer_poll(void)
     if ((int32_t)(hal_time_us() - (T.last_rx + TRANSFER_TIMEOUT_MS * 1000u)) < 0) {
         return false;
     }
-    finish(TRANSFER_ERROR, TRANSFER_ERR_TIMEOUT, SUP_OK);
+    finish(TRANSFER_ERROR, TRANSFER_ERR_TIMEOUT, FW_OK);
     return true;
 }
 

@@ -41,13 +41,13 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "firmware/tick/supervisor.h"
+#include "firmware/base/status.h"
 
 typedef struct {
-    sup_reject (*begin)(uint32_t total_len, uint32_t total_crc32);           /* BACKGROUND; may erase (outputs off) */
-    sup_reject (*write)(uint32_t offset, const uint8_t *data, uint32_t len); /* in increasing offset order */
-    sup_reject (*commit)(void); /* all bytes in: verify (CRC, content) and make it the stored one */
-    void (*abort)(void);        /* forget a partial transfer; the previous content stays */
+    fw_status (*begin)(uint32_t total_len, uint32_t total_crc32);           /* BACKGROUND; may erase (outputs off) */
+    fw_status (*write)(uint32_t offset, const uint8_t *data, uint32_t len); /* in increasing offset order */
+    fw_status (*commit)(void); /* all bytes in: verify (CRC, content) and make it the stored one */
+    void (*abort)(void);       /* forget a partial transfer; the previous content stays */
 } transfer_sink;
 
 enum {
@@ -94,7 +94,7 @@ typedef struct {
     transfer_state state;
     uint8_t target;        /* the last Begin's (0: none) */
     uint8_t error;         /* transfer_error */
-    uint8_t detail;        /* sup_reject from the sink (WRITE, COMMIT), else 0 */
+    uint8_t detail;        /* fw_status from the sink (WRITE, COMMIT), else 0 */
     uint32_t next_segment; /* 0..segments */
     uint32_t length;       /* Begin's total bytes */
     uint32_t segments;     /* ceil(length / 6) */
@@ -120,21 +120,21 @@ void transfer_reset(void);
 /* BACKGROUND. Begin: OutOfRange (no sink for target, length 0 or above
  * TRANSFER_MAX_BYTES), WrongState (receiving already: Abort first; the
  * drive not IDLE), or the sink's begin's reason; nothing changes then.
- * SUP_OK: RECEIVING (answer with a TransferAck). */
-sup_reject transfer_begin(uint8_t target, uint32_t length, uint32_t crc32);
+ * FW_OK: RECEIVING (answer with a TransferAck). */
+fw_status transfer_begin(uint8_t target, uint32_t length, uint32_t crc32);
 
 /* BACKGROUND. One segment. WrongState (not receiving), OutOfRange
  * (segment >= segments), BadValue (the last segment's padding not zero):
- * nothing changes. SUP_OK with *answer: ACK after a block was written, a
+ * nothing changes. FW_OK with *answer: ACK after a block was written, a
  * gap or duplicate (once), or an error (write failed, the drive not IDLE:
  * ERROR, sink aborted); SILENT otherwise. */
-sup_reject transfer_data(uint32_t segment, const uint8_t data[TRANSFER_SEGMENT_BYTES], transfer_answer *answer);
+fw_status transfer_data(uint32_t segment, const uint8_t data[TRANSFER_SEGMENT_BYTES], transfer_answer *answer);
 
-/* BACKGROUND. End: WrongState if not receiving; else SUP_OK, the state
+/* BACKGROUND. End: WrongState if not receiving; else FW_OK, the state
  * COMPLETE or ERROR (answer with a TransferAck). */
-sup_reject transfer_end(void);
+fw_status transfer_end(void);
 
-/* BACKGROUND. Abort: always SUP_OK; a transfer receiving is aborted (the
+/* BACKGROUND. Abort: always FW_OK; a transfer receiving is aborted (the
  * sink's abort, IDLE with TRANSFER_ERR_ABORTED). */
 void transfer_abort(void);
 

@@ -245,14 +245,14 @@ coeff_stored_state coeff_store_state(void)
 
 /* ---- the transfer sink ---- */
 
-static sup_reject sink_begin(uint32_t total_len, uint32_t total_crc32)
+static fw_status sink_begin(uint32_t total_len, uint32_t total_crc32)
 {
     T.open = false;
     if (!sup_outputs_off()) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     if (total_len != COEFF_SET_BYTES || !fits()) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     uint32_t seq = 0;
     int cur = newest(false, &seq);
@@ -267,19 +267,19 @@ static sup_reject sink_begin(uint32_t total_len, uint32_t total_crc32)
     }
     uint32_t head[2] = {cur < 0 ? 1u : seq + 1u, total_len};
     if (hal_cset_erase(target) != 0 || hal_cset_program(target, S_SEQ, head, sizeof head) != 0) {
-        return SUP_REJ_STORAGE;
+        return FW_STORAGE;
     }
     T = (sink_state){.open = true, .slot = target, .len = total_len, .crc = total_crc32, .seq = head[0]};
-    return SUP_OK;
+    return FW_OK;
 }
 
-static sup_reject sink_write(uint32_t offset, const uint8_t *data, uint32_t len)
+static fw_status sink_write(uint32_t offset, const uint8_t *data, uint32_t len)
 {
     if (!T.open) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     if (offset != T.next || len > T.len - T.next) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     for (uint32_t i = 0; i < len; i++) {
         T.part[T.next % 4u] = data[i];
@@ -289,11 +289,11 @@ static sup_reject sink_write(uint32_t offset, const uint8_t *data, uint32_t len)
             uint32_t at = o < COEFF_SET_HEADER_BYTES ? S_HDR + o : S_IMG + image_off((o - COEFF_SET_HEADER_BYTES) / 4u);
             if (hal_cset_program(T.slot, at, T.part, 4) != 0) {
                 T.open = false;
-                return SUP_REJ_STORAGE;
+                return FW_STORAGE;
             }
         }
     }
-    return SUP_OK;
+    return FW_OK;
 }
 
 /* The image's words that are not in the blob: the tick rate (from the
@@ -316,13 +316,13 @@ static int program_rest(unsigned slot)
     return 0;
 }
 
-static sup_reject sink_commit(void)
+static fw_status sink_commit(void)
 {
     if (!T.open) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     if (T.next != T.len) {
-        return SUP_REJ_BAD_LENGTH;
+        return FW_BAD_LENGTH;
     }
     T.open = false;
     coeff_src src;
@@ -337,23 +337,23 @@ static sup_reject sink_commit(void)
     }
     uint32_t tick = control()->c->tick_hz;
     if (crc != T.crc || coeff_set_check(&src, tick, NULL) != COEFF_OK) {
-        return SUP_REJ_BAD_DATA;
+        return FW_BAD_DATA;
     }
     if (program_rest(T.slot) != 0) {
-        return SUP_REJ_STORAGE;
+        return FW_STORAGE;
     }
     if (coeff_set_check_image(coeff_store_image((int)T.slot), tick) != COEFF_OK) {
-        return SUP_REJ_STORAGE; /* read back wrong */
+        return FW_STORAGE; /* read back wrong */
     }
     uint32_t tail[2] = {record_crc(T.slot), COEFF_STORE_COMMIT};
     if (hal_cset_program(T.slot, S_CRC, &tail[0], 4) != 0 || hal_cset_program(T.slot, S_COMMIT, &tail[1], 4) != 0) {
-        return SUP_REJ_STORAGE;
+        return FW_STORAGE;
     }
     uint32_t seq;
     if (!slot_valid(T.slot, &seq) || seq != T.seq) {
-        return SUP_REJ_STORAGE;
+        return FW_STORAGE;
     }
-    return SUP_OK;
+    return FW_OK;
 }
 
 static void sink_abort(void)

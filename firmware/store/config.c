@@ -4,6 +4,7 @@
 #include "hal/hal_adc.h"
 #include "firmware/store/config_params.h"
 #include "firmware/store/config_store.h"
+#include "firmware/tick/supervisor.h"
 
 /* Version of the stored layout: a stored block of another version is not
  * loaded (the defaults are used and flagged). */
@@ -53,41 +54,41 @@ void cfg_reset_defaults(void)
 }
 
 /* Range, then the rules across parameters, for a candidate set. */
-static sup_reject check(const int32_t *v)
+static fw_status check(const int32_t *v)
 {
     for (int i = 0; i < CFG_COUNT; i++) {
         if (v[i] < INFO[i].min || v[i] > INFO[i].max) {
-            return SUP_REJ_OUT_OF_RANGE;
+            return FW_OUT_OF_RANGE;
         }
     }
     int32_t br = v[CFG_BITRATE];
     if (br != 125000 && br != 250000 && br != 500000 && br != 1000000) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     if (v[CFG_STATUS_MS] != 0 && v[CFG_STATUS_MS] < 10) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     if (v[CFG_CMD_TIMEOUT_MS] != 0 && v[CFG_CMD_TIMEOUT_MS] < 50) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     if (v[CFG_FMIN_CHZ] >= v[CFG_FMAX_CHZ] || v[CFG_VBUS_MIN_DV] >= v[CFG_VBUS_MAX_DV]) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     /* a limit the ADC can not measure would never trip at the rail */
-    if (sup_limits_measurable(v[CFG_VBUS_MIN_DV], v[CFG_VBUS_MAX_DV], v[CFG_IMAX_MA]) != SUP_OK) {
-        return SUP_REJ_OUT_OF_RANGE;
+    if (sup_limits_measurable(v[CFG_VBUS_MIN_DV], v[CFG_VBUS_MAX_DV], v[CFG_IMAX_MA]) != FW_OK) {
+        return FW_OUT_OF_RANGE;
     }
     /* the bridge can not put out more than the bus */
     if (v[CFG_VMAX_DV] > v[CFG_VBUS_MIN_DV]) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
-    return SUP_OK;
+    return FW_OK;
 }
 
-sup_reject cfg_set(uint32_t index, int32_t value)
+fw_status cfg_set(uint32_t index, int32_t value)
 {
     if (index >= CFG_COUNT) {
-        return SUP_REJ_UNKNOWN_COMMAND;
+        return FW_UNKNOWN_COMMAND;
     }
     int32_t cand[CFG_COUNT];
     /*@ loop unroll CFG_COUNT; */ /* Frama-C EVA: each element initialised */
@@ -95,18 +96,18 @@ sup_reject cfg_set(uint32_t index, int32_t value)
         cand[i] = values[i];
     }
     cand[index] = value;
-    sup_reject r = check(cand);
-    if (r != SUP_OK) {
+    fw_status r = check(cand);
+    if (r != FW_OK) {
         return r;
     }
     /* the drive's limits may not move under a running drive's setpoint */
     r = sup_config_allowed(index, value);
-    if (r != SUP_OK) {
+    if (r != FW_OK) {
         return r;
     }
     values[index] = value;
     sup_apply_config();
-    return SUP_OK;
+    return FW_OK;
 }
 
 bool cfg_init(void)
@@ -128,13 +129,13 @@ bool cfg_init(void)
         for (int i = 0; i < CFG_COUNT; i++) {
             cand[i] = (int32_t)words[1 + i];
         }
-        ok = check(cand) == SUP_OK;
+        ok = check(cand) == FW_OK;
         if (!ok) {
             /* limits this board can not measure (a store written for other
              * scales): the board's defaults for them, the rest kept, and
              * flagged as a configuration reset */
             board_limit_defaults(cand);
-            if (check(cand) == SUP_OK) {
+            if (check(cand) == FW_OK) {
                 for (int i = 0; i < CFG_COUNT; i++) {
                     values[i] = cand[i];
                 }
@@ -148,15 +149,15 @@ bool cfg_init(void)
     return ok;
 }
 
-sup_reject cfg_save(void)
+fw_status cfg_save(void)
 {
     if (!sup_outputs_off()) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     uint32_t words[1 + CFG_COUNT];
     words[0] = CFG_LAYOUT_VERSION;
     for (int i = 0; i < CFG_COUNT; i++) {
         words[1 + i] = (uint32_t)values[i];
     }
-    return cfg_store_save(words, 1 + CFG_COUNT) == 0 ? SUP_OK : SUP_REJ_STORAGE;
+    return cfg_store_save(words, 1 + CFG_COUNT) == 0 ? FW_OK : FW_STORAGE;
 }

@@ -14,7 +14,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "firmware/tick/supervisor.h"
+#include "firmware/base/status.h"
 
 typedef enum {
     CFG_NODE_ID = 0,        /* 1..63; after save + reset */
@@ -60,14 +60,14 @@ int32_t cfg_get(cfg_index i);
 /* BACKGROUND. Validates (range, and consistency: f_min < f_max,
  * vbus_min < vbus_max, Vmax within the bus, the trip limits measurable
  * by the board's ADC: sup_limits_measurable) and sets. */
-sup_reject cfg_set(uint32_t index, int32_t value);
+fw_status cfg_set(uint32_t index, int32_t value);
 
 /* Any. NULL for an unknown index. */
 const cfg_info *cfg_describe(uint32_t index);
 
 /* BACKGROUND, outputs off (IDLE or FAULT): writes the configuration to
- * flash. SUP_REJ_WRONG_STATE while running, SUP_REJ_STORAGE on a flash error. */
-sup_reject cfg_save(void);
+ * flash. FW_WRONG_STATE while running, FW_STORAGE on a flash error. */
+fw_status cfg_save(void);
 
 /* Any. The default of parameter i: the table's (config_params.h), except
  * imax_mA, vbus_min_dV and vbus_max_dV, which the board supplies

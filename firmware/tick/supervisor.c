@@ -75,20 +75,20 @@ static uint64_t ilim_max(void)
     return up < down ? up : down;
 }
 
-sup_reject sup_limits_measurable(int32_t vbus_min_dV, int32_t vbus_max_dV, int32_t imax_mA)
+fw_status sup_limits_measurable(int32_t vbus_min_dV, int32_t vbus_max_dV, int32_t imax_mA)
 {
     if (vbus_min_dV < 0 || vbus_max_dV < 0 || imax_mA < 0) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     limit_counts c = counts_of(vbus_min_dV, vbus_max_dV, imax_mA);
     /* bus: 0 counts must read as under-voltage, 4095 as over-voltage */
     if (c.vmin < 1u || c.vmax > HAL_ADC_MAX - 1u) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     if (c.ilim > ilim_max()) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
-    return SUP_OK;
+    return FW_OK;
 }
 
 void sup_apply_config(void)
@@ -145,22 +145,22 @@ static bool near_resonance(uint32_t f_cHz, int32_t guard_permille)
     return (uint64_t)f_cHz * 1000u >= limit;
 }
 
-static sup_reject validate(uint32_t v_dV, uint32_t f_cHz, uint32_t ramp_ms, int32_t vmax, int32_t fmin, int32_t fmax,
-                           int32_t guard)
+static fw_status validate(uint32_t v_dV, uint32_t f_cHz, uint32_t ramp_ms, int32_t vmax, int32_t fmin, int32_t fmax,
+                          int32_t guard)
 {
     if (v_dV > (uint32_t)vmax || f_cHz < (uint32_t)fmin || f_cHz > (uint32_t)fmax || ramp_ms > 60000u) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     if (near_resonance(f_cHz, guard)) {
-        return SUP_REJ_NEAR_RESONANCE;
+        return FW_NEAR_RESONANCE;
     }
-    return SUP_OK;
+    return FW_OK;
 }
 
-sup_reject sup_config_allowed(uint32_t index, int32_t value)
+fw_status sup_config_allowed(uint32_t index, int32_t value)
 {
     if (!sup.have_setpoint) {
-        return SUP_OK;
+        return FW_OK;
     }
     int32_t vmax = cfg_get(CFG_VMAX_DV), fmin = cfg_get(CFG_FMIN_CHZ), fmax = cfg_get(CFG_FMAX_CHZ);
     int32_t guard = cfg_get(CFG_RES_GUARD_PERMILLE);
@@ -173,14 +173,14 @@ sup_reject sup_config_allowed(uint32_t index, int32_t value)
     } else if (index == CFG_RES_GUARD_PERMILLE) {
         guard = value;
     } else {
-        return SUP_OK;
+        return FW_OK;
     }
     /* a running drive must stay within the limits; an idle setpoint is
      * simply re-validated at the next Enable */
     if (sup_outputs_off()) {
-        return SUP_OK;
+        return FW_OK;
     }
-    return validate(sup.v_dV, sup.f_cHz, 0, vmax, fmin, fmax, guard) == SUP_OK ? SUP_OK : SUP_REJ_WRONG_STATE;
+    return validate(sup.v_dV, sup.f_cHz, 0, vmax, fmin, fmax, guard) == FW_OK ? FW_OK : FW_WRONG_STATE;
 }
 
 /* ---- steering the drive (BACKGROUND, under the mask) ---- */
@@ -224,17 +224,17 @@ static bool enable_blocked(const control_ctx *ctl)
            !drive_recip_matches(&ctl->drive, sup.vbus_counts);
 }
 
-sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms)
+fw_status sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms)
 {
     if (sup.sweep) {
-        return SUP_REJ_WRONG_STATE; /* the sweep holds the drive (BACKGROUND's own field) */
+        return FW_WRONG_STATE; /* the sweep holds the drive (BACKGROUND's own field) */
     }
     if (sup.state == SUP_FAULT) {
-        return SUP_REJ_FAULT_ACTIVE; /* early answer; re-checked under the mask */
+        return FW_FAULT_ACTIVE; /* early answer; re-checked under the mask */
     }
-    sup_reject r = validate(voltage_dV, freq_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ),
-                            cfg_get(CFG_FMAX_CHZ), cfg_get(CFG_RES_GUARD_PERMILLE));
-    if (r != SUP_OK) {
+    fw_status r = validate(voltage_dV, freq_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ),
+                           cfg_get(CFG_FMAX_CHZ), cfg_get(CFG_RES_GUARD_PERMILLE));
+    if (r != FW_OK) {
         return r;
     }
     control_ctx *ctl = control();
@@ -243,7 +243,7 @@ sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_m
     /* a tick may have latched a fault since the check above */
     if (sup.state == SUP_FAULT) {
         hal_irq_restore(m);
-        return SUP_REJ_FAULT_ACTIVE;
+        return FW_FAULT_ACTIVE;
     }
     /* the same setpoint again (the keep-alive) leaves a ramp in progress
      * alone: re-programming it would stretch it each time */
@@ -258,10 +258,10 @@ sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_m
         sup.state = SUP_RAMPING;
     }
     hal_irq_restore(m);
-    return SUP_OK;
+    return FW_OK;
 }
 
-sup_reject sup_enable(bool run)
+fw_status sup_enable(bool run)
 {
     control_ctx *ctl = control();
     if (!run) {
@@ -272,29 +272,29 @@ sup_reject sup_enable(bool run)
             sup.state = SUP_STOPPING;
         }
         hal_irq_restore(m);
-        return SUP_OK;
+        return FW_OK;
     }
     if (sup.sweep) {
-        return SUP_REJ_WRONG_STATE; /* the sweep holds the drive */
+        return FW_WRONG_STATE; /* the sweep holds the drive */
     }
     /* early answers (a command that can not succeed prepares nothing);
      * everything is checked again under the mask */
     if (enable_blocked(ctl)) {
-        return SUP_REJ_FAULT_ACTIVE;
+        return FW_FAULT_ACTIVE;
     }
     if (!sup.have_setpoint) {
-        return SUP_REJ_NO_SETPOINT;
+        return FW_NO_SETPOINT;
     }
     if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) {
-        return SUP_OK;
+        return FW_OK;
     }
     /* the limits may have changed since the setpoint was accepted (the
      * configuration and the setpoint change only in BACKGROUND: this
      * answer still holds under the mask) */
     uint32_t v_dV = sup.v_dV, f_cHz = sup.f_cHz, ramp_ms = sup.ramp_ms;
-    sup_reject r = validate(v_dV, f_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ), cfg_get(CFG_FMAX_CHZ),
-                            cfg_get(CFG_RES_GUARD_PERMILLE));
-    if (r != SUP_OK) {
+    fw_status r = validate(v_dV, f_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ), cfg_get(CFG_FMAX_CHZ),
+                           cfg_get(CFG_RES_GUARD_PERMILLE));
+    if (r != FW_OK) {
         return r;
     }
     /* divides: outside the mask, whether or not it is used */
@@ -307,11 +307,11 @@ sup_reject sup_enable(bool run)
      * only on what holds now */
     if (enable_blocked(ctl)) {
         hal_irq_restore(m);
-        return SUP_REJ_FAULT_ACTIVE;
+        return FW_FAULT_ACTIVE;
     }
     if (sup.state != SUP_IDLE && sup.state != SUP_STOPPING) {
         hal_irq_restore(m);
-        return SUP_OK; /* already ramping or running */
+        return FW_OK; /* already ramping or running */
     }
     if (sup.state == SUP_IDLE) {
         /* at zero amplitude the frequency may be set at once; the phase
@@ -330,23 +330,23 @@ sup_reject sup_enable(bool run)
         drive_zero(&ctl->drive);
     }
     hal_irq_restore(m);
-    return on ? SUP_OK : SUP_REJ_FAULT_ACTIVE;
+    return on ? FW_OK : FW_FAULT_ACTIVE;
 }
 
-sup_reject sup_clear_faults(void)
+fw_status sup_clear_faults(void)
 {
     if (sup.inputs & ~SUP_FAULT_BREAK) {
-        return SUP_REJ_FAULT_ACTIVE;
+        return FW_FAULT_ACTIVE;
     }
     if (hal_pwm_break_latched() && !hal_pwm_break_clear()) {
-        return SUP_REJ_FAULT_ACTIVE;
+        return FW_FAULT_ACTIVE;
     }
     uint32_t m = hal_irq_save();
     /* a tick since the check may have seen a new fault input: then the
      * latched faults stay */
     if (sup.inputs & ~SUP_FAULT_BREAK) {
         hal_irq_restore(m);
-        return SUP_REJ_FAULT_ACTIVE;
+        return FW_FAULT_ACTIVE;
     }
     sup.latched = 0;
     sup.inputs = 0;
@@ -356,7 +356,7 @@ sup_reject sup_clear_faults(void)
     /* the sensor's learnt gain and flags start again with the faults */
     control_sensor_reset();
     hal_irq_restore(m);
-    return SUP_OK;
+    return FW_OK;
 }
 
 void sup_command_timeout(void)
@@ -520,7 +520,7 @@ void sup_motion_check(void)
 
 /* ---- for the closed loop and the tracked guard (regulator.c) ---- */
 
-sup_reject sup_regulate_amp(int32_t amp)
+fw_status sup_regulate_amp(int32_t amp)
 {
     control_ctx *ctl = control();
     int32_t vmax = amp_of((uint32_t)cfg_get(CFG_VMAX_DV));
@@ -537,7 +537,7 @@ sup_reject sup_regulate_amp(int32_t amp)
     uint32_t m = hal_irq_save();
     if (sup.sweep || (sup.state != SUP_RAMPING && sup.state != SUP_RUNNING)) {
         hal_irq_restore(m);
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     sup.v_dV = v_dV;
     /* the motion limit, while capping, owns the target (it only lowers it) */
@@ -555,7 +555,7 @@ sup_reject sup_regulate_amp(int32_t amp)
         ctl->drive.amp_step = step;
     }
     hal_irq_restore(m);
-    return SUP_OK;
+    return FW_OK;
 }
 
 bool sup_guard_limit(void)
@@ -694,20 +694,20 @@ static bool sweep_freq_ok(uint32_t f_cHz)
     return f_cHz >= (uint32_t)cfg_get(CFG_FMIN_CHZ) && f_cHz <= SUP_SWEEP_FMAX_CHZ;
 }
 
-sup_reject sup_sweep_begin(uint32_t v_dV, uint32_t f_cHz)
+fw_status sup_sweep_begin(uint32_t v_dV, uint32_t f_cHz)
 {
     control_ctx *ctl = control();
     if (v_dV == 0 || v_dV > (uint32_t)cfg_get(CFG_SWEEP_VMAX_DV) || !sweep_freq_ok(f_cHz)) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     if (sup.sweep) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     if (enable_blocked(ctl)) {
-        return SUP_REJ_FAULT_ACTIVE;
+        return FW_FAULT_ACTIVE;
     }
     if (sup.state != SUP_IDLE) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     /* divides: outside the mask */
     uint32_t inc = drive_inc_for(f_cHz, ctl->c->tick_hz);
@@ -716,7 +716,7 @@ sup_reject sup_sweep_begin(uint32_t v_dV, uint32_t f_cHz)
     uint32_t m = hal_irq_save();
     /* as sup_enable: what the tick may have changed is taken again */
     if (enable_blocked(ctl) || sup.state != SUP_IDLE) {
-        sup_reject r = sup.state == SUP_IDLE || sup.state == SUP_FAULT ? SUP_REJ_FAULT_ACTIVE : SUP_REJ_WRONG_STATE;
+        fw_status r = sup.state == SUP_IDLE || sup.state == SUP_FAULT ? FW_FAULT_ACTIVE : FW_WRONG_STATE;
         hal_irq_restore(m);
         return r;
     }
@@ -743,27 +743,27 @@ sup_reject sup_sweep_begin(uint32_t v_dV, uint32_t f_cHz)
         drive_zero(&ctl->drive);
     }
     hal_irq_restore(m);
-    return on ? SUP_OK : SUP_REJ_FAULT_ACTIVE;
+    return on ? FW_OK : FW_FAULT_ACTIVE;
 }
 
-sup_reject sup_sweep_step(uint32_t f_cHz)
+fw_status sup_sweep_step(uint32_t f_cHz)
 {
     if (!sweep_freq_ok(f_cHz)) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     control_ctx *ctl = control();
     uint32_t inc = drive_inc_for(f_cHz, ctl->c->tick_hz); /* divides: outside the mask */
     uint32_t m = hal_irq_save();
     if (!sup.sweep || (sup.state != SUP_RAMPING && sup.state != SUP_RUNNING)) {
         hal_irq_restore(m);
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     sup.f_cHz = f_cHz;
     /* the amplitude target as it is (the motion limit may be cutting it) */
     program_ramp(&ctl->drive, ctl->c->tick_hz, ctl->drive.amp_target, inc, 0);
     sup.state = SUP_RAMPING;
     hal_irq_restore(m);
-    return SUP_OK;
+    return FW_OK;
 }
 
 void sup_sweep_end(void)

@@ -18,57 +18,7 @@
 #include <stdint.h>
 
 #include "hal/hal_adc.h"
-
-typedef enum {
-    SUP_IDLE = 0,
-    SUP_RAMPING = 1,
-    SUP_RUNNING = 2,
-    SUP_STOPPING = 3,
-    SUP_FAULT = 4,
-} sup_state;
-
-/* Fault and warning bits (the Heartbeat's Faults field). The first four
- * latch the FAULT state; the others are flags. */
-#define SUP_FAULT_BREAK       0x0001u /* hardware break (over-current comparator) tripped */
-#define SUP_FAULT_OVERCURRENT 0x0002u /* measured bridge current over the limit */
-#define SUP_FAULT_BUS_LOW     0x0004u /* DC bus below its minimum */
-#define SUP_FAULT_BUS_HIGH    0x0008u /* DC bus above its maximum */
-#define SUP_FAULT_OVERTRAVEL  0x0400u /* platform motion past the motion limit's margin (sup_motion_check) */
-#define SUP_FAULT_LATCHING    (0x000Fu | SUP_FAULT_OVERTRAVEL)
-#define SUP_FLAG_CMD_TIMEOUT  0x0010u /* no valid command within the timeout: ramped down */
-#define SUP_FLAG_CAN_BUS_OFF  0x0020u /* the CAN controller went bus-off (and recovered) */
-#define SUP_FLAG_CONFIG_RESET 0x0040u /* no valid stored configuration: defaults in use */
-#define SUP_FLAG_RESET_FAULT  0x0080u /* the last reset was a watchdog or CPU fault */
-#define SUP_FLAG_SENSOR_RANGE 0x0100u /* motion sensor at its ADC rail */
-#define SUP_FLAG_MODEL_RANGE  0x0200u /* throw number beyond the speed table */
-#define SUP_FLAG_SENSOR_FAULT \
-    0x0800u /* the accelerometer's response is implausible
-                                          (sensor_check.h): the estimate runs on the
-                                          model alone until it looks right and is cleared */
-#define SUP_FLAG_DEGRADED \
-    0x1000u                           /* running but degraded: a HAL set-up failed (tick,
-                                          watchdog, CAN), clock fallback, tick overruns */
-#define SUP_FLAG_MOTION_LIMIT 0x2000u /* the motion limit is capping the drive */
-#define SUP_FLAG_BUS_SETTLING 0x4000u /* bus reciprocal not converged yet (drive.h): duties at 50 %, Enable refused */
-
-/* Why a command was rejected (the CommandReject's Reason). */
-typedef enum {
-    SUP_OK = 0,
-    SUP_REJ_OUT_OF_RANGE = 1,    /* a value outside its limits */
-    SUP_REJ_BAD_LENGTH = 2,      /* frame length wrong for the command */
-    SUP_REJ_WRONG_STATE = 3,     /* not allowed in the present state */
-    SUP_REJ_FAULT_ACTIVE = 4,    /* a latched fault (or its input) is active */
-    SUP_REJ_UNKNOWN_COMMAND = 5, /* no such command or parameter */
-    SUP_REJ_NEAR_RESONANCE = 6,  /* frequency at or above the guard fraction of the resonance */
-    SUP_REJ_NO_SETPOINT = 7,     /* Enable before any SetDrive */
-    SUP_REJ_READ_ONLY = 8,       /* parameter can not be written */
-    SUP_REJ_STORAGE = 9,         /* saving the configuration failed */
-    SUP_REJ_BAD_VALUE = 10,      /* malformed field (reserved bits set, ...) */
-    SUP_REJ_BAD_DATA = 11,       /* a coefficient set refused: none stored, CRC, version, tick, bounds (coeff_set.h) */
-    SUP_REJ_NO_SENSOR = 12,      /* needs the accelerometer (sensor_mode 1): the sweep */
-    SUP_REJ_NO_IMAGE = 13,       /* no image to run (Rollback: the other slot is not CONFIRMED) */
-    SUP_REJ_SLOT_READ_ONLY = 14, /* the update's target slot can not be written on this board */
-} sup_reject;
+#include "firmware/base/status.h"
 
 typedef struct {
     sup_state state;
@@ -93,11 +43,11 @@ typedef struct {
  * FAULT; while running, the drive ramps from where it is to the new
  * setpoint over ramp_ms. The setpoint in effect sent again (the
  * keep-alive) changes nothing: a ramp in progress goes on as programmed. */
-sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms);
+fw_status sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms);
 
 /* BACKGROUND. run: ramp up to the setpoint (from IDLE or STOPPING; needs a
  * setpoint, no active fault input and a settled bus reciprocal, else
- * SUP_REJ_FAULT_ACTIVE) or ramp down at the amplitude slew limit and stop
+ * FW_FAULT_ACTIVE) or ramp down at the amplitude slew limit and stop
  * (from RAMPING/RUNNING; in IDLE/STOPPING it is accepted and does
  * nothing).
  *
@@ -105,11 +55,11 @@ sup_reject sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_m
  * answer is read again inside its hal_irq_save() section, so a tick that
  * latches a fault between a command's first checks and its commit is never
  * overwritten (the work that divides is done before the section). */
-sup_reject sup_enable(bool run);
+fw_status sup_enable(bool run);
 
 /* BACKGROUND. Clears the latched faults and flags if no fault input is
  * active any more (then FAULT -> IDLE). */
-sup_reject sup_clear_faults(void);
+fw_status sup_clear_faults(void);
 
 /* BACKGROUND. Ramps down and stops as for sup_enable(false), and raises
  * SUP_FLAG_CMD_TIMEOUT (the protocol calls it on a command timeout). */
@@ -139,15 +89,15 @@ void sup_get_status(sup_status *s);
 
 /* BACKGROUND: may parameter index take value now? (Vmax, f_min, f_max and
  * the guard must keep admitting the present setpoint.) */
-sup_reject sup_config_allowed(uint32_t index, int32_t value);
+fw_status sup_config_allowed(uint32_t index, int32_t value);
 
-/* Any: can the board's ADC measure these limits? SUP_OK if the bus window
+/* Any: can the board's ADC measure these limits? FW_OK if the bus window
  * ends strictly inside the ADC's range (at least 1 count, at most
  * HAL_ADC_MAX - 1) and the current window too on both sides of the zero,
  * so a reading at either rail is always outside the window (bus: 4095 is
  * over-voltage, 0 under; current: both rails are over-current); else
- * SUP_REJ_OUT_OF_RANGE. */
-sup_reject sup_limits_measurable(int32_t vbus_min_dV, int32_t vbus_max_dV, int32_t imax_mA);
+ * FW_OUT_OF_RANGE. */
+fw_status sup_limits_measurable(int32_t vbus_min_dV, int32_t vbus_max_dV, int32_t imax_mA);
 
 /* BACKGROUND: a parameter changed; recompute what the tick uses. */
 void sup_apply_config(void);
@@ -157,12 +107,12 @@ bool sup_outputs_off(void);
 
 /* ---- for the closed loop (regulator.c) and the tracked guard ---- */
 
-/* BACKGROUND, in RAMPING/RUNNING only (else SUP_REJ_WRONG_STATE): the
+/* BACKGROUND, in RAMPING/RUNNING only (else FW_WRONG_STATE): the
  * amplitude target amp (2^-10 mV, clamped to 0..Vmax), reached at the
  * amplitude slew limit; the setpoint becomes it (rounded up to 0.1 V). The
  * frequency and its ramp are left alone. While the motion limit caps the
  * drive it keeps the target (the setpoint still moves). */
-sup_reject sup_regulate_amp(int32_t amp);
+fw_status sup_regulate_amp(int32_t amp);
 
 /* BACKGROUND, every ms: the running drive's frequency target clamped to
  * below res_guard_permille of resonance_guard_cHz() (resonance.h: the
@@ -198,16 +148,16 @@ void sup_slow_tick(void);
  * the command timeout act as always, and the sweep sees them. The user's
  * setpoint is kept aside and back when the sweep ends. */
 
-/* BACKGROUND. From IDLE only (else SUP_REJ_WRONG_STATE; a fault:
- * SUP_REJ_FAULT_ACTIVE): ramps up to v_dV (0.1 V, 1..CFG_SWEEP_VMAX_DV) at
+/* BACKGROUND. From IDLE only (else FW_WRONG_STATE; a fault:
+ * FW_FAULT_ACTIVE): ramps up to v_dV (0.1 V, 1..CFG_SWEEP_VMAX_DV) at
  * f_cHz (CFG_FMIN_CHZ..SUP_SWEEP_FMAX_CHZ), at the slew limits. */
 #define SUP_SWEEP_FMAX_CHZ 65535u
-sup_reject sup_sweep_begin(uint32_t v_dV, uint32_t f_cHz);
+fw_status sup_sweep_begin(uint32_t v_dV, uint32_t f_cHz);
 
 /* BACKGROUND. The next sweep frequency (same range), reached at the
  * frequency slew limit; only while the sweep drives (RAMPING/RUNNING), else
- * SUP_REJ_WRONG_STATE. */
-sup_reject sup_sweep_step(uint32_t f_cHz);
+ * FW_WRONG_STATE. */
+fw_status sup_sweep_step(uint32_t f_cHz);
 
 /* BACKGROUND. The sweep lets go of the drive: a drive still on ramps down
  * at the slew limit (STOPPING, then IDLE); the user's setpoint is back.

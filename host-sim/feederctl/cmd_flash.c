@@ -259,7 +259,7 @@ static int pick_image(session *s, const char *path, const proto_info p[PROTO_INF
     if (t < 0) {
         printf("node %u: flash: rejected: %s (no writable slot to update; 'boot-stay' to update from the "
                "bootloader)\n",
-               s->node, name_reject(SUP_REJ_SLOT_READ_ONLY));
+               s->node, name_reject(FW_SLOT_READ_ONLY));
         return -1;
     }
     int k = update_image_for(&file, (unsigned)t);

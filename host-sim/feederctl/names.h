@@ -5,7 +5,7 @@
 
 #include <stdint.h>
 
-#include "firmware/tick/supervisor.h"
+#include "firmware/base/status.h"
 
 const char *name_state(unsigned state);   /* "idle", ... or "unknown" */
 const char *name_reject(unsigned reason); /* "ok", "out-of-range", ... */

@@ -166,7 +166,7 @@ int session_recv(session *s, proto_msg *m, double deadline)
         if (r < 0) {
             return -1;
         }
-        if (r == 1 && proto_decode(&f, m) == SUP_OK) {
+        if (r == 1 && proto_decode(&f, m) == FW_OK) {
             return 1;
         }
     }

@@ -109,7 +109,7 @@ static int wait_answer(run *x, int ms, proto_xfer_ack *ack)
             continue;
         }
         proto_msg m;
-        if (proto_decode(&f, &m) != SUP_OK || m.node != x->o->node) {
+        if (proto_decode(&f, &m) != FW_OK || m.node != x->o->node) {
             continue;
         }
         if (m.cmd == PROTO_TRANSFER_ACK) {

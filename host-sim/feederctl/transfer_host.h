@@ -55,8 +55,8 @@ typedef enum {
 
 typedef struct {
     xfer_status status;
-    unsigned reject_cmd, reject_reason; /* XFER_REJECTED (sup_reject) */
-    unsigned error, detail;             /* XFER_FAILED (transfer_error, sup_reject) */
+    unsigned reject_cmd, reject_reason; /* XFER_REJECTED (fw_status) */
+    unsigned error, detail;             /* XFER_FAILED (transfer_error, fw_status) */
     uint32_t crc32;                     /* of the data sent */
     uint32_t frames_sent;               /* TransferData frames, resends included */
     uint32_t resends;                   /* segments sent again after a gap */

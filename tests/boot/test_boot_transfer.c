@@ -79,16 +79,16 @@ static const upd_flash FLASH = {0, f_erase, f_program, f_read, f_header_ok};
 static upd_writer W;
 
 /* the bootloader's kind of sink: into slot B, commit after A's */
-static sup_reject s_begin(uint32_t len, uint32_t crc)
+static fw_status s_begin(uint32_t len, uint32_t crc)
 {
     (void)crc;
     return upd_begin(&W, &FLASH, 1, SLOT_SIZE, 2, len);
 }
-static sup_reject s_write(uint32_t off, const uint8_t *d, uint32_t len)
+static fw_status s_write(uint32_t off, const uint8_t *d, uint32_t len)
 {
     return upd_write(&W, off, d, len);
 }
-static sup_reject s_commit(void)
+static fw_status s_commit(void)
 {
     return upd_commit(&W);
 }
@@ -109,7 +109,7 @@ static void send(uint32_t len, uint32_t from, uint32_t to)
             d[i] = img[6 * s + i];
         }
         transfer_answer a;
-        assert_int_equal(transfer_data(s, d, &a), SUP_OK);
+        assert_int_equal(transfer_data(s, d, &a), FW_OK);
         now_us += 1000;
         assert_false(transfer_poll());
     }
@@ -134,7 +134,7 @@ static void test_image_through_transfer(void **st)
     const uint32_t len = 6000;
     setup();
     tb_build_file(img, len, BOARD, 1, ADDR[1], "1.1.0");
-    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc32_update(0, img, len)), SUP_OK);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc32_update(0, img, len)), FW_OK);
     assert_int_equal(erases, 0); /* nothing erased at Begin */
     /* the first window: the header checked, then a 2 s erase inside the
      * write: not silence */
@@ -146,7 +146,7 @@ static void test_image_through_transfer(void **st)
     /* silent just under the timeout after the last block's write: still on */
     now_us += TRANSFER_TIMEOUT_MS * 1000u - 1001u; /* send() waited 1 ms already */
     assert_false(transfer_poll());
-    assert_int_equal(transfer_end(), SUP_OK);
+    assert_int_equal(transfer_end(), FW_OK);
     transfer_status ts;
     transfer_get(&ts);
     assert_int_equal(ts.state, TRANSFER_COMPLETE);
@@ -169,9 +169,9 @@ static void test_timeout_and_gate(void **st)
     uint32_t crc = crc32_update(0, img, len);
     /* the gate at Begin */
     may_write = false;
-    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc), SUP_REJ_WRONG_STATE);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc), FW_WRONG_STATE);
     may_write = true;
-    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc), SUP_OK);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc), FW_OK);
     send(len, 0, 24);
     /* the timeout: TRANSFER_TIMEOUT_MS of silence after the last frame */
     now_us += TRANSFER_TIMEOUT_MS * 1000u - 1001u;
@@ -182,14 +182,14 @@ static void test_timeout_and_gate(void **st)
     transfer_get(&ts);
     assert_int_equal(ts.error, TRANSFER_ERR_TIMEOUT);
     /* the gate before a block: ERROR(drive), nothing more written */
-    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc), SUP_OK);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc), FW_OK);
     send(len, 0, 12);
     may_write = false;
     for (uint32_t s = 12; s < 24; s++) {
         uint8_t d[6];
         memcpy(d, img + 6 * s, 6);
         transfer_answer a;
-        assert_int_equal(transfer_data(s, d, &a), SUP_OK);
+        assert_int_equal(transfer_data(s, d, &a), FW_OK);
     }
     transfer_get(&ts);
     assert_int_equal(ts.state, TRANSFER_ERROR);
@@ -198,7 +198,7 @@ static void test_timeout_and_gate(void **st)
      * transfer goes on (send() polls after every frame) */
     may_write = true;
     erase_us = 5000000;
-    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc), SUP_OK);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc), FW_OK);
     send(len, 0, 13);
     transfer_get(&ts);
     assert_int_equal(ts.state, TRANSFER_RECEIVING);

@@ -143,15 +143,15 @@ static void inspect(hal_image_slot_info info[2])
 }
 
 /* The transfer's calls: 72-byte blocks, then the commit. Stops at the
- * first refusal; returns it (SUP_OK: committed). */
-static sup_reject run_update(const uint8_t *img, uint32_t len, unsigned slot, uint32_t commit)
+ * first refusal; returns it (FW_OK: committed). */
+static fw_status run_update(const uint8_t *img, uint32_t len, unsigned slot, uint32_t commit)
 {
     upd_writer w;
-    sup_reject r = upd_begin(&w, &FLASH, (int)slot, SLOT_SIZE, commit, len);
-    for (uint32_t at = 0; r == SUP_OK && at < len; at += 72) {
+    fw_status r = upd_begin(&w, &FLASH, (int)slot, SLOT_SIZE, commit, len);
+    for (uint32_t at = 0; r == FW_OK && at < len; at += 72) {
         r = upd_write(&w, at, img + at, len - at < 72 ? len - at : 72);
     }
-    if (r == SUP_OK) {
+    if (r == FW_OK) {
         r = upd_commit(&w);
     } else {
         upd_abort(&w);
@@ -208,7 +208,7 @@ static void cut_sweep(uint32_t len, bool every, int samples)
     for (int old_b = 0; old_b < 2; old_b++) {
         setup(old_b);
         flash_reset(-1);
-        assert_int_equal(run_update(file, len, 1, 6), SUP_OK);
+        assert_int_equal(run_update(file, len, 1, 6), FW_OK);
         assert_int_equal(F.steps, total);
         check_after(len, -1, true);
     }
@@ -218,9 +218,9 @@ static void cut_sweep(uint32_t len, bool every, int samples)
         int old_b = (int)(n % 2);
         setup(old_b);
         flash_reset(cut);
-        sup_reject r = run_update(file, len, 1, 6);
+        fw_status r = run_update(file, len, 1, 6);
         assert_true(F.dead);
-        if (r == SUP_OK) {
+        if (r == FW_OK) {
             fail_msg("cut at %ld of %ld: the update reported success", cut, total);
         }
         check_after(len, cut, false);
@@ -272,8 +272,8 @@ static void test_first_block_refusals(void **st)
             tb_reseal(img);
         }
         flash_reset(-1);
-        sup_reject r = run_update(img, len, 1, 6);
-        if (r != SUP_REJ_BAD_DATA || F.erases || F.programs) {
+        fw_status r = run_update(img, len, 1, 6);
+        if (r != FW_BAD_DATA || F.erases || F.programs) {
             fail_msg("%s: %d, %d erases, %d programs", bad[n].what, r, F.erases, F.programs);
         }
         assert_memory_equal(F.mem[1], before_b, SLOT_SIZE);
@@ -285,25 +285,25 @@ static void test_begin_and_order(void **st)
 {
     (void)st;
     upd_writer w;
-    assert_int_equal(upd_begin(&w, &FLASH, -1, SLOT_SIZE, 1, 4096), SUP_REJ_SLOT_READ_ONLY);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 1, 519), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 1, SLOT_SIZE + 4), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 0, 4096), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(upd_write(&w, 0, file, 72), SUP_REJ_WRONG_STATE);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, SLOT_SIZE), SUP_OK);
+    assert_int_equal(upd_begin(&w, &FLASH, -1, SLOT_SIZE, 1, 4096), FW_SLOT_READ_ONLY);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 1, 519), FW_OUT_OF_RANGE);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 1, SLOT_SIZE + 4), FW_OUT_OF_RANGE);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 0, 4096), FW_OUT_OF_RANGE);
+    assert_int_equal(upd_write(&w, 0, file, 72), FW_WRONG_STATE);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, SLOT_SIZE), FW_OK);
     upd_abort(&w);
-    assert_int_equal(upd_commit(&w), SUP_REJ_WRONG_STATE);
+    assert_int_equal(upd_commit(&w), FW_WRONG_STATE);
 
     const uint32_t len = 2048;
     tb_build_file(file, len, BOARD, 1, ADDR[1], "2.0.0");
     setup(0);
     flash_reset(-1);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, len), SUP_OK);
-    assert_int_equal(upd_write(&w, 72, file + 72, 72), SUP_REJ_BAD_VALUE); /* not in order */
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, len), FW_OK);
+    assert_int_equal(upd_write(&w, 72, file + 72, 72), FW_BAD_VALUE); /* not in order */
     assert_int_equal(F.erases + F.programs, 0);
-    assert_int_equal(upd_write(&w, 0, file, 72), SUP_OK);
-    assert_int_equal(upd_write(&w, 72, file + 72, 70), SUP_REJ_BAD_VALUE); /* not words */
-    assert_int_equal(upd_commit(&w), SUP_REJ_WRONG_STATE);                 /* not all in */
+    assert_int_equal(upd_write(&w, 0, file, 72), FW_OK);
+    assert_int_equal(upd_write(&w, 72, file + 72, 70), FW_BAD_VALUE); /* not words */
+    assert_int_equal(upd_commit(&w), FW_WRONG_STATE);                 /* not all in */
     upd_abort(&w);
     hal_image_slot_info info[2];
     inspect(info);
@@ -326,7 +326,7 @@ static void test_state_words_in_file(void **st)
         tb_build_file(img, len, BOARD, 1, ADDR[1], "2.0.0");
         img[offs[n]] = 0x00;
         flash_reset(-1);
-        assert_int_equal(run_update(img, len, 1, 6), SUP_REJ_BAD_DATA);
+        assert_int_equal(run_update(img, len, 1, 6), FW_BAD_DATA);
         assert_int_equal(boot_le32(F.mem[1] + HAL_IMAGE_OFF_COMMIT), HAL_IMAGE_ERASED);
         check_after(len, -1, false);
     }
@@ -343,7 +343,7 @@ static void test_commit_verifies(void **st)
     img[5000] ^= 1;
     setup(1);
     flash_reset(-1);
-    assert_int_equal(run_update(img, len, 1, 6), SUP_REJ_BAD_DATA);
+    assert_int_equal(run_update(img, len, 1, 6), FW_BAD_DATA);
     assert_int_equal(boot_le32(F.mem[1] + HAL_IMAGE_OFF_COMMIT), HAL_IMAGE_ERASED);
     hal_image_slot_info info[2];
     inspect(info);
@@ -354,16 +354,16 @@ static void test_commit_verifies(void **st)
     setup(1);
     flash_reset(-1);
     upd_writer w;
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, len), SUP_OK);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, len), FW_OK);
     for (uint32_t at = 0; at < len; at += 72) {
-        assert_int_equal(upd_write(&w, at, img + at, len - at < 72 ? len - at : 72), SUP_OK);
+        assert_int_equal(upd_write(&w, at, img + at, len - at < 72 ? len - at : 72), FW_OK);
     }
     uint32_t bad = 3000;
     while (F.mem[1][bad] == 0) {
         bad++;
     }
     F.mem[1][bad] = 0; /* bits that did not hold */
-    assert_int_equal(upd_commit(&w), SUP_REJ_BAD_DATA);
+    assert_int_equal(upd_commit(&w), FW_BAD_DATA);
     inspect(info);
     assert_int_equal(info[1].state, HAL_IMAGE_INVALID);
 }

@@ -68,7 +68,7 @@ static bool await(unsigned node, unsigned cmd, double ms, proto_msg *m)
             if (proto_id_node(f.id) != node || proto_id_cmd(f.id) != cmd) {
                 continue;
             }
-            if (proto_decode(&f, m) == SUP_OK) {
+            if (proto_decode(&f, m) == FW_OK) {
                 return true;
             }
         }
@@ -90,7 +90,7 @@ int commission_command(unsigned node, const proto_msg *m)
         hal_can_frame f;
         while (sim_can_collect(&f)) {
             proto_msg a;
-            if (proto_id_node(f.id) != node || proto_decode(&f, &a) != SUP_OK) {
+            if (proto_id_node(f.id) != node || proto_decode(&f, &a) != FW_OK) {
                 continue;
             }
             if (a.cmd == PROTO_COMMAND_ACK && a.u.answer.command == m->cmd) {
@@ -197,7 +197,7 @@ static int run_sweep(const commission_options *o, commission_result *r, fit_poin
         hal_can_frame f;
         while (sim_can_collect(&f)) {
             proto_msg a;
-            if (proto_id_node(f.id) != o->node || proto_decode(&f, &a) != SUP_OK) {
+            if (proto_id_node(f.id) != o->node || proto_decode(&f, &a) != FW_OK) {
                 continue;
             }
             if (a.cmd == PROTO_SWEEP_POINT) {

@@ -81,7 +81,7 @@ int commission_sim(const commission_options *o, commission_result *r, char *err,
 /* Helpers of the same path, for the tests: one frame to the node, then
  * run (simulated) until the answer for it (CommandAck or CommandReject of
  * its cmd; for SetParam the ParamValue) arrives or 50 ms pass. Returns 0
- * acknowledged, the sup_reject of a CommandReject, or -1 no answer (or a
+ * acknowledged, the fw_status of a CommandReject, or -1 no answer (or a
  * ParamValue other than the value set). Other frames are dropped. */
 int commission_command(unsigned node, const proto_msg *m);
 

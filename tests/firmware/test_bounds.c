@@ -109,16 +109,16 @@ static void boot(const char *plant_params, int sensor)
         fail();
     }
     /* Vmax at its row's largest, 300 V (it may not exceed the bus's lower limit) */
-    assert_int_equal(cfg_set(CFG_VBUS_MAX_DV, 3300), SUP_OK);
-    assert_int_equal(cfg_set(CFG_VBUS_MIN_DV, 3000), SUP_OK);
-    assert_int_equal(cfg_set(CFG_VMAX_DV, 3000), SUP_OK);
-    assert_int_equal(cfg_set(CFG_FMAX_CHZ, 31340), SUP_OK); /* up to the guard, 313.5 Hz */
+    assert_int_equal(cfg_set(CFG_VBUS_MAX_DV, 3300), FW_OK);
+    assert_int_equal(cfg_set(CFG_VBUS_MIN_DV, 3000), FW_OK);
+    assert_int_equal(cfg_set(CFG_VMAX_DV, 3000), FW_OK);
+    assert_int_equal(cfg_set(CFG_FMAX_CHZ, 31340), FW_OK); /* up to the guard, 313.5 Hz */
 }
 
 static void run(maxima *m, double volts, double hz, double seconds, const char *inject, double arg)
 {
-    assert_int_equal(sup_set_drive((uint32_t)(volts * 10 + 0.5), (uint32_t)(hz * 100 + 0.5), 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive((uint32_t)(volts * 10 + 0.5), (uint32_t)(hz * 100 + 0.5), 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     uint32_t n = (uint32_t)(seconds * control()->c->tick_hz);
     for (uint32_t k = 0; k < n; k++) {
         if (inject && k == n / 3) {
@@ -194,10 +194,10 @@ static void test_guard_at_its_limit(void **unused)
     for (int sensor = 1; sensor >= 0; sensor--) {
         maxima m = {0};
         boot(NULL, sensor);
-        assert_int_equal(cfg_set(CFG_RES_GUARD_PERMILLE, 990), SUP_OK);
-        assert_int_equal(cfg_set(CFG_FMAX_CHZ, 50000), SUP_OK);
-        assert_int_equal(cfg_set(CFG_AMP_MAX_CUM, 50000), SUP_OK);
-        assert_int_equal(cfg_set(CFG_ACCEL_MAX, 5000), SUP_OK);
+        assert_int_equal(cfg_set(CFG_RES_GUARD_PERMILLE, 990), FW_OK);
+        assert_int_equal(cfg_set(CFG_FMAX_CHZ, 50000), FW_OK);
+        assert_int_equal(cfg_set(CFG_AMP_MAX_CUM, 50000), FW_OK);
+        assert_int_equal(cfg_set(CFG_ACCEL_MAX, 5000), FW_OK);
         run(&m, 300, 326.6, 1.5, NULL, 0);
         check(sensor ? "guard 0.99, 300 V / 326.6 Hz, sensor" : "guard 0.99, 300 V / 326.6 Hz, no sensor", &m);
     }

@@ -53,11 +53,11 @@ static void heavy_ini(const char *path)
 /* 150 V / 250 Hz for 2 s from rest; the last second's figures */
 static void run_drive(sim_figures *f)
 {
-    assert_int_equal(sup_set_drive(1500, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive(1500, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     sim_run(2 * TICK_HZ);
     sim_figures_over(1.0, f);
-    assert_int_equal(sup_enable(false), SUP_OK);
+    assert_int_equal(sup_enable(false), FW_OK);
     sim_run(TICK_HZ); /* ramped down */
     sup_status st;
     sup_get_status(&st);
@@ -93,13 +93,13 @@ static void test_uploaded_set_fits_the_feeder(void **unused)
     sim_figures before, after;
     run_drive(&before);
     const transfer_sink *s = &coeff_store_sink;
-    assert_int_equal(s->begin(sizeof blob, cfg_store_crc32(0, blob, sizeof blob)), SUP_OK);
+    assert_int_equal(s->begin(sizeof blob, cfg_store_crc32(0, blob, sizeof blob)), FW_OK);
     for (uint32_t off = 0; off < CG_BLOB_BYTES; off += 6) {
         uint32_t n = CG_BLOB_BYTES - off < 6 ? CG_BLOB_BYTES - off : 6;
-        assert_int_equal(s->write(off, blob + off, n), SUP_OK);
+        assert_int_equal(s->write(off, blob + off, n), FW_OK);
     }
-    assert_int_equal(s->commit(), SUP_OK);
-    assert_int_equal(coeff_set_activate(), SUP_OK);
+    assert_int_equal(s->commit(), FW_OK);
+    assert_int_equal(coeff_set_activate(), FW_OK);
     assert_int_equal(control()->c->resonance_cHz, c.resonance_cHz);
     run_drive(&after);
 

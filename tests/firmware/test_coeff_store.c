@@ -98,16 +98,16 @@ static void boot(bool keep_flash)
 
 /* begin, the bytes in chunks, commit: the commit's answer (or the first
  * refusal). */
-static sup_reject upload(const uint8_t *blob, uint32_t len, uint32_t chunk)
+static fw_status upload(const uint8_t *blob, uint32_t len, uint32_t chunk)
 {
     const transfer_sink *s = &coeff_store_sink;
-    sup_reject r = s->begin(len, cfg_store_crc32(0, blob, len));
-    if (r != SUP_OK) {
+    fw_status r = s->begin(len, cfg_store_crc32(0, blob, len));
+    if (r != FW_OK) {
         return r;
     }
     for (uint32_t off = 0; off < len; off += chunk) {
         uint32_t n = len - off < chunk ? len - off : chunk;
-        if ((r = s->write(off, blob + off, n)) != SUP_OK) {
+        if ((r = s->write(off, blob + off, n)) != FW_OK) {
             return r;
         }
     }
@@ -140,33 +140,33 @@ static void test_upload_activate_persist(void **unused)
     assert_int_equal(coeff_store_state(), COEFF_STORED_NONE);
     assert_runs(false, 0, builtin_res);
     /* 280 Hz lies below the built-in set's guard (0.95 x 330 Hz) */
-    assert_int_equal(sup_set_drive(1000, 28000, 0), SUP_OK);
-    assert_int_equal(upload(set_a, sizeof set_a, 6), SUP_OK); /* 6 bytes a frame, odd offsets */
+    assert_int_equal(sup_set_drive(1000, 28000, 0), FW_OK);
+    assert_int_equal(upload(set_a, sizeof set_a, 6), FW_OK); /* 6 bytes a frame, odd offsets */
     assert_int_equal(coeff_store_state(), COEFF_STORED_VALID);
     assert_runs(false, 0, builtin_res); /* stored is not running */
-    assert_int_equal(coeff_set_activate(), SUP_OK);
+    assert_int_equal(coeff_set_activate(), FW_OK);
     assert_runs(true, 0xA, res_a);
     assert_int_equal(coeff_store_state(), COEFF_STORED_ACTIVE);
     /* the resonance guard now follows the running set: 280 Hz is too near 283.9 Hz */
-    assert_int_equal(sup_set_drive(1000, 28000, 0), SUP_REJ_NEAR_RESONANCE);
-    assert_int_equal(sup_set_drive(1000, 25000, 0), SUP_OK);
+    assert_int_equal(sup_set_drive(1000, 28000, 0), FW_NEAR_RESONANCE);
+    assert_int_equal(sup_set_drive(1000, 25000, 0), FW_OK);
     /* the estimator was rebuilt for the set (transport_init at f_ref) */
     assert_int_equal(control()->est.kw_q24, control()->c->kw_ref_q24);
     /* across a reset it stays */
     boot(true);
     assert_runs(true, 0xA, res_a);
     /* back to the built-in, across a reset too */
-    assert_int_equal(coeff_set_use_builtin(), SUP_OK);
+    assert_int_equal(coeff_set_use_builtin(), FW_OK);
     assert_runs(false, 0, builtin_res);
     assert_int_equal(coeff_store_state(), COEFF_STORED_VALID);
     boot(true);
     assert_runs(false, 0, builtin_res);
     /* and once more stored (the activation words toggle) */
-    assert_int_equal(coeff_set_activate(), SUP_OK);
+    assert_int_equal(coeff_set_activate(), FW_OK);
     boot(true);
     assert_runs(true, 0xA, res_a);
     /* activating again while a stored set runs: reloaded, same set */
-    assert_int_equal(coeff_set_activate(), SUP_OK);
+    assert_int_equal(coeff_set_activate(), FW_OK);
     assert_runs(true, 0xA, res_a);
     printf("  set 0xA (%.2f Hz) uploaded in 6-byte pieces, activated, kept across resets; built-in %.2f Hz\n",
            res_a / 100.0, builtin_res / 100.0);
@@ -178,33 +178,33 @@ static void test_sink_refusals(void **unused)
     boot(false);
     const transfer_sink *s = &coeff_store_sink;
     uint32_t crc = cfg_store_crc32(0, set_a, sizeof set_a);
-    assert_int_equal(s->write(0, set_a, 4), SUP_REJ_WRONG_STATE); /* no begin */
-    assert_int_equal(s->commit(), SUP_REJ_WRONG_STATE);
-    assert_int_equal(s->begin(sizeof set_a - 4, crc), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(s->begin(0, crc), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(s->begin(sizeof set_a + 4, crc), SUP_REJ_OUT_OF_RANGE);
+    assert_int_equal(s->write(0, set_a, 4), FW_WRONG_STATE); /* no begin */
+    assert_int_equal(s->commit(), FW_WRONG_STATE);
+    assert_int_equal(s->begin(sizeof set_a - 4, crc), FW_OUT_OF_RANGE);
+    assert_int_equal(s->begin(0, crc), FW_OUT_OF_RANGE);
+    assert_int_equal(s->begin(sizeof set_a + 4, crc), FW_OUT_OF_RANGE);
     /* a good one first: it must survive everything below */
-    assert_int_equal(upload(set_a, sizeof set_a, 8), SUP_OK);
-    assert_int_equal(coeff_set_activate(), SUP_OK);
+    assert_int_equal(upload(set_a, sizeof set_a, 8), FW_OK);
+    assert_int_equal(coeff_set_activate(), FW_OK);
     /* out of order, beyond the end, missing bytes */
-    assert_int_equal(s->begin(sizeof set_b, cfg_store_crc32(0, set_b, sizeof set_b)), SUP_OK);
+    assert_int_equal(s->begin(sizeof set_b, cfg_store_crc32(0, set_b, sizeof set_b)), FW_OK);
     assert_int_equal(coeff_store_state(), COEFF_STORED_WRITING);
-    assert_int_equal(s->write(0, set_b, 8), SUP_OK);
-    assert_int_equal(s->write(16, set_b + 16, 8), SUP_REJ_OUT_OF_RANGE); /* a gap */
-    assert_int_equal(s->write(0, set_b, 8), SUP_REJ_OUT_OF_RANGE);       /* a repeat */
-    assert_int_equal(s->commit(), SUP_REJ_BAD_LENGTH);
+    assert_int_equal(s->write(0, set_b, 8), FW_OK);
+    assert_int_equal(s->write(16, set_b + 16, 8), FW_OUT_OF_RANGE); /* a gap */
+    assert_int_equal(s->write(0, set_b, 8), FW_OUT_OF_RANGE);       /* a repeat */
+    assert_int_equal(s->commit(), FW_BAD_LENGTH);
     s->abort();
-    assert_int_equal(s->commit(), SUP_REJ_WRONG_STATE);
+    assert_int_equal(s->commit(), FW_WRONG_STATE);
     assert_int_equal(coeff_store_state(), COEFF_STORED_ACTIVE); /* A, still */
     /* the whole length, but the wrong total CRC (not set_a's: a header
      * followed by its own CRC leaves CRC-32 in a fixed state, so blobs
      * with one payload and other ids have one total CRC) */
-    assert_int_equal(s->begin(sizeof set_b, cfg_store_crc32(0, set_b, sizeof set_b) ^ 1u), SUP_OK);
-    assert_int_equal(s->write(0, set_b, sizeof set_b), SUP_OK);
-    assert_int_equal(s->write(sizeof set_b, set_b, 1), SUP_REJ_OUT_OF_RANGE); /* beyond the end */
-    assert_int_equal(s->commit(), SUP_REJ_BAD_DATA);
+    assert_int_equal(s->begin(sizeof set_b, cfg_store_crc32(0, set_b, sizeof set_b) ^ 1u), FW_OK);
+    assert_int_equal(s->write(0, set_b, sizeof set_b), FW_OK);
+    assert_int_equal(s->write(sizeof set_b, set_b, 1), FW_OUT_OF_RANGE); /* beyond the end */
+    assert_int_equal(s->commit(), FW_BAD_DATA);
     /* another tick rate: a consistent blob the firmware can not run */
-    assert_int_equal(upload(set_20k, sizeof set_20k, 64), SUP_REJ_BAD_DATA);
+    assert_int_equal(upload(set_20k, sizeof set_20k, 64), FW_BAD_DATA);
     /* a blob broken inside, its CRCs right: an unstable update matrix */
     static uint8_t bad[COEFF_SET_BYTES];
     memcpy(bad, set_b, sizeof bad);
@@ -215,20 +215,20 @@ static void test_sink_refusals(void **unused)
     memcpy(bad + 16, &pc, 4);
     uint32_t hc = cfg_store_crc32(0, bad, 28);
     memcpy(bad + 28, &hc, 4);
-    assert_int_equal(upload(bad, sizeof bad, 64), SUP_REJ_BAD_DATA);
+    assert_int_equal(upload(bad, sizeof bad, 64), FW_BAD_DATA);
     /* none of it changed what runs or what is stored */
     assert_runs(true, 0xA, res_a);
     assert_int_equal(coeff_store_state(), COEFF_STORED_ACTIVE);
     boot(true);
     assert_runs(true, 0xA, res_a);
     /* with the outputs on: refused before anything is erased */
-    assert_int_equal(sup_set_drive(1000, 20000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive(1000, 20000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     sim_run(10);
     unsigned erases = g_hw.nvm_erases;
-    assert_int_equal(s->begin(sizeof set_b, cfg_store_crc32(0, set_b, sizeof set_b)), SUP_REJ_WRONG_STATE);
+    assert_int_equal(s->begin(sizeof set_b, cfg_store_crc32(0, set_b, sizeof set_b)), FW_WRONG_STATE);
     assert_int_equal(g_hw.nvm_erases, erases);
-    assert_int_equal(sup_enable(false), SUP_OK);
+    assert_int_equal(sup_enable(false), FW_OK);
 }
 
 /* The stored set runs in place: the image the control loop reads is, field
@@ -238,8 +238,8 @@ static void test_runs_in_place(void **unused)
 {
     (void)unused;
     boot(false);
-    assert_int_equal(upload(set_a, sizeof set_a, 6), SUP_OK); /* slot 0 */
-    assert_int_equal(coeff_set_activate(), SUP_OK);
+    assert_int_equal(upload(set_a, sizeof set_a, 6), FW_OK); /* slot 0 */
+    assert_int_equal(coeff_set_activate(), FW_OK);
     const fw_coeffs *run = control()->c;
     assert_ptr_equal(run, coeff_store_image(0));
     feeder_params p;
@@ -253,20 +253,20 @@ static void test_runs_in_place(void **unused)
     memcpy(&copy, run, sizeof copy);
     /* B into slot 1 (newest, not activated), then C: slot 0 runs, so C
      * replaces B, not A */
-    assert_int_equal(upload(set_b, sizeof set_b, 8), SUP_OK);
-    assert_int_equal(upload(set_c, sizeof set_c, 8), SUP_OK);
+    assert_int_equal(upload(set_b, sizeof set_b, 8), FW_OK);
+    assert_int_equal(upload(set_c, sizeof set_c, 8), FW_OK);
     assert_ptr_equal(control()->c, run);
     assert_memory_equal(control()->c, &copy, sizeof copy);
     assert_runs(true, 0xA, res_a);
     /* a stored set runs closed-loop as the built-in one does: a short drive */
-    assert_int_equal(sup_set_drive(1000, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive(1000, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     sim_run(40000);
     sup_status st;
     sup_get_status(&st);
     assert_int_equal(st.state, SUP_RUNNING);
     assert_true(st.amplitude_cum > 0);
-    assert_int_equal(sup_enable(false), SUP_OK);
+    assert_int_equal(sup_enable(false), FW_OK);
 }
 
 /* A tick arriving anywhere in the switch (at every hal_irq_save and
@@ -288,13 +288,13 @@ static void test_switch_tick_mid_command(void **unused)
     static uint8_t tilted[COEFF_SET_BYTES];
     uint32_t res_t;
     make_tilted(1.4, 1.2, 40000, 0xD, tilted, &res_t); /* another tilt: another kw */
-    assert_int_equal(upload(tilted, sizeof tilted, 8), SUP_OK);
+    assert_int_equal(upload(tilted, sizeof tilted, 8), FW_OK);
     assert_int_not_equal(control()->c->kw_ref_q24, coeff_store_image(0)->kw_ref_q24); /* the two differ */
     hook_ticks = hook_mixed = 0;
     g_hw.irq_hook = tick_in_the_middle;
-    assert_int_equal(coeff_set_activate(), SUP_OK);
-    assert_int_equal(coeff_set_use_builtin(), SUP_OK);
-    assert_int_equal(coeff_set_activate(), SUP_OK);
+    assert_int_equal(coeff_set_activate(), FW_OK);
+    assert_int_equal(coeff_set_use_builtin(), FW_OK);
+    assert_int_equal(coeff_set_activate(), FW_OK);
     g_hw.irq_hook = NULL;
     assert_true(hook_ticks >= 6);
     assert_int_equal(hook_mixed, 0);
@@ -306,23 +306,23 @@ static void test_activation_only_idle(void **unused)
 {
     (void)unused;
     boot(false);
-    assert_int_equal(coeff_set_activate(), SUP_REJ_BAD_DATA); /* nothing stored */
+    assert_int_equal(coeff_set_activate(), FW_BAD_DATA); /* nothing stored */
     assert_runs(false, 0, builtin_res);
-    assert_int_equal(upload(set_a, sizeof set_a, 8), SUP_OK);
-    assert_int_equal(sup_set_drive(1000, 20000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(upload(set_a, sizeof set_a, 8), FW_OK);
+    assert_int_equal(sup_set_drive(1000, 20000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     sim_run(100);
     const fw_coeffs *before = control()->c;
-    assert_int_equal(coeff_set_activate(), SUP_REJ_WRONG_STATE);
-    assert_int_equal(coeff_set_use_builtin(), SUP_REJ_WRONG_STATE);
+    assert_int_equal(coeff_set_activate(), FW_WRONG_STATE);
+    assert_int_equal(coeff_set_use_builtin(), FW_WRONG_STATE);
     assert_ptr_equal(control()->c, before);
     assert_int_equal(coeff_store_state(), COEFF_STORED_VALID); /* the flag not written either */
-    assert_int_equal(sup_enable(false), SUP_OK);
+    assert_int_equal(sup_enable(false), FW_OK);
     sim_run(40000); /* ramps down to IDLE */
     sup_status st;
     sup_get_status(&st);
     assert_int_equal(st.state, SUP_IDLE);
-    assert_int_equal(coeff_set_activate(), SUP_OK);
+    assert_int_equal(coeff_set_activate(), FW_OK);
     assert_runs(true, 0xA, res_a);
 }
 
@@ -344,21 +344,21 @@ static void cut_upload(int before)
     boot(false);
     uint32_t prev_id = 0, prev_res = builtin_res;
     if (before >= 1) {
-        assert_int_equal(upload(set_a, sizeof set_a, 8), SUP_OK);
+        assert_int_equal(upload(set_a, sizeof set_a, 8), FW_OK);
         prev_id = 0xA, prev_res = res_a;
     }
     if (before >= 2) {
-        assert_int_equal(upload(set_b, sizeof set_b, 8), SUP_OK);
+        assert_int_equal(upload(set_b, sizeof set_b, 8), FW_OK);
         prev_id = 0xB, prev_res = res_b;
     }
     if (before) {
-        assert_int_equal(coeff_set_activate(), SUP_OK);
+        assert_int_equal(coeff_set_activate(), FW_OK);
     }
     static uint8_t flash[HAL_CSET_SLOTS][SIM_CSET_SLOT_BYTES];
     memcpy(flash, g_hw.cset, sizeof flash);
     /* the words a whole upload spends */
     unsigned w0 = g_hw.nvm_writes;
-    assert_int_equal(upload(set_c, sizeof set_c, 8), SUP_OK);
+    assert_int_equal(upload(set_c, sizeof set_c, 8), FW_OK);
     long erase = SIM_CSET_SLOT_BYTES / 4, total = erase + (long)(g_hw.nvm_writes - w0);
     int cuts = 0;
     for (long b = 0; b < total; b++) {
@@ -368,9 +368,9 @@ static void cut_upload(int before)
         memcpy(g_hw.cset, flash, sizeof flash);
         boot(true);
         g_hw.nvm_budget = b;
-        sup_reject r = upload(set_c, sizeof set_c, 8);
+        fw_status r = upload(set_c, sizeof set_c, 8);
         g_hw.nvm_budget = -1;
-        assert_int_not_equal(r, SUP_OK);
+        assert_int_not_equal(r, FW_OK);
         boot(true); /* power back */
         assert_runs(before > 0, prev_id, prev_res);
         coeff_src src;
@@ -384,7 +384,7 @@ static void cut_upload(int before)
             assert_int_equal(info.set_id, prev_id);
         }
         if (b % 997 == 0) { /* and a whole upload then works */
-            assert_int_equal(upload(set_c, sizeof set_c, 8), SUP_OK);
+            assert_int_equal(upload(set_c, sizeof set_c, 8), FW_OK);
             assert_int_equal(coeff_store_state(), COEFF_STORED_VALID);
             boot(true);
             assert_runs(before > 0, prev_id, prev_res); /* uploaded, not activated */
@@ -394,10 +394,10 @@ static void cut_upload(int before)
     /* the whole write: C stored, the previous set still runs until activated */
     memcpy(g_hw.cset, flash, sizeof flash);
     boot(true);
-    assert_int_equal(upload(set_c, sizeof set_c, 8), SUP_OK);
+    assert_int_equal(upload(set_c, sizeof set_c, 8), FW_OK);
     boot(true);
     assert_runs(before > 0, prev_id, prev_res);
-    assert_int_equal(coeff_set_activate(), SUP_OK);
+    assert_int_equal(coeff_set_activate(), FW_OK);
     boot(true);
     assert_runs(true, 0xC, res_c);
     printf(
@@ -419,9 +419,9 @@ static void test_power_cut_activation(void **unused)
 {
     (void)unused;
     boot(false);
-    assert_int_equal(upload(set_a, sizeof set_a, 8), SUP_OK);
+    assert_int_equal(upload(set_a, sizeof set_a, 8), FW_OK);
     g_hw.nvm_budget = 0;
-    assert_int_equal(coeff_set_activate(), SUP_REJ_STORAGE);
+    assert_int_equal(coeff_set_activate(), FW_STORAGE);
     g_hw.nvm_budget = -1;
     assert_runs(false, 0, builtin_res); /* refused: nothing switched */
     boot(true);
@@ -435,12 +435,12 @@ static void test_power_cut_activation(void **unused)
 static void flips(bool older_active)
 {
     boot(false);
-    assert_int_equal(upload(set_a, sizeof set_a, 8), SUP_OK); /* slot 0 */
+    assert_int_equal(upload(set_a, sizeof set_a, 8), FW_OK); /* slot 0 */
     if (older_active) {
-        assert_int_equal(coeff_set_activate(), SUP_OK);
+        assert_int_equal(coeff_set_activate(), FW_OK);
     }
-    assert_int_equal(upload(set_b, sizeof set_b, 8), SUP_OK); /* slot 1 */
-    assert_int_equal(coeff_set_activate(), SUP_OK);
+    assert_int_equal(upload(set_b, sizeof set_b, 8), FW_OK); /* slot 1 */
+    assert_int_equal(coeff_set_activate(), FW_OK);
     boot(true);
     assert_runs(true, 0xB, res_b);
     static uint8_t clean[SIM_CSET_SLOT_BYTES];
@@ -494,7 +494,7 @@ static bool collect(unsigned cmd, proto_msg *m)
     hal_can_frame f;
     while (sim_can_collect(&f)) {
         if (proto_id_cmd(f.id) == cmd) {
-            assert_int_equal(proto_decode(&f, m), SUP_OK);
+            assert_int_equal(proto_decode(&f, m), FW_OK);
             return true;
         }
     }
@@ -533,7 +533,7 @@ static void test_device_info(void **unused)
     assert_int_equal(pg[PROTO_INFO_SET_CRC].p.set_crc.crc, coeff_set_payload_crc(control()->c));
     assert_int_equal(pg[PROTO_INFO_SET_CRC].p.set_crc.resonance_cHz, builtin_res);
     /* upload, activate over CAN (ConfigCommand 3), read back */
-    assert_int_equal(upload(set_a, sizeof set_a, 8), SUP_OK);
+    assert_int_equal(upload(set_a, sizeof set_a, 8), FW_OK);
     hal_can_frame f = {
         .id = proto_id(cfg_get(CFG_NODE_ID), PROTO_CONFIG_COMMAND), .len = 1, .data = {PROTO_ACTION_USE_STORED_COEFFS}};
     assert_true(sim_can_inject(&f));
@@ -558,15 +558,15 @@ static void test_device_info(void **unused)
     app_poll();
     assert_true(collect(PROTO_COMMAND_REJECT, &m));
     assert_int_equal(m.u.answer.command, PROTO_CONFIG_COMMAND);
-    assert_int_equal(m.u.answer.reason, SUP_REJ_BAD_DATA);
+    assert_int_equal(m.u.answer.reason, FW_BAD_DATA);
     /* a page that does not exist; reserved bits */
     request(PROTO_INFO_PAGES);
     assert_true(collect(PROTO_COMMAND_REJECT, &m));
     assert_int_equal(m.u.answer.command, PROTO_INFO_REQUEST);
-    assert_int_equal(m.u.answer.reason, SUP_REJ_OUT_OF_RANGE);
+    assert_int_equal(m.u.answer.reason, FW_OUT_OF_RANGE);
     request(0x10);
     assert_true(collect(PROTO_COMMAND_REJECT, &m));
-    assert_int_equal(m.u.answer.reason, SUP_REJ_BAD_VALUE);
+    assert_int_equal(m.u.answer.reason, FW_BAD_VALUE);
 }
 
 /* The codec both ways, and what it refuses to encode or decode. */
@@ -581,7 +581,7 @@ static void test_info_codec(void **unused)
     assert_int_equal(proto_encode(&m, &f), 0);
     assert_int_equal(f.id, (5u << 5) | 0x19u);
     assert_int_equal(f.len, 8);
-    assert_int_equal(proto_decode(&f, &back), SUP_OK);
+    assert_int_equal(proto_decode(&f, &back), FW_OK);
     assert_int_equal(back.u.info.p.set_crc.resonance_cHz, 0xABCDEF);
     assert_int_equal(back.u.info.p.set_crc.crc, 0x12345678u);
     m.u.info.p.set_crc.resonance_cHz = 0x1000000; /* 24 bits */
@@ -592,14 +592,14 @@ static void test_info_codec(void **unused)
     m.u.info.page = PROTO_INFO_PAGES;
     assert_int_equal(proto_encode(&m, &f), -1);
     f.data[0] = PROTO_INFO_PAGES;
-    assert_int_equal(proto_decode(&f, &back), SUP_REJ_BAD_VALUE);
+    assert_int_equal(proto_decode(&f, &back), FW_BAD_VALUE);
     m = (proto_msg){.cmd = PROTO_INFO_REQUEST, .node = 5};
     m.u.info_page = 3;
     assert_int_equal(proto_encode(&m, &f), 0);
     assert_int_equal(f.len, 1);
     assert_int_equal(f.id, (5u << 5) | 0x0Bu);
     f.len = 2;
-    assert_int_equal(proto_decode(&f, &back), SUP_REJ_BAD_LENGTH);
+    assert_int_equal(proto_decode(&f, &back), FW_BAD_LENGTH);
 }
 
 int main(void)

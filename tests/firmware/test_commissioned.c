@@ -261,7 +261,7 @@ static void stock_ramp(const plant_case *pc)
         assert_true(fmax < 0.98 * peak);
     } else {
         /* stiffer than the stock model: the set's guard refuses it outright */
-        assert_int_equal(rc, SUP_REJ_NEAR_RESONANCE);
+        assert_int_equal(rc, FW_NEAR_RESONANCE);
         run_s(0.5);
         double tr = tracked_hz();
         int rc2 = set_drive(60, peak, 3000);
@@ -272,7 +272,7 @@ static void stock_ramp(const plant_case *pc)
         /* (the stock mapping may find nothing this far below a feeder
          * lighter damped than the model: the 400 Hz plant; the set's
          * guard then stands, below the real resonance) */
-        assert_int_equal(rc2, SUP_REJ_NEAR_RESONANCE);
+        assert_int_equal(rc2, FW_NEAR_RESONANCE);
         assert_true(status().freq_cHz / 100.0 < 0.95 * peak);
     }
 }
@@ -314,8 +314,8 @@ static void commission(const plant_case *pc)
     assert_int_equal(control()->c->resonance_cHz, lround(r.set_resonance_hz * 100));
     assert_int_equal(status().state, SUP_IDLE);
     /* the plant's real resonance, and just above the new guard: refused */
-    assert_int_equal(set_drive(60, peak, 0), SUP_REJ_NEAR_RESONANCE);
-    assert_int_equal(set_drive(60, guard_hz() + 0.2, 0), SUP_REJ_NEAR_RESONANCE);
+    assert_int_equal(set_drive(60, peak, 0), FW_NEAR_RESONANCE);
+    assert_int_equal(set_drive(60, guard_hz() + 0.2, 0), FW_NEAR_RESONANCE);
 }
 
 /* ---- open loop ---- */
@@ -374,7 +374,7 @@ static void at_250(const plant_case *pc)
         int rc = setpoint(PROTO_SET_SPEED, SPEED_MM_S, 250);
         printf("  %s plant: SetSpeed %.0f mm/s at 250 Hz refused %d (near-resonance: the guard is %.2f Hz)\n", pc->name,
                SPEED_MM_S, rc, guard_hz());
-        assert_int_equal(rc, SUP_REJ_NEAR_RESONANCE);
+        assert_int_equal(rc, FW_NEAR_RESONANCE);
         assert_int_equal(reg().mode, REG_OPEN_LOOP);
     } else if (pc->at250 == AT250_SATURATED) {
         assert_int_equal(setpoint(PROTO_SET_SPEED, SPEED_MM_S, 250), 0);

@@ -238,10 +238,10 @@ static void test_config_persists(void **unused)
     sup_get_status(&st);
     assert_true(st.faults & SUP_FLAG_CONFIG_RESET); /* nothing stored: defaults, flagged */
     assert_int_equal(cfg_get(CFG_VMAX_DV), cfg_describe(CFG_VMAX_DV)->dflt);
-    assert_int_equal(cfg_set(CFG_VMAX_DV, 2000), SUP_OK);
-    assert_int_equal(cfg_set(CFG_SLEW_V_PER_S, 250), SUP_OK);
-    assert_int_equal(cfg_set(CFG_SENSOR_MODE, 0), SUP_OK);
-    assert_int_equal(cfg_save(), SUP_OK);
+    assert_int_equal(cfg_set(CFG_VMAX_DV, 2000), FW_OK);
+    assert_int_equal(cfg_set(CFG_SLEW_V_PER_S, 250), FW_OK);
+    assert_int_equal(cfg_set(CFG_SENSOR_MODE, 0), FW_OK);
+    assert_int_equal(cfg_save(), FW_OK);
     boot(true);
     sup_get_status(&st);
     assert_false(st.faults & SUP_FLAG_CONFIG_RESET);
@@ -255,16 +255,16 @@ static void test_config_power_cut(void **unused)
 {
     (void)unused;
     boot(false);
-    assert_int_equal(cfg_set(CFG_VMAX_DV, 1800), SUP_OK);
-    assert_int_equal(cfg_save(), SUP_OK);
-    assert_int_equal(cfg_save(), SUP_OK); /* both slots valid */
+    assert_int_equal(cfg_set(CFG_VMAX_DV, 1800), FW_OK);
+    assert_int_equal(cfg_save(), FW_OK);
+    assert_int_equal(cfg_save(), FW_OK); /* both slots valid */
     int cuts = 0;
     for (long b = 0; b < SIM_NVM_SLOT_BYTES / 4 + 2 * N; b += 97) {
         boot(true);
         assert_int_equal(cfg_get(CFG_VMAX_DV), 1800);
-        assert_int_equal(cfg_set(CFG_VMAX_DV, 1200), SUP_OK);
+        assert_int_equal(cfg_set(CFG_VMAX_DV, 1200), FW_OK);
         g_hw.nvm_budget = b;
-        assert_int_equal(cfg_save(), SUP_REJ_STORAGE);
+        assert_int_equal(cfg_save(), FW_STORAGE);
         /* in RAM the new value stays in effect until the reset */
         assert_int_equal(cfg_get(CFG_VMAX_DV), 1200);
         cuts++;
@@ -350,7 +350,7 @@ static void test_config_upgrade_keeps_values(void **unused)
         memcpy(g_hw.nvm, before, sizeof before);
         boot(true);
         g_hw.nvm_budget = b;
-        assert_int_equal(cfg_save(), SUP_REJ_STORAGE);
+        assert_int_equal(cfg_save(), FW_STORAGE);
         g_hw.nvm_budget = -1;
         boot(true);
         assert_old_values();
@@ -359,7 +359,7 @@ static void test_config_upgrade_keeps_values(void **unused)
     /* uncut: the new length, the same values */
     memcpy(g_hw.nvm, before, sizeof before);
     boot(true);
-    assert_int_equal(cfg_save(), SUP_OK);
+    assert_int_equal(cfg_save(), FW_OK);
     uint32_t r[1 + CFG_STORE_MAX_WORDS];
     assert_int_equal(cfg_store_load(r, 1 + CFG_STORE_MAX_WORDS), 1 + CFG_COUNT);
     boot(true);
@@ -381,12 +381,12 @@ static void test_config_save_needs_outputs_off(void **unused)
 {
     (void)unused;
     boot(false);
-    assert_int_equal(sup_set_drive(1000, 20000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive(1000, 20000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     unsigned erases = g_hw.nvm_erases;
-    assert_int_equal(cfg_save(), SUP_REJ_WRONG_STATE);
+    assert_int_equal(cfg_save(), FW_WRONG_STATE);
     assert_int_equal(g_hw.nvm_erases, erases);
-    assert_int_equal(sup_enable(false), SUP_OK);
+    assert_int_equal(sup_enable(false), FW_OK);
 }
 
 int main(void)

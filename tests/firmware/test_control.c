@@ -57,8 +57,8 @@ static void boot(const char *plant_params, int sensor, uint32_t tick_hz, double 
 static void start(double volts, double hz, double ramp_ms)
 {
     assert_int_equal(sup_set_drive((uint32_t)lround(volts * 10), (uint32_t)lround(hz * 100), (uint32_t)lround(ramp_ms)),
-                     SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+                     FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
 }
 
 static uint64_t ticks_of(double seconds)
@@ -294,10 +294,10 @@ static void test_speed_transients(void **unused)
     sup_status st;
     for (int ms = 0; ms < 3000; ms += 50) {
         if (ms == 1000) {
-            assert_int_equal(sup_set_drive(1500, 25000, 500), SUP_OK); /* down over 0.5 s */
+            assert_int_equal(sup_set_drive(1500, 25000, 500), FW_OK); /* down over 0.5 s */
         }
         if (ms == 2000) {
-            assert_int_equal(sup_set_drive(1800, 27000, 0), SUP_OK); /* frequency up at the slew limit */
+            assert_int_equal(sup_set_drive(1800, 27000, 0), FW_OK); /* frequency up at the slew limit */
         }
         run_s(0.050);
         sup_get_status(&st);
@@ -470,13 +470,13 @@ static void test_beams_identical(void **unused)
     uint64_t n = 0;
     for (int step = 0; step < 4; step++) {
         if (step == 1) {
-            assert_int_equal(sup_set_drive(120, 21000, 0), SUP_OK);
+            assert_int_equal(sup_set_drive(120, 21000, 0), FW_OK);
         }
         if (step == 2) {
-            assert_int_equal(sup_set_drive(2300, 30000, 50), SUP_OK);
+            assert_int_equal(sup_set_drive(2300, 30000, 50), FW_OK);
         }
         if (step == 3) {
-            assert_int_equal(sup_enable(false), SUP_OK);
+            assert_int_equal(sup_enable(false), FW_OK);
         }
         for (uint64_t k = 0; k < ticks_of(0.3); k++) {
             sim_run(1);
@@ -503,7 +503,7 @@ static void test_phase_continuity(void **unused)
     boot(NULL, 0, 40000, 1);
     start(200, 200, 0);
     run_until_running(1.0);
-    assert_int_equal(sup_set_drive(2000, 26000, 0), SUP_OK); /* 200 -> 260 Hz at the slew limit */
+    assert_int_equal(sup_set_drive(2000, 26000, 0), FW_OK); /* 200 -> 260 Hz at the slew limit */
     const drive_state *d = &control()->drive;
     uint32_t phase = d->phase, inc = d->inc;
     double prev_v = NAN, worst_ratio = 0;
@@ -541,8 +541,8 @@ static void test_ramps_within_slew(void **unused)
 {
     (void)unused;
     boot(NULL, 0, 40000, 1);
-    assert_int_equal(cfg_set(CFG_SLEW_V_PER_S, 500), SUP_OK);
-    assert_int_equal(cfg_set(CFG_SLEW_HZ_PER_S, 100), SUP_OK);
+    assert_int_equal(cfg_set(CFG_SLEW_V_PER_S, 500), FW_OK);
+    assert_int_equal(cfg_set(CFG_SLEW_HZ_PER_S, 100), FW_OK);
     start(200, 200, 0);
     const drive_state *d = &control()->drive;
     double tick = 1.0 / control()->c->tick_hz;
@@ -552,10 +552,10 @@ static void test_ramps_within_slew(void **unused)
     double t0 = sim_time();
     for (uint64_t k = 0; k < ticks_of(2.6); k++) {
         if (k == ticks_of(0.6)) {
-            assert_int_equal(sup_set_drive(2000, 25000, 0), SUP_OK); /* +50 Hz at 100 Hz/s: 0.5 s */
+            assert_int_equal(sup_set_drive(2000, 25000, 0), FW_OK); /* +50 Hz at 100 Hz/s: 0.5 s */
         }
         if (k == ticks_of(1.3)) {
-            assert_int_equal(sup_set_drive(1000, 25000, 1000), SUP_OK); /* -100 V over 1 s (slew allows 0.2 s) */
+            assert_int_equal(sup_set_drive(1000, 25000, 1000), FW_OK); /* -100 V over 1 s (slew allows 0.2 s) */
         }
         sim_run(1);
         double v = d->amp / 1024.0 / 1000.0;
@@ -587,8 +587,8 @@ static void test_bus_sag_compensated(void **unused)
 {
     (void)unused;
     boot(NULL, 0, 40000, 1);
-    assert_int_equal(cfg_set(CFG_VMAX_DV, 2000), SUP_OK); /* Vmax may not exceed the bus minimum */
-    assert_int_equal(cfg_set(CFG_VBUS_MIN_DV, 2200), SUP_OK);
+    assert_int_equal(cfg_set(CFG_VMAX_DV, 2000), FW_OK); /* Vmax may not exceed the bus minimum */
+    assert_int_equal(cfg_set(CFG_VBUS_MIN_DV, 2200), FW_OK);
     start(150, 250, 0);
     run_until_running(1.0);
     run_s(0.1);
@@ -654,15 +654,15 @@ static int send_bad_commands(void)
 {
     static const struct {
         uint32_t v, f, r;
-        sup_reject want;
+        fw_status want;
     } bad[] = {
-        {2501, 25000, 0, SUP_REJ_OUT_OF_RANGE},     /* over Vmax */
-        {1500, 5999, 0, SUP_REJ_OUT_OF_RANGE},      /* under f_min */
-        {1500, 40001, 0, SUP_REJ_OUT_OF_RANGE},     /* over f_max */
-        {1500, 32000, 0, SUP_REJ_NEAR_RESONANCE},   /* at the resonance guard */
-        {1500, 33000, 0, SUP_REJ_NEAR_RESONANCE},   /* at the resonance */
-        {1500, 25000, 60001, SUP_REJ_OUT_OF_RANGE}, /* ramp too long */
-        {UINT32_MAX, UINT32_MAX, UINT32_MAX, SUP_REJ_OUT_OF_RANGE},
+        {2501, 25000, 0, FW_OUT_OF_RANGE},     /* over Vmax */
+        {1500, 5999, 0, FW_OUT_OF_RANGE},      /* under f_min */
+        {1500, 40001, 0, FW_OUT_OF_RANGE},     /* over f_max */
+        {1500, 32000, 0, FW_NEAR_RESONANCE},   /* at the resonance guard */
+        {1500, 33000, 0, FW_NEAR_RESONANCE},   /* at the resonance */
+        {1500, 25000, 60001, FW_OUT_OF_RANGE}, /* ramp too long */
+        {UINT32_MAX, UINT32_MAX, UINT32_MAX, FW_OUT_OF_RANGE},
     };
     snapshot a, b;
     int n = 0;
@@ -677,13 +677,13 @@ static int send_bad_commands(void)
     static const struct {
         uint32_t idx;
         int32_t value;
-        sup_reject want;
+        fw_status want;
     } cfg[] = {
-        {CFG_VMAX_DV, 1000, SUP_REJ_WRONG_STATE},   /* below the running 150 V */
-        {CFG_FMAX_CHZ, 20000, SUP_REJ_WRONG_STATE}, /* below the running 250 Hz */
-        {CFG_FMIN_CHZ, 26000, SUP_REJ_WRONG_STATE}, {CFG_RES_GUARD_PERMILLE, 700, SUP_REJ_WRONG_STATE},
-        {CFG_VMAX_DV, -1, SUP_REJ_OUT_OF_RANGE},    {CFG_SLEW_V_PER_S, 0, SUP_REJ_OUT_OF_RANGE},
-        {CFG_SENSOR_MODE, 2, SUP_REJ_OUT_OF_RANGE}, {CFG_COUNT, 0, SUP_REJ_UNKNOWN_COMMAND},
+        {CFG_VMAX_DV, 1000, FW_WRONG_STATE},   /* below the running 150 V */
+        {CFG_FMAX_CHZ, 20000, FW_WRONG_STATE}, /* below the running 250 Hz */
+        {CFG_FMIN_CHZ, 26000, FW_WRONG_STATE}, {CFG_RES_GUARD_PERMILLE, 700, FW_WRONG_STATE},
+        {CFG_VMAX_DV, -1, FW_OUT_OF_RANGE},    {CFG_SLEW_V_PER_S, 0, FW_OUT_OF_RANGE},
+        {CFG_SENSOR_MODE, 2, FW_OUT_OF_RANGE}, {CFG_COUNT, 0, FW_UNKNOWN_COMMAND},
     };
     for (size_t i = 0; i < sizeof cfg / sizeof cfg[0]; i++) {
         snap(&a);
@@ -693,7 +693,7 @@ static int send_bad_commands(void)
         n++;
     }
     snap(&a);
-    assert_int_equal(cfg_save(), SUP_REJ_WRONG_STATE); /* flash writes only with the outputs off */
+    assert_int_equal(cfg_save(), FW_WRONG_STATE); /* flash writes only with the outputs off */
     snap(&b);
     assert_same(&a, &b);
     return n + 1;
@@ -704,7 +704,7 @@ static int send_bad_commands(void)
 static void twin_run(bool with_bad, hal_pwm_duty *rec, size_t n, int *sent)
 {
     boot(NULL, 0, 40000, 1);
-    assert_int_equal(cfg_set(CFG_FMAX_CHZ, 40000), SUP_OK);
+    assert_int_equal(cfg_set(CFG_FMAX_CHZ, 40000), FW_OK);
     start(150, 250, 0);
     for (size_t k = 0; k < n; k++) {
         if (with_bad && k == (size_t)ticks_of(0.4)) {
@@ -745,7 +745,7 @@ static void test_rejects_by_state(void **unused)
     boot(NULL, 0, 40000, 1);
     snapshot a, b;
     snap(&a);
-    assert_int_equal(sup_enable(true), SUP_REJ_NO_SETPOINT);
+    assert_int_equal(sup_enable(true), FW_NO_SETPOINT);
     snap(&b);
     assert_same(&a, &b);
     start(100, 200, 0);
@@ -756,8 +756,8 @@ static void test_rejects_by_state(void **unused)
     sim_run(10);
     snap(&a);
     assert_int_equal(a.st.state, SUP_FAULT);
-    assert_int_equal(sup_set_drive(1000, 20000, 0), SUP_REJ_FAULT_ACTIVE);
-    assert_int_equal(sup_enable(true), SUP_REJ_FAULT_ACTIVE);
+    assert_int_equal(sup_set_drive(1000, 20000, 0), FW_FAULT_ACTIVE);
+    assert_int_equal(sup_enable(true), FW_FAULT_ACTIVE);
     snap(&b);
     assert_same(&a, &b);
     printf("  Enable without a setpoint: no-setpoint; SetDrive and Enable in FAULT: fault-active; nothing changed\n");
@@ -830,13 +830,13 @@ static void test_faults_off_within_one_tick(void **unused)
         sim_run(ticks_of(0.05));
         sup_get_status(&st);
         assert_int_equal(st.state, SUP_FAULT);
-        assert_int_equal(sup_enable(true), SUP_REJ_FAULT_ACTIVE);
+        assert_int_equal(sup_enable(true), FW_FAULT_ACTIVE);
         /* clear: IDLE, then it runs again */
-        assert_int_equal(sup_clear_faults(), SUP_OK);
+        assert_int_equal(sup_clear_faults(), FW_OK);
         sup_get_status(&st);
         assert_int_equal(st.state, SUP_IDLE);
         assert_int_equal(st.faults & SUP_FAULT_LATCHING, 0);
-        assert_int_equal(sup_enable(true), SUP_OK);
+        assert_int_equal(sup_enable(true), FW_OK);
         run_s(0.3);
         sup_get_status(&st);
         assert_int_equal(st.state, SUP_RUNNING);
@@ -854,13 +854,13 @@ static void test_clear_refused_while_active(void **unused)
     run_s(0.1);
     sim_set_bus_sag(0.3);
     sim_run(5);
-    assert_int_equal(sup_clear_faults(), SUP_REJ_FAULT_ACTIVE);
+    assert_int_equal(sup_clear_faults(), FW_FAULT_ACTIVE);
     sup_status st;
     sup_get_status(&st);
     assert_int_equal(st.state, SUP_FAULT);
     sim_set_bus_sag(0);
     sim_run(40);
-    assert_int_equal(sup_clear_faults(), SUP_OK);
+    assert_int_equal(sup_clear_faults(), FW_OK);
     sup_get_status(&st);
     assert_int_equal(st.state, SUP_IDLE);
     printf("  clear while the bus is still low: fault-active; after it recovers: idle\n");
@@ -873,7 +873,7 @@ static void test_stop_ramps_down(void **unused)
     boot(NULL, 0, 40000, 1);
     start(200, 250, 0);
     run_until_running(1.0);
-    assert_int_equal(sup_enable(false), SUP_OK);
+    assert_int_equal(sup_enable(false), FW_OK);
     double t0 = sim_time();
     sup_status st;
     do {

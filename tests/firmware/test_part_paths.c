@@ -54,8 +54,8 @@ static double table_mm_s(void)
 static void steady(double v, double f, double *true_mm_s, double *est_mm_s)
 {
     boot();
-    assert_int_equal(sup_set_drive((uint32_t)lround(v * 10), (uint32_t)lround(f * 100), 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive((uint32_t)lround(v * 10), (uint32_t)lround(f * 100), 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     run_s(3.0);
     sim_figures fg;
     sim_figures_over(1.0, &fg);
@@ -97,10 +97,10 @@ static void test_issue_paths(void **unused)
     for (size_t r = 0; r < 2; r++) {
         for (size_t i = 0; i < 3; i++) {
             boot();
-            assert_int_equal(sup_set_drive(2000, 26000, 0), SUP_OK);
-            assert_int_equal(sup_enable(true), SUP_OK);
+            assert_int_equal(sup_set_drive(2000, 26000, 0), FW_OK);
+            assert_int_equal(sup_enable(true), FW_OK);
             run_s(1.0);
-            assert_int_equal(sup_set_drive((uint32_t)lround(volts[i] * 10), 25000, ramps[r]), SUP_OK);
+            assert_int_equal(sup_set_drive((uint32_t)lround(volts[i] * 10), 25000, ramps[r]), FW_OK);
             run_s(3.0);
             sim_figures fg;
             sim_figures_over(1.0, &fg);

@@ -133,9 +133,9 @@ static double hold_worst(double target, double s, double *mean)
 static void check_speed(const char *plant_params, const char *name)
 {
     boot_fw(plant_params, 1, plant_params);
-    assert_int_equal(regulator_set_speed(1000, 25000, 0), SUP_OK);
+    assert_int_equal(regulator_set_speed(1000, 25000, 0), FW_OK);
     assert_int_equal(reg().mode, REG_SPEED);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     double t = reach(10.0, 0.05, 1.0);
     double mean;
     double worst = hold_worst(10.0, 1.0, &mean);
@@ -200,8 +200,8 @@ static void test_speed_280(void **state)
      * a sensor gain error: sensor-fault, and the loop drops to open loop,
      * voltage held, flagged (never a closed loop on a sensor in doubt) */
     boot(RES280, 1);
-    assert_int_equal(regulator_set_speed(1000, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(regulator_set_speed(1000, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     run_s(1.0);
     sup_status st = status();
     printf("  280 Hz plant, stock coefficients: faults 0x%04x, loop mode %d, flags 0x%x, %.1f V\n", st.faults,
@@ -214,8 +214,8 @@ static void test_speed_280(void **state)
 static void check_amplitude(const char *plant_params, const char *name)
 {
     boot_fw(plant_params, 1, plant_params);
-    assert_int_equal(regulator_set_amplitude(2000, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(regulator_set_amplitude(2000, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     run_s(1.0);
     double worst = 0;
     for (int i = 0; i < 5; i++) {
@@ -247,9 +247,9 @@ static void test_saturated_and_windup(void **state)
 {
     (void)state;
     boot(NULL, 1);
-    assert_int_equal(cfg_set(CFG_VMAX_DV, 1400), SUP_OK); /* 140 V: 10 mm/s needs 157 V */
-    assert_int_equal(regulator_set_speed(1000, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(cfg_set(CFG_VMAX_DV, 1400), FW_OK); /* 140 V: 10 mm/s needs 157 V */
+    assert_int_equal(regulator_set_speed(1000, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     uint32_t vmax_seen = 0;
     for (int i = 0; i < 100; i++) {
         run_s(0.01);
@@ -263,7 +263,7 @@ static void test_saturated_and_windup(void **state)
     assert_true(vmax_seen <= 1400);
     assert_true(rg.flags & REG_FLAG_SATURATED);
     /* lowered to 1 mm/s (140 V gives 1.83 mm/s): the integrator was not wound up */
-    assert_int_equal(regulator_set_speed(100, 25000, 0), SUP_OK);
+    assert_int_equal(regulator_set_speed(100, 25000, 0), FW_OK);
     uint32_t target = reg().target_cum, peak = 0;
     for (int i = 0; i < 1000; i++) {
         run_s(0.001);
@@ -287,8 +287,8 @@ static void test_refusals(void **state)
 {
     (void)state;
     boot(NULL, 1);
-    assert_int_equal(sup_set_drive(1500, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive(1500, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     run_s(0.3);
     sup_status before = status();
     const fw_coeffs *c = control()->c;
@@ -298,14 +298,14 @@ static void test_refusals(void **state)
     assert_true(regulator_amp_for_speed(c, 1000, 25000, &a));
     printf("  10 mm/s at 250 Hz needs %.3f um (feeder-model: 150 V gives 16.87 um / 6.85 mm/s)\n", a / 100.0);
     assert_true(a > 1687 && a < 2000);
-    assert_int_equal(regulator_set_speed(0, 25000, 0), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(regulator_set_speed(60000, 25000, 0), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(regulator_set_amplitude(0, 25000, 0), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(regulator_set_amplitude(10001, 25000, 0), SUP_REJ_OUT_OF_RANGE); /* amp_max_cum 100 um */
-    assert_int_equal(regulator_set_speed(1000, 32000, 0), SUP_REJ_OUT_OF_RANGE);      /* above f_max */
-    assert_int_equal(regulator_set_speed(1000, 5000, 0), SUP_REJ_OUT_OF_RANGE);       /* below f_min */
-    assert_int_equal(cfg_set(CFG_FMAX_CHZ, 35000), SUP_OK);
-    assert_int_equal(regulator_set_speed(1000, 31500, 0), SUP_REJ_NEAR_RESONANCE);
+    assert_int_equal(regulator_set_speed(0, 25000, 0), FW_OUT_OF_RANGE);
+    assert_int_equal(regulator_set_speed(60000, 25000, 0), FW_OUT_OF_RANGE);
+    assert_int_equal(regulator_set_amplitude(0, 25000, 0), FW_OUT_OF_RANGE);
+    assert_int_equal(regulator_set_amplitude(10001, 25000, 0), FW_OUT_OF_RANGE); /* amp_max_cum 100 um */
+    assert_int_equal(regulator_set_speed(1000, 32000, 0), FW_OUT_OF_RANGE);      /* above f_max */
+    assert_int_equal(regulator_set_speed(1000, 5000, 0), FW_OUT_OF_RANGE);       /* below f_min */
+    assert_int_equal(cfg_set(CFG_FMAX_CHZ, 35000), FW_OK);
+    assert_int_equal(regulator_set_speed(1000, 31500, 0), FW_NEAR_RESONANCE);
     run_s(0.01);
     sup_status after = status();
     assert_int_equal(after.target_voltage_dV, before.target_voltage_dV);
@@ -313,10 +313,10 @@ static void test_refusals(void **state)
     assert_int_equal(reg().mode, REG_OPEN_LOOP);
     /* no accelerometer: refused */
     boot(NULL, 0);
-    assert_int_equal(regulator_set_speed(1000, 25000, 0), SUP_REJ_WRONG_STATE);
-    assert_int_equal(regulator_set_amplitude(2000, 25000, 0), SUP_REJ_WRONG_STATE);
+    assert_int_equal(regulator_set_speed(1000, 25000, 0), FW_WRONG_STATE);
+    assert_int_equal(regulator_set_amplitude(2000, 25000, 0), FW_WRONG_STATE);
     assert_int_equal(reg().mode, REG_OPEN_LOOP);
-    assert_int_equal(sup_enable(true), SUP_REJ_NO_SETPOINT); /* nothing was set */
+    assert_int_equal(sup_enable(true), FW_NO_SETPOINT); /* nothing was set */
     printf("  refused: speed 0, 600 mm/s, amplitude 0 and 100.01 um, f over f_max / under f_min, at the guard, "
            "no sensor; nothing changed\n");
 }
@@ -325,12 +325,12 @@ static void test_fallback_and_setdrive(void **state)
 {
     (void)state;
     boot(NULL, 1);
-    assert_int_equal(regulator_set_amplitude(2000, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(regulator_set_amplitude(2000, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     run_s(0.8);
     uint32_t v = status().voltage_dV;
     /* the sensor switched off mid-run: open loop, the voltage held */
-    assert_int_equal(cfg_set(CFG_SENSOR_MODE, 0), SUP_OK);
+    assert_int_equal(cfg_set(CFG_SENSOR_MODE, 0), FW_OK);
     run_s(0.3);
     reg_status rg = reg();
     printf("  sensor off mid-run: mode %d, flags 0x%x, %.1f V before, %.1f V after\n", rg.mode, rg.flags, v / 10.0,
@@ -340,28 +340,28 @@ static void test_fallback_and_setdrive(void **state)
     assert_true(abs((int)status().voltage_dV - (int)v) <= 5);
     assert_int_equal(status().state, SUP_RUNNING);
     /* back on: a new SetAmplitude, then SetDrive returns to open loop */
-    assert_int_equal(cfg_set(CFG_SENSOR_MODE, 1), SUP_OK);
-    assert_int_equal(regulator_set_amplitude(1500, 25000, 0), SUP_OK);
+    assert_int_equal(cfg_set(CFG_SENSOR_MODE, 1), FW_OK);
+    assert_int_equal(regulator_set_amplitude(1500, 25000, 0), FW_OK);
     run_s(0.5);
     assert_int_equal(reg().mode, REG_AMPLITUDE);
     regulator_stop(); /* what the SetDrive handler does */
-    assert_int_equal(sup_set_drive(1000, 25000, 0), SUP_OK);
+    assert_int_equal(sup_set_drive(1000, 25000, 0), FW_OK);
     run_s(0.5);
     printf("  SetDrive 100 V: mode %d, %.1f V\n", reg().mode, status().voltage_dV / 10.0);
     assert_int_equal(reg().mode, REG_OPEN_LOOP);
     assert_int_equal(status().voltage_dV, 1000);
     /* a caller of sup_set_drive that is not the protocol (a sweep) at
      * another frequency: the loop lets go */
-    assert_int_equal(regulator_set_amplitude(1500, 25000, 0), SUP_OK);
+    assert_int_equal(regulator_set_amplitude(1500, 25000, 0), FW_OK);
     run_s(0.2);
     assert_int_equal(reg().mode, REG_AMPLITUDE);
-    assert_int_equal(sup_set_drive(800, 24000, 0), SUP_OK);
+    assert_int_equal(sup_set_drive(800, 24000, 0), FW_OK);
     run_s(0.3);
     assert_int_equal(reg().mode, REG_OPEN_LOOP);
     assert_int_equal(status().voltage_dV, 800);
     /* a stop ends the loop too */
-    assert_int_equal(regulator_set_amplitude(1500, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(false), SUP_OK);
+    assert_int_equal(regulator_set_amplitude(1500, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(false), FW_OK);
     run_s(0.5);
     assert_int_equal(status().state, SUP_IDLE);
     assert_int_equal(reg().mode, REG_OPEN_LOOP);
@@ -383,8 +383,8 @@ static void test_dead_sensor(void **state)
         fprintf(stderr, "sim_init: %s\n", err);
         fail();
     }
-    assert_int_equal(regulator_set_speed(1000, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(regulator_set_speed(1000, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     uint32_t vmax_seen = 0;
     for (int i = 0; i < 100; i++) {
         run_s(0.01);
@@ -426,8 +426,8 @@ static void test_tick_interleavings(void **state)
 {
     (void)state;
     boot(NULL, 1);
-    assert_int_equal(cfg_set(CFG_CMD_TIMEOUT_MS, 0), SUP_OK);
-    assert_int_equal(cfg_set(CFG_VMAX_DV, 2000), SUP_OK);
+    assert_int_equal(cfg_set(CFG_CMD_TIMEOUT_MS, 0), FW_OK);
+    assert_int_equal(cfg_set(CFG_VMAX_DV, 2000), FW_OK);
     int32_t vmax_amp = (int32_t)(2000 * 100) << DRIVE_AMP_SHIFT;
     g_hw.irq_hook = tick_hook;
     static const char *const names[4] = {"SetSpeed", "SetAmplitude", "regulator_poll", "resonance_poll"};

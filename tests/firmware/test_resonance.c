@@ -106,8 +106,8 @@ static resonance_state tracked(void)
 static void start(double volts, double hz, double ramp_ms)
 {
     assert_int_equal(sup_set_drive((uint32_t)lround(volts * 10), (uint32_t)lround(hz * 100), (uint32_t)lround(ramp_ms)),
-                     SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+                     FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
 }
 
 static void check_tracks(const char *plant_params, const char *name, double volts)
@@ -161,7 +161,7 @@ static void test_ramp_stops_at_tracked_guard(void **state)
     start(60, 250, 0);
     run_s(0.02); /* not valid yet: the set's 330 Hz guards, 282 Hz passes */
     assert_false(tracked().valid);
-    assert_int_equal(sup_set_drive(600, 28200, 3000), SUP_OK);
+    assert_int_equal(sup_set_drive(600, 28200, 3000), FW_OK);
     double fmax = 0;
     bool flagged = false;
     for (int i = 0; i < 400; i++) {
@@ -191,9 +191,9 @@ static void test_ramp_stops_at_tracked_guard(void **state)
     assert_true(st.freq_cHz / 100.0 > guard - 1.0); /* and it got there */
     /* now valid: a SetDrive at the real resonance, or above the guard, is refused and changes nothing */
     uint32_t v = st.target_voltage_dV;
-    assert_int_equal(sup_set_drive(600, 28200, 0), SUP_REJ_NEAR_RESONANCE);
-    assert_int_equal(sup_set_drive(600, (uint32_t)lround(guard * 100) + 20, 0), SUP_REJ_NEAR_RESONANCE);
-    assert_int_equal(sup_set_drive(600, 25000, 500), SUP_OK);
+    assert_int_equal(sup_set_drive(600, 28200, 0), FW_NEAR_RESONANCE);
+    assert_int_equal(sup_set_drive(600, (uint32_t)lround(guard * 100) + 20, 0), FW_NEAR_RESONANCE);
+    assert_int_equal(sup_set_drive(600, 25000, 500), FW_OK);
     sup_get_status(&st);
     assert_int_equal(st.target_freq_cHz, 25000);
     (void)v;

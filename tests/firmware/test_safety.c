@@ -70,8 +70,8 @@ static uint64_t ticks_of(double seconds)
 static void start(double volts, double hz, double ramp_ms)
 {
     assert_int_equal(sup_set_drive((uint32_t)lround(volts * 10), (uint32_t)lround(hz * 100), (uint32_t)lround(ramp_ms)),
-                     SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+                     FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
 }
 
 static sup_status status(void)
@@ -113,27 +113,27 @@ static void test_limits_beyond_adc_refused(void **unused)
     static const struct {
         cfg_index i;
         int32_t v;
-        sup_reject want;
+        fw_status want;
         const char *why;
     } cases[] = {
-        {CFG_IMAX_MA, 2000, SUP_REJ_OUT_OF_RANGE, "2 A: beyond the +-1.65 A the ADC measures"},
-        {CFG_IMAX_MA, 1650, SUP_REJ_OUT_OF_RANGE, "1.65 A: the rail itself"},
-        {CFG_IMAX_MA, 1649, SUP_OK, "1.649 A: one count inside"},
-        {CFG_VBUS_MAX_DV, 3400, SUP_REJ_OUT_OF_RANGE, "340 V: beyond the 333 V full scale"},
-        {CFG_VBUS_MAX_DV, 3333, SUP_REJ_OUT_OF_RANGE, "333.3 V: the rail"},
-        {CFG_VBUS_MAX_DV, 3332, SUP_OK, "333.2 V: one count inside"},
-        {CFG_VBUS_MIN_DV, 0, SUP_REJ_OUT_OF_RANGE, "0 V: a reading of 0 would not be under-voltage"},
+        {CFG_IMAX_MA, 2000, FW_OUT_OF_RANGE, "2 A: beyond the +-1.65 A the ADC measures"},
+        {CFG_IMAX_MA, 1650, FW_OUT_OF_RANGE, "1.65 A: the rail itself"},
+        {CFG_IMAX_MA, 1649, FW_OK, "1.649 A: one count inside"},
+        {CFG_VBUS_MAX_DV, 3400, FW_OUT_OF_RANGE, "340 V: beyond the 333 V full scale"},
+        {CFG_VBUS_MAX_DV, 3333, FW_OUT_OF_RANGE, "333.3 V: the rail"},
+        {CFG_VBUS_MAX_DV, 3332, FW_OK, "333.2 V: one count inside"},
+        {CFG_VBUS_MIN_DV, 0, FW_OUT_OF_RANGE, "0 V: a reading of 0 would not be under-voltage"},
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         int32_t before = cfg_get(cases[k].i);
-        sup_reject r = cfg_set(cases[k].i, cases[k].v);
+        fw_status r = cfg_set(cases[k].i, cases[k].v);
         printf("  %-16s %5d: %-13s (%s)\n", cfg_describe(cases[k].i)->name, cases[k].v,
-               r == SUP_OK ? "accepted" : "out-of-range", cases[k].why);
+               r == FW_OK ? "accepted" : "out-of-range", cases[k].why);
         assert_int_equal(r, cases[k].want);
-        if (r != SUP_OK) {
+        if (r != FW_OK) {
             assert_int_equal(cfg_get(cases[k].i), before);
         } else {
-            assert_int_equal(cfg_set(cases[k].i, before), SUP_OK);
+            assert_int_equal(cfg_set(cases[k].i, before), FW_OK);
         }
     }
 }
@@ -293,7 +293,7 @@ static void test_no_enable_before_settled(void **unused)
 {
     (void)unused;
     boot();
-    assert_int_equal(sup_set_drive(1500, 25000, 0), SUP_OK);
+    assert_int_equal(sup_set_drive(1500, 25000, 0), FW_OK);
     sim_set_bus_sag(1.0); /* the bus gone */
     sim_run(400);
     sim_set_bus_sag(0);
@@ -303,7 +303,7 @@ static void test_no_enable_before_settled(void **unused)
         sup_clear_faults();
         uint16_t c = g_hw.adc.vbus;
         double e = recip_error(&control()->drive, c);
-        if (sup_enable(true) == SUP_OK) {
+        if (sup_enable(true) == FW_OK) {
             printf("  bus 0 -> 300 V: Enable refused %d times, accepted after %d ticks with the reciprocal "
                    "%.4f %% off\n",
                    refused, ticks + 1, 100 * e);
@@ -398,8 +398,8 @@ static void test_tick_interleavings(void **unused)
 {
     (void)unused;
     boot();
-    assert_int_equal(cfg_set(CFG_SLEW_V_PER_S, 100000), SUP_OK); /* short ramps: states change within ticks */
-    assert_int_equal(cfg_set(CFG_CMD_TIMEOUT_MS, 0), SUP_OK);
+    assert_int_equal(cfg_set(CFG_SLEW_V_PER_S, 100000), FW_OK); /* short ramps: states change within ticks */
+    assert_int_equal(cfg_set(CFG_CMD_TIMEOUT_MS, 0), FW_OK);
     g_hw.irq_hook = tick_hook;
     for (int cmd = 0; cmd < CMD_N; cmd++) {
         unsigned seen[5] = {0};
@@ -458,14 +458,14 @@ static void test_keepalive_does_not_stretch_ramp(void **unused)
 {
     (void)unused;
     boot();
-    assert_int_equal(cfg_set(CFG_CMD_TIMEOUT_MS, 0), SUP_OK);
+    assert_int_equal(cfg_set(CFG_CMD_TIMEOUT_MS, 0), FW_OK);
     start(100, 250, 1000);
     double t0 = sim_time(), t_run = -1;
     uint64_t every = ticks_of(0.3);
     for (uint64_t k = 1; k <= ticks_of(2.0); k++) {
         sim_run(1);
         if (k % every == 0) {
-            assert_int_equal(sup_set_drive(1000, 25000, 1000), SUP_OK); /* the keep-alive */
+            assert_int_equal(sup_set_drive(1000, 25000, 1000), FW_OK); /* the keep-alive */
         }
         if (t_run < 0 && status().state == SUP_RUNNING) {
             t_run = sim_time() - t0;
@@ -476,7 +476,7 @@ static void test_keepalive_does_not_stretch_ramp(void **unused)
     assert_int_equal(st.state, SUP_RUNNING);
     assert_true(fabs(t_run - 1.0) < 2.0 / control()->c->tick_hz);
     /* a new target ramps from the present value over the time given */
-    assert_int_equal(sup_set_drive(2000, 25000, 500), SUP_OK);
+    assert_int_equal(sup_set_drive(2000, 25000, 500), FW_OK);
     t0 = sim_time();
     t_run = -1;
     for (uint64_t k = 1; k <= ticks_of(1.0) && t_run < 0; k++) {
@@ -505,12 +505,12 @@ static void test_sensor_state_reset(void **unused)
         /* it did learn the dead sensor, or (sensor_check.h) flagged it and
          * runs on the model */
         assert_true(k_dead < 0.9 || (status().faults & SUP_FLAG_SENSOR_FAULT));
-        assert_int_equal(sup_enable(false), SUP_OK);
+        assert_int_equal(sup_enable(false), FW_OK);
         sim_run(ticks_of(0.2));
         if (how == 0) {
-            assert_int_equal(cfg_set(CFG_SENSOR_MODE, 0), SUP_OK);
+            assert_int_equal(cfg_set(CFG_SENSOR_MODE, 0), FW_OK);
         } else {
-            assert_int_equal(sup_clear_faults(), SUP_OK);
+            assert_int_equal(sup_clear_faults(), FW_OK);
         }
         double k_after = control()->obs.kappa_r / 1073741824.0;
         assert_int_equal(control()->obs.kappa_r, 1 << 30);
@@ -538,7 +538,7 @@ static void test_motion_limit_heavier_plant(void **unused)
     double lim_um = cfg_describe(CFG_AMP_MAX_CUM)->dflt / 100.0;
     /* normal operation never reaches it: nominal plant, 250 V at the guard */
     boot_opts(NULL, 1, 0);
-    assert_int_equal(cfg_set(CFG_FMAX_CHZ, 31340), SUP_OK); /* up to the guard, 313.5 Hz */
+    assert_int_equal(cfg_set(CFG_FMAX_CHZ, 31340), FW_OK); /* up to the guard, 313.5 Hz */
     start(250, 313.4, 0);
     uint16_t flags = 0;
     for (int ms = 0; ms < 600; ms++) {
@@ -559,7 +559,7 @@ static void test_motion_limit_heavier_plant(void **unused)
      * held below 0.95 x 293.6 Hz (~74 um at 250 V, under the default 100 um
      * limit): the limit is lowered to 60 um to exercise it there */
     lim_um = 60;
-    assert_int_equal(cfg_set(CFG_AMP_MAX_CUM, 6000), SUP_OK);
+    assert_int_equal(cfg_set(CFG_AMP_MAX_CUM, 6000), FW_OK);
     start(250, 293.6, 0);
     double t_over = -1, peak = 0;
     flags = 0;

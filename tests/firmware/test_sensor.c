@@ -63,8 +63,8 @@ static void boot(const char *plant_params, int sensor, double noise_lsb)
 
 static void start(double volts, double hz)
 {
-    assert_int_equal(sup_set_drive((uint32_t)lround(volts * 10), (uint32_t)lround(hz * 100), 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive((uint32_t)lround(volts * 10), (uint32_t)lround(hz * 100), 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
 }
 
 static void run_s(double seconds)
@@ -301,14 +301,14 @@ static void test_clear_needs_a_good_sensor(void **unused)
     assert_int_equal(control()->obs.kappa_r, 1 << 30);
     assert_int_equal(control()->obs.kappa_i, 0);
     /* a clear while the sensor is still wrong: the flag stays */
-    assert_int_equal(sup_clear_faults(), SUP_OK);
+    assert_int_equal(sup_clear_faults(), FW_OK);
     run_s(0.002);
     assert_true(sensor_fault());
     /* the sensor right again, but cleared before it has been seen right
      * for long enough: still flagged */
     assert_int_equal(inject("ok", 0, 0, 0), 0);
     run_s(0.05);
-    assert_int_equal(sup_clear_faults(), SUP_OK);
+    assert_int_equal(sup_clear_faults(), FW_OK);
     run_s(0.002);
     assert_true(sensor_fault());
     sup_status st;
@@ -317,7 +317,7 @@ static void test_clear_needs_a_good_sensor(void **unused)
     /* after a while of agreement a clear is accepted: the sensor corrects
      * the observer again, kappa from 1 */
     run_s(0.5);
-    assert_int_equal(sup_clear_faults(), SUP_OK);
+    assert_int_equal(sup_clear_faults(), FW_OK);
     run_s(0.002);
     assert_false(sensor_fault());
     sup_get_status(&st);
@@ -339,7 +339,7 @@ static void test_clear_resets_kappa(void **unused)
     run_s(1.0);
     double k = control()->obs.kappa_r * 0x1p-30;
     assert_true(fabs(k - 1) > 0.01);
-    assert_int_equal(sup_clear_faults(), SUP_OK);
+    assert_int_equal(sup_clear_faults(), FW_OK);
     int32_t at_clear = control()->obs.kappa_r;
     run_s(0.3);
     double again = control()->obs.kappa_r * 0x1p-30;
@@ -359,7 +359,7 @@ static void test_mode_change_resets_kappa(void **unused)
     run_s(1.0);
     double k = control()->obs.kappa_r * 0x1p-30;
     assert_true(fabs(k - 1) > 0.01);
-    assert_int_equal(cfg_set(CFG_SENSOR_MODE, 0), SUP_OK);
+    assert_int_equal(cfg_set(CFG_SENSOR_MODE, 0), FW_OK);
     run_s(0.002);
     printf("  kappa %.4f on the 5 %% stiffer plant; after sensor_mode 0: %.4f\n", k, control()->obs.kappa_r * 0x1p-30);
     assert_int_equal(control()->obs.kappa_r, 1 << 30);

@@ -136,7 +136,7 @@ static void take(seen *s)
     hal_can_frame f;
     while (sim_can_collect(&f)) {
         proto_msg m;
-        assert_int_equal(proto_decode(&f, &m), SUP_OK);
+        assert_int_equal(proto_decode(&f, &m), FW_OK);
         switch (m.cmd) {
         case PROTO_COMMAND_ACK:
             s->acks++;
@@ -215,7 +215,7 @@ static void test_codec_layout(void **unused)
     assert_int_equal(f.len, 8);
     static const uint8_t want_start[8] = {0x58, 0x4D, 0x78, 0xB4, 0x4A, 0x01, 30, 40};
     assert_memory_equal(f.data, want_start, 8);
-    assert_int_equal(proto_decode(&f, &d), SUP_OK);
+    assert_int_equal(proto_decode(&f, &d), FW_OK);
     assert_memory_equal(&d.u.sweep_start, &m.u.sweep_start, sizeof m.u.sweep_start);
 
     proto_msg p = {.cmd = PROTO_SWEEP_POINT, .node = NODE};
@@ -223,7 +223,7 @@ static void test_codec_layout(void **unused)
     assert_int_equal(proto_encode(&p, &f), 0);
     static const uint8_t want_point[8] = {0xE8, 0x80, 0xEF, 0xCD, 0xAB, 0xD8, 0xDC, 40};
     assert_memory_equal(f.data, want_point, 8);
-    assert_int_equal(proto_decode(&f, &d), SUP_OK);
+    assert_int_equal(proto_decode(&f, &d), FW_OK);
     assert_int_equal(d.u.sweep_point.gain_10u, 0xABCDEF);
     assert_int_equal(d.u.sweep_point.phase_cdeg, -9000);
     p.u.sweep_point.gain_10u = 0x1000000; /* beyond 24 bits: refused, frame untouched */
@@ -234,13 +234,13 @@ static void test_codec_layout(void **unused)
     assert_int_equal(proto_encode(&r, &f), 0);
     static const uint8_t want_res[8] = {2, 3, 0x60, 0x6D, 0xD2, 0x04, 81, 0x80};
     assert_memory_equal(f.data, want_res, 8);
-    assert_int_equal(proto_decode(&f, &d), SUP_OK);
+    assert_int_equal(proto_decode(&f, &d), FW_OK);
     assert_int_equal(d.u.sweep_result.cross_offset_dHz, -128);
     assert_int_equal(d.u.sweep_result.resonance_cHz, 28000);
     /* a SweepStart of 7 bytes */
     assert_int_equal(proto_encode(&m, &f), 0);
     f.len = 7;
-    assert_int_equal(proto_decode(&f, &d), SUP_REJ_BAD_LENGTH);
+    assert_int_equal(proto_decode(&f, &d), FW_BAD_LENGTH);
     printf("  SweepStart 0x08, SweepPoint 0x16, SweepResult 0x17: 8 bytes each, layouts as docs/protocol.md\n");
 }
 
@@ -377,7 +377,7 @@ static void test_sweep_on_plants(void **unused)
 
 /* ---- refusals ---- */
 
-static void expect_refused(const proto_msg *m, sup_reject why)
+static void expect_refused(const proto_msg *m, fw_status why)
 {
     sup_status before = status();
     seen s = command(m);
@@ -404,7 +404,7 @@ static void test_refusals(void **unused)
         sweep_msg(0, 0, 0, 0, 81),          /* 40.5 V, above sweep_vmax_dV (40 V) */
     };
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
-        expect_refused(&bad[k], SUP_REJ_OUT_OF_RANGE);
+        expect_refused(&bad[k], FW_OUT_OF_RANGE);
         expect_idle_and_unchanged();
     }
     /* a bad length */
@@ -417,16 +417,16 @@ static void test_refusals(void **unused)
     seen s = {0};
     take(&s);
     assert_int_equal(s.rejects, 1);
-    assert_int_equal(s.reject_reason, SUP_REJ_BAD_LENGTH);
+    assert_int_equal(s.reject_reason, FW_BAD_LENGTH);
     expect_idle_and_unchanged();
     printf("  refused out-of-range: F0 > F1, F0 < f_min, 2001 points, 2 points, 40.5 V; bad-length: 6 bytes\n");
 
     /* while running */
-    assert_int_equal(sup_set_drive(1500, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive(1500, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     run_ms(300);
     assert_int_equal(status().state, SUP_RUNNING);
-    expect_refused(&ok, SUP_REJ_WRONG_STATE);
+    expect_refused(&ok, FW_WRONG_STATE);
     assert_false(sweep_active());
     assert_int_equal(status().target_voltage_dV, 1500);
     sup_enable(false);
@@ -438,19 +438,19 @@ static void test_refusals(void **unused)
     s = command(&ok);
     assert_int_equal(s.acks, 1);
     run_ms(100);
-    expect_refused(&ok, SUP_REJ_WRONG_STATE);
+    expect_refused(&ok, FW_WRONG_STATE);
     proto_msg sd = {.cmd = PROTO_SET_DRIVE, .node = NODE};
     sd.u.set_drive = (proto_set_drive){1000, 20000, 0};
-    expect_refused(&sd, SUP_REJ_WRONG_STATE);
+    expect_refused(&sd, FW_WRONG_STATE);
     proto_msg en = enable(PROTO_RUN_START);
-    expect_refused(&en, SUP_REJ_WRONG_STATE);
+    expect_refused(&en, FW_WRONG_STATE);
     assert_true(sweep_active());
     s = (seen){0};
     run_sweep(&s, 5, true, NULL);
     assert_int_equal(s.result.status, SWEEP_DONE);
     expect_idle_and_unchanged();
     /* the user's setpoint is back: Enable runs 150 V / 250 Hz again */
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     run_ms(300);
     assert_int_equal(status().target_voltage_dV, 1500);
     assert_int_equal(status().target_freq_cHz, 25000);
@@ -461,20 +461,20 @@ static void test_refusals(void **unused)
 
     /* with a fault */
     sim_set_overcurrent(5.0);
-    assert_int_equal(sup_set_drive(500, 20000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive(500, 20000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     run_ms(5);
     assert_int_equal(status().state, SUP_FAULT);
     sim_set_overcurrent(0);
     run_ms(2);
-    expect_refused(&ok, SUP_REJ_FAULT_ACTIVE);
+    expect_refused(&ok, FW_FAULT_ACTIVE);
     assert_false(sweep_active());
     printf("  refused fault-active with a latched fault\n");
 
     /* without the sensor */
     boot_opts(NULL, 0, 0);
     run_ms(50);
-    expect_refused(&ok, SUP_REJ_NO_SENSOR);
+    expect_refused(&ok, FW_NO_SENSOR);
     expect_idle_and_unchanged();
     printf("  refused no-sensor with sensor_mode 0\n");
 }
@@ -542,25 +542,25 @@ static void test_aborts(void **unused)
     assert_int_equal(status().state, SUP_FAULT);
     sim_set_overcurrent(0);
     run_ms(2);
-    assert_int_equal(sup_clear_faults(), SUP_OK);
+    assert_int_equal(sup_clear_faults(), FW_OK);
 
     /* no keep-alive: the command timeout (1 s) ramps it down */
     abort_case(NULL, false, "host silent (timeout 1 s):", SWEEP_REASON_TIMEOUT);
     assert_int_equal(status().state, SUP_IDLE);
     assert_true(status().faults & SUP_FLAG_CMD_TIMEOUT);
-    assert_int_equal(sup_clear_faults(), SUP_OK);
+    assert_int_equal(sup_clear_faults(), FW_OK);
 
     /* the acceleration limit: 20 m/s^2, which the nominal beam passes
      * near its resonance at 20 V (34 m/s^2) */
-    assert_int_equal(cfg_set(CFG_ACCEL_MAX, 20), SUP_OK);
+    assert_int_equal(cfg_set(CFG_ACCEL_MAX, 20), FW_OK);
     abort_case(NULL, true, "accel_max_m_s2 20:", SWEEP_REASON_ACCEL_LIMIT);
     assert_int_equal(status().state, SUP_IDLE);
-    assert_int_equal(cfg_set(CFG_ACCEL_MAX, 400), SUP_OK);
+    assert_int_equal(cfg_set(CFG_ACCEL_MAX, 400), FW_OK);
 
     /* the sensor at its rail: a sensor of 100 counts per m/s^2 (configured
      * so) clips at 20 m/s^2 */
     boot_opts(NULL, 1, 100.0);
-    assert_int_equal(cfg_set(CFG_SENSOR_GAIN, 100000), SUP_OK);
+    assert_int_equal(cfg_set(CFG_SENSOR_GAIN, 100000), FW_OK);
     run_ms(50);
     abort_case(NULL, true, "sensor at its rail:", SWEEP_REASON_SENSOR);
     assert_int_equal(status().state, SUP_IDLE);
@@ -609,7 +609,7 @@ static void test_tick_inside_start(void **unused)
 {
     (void)unused;
     boot();
-    assert_int_equal(cfg_set(CFG_CMD_TIMEOUT_MS, 0), SUP_OK);
+    assert_int_equal(cfg_set(CFG_CMD_TIMEOUT_MS, 0), FW_OK);
     g_hw.irq_hook = tick_hook;
     unsigned accepted = 0, refused = 0;
     for (int it = 0; it < 400; it++) {
@@ -623,14 +623,14 @@ static void test_tick_inside_start(void **unused)
         }
         sweep_request q = {30000, 31000, 500, 5, 40};
         hook_on = true;
-        sup_reject r = sweep_start(&q);
+        fw_status r = sweep_start(&q);
         hook_on = false;
         sup_status st = status();
         bool on = g_hw.enabled;
         if (on && (st.state == SUP_FAULT || (st.faults & SUP_FAULT_LATCHING))) {
             fail_msg("iteration %d: outputs on with state %d, faults 0x%04x", it, st.state, st.faults);
         }
-        if (r == SUP_OK) {
+        if (r == FW_OK) {
             accepted++;
             assert_true(sweep_active());
             assert_true(st.state == SUP_RAMPING || st.state == SUP_RUNNING || st.state == SUP_FAULT);

@@ -36,8 +36,8 @@ static void boot_running(void)
     if (sim_init(&o, err, sizeof err)) {
         fail_msg("sim_init: %s", err);
     }
-    assert_int_equal(sup_set_drive(1500, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive(1500, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     sim_run(TICKS_PER_MS * 300);
     sup_status s;
     sup_get_status(&s);
@@ -111,7 +111,7 @@ static void test_main_loop_back_late_still_resets(void **unused)
     sim_run(TICKS_PER_MS * 10);
     assert_false(app_outputs_allowed());
     /* nothing turns the outputs on again before the reset */
-    assert_int_equal(sup_enable(false), SUP_OK);
+    assert_int_equal(sup_enable(false), FW_OK);
     sim_run(TICKS_PER_MS * 10);
     unsigned t = ms_until(&g_hw.wd_expired, true, 3000);
     printf("  main loop back after %u ms: watchdog expired %u ms later\n", (unsigned)APP_MAIN_LOOP_MAX_MS + 50, t + 20);

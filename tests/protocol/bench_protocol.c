@@ -170,7 +170,7 @@ int main(void)
                 int acked = 0;
                 while (sim_can_collect(&f)) {
                     proto_msg a;
-                    if (proto_decode(&f, &a) != SUP_OK) {
+                    if (proto_decode(&f, &a) != FW_OK) {
                         continue;
                     }
                     if (a.cmd == PROTO_COMMAND_ACK) {
@@ -190,7 +190,7 @@ int main(void)
             }
             while (sim_can_collect(&f)) {
                 proto_msg a;
-                if (proto_decode(&f, &a) != SUP_OK || a.cmd != PROTO_STATUS) {
+                if (proto_decode(&f, &a) != FW_OK || a.cmd != PROTO_STATUS) {
                     continue;
                 }
                 if (t_status < 0 && a.u.status.voltage_dV != v_now) {

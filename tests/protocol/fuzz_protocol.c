@@ -71,32 +71,32 @@ static struct {
     uint32_t len, at;
 } fs;
 
-static sup_reject fs_begin(uint32_t total_len, uint32_t total_crc32)
+static fw_status fs_begin(uint32_t total_len, uint32_t total_crc32)
 {
     (void)total_crc32;
     CHECK(!fs.open && total_len > 0 && total_len <= TRANSFER_MAX_BYTES);
     if (total_len > 4096) {
-        return SUP_REJ_OUT_OF_RANGE; /* a sink's own limit */
+        return FW_OUT_OF_RANGE; /* a sink's own limit */
     }
     fs.open = true;
     fs.len = total_len;
     fs.at = 0;
-    return SUP_OK;
+    return FW_OK;
 }
 
-static sup_reject fs_write(uint32_t offset, const uint8_t *data, uint32_t len)
+static fw_status fs_write(uint32_t offset, const uint8_t *data, uint32_t len)
 {
     (void)data;
     CHECK(fs.open && offset == fs.at && len > 0 && len <= fs.len - offset && offset % TRANSFER_BLOCK_BYTES == 0);
     fs.at += len;
-    return SUP_OK;
+    return FW_OK;
 }
 
-static sup_reject fs_commit(void)
+static fw_status fs_commit(void)
 {
     CHECK(fs.open && fs.at == fs.len);
     fs.open = false;
-    return SUP_OK;
+    return FW_OK;
 }
 
 static void fs_abort(void)
@@ -195,12 +195,12 @@ static void handle_checked(const hal_can_frame *f)
     hal_can_frame out;
     while (sim_can_collect(&out)) {
         proto_msg m;
-        CHECK(proto_decode(&out, &m) == SUP_OK);
+        CHECK(proto_decode(&out, &m) == FW_OK);
         CHECK(m.node == protocol_node());
         n++;
         if (m.cmd == PROTO_COMMAND_REJECT) {
             rejects++;
-            CHECK(m.u.answer.command == cmd && m.u.answer.reason != SUP_OK);
+            CHECK(m.u.answer.command == cmd && m.u.answer.reason != FW_OK);
         } else if (m.cmd == PROTO_HEARTBEAT) {
             hbs++;
         } else if (m.cmd == PROTO_STATUS) {

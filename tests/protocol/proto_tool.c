@@ -380,8 +380,8 @@ static void do_decode(char *args)
     }
     fr.len = (uint8_t)n;
     proto_msg m;
-    sup_reject r = proto_decode(&fr, &m);
-    if (r != SUP_OK) {
+    fw_status r = proto_decode(&fr, &m);
+    if (r != FW_OK) {
         printf("reject %d\n", (int)r);
         return;
     }

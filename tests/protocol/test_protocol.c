@@ -98,7 +98,7 @@ static int collect(proto_msg *out, int max)
     hal_can_frame f;
     while (sim_can_collect(&f)) {
         proto_msg m;
-        assert_int_equal(proto_decode(&f, &m), SUP_OK);
+        assert_int_equal(proto_decode(&f, &m), FW_OK);
         assert_int_equal(m.node, protocol_node());
         if (n < max) {
             out[n] = m;
@@ -577,7 +577,7 @@ static void test_codec_round_trips_every_message(void **state)
             for (int k = f.len; k < 8; k++) {
                 assert_int_equal(f.data[k], 0);
             }
-            assert_int_equal(proto_decode(&f, &back), SUP_OK);
+            assert_int_equal(proto_decode(&f, &back), FW_OK);
             assert_same_msg(&m, &back);
             assert_non_null(proto_cmd_name(ALL_CMDS[c]));
         }
@@ -607,7 +607,7 @@ static void test_codec_byte_layout(void **state)
     f = frame_of(&en);
     assert_int_equal(f.data[0], 0x06);
     proto_msg hb = {.cmd = PROTO_HEARTBEAT, .node = 2};
-    hb.u.heartbeat = (proto_heartbeat){SUP_RUNNING, 0x0150, SUP_REJ_NO_SETPOINT, 200};
+    hb.u.heartbeat = (proto_heartbeat){SUP_RUNNING, 0x0150, FW_NO_SETPOINT, 200};
     f = frame_of(&hb);
     const uint8_t want_hb[] = {2, 0x50, 0x01, 7, 200};
     assert_int_equal(f.id, 0x50);
@@ -624,14 +624,14 @@ static void test_codec_decode_errors(void **state)
         for (uint8_t len = 0; len <= 8; len++) {
             hal_can_frame g = f;
             g.len = len;
-            assert_int_equal(proto_decode(&g, &m), len == f.len ? SUP_OK : SUP_REJ_BAD_LENGTH);
+            assert_int_equal(proto_decode(&g, &m), len == f.len ? FW_OK : FW_BAD_LENGTH);
         }
         hal_can_frame r = f;
         r.flags = HAL_CAN_FLAG_RTR;
-        assert_int_equal(proto_decode(&r, &m), SUP_REJ_BAD_LENGTH);
+        assert_int_equal(proto_decode(&r, &m), FW_BAD_LENGTH);
         hal_can_frame e = f;
         e.flags = HAL_CAN_FLAG_EXT;
-        assert_int_equal(proto_decode(&e, &m), SUP_REJ_UNKNOWN_COMMAND);
+        assert_int_equal(proto_decode(&e, &m), FW_UNKNOWN_COMMAND);
     }
     /* every unassigned cmd, at every length */
     int assigned = 0;
@@ -643,19 +643,19 @@ static void test_codec_decode_errors(void **state)
         assert_null(proto_cmd_name(cmd));
         for (uint8_t len = 0; len <= 8; len++) {
             hal_can_frame f = {.id = proto_id(1, cmd), .len = len};
-            assert_int_equal(proto_decode(&f, &m), SUP_REJ_UNKNOWN_COMMAND);
+            assert_int_equal(proto_decode(&f, &m), FW_UNKNOWN_COMMAND);
         }
     }
     assert_int_equal(assigned, (int)NCMDS);
     hal_can_frame big = {.id = 0x822, .len = 6}; /* not an 11-bit id */
-    assert_int_equal(proto_decode(&big, &m), SUP_REJ_UNKNOWN_COMMAND);
+    assert_int_equal(proto_decode(&big, &m), FW_UNKNOWN_COMMAND);
     /* reserved bits and Run = 3 */
     for (unsigned b = 0; b < 256; b++) {
         hal_can_frame en = {.id = 0x21, .len = 1, .data = {(uint8_t)b}};
         bool ok = (b & 0xF8) == 0 && (b & 3) != 3;
-        assert_int_equal(proto_decode(&en, &m), ok ? SUP_OK : SUP_REJ_BAD_VALUE);
+        assert_int_equal(proto_decode(&en, &m), ok ? FW_OK : FW_BAD_VALUE);
         hal_can_frame hr = {.id = 0x23, .len = 1, .data = {(uint8_t)b}};
-        assert_int_equal(proto_decode(&hr, &m), b < 4 ? SUP_OK : SUP_REJ_BAD_VALUE);
+        assert_int_equal(proto_decode(&hr, &m), b < 4 ? FW_OK : FW_BAD_VALUE);
     }
     /* encode refuses what it can not represent, and leaves the frame */
     hal_can_frame f = {.id = 0x5A5, .len = 3};
@@ -861,7 +861,7 @@ static void assert_unchanged(void)
 
 /* Handles f right here (no tick runs), expects one CommandReject with
  * reason and the state unchanged; then the next Heartbeat's LastReject. */
-static void expect_reject_frame(const hal_can_frame *f, sup_reject reason)
+static void expect_reject_frame(const hal_can_frame *f, fw_status reason)
 {
     drain();
     take(&snap_a);
@@ -884,7 +884,7 @@ static void expect_reject_frame(const hal_can_frame *f, sup_reject reason)
     assert_int_equal(a[0].u.heartbeat.last_reject, reason);
 }
 
-static void expect_reject(const proto_msg *m, sup_reject reason)
+static void expect_reject(const proto_msg *m, fw_status reason)
 {
     hal_can_frame f = frame_of(m);
     expect_reject_frame(&f, reason);
@@ -904,7 +904,7 @@ static void expect_ignored(const hal_can_frame *f)
  * FAULT every SetDrive is refused for that first). */
 static void common_rejects(void)
 {
-    const sup_reject range = status().state == SUP_FAULT ? SUP_REJ_FAULT_ACTIVE : SUP_REJ_OUT_OF_RANGE;
+    const fw_status range = status().state == SUP_FAULT ? FW_FAULT_ACTIVE : FW_OUT_OF_RANGE;
     hal_can_frame f;
     proto_msg sd = set_drive(NODE, 1500, 25000, 0);
     f = frame_of(&sd);
@@ -913,30 +913,30 @@ static void common_rejects(void)
             continue;
         }
         f.len = len;
-        expect_reject_frame(&f, SUP_REJ_BAD_LENGTH);
+        expect_reject_frame(&f, FW_BAD_LENGTH);
     }
     f = frame_of(&sd);
     f.flags = HAL_CAN_FLAG_RTR;
     f.len = 6;
-    expect_reject_frame(&f, SUP_REJ_BAD_LENGTH);
+    expect_reject_frame(&f, FW_BAD_LENGTH);
     for (unsigned cmd = 0; cmd < 0x10; cmd++) {
         if (proto_dlc(cmd) < 0) {
             hal_can_frame u = {.id = proto_id(NODE, cmd), .len = 2};
-            expect_reject_frame(&u, SUP_REJ_UNKNOWN_COMMAND);
+            expect_reject_frame(&u, FW_UNKNOWN_COMMAND);
             u.id = proto_id(0, cmd);
-            expect_reject_frame(&u, SUP_REJ_UNKNOWN_COMMAND);
+            expect_reject_frame(&u, FW_UNKNOWN_COMMAND);
         }
     }
     /* Enable: Run = 3, reserved bits, start together with clear */
     const uint8_t bad_en[] = {0x03, 0x08, 0x10, 0x80, 0x07, 0xF9};
     for (size_t i = 0; i < sizeof bad_en; i++) {
         hal_can_frame e = {.id = 0x21, .len = 1, .data = {bad_en[i]}};
-        expect_reject_frame(&e, SUP_REJ_BAD_VALUE);
+        expect_reject_frame(&e, FW_BAD_VALUE);
     }
     proto_msg sc = enable(PROTO_RUN_START, 1);
-    expect_reject(&sc, SUP_REJ_BAD_VALUE);
+    expect_reject(&sc, FW_BAD_VALUE);
     hal_can_frame hr = {.id = 0x23, .len = 1, .data = {0x04}};
-    expect_reject_frame(&hr, SUP_REJ_BAD_VALUE);
+    expect_reject_frame(&hr, FW_BAD_VALUE);
     /* out of range */
     proto_msg v = set_drive(NODE, 2501, 25000, 0); /* > Vmax 250.0 V */
     expect_reject(&v, range);
@@ -950,36 +950,36 @@ static void common_rejects(void)
     expect_reject(&v, range);
     /* parameters */
     proto_msg p = param_msg(PROTO_GET_PARAM, CFG_COUNT, 0);
-    expect_reject(&p, SUP_REJ_UNKNOWN_COMMAND);
+    expect_reject(&p, FW_UNKNOWN_COMMAND);
     p = param_msg(PROTO_GET_PARAM, 255, 0);
-    expect_reject(&p, SUP_REJ_UNKNOWN_COMMAND);
+    expect_reject(&p, FW_UNKNOWN_COMMAND);
     p = param_msg(PROTO_SET_PARAM, CFG_COUNT, 1);
-    expect_reject(&p, SUP_REJ_UNKNOWN_COMMAND);
+    expect_reject(&p, FW_UNKNOWN_COMMAND);
     p = param_msg(PROTO_SET_PARAM, CFG_NODE_ID, 64);
-    expect_reject(&p, SUP_REJ_OUT_OF_RANGE);
+    expect_reject(&p, FW_OUT_OF_RANGE);
     p = param_msg(PROTO_SET_PARAM, CFG_BITRATE, 400000);
-    expect_reject(&p, SUP_REJ_OUT_OF_RANGE);
+    expect_reject(&p, FW_OUT_OF_RANGE);
     p = param_msg(PROTO_SET_PARAM, CFG_FMIN_CHZ, 40000); /* >= f_max */
-    expect_reject(&p, SUP_REJ_OUT_OF_RANGE);
+    expect_reject(&p, FW_OUT_OF_RANGE);
     p = param_msg(PROTO_SET_PARAM, CFG_CMD_TIMEOUT_MS, 20); /* 0 or >= 50 */
-    expect_reject(&p, SUP_REJ_OUT_OF_RANGE);
+    expect_reject(&p, FW_OUT_OF_RANGE);
     p = param_msg(PROTO_SET_PARAM, CFG_HEARTBEAT_MS, -1);
-    expect_reject(&p, SUP_REJ_OUT_OF_RANGE);
+    expect_reject(&p, FW_OUT_OF_RANGE);
     proto_msg c = config_cmd(0);
-    expect_reject(&c, SUP_REJ_BAD_VALUE);
+    expect_reject(&c, FW_BAD_VALUE);
     c = config_cmd(5);
-    expect_reject(&c, SUP_REJ_BAD_VALUE);
+    expect_reject(&c, FW_BAD_VALUE);
     /* the coefficient-set actions: nothing stored (idle), or not idle */
     bool idle = status().state == SUP_IDLE;
     c = config_cmd(PROTO_ACTION_USE_STORED_COEFFS);
-    expect_reject(&c, idle ? SUP_REJ_BAD_DATA : SUP_REJ_WRONG_STATE);
+    expect_reject(&c, idle ? FW_BAD_DATA : FW_WRONG_STATE);
     if (!idle) {
         c = config_cmd(PROTO_ACTION_USE_BUILTIN_COEFFS);
-        expect_reject(&c, SUP_REJ_WRONG_STATE);
+        expect_reject(&c, FW_WRONG_STATE);
     }
     /* InfoRequest: a page that does not exist */
     hal_can_frame ir = {.id = proto_id(NODE, PROTO_INFO_REQUEST), .len = 1, .data = {PROTO_INFO_PAGES}};
-    expect_reject_frame(&ir, SUP_REJ_OUT_OF_RANGE);
+    expect_reject_frame(&ir, FW_OUT_OF_RANGE);
     /* not for us: no answer */
     hal_can_frame other = frame_of(&sd);
     other.id = proto_id(2, PROTO_SET_DRIVE);
@@ -1003,16 +1003,16 @@ static void test_rejects_change_nothing_idle(void **state)
     boot();
     /* no setpoint yet */
     proto_msg en = enable(PROTO_RUN_START, 0);
-    expect_reject(&en, SUP_REJ_NO_SETPOINT);
+    expect_reject(&en, FW_NO_SETPOINT);
     common_rejects();
     /* near the resonance (330 Hz, guard 95 %: from 313.5 Hz), with f_max raised */
-    assert_int_equal(cfg_set(CFG_FMAX_CHZ, 40000), SUP_OK);
+    assert_int_equal(cfg_set(CFG_FMAX_CHZ, 40000), FW_OK);
     proto_msg v = set_drive(NODE, 1500, 32000, 0);
-    expect_reject(&v, SUP_REJ_NEAR_RESONANCE);
+    expect_reject(&v, FW_NEAR_RESONANCE);
     /* a flash that fails: nothing written, STORAGE */
     g_hw.nvm_budget = 0;
     proto_msg save = config_cmd(PROTO_ACTION_SAVE);
-    expect_reject(&save, SUP_REJ_STORAGE);
+    expect_reject(&save, FW_STORAGE);
     g_hw.nvm_budget = -1;
 }
 
@@ -1023,13 +1023,13 @@ static void test_rejects_change_nothing_running(void **state)
     common_rejects();
     /* the running setpoint must stay within the limits */
     proto_msg p = param_msg(PROTO_SET_PARAM, CFG_FMAX_CHZ, 24000);
-    expect_reject(&p, SUP_REJ_WRONG_STATE);
+    expect_reject(&p, FW_WRONG_STATE);
     p = param_msg(PROTO_SET_PARAM, CFG_VMAX_DV, 1000);
-    expect_reject(&p, SUP_REJ_WRONG_STATE);
+    expect_reject(&p, FW_WRONG_STATE);
     proto_msg c = config_cmd(PROTO_ACTION_SAVE);
-    expect_reject(&c, SUP_REJ_WRONG_STATE);
+    expect_reject(&c, FW_WRONG_STATE);
     c = config_cmd(PROTO_ACTION_RESET_DEFAULTS);
-    expect_reject(&c, SUP_REJ_WRONG_STATE);
+    expect_reject(&c, FW_WRONG_STATE);
     assert_int_equal(status().state, SUP_RUNNING);
 }
 
@@ -1041,13 +1041,13 @@ static void test_rejects_change_nothing_fault(void **state)
     sim_run(POLL_EVERY);
     assert_int_equal(status().state, SUP_FAULT);
     proto_msg sd = set_drive(NODE, 1500, 25000, 0);
-    expect_reject(&sd, SUP_REJ_FAULT_ACTIVE);
+    expect_reject(&sd, FW_FAULT_ACTIVE);
     proto_msg en = enable(PROTO_RUN_START, 0);
-    expect_reject(&en, SUP_REJ_FAULT_ACTIVE);
+    expect_reject(&en, FW_FAULT_ACTIVE);
     proto_msg cl = enable(PROTO_RUN_STOP, 1); /* the clear fails, so no stop either */
-    expect_reject(&cl, SUP_REJ_FAULT_ACTIVE);
+    expect_reject(&cl, FW_FAULT_ACTIVE);
     cl = enable(PROTO_RUN_KEEP, 1);
-    expect_reject(&cl, SUP_REJ_FAULT_ACTIVE);
+    expect_reject(&cl, FW_FAULT_ACTIVE);
     common_rejects();
     /* the input gone, the clear works and clears LastReject */
     sim_set_break(false);
@@ -1149,8 +1149,8 @@ static void test_command_timeout_not_armed_without_can(void **state)
 {
     (void)state;
     boot();
-    assert_int_equal(sup_set_drive(1500, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive(1500, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     run_s(3);
     assert_int_equal(status().state, SUP_RUNNING);
     assert_int_equal(status().faults & SUP_FLAG_CMD_TIMEOUT, 0);
@@ -1358,7 +1358,7 @@ static void test_diag_codec(void **state)
     /* DiagRequest: bits 4-7 reserved */
     for (unsigned b = 0; b < 256; b++) {
         hal_can_frame dr = {.id = 0x27, .len = 1, .data = {(uint8_t)b}};
-        assert_int_equal(proto_decode(&dr, &m), b < 16 ? SUP_OK : SUP_REJ_BAD_VALUE);
+        assert_int_equal(proto_decode(&dr, &m), b < 16 ? FW_OK : FW_BAD_VALUE);
     }
     /* byte layout: the reset page, PC little-endian */
     proto_msg d = {.cmd = PROTO_DIAG, .node = 1};
@@ -1382,7 +1382,7 @@ static void test_diag_codec(void **state)
     /* unknown pages and reserved bytes refused */
     for (unsigned page = PROTO_DIAG_PAGES; page < 256; page++) {
         hal_can_frame g = {.id = 0x35, .len = 8, .data = {(uint8_t)page}};
-        assert_int_equal(proto_decode(&g, &m), SUP_REJ_BAD_VALUE);
+        assert_int_equal(proto_decode(&g, &m), FW_BAD_VALUE);
     }
     const struct {
         uint8_t page, byte, value;
@@ -1390,9 +1390,9 @@ static void test_diag_codec(void **state)
                     {PROTO_DIAG_RUN, 5, 0x10}, {PROTO_DIAG_RUN, 6, 1}, {PROTO_DIAG_RUN, 7, 1}};
     for (size_t i = 0; i < sizeof reserved / sizeof reserved[0]; i++) {
         hal_can_frame g = {.id = 0x35, .len = 8, .data = {reserved[i].page}};
-        assert_int_equal(proto_decode(&g, &m), SUP_OK);
+        assert_int_equal(proto_decode(&g, &m), FW_OK);
         g.data[reserved[i].byte] = reserved[i].value;
-        assert_int_equal(proto_decode(&g, &m), SUP_REJ_BAD_VALUE);
+        assert_int_equal(proto_decode(&g, &m), FW_BAD_VALUE);
     }
 }
 
@@ -1461,7 +1461,7 @@ static void test_diag_pages(void **state)
     proto_msg rq = diag_request(PROTO_DIAG_PAGES);
     proto_msg a = exchange(&rq, PROTO_COMMAND_REJECT);
     assert_int_equal(a.u.answer.command, PROTO_DIAG_REQUEST);
-    assert_int_equal(a.u.answer.reason, SUP_REJ_OUT_OF_RANGE);
+    assert_int_equal(a.u.answer.reason, FW_OUT_OF_RANGE);
     hal_can_frame f = {.id = proto_id(NODE, PROTO_DIAG_REQUEST), .len = 1, .data = {0x20}};
     drain();
     inject_frame(&f);
@@ -1469,13 +1469,13 @@ static void test_diag_pages(void **state)
     proto_msg got[4];
     assert_int_equal(answers(got, 4), 1);
     assert_int_equal(got[0].cmd, PROTO_COMMAND_REJECT);
-    assert_int_equal(got[0].u.answer.reason, SUP_REJ_BAD_VALUE);
+    assert_int_equal(got[0].u.answer.reason, FW_BAD_VALUE);
     f.len = 2;
     f.data[0] = 0;
     inject_frame(&f);
     sim_run(POLL_EVERY);
     assert_int_equal(answers(got, 4), 1);
-    assert_int_equal(got[0].u.answer.reason, SUP_REJ_BAD_LENGTH);
+    assert_int_equal(got[0].u.answer.reason, FW_BAD_LENGTH);
 }
 
 static void test_degraded_flag_and_health(void **state)
@@ -1518,7 +1518,7 @@ static void test_enable_refused_without_tick(void **state)
     proto_msg sd = set_drive(NODE, 1500, 25000, 0), en = enable(PROTO_RUN_START, 0);
     expect_ack(&sd);
     proto_msg a = exchange(&en, PROTO_COMMAND_REJECT);
-    assert_int_equal(a.u.answer.reason, SUP_REJ_FAULT_ACTIVE);
+    assert_int_equal(a.u.answer.reason, FW_FAULT_ACTIVE);
     assert_false(g_hw.enabled);
     assert_int_equal(status().state, SUP_IDLE);
     proto_diag d = ask_diag(PROTO_DIAG_RUN);
@@ -1555,19 +1555,19 @@ static void test_boot_command(void **state)
     boot();
     /* the codec: bits 4-7 */
     hal_can_frame hi = {.id = proto_id(NODE, PROTO_BOOT_COMMAND), .len = 1, .data = {0x11}};
-    expect_reject_frame(&hi, SUP_REJ_BAD_VALUE);
+    expect_reject_frame(&hi, FW_BAD_VALUE);
     /* the handler: no such action, the bootloader's Boot, broadcast */
     proto_msg m = boot_cmd(NODE, 0);
-    expect_reject(&m, SUP_REJ_BAD_VALUE);
+    expect_reject(&m, FW_BAD_VALUE);
     m = boot_cmd(NODE, 5);
-    expect_reject(&m, SUP_REJ_BAD_VALUE);
+    expect_reject(&m, FW_BAD_VALUE);
     m = boot_cmd(NODE, 4);
-    expect_reject(&m, SUP_REJ_WRONG_STATE);
+    expect_reject(&m, FW_WRONG_STATE);
     m = boot_cmd(PROTO_NODE_BROADCAST, 1);
-    expect_reject(&m, SUP_REJ_BAD_VALUE);
+    expect_reject(&m, FW_BAD_VALUE);
     /* not started from a slot: nothing to roll back from */
     m = boot_cmd(NODE, 3);
-    expect_reject(&m, SUP_REJ_NO_IMAGE);
+    expect_reject(&m, FW_NO_IMAGE);
     assert_int_equal(g_hw.image_resets, 0);
 
     /* identity: the board and the mode; both slots empty and writable,
@@ -1586,7 +1586,7 @@ static void test_boot_command(void **state)
         assert_int_equal(v.p.text[i], 0);
     }
     hal_can_frame ir = {.id = proto_id(NODE, PROTO_INFO_REQUEST), .len = 1, .data = {13}};
-    expect_reject_frame(&ir, SUP_REJ_OUT_OF_RANGE);
+    expect_reject_frame(&ir, FW_OUT_OF_RANGE);
 
     /* Reset: acknowledged first, the reset 20 ms later (host-sim then
      * models the boot and starts the firmware again) */
@@ -1599,7 +1599,7 @@ static void test_boot_command(void **state)
     assert_int_equal(ans[0].cmd, PROTO_COMMAND_ACK);
     assert_int_equal(ans[0].u.answer.command, PROTO_BOOT_COMMAND);
     /* a second one while the reset is on its way, and an Enable: refused */
-    expect_reject(&m, SUP_REJ_WRONG_STATE);
+    expect_reject(&m, FW_WRONG_STATE);
     sim_run(TICK_HZ / 1000 * 10);
     assert_int_equal(g_hw.image_resets, 0);
     sim_run(TICK_HZ / 1000 * 15);
@@ -1613,7 +1613,7 @@ static void test_boot_command_refused_running(void **state)
     boot_running();
     for (uint8_t act = 1; act <= 3; act++) {
         proto_msg m = boot_cmd(NODE, act);
-        expect_reject(&m, SUP_REJ_WRONG_STATE);
+        expect_reject(&m, FW_WRONG_STATE);
     }
     /* an image transfer neither (transfer.c: the drive not IDLE) */
     assert_int_equal(g_hw.image_resets, 0);

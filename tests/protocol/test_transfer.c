@@ -55,7 +55,7 @@ typedef struct {
     int begins, writes, commits, aborts;
     uint32_t len, crc, at;
     uint32_t write_off[2048], write_len[2048];
-    sup_reject begin_result, commit_result;
+    fw_status begin_result, commit_result;
     int fail_write_at; /* the n-th write (1-based) fails; 0 never */
     uint8_t staged[CAP], content[CAP];
     uint32_t content_len;
@@ -63,46 +63,46 @@ typedef struct {
 
 static test_sink_state S;
 
-static sup_reject ts_begin(uint32_t total_len, uint32_t total_crc32)
+static fw_status ts_begin(uint32_t total_len, uint32_t total_crc32)
 {
     S.begins++;
-    if (S.begin_result != SUP_OK) {
+    if (S.begin_result != FW_OK) {
         return S.begin_result;
     }
     if (total_len > CAP) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     S.len = total_len;
     S.crc = total_crc32;
     S.at = 0;
-    return SUP_OK;
+    return FW_OK;
 }
 
-static sup_reject ts_write(uint32_t offset, const uint8_t *data, uint32_t len)
+static fw_status ts_write(uint32_t offset, const uint8_t *data, uint32_t len)
 {
     S.write_off[S.writes] = offset;
     S.write_len[S.writes] = len;
     S.writes++;
     if (S.fail_write_at && S.writes == S.fail_write_at) {
-        return SUP_REJ_STORAGE;
+        return FW_STORAGE;
     }
     /* the contract: increasing, contiguous, within the length */
     assert_int_equal(offset, S.at);
     assert_true(offset + len <= S.len);
     memcpy(S.staged + offset, data, len);
     S.at += len;
-    return SUP_OK;
+    return FW_OK;
 }
 
-static sup_reject ts_commit(void)
+static fw_status ts_commit(void)
 {
     S.commits++;
-    if (S.commit_result != SUP_OK) {
+    if (S.commit_result != FW_OK) {
         return S.commit_result;
     }
     memcpy(S.content, S.staged, S.len);
     S.content_len = S.len;
-    return SUP_OK;
+    return FW_OK;
 }
 
 static void ts_abort(void)
@@ -146,7 +146,7 @@ static int answers(proto_msg *out, int max)
     hal_can_frame f;
     while (sim_can_collect(&f)) {
         proto_msg m;
-        assert_int_equal(proto_decode(&f, &m), SUP_OK);
+        assert_int_equal(proto_decode(&f, &m), FW_OK);
         if (m.cmd == PROTO_HEARTBEAT || m.cmd == PROTO_STATUS || m.cmd == PROTO_STATUS_EXT) {
             continue;
         }
@@ -214,7 +214,7 @@ static proto_xfer_ack ack_of(const proto_msg *m)
     return a[0].u.xfer_ack;
 }
 
-static void expect_reject_frame(const hal_can_frame *f, unsigned cmd, sup_reject reason)
+static void expect_reject_frame(const hal_can_frame *f, unsigned cmd, fw_status reason)
 {
     transfer_status before, after;
     transfer_get(&before);
@@ -234,7 +234,7 @@ static void expect_reject_frame(const hal_can_frame *f, unsigned cmd, sup_reject
     assert_int_equal(S.aborts, s0.aborts);
 }
 
-static void expect_reject(const proto_msg *m, sup_reject reason)
+static void expect_reject(const proto_msg *m, fw_status reason)
 {
     hal_can_frame f;
     assert_int_equal(proto_encode(m, &f), 0);
@@ -331,20 +331,20 @@ static void test_codec_layout(void **state)
         hal_can_frame c = {.id = 0x29, .len = 8, .data = {(uint8_t)b0}};
         unsigned op = b0 & 15, target = b0 >> 4;
         bool ok = op == 1 || (op >= 2 && op <= 4 && target == 0);
-        assert_int_equal(proto_decode(&c, &out), ok ? SUP_OK : SUP_REJ_BAD_VALUE);
+        assert_int_equal(proto_decode(&c, &out), ok ? FW_OK : FW_BAD_VALUE);
     }
     for (unsigned op = 2; op <= 4; op++) {
         for (unsigned byte = 1; byte < 8; byte++) {
             hal_can_frame c = {.id = 0x29, .len = 8, .data = {(uint8_t)op}};
             c.data[byte] = 0x40;
-            assert_int_equal(proto_decode(&c, &out), SUP_REJ_BAD_VALUE);
+            assert_int_equal(proto_decode(&c, &out), FW_BAD_VALUE);
         }
     }
     hal_can_frame a = {.id = 0x38, .len = 8, .data = {4}};
-    assert_int_equal(proto_decode(&a, &out), SUP_REJ_BAD_VALUE);
+    assert_int_equal(proto_decode(&a, &out), FW_BAD_VALUE);
     a.data[0] = 3;
     a.data[7] = 1;
-    assert_int_equal(proto_decode(&a, &out), SUP_REJ_BAD_VALUE);
+    assert_int_equal(proto_decode(&a, &out), FW_BAD_VALUE);
     /* encode refuses what does not fit, frame untouched */
     hal_can_frame u = {.id = 0x5A5, .len = 3};
     proto_msg bad = control_msg(0, 0, 0, 0);
@@ -498,9 +498,9 @@ static void test_wrong_crc_and_truncated(void **state)
     assert_memory_equal(S.content, data_a, len);
     /* Data and End after the error: WrongState */
     proto_msg d = data_msg(data_b, len, 12);
-    expect_reject(&d, SUP_REJ_WRONG_STATE);
+    expect_reject(&d, FW_WRONG_STATE);
     proto_msg e = control_msg(PROTO_XFER_END, 0, 0, 0);
-    expect_reject(&e, SUP_REJ_WRONG_STATE);
+    expect_reject(&e, FW_WRONG_STATE);
     /* and it works again */
     full_transfer(data_b, len);
 }
@@ -520,22 +520,22 @@ static void test_sink_failures(void **state)
     proto_xfer_ack a = window(data_b, len, 12, 24);
     assert_int_equal(a.state, TRANSFER_ERROR);
     assert_int_equal(a.error, TRANSFER_ERR_WRITE);
-    assert_int_equal(a.detail, SUP_REJ_STORAGE);
+    assert_int_equal(a.detail, FW_STORAGE);
     assert_int_equal(S.aborts, 1);
     S.fail_write_at = 0;
     /* the commit refuses the content */
-    S.commit_result = SUP_REJ_BAD_VALUE;
+    S.commit_result = FW_BAD_VALUE;
     begin(data_b, len);
     send_all(data_b, len);
     a = end();
     assert_int_equal(a.state, TRANSFER_ERROR);
     assert_int_equal(a.error, TRANSFER_ERR_COMMIT);
-    assert_int_equal(a.detail, SUP_REJ_BAD_VALUE);
+    assert_int_equal(a.detail, FW_BAD_VALUE);
     assert_int_equal(S.aborts, 2);
     assert_memory_equal(S.content, data_a, len);
-    S.commit_result = SUP_OK;
+    S.commit_result = FW_OK;
     /* the sink's begin refuses: its reason, nothing changes */
-    S.begin_result = SUP_REJ_STORAGE;
+    S.begin_result = FW_STORAGE;
     proto_msg b = control_msg(PROTO_XFER_BEGIN, TEST_TARGET, len, 0);
     test_sink_state s0 = S;
     put(&b);
@@ -543,7 +543,7 @@ static void test_sink_failures(void **state)
     proto_msg out[4];
     assert_int_equal(answers(out, 4), 1);
     assert_int_equal(out[0].cmd, PROTO_COMMAND_REJECT);
-    assert_int_equal(out[0].u.answer.reason, SUP_REJ_STORAGE);
+    assert_int_equal(out[0].u.answer.reason, FW_STORAGE);
     assert_int_equal(S.begins, s0.begins + 1);
     assert_false(transfer_receiving());
 }
@@ -563,7 +563,7 @@ static void test_abort_and_begin_again(void **state)
     assert_int_equal(S.aborts, 1);
     assert_int_equal(S.commits, 0);
     proto_msg d = data_msg(data_a, len, 12);
-    expect_reject(&d, SUP_REJ_WRONG_STATE);
+    expect_reject(&d, FW_WRONG_STATE);
     /* an Abort with nothing in progress: answered, nothing called */
     a = ack_of(&ab);
     assert_int_equal(a.state, TRANSFER_IDLE);
@@ -579,18 +579,18 @@ static void test_begin_refusals(void **state)
     const uint32_t len = 300;
     fill_random(data_a, len, 11);
     proto_msg b = control_msg(PROTO_XFER_BEGIN, 13, len, 0); /* no sink */
-    expect_reject(&b, SUP_REJ_OUT_OF_RANGE);
+    expect_reject(&b, FW_OUT_OF_RANGE);
     b = control_msg(PROTO_XFER_BEGIN, 0, len, 0);
-    expect_reject(&b, SUP_REJ_OUT_OF_RANGE);
+    expect_reject(&b, FW_OUT_OF_RANGE);
     b = control_msg(PROTO_XFER_BEGIN, TEST_TARGET, 0, 0);
-    expect_reject(&b, SUP_REJ_OUT_OF_RANGE);
+    expect_reject(&b, FW_OUT_OF_RANGE);
     b = control_msg(PROTO_XFER_BEGIN, TEST_TARGET, TRANSFER_MAX_BYTES + 1, 0);
-    expect_reject(&b, SUP_REJ_OUT_OF_RANGE);
+    expect_reject(&b, FW_OUT_OF_RANGE);
     /* while one is in progress: refused, the first goes on */
     begin(data_a, len);
     (void)window(data_a, len, 0, 12);
     b = control_msg(PROTO_XFER_BEGIN, TEST_TARGET, 100, 0);
-    expect_reject(&b, SUP_REJ_WRONG_STATE);
+    expect_reject(&b, FW_WRONG_STATE);
     /* Enable while receiving: WrongState, the drive stays off */
     proto_msg sd = {.cmd = PROTO_SET_DRIVE, .node = NODE};
     sd.u.set_drive = (proto_set_drive){1500, 25000, 0};
@@ -601,7 +601,7 @@ static void test_begin_refusals(void **state)
     assert_int_equal(out[0].cmd, PROTO_COMMAND_ACK);
     proto_msg en = {.cmd = PROTO_ENABLE, .node = NODE};
     en.u.enable.run = PROTO_RUN_START;
-    expect_reject(&en, SUP_REJ_WRONG_STATE);
+    expect_reject(&en, FW_WRONG_STATE);
     sup_status st;
     sup_get_status(&st);
     assert_int_equal(st.state, SUP_IDLE);
@@ -618,7 +618,7 @@ static void test_begin_refusals(void **state)
     sup_get_status(&st);
     assert_true(st.state == SUP_RAMPING || st.state == SUP_RUNNING);
     b = control_msg(PROTO_XFER_BEGIN, TEST_TARGET, len, 0);
-    expect_reject(&b, SUP_REJ_WRONG_STATE);
+    expect_reject(&b, FW_WRONG_STATE);
 }
 
 static void test_timeout(void **state)
@@ -667,35 +667,35 @@ static void test_malformed_frames_change_nothing(void **state)
     for (uint8_t l = 0; l < 8; l++) {
         hal_can_frame g = f;
         g.len = l;
-        expect_reject_frame(&g, PROTO_TRANSFER_DATA, SUP_REJ_BAD_LENGTH);
+        expect_reject_frame(&g, PROTO_TRANSFER_DATA, FW_BAD_LENGTH);
     }
     hal_can_frame r = f;
     r.flags = HAL_CAN_FLAG_RTR;
-    expect_reject_frame(&r, PROTO_TRANSFER_DATA, SUP_REJ_BAD_LENGTH);
+    expect_reject_frame(&r, PROTO_TRANSFER_DATA, FW_BAD_LENGTH);
     proto_msg q = control_msg(PROTO_XFER_QUERY, 0, 0, 0);
     assert_int_equal(proto_encode(&q, &f), 0);
     f.len = 1;
-    expect_reject_frame(&f, PROTO_TRANSFER_CONTROL, SUP_REJ_BAD_LENGTH);
+    expect_reject_frame(&f, PROTO_TRANSFER_CONTROL, FW_BAD_LENGTH);
     hal_can_frame c = {.id = proto_id(NODE, PROTO_TRANSFER_CONTROL), .len = 8, .data = {0x24}}; /* Query + target */
-    expect_reject_frame(&c, PROTO_TRANSFER_CONTROL, SUP_REJ_BAD_VALUE);
+    expect_reject_frame(&c, PROTO_TRANSFER_CONTROL, FW_BAD_VALUE);
     c.data[0] = 0x05;
-    expect_reject_frame(&c, PROTO_TRANSFER_CONTROL, SUP_REJ_BAD_VALUE);
+    expect_reject_frame(&c, PROTO_TRANSFER_CONTROL, FW_BAD_VALUE);
     c.data[0] = 0x02; /* End with a stray byte */
     c.data[7] = 1;
-    expect_reject_frame(&c, PROTO_TRANSFER_CONTROL, SUP_REJ_BAD_VALUE);
+    expect_reject_frame(&c, PROTO_TRANSFER_CONTROL, FW_BAD_VALUE);
     /* a segment beyond the end; the last one's padding not zero */
     proto_msg beyond = data_msg(data_a, len, 17);
-    expect_reject(&beyond, SUP_REJ_OUT_OF_RANGE);
+    expect_reject(&beyond, FW_OUT_OF_RANGE);
     proto_msg last = data_msg(data_a, len, 16);
     last.u.xfer_data.data[5] = 0x80;
-    expect_reject(&last, SUP_REJ_BAD_VALUE);
+    expect_reject(&last, FW_BAD_VALUE);
     /* broadcast: refused */
     proto_msg bd = data_msg(data_a, len, 12);
     bd.node = 0;
-    expect_reject(&bd, SUP_REJ_BAD_VALUE);
+    expect_reject(&bd, FW_BAD_VALUE);
     proto_msg bq = control_msg(PROTO_XFER_QUERY, 0, 0, 0);
     bq.node = 0;
-    expect_reject(&bq, SUP_REJ_BAD_VALUE);
+    expect_reject(&bq, FW_BAD_VALUE);
     /* another node's: ignored */
     proto_msg other = data_msg(data_a, len, 12);
     other.node = 2;
@@ -723,8 +723,8 @@ static void test_drive_started_mid_transfer(void **state)
     begin(data_a, 300);
     (void)window(data_a, 300, 0, 12);
     int writes = S.writes;
-    assert_int_equal(sup_set_drive(1000, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive(1000, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     sim_run(TICK_HZ / 10);
     proto_msg out[8];
     (void)answers(out, 8);
@@ -862,7 +862,7 @@ static void test_host_upload(void **state)
     o.target = 13; /* no sink */
     l = (sim_link){0};
     assert_int_equal(xfer_upload(&io, &o, data_a, len, &r), XFER_REJECTED);
-    assert_int_equal(r.reject_reason, SUP_REJ_OUT_OF_RANGE);
+    assert_int_equal(r.reject_reason, FW_OUT_OF_RANGE);
     assert_int_equal(S.commits, commits);
 
     /* a node that never answers: no answer, within the Begin wait */
@@ -915,7 +915,7 @@ static void test_host_upload_largest(void **state)
     assert_int_equal(xfer_upload(&io, &o, big, TRANSFER_MAX_BYTES + 1, &r), XFER_BAD_ARGS);
     /* and the feeder refuses such a Begin itself */
     proto_msg b = control_msg(PROTO_XFER_BEGIN, TRANSFER_TARGET_SCRATCH, TRANSFER_MAX_BYTES + 1, 0);
-    expect_reject(&b, SUP_REJ_OUT_OF_RANGE);
+    expect_reject(&b, FW_OUT_OF_RANGE);
     transfer_register(TRANSFER_TARGET_SCRATCH, NULL);
 }
 

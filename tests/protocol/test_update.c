@@ -87,8 +87,8 @@ static hal_image_state state_of(unsigned slot)
 static transfer_status send(const uint8_t *data, uint32_t len, uint32_t crc)
 {
     transfer_status st;
-    sup_reject r = transfer_begin(TRANSFER_TARGET_IMAGE, len, crc);
-    if (r != SUP_OK) {
+    fw_status r = transfer_begin(TRANSFER_TARGET_IMAGE, len, crc);
+    if (r != FW_OK) {
         st = (transfer_status){.state = TRANSFER_IDLE, .detail = (uint8_t)r};
         return st;
     }
@@ -99,13 +99,13 @@ static transfer_status send(const uint8_t *data, uint32_t len, uint32_t crc)
                                                                                : TRANSFER_SEGMENT_BYTES;
         memcpy(d, data + k * TRANSFER_SEGMENT_BYTES, n);
         transfer_answer a;
-        assert_int_equal(transfer_data(k, d, &a), SUP_OK);
+        assert_int_equal(transfer_data(k, d, &a), FW_OK);
         transfer_get(&st);
         if (st.state != TRANSFER_RECEIVING) {
             return st;
         }
     }
-    assert_int_equal(transfer_end(), SUP_OK);
+    assert_int_equal(transfer_end(), FW_OK);
     transfer_get(&st);
     return st;
 }
@@ -189,7 +189,7 @@ static void test_gaps_and_duplicates(void **state)
     (void)state;
     boot_from_a();
     uint32_t len = IMG_BYTES, segs = (len + 5) / 6;
-    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc32_update(0, img, len)), SUP_OK);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, len, crc32_update(0, img, len)), FW_OK);
     uint32_t k = 0, done_upto = 0; /* a fault once per segment, the resend goes through */
     unsigned gaps = 0, dups = 0;
     while (k < segs) {
@@ -209,13 +209,13 @@ static void test_gaps_and_duplicates(void **state)
         }
         uint32_t n = len - send_k * 6 < 6 ? len - send_k * 6 : 6;
         memcpy(d, img + send_k * 6, n);
-        assert_int_equal(transfer_data(send_k, d, &a), SUP_OK);
+        assert_int_equal(transfer_data(send_k, d, &a), FW_OK);
         transfer_status st;
         transfer_get(&st);
         k = st.next_segment; /* the host resends from where the feeder is */
     }
     assert_true(gaps > 5 && dups > 5);
-    assert_int_equal(transfer_end(), SUP_OK);
+    assert_int_equal(transfer_end(), FW_OK);
     assert_int_equal(state_of(1), HAL_IMAGE_PENDING);
     assert_memory_equal(g_hw.image[1], img, HAL_IMAGE_OFF_COMMIT);
     assert_memory_equal(g_hw.image[1] + HAL_IMAGE_HEADER_BYTES, img + HAL_IMAGE_HEADER_BYTES,
@@ -229,7 +229,7 @@ static void expect_refused_untouched(const uint8_t *data, uint32_t len)
     transfer_status st = send(data, len, crc32_update(0, data, len));
     assert_int_equal(st.state, TRANSFER_ERROR);
     assert_int_equal(st.error, TRANSFER_ERR_WRITE);
-    assert_int_equal(st.detail, SUP_REJ_BAD_DATA);
+    assert_int_equal(st.detail, FW_BAD_DATA);
     assert_memory_equal(g_hw.image[1], old_b, sizeof old_b);
     assert_a_untouched();
 }
@@ -259,7 +259,7 @@ static void test_lying_images(void **state)
     tb_commit(bad, 99);
     transfer_status st = send(bad, IMG_BYTES, crc32_update(0, bad, IMG_BYTES));
     assert_int_equal(st.state, TRANSFER_ERROR);
-    assert_int_equal(st.detail, SUP_REJ_BAD_DATA);
+    assert_int_equal(st.detail, FW_BAD_DATA);
     assert_int_equal(state_of(1), HAL_IMAGE_INVALID);
     assert_a_untouched();
     /* a body that does not match its header's CRC (the header resealed) */
@@ -268,7 +268,7 @@ static void test_lying_images(void **state)
     st = send(bad, IMG_BYTES, crc32_update(0, bad, IMG_BYTES));
     assert_int_equal(st.state, TRANSFER_ERROR);
     assert_int_equal(st.error, TRANSFER_ERR_COMMIT);
-    assert_int_equal(st.detail, SUP_REJ_BAD_DATA);
+    assert_int_equal(st.detail, FW_BAD_DATA);
     assert_int_equal(state_of(1), HAL_IMAGE_INVALID);
     /* the total CRC wrong (a frame corrupted on the way) */
     st = send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES) ^ 1);
@@ -277,9 +277,9 @@ static void test_lying_images(void **state)
     assert_int_equal(state_of(1), HAL_IMAGE_INVALID);
     assert_a_untouched();
     /* lengths: too short for a header, not a multiple of 4, beyond the slot */
-    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, 519, 0), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, 1002, 0), SUP_REJ_OUT_OF_RANGE);
-    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, SIM_IMAGE_SLOT_BYTES + 4, 0), SUP_REJ_OUT_OF_RANGE);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, 519, 0), FW_OUT_OF_RANGE);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, 1002, 0), FW_OUT_OF_RANGE);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, SIM_IMAGE_SLOT_BYTES + 4, 0), FW_OUT_OF_RANGE);
     /* and the good image still goes in after all that */
     st = send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES));
     assert_int_equal(st.state, TRANSFER_COMPLETE);
@@ -328,17 +328,17 @@ static void test_drive_running_refused(void **state)
 {
     (void)state;
     boot_from_a();
-    assert_int_equal(sup_set_drive(1000, 25000, 0), SUP_OK);
-    assert_int_equal(sup_enable(true), SUP_OK);
+    assert_int_equal(sup_set_drive(1000, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
     sim_run(TICK_HZ / 5);
-    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, IMG_BYTES, 0), SUP_REJ_WRONG_STATE);
-    assert_int_equal(update_boot_command(UPDATE_BOOT_RESET), SUP_REJ_WRONG_STATE);
-    assert_int_equal(update_boot_command(UPDATE_BOOT_ROLLBACK), SUP_REJ_WRONG_STATE);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, IMG_BYTES, 0), FW_WRONG_STATE);
+    assert_int_equal(update_boot_command(UPDATE_BOOT_RESET), FW_WRONG_STATE);
+    assert_int_equal(update_boot_command(UPDATE_BOOT_ROLLBACK), FW_WRONG_STATE);
     assert_memory_equal(g_hw.image[1], old_b, sizeof old_b);
     /* stopped: a transfer receiving refuses a start (protocol.c) */
-    assert_int_equal(sup_enable(false), SUP_OK);
+    assert_int_equal(sup_enable(false), FW_OK);
     sim_run(TICK_HZ);
-    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, IMG_BYTES, 0), SUP_OK);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, IMG_BYTES, 0), FW_OK);
     proto_msg en = {.cmd = PROTO_ENABLE, .node = 1, .u.enable = {.run = PROTO_RUN_START}};
     hal_can_frame f;
     assert_int_equal(proto_encode(&en, &f), 0);
@@ -350,8 +350,8 @@ static void test_drive_running_refused(void **state)
     bool refused = false;
     while (sim_can_collect(&out)) {
         proto_msg m;
-        if (proto_decode(&out, &m) == SUP_OK && m.cmd == PROTO_COMMAND_REJECT) {
-            refused = m.u.answer.reason == SUP_REJ_WRONG_STATE;
+        if (proto_decode(&out, &m) == FW_OK && m.cmd == PROTO_COMMAND_REJECT) {
+            refused = m.u.answer.reason == FW_WRONG_STATE;
         }
     }
     assert_true(refused);
@@ -363,14 +363,14 @@ static void test_rollback(void **state)
     (void)state;
     boot_from_a();
     /* B only rejected: nothing to roll back to */
-    assert_int_equal(update_boot_command(UPDATE_BOOT_ROLLBACK), SUP_REJ_NO_IMAGE);
+    assert_int_equal(update_boot_command(UPDATE_BOOT_ROLLBACK), FW_NO_IMAGE);
     (void)send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES));
     assert_int_equal(reboot(), 1);
     heard();
     sim_run(TICK_HZ);
     assert_int_equal(state_of(1), HAL_IMAGE_CONFIRMED);
     /* B confirmed runs; roll back to A */
-    assert_int_equal(update_boot_command(UPDATE_BOOT_ROLLBACK), SUP_OK);
+    assert_int_equal(update_boot_command(UPDATE_BOOT_ROLLBACK), FW_OK);
     assert_int_equal(state_of(1), HAL_IMAGE_REJECTED);
     sim_run(TICK_HZ / 20);
     assert_int_equal(g_hw.image_resets, 1);

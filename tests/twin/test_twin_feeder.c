@@ -153,7 +153,7 @@ static void host_sim_status(double run_s, proto_status *out)
         sim_run(40);
         while (sim_can_collect(&f)) {
             proto_msg r;
-            if (proto_decode(&f, &r) == SUP_OK && r.cmd == PROTO_STATUS) {
+            if (proto_decode(&f, &r) == FW_OK && r.cmd == PROTO_STATUS) {
                 *out = r.u.status;
                 got = true;
             }
@@ -267,7 +267,7 @@ static void test_boot_drive(void **state)
 
     /* a refused command changes nothing: 400 V is above vmax */
     proto_msg bad = {.cmd = PROTO_SET_DRIVE, .u.set_drive = {.voltage_dV = 4000, .freq_cHz = 25000}};
-    assert_int_equal(th_command(h, &bad, 0.5), SUP_REJ_OUT_OF_RANGE);
+    assert_int_equal(th_command(h, &bad, 0.5), FW_OUT_OF_RANGE);
     assert_true(th_status(h, &st));
     assert_int_equal(st.voltage_dV, 1500);
     assert_int_equal(st.freq_cHz, 25000);
@@ -330,7 +330,7 @@ static void test_overcurrent_break(void **state)
     assert_true(f & SUP_FAULT_OVERCURRENT); /* the supervisor, from the one sample */
     assert_true(f & SUP_FAULT_BREAK);       /* the comparator's latch */
     /* latched: the outputs stay off, Enable refused until ClearFaults */
-    assert_int_equal(enable(h, 1, false), SUP_REJ_FAULT_ACTIVE);
+    assert_int_equal(enable(h, 1, false), FW_FAULT_ACTIVE);
     assert_int_equal(m->tim1.bdtr & (1u << 15), 0u);
     assert_int_equal(enable(h, 0, true), 0);
     assert_true(th_run(h, 0.1));
@@ -398,7 +398,7 @@ static void test_config_survives_reset(void **state)
     int r1 = th_command(h, &save, 1.0);
     h->m->faults.erase_error_sectors = 0;
     printf("  a save with both configuration sectors failing to erase: reason %d (9 = Storage)\n", r1);
-    assert_int_equal(r1, SUP_REJ_STORAGE);
+    assert_int_equal(r1, FW_STORAGE);
     twin_power_on(h->t);
     th_drain(h);
     assert_true(heartbeat_from(h, 5, 0, 1.5));
@@ -643,7 +643,7 @@ static void test_clock_fallbacks(void **state)
     assert_false(d.p.run.health & PROTO_HEALTH_TICK_RUNNING);
     assert_true(d.p.run.health & PROTO_HEALTH_WATCHDOG_OK);
     set_drive(h, 1500, 25000);
-    assert_int_equal(enable(h, 1, false), SUP_REJ_FAULT_ACTIVE);
+    assert_int_equal(enable(h, 1, false), FW_FAULT_ACTIVE);
     assert_int_equal(h->m->tim1.bdtr & (1u << 15), 0u);
     done(h);
 }
@@ -706,7 +706,7 @@ static void test_bootloader_update(void **state)
     assert_memory_equal(info.p.text, "stm32f4", 7);
     /* the application's commands are not the bootloader's */
     proto_msg sd = {.cmd = PROTO_SET_DRIVE, .u.set_drive = {.voltage_dV = 1500, .freq_cHz = 25000}};
-    assert_int_equal(th_command(h, &sd, 0.5), SUP_REJ_WRONG_STATE);
+    assert_int_equal(th_command(h, &sd, 0.5), FW_WRONG_STATE);
     xfer_result r;
     /* a refused erase first: the bootloader's writer gives up and aborts */
     m->faults.erase_error_sectors = 1u << 6;

@@ -60,7 +60,7 @@ static void collect(th *h)
             continue;
         }
         proto_msg msg;
-        if (proto_decode(&hf, &msg) != SUP_OK) {
+        if (proto_decode(&hf, &msg) != FW_OK) {
             continue;
         }
         if (h->nrx == sizeof h->rx / sizeof h->rx[0]) {

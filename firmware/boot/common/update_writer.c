@@ -15,19 +15,19 @@ static uint32_t le32(const uint8_t *p)
     return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
 }
 
-sup_reject upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t slot_size, uint32_t commit,
-                     uint32_t length)
+fw_status upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t slot_size, uint32_t commit,
+                    uint32_t length)
 {
     *w = (upd_writer){.flash = flash, .slot = -1};
     if (slot < 0 || slot >= HAL_IMAGE_SLOTS) {
-        return SUP_REJ_SLOT_READ_ONLY;
+        return FW_SLOT_READ_ONLY;
     }
     if (length < MIN_BYTES || length > slot_size || length % 4u || commit == 0) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     *w = (upd_writer){
         .flash = flash, .slot = slot, .slot_size = slot_size, .commit = commit, .length = length, .open = true};
-    return SUP_OK;
+    return FW_OK;
 }
 
 /* The first block: a header for this board and slot, of Begin's length. */
@@ -50,55 +50,55 @@ static bool state_words_erased(uint32_t offset, const uint8_t *data, uint32_t le
     return true;
 }
 
-sup_reject upd_write(upd_writer *w, uint32_t offset, const uint8_t *data, uint32_t len)
+fw_status upd_write(upd_writer *w, uint32_t offset, const uint8_t *data, uint32_t len)
 {
     if (!w->open || w->failed) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     if (offset != w->written || len % 4u || len > w->length - w->written) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
     if (!state_words_erased(offset, data, len)) {
-        return SUP_REJ_BAD_DATA;
+        return FW_BAD_DATA;
     }
     if (offset == 0) {
         if (!first_block_ok(w, data, len)) {
-            return SUP_REJ_BAD_DATA; /* nothing erased: another board's or a corrupted file */
+            return FW_BAD_DATA; /* nothing erased: another board's or a corrupted file */
         }
         if (w->flash->erase(w->flash->ctx, (unsigned)w->slot) != 0) {
             w->failed = true;
-            return SUP_REJ_STORAGE;
+            return FW_STORAGE;
         }
     }
     if (len && w->flash->program(w->flash->ctx, (unsigned)w->slot, offset, data, len) != 0) {
         w->failed = true;
-        return SUP_REJ_STORAGE;
+        return FW_STORAGE;
     }
     w->written += len;
-    return SUP_OK;
+    return FW_OK;
 }
 
 /* The slot read back: header as received (for this board and slot, the
  * length) and the body's CRC. */
-static sup_reject verify(const upd_writer *w)
+static fw_status verify(const upd_writer *w)
 {
     uint8_t buf[UPD_READ_CHUNK];
     const upd_flash *f = w->flash;
     if (f->read(f->ctx, (unsigned)w->slot, 0, buf, HDR_BYTES) != 0) {
-        return SUP_REJ_STORAGE;
+        return FW_STORAGE;
     }
     if (!f->header_ok(f->ctx, (unsigned)w->slot, buf) || le32(buf + OFF_LENGTH) != w->length) {
-        return SUP_REJ_BAD_DATA;
+        return FW_BAD_DATA;
     }
     uint32_t body_crc = le32(buf + OFF_BODY_CRC), crc = 0;
     for (uint32_t at = HAL_IMAGE_HEADER_BYTES; at < w->length; at += UPD_READ_CHUNK) { /* bounded: the slot */
         uint32_t n = w->length - at < UPD_READ_CHUNK ? w->length - at : UPD_READ_CHUNK;
         if (f->read(f->ctx, (unsigned)w->slot, at, buf, n) != 0) {
-            return SUP_REJ_STORAGE;
+            return FW_STORAGE;
         }
         crc = crc32_update(crc, buf, n);
     }
-    return crc == body_crc ? SUP_OK : SUP_REJ_BAD_DATA;
+    return crc == body_crc ? FW_OK : FW_BAD_DATA;
 }
 
 static int program_word(const upd_writer *w, uint32_t offset, uint32_t value)
@@ -113,15 +113,15 @@ static int program_word(const upd_writer *w, uint32_t offset, uint32_t value)
     return le32(r) == value ? 0 : -1;
 }
 
-sup_reject upd_commit(upd_writer *w)
+fw_status upd_commit(upd_writer *w)
 {
     if (!w->open || w->failed || w->written != w->length) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
-    sup_reject r = verify(w);
-    if (r == SUP_OK && (program_word(w, HAL_IMAGE_OFF_COMMIT, w->commit) != 0 ||
-                        program_word(w, HAL_IMAGE_OFF_COMMIT_CHECK, ~w->commit) != 0)) {
-        r = SUP_REJ_STORAGE;
+    fw_status r = verify(w);
+    if (r == FW_OK && (program_word(w, HAL_IMAGE_OFF_COMMIT, w->commit) != 0 ||
+                       program_word(w, HAL_IMAGE_OFF_COMMIT_CHECK, ~w->commit) != 0)) {
+        r = FW_STORAGE;
     }
     w->open = false;
     return r;

@@ -35,7 +35,7 @@
 #include <stdint.h>
 
 #include "hal/hal_image.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/base/status.h"
 
 typedef struct {
     void *ctx;
@@ -65,14 +65,14 @@ typedef struct {
  * SlotReadOnly) of slot_size bytes; commit is the number it will carry
  * (the other slot's + 1; 0: OutOfRange, the sequence is used up). Nothing
  * is written. */
-sup_reject upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t slot_size, uint32_t commit,
-                     uint32_t length);
+fw_status upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t slot_size, uint32_t commit,
+                    uint32_t length);
 
 /* BACKGROUND. The bytes at offset (see above). */
-sup_reject upd_write(upd_writer *w, uint32_t offset, const uint8_t *data, uint32_t len);
+fw_status upd_write(upd_writer *w, uint32_t offset, const uint8_t *data, uint32_t len);
 
 /* BACKGROUND. Verifies and commits (see above). */
-sup_reject upd_commit(upd_writer *w);
+fw_status upd_commit(upd_writer *w);
 
 /* BACKGROUND. */
 void upd_abort(upd_writer *w);

@@ -70,7 +70,7 @@ static void send(const boot_ctx *c, uint8_t cmd, const uint8_t *data, uint8_t le
     }
 }
 
-static void reject(boot_ctx *c, uint8_t cmd, sup_reject r)
+static void reject(boot_ctx *c, uint8_t cmd, fw_status r)
 {
     uint8_t d[2] = {cmd, (uint8_t)r};
     c->last_reject = (uint8_t)r;
@@ -136,7 +136,7 @@ static int header_ok(void *ctx, unsigned slot, const uint8_t bytes[48])
     return boot_header_ok(&h, b->board_id, slot, b->slot_addr[slot], b->slot_size[slot]);
 }
 
-static sup_reject sink_begin(uint32_t len, uint32_t crc)
+static fw_status sink_begin(uint32_t len, uint32_t crc)
 {
     (void)crc; /* transfer.c checks the total CRC; the writer the image's own */
     boot_ctx *c = sink_ctx;
@@ -151,14 +151,14 @@ static sup_reject sink_begin(uint32_t len, uint32_t crc)
     return upd_begin(&c->writer, &c->wflash, t, c->b->slot_size[t], commit, len);
 }
 
-static sup_reject sink_write(uint32_t off, const uint8_t *d, uint32_t len)
+static fw_status sink_write(uint32_t off, const uint8_t *d, uint32_t len)
 {
     return upd_write(&sink_ctx->writer, off, d, len);
 }
 
-static sup_reject sink_commit(void)
+static fw_status sink_commit(void)
 {
-    sup_reject r = upd_commit(&sink_ctx->writer);
+    fw_status r = upd_commit(&sink_ctx->writer);
     inspect(sink_ctx);
     return r;
 }
@@ -187,19 +187,19 @@ static void xfer_ack(const boot_ctx *c)
     send(c, CMD_TRANSFER_ACK, d, 8);
 }
 
-static sup_reject transfer_control(const boot_ctx *c, const uint8_t *d)
+static fw_status transfer_control(const boot_ctx *c, const uint8_t *d)
 {
     uint8_t op = d[0] & 0x0Fu, target = d[0] >> 4;
-    sup_reject r = SUP_OK;
+    fw_status r = FW_OK;
     if (op == XFER_BEGIN) {
         uint32_t len = (uint32_t)d[1] | (uint32_t)d[2] << 8 | (uint32_t)d[3] << 16;
         if (target != TRANSFER_TARGET_IMAGE) {
-            return SUP_REJ_OUT_OF_RANGE; /* no sink for it here */
+            return FW_OUT_OF_RANGE; /* no sink for it here */
         }
         r = transfer_begin(target, len, boot_le32(d + 4));
     } else if (op >= XFER_END && op <= XFER_QUERY) {
         if (target | d[1] | d[2] | d[3] | d[4] | d[5] | d[6] | d[7]) {
-            return SUP_REJ_BAD_VALUE;
+            return FW_BAD_VALUE;
         }
         if (op == XFER_END) {
             r = transfer_end();
@@ -209,19 +209,19 @@ static sup_reject transfer_control(const boot_ctx *c, const uint8_t *d)
             transfer_query();
         }
     } else {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
-    if (r == SUP_OK) {
+    if (r == FW_OK) {
         xfer_ack(c);
     }
     return r;
 }
 
-static sup_reject transfer_data_frame(const boot_ctx *c, const uint8_t *d)
+static fw_status transfer_data_frame(const boot_ctx *c, const uint8_t *d)
 {
     transfer_answer a;
-    sup_reject r = transfer_data((uint32_t)d[0] | (uint32_t)d[1] << 8, d + 2, &a);
-    if (r == SUP_OK && a == TRANSFER_ANSWER_ACK) {
+    fw_status r = transfer_data((uint32_t)d[0] | (uint32_t)d[1] << 8, d + 2, &a);
+    if (r == FW_OK && a == TRANSFER_ANSWER_ACK) {
         xfer_ack(c);
     }
     return r;
@@ -241,13 +241,13 @@ static void text(uint8_t *dst, const char *src, unsigned from)
     }
 }
 
-static sup_reject info(boot_ctx *c, uint8_t page)
+static fw_status info(boot_ctx *c, uint8_t page)
 {
     if (page & 0xF0u) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
     if (page >= BOOT_INFO_PAGES || page == 5 || page == 6) {
-        return SUP_REJ_OUT_OF_RANGE;
+        return FW_OUT_OF_RANGE;
     }
     uint8_t d[8] = {page};
     const boot_board *b = c->b;
@@ -275,31 +275,31 @@ static sup_reject info(boot_ctx *c, uint8_t page)
         }
     }
     send(c, CMD_DEVICE_INFO, d, 8);
-    return SUP_OK;
+    return FW_OK;
 }
 
-static sup_reject boot_command(boot_ctx *c, uint8_t a, uint32_t now_us)
+static fw_status boot_command(boot_ctx *c, uint8_t a, uint32_t now_us)
 {
     if (a & 0xF0u || a == 0 || a > ACT_BOOT) {
-        return SUP_REJ_BAD_VALUE;
+        return FW_BAD_VALUE;
     }
     if (a == ACT_ROLLBACK || transfer_receiving() || c->action_due) {
-        return SUP_REJ_WRONG_STATE;
+        return FW_WRONG_STATE;
     }
     if (a == ACT_STAY) {
         c->staying = true;
-        return SUP_OK;
+        return FW_OK;
     }
     if (a == ACT_BOOT) {
         decide(c, false);
         if (c->run_slot < 0) {
-            return SUP_REJ_NO_IMAGE;
+            return FW_NO_IMAGE;
         }
     }
     c->action = a == ACT_BOOT ? BOOT_NEXT_RUN : BOOT_NEXT_RESET;
     c->action_due = true;
     c->t_action = now_us + BOOT_ACTION_DELAY_US;
-    return SUP_OK;
+    return FW_OK;
 }
 
 /* The message's length, 0 for a command the bootloader does not carry. */
@@ -321,28 +321,28 @@ static uint8_t length_of(uint8_t cmd)
 /* A command for this node of the right length: its answer sent (an
  * acknowledgement, a DeviceInfo, a TransferAck, a Heartbeat), or the
  * reason to refuse it. */
-static sup_reject command(boot_ctx *c, uint8_t cmd, bool broadcast, const uint8_t *d, uint32_t now_us)
+static fw_status command(boot_ctx *c, uint8_t cmd, bool broadcast, const uint8_t *d, uint32_t now_us)
 {
     switch (cmd) {
     case CMD_HEARTBEAT_REQUEST:
         if (d[0] & 0xFCu) {
-            return SUP_REJ_BAD_VALUE;
+            return FW_BAD_VALUE;
         }
         if (d[0] & 1u) {
             heartbeat(c);
         }
-        return SUP_OK;
+        return FW_OK;
     case CMD_INFO_REQUEST:
         return info(c, d[0]);
     case CMD_TRANSFER_CONTROL:
     case CMD_TRANSFER_DATA:
         if (broadcast) {
-            return SUP_REJ_BAD_VALUE; /* every node's answers would collide */
+            return FW_BAD_VALUE; /* every node's answers would collide */
         }
         return cmd == CMD_TRANSFER_CONTROL ? transfer_control(c, d) : transfer_data_frame(c, d);
     default: {
-        sup_reject r = boot_command(c, d[0], now_us);
-        if (r == SUP_OK) {
+        fw_status r = boot_command(c, d[0], now_us);
+        if (r == FW_OK) {
             ack(c, cmd);
         }
         return r;
@@ -361,15 +361,15 @@ void boot_frame(boot_ctx *c, const hal_can_frame *f, uint32_t now_us)
         return; /* not for this node, or another node's output */
     }
     uint8_t want = length_of(cmd);
-    sup_reject r;
+    fw_status r;
     if (want == 0) {
-        r = APP_COMMANDS >> cmd & 1u ? SUP_REJ_WRONG_STATE : SUP_REJ_UNKNOWN_COMMAND;
+        r = APP_COMMANDS >> cmd & 1u ? FW_WRONG_STATE : FW_UNKNOWN_COMMAND;
     } else if (f->flags & HAL_CAN_FLAG_RTR || f->len != want) {
-        r = SUP_REJ_BAD_LENGTH;
+        r = FW_BAD_LENGTH;
     } else {
         r = command(c, cmd, node == 0, f->data, now_us);
     }
-    if (r != SUP_OK) {
+    if (r != FW_OK) {
         reject(c, cmd, r);
     }
 }
