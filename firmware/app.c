@@ -1,6 +1,7 @@
 /* app.c - see app.h. */
 #include "firmware/app.h"
 
+#include "firmware/base/deadline.h"
 #include "hal/hal.h"
 #include "firmware/app/coeff_set.h"
 #include "firmware/store/coeff_store.h"
@@ -157,7 +158,7 @@ void app_poll(void)
     }
     sensor_check_sample(); /* every pass: the zero tracker's residual samples */
     uint32_t now = app_ticks();
-    if ((int32_t)(now - A.next_adapt) >= 0) {
+    if (deadline_reached(now, A.next_adapt)) {
         A.next_adapt = now + ctl->c->tick_hz / 1000u;
         app_adapt_ms();
     }

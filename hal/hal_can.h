@@ -61,8 +61,15 @@ typedef struct {
                                     driver can not tell */
 } hal_can_status;
 
+/* The bit rates every board supports, and the configuration's set
+ * (CFG_BITRATE): 125, 250, 500 and 1000 kbit/s. Any context. */
+static inline bool hal_can_bitrate_valid(uint32_t bitrate)
+{
+    return bitrate == 125000u || bitrate == 250000u || bitrate == 500000u || bitrate == 1000000u;
+}
+
 /* INIT or BACKGROUND (with the controller stopped by it first). Sets the
- * bit rate (125000, 250000, 500000, 1000000) and the acceptance filters
+ * bit rate (hal_can_bitrate_valid) and the acceptance filters
  * (n <= HAL_CAN_MAX_FILTERS; n = 0 accepts nothing) and goes on the bus.
  * Returns 0, or -1 for an unsupported rate or n (controller left stopped). */
 HAL_MUST_CHECK int hal_can_start(uint32_t bitrate, const hal_can_filter *filters, unsigned n);

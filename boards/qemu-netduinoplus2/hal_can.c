@@ -239,8 +239,7 @@ int hal_can_start(uint32_t bitrate, const hal_can_filter *f, unsigned n)
 {
     nvic_disable(QEMU_IRQN_USART1);
     int rc = -1;
-    if ((bitrate == 125000 || bitrate == 250000 || bitrate == 500000 || bitrate == 1000000) &&
-        n <= HAL_CAN_MAX_FILTERS && (n == 0 || f != NULL)) {
+    if (hal_can_bitrate_valid(bitrate) && n <= HAL_CAN_MAX_FILTERS && (n == 0 || f != NULL)) {
         for (unsigned i = 0; i < n; i++) {
             filters[i] = f[i];
         }

@@ -36,11 +36,6 @@ void bxcan_dev_init(bxcan_dev *d, stm32f4_can_regs *regs)
     reset_counters(d);
 }
 
-static bool supported_rate(uint32_t bitrate)
-{
-    return bitrate == 125000u || bitrate == 250000u || bitrate == 500000u || bitrate == 1000000u;
-}
-
 static void release_fifo0(stm32f4_can_regs *c)
 {
     reg_wr(&c->RF0R, CAN_RFR_RFOM);
@@ -94,7 +89,7 @@ int bxcan_start(bxcan_dev *d, uint32_t pclk_hz, uint32_t bitrate, const hal_can_
     bxcan_timing t;
     bxcan_filter_cfg fc;
     /* Without initialisation mode the bit timing can not be written. */
-    if (!init || !supported_rate(bitrate) || n > HAL_CAN_MAX_FILTERS ||
+    if (!init || !hal_can_bitrate_valid(bitrate) || n > HAL_CAN_MAX_FILTERS ||
         bxcan_timing_compute(pclk_hz, bitrate, &t) != 0 || bxcan_filter_compute(f, n, &fc) != 0) {
         return -1;
     }

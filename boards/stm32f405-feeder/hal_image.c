@@ -21,6 +21,7 @@
 #include <stdint.h>
 
 #include "firmware/boot/common/boot_shared.h"
+#include "firmware/base/bytes.h"
 #include "firmware/boot/common/image.h"
 #include "boards/stm32f4/flash.h"
 #include "hal/hal_board.h"
@@ -132,7 +133,7 @@ int hal_image_set_word(unsigned slot, uint32_t offset, uint32_t value)
         return -1;
     }
     const uint8_t *w = (const uint8_t *)(uintptr_t)(addr_of(slot) + offset);
-    if (boot_le32(w) != HAL_IMAGE_ERASED) {
+    if (le_get32(w) != HAL_IMAGE_ERASED) {
         return -1;
     }
     const uint8_t b[4] = {(uint8_t)value, (uint8_t)(value >> 8), (uint8_t)(value >> 16), (uint8_t)(value >> 24)};

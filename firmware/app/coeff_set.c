@@ -7,6 +7,7 @@
 #include <stddef.h>
 
 #include "hal/hal_board.h"
+#include "firmware/base/bytes.h"
 #include "firmware/store/coeff_store.h"
 #include "firmware/store/config_store.h"
 #include "firmware/tick/control.h"
@@ -31,7 +32,7 @@ static uint32_t word_at(const coeff_src *s, uint32_t byte_off)
 {
     uint8_t b[4];
     src_read(s, byte_off, b, 4);
-    return (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
+    return le_get32(b);
 }
 
 static uint32_t pw(const coeff_src *s, uint32_t word)
@@ -321,7 +322,8 @@ uint32_t coeff_set_payload_crc(const fw_coeffs *c)
     uint32_t crc = 0;
     for (uint32_t i = 0; i < COEFF_SET_PAYLOAD_WORDS; i++) {
         uint32_t v = coeff_set_payload_word(c, i);
-        uint8_t b[4] = {(uint8_t)v, (uint8_t)(v >> 8), (uint8_t)(v >> 16), (uint8_t)(v >> 24)};
+        uint8_t b[4];
+        le_put32(b, v);
         crc = cfg_store_crc32(crc, b, 4);
     }
     return crc;

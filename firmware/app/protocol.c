@@ -4,30 +4,9 @@
  * (firmware only: left out with -DPROTOCOL_CODEC_ONLY). */
 #include "firmware/proto/protocol.h"
 
+#include "firmware/base/bytes.h"
+
 /* ---- the codec ---- */
-
-static void put16(uint8_t *d, unsigned at, uint16_t v)
-{
-    d[at] = (uint8_t)v;
-    d[at + 1] = (uint8_t)(v >> 8);
-}
-
-static void put32(uint8_t *d, unsigned at, uint32_t v)
-{
-    for (unsigned i = 0; i < 4; i++) {
-        d[at + i] = (uint8_t)(v >> (8 * i));
-    }
-}
-
-static uint16_t get16(const uint8_t *d, unsigned at)
-{
-    return (uint16_t)(d[at] | (unsigned)d[at + 1] << 8);
-}
-
-static uint32_t get32(const uint8_t *d, unsigned at)
-{
-    return (uint32_t)d[at] | (uint32_t)d[at + 1] << 8 | (uint32_t)d[at + 2] << 16 | (uint32_t)d[at + 3] << 24;
-}
 
 int proto_dlc(unsigned cmd)
 {
@@ -134,30 +113,30 @@ static int encode_diag(const proto_diag *g, uint8_t *d)
     case PROTO_DIAG_RESET:
         d[1] = g->p.reset.cause;
         d[2] = g->p.reset.exception;
-        put32(d, 3, g->p.reset.pc);
+        le_put32(d + 3, g->p.reset.pc);
         return 0;
     case PROTO_DIAG_TIMING:
-        put32(d, 1, g->p.timing.overruns);
-        put16(d, 5, g->p.timing.worst_ns);
+        le_put32(d + 1, g->p.timing.overruns);
+        le_put16(d + 5, g->p.timing.worst_ns);
         d[7] = g->p.timing.clock;
         return 0;
     case PROTO_DIAG_CAN:
         d[1] = g->p.can.state;
         d[2] = g->p.can.tec;
         d[3] = g->p.can.rec;
-        put16(d, 4, g->p.can.bus_off);
+        le_put16(d + 4, g->p.can.bus_off);
         return 0;
     case PROTO_DIAG_QUEUES:
-        put16(d, 1, g->p.queues.rx_overflow);
-        put16(d, 3, g->p.queues.tx_overflow);
-        put16(d, 5, g->p.queues.tx_failed);
+        le_put16(d + 1, g->p.queues.rx_overflow);
+        le_put16(d + 3, g->p.queues.tx_overflow);
+        le_put16(d + 5, g->p.queues.tx_failed);
         d[7] = g->p.queues.fifo_overruns;
         return 0;
     case PROTO_DIAG_RUN:
         if (g->p.run.health & ~PROTO_HEALTH_MASK) {
             return -1;
         }
-        put32(d, 1, g->p.run.uptime_s);
+        le_put32(d + 1, g->p.run.uptime_s);
         d[5] = g->p.run.health;
         return 0;
     default:
@@ -174,27 +153,27 @@ static fw_status decode_diag(const uint8_t *d, proto_diag *g)
     case PROTO_DIAG_RESET:
         g->p.reset.cause = d[1];
         g->p.reset.exception = d[2];
-        g->p.reset.pc = get32(d, 3);
+        g->p.reset.pc = le_get32(d + 3);
         return d[7] ? FW_BAD_VALUE : FW_OK;
     case PROTO_DIAG_TIMING:
-        g->p.timing.overruns = get32(d, 1);
-        g->p.timing.worst_ns = get16(d, 5);
+        g->p.timing.overruns = le_get32(d + 1);
+        g->p.timing.worst_ns = le_get16(d + 5);
         g->p.timing.clock = d[7];
         return FW_OK;
     case PROTO_DIAG_CAN:
         g->p.can.state = d[1];
         g->p.can.tec = d[2];
         g->p.can.rec = d[3];
-        g->p.can.bus_off = get16(d, 4);
+        g->p.can.bus_off = le_get16(d + 4);
         return (d[6] | d[7]) ? FW_BAD_VALUE : FW_OK;
     case PROTO_DIAG_QUEUES:
-        g->p.queues.rx_overflow = get16(d, 1);
-        g->p.queues.tx_overflow = get16(d, 3);
-        g->p.queues.tx_failed = get16(d, 5);
+        g->p.queues.rx_overflow = le_get16(d + 1);
+        g->p.queues.tx_overflow = le_get16(d + 3);
+        g->p.queues.tx_failed = le_get16(d + 5);
         g->p.queues.fifo_overruns = d[7];
         return FW_OK;
     case PROTO_DIAG_RUN:
-        g->p.run.uptime_s = get32(d, 1);
+        g->p.run.uptime_s = le_get32(d + 1);
         g->p.run.health = d[5];
         return ((d[5] & ~PROTO_HEALTH_MASK) | d[6] | d[7]) ? FW_BAD_VALUE : FW_OK;
     default:
@@ -220,10 +199,8 @@ static int encode_xfer_control(const proto_xfer_control *c, uint8_t *d)
         return -1;
     }
     d[0] = (uint8_t)(c->op | c->target << 4);
-    d[1] = (uint8_t)c->length;
-    d[2] = (uint8_t)(c->length >> 8);
-    d[3] = (uint8_t)(c->length >> 16);
-    put32(d, 4, c->crc32);
+    le_put24(d + 1, c->length);
+    le_put32(d + 4, c->crc32);
     return 0;
 }
 
@@ -231,8 +208,8 @@ static fw_status decode_xfer_control(const uint8_t *d, proto_xfer_control *c)
 {
     c->op = d[0] & PROTO_XFER_OP_MASK;
     c->target = d[0] >> 4;
-    c->length = (uint32_t)d[1] | (uint32_t)d[2] << 8 | (uint32_t)d[3] << 16;
-    c->crc32 = get32(d, 4);
+    c->length = le_get24(d + 1);
+    c->crc32 = le_get32(d + 4);
     if (!xfer_op_valid(c->op)) {
         return FW_BAD_VALUE;
     }
@@ -249,7 +226,7 @@ static int encode_xfer_ack(const proto_xfer_ack *a, uint8_t *d)
     }
     d[0] = a->state;
     d[1] = a->target;
-    put16(d, 2, a->next_segment);
+    le_put16(d + 2, a->next_segment);
     d[4] = a->error;
     d[5] = a->detail;
     d[6] = a->window;
@@ -260,7 +237,7 @@ static fw_status decode_xfer_ack(const uint8_t *d, proto_xfer_ack *a)
 {
     a->state = d[0];
     a->target = d[1];
-    a->next_segment = get16(d, 2);
+    a->next_segment = le_get16(d + 2);
     a->error = d[4];
     a->detail = d[5];
     a->window = d[6];
@@ -273,7 +250,7 @@ static int encode_info(const proto_info *g, uint8_t *d)
     d[0] = g->page;
     switch (g->page) {
     case PROTO_INFO_IDENTITY:
-        put32(d, 1, g->p.identity.tick_hz);
+        le_put32(d + 1, g->p.identity.tick_hz);
         d[5] = g->p.identity.pages;
         d[6] = g->p.identity.board_id;
         d[7] = g->p.identity.mode;
@@ -284,8 +261,8 @@ static int encode_info(const proto_info *g, uint8_t *d)
             return -1;
         }
         d[1] = g->p.slot.flags;
-        put32(d, 2, g->p.slot.body_crc);
-        put16(d, 6, g->p.slot.commit);
+        le_put32(d + 2, g->p.slot.body_crc);
+        le_put16(d + 6, g->p.slot.commit);
         return 0;
     case PROTO_INFO_VERSION_A:
     case PROTO_INFO_VERSION_B:
@@ -305,16 +282,14 @@ static int encode_info(const proto_info *g, uint8_t *d)
         }
         d[1] = g->p.set.flags;
         d[2] = g->p.set.stored_state;
-        put32(d, 3, g->p.set.set_id);
+        le_put32(d + 3, g->p.set.set_id);
         return 0;
     case PROTO_INFO_SET_CRC:
         if (g->p.set_crc.resonance_cHz > 0xFFFFFFu) {
             return -1;
         }
-        d[1] = (uint8_t)g->p.set_crc.resonance_cHz;
-        d[2] = (uint8_t)(g->p.set_crc.resonance_cHz >> 8);
-        d[3] = (uint8_t)(g->p.set_crc.resonance_cHz >> 16);
-        put32(d, 4, g->p.set_crc.crc);
+        le_put24(d + 1, g->p.set_crc.resonance_cHz);
+        le_put32(d + 4, g->p.set_crc.crc);
         return 0;
     default:
         return -1;
@@ -326,7 +301,7 @@ static fw_status decode_info(const uint8_t *d, proto_info *g)
     g->page = d[0];
     switch (d[0]) {
     case PROTO_INFO_IDENTITY:
-        g->p.identity.tick_hz = get32(d, 1);
+        g->p.identity.tick_hz = le_get32(d + 1);
         g->p.identity.pages = d[5];
         g->p.identity.board_id = d[6];
         g->p.identity.mode = d[7];
@@ -334,8 +309,8 @@ static fw_status decode_info(const uint8_t *d, proto_info *g)
     case PROTO_INFO_SLOT_A:
     case PROTO_INFO_SLOT_B:
         g->p.slot.flags = d[1];
-        g->p.slot.body_crc = get32(d, 2);
-        g->p.slot.commit = get16(d, 6);
+        g->p.slot.body_crc = le_get32(d + 2);
+        g->p.slot.commit = le_get16(d + 6);
         return (d[1] & ~PROTO_SLOT_FLAG_MASK) || (d[1] & PROTO_SLOT_STATE_MASK) > 5u ? FW_BAD_VALUE : FW_OK;
     case PROTO_INFO_VERSION_A:
     case PROTO_INFO_VERSION_B:
@@ -352,11 +327,11 @@ static fw_status decode_info(const uint8_t *d, proto_info *g)
     case PROTO_INFO_SET:
         g->p.set.flags = d[1];
         g->p.set.stored_state = d[2];
-        g->p.set.set_id = get32(d, 3);
+        g->p.set.set_id = le_get32(d + 3);
         return ((d[1] & ~PROTO_SET_FLAG_MASK) || d[7]) ? FW_BAD_VALUE : FW_OK;
     case PROTO_INFO_SET_CRC:
-        g->p.set_crc.resonance_cHz = (uint32_t)d[1] | (uint32_t)d[2] << 8 | (uint32_t)d[3] << 16;
-        g->p.set_crc.crc = get32(d, 4);
+        g->p.set_crc.resonance_cHz = le_get24(d + 1);
+        g->p.set_crc.crc = le_get32(d + 4);
         return FW_OK;
     default:
         return FW_BAD_VALUE;
@@ -382,9 +357,9 @@ static int encode_commissioning(const proto_msg *m, uint8_t *d)
         break;
     case PROTO_SET_SPEED: /* the closed loop's setpoints */
     case PROTO_SET_AMPLITUDE:
-        put16(d, 0, m->u.setpoint.value);
-        put16(d, 2, m->u.setpoint.freq_cHz);
-        put16(d, 4, m->u.setpoint.ramp_ms);
+        le_put16(d, m->u.setpoint.value);
+        le_put16(d + 2, m->u.setpoint.freq_cHz);
+        le_put16(d + 4, m->u.setpoint.ramp_ms);
         break;
     case PROTO_STATUS_EXT:
         if (m->u.status_ext.mode > 2 || (m->u.status_ext.flags & ~PROTO_STATUS_EXT_FLAGS_MASK)) {
@@ -392,15 +367,15 @@ static int encode_commissioning(const proto_msg *m, uint8_t *d)
         }
         d[0] = m->u.status_ext.mode;
         d[1] = m->u.status_ext.flags;
-        put16(d, 2, m->u.status_ext.resonance_cHz);
-        put16(d, 4, m->u.status_ext.setpoint);
-        put16(d, 6, m->u.status_ext.meas_amplitude_cum);
+        le_put16(d + 2, m->u.status_ext.resonance_cHz);
+        le_put16(d + 4, m->u.status_ext.setpoint);
+        le_put16(d + 6, m->u.status_ext.meas_amplitude_cum);
         break;
     /* ---- the identification sweep (sweep.h) ---- */
     case PROTO_SWEEP_START:
-        put16(d, 0, m->u.sweep_start.f0_cHz);
-        put16(d, 2, m->u.sweep_start.f1_cHz);
-        put16(d, 4, m->u.sweep_start.step_cHz);
+        le_put16(d, m->u.sweep_start.f0_cHz);
+        le_put16(d + 2, m->u.sweep_start.f1_cHz);
+        le_put16(d + 4, m->u.sweep_start.step_cHz);
         d[6] = m->u.sweep_start.dwell_4ms;
         d[7] = m->u.sweep_start.voltage_500mV;
         break;
@@ -408,17 +383,16 @@ static int encode_commissioning(const proto_msg *m, uint8_t *d)
         if (m->u.sweep_point.gain_10u > PROTO_GAIN24_MAX) {
             return -1;
         }
-        put16(d, 0, m->u.sweep_point.freq_cHz);
-        put16(d, 2, (uint16_t)m->u.sweep_point.gain_10u);
-        d[4] = (uint8_t)(m->u.sweep_point.gain_10u >> 16);
-        put16(d, 5, (uint16_t)m->u.sweep_point.phase_cdeg);
+        le_put16(d, m->u.sweep_point.freq_cHz);
+        le_put24(d + 2, m->u.sweep_point.gain_10u);
+        le_put16(d + 5, (uint16_t)m->u.sweep_point.phase_cdeg);
         d[7] = m->u.sweep_point.voltage_500mV;
         break;
     case PROTO_SWEEP_RESULT:
         d[0] = m->u.sweep_result.status;
         d[1] = m->u.sweep_result.reason;
-        put16(d, 2, m->u.sweep_result.resonance_cHz);
-        put16(d, 4, m->u.sweep_result.peak_gain_mg);
+        le_put16(d + 2, m->u.sweep_result.resonance_cHz);
+        le_put16(d + 4, m->u.sweep_result.peak_gain_mg);
         d[6] = m->u.sweep_result.points;
         d[7] = (uint8_t)m->u.sweep_result.cross_offset_dHz;
         break;
@@ -443,9 +417,9 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
         d[0] = (uint8_t)(m->u.enable.run | m->u.enable.clear_faults << 2);
         break;
     case PROTO_SET_DRIVE:
-        put16(d, 0, m->u.set_drive.voltage_dV);
-        put16(d, 2, m->u.set_drive.freq_cHz);
-        put16(d, 4, m->u.set_drive.ramp_ms);
+        le_put16(d, m->u.set_drive.voltage_dV);
+        le_put16(d + 2, m->u.set_drive.freq_cHz);
+        le_put16(d + 4, m->u.set_drive.ramp_ms);
         break;
     case PROTO_HEARTBEAT_REQUEST:
         if (m->u.hb_request.heartbeat > 1 || m->u.hb_request.status > 1) {
@@ -459,7 +433,7 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
     case PROTO_SET_PARAM:
     case PROTO_PARAM_VALUE:
         d[0] = m->u.param.index;
-        put32(d, 1, (uint32_t)m->u.param.value);
+        le_put32(d + 1, (uint32_t)m->u.param.value);
         break;
     case PROTO_BOOT_COMMAND:
         if (m->u.action & 0xF0u) {
@@ -483,7 +457,7 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
         break;
     case PROTO_HEARTBEAT:
         d[0] = m->u.heartbeat.state;
-        put16(d, 1, m->u.heartbeat.faults);
+        le_put16(d + 1, m->u.heartbeat.faults);
         d[3] = m->u.heartbeat.last_reject;
         d[4] = m->u.heartbeat.counter;
         break;
@@ -495,10 +469,10 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
         d[0] = m->u.answer.command;
         break;
     case PROTO_STATUS:
-        put16(d, 0, m->u.status.voltage_dV);
-        put16(d, 2, m->u.status.freq_cHz);
-        put16(d, 4, m->u.status.amplitude_cum);
-        put16(d, 6, (uint16_t)m->u.status.speed_cmm_s);
+        le_put16(d, m->u.status.voltage_dV);
+        le_put16(d + 2, m->u.status.freq_cHz);
+        le_put16(d + 4, m->u.status.amplitude_cum);
+        le_put16(d + 6, (uint16_t)m->u.status.speed_cmm_s);
         break;
     case PROTO_TRANSFER_CONTROL:
         if (encode_xfer_control(&m->u.xfer_control, d) != 0) {
@@ -506,7 +480,7 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
         }
         break;
     case PROTO_TRANSFER_DATA:
-        put16(d, 0, m->u.xfer_data.segment);
+        le_put16(d, m->u.xfer_data.segment);
         for (unsigned i = 0; i < PROTO_XFER_SEGMENT_BYTES; i++) {
             d[2 + i] = m->u.xfer_data.data[i];
         }
@@ -558,9 +532,9 @@ fw_status proto_decode(const hal_can_frame *f, proto_msg *m)
         m->u.enable.clear_faults = (d[0] >> 2) & 1u;
         break;
     case PROTO_SET_DRIVE:
-        m->u.set_drive.voltage_dV = get16(d, 0);
-        m->u.set_drive.freq_cHz = get16(d, 2);
-        m->u.set_drive.ramp_ms = get16(d, 4);
+        m->u.set_drive.voltage_dV = le_get16(d);
+        m->u.set_drive.freq_cHz = le_get16(d + 2);
+        m->u.set_drive.ramp_ms = le_get16(d + 4);
         break;
     case PROTO_HEARTBEAT_REQUEST:
         if (d[0] & 0xFCu) {
@@ -576,7 +550,7 @@ fw_status proto_decode(const hal_can_frame *f, proto_msg *m)
     case PROTO_SET_PARAM:
     case PROTO_PARAM_VALUE:
         m->u.param.index = d[0];
-        m->u.param.value = (int32_t)get32(d, 1);
+        m->u.param.value = (int32_t)le_get32(d + 1);
         break;
     case PROTO_CONFIG_COMMAND:
         m->u.action = d[0];
@@ -605,7 +579,7 @@ fw_status proto_decode(const hal_can_frame *f, proto_msg *m)
         return decode_info(d, &m->u.info);
     case PROTO_HEARTBEAT:
         m->u.heartbeat.state = d[0];
-        m->u.heartbeat.faults = get16(d, 1);
+        m->u.heartbeat.faults = le_get16(d + 1);
         m->u.heartbeat.last_reject = d[3];
         m->u.heartbeat.counter = d[4];
         break;
@@ -619,30 +593,30 @@ fw_status proto_decode(const hal_can_frame *f, proto_msg *m)
         break;
     /* ---- the identification sweep (sweep.h) ---- */
     case PROTO_SWEEP_START:
-        m->u.sweep_start.f0_cHz = get16(d, 0);
-        m->u.sweep_start.f1_cHz = get16(d, 2);
-        m->u.sweep_start.step_cHz = get16(d, 4);
+        m->u.sweep_start.f0_cHz = le_get16(d);
+        m->u.sweep_start.f1_cHz = le_get16(d + 2);
+        m->u.sweep_start.step_cHz = le_get16(d + 4);
         m->u.sweep_start.dwell_4ms = d[6];
         m->u.sweep_start.voltage_500mV = d[7];
         break;
     case PROTO_SWEEP_POINT:
-        m->u.sweep_point.freq_cHz = get16(d, 0);
-        m->u.sweep_point.gain_10u = (uint32_t)get16(d, 2) | (uint32_t)d[4] << 16;
-        m->u.sweep_point.phase_cdeg = (int16_t)get16(d, 5);
+        m->u.sweep_point.freq_cHz = le_get16(d);
+        m->u.sweep_point.gain_10u = (uint32_t)le_get16(d + 2) | (uint32_t)d[4] << 16;
+        m->u.sweep_point.phase_cdeg = (int16_t)le_get16(d + 5);
         m->u.sweep_point.voltage_500mV = d[7];
         break;
     case PROTO_SWEEP_RESULT:
         m->u.sweep_result.status = d[0];
         m->u.sweep_result.reason = d[1];
-        m->u.sweep_result.resonance_cHz = get16(d, 2);
-        m->u.sweep_result.peak_gain_mg = get16(d, 4);
+        m->u.sweep_result.resonance_cHz = le_get16(d + 2);
+        m->u.sweep_result.peak_gain_mg = le_get16(d + 4);
         m->u.sweep_result.points = d[6];
         m->u.sweep_result.cross_offset_dHz = (int8_t)d[7];
         break;
     case PROTO_TRANSFER_CONTROL:
         return decode_xfer_control(d, &m->u.xfer_control);
     case PROTO_TRANSFER_DATA:
-        m->u.xfer_data.segment = get16(d, 0);
+        m->u.xfer_data.segment = le_get16(d);
         for (unsigned i = 0; i < PROTO_XFER_SEGMENT_BYTES; i++) {
             m->u.xfer_data.data[i] = d[2 + i];
         }
@@ -651,9 +625,9 @@ fw_status proto_decode(const hal_can_frame *f, proto_msg *m)
         return decode_xfer_ack(d, &m->u.xfer_ack);
     case PROTO_SET_SPEED: /* the closed loop's setpoints */
     case PROTO_SET_AMPLITUDE:
-        m->u.setpoint.value = get16(d, 0);
-        m->u.setpoint.freq_cHz = get16(d, 2);
-        m->u.setpoint.ramp_ms = get16(d, 4);
+        m->u.setpoint.value = le_get16(d);
+        m->u.setpoint.freq_cHz = le_get16(d + 2);
+        m->u.setpoint.ramp_ms = le_get16(d + 4);
         break;
     case PROTO_STATUS_EXT:
         if (d[0] > 2 || (d[1] & ~PROTO_STATUS_EXT_FLAGS_MASK)) {
@@ -661,15 +635,15 @@ fw_status proto_decode(const hal_can_frame *f, proto_msg *m)
         }
         m->u.status_ext.mode = d[0];
         m->u.status_ext.flags = d[1];
-        m->u.status_ext.resonance_cHz = get16(d, 2);
-        m->u.status_ext.setpoint = get16(d, 4);
-        m->u.status_ext.meas_amplitude_cum = get16(d, 6);
+        m->u.status_ext.resonance_cHz = le_get16(d + 2);
+        m->u.status_ext.setpoint = le_get16(d + 4);
+        m->u.status_ext.meas_amplitude_cum = le_get16(d + 6);
         break;
     default: /* PROTO_STATUS: the only one left with a length */
-        m->u.status.voltage_dV = get16(d, 0);
-        m->u.status.freq_cHz = get16(d, 2);
-        m->u.status.amplitude_cum = get16(d, 4);
-        m->u.status.speed_cmm_s = (int16_t)get16(d, 6);
+        m->u.status.voltage_dV = le_get16(d);
+        m->u.status.freq_cHz = le_get16(d + 2);
+        m->u.status.amplitude_cum = le_get16(d + 4);
+        m->u.status.speed_cmm_s = (int16_t)le_get16(d + 6);
         break;
     }
     return FW_OK;
@@ -679,6 +653,7 @@ fw_status proto_decode(const hal_can_frame *f, proto_msg *m)
 /* ---- the handler ---- */
 
 #include "hal/hal_board.h"
+#include "firmware/base/deadline.h"
 #include "firmware/app.h"
 #include "firmware/app/coeff_set.h"
 #include "firmware/store/coeff_store.h"
@@ -709,13 +684,6 @@ typedef struct {
 } proto_state;
 
 static proto_state P;
-
-/* Tick counts wrap; an interval is the unsigned difference, and "due"
- * holds for deadlines up to 2^31 ticks (15 h at 40 kHz) in the past. */
-static bool due(uint32_t now, uint32_t deadline)
-{
-    return (int32_t)(now - deadline) >= 0;
-}
 
 static uint32_t ms_ticks(int32_t ms)
 {
@@ -1231,10 +1199,10 @@ static void check_timeout(uint32_t now)
         P.last_cmd = now;
         return;
     }
-    /* Signed, as due(): a keep-alive handled in this poll is stamped with a
+    /* Signed, as deadline_reached(): a keep-alive handled in this poll is stamped with a
      * later tick than now (the tick runs on meanwhile), and an unsigned
      * now - last_cmd would wrap to a huge interval. */
-    if (!due(now, P.last_cmd + ms_ticks(ms))) {
+    if (!deadline_reached(now, P.last_cmd + ms_ticks(ms))) {
         return;
     }
     P.last_cmd = now;
@@ -1253,7 +1221,7 @@ static void check_timeout(uint32_t now)
 static uint32_t after_send(uint32_t deadline, uint32_t period, uint32_t now)
 {
     deadline += period;
-    return due(now, deadline) ? now + period : deadline;
+    return deadline_reached(now, deadline) ? now + period : deadline;
 }
 
 static void periodic(uint32_t now, bool bus_off)
@@ -1264,7 +1232,7 @@ static void periodic(uint32_t now, bool bus_off)
         P.next_hb += hb - P.hb_period;
         P.hb_period = hb;
     }
-    if (due(now, P.next_hb)) {
+    if (deadline_reached(now, P.next_hb)) {
         /* frames queued while off the bus would go out stale */
         if (!bus_off) {
             send_heartbeat();
@@ -1276,7 +1244,7 @@ static void periodic(uint32_t now, bool bus_off)
         P.next_status = P.status_period ? P.next_status + (st - P.status_period) : now;
         P.status_period = st;
     }
-    if (st && due(now, P.next_status)) {
+    if (st && deadline_reached(now, P.next_status)) {
         if (!bus_off) {
             send_status();
             send_status_ext(); /* with every Status */

@@ -1,6 +1,7 @@
 /* sweep.c - see sweep.h. BACKGROUND only. */
 #include "firmware/app/sweep.h"
 
+#include "firmware/base/deadline.h"
 #include "firmware/base/fixed.h"
 
 #include "hal/hal_board.h"
@@ -253,11 +254,6 @@ void sweep_analyse(const sweep_point *p, unsigned n, sweep_result *r)
 
 /* ---- the sequence (BACKGROUND) ---- */
 
-static bool due_at(uint32_t now, uint32_t t)
-{
-    return (int32_t)(now - t) >= 0;
-}
-
 static uint32_t ticks_per_ms(void)
 {
     return control()->c->tick_hz / 1000u;
@@ -459,7 +455,8 @@ void sweep_poll(void)
         }
         /* the result once the drive is off and the lock-in has decayed
          * (the sensor check compares with the model again only then) */
-        if ((off && S.quiet_until != 0 && due_at(now, S.quiet_until)) || due_at(now, S.end_deadline)) {
+        if ((off && S.quiet_until != 0 && deadline_reached(now, S.quiet_until)) ||
+            deadline_reached(now, S.end_deadline)) {
             send_result();
             S.phase = SW_IDLE;
         }
@@ -470,8 +467,8 @@ void sweep_poll(void)
         finish(why);
         return;
     }
-    if (!due_at(now, S.due)) {
-        if (due_at(now, S.due - S.avg_ticks)) {
+    if (!deadline_reached(now, S.due)) {
+        if (deadline_reached(now, S.due - S.avg_ticks)) {
             accumulate();
         }
         return;

@@ -2,6 +2,7 @@
 #include "firmware/app/update.h"
 
 #include "firmware/app.h"
+#include "firmware/base/deadline.h"
 #include "firmware/app/coeff_set.h"
 #include "firmware/tick/control.h"
 #include "firmware/boot/common/update_writer.h"
@@ -238,7 +239,7 @@ static void confirm_poll(void)
 
 void update_poll(void)
 {
-    if (U.reset_pending && (int32_t)(app_ticks() - U.reset_at) >= 0) {
+    if (U.reset_pending && deadline_reached(app_ticks(), U.reset_at)) {
         U.reset_pending = false;
         hal_image_reset(U.reset_req); /* returns on host-sim only */
         return;

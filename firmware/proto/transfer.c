@@ -3,6 +3,7 @@
 
 #include "hal/hal_time.h"
 #include "firmware/base/crc32.h"
+#include "firmware/base/deadline.h"
 
 typedef struct {
     transfer_status st;
@@ -195,8 +196,8 @@ bool transfer_poll(void)
     if (T.st.state != TRANSFER_RECEIVING) {
         return false;
     }
-    /* signed, as protocol.c's due(): a frame stamped after this poll began */
-    if ((int32_t)(hal_time_us() - (T.last_rx + TRANSFER_TIMEOUT_MS * 1000u)) < 0) {
+    /* wrap-safe: a frame stamped after this poll began is not late */
+    if (!deadline_reached(hal_time_us(), T.last_rx + TRANSFER_TIMEOUT_MS * 1000u)) {
         return false;
     }
     finish(TRANSFER_ERROR, TRANSFER_ERR_TIMEOUT, FW_OK);

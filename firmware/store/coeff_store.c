@@ -4,6 +4,8 @@
 #include <stddef.h>
 
 #include "hal/hal_cset_nvm.h"
+#include "firmware/base/bytes.h"
+#include "firmware/base/deadline.h"
 #include "firmware/store/config_store.h"
 #include "firmware/tick/control.h"
 
@@ -72,7 +74,7 @@ static uint32_t word_at(unsigned slot, uint32_t off)
 {
     uint8_t b[4];
     hal_cset_read(slot, off, b, 4);
-    return (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
+    return le_get32(b);
 }
 
 static bool fits(void)
@@ -129,7 +131,7 @@ static int newest(bool active_only, uint32_t *seq_out)
         if (!slot_valid(s, &seq) || (active_only && !slot_active(s))) {
             continue;
         }
-        if (best < 0 || (int32_t)(seq - best_seq) > 0) {
+        if (best < 0 || seq_newer(seq, best_seq)) {
             best = (int)s;
             best_seq = seq;
         }

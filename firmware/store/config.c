@@ -2,6 +2,7 @@
 #include "firmware/store/config.h"
 
 #include "hal/hal_adc.h"
+#include "hal/hal_can.h"
 #include "firmware/store/config_params.h"
 #include "firmware/store/config_store.h"
 #include "firmware/tick/supervisor.h"
@@ -61,8 +62,7 @@ static fw_status check(const int32_t *v)
             return FW_OUT_OF_RANGE;
         }
     }
-    int32_t br = v[CFG_BITRATE];
-    if (br != 125000 && br != 250000 && br != 500000 && br != 1000000) {
+    if (!hal_can_bitrate_valid((uint32_t)v[CFG_BITRATE])) {
         return FW_OUT_OF_RANGE;
     }
     if (v[CFG_STATUS_MS] != 0 && v[CFG_STATUS_MS] < 10) {

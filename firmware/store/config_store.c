@@ -5,6 +5,7 @@
 
 #include "hal/hal_nvm.h"
 #include "firmware/base/crc32.h"
+#include "firmware/base/deadline.h"
 
 #define COMMIT_WORD 0x46454544u /* "DEEF": written last */
 
@@ -57,7 +58,7 @@ static int newest(uint32_t *seq_out, uint32_t *n_out)
     uint32_t s0 = 0, s1 = 0, n0 = 0, n1 = 0;
     bool v0 = slot_valid(0, &s0, &n0), v1 = slot_valid(1, &s1, &n1);
     if (v0 && v1) {
-        bool one_newer = (int32_t)(s1 - s0) > 0;
+        bool one_newer = seq_newer(s1, s0);
         *seq_out = one_newer ? s1 : s0;
         *n_out = one_newer ? n1 : n0;
         return one_newer ? 1 : 0;

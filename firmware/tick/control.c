@@ -4,6 +4,7 @@
 #include "hal/hal_adc.h"
 #include "hal/hal_pwm.h"
 #include "firmware/app.h"
+#include "firmware/base/deadline.h"
 #include "firmware/base/fixed.h"
 #include "firmware/tick/shared.h"
 #include "firmware/tick/supervisor.h"
@@ -120,7 +121,7 @@ void control_tick(void)
         if (beat != ctl.beat_seen) {
             ctl.beat_seen = beat;
             ctl.beat_deadline = k + ctl.beat_limit;
-        } else if ((int32_t)(k - ctl.beat_deadline) >= 0) {
+        } else if (deadline_reached(k, ctl.beat_deadline)) {
             main_loop_stalled();
         }
         break;

@@ -7,6 +7,7 @@
  * host-sim is always this binary, whatever a slot holds. */
 #include <string.h>
 
+#include "firmware/base/bytes.h"
 #include "firmware/boot/common/image.h"
 #include "host-sim/hal/sim_hw.h"
 
@@ -121,7 +122,7 @@ int hal_image_set_word(unsigned slot, uint32_t offset, uint32_t value)
         offset % 4) {
         return -1;
     }
-    if (boot_le32(&g_hw.image[slot][offset]) != HAL_IMAGE_ERASED) {
+    if (le_get32(&g_hw.image[slot][offset]) != HAL_IMAGE_ERASED) {
         return -1;
     }
     const uint8_t b[4] = {(uint8_t)value, (uint8_t)(value >> 8), (uint8_t)(value >> 16), (uint8_t)(value >> 24)};
@@ -147,7 +148,7 @@ void hal_image_reset(hal_boot_request req)
 
 static void set_word_boot(unsigned slot, uint32_t offset, uint32_t value)
 {
-    if (boot_le32(&g_hw.image[slot][offset]) != HAL_IMAGE_ERASED) {
+    if (le_get32(&g_hw.image[slot][offset]) != HAL_IMAGE_ERASED) {
         return;
     }
     const uint8_t b[4] = {(uint8_t)value, (uint8_t)(value >> 8), (uint8_t)(value >> 16), (uint8_t)(value >> 24)};

@@ -338,8 +338,7 @@ static bool pop(sim_can_queue *q, hal_can_frame *f)
 
 int hal_can_start(uint32_t bitrate, const hal_can_filter *filters, unsigned n)
 {
-    if ((bitrate != 125000 && bitrate != 250000 && bitrate != 500000 && bitrate != 1000000) ||
-        n > HAL_CAN_MAX_FILTERS) {
+    if (!hal_can_bitrate_valid(bitrate) || n > HAL_CAN_MAX_FILTERS) {
         g_hw.can.state = HAL_CAN_STOPPED;
         return -1;
     }

@@ -27,6 +27,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "firmware/base/bytes.h"
 #include "firmware/boot/common/image.h"
 #include "firmware/boot/common/update_file.h"
 
@@ -79,18 +80,6 @@ static int write_file(const char *path, const uint8_t *d, size_t n)
     return fclose(f) == 0 ? 0 : fail(path, "can not write");
 }
 
-static uint16_t le16(const uint8_t *p)
-{
-    return (uint16_t)(p[0] | p[1] << 8);
-}
-
-static void put32(uint8_t *p, uint32_t v)
-{
-    for (int i = 0; i < 4; i++) {
-        p[i] = (uint8_t)(v >> (8 * i));
-    }
-}
-
 /* The loaded bytes of an ELF32 little-endian ARM file from addr on, at
  * most size: img (0xFF where nothing loads), *len up to a multiple of 4;
  * file_off[i] the file offset of image byte i (or -1: a gap). */
@@ -109,11 +98,11 @@ static int load_elf(elf_image *e, const char *path, uint32_t addr, uint32_t size
         return fail(path, "can not read");
     }
     const uint8_t *h = e->elf;
-    if (e->elf_len < 52 || memcmp(h, "\177ELF\001\001", 6) != 0 || le16(h + 18) != 40) {
+    if (e->elf_len < 52 || memcmp(h, "\177ELF\001\001", 6) != 0 || le_get16(h + 18) != 40) {
         return fail(path, "not a little-endian 32-bit ARM ELF");
     }
-    uint32_t phoff = boot_le32(h + 28);
-    uint16_t phentsize = le16(h + 42), phnum = le16(h + 44);
+    uint32_t phoff = le_get32(h + 28);
+    uint16_t phentsize = le_get16(h + 42), phnum = le_get16(h + 44);
     if (size > MAX_IMAGE || phentsize < 32 || phoff + (uint64_t)phnum * phentsize > e->elf_len) {
         return fail(path, "bad program headers");
     }
@@ -124,7 +113,7 @@ static int load_elf(elf_image *e, const char *path, uint32_t addr, uint32_t size
     uint32_t end = 0;
     for (unsigned k = 0; k < phnum; k++) {
         const uint8_t *p = h + phoff + (size_t)k * phentsize;
-        uint32_t type = boot_le32(p), off = boot_le32(p + 4), paddr = boot_le32(p + 12), filesz = boot_le32(p + 16);
+        uint32_t type = le_get32(p), off = le_get32(p + 4), paddr = le_get32(p + 12), filesz = le_get32(p + 16);
         if (type != 1 || filesz == 0 || paddr < addr || paddr - addr >= size) {
             continue; /* not loaded, or not into this slot */
         }
@@ -225,19 +214,19 @@ static int seal(const opts *o)
         }
     }
     uint8_t *h = E.img;
-    put32(h + 0, HAL_IMAGE_MAGIC);
+    le_put32(h + 0, HAL_IMAGE_MAGIC);
     h[4] = HAL_IMAGE_FORMAT;
     h[5] = 0;
     h[6] = HAL_IMAGE_HEADER_BYTES & 0xFF;
     h[7] = HAL_IMAGE_HEADER_BYTES >> 8;
-    put32(h + 8, o->board);
+    le_put32(h + 8, o->board);
     memset(h + 12, 0, HAL_IMAGE_VERSION_BYTES);
     memcpy(h + 12, o->version, strlen(o->version));
-    put32(h + 28, E.len);
-    put32(h + 32, boot_crc32(0, h + HAL_IMAGE_HEADER_BYTES, E.len - HAL_IMAGE_HEADER_BYTES));
-    put32(h + 36, o->slot);
-    put32(h + 40, o->addr);
-    put32(h + 44, boot_crc32(0, h, BOOT_HEADER_CRC_BYTES));
+    le_put32(h + 28, E.len);
+    le_put32(h + 32, boot_crc32(0, h + HAL_IMAGE_HEADER_BYTES, E.len - HAL_IMAGE_HEADER_BYTES));
+    le_put32(h + 36, o->slot);
+    le_put32(h + 40, o->addr);
+    le_put32(h + 44, boot_crc32(0, h, BOOT_HEADER_CRC_BYTES));
     for (uint32_t i = 0; i < BOOT_HEADER_FILE_BYTES; i++) {
         E.elf[E.off[i]] = h[i];
     }
@@ -246,7 +235,7 @@ static int seal(const opts *o)
     }
     printf("mkimage: %s: slot %u at 0x%08x, %u bytes (%u%% of %u), version %s, body CRC 0x%08x\n", o->elf,
            (unsigned)o->slot, (unsigned)o->addr, (unsigned)E.len, (unsigned)(E.len * 100u / o->size), (unsigned)o->size,
-           o->version, (unsigned)boot_le32(h + 32));
+           o->version, (unsigned)le_get32(h + 32));
     free(E.elf);
     return 0;
 }
@@ -275,10 +264,10 @@ static int bin(const opts *o)
         return 1;
     }
     if (o->factory) {
-        put32(E.img + HAL_IMAGE_OFF_COMMIT, 1);
-        put32(E.img + HAL_IMAGE_OFF_COMMIT_CHECK, ~1u);
-        put32(E.img + HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL);
-        put32(E.img + HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM);
+        le_put32(E.img + HAL_IMAGE_OFF_COMMIT, 1);
+        le_put32(E.img + HAL_IMAGE_OFF_COMMIT_CHECK, ~1u);
+        le_put32(E.img + HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL);
+        le_put32(E.img + HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM);
     }
     free(E.elf);
     return write_file(o->out, E.img, E.len);
@@ -300,22 +289,22 @@ static int update(int argc, char **argv)
     size_t at = UPDATE_FILE_HEAD_BYTES + UPDATE_FILE_IMAGES * UPDATE_FILE_ENTRY_BYTES;
     memset(file_buf, 0, sizeof file_buf);
     memcpy(file_buf, UPDATE_FILE_MAGIC, UPDATE_FILE_MAGIC_BYTES);
-    put32(file_buf + 8, board);
-    put32(file_buf + 12, UPDATE_FILE_IMAGES);
+    le_put32(file_buf + 8, board);
+    le_put32(file_buf + 12, UPDATE_FILE_IMAGES);
     for (size_t s = 0; s < UPDATE_FILE_IMAGES; s++) {
         const char *elf = argv[4 + 3 * s];
         if (sealed_image(elf, board, (uint32_t)s, v[2 * s], v[2 * s + 1]) != 0) {
             return 1;
         }
         uint8_t *e = file_buf + UPDATE_FILE_HEAD_BYTES + s * UPDATE_FILE_ENTRY_BYTES;
-        put32(e, (uint32_t)s);
-        put32(e + 4, (uint32_t)at);
-        put32(e + 8, E.len);
+        le_put32(e, (uint32_t)s);
+        le_put32(e + 4, (uint32_t)at);
+        le_put32(e + 8, E.len);
         memcpy(file_buf + at, E.img, E.len);
         at += E.len;
         free(E.elf);
     }
-    put32(file_buf + at, boot_crc32(0, file_buf, (uint32_t)at));
+    le_put32(file_buf + at, boot_crc32(0, file_buf, (uint32_t)at));
     at += UPDATE_FILE_CRC_BYTES;
     if (write_file(argv[3], file_buf, at) != 0) {
         return 1;

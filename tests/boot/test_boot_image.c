@@ -10,6 +10,7 @@
 
 #include <cmocka.h>
 
+#include "firmware/base/bytes.h"
 #include "tests/boot/image_build.h"
 
 enum { SLOT_SIZE = 4096, BOARD = HAL_IMAGE_BOARD_STM32F405_FEEDER, OTHER_BOARD = HAL_IMAGE_BOARD_QEMU_NETDUINOPLUS2 };
@@ -350,7 +351,7 @@ static void test_random_bit_flips(void **st)
     for (int n = 0; n < 10000; n++) {
         unsigned ki = tb_rand() % (sizeof kinds / sizeof kinds[0]);
         build(1, kinds[ki], 2);
-        uint32_t length = boot_le32(mem[1] + 28);
+        uint32_t length = le_get32(mem[1] + 28);
         uint32_t bit = random_bit(length);
         mem[1][bit / 8] ^= (uint8_t)(1u << (bit % 8));
         hal_image_slot_info info[2];

@@ -15,6 +15,7 @@
 #include <cmocka.h>
 
 #include "firmware/boot/common/update_writer.h"
+#include "firmware/base/bytes.h"
 #include "tests/boot/image_build.h"
 
 enum { SLOT_SIZE = 128 * 1024, BOARD = HAL_IMAGE_BOARD_STM32F405_FEEDER };
@@ -327,7 +328,7 @@ static void test_state_words_in_file(void **st)
         img[offs[n]] = 0x00;
         flash_reset(-1);
         assert_int_equal(run_update(img, len, 1, 6), FW_BAD_DATA);
-        assert_int_equal(boot_le32(F.mem[1] + HAL_IMAGE_OFF_COMMIT), HAL_IMAGE_ERASED);
+        assert_int_equal(le_get32(F.mem[1] + HAL_IMAGE_OFF_COMMIT), HAL_IMAGE_ERASED);
         check_after(len, -1, false);
     }
 }
@@ -344,7 +345,7 @@ static void test_commit_verifies(void **st)
     setup(1);
     flash_reset(-1);
     assert_int_equal(run_update(img, len, 1, 6), FW_BAD_DATA);
-    assert_int_equal(boot_le32(F.mem[1] + HAL_IMAGE_OFF_COMMIT), HAL_IMAGE_ERASED);
+    assert_int_equal(le_get32(F.mem[1] + HAL_IMAGE_OFF_COMMIT), HAL_IMAGE_ERASED);
     hal_image_slot_info info[2];
     inspect(info);
     assert_int_equal(info[1].state, HAL_IMAGE_INVALID);

@@ -1,6 +1,7 @@
 /* image.c - see image.h. */
 #include "firmware/boot/common/image.h"
 
+#include "firmware/base/bytes.h"
 #include "firmware/base/crc32.h"
 
 uint32_t boot_crc32(uint32_t crc, const void *data, uint32_t len)
@@ -8,30 +9,20 @@ uint32_t boot_crc32(uint32_t crc, const void *data, uint32_t len)
     return crc32_update(crc, data, len);
 }
 
-uint32_t boot_le32(const uint8_t *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
-static uint16_t le16(const uint8_t *p)
-{
-    return (uint16_t)(p[0] | p[1] << 8);
-}
-
 void boot_header_parse(const uint8_t bytes[48], hal_image_header *h)
 {
-    h->magic = boot_le32(bytes + 0);
-    h->format = le16(bytes + 4);
-    h->header_bytes = le16(bytes + 6);
-    h->board_id = boot_le32(bytes + 8);
+    h->magic = le_get32(bytes + 0);
+    h->format = le_get16(bytes + 4);
+    h->header_bytes = le_get16(bytes + 6);
+    h->board_id = le_get32(bytes + 8);
     for (unsigned i = 0; i < HAL_IMAGE_VERSION_BYTES; i++) {
         h->version[i] = bytes[12 + i];
     }
-    h->length = boot_le32(bytes + 28);
-    h->body_crc = boot_le32(bytes + 32);
-    h->link_slot = boot_le32(bytes + 36);
-    h->link_addr = boot_le32(bytes + 40);
-    h->header_crc = boot_le32(bytes + 44);
+    h->length = le_get32(bytes + 28);
+    h->body_crc = le_get32(bytes + 32);
+    h->link_slot = le_get32(bytes + 36);
+    h->link_addr = le_get32(bytes + 40);
+    h->header_crc = le_get32(bytes + 44);
 }
 
 bool boot_header_ok(const hal_image_header *h, uint32_t board_id, unsigned slot, uint32_t slot_addr, uint32_t slot_size)
@@ -63,7 +54,7 @@ void boot_image_inspect(const uint8_t *slot_mem, uint32_t slot_size, unsigned sl
     if (slot_size < BOOT_IMAGE_MIN_BYTES) {
         return;
     }
-    if (boot_le32(slot_mem) == HAL_IMAGE_ERASED) {
+    if (le_get32(slot_mem) == HAL_IMAGE_ERASED) {
         out->state = HAL_IMAGE_EMPTY;
         return;
     }
@@ -72,8 +63,8 @@ void boot_image_inspect(const uint8_t *slot_mem, uint32_t slot_size, unsigned sl
     if (!boot_header_ok(h, board_id, slot, slot_addr, slot_size)) {
         return;
     }
-    uint32_t commit = boot_le32(slot_mem + HAL_IMAGE_OFF_COMMIT);
-    uint32_t check = boot_le32(slot_mem + HAL_IMAGE_OFF_COMMIT_CHECK);
+    uint32_t commit = le_get32(slot_mem + HAL_IMAGE_OFF_COMMIT);
+    uint32_t check = le_get32(slot_mem + HAL_IMAGE_OFF_COMMIT_CHECK);
     if (commit == 0 || commit == HAL_IMAGE_ERASED || check != ~commit) {
         return; /* not completely written (or the words corrupted) */
     }
@@ -81,9 +72,9 @@ void boot_image_inspect(const uint8_t *slot_mem, uint32_t slot_size, unsigned sl
         return;
     }
     out->commit = commit;
-    uint32_t trial = boot_le32(slot_mem + HAL_IMAGE_OFF_TRIAL);
-    uint32_t confirm = boot_le32(slot_mem + HAL_IMAGE_OFF_CONFIRM);
-    uint32_t reject = boot_le32(slot_mem + HAL_IMAGE_OFF_REJECT);
+    uint32_t trial = le_get32(slot_mem + HAL_IMAGE_OFF_TRIAL);
+    uint32_t confirm = le_get32(slot_mem + HAL_IMAGE_OFF_CONFIRM);
+    uint32_t reject = le_get32(slot_mem + HAL_IMAGE_OFF_REJECT);
     if (reject != HAL_IMAGE_ERASED) {
         out->state = HAL_IMAGE_REJECTED;
     } else if (trial == HAL_IMAGE_TRIAL && confirm == HAL_IMAGE_CONFIRM) {

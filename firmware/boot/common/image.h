@@ -33,9 +33,6 @@
 /* zlib's CRC-32 (firmware/base/crc32.h's crc32_update). */
 uint32_t boot_crc32(uint32_t crc, const void *data, uint32_t len);
 
-/* Little-endian u32 at p (any alignment). */
-uint32_t boot_le32(const uint8_t *p);
-
 /* Header bytes 0..47 (little-endian, any alignment) into *h. */
 void boot_header_parse(const uint8_t bytes[48], hal_image_header *h);
 

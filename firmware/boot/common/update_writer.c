@@ -1,6 +1,7 @@
 /* update_writer.c - see update_writer.h. */
 #include "firmware/boot/common/update_writer.h"
 
+#include "firmware/base/bytes.h"
 #include "firmware/base/crc32.h"
 
 enum {
@@ -9,11 +10,6 @@ enum {
     OFF_LENGTH = 28,
     OFF_BODY_CRC = 32,
 };
-
-static uint32_t le32(const uint8_t *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
 
 fw_status upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t slot_size, uint32_t commit,
                     uint32_t length)
@@ -34,7 +30,7 @@ fw_status upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t sl
 static bool first_block_ok(const upd_writer *w, const uint8_t *data, uint32_t len)
 {
     return len >= HDR_BYTES && w->flash->header_ok(w->flash->ctx, (unsigned)w->slot, data) &&
-           le32(data + OFF_LENGTH) == w->length;
+           le_get32(data + OFF_LENGTH) == w->length;
 }
 
 /* No byte of data (at offset) over the state words but erased ones: the
@@ -87,10 +83,10 @@ static fw_status verify(const upd_writer *w)
     if (f->read(f->ctx, (unsigned)w->slot, 0, buf, HDR_BYTES) != 0) {
         return FW_STORAGE;
     }
-    if (!f->header_ok(f->ctx, (unsigned)w->slot, buf) || le32(buf + OFF_LENGTH) != w->length) {
+    if (!f->header_ok(f->ctx, (unsigned)w->slot, buf) || le_get32(buf + OFF_LENGTH) != w->length) {
         return FW_BAD_DATA;
     }
-    uint32_t body_crc = le32(buf + OFF_BODY_CRC), crc = 0;
+    uint32_t body_crc = le_get32(buf + OFF_BODY_CRC), crc = 0;
     for (uint32_t at = HAL_IMAGE_HEADER_BYTES; at < w->length; at += UPD_READ_CHUNK) { /* bounded: the slot */
         uint32_t n = w->length - at < UPD_READ_CHUNK ? w->length - at : UPD_READ_CHUNK;
         if (f->read(f->ctx, (unsigned)w->slot, at, buf, n) != 0) {
@@ -103,14 +99,15 @@ static fw_status verify(const upd_writer *w)
 
 static int program_word(const upd_writer *w, uint32_t offset, uint32_t value)
 {
-    uint8_t b[4] = {(uint8_t)value, (uint8_t)(value >> 8), (uint8_t)(value >> 16), (uint8_t)(value >> 24)};
+    uint8_t b[4];
+    le_put32(b, value);
     uint8_t r[4];
     const upd_flash *f = w->flash;
     if (f->program(f->ctx, (unsigned)w->slot, offset, b, 4) != 0 ||
         f->read(f->ctx, (unsigned)w->slot, offset, r, 4) != 0) {
         return -1;
     }
-    return le32(r) == value ? 0 : -1;
+    return le_get32(r) == value ? 0 : -1;
 }
 
 fw_status upd_commit(upd_writer *w)

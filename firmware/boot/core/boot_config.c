@@ -1,6 +1,7 @@
 /* boot_config.c - see boot_config.h. */
 #include "firmware/boot/core/boot_config.h"
 
+#include "hal/hal_can.h"
 #include "firmware/store/config.h"
 #include "firmware/store/config_store.h"
 
@@ -22,7 +23,7 @@ void boot_config_can(uint32_t *node, uint32_t *bitrate)
     if (id >= 1 && id <= 63) {
         *node = id;
     }
-    if (br == 125000 || br == 250000 || br == 500000 || br == 1000000) {
+    if (hal_can_bitrate_valid(br)) {
         *bitrate = br;
     }
 }

@@ -1,6 +1,9 @@
 /* boot_core.c - see boot_core.h. */
 #include "firmware/boot/core/boot_core.h"
 
+#include "firmware/base/bytes.h"
+#include "firmware/base/deadline.h"
+
 #include "firmware/proto/transfer.h"
 #include "hal/hal_time.h"
 #include "firmware/boot/common/boot_shared.h"
@@ -46,19 +49,6 @@ enum {
  * argument); set by boot_init. */
 static boot_ctx *sink_ctx;
 
-static bool due(uint32_t now, uint32_t t)
-{
-    return (int32_t)(now - t) >= 0;
-}
-
-static void put32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-    p[2] = (uint8_t)(v >> 16);
-    p[3] = (uint8_t)(v >> 24);
-}
-
 static void send(const boot_ctx *c, uint8_t cmd, const uint8_t *data, uint8_t len)
 {
     hal_can_frame f = {.id = c->node << 5 | cmd, .len = len};
@@ -99,7 +89,7 @@ static void inspect(boot_ctx *c)
 static int program_word(const boot_board *b, unsigned slot, uint32_t off, uint32_t v)
 {
     uint8_t w[4];
-    put32(w, v);
+    le_put32(w, v);
     return b->flash->program(b->flash->ctx, slot, off, w, 4);
 }
 
@@ -192,11 +182,11 @@ static fw_status transfer_control(const boot_ctx *c, const uint8_t *d)
     uint8_t op = d[0] & 0x0Fu, target = d[0] >> 4;
     fw_status r = FW_OK;
     if (op == XFER_BEGIN) {
-        uint32_t len = (uint32_t)d[1] | (uint32_t)d[2] << 8 | (uint32_t)d[3] << 16;
+        uint32_t len = le_get24(d + 1);
         if (target != TRANSFER_TARGET_IMAGE) {
             return FW_OUT_OF_RANGE; /* no sink for it here */
         }
-        r = transfer_begin(target, len, boot_le32(d + 4));
+        r = transfer_begin(target, len, le_get32(d + 4));
     } else if (op >= XFER_END && op <= XFER_QUERY) {
         if (target | d[1] | d[2] | d[3] | d[4] | d[5] | d[6] | d[7]) {
             return FW_BAD_VALUE;
@@ -220,7 +210,7 @@ static fw_status transfer_control(const boot_ctx *c, const uint8_t *d)
 static fw_status transfer_data_frame(const boot_ctx *c, const uint8_t *d)
 {
     transfer_answer a;
-    fw_status r = transfer_data((uint32_t)d[0] | (uint32_t)d[1] << 8, d + 2, &a);
+    fw_status r = transfer_data(le_get16(d), d + 2, &a);
     if (r == FW_OK && a == TRANSFER_ANSWER_ACK) {
         xfer_ack(c);
     }
@@ -264,7 +254,7 @@ static fw_status info(boot_ctx *c, uint8_t page)
         const hal_image_slot_info *i = &c->info[s];
         int t = boot_update_target(c->info, -1, b->writable);
         d[1] = (uint8_t)((unsigned)i->state | (b->writable[s] ? SLOT_WRITABLE : 0u) | (t == (int)s ? SLOT_TARGET : 0u));
-        put32(d + 2, i->state == HAL_IMAGE_EMPTY ? 0u : i->header.body_crc);
+        le_put32(d + 2, i->state == HAL_IMAGE_EMPTY ? 0u : i->header.body_crc);
         d[6] = (uint8_t)i->commit;
         d[7] = (uint8_t)(i->commit >> 8);
     } else {
@@ -390,21 +380,21 @@ void boot_init(boot_ctx *c, const boot_board *b, uint32_t node, uint32_t now_us)
 
 boot_next boot_poll(boot_ctx *c, uint32_t now_us)
 {
-    if (due(now_us, c->t_heartbeat)) {
+    if (deadline_reached(now_us, c->t_heartbeat)) {
         heartbeat(c);
         c->t_heartbeat += BOOT_HEARTBEAT_MS * 1000u;
-        if (due(now_us, c->t_heartbeat)) { /* late by more than a period: no burst */
+        if (deadline_reached(now_us, c->t_heartbeat)) { /* late by more than a period: no burst */
             c->t_heartbeat = now_us + BOOT_HEARTBEAT_MS * 1000u;
         }
     }
     if (transfer_poll()) {
         xfer_ack(c);
     }
-    if (c->action_due && due(now_us, c->t_action)) {
+    if (c->action_due && deadline_reached(now_us, c->t_action)) {
         c->action_due = false;
         return c->action;
     }
-    if (!c->staying && !transfer_receiving() && due(now_us, c->t_start + BOOT_WINDOW_MS * 1000u)) {
+    if (!c->staying && !transfer_receiving() && deadline_reached(now_us, c->t_start + BOOT_WINDOW_MS * 1000u)) {
         decide(c, false); /* again: a transfer in the window may have changed a slot */
         if (c->run_slot >= 0) {
             return BOOT_NEXT_RUN;
@@ -451,7 +441,7 @@ int boot_early(const boot_board *b, uint32_t *vtor, uint32_t *sp, uint32_t *pc)
         return -1;
     }
     const uint8_t *v = b->slot_mem[s] + HAL_IMAGE_HEADER_BYTES;
-    uint32_t stack = boot_le32(v), entry = boot_le32(v + 4);
+    uint32_t stack = le_get32(v), entry = le_get32(v + 4);
     uint32_t lo = b->slot_addr[s] + HAL_IMAGE_HEADER_BYTES, hi = b->slot_addr[s] + i.header.length;
     /* a Thumb entry inside the image, an aligned stack inside RAM */
     if (!(entry & 1u) || entry - 1u < lo || entry - 1u >= hi || stack % 8u || stack <= b->ram_start ||
