@@ -20,10 +20,10 @@
 FW_PARAMS ?= model/params/chao2007.ini
 FW_TICK_HZ ?= 40000
 
-FIRMWARE_LIB_SRC := firmware/app.c firmware/tick/control.c firmware/tick/drive.c firmware/tick/observer.c \
-                    firmware/tick/transport.c firmware/tick/supervisor.c firmware/store/config.c \
+FIRMWARE_LIB_SRC := firmware/app.c firmware/tick/tick.c firmware/tick/drive.c firmware/tick/observer.c \
+                    firmware/tick/transport.c firmware/app/supervisor.c firmware/store/config.c \
                     firmware/store/config_store.c firmware/tick/coeffs.c firmware/app/protocol.c \
-                    firmware/tick/sensor_check.c firmware/app/sweep.c firmware/proto/transfer.c \
+                    firmware/app/sensor_check.c firmware/app/sweep.c firmware/proto/transfer.c \
                     firmware/app/resonance.c firmware/app/regulator.c \
                     firmware/app/coeff_set.c firmware/store/coeff_store.c firmware/base/crc32.c firmware/proto/transfer_gate.c \
                     firmware/app/update.c firmware/boot/common/update_writer.c

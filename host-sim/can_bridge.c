@@ -10,7 +10,7 @@
 
 #include "firmware/tick/control.h"
 #include "firmware/proto/protocol.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "host-sim/can/can_bits.h"
 #include "host-sim/can/can_port.h"
 #include "host-sim/feederctl/names.h"

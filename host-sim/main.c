@@ -29,7 +29,7 @@
 #include "firmware/tick/control.h"
 #include "firmware/proto/protocol.h"
 #include "firmware/app/regulator.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "firmware/app/sweep.h"
 #include "firmware/proto/transfer.h"
 #include "model/cli/args.h"

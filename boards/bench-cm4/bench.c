@@ -2,7 +2,7 @@
 #include "boards/bench-cm4/bench.h"
 
 #include "firmware/app.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 
 uint32_t bench_setup(uint32_t voltage_dV, uint32_t freq_cHz)
 {

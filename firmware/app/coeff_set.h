@@ -64,7 +64,7 @@
 #include <stdint.h>
 
 #include "firmware/tick/coeffs.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 
 #define COEFF_SET_MAGIC 0x31534346u /* bytes 'F' 'C' 'S' '1' */
 enum {

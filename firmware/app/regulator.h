@@ -56,7 +56,7 @@
 #include <stdint.h>
 
 #include "firmware/tick/coeffs.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 
 typedef enum { REG_OPEN_LOOP = 0, REG_SPEED = 1, REG_AMPLITUDE = 2 } reg_mode;
 

@@ -3,13 +3,13 @@
 
 #include "firmware/base/fixed.h"
 
-#include "firmware/tick/sensor_check.h"
+#include "firmware/app/sensor_check.h"
 
 #include "hal/hal.h"
 #include "firmware/tick/control.h"
 #include "firmware/tick/drive.h"
 #include "firmware/tick/shared.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 
 #define ONE_Q30 ((int64_t)1 << 30)
 

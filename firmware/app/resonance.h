@@ -57,7 +57,7 @@
 #include <stdint.h>
 
 #include "firmware/tick/coeffs.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 
 #define RESONANCE_VALID_MS            100u
 /* Updates pause while the frequency moves faster than this (20 Hz/s): the

@@ -58,7 +58,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 
 enum {
     SWEEP_MAX_POINTS = 128,

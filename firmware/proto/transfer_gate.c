@@ -3,7 +3,7 @@
  * needs the outputs off: only while the drive is IDLE. Apart from
  * transfer.c so that the transfer links without the application (the
  * bootloader provides its own). */
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "firmware/proto/transfer.h"
 
 bool transfer_may_write(void)

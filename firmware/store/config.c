@@ -5,7 +5,7 @@
 #include "hal/hal_can.h"
 #include "firmware/store/config_params.h"
 #include "firmware/store/config_store.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 
 /* Version of the stored layout: a stored block of another version is not
  * loaded (the defaults are used and flagged). */

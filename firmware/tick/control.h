@@ -22,7 +22,7 @@
 #include "firmware/tick/coeffs.h"
 #include "firmware/tick/drive.h"
 #include "firmware/tick/observer.h"
-#include "firmware/tick/sensor_check.h"
+#include "firmware/app/sensor_check.h"
 #include "firmware/tick/transport.h"
 
 typedef struct {

@@ -19,7 +19,7 @@
 #include "firmware/store/config.h"
 #include "firmware/tick/control.h"
 #include "firmware/tick/observer.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "host-sim/plant/sim.h"
 
 #define NOMINAL "model/params/chao2007.ini"

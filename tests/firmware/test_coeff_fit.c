@@ -20,7 +20,7 @@
 #include "firmware/store/coeff_store.h"
 #include "firmware/store/config_store.h"
 #include "firmware/tick/control.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "host-sim/plant/sim.h"
 #include "host-sim/hal/sim_hw.h"
 #include "model/codegen.h"

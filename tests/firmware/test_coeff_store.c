@@ -20,7 +20,7 @@
 #include "firmware/store/config_store.h"
 #include "firmware/tick/control.h"
 #include "firmware/proto/protocol.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "host-sim/plant/coeffs_runtime.h"
 #include "host-sim/plant/sim.h"
 #include "host-sim/hal/sim_hw.h"

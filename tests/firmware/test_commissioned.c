@@ -59,7 +59,7 @@
 #include "firmware/proto/protocol.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/resonance.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "host-sim/plant/sim.h"
 #include "host-sim/hal/sim_hw.h"
 #include "model/beam.h"

@@ -26,7 +26,7 @@
 
 #include "firmware/store/config.h"
 #include "firmware/tick/control.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "host-sim/plant/sim.h"
 #include "host-sim/hal/sim_hw.h"
 

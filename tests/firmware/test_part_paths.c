@@ -21,7 +21,7 @@
 #include <cmocka.h>
 
 #include "firmware/tick/control.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "host-sim/plant/sim.h"
 
 static const char *BOUNCY = "tests/params/plants-speed/plant-restitution-0.6.ini";

@@ -38,7 +38,7 @@
 #include "firmware/tick/control.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/resonance.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "firmware/tick/drive.h"
 #include "hal/hal_pwm.h"
 #include "host-sim/plant/sim.h"

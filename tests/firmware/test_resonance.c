@@ -29,7 +29,7 @@
 #include "firmware/tick/control.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/resonance.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "host-sim/plant/sim.h"
 
 #define NOMINAL "model/params/chao2007.ini"

@@ -1,5 +1,5 @@
 /* test_sensor.c - the accelerometer's plausibility check and offset
- * tracking (firmware/tick/sensor_check.h) on host-sim:
+ * tracking (firmware/app/sensor_check.h) on host-sim:
  *
  *  - a DC offset of the sensor, as a step or a drift over seconds, up to
  *    +-100 m/s^2, at 150 V / 250 Hz: Status amplitude within 1 % and the
@@ -30,7 +30,7 @@
 
 #include "firmware/store/config.h"
 #include "firmware/tick/control.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "host-sim/plant/sim.h"
 #include "host-sim/hal/sim_hw.h"
 

@@ -21,7 +21,7 @@
 
 #include "firmware/app.h"
 #include "firmware/tick/control.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "host-sim/plant/sim.h"
 #include "host-sim/hal/sim_hw.h"
 

@@ -37,7 +37,7 @@
 #include "firmware/tick/control.h"
 #include "firmware/proto/protocol.h"
 #include "firmware/app/regulator.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "firmware/proto/transfer.h"
 #include "host-sim/hal/sim_hw.h"
 

@@ -40,7 +40,7 @@
 #include "firmware/store/config_store.h"
 #include "firmware/tick/control.h"
 #include "firmware/proto/protocol.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "firmware/proto/transfer.h"
 #include "host-sim/plant/sim.h"
 #include "host-sim/scratch_sink.h"

@@ -22,8 +22,8 @@
 #include "firmware/store/config.h"
 #include "firmware/store/config_params.h"
 #include "firmware/tick/control.h"
-#include "firmware/tick/sensor_check.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/sensor_check.h"
+#include "firmware/app/supervisor.h"
 
 #define CFG_SET_ANY(index, name, unit, lo, hi, dflt) (void)cfg_set(index, Frama_C_interval(lo, hi));
 #define CFG_CASE(index, name, unit, lo, hi, dflt)       \

@@ -1,11 +1,11 @@
 /* sensor_check.c - see sensor_check.h. */
-#include "firmware/tick/sensor_check.h"
+#include "firmware/app/sensor_check.h"
 
 #include "hal/hal_board.h"
 #include "firmware/store/config.h"
 #include "firmware/tick/control.h"
 #include "firmware/tick/shared.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 #include "firmware/app/sweep.h"
 
 void sensor_check_reset(sensor_check_state *sc)

@@ -7,7 +7,7 @@
 #include "firmware/base/deadline.h"
 #include "firmware/base/fixed.h"
 #include "firmware/tick/shared.h"
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 
 static control_ctx ctl;
 

@@ -4,7 +4,7 @@
  * every field below. BACKGROUND changes them only inside hal_irq_save()
  * sections, so the tick sees each command whole; the tick's own writes are
  * single words read by BACKGROUND under the same mask. */
-#include "firmware/tick/supervisor.h"
+#include "firmware/app/supervisor.h"
 
 #include "hal/hal_adc.h"
 #include "hal/hal_board.h"
@@ -12,7 +12,7 @@
 #include "firmware/store/config.h"
 #include "firmware/tick/control.h"
 #include "firmware/base/fixed.h"
-#include "firmware/tick/sensor_check.h"
+#include "firmware/app/sensor_check.h"
 #include "firmware/app/resonance.h"
 
 /* Writers (firmware/tick/shared.h's rules):
