@@ -1,21 +1,28 @@
-/* app.c - see app.h. */
+/* app.c - see app.h: the composition root. The order the modules start
+ * in, the hooks through which the lower ones reach what they need of the
+ * higher (the configuration's rules, the supervisor's guard resonance, the
+ * block transfer's sinks and its may-write predicate), and the main loop's
+ * schedule (every pass, and the 1 ms work). Nothing below calls up into
+ * it; it holds no state of its own but the schedule. */
 #include "firmware/app.h"
 
-#include "firmware/base/deadline.h"
 #include "hal/hal.h"
 #include "firmware/app/coeff_set.h"
-#include "firmware/store/coeff_store.h"
-#include "firmware/store/config.h"
-#include "firmware/tick/control.h"
-#include "firmware/proto/protocol.h"
-#include "firmware/app/sensor_check.h"
+#include "firmware/app/drive_limits.h"
+#include "firmware/app/health.h"
+#include "firmware/app/limits.h"
+#include "firmware/app/protocol.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/resonance.h"
-#include "firmware/tick/shared.h"
+#include "firmware/app/sensor_check.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/app/sweep.h"
-#include "firmware/proto/transfer.h"
 #include "firmware/app/update.h"
+#include "firmware/base/deadline.h"
+#include "firmware/proto/transfer.h"
+#include "firmware/store/coeff_store.h"
+#include "firmware/store/config.h"
+#include "firmware/tick/tick.h"
 
 /* The watchdog outlasts the longest blocking call of the main loop (a
  * 16 KiB flash sector erase, <= 0.5 s), with margin; the tick's bound on
@@ -26,123 +33,84 @@ _Static_assert(APP_MAIN_LOOP_MAX_MS > 500u && APP_MAIN_LOOP_MAX_MS < APP_WATCHDO
 
 static const fw_coeffs *coeffs = &fw_coeffs_default;
 
-/* BACKGROUND only (the main loop's own state). */
-typedef struct {
-    uint32_t next_adapt;    /* BACKGROUND work paced in ticks (the tick is the firmware's clock) */
-    uint32_t kicked_at;     /* app_ticks() at the last watchdog kick */
-    uint32_t overruns_seen; /* hal_tick_overruns() at the last check */
-    uint32_t reset_cause, fault_pc, fault_exception, clock_source;
-    bool tick_running, watchdog_ok;
-    uint32_t idle_us; /* no tick: hal_time_us() up to which the clock has moved */
-} app_state;
-
-static app_state A;
+/* BACKGROUND work paced in ticks (the tick is the firmware's clock). */
+static uint32_t next_adapt;
 
 void app_use_coeffs(const fw_coeffs *c)
 {
     coeffs = c;
 }
 
-static bool clock_degraded(uint32_t source)
+/* ---- the hooks ---- */
+
+/* A parameter changed: the slew steps and the tick's limits follow it
+ * (the sensor's zero keeps its tracked drift). */
+static void config_applied(void)
 {
-    return source != HAL_CLOCK_CRYSTAL && source != HAL_CLOCK_FIXED;
+    drive_limits_update();
+    limits_apply(sensor_check_drift_cc());
 }
 
-/* The board's health into SUP_FLAG_DEGRADED: the persistent causes are
- * raised again after a ClearFaults, a tick overrun once per new one. */
-static void check_health(void)
+static const cfg_hooks config_hooks = {
+    .valid = limits_valid,
+    .allowed = sup_config_allowed,
+    .applied = config_applied,
+};
+
+static const sup_hooks supervisor_hooks = {
+    .guard_cHz = resonance_guard_cHz,
+};
+
+/* The block transfer's sinks erase and program flash, which blocks and
+ * needs the outputs off: only while the drive is IDLE. */
+static bool transfer_may_write(void)
 {
-    uint32_t ov = hal_tick_overruns();
-    protocol_stats ps;
-    protocol_get_stats(&ps);
-    bool degraded = !A.tick_running || !A.watchdog_ok || clock_degraded(A.clock_source) || !ps.can_started ||
-                    ov != A.overruns_seen;
-    A.overruns_seen = ov;
-    if (degraded) {
-        sup_set_flag(SUP_FLAG_DEGRADED, true);
-    }
+    return tick_state() == SUP_IDLE;
 }
+
+/* ---- start ---- */
 
 void app_init(void)
 {
-    A = (app_state){0};
+    next_adapt = 0;
+    cfg_set_hooks(&config_hooks);
     bool loaded = cfg_init();
     /* the newest activated stored coefficient set if it validates, else
      * the built-in one (coeff_set.h; DeviceInfo tells which) */
-    control_init(coeff_set_boot(coeffs, 0));
+    tick_init(coeff_set_boot(coeffs, 0), coeffs->tick_hz / 1000u * APP_MAIN_LOOP_MAX_MS);
+    sensor_check_init();
+    cfg_apply();       /* the limits into the tick: from its first period */
     resonance_reset(); /* nothing tracked yet: the open loop */
     regulator_init();
     /* the coefficient-set upload's sink (TransferControl target 1) */
     transfer_register(TRANSFER_TARGET_COEFFS, &coeff_store_sink);
     /* the firmware update's sink: the image into the inactive slot (update.h) */
     transfer_register(TRANSFER_TARGET_IMAGE, &update_image_sink);
-    sup_init();
+    transfer_set_may_write(transfer_may_write);
+    sup_init(&supervisor_hooks);
     if (!loaded) {
         sup_set_flag(SUP_FLAG_CONFIG_RESET, true);
     }
-    uint32_t fault_pc = 0;
-    A.reset_cause = hal_reset_cause(&fault_pc);
-    A.fault_pc = fault_pc;
-    A.fault_exception = hal_fault_exception();
-    A.clock_source = hal_clock_source();
-    if (A.reset_cause == HAL_RESET_WATCHDOG || A.reset_cause == HAL_RESET_HARD_FAULT) {
-        sup_set_flag(SUP_FLAG_RESET_FAULT, true);
-    }
+    health_init();
     sweep_init();
     protocol_init();
     update_init(); /* both slots read once: on trial, it must confirm itself */
-    control_ctx *ctl = control();
-    /* before the tick starts: it reads them from its first period */
-    ctl->beat_limit = coeffs->tick_hz / 1000u * APP_MAIN_LOOP_MAX_MS;
-    ctl->beat_deadline = ctl->beat_limit;
-    A.watchdog_ok = hal_watchdog_start(APP_WATCHDOG_MS) == 0;
-    /* No tick, no supervision: Enable is refused (app_outputs_allowed),
-     * and the Heartbeat says degraded. */
-    A.tick_running = hal_tick_start(coeffs->tick_hz, control_tick) == 0;
-    A.idle_us = hal_time_us();
-    check_health();
+    bool watchdog_ok = hal_watchdog_start(APP_WATCHDOG_MS) == 0;
+    /* No tick, no supervision: Enable is refused (tick_supervising), and
+     * the Heartbeat says degraded. */
+    bool tick_running = tick_start() == 0;
+    health_started(watchdog_ok, tick_running);
+    health_check(protocol_can_started());
 }
 
-/* No tick (hal_tick_start failed: the board can not run it): the
- * firmware's clock moves on with the microsecond clock instead, so the
- * board still answers, sends its Heartbeat (degraded) and kicks the
- * watchdog; Enable stays refused (app_outputs_allowed). Without it the
- * board would go mute and the watchdog, never kicked, reset it again and
- * again. */
-static void idle_clock(void)
-{
-    uint32_t us_per_tick = 1000000u / coeffs->tick_hz;
-    uint32_t n = (hal_time_us() - A.idle_us) / us_per_tick;
-    if (n) {
-        A.idle_us += n * us_per_tick;
-        control_count_ticks_idle(n);
-    }
-}
-
-/* The frequency-dependent factors, computed outside the mask (they
- * divide) on a copy, and stored under it so the tick never sees half of
- * them; the observer's inputs (its lock-in, written by the tick) are taken
- * under the mask too, so kappa comes from one consistent phasor. */
-static void adapt(control_ctx *ctl)
-{
-    uint32_t f_cHz = drive_freq_of(shared_load(&ctl->drive.inc), ctl->c->tick_hz);
-    uint32_t m = hal_irq_save();
-    transport_state est = ctl->est;
-    hal_irq_restore(m);
-    transport_set_frequency(&est, ctl->c, f_cHz);
-    m = hal_irq_save();
-    ctl->est.inv_u_q24 = est.inv_u_q24;
-    ctl->est.inv_w_q31 = est.inv_w_q31;
-    ctl->est.kw_q24 = est.kw_q24;
-    hal_irq_restore(m);
-    /* kappa and the sensor's plausibility (sensor_check.h: it snapshots
-     * the lock-in and writes kappa back under the mask) */
-    sensor_check_poll(f_cHz);
-}
+/* ---- the schedule ---- */
 
 void app_adapt_ms(void)
 {
-    adapt(control());
+    /* the estimator's frequency factors; kappa and the sensor's
+     * plausibility (the model comparison waits while a sweep runs) */
+    uint32_t f_cHz = tick_adapt_frequency();
+    sensor_check_poll(f_cHz, sweep_active());
     sup_motion_check(); /* the motion limit, every ms */
     sweep_poll();       /* the identification sweep (sweep.h), every ms */
     /* the tracked resonance, its guard and the closed loop */
@@ -152,48 +120,22 @@ void app_adapt_ms(void)
 
 void app_poll(void)
 {
-    control_ctx *ctl = control();
-    if (!A.tick_running) {
-        idle_clock();
-    }
+    tick_idle_clock();     /* no tick (it could not start): the clock moves on */
     sensor_check_sample(); /* every pass: the zero tracker's residual samples */
-    uint32_t now = app_ticks();
-    if (deadline_reached(now, A.next_adapt)) {
-        A.next_adapt = now + ctl->c->tick_hz / 1000u;
+    uint32_t now = tick_count();
+    if (deadline_reached(now, next_adapt)) {
+        next_adapt = now + tick_coeffs()->tick_hz / 1000u;
         app_adapt_ms();
     }
     protocol_poll();
-    check_health();
+    health_check(protocol_can_started());
     update_poll(); /* BootCommand's reset, the self-confirmation */
-    /* The tick's evidence that the main loop (command handling) runs;
-     * BACKGROUND is its only writer. */
-    shared_store(&ctl->main_beat, ctl->main_beat + 1u);
-    /* Tick-alive: kick only if the tick ran, with its checks, since the
-     * last kick, and never again once the tick has seen this loop stall
-     * (the reset then follows: outputs off, SUP_FLAG_RESET_FAULT). */
-    uint32_t t = app_ticks();
-    if (t != A.kicked_at && !shared_load_bool(&ctl->main_stalled)) {
-        A.kicked_at = t;
-        hal_watchdog_kick();
-    }
+    /* The tick's evidence that the main loop (command handling) runs. */
+    tick_main_beat();
+    health_kick();
 }
 
 bool app_outputs_allowed(void)
 {
-    return A.tick_running && !shared_load_bool(&control()->main_stalled);
-}
-
-void app_get_health(app_health *h)
-{
-    h->reset_cause = A.reset_cause;
-    h->fault_pc = A.fault_pc;
-    h->fault_exception = A.fault_exception;
-    h->clock_source = A.clock_source;
-    h->tick_running = A.tick_running;
-    h->watchdog_ok = A.watchdog_ok;
-    h->main_stalled = shared_load_bool(&control()->main_stalled);
-    h->tick_overruns = hal_tick_overruns();
-    h->tick_worst_ns = hal_tick_worst_ns();
-    uint32_t hz = coeffs->tick_hz;
-    h->uptime_s = hz ? app_ticks() / hz : 0;
+    return tick_supervising();
 }

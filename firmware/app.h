@@ -1,5 +1,6 @@
 /* app.h - the firmware application: what a board's main() and host-sim
- * call. Portable: sees the hardware only through hal/.
+ * call (firmware/app.c, the composition root). Portable: sees the
+ * hardware only through hal/.
  *
  *   int main(void) { hal_board_init(); app_init(); for (;;) app_poll(); }
  *
@@ -11,7 +12,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "firmware/tick/coeffs.h"
+#include "firmware/tick/tick.h"
 
 /* The watchdog's timeout, and the tick's bound on the main loop: a main
  * loop (command handling, app_poll) that has not completed a pass for
@@ -19,8 +20,9 @@
  * for good; it then no longer kicks the watchdog, which resets the board
  * within APP_WATCHDOG_MS (the next boot reports SUP_FLAG_RESET_FAULT). A
  * tick that stops is caught the other way round: the main loop kicks only
- * when the tick has run (with its supervisor checks) since the last kick,
- * so the watchdog resets the board within APP_WATCHDOG_MS. The bound is
+ * when the tick has run (with its guard checks) since the last kick
+ * (health.h), so the watchdog resets the board within APP_WATCHDOG_MS. The
+ * bound is
  * beyond the main loop's longest blocking call (a flash sector erase,
  * <= 0.5 s). */
 enum { APP_WATCHDOG_MS = 1500u, APP_MAIN_LOOP_MAX_MS = 750u };
@@ -30,8 +32,8 @@ enum { APP_WATCHDOG_MS = 1500u, APP_MAIN_LOOP_MAX_MS = 750u };
 void app_use_coeffs(const fw_coeffs *c);
 
 /* INIT. Loads the configuration (or defaults), initialises every module,
- * starts the watchdog, CAN and the tick (hal_tick_start with control_tick).
- * Outputs stay off until an Enable command. */
+ * starts the watchdog, CAN and the tick (tick_start: control_tick at the
+ * set's rate). Outputs stay off until an Enable command. */
 void app_init(void);
 
 /* BACKGROUND. One pass of the main loop: received CAN frames, periodic
@@ -45,39 +47,14 @@ void app_poll(void);
 /* BACKGROUND, app_poll's per-millisecond work (also the entry of the
  * Frama-C EVA harness, tests/analysis/eva/harness.c, which interleaves it
  * with ticks): the transport estimator's frequency factors, kappa and the
- * sensor check (sensor_check_poll), the motion limit (sup_motion_check). */
+ * sensor check (sensor_check_poll), the motion limit (sup_motion_check),
+ * the sweep, the tracked resonance and the closed loop. */
 void app_adapt_ms(void);
-
-/* TICK: the entry the board's PWM-period interrupt calls, once per period.
- * Reads the ADC samples, advances the drive, updates the observer and the
- * part-transport estimator, runs the supervisor's checks, writes the
- * duties. Fixed-point only, no division, bounded, never blocks. */
-void control_tick(void);
-
-/* Ticks since app_init whose supervisor checks ran (wraps after 2^32; at
- * 40 kHz, 29.8 hours). Any. */
-uint32_t app_ticks(void);
 
 /* BACKGROUND: may the outputs be enabled? False if the tick never started
  * (nothing would supervise them) or the tick has seen the main loop stall
- * (the reset is on its way). protocol.c refuses Enable then. */
+ * (the reset is on its way): tick_supervising. protocol.c refuses Enable
+ * then. */
 bool app_outputs_allowed(void);
-
-/* What the firmware knows of the board's health (the Diag message). */
-typedef struct {
-    uint32_t reset_cause;     /* HAL_RESET_* of the reset before this run */
-    uint32_t fault_pc;        /* the faulting PC for HAL_RESET_HARD_FAULT, else 0 */
-    uint32_t fault_exception; /* hal_fault_exception(): HAL_FAULT_NONE if none */
-    uint32_t clock_source;    /* HAL_CLOCK_* */
-    bool tick_running;        /* hal_tick_start succeeded */
-    bool watchdog_ok;         /* hal_watchdog_start succeeded */
-    bool main_stalled;        /* the tick saw the main loop miss its bound */
-    uint32_t tick_overruns;   /* hal_tick_overruns() */
-    uint32_t tick_worst_ns;   /* hal_tick_worst_ns(): 0 if not measured */
-    uint32_t uptime_s;        /* since app_init, in ticks (wraps with app_ticks) */
-} app_health;
-
-/* BACKGROUND. */
-void app_get_health(app_health *h);
 
 #endif

@@ -36,9 +36,10 @@ uint32_t hal_reset_cause(uint32_t *fault_address);
 /* INIT or BACKGROUND, not cleared by reading: the exception number of the
  * CPU fault behind the last reset (ARMv7-M numbering: 2 NMI, 3 HardFault,
  * 4 MemManage, 5 BusFault, 6 UsageFault, 16 + n an unhandled interrupt n;
- * 0 for a board's own watchdog emulation), or HAL_FAULT_NONE if the last
- * reset was not a fault. */
-enum { HAL_FAULT_NONE = 0xFFu };
+ * 0 for a board's own watchdog emulation, HAL_FAULT_ASSERT for a failed
+ * FW_ASSERT: firmware/base/assert.h), or HAL_FAULT_NONE if the last reset
+ * was not a fault. */
+enum { HAL_FAULT_NONE = 0xFFu, HAL_FAULT_ASSERT = 1u };
 uint32_t hal_fault_exception(void);
 
 /* The core clock's source. Anything but HAL_CLOCK_CRYSTAL (or

@@ -9,6 +9,7 @@
 #include <time.h>
 
 #include "firmware/tick/control.h"
+#include "firmware/app/protocol.h"
 #include "firmware/proto/protocol.h"
 #include "firmware/app/supervisor.h"
 #include "host-sim/can/can_bits.h"

@@ -13,6 +13,9 @@
 #   host-sim/hal/        $(SIMHAL_LIB)     libsimhal.a: hal/ on the simulated board
 #   (the firmware's boot/common and base archives, then libcanport.a and
 #   libfeedermodel.a)
+#   host-sim/hal/fw_assert_host.c  $(FW_ASSERT_HOST_LIB)  libfwassert.a: the
+#                        host's fw_assert_failed (print, abort), last in every
+#                        program that links firmware code
 #   host-sim/            the host-sim program: main.c, its bus bridge
 #                        (can_bridge.c, --can) and its RAM transfer target
 #                        (scratch_sink.c)
@@ -20,8 +23,8 @@
 #   host-sim/mkimage/    the image tool (mkimage.mk)
 #
 # feederctl links neither the simulated HAL nor the firmware: only the
-# firmware's codec (protocol.c built with PROTOCOL_CODEC_ONLY), CRC-32 and
-# the bootloader's image header parser (boot/common).
+# firmware's codec (firmware/proto/protocol.c), CRC-32 and the
+# bootloader's image header parser (boot/common).
 
 CFLAGS_host-sim := -I$(HOST)/gen
 
@@ -32,20 +35,23 @@ PLANT_LIB := $(HOST)/libplant.a
 FEEDERCTL_LIB_SRC := host-sim/feederctl/names.c host-sim/feederctl/param_names.c host-sim/feederctl/transfer_host.c
 FEEDERCTL_LIB := $(HOST)/libfeederctl.a
 # every host-sim source in an archive (the analysis takes the list)
-HOSTSIM_SRC := $(SIMHAL_SRC) $(PLANT_SRC) $(FEEDERCTL_LIB_SRC)
+HOSTSIM_SRC := $(SIMHAL_SRC) $(PLANT_SRC) $(FEEDERCTL_LIB_SRC) host-sim/hal/fw_assert_host.c
 
 $(HOSTSIM_SRC:%.c=$(HOST)/obj/%.o): $(FW_HOST_GEN)
 $(SIMHAL_LIB): $(SIMHAL_SRC:%.c=$(HOST)/obj/%.o)
 $(PLANT_LIB): $(PLANT_SRC:%.c=$(HOST)/obj/%.o)
 $(FEEDERCTL_LIB): $(FEEDERCTL_LIB_SRC:%.c=$(HOST)/obj/%.o)
-$(SIMHAL_LIB) $(PLANT_LIB) $(FEEDERCTL_LIB):
+FW_ASSERT_HOST_LIB := $(HOST)/libfwassert.a
+$(FW_ASSERT_HOST_LIB): $(HOST)/obj/host-sim/hal/fw_assert_host.o
+$(SIMHAL_LIB) $(PLANT_LIB) $(FEEDERCTL_LIB) $(FW_ASSERT_HOST_LIB):
 	@mkdir -p $(@D)
 	rm -f $@ && ar rcs $@ $^
 
 # The simulated board with its firmware, in link order (after a program's
 # objects and $(FEEDERCTL_LIB) if it needs the names): what host-sim, the
 # firmware's tests and the benchmarks link.
-SIM_LIBS := $(PLANT_LIB) $(FIRMWARE_HOST_LIB) $(SIMHAL_LIB) $(FW_BOOT_HOST_LIB) $(FW_BASE_HOST_LIB) $(MODEL_LIB)
+SIM_LIBS := $(PLANT_LIB) $(FIRMWARE_HOST_LIB) $(SIMHAL_LIB) $(FW_BOOT_HOST_LIB) $(FW_BASE_HOST_LIB) $(MODEL_LIB) \
+            $(FW_ASSERT_HOST_LIB)
 # host-sim's RAM transfer target, for the tests of the block transfer too
 SCRATCH_SINK_OBJ := $(HOST)/obj/host-sim/scratch_sink.o
 
@@ -58,25 +64,22 @@ $(HOST_SIM): $(HOSTSIM_MAIN_OBJ) $(FEEDERCTL_LIB) $(SIM_LIBS) $(HOST)/libcanport
 
 # feederctl: a command table (commands.c) and one file per command group
 # (cmd_*.c) over its shared pieces (options, session, request, output,
-# files, ...); the firmware's own codec (firmware/app/protocol.c without the
-# handler), names and parameters, the transports, the CRC-32, the
-# bootloader's image header parser (update files); commission and
-# calibrate-speed fit and generate the coefficient set in process
-# (libfeedermodel, GSL). FEEDERCTL_CMD_OBJ, all but its main, is what the
-# table's test links.
+# files, ...); the firmware's own codec (firmware/proto/protocol.c), names
+# and parameters, the transports, the CRC-32, the bootloader's image header
+# parser (update files); commission and calibrate-speed fit and generate the
+# coefficient set in process (libfeedermodel, GSL). FEEDERCTL_CMD_OBJ, all
+# but its main, is what the table's test links.
 FEEDERCTL := $(HOST)/feederctl
 FEEDERCTL_MAIN_SRC := host-sim/feederctl/feederctl.c
 FEEDERCTL_SRC := $(addprefix host-sim/feederctl/,commands.c help.c options.c session.c request.c output.c exit_status.c \
                    files.c wire_names.c slots.c upload.c sweep_client.c update_load.c coeff_gen.c \
                    cmd_drive.c cmd_status.c cmd_monitor.c cmd_info.c cmd_param.c cmd_sweep.c cmd_commission.c \
                    cmd_calibrate.c cmd_coeffs.c cmd_transfer.c cmd_flash.c)
-PROTO_CODEC_OBJ := $(HOST)/obj/host-sim/feederctl/proto_codec.o
-$(PROTO_CODEC_OBJ): firmware/app/protocol.c
-	@mkdir -p $(@D)
-	$(HOST_CC) $(HOST_CFLAGS) -DPROTOCOL_CODEC_ONLY -c $< -o $@
+PROTO_CODEC_OBJ := $(HOST)/obj/firmware/proto/protocol.o
 FEEDERCTL_CMD_OBJ := $(FEEDERCTL_SRC:%.c=$(HOST)/obj/%.o) $(PROTO_CODEC_OBJ)
 FEEDERCTL_OBJ := $(FEEDERCTL_MAIN_SRC:%.c=$(HOST)/obj/%.o) $(FEEDERCTL_CMD_OBJ)
-FEEDERCTL_LIBS := $(FEEDERCTL_LIB) $(HOST)/libcanport.a $(FW_BOOT_HOST_LIB) $(FW_BASE_HOST_LIB) $(MODEL_LIB)
+FEEDERCTL_LIBS := $(FEEDERCTL_LIB) $(HOST)/libcanport.a $(FW_BOOT_HOST_LIB) $(FW_BASE_HOST_LIB) $(MODEL_LIB) \
+                  $(FW_ASSERT_HOST_LIB)
 $(FEEDERCTL): $(FEEDERCTL_OBJ) $(FEEDERCTL_LIBS)
 	$(HOST_CC) $(LINK_INPUTS) $(MODEL_LDLIBS) $(HOST_LDLIBS) -o $@
 

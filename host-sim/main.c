@@ -27,6 +27,7 @@
 #include "firmware/store/config.h"
 #include "firmware/store/config_store.h"
 #include "firmware/tick/control.h"
+#include "firmware/app/protocol.h"
 #include "firmware/proto/protocol.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"

@@ -21,7 +21,7 @@ BCM4_FW_OBJ := $(FIRMWARE_LIB_SRC:%.c=$(BCM4_OUT)/obj/%.o)
 # this board's 2 KiB memory NVM in front of the tick's context, one
 # instruction more on the worst tick (401). The figures stay comparable
 # with every earlier one.
-BCM4_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_OPT) -g \
+BCM4_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) -DFW_ASSERT_FILE=0 $(FW_OPT) -g \
                -ffunction-sections -fdata-sections -MMD -MP
 BCM4_CPPFLAGS := -I. -I$(BCM4_OUT)/gen
 

@@ -5,6 +5,7 @@
 #include <stdint.h>
 
 #include "hal/hal.h"
+#include "firmware/base/assert.h"
 #include "boards/bench-cm4/bench.h"
 #include "boards/stm32f405-feeder/board_analog.h"
 
@@ -57,6 +58,16 @@ uint32_t hal_reset_cause(uint32_t *a)
 void hal_system_reset(void)
 {
 }
+/* firmware/base/assert.h: a failed precondition stops the count at once
+ * (an undefined instruction: the emulator reports it and the bench
+ * fails). */
+void fw_assert_failed(const char *file, unsigned line)
+{
+    (void)file;
+    (void)line;
+    __builtin_trap();
+}
+
 uint32_t hal_fault_exception(void)
 {
     return HAL_FAULT_NONE;

@@ -29,7 +29,9 @@ STM32F4_DIR := boards/stm32f4
 # The STM32F405 boards' memory map and the common output sections.
 STM32F4_LDSCRIPTS := $(STM32F4_DIR)/stm32f405xg-memory.ld $(STM32F4_DIR)/sections.ld
 # The application's flags, without the optimisation (fw_opt, per source).
-STM32F4_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) -g \
+# FW_ASSERT_FILE=0: a failed FW_ASSERT records its call site's address, not
+# a file name (firmware/base/assert.h: the strings would cost flash).
+STM32F4_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) -DFW_ASSERT_FILE=0 -g \
                   -ffunction-sections -fdata-sections -fstack-usage -MMD -MP $(FW_EXTRA_CFLAGS)
 # memcpy & co and the start-up: GCC would turn their byte loops back into
 # calls (memcpy's own, and the reset handler's before .data exists); they
@@ -48,7 +50,7 @@ STM32F4_BOOT_SRC := firmware/boot/core/boot_core.c firmware/boot/common/image.c 
                     $(STM32F4_DIR)/boot_cm4.c firmware/proto/transfer.c firmware/base/crc32.c
 # -Os: the bootloader's budget is its sector (16 KiB); nothing in it is timed.
 BOOT_OPT := -Os -flto
-BOOT_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) $(BOOT_OPT) -g \
+BOOT_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) -DFW_ASSERT_FILE=0 $(BOOT_OPT) -g \
                -ffunction-sections -fdata-sections -fstack-usage -MMD -MP
 
 include $(STM32F4_DIR)/image.mk

@@ -12,6 +12,7 @@
 #include "boards/stm32f4/regs_core.h"
 #include "boards/stm32f4/regs_rcc.h"
 #include "boards/stm32f4/reset_cause.h"
+#include "firmware/base/assert.h"
 
 /* RAM bounds and the top of the stack, from the linker script. */
 extern uint32_t __ram_start[];
@@ -103,6 +104,42 @@ STM32F4_EARLY __attribute__((used)) void stm32f4_fault_handler(const uint32_t *f
 
     /* The clock security system's NMI repeats until CSSF is cleared
      * (RM0090 7.2.7); the reset below clears it anyway. */
+    stm32f4_reset_now();
+}
+
+/* ---- a failed FW_ASSERT (firmware/base/assert.h) ---- */
+
+/* The spin that waits for the watchdog: about 2.4 s of the core clock at
+ * 168 MHz (4 cycles an iteration), beyond APP_WATCHDOG_MS (1.5 s). Should
+ * no watchdog reset the chip by then (its start failed, or a board that
+ * emulates it in an interrupt, which is masked here), a software reset
+ * does; the record says the same either way. */
+#define ASSERT_WAIT_LOOPS 100000000u
+
+__attribute__((noreturn)) void fw_assert_failed(const char *file, unsigned line)
+{
+    (void)file; /* 0 in the board images: the call site's address names it */
+    uint32_t site = (uint32_t)(uintptr_t)__builtin_return_address(0);
+    __asm volatile("cpsid i" ::: "memory");
+    stm32f4_board_safe_outputs();
+    stm32f4_fault_record r = {0};
+    r.magic = STM32F4_FAULT_MAGIC;
+    r.exception = STM32F4_EXC_ASSERT;
+    r.pc = site;
+    r.lr = line;
+    r.check = stm32f4_fault_check(&r);
+    fault_record.magic = r.magic;
+    fault_record.exception = r.exception;
+    fault_record.pc = r.pc;
+    fault_record.lr = r.lr;
+    fault_record.xpsr = r.xpsr;
+    fault_record.cfsr = r.cfsr;
+    fault_record.hfsr = r.hfsr;
+    fault_record.fault_address = r.fault_address;
+    fault_record.check = r.check;
+    /* nothing kicks the watchdog now (interrupts off, the main loop here) */
+    for (volatile uint32_t n = 0; n < ASSERT_WAIT_LOOPS; n++) {
+    }
     stm32f4_reset_now();
 }
 

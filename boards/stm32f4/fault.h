@@ -9,7 +9,10 @@
  *      start-up code does not clear, with a magic word and a check word,
  *   3. resets the MCU (SYSRESETREQ).
  * It runs on a fresh stack (the top of the stack region), so a stack
- * overflow still gets recorded. On the next boot stm32f4_reset_capture()
+ * overflow still gets recorded. A failed FW_ASSERT (firmware/base/assert.h,
+ * fw_assert_failed here) records itself the same way, with exception
+ * STM32F4_EXC_ASSERT, pc its call site and lr its line, then leaves the
+ * reset to the watchdog. On the next boot stm32f4_reset_capture()
  * reads the record and RCC_CSR's reset flags once, clears both, and keeps
  * the result for hal_reset_cause(). */
 #ifndef STM32F4_FAULT_H

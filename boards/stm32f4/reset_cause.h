@@ -11,6 +11,7 @@
 
 /* Exception numbers (ARMv7-M B1.5.2), as recorded in .exception. */
 enum {
+    STM32F4_EXC_ASSERT = 1, /* a failed FW_ASSERT (no CPU exception has 1: Reset); pc its call site */
     STM32F4_EXC_NMI = 2,
     STM32F4_EXC_HARDFAULT = 3,
     STM32F4_EXC_MEMMANAGE = 4,

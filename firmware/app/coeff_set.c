@@ -1,346 +1,12 @@
 /* coeff_set.c - see coeff_set.h. */
 #include "firmware/app/coeff_set.h"
 
-#include "firmware/app/regulator.h"
-#include "firmware/app/resonance.h"
-
 #include <stddef.h>
 
-#include "hal/hal_board.h"
-#include "firmware/base/bytes.h"
+#include "firmware/app/regulator.h"
+#include "firmware/app/resonance.h"
+#include "firmware/base/assert.h"
 #include "firmware/store/coeff_store.h"
-#include "firmware/store/config_store.h"
-#include "firmware/tick/control.h"
-#include "firmware/tick/observer.h"
-#include "firmware/tick/transport.h"
-
-#define Q31_ONE ((int64_t)1 << 31)
-
-static void src_read(const coeff_src *s, uint32_t off, void *dst, uint32_t len)
-{
-    if (s->mem) {
-        uint8_t *d = dst;
-        for (uint32_t i = 0; i < len; i++) {
-            d[i] = s->mem[off + i];
-        }
-    } else {
-        coeff_store_read_blob(s->slot, off, dst, len);
-    }
-}
-
-static uint32_t word_at(const coeff_src *s, uint32_t byte_off)
-{
-    uint8_t b[4];
-    src_read(s, byte_off, b, 4);
-    return le_get32(b);
-}
-
-static uint32_t pw(const coeff_src *s, uint32_t word)
-{
-    return word_at(s, COEFF_SET_HEADER_BYTES + 4u * word);
-}
-
-static uint32_t crc_of(const coeff_src *s, uint32_t off, uint32_t len)
-{
-    uint8_t buf[64];
-    uint32_t crc = 0;
-    while (len > 0) {
-        uint32_t n = len < sizeof buf ? len : (uint32_t)sizeof buf;
-        src_read(s, off, buf, n);
-        crc = cfg_store_crc32(crc, buf, n);
-        off += n;
-        len -= n;
-    }
-    return crc;
-}
-
-void coeff_src_mem(coeff_src *src, const uint8_t *blob, uint32_t len)
-{
-    *src = (coeff_src){.mem = blob, .slot = 0, .len = len};
-}
-
-/* Jury's test for a 2x2 matrix in Q1.31: both eigenvalues strictly inside
- * the unit circle iff |det| < 1 and |trace| < 1 + det. det in Q2.62 (each
- * product < 2^62, their difference < 2^63), compared at Q1.31 (floored).
- * With a margin of STABLE_MARGIN = 2^-20: an undamped mode (|lambda| = 1,
- * e.g. a rotation that rounding put a hair inside) is refused; a real
- * one's |lambda|^2 = exp(-2 zeta omega h) is below 1 - 1e-5 even for
- * zeta = 0.001 at 50 Hz and a 50 kHz tick. */
-#define STABLE_MARGIN ((int64_t)1 << 11)
-static bool stable(int32_t a11, int32_t a12, int32_t a21, int32_t a22)
-{
-    if (a11 == INT32_MIN || a12 == INT32_MIN || a21 == INT32_MIN || a22 == INT32_MIN) {
-        return false;
-    }
-    int64_t det = (int64_t)a11 * a22 - (int64_t)a12 * a21;
-    int64_t det31 = det >> 31;
-    int64_t tr = (int64_t)a11 + a22;
-    if (tr < 0) {
-        tr = -tr;
-    }
-    return det31 < Q31_ONE - STABLE_MARGIN && det31 > -(Q31_ONE - STABLE_MARGIN) &&
-           tr < Q31_ONE + det31 - STABLE_MARGIN;
-}
-
-/* The checks of coeff_set.h, in groups. */
-static coeff_status check_header(const coeff_src *s, uint32_t tick_hz, uint32_t *crc)
-{
-    if (s->len < COEFF_SET_HEADER_BYTES) {
-        return COEFF_BAD_LENGTH;
-    }
-    if (word_at(s, 0) != COEFF_SET_MAGIC) {
-        return COEFF_BAD_MAGIC;
-    }
-    if (word_at(s, 4) != COEFF_SET_VERSION) {
-        return COEFF_BAD_VERSION;
-    }
-    if (crc_of(s, 0, 28) != word_at(s, 28)) {
-        return COEFF_BAD_HEADER_CRC;
-    }
-    if (word_at(s, 12) != COEFF_SET_PAYLOAD_BYTES || s->len != COEFF_SET_BYTES) {
-        return COEFF_BAD_LENGTH;
-    }
-    *crc = crc_of(s, COEFF_SET_HEADER_BYTES, COEFF_SET_PAYLOAD_BYTES);
-    if (*crc != word_at(s, 16)) {
-        return COEFF_BAD_CRC;
-    }
-    return word_at(s, 8) == tick_hz ? COEFF_OK : COEFF_BAD_TICK;
-}
-
-static void read_mode(const coeff_src *s, uint32_t r, int32_t m[COEFF_SET_MODE_WORDS])
-{
-    for (uint32_t k = 0; k < COEFF_SET_MODE_WORDS; k++) {
-        m[k] = (int32_t)pw(s, 1 + COEFF_SET_MODE_WORDS * r + k);
-    }
-}
-
-static coeff_status check_modes(const coeff_src *s)
-{
-    uint32_t n = pw(s, 0);
-    if (n < 1 || n > FW_MAX_MODES) {
-        return COEFF_BAD_MODES;
-    }
-    int32_t w_prev = 0;
-    for (uint32_t r = 0; r < FW_MAX_MODES; r++) {
-        int32_t m[COEFF_SET_MODE_WORDS];
-        read_mode(s, r, m);
-        if (r >= n) {
-            for (uint32_t k = 0; k < COEFF_SET_MODE_WORDS; k++) {
-                if (m[k] != 0) {
-                    return COEFF_BAD_MODES;
-                }
-            }
-            continue;
-        }
-        if (!stable(m[0], m[1], m[2], m[3])) {
-            return COEFF_BAD_MATRIX;
-        }
-        /* w > 0, increasing; kp < 0, kq <= 0 */
-        if (m[6] <= w_prev || m[7] >= 0 || m[8] > 0) {
-            return COEFF_BAD_GAIN;
-        }
-        w_prev = m[6];
-    }
-    return COEFF_OK;
-}
-
-static coeff_status check_tables(const coeff_src *s)
-{
-    int32_t cl = (int32_t)pw(s, COEFF_SET_W_KD + 1), step = (int32_t)pw(s, COEFF_SET_W_KD + 2);
-    int32_t f_ref = (int32_t)pw(s, COEFF_SET_W_SCALARS + 5);
-    if (cl < 0 || cl >= (1 << 30)) {
-        return COEFF_BAD_GAIN;
-    }
-    for (uint32_t i = 0; i < 2 * FW_RESP_SIZE; i++) {
-        int32_t v = (int32_t)pw(s, COEFF_SET_W_RESP + i);
-        if (v <= -(1 << 30) || v >= (1 << 30)) {
-            return COEFF_BAD_TABLE;
-        }
-    }
-    int64_t reach = (int64_t)step * (FW_RESP_SIZE - 1) - f_ref;
-    if (step <= 0 || reach > 256 || reach < -256) {
-        return COEFF_BAD_TABLE;
-    }
-    for (uint32_t i = 0; i < FW_PHI_SIZE; i++) {
-        uint32_t v = pw(s, COEFF_SET_W_PHI + i);
-        if (v >= 0x80000000u || (i == 0 && v != 0)) {
-            return COEFF_BAD_TABLE;
-        }
-    }
-    return COEFF_OK;
-}
-
-/* sin_alpha g e res kw f_ref g2max scale v_ref, payload order */
-enum { SC_SIN, SC_G, SC_E, SC_RES, SC_KW, SC_FREF, SC_G2MAX, SC_SCALE, SC_VREF, SC_N };
-
-/* The resonance: 10 Hz..f_ref, within 0.5..2 x the first mode's natural
- * frequency (w = omega 2^15, omega = 2 pi f: 2 pi 2^15 / 100 = 2058.874
- * per cHz), and the header's copy equal. */
-static bool resonance_plausible(const coeff_src *s, int32_t res, int32_t f_ref)
-{
-    int32_t w1 = (int32_t)pw(s, 1 + 6);
-    uint64_t w_of_res_k = (uint64_t)(uint32_t)res * 2058874u, w1_k = (uint64_t)(uint32_t)w1 * 1000u; /* x 1000 */
-    return res >= 1000 && res <= f_ref && 2u * w1_k >= w_of_res_k && w1_k <= 2u * w_of_res_k &&
-           word_at(s, 24) == (uint32_t)res;
-}
-
-static coeff_status check_scalars(const coeff_src *s, uint32_t tick_hz)
-{
-    int32_t sc[SC_N];
-    for (uint32_t k = 0; k < SC_N; k++) {
-        sc[k] = (int32_t)pw(s, COEFF_SET_W_SCALARS + k);
-    }
-    if (sc[SC_SIN] <= 0 || sc[SC_SIN] > (1 << 30) || sc[SC_G] <= 0 || sc[SC_E] < 0 || sc[SC_E] >= (1 << 15) ||
-        sc[SC_KW] <= 0 || sc[SC_VREF] <= 0) {
-        return COEFF_BAD_SCALAR;
-    }
-    if (sc[SC_FREF] <= 0 || (uint32_t)sc[SC_FREF] > 50u * tick_hz) {
-        return COEFF_BAD_SCALAR;
-    }
-    if (!resonance_plausible(s, sc[SC_RES], sc[SC_FREF])) {
-        return COEFF_BAD_SCALAR;
-    }
-    if (sc[SC_G2MAX] <= 65536 || sc[SC_SCALE] <= 0) {
-        return COEFF_BAD_SCALAR;
-    }
-    /* scale = (FW_PHI_SIZE - 1) / (gamma2_max - 1) in Q16: their product
-     * (FW_PHI_SIZE - 1) 2^32, within 1/1024 */
-    uint64_t prod = (uint64_t)(uint32_t)sc[SC_SCALE] * (uint32_t)(sc[SC_G2MAX] - 65536),
-             want = (uint64_t)(FW_PHI_SIZE - 1) << 32;
-    if (prod > want + (want >> 10) || prod < want - (want >> 10)) {
-        return COEFF_BAD_SCALAR;
-    }
-    return COEFF_OK;
-}
-
-/* A checked blob into out (the sine table the firmware's own). */
-static void fill(const coeff_src *s, uint32_t tick_hz, fw_coeffs *out)
-{
-    out->tick_hz = tick_hz;
-    out->n_modes = pw(s, 0);
-    for (uint32_t r = 0; r < FW_MAX_MODES; r++) {
-        int32_t m[COEFF_SET_MODE_WORDS];
-        read_mode(s, r, m);
-        out->mode[r] = (fw_mode_coeffs){m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10]};
-    }
-    out->kd = (int32_t)pw(s, COEFF_SET_W_KD);
-    out->cl_q30 = (int32_t)pw(s, COEFF_SET_W_KD + 1);
-    out->resp_step_cHz = (int32_t)pw(s, COEFF_SET_W_KD + 2);
-    for (uint32_t i = 0; i < FW_RESP_SIZE; i++) {
-        out->resp[i][0] = (int32_t)pw(s, COEFF_SET_W_RESP + 2 * i);
-        out->resp[i][1] = (int32_t)pw(s, COEFF_SET_W_RESP + 2 * i + 1);
-    }
-    int32_t sc[SC_N];
-    for (uint32_t k = 0; k < SC_N; k++) {
-        sc[k] = (int32_t)pw(s, COEFF_SET_W_SCALARS + k);
-    }
-    out->sin_alpha_q30 = sc[SC_SIN];
-    out->g_lsb_a = sc[SC_G];
-    out->restitution_q15 = sc[SC_E];
-    out->resonance_cHz = sc[SC_RES];
-    out->kw_ref_q24 = sc[SC_KW];
-    out->f_ref_cHz = sc[SC_FREF];
-    out->gamma2_max_q16 = sc[SC_G2MAX];
-    out->phi_index_scale = sc[SC_SCALE];
-    out->v_ref_um_s_q16 = sc[SC_VREF];
-    for (uint32_t i = 0; i < FW_PHI_SIZE; i++) {
-        out->phi[i] = pw(s, COEFF_SET_W_PHI + i);
-    }
-    for (uint32_t i = 0; i < FW_SINE_SIZE + 1; i++) {
-        out->sine[i] = fw_coeffs_default.sine[i];
-    }
-}
-
-static coeff_status run(const coeff_src *s, uint32_t tick_hz, fw_coeffs *out, coeff_set_info *info)
-{
-    uint32_t crc = 0;
-    coeff_status st = check_header(s, tick_hz, &crc);
-    if (st == COEFF_OK) {
-        st = check_modes(s);
-    }
-    if (st == COEFF_OK) {
-        st = check_scalars(s, tick_hz);
-    }
-    if (st == COEFF_OK) {
-        st = check_tables(s); /* after f_ref's own check */
-    }
-    if (st != COEFF_OK) {
-        return st;
-    }
-    if (out) {
-        fill(s, tick_hz, out);
-    }
-    if (info) {
-        *info = (coeff_set_info){tick_hz, word_at(s, 20), crc, pw(s, COEFF_SET_W_SCALARS + SC_RES)};
-    }
-    return COEFF_OK;
-}
-
-coeff_status coeff_set_check(const coeff_src *src, uint32_t tick_hz, coeff_set_info *info)
-{
-    return run(src, tick_hz, NULL, info);
-}
-
-coeff_status coeff_set_parse(const coeff_src *src, uint32_t tick_hz, fw_coeffs *out, coeff_set_info *info)
-{
-    return run(src, tick_hz, out, info);
-}
-
-/* ---- the payload of a fw_coeffs (for the built-in set's CRC) ---- */
-
-uint32_t coeff_set_payload_word(const fw_coeffs *c, uint32_t i)
-{
-    if (i == 0) {
-        return c->n_modes;
-    }
-    if (i < COEFF_SET_W_KD) {
-        const fw_mode_coeffs *m = &c->mode[(i - 1) / COEFF_SET_MODE_WORDS];
-        const int32_t v[COEFF_SET_MODE_WORDS] = {m->a11, m->a12, m->a21, m->a22, m->b1, m->b2,
-                                                 m->w,   m->kp,  m->kq,  m->lp,  m->lq};
-        return (uint32_t)v[(i - 1) % COEFF_SET_MODE_WORDS];
-    }
-    if (i < COEFF_SET_W_RESP) {
-        const int32_t v[3] = {c->kd, c->cl_q30, c->resp_step_cHz};
-        return (uint32_t)v[i - COEFF_SET_W_KD];
-    }
-    if (i < COEFF_SET_W_SCALARS) {
-        return (uint32_t)c->resp[(i - COEFF_SET_W_RESP) / 2][(i - COEFF_SET_W_RESP) % 2];
-    }
-    if (i < COEFF_SET_W_PHI) {
-        const int32_t v[9] = {c->sin_alpha_q30, c->g_lsb_a,        c->restitution_q15, c->resonance_cHz, c->kw_ref_q24,
-                              c->f_ref_cHz,     c->gamma2_max_q16, c->phi_index_scale, c->v_ref_um_s_q16};
-        return (uint32_t)v[i - COEFF_SET_W_SCALARS];
-    }
-    if (i < COEFF_SET_PAYLOAD_WORDS) {
-        return c->phi[i - COEFF_SET_W_PHI];
-    }
-    return 0;
-}
-
-uint32_t coeff_set_payload_crc(const fw_coeffs *c)
-{
-    uint32_t crc = 0;
-    for (uint32_t i = 0; i < COEFF_SET_PAYLOAD_WORDS; i++) {
-        uint32_t v = coeff_set_payload_word(c, i);
-        uint8_t b[4];
-        le_put32(b, v);
-        crc = cfg_store_crc32(crc, b, 4);
-    }
-    return crc;
-}
-
-coeff_status coeff_set_check_image(const fw_coeffs *img, uint32_t tick_hz)
-{
-    if (!img || img->tick_hz != tick_hz) {
-        return COEFF_BAD_TICK;
-    }
-    for (uint32_t i = 0; i < FW_SINE_SIZE + 1; i++) {
-        if (img->sine[i] != fw_coeffs_default.sine[i]) {
-            return COEFF_BAD_TABLE;
-        }
-    }
-    return COEFF_OK;
-}
 
 /* ---- the active set ---- */
 
@@ -349,7 +15,7 @@ typedef struct {
     uint32_t builtin_crc;
     const fw_coeffs *stored; /* the stored image running, or NULL */
     bool boot_fallback;
-    coeff_set_info info; /* of the stored set running */
+    coeff_blob_info info; /* of the stored set running */
 } active_state;
 
 static active_state S;
@@ -357,18 +23,12 @@ static active_state S;
 /* Switches the control loop to c (IDLE: nothing driven). What depends on
  * the coefficients is rebuilt: the estimator (transport_init divides: on
  * a copy, outside the mask), the observer's state and its sensor gain;
- * the resonance guard and the slew reckoning read control()->c. */
+ * the resonance guard and the slew reckoning read tick_coeffs(). */
 static void install(const fw_coeffs *c)
 {
     transport_state est;
     transport_init(&est, c, (uint32_t)c->f_ref_cHz);
-    control_ctx *ctl = control();
-    uint32_t m = hal_irq_save();
-    ctl->c = c;
-    ctl->est = est;
-    observer_reset(&ctl->obs);
-    control_sensor_reset();
-    hal_irq_restore(m);
+    tick_install(c, &est);
     /* what was learnt with the other set: the tracked resonance, a closed
      * loop's state (resonance.h, regulator.h) */
     resonance_reset();
@@ -376,9 +36,9 @@ static void install(const fw_coeffs *c)
 }
 
 /* The stored set that may run: the newest (active_only: activated) valid
- * record whose blob passes coeff_set_check and whose image
- * coeff_set_check_image; NULL if none. */
-static const fw_coeffs *stored_candidate(bool active_only, uint32_t tick, coeff_set_info *info, bool *refused)
+ * record whose blob passes coeff_blob_check and whose image
+ * coeff_blob_check_image; NULL if none. */
+static const fw_coeffs *stored_candidate(bool active_only, uint32_t tick, coeff_blob_info *info, bool *refused)
 {
     coeff_src src;
     int slot = coeff_store_find(&src, active_only);
@@ -387,7 +47,7 @@ static const fw_coeffs *stored_candidate(bool active_only, uint32_t tick, coeff_
         return NULL;
     }
     const fw_coeffs *img = coeff_store_image(slot);
-    if (coeff_set_check(&src, tick, info) != COEFF_OK || coeff_set_check_image(img, tick) != COEFF_OK) {
+    if (coeff_blob_check(&src, tick, info) != COEFF_OK || coeff_blob_check_image(img, tick) != COEFF_OK) {
         *refused = true;
         return NULL;
     }
@@ -398,7 +58,7 @@ const fw_coeffs *coeff_set_boot(const fw_coeffs *builtin, bool *boot_fallback)
 {
     S = (active_state){0};
     S.builtin = builtin;
-    S.builtin_crc = coeff_set_payload_crc(builtin);
+    S.builtin_crc = coeff_blob_payload_crc(builtin);
     coeff_store_init();
     bool refused;
     S.stored = stored_candidate(true, builtin->tick_hz, &S.info, &refused);
@@ -423,7 +83,7 @@ fw_status coeff_set_activate(void)
         return FW_WRONG_STATE;
     }
     bool refused;
-    coeff_set_info info;
+    coeff_blob_info info;
     const fw_coeffs *img = stored_candidate(false, S.builtin->tick_hz, &info, &refused);
     if (!img) {
         return FW_BAD_DATA;

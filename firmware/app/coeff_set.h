@@ -1,133 +1,18 @@
-/* coeff_set.h - a coefficient set: the model-dependent part of fw_coeffs
- * (coeffs.h) as a binary blob that `feeder-model codegen --blob` writes and
- * the firmware validates before it can ever run, and the active set.
+/* coeff_set.h - the active coefficient set: the built-in one (the
+ * build's, or host-sim's run-time set) or a stored one (coeff_store.h,
+ * validated by coeff_blob_check and coeff_blob_check_image before it runs),
+ * chosen at boot and switched by ConfigCommand actions 3 and 4.
  *
- * The blob layout (version 1) is defined here and only here; the model
- * (model/codegen.c, codegen_write_blob) writes it by this description, and
- * tests/firmware/test_coeff_set.c checks that what the firmware reads back is
- * exactly the fw_coeffs host-sim builds at run time from the same params.
- * Every field is a 32-bit little-endian word (int32 two's complement unless
- * marked u32); no padding, no struct images.
- *
- *   header (COEFF_SET_HEADER_BYTES = 32):
- *     0  u32 magic          COEFF_SET_MAGIC ("FCS1" in memory order)
- *     4  u32 version        COEFF_SET_VERSION
- *     8  u32 tick_hz        the tick rate the set was computed for
- *    12  u32 payload_len    bytes of payload (COEFF_SET_PAYLOAD_BYTES for v1)
- *    16  u32 payload_crc    CRC-32 of the payload (cfg_store_crc32, zlib's)
- *    20  u32 set_id         given to codegen (--set-id), else payload_crc
- *    24  u32 resonance_cHz  first resonance, 0.01 Hz (= the payload's)
- *    28  u32 header_crc     CRC-32 of bytes 0..27
- *   payload (word index from the payload start):
- *     0            n_modes (u32, 1..FW_MAX_MODES)
- *     1 + 11 r     mode r (r = 0..FW_MAX_MODES-1; modes >= n_modes all 0):
- *                  a11 a12 a21 a22 b1 b2 w kp kq lp lq
- *     45           kd
- *     46           cl_q30
- *     47           resp_step_cHz
- *     48 + 2 i     resp[i][0], resp[i][1]   (i = 0..FW_RESP_SIZE-1)
- *     1072..1080   sin_alpha_q30 g_lsb_a restitution_q15 resonance_cHz
- *                  kw_ref_q24 f_ref_cHz gamma2_max_q16 phi_index_scale
- *                  v_ref_um_s_q16
- *     1081 + i     phi[i] (u32, i = 0..FW_PHI_SIZE-1)
- *   The sine table is not in the blob: it is the firmware's own.
- *
- * Validation (coeff_set_check), all integer, no division; each bound is
- * one the generator guarantees (model/codegen.c) or one the firmware's
- * arithmetic needs:
- *   header: magic, version, header CRC, payload_len, payload CRC, tick_hz
- *           equal to the running tick, header resonance = payload's;
- *   n_modes 1..FW_MAX_MODES, unused modes zero;
- *   each mode: A stable, i.e. both eigenvalues inside the unit circle
- *           (Jury: |det A| < 1 and |trace A| < 1 + det A, det in Q2.62,
- *           compared at Q1.31, each with a margin of 2^-20, so an
- *           undamped mode is refused), no entry -2^31; w > 0 and increasing
- *           with r; kp < 0, kq <= 0 (acceleration = -w^2 p - 2 zeta w^2 q);
- *   0 <= cl_q30 < 2^30 (C L = CPC'/(CPC' + R) lies in [0, 1));
- *   resp_step_cHz > 0 and the table reaches f_ref (|511 step - f_ref| <=
- *           256 cHz, the generator's rounding); |resp| < 2^30 each part;
- *   0 < sin_alpha_q30 <= 2^30, g_lsb_a > 0, 0 <= restitution_q15 < 2^15,
- *           kw_ref_q24 > 0, v_ref_um_s_q16 > 0;
- *   0 < f_ref_cHz <= 50 tick_hz (Nyquist);
- *   resonance: 10 Hz..f_ref, and within 0.5..2 x the first mode's w;
- *   gamma2_max_q16 > 1.0 (65536), phi_index_scale * (gamma2_max - 1) =
- *           (FW_PHI_SIZE - 1) * 2^32 within 1/1024;
- *   phi[i] < 2^31 (Phi < 128: transport.c's int32), phi[0] = 0 (no
- *           transport at lift-off).
- *
- * Who calls: coeff_set_check/parse BACKGROUND (they read a whole blob);
- * coeff_set_active() any context. */
+ * Who calls: coeff_set_boot INIT; the rest BACKGROUND. */
 #ifndef FW_COEFF_SET_H
 #define FW_COEFF_SET_H
 
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "firmware/tick/coeffs.h"
-#include "firmware/app/supervisor.h"
-
-#define COEFF_SET_MAGIC 0x31534346u /* bytes 'F' 'C' 'S' '1' */
-enum {
-    COEFF_SET_VERSION = 1,
-    COEFF_SET_HEADER_BYTES = 32,
-    COEFF_SET_MODE_WORDS = 11,
-    COEFF_SET_W_KD = 1 + COEFF_SET_MODE_WORDS * FW_MAX_MODES,
-    COEFF_SET_W_RESP = COEFF_SET_W_KD + 3,
-    COEFF_SET_W_SCALARS = COEFF_SET_W_RESP + 2 * FW_RESP_SIZE,
-    COEFF_SET_W_PHI = COEFF_SET_W_SCALARS + 9,
-    COEFF_SET_PAYLOAD_WORDS = COEFF_SET_W_PHI + FW_PHI_SIZE,
-    COEFF_SET_PAYLOAD_BYTES = 4 * COEFF_SET_PAYLOAD_WORDS,
-    COEFF_SET_BYTES = COEFF_SET_HEADER_BYTES + COEFF_SET_PAYLOAD_BYTES,
-};
-
-/* Why a blob was refused (DeviceInfo's stored-set detail; the command's
- * answer is FW_BAD_DATA for all of them). */
-typedef enum {
-    COEFF_OK = 0,
-    COEFF_BAD_MAGIC = 1,
-    COEFF_BAD_VERSION = 2,
-    COEFF_BAD_HEADER_CRC = 3,
-    COEFF_BAD_LENGTH = 4,  /* payload_len or the blob's size */
-    COEFF_BAD_CRC = 5,     /* payload CRC */
-    COEFF_BAD_TICK = 6,    /* computed for another tick rate */
-    COEFF_BAD_MODES = 7,   /* n_modes, or an unused mode not zero */
-    COEFF_BAD_MATRIX = 8,  /* an update matrix that is no contraction */
-    COEFF_BAD_GAIN = 9,    /* w, kp, kq, cl out of bounds */
-    COEFF_BAD_TABLE = 10,  /* resp or phi table out of range */
-    COEFF_BAD_SCALAR = 11, /* geometry, scalings, resonance */
-} coeff_status;
-
-/* Where a blob's bytes are: in RAM (mem), or read back from a slot of the
- * coefficient store (mem NULL: coeff_store_read_blob). No function
- * pointer, so the stack-depth analysis follows every call. */
-typedef struct {
-    const uint8_t *mem; /* the blob in RAM, or NULL */
-    unsigned slot;      /* mem NULL: the store's slot */
-    uint32_t len;       /* bytes available */
-} coeff_src;
-
-/* What a valid blob's header says. */
-typedef struct {
-    uint32_t tick_hz, set_id, crc, resonance_cHz;
-} coeff_set_info;
-
-/* BACKGROUND. Checks the blob in src for a tick of tick_hz; COEFF_OK with
- * its header in info (may be NULL), else the first failed check. */
-coeff_status coeff_set_check(const coeff_src *src, uint32_t tick_hz, coeff_set_info *info);
-
-/* BACKGROUND. Checks and, only if valid, fills out (the sine table copied
- * from fw_coeffs_default); on a refusal out is untouched. (The firmware
- * runs stored sets in place, coeff_store.h; this is the reference reader
- * the tests compare with.) */
-coeff_status coeff_set_parse(const coeff_src *src, uint32_t tick_hz, fw_coeffs *out, coeff_set_info *info);
-
-/* BACKGROUND. The parts of a stored set's image (coeff_store.h) that are
- * not in its blob: its tick_hz equal to tick_hz, its sine table the
- * firmware's own. COEFF_OK or the failed check. */
-coeff_status coeff_set_check_image(const fw_coeffs *img, uint32_t tick_hz);
-
-/* A blob held in RAM as a source. */
-void coeff_src_mem(coeff_src *src, const uint8_t *blob, uint32_t len);
+#include "firmware/base/status.h"
+#include "firmware/store/coeff_blob.h"
+#include "firmware/tick/tick.h"
 
 /* ---- the active set ---- */
 
@@ -138,18 +23,18 @@ typedef struct {
     uint32_t set_id, crc, resonance_cHz; /* the built-in set's id is its payload CRC */
 } coeff_active_info;
 
-/* INIT (before control_init): the set to boot with: the newest valid
+/* INIT (before tick_init): the set to boot with: the newest valid
  * stored set whose activation flag is set (coeff_store.h), if it passes
- * coeff_set_parse at builtin's tick rate, else builtin (the build's, or
+ * coeff_blob_check and coeff_blob_check_image at builtin's tick rate, else builtin (the build's, or
  * host-sim's run-time set). Returns the coefficients to run;
  * boot_fallback (may be NULL) tells whether an activated stored set was
  * refused. Also resets the store's transfer state. */
 const fw_coeffs *coeff_set_boot(const fw_coeffs *builtin, bool *boot_fallback);
 
 /* BACKGROUND, IDLE only (ConfigCommand action 3): re-validates the newest
- * stored set (coeff_set_check on the blob read back from the slot,
- * coeff_set_check_image), marks it active across resets, and switches the
- * control loop to its image in place, under the mask (the estimator and
+ * stored set (coeff_blob_check on the blob read back from the slot,
+ * coeff_blob_check_image), marks it active across resets, and switches the
+ * control loop to its image in place (tick_install: the estimator and
  * observer rebuilt for it; the resonance guard reads it). FW_OK or the
  * reason: WRONG_STATE outside IDLE, BAD_DATA for no or an invalid stored
  * set (then the built-in set runs), STORAGE if the flag can not be kept. */
@@ -159,12 +44,7 @@ fw_status coeff_set_activate(void);
  * resets). */
 fw_status coeff_set_use_builtin(void);
 
-/* Any: what runs. */
+/* BACKGROUND: what runs. */
 void coeff_set_active(coeff_active_info *a);
-
-/* Any: payload word i (the layout above) of c, and the CRC of c's whole
- * payload (the built-in set's id and CRC, as codegen would derive them). */
-uint32_t coeff_set_payload_word(const fw_coeffs *c, uint32_t i);
-uint32_t coeff_set_payload_crc(const fw_coeffs *c);
 
 #endif

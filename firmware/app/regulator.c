@@ -1,14 +1,11 @@
 /* regulator.c - see regulator.h. BACKGROUND only (divides). */
 #include "firmware/app/regulator.h"
 
-#include "firmware/base/fixed.h"
-
-#include "hal/hal.h"
-#include "firmware/store/config.h"
-#include "firmware/tick/control.h"
-#include "firmware/tick/drive.h"
+#include "firmware/app/drive_limits.h"
 #include "firmware/app/resonance.h"
-#include "firmware/tick/transport.h"
+#include "firmware/base/fixed.h"
+#include "firmware/store/config.h"
+#include "firmware/tick/tick.h"
 
 #define REG_I_SHIFT          4   /* integral: 1/16 of the voltage error per ms */
 #define REG_P_SHIFT          2   /* proportional: 1/4 of the voltage error, on top */
@@ -104,7 +101,9 @@ bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t 
  * the resonance tracker needs only its phase (resonance_sensor_healthy). */
 static bool sensor_usable(const sup_status *st)
 {
-    return control()->sensor_on && resonance_sensor_healthy(st) && !(st->faults & SUP_FLAG_SENSOR_FAULT);
+    tick_view v;
+    tick_snapshot(&v);
+    return v.sensor_on && resonance_sensor_healthy(st) && !(st->faults & SUP_FLAG_SENSOR_FAULT);
 }
 
 static fw_status start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32_t ramp_ms)
@@ -118,7 +117,7 @@ static fw_status start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32_
         return FW_WRONG_STATE;
     }
     uint32_t a_cum = setpoint;
-    if (mode == REG_SPEED && !regulator_amp_for_speed(control()->c, setpoint, f_cHz, &a_cum)) {
+    if (mode == REG_SPEED && !regulator_amp_for_speed(tick_coeffs(), setpoint, f_cHz, &a_cum)) {
         return FW_OUT_OF_RANGE;
     }
     if (a_cum == 0 || a_cum > (uint32_t)cfg_get(CFG_AMP_MAX_CUM)) {
@@ -134,10 +133,9 @@ static fw_status start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32_
     if (r != FW_OK) {
         return r;
     }
-    control_ctx *ctl = control();
-    uint32_t m = hal_irq_save();
-    int32_t amp = ctl->drive.amp;
-    hal_irq_restore(m);
+    tick_view v;
+    tick_snapshot(&v);
+    int32_t amp = v.amp;
     G.mode = mode;
     G.setpoint = setpoint;
     G.f_cHz = f_cHz;
@@ -195,18 +193,17 @@ static int64_t drive_window(int64_t x, int64_t applied, int64_t ahead, int64_t v
 /* Returns false if the sensor is not believed (REG_PLAUSIBLE_MIN_DV). */
 static bool regulate(const sup_status *st)
 {
-    control_ctx *ctl = control();
-    uint32_t m = hal_irq_save();
-    int32_t dm_s = ctl->obs.dm[1][0], dm_c = ctl->obs.dm[1][1], du = ctl->obs.du[1];
-    int32_t applied = ctl->drive.amp;
-    uint32_t inc = ctl->drive.inc;
-    hal_irq_restore(m);
-    uint32_t f_cHz = drive_freq_of(inc, ctl->c->tick_hz);
+    tick_view tv;
+    tick_snapshot(&tv);
+    int32_t dm_s = tv.dm_s, dm_c = tv.dm_c, du = tv.du;
+    int32_t applied = tv.amp;
+    const fw_coeffs *c = tick_coeffs();
+    uint32_t f_cHz = drive_freq_of(tv.inc, c->tick_hz);
     /* the amplitude to hold at the frequency applied now (a speed's
      * amplitude moves with the frequency through a ramp) */
     if (G.mode == REG_SPEED) {
         uint32_t a;
-        if (regulator_amp_for_speed(ctl->c, G.setpoint, f_cHz, &a)) {
+        if (regulator_amp_for_speed(c, G.setpoint, f_cHz, &a)) {
             G.target_cum = a;
         }
     }
@@ -221,8 +218,7 @@ static bool regulate(const sup_status *st)
         G.implausible_ms = 0;
     }
     uint32_t set = G.target_cum;
-    int64_t slew = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / ctl->c->tick_hz;
-    int64_t ahead = slew * (int64_t)(ctl->c->tick_hz / 1000u) * 2; /* 2 ms of slew */
+    int64_t ahead = drive_amp_per_ms() * 2; /* 2 ms of slew */
     int64_t vmax = (int64_t)cfg_get(CFG_VMAX_DV) * 100 << DRIVE_AMP_SHIFT;
     int64_t v = G.amp, p = 0;
     if ((uint64_t)meas * 10u < set || du <= 0) {
@@ -273,13 +269,11 @@ void regulator_poll(void)
     bool guard = sup_guard_limit();
     if (G.mode == REG_OPEN_LOOP) {
         /* the accelerometer's amplitude for StatusExt, in open loop too */
-        control_ctx *ctl = control();
-        uint32_t m = hal_irq_save();
-        int32_t dm_s = ctl->obs.dm[1][0], dm_c = ctl->obs.dm[1][1];
-        uint32_t inc = ctl->drive.inc;
-        bool sensor = ctl->sensor_on;
-        hal_irq_restore(m);
-        G.measured_cum = sensor ? sup_measured_amp_cum(dm_s, dm_c, drive_freq_of(inc, ctl->c->tick_hz)) : 0;
+        tick_view v;
+        tick_snapshot(&v);
+        G.measured_cum = v.sensor_on
+                             ? sup_measured_amp_cum(v.dm_s, v.dm_c, drive_freq_of(v.inc, tick_coeffs()->tick_hz))
+                             : 0;
     }
     resonance_state rs;
     resonance_get(&rs);

@@ -55,8 +55,8 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "firmware/tick/coeffs.h"
 #include "firmware/app/supervisor.h"
+#include "firmware/tick/tick.h"
 
 typedef enum { REG_OPEN_LOOP = 0, REG_SPEED = 1, REG_AMPLITUDE = 2 } reg_mode;
 

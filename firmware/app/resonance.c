@@ -1,15 +1,11 @@
-/* resonance.c - see resonance.h. BACKGROUND only (divides). */
+/* resonance.c - see resonance.h. BACKGROUND only (divides): its state is
+ * BACKGROUND's own, so no section of it is masked. */
 #include "firmware/app/resonance.h"
 
-#include "firmware/base/fixed.h"
-
 #include "firmware/app/sensor_check.h"
-
-#include "hal/hal.h"
-#include "firmware/tick/control.h"
-#include "firmware/tick/drive.h"
-#include "firmware/tick/shared.h"
 #include "firmware/app/supervisor.h"
+#include "firmware/base/fixed.h"
+#include "firmware/tick/tick.h"
 
 #define ONE_Q30 ((int64_t)1 << 30)
 
@@ -128,7 +124,7 @@ bool resonance_sensor_healthy(const sup_status *st)
     /* at the ADC rail (the live flag; SUP_FLAG_SENSOR_RANGE's latched half
      * also says "kappa out of range", i.e. the model is off, which is
      * exactly when tracking matters) */
-    if (shared_load_bool(&control()->sensor_at_rail)) {
+    if (tick_sensor_at_rail()) {
         return false;
     }
     /* a sensor-fault for the magnitude alone (the feeder far from the
@@ -144,9 +140,7 @@ bool resonance_sensor_healthy(const sup_status *st)
 /* forget the tracking; hold_cHz stays */
 static void forget(void)
 {
-    uint32_t m = hal_irq_save();
     R = (resonance_state){0};
-    hal_irq_restore(m);
 }
 
 void resonance_reset(void)
@@ -157,12 +151,12 @@ void resonance_reset(void)
 
 void resonance_poll(void)
 {
-    control_ctx *ctl = control();
-    uint32_t m = hal_irq_save();
-    int32_t mr = ctl->obs.dm[1][0], mi = ctl->obs.dm[1][1];
-    uint32_t inc = ctl->drive.inc;
-    bool on = ctl->outputs_on, sensor = ctl->sensor_on;
-    hal_irq_restore(m);
+    tick_view v;
+    tick_snapshot(&v);
+    int32_t mr = v.dm_s, mi = v.dm_c;
+    uint32_t inc = v.inc;
+    bool on = v.outputs_on, sensor = v.sensor_on;
+    const fw_coeffs *c = tick_coeffs();
     sup_status st;
     sup_get_status(&st);
     if (!sensor) {
@@ -180,18 +174,16 @@ void resonance_poll(void)
         forget();
         return;
     }
-    uint32_t f_cHz = drive_freq_of(inc, ctl->c->tick_hz);
+    uint32_t f_cHz = drive_freq_of(inc, c->tick_hz);
     /* a fast frequency ramp (over RESONANCE_MAX_RAMP_CHZ_PER_MS) leaves the
      * beam and the lock-in behind the frequency: no update meanwhile */
     uint32_t df = f_cHz > last_f_cHz ? f_cHz - last_f_cHz : last_f_cHz - f_cHz;
     last_f_cHz = f_cHz;
     uint32_t est = 0;
     if (!on || st.state == SUP_STOPPING || df > RESONANCE_MAX_RAMP_CHZ_PER_MS ||
-        !resonance_estimate(ctl->c, mr, mi, f_cHz, &est)) {
+        !resonance_estimate(c, mr, mi, f_cHz, &est)) {
         /* not measurable now: the last value stands, the count restarts */
-        m = hal_irq_save();
         R.good = 0;
-        hal_irq_restore(m);
         return;
     }
     resonance_state r;
@@ -216,23 +208,19 @@ void resonance_poll(void)
         r.valid = true;
     }
     r.cHz = (uint32_t)((r.filt + (1 << 15)) >> 16);
-    m = hal_irq_save();
     R = r;
-    hal_irq_restore(m);
 }
 
 void resonance_get(resonance_state *out)
 {
-    uint32_t m = hal_irq_save();
     *out = R;
-    hal_irq_restore(m);
 }
 
 uint32_t resonance_guard_cHz(void)
 {
     resonance_state r;
     resonance_get(&r);
-    uint32_t set = (uint32_t)control()->c->resonance_cHz;
+    uint32_t set = (uint32_t)tick_coeffs()->resonance_cHz;
     if (r.valid) {
         return r.cHz;
     }

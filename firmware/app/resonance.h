@@ -56,8 +56,8 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "firmware/tick/coeffs.h"
 #include "firmware/app/supervisor.h"
+#include "firmware/tick/tick.h"
 
 #define RESONANCE_VALID_MS            100u
 /* Updates pause while the frequency moves faster than this (20 Hz/s): the
@@ -91,11 +91,11 @@ bool resonance_sensor_healthy(const sup_status *st);
  * value too. */
 void resonance_reset(void);
 
-/* Any: a copy of the instance. */
+/* BACKGROUND: a copy of the instance. */
 void resonance_get(resonance_state *out);
 
 /* BACKGROUND: the resonance the guard protects, cHz: the tracked one when
- * valid, else the active coefficient set's (control()->c->resonance_cHz),
+ * valid, else the active coefficient set's (tick_coeffs()->resonance_cHz),
  * or, if lower, the last valid tracked value before the sensor turned
  * unhealthy (held until resonance_reset: sensor_mode 0, a set switch,
  * reset): a sensor that fails near the resonance does not release the

@@ -43,7 +43,12 @@
  * almost nothing anyway: kappa makes the model match), zero steady error
  * for a ramp of the offset. The tracked offset is folded into the zero the
  * tick subtracts (0.01 count), so the tick pays nothing for it; a stalled
- * main loop only pauses it. */
+ * main loop only pauses it.
+ *
+ * The measurement itself, the lock-in's input and the noise measure's sum
+ * run in the tick (firmware/tick/sensor_fe.h); this module judges them,
+ * BACKGROUND only, and hands its verdicts to the tick through tick.h
+ * (tick_sensor_trust, tick_sensor_drift, tick_adapt_kappa). */
 #ifndef FW_SENSOR_CHECK_H
 #define FW_SENSOR_CHECK_H
 
@@ -69,10 +74,6 @@ typedef enum {
 } sensor_reason;
 
 typedef struct {
-    /* TICK (sensor_check_noise_tick) */
-    int32_t r1, r2;     /* the last two decimated residuals, LSB_A */
-    uint32_t noise_acc; /* sum of |second difference| of the residual, LSB_A (wraps) */
-    /* BACKGROUND only */
     int32_t dc_q4;   /* the tracked DC error of the measurement, LSB_A * 16 */
     int64_t dc_int;  /* its integral path: sum of the per-ms mean residuals, LSB_A */
     int64_t res_sum; /* residual samples since the last poll (sensor_check_sample) */
@@ -88,41 +89,23 @@ typedef struct {
     int32_t ratio_r, ratio_i; /* the last valid measured / model ratio, Q2.30 */
 } sensor_check_state;
 
-/* INIT / on a sensor mode change. */
-void sensor_check_reset(sensor_check_state *sc);
-
-/* TICK, every fourth tick (control.c's slot 1, the other slots being
- * full), the observer's last residual (LSB_A), with or without the sensor
- * (unused then): the noise measure's sum of |second differences|,
- * free-running (it wraps; the background takes differences). About 12
- * instructions. Samples at the rail make it large for a few updates (the
- * rail is a fault of its own). */
-/* The invariant (Frama-C EVA; gcc ignores it): the residuals below 2^27
- * (|meas| < 2^25, |cx| < 2^26: observer_tick's invariant). */
-/*@ requires -134217728 <= resid <= 134217728;
-    requires -134217728 <= sc->r1 <= 134217728;
-    requires -134217728 <= sc->r2 <= 134217728;
-*/
-static inline void sensor_check_noise_tick(sensor_check_state *sc, int32_t resid)
-{
-    int32_t d2 = resid - 2 * sc->r1 + sc->r2;
-    sc->r2 = sc->r1;
-    sc->r1 = resid;
-    sc->noise_acc += (uint32_t)(d2 < 0 ? -d2 : d2);
-}
+/* INIT: nothing judged yet (the sensor's scale comes with the first poll). */
+void sensor_check_init(void);
 
 /* BACKGROUND, on every main-loop pass (app_poll): one sample of the
- * observer's residual (a word the tick writes) for the zero tracker. The
- * passes are not locked to the drive, so their mean is the residual's DC.
- * Residuals stay below 2^26 (|meas| < 2^25, config_params.h): the int64
- * sums do not overflow; the tracker saturates at +-2^30. */
+ * observer's residual (tick_residual) for the zero tracker. The passes are
+ * not locked to the drive, so their mean is the residual's DC. Residuals
+ * stay below 2^26 (|meas| < 2^25, config_params.h): the int64 sums do not
+ * overflow; the tracker saturates at +-2^30. */
 void sensor_check_sample(void);
 
 /* BACKGROUND, once a millisecond (app_poll), with the drive frequency:
- * runs observer_adapt (kappa moves only while the sensor is trusted), the
- * checks above, raises or re-raises SUP_FLAG_SENSOR_FAULT, and sets
- * control()->sensor_use. */
-void sensor_check_poll(uint32_t f_cHz);
+ * runs observer_adapt (tick_adapt_kappa: kappa moves only while the sensor
+ * is trusted), the checks above, raises or re-raises
+ * SUP_FLAG_SENSOR_FAULT, and tells the tick whether to use the sensor.
+ * model_hold: the model comparison waits (an identification sweep runs or
+ * ends, sweep_active(): the rail and the noise are judged alone). */
+void sensor_check_poll(uint32_t f_cHz, bool model_hold);
 
 /* BACKGROUND: may the lock-in's phase be believed? False while the
  * sensor is at its rail, too noisy or of the wrong sign (judged now, or the
@@ -130,5 +113,12 @@ void sensor_check_poll(uint32_t f_cHz);
  * +-30 % of the model's, which the resonance tracker (resonance.h) needs
  * on a feeder the model does not match. */
 bool sensor_check_phase_ok(void);
+
+/* BACKGROUND: the tracked drift of the sensor's zero, 0.01 count (what
+ * the tick's zero holds beyond the configured offset: limits_apply). */
+int32_t sensor_check_drift_cc(void);
+
+/* Any: the check's state (for tests and diagnostics). */
+const sensor_check_state *sensor_check_get(void);
 
 #endif

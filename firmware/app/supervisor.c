@@ -1,47 +1,23 @@
-/* supervisor.c - see supervisor.h.
- *
- * Shared between BACKGROUND (commands) and TICK (checks, transitions):
- * every field below. BACKGROUND changes them only inside hal_irq_save()
- * sections, so the tick sees each command whole; the tick's own writes are
- * single words read by BACKGROUND under the same mask. */
+/* supervisor.c - see supervisor.h. BACKGROUND only: the tick's state is
+ * read through tick_snapshot and changed through tick.h's commands. */
 #include "firmware/app/supervisor.h"
 
-#include "hal/hal_adc.h"
-#include "hal/hal_board.h"
 #include "hal/hal_pwm.h"
-#include "firmware/store/config.h"
-#include "firmware/tick/control.h"
+#include "firmware/app/drive_limits.h"
 #include "firmware/base/fixed.h"
-#include "firmware/app/sensor_check.h"
-#include "firmware/app/resonance.h"
+#include "firmware/store/config.h"
+#include "firmware/tick/tick.h"
 
-/* Writers (firmware/tick/shared.h's rules):
- *   state      BACKGROUND (commands, under the mask) and TICK (transitions)
- *   latched    BACKGROUND (sup_set_flag, clear, under the mask) and TICK (faults)
- *   inputs     TICK (each tick); BACKGROUND only clears it, under the mask
- *   live       TICK (sup_slow_tick)
- *   setpoint (have_setpoint, v_dV, f_cHz, ramp_ms) and the limits in
- *   counts     BACKGROUND only, under the mask; TICK reads the limits
- * BACKGROUND reads several of them together only under the mask
- * (sup_get_status); a single read outside it (sup_outputs_off) is one
- * aligned access (an enum: a word, or a byte with short enums). */
+/* BACKGROUND only: the setpoint, the sweep's hold on the drive, the
+ * motion limit's flag. */
 typedef struct {
-    /* state */
-    sup_state state;
-    uint16_t latched; /* SUP_FAULT_* latched, SUP_FLAG_* raised */
-    uint16_t inputs;  /* fault inputs active in the last tick */
-    uint16_t live;    /* non-latching live flags (sensor/model range), TICK */
-    uint16_t motion;  /* SUP_FLAG_MOTION_LIMIT while capping, BACKGROUND */
-    /* setpoint */
+    const sup_hooks *h;
     bool have_setpoint;
     uint32_t v_dV, f_cHz, ramp_ms;
-    /* tick-side limits, in ADC counts (no arithmetic in the tick): the bus
-     * window [min, min + span], the current window [lo, lo + span] */
-    uint32_t vbus_min_counts, vbus_span;
-    uint32_t i_lo, i_span;
-    uint16_t vbus_counts; /* the last tick's bus sample (Enable checks the reciprocal against it) */
-    /* the identification sweep (BACKGROUND only): it holds the drive; the
-     * user's setpoint kept aside meanwhile */
+    uint16_t motion;   /* SUP_FLAG_MOTION_LIMIT while the motion limit caps the drive */
+    uint32_t timeouts; /* sup_command_timeout calls */
+    /* the identification sweep: it holds the drive; the user's setpoint
+     * kept aside meanwhile */
     bool sweep;
     bool saved_have;
     uint32_t saved_v_dV, saved_f_cHz, saved_ramp_ms;
@@ -49,91 +25,17 @@ typedef struct {
 
 static sup_data sup;
 
-/* ---- configuration -> limits ---- */
-
-/* Limits in ADC counts, floored: a reading equal to the count is inside. */
-typedef struct {
-    uint64_t vmin, vmax, ilim;
-} limit_counts;
-
-static limit_counts counts_of(int32_t vmin_dV, int32_t vmax_dV, int32_t imax_mA)
+void sup_init(const sup_hooks *h)
 {
-    const hal_adc_scale *sc = hal_adc_scales();
-    limit_counts c;
-    c.vmin = (uint64_t)(uint32_t)vmin_dV * 100000u / sc->vbus_uV_per_count;
-    c.vmax = (uint64_t)(uint32_t)vmax_dV * 100000u / sc->vbus_uV_per_count;
-    c.ilim = (uint64_t)(uint32_t)imax_mA * 1000u / sc->current_uA_per_count;
-    return c;
+    sup = (sup_data){.h = h};
 }
 
-/* The largest current window half-width (counts) that keeps both rails
- * outside: zero - ilim >= 1 and zero + ilim <= HAL_ADC_MAX - 1. */
-static uint64_t ilim_max(void)
+uint32_t sup_timeouts(void)
 {
-    uint32_t z = hal_adc_scales()->current_zero_count;
-    uint32_t up = HAL_ADC_MAX - 1u - z, down = z - 1u;
-    return up < down ? up : down;
+    return sup.timeouts;
 }
 
-fw_status sup_limits_measurable(int32_t vbus_min_dV, int32_t vbus_max_dV, int32_t imax_mA)
-{
-    if (vbus_min_dV < 0 || vbus_max_dV < 0 || imax_mA < 0) {
-        return FW_OUT_OF_RANGE;
-    }
-    limit_counts c = counts_of(vbus_min_dV, vbus_max_dV, imax_mA);
-    /* bus: 0 counts must read as under-voltage, 4095 as over-voltage */
-    if (c.vmin < 1u || c.vmax > HAL_ADC_MAX - 1u) {
-        return FW_OUT_OF_RANGE;
-    }
-    if (c.ilim > ilim_max()) {
-        return FW_OUT_OF_RANGE;
-    }
-    return FW_OK;
-}
-
-void sup_apply_config(void)
-{
-    const hal_adc_scale *sc = hal_adc_scales();
-    limit_counts c = counts_of(cfg_get(CFG_VBUS_MIN_DV), cfg_get(CFG_VBUS_MAX_DV), cfg_get(CFG_IMAX_MA));
-    /* config.c admits only measurable limits (sup_limits_measurable); should
-     * one slip through, it is pulled inside the range, never onto the rail,
-     * so a reading at the rail still trips */
-    if (c.vmin < 1u) {
-        c.vmin = 1u;
-    }
-    if (c.vmax > HAL_ADC_MAX - 1u) {
-        c.vmax = HAL_ADC_MAX - 1u;
-    }
-    if (c.ilim > ilim_max()) {
-        c.ilim = ilim_max();
-    }
-    control_ctx *ctl = control();
-    int32_t gain = cfg_get(CFG_SENSOR_GAIN); /* 0.001 count per (m/s^2) */
-    /* LSB_A per 0.01 count: 2^12 / (gain / 1000) / 100, in Q16 */
-    int32_t k = (int32_t)(((uint64_t)40960u << 16) / (uint32_t)gain);
-    uint32_t m = hal_irq_save();
-    sup.vbus_min_counts = (uint32_t)c.vmin;
-    sup.vbus_span = (uint32_t)(c.vmax > c.vmin ? c.vmax - c.vmin : 0);
-    sup.i_lo = (uint32_t)sc->current_zero_count - (uint32_t)c.ilim;
-    sup.i_span = 2u * (uint32_t)c.ilim;
-    bool sensor_on = cfg_get(CFG_SENSOR_MODE) == 1;
-    if (sensor_on != ctl->sensor_on) {
-        /* what was learnt from (or about) the old sensor no longer holds */
-        control_sensor_reset();
-        sup.latched &= (uint16_t)~SUP_FLAG_SENSOR_RANGE;
-    }
-    ctl->sensor_on = sensor_on;
-    ctl->sens_offset_cc = cfg_get(CFG_SENSOR_OFFSET);
-    /* the zero in use keeps the tracked drift (sensor_check.h) */
-    ctl->sens_zero_cc = control_sens_zero(ctl->sens_offset_cc, fx_mulhi(ctl->sc.dc_q4, ctl->sc.cc_per_q4));
-    ctl->sens_k = k;
-    hal_irq_restore(m);
-}
-
-bool sup_outputs_off(void)
-{
-    return sup.state == SUP_IDLE || sup.state == SUP_FAULT;
-}
+/* ---- validation ---- */
 
 /* The guard: f must stay below guard * resonance. The resonance is the
  * tracked one when valid (resonance.h: the feeder's own, measured while
@@ -141,7 +43,7 @@ bool sup_outputs_off(void)
  * peak; never a parameter file's the feeder may not match. */
 static bool near_resonance(uint32_t f_cHz, int32_t guard_permille)
 {
-    uint64_t limit = (uint64_t)resonance_guard_cHz() * (uint32_t)guard_permille;
+    uint64_t limit = (uint64_t)sup.h->guard_cHz() * (uint32_t)guard_permille;
     return (uint64_t)f_cHz * 1000u >= limit;
 }
 
@@ -155,6 +57,12 @@ static fw_status validate(uint32_t v_dV, uint32_t f_cHz, uint32_t ramp_ms, int32
         return FW_NEAR_RESONANCE;
     }
     return FW_OK;
+}
+
+static fw_status validate_now(uint32_t v_dV, uint32_t f_cHz, uint32_t ramp_ms)
+{
+    return validate(v_dV, f_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ), cfg_get(CFG_FMAX_CHZ),
+                    cfg_get(CFG_RES_GUARD_PERMILLE));
 }
 
 fw_status sup_config_allowed(uint32_t index, int32_t value)
@@ -177,101 +85,55 @@ fw_status sup_config_allowed(uint32_t index, int32_t value)
     }
     /* a running drive must stay within the limits; an idle setpoint is
      * simply re-validated at the next Enable */
-    if (sup_outputs_off()) {
+    if (tick_outputs_off()) {
         return FW_OK;
     }
     return validate(sup.v_dV, sup.f_cHz, 0, vmax, fmin, fmax, guard) == FW_OK ? FW_OK : FW_WRONG_STATE;
 }
 
-/* ---- steering the drive (BACKGROUND, under the mask) ---- */
-
-/* Per-tick steps so the ramp takes ramp_ms but never beats the slew limits. */
-static void program_ramp(drive_state *d, uint32_t tick_hz, int32_t amp_target, uint32_t inc_target, uint32_t ramp_ms)
+/* What refuses an Enable now, for the early answer (tick_start_drive
+ * checks it again under the mask): a latched fault, a fault input, the
+ * break, a bus reciprocal still settling. */
+static bool start_blocked(void)
 {
-    int32_t slew_v = cfg_get(CFG_SLEW_V_PER_S), slew_hz = cfg_get(CFG_SLEW_HZ_PER_S);
-    /* V/s -> 2^-10 mV per tick; Hz/s -> increment per tick (2^32 tick_hz
-     * per Hz/s, so at least 2.7 per tick at 1 Hz/s and 40 kHz) */
-    int64_t amp_max = ((int64_t)slew_v * 1000 << DRIVE_AMP_SHIFT) / tick_hz;
-    uint64_t inc_max = ((uint64_t)slew_hz << 32) / ((uint64_t)tick_hz * tick_hz);
-    uint64_t ticks = (uint64_t)ramp_ms * tick_hz / 1000u;
-    int64_t damp = (int64_t)amp_target - d->amp;
-    uint64_t dinc = inc_target > d->inc ? inc_target - d->inc : d->inc - inc_target;
-    int64_t amp_step = amp_max;
-    uint64_t inc_step = inc_max;
-    if (ticks > 0) {
-        int64_t a = (damp < 0 ? -damp : damp) / (int64_t)ticks;
-        uint64_t f = dinc / ticks;
-        amp_step = a < amp_max ? a : amp_max;
-        inc_step = f < inc_max ? f : inc_max;
-    }
-    d->amp_step = (int32_t)(amp_step > 0 ? amp_step : 1);
-    d->inc_step = (uint32_t)(inc_step > 0 ? inc_step : 1);
-    d->amp_target = amp_target;
-    d->inc_target = inc_target;
+    tick_view v;
+    tick_snapshot(&v);
+    return v.state == SUP_FAULT || v.inputs != 0 || hal_pwm_break_latched() || !v.bus_settled;
 }
 
-static int32_t amp_of(uint32_t v_dV)
-{
-    return (int32_t)(v_dV * 100u) << DRIVE_AMP_SHIFT;
-}
-
-/* What refuses an Enable now: a latched fault, a fault input, the break,
- * a bus reciprocal still settling. Called inside the mask, so the answer
- * holds when the command commits. */
-static bool enable_blocked(const control_ctx *ctl)
-{
-    return sup.state == SUP_FAULT || sup.inputs != 0 || hal_pwm_break_latched() ||
-           !drive_recip_matches(&ctl->drive, sup.vbus_counts);
-}
+/* ---- the commands ---- */
 
 fw_status sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms)
 {
     if (sup.sweep) {
         return FW_WRONG_STATE; /* the sweep holds the drive (BACKGROUND's own field) */
     }
-    if (sup.state == SUP_FAULT) {
+    if (tick_state() == SUP_FAULT) {
         return FW_FAULT_ACTIVE; /* early answer; re-checked under the mask */
     }
-    fw_status r = validate(voltage_dV, freq_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ),
-                           cfg_get(CFG_FMAX_CHZ), cfg_get(CFG_RES_GUARD_PERMILLE));
+    fw_status r = validate_now(voltage_dV, freq_cHz, ramp_ms);
     if (r != FW_OK) {
         return r;
     }
-    control_ctx *ctl = control();
-    uint32_t inc = drive_inc_for(freq_cHz, ctl->c->tick_hz); /* divides: outside the mask */
-    uint32_t m = hal_irq_save();
-    /* a tick may have latched a fault since the check above */
-    if (sup.state == SUP_FAULT) {
-        hal_irq_restore(m);
-        return FW_FAULT_ACTIVE;
-    }
+    uint32_t inc = drive_inc_for(freq_cHz, tick_coeffs()->tick_hz); /* divides: outside the mask */
     /* the same setpoint again (the keep-alive) leaves a ramp in progress
      * alone: re-programming it would stretch it each time */
     bool same = sup.have_setpoint && sup.v_dV == voltage_dV && sup.f_cHz == freq_cHz;
+    r = tick_set_drive(same, drive_amp_of(voltage_dV), inc, ramp_ms, drive_slew());
+    if (r != FW_OK) {
+        return r;
+    }
     sup.have_setpoint = true;
     sup.v_dV = voltage_dV;
     sup.f_cHz = freq_cHz;
     sup.ramp_ms = ramp_ms;
-    if ((sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) && !same) {
-        /* from the present value, over the ramp time given */
-        program_ramp(&ctl->drive, ctl->c->tick_hz, amp_of(voltage_dV), inc, ramp_ms);
-        sup.state = SUP_RAMPING;
-    }
-    hal_irq_restore(m);
     return FW_OK;
 }
 
 fw_status sup_enable(bool run)
 {
-    control_ctx *ctl = control();
     if (!run) {
-        uint32_t m = hal_irq_save();
-        if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) {
-            /* down at the slew limit: a stop is never stretched */
-            program_ramp(&ctl->drive, ctl->c->tick_hz, 0, ctl->drive.inc, 0);
-            sup.state = SUP_STOPPING;
-        }
-        hal_irq_restore(m);
+        tick_stop_drive(drive_slew());
         return FW_OK;
     }
     if (sup.sweep) {
@@ -279,104 +141,57 @@ fw_status sup_enable(bool run)
     }
     /* early answers (a command that can not succeed prepares nothing);
      * everything is checked again under the mask */
-    if (enable_blocked(ctl)) {
+    if (start_blocked()) {
         return FW_FAULT_ACTIVE;
     }
     if (!sup.have_setpoint) {
         return FW_NO_SETPOINT;
     }
-    if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) {
+    sup_state st = tick_state();
+    if (st == SUP_RAMPING || st == SUP_RUNNING) {
         return FW_OK;
     }
     /* the limits may have changed since the setpoint was accepted (the
      * configuration and the setpoint change only in BACKGROUND: this
      * answer still holds under the mask) */
-    uint32_t v_dV = sup.v_dV, f_cHz = sup.f_cHz, ramp_ms = sup.ramp_ms;
-    fw_status r = validate(v_dV, f_cHz, ramp_ms, cfg_get(CFG_VMAX_DV), cfg_get(CFG_FMIN_CHZ), cfg_get(CFG_FMAX_CHZ),
-                           cfg_get(CFG_RES_GUARD_PERMILLE));
+    fw_status r = validate_now(sup.v_dV, sup.f_cHz, sup.ramp_ms);
     if (r != FW_OK) {
         return r;
     }
     /* divides: outside the mask, whether or not it is used */
-    uint32_t inc = drive_inc_for(f_cHz, ctl->c->tick_hz);
+    const fw_coeffs *c = tick_coeffs();
+    uint32_t inc = drive_inc_for(sup.f_cHz, c->tick_hz);
     transport_state est;
-    transport_init(&est, ctl->c, f_cHz);
-    uint32_t m = hal_irq_save();
-    /* the tick may have run since the checks above: state, fault inputs,
-     * the break and the bus are taken again, and the command commits
-     * only on what holds now */
-    if (enable_blocked(ctl)) {
-        hal_irq_restore(m);
-        return FW_FAULT_ACTIVE;
-    }
-    if (sup.state != SUP_IDLE && sup.state != SUP_STOPPING) {
-        hal_irq_restore(m);
-        return FW_OK; /* already ramping or running */
-    }
-    if (sup.state == SUP_IDLE) {
-        /* at zero amplitude the frequency may be set at once; the phase
-         * runs on continuously */
-        ctl->drive.inc = inc;
-        ctl->drive.inc_target = inc;
-        est.distance_acc = ctl->est.distance_acc;
-        ctl->est = est;
-    }
-    program_ramp(&ctl->drive, ctl->c->tick_hz, amp_of(v_dV), inc, ramp_ms);
-    bool on = hal_pwm_enable(true);
-    if (on) {
-        ctl->outputs_on = true;
-        sup.state = SUP_RAMPING;
-    } else {
-        drive_zero(&ctl->drive);
-    }
-    hal_irq_restore(m);
-    return on ? FW_OK : FW_FAULT_ACTIVE;
+    transport_init(&est, c, sup.f_cHz);
+    return tick_start_drive(drive_amp_of(sup.v_dV), inc, sup.ramp_ms, &est, false, drive_slew());
 }
 
 fw_status sup_clear_faults(void)
 {
-    if (sup.inputs & ~SUP_FAULT_BREAK) {
+    tick_view v;
+    tick_snapshot(&v);
+    if (v.inputs & ~SUP_FAULT_BREAK) {
         return FW_FAULT_ACTIVE;
     }
     if (hal_pwm_break_latched() && !hal_pwm_break_clear()) {
         return FW_FAULT_ACTIVE;
     }
-    uint32_t m = hal_irq_save();
-    /* a tick since the check may have seen a new fault input: then the
-     * latched faults stay */
-    if (sup.inputs & ~SUP_FAULT_BREAK) {
-        hal_irq_restore(m);
-        return FW_FAULT_ACTIVE;
-    }
-    sup.latched = 0;
-    sup.inputs = 0;
-    if (sup.state == SUP_FAULT) {
-        sup.state = SUP_IDLE;
-    }
-    /* the sensor's learnt gain and flags start again with the faults */
-    control_sensor_reset();
-    hal_irq_restore(m);
-    return FW_OK;
+    return tick_clear_faults();
 }
 
 void sup_command_timeout(void)
 {
+    sup.timeouts++;
     sup_enable(false);
     sup_set_flag(SUP_FLAG_CMD_TIMEOUT, true);
 }
 
 void sup_set_flag(uint16_t flag, bool on)
 {
-    uint32_t m = hal_irq_save();
-    if (on) {
-        sup.latched |= flag;
-    } else {
-        sup.latched &= (uint16_t)~flag;
-    }
-    hal_irq_restore(m);
+    tick_set_flag(flag, on);
 }
 
-/* ---- the motion limit (BACKGROUND, every ms) ---- */
+/* ---- the motion limit (every ms) ---- */
 
 #define MOTION_TRIP_PERMILLE 1150u /* trip 15 % beyond the limit */
 
@@ -393,7 +208,7 @@ static uint32_t motion_limit_cum(uint32_t f_cHz)
     uint64_t acc = (uint64_t)(uint32_t)cfg_get(CFG_ACCEL_MAX) * 25330295910ull / w2;
     uint32_t lim = acc < amax ? (uint32_t)acc : amax;
     /* >= 100 for any configuration (amp_max_cum >= 100; accel_max >= 10 at
-     * 500 Hz gives 101); never 0, a divisor of motion_target */
+     * 500 Hz gives 101); never 0, a divisor of the motion target */
     return lim > 0 ? lim : 1;
 }
 
@@ -418,209 +233,87 @@ uint32_t sup_measured_amp_cum(int32_t dm_s, int32_t dm_c, uint32_t f_cHz)
  * says), else the observer's model; with the sensor judged implausible
  * (sensor_check.h), which may be a plant far from the model as well as a
  * bad sensor, the larger of the two. */
-static uint32_t motion_amplitude_cum(bool sensor, const transport_state *est, int32_t dm_s, int32_t dm_c,
-                                     uint32_t f_cHz)
+static uint32_t motion_amplitude_cum(const tick_view *v, uint32_t f_cHz)
 {
-    int32_t a_cum = transport_amplitude_cum(est);
+    int32_t a_cum = transport_amplitude_cum(&v->est);
     uint32_t a_model = a_cum > 0 ? (uint32_t)a_cum : 0;
-    if (!sensor) {
+    if (!v->sensor_on) {
         return a_model;
     }
-    uint32_t a_meas = sup_measured_amp_cum(dm_s, dm_c, f_cHz);
-    if ((sup.latched | sup.live) & SUP_FLAG_SENSOR_FAULT) {
+    uint32_t a_meas = sup_measured_amp_cum(v->dm_s, v->dm_c, f_cHz);
+    if ((v->latched | v->live) & SUP_FLAG_SENSOR_FAULT) {
         return a_meas > a_model ? a_meas : a_model;
     }
     return a_meas;
 }
 
-/* The next amplitude target under the limit lim for amplitude a (both
- * 0.01 um; a <= lim * MOTION_TRIP_PERMILLE / 1000): t the present target
- * (2^-10 mV), set the setpoint's, amp the applied amplitude. Updates
- * sup.motion (whether the limit is acting). */
-/*@ requires 0 <= t <= 469762048;
-    requires 0 <= set <= 469762048;
-    requires 0 <= amp <= 469762048;
-    requires lim >= 1;
-*/
-static int32_t motion_target(int32_t t, int32_t set, int32_t amp, uint32_t a, uint32_t lim)
-{
-    if (a > lim) {
-        if (!sup.motion) {
-            /* first time over: stop the ramp where the drive is, cut in
-             * proportion (the amplitude is proportional to the drive) */
-            sup.motion = SUP_FLAG_MOTION_LIMIT;
-            return (int32_t)((int64_t)amp * lim / a);
-        }
-        /* then integral: 1/16 of the relative excess per ms (the amplitude
-         * lags the drive by the beam's ~9 ms and the lock-in's ~13 ms) */
-        return t - (int32_t)((int64_t)t * (a - lim) / a / 16);
-    }
-    if (!sup.motion) {
-        return t;
-    }
-    /* back up towards the setpoint, as far as the limit allows */
-    int64_t up = (int64_t)t * (lim - a) / lim / 16 + 1;
-    if (t + up >= set) {
-        sup.motion = 0;
-        return set;
-    }
-    return t + (int32_t)up;
-}
-
-static bool drive_running(sup_state st)
-{
-    return st == SUP_RAMPING || st == SUP_RUNNING || st == SUP_STOPPING;
-}
-
 void sup_motion_check(void)
 {
-    control_ctx *ctl = control();
-    uint32_t m = hal_irq_save();
-    sup_state st = sup.state;
-    transport_state est = ctl->est;
-    uint32_t inc = ctl->drive.inc;
-    int32_t dm_s = ctl->obs.dm[1][0], dm_c = ctl->obs.dm[1][1];
-    bool sensor = ctl->sensor_on;
-    hal_irq_restore(m);
-    if (!drive_running(st)) {
+    tick_view v;
+    tick_snapshot(&v);
+    if (v.state != SUP_RAMPING && v.state != SUP_RUNNING && v.state != SUP_STOPPING) {
         sup.motion = 0;
         return;
     }
-    uint32_t f_cHz = drive_freq_of(inc, ctl->c->tick_hz);
+    uint32_t f_cHz = drive_freq_of(v.inc, tick_coeffs()->tick_hz);
     uint32_t lim = motion_limit_cum(f_cHz);
-    uint32_t a = motion_amplitude_cum(sensor, &est, dm_s, dm_c, f_cHz);
-    int64_t slew = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / ctl->c->tick_hz;
-    int32_t step = (int32_t)(slew > 0 ? slew : 1);
-    m = hal_irq_save();
-    /* the state may have moved on since the snapshot: act only if it still
-     * drives */
-    if (drive_running(sup.state)) {
-        drive_state *d = &ctl->drive;
-        if ((uint64_t)a * 1000u > (uint64_t)lim * MOTION_TRIP_PERMILLE) {
-            hal_pwm_enable(false);
-            ctl->outputs_on = false;
-            drive_zero(d);
-            sup.latched |= SUP_FAULT_OVERTRAVEL;
-            sup.state = SUP_FAULT;
-            sup.motion = 0;
-        } else {
-            int32_t set = sup.state == SUP_STOPPING ? 0 : amp_of(sup.v_dV);
-            int32_t t = motion_target(d->amp_target, set, d->amp, a, lim);
-            if (t != d->amp_target) {
-                d->amp_target = t < set ? t : set;
-                d->amp_step = step;
-                if (sup.state == SUP_RUNNING) {
-                    sup.state = SUP_RAMPING;
-                }
-            }
-        }
-    }
-    hal_irq_restore(m);
+    uint32_t a = motion_amplitude_cum(&v, f_cHz);
+    (void)tick_motion_limit(a, lim, MOTION_TRIP_PERMILLE, drive_amp_of(sup.v_dV), drive_amp_step(), &sup.motion);
 }
 
 /* ---- for the closed loop and the tracked guard (regulator.c) ---- */
 
 fw_status sup_regulate_amp(int32_t amp)
 {
-    control_ctx *ctl = control();
-    int32_t vmax = amp_of((uint32_t)cfg_get(CFG_VMAX_DV));
+    int32_t vmax = drive_amp_of((uint32_t)cfg_get(CFG_VMAX_DV));
     if (amp < 0) {
         amp = 0;
     }
     if (amp > vmax) {
         amp = vmax;
     }
-    int64_t slew = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / ctl->c->tick_hz;
-    int32_t step = (int32_t)(slew > 0 ? slew : 1);
-    /* the setpoint in 0.1 V, rounded up: the motion limit caps at it */
-    uint32_t v_dV = (uint32_t)(((int64_t)amp + (100 << DRIVE_AMP_SHIFT) - 1) / (100 << DRIVE_AMP_SHIFT));
-    uint32_t m = hal_irq_save();
-    if (sup.sweep || (sup.state != SUP_RAMPING && sup.state != SUP_RUNNING)) {
-        hal_irq_restore(m);
+    if (sup.sweep) {
         return FW_WRONG_STATE;
     }
-    sup.v_dV = v_dV;
-    /* the motion limit, while capping, owns the target (it only lowers it) */
-    if (!sup.motion && ctl->drive.amp_target != amp) {
-        /* a trim the slew covers within the ms is regulation, not a ramp:
-         * the state stays RUNNING (the tick reaches it at once) */
-        int32_t d = amp - ctl->drive.amp;
-        if (d < 0) {
-            d = -d;
-        }
-        if ((int64_t)d > slew * (int64_t)(ctl->c->tick_hz / 1000u)) {
-            sup.state = SUP_RAMPING;
-        }
-        ctl->drive.amp_target = amp;
-        ctl->drive.amp_step = step;
+    fw_status r = tick_regulate(amp, drive_amp_step(), drive_amp_per_ms(), sup.motion != 0);
+    if (r == FW_OK) {
+        /* the setpoint in 0.1 V, rounded up: the motion limit caps at it */
+        sup.v_dV = drive_dv_up(amp);
     }
-    hal_irq_restore(m);
-    return FW_OK;
+    return r;
 }
 
 bool sup_guard_limit(void)
 {
-    control_ctx *ctl = control();
-    uint64_t lim = (uint64_t)resonance_guard_cHz() * (uint32_t)cfg_get(CFG_RES_GUARD_PERMILLE) / 1000u;
+    uint32_t tick_hz = tick_coeffs()->tick_hz;
+    uint64_t lim = (uint64_t)sup.h->guard_cHz() * (uint32_t)cfg_get(CFG_RES_GUARD_PERMILLE) / 1000u;
     if (lim < 2u) {
         return false;
     }
-    uint32_t inc_lim = drive_inc_for((uint32_t)lim - 1u, ctl->c->tick_hz); /* strictly below */
-    uint32_t f_set = sup.f_cHz;                                            /* BACKGROUND is its only writer */
-    uint32_t inc_set = drive_inc_for(f_set, ctl->c->tick_hz);
+    uint32_t inc_lim = drive_inc_for((uint32_t)lim - 1u, tick_hz); /* strictly below */
+    uint32_t inc_set = drive_inc_for(sup.f_cHz, tick_hz);
     uint32_t want = inc_set < inc_lim ? inc_set : inc_lim;
-    bool limited = (uint64_t)f_set * 1000u >= lim * 1000u;
-    uint64_t inc_max = ((uint64_t)cfg_get(CFG_SLEW_HZ_PER_S) << 32) / ((uint64_t)ctl->c->tick_hz * ctl->c->tick_hz);
-    uint32_t m = hal_irq_save();
-    /* a sweep crosses the resonance on purpose, at its low voltage */
-    if (!sup.sweep && (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING)) {
-        /* held below the guard, and back up towards
-         * the setpoint as far as the guard allows should the tracked
-         * resonance move up again; a target the guard does not touch (a
-         * SetDrive's own ramp) is left alone */
-        bool clamp = ctl->drive.inc_target > inc_lim || (limited && ctl->drive.inc_target != want);
-        if (clamp) {
-            ctl->drive.inc_target = want;
-            /* away from the resonance at the slew limit; a ramp still below
-             * the guard keeps its programmed rate, it just ends there */
-            if (ctl->drive.inc > inc_lim) {
-                ctl->drive.inc_step = (uint32_t)(inc_max > 0 ? inc_max : 1);
-            }
-            if (sup.state == SUP_RUNNING) {
-                sup.state = SUP_RAMPING;
-            }
-            limited = true;
-        }
-    } else {
-        limited = false;
-    }
-    hal_irq_restore(m);
-    return limited;
+    bool limited = (uint64_t)sup.f_cHz * 1000u >= lim * 1000u;
+    return tick_guard_clamp(inc_lim, want, limited, drive_inc_step(), sup.sweep);
 }
 
 void sup_get_status(sup_status *s)
 {
-    control_ctx *ctl = control();
-    uint32_t m = hal_irq_save();
-    sup_data d = sup;
-    int32_t amp = ctl->drive.amp, amp_t = ctl->drive.amp_target;
-    uint32_t inc = ctl->drive.inc;
-    bool bus_settled = drive_recip_matches(&ctl->drive, sup.vbus_counts);
-    transport_state est = ctl->est;
-    hal_irq_restore(m);
-    uint32_t tick = ctl->c->tick_hz;
-    s->state = d.state;
-    s->faults = (uint16_t)(d.latched | d.inputs | d.live | d.motion | (bus_settled ? 0 : SUP_FLAG_BUS_SETTLING));
-    s->voltage_dV = (uint16_t)((amp >> DRIVE_AMP_SHIFT) / 100);
-    s->freq_cHz = drive_freq_of(inc, tick);
-    s->target_voltage_dV = (uint16_t)((amp_t >> DRIVE_AMP_SHIFT) / 100);
-    s->target_freq_cHz = d.f_cHz;
-    s->amplitude_cum = transport_amplitude_cum(&est);
-    s->speed_cmm_s = transport_speed_cmm_s(&est);
-    s->distance_um = transport_distance_um(&est, tick);
-    s->part_stage = (uint8_t)est.stage;
-    s->model_only = !ctl->sensor_use;
-    int32_t g2 = est.gamma2_q16 > 0 ? est.gamma2_q16 : 0;
+    tick_view v;
+    tick_snapshot(&v);
+    uint32_t tick = tick_coeffs()->tick_hz;
+    s->state = v.state;
+    s->faults = (uint16_t)(v.latched | v.inputs | v.live | sup.motion | (v.bus_settled ? 0 : SUP_FLAG_BUS_SETTLING));
+    s->voltage_dV = (uint16_t)drive_dv_of(v.amp);
+    s->freq_cHz = drive_freq_of(v.inc, tick);
+    s->target_voltage_dV = (uint16_t)drive_dv_of(v.amp_target);
+    s->target_freq_cHz = sup.f_cHz;
+    s->amplitude_cum = transport_amplitude_cum(&v.est);
+    s->speed_cmm_s = transport_speed_cmm_s(&v.est);
+    s->distance_um = transport_distance_um(&v.est, tick);
+    s->part_stage = (uint8_t)v.est.stage;
+    s->model_only = !v.sensor_use;
+    int32_t g2 = v.est.gamma2_q16 > 0 ? v.est.gamma2_q16 : 0;
     /* Gamma in Q8.8 = sqrt(Gamma^2 Q16) */
     uint32_t x = (uint32_t)g2, r = 0;
     for (uint32_t bit = 1u << 30; bit; bit >>= 2) {
@@ -634,59 +327,6 @@ void sup_get_status(sup_status *s)
     s->throw_number_q8 = (uint16_t)(r > 0xFFFF ? 0xFFFF : r);
 }
 
-void sup_init(void)
-{
-    sup = (sup_data){0};
-    sup.state = SUP_IDLE;
-    hal_adc_sample s;
-    hal_adc_read(&s); /* the bus as control_init saw it */
-    sup.vbus_counts = s.vbus;
-    sup_apply_config();
-}
-
-/* ---- the tick ---- */
-
-void sup_tick(const hal_adc_sample *s)
-{
-    control_ctx *ctl = control();
-    /* two-sided windows as one unsigned compare each */
-    uint32_t in = hal_pwm_break_latched() ? SUP_FAULT_BREAK : 0;
-    if ((uint32_t)(s->current - sup.i_lo) > sup.i_span) {
-        in |= SUP_FAULT_OVERCURRENT;
-    }
-    if ((uint32_t)(s->vbus - sup.vbus_min_counts) > sup.vbus_span) { /* below wraps to huge */
-        in |= s->vbus < sup.vbus_min_counts ? SUP_FAULT_BUS_LOW : SUP_FAULT_BUS_HIGH;
-    }
-    sup.inputs = (uint16_t)in;
-    sup.vbus_counts = s->vbus;
-    sup_state st = sup.state;
-    if (st == SUP_IDLE || st == SUP_FAULT) {
-        return;
-    }
-    if (in) {
-        hal_pwm_enable(false);
-        ctl->outputs_on = false;
-        drive_zero(&ctl->drive);
-        sup.latched |= (uint16_t)in;
-        sup.state = SUP_FAULT;
-    } else if (st == SUP_RAMPING) {
-        if (drive_settled(&ctl->drive)) {
-            sup.state = SUP_RUNNING;
-        }
-    } else if (st == SUP_STOPPING && ctl->drive.amp == 0) {
-        hal_pwm_enable(false);
-        ctl->outputs_on = false;
-        sup.state = SUP_IDLE;
-    }
-}
-
-void sup_slow_tick(void)
-{
-    control_ctx *ctl = control();
-    sup.live = (uint16_t)((ctl->sensor_at_rail ? SUP_FLAG_SENSOR_RANGE : 0) |
-                          (ctl->est.out_of_table ? SUP_FLAG_MODEL_RANGE : 0));
-}
-
 /* ---- the identification sweep's drive (sweep.c; supervisor.h) ---- */
 
 static bool sweep_freq_ok(uint32_t f_cHz)
@@ -696,54 +336,39 @@ static bool sweep_freq_ok(uint32_t f_cHz)
 
 fw_status sup_sweep_begin(uint32_t v_dV, uint32_t f_cHz)
 {
-    control_ctx *ctl = control();
     if (v_dV == 0 || v_dV > (uint32_t)cfg_get(CFG_SWEEP_VMAX_DV) || !sweep_freq_ok(f_cHz)) {
         return FW_OUT_OF_RANGE;
     }
     if (sup.sweep) {
         return FW_WRONG_STATE;
     }
-    if (enable_blocked(ctl)) {
+    if (start_blocked()) {
         return FW_FAULT_ACTIVE;
     }
-    if (sup.state != SUP_IDLE) {
+    if (tick_state() != SUP_IDLE) {
         return FW_WRONG_STATE;
     }
     /* divides: outside the mask */
-    uint32_t inc = drive_inc_for(f_cHz, ctl->c->tick_hz);
+    const fw_coeffs *c = tick_coeffs();
+    uint32_t inc = drive_inc_for(f_cHz, c->tick_hz);
     transport_state est;
-    transport_init(&est, ctl->c, f_cHz);
-    uint32_t m = hal_irq_save();
+    transport_init(&est, c, f_cHz);
     /* as sup_enable: what the tick may have changed is taken again */
-    if (enable_blocked(ctl) || sup.state != SUP_IDLE) {
-        fw_status r = sup.state == SUP_IDLE || sup.state == SUP_FAULT ? FW_FAULT_ACTIVE : FW_WRONG_STATE;
-        hal_irq_restore(m);
+    fw_status r = tick_start_drive(drive_amp_of(v_dV), inc, 0, &est, true, drive_slew());
+    if (r != FW_OK) {
         return r;
     }
-    ctl->drive.inc = inc;
-    ctl->drive.inc_target = inc;
-    est.distance_acc = ctl->est.distance_acc;
-    ctl->est = est;
-    program_ramp(&ctl->drive, ctl->c->tick_hz, amp_of(v_dV), inc, 0);
-    bool on = hal_pwm_enable(true);
-    if (on) {
-        sup.saved_have = sup.have_setpoint;
-        sup.saved_v_dV = sup.v_dV;
-        sup.saved_f_cHz = sup.f_cHz;
-        sup.saved_ramp_ms = sup.ramp_ms;
-        /* the motion limit and the config checks read the drive's setpoint */
-        sup.have_setpoint = true;
-        sup.v_dV = v_dV;
-        sup.f_cHz = f_cHz;
-        sup.ramp_ms = 0;
-        sup.sweep = true;
-        ctl->outputs_on = true;
-        sup.state = SUP_RAMPING;
-    } else {
-        drive_zero(&ctl->drive);
-    }
-    hal_irq_restore(m);
-    return on ? FW_OK : FW_FAULT_ACTIVE;
+    sup.saved_have = sup.have_setpoint;
+    sup.saved_v_dV = sup.v_dV;
+    sup.saved_f_cHz = sup.f_cHz;
+    sup.saved_ramp_ms = sup.ramp_ms;
+    /* the motion limit and the config checks read the drive's setpoint */
+    sup.have_setpoint = true;
+    sup.v_dV = v_dV;
+    sup.f_cHz = f_cHz;
+    sup.ramp_ms = 0;
+    sup.sweep = true;
+    return FW_OK;
 }
 
 fw_status sup_sweep_step(uint32_t f_cHz)
@@ -751,19 +376,15 @@ fw_status sup_sweep_step(uint32_t f_cHz)
     if (!sweep_freq_ok(f_cHz)) {
         return FW_OUT_OF_RANGE;
     }
-    control_ctx *ctl = control();
-    uint32_t inc = drive_inc_for(f_cHz, ctl->c->tick_hz); /* divides: outside the mask */
-    uint32_t m = hal_irq_save();
-    if (!sup.sweep || (sup.state != SUP_RAMPING && sup.state != SUP_RUNNING)) {
-        hal_irq_restore(m);
+    if (!sup.sweep) {
         return FW_WRONG_STATE;
     }
-    sup.f_cHz = f_cHz;
-    /* the amplitude target as it is (the motion limit may be cutting it) */
-    program_ramp(&ctl->drive, ctl->c->tick_hz, ctl->drive.amp_target, inc, 0);
-    sup.state = SUP_RAMPING;
-    hal_irq_restore(m);
-    return FW_OK;
+    uint32_t inc = drive_inc_for(f_cHz, tick_coeffs()->tick_hz); /* divides: outside the mask */
+    fw_status r = tick_sweep_step(inc, drive_slew());
+    if (r == FW_OK) {
+        sup.f_cHz = f_cHz;
+    }
+    return r;
 }
 
 void sup_sweep_end(void)
@@ -771,18 +392,12 @@ void sup_sweep_end(void)
     if (!sup.sweep) {
         return;
     }
-    control_ctx *ctl = control();
-    uint32_t m = hal_irq_save();
-    if (sup.state == SUP_RAMPING || sup.state == SUP_RUNNING) {
-        program_ramp(&ctl->drive, ctl->c->tick_hz, 0, ctl->drive.inc, 0);
-        sup.state = SUP_STOPPING;
-    }
+    tick_stop_drive(drive_slew());
     sup.have_setpoint = sup.saved_have;
     sup.v_dV = sup.saved_v_dV;
     sup.f_cHz = sup.saved_f_cHz;
     sup.ramp_ms = sup.saved_ramp_ms;
     sup.sweep = false;
-    hal_irq_restore(m);
 }
 
 bool sup_sweeping(void)

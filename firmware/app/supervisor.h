@@ -1,16 +1,23 @@
-/* supervisor.h - states, command validation and faults.
+/* supervisor.h - the drive's state machine as BACKGROUND sees it: the
+ * commands the CAN protocol (protocol.c) and the closed loop call, their
+ * validation, the setpoint, the identification sweep's hold on the drive,
+ * the 1 ms adjusters (the motion limit, the resonance guard's clamp, the
+ * closed loop's amplitude) and the status snapshot.
  *
- * The command functions are the API the CAN protocol (protocol.c) calls,
- * from BACKGROUND. Each validates first: a rejected command changes
- * nothing and returns the reason. supervisor_tick() runs in TICK.
+ * Each command validates first: a rejected command changes nothing and
+ * returns the reason. It then commits through one of tick.h's commands,
+ * which read again, with the tick masked, what decides it. The tick's own
+ * transitions (a fault, the end of a ramp or a stop) are the guard's
+ * (firmware/tick/guard.h).
  *
- * States:
+ * States (base/status.h's sup_state):
  *   IDLE      outputs off (gate drivers disabled), drive at zero
  *   RAMPING   outputs on, voltage and/or frequency moving to the setpoint
  *   RUNNING   outputs on, at the setpoint
  *   STOPPING  outputs on, voltage ramping to zero; then IDLE
  *   FAULT     outputs off at once, latched until sup_clear_faults()
- */
+ *
+ * All BACKGROUND (they divide), unless marked. */
 #ifndef FW_SUPERVISOR_H
 #define FW_SUPERVISOR_H
 
@@ -85,25 +92,11 @@ void sup_motion_check(void);
 /* Any context: a consistent snapshot. */
 void sup_get_status(sup_status *s);
 
-/* ---- used by config.c ---- */
+/* ---- the configuration's hook (config.h) ---- */
 
 /* BACKGROUND: may parameter index take value now? (Vmax, f_min, f_max and
  * the guard must keep admitting the present setpoint.) */
 fw_status sup_config_allowed(uint32_t index, int32_t value);
-
-/* Any: can the board's ADC measure these limits? FW_OK if the bus window
- * ends strictly inside the ADC's range (at least 1 count, at most
- * HAL_ADC_MAX - 1) and the current window too on both sides of the zero,
- * so a reading at either rail is always outside the window (bus: 4095 is
- * over-voltage, 0 under; current: both rails are over-current); else
- * FW_OUT_OF_RANGE. */
-fw_status sup_limits_measurable(int32_t vbus_min_dV, int32_t vbus_max_dV, int32_t imax_mA);
-
-/* BACKGROUND: a parameter changed; recompute what the tick uses. */
-void sup_apply_config(void);
-
-/* Any: true in IDLE and FAULT (gate drivers off). */
-bool sup_outputs_off(void);
 
 /* ---- for the closed loop (regulator.c) and the tracked guard ---- */
 
@@ -115,7 +108,7 @@ bool sup_outputs_off(void);
 fw_status sup_regulate_amp(int32_t amp);
 
 /* BACKGROUND, every ms: the running drive's frequency target clamped to
- * below res_guard_permille of resonance_guard_cHz() (resonance.h: the
+ * below res_guard_permille of the guard's resonance (sup_hooks: the
  * tracked resonance when valid): a drive above it moves down at the
  * frequency slew limit, a ramp still below it keeps its rate and ends
  * there; back up towards the setpoint should the guard rise again.
@@ -123,17 +116,23 @@ fw_status sup_regulate_amp(int32_t amp);
  * (the drive is held below it). */
 bool sup_guard_limit(void);
 
-/* ---- wiring (app.c, control.c) ---- */
+/* ---- wiring (app.c) ---- */
 
-/* INIT, after cfg_init() and control_init(). */
-void sup_init(void);
+/* What the supervisor needs from modules above it, registered by the
+ * composition root (firmware/app.c). */
+typedef struct {
+    /* BACKGROUND: the resonance the guard protects, 0.01 Hz
+     * (resonance_guard_cHz: the tracked one when valid, else the active
+     * coefficient set's) */
+    uint32_t (*guard_cHz)(void);
+} sup_hooks;
 
-/* TICK: fault inputs and state transitions. control_tick calls it first,
- * so a fault turns the outputs off in the tick that sees it. */
-void sup_tick(const hal_adc_sample *s);
+/* INIT, after cfg_init() and tick_init(): no setpoint, no sweep; h
+ * (non-NULL, and its functions) kept. */
+void sup_init(const sup_hooks *h);
 
-/* TICK, every fourth tick (control.c): the non-latching live flags. */
-void sup_slow_tick(void);
+/* BACKGROUND: command timeouts since sup_init (sup_command_timeout). */
+uint32_t sup_timeouts(void);
 
 /* ---- the identification sweep's drive (sweep.c) ----
  *

@@ -1,15 +1,12 @@
 /* sweep.c - see sweep.h. BACKGROUND only. */
 #include "firmware/app/sweep.h"
 
+#include "firmware/app/supervisor.h"
 #include "firmware/base/deadline.h"
 #include "firmware/base/fixed.h"
-
-#include "hal/hal_board.h"
-#include "firmware/app.h"
+#include "firmware/proto/link.h"
 #include "firmware/store/config.h"
-#include "firmware/tick/control.h"
-#include "firmware/proto/protocol.h"
-#include "firmware/tick/shared.h"
+#include "firmware/tick/tick.h"
 
 typedef enum { SW_IDLE = 0, SW_SETTLE, SW_ENDING } sweep_phase;
 
@@ -19,13 +16,13 @@ typedef struct {
     uint32_t v_dV;
     uint32_t dwell_ticks, ramp_ticks;
     uint32_t next;               /* point being measured */
-    uint32_t due;                /* app_ticks() at which it is measured */
+    uint32_t due;                /* tick_count() at which it is measured */
     uint32_t avg_ticks;          /* the window before due over which the lock-in is averaged */
     int64_t sum_s, sum_c, sum_u; /* the lock-in's phasors summed over the window, once per poll */
     uint32_t n_sum;
     uint32_t end_deadline; /* ENDING: the result goes out by then whatever the drive does */
     uint32_t quiet_until;  /* ENDING, drive off: the lock-in's decay (0: not off yet) */
-    uint32_t timeouts0;    /* protocol_stats.timeouts at the start */
+    uint32_t timeouts0;    /* sup_timeouts() at the start */
     sweep_result res;
     sweep_point pt[SWEEP_MAX_POINTS];
 } sweep_state;
@@ -256,13 +253,12 @@ void sweep_analyse(const sweep_point *p, unsigned n, sweep_result *r)
 
 static uint32_t ticks_per_ms(void)
 {
-    return control()->c->tick_hz / 1000u;
+    return tick_coeffs()->tick_hz / 1000u;
 }
 
 fw_status sweep_start(const sweep_request *q)
 {
-    const fw_coeffs *c = control()->c;
-    uint32_t res = (uint32_t)c->resonance_cHz;
+    uint32_t res = (uint32_t)tick_coeffs()->resonance_cHz;
     uint32_t f0 = q->f0_cHz ? q->f0_cHz : res * 6u / 10u;
     uint32_t f1 = q->f1_cHz ? q->f1_cHz : res * 14u / 10u;
     uint32_t step = q->step_cHz ? q->step_cHz : (res + 50u) / 100u;
@@ -292,7 +288,7 @@ fw_status sweep_start(const sweep_request *q)
     if (S.phase != SW_IDLE) {
         return FW_WRONG_STATE;
     }
-    if (!app_outputs_allowed()) {
+    if (!tick_supervising()) {
         return FW_FAULT_ACTIVE;
     }
     fw_status r = sup_sweep_begin(v, f0);
@@ -301,8 +297,6 @@ fw_status sweep_start(const sweep_request *q)
     }
     uint32_t tpm = ticks_per_ms();
     int32_t slew_v = cfg_get(CFG_SLEW_V_PER_S), slew_hz = cfg_get(CFG_SLEW_HZ_PER_S);
-    protocol_stats ps;
-    protocol_get_stats(&ps);
     S.phase = SW_SETTLE;
     S.f0 = f0;
     S.step = step;
@@ -320,8 +314,8 @@ fw_status sweep_start(const sweep_request *q)
     S.ramp_ticks = (step * 10u + (uint32_t)slew_hz - 1u) / (uint32_t)slew_hz * tpm;
     S.next = 0;
     /* the first point: the voltage's ramp from zero (0.1 V over V/s: 100 ms per dV per V/s) */
-    S.due = app_ticks() + (v * 100u + (uint32_t)slew_v - 1u) / (uint32_t)slew_v * tpm + S.dwell_ticks;
-    S.timeouts0 = ps.timeouts;
+    S.due = tick_count() + (v * 100u + (uint32_t)slew_v - 1u) / (uint32_t)slew_v * tpm + S.dwell_ticks;
+    S.timeouts0 = sup_timeouts();
     S.res = (sweep_result){.status = SWEEP_ABORTED, .cross_offset_dHz = -128};
     return FW_OK;
 }
@@ -334,7 +328,7 @@ static void send_point(const sweep_point *p)
     m.u.sweep_point.gain_10u = g > 0xFFFFFFu ? 0xFFFFFFu : g;
     m.u.sweep_point.phase_cdeg = p->phase_cdeg;
     m.u.sweep_point.voltage_500mV = (uint8_t)(S.v_dV / 5u);
-    protocol_send(&m);
+    proto_link_send(&m);
 }
 
 static void send_result(void)
@@ -346,7 +340,7 @@ static void send_result(void)
     m.u.sweep_result.peak_gain_mg = S.res.peak_gain_mg;
     m.u.sweep_result.points = S.res.points;
     m.u.sweep_result.cross_offset_dHz = S.res.cross_offset_dHz;
-    protocol_send(&m);
+    proto_link_send(&m);
 }
 
 /* The end, completed or not: the drive let go (ramping down), the result
@@ -367,7 +361,7 @@ static void finish(uint8_t reason)
     S.phase = SW_ENDING;
     S.quiet_until = 0;
     /* 0.1 V over V/s from the sweep's voltage, plus margin: 2 s at least */
-    S.end_deadline = app_ticks() + 2000u * ticks_per_ms();
+    S.end_deadline = tick_count() + 2000u * ticks_per_ms();
 }
 
 /* Why the sweep can not go on, or SWEEP_REASON_NONE. */
@@ -375,12 +369,10 @@ static uint8_t abort_reason(void)
 {
     sup_status s;
     sup_get_status(&s);
-    protocol_stats ps;
-    protocol_get_stats(&ps);
     if (s.state == SUP_FAULT) {
         return (s.faults & SUP_FAULT_OVERTRAVEL) ? SWEEP_REASON_ACCEL_LIMIT : SWEEP_REASON_FAULT;
     }
-    if (ps.timeouts != S.timeouts0) {
+    if (sup_timeouts() != S.timeouts0) {
         return SWEEP_REASON_TIMEOUT;
     }
     if (s.state != SUP_RAMPING && s.state != SUP_RUNNING) {
@@ -389,7 +381,7 @@ static uint8_t abort_reason(void)
     if (s.faults & SUP_FLAG_MOTION_LIMIT) {
         return SWEEP_REASON_ACCEL_LIMIT;
     }
-    bool sensor_bad = shared_load_bool(&control()->sensor_at_rail);
+    bool sensor_bad = tick_sensor_at_rail();
 #ifdef SUP_FLAG_SENSOR_FAULT
     sensor_bad = sensor_bad || (s.faults & SUP_FLAG_SENSOR_FAULT);
 #endif
@@ -403,20 +395,18 @@ static uint8_t abort_reason(void)
  * set, under the mask: the tick writes them). */
 static void accumulate(void)
 {
-    control_ctx *ctl = control();
-    uint32_t m = hal_irq_save();
-    int32_t ms = ctl->obs.dm[1][0], mc = ctl->obs.dm[1][1], du = ctl->obs.du[1];
-    hal_irq_restore(m);
-    S.sum_s += ms;
-    S.sum_c += mc;
-    S.sum_u += du;
+    tick_view v;
+    tick_snapshot(&v);
+    S.sum_s += v.dm_s;
+    S.sum_c += v.dm_c;
+    S.sum_u += v.du;
     S.n_sum++;
 }
 
 /* The window's mean phasors -> one point at frequency f_cHz. */
 static void measure(uint32_t f_cHz, sweep_point *p)
 {
-    control_ctx *ctl = control();
+    uint32_t tick_hz = tick_coeffs()->tick_hz;
     if (S.n_sum == 0) {
         accumulate();
     }
@@ -436,7 +426,7 @@ static void measure(uint32_t f_cHz, sweep_point *p)
      * plus the 3 periods of delay (sweep.h): 360 f 3 / tick_hz deg =
      * 1080 f_cHz / tick_hz cdeg */
     int32_t ph = sweep_atan2_cdeg(mc, ms);
-    ph += (int32_t)((1080u * f_cHz + ctl->c->tick_hz / 2u) / ctl->c->tick_hz);
+    ph += (int32_t)((1080u * f_cHz + tick_hz / 2u) / tick_hz);
     p->phase_cdeg = (int16_t)wrap_cdeg(ph);
 }
 
@@ -445,7 +435,7 @@ void sweep_poll(void)
     if (S.phase == SW_IDLE) {
         return;
     }
-    uint32_t now = app_ticks();
+    uint32_t now = tick_count();
     if (S.phase == SW_ENDING) {
         sup_status s;
         sup_get_status(&s);
@@ -488,5 +478,5 @@ void sweep_poll(void)
         finish(r != SWEEP_REASON_NONE ? r : SWEEP_REASON_STOP);
         return;
     }
-    S.due = app_ticks() + S.ramp_ticks + S.dwell_ticks;
+    S.due = tick_count() + S.ramp_ticks + S.dwell_ticks;
 }

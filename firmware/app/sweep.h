@@ -116,8 +116,8 @@ void sweep_init(void);
  * points outside 3..128, voltage above CFG_SWEEP_VMAX_DV),
  * FW_NO_SENSOR (sensor_mode is not 1), FW_WRONG_STATE (a sweep
  * or the drive is running), FW_FAULT_ACTIVE (a fault, the sensor
- * fault flag (sensor_check.h) not cleared, or the outputs not allowed:
- * app_outputs_allowed). While the sweep runs the sensor check judges the
+ * fault flag (sensor_check.h) not cleared, or the outputs not supervised:
+ * tick_supervising). While the sweep runs the sensor check judges the
  * rail and the noise only: the model comparison can not hold on a feeder
  * the model does not match (sensor_check.c). */
 fw_status sweep_start(const sweep_request *req);

@@ -1,11 +1,11 @@
 /* update.c - see update.h. */
 #include "firmware/app/update.h"
 
-#include "firmware/app.h"
-#include "firmware/base/deadline.h"
 #include "firmware/app/coeff_set.h"
-#include "firmware/tick/control.h"
+#include "firmware/app/supervisor.h"
+#include "firmware/base/deadline.h"
 #include "firmware/boot/common/update_writer.h"
+#include "firmware/tick/tick.h"
 
 /* BACKGROUND only. */
 typedef struct {
@@ -19,7 +19,7 @@ typedef struct {
     /* BootCommand's reset */
     bool reset_pending;
     hal_boot_request reset_req;
-    uint32_t reset_at; /* app_ticks() */
+    uint32_t reset_at; /* tick_count() */
     /* self-confirmation */
     bool must_confirm; /* running from a slot ON_TRIAL, not confirmed yet */
     bool heard;        /* a command addressed to us was carried out */
@@ -201,7 +201,7 @@ fw_status update_boot_command(uint8_t action)
     }
     U.reset_pending = true;
     U.reset_req = req;
-    U.reset_at = app_ticks() + control()->c->tick_hz / 1000u * UPDATE_RESET_DELAY_MS;
+    U.reset_at = tick_count() + tick_coeffs()->tick_hz / 1000u * UPDATE_RESET_DELAY_MS;
     return FW_OK;
 }
 
@@ -217,8 +217,8 @@ static bool checks_pass(void)
 
 static void confirm_poll(void)
 {
-    uint32_t hz = control()->c->tick_hz;
-    if (!U.must_confirm || !U.heard || app_ticks() < hz / 1000u * UPDATE_CONFIRM_MS || !checks_pass() ||
+    uint32_t hz = tick_coeffs()->tick_hz;
+    if (!U.must_confirm || !U.heard || tick_count() < hz / 1000u * UPDATE_CONFIRM_MS || !checks_pass() ||
         !drive_idle()) {
         return;
     }
@@ -239,7 +239,7 @@ static void confirm_poll(void)
 
 void update_poll(void)
 {
-    if (U.reset_pending && deadline_reached(app_ticks(), U.reset_at)) {
+    if (U.reset_pending && deadline_reached(tick_count(), U.reset_at)) {
         U.reset_pending = false;
         hal_image_reset(U.reset_req); /* returns on host-sim only */
         return;

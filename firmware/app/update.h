@@ -40,7 +40,7 @@
 #include <stdint.h>
 
 #include "hal/hal_image.h"
-#include "firmware/app/supervisor.h"
+#include "firmware/base/status.h"
 #include "firmware/proto/transfer.h"
 
 enum {

@@ -16,7 +16,13 @@ typedef struct {
 } transfer_ctx;
 
 static const transfer_sink *sinks[TRANSFER_TARGETS];
+static bool (*may_write)(void);
 static transfer_ctx T;
+
+void transfer_set_may_write(bool (*fn)(void))
+{
+    may_write = fn;
+}
 
 void transfer_register(uint8_t target, const transfer_sink *sink)
 {
@@ -45,11 +51,11 @@ void transfer_reset(void)
     T = (transfer_ctx){0};
 }
 
-/* The flash writes block and need the outputs off (hal_nvm.h): the image's
- * transfer_may_write says when. */
+/* The flash writes block and need the outputs off (hal_nvm.h): the
+ * image's may_write says when. */
 static bool drive_idle(void)
 {
-    return transfer_may_write();
+    return !may_write || may_write();
 }
 
 /* The host's silence counts from now: after a frame, and after each sink

@@ -32,9 +32,11 @@
  * Linkable without the application (the bootloader uses it): time is
  * hal_time_us() (the timeout counts from the last accepted frame, Query,
  * or the return of a sink call: an erase inside one is not the host's
- * silence), and whether the sinks may write now is transfer_may_write(),
- * which the image provides (the application's firmware/proto/transfer_gate.c:
- * the drive IDLE; the bootloader's: always, it drives nothing). */
+ * silence); the sinks and whether they may write now are the image's,
+ * registered at init (transfer_register, transfer_set_may_write: the
+ * application's says the drive is IDLE; the bootloader registers none, it
+ * drives nothing). No pointer upward: transfer.c calls nothing but what it
+ * is given. */
 #ifndef FW_TRANSFER_H
 #define FW_TRANSFER_H
 
@@ -104,10 +106,11 @@ typedef struct {
 /* How a command was answered (TransferAck or nothing). */
 typedef enum { TRANSFER_SILENT = 0, TRANSFER_ANSWER_ACK = 1 } transfer_answer;
 
-/* Provided by the image, not by transfer.c: true while the sinks may
- * write (flash is programmed with the outputs off). BACKGROUND. Checked at
- * Begin, before every block's write and before the commit. */
-bool transfer_may_write(void);
+/* INIT: may_write (BACKGROUND: true while the sinks may write; flash is
+ * programmed with the outputs off) is asked at Begin, before every block's
+ * write and before the commit. NULL (the default): always. Kept by
+ * transfer_reset. */
+void transfer_set_may_write(bool (*may_write)(void));
 
 /* INIT (before app_init's protocol_init, or host-sim/tests after it):
  * target 1..15 receives into sink (NULL: none). Other targets ignored. */

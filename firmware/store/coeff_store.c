@@ -4,10 +4,10 @@
 #include <stddef.h>
 
 #include "hal/hal_cset_nvm.h"
+#include "firmware/base/assert.h"
 #include "firmware/base/bytes.h"
+#include "firmware/base/crc32.h"
 #include "firmware/base/deadline.h"
-#include "firmware/store/config_store.h"
-#include "firmware/tick/control.h"
 
 /* Slot layout, bytes (coeff_store.h) */
 enum {
@@ -22,41 +22,6 @@ enum {
     S_END = S_FLAGS + 4 * COEFF_STORE_FLAG_WORDS,
 };
 _Static_assert((int)COEFF_STORE_RECORD_BYTES == (int)S_END, "coeff_store.h's record size");
-_Static_assert(COEFF_SET_BYTES % 4 == 0, "the blob is whole words");
-_Static_assert(sizeof(fw_mode_coeffs) == (size_t)4 * COEFF_SET_MODE_WORDS, "a mode's words as in the blob");
-_Static_assert(offsetof(fw_coeffs, sine) % 4 == 0 && offsetof(fw_coeffs, resp) % 4 == 0, "word-aligned tables");
-
-/* The image offset of payload word i (coeff_set.h's order). */
-static uint32_t image_off(uint32_t i)
-{
-    static const uint16_t SCALARS[9] = {
-        offsetof(fw_coeffs, sin_alpha_q30),  offsetof(fw_coeffs, g_lsb_a),         offsetof(fw_coeffs, restitution_q15),
-        offsetof(fw_coeffs, resonance_cHz),  offsetof(fw_coeffs, kw_ref_q24),      offsetof(fw_coeffs, f_ref_cHz),
-        offsetof(fw_coeffs, gamma2_max_q16), offsetof(fw_coeffs, phi_index_scale), offsetof(fw_coeffs, v_ref_um_s_q16),
-    };
-    if (i == 0) {
-        return offsetof(fw_coeffs, n_modes);
-    }
-    if (i < COEFF_SET_W_KD) {
-        return (uint32_t)offsetof(fw_coeffs, mode) + 4u * (i - 1u);
-    }
-    if (i == COEFF_SET_W_KD) {
-        return offsetof(fw_coeffs, kd);
-    }
-    if (i == COEFF_SET_W_KD + 1) {
-        return offsetof(fw_coeffs, cl_q30);
-    }
-    if (i == COEFF_SET_W_KD + 2) {
-        return offsetof(fw_coeffs, resp_step_cHz);
-    }
-    if (i < COEFF_SET_W_SCALARS) {
-        return (uint32_t)offsetof(fw_coeffs, resp) + 4u * (i - COEFF_SET_W_RESP);
-    }
-    if (i < COEFF_SET_W_PHI) {
-        return SCALARS[i - COEFF_SET_W_SCALARS];
-    }
-    return (uint32_t)offsetof(fw_coeffs, phi) + 4u * (i - COEFF_SET_W_PHI);
-}
 
 /* The transfer in progress. */
 typedef struct {
@@ -89,7 +54,7 @@ static uint32_t record_crc(unsigned slot)
     for (uint32_t off = 0; off < S_CRC; off += sizeof buf) {
         uint32_t n = S_CRC - off < sizeof buf ? S_CRC - off : (uint32_t)sizeof buf;
         hal_cset_read(slot, off, buf, n);
-        crc = cfg_store_crc32(crc, buf, n);
+        crc = crc32_update(crc, buf, n);
     }
     return crc;
 }
@@ -142,31 +107,15 @@ static int newest(bool active_only, uint32_t *seq_out)
     return best;
 }
 
-/* The blob as it was sent, from what the slot holds: the header as
- * stored, each payload word from its place in the image. */
-void coeff_store_read_blob(unsigned slot, uint32_t offset, void *dst, uint32_t len)
+/* The blob in slot as a source; false if the board maps no such slot. */
+static bool source_of(unsigned slot, coeff_src *src)
 {
-    uint8_t *d = dst;
-    uint32_t cached = 0xFFFFFFFFu, w = 0;
-    for (uint32_t k = 0; k < len; k++) {
-        uint32_t p = offset + k;
-        if (p >= COEFF_SET_BYTES) {
-            d[k] = 0xFF;
-            continue;
-        }
-        if (p < COEFF_SET_HEADER_BYTES) {
-            w = word_at(slot, S_HDR + (p & ~3u));
-        } else if (p / 4u != cached) {
-            cached = p / 4u;
-            w = word_at(slot, S_IMG + image_off((p - COEFF_SET_HEADER_BYTES) / 4u));
-        }
-        d[k] = (uint8_t)(w >> (8u * (p & 3u)));
+    const uint8_t *base = hal_cset_map(slot);
+    if (!base) {
+        return false;
     }
-}
-
-static void source_of(unsigned slot, coeff_src *src)
-{
-    *src = (coeff_src){.mem = NULL, .slot = slot, .len = COEFF_SET_BYTES};
+    coeff_src_stored(src, base + S_HDR, base + S_IMG);
+    return true;
 }
 
 void coeff_store_init(void)
@@ -177,8 +126,8 @@ void coeff_store_init(void)
 int coeff_store_find(coeff_src *src, bool active_only)
 {
     int s = newest(active_only, NULL);
-    if (s >= 0) {
-        source_of((unsigned)s, src);
+    if (s < 0 || !source_of((unsigned)s, src)) {
+        return -1;
     }
     return s;
 }
@@ -250,7 +199,7 @@ coeff_stored_state coeff_store_state(void)
 static fw_status sink_begin(uint32_t total_len, uint32_t total_crc32)
 {
     T.open = false;
-    if (!sup_outputs_off()) {
+    if (!tick_outputs_off()) {
         return FW_WRONG_STATE;
     }
     if (total_len != COEFF_SET_BYTES || !fits()) {
@@ -260,7 +209,7 @@ static fw_status sink_begin(uint32_t total_len, uint32_t total_crc32)
     int cur = newest(false, &seq);
     /* never the slot whose image the control loop runs; else not the
      * newest valid one */
-    const fw_coeffs *run = control()->c;
+    const fw_coeffs *run = tick_coeffs();
     unsigned target = cur == 0 ? 1u : 0u;
     if (run == coeff_store_image(0)) {
         target = 1;
@@ -288,7 +237,8 @@ static fw_status sink_write(uint32_t offset, const uint8_t *data, uint32_t len)
         T.next++;
         if (T.next % 4u == 0) {
             uint32_t o = T.next - 4u;
-            uint32_t at = o < COEFF_SET_HEADER_BYTES ? S_HDR + o : S_IMG + image_off((o - COEFF_SET_HEADER_BYTES) / 4u);
+            uint32_t at = o < COEFF_SET_HEADER_BYTES ? S_HDR + o
+                                                     : S_IMG + coeff_blob_image_off((o - COEFF_SET_HEADER_BYTES) / 4u);
             if (hal_cset_program(T.slot, at, T.part, 4) != 0) {
                 T.open = false;
                 return FW_STORAGE;
@@ -328,23 +278,25 @@ static fw_status sink_commit(void)
     }
     T.open = false;
     coeff_src src;
-    source_of(T.slot, &src);
+    if (!source_of(T.slot, &src)) {
+        return FW_STORAGE;
+    }
     /* what the flash holds, not what was sent */
     uint32_t crc = 0;
     uint8_t buf[64];
     for (uint32_t off = 0; off < T.len; off += sizeof buf) {
         uint32_t n = T.len - off < sizeof buf ? T.len - off : (uint32_t)sizeof buf;
-        coeff_store_read_blob(T.slot, off, buf, n);
-        crc = cfg_store_crc32(crc, buf, n);
+        coeff_blob_read(&src, off, buf, n);
+        crc = crc32_update(crc, buf, n);
     }
-    uint32_t tick = control()->c->tick_hz;
-    if (crc != T.crc || coeff_set_check(&src, tick, NULL) != COEFF_OK) {
+    uint32_t tick = tick_coeffs()->tick_hz;
+    if (crc != T.crc || coeff_blob_check(&src, tick, NULL) != COEFF_OK) {
         return FW_BAD_DATA;
     }
     if (program_rest(T.slot) != 0) {
         return FW_STORAGE;
     }
-    if (coeff_set_check_image(coeff_store_image((int)T.slot), tick) != COEFF_OK) {
+    if (coeff_blob_check_image(coeff_store_image((int)T.slot), tick) != COEFF_OK) {
         return FW_STORAGE; /* read back wrong */
     }
     uint32_t tail[2] = {record_crc(T.slot), COEFF_STORE_COMMIT};

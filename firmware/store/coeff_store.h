@@ -1,4 +1,4 @@
-/* coeff_store.h - coefficient sets (coeff_set.h) kept in the two slots of
+/* coeff_store.h - coefficient sets (coeff_blob.h) kept in the two slots of
  * hal_cset_nvm.h so that a power cut while one is written leaves the
  * previous one as it was; and the block transfer's sink that writes them
  * (transfer.h, TRANSFER_TARGET_COEFFS).
@@ -23,7 +23,7 @@
  * COEFF_STORE_RECORD_BYTES in all (10 676 bytes). A record counts only
  * with its commit word, length and CRC right (the sink programs the commit
  * word only after the blob read back from the slot passed the total CRC
- * and coeff_set_check, and the image coeff_set_check_image). The activation words start
+ * and coeff_blob_check, and the image coeff_blob_check_image). The activation words start
  * erased; each toggle of "active" programs the next one to 0, so the set
  * is active when an odd number of them are programmed (a toggle cut short
  * is either done or not: both are states the firmware knew). Writing the
@@ -45,8 +45,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "firmware/app/coeff_set.h"
 #include "firmware/proto/transfer.h"
+#include "firmware/store/coeff_blob.h"
+#include "firmware/tick/tick.h"
 
 #define COEFF_STORE_COMMIT 0x53544643u /* "CFTS" */
 enum {
@@ -66,18 +67,14 @@ typedef enum {
 void coeff_store_init(void);
 
 /* The newest valid record (active_only: the newest valid record whose
- * activation flag is set) as a blob source in src. Returns its slot, or
- * -1 if there is none. The blob itself is not checked here
- * (coeff_set_check). */
+ * activation flag is set) as a blob source in src (its header and its
+ * image, memory-mapped: coeff_blob_read reads the blob back as it was
+ * sent). Returns its slot, or -1 if there is none (or the board maps no
+ * slot). The blob itself is not checked here (coeff_blob_check). */
 int coeff_store_find(coeff_src *src, bool active_only);
 
-/* BACKGROUND: len bytes at offset of the blob in slot, as it was sent: the
- * header as stored, each payload word from its place in the image (for
- * coeff_src). Beyond the blob: 0xFF. */
-void coeff_store_read_blob(unsigned slot, uint32_t offset, void *dst, uint32_t len);
-
 /* Any: the fw_coeffs image in slot (memory-mapped), or NULL. Only a slot
- * coeff_store_find returned and coeff_set_check_image accepted may run. */
+ * coeff_store_find returned and coeff_blob_check_image accepted may run. */
 const fw_coeffs *coeff_store_image(int slot);
 
 /* true if a slot holds a committed, activated record that is not valid
@@ -99,7 +96,7 @@ coeff_stored_state coeff_store_state(void);
  * without a begin, OUT_OF_RANGE for an offset other than the next byte
  * or beyond the length, STORAGE; commit: WRONG_STATE without a begin,
  * BAD_LENGTH if bytes are missing, BAD_DATA if the total CRC or
- * coeff_set_check fail (at the running tick), STORAGE. */
+ * coeff_blob_check fail (at the running tick), STORAGE. */
 extern const transfer_sink coeff_store_sink;
 
 #endif

@@ -5,7 +5,7 @@
 #include "hal/hal_can.h"
 #include "firmware/store/config_params.h"
 #include "firmware/store/config_store.h"
-#include "firmware/app/supervisor.h"
+#include "firmware/tick/tick.h"
 
 /* Version of the stored layout: a stored block of another version is not
  * loaded (the defaults are used and flagged). */
@@ -16,6 +16,19 @@ static const cfg_info INFO[CFG_COUNT] = {CFG_PARAMS(CFG_INFO_ROW)};
 #undef CFG_INFO_ROW
 
 static int32_t values[CFG_COUNT];
+static const cfg_hooks *hooks;
+
+void cfg_set_hooks(const cfg_hooks *h)
+{
+    hooks = h;
+}
+
+void cfg_apply(void)
+{
+    if (hooks && hooks->applied) {
+        hooks->applied();
+    }
+}
 
 const cfg_info *cfg_describe(uint32_t index)
 {
@@ -74,8 +87,9 @@ static fw_status check(const int32_t *v)
     if (v[CFG_FMIN_CHZ] >= v[CFG_FMAX_CHZ] || v[CFG_VBUS_MIN_DV] >= v[CFG_VBUS_MAX_DV]) {
         return FW_OUT_OF_RANGE;
     }
-    /* a limit the ADC can not measure would never trip at the rail */
-    if (sup_limits_measurable(v[CFG_VBUS_MIN_DV], v[CFG_VBUS_MAX_DV], v[CFG_IMAX_MA]) != FW_OK) {
+    /* the application's rules (a limit the ADC can not measure would
+     * never trip at the rail: limits.h) */
+    if (hooks && hooks->valid && hooks->valid(v) != FW_OK) {
         return FW_OUT_OF_RANGE;
     }
     /* the bridge can not put out more than the bus */
@@ -101,12 +115,12 @@ fw_status cfg_set(uint32_t index, int32_t value)
         return r;
     }
     /* the drive's limits may not move under a running drive's setpoint */
-    r = sup_config_allowed(index, value);
+    r = hooks && hooks->allowed ? hooks->allowed(index, value) : FW_OK;
     if (r != FW_OK) {
         return r;
     }
     values[index] = value;
-    sup_apply_config();
+    cfg_apply();
     return FW_OK;
 }
 
@@ -151,7 +165,7 @@ bool cfg_init(void)
 
 fw_status cfg_save(void)
 {
-    if (!sup_outputs_off()) {
+    if (!tick_outputs_off()) {
         return FW_WRONG_STATE;
     }
     uint32_t words[1 + CFG_COUNT];

@@ -7,7 +7,13 @@
  * and bit rate act after a save and reset); cfg_save() makes the whole set
  * persistent. The firmware never loses its configuration: it runs from the
  * RAM copy, and the store keeps the previous copy until a new one is
- * complete. */
+ * complete.
+ *
+ * The rules that need the rest of the firmware (the board's ADC must
+ * measure the trip limits, a running drive's setpoint must stay admitted)
+ * and what follows a change (the tick's limits) come from above, as hooks
+ * the composition root registers (cfg_set_hooks): the configuration calls
+ * nothing above it. */
 #ifndef FW_CONFIG_H
 #define FW_CONFIG_H
 
@@ -47,6 +53,27 @@ typedef struct {
     int32_t min, max, dflt;
 } cfg_info;
 
+/* What the configuration asks of the application (firmware/app.c
+ * registers them; a NULL function: no such rule). */
+typedef struct {
+    /* Any: FW_OK if a whole candidate set v (CFG_COUNT values, each within
+     * its row) is valid beyond the rules here (the trip limits measurable:
+     * limits.h), else the reason */
+    fw_status (*valid)(const int32_t *v);
+    /* BACKGROUND: may parameter index take value now (a running drive's
+     * setpoint: supervisor.h), FW_OK or the reason */
+    fw_status (*allowed)(uint32_t index, int32_t value);
+    /* BACKGROUND: the configuration changed: recompute what depends on it */
+    void (*applied)(void);
+} cfg_hooks;
+
+/* INIT, before cfg_init: h (kept; NULL: none) */
+void cfg_set_hooks(const cfg_hooks *h);
+
+/* BACKGROUND: runs the applied hook (cfg_set does, after each change; a
+ * caller of cfg_reset_defaults calls it). */
+void cfg_apply(void);
+
 /* INIT. Loads the stored configuration, or the defaults if there is none
  * valid (then SUP_FLAG_CONFIG_RESET is raised). Returns true if loaded.
  * A stored set whose trip limits (imax_mA, vbus_min_dV, vbus_max_dV) this
@@ -58,8 +85,8 @@ bool cfg_init(void);
 int32_t cfg_get(cfg_index i);
 
 /* BACKGROUND. Validates (range, and consistency: f_min < f_max,
- * vbus_min < vbus_max, Vmax within the bus, the trip limits measurable
- * by the board's ADC: sup_limits_measurable) and sets. */
+ * vbus_min < vbus_max, Vmax within the bus, the hooks' valid and
+ * allowed), sets, and runs the applied hook. */
 fw_status cfg_set(uint32_t index, int32_t value);
 
 /* Any. NULL for an unknown index. */
@@ -74,7 +101,7 @@ fw_status cfg_save(void);
  * (hal_adc_scales()). */
 int32_t cfg_default(cfg_index i);
 
-/* BACKGROUND: back to the defaults in RAM (not saved). */
+/* BACKGROUND: back to the defaults in RAM (not saved; cfg_apply then). */
 void cfg_reset_defaults(void);
 
 #endif

@@ -67,7 +67,7 @@ typedef struct {
     int32_t lp, lq;
 } fw_mode_coeffs;
 
-typedef struct {
+typedef struct fw_coeffs {
     uint32_t tick_hz;
     uint32_t n_modes; /* 1..FW_MAX_MODES */
     fw_mode_coeffs mode[FW_MAX_MODES];

@@ -254,10 +254,11 @@ def clang_format(files):
 
 
 # ---- Frama-C EVA ----
-EVA_SRC = ["firmware/tick/tick.c", "firmware/tick/drive.c", "firmware/tick/observer.c", "firmware/tick/transport.c",
-           "firmware/app/supervisor.c", "firmware/store/config.c", "firmware/tick/coeffs.c", "firmware/app.c",
-           "firmware/app/sensor_check.c", "firmware/app/sweep.c", "firmware/app/resonance.c", "firmware/app/regulator.c",
-           "firmware/app/protocol.c", "firmware/proto/transfer.c", "firmware/store/config_store.c"]
+EVA_SRC = ["firmware/tick/tick.c", "firmware/tick/guard.c", "firmware/tick/drive.c", "firmware/tick/observer.c",
+           "firmware/tick/transport.c", "firmware/tick/coeffs.c", "firmware/app/supervisor.c", "firmware/app/limits.c",
+           "firmware/app/drive_limits.c", "firmware/store/config.c", "firmware/app.c", "firmware/app/sensor_check.c",
+           "firmware/app/sweep.c", "firmware/app/resonance.c", "firmware/app/regulator.c", "firmware/proto/link.c",
+           "firmware/proto/protocol.c", "firmware/store/config_store.c"]
 
 
 def eva():

@@ -29,22 +29,46 @@ import re
 import sys
 
 # Indirect calls the graph can not follow, resolved by hand: caller ->
-# the functions it may call through a pointer. Each is a hal_tick_start()
-# callback: the firmware passes control_tick (firmware/app.c) and nothing
-# else.
+# the functions it may call through a pointer: the callbacks the
+# composition root (firmware/app.c) registers with the lower modules, and
+# the tick's (hal_tick_start: control_tick, from tick_start, and nothing
+# else). A pointer not listed here is a finding.
 INDIRECT = {
     "ADC_IRQHandler": ["control_tick"],      # stm32f405-feeder/hal_tick.c tick_fn
     "TIM2_IRQHandler": ["control_tick"],     # qemu-netduinoplus2/hal_tick.c tick_fn
     "SysTick_Handler": [],                   # qemu: time base only, no callback
-    # The block transfer's sinks (firmware/proto/transfer.c calls the transfer_sink
-    # registered for a target): in the board images the coefficient set's
-    # (coeff_store.c, registered by app_init; host-sim's scratch sink is host
-    # only). Every function of transfer.c that calls through the sink may
-    # reach any of its four (conservative: the worst path counts each).
+    # The block transfer's sinks and its may-write predicate
+    # (firmware/proto/transfer.c calls what firmware/app.c registered): in
+    # the board images the coefficient set's (coeff_store.c) and the
+    # firmware update's (update.c; host-sim's scratch sink is host only),
+    # and app.c's transfer_may_write. Every function of transfer.c that
+    # calls through them may reach any of them (conservative: the worst path
+    # counts each).
     **{fn: ["firmware/store/coeff_store.c:sink_begin", "firmware/store/coeff_store.c:sink_write",
-            "firmware/store/coeff_store.c:sink_commit", "firmware/store/coeff_store.c:sink_abort"]
+            "firmware/store/coeff_store.c:sink_commit", "firmware/store/coeff_store.c:sink_abort",
+            "firmware/app/update.c:sink_begin", "firmware/app/update.c:sink_write",
+            "firmware/app/update.c:sink_commit", "firmware/app/update.c:sink_abort",
+            "firmware/app.c:transfer_may_write"]
        for fn in ("transfer_begin", "transfer_data", "transfer_end", "transfer_abort", "transfer_poll",
-                  "transfer_reset", "firmware/proto/transfer.c:finish", "firmware/proto/transfer.c:flush")},
+                  "transfer_reset", "firmware/proto/transfer.c:finish", "firmware/proto/transfer.c:flush",
+                  "firmware/proto/transfer.c:drive_idle")},
+    # The update writer's flash (firmware/boot/common/update_writer.c calls
+    # the upd_flash it was given): in the application, update.c's.
+    **{fn: ["firmware/app/update.c:w_erase", "firmware/app/update.c:w_program", "firmware/app/update.c:w_read",
+            "firmware/app/update.c:w_header_ok"]
+       for fn in ("upd_write", "upd_commit", "firmware/boot/common/update_writer.c:program_word",
+                  "firmware/boot/common/update_writer.c:verify",
+                  "firmware/boot/common/update_writer.c:first_block_ok")},
+    # The configuration's hooks (firmware/store/config.c calls what app.c
+    # registered: config_hooks).
+    **{fn: ["limits_valid", "sup_config_allowed", "firmware/app.c:config_applied"]
+       for fn in ("cfg_apply", "cfg_set", "cfg_init", "firmware/store/config.c:check")},
+    # The supervisor's hook (firmware/app/supervisor.c calls what app.c
+    # registered: supervisor_hooks).
+    **{fn: ["resonance_guard_cHz"]
+       for fn in ("sup_guard_limit", "sup_config_allowed", "sup_set_drive", "sup_enable",
+                  "firmware/app/supervisor.c:validate_now", "firmware/app/supervisor.c:validate",
+                  "firmware/app/supervisor.c:near_resonance")},
 }
 
 # libgcc's integer helpers (division, 64-bit shifts): leaf functions with

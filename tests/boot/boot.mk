@@ -9,7 +9,8 @@
 #                      only clears bits): a cut after each word leaves a
 #                      bootable image, never a runnable partial one
 
-BOOT_CORE_SRC := firmware/boot/common/image.c firmware/boot/common/update_writer.c firmware/base/crc32.c
+BOOT_CORE_SRC := firmware/boot/common/image.c firmware/boot/common/update_writer.c firmware/base/crc32.c \
+                 host-sim/hal/fw_assert_host.c
 BOOT_CORE_HOST_OBJ := $(BOOT_CORE_SRC:%.c=$(HOST)/obj/%.o)
 BOOT_TEST_BIN := $(TEST_BIN)/boot
 
@@ -37,7 +38,8 @@ TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_transfer
 # fuzz-boot FUZZ_SECONDS=N, part of make fuzz).
 FUZZ_BOOT := $(HOST)/fuzz/fuzz_boot
 FUZZ_BOOT_SRC := tests/protocol/fuzz_boot.c firmware/boot/core/boot_core.c firmware/boot/common/image.c \
-                 firmware/boot/common/update_writer.c firmware/proto/transfer.c firmware/base/crc32.c
+                 firmware/boot/common/update_writer.c firmware/proto/transfer.c firmware/base/crc32.c \
+                 host-sim/hal/fw_assert_host.c
 $(FUZZ_BOOT): $(FUZZ_BOOT_SRC) $(wildcard firmware/boot/*/*.h firmware/base/*.h firmware/proto/transfer.h hal/*.h tests/boot/*.h)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \

@@ -1,6 +1,6 @@
 /* test_boot_transfer.c - firmware/proto/transfer.c linked without the
  * application (as the bootloader links it): a fake clock for hal_time_us,
- * this test's transfer_may_write, and the bootloader's image sink path
+ * this test's may-write predicate (transfer_set_may_write), and the bootloader's image sink path
  * (update_writer on a fake flash with flash semantics). Shows: the receive
  * timeout counts from the return of a sink call (a 2 s erase is not the
  * host's silence), the may-write predicate is asked at Begin, before each
@@ -31,7 +31,7 @@ uint32_t hal_time_us(void)
     return now_us;
 }
 
-bool transfer_may_write(void)
+static bool test_may_write(void)
 {
     return may_write;
 }
@@ -124,6 +124,7 @@ static void setup(void)
     tb_put32(mem[0] + HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM);
     transfer_reset();
     transfer_register(TRANSFER_TARGET_IMAGE, &sink);
+    transfer_set_may_write(test_may_write);
     may_write = true;
     erases = 0;
 }

@@ -98,7 +98,7 @@ static coeff_status check(const uint8_t *b, uint32_t len, uint32_t tick)
 {
     coeff_src s;
     coeff_src_mem(&s, b, len);
-    return coeff_set_check(&s, tick, NULL);
+    return coeff_blob_check(&s, tick, NULL);
 }
 
 static void assert_same(const fw_coeffs *a, const fw_coeffs *b)
@@ -133,15 +133,15 @@ static void roundtrip(const feeder_params *p, uint32_t tick)
     memset(&fw, 0, sizeof fw);
     coeff_src s;
     coeff_src_mem(&s, blob, sizeof blob);
-    coeff_set_info info;
-    assert_int_equal(coeff_set_parse(&s, tick, &fw, &info), COEFF_OK);
+    coeff_blob_info info;
+    assert_int_equal(coeff_blob_parse(&s, tick, &fw, &info), COEFF_OK);
     assert_same(&fw, &rt);
     assert_int_equal(info.tick_hz, tick);
     assert_int_equal(info.resonance_cHz, (uint32_t)rt.resonance_cHz);
     assert_int_equal(info.crc, rd(blob, 16));
     assert_int_equal(info.set_id, info.crc); /* no --set-id: the CRC */
     /* the firmware's own serialisation of the same numbers: the same CRC */
-    assert_int_equal(coeff_set_payload_crc(&fw), info.crc);
+    assert_int_equal(coeff_blob_payload_crc(&fw), info.crc);
     printf("  %u Hz tick, %u modes, resonance %.2f Hz: blob of %u bytes parsed back exactly (set 0x%08x)\n", tick,
            fw.n_modes, fw.resonance_cHz / 100.0, (unsigned)sizeof blob, info.set_id);
 }
@@ -165,14 +165,14 @@ static void test_builtin_id(void **unused)
     feeder_params p = load("model/params/chao2007.ini");
     static uint8_t blob[COEFF_SET_BYTES];
     make(&p, fw_coeffs_default.tick_hz, blob, NULL);
-    assert_int_equal(coeff_set_payload_crc(&fw_coeffs_default), rd(blob, 16));
+    assert_int_equal(coeff_blob_payload_crc(&fw_coeffs_default), rd(blob, 16));
     /* and an explicit id goes into the header only */
     static uint8_t b2[COEFF_SET_BYTES];
     assert_int_equal(make_with_id(&p, 40000, 0xC0FFEEu, b2), 0xC0FFEEu);
     coeff_src s;
     coeff_src_mem(&s, b2, sizeof b2);
-    coeff_set_info info;
-    assert_int_equal(coeff_set_check(&s, 40000, &info), COEFF_OK);
+    coeff_blob_info info;
+    assert_int_equal(coeff_blob_check(&s, 40000, &info), COEFF_OK);
     assert_int_equal(info.set_id, 0xC0FFEEu);
     assert_memory_equal(b2 + COEFF_SET_HEADER_BYTES, blob + COEFF_SET_HEADER_BYTES, COEFF_SET_PAYLOAD_BYTES);
 }
@@ -373,7 +373,7 @@ static void test_parse_refusal_no_check_write(void **unused)
     static fw_coeffs out, before;
     memset(&out, 0x77, sizeof out);
     before = out;
-    assert_int_equal(coeff_set_parse(&s, 40000, &out, NULL), COEFF_BAD_CRC);
+    assert_int_equal(coeff_blob_parse(&s, 40000, &out, NULL), COEFF_BAD_CRC);
     assert_memory_equal(&out, &before, sizeof out); /* a CRC refusal comes before any field */
 }
 

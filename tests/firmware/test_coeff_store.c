@@ -378,9 +378,9 @@ static void cut_upload(int before)
         if (before == 0) {
             assert_int_equal(slot, -1);
         } else {
-            coeff_set_info info;
+            coeff_blob_info info;
             assert_true(slot >= 0);
-            assert_int_equal(coeff_set_check(&src, 40000, &info), COEFF_OK);
+            assert_int_equal(coeff_blob_check(&src, 40000, &info), COEFF_OK);
             assert_int_equal(info.set_id, prev_id);
         }
         if (b % 997 == 0) { /* and a whole upload then works */
@@ -529,8 +529,8 @@ static void test_device_info(void **unused)
     assert_string_equal(board, "host-sim");
     assert_int_equal(pg[PROTO_INFO_SET].p.set.flags, 0);
     assert_int_equal(pg[PROTO_INFO_SET].p.set.stored_state, COEFF_STORED_NONE);
-    assert_int_equal(pg[PROTO_INFO_SET].p.set.set_id, coeff_set_payload_crc(control()->c));
-    assert_int_equal(pg[PROTO_INFO_SET_CRC].p.set_crc.crc, coeff_set_payload_crc(control()->c));
+    assert_int_equal(pg[PROTO_INFO_SET].p.set.set_id, coeff_blob_payload_crc(control()->c));
+    assert_int_equal(pg[PROTO_INFO_SET_CRC].p.set_crc.crc, coeff_blob_payload_crc(control()->c));
     assert_int_equal(pg[PROTO_INFO_SET_CRC].p.set_crc.resonance_cHz, builtin_res);
     /* upload, activate over CAN (ConfigCommand 3), read back */
     assert_int_equal(upload(set_a, sizeof set_a, 8), FW_OK);

@@ -515,7 +515,7 @@ static void test_sensor_state_reset(void **unused)
         double k_after = control()->obs.kappa_r / 1073741824.0;
         assert_int_equal(control()->obs.kappa_r, 1 << 30);
         assert_int_equal(control()->obs.kappa_i, 0);
-        assert_false(control()->sensor_at_rail);
+        assert_false(control()->fe.at_rail);
         assert_int_equal(status().faults & SUP_FLAG_SENSOR_RANGE, 0);
         printf("  dead sensor: kappa %.3f; after %s: %.3f, sensor flags clear\n", k_dead,
                how == 0 ? "sensor_mode 0" : "clear-faults", k_after);

@@ -29,6 +29,7 @@
 #include <cmocka.h>
 
 #include "firmware/store/config.h"
+#include "firmware/app/sensor_check.h"
 #include "firmware/tick/control.h"
 #include "firmware/app/supervisor.h"
 #include "host-sim/plant/sim.h"
@@ -250,7 +251,7 @@ static void no_false_alarm(const char *plant_params, const char *name, double ot
             for (double t = 0; t < secs && !flagged; t += 0.01) {
                 sim_run(400);
                 flagged = sensor_fault();
-                const sensor_check_state *sc = &control()->sc;
+                const sensor_check_state *sc = sensor_check_get();
                 if (t > 0.5 && (sc->ratio_r || sc->ratio_i)) { /* after the ramp; where the ratio is known */
                     double r = hypot(sc->ratio_r, sc->ratio_i) * 0x1p-30;
                     rmin = fmin(rmin, r);
@@ -260,8 +261,8 @@ static void no_false_alarm(const char *plant_params, const char *name, double ot
             }
             if (flagged) {
                 printf("  %s: false sensor-fault at %.0f Hz / %.0f V after %.3f s (ratio %.3f%+.3fi, noise %d)\n", name,
-                       GRID_F[i], GRID_V[j], sim_time(), control()->sc.ratio_r * 0x1p-30,
-                       control()->sc.ratio_i * 0x1p-30, control()->sc.noise);
+                       GRID_F[i], GRID_V[j], sim_time(), sensor_check_get()->ratio_r * 0x1p-30,
+                       sensor_check_get()->ratio_i * 0x1p-30, sensor_check_get()->noise);
             }
             assert_false(flagged);
             points++;

@@ -35,6 +35,7 @@
 #include "firmware/app.h"
 #include "firmware/store/config.h"
 #include "firmware/tick/control.h"
+#include "firmware/app/protocol.h"
 #include "firmware/proto/protocol.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"

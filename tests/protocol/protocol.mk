@@ -45,7 +45,8 @@ $(PROTO_TOOL): $(HOST)/obj/tests/protocol/proto_tool.o $(FEEDERCTL_LIB) $(FIRMWA
 # libFuzzer: the portable firmware and host-sim's HAL, built with clang.
 FUZZ_CC ?= clang
 FUZZ_PROTOCOL := $(HOST)/fuzz/fuzz_protocol
-FUZZ_PROTOCOL_SRC := tests/protocol/fuzz_protocol.c host-sim/hal/hal_sim.c host-sim/hal/hal_image_sim.c firmware/boot/common/image.c \
+FUZZ_PROTOCOL_SRC := tests/protocol/fuzz_protocol.c host-sim/hal/hal_sim.c host-sim/hal/hal_image_sim.c \
+                     host-sim/hal/fw_assert_host.c firmware/boot/common/image.c \
                      $(FIRMWARE_LIB_SRC)
 FUZZ_SECONDS ?= 300
 FUZZ_PROTOCOL_IGNORE := tests/protocol/fuzz-ubsan-ignore.txt

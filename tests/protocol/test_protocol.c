@@ -33,6 +33,7 @@
 #include "firmware/app.h"
 #include "firmware/store/config.h"
 #include "firmware/tick/control.h"
+#include "firmware/app/protocol.h"
 #include "firmware/proto/protocol.h"
 #include "host-sim/feederctl/param_names.h"
 #include "host-sim/plant/sim.h"

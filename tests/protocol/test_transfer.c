@@ -39,6 +39,7 @@
 #include "firmware/app.h"
 #include "firmware/store/config_store.h"
 #include "firmware/tick/control.h"
+#include "firmware/app/protocol.h"
 #include "firmware/proto/protocol.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/proto/transfer.h"

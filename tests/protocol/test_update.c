@@ -29,6 +29,7 @@
 
 #include "firmware/app.h"
 #include "firmware/base/crc32.h"
+#include "firmware/app/protocol.h"
 #include "firmware/proto/protocol.h"
 #include "firmware/proto/transfer.h"
 #include "firmware/app/update.h"

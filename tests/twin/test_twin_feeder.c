@@ -47,7 +47,7 @@
 #include <cmocka.h>
 
 #include "firmware/store/config.h"
-#include "firmware/app/supervisor.h"
+#include "firmware/base/status.h"
 #include "hal/hal_board.h"
 #include "hal/hal_image.h"
 #include "host-sim/plant/sim.h"

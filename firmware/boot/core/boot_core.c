@@ -161,12 +161,6 @@ static void sink_abort(void)
 
 static const transfer_sink image_sink = {sink_begin, sink_write, sink_commit, sink_abort};
 
-/* The bootloader drives nothing: its sinks may always write. */
-bool transfer_may_write(void)
-{
-    return true;
-}
-
 /* ---- commands ---- */
 static void xfer_ack(const boot_ctx *c)
 {

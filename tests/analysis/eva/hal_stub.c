@@ -95,3 +95,14 @@ int __builtin_clz(unsigned int x)
     }
     return n;
 }
+
+/* firmware/base/assert.h: a failed precondition must be unreachable
+ * (EVA reports the assertion below as an alarm if a call can be reached). */
+void fw_assert_failed(const char *file, unsigned line)
+{
+    (void)file;
+    (void)line;
+    /*@ assert fw_assert_unreachable: \false; */
+    while (1) {
+    }
+}

@@ -7,7 +7,8 @@
  *   - a drive command (sup_set_drive: any voltage, frequency, ramp),
  *     Enable/Stop (sup_enable), ClearFaults, the command timeout;
  *   - a configuration change at run time (cfg_set: any parameter, any
- *     value its row allows; sup_apply_config, the sensor's scale);
+ *     value its row allows; the hooks app_init registers: limits_apply,
+ *     the slew steps, the sensor's scale);
  *   - app_poll's per-pass sensor sample (sensor_check_sample) and its
  *     per-millisecond work (app_adapt_ms, app.h: the transport estimator's
  *     frequency factors, kappa through observer_adapt and the sensor check,
@@ -19,11 +20,13 @@
 #include "__fc_builtin.h"
 
 #include "firmware/app.h"
-#include "firmware/store/config.h"
-#include "firmware/store/config_params.h"
-#include "firmware/tick/control.h"
+#include "firmware/app/drive_limits.h"
+#include "firmware/app/limits.h"
+#include "firmware/app/resonance.h"
 #include "firmware/app/sensor_check.h"
 #include "firmware/app/supervisor.h"
+#include "firmware/store/config.h"
+#include "firmware/store/config_params.h"
 
 #define CFG_SET_ANY(index, name, unit, lo, hi, dflt) (void)cfg_set(index, Frama_C_interval(lo, hi));
 #define CFG_CASE(index, name, unit, lo, hi, dflt)       \
@@ -40,11 +43,25 @@ static void cfg_set_any(void)
     }
 }
 
+/* app_init's wiring of the configuration and the supervisor (app.c) */
+static void config_applied(void)
+{
+    drive_limits_update();
+    limits_apply(sensor_check_drift_cc());
+}
+
+static const cfg_hooks config_hooks = {limits_valid, sup_config_allowed, config_applied};
+static const sup_hooks supervisor_hooks = {resonance_guard_cHz};
+
 int main(void)
 {
+    cfg_set_hooks(&config_hooks);
     cfg_reset_defaults();
-    control_init(&fw_coeffs_default);
-    sup_init();
+    tick_init(&fw_coeffs_default, 30000u);
+    sensor_check_init();
+    cfg_apply();
+    resonance_reset();
+    sup_init(&supervisor_hooks);
     CFG_PARAMS(CFG_SET_ANY)
     /* the loop: EVA widens it to any number of iterations */
     while (Frama_C_nondet(0, 1)) {
