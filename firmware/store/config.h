@@ -21,32 +21,7 @@
 #include <stdint.h>
 
 #include "firmware/base/status.h"
-
-typedef enum {
-    CFG_NODE_ID = 0,        /* 1..63; after save + reset */
-    CFG_BITRATE = 1,        /* bit/s: 125000, 250000, 500000, 1000000; after save + reset */
-    CFG_HEARTBEAT_MS = 2,   /* Heartbeat period, 10..10000 ms */
-    CFG_STATUS_MS = 3,      /* Status period, 0 (off) or 10..10000 ms */
-    CFG_CMD_TIMEOUT_MS = 4, /* command timeout, 0 (off) or 50..60000 ms */
-    CFG_VMAX_DV = 5,        /* highest amplitude allowed, 0.1 V */
-    CFG_FMIN_CHZ = 6,       /* lowest drive frequency, 0.01 Hz */
-    CFG_FMAX_CHZ = 7,       /* highest drive frequency, 0.01 Hz */
-    CFG_SENSOR_MODE = 8,    /* 0: none (open-loop observer), 1: accelerometer */
-    CFG_SENSOR_GAIN = 9,    /* accelerometer gain, 0.001 count per (m/s^2), 500..1000000 */
-    CFG_SENSOR_OFFSET = 10, /* accelerometer zero, 0.01 count */
-    CFG_SLEW_V_PER_S = 11,  /* amplitude slew limit, V/s */
-    CFG_SLEW_HZ_PER_S = 12, /* frequency slew limit, Hz/s */
-    CFG_IMAX_MA = 13,       /* bridge current limit (software trip), mA */
-    CFG_VBUS_MIN_DV = 14,   /* bus voltage window, 0.1 V */
-    CFG_VBUS_MAX_DV = 15,
-    CFG_RES_GUARD_PERMILLE = 16, /* frequency must stay below this fraction of the resonance */
-    CFG_AMP_MAX_CUM = 17,        /* motion limit: platform amplitude, 0.01 um (sup_motion_check) */
-    CFG_ACCEL_MAX = 18,          /* motion limit: platform acceleration amplitude, m/s^2 */
-    CFG_SENSOR_NOISE = 19,       /* the accelerometer's noise, 0.01 count rms (sensor_check.h:
-                                   a residual far above it is a sensor fault) */
-    CFG_SWEEP_VMAX_DV = 20,      /* the identification sweep's highest voltage, 0.1 V (sweep.h) */
-    CFG_COUNT
-} cfg_index;
+#include "firmware/store/config_params.h"
 
 typedef struct {
     const char *name; /* for tools: "node_id", "vmax_dV", ... */

@@ -7,7 +7,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "firmware/app/coeff_set.h"
+#include "firmware/store/coeff_blob.h"
 #include "firmware/base/crc32.h"
 #include "firmware/proto/transfer.h"
 #include "host-sim/feederctl/cmd_handlers.h"
@@ -17,7 +17,7 @@
 #include "host-sim/feederctl/upload.h"
 #include "host-sim/feederctl/wire_names.h"
 
-/* the header's words (coeff_set.h) */
+/* the header's words (coeff_blob.h) */
 enum { H_VERSION = 4, H_TICK_HZ = 8, H_PAYLOAD_LEN = 12, H_PAYLOAD_CRC = 16, H_SET_ID = 20, H_HEADER_CRC = 28 };
 
 static uint8_t blob[COEFF_SET_BYTES + 1];

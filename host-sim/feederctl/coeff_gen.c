@@ -3,7 +3,7 @@
 
 #include <stdio.h>
 
-#include "firmware/app/coeff_set.h"
+#include "firmware/store/coeff_blob.h"
 #include "firmware/proto/transfer.h"
 #include "model/beam.h"
 #include "host-sim/feederctl/exit_status.h"
@@ -12,12 +12,12 @@
 #include "host-sim/feederctl/request.h"
 #include "host-sim/feederctl/upload.h"
 
-/* the model writes the layout the firmware reads (coeff_set.h) */
+/* the model writes the layout the firmware reads (coeff_blob.h) */
 _Static_assert((int)CG_BLOB_BYTES == (int)COEFF_SET_BYTES,
-               "blob size: model/codegen.h against firmware/app/coeff_set.h");
+               "blob size: model/codegen.h against firmware/store/coeff_blob.h");
 _Static_assert((int)CG_BLOB_VERSION == (int)COEFF_SET_VERSION, "blob version");
 
-enum { H_PAYLOAD_CRC = 16 }; /* the header's payload CRC word (coeff_set.h) */
+enum { H_PAYLOAD_CRC = 16 }; /* the header's payload CRC word (coeff_blob.h) */
 
 int gen_load_params(const char *cmd, const char *path, feeder_params *p)
 {

@@ -4,7 +4,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "firmware/store/config.h"
 #include "firmware/store/config_params.h"
 
 /* The firmware's own rows (firmware/store/config_params.h), index order. */

@@ -23,7 +23,7 @@
 
 #include <stdint.h>
 
-#include "hal/hal_can.h"
+#include "firmware/proto/protocol.h"
 
 typedef struct {
     void *ctx;

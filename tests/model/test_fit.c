@@ -28,10 +28,8 @@ static const char *DEFAULT = "model/params/chao2007.ini";
 
 /* The sensor as the firmware configures it by default: counts per m/s^2
  * from config_params.h's default row, a 12-bit ADC centred on its offset. */
-#define X_INDEX(idx, name, unit, lo, hi, dflt) idx,
-enum { CFG_PARAMS(X_INDEX) CFG_COUNT_ };
 #define X_DEFAULT(idx, name, unit, lo, hi, dflt) [idx] = (dflt),
-static const long cfg_default[CFG_COUNT_] = {CFG_PARAMS(X_DEFAULT)};
+static const long cfg_default[CFG_COUNT] = {CFG_PARAMS(X_DEFAULT)};
 static double sensor_counts_per_m_s2(void)
 {
     return (double)cfg_default[CFG_SENSOR_GAIN] * 1e-3;

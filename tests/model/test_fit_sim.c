@@ -24,10 +24,8 @@
 
 #define PI 3.14159265358979323846
 
-#define X_INDEX(idx, name, unit, lo, hi, dflt) idx,
-enum { CFG_PARAMS(X_INDEX) CFG_COUNT_ };
 #define X_DEFAULT(idx, name, unit, lo, hi, dflt) [idx] = (dflt),
-static const long cfg_default[CFG_COUNT_] = {CFG_PARAMS(X_DEFAULT)};
+static const long cfg_default[CFG_COUNT] = {CFG_PARAMS(X_DEFAULT)};
 
 static const double TICK_HZ = 40000;
 static const double SWEEP_V = 20;

@@ -2,7 +2,7 @@
 #include "firmware/boot/core/boot_config.h"
 
 #include "hal/hal_can.h"
-#include "firmware/store/config.h"
+#include "firmware/store/config_params.h"
 #include "firmware/store/config_store.h"
 
 /* firmware/store/config.c's CFG_LAYOUT_VERSION: the record's word 0; the
