@@ -1,9 +1,11 @@
 # tests/analysis/: static analysis as a gate (make analyze; make test runs it).
 #
-#   make analyze   cppcheck, clang-tidy, gcc -fanalyzer (host and both ARM
-#                  boards), the worst-case stack depth per board image
-#                  against its budget, Frama-C EVA on the tick path, every
-#                  C file formatted as .clang-format says; prints
+#   make analyze   the firmware's layers (tests/analysis/layers.py: the
+#                  include and link graphs, their circles and forbidden
+#                  edges), cppcheck, clang-tidy, gcc -fanalyzer (host and
+#                  both ARM boards), the worst-case stack depth per board
+#                  image against its budget, Frama-C EVA on the tick path,
+#                  every C file formatted as .clang-format says; prints
 #                  per tool the files, findings, baselined and new ones, and
 #                  fails on any finding not in tests/analysis/baseline.txt
 #                  (EVA: tests/analysis/eva-alarms.txt).
@@ -70,7 +72,14 @@ export AN_HOST_FW_OBJS := $(AN_HOST_FW_OBJ)
 export AN_F405_LD := $(firstword $(F405_LDSCRIPTS))
 export AN_QNP2_LD := $(firstword $(QNP2_LDSCRIPTS))
 
-AN_INPUTS := $(AN_OBJS) $(FW_HOST_GEN) $(foreach b,$(STM32F4_BOARDS),$($(b)_GEN))
+# the link graph's objects: the firmware as the host builds it (the
+# bootloader's core too), whose symbols (nm) say who calls whom
+AN_LINK_OBJ := $(sort $(FIRMWARE_LIB_SRC:%.c=$(HOST)/obj/%.o) $(FW_BOOT_COMMON_SRC:%.c=$(HOST)/obj/%.o) \
+                 $(FW_BOOT_CORE_SRC:%.c=$(HOST)/obj/%.o))
+$(AN_LINK_OBJ): $(FW_HOST_GEN)
+export AN_LINK_OBJS := $(AN_LINK_OBJ)
+
+AN_INPUTS := $(AN_OBJS) $(AN_LINK_OBJ) $(FW_HOST_GEN) $(foreach b,$(STM32F4_BOARDS),$($(b)_GEN))
 
 .PHONY: analyze analyze-inputs
 analyze-inputs: $(AN_INPUTS)

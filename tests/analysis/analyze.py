@@ -6,6 +6,10 @@ Run through `make analyze` (tests/analysis/analysis.mk), which builds the
 -fanalyzer / stack-usage objects first and passes the file lists and flags
 in AN_* environment variables (from the fragments that build them).
 
+  layers       tests/analysis/layers.py: the firmware's include and link
+               graphs, their circles (Tarjan) and forbidden edges (the
+               layer order, the tick's API, the bootloader's and the host
+               tools' reach); never baselined
   cppcheck     firmware (host and 32-bit ARM platform), hal, boards, host-sim, model
   clang-tidy   the same files with the real builds' flags (.clang-tidy-like
                options below)
@@ -400,6 +404,13 @@ def main(argv):
         summary.append((tool, nfiles, len(findings), len(ok), len(new), secs))
         failed |= bool(new)
 
+    if want("layers") and not files:
+        t = time.time()
+        r = run([sys.executable, os.path.join(HERE, "layers.py")], cwd=ROOT)
+        print(r.stdout + r.stderr, end="")
+        nf = len(re.findall(r"^(CIRCLE|FORBIDDEN)", r.stdout, re.M)) + (r.returncode != 0 and "layers: FAILED" not in r.stdout)
+        failed |= r.returncode != 0
+        summary.append(("layers", len(env_list("AN_LINK_OBJS")), nf, 0, nf, time.time() - t))
     if want("cppcheck"):
         t = time.time()
         fs, n = cppcheck(grps)

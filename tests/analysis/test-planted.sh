@@ -3,8 +3,10 @@
 # with a planted defect (tests/analysis/planted/defect.inc: an uninitialised
 # read, an out-of-bounds index) must fail the gate with each tool naming the
 # finding; the unchanged file must pass the same gate. The same for the
-# formatting check with a line clang-format would write otherwise. And
-# stack.py must name each defect of a planted call graph.
+# formatting check with a line clang-format would write otherwise. stack.py
+# must name each defect of a planted call graph, and layers.py each planted
+# back-edge, circle and reach of a copy of the tree
+# (tests/analysis/planted/layers/README).
 set -u
 cd "$(dirname "$0")/../.." || exit 2
 out=build/analyze/planted
@@ -71,4 +73,42 @@ for want in "recursion: Reset_Handler -> main -> walk -> walk" "worst case .* ov
     fi
 done
 [ $fail -eq 0 ] || { echo "--- stack.py output:"; cat "$out/stack.txt"; }
+# the layer check: the tree passes; a copy with planted edges fails, each named
+objs="${AN_LINK_OBJS:-}"
+if [ -z "$objs" ]; then # run alone: the host objects whose source still exists
+    for o in build/host/obj/firmware/*.o build/host/obj/firmware/*/*.o build/host/obj/firmware/boot/*/*.o; do
+        s=${o#build/host/obj/}
+        [ -f "${s%.o}.c" ] && objs="$objs $o"
+    done
+fi
+if python3 tests/analysis/layers.py --objects $objs > "$out/layers-clean.txt" 2>&1; then
+    echo "ok: the tree passes the layer check"
+else
+    echo "FAIL: the tree fails the layer check:"; cat "$out/layers-clean.txt"; fail=1
+fi
+lt="$out/layers-tree"
+rm -rf "$lt" && mkdir -p "$lt/obj/firmware/tick"
+cp -r firmware hal "$lt/"
+printf '#include "firmware/app/limits.h"\n' >> "$lt/firmware/store/config.c"
+printf '#include "firmware/tick/control.h"\n' >> "$lt/firmware/app/supervisor.c"
+printf '#include "firmware/store/config.h"\n' >> "$lt/firmware/boot/core/boot_config.c"
+gcc -std=c11 -c tests/analysis/planted/layers/back_edge.c -o "$lt/obj/firmware/tick/back_edge.o"
+if python3 tests/analysis/layers.py --root "$lt" --objects $objs "$lt/obj/firmware/tick/back_edge.o" \
+        > "$out/layers-planted.txt" 2>&1; then
+    echo "FAIL: the layer check passed planted back-edges"; cat "$out/layers-planted.txt"; fail=1
+else
+    echo "ok: the layer check fails on the planted edges"
+fi
+for want in "FORBIDDEN include edge firmware/store/config -> firmware/app/limits: layer order" \
+            "CIRCLE .*firmware/app/limits .*firmware/store/config" \
+            "FORBIDDEN include edge firmware/app/supervisor -> firmware/tick/control: outside tick/ only tick.h" \
+            "FORBIDDEN include edge firmware/boot/core/boot_config -> firmware/store/config: the bootloader's reach" \
+            "FORBIDDEN link edge firmware/tick/back_edge -> firmware/app/supervisor: layer order:.*sup_set_flag"; do
+    if grep -q "^$want" "$out/layers-planted.txt"; then
+        echo "ok: layers.py names: $(grep "^$want" "$out/layers-planted.txt" | head -1)"
+    else
+        echo "FAIL: layers.py did not report '$want'"; fail=1
+    fi
+done
+[ $fail -eq 0 ] || { echo "--- layers.py output:"; cat "$out/layers-planted.txt"; }
 exit $fail
