@@ -47,7 +47,7 @@ STM32F4_LDFLAGS := $(ARM_CORTEX_M4) -nostartfiles -nostdlib -Wl,--gc-sections -W
 # format and the update writer, the Cortex-M4 start of an image, the block
 # transfer and the CRC-32.
 STM32F4_BOOT_SRC := firmware/boot/core/boot_core.c firmware/boot/common/image.c firmware/boot/common/update_writer.c \
-                    $(STM32F4_DIR)/boot_cm4.c firmware/proto/transfer.c firmware/base/crc32.c
+                    $(STM32F4_DIR)/boot_cm4.c firmware/proto/protocol.c firmware/proto/transfer.c firmware/base/crc32.c
 # -Os: the bootloader's budget is its sector (16 KiB); nothing in it is timed.
 BOOT_OPT := -Os -flto
 BOOT_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) -DFW_ASSERT_FILE=0 $(BOOT_OPT) -g \

@@ -41,6 +41,7 @@
 
 #include "hal/hal_image.h"
 #include "firmware/base/status.h"
+#include "firmware/proto/protocol.h"
 #include "firmware/proto/transfer.h"
 
 enum {
@@ -49,19 +50,20 @@ enum {
     UPDATE_RESET_DELAY_MS = 20, /* after BootCommand's ack: the frame is out (within the contract's 50 ms) */
 };
 
-/* BootCommand.Action (bits 0-3; bits 4-7 zero) */
+/* BootCommand.Action (protocol.h's; the application answers Boot with
+ * WrongState) */
 enum {
-    UPDATE_BOOT_RESET = 1,    /* reset: a PENDING image then starts on trial */
-    UPDATE_BOOT_STAY = 2,     /* reset into the bootloader and stay there */
-    UPDATE_BOOT_ROLLBACK = 3, /* reject the running image: the other CONFIRMED one runs */
-    UPDATE_BOOT_BOOT = 4,     /* bootloader only: the application answers WrongState */
+    UPDATE_BOOT_RESET = PROTO_BOOT_RESET,
+    UPDATE_BOOT_STAY = PROTO_BOOT_STAY,
+    UPDATE_BOOT_ROLLBACK = PROTO_BOOT_ROLLBACK,
+    UPDATE_BOOT_BOOT = PROTO_BOOT_BOOT,
 };
 
-/* DeviceInfo slot page, byte 1 */
-#define UPDATE_SLOT_STATE_MASK 0x07u /* hal_image_state */
-#define UPDATE_SLOT_RUNNING    0x08u
-#define UPDATE_SLOT_WRITABLE   0x10u
-#define UPDATE_SLOT_TARGET     0x20u
+/* DeviceInfo slot page, byte 1 (protocol.h's) */
+#define UPDATE_SLOT_STATE_MASK PROTO_SLOT_STATE_MASK /* hal_image_state */
+#define UPDATE_SLOT_RUNNING    PROTO_SLOT_RUNNING
+#define UPDATE_SLOT_WRITABLE   PROTO_SLOT_WRITABLE
+#define UPDATE_SLOT_TARGET     PROTO_SLOT_TARGET
 
 extern const transfer_sink update_image_sink;
 

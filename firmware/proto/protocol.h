@@ -94,34 +94,11 @@ enum {
     PROTO_RX_PER_POLL = 8,        /* frames handled per protocol_poll() */
 };
 
+/* The messages' identifiers (messages.def's rows). */
 typedef enum {
-    /* host -> feeder */
-    PROTO_ENABLE = 0x01,
-    PROTO_SET_DRIVE = 0x02,
-    PROTO_HEARTBEAT_REQUEST = 0x03,
-    PROTO_GET_PARAM = 0x04,
-    PROTO_SET_PARAM = 0x05,
-    PROTO_CONFIG_COMMAND = 0x06,
-    PROTO_DIAG_REQUEST = 0x07,
-    PROTO_SWEEP_START = 0x08,      /* the identification sweep (sweep.h) */
-    PROTO_TRANSFER_CONTROL = 0x09, /* block transfer (transfer.h) */
-    PROTO_TRANSFER_DATA = 0x0A,
-    PROTO_SET_SPEED = 0x0C,     /* closed loop on the part speed */
-    PROTO_SET_AMPLITUDE = 0x0D, /* closed loop on the platform amplitude */
-    PROTO_INFO_REQUEST = 0x0B,
-    PROTO_BOOT_COMMAND = 0x0E, /* reset, stay in the bootloader, rollback (update.h) */
-    /* feeder -> host */
-    PROTO_HEARTBEAT = 0x10,
-    PROTO_COMMAND_REJECT = 0x11,
-    PROTO_COMMAND_ACK = 0x12,
-    PROTO_STATUS = 0x13,
-    PROTO_PARAM_VALUE = 0x14,
-    PROTO_DIAG = 0x15,
-    PROTO_SWEEP_POINT = 0x16,
-    PROTO_SWEEP_RESULT = 0x17,
-    PROTO_TRANSFER_ACK = 0x18,
-    PROTO_STATUS_EXT = 0x1A, /* loop mode, flags, tracked resonance */
-    PROTO_DEVICE_INFO = 0x19,
+#define PROTO_MSG(cmd, name, id, type, member, fn, dlc) id = cmd,
+#include "firmware/proto/messages.def"
+#undef PROTO_MSG
 } proto_cmd;
 
 /* ---- device information (InfoRequest / DeviceInfo) ---- */
@@ -209,8 +186,14 @@ enum {
 
 /* Enable.Run */
 enum { PROTO_RUN_STOP = 0, PROTO_RUN_START = 1, PROTO_RUN_KEEP = 2 };
-/* BootCommand.Action (update.h: UPDATE_BOOT_*) */
-enum { PROTO_BOOT_RESET = 1, PROTO_BOOT_STAY = 2, PROTO_BOOT_ROLLBACK = 3, PROTO_BOOT_BOOT = 4 };
+/* BootCommand.Action (bits 0-3; bits 4-7 zero): what update.h and the
+ * bootloader (boot_core.h) do with each */
+enum {
+    PROTO_BOOT_RESET = 1,    /* reset: a PENDING image then starts on trial */
+    PROTO_BOOT_STAY = 2,     /* reset into the bootloader and stay there */
+    PROTO_BOOT_ROLLBACK = 3, /* reject the running image: the other CONFIRMED one runs */
+    PROTO_BOOT_BOOT = 4,     /* bootloader only: run the image now */
+};
 /* ConfigCommand.Action */
 enum {
     PROTO_ACTION_SAVE = 1,
@@ -438,6 +421,24 @@ int proto_dlc(unsigned cmd);
 
 /* The DBC name of cmd's message ("SetDrive", ...), or NULL. */
 const char *proto_cmd_name(unsigned cmd);
+
+/* One message's fields into its frame's data d (8 bytes, zeroed by the
+ * caller; only the message's length is written) and back, per message
+ * (messages.def's fn): what proto_encode and proto_decode dispatch to, and
+ * what a program that speaks a few of the messages (the bootloader) calls
+ * alone. proto_enc_*: 0, or -1 if a field does not fit its bits (d then
+ * partly written). proto_dec_*: FW_OK, or FW_BAD_VALUE for a reserved bit
+ * set or a value the field can not hold (*v then partly filled). Pure;
+ * any context. */
+#define PROTO_MSG(cmd, name, id, type, member, fn, dlc) \
+    int proto_enc_##fn(const type *v, uint8_t *d);      \
+    fw_status proto_dec_##fn(const uint8_t *d, type *v);
+#include "firmware/proto/messages.def"
+#undef PROTO_MSG
+
+/* A standard data frame of cmd's message (proto_dlc(cmd) bytes of d) for
+ * node: the identifier, the length, the data. cmd must be assigned. */
+void proto_frame(hal_can_frame *f, unsigned node, unsigned cmd, const uint8_t *d);
 
 /* Fills *f (a standard data frame) from *m. Returns 0, or -1 if m->cmd is
  * unassigned, m->node > 63 or a field does not fit its bits (Enable.run > 2,

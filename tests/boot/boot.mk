@@ -38,9 +38,10 @@ TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_transfer
 # fuzz-boot FUZZ_SECONDS=N, part of make fuzz).
 FUZZ_BOOT := $(HOST)/fuzz/fuzz_boot
 FUZZ_BOOT_SRC := tests/protocol/fuzz_boot.c firmware/boot/core/boot_core.c firmware/boot/common/image.c \
+                 firmware/proto/protocol.c \
                  firmware/boot/common/update_writer.c firmware/proto/transfer.c firmware/base/crc32.c \
                  host-sim/hal/fw_assert_host.c
-$(FUZZ_BOOT): $(FUZZ_BOOT_SRC) $(wildcard firmware/boot/*/*.h firmware/base/*.h firmware/proto/transfer.h hal/*.h tests/boot/*.h)
+$(FUZZ_BOOT): $(FUZZ_BOOT_SRC) $(wildcard firmware/boot/*/*.h firmware/base/*.h firmware/proto/*.h firmware/proto/*.def hal/*.h tests/boot/*.h)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \
 	  -fno-sanitize-recover=all $(WARN) -Wno-missing-prototypes -I. $(FUZZ_BOOT_SRC) -o $@

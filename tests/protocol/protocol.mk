@@ -38,7 +38,7 @@ $(PROTO_UPDATE_TEST): $(HOST)/obj/tests/protocol/test_update.o $(PROTO_SIM_LIBS)
 
 PROTO_TOOL := $(PROTO_BIN)/proto-tool
 $(PROTO_TOOL): $(HOST)/obj/tests/protocol/proto_tool.o $(FEEDERCTL_LIB) $(FIRMWARE_HOST_LIB) $(SIMHAL_LIB) \
-               $(FW_BOOT_HOST_LIB) $(FW_BASE_HOST_LIB)
+               $(FW_BOOT_HOST_LIB) $(FW_BASE_HOST_LIB) $(FW_ASSERT_HOST_LIB)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(LINK_INPUTS) -o $@
 

@@ -4,78 +4,58 @@
 #include "firmware/base/bytes.h"
 #include "firmware/base/deadline.h"
 
-#include "firmware/proto/transfer.h"
 #include "hal/hal_time.h"
 #include "firmware/boot/common/boot_shared.h"
+#include "firmware/proto/protocol.h"
+#include "firmware/proto/transfer.h"
 
-/* The protocol's numbers (docs/protocol.md; the same bytes as
- * firmware/app/protocol.c, which the bootloader does not link). */
+/* The application's commands: WrongState here (the bootloader answers
+ * HeartbeatRequest, InfoRequest, TransferControl, TransferData and
+ * BootCommand; their numbers and fields are the codec's, protocol.h). */
 enum {
-    CMD_HEARTBEAT_REQUEST = 0x03,
-    CMD_TRANSFER_CONTROL = 0x09,
-    CMD_TRANSFER_DATA = 0x0A,
-    CMD_INFO_REQUEST = 0x0B,
-    CMD_BOOT_COMMAND = 0x0E,
-    CMD_HEARTBEAT = 0x10,
-    CMD_COMMAND_REJECT = 0x11,
-    CMD_COMMAND_ACK = 0x12,
-    CMD_TRANSFER_ACK = 0x18,
-    CMD_DEVICE_INFO = 0x19,
-    /* the application's commands: WrongState here */
-    APP_COMMANDS = 1u << 0x01 | 1u << 0x02 | 1u << 0x04 | 1u << 0x05 | 1u << 0x06 | 1u << 0x07 | 1u << 0x08 |
-                   1u << 0x0C | 1u << 0x0D,
-    XFER_BEGIN = 1,
-    XFER_END = 2,
-    XFER_ABORT = 3,
-    XFER_QUERY = 4,
-    ACT_RESET = 1,
-    ACT_STAY = 2,
-    ACT_ROLLBACK = 3,
-    ACT_BOOT = 4,
-    INFO_IDENTITY = 0,
-    INFO_VERSION_A = 1,
-    INFO_BOARD_A = 3,
-    INFO_BOARD_B = 4,
-    INFO_SLOT_A = 7,
-    INFO_SLOT_B = 8,
-    INFO_SLOT_VER = 9, /* 9, 10 slot A; 11, 12 slot B */
-    INFO_TEXT = 7,
-    SLOT_RUNNING = 0x08,
-    SLOT_WRITABLE = 0x10,
-    SLOT_TARGET = 0x20,
+    APP_COMMANDS = 1u << PROTO_ENABLE | 1u << PROTO_SET_DRIVE | 1u << PROTO_GET_PARAM | 1u << PROTO_SET_PARAM |
+                   1u << PROTO_CONFIG_COMMAND | 1u << PROTO_DIAG_REQUEST | 1u << PROTO_SWEEP_START |
+                   1u << PROTO_SET_SPEED | 1u << PROTO_SET_AMPLITUDE,
 };
 
 /* The one context the image sink works on (transfer.c's sinks take no
  * argument); set by boot_init. */
 static boot_ctx *sink_ctx;
 
-static void send(const boot_ctx *c, uint8_t cmd, const uint8_t *data, uint8_t len)
+/* A frame of cmd with data d from this node; a full queue loses it (the
+ * host asks again). */
+static void send(const boot_ctx *c, unsigned cmd, const uint8_t *d)
 {
-    hal_can_frame f = {.id = c->node << 5 | cmd, .len = len};
-    for (uint8_t i = 0; i < len; i++) {
-        f.data[i] = data[i];
-    }
+    hal_can_frame f;
+    proto_frame(&f, c->node, cmd, d);
     if (!hal_can_send(&f)) {
-        return; /* a full queue loses the frame: the host asks again */
+        return; /* lost: the host asks again */
     }
 }
 
 static void reject(boot_ctx *c, uint8_t cmd, fw_status r)
 {
-    uint8_t d[2] = {cmd, (uint8_t)r};
+    uint8_t d[HAL_CAN_MAX_DLC] = {0};
+    proto_answer a = {.command = cmd, .reason = (uint8_t)r};
     c->last_reject = (uint8_t)r;
-    send(c, CMD_COMMAND_REJECT, d, 2);
+    (void)proto_enc_command_reject(&a, d);
+    send(c, PROTO_COMMAND_REJECT, d);
 }
 
 static void ack(const boot_ctx *c, uint8_t cmd)
 {
-    send(c, CMD_COMMAND_ACK, &cmd, 1);
+    uint8_t d[HAL_CAN_MAX_DLC] = {0};
+    proto_answer a = {.command = cmd};
+    (void)proto_enc_command_ack(&a, d);
+    send(c, PROTO_COMMAND_ACK, d);
 }
 
 static void heartbeat(boot_ctx *c)
 {
-    uint8_t d[5] = {BOOT_HB_STATE, 0, 0, c->last_reject, c->hb_counter++};
-    send(c, CMD_HEARTBEAT, d, 5);
+    uint8_t d[HAL_CAN_MAX_DLC] = {0};
+    proto_heartbeat h = {.state = PROTO_HB_STATE_BOOTLOADER, .last_reject = c->last_reject, .counter = c->hb_counter++};
+    (void)proto_enc_heartbeat(&h, d);
+    send(c, PROTO_HEARTBEAT, d);
 }
 
 static void inspect(boot_ctx *c)
@@ -166,34 +146,35 @@ static void xfer_ack(const boot_ctx *c)
 {
     transfer_status s;
     transfer_get(&s);
-    uint8_t d[8] = {(uint8_t)s.state, s.target, (uint8_t)s.next_segment, (uint8_t)(s.next_segment >> 8),
-                    s.error,          s.detail, TRANSFER_WINDOW,         0};
-    send(c, CMD_TRANSFER_ACK, d, 8);
+    uint8_t d[HAL_CAN_MAX_DLC] = {0};
+    proto_xfer_ack a = {.state = (uint8_t)s.state,
+                        .target = s.target,
+                        .next_segment = (uint16_t)s.next_segment,
+                        .error = s.error,
+                        .detail = s.detail,
+                        .window = TRANSFER_WINDOW};
+    (void)proto_enc_xfer_ack(&a, d);
+    send(c, PROTO_TRANSFER_ACK, d);
 }
 
 static fw_status transfer_control(const boot_ctx *c, const uint8_t *d)
 {
-    uint8_t op = d[0] & 0x0Fu, target = d[0] >> 4;
-    fw_status r = FW_OK;
-    if (op == XFER_BEGIN) {
-        uint32_t len = le_get24(d + 1);
-        if (target != TRANSFER_TARGET_IMAGE) {
+    proto_xfer_control x;
+    fw_status r = proto_dec_xfer_control(d, &x);
+    if (r != FW_OK) {
+        return r;
+    }
+    if (x.op == PROTO_XFER_BEGIN) {
+        if (x.target != TRANSFER_TARGET_IMAGE) {
             return FW_OUT_OF_RANGE; /* no sink for it here */
         }
-        r = transfer_begin(target, len, le_get32(d + 4));
-    } else if (op >= XFER_END && op <= XFER_QUERY) {
-        if (target | d[1] | d[2] | d[3] | d[4] | d[5] | d[6] | d[7]) {
-            return FW_BAD_VALUE;
-        }
-        if (op == XFER_END) {
-            r = transfer_end();
-        } else if (op == XFER_ABORT) {
-            transfer_abort();
-        } else {
-            transfer_query();
-        }
+        r = transfer_begin(x.target, x.length, x.crc32);
+    } else if (x.op == PROTO_XFER_END) {
+        r = transfer_end();
+    } else if (x.op == PROTO_XFER_ABORT) {
+        transfer_abort();
     } else {
-        return FW_BAD_VALUE;
+        transfer_query(); /* the codec admits no other op */
     }
     if (r == FW_OK) {
         xfer_ack(c);
@@ -203,103 +184,108 @@ static fw_status transfer_control(const boot_ctx *c, const uint8_t *d)
 
 static fw_status transfer_data_frame(const boot_ctx *c, const uint8_t *d)
 {
+    proto_xfer_data x;
+    (void)proto_dec_xfer_data(d, &x);
     transfer_answer a;
-    fw_status r = transfer_data(le_get16(d), d + 2, &a);
+    fw_status r = transfer_data(x.segment, x.data, &a);
     if (r == FW_OK && a == TRANSFER_ANSWER_ACK) {
         xfer_ack(c);
     }
     return r;
 }
 
-static void text(uint8_t *dst, const char *src, unsigned from)
+static void text(char *dst, const char *src, unsigned from)
 {
     unsigned n = 0, i = 0;
     while (n < from && src[n] != '\0') {
         n++;
     }
-    for (; i < INFO_TEXT && src[n] != '\0'; i++, n++) {
-        dst[i] = (uint8_t)src[n];
+    for (; i < PROTO_INFO_TEXT && src[n] != '\0'; i++, n++) {
+        dst[i] = src[n];
     }
-    for (; i < INFO_TEXT; i++) {
-        dst[i] = 0;
+    for (; i < PROTO_INFO_TEXT; i++) {
+        dst[i] = '\0';
     }
 }
 
-static fw_status info(boot_ctx *c, uint8_t page)
+static fw_status info(boot_ctx *c, const uint8_t *d)
 {
-    if (page & 0xF0u) {
-        return FW_BAD_VALUE;
+    uint8_t page;
+    fw_status r = proto_dec_info_request(d, &page);
+    if (r != FW_OK) {
+        return r;
     }
-    if (page >= BOOT_INFO_PAGES || page == 5 || page == 6) {
+    if (page >= BOOT_INFO_PAGES || page == PROTO_INFO_SET || page == PROTO_INFO_SET_CRC) {
         return FW_OUT_OF_RANGE;
     }
-    uint8_t d[8] = {page};
+    proto_info g = {.page = page};
     const boot_board *b = c->b;
-    if (page == INFO_IDENTITY) {
-        d[5] = BOOT_INFO_PAGES;
-        d[6] = (uint8_t)b->board_id;
-        d[7] = 1; /* mode: the bootloader */
-    } else if (page < INFO_BOARD_A) {
-        text(d + 1, b->version, (page - INFO_VERSION_A) * INFO_TEXT);
-    } else if (page <= INFO_BOARD_B) {
-        text(d + 1, b->board_name, (page - INFO_BOARD_A) * INFO_TEXT);
-    } else if (page <= INFO_SLOT_B) {
-        unsigned s = page - INFO_SLOT_A;
+    if (page == PROTO_INFO_IDENTITY) {
+        g.p.identity.tick_hz = 0; /* no tick */
+        g.p.identity.pages = BOOT_INFO_PAGES;
+        g.p.identity.board_id = (uint8_t)b->board_id;
+        g.p.identity.mode = PROTO_MODE_BOOTLOADER;
+    } else if (page <= PROTO_INFO_VERSION_B) {
+        text(g.p.text, b->version, (page - PROTO_INFO_VERSION_A) * PROTO_INFO_TEXT);
+    } else if (page <= PROTO_INFO_BOARD_B) {
+        text(g.p.text, b->board_name, (page - PROTO_INFO_BOARD_A) * PROTO_INFO_TEXT);
+    } else if (page <= PROTO_INFO_SLOT_B) {
+        unsigned s = page - PROTO_INFO_SLOT_A;
         const hal_image_slot_info *i = &c->info[s];
         int t = boot_update_target(c->info, -1, b->writable);
-        d[1] = (uint8_t)((unsigned)i->state | (b->writable[s] ? SLOT_WRITABLE : 0u) | (t == (int)s ? SLOT_TARGET : 0u));
-        le_put32(d + 2, i->state == HAL_IMAGE_EMPTY ? 0u : i->header.body_crc);
-        d[6] = (uint8_t)i->commit;
-        d[7] = (uint8_t)(i->commit >> 8);
+        g.p.slot.flags = (uint8_t)((unsigned)i->state | (b->writable[s] ? PROTO_SLOT_WRITABLE : 0u) |
+                                   (t == (int)s ? PROTO_SLOT_TARGET : 0u));
+        g.p.slot.body_crc = i->state == HAL_IMAGE_EMPTY ? 0u : i->header.body_crc;
+        g.p.slot.commit = (uint16_t)i->commit;
     } else {
-        unsigned s = (page - INFO_SLOT_VER) / 2u, half = (page - INFO_SLOT_VER) % 2u;
+        unsigned s = (page - PROTO_INFO_SLOT_A_VER_A) / 2u, half = (page - PROTO_INFO_SLOT_A_VER_A) % 2u;
         const hal_image_slot_info *i = &c->info[s];
-        for (unsigned k = 0; k < INFO_TEXT; k++) {
-            d[1 + k] = i->state == HAL_IMAGE_EMPTY ? 0 : i->header.version[half * INFO_TEXT + k];
+        for (unsigned k = 0; k < PROTO_INFO_TEXT; k++) {
+            g.p.text[k] = i->state == HAL_IMAGE_EMPTY ? '\0' : (char)i->header.version[half * PROTO_INFO_TEXT + k];
         }
     }
-    send(c, CMD_DEVICE_INFO, d, 8);
+    uint8_t out[HAL_CAN_MAX_DLC] = {0};
+    if (proto_enc_info(&g, out) != 0) {
+        return FW_BAD_VALUE; /* a field beyond its bits: nothing sent */
+    }
+    send(c, PROTO_DEVICE_INFO, out);
     return FW_OK;
 }
 
-static fw_status boot_command(boot_ctx *c, uint8_t a, uint32_t now_us)
+static fw_status boot_command(boot_ctx *c, const uint8_t *d, uint32_t now_us)
 {
-    if (a & 0xF0u || a == 0 || a > ACT_BOOT) {
+    uint8_t a;
+    fw_status r = proto_dec_boot_command(d, &a);
+    if (r != FW_OK) {
+        return r;
+    }
+    if (a == 0 || a > PROTO_BOOT_BOOT) {
         return FW_BAD_VALUE;
     }
-    if (a == ACT_ROLLBACK || transfer_receiving() || c->action_due) {
+    if (a == PROTO_BOOT_ROLLBACK || transfer_receiving() || c->action_due) {
         return FW_WRONG_STATE;
     }
-    if (a == ACT_STAY) {
+    if (a == PROTO_BOOT_STAY) {
         c->staying = true;
         return FW_OK;
     }
-    if (a == ACT_BOOT) {
+    if (a == PROTO_BOOT_BOOT) {
         decide(c, false);
         if (c->run_slot < 0) {
             return FW_NO_IMAGE;
         }
     }
-    c->action = a == ACT_BOOT ? BOOT_NEXT_RUN : BOOT_NEXT_RESET;
+    c->action = a == PROTO_BOOT_BOOT ? BOOT_NEXT_RUN : BOOT_NEXT_RESET;
     c->action_due = true;
     c->t_action = now_us + BOOT_ACTION_DELAY_US;
     return FW_OK;
 }
 
-/* The message's length, 0 for a command the bootloader does not carry. */
-static uint8_t length_of(uint8_t cmd)
+/* One of the bootloader's commands. */
+static bool carried(uint8_t cmd)
 {
-    switch (cmd) {
-    case CMD_HEARTBEAT_REQUEST:
-    case CMD_INFO_REQUEST:
-    case CMD_BOOT_COMMAND:
-        return 1;
-    case CMD_TRANSFER_CONTROL:
-    case CMD_TRANSFER_DATA:
-        return 8;
-    default:
-        return 0;
-    }
+    return cmd == PROTO_HEARTBEAT_REQUEST || cmd == PROTO_INFO_REQUEST || cmd == PROTO_TRANSFER_CONTROL ||
+           cmd == PROTO_TRANSFER_DATA || cmd == PROTO_BOOT_COMMAND;
 }
 
 /* A command for this node of the right length: its answer sent (an
@@ -308,24 +294,24 @@ static uint8_t length_of(uint8_t cmd)
 static fw_status command(boot_ctx *c, uint8_t cmd, bool broadcast, const uint8_t *d, uint32_t now_us)
 {
     switch (cmd) {
-    case CMD_HEARTBEAT_REQUEST:
-        if (d[0] & 0xFCu) {
-            return FW_BAD_VALUE;
-        }
-        if (d[0] & 1u) {
+    case PROTO_HEARTBEAT_REQUEST: {
+        proto_hb_request h;
+        fw_status r = proto_dec_hb_request(d, &h);
+        if (r == FW_OK && h.heartbeat) {
             heartbeat(c);
         }
-        return FW_OK;
-    case CMD_INFO_REQUEST:
-        return info(c, d[0]);
-    case CMD_TRANSFER_CONTROL:
-    case CMD_TRANSFER_DATA:
+        return r;
+    }
+    case PROTO_INFO_REQUEST:
+        return info(c, d);
+    case PROTO_TRANSFER_CONTROL:
+    case PROTO_TRANSFER_DATA:
         if (broadcast) {
             return FW_BAD_VALUE; /* every node's answers would collide */
         }
-        return cmd == CMD_TRANSFER_CONTROL ? transfer_control(c, d) : transfer_data_frame(c, d);
+        return cmd == PROTO_TRANSFER_CONTROL ? transfer_control(c, d) : transfer_data_frame(c, d);
     default: {
-        fw_status r = boot_command(c, d[0], now_us);
+        fw_status r = boot_command(c, d, now_us);
         if (r == FW_OK) {
             ack(c, cmd);
         }
@@ -339,19 +325,18 @@ void boot_frame(boot_ctx *c, const hal_can_frame *f, uint32_t now_us)
     if (f->flags & HAL_CAN_FLAG_EXT || f->id > 0x7FFu) {
         return;
     }
-    uint32_t node = f->id >> 5;
-    uint8_t cmd = (uint8_t)(f->id & 0x1Fu);
-    if ((node != c->node && node != 0) || cmd >= CMD_HEARTBEAT) {
+    uint32_t node = proto_id_node(f->id);
+    uint8_t cmd = (uint8_t)proto_id_cmd(f->id);
+    if ((node != c->node && node != PROTO_NODE_BROADCAST) || cmd >= PROTO_TO_FEEDER_LIMIT) {
         return; /* not for this node, or another node's output */
     }
-    uint8_t want = length_of(cmd);
     fw_status r;
-    if (want == 0) {
+    if (!carried(cmd)) {
         r = APP_COMMANDS >> cmd & 1u ? FW_WRONG_STATE : FW_UNKNOWN_COMMAND;
-    } else if (f->flags & HAL_CAN_FLAG_RTR || f->len != want) {
+    } else if (f->flags & HAL_CAN_FLAG_RTR || f->len != (unsigned)proto_dlc(cmd)) {
         r = FW_BAD_LENGTH;
     } else {
-        r = command(c, cmd, node == 0, f->data, now_us);
+        r = command(c, cmd, node == PROTO_NODE_BROADCAST, f->data, now_us);
     }
     if (r != FW_OK) {
         reject(c, cmd, r);
