@@ -56,6 +56,7 @@ static const fw_coeffs *stored_candidate(bool active_only, uint32_t tick, coeff_
 
 const fw_coeffs *coeff_set_boot(const fw_coeffs *builtin, bool *boot_fallback)
 {
+    FW_ASSERT(builtin != 0 && builtin->tick_hz > 0);
     S = (active_state){0};
     S.builtin = builtin;
     S.builtin_crc = coeff_blob_payload_crc(builtin);

@@ -1,6 +1,7 @@
 /* drive_limits.c - see drive_limits.h. */
 #include "firmware/app/drive_limits.h"
 
+#include "firmware/base/assert.h"
 #include "firmware/store/config.h"
 
 typedef struct {
@@ -13,6 +14,7 @@ static drive_limits_state L;
 void drive_limits_update(void)
 {
     uint32_t tick_hz = tick_coeffs()->tick_hz;
+    FW_ASSERT(tick_hz > 0);
     /* V/s -> 2^-10 mV per tick; Hz/s -> increment per tick (2^32 tick_hz
      * per Hz/s, so at least 2.7 per tick at 1 Hz/s and 40 kHz) */
     L.slew.amp_max = ((int64_t)cfg_get(CFG_SLEW_V_PER_S) * 1000 << DRIVE_AMP_SHIFT) / tick_hz;

@@ -3,6 +3,7 @@
 
 #include <stdbool.h>
 
+#include "firmware/base/assert.h"
 #include "hal/hal_adc.h"
 #include "firmware/store/config.h"
 #include "firmware/tick/tick.h"
@@ -70,6 +71,7 @@ void limits_apply(int32_t drift_cc)
         c.ilim = ilim_max();
     }
     int32_t gain = cfg_get(CFG_SENSOR_GAIN); /* 0.001 count per (m/s^2) */
+    FW_ASSERT(gain >= 500);                  /* the row's least: the tick's measurement bound (sensor_fe.h) */
     tick_config t = {
         .vbus_min_counts = (uint32_t)c.vmin,
         .vbus_span = (uint32_t)(c.vmax > c.vmin ? c.vmax - c.vmin : 0),

@@ -1,6 +1,7 @@
 /* protocol.c - see protocol.h: the command handlers. */
 #include "firmware/app/protocol.h"
 
+#include "firmware/base/assert.h"
 #include "hal/hal_can.h"
 #include "firmware/app/coeff_set.h"
 #include "firmware/app/limits.h"
@@ -274,6 +275,7 @@ static fw_status execute(const proto_msg *m)
 
 void protocol_handle(const hal_can_frame *f)
 {
+    FW_ASSERT(f != 0);
     unsigned node = proto_id_node(f->id), cmd = proto_id_cmd(f->id);
     /* Not a command for us: stay silent (a feeder that answered another's
      * output would start an endless exchange with a duplicate node id). */

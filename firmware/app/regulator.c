@@ -1,6 +1,7 @@
 /* regulator.c - see regulator.h. BACKGROUND only (divides). */
 #include "firmware/app/regulator.h"
 
+#include "firmware/base/assert.h"
 #include "firmware/app/drive_limits.h"
 #include "firmware/app/resonance.h"
 #include "firmware/base/fixed.h"
@@ -50,6 +51,7 @@ static uint32_t phi_top(const fw_coeffs *c)
 
 bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t *amp_cum)
 {
+    FW_ASSERT(c != 0 && amp_cum != 0);
     if (speed_cmm_s == 0 || f_cHz < 100u || c->v_ref_um_s_q16 <= 0 || c->phi_index_scale <= 0) {
         return false;
     }

@@ -2,6 +2,7 @@
  * BACKGROUND's own, so no section of it is masked. */
 #include "firmware/app/resonance.h"
 
+#include "firmware/base/assert.h"
 #include "firmware/app/sensor_check.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/base/fixed.h"
@@ -66,6 +67,7 @@ static void rotate(int64_t *r, int64_t *i, int64_t phi)
 
 bool resonance_estimate(const fw_coeffs *c, int32_t mr, int32_t mi, uint32_t f_cHz, uint32_t *out_cHz)
 {
+    FW_ASSERT(c != 0 && out_cHz != 0 && c->resp_step_cHz > 0 && c->tick_hz > 0);
     int64_t m = mr < 0 ? -(int64_t)mr : mr, t = mi < 0 ? -(int64_t)mi : mi;
     /* 2 m/s^2 of amplitude: the lock-in holds a quarter, with 5 more bits */
     if ((m > t ? m : t) < ((int64_t)2 * 4096 / 4) << 5 || f_cHz < 100u || c->mode[0].w <= 0) {

@@ -2,6 +2,7 @@
  * read through tick_snapshot and changed through tick.h's commands. */
 #include "firmware/app/supervisor.h"
 
+#include "firmware/base/assert.h"
 #include "hal/hal_pwm.h"
 #include "firmware/app/drive_limits.h"
 #include "firmware/base/fixed.h"
@@ -27,6 +28,7 @@ static sup_data sup;
 
 void sup_init(const sup_hooks *h)
 {
+    FW_ASSERT(h != 0 && h->guard_cHz != 0);
     sup = (sup_data){.h = h};
 }
 

@@ -1,6 +1,7 @@
 /* sweep.c - see sweep.h. BACKGROUND only. */
 #include "firmware/app/sweep.h"
 
+#include "firmware/base/assert.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/base/deadline.h"
 #include "firmware/base/fixed.h"
@@ -219,6 +220,7 @@ static int32_t crossing(const sweep_point *p, unsigned n, unsigned k, int32_t ta
 
 void sweep_analyse(const sweep_point *p, unsigned n, sweep_result *r)
 {
+    FW_ASSERT(r != 0 && (p != 0 || n == 0) && n <= SWEEP_MAX_POINTS);
     r->points = (uint8_t)n;
     r->reason = SWEEP_REASON_NONE;
     r->resonance_cHz = 0;

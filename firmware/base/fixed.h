@@ -8,6 +8,8 @@
 
 #include <stdint.h>
 
+#include "firmware/base/assert.h"
+
 /* The 32 x 32 -> 64 product and multiply-accumulate: one SMULL / SMLAL
  * on a Cortex-M4. GCC, seeing a loop-invariant operand, sometimes widens
  * it to 64 bits and emits a three-instruction 64 x 64 multiply instead, so
@@ -133,6 +135,7 @@ static inline int64_t fx_recip_xr(int32_t r, int32_t x, int xr_shift)
  * [0.5, 1.25], r' in (0, 1.25 r]: no saturation needed. */
 static inline int32_t fx_recip_newton(int32_t r, int32_t xr)
 {
+    FW_PROVEN(xr >= (3 << 28) && xr <= (3 << 29), "the caller reseeds outside: drive_bus_tick");
     return (int32_t)(fx_mul64(r, (int32_t)(0x80000000u - (uint32_t)xr)) >> 30);
 }
 

@@ -1,6 +1,7 @@
 /* transfer.c - see transfer.h. */
 #include "firmware/proto/transfer.h"
 
+#include "firmware/base/assert.h"
 #include "hal/hal_time.h"
 #include "firmware/base/crc32.h"
 #include "firmware/base/deadline.h"
@@ -26,6 +27,7 @@ void transfer_set_may_write(bool (*fn)(void))
 
 void transfer_register(uint8_t target, const transfer_sink *sink)
 {
+    FW_ASSERT(!sink || (sink->begin && sink->write && sink->commit && sink->abort));
     if (target > 0 && target < TRANSFER_TARGETS) {
         sinks[target] = sink;
     }
@@ -117,6 +119,7 @@ static bool flush(void)
 
 fw_status transfer_data(uint32_t segment, const uint8_t data[TRANSFER_SEGMENT_BYTES], transfer_answer *answer)
 {
+    FW_ASSERT(data != 0 && answer != 0);
     *answer = TRANSFER_SILENT;
     if (T.st.state != TRANSFER_RECEIVING) {
         return FW_WRONG_STATE;

@@ -37,6 +37,7 @@ static uint8_t byte_at(const coeff_src *s, uint32_t p)
 
 void coeff_blob_read(const coeff_src *src, uint32_t offset, void *dst, uint32_t len)
 {
+    FW_ASSERT(src != 0 && (dst != 0 || len == 0));
     uint8_t *d = dst;
     for (uint32_t k = 0; k < len; k++) {
         d[k] = byte_at(src, offset + k);
@@ -333,11 +334,13 @@ static coeff_status run(const coeff_src *s, uint32_t tick_hz, fw_coeffs *out, co
 
 coeff_status coeff_blob_check(const coeff_src *src, uint32_t tick_hz, coeff_blob_info *info)
 {
+    FW_ASSERT(src != 0 && (src->mem != 0 || (src->header != 0 && src->image != 0)));
     return run(src, tick_hz, NULL, info);
 }
 
 coeff_status coeff_blob_parse(const coeff_src *src, uint32_t tick_hz, fw_coeffs *out, coeff_blob_info *info)
 {
+    FW_ASSERT(src != 0 && (src->mem != 0 || (src->header != 0 && src->image != 0)));
     return run(src, tick_hz, out, info);
 }
 
@@ -345,6 +348,7 @@ coeff_status coeff_blob_parse(const coeff_src *src, uint32_t tick_hz, fw_coeffs 
 
 uint32_t coeff_blob_payload_word(const fw_coeffs *c, uint32_t i)
 {
+    FW_ASSERT(c != 0);
     if (i == 0) {
         return c->n_modes;
     }

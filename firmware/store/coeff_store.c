@@ -125,6 +125,7 @@ void coeff_store_init(void)
 
 int coeff_store_find(coeff_src *src, bool active_only)
 {
+    FW_ASSERT(src != 0);
     int s = newest(active_only, NULL);
     if (s < 0 || !source_of((unsigned)s, src)) {
         return -1;

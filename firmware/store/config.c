@@ -1,6 +1,7 @@
 /* config.c - see config.h. */
 #include "firmware/store/config.h"
 
+#include "firmware/base/assert.h"
 #include "hal/hal_adc.h"
 #include "hal/hal_can.h"
 #include "firmware/store/config_params.h"
@@ -37,6 +38,7 @@ const cfg_info *cfg_describe(uint32_t index)
 
 int32_t cfg_get(cfg_index i)
 {
+    FW_ASSERT((unsigned)i < CFG_COUNT);
     return values[i];
 }
 
@@ -51,6 +53,7 @@ static void board_limit_defaults(int32_t *v)
 
 int32_t cfg_default(cfg_index i)
 {
+    FW_ASSERT((unsigned)i < CFG_COUNT);
     int32_t v[CFG_COUNT];
     for (int k = 0; k < CFG_COUNT; k++) {
         v[k] = INFO[k].dflt;

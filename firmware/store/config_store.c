@@ -3,6 +3,7 @@
 
 #include <stdbool.h>
 
+#include "firmware/base/assert.h"
 #include "hal/hal_nvm.h"
 #include "firmware/base/crc32.h"
 #include "firmware/base/deadline.h"
@@ -73,6 +74,7 @@ static int newest(uint32_t *seq_out, uint32_t *n_out)
 
 int cfg_store_load(uint32_t *words, uint32_t max_words)
 {
+    FW_ASSERT(words != 0 || max_words == 0);
     uint32_t seq, n;
     int slot = newest(&seq, &n);
     if (slot < 0) {
@@ -87,6 +89,7 @@ int cfg_store_load(uint32_t *words, uint32_t max_words)
 
 int cfg_store_save(const uint32_t *words, uint32_t n_words)
 {
+    FW_ASSERT(words != 0 || n_words == 0);
     if (n_words > CFG_STORE_MAX_WORDS || 4 * (W_PAYLOAD + n_words + 2) > hal_nvm_slot_size()) {
         return -1;
     }

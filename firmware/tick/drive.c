@@ -1,6 +1,7 @@
 /* drive.c - see drive.h. */
 #include "firmware/tick/drive.h"
 
+#include "firmware/base/assert.h"
 #include "firmware/base/fixed.h"
 
 /* The reciprocal tracker's floor: no bus reads as 1 V (the supervisor
@@ -9,6 +10,7 @@
 
 void drive_init(drive_state *d, uint32_t vbus_uV_per_count, uint16_t vbus_counts)
 {
+    FW_ASSERT(d != 0 && vbus_uV_per_count > 0);
     *d = (drive_state){0};
     d->vbus_k = (uint32_t)(((uint64_t)vbus_uV_per_count * 1024u + 500u) / 1000u);
     int32_t mv = (int32_t)((vbus_counts * d->vbus_k) >> 10);
@@ -24,6 +26,7 @@ void drive_init(drive_state *d, uint32_t vbus_uV_per_count, uint16_t vbus_counts
 
 uint32_t drive_inc_for(uint32_t f_cHz, uint32_t tick_hz)
 {
+    FW_ASSERT(tick_hz > 0);
     /* f / tick * 2^32, rounded: within 4.7 uHz of f at 40 kHz */
     uint64_t den = (uint64_t)tick_hz * 100u;
     return (uint32_t)((((uint64_t)f_cHz << 32) + den / 2) / den);

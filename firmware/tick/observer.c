@@ -1,6 +1,7 @@
 /* observer.c - see observer.h. */
 #include "firmware/tick/observer.h"
 
+#include "firmware/base/assert.h"
 #include "firmware/base/fixed.h"
 
 #define ONE_Q30 (1 << 30)
@@ -157,6 +158,7 @@ static bool ratio_of(int64_t big, int64_t mr, int64_t mi, int64_t pr, int64_t pi
 
 void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool move_kappa, observer_ratio *r)
 {
+    FW_ASSERT(o != 0 && c != 0 && r != 0 && c->resp_step_cHz > 0); /* a checked set's (coeff_blob.h) */
     r->valid = false;
     r->kr = ONE_Q30;
     r->ki = 0;

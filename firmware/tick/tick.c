@@ -7,6 +7,7 @@
 #include "hal/hal_pwm.h"
 #include "hal/hal_tick.h"
 #include "hal/hal_time.h"
+#include "firmware/base/assert.h"
 #include "firmware/base/deadline.h"
 #include "firmware/base/fixed.h"
 #include "firmware/tick/control.h"
@@ -38,6 +39,7 @@ static void sensor_forget(void)
 
 void tick_init(const fw_coeffs *c, uint32_t main_loop_max)
 {
+    FW_ASSERT(c != 0 && c->tick_hz > 0 && c->n_modes >= 1 && c->n_modes <= FW_MAX_MODES && main_loop_max > 0);
     ctl = (control_ctx){0};
     ctl.c = c;
     /* the reciprocal starts from the bus as read now (0 before the first
@@ -88,6 +90,13 @@ __attribute__((noinline, cold)) static void main_loop_stalled(void)
 
 void control_tick(void)
 {
+    /* Nothing is checked here at run time (the period's budget): what the
+     * tick relies on is proven instead. The state's bounds: Frama-C EVA
+     * (tests/analysis/eva-alarms.txt, the ACSL preconditions of drive.h,
+     * observer.h, transport.h, sensor_fe.h), checked on every tick by
+     * tests/firmware/test_bounds.c; the coefficients: coeff_blob_check
+     * before a stored set can run, tick_init's assertion for the built-in. */
+    FW_PROVEN(ctl.c != 0 && ctl.c->n_modes >= 1 && ctl.c->n_modes <= FW_MAX_MODES, "tick_init, coeff_blob_check");
     hal_adc_sample s;
     hal_adc_read(&s);
     /* The main loop kicks the watchdog only when this has moved: the tick
@@ -104,6 +113,7 @@ void control_tick(void)
     bool rail = sensor_fe_rail(s.motion);
     bool use;
     int32_t meas = sensor_fe_measure(&ctl.fe, s.motion, rail, &use);
+    FW_PROVEN(meas >= -(1 << 25) && meas <= (1 << 25), "EVA: sensor_fe_zero's clamp and the least gain");
 
     /* the lock-in and the sensor check see every usable sample; the
      * observer's states only a trusted sensor's (observer.h e_mask) */
@@ -199,6 +209,7 @@ bool tick_sensor_at_rail(void)
 
 void tick_snapshot(tick_view *v)
 {
+    FW_ASSERT(v != 0);
     uint32_t m = hal_irq_save();
     const guard_state *g = &ctl.guard;
     v->state = g->state;
@@ -225,6 +236,7 @@ void tick_snapshot(tick_view *v)
 
 bool tick_residual(int32_t *r)
 {
+    FW_ASSERT(r != 0);
     if (!ctl.fe.on || tick_sensor_at_rail()) {
         return false;
     }
@@ -247,8 +259,14 @@ static bool running(sup_state st)
 
 /* Per-tick steps so the ramp takes ramp_ms but never beats the slew
  * limits. Under the mask: from the drive's values now. */
+/* The ramp's invariant (drive.h, the tick's EVA precondition): every
+ * amplitude target within [0, 2^29 - 2^26] (458 V; the configuration
+ * allows 300 V). */
+#define AMP_TARGET_MAX 469762048
+
 static void program_ramp(int32_t amp_target, uint32_t inc_target, uint32_t ramp_ms, const tick_slew *slew)
 {
+    FW_ASSERT(slew != 0 && amp_target >= 0 && amp_target <= AMP_TARGET_MAX);
     drive_state *d = &ctl.drive;
     uint32_t tick_hz = ctl.c->tick_hz;
     uint64_t ticks = (uint64_t)ramp_ms * tick_hz / 1000u;
@@ -425,6 +443,7 @@ static int32_t motion_target(int32_t t, int32_t set, int32_t amp, uint32_t a, ui
 
 bool tick_motion_limit(uint32_t a, uint32_t lim, uint32_t trip_permille, int32_t set, int32_t step, uint16_t *capping)
 {
+    FW_ASSERT(capping != 0 && lim >= 1 && set >= 0 && set <= AMP_TARGET_MAX && step >= 1);
     bool tripped = false;
     uint32_t m = hal_irq_save();
     /* the state may have moved on since the caller's snapshot: act only if
@@ -460,6 +479,7 @@ bool tick_motion_limit(uint32_t a, uint32_t lim, uint32_t trip_permille, int32_t
 
 bool tick_guard_clamp(uint32_t inc_lim, uint32_t want, bool limited, uint32_t inc_max, bool sweep)
 {
+    FW_ASSERT(want <= inc_lim && inc_max >= 1);
     uint32_t m = hal_irq_save();
     drive_state *d = &ctl.drive;
     /* a sweep crosses the resonance on purpose, at its low voltage */
@@ -490,6 +510,7 @@ bool tick_guard_clamp(uint32_t inc_lim, uint32_t want, bool limited, uint32_t in
 
 fw_status tick_regulate(int32_t amp, int32_t step, int64_t trim, bool capping)
 {
+    FW_ASSERT(amp >= 0 && amp <= AMP_TARGET_MAX && step >= 1);
     uint32_t m = hal_irq_save();
     if (!running(ctl.guard.state)) {
         hal_irq_restore(m);
@@ -516,6 +537,9 @@ fw_status tick_regulate(int32_t amp, int32_t step, int64_t trim, bool capping)
 
 void tick_configure(const tick_config *cfg)
 {
+    /* k at most 40960 * 2^16 / 500 (the least gain): the measurement's
+     * bound (sensor_fe.h) */
+    FW_ASSERT(cfg != 0 && cfg->sensor_k >= 0 && cfg->sensor_k <= (int32_t)(((uint64_t)40960u << 16) / 500u));
     uint32_t m = hal_irq_save();
     guard_state *g = &ctl.guard;
     g->vbus_min_counts = cfg->vbus_min_counts;
@@ -537,6 +561,7 @@ void tick_configure(const tick_config *cfg)
 
 void tick_install(const fw_coeffs *c, const transport_state *est)
 {
+    FW_ASSERT(c != 0 && est != 0 && c->tick_hz == ctl.c->tick_hz && tick_state() == SUP_IDLE);
     uint32_t m = hal_irq_save();
     ctl.c = c;
     ctl.est = *est;
@@ -592,6 +617,7 @@ uint32_t tick_adapt_frequency(void)
  * writer) goes back under it. */
 void tick_adapt_kappa(uint32_t f_cHz, bool move_kappa, observer_ratio *r)
 {
+    FW_ASSERT(r != 0);
     uint32_t m = hal_irq_save();
     observer_state obs = ctl.obs;
     hal_irq_restore(m);

@@ -1,6 +1,7 @@
 /* update_writer.c - see update_writer.h. */
 #include "firmware/boot/common/update_writer.h"
 
+#include "firmware/base/assert.h"
 #include "firmware/base/bytes.h"
 #include "firmware/base/crc32.h"
 
@@ -14,6 +15,7 @@ enum {
 fw_status upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t slot_size, uint32_t commit,
                     uint32_t length)
 {
+    FW_ASSERT(w != 0 && flash != 0 && flash->erase && flash->program && flash->read && flash->header_ok);
     *w = (upd_writer){.flash = flash, .slot = -1};
     if (slot < 0 || slot >= HAL_IMAGE_SLOTS) {
         return FW_SLOT_READ_ONLY;

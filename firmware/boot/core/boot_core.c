@@ -1,6 +1,7 @@
 /* boot_core.c - see boot_core.h. */
 #include "firmware/boot/core/boot_core.h"
 
+#include "firmware/base/assert.h"
 #include "firmware/base/bytes.h"
 #include "firmware/base/deadline.h"
 
@@ -345,6 +346,8 @@ void boot_frame(boot_ctx *c, const hal_can_frame *f, uint32_t now_us)
 
 void boot_init(boot_ctx *c, const boot_board *b, uint32_t node, uint32_t now_us)
 {
+    FW_ASSERT(c != 0 && b != 0 && b->flash != 0 && b->kick && b->reset && b->start && b->shared != 0 &&
+              node >= PROTO_NODE_MIN && node <= PROTO_NODE_MAX);
     *c = (boot_ctx){.b = b, .node = node, .t_start = now_us, .t_heartbeat = now_us, .run_slot = -1};
     sink_ctx = c;
     transfer_reset();
