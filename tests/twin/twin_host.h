@@ -1,6 +1,6 @@
 /* twin_host.h - the tests' CAN host on the twin's bus, in process and in
- * virtual time: the firmware's own codec (protocol.h, built
- * PROTOCOL_CODEC_ONLY as for feederctl) and host-sim's block-transfer host
+ * virtual time: the firmware's own codec (firmware/proto/protocol.h, the
+ * one feederctl links) and host-sim's block-transfer host
  * (transfer_host.h) over the bus model. Waiting advances the twin, so a
  * test's timing is the board's, whatever the machine is doing. */
 #ifndef TWIN_HOST_H
