@@ -2,9 +2,11 @@
 #include "firmware/tick/guard.h"
 
 #include "hal/hal_pwm.h"
+#include "firmware/base/assert.h"
 
 void guard_init(guard_state *g, uint16_t vbus_counts)
 {
+    FW_ASSERT(g != 0);
     *g = (guard_state){0};
     g->state = SUP_IDLE;
     g->vbus_counts = vbus_counts;

@@ -1,6 +1,7 @@
 /* transport.c - see transport.h. */
 #include "firmware/tick/transport.h"
 
+#include "firmware/base/assert.h"
 #include "firmware/base/fixed.h"
 
 /* 2^30 / (2 pi) */
@@ -9,6 +10,7 @@
 /* cold as transport_init: BACKGROUND, once a millisecond, built for size */
 __attribute__((cold)) void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_cHz)
 {
+    FW_ASSERT(t != 0 && c != 0 && c->f_ref_cHz > 0);
     uint32_t f_ref = (uint32_t)c->f_ref_cHz;
     if (f_cHz < TRANSPORT_F_MIN_CHZ) {
         f_cHz = TRANSPORT_F_MIN_CHZ; /* below 1 Hz nothing moves; keep the factors finite */
@@ -45,6 +47,7 @@ __attribute__((noinline)) static uint64_t isqrt64(uint64_t x)
  * size, as the boards build the modules the tick never runs */
 __attribute__((cold)) void transport_init(transport_state *t, const fw_coeffs *c, uint32_t f_cHz)
 {
+    FW_ASSERT(t != 0 && c != 0 && c->f_ref_cHz > 0 && c->tick_hz > 0); /* a checked set's (coeff_blob.h) */
     *t = (transport_state){0};
     /* the largest f_ref / f for which v_ref * Phi_max * (f_ref / f) (Q8
      * um/s, transport_speed_tick) stays below 2^31 */

@@ -2,14 +2,15 @@
 # the configuration store, the generated coefficients, the run-time check
 # of Frama-C EVA's state invariants (test_bounds: the ACSL bounds of the tick
 # path hold with a margin in the worst cases; tests/analysis/eva-alarms.txt),
-# and the regression scenarios.
+# the firmware's assertions (test_assert: a broken precondition aborts at
+# its site), and the regression scenarios.
 
 SIM_TESTS := firmware/test_control firmware/test_config_store firmware/test_coeffs firmware/test_safety firmware/test_watchdog \
              firmware/test_sensor firmware/test_transport_fw firmware/test_part_paths firmware/test_bounds \
              firmware/test_sweep \
              firmware/test_resonance firmware/test_regulator \
              firmware/test_coeff_set firmware/test_coeff_store firmware/test_coeff_fit \
-             firmware/test_commissioned
+             firmware/test_commissioned firmware/test_assert
 SIM_TEST_BINS := $(SIM_TESTS:%=$(TEST_BIN)/%)
 
 # test_commissioned: commissioning in process (commission_sim.c: sweep,

@@ -1,6 +1,7 @@
 /* image.c - see image.h. */
 #include "firmware/boot/common/image.h"
 
+#include "firmware/base/assert.h"
 #include "firmware/base/bytes.h"
 #include "firmware/base/crc32.h"
 
@@ -11,6 +12,7 @@ uint32_t boot_crc32(uint32_t crc, const void *data, uint32_t len)
 
 void boot_header_parse(const uint8_t bytes[48], hal_image_header *h)
 {
+    FW_ASSERT(bytes != 0 && h != 0);
     h->magic = le_get32(bytes + 0);
     h->format = le_get16(bytes + 4);
     h->header_bytes = le_get16(bytes + 6);
@@ -50,6 +52,7 @@ bool boot_header_ok(const hal_image_header *h, uint32_t board_id, unsigned slot,
 void boot_image_inspect(const uint8_t *slot_mem, uint32_t slot_size, unsigned slot, uint32_t board_id,
                         uint32_t slot_addr, hal_image_slot_info *out)
 {
+    FW_ASSERT(out != 0 && (slot_mem != 0 || slot_size == 0));
     *out = (hal_image_slot_info){.state = HAL_IMAGE_INVALID};
     if (slot_size < BOOT_IMAGE_MIN_BYTES) {
         return;

@@ -2,6 +2,7 @@
 #include "firmware/boot/core/boot_config.h"
 
 #include "hal/hal_can.h"
+#include "firmware/base/assert.h"
 #include "firmware/store/config_params.h"
 #include "firmware/store/config_store.h"
 
@@ -12,6 +13,7 @@
 
 void boot_config_can(uint32_t *node, uint32_t *bitrate)
 {
+    FW_ASSERT(node != 0 && bitrate != 0);
     uint32_t w[1 + CFG_BITRATE + 1];
     *node = BOOT_DEFAULT_NODE;
     *bitrate = BOOT_DEFAULT_BITRATE;
