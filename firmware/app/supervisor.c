@@ -294,9 +294,8 @@ bool sup_guard_limit(void)
     }
     uint32_t inc_lim = drive_inc_for((uint32_t)lim - 1u, tick_hz); /* strictly below */
     uint32_t inc_set = drive_inc_for(sup.f_cHz, tick_hz);
-    uint32_t want = inc_set < inc_lim ? inc_set : inc_lim;
     bool limited = (uint64_t)sup.f_cHz * 1000u >= lim * 1000u;
-    return tick_guard_clamp(inc_lim, want, limited, drive_inc_step(), sup.sweep);
+    return tick_guard_clamp(inc_lim, inc_set, limited, drive_inc_step(), sup.sweep);
 }
 
 void sup_get_status(sup_status *s)

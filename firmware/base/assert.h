@@ -33,12 +33,9 @@
 /* Provided by the image's HAL (see above); never returns. */
 __attribute__((noreturn, cold)) void fw_assert_failed(const char *file, unsigned line);
 
-#define FW_ASSERT(c)                                    \
-    do {                                                \
-        if (!(c)) {                                     \
-            fw_assert_failed(FW_ASSERT_FILE, __LINE__); \
-        }                                               \
-    } while (0)
+/* An expression (no statement of its own), so it counts once as a branch
+ * where a function's complexity is measured. */
+#define FW_ASSERT(c) ((c) ? (void)0 : fw_assert_failed(FW_ASSERT_FILE, __LINE__))
 
 #define FW_PROVEN(c, why) ((void)sizeof(!(c)))
 

@@ -477,9 +477,10 @@ bool tick_motion_limit(uint32_t a, uint32_t lim, uint32_t trip_permille, int32_t
     return tripped;
 }
 
-bool tick_guard_clamp(uint32_t inc_lim, uint32_t want, bool limited, uint32_t inc_max, bool sweep)
+bool tick_guard_clamp(uint32_t inc_lim, uint32_t inc_set, bool limited, uint32_t inc_max, bool sweep)
 {
-    FW_ASSERT(want <= inc_lim && inc_max >= 1);
+    FW_ASSERT(inc_max >= 1);
+    uint32_t want = inc_set < inc_lim ? inc_set : inc_lim;
     uint32_t m = hal_irq_save();
     drive_state *d = &ctl.drive;
     /* a sweep crosses the resonance on purpose, at its low voltage */

@@ -187,12 +187,12 @@ bool tick_motion_limit(uint32_t a, uint32_t lim, uint32_t trip_permille, int32_t
 
 /* The resonance guard (sup_guard_limit), on a running drive (RAMPING,
  * RUNNING) and not in a sweep: a frequency target above inc_lim, or one
- * other than want while limited, becomes want (the setpoint's increment,
- * clamped below the guard); a drive above inc_lim moves away at inc_max
- * per tick; RUNNING becomes RAMPING. Returns whether the drive is held
- * below the guard: limited, or clamped now; false when not running or
- * sweeping. */
-bool tick_guard_clamp(uint32_t inc_lim, uint32_t want, bool limited, uint32_t inc_max, bool sweep);
+ * other than want while limited, becomes want (inc_set, the setpoint's
+ * increment, clamped to inc_lim); a drive above inc_lim moves away at
+ * inc_max (>= 1) per tick; RUNNING becomes RAMPING. Returns whether the
+ * drive is held below the guard: limited, or clamped now; false when not
+ * running or sweeping. */
+bool tick_guard_clamp(uint32_t inc_lim, uint32_t inc_set, bool limited, uint32_t inc_max, bool sweep);
 
 /* The closed loop's amplitude (sup_regulate_amp): FW_WRONG_STATE unless
  * RAMPING or RUNNING. Unless capping (the motion limit owns the target),
