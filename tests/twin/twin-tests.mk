@@ -21,8 +21,11 @@ $(HOST)/obj/tests/twin/%.o: tests/twin/%.c $(FW_HOST_GEN)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(TEST_CFLAGS) -I$(HOST)/gen -c $< -o $@
 
+# one file per peripheral group on the fixture of twin_models.h
+TWIN_MODELS_OBJ := $(addprefix $(HOST)/obj/tests/twin/, test_twin_models.o twin_models.o models_rcc.o \
+                   models_flash.o models_iwdg.o models_gpio.o models_tim.o models_adc.o models_can.o models_core.o)
 TWIN_MODELS_TEST := $(TWIN_TEST_BIN)/test_twin_models
-$(TWIN_MODELS_TEST): $(HOST)/obj/tests/twin/test_twin_models.o $(TWIN_TEST_LIBS)
+$(TWIN_MODELS_TEST): $(TWIN_MODELS_OBJ) $(TWIN_TEST_LIBS)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(LINK_INPUTS) -lcmocka $(TWIN_LDLIBS) -o $@
 
