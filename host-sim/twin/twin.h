@@ -94,6 +94,18 @@ bool twin_executed(const twin *t, uint32_t addr);
  * exclusive) for the coverage report. 0, or -1. */
 int twin_write_coverage(const twin *t, const char *path);
 
+/* A snapshot of the whole twin (twin_snapshot.c): the CPU's registers,
+ * the memories and every model's state. Restored into the twin it was
+ * taken from (-1 for another), the run goes on exactly as it went on from
+ * the moment it was taken; a scenario that starts from a restored snapshot
+ * is as independent of the one before as a freshly powered twin. The
+ * coverage, the translated code, the service and the log are not part of
+ * it. NULL: out of memory. */
+typedef struct twin_snapshot twin_snapshot;
+twin_snapshot *twin_snapshot_save(twin *t);
+int twin_snapshot_restore(twin *t, const twin_snapshot *s);
+void twin_snapshot_free(twin_snapshot *s);
+
 /* The CPU's registers (for tests and reports). */
 uint32_t twin_reg(twin *t, int uc_reg);
 

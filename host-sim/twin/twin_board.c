@@ -341,3 +341,50 @@ unsigned twin_board_periods(twin_board *b, twin_period *out, unsigned max)
     }
     return n;
 }
+
+/* ---- snapshots ---- */
+
+struct twin_board_snapshot {
+    const twin_board *owner;
+    twin_snapshot *chip;
+    twin_board board; /* by value: the plant's own pointers are into it */
+};
+
+twin_board_snapshot *twin_board_save(twin_board *b)
+{
+    twin_board_snapshot *s = malloc(sizeof *s);
+    if (!s) {
+        return NULL;
+    }
+    s->owner = b;
+    s->chip = twin_snapshot_save(b->t);
+    if (!s->chip) {
+        free(s);
+        return NULL;
+    }
+    memcpy(&s->board, b, sizeof *b);
+    return s;
+}
+
+int twin_board_restore(twin_board *b, const twin_board_snapshot *s)
+{
+    if (!s || s->owner != b || twin_snapshot_restore(b->t, s->chip) != 0) {
+        return -1;
+    }
+    twin *t = b->t;
+    can_port *port = b->port;
+    twin_board_options o = b->o;
+    memcpy(b, &s->board, sizeof *b);
+    b->t = t;
+    b->port = port;
+    b->o = o;
+    return 0;
+}
+
+void twin_board_snapshot_free(twin_board_snapshot *s)
+{
+    if (s) {
+        twin_snapshot_free(s->chip);
+        free(s);
+    }
+}

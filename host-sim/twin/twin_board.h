@@ -74,6 +74,15 @@ const char *twin_board_can_name(const twin_board *b);
 void twin_board_set_overcurrent(twin_board *b, double amps);
 void twin_board_set_break(twin_board *b, bool pulled_low);
 
+/* The board's state with its twin's (twin_snapshot_save): the plant, the
+ * front end, the fault net, the injected faults and the period log. The
+ * SLCAN port (the host's connection) is not part of it. Restored into the
+ * board it was taken from: 0, or -1. */
+typedef struct twin_board_snapshot twin_board_snapshot;
+twin_board_snapshot *twin_board_save(twin_board *b);
+int twin_board_restore(twin_board *b, const twin_board_snapshot *s);
+void twin_board_snapshot_free(twin_board_snapshot *s);
+
 /* The PWM periods since the last call (oldest first), up to the log's
  * size; returns how many were copied. */
 unsigned twin_board_periods(twin_board *b, twin_period *out, unsigned max);

@@ -44,6 +44,45 @@ void th_free(th *h)
     free(h);
 }
 
+struct th_snapshot {
+    const th *owner;
+    twin_board_snapshot *board;
+    th host; /* node, the frames collected, failed */
+};
+
+th_snapshot *th_save(th *h)
+{
+    th_snapshot *s = malloc(sizeof *s);
+    if (!s) {
+        return NULL;
+    }
+    s->owner = h;
+    s->board = twin_board_save(h->b);
+    if (!s->board) {
+        free(s);
+        return NULL;
+    }
+    s->host = *h;
+    return s;
+}
+
+int th_restore(th *h, const th_snapshot *s)
+{
+    if (!s || s->owner != h || twin_board_restore(h->b, s->board) != 0) {
+        return -1;
+    }
+    *h = s->host;
+    return 0;
+}
+
+void th_snapshot_free(th_snapshot *s)
+{
+    if (s) {
+        twin_board_snapshot_free(s->board);
+        free(s);
+    }
+}
+
 double th_seconds(const th *h)
 {
     return (double)twin_now(h->t) / (double)TWIN_TU_HZ;

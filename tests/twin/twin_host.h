@@ -30,6 +30,15 @@ typedef struct {
 th *th_new(const char *hex, const twin_board_options *o);
 void th_free(th *h);
 
+/* The host and its board as they are now (twin_board_save): restored
+ * into the same host, the board and the frames collected are back at that
+ * moment (a scenario from a booted board without booting it again). 0, or
+ * -1 (another host's). */
+typedef struct th_snapshot th_snapshot;
+th_snapshot *th_save(th *h);
+int th_restore(th *h, const th_snapshot *s);
+void th_snapshot_free(th_snapshot *s);
+
 /* Runs the twin for s seconds of virtual time (collecting frames). false
  * if it stopped. */
 bool th_run(th *h, double s);
