@@ -45,6 +45,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include <unicorn/unicorn.h>
 
 #include "firmware/store/config.h"
 #include "firmware/base/status.h"
@@ -72,24 +73,43 @@ static void keep_coverage(th *h)
     }
 }
 
+/* The booted board the scenarios that start from one share: powered on
+ * and booted once (the bootloader's 300 ms window, the JUMP reset, the
+ * slot's CRC at 16 MHz, the application's start: its first Heartbeat),
+ * then for each scenario restored from the snapshot taken there (the
+ * CPU's context, the memories, every model, the plant; th_save), so each
+ * starts from the same booted board, whatever the one before it did
+ * (test_snapshot_replays shows a run from the snapshot is the same run
+ * twice). test_boot_drive and the clock tests power on boards of their
+ * own: they check the boot itself. */
+static th *booted;
+static th_snapshot *booted_at;
+
 static void done(th *h)
 {
     keep_coverage(h);
-    th_free(h);
+    if (h != booted) {
+        th_free(h);
+    }
 }
 
 static th *boot(void)
 {
+    if (booted_at) {
+        assert_int_equal(th_restore(booted, booted_at), 0);
+        return booted;
+    }
     th *h = th_new(HEX, NULL);
     assert_non_null(h);
-    /* the bootloader's 300 ms window, the JUMP reset, the slot's CRC at
-     * 16 MHz, the application's start: its first Heartbeat */
     proto_msg hb;
     bool app = false;
     for (int i = 0; i < 20 && !app; i++) {
         app = th_wait(h, PROTO_HEARTBEAT, 0.1, &hb) && hb.u.heartbeat.state != PROTO_HB_STATE_BOOTLOADER;
     }
     assert_true(app);
+    booted = h;
+    booted_at = th_save(h);
+    assert_non_null(booted_at);
     return h;
 }
 
@@ -359,6 +379,20 @@ static bool heartbeat_from(th *h, unsigned node, unsigned state_is_boot, double 
     return ok;
 }
 
+/* After a reset (or a command that resets): the bootloader's Heartbeat
+ * from h->node, then the application's, within the time given (the
+ * frames before forgotten): a scenario waits for the board to be up,
+ * never runs past it. */
+static bool app_started(th *h, double within)
+{
+    th_drain(h);
+    twin_time end = twin_now(h->t) + (twin_time)(within * (double)TWIN_TU_HZ);
+    if (!heartbeat_from(h, h->node, 1, within) || twin_now(h->t) >= end) {
+        return false;
+    }
+    return heartbeat_from(h, h->node, 0, (double)(end - twin_now(h->t)) / (double)TWIN_TU_HZ);
+}
+
 static void test_config_survives_reset(void **state)
 {
     (void)state;
@@ -436,7 +470,7 @@ static void test_coeff_set(void **state)
     assert_int_equal(info.p.set_crc.resonance_cHz, (uint32_t)c.resonance_cHz);
     /* it runs from flash after a reset too */
     twin_power_on(h->t);
-    assert_true(th_run(h, 1.0));
+    assert_true(app_started(h, 1.0));
     assert_true(th_info(h, PROTO_INFO_SET, &info));
     assert_true(info.p.set.flags & PROTO_SET_STORED);
     assert_int_equal(info.p.set.set_id, id);
@@ -492,7 +526,7 @@ static void test_update_rollback(void **state)
      * has run 0.5 s and heard a command */
     proto_msg rst = {.cmd = PROTO_BOOT_COMMAND, .u.action = 1};
     assert_int_equal(th_command(h, &rst, 0.5), 0);
-    assert_true(th_run(h, 1.2));
+    assert_true(app_started(h, 1.2));
     assert_int_equal(m->core.vtor, 0x08040200u);
     assert_true(th_info(h, PROTO_INFO_VERSION_A, &info)); /* a command heard */
     assert_memory_equal(info.p.text, "1.0.1", 5);
@@ -503,7 +537,7 @@ static void test_update_rollback(void **state)
     /* rollback: A again */
     proto_msg rb = {.cmd = PROTO_BOOT_COMMAND, .u.action = 3};
     assert_int_equal(th_command(h, &rb, 0.5), 0);
-    assert_true(th_run(h, 1.2));
+    assert_true(app_started(h, 1.2));
     assert_int_equal(m->core.vtor, SLOT_A_VECTORS);
     assert_true(th_info(h, PROTO_INFO_VERSION_A, &info));
     assert_memory_equal(info.p.text, "0.0.0-d", 7);
@@ -538,7 +572,7 @@ static void test_update_flash_errors(void **state)
     assert_true((info.p.slot.flags & PROTO_SLOT_STATE_MASK) != HAL_IMAGE_PENDING);
     /* A still runs and still boots */
     twin_power_on(h->t);
-    assert_true(th_run(h, 1.0));
+    assert_true(app_started(h, 1.0));
     assert_int_equal(m->core.vtor, SLOT_A_VECTORS);
     assert_true(slot(h, PROTO_INFO_SLOT_A, &info));
     assert_true(info.p.slot.flags & PROTO_SLOT_RUNNING);
@@ -565,7 +599,7 @@ static void test_watchdog(void **state)
            timeout_us * 1e-6, m->clk.lsi);
     assert_int_equal(m->resets[TWIN_RESET_IWDG], 1u);
     m->faults.adc_trigger_stuck = false;
-    assert_true(th_run(h, 1.0));
+    assert_true(app_started(h, 1.0));
     proto_diag d;
     assert_true(th_diag(h, PROTO_DIAG_RESET, &d));
     assert_int_equal(d.p.reset.cause, HAL_RESET_WATCHDOG);
@@ -614,9 +648,12 @@ static void test_clock_fallbacks(void **state)
     th *h = th_new(HEX, NULL);
     assert_non_null(h);
     h->m->faults.hse_dead = true;
-    /* each of the bootloader and the application waits for the crystal
-     * (50 ms of poll budget, longer in cycles) before the fallback */
-    assert_true(th_run(h, 3.0));
+    /* each of the bootloader and the application spends its 50 ms poll
+     * budget (about 0.7 s of 14-cycle iterations at 16 MHz) before the
+     * fallback: the application answers about 2 s after power-on (the
+     * board's README); its first Heartbeat waited for, not run past */
+    assert_true(app_started(h, 2.5));
+    printf("  crystal dead: the application's first Heartbeat %.3f s after power-on\n", th_seconds(h));
     assert_int_equal(h->m->clk.hclk, 168000000u);
     assert_int_equal(h->m->rcc.pllcfgr & (1u << 22), 0u); /* the PLL on the HSI */
     assert_true(heartbeat_faults(h) & SUP_FLAG_DEGRADED);
@@ -668,7 +705,12 @@ static void test_crystal_failure(void **state)
     assert_true(th_run(h, 0.01));
     /* the NMI handler recorded it and reset the chip */
     assert_int_equal(m->resets[TWIN_RESET_SOFTWARE], sw + 1);
-    assert_true(th_run(h, 3.0));
+    /* the crystal stays dead: the bootloader's and the application's
+     * polls again, then the application on the HSI's PLL */
+    twin_time t_reset = twin_now(h->t);
+    assert_true(app_started(h, 2.5));
+    printf("  the application's first Heartbeat %.3f s after the reset\n",
+           (double)(twin_now(h->t) - t_reset) / (double)TWIN_TU_HZ);
     proto_diag d;
     assert_true(th_diag(h, PROTO_DIAG_RESET, &d));
     printf("  crystal failure: reset cause %u, exception %u, PC 0x%08X\n", d.p.reset.cause, d.p.reset.exception,
@@ -725,7 +767,7 @@ static void test_bootloader_update(void **state)
     assert_int_equal(info.p.slot.flags & PROTO_SLOT_STATE_MASK, HAL_IMAGE_PENDING);
     proto_msg boot_cmd = {.cmd = PROTO_BOOT_COMMAND, .u.action = 4};
     assert_int_equal(th_command(h, &boot_cmd, 0.5), 0);
-    assert_true(th_run(h, 1.0));
+    assert_true(app_started(h, 1.0));
     assert_int_equal(m->core.vtor, 0x08040200u);
     assert_true(th_info(h, PROTO_INFO_VERSION_A, &info));
     assert_memory_equal(info.p.text, "1.0.1", 5);
@@ -735,9 +777,95 @@ static void test_bootloader_update(void **state)
     done(h);
 }
 
+/* ---- the snapshot: a run from it is the same run ---- */
+
+typedef struct {
+    twin_time now;
+    uint64_t cycles, instructions, periods;
+    uint32_t regs[17];
+    uint32_t sram_crc, flash_crc;
+    unsigned frames;
+    double part_x;
+} fingerprint;
+
+static uint32_t crc_of(const uint8_t *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; i++) {
+        c ^= p[i];
+        for (int k = 0; k < 8; k++) {
+            c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+        }
+    }
+    return ~c;
+}
+
+/* From the booted board: a saved parameter (the flash erased and
+ * programmed), 150 V / 250 Hz for 0.2 s, stop; the state at the end. */
+static void scenario(th *h, fingerprint *fp)
+{
+    assert_int_equal(set_param(h, CFG_VMAX_DV, 2500), 0);
+    proto_msg save = {.cmd = PROTO_CONFIG_COMMAND, .u.action = PROTO_ACTION_SAVE};
+    assert_int_equal(th_command(h, &save, 1.0), 0);
+    assert_int_equal(set_param(h, CFG_CMD_TIMEOUT_MS, 0), 0);
+    set_drive(h, 1500, 25000);
+    assert_int_equal(enable(h, 1, false), 0);
+    assert_true(th_run(h, 0.2));
+    assert_int_equal(enable(h, 0, false), 0);
+    assert_true(th_run(h, 0.05));
+    static const int regs[17] = {
+        UC_ARM_REG_R0,  UC_ARM_REG_R1,  UC_ARM_REG_R2,      UC_ARM_REG_R3,   UC_ARM_REG_R4,  UC_ARM_REG_R5,
+        UC_ARM_REG_R6,  UC_ARM_REG_R7,  UC_ARM_REG_R8,      UC_ARM_REG_R9,   UC_ARM_REG_R10, UC_ARM_REG_R11,
+        UC_ARM_REG_R12, UC_ARM_REG_MSP, UC_ARM_REG_PRIMASK, UC_ARM_REG_XPSR, UC_ARM_REG_PC,
+    };
+    memset(fp, 0, sizeof *fp);
+    fp->now = twin_now(h->t);
+    fp->cycles = h->m->cycles;
+    fp->instructions = twin_get_stats(h->t)->instructions;
+    fp->periods = twin_board_period_count(h->b);
+    for (int i = 0; i < 17; i++) {
+        fp->regs[i] = twin_reg(h->t, regs[i]);
+    }
+    fp->sram_crc = crc_of(h->m->sram, TWIN_SRAM_SIZE);
+    fp->flash_crc = crc_of(h->m->flash, TWIN_FLASH_SIZE);
+    fp->frames = h->m->can.frames_tx;
+    fp->part_x = plant_part_x(twin_board_plant(h->b));
+}
+
+static void test_snapshot_replays(void **state)
+{
+    (void)state;
+    th *h = boot();
+    uint32_t flash0 = crc_of(h->m->flash, TWIN_FLASH_SIZE);
+    fingerprint a, b;
+    scenario(h, &a);
+    assert_true(a.flash_crc != flash0); /* the save changed the flash */
+    h = boot();
+    assert_int_equal(crc_of(h->m->flash, TWIN_FLASH_SIZE), flash0);
+    scenario(h, &b);
+    printf("  twice from the snapshot: %.6f s, %llu cycles, %llu instructions, %llu PWM periods, %u frames, "
+           "SRAM CRC 0x%08x, flash CRC 0x%08x\n",
+           (double)a.now / (double)TWIN_TU_HZ, (unsigned long long)a.cycles, (unsigned long long)a.instructions,
+           (unsigned long long)a.periods, a.frames, a.sram_crc, a.flash_crc);
+    assert_true(a.now == b.now);
+    assert_true(a.cycles == b.cycles);
+    assert_true(a.instructions == b.instructions);
+    assert_true(a.periods == b.periods);
+    assert_memory_equal(a.regs, b.regs, sizeof a.regs);
+    assert_int_equal(a.sram_crc, b.sram_crc);
+    assert_int_equal(a.flash_crc, b.flash_crc);
+    assert_int_equal(a.frames, b.frames);
+    assert_true(a.part_x == b.part_x);
+    done(h);
+}
+
 static int write_coverage(void **state)
 {
     (void)state;
+    th_snapshot_free(booted_at);
+    th_free(booted);
+    booted_at = NULL;
+    booted = NULL;
     const char *path = getenv("TWIN_COVERAGE");
     if (!path) {
         path = "build/host/tests/twin/coverage.txt";
@@ -767,6 +895,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_boot_drive),
+        cmocka_unit_test(test_snapshot_replays),
         cmocka_unit_test(test_overcurrent_break),
         cmocka_unit_test(test_config_survives_reset),
         cmocka_unit_test(test_coeff_set),
