@@ -102,6 +102,18 @@ void twin_drop_code(twin *t, uint32_t lo, uint32_t hi)
     memset(t->cache, 0, (1u << TWIN_BLOCK_CACHE_BITS) * sizeof *t->cache);
 }
 
+int twin_patch_code(twin *t, uint32_t addr, const void *bytes, uint32_t len)
+{
+    if (addr < TWIN_FLASH_BASE || len > TWIN_FLASH_SIZE || addr - TWIN_FLASH_BASE > TWIN_FLASH_SIZE - len) {
+        return -1;
+    }
+    twin_apply_fixups(t);
+    uint32_t off = addr - TWIN_FLASH_BASE;
+    memcpy(t->m.flash + off, bytes, len);
+    twin_drop_code(t, off & ~1u, off + len + 1u);
+    return 0;
+}
+
 /* ---- set-up, reset, run ---- */
 
 twin *twin_new(const twin_board_ops *board, void *board_ctx, char *err, size_t errlen)
@@ -275,6 +287,10 @@ int twin_run_until(twin *t, twin_time t_end)
         uint32_t pc = twin_reg(t, UC_ARM_REG_PC);
         uc_err e = uc_emu_start(t->uc, pc | 1u, TWIN_STOP_ADDR, 0, 0);
         twin_apply_fixups(t);
+        if (t->sync_pending) {
+            twin_take_pending_fault(t);
+            continue;
+        }
         if (e != UC_ERR_OK && !m->stopped) {
             twin_mcu_stop(m, pc, "unicorn: %s", uc_strerror(e));
             twin_note_stop(t, pc);

@@ -13,6 +13,9 @@
  * Synchronous faults Unicorn reports (undefined instruction, a
  * coprocessor instruction with the FPU off, an invalid state) become
  * UsageFault (or HardFault, FORCED, when it is not enabled) as B1.5.
+ * Bus errors, fetches from execute-never regions and a BKPT with no
+ * debugger stop the run, or, with twin_set_chip_faults, are the BusFault,
+ * MemManage fault and HardFault (DEBUGEVT) the chip takes.
  *
  * Time: each executed basic block advances the core clock by its
  * modelled cycles (stated here, as the README does): 1 per instruction, 1
@@ -93,6 +96,21 @@ bool twin_executed(const twin *t, uint32_t addr);
 /* Writes the executed flash ranges ("0xSTART 0xEND" per line, end
  * exclusive) for the coverage report. 0, or -1. */
 int twin_write_coverage(const twin *t, const char *path);
+
+/* The CPU's faults as the silicon takes them, where by default the run
+ * stops (nothing unmodelled passes silently, and a BKPT ends a test
+ * program): a load from a reserved address is a precise BusFault
+ * (PRECISERR, BFAR), a store an imprecise one, a fetch from nothing
+ * IBUSERR, a fetch from an execute-never region of the default memory map
+ * (0x40000000 up) a MemManage fault (IACCVIOL), a BKPT with no debugger a
+ * HardFault (DEBUGEVT); each escalated to HardFault as B1.5 says. */
+void twin_set_chip_faults(twin *t, bool on);
+
+/* A test's change to the code (a broken program, for the CPU's fault
+ * paths): the bytes written into the flash at addr as they are, past the
+ * flash interface, and the code translated from them dropped. 0, or -1
+ * outside the main flash. */
+int twin_patch_code(twin *t, uint32_t addr, const void *bytes, uint32_t len);
 
 /* A snapshot of the whole twin (twin_snapshot.c): the CPU's registers,
  * the memories and every model's state. Restored into the twin it was

@@ -78,6 +78,11 @@ static uint32_t locate(twin *t, uint32_t addr)
     return found;
 }
 
+uint32_t twin_locate(twin *t, uint32_t addr)
+{
+    return locate(t, addr);
+}
+
 void twin_note_stop(twin *t, uint32_t addr)
 {
     if (t->located) {

@@ -60,6 +60,13 @@ struct twin {
     unsigned nfix;
     uint64_t tick_entry;
     bool tick_in;
+    /* twin_set_chip_faults: an access where the chip has nothing faults as
+     * on the silicon; a data access's fault waits here for the run loop
+     * (Unicorn ends the emulation on it) */
+    bool chip_faults;
+    bool sync_pending;
+    int sync_exc;
+    uint32_t sync_cfsr, sync_pc, sync_addr;
 };
 
 /* ---- twin.c ---- */
@@ -81,6 +88,8 @@ void twin_drop_code(twin *t, uint32_t lo, uint32_t hi);
 uc_err twin_hooks_install(twin *t);
 /* The stores into flash made good (before anything can read them). */
 void twin_apply_fixups(twin *t);
+/* The bus fault a hook recorded, taken (after Unicorn's emulation ended). */
+void twin_take_pending_fault(twin *t);
 
 /* ---- twin_exc.c ---- */
 /* Exception entry to exc, resuming at return_addr; false: the run stops. */
@@ -91,6 +100,9 @@ int twin_exc_preempting(twin *t);
 void twin_exc_fault(twin *t, int exc, uint32_t cfsr_bits, uint32_t pc, const char *what);
 /* A BX to EXC_RETURN in Handler mode. */
 void twin_exc_return(twin *t);
+/* BKPT with no debugger (halting debug and the DebugMonitor off):
+ * HardFault with HFSR.DEBUGEVT, at the BKPT (ARMv7-M C1.4). */
+void twin_exc_debug_event(twin *t, uint32_t pc);
 
 /* ---- twin_decode.c ---- */
 twin_blk *twin_block_of(twin *t, uint32_t addr, uint32_t size);
@@ -98,5 +110,8 @@ uint32_t twin_block_cycles(twin *t, twin_blk *b);
 /* Appends " [PC 0x...]" to the stop message: the instruction of the
  * current block whose effective address is addr (once per stop). */
 void twin_note_stop(twin *t, uint32_t addr);
+/* The instruction of the current block whose effective address is addr
+ * (the block's start if none matches). */
+uint32_t twin_locate(twin *t, uint32_t addr);
 
 #endif

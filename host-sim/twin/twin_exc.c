@@ -226,3 +226,17 @@ void twin_exc_return(twin *t)
     }
     twin_wreg(t, UC_ARM_REG_PC, w[6] | 1u);
 }
+
+void twin_exc_debug_event(twin *t, uint32_t pc)
+{
+    twin_mcu *m = &t->m;
+    t->st.faults++;
+    m->core.hfsr |= 1u << 31; /* DEBUGEVT */
+    int prio = exec_prio_now(t);
+    if (prio <= -1) {
+        twin_mcu_stop(m, pc, "lockup: BKPT at 0x%08X with the execution priority at %d", pc, prio);
+        return;
+    }
+    twin_mcu_log(m, "BKPT at 0x%08X without a debugger: HardFault (DEBUGEVT)", pc);
+    (void)twin_exc_take(t, TWIN_EXC_HARDFAULT, pc);
+}

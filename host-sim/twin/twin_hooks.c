@@ -3,8 +3,10 @@
  * (0x40000000..0x4007FFFF) and the PPB (0xE0000000..0xE00FFFFF)
  * dispatched to the chip's models (twin_mcu_read/write), stores into the
  * read-only flash and OTP (the flash interface decides what the cells
- * hold), unmapped accesses (the run stops), the CPU's exceptions (an
- * exception return, SVC, undefined instructions), and before each block:
+ * hold), unmapped accesses and fetches from execute-never regions (the
+ * run stops, or with twin_set_chip_faults the chip's BusFault or
+ * MemManage fault), the CPU's exceptions (an exception return, SVC,
+ * undefined instructions, BKPT), and before each block:
  * its time, the flash's stall, the models' events, the service and the
  * pacing, and the interrupt that preempts.
  *
@@ -52,6 +54,46 @@ void twin_apply_fixups(twin *t)
     t->nfix = 0;
 }
 
+/* Fault status bits (ARMv7-M B3.2.15) and where execute-never begins. */
+#define CFSR_IACCVIOL    (1u << 0)
+#define CFSR_IBUSERR     (1u << 8)
+#define CFSR_PRECISERR   (1u << 9)
+#define CFSR_IMPRECISERR (1u << 10)
+#define CFSR_BFARVALID   (1u << 15)
+#define XN_START         0x40000000u
+
+void twin_set_chip_faults(twin *t, bool on)
+{
+    t->chip_faults = on;
+}
+
+void twin_take_pending_fault(twin *t)
+{
+    if (!t->sync_pending) {
+        return;
+    }
+    t->sync_pending = false;
+    if (t->sync_cfsr & CFSR_BFARVALID) {
+        t->m.core.bfar = t->sync_addr;
+    }
+    twin_exc_fault(t, t->sync_exc, t->sync_cfsr, t->sync_pc, "bus error");
+}
+
+/* An instruction fetch from an execute-never region of the default memory
+ * map (the peripherals, devices, the system space: ARMv7-M B3.1): a
+ * MemManage fault (IACCVIOL) with twin_set_chip_faults, else the run stops. */
+static void fetch_fault(twin *t, uint32_t a)
+{
+    if (t->chip_faults && a >= XN_START) {
+        twin_exc_fault(t, TWIN_EXC_MEMMANAGE, CFSR_IACCVIOL, a, "instruction fetch from an execute-never region");
+        return;
+    }
+    twin_mcu_stop(&t->m, a, "instruction fetch from 0x%08X: %s", a,
+                  a >= XN_START ? "an execute-never region (a MemManage fault on the chip)"
+                                : "not modelled (a fault on the chip)");
+    t->stop_pc = a, t->located = true;
+}
+
 static void stop_now(twin *t)
 {
     uc_emu_stop(t->uc);
@@ -84,6 +126,13 @@ static void on_block(uc_engine *uc, uint64_t address, uint32_t size, void *user)
     }
     t->cur_block = a;
     t->cur_size = size;
+    if (a >= XN_START) {
+        fetch_fault(t, a);
+        if (m->stopped) {
+            stop_now(t);
+        }
+        return;
+    }
     if (m->stopped || m->reset_pending || m->now >= t->run_end) {
         stop_now(t);
         return;
@@ -167,7 +216,15 @@ static void on_intr(uc_engine *uc, uint32_t intno, void *user)
         break;
     }
     case EXCP_BKPT:
-        twin_mcu_stop(m, pc, "BKPT at 0x%08X: no debugger (HardFault with DEBUGEVT on the chip)", pc);
+        if (t->chip_faults) {
+            twin_exc_debug_event(t, pc);
+        } else {
+            twin_mcu_stop(m, pc, "BKPT at 0x%08X: no debugger (HardFault with DEBUGEVT on the chip)", pc);
+        }
+        break;
+    case EXCP_PREFETCH_ABORT:
+        /* a fetch from the peripherals or the PPB (Unicorn's MMIO) */
+        fetch_fault(t, pc);
         break;
     default:
         twin_mcu_stop(m, pc, "CPU exception %u at 0x%08X: not modelled", intno, pc);
@@ -292,6 +349,22 @@ static bool on_unmapped(uc_engine *uc, uc_mem_type type, uint64_t address, int s
     const char *what = type == UC_MEM_FETCH_UNMAPPED   ? "fetch from"
                        : type == UC_MEM_WRITE_UNMAPPED ? "write to"
                                                        : "read of";
+    if (t->chip_faults && !t->sync_pending) {
+        /* the chip's bus error: a BusFault, precise with BFAR for a load,
+         * imprecise for a store (the write buffer), IBUSERR for a fetch;
+         * taken once Unicorn has ended the emulation on it */
+        t->sync_pending = true;
+        t->sync_exc = TWIN_EXC_BUSFAULT;
+        t->sync_addr = a;
+        if (type == UC_MEM_FETCH_UNMAPPED) {
+            t->sync_cfsr = CFSR_IBUSERR;
+            t->sync_pc = a;
+        } else {
+            t->sync_cfsr = type == UC_MEM_WRITE_UNMAPPED ? CFSR_IMPRECISERR : CFSR_PRECISERR | CFSR_BFARVALID;
+            t->sync_pc = twin_locate(t, a);
+        }
+        return false;
+    }
     twin_mcu_stop(&t->m, a, "%s 0x%08X (%d bytes): nothing mapped there (a bus fault on the chip)", what, a, size);
     if (type != UC_MEM_FETCH_UNMAPPED) {
         twin_note_stop(t, a);

@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <unicorn/unicorn.h>
+
 /* ---- the watchdog ---- */
 
 static void test_watchdog(void **state)
@@ -151,10 +153,143 @@ static void test_crystal_failure(void **state)
     done(h);
 }
 
+/* ---- the CPU's faults: the fault entries of the shipped image ---- */
+
+/* A broken program at the main loop's present instruction (its bytes
+ * patched, past the flash interface): the CPU's fault, the board's entry
+ * for it (fault.c: MOE off, the record, the reset), then the bytes put
+ * back, the board up again and the record decoded in Diag. */
+typedef struct {
+    const char *what;
+    uint8_t code[8];
+    uint32_t len;
+    bool chip_faults; /* twin_set_chip_faults: the fault as the chip takes it */
+    unsigned exception;
+    int32_t pc_off; /* the recorded PC from the patch's address; INT32_MIN: pc_abs */
+    uint32_t pc_abs;
+} cpu_fault;
+
+/* The board held in the bootloader (BootCommand Stay), for its own copy
+ * of the fault entries. */
+static void stay_in_bootloader(th *h)
+{
+    proto_msg stay = {.cmd = PROTO_BOOT_COMMAND, .u.action = 2};
+    assert_int_equal(th_command(h, &stay, 0.5), 0);
+    assert_true(th_run(h, 0.1));
+    assert_true(twin_reg(h->t, UC_ARM_REG_PC) < 0x08004000u); /* sector 0 */
+}
+
+static void cpu_fault_case(const cpu_fault *c, bool in_boot)
+{
+    th *h = boot();
+    twin_mcu *m = h->m;
+    if (in_boot) {
+        stay_in_bootloader(h);
+    }
+    twin_set_chip_faults(h->t, c->chip_faults);
+    /* at an instruction of Thread mode (the main loop), not in a handler */
+    for (int i = 0; i < 1000 && (twin_reg(h->t, UC_ARM_REG_IPSR) & 0x1FFu) != 0; i++) {
+        assert_true(th_run(h, 0.000005));
+    }
+    assert_int_equal(twin_reg(h->t, UC_ARM_REG_IPSR) & 0x1FFu, 0u);
+    uint32_t at = twin_reg(h->t, UC_ARM_REG_PC) & ~1u;
+    if (in_boot) {
+        assert_true(at >= 0x08000000u && at < 0x08004000u); /* the bootloader's sector */
+    } else {
+        assert_true(at >= 0x08020000u && at < 0x08040000u); /* slot A */
+    }
+    uint8_t was[8];
+    memcpy(was, m->flash + (at - TWIN_FLASH_BASE), c->len);
+    assert_int_equal(twin_patch_code(h->t, at, c->code, c->len), 0);
+    unsigned sw = m->resets[TWIN_RESET_SOFTWARE];
+    uint64_t exceptions = twin_get_stats(h->t)->exceptions;
+    for (int i = 0; i < 100 && m->resets[TWIN_RESET_SOFTWARE] == sw; i++) {
+        assert_true(th_run(h, 0.0005));
+    }
+    assert_int_equal(m->resets[TWIN_RESET_SOFTWARE], sw + 1); /* the handler's SYSRESETREQ */
+    assert_true(twin_get_stats(h->t)->exceptions > exceptions);
+    assert_int_equal(m->tim1.bdtr & (1u << 15), 0u);
+    assert_int_equal(twin_patch_code(h->t, at, was, c->len), 0);
+    twin_set_chip_faults(h->t, false);
+    if (in_boot) {
+        /* the bootloader's record is its own (in its RAM, read by no one
+         * over the bus): the board speaks again, from its bootloader */
+        th_drain(h);
+        assert_true(heartbeat_from(h, 1, 1, 0.1));
+        printf("  in the bootloader, %s at 0x%08X: its fault entry, the reset, its Heartbeat again\n", c->what, at);
+        done(h);
+        return;
+    }
+    assert_true(app_started(h, 1.0));
+    proto_diag d;
+    assert_true(th_diag(h, PROTO_DIAG_RESET, &d));
+    uint32_t want_pc = c->pc_off == INT32_MIN ? c->pc_abs : at + (uint32_t)c->pc_off;
+    printf("  %s at 0x%08X: exception %u, PC 0x%08X recorded; the board up again\n", c->what, at, d.p.reset.exception,
+           d.p.reset.pc);
+    assert_int_equal(d.p.reset.cause, HAL_RESET_HARD_FAULT);
+    assert_int_equal(d.p.reset.exception, c->exception);
+    assert_int_equal(d.p.reset.pc, want_pc);
+    assert_true(heartbeat_faults(h) & SUP_FLAG_RESET_FAULT);
+    done(h);
+}
+
+static void test_cpu_faults(void **state)
+{
+    (void)state;
+    static const cpu_fault cases[] = {
+        /* UDF #0: UsageFault (UNDEFINSTR), enabled by startup.c */
+        {"an undefined instruction", {0x00, 0xDE}, 2, false, 6, 0, 0},
+        /* BKPT #0 with no debugger: HardFault (DEBUGEVT) */
+        {"a BKPT without a debugger", {0x00, 0xBE}, 2, true, 3, 0, 0},
+        /* SVC #0: no handler of the firmware's, Default_Handler and
+         * stm32f4_unexpected_entry; the PC stacked is the next one */
+        {"an SVC", {0x00, 0xDF}, 2, false, 11, 2, 0},
+        /* movs r0, #0xC0; lsls r0, r0, #24; ldr r0, [r0]: a load from
+         * 0xC0000000, reserved (RM0090 Table 1): a precise BusFault */
+        {"a load from a reserved address", {0xC0, 0x20, 0x00, 0x06, 0x00, 0x68}, 6, true, 5, 4, 0},
+        /* movs r0, #0x40; lsls r0, r0, #24; adds r0, #1; bx r0: a fetch
+         * from the peripherals, execute-never: MemManage (IACCVIOL) */
+        {"a branch into the peripheral space",
+         {0x40, 0x20, 0x00, 0x06, 0x01, 0x30, 0x00, 0x47},
+         8,
+         true,
+         4,
+         INT32_MIN,
+         0x40000000u},
+    };
+    for (int boot_copy = 0; boot_copy < 2; boot_copy++) {
+        for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+            cpu_fault_case(&cases[i], boot_copy != 0);
+        }
+    }
+    /* the crystal failing while the bootloader stays: its NMI entry and
+     * fault handler (the outputs off, the record, the reset); the crystal
+     * back after it */
+    th *h = boot();
+    twin_mcu *m = h->m;
+    stay_in_bootloader(h);
+    assert_true(m->rcc.cr & (1u << 19)); /* CSSON: the bootloader's clock set-up too */
+    unsigned sw = m->resets[TWIN_RESET_SOFTWARE];
+    twin_rcc_hse_fail(m);
+    /* a transient: the crystal runs again once the NMI is taken */
+    for (int i = 0; i < 1000 && (twin_reg(h->t, UC_ARM_REG_IPSR) & 0x1FFu) != TWIN_EXC_NMI; i++) {
+        assert_true(th_run(h, 0.000001));
+    }
+    assert_int_equal(twin_reg(h->t, UC_ARM_REG_IPSR) & 0x1FFu, TWIN_EXC_NMI);
+    m->faults.hse_dead = false;
+    for (int i = 0; i < 100 && m->resets[TWIN_RESET_SOFTWARE] == sw; i++) {
+        assert_true(th_run(h, 0.0005));
+    }
+    assert_int_equal(m->resets[TWIN_RESET_SOFTWARE], sw + 1);
+    assert_int_equal(m->tim1.bdtr & (1u << 15), 0u);
+    th_drain(h);
+    assert_true(heartbeat_from(h, 1, 1, 0.1));
+    printf("  in the bootloader, the crystal's failure: its NMI entry, the reset, its Heartbeat again\n");
+    done(h);
+}
+
 const struct CMUnitTest twin_feeder_faults[] = {
-    cmocka_unit_test(test_watchdog),
-    cmocka_unit_test(test_bus_off),
-    cmocka_unit_test(test_clock_fallbacks),
-    cmocka_unit_test(test_crystal_failure),
+    cmocka_unit_test(test_watchdog),        cmocka_unit_test(test_bus_off),    cmocka_unit_test(test_clock_fallbacks),
+    cmocka_unit_test(test_crystal_failure), cmocka_unit_test(test_cpu_faults),
 };
 const size_t twin_feeder_faults_count = sizeof twin_feeder_faults / sizeof twin_feeder_faults[0];
