@@ -26,7 +26,7 @@
  *   DBGMCU   IDCODE (DEV_ID 0x413, REV_ID 0x1007: revision 1), CR,
  *            APB1_FZ, APB2_FZ (stored: nothing halts the core)
  * The exception mechanics (stacking, EXC_RETURN, tail-chaining) are the
- * engine's (twin.c); the priorities, the active and pending state are
+ * engine's (twin_exc.c); the priorities, the active and pending state are
  * here. */
 #include <string.h>
 

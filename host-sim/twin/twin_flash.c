@@ -26,7 +26,7 @@
  * a lock byte (0x1FFF7A00 + block) programmed to 0x00 locks its block.
  *
  * While BSY is set every fetch from flash stalls (3.6): the engine holds
- * the CPU until BSY clears when it runs from flash (twin.c).
+ * the CPU until BSY clears when it runs from flash (twin_hooks.c).
  *
  * Injected faults: erasing a chosen sector ends in WRPERR with nothing
  * erased (as if write-protected); a chosen word does not take its new
