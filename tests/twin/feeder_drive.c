@@ -1,4 +1,8 @@
-/* feeder_drive.c - the shipped image booted and driven: the boot through the bootloader, the sine in the compare registers, the Status against host-sim, a refused command, stop; a run from the booted board's snapshot the same run twice; the over-current trip through the ADC and the break latch. */
+/* feeder_drive.c - the shipped image booted and driven: the boot through
+ * the bootloader, the sine in the compare registers, the Status against
+ * host-sim, a refused command, stop; a run from the booted board's
+ * snapshot the same run twice; the over-current trip through the ADC and
+ * the break latch. */
 #include "tests/twin/twin_feeder.h"
 
 #include <math.h>

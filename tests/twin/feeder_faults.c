@@ -1,4 +1,9 @@
-/* feeder_faults.c - the faults only a twin can give: the tick stopped and the watchdog starved (IWDG resets), bus-off and its recovery, a crystal that never starts and a PLL that never locks, the crystal failing while the drive runs. */
+/* feeder_faults.c - the faults only a twin can give: the tick stopped and
+ * the watchdog starved (IWDG resets), bus-off and its recovery, a crystal
+ * that never starts and a PLL that never locks, the crystal failing while
+ * the drive runs; the CPU's faults (a broken instruction, a bus error, a
+ * fetch from an execute-never region) through each fault entry of the
+ * application and of the bootloader. */
 #include "tests/twin/twin_feeder.h"
 
 #include <math.h>

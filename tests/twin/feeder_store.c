@@ -1,4 +1,8 @@
-/* feeder_store.c - what the board keeps in its flash, through its flash driver: the configuration over a reset and a power cycle (and a refused save), a coefficient set, a firmware update into slot B under the stretched watchdog, confirmed and rolled back, updates that meet flash errors, an update through the bootloader. */
+/* feeder_store.c - what the board keeps in its flash, through its flash
+ * driver: the configuration over a reset and a power cycle (and a refused
+ * save), a coefficient set, a firmware update into slot B under the
+ * stretched watchdog, confirmed and rolled back, updates that meet flash
+ * errors, an update through the bootloader. */
 #include "tests/twin/twin_feeder.h"
 
 #include <math.h>
