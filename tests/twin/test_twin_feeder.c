@@ -29,7 +29,15 @@
  *   - bus-off (every frame the node sends destroyed) recovered by itself
  *     (ABOM) and counted;
  *   - a crystal that never starts, a PLL that never locks; a flash erase
- *     error and stuck cells during a save and an update.
+ *     error and stuck cells during a save and an update;
+ *   - the same scenario twice from the booted board's snapshot: the same
+ *     run to the cycle (every scenario that starts from a booted board
+ *     restores that snapshot instead of booting again);
+ *   - the CPU's faults at the main loop's instruction, in the application
+ *     and in the bootloader: an undefined instruction, a BKPT, an SVC, a
+ *     load from a reserved address, a branch into the peripheral space;
+ *     each through its fault entry to the record, the reset and, in the
+ *     application, Diag's cause, exception and PC.
  * At the end the executed flash of every run is written for the coverage
  * report (TWIN_COVERAGE, default build/host/tests/twin/coverage.txt).
  * The scenarios are in feeder_drive.c, feeder_store.c and feeder_faults.c
