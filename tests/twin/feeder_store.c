@@ -228,7 +228,10 @@ static void test_bootloader_update(void **state)
     assert_int_equal(info.p.slot.flags & PROTO_SLOT_STATE_MASK, HAL_IMAGE_PENDING);
     proto_msg boot_cmd = {.cmd = PROTO_BOOT_COMMAND, .u.action = 4};
     assert_int_equal(th_command(h, &boot_cmd, 0.5), 0);
-    assert_true(app_started(h, 1.0));
+    /* the bootloader's JUMP reset starts the slot at once: the next
+     * Heartbeat is the new application's */
+    th_drain(h);
+    assert_true(heartbeat_from(h, 1, 0, 1.0));
     assert_int_equal(m->core.vtor, 0x08040200u);
     assert_true(th_info(h, PROTO_INFO_VERSION_A, &info));
     assert_memory_equal(info.p.text, "1.0.1", 5);
