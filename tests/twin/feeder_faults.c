@@ -160,6 +160,30 @@ static void test_crystal_failure(void **state)
 
 /* ---- the CPU's faults: the fault entries of the shipped image ---- */
 
+/* The main loop's instruction (Thread mode, interrupts not masked: the
+ * tick goes on), after running the board on until it is there; in slot A,
+ * or in the bootloader's sector. */
+static bool in_main_loop(th *h)
+{
+    return (twin_reg(h->t, UC_ARM_REG_IPSR) & 0x1FFu) == 0 && twin_reg(h->t, UC_ARM_REG_PRIMASK) == 0 &&
+           twin_reg(h->t, UC_ARM_REG_BASEPRI) == 0;
+}
+
+static uint32_t main_loop_at(th *h, bool in_boot)
+{
+    for (int i = 0; i < 10000 && !in_main_loop(h); i++) {
+        assert_true(th_run(h, 0.000005));
+    }
+    assert_true(in_main_loop(h));
+    uint32_t at = twin_reg(h->t, UC_ARM_REG_PC) & ~1u;
+    if (in_boot) {
+        assert_true(at >= 0x08000000u && at < 0x08004000u); /* the bootloader's sector */
+    } else {
+        assert_true(at >= 0x08020000u && at < 0x08040000u); /* slot A */
+    }
+    return at;
+}
+
 /* A broken program at the main loop's present instruction (its bytes
  * patched, past the flash interface): the CPU's fault, the board's entry
  * for it (fault.c: MOE off, the record, the reset), then the bytes put
@@ -192,17 +216,7 @@ static void cpu_fault_case(const cpu_fault *c, bool in_boot)
         stay_in_bootloader(h);
     }
     twin_set_chip_faults(h->t, c->chip_faults);
-    /* at an instruction of Thread mode (the main loop), not in a handler */
-    for (int i = 0; i < 1000 && (twin_reg(h->t, UC_ARM_REG_IPSR) & 0x1FFu) != 0; i++) {
-        assert_true(th_run(h, 0.000005));
-    }
-    assert_int_equal(twin_reg(h->t, UC_ARM_REG_IPSR) & 0x1FFu, 0u);
-    uint32_t at = twin_reg(h->t, UC_ARM_REG_PC) & ~1u;
-    if (in_boot) {
-        assert_true(at >= 0x08000000u && at < 0x08004000u); /* the bootloader's sector */
-    } else {
-        assert_true(at >= 0x08020000u && at < 0x08040000u); /* slot A */
-    }
+    uint32_t at = main_loop_at(h, in_boot);
     uint8_t was[8];
     memcpy(was, m->flash + (at - TWIN_FLASH_BASE), c->len);
     assert_int_equal(twin_patch_code(h->t, at, c->code, c->len), 0);
@@ -293,8 +307,139 @@ static void test_cpu_faults(void **state)
     done(h);
 }
 
+/* Runs until the IWDG has reset the board (within s). */
+static void until_iwdg_reset(th *h, double s)
+{
+    unsigned n = h->m->resets[TWIN_RESET_IWDG];
+    twin_time end = twin_now(h->t) + (twin_time)(s * (double)TWIN_TU_HZ);
+    while (h->m->resets[TWIN_RESET_IWDG] == n && twin_now(h->t) < end) {
+        assert_true(th_run(h, 0.0005));
+    }
+    assert_int_equal(h->m->resets[TWIN_RESET_IWDG], n + 1);
+}
+
+/* ---- the main loop hangs while the drive runs ---- */
+
+static void test_main_loop_hang(void **state)
+{
+    (void)state;
+    th *h = boot();
+    twin_mcu *m = h->m;
+    twin_rcc_set_lsi(m, 47000); /* the fastest LSI: the watchdog's 1.5 s exactly */
+    assert_int_equal(set_param(h, CFG_CMD_TIMEOUT_MS, 0), 0);
+    set_drive(h, 1500, 25000);
+    assert_int_equal(enable(h, 1, false), 0);
+    assert_true(th_run(h, 0.2));
+    assert_true(m->tim1.bdtr & (1u << 15));
+    /* b . at the main loop's instruction: it spins there for good, the
+     * tick goes on */
+    uint32_t at = main_loop_at(h, false);
+    static const uint8_t spin[2] = {0xFE, 0xE7};
+    uint8_t was[2];
+    memcpy(was, m->flash + (at - TWIN_FLASH_BASE), 2);
+    assert_int_equal(twin_patch_code(h->t, at, spin, 2), 0);
+    twin_time t0 = twin_now(h->t);
+    while ((m->tim1.bdtr & (1u << 15)) && twin_now(h->t) - t0 < 2u * 1000u * TWIN_TU_PER_MS) {
+        assert_true(th_run(h, 0.002));
+    }
+    double off_s = (double)(twin_now(h->t) - t0) / (double)TWIN_TU_HZ;
+    /* the tick's bound (APP_MAIN_LOOP_MAX_MS, 750 ms) cuts the outputs,
+     * both bridges at once, before the watchdog (1.5 s) resets */
+    assert_int_equal(m->tim1.bdtr & (1u << 15), 0u);
+    assert_int_equal(m->tim8.bdtr & (1u << 15), 0u);
+    assert_int_equal(m->resets[TWIN_RESET_IWDG], 0u);
+    until_iwdg_reset(h, 1.5);
+    double reset_s = (double)(twin_now(h->t) - t0) / (double)TWIN_TU_HZ;
+    assert_int_equal(twin_patch_code(h->t, at, was, 2), 0);
+    printf("  the main loop stuck at 0x%08X: the outputs off after %.3f s (the tick's 0.750 s bound), the IWDG reset "
+           "after %.3f s\n",
+           at, off_s, reset_s);
+    assert_true(off_s >= 0.75 && off_s < 0.80);
+    assert_true(app_started(h, 1.0));
+    proto_diag d;
+    assert_true(th_diag(h, PROTO_DIAG_RESET, &d));
+    assert_int_equal(d.p.reset.cause, HAL_RESET_WATCHDOG);
+    done(h);
+}
+
+/* ---- a failed FW_ASSERT on the board ---- */
+
+/* A call of the board's fw_assert_failed at the main loop's instruction
+ * (a broken precondition: no input reaches it): the outputs off, the
+ * record, the wait for the watchdog's reset; the record in Diag after. */
+/* BL target at `at` (T1, ARMv7-M A7.7.18), into out[4]. */
+static void encode_bl(uint32_t at, uint32_t target, uint8_t out[4])
+{
+    int32_t off = (int32_t)(target - (at + 4u));
+    uint32_t imm = (uint32_t)off >> 1;
+    uint32_t sgn = off < 0 ? 1u : 0u, i1 = (imm >> 22) & 1u, i2 = (imm >> 21) & 1u;
+    uint32_t j1 = (~(i1 ^ sgn)) & 1u, j2 = (~(i2 ^ sgn)) & 1u;
+    uint16_t hw1 = (uint16_t)(0xF000u | (sgn << 10) | ((imm >> 11) & 0x3FFu));
+    uint16_t hw2 = (uint16_t)(0xD000u | (j1 << 13) | (j2 << 11) | (imm & 0x7FFu));
+    out[0] = (uint8_t)hw1;
+    out[1] = (uint8_t)(hw1 >> 8);
+    out[2] = (uint8_t)hw2;
+    out[3] = (uint8_t)(hw2 >> 8);
+}
+
+static void test_assert_failed(void **state)
+{
+    (void)state;
+    static const char *const elf[2] = {"build/stm32f405-feeder/feeder.elf", "build/stm32f405-feeder/boot.elf"};
+    for (int in_boot = 0; in_boot < 2; in_boot++) {
+        uint32_t fn = elf_function(elf[in_boot], "fw_assert_failed");
+        assert_true(fn != 0);
+        th *h = boot();
+        twin_mcu *m = h->m;
+        twin_rcc_set_lsi(m, 47000);
+        if (in_boot) {
+            stay_in_bootloader(h);
+        }
+        assert_true(th_run(h, 0.1)); /* a kick on the fastest LSI's count */
+        uint32_t at = main_loop_at(h, in_boot != 0);
+        uint8_t bl[4], was[4];
+        encode_bl(at, fn, bl);
+        memcpy(was, m->flash + (at - TWIN_FLASH_BASE), 4);
+        assert_int_equal(twin_patch_code(h->t, at, bl, 4), 0);
+        assert_true(th_run(h, 0.001));
+        assert_int_equal(m->tim1.bdtr & (1u << 15), 0u);
+        unsigned resets = m->resets[TWIN_RESET_IWDG] + m->resets[TWIN_RESET_SOFTWARE];
+        twin_time t0 = twin_now(h->t);
+        /* the application's watchdog (1.5 s) or the bootloader's (5 s), or
+         * the record's own wait's end, a software reset */
+        while (m->resets[TWIN_RESET_IWDG] + m->resets[TWIN_RESET_SOFTWARE] == resets &&
+               twin_now(h->t) - t0 < 6u * 1000u * TWIN_TU_PER_MS) {
+            assert_true(th_run(h, 0.0005));
+        }
+        double after = (double)(twin_now(h->t) - t0) / (double)TWIN_TU_HZ;
+        assert_int_equal(m->resets[TWIN_RESET_IWDG] + m->resets[TWIN_RESET_SOFTWARE], resets + 1);
+        assert_int_equal(twin_patch_code(h->t, at, was, 4), 0);
+        if (in_boot) {
+            th_drain(h);
+            assert_true(heartbeat_from(h, 1, 1, 0.1));
+            printf("  in the bootloader, fw_assert_failed (0x%08X) called at 0x%08X: the outputs off, the record, "
+                   "the %s reset after %.3f s, its Heartbeat again\n",
+                   fn, at, m->resets[TWIN_RESET_IWDG] ? "watchdog's" : "software", after);
+            done(h);
+            continue;
+        }
+        assert_int_equal(m->resets[TWIN_RESET_IWDG], 1u);
+        assert_true(app_started(h, 1.0));
+        proto_diag d;
+        assert_true(th_diag(h, PROTO_DIAG_RESET, &d));
+        printf("  fw_assert_failed (0x%08X) called at 0x%08X: the watchdog's reset after %.3f s; reset cause %u, "
+               "exception %u, site 0x%08X\n",
+               fn, at, after, d.p.reset.cause, d.p.reset.exception, d.p.reset.pc);
+        assert_int_equal(d.p.reset.cause, HAL_RESET_HARD_FAULT);
+        assert_int_equal(d.p.reset.exception, 1); /* STM32F4_EXC_ASSERT */
+        assert_int_equal(d.p.reset.pc & ~1u, at + 4u);
+        done(h);
+    }
+}
+
 const struct CMUnitTest twin_feeder_faults[] = {
     cmocka_unit_test(test_watchdog),        cmocka_unit_test(test_bus_off),    cmocka_unit_test(test_clock_fallbacks),
-    cmocka_unit_test(test_crystal_failure), cmocka_unit_test(test_cpu_faults),
+    cmocka_unit_test(test_crystal_failure), cmocka_unit_test(test_cpu_faults), cmocka_unit_test(test_main_loop_hang),
+    cmocka_unit_test(test_assert_failed),
 };
 const size_t twin_feeder_faults_count = sizeof twin_feeder_faults / sizeof twin_feeder_faults[0];

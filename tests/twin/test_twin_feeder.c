@@ -37,7 +37,11 @@
  *     and in the bootloader: an undefined instruction, a BKPT, an SVC, a
  *     load from a reserved address, a branch into the peripheral space;
  *     each through its fault entry to the record, the reset and, in the
- *     application, Diag's cause, exception and PC.
+ *     application, Diag's cause, exception and PC;
+ *   - the main loop stuck while the drive runs: the tick's 750 ms bound
+ *     cuts the outputs, the watchdog resets at 1.5 s;
+ *   - a failed FW_ASSERT (fw_assert_failed called), in the application and
+ *     in the bootloader: the outputs off, the record, the watchdog's reset.
  * At the end the executed flash of every run is written for the coverage
  * report (TWIN_COVERAGE, default build/host/tests/twin/coverage.txt).
  * The scenarios are in feeder_drive.c, feeder_store.c and feeder_faults.c

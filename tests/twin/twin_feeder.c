@@ -1,8 +1,10 @@
 /* twin_feeder.c - test_twin_feeder's fixture (see twin_feeder.h). */
 #include "tests/twin/twin_feeder.h"
 
+#include <elf.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 static uint8_t coverage[TWIN_FLASH_SIZE / 16];
 
@@ -155,4 +157,39 @@ void feeder_finish(void)
         }
     }
     fclose(f);
+}
+
+uint32_t elf_function(const char *path, const char *prefix)
+{
+    uint32_t len;
+    const uint8_t *f = read_file(path, &len);
+    Elf32_Ehdr eh;
+    if (len < sizeof eh) {
+        return 0;
+    }
+    memcpy(&eh, f, sizeof eh);
+    for (unsigned i = 0; i < eh.e_shnum; i++) {
+        Elf32_Shdr sh, strh;
+        if (eh.e_shoff + (i + 1u) * sizeof sh > len) {
+            return 0;
+        }
+        memcpy(&sh, f + eh.e_shoff + i * sizeof sh, sizeof sh);
+        if (sh.sh_type != SHT_SYMTAB || sh.sh_link >= eh.e_shnum) {
+            continue;
+        }
+        memcpy(&strh, f + eh.e_shoff + sh.sh_link * sizeof strh, sizeof strh);
+        for (uint32_t o = 0; o + sizeof(Elf32_Sym) <= sh.sh_size && sh.sh_offset + o + sizeof(Elf32_Sym) <= len;
+             o += sizeof(Elf32_Sym)) {
+            Elf32_Sym sym;
+            memcpy(&sym, f + sh.sh_offset + o, sizeof sym);
+            if (ELF32_ST_TYPE(sym.st_info) != STT_FUNC || strh.sh_offset + sym.st_name >= len) {
+                continue;
+            }
+            const char *name = (const char *)f + strh.sh_offset + sym.st_name;
+            if (strncmp(name, prefix, strlen(prefix)) == 0) {
+                return sym.st_value & ~1u;
+            }
+        }
+    }
+    return 0;
 }

@@ -43,6 +43,9 @@ bool app_started(th *h, double within);
 /* A file's bytes (a static buffer of the flash's size). */
 uint8_t *read_file(const char *path, uint32_t *len);
 bool slot(th *h, unsigned page, proto_info *info);
+/* The address of the first function of an ELF file whose name starts
+ * with prefix (the symbol table's STT_FUNC), Thumb bit clear; 0 if none. */
+uint32_t elf_function(const char *path, const char *prefix);
 
 /* The groups (feeder_<group>.c). */
 extern const struct CMUnitTest twin_feeder_drive[];
