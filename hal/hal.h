@@ -26,6 +26,7 @@
 #include "hal/hal_can.h"
 #include "hal/hal_cset_nvm.h"
 #include "hal/hal_image.h"
+#include "hal/hal_io.h"
 #include "hal/hal_nvm.h"
 #include "hal/hal_pwm.h"
 #include "hal/hal_tick.h"

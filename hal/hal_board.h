@@ -13,6 +13,15 @@ void hal_board_init(void);
 /* A short name of the board ("stm32f405-feeder", "host-sim", ...). Any. */
 const char *hal_board_name(void);
 
+/* The MCU's unique id, 96 bits (HAL_UID_BYTES): on the STM32F4 the
+ * factory-programmed UID (RM0090 39.1: the words at 0x1FFF7A10, 0x14,
+ * 0x18, each little-endian, in that order); where there is no such chip a
+ * fixed value per instance (host-sim: per simulated node; QEMU: the one
+ * its launcher gives, boards/qemu-netduinoplus2/README.md). The same on
+ * every call and across resets. INIT or BACKGROUND. */
+enum { HAL_UID_BYTES = 12 };
+void hal_board_uid(uint8_t uid[HAL_UID_BYTES]);
+
 /* Masks the interrupts that may call into the firmware (TICK, ISR) and
  * returns the previous mask for hal_irq_restore(). BACKGROUND, for a few
  * instructions only (it delays the tick). Nests. */

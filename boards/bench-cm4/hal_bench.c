@@ -72,6 +72,41 @@ uint32_t hal_fault_exception(void)
 {
     return HAL_FAULT_NONE;
 }
+/* The machine's I/O: nothing wired (the bench counts the tick's
+ * instructions; the I/O runs in the main loop). */
+uint32_t hal_io_inputs(void)
+{
+    return 0;
+}
+bool hal_io_edge_take(hal_io_edge *e)
+{
+    (void)e;
+    return false;
+}
+uint32_t hal_io_edges_lost(void)
+{
+    return 0;
+}
+void hal_io_set_outputs(uint32_t mask, uint32_t levels)
+{
+    (void)mask;
+    (void)levels;
+}
+uint32_t hal_io_outputs(void)
+{
+    return 0;
+}
+void hal_io_get_info(hal_io_info *info)
+{
+    *info = (hal_io_info){.resolution_us = 1, .queue = HAL_IO_EDGE_QUEUE_MIN};
+}
+void hal_board_uid(uint8_t uid[HAL_UID_BYTES])
+{
+    for (unsigned i = 0; i < HAL_UID_BYTES; i++) {
+        uid[i] = 0;
+    }
+}
+
 uint32_t hal_clock_source(void)
 {
     return HAL_CLOCK_FIXED;

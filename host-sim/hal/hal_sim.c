@@ -10,6 +10,8 @@
 
 sim_hw g_hw;
 
+_Static_assert((int)SIM_IO_QUEUE >= (int)HAL_IO_EDGE_QUEUE_MIN, "hal_io.h: every board's edge queue holds 32");
+
 void sim_hw_reset(bool keep_nvm)
 {
     static uint8_t nvm[HAL_NVM_SLOTS][SIM_NVM_SLOT_BYTES];
@@ -17,6 +19,9 @@ void sim_hw_reset(bool keep_nvm)
     static uint8_t image[HAL_IMAGE_SLOTS][SIM_IMAGE_SLOT_BYTES];
     int running = g_hw.image_running;
     unsigned resets = g_hw.image_resets;
+    uint32_t io_in = g_hw.io_in;
+    uint8_t uid[HAL_UID_BYTES];
+    memcpy(uid, g_hw.uid, sizeof uid);
     if (keep_nvm) {
         memcpy(nvm, g_hw.nvm, sizeof nvm);
         memcpy(cset, g_hw.cset, sizeof cset);
@@ -29,6 +34,8 @@ void sim_hw_reset(bool keep_nvm)
         memcpy(g_hw.image, image, sizeof image);
         g_hw.image_running = running; /* a reset keeps the boot's choice (sim_image_boot) */
         g_hw.image_resets = resets;
+        g_hw.io_in = io_in; /* the world outside stays as it is */
+        memcpy(g_hw.uid, uid, sizeof uid);
     } else {
         memset(g_hw.nvm, 0xFF, sizeof g_hw.nvm);
         memset(g_hw.cset, 0xFF, sizeof g_hw.cset);
@@ -64,6 +71,11 @@ void hal_board_init(void)
 const char *hal_board_name(void)
 {
     return "host-sim";
+}
+
+void hal_board_uid(uint8_t uid[HAL_UID_BYTES])
+{
+    memcpy(uid, g_hw.uid, HAL_UID_BYTES);
 }
 
 uint32_t hal_irq_save(void)
@@ -312,6 +324,71 @@ int hal_watchdog_start(uint32_t timeout_ms)
 void hal_watchdog_kick(void)
 {
     g_hw.wd_kick_tick = g_hw.ticks;
+}
+
+/* ---- digital I/O ---- */
+void sim_io_input(unsigned input, bool level, uint32_t t_us)
+{
+    uint32_t bit = 1u << input;
+    if (input >= HAL_IO_INPUTS || ((g_hw.io_in & bit) != 0) == level) {
+        return;
+    }
+    g_hw.io_in ^= bit;
+    if (g_hw.io_count == SIM_IO_QUEUE) {
+        g_hw.io_lost++;
+        g_hw.io_lost_pending = true;
+        return;
+    }
+    g_hw.io_q[(g_hw.io_head + g_hw.io_count) % SIM_IO_QUEUE] = (hal_io_edge){
+        .t_us = t_us, .input = (uint8_t)input, .level = level, .flags = g_hw.io_lost_pending ? HAL_IO_EDGE_LOST : 0u};
+    g_hw.io_lost_pending = false;
+    g_hw.io_count++;
+}
+
+uint32_t hal_io_inputs(void)
+{
+    return g_hw.io_in;
+}
+
+bool hal_io_edge_take(hal_io_edge *e)
+{
+    if (g_hw.io_count == 0) {
+        return false;
+    }
+    *e = g_hw.io_q[g_hw.io_head];
+    g_hw.io_head = (g_hw.io_head + 1) % SIM_IO_QUEUE;
+    g_hw.io_count--;
+    return true;
+}
+
+uint32_t hal_io_edges_lost(void)
+{
+    return g_hw.io_lost;
+}
+
+void hal_io_set_outputs(uint32_t mask, uint32_t levels)
+{
+    mask &= HAL_IO_OUTPUTS_MASK;
+    uint32_t v = (g_hw.io_out & ~mask) | (levels & mask);
+    if (v != g_hw.io_out) {
+        g_hw.io_out_changes++;
+    }
+    g_hw.io_out = v;
+}
+
+uint32_t hal_io_outputs(void)
+{
+    return g_hw.io_out;
+}
+
+void hal_io_get_info(hal_io_info *info)
+{
+    /* the track's crossing times are exact; t_us rounds them down */
+    *info = (hal_io_info){.inputs = HAL_IO_INPUTS_MASK,
+                          .outputs = HAL_IO_OUTPUTS_MASK,
+                          .resolution_us = 1,
+                          .latency_us = 1,
+                          .queue = SIM_IO_QUEUE};
 }
 
 /* ---- CAN ---- */

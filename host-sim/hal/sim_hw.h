@@ -18,6 +18,7 @@ enum {
      * sectors, at nominal addresses (nothing runs from them: an image for
      * host-sim is linked for these only in name) */
     SIM_IMAGE_SLOT_BYTES = 131072,
+    SIM_IO_QUEUE = 64, /* the digital inputs' edge queue (hal_io.h) */
 };
 #define SIM_IMAGE_ADDR_A 0x10000000u
 #define SIM_IMAGE_ADDR_B 0x10020000u
@@ -84,6 +85,20 @@ typedef struct {
     bool main_stuck; /* injection: sim.c does not call app_poll */
     uint32_t tick_overruns;
     uint32_t clock_source; /* HAL_CLOCK_* (HAL_CLOCK_FIXED) */
+    /* digital I/O (hal_io.h): the inputs' levels as the world drives them
+     * (sim_io_input: the track's gates, the scenario's inputs), their raw
+     * edges queued as the board's EXTI would, edges dropped at a full
+     * queue, the outputs; a chip reset keeps the inputs (the world) and
+     * turns the outputs off */
+    uint32_t io_in;
+    hal_io_edge io_q[SIM_IO_QUEUE];
+    unsigned io_head, io_count;
+    uint32_t io_lost;
+    bool io_lost_pending; /* the next edge queued carries HAL_IO_EDGE_LOST */
+    uint32_t io_out;
+    unsigned io_out_changes; /* writes that changed an output */
+    /* hal_board_uid: this instance's, set by sim.c (kept across resets) */
+    uint8_t uid[HAL_UID_BYTES];
 } sim_hw;
 
 extern sim_hw g_hw;
@@ -101,6 +116,10 @@ bool sim_hw_spend(void);
  * to it), or -1 (the bootloader would stay: host-sim has none, the
  * firmware then runs as not started from a slot). stay: the request. */
 int sim_image_boot(bool stay);
+
+/* An input's level from t_us on (hal_time_us clock): queues a raw edge
+ * if it changed (dropped and counted if the queue is full). */
+void sim_io_input(unsigned input, bool level, uint32_t t_us);
 
 /* CAN frames between the transports and the firmware. */
 bool sim_can_inject(const hal_can_frame *f); /* as received from the bus (filtered) */
