@@ -143,6 +143,13 @@ static void bus_frame(const hal_can_frame *f)
     rxq_head = h + 1u;
 }
 
+/* The application's stand-in inputs (hal_io.c); the bootloader has none,
+ * and takes !Ixx as nothing. */
+__attribute__((weak)) void qemu_io_set_inputs(uint32_t levels)
+{
+    (void)levels;
+}
+
 static void rx_byte(uint8_t b)
 {
     if (host_lost != host_lost_seen) {
@@ -162,6 +169,9 @@ static void rx_byte(uint8_t b)
     }
     if (o.stop_tick && !qemu_tick_stop()) {
         o.reply[0] = '\a'; /* BEL: not on this tick source */
+    }
+    if (o.set_inputs) {
+        qemu_io_set_inputs(o.inputs);
     }
     for (unsigned i = 0; i < o.reply_len; i++) { /* room checked by the caller */
         rpl[rpl_head++ & (RPL_BYTES - 1)] = (uint8_t)o.reply[i];

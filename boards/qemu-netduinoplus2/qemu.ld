@@ -7,7 +7,7 @@
  * flash configuration sectors stay empty (the slots are RAM, hal_nvm.c). */
 
 STACK_SIZE = 4K;     /* main loop + the tick + the USART interrupt, with margin */
-NOINIT_SIZE = 2176;  /* the fault record (36 bytes) and the RAM slots (4 + 2 x 1 KiB) */
+NOINIT_SIZE = 2176;  /* the fault record (36 bytes), the RAM slots (4 + 2 x 1 KiB), the uid block (8) */
 IMAGE_HEADER_BYTES = 512;
 
 INCLUDE stm32f405xg-memory.ld

@@ -117,6 +117,26 @@ void qemu_watchdog_count(void);            /* the watchdog's clock interrupt */
  * done, if the watchdog's clock is the tick itself (SysTick fall-back). */
 bool qemu_tick_stop(void);
 
+/* hal_io.c: the digital inputs' stand-in (QEMU has no GPIO model): the
+ * SLCAN debug command !Ixx sets their levels (bit n: input n of hal_io.h);
+ * each change is an edge, timed on TIM5 when the command is handled.
+ * Called from the USART interrupt only (the edge queue's one producer). */
+void qemu_io_set_inputs(uint32_t levels);
+/* The outputs (hal_io_set_outputs), for a debugger or the monitor. */
+extern volatile uint32_t qemu_io_outputs;
+
+/* hal_board_uid: "QEMU", four zero bytes, then the instance number
+ * (big-endian) from this block in .noinit, which the launcher writes
+ * before the CPU starts (QEMU's generic loader: -device
+ * loader,addr=ADDR,data=0x44495551,data-len=4 and ADDR + 4 the instance,
+ * ADDR the symbol's address, arm-none-eabi-nm); instance 0 without it. */
+#define QEMU_UID_MAGIC 0x44495551u /* "QUID" */
+typedef struct {
+    uint32_t magic;
+    uint32_t instance;
+} qemu_uid_block;
+extern volatile qemu_uid_block qemu_uid;
+
 /* hal_nvm.c: the RAM slots' power-on state. */
 void qemu_nvm_init(void);
 void qemu_cset_init(void); /* the coefficient-set RAM slots (hal_cset_nvm.c) */

@@ -117,6 +117,7 @@ static void run_line(slcan_dev *d, const char *l, unsigned n, slcan_dev_out *o)
 {
     o->has_frame = false;
     o->stop_tick = false;
+    o->set_inputs = false;
     reply1(o, BEL);
     switch (l[0]) {
     case 'S':
@@ -153,12 +154,18 @@ static void run_line(slcan_dev *d, const char *l, unsigned n, slcan_dev_out *o)
             reply_text(o, "NQEMU");
         }
         break;
-    case '!':
+    case '!': {
+        uint32_t v;
         if (n == 2 && l[1] == 'T') {
             o->stop_tick = true;
             reply1(o, CR);
+        } else if (n == 4 && l[1] == 'I' && hexn(&l[2], 2, &v) && v <= 0x1Fu) {
+            o->set_inputs = true;
+            o->inputs = (uint8_t)v;
+            reply1(o, CR);
         }
         break;
+    }
     case 'F':
         if (n == 1 && d->mode != SLCAN_DEV_CLOSED) {
             char t[4] = {'F', HEX[d->flags >> 4], HEX[d->flags & 15u], '\0'};

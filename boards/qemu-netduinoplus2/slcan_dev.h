@@ -21,6 +21,10 @@
  *                       the board masks its control tick's interrupt, and
  *                       its watchdog resets it (outputs off). BEL if the
  *                       board can not (hal_can.c decides the reply)
+ *   !Ixx                CR, and out->set_inputs with out->inputs = xx (hex,
+ *                       0..1F): another debug command, the stand-in for the
+ *                       digital inputs QEMU does not model (hal_io.c: bit n
+ *                       is input n of hal_io.h); BEL for xx above 1F
  *   tiiildd.. / riiil   z CR, the frame goes on the bus, if open; else BEL
  *   Tiiiiiiiildd.. / R  Z CR, likewise (never passes the node's filters)
  *   anything malformed  BEL
@@ -71,6 +75,8 @@ typedef struct {
     uint8_t reply_len; /* 1..SLCAN_DEV_MAX_REPLY */
     bool has_frame;    /* a frame the host put on the bus */
     bool stop_tick;    /* !T: the host asks to stop the tick (debug) */
+    bool set_inputs;   /* !Ixx: the digital inputs' stand-in levels (debug) */
+    uint8_t inputs;    /* their levels, bit n: input n */
     char reply[SLCAN_DEV_MAX_REPLY];
     hal_can_frame frame;
 } slcan_dev_out;

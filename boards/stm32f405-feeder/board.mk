@@ -12,8 +12,8 @@
 
 F405 := stm32f405-feeder
 F405_FAMILY_SRC := startup.c fault.c reset_cause.c core.c clock.c poll.c flash.c nvm.c cset_nvm.c iwdg.c \
-                   watchdog.c timebase.c gpio.c libc_mem.c image_header.c
-F405_SRC := hal_board.c pins.c tick/hal_tick.c tick/hal_adc.c hal_can.c tick/bridge_pwm.c adc_inj.c bxcan.c \
+                   watchdog.c timebase.c gpio.c libc_mem.c image_header.c edge_in.c
+F405_SRC := hal_board.c pins.c io.c tick/hal_tick.c tick/hal_adc.c hal_can.c tick/bridge_pwm.c adc_inj.c bxcan.c \
             bxcan_timing.c bxcan_filter.c hal_image.c
 F405_LD := feeder.ld slots.ld
 # the bootloader: bxCAN at the configured bit rate (boot_config reads the configuration store)
@@ -24,9 +24,9 @@ F405_BOOT_SRC := pins.c hal_can.c bxcan.c bxcan_timing.c bxcan_filter.c
 F405_BOOT_LD := boot/boot.ld slots.ld
 # board id 1 (hal_image.h HAL_IMAGE_BOARD_STM32F405_FEEDER), slots A and B (slots.ld)
 F405_IMAGE := 1 0x08020000 131072 0x08040000 131072
-# the application: 48 KiB of flash, its 512-byte header block included, and 16 KiB of RAM;
+# the application: 64 KiB of flash (the team's budget), its 512-byte header block included, and 16 KiB of RAM;
 # the bootloader: its sector, and its RAM region (16 KiB less the shared block)
-F405_BUDGET := 49152 16384
+F405_BUDGET := 65536 16384
 F405_BOOT_BUDGET := 16384 16321
 # OpenOCD's stock scripts (Debian: /usr/share/openocd/scripts/); OpenOCD erases only the
 # sectors the file touches

@@ -59,6 +59,32 @@
 /* ---- CAN1 (AF9): RX PB8, TX PB9 ---- */
 #define FEEDER_AF_CAN1 9u
 
+/* ---- the machine's digital I/O (hal_io.h; README "Machine I/O") ----
+ * Inputs: 24 V inputs (IEC 61131-2 type 3) through an input stage whose
+ * 3.3 V output is high while the terminal is energized; the pin's pull-down
+ * holds an unfitted stage low. One EXTI line each (the pin numbers differ):
+ * both edges, timed on TIM2's 1 MHz count in the EXTI interrupt.
+ * Outputs: push-pull into a 24 V high-side switch (on = high), with a
+ * pull-down on the switch's input so it is off while the MCU is in reset. */
+#define FEEDER_IN_GATE1_PORT   GPIO_PORT_A /* PA0: EXTI0, the track-end part sensor */
+#define FEEDER_IN_GATE1_PIN    0u
+#define FEEDER_IN_GATE2_PORT   GPIO_PORT_A /* PA1: EXTI1, the second part sensor */
+#define FEEDER_IN_GATE2_PIN    1u
+#define FEEDER_IN_ENABLE_PORT  GPIO_PORT_C /* PC3: EXTI3, the machine's enable */
+#define FEEDER_IN_ENABLE_PIN   3u
+#define FEEDER_IN_RECIPE0_PORT GPIO_PORT_C /* PC4: EXTI4, recipe select bit 0 */
+#define FEEDER_IN_RECIPE0_PIN  4u
+#define FEEDER_IN_RECIPE1_PORT GPIO_PORT_C /* PC5: EXTI9_5, recipe select bit 1 */
+#define FEEDER_IN_RECIPE1_PIN  5u
+#define FEEDER_OUT_PORT        GPIO_PORT_C
+#define FEEDER_OUT_READY_PIN   10u /* PC10: ready (on = no fault) */
+#define FEEDER_OUT_HOPPER_PIN  11u /* PC11: the hopper */
+/* An edge's time: TIM2's count (1 us) read at the EXTI interrupt's entry;
+ * late by the entry (12 cycles) plus, at worst, one control tick that
+ * preempts it (850 cycles, 5.1 us at 168 MHz) and the other input lines'
+ * handling: 10 us stated (hal_io_info latency_us). */
+#define FEEDER_IO_LATENCY_US   10u
+
 /* ---- the tick's share of the CPU ----
  * The control tick (the ADC interrupt with its entry and return) takes
  * about 780 cycles, 850 at worst, in the register-level twin's count at
@@ -71,6 +97,7 @@
 
 /* ---- interrupt priorities (0 most urgent; faults stay at 0) ---- */
 #define FEEDER_PRIO_TICK 1u /* ADC JEOC: the control tick */
+#define FEEDER_PRIO_IO   2u /* EXTI: the digital inputs' edges, timed before CAN's work */
 #define FEEDER_PRIO_CAN  4u
 
 #endif

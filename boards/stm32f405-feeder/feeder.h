@@ -20,6 +20,10 @@ bool feeder_break_input_active(void);
  * registers. */
 void feeder_adc_capture(const stm32f4_adc_regs *adc);
 
+/* io.c. INIT, after feeder_pins_init and the timebase: the inputs' EXTI
+ * lines and interrupts (hal_io.h). */
+void feeder_io_init(void);
+
 /* hal_can.c. INIT: the CAN device, stopped. */
 void feeder_can_init(void);
 

@@ -8,6 +8,7 @@
 #include "boards/stm32f405-feeder/feeder.h"
 #include "hal/hal_board.h"
 #include "boards/stm32f4/regs_core.h"
+#include "boards/stm32f4/regs_gpio.h"
 #include "boards/stm32f4/regs_rcc.h"
 #include "boards/stm32f4/regs_tim.h"
 #include "boards/stm32f4/timebase.h"
@@ -31,6 +32,8 @@ STM32F4_EARLY void stm32f4_board_safe_outputs(void)
 {
     reg_clr(&STM32F4_TIM1->BDTR, TIM_BDTR_MOE);
     reg_clr(&STM32F4_TIM8->BDTR, TIM_BDTR_MOE);
+    /* the machine's outputs off: not ready, no hopper (hal_io.h) */
+    reg_wr(&STM32F4_GPIO(FEEDER_OUT_PORT)->BSRR, ((1u << FEEDER_OUT_READY_PIN) | (1u << FEEDER_OUT_HOPPER_PIN)) << 16);
 }
 
 void hal_board_init(void)
@@ -57,6 +60,7 @@ void hal_board_init(void)
     (void)reg_rd(&STM32F4_RCC->APB1ENR);
 
     feeder_can_init();
+    feeder_io_init();
 }
 
 uint32_t hal_clock_source(void)

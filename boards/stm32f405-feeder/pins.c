@@ -5,6 +5,7 @@
 #include "boards/stm32f405-feeder/feeder.h"
 #include "boards/stm32f4/gpio.h"
 #include "boards/stm32f4/regs_rcc.h"
+#include "hal/hal_io.h"
 
 #define OUT(port_, pin_, af_)                                                                      \
     {                                                                                              \
@@ -63,6 +64,21 @@ static const gpio_pin can[2] = {
      .speed = GPIO_SPEED_MEDIUM},
 };
 
+/* The machine's inputs: the input stage drives them; the pull-down holds
+ * an unfitted one low. The outputs: driven low (off) before they become
+ * outputs. */
+static const gpio_pin io_in[HAL_IO_INPUTS] = {
+    {.port = FEEDER_IN_GATE1_PORT, .pin = FEEDER_IN_GATE1_PIN, .mode = GPIO_MODE_INPUT, .pull = GPIO_PULL_DOWN},
+    {.port = FEEDER_IN_GATE2_PORT, .pin = FEEDER_IN_GATE2_PIN, .mode = GPIO_MODE_INPUT, .pull = GPIO_PULL_DOWN},
+    {.port = FEEDER_IN_ENABLE_PORT, .pin = FEEDER_IN_ENABLE_PIN, .mode = GPIO_MODE_INPUT, .pull = GPIO_PULL_DOWN},
+    {.port = FEEDER_IN_RECIPE0_PORT, .pin = FEEDER_IN_RECIPE0_PIN, .mode = GPIO_MODE_INPUT, .pull = GPIO_PULL_DOWN},
+    {.port = FEEDER_IN_RECIPE1_PORT, .pin = FEEDER_IN_RECIPE1_PIN, .mode = GPIO_MODE_INPUT, .pull = GPIO_PULL_DOWN},
+};
+static const gpio_pin io_out[HAL_IO_OUTPUTS] = {
+    {.port = FEEDER_OUT_PORT, .pin = FEEDER_OUT_READY_PIN, .mode = GPIO_MODE_OUTPUT, .speed = GPIO_SPEED_LOW},
+    {.port = FEEDER_OUT_PORT, .pin = FEEDER_OUT_HOPPER_PIN, .mode = GPIO_MODE_OUTPUT, .speed = GPIO_SPEED_LOW},
+};
+
 void feeder_pins_init(void)
 {
     reg_set(&STM32F4_RCC->AHB1ENR,
@@ -89,6 +105,13 @@ void feeder_pins_init(void)
     }
     for (size_t i = 0; i < 2; i++) {
         gpio_configure(&can[i]);
+    }
+    for (size_t i = 0; i < HAL_IO_INPUTS; i++) {
+        gpio_configure(&io_in[i]);
+    }
+    for (size_t i = 0; i < HAL_IO_OUTPUTS; i++) {
+        gpio_write(io_out[i].port, io_out[i].pin, false);
+        gpio_configure(&io_out[i]);
     }
 }
 
