@@ -16,7 +16,7 @@
 
 TWIN_DIR := host-sim/twin
 TWIN_LIB_SRC := $(addprefix $(TWIN_DIR)/, twin.c twin_hooks.c twin_exc.c twin_decode.c twin_snapshot.c twin_load.c \
-                twin_mcu.c twin_rcc.c twin_flash.c twin_iwdg.c twin_gpio.c \
+                twin_mcu.c twin_rcc.c twin_flash.c twin_iwdg.c twin_gpio.c twin_exti.c \
                 twin_tim.c twin_adc.c twin_can.c twin_can_frames.c twin_can_bus.c twin_core.c twin_hex.c twin_board.c)
 TWIN_LIB_OBJ := $(TWIN_LIB_SRC:%.c=$(HOST)/obj/%.o)
 TWIN_LIB := $(HOST)/libtwin.a

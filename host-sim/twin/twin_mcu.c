@@ -81,6 +81,7 @@ void twin_mcu_reset(twin_mcu *m, twin_reset_kind kind)
     twin_flash_reset(m);
     twin_iwdg_reset(m);
     twin_gpio_reset(m);
+    twin_exti_reset(m);
     twin_tim_reset(m, &m->tim1, 1);
     twin_tim_reset(m, &m->tim8, 8);
     twin_tim_reset(m, &m->tim2, 2);
@@ -354,6 +355,8 @@ enum {
     P_GPIO,
     P_RCC,
     P_FLASH,
+    P_SYSCFG,
+    P_EXTI,
 };
 
 typedef struct {
@@ -380,6 +383,10 @@ static periph_slot map_of(uint32_t addr)
         return (periph_slot){P_TIM8, 0};
     case 0x48:
         return (periph_slot){P_ADC, 0};
+    case 0x4E:
+        return (periph_slot){P_SYSCFG, 0};
+    case 0x4F:
+        return (periph_slot){P_EXTI, 0};
     case 0x8E:
         return (periph_slot){P_RCC, 0};
     case 0x8F:
@@ -395,8 +402,8 @@ static periph_slot map_of(uint32_t addr)
 
 static const char *periph_name(uint8_t kind)
 {
-    static const char *const names[] = {"?",    "TIM2", "IWDG", "CAN1", "PWR",  "TIM1",
-                                        "TIM8", "ADC",  "GPIO", "RCC",  "FLASH"};
+    static const char *const names[] = {"?",   "TIM2", "IWDG", "CAN1",  "PWR",    "TIM1", "TIM8",
+                                        "ADC", "GPIO", "RCC",  "FLASH", "SYSCFG", "EXTI"};
     return kind < sizeof names / sizeof names[0] ? names[kind] : "?";
 }
 
@@ -417,10 +424,12 @@ bool twin_mcu_clock_on(const twin_mcu *m, uint32_t addr)
         return (r->apb2enr & 2u) && !(r->apb2rstr & 2u);
     case P_ADC:
         return (r->apb2enr & (1u << 8)) && !(r->apb2rstr & (1u << 8));
+    case P_SYSCFG:
+        return (r->apb2enr & (1u << 14)) && !(r->apb2rstr & (1u << 14));
     case P_GPIO:
         return ((r->ahb1enr >> s.arg) & 1u) && !((r->ahb1rstr >> s.arg) & 1u);
     default:
-        return true; /* RCC, FLASH, IWDG: always clocked */
+        return true; /* RCC, FLASH, IWDG, EXTI: always clocked */
     }
 }
 
@@ -475,6 +484,12 @@ uint32_t twin_mcu_read(twin_mcu *m, uint32_t addr, unsigned size)
         break;
     case P_GPIO:
         v = twin_gpio_read(m, s.arg, woff);
+        break;
+    case P_SYSCFG:
+        v = twin_syscfg_read(m, woff);
+        break;
+    case P_EXTI:
+        v = twin_exti_read(m, woff);
         break;
     case P_RCC:
         v = twin_rcc_read(m, woff);
@@ -538,6 +553,13 @@ void twin_mcu_write(twin_mcu *m, uint32_t addr, unsigned size, uint32_t v)
         break;
     case P_GPIO:
         twin_gpio_write(m, s.arg, off, v, size);
+        twin_exti_sample(m); /* an output or a mode changed a pin */
+        break;
+    case P_SYSCFG:
+        twin_syscfg_write(m, woff, v);
+        break;
+    case P_EXTI:
+        twin_exti_write(m, woff, v);
         break;
     case P_RCC:
         twin_rcc_write(m, woff, v);

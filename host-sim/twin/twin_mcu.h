@@ -166,6 +166,17 @@ typedef struct {
     int lock_seq;
 } twin_gpio;
 
+/* ---- EXTI lines 0-15 and SYSCFG's port selection (RM0090 12.3, 9.2) ---- */
+typedef struct {
+    uint32_t imr, emr, rtsr, ftsr, swier, pr;
+    uint32_t last;  /* the watched lines' levels at the last sample */
+    unsigned edges; /* edges that set a pending bit (statistics) */
+} twin_exti;
+
+typedef struct {
+    uint32_t memrmp, pmc, exticr[4], cmpcr;
+} twin_syscfg;
+
 /* ---- timers (RM0090 17 and 18): TIM1/TIM8 (advanced), TIM2 (general, 32-bit) ---- */
 typedef struct {
     int index; /* 1, 2, 8 */
@@ -310,6 +321,8 @@ typedef struct twin_mcu {
     twin_flashif fl;
     twin_iwdg iwdg;
     twin_gpio gpio[9];
+    twin_exti exti;
+    twin_syscfg syscfg;
     twin_tim tim1, tim8, tim2;
     twin_adc adc;
     twin_can can;
@@ -409,6 +422,15 @@ uint32_t twin_iwdg_timeout_us(const twin_mcu *m);
 void twin_gpio_reset(twin_mcu *m);
 uint32_t twin_gpio_read(twin_mcu *m, unsigned port, uint32_t off);
 void twin_gpio_write(twin_mcu *m, unsigned port, uint32_t off, uint32_t v, unsigned size);
+
+void twin_exti_reset(twin_mcu *m);
+uint32_t twin_exti_read(twin_mcu *m, uint32_t off);
+void twin_exti_write(twin_mcu *m, uint32_t off, uint32_t v);
+uint32_t twin_syscfg_read(twin_mcu *m, uint32_t off);
+void twin_syscfg_write(twin_mcu *m, uint32_t off, uint32_t v);
+/* The pins may have changed (a GPIO write; the board changed what it
+ * drives): the EXTI lines' edges. */
+void twin_exti_sample(twin_mcu *m);
 
 void twin_tim_reset(twin_mcu *m, twin_tim *t, int index);
 uint32_t twin_tim_read(twin_mcu *m, twin_tim *t, uint32_t off);
