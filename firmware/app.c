@@ -10,6 +10,7 @@
 #include "firmware/app/coeff_set.h"
 #include "firmware/app/drive_limits.h"
 #include "firmware/app/health.h"
+#include "firmware/app/io.h"
 #include "firmware/app/limits.h"
 #include "firmware/app/protocol.h"
 #include "firmware/app/regulator.h"
@@ -75,6 +76,7 @@ void app_init(void)
     next_adapt = 0;
     cfg_set_hooks(&config_hooks);
     bool loaded = cfg_init();
+    io_init(); /* the machine's inputs as they are; outputs off (not ready) */
     /* the newest activated stored coefficient set if it validates, else
      * the built-in one (coeff_set.h; DeviceInfo tells which) */
     tick_init(coeff_set_boot(coeffs, 0), coeffs->tick_hz / 1000u * APP_MAIN_LOOP_MAX_MS);
@@ -118,6 +120,16 @@ void app_adapt_ms(void)
     regulator_poll();
 }
 
+/* The ready output: on while the firmware supervises (its tick runs, the
+ * main loop keeps its bound) and no fault is latched; off at any fault,
+ * as it is off in reset or without power. */
+static void io_ms(void)
+{
+    io_poll();
+    bool ready = app_outputs_allowed() && tick_state() != SUP_FAULT;
+    io_set_outputs(1u << HAL_IO_OUT_READY, ready ? 1u << HAL_IO_OUT_READY : 0u);
+}
+
 void app_poll(void)
 {
     tick_idle_clock();     /* no tick (it could not start): the clock moves on */
@@ -126,6 +138,7 @@ void app_poll(void)
     if (deadline_reached(now, next_adapt)) {
         next_adapt = now + tick_coeffs()->tick_hz / 1000u;
         app_adapt_ms();
+        io_ms(); /* the digital inputs' edges, the ready output */
     }
     protocol_poll();
     health_check(protocol_can_started());

@@ -42,6 +42,7 @@ typedef enum {
     CFG_SENSOR_NOISE = 19,       /* the accelerometer's noise, 0.01 count rms (sensor_check.h:
                                    a residual far above it is a sensor fault) */
     CFG_SWEEP_VMAX_DV = 20,      /* the identification sweep's highest voltage, 0.1 V (sweep.h) */
+    CFG_IO_DEBOUNCE_MS = 21,     /* the digital inputs' debounce time, ms (firmware/app/io.h) */
     CFG_COUNT
 } cfg_index;
 
@@ -84,13 +85,17 @@ typedef enum {
     X(CFG_AMP_MAX_CUM, "amp_max_cum", "0.01 um", 100, 50000, 10000)                                \
     X(CFG_ACCEL_MAX, "accel_max_m_s2", "m/s^2", 10, 5000, 400)                                     \
     X(CFG_SENSOR_NOISE, "sensor_noise_ccount", "0.01 count rms", 10, 100000, 150)                  \
-    X(CFG_SWEEP_VMAX_DV, "sweep_vmax_dV", "0.1 V", 10, 1000, 400)
+    X(CFG_SWEEP_VMAX_DV, "sweep_vmax_dV", "0.1 V", 10, 1000, 400)                                  \
+    X(CFG_IO_DEBOUNCE_MS, "io_debounce_ms", "ms", 0, 100, 5)
 
 /* sweep_vmax_dV (row 20): the identification sweep's highest voltage
  * (sweep.h). The sweep may cross the resonance guard and f_max, so it is
  * held to a voltage where the beam's motion at its resonance stays far
  * inside the motion limit: 40 V gives 16 um on the nominal beam and
  * 18 um on a feeder 30 % heavier, a fifth of amp_max_cum's 100 um; 100 V
- * (the most it takes) about half. */
+ * (the most it takes) about half.
+ * io_debounce_ms (row 21): how long a digital input must hold a new level
+ * before it counts (firmware/app/io.h; 0: every burst of raw edges that
+ * leaves a new level at a 1 ms poll counts). */
 
 #endif
