@@ -30,7 +30,8 @@ CFLAGS_host-sim := -I$(HOST)/gen
 
 SIMHAL_SRC := host-sim/hal/hal_sim.c host-sim/hal/hal_image_sim.c
 SIMHAL_LIB := $(HOST)/libsimhal.a
-PLANT_SRC := host-sim/plant/plant.c host-sim/plant/sim.c host-sim/plant/scenario.c host-sim/plant/coeffs_runtime.c
+PLANT_SRC := host-sim/plant/plant.c host-sim/plant/sim.c host-sim/plant/scenario.c host-sim/plant/coeffs_runtime.c \
+             host-sim/plant/track.c
 PLANT_LIB := $(HOST)/libplant.a
 FEEDERCTL_LIB_SRC := host-sim/feederctl/names.c host-sim/feederctl/param_names.c host-sim/feederctl/transfer_host.c
 FEEDERCTL_LIB := $(HOST)/libfeederctl.a
@@ -57,7 +58,8 @@ SCRATCH_SINK_OBJ := $(HOST)/obj/host-sim/scratch_sink.o
 
 # libcanport.a by its path: can.mk (CANPORT_LIB) is included after this file.
 HOST_SIM := $(HOST)/host-sim
-HOSTSIM_MAIN_OBJ := $(HOST)/obj/host-sim/main.o $(HOST)/obj/host-sim/can_bridge.o $(SCRATCH_SINK_OBJ)
+HOSTSIM_MAIN_OBJ := $(HOST)/obj/host-sim/main.o $(HOST)/obj/host-sim/can_bridge.o $(HOST)/obj/host-sim/machine.o \
+                    $(SCRATCH_SINK_OBJ)
 $(HOSTSIM_MAIN_OBJ): $(FW_HOST_GEN)
 $(HOST_SIM): $(HOSTSIM_MAIN_OBJ) $(FEEDERCTL_LIB) $(SIM_LIBS) $(HOST)/libcanport.a
 	$(HOST_CC) $(LINK_INPUTS) $(MODEL_LDLIBS) -o $@

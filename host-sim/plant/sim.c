@@ -33,7 +33,94 @@ static struct {
     uint32_t ticks_per_ms;
     double max_beam_diff;
     double v_beam[2];
+    /* the track and its gates' sensors */
+    track tr;
+    bool track_on;
+    double xrel_prev_mm;        /* the part's position relative to the platform at the last tick */
+    int gate_mode[TRACK_GATES]; /* GATE_* */
+    double gate_chatter_us[TRACK_GATES];
 } S;
+
+enum { GATE_OK = 0, GATE_BLOCKED, GATE_CLEAR, GATE_CHATTER };
+
+static const unsigned GATE_INPUT[TRACK_GATES] = {HAL_IO_IN_GATE1, HAL_IO_IN_GATE2};
+
+static uint32_t now_us(void)
+{
+    return (uint32_t)(g_hw.ticks * 1000000u / (g_hw.tick_hz ? g_hw.tick_hz : S.o.tick_hz));
+}
+
+/* What a gate's sensor reports now at time t_us. */
+static bool gate_level(unsigned g, uint32_t t_us)
+{
+    switch (S.gate_mode[g]) {
+    case GATE_BLOCKED:
+        return true;
+    case GATE_CLEAR:
+        return false;
+    case GATE_CHATTER:
+        return ((uint64_t)((double)t_us / (S.gate_chatter_us[g] / 2))) & 1u;
+    default:
+        return S.track_on && track_gate_blocked(&S.tr, g);
+    }
+}
+
+/* The track's gate changes, into the HAL's inputs (as the board's EXTI
+ * would time them). */
+static void on_gate(void *ctx, unsigned g, bool blocked, double t_s)
+{
+    (void)ctx;
+    if (S.gate_mode[g] == GATE_OK) {
+        sim_io_input(GATE_INPUT[g], blocked, (uint32_t)(uint64_t)floor(t_s * 1e6));
+    }
+}
+
+const track *sim_track(void)
+{
+    return S.track_on ? &S.tr : NULL;
+}
+
+int sim_inject_gate(unsigned gate, const char *kind, int nargs, const double *args)
+{
+    if (gate >= TRACK_GATES) {
+        return -1;
+    }
+    int mode;
+    double period_us = 0;
+    if (!strcmp(kind, "ok") && nargs == 0) {
+        mode = GATE_OK;
+    } else if (!strcmp(kind, "blocked") && nargs == 0) {
+        mode = GATE_BLOCKED;
+    } else if (!strcmp(kind, "clear") && nargs == 0) {
+        mode = GATE_CLEAR;
+    } else if (!strcmp(kind, "chatter") && nargs == 1 && args[0] >= 0.1 && args[0] <= 10000) {
+        mode = GATE_CHATTER;
+        period_us = args[0] * 1000;
+    } else {
+        return -1;
+    }
+    S.gate_mode[gate] = mode;
+    S.gate_chatter_us[gate] = period_us;
+    uint32_t t = now_us();
+    sim_io_input(GATE_INPUT[gate], gate_level(gate, t), t);
+    return 0;
+}
+
+void sim_set_input(unsigned input, bool level)
+{
+    sim_io_input(input, level, now_us());
+}
+
+/* This instance's unique id: "HSIM", 0, the instance + 1 (big-endian). */
+static void set_uid(uint32_t instance)
+{
+    static const uint8_t base[8] = {'H', 'S', 'I', 'M', 0, 0, 0, 0};
+    memcpy(g_hw.uid, base, sizeof base);
+    uint32_t v = instance + 1u;
+    for (int i = 0; i < 4; i++) {
+        g_hw.uid[8 + i] = (uint8_t)(v >> (24 - 8 * i));
+    }
+}
 
 void sim_default_options(sim_options *o)
 {
@@ -82,6 +169,17 @@ int sim_init(const sim_options *o, char *err, size_t errlen)
     reset_minmax(&S.cur);
 
     sim_hw_reset(false);
+    set_uid(o->instance);
+    if (o->track) {
+        track_init(&S.tr, o->track);
+        S.track_on = true;
+        /* the gates as they are at power-on: levels, no edges */
+        for (unsigned g = 0; g < TRACK_GATES; g++) {
+            if (track_gate_blocked(&S.tr, g)) {
+                g_hw.io_in |= 1u << GATE_INPUT[g];
+            }
+        }
+    }
     g_hw.adc.vbus = plant_adc_vbus(&S.pl, g_hw.scales.vbus_uV_per_count);
     g_hw.adc.current = g_hw.scales.current_zero_count;
     g_hw.adc.motion = (uint16_t)o->plant.sensor_offset;
@@ -235,6 +333,20 @@ static void one_tick(bool background)
     S.max_beam_diff = fmax(S.max_beam_diff, fabs(v0 - v1));
     plant_advance(&S.pl, v0);
     g_hw.ticks++;
+    if (S.track_on) {
+        /* the parts move as the simulated part does relative to the
+         * platform; the gates, on the machine, see the platform move too */
+        double xr = S.pl.part.x_rel * 1e3;
+        double pm = (S.pl.cos_a * plant_tip(&S.pl) - S.pl.x0) * 1e3;
+        track_step(&S.tr, (double)g_hw.ticks * S.h, xr - S.xrel_prev_mm, pm, on_gate, NULL);
+        S.xrel_prev_mm = xr;
+    }
+    for (unsigned g = 0; g < TRACK_GATES; g++) {
+        if (S.gate_mode[g] == GATE_CHATTER) {
+            uint32_t t = now_us();
+            sim_io_input(GATE_INPUT[g], gate_level(g, t), t);
+        }
+    }
     if (g_hw.wd_started && (g_hw.ticks - g_hw.wd_kick_tick) * 1000 > (uint64_t)g_hw.wd_timeout_ms * g_hw.tick_hz) {
         /* the MCU resets: every output off with it */
         g_hw.wd_expired = true;

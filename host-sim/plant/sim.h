@@ -16,6 +16,7 @@
 
 #include "firmware/app/supervisor.h"
 #include "host-sim/plant/plant.h"
+#include "host-sim/plant/track.h"
 
 typedef struct {
     const char *params;       /* the firmware's model (coefficients) */
@@ -25,6 +26,8 @@ typedef struct {
     plant_options plant;
     uint32_t pwm_counts;       /* 0: exact Q0.16 duties; else the timer's counts per period */
     unsigned background_every; /* ticks between app_poll() calls */
+    const track_params *track; /* the track with its gates (track.h); NULL: none (the gates read clear) */
+    uint32_t instance;         /* which simulated node (hal_board_uid: one id per instance) */
 } sim_options;
 
 void sim_default_options(sim_options *o);
@@ -60,6 +63,21 @@ int sim_set_stiffness(double factor);
  * offset combine. Returns 0, or -1 (unknown kind or wrong arguments:
  * nothing changed). */
 int sim_inject_sensor(const char *kind, int nargs, const double *args);
+
+/* The track (NULL without one). */
+const track *sim_track(void);
+
+/* A gate's sensor (gate 0: the track-end gate, the HAL's GATE1; 1:
+ * GATE2): kind "ok" (it sees the track), "blocked" or "clear" (stuck),
+ * "chatter" PERIOD_MS (a dirty lens: toggles every PERIOD_MS / 2 whatever
+ * the track holds, PERIOD_MS in [0.1, 10000]). Returns 0, or -1 (unknown
+ * kind, wrong arguments, no such gate: nothing changed). */
+int sim_inject_gate(unsigned gate, const char *kind, int nargs, const double *args);
+
+/* A digital input's level from now on (hal_io.h: the machine's enable,
+ * the recipe select; a gate's too, until the track or an injection
+ * drives it again). */
+void sim_set_input(unsigned input, bool level);
 
 /* Live values. */
 typedef struct {
