@@ -4,7 +4,7 @@
  *            (--voltage V --freq F [--ramp-ms R] --seconds S | --scenario FILE [--seconds S])
  *            [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N]
  *            [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]
- *            [--realtime]
+ *            [--realtime] [--track FILE.ini]
  *   host-sim --help                     every option (HELP below)
  *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S] [--json]
  *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
@@ -36,6 +36,7 @@
 #include "model/cli/args.h"
 #include "model/cli/json.h"
 #include "host-sim/can_bridge.h"
+#include "host-sim/machine.h"
 #include "host-sim/feederctl/names.h"
 #include "host-sim/plant/scenario.h"
 #include "host-sim/scratch_sink.h"
@@ -49,7 +50,7 @@ static const char HELP[] =
     "                (--voltage V --freq F [--ramp-ms R] --seconds S | --scenario FILE [--seconds S])\n"
     "                [--sensor none|accel] [--noise LSB] [--seed N] [--pwm-counts N] [--bus-v V]\n"
     "                [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]\n"
-    "                [--realtime]\n"
+    "                [--realtime] [--track FILE.ini]\n"
     "       host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S]\n"
     "                [--json]\n"
     "                [--scratch-out FILE]\n"
@@ -79,6 +80,8 @@ static const char HELP[] =
     "  --json                 the summary as one JSON object (with --can: at the end of the real-time\n"
     "                         run, at --seconds, SIGTERM or SIGINT)\n"
     "  --realtime             pace the simulation to the wall clock\n"
+    "  --track FILE.ini       the track: parts supplied, queueing at the end, a consumer, light gates on\n"
+    "                         the digital inputs (host-sim/plant/track.h; --json adds its figures)\n"
     "  --can SPEC             commanded over CAN in real time until SIGINT/SIGTERM or --seconds:\n"
     "                         socketcan:IFACE, slcan-tcp:HOST:PORT (PORT 0: any free one, printed),\n"
     "                         slcan-pty (its path printed); SLCAN frames are paced at the bus's bit rate\n"
@@ -275,6 +278,10 @@ static int sweep_expect(run_ctx *rc, const scn_step *st)
 
 static int do_step(run_ctx *rc, const scn_step *st)
 {
+    int m = machine_step(st, rc->scn_path, &rc->failures); /* the inputs, gates, outputs, track */
+    if (m) {
+        return m < 0 ? -1 : 0;
+    }
     const char *c = st->cmd;
     if (!strcmp(c, "set")) {
         double v = st->args[0], f = st->args[1], r = st->nargs > 2 ? st->args[2] : 0;
@@ -503,6 +510,7 @@ static void print_json(double ns, double reached, int failures)
     json_num(&j, "resonance_hz", rg.resonance_cHz / 100.0);
     json_bool(&j, "resonance_tracked", (rg.flags & REG_FLAG_TRACKED_VALID) != 0);
     json_num(&j, "plant_stiffness_factor", sim_plant()->stiffness);
+    machine_json(&j); /* the outputs, the inputs' counters, the uid; the track's figures */
     json_end(&j);
 }
 
@@ -520,7 +528,7 @@ int main(int argc, char **argv)
         {"progress", 0, NULL, 0},    {"bus-v", 1, NULL, 0},
         {"realtime", 0, NULL, 0},    {"can", 1, NULL, 0},
         {"node", 1, NULL, 0},        {"can-log", 1, NULL, 0},
-        {"scratch-out", 1, NULL, 0},
+        {"scratch-out", 1, NULL, 0}, {"track", 1, NULL, 0},
     };
     const size_t n = sizeof opts / sizeof opts[0];
     for (int i = 1; i < argc; i++) {
@@ -589,6 +597,13 @@ int main(int argc, char **argv)
             return fail("--bus-v: must be in (0, 1000)");
         }
         o.plant.bus_V = dv;
+    }
+    static track_params track_file;
+    if (OPT("track")) {
+        if (track_params_load(OPT("track"), &track_file, err, sizeof err)) {
+            return fail(err);
+        }
+        o.track = &track_file;
     }
     run_ctx rc = {.trace_every = 1, .last_reject = FW_OK};
     if (OPT("trace-every")) {

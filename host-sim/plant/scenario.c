@@ -59,6 +59,25 @@ static const form FORMS[] = {
     {"expect", "mode", 0, 0, 1},
     {"expect", "flag", 0, 0, 1},
     {"expect", "resonance", 2, 2, 0},
+    /* the machine: digital inputs, the gates' sensors, the outputs, the track (host-sim/machine.c) */
+    {"input", "enable", 1, 1, 0},
+    {"input", "recipe", 1, 1, 0},
+    {"inject", "gate1", 0, 1, 1},
+    {"inject", "gate2", 0, 1, 1},
+    {"expect", "ready", 0, 0, 1},
+    {"expect", "hopper", 0, 0, 1},
+    {"expect", "gate1", 0, 0, 1},
+    {"expect", "gate2", 0, 0, 1},
+    {"expect", "enable", 0, 0, 1},
+    {"expect", "recipe0", 0, 0, 1},
+    {"expect", "recipe1", 0, 0, 1},
+    {"expect", "parts-delivered", 2, 2, 0},
+    {"expect", "parts-lost", 2, 2, 0},
+    {"expect", "track-full-events", 2, 2, 0},
+    {"expect", "queue-max", 2, 2, 0},
+    {"expect", "starved", 2, 2, 0},
+    {"expect", "parts-per-min", 2, 2, 0},
+    {"expect", "gate-speed", 2, 2, 0},
 };
 
 int scenario_load(const char *path, scenario *sc, char *err, size_t errlen)

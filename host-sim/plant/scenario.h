@@ -49,6 +49,24 @@
  *   expect flag NAME                 a loop flag set: saturated, guard-limited,
  *                                    sensor-fallback, tracked; "expect flag none"
  *   expect resonance HZ TOL%         the resonance the guard protects (tracked if valid)
+ *
+ * The machine around the feeder (hal/hal_io.h; host-sim/machine.c):
+ *   TIME input enable 0|1            the machine's enable input
+ *   TIME input recipe N              the two recipe-select inputs, N = 0..3 (bit 0, bit 1)
+ *   TIME inject gate1|gate2 KIND [MS]  a gate's sensor: ok (sees the track), blocked,
+ *                                    clear (stuck), chatter PERIOD_MS (toggles every
+ *                                    PERIOD_MS / 2 whatever the track holds)
+ *   expect ready|hopper on|off       an output as driven
+ *   expect gate1|gate2|enable|recipe0|recipe1 on|off   an input's level as the
+ *                                    firmware has debounced it (firmware/app/io.h)
+ * With --track FILE (host-sim/plant/track.h; counts MIN MAX inclusive):
+ *   expect parts-delivered MIN MAX   parts the consumer took
+ *   expect parts-lost MIN MAX        parts pushed off the entry by a full track
+ *   expect track-full-events MIN MAX the track-end gate blocked by the standing queue
+ *   expect queue-max MIN MAX         the longest queue at the end
+ *   expect starved MIN MAX           takes the consumer found no part for
+ *   expect parts-per-min PPM TOL%    delivered over the last 30 s
+ *   expect gate-speed MM_S TOL%      the parts' speed between the gates (truth)
  */
 #ifndef SIM_SCENARIO_H
 #define SIM_SCENARIO_H
@@ -61,7 +79,7 @@ typedef struct {
     double t;
     int line;
     char cmd[16];
-    char what[24]; /* expect's subject, inject's target, param's name */
+    char what[24]; /* expect's subject, inject's target, param's name, input's name */
     int nargs;
     double args[SCN_MAX_ARGS];
     char word[16]; /* a word argument (on/off, a state, a reason) */

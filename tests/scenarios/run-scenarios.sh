@@ -21,7 +21,9 @@ for scn in tests/scenarios/*.scn; do
 done
 # and the checks bite: these must fail (exit 1), or be refused (exit 2)
 for scn in tests/scenarios/must-fail/*.scn; do
-    $SIM --scenario "$scn" >/dev/null 2>&1
+    args=$(sed -n 's/^# args: //p' "$scn")
+    # shellcheck disable=SC2086
+    $SIM --scenario "$scn" $args >/dev/null 2>&1
     rc=$?
     want=1
     case "$scn" in *malformed*) want=2 ;; esac
