@@ -19,9 +19,14 @@
  *   slcan-pty:PATH       CLIENT only: a host on an existing tty, e.g. the
  *                        slave of a simulator's slcan-pty.
  *
- * The SLCAN server takes one host at a time: a new TCP client replaces the
- * current one (closed at once), so a tool that died or hung never locks the
- * simulator out. Each connection starts with a fresh adapter (closed).
+ * The slcan-tcp server is a bus with up to 8 hosts on it at once: a
+ * frame given to can_port_send() reaches every host whose channel is open,
+ * a frame a host sends is returned by can_port_recv() (if it passes the
+ * filters) and reaches every other open host too (whatever the filters),
+ * as on a bus every node sees every frame. A ninth connection takes the
+ * oldest host's place (closed at once), so a tool that died or hung never
+ * locks the others out. Each connection starts with a fresh adapter
+ * (closed).
  * See slcan_adapter.h for the commands it answers, README.md for details.
  *
  * Frames: hal_can_frame (hal_can.h). Acceptance filters as in the HAL: a

@@ -24,23 +24,34 @@ enum {
     MAX_ACCEPTS = 4, /* per call; the rest wait in the backlog */
 };
 
+/* One host's stream: its own adapter (channel, bit rate, status), its own
+ * buffers. */
 typedef struct {
-    can_port base; /* base.fd is epfd */
-    const char *what;
-    int epfd;
-    int listen_fd;
-    int fd; /* the current stream, -1 if none */
-    int hold_fd;
-    bool is_socket;
+    int fd;           /* -1: a free slot */
+    uint64_t serial;  /* accept order: the oldest is replaced when every slot is taken */
     bool stalled;     /* SERVER: output full, commands not read */
     uint32_t watched; /* epoll events registered for fd */
-    uint32_t bitrate;
     slcan_parser parser;
     slcan_adapter adapter;
     size_t in_pos, in_len;   /* in[in_pos..in_len) not parsed yet */
     size_t out_pos, out_len; /* out[out_pos..out_len) not written yet */
     uint8_t in[IN_CAP];
     uint8_t out[OUT_CAP];
+} stream_conn;
+
+typedef struct {
+    can_port base; /* base.fd is epfd */
+    const char *what;
+    int epfd;
+    int listen_fd;
+    int hold_fd;
+    bool is_socket;
+    uint32_t bitrate;
+    unsigned nconn;      /* slots: CAN_SLCAN_MAX_HOSTS for a TCP server, else 1 */
+    unsigned next;       /* the slot pump() starts at (round robin: no host starves the others) */
+    uint64_t accepted;   /* serials */
+    uint64_t relay_lost; /* frames one host sent that another's full output could not take */
+    stream_conn c[CAN_SLCAN_MAX_HOSTS];
 } stream_port;
 
 static bool is_server(const stream_port *s)
@@ -60,7 +71,7 @@ bool can_slcan_check_bitrate(const char *what, can_role role, uint32_t bitrate, 
     return false;
 }
 
-/* ---- buffers and the connection ---------------------------------------- */
+/* ---- buffers and the connections --------------------------------------- */
 
 /* A message for a failed read or write: a peer that hung up says so. */
 static const char *io_error(int e)
@@ -68,44 +79,44 @@ static const char *io_error(int e)
     return e == ECONNRESET || e == EPIPE ? "the peer closed the connection" : strerror(e);
 }
 
-static void reset_session(stream_port *s)
+static void reset_session(stream_port *s, stream_conn *c)
 {
-    slcan_parser_init(&s->parser, is_server(s) ? SLCAN_SIDE_ADAPTER : SLCAN_SIDE_HOST);
-    slcan_adapter_init(&s->adapter, s->bitrate);
-    s->in_pos = s->in_len = 0;
-    s->out_pos = s->out_len = 0;
-    s->stalled = false;
+    slcan_parser_init(&c->parser, is_server(s) ? SLCAN_SIDE_ADAPTER : SLCAN_SIDE_HOST);
+    slcan_adapter_init(&c->adapter, s->bitrate);
+    c->in_pos = c->in_len = 0;
+    c->out_pos = c->out_len = 0;
+    c->stalled = false;
 }
 
-static size_t out_free(const stream_port *s)
+static size_t out_free(const stream_conn *c)
 {
-    return OUT_CAP - (s->out_len - s->out_pos);
+    return OUT_CAP - (c->out_len - c->out_pos);
 }
 
-static bool out_put(stream_port *s, const char *data, size_t n)
+static bool out_put(stream_conn *c, const char *data, size_t n)
 {
-    if (s->out_len + n > OUT_CAP) {
-        memmove(s->out, s->out + s->out_pos, s->out_len - s->out_pos);
-        s->out_len -= s->out_pos;
-        s->out_pos = 0;
-        if (s->out_len + n > OUT_CAP) {
+    if (c->out_len + n > OUT_CAP) {
+        memmove(c->out, c->out + c->out_pos, c->out_len - c->out_pos);
+        c->out_len -= c->out_pos;
+        c->out_pos = 0;
+        if (c->out_len + n > OUT_CAP) {
             return false;
         }
     }
-    memcpy(s->out + s->out_len, data, n);
-    s->out_len += n;
+    memcpy(c->out + c->out_len, data, n);
+    c->out_len += n;
     return true;
 }
 
 /* Writes what the stream takes now. 0, or -1 if the stream failed. */
-static int flush_out(stream_port *s)
+static int flush_out(stream_port *s, stream_conn *c)
 {
-    while (s->out_pos < s->out_len) {
-        const size_t len = s->out_len - s->out_pos;
-        ssize_t n = s->is_socket ? send(s->fd, s->out + s->out_pos, len, MSG_NOSIGNAL)
-                                 : write(s->fd, s->out + s->out_pos, len);
+    while (c->out_pos < c->out_len) {
+        const size_t len = c->out_len - c->out_pos;
+        ssize_t n = s->is_socket ? send(c->fd, c->out + c->out_pos, len, MSG_NOSIGNAL)
+                                 : write(c->fd, c->out + c->out_pos, len);
         if (n > 0) {
-            s->out_pos += (size_t)n;
+            c->out_pos += (size_t)n;
         } else if (n < 0 && errno == EINTR) {
             continue;
         } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
@@ -115,80 +126,107 @@ static int flush_out(stream_port *s)
                                  n < 0 ? io_error(errno) : "no progress");
         }
     }
-    if (s->out_pos == s->out_len) {
-        s->out_pos = s->out_len = 0;
+    if (c->out_pos == c->out_len) {
+        c->out_pos = c->out_len = 0;
     }
     return 0;
 }
 
 /* EPOLLIN unless stalled, EPOLLOUT while output is pending. Level-triggered,
  * so the caller's poll on epfd wakes exactly when there is work. */
-static void set_interest(stream_port *s)
+static void set_interest(stream_port *s, stream_conn *c)
 {
-    if (s->fd < 0) {
+    if (c->fd < 0) {
         return;
     }
-    const uint32_t want = (s->stalled ? 0u : (uint32_t)EPOLLIN) | (s->out_len > s->out_pos ? (uint32_t)EPOLLOUT : 0u);
-    if (want != s->watched) {
-        struct epoll_event ev = {.events = want, .data = {.fd = s->fd}};
-        if (epoll_ctl(s->epfd, EPOLL_CTL_MOD, s->fd, &ev) == 0) {
-            s->watched = want;
+    const uint32_t want = (c->stalled ? 0u : (uint32_t)EPOLLIN) | (c->out_len > c->out_pos ? (uint32_t)EPOLLOUT : 0u);
+    if (want != c->watched) {
+        struct epoll_event ev = {.events = want, .data = {.fd = c->fd}};
+        if (epoll_ctl(s->epfd, EPOLL_CTL_MOD, c->fd, &ev) == 0) {
+            c->watched = want;
         }
     }
 }
 
-static int attach(stream_port *s, int fd)
+static int attach(stream_port *s, stream_conn *c, int fd)
 {
     struct epoll_event ev = {.events = EPOLLIN, .data = {.fd = fd}};
     if (epoll_ctl(s->epfd, EPOLL_CTL_ADD, fd, &ev) != 0) {
         return -1;
     }
-    s->fd = fd;
-    s->watched = EPOLLIN;
-    reset_session(s);
+    c->fd = fd;
+    c->watched = EPOLLIN;
+    c->serial = s->accepted++;
+    reset_session(s, c);
     return 0;
 }
 
-static void detach(stream_port *s)
+static void detach(stream_port *s, stream_conn *c)
 {
-    if (s->fd >= 0) {
-        epoll_ctl(s->epfd, EPOLL_CTL_DEL, s->fd, NULL);
-        close(s->fd);
-        s->fd = -1;
+    if (c->fd >= 0) {
+        epoll_ctl(s->epfd, EPOLL_CTL_DEL, c->fd, NULL);
+        close(c->fd);
+        c->fd = -1;
     }
-    reset_session(s);
+    reset_session(s, c);
 }
 
 /* The stream ended or failed (base.error says how). A TCP SERVER forgets
- * the host and waits for the next: 0. Anything else: -1, for good. */
-static int lost(stream_port *s)
+ * the host and serves the others, and the next: 0. Anything else: -1, for
+ * good. */
+static int lost(stream_port *s, stream_conn *c)
 {
     const bool keep_serving = is_server(s) && s->listen_fd >= 0;
-    detach(s);
+    detach(s, c);
     return keep_serving ? 0 : -1;
+}
+
+static unsigned hosts(const stream_port *s)
+{
+    unsigned n = 0;
+    for (unsigned i = 0; i < s->nconn; i++) {
+        n += s->c[i].fd >= 0;
+    }
+    return n;
+}
+
+/* A slot for a new host: a free one, else the oldest host's (so a tool
+ * that died or hung never locks the others out). */
+static stream_conn *slot_for_new(stream_port *s)
+{
+    stream_conn *old = &s->c[0];
+    for (unsigned i = 0; i < s->nconn; i++) {
+        if (s->c[i].fd < 0) {
+            return &s->c[i];
+        }
+        if (s->c[i].serial < old->serial) {
+            old = &s->c[i];
+        }
+    }
+    detach(s, old);
+    return old;
 }
 
 static void accept_new(stream_port *s)
 {
     for (int i = 0; i < MAX_ACCEPTS; i++) {
-        int c = accept(s->listen_fd, NULL, NULL);
-        if (c < 0) {
+        int fd = accept(s->listen_fd, NULL, NULL);
+        if (fd < 0) {
             if (errno == EINTR || errno == ECONNABORTED) {
                 continue;
             }
             return; /* EAGAIN: no one waiting; EMFILE and the like: retried next call */
         }
         const int one = 1;
-        if (fcntl(c, F_SETFL, O_NONBLOCK) != 0 || fcntl(c, F_SETFD, FD_CLOEXEC) != 0) {
-            close(c);
+        if (fcntl(fd, F_SETFL, O_NONBLOCK) != 0 || fcntl(fd, F_SETFD, FD_CLOEXEC) != 0) {
+            close(fd);
             continue;
         }
         /* Small lines, each a whole message: send them now, not after
          * Nagle's 40 ms. */
-        setsockopt(c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-        detach(s); /* the newest host wins */
-        if (attach(s, c) != 0) {
-            close(c);
+        setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+        if (attach(s, slot_for_new(s), fd) != 0) {
+            close(fd);
             continue;
         }
         s->base.stats.connections++;
@@ -207,18 +245,44 @@ static int deliver(stream_port *s, const hal_can_frame *in, hal_can_frame *out)
     return 1;
 }
 
+/* A frame host `from` put on the bus reaches every other host whose
+ * channel is open, as every node on a bus sees every frame (an adapter
+ * does not echo a host's own frames). */
+static void relay(stream_port *s, const stream_conn *from, const hal_can_frame *f)
+{
+    char line[SLCAN_LINE_BUF];
+    size_t n = 0;
+    for (unsigned i = 0; i < s->nconn; i++) {
+        stream_conn *c = &s->c[i];
+        if (c == from || c->fd < 0 || !slcan_adapter_forwards(&c->adapter)) {
+            continue;
+        }
+        if (n == 0) {
+            n = slcan_encode_frame(f, line);
+        }
+        if (!out_put(c, line, n)) {
+            slcan_adapter_flag(&c->adapter, SLCAN_STATUS_RX_FIFO_FULL);
+            s->relay_lost++;
+        }
+    }
+}
+
 /* One parsed line. 1 if *f is a frame for the caller. */
-static int handle_event(stream_port *s, const slcan_event *ev, hal_can_frame *f)
+static int handle_event(stream_port *s, stream_conn *c, const slcan_event *ev, hal_can_frame *f)
 {
     if (is_server(s)) {
         char reply[SLCAN_LINE_BUF];
         bool to_bus;
-        size_t n = slcan_adapter_handle(&s->adapter, ev, reply, &to_bus);
+        size_t n = slcan_adapter_handle(&c->adapter, ev, reply, &to_bus);
         if (n == 1 && reply[0] == SLCAN_BEL) {
             s->base.stats.peer_errors++;
         }
-        (void)out_put(s, reply, n); /* room checked by the caller */
-        return to_bus ? deliver(s, &ev->frame, f) : 0;
+        (void)out_put(c, reply, n); /* room checked by the caller */
+        if (!to_bus) {
+            return 0;
+        }
+        relay(s, c, &ev->frame);
+        return deliver(s, &ev->frame, f);
     }
     switch (ev->kind) {
     case SLCAN_EV_FRAME:
@@ -241,67 +305,91 @@ static int handle_event(stream_port *s, const slcan_event *ev, hal_can_frame *f)
     }
 }
 
-/* Does all the work there is now, without waiting: accepts, writes, reads
- * and parses until a frame for the caller turns up (1), there is nothing
- * more to do (0) or the stream is gone for good (-1). Bounded: at most
- * MAX_READS reads of IN_CAP bytes. */
+/* One stream's work now, without waiting: writes, reads and parses until
+ * a frame for the caller turns up (1), there is nothing more to do (0) or
+ * the stream is gone for good (-1). Bounded: at most MAX_READS reads of
+ * IN_CAP bytes. */
+static int pump_conn(stream_port *s, stream_conn *c, hal_can_frame *f)
+{
+    if (flush_out(s, c) != 0) {
+        return lost(s, c);
+    }
+    for (int reads = 0;;) {
+        while (c->in_pos < c->in_len) {
+            if (is_server(s) && out_free(c) < SLCAN_LINE_BUF) {
+                if (flush_out(s, c) != 0) {
+                    return lost(s, c);
+                }
+                if (out_free(c) < SLCAN_LINE_BUF) {
+                    c->stalled = true; /* resumed once EPOLLOUT fires */
+                    return 0;
+                }
+            }
+            slcan_event ev;
+            c->in_pos += slcan_parser_feed_buf(&c->parser, c->in + c->in_pos, c->in_len - c->in_pos, &ev);
+            if (ev.kind != SLCAN_EV_NONE && handle_event(s, c, &ev, f) == 1) {
+                if (flush_out(s, c) != 0) {
+                    (void)lost(s, c); /* the frame did reach the bus */
+                }
+                return 1;
+            }
+        }
+        c->stalled = false;
+        c->in_pos = c->in_len = 0;
+        if (flush_out(s, c) != 0) {
+            return lost(s, c);
+        }
+        if (reads++ == MAX_READS) {
+            return 0;
+        }
+        ssize_t n = read(c->fd, c->in, IN_CAP);
+        if (n > 0) {
+            c->in_len = (size_t)n;
+        } else if (n == 0) {
+            can_port_fail(&s->base, "%s %s: the peer closed the connection", s->what, s->base.name);
+            return lost(s, c);
+        } else if (errno == EAGAIN || errno == EWOULDBLOCK) {
+            return 0;
+        } else if (errno != EINTR) {
+            can_port_fail(&s->base, "%s %s: read: %s", s->what, s->base.name, io_error(errno));
+            return lost(s, c);
+        }
+    }
+}
+
+/* Every stream's work, from the slot after the last one that gave a frame
+ * (so one busy host can not starve the others): 1 with a frame, 0, or -1
+ * (the one stream of a pty or a CLIENT is gone for good). */
 static int pump(stream_port *s, hal_can_frame *f)
 {
     if (s->listen_fd >= 0) {
         accept_new(s);
     }
-    if (s->fd < 0) {
-        /* No stream: a TCP server waits for the next host; for the others
-         * the stream was the port, and base.error says how it ended. */
-        return s->listen_fd >= 0 ? 0 : -1;
-    }
-    if (flush_out(s) != 0) {
-        return lost(s);
-    }
-    for (int reads = 0;;) {
-        while (s->in_pos < s->in_len) {
-            if (is_server(s) && out_free(s) < SLCAN_LINE_BUF) {
-                if (flush_out(s) != 0) {
-                    return lost(s);
-                }
-                if (out_free(s) < SLCAN_LINE_BUF) {
-                    s->stalled = true; /* resumed once EPOLLOUT fires */
-                    return 0;
-                }
-            }
-            slcan_event ev;
-            s->in_pos += slcan_parser_feed_buf(&s->parser, s->in + s->in_pos, s->in_len - s->in_pos, &ev);
-            if (ev.kind != SLCAN_EV_NONE && handle_event(s, &ev, f) == 1) {
-                if (flush_out(s) != 0) {
-                    (void)lost(s); /* the frame did reach the bus */
-                }
-                return 1;
-            }
+    for (unsigned k = 0; k < s->nconn; k++) {
+        const unsigned i = (s->next + k) % s->nconn;
+        stream_conn *c = &s->c[i];
+        if (c->fd < 0) {
+            continue;
         }
-        s->stalled = false;
-        s->in_pos = s->in_len = 0;
-        if (flush_out(s) != 0) {
-            return lost(s);
-        }
-        if (reads++ == MAX_READS) {
-            return 0;
-        }
-        ssize_t n = read(s->fd, s->in, IN_CAP);
-        if (n > 0) {
-            s->in_len = (size_t)n;
-        } else if (n == 0) {
-            can_port_fail(&s->base, "%s %s: the peer closed the connection", s->what, s->base.name);
-            return lost(s);
-        } else if (errno == EAGAIN || errno == EWOULDBLOCK) {
-            return 0;
-        } else if (errno != EINTR) {
-            can_port_fail(&s->base, "%s %s: read: %s", s->what, s->base.name, io_error(errno));
-            return lost(s);
+        const int r = pump_conn(s, c, f);
+        if (r != 0) {
+            s->next = (i + 1) % s->nconn;
+            return r;
         }
     }
+    /* No stream: a TCP server waits for the next host; for the others the
+     * stream was the port, and base.error says how it ended. */
+    return s->listen_fd < 0 && hosts(s) == 0 ? -1 : 0;
 }
 
 /* ---- can_port ops ------------------------------------------------------ */
+
+static void set_interest_all(stream_port *s)
+{
+    for (unsigned i = 0; i < s->nconn; i++) {
+        set_interest(s, &s->c[i]);
+    }
+}
 
 static int st_recv(can_port *p, hal_can_frame *f, int timeout_ms)
 {
@@ -309,7 +397,7 @@ static int st_recv(can_port *p, hal_can_frame *f, int timeout_ms)
     const int64_t deadline = can_deadline(timeout_ms);
     for (;;) {
         const int r = pump(s, f);
-        set_interest(s);
+        set_interest_all(s);
         if (r != 0) {
             return r;
         }
@@ -324,51 +412,68 @@ static int st_recv(can_port *p, hal_can_frame *f, int timeout_ms)
     }
 }
 
+/* To one stream: 0, or -1 with base.error set. */
+static int send_conn(stream_port *s, stream_conn *c, const char *line, size_t n)
+{
+    if (is_server(s) && !slcan_adapter_forwards(&c->adapter)) {
+        return can_port_fail(&s->base, "%s %s: the host has not opened the channel (O)", s->what, s->base.name);
+    }
+    if (!out_put(c, line, n)) {
+        if (flush_out(s, c) != 0) {
+            (void)lost(s, c);
+            return -1;
+        }
+        if (!out_put(c, line, n)) {
+            slcan_adapter_flag(&c->adapter, SLCAN_STATUS_RX_FIFO_FULL);
+            return can_port_fail(&s->base, "%s %s: output full (the peer is not reading)", s->what, s->base.name);
+        }
+    }
+    if (flush_out(s, c) != 0) {
+        (void)lost(s, c);
+        return -1;
+    }
+    set_interest(s, c);
+    return 0;
+}
+
+/* A SERVER's frame goes to every host (the bus): 0 if at least one took
+ * it, else -1 with the reason of the last that did not. */
 static int st_send(can_port *p, const hal_can_frame *f)
 {
     stream_port *s = (stream_port *)p;
-    if (s->fd < 0) {
+    if (hosts(s) == 0) {
         if (s->listen_fd >= 0) {
             return can_port_fail(p, "%s %s: no SLCAN host connected", s->what, p->name);
         }
         return -1; /* base.error still says how the stream ended */
     }
-    if (is_server(s) && !slcan_adapter_forwards(&s->adapter)) {
-        return can_port_fail(p, "%s %s: the host has not opened the channel (O)", s->what, p->name);
-    }
     char line[SLCAN_LINE_BUF];
     const size_t n = slcan_encode_frame(f, line); /* f was checked by can_port_send() */
-    if (!out_put(s, line, n)) {
-        if (flush_out(s) != 0) {
-            (void)lost(s);
-            return -1;
-        }
-        if (!out_put(s, line, n)) {
-            slcan_adapter_flag(&s->adapter, SLCAN_STATUS_RX_FIFO_FULL);
-            return can_port_fail(p, "%s %s: output full (the peer is not reading)", s->what, p->name);
+    int taken = 0;
+    for (unsigned i = 0; i < s->nconn; i++) {
+        if (s->c[i].fd >= 0 && send_conn(s, &s->c[i], line, n) == 0) {
+            taken++;
         }
     }
-    if (flush_out(s) != 0) {
-        (void)lost(s);
-        return -1;
-    }
-    set_interest(s);
-    return 0;
+    return taken > 0 ? 0 : -1;
 }
 
 static void st_close(can_port *p)
 {
     stream_port *s = (stream_port *)p;
-    if (!is_server(s) && s->fd >= 0) {
-        /* Leave the adapter closed, as python-can and slcand do. */
-        char line[SLCAN_LINE_BUF];
-        const size_t n = slcan_encode_command(SLCAN_CMD_CLOSE, 0, line);
-        if (out_put(s, line, n)) {
-            (void)flush_out(s);
+    for (unsigned i = 0; i < s->nconn; i++) {
+        stream_conn *c = &s->c[i];
+        if (!is_server(s) && c->fd >= 0) {
+            /* Leave the adapter closed, as python-can and slcand do. */
+            char line[SLCAN_LINE_BUF];
+            const size_t n = slcan_encode_command(SLCAN_CMD_CLOSE, 0, line);
+            if (out_put(c, line, n)) {
+                (void)flush_out(s, c);
+            }
         }
-    }
-    if (s->fd >= 0) {
-        close(s->fd);
+        if (c->fd >= 0) {
+            close(c->fd);
+        }
     }
     if (s->listen_fd >= 0) {
         close(s->listen_fd);
@@ -395,18 +500,19 @@ static const can_port_ops stream_ops = {
  * or -1 (base.error set). */
 static int client_command(stream_port *s, slcan_cmd cmd, uint32_t arg, int64_t deadline, slcan_reply *got)
 {
+    stream_conn *c = &s->c[0];
     char line[SLCAN_LINE_BUF];
     const size_t n = slcan_encode_command(cmd, arg, line);
     char shown[SLCAN_LINE_BUF]; /* for messages: the command without its CR */
     memcpy(shown, line, n - 1);
     shown[n - 1] = '\0';
-    if (!out_put(s, line, n) || flush_out(s) != 0) {
+    if (!out_put(c, line, n) || flush_out(s, c) != 0) {
         return -1;
     }
     for (;;) {
-        while (s->in_pos < s->in_len) {
+        while (c->in_pos < c->in_len) {
             slcan_event ev;
-            s->in_pos += slcan_parser_feed_buf(&s->parser, s->in + s->in_pos, s->in_len - s->in_pos, &ev);
+            c->in_pos += slcan_parser_feed_buf(&c->parser, c->in + c->in_pos, c->in_len - c->in_pos, &ev);
             if (ev.kind != SLCAN_EV_REPLY) {
                 continue;
             }
@@ -416,8 +522,8 @@ static int client_command(stream_port *s, slcan_cmd cmd, uint32_t arg, int64_t d
                 return 0;
             }
         }
-        s->in_pos = s->in_len = 0;
-        if (flush_out(s) != 0) {
+        c->in_pos = c->in_len = 0;
+        if (flush_out(s, c) != 0) {
             return -1;
         }
         const int wait = can_remaining_ms(deadline);
@@ -425,16 +531,16 @@ static int client_command(stream_port *s, slcan_cmd cmd, uint32_t arg, int64_t d
             return can_port_fail(&s->base, "%s %s: no reply to '%s' within %d ms (not an SLCAN adapter?)", s->what,
                                  s->base.name, shown, CAN_SLCAN_SETUP_MS);
         }
-        struct pollfd pfd = {.fd = s->fd, .events = POLLIN};
-        if (s->out_len > s->out_pos) {
+        struct pollfd pfd = {.fd = c->fd, .events = POLLIN};
+        if (c->out_len > c->out_pos) {
             pfd.events |= POLLOUT;
         }
         if (poll(&pfd, 1, wait) < 0 && errno != EINTR) {
             return can_port_fail(&s->base, "%s %s: poll: %s", s->what, s->base.name, strerror(errno));
         }
-        ssize_t r = read(s->fd, s->in, IN_CAP);
+        ssize_t r = read(c->fd, c->in, IN_CAP);
         if (r > 0) {
-            s->in_len = (size_t)r;
+            c->in_len = (size_t)r;
         } else if (r == 0 || errno == ECONNRESET) {
             return can_port_fail(&s->base, "%s %s: the adapter closed the connection during set-up", s->what,
                                  s->base.name);
@@ -457,7 +563,7 @@ static int client_setup(stream_port *s)
      * it can not see that can_port_fail always returns -1) */
     slcan_reply r = SLCAN_REPLY_ERROR;
     if (!s->is_socket) {
-        (void)tcflush(s->fd, TCIFLUSH);
+        (void)tcflush(s->c[0].fd, TCIFLUSH);
     }
     if (client_command(s, SLCAN_CMD_VERSION, 0, deadline, &r) != 0 ||
         client_command(s, SLCAN_CMD_CLOSE, 0, deadline, &r) != 0 ||
@@ -498,11 +604,14 @@ can_port *can_slcan_stream_open(const slcan_stream_setup *su, char *err, size_t 
     s->epfd = epfd;
     s->base.fd = epfd;
     s->listen_fd = su->listen_fd;
-    s->fd = -1;
     s->hold_fd = su->hold_fd;
     s->is_socket = su->is_socket;
     s->bitrate = su->bitrate;
-    reset_session(s);
+    s->nconn = su->role == CAN_PORT_SERVER && su->listen_fd >= 0 ? CAN_SLCAN_MAX_HOSTS : 1u;
+    for (unsigned i = 0; i < CAN_SLCAN_MAX_HOSTS; i++) {
+        s->c[i].fd = -1;
+        reset_session(s, &s->c[i]);
+    }
 
     int fail_errno = 0;
     if (s->listen_fd >= 0) {
@@ -511,11 +620,11 @@ can_port *can_slcan_stream_open(const slcan_stream_setup *su, char *err, size_t 
             fail_errno = errno;
         }
     }
-    if (su->fd >= 0 && fail_errno == 0 && attach(s, su->fd) != 0) {
+    if (su->fd >= 0 && fail_errno == 0 && attach(s, &s->c[0], su->fd) != 0) {
         fail_errno = errno;
     }
     if (fail_errno != 0) {
-        if (s->fd < 0 && su->fd >= 0) {
+        if (s->c[0].fd < 0 && su->fd >= 0) {
             close(su->fd);
         }
         can_errf(err, errlen, "%s: epoll_ctl: %s", su->what, strerror(fail_errno));

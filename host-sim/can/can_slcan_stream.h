@@ -2,10 +2,13 @@
  * the part of the slcan-tcp and slcan-pty transports that does not care
  * where the bytes come from. Private to host-sim/can/.
  *
- * SERVER: an adapter (slcan_adapter.h) per connection; frames the host sends
- * are returned by can_port_recv(), frames given to can_port_send() go to the
- * host while its channel is open. With a listening socket, connections are
- * accepted as they come and the newest one replaces the current one.
+ * SERVER: an adapter (slcan_adapter.h) per connection; frames a host sends
+ * are returned by can_port_recv(), frames given to can_port_send() go to
+ * every host whose channel is open. With a listening socket the server is
+ * a bus for up to CAN_SLCAN_MAX_HOSTS hosts at once: a frame one host
+ * sends also reaches every other open host (at once, whatever the
+ * filters: they are the node's), and a new connection takes a free slot,
+ * or the oldest host's when all are taken.
  * CLIENT: the host end; opening sends V, C, Sn, O and waits for the replies.
  *
  * Output is buffered (whole lines only, so a full buffer drops whole
@@ -42,6 +45,6 @@ bool can_slcan_check_bitrate(const char *what, can_role role, uint32_t bitrate, 
  * CLIENT runs the set-up (at most CAN_SLCAN_SETUP_MS) before returning. */
 can_port *can_slcan_stream_open(const slcan_stream_setup *setup, char *err, size_t errlen);
 
-enum { CAN_SLCAN_SETUP_MS = 3000 };
+enum { CAN_SLCAN_SETUP_MS = 3000, CAN_SLCAN_MAX_HOSTS = 8 };
 
 #endif

@@ -1,7 +1,7 @@
 /* can_port end to end on this host: spec errors; the slcan-tcp SERVER
  * against a raw TCP client speaking SLCAN by hand (replies, filters,
- * garbage, over-long lines, disconnect and reconnect, replacement by a
- * newer client, a client that stops reading); a CLIENT port against a
+ * garbage, over-long lines, disconnect and reconnect, a bus of several
+ * hosts, a client that stops reading); a CLIENT port against a
  * SERVER port in a child process (echo with id + 1, set-up errors); the
  * slcan-pty SERVER through its slave, and a slcan-pty:PATH CLIENT.
  * SocketCAN itself runs in the VM (test-socketcan-vm.sh); here only its
@@ -272,25 +272,74 @@ static void test_tcp_server_session(void **state)
     can_port_close(s);
 }
 
-static void test_tcp_newest_client_replaces_the_old(void **state)
+/* The server is a bus of hosts: every open host gets the node's frames
+ * and every other host's, never its own; a closed host gets none; the
+ * node's filters do not hold back a frame from the other hosts; a ninth
+ * connection takes the oldest host's place. */
+static void test_tcp_bus_of_hosts(void **state)
 {
     (void)state;
-    can_port *s = open_server("slcan-tcp:127.0.0.1:0", 500000, &ALL, 1);
+    const hal_can_filter only1xx = {.match = 0x100, .mask = 0x700};
+    can_port *s = open_server("slcan-tcp:127.0.0.1:0", 500000, &only1xx, 1);
     int a = raw_connect(can_port_name(s));
     exchange(a, s, "O\r", "\r");
     int b = raw_connect(can_port_name(s));
+    exchange(b, s, "O\r", "\r");
+    int closed = raw_connect(can_port_name(s));
+    exchange(closed, s, "V\r", "V1001\r");
+    char buf[64];
+    /* a's frame: to the node (it passes the filter) and to b, not back to a */
+    n_got = 0;
+    raw_write(a, "t1231AA\r");
+    assert_int_equal(raw_read(b, s, buf, 8, 1000), 8);
+    assert_string_equal(buf, "t1231AA\r");
+    assert_int_equal(raw_read(a, s, buf, 2, 1000), 2);
+    assert_string_equal(buf, "z\r");
+    assert_int_equal(raw_read(a, s, buf, 1, 50), 0);
+    assert_int_equal(n_got, 1);
+    assert_int_equal(got[0].id, 0x123);
+    /* b's frame to another node (0x2xx: not this node's) still reaches a */
+    n_got = 0;
+    raw_write(b, "t2340\r");
+    assert_int_equal(raw_read(a, s, buf, 6, 1000), 6);
+    assert_string_equal(buf, "t2340\r");
+    assert_int_equal(raw_read(b, s, buf, 2, 1000), 2);
+    assert_int_equal(n_got, 0);
+    /* the node's frame reaches both open hosts, not the closed one */
+    hal_can_frame out = {.id = 0x321, .len = 1, .data = {0x5A}};
+    assert_int_equal(can_port_send(s, &out), 0);
+    assert_int_equal(raw_read(a, s, buf, 8, 1000), 8);
+    assert_string_equal(buf, "t32115A\r");
+    assert_int_equal(raw_read(b, s, buf, 8, 1000), 8);
+    assert_string_equal(buf, "t32115A\r");
+    assert_int_equal(raw_read(closed, s, buf, 1, 50), 0);
+    /* a host that leaves does not disturb the others */
+    close(closed);
     pump(s, 30);
-    /* a is closed by the server (EOF), b is served with a closed channel */
-    char buf[16];
+    assert_int_equal(can_port_send(s, &out), 0);
+    assert_int_equal(raw_read(b, s, buf, 8, 1000), 8);
+    assert_int_equal(raw_read(a, s, buf, 8, 1000), 8);
+    /* eight hosts at once; the ninth takes the oldest's (a's) place */
+    int more[7];
+    for (int i = 0; i < 7; i++) {
+        more[i] = raw_connect(can_port_name(s));
+        pump(s, 10);
+    }
     struct pollfd pfd = {.fd = a, .events = POLLIN};
     assert_int_equal(poll(&pfd, 1, 1000), 1);
     assert_int_equal(read(a, buf, sizeof buf), 0);
-    exchange(b, s, "t1230\rO\rt1230\r", "\a\rz\r");
+    exchange(b, s, "t1230\r", "z\r");
+    exchange(more[6], s, "t1230\rO\rt1230\r", "\a\rz\r");
+    assert_int_equal(raw_read(b, s, buf, 6, 1000), 6);
+    assert_string_equal(buf, "t1230\r");
     can_port_stats st;
     can_port_get_stats(s, &st);
-    assert_int_equal(st.connections, 2);
+    assert_int_equal(st.connections, 10);
     close(a);
     close(b);
+    for (int i = 0; i < 7; i++) {
+        close(more[i]);
+    }
     can_port_close(s);
 }
 
@@ -560,14 +609,18 @@ static void test_tcp_client_and_server(void **state)
     assert_int_equal(can_port_send(c, &x), 0);
     assert_int_equal(can_port_recv(c, &e, 100), 0);
 
-    /* a second client replaces the first, which sees the connection end */
+    /* a second client joins the first on the bus: it gets the echoes of
+     * its frames, and sees the first's frames and their echoes */
     can_port *c2 = open_client(spec, 500000, &ALL, 1);
-    assert_int_equal(can_port_recv(c, &e, 2000), -1);
-    assert_non_null(strstr(can_port_error(c), "closed the connection"));
-    assert_int_equal(can_port_send(c, &x), -1);
-    can_port_close(c);
     echo_round_trips(c2);
+    hal_can_frame y = {.id = 0x345, .len = 1, .data = {9}};
+    assert_int_equal(can_port_send(c, &y), 0);
+    assert_int_equal(can_port_recv(c2, &e, 2000), 1);
+    assert_int_equal(e.id, 0x345);
+    assert_int_equal(can_port_recv(c2, &e, 2000), 1);
+    assert_int_equal(e.id, 0x346);
     can_port_close(c2);
+    can_port_close(c);
     /* reconnect after a clean close */
     c = open_client(spec, 500000, &ALL, 1);
     echo_round_trips(c);
@@ -679,7 +732,7 @@ int main(void)
         cmocka_unit_test(test_bad_specs),
         cmocka_unit_test(test_socketcan_without_kernel_support),
         cmocka_unit_test(test_tcp_server_session),
-        cmocka_unit_test(test_tcp_newest_client_replaces_the_old),
+        cmocka_unit_test(test_tcp_bus_of_hosts),
         cmocka_unit_test(test_tcp_client_not_reading),
         cmocka_unit_test(test_tcp_client_not_reading_replies),
         cmocka_unit_test(test_tcp_client_and_server),
