@@ -300,6 +300,7 @@ int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, char 
     }
     const char *kind = strncmp(spec, "socketcan:", 10) == 0   ? "socketcan"
                        : strncmp(spec, "slcan-tcp:", 10) == 0 ? "slcan-tcp"
+                       : strncmp(spec, "slcan-fd:", 9) == 0   ? "slcan-fd"
                                                               : "slcan-pty";
     fprintf(out, "host-sim: CAN on %s (%s), node %u, %u bit/s, real time\n", can_port_name(p), kind,
             (unsigned)protocol_node(), (unsigned)g_hw.can_bitrate);

@@ -58,7 +58,7 @@ SCRATCH_SINK_OBJ := $(HOST)/obj/host-sim/scratch_sink.o
 
 # libcanport.a by its path: can.mk (CANPORT_LIB) is included after this file.
 HOST_SIM := $(HOST)/host-sim
-HOSTSIM_MAIN_OBJ := $(HOST)/obj/host-sim/main.o $(HOST)/obj/host-sim/can_bridge.o $(HOST)/obj/host-sim/machine.o \
+HOSTSIM_MAIN_OBJ := $(HOST)/obj/host-sim/main.o $(HOST)/obj/host-sim/can_bridge.o $(HOST)/obj/host-sim/machine.o $(HOST)/obj/host-sim/nodes.o \
                     $(SCRATCH_SINK_OBJ)
 $(HOSTSIM_MAIN_OBJ): $(FW_HOST_GEN)
 $(HOST_SIM): $(HOSTSIM_MAIN_OBJ) $(FEEDERCTL_LIB) $(SIM_LIBS) $(HOST)/libcanport.a

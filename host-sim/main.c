@@ -6,14 +6,17 @@
  *            [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]
  *            [--realtime] [--track FILE.ini]
  *   host-sim --help                     every option (HELP below)
- *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S] [--json]
+ *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N[,N..]] [--nodes N] [--can-log FILE]
+ *            [--seconds S] [--json]
  *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
  *            [--scratch-out FILE]
  *
  * With --can: commanded over CAN, in real time (can_bridge.c), until
  * SIGINT/SIGTERM or --seconds. The block transfer's scratch target (15,
  * scratch_sink.h) is registered; at the end a line gives its committed
- * bytes' length and CRC-32, and --scratch-out writes them to FILE.
+ * bytes' length and CRC-32, and --scratch-out writes them to FILE. With
+ * --json the banner and the summary go to stderr: stdout is the JSON
+ * alone. --nodes N: N feeders on one bus, one process each (nodes.h).
  *
  * Virtual time, as fast as the machine allows (--realtime: paced to the
  * wall clock, 1 ms at a time). Bad arguments: one line on
@@ -23,6 +26,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "firmware/store/config.h"
 #include "firmware/store/config_store.h"
@@ -37,6 +41,7 @@
 #include "model/cli/json.h"
 #include "host-sim/can_bridge.h"
 #include "host-sim/machine.h"
+#include "host-sim/nodes.h"
 #include "host-sim/feederctl/names.h"
 #include "host-sim/plant/scenario.h"
 #include "host-sim/scratch_sink.h"
@@ -52,7 +57,7 @@ static const char HELP[] =
     "                [--until-distance-mm X] [--progress] [--trace FILE.csv [--trace-every N]] [--json]\n"
     "                [--realtime] [--track FILE.ini]\n"
     "       host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S]\n"
-    "                [--json]\n"
+    "                [--json] [--nodes N]\n"
     "                [--scratch-out FILE]\n"
     "                [--params ...] [--plant-params ...] [--tick-hz ...] [--sensor ...] [--noise ...]\n"
     "                [--seed ...] [--pwm-counts ...] [--bus-v ...]\n"
@@ -85,7 +90,10 @@ static const char HELP[] =
     "  --can SPEC             commanded over CAN in real time until SIGINT/SIGTERM or --seconds:\n"
     "                         socketcan:IFACE, slcan-tcp:HOST:PORT (PORT 0: any free one, printed),\n"
     "                         slcan-pty (its path printed); SLCAN frames are paced at the bus's bit rate\n"
-    "  --node N               with --can: the node id, 1..63 (default 1)\n"
+    "  --node N[,N...]        with --can: the node id, 1..63 (default 1); with --nodes one id for every\n"
+    "                         feeder (as factory-fresh ones) or one per feeder (default 1..N)\n"
+    "  --nodes N              with --can: N feeders (1..8) on one bus, one process each, each its own\n"
+    "                         unique id; --json then prints one array of their objects\n"
     "  --can-log FILE         with --can: every frame on the bus with its feeder time, and the drive's state\n"
     "                         changes (can_bridge.h)\n"
     "  --scratch-out FILE     with --can: the block transfer's scratch target (15) saved at the end (its\n"
@@ -514,6 +522,122 @@ static void print_json(double ns, double reached, int failures)
     json_end(&j);
 }
 
+/* ---- --can: one feeder in real time, commanded over CAN ---- */
+typedef struct {
+    sim_options *o;
+    double seconds;
+    const char *log_path, *scratch_out;
+    bool json;
+} can_run_args;
+
+/* --node: one id (every feeder), or with --nodes N a list of N ("1,1,2");
+ * without it 1, or 1..N with --nodes. */
+static int parse_node_ids(const char *arg, unsigned n, unsigned *ids, char *err, size_t errlen)
+{
+    for (unsigned i = 0; i < n; i++) {
+        ids[i] = arg ? 0u : (n > 1 ? i + 1u : 1u);
+    }
+    if (!arg) {
+        return 0;
+    }
+    unsigned k = 0;
+    for (const char *p = arg;; k++) {
+        char *end;
+        long v = strtol(p, &end, 10);
+        if (end == p || v < 1 || v > 63 || (*end != ',' && *end != '\0') || k >= n) {
+            snprintf(err, errlen, "--node: expected one node id 1..63%s, got '%s'",
+                     n > 1 ? " or a list of one per feeder (--nodes)" : "", arg);
+            return -1;
+        }
+        ids[k] = (unsigned)v;
+        if (*end == '\0') {
+            break;
+        }
+        p = end + 1;
+    }
+    if (k == 0) {
+        for (unsigned i = 1; i < n; i++) {
+            ids[i] = ids[0]; /* one id for all: factory-fresh feeders */
+        }
+    } else if (k + 1 != n) {
+        snprintf(err, errlen, "--node: %u ids for %u feeders", k + 1, n);
+        return -1;
+    }
+    return 0;
+}
+
+/* One feeder's real-time run (the process's, or a --nodes child's). With
+ * --json, stdout carries the JSON object alone: whatever the run prints
+ * (the bridge's banner and summary, slcan-pty's path line) goes to
+ * stderr. node 0: the configuration's. Returns the exit status. */
+static int can_run(const can_run_args *a, unsigned instance, unsigned node, const char *spec)
+{
+    char err[512];
+    a->o->instance = instance;
+    if (sim_init(a->o, err, sizeof err)) {
+        return fail(err);
+    }
+    if (node) {
+        /* as a board whose stored configuration has this node id */
+        cfg_set(CFG_NODE_ID, (int32_t)node);
+        protocol_init();
+    }
+    transfer_register(TRANSFER_TARGET_SCRATCH, scratch_sink());
+    FILE *log = NULL;
+    if (a->log_path && !(log = fopen(a->log_path, "w"))) {
+        return fail("--can-log: cannot write the file");
+    }
+    int saved = -1;
+    if (a->json) {
+        fflush(stdout);
+        saved = dup(STDOUT_FILENO);
+        if (saved < 0 || dup2(STDERR_FILENO, STDOUT_FILENO) < 0) {
+            return fail("--json: cannot set stdout aside");
+        }
+    }
+    int br = can_bridge_run(spec, a->seconds, stdout, log, err, sizeof err);
+    if (a->json) {
+        fflush(stdout);
+        dup2(saved, STDOUT_FILENO);
+        close(saved);
+    }
+    if (log) {
+        fclose(log);
+    }
+    if (br) {
+        char msg[600];
+        snprintf(msg, sizeof msg, "--can %s: %s", spec, err);
+        return fail(msg);
+    }
+    if (a->json) {
+        /* the same object as without --can, at the end of the
+         * real-time run (--seconds, SIGTERM or SIGINT) */
+        print_json(-1, -1, 0);
+        return 0;
+    }
+    sup_status cs;
+    sup_get_status(&cs);
+    char cfb[160];
+    printf("state %s, faults %s, drive %.1f V at %.2f Hz\n", name_state(cs.state),
+           name_faults(cs.faults, cfb, sizeof cfb), cs.voltage_dV / 10.0, cs.freq_cHz / 100.0);
+    uint32_t slen;
+    const uint8_t *sc = scratch_content(&slen);
+    printf("scratch target: %u bytes, CRC-32 0x%08x, %u commits, %u aborts\n", (unsigned)slen,
+           (unsigned)(sc ? cfg_store_crc32(0, sc, slen) : 0), (unsigned)scratch_commits(), (unsigned)scratch_aborts());
+    if (a->scratch_out) {
+        FILE *so = fopen(a->scratch_out, "wb");
+        if (!so || (slen && fwrite(sc, 1, slen, so) != slen) || fclose(so) != 0) {
+            return fail("--scratch-out: cannot write the file");
+        }
+    }
+    return 0;
+}
+
+static int node_child(void *ctx, unsigned instance, unsigned node_id, const char *spec)
+{
+    return can_run(ctx, instance, node_id, spec);
+}
+
 int main(int argc, char **argv)
 {
     arg_opt opts[] = {
@@ -529,6 +653,7 @@ int main(int argc, char **argv)
         {"realtime", 0, NULL, 0},    {"can", 1, NULL, 0},
         {"node", 1, NULL, 0},        {"can-log", 1, NULL, 0},
         {"scratch-out", 1, NULL, 0}, {"track", 1, NULL, 0},
+        {"nodes", 1, NULL, 0},
     };
     const size_t n = sizeof opts / sizeof opts[0];
     for (int i = 1; i < argc; i++) {
@@ -640,55 +765,41 @@ int main(int argc, char **argv)
                 return fail(err);
             }
         }
-        long node = 0;
-        if (OPT("node") && args_int("node", OPT("node"), 1, 63, &node, err, sizeof err)) {
+        can_run_args ca = {.o = &o,
+                           .seconds = seconds,
+                           .log_path = OPT("can-log"),
+                           .scratch_out = OPT("scratch-out"),
+                           .json = args_get(opts, n, "json")->given};
+        unsigned ids[NODES_MAX];
+        long nn = 1;
+        if (OPT("nodes") && args_int("nodes", OPT("nodes"), 1, NODES_MAX, &nn, err, sizeof err)) {
             return fail(err);
         }
+        if (parse_node_ids(OPT("node"), (unsigned)nn, ids, err, sizeof err)) {
+            return fail(err);
+        }
+        if (!OPT("nodes")) {
+            return can_run(&ca, 0, OPT("node") ? ids[0] : 0, OPT("can"));
+        }
+        if (ca.log_path || ca.scratch_out) {
+            return fail(ca.log_path ? "--can-log takes one feeder: not with --nodes"
+                                    : "--scratch-out takes one feeder: not with --nodes");
+        }
+        /* the bus's bit rate: the firmware's, as a feeder starts it */
         if (sim_init(&o, err, sizeof err)) {
             return fail(err);
         }
-        if (node) {
-            /* as a board whose stored configuration has this node id */
-            cfg_set(CFG_NODE_ID, (int32_t)node);
-            protocol_init();
-        }
-        transfer_register(TRANSFER_TARGET_SCRATCH, scratch_sink());
-        FILE *log = NULL;
-        if (OPT("can-log") && !(log = fopen(OPT("can-log"), "w"))) {
-            return fail("--can-log: cannot write the file");
-        }
-        int br = can_bridge_run(OPT("can"), seconds, stdout, log, err, sizeof err);
-        if (log) {
-            fclose(log);
-        }
-        if (br) {
+        int r = nodes_run(OPT("can"), (unsigned)nn, ids, g_hw.can_bitrate, ca.json, ca.json ? stderr : stdout,
+                          node_child, &ca, err, sizeof err);
+        if (r < 0) {
             char msg[600];
             snprintf(msg, sizeof msg, "--can %s: %s", OPT("can"), err);
             return fail(msg);
         }
-        if (args_get(opts, n, "json")->given) {
-            /* the same object as without --can, at the end of the
-             * real-time run (--seconds, SIGTERM or SIGINT) */
-            print_json(-1, -1, 0);
-            return 0;
-        }
-        sup_status cs;
-        sup_get_status(&cs);
-        char cfb[160];
-        printf("state %s, faults %s, drive %.1f V at %.2f Hz\n", name_state(cs.state),
-               name_faults(cs.faults, cfb, sizeof cfb), cs.voltage_dV / 10.0, cs.freq_cHz / 100.0);
-        uint32_t slen;
-        const uint8_t *sc = scratch_content(&slen);
-        printf("scratch target: %u bytes, CRC-32 0x%08x, %u commits, %u aborts\n", (unsigned)slen,
-               (unsigned)(sc ? cfg_store_crc32(0, sc, slen) : 0), (unsigned)scratch_commits(),
-               (unsigned)scratch_aborts());
-        if (OPT("scratch-out")) {
-            FILE *so = fopen(OPT("scratch-out"), "wb");
-            if (!so || (slen && fwrite(sc, 1, slen, so) != slen) || fclose(so) != 0) {
-                return fail("--scratch-out: cannot write the file");
-            }
-        }
-        return 0;
+        return r;
+    }
+    if (OPT("nodes")) {
+        return fail("--nodes needs --can");
     }
     if (OPT("node")) {
         return fail("--node needs --can");

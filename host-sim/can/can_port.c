@@ -119,6 +119,9 @@ can_port *can_port_open(const char *spec, can_role role, uint32_t bitrate, const
         }
         return can_slcan_tcp_open(arg, role, bitrate, filters, n, err, errlen);
     }
+    if (spec_is(spec, "slcan-fd", &arg)) {
+        return can_slcan_fd_open(arg, role, bitrate, filters, n, err, errlen);
+    }
     if (spec_is(spec, "slcan-pty", &arg)) {
         return can_slcan_pty_open(arg, role, bitrate, filters, n, err, errlen);
     }

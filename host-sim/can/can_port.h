@@ -18,6 +18,10 @@
  *                        "slcan-pty: /dev/pts/N" (scripts wait for that line).
  *   slcan-pty:PATH       CLIENT only: a host on an existing tty, e.g. the
  *                        slave of a simulator's slcan-pty.
+ *   slcan-fd:N           SLCAN over a connected stream socket the process
+ *                        already holds as descriptor N (a socketpair end):
+ *                        host-sim --nodes joins its feeder processes to its
+ *                        bus this way. Either role; one peer.
  *
  * The slcan-tcp server is a bus with up to 8 hosts on it at once: a
  * frame given to can_port_send() reaches every host whose channel is open,

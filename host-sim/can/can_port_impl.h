@@ -63,6 +63,8 @@ can_port *can_socketcan_open(const char *iface, can_role role, const hal_can_fil
                              size_t errlen);
 can_port *can_slcan_tcp_open(const char *hostport, can_role role, uint32_t bitrate, const hal_can_filter *filters,
                              unsigned n, char *err, size_t errlen);
+can_port *can_slcan_fd_open(const char *num, can_role role, uint32_t bitrate, const hal_can_filter *filters, unsigned n,
+                            char *err, size_t errlen);
 can_port *can_slcan_pty_open(const char *path, can_role role, uint32_t bitrate, const hal_can_filter *filters,
                              unsigned n, char *err, size_t errlen);
 

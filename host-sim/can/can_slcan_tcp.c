@@ -1,5 +1,6 @@
-/* can_slcan_tcp.c - the slcan-tcp:HOST:PORT transport: the sockets only;
- * SLCAN itself is can_slcan_stream.c. */
+/* can_slcan_tcp.c - the slcan-tcp:HOST:PORT transport, and slcan-fd:N (a
+ * connected stream socket the process inherited): the sockets only; SLCAN
+ * itself is can_slcan_stream.c. */
 #include "host-sim/can/can_slcan_stream.h"
 
 #include <arpa/inet.h>
@@ -185,6 +186,41 @@ can_port *can_slcan_tcp_open(const char *hostport, can_role role, uint32_t bitra
         .hold_fd = -1,
         .is_socket = true,
         .what = "slcan-tcp",
+        .name = name,
+    };
+    return can_slcan_stream_open(&su, err, errlen);
+}
+
+can_port *can_slcan_fd_open(const char *num, can_role role, uint32_t bitrate, const hal_can_filter *filters, unsigned n,
+                            char *err, size_t errlen)
+{
+    char *end = NULL;
+    long v = num != NULL ? strtol(num, &end, 10) : -1;
+    if (num == NULL || num[0] == '\0' || *end != '\0' || v < 0 || v > 65535) {
+        return can_errf(err, errlen, "slcan-fd: expected slcan-fd:N, N an open stream socket's descriptor");
+    }
+    if (!can_slcan_check_bitrate("slcan-fd", role, bitrate, err, errlen)) {
+        return NULL;
+    }
+    const int fd = (int)v;
+    int type = 0;
+    socklen_t tl = sizeof type;
+    if (getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &tl) != 0 || type != SOCK_STREAM ||
+        fcntl(fd, F_SETFL, O_NONBLOCK) != 0 || fcntl(fd, F_SETFD, FD_CLOEXEC) != 0) {
+        return can_errf(err, errlen, "slcan-fd: %ld is not an open stream socket", v);
+    }
+    char name[CAN_PORT_NAME_MAX];
+    snprintf(name, sizeof name, "fd %d", fd);
+    const slcan_stream_setup su = {
+        .role = role,
+        .bitrate = bitrate,
+        .filters = filters,
+        .n = n,
+        .listen_fd = -1,
+        .fd = fd,
+        .hold_fd = -1,
+        .is_socket = true,
+        .what = "slcan-fd",
         .name = name,
     };
     return can_slcan_stream_open(&su, err, errlen);

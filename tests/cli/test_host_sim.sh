@@ -87,9 +87,9 @@ done
 for o in $(grep -o -- '--[a-z][a-z-]*' "$T/help" | sort -u); do
     case " help $(echo $optnames) " in *" ${o#--} "*) ok ;; *) bad "--help lists $o, which the parser does not know" ;; esac
 done
-# --can with --json is accepted now (the object at the end of the real-time run)
+# --can with --json: the object at the end of the real-time run, alone on stdout (the banner on stderr)
 "$B" --can slcan-tcp:127.0.0.1:0 --seconds 0.3 --json >"$T/canjson" 2>"$T/err"
-if /usr/bin/python3 -c 'import json,sys; o=json.loads(open(sys.argv[1]).read().splitlines()[-1]); sys.exit(0 if o["state"] == "idle" and "true_speed_mm_s" in o and "resonance_hz" in o else 1)' "$T/canjson"; then ok; else
+if /usr/bin/python3 -c 'import json,sys; o=json.load(open(sys.argv[1])); sys.exit(0 if o["state"] == "idle" and "true_speed_mm_s" in o and "resonance_hz" in o else 1)' "$T/canjson"; then ok; else
     bad "--can --json: $(cat "$T/canjson" "$T/err")"; fi
 
 echo "test_host_sim: $pass passed, $fail failed"

@@ -11,6 +11,7 @@
 #                            image slots, every refusal (tests/e2e/mkupdate.py)
 #   test_python_can_e2e.py   the same through python-can 4 + the DBC (canmatrix)
 #   test_closed_loop_e2e.sh  SetSpeed over slcan-tcp: the true part (host-sim --json) against feederctl status --json
+#   test_bus.sh              the link as a bus: a monitor and commands on two connections, --nodes N
 #   test_commission.sh       feederctl commission on test plants, open loop after it; with
 #                            test_commission_speed.sh (calibrate-speed) in parallel
 #   test-socketcan-vm.sh     one VM boot: host-sim on vcan0, cansend/candump and
@@ -45,6 +46,8 @@ TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh te
 TEST_SCRIPTS += tests/e2e/test-slcan-vm.sh
 # SetSpeed over CAN, host-sim --can --json against feederctl status --json (~4 s)
 TEST_SCRIPTS += tests/e2e/test_closed_loop_e2e.sh
+# host-sim's link as a bus: two hosts at once, --nodes 3 and two at one id (~11 s, mostly waiting)
+TEST_SCRIPTS += tests/e2e/test_bus.sh
 # feederctl commission on the 260 and 400 Hz plants and, in parallel with them,
 # calibrate-speed on the three plants of tests/params/plants-speed/ (~40 s real time)
 TEST_SCRIPTS += tests/e2e/test_commission.sh

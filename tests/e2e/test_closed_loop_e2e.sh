@@ -33,7 +33,7 @@ pass() { echo "PASS: $*"; }
 SIM_PID=$!
 PORT=
 for _ in $(seq 100); do
-	PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$tmp/hs.out")
+	PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$tmp/hs.err")
 	[ -n "$PORT" ] && break
 	sleep 0.05
 done

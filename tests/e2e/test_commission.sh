@@ -131,7 +131,7 @@ one_plant() {
 	echo $! >"$d/hs.pid"
 	local port=
 	for _ in $(seq 200); do
-		port=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$d/hs.out")
+		port=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$d/hs.err")
 		[ -n "$port" ] && break
 		sleep 0.05
 	done
