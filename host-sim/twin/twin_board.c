@@ -8,6 +8,8 @@
 #include <string.h>
 
 #include "boards/stm32f405-feeder/board_analog.h"
+#include "boards/stm32f405-feeder/board_config.h"
+#include "hal/hal_io.h"
 #include "model/params.h"
 #include "host-sim/can/can_port.h"
 
@@ -27,6 +29,7 @@ struct twin_board {
     double extra_A;
     bool break_injected;
     bool fault_net_low;
+    uint32_t inputs; /* the machine's inputs' terminals, bit n: hal_io.h input n */
     /* CAN */
     can_port *port;
     /* records */
@@ -46,9 +49,26 @@ void twin_board_default_options(twin_board_options *o)
 
 /* ---- the pins ---- */
 
+/* The machine's inputs' pins (board_config.h), in hal_io.h's order. */
+static const struct {
+    unsigned port, pin;
+} IN_PINS[HAL_IO_INPUTS] = {
+    {FEEDER_IN_GATE1_PORT, FEEDER_IN_GATE1_PIN},     {FEEDER_IN_GATE2_PORT, FEEDER_IN_GATE2_PIN},
+    {FEEDER_IN_ENABLE_PORT, FEEDER_IN_ENABLE_PIN},   {FEEDER_IN_RECIPE0_PORT, FEEDER_IN_RECIPE0_PIN},
+    {FEEDER_IN_RECIPE1_PORT, FEEDER_IN_RECIPE1_PIN},
+};
+
 static int pin_drive(void *ctx, unsigned port, unsigned pin)
 {
     twin_board *b = ctx;
+    for (unsigned i = 0; i < HAL_IO_INPUTS; i++) {
+        if (IN_PINS[i].port == port && IN_PINS[i].pin == pin) {
+            return (b->inputs >> i) & 1u; /* the input stage's output: high while energized */
+        }
+    }
+    if (port == FEEDER_OUT_PORT && (pin == FEEDER_OUT_READY_PIN || pin == FEEDER_OUT_HOPPER_PIN)) {
+        return -1; /* the switches' inputs: the pin's own output, else their pull-downs (below) */
+    }
     if ((port == PB && pin == 12) || (port == PA && pin == 6)) {
         return b->fault_net_low ? 0 : 1; /* nFAULT: 4.7 kohm to 3.3 V, open-drain pull-downs */
     }
@@ -311,6 +331,22 @@ void twin_board_set_overcurrent(twin_board *b, double amps)
 void twin_board_set_break(twin_board *b, bool low)
 {
     b->break_injected = low;
+}
+void twin_board_set_input(twin_board *b, unsigned input, bool energized)
+{
+    if (input < HAL_IO_INPUTS) {
+        b->inputs = (b->inputs & ~(1u << input)) | ((uint32_t)energized << input);
+        twin_exti_sample(twin_chip(b->t)); /* the pin changed: its EXTI line sees it now */
+    }
+}
+uint32_t twin_board_outputs(twin_board *b)
+{
+    twin_mcu *m = twin_chip(b->t);
+    /* a switch is on while its input is high: the pin driving high (an
+     * output at 1); a pin not driving leaves it to its pull-down (off) */
+    int r = twin_mcu_pin_level(m, FEEDER_OUT_PORT, FEEDER_OUT_READY_PIN);
+    int h = twin_mcu_pin_level(m, FEEDER_OUT_PORT, FEEDER_OUT_HOPPER_PIN);
+    return (r > 0 ? 1u << HAL_IO_OUT_READY : 0u) | (h > 0 ? 1u << HAL_IO_OUT_HOPPER : 0u);
 }
 uint64_t twin_board_period_count(const twin_board *b)
 {

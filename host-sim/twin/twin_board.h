@@ -83,6 +83,13 @@ twin_board_snapshot *twin_board_save(twin_board *b);
 int twin_board_restore(twin_board *b, const twin_board_snapshot *s);
 void twin_board_snapshot_free(twin_board_snapshot *s);
 
+/* The machine's I/O (hal_io.h; README "Machine I/O"): an input's terminal
+ * energized or not (its pin, through the input stage, PA0/PA1/PC3/PC4/PC5;
+ * the EXTI lines see the change at once), and the outputs as the switches
+ * see them (PC10 ready, PC11 hopper: on while the pin drives high). */
+void twin_board_set_input(twin_board *b, unsigned input, bool energized);
+uint32_t twin_board_outputs(twin_board *b);
+
 /* The PWM periods since the last call (oldest first), up to the log's
  * size; returns how many were copied. */
 unsigned twin_board_periods(twin_board *b, twin_period *out, unsigned max);

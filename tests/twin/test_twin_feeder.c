@@ -16,6 +16,10 @@
  *     trips (over-current) from that one sample and the comparator's break
  *     latches: the outputs stay off after the current is back, Enable is
  *     refused until ClearFaults;
+ *   - the machine's I/O: the ready output (on, off at a fault, on after
+ *     ClearFaults), edges at PA0 and PC3 queued by the EXTI interrupt with
+ *     TIM2's microsecond, drained by the main loop; PA1, PC4, PC5 through
+ *     their own EXTI vectors;
  *   - node id 5 and vmax saved through the flash driver, kept over a
  *     BootCommand reset and a power cycle, the bootloader's and the
  *     application's Heartbeats from node 5;
@@ -63,6 +67,7 @@ int main(void)
         {"drive", twin_feeder_drive, &twin_feeder_drive_count},
         {"store", twin_feeder_store, &twin_feeder_store_count},
         {"faults", twin_feeder_faults, &twin_feeder_faults_count},
+        {"io", twin_feeder_io, &twin_feeder_io_count},
     };
     if (getenv("TWIN_TEST")) {
         cmocka_set_test_filter(getenv("TWIN_TEST")); /* one test by name (a pattern) */

@@ -32,7 +32,7 @@ $(TWIN_MODELS_TEST): $(TWIN_MODELS_OBJ) $(TWIN_TEST_LIBS)
 TWIN_FEEDER_TEST := $(TWIN_TEST_BIN)/test_twin_feeder
 # the scenarios in groups (feeder_<group>.c) on the fixture of twin_feeder.h
 TWIN_FEEDER_OBJ := $(addprefix $(HOST)/obj/tests/twin/, test_twin_feeder.o twin_feeder.o feeder_drive.o \
-                   feeder_store.o feeder_faults.o)
+                   feeder_store.o feeder_faults.o feeder_io.o)
 $(TWIN_FEEDER_TEST): $(TWIN_FEEDER_OBJ) $(TWIN_HOST_OBJ) $(TWIN_TEST_LIBS)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(LINK_INPUTS) -lcmocka $(TWIN_LDLIBS) -o $@

@@ -54,5 +54,7 @@ extern const struct CMUnitTest twin_feeder_store[];
 extern const size_t twin_feeder_store_count;
 extern const struct CMUnitTest twin_feeder_faults[];
 extern const size_t twin_feeder_faults_count;
+extern const struct CMUnitTest twin_feeder_io[];
+extern const size_t twin_feeder_io_count;
 
 #endif
