@@ -284,6 +284,38 @@ static void test_stop_tick(void)
     expect(&d, "!T0\r", "\a");
 }
 
+/* !Ixx, the stand-in for the digital inputs: two hex digits 00..1F, CR,
+ * the levels handed over; anything else BEL and nothing set. */
+static void test_set_inputs(void)
+{
+    slcan_dev d;
+    slcan_dev_init(&d);
+    static const struct {
+        const char *line;
+        int inputs; /* -1: refused */
+    } cases[] = {{"!I00\r", 0x00}, {"!I1F\r", 0x1F}, {"!I05\r", 0x05}, {"!I0a\r", 0x0A}, {"!I20\r", -1},
+                 {"!IFF\r", -1},   {"!I1\r", -1},    {"!I123\r", -1},  {"!I\r", -1},     {"!IGG\r", -1}};
+    for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        bool seen = false;
+        for (const char *p = cases[i].line; *p; p++) {
+            slcan_dev_out o;
+            memset(&o, 0x5A, sizeof o);
+            if (slcan_dev_feed(&d, (uint8_t)*p, &o)) {
+                seen = true;
+                if (cases[i].inputs < 0) {
+                    CHECK(!o.set_inputs && o.reply_len == 1 && o.reply[0] == '\a', "%s: BEL, nothing set",
+                          cases[i].line);
+                } else {
+                    CHECK(o.set_inputs && o.inputs == cases[i].inputs && o.reply_len == 1 && o.reply[0] == '\r',
+                          "%s: CR, inputs 0x%02X", cases[i].line, cases[i].inputs);
+                    CHECK(!o.has_frame && !o.stop_tick, "%s: nothing else", cases[i].line);
+                }
+            }
+        }
+        CHECK(seen, "%s answered", cases[i].line);
+    }
+}
+
 static void test_encode(void)
 {
     char line[SLCAN_DEV_FRAME_LINE + 1];
@@ -316,6 +348,7 @@ int main(void)
     test_framing();
     test_encode();
     test_stop_tick();
+    test_set_inputs();
     printf("%s: test_slcan_dev: %d checks, %d failed\n", failures ? "FAIL" : "PASS", checks, failures);
     return failures ? 1 : 0;
 }
