@@ -34,7 +34,7 @@ ARM_CORTEX_M4 := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
 # period has to hold; with link-time optimisation the tick's modules inline
 # into control_tick, and without the pre-RA scheduler GCC keeps the modes'
 # multiply chains in registers (about 15 % fewer instructions together).
-# -Os for the rest: the image and its header fit the 48 KiB budget.
+# -Os for the rest: the image and its header fit the 64 KiB budget with room.
 # bench-cm4 counts control_tick built by the same rule.
 FW_OPT ?= -O2 -fno-schedule-insns -flto
 FW_SIZE_OPT ?= -Os

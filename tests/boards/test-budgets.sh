@@ -1,5 +1,5 @@
 #!/bin/sh
-# make test: the board image's budgets (flash < 48 KiB, RAM < 16 KiB, no
+# make test: the board image's budgets (flash < 64 KiB, RAM < 16 KiB, no
 # heap, no floating point: boards/check-budget.sh), and proof that the
 # check bites: an image with a soft-float call and one with a heap must
 # fail it.
