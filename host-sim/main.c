@@ -592,6 +592,9 @@ static int can_run(const can_run_args *a, unsigned instance, unsigned node, cons
         fflush(stdout);
         saved = dup(STDOUT_FILENO);
         if (saved < 0 || dup2(STDERR_FILENO, STDOUT_FILENO) < 0) {
+            if (log) {
+                fclose(log);
+            }
             return fail("--json: cannot set stdout aside");
         }
     }

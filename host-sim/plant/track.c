@@ -238,7 +238,11 @@ void track_init(track *tr, const track_params *p)
     memset(tr, 0, sizeof *tr);
     tr->p = *p;
     /* heads at the end, then every pitch, as long as the part is whole on the track */
-    for (double h = p->length_mm; h - p->part_length_mm >= -1e-9 && tr->n < TRACK_MAX_PARTS; h -= p->pitch_mm) {
+    for (unsigned k = 0; k < TRACK_MAX_PARTS; k++) {
+        double h = p->length_mm - (double)k * p->pitch_mm;
+        if (h - p->part_length_mm < -1e-9) {
+            break;
+        }
         tr->part[tr->n] = (track_part){.head = h, .id = tr->next_id++, .t_gate2 = -1};
         tr->n++;
     }
@@ -308,8 +312,65 @@ static int cmp_event(const void *a, const void *b)
 /* Do parts i - 1 and i touch (at the step's start, h0, and its end)? */
 static bool seam(const track *tr, const double *h0, unsigned i)
 {
+    if (i == 0 || i >= TRACK_MAX_PARTS) {
+        return false;
+    }
     double L = tr->p.part_length_mm;
-    return i > 0 && h0[i] >= h0[i - 1] - L - TOUCH_TOL_MM && tr->part[i].head >= tail(tr, i - 1) - TOUCH_TOL_MM;
+    return h0[i] >= h0[i - 1] - L - TOUCH_TOL_MM && tr->part[i].head >= tail(tr, i - 1) - TOUCH_TOL_MM;
+}
+
+/* A part's first leading edge at a gate at t (the truth the firmware's
+ * gate speed is checked against). */
+static void first_crossing(track *tr, unsigned g, track_part *pt, double t)
+{
+    if (g == 1 && pt->t_gate2 < 0) {
+        pt->t_gate2 = t;
+    } else if (g == 0 && !pt->seen_gate) {
+        pt->seen_gate = true;
+        if (pt->t_gate2 >= 0 && !pt->stood && t > pt->t_gate2) {
+            unsigned s = (unsigned)(tr->n_speed % TRACK_HIST);
+            tr->speed_t[s] = t;
+            tr->speed_v[s] = (tr->p.gate_mm - tr->p.gate2_mm) / (t - pt->t_gate2);
+            tr->n_speed++;
+        }
+    }
+}
+
+/* Gate g's level from t on: reported if it changed. */
+static void gate_set(track *tr, unsigned g, bool blocked, double t, track_gate_fn fn, void *ctx)
+{
+    if (blocked != tr->gate[g]) {
+        tr->gate[g] = blocked;
+        tr->gate_edges[g]++;
+        if (fn) {
+            fn(ctx, g, blocked, t);
+        }
+    }
+}
+
+enum { GATE_EVENTS = 16 };
+
+/* The boundaries that cross gate g's place (g0 at the step's start, g1 at
+ * its end) within the step: a part's head, or its tail where no part
+ * touches it from behind. Into ev, sorted by time; returns how many. */
+static unsigned gate_events(const track *tr, const double *h0, unsigned n0, double g0, double g1,
+                            gate_event ev[GATE_EVENTS])
+{
+    const double L = tr->p.part_length_mm;
+    unsigned ne = 0;
+    for (unsigned i = 0; i < n0 && ne < GATE_EVENTS - 1; i++) {
+        bool fw = false;
+        double f = seam(tr, h0, i) ? -1 : crossing(h0[i], tr->part[i].head, g0, g1, &fw);
+        if (f >= 0) {
+            ev[ne++] = (gate_event){f, i, true, fw};
+        }
+        f = i + 1 < n0 && seam(tr, h0, i + 1) ? -1 : crossing(h0[i] - L, tr->part[i].head - L, g0, g1, &fw);
+        if (f >= 0) {
+            ev[ne++] = (gate_event){f, i, false, fw};
+        }
+    }
+    qsort(ev, ne, sizeof ev[0], cmp_event);
+    return ne;
 }
 
 /* The gates' changes over the step, from the parts' old heads (h0) to
@@ -327,37 +388,12 @@ static void gates_step(track *tr, const double *h0, unsigned n0, double t0, doub
         }
         /* the gate's place on the track moves against the platform */
         double g0 = gate_pos(tr, g) - p0, g1 = gate_pos(tr, g) - p1;
-        gate_event ev[16];
-        unsigned ne = 0;
-        for (unsigned i = 0; i < n0 && ne < 15; i++) {
-            bool fw;
-            double f = seam(tr, h0, i) ? -1 : crossing(h0[i], tr->part[i].head, g0, g1, &fw);
-            if (f >= 0) {
-                ev[ne++] = (gate_event){f, i, true, fw};
-            }
-            f = i + 1 < n0 && seam(tr, h0, i + 1) ? -1 : crossing(h0[i] - L, tr->part[i].head - L, g0, g1, &fw);
-            if (f >= 0) {
-                ev[ne++] = (gate_event){f, i, false, fw};
-            }
-        }
-        qsort(ev, ne, sizeof ev[0], cmp_event);
+        gate_event ev[GATE_EVENTS] = {{0}};
+        unsigned ne = gate_events(tr, h0, n0, g0, g1, ev);
         for (unsigned k = 0; k < ne; k++) {
             double f = ev[k].f, t = t0 + f * (t1 - t0);
-            track_part *pt = &tr->part[ev[k].part];
             if (ev[k].head && ev[k].forward) {
-                /* a part's first leading edge at a gate (the truth the
-                 * firmware's gate speed is checked against) */
-                if (g == 1 && pt->t_gate2 < 0) {
-                    pt->t_gate2 = t;
-                } else if (g == 0 && !pt->seen_gate) {
-                    pt->seen_gate = true;
-                    if (pt->t_gate2 >= 0 && !pt->stood && t > pt->t_gate2) {
-                        unsigned s = (unsigned)(tr->n_speed % TRACK_HIST);
-                        tr->speed_t[s] = t;
-                        tr->speed_v[s] = (tr->p.gate_mm - tr->p.gate2_mm) / (t - pt->t_gate2);
-                        tr->n_speed++;
-                    }
-                }
+                first_crossing(tr, g, &tr->part[ev[k].part], t);
             }
             /* the gate's state just after this crossing: the places then,
              * the crossing boundary a hair past the gate in its direction */
@@ -367,24 +403,10 @@ static void gates_step(track *tr, const double *h0, unsigned n0, double t0, doub
             }
             double eps = 1e-12 * (fabs(gx) + 1);
             h[ev[k].part] = (ev[k].head ? gx : gx + L) + (ev[k].forward ? eps : -eps);
-            bool blocked = covered_at(h, n0, L, gx);
-            if (blocked != tr->gate[g]) {
-                tr->gate[g] = blocked;
-                tr->gate_edges[g]++;
-                if (fn) {
-                    fn(ctx, g, blocked, t);
-                }
-            }
+            gate_set(tr, g, covered_at(h, n0, L, gx), t, fn, ctx);
         }
         /* whatever the crossings said, the state at the end is this */
-        bool now = covered(tr, g1);
-        if (now != tr->gate[g]) {
-            tr->gate[g] = now;
-            tr->gate_edges[g]++;
-            if (fn) {
-                fn(ctx, g, now, t1);
-            }
-        }
+        gate_set(tr, g, covered(tr, g1), t1, fn, ctx);
     }
 }
 
@@ -438,6 +460,30 @@ static void consumer_step(track *tr)
     }
 }
 
+/* The supply moves with the parts; a part reaching the entry goes on the
+ * track if the last one's tail has cleared it, else it is lost. h0: the
+ * step's start heads, a new part's its own (no gate crossing this step). */
+static void supply_step(track *tr, double dx_mm, double *h0)
+{
+    tr->next_head += dx_mm;
+    for (unsigned guard = 0; tr->next_head >= 0 && guard < 16; guard++) {
+        if (supply_room(tr, tr->next_head) && tr->n < TRACK_MAX_PARTS) {
+            double h = tr->next_head;
+            if (tr->n > 0 && h > tail(tr, tr->n - 1)) {
+                h = tail(tr, tr->n - 1);
+            }
+            tr->part[tr->n] = (track_part){.head = h, .id = tr->next_id, .t_gate2 = -1};
+            h0[tr->n] = h;
+            tr->n++;
+            tr->supplied++;
+        } else {
+            tr->lost++;
+        }
+        tr->next_id++;
+        tr->next_head -= tr->p.pitch_mm;
+    }
+}
+
 void track_step(track *tr, double t1_s, double dx_mm, double platform_mm, track_gate_fn fn, void *ctx)
 {
     const track_params *p = &tr->p;
@@ -459,25 +505,7 @@ void track_step(track *tr, double t1_s, double dx_mm, double platform_mm, track_
         bool touched = h0[i] >= h0[i - 1] - p->part_length_mm - TOUCH_TOL_MM;
         tr->part[i].head = touched || h > limit ? limit : h;
     }
-    /* the supply moves with them; a part reaching the entry goes on the
-     * track if the last one's tail has cleared it, else it is lost */
-    tr->next_head += dx_mm;
-    for (unsigned guard = 0; tr->next_head >= 0 && guard < 16; guard++) {
-        if (supply_room(tr, tr->next_head) && tr->n < TRACK_MAX_PARTS) {
-            double h = tr->next_head;
-            if (tr->n > 0 && h > tail(tr, tr->n - 1)) {
-                h = tail(tr, tr->n - 1);
-            }
-            tr->part[tr->n] = (track_part){.head = h, .id = tr->next_id, .t_gate2 = -1};
-            h0[tr->n] = h; /* entered at the entry: no gate crossing this step */
-            tr->n++;
-            tr->supplied++;
-        } else {
-            tr->lost++;
-        }
-        tr->next_id++;
-        tr->next_head -= p->pitch_mm;
-    }
+    supply_step(tr, dx_mm, h0);
     tr->t = t1_s;
     tr->platform_mm = platform_mm;
     gates_step(tr, h0, tr->n, t0, t1_s, p0, platform_mm, fn, ctx);

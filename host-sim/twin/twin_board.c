@@ -63,7 +63,7 @@ static int pin_drive(void *ctx, unsigned port, unsigned pin)
     twin_board *b = ctx;
     for (unsigned i = 0; i < HAL_IO_INPUTS; i++) {
         if (IN_PINS[i].port == port && IN_PINS[i].pin == pin) {
-            return (b->inputs >> i) & 1u; /* the input stage's output: high while energized */
+            return (int)((b->inputs >> i) & 1u); /* the input stage's output: high while energized */
         }
     }
     if (port == FEEDER_OUT_PORT && (pin == FEEDER_OUT_READY_PIN || pin == FEEDER_OUT_HOPPER_PIN)) {

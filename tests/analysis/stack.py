@@ -69,6 +69,10 @@ INDIRECT = {
        for fn in ("sup_guard_limit", "sup_config_allowed", "sup_set_drive", "sup_enable",
                   "firmware/app/supervisor.c:validate_now", "firmware/app/supervisor.c:validate",
                   "firmware/app/supervisor.c:near_resonance")},
+    # The digital inputs' consumer (firmware/app/io.c calls the io_edge_fn
+    # registered with io_set_consumer at INIT): none registered yet; the
+    # track control's and gate counting's function goes here when it lands.
+    "io_poll": [],
 }
 
 # libgcc's integer helpers (division, 64-bit shifts): leaf functions with
