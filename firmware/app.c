@@ -3,7 +3,7 @@
  * higher (the configuration's rules, the supervisor's guard resonance, the
  * block transfer's sinks and its may-write predicate), and the main loop's
  * schedule (every pass, and the 1 ms work). Nothing below calls up into
- * it; it holds no state of its own but the schedule. */
+ * it; it holds no state of its own but the schedule and the unique id. */
 #include "firmware/app.h"
 
 #include "hal/hal.h"
@@ -71,9 +71,20 @@ static bool transfer_may_write(void)
 
 /* ---- start ---- */
 
+/* The MCU's unique id, read once (hal_board_uid): DeviceInfo's serial.
+ * `used`: nothing in the image reads it yet, and the twin's and QEMU's
+ * tests read it in RAM, so the store must stay. */
+__attribute__((used)) static uint8_t app_uid_bytes[HAL_UID_BYTES];
+
+const uint8_t *app_uid(void)
+{
+    return app_uid_bytes;
+}
+
 void app_init(void)
 {
     next_adapt = 0;
+    hal_board_uid(app_uid_bytes);
     cfg_set_hooks(&config_hooks);
     bool loaded = cfg_init();
     io_init(); /* the machine's inputs as they are; outputs off (not ready) */

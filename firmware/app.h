@@ -51,6 +51,11 @@ void app_poll(void);
  * the sweep, the tracked resonance and the closed loop. */
 void app_adapt_ms(void);
 
+/* After app_init (INIT or BACKGROUND): the MCU's unique id, HAL_UID_BYTES
+ * (12) bytes as hal_board_uid gave it at app_init: the serial a node is
+ * told apart by on a bus of feeders at one id. */
+const uint8_t *app_uid(void);
+
 /* BACKGROUND: may the outputs be enabled? False if the tick never started
  * (nothing would supervise them) or the tick has seen the main loop stall
  * (the reset is on its way): tick_supervising. protocol.c refuses Enable

@@ -63,7 +63,7 @@ def free_port():
 
 
 class Board:
-    def __init__(self):
+    def __init__(self, extra=()):
         self.port, self.mon = free_port(), free_port()
         self.log = tempfile.TemporaryFile()
         self.proc = subprocess.Popen(
@@ -71,7 +71,7 @@ class Board:
              "-device", f"loader,file={FACTORY},addr=0x08020000,force-raw=on",
              "-icount", "shift=3,sleep=off",
              "-serial", f"tcp:127.0.0.1:{self.port},server,nowait",
-             "-monitor", f"tcp:127.0.0.1:{self.mon},server,nowait"],
+             "-monitor", f"tcp:127.0.0.1:{self.mon},server,nowait", *extra],
             stdin=subprocess.DEVNULL, stdout=self.log, stderr=subprocess.STDOUT)
         self.s = None
         self.buf = b""

@@ -12,7 +12,10 @@ board, whose netduinoplus2 models no GPIO: the stand-in
      tail equal to its head); !I00 a second edge, level 0, timed later on
      TIM5's microsecond; !I05 two edges at once (gate 1 and enable, one
      time); !I20 (no such input) answers BEL and queues nothing;
-  3. the levels word (hal_io_inputs) follows.
+  3. the levels word (hal_io_inputs) follows;
+  4. hal_board_uid gives "QEMU", four zero bytes and the instance number
+     the launcher wrote (7, QEMU's generic loader into the .noinit block),
+     as app_init kept it (app_uid_bytes).
 Exit 0 if all checks pass. Needs build/qemu-netduinoplus2/{boot.elf,
 feeder.elf, feeder-factory.bin}, qemu-system-arm."""
 import os
@@ -44,12 +47,19 @@ def entry(b, q, k):
 
 def main():
     q, outs, ins = symbol("Q"), symbol("qemu_io_outputs"), symbol("inputs")
-    b = qb.Board()
+    uid_block, uid = symbol("qemu_uid"), symbol("app_uid_bytes")
+    # the launcher's instance number for hal_board_uid (README): 7
+    b = qb.Board(extra=("-device", f"loader,addr=0x{uid_block:x},data=0x44495551,data-len=4",
+                        "-device", f"loader,addr=0x{uid_block + 4:x},data=7,data-len=4"))
     try:
         b.connect()
         b.wait(qb.is_hb(lambda s: s != 5), "the application's first Heartbeat")
         b.frames(0.3)  # the main loop has run its 1 ms work many times
         qb.check(b.word(outs) == 1, f"1. ready output on, hopper off (outputs 0x{b.word(outs):x})")
+        words = [b.word(uid + 4 * k) for k in range(3)]
+        got = b"".join(w.to_bytes(4, "little") for w in words)
+        qb.check(got == b"QEMU\0\0\0\0" + (7).to_bytes(4, "big"),
+                 f"1. hal_board_uid: the launcher's instance 7 ({got.hex()})")
         head0 = b.word(q + 512)
 
         def command(line, want):

@@ -56,6 +56,9 @@ static void test_machine_io(void **state)
     twin_mcu *m = h->m;
     assert_true(th_run(h, 0.05));
     assert_int_equal(twin_board_outputs(h->b), 1u << HAL_IO_OUT_READY);
+    /* hal_board_uid: the chip's 96-bit id (0x1FFF7A10), as app_init kept it */
+    const uint32_t uid = app_symbol("app_uid_bytes");
+    assert_memory_equal(m->sram + (uid - TWIN_SRAM_BASE), m->otp + 0x210, HAL_UID_BYTES);
     /* the edge queue: hal_io_edge q[64] (8 bytes each), then head, tail */
     const uint32_t q = app_symbol("Q");
     const uint32_t head0 = sram32(m, q + 64 * 8);

@@ -16,7 +16,8 @@
  *     trips (over-current) from that one sample and the comparator's break
  *     latches: the outputs stay off after the current is back, Enable is
  *     refused until ClearFaults;
- *   - the machine's I/O: the ready output (on, off at a fault, on after
+ *   - the machine's I/O (feeder_io.c): the unique id read from the chip's
+ *     UID words; the ready output (on, off at a fault, on after
  *     ClearFaults), edges at PA0 and PC3 queued by the EXTI interrupt with
  *     TIM2's microsecond, drained by the main loop; PA1, PC4, PC5 through
  *     their own EXTI vectors;
