@@ -54,7 +54,12 @@ if start_sim one --seconds 30 --json; then
 	"$FC" "${C[@]}" monitor --keep-alive >"$tmp/mon" 2>&1 &
 	MON=$!
 	PIDS+=($MON)
-	sleep 0.4
+	# the monitor on the bus (it has read cmd_timeout_ms and keeps alive)
+	# before the drive starts: a loaded machine may take a while
+	for _ in $(seq 100); do
+		grep -q "keep-alive: a HeartbeatRequest" "$tmp/mon" && break
+		sleep 0.05
+	done
 	"$FC" "${C[@]}" set --voltage 120 --freq 250 >/dev/null && "$FC" "${C[@]}" start >/dev/null 2>&1 ||
 		fail "set/start with a monitor on the bus"
 	sleep 2.5
