@@ -1,6 +1,7 @@
 /* io.c - see io.h. */
 #include "firmware/app/io.h"
 
+#include "firmware/base/assert.h"
 #include "firmware/store/config.h"
 #include "hal/hal_io.h"
 #include "hal/hal_time.h"
@@ -35,6 +36,8 @@ void io_init(void)
 {
     hal_io_info info;
     hal_io_get_info(&info);
+    /* the board's promise (hal_io.h) */
+    FW_ASSERT(info.resolution_us >= 1u && info.queue >= HAL_IO_EDGE_QUEUE_MIN);
     uint32_t now = hal_io_inputs();
     IO = (io_state){0};
     IO.present = info.inputs & HAL_IO_INPUTS_MASK;
@@ -51,6 +54,7 @@ void io_init(void)
 
 void io_set_consumer(io_edge_fn fn, void *ctx)
 {
+    FW_ASSERT(fn != 0 || ctx == 0); /* no context without its function */
     IO.fn = fn;
     IO.ctx = ctx;
 }
@@ -167,6 +171,7 @@ void io_set_outputs(uint32_t mask, uint32_t levels)
 
 void io_get_stats(io_stats *s)
 {
+    FW_ASSERT(s != 0);
     *s = (io_stats){0};
     for (unsigned i = 0; i < HAL_IO_INPUTS; i++) {
         s->levels |= (uint32_t)IO.d[i].level << i;
