@@ -345,8 +345,17 @@ static void test_config_upgrade_keeps_values(void **unused)
      * record still loads (it is never the slot being written) */
     static uint8_t before[HAL_NVM_SLOTS][SIM_NVM_SLOT_BYTES];
     memcpy(before, g_hw.nvm, sizeof before);
+    /* what a whole save costs, in words erased and written: every cut
+     * below it is a cut */
+    boot(true);
+    const long budget = 1L << 30;
+    g_hw.nvm_budget = budget;
+    assert_int_equal(cfg_save(), FW_OK);
+    const long cost = budget - g_hw.nvm_budget;
+    g_hw.nvm_budget = -1;
+    assert_true(cost > SIM_NVM_SLOT_BYTES / 4);
     int cuts = 0;
-    for (long b = 0; b < SIM_NVM_SLOT_BYTES / 4 + 2 * (CFG_COUNT + 5); b += 61) {
+    for (long b = 0; b < cost; b += 61) {
         memcpy(g_hw.nvm, before, sizeof before);
         boot(true);
         g_hw.nvm_budget = b;
