@@ -5,8 +5,8 @@ Starts build/host/tests/can/slcan-echo (a can_port SERVER that sends every
 frame back with id + 1) on an ephemeral port and talks to it with
 can.Bus(interface='slcan', channel='socket://127.0.0.1:PORT') exactly as
 with a serial adapter: the set-up handshake, version and serial queries,
-frames of every length, remote and extended frames, reconnecting, a newer
-client replacing an older one; then raw TCP clients sending garbage, which
+frames of every length, remote and extended frames, reconnecting, two
+clients sharing the bus; then raw TCP clients sending garbage, which
 get BEL replies while the server keeps serving.
 
 Run from the repo root with Debian's python: /usr/bin/python3 (the
@@ -166,23 +166,25 @@ def check_reconnect(port):
         expect_reconnect_works(port)
 
 
-def check_newer_client_replaces_older(port):
-    old = bus(port, bitrate=500000)
-    new = bus(port, bitrate=500000)
+def check_two_clients_share_the_bus(port):
+    """The server is a bus of hosts: both clients are served; each gets the
+    echoes of its own frames and sees the other's frames and their echoes
+    (as every node on a bus sees every frame), never its own back."""
+    a = bus(port, bitrate=500000)
+    b = bus(port, bitrate=500000)
     try:
-        expect_echo(new, can.Message(arbitration_id=0x77, is_extended_id=False, data=b"new"))
-        # the server closed the old connection: python-can reports the
-        # reset (or, if the FIN came first, just receives nothing)
-        try:
-            assert old.recv(0.2) is None
-        except can.CanOperationError as e:
-            assert "Could not read" in str(e), e
+        m = can.Message(arbitration_id=0x77, is_extended_id=False, data=b"from b")
+        b.send(m)
+        got_b = [b.recv(TIMEOUT)]
+        assert got_b[0] is not None and got_b[0].arbitration_id == 0x78, got_b
+        seen = [a.recv(TIMEOUT), a.recv(TIMEOUT)]
+        assert [x.arbitration_id for x in seen if x is not None] == [0x77, 0x78], seen
+        assert bytes(seen[0].data) == b"from b", seen
+        assert b.recv(0.2) is None  # not its own frame back
+        expect_echo(a, can.Message(arbitration_id=0x55, is_extended_id=False, data=b"from a"))
     finally:
-        new.shutdown()
-        try:
-            old.shutdown()  # its C goes to a closed socket
-        except can.CanError:
-            pass
+        for x in (a, b):
+            x.shutdown()
 
 
 def check_garbage_gets_bel(port):
@@ -209,7 +211,7 @@ CHECKS = [
     check_open_without_bitrate,
     check_bitrate_errors,
     check_reconnect,
-    check_newer_client_replaces_older,
+    check_two_clients_share_the_bus,
     check_garbage_gets_bel,
 ]
 
