@@ -15,6 +15,8 @@
 #   BOARD_FLASH_FILE_<board>  the file it programs (make firmware names it last)
 #   BOARD_BUDGET_<board>   "FLASH_MAX RAM_MAX" in bytes
 #   BOARD_BOOT_ELF_<board>, BOARD_BOOT_BUDGET_<board>   the bootloader's (optional)
+#   BOARD_SIGNS_<board>    non-empty if its images are signed (the build then
+#                          says with which key: mkimage.mk's signing-note)
 
 # The bare-metal toolchain (Debian: gcc-arm-none-eabi, binutils-arm-none-eabi).
 ARM_PREFIX ?= arm-none-eabi-
@@ -60,7 +62,7 @@ define board_check
 fi
 endef
 
-firmware: $(BOARD_IMAGES_$(BOARD))
+firmware: $(if $(BOARD_SIGNS_$(BOARD)),signing-note) $(BOARD_IMAGES_$(BOARD))
 	$(board_check)
 	$(if $(BOARD_FLASH_FILE_$(BOARD)),@echo "make firmware: to flash: $(BOARD_FLASH_FILE_$(BOARD)) (make flash BOARD=$(BOARD))")
 
@@ -69,7 +71,7 @@ firmware: $(BOARD_IMAGES_$(BOARD))
 # update-app side's hook (its command, with $(VIA) and the file); until it
 # is set, VIA= is refused rather than silently flashing over OpenOCD.
 BOARD_FLASH_VIA ?=
-flash: $(BOARD_IMAGES_$(BOARD))
+flash: $(if $(BOARD_SIGNS_$(BOARD)),signing-note) $(BOARD_IMAGES_$(BOARD))
 	$(board_check)
 ifeq ($(VIA),)
 	$(BOARD_FLASH_$(BOARD))

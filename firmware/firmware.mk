@@ -37,11 +37,12 @@ FW_APP_SRC := firmware/app/supervisor.c firmware/app/limits.c firmware/app/drive
               firmware/app/sensor_check.c firmware/app/resonance.c firmware/app/regulator.c firmware/app/sweep.c \
               firmware/app/coeff_set.c firmware/app/update.c firmware/app/health.c firmware/app/reports.c \
               firmware/app/protocol.c firmware/app/io.c
-FW_BASE_SRC := firmware/base/crc32.c
-FW_BOOT_COMMON_SRC := firmware/boot/common/image.c firmware/boot/common/update_writer.c
+FW_BASE_SRC := firmware/base/crc32.c firmware/base/sha512.c firmware/base/ed25519.c
+FW_BOOT_COMMON_SRC := firmware/boot/common/image.c firmware/boot/common/update_writer.c \
+                      firmware/boot/common/image_sig.c firmware/boot/common/sec_counter.c
 FW_BOOT_CORE_SRC := firmware/boot/core/boot_core.c firmware/boot/core/boot_config.c
 FIRMWARE_LIB_SRC := firmware/app.c $(FW_APP_SRC) $(FW_STORE_SRC) $(FW_PROTO_SRC) $(FW_TICK_SRC) $(FW_BASE_SRC) \
-                    firmware/boot/common/update_writer.c
+                    firmware/boot/common/update_writer.c firmware/boot/common/image_sig.c firmware/boot/common/sec_counter.c
 FIRMWARE_SRC := $(FIRMWARE_LIB_SRC) firmware/main.c
 # The firmware's version string (DeviceInfo and the image header: make firmware VERSION=x.y.z).
 VERSION ?= 0.0.0-dev

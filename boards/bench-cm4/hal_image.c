@@ -1,7 +1,7 @@
 /* hal_image.c - hal_image.h on the bench: no image slots (the benchmark
  * runs the tick from RAM under an emulator; nothing is ever updated). A
- * slot reads EMPTY, nothing is writable, every write and the reset are
- * refused or ignored. */
+ * slot reads EMPTY, nothing is writable, no key, every write and the
+ * reset are refused or ignored. */
 #include <stdint.h>
 
 #include "hal/hal_image.h"
@@ -31,11 +31,27 @@ void hal_image_slot_get(unsigned slot, hal_image_slot_info *info)
     *info = (hal_image_slot_info){.state = HAL_IMAGE_EMPTY};
 }
 
-int hal_image_header_ok(unsigned slot, const uint8_t bytes[48])
+int hal_image_header_ok(unsigned slot, const uint8_t bytes[HAL_IMAGE_FIELD_BYTES])
 {
     (void)slot;
     (void)bytes;
     return 0;
+}
+
+const uint8_t *hal_image_boot_key(void)
+{
+    return 0; /* no bootloader, no key: every update refused */
+}
+
+uint32_t hal_image_min_counter(void)
+{
+    return 0;
+}
+
+int hal_image_raise_counter(uint32_t value)
+{
+    (void)value;
+    return -1;
 }
 
 int hal_image_update_target(void)

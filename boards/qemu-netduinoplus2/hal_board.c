@@ -25,6 +25,8 @@ void hal_board_init(void)
      * its bounded waits and stay on the HSI; skipping it saves those. */
 
     qemu_diag.magic = QEMU_DIAG_MAGIC;
+    /* a watchdog the bootloader started counts from here (qemu_board.h) */
+    qemu_watchdog_resume();
     qemu_nvm_init();
     qemu_cset_init();
     qemu_timebase_init();

@@ -1,9 +1,11 @@
 /* hal_cset_nvm.c - hal_cset_nvm.h on two RAM slots with flash semantics,
  * as hal_nvm.c does for the configuration (QEMU does not model the flash
  * interface): erase sets a slot to 0xFF, programming only clears bits.
- * In .cset_slots (qemu.ld: QEMU's SRAM beyond the chip's 128 KiB, never
- * zeroed), so a stored coefficient set survives hal_system_reset() but not
- * a restart of QEMU (the first boot finds no magic and erases both).
+ * At a fixed address (__qemu_cset, slots.ld: emulated flash, outside the
+ * firmware's RAM, never zeroed by a start-up), so a stored coefficient set
+ * survives hal_system_reset() but not a restart of QEMU (the bootloader's
+ * cold start, or the first boot without it, finds no magic and erases
+ * both).
  * Refused while the outputs are enabled, as on the real board. */
 #include <stddef.h>
 #include <stdint.h>
@@ -21,7 +23,10 @@ typedef struct {
     uint32_t magic;
 } ram_slots;
 
-__attribute__((section(".cset_slots"), aligned(8))) static ram_slots cset;
+extern ram_slots __qemu_cset; /* slots.ld */
+#define cset __qemu_cset
+
+_Static_assert(sizeof(ram_slots) <= 24u * 1024u, "slots.ld's __qemu_cset_size");
 
 void qemu_cset_init(void)
 {

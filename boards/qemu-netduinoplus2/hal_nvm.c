@@ -4,11 +4,13 @@
  * interface (FLASH_KEYR, _CR, _SR read 0 and ignore writes; a programmed
  * word stays as it was: checked), so the configuration slots are RAM: an
  * erase sets a slot to 0xFF, programming only clears bits, reads copy.
- * They sit in .noinit, which the start-up code leaves alone and QEMU keeps
- * across a system reset, so a saved configuration survives
+ * They sit at a fixed address (__qemu_nvm, slots.ld) that the application
+ * and the bootloader share (the bootloader reads the node id and bit rate
+ * there, as on the real board), which no start-up code touches and QEMU
+ * keeps across a system reset, so a saved configuration survives
  * hal_system_reset() (as flash would) but not a restart of QEMU (QEMU's
- * RAM starts zeroed; the first boot finds no magic word and erases both
- * slots, like new flash). Erase and program are refused while the outputs
+ * RAM starts zeroed; the bootloader's cold start, or the first boot
+ * without it, finds no magic word and erases both slots, like new flash). Erase and program are refused while the outputs
  * are enabled, as on the real board (boards/stm32f4/nvm.c); the
  * flash semantics are ram_flash.c's. */
 #include <stdint.h>
@@ -26,7 +28,10 @@ typedef struct {
     uint32_t words[HAL_NVM_SLOTS][SLOT_BYTES / 4];
 } ram_slots;
 
-__attribute__((section(".noinit"))) static ram_slots nvm;
+extern ram_slots __qemu_nvm; /* slots.ld */
+#define nvm __qemu_nvm
+
+_Static_assert(sizeof(ram_slots) <= 4096, "slots.ld's __qemu_nvm_size");
 
 void qemu_nvm_init(void)
 {

@@ -105,12 +105,37 @@ extern volatile hal_pwm_duty qemu_pwm_applied;
 void qemu_pwm_latch(void);
 extern volatile bool qemu_pwm_on; /* the outputs' enable: a store turns them off */
 
-/* hal_watchdog.c: the watchdog counted on its own clock (hal_tick.c:
- * SysTick at QEMU_WDG_CLOCK_HZ while the tick is TIM2; the tick itself
- * when SysTick is the tick). */
+/* tick/hal_watchdog.c: the watchdog counted on its own clock (hal_tick.c:
+ * SysTick at QEMU_WDG_CLOCK_HZ while the tick is TIM2 or before the tick
+ * starts; the tick itself when SysTick is the tick).
+ *
+ * The emulated IWDG: QEMU models none, so the watchdog's state is a block
+ * at a fixed address (keep.ld, qemu_iwdg) that belongs to the chip, not to
+ * an image, as the IWDG's registers do: the bootloader stops it at every
+ * reset (a system reset stops the IWDG) and starts it before it starts an
+ * image (qemu_iwdg_start: an image that hangs before its own
+ * hal_watchdog_start is reset too, and on trial that rejects it); the
+ * image counts it from its hal_board_init on (qemu_watchdog_resume: its
+ * SysTick is the IWDG's clock). Under QEMU a hang before hal_board_init
+ * (in the start-up code) is therefore not caught; on the real board the
+ * IWDG has its own oscillator and catches it. */
 #define QEMU_WDG_CLOCK_HZ 1000u
-void qemu_watchdog_arm(uint32_t clock_hz); /* INIT: the clock is known */
+#define QEMU_IWDG_MAGIC   0x47445749u /* "IWDG": running */
+typedef struct {
+    uint32_t magic;      /* QEMU_IWDG_MAGIC while it runs, else stopped */
+    uint32_t timeout_ms; /* the timeout */
+    uint32_t clock_hz;   /* of the clock that counts it, 0: none yet */
+    uint32_t limit;      /* counts of that clock to the reset */
+    uint32_t count;      /* counts since the last kick */
+    uint32_t reserved[11];
+} qemu_iwdg_block;
+extern volatile qemu_iwdg_block qemu_iwdg;
+void qemu_iwdg_stop(void);                 /* the bootloader, at reset */
+void qemu_iwdg_start(uint32_t timeout_ms); /* the bootloader, before an image starts */
+void qemu_watchdog_resume(void);           /* INIT (hal_board_init): count a running one */
+void qemu_watchdog_arm(uint32_t clock_hz); /* INIT: the clock that counts it */
 void qemu_watchdog_count(void);            /* the watchdog's clock interrupt */
+void qemu_systick_watchdog_clock(void);    /* hal_tick.c: SysTick at QEMU_WDG_CLOCK_HZ */
 
 /* hal_tick.c: masks the tick's interrupt (the SLCAN debug command !T, for
  * the watchdog test: the watchdog then resets the board). false, nothing

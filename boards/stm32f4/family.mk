@@ -44,10 +44,13 @@ STM32F4_LDFLAGS := $(ARM_CORTEX_M4) -nostartfiles -nostdlib -Wl,--gc-sections -W
                    -Wl,--print-memory-usage
 
 # The bootloader's portable sources (every board's): the core, the image
-# format and the update writer, the Cortex-M4 start of an image, the block
-# transfer and the CRC-32.
+# format, its signature check and the update writer, the security counter's
+# record, the Cortex-M4 start of an image and its key block, the block
+# transfer, the CRC-32, SHA-512 and Ed25519.
 STM32F4_BOOT_SRC := firmware/boot/core/boot_core.c firmware/boot/common/image.c firmware/boot/common/update_writer.c \
-                    $(STM32F4_DIR)/boot_cm4.c firmware/proto/protocol.c firmware/proto/transfer.c firmware/base/crc32.c
+                    firmware/boot/common/image_sig.c firmware/boot/common/sec_counter.c $(STM32F4_DIR)/boot_cm4.c \
+                    $(STM32F4_DIR)/boot_key_block.c firmware/proto/protocol.c firmware/proto/transfer.c \
+                    firmware/base/crc32.c firmware/base/sha512.c firmware/base/ed25519.c
 # -Os: the bootloader's budget is its sector (16 KiB); nothing in it is timed.
 BOOT_OPT := -Os -flto
 BOOT_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) -DFW_ASSERT_FILE=0 $(BOOT_OPT) -g \
@@ -90,7 +93,10 @@ $(1)_BOOT_SRC := $$($(1)_DIR)/boot/boot_main.c $$(STM32F4_BOOT_SRC) $$($(1)_BOOT
                  $$(addprefix $$(STM32F4_DIR)/,$$($(1)_BOOT_FAMILY_SRC)) \
                  $$(addprefix $$($(1)_DIR)/,$$($(1)_BOOT_SRC))
 $(1)_BOOT_OBJ := $$($(1)_BOOT_SRC:%.c=$$($(1)_OUT)/boot-obj/%.o)
-$(1)_BOOT_CPPFLAGS := -I.
+# the key block's initialisers, generated for the build's key (mkimage.mk)
+$(1)_BOOT_CPPFLAGS := -I. -I$$($(1)_OUT)/key
+$$(eval $$(call boot_key_header,$$($(1)_OUT)))
+$$($(1)_OUT)/boot-obj/$$(STM32F4_DIR)/boot_key_block.o: $$($(1)_OUT)/key/boot_key_gen.h
 $(1)_BOOT_LDSCRIPTS := $$(addprefix $$($(1)_DIR)/,$$($(1)_BOOT_LD)) $$(STM32F4_LDSCRIPTS)
 $(1)_BOOT_LDFLAGS := $$(STM32F4_LDFLAGS) $$(BOOT_OPT) -L$$(STM32F4_DIR) -L$$($(1)_DIR) -T$$(firstword $$($(1)_BOOT_LDSCRIPTS))
 $$($(1)_OUT)/boot-obj/%.o: %.c $$($(1)_OUT)/flags.stamp
@@ -102,7 +108,8 @@ $$(eval $$(call flags_stamp,$$($(1)_OUT)/flags.stamp,$$($(1)_CFLAGS) $$(FW_OPT) 
 $$(eval $$(call boot_images,$(1),$$(word 1,$$($(1)_IMAGE)),$$(word 2,$$($(1)_IMAGE)),$$(word 3,$$($(1)_IMAGE)),$$(word 4,$$($(1)_IMAGE)),$$(word 5,$$($(1)_IMAGE))))
 
 BOARDS += $$($(1))
-BOARD_IMAGES_$$($(1)) := $$($(1)_IMAGES)
+BOARD_IMAGES_$$($(1)) := $$(if $$(BOOT_ONLY),$$($(1)_BOOT_FILES),$$($(1)_IMAGES))
+BOARD_SIGNS_$$($(1)) := 1
 BOARD_ELF_$$($(1)) := $$($(1)_ELF)
 BOARD_BOOT_ELF_$$($(1)) := $$($(1)_BOOT_ELF)
 BOARD_OBJS_$$($(1)) := $$($(1)_BOARD_OBJ)

@@ -21,27 +21,26 @@
 #       flash-all.hex       the bootloader and the factory slot A: the first
 #                           flash (make flash)
 #
-# make firmware BOARD=B [VERSION=x.y.z] [FW_EXTRA_CFLAGS=...] [FW_OUT=dir]:
+# make firmware BOARD=B [VERSION=x.y.z] [SECURITY_COUNTER=N] [SIGNING_KEY=FILE.pem]
+#               [BOOT_PUBKEY=FILE.pem] [FW_EXTRA_CFLAGS=...] [FW_OUT=dir]:
 # VERSION (firmware/firmware.mk, 15 characters at most) goes into the
-# firmware's DeviceInfo and the header; FW_EXTRA_CFLAGS is added to the
+# firmware's DeviceInfo and the header; SECURITY_COUNTER into the header;
+# every image is signed with SIGNING_KEY (default: the development key) and
+# the bootloader built in the same call embeds its public half, or
+# BOOT_PUBKEY (host-sim/mkimage/mkimage.mk), so one build's boot.elf and
+# feeder.update belong together. FW_EXTRA_CFLAGS is added to the
 # application's compiler flags (e.g. -DFW_TEST_STALL_BEFORE_CONFIRM); FW_OUT
 # puts the board's outputs and objects in another directory. A change of any
-# of these rebuilds the objects (a flags stamp per output directory).
+# of these rebuilds what it goes into (a stamp per output directory).
 
-# $(call flags_stamp,FILE,TEXT): FILE holds TEXT, rewritten (so newer)
-# only when TEXT changed; a board's objects depend on it. Used with $(eval).
-define flags_stamp
-ifneq ($$(file <$(1)),$(2))
-$$(shell mkdir -p $(dir $(1)))
-$$(file >$(1),$(2))
-endif
-endef
+# (flags_stamp and boot_key_header: host-sim/mkimage/mkimage.mk)
 
 # $(call boot_images,P,BOARD_ID,SLOT_A,SIZE_A,SLOT_B,SIZE_B)
 define boot_images
-$(1)_SEAL = --board-id $(2) --version '$$(VERSION)'
+$(1)_SEAL = --board-id $(2) --version '$$(VERSION)' --counter $$(SECURITY_COUNTER) --key $$(SIGN_KEY)
+$$(eval $$(call flags_stamp,$$($(1)_OUT)/seal.stamp,$$(VERSION) $$(SECURITY_COUNTER) $$(SIGN_KEY)))
 
-$$($(1)_OUT)/feeder.elf: $$($(1)_BOARD_OBJ) $$($(1)_FW_OBJ) $$($(1)_LDSCRIPTS) $$(MKIMAGE)
+$$($(1)_OUT)/feeder.elf: $$($(1)_BOARD_OBJ) $$($(1)_FW_OBJ) $$($(1)_LDSCRIPTS) $$(MKIMAGE) $$($(1)_OUT)/seal.stamp $$(SIGN_KEY)
 	$$(if $$(FIRMWARE_SRC),,$$(error $$@ needs the firmware: FIRMWARE_SRC is empty (firmware/firmware.mk)))
 	$$(ARM_CC) $$($(1)_LDFLAGS) -Wl,--defsym=IMAGE_SLOT=0 -Wl,-Map=$$($(1)_OUT)/feeder.map \
 	    $$($(1)_BOARD_OBJ) $$($(1)_FW_OBJ) $$($(1)_LDLIBS) -o $$@.tmp
@@ -49,7 +48,7 @@ $$($(1)_OUT)/feeder.elf: $$($(1)_BOARD_OBJ) $$($(1)_FW_OBJ) $$($(1)_LDSCRIPTS) $
 	mv $$@.tmp $$@
 	$$(ARM_SIZE) $$@
 
-$$($(1)_OUT)/feeder-b.elf: $$($(1)_BOARD_OBJ) $$($(1)_FW_OBJ) $$($(1)_LDSCRIPTS) $$(MKIMAGE)
+$$($(1)_OUT)/feeder-b.elf: $$($(1)_BOARD_OBJ) $$($(1)_FW_OBJ) $$($(1)_LDSCRIPTS) $$(MKIMAGE) $$($(1)_OUT)/seal.stamp $$(SIGN_KEY)
 	$$(ARM_CC) $$($(1)_LDFLAGS) -Wl,--defsym=IMAGE_SLOT=1 -Wl,-Map=$$($(1)_OUT)/feeder-b.map \
 	    $$($(1)_BOARD_OBJ) $$($(1)_FW_OBJ) $$($(1)_LDLIBS) -o $$@.tmp
 	$$(MKIMAGE) seal $$@.tmp $$($(1)_SEAL) --slot 1 --addr $(5) --size $(6)
@@ -82,6 +81,7 @@ $$($(1)_OUT)/flash-all.hex: $$($(1)_OUT)/boot.hex $$($(1)_OUT)/feeder-factory.bi
 	rm -f $$@.slot
 	mv $$@.tmp $$@
 
+$(1)_BOOT_FILES := $$($(1)_OUT)/boot.elf $$($(1)_OUT)/boot.bin $$($(1)_OUT)/boot.hex
 $(1)_IMAGES := $$($(1)_OUT)/feeder.elf $$($(1)_OUT)/feeder-b.elf $$($(1)_OUT)/feeder.bin \
                $$($(1)_OUT)/feeder-b.bin $$($(1)_OUT)/feeder.hex $$($(1)_OUT)/feeder-factory.bin \
                $$($(1)_OUT)/feeder.update $$($(1)_OUT)/boot.elf $$($(1)_OUT)/boot.bin \

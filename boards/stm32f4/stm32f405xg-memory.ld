@@ -2,7 +2,9 @@
  * 128 KiB SRAM1+SRAM2 contiguous at 0x20000000; RM0090 2.3 and 3.3,
  * Table 5: sectors 0..3 are 16 KiB, 4 is 64 KiB, 5..11 are 128 KiB), and
  * what every image on it shares:
- *   sector 0        0x08000000  16 KiB  the bootloader (boards/<board>/boot/)
+ *   sector 0        0x08000000  16 KiB  the bootloader (boards/<board>/boot/),
+ *                   0x08003FC0  64 B    its last 64 bytes: its key block
+ *                                       (firmware/boot/common/boot_key.h)
  *   sectors 1, 2    0x08004000  32 KiB  the two hal_nvm slots (configuration)
  *   sectors 3, 4    0x0800C000  80 KiB  the two hal_cset_nvm slots
  *   from sector 5   0x08020000          the application slots (the board's
@@ -16,10 +18,15 @@
 
 MEMORY
 {
-    FLASH_BOOT (rx) : ORIGIN = 0x08000000, LENGTH = 16K
+    FLASH_BOOT (rx) : ORIGIN = 0x08000000, LENGTH = 16K - 64
+    FLASH_BOOT_KEY (r) : ORIGIN = 0x08003FC0, LENGTH = 64
     FLASH_CFG (r)   : ORIGIN = 0x08004000, LENGTH = 32K
     FLASH_CSET (r)  : ORIGIN = 0x0800C000, LENGTH = 80K
 }
+
+/* The bootloader's key block (boot_key.h): the application reads the key
+ * every image must be signed with there. */
+__boot_key = ORIGIN(FLASH_BOOT_KEY);
 
 /* The configuration slots (boards/stm32f4/nvm.c): one sector each. */
 __nvm_slot0 = ORIGIN(FLASH_CFG);

@@ -8,18 +8,19 @@
 #   make flash BOARD=stm32f405-feeder [VIA=can:...]
 #       OpenOCD through an ST-Link: flash-all.hex (sectors 0 and 5 only; the configuration and
 #       coefficient sectors stay), verify, reset; VIA=can:TRANSPORT: feederctl flash instead
-# Flash: sector 0 bootloader, 1-2 configuration, 3-4 coefficient sets, 5 slot A, 6 slot B.
+# Flash: sector 0 bootloader (its key block in the last 64 bytes), 1-2 configuration, 3-4
+# coefficient sets, 5 slot A, 6 slot B, 7 the minimum security counter's record.
 
 F405 := stm32f405-feeder
 F405_FAMILY_SRC := startup.c fault.c reset_cause.c core.c clock.c poll.c flash.c nvm.c cset_nvm.c iwdg.c \
-                   watchdog.c timebase.c gpio.c libc_mem.c image_header.c edge_in.c
+                   watchdog.c timebase.c gpio.c libc_mem.c image_header.c counter_flash.c edge_in.c
 F405_SRC := hal_board.c pins.c io.c tick/hal_tick.c tick/hal_adc.c hal_can.c tick/bridge_pwm.c adc_inj.c bxcan.c \
             bxcan_timing.c bxcan_filter.c hal_image.c
 F405_LD := feeder.ld slots.ld
 # the bootloader: bxCAN at the configured bit rate (boot_config reads the configuration store)
 F405_BOOT_FW_SRC := firmware/boot/core/boot_config.c firmware/store/config_store.c
 F405_BOOT_FAMILY_SRC := startup.c fault.c reset_cause.c clock.c poll.c flash.c nvm.c iwdg.c watchdog.c \
-                        timebase.c gpio.c libc_mem.c
+                        timebase.c gpio.c libc_mem.c counter_flash.c
 F405_BOOT_SRC := pins.c hal_can.c bxcan.c bxcan_timing.c bxcan_filter.c
 F405_BOOT_LD := boot/boot.ld slots.ld
 # board id 1 (hal_image.h HAL_IMAGE_BOARD_STM32F405_FEEDER), slots A and B (slots.ld)

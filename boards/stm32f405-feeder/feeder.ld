@@ -3,7 +3,7 @@
  * --defsym=IMAGE_SLOT=N), with the STM32F405xG memory map and the common
  * output sections (boards/stm32f4/, on the linker's -L path). */
 
-STACK_SIZE = 4K;     /* main loop + the tick + one CAN interrupt, with margin */
+STACK_SIZE = 6K;     /* main loop (a signature check: 2.5 KiB) + the tick + one CAN interrupt, with margin */
 NOINIT_SIZE = 64;    /* the fault record */
 IMAGE_HEADER_BYTES = 512;
 

@@ -16,13 +16,19 @@
  * The image runs from the slot it is linked for (__image_slot, the
  * boot build's linker symbol; weak: an image linked the old way runs from
  * sector 5 on, i.e. slot A's space, which is then the running slot too).
- * That slot is never erased or programmed, whatever anyone asks. */
+ * That slot is never erased or programmed, whatever anyone asks.
+ *
+ * The key images must be signed with is the bootloader's (its key block
+ * at __boot_key, the last 64 bytes of sector 0); the minimum security
+ * counter is its record in sector 7 (counter_flash.c), never erased here. */
 #include <stddef.h>
 #include <stdint.h>
 
+#include "firmware/boot/common/boot_key.h"
 #include "firmware/boot/common/boot_shared.h"
 #include "firmware/base/bytes.h"
 #include "firmware/boot/common/image.h"
+#include "boards/stm32f4/counter_flash.h"
 #include "boards/stm32f4/flash.h"
 #include "hal/hal_board.h"
 #include "hal/hal_image.h"
@@ -39,6 +45,7 @@ enum {
 #define SLOT_B_ADDR 0x08040000u
 
 extern const char __image_slot[];
+extern const boot_key_block __boot_key;
 /* Weak until every image is linked for a slot (the boot build's linker
  * scripts): without them, slot A's space holds this code, and no shared
  * block exists to leave a request in. */
@@ -74,14 +81,32 @@ int hal_image_slot_writable(unsigned slot)
     return slot < HAL_IMAGE_SLOTS;
 }
 
+const uint8_t *hal_image_boot_key(void)
+{
+    return boot_key_of(&__boot_key);
+}
+
+uint32_t hal_image_min_counter(void)
+{
+    return sec_counter_get(stm32f4_counter_flash());
+}
+
+int hal_image_raise_counter(uint32_t value)
+{
+    if (hal_pwm_enabled()) {
+        return -1;
+    }
+    return sec_counter_raise(stm32f4_counter_flash(), value);
+}
+
 void hal_image_slot_get(unsigned slot, hal_image_slot_info *info)
 {
     unsigned s = slot < HAL_IMAGE_SLOTS ? slot : 0;
     boot_image_inspect((const uint8_t *)(uintptr_t)addr_of(s), SLOT_BYTES, s, HAL_IMAGE_BOARD_STM32F405_FEEDER,
-                       addr_of(s), info);
+                       addr_of(s), hal_image_min_counter(), info);
 }
 
-int hal_image_header_ok(unsigned slot, const uint8_t bytes[48])
+int hal_image_header_ok(unsigned slot, const uint8_t bytes[HAL_IMAGE_FIELD_BYTES])
 {
     if (slot >= HAL_IMAGE_SLOTS) {
         return 0;

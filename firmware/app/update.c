@@ -104,7 +104,7 @@ static int w_read(void *ctx, unsigned slot, uint32_t offset, void *data, uint32_
     return hal_image_read(slot, offset, data, len);
 }
 
-static int w_header_ok(void *ctx, unsigned slot, const uint8_t bytes[48])
+static int w_header_ok(void *ctx, unsigned slot, const uint8_t bytes[HAL_IMAGE_FIELD_BYTES])
 {
     (void)ctx;
     return hal_image_header_ok(slot, bytes);
@@ -118,15 +118,20 @@ static fw_status sink_begin(uint32_t total_len, uint32_t total_crc32)
     if (U.reset_pending) {
         return FW_WRONG_STATE; /* a BootCommand's reset is on its way */
     }
+    if (U.must_confirm) {
+        /* on trial: the other slot holds the only image known to run */
+        return FW_NOT_CONFIRMED;
+    }
+    const upd_trust trust = {.pub = hal_image_boot_key(), .min_counter = hal_image_min_counter()};
     int t = update_target();
     if (t < 0) {
-        return upd_begin(&U.writer, &slot_flash, -1, 0, 0, total_len);
+        return upd_begin(&U.writer, &slot_flash, -1, 0, 0, total_len, &trust);
     }
     /* newer than the other slot's: the bootloader runs the higher commit
      * (0, refused: the 2^32 - 2 updates of the sequence are spent) */
     uint32_t prev = update_slot((unsigned)(1 - t))->commit; /* 0 (none) .. 0xFFFFFFFE */
     uint32_t commit = prev < HAL_IMAGE_ERASED - 1u ? prev + 1u : 0u;
-    fw_status r = upd_begin(&U.writer, &slot_flash, t, hal_image_slot_size((unsigned)t), commit, total_len);
+    fw_status r = upd_begin(&U.writer, &slot_flash, t, hal_image_slot_size((unsigned)t), commit, total_len, &trust);
     U.slot = r == FW_OK ? t : -1;
     return r;
 }
@@ -232,7 +237,15 @@ static void confirm_poll(void)
     /* a refusal (the outputs came on meanwhile) is tried again next pass */
     if (hal_image_set_word(run, HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM) == 0) {
         U.must_confirm = false;
+        /* confirmed: the minimum security counter rises to this image's,
+         * so nothing below it runs or installs again. A failure (or a
+         * power cut now) is made good by the bootloader at the next start,
+         * from the confirmed image itself (boot_counter_floor) */
+        if (hal_image_raise_counter(update_slot(run)->header.security_counter) != 0) {
+            /* the bootloader raises it at the next start */
+        }
         forget(run);
+        forget(1u - run); /* the other slot may read REJECTED now (below the minimum) */
     }
 #endif
 }

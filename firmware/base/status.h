@@ -13,20 +13,23 @@
 /* Why a request was refused (the CommandReject's Reason). */
 typedef enum {
     FW_OK = 0,
-    FW_OUT_OF_RANGE = 1,    /* a value outside its limits */
-    FW_BAD_LENGTH = 2,      /* frame length wrong for the command */
-    FW_WRONG_STATE = 3,     /* not allowed in the present state */
-    FW_FAULT_ACTIVE = 4,    /* a latched fault (or its input) is active */
-    FW_UNKNOWN_COMMAND = 5, /* no such command or parameter */
-    FW_NEAR_RESONANCE = 6,  /* frequency at or above the guard fraction of the resonance */
-    FW_NO_SETPOINT = 7,     /* Enable before any SetDrive */
-    FW_READ_ONLY = 8,       /* parameter can not be written */
-    FW_STORAGE = 9,         /* saving the configuration failed */
-    FW_BAD_VALUE = 10,      /* malformed field (reserved bits set, ...) */
-    FW_BAD_DATA = 11,       /* a coefficient set refused: none stored, CRC, version, tick, bounds (coeff_blob.h) */
-    FW_NO_SENSOR = 12,      /* needs the accelerometer (sensor_mode 1): the sweep */
-    FW_NO_IMAGE = 13,       /* no image to run (Rollback: the other slot is not CONFIRMED) */
-    FW_SLOT_READ_ONLY = 14, /* the update's target slot can not be written on this board */
+    FW_OUT_OF_RANGE = 1,      /* a value outside its limits */
+    FW_BAD_LENGTH = 2,        /* frame length wrong for the command */
+    FW_WRONG_STATE = 3,       /* not allowed in the present state */
+    FW_FAULT_ACTIVE = 4,      /* a latched fault (or its input) is active */
+    FW_UNKNOWN_COMMAND = 5,   /* no such command or parameter */
+    FW_NEAR_RESONANCE = 6,    /* frequency at or above the guard fraction of the resonance */
+    FW_NO_SETPOINT = 7,       /* Enable before any SetDrive */
+    FW_READ_ONLY = 8,         /* parameter can not be written */
+    FW_STORAGE = 9,           /* saving the configuration failed */
+    FW_BAD_VALUE = 10,        /* malformed field (reserved bits set, ...) */
+    FW_BAD_DATA = 11,         /* a coefficient set refused: none stored, CRC, version, tick, bounds (coeff_blob.h) */
+    FW_NO_SENSOR = 12,        /* needs the accelerometer (sensor_mode 1): the sweep */
+    FW_NO_IMAGE = 13,         /* no image to run (Rollback: the other slot is not CONFIRMED) */
+    FW_SLOT_READ_ONLY = 14,   /* the update's target slot can not be written on this board */
+    FW_NOT_CONFIRMED = 15,    /* an image update while the running image is not confirmed yet */
+    FW_SIGNATURE = 16,        /* an image not signed by this board's key (key id, or the signature) */
+    FW_SECURITY_COUNTER = 17, /* an image whose security counter is below the board's minimum */
 } fw_status;
 
 /* The drive's states (supervisor.h has their meaning). */

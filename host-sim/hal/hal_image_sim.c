@@ -1,15 +1,23 @@
 /* hal_image_sim.c - hal_image.h on host-sim: two RAM slots with flash
  * semantics (an erase sets every byte to 0xFF, a program only clears bits,
  * g_hw.nvm_budget cuts both short as a power loss), the slot's state by
- * the bootloader's own rules (firmware/boot/common/image.h), and hal_image_reset
- * recorded for sim.c, which models the boot (sim_image_boot) and starts
- * the firmware again. Nothing runs from the slots: the firmware on
- * host-sim is always this binary, whatever a slot holds. */
+ * the bootloader's own rules (firmware/boot/common/image.h), the minimum
+ * security counter's record in RAM with the same semantics and budget
+ * (firmware/boot/common/sec_counter.h), the board's key (the build's:
+ * boot_key_gen.h, host-sim/mkimage/mkimage.mk), and hal_image_reset
+ * recorded for sim.c, which models the boot (sim_image_boot: the
+ * bootloader's decision, signature check included) and starts the firmware
+ * again. Nothing runs from the slots: the firmware on host-sim is always
+ * this binary, whatever a slot holds. */
 #include <string.h>
 
 #include "firmware/base/bytes.h"
 #include "firmware/boot/common/image.h"
+#include "firmware/boot/common/image_sig.h"
+#include "firmware/boot/common/sec_counter.h"
 #include "host-sim/hal/sim_hw.h"
+
+#include "boot_key_gen.h" /* generated: $(HOST)/key/ */
 
 static uint32_t addr_of(unsigned slot)
 {
@@ -19,6 +27,59 @@ static uint32_t addr_of(unsigned slot)
 uint32_t hal_image_board_id(void)
 {
     return HAL_IMAGE_BOARD_HOST_SIM;
+}
+
+void sim_image_default_key(void)
+{
+    static const uint8_t key[HAL_IMAGE_PUBLIC_KEY_BYTES] = BOOT_KEY_PUB_INIT;
+    memcpy(g_hw.boot_key, key, sizeof key);
+    g_hw.boot_key_none = false;
+}
+
+const uint8_t *hal_image_boot_key(void)
+{
+    return g_hw.boot_key_none ? NULL : g_hw.boot_key;
+}
+
+/* ---- the security counter's record ---- */
+static int c_read(void *ctx, uint32_t off, uint32_t *word)
+{
+    (void)ctx;
+    if (off > SIM_SEC_COUNTER_BYTES - 4u) {
+        return -1;
+    }
+    memcpy(word, &g_hw.sec_counter[off], 4); /* host byte order = the board's (little-endian) */
+    return 0;
+}
+
+static int c_program(void *ctx, uint32_t off, uint32_t word)
+{
+    (void)ctx;
+    if (off > SIM_SEC_COUNTER_BYTES - 4u || !sim_hw_spend()) {
+        return -1; /* cut: the word as it was */
+    }
+    g_hw.nvm_writes++;
+    uint32_t v;
+    memcpy(&v, &g_hw.sec_counter[off], 4);
+    v &= word; /* only clears bits */
+    memcpy(&g_hw.sec_counter[off], &v, 4);
+    return v == word ? 0 : -1;
+}
+
+static const sec_counter_flash counter_flash = {
+    .ctx = NULL, .bytes = SIM_SEC_COUNTER_BYTES, .read = c_read, .program = c_program};
+
+uint32_t hal_image_min_counter(void)
+{
+    return sec_counter_get(&counter_flash);
+}
+
+int hal_image_raise_counter(uint32_t value)
+{
+    if (g_hw.enabled) {
+        return -1;
+    }
+    return sec_counter_raise(&counter_flash, value);
 }
 int hal_image_running_slot(void)
 {
@@ -40,10 +101,11 @@ void hal_image_slot_get(unsigned slot, hal_image_slot_info *info)
         info->state = HAL_IMAGE_EMPTY;
         return;
     }
-    boot_image_inspect(g_hw.image[slot], SIM_IMAGE_SLOT_BYTES, slot, HAL_IMAGE_BOARD_HOST_SIM, addr_of(slot), info);
+    boot_image_inspect(g_hw.image[slot], SIM_IMAGE_SLOT_BYTES, slot, HAL_IMAGE_BOARD_HOST_SIM, addr_of(slot),
+                       hal_image_min_counter(), info);
 }
 
-int hal_image_header_ok(unsigned slot, const uint8_t bytes[48])
+int hal_image_header_ok(unsigned slot, const uint8_t bytes[HAL_IMAGE_FIELD_BYTES])
 {
     if (slot >= HAL_IMAGE_SLOTS) {
         return 0;
@@ -158,11 +220,22 @@ static void set_word_boot(unsigned slot, uint32_t offset, uint32_t value)
 int sim_image_boot(bool stay)
 {
     hal_image_slot_info info[HAL_IMAGE_SLOTS];
-    for (unsigned round = 0; round < HAL_IMAGE_SLOTS + 1u; round++) { /* one reject per round */
+    /* one reject per round: the ON_TRIAL ones, then one per failed signature */
+    for (unsigned round = 0; round < 2u * HAL_IMAGE_SLOTS + 1u; round++) {
         infos(info);
+        uint32_t min = hal_image_min_counter();
+        uint32_t floor = boot_counter_floor(info, min);
+        if (floor > min && sec_counter_raise(&counter_flash, floor) == 0) {
+            infos(info); /* a slot below the raised minimum: REJECTED */
+        }
         boot_plan p = boot_decide(info, stay);
         if (p.reject_slot >= 0) {
             set_word_boot((unsigned)p.reject_slot, HAL_IMAGE_OFF_REJECT, HAL_IMAGE_REJECT);
+            continue;
+        }
+        if (p.run_slot >= 0 &&
+            !image_signature_ok_mem(g_hw.image[p.run_slot], info[p.run_slot].header.length, hal_image_boot_key())) {
+            set_word_boot((unsigned)p.run_slot, HAL_IMAGE_OFF_REJECT, HAL_IMAGE_REJECT);
             continue;
         }
         if (p.trial_slot >= 0) {

@@ -17,6 +17,9 @@ void sim_hw_reset(bool keep_nvm)
     static uint8_t nvm[HAL_NVM_SLOTS][SIM_NVM_SLOT_BYTES];
     static uint8_t cset[HAL_CSET_SLOTS][SIM_CSET_SLOT_BYTES];
     static uint8_t image[HAL_IMAGE_SLOTS][SIM_IMAGE_SLOT_BYTES];
+    static uint8_t counter[SIM_SEC_COUNTER_BYTES];
+    static uint8_t key[HAL_IMAGE_PUBLIC_KEY_BYTES];
+    bool key_none = g_hw.boot_key_none;
     int running = g_hw.image_running;
     unsigned resets = g_hw.image_resets;
     uint32_t io_in = g_hw.io_in;
@@ -26,12 +29,17 @@ void sim_hw_reset(bool keep_nvm)
         memcpy(nvm, g_hw.nvm, sizeof nvm);
         memcpy(cset, g_hw.cset, sizeof cset);
         memcpy(image, g_hw.image, sizeof image);
+        memcpy(counter, g_hw.sec_counter, sizeof counter);
+        memcpy(key, g_hw.boot_key, sizeof key);
     }
     memset(&g_hw, 0, sizeof g_hw);
     if (keep_nvm) {
         memcpy(g_hw.nvm, nvm, sizeof nvm);
         memcpy(g_hw.cset, cset, sizeof cset);
         memcpy(g_hw.image, image, sizeof image);
+        memcpy(g_hw.sec_counter, counter, sizeof counter);
+        memcpy(g_hw.boot_key, key, sizeof key); /* the board's: a test's key stays */
+        g_hw.boot_key_none = key_none;
         g_hw.image_running = running; /* a reset keeps the boot's choice (sim_image_boot) */
         g_hw.image_resets = resets;
         g_hw.io_in = io_in; /* the world outside stays as it is */
@@ -40,6 +48,8 @@ void sim_hw_reset(bool keep_nvm)
         memset(g_hw.nvm, 0xFF, sizeof g_hw.nvm);
         memset(g_hw.cset, 0xFF, sizeof g_hw.cset);
         memset(g_hw.image, 0xFF, sizeof g_hw.image);
+        memset(g_hw.sec_counter, 0xFF, sizeof g_hw.sec_counter);
+        sim_image_default_key();
         g_hw.image_running = -1;
     }
     g_hw.nvm_budget = -1;

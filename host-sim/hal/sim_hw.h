@@ -19,6 +19,7 @@ enum {
      * host-sim is linked for these only in name) */
     SIM_IMAGE_SLOT_BYTES = 131072,
     SIM_IO_QUEUE = 64, /* the digital inputs' edge queue (hal_io.h) */
+    SIM_SEC_COUNTER_BYTES = 1024, /* the minimum security counter's record (sec_counter.h): 128 raises */
 };
 #define SIM_IMAGE_ADDR_A 0x10000000u
 #define SIM_IMAGE_ADDR_B 0x10020000u
@@ -75,6 +76,12 @@ typedef struct {
      * started from a slot), the last hal_image_reset (image_resets counts
      * them; sim.c models the boot after one, sim_image_boot) */
     uint8_t image[HAL_IMAGE_SLOTS][SIM_IMAGE_SLOT_BYTES];
+    /* the minimum security counter's record (flash semantics, the same
+     * budget), and the board's key (hal_image_boot_key: the build's,
+     * boot_key_gen.h, unless a test sets another; boot_key_none: none) */
+    uint8_t sec_counter[SIM_SEC_COUNTER_BYTES];
+    uint8_t boot_key[HAL_IMAGE_PUBLIC_KEY_BYTES];
+    bool boot_key_none;
     int image_running;
     unsigned image_resets;
     bool image_reset_pending;
@@ -111,15 +118,21 @@ void sim_hw_reset(bool keep_nvm);
 bool sim_hw_spend(void);
 
 /* the bootloader's decision over the image slots, as the board's
- * (firmware/boot/common/image.h): a slot left ON_TRIAL is rejected, a PENDING one
- * gets its trial word; returns the slot to run (g_hw.image_running is set
- * to it), or -1 (the bootloader would stay: host-sim has none, the
- * firmware then runs as not started from a slot). stay: the request. */
+ * (firmware/boot/core/boot_core.c): the minimum security counter raised to
+ * a CONFIRMED slot's, a slot left ON_TRIAL rejected, the slot to run
+ * checked for its signature by the board's key (rejected if it fails, and
+ * decided again), a PENDING one given its trial word; returns the slot to
+ * run (g_hw.image_running is set to it), or -1 (the bootloader would stay:
+ * host-sim has none, the firmware then runs as not started from a slot).
+ * stay: the request. */
 int sim_image_boot(bool stay);
 
 /* An input's level from t_us on (hal_time_us clock): queues a raw edge
  * if it changed (dropped and counted if the queue is full). */
 void sim_io_input(unsigned input, bool level, uint32_t t_us);
+/* The build's key (boot_key_gen.h) into g_hw.boot_key (sim_hw_reset at
+ * power-on). */
+void sim_image_default_key(void);
 
 /* CAN frames between the transports and the firmware. */
 bool sim_can_inject(const hal_can_frame *f); /* as received from the bus (filtered) */

@@ -7,29 +7,50 @@
 #                      fake clock and may-write gate) into the update writer
 #   test_update_writer cmocka: the update writer on a fake flash (programming
 #                      only clears bits): a cut after each word leaves a
-#                      bootable image, never a runnable partial one
+#                      bootable image, never a runnable partial one; the
+#                      key id, the security counter and the signature
+#   test_sec_counter   cmocka: the minimum security counter's record under
+#                      power cuts
+#   test_boot_core     cmocka: the bootloader's core on a fake board: the
+#                      signature before every start, the watchdog before the
+#                      jump, the counter raised from a confirmed image
 
-BOOT_CORE_SRC := firmware/boot/common/image.c firmware/boot/common/update_writer.c firmware/base/crc32.c \
+BOOT_CORE_SRC := firmware/boot/common/image.c firmware/boot/common/update_writer.c firmware/boot/common/image_sig.c \
+                 firmware/boot/common/sec_counter.c firmware/base/crc32.c firmware/base/sha512.c firmware/base/ed25519.c \
                  host-sim/hal/fw_assert_host.c
 BOOT_CORE_HOST_OBJ := $(BOOT_CORE_SRC:%.c=$(HOST)/obj/%.o)
 BOOT_TEST_BIN := $(TEST_BIN)/boot
 
 $(BOOT_TEST_BIN)/test_boot_image: $(HOST)/obj/tests/boot/test_boot_image.o $(BOOT_CORE_HOST_OBJ)
 	@mkdir -p $(@D)
-	$(HOST_CC) $^ -lcmocka -o $@
+	$(HOST_CC) $^ -lcmocka -lcrypto -o $@
 
 TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_image
 
 $(BOOT_TEST_BIN)/test_update_writer: $(HOST)/obj/tests/boot/test_update_writer.o $(BOOT_CORE_HOST_OBJ)
 	@mkdir -p $(@D)
-	$(HOST_CC) $^ -lcmocka -o $@
+	$(HOST_CC) $^ -lcmocka -lcrypto -o $@
 
 TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_update_writer
+
+$(BOOT_TEST_BIN)/test_sec_counter: $(HOST)/obj/tests/boot/test_sec_counter.o $(HOST)/obj/firmware/boot/common/sec_counter.o
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ -lcmocka -o $@
+
+TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_sec_counter
+
+$(BOOT_TEST_BIN)/test_boot_core: $(HOST)/obj/tests/boot/test_boot_core.o $(HOST)/obj/firmware/boot/core/boot_core.o \
+                                 $(HOST)/obj/firmware/proto/protocol.o $(HOST)/obj/firmware/proto/transfer.o \
+                                 $(BOOT_CORE_HOST_OBJ)
+	@mkdir -p $(@D)
+	$(HOST_CC) $^ -lcmocka -lcrypto -o $@
+
+TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_core
 
 $(BOOT_TEST_BIN)/test_boot_transfer: $(HOST)/obj/tests/boot/test_boot_transfer.o $(HOST)/obj/firmware/proto/transfer.o \
                                      $(BOOT_CORE_HOST_OBJ)
 	@mkdir -p $(@D)
-	$(HOST_CC) $^ -lcmocka -o $@
+	$(HOST_CC) $^ -lcmocka -lcrypto -o $@
 
 TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_transfer
 
@@ -37,14 +58,12 @@ TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_transfer
 # built with clang; tests/protocol/fuzz-boot.sh (make test: short; make
 # fuzz-boot FUZZ_SECONDS=N, part of make fuzz).
 FUZZ_BOOT := $(HOST)/fuzz/fuzz_boot
-FUZZ_BOOT_SRC := tests/protocol/fuzz_boot.c firmware/boot/core/boot_core.c firmware/boot/common/image.c \
-                 firmware/proto/protocol.c \
-                 firmware/boot/common/update_writer.c firmware/proto/transfer.c firmware/base/crc32.c \
-                 host-sim/hal/fw_assert_host.c
+FUZZ_BOOT_SRC := tests/protocol/fuzz_boot.c firmware/boot/core/boot_core.c firmware/proto/protocol.c \
+                 firmware/proto/transfer.c $(BOOT_CORE_SRC)
 $(FUZZ_BOOT): $(FUZZ_BOOT_SRC) $(wildcard firmware/boot/*/*.h firmware/base/*.h firmware/proto/*.h firmware/proto/*.def hal/*.h tests/boot/*.h)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \
-	  -fno-sanitize-recover=all $(WARN) -Wno-missing-prototypes -I. $(FUZZ_BOOT_SRC) -o $@
+	  -fno-sanitize-recover=all $(WARN) -Wno-missing-prototypes -I. $(FUZZ_BOOT_SRC) -lcrypto -o $@
 
 .PHONY: fuzz-boot
 fuzz-boot: $(FUZZ_BOOT)

@@ -1,7 +1,9 @@
-/* test_boot_image.c - the boot core (firmware/boot/common/image.c): a slot's state
- * from its bytes, the boot decision over every combination of the two
- * slots' states, the update target, and random bit flips that never make
- * the decision run a slot. */
+/* test_boot_image.c - the boot core (firmware/boot/common/image.c,
+ * image_sig.c): a slot's state from its bytes, the boot decision over
+ * every combination of the two slots' states, the update target (never
+ * the only confirmed image), the security counter's floor, the signature
+ * over the signed bytes, and random bit flips that never make the
+ * bootloader run a slot (its decision and its signature check). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -80,7 +82,7 @@ static void build(unsigned slot, kind k, uint32_t commit)
 static void inspect(hal_image_slot_info info[2])
 {
     for (unsigned s = 0; s < 2; s++) {
-        boot_image_inspect(mem[s], SLOT_SIZE, s, BOARD, ADDR[s], &info[s]);
+        boot_image_inspect(mem[s], SLOT_SIZE, s, BOARD, ADDR[s], 0, &info[s]);
     }
 }
 
@@ -92,7 +94,7 @@ static void test_inspect_kinds(void **st)
         for (int k = 0; k < K_COUNT; k++) {
             build(s, (kind)k, 7);
             hal_image_slot_info i;
-            boot_image_inspect(mem[s], SLOT_SIZE, s, BOARD, ADDR[s], &i);
+            boot_image_inspect(mem[s], SLOT_SIZE, s, BOARD, ADDR[s], 0, &i);
             if (i.state != KIND_STATE[k]) {
                 fail_msg("slot %u %s: state %d, expected %d", s, KIND_NAME[k], i.state, KIND_STATE[k]);
             }
@@ -227,8 +229,20 @@ static void test_update_target(void **st)
     build(1, K_EMPTY, 0);
     inspect(info);
     assert_int_equal(boot_update_target(info, 0, both), 1);
+    /* running from B, which is not confirmed (on trial): A holds the only
+     * confirmed image and is never the target (without the rule an update
+     * from a trial image erased it: this assertion failed, 0) */
+    assert_int_equal(boot_update_target(info, 1, both), -1);
+    build(1, K_ON_TRIAL, 2);
+    inspect(info);
+    assert_int_equal(boot_update_target(info, 1, both), -1);
+    /* B confirmed too: A (the older) may go */
+    build(1, K_CONFIRMED, 2);
+    inspect(info);
     assert_int_equal(boot_update_target(info, 1, both), 0);
-    assert_int_equal(boot_update_target(info, 1, only_b), -1); /* QEMU running B: A is read-only */
+    build(1, K_EMPTY, 0);
+    inspect(info);
+    assert_int_equal(boot_update_target(info, 1, only_b), -1); /* A is not writable */
     assert_int_equal(boot_update_target(info, 0, only_b), 1);
     assert_int_equal(boot_update_target(info, 0, none), -1);
     /* the bootloader: not the known-good image */
@@ -269,8 +283,9 @@ static void test_header_fields(void **st)
         const char *what;
     } bad[] = {
         {0, 0x474D4947u, "magic"},
-        {4, 0x00000002u | (512u << 16), "format"},
-        {4, 1u | (256u << 16), "header_bytes"},
+        {4, 0x00000001u | (512u << 16), "format 1 (CRC-only)"},
+        {4, 0x00000003u | (512u << 16), "format 3"},
+        {4, 2u | (256u << 16), "header_bytes"},
         {28, 4096u + 4, "length over the slot"},
         {28, 2050u, "length not a multiple of 4"},
         {28, 516u, "length under a vector table"},
@@ -281,7 +296,7 @@ static void test_header_fields(void **st)
         build(0, K_CONFIRMED, 1);
         tb_put32(mem[0] + bad[n].off, bad[n].value);
         tb_reseal(mem[0]);
-        boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], &i);
+        boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], 0, &i);
         if (i.state != HAL_IMAGE_INVALID) {
             fail_msg("%s: state %d", bad[n].what, i.state);
         }
@@ -290,7 +305,7 @@ static void test_header_fields(void **st)
     build(0, K_CONFIRMED, 1);
     memset(mem[0] + 12, 'x', 16);
     tb_reseal(mem[0]);
-    boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], &i);
+    boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], 0, &i);
     assert_int_equal(i.state, HAL_IMAGE_INVALID);
     /* the commit words: 0, erased, check not ~commit */
     const uint32_t commits[][2] = {{0, 0xFFFFFFFFu}, {0xFFFFFFFFu, 0}, {3, ~3u ^ 1u}, {3, 0xFFFFFFFFu}};
@@ -298,38 +313,45 @@ static void test_header_fields(void **st)
         build(0, K_CONFIRMED, 1);
         tb_put32(mem[0] + HAL_IMAGE_OFF_COMMIT, commits[n][0]);
         tb_put32(mem[0] + HAL_IMAGE_OFF_COMMIT_CHECK, commits[n][1]);
-        boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], &i);
+        boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], 0, &i);
         assert_int_equal(i.state, HAL_IMAGE_INVALID);
     }
     /* a slot too small to hold an image */
     build(0, K_CONFIRMED, 1);
-    boot_image_inspect(mem[0], 100, 0, BOARD, ADDR[0], &i);
+    boot_image_inspect(mem[0], 100, 0, BOARD, ADDR[0], 0, &i);
     assert_int_equal(i.state, HAL_IMAGE_INVALID);
     /* state words in the safe direction: garbage reject = rejected,
      * garbage confirm or trial = tried, not confirmed */
     build(0, K_CONFIRMED, 1);
     tb_put32(mem[0] + HAL_IMAGE_OFF_REJECT, 0x12345678u);
-    boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], &i);
+    boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], 0, &i);
     assert_int_equal(i.state, HAL_IMAGE_REJECTED);
     build(0, K_CONFIRMED, 1);
     tb_put32(mem[0] + HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM ^ 4u);
-    boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], &i);
+    boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], 0, &i);
     assert_int_equal(i.state, HAL_IMAGE_ON_TRIAL);
     build(0, K_PENDING, 1);
     tb_put32(mem[0] + HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM); /* confirm without trial */
-    boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], &i);
+    boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], 0, &i);
     assert_int_equal(i.state, HAL_IMAGE_ON_TRIAL);
 }
 
-/* A random bit in the header (0..47), the state words or the body. */
+/* A random bit in the header's fields (0..59), the rest of the signed
+ * header (60..255), the state words, the signature or the body: every
+ * byte that counts (276..447 are erased padding, neither signed nor
+ * read). */
 static uint32_t random_bit(uint32_t length)
 {
-    uint32_t r = tb_rand() % 3;
+    uint32_t r = tb_rand() % 5;
     uint32_t byte;
     if (r == 0) {
-        byte = tb_rand() % BOOT_HEADER_FILE_BYTES;
+        byte = tb_rand() % HAL_IMAGE_FIELD_BYTES;
     } else if (r == 1) {
+        byte = HAL_IMAGE_FIELD_BYTES + tb_rand() % (HAL_IMAGE_SIGNED_HEADER - HAL_IMAGE_FIELD_BYTES);
+    } else if (r == 2) {
         byte = HAL_IMAGE_OFF_COMMIT + tb_rand() % (HAL_IMAGE_OFF_REJECT + 4 - HAL_IMAGE_OFF_COMMIT);
+    } else if (r == 3) {
+        byte = HAL_IMAGE_OFF_SIGNATURE + tb_rand() % HAL_IMAGE_SIGNATURE_BYTES;
     } else {
         byte = HAL_IMAGE_HEADER_BYTES + tb_rand() % (length - HAL_IMAGE_HEADER_BYTES);
     }
@@ -338,9 +360,11 @@ static uint32_t random_bit(uint32_t length)
 
 /* 10 000 flips, each in a fresh slot B of a random kind beside a confirmed
  * A (commit 1; B's commit 2, so a B that still counted would win): a flip
- * never makes the decision run B; a flip of a valid B makes it unrunnable
- * (CRC-32 and the exact words catch every single-bit error), a flip of
- * an unrunnable B leaves it unrunnable. A then runs. */
+ * never makes the bootloader run B (its decision, then the signature it
+ * checks before a start); a flip of a valid B makes it unrunnable (CRC-32
+ * over the fields and the body, the exact words, the signature over the
+ * rest catch every single-bit error), a flip of an unrunnable B leaves it
+ * unrunnable. A then runs. */
 static void test_random_bit_flips(void **st)
 {
     (void)st;
@@ -348,6 +372,7 @@ static void test_random_bit_flips(void **st)
                                  K_PARTIAL, K_WRONG_BOARD, K_WRONG_SLOT, K_WRONG_ADDR};
     build(0, K_CONFIRMED, 1);
     int per_kind[sizeof kinds / sizeof kinds[0]] = {0};
+    int flips_caught_by_signature = 0;
     for (int n = 0; n < 10000; n++) {
         unsigned ki = tb_rand() % (sizeof kinds / sizeof kinds[0]);
         build(1, kinds[ki], 2);
@@ -358,16 +383,102 @@ static void test_random_bit_flips(void **st)
         inspect(info);
         assert_int_equal(info[0].state, HAL_IMAGE_CONFIRMED);
         boot_plan p = boot_decide(info, false);
-        if (p.run_slot != 0) {
+        bool runs_b = p.run_slot == 1 && image_signature_ok_mem(mem[1], info[1].header.length, tb_pub(TB_KEY_A));
+        if (p.run_slot < 0 || runs_b) {
             fail_msg("flip %d: %s B, bit %u of byte %u: B state %d, run %d", n, KIND_NAME[kinds[ki]], bit % 8, bit / 8,
                      info[1].state, p.run_slot);
         }
-        assert_true(info[1].state != HAL_IMAGE_PENDING && info[1].state != HAL_IMAGE_CONFIRMED);
+        if (p.run_slot == 1) {
+            flips_caught_by_signature++; /* a signed byte outside the CRCs' cover */
+        }
         per_kind[ki]++;
     }
     for (unsigned k = 0; k < sizeof kinds / sizeof kinds[0]; k++) {
         assert_true(per_kind[k] > 1000);
     }
+    printf("  10000 flips: none runs; %d of them caught by the signature alone\n", flips_caught_by_signature);
+    assert_true(flips_caught_by_signature > 100);
+}
+
+/* The security counter: an image below the board's minimum reads
+ * REJECTED whatever its words, at or above it as they say; the floor is
+ * the highest of the stored minimum and the CONFIRMED slots' counters. */
+static void test_security_counter(void **st)
+{
+    (void)st;
+    hal_image_slot_info i, info[2];
+    for (uint32_t min = 0; min < 4; min++) {
+        tb_build_signed(mem[0], 2048, BOARD, 0, ADDR[0], "2.0.0", 2, TB_KEY_A);
+        tb_commit(mem[0], 3);
+        boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], min, &i);
+        assert_int_equal(i.state, min <= 2 ? HAL_IMAGE_PENDING : HAL_IMAGE_REJECTED);
+        assert_int_equal(i.header.security_counter, 2u);
+        tb_put32(mem[0] + HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL);
+        tb_put32(mem[0] + HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM);
+        boot_image_inspect(mem[0], SLOT_SIZE, 0, BOARD, ADDR[0], min, &i);
+        assert_int_equal(i.state, min <= 2 ? HAL_IMAGE_CONFIRMED : HAL_IMAGE_REJECTED);
+    }
+    /* the floor: a confirmed A at 2, a pending B at 5 (not confirmed: no rise) */
+    tb_build_signed(mem[1], 2048, BOARD, 1, ADDR[1], "2.1.0", 5, TB_KEY_A);
+    tb_commit(mem[1], 4);
+    inspect(info);
+    assert_int_equal(boot_counter_floor(info, 0), 2u);
+    assert_int_equal(boot_counter_floor(info, 3), 3u);
+    tb_put32(mem[1] + HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL);
+    tb_put32(mem[1] + HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM);
+    inspect(info);
+    assert_int_equal(boot_counter_floor(info, 0), 5u);
+    /* raised to 5: A (2) is revoked, and B holds the only image that runs:
+     * the next update goes into A, never B */
+    for (unsigned s = 0; s < 2; s++) {
+        boot_image_inspect(mem[s], SLOT_SIZE, s, BOARD, ADDR[s], 5, &info[s]);
+    }
+    assert_int_equal(info[0].state, HAL_IMAGE_REJECTED);
+    assert_int_equal(info[1].state, HAL_IMAGE_CONFIRMED);
+    const bool both[2] = {true, true};
+    assert_int_equal(boot_update_target(info, 1, both), 0);
+    assert_int_equal(boot_update_target(info, -1, both), 0);
+    assert_int_equal(boot_decide(info, false).run_slot, 1);
+}
+
+/* The signature covers the signed bytes and nothing else: a CRC-only
+ * image (fields and CRCs right, no valid signature), another key's, and a
+ * change of any signed byte are refused; the unsigned state words may
+ * change (they are the device's). */
+static void test_signature(void **st)
+{
+    (void)st;
+    static uint8_t img[SLOT_SIZE];
+    tb_build_file(img, 3000, BOARD, 0, ADDR[0], "3.0.0");
+    assert_true(image_signature_ok_mem(img, 3000, tb_pub(TB_KEY_A)));
+    assert_false(image_signature_ok_mem(img, 3000, tb_pub(TB_KEY_B))); /* another key */
+    assert_false(image_signature_ok_mem(img, 3000, NULL));             /* no key: nothing verifies */
+    tb_commit(img, 9);
+    tb_put32(img + HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL);
+    assert_true(image_signature_ok_mem(img, 3000, tb_pub(TB_KEY_A))); /* the state words are not signed */
+    /* CRC-only: the review's forged image (every CRC right, no signature) */
+    memset(img + HAL_IMAGE_OFF_SIGNATURE, 0xFF, HAL_IMAGE_SIGNATURE_BYTES);
+    assert_false(image_signature_ok_mem(img, 3000, tb_pub(TB_KEY_A)));
+    memset(img + HAL_IMAGE_OFF_SIGNATURE, 0x00, HAL_IMAGE_SIGNATURE_BYTES);
+    assert_false(image_signature_ok_mem(img, 3000, tb_pub(TB_KEY_A)));
+    /* every signed byte of the header's part, a sample of the body */
+    tb_build_file(img, 3000, BOARD, 0, ADDR[0], "3.0.0");
+    for (uint32_t at = 0; at < 3000; at += at < HAL_IMAGE_SIGNED_HEADER ? 1u : 37u) {
+        if (at >= HAL_IMAGE_SIGNED_HEADER && at < HAL_IMAGE_HEADER_BYTES) {
+            continue;
+        }
+        img[at] ^= 0x10;
+        if (image_signature_ok_mem(img, 3000, tb_pub(TB_KEY_A))) {
+            fail_msg("byte %u changed, the signature still verifies", (unsigned)at);
+        }
+        img[at] ^= 0x10;
+    }
+    /* the key id */
+    uint8_t id[8];
+    image_key_id(tb_pub(TB_KEY_A), id);
+    assert_memory_equal(id, img + BOOT_OFF_KEY_ID, 8);
+    image_key_id(tb_pub(TB_KEY_B), id);
+    assert_memory_not_equal(id, img + BOOT_OFF_KEY_ID, 8);
 }
 
 int main(void)
@@ -376,6 +487,7 @@ int main(void)
         cmocka_unit_test(test_inspect_kinds),          cmocka_unit_test(test_decide_every_combination),
         cmocka_unit_test(test_decide_update_sequence), cmocka_unit_test(test_update_target),
         cmocka_unit_test(test_header_fields),          cmocka_unit_test(test_random_bit_flips),
+        cmocka_unit_test(test_security_counter),       cmocka_unit_test(test_signature),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

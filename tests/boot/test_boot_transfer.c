@@ -67,7 +67,7 @@ static int f_read(void *ctx, unsigned slot, uint32_t off, void *data, uint32_t l
     return 0;
 }
 
-static int f_header_ok(void *ctx, unsigned slot, const uint8_t bytes[48])
+static int f_header_ok(void *ctx, unsigned slot, const uint8_t bytes[HAL_IMAGE_FIELD_BYTES])
 {
     (void)ctx;
     hal_image_header h;
@@ -82,7 +82,8 @@ static upd_writer W;
 static fw_status s_begin(uint32_t len, uint32_t crc)
 {
     (void)crc;
-    return upd_begin(&W, &FLASH, 1, SLOT_SIZE, 2, len);
+    const upd_trust trust = {.pub = tb_pub(TB_KEY_A), .min_counter = 0};
+    return upd_begin(&W, &FLASH, 1, SLOT_SIZE, 2, len, &trust);
 }
 static fw_status s_write(uint32_t off, const uint8_t *d, uint32_t len)
 {
@@ -153,7 +154,7 @@ static void test_image_through_transfer(void **st)
     assert_int_equal(ts.state, TRANSFER_COMPLETE);
     hal_image_slot_info info[2];
     for (unsigned s = 0; s < 2; s++) {
-        boot_image_inspect(mem[s], SLOT_SIZE, s, BOARD, ADDR[s], &info[s]);
+        boot_image_inspect(mem[s], SLOT_SIZE, s, BOARD, ADDR[s], 0, &info[s]);
     }
     assert_int_equal(info[1].state, HAL_IMAGE_PENDING);
     assert_int_equal(info[1].commit, 2u);

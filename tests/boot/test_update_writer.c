@@ -1,10 +1,13 @@
 /* test_update_writer.c - the update writer (firmware/boot/common/update_writer.c) on
  * a fake flash with real flash semantics (erase sets a slot to 0xFF,
  * programming only clears bits, word-aligned): the header checks before
- * anything is erased, the commit's read-back, and a power cut after every
- * word of an update (every word of a small image, a sample of a large
- * one): the other slot stays intact and is chosen, and the target is
- * never runnable unless it holds the whole new image. */
+ * anything is erased (board, slot, key id, security counter), the
+ * commit's read-back and signature check (a CRC-only image, another key's,
+ * refused before the commit words), and a power cut after every word of
+ * an update (every word of a small image, a sample of a large one): the
+ * other slot stays intact and is chosen, and the target is never runnable
+ * unless it holds the whole new, signed image. Images signed by OpenSSL
+ * with a test key (image_build.h). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -99,7 +102,7 @@ static int f_read(void *ctx, unsigned slot, uint32_t off, void *data, uint32_t l
 }
 
 /* the bootloader's header rules for this board and slot (boot_core.c's) */
-static int f_header_ok(void *ctx, unsigned slot, const uint8_t bytes[48])
+static int f_header_ok(void *ctx, unsigned slot, const uint8_t bytes[HAL_IMAGE_FIELD_BYTES])
 {
     (void)ctx;
     hal_image_header h;
@@ -109,6 +112,9 @@ static int f_header_ok(void *ctx, unsigned slot, const uint8_t bytes[48])
 
 static const upd_flash FLASH = {
     .ctx = 0, .erase = f_erase, .program = f_program, .read = f_read, .header_ok = f_header_ok};
+
+/* the board's key (test key A) and minimum counter */
+static upd_trust TRUST;
 
 static void flash_reset(long cut_at)
 {
@@ -139,7 +145,7 @@ static void put_slot_image(unsigned slot, uint32_t len, uint32_t commit, bool co
 static void inspect(hal_image_slot_info info[2])
 {
     for (unsigned s = 0; s < 2; s++) {
-        boot_image_inspect(F.mem[s], SLOT_SIZE, s, BOARD, ADDR[s], &info[s]);
+        boot_image_inspect(F.mem[s], SLOT_SIZE, s, BOARD, ADDR[s], TRUST.min_counter, &info[s]);
     }
 }
 
@@ -148,7 +154,7 @@ static void inspect(hal_image_slot_info info[2])
 static fw_status run_update(const uint8_t *img, uint32_t len, unsigned slot, uint32_t commit)
 {
     upd_writer w;
-    fw_status r = upd_begin(&w, &FLASH, (int)slot, SLOT_SIZE, commit, len);
+    fw_status r = upd_begin(&w, &FLASH, (int)slot, SLOT_SIZE, commit, len, &TRUST);
     for (uint32_t at = 0; r == FW_OK && at < len; at += 72) {
         r = upd_write(&w, at, img + at, len - at < 72 ? len - at : 72);
     }
@@ -163,6 +169,7 @@ static fw_status run_update(const uint8_t *img, uint32_t len, unsigned slot, uin
 /* A: confirmed (commit 5); B: old_b (0 empty, 1 an old rejected image). */
 static void setup(int old_b)
 {
+    TRUST = (upd_trust){.pub = tb_pub(TB_KEY_A), .min_counter = 0};
     memset(F.mem, 0xFF, sizeof F.mem);
     put_slot_image(0, 40000, 5, true, false);
     if (old_b) {
@@ -185,7 +192,7 @@ static void check_after(uint32_t len, long cut, bool done)
                  memcmp(F.mem[1] + HAL_IMAGE_HEADER_BYTES, file + HAL_IMAGE_HEADER_BYTES,
                         len - HAL_IMAGE_HEADER_BYTES) == 0;
     if (info[1].state == HAL_IMAGE_PENDING) {
-        if (!whole) {
+        if (!whole || !image_signature_ok_mem(F.mem[1], len, TRUST.pub)) {
             fail_msg("cut at %ld: B runnable with other bytes", cut);
         }
         assert_int_equal(info[1].commit, 6u);
@@ -260,8 +267,9 @@ static void test_first_block_refusals(void **st)
         {40, 0x08020000u, true, "linked at A's address"},
         {28, 4092, true, "length not Begin's"},
         {16, 0x41414141u, false, "a corrupted version (header CRC)"},
-        {44, 0, false, "header CRC"},
+        {56, 0, false, "header CRC"},
         {0, 0x12345678u, true, "magic"},
+        {4, 1u | 512u << 16, true, "format 1 (a CRC-only image of before)"},
     };
     for (unsigned n = 0; n < sizeof bad / sizeof bad[0]; n++) {
         setup(1);
@@ -286,12 +294,15 @@ static void test_begin_and_order(void **st)
 {
     (void)st;
     upd_writer w;
-    assert_int_equal(upd_begin(&w, &FLASH, -1, SLOT_SIZE, 1, 4096), FW_SLOT_READ_ONLY);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 1, 519), FW_OUT_OF_RANGE);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 1, SLOT_SIZE + 4), FW_OUT_OF_RANGE);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 0, 4096), FW_OUT_OF_RANGE);
+    setup(0);
+    assert_int_equal(upd_begin(&w, &FLASH, -1, SLOT_SIZE, 1, 4096, &TRUST), FW_SLOT_READ_ONLY);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 1, 519, &TRUST), FW_OUT_OF_RANGE);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 1, SLOT_SIZE + 4, &TRUST), FW_OUT_OF_RANGE);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 0, 4096, &TRUST), FW_OUT_OF_RANGE);
+    const upd_trust no_key = {.pub = NULL};
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 1, 4096, &no_key), FW_SIGNATURE);
     assert_int_equal(upd_write(&w, 0, file, 72), FW_WRONG_STATE);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, SLOT_SIZE), FW_OK);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, SLOT_SIZE, &TRUST), FW_OK);
     upd_abort(&w);
     assert_int_equal(upd_commit(&w), FW_WRONG_STATE);
 
@@ -299,7 +310,7 @@ static void test_begin_and_order(void **st)
     tb_build_file(file, len, BOARD, 1, ADDR[1], "2.0.0");
     setup(0);
     flash_reset(-1);
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, len), FW_OK);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, len, &TRUST), FW_OK);
     assert_int_equal(upd_write(&w, 72, file + 72, 72), FW_BAD_VALUE); /* not in order */
     assert_int_equal(F.erases + F.programs, 0);
     assert_int_equal(upd_write(&w, 0, file, 72), FW_OK);
@@ -320,8 +331,9 @@ static void test_state_words_in_file(void **st)
     (void)st;
     const uint32_t len = 4096;
     static uint8_t img[4096];
-    static const unsigned offs[] = {HAL_IMAGE_OFF_COMMIT, HAL_IMAGE_OFF_COMMIT_CHECK, HAL_IMAGE_OFF_TRIAL,
-                                    HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_OFF_REJECT + 3};
+    static const unsigned offs[] = {HAL_IMAGE_OFF_COMMIT,       HAL_IMAGE_OFF_COMMIT_CHECK, HAL_IMAGE_OFF_TRIAL,
+                                    HAL_IMAGE_OFF_CONFIRM,      HAL_IMAGE_OFF_REJECT + 3,   300,
+                                    HAL_IMAGE_OFF_SIGNATURE - 1};
     for (unsigned n = 0; n < sizeof offs / sizeof offs[0]; n++) {
         setup(1);
         tb_build_file(img, len, BOARD, 1, ADDR[1], "2.0.0");
@@ -355,7 +367,7 @@ static void test_commit_verifies(void **st)
     setup(1);
     flash_reset(-1);
     upd_writer w;
-    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, len), FW_OK);
+    assert_int_equal(upd_begin(&w, &FLASH, 1, SLOT_SIZE, 6, len, &TRUST), FW_OK);
     for (uint32_t at = 0; at < len; at += 72) {
         assert_int_equal(upd_write(&w, at, img + at, len - at < 72 ? len - at : 72), FW_OK);
     }
@@ -369,12 +381,101 @@ static void test_commit_verifies(void **st)
     assert_int_equal(info[1].state, HAL_IMAGE_INVALID);
 }
 
+/* Signed by another key: refused at the first block (its key id),
+ * nothing erased; the same with the key id forged to the board's: the
+ * slot is written, the signature refused at the commit, no commit words
+ * (an image that fails never becomes pending). Without the signature
+ * check the forged one was committed (PENDING): this failed. */
+static void test_signature_refused(void **st)
+{
+    (void)st;
+    const uint32_t len = 4096;
+    static uint8_t img[4096];
+    hal_image_slot_info info[2];
+    /* another key's image */
+    setup(1);
+    uint8_t before_b[SLOT_SIZE];
+    memcpy(before_b, F.mem[1], SLOT_SIZE);
+    tb_build_signed(img, len, BOARD, 1, ADDR[1], "2.0.0", 0, TB_KEY_B);
+    flash_reset(-1);
+    assert_int_equal(run_update(img, len, 1, 6), FW_SIGNATURE);
+    assert_int_equal(F.erases + F.programs, 0);
+    assert_memory_equal(F.mem[1], before_b, SLOT_SIZE);
+    /* its key id (and the public key it carries) forged to the board's:
+     * the header CRC resealed, the signature still B's */
+    image_key_id(tb_pub(TB_KEY_A), img + BOOT_OFF_KEY_ID);
+    memcpy(img + HAL_IMAGE_OFF_PUBLIC_KEY, tb_pub(TB_KEY_A), 32);
+    tb_reseal(img);
+    setup(1);
+    flash_reset(-1);
+    assert_int_equal(run_update(img, len, 1, 6), FW_SIGNATURE);
+    assert_int_equal(F.erases, 1);
+    assert_int_equal(le_get32(F.mem[1] + HAL_IMAGE_OFF_COMMIT), HAL_IMAGE_ERASED);
+    inspect(info);
+    assert_int_equal(info[1].state, HAL_IMAGE_INVALID);
+    assert_int_equal(boot_decide(info, false).run_slot, 0);
+    /* a CRC-only image (the review's: every CRC right, no signature) */
+    tb_build_file(img, len, BOARD, 1, ADDR[1], "2.0.0");
+    memset(img + HAL_IMAGE_OFF_SIGNATURE, 0xFF, HAL_IMAGE_SIGNATURE_BYTES);
+    setup(1);
+    flash_reset(-1);
+    assert_int_equal(run_update(img, len, 1, 6), FW_SIGNATURE);
+    assert_int_equal(le_get32(F.mem[1] + HAL_IMAGE_OFF_COMMIT), HAL_IMAGE_ERASED);
+    inspect(info);
+    assert_int_equal(info[1].state, HAL_IMAGE_INVALID);
+    /* one signed byte changed after signing, resealed (the CRCs right):
+     * Signature, not BadData */
+    tb_build_file(img, len, BOARD, 1, ADDR[1], "2.0.0");
+    img[100] ^= 1;
+    setup(1);
+    flash_reset(-1);
+    assert_int_equal(run_update(img, len, 1, 6), FW_SIGNATURE);
+    inspect(info);
+    assert_int_equal(info[1].state, HAL_IMAGE_INVALID);
+    /* and the image as signed goes in */
+    tb_build_file(img, len, BOARD, 1, ADDR[1], "2.0.0");
+    setup(1);
+    flash_reset(-1);
+    assert_int_equal(run_update(img, len, 1, 6), FW_OK);
+    inspect(info);
+    assert_int_equal(info[1].state, HAL_IMAGE_PENDING);
+}
+
+/* A security counter below the board's minimum: refused at the first
+ * block, nothing erased; equal or above: written. A version below the
+ * running one with an equal counter is allowed (the policy: only the
+ * counter is compared). Without the check a lower counter was accepted:
+ * this failed. */
+static void test_counter_refused(void **st)
+{
+    (void)st;
+    const uint32_t len = 4096;
+    static uint8_t img[4096];
+    for (uint32_t counter = 0; counter < 4; counter++) {
+        setup(1);
+        TRUST.min_counter = 2;
+        tb_build_signed(img, len, BOARD, 1, ADDR[1], "0.9.0", counter, TB_KEY_A);
+        flash_reset(-1);
+        fw_status r = run_update(img, len, 1, 6);
+        if (counter < 2) {
+            assert_int_equal(r, FW_SECURITY_COUNTER);
+            assert_int_equal(F.erases + F.programs, 0);
+        } else {
+            assert_int_equal(r, FW_OK);
+            hal_image_slot_info info[2];
+            inspect(info);
+            assert_int_equal(info[1].state, HAL_IMAGE_PENDING);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_begin_and_order),      cmocka_unit_test(test_first_block_refusals),
         cmocka_unit_test(test_state_words_in_file),  cmocka_unit_test(test_commit_verifies),
         cmocka_unit_test(test_cut_every_word_small), cmocka_unit_test(test_cut_sample_large),
+        cmocka_unit_test(test_signature_refused),    cmocka_unit_test(test_counter_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -90,7 +90,7 @@ static void snapshot_null(void)
 static void image_inspect_null_out(void)
 {
     static const uint8_t slot[64];
-    boot_image_inspect(slot, sizeof slot, 0, 1, 0, NULL);
+    boot_image_inspect(slot, sizeof slot, 0, 1, 0, 0, NULL);
 }
 
 static void image_inspect_ok(void)
@@ -98,7 +98,7 @@ static void image_inspect_ok(void)
     static uint8_t slot[64];
     memset(slot, 0xFF, sizeof slot);
     hal_image_slot_info info;
-    boot_image_inspect(slot, sizeof slot, 0, 1, 0, &info);
+    boot_image_inspect(slot, sizeof slot, 0, 1, 0, 0, &info);
 }
 
 static fw_status begin_ok(uint32_t len, uint32_t crc)

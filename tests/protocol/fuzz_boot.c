@@ -4,11 +4,20 @@
  * semantics (erase = 0xFF, programming only clears bits), a fake clock,
  * hal_can_send collecting what it answers.
  *
+ * The board's key is test key A (tests/boot/image_build.h: RFC 8032's
+ * TEST 1 key, signed by OpenSSL), its minimum security counter a fake
+ * record (RAM with flash semantics, empty at the start).
+ *
  * Input: byte 0 picks the slots' start (bits 0-1 slot A, 2-3 slot B: empty,
- * a confirmed image, a pending one, noise; bit 4: slot A read-only as on
- * QEMU; bit 5: a stay request in the shared block), then 12-byte records:
+ * a confirmed image, a pending one, noise; bit 4: slot A read-only; bit 5:
+ * a stay request in the shared block; bit 6: slot B's image signed by
+ * another key; bit 7: slot A's image with security counter 2, B's 1), then
+ * 12-byte records:
  *   byte 0 bits 0-1: 0 a frame (boot_frame); 1 the clock on by bytes 1-3
- *     (us); 2 boot_poll (and, when it says RUN, boot_prepare_run);
+ *     (us); 2 boot_poll (and, when it says RUN, boot_prepare_run: once that
+ *     returns true the input ends there, as the real loop jumps to the
+ *     image or resets: feeding frames to a bootloader that has handed over
+ *     found false failures);
  *   frames: byte 0 bits 2-3 RTR/EXT, bytes 1-2 the id, byte 3 the length
  *     (0..15), bytes 4-11 the data.
  * Besides ASan/UBSan and the time limit, for every frame:
@@ -22,9 +31,11 @@
  *     Heartbeat or nothing);
  *   - a rejected command changes neither slot nor the transfer's state;
  * and always: the slot holding the known-good image at the start (the
- * newer confirmed one) keeps its bytes but its reject word, and a slot is
+ * newer confirmed one) keeps its bytes but its reject word, a slot is
  * only written while it is the transfer's target (or a state word by the
- * boot decision).
+ * boot decision), the minimum counter never falls, and a slot the
+ * bootloader hands over to (boot_prepare_run true) is ON_TRIAL or
+ * CONFIRMED, signed by the board's key and at or above the minimum.
  * Run by tests/protocol/fuzz-boot.sh (make test: short; make fuzz). */
 #include <stdint.h>
 #include <stdlib.h>
@@ -44,9 +55,10 @@
     } while (0)
 
 enum { RECORD = 12, MAX_RECORDS = 200, SLOT = 4096, NODE = 1 };
-static const uint32_t ADDR[2] = {0x08020000u, 0x20008000u};
+static const uint32_t ADDR[2] = {0x20020000u, 0x20004000u}; /* the QEMU board's slots */
 
 static uint8_t mem[2][SLOT];
+static uint32_t counter_words[64];
 static uint32_t now;
 static boot_shared shared;
 static int writes[2]; /* programs and erases per slot since the last check */
@@ -117,6 +129,24 @@ static int f_read(void *ctx, unsigned slot, uint32_t off, void *data, uint32_t l
 /* header_ok: boot_core.c sets its own (the board's header rules) */
 static const upd_flash FLASH = {0, f_erase, f_program, f_read, 0};
 
+static int c_read(void *ctx, uint32_t off, uint32_t *w)
+{
+    (void)ctx;
+    CHECK(off % 4 == 0 && off < sizeof counter_words);
+    *w = counter_words[off / 4];
+    return 0;
+}
+
+static int c_program(void *ctx, uint32_t off, uint32_t w)
+{
+    (void)ctx;
+    CHECK(off % 4 == 0 && off < sizeof counter_words);
+    counter_words[off / 4] &= w;
+    return counter_words[off / 4] == w ? 0 : -1;
+}
+
+static const sec_counter_flash COUNTER = {0, sizeof counter_words, c_read, c_program};
+
 static void nothing(void)
 {
 }
@@ -126,25 +156,32 @@ static void start(uint32_t vtor, uint32_t sp, uint32_t pc)
     (void)vtor, (void)sp, (void)pc;
 }
 
-static void put_slot(unsigned s, unsigned kind, uint32_t commit, uint32_t seed)
+/* A slot's start: deterministic in (slot, kind, counter, key), so built
+ * (and signed, which is slow) once and then copied. */
+static void put_slot(unsigned s, unsigned kind, uint32_t commit, uint32_t seed, uint32_t counter, unsigned key)
 {
-    memset(mem[s], 0xFF, SLOT);
-    tb_rng_state = seed | 1u;
-    if (kind == 0) {
-        return;
-    }
-    if (kind == 3) {
-        for (unsigned i = 0; i < SLOT; i++) {
-            mem[s][i] = (uint8_t)tb_rand();
+    static uint8_t cache[2][4][3][2][SLOT];
+    static bool cached[2][4][3][2];
+    uint8_t *c = cache[s][kind & 3u][counter % 3u][key & 1u];
+    if (!cached[s][kind & 3u][counter % 3u][key & 1u]) {
+        memset(c, 0xFF, SLOT);
+        tb_rng_state = seed | 1u;
+        if (kind == 3) {
+            for (unsigned i = 0; i < SLOT; i++) {
+                c[i] = (uint8_t)tb_rand();
+            }
+        } else if (kind != 0) {
+            tb_build_signed(c, 1024 + 4 * (seed % 200), HAL_IMAGE_BOARD_QEMU_NETDUINOPLUS2, s, ADDR[s], "1.0", counter,
+                            key);
+            tb_commit(c, commit);
+            if (kind == 1) {
+                tb_put32(c + HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL);
+                tb_put32(c + HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM);
+            }
         }
-        return;
+        cached[s][kind & 3u][counter % 3u][key & 1u] = true;
     }
-    tb_build_file(mem[s], 1024 + 4 * (seed % 200), HAL_IMAGE_BOARD_QEMU_NETDUINOPLUS2, s, ADDR[s], "1.0");
-    tb_commit(mem[s], commit);
-    if (kind == 1) {
-        tb_put32(mem[s] + HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL);
-        tb_put32(mem[s] + HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM);
-    }
+    memcpy(mem[s], c, SLOT);
 }
 
 static uint8_t len_of(uint8_t cmd)
@@ -175,8 +212,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     }
     uint8_t cfg = data[0];
-    put_slot(0, cfg & 3u, 1, 11);
-    put_slot(1, cfg >> 2 & 3u, 2, 23);
+    put_slot(0, cfg & 3u, 1, 11, cfg & 0x80 ? 2 : 0, TB_KEY_A);
+    put_slot(1, cfg >> 2 & 3u, 2, 23, cfg & 0x80 ? 1 : 0, cfg & 0x40 ? TB_KEY_B : TB_KEY_A);
+    memset(counter_words, 0xFF, sizeof counter_words);
     writable[0] = !(cfg & 0x10);
     writable[1] = true;
     memset(&shared, 0, sizeof shared);
@@ -192,9 +230,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                      .writable = {writable[0], writable[1]},
                      .slot_mem = {mem[0], mem[1]},
                      .ram_start = 0x20000000u,
-                     .ram_end = 0x20008000u,
+                     .ram_end = 0x20004000u,
                      .flash = &FLASH,
+                     .pub = tb_pub(TB_KEY_A),
+                     .counter = &COUNTER,
                      .kick = nothing,
+                     .watchdog_start = nothing,
                      .idle = nothing,
                      .reset = nothing,
                      .start = start,
@@ -212,6 +253,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         memcpy(good_mem, mem[good], SLOT);
     }
 
+    uint32_t min_seen = sec_counter_get(&COUNTER);
     size_t n = (size - 1) / RECORD;
     if (n > MAX_RECORDS) {
         n = MAX_RECORDS;
@@ -224,8 +266,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (op == 1) {
             now += (uint32_t)rec[1] | (uint32_t)rec[2] << 8 | (uint32_t)rec[3] << 16;
         } else if (op == 2 || op == 3) {
-            if (boot_poll(&C, now) == BOOT_NEXT_RUN) {
-                (void)boot_prepare_run(&C);
+            if (boot_poll(&C, now) == BOOT_NEXT_RUN && boot_prepare_run(&C)) {
+                /* handed over: what it starts is signed and allowed */
+                int s = C.run_slot;
+                CHECK(s >= 0 && s < 2);
+                hal_image_state st = C.info[s].state;
+                CHECK(st == HAL_IMAGE_ON_TRIAL || st == HAL_IMAGE_CONFIRMED);
+                CHECK(image_signature_ok_mem(mem[s], C.info[s].header.length, tb_pub(TB_KEY_A)));
+                CHECK(C.info[s].header.security_counter >= sec_counter_get(&COUNTER));
+                break; /* the real loop jumps or resets here */
             }
         } else {
             hal_can_frame f = {
@@ -272,6 +321,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 }
             }
         }
+        uint32_t min_now = sec_counter_get(&COUNTER);
+        CHECK(min_now >= min_seen); /* the minimum never falls */
+        min_seen = min_now;
         if (good >= 0) {
             /* everything but the reject word as it was */
             CHECK(memcmp(mem[good], good_mem, HAL_IMAGE_OFF_REJECT) == 0);

@@ -34,7 +34,7 @@ $(PROTO_TRANSFER_TEST): $(HOST)/obj/tests/protocol/test_transfer.o $(SCRATCH_SIN
 PROTO_UPDATE_TEST := $(PROTO_BIN)/test_update
 $(PROTO_UPDATE_TEST): $(HOST)/obj/tests/protocol/test_update.o $(PROTO_SIM_LIBS)
 	@mkdir -p $(@D)
-	$(HOST_CC) $(LINK_INPUTS) -lcmocka $(MODEL_LDLIBS) -o $@
+	$(HOST_CC) $(LINK_INPUTS) -lcmocka -lcrypto $(MODEL_LDLIBS) -o $@
 
 PROTO_TOOL := $(PROTO_BIN)/proto-tool
 $(PROTO_TOOL): $(HOST)/obj/tests/protocol/proto_tool.o $(FEEDERCTL_LIB) $(FIRMWARE_HOST_LIB) $(SIMHAL_LIB) \
@@ -50,11 +50,11 @@ FUZZ_PROTOCOL_SRC := tests/protocol/fuzz_protocol.c host-sim/hal/hal_sim.c host-
                      $(FIRMWARE_LIB_SRC)
 FUZZ_SECONDS ?= 300
 FUZZ_PROTOCOL_IGNORE := tests/protocol/fuzz-ubsan-ignore.txt
-$(FUZZ_PROTOCOL): $(FUZZ_PROTOCOL_SRC) $(FW_HOST_GEN) $(FUZZ_PROTOCOL_IGNORE) $(wildcard firmware/*.h firmware/*/*.h firmware/boot/*/*.h hal/*.h host-sim/hal/sim_hw.h)
+$(FUZZ_PROTOCOL): $(FUZZ_PROTOCOL_SRC) $(FW_HOST_GEN) $(HOST)/key/boot_key_gen.h $(FUZZ_PROTOCOL_IGNORE) $(wildcard firmware/*.h firmware/*/*.h firmware/boot/*/*.h hal/*.h host-sim/hal/sim_hw.h)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \
 	  -fno-sanitize-recover=all -fsanitize-ignorelist=$(FUZZ_PROTOCOL_IGNORE) $(WARN) -Wno-missing-prototypes \
-	  -I. -I$(HOST)/gen $(FUZZ_PROTOCOL_SRC) -o $@
+	  -I. -I$(HOST)/gen -I$(HOST)/key $(FUZZ_PROTOCOL_SRC) -o $@
 
 .PHONY: fuzz-protocol
 fuzz-protocol: $(FUZZ_PROTOCOL)

@@ -17,7 +17,18 @@
  *     image is byte for byte intact and the boot runs it, or (cut after
  *     the last word) the new one on trial;
  *   - the drive running: Begin refused (WrongState), Enable refused while
- *     receiving. */
+ *     receiving;
+ *   - signed images (image_build.h: OpenSSL, test key A as the board's
+ *     key): another key's refused at the first block, a CRC-only one at the
+ *     commit, never pending; a security counter below the board's minimum
+ *     refused at the first block; the minimum rises when an image confirms,
+ *     and the image below it can not be rolled back to;
+ *   - an update while the running image is on trial refused (NotConfirmed):
+ *     the other slot holds the only confirmed image;
+ *   - a power cut at every word of the whole A -> B -> A cycle (the
+ *     programming, the commit, the trial, the confirm and the counter's
+ *     record; sampled words of each erase): the boot finds a signed image
+ *     to run every time. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -52,17 +63,20 @@ static void put32(uint8_t *p, uint32_t v)
     }
 }
 
-/* host-sim as a board that booted slot A (1.0.0, confirmed, commit 5);
- * slot B holds an older image the bootloader rejected (so an erase of B
- * is visible). */
+/* host-sim as a board whose key is test key A that booted slot A (1.0.0,
+ * security counter 1, confirmed, commit 5); slot B holds an older image
+ * the bootloader rejected (so an erase of B is visible); the minimum
+ * counter's record is empty. */
 static void boot_from_a(void)
 {
     sim_options o;
     sim_default_options(&o);
     char err[256];
     assert_int_equal(sim_init(&o, err, sizeof err), 0);
+    memcpy(g_hw.boot_key, tb_pub(TB_KEY_A), sizeof g_hw.boot_key);
+    memset(g_hw.sec_counter, 0xFF, sizeof g_hw.sec_counter);
     memset(g_hw.image, 0xFF, sizeof g_hw.image);
-    tb_build_file(g_hw.image[0], 8192, HAL_IMAGE_BOARD_HOST_SIM, 0, SIM_IMAGE_ADDR_A, "1.0.0");
+    tb_build_signed(g_hw.image[0], 8192, HAL_IMAGE_BOARD_HOST_SIM, 0, SIM_IMAGE_ADDR_A, "1.0.0", 1, TB_KEY_A);
     tb_commit(g_hw.image[0], 5);
     put32(g_hw.image[0] + HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL);
     put32(g_hw.image[0] + HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM);
@@ -74,7 +88,7 @@ static void boot_from_a(void)
     app_init(); /* the firmware started from slot A */
     memcpy(old_a, g_hw.image[0], sizeof old_a);
     memcpy(old_b, g_hw.image[1], sizeof old_b);
-    tb_build_file(img, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 1, SIM_IMAGE_ADDR_B, "1.1.0");
+    tb_build_signed(img, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 1, SIM_IMAGE_ADDR_B, "1.1.0", 1, TB_KEY_A);
 }
 
 static hal_image_state state_of(unsigned slot)
@@ -225,14 +239,19 @@ static void test_gaps_and_duplicates(void **state)
 }
 
 /* A refused first block: B's bytes as they were (nothing erased). */
-static void expect_refused_untouched(const uint8_t *data, uint32_t len)
+static void expect_refused_for(const uint8_t *data, uint32_t len, fw_status why)
 {
     transfer_status st = send(data, len, crc32_update(0, data, len));
     assert_int_equal(st.state, TRANSFER_ERROR);
     assert_int_equal(st.error, TRANSFER_ERR_WRITE);
-    assert_int_equal(st.detail, FW_BAD_DATA);
+    assert_int_equal(st.detail, why);
     assert_memory_equal(g_hw.image[1], old_b, sizeof old_b);
     assert_a_untouched();
+}
+
+static void expect_refused_untouched(const uint8_t *data, uint32_t len)
+{
+    expect_refused_for(data, len, FW_BAD_DATA);
 }
 
 static void test_lying_images(void **state)
@@ -359,6 +378,197 @@ static void test_drive_running_refused(void **state)
     transfer_abort();
 }
 
+/* Signed by another key: refused at the first block, B untouched; the
+ * review's CRC-only image (every CRC right, no signature): B written,
+ * refused at the commit, never pending; a security counter below the
+ * minimum: refused at the first block. Without the signature check the
+ * CRC-only image became PENDING and ran: this failed. */
+static void test_signed_images(void **state)
+{
+    (void)state;
+    static uint8_t bad[IMG_BYTES];
+    boot_from_a();
+    tb_build_signed(bad, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 1, SIM_IMAGE_ADDR_B, "1.1.0", 1, TB_KEY_B);
+    expect_refused_for(bad, IMG_BYTES, FW_SIGNATURE);
+    memcpy(bad, img, IMG_BYTES);
+    memset(bad + HAL_IMAGE_OFF_SIGNATURE, 0, HAL_IMAGE_SIGNATURE_BYTES);
+    transfer_status st = send(bad, IMG_BYTES, crc32_update(0, bad, IMG_BYTES));
+    assert_int_equal(st.state, TRANSFER_ERROR);
+    assert_int_equal(st.error, TRANSFER_ERR_COMMIT);
+    assert_int_equal(st.detail, FW_SIGNATURE);
+    assert_int_equal(state_of(1), HAL_IMAGE_INVALID);
+    assert_a_untouched();
+    assert_int_equal(reboot(), 0);
+    /* the counter: the board at 1 (the boot raised it to the confirmed A's),
+     * an image at 0 refused, at 1 taken */
+    boot_from_a();
+    assert_int_equal(hal_image_min_counter(), 1u);
+    tb_build_signed(bad, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 1, SIM_IMAGE_ADDR_B, "1.1.0", 0, TB_KEY_A);
+    expect_refused_for(bad, IMG_BYTES, FW_SECURITY_COUNTER);
+    tb_build_signed(bad, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 1, SIM_IMAGE_ADDR_B, "0.9.0", 1, TB_KEY_A);
+    st = send(bad, IMG_BYTES, crc32_update(0, bad, IMG_BYTES));
+    assert_int_equal(st.state, TRANSFER_COMPLETE); /* a lower version at an equal counter: allowed */
+    assert_int_equal(state_of(1), HAL_IMAGE_PENDING);
+    /* no key on the board: every update refused */
+    boot_from_a();
+    g_hw.boot_key_none = true;
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, IMG_BYTES, 0), FW_SIGNATURE);
+    g_hw.boot_key_none = false;
+}
+
+/* B on trial (not confirmed yet): an update would go into A, which holds
+ * the only confirmed image: refused with NotConfirmed, A untouched; once B
+ * confirmed, the update goes into A. Before the rule the trial image
+ * accepted it and erased A: this failed. */
+static void test_update_during_trial_refused(void **state)
+{
+    (void)state;
+    static uint8_t img_a[IMG_BYTES];
+    boot_from_a();
+    (void)send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES));
+    assert_int_equal(reboot(), 1);
+    assert_int_equal(state_of(1), HAL_IMAGE_ON_TRIAL);
+    assert_int_equal(update_target(), -1);
+    tb_build_signed(img_a, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 0, SIM_IMAGE_ADDR_A, "1.2.0", 1, TB_KEY_A);
+    assert_int_equal(transfer_begin(TRANSFER_TARGET_IMAGE, IMG_BYTES, crc32_update(0, img_a, IMG_BYTES)),
+                     FW_NOT_CONFIRMED);
+    assert_a_untouched();
+    heard();
+    sim_run(TICK_HZ);
+    assert_int_equal(state_of(1), HAL_IMAGE_CONFIRMED);
+    assert_int_equal(update_target(), 0);
+    transfer_status st = send(img_a, IMG_BYTES, crc32_update(0, img_a, IMG_BYTES));
+    assert_int_equal(st.state, TRANSFER_COMPLETE);
+    assert_int_equal(state_of(0), HAL_IMAGE_PENDING);
+}
+
+/* B with counter 3 confirms: the minimum rises to 3, A (counter 1) reads
+ * REJECTED (revoked), a rollback to it is refused (NoImage), the next
+ * update goes into A and must carry at least 3. */
+static void test_counter_rises_on_confirm(void **state)
+{
+    (void)state;
+    static uint8_t b3[IMG_BYTES], a2[IMG_BYTES];
+    boot_from_a();
+    tb_build_signed(b3, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 1, SIM_IMAGE_ADDR_B, "2.0.0", 3, TB_KEY_A);
+    (void)send(b3, IMG_BYTES, crc32_update(0, b3, IMG_BYTES));
+    assert_int_equal(reboot(), 1);
+    assert_int_equal(hal_image_min_counter(), 1u); /* the boot raised it to A's, the confirmed one */
+    heard();
+    sim_run(TICK_HZ);
+    assert_int_equal(state_of(1), HAL_IMAGE_CONFIRMED);
+    assert_int_equal(hal_image_min_counter(), 3u);
+    assert_int_equal(state_of(0), HAL_IMAGE_REJECTED);
+    assert_int_equal(update_boot_command(UPDATE_BOOT_ROLLBACK), FW_NO_IMAGE);
+    assert_int_equal(update_target(), 0);
+    tb_build_signed(a2, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 0, SIM_IMAGE_ADDR_A, "2.0.1", 2, TB_KEY_A);
+    transfer_status st = send(a2, IMG_BYTES, crc32_update(0, a2, IMG_BYTES));
+    assert_int_equal(st.state, TRANSFER_ERROR);
+    assert_int_equal(st.detail, FW_SECURITY_COUNTER);
+    /* the counter survives resets and power cycles (its record) */
+    assert_int_equal(reboot(), 1);
+    assert_int_equal(hal_image_min_counter(), 3u);
+}
+
+/* The whole cycle A -> B -> A, phase by phase, with the power cut at each
+ * word a phase writes (sampled every 997th word of an erase): after the
+ * power is back the boot runs a signed image every time, and the cycle
+ * goes on from there. Phases: the update of B, the boot of B (its trial
+ * word), B's confirmation (its confirm word, the counter's record), the
+ * update of A from B, A's boot and confirmation. */
+typedef enum { PH_UPDATE, PH_BOOT, PH_CONFIRM } phase_kind;
+
+static sim_hw snap;
+static unsigned cycle_cuts, cycle_points, cycle_unrunnable;
+
+/* Runs one phase from the snapshot with the power cut after budget words
+ * (-1: none); returns the words it wrote (uncut) or -1 (cut). After a cut,
+ * the board boots: a signed image must run. */
+static long run_phase(phase_kind k, const uint8_t *image, long budget)
+{
+    g_hw = snap;
+    if (k != PH_BOOT) {
+        app_init(); /* the firmware as the snapshot's boot left it */
+    }
+    unsigned w0 = g_hw.nvm_writes, e0 = g_hw.nvm_erases;
+    g_hw.nvm_budget = budget;
+    if (k == PH_UPDATE) {
+        (void)send(image, IMG_BYTES, crc32_update(0, image, IMG_BYTES));
+        transfer_abort();
+    } else if (k == PH_BOOT) {
+        (void)sim_image_boot(false);
+    } else {
+        heard();
+        sim_run(TICK_HZ * 6 / 10);
+    }
+    bool cut = g_hw.nvm_budget == 0;
+    long used = (long)(g_hw.nvm_writes - w0) + (long)(g_hw.nvm_erases - e0) * (SIM_IMAGE_SLOT_BYTES / 4);
+    g_hw.nvm_budget = -1;
+    if (budget < 0 || !cut) {
+        return used;
+    }
+    int run = reboot();
+    cycle_cuts++;
+    if (run < 0) {
+        cycle_unrunnable++;
+        fail_msg("phase %d cut after %ld words: nothing to run", k, budget);
+    }
+    hal_image_slot_info i;
+    hal_image_slot_get((unsigned)run, &i);
+    assert_true(i.state == HAL_IMAGE_ON_TRIAL || i.state == HAL_IMAGE_CONFIRMED);
+    return -1;
+}
+
+/* Every cut of a phase, then the phase uncut: the snapshot after it. */
+static void cut_phase(phase_kind k, const uint8_t *image)
+{
+    sim_hw before = g_hw;
+    snap = before;
+    long words = run_phase(k, image, -1);
+    const long erase_words = SIM_IMAGE_SLOT_BYTES / 4;
+    for (long b = 0; b < words; b = k == PH_UPDATE && b + 997 < erase_words ? b + 997
+                                    : b < erase_words && k == PH_UPDATE     ? erase_words
+                                                                            : b + 1) {
+        snap = before;
+        (void)run_phase(k, image, b);
+        cycle_points++;
+    }
+    snap = before;
+    (void)run_phase(k, image, -1); /* the phase done, the cycle goes on from it */
+    if (k == PH_BOOT) {
+        app_init();
+    }
+}
+
+static void test_power_cut_whole_cycle(void **state)
+{
+    (void)state;
+    static uint8_t b[IMG_BYTES], a[IMG_BYTES];
+    boot_from_a();
+    tb_build_signed(b, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 1, SIM_IMAGE_ADDR_B, "1.1.0", 2, TB_KEY_A);
+    tb_build_signed(a, IMG_BYTES, HAL_IMAGE_BOARD_HOST_SIM, 0, SIM_IMAGE_ADDR_A, "1.2.0", 3, TB_KEY_A);
+    cycle_cuts = cycle_points = cycle_unrunnable = 0;
+    cut_phase(PH_UPDATE, b);
+    assert_int_equal(state_of(1), HAL_IMAGE_PENDING);
+    cut_phase(PH_BOOT, NULL);
+    assert_int_equal(hal_image_running_slot(), 1);
+    cut_phase(PH_CONFIRM, NULL);
+    assert_int_equal(state_of(1), HAL_IMAGE_CONFIRMED);
+    assert_int_equal(hal_image_min_counter(), 2u);
+    cut_phase(PH_UPDATE, a);
+    assert_int_equal(state_of(0), HAL_IMAGE_PENDING);
+    cut_phase(PH_BOOT, NULL);
+    assert_int_equal(hal_image_running_slot(), 0);
+    cut_phase(PH_CONFIRM, NULL);
+    assert_int_equal(state_of(0), HAL_IMAGE_CONFIRMED);
+    assert_int_equal(hal_image_min_counter(), 3u);
+    printf("  A -> B -> A: %u power cuts (every word written, every 997th of the erases), "
+           "a signed image ran after each; %u without one\n",
+           cycle_cuts, cycle_unrunnable);
+    assert_int_equal(cycle_cuts, cycle_points); /* every point cut the power */
+    assert_true(cycle_cuts > 1500);
+}
+
 static void test_rollback(void **state)
 {
     (void)state;
@@ -387,6 +597,10 @@ int main(void)
         cmocka_unit_test(test_power_cut_after_every_word),
         cmocka_unit_test(test_drive_running_refused),
         cmocka_unit_test(test_rollback),
+        cmocka_unit_test(test_signed_images),
+        cmocka_unit_test(test_update_during_trial_refused),
+        cmocka_unit_test(test_counter_rises_on_confirm),
+        cmocka_unit_test(test_power_cut_whole_cycle),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,9 +1,10 @@
 /* boot.ld - the qemu-netduinoplus2 bootloader: flash sector 0, its RAM at
- * the top of the SRAM below the shared block, above slot B (so it never
- * touches the application's .noinit, the fault record and the RAM
- * configuration slots, nor slot B but through its driver). */
+ * the top of the chip's 128 KiB SRAM below the kept blocks and the shared
+ * block, above the emulated flash (slots.ld), so it never touches the
+ * application's .noinit (the fault record), nor a slot or the emulated
+ * flash but through its drivers. */
 
-STACK_SIZE = 2K;
+STACK_SIZE = 4K;     /* the signature check: ed25519_verify_final 2 024 B, its callers and the interrupts */
 NOINIT_SIZE = 64;    /* its own fault record */
 IMAGE_HEADER_BYTES = 0;
 
@@ -12,10 +13,20 @@ INCLUDE slots.ld
 
 MEMORY
 {
-    RAM (rwx) : ORIGIN = 0x2001C000, LENGTH = 16K - 128   /* below keep.ld and the shared block */
+    RAM (rwx) : ORIGIN = 0x2001C000, LENGTH = 16K - 192   /* below keep.ld and the shared block */
 }
 REGION_ALIAS("IMAGE", FLASH_BOOT);
 
 INCLUDE sections.ld
+
+/* the key block (boards/stm32f4/boot_key_block.c) at __boot_key */
+SECTIONS
+{
+    .boot_key :
+    {
+        KEEP(*(.boot_key))
+    } > FLASH_BOOT_KEY
+}
+ASSERT(SIZEOF(.boot_key) == 64 && ADDR(.boot_key) == __boot_key, "the key block fills the last 64 bytes of sector 0")
 INCLUDE keep.ld
-ASSERT(ORIGIN(RAM) >= IMAGE_SLOT_B + IMAGE_SLOT_B_SIZE, "the bootloader's RAM is above slot B")
+ASSERT(ORIGIN(RAM) >= __qemu_cset + __qemu_cset_size, "the bootloader's RAM is above the emulated flash")

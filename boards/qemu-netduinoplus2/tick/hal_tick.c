@@ -125,6 +125,11 @@ static void systick_start(uint32_t reload)
     reg_wr(&st->CTRL, SYSTICK_CTRL_CLKSOURCE | SYSTICK_CTRL_TICKINT | SYSTICK_CTRL_ENABLE);
 }
 
+void qemu_systick_watchdog_clock(void)
+{
+    systick_start(QEMU_CORE_HZ / QEMU_WDG_CLOCK_HZ);
+}
+
 int hal_tick_start(uint32_t tick_hz, hal_tick_fn fn)
 {
     if (qemu_diag.tick_source != QEMU_TICK_NONE || fn == NULL || tick_hz < HAL_TICK_HZ_MIN ||

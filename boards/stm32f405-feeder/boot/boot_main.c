@@ -2,14 +2,19 @@
  * portable part is firmware/boot/core/boot_core.c).
  *
  * At reset: a JUMP request in the shared block starts its slot at once,
- * from reset state (boot_early). Otherwise: the clock (HSE + PLL, as the
+ * from reset state (boot_early), the IWDG started for it first (a system
+ * reset stops the IWDG: without this an image that hangs before its own
+ * hal_watchdog_start would hang for good, and one on trial would never be
+ * rejected). Otherwise: the clock (HSE + PLL, as the
  * application), the pins (the board's: the bridge pins GPIO outputs held
  * low, CAN1 on PB8/PB9), TIM2 for hal_time_us, the IWDG at 5 s (a 128 KiB
  * sector erase stalls the CPU up to 2 s: RM0090 3.6, flash.c's bound 4 s;
  * the flash can not be read meanwhile, so nothing could feed it), bxCAN at
  * the stored configuration's node id and bit rate (boot_config.c), then
- * boot_main. A system reset stops the IWDG (RM0090 7.1.2), so an image
- * started through the JUMP reset sets its own. The bootloader never
+ * boot_main. The image's own hal_watchdog_start then sets the IWDG to its
+ * timeout. The key images must be signed with is the key block at
+ * __boot_key (boot_key_block.c); the minimum security counter's record is
+ * sector 7 (counter_flash.c). The bootloader never
  * clears the reset flags (RCC_CSR) nor touches the application's RAM
  * below its own (the fault record): the application reads why it was
  * reset as if it had started directly. */
@@ -18,6 +23,8 @@
 
 #include "boards/stm32f405-feeder/board_config.h"
 #include "boards/stm32f4/boot_cm4.h"
+#include "boards/stm32f4/counter_flash.h"
+#include "firmware/boot/common/boot_key.h"
 #include "firmware/boot/core/boot_config.h"
 #include "firmware/boot/core/boot_core.h"
 #include "firmware/boot/common/boot_shared.h"
@@ -39,6 +46,7 @@
 /* The linker scripts' (slots.ld, stm32f405xg-memory.ld). */
 extern const uint8_t __image_slot_a[], __image_slot_b[], __image_slot_a_size[], __image_slot_b_size[];
 extern const uint8_t __sram_start[];
+extern const boot_key_block __boot_key;
 
 enum { FLASH_BASE = 0x08000000u, WATCHDOG_MS = 5000 };
 
@@ -100,6 +108,15 @@ static void reset(void)
     stm32f4_reset_now();
 }
 
+/* Before an image starts (boot_early): the IWDG at the bootloader's own
+ * timeout, long enough for the image's set-up before its own start. */
+static void watchdog_for_image(void)
+{
+    if (hal_watchdog_start(WATCHDOG_MS) != 0) {
+        /* runs on its previous (reset: the longest) timeout: still counts */
+    }
+}
+
 /* The bootloader drives nothing: the bridge pins stay GPIO outputs held
  * low (pins.c), its timers are never started. */
 void stm32f4_board_safe_outputs(void)
@@ -136,7 +153,10 @@ int main(void)
         .ram_start = (uint32_t)(uintptr_t)__sram_start,
         .ram_end = (uint32_t)(uintptr_t)&__boot_shared,
         .flash = &slots,
+        .pub = boot_key_of(&__boot_key),
+        .counter = stm32f4_counter_flash(),
         .kick = hal_watchdog_kick,
+        .watchdog_start = watchdog_for_image,
         .idle = NULL, /* busy: no periodic interrupt to wake a WFI for the heartbeats */
         .reset = reset,
         .start = boot_cm4_start,

@@ -10,7 +10,7 @@ uint32_t boot_crc32(uint32_t crc, const void *data, uint32_t len)
     return crc32_update(crc, data, len);
 }
 
-void boot_header_parse(const uint8_t bytes[48], hal_image_header *h)
+void boot_header_parse(const uint8_t bytes[HAL_IMAGE_FIELD_BYTES], hal_image_header *h)
 {
     FW_ASSERT(bytes != 0 && h != 0);
     h->magic = le_get32(bytes + 0);
@@ -20,11 +20,22 @@ void boot_header_parse(const uint8_t bytes[48], hal_image_header *h)
     for (unsigned i = 0; i < HAL_IMAGE_VERSION_BYTES; i++) {
         h->version[i] = bytes[12 + i];
     }
-    h->length = le_get32(bytes + 28);
+    h->length = le_get32(bytes + BOOT_OFF_LENGTH);
     h->body_crc = le_get32(bytes + 32);
     h->link_slot = le_get32(bytes + 36);
     h->link_addr = le_get32(bytes + 40);
-    h->header_crc = le_get32(bytes + 44);
+    h->security_counter = le_get32(bytes + BOOT_OFF_SECURITY_COUNTER);
+    for (unsigned i = 0; i < HAL_IMAGE_KEY_ID_BYTES; i++) {
+        h->key_id[i] = bytes[BOOT_OFF_KEY_ID + i];
+    }
+    h->header_crc = le_get32(bytes + BOOT_OFF_HEADER_CRC);
+}
+
+static void put_le32(uint8_t *p, uint32_t v)
+{
+    for (unsigned i = 0; i < 4; i++) {
+        p[i] = (uint8_t)(v >> (8 * i));
+    }
 }
 
 bool boot_header_ok(const hal_image_header *h, uint32_t board_id, unsigned slot, uint32_t slot_addr, uint32_t slot_size)
@@ -32,16 +43,18 @@ bool boot_header_ok(const hal_image_header *h, uint32_t board_id, unsigned slot,
     /* header_crc is over the file's bytes, recomputed from the parsed
      * fields so that it does not depend on how h was obtained */
     uint8_t b[BOOT_HEADER_CRC_BYTES];
-    const uint32_t w[] = {h->magic, (uint32_t)h->format | (uint32_t)h->header_bytes << 16, h->board_id};
-    for (unsigned i = 0; i < 12; i++) {
-        b[i] = (uint8_t)(w[i / 4] >> (8 * (i % 4)));
-    }
+    put_le32(b, h->magic);
+    put_le32(b + 4, (uint32_t)h->format | (uint32_t)h->header_bytes << 16);
+    put_le32(b + 8, h->board_id);
     for (unsigned i = 0; i < HAL_IMAGE_VERSION_BYTES; i++) {
         b[12 + i] = h->version[i];
     }
-    const uint32_t t[] = {h->length, h->body_crc, h->link_slot, h->link_addr};
-    for (unsigned i = 0; i < 16; i++) {
-        b[28 + i] = (uint8_t)(t[i / 4] >> (8 * (i % 4)));
+    const uint32_t t[] = {h->length, h->body_crc, h->link_slot, h->link_addr, h->security_counter};
+    for (unsigned i = 0; i < 5; i++) {
+        put_le32(b + BOOT_OFF_LENGTH + 4 * i, t[i]);
+    }
+    for (unsigned i = 0; i < HAL_IMAGE_KEY_ID_BYTES; i++) {
+        b[BOOT_OFF_KEY_ID + i] = h->key_id[i];
     }
     return h->magic == HAL_IMAGE_MAGIC && h->format == HAL_IMAGE_FORMAT && h->header_bytes == HAL_IMAGE_HEADER_BYTES &&
            h->board_id == board_id && h->version[HAL_IMAGE_VERSION_BYTES - 1] == 0 && h->link_slot == slot &&
@@ -50,7 +63,7 @@ bool boot_header_ok(const hal_image_header *h, uint32_t board_id, unsigned slot,
 }
 
 void boot_image_inspect(const uint8_t *slot_mem, uint32_t slot_size, unsigned slot, uint32_t board_id,
-                        uint32_t slot_addr, hal_image_slot_info *out)
+                        uint32_t slot_addr, uint32_t min_counter, hal_image_slot_info *out)
 {
     FW_ASSERT(out != 0 && (slot_mem != 0 || slot_size == 0));
     *out = (hal_image_slot_info){.state = HAL_IMAGE_INVALID};
@@ -78,8 +91,8 @@ void boot_image_inspect(const uint8_t *slot_mem, uint32_t slot_size, unsigned sl
     uint32_t trial = le_get32(slot_mem + HAL_IMAGE_OFF_TRIAL);
     uint32_t confirm = le_get32(slot_mem + HAL_IMAGE_OFF_CONFIRM);
     uint32_t reject = le_get32(slot_mem + HAL_IMAGE_OFF_REJECT);
-    if (reject != HAL_IMAGE_ERASED) {
-        out->state = HAL_IMAGE_REJECTED;
+    if (reject != HAL_IMAGE_ERASED || h->security_counter < min_counter) {
+        out->state = HAL_IMAGE_REJECTED; /* rejected, or revoked by a higher counter */
     } else if (trial == HAL_IMAGE_TRIAL && confirm == HAL_IMAGE_CONFIRM) {
         out->state = HAL_IMAGE_CONFIRMED;
     } else if (trial != HAL_IMAGE_ERASED || confirm != HAL_IMAGE_ERASED) {
@@ -118,6 +131,24 @@ boot_plan boot_decide(const hal_image_slot_info info[HAL_IMAGE_SLOTS], bool stay
     return p;
 }
 
+uint32_t boot_counter_floor(const hal_image_slot_info info[HAL_IMAGE_SLOTS], uint32_t stored)
+{
+    uint32_t floor = stored;
+    for (unsigned s = 0; s < HAL_IMAGE_SLOTS; s++) {
+        if (info[s].state == HAL_IMAGE_CONFIRMED && info[s].header.security_counter > floor) {
+            floor = info[s].header.security_counter;
+        }
+    }
+    return floor;
+}
+
+/* Whether slot t may be erased for an update: writable, and not holding
+ * the only CONFIRMED image. */
+static bool may_target(const hal_image_slot_info info[HAL_IMAGE_SLOTS], int t, const bool writable[HAL_IMAGE_SLOTS])
+{
+    return writable[t] && !(info[t].state == HAL_IMAGE_CONFIRMED && info[1 - t].state != HAL_IMAGE_CONFIRMED);
+}
+
 int boot_update_target(const hal_image_slot_info info[HAL_IMAGE_SLOTS], int running_slot,
                        const bool writable[HAL_IMAGE_SLOTS])
 {
@@ -131,10 +162,10 @@ int boot_update_target(const hal_image_slot_info info[HAL_IMAGE_SLOTS], int runn
         }
     }
     if (keep >= 0) {
-        return writable[1 - keep] ? 1 - keep : -1;
+        return may_target(info, 1 - keep, writable) ? 1 - keep : -1;
     }
     for (int s = 0; s < HAL_IMAGE_SLOTS; s++) {
-        if (writable[s]) {
+        if (may_target(info, s, writable)) {
             return s;
         }
     }

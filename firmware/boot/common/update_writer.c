@@ -4,16 +4,18 @@
 #include "firmware/base/assert.h"
 #include "firmware/base/bytes.h"
 #include "firmware/base/crc32.h"
+#include "firmware/boot/common/image.h" /* the header's offsets (enum constants only: image.c is not linked) */
+#include "firmware/boot/common/image_sig.h"
 
 enum {
     MIN_BYTES = HAL_IMAGE_HEADER_BYTES + 8, /* a header block and two vectors */
-    HDR_BYTES = 48,                         /* bytes 0..47: hal_image_header */
-    OFF_LENGTH = 28,
     OFF_BODY_CRC = 32,
+    UNSIGNED_FROM = HAL_IMAGE_SIGNED_HEADER, /* 256..447: the state words, erased bytes */
+    UNSIGNED_TO = HAL_IMAGE_OFF_SIGNATURE,
 };
 
 fw_status upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t slot_size, uint32_t commit,
-                    uint32_t length)
+                    uint32_t length, const upd_trust *trust)
 {
     FW_ASSERT(w != 0 && flash != 0 && flash->erase && flash->program && flash->read && flash->header_ok);
     *w = (upd_writer){.flash = flash, .slot = -1};
@@ -23,25 +25,47 @@ fw_status upd_begin(upd_writer *w, const upd_flash *flash, int slot, uint32_t sl
     if (length < MIN_BYTES || length > slot_size || length % 4u || commit == 0) {
         return FW_OUT_OF_RANGE;
     }
-    *w = (upd_writer){
-        .flash = flash, .slot = slot, .slot_size = slot_size, .commit = commit, .length = length, .open = true};
+    if (trust == 0 || trust->pub == 0) {
+        return FW_SIGNATURE; /* no key: nothing can be proven */
+    }
+    *w = (upd_writer){.flash = flash,
+                      .pub = trust->pub,
+                      .min_counter = trust->min_counter,
+                      .slot = slot,
+                      .slot_size = slot_size,
+                      .commit = commit,
+                      .length = length,
+                      .open = true};
+    image_key_id(trust->pub, w->key_id);
     return FW_OK;
 }
 
-/* The first block: a header for this board and slot, of Begin's length. */
-static bool first_block_ok(const upd_writer *w, const uint8_t *data, uint32_t len)
+/* The first block: a header for this board and slot, of Begin's length,
+ * for this board's key and counter. */
+static fw_status first_block(const upd_writer *w, const uint8_t *data, uint32_t len)
 {
-    return len >= HDR_BYTES && w->flash->header_ok(w->flash->ctx, (unsigned)w->slot, data) &&
-           le_get32(data + OFF_LENGTH) == w->length;
+    if (len < HAL_IMAGE_FIELD_BYTES || !w->flash->header_ok(w->flash->ctx, (unsigned)w->slot, data) ||
+        le_get32(data + BOOT_OFF_LENGTH) != w->length) {
+        return FW_BAD_DATA;
+    }
+    for (unsigned i = 0; i < HAL_IMAGE_KEY_ID_BYTES; i++) {
+        if (data[BOOT_OFF_KEY_ID + i] != w->key_id[i]) {
+            return FW_SIGNATURE; /* signed by another key: it can not verify */
+        }
+    }
+    if (le_get32(data + BOOT_OFF_SECURITY_COUNTER) < w->min_counter) {
+        return FW_SECURITY_COUNTER;
+    }
+    return FW_OK;
 }
 
-/* No byte of data (at offset) over the state words but erased ones: the
- * file does not choose them. */
-static bool state_words_erased(uint32_t offset, const uint8_t *data, uint32_t len)
+/* No byte of data (at offset) over the unsigned part of the header block
+ * but erased ones: the file does not choose the state words. */
+static bool unsigned_part_erased(uint32_t offset, const uint8_t *data, uint32_t len)
 {
     for (uint32_t i = 0; i < len; i++) {
         uint32_t at = offset + i;
-        if (at >= HAL_IMAGE_OFF_COMMIT && at < HAL_IMAGE_OFF_REJECT + 4u && data[i] != 0xFFu) {
+        if (at >= UNSIGNED_FROM && at < UNSIGNED_TO && data[i] != 0xFFu) {
             return false;
         }
     }
@@ -56,12 +80,13 @@ fw_status upd_write(upd_writer *w, uint32_t offset, const uint8_t *data, uint32_
     if (offset != w->written || len % 4u || len > w->length - w->written) {
         return FW_BAD_VALUE;
     }
-    if (!state_words_erased(offset, data, len)) {
+    if (!unsigned_part_erased(offset, data, len)) {
         return FW_BAD_DATA;
     }
     if (offset == 0) {
-        if (!first_block_ok(w, data, len)) {
-            return FW_BAD_DATA; /* nothing erased: another board's or a corrupted file */
+        fw_status r = first_block(w, data, len);
+        if (r != FW_OK) {
+            return r; /* nothing erased: another board's, key's, a revoked or corrupted file */
         }
         if (w->flash->erase(w->flash->ctx, (unsigned)w->slot) != 0) {
             w->failed = true;
@@ -76,27 +101,61 @@ fw_status upd_write(upd_writer *w, uint32_t offset, const uint8_t *data, uint32_
     return FW_OK;
 }
 
-/* The slot read back: header as received (for this board and slot, the
- * length) and the body's CRC. */
+/* The read-back, seen by the signature check: the body's CRC on the way. */
+typedef struct {
+    const upd_writer *w;
+    uint32_t crc;
+    bool failed; /* a read failed: Storage, not the image's fault */
+} readback;
+
+static int rb_read(void *ctx, uint32_t off, void *buf, uint32_t len)
+{
+    readback *rb = ctx;
+    const upd_flash *f = rb->w->flash;
+    if (f->read(f->ctx, (unsigned)rb->w->slot, off, buf, len) != 0) {
+        rb->failed = true;
+        return -1;
+    }
+    if (off >= HAL_IMAGE_HEADER_BYTES) {
+        rb->crc = crc32_update(rb->crc, buf, len); /* the body, in order */
+    }
+    return 0;
+}
+
+/* The slot read back once: header as received (for this board and slot,
+ * the length, key and counter), the body's CRC and the signature. */
 static fw_status verify(const upd_writer *w)
 {
-    uint8_t buf[UPD_READ_CHUNK];
+    uint8_t hdr[HAL_IMAGE_FIELD_BYTES];
     const upd_flash *f = w->flash;
-    if (f->read(f->ctx, (unsigned)w->slot, 0, buf, HDR_BYTES) != 0) {
+    if (f->read(f->ctx, (unsigned)w->slot, 0, hdr, sizeof hdr) != 0) {
         return FW_STORAGE;
     }
-    if (!f->header_ok(f->ctx, (unsigned)w->slot, buf) || le_get32(buf + OFF_LENGTH) != w->length) {
-        return FW_BAD_DATA;
+    fw_status r = first_block(w, hdr, sizeof hdr);
+    if (r != FW_OK) {
+        return r;
     }
-    uint32_t body_crc = le_get32(buf + OFF_BODY_CRC), crc = 0;
-    for (uint32_t at = HAL_IMAGE_HEADER_BYTES; at < w->length; at += UPD_READ_CHUNK) { /* bounded: the slot */
-        uint32_t n = w->length - at < UPD_READ_CHUNK ? w->length - at : UPD_READ_CHUNK;
-        if (f->read(f->ctx, (unsigned)w->slot, at, buf, n) != 0) {
-            return FW_STORAGE;
+    readback rb = {.w = w};
+    bool signed_ok = image_signature_ok(rb_read, &rb, w->length, w->pub);
+    if (rb.failed) {
+        return FW_STORAGE;
+    }
+    if (!signed_ok) {
+        /* a corrupted body is BadData (its CRC says so), not Signature;
+         * the check above stopped at once on a signature refused by its
+         * form: the CRC then needs its own pass */
+        uint32_t crc = 0;
+        uint8_t buf[64];
+        for (uint32_t at = HAL_IMAGE_HEADER_BYTES; at < w->length; at += sizeof buf) { /* bounded: the slot */
+            uint32_t n = w->length - at < sizeof buf ? w->length - at : (uint32_t)sizeof buf;
+            if (f->read(f->ctx, (unsigned)w->slot, at, buf, n) != 0) {
+                return FW_STORAGE;
+            }
+            crc = crc32_update(crc, buf, n);
         }
-        crc = crc32_update(crc, buf, n);
+        return crc == le_get32(hdr + OFF_BODY_CRC) ? FW_SIGNATURE : FW_BAD_DATA;
     }
-    return crc == body_crc ? FW_OK : FW_BAD_DATA;
+    return rb.crc == le_get32(hdr + OFF_BODY_CRC) ? FW_OK : FW_BAD_DATA;
 }
 
 static int program_word(const upd_writer *w, uint32_t offset, uint32_t value)

@@ -7,6 +7,7 @@
 
 #include "hal/hal_time.h"
 #include "firmware/boot/common/boot_shared.h"
+#include "firmware/boot/common/image_sig.h"
 #include "firmware/proto/protocol.h"
 #include "firmware/proto/transfer.h"
 
@@ -63,7 +64,26 @@ static void inspect(boot_ctx *c)
 {
     const boot_board *b = c->b;
     for (unsigned s = 0; s < HAL_IMAGE_SLOTS; s++) {
-        boot_image_inspect(b->slot_mem[s], b->slot_size[s], s, b->board_id, b->slot_addr[s], &c->info[s]);
+        boot_image_inspect(b->slot_mem[s], b->slot_size[s], s, b->board_id, b->slot_addr[s], c->min_counter,
+                           &c->info[s]);
+    }
+}
+
+static uint32_t stored_counter(const boot_board *b)
+{
+    return b->counter ? sec_counter_get(b->counter) : 0u;
+}
+
+/* The slots inspected; the minimum counter raised to a CONFIRMED slot's
+ * above it (its confirmation's raise may have been lost), and the slots
+ * inspected again with it (a slot below it is REJECTED). */
+static void inspect_and_sync(boot_ctx *c)
+{
+    inspect(c);
+    uint32_t floor = boot_counter_floor(c->info, c->min_counter);
+    if (floor > c->min_counter && c->b->counter && sec_counter_raise(c->b->counter, floor) == 0) {
+        c->min_counter = stored_counter(c->b);
+        inspect(c);
     }
 }
 
@@ -79,7 +99,7 @@ static int program_word(const boot_board *b, unsigned slot, uint32_t off, uint32
  * ON_TRIAL: never run (boot_decide runs only PENDING and CONFIRMED). */
 static void decide(boot_ctx *c, bool stay)
 {
-    inspect(c);
+    inspect_and_sync(c);
     boot_plan p = boot_decide(c->info, stay);
     for (int n = 0; n < HAL_IMAGE_SLOTS && p.reject_slot >= 0; n++) {
         unsigned s = (unsigned)p.reject_slot;
@@ -95,7 +115,7 @@ static void decide(boot_ctx *c, bool stay)
 /* ---- the image sink (TRANSFER_TARGET_IMAGE) ---- */
 
 /* The writer's header check: the bootloader's rules for this board. */
-static int header_ok(void *ctx, unsigned slot, const uint8_t bytes[48])
+static int header_ok(void *ctx, unsigned slot, const uint8_t bytes[HAL_IMAGE_FIELD_BYTES])
 {
     (void)ctx;
     const boot_board *b = sink_ctx->b;
@@ -111,15 +131,16 @@ static fw_status sink_begin(uint32_t len, uint32_t crc)
 {
     (void)crc; /* transfer.c checks the total CRC; the writer the image's own */
     boot_ctx *c = sink_ctx;
-    inspect(c);
+    inspect_and_sync(c);
     c->wflash = *c->b->flash;
     c->wflash.header_ok = header_ok;
+    const upd_trust trust = {.pub = c->b->pub, .min_counter = c->min_counter};
     int t = boot_update_target(c->info, -1, c->b->writable);
     if (t < 0) {
-        return upd_begin(&c->writer, &c->wflash, -1, 0, 0, len);
+        return upd_begin(&c->writer, &c->wflash, -1, 0, 0, len, &trust);
     }
     uint32_t commit = boot_next_commit(&c->info[1 - t]);
-    return upd_begin(&c->writer, &c->wflash, t, c->b->slot_size[t], commit, len);
+    return upd_begin(&c->writer, &c->wflash, t, c->b->slot_size[t], commit, len, &trust);
 }
 
 static fw_status sink_write(uint32_t off, const uint8_t *d, uint32_t len)
@@ -348,7 +369,12 @@ void boot_init(boot_ctx *c, const boot_board *b, uint32_t node, uint32_t now_us)
 {
     FW_ASSERT(c != 0 && b != 0 && b->flash != 0 && b->kick && b->reset && b->start && b->shared != 0 &&
               node >= PROTO_NODE_MIN && node <= PROTO_NODE_MAX);
-    *c = (boot_ctx){.b = b, .node = node, .t_start = now_us, .t_heartbeat = now_us, .run_slot = -1};
+    *c = (boot_ctx){.b = b,
+                    .node = node,
+                    .min_counter = stored_counter(b),
+                    .t_start = now_us,
+                    .t_heartbeat = now_us,
+                    .run_slot = -1};
     sink_ctx = c;
     transfer_reset();
     transfer_register(TRANSFER_TARGET_IMAGE, &image_sink);
@@ -388,23 +414,38 @@ boot_next boot_poll(boot_ctx *c, uint32_t now_us)
 
 bool boot_prepare_run(boot_ctx *c)
 {
-    int s = c->run_slot;
-    if (s < 0) {
-        return false;
+    /* a slot whose signature fails is rejected and the decision taken
+     * again: at most once per slot (bounded) */
+    for (int n = 0; n <= HAL_IMAGE_SLOTS; n++) {
+        int s = c->run_slot;
+        if (s < 0) {
+            break;
+        }
+        const boot_board *b = c->b;
+        b->kick(); /* the check takes tens of ms */
+        if (image_signature_ok_mem(b->slot_mem[s], c->info[s].header.length, b->pub)) {
+            if (c->info[s].state == HAL_IMAGE_PENDING &&
+                program_word(b, (unsigned)s, HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL) != 0) {
+                break;
+            }
+            inspect(c);
+            hal_image_state st = c->info[s].state;
+            if (st != HAL_IMAGE_ON_TRIAL && st != HAL_IMAGE_CONFIRMED) {
+                break;
+            }
+            boot_shared_put(b->shared, BOOT_SHARED_JUMP, (uint32_t)s);
+            return true;
+        }
+        /* not signed by this board's key (a CRC-only image, another key's,
+         * or changed since it was written): never run it */
+        if (!b->writable[s] || program_word(b, (unsigned)s, HAL_IMAGE_OFF_REJECT, HAL_IMAGE_REJECT) != 0) {
+            break;
+        }
+        decide(c, false);
     }
-    if (c->info[s].state == HAL_IMAGE_PENDING &&
-        program_word(c->b, (unsigned)s, HAL_IMAGE_OFF_TRIAL, HAL_IMAGE_TRIAL) != 0) {
-        c->staying = true;
-        return false;
-    }
-    inspect(c);
-    hal_image_state st = c->info[s].state;
-    if (st != HAL_IMAGE_ON_TRIAL && st != HAL_IMAGE_CONFIRMED) {
-        c->staying = true;
-        return false;
-    }
-    boot_shared_put(c->b->shared, BOOT_SHARED_JUMP, (uint32_t)s);
-    return true;
+    c->run_slot = -1;
+    c->staying = true;
+    return false;
 }
 
 int boot_early(const boot_board *b, uint32_t *vtor, uint32_t *sp, uint32_t *pc)
@@ -418,7 +459,7 @@ int boot_early(const boot_board *b, uint32_t *vtor, uint32_t *sp, uint32_t *pc)
      * image on trial) decides afresh and rejects it */
     boot_shared_put(sh, HAL_BOOT_RUN, s);
     hal_image_slot_info i;
-    boot_image_inspect(b->slot_mem[s], b->slot_size[s], s, b->board_id, b->slot_addr[s], &i);
+    boot_image_inspect(b->slot_mem[s], b->slot_size[s], s, b->board_id, b->slot_addr[s], stored_counter(b), &i);
     if (i.state != HAL_IMAGE_ON_TRIAL && i.state != HAL_IMAGE_CONFIRMED) {
         return -1;
     }
@@ -429,6 +470,9 @@ int boot_early(const boot_board *b, uint32_t *vtor, uint32_t *sp, uint32_t *pc)
     if (!(entry & 1u) || entry - 1u < lo || entry - 1u >= hi || stack % 8u || stack <= b->ram_start ||
         stack > b->ram_end) {
         return -1;
+    }
+    if (b->watchdog_start) {
+        b->watchdog_start(); /* before the image runs a single instruction */
     }
     *vtor = lo;
     *sp = stack;

@@ -11,11 +11,19 @@
  *      the previous pass decided to run it and reset the chip so that the
  *      image starts from reset state (no peripheral of the bootloader's
  *      left running). The request is consumed (RUN, started_slot), the
- *      slot checked again (boot_image_inspect: ON_TRIAL or CONFIRMED, its
- *      vectors inside the slot and RAM) and started: VTOR = slot + 512,
- *      MSP = its vector 0, a branch to its vector 1. Nothing else runs.
- *   2. else: both slots inspected, a slot left ON_TRIAL rejected (the
- *      boot decision, hal_image.h); the shared block's STAY consumed.
+ *      slot checked again (boot_image_inspect with the stored minimum
+ *      counter: ON_TRIAL or CONFIRMED, header and CRC-32, its vectors
+ *      inside the slot and RAM; its signature was verified by the pass
+ *      that asked for the jump, a moment before), the watchdog started
+ *      (b->watchdog_start: an image that hangs before it starts its own is
+ *      still reset, and on trial that reset rejects it), and it is started:
+ *      VTOR = slot + 512, MSP = its vector 0, a branch to its vector 1.
+ *      Nothing else runs.
+ *   2. else: both slots inspected, the minimum security counter raised to
+ *      the counter of a CONFIRMED slot above it (boot_counter_floor: its
+ *      raise may have been cut off by a power loss), a slot left ON_TRIAL
+ *      rejected (the boot decision, hal_image.h); the shared block's STAY
+ *      consumed.
  *   3. the CAN set up (the board), a Heartbeat State 5 sent at once and
  *      then every BOOT_HEARTBEAT_MS.
  *   4. something to run and no stay: the window, BOOT_WINDOW_MS listening.
@@ -49,6 +57,7 @@
 
 #include "hal/hal_can.h"
 #include "firmware/boot/common/image.h"
+#include "firmware/boot/common/sec_counter.h"
 #include "firmware/boot/common/update_writer.h"
 
 enum {
@@ -70,7 +79,14 @@ typedef struct {
     const uint8_t *slot_mem[HAL_IMAGE_SLOTS]; /* where the CPU reads them */
     uint32_t ram_start, ram_end;              /* an image's stack pointer must lie in (ram_start, ram_end] */
     const upd_flash *flash;                   /* erase, program, read of a slot */
-    void (*kick)(void);                       /* the watchdog */
+    /* the key every image must be signed with (the bootloader's key
+     * block, 32 bytes); NULL: none, nothing is written or started */
+    const uint8_t *pub;
+    const sec_counter_flash *counter; /* the minimum security counter's record */
+    void (*kick)(void);               /* the watchdog */
+    /* just before an image is started (boot_early): the watchdog for it
+     * (NULL: none) */
+    void (*watchdog_start)(void);
     /* during the window, after each pass, until an interrupt (NULL:
      * none). Under QEMU's -icount sleep=off a waiting CPU lets the virtual
      * clock jump to the next event: the 300 ms window passes in a few wall
@@ -103,7 +119,8 @@ typedef enum {
 
 typedef struct {
     const boot_board *b;
-    uint32_t node; /* 1..63 */
+    uint32_t node;        /* 1..63 */
+    uint32_t min_counter; /* the stored minimum security counter (raised by decide) */
     hal_image_slot_info info[HAL_IMAGE_SLOTS];
     bool staying;         /* a stay request, a BootCommand Stay, or nothing to run */
     int run_slot;         /* the decision's (-1 none) */
@@ -134,9 +151,12 @@ void boot_frame(boot_ctx *c, const hal_can_frame *f, uint32_t now_us);
  * BootCommand's action: what to do now. */
 boot_next boot_poll(boot_ctx *c, uint32_t now_us);
 
-/* BACKGROUND: BOOT_NEXT_RUN's preparation: the trial word of a PENDING
- * slot, the JUMP request. false (and staying) if the trial word could not
- * be programmed. */
+/* BACKGROUND: BOOT_NEXT_RUN's preparation: the slot's signature verified
+ * with the board's key (a slot that fails gets its reject word and the
+ * decision is taken again: the other slot, or staying), the trial word of
+ * a PENDING slot, the JUMP request. false (and staying) if nothing
+ * verifies or the trial word could not be programmed. 44 ms for a 48 KiB
+ * image at 168 MHz (firmware/boot/common/image_sig.h). */
 bool boot_prepare_run(boot_ctx *c);
 
 /* The board's loop: boot_init, then frames and polls, the resets; never
