@@ -31,7 +31,11 @@ set -u
 #   python3-can python3-canmatrix       python-can end-to-end tests, the DBC test
 #   clang libclang-rt-14-dev            libFuzzer (the SLCAN, frame-handler and verifier fuzzers)
 #   libssl-dev libsodium-dev openssl    the signature verifier's references (tests/crypto/):
-#                                       OpenSSL's libcrypto and command, libsodium
+#                                       OpenSSL's libcrypto and command, libsodium; mkimage
+#                                       signs the images with libcrypto, the build makes its
+#                                       development key with the command
+#   python3-cryptography                the tests' second signer (tests/e2e/mkupdate.py, the
+#                                       boot fuzz harness's seeds)
 #   libunicorn-dev libcapstone-dev      the register-level twin (host-sim/twin/): the CPU,
 #                                       the instruction decoding of its cycle model
 #   cppcheck clang-tidy frama-c-base    make analyze: the static-analysis gates
@@ -50,6 +54,7 @@ python3-can python3-canmatrix
 clang libclang-rt-14-dev
 libssl-dev libsodium-dev openssl
 libunicorn-dev libcapstone-dev
+python3-cryptography
 cppcheck clang-tidy frama-c-base
 clang-format
 "

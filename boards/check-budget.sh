@@ -2,7 +2,7 @@
 # check-budget.sh ELF [FLASH_MAX [RAM_MAX]]
 #
 # Fails unless the bare-metal image ELF
-#   - uses less than FLASH_MAX bytes of flash (default 49152 = 48 KiB): every
+#   - uses less than FLASH_MAX bytes of flash (default 65536 = 64 KiB): every
 #     allocated section with contents (code, constants, the vector table, the
 #     initial values of .data);
 #   - uses less than RAM_MAX bytes of RAM (default 16384 = 16 KiB): every
@@ -23,7 +23,7 @@ if [ $# -lt 1 ] || [ $# -gt 3 ]; then
     exit 2
 fi
 elf=$1
-flash_max=${2:-49152}
+flash_max=${2:-65536}
 ram_max=${3:-16384}
 p=${ARM_PREFIX:-arm-none-eabi-}
 

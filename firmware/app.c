@@ -108,6 +108,12 @@ void app_init(void)
     sweep_init();
     protocol_init();
     update_init(); /* both slots read once: on trial, it must confirm itself */
+#ifdef FW_TEST_STALL_BEFORE_WATCHDOG
+    /* the test build of an image that hangs before its own watchdog start:
+     * only the one the bootloader started before the jump can reset it */
+    for (;;) {
+    }
+#endif
     bool watchdog_ok = hal_watchdog_start(APP_WATCHDOG_MS) == 0;
     /* No tick, no supervision: Enable is refused (tick_supervising), and
      * the Heartbeat says degraded. */

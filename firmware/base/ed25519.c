@@ -184,8 +184,8 @@ static void fe_tobytes(uint8_t s[32], const fe *f)
 static void fe_frombytes(fe *h, const uint8_t s[32])
 {
     for (unsigned i = 0; i < 8u; i++) {
-        h->w[i] = (uint32_t)s[4u * i] | (uint32_t)s[4u * i + 1u] << 8 | (uint32_t)s[4u * i + 2u] << 16 |
-                  (uint32_t)s[4u * i + 3u] << 24;
+        const uint8_t *p = s + (size_t)4u * i;
+        h->w[i] = (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
     }
     h->w[7] &= 0x7fffffffu;
 }

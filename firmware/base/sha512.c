@@ -85,7 +85,7 @@ static void compress(uint64_t h[8], const uint8_t *block)
     for (unsigned t = 0; t < 80u; t++) {
         uint64_t wt;
         if (t < 16u) {
-            wt = (uint64_t)load_be32(block + 8u * t) << 32 | load_be32(block + 8u * t + 4u);
+            wt = (uint64_t)load_be32(block + (size_t)8u * t) << 32 | load_be32(block + (size_t)8u * t + 4u);
         } else {
             wt = w[t & 15u] + small_sigma1(w[(t - 2u) & 15u]) + w[(t - 7u) & 15u] + small_sigma0(w[(t - 15u) & 15u]);
         }

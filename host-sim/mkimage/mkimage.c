@@ -30,7 +30,9 @@
  *   mkimage check FILE --board-id N --slot S --addr A --size SZ
  *                 [--min-counter M] [--key KEY.pem | --pub PUB.pem]
  *       prints the state boot_image_inspect gives the bytes of FILE as a
- *       slot; with a key, then " signature ok" or " signature bad".
+ *       slot; with a key, then " signature ok" or " signature bad" (the
+ *       header's fields right for the slot and the signature by that key;
+ *       an image from a file, not committed, too).
  *   mkimage key-header (--key KEY.pem | --pub PUB.pem) -o OUT.h
  *       the bootloader's key block (firmware/boot/common/boot_key.h) for
  *       that key's public half, as C initialisers (BOOT_KEY_BLOCK_INIT,
@@ -549,8 +551,10 @@ static int check(const opts *o)
             return 1;
         }
         EVP_PKEY_free(k);
-        bool ok = i.state != HAL_IMAGE_EMPTY && i.state != HAL_IMAGE_INVALID &&
-                  image_signature_ok_mem(slot, i.header.length, pub);
+        hal_image_header h;
+        boot_header_parse(slot, &h);
+        bool ok = boot_header_ok(&h, o->board, o->slot, o->addr, o->size) &&
+                  image_signature_ok_mem(slot, h.length, pub); /* a file's image too: no commit needed */
         printf(" signature %s", ok ? "ok" : "bad");
     }
     printf("\n");

@@ -49,6 +49,8 @@ AN_OBJS := $(AN_HOST_FW_OBJ) $(foreach b,$(STM32F4_BOARDS),$(AN_$(b)_OBJ))
 # build them, so the lists can not drift from the real builds.
 export AN_DIR := $(AN)
 export AN_HOST_GEN := $(HOST)/gen
+# the bootloaders' and host-sim's key headers (generated: mkimage.mk)
+export AN_HOST_KEY := $(HOST)/key
 export AN_FW_SRC := $(FIRMWARE_LIB_SRC)
 export AN_FW_MAIN := firmware/main.c
 # (with the image format, which on the host only the HALs link)
@@ -60,9 +62,9 @@ export AN_CAN_SRC := $(CAN_SRC)
 # the boards with their bootloaders (the firmware's modules the bootloader
 # links, transfer.c and update_writer.c, are analysed with the firmware)
 export AN_F405_BOARD_SRC := $(sort $(F405_BOARD_SRC) $(filter-out $(FIRMWARE_LIB_SRC),$(F405_BOOT_SRC)))
-export AN_F405_INC := $(F405_CPPFLAGS)
+export AN_F405_INC := $(F405_CPPFLAGS) -I$(F405_OUT)/key
 export AN_QNP2_BOARD_SRC := $(sort $(QNP2_BOARD_SRC) $(filter-out $(FIRMWARE_LIB_SRC),$(QNP2_BOOT_SRC)))
-export AN_QNP2_INC := $(QNP2_CPPFLAGS)
+export AN_QNP2_INC := $(QNP2_CPPFLAGS) -I$(QNP2_OUT)/key
 export AN_HOST_FLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L
 export AN_CAN_FLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -D_XOPEN_SOURCE=700
 export AN_ARM_FLAGS := -std=c11 -ffreestanding
@@ -79,7 +81,8 @@ AN_LINK_OBJ := $(sort $(FIRMWARE_LIB_SRC:%.c=$(HOST)/obj/%.o) $(FW_BOOT_COMMON_S
 $(AN_LINK_OBJ): $(FW_HOST_GEN)
 export AN_LINK_OBJS := $(AN_LINK_OBJ)
 
-AN_INPUTS := $(AN_OBJS) $(AN_LINK_OBJ) $(FW_HOST_GEN) $(foreach b,$(STM32F4_BOARDS),$($(b)_GEN))
+AN_INPUTS := $(AN_OBJS) $(AN_LINK_OBJ) $(FW_HOST_GEN) \
+             $(foreach b,$(STM32F4_BOARDS),$($(b)_GEN) $($(b)_OUT)/key/boot_key_gen.h) $(HOST)/key/boot_key_gen.h
 
 .PHONY: analyze analyze-inputs
 analyze-inputs: $(AN_INPUTS)

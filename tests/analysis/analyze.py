@@ -139,7 +139,8 @@ def groups(only_files):
     arm = env_list("AN_ARM_FLAGS")
     return [
         ("host-firmware", env_list("AN_FW_SRC"), fw_flags, "host"),
-        ("host-sim+model", env_list("AN_HOSTSIM_SRC") + env_list("AN_MODEL_SRC"), host + ["-I.", "-I" + gen], "host"),
+        ("host-sim+model", env_list("AN_HOSTSIM_SRC") + env_list("AN_MODEL_SRC"),
+         host + ["-I.", "-I" + gen, "-I" + os.environ.get("AN_HOST_KEY", "build/host/key")], "host"),
         ("host-sim/can", env_list("AN_CAN_SRC"), env_list("AN_CAN_FLAGS") + ["-I."], "host"),
         ("stm32f405-feeder", env_list("AN_F405_BOARD_SRC") + env_list("AN_FW_MAIN"),
          arm + env_list("AN_F405_INC"), "arm"),

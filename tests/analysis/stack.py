@@ -57,8 +57,11 @@ INDIRECT = {
     **{fn: ["firmware/app/update.c:w_erase", "firmware/app/update.c:w_program", "firmware/app/update.c:w_read",
             "firmware/app/update.c:w_header_ok"]
        for fn in ("upd_write", "upd_commit", "firmware/boot/common/update_writer.c:program_word",
-                  "firmware/boot/common/update_writer.c:verify",
-                  "firmware/boot/common/update_writer.c:first_block_ok")},
+                  "firmware/boot/common/update_writer.c:verify", "firmware/boot/common/update_writer.c:rb_read",
+                  "firmware/boot/common/update_writer.c:first_block")},
+    # The signature check's reader: the writer's read-back, or mapped memory.
+    **{fn: ["firmware/boot/common/update_writer.c:rb_read", "firmware/boot/common/image_sig.c:read_mem"]
+       for fn in ("image_signature_ok", "firmware/boot/common/image_sig.c:feed")},
     # The configuration's hooks (firmware/store/config.c calls what app.c
     # registered: config_hooks).
     **{fn: ["limits_valid", "sup_config_allowed", "firmware/app.c:config_applied"]
@@ -87,11 +90,17 @@ LIBGCC = {"__aeabi_uldivmod": 32, "__aeabi_ldivmod": 32, "__udivmoddi4": 48, "__
 BOARDS = {
     "stm32f405-feeder": {
         "header": "boards/stm32f405-feeder/board_config.h",
+        # the security counter's record (sec_counter_flash): the board's flash
+        "indirect": {fn: ["boards/stm32f4/counter_flash.c:c_read", "boards/stm32f4/counter_flash.c:c_program"]
+                     for fn in ("firmware/boot/common/sec_counter.c:scan", "sec_counter_raise")},
         "irqs": {"ADC_IRQHandler": "FEEDER_PRIO_TICK", "CAN1_TX_IRQHandler": "FEEDER_PRIO_CAN",
                  "CAN1_RX0_IRQHandler": "FEEDER_PRIO_CAN", "CAN1_SCE_IRQHandler": "FEEDER_PRIO_CAN"},
     },
     "qemu-netduinoplus2": {
         "header": "boards/qemu-netduinoplus2/qemu_board.h",
+        "indirect": {fn: ["boards/qemu-netduinoplus2/counter_ram.c:c_read",
+                          "boards/qemu-netduinoplus2/counter_ram.c:c_program"]
+                     for fn in ("firmware/boot/common/sec_counter.c:scan", "sec_counter_raise")},
         "irqs": {"TIM2_IRQHandler": "QEMU_PRIO_TICK", "SysTick_Handler": "QEMU_PRIO_TICK",
                  "USART1_IRQHandler": "QEMU_PRIO_USART"},
     },
@@ -105,7 +114,7 @@ NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
 EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
 
 
-def load(objs):
+def load(objs, indirect):
     frames, kinds, edges = {}, {}, {}
     for o in objs:
         ci = os.path.splitext(o)[0] + ".ci"
@@ -129,9 +138,9 @@ def load(objs):
         for a, b in out:
             edges.setdefault(a, set()).add(b)
     for a, bs in edges.items():
-        if a in INDIRECT and "__indirect_call" in bs:
+        if a in indirect and "__indirect_call" in bs:
             bs.discard("__indirect_call")
-            bs.update(INDIRECT[a])
+            bs.update(indirect[a])
     return frames, kinds, edges
 
 
@@ -178,7 +187,7 @@ def main(argv):
     for irq, macro in cfg["irqs"].items():
         pm = re.search(r"#define\s+%s\s+(\d+)u?" % macro, hdr)
         prio[irq] = int(pm.group(1))
-    frames, kinds, edges = load(objs)
+    frames, kinds, edges = load(objs, {**INDIRECT, **cfg.get("indirect", {})})
     problems = []
     main_d, main_p = worst("Reset_Handler", frames, kinds, edges, problems)
     print("stack %s: STACK_SIZE %d B, budget %d B (minus %d B guard, 1/%d margin)"

@@ -8,7 +8,11 @@
     the whole body), its instructions counted under Unicorn (Cortex-M4, as
     boards/bench-cm4/run_bench.py), and the time at 168 MHz at one
     instruction per cycle (a lower bound: the flash's wait states and the
-    bitwise CRC's taken branches add to it).
+    bitwise CRC's taken branches add to it);
+  - the signature check before a start: the same bootloader's
+    image_signature_ok() over that image with the key of its own key block
+    (SHA-512 of the signed bytes and the Ed25519 verification), the bytes
+    that ship (-Os, LTO).
 
 Usage: bench_boot.py BUILD_DIR (build/)"""
 import os
@@ -41,7 +45,7 @@ def sizes(path):
         return flash, ram
 
 
-def inspect_count(boot, image, slot_addr, slot_size, board):
+def emulator(boot):
     with open(boot, "rb") as f:
         elf = ELFFile(f)
         symbols = {s.name: s["st_value"] for s in elf.get_section_by_name(".symtab").iter_symbols()}
@@ -54,8 +58,6 @@ def inspect_count(boot, image, slot_addr, slot_size, board):
     uc.mem_map(STOP & ~0xFFF, 0x1000)
     for addr, data in sections:
         uc.mem_write(addr, data)
-    uc.mem_write(slot_addr, b"\xff" * slot_size)
-    uc.mem_write(slot_addr, image)
     cs = Cs(CS_ARCH_ARM, CS_MODE_THUMB | CS_MODE_MCLASS)
     cache, count = {}, [0]
 
@@ -65,17 +67,34 @@ def inspect_count(boot, image, slot_addr, slot_size, board):
             n = cache[(address, size)] = sum(1 for _ in cs.disasm(bytes(uc_.mem_read(address, size)), address))
         count[0] += n
     uc.hook_add(UC_HOOK_BLOCK, on_block)
-    out = RAM + 0x100
+    return uc, symbols, count
+
+
+def call(uc, symbols, count, fn, args, stack_args=()):
     sp = RAM + RAM_SIZE - 64
-    uc.mem_write(sp, struct.pack("<II", slot_addr, out))  # arguments 5 and 6
-    for reg, v in zip((UC_ARM_REG_R0, UC_ARM_REG_R1, UC_ARM_REG_R2, UC_ARM_REG_R3),
-                      (slot_addr, slot_size, 0, board)):
+    uc.mem_write(sp, b"".join(struct.pack("<I", a) for a in stack_args))
+    for reg, v in zip((UC_ARM_REG_R0, UC_ARM_REG_R1, UC_ARM_REG_R2, UC_ARM_REG_R3), args):
         uc.reg_write(reg, v)
     uc.reg_write(UC_ARM_REG_SP, sp)
     uc.reg_write(UC_ARM_REG_LR, STOP | 1)
-    uc.emu_start(symbols["boot_image_inspect"] | 1, STOP)
+    count[0] = 0
+    uc.emu_start(symbols[fn] | 1, STOP)
+    return count[0], uc.reg_read(UC_ARM_REG_R0)
+
+
+def inspect_count(boot, image, slot_addr, slot_size, board):
+    uc, symbols, count = emulator(boot)
+    uc.mem_write(slot_addr, b"\xff" * slot_size)
+    uc.mem_write(slot_addr, image)
+    out = RAM + 0x100
+    # (slot_mem, slot_size, slot, board_id, slot_addr, min_counter, out)
+    n, _ = call(uc, symbols, count, "boot_image_inspect", (slot_addr, slot_size, 0, board), (slot_addr, 0, out))
     state = struct.unpack("<I", uc.mem_read(out, 4))[0]
-    return count[0], state
+    # the check before a start: image_signature_ok(read_mem, image, length, the key block's key)
+    length = struct.unpack("<I", image[28:32])[0]
+    m, ok = call(uc, symbols, count, "image_signature_ok",
+                 (symbols["read_mem"] | 1, slot_addr, length, symbols["__boot_key"] + 8))
+    return n, state, m, ok
 
 
 def main():
@@ -87,13 +106,18 @@ def main():
               f"RAM {ram} bytes (stack included)")
     d = os.path.join(build, "stm32f405-feeder")
     image = open(os.path.join(d, "feeder-factory.bin"), "rb").read()
-    n, state = inspect_count(os.path.join(d, "boot.elf"), image, 0x08020000, 128 << 10, 1)
+    n, state, m, ok = inspect_count(os.path.join(d, "boot.elf"), image, 0x08020000, 128 << 10, 1)
     if state != 4:
         sys.exit(f"bench_boot: boot_image_inspect gave state {state}, not CONFIRMED (4)")
+    if ok & 0xFF != 1:
+        sys.exit("bench_boot: the bootloader refused its own build's signature")
     print(f"slot verify (boot_image_inspect, stm32f405-feeder bootloader, Unicorn Cortex-M4): a {len(image)}-byte "
           f"image, {n} instructions = {n / len(image):.1f} per byte, {n / 168e3:.1f} ms at 168 MHz and 1 IPC "
           f"(a lower bound); both slots at every boot after the clock set-up, and the chosen one again before "
           f"the jump, on the 16 MHz HSI: {n / 16e3:.0f} ms")
+    print(f"signature check before a start (image_signature_ok, the same bootloader, its key block): the "
+          f"{len(image)}-byte image, {m} instructions, {m / 168e3:.1f} ms at 168 MHz, {m / 16e3:.0f} ms on the "
+          f"16 MHz HSI (1 IPC, lower bounds); accepted")
 
 
 if __name__ == "__main__":

@@ -68,7 +68,7 @@ echo 0 >"$T/uid"
 for p in make gcc libc6-dev libgsl-dev libcmocka-dev python3 gnuplot-nox gcc-arm-none-eabi \
 	binutils-arm-none-eabi python3-unicorn python3-capstone python3-pyelftools qemu-system-arm \
 	qemu-system-x86 busybox-static can-utils python3-can python3-canmatrix clang libclang-rt-14-dev \
-	libssl-dev libsodium-dev openssl libunicorn-dev libcapstone-dev cppcheck clang-tidy frama-c-base clang-format; do
+	libssl-dev libsodium-dev openssl libunicorn-dev libcapstone-dev python3-cryptography cppcheck clang-tidy frama-c-base clang-format; do
 	echo "$all" | grep -qx "$p" && ok || bad "--list lacks $p"
 done
 

@@ -7,23 +7,29 @@ SLCAN adapter on raw sockets, feederctl for the block transfer:
   2. a system reset and BootCommand Stay within the window: CommandAck, and
      then only the bootloader's Heartbeats (State 5) for 1 s: it stays;
   3. DeviceInfo from the bootloader: mode 1, board 2, 13 pages; slot A
-     CONFIRMED, not writable (QEMU's flash); slot B EMPTY, writable, the
-     update's target; the version pages;
+     CONFIRMED and writable (RAM with flash semantics), not the target;
+     slot B EMPTY, writable, the update's target; the version pages;
   4. refused before anything is written (slot B's first word still erased):
      an image for another board (a sealed header with board id 1), an image
-     whose header CRC is wrong; refused at the commit, slot B left without a
-     commit (not runnable): an image whose body is not its header's;
-  5. feeder-b.bin (the same firmware linked for slot B) by feederctl upload
-     --target 2: slot B PENDING, commit 2;
-  6. BootCommand Boot: CommandAck, the application runs from slot B (its
-     trial word programmed, the shared block's started_slot 1);
-  7. a system reset: the image on trial did not confirm itself (this
-     branch's application has no self-confirmation; the update-app side
-     adds it), so the bootloader rejects slot B and slot A runs again
-     (started_slot 0).
+     whose header CRC is wrong, an image whose key id is not the board's
+     (signed by another key); refused at the commit, slot B left without a
+     commit (not runnable): a CRC-only image (every CRC right, the
+     signature erased), the review's forgery;
+  5. feeder-b.bin of a test build that hangs before its own watchdog start
+     (FW_TEST_STALL_BEFORE_WATCHDOG, signed by the build's key) by feederctl
+     upload --target 2: slot B PENDING, commit 2;
+  6. BootCommand Boot: CommandAck, the bootloader checks the signature and
+     starts slot B on trial (its trial word programmed, the shared block's
+     started_slot 1) with the (emulated) watchdog running: started by the
+     bootloader before the jump, counted by the image's board code;
+  7. the image hangs before it would start its own watchdog: the one the
+     bootloader started resets the board (no reset from the host), the
+     bootloader rejects slot B and slot A runs again (started_slot 0).
+     Without the watchdog started before the jump the board hung here.
 Every step prints what it saw. Exit 0 if all checks pass.
-Needs build/qemu-netduinoplus2/{boot.elf,feeder-factory.bin,feeder-b.bin},
-build/host/feederctl, qemu-system-arm."""
+Needs build/qemu-netduinoplus2/{boot.elf,feeder-factory.bin},
+build/host/feederctl, qemu-system-arm; builds build/qemu-wdg/feeder-b.bin
+(the hanging test build) if it is missing."""
 import os
 import re
 import socket
@@ -37,10 +43,13 @@ import zlib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 B = os.path.join(ROOT, "build", "qemu-netduinoplus2")
-BOOT, FACTORY, IMG_B = (os.path.join(B, f) for f in ("boot.elf", "feeder-factory.bin", "feeder-b.bin"))
+BOOT, FACTORY = (os.path.join(B, f) for f in ("boot.elf", "feeder-factory.bin"))
+WDG = os.path.join(ROOT, "build", "qemu-wdg")
+IMG_B = os.path.join(WDG, "feeder-b.bin")
 FEEDERCTL = os.path.join(ROOT, "build", "host", "feederctl")
-SLOT_B = 0x20008000
+SLOT_B = 0x20004000
 SHARED = 0x2001FFC0
+IWDG = 0x2001FF40  # the emulated watchdog's block (qemu_board.h): magic "IWDG" while it runs
 TIMEOUT = 20.0  # wall seconds for anything to happen (a loaded machine)
 
 failures = 0
@@ -203,14 +212,20 @@ def feederctl(b, *args):
     return r
 
 
-def doctored(data, board=None, header_crc_ok=True, body_flip=None):
+def doctored(data, board=None, header_crc_ok=True, body_flip=None, key_id=None, unsigned=False):
+    """A copy of an image (hal_image.h, format 2) with a field changed and
+    its header CRC (bytes 0..55, at 56) made right again, or wrong."""
     d = bytearray(data)
     if board is not None:
         struct.pack_into("<I", d, 8, board)
     if body_flip is not None:
         d[body_flip] ^= 0x01
-    crc = zlib.crc32(bytes(d[:44]))
-    struct.pack_into("<I", d, 44, crc if header_crc_ok else crc ^ 1)
+    if key_id is not None:
+        d[48:56] = key_id
+    if unsigned:
+        d[448:512] = b"\xff" * 64
+    crc = zlib.crc32(bytes(d[:56]))
+    struct.pack_into("<I", d, 56, crc if header_crc_ok else crc ^ 1)
     f = tempfile.NamedTemporaryFile(suffix=".bin", delete=False)
     f.write(d)
     f.close()
@@ -218,6 +233,9 @@ def doctored(data, board=None, header_crc_ok=True, body_flip=None):
 
 
 def main():
+    if not os.path.exists(IMG_B):
+        subprocess.run(["make", "-s", "-C", ROOT, "BOARD=qemu-netduinoplus2", "FW_OUT=" + WDG, "VERSION=0.0.1-wdg",
+                        "FW_EXTRA_CFLAGS=-DFW_TEST_STALL_BEFORE_WATCHDOG", IMG_B], stdout=subprocess.DEVNULL)
     for f in (BOOT, FACTORY, IMG_B, FEEDERCTL):
         if not os.path.exists(f):
             print(f"FAIL: {f} not built (make firmware BOARD=qemu-netduinoplus2; make)")
@@ -262,7 +280,7 @@ def main():
         brd = (ask_info(b, 3)[1:] + ask_info(b, 4)[1:]).rstrip(b"\0").decode()
         check(brd == "qemu-netduinop", f"3. board name pages: '{brd}', bootloader version '{ver}'")
         a, bb = ask_info(b, 7), ask_info(b, 8)
-        check(a[1] == 4, f"3. slot A: CONFIRMED, not writable, not the target (flags 0x{a[1]:02x}), "
+        check(a[1] == 4 | 0x10, f"3. slot A: CONFIRMED, writable, not the target (flags 0x{a[1]:02x}), "
               f"commit {a[6] | a[7] << 8}, body CRC 0x{struct.unpack_from('<I', a, 2)[0]:08x}")
         check(bb[1] == (0 | 0x10 | 0x20), f"3. slot B: EMPTY, writable, the target (flags 0x{bb[1]:02x})")
         va = (ask_info(b, 9)[1:] + ask_info(b, 10)[1:]).rstrip(b"\0").decode()
@@ -279,13 +297,14 @@ def main():
         data = open(IMG_B, "rb").read()
         check(b.word(SLOT_B) == 0xFFFFFFFF, "4. slot B erased (QEMU's zeroed SRAM erased at the cold start)")
         for name, path in (("an image for another board (board id 1)", doctored(data, board=1)),
-                           ("an image with a wrong header CRC", doctored(data, header_crc_ok=False))):
+                           ("an image with a wrong header CRC", doctored(data, header_crc_ok=False)),
+                           ("an image signed by another key (its key id)", doctored(data, key_id=b"\x5a" * 8))):
             r = feederctl(b, "upload", path, "--target", "2")
             os.unlink(path)
             out = (r.stdout + r.stderr).strip().splitlines()
             check(r.returncode == 1 and b.word(SLOT_B) == 0xFFFFFFFF,
                   f"4. {name}: refused (exit {r.returncode}: {out[-1] if out else ''}), nothing written")
-        path = doctored(data, body_flip=len(data) - 8)
+        path = doctored(data, unsigned=True)
         for attempt in range(3):  # as in step 5
             r = feederctl(b, "upload", path, "--target", "2")
             if r.returncode != 3:
@@ -296,7 +315,7 @@ def main():
         out = (r.stdout + r.stderr).strip().splitlines()
         bb = ask_info(b, 8)
         check(r.returncode == 1 and bb[1] & 7 == 1 and b.word(SLOT_B + 256) == 0xFFFFFFFF,
-              f"4. a body that is not its header's: refused at the commit (exit {r.returncode}: "
+              f"4. a CRC-only image (the signature erased): refused at the commit (exit {r.returncode}: "
               f"{out[-1] if out else ''}); slot B INVALID (state {bb[1] & 7}), no commit word")
 
         # 5. the image for slot B. The host's ack timeouts are wall time
@@ -312,26 +331,31 @@ def main():
             feederctl(b, "transfer-abort")
         dt = time.monotonic() - t
         out = (r.stdout + r.stderr).strip().splitlines()
-        check(r.returncode == 0, f"5. feederctl upload feeder-b.bin --target 2: exit {r.returncode} "
+        check(r.returncode == 0, f"5. feederctl upload build/qemu-wdg/feeder-b.bin --target 2: exit {r.returncode} "
               f"({len(data)} bytes, {dt:.1f} s wall): {out[-1] if out else ''}")
         bb = ask_info(b, 8)
         check(bb[1] & 7 == 2 and bb[6] == 2, f"5. slot B PENDING (state {bb[1] & 7}), commit {bb[6]}")
 
-        # 6. Boot
+        # 6. Boot: the bootloader checks the signature, programs the trial
+        # word, starts the watchdog, jumps; the image hangs in its set-up
         b.send(0x02E, b"\x04")
         b.wait(lambda f: f[0] == ACK and f[1] == b"\x0e", "CommandAck of BootCommand Boot")
-        f = b.wait(is_hb(lambda s: s != 5), "the application's Heartbeat after Boot")
-        check(b.word(SLOT_B + 264) == 0x4C414954 and b.word(SHARED + 8) == 1,
-              f"6. BootCommand Boot: the application runs (State {f[1][0]}) from slot B on trial "
-              f"(trial word 0x{b.word(SLOT_B + 264):08x}, started slot {b.word(SHARED + 8)})")
+        t = time.monotonic()
+        iwdg, trial, started = b.word(IWDG), b.word(SLOT_B + 264), b.word(SHARED + 8)
+        check(trial == 0x4C414954 and started == 1,
+              f"6. BootCommand Boot: slot B started on trial (trial word 0x{trial:08x}, started slot {started})")
+        check(iwdg == 0x47445749,
+              f"6. the watchdog runs during the trial start (started by the bootloader before the jump; "
+              f"its block 0x{iwdg:08x}, counted at {b.word(IWDG + 8)} Hz, limit {b.word(IWDG + 12)})")
 
-        # 7. reset: not confirmed -> rejected, A again
-        b.monitor("system_reset")
-        b.wait(is_hb(lambda s: s == 5), "the bootloader's Heartbeat after the reset")
-        f = b.wait(is_hb(lambda s: s != 5), "the application's Heartbeat after the reset")
-        check(b.word(SLOT_B + 272) == 0x544A4552 and b.word(SHARED + 8) == 0,
-              f"7. after a reset: slot B (on trial, never confirmed) rejected (0x{b.word(SLOT_B + 272):08x}), "
-              f"slot A runs again (started slot {b.word(SHARED + 8)}, State {f[1][0]})")
+        # 7. the hang: the bootloader's watchdog resets, B rejected, A again
+        f = b.wait(is_hb(lambda s: s == 5), "the bootloader's Heartbeat after the watchdog's reset", 60)
+        print(f"  the watchdog's reset: the bootloader answers {time.monotonic() - t:.1f} s wall after Boot")
+        f = b.wait(is_hb(lambda s: s != 5), "the application's Heartbeat after the reset", 60)
+        check(b.word(SLOT_B + 272) == 0x544A4552 and b.word(SHARED + 8) == 0 and f[1][1] & 0x80,
+              f"7. the image hung before its own watchdog start: the watchdog the bootloader started reset the "
+              f"board, slot B rejected (0x{b.word(SLOT_B + 272):08x}), slot A runs again (started slot "
+              f"{b.word(SHARED + 8)}, State {f[1][0]}, Heartbeat faults 0x{f[1][1] | f[1][2] << 8:04x}: reset fault)")
     finally:
         b.stop()
     print(("PASS" if failures == 0 else f"FAIL ({failures})") + ": test_qemu_boot")

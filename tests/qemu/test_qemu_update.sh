@@ -1,55 +1,60 @@
 #!/bin/bash
-# test_qemu_update.sh - the firmware update end to end under QEMU, the
-# bootloader and the application over SLCAN (QEMU's USART1 on TCP), every
-# step printed. The flashing is `feederctl flash`; the checks of each step
-# are made with python-can (slcan over socket://, frames decoded with
+# test_qemu_update.sh - signed updates end to end under QEMU, the bootloader
+# and the application over SLCAN (QEMU's USART1 on TCP), every step printed.
+# The flashing is `feederctl flash`; the checks of each step are made with
+# python-can (slcan over socket://, frames decoded with
 # firmware/proto/feeder.dbc through canmatrix: tests/qemu/qemu_update_check.py),
-# one client after the other (QEMU's chardev takes one at a time):
-#   1. version N (the factory image, slot A) runs (DeviceInfo pages 1-2 and
-#      7-12: version, A confirmed and running, B empty); node id 5 and
-#      vmax_dV 2000 saved (configuration sectors, kept across updates); a
-#      coefficient set (feeder-model codegen --tick-hz <the node's tick,
-#      page 0> --set-id 77) uploaded and activated (pages 5-6: id, CRC);
-#   2. a corrupted file (its CRC: exit 2) and a file for another board
-#      (stm32f405-feeder: exit 1) are refused before anything is sent; B
-#      still empty;
-#   3. (the saved node id takes effect at this step's reset: from then on
-#      node 5) an image that never confirms (FW_TEST_STALL_BEFORE_CONFIRM) is
-#      flashed into slot B while A runs: it starts on trial, stalls where it
-#      would confirm, the watchdog resets the board (Heartbeat 0x0080, Diag
-#      reset cause), the bootloader rejects it (B rejected, 1.0.2-stall) and
-#      N runs again from A, node id, vmax_dV and the set kept. (Order: QEMU's
-#      slot A is read-only flash, so an image can only be written into B,
-#      and only while A runs; the stalling image therefore goes first, N+1
-#      last.)
-#   4. N+1 (the same firmware, VERSION=1.0.1) is flashed into B: it reports
-#      1.0.1 (pages 1-2), B confirmed and running (pages 7-12), and keeps the
-#      node id, the limit (GetParam 0 and 5) and the set (pages 5-6);
-#   5. with N+1 running from B the only other slot is read-only: a flash is
-#      refused (slot-read-only), nothing is sent.
-# Needs (built if missing, ~1.5 min each): build/qemu-netduinoplus2,
-# build/qemu-v101 (VERSION=1.0.1), build/qemu-stall (the stalling test
-# build), build/stm32f405-feeder/feeder.update, build/host/feederctl,
-# build/host/feeder-model; /usr/bin/python3 with python3-can and
-# python3-canmatrix.
-# Slow: each flash of 45 KiB takes ~30 s under QEMU (1 500-1 600 bytes/s,
-# 0 frames resent in 4 runs; the limit is QEMU's emulated USART: the same
-# feederctl upload against host-sim's slcan-tcp runs at 18 800 bytes/s);
-# `time tests/qemu/test_qemu_update.sh`: real 1m36s with a `make test`
-# running beside it.
+# one client after the other (QEMU's chardev takes one at a time). Key K1 is
+# the build's (the development key, build/keys/), K2 one made here.
+#   1. a bootloader with key K1 runs 9.9.0 (security counter 1) from slot A:
+#      DeviceInfo says the key id and the counter (the bootloader raised it to
+#      the confirmed factory image's); node id 5, vmax_dV 2000 and a
+#      coefficient set (id 77) stored;
+#   2. an image signed with K2 (9.9.2's, signed again by K2): feederctl flash
+#      refuses it before it sends a byte ("signed by another key (file K2,
+#      node K1)"), and sent raw (feederctl upload --target 2) the node
+#      refuses its first block (signature): slot B untouched, 9.9.0 runs on;
+#   3. into the bootloader (boot-stay): it answers at the stored node id 5,
+#      not 1; from there 9.9.2 (counter 2, K1) into slot B and a reset: it
+#      starts on trial, confirms from B; the minimum counter is now 2 and A's
+#      9.9.0 (counter 1) reads rejected: nothing can roll back to it;
+#   4. 9.9.3 (counter 1, K1): feederctl refuses it for its counter ("security
+#      counter 1 below the node's 2"), and sent raw the node refuses its
+#      first block (security-counter), not for a read-only slot: the target
+#      is slot A, writable;
+#   5. 9.9.4 (counter 2) goes into A: feederctl names the slot and the
+#      version it erases before the first erase, the image starts on trial
+#      and confirms from A;
+#   6. the stored parameters and the set survived all of it (node id 5,
+#      vmax_dV 2000, set 77), `info --json` says key_id and
+#      security_counter.
+# Builds each variant once (FW_OUT=build/qemu-s99N, skipped when present):
+# 9.9.0 (with its bootloader and factory image), 9.9.2, 9.9.3, 9.9.4; the K2
+# file is 9.9.2's signed again (mkimage resign), not another build.
+# Needs build/host/{feederctl,feeder-model,mkimage}; /usr/bin/python3 with
+# python3-can and python3-canmatrix; openssl.
+# Two flashes of a ~51 KiB image (QEMU's emulated USART is the limit:
+# ~1 500 bytes/s unloaded); no sleep polls a state: every wait is for a
+# frame (feederctl's and qemu_update_check.py's retries are bounded).
 set -u
 cd "$(dirname "$0")/../.." || exit 1
 FC=build/host/feederctl
 FM=build/host/feeder-model
-Q=build/qemu-netduinoplus2
-N1=build/qemu-v101
-ST=build/qemu-stall
-[ -e $Q/boot.elf ] && [ -e $Q/feeder-factory.bin ] || make -j2 firmware BOARD=qemu-netduinoplus2 >/dev/null || exit 1
-[ -e $N1/feeder.update ] || make -j2 firmware BOARD=qemu-netduinoplus2 VERSION=1.0.1 FW_OUT=$N1 >/dev/null || exit 1
-[ -e $ST/feeder.update ] || make -j2 firmware BOARD=qemu-netduinoplus2 VERSION=1.0.2-stall \
-	FW_EXTRA_CFLAGS=-DFW_TEST_STALL_BEFORE_CONFIRM FW_OUT=$ST >/dev/null || exit 1
-[ -e build/stm32f405-feeder/feeder.update ] || make -j2 firmware BOARD=stm32f405-feeder >/dev/null || exit 1
-for b in $FC $FM; do [ -x $b ] || { echo "FAIL: $b not built (make $b)"; exit 1; }; done
+MK=build/host/mkimage
+B=qemu-netduinoplus2
+build() { # build DIR VERSION COUNTER TARGETS...: one build of a variant
+	local d=$1 v=$2 c=$3
+	shift 3
+	[ -e "$d/feeder.update" ] && return 0
+	echo "---- build: $d (VERSION=$v SECURITY_COUNTER=$c)"
+	make -s BOARD=$B FW_OUT="$d" VERSION="$v" SECURITY_COUNTER="$c" "$@" >/dev/null || exit 1
+}
+S0=build/qemu-s990 S2=build/qemu-s992 S3=build/qemu-s993 S4=build/qemu-s994
+build $S0 9.9.0 1 $S0/boot.elf $S0/feeder-factory.bin $S0/feeder.update
+build $S2 9.9.2 2 $S2/feeder.update $S2/feeder-b.bin
+build $S3 9.9.3 1 $S3/feeder.update $S3/feeder.bin
+build $S4 9.9.4 2 $S4/feeder.update
+for b in $FC $FM $MK; do [ -x $b ] || { echo "FAIL: $b not built (make $b)"; exit 1; }; done
 PY=/usr/bin/python3
 tmp=$(mktemp -d)
 qpid=
@@ -62,10 +67,20 @@ trap cleanup EXIT
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 pass() { echo "PASS: $*"; }
+step() { echo "---- $*"; }
+
+# K2 and the file it signs: 9.9.2's update, signed again (the same bytes)
+(umask 077 && openssl genpkey -algorithm ed25519 -out "$tmp/k2.pem") || exit 1
+$MK resign $S2/feeder.update --key "$tmp/k2.pem" -o "$tmp/k2.update" >/dev/null || exit 1
+$MK resign $S2/feeder-b.bin --key "$tmp/k2.pem" -o "$tmp/k2-b.bin" >/dev/null || exit 1
+K1=$($MK key-id --key build/keys/dev-ed25519.pem)
+K2=$($MK key-id --key "$tmp/k2.pem")
+echo "K1 (the build's development key) $K1, K2 (made here) $K2"
+
 port() { $PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
 SER=$(port)
-qemu-system-arm -M netduinoplus2 -nographic -kernel $Q/boot.elf \
-	-device "loader,file=$Q/feeder-factory.bin,addr=0x08020000,force-raw=on" -icount shift=3,sleep=off \
+qemu-system-arm -M netduinoplus2 -nographic -kernel $S0/boot.elf \
+	-device "loader,file=$S0/feeder-factory.bin,addr=0x08020000,force-raw=on" -icount shift=3,sleep=off \
 	-serial "tcp:127.0.0.1:$SER,server,nowait" -monitor none >"$tmp/qemu.out" 2>&1 &
 qpid=$!
 NODE=1
@@ -77,15 +92,12 @@ fc() {
 		"$FC" --can "slcan-tcp:127.0.0.1:$SER" --timeout-ms 5000 --node "$NODE" "$@" >"$tmp/out" 2>"$tmp/err"
 		rc=$?
 		if [ "$rc" -eq 4 ] && grep -q "no reply to 'V'\|connect" "$tmp/err"; then
-			sleep 0.5
 			continue
 		fi
 		return "$rc"
 	done
 	return "$rc"
 }
-step() { echo "---- $*"; }
-# ok WHAT CMD...: CMD (feederctl through fc), PASS or FAIL with its output
 ok() {
 	local what=$1
 	shift
@@ -93,9 +105,7 @@ ok() {
 	"$@" || rc=$?
 	[ "$rc" -eq 0 ] && pass "$what: $(tr '\n' ' ' <"$tmp/out")" || fail "$what: exit $rc: $(cat "$tmp/out" "$tmp/err")"
 }
-# check ARGS: the node checked with python-can (qemu_update_check.py: its
-# lines printed, in $tmp/check); QEMU's chardev has one client at a time, so
-# feederctl is not connected meanwhile
+# check ARGS: the node checked with python-can (its lines printed)
 check() {
 	echo "  python-can: qemu_update_check.py $*"
 	$PY tests/qemu/qemu_update_check.py --port "$SER" "$@" >"$tmp/check" 2>&1
@@ -104,83 +114,82 @@ check() {
 	[ "$rc" -eq 0 ] || fail "python-can checks ($*)"
 	return "$rc"
 }
-show() { sed 's/^/    /' "$tmp/out"; }
-app_info() {
-	for _ in $(seq 30); do
-		# (the bootloader answers first, in its window after the reset)
-		fc info && grep -q ": firmware " "$tmp/out" && grep -q ": slot A" "$tmp/out" && return 0
-		sleep 0.5
-	done
-	return 1
+show() { sed 's/^/    /' "$tmp/out" "$tmp/err"; }
+# a raw image sent as it is (no host-side checks): the node's own refusal
+raw() { # raw FILE REASON WHAT
+	fc upload "$1" --target 2
+	local rc=$?
+	[ "$rc" -eq 1 ] && grep -q "write, $2" "$tmp/err" && pass "$3: the node refused the first block ($2), exit 1" ||
+		fail "$3 sent raw: exit $rc (want 1, write, $2): $(cat "$tmp/out" "$tmp/err")"
 }
 
-step "1. version N runs from slot A; node id 5 and vmax_dV 2000 saved; a coefficient set stored"
-app_info && show
-grep -q "slot A: confirmed, version 0.0.0-dev, .*running, read-only" "$tmp/out" && grep -q "slot B: .*update target" "$tmp/out" &&
-	pass "feederctl info: N (0.0.0-dev) runs from A, B is the target" || fail "feederctl info: $(cat "$tmp/out" "$tmp/err")"
-check --node 1 --print-tick --version 0.0.0-dev --running A --slot A=confirmed:0.0.0-dev --slot B=empty
+step "1. K1's bootloader runs 9.9.0 (counter 1) from slot A; node id 5, vmax_dV 2000, set 77 stored"
+check --node 1 --print-tick --version 9.9.0 --running A --slot A=confirmed:9.9.0 --slot B=empty \
+	--key-id "$K1" --security-counter 1
 TICK=$(sed -n 's/^tick_hz //p' "$tmp/check")
 fc set-param vmax_dV 2000 && fc set-param node_id 5 && fc save &&
 	pass "vmax_dV 2000, node_id 5 saved (effective after the next reset)" || fail "set-param/save: $(cat "$tmp/out" "$tmp/err")"
-# a set for the node's tick (DeviceInfo page 0), id 77, stored and activated:
-# an update must keep it
 "$FM" codegen --params model/params/chao2007.ini --tick-hz "${TICK:-0}" --blob "$tmp/set.bin" --set-id 77 --json >"$tmp/cg.json" ||
 	fail "feeder-model codegen --tick-hz ${TICK:-?} --set-id 77"
 SETCRC=$($PY -c 'import json, sys; print("0x%08X" % json.load(open(sys.argv[1]))["set_crc"])' "$tmp/cg.json")
-ok "upload-coeffs of set 77 (codegen --tick-hz $TICK, CRC $SETCRC)" fc upload-coeffs "$tmp/set.bin"
+ok "upload-coeffs of set 77 (CRC $SETCRC)" fc upload-coeffs "$tmp/set.bin"
 ok "use-stored-coeffs" fc use-stored-coeffs
-check --node 1 --set-id 77 --set-crc "$SETCRC" --param 5=2000
 
-step "2. refused before anything is sent"
-cp $N1/feeder.update "$tmp/corrupt.update"
-printf '\x55' | dd of="$tmp/corrupt.update" bs=1 seek=4000 conv=notrunc 2>/dev/null
-fc flash "$tmp/corrupt.update"
-rc=$?
-[ "$rc" -eq 2 ] && grep -q "corrupted" "$tmp/err" && pass "a corrupted file: exit 2: $(cat "$tmp/err")" ||
-	fail "a corrupted file: exit $rc: $(cat "$tmp/out" "$tmp/err")"
-fc flash build/stm32f405-feeder/feeder.update
-rc=$?
-[ "$rc" -eq 1 ] && grep -q "is for board stm32f405-feeder" "$tmp/out" && pass "a file for another board: exit 1: $(cat "$tmp/out")" ||
-	fail "a file for another board: exit $rc: $(cat "$tmp/out" "$tmp/err")"
-check --node 1 --running A --slot A=confirmed:0.0.0-dev --slot B=empty
-
-step "3. an image that never confirms, into B while A runs"
-t0=$(date +%s)
-fc flash $ST/feeder.update
+step "2. an image signed with K2: refused, 9.9.0 keeps running"
+fc flash "$tmp/k2.update"
 rc=$?
 show
-# (feederctl waits for node 1 after the reset, which now answers as node 5:
-# exit 3, no answer. QEMU's bootloader, always node 1 (boot_main.c), answers
-# in its window first: feederctl waits past it for the application)
-case $rc in
-3) echo "    feederctl flash: exit $rc after the reset (node 1 is not the application any more)" ;;
-*) fail "flash of the stalling image: exit $rc (want 3: node 5 after the reset): $(cat "$tmp/err")" ;;
-esac
-NODE=5 # the saved node id took effect at the reset
-check --node 5 --wait-version 0.0.0-dev --reset-reported --version 0.0.0-dev --running A --slot A=confirmed:0.0.0-dev \
-	--slot B=rejected:1.0.2-stall --param 0=5 --param 5=2000 --set-id 77 --set-crc "$SETCRC" &&
-	pass "the stalling image: on trial, watchdog reset, rejected; N runs again from A ($(( $(date +%s) - t0 )) s)"
+[ "$rc" -eq 1 ] && grep -q "signed by another key (file $K2, node $K1)" "$tmp/out" "$tmp/err" &&
+	pass "feederctl flash: refused before a byte was sent (exit 1)" || fail "K2's file: exit $rc"
+raw "$tmp/k2-b.bin" signature "K2's image for slot B"
+check --node 1 --version 9.9.0 --running A --slot A=confirmed:9.9.0 --slot B=empty
 
-step "4. N+1 into B: starts, confirms, keeps the configuration and the set"
+step "3. the bootloader answers at node 5; 9.9.2 (counter 2) into B, confirms from B"
+fc boot-stay
+rc=$?
+NODE=5 # the saved node id: the bootloader's too
+fc info
+rc2=$?
+show
+[ "$rc" -eq 0 ] && [ "$rc2" -eq 0 ] && grep -q "bootloader" "$tmp/out" &&
+	pass "boot-stay: the bootloader answers at the stored node id 5" || fail "the bootloader at node 5: exit $rc/$rc2"
 t0=$(date +%s)
-fc flash $N1/feeder.update
+fc flash $S2/feeder.update
 rc=$?
 show
-[ "$rc" -eq 0 ] && grep -q "firmware 1.0.1 runs from slot B (image 1.0.1, confirmed)" "$tmp/out" &&
-	pass "feederctl flash: N+1 runs from B, confirmed ($(( $(date +%s) - t0 )) s)" ||
-	fail "N+1: rc $rc; $(cat "$tmp/out" "$tmp/err")"
-check --node 5 --version 1.0.1 --running B --slot B=confirmed:1.0.1 --slot A=confirmed:0.0.0-dev \
-	--param 0=5 --param 5=2000 --set-id 77 --set-crc "$SETCRC" &&
-	pass "N+1: version 1.0.1 from B, confirmed; node id 5, vmax_dV 2000 and set 77 kept"
-fc info --json && show
-$PY -c 'import json,sys; j=json.load(open(sys.argv[1])); assert j["version"]=="1.0.1" and j["active_slot"]=="B" and j["slots"][1]["state"]=="confirmed", j' "$tmp/out" &&
-	pass "info --json: version 1.0.1, active slot B, confirmed" || fail "info --json: $(cat "$tmp/out")"
+[ "$rc" -eq 0 ] && grep -q "firmware 9.9.2 runs from slot B (image 9.9.2, confirmed)" "$tmp/out" &&
+	pass "feederctl flash 9.9.2 through the bootloader: runs from B, confirmed ($(($(date +%s) - t0)) s)" ||
+	fail "9.9.2: exit $rc"
+check --node 5 --version 9.9.2 --running B --slot B=confirmed:9.9.2 --slot A=rejected:9.9.0 \
+	--key-id "$K1" --security-counter 2 --param 0=5 --param 5=2000 --set-id 77 --set-crc "$SETCRC"
 
-step "5. N+1 runs from B: the other slot (A) is read-only under QEMU"
-fc flash $N1/feeder.update
+step "4. 9.9.3 (counter 1): refused for its counter, not for a read-only slot"
+fc flash $S3/feeder.update
 rc=$?
-[ "$rc" -eq 1 ] && grep -q "slot-read-only" "$tmp/out" && pass "flash refused: $(cat "$tmp/out")" ||
-	fail "flash from B: exit $rc: $(cat "$tmp/out" "$tmp/err")"
+show
+[ "$rc" -eq 1 ] && grep -q "security counter 1 below the node's 2" "$tmp/out" "$tmp/err" &&
+	pass "feederctl flash: refused before a byte was sent (exit 1)" || fail "9.9.3: exit $rc"
+raw $S3/feeder.bin security-counter "9.9.3's image for slot A (the target, writable)"
+check --node 5 --version 9.9.2 --running B --slot A=rejected:9.9.0
+
+step "5. 9.9.4 (counter 2) into A"
+t0=$(date +%s)
+fc flash $S4/feeder.update
+rc=$?
+show
+grep -q "erasing slot A (image 9.9.0, rejected)" "$tmp/out" "$tmp/err" &&
+	pass "feederctl named the slot and the version it erases before the first erase" ||
+	fail "no 'erasing slot A (image 9.9.0, rejected)' line"
+[ "$rc" -eq 0 ] && grep -q "firmware 9.9.4 runs from slot A (image 9.9.4, confirmed)" "$tmp/out" &&
+	pass "feederctl flash 9.9.4: runs from A, confirmed ($(($(date +%s) - t0)) s)" || fail "9.9.4: exit $rc"
+
+step "6. the configuration and the set survived"
+check --node 5 --version 9.9.4 --running A --slot A=confirmed:9.9.4 --slot B=confirmed:9.9.2 \
+	--key-id "$K1" --security-counter 2 --param 0=5 --param 5=2000 --set-id 77 --set-crc "$SETCRC"
+fc info --json
+$PY -c 'import json,sys; j=json.load(open(sys.argv[1])); assert j["version"]=="9.9.4" and j["key_id"]==sys.argv[2] and j["security_counter"]==2, j' \
+	"$tmp/out" "$K1" && pass "info --json: version 9.9.4, key_id $K1, security_counter 2" ||
+	fail "info --json: $(cat "$tmp/out")"
 
 if [ "$failures" -ne 0 ]; then
 	echo "FAIL: test_qemu_update: $failures failure(s)"

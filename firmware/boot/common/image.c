@@ -1,6 +1,8 @@
 /* image.c - see image.h. */
 #include "firmware/boot/common/image.h"
 
+#include <stddef.h>
+
 #include "firmware/base/assert.h"
 #include "firmware/base/bytes.h"
 #include "firmware/base/crc32.h"
@@ -51,7 +53,7 @@ bool boot_header_ok(const hal_image_header *h, uint32_t board_id, unsigned slot,
     }
     const uint32_t t[] = {h->length, h->body_crc, h->link_slot, h->link_addr, h->security_counter};
     for (unsigned i = 0; i < 5; i++) {
-        put_le32(b + BOOT_OFF_LENGTH + 4 * i, t[i]);
+        put_le32(b + BOOT_OFF_LENGTH + (size_t)4u * i, t[i]);
     }
     for (unsigned i = 0; i < HAL_IMAGE_KEY_ID_BYTES; i++) {
         b[BOOT_OFF_KEY_ID + i] = h->key_id[i];
