@@ -13,6 +13,10 @@
 #include "model/codegen.h"
 #include "model/params.h"
 
+/* the same image signed again with security counter 1 (twin-tests.mk) */
+#define V101_B_C1    "build/twin-v101/feeder-b-counter1.bin"
+#define COUNTER_ADDR 0x08060000u /* sector 7: the minimum security counter's record (slots.ld) */
+
 /* ---- the configuration through the flash driver ---- */
 
 static void test_config_survives_reset(void **state)
@@ -153,6 +157,60 @@ static void test_update_rollback(void **state)
     done(h);
 }
 
+static uint32_t flash_word(const twin_mcu *m, uint32_t addr)
+{
+    const uint8_t *p = m->flash + (addr - TWIN_FLASH_BASE);
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+/* The security counter on the board's own code: 1.0.1 with counter 1
+ * into B, confirmed; its raise of the minimum fails (the record's first
+ * word made to fail: a power cut between the confirm and the raise has the
+ * same end), so at the next reset the bootloader raises it from the
+ * confirmed image itself: the record {1, ~1} in sector 7. Then A's image
+ * (counter 0) reads rejected and a rollback to it is refused (NoImage). */
+static void test_update_security_counter(void **state)
+{
+    (void)state;
+    uint32_t len;
+    uint8_t *img = read_file(V101_B_C1, &len);
+    th *h = boot();
+    twin_mcu *m = h->m;
+    assert_int_equal(flash_word(m, COUNTER_ADDR), 0xFFFFFFFFu); /* never raised */
+    xfer_result r;
+    assert_int_equal(th_upload(h, 2, img, len, &r), XFER_OK);
+    m->faults.program_error_addr = COUNTER_ADDR; /* the application's raise will not take */
+    proto_msg rst = {.cmd = PROTO_BOOT_COMMAND, .u.action = 1};
+    assert_int_equal(th_command(h, &rst, 0.5), 0);
+    assert_true(th_run(h, 1.2));
+    proto_info info;
+    assert_true(th_info(h, PROTO_INFO_VERSION_A, &info)); /* a command heard */
+    assert_true(th_run(h, 0.8));
+    assert_true(slot(h, PROTO_INFO_SLOT_B, &info));
+    assert_int_equal(info.p.slot.flags & PROTO_SLOT_STATE_MASK, HAL_IMAGE_CONFIRMED);
+    assert_int_equal(flash_word(m, COUNTER_ADDR + 4), 0xFFFFFFFFu); /* no whole record */
+    printf("  the application's raise failed: record words 0x%08x 0x%08x\n", flash_word(m, COUNTER_ADDR),
+           flash_word(m, COUNTER_ADDR + 4));
+    /* the next reset: the bootloader raises it (the first whole record) */
+    m->faults.program_error_addr = 0;
+    assert_int_equal(th_command(h, &rst, 0.5), 0);
+    assert_true(th_run(h, 1.5));
+    /* the record: the first whole one ({1, ~1}; the failed word was left erased, so at the start) */
+    uint32_t at = COUNTER_ADDR;
+    while (at < COUNTER_ADDR + 64u && flash_word(m, at) == 0xFFFFFFFFu) {
+        at += 8u;
+    }
+    printf("  after the reset: the bootloader's record at 0x%08x: 0x%08x 0x%08x\n", at, flash_word(m, at),
+           flash_word(m, at + 4));
+    assert_int_equal(flash_word(m, at), 1u);
+    assert_int_equal(flash_word(m, at + 4), ~1u);
+    assert_true(slot(h, PROTO_INFO_SLOT_A, &info));
+    assert_int_equal(info.p.slot.flags & PROTO_SLOT_STATE_MASK, HAL_IMAGE_REJECTED);
+    proto_msg rb = {.cmd = PROTO_BOOT_COMMAND, .u.action = 3};
+    assert_int_equal(th_command(h, &rb, 0.5), FW_NO_IMAGE);
+    done(h);
+}
+
 static void test_update_flash_errors(void **state)
 {
     (void)state;
@@ -244,6 +302,6 @@ static void test_bootloader_update(void **state)
 const struct CMUnitTest twin_feeder_store[] = {
     cmocka_unit_test(test_config_survives_reset), cmocka_unit_test(test_coeff_set),
     cmocka_unit_test(test_update_rollback),       cmocka_unit_test(test_update_flash_errors),
-    cmocka_unit_test(test_bootloader_update),
+    cmocka_unit_test(test_bootloader_update),     cmocka_unit_test(test_update_security_counter),
 };
 const size_t twin_feeder_store_count = sizeof twin_feeder_store / sizeof twin_feeder_store[0];

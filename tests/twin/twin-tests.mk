@@ -5,7 +5,9 @@
 #   test_twin_core     the Cortex-M4's exception entry/return, tail-chaining,
 #                      priorities, BASEPRI/PRIMASK, SysTick, DWT, a fault: a
 #                      small ARM program (cm4_selftest.c) run in the twin
-#   test_twin_feeder   the shipped image (flash-all.hex) end to end over CAN
+#   test_twin_feeder   the shipped image (flash-all.hex) end to end over CAN;
+#                      signed updates, the security counter raised by the
+#                      bootloader when the application's raise failed
 #   test-twin-tcp.sh   build/host/twin on SLCAN-TCP: feederctl and python-can
 #   test-twin-coverage.sh  the share of the image's functions and lines the
 #                      feeder test executed; every driver function
@@ -59,10 +61,14 @@ TWIN_V101 := $(BUILD)/twin-v101
 twin-v101: $(F405_IMAGES)
 	@$(MAKE) --no-print-directory firmware BOARD=stm32f405-feeder VERSION=1.0.1 FW_OUT=$(TWIN_V101) >/dev/null
 
+# and that image signed again with security counter 1 (the counter's test)
+$(TWIN_V101)/feeder-b-counter1.bin: twin-v101 $(MKIMAGE)
+	$(MKIMAGE) resign $(TWIN_V101)/feeder-b.bin --key $(SIGN_KEY) --counter 1 -o $@
+
 TWIN_TESTS := $(TWIN_MODELS_TEST) $(TWIN_CORE_TEST) $(TWIN_FEEDER_TEST)
 TEST_PROGRAMS += $(TWIN_TESTS)
 TEST_SCRIPTS += tests/twin/test-twin-tcp.sh tests/twin/test-twin-coverage.sh
-test-programs: $(F405_IMAGES) twin-v101 $(TWIN) $(TWIN_SELFTEST_HEX)
+test-programs: $(F405_IMAGES) twin-v101 $(TWIN_V101)/feeder-b-counter1.bin $(TWIN) $(TWIN_SELFTEST_HEX)
 
 .PHONY: test-twin
 test-twin: $(TWIN_TESTS) $(F405_IMAGES) twin-v101 $(TWIN) $(HOST_TOOLS)
