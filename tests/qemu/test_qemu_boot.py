@@ -14,7 +14,7 @@ SLCAN adapter on raw sockets, feederctl for the block transfer:
      whose header CRC is wrong, an image whose key id is not the board's
      (signed by another key); refused at the commit, slot B left without a
      commit (not runnable): a CRC-only image (every CRC right, the
-     signature erased), the review's forgery;
+     signature erased; the review's forgery, cut to its header and vectors);
   5. feeder-b.bin of a test build that hangs before its own watchdog start
      (FW_TEST_STALL_BEFORE_WATCHDOG, signed by the build's key) by feederctl
      upload --target 2: slot B PENDING, commit 2;
@@ -212,10 +212,13 @@ def feederctl(b, *args):
     return r
 
 
-def doctored(data, board=None, header_crc_ok=True, body_flip=None, key_id=None, unsigned=False):
+def doctored(data, board=None, header_crc_ok=True, body_flip=None, key_id=None, unsigned=False, length=None):
     """A copy of an image (hal_image.h, format 2) with a field changed and
-    its header CRC (bytes 0..55, at 56) made right again, or wrong."""
-    d = bytearray(data)
+    its header CRC (bytes 0..55, at 56) made right again, or wrong; length:
+    cut to that many bytes, the body CRC made right for them."""
+    d = bytearray(data if length is None else data[:length])
+    if length is not None:
+        struct.pack_into("<II", d, 28, length, zlib.crc32(bytes(d[512:])))
     if board is not None:
         struct.pack_into("<I", d, 8, board)
     if body_flip is not None:
@@ -304,7 +307,9 @@ def main():
             out = (r.stdout + r.stderr).strip().splitlines()
             check(r.returncode == 1 and b.word(SLOT_B) == 0xFFFFFFFF,
                   f"4. {name}: refused (exit {r.returncode}: {out[-1] if out else ''}), nothing written")
-        path = doctored(data, unsigned=True)
+        # (the header and the vectors only: the writer's commit check is the
+        # same for any length, and 520 bytes go in a second)
+        path = doctored(data, unsigned=True, length=520)
         for attempt in range(3):  # as in step 5
             r = feederctl(b, "upload", path, "--target", "2")
             if r.returncode != 3:
@@ -338,15 +343,26 @@ def main():
 
         # 6. Boot: the bootloader checks the signature, programs the trial
         # word, starts the watchdog, jumps; the image hangs in its set-up
+        before = b.word(IWDG)
+        check(before != 0x47445749, f"6. before Boot the watchdog is stopped (the bootloader stops it at its reset, "
+              f"as a system reset stops the IWDG; block 0x{before:08x})")
         b.send(0x02E, b"\x04")
         b.wait(lambda f: f[0] == ACK and f[1] == b"\x0e", "CommandAck of BootCommand Boot")
         t = time.monotonic()
-        iwdg, trial, started = b.word(IWDG), b.word(SLOT_B + 264), b.word(SHARED + 8)
+        # the action follows the ack (20 ms), then the signature check, the
+        # start: wait for the watchdog's block to say it is counted (the
+        # image sends nothing; every read is a monitor round trip)
+        iwdg = b.word(IWDG)
+        while (iwdg != 0x47445749 or b.word(IWDG + 12) == 0) and time.monotonic() - t < TIMEOUT:
+            iwdg = b.word(IWDG)
+        started, trial = b.word(SHARED + 8), b.word(SLOT_B + 264)
         check(trial == 0x4C414954 and started == 1,
               f"6. BootCommand Boot: slot B started on trial (trial word 0x{trial:08x}, started slot {started})")
-        check(iwdg == 0x47445749,
-              f"6. the watchdog runs during the trial start (started by the bootloader before the jump; "
-              f"its block 0x{iwdg:08x}, counted at {b.word(IWDG + 8)} Hz, limit {b.word(IWDG + 12)})")
+        hz, limit = b.word(IWDG + 8), b.word(IWDG + 12)
+        check(iwdg == 0x47445749 and hz == 1000 and limit == 5000,
+              f"6. the watchdog runs during the trial start: started by the bootloader before the jump, 5 s, "
+              f"counted by the image's board code before its own watchdog start (block 0x{iwdg:08x}, "
+              f"{hz} Hz, limit {limit})")
 
         # 7. the hang: the bootloader's watchdog resets, B rejected, A again
         f = b.wait(is_hb(lambda s: s == 5), "the bootloader's Heartbeat after the watchdog's reset", 60)
