@@ -10,10 +10,15 @@
  *   rollback                 BootCommand Rollback: the other CONFIRMED image
  *   boot-stay                BootCommand Stay: reset into the bootloader
  *
- * The file is checked whole before anything is sent; the node's DeviceInfo
- * then says its board and target slot: a file for another board, or
- * without an image for that slot, is refused before the transfer begins.
- * The node checks everything again (docs/protocol.md, "Firmware update"). */
+ * The file is checked whole before anything is sent (its CRCs, and each
+ * image's signature by the key it names: update_load.h); the node's
+ * DeviceInfo then says its board and target slot: a file for another
+ * board, or without an image for that slot, is refused before the transfer
+ * begins, and so is an update while the running image is on trial (the
+ * other slot holds the only confirmed image: not-confirmed). Before the
+ * first block, which makes the node erase the target, flash says which slot
+ * it erases and what that slot holds. The node checks everything again
+ * (docs/protocol.md, "Firmware update"). */
 #include <stdio.h>
 #include <time.h>
 #include <unistd.h>
@@ -255,7 +260,15 @@ static int pick_image(session *s, const char *path, const proto_info p[PROTO_INF
                wire_board(file.board_id), (unsigned long)file.board_id, wire_board(board), (unsigned long)board);
         return -1;
     }
-    int t = slots_target(p);
+    int t = slots_target(p), run = slots_running(p);
+    if (t < 0 && run >= 0 && slots_state(p, (unsigned)run) == HAL_IMAGE_ON_TRIAL) {
+        char ver[OUT_TEXT_MAX];
+        slots_version(p, (unsigned)run, ver);
+        printf("node %u: flash: rejected: %s (the running image, %s in slot %c, is on trial: the other slot holds "
+               "the only confirmed image; it is updated once this one confirmed)\n",
+               s->node, name_reject(FW_NOT_CONFIRMED), ver, 'A' + run);
+        return -1;
+    }
     if (t < 0) {
         printf("node %u: flash: rejected: %s (no writable slot to update; 'boot-stay' to update from the "
                "bootloader)\n",
@@ -285,6 +298,17 @@ int flash_run(session *s, fc_call *c)
     }
     const uint8_t *img = file.data + file.img[k].offset;
     uint32_t len = file.img[k].length;
+    /* said before the first block, which erases the target */
+    unsigned tst = slots_state(p, (unsigned)t);
+    if (tst == HAL_IMAGE_EMPTY) {
+        printf("node %u: flash: erasing slot %c (empty) to write %s\n", s->node, 'A' + t, file.img[k].version);
+    } else {
+        char ver[OUT_TEXT_MAX];
+        slots_version(p, (unsigned)t, ver);
+        printf("node %u: flash: erasing slot %c (image %s, %s) to write %s\n", s->node, 'A' + t, ver,
+               wire_slot_state(tst), file.img[k].version);
+    }
+    fflush(stdout);
     xfer_result r;
     if ((rc = send_image(s, img, len, &r))) {
         return rc;

@@ -8,7 +8,8 @@ static const char *const STATES[] = {"idle", "ramping", "running", "stopping", "
 static const char *const REJECTS[] = {"ok",           "out-of-range",    "bad-length",     "wrong-state",
                                       "fault-active", "unknown-command", "near-resonance", "no-setpoint",
                                       "read-only",    "storage",         "bad-value",      "bad-data",
-                                      "no-sensor",    "no-image",        "slot-read-only"};
+                                      "no-sensor",    "no-image",        "slot-read-only", "not-confirmed",
+                                      "signature",    "security-counter"};
 static const struct {
     const char *name;
     uint16_t bit;

@@ -6,6 +6,7 @@
 
 #include "firmware/base/crc32.h"
 #include "firmware/boot/common/image.h"
+#include "firmware/boot/common/image_sig.h"
 #include "hal/hal_image.h"
 #include "host-sim/feederctl/exit_status.h"
 #include "host-sim/feederctl/files.h"
@@ -26,16 +27,35 @@ static int check_image(const char *path, update_file *u, unsigned i)
     const uint8_t *img = buf + off;
     hal_image_header h;
     boot_header_parse(img, &h);
+    if (h.magic == HAL_IMAGE_MAGIC && h.format == 1u) {
+        return usage_error("flash: '%s': the image for slot %c is not signed (format 1, CRCs only): no board "
+                           "with this bootloader takes it; build it again",
+                           path, 'A' + slot);
+    }
     /* its own header: for this file's board and its slot, whole */
-    if (h.magic != HAL_IMAGE_MAGIC || h.board_id != u->board_id || h.link_slot != slot || h.length != len ||
-        crc32_update(0, img, BOOT_HEADER_CRC_BYTES) != h.header_crc ||
+    if (h.magic != HAL_IMAGE_MAGIC || h.format != HAL_IMAGE_FORMAT || h.board_id != u->board_id ||
+        h.link_slot != slot || h.length != len || crc32_update(0, img, BOOT_HEADER_CRC_BYTES) != h.header_crc ||
         crc32_update(0, img + HAL_IMAGE_HEADER_BYTES, len - HAL_IMAGE_HEADER_BYTES) != h.body_crc) {
         return usage_error("flash: '%s': the image for slot %c is damaged (header or CRC)", path, 'A' + slot);
+    }
+    /* signed by the key it names: the key it carries hashes to its key id,
+     * and the signature verifies with it (the node checks with its own) */
+    uint8_t id[HAL_IMAGE_KEY_ID_BYTES];
+    const uint8_t *pub = img + HAL_IMAGE_OFF_PUBLIC_KEY;
+    image_key_id(pub, id);
+    if (memcmp(id, h.key_id, sizeof id) != 0 || !image_signature_ok_mem(img, len, pub)) {
+        return usage_error("flash: '%s': the image for slot %c is not validly signed (its signature does not "
+                           "verify with the key it names)",
+                           path, 'A' + slot);
     }
     u->img[i].link_slot = slot;
     u->img[i].offset = off;
     u->img[i].length = len;
     u->img[i].body_crc = h.body_crc;
+    u->img[i].security_counter = h.security_counter;
+    memcpy(u->img[i].key_id, h.key_id, sizeof u->img[i].key_id);
+    memcpy(u->img[i].version, h.version, sizeof u->img[i].version);
+    u->img[i].version[sizeof u->img[i].version - 1] = '\0';
     return 0;
 }
 

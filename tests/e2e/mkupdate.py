@@ -12,7 +12,8 @@ signed (Ed25519, by python3-cryptography: an implementation independent of
 the firmware's and of mkimage's OpenSSL) with --key, by default the build's
 development key (build/keys/dev-ed25519.pem), which host-sim is built to
 trust; --counter is its security counter (0); --unsigned leaves the
-signature erased (a CRC-only image). --corrupt-crc flips one body
+signature erased (a CRC-only image that names the key: the forgery a node
+must refuse at the commit). --corrupt-crc flips one body
 byte after the file's CRC was computed; --commit-word leaves a programmed
 commit word in the image (a file lying about its state); --only-slot K
 writes one image only; --bad-header-crc breaks slot images' header_crc and
@@ -27,7 +28,7 @@ HDR = 512
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def image(board, version, slot, addr, body, commit_word, bad_hcrc, counter, key):
+def image(board, version, slot, addr, body, commit_word, bad_hcrc, counter, key, signed):
     length = HDR + len(body)
     v = version.encode()[:15].ljust(16, b"\0")
     h = bytearray(struct.pack("<IHHI16sIIIII", 0x474D4946, 2, HDR, board, v, length, zlib.crc32(body), slot, addr,
@@ -39,7 +40,7 @@ def image(board, version, slot, addr, body, commit_word, bad_hcrc, counter, key)
         blk[48:56] = hashlib.sha512(pub).digest()[:8]
         blk[64:96] = pub
     blk[56:60] = struct.pack("<I", zlib.crc32(bytes(blk[:56])) ^ (1 if bad_hcrc else 0))
-    if key is not None:
+    if signed:
         blk[448:512] = key.sign(bytes(blk[:256]) + body)
     if commit_word:
         blk[256:264] = struct.pack("<II", 1, 0xFFFFFFFE)
@@ -64,12 +65,12 @@ def main():
     ap.add_argument("--key", default=os.path.join(ROOT, "build", "keys", "dev-ed25519.pem"))
     ap.add_argument("--unsigned", action="store_true")
     a = ap.parse_args()
-    key = None if a.unsigned else serialization.load_pem_private_key(open(a.key, "rb").read(), password=None)
+    key = serialization.load_pem_private_key(open(a.key, "rb").read(), password=None)
     rnd = random.Random(a.seed)
     body = bytes(rnd.getrandbits(8) for _ in range(a.body - a.body % 4))
     slots = [0, 1] if a.only_slot is None else [a.only_slot]
-    imgs = [image(a.board, a.version, s, (a.addr_a, a.addr_b)[s], body, a.commit_word, a.bad_header_crc, a.counter, key)
-            for s in slots]
+    imgs = [image(a.board, a.version, s, (a.addr_a, a.addr_b)[s], body, a.commit_word, a.bad_header_crc, a.counter, key,
+                  not a.unsigned) for s in slots]
     if a.raw:
         open(a.out, "wb").write(imgs[0])
         return

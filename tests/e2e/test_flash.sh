@@ -6,7 +6,8 @@
 # are real). Update files made by tests/e2e/mkupdate.py (board 3, host-sim's
 # slot addresses, a random body):
 #   1. bad arguments and bad files: exit 2, nothing sent (a corrupted file:
-#      its CRC; a damaged image: its header CRC);
+#      its CRC; a damaged image: its header CRC; an image without a valid
+#      signature, a CRC-only one);
 #   2. info: both slots empty, A the target; info --json's keys;
 #   3. flash 1.2.4: into A, progress bar on stderr, time and throughput, the
 #      reset, A runs confirmed;
@@ -14,7 +15,9 @@
 #      file for another board, a file without an image for the target slot,
 #      the drive running (wrong-state); the node's own refusals of a lying
 #      image sent raw (upload --target 2): another board, a state word set,
-#      the wrong slot (bad-data, the target slot not erased);
+#      the wrong slot (bad-data, the target slot not erased), an image signed
+#      by another key (signature, not erased), a CRC-only image (signature at
+#      the commit: the slot invalid, never pending);
 #   5. flash 1.2.5 into B, B runs; an interrupted flash (SIGINT mid-way:
 #      Abort) leaves the target invalid and the running slot untouched, and
 #      the next flash succeeds;
@@ -63,6 +66,10 @@ MK "$tmp/only-a.update" --board 3 --version 1.2.8 --seed 6 --only-slot 0
 MK "$tmp/raw-board1-b.img" --board 1 --version 6.6.6 --seed 7 --only-slot 1 --raw
 MK "$tmp/raw-commit-b.img" --board 3 --version 6.6.6 --seed 7 --only-slot 1 --raw --commit-word
 MK "$tmp/raw-slot-a.img" --board 3 --version 6.6.6 --seed 7 --only-slot 0 --raw
+MK "$tmp/unsigned.update" --board 3 --version 1.2.9 --seed 8 --unsigned
+MK "$tmp/raw-unsigned-b.img" --board 3 --version 6.6.7 --seed 9 --only-slot 1 --raw --unsigned
+(umask 077 && openssl genpkey -algorithm ed25519 -out "$tmp/other.pem") || exit 1
+MK "$tmp/raw-other-key-b.img" --board 3 --version 6.6.8 --seed 9 --only-slot 1 --raw --key "$tmp/other.pem"
 head -c 5000 /dev/urandom >"$tmp/junk.update"
 
 # ---- 1. bad arguments (nothing listens on NOHOST: a connect would exit 4) ----
@@ -93,6 +100,8 @@ EOT
 [ "$bad" -eq 0 ] && pass "bad flash arguments and files: exit 2, one line on stderr, nothing sent"
 grep -q "corrupted (its CRC-32 does not match)" <("$FC" --can "$NOHOST" flash "$tmp/corrupt.update" 2>&1) &&
 	pass "a corrupted file: refused by its CRC before the port opens"
+grep -q "is not validly signed" <("$FC" --can "$NOHOST" flash "$tmp/unsigned.update" 2>&1) &&
+	pass "a CRC-only file (every CRC right, no signature): refused before the port opens"
 
 # ---- host-sim ----------------------------------------------------------------
 "$HS" --can slcan-tcp:127.0.0.1:0 --seconds 120 >"$tmp/hs.out" 2>&1 &
@@ -157,6 +166,21 @@ for raw in raw-board1-b raw-slot-a; do
 		fail "$raw: $(cat "$tmp/out" "$tmp/err"); slots $(slots)"
 	fi
 done
+# signed by another key: its key id is not the node's, refused at the first
+# block (nothing erased); a CRC-only image (the review's forgery): written,
+# its signature refused at the commit, the slot invalid, never pending
+if run 1 "${C[@]}" upload "$tmp/raw-other-key-b.img" --target 2 && grep -q "ended the transfer: write, signature" "$tmp/err" &&
+	[ "$(slots)" = "$before" ]; then
+	pass "the node refuses an image signed by another key before anything is written: $(tail -1 "$tmp/err")"
+else
+	fail "raw-other-key-b: $(cat "$tmp/out" "$tmp/err"); slots $(slots)"
+fi
+if run 1 "${C[@]}" upload "$tmp/raw-unsigned-b.img" --target 2 && grep -q "ended the transfer: commit, signature" "$tmp/err" &&
+	slots | grep -q "slot B: invalid" && slots | grep -q "slot A: confirmed, version 1.2.4, .*running"; then
+	pass "the node refuses a CRC-only image at the commit: B invalid, A untouched"
+else
+	fail "raw-unsigned-b: $(cat "$tmp/out" "$tmp/err"); slots $(slots)"
+fi
 # a state word set in the file (a commit it never earned): the header is
 # right, so the slot was erased; the block holding the word is refused and
 # the slot stays invalid (never pending); the running slot untouched
