@@ -42,7 +42,8 @@ FC=build/host/feederctl
 FM=build/host/feeder-model
 MK=build/host/mkimage
 B=qemu-netduinoplus2
-build() { # build DIR VERSION COUNTER TARGETS...: one build of a variant
+build() { # build DIR VERSION COUNTER TARGETS...: one build of a variant (make
+	# test-programs has built them: tests/qemu/qemu-tests.mk, qemu-variants)
 	local d=$1 v=$2 c=$3
 	shift 3
 	[ -e "$d/feeder.update" ] && return 0
