@@ -13,8 +13,9 @@ ifeq ($(origin PORT),command line)
 QEMU_PORT := $(PORT)
 endif
 # The bootloader as the kernel (flash sector 0, its vectors at 0), the
-# factory slot A (committed, confirmed) at 0x08020000: as a flashed board
-# starts.
+# factory image (committed, confirmed) in the ROM staging area at
+# 0x08020000, which the bootloader's cold start copies into slot A (SRAM,
+# slots.ld): as a flashed board starts.
 QEMU_IMAGES := $(QNP2_BOOT_ELF) $(QNP2_OUT)/feeder-factory.bin
 QEMU_ARGS = -M netduinoplus2 -nographic -kernel $(QNP2_BOOT_ELF) \
             -device loader,file=$(QNP2_OUT)/feeder-factory.bin,addr=0x08020000,force-raw=on -icount shift=3,sleep=off \
