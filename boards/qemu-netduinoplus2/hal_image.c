@@ -92,9 +92,7 @@ int hal_image_header_ok(unsigned slot, const uint8_t bytes[HAL_IMAGE_FIELD_BYTES
     if (slot >= HAL_IMAGE_SLOTS) {
         return 0;
     }
-    hal_image_header h;
-    boot_header_parse(bytes, &h);
-    return boot_header_ok(&h, HAL_IMAGE_BOARD_QEMU_NETDUINOPLUS2, slot, addr_of(slot), SLOT_BYTES);
+    return boot_header_ok(bytes, HAL_IMAGE_BOARD_QEMU_NETDUINOPLUS2, slot, addr_of(slot), SLOT_BYTES);
 }
 
 int hal_image_update_target(void)

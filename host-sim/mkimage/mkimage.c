@@ -384,7 +384,7 @@ static int image_ok(const char *what, const uint8_t *img, uint32_t len, uint32_t
 {
     hal_image_header hd;
     boot_header_parse(img, &hd);
-    if (!boot_header_ok(&hd, board, slot, addr, size) || hd.length != len ||
+    if (!boot_header_ok(img, board, slot, addr, size) || hd.length != len ||
         crc32_update(0, img + HAL_IMAGE_HEADER_BYTES, len - HAL_IMAGE_HEADER_BYTES) != hd.body_crc) {
         return fail(what, "not a sealed image for this board and slot (mkimage seal)");
     }
@@ -553,7 +553,7 @@ static int check(const opts *o)
         EVP_PKEY_free(k);
         hal_image_header h;
         boot_header_parse(slot, &h);
-        bool ok = boot_header_ok(&h, o->board, o->slot, o->addr, o->size) &&
+        bool ok = boot_header_ok(slot, o->board, o->slot, o->addr, o->size) &&
                   image_signature_ok_mem(slot, h.length, pub); /* a file's image too: no commit needed */
         printf(" signature %s", ok ? "ok" : "bad");
     }

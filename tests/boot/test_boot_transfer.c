@@ -70,9 +70,7 @@ static int f_read(void *ctx, unsigned slot, uint32_t off, void *data, uint32_t l
 static int f_header_ok(void *ctx, unsigned slot, const uint8_t bytes[HAL_IMAGE_FIELD_BYTES])
 {
     (void)ctx;
-    hal_image_header h;
-    boot_header_parse(bytes, &h);
-    return slot < 2 && boot_header_ok(&h, BOARD, slot, ADDR[slot], SLOT_SIZE);
+    return slot < 2 && boot_header_ok(bytes, BOARD, slot, ADDR[slot], SLOT_SIZE);
 }
 
 static const upd_flash FLASH = {0, f_erase, f_program, f_read, f_header_ok};

@@ -1,8 +1,6 @@
 /* image.c - see image.h. */
 #include "firmware/boot/common/image.h"
 
-#include <stddef.h>
-
 #include "firmware/base/assert.h"
 #include "firmware/base/bytes.h"
 #include "firmware/base/crc32.h"
@@ -33,35 +31,15 @@ void boot_header_parse(const uint8_t bytes[HAL_IMAGE_FIELD_BYTES], hal_image_hea
     h->header_crc = le_get32(bytes + BOOT_OFF_HEADER_CRC);
 }
 
-static void put_le32(uint8_t *p, uint32_t v)
+bool boot_header_ok(const uint8_t bytes[HAL_IMAGE_FIELD_BYTES], uint32_t board_id, unsigned slot, uint32_t slot_addr,
+                    uint32_t slot_size)
 {
-    for (unsigned i = 0; i < 4; i++) {
-        p[i] = (uint8_t)(v >> (8 * i));
-    }
-}
-
-bool boot_header_ok(const hal_image_header *h, uint32_t board_id, unsigned slot, uint32_t slot_addr, uint32_t slot_size)
-{
-    /* header_crc is over the file's bytes, recomputed from the parsed
-     * fields so that it does not depend on how h was obtained */
-    uint8_t b[BOOT_HEADER_CRC_BYTES];
-    put_le32(b, h->magic);
-    put_le32(b + 4, (uint32_t)h->format | (uint32_t)h->header_bytes << 16);
-    put_le32(b + 8, h->board_id);
-    for (unsigned i = 0; i < HAL_IMAGE_VERSION_BYTES; i++) {
-        b[12 + i] = h->version[i];
-    }
-    const uint32_t t[] = {h->length, h->body_crc, h->link_slot, h->link_addr, h->security_counter};
-    for (unsigned i = 0; i < 5; i++) {
-        put_le32(b + BOOT_OFF_LENGTH + (size_t)4u * i, t[i]);
-    }
-    for (unsigned i = 0; i < HAL_IMAGE_KEY_ID_BYTES; i++) {
-        b[BOOT_OFF_KEY_ID + i] = h->key_id[i];
-    }
-    return h->magic == HAL_IMAGE_MAGIC && h->format == HAL_IMAGE_FORMAT && h->header_bytes == HAL_IMAGE_HEADER_BYTES &&
-           h->board_id == board_id && h->version[HAL_IMAGE_VERSION_BYTES - 1] == 0 && h->link_slot == slot &&
-           h->link_addr == slot_addr && h->length % 4 == 0 && h->length >= BOOT_IMAGE_MIN_BYTES &&
-           h->length <= slot_size && boot_crc32(0, b, sizeof b) == h->header_crc;
+    hal_image_header h;
+    boot_header_parse(bytes, &h);
+    return h.magic == HAL_IMAGE_MAGIC && h.format == HAL_IMAGE_FORMAT && h.header_bytes == HAL_IMAGE_HEADER_BYTES &&
+           h.board_id == board_id && h.version[HAL_IMAGE_VERSION_BYTES - 1] == 0 && h.link_slot == slot &&
+           h.link_addr == slot_addr && h.length % 4 == 0 && h.length >= BOOT_IMAGE_MIN_BYTES && h.length <= slot_size &&
+           boot_crc32(0, bytes, BOOT_HEADER_CRC_BYTES) == h.header_crc;
 }
 
 void boot_image_inspect(const uint8_t *slot_mem, uint32_t slot_size, unsigned slot, uint32_t board_id,
@@ -78,7 +56,7 @@ void boot_image_inspect(const uint8_t *slot_mem, uint32_t slot_size, unsigned sl
     }
     boot_header_parse(slot_mem, &out->header);
     const hal_image_header *h = &out->header;
-    if (!boot_header_ok(h, board_id, slot, slot_addr, slot_size)) {
+    if (!boot_header_ok(slot_mem, board_id, slot, slot_addr, slot_size)) {
         return;
     }
     uint32_t commit = le_get32(slot_mem + HAL_IMAGE_OFF_COMMIT);

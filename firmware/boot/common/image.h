@@ -40,10 +40,11 @@ uint32_t boot_crc32(uint32_t crc, const void *data, uint32_t len);
 /* Header bytes 0..59 (little-endian, any alignment) into *h. */
 void boot_header_parse(const uint8_t bytes[HAL_IMAGE_FIELD_BYTES], hal_image_header *h);
 
-/* Whether header h (as parsed) is right for this board, slot, its address
- * and size: every field but body_crc (so it can be checked on the first
- * block of an update, before the body exists). */
-bool boot_header_ok(const hal_image_header *h, uint32_t board_id, unsigned slot, uint32_t slot_addr,
+/* Whether header bytes 0..59 (little-endian, any alignment) are right for
+ * this board, slot, its address and size: every field but body_crc, the
+ * key and the counter (so it can be checked on the first block of an
+ * update, before the body exists), header_crc over the bytes themselves. */
+bool boot_header_ok(const uint8_t bytes[HAL_IMAGE_FIELD_BYTES], uint32_t board_id, unsigned slot, uint32_t slot_addr,
                     uint32_t slot_size);
 
 /* The state of slot (0/1) from its bytes slot_mem[0..slot_size) (mapped

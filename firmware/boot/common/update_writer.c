@@ -105,7 +105,8 @@ fw_status upd_write(upd_writer *w, uint32_t offset, const uint8_t *data, uint32_
 typedef struct {
     const upd_writer *w;
     uint32_t crc;
-    bool failed; /* a read failed: Storage, not the image's fault */
+    bool read_body; /* the check read the body (and so crc is its CRC) */
+    bool failed;    /* a read failed: Storage, not the image's fault */
 } readback;
 
 static int rb_read(void *ctx, uint32_t off, void *buf, uint32_t len)
@@ -118,6 +119,7 @@ static int rb_read(void *ctx, uint32_t off, void *buf, uint32_t len)
     }
     if (off >= HAL_IMAGE_HEADER_BYTES) {
         rb->crc = crc32_update(rb->crc, buf, len); /* the body, in order */
+        rb->read_body = true;
     }
     return 0;
 }
@@ -140,22 +142,15 @@ static fw_status verify(const upd_writer *w)
     if (rb.failed) {
         return FW_STORAGE;
     }
-    if (!signed_ok) {
-        /* a corrupted body is BadData (its CRC says so), not Signature;
-         * the check above stopped at once on a signature refused by its
-         * form: the CRC then needs its own pass */
-        uint32_t crc = 0;
-        uint8_t buf[64];
-        for (uint32_t at = HAL_IMAGE_HEADER_BYTES; at < w->length; at += sizeof buf) { /* bounded: the slot */
-            uint32_t n = w->length - at < sizeof buf ? w->length - at : (uint32_t)sizeof buf;
-            if (f->read(f->ctx, (unsigned)w->slot, at, buf, n) != 0) {
-                return FW_STORAGE;
-            }
-            crc = crc32_update(crc, buf, n);
-        }
-        return crc == le_get32(hdr + OFF_BODY_CRC) ? FW_SIGNATURE : FW_BAD_DATA;
+    /* a corrupted body is BadData (its CRC says so), not Signature; a
+     * signature refused by its form (the body not read) is Signature */
+    if (!signed_ok && !rb.read_body) {
+        return FW_SIGNATURE;
     }
-    return rb.crc == le_get32(hdr + OFF_BODY_CRC) ? FW_OK : FW_BAD_DATA;
+    if (rb.crc != le_get32(hdr + OFF_BODY_CRC)) {
+        return FW_BAD_DATA;
+    }
+    return signed_ok ? FW_OK : FW_SIGNATURE;
 }
 
 static int program_word(const upd_writer *w, uint32_t offset, uint32_t value)

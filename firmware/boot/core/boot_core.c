@@ -122,9 +122,7 @@ static int header_ok(void *ctx, unsigned slot, const uint8_t bytes[HAL_IMAGE_FIE
     if (slot >= HAL_IMAGE_SLOTS) {
         return 0;
     }
-    hal_image_header h;
-    boot_header_parse(bytes, &h);
-    return boot_header_ok(&h, b->board_id, slot, b->slot_addr[slot], b->slot_size[slot]);
+    return boot_header_ok(bytes, b->board_id, slot, b->slot_addr[slot], b->slot_size[slot]);
 }
 
 static fw_status sink_begin(uint32_t len, uint32_t crc)
