@@ -4,8 +4,9 @@
 #                  include and link graphs, their circles and forbidden
 #                  edges), cppcheck, clang-tidy, gcc -fanalyzer (host and
 #                  both ARM boards), the worst-case stack depth per board
-#                  image against its budget, Frama-C EVA on the tick path,
-#                  every C file formatted as .clang-format says; prints
+#                  image and per bootloader against its budget, Frama-C EVA
+#                  on the tick path, every C file formatted as
+#                  .clang-format says; prints
 #                  per tool the files, findings, baselined and new ones, and
 #                  fails on any finding not in tests/analysis/baseline.txt
 #                  (EVA: tests/analysis/eva-alarms.txt).
@@ -43,7 +44,19 @@ $$(AN)/$$($(1))/obj/%.o: %.c $$($(1)_GEN)
 endef
 $(foreach b,$(STM32F4_BOARDS),$(eval $(call an_board,$(b))))
 
-AN_OBJS := $(AN_HOST_FW_OBJ) $(foreach b,$(STM32F4_BOARDS),$(AN_$(b)_OBJ))
+# ---- the bootloaders: their sources with the bootloader's flags, without
+# LTO, for the stack gate's call graphs (the signature check's 2 KiB in
+# the bootloader's 4 KiB stack) ----
+define an_boot
+AN_$(1)_BOOT_OBJ := $$($(1)_BOOT_SRC:%.c=$$(AN)/$$($(1))/boot-obj/%.o)
+$$(AN)/$$($(1))/boot-obj/%.o: %.c $$($(1)_OUT)/key/boot_key_gen.h
+	@mkdir -p $$(@D)
+	$$(ARM_CC) $$(call AN_NOWERROR,$$(filter-out -flto,$$(BOOT_CFLAGS))) -fcallgraph-info=su \
+	  $$(filter-out -fno-lto,$$(call stm32f4_nolto,$$<)) $$($(1)_BOOT_CPPFLAGS) -c $$< -o $$@
+endef
+$(foreach b,$(STM32F4_BOARDS),$(eval $(call an_boot,$(b))))
+
+AN_OBJS := $(AN_HOST_FW_OBJ) $(foreach b,$(STM32F4_BOARDS),$(AN_$(b)_OBJ) $(AN_$(b)_BOOT_OBJ))
 
 # What analyze.py analyses and with which flags: from the fragments that
 # build them, so the lists can not drift from the real builds.
@@ -73,6 +86,10 @@ export AN_QNP2_OBJS := $(AN_QNP2_OBJ)
 export AN_HOST_FW_OBJS := $(AN_HOST_FW_OBJ)
 export AN_F405_LD := $(firstword $(F405_LDSCRIPTS))
 export AN_QNP2_LD := $(firstword $(QNP2_LDSCRIPTS))
+export AN_F405_BOOT_OBJS := $(AN_F405_BOOT_OBJ)
+export AN_QNP2_BOOT_OBJS := $(AN_QNP2_BOOT_OBJ)
+export AN_F405_BOOT_LD := $(firstword $(F405_BOOT_LDSCRIPTS))
+export AN_QNP2_BOOT_LD := $(firstword $(QNP2_BOOT_LDSCRIPTS))
 
 # the link graph's objects: the firmware as the host builds it (the
 # bootloader's core too), whose symbols (nm) say who calls whom

@@ -15,7 +15,8 @@ in AN_* environment variables (from the fragments that build them).
                options below)
   fanalyzer    the diagnostics of the -fanalyzer builds (host firmware, both
                ARM board images), read from each object's .log
-  stack        tests/analysis/stack.py per board image (its own gate)
+  stack        tests/analysis/stack.py per board image and per bootloader
+               (its own gate)
   eva          Frama-C EVA on the tick path (tests/analysis/eva/), every
                alarm listed in tests/analysis/eva-alarms.txt
   misra        cppcheck's MISRA addon on firmware/: counts, information only
@@ -432,12 +433,16 @@ def main(argv):
         t = time.time()
         nf = 0
         for board, ld, objs in (("stm32f405-feeder", os.environ.get("AN_F405_LD"), env_list("AN_F405_OBJS")),
-                                ("qemu-netduinoplus2", os.environ.get("AN_QNP2_LD"), env_list("AN_QNP2_OBJS"))):
+                                ("qemu-netduinoplus2", os.environ.get("AN_QNP2_LD"), env_list("AN_QNP2_OBJS")),
+                                ("stm32f405-feeder-boot", os.environ.get("AN_F405_BOOT_LD"),
+                                 env_list("AN_F405_BOOT_OBJS")),
+                                ("qemu-netduinoplus2-boot", os.environ.get("AN_QNP2_BOOT_LD"),
+                                 env_list("AN_QNP2_BOOT_OBJS"))):
             r = run([sys.executable, os.path.join(HERE, "stack.py"), board, ld] + objs)
             print(r.stdout + r.stderr, end="")
             nf += len(re.findall(r"FINDING", r.stdout)) + (r.returncode != 0 and "FINDING" not in r.stdout)
             failed |= r.returncode != 0
-        summary.append(("stack", 2, nf, 0, nf, time.time() - t))
+        summary.append(("stack", 4, nf, 0, nf, time.time() - t))
     if want("eva") and not files:
         t = time.time()
         fs = dedupe(eva())

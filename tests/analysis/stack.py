@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""stack.py - worst-case stack depth of a board image, from GCC's call
+"""stack.py - worst-case stack depth of a board image or a bootloader
+(BOARD-boot: the signature check's 2 KiB in its 4 KiB stack), from GCC's call
 graphs (-fcallgraph-info=su: one .ci per object, each function's own frame
 in its node) of a build without LTO.
 
@@ -78,6 +79,40 @@ INDIRECT = {
     "io_poll": [],
 }
 
+# The bootloaders' indirect calls (BOOT boards below: these replace
+# INDIRECT, whose sinks are the application's): the one transfer sink,
+# boot_core.c's image sink (registered by boot_init); the update writer's
+# flash, boot_main.c's slot functions and boot_core.c's header_ok (set by
+# sink_begin); the signature check's reader as above.
+BOOT_SINK = ["firmware/boot/core/boot_core.c:sink_begin", "firmware/boot/core/boot_core.c:sink_write",
+             "firmware/boot/core/boot_core.c:sink_commit", "firmware/boot/core/boot_core.c:sink_abort"]
+BOOT_INDIRECT = {
+    # no may-write predicate registered (transfer_set_may_write): none called
+    "firmware/proto/transfer.c:drive_idle": [],
+    **{fn: BOOT_SINK for fn in ("transfer_begin", "transfer_data", "transfer_end", "transfer_abort", "transfer_poll",
+                                "transfer_reset", "firmware/proto/transfer.c:finish",
+                                "firmware/proto/transfer.c:flush")},
+    **{fn: ["firmware/boot/common/update_writer.c:rb_read", "firmware/boot/common/image_sig.c:read_mem"]
+       for fn in ("image_signature_ok", "firmware/boot/common/image_sig.c:feed")},
+}
+
+
+def boot_indirect(main_c):
+    """The bootloader's table for the board whose boot_main.c is main_c:
+    its slot functions behind upd_flash (and boot_core.c's program_word,
+    which programs the state words through them) and the boot_board hooks
+    boot_main fills in (boot_early, boot_main, boot_prepare_run call them)."""
+    slots = [main_c + ":f_erase", main_c + ":f_program", main_c + ":f_read",
+             "firmware/boot/core/boot_core.c:header_ok"]
+    return {
+        **{fn: slots for fn in ("upd_write", "upd_commit", "firmware/boot/common/update_writer.c:first_block",
+                                "firmware/boot/common/update_writer.c:verify",
+                                "firmware/boot/common/update_writer.c:rb_read",
+                                "firmware/boot/common/update_writer.c:program_word",
+                                "firmware/boot/core/boot_core.c:program_word")},
+    }
+
+
 # libgcc's integer helpers (division, 64-bit shifts): leaf functions with
 # small frames; taken at this many bytes each.
 LIBGCC = {"__aeabi_uldivmod": 32, "__aeabi_ldivmod": 32, "__udivmoddi4": 48, "__aeabi_llsl": 0,
@@ -103,6 +138,40 @@ BOARDS = {
                      for fn in ("firmware/boot/common/sec_counter.c:scan", "sec_counter_raise")},
         "irqs": {"TIM2_IRQHandler": "QEMU_PRIO_TICK", "SysTick_Handler": "QEMU_PRIO_TICK",
                  "USART1_IRQHandler": "QEMU_PRIO_USART"},
+    },
+    # the bootloaders (tests/analysis/analysis.mk's an_boot objects): the
+    # same interrupts but the tick's, their own indirect calls
+    "stm32f405-feeder-boot": {
+        "header": "boards/stm32f405-feeder/board_config.h",
+        "boot": True,
+        "indirect": {
+            **boot_indirect("boards/stm32f405-feeder/boot/boot_main.c"),
+            **{fn: ["boards/stm32f4/counter_flash.c:c_read", "boards/stm32f4/counter_flash.c:c_program"]
+               for fn in ("firmware/boot/common/sec_counter.c:scan", "sec_counter_raise")},
+            # boot_board's hooks (boot_main.c: kick, watchdog_start, reset,
+            # start; no idle, no quiesce)
+            **{fn: ["hal_watchdog_kick", "boards/stm32f405-feeder/boot/boot_main.c:watchdog_for_image",
+                    "boards/stm32f405-feeder/boot/boot_main.c:reset", "boot_cm4_start"]
+               for fn in ("boot_early", "boot_main", "boot_prepare_run")},
+        },
+        "irqs": {"CAN1_TX_IRQHandler": "FEEDER_PRIO_CAN", "CAN1_RX0_IRQHandler": "FEEDER_PRIO_CAN",
+                 "CAN1_SCE_IRQHandler": "FEEDER_PRIO_CAN"},
+    },
+    "qemu-netduinoplus2-boot": {
+        "header": "boards/qemu-netduinoplus2/qemu_board.h",
+        "boot": True,
+        "indirect": {
+            **boot_indirect("boards/qemu-netduinoplus2/boot/boot_main.c"),
+            **{fn: ["boards/qemu-netduinoplus2/counter_ram.c:c_read",
+                    "boards/qemu-netduinoplus2/counter_ram.c:c_program"]
+               for fn in ("firmware/boot/common/sec_counter.c:scan", "sec_counter_raise")},
+            **{fn: ["boards/qemu-netduinoplus2/boot/boot_main.c:" + h
+                    for h in ("no_watchdog", "watchdog_for_image", "idle", "quiesce", "reset")] + ["boot_cm4_start"]
+               for fn in ("boot_early", "boot_main", "boot_prepare_run")},
+        },
+        # SysTick keeps its reset priority (0, the most urgent): the window's
+        # wake-up, an empty handler
+        "irqs": {"SysTick_Handler": "QEMU_PRIO_TICK", "USART1_IRQHandler": "QEMU_PRIO_USART"},
     },
 }
 FAULT_ROOTS = ["stm32f4_fault_handler"]   # entered from the naked *_Handler stubs
@@ -187,7 +256,7 @@ def main(argv):
     for irq, macro in cfg["irqs"].items():
         pm = re.search(r"#define\s+%s\s+(\d+)u?" % macro, hdr)
         prio[irq] = int(pm.group(1))
-    frames, kinds, edges = load(objs, {**INDIRECT, **cfg.get("indirect", {})})
+    frames, kinds, edges = load(objs, {**(BOOT_INDIRECT if cfg.get("boot") else INDIRECT), **cfg.get("indirect", {})})
     problems = []
     main_d, main_p = worst("Reset_Handler", frames, kinds, edges, problems)
     print("stack %s: STACK_SIZE %d B, budget %d B (minus %d B guard, 1/%d margin)"
