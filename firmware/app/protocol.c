@@ -168,6 +168,11 @@ static fw_status do_config(uint8_t action)
 /* ---- the identification sweep (sweep.h) ---- */
 static fw_status do_sweep_start(const proto_sweep_start *q)
 {
+    /* as Enable's start: a transfer writes flash with the outputs off, and
+     * a reset on its way would cut the sweep short */
+    if (transfer_receiving() || update_reset_pending()) {
+        return FW_WRONG_STATE;
+    }
     sweep_request r = {.f0_cHz = q->f0_cHz,
                        .f1_cHz = q->f1_cHz,
                        .step_cHz = q->step_cHz,
@@ -176,14 +181,17 @@ static fw_status do_sweep_start(const proto_sweep_start *q)
     return sweep_start(&r);
 }
 
-/* BootCommand (update.h): point to point, as the transfer; the ack goes out
- * before the reset update_poll makes later. */
+/* BootCommand (update.h): to this node, or broadcast in the all-nodes form
+ * only (proto_boot_action: a plain broadcast, or the all-nodes form to one
+ * node, is BadValue); the ack goes out before the reset update_poll makes
+ * later. */
 static fw_status do_boot_command(const proto_msg *m)
 {
-    if (m->node == PROTO_NODE_BROADCAST) {
+    int a = proto_boot_action(m->u.action, m->node == PROTO_NODE_BROADCAST);
+    if (a < 0) {
         return FW_BAD_VALUE;
     }
-    fw_status r = update_boot_command(m->u.action);
+    fw_status r = update_boot_command((uint8_t)a);
     if (r == FW_OK) {
         answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
     }
@@ -291,9 +299,10 @@ void protocol_handle(const hal_can_frame *f)
     }
     if (r == FW_OK) {
         P.st.accepted++;
-        if (node == P.node) {
-            update_heard_bus(); /* the self-confirmation's "heard the bus" */
-        }
+        /* the self-confirmation's "heard the bus": a command carried out,
+         * addressed to this node or broadcast (a host that only broadcasts
+         * confirms its nodes too) */
+        update_heard_bus();
         return;
     }
     P.st.rejected++;

@@ -9,6 +9,7 @@
 #include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/app/update.h"
+#include "firmware/boot/common/image_sig.h"
 #include "firmware/proto/link.h"
 #include "firmware/proto/transfer.h"
 #include "firmware/store/coeff_store.h"
@@ -228,6 +229,25 @@ fw_status reports_info(uint8_t page)
         g->p.set.stored_state = (uint8_t)coeff_store_state();
         g->p.set.set_id = a.set_id;
         break;
+    case PROTO_INFO_KEY:
+    case PROTO_INFO_SECURITY: {
+        /* the board's key (its bootloader's key block), not this build's */
+        const uint8_t *pub = hal_image_boot_key();
+        uint8_t id[HAL_IMAGE_KEY_ID_BYTES] = {0};
+        if (pub) {
+            image_key_id(pub, id);
+        }
+        if (page == PROTO_INFO_KEY) {
+            for (unsigned i = 0; i < PROTO_INFO_KEY_BYTES; i++) {
+                g->p.key.id[i] = id[i];
+            }
+        } else {
+            g->p.security.id_last = id[PROTO_INFO_KEY_BYTES];
+            g->p.security.min_counter = hal_image_min_counter();
+            g->p.security.flags = pub ? PROTO_SEC_KEY : 0u;
+        }
+        break;
+    }
     default: /* PROTO_INFO_SET_CRC */
         g->p.set_crc.resonance_cHz = a.resonance_cHz > 0xFFFFFFu ? 0xFFFFFFu : a.resonance_cHz;
         g->p.set_crc.crc = a.crc;

@@ -86,8 +86,8 @@ fw_status update_boot_command(uint8_t action);
 /* BACKGROUND: a BootCommand's reset is on its way (Enable refused). */
 bool update_reset_pending(void);
 
-/* BACKGROUND: a command addressed to this node was carried out (the
- * confirmation's "heard the bus"). */
+/* BACKGROUND: a command addressed to this node or broadcast was carried
+ * out (the confirmation's "heard the bus"). */
 void update_heard_bus(void);
 
 /* BACKGROUND. The slot this image would update (0/1), or -1 (none writable). */

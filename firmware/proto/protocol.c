@@ -343,9 +343,16 @@ fw_status proto_dec_setpoint(const uint8_t *d, proto_setpoint *p)
     return FW_OK;
 }
 
+/* bits 4-7: 0 (to one node) or the all-nodes form; the rest reserved */
+static bool boot_form_ok(uint8_t byte)
+{
+    unsigned form = byte & ~(unsigned)PROTO_BOOT_ACTION_MASK;
+    return form == 0u || form == PROTO_BOOT_ALL_NODES;
+}
+
 int proto_enc_boot_command(const uint8_t *action, uint8_t *d)
 {
-    if (*action & 0xF0u) {
+    if (!boot_form_ok(*action)) {
         return -1;
     }
     d[0] = *action;
@@ -354,7 +361,7 @@ int proto_enc_boot_command(const uint8_t *action, uint8_t *d)
 
 fw_status proto_dec_boot_command(const uint8_t *d, uint8_t *action)
 {
-    if (d[0] & 0xF0u) { /* the Action's 4 bits only: the rest is reserved */
+    if (!boot_form_ok(d[0])) {
         return FW_BAD_VALUE;
     }
     *action = d[0];
@@ -551,6 +558,19 @@ int proto_enc_info(const proto_info *g, uint8_t *d)
         le_put24(d + 1, g->p.set_crc.resonance_cHz);
         le_put32(d + 4, g->p.set_crc.crc);
         return 0;
+    case PROTO_INFO_KEY:
+        for (unsigned i = 0; i < PROTO_INFO_KEY_BYTES; i++) {
+            d[1 + i] = g->p.key.id[i];
+        }
+        return 0;
+    case PROTO_INFO_SECURITY:
+        if (g->p.security.flags & ~PROTO_SEC_FLAG_MASK) {
+            return -1;
+        }
+        d[1] = g->p.security.id_last;
+        le_put32(d + 2, g->p.security.min_counter);
+        d[6] = g->p.security.flags;
+        return 0;
     default:
         return -1;
     }
@@ -593,6 +613,16 @@ fw_status proto_dec_info(const uint8_t *d, proto_info *g)
         g->p.set_crc.resonance_cHz = le_get24(d + 1);
         g->p.set_crc.crc = le_get32(d + 4);
         return FW_OK;
+    case PROTO_INFO_KEY:
+        for (unsigned i = 0; i < PROTO_INFO_KEY_BYTES; i++) {
+            g->p.key.id[i] = d[1 + i];
+        }
+        return FW_OK;
+    case PROTO_INFO_SECURITY:
+        g->p.security.id_last = d[1];
+        g->p.security.min_counter = le_get32(d + 2);
+        g->p.security.flags = d[6];
+        return ((d[6] & ~PROTO_SEC_FLAG_MASK) || d[7]) ? FW_BAD_VALUE : FW_OK;
     default:
         return FW_BAD_VALUE;
     }

@@ -34,8 +34,9 @@
  *                                         4-7 zero)
  *   0x0E  BootCommand        ->    1   0: Action (bits 0-3: 1 reset, 2 stay in the
  *                                         bootloader, 3 rollback, 4 boot (the
- *                                         bootloader's); bits 4-7 zero)
- *                                         (update.h)
+ *                                         bootloader's); bits 4-7: 0, or 0xA
+ *                                         the all-nodes form (node 0 only:
+ *                                         proto_boot_action)) (update.h)
  *   0x10  Heartbeat          <-    5   0: State u8 (sup_state; 5: the bootloader),
  *                                         1: Faults u16, 3: LastReject u8, 4: Counter u8
  *   0x11  CommandReject      <-    2   0: Command u8 (the cmd), 1: Reason u8
@@ -117,7 +118,9 @@ enum {
     PROTO_INFO_SLOT_A_VER_B = 10, /* chars 7..13 */
     PROTO_INFO_SLOT_B_VER_A = 11, /* slot B's */
     PROTO_INFO_SLOT_B_VER_B = 12,
-    PROTO_INFO_PAGES = 13,
+    PROTO_INFO_KEY = 13,      /* the board's signing key: its id's bytes 0..6 */
+    PROTO_INFO_SECURITY = 14, /* the id's byte 7, the minimum security counter, the key's flags */
+    PROTO_INFO_PAGES = 15,
     PROTO_INFO_PAGE_MASK = 0x0F, /* bits 4-7 of the page byte are reserved (zero) */
     PROTO_INFO_TEXT = 7,         /* characters per text page (NUL-padded, not terminated) */
 };
@@ -131,6 +134,13 @@ enum { PROTO_HB_STATE_BOOTLOADER = 5 };
 #define PROTO_SLOT_WRITABLE   0x10u /* the board can write it */
 #define PROTO_SLOT_TARGET     0x20u /* an update goes there */
 #define PROTO_SLOT_FLAG_MASK  0x3Fu
+
+/* DeviceInfo KEY and SECURITY pages: the key id (hal_image.h: the first 8
+ * bytes of SHA-512 of the Ed25519 public key the board's bootloader
+ * verifies with) split 7 + 1, and SecFlags */
+enum { PROTO_INFO_KEY_BYTES = 7 };
+#define PROTO_SEC_KEY       0x01u /* the board has a key (none: every update is refused, Signature) */
+#define PROTO_SEC_FLAG_MASK 0x01u
 
 /* DeviceInfo SET page, SetFlags bits */
 #define PROTO_SET_STORED        0x01u /* a stored set runs (else the built-in) */
@@ -163,6 +173,14 @@ typedef struct {
             uint32_t resonance_cHz; /* the active set's first resonance, 0.01 Hz (24 bits) */
             uint32_t crc;           /* the active set's payload CRC-32 */
         } set_crc;
+        struct {
+            uint8_t id[PROTO_INFO_KEY_BYTES]; /* the key id's bytes 0..6 (all zero without a key) */
+        } key;
+        struct {
+            uint8_t id_last;      /* the key id's byte 7 */
+            uint32_t min_counter; /* the minimum security counter an image must carry */
+            uint8_t flags;        /* PROTO_SEC_* */
+        } security;
     } p;
 } proto_info;
 
@@ -193,6 +211,12 @@ enum {
     PROTO_BOOT_STAY = 2,     /* reset into the bootloader and stay there */
     PROTO_BOOT_ROLLBACK = 3, /* reject the running image: the other CONFIRMED one runs */
     PROTO_BOOT_BOOT = 4,     /* bootloader only: run the image now */
+    PROTO_BOOT_ACTION_MASK = 0x0F,
+    /* bits 4-7 of the all-nodes form: Reset, Stay, Rollback and Boot reach
+     * every node only when broadcast in this form, never by a plain
+     * broadcast (a host that broadcasts to operate the feeders can not
+     * reset them all by mistake) */
+    PROTO_BOOT_ALL_NODES = 0xA0,
 };
 /* ConfigCommand.Action */
 enum {
@@ -436,6 +460,16 @@ const char *proto_cmd_name(unsigned cmd);
 #include "firmware/proto/messages.def"
 #undef PROTO_MSG
 
+/* BootCommand's addressing rule, the application's and the bootloader's:
+ * the Action of byte (a decoded BootCommand's action), or -1 (BadValue)
+ * for a broadcast in the plain form or the all-nodes form addressed to one
+ * node. Pure. */
+static inline int proto_boot_action(uint8_t byte, bool broadcast)
+{
+    bool all = (byte & ~(unsigned)PROTO_BOOT_ACTION_MASK) == PROTO_BOOT_ALL_NODES;
+    return all == broadcast ? (int)(byte & PROTO_BOOT_ACTION_MASK) : -1;
+}
+
 /* A standard data frame of cmd's message (proto_dlc(cmd) bytes of d) for
  * node: the identifier, the length, the data. cmd must be assigned. */
 void proto_frame(hal_can_frame *f, unsigned node, unsigned cmd, const uint8_t *d);
@@ -455,8 +489,9 @@ int proto_encode(const proto_msg *m, hal_can_frame *f);
  *                            that does not exist, a TransferControl Op other
  *                            than 1..4 (or a Target with one other than
  *                            Begin), a TransferAck State above 3, StatusExt
- *                            Mode > 2, BootCommand bits 4-7, DeviceInfo
- *                            SLOT flags bits 6-7
+ *                            Mode > 2, BootCommand bits 4-7 other than
+ *                            0 or 0xA, DeviceInfo SLOT flags bits 6-7,
+ *                            SECURITY flags bits 1-7 or byte 7
  * (A DiagRequest for a page that does not exist decodes: the handler
  * answers it with OutOfRange.)
  * Ranges (voltage, frequency, parameters) are the handler's business. */

@@ -23,7 +23,9 @@
 
 #include "firmware/base/bytes.h"
 #include "firmware/boot/common/boot_shared.h"
+#include "firmware/boot/common/image_sig.h"
 #include "firmware/boot/core/boot_core.h"
+#include "firmware/proto/protocol.h"
 #include "hal/hal_time.h"
 #include "tests/boot/image_build.h"
 
@@ -46,9 +48,13 @@ uint32_t hal_time_us(void)
     return now;
 }
 
+static hal_can_frame last_tx; /* the bootloader's last frame */
+static int tx_count;
+
 bool hal_can_send(const hal_can_frame *f)
 {
-    (void)f;
+    last_tx = *f;
+    tx_count++;
     return true;
 }
 
@@ -327,12 +333,61 @@ static void test_counter_raised_at_boot(void **st)
     assert_int_equal(boot_once(), 1);
 }
 
+/* One frame to the bootloader; the answer it sent (exactly one). */
+static proto_msg ask(unsigned node, unsigned cmd, uint8_t byte0)
+{
+    hal_can_frame f = {.id = proto_id(node, cmd), .len = 1, .data = {byte0}};
+    tx_count = 0;
+    boot_frame(&C, &f, hal_time_us());
+    assert_int_equal(tx_count, 1);
+    proto_msg m;
+    assert_int_equal(proto_decode(&last_tx, &m), FW_OK);
+    return m;
+}
+
+/* BootCommand broadcast: refused in the plain form (before, the
+ * bootloader carried out a broadcast Reset, Stay or Boot: this failed),
+ * carried out in the all-nodes form; the all-nodes form to one node
+ * refused. DeviceInfo's key pages: the key block's id, the minimum. */
+static void test_broadcast_and_key_pages(void **st)
+{
+    (void)st;
+    fresh();
+    board(false);
+    put_image(0, 1, 2, TB_KEY_A, true);
+    boot_init(&C, &B, 1, hal_time_us());
+    for (uint8_t a = PROTO_BOOT_RESET; a <= PROTO_BOOT_BOOT; a++) {
+        proto_msg m = ask(PROTO_NODE_BROADCAST, PROTO_BOOT_COMMAND, a);
+        assert_int_equal(m.cmd, PROTO_COMMAND_REJECT);
+        assert_int_equal(m.u.answer.reason, FW_BAD_VALUE);
+        m = ask(1, PROTO_BOOT_COMMAND, (uint8_t)(PROTO_BOOT_ALL_NODES | a));
+        assert_int_equal(m.cmd, PROTO_COMMAND_REJECT);
+        assert_int_equal(m.u.answer.reason, FW_BAD_VALUE);
+    }
+    assert_false(C.staying);
+    proto_msg m = ask(PROTO_NODE_BROADCAST, PROTO_BOOT_COMMAND, PROTO_BOOT_ALL_NODES | PROTO_BOOT_STAY);
+    assert_int_equal(m.cmd, PROTO_COMMAND_ACK);
+    assert_true(C.staying);
+    /* the key and the counter, as the application reports them */
+    (void)boot_poll(&C, hal_time_us()); /* the decision: the minimum raised to A's 2 */
+    uint8_t id[HAL_IMAGE_KEY_ID_BYTES];
+    image_key_id(B.pub, id);
+    proto_msg k = ask(1, PROTO_INFO_REQUEST, PROTO_INFO_KEY);
+    assert_int_equal(k.cmd, PROTO_DEVICE_INFO);
+    assert_memory_equal(k.u.info.p.key.id, id, PROTO_INFO_KEY_BYTES);
+    proto_msg s = ask(1, PROTO_INFO_REQUEST, PROTO_INFO_SECURITY);
+    assert_int_equal(s.u.info.p.security.id_last, id[PROTO_INFO_KEY_BYTES]);
+    assert_int_equal(s.u.info.p.security.min_counter, C.min_counter);
+    assert_int_equal(s.u.info.p.security.flags, PROTO_SEC_KEY);
+    proto_msg z = ask(1, PROTO_INFO_REQUEST, 0);
+    assert_int_equal(z.u.info.p.identity.pages, PROTO_INFO_PAGES);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_unsigned_pending_refused),
-        cmocka_unit_test(test_nothing_signed_stays),
-        cmocka_unit_test(test_watchdog_before_start),
+        cmocka_unit_test(test_broadcast_and_key_pages), cmocka_unit_test(test_unsigned_pending_refused),
+        cmocka_unit_test(test_nothing_signed_stays),    cmocka_unit_test(test_watchdog_before_start),
         cmocka_unit_test(test_counter_raised_at_boot),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

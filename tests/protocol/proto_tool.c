@@ -24,7 +24,8 @@
 #include "firmware/proto/protocol.h"
 #include "host-sim/feederctl/names.h"
 
-typedef enum { U8, U16, S16, I32, U32, BIT, S8, B48, L3 } ftype; /* B48: 6 bytes, little-endian; L3: bits 0-2 */
+/* B48: 6 bytes, little-endian; L3: bits 0-2; NIB: the 4 bits from bit */
+typedef enum { U8, U16, S16, I32, U32, BIT, S8, B48, L3, NIB } ftype;
 
 enum { MAX_FIELDS = 96, ANY_PAGE = -1 };
 
@@ -170,8 +171,22 @@ static const layout LAYOUTS[] = {
       SLOT_FIELDS("A", PROTO_INFO_SLOT_A),
       SLOT_FIELDS("B", PROTO_INFO_SLOT_B),
       TEXT14("SlotAVerChar", PROTO_INFO_SLOT_A_VER_A, PROTO_INFO_SLOT_A_VER_B),
-      TEXT14("SlotBVerChar", PROTO_INFO_SLOT_B_VER_A, PROTO_INFO_SLOT_B_VER_B)}},
-    {PROTO_BOOT_COMMAND, {F("Action", action, U8)}}, /* bits 0-3 (the codec refuses 4-7) */
+      TEXT14("SlotBVerChar", PROTO_INFO_SLOT_B_VER_A, PROTO_INFO_SLOT_B_VER_B),
+      /* the board's key and its minimum security counter */
+      IN("KeyId0", key.id[0], U8, PROTO_INFO_KEY),
+      IN("KeyId1", key.id[1], U8, PROTO_INFO_KEY),
+      IN("KeyId2", key.id[2], U8, PROTO_INFO_KEY),
+      IN("KeyId3", key.id[3], U8, PROTO_INFO_KEY),
+      IN("KeyId4", key.id[4], U8, PROTO_INFO_KEY),
+      IN("KeyId5", key.id[5], U8, PROTO_INFO_KEY),
+      IN("KeyId6", key.id[6], U8, PROTO_INFO_KEY),
+      IN("KeyId7", security.id_last, U8, PROTO_INFO_SECURITY),
+      IN("SecurityCounter", security.min_counter, U32, PROTO_INFO_SECURITY),
+      {"KeyPresent", offsetof(proto_msg, u.info.p.security.flags), BIT, PROTO_INFO_SECURITY, 0}}},
+    /* the Action (bits 0-3) and its Form (bits 4-7: 0, or 0xA all nodes) */
+    {PROTO_BOOT_COMMAND,
+     {{"Action", offsetof(proto_msg, u.action), NIB, ANY_PAGE, 0},
+      {"Form", offsetof(proto_msg, u.action), NIB, ANY_PAGE, 4}}},
 };
 #define NLAYOUTS (sizeof LAYOUTS / sizeof LAYOUTS[0])
 
@@ -213,6 +228,8 @@ static long long get_field(const proto_msg *m, const field *f)
         return (*(const uint8_t *)p >> f->bit) & 1u;
     case L3:
         return *(const uint8_t *)p & 7u;
+    case NIB:
+        return (*(const uint8_t *)p >> f->bit) & 15u;
     case B48: {
         long long v = 0;
         for (int i = 5; i >= 0; i--) {
@@ -273,6 +290,12 @@ static int set_field(proto_msg *m, const field *f, long long v)
             return -1;
         }
         *(uint8_t *)p = (uint8_t)((*(uint8_t *)p & ~7u) | (unsigned)v);
+        return 0;
+    case NIB:
+        if (v < 0 || v > 15) {
+            return -1;
+        }
+        *(uint8_t *)p = (uint8_t)((*(uint8_t *)p & ~(15u << f->bit)) | (unsigned)v << f->bit);
         return 0;
     case BIT:
         if (v < 0 || v > 1) {

@@ -18,12 +18,14 @@ warning or error it logs. Then, through build/host/tests/protocol/proto-tool
   - every other length is refused by the firmware (BadLength);
   - SetSpeed, SetAmplitude, StatusExt (scales, the Mode table,
     StatusExt's reserved bits and Mode 3 refused: BadValue);
-  - DeviceInfo (multiplexed the same way, pages 0..12) and InfoRequest; the
+  - DeviceInfo (multiplexed the same way, pages 0..14) and InfoRequest; the
     InfoPage, StoredState and ConfigCommand Action tables;
-  - BootCommand (its Action table, bits 4-7 refused), DeviceInfo's
+  - BootCommand (its Action and Form tables, a Form other than 0 and 10
+    refused), DeviceInfo's
     BoardId, Mode and slot pages (the slot State table as hal_image_state,
     a state 6/7 and flag bits 6-7 refused), Heartbeat State 5 Bootloader,
-    the reasons NoImage and SlotReadOnly;
+    the reasons NoImage, SlotReadOnly, NotConfirmed, Signature and
+    SecurityCounter; the key and security pages (13, 14);
 
 Run from anywhere with Debian's python (the #! line). Exits 0 if all pass.
 """
@@ -39,6 +41,8 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 DBC = os.path.join(ROOT, "firmware", "proto", "feeder.dbc")
 TOOL = os.path.join(ROOT, "build", "host", "tests", "protocol", "proto-tool")
 SAMPLES = 300
+# signals that take only their value table's values
+TABLE_ONLY = {"Form"}
 
 try:
     import canmatrix.formats
@@ -234,10 +238,10 @@ def main():
     info = frames.get("DeviceInfo")
     if check(info is not None and info.is_multiplexed, "DeviceInfo is multiplexed"):
         pages = {v for v, _ in mux_groups(info, msgs["DeviceInfo"][2])}
-        check(pages == set(range(13)), f"DeviceInfo pages {sorted(pages)}")
+        check(pages == set(range(15)), f"DeviceInfo pages {sorted(pages)}")
         want = {0: "Identity", 1: "VersionA", 2: "VersionB", 3: "BoardA", 4: "BoardB", 5: "Set", 6: "SetCrc",
                 7: "SlotA", 8: "SlotB", 9: "SlotAVersionA", 10: "SlotAVersionB", 11: "SlotBVersionA",
-                12: "SlotBVersionB"}
+                12: "SlotBVersionB", 13: "Key", 14: "Security"}
         check(dict(info.signal_by_name("Page").values) == want, "DeviceInfo.Page table")
         check(dict(frames["InfoRequest"].signal_by_name("Page").values) == want, "InfoRequest.Page table")
         check(dict(info.signal_by_name("StoredState").values) == {0: "None", 1: "Valid", 2: "Active", 3: "Writing"},
@@ -250,20 +254,25 @@ def main():
         check(dict(info.signal_by_name("Mode").values) == {0: "Application", 1: "Bootloader"}, "DeviceInfo.Mode table")
         did = info.arbitration_id.id
         for data, what in (("0706000000000000", "slot state 6"), ("0740000000000000", "slot flag bit 6"),
-                           ("0880000000000000", "slot flag bit 7"), ("0000000000000002", "mode 2")):
+                           ("0880000000000000", "slot flag bit 7"), ("0000000000000002", "mode 2"),
+                           ("0E00000000000200", "security flag bit 1"), ("0E00000000000001", "security byte 7")):
             ans = tool.ask(f"decode {did} {data}")
             check(ans == "reject 10", f"DeviceInfo {what} ({data}): '{ans}' (want BadValue)")
-    # BootCommand, its Action table; bits 4-7 refused by the codec
+    # BootCommand, its Action and Form tables; a Form other than 0 and 0xA
+    # refused by the codec
     bc = frames.get("BootCommand")
     if check(bc is not None, "the DBC has BootCommand"):
         check(dict(bc.signal_by_name("Action").values) == {1: "Reset", 2: "Stay", 3: "Rollback", 4: "Boot"},
               "BootCommand.Action table")
+        check(dict(bc.signal_by_name("Form").values) == {0: "OneNode", 10: "AllNodes"}, "BootCommand.Form table")
         check(bc.arbitration_id.id == 32 + 0x0E, "BootCommand is cmd 0x0E")
-        for data in ("10", "80", "F1"):
+        for data in ("10", "80", "F1", "B1", "91"):
             ans = tool.ask(f"decode {bc.arbitration_id.id} {data}")
             check(ans == "reject 10", f"BootCommand {data}: '{ans}' (want BadValue)")
     check(states.get(5) == "bootloader", f"Heartbeat State 5 is the bootloader: {states}")
     check(reasons.get(13) == "no-image" and reasons.get(14) == "slot-read-only", f"reasons 13, 14: {reasons}")
+    check(reasons.get(15) == "not-confirmed" and reasons.get(16) == "signature" and
+          reasons.get(17) == "security-counter", f"reasons 15..17: {reasons}")
     check(dict(frames["ConfigCommand"].signal_by_name("Action").values) ==
           {1: "Save", 2: "ResetDefaults", 3: "UseStoredCoeffs", 4: "UseBuiltinCoeffs"}, "ConfigCommand.Action table")
     check(frames["Heartbeat"].cycle_time == 100 and frames["Status"].cycle_time == 20,
@@ -316,8 +325,11 @@ def both_ways(tool, rnd, name, f, mux, sigs):
         mux_name = next(s.name for s in active if s.is_multiplexer)
         ranges[mux_name] = (mux, mux)
     samples = [{n: lo for n, (lo, hi) in ranges.items()}, {n: hi for n, (lo, hi) in ranges.items()}]
+    # a signal whose table lists its only values (BootCommand.Form: 0 or
+    # 10) is sampled from its table
+    only = {s.name: sorted(s.values) for s in active if s.name in TABLE_ONLY}
     for _ in range(SAMPLES):
-        samples.append({n: rnd.randint(lo, hi) for n, (lo, hi) in ranges.items()})
+        samples.append({n: rnd.choice(only[n]) if n in only else rnd.randint(lo, hi) for n, (lo, hi) in ranges.items()})
     for raw in samples:
         node = rnd.randint(0, 63)
         # from physical values: canmatrix scales (phys2raw) and packs

@@ -34,6 +34,8 @@
 #include "firmware/store/config.h"
 #include "firmware/tick/control.h"
 #include "firmware/app/protocol.h"
+#include "firmware/boot/common/image_sig.h"
+#include "hal/hal_image.h"
 #include "firmware/proto/protocol.h"
 #include "host-sim/feederctl/param_names.h"
 #include "host-sim/plant/sim.h"
@@ -277,8 +279,8 @@ static proto_msg random_msg(unsigned cmd)
     case PROTO_CONFIG_COMMAND:
         m.u.action = (uint8_t)rnd();
         break;
-    case PROTO_BOOT_COMMAND: /* bits 0-3 only */
-        m.u.action = (uint8_t)(rnd() & 0x0Fu);
+    case PROTO_BOOT_COMMAND: /* bits 0-3, to one node or in the all-nodes form */
+        m.u.action = (uint8_t)((rnd() & 0x0Fu) | ((rnd() & 1u) ? PROTO_BOOT_ALL_NODES : 0u));
         break;
     case PROTO_HEARTBEAT:
         m.u.heartbeat = (proto_heartbeat){(uint8_t)rnd(), (uint16_t)rnd(), (uint8_t)rnd(), (uint8_t)rnd()};
@@ -318,6 +320,16 @@ static proto_msg random_msg(unsigned cmd)
         case PROTO_INFO_SET_CRC:
             m.u.info.p.set_crc.resonance_cHz = rnd() & 0xFFFFFFu;
             m.u.info.p.set_crc.crc = rnd() ^ rnd() << 16;
+            break;
+        case PROTO_INFO_KEY:
+            for (unsigned i = 0; i < PROTO_INFO_KEY_BYTES; i++) {
+                m.u.info.p.key.id[i] = (uint8_t)rnd();
+            }
+            break;
+        case PROTO_INFO_SECURITY:
+            m.u.info.p.security.id_last = (uint8_t)rnd();
+            m.u.info.p.security.min_counter = rnd() ^ rnd() << 16;
+            m.u.info.p.security.flags = (uint8_t)(rnd() & PROTO_SEC_FLAG_MASK);
             break;
         default: /* text */
             for (unsigned i = 0; i < PROTO_INFO_TEXT; i++) {
@@ -550,6 +562,14 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
         case PROTO_INFO_SET_CRC:
             assert_int_equal(a->u.info.p.set_crc.resonance_cHz, b->u.info.p.set_crc.resonance_cHz);
             assert_int_equal(a->u.info.p.set_crc.crc, b->u.info.p.set_crc.crc);
+            break;
+        case PROTO_INFO_KEY:
+            assert_memory_equal(a->u.info.p.key.id, b->u.info.p.key.id, PROTO_INFO_KEY_BYTES);
+            break;
+        case PROTO_INFO_SECURITY:
+            assert_int_equal(a->u.info.p.security.id_last, b->u.info.p.security.id_last);
+            assert_int_equal(a->u.info.p.security.min_counter, b->u.info.p.security.min_counter);
+            assert_int_equal(a->u.info.p.security.flags, b->u.info.p.security.flags);
             break;
         default:
             assert_memory_equal(a->u.info.p.text, b->u.info.p.text, PROTO_INFO_TEXT);
@@ -1574,7 +1594,7 @@ static void test_boot_command(void **state)
     /* identity: the board and the mode; both slots empty and writable,
      * the update goes into A (nothing to keep) */
     proto_info id = info_page(PROTO_INFO_IDENTITY);
-    assert_int_equal(id.p.identity.pages, 13);
+    assert_int_equal(id.p.identity.pages, 15);
     assert_int_equal(id.p.identity.board_id, HAL_IMAGE_BOARD_HOST_SIM);
     assert_int_equal(id.p.identity.mode, PROTO_MODE_APPLICATION);
     proto_info a = info_page(PROTO_INFO_SLOT_A), b = info_page(PROTO_INFO_SLOT_B);
@@ -1586,8 +1606,17 @@ static void test_boot_command(void **state)
     for (unsigned i = 0; i < PROTO_INFO_TEXT; i++) {
         assert_int_equal(v.p.text[i], 0);
     }
-    hal_can_frame ir = {.id = proto_id(NODE, PROTO_INFO_REQUEST), .len = 1, .data = {13}};
+    hal_can_frame ir = {.id = proto_id(NODE, PROTO_INFO_REQUEST), .len = 1, .data = {15}};
     expect_reject_frame(&ir, FW_OUT_OF_RANGE);
+    /* the board's key (host-sim's: the build's) and its minimum counter */
+    uint8_t kid[HAL_IMAGE_KEY_ID_BYTES];
+    assert_non_null(hal_image_boot_key());
+    image_key_id(hal_image_boot_key(), kid);
+    proto_info k = info_page(PROTO_INFO_KEY), sec = info_page(PROTO_INFO_SECURITY);
+    assert_memory_equal(k.p.key.id, kid, PROTO_INFO_KEY_BYTES);
+    assert_int_equal(sec.p.security.id_last, kid[PROTO_INFO_KEY_BYTES]);
+    assert_int_equal(sec.p.security.min_counter, hal_image_min_counter());
+    assert_int_equal(sec.p.security.flags, PROTO_SEC_KEY);
 
     /* Reset: acknowledged first, the reset 20 ms later (host-sim then
      * models the boot and starts the firmware again) */
@@ -1606,6 +1635,63 @@ static void test_boot_command(void **state)
     sim_run(TICK_HZ / 1000 * 15);
     assert_int_equal(g_hw.image_resets, 1);
     assert_int_equal(g_hw.reset_cause, HAL_RESET_POWER_ON); /* read (and cleared) by the new run's app_init */
+}
+
+/* Reset, Stay, Rollback and Boot broadcast: refused in the plain form,
+ * carried out in the all-nodes form only (before, every broadcast was
+ * refused and the all-nodes form did not exist: the last part failed) */
+static void test_boot_command_broadcast_forms(void **state)
+{
+    (void)state;
+    boot();
+    for (uint8_t act = 1; act <= 4; act++) {
+        proto_msg m = boot_cmd(PROTO_NODE_BROADCAST, act);
+        expect_reject(&m, FW_BAD_VALUE); /* a plain broadcast */
+        m = boot_cmd(NODE, (uint8_t)(PROTO_BOOT_ALL_NODES | act));
+        expect_reject(&m, FW_BAD_VALUE); /* the all-nodes form to one node */
+    }
+    hal_can_frame other = {.id = proto_id(PROTO_NODE_BROADCAST, PROTO_BOOT_COMMAND), .len = 1, .data = {0xB1}};
+    expect_reject_frame(&other, FW_BAD_VALUE); /* another form */
+    assert_int_equal(g_hw.image_resets, 0);
+    /* the all-nodes form, broadcast: acknowledged, the reset follows */
+    drain();
+    proto_msg m = boot_cmd(PROTO_NODE_BROADCAST, PROTO_BOOT_ALL_NODES | PROTO_BOOT_RESET);
+    hal_can_frame f = frame_of(&m);
+    protocol_handle(&f);
+    proto_msg ans[4];
+    assert_int_equal(answers(ans, 4), 1);
+    assert_int_equal(ans[0].cmd, PROTO_COMMAND_ACK);
+    assert_int_equal(ans[0].u.answer.command, PROTO_BOOT_COMMAND);
+    sim_run(TICK_HZ / 1000 * 25);
+    assert_int_equal(g_hw.image_resets, 1);
+}
+
+/* SweepStart while a transfer receives (it writes flash with the outputs
+ * off) and while a BootCommand's reset is on its way: WrongState, nothing
+ * started (before, both went on to the sweep's own checks: this failed) */
+static void test_sweep_refused_during_update(void **state)
+{
+    (void)state;
+    boot();
+    proto_msg sw = {.cmd = PROTO_SWEEP_START, .node = NODE};
+    proto_msg begin = {.cmd = PROTO_TRANSFER_CONTROL, .node = NODE};
+    begin.u.xfer_control = (proto_xfer_control){.op = PROTO_XFER_BEGIN, .target = 2, .length = 4096, .crc32 = 1};
+    hal_can_frame f = frame_of(&begin);
+    drain();
+    protocol_handle(&f);
+    assert_true(transfer_receiving());
+    expect_reject(&sw, FW_WRONG_STATE);
+    proto_msg abort_ = {.cmd = PROTO_TRANSFER_CONTROL, .node = NODE};
+    abort_.u.xfer_control.op = PROTO_XFER_ABORT;
+    f = frame_of(&abort_);
+    protocol_handle(&f);
+    assert_false(transfer_receiving());
+    /* the reset on its way */
+    proto_msg rs = boot_cmd(NODE, PROTO_BOOT_RESET);
+    f = frame_of(&rs);
+    protocol_handle(&f);
+    assert_true(update_reset_pending());
+    expect_reject(&sw, FW_WRONG_STATE);
 }
 
 static void test_boot_command_refused_running(void **state)
@@ -1666,6 +1752,8 @@ int main(void)
         cmocka_unit_test(test_periods_in_ticks),
         cmocka_unit_test(test_at_most_eight_frames_per_poll),
         cmocka_unit_test(test_param_names_match_firmware),
+        cmocka_unit_test(test_boot_command_broadcast_forms),
+        cmocka_unit_test(test_sweep_refused_during_update),
         cmocka_unit_test(test_diag_codec),
         cmocka_unit_test(test_diag_pages),
         cmocka_unit_test(test_degraded_flag_and_health),

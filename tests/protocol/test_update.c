@@ -139,6 +139,15 @@ static void heard(void)
     assert_true(sim_can_inject(&f));
 }
 
+/* A command to every node (a HeartbeatRequest broadcast). */
+static void heard_broadcast(void)
+{
+    proto_msg m = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = PROTO_NODE_BROADCAST};
+    hal_can_frame f;
+    assert_int_equal(proto_encode(&m, &f), 0);
+    assert_true(sim_can_inject(&f));
+}
+
 /* The chip resets: the boot on the slots, the firmware again. */
 static int reboot(void)
 {
@@ -182,6 +191,24 @@ static void test_update_trial_confirm(void **state)
     sim_run(TICK_HZ / 4);
     assert_int_equal(state_of(1), HAL_IMAGE_ON_TRIAL);
     sim_run(TICK_HZ / 4 + TICK_HZ / 100);
+    assert_int_equal(state_of(1), HAL_IMAGE_CONFIRMED);
+}
+
+/* A host that only broadcasts confirms a trial image too (before, only a
+ * command addressed to the node counted: B stayed on trial and the next
+ * power cycle rolled it back; this failed) */
+static void test_trial_confirms_on_broadcast(void **state)
+{
+    (void)state;
+    boot_from_a();
+    (void)send(img, IMG_BYTES, crc32_update(0, img, IMG_BYTES));
+    assert_int_equal(reboot(), 1);
+    sim_run(TICK_HZ); /* 1 s, nothing heard */
+    assert_int_equal(state_of(1), HAL_IMAGE_ON_TRIAL);
+    heard_broadcast();
+    sim_run(TICK_HZ / 100);
+    assert_int_equal(state_of(1), HAL_IMAGE_CONFIRMED);
+    assert_int_equal(reboot(), 1); /* and it stays */
     assert_int_equal(state_of(1), HAL_IMAGE_CONFIRMED);
 }
 
@@ -592,6 +619,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_update_trial_confirm),
         cmocka_unit_test(test_trial_without_confirm_rolls_back),
+        cmocka_unit_test(test_trial_confirms_on_broadcast),
         cmocka_unit_test(test_gaps_and_duplicates),
         cmocka_unit_test(test_lying_images),
         cmocka_unit_test(test_power_cut_after_every_word),

@@ -6,7 +6,7 @@ SLCAN adapter on raw sockets, feederctl for the block transfer:
      application's Heartbeats come (State != 5);
   2. a system reset and BootCommand Stay within the window: CommandAck, and
      then only the bootloader's Heartbeats (State 5) for 1 s: it stays;
-  3. DeviceInfo from the bootloader: mode 1, board 2, 13 pages; slot A
+  3. DeviceInfo from the bootloader: mode 1, board 2, 15 pages; slot A
      CONFIRMED and writable (RAM with flash semantics), not the target;
      slot B EMPTY, writable, the update's target; the version pages;
   4. refused before anything is written (slot B's first word still erased):
@@ -277,8 +277,13 @@ def main():
 
         # 3. DeviceInfo
         p0 = ask_info(b, 0)
-        check(p0[1:5] == b"\0\0\0\0" and p0[5] == 13 and p0[6] == 2 and p0[7] == 1,
-              f"3. Identity: tick 0, 13 pages, board 2, mode 1 (bootloader): {p0.hex()}")
+        check(p0[1:5] == b"\0\0\0\0" and p0[5] == 15 and p0[6] == 2 and p0[7] == 1,
+              f"3. Identity: tick 0, 15 pages, board 2, mode 1 (bootloader): {p0.hex()}")
+        k13, k14 = ask_info(b, 13), ask_info(b, 14)
+        kid = (k13[1:8] + k14[1:2]).hex()
+        check(k14[6] == 1 and kid != "00" * 8 and k14[7] == 0,
+              f"3. the key and security pages: key id {kid}, key present {k14[6]}, "
+              f"security counter {struct.unpack_from('<I', k14, 2)[0]}")
         ver = (ask_info(b, 1)[1:] + ask_info(b, 2)[1:]).rstrip(b"\0").decode()
         brd = (ask_info(b, 3)[1:] + ask_info(b, 4)[1:]).rstrip(b"\0").decode()
         check(brd == "qemu-netduinop", f"3. board name pages: '{brd}', bootloader version '{ver}'")
@@ -288,7 +293,7 @@ def main():
         check(bb[1] == (0 | 0x10 | 0x20), f"3. slot B: EMPTY, writable, the target (flags 0x{bb[1]:02x})")
         va = (ask_info(b, 9)[1:] + ask_info(b, 10)[1:]).rstrip(b"\0").decode()
         check(va == ver, f"3. slot A's version page: '{va}'")
-        for p in (5, 6, 13):
+        for p in (5, 6, 15):
             b.send(0x02B, bytes([p]))
             r = b.wait(lambda f: f[0] == REJ and f[1][0] == 0x0B, f"the reject of page {p}", 5)
             check(r[1][1] == 1, f"3. DeviceInfo page {p}: OutOfRange ({r[1][1]})")

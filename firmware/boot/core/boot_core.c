@@ -228,6 +228,25 @@ static void text(char *dst, const char *src, unsigned from)
     }
 }
 
+/* DeviceInfo KEY and SECURITY: the key block's key, as the application
+ * reports it. */
+static void key_page(const boot_ctx *c, proto_info *g)
+{
+    const boot_board *b = c->b;
+    uint8_t id[HAL_IMAGE_KEY_ID_BYTES] = {0};
+    if (b->pub) {
+        image_key_id(b->pub, id);
+    }
+    for (unsigned k = 0; k < PROTO_INFO_KEY_BYTES; k++) {
+        g->p.key.id[k] = id[k]; /* KEY */
+    }
+    if (g->page == PROTO_INFO_SECURITY) {
+        g->p.security.id_last = id[PROTO_INFO_KEY_BYTES];
+        g->p.security.min_counter = c->min_counter;
+        g->p.security.flags = b->pub ? PROTO_SEC_KEY : 0u;
+    }
+}
+
 static fw_status info(boot_ctx *c, const uint8_t *d)
 {
     uint8_t page;
@@ -249,6 +268,8 @@ static fw_status info(boot_ctx *c, const uint8_t *d)
         text(g.p.text, b->version, (page - PROTO_INFO_VERSION_A) * PROTO_INFO_TEXT);
     } else if (page <= PROTO_INFO_BOARD_B) {
         text(g.p.text, b->board_name, (page - PROTO_INFO_BOARD_A) * PROTO_INFO_TEXT);
+    } else if (page >= PROTO_INFO_KEY) {
+        key_page(c, &g);
     } else if (page <= PROTO_INFO_SLOT_B) {
         unsigned s = page - PROTO_INFO_SLOT_A;
         const hal_image_slot_info *i = &c->info[s];
@@ -272,14 +293,17 @@ static fw_status info(boot_ctx *c, const uint8_t *d)
     return FW_OK;
 }
 
-static fw_status boot_command(boot_ctx *c, const uint8_t *d, uint32_t now_us)
+/* BootCommand: to this node, or broadcast in the all-nodes form only
+ * (proto_boot_action). */
+static fw_status boot_command(boot_ctx *c, const uint8_t *d, bool broadcast, uint32_t now_us)
 {
-    uint8_t a;
-    fw_status r = proto_dec_boot_command(d, &a);
+    uint8_t byte;
+    fw_status r = proto_dec_boot_command(d, &byte);
     if (r != FW_OK) {
         return r;
     }
-    if (a == 0 || a > PROTO_BOOT_BOOT) {
+    int a = proto_boot_action(byte, broadcast);
+    if (a <= 0 || a > PROTO_BOOT_BOOT) {
         return FW_BAD_VALUE;
     }
     if (a == PROTO_BOOT_ROLLBACK || transfer_receiving() || c->action_due) {
@@ -331,7 +355,7 @@ static fw_status command(boot_ctx *c, uint8_t cmd, bool broadcast, const uint8_t
         }
         return cmd == PROTO_TRANSFER_CONTROL ? transfer_control(c, d) : transfer_data_frame(c, d);
     default: {
-        fw_status r = boot_command(c, d, now_us);
+        fw_status r = boot_command(c, d, broadcast, now_us);
         if (r == FW_OK) {
             ack(c, cmd);
         }

@@ -65,7 +65,7 @@ enum {
     BOOT_HEARTBEAT_MS = 100,
     BOOT_ACTION_DELAY_US = 20000, /* BootCommand's ack is out before the reset */
     BOOT_HB_STATE = 5,            /* Heartbeat.State: the bootloader */
-    BOOT_INFO_PAGES = 13,
+    BOOT_INFO_PAGES = 15,
     BOOT_MAX_FRAMES_PER_POLL = 8,
 };
 
