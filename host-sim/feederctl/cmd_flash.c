@@ -20,6 +20,7 @@
  * it erases and what that slot holds. The node checks everything again
  * (docs/protocol.md, "Firmware update"). */
 #include <stdio.h>
+#include <string.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -279,8 +280,34 @@ static int pick_image(session *s, const char *path, const proto_info p[PROTO_INF
     if (k < 0) {
         printf("node %u: flash: rejected: '%s' has no image linked for slot %c, the update target\n", s->node, path,
                'A' + t);
+        return -1;
     }
     *target = t;
+    /* the node's key and counter (DeviceInfo KEY, SECURITY): what it will
+     * refuse is refused here, before a byte is sent */
+    uint8_t id[HAL_IMAGE_KEY_ID_BYTES];
+    uint32_t min = 0;
+    int key = slots_key(p, id, &min);
+    char fhex[2 * HAL_IMAGE_KEY_ID_BYTES + 1];
+    slots_key_hex(file.img[k].key_id, fhex);
+    if (key == 0) {
+        printf("node %u: flash: rejected: %s (the node has no signing key: it refuses every update)\n", s->node,
+               name_reject(FW_SIGNATURE));
+        return -1;
+    }
+    if (key > 0 && memcmp(id, file.img[k].key_id, sizeof id) != 0) {
+        char nhex[2 * HAL_IMAGE_KEY_ID_BYTES + 1];
+        slots_key_hex(id, nhex);
+        printf("node %u: flash: rejected: %s: '%s' (image %s) is signed by another key (file %s, node %s)\n", s->node,
+               name_reject(FW_SIGNATURE), path, file.img[k].version, fhex, nhex);
+        return -1;
+    }
+    if (key > 0 && file.img[k].security_counter < min) {
+        printf("node %u: flash: rejected: %s: '%s' (image %s): security counter %lu below the node's %lu\n", s->node,
+               name_reject(FW_SECURITY_COUNTER), path, file.img[k].version, (unsigned long)file.img[k].security_counter,
+               (unsigned long)min);
+        return -1;
+    }
     return k;
 }
 

@@ -185,6 +185,12 @@ int req_page(session *s, unsigned req_cmd, unsigned page, const char *what, prot
 int req_info(session *s, proto_info pages[PROTO_INFO_PAGES])
 {
     for (unsigned page = 0; page < PROTO_INFO_PAGES; page++) {
+        /* the pages the node has (page 0 says; an older firmware has
+         * fewer): the rest zero, their page byte 0 */
+        if (page > 0 && page >= pages[PROTO_INFO_IDENTITY].p.identity.pages) {
+            memset(&pages[page], 0, sizeof pages[page]);
+            continue;
+        }
         if ((page == PROTO_INFO_SET || page == PROTO_INFO_SET_CRC) &&
             pages[PROTO_INFO_IDENTITY].p.identity.mode != PROTO_MODE_APPLICATION) {
             memset(&pages[page], 0, sizeof pages[page]);

@@ -37,8 +37,40 @@ void slots_version(const proto_info p[PROTO_INFO_PAGES], unsigned slot, char out
     out_info_text(&p[a], &p[a + 1], out);
 }
 
+int slots_key(const proto_info p[PROTO_INFO_PAGES], uint8_t id[HAL_IMAGE_KEY_ID_BYTES], uint32_t *counter)
+{
+    const proto_info *k = &p[PROTO_INFO_KEY], *s = &p[PROTO_INFO_SECURITY];
+    if (p[PROTO_INFO_IDENTITY].p.identity.pages <= PROTO_INFO_SECURITY || k->page != PROTO_INFO_KEY ||
+        s->page != PROTO_INFO_SECURITY) {
+        return -1;
+    }
+    for (unsigned i = 0; i < PROTO_INFO_KEY_BYTES; i++) {
+        id[i] = k->p.key.id[i];
+    }
+    id[PROTO_INFO_KEY_BYTES] = s->p.security.id_last;
+    *counter = s->p.security.min_counter;
+    return (s->p.security.flags & PROTO_SEC_KEY) ? 1 : 0;
+}
+
+void slots_key_hex(const uint8_t id[HAL_IMAGE_KEY_ID_BYTES], char out[2 * HAL_IMAGE_KEY_ID_BYTES + 1])
+{
+    for (unsigned i = 0; i < HAL_IMAGE_KEY_ID_BYTES; i++) {
+        snprintf(out + (size_t)2 * i, 3, "%02x", id[i]);
+    }
+}
+
 void slots_print_text(unsigned node, const proto_info p[PROTO_INFO_PAGES])
 {
+    uint8_t id[HAL_IMAGE_KEY_ID_BYTES];
+    uint32_t ctr = 0;
+    int key = slots_key(p, id, &ctr);
+    if (key > 0) {
+        char hex[2 * HAL_IMAGE_KEY_ID_BYTES + 1];
+        slots_key_hex(id, hex);
+        printf("node %u: key id %s, security counter %lu\n", node, hex, (unsigned long)ctr);
+    } else if (key == 0) {
+        printf("node %u: no signing key (every update is refused), security counter %lu\n", node, (unsigned long)ctr);
+    }
     for (unsigned k = 0; k < HAL_IMAGE_SLOTS; k++) {
         const proto_info *sp = &p[PROTO_INFO_SLOT_A + k];
         unsigned fl = sp->p.slot.flags;
@@ -60,6 +92,21 @@ void slots_print_json(json_out *j, const proto_info p[PROTO_INFO_PAGES])
     int run = slots_running(p);
     json_uint(j, "board_id", id->p.identity.board_id);
     json_str(j, "mode", id->p.identity.mode != PROTO_MODE_APPLICATION ? "bootloader" : "application");
+    uint8_t kid[HAL_IMAGE_KEY_ID_BYTES];
+    uint32_t ctr = 0;
+    int key = slots_key(p, kid, &ctr);
+    if (key > 0) {
+        char hex[2 * HAL_IMAGE_KEY_ID_BYTES + 1];
+        slots_key_hex(kid, hex);
+        json_str(j, "key_id", hex);
+    } else {
+        json_null(j, "key_id");
+    }
+    if (key >= 0) {
+        json_uint(j, "security_counter", ctr);
+    } else {
+        json_null(j, "security_counter");
+    }
     if (run < 0) {
         json_null(j, "active_slot");
     } else {

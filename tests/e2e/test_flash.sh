@@ -23,6 +23,11 @@
 #      the next flash succeeds;
 #   6. rollback: A runs again, B rejected; rollback again: no-image;
 #   7. flash --no-reset: the target pending, nothing reset.
+#   8. feederctl's own checks against the node's DeviceInfo (key, security
+#      counter), before a byte is sent: a file signed by another key ("signed
+#      by another key (file K1, node K2)"); 1.3.1 with counter 1 confirmed
+#      (the node's minimum 1: info and info --json say so); a file with
+#      counter 0 ("security counter 0 below the node's 1").
 # Usage: tests/e2e/test_flash.sh. Needs build/host/host-sim and
 # build/host/feederctl. Prints PASS/FAIL lines; exits 0 if all pass.
 set -u
@@ -70,6 +75,11 @@ MK "$tmp/unsigned.update" --board 3 --version 1.2.9 --seed 8 --unsigned
 MK "$tmp/raw-unsigned-b.img" --board 3 --version 6.6.7 --seed 9 --only-slot 1 --raw --unsigned
 (umask 077 && openssl genpkey -algorithm ed25519 -out "$tmp/other.pem") || exit 1
 MK "$tmp/raw-other-key-b.img" --board 3 --version 6.6.8 --seed 9 --only-slot 1 --raw --key "$tmp/other.pem"
+MK "$tmp/other-key.update" --board 3 --version 1.3.0 --seed 10 --key "$tmp/other.pem"
+MK "$tmp/ctr1.update" --board 3 --version 1.3.1 --seed 11 --counter 1
+MK "$tmp/ctr0.update" --board 3 --version 1.3.2 --seed 12
+OTHER_ID=$(build/host/mkimage key-id --key "$tmp/other.pem")
+NODE_ID=$(build/host/mkimage key-id --key build/keys/dev-ed25519.pem)
 head -c 5000 /dev/urandom >"$tmp/junk.update"
 
 # ---- 1. bad arguments (nothing listens on NOHOST: a connect would exit 4) ----
@@ -225,6 +235,24 @@ run 1 "${C[@]}" rollback && grep -q "rollback: rejected: no-image" "$tmp/out" &&
 run 0 "${C[@]}" flash "$tmp/v124.update" --no-reset && grep -q "slot A pending; it starts on trial at the next reset" "$tmp/out" &&
 	slots | grep -q "slot A: pending, version 1.2.4" && slots | grep -q "slot B: confirmed, version 1.2.5, .*running" &&
 	pass "flash --no-reset: A pending, B still runs"
+
+# ---- 8. the node's key and security counter, checked before a byte is sent ----
+before=$(slots)
+run 1 "${C[@]}" flash "$tmp/other-key.update" &&
+	grep -q "signed by another key (file $OTHER_ID, node $NODE_ID)" "$tmp/out" && ! grep -q "erasing" "$tmp/out" &&
+	[ "$(slots)" = "$before" ] && pass "a file signed by another key: refused before a byte is sent: $(cat "$tmp/out")" ||
+	fail "other key: $(cat "$tmp/out" "$tmp/err")"
+run 0 "${C[@]}" flash "$tmp/ctr1.update" && grep -q "runs from slot A (image 1.3.1, confirmed)" "$tmp/out" &&
+	pass "1.3.1 (security counter 1) into A: confirmed"
+run 0 "${C[@]}" info && grep -q "key id $NODE_ID, security counter 1" "$tmp/out" &&
+	pass "info: $(grep 'key id' "$tmp/out")" || fail "info: $(cat "$tmp/out")"
+run 0 "${C[@]}" info --json &&
+	$PY -c 'import json,sys; j=json.load(open(sys.argv[1])); assert j["key_id"]==sys.argv[2] and j["security_counter"]==1, j' \
+		"$tmp/out" "$NODE_ID" && pass "info --json: key_id $NODE_ID, security_counter 1" || fail "info --json: $(cat "$tmp/out")"
+before=$(slots)
+run 1 "${C[@]}" flash "$tmp/ctr0.update" && grep -q "security counter 0 below the node's 1" "$tmp/out" &&
+	[ "$(slots)" = "$before" ] && pass "a file below the node's counter: refused before a byte is sent: $(cat "$tmp/out")" ||
+	fail "counter 0: $(cat "$tmp/out" "$tmp/err")"
 
 if [ "$failures" -ne 0 ]; then
 	echo "FAIL: test_flash: $failures failure(s)"

@@ -23,6 +23,9 @@ asks and checks, printing one line per check:
   --reset-reported       Heartbeat faults 0x0080 (last reset by watchdog or
                          CPU fault) and Diag page 0: the reset cause
   --print-tick           print "tick_hz N" (DeviceInfo page 0) for the caller
+  --key-id HEX           DeviceInfo pages 13-14: the board's key id (16 hex
+                         digits, as mkimage key-id prints it), a key present
+  --security-counter N   page 14: the board's minimum security counter
 Exit status 0 when every check held, 1 otherwise (each failure printed).
 """
 import argparse
@@ -153,6 +156,8 @@ def main():
     ap.add_argument("--set-crc", type=lambda s: int(s, 0))
     ap.add_argument("--reset-reported", action="store_true")
     ap.add_argument("--print-tick", action="store_true")
+    ap.add_argument("--key-id")
+    ap.add_argument("--security-counter", type=int)
     a = ap.parse_args()
     failures = []
 
@@ -234,6 +239,16 @@ def main():
                 check(p5["SetId"][0] == a.set_id, f"set id 0x{p5['SetId'][0]:08X} (want 0x{a.set_id:08X})")
             if a.set_crc is not None:
                 check(p6["SetCrc"][0] == a.set_crc, f"set CRC 0x{p6['SetCrc'][0]:08X} (want 0x{a.set_crc:08X})")
+        if a.key_id is not None or a.security_counter is not None:
+            p13, p14 = n.info(13), n.info(14)
+            kid = bytes([p13[f"KeyId{i}"][0] for i in range(7)] + [p14["KeyId7"][0]]).hex()
+            ctr = p14["SecurityCounter"][0]
+            print(f"  DeviceInfo pages 13-14: key id {kid}, key present {p14['KeyPresent'][0]}, "
+                  f"security counter {ctr}")
+            if a.key_id is not None:
+                check(kid == a.key_id.lower() and p14["KeyPresent"][0] == 1, f"key id {kid} (want {a.key_id})")
+            if a.security_counter is not None:
+                check(ctr == a.security_counter, f"security counter {ctr} (want {a.security_counter})")
         if a.reset_reported:
             faults = n.heartbeat["Faults"][0]
             check(faults & 0x0080 != 0, f"Heartbeat faults 0x{faults:04x}: 0x0080 last reset by watchdog or CPU fault")
