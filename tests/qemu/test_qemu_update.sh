@@ -148,11 +148,15 @@ check --node 1 --version 9.9.0 --running A --slot A=confirmed:9.9.0 --slot B=emp
 step "3. the bootloader answers at node 5; 9.9.2 (counter 2) into B, confirms from B"
 fc boot-stay
 rc=$?
+# accepted by the application at node 1; then feederctl waits for node 1,
+# which is gone: the bootloader answers at the stored id 5 (exit 3, no
+# answer, is the truth here)
+grep -q "boot-stay: accepted" "$tmp/out" || rc=99
 NODE=5 # the saved node id: the bootloader's too
 fc info
 rc2=$?
 show
-[ "$rc" -eq 0 ] && [ "$rc2" -eq 0 ] && grep -q "bootloader" "$tmp/out" &&
+[ "$rc" -eq 3 ] && [ "$rc2" -eq 0 ] && grep -q "bootloader" "$tmp/out" &&
 	pass "boot-stay: the bootloader answers at the stored node id 5" || fail "the bootloader at node 5: exit $rc/$rc2"
 t0=$(date +%s)
 fc flash $S2/feeder.update
