@@ -200,11 +200,13 @@ def ask_info(b, page):
 def feederctl(b, *args):
     """feederctl on the adapter (the one TCP client QEMU's serial takes);
     retried while the adapter does not answer its V in time (a loaded
-    machine), as tests/qemu/test_qemu_coeffs.sh does."""
+    machine), as tests/qemu/test_qemu_coeffs.sh does. Its answer timeout
+    is 20 s wall: under -icount a loaded machine (a load of 25 here) slows
+    QEMU's virtual time, and a window's TransferAck took longer than 5 s."""
     b.disconnect()
     for _ in range(10):
-        r = subprocess.run([FEEDERCTL, "--can", f"slcan-tcp:127.0.0.1:{b.port}", "--timeout-ms", "5000", *args],
-                           capture_output=True, text=True, timeout=300)
+        r = subprocess.run([FEEDERCTL, "--can", f"slcan-tcp:127.0.0.1:{b.port}", "--timeout-ms", "20000", *args],
+                           capture_output=True, text=True, timeout=1200)
         if not (r.returncode == 4 and ("no reply to 'V'" in r.stderr or "connect" in r.stderr)):
             break
         time.sleep(0.5)
