@@ -272,10 +272,17 @@ def main():
             stop.set()
             th.join()
         print(f"  BootCommand Stay acknowledged {time.monotonic() - t:.2f} s wall after the reset")
-        seen = [f[1][0] for f in b.frames(3.0) if f[0] == HB]
+        # 3 s wall, up to 20 s until a second Heartbeat: under -icount a
+        # loaded machine slows the virtual time (one Heartbeat in 3 s wall
+        # at a load of 25)
+        seen, t_hb = [], time.monotonic()
+        while len(seen) < 2 or time.monotonic() - t_hb < 3.0:
+            seen += [f[1][0] for f in b.frames(0.5) if f[0] == HB]
+            if time.monotonic() - t_hb > 20.0:
+                break
         check(len(seen) >= 2 and all(s == 5 for s in seen),
-              f"2. it stays: {len(seen)} Heartbeats in 3 s wall, all State 5 (the bootloader; its 100 ms "
-              f"are virtual time, slower than wall time while it polls)")
+              f"2. it stays: {len(seen)} Heartbeats in {time.monotonic() - t_hb:.1f} s wall, all State 5 (the "
+              f"bootloader; its 100 ms are virtual time, slower than wall time while it polls)")
 
         # 3. DeviceInfo
         p0 = ask_info(b, 0)
