@@ -7,6 +7,7 @@
 #include "firmware/app.h"
 
 #include "hal/hal.h"
+#include "firmware/app/approach.h"
 #include "firmware/app/coeff_set.h"
 #include "firmware/app/drive_limits.h"
 #include "firmware/app/health.h"
@@ -95,6 +96,7 @@ void app_init(void)
     cfg_apply();       /* the limits into the tick: from its first period */
     resonance_reset(); /* nothing tracked yet: the open loop */
     regulator_init();
+    approach_init();
     /* the coefficient-set upload's sink (TransferControl target 1) */
     transfer_register(TRANSFER_TARGET_COEFFS, &coeff_store_sink);
     /* the firmware update's sink: the image into the inactive slot (update.h) */
@@ -128,6 +130,7 @@ void app_adapt_ms(void)
     sweep_poll();       /* the identification sweep (sweep.h), every ms */
     /* the tracked resonance, its guard and the closed loop */
     resonance_poll();
+    approach_poll(); /* the part's history, the multi-motion flag */
     regulator_poll();
 }
 

@@ -2,6 +2,7 @@
 #include "firmware/app/regulator.h"
 
 #include "firmware/base/assert.h"
+#include "firmware/app/approach.h"
 #include "firmware/app/drive_limits.h"
 #include "firmware/app/resonance.h"
 #include "firmware/base/fixed.h"
@@ -148,6 +149,11 @@ static fw_status start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32_
     G.implausible_ms = 0;
     G.was_on = on;
     G.flags = 0;
+    if (mode == REG_SPEED) {
+        approach_begin(tick_coeffs(), f_cHz, a_cum, G.measured_cum, on); /* the way there (approach.h) */
+    } else {
+        approach_cancel();
+    }
     return FW_OK;
 }
 
@@ -169,6 +175,7 @@ void regulator_init(void)
 void regulator_stop(void)
 {
     G.mode = REG_OPEN_LOOP;
+    approach_cancel();
     G.setpoint = 0;
     G.f_cHz = 0;
     G.target_cum = 0;
@@ -219,7 +226,8 @@ static bool regulate(const sup_status *st)
     } else {
         G.implausible_ms = 0;
     }
-    uint32_t set = G.target_cum;
+    /* a speed's way there first (approach.h) */
+    uint32_t set = G.mode == REG_SPEED ? approach_target_cum(G.target_cum, meas) : G.target_cum;
     int64_t ahead = drive_amp_per_ms() * 2; /* 2 ms of slew */
     int64_t vmax = (int64_t)cfg_get(CFG_VMAX_DV) * 100 << DRIVE_AMP_SHIFT;
     int64_t v = G.amp, p = 0;

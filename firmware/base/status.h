@@ -60,5 +60,8 @@ typedef enum {
 #define SUP_FLAG_DEGRADED     0x1000u
 #define SUP_FLAG_MOTION_LIMIT 0x2000u /* the motion limit is capping the drive */
 #define SUP_FLAG_BUS_SETTLING 0x4000u /* bus reciprocal not converged yet (drive.h): duties at 50 %, Enable refused */
+/* the part may be on a motion other than the table's: the estimate may
+ * not be the part's (approach.h) */
+#define SUP_FLAG_MULTI_MOTION 0x8000u
 
 #endif

@@ -27,6 +27,7 @@ static const struct {
     {"overtravel", SUP_FAULT_OVERTRAVEL},
     {"motion-limit", SUP_FLAG_MOTION_LIMIT},
     {"bus-settling", SUP_FLAG_BUS_SETTLING},
+    {"multi-motion", SUP_FLAG_MULTI_MOTION},
     {"degraded", SUP_FLAG_DEGRADED},
 };
 

@@ -1,0 +1,83 @@
+/* approach.h - the way SetSpeed reaches its set point, so that the part
+ * lands on the table's motion, and the multi-motion flag.
+ *
+ * Why. A bouncy part has more than one periodic motion at some drive
+ * points: the motion from rest (the speed table's, feeder-model speed's)
+ * and bounces that never rest; which one it keeps depends on the way
+ * there (docs/control.md, "the part estimator"). A part that rests
+ * forgets its past, so the path that lands on the table's motion is one
+ * on which the part rests and then climbs: from rest (or below) up to the
+ * set point the part follows the motion from rest (the up branch of
+ * feeder-model hysteresis is the table's).
+ *
+ * The path (approach_begin decides, approach_target_cum applies it):
+ * while the drive runs, when the estimated part has bounced
+ * (transport_bouncing) in the last APPROACH_MEMORY_MS, or the
+ * multi-motion flag's undetermined latch is up, or the set point's
+ * amplitude is below the platform's measured one (the way comes from
+ * above: without the commissioning's bands the firmware can not tell
+ * whether it crosses one), the loop first holds the amplitude of
+ *   Gamma_low = min(1, Gamma_b) / 2,  Gamma_b = pi (1 - e) / (1 + e)
+ * (e the set's restitution; no bounce once a cycle, nor any slower one,
+ * exists below Gamma_b, none rests off the platform below 1; the half is
+ * the margin for a part bouncier than the set says, up to e = 0.72),
+ * until the measured amplitude is within 1/8 of it, then keeps it for at
+ * least APPROACH_HOLD_MS of feeder time (ticks) and until the estimated
+ * part has rested for APPROACH_REST_MS, at most APPROACH_MAX_MS in all;
+ * then it climbs to the set point's amplitude (at the slew limit, the loop
+ * as ever) and the loop holds it. From IDLE, or from below with the part
+ * resting once a cycle, the loop goes straight there (from a once-a-cycle
+ * motion no path down was found that catches a bounce). Cost at the
+ * default slew (1000 V/s): the drop and climb at the slew limit plus the
+ * hold, about 0.3..0.4 s from 200 V.
+ *
+ * The multi-motion flag (SUP_FLAG_MULTI_MOTION, live, approach_poll every
+ * ms): up while
+ *   - the estimated part bounces carrying a speed that differs from the
+ *     table's by more than APPROACH_TOL_PCT % (or APPROACH_TOL_CMM_S), held
+ *     APPROACH_FLAG_HOLD_MS after the last such reading (a bounce rests now
+ *     and then); or
+ *   - undetermined: the part bounced at a higher throw number (Gamma^2 more
+ *     than 1/8 above the present one), the drive came down without passing
+ *     below Gamma_low, and the estimate follows the table: the true part
+ *     may have kept the bounce (the estimator can not know which motion a
+ *     part caught in a long bounce lands on). The latch drops below
+ *     Gamma_low (the part rests) and when the drive stops.
+ * Inside a band the commissioning found (not stored yet: docs/control.md,
+ * "What the firmware would need from commissioning") is not flagged.
+ *
+ * Calling contexts: all BACKGROUND (regulator.c; app.c every ms). */
+#ifndef FW_APPROACH_H
+#define FW_APPROACH_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "firmware/tick/tick.h"
+
+#define APPROACH_MEMORY_MS    1000u /* a bounce this recent: the part may still carry it */
+#define APPROACH_HOLD_MS      100u  /* the least time at Gamma_low */
+#define APPROACH_REST_MS      50u   /* the estimated part at rest this long */
+#define APPROACH_MAX_MS       1000u /* the way down and the hold, at most */
+#define APPROACH_TOL_PCT      5u    /* a carried speed this far from the table's: another motion */
+#define APPROACH_TOL_CMM_S    50u   /* or this far (0.5 mm/s), whichever is more */
+#define APPROACH_FLAG_HOLD_MS 250u
+
+/* INIT. */
+void approach_init(void);
+
+/* BACKGROUND: SetSpeed accepted at f_cHz, set_cum its amplitude (0.01 um);
+ * on: the drive runs; meas_cum the platform amplitude measured now. */
+void approach_begin(const fw_coeffs *c, uint32_t f_cHz, uint32_t set_cum, uint32_t meas_cum, bool on);
+
+/* BACKGROUND: the loop lets go (SetDrive, a stop, a fault). */
+void approach_cancel(void);
+
+/* BACKGROUND, every ms while the loop regulates on speed: the amplitude
+ * to hold now (0.01 um), set_cum's or the way's. */
+uint32_t approach_target_cum(uint32_t set_cum, uint32_t meas_cum);
+
+/* BACKGROUND, every ms (app.c): the part's history and the flag. */
+void approach_poll(void);
+
+#endif
