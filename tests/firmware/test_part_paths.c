@@ -10,7 +10,12 @@
  *    the true part and against the table alone. Which motion the part
  *    keeps there is decided in a chaotic transient (docs/control.md, "the part
  *    estimator"): no assertion on them but that the estimate is the table's
- *    where the estimated part rests. */
+ *    where the estimated part rests, and that where the estimate misses the
+ *    part by more than 5 % (or 0.5 mm/s) the multi-motion flag is up;
+ *  - SetSpeed 10 mm/s at 250 Hz after 200 V / 260 Hz (the change at 0.5,
+ *    1, 1.5 and 2 s, two noise seeds): the way there (approach.h) drops
+ *    below the bounces and climbs, so the true part lands on the table's
+ *    motion: within 5 % of 10 mm/s, the flag down. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -21,23 +26,39 @@
 #include <cmocka.h>
 
 #include "firmware/tick/control.h"
+#include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"
 #include "host-sim/plant/sim.h"
 
 static const char *BOUNCY = "tests/params/plants-speed/plant-restitution-0.6.ini";
 
-static void boot(void)
+static void boot_seed(uint64_t seed)
 {
     sim_options o;
     sim_default_options(&o);
     o.params = BOUNCY;
     o.plant_params = BOUNCY;
     o.plant.noise_lsb = 1;
+    if (seed) {
+        o.plant.seed = seed;
+    }
     char err[256];
     if (sim_init(&o, err, sizeof err)) {
         fprintf(stderr, "sim_init: %s\n", err);
         fail();
     }
+}
+
+static void boot(void)
+{
+    boot_seed(0);
+}
+
+static bool multi_motion(void)
+{
+    sup_status st;
+    sup_get_status(&st);
+    return (st.faults & SUP_FLAG_MULTI_MOTION) != 0;
 }
 
 static void run_s(double s)
@@ -92,7 +113,7 @@ static void test_issue_paths(void **unused)
     static const double volts[] = {120, 140, 160};
     static const uint32_t ramps[] = {0, 1000};
     printf("  from 200 V / 260 Hz (1 s) to V / 250 Hz; the last second of 3 s after the change:\n");
-    printf("  %6s %8s %12s %12s %12s %s\n", "V", "ramp_ms", "true_mm_s", "est_mm_s", "table_mm_s", "");
+    printf("  %6s %8s %12s %12s %12s %-12s %s\n", "V", "ramp_ms", "true_mm_s", "est_mm_s", "table_mm_s", "flag", "");
     int within = 0, within_table = 0;
     for (size_t r = 0; r < 2; r++) {
         for (size_t i = 0; i < 3; i++) {
@@ -110,14 +131,52 @@ static void test_issue_paths(void **unused)
                  ok_tab = fabs(vtab - vt) <= fmax(0.05 * fabs(vt), 0.5);
             within += ok;
             within_table += ok_tab;
-            printf("  %6.0f %8u %12.2f %12.2f %12.2f %s%s\n", volts[i], ramps[r], vt, ve, vtab,
-                   bouncing ? "estimated part bouncing" : "estimated part resting", ok ? "" : "  <- off");
+            bool flag = multi_motion();
+            printf("  %6.0f %8u %12.2f %12.2f %12.2f %-12s %s%s\n", volts[i], ramps[r], vt, ve, vtab,
+                   flag ? "multi-motion" : "-", bouncing ? "estimated part bouncing" : "estimated part resting",
+                   ok ? "" : "  <- off");
             if (!bouncing) {
                 assert_true(fabs(ve - vtab) <= 0.1);
+            }
+            if (!ok) {
+                assert_true(flag); /* a miss is never silent */
             }
         }
     }
     printf("  within 5 %% (or 0.5 mm/s): %d of 6 (the table alone: %d of 6)\n", within, within_table);
+}
+
+static void test_set_speed_lands(void **unused)
+{
+    (void)unused;
+    static const double at[] = {0.5, 1.0, 1.5, 2.0};
+    double worst = 0;
+    for (uint64_t seed = 1; seed <= 2; seed++) {
+        for (size_t i = 0; i < sizeof at / sizeof at[0]; i++) {
+            boot_seed(seed);
+            assert_int_equal(sup_set_drive(2000, 26000, 0), FW_OK);
+            assert_int_equal(sup_enable(true), FW_OK);
+            run_s(at[i]);
+            sim_figures fg;
+            sim_figures_over(0.25, &fg);
+            double before = fg.true_speed * 1e3;
+            assert_int_equal(regulator_set_speed(1000, 25000, 0), FW_OK);
+            run_s(3.0);
+            sim_figures_over(1.0, &fg);
+            double vt = fg.true_speed * 1e3, ve = fg.est_speed * 1e3;
+            sup_status st;
+            sup_get_status(&st);
+            bool flag = multi_motion();
+            printf("  seed %u, SetSpeed 10 mm/s at 250 Hz %.1f s after 200 V / 260 Hz (the part at %.2f mm/s): "
+                   "true %.3f mm/s (%+.2f %%), estimated %.3f, %.1f V%s\n",
+                   (unsigned)seed, at[i], before, vt, 10 * (vt - 10), ve, st.voltage_dV / 10.0,
+                   flag ? ", multi-motion" : "");
+            worst = fmax(worst, fabs(vt - 10) * 10);
+            assert_true(fabs(vt - 10) <= 0.5);
+            assert_false(flag);
+        }
+    }
+    printf("  worst %.2f %% of 10 mm/s (limit 5 %%)\n", worst);
 }
 
 int main(void)
@@ -125,6 +184,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_steady_points),
         cmocka_unit_test(test_issue_paths),
+        cmocka_unit_test(test_set_speed_lands),
     };
     return cmocka_run_group_tests_name("part_paths", tests, NULL, NULL);
 }
