@@ -16,33 +16,38 @@
  * multi-motion flag's undetermined latch is up, or the set point's
  * amplitude is below the platform's measured one (the way comes from
  * above: without the commissioning's bands the firmware can not tell
- * whether it crosses one), the loop first holds the amplitude of
- *   Gamma_low = min(1, Gamma_b) / 2,  Gamma_b = pi (1 - e) / (1 + e)
- * (e the set's restitution; no bounce once a cycle, nor any slower one,
- * exists below Gamma_b, none rests off the platform below 1; the half is
- * the margin for a part bouncier than the set says, up to e = 0.72),
- * until the measured amplitude is within 1/8 of it, then keeps it for at
- * least APPROACH_HOLD_MS of feeder time (ticks) and until the estimated
- * part has rested for APPROACH_REST_MS, at most APPROACH_MAX_MS in all;
- * then it climbs to the set point's amplitude (at the slew limit, the loop
- * as ever) and the loop holds it. From IDLE, or from below with the part
+ * whether it crosses one), the loop first takes the amplitude down at the
+ * slew limit to Gamma_low = 0.5 (the estimator's throw number,
+ * APPROACH_G2_REST; the amplitude the observer has there, which does not
+ * lag as the lock-in's does) and holds it there for at least APPROACH_HOLD_MS of
+ * feeder time (the 1 ms background's calls) and until the estimated part
+ * has rested for APPROACH_REST_MS, at most APPROACH_MAX_MS in all; then
+ * it climbs to the set point's amplitude (at the slew limit, the loop as
+ * ever) and the loop holds it. Why 0.5: below lift-off (Gamma 1) a part
+ * that rests stays at rest, and no bounce once a cycle (nor any slower
+ * one) exists below Gamma_b = pi (1 - e) / (1 + e): 0.5 is below it for
+ * a restitution up to 0.72. Not the set's e: commissioning does not
+ * measure it (calibrate-speed fits the tilt), and the bouncy test plant
+ * (0.6) runs on sets of 0.3. From IDLE, or from below with the part
  * resting once a cycle, the loop goes straight there (from a once-a-cycle
  * motion no path down was found that catches a bounce). Cost at the
- * default slew (1000 V/s): the drop and climb at the slew limit plus the
- * hold, about 0.3..0.4 s from 200 V.
+ * default slew (1000 V/s), from 200 V / 260 Hz to 10 mm/s at 250 Hz: down
+ * to 68 V (Gamma 0.5), 0.1 s held, up to 151 V: the part at 10 mm/s 0.35 s after
+ * the command, against 0.15 s straight there.
  *
  * The multi-motion flag (SUP_FLAG_MULTI_MOTION, live, approach_poll every
  * ms): up while
  *   - the estimated part bounces carrying a speed that differs from the
- *     table's by more than APPROACH_TOL_PCT % (or APPROACH_TOL_CMM_S), held
+ *     table's by more than 1/16 of it (APPROACH_TOL_SHIFT) plus 0.5 mm/s, held
  *     APPROACH_FLAG_HOLD_MS after the last such reading (a bounce rests now
  *     and then); or
  *   - undetermined: the part bounced at a higher throw number (Gamma^2 more
  *     than 1/8 above the present one), the drive came down without passing
- *     below Gamma_low, and the estimate follows the table: the true part
+ *     below Gamma 0.5, and the estimate follows the table: the true part
  *     may have kept the bounce (the estimator can not know which motion a
  *     part caught in a long bounce lands on). The latch drops below
- *     Gamma_low (the part rests) and when the drive stops.
+ *     Gamma 0.5 (APPROACH_G2_REST, the part rests), after the way's hold
+ *     and when the drive stops.
  * Inside a band the commissioning found (not stored yet: docs/control.md,
  * "What the firmware would need from commissioning") is not flagged.
  *
@@ -59,23 +64,25 @@
 #define APPROACH_HOLD_MS      100u  /* the least time at Gamma_low */
 #define APPROACH_REST_MS      50u   /* the estimated part at rest this long */
 #define APPROACH_MAX_MS       1000u /* the way down and the hold, at most */
-#define APPROACH_TOL_PCT      5u    /* a carried speed this far from the table's: another motion */
-#define APPROACH_TOL_CMM_S    50u   /* or this far (0.5 mm/s), whichever is more */
+#define APPROACH_TOL_SHIFT    4     /* a carried speed 1/16 (6.25 %) of the table's */
+#define APPROACH_TOL_CMM_S    50    /* plus 0.5 mm/s from it: another motion */
+#define APPROACH_G2_REST      16384 /* Gamma^2 Q16 (Gamma 0.5, Gamma_low's ceiling): below it the part rests */
 #define APPROACH_FLAG_HOLD_MS 250u
 
 /* INIT. */
 void approach_init(void);
 
-/* BACKGROUND: SetSpeed accepted at f_cHz, set_cum its amplitude (0.01 um);
- * on: the drive runs; meas_cum the platform amplitude measured now. */
-void approach_begin(const fw_coeffs *c, uint32_t f_cHz, uint32_t set_cum, uint32_t meas_cum, bool on);
+/* BACKGROUND: SetSpeed or SetAmplitude accepted, set_cum its amplitude
+ * (0.01 um), meas_cum the platform amplitude measured now; way: a speed
+ * while the drive runs (else straight there). */
+void approach_begin(uint32_t set_cum, uint32_t meas_cum, bool way);
 
 /* BACKGROUND: the loop lets go (SetDrive, a stop, a fault). */
 void approach_cancel(void);
 
 /* BACKGROUND, every ms while the loop regulates on speed: the amplitude
  * to hold now (0.01 um), set_cum's or the way's. */
-uint32_t approach_target_cum(uint32_t set_cum, uint32_t meas_cum);
+uint32_t approach_target_cum(uint32_t set_cum);
 
 /* BACKGROUND, every ms (app.c): the part's history and the flag. */
 void approach_poll(void);

@@ -149,11 +149,7 @@ static fw_status start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32_
     G.implausible_ms = 0;
     G.was_on = on;
     G.flags = 0;
-    if (mode == REG_SPEED) {
-        approach_begin(tick_coeffs(), f_cHz, a_cum, G.measured_cum, on); /* the way there (approach.h) */
-    } else {
-        approach_cancel();
-    }
+    approach_begin(a_cum, G.measured_cum, on && mode == REG_SPEED); /* the way (approach.h) */
     return FW_OK;
 }
 
@@ -227,7 +223,7 @@ static bool regulate(const sup_status *st)
         G.implausible_ms = 0;
     }
     /* a speed's way there first (approach.h) */
-    uint32_t set = G.mode == REG_SPEED ? approach_target_cum(G.target_cum, meas) : G.target_cum;
+    uint32_t set = approach_target_cum(G.target_cum);
     int64_t ahead = drive_amp_per_ms() * 2; /* 2 ms of slew */
     int64_t vmax = (int64_t)cfg_get(CFG_VMAX_DV) * 100 << DRIVE_AMP_SHIFT;
     int64_t v = G.amp, p = 0;
