@@ -15,7 +15,10 @@
  *  - SetSpeed 10 mm/s at 250 Hz after 200 V / 260 Hz (the change at 0.5,
  *    1, 1.5 and 2 s, two noise seeds): the way there (approach.h) drops
  *    below the bounces and climbs, so the true part lands on the table's
- *    motion: within 5 % of 10 mm/s, the flag down. */
+ *    motion: within 5 % of 10 mm/s, the flag down;
+ *  - the way's choices: from below on a part that rests once a cycle
+ *    straight up (no dip); from above down to Gamma 0.5 and up again; a
+ *    SetDrive in the middle of the way ends it (open loop at its voltage). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -179,12 +182,65 @@ static void test_set_speed_lands(void **unused)
     printf("  worst %.2f %% of 10 mm/s (limit 5 %%)\n", worst);
 }
 
+/* the lowest applied voltage (V) over s seconds, sampled every ms */
+static double lowest_v(double s)
+{
+    double lo = 1e9;
+    for (int i = 0; i < (int)lround(s * 1000); i++) {
+        run_s(0.001);
+        sup_status st;
+        sup_get_status(&st);
+        lo = fmin(lo, st.voltage_dV / 10.0);
+    }
+    return lo;
+}
+
+static void test_set_speed_ways(void **unused)
+{
+    (void)unused;
+    /* from below: 150 V / 250 Hz (9.45 mm/s, rests once a cycle) to 15 mm/s */
+    boot();
+    assert_int_equal(sup_set_drive(1500, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
+    run_s(1.0);
+    assert_int_equal(regulator_set_speed(1500, 25000, 0), FW_OK);
+    double lo = lowest_v(0.5);
+    run_s(1.5);
+    sim_figures fg;
+    sim_figures_over(1.0, &fg);
+    printf("  150 V / 250 Hz, SetSpeed 15 mm/s (from below): lowest %.1f V, true %.3f mm/s\n", lo, fg.true_speed * 1e3);
+    assert_true(lo >= 149.0);
+    assert_true(fabs(fg.true_speed * 1e3 - 15) <= 0.75);
+    /* from above: to 5 mm/s, down below Gamma 0.5 (68 V at 250 Hz) first */
+    assert_int_equal(regulator_set_speed(500, 25000, 0), FW_OK);
+    lo = lowest_v(0.5);
+    run_s(1.5);
+    sim_figures_over(1.0, &fg);
+    printf("  then SetSpeed 5 mm/s (from above): lowest %.1f V, true %.3f mm/s\n", lo, fg.true_speed * 1e3);
+    assert_true(lo < 75.0);
+    assert_true(fabs(fg.true_speed * 1e3 - 5) <= 0.5);
+    /* SetDrive 150 V 50 ms into a way from above (to 3 mm/s): open loop there */
+    assert_int_equal(regulator_set_speed(300, 25000, 0), FW_OK);
+    run_s(0.05);
+    regulator_stop(); /* as the protocol's SetDrive does */
+    assert_int_equal(sup_set_drive(1500, 25000, 0), FW_OK);
+    run_s(0.5);
+    reg_status rs;
+    regulator_get(&rs);
+    sup_status st;
+    sup_get_status(&st);
+    printf("  SetDrive 150 V in the middle of a way: mode %d, %.1f V\n", (int)rs.mode, st.voltage_dV / 10.0);
+    assert_int_equal(rs.mode, REG_OPEN_LOOP);
+    assert_true(fabs(st.voltage_dV / 10.0 - 150) <= 0.5);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_steady_points),
         cmocka_unit_test(test_issue_paths),
         cmocka_unit_test(test_set_speed_lands),
+        cmocka_unit_test(test_set_speed_ways),
     };
     return cmocka_run_group_tests_name("part_paths", tests, NULL, NULL);
 }
