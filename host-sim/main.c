@@ -500,7 +500,7 @@ static void print_json(double ns, double reached, int failures)
     json_str(&j, "state", name_state(st.state));
     json_int(&j, "faults", st.faults);
     json_str(&j, "fault_names", name_faults(st.faults, fb, sizeof fb));
-    json_bool(&j, "multi_motion", st.faults & SUP_FLAG_MULTI_MOTION);
+    json_bool(&j, "multi_motion", (st.faults & SUP_FLAG_MULTI_MOTION) != 0);
     json_num(&j, "true_amplitude_um", f.true_amplitude * 1e6);
     json_num(&j, "observer_amplitude_um", f.obs_amplitude * 1e6);
     json_num(&j, "true_speed_mm_s", f.true_speed * 1e3);

@@ -4,7 +4,6 @@
 #include "firmware/app/approach.h"
 
 #include "firmware/app/supervisor.h"
-#include "firmware/base/assert.h"
 #include "firmware/base/status.h"
 
 typedef enum { WAY_DIRECT = 0, WAY_DOWN = 1, WAY_HOLD = 2 } way_phase;
@@ -45,8 +44,9 @@ __attribute__((cold)) void approach_cancel(void)
 
 __attribute__((cold)) uint32_t approach_target_cum(uint32_t set_cum)
 {
-    A.way_ms++;
-    if (A.phase == WAY_HOLD && ++A.held_ms >= APPROACH_HOLD_MS && A.rest_ms >= APPROACH_REST_MS) {
+    A.way_ms += A.way_ms < APPROACH_MAX_MS;
+    A.held_ms += A.held_ms < APPROACH_HOLD_MS;
+    if (A.phase == WAY_HOLD && A.held_ms >= APPROACH_HOLD_MS && A.rest_ms >= APPROACH_REST_MS) {
         A.phase = WAY_DIRECT; /* rested below the bounces: its past is gone */
         A.g2_bounce = 0;
     }
@@ -84,17 +84,17 @@ __attribute__((cold)) void approach_poll(void)
         A.bounce_left--;
     }
     /* another motion: a bounce carrying a speed unlike the table's (both
-     * um/s Q8 within +-2^30: the difference fits) */
-    int32_t d = e->vh_q8 - e->speed_table_q8;
-    int32_t tol = (e->speed_table_q8 >> APPROACH_TOL_SHIFT) + APPROACH_TOL_CMM_S * 2560; /* Q8 um/s */
+     * um/s Q8 within +-2^30: halved, the difference fits) */
+    int32_t d = (e->vh_q8 >> 1) - (e->speed_table_q8 >> 1);
+    int32_t tol = (e->speed_table_q8 >> (APPROACH_TOL_SHIFT + 1)) + APPROACH_TOL_CMM_S * 1280; /* Q8 um/s, halved */
     if (bouncing && (d > tol || d < -tol)) {
         A.differs_left = APPROACH_FLAG_HOLD_MS;
     } else if (A.differs_left != 0) {
         A.differs_left--;
     }
-    /* undetermined: came down from a bounce higher up (Gamma^2 Q16 below
-     * 2^24 in the table's range), the estimate on the table */
-    bool undetermined = on && !bouncing && A.g2_bounce != 0 && g2 + g2 / 8 < A.g2_bounce;
+    /* undetermined: came down from a bounce higher up (by more than 1/8
+     * of the present Gamma^2: below 8/9 of the bounce's), the estimate on the table */
+    bool undetermined = on && !bouncing && A.g2_bounce > 0 && g2 < A.g2_bounce - A.g2_bounce / 9;
     bool flag = on && (A.differs_left != 0 || undetermined);
     sup_set_flag(SUP_FLAG_MULTI_MOTION, flag);
 }

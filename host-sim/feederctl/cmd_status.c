@@ -24,7 +24,7 @@ static void print_json(unsigned node, const node_status *ns)
     json_uint(&j, "faults", hb->faults);
     json_str(&j, "fault_names", name_faults(hb->faults, fb, sizeof fb));
     /* the part may be on another motion than the table's: the speed may not be its own */
-    json_bool(&j, "multi_motion", hb->faults & SUP_FLAG_MULTI_MOTION);
+    json_bool(&j, "multi_motion", (hb->faults & SUP_FLAG_MULTI_MOTION) != 0);
     json_fixed(&j, "voltage_v", 1, st->voltage_dV / 10.0);
     json_fixed(&j, "freq_hz", 2, st->freq_cHz / 100.0);
     json_fixed(&j, "amplitude_um", 2, st->amplitude_cum / 100.0);
