@@ -31,7 +31,7 @@ FW_TICK_HZ ?= 40000
 FW_TICK_SRC := firmware/tick/tick.c firmware/tick/guard.c firmware/tick/drive.c firmware/tick/observer.c \
                firmware/tick/transport.c firmware/tick/coeffs.c
 FW_PROTO_SRC := firmware/proto/protocol.c firmware/proto/link.c firmware/proto/transfer.c
-FW_STORE_SRC := firmware/store/config.c firmware/store/config_store.c firmware/store/coeff_blob.c \
+FW_STORE_SRC := firmware/store/config.c firmware/store/config_store.c firmware/store/coeff_blob.c firmware/store/coeff_loop.c \
                 firmware/store/coeff_store.c
 FW_APP_SRC := firmware/app/supervisor.c firmware/app/limits.c firmware/app/drive_limits.c \
               firmware/app/sensor_check.c firmware/app/resonance.c firmware/app/regulator.c firmware/app/sweep.c \

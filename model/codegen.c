@@ -3,8 +3,10 @@
 
 #include <complex.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
+#include "firmware/store/coeff_bounds.h"
 #include "model/beam.h"
 #include "model/modal.h"
 #include "model/transport.h"
@@ -101,6 +103,71 @@ static int kalman(int n, const double A[8][8], const double B[8], const double C
     double s = innovation(n, P, C, R, PC);
     for (int i = 0; i < n; i++) {
         L[i] = PC[i] / s;
+    }
+    return 0;
+}
+
+/* v within [lo, hi] (coeff_bounds.h, the firmware check's ranges), else
+ * an error naming the field and its range */
+static int bounded(int64_t v, int64_t lo, int64_t hi, const char *what, int mode, char *err, size_t errlen)
+{
+    if (v >= lo && v <= hi) {
+        return 0;
+    }
+    if (mode >= 0) {
+        snprintf(err, errlen, "codegen: mode %d's %s = %lld outside the firmware's range %lld..%lld", mode + 1, what,
+                 (long long)v, (long long)lo, (long long)hi);
+    } else {
+        snprintf(err, errlen, "codegen: %s = %lld outside the firmware's range %lld..%lld", what, (long long)v,
+                 (long long)lo, (long long)hi);
+    }
+    return -1;
+}
+
+/* The set within every range the firmware's check applies
+ * (firmware/store/coeff_bounds.h): a set the generator writes is one the
+ * firmware accepts (the corrected loop's stability is the check's own). */
+static int within_bounds(const codegen_coeffs *c, char *err, size_t errlen)
+{
+    for (unsigned r = 0; r < c->n_modes; r++) {
+        const codegen_mode *m = &c->mode[r];
+        int mi = (int)r;
+        int64_t bmin1 = r == 0 ? COEFF_B1_MODE0_ABS_MIN : 0, bmin2 = r == 0 ? COEFF_B2_MODE0_ABS_MIN : 0;
+        int64_t kpw = -(int64_t)(((uint64_t)(uint32_t)m->w * (uint32_t)m->w) >> 34);
+        if (bounded(llabs(m->b1), bmin1, COEFF_B_ABS_MAX, "|b1|", mi, err, errlen) ||
+            bounded(llabs(m->b2), bmin2, COEFF_B_ABS_MAX, "|b2|", mi, err, errlen) ||
+            bounded(m->w, COEFF_W_MIN, COEFF_W_MAX, "w", mi, err, errlen) ||
+            bounded(m->kp, kpw - COEFF_KP_TOL, kpw + COEFF_KP_TOL, "kp", mi, err, errlen) ||
+            bounded(m->kq,
+                    -2LL * COEFF_ZETA_MAX * llabs(m->kp) > COEFF_KQ_MIN ? -2LL * COEFF_ZETA_MAX * llabs(m->kp)
+                                                                        : COEFF_KQ_MIN,
+                    0, "kq", mi, err, errlen) ||
+            bounded(m->lp, -COEFF_L_ABS_MAX, COEFF_L_ABS_MAX, "lp", mi, err, errlen) ||
+            bounded(m->lq, -COEFF_L_ABS_MAX, COEFF_L_ABS_MAX, "lq", mi, err, errlen)) {
+            return -1;
+        }
+    }
+    if (bounded(c->cl_q30, COEFF_CL_MIN, COEFF_CL_MAX, "cl", -1, err, errlen) ||
+        bounded(c->sin_alpha_q30, COEFF_SIN_MIN, COEFF_SIN_MAX, "sin_alpha", -1, err, errlen) ||
+        bounded(c->g_lsb_a, COEFF_G_MIN, COEFF_G_MAX, "g", -1, err, errlen) ||
+        bounded(c->restitution_q15, COEFF_E_MIN, COEFF_E_MAX, "restitution", -1, err, errlen) ||
+        bounded(c->resonance_cHz, COEFF_RES_MIN, c->f_ref_cHz, "resonance", -1, err, errlen) ||
+        bounded(c->kw_ref_q24, COEFF_KW_MIN, COEFF_KW_MAX, "kw_ref", -1, err, errlen) ||
+        bounded(c->f_ref_cHz, COEFF_FREF_MIN, 50LL * c->tick_hz, "f_ref", -1, err, errlen) ||
+        bounded(c->gamma2_max_q16, COEFF_G2MAX_MIN, COEFF_G2MAX_MAX, "gamma2_max", -1, err, errlen) ||
+        bounded(c->v_ref_um_s_q16, COEFF_VREF_MIN, COEFF_VREF_MAX, "v_ref", -1, err, errlen)) {
+        return -1;
+    }
+    for (int i = 0; i < CG_RESP_SIZE; i++) {
+        if (bounded(c->resp[i][0], -COEFF_RESP_ABS_MAX, COEFF_RESP_ABS_MAX, "resp", -1, err, errlen) ||
+            bounded(c->resp[i][1], -COEFF_RESP_ABS_MAX, COEFF_RESP_ABS_MAX, "resp", -1, err, errlen)) {
+            return -1;
+        }
+    }
+    for (int i = 0; i < CG_PHI_SIZE; i++) {
+        if (bounded(c->phi[i], 0, COEFF_PHI_MAX, "phi", -1, err, errlen)) {
+            return -1;
+        }
     }
     return 0;
 }
@@ -265,7 +332,7 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
      * most jagged, at high Gamma). */
     double g2max = o->gamma_max * o->gamma_max;
     if (fit32(g2max * 65536, &c->gamma2_max_q16, "gamma2_max", err, errlen) ||
-        fit32((CG_PHI_SIZE - 1) / (g2max - 1) * 65536, &c->phi_index_scale, "phi_scale", err, errlen) ||
+        fit32(floor((CG_PHI_SIZE - 1) / (g2max - 1) * 65536), &c->phi_index_scale, "phi_scale", err, errlen) ||
         fit32(g * cot / wr * 1e6 * 65536, &c->v_ref_um_s_q16, "v_ref", err, errlen)) {
         return -1;
     }
@@ -282,7 +349,7 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
     for (int i = 0; i <= CG_SINE_SIZE; i++) {
         c->sine[i] = (int16_t)nearbyint(32767.0 * sin(2 * PI * i / CG_SINE_SIZE));
     }
-    return 0;
+    return within_bounds(c, err, errlen);
 }
 
 int codegen_write_header(FILE *f, const codegen_coeffs *c, const char *note)

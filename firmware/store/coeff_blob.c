@@ -6,6 +6,8 @@
 #include "firmware/base/assert.h"
 #include "firmware/base/bytes.h"
 #include "firmware/base/crc32.h"
+#include "firmware/store/coeff_bounds.h"
+#include "firmware/store/coeff_loop.h"
 #include "firmware/tick/tick.h"
 
 /* The format's sizes are the firmware's (a change of either is a new
@@ -170,6 +172,40 @@ static void read_mode(const coeff_src *s, uint32_t r, int32_t m[COEFF_SET_MODE_W
     }
 }
 
+static bool in_range(int64_t v, int64_t lo, int64_t hi)
+{
+    return v >= lo && v <= hi;
+}
+
+static int64_t mag64(int64_t v)
+{
+    return v < 0 ? -v : v;
+}
+
+/* One used mode's gains within coeff_bounds.h: b bounded (the first
+ * mode's not 0), w in range, kp the mode's own stiffness (-w^2 / 2^34),
+ * kq its damping (0 .. 2 ZETA_MAX |kp|), lp lq bounded. */
+static bool mode_gains_ok(const int32_t m[COEFF_SET_MODE_WORDS], uint32_t r)
+{
+    if (mag64(m[4]) > COEFF_B_ABS_MAX || mag64(m[5]) > COEFF_B_ABS_MAX) {
+        return false;
+    }
+    if (r == 0 && (mag64(m[4]) < COEFF_B1_MODE0_ABS_MIN || mag64(m[5]) < COEFF_B2_MODE0_ABS_MIN)) {
+        return false;
+    }
+    if (!in_range(m[6], COEFF_W_MIN, COEFF_W_MAX)) {
+        return false;
+    }
+    int64_t kp_want = -(int64_t)(((uint64_t)(uint32_t)m[6] * (uint32_t)m[6]) >> 34);
+    if (m[7] >= 0 || mag64((int64_t)m[7] - kp_want) > COEFF_KP_TOL) {
+        return false;
+    }
+    if (m[8] > 0 || m[8] < COEFF_KQ_MIN || mag64(m[8]) > 2 * COEFF_ZETA_MAX * mag64(m[7])) {
+        return false;
+    }
+    return mag64(m[9]) <= COEFF_L_ABS_MAX && mag64(m[10]) <= COEFF_L_ABS_MAX;
+}
+
 static coeff_status check_modes(const coeff_src *s)
 {
     uint32_t n = pw(s, 0);
@@ -177,8 +213,9 @@ static coeff_status check_modes(const coeff_src *s)
         return COEFF_BAD_MODES;
     }
     int32_t w_prev = 0;
+    int32_t used[FW_MAX_MODES][COEFF_SET_MODE_WORDS];
     for (uint32_t r = 0; r < FW_MAX_MODES; r++) {
-        int32_t m[COEFF_SET_MODE_WORDS];
+        int32_t *m = used[r];
         read_mode(s, r, m);
         if (r >= n) {
             for (uint32_t k = 0; k < COEFF_SET_MODE_WORDS; k++) {
@@ -191,11 +228,15 @@ static coeff_status check_modes(const coeff_src *s)
         if (!stable(m[0], m[1], m[2], m[3])) {
             return COEFF_BAD_MATRIX;
         }
-        /* w > 0, increasing; kp < 0, kq <= 0 */
-        if (m[6] <= w_prev || m[7] >= 0 || m[8] > 0) {
+        /* w increasing; the gains within their bounds */
+        if (m[6] <= w_prev || !mode_gains_ok(m, r) || !coeff_mode_gain_ok(m)) {
             return COEFF_BAD_GAIN;
         }
         w_prev = m[6];
+    }
+    /* with the sensor on the observer iterates A (I - L C), not A */
+    if (!coeff_loop_stable((const int32_t(*)[COEFF_LOOP_WORDS])used, n)) {
+        return COEFF_BAD_MATRIX;
     }
     return COEFF_OK;
 }
@@ -204,22 +245,23 @@ static coeff_status check_tables(const coeff_src *s)
 {
     int32_t cl = (int32_t)pw(s, COEFF_SET_W_KD + 1), step = (int32_t)pw(s, COEFF_SET_W_KD + 2);
     int32_t f_ref = (int32_t)pw(s, COEFF_SET_W_SCALARS + 5);
-    if (cl < 0 || cl >= (1 << 30)) {
+    int32_t kd = (int32_t)pw(s, COEFF_SET_W_KD);
+    if (!in_range(cl, COEFF_CL_MIN, COEFF_CL_MAX) || mag64(kd) > COEFF_KD_ABS_MAX) {
         return COEFF_BAD_GAIN;
     }
     for (uint32_t i = 0; i < 2 * FW_RESP_SIZE; i++) {
         int32_t v = (int32_t)pw(s, COEFF_SET_W_RESP + i);
-        if (v <= -(1 << 30) || v >= (1 << 30)) {
+        if (mag64(v) > COEFF_RESP_ABS_MAX) {
             return COEFF_BAD_TABLE;
         }
     }
     int64_t reach = (int64_t)step * (FW_RESP_SIZE - 1) - f_ref;
-    if (step <= 0 || reach > 256 || reach < -256) {
+    if (step <= 0 || mag64(reach) > COEFF_RESP_REACH_CHZ) {
         return COEFF_BAD_TABLE;
     }
     for (uint32_t i = 0; i < FW_PHI_SIZE; i++) {
         uint32_t v = pw(s, COEFF_SET_W_PHI + i);
-        if (v >= 0x80000000u || (i == 0 && v != 0)) {
+        if (v > COEFF_PHI_MAX || (i == 0 && v != 0)) {
             return COEFF_BAD_TABLE;
         }
     }
@@ -236,7 +278,7 @@ static bool resonance_plausible(const coeff_src *s, int32_t res, int32_t f_ref)
 {
     int32_t w1 = (int32_t)pw(s, 1 + 6);
     uint64_t w_of_res_k = (uint64_t)(uint32_t)res * 2058874u, w1_k = (uint64_t)(uint32_t)w1 * 1000u; /* x 1000 */
-    return res >= 1000 && res <= f_ref && 2u * w1_k >= w_of_res_k && w1_k <= 2u * w_of_res_k &&
+    return res >= COEFF_RES_MIN && res <= f_ref && 2u * w1_k >= w_of_res_k && w1_k <= 2u * w_of_res_k &&
            word_at(s, 24) == (uint32_t)res;
 }
 
@@ -246,24 +288,31 @@ static coeff_status check_scalars(const coeff_src *s, uint32_t tick_hz)
     for (uint32_t k = 0; k < SC_N; k++) {
         sc[k] = (int32_t)pw(s, COEFF_SET_W_SCALARS + k);
     }
-    if (sc[SC_SIN] <= 0 || sc[SC_SIN] > (1 << 30) || sc[SC_G] <= 0 || sc[SC_E] < 0 || sc[SC_E] >= (1 << 15) ||
-        sc[SC_KW] <= 0 || sc[SC_VREF] <= 0) {
+    if (!in_range(sc[SC_SIN], COEFF_SIN_MIN, COEFF_SIN_MAX) || !in_range(sc[SC_G], COEFF_G_MIN, COEFF_G_MAX) ||
+        !in_range(sc[SC_E], COEFF_E_MIN, COEFF_E_MAX) || !in_range(sc[SC_KW], COEFF_KW_MIN, COEFF_KW_MAX) ||
+        !in_range(sc[SC_VREF], COEFF_VREF_MIN, COEFF_VREF_MAX)) {
         return COEFF_BAD_SCALAR;
     }
-    if (sc[SC_FREF] <= 0 || (uint32_t)sc[SC_FREF] > 50u * tick_hz) {
+    if (!in_range(sc[SC_FREF], COEFF_FREF_MIN, COEFF_FREF_MAX) || (uint32_t)sc[SC_FREF] > 50u * tick_hz) {
         return COEFF_BAD_SCALAR;
     }
     if (!resonance_plausible(s, sc[SC_RES], sc[SC_FREF])) {
         return COEFF_BAD_SCALAR;
     }
-    if (sc[SC_G2MAX] <= 65536 || sc[SC_SCALE] <= 0) {
+    if (!in_range(sc[SC_G2MAX], COEFF_G2MAX_MIN, COEFF_G2MAX_MAX) ||
+        !in_range(sc[SC_SCALE], COEFF_SCALE_MIN, COEFF_SCALE_MAX)) {
         return COEFF_BAD_SCALAR;
     }
-    /* scale = (FW_PHI_SIZE - 1) / (gamma2_max - 1) in Q16: their product
-     * (FW_PHI_SIZE - 1) 2^32, within 1/1024 */
+    /* scale = (FW_PHI_SIZE - 1) / (gamma2_max - 1) in Q16. Exact where it
+     * matters: the largest Gamma^2 the tick indexes with, gamma2_max - 1
+     * (transport_speed_tick), gives an index of at most FW_PHI_SIZE - 2
+     * (it reads idx + 1), i.e. (gamma2_max - 1 - 65536) scale <
+     * (FW_PHI_SIZE - 1) 2^32; and the product is within 1/1024 of that
+     * (the table spans the range it claims) */
     uint64_t prod = (uint64_t)(uint32_t)sc[SC_SCALE] * (uint32_t)(sc[SC_G2MAX] - 65536),
+             top = (uint64_t)(uint32_t)sc[SC_SCALE] * (uint32_t)(sc[SC_G2MAX] - 1 - 65536),
              want = (uint64_t)(FW_PHI_SIZE - 1) << 32;
-    if (prod > want + (want >> 10) || prod < want - (want >> 10)) {
+    if (top >= want || prod > want + (want >> COEFF_SCALE_TOL_LOG2) || prod < want - (want >> COEFF_SCALE_TOL_LOG2)) {
         return COEFF_BAD_SCALAR;
     }
     return COEFF_OK;

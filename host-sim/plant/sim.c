@@ -307,6 +307,17 @@ static void reboot(void)
     }
 }
 
+int sim_use_coeffs(const fw_coeffs *c)
+{
+    if (!c || c->tick_hz != S.coeffs.tick_hz) {
+        return -1;
+    }
+    S.coeffs = *c;
+    g_hw.image_reset_req = HAL_BOOT_STAY;
+    reboot();
+    return 0;
+}
+
 static void one_tick(bool background)
 {
     /* update event at t_k: latch the duties, sample */

@@ -15,6 +15,7 @@
 #include <stdio.h>
 
 #include "firmware/app/supervisor.h"
+#include "firmware/tick/coeffs.h"
 #include "host-sim/plant/plant.h"
 #include "host-sim/plant/track.h"
 
@@ -38,6 +39,12 @@ int sim_init(const sim_options *o, char *err, size_t errlen);
 
 /* Runs n ticks. */
 void sim_run(uint64_t n);
+
+/* A test's coefficient set (any the check accepts): the chip reset as by
+ * hal_image_reset, the firmware started again with c as its built-in
+ * set (copied; c->tick_hz must be the simulation's), the plant as it was.
+ * Returns 0, or -1 for another tick rate. */
+int sim_use_coeffs(const fw_coeffs *c);
 
 /* One tick as its interrupt would run it, in the middle of BACKGROUND
  * code (no app_poll): for g_hw.irq_hook (sim_hw.h), to interleave ticks

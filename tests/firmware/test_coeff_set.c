@@ -318,6 +318,48 @@ static void e_sin(uint8_t *b)
 {
     wr(b, pw_off(COEFF_SET_W_SCALARS + 0), 0);
 }
+/* the defects the bounds close: each was accepted (COEFF_OK) before */
+static void e_lp_negated(uint8_t *b)
+{
+    /* the first mode's Kalman gain lp negated, lq 0 (every A untouched and
+     * stable): A (I - L C) has an eigenvalue of 1.0055 */
+    wr(b, pw_off(1 + 9), (uint32_t)(-(int32_t)rd(b, pw_off(1 + 9))));
+    wr(b, pw_off(1 + 10), 0);
+}
+static void e_b_zero(uint8_t *b)
+{
+    for (uint32_t r = 0; r < rd(b, pw_off(0)); r++) {
+        wr(b, pw_off(1 + COEFF_SET_MODE_WORDS * r + 4), 0);
+        wr(b, pw_off(1 + COEFF_SET_MODE_WORDS * r + 5), 0);
+    }
+}
+static void e_b_huge(uint8_t *b)
+{
+    wr(b, pw_off(1 + 5), (1u << 30) + 1);
+}
+static void e_scale_2048(uint8_t *b)
+{
+    /* the index scale 1/2048 high: within the old 1/1024, and at
+     * Gamma^2 = gamma2_max - 1 the tick's index would be 1023 (phi[1024]) */
+    uint32_t sc = rd(b, pw_off(COEFF_SET_W_SCALARS + 7));
+    wr(b, pw_off(COEFF_SET_W_SCALARS + 7), sc + sc / 2048 + 1);
+}
+static void e_kp_not_w(uint8_t *b)
+{
+    wr(b, pw_off(1 + 7), (uint32_t)((int32_t)rd(b, pw_off(1 + 7)) * 2));
+}
+static void e_kq_huge(uint8_t *b)
+{
+    wr(b, pw_off(1 + 8), (uint32_t)(int32_t)(-2147483647));
+}
+static void e_l_huge(uint8_t *b)
+{
+    wr(b, pw_off(1 + COEFF_SET_MODE_WORDS + 9), (1u << 29) + 1);
+}
+static void e_g_zero_ish(uint8_t *b)
+{
+    wr(b, pw_off(COEFF_SET_W_SCALARS + 1), 100);
+}
 
 static void test_refusals(void **unused)
 {
@@ -349,6 +391,14 @@ static void test_refusals(void **unused)
     refused("speed-table index scale off", e_scale, 1, COEFF_BAD_SCALAR);
     refused("f_ref 0", e_fref, 1, COEFF_BAD_SCALAR);
     refused("sin(alpha) 0", e_sin, 1, COEFF_BAD_SCALAR);
+    refused("lp negated, lq = 0: every A stable, A (I - L C) not", e_lp_negated, 1, COEFF_BAD_MATRIX);
+    refused("b = 0 (every mode)", e_b_zero, 1, COEFF_BAD_GAIN);
+    refused("b2 above 2^30", e_b_huge, 1, COEFF_BAD_GAIN);
+    refused("speed-table index scale 1/2048 high (phi[1024])", e_scale_2048, 1, COEFF_BAD_SCALAR);
+    refused("kp not the mode's -w^2", e_kp_not_w, 1, COEFF_BAD_GAIN);
+    refused("kq -2^31 + 1 (zeta beyond 32)", e_kq_huge, 1, COEFF_BAD_GAIN);
+    refused("lp above 2^29", e_l_huge, 1, COEFF_BAD_GAIN);
+    refused("g 0.02 m/s^2", e_g_zero_ish, 1, COEFF_BAD_SCALAR);
     /* truncated, padded, empty */
     assert_int_equal(check(good, COEFF_SET_BYTES - 1, 40000), COEFF_BAD_LENGTH);
     assert_int_equal(check(good, COEFF_SET_BYTES - 4, 40000), COEFF_BAD_LENGTH);
