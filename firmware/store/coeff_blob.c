@@ -213,6 +213,7 @@ static coeff_status check_modes(const coeff_src *s)
         return COEFF_BAD_MODES;
     }
     int32_t w_prev = 0;
+    uint64_t cx_max = 0, ydot_max = 0;
     int32_t used[FW_MAX_MODES][COEFF_SET_MODE_WORDS];
     for (uint32_t r = 0; r < FW_MAX_MODES; r++) {
         int32_t *m = used[r];
@@ -229,7 +230,16 @@ static coeff_status check_modes(const coeff_src *s)
             return COEFF_BAD_MATRIX;
         }
         /* w increasing; the gains within their bounds */
-        if (m[6] <= w_prev || !mode_gains_ok(m, r) || !coeff_mode_gain_ok(m)) {
+        if (m[6] <= w_prev || !mode_gains_ok(m, r)) {
+            return COEFF_BAD_GAIN;
+        }
+        /* its states within 2^28, C x within 2^26 (observer.h): the sum
+         * over the modes of (|kp| + |kq|) |x|max 2^-22, and ydot within
+         * 2^23 (transport.h): of w |x|max 2^-32 */
+        uint32_t xmax = coeff_mode_state_bound(m);
+        cx_max += ((uint64_t)(mag64(m[7]) + mag64(m[8])) * xmax) >> 22; /* < 2^33 2^28 */
+        ydot_max += ((uint64_t)(uint32_t)m[6] * xmax) >> 32;
+        if (xmax == 0 || cx_max > COEFF_CX_ABS_MAX || ydot_max > COEFF_YDOT_ABS_MAX) {
             return COEFF_BAD_GAIN;
         }
         w_prev = m[6];

@@ -68,6 +68,14 @@
  * zeta omega / tick_hz >= 1e-4 (zeta 0.02 at 40 Hz at 50 kHz) */
 #define COEFF_U_ABS_MAX      2400000u
 #define COEFF_GAIN_STEPS_MAX (1u << 17)
+/* and the predicted acceleration C x from those states within the
+ * observer's bound on cx: sum_r (|kp| + |kq|) |x_r|max 2^-22 <= 2^26 LSB_A
+ * (the generator's nominal set: 1/8 of it) */
+#define COEFF_CX_ABS_MAX     (1u << 26)
+/* and the tip velocity ydot = sum_r w_r q_r 2^-32 (m/s 2^21) within 2^23
+ * (8 m/s; transport.h's bound): sum_r w_r |x_r|max 2^-32 <= 2^23 (the
+ * lightly damped test plant at 300 V: 40 % of it) */
+#define COEFF_YDOT_ABS_MAX   (1u << 23)
 
 /* ---- the whole set ---- */
 

@@ -151,7 +151,7 @@ bool coeff_loop_stable(const int32_t m[][COEFF_LOOP_WORDS], uint32_t n)
 
 /* ---- one mode's gain from the input to its states ---- */
 
-bool coeff_mode_gain_ok(const int32_t m[COEFF_LOOP_WORDS])
+uint32_t coeff_mode_state_bound(const int32_t *m)
 {
     FW_ASSERT(m != 0);
     /* T = sum_j ||A^j||_inf, A^j iterated in Q30 (|entries| <= 2^31 while
@@ -165,7 +165,7 @@ bool coeff_mode_gain_ok(const int32_t m[COEFF_LOOP_WORDS])
         int64_t r0 = mag(p[0][0]) + mag(p[0][1]), r1 = mag(p[1][0]) + mag(p[1][1]);
         int64_t n = r0 > r1 ? r0 : r1; /* Q30 */
         if (n > ((int64_t)1 << 32)) {
-            return false; /* a transient beyond 4: no near-rotation */
+            return 0; /* a transient beyond 4: no near-rotation */
         }
         t += ((uint64_t)n + (1u << 14) - 1u) >> 14;
         if (n < (1 << 10)) {
@@ -185,7 +185,7 @@ bool coeff_mode_gain_ok(const int32_t m[COEFF_LOOP_WORDS])
         }
     }
     if (!settled) {
-        return false;
+        return 0;
     }
     t += (t >> 8) + 1u; /* t < 2^17 2^18 = 2^35 */
     /* The drive is a sine of slowly ramped amplitude U (drive.c): the
@@ -196,5 +196,11 @@ bool coeff_mode_gain_ok(const int32_t m[COEFF_LOOP_WORDS])
      * t b8 <= 2^68 / U */
     uint64_t b = (uint64_t)(mag(m[4]) > mag(m[5]) ? mag(m[4]) : mag(m[5]));
     uint64_t b8 = (b + 255u) >> 8; /* at most 2^22 */
-    return t * b8 <= ((uint64_t)1 << 63) / COEFF_U_ABS_MAX * 32u;
+    if (t * b8 > ((uint64_t)1 << 63) / COEFF_U_ABS_MAX * 32u) {
+        return 0;
+    }
+    /* the bound itself: t b8 U 2^-40 (t b8 < 2^68 / U: the product fits
+     * after the shift by 20) */
+    uint64_t x = (((t * b8) >> 20) * COEFF_U_ABS_MAX >> 20) + 1u;
+    return x > ((uint64_t)1 << 28) ? (uint32_t)1 << 28 : (uint32_t)x;
 }

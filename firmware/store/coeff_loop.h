@@ -25,13 +25,14 @@ enum { COEFF_LOOP_MODES = 4, COEFF_LOOP_WORDS = 11 };
  * 2^-26 per squaring, far below the margin the test decides by). */
 bool coeff_loop_stable(const int32_t m[][COEFF_LOOP_WORDS], uint32_t n);
 
-/* true if a mode's (its blob words m) input can not take its states past
- * the observer's bound 2^28 LSB_Y (observer.h) with the sensor off:
+/* A bound on a mode's states (LSB_Y; its COEFF_LOOP_WORDS blob words at
+ * m) with the sensor off, if it is within the observer's bound 2^28
+ * (observer.h), else 0:
  * sum_j ||A^j||_inf max(|b1|, |b2|) COEFF_U_ABS_MAX 2^-32 <= 2^28 (the
  * peak of its response to a sine of amplitude U, coeff_loop.c), the
  * sum taken term by term until ||A^j|| < 2^-20; false if that takes more
  * than COEFF_GAIN_STEPS_MAX terms (about 25 ms each on the Cortex-M4 at
  * most: BACKGROUND, at boot and activation). */
-bool coeff_mode_gain_ok(const int32_t m[COEFF_LOOP_WORDS]);
+uint32_t coeff_mode_state_bound(const int32_t *m);
 
 #endif

@@ -16,8 +16,8 @@ __attribute__((cold)) void transport_set_frequency(transport_state *t, const fw_
         f_cHz = TRANSPORT_F_MIN_CHZ; /* below 1 Hz nothing moves; keep the factors finite */
     }
     /* f_ref / f in Q8.24, at most inv_u_max_q24 (transport_init: 128 - 2^-24,
-     * and what keeps the speed v_ref * Phi * f_ref / f within 31 bits for
-     * every Phi of the table; 91.6 here, so below 5.5 Hz) it saturates.
+     * and what keeps the speed v_ref * Phi * f_ref / f within 30 bits for
+     * every Phi of the table; 45.8 here, so below 10.9 Hz) it saturates.
      * That changes no output: it only scales the speed, and there Gamma < 1
      * for any amplitude the estimator holds (below 2.9 mm, Gamma = 1 needs
      * f above 18 Hz), so the speed is 0 either way. */
@@ -50,7 +50,8 @@ __attribute__((cold)) void transport_init(transport_state *t, const fw_coeffs *c
     FW_ASSERT(t != 0 && c != 0 && c->f_ref_cHz > 0 && c->tick_hz > 0); /* a checked set's (coeff_blob.h) */
     *t = (transport_state){0};
     /* the largest f_ref / f for which v_ref * Phi_max * (f_ref / f) (Q8
-     * um/s, transport_speed_tick) stays below 2^31 */
+     * um/s, transport_speed_tick) stays below 2^30, the speed filters'
+     * bound (transport.h), for any set the check accepts */
     uint32_t phi_max = 1;
     for (int i = 0; i < FW_PHI_SIZE; i++) {
         if (c->phi[i] > phi_max) {
@@ -58,7 +59,7 @@ __attribute__((cold)) void transport_init(transport_state *t, const fw_coeffs *c
         }
     }
     uint64_t v_max_q8 = (uint64_t)fx_mulhi(c->v_ref_um_s_q16, (int32_t)phi_max) + 1u;
-    uint64_t lim = ((uint64_t)1 << 55) / v_max_q8;
+    uint64_t lim = ((uint64_t)1 << 54) / v_max_q8;
     t->inv_u_max_q24 = lim > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)lim;
     /* The part's factors (tick_hz in 20..50 kHz, codegen's range). An
      * acceleration a (LSB_A = 2^-12 m/s^2) moves a * 2^-12 / tick_hz^2 m
@@ -100,11 +101,13 @@ __attribute__((noinline)) static int32_t frac_q16(int32_t n, int32_t x)
     return q < 65536u ? (int32_t)q : 65536;
 }
 
-/* The platform's vertical velocity, Q8 LSB_Z per tick (ydot below 2^21:
- * below 2^27 at 40 kHz, 15 deg). */
+/* The platform's vertical velocity, Q8 LSB_Z per tick (ydot below 2^23,
+ * the bound coeff_bounds.h gives any accepted set: below 2^29 at 40 kHz,
+ * 15 deg). (ydot 2^7 k) >> 30 rather than (ydot 2^9 k) >> 32: 2 LSB of a
+ * Q8 velocity, nothing. */
 static inline int32_t platform_vz(const transport_state *t, int32_t ydot)
 {
-    return fx_mulhi(ydot * 512, t->kvz_q23);
+    return fx_mulhi(ydot * 128, t->kvz_q23) * 4;
 }
 
 /* The part leaves the platform (stick -> flight), the contact acceleration
@@ -206,11 +209,11 @@ void transport_part_tick(transport_state *t, const fw_coeffs *c, int32_t y, int3
 void transport_gamma_tick(transport_state *t, int32_t y, int32_t ydot)
 {
     /* A^2 = y^2 + (ydot / w)^2 in 2^-48 m^2, from components in 2^-30 m
-     * (ydot is m/s * 2^21, below 2^21 for any motion here: shifted to
-     * 2^31, times 1/w in Q0.31, >> 32 gives 2^-30 m); amplitudes below
-     * 2.9 mm keep A^2 within 31 bits */
+     * (ydot is m/s * 2^21, below 2^23 for any accepted set (coeff_bounds.h):
+     * shifted to 2^29, times 1/w in Q0.31, >> 32 and times 4 gives 2^-30
+     * m, to 4 LSB: 4 nm); amplitudes below 2.9 mm keep A^2 within 31 bits */
     int32_t y30 = y >> 8;
-    int32_t z30 = fx_mulhi(ydot * 1024, t->inv_w_q31);
+    int32_t z30 = fx_mulhi(ydot * 256, t->inv_w_q31) * 4;
     int32_t a2 = (int32_t)((uint64_t)(fx_mul64(y30, y30) + fx_mul64(z30, z30)) >> 12);
     t->amp2 = a2;
     int64_t g2l = fx_mul64(a2, t->kw_q24) >> 24;

@@ -92,7 +92,7 @@ typedef struct {
     /* the part's factors (transport_init: tick_hz and alpha) */
     int32_t kg_q25;  /* LSB_A -> Q8 LSB_Z per tick^2: ((a << 7) * kg) >> 32 */
     int32_t g2_q8;   /* g, Q8 LSB_Z per tick^2 */
-    int32_t kvz_q23; /* ydot (m/s * 2^21) -> vertical Q8 LSB_Z per tick: ((ydot << 9) * k) >> 32 */
+    int32_t kvz_q23; /* ydot (m/s * 2^21) -> vertical Q8 LSB_Z per tick: (((ydot << 7) * k) >> 32) << 2 */
     int32_t kvh_q16; /* ydot -> horizontal um/s Q8: (ydot * k) >> 16 */
     int32_t kah_q16; /* accel (LSB_A) -> horizontal um/s Q8 per tick: (a * k) >> 16 */
     /* outputs */
@@ -137,7 +137,8 @@ void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_
  * kept within its bounds by the code (TRANSPORT_RISE_MAX, _VEL_MAX,
  * _VH_MAX: a part beyond them lands); z_launch is a platform height,
  * |y sin(alpha) / 4| < 2^28; the inputs come from the observer, bounded
- * by observer_tick's invariant (ydot below 2^21, accel below 2^29). */
+ * by observer_tick's invariant (ydot below 2^23: coeff_bounds.h's
+ * COEFF_YDOT_ABS_MAX for any accepted set, accel below 2^29). */
 /*@ requires -TRANSPORT_RISE_MAX <= t->rise_q4 <= TRANSPORT_RISE_MAX;
     requires -TRANSPORT_VEL_MAX <= t->v_q8 <= TRANSPORT_VEL_MAX;
     requires -TRANSPORT_VH_MAX <= t->vh_q8 <= TRANSPORT_VH_MAX;
@@ -145,7 +146,7 @@ void transport_set_frequency(transport_state *t, const fw_coeffs *c, uint32_t f_
     requires -536870912 <= t->k_prev <= 536870912;
     requires t->air_cycles <= 255;
     requires -1073741824 <= y <= 1073741824;
-    requires -2097152 <= ydot <= 2097152;
+    requires -8388608 <= ydot <= 8388608;
     requires -536870912 <= accel <= 536870912;
 */
 void transport_part_tick(transport_state *t, const fw_coeffs *c, int32_t y, int32_t ydot, int32_t accel,

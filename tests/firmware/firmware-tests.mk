@@ -37,3 +37,23 @@ bench-sim: $(BENCH_SIM)
 	$(BENCH_SIM)
 
 BENCH_TARGETS += bench-sim bench-cm4
+
+# test_bounds_sets: 1000 random accepted coefficient sets on host-sim, the
+# firmware (every layer) built with UBSan: signed overflow or any other
+# undefined behaviour aborts the test (-fno-sanitize-recover).
+UBSAN_FLAGS := -fsanitize=undefined,signed-integer-overflow -fno-sanitize-recover=all
+UBSAN_OBJ := $(HOST)/ubsan
+UBSAN_FW_OBJ := $(FIRMWARE_LIB_SRC:%.c=$(UBSAN_OBJ)/%.o)
+BOUNDS_SETS_TEST := $(TEST_BIN)/firmware/test_bounds_sets
+$(UBSAN_FW_OBJ): $(FW_HOST_GEN)
+$(UBSAN_OBJ)/tests/%.o: tests/%.c
+	@mkdir -p $(@D)
+	$(HOST_CC) $(TEST_CFLAGS) $(UBSAN_FLAGS) -c $< -o $@
+$(UBSAN_OBJ)/firmware/%.o: firmware/%.c
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) $(CFLAGS_firmware) $(UBSAN_FLAGS) -c $< -o $@
+# the sanitised objects first: the archives' own copies of them are never pulled
+$(BOUNDS_SETS_TEST): $(UBSAN_OBJ)/tests/firmware/test_bounds_sets.o $(UBSAN_FW_OBJ) $(SIM_LIBS)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(UBSAN_FLAGS) $(LINK_INPUTS) -lcmocka $(MODEL_LDLIBS) -o $@
+TEST_PROGRAMS += $(BOUNDS_SETS_TEST)

@@ -4,7 +4,7 @@
  *    configurable range, 1..500 Hz: f_ref / f in Q8.24 holds only down to
  *    f_ref / 128 (3.9 Hz); below, it used to wrap (and 1 / w, computed from
  *    it, with it), which Frama-C EVA found; and the speed's own format
- *    needs it below 91.6 (5.5 Hz);
+ *    needs it below 45.8 (10.9 Hz);
  *  - the part, event by event (transport_part_tick), on an exact sinusoid
  *    fed as the observer would give it: separation, first landing and rest
  *    against the model's event-exact engine (model/transport.h), the
@@ -42,7 +42,7 @@ static void check_at(uint32_t f_cHz)
     double u = t.inv_u_q24 / 16777216.0, want_u = f_ref / f;
     assert_true(t.inv_u_q24 > 0);
     double u_max = t.inv_u_max_q24 / 16777216.0;
-    assert_true(u_max > 64.0 && u_max < 128.0);
+    assert_true(u_max > 32.0 && u_max < 64.0);
     if (want_u < u_max) {
         assert_true(fabs(u - want_u) <= 1.0 / 16777216.0 + 1e-12 * want_u);
     } else {
