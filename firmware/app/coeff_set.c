@@ -92,6 +92,11 @@ fw_status coeff_set_activate(void)
     if (coeff_store_set_active(true) != 0) {
         return FW_STORAGE;
     }
+    /* the activated record (a rewrite moves it to the other slot) */
+    img = stored_candidate(true, S.builtin->tick_hz, &info, &refused);
+    if (!img) {
+        return FW_STORAGE;
+    }
     install(img);
     S.stored = img;
     S.info = info;

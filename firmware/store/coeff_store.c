@@ -166,14 +166,52 @@ static int toggle(unsigned slot)
     return toggles(slot) == n + 1u ? 0 : -1;
 }
 
+/* The record in slot from (valid, its activation words used up) copied
+ * to the other slot with the next sequence number and its first
+ * activation word programmed (active), the commit word last: a cut before
+ * it leaves the copy invalid and the original the newest, inactive (the
+ * state before); after it the copy is the newest, active. The other slot
+ * held nothing that can run (an older set, never the running one). */
+static int rewrite_active(unsigned from, uint32_t seq)
+{
+    unsigned to = from == 0 ? 1u : 0u;
+    if (tick_coeffs() == coeff_store_image((int)to)) {
+        return -1;
+    }
+    uint32_t head = seq + 1u;
+    if (hal_cset_erase(to) != 0 || hal_cset_program(to, S_SEQ, &head, 4) != 0) {
+        return -1;
+    }
+    uint8_t buf[64];
+    for (uint32_t off = S_LEN; off < S_CRC; off += sizeof buf) {
+        uint32_t n = S_CRC - off < sizeof buf ? S_CRC - off : (uint32_t)sizeof buf;
+        hal_cset_read(from, off, buf, n);
+        if (hal_cset_program(to, off, buf, n) != 0) {
+            return -1;
+        }
+    }
+    uint32_t tail[2] = {record_crc(to), COEFF_STORE_COMMIT}, zero = 0;
+    if (hal_cset_program(to, S_CRC, &tail[0], 4) != 0 || hal_cset_program(to, S_FLAGS, &zero, 4) != 0 ||
+        hal_cset_program(to, S_COMMIT, &tail[1], 4) != 0) {
+        return -1;
+    }
+    uint32_t got;
+    return slot_valid(to, &got) && got == head && slot_active(to) ? 0 : -1;
+}
+
 int coeff_store_set_active(bool on)
 {
     if (on) {
-        int s = newest(false, NULL);
+        uint32_t seq;
+        int s = newest(false, &seq);
         if (s < 0) {
             return -1;
         }
-        return slot_active((unsigned)s) ? 0 : toggle((unsigned)s);
+        if (slot_active((unsigned)s)) {
+            return 0;
+        }
+        /* its activation words used up: the record rewritten afresh */
+        return toggles((unsigned)s) < COEFF_STORE_FLAG_WORDS ? toggle((unsigned)s) : rewrite_active((unsigned)s, seq);
     }
     for (unsigned s = 0; s < HAL_CSET_SLOTS; s++) {
         if (slot_active(s) && toggle(s) != 0) {

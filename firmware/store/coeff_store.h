@@ -26,9 +26,13 @@
  * and coeff_blob_check, and the image coeff_blob_check_image). The activation words start
  * erased; each toggle of "active" programs the next one to 0, so the set
  * is active when an odd number of them are programmed (a toggle cut short
- * is either done or not: both are states the firmware knew). Writing the
- * (COEFF_STORE_FLAG_WORDS + 1)th toggle of one record fails (Storage):
- * upload the set again.
+ * is either done or not: both are states the firmware knew). When a
+ * record's activation words are used up (COEFF_STORE_FLAG_WORDS toggles,
+ * the last one off), activating it again rewrites it into the other slot
+ * with the next sequence number and its first activation word programmed,
+ * the commit word last (power-safe: until the commit the original is the
+ * newest, inactive); so any number of switches between the stored and the
+ * built-in set works. The record's format is unchanged.
  *
  * The sink: begin erases the slot that does not hold the set running (if
  * a stored set runs), else the slot that does not hold the newest valid

@@ -428,6 +428,84 @@ static void test_power_cut_activation(void **unused)
     assert_runs(false, 0, builtin_res);
 }
 
+/* Any number of switches between the stored and the built-in set: once a
+ * record's activation words are used up (16 switches), activating it
+ * rewrites it into the other slot. Before, the 17th activation failed
+ * with Storage until the set was uploaded again. */
+static void test_many_switches(void **unused)
+{
+    (void)unused;
+    boot(false);
+    assert_int_equal(upload(set_a, sizeof set_a, 8), FW_OK);
+    for (int k = 0; k < 100; k++) {
+        assert_int_equal(coeff_set_activate(), FW_OK);
+        assert_runs(true, 0xA, res_a);
+        if (k % 10 == 3) { /* and across a reset */
+            boot(true);
+            assert_runs(true, 0xA, res_a);
+        }
+        assert_int_equal(coeff_set_use_builtin(), FW_OK);
+        assert_runs(false, 0, builtin_res);
+        if (k % 10 == 7) {
+            boot(true);
+            assert_runs(false, 0, builtin_res);
+        }
+    }
+    printf("  100 switches stored <-> built-in (10 resets between): each activation ran the stored set\n");
+}
+
+/* A power cut at every word of that rewrite: after it the stored set
+ * runs activated, or the built-in one runs and the set is still stored
+ * (a second activation runs it); never a lost set. */
+static void test_power_cut_rewrite(void **unused)
+{
+    (void)unused;
+    boot(false);
+    assert_int_equal(upload(set_a, sizeof set_a, 8), FW_OK);
+    for (int k = 0; k < COEFF_STORE_FLAG_WORDS / 2; k++) {
+        assert_int_equal(coeff_set_activate(), FW_OK);
+        assert_int_equal(coeff_set_use_builtin(), FW_OK);
+    }
+    static uint8_t clean[HAL_CSET_SLOTS][SIM_CSET_SLOT_BYTES];
+    memcpy(clean, g_hw.cset, sizeof clean);
+    int cuts = 0, done_before = 0;
+    /* the erase (the slot's words first) sampled every 61st word, the
+     * record's every word */
+    const long erase_words = SIM_CSET_SLOT_BYTES / 4;
+    for (long budget = 0;; budget += budget < erase_words ? 61 : 1) {
+        memcpy(g_hw.cset, clean, sizeof clean);
+        boot(true);
+        assert_runs(false, 0, builtin_res);
+        g_hw.nvm_budget = budget;
+        fw_status st = coeff_set_activate();
+        g_hw.nvm_budget = -1;
+        if (st == FW_OK) {
+            assert_runs(true, 0xA, res_a);
+            boot(true);
+            assert_runs(true, 0xA, res_a);
+            break;
+        }
+        cuts++;
+        assert_int_equal(st, FW_STORAGE);
+        boot(true);
+        coeff_active_info a;
+        coeff_set_active(&a);
+        if (a.stored) {
+            assert_runs(true, 0xA, res_a); /* the commit word landed */
+            done_before++;
+        } else {
+            assert_runs(false, 0, builtin_res);
+            assert_int_equal(coeff_store_state(), COEFF_STORED_VALID);
+            assert_int_equal(coeff_set_activate(), FW_OK); /* the set is still there */
+            assert_runs(true, 0xA, res_a);
+        }
+    }
+    printf("  the rewrite cut at %d points (every word of the record, every 61st of the erase): the set survived"
+           " each time (%d already active)\n",
+           cuts, done_before);
+    assert_true(cuts > (int)(COEFF_STORE_RECORD_BYTES / 4) - COEFF_STORE_FLAG_WORDS); /* all but the unused flags */
+}
+
 /* Every single-bit error in a stored set's record (sampled: each bit of
  * every 29th byte, and every bit of the header, CRC and commit words):
  * the older active set runs, or with none the built-in one. The
@@ -613,6 +691,8 @@ int main(void)
         cmocka_unit_test(test_switch_tick_mid_command),
         cmocka_unit_test(test_power_cut),
         cmocka_unit_test(test_power_cut_activation),
+        cmocka_unit_test(test_many_switches),
+        cmocka_unit_test(test_power_cut_rewrite),
         cmocka_unit_test(test_bit_flips),
         cmocka_unit_test(test_device_info),
         cmocka_unit_test(test_info_codec),
