@@ -241,6 +241,26 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
         rep->zeta[r] = z;
         rep->c[r] = cr;
     }
+    /* A higher mode whose damping term does not fit the kq format (a
+     * heavily damped feeder: from a first-mode zeta near 0.13 the third
+     * mode is over-damped, zeta above 1, kq beyond 2^31) or the firmware's
+     * ranges (coeff_bounds.h: zeta at most COEFF_ZETA_MAX) is left out with
+     * the modes above it, as one above the w format: over-damped, it adds
+     * its static share (f / f_r)^2 (under 1 % at a drive frequency) and
+     * nothing resonant. The first always stays (its failure is an error). */
+    for (int r = 1; r < n; r++) {
+        double kq_fx = ldexp(kqv[r], CG_K_SHIFT), kp_fx = ldexp(kpv[r], CG_K_SHIFT);
+        if (!(kq_fx >= COEFF_KQ_MIN) || !(fabs(kq_fx) <= 2.0 * COEFF_ZETA_MAX * fabs(kp_fx))) {
+            for (int k = r; k < n; k++) {
+                D -= b.modal_tip[k] * b.modal_force[k];
+                memset(&c->mode[k], 0, sizeof c->mode[k]);
+            }
+            rep->dropped_modes += n - r;
+            n = r;
+            c->n_modes = (uint32_t)n;
+            break;
+        }
+    }
     double kdv = D / 1000 / LSB_A; /* LSB_A per mV */
     for (int r = 0; r < n; r++) {
         if (fit32(ldexp(wv[r], CG_W_SHIFT), &c->mode[r].w, "w", err, errlen) ||

@@ -162,7 +162,10 @@ static int32_t land(transport_state *t, const fw_coeffs *c, int32_t z, int32_t y
     }
     t->stage = TRANSPORT_IMPACT;
     t->rise_q4 = (int32_t)(fx_mul64(u - (gt >> 1), tau) >> 20); /* u tau - G tau^2 / 2, Q8 -> Q4 */
-    return vz + (u - gt);
+    /* saturated: with ydot up to 2^23 (coeff_bounds.h) and sin(alpha)
+     * near 1, vz reaches 1.8e9 (the caller lands anything beyond
+     * TRANSPORT_VEL_MAX) */
+    return fx_sat64((int64_t)vz + (u - gt));
 }
 
 void transport_part_tick(transport_state *t, const fw_coeffs *c, int32_t y, int32_t ydot, int32_t accel, bool new_cycle)

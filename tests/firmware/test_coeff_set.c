@@ -158,6 +158,48 @@ static void test_roundtrip(void **unused)
     roundtrip(&t, 50000);
 }
 
+/* A damped feeder: first-mode damping up to 0.5 generates a set the
+ * firmware accepts (before, from zeta ~0.13, "kq = -2.27e9 does not fit
+ * int32": the over-damped third mode is now left out). */
+static void test_damped_generation(void **unused)
+{
+    (void)unused;
+    static const double zeta[] = {0.13, 0.2, 0.3, 0.4, 0.5};
+    static const uint32_t ticks[] = {20000, 40000, 50000};
+    feeder_params p0 = load("model/params/chao2007.ini");
+    for (size_t i = 0; i < sizeof zeta / sizeof zeta[0]; i++) {
+        for (size_t t = 0; t < sizeof ticks / sizeof ticks[0]; t++) {
+            feeder_params p = p0;
+            /* zeta_1 = a / (2 w) + b w / 2, w the first mode's */
+            codegen_options o;
+            codegen_default_options(&o);
+            o.tick_hz = ticks[t];
+            static codegen_coeffs c;
+            codegen_report rep;
+            char err[256];
+            assert_int_equal(codegen_compute(&p, &o, &c, &rep, err, sizeof err), 0);
+            double w = rep.omega[0];
+            p.rayleigh_b_s = (2 * zeta[i] - p.rayleigh_a_per_s / w) / w;
+            if (codegen_compute(&p, &o, &c, &rep, err, sizeof err)) {
+                fprintf(stderr, "zeta %.2f at %u Hz: %s\n", zeta[i], ticks[t], err);
+                fail();
+            }
+            assert_true(rep.zeta[0] > 0.9 * zeta[i] && rep.zeta[0] < 1.1 * zeta[i]);
+            static uint8_t blob[COEFF_SET_BYTES];
+            codegen_blob(&c, 0, 0, blob);
+            coeff_status st = check(blob, sizeof blob, ticks[t]);
+            if (st != COEFF_OK) {
+                fprintf(stderr, "zeta %.2f at %u Hz: the firmware refuses the set (%d)\n", zeta[i], ticks[t], st);
+                fail();
+            }
+            if (t == 1) {
+                printf("  first-mode zeta %.2f (rayleigh_b %.3g s): %u modes (%d left out), accepted\n", rep.zeta[0],
+                       p.rayleigh_b_s, c.n_modes, rep.dropped_modes);
+            }
+        }
+    }
+}
+
 /* The build's built-in set has the id codegen gives the same parameters. */
 static void test_builtin_id(void **unused)
 {
@@ -432,6 +474,7 @@ int main(void)
     sim_hw_reset(false); /* links the board (the firmware library needs its hal) */
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_roundtrip),
+        cmocka_unit_test(test_damped_generation),
         cmocka_unit_test(test_builtin_id),
         cmocka_unit_test(test_refusals),
         cmocka_unit_test(test_parse_refusal_no_check_write),
