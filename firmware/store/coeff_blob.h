@@ -34,26 +34,30 @@
  *     1081 + i     phi[i] (u32, i = 0..COEFF_SET_PHI-1)
  *   The sine table is not in the blob: it is the firmware's own.
  *
- * Validation (coeff_set_check), all integer, no division; each bound is
- * one the generator guarantees (model/codegen.c) or one the firmware's
- * arithmetic needs:
+ * Validation (coeff_blob_check), all integer; every field the tick reads
+ * within its range of coeff_bounds.h (the one place the generator, this
+ * check and the analysis read), and:
  *   header: magic, version, header CRC, payload_len, payload CRC, tick_hz
  *           equal to the running tick, header resonance = payload's;
  *   n_modes 1..FW_MAX_MODES, unused modes zero;
  *   each mode: A stable, i.e. both eigenvalues inside the unit circle
  *           (Jury: |det A| < 1 and |trace A| < 1 + det A, det in Q2.62,
  *           compared at Q1.31, each with a margin of 2^-20, so an
- *           undamped mode is refused), no entry -2^31; w > 0 and increasing
- *           with r; kp < 0, kq <= 0 (acceleration = -w^2 p - 2 zeta w^2 q);
+ *           undamped mode is refused), no entry -2^31; w increasing with
+ *           r; kp the mode's own -w^2 / 2^34, kq in 0..-2 zeta_max |kp|;
+ *           |b|, |lp|, |lq| bounded, the first mode's b not 0; its states
+ *           within 2^28 for any drive (coeff_loop.h coeff_mode_state_bound),
+ *           and over all modes C x within 2^26 and ydot within 2^23;
+ *   the corrected loop A (I - L C), which the observer iterates with the
+ *           sensor on, stable (coeff_loop.h coeff_loop_stable);
  *   0 <= cl_q30 < 2^30 (C L = CPC'/(CPC' + R) lies in [0, 1));
  *   resp_step_cHz > 0 and the table reaches f_ref (|511 step - f_ref| <=
  *           256 cHz, the generator's rounding); |resp| < 2^30 each part;
- *   0 < sin_alpha_q30 <= 2^30, g_lsb_a > 0, 0 <= restitution_q15 < 2^15,
- *           kw_ref_q24 > 0, v_ref_um_s_q16 > 0;
- *   0 < f_ref_cHz <= 50 tick_hz (Nyquist);
+ *   f_ref_cHz <= 50 tick_hz (Nyquist);
  *   resonance: 10 Hz..f_ref, and within 0.5..2 x the first mode's w;
- *   gamma2_max_q16 > 1.0 (65536), phi_index_scale * (gamma2_max - 1) =
- *           (FW_PHI_SIZE - 1) * 2^32 within 1/1024;
+ *   the speed table's index: at gamma2_max - 1 (the largest Gamma^2 the
+ *           tick indexes with) at most FW_PHI_SIZE - 2, and the scale
+ *           within 1/1024 of (FW_PHI_SIZE - 1) / (gamma2_max - 1);
  *   phi[i] < 2^31 (Phi < 128: transport.c's int32), phi[0] = 0 (no
  *           transport at lift-off).
  *

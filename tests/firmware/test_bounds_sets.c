@@ -143,10 +143,18 @@ static uint32_t b_edge(const fw_mode_coeffs *m0)
 
 static void random_set(const fw_coeffs *base, fw_coeffs *c)
 {
+    static uint32_t edges[FW_MAX_MODES];
+    static const fw_coeffs *edges_of;
+    if (edges_of != base) { /* A is the base's: its b edges once */
+        for (uint32_t r = 0; r < base->n_modes; r++) {
+            edges[r] = b_edge(&base->mode[r]);
+        }
+        edges_of = base;
+    }
     *c = *base;
     for (uint32_t r = 0; r < c->n_modes; r++) {
         fw_mode_coeffs *m = &c->mode[r];
-        uint32_t edge = b_edge(&base->mode[r]);
+        uint32_t edge = edges[r];
         uint32_t f = rnd() % 2 ? edge : (uint32_t)(rnd() % (edge + 1));
         m->b1 = scale_b(base->mode[r].b1, f);
         m->b2 = scale_b(base->mode[r].b2, f);
