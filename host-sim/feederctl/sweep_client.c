@@ -68,6 +68,19 @@ static int accepted(session *s)
         if (m.cmd == PROTO_COMMAND_ACK) {
             return 0;
         }
+        if (m.u.answer.reason == FW_FAULT_ACTIVE) {
+            /* name the fault: a latched sensor fault is the usual cause */
+            unsigned node = m.node;
+            node_status ns;
+            char fb[160];
+            if (req_status(s, &ns) == 0 && ns.hb.faults != 0) {
+                printf("node %u: sweep: rejected: %s (%s: clear it with clear-faults once the cause is fixed)\n", node,
+                       name_reject(FW_FAULT_ACTIVE), name_faults(ns.hb.faults, fb, sizeof fb));
+                return EXIT_REJECTED;
+            }
+            printf("node %u: sweep: rejected: %s\n", node, name_reject(FW_FAULT_ACTIVE));
+            return EXIT_REJECTED;
+        }
         printf("node %u: sweep: rejected: %s\n", m.node, name_reject(m.u.answer.reason));
         return EXIT_REJECTED;
     }
