@@ -158,6 +158,48 @@ static void test_roundtrip(void **unused)
     roundtrip(&t, 50000);
 }
 
+/* A damped feeder: first-mode damping up to 0.5 generates a set the
+ * firmware accepts (before, from zeta ~0.13, "kq = -2.27e9 does not fit
+ * int32": the over-damped third mode is now left out). */
+static void test_damped_generation(void **unused)
+{
+    (void)unused;
+    static const double zeta[] = {0.13, 0.2, 0.3, 0.4, 0.5};
+    static const uint32_t ticks[] = {20000, 40000, 50000};
+    feeder_params p0 = load("model/params/chao2007.ini");
+    for (size_t i = 0; i < sizeof zeta / sizeof zeta[0]; i++) {
+        for (size_t t = 0; t < sizeof ticks / sizeof ticks[0]; t++) {
+            feeder_params p = p0;
+            /* zeta_1 = a / (2 w) + b w / 2, w the first mode's */
+            codegen_options o;
+            codegen_default_options(&o);
+            o.tick_hz = ticks[t];
+            static codegen_coeffs c;
+            codegen_report rep;
+            char err[256];
+            assert_int_equal(codegen_compute(&p, &o, &c, &rep, err, sizeof err), 0);
+            double w = rep.omega[0];
+            p.rayleigh_b_s = (2 * zeta[i] - p.rayleigh_a_per_s / w) / w;
+            if (codegen_compute(&p, &o, &c, &rep, err, sizeof err)) {
+                fprintf(stderr, "zeta %.2f at %u Hz: %s\n", zeta[i], ticks[t], err);
+                fail();
+            }
+            assert_true(rep.zeta[0] > 0.9 * zeta[i] && rep.zeta[0] < 1.1 * zeta[i]);
+            static uint8_t blob[COEFF_SET_BYTES];
+            codegen_blob(&c, 0, 0, blob);
+            coeff_status st = check(blob, sizeof blob, ticks[t]);
+            if (st != COEFF_OK) {
+                fprintf(stderr, "zeta %.2f at %u Hz: the firmware refuses the set (%d)\n", zeta[i], ticks[t], st);
+                fail();
+            }
+            if (t == 1) {
+                printf("  first-mode zeta %.2f (rayleigh_b %.3g s): %u modes (%d left out), accepted\n", rep.zeta[0],
+                       p.rayleigh_b_s, c.n_modes, rep.dropped_modes);
+            }
+        }
+    }
+}
+
 /* The build's built-in set has the id codegen gives the same parameters. */
 static void test_builtin_id(void **unused)
 {
@@ -318,6 +360,48 @@ static void e_sin(uint8_t *b)
 {
     wr(b, pw_off(COEFF_SET_W_SCALARS + 0), 0);
 }
+/* the defects the bounds close: each was accepted (COEFF_OK) before */
+static void e_lp_negated(uint8_t *b)
+{
+    /* the first mode's Kalman gain lp negated, lq 0 (every A untouched and
+     * stable): A (I - L C) has an eigenvalue of 1.0055 */
+    wr(b, pw_off(1 + 9), (uint32_t)(-(int32_t)rd(b, pw_off(1 + 9))));
+    wr(b, pw_off(1 + 10), 0);
+}
+static void e_b_zero(uint8_t *b)
+{
+    for (uint32_t r = 0; r < rd(b, pw_off(0)); r++) {
+        wr(b, pw_off(1 + COEFF_SET_MODE_WORDS * r + 4), 0);
+        wr(b, pw_off(1 + COEFF_SET_MODE_WORDS * r + 5), 0);
+    }
+}
+static void e_b_huge(uint8_t *b)
+{
+    wr(b, pw_off(1 + 5), (1u << 30) + 1);
+}
+static void e_scale_2048(uint8_t *b)
+{
+    /* the index scale 1/2048 high: within the old 1/1024, and at
+     * Gamma^2 = gamma2_max - 1 the tick's index would be 1023 (phi[1024]) */
+    uint32_t sc = rd(b, pw_off(COEFF_SET_W_SCALARS + 7));
+    wr(b, pw_off(COEFF_SET_W_SCALARS + 7), sc + sc / 2048 + 1);
+}
+static void e_kp_not_w(uint8_t *b)
+{
+    wr(b, pw_off(1 + 7), (uint32_t)((int32_t)rd(b, pw_off(1 + 7)) * 2));
+}
+static void e_kq_huge(uint8_t *b)
+{
+    wr(b, pw_off(1 + 8), (uint32_t)(int32_t)(-2147483647));
+}
+static void e_l_huge(uint8_t *b)
+{
+    wr(b, pw_off(1 + COEFF_SET_MODE_WORDS + 9), (1u << 29) + 1);
+}
+static void e_g_zero_ish(uint8_t *b)
+{
+    wr(b, pw_off(COEFF_SET_W_SCALARS + 1), 100);
+}
 
 static void test_refusals(void **unused)
 {
@@ -349,6 +433,14 @@ static void test_refusals(void **unused)
     refused("speed-table index scale off", e_scale, 1, COEFF_BAD_SCALAR);
     refused("f_ref 0", e_fref, 1, COEFF_BAD_SCALAR);
     refused("sin(alpha) 0", e_sin, 1, COEFF_BAD_SCALAR);
+    refused("lp negated, lq = 0: every A stable, A (I - L C) not", e_lp_negated, 1, COEFF_BAD_MATRIX);
+    refused("b = 0 (every mode)", e_b_zero, 1, COEFF_BAD_GAIN);
+    refused("b2 above 2^30", e_b_huge, 1, COEFF_BAD_GAIN);
+    refused("speed-table index scale 1/2048 high (phi[1024])", e_scale_2048, 1, COEFF_BAD_SCALAR);
+    refused("kp not the mode's -w^2", e_kp_not_w, 1, COEFF_BAD_GAIN);
+    refused("kq -2^31 + 1 (zeta beyond 32)", e_kq_huge, 1, COEFF_BAD_GAIN);
+    refused("lp above 2^29", e_l_huge, 1, COEFF_BAD_GAIN);
+    refused("g 0.02 m/s^2", e_g_zero_ish, 1, COEFF_BAD_SCALAR);
     /* truncated, padded, empty */
     assert_int_equal(check(good, COEFF_SET_BYTES - 1, 40000), COEFF_BAD_LENGTH);
     assert_int_equal(check(good, COEFF_SET_BYTES - 4, 40000), COEFF_BAD_LENGTH);
@@ -382,6 +474,7 @@ int main(void)
     sim_hw_reset(false); /* links the board (the firmware library needs its hal) */
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_roundtrip),
+        cmocka_unit_test(test_damped_generation),
         cmocka_unit_test(test_builtin_id),
         cmocka_unit_test(test_refusals),
         cmocka_unit_test(test_parse_refusal_no_check_write),
