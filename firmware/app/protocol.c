@@ -5,6 +5,7 @@
 #include "hal/hal_can.h"
 #include "firmware/app/coeff_set.h"
 #include "firmware/app/limits.h"
+#include "firmware/app/recipes.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/reports.h"
 #include "firmware/app/sensor_check.h"
@@ -268,6 +269,16 @@ static fw_status execute(const proto_msg *m)
         return do_xfer_data(m);
     case PROTO_BOOT_COMMAND:
         return do_boot_command(m);
+    case PROTO_RECIPE_COMMAND:
+        /* point to point: every node's answers would collide */
+        if (m->node == PROTO_NODE_BROADCAST && m->u.recipe.op != PROTO_RECIPE_SELECT) {
+            return FW_BAD_VALUE;
+        }
+        r = recipes_command(&m->u.recipe);
+        if (r == FW_OK && m->u.recipe.op == PROTO_RECIPE_SELECT) {
+            keep_alive(); /* a set point, as SetDrive's */
+        }
+        return r;
     default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
         return FW_UNKNOWN_COMMAND;
     }
@@ -423,6 +434,7 @@ void protocol_init(void)
     hal_can_get_status(&cs);
     P.bus_off_seen = cs.bus_off_count;
     transfer_reset();
+    recipes_init();
 }
 
 uint8_t protocol_node(void)

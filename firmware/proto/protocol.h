@@ -68,6 +68,12 @@
  *                                         0.01 um), 6: MeasAmplitude_um u16 0.01 um
  *   0x19  DeviceInfo         <-    8   0: Page u8, 1..7: the page's fields
  *                                         (proto_info; docs/protocol.md)
+ *  the recipes (app/recipes.h, store/recipe.h):
+ *   0x0F  RecipeCommand      ->    8   0: Op (bits 0-3: PROTO_RECIPE_*), Slot
+ *                                         (bits 4-7), 1..7: the op's fields
+ *   0x1B  RecipeInfo         <-    8   0: Page (bits 0-3: PROTO_RECIPE_NAME_A..
+ *                                         TRACK), Slot (bits 4-7), 1..7 the
+ *                                         page's fields (as the ops')
  *
  * The codec (proto_encode, proto_decode and the id helpers) is pure: no
  * state, no I/O, no allocation; any context. The firmware, the bootloader
@@ -297,6 +303,54 @@ typedef struct {
     } p;
 } proto_diag;
 
+/* ---- the recipes (RecipeCommand / RecipeInfo; app/recipes.h) ----
+ * RecipeCommand.Op, and RecipeInfo.Page for 1..4 (the same fields):
+ *   1 NAME_A   1..7 the name's characters 0-6 (NUL-padded)
+ *   2 NAME_B   1..5 characters 7-11, 6 Flags (RecipeInfo: PROTO_RECIPE_F_*;
+ *              RecipeCommand: zero), 7 zero
+ *   3 DRIVE    1 Mode u8 (recipe_mode: 0 drive 0.1 V, 1 speed 0.01 mm/s,
+ *              2 amplitude 0.01 um), 2 Value u16, 4 Frequency u16 0.01 Hz,
+ *              6 RampTime u16 ms
+ *   4 TRACK    1 TrackMode u8, 2 TrackOn u16 ms, 4 TrackOff u16 ms, 6 Coeffs
+ *              u8 (0 built-in, 1 stored), 7 zero
+ *   5 WRITE    the staged pages 1-4 as recipe Slot; 1..7 zero
+ *   6 SAVE     the staged name, the present set point with RampTime (1 u16
+ *              ms), the track parameters and the running set as Slot;
+ *              3..7 zero
+ *   7 SELECT   run recipe Slot's set point (a ramp to it while running)
+ *   8 DELETE   empty Slot
+ *   9 READ     answer RecipeInfo pages 1-4 of Slot
+ * Ops 1-4 stage (Slot bits zero); NAME_A starts a new staging. Every op but
+ * READ is answered by CommandAck or CommandReject. */
+enum {
+    PROTO_RECIPE_NAME_A = 1,
+    PROTO_RECIPE_NAME_B = 2,
+    PROTO_RECIPE_DRIVE = 3,
+    PROTO_RECIPE_TRACK = 4,
+    PROTO_RECIPE_WRITE = 5,
+    PROTO_RECIPE_SAVE = 6,
+    PROTO_RECIPE_SELECT = 7,
+    PROTO_RECIPE_DELETE = 8,
+    PROTO_RECIPE_READ = 9,
+    PROTO_RECIPE_OPS = 10,
+    PROTO_RECIPE_SLOTS = 16,
+    PROTO_RECIPE_NAME_A_CHARS = 7,
+    PROTO_RECIPE_NAME_B_CHARS = 5,
+};
+#define PROTO_RECIPE_F_USED     0x01u /* the slot holds a recipe */
+#define PROTO_RECIPE_F_SELECTED 0x02u /* the one selected last (since start) */
+#define PROTO_RECIPE_F_MASK     0x03u
+typedef struct {
+    uint8_t op;                        /* RecipeCommand: PROTO_RECIPE_*; RecipeInfo: the page (NAME_A..TRACK) */
+    uint8_t slot;                      /* 0..15 */
+    char name[7];                      /* NAME_A: characters 0-6; NAME_B: characters 7-11 in name[0..4] */
+    uint8_t flags;                     /* NAME_B: PROTO_RECIPE_F_* (RecipeInfo) */
+    uint8_t mode;                      /* DRIVE: recipe_mode; TRACK: track_mode */
+    uint16_t value, freq_cHz, ramp_ms; /* DRIVE; SAVE: ramp_ms */
+    uint16_t on_ms, off_ms;            /* TRACK */
+    uint8_t coeffs;                    /* TRACK: 0 built-in, 1 stored */
+} proto_recipe;
+
 /* ---- the identification sweep (sweep.h has the meaning) ---- */
 typedef struct {
     uint16_t f0_cHz, f1_cHz; /* 0.01 Hz; 0: 0.6 / 1.4 x the active resonance */
@@ -398,6 +452,7 @@ typedef struct {
         proto_xfer_ack xfer_ack;         /* TransferAck */
         proto_setpoint setpoint;         /* SetSpeed, SetAmplitude */
         proto_status_ext status_ext;
+        proto_recipe recipe;
     } u;
 } proto_msg;
 

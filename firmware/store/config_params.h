@@ -43,6 +43,9 @@ typedef enum {
                                    a residual far above it is a sensor fault) */
     CFG_SWEEP_VMAX_DV = 20,      /* the identification sweep's highest voltage, 0.1 V (sweep.h) */
     CFG_IO_DEBOUNCE_MS = 21,     /* the digital inputs' debounce time, ms (firmware/app/io.h) */
+    CFG_TRACK_MODE = 22,         /* track control: 0 off, 1 one sensor at the track's end, 2 two-sensor level */
+    CFG_TRACK_ON_MS = 23,        /* the track full this long: ramp down and stop, ms */
+    CFG_TRACK_OFF_MS = 24,       /* the track free this long: ramp up again, ms */
     CFG_COUNT
 } cfg_index;
 
@@ -86,7 +89,10 @@ typedef enum {
     X(CFG_ACCEL_MAX, "accel_max_m_s2", "m/s^2", 10, 5000, 400)                                     \
     X(CFG_SENSOR_NOISE, "sensor_noise_ccount", "0.01 count rms", 10, 100000, 150)                  \
     X(CFG_SWEEP_VMAX_DV, "sweep_vmax_dV", "0.1 V", 10, 1000, 400)                                  \
-    X(CFG_IO_DEBOUNCE_MS, "io_debounce_ms", "ms", 0, 100, 5)
+    X(CFG_IO_DEBOUNCE_MS, "io_debounce_ms", "ms", 0, 100, 5)                                       \
+    X(CFG_TRACK_MODE, "track_mode", "0 off, 1 end sensor, 2 level", 0, 2, 0)                       \
+    X(CFG_TRACK_ON_MS, "track_on_ms", "ms", 10, 60000, 1000)                                       \
+    X(CFG_TRACK_OFF_MS, "track_off_ms", "ms", 10, 60000, 1000)
 
 /* sweep_vmax_dV (row 20): the identification sweep's highest voltage
  * (sweep.h). The sweep may cross the resonance guard and f_max, so it is
@@ -96,6 +102,11 @@ typedef enum {
  * (the most it takes) about half.
  * io_debounce_ms (row 21): how long a digital input must hold a new level
  * before it counts (firmware/app/io.h; 0: every burst of raw edges that
- * leaves a new level at a 1 ms poll counts). */
+ * leaves a new level at a 1 ms poll counts).
+ * track_mode, track_on_ms, track_off_ms (rows 22-24): the track control's
+ * mode and timers (a part-presence sensor blocked for track_on_ms: the
+ * track is full; free for track_off_ms: it feeds again); a recipe holds
+ * them with its set point (store/recipe.h). Gaps shorter than the timer
+ * restart it, so 10 ms is the least that still filters a passing part. */
 
 #endif

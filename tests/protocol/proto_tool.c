@@ -64,6 +64,15 @@ typedef struct {
         IC(pfx "10", 3, pgb), IC(pfx "11", 4, pgb), IC(pfx "12", 5, pgb), IC(pfx "13", 6, pgb)
 #define TEXT7(pfx, a, pg) IC(pfx #a "0", 0, pg), IC(pfx #a "1", 1, pg), IC(pfx #a "2", 2, pg), IC(pfx #a "3", 3, pg), \
                           IC(pfx #a "4", 4, pg), IC(pfx #a "5", 5, pg), IC(pfx #a "6", 6, pg)
+/* the recipes: multiplexed by Op (RecipeCommand) or Page (RecipeInfo) */
+#define RN(n, member, t, pg) {n, offsetof(proto_msg, u.recipe.member), t, pg, 0}
+#define RC(n, i, pg) {n, offsetof(proto_msg, u.recipe.name) + (i), U8, pg, 0}
+#define RNAME RC("NameChar0", 0, 1), RC("NameChar1", 1, 1), RC("NameChar2", 2, 1), RC("NameChar3", 3, 1), \
+              RC("NameChar4", 4, 1), RC("NameChar5", 5, 1), RC("NameChar6", 6, 1), RC("NameChar7", 0, 2),   \
+              RC("NameChar8", 1, 2), RC("NameChar9", 2, 2), RC("NameChar10", 3, 2), RC("NameChar11", 4, 2)
+#define RPAGES RN("Mode", mode, U8, 3), RN("Value", value, U16, 3), RN("Frequency_Hz", freq_cHz, U16, 3),       \
+               RN("RampTime_ms", ramp_ms, U16, 3), RN("TrackMode", mode, U8, 4), RN("TrackOn_ms", on_ms, U16, 4), \
+               RN("TrackOff_ms", off_ms, U16, 4), RN("Coeffs", coeffs, U8, 4)
 /* clang-format on */
 
 static const layout LAYOUTS[] = {
@@ -172,6 +181,17 @@ static const layout LAYOUTS[] = {
       TEXT14("SlotAVerChar", PROTO_INFO_SLOT_A_VER_A, PROTO_INFO_SLOT_A_VER_B),
       TEXT14("SlotBVerChar", PROTO_INFO_SLOT_B_VER_A, PROTO_INFO_SLOT_B_VER_B)}},
     {PROTO_BOOT_COMMAND, {F("Action", action, U8)}}, /* bits 0-3 (the codec refuses 4-7) */
+    {PROTO_RECIPE_COMMAND,
+     {F("Op", recipe.op, U8), RNAME, RPAGES, RN("WriteSlot", slot, U8, 5), RN("SaveSlot", slot, U8, 6),
+      RN("SaveRampTime_ms", ramp_ms, U16, 6), RN("SelectSlot", slot, U8, 7), RN("DeleteSlot", slot, U8, 8),
+      RN("ReadSlot", slot, U8, 9)}},
+    {PROTO_RECIPE_INFO,
+     {F("Page", recipe.op, U8),
+      F("Slot", recipe.slot, U8),
+      RNAME,
+      {"Used", offsetof(proto_msg, u.recipe.flags), BIT, 2, 0},
+      {"Selected", offsetof(proto_msg, u.recipe.flags), BIT, 2, 1},
+      RPAGES}},
 };
 #define NLAYOUTS (sizeof LAYOUTS / sizeof LAYOUTS[0])
 
@@ -388,10 +408,11 @@ static void do_decode(char *args)
     const layout *l = by_cmd(m.cmd);
     printf("ok %u %s", m.node, proto_cmd_name(m.cmd));
     /* the multiplexor's value: Diag's Page, TransferControl's Op */
-    int mux = m.cmd == PROTO_DIAG               ? m.u.diag.page
-              : m.cmd == PROTO_TRANSFER_CONTROL ? m.u.xfer_control.op
-              : m.cmd == PROTO_DEVICE_INFO      ? m.u.info.page
-                                                : ANY_PAGE;
+    int mux = m.cmd == PROTO_DIAG                                           ? m.u.diag.page
+              : m.cmd == PROTO_TRANSFER_CONTROL                             ? m.u.xfer_control.op
+              : m.cmd == PROTO_DEVICE_INFO                                  ? m.u.info.page
+              : m.cmd == PROTO_RECIPE_COMMAND || m.cmd == PROTO_RECIPE_INFO ? m.u.recipe.op
+                                                                            : ANY_PAGE;
     for (int k = 0; k < MAX_FIELDS && l->f[k].name; k++) {
         if (l->f[k].page == ANY_PAGE || l->f[k].page == mux) {
             printf(" %s=%lld", l->f[k].name, get_field(&m, &l->f[k]));
