@@ -57,4 +57,12 @@ int flash_run(session *s, fc_call *c);
 int boot_check(fc_call *c); /* BootCommand: the row's action */
 int boot_run(session *s, fc_call *c);
 
+/* cmd_recipe.c: recipe-save, recipe-list, recipe-show, recipe-select, recipe-delete */
+int recipe_check_slot(fc_call *c); /* SLOT; the row's op */
+int recipe_check_save(fc_call *c);
+int recipe_run_request(session *s, fc_call *c); /* select, delete: acked, a refusal explained */
+int recipe_run_save(session *s, fc_call *c);
+int recipe_run_show(session *s, fc_call *c);
+int recipe_run_list(session *s, fc_call *c);
+
 #endif

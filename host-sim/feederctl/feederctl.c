@@ -36,8 +36,37 @@ static int help(const char *word)
     return 0;
 }
 
+/* "recipe save 3 NAME" is the command recipe-save: the group's word and the
+ * next positional word joined (an option's value is not a word). argv is
+ * rewritten in place (the joined word in buf, the rest moved up). */
+static int join_group(int argc, char **argv, char *buf, size_t n)
+{
+    for (int i = 1; i < argc; i++) {
+        const char *w = argv[i];
+        if (w[0] == '-' && w[1] == '-') {
+            int id = opt_lookup(w);
+            if (id >= 0 && opt_info_of((opt_id)id)->value) {
+                i++;
+            }
+            continue;
+        }
+        if (strcmp(w, "recipe") != 0 || i + 1 >= argc || argv[i + 1][0] == '-') {
+            return argc; /* the first positional word is the command */
+        }
+        snprintf(buf, n, "recipe-%s", argv[i + 1]);
+        argv[i] = buf;
+        for (int k = i + 1; k + 1 < argc; k++) {
+            argv[k] = argv[k + 1];
+        }
+        return argc - 1;
+    }
+    return argc;
+}
+
 int main(int argc, char **argv)
 {
+    static char joined[64];
+    argc = join_group(argc, argv, joined, sizeof joined);
     const char *word;
     if (opt_help_asked(argc, argv, &word)) {
         return help(word);
