@@ -79,11 +79,10 @@ static fw_status present(uint16_t ramp_ms, recipe *r)
     if ((R.staged_pages & 3u) != 3u) {
         return FW_WRONG_STATE;
     }
-    sup_status s;
-    sup_get_status(&s);
+    uint32_t v_dV, f_cHz;
     reg_status g;
     regulator_get(&g);
-    if (s.target_freq_cHz == 0 || s.target_freq_cHz > 0xFFFFu) {
+    if (!sup_setpoint(&v_dV, &f_cHz) || f_cHz == 0 || f_cHz > 0xFFFFu) {
         return FW_NO_SETPOINT;
     }
     *r = (recipe){.mode = 0};
@@ -91,9 +90,9 @@ static fw_status present(uint16_t ramp_ms, recipe *r)
         r->name[i] = R.staged.name[i];
     }
     r->mode = g.mode == REG_SPEED ? RECIPE_SPEED : g.mode == REG_AMPLITUDE ? RECIPE_AMPLITUDE : RECIPE_DRIVE;
-    uint32_t v = g.mode == REG_OPEN_LOOP ? s.target_voltage_dV : g.setpoint;
+    uint32_t v = g.mode == REG_OPEN_LOOP ? v_dV : g.setpoint;
     r->value = (uint16_t)(v > 0xFFFFu ? 0xFFFFu : v);
-    r->freq_cHz = (uint16_t)s.target_freq_cHz;
+    r->freq_cHz = (uint16_t)f_cHz;
     r->ramp_ms = ramp_ms;
     r->track_mode = (uint8_t)cfg_get(CFG_TRACK_MODE);
     r->track_on_ms = (uint16_t)cfg_get(CFG_TRACK_ON_MS);

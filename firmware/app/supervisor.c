@@ -405,3 +405,12 @@ bool sup_sweeping(void)
 {
     return sup.sweep;
 }
+
+bool sup_setpoint(uint32_t *voltage_dV, uint32_t *freq_cHz)
+{
+    FW_ASSERT(voltage_dV != 0 && freq_cHz != 0);
+    bool have = sup.sweep ? sup.saved_have : sup.have_setpoint;
+    *voltage_dV = sup.sweep ? sup.saved_v_dV : sup.v_dV;
+    *freq_cHz = sup.sweep ? sup.saved_f_cHz : sup.f_cHz;
+    return have;
+}

@@ -92,6 +92,11 @@ void sup_motion_check(void);
 /* Any context: a consistent snapshot. */
 void sup_get_status(sup_status *s);
 
+/* BACKGROUND: the setpoint the drive runs to (or would, once started): its
+ * amplitude (0.1 V) and frequency (0.01 Hz); false if there is none yet
+ * (the user's during a sweep). */
+bool sup_setpoint(uint32_t *voltage_dV, uint32_t *freq_cHz);
+
 /* ---- the configuration's hook (config.h) ---- */
 
 /* BACKGROUND: may parameter index take value now? (Vmax, f_min, f_max and
