@@ -15,6 +15,7 @@
 #include "firmware/base/deadline.h"
 #include "firmware/proto/link.h"
 #include "firmware/proto/transfer.h"
+#include "firmware/store/coeff_store.h"
 #include "firmware/store/config.h"
 #include "firmware/tick/tick.h"
 
@@ -66,6 +67,32 @@ static void keep_alive(void)
 /* Every op is answered with a TransferAck, or refused. A transfer is
  * point to point: broadcast frames are refused (BadValue), as every
  * node's answers would collide. */
+/* Read: the stored coefficient set's blob, as sent (coeff_blob_read),
+ * Count segments from FirstSegment, one ReadData each (a backup). */
+static fw_status do_xfer_read(const proto_xfer_control *c)
+{
+    coeff_src src;
+    if (c->target != TRANSFER_TARGET_COEFFS) {
+        return FW_OUT_OF_RANGE;
+    }
+    if (coeff_store_find(&src, false) < 0) {
+        return FW_BAD_DATA; /* none stored */
+    }
+    uint32_t segments = (src.len + PROTO_XFER_SEGMENT_BYTES - 1u) / PROTO_XFER_SEGMENT_BYTES;
+    if (c->length >= segments || c->count > segments - c->length) {
+        return FW_OUT_OF_RANGE;
+    }
+    for (uint32_t i = 0; i < c->count; i++) {
+        proto_msg m = {.cmd = PROTO_READ_DATA};
+        uint32_t seg = c->length + i, off = seg * PROTO_XFER_SEGMENT_BYTES;
+        uint32_t n = src.len - off < PROTO_XFER_SEGMENT_BYTES ? src.len - off : PROTO_XFER_SEGMENT_BYTES;
+        m.u.xfer_data.segment = (uint16_t)seg;
+        coeff_blob_read(&src, off, m.u.xfer_data.data, n);
+        proto_link_send(&m);
+    }
+    return FW_OK;
+}
+
 static fw_status do_xfer_control(const proto_msg *m)
 {
     const proto_xfer_control *c = &m->u.xfer_control;
@@ -74,6 +101,8 @@ static fw_status do_xfer_control(const proto_msg *m)
     }
     fw_status r = FW_OK;
     switch (c->op) {
+    case PROTO_XFER_READ:
+        return do_xfer_read(c);
     case PROTO_XFER_BEGIN:
         r = transfer_begin(c->target, c->length, c->crc32);
         break;

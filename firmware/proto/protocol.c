@@ -231,7 +231,7 @@ fw_status proto_dec_sweep_result(const uint8_t *d, proto_sweep_result *r)
 
 static bool xfer_op_valid(unsigned op)
 {
-    return op >= PROTO_XFER_BEGIN && op <= PROTO_XFER_QUERY;
+    return op >= PROTO_XFER_BEGIN && op <= PROTO_XFER_READ;
 }
 
 /* TransferControl: only Begin carries fields (the others: bytes 1-7 and the
@@ -241,12 +241,16 @@ int proto_enc_xfer_control(const proto_xfer_control *c, uint8_t *d)
     if (!xfer_op_valid(c->op) || c->target > PROTO_XFER_TARGET_MAX || c->length > PROTO_XFER_LENGTH_MAX) {
         return -1;
     }
-    if (c->op != PROTO_XFER_BEGIN && (c->target | c->length | c->crc32)) {
+    if (c->op == PROTO_XFER_READ) {
+        if (c->crc32 || c->count == 0 || c->count > PROTO_XFER_READ_MAX) {
+            return -1;
+        }
+    } else if ((c->op != PROTO_XFER_BEGIN && (c->target | c->length | c->crc32)) || c->count) {
         return -1;
     }
     d[0] = (uint8_t)(c->op | c->target << 4);
     le_put24(d + 1, c->length);
-    le_put32(d + 4, c->crc32);
+    le_put32(d + 4, c->op == PROTO_XFER_READ ? c->count : c->crc32);
     return 0;
 }
 
@@ -256,8 +260,18 @@ fw_status proto_dec_xfer_control(const uint8_t *d, proto_xfer_control *c)
     c->target = d[0] >> 4;
     c->length = le_get24(d + 1);
     c->crc32 = le_get32(d + 4);
+    c->count = 0;
     if (!xfer_op_valid(c->op)) {
         return FW_BAD_VALUE;
+    }
+    if (c->op == PROTO_XFER_READ) {
+        /* Count in byte 4, bytes 5-7 zero */
+        if (c->crc32 > 0xFFu || c->crc32 == 0 || c->crc32 > PROTO_XFER_READ_MAX) {
+            return FW_BAD_VALUE;
+        }
+        c->count = (uint8_t)c->crc32;
+        c->crc32 = 0;
+        return FW_OK;
     }
     if (c->op != PROTO_XFER_BEGIN && (c->target | c->length | c->crc32)) {
         return FW_BAD_VALUE;
@@ -725,6 +739,7 @@ int proto_enc_recipe_command(const proto_recipe *r, uint8_t *d)
 
 fw_status proto_dec_recipe_command(const uint8_t *d, proto_recipe *r)
 {
+    *r = (proto_recipe){.op = 0}; /* what the op does not carry: zero */
     r->op = d[0] & 0x0Fu;
     r->slot = d[0] >> 4;
     if (r->op == 0 || r->op >= PROTO_RECIPE_OPS) {
@@ -753,6 +768,7 @@ int proto_enc_recipe_info(const proto_recipe *r, uint8_t *d)
 
 fw_status proto_dec_recipe_info(const uint8_t *d, proto_recipe *r)
 {
+    *r = (proto_recipe){.op = 0};
     r->op = d[0] & 0x0Fu;
     r->slot = d[0] >> 4;
     if (r->op < PROTO_RECIPE_NAME_A || r->op > PROTO_RECIPE_TRACK) {

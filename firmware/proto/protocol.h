@@ -29,6 +29,8 @@
  *                                         (bits 4-7; Begin only), 1: TotalLength
  *                                         u24 bytes, 4: TotalCrc32 u32 (Begin
  *                                         only; other ops: bytes 1-7 zero)
+ *                                         Read (op 5): Target, 1: FirstSegment
+ *                                         u24, 4: Count u8 (1..8), 5..7 zero
  *   0x0A  TransferData       ->    8   0: Segment u16 (6-byte units), 2..7: data
  *   0x0B  InfoRequest        ->    1   0: Page u8 (bits 0-3: PROTO_INFO_*; bits
  *                                         4-7 zero)
@@ -68,6 +70,9 @@
  *                                         0.01 um), 6: MeasAmplitude_um u16 0.01 um
  *   0x19  DeviceInfo         <-    8   0: Page u8, 1..7: the page's fields
  *                                         (proto_info; docs/protocol.md)
+ *   0x1C  ReadData           <-    8   0: Segment u16, 2..7: the target's bytes
+ *                                         (TransferControl Read's answer; the
+ *                                         last segment zero-padded)
  *  the recipes (app/recipes.h, store/recipe.h):
  *   0x0F  RecipeCommand      ->    8   0: Op (bits 0-3: PROTO_RECIPE_*), Slot
  *                                         (bits 4-7), 1..7: the op's fields
@@ -394,10 +399,12 @@ enum { PROTO_SWEEP_NO_CROSSING = -128 };
 
 /* TransferControl.Op (bits 0-3 of byte 0; 0 and 5..15 BadValue) */
 enum {
-    PROTO_XFER_BEGIN = 1, /* Target, TotalLength, TotalCrc32: start receiving */
-    PROTO_XFER_END = 2,   /* all bytes sent: verify the CRC, commit */
-    PROTO_XFER_ABORT = 3, /* forget the partial transfer */
-    PROTO_XFER_QUERY = 4, /* answer a TransferAck of the state now */
+    PROTO_XFER_BEGIN = 1,    /* Target, TotalLength, TotalCrc32: start receiving */
+    PROTO_XFER_END = 2,      /* all bytes sent: verify the CRC, commit */
+    PROTO_XFER_ABORT = 3,    /* forget the partial transfer */
+    PROTO_XFER_QUERY = 4,    /* answer a TransferAck of the state now */
+    PROTO_XFER_READ = 5,     /* Target, FirstSegment (u24 at 1), Count (u8 at 4): answer ReadData frames */
+    PROTO_XFER_READ_MAX = 8, /* ReadData frames per READ */
     PROTO_XFER_OP_MASK = 0x0F,
     PROTO_XFER_TARGET_MAX = 15,       /* the Target field's 4 bits */
     PROTO_XFER_LENGTH_MAX = 0xFFFFFF, /* TotalLength's 24 bits (the handler's limit is lower) */
@@ -408,11 +415,12 @@ enum {
 enum { PROTO_XFER_STATE_MAX = 3 };
 
 typedef struct {
-    uint8_t op;      /* PROTO_XFER_* */
-    uint8_t target;  /* Begin: 0..15 (transfer.h: TRANSFER_TARGET_*); else 0 */
-    uint32_t length; /* Begin: total bytes, 0..2^24-1; else 0 */
-    uint32_t crc32;  /* Begin: CRC-32 of all bytes (cfg_store_crc32); else 0 */
-} proto_xfer_control;
+    uint8_t op;       /* PROTO_XFER_* */
+    uint8_t target;   /* Begin: 0..15 (transfer.h: TRANSFER_TARGET_*); else 0 */
+    uint32_t length;  /* Begin: total bytes, 0..2^24-1; else 0 */
+    uint32_t crc32;   /* Begin: CRC-32 of all bytes (cfg_store_crc32); else 0 */
+    uint8_t count;    /* Read: segments to send, 1..PROTO_XFER_READ_MAX (byte 4); else 0 */
+} proto_xfer_control; /* Read: target, length = the first segment, count */
 
 typedef struct {
     uint16_t segment;                       /* byte offset / 6 */

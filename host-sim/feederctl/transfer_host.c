@@ -70,7 +70,7 @@ static int send_msg(run *x, const proto_msg *m)
 static int send_control(run *x, unsigned op, unsigned target, uint32_t len, uint32_t crc)
 {
     proto_msg m = {.cmd = PROTO_TRANSFER_CONTROL, .node = (uint8_t)x->o->node};
-    m.u.xfer_control = (proto_xfer_control){(uint8_t)op, (uint8_t)target, len, crc};
+    m.u.xfer_control = (proto_xfer_control){(uint8_t)op, (uint8_t)target, len, crc, 0};
     return send_msg(x, &m);
 }
 

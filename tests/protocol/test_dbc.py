@@ -217,12 +217,13 @@ def main():
             vals = dict(diag.signal_by_name(s).values)
             check(vals == want, f"Diag.{s} table {vals} = {want}")
         check(dict(frames["DiagRequest"].signal_by_name("Page").values) == tables["Page"], "DiagRequest.Page table")
-    # the block transfer: TransferControl multiplexed by Op (Begin's fields
-    # only), its tables; TransferAck.Detail is a Reason
+    # the block transfer: TransferControl multiplexed by Op (Begin's and
+    # Read's fields), its tables; TransferAck.Detail is a Reason
     tc = frames.get("TransferControl")
     if check(tc is not None and tc.is_multiplexed, "TransferControl is multiplexed by Op"):
-        check({v for v, _ in mux_groups(tc, msgs["TransferControl"][2])} == {1}, "TransferControl: only Begin has fields")
-        check(dict(tc.signal_by_name("Op").values) == {1: "Begin", 2: "End", 3: "Abort", 4: "Query"},
+        check({v for v, _ in mux_groups(tc, msgs["TransferControl"][2])} == {1, 5},
+              "TransferControl: Begin and Read have fields")
+        check(dict(tc.signal_by_name("Op").values) == {1: "Begin", 2: "End", 3: "Abort", 4: "Query", 5: "Read"},
               "TransferControl.Op table")
     ta = frames.get("TransferAck")
     if check(ta is not None, "the DBC has TransferAck"):

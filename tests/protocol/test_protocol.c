@@ -246,7 +246,9 @@ static const unsigned ALL_CMDS[] = {
     PROTO_DIAG, PROTO_SWEEP_START, PROTO_SWEEP_POINT, PROTO_SWEEP_RESULT,
     /* the block transfer (test_transfer.c tests the exchange) */
     PROTO_TRANSFER_CONTROL, PROTO_TRANSFER_DATA, PROTO_TRANSFER_ACK, PROTO_SET_SPEED, PROTO_SET_AMPLITUDE,
-    PROTO_STATUS_EXT, PROTO_INFO_REQUEST, PROTO_DEVICE_INFO, PROTO_BOOT_COMMAND};
+    PROTO_STATUS_EXT, PROTO_INFO_REQUEST, PROTO_DEVICE_INFO, PROTO_BOOT_COMMAND,
+    /* the recipes, the read-back */
+    PROTO_RECIPE_COMMAND, PROTO_RECIPE_INFO, PROTO_READ_DATA};
 #define NCMDS (sizeof ALL_CMDS / sizeof ALL_CMDS[0])
 
 static proto_msg random_msg(unsigned cmd)
@@ -372,13 +374,45 @@ static proto_msg random_msg(unsigned cmd)
         break;
     /* ---- the block transfer ---- */
     case PROTO_TRANSFER_CONTROL:
-        m.u.xfer_control.op = (uint8_t)(1 + rnd() % 4);
+        m.u.xfer_control.op = (uint8_t)(1 + rnd() % 5);
         if (m.u.xfer_control.op == PROTO_XFER_BEGIN) {
             m.u.xfer_control.target = (uint8_t)(rnd() & 15);
             m.u.xfer_control.length = rnd() & 0xFFFFFF;
             m.u.xfer_control.crc32 = rnd() ^ rnd() << 16;
+        } else if (m.u.xfer_control.op == PROTO_XFER_READ) {
+            m.u.xfer_control.target = (uint8_t)(rnd() & 15);
+            m.u.xfer_control.length = rnd() & 0xFFFFFF;
+            m.u.xfer_control.count = (uint8_t)(1 + rnd() % PROTO_XFER_READ_MAX);
         }
         break;
+    case PROTO_RECIPE_COMMAND:
+    case PROTO_RECIPE_INFO: {
+        proto_recipe *r = &m.u.recipe;
+        bool info = cmd == PROTO_RECIPE_INFO;
+        r->op = (uint8_t)(info ? 1 + rnd() % 4 : 1 + rnd() % (PROTO_RECIPE_OPS - 1));
+        r->slot = (uint8_t)(info || r->op > PROTO_RECIPE_TRACK ? rnd() % PROTO_RECIPE_SLOTS : 0);
+        if (r->op == PROTO_RECIPE_NAME_A || r->op == PROTO_RECIPE_NAME_B) {
+            unsigned n = r->op == PROTO_RECIPE_NAME_A ? PROTO_RECIPE_NAME_A_CHARS : PROTO_RECIPE_NAME_B_CHARS;
+            for (unsigned i = 0; i < n; i++) {
+                r->name[i] = (char)rnd();
+            }
+            r->flags = (uint8_t)(info && r->op == PROTO_RECIPE_NAME_B ? rnd() & PROTO_RECIPE_F_MASK : 0);
+        } else if (r->op == PROTO_RECIPE_DRIVE) {
+            r->mode = (uint8_t)rnd();
+            r->value = (uint16_t)rnd();
+            r->freq_cHz = (uint16_t)rnd();
+            r->ramp_ms = (uint16_t)rnd();
+        } else if (r->op == PROTO_RECIPE_TRACK) {
+            r->mode = (uint8_t)rnd();
+            r->on_ms = (uint16_t)rnd();
+            r->off_ms = (uint16_t)rnd();
+            r->coeffs = (uint8_t)rnd();
+        } else if (r->op == PROTO_RECIPE_SAVE) {
+            r->ramp_ms = (uint16_t)rnd();
+        }
+        break;
+    }
+    case PROTO_READ_DATA:
     case PROTO_TRANSFER_DATA:
         m.u.xfer_data.segment = (uint16_t)rnd();
         for (int i = 0; i < PROTO_XFER_SEGMENT_BYTES; i++) {
@@ -498,7 +532,23 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
         assert_int_equal(a->u.xfer_control.target, b->u.xfer_control.target);
         assert_int_equal(a->u.xfer_control.length, b->u.xfer_control.length);
         assert_int_equal(a->u.xfer_control.crc32, b->u.xfer_control.crc32);
+        assert_int_equal(a->u.xfer_control.count, b->u.xfer_control.count);
         break;
+    case PROTO_RECIPE_COMMAND:
+    case PROTO_RECIPE_INFO:
+        assert_int_equal(a->u.recipe.op, b->u.recipe.op);
+        assert_int_equal(a->u.recipe.slot, b->u.recipe.slot);
+        assert_memory_equal(a->u.recipe.name, b->u.recipe.name, sizeof a->u.recipe.name);
+        assert_int_equal(a->u.recipe.flags, b->u.recipe.flags);
+        assert_int_equal(a->u.recipe.mode, b->u.recipe.mode);
+        assert_int_equal(a->u.recipe.value, b->u.recipe.value);
+        assert_int_equal(a->u.recipe.freq_cHz, b->u.recipe.freq_cHz);
+        assert_int_equal(a->u.recipe.ramp_ms, b->u.recipe.ramp_ms);
+        assert_int_equal(a->u.recipe.on_ms, b->u.recipe.on_ms);
+        assert_int_equal(a->u.recipe.off_ms, b->u.recipe.off_ms);
+        assert_int_equal(a->u.recipe.coeffs, b->u.recipe.coeffs);
+        break;
+    case PROTO_READ_DATA:
     case PROTO_TRANSFER_DATA:
         assert_int_equal(a->u.xfer_data.segment, b->u.xfer_data.segment);
         assert_memory_equal(a->u.xfer_data.data, b->u.xfer_data.data, PROTO_XFER_SEGMENT_BYTES);
@@ -668,7 +718,7 @@ static void test_codec_decode_errors(void **state)
     assert_int_equal(proto_encode(&bad, &f), -1);
     bad = set_drive(64, 0, 0, 0);
     assert_int_equal(proto_encode(&bad, &f), -1);
-    bad.cmd = 0x0F; /* unassigned (0x08 is SweepStart now, 0x0E BootCommand) */
+    bad.cmd = 0x1D; /* unassigned (0x0F is RecipeCommand now, 0x1C ReadData) */
     bad.node = 1;
     assert_int_equal(proto_encode(&bad, &f), -1);
     proto_msg dr = {.cmd = PROTO_DIAG_REQUEST, .node = 1, .u.diag_page = 16};

@@ -180,7 +180,7 @@ static void settle(void)
 static proto_msg control_msg(unsigned op, unsigned target, uint32_t len, uint32_t crc)
 {
     proto_msg m = {.cmd = PROTO_TRANSFER_CONTROL, .node = NODE};
-    m.u.xfer_control = (proto_xfer_control){(uint8_t)op, (uint8_t)target, len, crc};
+    m.u.xfer_control = (proto_xfer_control){(uint8_t)op, (uint8_t)target, len, crc, 0};
     return m;
 }
 

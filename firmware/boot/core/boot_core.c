@@ -174,6 +174,8 @@ static fw_status transfer_control(const boot_ctx *c, const uint8_t *d)
         r = transfer_end();
     } else if (x.op == PROTO_XFER_ABORT) {
         transfer_abort();
+    } else if (x.op == PROTO_XFER_READ) {
+        return FW_OUT_OF_RANGE; /* nothing here to read back */
     } else {
         transfer_query(); /* the codec admits no other op */
     }
