@@ -22,6 +22,26 @@ enum { H_VERSION = 4, H_TICK_HZ = 8, H_PAYLOAD_LEN = 12, H_PAYLOAD_CRC = 16, H_S
 
 static uint8_t blob[COEFF_SET_BYTES + 1];
 
+const char *coeffs_blob_problem(const uint8_t *b, size_t n)
+{
+    if (n != COEFF_SET_BYTES) {
+        return n > COEFF_SET_BYTES ? "not a coefficient set: longer than a set"
+                                   : "not a coefficient set: shorter than a set";
+    }
+    if (files_le32(b) != COEFF_SET_MAGIC) {
+        return "not a coefficient set (magic)";
+    }
+    if (files_le32(b + H_VERSION) != COEFF_SET_VERSION) {
+        return "a coefficient set of another format version";
+    }
+    const uint32_t payload = COEFF_SET_BYTES - COEFF_SET_HEADER_BYTES;
+    if (crc32_update(0, b, H_HEADER_CRC) != files_le32(b + H_HEADER_CRC) || files_le32(b + H_PAYLOAD_LEN) != payload ||
+        crc32_update(0, b + COEFF_SET_HEADER_BYTES, payload) != files_le32(b + H_PAYLOAD_CRC)) {
+        return "a damaged coefficient set (CRC or length)";
+    }
+    return NULL;
+}
+
 /* The set in path, checked as far as the host can (size, magic, version,
  * CRCs; the node checks every bound again before it stores it). */
 static int load_blob(const char *path)
@@ -30,22 +50,14 @@ static int load_blob(const char *path)
     if (files_read(path, blob, sizeof blob, &n)) {
         return usage_error("upload-coeffs: cannot read '%s': %s", path, strerror(errno));
     }
-    if (n != COEFF_SET_BYTES) {
-        return usage_error("upload-coeffs: '%s' is not a coefficient set: %s than %d bytes", path,
-                           n > COEFF_SET_BYTES ? "longer" : "shorter", COEFF_SET_BYTES);
-    }
-    if (files_le32(blob) != COEFF_SET_MAGIC) {
-        return usage_error("upload-coeffs: '%s' is not a coefficient set (magic)", path);
-    }
-    if (files_le32(blob + H_VERSION) != COEFF_SET_VERSION) {
+    if (n == COEFF_SET_BYTES && files_le32(blob) == COEFF_SET_MAGIC &&
+        files_le32(blob + H_VERSION) != COEFF_SET_VERSION) {
         return usage_error("upload-coeffs: '%s': format version %lu, this feederctl knows %d", path,
                            (unsigned long)files_le32(blob + H_VERSION), COEFF_SET_VERSION);
     }
-    const uint32_t payload = COEFF_SET_BYTES - COEFF_SET_HEADER_BYTES;
-    if (crc32_update(0, blob, H_HEADER_CRC) != files_le32(blob + H_HEADER_CRC) ||
-        files_le32(blob + H_PAYLOAD_LEN) != payload ||
-        crc32_update(0, blob + COEFF_SET_HEADER_BYTES, payload) != files_le32(blob + H_PAYLOAD_CRC)) {
-        return usage_error("upload-coeffs: '%s' is damaged (CRC or length)", path);
+    const char *why = coeffs_blob_problem(blob, n);
+    if (why) {
+        return usage_error("upload-coeffs: '%s' is %s (%d bytes)", path, why, COEFF_SET_BYTES);
     }
     return 0;
 }

@@ -6,6 +6,9 @@
 #ifndef FEEDERCTL_CMD_HANDLERS_H
 #define FEEDERCTL_CMD_HANDLERS_H
 
+#include <stddef.h>
+#include <stdint.h>
+
 #include "host-sim/feederctl/commands.h"
 
 /* cmd_drive.c: set, set-speed, set-amplitude, start, stop, clear-faults */
@@ -44,6 +47,9 @@ int calibrate_run(session *s, fc_call *c);
 /* cmd_coeffs.c: upload-coeffs */
 int coeffs_check_upload(fc_call *c);
 int coeffs_run_upload(session *s, fc_call *c);
+/* NULL if b[0..n) is a coefficient set as far as the host can tell (size,
+ * magic, version, CRCs), else what it is instead */
+const char *coeffs_blob_problem(const uint8_t *b, size_t n);
 
 /* cmd_transfer.c: upload, transfer-status, transfer-abort */
 int transfer_check_upload(fc_call *c);
@@ -64,5 +70,11 @@ int recipe_run_request(session *s, fc_call *c); /* select, delete: acked, a refu
 int recipe_run_save(session *s, fc_call *c);
 int recipe_run_show(session *s, fc_call *c);
 int recipe_run_list(session *s, fc_call *c);
+
+/* cmd_backup.c: backup, restore */
+int backup_check(fc_call *c);
+int backup_run(session *s, fc_call *c);
+int restore_check(fc_call *c); /* the whole file checked, before anything is sent */
+int restore_run(session *s, fc_call *c);
 
 #endif

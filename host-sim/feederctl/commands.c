@@ -162,6 +162,26 @@ static const fc_cmd TABLE[] = {
      .help = "empty recipe SLOT (drive stopped; also: recipe delete)",
      .check = recipe_check_slot,
      .run = recipe_run_request},
+    {.name = "backup",
+     .args = "FILE.json",
+     .nargs = 1,
+     .help = "the node's configuration, recipes and stored coefficient set to a file",
+     .detail = "Every parameter, the 16 recipe slots and the stored coefficient set (read back, base64), with\n"
+               "the node's board and firmware version; written whole, then renamed into place.\n",
+     .check = backup_check,
+     .run = backup_run},
+    {.name = "restore",
+     .args = "FILE.json",
+     .nargs = 1,
+     .help = "a backup back onto the node (or a replacement), saved",
+     .detail = "The whole file is checked first (JSON, format, every parameter known and in range, each recipe,\n"
+               "the set's CRCs), then the node (same board, same firmware major version, the set for its tick,\n"
+               "the drive stopped): a mismatch is refused and changes nothing. Then the parameters (RAM), the set,\n"
+               "the recipes, one save and the set's activation; a refusal on the way puts back what the node had.\n"
+               "A power cut or a lost bus mid-restore leaves the saved configuration as it was, the recipes\n"
+               "written so far (each whole) and the set uploaded but not active: run restore again.\n",
+     .check = restore_check,
+     .run = restore_run},
     /* ---- identification and commissioning ---- */
     {.name = "sweep",
      .takes = SWEEP_OPTS | O(CSV),

@@ -5,6 +5,7 @@
 #
 #   test_feederctl.sh        host-sim on slcan-tcp driven by feederctl
 #   test_recipes.sh          the recipes over CAN: saved, listed, selected while running, bad input
+#   test_backup_restore.sh   backup of a configured node restored onto a fresh one; bad files refused
 #   test_can_pacing.py       the bridge paces SLCAN at the bus's bit rate: floods, Stop into a saturated bus
 #   test_feederctl_upload.sh the block transfer: feederctl upload into host-sim's
 #                            scratch target, the bytes checked
@@ -40,7 +41,7 @@ $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(FEEDERCTL_LIBS)
 	@mkdir -p $(@D)
 	$(HOST_CC) -static $(LINK_INPUTS) $(MODEL_LDLIBS) $(HOST_LDLIBS) -Wl,--no-warnings -o $@
 
-TEST_SCRIPTS += tests/e2e/test_recipes.sh tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh tests/e2e/test_flash.sh \
+TEST_SCRIPTS += tests/e2e/test_recipes.sh tests/e2e/test_backup_restore.sh tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh tests/e2e/test_flash.sh \
                 tests/e2e/test_can_pacing.py tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
 # SocketCAN all the way to the image (35-75 s: the image under
 # qemu-system-arm, host-sim, one VM boot; needs $(QNP2_ELF), built by test-programs)
