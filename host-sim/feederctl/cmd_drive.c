@@ -7,6 +7,8 @@
 
 #include "host-sim/feederctl/cmd_handlers.h"
 #include "host-sim/feederctl/exit_status.h"
+#include "host-sim/feederctl/explain.h"
+#include "host-sim/feederctl/names.h"
 #include "host-sim/feederctl/param_names.h"
 #include "host-sim/feederctl/request.h"
 
@@ -114,6 +116,27 @@ int drive_run_start(session *s, fc_call *c)
     if (rc == 0 && s->node != PROTO_NODE_BROADCAST) {
         fflush(stdout);
         start_note(s);
+    }
+    return rc;
+}
+
+/* set, set-speed, set-amplitude: to one node, a refusal names the limit it
+ * broke (explain.h); to node 0, every node's answer as fc_run_request. */
+int drive_run_setpoint(session *s, fc_call *c)
+{
+    if (s->node == PROTO_NODE_BROADCAST) {
+        return fc_run_request(s, c);
+    }
+    unsigned reason = 0;
+    int rc = req_command_quiet(s, &c->req, &reason);
+    if (rc == 0) {
+        printf("node %u: %s: accepted\n", s->node, c->what);
+    } else if (rc == EXIT_REJECTED) {
+        char why[200];
+        bool open = c->req.cmd == PROTO_SET_DRIVE;
+        explain_setpoint(s, open ? (long)c->req.u.set_drive.voltage_dV : EXPLAIN_NO_VOLTAGE,
+                         open ? c->req.u.set_drive.freq_cHz : c->req.u.setpoint.freq_cHz, reason, why, sizeof why);
+        printf("node %u: %s: rejected: %s%s\n", s->node, c->what, name_reject(reason), why);
     }
     return rc;
 }

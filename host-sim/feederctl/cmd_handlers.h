@@ -13,9 +13,10 @@
 
 /* cmd_drive.c: set, set-speed, set-amplitude, start, stop, clear-faults */
 int drive_check_set(fc_call *c);
-int drive_check_setpoint(fc_call *c);        /* the row's cmd: SetSpeed or SetAmplitude */
-int drive_check_enable(fc_call *c);          /* Enable: the row's Run */
-int drive_run_start(session *s, fc_call *c); /* fc_run_request, then how the drive stays alive */
+int drive_check_setpoint(fc_call *c);           /* the row's cmd: SetSpeed or SetAmplitude */
+int drive_check_enable(fc_call *c);             /* Enable: the row's Run */
+int drive_run_start(session *s, fc_call *c);    /* fc_run_request, then how the drive stays alive */
+int drive_run_setpoint(session *s, fc_call *c); /* a refusal names the limit it broke */
 
 /* cmd_status.c: status, scan */
 int status_run(session *s, fc_call *c);

@@ -8,6 +8,7 @@
 
 #include "host-sim/feederctl/cmd_handlers.h"
 #include "host-sim/feederctl/exit_status.h"
+#include "host-sim/feederctl/explain.h"
 #include "host-sim/feederctl/names.h"
 #include "host-sim/feederctl/param_names.h"
 #include "host-sim/feederctl/request.h"
@@ -86,7 +87,11 @@ int param_run(session *s, fc_call *c)
             print_param(m.node, m.u.param.index, m.u.param.value);
         } else if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == req->cmd) {
             rejected++;
-            printf("node %u: %s: rejected: %s\n", m.node, c->what, name_reject(m.u.answer.reason));
+            char why[200] = "";
+            if (req->cmd == PROTO_SET_PARAM && s->node != PROTO_NODE_BROADCAST) {
+                explain_param(s, req->u.param.index, req->u.param.value, m.u.answer.reason, why, sizeof why);
+            }
+            printf("node %u: %s: rejected: %s%s\n", m.node, c->what, name_reject(m.u.answer.reason), why);
         } else {
             continue;
         }

@@ -244,7 +244,7 @@ step_feederctl() {
 	echo "$out" | sed "s/^/[$T] status: /"
 	case $out in "node 1: idle,"*) ;; *) fail "not idle before start: $out" ;; esac
 	out=$(F set --voltage 150 --freq 320); rc=$?
-	[ "$rc" -eq 1 ] && [ "$out" = "node 1: set 150.0 V 320.00 Hz ramp 0 ms: rejected: out-of-range" ] || fail "rejection: $rc $out"
+	[ "$rc" -eq 1 ] && [ "$out" = "node 1: set 150.0 V 320.00 Hz ramp 0 ms: rejected: out-of-range: 320.00 Hz is above fmax_cHz 310.00 Hz" ] || fail "rejection: $rc $out"
 	say "$out (exit $rc)"
 	out=$(F set --voltage 150 --freq 250) && [ "$out" = "node 1: set 150.0 V 250.00 Hz ramp 0 ms: accepted" ] || fail "set: $out"
 	say "$out"

@@ -45,7 +45,7 @@ rc=$?
 [ "$rc" -eq 2 ] && pass "set-speed 0.001 mm/s: 0 at 0.01 mm/s: exit 2 ($(cat "$tmp/o"))" || fail "set-speed 0.001: exit $rc: $(cat "$tmp/o")"
 "$FC" "${C[@]}" set-speed --mm-s 600 --freq 250 >"$tmp/o" 2>&1
 rc=$?
-if [ "$rc" -eq 1 ] && grep -q "rejected: out-of-range$" "$tmp/o"; then
+if [ "$rc" -eq 1 ] && grep -q "rejected: out-of-range: not reachable at 250.00 Hz within vmax_dV 250.0 V and the motion limit$" "$tmp/o"; then
 	pass "set-speed 600 mm/s (beyond the speed table at 250 Hz): $(cat "$tmp/o")"
 else
 	fail "set-speed 600: exit $rc: $(cat "$tmp/o")"

@@ -179,9 +179,9 @@ if [ -n "$settled" ] && $PY -c "import sys; sys.exit(0 if 6.2 <= $settled <= 7.5
 else
 	fail "the speed did not settle near 6.8 mm/s (last: $line)"
 fi
-run 1 "${C[@]}" set --voltage 400 --freq 250 && grep -q "rejected: out-of-range$" "$tmp/out" && pass "set 400 V: $(cat "$tmp/out")"
-run 1 "${C[@]}" set --voltage 150 --freq 320 && grep -q "rejected: out-of-range$" "$tmp/out" && pass "set 320 Hz: $(cat "$tmp/out")"
-run 1 "${C[@]}" set-param fmin_cHz 40000 && grep -q "rejected: out-of-range$" "$tmp/out" && pass "set-param fmin_cHz 40000 (above f_max): $(cat "$tmp/out")"
+run 1 "${C[@]}" set --voltage 400 --freq 250 && grep -q "rejected: out-of-range: 400.0 V is above vmax_dV 250.0 V$" "$tmp/out" && pass "set 400 V: $(cat "$tmp/out")"
+run 1 "${C[@]}" set --voltage 150 --freq 320 && grep -q "rejected: out-of-range: 320.00 Hz is above fmax_cHz 310.00 Hz$" "$tmp/out" && pass "set 320 Hz: $(cat "$tmp/out")"
+run 1 "${C[@]}" set-param fmin_cHz 40000 && grep -q "rejected: out-of-range: fmin_cHz 40000 is not below fmax_cHz 31000$" "$tmp/out" && pass "set-param fmin_cHz 40000 (above f_max): $(cat "$tmp/out")"
 run 1 "${C[@]}" set-param fmax_cHz 20000 && grep -q "rejected: wrong-state$" "$tmp/out" && pass "set-param fmax_cHz below the running setpoint: $(cat "$tmp/out")"
 run 1 "${C[@]}" save && grep -q "^node 1: save: rejected: wrong-state$" "$tmp/out" && pass "save while running: $(cat "$tmp/out")"
 run 0 "${C[@]}" status && grep -q "running, faults config-reset, last reject wrong-state" "$tmp/out" && pass "the Heartbeat's last reject: $(cat "$tmp/out")"
