@@ -10,6 +10,7 @@
 #include "host-sim/feederctl/exit_status.h"
 #include "host-sim/feederctl/explain.h"
 #include "host-sim/feederctl/names.h"
+#include "host-sim/feederctl/output.h"
 #include "host-sim/feederctl/param_names.h"
 #include "host-sim/feederctl/request.h"
 
@@ -84,7 +85,21 @@ int param_run(session *s, fc_call *c)
             continue;
         }
         if (m.cmd == PROTO_PARAM_VALUE && m.u.param.index == req->u.param.index) {
-            print_param(m.node, m.u.param.index, m.u.param.value);
+            const param_name *p = param_at(m.u.param.index);
+            if (opt_given(c->opt, OPT_JSON) && p) {
+                json_out j;
+                json_begin(&j, stdout);
+                json_uint(&j, "node", m.node);
+                json_uint(&j, "index", m.u.param.index);
+                json_str(&j, "name", p->name);
+                json_general(&j, "value", 12, (double)m.u.param.value);
+                json_str(&j, "unit", p->unit);
+                json_general(&j, "min", 12, (double)p->min);
+                json_general(&j, "max", 12, (double)p->max);
+                json_end(&j);
+            } else {
+                print_param(m.node, m.u.param.index, m.u.param.value);
+            }
         } else if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == req->cmd) {
             rejected++;
             char why[200] = "";

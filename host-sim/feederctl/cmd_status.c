@@ -6,8 +6,24 @@
 #include "host-sim/feederctl/exit_status.h"
 #include "host-sim/feederctl/names.h"
 #include "host-sim/feederctl/output.h"
+#include "host-sim/feederctl/recipe_client.h"
 #include "host-sim/feederctl/request.h"
 #include "host-sim/feederctl/wire_names.h"
+
+/* The set bits of faults as a JSON list of names: the latching faults
+ * (latching true) or the flags. */
+static void fault_list(json_out *j, const char *key, uint16_t faults, bool latching)
+{
+    json_array(j, key);
+    for (unsigned b = 0; b < 16; b++) {
+        uint16_t bit = (uint16_t)(1u << b);
+        if ((faults & bit) && ((bit & SUP_FAULT_LATCHING) != 0) == latching) {
+            char name[40];
+            json_str(j, NULL, name_faults(bit, name, sizeof name));
+        }
+    }
+    json_end(j);
+}
 
 /* status --json: the keys a test compares with host-sim's JSON */
 static void print_json(unsigned node, const node_status *ns)
@@ -23,6 +39,13 @@ static void print_json(unsigned node, const node_status *ns)
     json_str(&j, "mode", wire_loop_mode(ns->have_ext ? ex->mode : PROTO_LOOP_OPEN));
     json_uint(&j, "faults", hb->faults);
     json_str(&j, "fault_names", name_faults(hb->faults, fb, sizeof fb));
+    fault_list(&j, "fault_list", hb->faults, true);
+    fault_list(&j, "flag_list", hb->faults, false);
+    if (hb->last_reject) {
+        json_str(&j, "last_reject", name_reject(hb->last_reject));
+    } else {
+        json_null(&j, "last_reject");
+    }
     json_fixed(&j, "voltage_v", 1, st->voltage_dV / 10.0);
     json_fixed(&j, "freq_hz", 2, st->freq_cHz / 100.0);
     json_fixed(&j, "amplitude_um", 2, st->amplitude_cum / 100.0);
@@ -71,9 +94,37 @@ int status_run(session *s, fc_call *c)
 
 /* A broadcast HeartbeatRequest; every Heartbeat until the timeout, one
  * line per node in node order. */
+/* scan's details of one node: its version and board (DeviceInfo), the
+ * recipe it has selected (-1 none). 0 or the exit status. */
+static int scan_details(session *s, unsigned node, char *ver, char *board, int *recipe)
+{
+    unsigned keep = s->node;
+    s->node = node;
+    proto_msg p[4];
+    int rc = 0;
+    static const unsigned PAGES[4] = {PROTO_INFO_VERSION_A, PROTO_INFO_VERSION_B, PROTO_INFO_BOARD_A,
+                                      PROTO_INFO_BOARD_B};
+    for (unsigned i = 0; i < 4 && !rc; i++) {
+        rc = req_page(s, PROTO_INFO_REQUEST, PAGES[i], "scan: info", &p[i]);
+    }
+    *recipe = -1;
+    if (!rc) {
+        out_info_text(&p[0].u.info, &p[1].u.info, ver);
+        out_info_text(&p[2].u.info, &p[3].u.info, board);
+        for (unsigned slot = 0; slot < PROTO_RECIPE_SLOTS && !rc; slot++) {
+            fc_recipe r;
+            rc = rc_read(s, slot, &r);
+            if (!rc && r.selected) {
+                *recipe = (int)slot;
+            }
+        }
+    }
+    s->node = keep;
+    return rc;
+}
+
 int scan_run(session *s, fc_call *c)
 {
-    (void)c;
     proto_msg req = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = PROTO_NODE_BROADCAST};
     req.u.hb_request.heartbeat = 1;
     int rc = session_send(s, &req);
@@ -95,13 +146,46 @@ int scan_run(session *s, fc_call *c)
         return session_failed(s);
     }
     int count = 0;
+    bool json = opt_given(c->opt, OPT_JSON);
+    json_out j;
+    if (json) {
+        json_begin(&j, stdout);
+        json_array(&j, "nodes");
+    }
     for (unsigned n = PROTO_NODE_MIN; n <= PROTO_NODE_MAX; n++) {
-        if (have[n]) {
-            char fb[160];
-            printf("node %u: %s, faults %s\n", n, name_state(seen[n].state),
-                   name_faults(seen[n].faults, fb, sizeof fb));
-            count++;
+        if (!have[n]) {
+            continue;
         }
+        char fb[160], ver[OUT_TEXT_MAX] = "?", board[OUT_TEXT_MAX] = "?";
+        int recipe = -1;
+        bool details = scan_details(s, n, ver, board, &recipe) == 0;
+        count++;
+        if (!json) {
+            printf("node %u: %s, faults %s", n, name_state(seen[n].state), name_faults(seen[n].faults, fb, sizeof fb));
+            if (details) {
+                printf("; firmware %s on %s", ver, board);
+                recipe >= 0 ? printf(", recipe %d", recipe) : printf(", no recipe selected");
+            }
+            printf("\n");
+            continue;
+        }
+        json_object(&j, NULL);
+        json_uint(&j, "id", n);
+        json_str(&j, "state", name_state(seen[n].state));
+        fault_list(&j, "fault_list", seen[n].faults, true);
+        fault_list(&j, "flag_list", seen[n].faults, false);
+        json_str(&j, "board", details ? board : NULL);
+        json_str(&j, "version", details ? ver : NULL);
+        if (recipe >= 0) {
+            json_uint(&j, "recipe", (unsigned)recipe);
+        } else {
+            json_null(&j, "recipe");
+        }
+        json_end(&j);
+    }
+    if (json) {
+        json_end(&j);
+        json_end(&j);
     }
     if (!count) {
         return fc_fail(EXIT_NO_ANSWER, "scan: no node answered within %d ms", s->timeout_ms);

@@ -22,7 +22,8 @@ static const fc_cmd TABLE[] = {
     {.name = "status",
      .takes = O(JSON),
      .help = "state, faults, drive, estimates, the closed loop",
-     .detail = "--json: one object: state, mode, faults, voltage_v, freq_hz, amplitude_um, speed_mm_s,\n"
+     .detail = "--json: one object: state, mode, faults, fault_list and flag_list (the latching faults and\n"
+               "the flags by name), last_reject (null: none), voltage_v, freq_hz, amplitude_um, speed_mm_s,\n"
                "resonance_hz, saturated, ... (null where the node sends no StatusExt).\n",
      .run = status_run},
     {.name = "set",
@@ -80,8 +81,11 @@ static const fc_cmd TABLE[] = {
                "does (a HeartbeatRequest every quarter of the node's cmd_timeout_ms, which it reads first).\n",
      .run = monitor_run},
     {.name = "scan",
+     .takes = O(JSON),
      .flags = FC_BROADCAST | FC_ALL_NODES,
-     .help = "the nodes that answer (Heartbeat)",
+     .help = "the nodes that answer (Heartbeat), each one's firmware, board and selected recipe",
+     .detail = "--json: {nodes: [{id, state, fault_list, flag_list, board, version, recipe}]} (recipe null: none\n"
+               "selected since the node started).\n",
      .run = scan_run},
     {.name = "diag", .takes = O(JSON), .help = "every Diag page: reset cause, tick, CAN, health", .run = diag_run},
     {.name = "info",
@@ -94,6 +98,8 @@ static const fc_cmd TABLE[] = {
     {.name = "get",
      .args = "PARAM",
      .nargs = 1,
+     .takes = O(JSON),
+     .detail = "--json: {node, index, name, value, unit, min, max}.\n",
      .help = "a parameter by name (node_id, ...) or index (GetParam)",
      .check = param_check_get,
      .run = param_run},

@@ -120,6 +120,16 @@ run 0 "${C[@]}" recipe show 2 --json && grep -q '"name": "ICs slow"' "$tmp/out" 
 # ---- 3. selected while running: a ramp to the new point ------------------------
 run 0 "${C[@]}" recipe select 0 && grep -q "^node 1: recipe-select 0: accepted$" "$tmp/out" && pass "$(cat "$tmp/out")"
 run 0 "${C[@]}" get track_on_ms && grep -q "= 1500" "$tmp/out" && pass "select set the track parameters: $(cat "$tmp/out")"
+run 0 "${C[@]}" get track_mode --json && grep -qx '{"node": 1, "index": 21, "name": "track_mode", "value": 1, "unit": "0 off, 1 end sensor, 2 level", "min": 0, "max": 2}' "$tmp/out" &&
+	pass "get --json: $(cat "$tmp/out")"
+run 0 "${C[@]}" scan --json && cp "$tmp/out" "$tmp/scan.json"
+$PY - "$tmp/scan.json" <<'PYEOF' && pass "scan --json: $(cat "$tmp/scan.json")" || fail "scan --json: $(cat "$tmp/scan.json")"
+import json, sys
+d = json.load(open(sys.argv[1]))
+(n,) = d["nodes"]
+assert n["id"] == 1 and n["recipe"] == 0 and n["board"] == "host-sim" and n["version"] == "0.0.0-dev", n
+assert n["state"] == "idle" and n["fault_list"] == [] and n["flag_list"] == ["config-reset"], n
+PYEOF
 run 0 "${C[@]}" start
 ok=0
 for _ in $(seq 100); do
@@ -130,6 +140,12 @@ done
 [ $ok -eq 1 ] && pass "recipe 0 running: $(cat "$tmp/out")" || fail "recipe 0 never ran: $(cat "$tmp/out")"
 run 1 "${C[@]}" recipe save 3 busy && grep -q "rejected: wrong-state (the drive must be stopped to write flash)" "$tmp/out" &&
 	pass "save while running: $(cat "$tmp/out")"
+run 0 "${C[@]}" status --json && cp "$tmp/out" "$tmp/status.json"
+$PY - "$tmp/status.json" <<'PYEOF' && pass "status --json: last_reject, fault_list, flag_list" || fail "status --json: $(cat "$tmp/status.json")"
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["last_reject"] == "wrong-state" and d["fault_list"] == [] and d["flag_list"] == ["config-reset"], d
+PYEOF
 run 0 "${C[@]}" recipe select 2
 ok=0
 for _ in $(seq 100); do
