@@ -29,7 +29,7 @@ void fit_write_sweep_csv(FILE *out, const beam_model *b, double f0, double f1, l
 }
 
 int fit_plot_sweep(const char *png, const char *sweep_path, const beam_model *b, double delay_s, double f0, double f1,
-                   const char *title, char *err, size_t errlen)
+                   double res_hz, const char *title, char *err, size_t errlen)
 {
     const char *gp = plot_script("sweep.gp");
     if (!gp) {
@@ -60,7 +60,8 @@ int fit_plot_sweep(const char *png, const char *sweep_path, const beam_model *b,
         return -1;
     }
     char expr[3 * PATH_MAX + 512];
-    snprintf(expr, sizeof expr, "MEAS='%s'; MODEL='%s'; OUT='%s'; TITLE='%s'", sweep_path, model_csv, png, title);
+    snprintf(expr, sizeof expr, "MEAS='%s'; MODEL='%s'; OUT='%s'; TITLE='%s'; RES=%.4f", sweep_path, model_csv, png,
+             title, res_hz > 0 ? res_hz : 0.0);
     int rc = plot_run(gp, expr, png, err, errlen);
     unlink(model_csv);
     if (rc) {

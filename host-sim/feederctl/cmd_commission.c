@@ -120,7 +120,8 @@ static int plot_sweep(const char *png, const collect *c, const fit_result *r)
     snprintf(title, sizeof title, "Commissioning sweep and fitted model: resonance %.2f Hz, residual %.2f %%",
              r->resonance_hz, 100 * r->residual_rms);
     if (!bad && beam_build(&r->fitted, 0, &b) == 0 &&
-        fit_plot_sweep(png, csv, &b, r->delay_s, c->pts[0].f_hz, c->pts[c->n - 1].f_hz, title, err, sizeof err)) {
+        fit_plot_sweep(png, csv, &b, r->delay_s, c->pts[0].f_hz, c->pts[c->n - 1].f_hz, r->measured_peak_hz, title, err,
+                       sizeof err)) {
         fc_note("commission: %s", err);
         bad = 1;
     }
@@ -209,6 +210,7 @@ static void print_json(session *s, const opt_values *v, const collect *c, const 
     if (v->val[OPT_BLOB]) {
         json_str(&j, "blob", v->val[OPT_BLOB]);
     }
+    json_str(&j, "next", "calibrate-speed");
     json_end(&j);
 }
 
@@ -230,6 +232,10 @@ static void print_text(session *s, const opt_values *v, const collect *c, const 
         printf("node %u: written:%s%s%s%s%s%s\n", s->node, out ? " " : "", out ? out : "", png ? " " : "",
                png ? png : "", blob ? " " : "", blob ? blob : "");
     }
+    /* what comes next: the speed estimate is the model's until parts are timed */
+    printf("node %u: next: time parts at a working point and run 'feederctl calibrate-speed --params %s --mm-s S "
+           "[--voltage V --freq F]' (the estimate's transport factor from the measured speed)%s\n",
+           s->node, out ? out : "FITTED.ini", out ? "" : "; --out FITTED.ini writes the fitted file it needs");
 }
 
 int commission_run(session *s, fc_call *call)

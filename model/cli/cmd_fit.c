@@ -173,10 +173,10 @@ static int write_params_file(const char *path, const feeder_params *p, const cha
 
 /* the plot: model/fit_plot.h */
 static int plot_sweep(const char *png, const char *sweep_path, const beam_model *b, double delay_s, double f0,
-                      double f1, const char *title)
+                      double f1, double res_hz, const char *title)
 {
     char err[2 * PATH_MAX];
-    if (fit_plot_sweep(png, sweep_path, b, delay_s, f0, f1, title, err, sizeof err)) {
+    if (fit_plot_sweep(png, sweep_path, b, delay_s, f0, f1, res_hz, title, err, sizeof err)) {
         return cli_fail(err);
     }
     return 0;
@@ -223,7 +223,8 @@ int cmd_fit(int argc, char **argv)
         char title[256];
         snprintf(title, sizeof title, "Sweep and fitted model: resonance %.2f Hz, residual %.2f %%", r.resonance_hz,
                  100 * r.residual_rms);
-        if ((rc = plot_sweep(png, sweep_path, &b, r.delay_s, pts[0].f_hz, pts[n - 1].f_hz, title))) {
+        if ((rc = plot_sweep(png, sweep_path, &b, r.delay_s, pts[0].f_hz, pts[n - 1].f_hz, r.measured_peak_hz,
+                             title))) {
             return rc;
         }
     }

@@ -177,6 +177,7 @@ keys = ["resonance_hz", "fitted_resonance_hz", "leaf_spring_stiffness_factor", "
         "residual", "set_id", "set_crc"]
 missing = [k for k in keys if k not in c]
 assert not missing, missing
+assert c["next"] == "calibrate-speed", c.get("next")  # what comes after commissioning
 # the sweep's feeder time: SweepStart (host to node, id 0x028) to SweepResult (0x037) in the bus log
 t0 = t1 = None
 for line in open(d + "/can.log"):
