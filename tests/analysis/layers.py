@@ -44,7 +44,7 @@ LAYERS = [
 ]
 # firmware/app/: each module uses only the ones before it.
 APP_ORDER = ["io", "limits", "drive_limits", "supervisor", "sensor_check", "resonance", "regulator", "sweep",
-             "coeff_set", "update", "health", "reports", "protocol"]
+             "coeff_set", "update", "health", "reports", "recipes", "protocol"]
 # What the bootloader and the host tools may include of firmware/.
 STORE_FORMAT = ["firmware/store/config_params.h", "firmware/store/config_store.h", "firmware/store/coeff_blob.h"]
 REACH = {
