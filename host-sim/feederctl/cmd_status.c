@@ -156,11 +156,12 @@ int scan_run(session *s, fc_call *c)
         if (!have[n]) {
             continue;
         }
-        char fb[160], ver[OUT_TEXT_MAX] = "?", board[OUT_TEXT_MAX] = "?";
+        char ver[OUT_TEXT_MAX] = "?", board[OUT_TEXT_MAX] = "?";
         int recipe = -1;
         bool details = scan_details(s, n, ver, board, &recipe) == 0;
         count++;
         if (!json) {
+            char fb[160];
             printf("node %u: %s, faults %s", n, name_state(seen[n].state), name_faults(seen[n].faults, fb, sizeof fb));
             if (details) {
                 printf("; firmware %s on %s", ver, board);

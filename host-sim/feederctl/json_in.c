@@ -53,9 +53,14 @@ static char *parse_string(parser *q)
         return NULL;
     }
     q->p++;
-    size_t cap = 16, n = 0;
-    char *s = malloc(cap);
-    while (s && q->p < q->end && *q->p != '"') {
+    /* a string is never longer than the text left: one allocation */
+    size_t n = 0;
+    char *s = malloc((size_t)(q->end - q->p) + 1);
+    if (!s) {
+        fail(q, "out of memory");
+        return NULL;
+    }
+    while (q->p < q->end && *q->p != '"') {
         unsigned char c = (unsigned char)*q->p++;
         if (c < 0x20) {
             fail(q, "a control character in a string");
@@ -66,8 +71,9 @@ static char *parse_string(parser *q)
             if (q->p >= q->end) {
                 break;
             }
+            static const char ESC[] = "\"\\/bfnrt", OUT[] = "\"\\/\b\f\n\r\t";
             char e = *q->p++;
-            const char *map = strchr("\"\\/bfnrt", e);
+            const char *map = e ? strchr(ESC, e) : NULL;
             if (e == 'u') {
                 unsigned v = 0;
                 for (int i = 0; i < 4; i++) {
@@ -90,28 +96,17 @@ static char *parse_string(parser *q)
                 }
                 c = (unsigned char)v;
             } else if (map) {
-                static const char out[] = "\"\\/\b\f\n\r\t";
-                c = (unsigned char)out[map - "\"\\/bfnrt"];
+                c = (unsigned char)OUT[map - ESC];
             } else {
                 fail(q, "a bad escape");
                 free(s);
                 return NULL;
             }
         }
-        if (n + 2 > cap) {
-            cap *= 2;
-            char *t = realloc(s, cap);
-            if (!t) {
-                free(s);
-                s = NULL;
-                break;
-            }
-            s = t;
-        }
         s[n++] = (char)c;
     }
-    if (!s || q->p >= q->end) {
-        fail(q, s ? "a string not closed" : "out of memory");
+    if (q->p >= q->end) {
+        fail(q, "a string not closed");
         free(s);
         return NULL;
     }

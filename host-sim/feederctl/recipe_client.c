@@ -133,7 +133,7 @@ int rc_stage_name(session *s, const char *name, unsigned *reason)
 
 int rc_write(session *s, unsigned slot, const fc_recipe *r, unsigned *reason, unsigned *op)
 {
-    unsigned dummy;
+    unsigned dummy = 0;
     op = op ? op : &dummy;
     *op = PROTO_RECIPE_NAME_A;
     int rc = rc_stage_name(s, r->name, reason);
