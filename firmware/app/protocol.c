@@ -220,6 +220,20 @@ static fw_status do_boot_command(const proto_msg *m)
     return r;
 }
 
+/* RecipeCommand (recipes.h): point to point but for Select (each node
+ * selects its own slot; the other ops' answers would collide). */
+static fw_status do_recipe(const proto_msg *m)
+{
+    if (m->node == PROTO_NODE_BROADCAST && m->u.recipe.op != PROTO_RECIPE_SELECT) {
+        return FW_BAD_VALUE;
+    }
+    fw_status r = recipes_command(&m->u.recipe);
+    if (r == FW_OK && m->u.recipe.op == PROTO_RECIPE_SELECT) {
+        keep_alive(); /* a set point, as SetDrive's */
+    }
+    return r;
+}
+
 /* Carries out a decoded command and sends its answer; or returns why not
  * (nothing done, nothing sent). */
 static fw_status execute(const proto_msg *m)
@@ -299,15 +313,7 @@ static fw_status execute(const proto_msg *m)
     case PROTO_BOOT_COMMAND:
         return do_boot_command(m);
     case PROTO_RECIPE_COMMAND:
-        /* point to point: every node's answers would collide */
-        if (m->node == PROTO_NODE_BROADCAST && m->u.recipe.op != PROTO_RECIPE_SELECT) {
-            return FW_BAD_VALUE;
-        }
-        r = recipes_command(&m->u.recipe);
-        if (r == FW_OK && m->u.recipe.op == PROTO_RECIPE_SELECT) {
-            keep_alive(); /* a set point, as SetDrive's */
-        }
-        return r;
+        return do_recipe(m);
     default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
         return FW_UNKNOWN_COMMAND;
     }

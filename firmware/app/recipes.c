@@ -219,8 +219,8 @@ fw_status recipes_command(const proto_recipe *c)
         break;
     default: { /* PROTO_RECIPE_READ */
         bool used = recipe_get(slot, &r);
-        for (uint8_t p = PROTO_RECIPE_NAME_A; p <= PROTO_RECIPE_TRACK; p++) {
-            send_page(&r, slot, p, used);
+        for (unsigned p = PROTO_RECIPE_NAME_A; p <= PROTO_RECIPE_TRACK; p++) {
+            send_page(&r, slot, (uint8_t)p, used);
         }
         return FW_OK;
     }

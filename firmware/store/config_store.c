@@ -160,6 +160,26 @@ static int put(unsigned slot, uint32_t w, uint32_t v, uint32_t *crc)
     return hal_nvm_program(slot, 4 * w, &v, 4);
 }
 
+/* The recipe section at word s of target: the newest record's table (at
+ * cur_at in slot cur, if cur_recipes; else zeros) with p's slot replaced,
+ * its magic first and its CRC last. */
+static int put_section(unsigned target, uint32_t s, const save_plan *p, int cur, bool cur_recipes, uint32_t cur_at)
+{
+    uint32_t crc = 0;
+    int rc = put(target, s, CFG_RECIPE_MAGIC, &crc);
+    for (uint32_t w = 0; w < RECIPE_TABLE_WORDS && rc == 0; w++) {
+        uint32_t r = w / CFG_RECIPE_WORDS, k = w % CFG_RECIPE_WORDS;
+        uint32_t v = 0;
+        if (r == p->recipe_slot) {
+            v = p->recipe ? p->recipe[k] : 0u;
+        } else if (cur_recipes) {
+            v = word_at((unsigned)cur, cur_at + 1 + w);
+        }
+        rc = put(target, s + 1 + w, v, &crc);
+    }
+    return rc ? rc : put(target, s + 1 + RECIPE_TABLE_WORDS, crc, 0);
+}
+
 static int save(const save_plan *p)
 {
     /* the slot that does not hold the newest valid record, of any length:
@@ -185,27 +205,11 @@ static int save(const save_plan *p)
     }
     rc = rc ? rc : put(target, W_PAYLOAD + n, crc, 0);
     /* the recipe section, whole, before the commit word */
-    uint32_t s = W_PAYLOAD + n + 2;
-    crc = 0;
-    rc = rc ? rc : put(target, s, CFG_RECIPE_MAGIC, &crc);
-    for (uint32_t w = 0; w < RECIPE_TABLE_WORDS && rc == 0; w++) {
-        uint32_t r = w / CFG_RECIPE_WORDS, k = w % CFG_RECIPE_WORDS;
-        uint32_t v = 0;
-        if (r == p->recipe_slot) {
-            v = p->recipe ? p->recipe[k] : 0u;
-        } else if (cur_recipes) {
-            v = word_at((unsigned)cur, cur_at + 1 + w);
-        }
-        rc = put(target, s + 1 + w, v, &crc);
-    }
-    rc = rc ? rc : put(target, s + 1 + RECIPE_TABLE_WORDS, crc, 0);
+    rc = rc ? rc : put_section(target, W_PAYLOAD + n + 2, p, cur, cur_recipes, cur_at);
     /* and last the commit word, which makes all of it count */
     rc = rc ? rc : put(target, W_PAYLOAD + n + 1, COMMIT_WORD, 0);
-    if (rc != 0) {
-        return -1;
-    }
     uint32_t check, check_len;
-    if (!slot_valid(target, &check, &check_len) || check != new_seq || check_len != n) {
+    if (rc != 0 || !slot_valid(target, &check, &check_len) || check != new_seq || check_len != n) {
         return -1;
     }
     return 0;

@@ -86,47 +86,53 @@ static int read_recipes(session *s, backup_data *b)
     return 0;
 }
 
-/* The stored set's blob, read back (TransferControl Read / ReadData). */
+/* One Read of count segments from first into blob: *got one bit per
+ * segment that came. 0, EXIT_REJECTED (printed), or the transport's. */
+static int read_window(session *s, uint8_t *blob, unsigned first, unsigned count, unsigned *got)
+{
+    proto_msg q = {.cmd = PROTO_TRANSFER_CONTROL, .node = (uint8_t)s->node};
+    q.u.xfer_control.op = PROTO_XFER_READ;
+    q.u.xfer_control.target = TRANSFER_TARGET_COEFFS;
+    q.u.xfer_control.length = first;
+    q.u.xfer_control.count = (uint8_t)count;
+    int rc = session_send(s, &q);
+    if (rc) {
+        return rc;
+    }
+    const unsigned all = (1u << count) - 1u;
+    double deadline = session_deadline(s);
+    proto_msg m;
+    int r = 1;
+    *got = 0;
+    while (*got != all && (r = session_recv(s, &m, deadline)) == 1) {
+        if (m.node == s->node && m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == PROTO_TRANSFER_CONTROL) {
+            printf("node %u: backup: reading the coefficient set: rejected: %s\n", s->node,
+                   name_reject(m.u.answer.reason));
+            return EXIT_REJECTED;
+        }
+        unsigned seg = m.u.xfer_data.segment;
+        if (m.node != s->node || m.cmd != PROTO_READ_DATA || seg < first || seg >= first + count) {
+            continue;
+        }
+        unsigned off = seg * PROTO_XFER_SEGMENT_BYTES;
+        size_t n = COEFF_SET_BYTES - off < PROTO_XFER_SEGMENT_BYTES ? COEFF_SET_BYTES - off : PROTO_XFER_SEGMENT_BYTES;
+        memcpy(blob + off, m.u.xfer_data.data, n);
+        *got |= 1u << (seg - first);
+    }
+    return r < 0 ? session_failed(s) : 0;
+}
+
+/* The stored set's blob, read back (TransferControl Read / ReadData), each
+ * window asked up to three times. */
 static int read_blob(session *s, uint8_t *blob)
 {
     const unsigned segs = (COEFF_SET_BYTES + PROTO_XFER_SEGMENT_BYTES - 1) / PROTO_XFER_SEGMENT_BYTES;
     for (unsigned first = 0; first < segs; first += PROTO_XFER_READ_MAX) {
         unsigned count = segs - first < PROTO_XFER_READ_MAX ? segs - first : PROTO_XFER_READ_MAX, got = 0;
         for (int attempt = 0; attempt < 3 && got != (1u << count) - 1u; attempt++) {
-            proto_msg q = {.cmd = PROTO_TRANSFER_CONTROL, .node = (uint8_t)s->node};
-            q.u.xfer_control.op = PROTO_XFER_READ;
-            q.u.xfer_control.target = TRANSFER_TARGET_COEFFS;
-            q.u.xfer_control.length = first;
-            q.u.xfer_control.count = (uint8_t)count;
-            int rc = session_send(s, &q);
+            int rc = read_window(s, blob, first, count, &got);
             if (rc) {
                 return rc;
-            }
-            got = 0;
-            double deadline = session_deadline(s);
-            proto_msg m;
-            int r;
-            while (got != (1u << count) - 1u && (r = session_recv(s, &m, deadline)) == 1) {
-                if (m.node != s->node) {
-                    continue;
-                }
-                if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == PROTO_TRANSFER_CONTROL) {
-                    printf("node %u: backup: reading the coefficient set: rejected: %s\n", s->node,
-                           name_reject(m.u.answer.reason));
-                    return EXIT_REJECTED;
-                }
-                if (m.cmd != PROTO_READ_DATA || m.u.xfer_data.segment < first ||
-                    m.u.xfer_data.segment >= first + count) {
-                    continue;
-                }
-                unsigned k = m.u.xfer_data.segment - first, off = m.u.xfer_data.segment * PROTO_XFER_SEGMENT_BYTES;
-                size_t n = COEFF_SET_BYTES - off < PROTO_XFER_SEGMENT_BYTES ? COEFF_SET_BYTES - off
-                                                                            : PROTO_XFER_SEGMENT_BYTES;
-                memcpy(blob + off, m.u.xfer_data.data, n);
-                got |= 1u << k;
-            }
-            if (r < 0) {
-                return session_failed(s);
             }
         }
         if (got != (1u << count) - 1u) {
@@ -219,64 +225,64 @@ static int32_t value_in(const backup_data *b, int index, bool *found)
     return 0;
 }
 
+/* One SetParam: 1 taken, 2 refused (*reason), or the negated exit status. */
+static int set_one(session *s, int index, int32_t value, unsigned *reason)
+{
+    proto_msg q = {.cmd = PROTO_SET_PARAM, .node = (uint8_t)s->node};
+    q.u.param.index = (uint8_t)index;
+    q.u.param.value = value;
+    int rc = session_send(s, &q);
+    if (rc) {
+        return -rc;
+    }
+    double deadline = session_deadline(s);
+    proto_msg m;
+    int r;
+    while ((r = session_recv(s, &m, deadline)) == 1) {
+        if (m.node == s->node && m.cmd == PROTO_PARAM_VALUE && m.u.param.index == q.u.param.index) {
+            return 1;
+        }
+        if (m.node == s->node && m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == PROTO_SET_PARAM) {
+            *reason = m.u.answer.reason;
+            return 2;
+        }
+    }
+    return r < 0 ? -session_failed(s)
+                 : -fc_fail(EXIT_NO_ANSWER, "restore: no answer from node %u within %d ms", s->node, s->timeout_ms);
+}
+
 /* The parameters of want into the node's RAM, in passes: a value refused
  * now may be taken once another has changed. 0, or EXIT_REJECTED with the
  * one that stayed refused in *stuck (its reason in *reason). */
 static int write_params(session *s, const backup_data *want, const backup_data *now, int *stuck, unsigned *reason)
 {
     bool done[BACKUP_MAX_PARAMS] = {false};
+    unsigned left = 0;
     for (unsigned i = 0; i < want->nparams; i++) {
         bool found;
         int32_t cur = value_in(now, want->params[i].index, &found);
         done[i] = found && cur == want->params[i].value;
+        left += !done[i];
     }
-    for (unsigned pass = 0; pass <= want->nparams; pass++) {
-        bool progress = false, left = false;
+    while (left) {
+        unsigned before = left;
         for (unsigned i = 0; i < want->nparams; i++) {
-            if (done[i]) {
-                continue;
+            int a = done[i] ? 0 : set_one(s, want->params[i].index, want->params[i].value, reason);
+            if (a < 0) {
+                return -a;
             }
-            proto_msg q = {.cmd = PROTO_SET_PARAM, .node = (uint8_t)s->node};
-            q.u.param.index = (uint8_t)want->params[i].index;
-            q.u.param.value = want->params[i].value;
-            int rc = session_send(s, &q);
-            if (rc) {
-                return rc;
-            }
-            double deadline = session_deadline(s);
-            proto_msg m;
-            int r, answered = 0;
-            while (!answered && (r = session_recv(s, &m, deadline)) == 1) {
-                if (m.node != s->node) {
-                    continue;
-                }
-                if (m.cmd == PROTO_PARAM_VALUE && m.u.param.index == q.u.param.index) {
-                    answered = 1;
-                } else if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == PROTO_SET_PARAM) {
-                    answered = 2;
-                    *reason = m.u.answer.reason;
-                }
-            }
-            if (!answered) {
-                return r < 0 ? session_failed(s)
-                             : fc_fail(EXIT_NO_ANSWER, "restore: no answer from node %u within %d ms", s->node,
-                                       s->timeout_ms);
-            }
-            if (answered == 1) {
-                done[i] = progress = true;
-            } else {
-                left = true;
+            if (a == 1) {
+                done[i] = true;
+                left--;
+            } else if (a == 2) {
                 *stuck = want->params[i].index;
             }
         }
-        if (!left) {
-            return 0;
-        }
-        if (!progress) {
-            return EXIT_REJECTED;
+        if (left == before) {
+            return EXIT_REJECTED; /* a pass without progress: it stays refused */
         }
     }
-    return EXIT_REJECTED;
+    return 0;
 }
 
 static bool same_recipe(const fc_recipe *a, const fc_recipe *b)
@@ -343,18 +349,10 @@ static void undo(session *s, bool recipes)
     }
 }
 
-int restore_run(session *s, fc_call *c)
+/* The node against the file: the board, the firmware's major version, the
+ * set's tick rate, the drive stopped. 0, or EXIT_REJECTED (printed). */
+static int check_node(session *s, const char *path, const backup_data *fb, const backup_data *nb)
 {
-    const char *path = c->opt->pos[1];
-    backup_data *nb = &node_b, *fb = &file_b;
-    memset(nb, 0, sizeof *nb);
-    unsigned stored_state, reason = 0;
-    bool stored_runs;
-    int rc = read_identity(s, nb, &stored_state, &stored_runs);
-    if (rc) {
-        return rc;
-    }
-    /* the node first: nothing is written to one that can not take the file */
     if (strcmp(nb->board, fb->board) != 0) {
         printf("node %u: restore: refused: '%s' is a backup of a %s board, node %u is a %s; nothing changed\n", s->node,
                path, fb->board, s->node, nb->board);
@@ -374,7 +372,8 @@ int restore_run(session *s, fc_call *c)
         return EXIT_REJECTED;
     }
     node_status st;
-    if ((rc = req_status(s, &st))) {
+    int rc = req_status(s, &st);
+    if (rc) {
         return rc;
     }
     if (st.hb.state != 0) {
@@ -383,13 +382,37 @@ int restore_run(session *s, fc_call *c)
                s->node, name_state(st.hb.state));
         return EXIT_REJECTED;
     }
-    /* what the node has now: to leave alone what is already so, and to put
-     * back on a refusal */
-    if ((rc = read_params(s, nb)) || (rc = read_recipes(s, nb))) {
-        return rc;
+    return 0;
+}
+
+/* The set as the backup had it: active, or the built-in one running. */
+static int activate(session *s, const backup_data *fb, bool stored_runs, const char **what)
+{
+    unsigned reason = 0;
+    int rc = 0;
+    *what = "the node's coefficient set unchanged";
+    if (fb->have_coeffs && fb->coeffs_active) {
+        rc = config_action(s, PROTO_ACTION_USE_STORED_COEFFS, &reason);
+        *what = "the coefficient set stored and active";
+    } else if (stored_runs) {
+        rc = config_action(s, PROTO_ACTION_USE_BUILTIN_COEFFS, &reason);
+        *what = fb->have_coeffs ? "the coefficient set stored, the built-in one running" : "the built-in set running";
+    } else if (fb->have_coeffs) {
+        *what = "the coefficient set stored (not active, as in the backup)";
     }
+    if (rc == EXIT_REJECTED) {
+        printf("node %u: restore: the configuration and recipes are saved, but activating the set was refused: %s\n",
+               s->node, name_reject(reason));
+    }
+    return rc;
+}
+
+/* Parameters, set, recipes, save: each step undone on a refusal. */
+static int write_all(session *s, const backup_data *fb, const backup_data *nb)
+{
     int stuck = -1;
-    rc = write_params(s, fb, nb, &stuck, &reason);
+    unsigned reason = 0, slot = 0;
+    int rc = write_params(s, fb, nb, &stuck, &reason);
     if (rc) {
         if (rc == EXIT_REJECTED && stuck >= 0) {
             bool found;
@@ -404,37 +427,34 @@ int restore_run(session *s, fc_call *c)
         undo(s, false);
         return rc;
     }
-    unsigned slot = 0;
-    if ((rc = write_recipes(s, fb, nb, &slot, &reason))) {
-        if (rc == EXIT_REJECTED) {
-            printf("node %u: restore: recipe %u refused: %s\n", s->node, slot, name_reject(reason));
-        }
-        undo(s, true);
-        return rc;
-    }
-    if ((rc = config_action(s, PROTO_ACTION_SAVE, &reason))) {
-        if (rc == EXIT_REJECTED) {
-            printf("node %u: restore: save refused: %s\n", s->node, name_reject(reason));
-        }
-        undo(s, true);
-        return rc;
-    }
-    const char *set = "the node's coefficient set unchanged";
-    if (fb->have_coeffs && fb->coeffs_active) {
-        rc = config_action(s, PROTO_ACTION_USE_STORED_COEFFS, &reason);
-        set = "the coefficient set stored and active";
-    } else if (stored_runs) {
-        rc = config_action(s, PROTO_ACTION_USE_BUILTIN_COEFFS, &reason);
-        set = fb->have_coeffs ? "the coefficient set stored, the built-in one running" : "the built-in set running";
-    } else if (fb->have_coeffs) {
-        set = "the coefficient set stored (not active, as in the backup)";
+    if ((rc = write_recipes(s, fb, nb, &slot, &reason)) == 0 && (rc = config_action(s, PROTO_ACTION_SAVE, &reason))) {
+        slot = PROTO_RECIPE_SLOTS; /* the save */
     }
     if (rc) {
         if (rc == EXIT_REJECTED) {
-            printf("node %u: restore: the configuration and recipes are saved, but activating the set was refused: "
-                   "%s\n",
-                   s->node, name_reject(reason));
+            slot < PROTO_RECIPE_SLOTS
+                ? printf("node %u: restore: recipe %u refused: %s\n", s->node, slot, name_reject(reason))
+                : printf("node %u: restore: save refused: %s\n", s->node, name_reject(reason));
         }
+        undo(s, true);
+    }
+    return rc;
+}
+
+int restore_run(session *s, fc_call *c)
+{
+    const char *path = c->opt->pos[1];
+    backup_data *nb = &node_b, *fb = &file_b;
+    memset(nb, 0, sizeof *nb);
+    unsigned stored_state;
+    bool stored_runs;
+    const char *set;
+    int rc = read_identity(s, nb, &stored_state, &stored_runs);
+    /* the node first: nothing is written to one that can not take the file;
+     * then what it has now, to leave alone what is already so and to put
+     * back on a refusal */
+    if (rc || (rc = check_node(s, path, fb, nb)) || (rc = read_params(s, nb)) || (rc = read_recipes(s, nb)) ||
+        (rc = write_all(s, fb, nb)) || (rc = activate(s, fb, stored_runs, &set))) {
         return rc;
     }
     unsigned used = 0;

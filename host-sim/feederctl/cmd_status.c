@@ -123,6 +123,37 @@ static int scan_details(session *s, unsigned node, char *ver, char *board, int *
     return rc;
 }
 
+/* One node's line, or its object in j. */
+static void scan_print(session *s, unsigned n, const proto_heartbeat *hb, json_out *j)
+{
+    char ver[OUT_TEXT_MAX] = "?", board[OUT_TEXT_MAX] = "?";
+    int recipe = -1;
+    bool details = scan_details(s, n, ver, board, &recipe) == 0;
+    if (!j) {
+        char fb[160];
+        printf("node %u: %s, faults %s", n, name_state(hb->state), name_faults(hb->faults, fb, sizeof fb));
+        if (details) {
+            printf("; firmware %s on %s", ver, board);
+            recipe >= 0 ? printf(", recipe %d", recipe) : printf(", no recipe selected");
+        }
+        printf("\n");
+        return;
+    }
+    json_object(j, NULL);
+    json_uint(j, "id", n);
+    json_str(j, "state", name_state(hb->state));
+    fault_list(j, "fault_list", hb->faults, true);
+    fault_list(j, "flag_list", hb->faults, false);
+    json_str(j, "board", details ? board : NULL);
+    json_str(j, "version", details ? ver : NULL);
+    if (recipe >= 0) {
+        json_uint(j, "recipe", (unsigned)recipe);
+    } else {
+        json_null(j, "recipe");
+    }
+    json_end(j);
+}
+
 int scan_run(session *s, fc_call *c)
 {
     proto_msg req = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = PROTO_NODE_BROADCAST};
@@ -153,36 +184,10 @@ int scan_run(session *s, fc_call *c)
         json_array(&j, "nodes");
     }
     for (unsigned n = PROTO_NODE_MIN; n <= PROTO_NODE_MAX; n++) {
-        if (!have[n]) {
-            continue;
+        if (have[n]) {
+            scan_print(s, n, &seen[n], json ? &j : NULL);
+            count++;
         }
-        char ver[OUT_TEXT_MAX] = "?", board[OUT_TEXT_MAX] = "?";
-        int recipe = -1;
-        bool details = scan_details(s, n, ver, board, &recipe) == 0;
-        count++;
-        if (!json) {
-            char fb[160];
-            printf("node %u: %s, faults %s", n, name_state(seen[n].state), name_faults(seen[n].faults, fb, sizeof fb));
-            if (details) {
-                printf("; firmware %s on %s", ver, board);
-                recipe >= 0 ? printf(", recipe %d", recipe) : printf(", no recipe selected");
-            }
-            printf("\n");
-            continue;
-        }
-        json_object(&j, NULL);
-        json_uint(&j, "id", n);
-        json_str(&j, "state", name_state(seen[n].state));
-        fault_list(&j, "fault_list", seen[n].faults, true);
-        fault_list(&j, "flag_list", seen[n].faults, false);
-        json_str(&j, "board", details ? board : NULL);
-        json_str(&j, "version", details ? ver : NULL);
-        if (recipe >= 0) {
-            json_uint(&j, "recipe", (unsigned)recipe);
-        } else {
-            json_null(&j, "recipe");
-        }
-        json_end(&j);
     }
     if (json) {
         json_end(&j);

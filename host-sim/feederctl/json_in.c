@@ -46,6 +46,51 @@ static bool literal(parser *q, const char *word)
     return false;
 }
 
+static int hex_digit(char h)
+{
+    if (h >= '0' && h <= '9') {
+        return h - '0';
+    }
+    if (h >= 'a' && h <= 'f') {
+        return h - 'a' + 10;
+    }
+    return h >= 'A' && h <= 'F' ? h - 'A' + 10 : -1;
+}
+
+/* The escape after a backslash (q->p at its letter) as one ASCII byte, or
+ * -1 (the failure recorded). */
+static int parse_escape(parser *q)
+{
+    static const char ESC[] = "\"\\/bfnrt", OUT[] = "\"\\/\b\f\n\r\t";
+    if (q->p >= q->end) {
+        fail(q, "a string not closed");
+        return -1;
+    }
+    char e = *q->p++;
+    if (e != 'u') {
+        const char *map = e ? strchr(ESC, e) : NULL;
+        if (!map) {
+            fail(q, "a bad escape");
+            return -1;
+        }
+        return (unsigned char)OUT[map - ESC];
+    }
+    unsigned v = 0;
+    for (int i = 0; i < 4; i++) {
+        int d = q->p < q->end ? hex_digit(*q->p++) : -1;
+        if (d < 0) {
+            fail(q, "a bad \\u escape");
+            return -1;
+        }
+        v = v << 4 | (unsigned)d;
+    }
+    if (v == 0 || v > 0x7F) {
+        fail(q, "a \\u escape beyond ASCII (or NUL)");
+        return -1;
+    }
+    return (int)v;
+}
+
 static char *parse_string(parser *q)
 {
     if (q->p >= q->end || *q->p != '"') {
@@ -61,49 +106,18 @@ static char *parse_string(parser *q)
         return NULL;
     }
     while (q->p < q->end && *q->p != '"') {
-        unsigned char c = (unsigned char)*q->p++;
+        int c = (unsigned char)*q->p++;
         if (c < 0x20) {
             fail(q, "a control character in a string");
+            c = -1;
+        } else if (c == '\\') {
+            c = parse_escape(q);
+        }
+        if (c < 0) {
             free(s);
             return NULL;
         }
-        if (c == '\\') {
-            if (q->p >= q->end) {
-                break;
-            }
-            static const char ESC[] = "\"\\/bfnrt", OUT[] = "\"\\/\b\f\n\r\t";
-            char e = *q->p++;
-            const char *map = e ? strchr(ESC, e) : NULL;
-            if (e == 'u') {
-                unsigned v = 0;
-                for (int i = 0; i < 4; i++) {
-                    char h = q->p < q->end ? *q->p++ : 'x';
-                    int d = h >= '0' && h <= '9'   ? h - '0'
-                            : h >= 'a' && h <= 'f' ? h - 'a' + 10
-                            : h >= 'A' && h <= 'F' ? h - 'A' + 10
-                                                   : -1;
-                    if (d < 0) {
-                        fail(q, "a bad \\u escape");
-                        free(s);
-                        return NULL;
-                    }
-                    v = v << 4 | (unsigned)d;
-                }
-                if (v == 0 || v > 0x7F) {
-                    fail(q, "a \\u escape beyond ASCII (or NUL)");
-                    free(s);
-                    return NULL;
-                }
-                c = (unsigned char)v;
-            } else if (map) {
-                c = (unsigned char)OUT[map - ESC];
-            } else {
-                fail(q, "a bad escape");
-                free(s);
-                return NULL;
-            }
-        }
-        s[n++] = (char)c;
+        s[n++] = (char)(unsigned char)c;
     }
     if (q->p >= q->end) {
         fail(q, "a string not closed");
