@@ -120,7 +120,7 @@ run 0 "${C[@]}" recipe show 2 --json && grep -q '"name": "ICs slow"' "$tmp/out" 
 # ---- 3. selected while running: a ramp to the new point ------------------------
 run 0 "${C[@]}" recipe select 0 && grep -q "^node 1: recipe-select 0: accepted$" "$tmp/out" && pass "$(cat "$tmp/out")"
 run 0 "${C[@]}" get track_on_ms && grep -q "= 1500" "$tmp/out" && pass "select set the track parameters: $(cat "$tmp/out")"
-run 0 "${C[@]}" get track_mode --json && grep -qx '{"node": 1, "index": 21, "name": "track_mode", "value": 1, "unit": "0 off, 1 end sensor, 2 level", "min": 0, "max": 2}' "$tmp/out" &&
+run 0 "${C[@]}" get track_mode --json && grep -qx '{"node": 1, "index": 22, "name": "track_mode", "value": 1, "unit": "0 off, 1 end sensor, 2 level", "min": 0, "max": 2}' "$tmp/out" &&
 	pass "get --json: $(cat "$tmp/out")"
 run 0 "${C[@]}" scan --json && cp "$tmp/out" "$tmp/scan.json"
 $PY - "$tmp/scan.json" <<'PYEOF' && pass "scan --json: $(cat "$tmp/scan.json")" || fail "scan --json: $(cat "$tmp/scan.json")"
