@@ -123,22 +123,18 @@ static int scan_details(session *s, unsigned node, char *ver, char *board, int *
     return rc;
 }
 
-/* One node's line, or its object in j. */
+/* One node's line (the Heartbeat alone: scan stays one round trip), or
+ * its object in j with its firmware, board and selected recipe. */
 static void scan_print(session *s, unsigned n, const proto_heartbeat *hb, json_out *j)
 {
+    if (!j) {
+        char fb[160];
+        printf("node %u: %s, faults %s\n", n, name_state(hb->state), name_faults(hb->faults, fb, sizeof fb));
+        return;
+    }
     char ver[OUT_TEXT_MAX] = "?", board[OUT_TEXT_MAX] = "?";
     int recipe = -1;
     bool details = scan_details(s, n, ver, board, &recipe) == 0;
-    if (!j) {
-        char fb[160];
-        printf("node %u: %s, faults %s", n, name_state(hb->state), name_faults(hb->faults, fb, sizeof fb));
-        if (details) {
-            printf("; firmware %s on %s", ver, board);
-            recipe >= 0 ? printf(", recipe %d", recipe) : printf(", no recipe selected");
-        }
-        printf("\n");
-        return;
-    }
     json_object(j, NULL);
     json_uint(j, "id", n);
     json_str(j, "state", name_state(hb->state));

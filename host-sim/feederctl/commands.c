@@ -83,7 +83,7 @@ static const fc_cmd TABLE[] = {
     {.name = "scan",
      .takes = O(JSON),
      .flags = FC_BROADCAST | FC_ALL_NODES,
-     .help = "the nodes that answer (Heartbeat), each one's firmware, board and selected recipe",
+     .help = "the nodes that answer (Heartbeat); --json also each one's firmware, board and recipe",
      .detail = "--json: {nodes: [{id, state, fault_list, flag_list, board, version, recipe}]} (recipe null: none\n"
                "selected since the node started).\n",
      .run = scan_run},
