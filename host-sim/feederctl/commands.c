@@ -83,7 +83,7 @@ static const fc_cmd TABLE[] = {
     {.name = "scan",
      .takes = O(JSON),
      .flags = FC_BROADCAST | FC_ALL_NODES,
-     .help = "the nodes that answer (Heartbeat); --json also each one's firmware, board and recipe",
+     .help = "the nodes that answer (Heartbeat)",
      .detail = "--json: {nodes: [{id, state, fault_list, flag_list, board, version, recipe}]} (recipe null: none\n"
                "selected since the node started).\n",
      .run = scan_run},
@@ -129,8 +129,9 @@ static const fc_cmd TABLE[] = {
      .nargs = 2,
      .takes = O(RAMP_MS),
      .code = PROTO_RECIPE_SAVE,
-     .help = "the present set point and track parameters as recipe SLOT (also: recipe save)",
-     .detail = "SLOT 0..15, NAME 1..12 printable ASCII characters; the node's set point (SetDrive, SetSpeed or\n"
+     .help = "save the set point and track timers as recipe SLOT",
+     .detail = "Also written 'recipe save SLOT NAME' (and so recipe list, show, select, delete).\n"
+               "SLOT 0..15, NAME 1..12 printable ASCII characters; the node's set point (SetDrive, SetSpeed or\n"
                "SetAmplitude), track_mode/track_on_ms/track_off_ms and the running coefficient set are stored in\n"
                "flash (drive stopped: a flash write needs the outputs off), power-safe; --ramp-ms R the ramp a\n"
                "select takes to it (default 0: the slew limits).\n",
@@ -138,7 +139,7 @@ static const fc_cmd TABLE[] = {
      .run = recipe_run_save},
     {.name = "recipe-list",
      .takes = O(JSON),
-     .help = "every recipe slot in use (also: recipe list)",
+     .help = "every recipe slot in use",
      .detail = "--json: {node, recipes: [{slot, used, selected, name, mode, value, voltage_v | speed_mm_s |\n"
                "amplitude_um, freq_hz, ramp_ms, track_mode, track_on_ms, track_off_ms, coeffs}]} for all 16 slots.\n",
      .run = recipe_run_list},
@@ -147,7 +148,7 @@ static const fc_cmd TABLE[] = {
      .nargs = 1,
      .takes = O(JSON),
      .code = PROTO_RECIPE_READ,
-     .help = "one recipe (also: recipe show)",
+     .help = "one recipe slot, in full",
      .check = recipe_check_slot,
      .run = recipe_run_show},
     {.name = "recipe-select",
@@ -155,7 +156,7 @@ static const fc_cmd TABLE[] = {
      .nargs = 1,
      .flags = FC_BROADCAST,
      .code = PROTO_RECIPE_SELECT,
-     .help = "run recipe SLOT's set point (a ramp to it while running; also: recipe select)",
+     .help = "run recipe SLOT (while running: a ramp to it)",
      .detail = "Its coefficient set (a switch only with the drive stopped), then its set point, then its track\n"
                "parameters; an empty slot, a set point outside the limits or a set switch while running are\n"
                "refused and change nothing. Selecting does not start a stopped drive ('start' does).\n",
@@ -165,13 +166,13 @@ static const fc_cmd TABLE[] = {
      .args = "SLOT",
      .nargs = 1,
      .code = PROTO_RECIPE_DELETE,
-     .help = "empty recipe SLOT (drive stopped; also: recipe delete)",
+     .help = "empty recipe SLOT (drive stopped)",
      .check = recipe_check_slot,
      .run = recipe_run_request},
     {.name = "backup",
      .args = "FILE.json",
      .nargs = 1,
-     .help = "the node's configuration, recipes and stored coefficient set to a file",
+     .help = "configuration, recipes, stored set to a file",
      .detail = "Every parameter, the 16 recipe slots and the stored coefficient set (read back, base64), with\n"
                "the node's board and firmware version; written whole, then renamed into place.\n",
      .check = backup_check,
