@@ -5,6 +5,7 @@
 #include "hal/hal_can.h"
 #include "firmware/app/coeff_set.h"
 #include "firmware/app/limits.h"
+#include "firmware/app/recipes.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/reports.h"
 #include "firmware/app/sensor_check.h"
@@ -14,6 +15,7 @@
 #include "firmware/base/deadline.h"
 #include "firmware/proto/link.h"
 #include "firmware/proto/transfer.h"
+#include "firmware/store/coeff_store.h"
 #include "firmware/store/config.h"
 #include "firmware/tick/tick.h"
 
@@ -65,6 +67,32 @@ static void keep_alive(void)
 /* Every op is answered with a TransferAck, or refused. A transfer is
  * point to point: broadcast frames are refused (BadValue), as every
  * node's answers would collide. */
+/* Read: the stored coefficient set's blob, as sent (coeff_blob_read),
+ * Count segments from FirstSegment, one ReadData each (a backup). */
+static fw_status do_xfer_read(const proto_xfer_control *c)
+{
+    coeff_src src;
+    if (c->target != TRANSFER_TARGET_COEFFS) {
+        return FW_OUT_OF_RANGE;
+    }
+    if (coeff_store_find(&src, false) < 0) {
+        return FW_BAD_DATA; /* none stored */
+    }
+    uint32_t segments = (src.len + PROTO_XFER_SEGMENT_BYTES - 1u) / PROTO_XFER_SEGMENT_BYTES;
+    if (c->length >= segments || c->count > segments - c->length) {
+        return FW_OUT_OF_RANGE;
+    }
+    for (uint32_t i = 0; i < c->count; i++) {
+        proto_msg m = {.cmd = PROTO_READ_DATA};
+        uint32_t seg = c->length + i, off = seg * PROTO_XFER_SEGMENT_BYTES;
+        uint32_t n = src.len - off < PROTO_XFER_SEGMENT_BYTES ? src.len - off : PROTO_XFER_SEGMENT_BYTES;
+        m.u.xfer_data.segment = (uint16_t)seg;
+        coeff_blob_read(&src, off, m.u.xfer_data.data, n);
+        proto_link_send(&m);
+    }
+    return FW_OK;
+}
+
 static fw_status do_xfer_control(const proto_msg *m)
 {
     const proto_xfer_control *c = &m->u.xfer_control;
@@ -73,6 +101,8 @@ static fw_status do_xfer_control(const proto_msg *m)
     }
     fw_status r = FW_OK;
     switch (c->op) {
+    case PROTO_XFER_READ:
+        return do_xfer_read(c);
     case PROTO_XFER_BEGIN:
         r = transfer_begin(c->target, c->length, c->crc32);
         break;
@@ -198,6 +228,20 @@ static fw_status do_boot_command(const proto_msg *m)
     return r;
 }
 
+/* RecipeCommand (recipes.h): point to point but for Select (each node
+ * selects its own slot; the other ops' answers would collide). */
+static fw_status do_recipe(const proto_msg *m)
+{
+    if (m->node == PROTO_NODE_BROADCAST && m->u.recipe.op != PROTO_RECIPE_SELECT) {
+        return FW_BAD_VALUE;
+    }
+    fw_status r = recipes_command(&m->u.recipe);
+    if (r == FW_OK && m->u.recipe.op == PROTO_RECIPE_SELECT) {
+        keep_alive(); /* a set point, as SetDrive's */
+    }
+    return r;
+}
+
 /* Carries out a decoded command and sends its answer; or returns why not
  * (nothing done, nothing sent). */
 static fw_status execute(const proto_msg *m)
@@ -276,6 +320,8 @@ static fw_status execute(const proto_msg *m)
         return do_xfer_data(m);
     case PROTO_BOOT_COMMAND:
         return do_boot_command(m);
+    case PROTO_RECIPE_COMMAND:
+        return do_recipe(m);
     default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
         return FW_UNKNOWN_COMMAND;
     }
@@ -432,6 +478,7 @@ void protocol_init(void)
     hal_can_get_status(&cs);
     P.bus_off_seen = cs.bus_off_count;
     transfer_reset();
+    recipes_init();
 }
 
 uint8_t protocol_node(void)

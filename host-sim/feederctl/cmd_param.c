@@ -8,7 +8,9 @@
 
 #include "host-sim/feederctl/cmd_handlers.h"
 #include "host-sim/feederctl/exit_status.h"
+#include "host-sim/feederctl/explain.h"
 #include "host-sim/feederctl/names.h"
+#include "host-sim/feederctl/output.h"
 #include "host-sim/feederctl/param_names.h"
 #include "host-sim/feederctl/request.h"
 
@@ -83,10 +85,28 @@ int param_run(session *s, fc_call *c)
             continue;
         }
         if (m.cmd == PROTO_PARAM_VALUE && m.u.param.index == req->u.param.index) {
-            print_param(m.node, m.u.param.index, m.u.param.value);
+            const param_name *p = param_at(m.u.param.index);
+            if (opt_given(c->opt, OPT_JSON) && p) {
+                json_out j;
+                json_begin(&j, stdout);
+                json_uint(&j, "node", m.node);
+                json_uint(&j, "index", m.u.param.index);
+                json_str(&j, "name", p->name);
+                json_general(&j, "value", 12, (double)m.u.param.value);
+                json_str(&j, "unit", p->unit);
+                json_general(&j, "min", 12, (double)p->min);
+                json_general(&j, "max", 12, (double)p->max);
+                json_end(&j);
+            } else {
+                print_param(m.node, m.u.param.index, m.u.param.value);
+            }
         } else if (m.cmd == PROTO_COMMAND_REJECT && m.u.answer.command == req->cmd) {
             rejected++;
-            printf("node %u: %s: rejected: %s\n", m.node, c->what, name_reject(m.u.answer.reason));
+            char why[200] = "";
+            if (req->cmd == PROTO_SET_PARAM && s->node != PROTO_NODE_BROADCAST) {
+                explain_param(s, req->u.param.index, req->u.param.value, m.u.answer.reason, why, sizeof why);
+            }
+            printf("node %u: %s: rejected: %s%s\n", m.node, c->what, name_reject(m.u.answer.reason), why);
         } else {
             continue;
         }

@@ -22,7 +22,8 @@ static const fc_cmd TABLE[] = {
     {.name = "status",
      .takes = O(JSON),
      .help = "state, faults, drive, estimates, the closed loop",
-     .detail = "--json: one object: state, mode, faults, voltage_v, freq_hz, amplitude_um, speed_mm_s,\n"
+     .detail = "--json: one object: state, mode, faults, fault_list and flag_list (the latching faults and\n"
+               "the flags by name), last_reject (null: none), voltage_v, freq_hz, amplitude_um, speed_mm_s,\n"
                "resonance_hz, saturated, ... (null where the node sends no StatusExt).\n",
      .run = status_run},
     {.name = "set",
@@ -33,7 +34,7 @@ static const fc_cmd TABLE[] = {
      .detail = "V 0..6553.5 V, F (0, 655.35] Hz, R 0..60000 ms; the node refuses what its limits do not allow\n"
                "(out-of-range, near-resonance).\n",
      .check = drive_check_set,
-     .run = fc_run_request},
+     .run = drive_run_setpoint},
     {.name = "set-speed",
      .needs = O(MM_S) | O(FREQ),
      .takes = O(RAMP_MS),
@@ -42,7 +43,7 @@ static const fc_cmd TABLE[] = {
      .help = "closed loop on the part speed (SetSpeed)",
      .detail = "S (0, 655.35] mm/s at F Hz; R ramps the frequency.\n",
      .check = drive_check_setpoint,
-     .run = fc_run_request},
+     .run = drive_run_setpoint},
     {.name = "set-amplitude",
      .needs = O(UM) | O(FREQ),
      .takes = O(RAMP_MS),
@@ -51,7 +52,7 @@ static const fc_cmd TABLE[] = {
      .help = "closed loop on the platform amplitude (SetAmplitude)",
      .detail = "A (0, 655.35] um at F Hz; R ramps the frequency.\n",
      .check = drive_check_setpoint,
-     .run = fc_run_request},
+     .run = drive_run_setpoint},
     {.name = "start",
      .flags = FC_BROADCAST,
      .code = PROTO_RUN_START,
@@ -80,8 +81,11 @@ static const fc_cmd TABLE[] = {
                "does (a HeartbeatRequest every quarter of the node's cmd_timeout_ms, which it reads first).\n",
      .run = monitor_run},
     {.name = "scan",
+     .takes = O(JSON),
      .flags = FC_BROADCAST | FC_ALL_NODES,
      .help = "the nodes that answer (Heartbeat)",
+     .detail = "--json: {nodes: [{id, state, fault_list, flag_list, board, version, recipe}]} (recipe null: none\n"
+               "selected since the node started).\n",
      .run = scan_run},
     {.name = "diag", .takes = O(JSON), .help = "every Diag page: reset cause, tick, CAN, health", .run = diag_run},
     {.name = "info",
@@ -94,6 +98,8 @@ static const fc_cmd TABLE[] = {
     {.name = "get",
      .args = "PARAM",
      .nargs = 1,
+     .takes = O(JSON),
+     .detail = "--json: {node, index, name, value, unit, min, max}.\n",
      .help = "a parameter by name (node_id, ...) or index (GetParam)",
      .check = param_check_get,
      .run = param_run},
@@ -117,6 +123,72 @@ static const fc_cmd TABLE[] = {
      .help = "the configuration's defaults in RAM",
      .check = config_check,
      .run = fc_run_request},
+    /* ---- the recipes ("feederctl recipe save ..." is recipe-save) ---- */
+    {.name = "recipe-save",
+     .args = "SLOT NAME",
+     .nargs = 2,
+     .takes = O(RAMP_MS),
+     .code = PROTO_RECIPE_SAVE,
+     .help = "save the set point and track timers as recipe SLOT",
+     .detail = "Also written 'recipe save SLOT NAME' (and so recipe list, show, select, delete).\n"
+               "SLOT 0..15, NAME 1..12 printable ASCII characters; the node's set point (SetDrive, SetSpeed or\n"
+               "SetAmplitude), track_mode/track_on_ms/track_off_ms and the running coefficient set are stored in\n"
+               "flash (drive stopped: a flash write needs the outputs off), power-safe; --ramp-ms R the ramp a\n"
+               "select takes to it (default 0: the slew limits).\n",
+     .check = recipe_check_save,
+     .run = recipe_run_save},
+    {.name = "recipe-list",
+     .takes = O(JSON),
+     .help = "every recipe slot in use",
+     .detail = "--json: {node, recipes: [{slot, used, selected, name, mode, value, voltage_v | speed_mm_s |\n"
+               "amplitude_um, freq_hz, ramp_ms, track_mode, track_on_ms, track_off_ms, coeffs}]} for all 16 slots.\n",
+     .run = recipe_run_list},
+    {.name = "recipe-show",
+     .args = "SLOT",
+     .nargs = 1,
+     .takes = O(JSON),
+     .code = PROTO_RECIPE_READ,
+     .help = "one recipe slot, in full",
+     .check = recipe_check_slot,
+     .run = recipe_run_show},
+    {.name = "recipe-select",
+     .args = "SLOT",
+     .nargs = 1,
+     .flags = FC_BROADCAST,
+     .code = PROTO_RECIPE_SELECT,
+     .help = "run recipe SLOT (while running: a ramp to it)",
+     .detail = "Its coefficient set (a switch only with the drive stopped), then its set point, then its track\n"
+               "parameters; an empty slot, a set point outside the limits or a set switch while running are\n"
+               "refused and change nothing. Selecting does not start a stopped drive ('start' does).\n",
+     .check = recipe_check_slot,
+     .run = recipe_run_request},
+    {.name = "recipe-delete",
+     .args = "SLOT",
+     .nargs = 1,
+     .code = PROTO_RECIPE_DELETE,
+     .help = "empty recipe SLOT (drive stopped)",
+     .check = recipe_check_slot,
+     .run = recipe_run_request},
+    {.name = "backup",
+     .args = "FILE.json",
+     .nargs = 1,
+     .help = "configuration, recipes, stored set to a file",
+     .detail = "Every parameter, the 16 recipe slots and the stored coefficient set (read back, base64), with\n"
+               "the node's board and firmware version; written whole, then renamed into place.\n",
+     .check = backup_check,
+     .run = backup_run},
+    {.name = "restore",
+     .args = "FILE.json",
+     .nargs = 1,
+     .help = "a backup back onto the node (or a replacement), saved",
+     .detail = "The whole file is checked first (JSON, format, every parameter known and in range, each recipe,\n"
+               "the set's CRCs), then the node (same board, same firmware major version, the set for its tick,\n"
+               "the drive stopped): a mismatch is refused and changes nothing. Then the parameters (RAM), the set,\n"
+               "the recipes, one save and the set's activation; a refusal on the way puts back what the node had.\n"
+               "A power cut or a lost bus mid-restore leaves the saved configuration as it was, the recipes\n"
+               "written so far (each whole) and the set uploaded but not active: run restore again.\n",
+     .check = restore_check,
+     .run = restore_run},
     /* ---- identification and commissioning ---- */
     {.name = "sweep",
      .takes = SWEEP_OPTS | O(CSV),
