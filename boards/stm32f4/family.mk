@@ -52,8 +52,9 @@ STM32F4_BOOT_SRC := firmware/boot/core/boot_core.c firmware/boot/common/image.c 
                     $(STM32F4_DIR)/boot_key_block.c firmware/proto/protocol.c firmware/proto/transfer.c \
                     firmware/base/crc32.c firmware/base/sha512.c firmware/base/ed25519.c
 # -Os: the bootloader's budget is its sector (16 KiB); nothing in it is timed.
+# FW_ASSERT_TRAP: its assertions are UDF traps (base/assert.h), 2 bytes a site.
 BOOT_OPT := -Os -flto
-BOOT_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) -DFW_ASSERT_FILE=0 $(BOOT_OPT) -g \
+BOOT_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) -DFW_ASSERT_FILE=0 -DFW_ASSERT_TRAP $(BOOT_OPT) -g \
                -ffunction-sections -fdata-sections -fstack-usage -MMD -MP
 
 include $(STM32F4_DIR)/image.mk

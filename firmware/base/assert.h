@@ -35,7 +35,14 @@ __attribute__((noreturn, cold)) void fw_assert_failed(const char *file, unsigned
 
 /* An expression (no statement of its own), so it counts once as a branch
  * where a function's complexity is measured. */
+#ifdef FW_ASSERT_TRAP
+/* The bootloader's form (its sector has no room for a call per site): a
+ * permanently undefined instruction, so the fault handler records the site
+ * as the faulting PC, cuts the outputs and resets, as fw_assert_failed does. */
+#define FW_ASSERT(c) ((c) ? (void)0 : __builtin_trap())
+#else
 #define FW_ASSERT(c) ((c) ? (void)0 : fw_assert_failed(FW_ASSERT_FILE, __LINE__))
+#endif
 
 #define FW_PROVEN(c, why) ((void)sizeof(!(c)))
 

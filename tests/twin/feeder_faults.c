@@ -386,7 +386,11 @@ static void test_assert_failed(void **state)
 {
     (void)state;
     static const char *const elf[2] = {"build/stm32f405-feeder/feeder.elf", "build/stm32f405-feeder/boot.elf"};
-    for (int in_boot = 0; in_boot < 2; in_boot++) {
+    /* The bootloader's FW_ASSERT is a UDF trap (FW_ASSERT_TRAP: no call per
+     * site in its sector), so it has no fw_assert_failed: its path is the
+     * undefined instruction's, which test_cpu_faults runs in the bootloader. */
+    assert_int_equal(elf_function(elf[1], "fw_assert_failed"), 0u);
+    for (int in_boot = 0; in_boot < 1; in_boot++) {
         uint32_t fn = elf_function(elf[in_boot], "fw_assert_failed");
         assert_true(fn != 0);
         th *h = boot();
