@@ -4,9 +4,12 @@
 #include <math.h>
 #include <poll.h>
 #include <signal.h>
+#include <stdbool.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "firmware/tick/control.h"
 #include "firmware/app/protocol.h"
@@ -291,7 +294,36 @@ static int pump(bus_model *b, can_port *p, uint64_t now_ns, bridge_counts *c)
     return 0;
 }
 
-int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, char *err, size_t errlen)
+/* The port's name into path, whole or not at all: written to path.PID.tmp
+ * and renamed over path (atomic within a file system). For slcan-tcp the
+ * port number alone (after the name's last ':'), else the name. */
+static int write_port_file(const char *path, const char *kind, const char *name, char *err, size_t errlen)
+{
+    const char *text = name;
+    const char *colon = strrchr(name, ':');
+    if (strcmp(kind, "slcan-tcp") == 0 && colon != NULL) {
+        text = colon + 1;
+    }
+    char tmp[4096];
+    if ((size_t)snprintf(tmp, sizeof tmp, "%s.%ld.tmp", path, (long)getpid()) >= sizeof tmp) {
+        snprintf(err, errlen, "--port-file: the path is too long");
+        return -1;
+    }
+    FILE *f = fopen(tmp, "w");
+    bool ok = f != NULL && fprintf(f, "%s\n", text) > 0;
+    if (f != NULL && fclose(f) != 0) {
+        ok = false;
+    }
+    if (!ok || rename(tmp, path) != 0) {
+        (void)remove(tmp);
+        snprintf(err, errlen, "--port-file %s: cannot write the file", path);
+        return -1;
+    }
+    return 0;
+}
+
+int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, const char *port_file, char *err,
+                   size_t errlen)
 {
     can_port *p = can_port_open(spec, CAN_PORT_SERVER, g_hw.can_bitrate, g_hw.can_filters, g_hw.can_nfilters, err,
                                 errlen);
@@ -304,6 +336,10 @@ int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, char 
     fprintf(out, "host-sim: CAN on %s (%s), node %u, %u bit/s, real time\n", can_port_name(p), kind,
             (unsigned)protocol_node(), (unsigned)g_hw.can_bitrate);
     fflush(out);
+    if (port_file != NULL && write_port_file(port_file, kind, can_port_name(p), err, errlen) != 0) {
+        can_port_close(p);
+        return -1;
+    }
 
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);

@@ -47,7 +47,16 @@
  * Prints a summary on out at the end (frames in and out, slips; SLCAN: the
  * bus's frames, load and its peak in 100 ms of feeder time, host frames
  * lost). Returns 0 when done; -1 with a one-line reason in err if the port
- * can not be opened (bad spec, busy port, no SocketCAN) or fails. */
-int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, char *err, size_t errlen);
+ * can not be opened (bad spec, busy port, no SocketCAN) or fails.
+ *
+ * port_file (may be NULL): once the port is open (a TCP server listening),
+ * before the first tick, the port's name and a newline are written to it:
+ * the bound port number for slcan-tcp (the one PORT 0 chose), the pty's
+ * path for slcan-pty, the interface for socketcan. Written to a temporary
+ * file beside it and renamed, so a reader never sees half of it: a script
+ * waits for the file instead of parsing the line on out. -1 (err says so)
+ * if it can not be written. */
+int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, const char *port_file, char *err,
+                   size_t errlen);
 
 #endif

@@ -8,12 +8,15 @@
  *   host-sim --help                     every option (HELP below)
  *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S] [--json]
  *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
- *            [--scratch-out FILE]
+ *            [--scratch-out FILE] [--port-file FILE]
  *
  * With --can: commanded over CAN, in real time (can_bridge.c), until
  * SIGINT/SIGTERM or --seconds. The block transfer's scratch target (15,
  * scratch_sink.h) is registered; at the end a line gives its committed
  * bytes' length and CRC-32, and --scratch-out writes them to FILE.
+ * --port-file FILE: once the port is open, its port number (slcan-tcp),
+ * pty path (slcan-pty) or interface (socketcan) is written to FILE, whole
+ * (a temporary file renamed): what a script waits for (can_bridge.h).
  *
  * Virtual time, as fast as the machine allows (--realtime: paced to the
  * wall clock, 1 ms at a time). Bad arguments: one line on
@@ -52,7 +55,7 @@ static const char HELP[] =
     "                [--realtime]\n"
     "       host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S]\n"
     "                [--json]\n"
-    "                [--scratch-out FILE]\n"
+    "                [--scratch-out FILE] [--port-file FILE]\n"
     "                [--params ...] [--plant-params ...] [--tick-hz ...] [--sensor ...] [--noise ...]\n"
     "                [--seed ...] [--pwm-counts ...] [--bus-v ...]\n"
     "       host-sim --help\n"
@@ -87,6 +90,8 @@ static const char HELP[] =
     "                         changes (can_bridge.h)\n"
     "  --scratch-out FILE     with --can: the block transfer's scratch target (15) saved at the end (its\n"
     "                         length and CRC-32 are printed anyway)\n"
+    "  --port-file FILE       with --can: once the port is open, its port number (slcan-tcp), pty path\n"
+    "                         (slcan-pty) or interface (socketcan) and a newline, written whole (renamed)\n"
     "  --help, -h             this text\n"
     "Exit status: 0 done, 1 a scenario check failed, 2 bad arguments (one line on stderr).\n";
 
@@ -520,7 +525,7 @@ int main(int argc, char **argv)
         {"progress", 0, NULL, 0},    {"bus-v", 1, NULL, 0},
         {"realtime", 0, NULL, 0},    {"can", 1, NULL, 0},
         {"node", 1, NULL, 0},        {"can-log", 1, NULL, 0},
-        {"scratch-out", 1, NULL, 0},
+        {"scratch-out", 1, NULL, 0}, {"port-file", 1, NULL, 0},
     };
     const size_t n = sizeof opts / sizeof opts[0];
     for (int i = 1; i < argc; i++) {
@@ -642,7 +647,7 @@ int main(int argc, char **argv)
         if (OPT("can-log") && !(log = fopen(OPT("can-log"), "w"))) {
             return fail("--can-log: cannot write the file");
         }
-        int br = can_bridge_run(OPT("can"), seconds, stdout, log, err, sizeof err);
+        int br = can_bridge_run(OPT("can"), seconds, stdout, log, OPT("port-file"), err, sizeof err);
         if (log) {
             fclose(log);
         }
@@ -683,6 +688,9 @@ int main(int argc, char **argv)
     }
     if (OPT("scratch-out")) {
         return fail("--scratch-out needs --can");
+    }
+    if (OPT("port-file")) {
+        return fail("--port-file needs --can");
     }
 
     static scenario sc;

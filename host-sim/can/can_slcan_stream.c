@@ -356,15 +356,25 @@ static int st_send(can_port *p, const hal_can_frame *f)
     return 0;
 }
 
+/* CLIENT set-up, below; closing uses them too */
+static int client_send(stream_port *s, slcan_cmd cmd, uint32_t arg, bool flush, char shown[SLCAN_LINE_BUF]);
+static int client_wait(stream_port *s, slcan_cmd cmd, int64_t until, slcan_reply *got);
+
 static void st_close(can_port *p)
 {
     stream_port *s = (stream_port *)p;
     if (!is_server(s) && s->fd >= 0) {
-        /* Leave the adapter closed, as python-can and slcand do. */
-        char line[SLCAN_LINE_BUF];
-        const size_t n = slcan_encode_command(SLCAN_CMD_CLOSE, 0, line);
-        if (out_put(s, line, n)) {
-            (void)flush_out(s);
+        /* Leave the adapter closed, as python-can and slcand do, and only
+         * once it has taken the C (its answer, or CAN_SLCAN_CLOSE_MS): a
+         * host that hangs up while the adapter is still sending to it can
+         * lose its last bytes on the way (QEMU's chardev drops a
+         * connection whose write failed, with the input not yet read), and
+         * the adapter would keep the channel open and a "C" without its CR
+         * for the next host (client_sync copes with that too). */
+        char shown[SLCAN_LINE_BUF];
+        slcan_reply r;
+        if (client_send(s, SLCAN_CMD_CLOSE, 0, false, shown) == 0) {
+            (void)client_wait(s, SLCAN_CMD_CLOSE, can_deadline(CAN_SLCAN_CLOSE_MS), &r);
         }
     }
     if (s->fd >= 0) {
@@ -389,20 +399,27 @@ static const can_port_ops stream_ops = {
 
 /* ---- CLIENT set-up ----------------------------------------------------- */
 
-/* Sends one command and waits for its reply: the version line for V,
- * otherwise OK or BEL. Other lines (frames from a channel an earlier host
- * left open, stale replies to its commands) are skipped. 0 with *got set,
- * or -1 (base.error set). */
-static int client_command(stream_port *s, slcan_cmd cmd, uint32_t arg, int64_t deadline, slcan_reply *got)
+/* Queues one command line (with a CR before it if flush: see client_sync)
+ * and writes what the stream takes. 0, or -1 (base.error set). */
+static int client_send(stream_port *s, slcan_cmd cmd, uint32_t arg, bool flush, char shown[SLCAN_LINE_BUF])
 {
     char line[SLCAN_LINE_BUF];
     const size_t n = slcan_encode_command(cmd, arg, line);
-    char shown[SLCAN_LINE_BUF]; /* for messages: the command without its CR */
-    memcpy(shown, line, n - 1);
+    memcpy(shown, line, n - 1); /* for messages: the command without its CR */
     shown[n - 1] = '\0';
-    if (!out_put(s, line, n) || flush_out(s) != 0) {
+    if ((flush && !out_put(s, "\r", 1)) || !out_put(s, line, n) || flush_out(s) != 0) {
         return -1;
     }
+    return 0;
+}
+
+/* Waits until `until` for the reply to a command: the version line for V,
+ * otherwise OK or BEL. Other lines (frames from a channel an earlier host
+ * left open, stale replies to its commands, version lines answering a V
+ * sent again) are skipped. 0 with *got set, 1 if `until` passed first, or
+ * -1 (base.error set). */
+static int client_wait(stream_port *s, slcan_cmd cmd, int64_t until, slcan_reply *got)
+{
     for (;;) {
         while (s->in_pos < s->in_len) {
             slcan_event ev;
@@ -420,10 +437,9 @@ static int client_command(stream_port *s, slcan_cmd cmd, uint32_t arg, int64_t d
         if (flush_out(s) != 0) {
             return -1;
         }
-        const int wait = can_remaining_ms(deadline);
+        const int wait = can_remaining_ms(until);
         if (wait == 0) {
-            return can_port_fail(&s->base, "%s %s: no reply to '%s' within %d ms (not an SLCAN adapter?)", s->what,
-                                 s->base.name, shown, CAN_SLCAN_SETUP_MS);
+            return 1;
         }
         struct pollfd pfd = {.fd = s->fd, .events = POLLIN};
         if (s->out_len > s->out_pos) {
@@ -444,11 +460,60 @@ static int client_command(stream_port *s, slcan_cmd cmd, uint32_t arg, int64_t d
     }
 }
 
-/* V first, to get in step: on a tty, replies to an earlier host's last
- * commands (its C when it left) may still be on their way, and would be
- * taken for ours; everything before the V line is skipped. Then C (either
- * answer: a closed adapter may refuse it), Sn, O, as python-can and slcand
- * do. */
+/* Sends one command and waits for its reply (client_wait) until the
+ * set-up's deadline. 0 with *got set, or -1 (base.error set). */
+static int client_command(stream_port *s, slcan_cmd cmd, uint32_t arg, int64_t deadline, slcan_reply *got)
+{
+    char shown[SLCAN_LINE_BUF];
+    if (client_send(s, cmd, arg, false, shown) != 0) {
+        return -1;
+    }
+    const int r = client_wait(s, cmd, deadline, got);
+    if (r == 1) {
+        return can_port_fail(&s->base, "%s %s: no reply to '%s' within %d ms (not an SLCAN adapter?)", s->what,
+                             s->base.name, shown, CAN_SLCAN_SETUP_MS);
+    }
+    return r;
+}
+
+/* Gets in step with the adapter: CR V, until the version line comes back.
+ * The CR ends whatever line an earlier host left unfinished (an adapter
+ * keeps its line across hosts: a serial one, or QEMU's USART behind its
+ * TCP chardev, where a host that hung up while the board was sending lost
+ * the CR of its last "C"; that "C" and our "V" would be the one line "CV",
+ * answered with a BEL); the adapter ignores an empty line. Sent again every
+ * CAN_SLCAN_RESYNC_MS without the version line: an adapter that is still
+ * starting (its UART not on yet) drops what it is sent, and a BEL means
+ * the line was not ours. Each CR V is answered by a version line or by
+ * nothing, and the later commands skip version lines, so the replies stay
+ * in step. On a tty, everything before the version line is skipped too
+ * (replies to the previous host's last commands may still be on their
+ * way). 0, or -1 (base.error set). */
+static int client_sync(stream_port *s, int64_t deadline)
+{
+    char shown[SLCAN_LINE_BUF];
+    for (;;) {
+        if (client_send(s, SLCAN_CMD_VERSION, 0, true, shown) != 0) {
+            return -1;
+        }
+        int64_t until = can_deadline(CAN_SLCAN_RESYNC_MS);
+        if (until > deadline) {
+            until = deadline;
+        }
+        slcan_reply r;
+        const int w = client_wait(s, SLCAN_CMD_VERSION, until, &r);
+        if (w <= 0) {
+            return w;
+        }
+        if (can_remaining_ms(deadline) == 0) {
+            return can_port_fail(&s->base, "%s %s: no reply to '%s' within %d ms (not an SLCAN adapter?)", s->what,
+                                 s->base.name, shown, CAN_SLCAN_SETUP_MS);
+        }
+    }
+}
+
+/* In step first (client_sync), then C (either answer: a closed adapter may
+ * refuse it), Sn, O, as python-can and slcand do. */
 static int client_setup(stream_port *s)
 {
     const int64_t deadline = can_deadline(CAN_SLCAN_SETUP_MS);
@@ -459,8 +524,7 @@ static int client_setup(stream_port *s)
     if (!s->is_socket) {
         (void)tcflush(s->fd, TCIFLUSH);
     }
-    if (client_command(s, SLCAN_CMD_VERSION, 0, deadline, &r) != 0 ||
-        client_command(s, SLCAN_CMD_CLOSE, 0, deadline, &r) != 0 ||
+    if (client_sync(s, deadline) != 0 || client_command(s, SLCAN_CMD_CLOSE, 0, deadline, &r) != 0 ||
         client_command(s, SLCAN_CMD_SET_BITRATE, (uint32_t)code, deadline, &r) != 0) {
         return -1;
     }

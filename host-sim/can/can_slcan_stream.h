@@ -6,7 +6,8 @@
  * are returned by can_port_recv(), frames given to can_port_send() go to the
  * host while its channel is open. With a listening socket, connections are
  * accepted as they come and the newest one replaces the current one.
- * CLIENT: the host end; opening sends V, C, Sn, O and waits for the replies.
+ * CLIENT: the host end; opening sends CR V (again until answered), C, Sn, O
+ * and waits for the replies; closing sends C and waits for its answer.
  *
  * Output is buffered (whole lines only, so a full buffer drops whole
  * frames, never part of a line) and flushed without blocking. A SERVER
@@ -42,6 +43,9 @@ bool can_slcan_check_bitrate(const char *what, can_role role, uint32_t bitrate, 
  * CLIENT runs the set-up (at most CAN_SLCAN_SETUP_MS) before returning. */
 can_port *can_slcan_stream_open(const slcan_stream_setup *setup, char *err, size_t errlen);
 
-enum { CAN_SLCAN_SETUP_MS = 3000 };
+/* The CLIENT's set-up, in all; V sent again (with a CR before it) after
+ * this long without its answer; closing waits this long at most for the
+ * answer to its C. */
+enum { CAN_SLCAN_SETUP_MS = 3000, CAN_SLCAN_RESYNC_MS = 250, CAN_SLCAN_CLOSE_MS = 500 };
 
 #endif

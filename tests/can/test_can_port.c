@@ -3,7 +3,9 @@
  * garbage, over-long lines, disconnect and reconnect, replacement by a
  * newer client, a client that stops reading); a CLIENT port against a
  * SERVER port in a child process (echo with id + 1, set-up errors); the
- * slcan-pty SERVER through its slave, and a slcan-pty:PATH CLIENT.
+ * slcan-pty SERVER through its slave, and a slcan-pty:PATH CLIENT; a CLIENT
+ * against an adapter that keeps its line across hosts (one cut off in the
+ * middle of a line before it) and drops what comes while it starts.
  * SocketCAN itself runs in the VM (test-socketcan-vm.sh); here only its
  * error on a kernel without CAN. */
 #include <setjmp.h>
@@ -29,6 +31,7 @@
 
 #include "host-sim/can/can_port.h"
 #include "host-sim/can/slcan.h"
+#include "host-sim/can/slcan_adapter.h"
 
 static const hal_can_filter ALL = {.match = 0, .mask = 0};
 
@@ -672,6 +675,130 @@ static void test_pty_client_and_server(void **state)
     stop_echo(&child);
 }
 
+/* ---- a CLIENT getting in step with an adapter that keeps its line -------- */
+
+/* An adapter as a serial one (or QEMU's USART behind its TCP chardev)
+ * behaves: one line state for every host that comes, and while it starts
+ * (the first deaf_ms of each connection here) it drops what it is sent. A
+ * child process; its address comes back on a pipe. */
+static pid_t start_serial_like_adapter(int deaf_ms, char *name, size_t namelen)
+{
+    int pfd[2];
+    assert_int_equal(pipe(pfd), 0);
+    fflush(stdout);
+    fflush(stderr);
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        close(pfd[0]);
+        alarm(60);
+        int lfd = socket(AF_INET, SOCK_STREAM, 0);
+        struct sockaddr_in a = {.sin_family = AF_INET};
+        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        socklen_t al = sizeof a;
+        if (bind(lfd, (struct sockaddr *)&a, sizeof a) != 0 || listen(lfd, 4) != 0 ||
+            getsockname(lfd, (struct sockaddr *)&a, &al) != 0) {
+            _exit(3);
+        }
+        dprintf(pfd[1], "127.0.0.1:%u\n", (unsigned)ntohs(a.sin_port));
+        close(pfd[1]);
+        slcan_parser parser;
+        slcan_adapter adapter;
+        slcan_parser_init(&parser, SLCAN_SIDE_ADAPTER);
+        slcan_adapter_init(&adapter, 500000);
+        for (;;) {
+            int c = accept(lfd, NULL, NULL);
+            if (c < 0) {
+                continue;
+            }
+            const int64_t hears_from = now_ms() + deaf_ms;
+            uint8_t buf[512];
+            ssize_t n;
+            while ((n = read(c, buf, sizeof buf)) > 0) {
+                if (now_ms() < hears_from) {
+                    continue; /* not listening yet: lost */
+                }
+                for (ssize_t i = 0; i < n; i++) {
+                    slcan_event ev;
+                    if (slcan_parser_feed(&parser, buf[i], &ev)) {
+                        char reply[SLCAN_LINE_BUF];
+                        bool to_bus;
+                        size_t k = slcan_adapter_handle(&adapter, &ev, reply, &to_bus);
+                        if (k > 0 && write(c, reply, k) != (ssize_t)k) {
+                            break;
+                        }
+                    }
+                }
+            }
+            close(c); /* the parser and the adapter stay as they are */
+        }
+    }
+    close(pfd[1]);
+    FILE *in = fdopen(pfd[0], "r");
+    assert_non_null(fgets(name, (int)namelen, in));
+    name[strcspn(name, "\n")] = '\0';
+    fclose(in);
+    return pid;
+}
+
+static void stop_child(pid_t pid)
+{
+    kill(pid, SIGTERM);
+    int status;
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+}
+
+static void test_client_after_a_host_cut_off(void **state)
+{
+    (void)state;
+    /* A host that hung up in the middle of its last line ("C" without its
+     * CR: QEMU drops a connection whose write failed with its input not
+     * read) leaves the adapter holding that line; the next host's V must
+     * not become "CV" (a BEL) and a 3 s wait for a version line. */
+    char name[128], spec[160];
+    pid_t pid = start_serial_like_adapter(0, name, sizeof name);
+    snprintf(spec, sizeof spec, "slcan-tcp:%s", name);
+    can_port *c = open_client(spec, 500000, &ALL, 1);
+    can_port_close(c);
+    int raw = raw_connect(name);
+    raw_write(raw, "O\rC");
+    close(raw);
+    const int64_t t0 = now_ms();
+    c = open_client(spec, 500000, &ALL, 1);
+    assert_true(now_ms() - t0 < 1000);
+    can_port_close(c);
+    /* and a host whose line was cut in a frame */
+    raw = raw_connect(name);
+    raw_write(raw, "t12");
+    close(raw);
+    c = open_client(spec, 500000, &ALL, 1);
+    can_port_close(c);
+    stop_child(pid);
+}
+
+static void test_client_and_a_starting_adapter(void **state)
+{
+    (void)state;
+    /* An adapter deaf for its first 600 ms (its UART not on yet): the
+     * client sends CR V again until it is answered, within the set-up's
+     * 3 s, and the later commands still get their own replies. */
+    char name[128], spec[160];
+    pid_t pid = start_serial_like_adapter(600, name, sizeof name);
+    snprintf(spec, sizeof spec, "slcan-tcp:%s", name);
+    const int64_t t0 = now_ms();
+    can_port *c = open_client(spec, 500000, &ALL, 1);
+    assert_true(now_ms() - t0 >= 600);
+    hal_can_frame f = {.id = 0x123, .len = 1, .data = {7}};
+    assert_int_equal(can_port_send(c, &f), 0);
+    hal_can_frame e;
+    assert_int_equal(can_port_recv(c, &e, 100), 0);
+    can_port_stats st;
+    can_port_get_stats(c, &st);
+    assert_int_equal(st.peer_errors, 0);
+    can_port_close(c);
+    stop_child(pid);
+}
+
 int main(void)
 {
     signal(SIGPIPE, SIG_DFL); /* the ports must not need SIGPIPE ignored */
@@ -685,6 +812,8 @@ int main(void)
         cmocka_unit_test(test_tcp_client_and_server),
         cmocka_unit_test(test_pty_server),
         cmocka_unit_test(test_pty_client_and_server),
+        cmocka_unit_test(test_client_after_a_host_cut_off),
+        cmocka_unit_test(test_client_and_a_starting_adapter),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
