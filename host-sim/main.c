@@ -87,7 +87,7 @@ static const char HELP[] =
     "                         slcan-pty (its path printed); SLCAN frames are paced at the bus's bit rate\n"
     "  --node N               with --can: the node id, 1..63 (default 1)\n"
     "  --can-log FILE         with --can: every frame on the bus with its feeder time, and the drive's state\n"
-    "                         changes (can_bridge.h)\n"
+    "                         changes (can_bridge.h), written line by line\n"
     "  --scratch-out FILE     with --can: the block transfer's scratch target (15) saved at the end (its\n"
     "                         length and CRC-32 are printed anyway)\n"
     "  --port-file FILE       with --can: once the port is open, its port number (slcan-tcp), pty path\n"
@@ -646,6 +646,10 @@ int main(int argc, char **argv)
         FILE *log = NULL;
         if (OPT("can-log") && !(log = fopen(OPT("can-log"), "w"))) {
             return fail("--can-log: cannot write the file");
+        }
+        if (log) {
+            /* line by line: a script follows the feeder's clock in it */
+            setvbuf(log, NULL, _IOLBF, 0);
         }
         int br = can_bridge_run(OPT("can"), seconds, stdout, log, OPT("port-file"), err, sizeof err);
         if (log) {

@@ -26,6 +26,13 @@
 # Waits (each returns 1 when the budget is spent or NAME died first):
 #   tl_wait_file FILE [NAME]          until FILE exists and is not empty
 #   tl_wait_line FILE REGEX [NAME]    until a line of FILE matches (grep -E)
+# The feeder's clock (host-sim --can-log FILE: every frame with its feeder
+# time, line by line; the node's Status every status_ms keeps it moving):
+#   tl_feeder_now LOG            the feeder time of the log's last line, s
+#   tl_feeder_wait LOG S [NAME]  until S more seconds of feeder time passed:
+#                                a loaded machine slows host-sim's real time
+#                                (it slips rather than race), so a wait in
+#                                wall time would be a shorter one for it
 # The simulated board and the emulated one:
 #   tl_host_sim NAME [ARGS...]   host-sim --can slcan-tcp:127.0.0.1:0
 #                                --port-file ... ARGS; sets PORT (also in
@@ -160,3 +167,16 @@ tl_qemu() {
 }
 tl_monitor() { $TL_PY monitor "$T/$1.mon" "$2"; }
 tl_free_port() { $TL_PY free-port; }
+
+# (the last complete lines: the one being written may be cut short, and a
+# prefix of a time is never larger than the time before it)
+tl_feeder_now() {
+	tail -n 3 "$1" 2>/dev/null | awk '
+		/^[0-9]+\.[0-9]+ / { if ($1 + 0 > t) t = $1 + 0 }
+		/^# [0-9]+\.[0-9]+ state / { if ($2 + 0 > t) t = $2 + 0 }
+		END { printf "%.6f\n", t + 0 }'
+}
+tl_feeder_wait() {
+	tl_f_end=$(awk -v a="$(tl_feeder_now "$1")" -v b="$2" 'BEGIN { printf "%.6f", a + b }')
+	tl_until "awk -v a=\"\$(tl_feeder_now '$1')\" -v b=$tl_f_end 'BEGIN { exit !(a >= b) }'" "${3:-}"
+}

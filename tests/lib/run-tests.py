@@ -1,0 +1,247 @@
+#!/usr/bin/env python3
+"""run-tests.py - make test's runner: runs the test programs and scripts it
+is given, several at once, and prints what each took.
+
+    tests/lib/run-tests.py [--jobs N] [--log-dir DIR] [--costs FILE]...
+                           [--record FILE] [--timeout S] TEST...
+
+Scheduling: each test has a cost, its wall time and CPU time (user + sys,
+its children included) as measured before: the last run's (--record, read
+back as the first --costs) or the tree's (tests/lib/test-costs.txt, as
+measured on the reference machine); a test not in either gets 10 s and half
+a core. The longest start first (the critical path), and a test starts
+while the cores it needs (CPU / wall: 0.2 for one that mostly waits in real
+time, up to 2 for QEMU beside QEMU) fit in --jobs (default: the machine's
+cores) beside those running. A test never waits for a free core when
+nothing else runs.
+
+Each test's stdout and stderr go to DIR/<test>.log (build/test-logs/),
+whole; a line per test as it ends, the logs of the failed ones at the end,
+then the times sorted (wall, CPU), the sums per group (the test's folder),
+the machine's load while it ran, and "N passed, N failed" (and "failed:
+..."): exit 1 if any failed. A test that runs longer than --timeout (default
+900 s) is killed with its process group and fails.
+"""
+import argparse
+import os
+import signal
+import sys
+import time
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+DEFAULT_COST = (10.0, 5.0)
+
+
+def read_costs(paths):
+    """{test: (wall s, cpu s)}; earlier files win."""
+    costs = {}
+    for path in reversed(paths):
+        try:
+            with open(path) as f:
+                for line in f:
+                    parts = line.split()
+                    if len(parts) == 3 and not line.startswith("#"):
+                        try:
+                            costs[parts[2]] = (float(parts[0]), float(parts[1]))
+                        except ValueError:
+                            pass
+        except OSError:
+            pass
+    return costs
+
+
+def group_of(test):
+    """tests/e2e/x.sh -> e2e; build/host/tests/firmware/test_x -> firmware;
+    build/host/crypto/test_x -> crypto."""
+    parts = test.split("/")
+    if "tests" in parts[:-1]:
+        i = len(parts) - 2 - parts[-2::-1].index("tests")
+        return parts[i + 1] if i + 1 < len(parts) - 1 else parts[i]
+    return parts[-2] if len(parts) > 1 else "."
+
+
+def log_name(test):
+    return test.replace("/", "_") + ".log"
+
+
+def load_avg():
+    try:
+        with open("/proc/loadavg") as f:
+            return float(f.read().split()[0])
+    except OSError:
+        return 0.0
+
+
+class Job:
+    def __init__(self, test, cost):
+        self.test, self.cost = test, cost
+        wall, cpu = cost
+        self.need = min(2.0, max(0.2, cpu / wall if wall > 0 else 0.5))
+        self.pid = None
+        self.t0 = self.wall = self.cpu = 0.0
+        self.status = None
+        self.timed_out = False
+
+
+def start(job, log_dir):
+    log = os.path.join(log_dir, log_name(job.test))
+    fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    null = os.open(os.devnull, os.O_RDONLY)
+    path = job.test if os.path.isabs(job.test) else os.path.join(ROOT, job.test)
+    actions = [(os.POSIX_SPAWN_DUP2, null, 0), (os.POSIX_SPAWN_DUP2, fd, 1), (os.POSIX_SPAWN_DUP2, fd, 2)]
+    job.t0 = time.monotonic()
+    try:
+        job.pid = os.posix_spawn(path, [path], os.environ, file_actions=actions, setsid=True)
+    except OSError as e:
+        os.write(fd, ("run-tests: cannot run %s: %s\n" % (job.test, e)).encode())
+        job.status, job.pid = 127, None
+    finally:
+        os.close(fd)
+        os.close(null)
+
+
+def kill_group(pid, sig):
+    try:
+        os.killpg(pid, sig)
+    except OSError:
+        pass
+
+
+def main():
+    ap = argparse.ArgumentParser(description="make test's runner")
+    ap.add_argument("--jobs", type=float, default=float(os.cpu_count() or 2))
+    ap.add_argument("--log-dir", default=os.path.join(ROOT, "build", "test-logs"))
+    ap.add_argument("--costs", action="append", default=[])
+    ap.add_argument("--record")
+    ap.add_argument("--timeout", type=float, default=float(os.environ.get("TEST_TIMEOUT", "900")))
+    ap.add_argument("tests", nargs="+")
+    a = ap.parse_args()
+    os.makedirs(a.log_dir, exist_ok=True)
+    os.chdir(ROOT)
+    costs = read_costs(([a.record] if a.record else []) + a.costs)
+    seen, tests = set(), []
+    for t in a.tests:
+        if t not in seen:
+            seen.add(t)
+            tests.append(t)
+    jobs = [Job(t, costs.get(t, DEFAULT_COST)) for t in tests]
+    pending = sorted(jobs, key=lambda j: -j.cost[0])
+    running, done = {}, []
+    t_start = time.monotonic()
+    loads, next_load = [], 0.0
+    interrupted = False
+
+    def on_signal(sig, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_signal)
+    print("run-tests: %d tests, %.0f cores, longest first; logs in %s" %
+          (len(jobs), a.jobs, os.path.relpath(a.log_dir, ROOT)), flush=True)
+    try:
+        while pending or running:
+            # start what fits: in order, but a test that does not fit lets
+            # the next (smaller) one try
+            used = sum(j.need for j in running.values())
+            for job in list(pending):
+                if running and used + job.need > a.jobs + 1e-9:
+                    continue
+                pending.remove(job)
+                start(job, a.log_dir)
+                if job.pid is None:
+                    done.append(job)
+                    report(job)
+                    continue
+                running[job.pid] = job
+                used += job.need
+            now = time.monotonic()
+            if now >= next_load:
+                loads.append(load_avg())
+                next_load = now + 5
+            if not running:
+                continue
+            # reap one (or time one out)
+            pid, status, ru = os.wait4(-1, os.WNOHANG)
+            if pid == 0:
+                for job in running.values():
+                    if not job.timed_out and now - job.t0 > a.timeout:
+                        job.timed_out = True
+                        kill_group(job.pid, signal.SIGKILL)
+                time.sleep(0.05)
+                continue
+            job = running.pop(pid, None)
+            if job is None:
+                continue
+            job.wall = time.monotonic() - job.t0
+            job.cpu = ru.ru_utime + ru.ru_stime
+            job.status = os.waitstatus_to_exitcode(status)
+            kill_group(pid, signal.SIGKILL)  # anything it left behind
+            done.append(job)
+            report(job)
+    except KeyboardInterrupt:
+        interrupted = True
+        for job in running.values():
+            kill_group(job.pid, signal.SIGKILL)
+        print("run-tests: interrupted", flush=True)
+    total = time.monotonic() - t_start
+    loads.append(load_avg())
+
+    failed = [j for j in done if j.status != 0]
+    for j in failed:
+        print("\n==== %s (%s) ====" % (j.test, describe(j)))
+        try:
+            with open(os.path.join(a.log_dir, log_name(j.test)), errors="replace") as f:
+                sys.stdout.write(f.read())
+        except OSError:
+            pass
+    print("\n---- wall / CPU per test (s; CPU = user + sys, children included), longest first")
+    for j in sorted(done, key=lambda j: -j.wall):
+        print("%8.1f %8.1f  %s%s" % (j.wall, j.cpu, j.test, "" if j.status == 0 else "  FAILED"))
+    groups = {}
+    for j in done:
+        g = groups.setdefault(group_of(j.test), [0, 0.0, 0.0])
+        g[0] += 1
+        g[1] += j.wall
+        g[2] += j.cpu
+    print("---- per group: tests, wall summed, CPU summed (s)")
+    for name, (n, w, c) in sorted(groups.items(), key=lambda kv: -kv[1][2]):
+        print("%-12s %3d %8.1f %8.1f" % (name, n, w, c))
+    cpu = sum(j.cpu for j in done)
+    print("---- %.1f s wall for the tests, %.1f s CPU (%.2f cores busy on average); load average %.2f .. %.2f "
+          "(mean %.2f) while they ran" % (total, cpu, cpu / total if total > 0 else 0, min(loads), max(loads),
+                                           sum(loads) / len(loads)))
+    if a.record and not interrupted:
+        try:
+            tmp = a.record + ".tmp"
+            with open(tmp, "w") as f:
+                f.write("# wall_s cpu_s test (the last run: tests/lib/run-tests.py --record)\n")
+                for j in sorted(done, key=lambda j: j.test):
+                    if j.status == 0:
+                        f.write("%.1f %.1f %s\n" % (j.wall, j.cpu, j.test))
+            os.replace(tmp, a.record)
+        except OSError:
+            pass
+    passed = len(done) - len(failed)
+    not_run = len(jobs) - len(done)
+    print()
+    print("%d passed, %d failed" % (passed, len(failed) + not_run))
+    if failed or not_run:
+        print("failed:" + "".join(" " + j.test for j in failed) + (" (%d not run)" % not_run if not_run else ""))
+        return 1
+    return 0
+
+
+def describe(j):
+    if j.timed_out:
+        return "killed after %.0f s" % j.wall
+    if j.status is not None and j.status < 0:
+        return "signal %d" % -j.status
+    return "exit %s" % j.status
+
+
+def report(j):
+    print("%s %7.1f s %7.1f s CPU  %s%s" % ("PASS" if j.status == 0 else "FAIL", j.wall, j.cpu, j.test,
+                                            "" if j.status == 0 else "  (%s)" % describe(j)), flush=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
