@@ -24,18 +24,18 @@
 #   3. a sweep the fit refuses (9 points: fewer than 10) and one without a
 #      peak in range: exit 1, the reason, nothing uploaded (DeviceInfo
 #      unchanged). Run on the first plant only.
-# tests/e2e/test_commission_speed.sh (calibrate-speed) runs alongside, in
-# parallel (NO_SPEED=1: not).
-# Usage: [KEEP=1] [NO_SPEED=1] tests/e2e/test_commission.sh [NAME ...] (NAME: a
-# plant of the table below; default the two that differ most,
-# 260hz-heavy-damped and 400hz-light-stiff; `make test-commission-all` gives
-# all five).
-set -u
-cd "$(dirname "$0")/../.."
-HS=build/host/host-sim
-FC=build/host/feederctl
-FM=build/host/feeder-model
-PY=/usr/bin/python3
+# Every point of 2 starts from rest, as its reference does (host-sim in
+# virtual time from power-up): Stop, the drive idle (outputs off), 0.5 s of
+# feeder time for the part to settle, then SetDrive and Enable; it is read
+# after 2 s of feeder time (tl_feeder_wait on host-sim's --can-log: a loaded
+# machine slows host-sim's real time, never the point's settling).
+# tests/e2e/test_commission_speed.sh (calibrate-speed) is a test of its own
+# (make test runs the two side by side).
+# Usage: [KEEP=1] tests/e2e/test_commission.sh [NAME ...] (NAME: a plant of
+# the table below; default the two that differ most, 260hz-heavy-damped and
+# 400hz-light-stiff; `make test-commission-all` gives all five, and the
+# speed test).
+. "$(dirname "$0")/../lib/lib.sh"
 BASE=model/params/chao2007.ini
 for b in "$HS" "$FC" "$FM"; do
 	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
@@ -54,23 +54,15 @@ PLANTS=("$@")
 for n in "${PLANTS[@]}"; do
 	[ -n "${OPS[$n]:-}" ] || { echo "FAIL: unknown plant '$n' (known: ${!OPS[*]})"; exit 1; }
 done
-tmp=$(mktemp -d)
-cleanup() {
-	for f in "$tmp"/*/hs.pid; do [ -f "$f" ] && kill "$(cat "$f")" 2>/dev/null; done
-	wait 2>/dev/null
-	[ -n "${KEEP:-}" ] && echo "kept $tmp" || rm -rf "$tmp"
-}
-trap cleanup EXIT
-
 # ---- bad arguments: exit 2, one line on stderr, nothing sent (nothing listens) ----
-free_port=$($PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+free_port=$(tl_free_port)
 bad=0
 while IFS= read -r args; do
 	# shellcheck disable=SC2086
-	"$FC" --can "slcan-tcp:127.0.0.1:$free_port" $args >"$tmp/out" 2>"$tmp/err"
+	"$FC" --can "slcan-tcp:127.0.0.1:$free_port" $args >"$T/out" 2>"$T/err"
 	rc=$?
-	if [ "$rc" -ne 2 ] || [ -s "$tmp/out" ] || [ "$(wc -l <"$tmp/err")" -ne 1 ]; then
-		echo "FAIL: bad arguments '$args': exit $rc, stdout '$(cat "$tmp/out")', stderr '$(cat "$tmp/err")'"
+	if [ "$rc" -ne 2 ] || [ -s "$T/out" ] || [ "$(wc -l <"$T/err")" -ne 1 ]; then
+		echo "FAIL: bad arguments '$args': exit $rc, stdout '$(cat "$T/out")', stderr '$(cat "$T/err")'"
 		bad=$((bad + 1))
 	fi
 done <<EOA
@@ -95,29 +87,8 @@ EOA
 [ "$bad" -eq 0 ] && echo "PASS: commission / calibrate-speed: bad arguments: exit 2, one line on stderr, nothing sent"
 [ "$bad" -eq 0 ] || exit 1
 
-# feederctl, once more if the transport failed (exit 4: a busy machine can
-# miss the SLCAN handshake); the commands retried are idempotent
-fcr() {
-	"$FC" "$@"
-	local rc=$?
-	[ "$rc" -eq 4 ] || return "$rc"
-	sleep 0.2
-	"$FC" "$@"
-}
-
-# N reads of status --json, 0.25 s apart (they keep the drive alive), into FILE
-poll() {
-	local n=$1 out=$2
-	: >"$out"
-	for _ in $(seq "$n"); do
-		sleep 0.25
-		# a read lost on a busy machine is read again (not a keep-alive: none is needed)
-		fcr "${C[@]}" status --json >>"$out" 2>/dev/null || fcr "${C[@]}" status --json >>"$out" 2>/dev/null
-	done
-}
-
 one_plant() {
-	local name=$1 d=$tmp/$1
+	local name=$1 d=$T/$1
 	local plant=tests/params/plants/plant-$name.ini
 	local -a op
 	read -r -a op <<<"${OPS[$name]}"
@@ -126,28 +97,35 @@ one_plant() {
 	fail() { echo "FAIL: $name: $*"; fails=$((fails + 1)); }
 	pass() { echo "PASS: $name: $*"; }
 	"$FM" modes --params "$plant" --json >"$d/modes.json"
-	"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 300 --json --noise 1 --plant-params "$plant" \
-		--can-log "$d/can.log" >"$d/hs.out" 2>"$d/hs.err" &
-	echo $! >"$d/hs.pid"
-	local port=
-	for _ in $(seq 200); do
-		port=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$d/hs.out")
-		[ -n "$port" ] && break
-		sleep 0.05
-	done
-	[ -n "$port" ] || { fail "host-sim did not start: $(cat "$d/hs.out" "$d/hs.err")"; return 1; }
-	C=(--can "slcan-tcp:127.0.0.1:$port" --timeout-ms 2000)
+	tl_host_sim "$name" --seconds 600 --json --noise 1 --plant-params "$plant" --can-log "$d/can.log" || return 1
+	local log=$d/can.log
+	C=(--can "$CAN" --timeout-ms 5000)
+	F() { "$FC" "${C[@]}" "$@"; }
+	# N status reads 0.25 s of feeder time apart, into FILE
+	reads() {
+		: >"$2"
+		for _ in $(seq "$1"); do
+			tl_feeder_wait "$log" 0.25 "$name" || fail "host-sim's clock stopped"
+			F status --json >>"$2" || fail "status --json: $(tail -1 "$2")"
+		done
+	}
+	# from rest (the header): stopped, idle, 0.5 s of feeder time
+	rest() {
+		F stop >/dev/null 2>&1 || fail "stop"
+		tl_until "F status --json 2>/dev/null | grep -q '\"state\": \"idle\"'" "$name" || fail "not idle after stop"
+		tl_feeder_wait "$log" 0.5 "$name"
+	}
 
 	# ---- 3. refusals first (on the stock set), the first plant only ----
 	if [ "$name" = "${PLANTS[0]}" ]; then
-		"$FC" "${C[@]}" info --json >"$d/info0.json"
-		"$FC" "${C[@]}" commission --params "$BASE" --from 200 --to 400 --step 25 --dwell-ms 60 --json \
+		F info --json >"$d/info0.json"
+		F commission --params "$BASE" --from 200 --to 400 --step 25 --dwell-ms 60 --json \
 			>"$d/r1.out" 2>"$d/r1.err"
 		local rc1=$?
-		"$FC" "${C[@]}" commission --params "$BASE" --from 150 --to 200 --step 5 --dwell-ms 60 --json \
+		F commission --params "$BASE" --from 150 --to 200 --step 5 --dwell-ms 60 --json \
 			>"$d/r2.out" 2>"$d/r2.err"
 		local rc2=$?
-		"$FC" "${C[@]}" info --json >"$d/info1.json"
+		F info --json >"$d/info1.json"
 		if [ "$rc1" -eq 1 ] && grep -q "the fit refused the sweep (9 points.*at least 10 needed; nothing uploaded" "$d/r1.err" &&
 			[ "$rc2" -eq 1 ] && grep -q "no resonance inside the range.*nothing uploaded" "$d/r2.err" &&
 			[ ! -s "$d/r1.out" ] && [ ! -s "$d/r2.out" ] && cmp -s "$d/info0.json" "$d/info1.json" &&
@@ -159,9 +137,9 @@ one_plant() {
 	fi
 
 	# ---- 1. commission ----
-	"$FC" "${C[@]}" commission --params "$BASE" --out "$d/fitted.ini" --json >"$d/comm.json" 2>"$d/comm.err"
+	F commission --params "$BASE" --out "$d/fitted.ini" --json >"$d/comm.json" 2>"$d/comm.err"
 	local rc=$?
-	"$FC" "${C[@]}" info --json >"$d/info.json" 2>&1
+	F info --json >"$d/info.json" 2>&1
 	for i in 0 2; do
 		"$FM" amplitude --params "$plant" --voltage "${op[$i]}" --freq "${op[$((i + 1))]}" --json >"$d/amp_plant$i.json"
 		"$FM" amplitude --params "$d/fitted.ini" --voltage "${op[$i]}" --freq "${op[$((i + 1))]}" --json \
@@ -211,35 +189,30 @@ PY
 		fail "commission exit $rc: $(cat "$d/comm.json" "$d/comm.err" | grep -v '^upload:'); info $(cat "$d/info.json")"
 	fi
 
-	# ---- 2. open loop with and without the accelerometer ----
-	# the reads below are not a keep-alive to rely on when the machine is
-	# busy: no command timeout for this part (the sweep kept its own)
-	fcr "${C[@]}" set-param cmd_timeout_ms 0 >/dev/null || fail "set-param cmd_timeout_ms 0"
+	# ---- 2. open loop with and without the accelerometer, each point from rest ----
+	# the reads below are no keep-alive: no command timeout for this part
+	# (the sweep kept its own)
+	F set-param cmd_timeout_ms 0 >/dev/null || fail "set-param cmd_timeout_ms 0"
 	local last=
 	for sensor in 1 0; do
-		fcr "${C[@]}" set-param sensor_mode "$sensor" >/dev/null || fail "set-param sensor_mode $sensor"
 		for i in 0 2; do
 			local v=${op[$i]} f=${op[$((i + 1))]}
-			fcr "${C[@]}" set --voltage "$v" --freq "$f" >"$d/set.out" 2>&1 || fail "set $v V $f Hz: $(cat "$d/set.out")"
-			[ "$i" -eq 0 ] && { fcr "${C[@]}" start >/dev/null 2>&1 || fail "start"; }
-			poll "${SETTLE_READS:-8}" /dev/null
-			poll 4 "$d/st_${sensor}_$i.json"
+			rest
+			[ "$i" -eq 0 ] && { F set-param sensor_mode "$sensor" >/dev/null || fail "set-param sensor_mode $sensor"; }
+			F set --voltage "$v" --freq "$f" >"$d/set.out" 2>&1 || fail "set $v V $f Hz: $(cat "$d/set.out")"
+			F start >/dev/null 2>&1 || fail "start at $v V $f Hz"
+			tl_feeder_wait "$log" 2 "$name"
+			reads 4 "$d/st_${sensor}_$i.json"
 			local sm=accel
 			[ "$sensor" = 0 ] && sm=none
 			"$HS" --params "$d/fitted.ini" --plant-params "$plant" --sensor $sm --noise 1 --voltage "$v" --freq "$f" \
 				--seconds 3 --json >"$d/true_${sensor}_$i.json"
 			last="$sensor $i"
 		done
-		if [ "$sensor" = 1 ]; then
-			fcr "${C[@]}" stop >/dev/null 2>&1 || fail "stop"
-			sleep 0.4
-		fi
 	done
 	# the CAN run's own truth: the last second of the last point, still running
-	kill -TERM "$(cat "$d/hs.pid")"
-	wait "$(cat "$d/hs.pid")" 2>/dev/null
-	rm -f "$d/hs.pid"
-	tail -1 "$d/hs.out" >"$d/hs.json"
+	tl_stop "$name"
+	tail -1 "$T/$name.out" >"$d/hs.json"
 	if $PY - "$d" "$name" "${op[*]}" "$last" <<'PY'; then
 import json, sys
 d, name, ops = sys.argv[1], sys.argv[2], [float(x) for x in sys.argv[3].split()]
@@ -276,24 +249,14 @@ PY
 	return "$fails"
 }
 
-# calibrate-speed's test alongside (its plants wait in real time too)
 pids=()
-if [ -z "${NO_SPEED:-}" ]; then
-	tests/e2e/test_commission_speed.sh >"$tmp/speed.log" 2>&1 &
-	speed_pid=$!
-fi
 for n in "${PLANTS[@]}"; do
-	one_plant "$n" >"$tmp/$n.log" 2>&1 &
+	one_plant "$n" >"$T/$n.log" 2>&1 &
 	pids+=($!)
 done
-failures=0
 for k in "${!PLANTS[@]}"; do
-	wait "${pids[$k]}" || failures=$((failures + 1))
-	cat "$tmp/${PLANTS[$k]}.log"
+	wait "${pids[$k]}" && pass=$((pass + 1)) || fail=$((fail + 1))
+	cat "$T/${PLANTS[$k]}.log"
 done
-if [ -n "${speed_pid:-}" ]; then
-	wait "$speed_pid" || failures=$((failures + 1))
-	cat "$tmp/speed.log"
-fi
-[ "$failures" -eq 0 ] && echo "commission e2e (${PLANTS[*]}): all passed" || echo "commission e2e: $failures plant(s) failed"
-[ "$failures" -eq 0 ]
+tl_name="commission e2e (${PLANTS[*]})"
+tl_end

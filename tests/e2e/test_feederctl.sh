@@ -12,28 +12,41 @@
 #      host-sim on slcan-pty with feederctl on slcan-pty:PATH;
 #   5. malformed SLCAN from a raw TCP client: BEL answers, host-sim keeps
 #      time and keeps serving.
+# Every wait is for something to happen (tests/lib/lib.sh), and a duration
+# that matters to the firmware is feeder time, read from host-sim's
+# --can-log: on a loaded machine host-sim's real time runs slow (it slips
+# rather than race), so 1.5 s of wall time can be less than the 1 s command
+# timeout for it. The Status period is checked in feeder time on the bus,
+# the monitors by the lines they print.
 # Usage: tests/e2e/test_feederctl.sh. Needs build/host/host-sim and
 # build/host/feederctl. Prints PASS/FAIL lines; exits 0 if all pass.
-set -u
-cd "$(dirname "$0")/../.."
-HS=build/host/host-sim
-FC=build/host/feederctl
+. "$(dirname "$0")/../lib/lib.sh"
 for b in "$HS" "$FC"; do
 	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
-PY=/usr/bin/python3
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-	for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-	wait 2>/dev/null
-	rm -rf "$tmp"
+tmp=$T
+
+# monitor_until OUT ERR COND [ARGS...]: feederctl monitor ARGS in the
+# background until the shell condition COND holds, then SIGINT; its exit
+# status in rc (the monitor's output is checked, not how long it ran)
+monitor_until() {
+	local out=$1 err=$2 cond=$3
+	shift 3
+	: >"$out"
+	"$FC" "${C[@]}" monitor "$@" >"$out" 2>"$err" &
+	local mp=$!
+	tl_until "! kill -0 $mp 2>/dev/null || { $cond; }"
+	kill -INT "$mp" 2>/dev/null
+	wait "$mp"
+	rc=$?
 }
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-pass() { echo "PASS: $*"; }
-start_s=$(date +%s%N)
+# the mean feeder-time period (ms) of the last N frames with id ID (hex,
+# the node's) in the bus log
+period_ms() {
+	awk -v id="$1#" '$2 == "n>h" && index($3, id) == 1 { t[n++] = $1 } END {
+		if (n < '"$2"' + 1) { print "none"; exit }
+		printf "%.2f\n", 1000 * (t[n - 1] - t[n - 1 - '"$2"']) / '"$2"' }' "$LOG"
+}
 
 # run WANT_RC feederctl-args...: runs feederctl, output in $tmp/out, $tmp/err
 run() {
@@ -50,7 +63,7 @@ run() {
 
 # ---- 1. bad arguments, before any host-sim ---------------------------------
 # a free port: nothing listens there, so a connect attempt would give 4
-free_port=$($PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+free_port=$(tl_free_port)
 NOHOST=slcan-tcp:127.0.0.1:$free_port
 bad=0
 while IFS= read -r args; do
@@ -117,23 +130,11 @@ run 0 --help && grep -q "^usage: feederctl" "$tmp/out" && pass "--help"
 run 4 --can "$NOHOST" status && grep -q "feederctl: slcan-tcp: connect" "$tmp/err" && pass "no transport: exit 4 ($(cat "$tmp/err"))"
 
 # ---- host-sim ---------------------------------------------------------------
-# start_sim OUT [host-sim args]: starts host-sim on an ephemeral port; sets PORT
-start_sim() {
-	local out=$1
-	shift
-	"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 120 "$@" >"$out" 2>&1 &
-	pids+=($!)
-	SIM_PID=$!
-	for _ in $(seq 100); do
-		PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$out")
-		[ -n "$PORT" ] && return 0
-		sleep 0.05
-	done
-	echo "FAIL: host-sim did not start: $(cat "$out")"
-	exit 1
-}
-start_sim "$tmp/hs.out"
-C=(--can "slcan-tcp:127.0.0.1:$PORT")
+# (its --can-log is the feeder's clock: the waits below are feeder time)
+tl_host_sim hs --seconds 300 --can-log "$tmp/can.log" || exit 1
+LOG=$tmp/can.log
+C=(--can "$CAN")
+PORT1=$PORT
 
 # ---- 2. a session -------------------------------------------------------------
 run 0 "${C[@]}" status && grep -q "^node 1: idle, faults config-reset, last reject none; 0.0 V" "$tmp/out" &&
@@ -158,7 +159,7 @@ settled=""
 prev=""
 stable=0
 for i in $(seq 40); do
-	sleep 0.2
+	tl_feeder_wait "$LOG" 0.2 hs || break
 	run 0 "${C[@]}" status || break
 	line=$(cat "$tmp/out")
 	speed=$(sed -n 's/.*speed \(-\{0,1\}[0-9.]*\) mm\/s$/\1/p' "$tmp/out")
@@ -191,9 +192,10 @@ run 0 "${C[@]}" set-param status_ms 10 && grep -q "^node 1: status_ms = 10 " "$t
 run 0 "${C[@]}" --timeout-ms 300 scan && grep -q "^node 1: running, faults config-reset$" "$tmp/out" && [ "$(wc -l <"$tmp/out")" -eq 1 ] &&
 	pass "scan: $(cat "$tmp/out")"
 run 0 "${C[@]}" status # keep-alive: the monitor only listens
-timeout -s INT --preserve-status 0.6 "$FC" "${C[@]}" monitor --csv >"$tmp/csv" 2>"$tmp/err"
-rc=$?
+# 40 rows (0.4 s of Status frames: within the 1 s command timeout)
+monitor_until "$tmp/csv" "$tmp/err" '[ "$(wc -l <"$tmp/csv")" -ge 41 ]' --csv
 rows=$(($(wc -l <"$tmp/csv") - 1))
+period=$(period_ms 033 40)
 if [ "$rc" -eq 0 ] && head -1 "$tmp/csv" | grep -qx "t_s,node,state,faults,last_reject,voltage_V,freq_Hz,amplitude_um,speed_mm_s" &&
 	[ "$rows" -ge 40 ] && $PY - "$tmp/csv" <<'PY'; then
 import csv, sys
@@ -202,14 +204,16 @@ ok = all(r["state"] == "running" and r["voltage_V"] == "150.0" and r["freq_Hz"] 
          and 6.0 < float(r["speed_mm_s"]) < 8.0 for r in rows)
 sys.exit(0 if ok else 1)
 PY
-	pass "monitor --csv: $rows rows in 0.6 s (Status every 10 ms), exit 0 on SIGINT; e.g. $(sed -n 3p "$tmp/csv")"
+	pass "monitor --csv: $rows rows, exit 0 on SIGINT; e.g. $(sed -n 3p "$tmp/csv")"
 else
 	fail "monitor --csv: exit $rc, $rows rows: $(head -3 "$tmp/csv") $(cat "$tmp/err")"
 fi
+# status_ms 10 in feeder time, on the bus (host-sim's log)
+awk -v p="$period" 'BEGIN { exit !(p >= 9.9 && p <= 10.1) }' && pass "Status every $period ms of feeder time after status_ms 10 (the last 40 on the bus)" ||
+	fail "Status period after status_ms 10: $period ms of feeder time"
 run 0 "${C[@]}" status # keep-alive
 run 0 "${C[@]}" set-param status_ms 20
-timeout -s INT --preserve-status 0.45 "$FC" "${C[@]}" monitor >"$tmp/mon" 2>"$tmp/err"
-rc=$?
+monitor_until "$tmp/mon" "$tmp/err" '[ "$(grep -c " s  running, faults config-reset" "$tmp/mon")" -ge 3 ]'
 if [ "$rc" -eq 0 ] && [ "$(grep -c " s  running, faults config-reset" "$tmp/mon")" -ge 3 ]; then
 	pass "monitor: $(wc -l <"$tmp/mon") lines (one per Heartbeat), e.g. '$(sed -n 2p "$tmp/mon")'"
 else
@@ -217,11 +221,7 @@ else
 fi
 run 0 "${C[@]}" stop && grep -q "^node 1: stop: accepted$" "$tmp/out" && pass "stop: accepted"
 idle=""
-for i in $(seq 20); do
-	run 0 "${C[@]}" status
-	if grep -q "^node 1: idle," "$tmp/out"; then idle=1; break; fi
-	sleep 0.1
-done
+tl_until 'run 0 "${C[@]}" status && grep -q "^node 1: idle," "$tmp/out"' hs && idle=1
 [ -n "$idle" ] && pass "after stop: $(cat "$tmp/out")" || fail "not idle after stop: $(cat "$tmp/out")"
 
 # ---- 2b. device information and coefficient sets -------------------------
@@ -246,31 +246,36 @@ fi
 
 # ---- 3. the command timeout -----------------------------------------------------
 run 0 "${C[@]}" start
-sleep 0.4
+tl_feeder_wait "$LOG" 0.4 hs
 run 0 "${C[@]}" status && grep -q ": running," "$tmp/out" || fail "not running again: $(cat "$tmp/out")"
-sleep 1.5 # no command for over 1 s
+tl_feeder_wait "$LOG" 1.5 hs # no command for over 1 s of feeder time
 run 0 "${C[@]}" status
 if grep -q "^node 1: \(stopping\|idle\), faults cmd-timeout,config-reset" "$tmp/out"; then
-	pass "command timeout (1 s without a command): $(cat "$tmp/out")"
+	pass "command timeout (1.5 s of feeder time without a command): $(cat "$tmp/out")"
 else
 	fail "no command timeout: $(cat "$tmp/out")"
 fi
 run 0 "${C[@]}" clear-faults && grep -q "^node 1: clear-faults: accepted$" "$tmp/out" && pass "clear-faults: accepted"
 run 0 "${C[@]}" status && grep -q ", faults none, last reject none;" "$tmp/out" && pass "after clear-faults: $(cat "$tmp/out")"
 # ---- 3b. keep-alive: start says how; monitor --keep-alive keeps the drive
-# running past the timeout (2.5 s, the timeout 1 s); plain monitor does not
+# running past the timeout (2.6 s of feeder time, the timeout 1 s); plain
+# monitor does not (it sees the drive stop)
 run 0 "${C[@]}" start && grep -q "cmd_timeout_ms (1000 ms) without a command: keep it alive with 'feederctl ... monitor --keep-alive', or set 'cmd_timeout_ms 0'" "$tmp/err" &&
 	[ "$(cat "$tmp/out")" = "node 1: start: accepted" ] && pass "start says how the drive stays alive: $(cat "$tmp/err")" ||
 	fail "start: no keep-alive note: $(cat "$tmp/out" "$tmp/err")"
-timeout -s INT --preserve-status 2.5 "$FC" "${C[@]}" monitor >"$tmp/mon" 2>"$tmp/err"
+monitor_until "$tmp/mon" "$tmp/err" 'grep -q " s  \(stopping\|idle\), faults cmd-timeout" "$tmp/mon"'
 if grep -q " s  \(stopping\|idle\), faults cmd-timeout" "$tmp/mon"; then
 	pass "monitor without --keep-alive: the drive stops (cmd-timeout): '$(grep -m1 "cmd-timeout" "$tmp/mon")'"
 else
-	fail "monitor without --keep-alive: no cmd-timeout in 2.5 s: $(tail -3 "$tmp/mon")"
+	fail "monitor without --keep-alive: no cmd-timeout: $(tail -3 "$tmp/mon")"
 fi
 run 0 "${C[@]}" clear-faults
 run 0 "${C[@]}" start
-timeout -s INT --preserve-status 2.5 "$FC" "${C[@]}" monitor --keep-alive >"$tmp/mon" 2>"$tmp/err"
+"$FC" "${C[@]}" monitor --keep-alive >"$tmp/mon" 2>"$tmp/err" &
+mp=$!
+tl_feeder_wait "$LOG" 2.6 hs
+kill -INT "$mp"
+wait "$mp"
 rc=$?
 last=$(tail -1 "$tmp/mon")
 if [ "$rc" -eq 0 ] && grep -q "keep-alive: a HeartbeatRequest every 250 ms (cmd_timeout_ms 1000)" "$tmp/err" &&
@@ -279,7 +284,7 @@ import sys
 t, rest = sys.argv[1].split(" s  ", 1)
 sys.exit(0 if float(t) >= 2.3 and rest.startswith("running, faults none") else 1)
 PY
-	pass "monitor --keep-alive: running for 2.5 s past the 1 s timeout ($(wc -l <"$tmp/mon") Heartbeats, last '$last'); $(cat "$tmp/err")"
+	pass "monitor --keep-alive: running for 2.6 s of feeder time past the 1 s timeout ($(wc -l <"$tmp/mon") Heartbeats, last '$last'); $(cat "$tmp/err")"
 else
 	fail "monitor --keep-alive: exit $rc, last '$last', $(grep -c "cmd-timeout" "$tmp/mon") cmd-timeout lines, stderr $(cat "$tmp/err")"
 fi
@@ -289,44 +294,39 @@ run 0 "${C[@]}" set-param cmd_timeout_ms 0
 run 0 "${C[@]}" start && [ ! -s "$tmp/err" ] && pass "start with cmd_timeout_ms 0: no note" || fail "start with cmd_timeout_ms 0: $(cat "$tmp/err")"
 run 0 "${C[@]}" set-param cmd_timeout_ms 1000
 run 0 "${C[@]}" stop
-sleep 0.3
+tl_until 'run 0 "${C[@]}" status && grep -q "^node 1: idle," "$tmp/out"' hs || fail "not idle after stop: $(cat "$tmp/out")"
 run 0 "${C[@]}" --node 0 set --voltage 120 --freq 240 && grep -q "^node 1: set 120.0 V 240.00 Hz ramp 0 ms: accepted$" "$tmp/out" &&
 	pass "broadcast (--node 0) set: $(cat "$tmp/out")"
 
 # ---- 4. no node, another node -------------------------------------------------------
 run 3 "${C[@]}" --node 5 status && grep -q "no answer from node 5 within 1000 ms" "$tmp/err" && pass "no node 5: exit 3 ($(cat "$tmp/err"))"
 run 3 "${C[@]}" --node 5 --timeout-ms 200 start && pass "no node 5, start: exit 3"
-start_sim "$tmp/hs5.out" --node 5
-C5=(--can "slcan-tcp:127.0.0.1:$PORT")
+tl_host_sim hs5 --seconds 120 --node 5 || exit 1
+C5=(--can "$CAN")
 grep -q "node 5, 500000 bit/s" "$tmp/hs5.out" || fail "host-sim --node 5: $(cat "$tmp/hs5.out")"
 run 0 "${C5[@]}" --node 5 status && grep -q "^node 5: idle" "$tmp/out" && pass "host-sim --node 5: $(cat "$tmp/out")"
 run 3 "${C5[@]}" status && pass "node 1 on host-sim --node 5: no answer (exit 3)"
 run 0 "${C5[@]}" scan && grep -qx "node 5: idle, faults config-reset" "$tmp/out" && pass "scan: $(cat "$tmp/out")"
-kill "$SIM_PID"
+tl_stop hs5
 
 # ---- slcan-pty ----------------------------------------------------------------------
-"$HS" --can slcan-pty --seconds 20 >"$tmp/pty.out" 2>&1 &
-pids+=($!)
-PTY_PID=$!
-for _ in $(seq 100); do
-	PTY=$(sed -n 's/^slcan-pty: \(\/dev\/.*\)$/\1/p' "$tmp/pty.out")
-	[ -n "$PTY" ] && break
-	sleep 0.05
-done
+# (--port-file: the pty's path once host-sim serves it)
+tl_spawn pty "$HS" --can slcan-pty --seconds 60 --port-file "$tmp/pty.path"
+PTY=
+tl_wait_file "$tmp/pty.path" pty && PTY=$(cat "$tmp/pty.path")
 if [ -n "$PTY" ] && run 0 --can "slcan-pty:$PTY" set --voltage 100 --freq 200 &&
 	run 0 --can "slcan-pty:$PTY" status && grep -q "^node 1: idle, faults config-reset" "$tmp/out"; then
 	pass "host-sim --can slcan-pty ($PTY), feederctl --can slcan-pty:$PTY: $(cat "$tmp/out")"
 else
 	fail "slcan-pty: $(cat "$tmp/pty.out" "$tmp/out" "$tmp/err" 2>/dev/null)"
 fi
-kill "$PTY_PID"
+tl_stop pty
 
 # ---- 5. malformed SLCAN ----------------------------------------------------------------
-PORT1=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) .*/\1/p' "$tmp/hs.out")
 C=(--can "slcan-tcp:127.0.0.1:$PORT1")
 if $PY - "$PORT1" <<'PY'; then
 import os, socket, sys, time
-s = socket.create_connection(("127.0.0.1", int(sys.argv[1])), timeout=2)
+s = socket.create_connection(("127.0.0.1", int(sys.argv[1])), timeout=60)  # (a budget: a loaded machine)
 def ask(data, want):
     s.sendall(data)
     got = b""
@@ -343,10 +343,10 @@ ask(b"A" * 5000 + b"\r", b"\a")          # an over-long line: one BEL
 s.sendall(os.urandom(200000).replace(b"\r", b"x"))
 ask(b"\r", b"\a")
 ask(b"V\r", b"V1001\r")
-# open: the simulated feeder's frames arrive (a Heartbeat within 0.1 s)
+# open: the simulated feeder's frames arrive (a Heartbeat every 0.1 s of feeder time)
 ask(b"O\r", b"\r")
 buf, t0 = b"", time.time()
-while b"t0305" not in buf and time.time() - t0 < 2:
+while b"t0305" not in buf and time.time() - t0 < 60:
     buf += s.recv(4096)
 assert b"t0305" in buf, buf[:200]
 s.close()
@@ -356,8 +356,7 @@ else
 	fail "malformed SLCAN"
 fi
 run 0 "${C[@]}" status && pass "host-sim still serves: $(cat "$tmp/out")"
-kill -TERM "${pids[0]}"
-wait "${pids[0]}"
+tl_stop hs
 rc=$?
 # real time: a slip is a stall of over 100 ms. How many depends on the
 # machine's load (a timing figure, not behaviour): printed, not judged;
@@ -369,9 +368,4 @@ else
 	fail "host-sim exit $rc: $(cat "$tmp/hs.out")"
 fi
 
-ms=$((($(date +%s%N) - start_s) / 1000000))
-if [ "$failures" -ne 0 ]; then
-	echo "FAIL: test_feederctl: $failures check(s) failed ($((ms / 1000)).$((ms % 1000 / 100)) s)"
-	exit 1
-fi
-echo "PASS: test_feederctl: all checks ($((ms / 1000)).$((ms % 1000 / 100)) s)"
+tl_end

@@ -62,11 +62,10 @@ pass=0
 fail=0
 tl_name=$(basename "$0")
 tl_t0=$(date +%s%N)
-tl_names=""
 
 tl_cleanup() {
-	for n in $tl_names; do
-		[ -f "$T/$n.pid" ] && kill "$(cat "$T/$n.pid")" 2>/dev/null
+	for tl_f in "$T"/*.pid; do # (those a background function started too)
+		[ -f "$tl_f" ] && kill "$(cat "$tl_f")" 2>/dev/null
 	done
 	wait 2>/dev/null
 	if [ -n "${KEEP:-}" ]; then echo "kept $T"; else rm -rf "$T"; fi
@@ -101,7 +100,6 @@ tl_spawn() {
 	shift
 	"$@" >"$T/$tl_n.out" 2>"$T/$tl_n.err" &
 	echo $! >"$T/$tl_n.pid"
-	case " $tl_names " in *" $tl_n "*) ;; *) tl_names="$tl_names $tl_n" ;; esac
 }
 tl_pid() { cat "$T/$1.pid"; }
 tl_alive() { [ -f "$T/$1.pid" ] && kill -0 "$(cat "$T/$1.pid")" 2>/dev/null; }
@@ -116,13 +114,14 @@ tl_stop() {
 # tl_until COND [NAME]: until the shell command COND succeeds (every
 # 20 ms), for TL_WAIT_S; 1 if NAME stopped first or the budget ran out
 tl_until() {
-	tl_deadline=$(($(date +%s) + TL_WAIT_S))
+	tl_left=$((TL_WAIT_S * 50)) # (a loaded machine makes the budget longer, never shorter)
 	until eval "$1"; do
 		if [ -n "${2:-}" ] && ! tl_alive "$2"; then
 			eval "$1" && return 0 # it did get there before it ended
 			return 1
 		fi
-		[ "$(date +%s)" -lt "$tl_deadline" ] || return 1
+		tl_left=$((tl_left - 1))
+		[ "$tl_left" -gt 0 ] || return 1
 		sleep 0.02
 	done
 	return 0
@@ -168,15 +167,11 @@ tl_qemu() {
 tl_monitor() { $TL_PY monitor "$T/$1.mon" "$2"; }
 tl_free_port() { $TL_PY free-port; }
 
-# (the last complete lines: the one being written may be cut short, and a
-# prefix of a time is never larger than the time before it)
-tl_feeder_now() {
-	tail -n 3 "$1" 2>/dev/null | awk '
-		/^[0-9]+\.[0-9]+ / { if ($1 + 0 > t) t = $1 + 0 }
-		/^# [0-9]+\.[0-9]+ state / { if ($2 + 0 > t) t = $2 + 0 }
-		END { printf "%.6f\n", t + 0 }'
-}
+tl_feeder_now() { $TL_PY feeder-now "$1"; }
 tl_feeder_wait() {
-	tl_f_end=$(awk -v a="$(tl_feeder_now "$1")" -v b="$2" 'BEGIN { printf "%.6f", a + b }')
-	tl_until "awk -v a=\"\$(tl_feeder_now '$1')\" -v b=$tl_f_end 'BEGIN { exit !(a >= b) }'" "${3:-}"
+	if [ -n "${3:-}" ]; then
+		$TL_PY feeder-wait "$1" "$2" "$(tl_pid "$3")"
+	else
+		$TL_PY feeder-wait "$1" "$2"
+	fi
 }

@@ -19,8 +19,11 @@ for the shell tests (tests/lib/lib.sh calls them as a command).
 Nothing waits a fixed time: every wait ends when what it waits for is
 there, or when its budget (generous: a loaded machine) is spent.
 
+  feeder_now(log), feeder_wait(log, s)   the feeder's clock in host-sim's
+                           --can-log, and a wait in it
+
 As a command (for lib.sh): testlib.py free-port | qemu-port MONITOR |
-monitor MONITOR COMMAND. Runs under Debian's /usr/bin/python3 and any
+monitor MONITOR COMMAND | feeder-now LOG | feeder-wait LOG SECONDS [PID]. Runs under Debian's /usr/bin/python3 and any
 other Python 3.
 """
 import os
@@ -73,6 +76,47 @@ def wait_until(pred, seconds=WAIT_S, alive=None):
         if time.monotonic() >= end or (alive is not None and not alive()):
             return pred() or None
         time.sleep(0.02)
+
+
+def feeder_now(log):
+    """The feeder time (s) of the last complete line of host-sim's
+    --can-log: a frame ("0.123456 n>h 033#...") or a state change
+    ("# 0.123700 state idle"); 0 before the first."""
+    try:
+        with open(log, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            size = f.tell()
+            f.seek(max(0, size - 1024))
+            tail = f.read()
+    except OSError:
+        return 0.0
+    t = 0.0
+    # the last three complete lines (after the last newline: one being written)
+    for line in tail.split(b"\n")[-4:-1]:
+        f = line.split()
+        try:
+            v = float(f[1] if f[:1] == [b"#"] else f[0])
+        except (IndexError, ValueError):
+            continue
+        t = max(t, v)
+    return t
+
+
+def feeder_wait(log, seconds, pid=None, budget=WAIT_S):
+    """Until seconds more of feeder time have passed in host-sim's --can-log
+    (False if the budget ran out or the process pid ended first)."""
+    end = feeder_now(log) + seconds
+
+    def alive():
+        if pid is None:
+            return True
+        try:
+            os.kill(pid, 0)
+            return True
+        except OSError:
+            return False
+
+    return wait_until(lambda: feeder_now(log) >= end, budget, alive) is not None
 
 
 def free_port():
@@ -239,8 +283,13 @@ def main(argv):
         print(qemu_port(argv[1]))
     elif len(argv) == 3 and argv[0] == "monitor":
         print(monitor_command(argv[1], argv[2]))
+    elif len(argv) == 2 and argv[0] == "feeder-now":
+        print("%.6f" % feeder_now(argv[1]))
+    elif len(argv) in (3, 4) and argv[0] == "feeder-wait":
+        return 0 if feeder_wait(argv[1], float(argv[2]), int(argv[3]) if len(argv) == 4 else None) else 1
     else:
-        print("usage: testlib.py free-port | qemu-port MONITOR | monitor MONITOR COMMAND", file=sys.stderr)
+        print("usage: testlib.py free-port | qemu-port MONITOR | monitor MONITOR COMMAND | feeder-now LOG | "
+              "feeder-wait LOG SECONDS [PID]", file=sys.stderr)
         return 2
     return 0
 
