@@ -7,31 +7,15 @@
 # and feederctl's real times: the sweep, the fit and the set's generation
 # (in process), the upload and activation, the whole command. A figure, not
 # a pass/fail test (a loaded machine makes it slower, not wrong).
-set -u
-cd "$(dirname "$0")/../.."
-HS=build/host/host-sim
-FC=build/host/feederctl
+. "$(dirname "$0")/../lib/lib.sh"
 PLANT=tests/params/plants/plant-280hz-heavy-weak.ini
-tmp=$(mktemp -d)
-pid=
-trap '[ -n "$pid" ] && kill "$pid" 2>/dev/null; wait 2>/dev/null; rm -rf "$tmp"' EXIT
-"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 120 --noise 1 --plant-params "$PLANT" --can-log "$tmp/can.log" \
-	>"$tmp/hs.out" 2>&1 &
-pid=$!
-PORT=
-for _ in $(seq 200); do
-	PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$tmp/hs.out")
-	[ -n "$PORT" ] && break
-	sleep 0.05
-done
-[ -n "$PORT" ] || { echo "bench-commission: host-sim did not start: $(cat "$tmp/hs.out")"; exit 1; }
-"$FC" --can "slcan-tcp:127.0.0.1:$PORT" commission --params model/params/chao2007.ini --json >"$tmp/c.json" 2>/dev/null || {
+tmp=$T
+tl_host_sim hs --seconds 120 --noise 1 --plant-params "$PLANT" --can-log "$tmp/can.log" || exit 1
+"$FC" --can "$CAN" commission --params model/params/chao2007.ini --json >"$tmp/c.json" 2>/dev/null || {
 	echo "bench-commission: commission failed: $(cat "$tmp/c.json")"
 	exit 1
 }
-kill -TERM "$pid"
-wait "$pid" 2>/dev/null
-pid=
+tl_stop hs
 /usr/bin/python3 - "$tmp/c.json" "$tmp/can.log" <<'PY'
 import json, sys
 c = json.load(open(sys.argv[1]))

@@ -11,8 +11,8 @@
 #                            image slots, every refusal (tests/e2e/mkupdate.py)
 #   test_python_can_e2e.py   the same through python-can 4 + the DBC (canmatrix)
 #   test_closed_loop_e2e.sh  SetSpeed over slcan-tcp: the true part (host-sim --json) against feederctl status --json
-#   test_commission.sh       feederctl commission on test plants, open loop after it; with
-#                            test_commission_speed.sh (calibrate-speed) in parallel
+#   test_commission.sh       feederctl commission on test plants, open loop after it
+#   test_commission_speed.sh feederctl calibrate-speed on the speed plants, SetSpeed after it
 #   test-socketcan-vm.sh     one VM boot: host-sim on vcan0, cansend/candump and
 #                            feederctl --can socketcan:vcan0 (static binaries)
 #   test-slcan-vm.sh         one VM boot: slcand/slcan0 on a serial port wired to the
@@ -45,14 +45,15 @@ TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh te
 TEST_SCRIPTS += tests/e2e/test-slcan-vm.sh
 # SetSpeed over CAN, host-sim --can --json against feederctl status --json (~4 s)
 TEST_SCRIPTS += tests/e2e/test_closed_loop_e2e.sh
-# feederctl commission on the 260 and 400 Hz plants and, in parallel with them,
-# calibrate-speed on the three plants of tests/params/plants-speed/ (~40 s real time)
-TEST_SCRIPTS += tests/e2e/test_commission.sh
-# all five plants of tests/params/plants/ (and the speed plants), in parallel
+# feederctl commission on the 260 and 400 Hz plants; calibrate-speed on the
+# three plants of tests/params/plants-speed/ (each about a minute of real
+# time, mostly waiting: make test runs them beside the rest)
+TEST_SCRIPTS += tests/e2e/test_commission.sh tests/e2e/test_commission_speed.sh
+# all five plants of tests/params/plants/, and the speed plants, in parallel
 .PHONY: test-commission-all
 test-commission-all: $(HOST_SIM) $(FEEDERCTL) $(FEEDER_MODEL)
 	tests/e2e/test_commission.sh 260hz-heavy-damped 280hz-heavy-weak 300hz-lightly-damped 360hz-stiff-strong \
-		400hz-light-stiff
+		400hz-light-stiff & pid=$$!; tests/e2e/test_commission_speed.sh; rc=$$?; wait $$pid && exit $$rc
 # make bench: the time to commission (tests/bench/bench-commission.sh; here, after
 # host-sim.mk, for the tools' names)
 .PHONY: bench-commission

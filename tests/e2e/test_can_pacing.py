@@ -4,9 +4,12 @@ bus would (host-sim/can_bridge.h), over slcan-tcp, from a raw SLCAN client:
 
   A. the node's own traffic saturates the bus (status_ms 10 and a flood of
      HeartbeatRequests asking for a Heartbeat and a Status each, 4000/s):
-     the node's frames reach the host at no more than the bus carries
-     (bits/s of what arrives, on the wire, <= 500 kbit/s + 10 % for the
-     wall clock's jitter), and a Stop (Enable, id 0x021, which wins
+     the node's frames reach the host at no more than the bus carries: at
+     every frame, the bits on the wire of all that arrived since the flood
+     began are at most 500 kbit/s (+ 2 %, + 1000 bits for a frame or two in
+     flight) times the time since (this side's clock); the bridge's feeder
+     time never runs ahead of the wall clock, so no load can make that more,
+     only a bridge that does not pace; and a Stop (Enable, id 0x021, which wins
      arbitration over the node's 0x030..) sent into it is acted on within
      10 ms of feeder time (the 20 ms before it >= 95 % busy);
   B. a flood from the host (HeartbeatRequests without answers, 20 000/s,
@@ -32,13 +35,13 @@ import os
 import re
 import select
 import socket
-import subprocess
 import sys
 import tempfile
 import time
 
-ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
-HS = os.path.join(ROOT, "build", "host", "host-sim")
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "lib"))
+import testlib  # noqa: E402
+
 BITRATE = 500000
 failures = 0
 
@@ -183,16 +186,17 @@ STOP_AT = 0.35  # the Stop, into it
 def main():
     tmp = os.environ.get("PACING_TMP") or tempfile.mkdtemp()
     log = os.path.join(tmp, "bus.log")
-    hs = subprocess.Popen([HS, "--can", "slcan-tcp:127.0.0.1:0", "--seconds", "60", "--can-log", log],
-                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        hs = testlib.HostSim(["--can-log", log], seconds=300, tmp=tmp)
+    except testlib.Fail as e:
+        print(f"FAIL: {e}")
+        return 1
     phases = []  # (name, frames sent, node frames the host got, their bits, the span they arrived in)
     try:
-        line = hs.stdout.readline()
-        m = re.match(r"host-sim: CAN on 127\.0\.0\.1:(\d+) \(slcan-tcp\), node 1, 500000 bit/s", line)
-        if not m:
-            print("FAIL: host-sim did not start: " + line + hs.stdout.read())
+        if not re.match(r"host-sim: CAN on 127\.0\.0\.1:\d+ \(slcan-tcp\), node 1, 500000 bit/s", hs.output()):
+            print("FAIL: host-sim's first line: " + hs.output())
             return 1
-        c = Client(int(m.group(1)))
+        c = Client(hs.port)
         c.send(b"C\rS6\rO\r")
         c.send(slcan(0x025, bytes([3, 10, 0, 0, 0])))        # SetParam status_ms 10
         c.send(slcan(0x025, bytes([4, 0, 0, 0, 0])))         # SetParam cmd_timeout_ms 0
@@ -209,22 +213,29 @@ def main():
                 n0 = len(c.frames)
                 t0, t1, sent = c.flood(slcan(0x023, req), per_ms, FLOOD_S, STOP_AT)
                 c.pump(0.1)
-                got = [f for f in c.frames[n0:] if t0 + 0.1 <= f[0] < t1]  # after the first 0.1 s
-                phases.append((name, sent, len(got), sum(wire_bits(f[1], f[2]) for f in got), t1 - t0 - 0.1))
+                got = c.frames[n0:]  # since the flood started (0.3 s of pumping emptied what came before)
+                cum, excess = 0, -1e9
+                for f in got:
+                    cum += wire_bits(f[1], f[2])
+                    excess = max(excess, cum - 1.02 * BITRATE * (f[0] - t0))
+                span = (got[-1][0] - t0) if got else 0.0
+                phases.append((name, sent, len(got), cum, span, excess))
         c.s.close()
     finally:
-        hs.terminate()
-        out = hs.communicate(timeout=20)[0]
+        _, out = hs.stop()
     print(out.strip())
     frames, states = read_log(log)
 
     # The node's frames as the host received them (A: the node saturates the
-    # bus), in wall time: at most the bus rate (+ 10 % for the clocks' jitter)
-    for name, sent, n, bits, span in phases:
+    # bus), from the flood's start to the last one: at most the bus rate (the
+    # bridge never runs ahead of the wall clock; + 2 % and a frame for the
+    # clocks' resolution and one frame in flight)
+    for name, sent, n, bits, span, excess in phases:
         if name == "A":
-            check(bits / span <= 1.1 * BITRATE,
-                  "A: %d requests in %.1f s; the node's frames reached the host at %.0f frames/s, %.0f bit/s on the "
-                  "wire (<= 550000)" % (sent, span + 0.1, n / span, bits / span))
+            check(span > 0 and excess <= 1000,
+                  "A: %d requests; the node's %d frames reached the host at no more than the bus rate: at most %+.0f "
+                  "bits beyond 510 kbit/s since the flood began (<= 1000; %.0f bit/s on average over %.2f s)"
+                  % (sent, n, excess, bits / span if span else 0, span))
 
     # Each Stop (021#00), in order: A, B, A, B, ...: acted on (the drive's
     # state leaves running) within 10 ms of feeder time after it entered the
@@ -253,7 +264,7 @@ def main():
     # B: the host's flood as the controller received it
     flood_t = [f[0] for f in frames if f[1] == "h>n" and f[2] == 0x023 and f[3] == "00"]
     dropped = sum(1 for f in frames if f[1] == "drop" and f[2] == 0x023 and f[3] == "00")
-    n_flood = sum(sent for name, sent, _, _, _ in phases if name == "B")
+    n_flood = sum(p[1] for p in phases if p[0] == "B")
     peak = peak_in_window(flood_t)
     fb = wire_bits(0x023, b"\x00")
     top = int(0.1 * BITRATE / fb)

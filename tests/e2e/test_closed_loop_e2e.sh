@@ -9,36 +9,13 @@
 # mode speed, not saturated; a refused SetSpeed (speed 0 is below lift-off:
 # out-of-range, exit 1) changes nothing.
 # Usage: tests/e2e/test_closed_loop_e2e.sh (needs build/host/host-sim, feederctl).
-set -u
-cd "$(dirname "$0")/../.."
-HS=build/host/host-sim
-FC=build/host/feederctl
-PY=/usr/bin/python3
+. "$(dirname "$0")/../lib/lib.sh"
 for b in "$HS" "$FC"; do
 	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
-tmp=$(mktemp -d)
-SIM_PID=
-cleanup() {
-	[ -n "$SIM_PID" ] && kill "$SIM_PID" 2>/dev/null
-	wait 2>/dev/null
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-pass() { echo "PASS: $*"; }
-
-"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 60 --json --noise 1 >"$tmp/hs.out" 2>"$tmp/hs.err" &
-SIM_PID=$!
-PORT=
-for _ in $(seq 100); do
-	PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$tmp/hs.out")
-	[ -n "$PORT" ] && break
-	sleep 0.05
-done
-[ -n "$PORT" ] || { echo "FAIL: host-sim did not start: $(cat "$tmp/hs.out" "$tmp/hs.err")"; exit 1; }
-C=(--can "slcan-tcp:127.0.0.1:$PORT")
+tmp=$T
+tl_host_sim hs --seconds 120 --json --noise 1 --can-log "$tmp/can.log" || exit 1
+C=(--can "$CAN")
 
 "$FC" "${C[@]}" set-speed --mm-s 0.001 --freq 250 >"$tmp/o" 2>&1
 rc=$?
@@ -53,16 +30,15 @@ fi
 "$FC" "${C[@]}" set-speed --mm-s 10 --freq 250 >"$tmp/o" 2>&1 && grep -q "^node 1: set-speed 10.00 mm/s 250.00 Hz ramp 0 ms: accepted$" "$tmp/o" &&
 	pass "set-speed 10 mm/s at 250 Hz: $(cat "$tmp/o")" || fail "set-speed: $(cat "$tmp/o")"
 "$FC" "${C[@]}" start >"$tmp/o" 2>&1 || fail "start: $(cat "$tmp/o")"
-# let it settle (the status requests keep the drive alive), then read it
+# let it settle for 3 s of feeder time (a status request every 0.25 s keeps
+# the drive alive), then read it
 for _ in $(seq 12); do
-	sleep 0.25
+	tl_feeder_wait "$tmp/can.log" 0.25 hs
 	"$FC" "${C[@]}" status --json >"$tmp/st.json" 2>&1 || fail "status --json: $(cat "$tmp/st.json")"
 done
 "$FC" "${C[@]}" status >"$tmp/st.txt" 2>&1
-kill -TERM "$SIM_PID"
-wait "$SIM_PID"
+tl_stop hs
 hs_rc=$?
-SIM_PID=
 [ "$hs_rc" -eq 0 ] || fail "host-sim exit $hs_rc after SIGTERM: $(cat "$tmp/hs.err")"
 tail -1 "$tmp/hs.out" >"$tmp/hs.json"
 if $PY - "$tmp/st.json" "$tmp/hs.json" <<'PY'; then
@@ -88,5 +64,5 @@ else
 fi
 grep -q "^node 1: loop speed, setpoint 10.00, " "$tmp/st.txt" && pass "status: $(tr '\n' '|' <"$tmp/st.txt")" ||
 	fail "status text: $(cat "$tmp/st.txt")"
-[ "$failures" -eq 0 ] && echo "closed loop e2e: all passed" || echo "closed loop e2e: $failures failed"
-[ "$failures" -eq 0 ]
+tl_name="closed loop e2e"
+tl_end

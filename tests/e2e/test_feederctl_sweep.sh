@@ -10,26 +10,12 @@
 #      the sensor off (no-sensor).
 # Usage: tests/e2e/test_feederctl_sweep.sh. Prints PASS/FAIL lines; exits 0
 # if all pass.
-set -u
-cd "$(dirname "$0")/../.."
-HS=build/host/host-sim
-FC=build/host/feederctl
+. "$(dirname "$0")/../lib/lib.sh"
 for b in "$HS" "$FC"; do
 	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
-PY=/usr/bin/python3
+tmp=$T
 PLANT=tests/params/plants/plant-280hz-heavy-weak.ini
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-	for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-	wait 2>/dev/null
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-pass() { echo "PASS: $*"; }
 
 run() {
 	local want=$1
@@ -44,7 +30,7 @@ run() {
 }
 
 # ---- 1. bad arguments (nothing listens on the port: a send would exit 4) ----
-free_port=$($PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+free_port=$(tl_free_port)
 NOHOST=slcan-tcp:127.0.0.1:$free_port
 bad=0
 while IFS= read -r args; do
@@ -72,16 +58,8 @@ EOA
 [ "$bad" -eq 0 ] && pass "sweep: bad arguments: exit 2, one line on stderr, nothing sent"
 
 # ---- host-sim on the 280 Hz plant --------------------------------------------
-"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 60 --plant-params "$PLANT" >"$tmp/hs.out" 2>&1 &
-pids+=($!)
-PORT=""
-for _ in $(seq 100); do
-	PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$tmp/hs.out")
-	[ -n "$PORT" ] && break
-	sleep 0.05
-done
-[ -n "$PORT" ] || { echo "FAIL: host-sim did not start: $(cat "$tmp/hs.out")"; exit 1; }
-C=(--can "slcan-tcp:127.0.0.1:$PORT" --timeout-ms 3000)
+tl_host_sim hs --seconds 120 --plant-params "$PLANT" || exit 1
+C=(--can "$CAN" --timeout-ms 3000)
 
 # ---- 2. a narrow sweep, CSV -----------------------------------------------------
 if run 0 "${C[@]}" sweep --from 260 --to 300 --step 4 --dwell-ms 100 --voltage 20 --csv; then
@@ -118,5 +96,4 @@ run 0 "${C[@]}" set-param sensor_mode 0 &&
 	pass "sweep with sensor_mode 0: rejected no-sensor, exit 1"
 run 0 "${C[@]}" status && grep -q "^node 1: idle," "$tmp/out" && pass "nothing changed by the refusals"
 
-[ "$failures" -eq 0 ] || { echo "$failures failure(s)"; exit 1; }
-echo "all passed"
+tl_end

@@ -11,26 +11,11 @@
 #   transfer-status and transfer-abort print the feeder's TransferAck.
 # Usage: tests/e2e/test_feederctl_upload.sh. Needs build/host/host-sim and
 # build/host/feederctl. Prints PASS/FAIL lines; exits 0 if all pass.
-set -u
-cd "$(dirname "$0")/../.."
-HS=build/host/host-sim
-FC=build/host/feederctl
+. "$(dirname "$0")/../lib/lib.sh"
 for b in "$HS" "$FC"; do
 	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
-PY=/usr/bin/python3
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-	for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-	wait 2>/dev/null
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-pass() { echo "PASS: $*"; }
-
+tmp=$T
 run() {
 	local want=$1
 	shift
@@ -50,7 +35,7 @@ head -c 777 /dev/urandom >"$tmp/b.bin"
 head -c 393211 /dev/zero >"$tmp/big.bin"
 
 # ---- 1. bad arguments (nothing listens on NOHOST: a connect would exit 4) ----
-free_port=$($PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+free_port=$(tl_free_port)
 NOHOST=slcan-tcp:127.0.0.1:$free_port
 bad=0
 while IFS= read -r args; do
@@ -83,17 +68,8 @@ EOT
 [ "$bad" -eq 0 ] && pass "bad upload arguments: exit 2, one line on stderr, nothing sent"
 
 # ---- host-sim ----------------------------------------------------------------
-"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 60 --scratch-out "$tmp/scratch.bin" >"$tmp/hs.out" 2>&1 &
-pids+=($!)
-SIM_PID=$!
-PORT=
-for _ in $(seq 100); do
-	PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$tmp/hs.out")
-	[ -n "$PORT" ] && break
-	sleep 0.05
-done
-[ -n "$PORT" ] || { echo "FAIL: host-sim did not start: $(cat "$tmp/hs.out")"; exit 1; }
-C=(--can "slcan-tcp:127.0.0.1:$PORT")
+tl_host_sim hs --seconds 120 --scratch-out "$tmp/scratch.bin" || exit 1
+C=(--can "$CAN")
 
 # ---- 2. a whole file -------------------------------------------------------------
 if run 0 "${C[@]}" upload "$tmp/a.bin" --target 15; then
@@ -117,12 +93,11 @@ run 0 "${C[@]}" set --voltage 100 --freq 250 && run 0 "${C[@]}" start &&
 	run 1 "${C[@]}" upload "$tmp/b.bin" --target 15 && grep -q "TransferControl refused: wrong-state" "$tmp/err" &&
 	pass "upload while the drive runs: $(cat "$tmp/err")"
 run 0 "${C[@]}" stop
-sleep 0.5
+tl_until 'run 0 "${C[@]}" status && grep -q "^node 1: idle," "$tmp/out"' hs || fail "not idle after stop: $(cat "$tmp/out")"
 
 # ---- 4. a second file replaces the first ------------------------------------------
 run 0 "${C[@]}" upload "$tmp/b.bin" --target 15 && pass "upload 777 bytes: $(cat "$tmp/out")"
-kill -TERM "$SIM_PID"
-wait "$SIM_PID" 2>/dev/null
+tl_stop hs
 if grep -q "^scratch target: 777 bytes, CRC-32 $(crc "$tmp/b.bin"), 2 commits, 0 aborts" "$tmp/hs.out" &&
 	cmp -s "$tmp/b.bin" "$tmp/scratch.bin"; then
 	pass "host-sim holds the last file byte for byte: $(grep '^scratch target' "$tmp/hs.out")"
@@ -130,8 +105,4 @@ else
 	fail "host-sim's scratch content: $(cat "$tmp/hs.out")"
 fi
 
-if [ "$failures" -ne 0 ]; then
-	echo "FAIL: test_feederctl_upload: $failures failure(s)"
-	exit 1
-fi
-echo "PASS: test_feederctl_upload"
+tl_end

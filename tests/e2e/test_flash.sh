@@ -22,25 +22,11 @@
 #   7. flash --no-reset: the target pending, nothing reset.
 # Usage: tests/e2e/test_flash.sh. Needs build/host/host-sim and
 # build/host/feederctl. Prints PASS/FAIL lines; exits 0 if all pass.
-set -u
-cd "$(dirname "$0")/../.."
-HS=build/host/host-sim
-FC=build/host/feederctl
+. "$(dirname "$0")/../lib/lib.sh"
 for b in "$HS" "$FC"; do
 	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
-PY=/usr/bin/python3
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-	for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-	wait 2>/dev/null
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-pass() { echo "PASS: $*"; }
+tmp=$T
 run() {
 	local want=$1
 	shift
@@ -66,7 +52,7 @@ MK "$tmp/raw-slot-a.img" --board 3 --version 6.6.6 --seed 7 --only-slot 0 --raw
 head -c 5000 /dev/urandom >"$tmp/junk.update"
 
 # ---- 1. bad arguments (nothing listens on NOHOST: a connect would exit 4) ----
-free_port=$($PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+free_port=$(tl_free_port)
 NOHOST=slcan-tcp:127.0.0.1:$free_port
 bad=0
 while IFS= read -r args; do
@@ -95,16 +81,8 @@ grep -q "corrupted (its CRC-32 does not match)" <("$FC" --can "$NOHOST" flash "$
 	pass "a corrupted file: refused by its CRC before the port opens"
 
 # ---- host-sim ----------------------------------------------------------------
-"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 120 >"$tmp/hs.out" 2>&1 &
-pids+=($!)
-PORT=
-for _ in $(seq 100); do
-	PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$tmp/hs.out")
-	[ -n "$PORT" ] && break
-	sleep 0.05
-done
-[ -n "$PORT" ] || { echo "FAIL: host-sim did not start: $(cat "$tmp/hs.out")"; exit 1; }
-C=(--can "slcan-tcp:127.0.0.1:$PORT")
+tl_host_sim hs --seconds 300 || exit 1
+C=(--can "$CAN")
 slots() { "$FC" "${C[@]}" info | grep ": slot "; }
 
 # ---- 2. info ------------------------------------------------------------------
@@ -146,7 +124,7 @@ run 0 "${C[@]}" set --voltage 100 --freq 250 && run 0 "${C[@]}" start &&
 	run 1 "${C[@]}" rollback && grep -q "rollback: rejected: wrong-state" "$tmp/out" &&
 	pass "flash and rollback while the drive runs: wrong-state"
 run 0 "${C[@]}" stop
-sleep 0.5
+tl_until 'run 0 "${C[@]}" status && grep -q "^node 1: idle," "$tmp/out"' hs || fail "not idle after stop: $(cat "$tmp/out")"
 [ "$(slots)" = "$before" ] && pass "the slots unchanged by the refusals with the drive running"
 # a header for another board or slot: refused at the first block, before the erase
 for raw in raw-board1-b raw-slot-a; do
@@ -172,7 +150,8 @@ run 0 "${C[@]}" flash "$tmp/v125.update" && grep -q "runs from slot B (image 1.2
 	pass "flash 1.2.5 into B: $(grep 'reset: firmware' "$tmp/out")"
 "$FC" "${C[@]}" flash "$tmp/v126.update" >"$tmp/int.out" 2>"$tmp/int.err" &
 fpid=$!
-for _ in $(seq 300); do grep -qE "\] +3[0-9] %" "$tmp/int.err" && break; sleep 0.05; done
+# (SIGINT once it is a third of the way: on a slow machine it gets there later, not never)
+tl_until 'grep -qE "\] +3[0-9] %" "$tmp/int.err" || ! kill -0 $fpid 2>/dev/null'
 kill -INT "$fpid"
 wait "$fpid"
 rc=$?
@@ -202,8 +181,4 @@ run 0 "${C[@]}" flash "$tmp/v124.update" --no-reset && grep -q "slot A pending; 
 	slots | grep -q "slot A: pending, version 1.2.4" && slots | grep -q "slot B: confirmed, version 1.2.5, .*running" &&
 	pass "flash --no-reset: A pending, B still runs"
 
-if [ "$failures" -ne 0 ]; then
-	echo "FAIL: test_flash: $failures failure(s)"
-	exit 1
-fi
-echo "PASS: test_flash"
+tl_end

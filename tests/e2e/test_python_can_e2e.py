@@ -7,21 +7,29 @@ with every frame encoded and decoded through firmware/proto/feeder.dbc by canmat
   - HeartbeatRequest -> Heartbeat (State Idle) and Status;
   - SetDrive 150 V / 250 Hz, Enable Run -> CommandAck; Status until the
     estimated speed settles (near 6.8 mm/s), with keep-alives;
-  - the Status and Heartbeat periods as received (20 ms, 100 ms);
+  - the Status and Heartbeat periods (20 ms, 100 ms) in feeder time, as the
+    bus carried them (host-sim's --can-log);
   - rejections with their Reason by name: OutOfRange, BadLength, BadValue,
     UnknownCommand; GetParam / SetParam -> ParamValue;
-  - stop (State Idle), the command timeout (Faults bit 0x10) and
-    ClearFaults; every frame from node 1's identifiers.
+  - stop (State Idle), the command timeout (Faults bit 0x10, after 1.3 s of
+    feeder time without a command) and ClearFaults; every frame from node
+    1's identifiers.
 
-Run with Debian's python (the #! line). Prints PASS/FAIL lines; exits 0 if
-all pass.
+Every wait is for a frame, with a generous budget; the durations that
+matter to the firmware are feeder time (host-sim's --can-log, testlib): on
+a loaded machine host-sim's real time runs slow, and a period measured on
+this side's clock with it. Run with Debian's python (the #! line). Prints
+PASS/FAIL lines; exits 0 if all pass.
 """
 import decimal
 import os
 import re
-import subprocess
 import sys
+import tempfile
 import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "lib"))
+import testlib  # noqa: E402
 
 try:
     import can
@@ -31,11 +39,12 @@ except ImportError as e:
     sys.exit(1)
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-HOST_SIM = os.path.join(ROOT, "build", "host", "host-sim")
 DBC = os.path.join(ROOT, "firmware", "proto", "feeder.dbc")
 NODE = 1
+BUDGET = 30.0  # wall seconds for an answer: a loaded machine's budget, not a figure
 
 failures = 0
+LOG = None  # host-sim's --can-log
 
 
 def check(cond, what):
@@ -72,7 +81,7 @@ class Feeder:
             return None, None
         return f.name, f.decode(bytes(msg.data))
 
-    def wait(self, name, pred=lambda d: True, timeout=1.0):
+    def wait(self, name, pred=lambda d: True, timeout=BUDGET):
         """The first message `name` with pred(decoded) within timeout."""
         end = time.time() + timeout
         while time.time() < end:
@@ -81,7 +90,7 @@ class Feeder:
                 return d
         return None
 
-    def answer(self, cmd_name, timeout=1.0):
+    def answer(self, cmd_name, timeout=BUDGET):
         """CommandAck or CommandReject for cmd_name: ('ack'|reason name, decoded)."""
         end = time.time() + timeout
         while time.time() < end:
@@ -95,33 +104,41 @@ class Feeder:
             pass
 
 
+def period_ms(ident, n):
+    """The mean feeder-time period (ms) of the last n frames the node sent
+    with identifier ident, from the bus log; None if fewer."""
+    t = []
+    for line in open(LOG):
+        f = line.split()
+        if len(f) >= 3 and f[1] == "n>h" and f[2].startswith("%03X#" % ident):
+            t.append(float(f[0]))
+    return 1000 * (t[-1] - t[-1 - n]) / n if len(t) > n else None
+
+
 def main():
-    if not os.access(HOST_SIM, os.X_OK):
-        print(f"FAIL: {HOST_SIM} not built")
-        return 1
+    global LOG
     db = canmatrix.formats.loadp_flat(DBC)
-    sim = subprocess.Popen([HOST_SIM, "--can", "slcan-tcp:127.0.0.1:0", "--seconds", "60"], stdout=subprocess.PIPE,
-                           stderr=subprocess.STDOUT, text=True)
+    tmp = tempfile.mkdtemp(prefix="python-can-e2e.")
+    LOG = os.path.join(tmp, "can.log")
     t_start = time.time()
     try:
-        line = sim.stdout.readline()
-        m = re.match(r"host-sim: CAN on 127\.0\.0\.1:(\d+) \(slcan-tcp\)", line)
-        if not m:
-            print(f"FAIL: host-sim did not start: {line!r}")
-            return 1
-        port = int(m.group(1))
-        bus = can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{port}", bitrate=500000, sleep_after_open=0)
+        sim = testlib.HostSim(["--can-log", LOG], seconds=300, tmp=tmp)
+    except testlib.Fail as e:
+        print(f"FAIL: {e}")
+        return 1
+    try:
+        bus = can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{sim.port}", bitrate=500000, sleep_after_open=0)
         try:
             run(Feeder(bus, db, NODE))
         finally:
             bus.shutdown()
     finally:
-        sim.terminate()
-        out, _ = sim.communicate(timeout=10)
-    # real time: a slip is a stall of over 100 ms (one on a very loaded machine is not host-sim's doing)
+        rc, out = sim.stop()
+    # real time: a slip is a stall of over 100 ms; how many depends on the
+    # machine's load (a figure, printed), the summary line must be there
     slips = re.search(r", (\d+) slips$", out, re.M)
-    check(sim.returncode == 0 and slips is not None and int(slips.group(1)) <= 2,
-          f"host-sim exit {sim.returncode}: {out.strip().splitlines()[0] if out.strip() else ''}")
+    check(rc == 0 and slips is not None,
+          f"host-sim exit {rc}: {[ln for ln in out.splitlines() if ln.startswith('host-sim: CAN:')]}")
     print(("PASS" if not failures else "FAIL") + f": test_python_can_e2e ({time.time() - t_start:.1f} s)")
     return 1 if failures else 0
 
@@ -140,8 +157,7 @@ def run(fd):
 
     # Status until the speed settles (means over 0.25 s), keep-alive each time
     means, settled, state = [], None, None
-    st_times, hb_times = [], []
-    t_end = time.time() + 8
+    t_end = time.time() + 4 * BUDGET
     while time.time() < t_end and settled is None:
         fd.send("HeartbeatRequest", ReplyHeartbeat=0, ReplyStatus=0)
         win_end, speeds = time.time() + 0.25, []
@@ -150,11 +166,9 @@ def run(fd):
             n, d = fd.decode(msg)
             if n == "Status":
                 speeds.append(float(d["EstSpeed_mm_s"].phys_value))
-                st_times.append(msg.timestamp)
                 volts = d["Voltage_V"].phys_value
             elif n == "Heartbeat":
                 state = d["State"].named_value
-                hb_times.append(msg.timestamp)
         if speeds and state == "Running" and volts == 150:
             means.append(sum(speeds) / len(speeds))
             if len(means) >= 3 and max(means[-3:]) - min(means[-3:]) <= 0.05:
@@ -162,13 +176,10 @@ def run(fd):
     check(settled is not None and 6.2 <= settled <= 7.5,
           f"EstSpeed_mm_s settles at {settled and round(settled, 3)} mm/s (3 windows of 0.25 s within 0.05; model 6.85)")
 
-    def period(ts):
-        ts = ts[len(ts) // 4:]  # after the start
-        return (ts[-1] - ts[0]) / (len(ts) - 1) if len(ts) > 2 else None
-
-    ps, ph = period(st_times), period(hb_times)
-    check(ps is not None and 0.016 <= ps <= 0.024, f"Status every {ps and round(ps * 1000, 2)} ms (20 ms)")
-    check(ph is not None and 0.08 <= ph <= 0.12, f"Heartbeat every {ph and round(ph * 1000, 1)} ms (100 ms)")
+    # the periods on the bus, in feeder time (the last 20 Status, 5 Heartbeats)
+    ps, ph = period_ms(0x033, 20), period_ms(0x030, 5)
+    check(ps is not None and 19.5 <= ps <= 20.5, f"Status every {ps and round(ps, 2)} ms of feeder time (20 ms)")
+    check(ph is not None and 97 <= ph <= 103, f"Heartbeat every {ph and round(ph, 1)} ms of feeder time (100 ms)")
 
     fd.drain()
     fd.send("SetDrive", Voltage_V=400, Frequency_Hz=250, RampTime_ms=0)
@@ -183,7 +194,7 @@ def run(fd):
     fd.send("GetParam", Index=99)
     r, _ = fd.answer("GetParam")
     check(r == "UnknownCommand", f"GetParam Index=99: CommandReject Reason {r}")
-    hb = fd.wait("Heartbeat", timeout=0.5)
+    hb = fd.wait("Heartbeat")
     check(hb is not None and hb["LastReject"].named_value == "UnknownCommand" and hb["State"].named_value == "Running",
           f"Heartbeat LastReject {hb and hb['LastReject'].named_value}, still {hb and hb['State'].named_value}")
 
@@ -196,29 +207,30 @@ def run(fd):
     check(pv is not None and pv["Index"].named_value == "heartbeat_ms" and pv["Value"].phys_value == 50,
           "SetParam heartbeat_ms 50: ParamValue 50")
     fd.drain()
-    t0, n = time.time(), 0
-    while time.time() - t0 < 0.5:
-        if fd.decode(fd.bus.recv(0.5))[0] == "Heartbeat":
-            n += 1
-    check(8 <= n <= 12, f"then {n} Heartbeats in 0.5 s (50 ms)")
+    n = 0
+    for _ in range(12):
+        n += fd.wait("Heartbeat") is not None
+    ph = period_ms(0x030, 9)
+    check(n == 12 and ph is not None and 48.5 <= ph <= 51.5,
+          f"then Heartbeats every {ph and round(ph, 1)} ms of feeder time (50 ms; {n} received)")
 
     fd.send("Enable", Run=0, ClearFaults=0)
     check(fd.answer("Enable")[0] == "ack", "Enable Run=0: CommandAck")
-    hb = fd.wait("Heartbeat", lambda d: d["State"].named_value == "Idle", timeout=1.0)
+    hb = fd.wait("Heartbeat", lambda d: d["State"].named_value == "Idle")
     check(hb is not None, "stopped: State Idle")
 
     # the command timeout: run, then silence
     fd.send("Enable", Run=1, ClearFaults=0)
     check(fd.answer("Enable")[0] == "ack", "Enable Run=1 again: CommandAck")
-    time.sleep(1.3)
+    testlib.feeder_wait(LOG, 1.3)
     fd.drain()
-    hb = fd.wait("Heartbeat", timeout=0.5)
+    hb = fd.wait("Heartbeat")
     faults = int(hb["Faults"].raw_value) if hb else 0
     check(hb is not None and faults & 0x10 and hb["State"].named_value in ("Stopping", "Idle"),
           f"1.3 s without a command: State {hb and hb['State'].named_value}, Faults 0x{faults:04X} (0x0010 timeout)")
     fd.send("Enable", Run=2, ClearFaults=1)
     check(fd.answer("Enable")[0] == "ack", "Enable Run=2 (keep) ClearFaults=1: CommandAck")
-    hb = fd.wait("Heartbeat", timeout=0.5)
+    hb = fd.wait("Heartbeat")
     check(hb is not None and int(hb["Faults"].raw_value) == 0, f"Faults cleared: 0x{int(hb['Faults'].raw_value) if hb else -1:04X}")
 
 
