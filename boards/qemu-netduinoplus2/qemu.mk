@@ -5,6 +5,11 @@
 # waiting for the host clock, so the 40 kHz tick runs at full rate (about
 # 1.7x faster than wall time here) instead of crawling (~300 ticks per wall
 # second without it). Periods in the firmware are ticks: virtual time.
+# nodelay: the serial line's TCP socket without Nagle's algorithm. QEMU
+# writes what the USART sends a byte at a time; with Nagle, the rest of a
+# reply waited for the host's delayed ACK (40 ms), so every command's
+# answer took ~45 ms (a feederctl info 0.6 s, a 45 KiB flash's windows
+# seconds); without it ~2 ms.
 QEMU_SYSTEM_ARM ?= qemu-system-arm
 QEMU_PORT ?= 7010
 # `make qemu PORT=N` too (from the command line only: PORT in the
@@ -18,7 +23,7 @@ endif
 QEMU_IMAGES := $(QNP2_BOOT_ELF) $(QNP2_OUT)/feeder-factory.bin
 QEMU_ARGS = -M netduinoplus2 -nographic -kernel $(QNP2_BOOT_ELF) \
             -device loader,file=$(QNP2_OUT)/feeder-factory.bin,addr=0x08020000,force-raw=on -icount shift=3,sleep=off \
-            -serial tcp:127.0.0.1:$(QEMU_PORT),server,nowait -monitor stdio
+            -serial tcp:127.0.0.1:$(QEMU_PORT),server,nowait,nodelay -monitor stdio
 
 .PHONY: qemu
 qemu: $(QEMU_IMAGES)

@@ -80,7 +80,7 @@ port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0
 # built; a stale image would show up as build commands before it).
 qemu_cmd=$(env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -s -n qemu QEMU_PORT="$port" | grep -E '^[^ ]*qemu-system-arm ' | tail -n 1)
 case $qemu_cmd in
-*" -serial tcp:127.0.0.1:$port,server,nowait "*) ;;
+*" -serial tcp:127.0.0.1:$port,server,nowait,nodelay "*) ;;
 *) echo "FAIL: 'make -n qemu QEMU_PORT=$port' gave no qemu command with USART1 on port $port: '$qemu_cmd'"; exit 1 ;;
 esac
 say "board: $qemu_cmd"

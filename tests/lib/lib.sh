@@ -155,7 +155,7 @@ tl_qemu() {
 	rm -f "$T/$tl_n.port" "$T/$tl_n.mon"
 	tl_spawn "$tl_n" qemu-system-arm -M netduinoplus2 -nographic -kernel "$QEMU_BOOT" \
 		-device "loader,file=$QEMU_FACTORY,addr=0x08020000,force-raw=on" -icount shift=3,sleep=off \
-		-serial tcp:127.0.0.1:0,server,nowait -monitor "unix:$T/$tl_n.mon,server,nowait" "$@"
+		-serial tcp:127.0.0.1:0,server,nowait,nodelay -monitor "unix:$T/$tl_n.mon,server,nowait" "$@"
 	if ! tl_until "[ -S '$T/$tl_n.mon' ]" "$tl_n" ||
 		! $TL_PY qemu-port "$T/$tl_n.mon" >"$T/$tl_n.port" 2>"$T/$tl_n.porterr"; then
 		echo "FAIL: QEMU did not start: $(cat "$T/$tl_n.out" "$T/$tl_n.err" "$T/$tl_n.porterr" 2>/dev/null)"

@@ -214,9 +214,9 @@ def qemu_port(mon, chardev="serial0"):
 class QemuBoard:
     """The qemu-netduinoplus2 board under QEMU as `make qemu` boots it
     (boards/qemu-netduinoplus2/qemu.mk: the bootloader, the factory image in
-    slot A at 0x08020000, -icount shift=3,sleep=off), USART1 (the SLCAN
-    adapter) on a TCP port the kernel picked: no race for a free port
-    between tests running side by side."""
+    slot A at 0x08020000, -icount shift=3,sleep=off, the serial line without
+    Nagle's delay), USART1 (the SLCAN adapter) on a TCP port the kernel
+    picked: no race for a free port between tests running side by side."""
 
     def __init__(self, boot=None, factory=None, gdb=False, extra=(), tmp=None):
         boot = boot or os.path.join(QEMU_DIR, "boot.elf")
@@ -234,7 +234,7 @@ class QemuBoard:
         cmd = [QEMU, "-M", "netduinoplus2", "-nographic", "-kernel", boot,
                "-device", f"loader,file={factory},addr=0x08020000,force-raw=on",
                "-icount", "shift=3,sleep=off",
-               "-serial", os.environ.get("QSERIAL", "tcp:127.0.0.1:0,server,nowait"),
+               "-serial", "tcp:127.0.0.1:0,server,nowait,nodelay",
                "-monitor", f"unix:{self.mon},server,nowait"]
         if gdb:
             cmd += ["-gdb", f"unix:{self.gdb_path},server,nowait"]

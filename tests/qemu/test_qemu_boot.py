@@ -21,7 +21,9 @@ SLCAN adapter on raw sockets, feederctl for the block transfer:
      branch's application has no self-confirmation; the update-app side
      adds it), so the bootloader rejects slot B and slot A runs again
      (started_slot 0).
-Every step prints what it saw. Exit 0 if all checks pass.
+Every step prints what it saw; every wait is for a frame or a state (a
+generous budget in wall time: QEMU's virtual clock, -icount, is what the
+firmware's periods count). Exit 0 if all checks pass.
 Needs build/qemu-netduinoplus2/{boot.elf,feeder-factory.bin,feeder-b.bin},
 build/host/feederctl, qemu-system-arm."""
 import os
@@ -35,13 +37,16 @@ import threading
 import time
 import zlib
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "lib"))
+import testlib  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 B = os.path.join(ROOT, "build", "qemu-netduinoplus2")
 BOOT, FACTORY, IMG_B = (os.path.join(B, f) for f in ("boot.elf", "feeder-factory.bin", "feeder-b.bin"))
 FEEDERCTL = os.path.join(ROOT, "build", "host", "feederctl")
 SLOT_B = 0x20008000
 SHARED = 0x2001FFC0
-TIMEOUT = 20.0  # wall seconds for anything to happen (a loaded machine)
+TIMEOUT = 60.0  # wall seconds for anything to happen (a budget: a loaded machine)
 
 failures = 0
 
@@ -54,25 +59,10 @@ def check(ok, what):
     return ok
 
 
-def free_port():
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    p = s.getsockname()[1]
-    s.close()
-    return p
-
-
 class Board:
     def __init__(self):
-        self.port, self.mon = free_port(), free_port()
-        self.log = tempfile.TemporaryFile()
-        self.proc = subprocess.Popen(
-            ["qemu-system-arm", "-M", "netduinoplus2", "-nographic", "-kernel", BOOT,
-             "-device", f"loader,file={FACTORY},addr=0x08020000,force-raw=on",
-             "-icount", "shift=3,sleep=off",
-             "-serial", f"tcp:127.0.0.1:{self.port},server,nowait",
-             "-monitor", f"tcp:127.0.0.1:{self.mon},server,nowait"],
-            stdin=subprocess.DEVNULL, stdout=self.log, stderr=subprocess.STDOUT)
+        self.q = testlib.QemuBoard(boot=BOOT, factory=FACTORY)
+        self.port = self.q.port
         self.s = None
         self.buf = b""
 
@@ -139,35 +129,22 @@ class Board:
         raise SystemExit(f"FAIL: {what}: nothing within {timeout:.0f} s\n{self.output()}")
 
     def monitor(self, cmd):
-        with socket.create_connection(("127.0.0.1", self.mon), timeout=2) as m:
-            m.settimeout(0.2)
-            m.sendall(cmd.encode() + b"\n")
-            out, end = b"", time.monotonic() + 3
-            while time.monotonic() < end and out.count(b"(qemu)") < 2:
-                try:
-                    d = m.recv(4096)
-                    if not d:
-                        break
-                    out += d
-                except socket.timeout:
-                    pass
-        return out.decode(errors="replace")
+        return self.q.monitor(cmd)
 
     def word(self, addr):
         text = self.monitor(f"xp /1wx 0x{addr:x}")
-        text = re.sub(r"\x1b\[[0-9;]*[A-Za-z]", "", text)
         m = re.search(r"\b(?:0x)?0*%x:\s+0x([0-9a-f]{8})" % addr, text)
         if not m:
             raise SystemExit(f"FAIL: monitor xp 0x{addr:x}: {text!r}")
         return int(m.group(1), 16)
 
     def output(self):
-        self.log.seek(0)
-        return self.log.read()[-1500:].decode(errors="replace")
+        return self.q.output()
 
     def stop(self):
-        self.proc.terminate()
-        self.proc.wait()
+        if self.s is not None:
+            self.s.close()
+        self.q.stop()
 
 
 HB, ACK, REJ, INFO = 0x030, 0x032, 0x031, 0x039
@@ -190,15 +167,11 @@ def ask_info(b, page):
 
 def feederctl(b, *args):
     """feederctl on the adapter (the one TCP client QEMU's serial takes);
-    retried while the adapter does not answer its V in time (a loaded
-    machine), as tests/qemu/test_qemu_coeffs.sh does."""
+    --timeout-ms 10000: an emulated bootloader on a loaded machine may be
+    silent for seconds (the silence a transfer allows stretches with it)."""
     b.disconnect()
-    for _ in range(10):
-        r = subprocess.run([FEEDERCTL, "--can", f"slcan-tcp:127.0.0.1:{b.port}", "--timeout-ms", "5000", *args],
-                           capture_output=True, text=True, timeout=300)
-        if not (r.returncode == 4 and ("no reply to 'V'" in r.stderr or "connect" in r.stderr)):
-            break
-        time.sleep(0.5)
+    r = subprocess.run([FEEDERCTL, "--can", f"slcan-tcp:127.0.0.1:{b.port}", "--timeout-ms", "10000", *args],
+                       capture_output=True, text=True, timeout=900)
     b.connect()
     return r
 
@@ -249,10 +222,13 @@ def main():
             stop.set()
             th.join()
         print(f"  BootCommand Stay acknowledged {time.monotonic() - t:.2f} s wall after the reset")
-        seen = [f[1][0] for f in b.frames(3.0) if f[0] == HB]
-        check(len(seen) >= 2 and all(s == 5 for s in seen),
-              f"2. it stays: {len(seen)} Heartbeats in 3 s wall, all State 5 (the bootloader; its 100 ms "
-              f"are virtual time, slower than wall time while it polls)")
+        # 10 Heartbeats, 1 s of the board's time (its window is 0.3 s)
+        seen, end = [], time.monotonic() + TIMEOUT
+        while len(seen) < 10 and time.monotonic() < end:
+            seen += [f[1][0] for f in b.frames(0.1) if f[0] == HB]
+        check(len(seen) >= 10 and all(s == 5 for s in seen),
+              f"2. it stays: {len(seen)} Heartbeats (1 s of the board's time, its window 0.3 s), all State 5 "
+              f"(the bootloader)")
 
         # 3. DeviceInfo
         p0 = ask_info(b, 0)
@@ -286,12 +262,7 @@ def main():
             check(r.returncode == 1 and b.word(SLOT_B) == 0xFFFFFFFF,
                   f"4. {name}: refused (exit {r.returncode}: {out[-1] if out else ''}), nothing written")
         path = doctored(data, body_flip=len(data) - 8)
-        for attempt in range(3):  # as in step 5
-            r = feederctl(b, "upload", path, "--target", "2")
-            if r.returncode != 3:
-                break
-            print(f"  upload try {attempt + 1}: no answer in time (a loaded machine): abort, again")
-            feederctl(b, "transfer-abort")
+        r = feederctl(b, "upload", path, "--target", "2")
         os.unlink(path)
         out = (r.stdout + r.stderr).strip().splitlines()
         bb = ask_info(b, 8)
@@ -299,17 +270,9 @@ def main():
               f"4. a body that is not its header's: refused at the commit (exit {r.returncode}: "
               f"{out[-1] if out else ''}); slot B INVALID (state {bb[1] & 7}), no commit word")
 
-        # 5. the image for slot B. The host's ack timeouts are wall time
-        # (200 ms, 5 Queries), the emulated bootloader's pace is QEMU's: on
-        # a loaded machine the host may give up (exit 3, no answer); then
-        # the transfer is aborted and sent again (at most 3 tries, counted)
+        # 5. the image for slot B
         t = time.monotonic()
-        for attempt in range(3):
-            r = feederctl(b, "upload", IMG_B, "--target", "2")
-            if r.returncode != 3:
-                break
-            print(f"  upload try {attempt + 1}: no answer in time (a loaded machine): abort, again")
-            feederctl(b, "transfer-abort")
+        r = feederctl(b, "upload", IMG_B, "--target", "2")
         dt = time.monotonic() - t
         out = (r.stdout + r.stderr).strip().splitlines()
         check(r.returncode == 0, f"5. feederctl upload feeder-b.bin --target 2: exit {r.returncode} "

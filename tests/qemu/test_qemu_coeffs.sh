@@ -13,62 +13,21 @@
 #      reported as SKIP, and steps 1-2 still decide the result.
 # Usage: tests/qemu/test_qemu_coeffs.sh. Needs build/qemu-netduinoplus2/
 # boot.elf and feeder-factory.bin, build/host/feederctl, build/host/feeder-model, qemu-system-arm.
-set -u
-cd "$(dirname "$0")/../.."
-# as a flashed board starts: the bootloader, the factory slot A
-BOOT=build/qemu-netduinoplus2/boot.elf
-FACTORY=build/qemu-netduinoplus2/feeder-factory.bin
-FC=build/host/feederctl
-FM=build/host/feeder-model
-for b in "$BOOT" "$FACTORY" "$FC" "$FM"; do
+. "$(dirname "$0")/../lib/lib.sh"
+for b in "$QEMU_BOOT" "$QEMU_FACTORY" "$FC" "$FM"; do
 	[ -e "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
-PY=/usr/bin/python3
-tmp=$(mktemp -d)
-qpid=
-cleanup() {
-	[ -n "$qpid" ] && kill "$qpid" 2>/dev/null
-	wait 2>/dev/null
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-pass() { echo "PASS: $*"; }
-port() { $PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
-SER=$(port)
-MON=$(port)
-qemu-system-arm -M netduinoplus2 -nographic -kernel "$BOOT" \
-	-device "loader,file=$FACTORY,addr=0x08020000,force-raw=on" -icount shift=3,sleep=off \
-	-serial "tcp:127.0.0.1:$SER,server,nowait" -monitor "tcp:127.0.0.1:$MON,server,nowait" >"$tmp/qemu.out" 2>&1 &
-qpid=$!
-C=(--can "slcan-tcp:127.0.0.1:$SER" --timeout-ms 5000)
-# fc ARGS: feederctl, output in $tmp/out and $tmp/err; retried while the
-# adapter does not answer its V (QEMU starting, or slow under load: its
-# clock is -icount's); returns feederctl's exit status
-fc() {
-	local rc
-	for _ in $(seq 20); do
-		"$FC" "${C[@]}" "$@" >"$tmp/out" 2>"$tmp/err"
-		rc=$?
-		if [ "$rc" -eq 4 ] && grep -q "no reply to 'V'\|connect" "$tmp/err"; then
-			sleep 0.5
-			continue
-		fi
-		return "$rc"
-	done
-	return "$rc"
-}
+tmp=$T
+tl_qemu board || exit 1
+C=(--can "$CAN" --timeout-ms 5000)
+# fc ARGS: feederctl, output in $tmp/out and $tmp/err; its exit status
+fc() { "$FC" "${C[@]}" "$@" >"$tmp/out" 2>"$tmp/err"; }
 info() { fc info "$@"; }
-# until the application answers info (after a reset the bootloader runs
-# first: its window, then the jump; it answers only part of DeviceInfo)
-app_info() {
-	for _ in $(seq 20); do
-		info "$@" && return 0
-		sleep 0.5
-	done
-	return 1
-}
+# until the application answers info: the board booting (QEMU just
+# started, or after a reset: the bootloader's window first, which answers
+# only part of DeviceInfo, then the jump). A wait for a state, with
+# tests/lib's budget; feederctl's own set-up waits for the adapter's V.
+app_info() { tl_until 'info && grep -q ": firmware " "$tmp/out"' board; }
 
 # ---- 1. info ----
 "$FM" codegen --params model/params/chao2007.ini --tick-hz 40000 --blob "$tmp/builtin.bin" --json >"$tmp/cg.json" ||
@@ -114,16 +73,11 @@ else
 		fail "use-stored-coeffs: $(cat "$tmp/out")"
 	info && grep -q "coefficient set: stored, id 0x00C0FFEE, CRC 0x[0-9A-F]*, resonance 283.86 Hz; stored set: active" "$tmp/out" &&
 		pass "info after activation: $(tr '\n' ' ' <"$tmp/out")" || fail "info after activation: $(cat "$tmp/out")"
-	printf 'system_reset\n' | $PY -c 'import socket, sys, time; s = socket.create_connection(("127.0.0.1", int(sys.argv[1]))); time.sleep(0.3); s.sendall(sys.stdin.buffer.read()); time.sleep(0.5)' "$MON"
-	sleep 1
+	tl_monitor board system_reset >/dev/null
 	app_info && grep -q "coefficient set: stored, id 0x00C0FFEE" "$tmp/out" &&
 		pass "after a system reset: $(tr '\n' ' ' <"$tmp/out")" || fail "after a system reset: $(cat "$tmp/out")"
 	fc use-builtin-coeffs && pass "use-builtin-coeffs: $(cat "$tmp/out")" ||
 		fail "use-builtin-coeffs: $(cat "$tmp/out")"
 fi
 
-if [ "$failures" -ne 0 ]; then
-	echo "FAIL: test_qemu_coeffs: $failures check(s) failed"
-	exit 1
-fi
-echo "PASS: test_qemu_coeffs"
+tl_end

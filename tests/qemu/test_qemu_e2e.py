@@ -56,13 +56,14 @@ import io
 import json
 import os
 import re
-import shutil
 import socket
 import subprocess
 import sys
-import tempfile
 import time
 from decimal import Decimal
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "lib"))
+import testlib  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 ELF = os.environ.get("QEMU_FEEDER_ELF") or os.path.join(ROOT, "build", "qemu-netduinoplus2", "feeder.elf")
@@ -72,7 +73,6 @@ BOOT_ELF = os.path.join(os.path.dirname(ELF), "boot.elf")
 FACTORY_BIN = os.path.join(os.path.dirname(ELF), "feeder-factory.bin")
 HOST_SIM = os.path.join(ROOT, "build", "host", "host-sim")
 DBC = os.path.join(ROOT, "firmware", "proto", "feeder.dbc")
-QEMU = os.environ.get("QEMU_SYSTEM_ARM", "qemu-system-arm")
 NM = os.environ.get("ARM_PREFIX", "arm-none-eabi-") + "nm"
 
 NODE = 1                    # the default node id
@@ -82,8 +82,8 @@ RUN_S = 2.0                 # virtual seconds after Enable, as host-sim --second
 WINDOW_S = 1.0              # the estimate is the mean over the last second
 STATUS_MS = 20              # the default status period (checked below)
 SPEED_TOL = 0.05
-WALL_LIMIT_S = 50.0         # the whole test
-REPLY_TIMEOUT_S = 5.0       # one answer (wall time: generous)
+WALL_LIMIT_S = 300.0        # the whole test (a budget: a loaded machine)
+REPLY_TIMEOUT_S = 30.0      # one answer (wall time: a budget)
 KEEPALIVE_S = 0.1           # HeartbeatRequest period (wall); the timeout is 1 s virtual
 
 T0 = time.monotonic()
@@ -185,12 +185,6 @@ def host_sim_reference():
     return json.loads(out.stdout)
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def symbols(*names):
     """Addresses of the board's data symbols (qemu_board.h) in the image."""
     out = subprocess.run([NM, ELF], capture_output=True, text=True, check=True).stdout
@@ -204,40 +198,18 @@ def symbols(*names):
 
 
 class Qemu:
-    def __init__(self):
-        for f in (ELF, BOOT_ELF, FACTORY_BIN):
-            if not os.path.exists(f):
-                raise Fail(f"{f} not built (make firmware BOARD=qemu-netduinoplus2)")
-        if shutil.which(QEMU) is None:
-            raise Fail(f"{QEMU} missing: apt-get install qemu-system-arm")
-        for attempt in range(3):
-            self.port, self.mon_port, self.gdb_port = free_port(), free_port(), free_port()
-            self.log = tempfile.TemporaryFile(mode="w+")
-            self.proc = subprocess.Popen(
-                [QEMU, "-M", "netduinoplus2", "-nographic", "-kernel", BOOT_ELF,
-                 "-device", f"loader,file={FACTORY_BIN},addr=0x08020000,force-raw=on",
-                 "-icount", "shift=3,sleep=off",
-                 "-serial", f"tcp:127.0.0.1:{self.port},server,nowait",
-                 "-monitor", f"tcp:127.0.0.1:{self.mon_port},server,nowait",
-                 "-gdb", f"tcp:127.0.0.1:{self.gdb_port}"],
-                stdin=subprocess.DEVNULL, stdout=self.log, stderr=subprocess.STDOUT)
-            self.started = time.monotonic()
-            if self._wait_listening():
-                return
-            self.stop()
-        raise Fail(f"QEMU did not start: {self.output()}")
+    """The board (tests/lib/testlib.py: `make qemu`'s command, the serial
+    port and the monitor and gdb sockets without a race for free ports)."""
 
-    def _wait_listening(self):
-        deadline = time.monotonic() + 5
-        while time.monotonic() < deadline:
-            if self.proc.poll() is not None:
-                return False
-            try:
-                socket.create_connection(("127.0.0.1", self.mon_port), timeout=0.2).close()
-                return True
-            except OSError:
-                time.sleep(0.02)
-        return False
+    def __init__(self):
+        try:
+            self.board = testlib.QemuBoard(boot=BOOT_ELF, factory=FACTORY_BIN, gdb=True)
+        except testlib.Fail as e:
+            raise Fail(str(e))
+        if not os.path.exists(ELF):
+            self.board.stop()
+            raise Fail(f"{ELF} not built (make firmware BOARD=qemu-netduinoplus2)")
+        self.port, self.gdb_path, self.started = self.board.port, self.board.gdb_path, self.board.started
 
     def wait_adapter(self):
         """Until USART1 answers V (QEMU drops what reaches a USART the
@@ -258,19 +230,7 @@ class Qemu:
         raise Fail(f"the SLCAN adapter did not answer V within {REPLY_TIMEOUT_S:.0f} s: {got[-40:]!r}")
 
     def monitor(self, command):
-        with socket.create_connection(("127.0.0.1", self.mon_port), timeout=2) as m:
-            m.settimeout(0.3)
-            m.sendall(command.encode() + b"\n")
-            out, deadline = b"", time.monotonic() + 3
-            while time.monotonic() < deadline and out.count(b"(qemu)") < 2:
-                try:
-                    d = m.recv(4096)
-                    if not d:
-                        break
-                    out += d
-                except socket.timeout:
-                    pass
-            return re.sub(r"\x1b\[[0-9;]*[A-Za-z]", "", out.decode(errors="replace"))
+        return self.board.monitor(command)
 
     def read_words(self, addr, n):
         text = self.monitor(f"xp /{n}wx 0x{addr:x}")
@@ -280,25 +240,20 @@ class Qemu:
         return words[:n]
 
     def output(self):
-        self.log.seek(0)
-        return self.log.read()[-2000:]
+        return self.board.output()
 
     def stop(self):
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        self.board.stop()
 
 
 class GdbStub:
     """Just enough of the GDB remote protocol (QEMU's -gdb) to stop the CPU,
     read and write memory and registers, and let it run on."""
 
-    def __init__(self, port):
-        self.s = socket.create_connection(("127.0.0.1", port), timeout=REPLY_TIMEOUT_S)
+    def __init__(self, path):
+        self.s = socket.socket(socket.AF_UNIX)
+        self.s.settimeout(REPLY_TIMEOUT_S)
+        self.s.connect(path)
         self.buf = b""
         self.stop()
         # QEMU answers p/P (one register) only to a client that has read the
@@ -413,7 +368,7 @@ def stick_main_loop(qemu, loop_at):
     the tick interrupt goes on (cpsie: in case it was caught between
     hal_irq_save and hal_irq_restore; QEMU 7.2's stub does not show
     PRIMASK). Returns the seconds it took to catch thread mode."""
-    gdb = GdbStub(qemu.gdb_port)
+    gdb = GdbStub(qemu.gdb_path)
     t = time.monotonic()
     try:
         gdb.write(loop_at, bytes.fromhex("62b6fee7"))    # cpsie i; b . (Thumb)
