@@ -54,7 +54,8 @@ $(HOST)/obj/%.o: %.c
 
 # Every fragment is required (include: a missing one fails). The libraries'
 # fragments first, as their variables name the prerequisites of the rules
-# below them; the order of the test fragments is the order make test runs.
+# below them (make test runs the tests in the order of their costs:
+# tests/lib/run-tests.py).
 include model/model.mk
 include model/plots/plots.mk
 include firmware/firmware.mk
@@ -87,18 +88,19 @@ clean:
 	rm -rf $(BUILD)
 
 # ---- the test suite (after every fragment has added to TEST_PROGRAMS and
-# TEST_SCRIPTS). Runs each, counts the results, fails if any did.
+# TEST_SCRIPTS). tests/lib/run-tests.py runs them TEST_JOBS cores' worth at
+# once (default: the machine's), the longest first (costs: the last run's,
+# $(BUILD)/test-costs.txt, else tests/lib/test-costs.txt), each one's output
+# in $(BUILD)/test-logs/ and printed if it failed; then the times sorted,
+# per group, and "N passed, N failed". TESTS=... runs only those.
 .PHONY: test test-programs fuzz
 test-programs: $(TEST_PROGRAMS) $(HOST_TOOLS)
 
+TEST_JOBS ?=
+TESTS ?= $(TEST_PROGRAMS) $(TEST_SCRIPTS)
 test: test-programs
-	@pass=0; fail=0; failed=""; \
-	for t in $(TEST_PROGRAMS) $(TEST_SCRIPTS); do \
-	  echo "== $$t"; \
-	  if $$t; then pass=$$((pass+1)); else fail=$$((fail+1)); failed="$$failed $$t"; fi; \
-	done; \
-	echo; echo "$$pass passed, $$fail failed"; \
-	if [ $$fail -ne 0 ]; then echo "failed:$$failed"; exit 1; fi
+	@/usr/bin/python3 tests/lib/run-tests.py $(if $(TEST_JOBS),--jobs $(TEST_JOBS)) --log-dir $(BUILD)/test-logs \
+	  --record $(BUILD)/test-costs.txt --costs tests/lib/test-costs.txt $(TESTS)
 
 # make fuzz: the longer fuzzing runs of every fragment's FUZZ_TARGETS.
 fuzz: $(FUZZ_TARGETS)

@@ -83,6 +83,11 @@ class Job:
         self.timed_out = False
 
 
+# A test that runs make itself (the analysis, the update test's variants)
+# gets a make of its own, not the jobserver of the make that ran this.
+ENV = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL", "MAKEOVERRIDES")}
+
+
 def start(job, log_dir):
     log = os.path.join(log_dir, log_name(job.test))
     fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
@@ -91,7 +96,7 @@ def start(job, log_dir):
     actions = [(os.POSIX_SPAWN_DUP2, null, 0), (os.POSIX_SPAWN_DUP2, fd, 1), (os.POSIX_SPAWN_DUP2, fd, 2)]
     job.t0 = time.monotonic()
     try:
-        job.pid = os.posix_spawn(path, [path], os.environ, file_actions=actions, setsid=True)
+        job.pid = os.posix_spawn(path, [path], ENV, file_actions=actions, setsid=True)
     except OSError as e:
         os.write(fd, ("run-tests: cannot run %s: %s\n" % (job.test, e)).encode())
         job.status, job.pid = 127, None
