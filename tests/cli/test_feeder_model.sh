@@ -3,9 +3,7 @@
 # exit status 2 and nothing on stdout; --json output carries the fixed keys.
 set -u
 B=${FEEDER_MODEL:-build/host/feeder-model}
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-. "$(dirname "$0")/lib.sh"
+. "$(dirname "$0")/../lib/lib.sh"
 
 # has_keys JSON KEY...: the object parses and has every key
 has_keys() {
@@ -238,5 +236,4 @@ refused hysteresis --freq 250 --from 100 --to 200 --json --plot /nonexistent/dir
 refused hysteresis --freq 250 --from 100 --to 200 --params /nonexistent.ini
 refused hysteresis --freq 250 --from 100 --to 200 extra
 
-echo "feeder-model CLI: $pass passed, $fail failed"
-[ $fail -eq 0 ]
+tl_end

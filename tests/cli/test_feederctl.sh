@@ -8,11 +8,9 @@
 # tests/cli/test_feederctl_table.c's.
 set -u
 B=${FEEDERCTL:-build/host/feederctl}
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-. "$(dirname "$0")/lib.sh"
+. "$(dirname "$0")/../lib/lib.sh"
 [ -x "$B" ] || { echo "FAIL: $B not built (make $B)"; exit 1; }
-PORT=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+PORT=$(tl_free_port)
 NOHOST=slcan-tcp:127.0.0.1:$PORT
 
 # refused_with TEXT ARGS...: refused (lib.sh), and the line contains TEXT
@@ -83,5 +81,4 @@ refused_with "(feederctl --help)" --can "$NOHOST" frobnicate
 rc=$?
 [ $rc -eq 4 ] && grep -q "connect" "$T/err" && ok || bad "status with no host: rc=$rc $(cat "$T/err")"
 
-echo "test_feederctl: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+tl_end

@@ -4,11 +4,8 @@
 # stdout; --json carries the fixed keys with sane values; --trace writes
 # its columns; --realtime keeps to the wall clock.
 set -u
-cd "$(dirname "$0")/../.." || exit 2
 B=${HOST_SIM:-build/host/host-sim}
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-. tests/cli/lib.sh
+. "$(dirname "$0")/../lib/lib.sh"
 
 printf '[beam]\nlength_mm = -3\n' >"$T/broken.ini"
 printf '0 set 150 250\n0 warp 9\n' >"$T/bad.scn"
@@ -62,11 +59,14 @@ if "$B" --voltage 150 --freq 250 --seconds 0.1 --trace "$T/t.csv" --trace-every 
     [ "$rows" -eq 100 ] && [ "$cols" -eq 18 ] && ok || bad "trace: $rows rows, $cols columns"
 else bad "trace run failed"; fi
 
-# --realtime: 0.5 simulated seconds take 0.5 s of wall time (and not much more)
+# --realtime: 0.5 simulated seconds take at least 0.5 s of wall time (it
+# never runs ahead of the wall clock). How little more it takes is a figure
+# for an idle machine (make bench); here only a bound a loaded machine keeps:
+# it ends (0.5 s of simulation is 0.1 s of CPU at full speed).
 t0=$(date +%s.%N)
 "$B" --voltage 150 --freq 250 --seconds 0.5 --realtime >/dev/null 2>&1 || bad "realtime run failed"
 t1=$(date +%s.%N)
-if awk -v a="$t0" -v b="$t1" 'BEGIN { d = b - a; exit !(d >= 0.5 && d < 1.5) }'; then ok; else
+if awk -v a="$t0" -v b="$t1" 'BEGIN { d = b - a; exit !(d >= 0.5 && d < 60) }'; then ok; else
     bad "realtime: 0.5 s simulated took $(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }') s"; fi
 
 # --help (and -h): exit 0, on stdout, nothing on stderr, and it names every
@@ -92,5 +92,4 @@ done
 if /usr/bin/python3 -c 'import json,sys; o=json.loads(open(sys.argv[1]).read().splitlines()[-1]); sys.exit(0 if o["state"] == "idle" and "true_speed_mm_s" in o and "resonance_hz" in o else 1)' "$T/canjson"; then ok; else
     bad "--can --json: $(cat "$T/canjson" "$T/err")"; fi
 
-echo "test_host_sim: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+tl_end

@@ -14,7 +14,8 @@
 #   ok / bad MSG           the same, quiet when it passes (tests with many
 #                          small checks: `refused ...`)
 #   refused ARGS...        "$B" ARGS exits 2 with nothing on stdout and one
-#                          line on stderr (B: the program under test)
+#                          line on stderr (B: the program under test); its
+#                          output stays in $T/out and $T/err for more checks
 #   tl_end                 "NAME: N passed, M failed (S s)" and exit 0 if
 #                          none failed (NAME: tl_name, default the script's)
 # Processes:
@@ -80,11 +81,11 @@ ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
 
 refused() {
-	"$B" "$@" >"$T/refused.out" 2>"$T/refused.err"
+	"$B" "$@" >"$T/out" 2>"$T/err"
 	tl_rc=$?
-	tl_lines=$(wc -l <"$T/refused.err")
-	if [ $tl_rc -eq 2 ] && [ ! -s "$T/refused.out" ] && [ "$tl_lines" -eq 1 ]; then ok; else
-		bad "refused $* (rc=$tl_rc, stdout $(wc -c <"$T/refused.out") bytes, stderr $tl_lines lines: $(head -c 200 "$T/refused.err"))"
+	tl_lines=$(wc -l <"$T/err")
+	if [ $tl_rc -eq 2 ] && [ ! -s "$T/out" ] && [ "$tl_lines" -eq 1 ]; then ok; else
+		bad "refused $* (rc=$tl_rc, stdout $(wc -c <"$T/out") bytes, stderr $tl_lines lines: $(head -c 200 "$T/err"))"
 	fi
 }
 
