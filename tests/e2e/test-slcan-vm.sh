@@ -41,40 +41,35 @@
 # build/host/host-sim and build/host/static/feederctl (make test-programs),
 # qemu-system-arm and the VM's packages (tests/vm/README.md).
 # Every wait inside the VM is a budget on this host times VM_SLOWDOWN.
-set -u
-cd "$(dirname "$0")/../.." || exit 1
+. "$(dirname "$0")/../lib/lib.sh"
 ELF=build/qemu-netduinoplus2/feeder.elf
-HS=build/host/host-sim
 FC=build/host/static/feederctl
+# version N+1 for the flash step: built by make test-programs (e2e.mk's
+# qemu-v101); when the script runs alone, here
+N1=build/qemu-v101
 for b in "$ELF" "$HS" "$FC"; do
 	[ -e "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
-# version N+1 for the flash step (as tests/qemu/test_qemu_update.sh builds it)
-N1=build/qemu-v101
-[ -e $N1/feeder.update ] || make -j2 firmware BOARD=qemu-netduinoplus2 VERSION=1.0.1 FW_OUT=$N1 >/dev/null ||
-	{ echo "FAIL: make firmware BOARD=qemu-netduinoplus2 VERSION=1.0.1 FW_OUT=$N1"; exit 1; }
+[ -e $N1/feeder.update ] || env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -j2 qemu-v101 >/dev/null ||
+	{ echo "FAIL: make qemu-v101"; exit 1; }
 
 start=$(date +%s%N)
 say() { echo "slcan-vm: $*"; }
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/test-slcan-vm.XXXXXX")
-arm_pid="" hs_pid=""
+TMP=$T
+arm_pid=""
 cleanup() {
 	if [ -n "$arm_pid" ]; then
-		echo quit >&7 2>/dev/null
-		for _ in $(seq 50); do kill -0 "$arm_pid" 2>/dev/null || break; sleep 0.1; done
+		echo quit >&7 2>/dev/null # the monitor's quit, then (after 5 s) a kill
+		TL_WAIT_S=5 tl_until "! kill -0 $arm_pid 2>/dev/null" || true
 		kill "$arm_pid" 2>/dev/null
 	fi
-	[ -z "$hs_pid" ] || kill "$hs_pid" 2>/dev/null
-	wait 2>/dev/null
-	rm -rf "$TMP"
+	tl_cleanup
 }
 trap cleanup EXIT
-trap 'exit 130' INT
-trap 'exit 143' TERM
 
-# A free TCP port on the loopback for the board's USART1.
-port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])') ||
-	{ echo "FAIL: no free TCP port"; exit 1; }
+# A free TCP port on the loopback for the board's USART1 (make qemu's
+# command takes a port number).
+port=$(tl_free_port) || { echo "FAIL: no free TCP port"; exit 1; }
 
 # The command `make qemu` runs, for this port (make -n: nothing is run or
 # built; a stale image would show up as build commands before it).
@@ -90,17 +85,11 @@ $qemu_cmd <"$TMP/monitor" >"$TMP/arm.log" 2>&1 &
 arm_pid=$!
 exec 7>"$TMP/monitor" # the monitor's stdin stays open until 'quit'
 
-"$HS" --can slcan-pty --seconds 3600 >"$TMP/hs.log" 2>&1 &
-hs_pid=$!
-pty=""
-for _ in $(seq 100); do
-	pty=$(sed -n 's/^slcan-pty: //p' "$TMP/hs.log")
-	[ -z "$pty" ] || break
-	kill -0 "$hs_pid" 2>/dev/null || break
-	sleep 0.1
-done
-[ -n "$pty" ] || { echo "FAIL: host-sim printed no pty: $(cat "$TMP/hs.log")"; exit 1; }
-say "host-sim: $(tail -n 1 "$TMP/hs.log")"
+# host-sim's pty (its path in the port file once it is open)
+tl_spawn hs "$HS" --can slcan-pty --port-file "$T/hs.port" --seconds 3600
+tl_wait_file "$T/hs.port" hs || { echo "FAIL: host-sim wrote no pty: $(cat "$T/hs.out" "$T/hs.err")"; exit 1; }
+pty=$(cat "$T/hs.port")
+say "host-sim: slcan-pty $pty"
 kill -0 "$arm_pid" 2>/dev/null || { echo "FAIL: the board's QEMU stopped: $(cat "$TMP/arm.log")"; exit 1; }
 
 # ttyS3: a TCP client of USART1 (reconnect: it retries if QEMU is not
@@ -334,7 +323,7 @@ VM
 rc=$?
 ms=$((($(date +%s%N) - start) / 1000000))
 kill -0 "$arm_pid" 2>/dev/null || { echo "FAIL: the board's QEMU stopped during the test: $(tail -n 5 "$TMP/arm.log")"; rc=1; }
-kill -0 "$hs_pid" 2>/dev/null || { echo "FAIL: host-sim stopped during the test: $(tail -n 5 "$TMP/hs.log")"; rc=1; }
+tl_alive hs || { echo "FAIL: host-sim stopped during the test: $(tail -n 5 "$T/hs.out" "$T/hs.err")"; rc=1; }
 if [ "$rc" -eq 0 ]; then
 	echo "PASS: slcand/slcan0 in the VM to the QEMU STM32 image and to host-sim --can slcan-pty ($((ms / 1000)).$((ms % 1000 / 100)) s)"
 else
