@@ -131,10 +131,18 @@ run 4 --can "$NOHOST" status && grep -q "feederctl: slcan-tcp: connect" "$tmp/er
 
 # ---- host-sim ---------------------------------------------------------------
 # (its --can-log is the feeder's clock: the waits below are feeder time)
-tl_host_sim hs --seconds 300 --can-log "$tmp/can.log" || exit 1
+# (--seconds: a cap far above the test's length on any machine; it is
+# stopped at the end)
+tl_host_sim hs --seconds 3600 --can-log "$tmp/can.log" || exit 1
 LOG=$tmp/can.log
 C=(--can "$CAN")
 PORT1=$PORT
+# The session's checks (2.) are not about the command timeout: it is off
+# until 3. tests it. A loaded machine can leave more than its 1 s between
+# two feederctl commands, and the drive would stop under the checks.
+run 0 "${C[@]}" get cmd_timeout_ms && grep -q "^node 1: cmd_timeout_ms = 1000 " "$tmp/out" &&
+	pass "cmd_timeout_ms 1000 by default: $(cat "$tmp/out")"
+run 0 "${C[@]}" set-param cmd_timeout_ms 0
 
 # ---- 2. a session -------------------------------------------------------------
 run 0 "${C[@]}" status && grep -q "^node 1: idle, faults config-reset, last reject none; 0.0 V" "$tmp/out" &&
@@ -187,7 +195,7 @@ run 1 "${C[@]}" set-param fmax_cHz 20000 && grep -q "rejected: wrong-state$" "$t
 run 1 "${C[@]}" save && grep -q "^node 1: save: rejected: wrong-state$" "$tmp/out" && pass "save while running: $(cat "$tmp/out")"
 run 0 "${C[@]}" status && grep -q "running, faults config-reset, last reject wrong-state" "$tmp/out" && pass "the Heartbeat's last reject: $(cat "$tmp/out")"
 run 0 "${C[@]}" get vmax_dV && grep -q "^node 1: vmax_dV = 2500 (0.1 V)$" "$tmp/out" && pass "get vmax_dV: $(cat "$tmp/out")"
-run 0 "${C[@]}" get 4 && grep -q "^node 1: cmd_timeout_ms = 1000 " "$tmp/out" && pass "get 4: $(cat "$tmp/out")"
+run 0 "${C[@]}" get 4 && grep -q "^node 1: cmd_timeout_ms = 0 " "$tmp/out" && pass "get 4: $(cat "$tmp/out")"
 run 0 "${C[@]}" set-param status_ms 10 && grep -q "^node 1: status_ms = 10 " "$tmp/out" && pass "set-param status_ms 10: $(cat "$tmp/out")"
 run 0 "${C[@]}" --timeout-ms 300 scan && grep -q "^node 1: running, faults config-reset$" "$tmp/out" && [ "$(wc -l <"$tmp/out")" -eq 1 ] &&
 	pass "scan: $(cat "$tmp/out")"
@@ -245,15 +253,28 @@ else
 fi
 
 # ---- 3. the command timeout -----------------------------------------------------
+# Started and left alone, the drive stops by itself: when, is read from the
+# bus log (feeder time from the last frame the node took to the state
+# change), so no wait of this script's decides it.
+run 0 "${C[@]}" set-param cmd_timeout_ms 1000
+mark=$(($(wc -l <"$LOG") + 1))
 run 0 "${C[@]}" start
-tl_feeder_wait "$LOG" 0.4 hs
-run 0 "${C[@]}" status && grep -q ": running," "$tmp/out" || fail "not running again: $(cat "$tmp/out")"
-tl_feeder_wait "$LOG" 1.5 hs # no command for over 1 s of feeder time
+tl_until 'tail -n +$mark "$LOG" | grep -q "^# [0-9.]* state stopping"' hs
+after=$(tail -n +"$mark" "$LOG" | awk '$2 == "h>n" && !stop { cmd = $1 } $1 == "#" && $3 == "state" && $4 == "running" { run = $2 }
+	$1 == "#" && $3 == "state" && $4 == "stopping" && !stop { stop = $2 } END { if (run && stop) printf "%.4f", stop - cmd }')
+# (within 10 ms: the log's frame times are their last bits on the modelled
+# bus, the state the bridge's at its steps, the timeout counted by the 1 ms
+# schedule)
+if [ -n "$after" ] && awk -v d="$after" 'BEGIN { exit !(d >= 0.99 && d <= 1.01) }'; then
+	pass "command timeout: running, then stopping $after s of feeder time after the last command (cmd_timeout_ms 1000)"
+else
+	fail "command timeout: no stop 1 s after the last command in the bus log ('$after' s): $(tail -n +"$mark" "$LOG" | grep '^#')"
+fi
 run 0 "${C[@]}" status
 if grep -q "^node 1: \(stopping\|idle\), faults cmd-timeout,config-reset" "$tmp/out"; then
-	pass "command timeout (1.5 s of feeder time without a command): $(cat "$tmp/out")"
+	pass "command timeout: cmd-timeout in the faults: $(cat "$tmp/out")"
 else
-	fail "no command timeout: $(cat "$tmp/out")"
+	fail "no cmd-timeout fault: $(cat "$tmp/out")"
 fi
 run 0 "${C[@]}" clear-faults && grep -q "^node 1: clear-faults: accepted$" "$tmp/out" && pass "clear-faults: accepted"
 run 0 "${C[@]}" status && grep -q ", faults none, last reject none;" "$tmp/out" && pass "after clear-faults: $(cat "$tmp/out")"
@@ -301,7 +322,7 @@ run 0 "${C[@]}" --node 0 set --voltage 120 --freq 240 && grep -q "^node 1: set 1
 # ---- 4. no node, another node -------------------------------------------------------
 run 3 "${C[@]}" --node 5 status && grep -q "no answer from node 5 within 1000 ms" "$tmp/err" && pass "no node 5: exit 3 ($(cat "$tmp/err"))"
 run 3 "${C[@]}" --node 5 --timeout-ms 200 start && pass "no node 5, start: exit 3"
-tl_host_sim hs5 --seconds 120 --node 5 || exit 1
+tl_host_sim hs5 --seconds 3600 --node 5 || exit 1
 C5=(--can "$CAN")
 grep -q "node 5, 500000 bit/s" "$tmp/hs5.out" || fail "host-sim --node 5: $(cat "$tmp/hs5.out")"
 run 0 "${C5[@]}" --node 5 status && grep -q "^node 5: idle" "$tmp/out" && pass "host-sim --node 5: $(cat "$tmp/out")"
@@ -311,7 +332,7 @@ tl_stop hs5
 
 # ---- slcan-pty ----------------------------------------------------------------------
 # (--port-file: the pty's path once host-sim serves it)
-tl_spawn pty "$HS" --can slcan-pty --seconds 60 --port-file "$tmp/pty.path"
+tl_spawn pty "$HS" --can slcan-pty --seconds 3600 --port-file "$tmp/pty.path"
 PTY=
 tl_wait_file "$tmp/pty.path" pty && PTY=$(cat "$tmp/pty.path")
 if [ -n "$PTY" ] && run 0 --can "slcan-pty:$PTY" set --voltage 100 --freq 200 &&
