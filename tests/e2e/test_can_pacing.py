@@ -4,12 +4,17 @@ bus would (host-sim/can_bridge.h), over slcan-tcp, from a raw SLCAN client:
 
   A. the node's own traffic saturates the bus (status_ms 10 and a flood of
      HeartbeatRequests asking for a Heartbeat and a Status each, 4000/s):
-     the node's frames reach the host at no more than the bus carries: at
-     every frame, the bits on the wire of all that arrived since the flood
-     began are at most 500 kbit/s (+ 2 %, + 1000 bits for a frame or two in
-     flight) times the time since (this side's clock); the bridge's feeder
-     time never runs ahead of the wall clock, so no load can make that more,
-     only a bridge that does not pace; and a Stop (Enable, id 0x021, which wins
+     the node's frames reach the host at no more than the bus carries: in
+     feeder time (the bus log), no 100 ms holds more of the node's bits than
+     the bus carries in 100 ms (+ a frame); in this side's clock, at every
+     frame, the bits on the wire of all that arrived since the flood began
+     are at most 500 kbit/s (+ 2 %, + 1000 bits for a frame or two in
+     flight) times the time since, plus what the bridge may owe from a stall
+     shorter than its slip (100 ms of the bus: a loaded machine stopped it,
+     it catches up at once; a longer stall it gives up): a bound no load
+     can break, only a bridge that does not pace (one that forwards the
+     4000 requests' 8000 answers as they come: 800 kbit/s, 150 000 bits
+     over in the flood); and a Stop (Enable, id 0x021, which wins
      arbitration over the node's 0x030..) sent into it is acted on within
      10 ms of feeder time (the 20 ms before it >= 95 % busy);
   B. a flood from the host (HeartbeatRequests without answers, 20 000/s,
@@ -22,9 +27,12 @@ bus would (host-sim/can_bridge.h), over slcan-tcp, from a raw SLCAN client:
      was before that Stop is printed, not checked: it depends on how
      promptly the loaded machine runs host-sim (see below).
 
-Each phase runs ROUNDS times, the Stops checked every time; the saturation
-in A must be seen in one round at least (a round the machine's load left
-alone).
+Each phase starts from a state it sets: the drive running, as the bus log
+says (feeder time), not a wall-time pause after the Enable (a loaded
+machine let host-sim read the Enable and the Stop at once, and the Stop
+found the drive not started yet). Each phase runs ROUNDS times, the Stops
+checked every time; the saturation in A must be seen in one round at least
+(a round the machine's load left alone).
 
 Feeder times come from host-sim --can-log (each frame with the feeder time
 of its last bit and when it entered the host queue; the drive's state
@@ -116,6 +124,24 @@ class Client:
             self.pump(max(0.0, t0 + k * 0.001 - time.monotonic()))
         return t0, time.monotonic(), sent
 
+    def until_state(self, log, mark, state, budget=testlib.WAIT_S):
+        """Pumps until host-sim's log shows the drive's state `state` after
+        its first `mark` state lines."""
+        end = time.monotonic() + budget
+        while time.monotonic() < end:
+            self.pump(0.01)
+            if any(sname == state for _, sname in read_log(log)[1][mark:]):
+                return
+        raise RuntimeError("the drive was not %s within %.0f s" % (state, budget))
+
+    def until(self, pred, budget=testlib.WAIT_S):
+        end = time.monotonic() + budget
+        while time.monotonic() < end:
+            self.pump(0.01)
+            if pred():
+                return
+        raise RuntimeError("host-sim did not read the flood within %.0f s" % budget)
+
     def pump(self, timeout):
         end = time.monotonic() + timeout
         while True:
@@ -159,6 +185,19 @@ def read_log(path):
     return frames, states
 
 
+def flood_seen(path, req):
+    """How many of a flood's HeartbeatRequests (data req) host-sim took from
+    the port: on the bus (h>n) or lost to its host queue (drop)."""
+    want = "023#" + req.hex().upper()
+    n = 0
+    with open(path) as f:
+        for ln in f:
+            p = ln.split()
+            if len(p) >= 3 and p[1] in ("h>n", "drop") and p[2] == want:
+                n += 1
+    return n
+
+
 def peak_in_window(times, window=0.1):
     """The most frames ending in any (t, t + window] with t a frame's end:
     frames wholly inside the window."""
@@ -179,11 +218,13 @@ def busy_before(frames, t, span):
 
 
 ROUNDS = 2      # each phase runs this often: the saturation needs one round the machine's load left alone
+SLIP_BITS = 0.1 * BITRATE  # host-sim's bridge catches up a stall of up to 100 ms at once (can_bridge.c, max_behind)
 FLOOD_S = 0.5   # a flood's length (wall time)
 STOP_AT = 0.35  # the Stop, into it
 
 
 def main():
+    global failures
     tmp = os.environ.get("PACING_TMP") or tempfile.mkdtemp()
     log = os.path.join(tmp, "bus.log")
     try:
@@ -208,12 +249,19 @@ def main():
             # B: HeartbeatRequests without answers, 20 000/s: the host's
             #    frames do
             for name, req, per_ms in (("A", b"\x03", 4), ("B", b"\x00", 20)):
+                mark = len(read_log(log)[1])
                 c.send(slcan(0x021, b"\x01"))  # Enable: run
-                c.pump(0.3)
-                n0 = len(c.frames)
+                c.until_state(log, mark, "running")
+                c.pump(0.1)  # (the frames from before, read)
+                mark = len(read_log(log)[1])
+                n0, seen0 = len(c.frames), flood_seen(log, req)
                 t0, t1, sent = c.flood(slcan(0x023, req), per_ms, FLOOD_S, STOP_AT)
+                # until host-sim has read the whole flood (a loaded machine
+                # leaves it in the socket) and acted on its Stop
+                c.until_state(log, mark, "stopping")
+                c.until(lambda: flood_seen(log, req) >= seen0 + sent)
                 c.pump(0.1)
-                got = c.frames[n0:]  # since the flood started (0.3 s of pumping emptied what came before)
+                got = c.frames[n0:]  # since the flood started
                 cum, excess = 0, -1e9
                 for f in got:
                     cum += wire_bits(f[1], f[2])
@@ -221,9 +269,14 @@ def main():
                 span = (got[-1][0] - t0) if got else 0.0
                 phases.append((name, sent, len(got), cum, span, excess))
         c.s.close()
+    except RuntimeError as e:
+        print(f"FAIL: {e}")
+        failures += 1
     finally:
         _, out = hs.stop()
     print(out.strip())
+    if failures:
+        return 1
     frames, states = read_log(log)
 
     # The node's frames as the host received them (A: the node saturates the
@@ -232,10 +285,22 @@ def main():
     # clocks' resolution and one frame in flight)
     for name, sent, n, bits, span, excess in phases:
         if name == "A":
-            check(span > 0 and excess <= 1000,
+            check(span > 0 and excess <= 1000 + SLIP_BITS,
                   "A: %d requests; the node's %d frames reached the host at no more than the bus rate: at most %+.0f "
-                  "bits beyond 510 kbit/s since the flood began (<= 1000; %.0f bit/s on average over %.2f s)"
-                  % (sent, n, excess, bits / span if span else 0, span))
+                  "bits beyond 510 kbit/s since the flood began (<= 1000 + %.0f, the bridge's catch-up after a stall; "
+                  "%.0f bit/s on average over %.2f s)" % (sent, n, excess, SLIP_BITS, bits / span if span else 0, span))
+    # ... and in feeder time, where no load enters: the node's frames in any
+    # 100 ms of the bus log, at most what the bus carries (+ one frame)
+    node = [(f[0], wire_bits(f[2], bytes.fromhex(f[3]))) for f in frames if f[1] == "n>h"]
+    node_t = [t for t, _ in node]
+    cum = [0]
+    for _, b in node:
+        cum.append(cum[-1] + b)
+    peak_bits = max((cum[bisect.bisect_right(node_t, t + 0.1)] - cum[bisect.bisect_right(node_t, t)] for t in node_t),
+                    default=0)
+    check(0 < peak_bits <= 0.1 * BITRATE + 160,
+          "the node's frames in feeder time: at most %d bits in any 100 ms of the bus log (the bus carries %d, + a "
+          "frame)" % (peak_bits, 0.1 * BITRATE))
 
     # Each Stop (021#00), in order: A, B, A, B, ...: acted on (the drive's
     # state leaves running) within 10 ms of feeder time after it entered the

@@ -14,7 +14,7 @@ for b in "$HS" "$FC"; do
 	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
 tmp=$T
-tl_host_sim hs --seconds 120 --json --noise 1 --can-log "$tmp/can.log" || exit 1
+tl_host_sim hs --seconds 600 --json --noise 1 --can-log "$tmp/can.log" || exit 1
 C=(--can "$CAN")
 
 "$FC" "${C[@]}" set-speed --mm-s 0.001 --freq 250 >"$tmp/o" 2>&1
@@ -29,13 +29,13 @@ else
 fi
 "$FC" "${C[@]}" set-speed --mm-s 10 --freq 250 >"$tmp/o" 2>&1 && grep -q "^node 1: set-speed 10.00 mm/s 250.00 Hz ramp 0 ms: accepted$" "$tmp/o" &&
 	pass "set-speed 10 mm/s at 250 Hz: $(cat "$tmp/o")" || fail "set-speed: $(cat "$tmp/o")"
+# the command timeout off: the closed loop is the subject here (a loaded
+# machine may leave more than its 1 s between two commands)
+"$FC" "${C[@]}" set-param cmd_timeout_ms 0 >"$tmp/o" 2>&1 || fail "set-param cmd_timeout_ms 0: $(cat "$tmp/o")"
 "$FC" "${C[@]}" start >"$tmp/o" 2>&1 || fail "start: $(cat "$tmp/o")"
-# let it settle for 3 s of feeder time (a status request every 0.25 s keeps
-# the drive alive), then read it
-for _ in $(seq 12); do
-	tl_feeder_wait "$tmp/can.log" 0.25 hs
-	"$FC" "${C[@]}" status --json >"$tmp/st.json" 2>&1 || fail "status --json: $(cat "$tmp/st.json")"
-done
+# let it settle for 3 s of feeder time, then read it
+tl_feeder_wait "$tmp/can.log" 3.0 hs
+"$FC" "${C[@]}" status --json >"$tmp/st.json" 2>&1 || fail "status --json: $(cat "$tmp/st.json")"
 "$FC" "${C[@]}" status >"$tmp/st.txt" 2>&1
 tl_stop hs
 hs_rc=$?
