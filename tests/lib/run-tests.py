@@ -217,11 +217,14 @@ def main():
     if a.record and not interrupted:
         try:
             tmp = a.record + ".tmp"
+            rec = read_costs([a.record])  # the tests this run did not run keep theirs
+            for j in done:
+                if j.status == 0:
+                    rec[j.test] = (j.wall, j.cpu)
             with open(tmp, "w") as f:
-                f.write("# wall_s cpu_s test (the last run: tests/lib/run-tests.py --record)\n")
-                for j in sorted(done, key=lambda j: j.test):
-                    if j.status == 0:
-                        f.write("%.1f %.1f %s\n" % (j.wall, j.cpu, j.test))
+                f.write("# wall_s cpu_s test (the last runs: tests/lib/run-tests.py --record)\n")
+                for t in sorted(rec):
+                    f.write("%.1f %.1f %s\n" % (rec[t][0], rec[t][1], t))
             os.replace(tmp, a.record)
         except OSError:
             pass
