@@ -50,12 +50,15 @@ wait_for() {
 TMO=$((1000 * S)); [ "$TMO" -le 60000 ] || TMO=60000
 F() { feederctl --can socketcan:vcan0 --timeout-ms "$TMO" "$@"; }
 
-host-sim --params /vm/params.ini --can socketcan:vcan0 --seconds $((60 * S)) >/tmp/hs.out 2>&1 &
+host-sim --params /vm/params.ini --can socketcan:vcan0 --port-file /tmp/hs.port --seconds $((60 * S)) >/tmp/hs.out 2>&1 &
 hs=$!
 t0=$(now_cs)
 # host-sim's start-up is floating point, slowed more than the calibration
-# (seen: 1-3.3 s per unit of VM_SLOWDOWN): 15 s x S
-wait_for /tmp/hs.out "^host-sim: CAN on vcan0 (socketcan), node 1, 500000 bit/s, real time$" 15
+# (seen: 1-3.3 s per unit of VM_SLOWDOWN): 15 s x S, until its port file
+# names the interface it has open
+wait_for /tmp/hs.port "^vcan0$" 15
+# and its first line says so (printed just after the port file)
+wait_for /tmp/hs.out "^host-sim: CAN on vcan0 (socketcan), node 1, 500000 bit/s, real time$" 5
 echo "$(head -1 /tmp/hs.out) (after $(((($(now_cs) - t0)) * 10)) ms)"
 candump -L vcan0 >/tmp/dump &
 dump=$!
