@@ -2,9 +2,10 @@
 # Included by tests/e2e/e2e.mk (after the firmware, host-sim and CAN
 # fragments, whose variables it uses).
 #
-#   test_protocol      cmocka: codec, handler, rejects, timeout, bus-off, periods
-#   test_transfer      cmocka: the block transfer (firmware/proto/transfer.c, its frames,
-#                      host-sim/feederctl/transfer_host.c in process)
+#   test_protocol*     cmocka: the codec (_codec), the handler and its rejects, the
+#                      command timeout, bus-off and periods (_link), Diag (_diag)
+#   test_transfer*     cmocka: the block transfer (firmware/proto/transfer.c, its frames;
+#                      _host: host-sim/feederctl/transfer_host.c in process)
 #   proto-tool         the firmware's codec as a filter, for test_dbc.py
 #   test_dbc.py        the DBC in canmatrix against the firmware's codec
 #   fuzz_protocol      libFuzzer + ASan + UBSan on the frame handler
@@ -20,13 +21,16 @@
 PROTO_BIN := $(HOST)/tests/protocol
 PROTO_SIM_LIBS := $(FEEDERCTL_LIB) $(SIM_LIBS)
 
-PROTO_TEST := $(PROTO_BIN)/test_protocol
-$(PROTO_TEST): $(HOST)/obj/tests/protocol/test_protocol.o $(PROTO_SIM_LIBS)
+# the protocol's tests, one program per concern (tests/protocol/proto_sim.h
+# their common part)
+PROTO_TESTS := $(addprefix $(PROTO_BIN)/,test_protocol_codec test_protocol test_protocol_link test_protocol_diag)
+$(PROTO_TESTS): $(PROTO_BIN)/%: $(HOST)/obj/tests/protocol/%.o $(PROTO_SIM_LIBS)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(LINK_INPUTS) -lcmocka $(MODEL_LDLIBS) -o $@
 
-PROTO_TRANSFER_TEST := $(PROTO_BIN)/test_transfer
-$(PROTO_TRANSFER_TEST): $(HOST)/obj/tests/protocol/test_transfer.o $(SCRATCH_SINK_OBJ) $(PROTO_SIM_LIBS)
+# the block transfer: the firmware's side, the host's (tests/protocol/transfer_sim.h)
+PROTO_TRANSFER_TESTS := $(PROTO_BIN)/test_transfer $(PROTO_BIN)/test_transfer_host
+$(PROTO_TRANSFER_TESTS): $(PROTO_BIN)/%: $(HOST)/obj/tests/protocol/%.o $(SCRATCH_SINK_OBJ) $(PROTO_SIM_LIBS)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(LINK_INPUTS) -lcmocka $(MODEL_LDLIBS) -o $@
 
@@ -88,6 +92,6 @@ bench-transfer-bridge: $(HOST_SIM) $(FEEDERCTL)
 	tests/protocol/bench-transfer-bridge.sh
 BENCH_TARGETS += bench-transfer-bridge
 
-TEST_PROGRAMS += $(PROTO_TEST) $(PROTO_TRANSFER_TEST) $(PROTO_UPDATE_TEST)
+TEST_PROGRAMS += $(PROTO_TESTS) $(PROTO_TRANSFER_TESTS) $(PROTO_UPDATE_TEST)
 TEST_SCRIPTS += tests/protocol/test_dbc.py tests/protocol/fuzz-protocol.sh
 test-programs: $(PROTO_TOOL) $(FUZZ_PROTOCOL)
