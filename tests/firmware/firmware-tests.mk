@@ -5,7 +5,7 @@
 # the firmware's assertions (test_assert: a broken precondition aborts at
 # its site), and the regression scenarios.
 
-SIM_TESTS := firmware/test_control firmware/test_config_store firmware/test_coeffs firmware/test_safety firmware/test_watchdog \
+SIM_TESTS := firmware/test_control firmware/test_drive firmware/test_config_store firmware/test_coeffs firmware/test_safety firmware/test_watchdog \
              firmware/test_sensor firmware/test_transport_fw firmware/test_part_paths firmware/test_bounds \
              firmware/test_sweep \
              firmware/test_resonance firmware/test_regulator \
