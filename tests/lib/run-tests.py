@@ -20,7 +20,10 @@ whole; a line per test as it ends, the logs of the failed ones at the end,
 then the times sorted (wall, CPU), the sums per group (the test's folder),
 the machine's load while it ran, and "N passed, N failed" (and "failed:
 ..."): exit 1 if any failed. A test that runs longer than --timeout (default
-900 s) is killed with its process group and fails.
+3600 s, TEST_TIMEOUT) is killed with its process group and fails: a guard
+against a hung test, far above what a loaded machine makes of any test
+(900 s killed the analysis with a cold cache and the SLCAN VM test at a
+load average of 27 on 2 cores).
 """
 import argparse
 import os
@@ -118,7 +121,7 @@ def main():
     ap.add_argument("--log-dir", default=os.path.join(ROOT, "build", "test-logs"))
     ap.add_argument("--costs", action="append", default=[])
     ap.add_argument("--record")
-    ap.add_argument("--timeout", type=float, default=float(os.environ.get("TEST_TIMEOUT", "900")))
+    ap.add_argument("--timeout", type=float, default=float(os.environ.get("TEST_TIMEOUT", "3600")))
     ap.add_argument("tests", nargs="+")
     a = ap.parse_args()
     os.makedirs(a.log_dir, exist_ok=True)
