@@ -40,8 +40,11 @@ $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(FEEDERCTL_LIBS)
 
 TEST_SCRIPTS += tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh tests/e2e/test_flash.sh \
                 tests/e2e/test_can_pacing.py tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
-# SocketCAN all the way to the image (35-75 s: the image under
-# qemu-system-arm, host-sim, one VM boot; needs $(QNP2_ELF), built by test-programs)
+# SocketCAN all the way to the image (the image under qemu-system-arm,
+# host-sim, one VM boot; needs $(QNP2_ELF), built by test-programs). The
+# suite's longest test: its flash of 1.0.1 into slot B, 7 581 frames through
+# the VM's serial line into QEMU's USART, took 250 to 300 s at a load of 10
+# to 15 (about 180 bytes of image per second), the rest about a minute.
 TEST_SCRIPTS += tests/e2e/test-slcan-vm.sh
 # SetSpeed over CAN, host-sim --can --json against feederctl status --json (~4 s)
 TEST_SCRIPTS += tests/e2e/test_closed_loop_e2e.sh
