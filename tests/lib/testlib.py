@@ -175,12 +175,29 @@ class HostSim:
             self.stop()
 
 
+def connect_unix(path, timeout=10.0, budget=WAIT_S):
+    """A connection to QEMU's unix socket once it listens: QEMU creates the
+    file (bind) a moment before it listens, and a connect in between is
+    refused (a loaded machine makes the moment long). A wait for the
+    socket's state, with the budget of every wait here."""
+    end = time.monotonic() + budget
+    while True:
+        s = socket.socket(socket.AF_UNIX)
+        s.settimeout(timeout)
+        try:
+            s.connect(path)
+            return s
+        except (ConnectionRefusedError, FileNotFoundError):
+            s.close()
+            if time.monotonic() >= end:
+                raise
+            time.sleep(0.02)
+
+
 def monitor_command(path, command, timeout=10.0):
     """One QEMU human-monitor command over its unix socket: the answer,
     without the echo, the prompts and the terminal escapes."""
-    with socket.socket(socket.AF_UNIX) as m:
-        m.settimeout(timeout)
-        m.connect(path)
+    with connect_unix(path, timeout) as m:
         buf = b""
         while b"(qemu)" not in buf:  # the banner and the first prompt
             d = m.recv(4096)

@@ -251,9 +251,7 @@ class GdbStub:
     read and write memory and registers, and let it run on."""
 
     def __init__(self, path):
-        self.s = socket.socket(socket.AF_UNIX)
-        self.s.settimeout(REPLY_TIMEOUT_S)
-        self.s.connect(path)
+        self.s = testlib.connect_unix(path, REPLY_TIMEOUT_S)
         self.buf = b""
         self.stop()
         # QEMU answers p/P (one register) only to a client that has read the
