@@ -31,8 +31,9 @@ Each phase starts from a state it sets: the drive running, as the bus log
 says (feeder time), not a wall-time pause after the Enable (a loaded
 machine let host-sim read the Enable and the Stop at once, and the Stop
 found the drive not started yet). Each phase runs ROUNDS times, the Stops
-checked every time; the saturation in A must be seen in one round at least
-(a round the machine's load left alone).
+checked every time; the saturation in A must be seen in one round at least,
+so A runs again (at most EXTRA_A more times) until one has: the flood is
+this script's, and a machine loaded for long starves it round after round.
 
 Feeder times come from host-sim --can-log (each frame with the feeder time
 of its last bit and when it entered the host queue; the drive's state
@@ -198,6 +199,19 @@ def flood_seen(path, req):
     return n
 
 
+def a_saturated(path):
+    """An A round's Stop (021#00 after a flood of 023#03) with the bus at
+    least 95 % busy in the 20 ms before it, in the log so far."""
+    frames, _ = read_log(path)
+    flood = False
+    for f in frames:
+        if f[1] == "h>n" and f[2] == 0x023:
+            flood = f[3] == "03"
+        elif f[1] == "h>n" and f[2] == 0x021 and f[3] == "00" and flood and busy_before(frames, f[4], 0.02) >= 0.95:
+            return True
+    return False
+
+
 def peak_in_window(times, window=0.1):
     """The most frames ending in any (t, t + window] with t a frame's end:
     frames wholly inside the window."""
@@ -218,6 +232,7 @@ def busy_before(frames, t, span):
 
 
 ROUNDS = 2      # each phase runs this often: the saturation needs one round the machine's load left alone
+EXTRA_A = 10    # at most this many more A rounds, until one saturated the bus
 SLIP_BITS = 0.1 * BITRATE  # host-sim's bridge catches up a stall of up to 100 ms at once (can_bridge.c, max_behind)
 FLOOD_S = 0.5   # a flood's length (wall time)
 STOP_AT = 0.35  # the Stop, into it
@@ -243,31 +258,41 @@ def main():
         c.send(slcan(0x025, bytes([4, 0, 0, 0, 0])))         # SetParam cmd_timeout_ms 0
         c.send(slcan(0x022, bytes.fromhex("DC05A8610000")))  # SetDrive 150.0 V 250.00 Hz ramp 0
         c.pump(0.1)
-        for _ in range(ROUNDS):
-            # A: HeartbeatRequests asking for a Heartbeat and a Status, 4000/s:
-            #    the node's answers saturate the bus
-            # B: HeartbeatRequests without answers, 20 000/s: the host's
-            #    frames do
-            for name, req, per_ms in (("A", b"\x03", 4), ("B", b"\x00", 20)):
-                mark = len(read_log(log)[1])
-                c.send(slcan(0x021, b"\x01"))  # Enable: run
-                c.until_state(log, mark, "running")
-                c.pump(0.1)  # (the frames from before, read)
-                mark = len(read_log(log)[1])
-                n0, seen0 = len(c.frames), flood_seen(log, req)
-                t0, t1, sent = c.flood(slcan(0x023, req), per_ms, FLOOD_S, STOP_AT)
-                # until host-sim has read the whole flood (a loaded machine
-                # leaves it in the socket) and acted on its Stop
-                c.until_state(log, mark, "stopping")
-                c.until(lambda: flood_seen(log, req) >= seen0 + sent)
-                c.pump(0.1)
-                got = c.frames[n0:]  # since the flood started
-                cum, excess = 0, -1e9
-                for f in got:
-                    cum += wire_bits(f[1], f[2])
-                    excess = max(excess, cum - 1.02 * BITRATE * (f[0] - t0))
-                span = (got[-1][0] - t0) if got else 0.0
-                phases.append((name, sent, len(got), cum, span, excess))
+        # A: HeartbeatRequests asking for a Heartbeat and a Status, 4000/s:
+        #    the node's answers saturate the bus
+        # B: HeartbeatRequests without answers, 20 000/s: the host's
+        #    frames do
+        # ROUNDS of both, then A again (at most EXTRA_A times) until one A
+        # saturated the bus before its Stop: the flood is this process's,
+        # and a machine loaded for long (load 33) starves it round after
+        # round; the saturation is the premise of A's Stop, not a property
+        PHASES = {"A": (b"\x03", 4), "B": (b"\x00", 20)}
+        plan = ["A", "B"] * ROUNDS + ["A?"] * EXTRA_A
+        for name in plan:
+            if name == "A?":
+                if a_saturated(log):
+                    break
+                name = "A"
+            req, per_ms = PHASES[name]
+            mark = len(read_log(log)[1])
+            c.send(slcan(0x021, b"\x01"))  # Enable: run
+            c.until_state(log, mark, "running")
+            c.pump(0.1)  # (the frames from before, read)
+            mark = len(read_log(log)[1])
+            n0, seen0 = len(c.frames), flood_seen(log, req)
+            t0, t1, sent = c.flood(slcan(0x023, req), per_ms, FLOOD_S, STOP_AT)
+            # until host-sim has read the whole flood (a loaded machine
+            # leaves it in the socket) and acted on its Stop
+            c.until_state(log, mark, "stopping")
+            c.until(lambda: flood_seen(log, req) >= seen0 + sent)
+            c.pump(0.1)
+            got = c.frames[n0:]  # since the flood started
+            cum, excess = 0, -1e9
+            for f in got:
+                cum += wire_bits(f[1], f[2])
+                excess = max(excess, cum - 1.02 * BITRATE * (f[0] - t0))
+            span = (got[-1][0] - t0) if got else 0.0
+            phases.append((name, sent, len(got), cum, span, excess))
         c.s.close()
     except RuntimeError as e:
         print(f"FAIL: {e}")
@@ -306,10 +331,10 @@ def main():
     # state leaves running) within 10 ms of feeder time after it entered the
     # bridge, and how busy the bus was in the 20 ms before it
     stops = [f for f in frames if f[1] == "h>n" and f[2] == 0x021 and f[3] == "00"]
-    check(len(stops) == 2 * ROUNDS, "%d Stops on the bus (%d sent)" % (len(stops), 2 * ROUNDS))
+    check(len(stops) == len(phases), "%d Stops on the bus (%d sent)" % (len(stops), len(phases)))
     saturated = {"A": 0.0, "B": 0.0}
     for k, st in enumerate(stops):
-        name = "AB"[k % 2]
+        name = phases[k][0] if k < len(phases) else "?"
         q = st[4]
         acted = [t for t, sname in states if t >= q and sname in ("stopping", "idle")]
         lat = acted[0] - q if acted else None
