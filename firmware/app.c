@@ -3,13 +3,15 @@
  * higher (the configuration's rules, the supervisor's guard resonance, the
  * block transfer's sinks and its may-write predicate), and the main loop's
  * schedule (every pass, and the 1 ms work). Nothing below calls up into
- * it; it holds no state of its own but the schedule. */
+ * it; it holds no state of its own but the schedule and the unique id. */
 #include "firmware/app.h"
 
 #include "hal/hal.h"
+#include "firmware/app/approach.h"
 #include "firmware/app/coeff_set.h"
 #include "firmware/app/drive_limits.h"
 #include "firmware/app/health.h"
+#include "firmware/app/io.h"
 #include "firmware/app/limits.h"
 #include "firmware/app/protocol.h"
 #include "firmware/app/regulator.h"
@@ -70,11 +72,23 @@ static bool transfer_may_write(void)
 
 /* ---- start ---- */
 
+/* The MCU's unique id, read once (hal_board_uid): DeviceInfo's serial.
+ * `used`: nothing in the image reads it yet, and the twin's and QEMU's
+ * tests read it in RAM, so the store must stay. */
+__attribute__((used)) static uint8_t app_uid_bytes[HAL_UID_BYTES];
+
+const uint8_t *app_uid(void)
+{
+    return app_uid_bytes;
+}
+
 void app_init(void)
 {
     next_adapt = 0;
+    hal_board_uid(app_uid_bytes);
     cfg_set_hooks(&config_hooks);
     bool loaded = cfg_init();
+    io_init(); /* the machine's inputs as they are; outputs off (not ready) */
     /* the newest activated stored coefficient set if it validates, else
      * the built-in one (coeff_set.h; DeviceInfo tells which) */
     tick_init(coeff_set_boot(coeffs, 0), coeffs->tick_hz / 1000u * APP_MAIN_LOOP_MAX_MS);
@@ -82,6 +96,7 @@ void app_init(void)
     cfg_apply();       /* the limits into the tick: from its first period */
     resonance_reset(); /* nothing tracked yet: the open loop */
     regulator_init();
+    approach_init();
     /* the coefficient-set upload's sink (TransferControl target 1) */
     transfer_register(TRANSFER_TARGET_COEFFS, &coeff_store_sink);
     /* the firmware update's sink: the image into the inactive slot (update.h) */
@@ -95,6 +110,12 @@ void app_init(void)
     sweep_init();
     protocol_init();
     update_init(); /* both slots read once: on trial, it must confirm itself */
+#ifdef FW_TEST_STALL_BEFORE_WATCHDOG
+    /* the test build of an image that hangs before its own watchdog start:
+     * only the one the bootloader started before the jump can reset it */
+    for (;;) {
+    }
+#endif
     bool watchdog_ok = hal_watchdog_start(APP_WATCHDOG_MS) == 0;
     /* No tick, no supervision: Enable is refused (tick_supervising), and
      * the Heartbeat says degraded. */
@@ -115,7 +136,18 @@ void app_adapt_ms(void)
     sweep_poll();       /* the identification sweep (sweep.h), every ms */
     /* the tracked resonance, its guard and the closed loop */
     resonance_poll();
+    approach_poll(); /* the part's history, the multi-motion flag */
     regulator_poll();
+}
+
+/* The ready output: on while the firmware supervises (its tick runs, the
+ * main loop keeps its bound) and no fault is latched; off at any fault,
+ * as it is off in reset or without power. */
+static void io_ms(void)
+{
+    io_poll();
+    bool ready = app_outputs_allowed() && tick_state() != SUP_FAULT;
+    io_set_outputs(1u << HAL_IO_OUT_READY, ready ? 1u << HAL_IO_OUT_READY : 0u);
 }
 
 void app_poll(void)
@@ -126,6 +158,7 @@ void app_poll(void)
     if (deadline_reached(now, next_adapt)) {
         next_adapt = now + tick_coeffs()->tick_hz / 1000u;
         app_adapt_ms();
+        io_ms(); /* the digital inputs' edges, the ready output */
     }
     protocol_poll();
     health_check(protocol_can_started());

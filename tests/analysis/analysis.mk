@@ -4,8 +4,9 @@
 #                  include and link graphs, their circles and forbidden
 #                  edges), cppcheck, clang-tidy, gcc -fanalyzer (host and
 #                  both ARM boards), the worst-case stack depth per board
-#                  image against its budget, Frama-C EVA on the tick path,
-#                  every C file formatted as .clang-format says; prints
+#                  image and per bootloader against its budget, Frama-C EVA
+#                  on the tick path, every C file formatted as
+#                  .clang-format says; prints
 #                  per tool the files, findings, baselined and new ones, and
 #                  fails on any finding not in tests/analysis/baseline.txt
 #                  (EVA: tests/analysis/eva-alarms.txt).
@@ -43,12 +44,26 @@ $$(AN)/$$($(1))/obj/%.o: %.c $$($(1)_GEN)
 endef
 $(foreach b,$(STM32F4_BOARDS),$(eval $(call an_board,$(b))))
 
-AN_OBJS := $(AN_HOST_FW_OBJ) $(foreach b,$(STM32F4_BOARDS),$(AN_$(b)_OBJ))
+# ---- the bootloaders: their sources with the bootloader's flags, without
+# LTO, for the stack gate's call graphs (the signature check's 2 KiB in
+# the bootloader's 4 KiB stack) ----
+define an_boot
+AN_$(1)_BOOT_OBJ := $$($(1)_BOOT_SRC:%.c=$$(AN)/$$($(1))/boot-obj/%.o)
+$$(AN)/$$($(1))/boot-obj/%.o: %.c $$($(1)_OUT)/key/boot_key_gen.h
+	@mkdir -p $$(@D)
+	$$(ARM_CC) $$(call AN_NOWERROR,$$(filter-out -flto,$$(BOOT_CFLAGS))) -fcallgraph-info=su \
+	  $$(filter-out -fno-lto,$$(call stm32f4_nolto,$$<)) $$($(1)_BOOT_CPPFLAGS) -c $$< -o $$@
+endef
+$(foreach b,$(STM32F4_BOARDS),$(eval $(call an_boot,$(b))))
+
+AN_OBJS := $(AN_HOST_FW_OBJ) $(foreach b,$(STM32F4_BOARDS),$(AN_$(b)_OBJ) $(AN_$(b)_BOOT_OBJ))
 
 # What analyze.py analyses and with which flags: from the fragments that
 # build them, so the lists can not drift from the real builds.
 export AN_DIR := $(AN)
 export AN_HOST_GEN := $(HOST)/gen
+# the bootloaders' and host-sim's key headers (generated: mkimage.mk)
+export AN_HOST_KEY := $(HOST)/key
 export AN_FW_SRC := $(FIRMWARE_LIB_SRC)
 export AN_FW_MAIN := firmware/main.c
 # (with the image format, which on the host only the HALs link)
@@ -60,9 +75,9 @@ export AN_CAN_SRC := $(CAN_SRC)
 # the boards with their bootloaders (the firmware's modules the bootloader
 # links, transfer.c and update_writer.c, are analysed with the firmware)
 export AN_F405_BOARD_SRC := $(sort $(F405_BOARD_SRC) $(filter-out $(FIRMWARE_LIB_SRC),$(F405_BOOT_SRC)))
-export AN_F405_INC := $(F405_CPPFLAGS)
+export AN_F405_INC := $(F405_CPPFLAGS) -I$(F405_OUT)/key
 export AN_QNP2_BOARD_SRC := $(sort $(QNP2_BOARD_SRC) $(filter-out $(FIRMWARE_LIB_SRC),$(QNP2_BOOT_SRC)))
-export AN_QNP2_INC := $(QNP2_CPPFLAGS)
+export AN_QNP2_INC := $(QNP2_CPPFLAGS) -I$(QNP2_OUT)/key
 export AN_HOST_FLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L
 export AN_CAN_FLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -D_XOPEN_SOURCE=700
 export AN_ARM_FLAGS := -std=c11 -ffreestanding
@@ -71,6 +86,10 @@ export AN_QNP2_OBJS := $(AN_QNP2_OBJ)
 export AN_HOST_FW_OBJS := $(AN_HOST_FW_OBJ)
 export AN_F405_LD := $(firstword $(F405_LDSCRIPTS))
 export AN_QNP2_LD := $(firstword $(QNP2_LDSCRIPTS))
+export AN_F405_BOOT_OBJS := $(AN_F405_BOOT_OBJ)
+export AN_QNP2_BOOT_OBJS := $(AN_QNP2_BOOT_OBJ)
+export AN_F405_BOOT_LD := $(firstword $(F405_BOOT_LDSCRIPTS))
+export AN_QNP2_BOOT_LD := $(firstword $(QNP2_BOOT_LDSCRIPTS))
 
 # the link graph's objects: the firmware as the host builds it (the
 # bootloader's core too), whose symbols (nm) say who calls whom
@@ -79,7 +98,8 @@ AN_LINK_OBJ := $(sort $(FIRMWARE_LIB_SRC:%.c=$(HOST)/obj/%.o) $(FW_BOOT_COMMON_S
 $(AN_LINK_OBJ): $(FW_HOST_GEN)
 export AN_LINK_OBJS := $(AN_LINK_OBJ)
 
-AN_INPUTS := $(AN_OBJS) $(AN_LINK_OBJ) $(FW_HOST_GEN) $(foreach b,$(STM32F4_BOARDS),$($(b)_GEN))
+AN_INPUTS := $(AN_OBJS) $(AN_LINK_OBJ) $(FW_HOST_GEN) \
+             $(foreach b,$(STM32F4_BOARDS),$($(b)_GEN) $($(b)_OUT)/key/boot_key_gen.h) $(HOST)/key/boot_key_gen.h
 
 .PHONY: analyze analyze-inputs
 analyze-inputs: $(AN_INPUTS)

@@ -15,7 +15,8 @@ in AN_* environment variables (from the fragments that build them).
                options below)
   fanalyzer    the diagnostics of the -fanalyzer builds (host firmware, both
                ARM board images), read from each object's .log
-  stack        tests/analysis/stack.py per board image (its own gate)
+  stack        tests/analysis/stack.py per board image and per bootloader
+               (its own gate)
   eva          Frama-C EVA on the tick path (tests/analysis/eva/), every
                alarm listed in tests/analysis/eva-alarms.txt
   misra        cppcheck's MISRA addon on firmware/: counts, information only
@@ -139,7 +140,8 @@ def groups(only_files):
     arm = env_list("AN_ARM_FLAGS")
     return [
         ("host-firmware", env_list("AN_FW_SRC"), fw_flags, "host"),
-        ("host-sim+model", env_list("AN_HOSTSIM_SRC") + env_list("AN_MODEL_SRC"), host + ["-I.", "-I" + gen], "host"),
+        ("host-sim+model", env_list("AN_HOSTSIM_SRC") + env_list("AN_MODEL_SRC"),
+         host + ["-I.", "-I" + gen, "-I" + os.environ.get("AN_HOST_KEY", "build/host/key")], "host"),
         ("host-sim/can", env_list("AN_CAN_SRC"), env_list("AN_CAN_FLAGS") + ["-I."], "host"),
         ("stm32f405-feeder", env_list("AN_F405_BOARD_SRC") + env_list("AN_FW_MAIN"),
          arm + env_list("AN_F405_INC"), "arm"),
@@ -261,7 +263,7 @@ def clang_format(files):
 EVA_SRC = ["firmware/tick/tick.c", "firmware/tick/guard.c", "firmware/tick/drive.c", "firmware/tick/observer.c",
            "firmware/tick/transport.c", "firmware/tick/coeffs.c", "firmware/app/supervisor.c", "firmware/app/limits.c",
            "firmware/app/drive_limits.c", "firmware/store/config.c", "firmware/app.c", "firmware/app/sensor_check.c",
-           "firmware/app/sweep.c", "firmware/app/resonance.c", "firmware/app/regulator.c", "firmware/proto/link.c",
+           "firmware/app/sweep.c", "firmware/app/resonance.c", "firmware/app/approach.c", "firmware/app/regulator.c", "firmware/proto/link.c",
            "firmware/proto/protocol.c", "firmware/store/config_store.c"]
 
 
@@ -431,12 +433,16 @@ def main(argv):
         t = time.time()
         nf = 0
         for board, ld, objs in (("stm32f405-feeder", os.environ.get("AN_F405_LD"), env_list("AN_F405_OBJS")),
-                                ("qemu-netduinoplus2", os.environ.get("AN_QNP2_LD"), env_list("AN_QNP2_OBJS"))):
+                                ("qemu-netduinoplus2", os.environ.get("AN_QNP2_LD"), env_list("AN_QNP2_OBJS")),
+                                ("stm32f405-feeder-boot", os.environ.get("AN_F405_BOOT_LD"),
+                                 env_list("AN_F405_BOOT_OBJS")),
+                                ("qemu-netduinoplus2-boot", os.environ.get("AN_QNP2_BOOT_LD"),
+                                 env_list("AN_QNP2_BOOT_OBJS"))):
             r = run([sys.executable, os.path.join(HERE, "stack.py"), board, ld] + objs)
             print(r.stdout + r.stderr, end="")
             nf += len(re.findall(r"FINDING", r.stdout)) + (r.returncode != 0 and "FINDING" not in r.stdout)
             failed |= r.returncode != 0
-        summary.append(("stack", 2, nf, 0, nf, time.time() - t))
+        summary.append(("stack", 4, nf, 0, nf, time.time() - t))
     if want("eva") and not files:
         t = time.time()
         fs = dedupe(eva())

@@ -6,7 +6,8 @@
 # are real). Update files made by tests/e2e/mkupdate.py (board 3, host-sim's
 # slot addresses, a random body):
 #   1. bad arguments and bad files: exit 2, nothing sent (a corrupted file:
-#      its CRC; a damaged image: its header CRC);
+#      its CRC; a damaged image: its header CRC; an image without a valid
+#      signature, a CRC-only one);
 #   2. info: both slots empty, A the target; info --json's keys;
 #   3. flash 1.2.4: into A, progress bar on stderr, time and throughput, the
 #      reset, A runs confirmed;
@@ -14,12 +15,19 @@
 #      file for another board, a file without an image for the target slot,
 #      the drive running (wrong-state); the node's own refusals of a lying
 #      image sent raw (upload --target 2): another board, a state word set,
-#      the wrong slot (bad-data, the target slot not erased);
+#      the wrong slot (bad-data, the target slot not erased), an image signed
+#      by another key (signature, not erased), a CRC-only image (signature at
+#      the commit: the slot invalid, never pending);
 #   5. flash 1.2.5 into B, B runs; an interrupted flash (SIGINT mid-way:
 #      Abort) leaves the target invalid and the running slot untouched, and
 #      the next flash succeeds;
 #   6. rollback: A runs again, B rejected; rollback again: no-image;
 #   7. flash --no-reset: the target pending, nothing reset.
+#   8. feederctl's own checks against the node's DeviceInfo (key, security
+#      counter), before a byte is sent: a file signed by another key ("signed
+#      by another key (file K1, node K2)"); 1.3.1 with counter 1 confirmed
+#      (the node's minimum 1: info and info --json say so); a file with
+#      counter 0 ("security counter 0 below the node's 1").
 # Usage: tests/e2e/test_flash.sh. Needs build/host/host-sim and
 # build/host/feederctl. Prints PASS/FAIL lines; exits 0 if all pass.
 . "$(dirname "$0")/../lib/lib.sh"
@@ -49,6 +57,15 @@ MK "$tmp/only-a.update" --board 3 --version 1.2.8 --seed 6 --only-slot 0
 MK "$tmp/raw-board1-b.img" --board 1 --version 6.6.6 --seed 7 --only-slot 1 --raw
 MK "$tmp/raw-commit-b.img" --board 3 --version 6.6.6 --seed 7 --only-slot 1 --raw --commit-word
 MK "$tmp/raw-slot-a.img" --board 3 --version 6.6.6 --seed 7 --only-slot 0 --raw
+MK "$tmp/unsigned.update" --board 3 --version 1.2.9 --seed 8 --unsigned
+MK "$tmp/raw-unsigned-b.img" --board 3 --version 6.6.7 --seed 9 --only-slot 1 --raw --unsigned
+(umask 077 && openssl genpkey -algorithm ed25519 -out "$tmp/other.pem") || exit 1
+MK "$tmp/raw-other-key-b.img" --board 3 --version 6.6.8 --seed 9 --only-slot 1 --raw --key "$tmp/other.pem"
+MK "$tmp/other-key.update" --board 3 --version 1.3.0 --seed 10 --key "$tmp/other.pem"
+MK "$tmp/ctr1.update" --board 3 --version 1.3.1 --seed 11 --counter 1
+MK "$tmp/ctr0.update" --board 3 --version 1.3.2 --seed 12
+OTHER_ID=$(build/host/mkimage key-id --key "$tmp/other.pem")
+NODE_ID=$(build/host/mkimage key-id --key build/keys/dev-ed25519.pem)
 head -c 5000 /dev/urandom >"$tmp/junk.update"
 
 # ---- 1. bad arguments (nothing listens on NOHOST: a connect would exit 4) ----
@@ -79,6 +96,8 @@ EOT
 [ "$bad" -eq 0 ] && pass "bad flash arguments and files: exit 2, one line on stderr, nothing sent"
 grep -q "corrupted (its CRC-32 does not match)" <("$FC" --can "$NOHOST" flash "$tmp/corrupt.update" 2>&1) &&
 	pass "a corrupted file: refused by its CRC before the port opens"
+grep -q "is not validly signed" <("$FC" --can "$NOHOST" flash "$tmp/unsigned.update" 2>&1) &&
+	pass "a CRC-only file (every CRC right, no signature): refused before the port opens"
 
 # ---- host-sim ----------------------------------------------------------------
 tl_host_sim hs --seconds 300 || exit 1
@@ -135,6 +154,21 @@ for raw in raw-board1-b raw-slot-a; do
 		fail "$raw: $(cat "$tmp/out" "$tmp/err"); slots $(slots)"
 	fi
 done
+# signed by another key: its key id is not the node's, refused at the first
+# block (nothing erased); a CRC-only image (the review's forgery): written,
+# its signature refused at the commit, the slot invalid, never pending
+if run 1 "${C[@]}" upload "$tmp/raw-other-key-b.img" --target 2 && grep -q "ended the transfer: write, signature" "$tmp/err" &&
+	[ "$(slots)" = "$before" ]; then
+	pass "the node refuses an image signed by another key before anything is written: $(tail -1 "$tmp/err")"
+else
+	fail "raw-other-key-b: $(cat "$tmp/out" "$tmp/err"); slots $(slots)"
+fi
+if run 1 "${C[@]}" upload "$tmp/raw-unsigned-b.img" --target 2 && grep -q "ended the transfer: commit, signature" "$tmp/err" &&
+	slots | grep -q "slot B: invalid" && slots | grep -q "slot A: confirmed, version 1.2.4, .*running"; then
+	pass "the node refuses a CRC-only image at the commit: B invalid, A untouched"
+else
+	fail "raw-unsigned-b: $(cat "$tmp/out" "$tmp/err"); slots $(slots)"
+fi
 # a state word set in the file (a commit it never earned): the header is
 # right, so the slot was erased; the block holding the word is refused and
 # the slot stays invalid (never pending); the running slot untouched
@@ -180,5 +214,23 @@ run 1 "${C[@]}" rollback && grep -q "rollback: rejected: no-image" "$tmp/out" &&
 run 0 "${C[@]}" flash "$tmp/v124.update" --no-reset && grep -q "slot A pending; it starts on trial at the next reset" "$tmp/out" &&
 	slots | grep -q "slot A: pending, version 1.2.4" && slots | grep -q "slot B: confirmed, version 1.2.5, .*running" &&
 	pass "flash --no-reset: A pending, B still runs"
+
+# ---- 8. the node's key and security counter, checked before a byte is sent ----
+before=$(slots)
+run 1 "${C[@]}" flash "$tmp/other-key.update" &&
+	grep -q "signed by another key (file $OTHER_ID, node $NODE_ID)" "$tmp/out" && ! grep -q "erasing" "$tmp/out" &&
+	[ "$(slots)" = "$before" ] && pass "a file signed by another key: refused before a byte is sent: $(cat "$tmp/out")" ||
+	fail "other key: $(cat "$tmp/out" "$tmp/err")"
+run 0 "${C[@]}" flash "$tmp/ctr1.update" && grep -q "runs from slot A (image 1.3.1, confirmed)" "$tmp/out" &&
+	pass "1.3.1 (security counter 1) into A: confirmed"
+run 0 "${C[@]}" info && grep -q "key id $NODE_ID, security counter 1" "$tmp/out" &&
+	pass "info: $(grep 'key id' "$tmp/out")" || fail "info: $(cat "$tmp/out")"
+run 0 "${C[@]}" info --json &&
+	$PY -c 'import json,sys; j=json.load(open(sys.argv[1])); assert j["key_id"]==sys.argv[2] and j["security_counter"]==1, j' \
+		"$tmp/out" "$NODE_ID" && pass "info --json: key_id $NODE_ID, security_counter 1" || fail "info --json: $(cat "$tmp/out")"
+before=$(slots)
+run 1 "${C[@]}" flash "$tmp/ctr0.update" && grep -q "security counter 0 below the node's 1" "$tmp/out" &&
+	[ "$(slots)" = "$before" ] && pass "a file below the node's counter: refused before a byte is sent: $(cat "$tmp/out")" ||
+	fail "counter 0: $(cat "$tmp/out" "$tmp/err")"
 
 tl_end

@@ -84,8 +84,8 @@ static proto_msg random_msg(unsigned cmd)
     case PROTO_CONFIG_COMMAND:
         m.u.action = (uint8_t)rnd();
         break;
-    case PROTO_BOOT_COMMAND: /* bits 0-3 only */
-        m.u.action = (uint8_t)(rnd() & 0x0Fu);
+    case PROTO_BOOT_COMMAND: /* bits 0-3, to one node or in the all-nodes form */
+        m.u.action = (uint8_t)((rnd() & 0x0Fu) | ((rnd() & 1u) ? PROTO_BOOT_ALL_NODES : 0u));
         break;
     case PROTO_HEARTBEAT:
         m.u.heartbeat = (proto_heartbeat){(uint8_t)rnd(), (uint16_t)rnd(), (uint8_t)rnd(), (uint8_t)rnd()};
@@ -125,6 +125,16 @@ static proto_msg random_msg(unsigned cmd)
         case PROTO_INFO_SET_CRC:
             m.u.info.p.set_crc.resonance_cHz = rnd() & 0xFFFFFFu;
             m.u.info.p.set_crc.crc = rnd() ^ rnd() << 16;
+            break;
+        case PROTO_INFO_KEY:
+            for (unsigned i = 0; i < PROTO_INFO_KEY_BYTES; i++) {
+                m.u.info.p.key.id[i] = (uint8_t)rnd();
+            }
+            break;
+        case PROTO_INFO_SECURITY:
+            m.u.info.p.security.id_last = (uint8_t)rnd();
+            m.u.info.p.security.min_counter = rnd() ^ rnd() << 16;
+            m.u.info.p.security.flags = (uint8_t)(rnd() & PROTO_SEC_FLAG_MASK);
             break;
         default: /* text */
             for (unsigned i = 0; i < PROTO_INFO_TEXT; i++) {
@@ -357,6 +367,14 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
         case PROTO_INFO_SET_CRC:
             assert_int_equal(a->u.info.p.set_crc.resonance_cHz, b->u.info.p.set_crc.resonance_cHz);
             assert_int_equal(a->u.info.p.set_crc.crc, b->u.info.p.set_crc.crc);
+            break;
+        case PROTO_INFO_KEY:
+            assert_memory_equal(a->u.info.p.key.id, b->u.info.p.key.id, PROTO_INFO_KEY_BYTES);
+            break;
+        case PROTO_INFO_SECURITY:
+            assert_int_equal(a->u.info.p.security.id_last, b->u.info.p.security.id_last);
+            assert_int_equal(a->u.info.p.security.min_counter, b->u.info.p.security.min_counter);
+            assert_int_equal(a->u.info.p.security.flags, b->u.info.p.security.flags);
             break;
         default:
             assert_memory_equal(a->u.info.p.text, b->u.info.p.text, PROTO_INFO_TEXT);
