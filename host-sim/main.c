@@ -9,7 +9,7 @@
  *   host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N[,N..]] [--nodes N] [--can-log FILE]
  *            [--seconds S] [--json]
  *            [--params ...] [--tick-hz ...] [--sensor ...] [--noise ...] [--seed ...] [--bus-v V]
- *            [--scratch-out FILE]
+ *            [--scratch-out FILE] [--port-file FILE]
  *
  * With --can: commanded over CAN, in real time (can_bridge.c), until
  * SIGINT/SIGTERM or --seconds. The block transfer's scratch target (15,
@@ -17,6 +17,9 @@
  * bytes' length and CRC-32, and --scratch-out writes them to FILE. With
  * --json the banner and the summary go to stderr: stdout is the JSON
  * alone. --nodes N: N feeders on one bus, one process each (nodes.h).
+ * --port-file FILE: once the port is open, its port number (slcan-tcp),
+ * pty path (slcan-pty) or interface (socketcan) is written to FILE, whole
+ * (a temporary file renamed): what a script waits for (can_bridge.h).
  *
  * Virtual time, as fast as the machine allows (--realtime: paced to the
  * wall clock, 1 ms at a time). Bad arguments: one line on
@@ -58,7 +61,7 @@ static const char HELP[] =
     "                [--realtime] [--track FILE.ini]\n"
     "       host-sim --can socketcan:IFACE|slcan-tcp:HOST:PORT|slcan-pty [--node N] [--can-log FILE] [--seconds S]\n"
     "                [--json] [--nodes N]\n"
-    "                [--scratch-out FILE]\n"
+    "                [--scratch-out FILE] [--port-file FILE]\n"
     "                [--params ...] [--plant-params ...] [--tick-hz ...] [--sensor ...] [--noise ...]\n"
     "                [--seed ...] [--pwm-counts ...] [--bus-v ...]\n"
     "       host-sim --help\n"
@@ -95,9 +98,11 @@ static const char HELP[] =
     "  --nodes N              with --can: N feeders (1..8) on one bus, one process each, each its own\n"
     "                         unique id; --json then prints one array of their objects\n"
     "  --can-log FILE         with --can: every frame on the bus with its feeder time, and the drive's state\n"
-    "                         changes (can_bridge.h)\n"
+    "                         changes (can_bridge.h), written line by line\n"
     "  --scratch-out FILE     with --can: the block transfer's scratch target (15) saved at the end (its\n"
     "                         length and CRC-32 are printed anyway)\n"
+    "  --port-file FILE       with --can: once the port is open, its port number (slcan-tcp), pty path\n"
+    "                         (slcan-pty) or interface (socketcan) and a newline, written whole (renamed)\n"
     "  --help, -h             this text\n"
     "Exit status: 0 done, 1 a scenario check failed, 2 bad arguments (one line on stderr).\n";
 
@@ -527,7 +532,7 @@ static void print_json(double ns, double reached, int failures)
 typedef struct {
     sim_options *o;
     double seconds;
-    const char *log_path, *scratch_out;
+    const char *log_path, *scratch_out, *port_file;
     bool json;
 } can_run_args;
 
@@ -588,6 +593,10 @@ static int can_run(const can_run_args *a, unsigned instance, unsigned node, cons
     if (a->log_path && !(log = fopen(a->log_path, "w"))) {
         return fail("--can-log: cannot write the file");
     }
+    if (log) {
+        /* line by line: a script follows the feeder's clock in it */
+        setvbuf(log, NULL, _IOLBF, 0);
+    }
     int saved = -1;
     if (a->json) {
         fflush(stdout);
@@ -599,7 +608,7 @@ static int can_run(const can_run_args *a, unsigned instance, unsigned node, cons
             return fail("--json: cannot set stdout aside");
         }
     }
-    int br = can_bridge_run(spec, a->seconds, stdout, log, err, sizeof err);
+    int br = can_bridge_run(spec, a->seconds, stdout, log, a->port_file, err, sizeof err);
     if (a->json) {
         fflush(stdout);
         dup2(saved, STDOUT_FILENO);
@@ -657,7 +666,7 @@ int main(int argc, char **argv)
         {"realtime", 0, NULL, 0},    {"can", 1, NULL, 0},
         {"node", 1, NULL, 0},        {"can-log", 1, NULL, 0},
         {"scratch-out", 1, NULL, 0}, {"track", 1, NULL, 0},
-        {"nodes", 1, NULL, 0},
+        {"nodes", 1, NULL, 0},       {"port-file", 1, NULL, 0},
     };
     const size_t n = sizeof opts / sizeof opts[0];
     for (int i = 1; i < argc; i++) {
@@ -773,6 +782,7 @@ int main(int argc, char **argv)
                            .seconds = seconds,
                            .log_path = OPT("can-log"),
                            .scratch_out = OPT("scratch-out"),
+                           .port_file = OPT("port-file"),
                            .json = args_get(opts, n, "json")->given};
         unsigned ids[NODES_MAX];
         long nn = 1;
@@ -785,9 +795,10 @@ int main(int argc, char **argv)
         if (!OPT("nodes")) {
             return can_run(&ca, 0, OPT("node") ? ids[0] : 0, OPT("can"));
         }
-        if (ca.log_path || ca.scratch_out) {
-            return fail(ca.log_path ? "--can-log takes one feeder: not with --nodes"
-                                    : "--scratch-out takes one feeder: not with --nodes");
+        if (ca.log_path || ca.scratch_out || ca.port_file) {
+            return fail(ca.log_path      ? "--can-log takes one feeder: not with --nodes"
+                        : ca.scratch_out ? "--scratch-out takes one feeder: not with --nodes"
+                                         : "--port-file takes one feeder: not with --nodes");
         }
         /* the bus's bit rate: the firmware's, as a feeder starts it */
         if (sim_init(&o, err, sizeof err)) {
@@ -813,6 +824,9 @@ int main(int argc, char **argv)
     }
     if (OPT("scratch-out")) {
         return fail("--scratch-out needs --can");
+    }
+    if (OPT("port-file")) {
+        return fail("--port-file needs --can");
     }
 
     static scenario sc;

@@ -9,7 +9,8 @@
  * sends also reaches every other open host (at once, whatever the
  * filters: they are the node's), and a new connection takes a free slot,
  * or the oldest host's when all are taken.
- * CLIENT: the host end; opening sends V, C, Sn, O and waits for the replies.
+ * CLIENT: the host end; opening sends CR V (again until answered), C, Sn, O
+ * and waits for the replies; closing sends C and waits for its answer.
  *
  * Output is buffered (whole lines only, so a full buffer drops whole
  * frames, never part of a line) and flushed without blocking. A SERVER
@@ -45,6 +46,9 @@ bool can_slcan_check_bitrate(const char *what, can_role role, uint32_t bitrate, 
  * CLIENT runs the set-up (at most CAN_SLCAN_SETUP_MS) before returning. */
 can_port *can_slcan_stream_open(const slcan_stream_setup *setup, char *err, size_t errlen);
 
-enum { CAN_SLCAN_SETUP_MS = 3000, CAN_SLCAN_MAX_HOSTS = 8 };
+/* The CLIENT's set-up, in all; V sent again (with a CR before it) after
+ * this long without its answer; closing waits this long at most for the
+ * answer to its C. A listening SERVER serves this many hosts at once. */
+enum { CAN_SLCAN_SETUP_MS = 3000, CAN_SLCAN_RESYNC_MS = 250, CAN_SLCAN_CLOSE_MS = 500, CAN_SLCAN_MAX_HOSTS = 8 };
 
 #endif

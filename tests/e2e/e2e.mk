@@ -14,8 +14,8 @@
 #   test_python_can_e2e.py   the same through python-can 4 + the DBC (canmatrix)
 #   test_closed_loop_e2e.sh  SetSpeed over slcan-tcp: the true part (host-sim --json) against feederctl status --json
 #   test_bus.sh              the link as a bus: a monitor and commands on two connections, --nodes N
-#   test_commission.sh       feederctl commission on test plants, open loop after it; with
-#                            test_commission_speed.sh (calibrate-speed) in parallel
+#   test_commission.sh       feederctl commission on test plants, open loop after it
+#   test_commission_speed.sh feederctl calibrate-speed on the speed plants, SetSpeed after it
 #   test-socketcan-vm.sh     one VM boot: host-sim on vcan0, cansend/candump and
 #                            feederctl --can socketcan:vcan0 (static binaries)
 #   test-slcan-vm.sh         one VM boot: slcand/slcan0 on a serial port wired to the
@@ -43,21 +43,25 @@ $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(FEEDERCTL_LIBS)
 
 TEST_SCRIPTS += tests/e2e/test_recipes.sh tests/e2e/test_backup_restore.sh tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh tests/e2e/test_flash.sh \
                 tests/e2e/test_can_pacing.py tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
-# SocketCAN all the way to the image (35-75 s: the image under
-# qemu-system-arm, host-sim, one VM boot; needs $(QNP2_ELF), built by test-programs)
+# SocketCAN all the way to the image (the image under qemu-system-arm,
+# host-sim, one VM boot; needs $(QNP2_ELF), built by test-programs). The
+# suite's longest test: its flash of 1.0.1 into slot B, 7 581 frames through
+# the VM's serial line into QEMU's USART, took 250 to 300 s at a load of 10
+# to 15 (about 180 bytes of image per second), the rest about a minute.
 TEST_SCRIPTS += tests/e2e/test-slcan-vm.sh
 # SetSpeed over CAN, host-sim --can --json against feederctl status --json (~4 s)
 TEST_SCRIPTS += tests/e2e/test_closed_loop_e2e.sh
 # host-sim's link as a bus: two hosts at once, --nodes 3 and two at one id (~11 s, mostly waiting)
 TEST_SCRIPTS += tests/e2e/test_bus.sh
-# feederctl commission on the 260 and 400 Hz plants and, in parallel with them,
-# calibrate-speed on the three plants of tests/params/plants-speed/ (~40 s real time)
-TEST_SCRIPTS += tests/e2e/test_commission.sh
-# all five plants of tests/params/plants/ (and the speed plants), in parallel
+# feederctl commission on the 260 and 400 Hz plants; calibrate-speed on the
+# three plants of tests/params/plants-speed/ (each about a minute of real
+# time, mostly waiting: make test runs them beside the rest)
+TEST_SCRIPTS += tests/e2e/test_commission.sh tests/e2e/test_commission_speed.sh
+# all five plants of tests/params/plants/, and the speed plants, in parallel
 .PHONY: test-commission-all
 test-commission-all: $(HOST_SIM) $(FEEDERCTL) $(FEEDER_MODEL)
 	tests/e2e/test_commission.sh 260hz-heavy-damped 280hz-heavy-weak 300hz-lightly-damped 360hz-stiff-strong \
-		400hz-light-stiff
+		400hz-light-stiff & pid=$$!; tests/e2e/test_commission_speed.sh; rc=$$?; wait $$pid && exit $$rc
 # make bench: the time to commission (tests/bench/bench-commission.sh; here, after
 # host-sim.mk, for the tools' names)
 .PHONY: bench-commission
@@ -65,3 +69,16 @@ bench-commission: $(HOST_SIM) $(FEEDERCTL)
 	tests/bench/bench-commission.sh
 BENCH_TARGETS += bench-commission
 test-programs: $(HOST_SIM) $(FEEDERCTL) $(E2E_HOST_SIM_STATIC) $(E2E_FEEDERCTL_STATIC)
+# The QEMU board's variants the tests flash, each built once before the
+# tests start, by the board's own rules into its own directory (so two
+# tests never build one side by side): version N+1 (test-slcan-vm.sh's
+# flash over slcan0, tests/qemu/test_qemu_update.sh's N+1) and the image
+# that stalls before it confirms itself (test_qemu_update.sh). A script run
+# alone builds a missing one itself.
+QEMU_VARIANT = +@$(MAKE) --no-print-directory firmware BOARD=qemu-netduinoplus2 FW_OUT=$(BUILD)/$(1) $(2) >/dev/null
+.PHONY: qemu-v101 qemu-stall
+qemu-v101: $(QEMU_IMAGES)
+	$(call QEMU_VARIANT,qemu-v101,VERSION=1.0.1)
+qemu-stall: $(QEMU_IMAGES)
+	$(call QEMU_VARIANT,qemu-stall,VERSION=1.0.2-stall FW_EXTRA_CFLAGS=-DFW_TEST_STALL_BEFORE_CONFIRM)
+test-programs: qemu-v101 qemu-stall

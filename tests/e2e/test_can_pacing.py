@@ -4,9 +4,17 @@ bus would (host-sim/can_bridge.h), over slcan-tcp, from a raw SLCAN client:
 
   A. the node's own traffic saturates the bus (status_ms 10 and a flood of
      HeartbeatRequests asking for a Heartbeat and a Status each, 4000/s):
-     the node's frames reach the host at no more than the bus carries
-     (bits/s of what arrives, on the wire, <= 500 kbit/s + 10 % for the
-     wall clock's jitter), and a Stop (Enable, id 0x021, which wins
+     the node's frames reach the host at no more than the bus carries: in
+     feeder time (the bus log), no 100 ms holds more of the node's bits than
+     the bus carries in 100 ms (+ a frame); in this side's clock, at every
+     frame, the bits on the wire of all that arrived since the flood began
+     are at most 500 kbit/s (+ 2 %, + 1000 bits for a frame or two in
+     flight) times the time since, plus what the bridge may owe from a stall
+     shorter than its slip (100 ms of the bus: a loaded machine stopped it,
+     it catches up at once; a longer stall it gives up): a bound no load
+     can break, only a bridge that does not pace (one that forwards the
+     4000 requests' 8000 answers as they come: 800 kbit/s, 150 000 bits
+     over in the flood); and a Stop (Enable, id 0x021, which wins
      arbitration over the node's 0x030..) sent into it is acted on within
      10 ms of feeder time (the 20 ms before it >= 95 % busy);
   B. a flood from the host (HeartbeatRequests without answers, 20 000/s,
@@ -19,9 +27,13 @@ bus would (host-sim/can_bridge.h), over slcan-tcp, from a raw SLCAN client:
      was before that Stop is printed, not checked: it depends on how
      promptly the loaded machine runs host-sim (see below).
 
-Each phase runs ROUNDS times, the Stops checked every time; the saturation
-in A must be seen in one round at least (a round the machine's load left
-alone).
+Each phase starts from a state it sets: the drive running, as the bus log
+says (feeder time), not a wall-time pause after the Enable (a loaded
+machine let host-sim read the Enable and the Stop at once, and the Stop
+found the drive not started yet). Each phase runs ROUNDS times, the Stops
+checked every time; the saturation in A must be seen in one round at least,
+so A runs again (at most EXTRA_A more times) until one has: the flood is
+this script's, and a machine loaded for long starves it round after round.
 
 Feeder times come from host-sim --can-log (each frame with the feeder time
 of its last bit and when it entered the host queue; the drive's state
@@ -32,13 +44,13 @@ import os
 import re
 import select
 import socket
-import subprocess
 import sys
 import tempfile
 import time
 
-ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
-HS = os.path.join(ROOT, "build", "host", "host-sim")
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "lib"))
+import testlib  # noqa: E402
+
 BITRATE = 500000
 failures = 0
 
@@ -113,6 +125,24 @@ class Client:
             self.pump(max(0.0, t0 + k * 0.001 - time.monotonic()))
         return t0, time.monotonic(), sent
 
+    def until_state(self, log, mark, state, budget=testlib.WAIT_S):
+        """Pumps until host-sim's log shows the drive's state `state` after
+        its first `mark` state lines."""
+        end = time.monotonic() + budget
+        while time.monotonic() < end:
+            self.pump(0.01)
+            if any(sname == state for _, sname in read_log(log)[1][mark:]):
+                return
+        raise RuntimeError("the drive was not %s within %.0f s" % (state, budget))
+
+    def until(self, pred, budget=testlib.WAIT_S):
+        end = time.monotonic() + budget
+        while time.monotonic() < end:
+            self.pump(0.01)
+            if pred():
+                return
+        raise RuntimeError("host-sim did not read the flood within %.0f s" % budget)
+
     def pump(self, timeout):
         end = time.monotonic() + timeout
         while True:
@@ -156,6 +186,32 @@ def read_log(path):
     return frames, states
 
 
+def flood_seen(path, req):
+    """How many of a flood's HeartbeatRequests (data req) host-sim took from
+    the port: on the bus (h>n) or lost to its host queue (drop)."""
+    want = "023#" + req.hex().upper()
+    n = 0
+    with open(path) as f:
+        for ln in f:
+            p = ln.split()
+            if len(p) >= 3 and p[1] in ("h>n", "drop") and p[2] == want:
+                n += 1
+    return n
+
+
+def a_saturated(path):
+    """An A round's Stop (021#00 after a flood of 023#03) with the bus at
+    least 95 % busy in the 20 ms before it, in the log so far."""
+    frames, _ = read_log(path)
+    flood = False
+    for f in frames:
+        if f[1] == "h>n" and f[2] == 0x023:
+            flood = f[3] == "03"
+        elif f[1] == "h>n" and f[2] == 0x021 and f[3] == "00" and flood and busy_before(frames, f[4], 0.02) >= 0.95:
+            return True
+    return False
+
+
 def peak_in_window(times, window=0.1):
     """The most frames ending in any (t, t + window] with t a frame's end:
     frames wholly inside the window."""
@@ -176,64 +232,109 @@ def busy_before(frames, t, span):
 
 
 ROUNDS = 2      # each phase runs this often: the saturation needs one round the machine's load left alone
+EXTRA_A = 10    # at most this many more A rounds, until one saturated the bus
+SLIP_BITS = 0.1 * BITRATE  # host-sim's bridge catches up a stall of up to 100 ms at once (can_bridge.c, max_behind)
 FLOOD_S = 0.5   # a flood's length (wall time)
 STOP_AT = 0.35  # the Stop, into it
 
 
 def main():
+    global failures
     tmp = os.environ.get("PACING_TMP") or tempfile.mkdtemp()
     log = os.path.join(tmp, "bus.log")
-    hs = subprocess.Popen([HS, "--can", "slcan-tcp:127.0.0.1:0", "--seconds", "60", "--can-log", log],
-                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        hs = testlib.HostSim(["--can-log", log], seconds=300, tmp=tmp)
+    except testlib.Fail as e:
+        print(f"FAIL: {e}")
+        return 1
     phases = []  # (name, frames sent, node frames the host got, their bits, the span they arrived in)
     try:
-        line = hs.stdout.readline()
-        m = re.match(r"host-sim: CAN on 127\.0\.0\.1:(\d+) \(slcan-tcp\), node 1, 500000 bit/s", line)
-        if not m:
-            print("FAIL: host-sim did not start: " + line + hs.stdout.read())
+        if not re.match(r"host-sim: CAN on 127\.0\.0\.1:\d+ \(slcan-tcp\), node 1, 500000 bit/s", hs.output()):
+            print("FAIL: host-sim's first line: " + hs.output())
             return 1
-        c = Client(int(m.group(1)))
+        c = Client(hs.port)
         c.send(b"C\rS6\rO\r")
         c.send(slcan(0x025, bytes([3, 10, 0, 0, 0])))        # SetParam status_ms 10
         c.send(slcan(0x025, bytes([4, 0, 0, 0, 0])))         # SetParam cmd_timeout_ms 0
         c.send(slcan(0x022, bytes.fromhex("DC05A8610000")))  # SetDrive 150.0 V 250.00 Hz ramp 0
         c.pump(0.1)
-        for _ in range(ROUNDS):
-            # A: HeartbeatRequests asking for a Heartbeat and a Status, 4000/s:
-            #    the node's answers saturate the bus
-            # B: HeartbeatRequests without answers, 20 000/s: the host's
-            #    frames do
-            for name, req, per_ms in (("A", b"\x03", 4), ("B", b"\x00", 20)):
-                c.send(slcan(0x021, b"\x01"))  # Enable: run
-                c.pump(0.3)
-                n0 = len(c.frames)
-                t0, t1, sent = c.flood(slcan(0x023, req), per_ms, FLOOD_S, STOP_AT)
-                c.pump(0.1)
-                got = [f for f in c.frames[n0:] if t0 + 0.1 <= f[0] < t1]  # after the first 0.1 s
-                phases.append((name, sent, len(got), sum(wire_bits(f[1], f[2]) for f in got), t1 - t0 - 0.1))
+        # A: HeartbeatRequests asking for a Heartbeat and a Status, 4000/s:
+        #    the node's answers saturate the bus
+        # B: HeartbeatRequests without answers, 20 000/s: the host's
+        #    frames do
+        # ROUNDS of both, then A again (at most EXTRA_A times) until one A
+        # saturated the bus before its Stop: the flood is this process's,
+        # and a machine loaded for long (load 33) starves it round after
+        # round; the saturation is the premise of A's Stop, not a property
+        PHASES = {"A": (b"\x03", 4), "B": (b"\x00", 20)}
+        plan = ["A", "B"] * ROUNDS + ["A?"] * EXTRA_A
+        for name in plan:
+            if name == "A?":
+                if a_saturated(log):
+                    break
+                name = "A"
+            req, per_ms = PHASES[name]
+            mark = len(read_log(log)[1])
+            c.send(slcan(0x021, b"\x01"))  # Enable: run
+            c.until_state(log, mark, "running")
+            c.pump(0.1)  # (the frames from before, read)
+            mark = len(read_log(log)[1])
+            n0, seen0 = len(c.frames), flood_seen(log, req)
+            t0, t1, sent = c.flood(slcan(0x023, req), per_ms, FLOOD_S, STOP_AT)
+            # until host-sim has read the whole flood (a loaded machine
+            # leaves it in the socket) and acted on its Stop
+            c.until_state(log, mark, "stopping")
+            c.until(lambda: flood_seen(log, req) >= seen0 + sent)
+            c.pump(0.1)
+            got = c.frames[n0:]  # since the flood started
+            cum, excess = 0, -1e9
+            for f in got:
+                cum += wire_bits(f[1], f[2])
+                excess = max(excess, cum - 1.02 * BITRATE * (f[0] - t0))
+            span = (got[-1][0] - t0) if got else 0.0
+            phases.append((name, sent, len(got), cum, span, excess))
         c.s.close()
+    except RuntimeError as e:
+        print(f"FAIL: {e}")
+        failures += 1
     finally:
-        hs.terminate()
-        out = hs.communicate(timeout=20)[0]
+        _, out = hs.stop()
     print(out.strip())
+    if failures:
+        return 1
     frames, states = read_log(log)
 
     # The node's frames as the host received them (A: the node saturates the
-    # bus), in wall time: at most the bus rate (+ 10 % for the clocks' jitter)
-    for name, sent, n, bits, span in phases:
+    # bus), from the flood's start to the last one: at most the bus rate (the
+    # bridge never runs ahead of the wall clock; + 2 % and a frame for the
+    # clocks' resolution and one frame in flight)
+    for name, sent, n, bits, span, excess in phases:
         if name == "A":
-            check(bits / span <= 1.1 * BITRATE,
-                  "A: %d requests in %.1f s; the node's frames reached the host at %.0f frames/s, %.0f bit/s on the "
-                  "wire (<= 550000)" % (sent, span + 0.1, n / span, bits / span))
+            check(span > 0 and excess <= 1000 + SLIP_BITS,
+                  "A: %d requests; the node's %d frames reached the host at no more than the bus rate: at most %+.0f "
+                  "bits beyond 510 kbit/s since the flood began (<= 1000 + %.0f, the bridge's catch-up after a stall; "
+                  "%.0f bit/s on average over %.2f s)" % (sent, n, excess, SLIP_BITS, bits / span if span else 0, span))
+    # ... and in feeder time, where no load enters: the node's frames in any
+    # 100 ms of the bus log, at most what the bus carries (+ one frame)
+    node = [(f[0], wire_bits(f[2], bytes.fromhex(f[3]))) for f in frames if f[1] == "n>h"]
+    node_t = [t for t, _ in node]
+    cum = [0]
+    for _, b in node:
+        cum.append(cum[-1] + b)
+    peak_bits = max((cum[bisect.bisect_right(node_t, t + 0.1)] - cum[bisect.bisect_right(node_t, t)] for t in node_t),
+                    default=0)
+    check(0 < peak_bits <= 0.1 * BITRATE + 160,
+          "the node's frames in feeder time: at most %d bits in any 100 ms of the bus log (the bus carries %d, + a "
+          "frame)" % (peak_bits, 0.1 * BITRATE))
 
     # Each Stop (021#00), in order: A, B, A, B, ...: acted on (the drive's
     # state leaves running) within 10 ms of feeder time after it entered the
     # bridge, and how busy the bus was in the 20 ms before it
     stops = [f for f in frames if f[1] == "h>n" and f[2] == 0x021 and f[3] == "00"]
-    check(len(stops) == 2 * ROUNDS, "%d Stops on the bus (%d sent)" % (len(stops), 2 * ROUNDS))
+    check(len(stops) == len(phases), "%d Stops on the bus (%d sent)" % (len(stops), len(phases)))
     saturated = {"A": 0.0, "B": 0.0}
     for k, st in enumerate(stops):
-        name = "AB"[k % 2]
+        name = phases[k][0] if k < len(phases) else "?"
         q = st[4]
         acted = [t for t, sname in states if t >= q and sname in ("stopping", "idle")]
         lat = acted[0] - q if acted else None
@@ -253,7 +354,7 @@ def main():
     # B: the host's flood as the controller received it
     flood_t = [f[0] for f in frames if f[1] == "h>n" and f[2] == 0x023 and f[3] == "00"]
     dropped = sum(1 for f in frames if f[1] == "drop" and f[2] == 0x023 and f[3] == "00")
-    n_flood = sum(sent for name, sent, _, _, _ in phases if name == "B")
+    n_flood = sum(p[1] for p in phases if p[0] == "B")
     peak = peak_in_window(flood_t)
     fb = wire_bits(0x023, b"\x00")
     top = int(0.1 * BITRATE / fb)
