@@ -200,7 +200,7 @@ static bool mode_gains_ok(const int32_t m[COEFF_SET_MODE_WORDS], uint32_t r)
     if (m[7] >= 0 || mag64((int64_t)m[7] - kp_want) > COEFF_KP_TOL) {
         return false;
     }
-    if (m[8] > 0 || m[8] < COEFF_KQ_MIN || mag64(m[8]) > 2 * COEFF_ZETA_MAX * mag64(m[7])) {
+    if (m[8] > 0 || m[8] < COEFF_KQ_MIN || mag64(m[8]) > (int64_t)2 * COEFF_ZETA_MAX * mag64(m[7])) {
         return false;
     }
     return mag64(m[9]) <= COEFF_L_ABS_MAX && mag64(m[10]) <= COEFF_L_ABS_MAX;

@@ -1,6 +1,8 @@
 /* coeff_loop.c - see coeff_loop.h. */
 #include "firmware/store/coeff_loop.h"
 
+#include <stddef.h>
+
 #include "firmware/base/assert.h"
 #include "firmware/store/coeff_bounds.h"
 
@@ -70,15 +72,16 @@ static bool square(const bfp *x, bfp *y, uint32_t d)
     return big != 0;
 }
 
-bool coeff_loop_stable(const int32_t m[][COEFF_LOOP_WORDS], uint32_t n)
+/* X = A - (A L) C in block floating point (the corrected loop the
+ * observer iterates with the sensor on); false if it is zero. */
+static bool loop_matrix(const int32_t m[][COEFF_LOOP_WORDS], uint32_t n, bfp *x)
 {
-    FW_ASSERT(m != 0 && n >= 1 && n <= COEFF_LOOP_MODES);
     const uint32_t d = 2 * n;
     /* A L (A Q1.31 times l, |l| <= 2^29): |a l| < 2^60, two of them
      * < 2^61; real value al 2^-59 (l in 2^-28 LSB_Y per LSB_A: e 16 >> 32) */
     int64_t al[DIM];
     int32_t k[DIM];
-    for (uint32_t r = 0; r < n; r++) {
+    for (size_t r = 0; r < n; r++) {
         const int32_t *w = m[r];
         al[2 * r] = (int64_t)w[0] * w[9] + (int64_t)w[1] * w[10];
         al[2 * r + 1] = (int64_t)w[2] * w[9] + (int64_t)w[3] * w[10];
@@ -107,17 +110,22 @@ bool coeff_loop_stable(const int32_t m[][COEFF_LOOP_WORDS], uint32_t n)
         }
     }
     if (big == 0) {
-        return true;
+        return false;
     }
     int32_t s = shift_for(big);
     for (uint32_t i = 0; i < d; i++) {
         for (uint32_t j = 0; j < d; j++) {
-            X.m[i][j] = (int32_t)(loop_entry(m, al, k, s1, i, j) >> s);
+            x->m[i][j] = (int32_t)(loop_entry(m, al, k, s1, i, j) >> s);
         }
     }
-    X.e = -31 + s;
-    /* N = 2^LOG2_N by squaring; stop early once clearly growing or gone */
-    bfp *x = &X, *y = &Y;
+    x->e = -31 + s;
+    return true;
+}
+
+/* ||X^N||_inf < 1/2 for N = 2^LOG2_N, by squaring (X and Y both used). */
+static bool power_below_half(bfp *x, bfp *y, uint32_t d)
+{
+    /* stop early once clearly growing or gone */
     for (uint32_t step = 0; step < COEFF_LOOP_LOG2_N; step++) {
         if (!square(x, y, d)) {
             return true; /* nilpotent */
@@ -149,6 +157,15 @@ bool coeff_loop_stable(const int32_t m[][COEFF_LOOP_WORDS], uint32_t n)
     return lim >= 40 || row_max < ((int64_t)1 << lim);
 }
 
+bool coeff_loop_stable(const int32_t m[][COEFF_LOOP_WORDS], uint32_t n)
+{
+    FW_ASSERT(m != 0 && n >= 1 && n <= COEFF_LOOP_MODES);
+    if (!loop_matrix(m, n, &X)) {
+        return true; /* the zero matrix */
+    }
+    return power_below_half(&X, &Y, 2 * n);
+}
+
 /* ---- one mode's gain from the input to its states ---- */
 
 uint32_t coeff_mode_state_bound(const int32_t *m)
@@ -173,8 +190,8 @@ uint32_t coeff_mode_state_bound(const int32_t *m)
             break;
         }
         int64_t q[2][2];
-        for (uint32_t a = 0; a < 2; a++) {
-            for (uint32_t b = 0; b < 2; b++) {
+        for (size_t a = 0; a < 2; a++) {
+            for (size_t b = 0; b < 2; b++) {
                 q[a][b] = ((int64_t)m[2 * a] * p[0][b] + (int64_t)m[2 * a + 1] * p[1][b]) >> 31;
             }
         }

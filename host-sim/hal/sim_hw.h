@@ -18,7 +18,7 @@ enum {
      * sectors, at nominal addresses (nothing runs from them: an image for
      * host-sim is linked for these only in name) */
     SIM_IMAGE_SLOT_BYTES = 131072,
-    SIM_IO_QUEUE = 64, /* the digital inputs' edge queue (hal_io.h) */
+    SIM_IO_QUEUE = 64,            /* the digital inputs' edge queue (hal_io.h) */
     SIM_SEC_COUNTER_BYTES = 1024, /* the minimum security counter's record (sec_counter.h): 128 raises */
 };
 #define SIM_IMAGE_ADDR_A 0x10000000u
