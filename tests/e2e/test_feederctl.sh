@@ -260,7 +260,12 @@ run 0 "${C[@]}" set-param cmd_timeout_ms 1000
 mark=$(($(wc -l <"$LOG") + 1))
 run 0 "${C[@]}" start
 tl_until 'tail -n +$mark "$LOG" | grep -q "^# [0-9.]* state stopping"' hs
-after=$(tail -n +"$mark" "$LOG" | awk '$2 == "h>n" && !stop { cmd = $1 } $1 == "#" && $3 == "state" && $4 == "running" { run = $2 }
+# (the last keep-alive: an Enable, SetDrive, HeartbeatRequest, SetSpeed or
+# SetAmplitude, protocol.c's keep_alive; a GetParam or InfoRequest the host
+# sends after it, e.g. on a loaded machine, restarts nothing)
+after=$(tail -n +"$mark" "$LOG" | awk 'function hex(h, i, v) { v = 0; for (i = 1; i <= length(h); i++) v = v * 16 + index("0123456789ABCDEF", substr(h, i, 1)) - 1; return v }
+	$2 == "h>n" && !stop { c = hex(substr($3, 1, index($3, "#") - 1)) % 32; if (c == 1 || c == 2 || c == 3 || c == 12 || c == 13) cmd = $1 }
+	$1 == "#" && $3 == "state" && $4 == "running" { run = $2 }
 	$1 == "#" && $3 == "state" && $4 == "stopping" && !stop { stop = $2 } END { if (run && stop) printf "%.4f", stop - cmd }')
 # (within 10 ms: the log's frame times are their last bits on the modelled
 # bus, the state the bridge's at its steps, the timeout counted by the 1 ms
