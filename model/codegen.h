@@ -13,6 +13,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "model/bands.h"
 #include "model/params.h"
 
 enum {
@@ -54,8 +55,13 @@ typedef struct {
     int32_t kw_ref_q24, f_ref_cHz;
     int32_t gamma2_max_q16, phi_index_scale, v_ref_um_s_q16;
     uint32_t phi[CG_PHI_SIZE];
+    codegen_bands bands; /* none (n_steps 0) unless codegen_add_bands */
     int16_t sine[CG_SINE_SIZE + 1];
 } codegen_coeffs;
+
+/* After codegen_compute: the multi-motion bands of p's part (bands.h)
+ * into c, within the firmware's bounds. 0, or -1 with the reason. */
+int codegen_add_bands(const feeder_params *p, const bands_options *o, codegen_coeffs *c, char *err, size_t errlen);
 
 /* Double-precision values behind the integers, for tests and reports. */
 typedef struct {
@@ -77,15 +83,16 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
 int codegen_write_header(FILE *out, const codegen_coeffs *c, const char *source_note);
 
 /* ---- the coefficient set as a blob (the upload's payload) ----
- * The layout is firmware/app/coeff_set.h's (version 1), written here field by
+ * The layout is firmware/store/coeff_blob.h's (version 2), written here field by
  * field, little-endian: a 32-byte header (magic "FCS1", version, tick_hz,
  * payload length, payload CRC-32 (zlib's), set id, resonance in cHz,
  * header CRC-32) and the payload (n_modes, 4 modes x 11 words, kd, cl,
- * resp_step, resp table, 9 scalars, phi table); no sine table. */
+ * resp_step, resp table, 9 scalars, phi table, the bands); no sine table. */
 enum {
-    CG_BLOB_VERSION = 1,
+    CG_BLOB_VERSION = 2,
     CG_BLOB_HEADER_BYTES = 32,
-    CG_BLOB_PAYLOAD_WORDS = 1 + 11 * CG_MAX_MODES + 3 + 2 * CG_RESP_SIZE + 9 + CG_PHI_SIZE,
+    CG_BLOB_BAND_WORDS = 4 + 3 * CG_BAND_STEPS * CG_BAND_SLOTS,
+    CG_BLOB_PAYLOAD_WORDS = 1 + 11 * CG_MAX_MODES + 3 + 2 * CG_RESP_SIZE + 9 + CG_PHI_SIZE + CG_BLOB_BAND_WORDS,
     CG_BLOB_BYTES = CG_BLOB_HEADER_BYTES + 4 * CG_BLOB_PAYLOAD_WORDS,
 };
 #define CG_BLOB_MAGIC 0x31534346u

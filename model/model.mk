@@ -1,7 +1,7 @@
 # model/: the double-precision physics (host only) and feeder-model.
 
 MODEL_SRC := model/ini.c model/params.c model/modeshape.c model/beam.c model/modal.c \
-             model/transport.c model/follow.c model/feeder.c model/codegen.c model/fit.c model/fit_plot.c model/plot.c model/cli/args.c model/cli/json.c
+             model/transport.c model/follow.c model/bands.c model/feeder.c model/codegen.c model/fit.c model/fit_plot.c model/plot.c model/cli/args.c model/cli/json.c
 MODEL_OBJ := $(MODEL_SRC:%.c=$(HOST)/obj/%.o)
 MODEL_LIB := $(HOST)/libfeedermodel.a
 MODEL_LDLIBS := -lgsl -lgslcblas -lm

@@ -75,7 +75,12 @@ void approach_init(void);
 /* BACKGROUND: SetSpeed or SetAmplitude accepted, set_cum its amplitude
  * (0.01 um), meas_cum the platform amplitude measured now; way: a speed
  * while the drive runs (else straight there). */
-void approach_begin(uint32_t set_cum, uint32_t meas_cum, bool way);
+void approach_begin(uint32_t set_cum, uint32_t meas_cum, uint32_t f_cHz, bool way);
+
+/* BACKGROUND: SetDrive accepted (v_dV, f_cHz): the flag up at once if the
+ * set point lies in a band and the part may carry another motion there
+ * (nothing without bands). */
+void approach_set_drive(uint32_t v_dV, uint32_t f_cHz);
 
 /* BACKGROUND: the loop lets go (SetDrive, a stop, a fault). */
 void approach_cancel(void);

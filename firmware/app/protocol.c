@@ -1,8 +1,11 @@
 /* protocol.c - see protocol.h: the command handlers. */
 #include "firmware/app/protocol.h"
 
+#include "firmware/app/approach.h"
+
 #include "firmware/base/assert.h"
 #include "hal/hal_can.h"
+#include "firmware/app/approach.h"
 #include "firmware/app/coeff_set.h"
 #include "firmware/app/limits.h"
 #include "firmware/app/recipes.h"
@@ -252,6 +255,7 @@ static fw_status execute(const proto_msg *m)
         r = sup_set_drive(m->u.set_drive.voltage_dV, m->u.set_drive.freq_cHz, m->u.set_drive.ramp_ms);
         if (r == FW_OK) {
             regulator_stop(); /* SetDrive is the open loop: it ends a closed one */
+            approach_set_drive(m->u.set_drive.voltage_dV, m->u.set_drive.freq_cHz); /* a band: the flag */
             keep_alive();
             answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
         }

@@ -149,7 +149,7 @@ static fw_status start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32_
     G.implausible_ms = 0;
     G.was_on = on;
     G.flags = 0;
-    approach_begin(a_cum, G.measured_cum, on && mode == REG_SPEED); /* the way (approach.h) */
+    approach_begin(a_cum, G.measured_cum, f_cHz, on && mode == REG_SPEED); /* the way (approach.h) */
     return FW_OK;
 }
 

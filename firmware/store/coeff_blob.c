@@ -17,6 +17,10 @@ _Static_assert((int)COEFF_SET_MODES == (int)FW_MAX_MODES && (int)COEFF_SET_RESP 
                "the blob's sizes are the firmware's");
 _Static_assert(COEFF_SET_BYTES % 4 == 0, "the blob is whole words");
 _Static_assert(sizeof(fw_mode_coeffs) == (size_t)4 * COEFF_SET_MODE_WORDS, "a mode's words as in the blob");
+_Static_assert((int)COEFF_SET_BAND_STEPS == (int)FW_BAND_STEPS && (int)COEFF_SET_BAND_SLOTS == (int)FW_BAND_SLOTS &&
+                   (int)COEFF_BAND_STEPS_MAX == (int)FW_BAND_STEPS,
+               "the bands' sizes are the firmware's");
+_Static_assert(sizeof(fw_bands) == (size_t)4 * COEFF_SET_BAND_WORDS, "the bands' words as in the blob");
 _Static_assert(offsetof(fw_coeffs, sine) % 4 == 0 && offsetof(fw_coeffs, resp) % 4 == 0, "word-aligned tables");
 
 #define Q31_ONE ((int64_t)1 << 31)
@@ -81,7 +85,10 @@ void coeff_src_mem(coeff_src *src, const uint8_t *blob, uint32_t len)
 void coeff_src_stored(coeff_src *src, const uint8_t *header, const uint8_t *image)
 {
     FW_ASSERT(header != NULL && image != NULL);
-    *src = (coeff_src){.header = header, .image = image, .len = COEFF_SET_BYTES};
+    uint32_t plen = le_get32(header + 12);
+    *src = (coeff_src){.header = header,
+                       .image = image,
+                       .len = plen == COEFF_SET_V1_PAYLOAD_BYTES ? COEFF_SET_V1_BYTES : COEFF_SET_BYTES};
 }
 
 /* The image offset of payload word i (the layout in coeff_blob.h). */
@@ -114,7 +121,10 @@ uint32_t coeff_blob_image_off(uint32_t i)
     if (i < COEFF_SET_W_PHI) {
         return SCALARS[i - COEFF_SET_W_SCALARS];
     }
-    return (uint32_t)offsetof(fw_coeffs, phi) + 4u * (i - COEFF_SET_W_PHI);
+    if (i < COEFF_SET_W_BANDS) {
+        return (uint32_t)offsetof(fw_coeffs, phi) + 4u * (i - COEFF_SET_W_PHI);
+    }
+    return (uint32_t)offsetof(fw_coeffs, bands) + 4u * (i - COEFF_SET_W_BANDS);
 }
 
 /* Jury's test for a 2x2 matrix in Q1.31: both eigenvalues strictly inside
@@ -149,16 +159,19 @@ static coeff_status check_header(const coeff_src *s, uint32_t tick_hz, uint32_t 
     if (word_at(s, 0) != COEFF_SET_MAGIC) {
         return COEFF_BAD_MAGIC;
     }
-    if (word_at(s, 4) != COEFF_SET_VERSION) {
+    uint32_t version = word_at(s, 4);
+    if (version != COEFF_SET_VERSION && version != COEFF_SET_VERSION_NO_BANDS) {
         return COEFF_BAD_VERSION;
     }
     if (crc_of(s, 0, 28) != word_at(s, 28)) {
         return COEFF_BAD_HEADER_CRC;
     }
-    if (word_at(s, 12) != COEFF_SET_PAYLOAD_BYTES || s->len != COEFF_SET_BYTES) {
+    /* version 1: the same payload without the bands */
+    uint32_t plen = version == COEFF_SET_VERSION ? COEFF_SET_PAYLOAD_BYTES : COEFF_SET_V1_PAYLOAD_BYTES;
+    if (word_at(s, 12) != plen || s->len != COEFF_SET_HEADER_BYTES + plen) {
         return COEFF_BAD_LENGTH;
     }
-    *crc = crc_of(s, COEFF_SET_HEADER_BYTES, COEFF_SET_PAYLOAD_BYTES);
+    *crc = crc_of(s, COEFF_SET_HEADER_BYTES, plen);
     if (*crc != word_at(s, 16)) {
         return COEFF_BAD_CRC;
     }
@@ -328,6 +341,50 @@ static coeff_status check_scalars(const coeff_src *s, uint32_t tick_hz)
     return COEFF_OK;
 }
 
+/* Band word k (0..COEFF_SET_BAND_WORDS - 1) of s; a version 1 blob has
+ * none (all 0). */
+static int32_t band_word(const coeff_src *s, uint32_t k)
+{
+    return s->len == COEFF_SET_BYTES ? (int32_t)pw(s, COEFF_SET_W_BANDS + k) : 0;
+}
+
+/* The bands as coeff_bounds.h says: every word the background reads. */
+static coeff_status check_bands(const coeff_src *s)
+{
+    uint32_t n = (uint32_t)band_word(s, 0);
+    int32_t f0 = band_word(s, 1), step = band_word(s, 2), e = band_word(s, 3);
+    int32_t f_ref = (int32_t)pw(s, COEFF_SET_W_SCALARS + 5), g2max = (int32_t)pw(s, COEFF_SET_W_SCALARS + 6);
+    if (n > COEFF_BAND_STEPS_MAX) {
+        return COEFF_BAD_BANDS;
+    }
+    if (n == 0 ? (f0 | step | e) != 0
+               : !in_range(f0, COEFF_FREF_MIN, f_ref) || !in_range(e, COEFF_E_MIN, COEFF_E_MAX) || step < 0 ||
+                     (step == 0 && n > 1) || (int64_t)f0 + (int64_t)step * (n - 1) > f_ref) {
+        return COEFF_BAD_BANDS;
+    }
+    for (uint32_t k = 0; k < COEFF_SET_BAND_STEPS; k++) {
+        int32_t prev_lo = 0;
+        bool unused = k >= n;
+        for (uint32_t j = 0; j < COEFF_SET_BAND_SLOTS; j++) {
+            uint32_t w = 4u + 3u * (COEFF_SET_BAND_SLOTS * k + j);
+            int32_t kind = band_word(s, w), lo = band_word(s, w + 1), hi = band_word(s, w + 2);
+            if (kind == 0 || unused) {
+                unused = true; /* the rest of the step unused too */
+                if ((kind | lo | hi) != 0) {
+                    return COEFF_BAD_BANDS;
+                }
+                continue;
+            }
+            if (!in_range(kind, 1, COEFF_BAND_KIND_MAX) || lo < COEFF_BAND_G2_MIN || lo < prev_lo || hi <= lo ||
+                hi > g2max) {
+                return COEFF_BAD_BANDS;
+            }
+            prev_lo = lo;
+        }
+    }
+    return COEFF_OK;
+}
+
 /* A checked blob into out (the sine table the firmware's own). */
 static void fill(const coeff_src *s, uint32_t tick_hz, fw_coeffs *out)
 {
@@ -361,6 +418,10 @@ static void fill(const coeff_src *s, uint32_t tick_hz, fw_coeffs *out)
     for (uint32_t i = 0; i < FW_PHI_SIZE; i++) {
         out->phi[i] = pw(s, COEFF_SET_W_PHI + i);
     }
+    int32_t *b = (int32_t *)(void *)&out->bands;
+    for (uint32_t k = 0; k < COEFF_SET_BAND_WORDS; k++) {
+        b[k] = band_word(s, k);
+    }
     for (uint32_t i = 0; i < FW_SINE_SIZE + 1; i++) {
         out->sine[i] = fw_coeffs_default.sine[i];
     }
@@ -378,6 +439,9 @@ static coeff_status run(const coeff_src *s, uint32_t tick_hz, fw_coeffs *out, co
     }
     if (st == COEFF_OK) {
         st = check_tables(s); /* after f_ref's own check */
+    }
+    if (st == COEFF_OK) {
+        st = check_bands(s); /* after f_ref's and gamma2_max's */
     }
     if (st != COEFF_OK) {
         return st;
@@ -429,8 +493,12 @@ uint32_t coeff_blob_payload_word(const fw_coeffs *c, uint32_t i)
                               c->f_ref_cHz,     c->gamma2_max_q16, c->phi_index_scale, c->v_ref_um_s_q16};
         return (uint32_t)v[i - COEFF_SET_W_SCALARS];
     }
-    if (i < COEFF_SET_PAYLOAD_WORDS) {
+    if (i < COEFF_SET_W_BANDS) {
         return c->phi[i - COEFF_SET_W_PHI];
+    }
+    if (i < COEFF_SET_PAYLOAD_WORDS) {
+        const int32_t *b = (const int32_t *)(const void *)&c->bands;
+        return (uint32_t)b[i - COEFF_SET_W_BANDS];
     }
     return 0;
 }

@@ -4,7 +4,8 @@
  * ever run (coeff_blob_check), and the host tools send. A format header:
  * what a host tool needs of it needs nothing else of the firmware.
  *
- * The blob layout (version 1) is defined here and only here; the model
+ * The blob layout (version 2; version 1 is the same without the bands,
+ * and still loads: a set without bands) is defined here and only here; the model
  * (model/codegen.c, codegen_write_blob) writes it by this description, and
  * tests/firmware/test_coeff_set.c checks that what the firmware reads back is
  * exactly the fw_coeffs host-sim builds at run time from the same params.
@@ -15,7 +16,8 @@
  *     0  u32 magic          COEFF_SET_MAGIC ("FCS1" in memory order)
  *     4  u32 version        COEFF_SET_VERSION
  *     8  u32 tick_hz        the tick rate the set was computed for
- *    12  u32 payload_len    bytes of payload (COEFF_SET_PAYLOAD_BYTES for v1)
+ *    12  u32 payload_len    bytes of payload (COEFF_SET_PAYLOAD_BYTES; v1
+ *                           COEFF_SET_V1_PAYLOAD_BYTES)
  *    16  u32 payload_crc    CRC-32 of the payload (crc32_update, zlib's)
  *    20  u32 set_id         given to codegen (--set-id), else payload_crc
  *    24  u32 resonance_cHz  first resonance, 0.01 Hz (= the payload's)
@@ -32,6 +34,11 @@
  *                  kw_ref_q24 f_ref_cHz gamma2_max_q16 phi_index_scale
  *                  v_ref_um_s_q16
  *     1081 + i     phi[i] (u32, i = 0..COEFF_SET_PHI-1)
+ *     2105..2108   bands: n_steps (u32) f_first_cHz f_step_cHz
+ *                  restitution_q15 (version 2 only)
+ *     2109 + 3 (4 k + j)  step k's band j (k < COEFF_SET_BAND_STEPS, j <
+ *                  COEFF_SET_BAND_SLOTS): kind lo_g2_q16 hi_g2_q16
+ *                  (coeffs.h fw_bands)
  *   The sine table is not in the blob: it is the firmware's own.
  *
  * Validation (coeff_blob_check), all integer; every field the tick reads
@@ -59,14 +66,15 @@
  *           tick indexes with) at most FW_PHI_SIZE - 2, and the scale
  *           within 1/1024 of (FW_PHI_SIZE - 1) / (gamma2_max - 1);
  *   phi[i] < 2^31 (Phi < 128: transport.c's int32), phi[0] = 0 (no
- *           transport at lift-off).
+ *           transport at lift-off);
+ *   the bands (COEFF_BAD_BANDS): as coeff_bounds.h says, every word.
  *
  * The blob's payload words have their places in a fw_coeffs image
  * (coeff_blob_image_off): the store programs each at its field's offset,
  * so that a stored set runs in place, and reads the blob back from there
  * (a coeff_src of a header and an image).
  *
- * The sizes are the format's (version 1): the firmware's own (coeffs.h
+ * The sizes are the format's (version 2): the firmware's own (coeffs.h
  * FW_MAX_MODES, FW_RESP_SIZE, FW_PHI_SIZE) must equal them
  * (coeff_blob.c asserts it at compile time).
  *
@@ -83,7 +91,8 @@ typedef struct fw_coeffs fw_coeffs;
 
 #define COEFF_SET_MAGIC 0x31534346u /* bytes 'F' 'C' 'S' '1' */
 enum {
-    COEFF_SET_VERSION = 1,
+    COEFF_SET_VERSION = 2,
+    COEFF_SET_VERSION_NO_BANDS = 1, /* the same without the bands: no bands */
     COEFF_SET_MODES = 4,  /* modes in the blob (unused ones zero) */
     COEFF_SET_RESP = 512, /* response table entries */
     COEFF_SET_PHI = 1024, /* speed table entries */
@@ -94,7 +103,14 @@ enum {
     COEFF_SET_W_RESP = COEFF_SET_W_KD + 3,
     COEFF_SET_W_SCALARS = COEFF_SET_W_RESP + 2 * COEFF_SET_RESP,
     COEFF_SET_W_PHI = COEFF_SET_W_SCALARS + COEFF_SET_SCALAR_WORDS,
-    COEFF_SET_PAYLOAD_WORDS = COEFF_SET_W_PHI + COEFF_SET_PHI,
+    COEFF_SET_BAND_STEPS = 4, /* frequency steps of the bands */
+    COEFF_SET_BAND_SLOTS = 4, /* bands per step */
+    COEFF_SET_W_BANDS = COEFF_SET_W_PHI + COEFF_SET_PHI,
+    COEFF_SET_BAND_WORDS = 4 + 3 * COEFF_SET_BAND_STEPS * COEFF_SET_BAND_SLOTS,
+    COEFF_SET_V1_PAYLOAD_WORDS = COEFF_SET_W_BANDS,
+    COEFF_SET_V1_PAYLOAD_BYTES = 4 * COEFF_SET_V1_PAYLOAD_WORDS,
+    COEFF_SET_V1_BYTES = COEFF_SET_HEADER_BYTES + COEFF_SET_V1_PAYLOAD_BYTES,
+    COEFF_SET_PAYLOAD_WORDS = COEFF_SET_W_BANDS + COEFF_SET_BAND_WORDS,
     COEFF_SET_PAYLOAD_BYTES = 4 * COEFF_SET_PAYLOAD_WORDS,
     COEFF_SET_BYTES = COEFF_SET_HEADER_BYTES + COEFF_SET_PAYLOAD_BYTES,
 };
@@ -114,6 +130,7 @@ typedef enum {
     COEFF_BAD_GAIN = 9,    /* w, kp, kq, cl out of bounds */
     COEFF_BAD_TABLE = 10,  /* resp or phi table out of range */
     COEFF_BAD_SCALAR = 11, /* geometry, scalings, resonance */
+    COEFF_BAD_BANDS = 12,  /* the multi-motion bands */
 } coeff_status;
 
 /* Where a blob's bytes are: in RAM (mem), or as the store keeps it (mem
@@ -124,7 +141,8 @@ typedef struct {
     const uint8_t *mem;    /* the blob in RAM, or NULL */
     const uint8_t *header; /* mem NULL: the blob's COEFF_SET_HEADER_BYTES */
     const uint8_t *image;  /* mem NULL: the fw_coeffs image holding its payload */
-    uint32_t len;          /* bytes available (a stored one: COEFF_SET_BYTES) */
+    uint32_t len;          /* bytes available (a stored one: COEFF_SET_BYTES, or
+                              COEFF_SET_V1_BYTES if its header says so) */
 } coeff_src;
 
 /* What a valid blob's header says. */
@@ -135,7 +153,9 @@ typedef struct {
 /* Any: a blob held in RAM (len bytes) as a source. */
 void coeff_src_mem(coeff_src *src, const uint8_t *blob, uint32_t len);
 
-/* Any: a stored blob (header and image non-NULL) as a source. */
+/* Any: a stored blob (header and image non-NULL) as a source; a version 1
+ * header's payload length makes it a version 1 blob (the image's bands,
+ * programmed 0 by the store, are not part of it). */
 void coeff_src_stored(coeff_src *src, const uint8_t *header, const uint8_t *image);
 
 /* Any: len bytes at offset of the blob in src, as it was sent; beyond
@@ -143,7 +163,8 @@ void coeff_src_stored(coeff_src *src, const uint8_t *header, const uint8_t *imag
 void coeff_blob_read(const coeff_src *src, uint32_t offset, void *dst, uint32_t len);
 
 /* Any: the byte offset in a fw_coeffs image of payload word i
- * (i < COEFF_SET_PAYLOAD_WORDS). */
+ * (i < COEFF_SET_PAYLOAD_WORDS; a version 1 blob's are the first
+ * COEFF_SET_V1_PAYLOAD_WORDS). */
 uint32_t coeff_blob_image_off(uint32_t i);
 
 /* BACKGROUND. Checks the blob in src for a tick of tick_hz; COEFF_OK with

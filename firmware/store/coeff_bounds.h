@@ -121,4 +121,18 @@
 /* phi, Q8.24: [0, 128), phi[0] = 0 */
 #define COEFF_PHI_MAX        2147483647u
 
+
+/* ---- the multi-motion bands (coeffs.h fw_bands; the background reads
+ * them, approach.c) ---- */
+/* n_steps 0..FW_BAND_STEPS (4); with steps: f_first within
+ * COEFF_FREF_MIN..f_ref, f_step >= 0 (0 only with one step), the last
+ * step at most f_ref; the restitution as COEFF_E_*; each used band's
+ * kind 1..COEFF_BAND_KIND_MAX, COEFF_BAND_G2_MIN <= lo < hi <=
+ * gamma2_max; sorted by lo, unused slots (and steps) all 0. The least lo:
+ * a period-1 bounce exists from Gamma = pi (1 - e) / (1 + e), 0.1 at
+ * e = 0.94 (Gamma^2 0.01) */
+#define COEFF_BAND_STEPS_MAX 4
+#define COEFF_BAND_KIND_MAX  2
+#define COEFF_BAND_G2_MIN    655 /* Gamma^2 0.01, Q16 */
+
 #endif

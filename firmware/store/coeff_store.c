@@ -61,7 +61,9 @@ static uint32_t record_crc(unsigned slot)
 
 static bool slot_valid(unsigned slot, uint32_t *seq)
 {
-    if (!fits() || word_at(slot, S_LEN) != COEFF_SET_BYTES || word_at(slot, S_COMMIT) != COEFF_STORE_COMMIT) {
+    uint32_t len = word_at(slot, S_LEN);
+    if (!fits() || (len != COEFF_SET_BYTES && len != COEFF_SET_V1_BYTES) ||
+        word_at(slot, S_COMMIT) != COEFF_STORE_COMMIT) {
         return false;
     }
     if (record_crc(slot) != word_at(slot, S_CRC)) {
@@ -241,7 +243,7 @@ static fw_status sink_begin(uint32_t total_len, uint32_t total_crc32)
     if (!tick_outputs_off()) {
         return FW_WRONG_STATE;
     }
-    if (total_len != COEFF_SET_BYTES || !fits()) {
+    if ((total_len != COEFF_SET_BYTES && total_len != COEFF_SET_V1_BYTES) || !fits()) {
         return FW_OUT_OF_RANGE;
     }
     uint32_t seq = 0;
@@ -288,12 +290,22 @@ static fw_status sink_write(uint32_t offset, const uint8_t *data, uint32_t len)
 }
 
 /* The image's words that are not in the blob: the tick rate (from the
- * header) and the firmware's own sine table. */
+ * header), the firmware's own sine table, and a version 1 blob's bands
+ * (none: 0). */
 static int program_rest(unsigned slot)
 {
     uint32_t tick = word_at(slot, S_HDR + 8);
     if (hal_cset_program(slot, (uint32_t)S_IMG + (uint32_t)offsetof(fw_coeffs, tick_hz), &tick, 4) != 0) {
         return -1;
+    }
+    if (T.len == COEFF_SET_V1_BYTES) {
+        uint32_t zero = 0;
+        for (uint32_t k = 0; k < COEFF_SET_BAND_WORDS; k++) {
+            uint32_t at = (uint32_t)S_IMG + coeff_blob_image_off(COEFF_SET_W_BANDS + k);
+            if (hal_cset_program(slot, at, &zero, 4) != 0) {
+                return -1;
+            }
+        }
     }
     const int16_t *sine = fw_coeffs_default.sine;
     for (uint32_t i = 0; i < FW_SINE_SIZE + 1; i += 2) {

@@ -5,7 +5,8 @@
  *
  * A slot holds one record (byte offsets; 32-bit little-endian words):
  *   0            seq: +1 per set written (serial-number arithmetic)
- *   4            len: the blob's bytes (COEFF_SET_BYTES)
+ *   4            len: the blob's bytes (COEFF_SET_BYTES; a version 1 blob's
+ *                COEFF_SET_V1_BYTES, its image's bands programmed 0)
  *   8            the blob's 32-byte header, as sent
  *   40           reserved (erased)
  *   64           the set as a fw_coeffs image, which the control loop runs
@@ -96,7 +97,7 @@ coeff_stored_state coeff_store_state(void);
 
 /* The sink for TRANSFER_TARGET_COEFFS (app.c registers it). Answers:
  * begin: WRONG_STATE with the outputs on, OUT_OF_RANGE for a length other
- * than COEFF_SET_BYTES, STORAGE if the erase failed; write: WRONG_STATE
+ * than COEFF_SET_BYTES or COEFF_SET_V1_BYTES, STORAGE if the erase failed; write: WRONG_STATE
  * without a begin, OUT_OF_RANGE for an offset other than the next byte
  * or beyond the length, STORAGE; commit: WRONG_STATE without a begin,
  * BAD_LENGTH if bytes are missing, BAD_DATA if the total CRC or

@@ -34,6 +34,8 @@ enum {
     FW_SINE_SIZE = 1 << FW_SINE_BITS,
     FW_PHI_SIZE = 1024, /* entries of the speed table */
     FW_RESP_SIZE = 512, /* entries of the response table */
+    FW_BAND_STEPS = 4,  /* frequency steps of the multi-motion bands */
+    FW_BAND_SLOTS = 4,  /* bands per step */
     FW_LOCKIN_AVG = 4,  /* ticks the lock-in's input averages (observer.h) */
     /* Fixed shifts of the scaled coefficients below: constants, so the
      * tick's 64-bit shifts compile to a few instructions (the generator
@@ -66,6 +68,28 @@ typedef struct {
      * (2^-16 m/s^2) for resolution: p += (lp (e << 4)) >> FW_L_SHIFT */
     int32_t lp, lq;
 } fw_mode_coeffs;
+
+/* One band of drive points where a part can keep more than one motion:
+ * lo_g2_q16 <= Gamma^2 (Q16.16) < hi_g2_q16, of kind FW_BAND_* (0: the
+ * slot is unused, all three 0). */
+enum { FW_BAND_NONE = 0, FW_BAND_BOUNCE = 1, FW_BAND_LONG = 2 };
+typedef struct {
+    int32_t kind;
+    int32_t lo_g2_q16, hi_g2_q16;
+} fw_band;
+
+/* Per frequency step k < n_steps (f_first_cHz + k f_step_cHz; a drive
+ * frequency uses the nearest step) up to FW_BAND_SLOTS bands, sorted by
+ * lo, the used ones first: FW_BAND_BOUNCE where a bounce that never rests
+ * coexists with the table's motion (the motion from rest), FW_BAND_LONG
+ * where the table's own motion rests only every many cycles (from its
+ * first period doubling); computed for restitution_q15 (Q15). */
+typedef struct {
+    uint32_t n_steps; /* 0..FW_BAND_STEPS */
+    int32_t f_first_cHz, f_step_cHz;
+    int32_t restitution_q15;
+    fw_band band[FW_BAND_STEPS][FW_BAND_SLOTS];
+} fw_bands;
 
 typedef struct fw_coeffs {
     uint32_t tick_hz;
@@ -104,6 +128,12 @@ typedef struct fw_coeffs {
     int32_t phi_index_scale; /* index = ((G2 - 1.0) * scale) >> 32, Q16 G2 */
     int32_t v_ref_um_s_q16;
     uint32_t phi[FW_PHI_SIZE];
+
+    /* The multi-motion bands commissioning found (read by the background
+     * only, firmware/app/approach.c; never by the tick). n_steps 0: none
+     * (a set of blob version 1, the built-in set): the firmware does what
+     * it did without them. */
+    fw_bands bands;
 
     int16_t sine[FW_SINE_SIZE + 1]; /* Q1.15, one extra entry for interpolation */
 } fw_coeffs;

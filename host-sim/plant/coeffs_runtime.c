@@ -33,6 +33,8 @@ void coeffs_convert(const codegen_coeffs *in, fw_coeffs *out)
     out->phi_index_scale = in->phi_index_scale;
     out->v_ref_um_s_q16 = in->v_ref_um_s_q16;
     memcpy(out->phi, in->phi, sizeof out->phi);
+    _Static_assert(sizeof out->bands == sizeof in->bands, "the bands mirror each other");
+    memcpy(&out->bands, &in->bands, sizeof out->bands);
     memcpy(out->sine, in->sine, sizeof out->sine);
 }
 
@@ -57,5 +59,34 @@ int coeffs_for(const feeder_params *p, uint32_t tick_hz, fw_coeffs *out, char *e
         have = 1;
     }
     coeffs_convert(&c, out);
+    return 0;
+}
+
+int coeffs_for_bands(const feeder_params *p, uint32_t tick_hz, const bands_options *bo, fw_coeffs *out, char *err,
+                     size_t errlen)
+{
+    if (coeffs_for(p, tick_hz, out, err, errlen)) {
+        return -1;
+    }
+    if (!bo) {
+        return 0;
+    }
+    static codegen_coeffs c; /* only gamma2_max and f_ref are read, and the bands written */
+    static feeder_params last_p;
+    static bands_options last_o;
+    static int have;
+    if (!have || memcmp(&last_p, p, sizeof *p) != 0 || memcmp(&last_o, bo, sizeof *bo) != 0) {
+        have = 0;
+        memset(&c, 0, sizeof c);
+        c.gamma2_max_q16 = out->gamma2_max_q16;
+        c.f_ref_cHz = out->f_ref_cHz;
+        if (codegen_add_bands(p, bo, &c, err, errlen)) {
+            return -1;
+        }
+        last_p = *p;
+        last_o = *bo;
+        have = 1;
+    }
+    memcpy(&out->bands, &c.bands, sizeof out->bands);
     return 0;
 }

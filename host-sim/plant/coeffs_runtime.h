@@ -17,4 +17,9 @@ void coeffs_convert(const codegen_coeffs *in, fw_coeffs *out);
 /* Coefficients for p at tick_hz (the default codegen options). */
 int coeffs_for(const feeder_params *p, uint32_t tick_hz, fw_coeffs *out, char *err, size_t errlen);
 
+/* The same with the multi-motion bands of bo (model/bands.h; NULL: none,
+ * as coeffs_for). The last bands kept, as the last set. */
+int coeffs_for_bands(const feeder_params *p, uint32_t tick_hz, const bands_options *bo, fw_coeffs *out, char *err,
+                     size_t errlen);
+
 #endif

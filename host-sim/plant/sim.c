@@ -157,7 +157,7 @@ int sim_init(const sim_options *o, char *err, size_t errlen)
                  HAL_TICK_HZ_MAX);
         return -1;
     }
-    if (coeffs_for(&fp, o->tick_hz, &S.coeffs, err, errlen)) {
+    if (coeffs_for_bands(&fp, o->tick_hz, o->bands, &S.coeffs, err, errlen)) {
         return -1;
     }
     if (plant_init(&S.pl, &pp, o->tick_hz, &o->plant)) {

@@ -18,6 +18,7 @@
 #include "firmware/tick/coeffs.h"
 #include "host-sim/plant/plant.h"
 #include "host-sim/plant/track.h"
+#include "model/bands.h"
 
 typedef struct {
     const char *params;       /* the firmware's model (coefficients) */
@@ -29,6 +30,7 @@ typedef struct {
     unsigned background_every; /* ticks between app_poll() calls */
     const track_params *track; /* the track with its gates (track.h); NULL: none (the gates read clear) */
     uint32_t instance;         /* which simulated node (hal_board_uid: one id per instance) */
+    const bands_options *bands; /* the set with its multi-motion bands (model/bands.h); NULL: none */
 } sim_options;
 
 void sim_default_options(sim_options *o);

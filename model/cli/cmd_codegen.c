@@ -15,7 +15,8 @@
 int cmd_codegen(int argc, char **argv)
 {
     OPTS({"tick-hz", 1, NULL, 0}, {"sensor-noise", 1, NULL, 0}, {"process-noise", 1, NULL, 0},
-         {"gamma-max", 1, NULL, 0}, {"out", 1, NULL, 0}, {"blob", 1, NULL, 0}, {"set-id", 1, NULL, 0});
+         {"gamma-max", 1, NULL, 0}, {"out", 1, NULL, 0}, {"blob", 1, NULL, 0}, {"set-id", 1, NULL, 0},
+         {"bands", 1, NULL, 0});
     char err[512];
     if (args_parse(argc, argv, 2, opts, NOPTS, err, sizeof err)) {
         return cli_fail(err);
@@ -61,6 +62,20 @@ int cmd_codegen(int argc, char **argv)
     codegen_report rep;
     if (codegen_compute(&p, &o, &c, &rep, err, sizeof err)) {
         return cli_fail(err);
+    }
+    /* --bands F_LO,F_HI,N: the multi-motion bands at N frequency steps of
+     * the working range (model/bands.h) */
+    const char *bands_s = cli_opt_str(opts, NOPTS, "bands");
+    if (bands_s) {
+        bands_options bo;
+        bands_default_options(&bo);
+        char tail;
+        if (sscanf(bands_s, "%lf,%lf,%d%c", &bo.f_lo_hz, &bo.f_hi_hz, &bo.n_steps, &tail) != 3) {
+            return cli_fail("--bands: F_LO,F_HI,N (Hz, Hz, 1..4 steps)");
+        }
+        if (codegen_add_bands(&p, &bo, &c, err, sizeof err)) {
+            return cli_fail(err);
+        }
     }
     char note[600];
     snprintf(note, sizeof note,
