@@ -29,11 +29,17 @@
 #include <cmocka.h>
 
 #include "firmware/tick/control.h"
+#include "firmware/app/approach.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"
 #include "host-sim/plant/sim.h"
 
 static const char *BOUNCY = "tests/params/plants-speed/plant-restitution-0.6.ini";
+
+/* the set with the commissioning's bands (model/bands.h) at 250 and 260 Hz,
+ * or without (NULL): a set of blob version 1 */
+static const bands_options *BANDS;
+static bands_options bands_250_260;
 
 static void boot_seed(uint64_t seed)
 {
@@ -42,6 +48,7 @@ static void boot_seed(uint64_t seed)
     o.params = BOUNCY;
     o.plant_params = BOUNCY;
     o.plant.noise_lsb = 1;
+    o.bands = BANDS;
     if (seed) {
         o.plant.seed = seed;
     }
@@ -110,30 +117,49 @@ static void test_steady_points(void **unused)
     }
 }
 
-static void test_issue_paths(void **unused)
+/* true if the set's bands hold the present point (the approach's view) */
+static bool in_band_now(void)
 {
-    (void)unused;
-    static const double volts[] = {120, 140, 160};
+    const fw_bands *b = &control()->c->bands;
+    int32_t g2 = control()->est.gamma2_q16;
+    const fw_band *bd = b->band[0]; /* 250 Hz: the first step */
+    for (int j = 0; b->n_steps && j < FW_BAND_SLOTS && bd[j].kind; j++) {
+        if (g2 >= bd[j].lo_g2_q16 && g2 < bd[j].hi_g2_q16) {
+            return true;
+        }
+    }
+    return false;
+}
+
+static void issue_paths(void)
+{
+    static const double volts[] = {120, 140, 160, 100};
+    size_t n_volts = BANDS ? 4 : 3; /* with the bands also 100 V, below them: one motion */
     static const uint32_t ramps[] = {0, 1000};
     printf("  from 200 V / 260 Hz (1 s) to V / 250 Hz; the last second of 3 s after the change:\n");
     printf("  %6s %8s %12s %12s %12s %-12s %s\n", "V", "ramp_ms", "true_mm_s", "est_mm_s", "table_mm_s", "flag", "");
     int within = 0, within_table = 0;
     for (size_t r = 0; r < 2; r++) {
-        for (size_t i = 0; i < 3; i++) {
+        for (size_t i = 0; i < n_volts; i++) {
             boot();
             assert_int_equal(sup_set_drive(2000, 26000, 0), FW_OK);
             assert_int_equal(sup_enable(true), FW_OK);
             run_s(1.0);
             assert_int_equal(sup_set_drive((uint32_t)lround(volts[i] * 10), 25000, ramps[r]), FW_OK);
-            run_s(3.0);
+            approach_set_drive((uint32_t)lround(volts[i] * 10), 25000); /* as the protocol's SetDrive */
+            run_s(0.002);
+            if (BANDS && volts[i] > 105) {
+                assert_true(multi_motion()); /* into a band from above: up at once */
+            }
+            run_s(3.0 - 0.002);
             sim_figures fg;
             sim_figures_over(1.0, &fg);
             double vt = fg.true_speed * 1e3, ve = fg.est_speed * 1e3, vtab = table_mm_s();
             bool bouncing = transport_bouncing(&control()->est);
             bool ok = fabs(ve - vt) <= fmax(0.05 * fabs(vt), 0.5),
                  ok_tab = fabs(vtab - vt) <= fmax(0.05 * fabs(vt), 0.5);
-            within += ok;
-            within_table += ok_tab;
+            within += ok && i < 3;
+            within_table += ok_tab && i < 3;
             bool flag = multi_motion();
             printf("  %6.0f %8u %12.2f %12.2f %12.2f %-12s %s%s\n", volts[i], ramps[r], vt, ve, vtab,
                    flag ? "multi-motion" : "-", bouncing ? "estimated part bouncing" : "estimated part resting",
@@ -144,14 +170,41 @@ static void test_issue_paths(void **unused)
             if (!ok) {
                 assert_true(flag); /* a miss is never silent */
             }
+            if (BANDS && !in_band_now()) {
+                assert_false(flag); /* where the band says the motion is one */
+            }
         }
     }
     printf("  within 5 %% (or 0.5 mm/s): %d of 6 (the table alone: %d of 6)\n", within, within_table);
 }
 
-static void test_set_speed_lands(void **unused)
+static void test_issue_paths(void **unused)
 {
     (void)unused;
+    BANDS = NULL;
+    issue_paths();
+}
+
+static void test_issue_paths_bands(void **unused)
+{
+    (void)unused;
+    BANDS = &bands_250_260;
+    const fw_bands *b;
+    boot();
+    b = &control()->c->bands;
+    printf("  the set's bands (Gamma^2) at %.0f Hz:", b->f_first_cHz / 100.0);
+    for (int j = 0; j < FW_BAND_SLOTS && b->band[0][j].kind; j++) {
+        printf(" %s %.3f..%.3f", b->band[0][j].kind == FW_BAND_BOUNCE ? "bounce" : "long",
+               b->band[0][j].lo_g2_q16 / 65536.0, b->band[0][j].hi_g2_q16 / 65536.0);
+    }
+    printf("\n");
+    assert_true(b->n_steps == 2);
+    issue_paths();
+    BANDS = NULL;
+}
+
+static void set_speed_lands(void)
+{
     static const double at[] = {0.5, 1.0, 1.5, 2.0};
     double worst = 0;
     for (uint64_t seed = 1; seed <= 2; seed++) {
@@ -182,6 +235,23 @@ static void test_set_speed_lands(void **unused)
     printf("  worst %.2f %% of 10 mm/s (limit 5 %%)\n", worst);
 }
 
+static void test_set_speed_lands(void **unused)
+{
+    (void)unused;
+    BANDS = NULL;
+    set_speed_lands();
+}
+
+/* with the bands: the way goes down only below the lowest band (Gamma^2
+ * 0.53 at e = 0.6, Gamma 0.73: 99 V at 250 Hz), not to Gamma 0.5 */
+static void test_set_speed_lands_bands(void **unused)
+{
+    (void)unused;
+    BANDS = &bands_250_260;
+    set_speed_lands();
+    BANDS = NULL;
+}
+
 /* the lowest applied voltage (V) over s seconds, sampled every ms */
 static double lowest_v(double s)
 {
@@ -195,9 +265,8 @@ static double lowest_v(double s)
     return lo;
 }
 
-static void test_set_speed_ways(void **unused)
+static void set_speed_ways(double lo_min, double lo_max)
 {
-    (void)unused;
     /* from below: 150 V / 250 Hz (9.45 mm/s, rests once a cycle) to 15 mm/s */
     boot();
     assert_int_equal(sup_set_drive(1500, 25000, 0), FW_OK);
@@ -217,7 +286,7 @@ static void test_set_speed_ways(void **unused)
     run_s(1.5);
     sim_figures_over(1.0, &fg);
     printf("  then SetSpeed 5 mm/s (from above): lowest %.1f V, true %.3f mm/s\n", lo, fg.true_speed * 1e3);
-    assert_true(lo < 75.0);
+    assert_true(lo >= lo_min && lo < lo_max);
     assert_true(fabs(fg.true_speed * 1e3 - 5) <= 0.5);
     /* SetDrive 150 V 50 ms into a way from above (to 3 mm/s): open loop there */
     assert_int_equal(regulator_set_speed(300, 25000, 0), FW_OK);
@@ -234,13 +303,37 @@ static void test_set_speed_ways(void **unused)
     assert_true(fabs(st.voltage_dV / 10.0 - 150) <= 0.5);
 }
 
+static void test_set_speed_ways(void **unused)
+{
+    (void)unused;
+    BANDS = NULL;
+    set_speed_ways(0, 75.0); /* down below Gamma 0.5 (68 V at 250 Hz) */
+}
+
+/* with the bands: down only below the lowest band (Gamma^2 0.601 less
+ * 1/8: Gamma 0.725, 99 V at 250 Hz) */
+static void test_set_speed_ways_bands(void **unused)
+{
+    (void)unused;
+    BANDS = &bands_250_260;
+    set_speed_ways(90.0, 105.0);
+    BANDS = NULL;
+}
+
 int main(void)
 {
+    bands_default_options(&bands_250_260);
+    bands_250_260.f_lo_hz = 250;
+    bands_250_260.f_hi_hz = 260;
+    bands_250_260.n_steps = 2;
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_steady_points),
         cmocka_unit_test(test_issue_paths),
         cmocka_unit_test(test_set_speed_lands),
+        cmocka_unit_test(test_issue_paths_bands),
+        cmocka_unit_test(test_set_speed_lands_bands),
         cmocka_unit_test(test_set_speed_ways),
+        cmocka_unit_test(test_set_speed_ways_bands),
     };
     return cmocka_run_group_tests_name("part_paths", tests, NULL, NULL);
 }
