@@ -11,8 +11,8 @@
 
 void bands_default_options(bands_options *o)
 {
-    *o = (bands_options){.f_lo_hz = 250, .f_hi_hz = 250, .n_steps = 1, .gamma_hi = 2.5, .d_gamma = 0.01,
-                         .budget_cycles = 1000};
+    *o = (bands_options){
+        .f_lo_hz = 250, .f_hi_hz = 250, .n_steps = 1, .gamma_hi = 2.5, .d_gamma = 0.01, .budget_cycles = 1000};
 }
 
 typedef struct {

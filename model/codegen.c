@@ -443,13 +443,18 @@ int codegen_write_header(FILE *f, const codegen_coeffs *c, const char *note)
                 (i % 8 == 7 && i + 1 < CG_PHI_SIZE) ? " \\\n      " : "");
     }
     const codegen_bands *bd = &c->bands;
-    fprintf(f, "}, \\\n    .bands = {.n_steps = %lu, .f_first_cHz = %ld, .f_step_cHz = %ld, .restitution_q15 = %ld, .band = {",
-            (unsigned long)bd->n_steps, (long)bd->f_first_cHz, (long)bd->f_step_cHz, (long)bd->restitution_q15);
+    fprintf(
+        f,
+        "}, \\\n    .bands = {.n_steps = %lu, .f_first_cHz = %ld, .f_step_cHz = %ld, .restitution_q15 = %ld, .band = {",
+        (unsigned long)bd->n_steps, (long)bd->f_first_cHz, (long)bd->f_step_cHz, (long)bd->restitution_q15);
     for (int k = 0; k < CG_BAND_STEPS; k++) {
         for (int j = 0; j < CG_BAND_SLOTS; j++) {
             const codegen_band *x = &bd->band[k][j];
-            fprintf(f, "%s{%ld,%ld,%ld}", j ? "," : k ? "}, {" : "{", (long)x->kind, (long)x->lo_g2_q16,
-                    (long)x->hi_g2_q16);
+            fprintf(f, "%s{%ld,%ld,%ld}",
+                    j   ? ","
+                    : k ? "}, {"
+                        : "{",
+                    (long)x->kind, (long)x->lo_g2_q16, (long)x->hi_g2_q16);
         }
     }
     fprintf(f, "}}}, \\\n    .sine = {");

@@ -93,9 +93,9 @@ typedef struct fw_coeffs fw_coeffs;
 enum {
     COEFF_SET_VERSION = 2,
     COEFF_SET_VERSION_NO_BANDS = 1, /* the same without the bands: no bands */
-    COEFF_SET_MODES = 4,  /* modes in the blob (unused ones zero) */
-    COEFF_SET_RESP = 512, /* response table entries */
-    COEFF_SET_PHI = 1024, /* speed table entries */
+    COEFF_SET_MODES = 4,            /* modes in the blob (unused ones zero) */
+    COEFF_SET_RESP = 512,           /* response table entries */
+    COEFF_SET_PHI = 1024,           /* speed table entries */
     COEFF_SET_SCALAR_WORDS = 9,
     COEFF_SET_HEADER_BYTES = 32,
     COEFF_SET_MODE_WORDS = 11,

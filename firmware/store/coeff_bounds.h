@@ -121,7 +121,6 @@
 /* phi, Q8.24: [0, 128), phi[0] = 0 */
 #define COEFF_PHI_MAX        2147483647u
 
-
 /* ---- the multi-motion bands (coeffs.h fw_bands; the background reads
  * them, approach.c) ---- */
 /* n_steps 0..FW_BAND_STEPS (4); with steps: f_first within

@@ -280,7 +280,7 @@ int calibrate_run(session *s, fc_call *c)
     node_info before, after;
     int rc = timed_point(s, opt_given(c->opt, OPT_RESTART), &d);
     if (rc || (rc = gen_node_info(s, &before)) || (rc = fit(s, &d, &cal, &sf)) ||
-        (rc = gen_set_for(&cal, before.tick_hz, &g))) {
+        (rc = gen_set_for(s, &cal, before.tick_hz, &g))) {
         return rc;
     }
     /* the running set should be FITTED.ini's (commissioned): say so if its

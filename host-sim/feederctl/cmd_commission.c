@@ -262,7 +262,7 @@ int commission_run(session *s, fc_call *call)
                        "nothing uploaded",
                        s->node, c.n, t.measured_hz, err);
     }
-    if ((rc = gen_set_for(&r.fitted, before.tick_hz, &g))) {
+    if ((rc = gen_set_for(s, &r.fitted, before.tick_hz, &g))) {
         return rc;
     }
     t.fit_s = session_now_s() - t_fit;

@@ -5,6 +5,7 @@
 
 #include "firmware/store/coeff_blob.h"
 #include "firmware/proto/transfer.h"
+#include "firmware/store/config_params.h"
 #include "model/beam.h"
 #include "host-sim/feederctl/exit_status.h"
 #include "host-sim/feederctl/files.h"
@@ -47,15 +48,25 @@ int gen_node_info(session *s, node_info *ni)
     return 0;
 }
 
-int gen_set_for(const feeder_params *p, uint32_t tick_hz, gen_set *g)
+int gen_set_for(session *s, const feeder_params *p, uint32_t tick_hz, gen_set *g)
 {
     static codegen_coeffs c;
     codegen_options o;
     codegen_report rep;
     char err[512];
+    int32_t fmin = 0, fmax = 0;
+    int rc;
+    if ((rc = req_get_param(s, CFG_FMIN_CHZ, &fmin)) || (rc = req_get_param(s, CFG_FMAX_CHZ, &fmax))) {
+        return fc_fail(rc, "node %u: the working range (fmin_cHz, fmax_cHz) not read; nothing uploaded", s->node);
+    }
     codegen_default_options(&o);
     o.tick_hz = tick_hz;
-    if (codegen_compute(p, &o, &c, &rep, err, sizeof err)) {
+    bands_options bo;
+    bands_default_options(&bo);
+    bo.f_lo_hz = fmin / 100.0;
+    bo.f_hi_hz = fmax / 100.0;
+    bo.n_steps = fmax > fmin ? 2 : 1;
+    if (codegen_compute(p, &o, &c, &rep, err, sizeof err) || codegen_add_bands(p, &bo, &c, err, sizeof err)) {
         return fc_fail(EXIT_REJECTED, "no coefficient set for a %lu Hz tick: %s; nothing uploaded",
                        (unsigned long)tick_hz, err);
     }

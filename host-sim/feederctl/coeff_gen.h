@@ -33,9 +33,12 @@ int gen_load_params(const char *cmd, const char *path, feeder_params *p);
 /* DeviceInfo's pages into *ni. 0 or the exit status (printed). */
 int gen_node_info(session *s, node_info *ni);
 
-/* The set of p for tick_hz into *g. 0, or EXIT_REJECTED with the reason
- * ("no coefficient set for a N Hz tick: ...; nothing uploaded"). */
-int gen_set_for(const feeder_params *p, uint32_t tick_hz, gen_set *g);
+/* The set of p for tick_hz into *g, with the multi-motion bands of p's
+ * part over the node's working range (fmin_cHz..fmax_cHz, read from s:
+ * a step at each end; model/bands.h). 0, or EXIT_REJECTED with the reason
+ * ("no coefficient set for a N Hz tick: ...; nothing uploaded"), or the
+ * parameter read's status. */
+int gen_set_for(session *s, const feeder_params *p, uint32_t tick_hz, gen_set *g);
 
 /* The upload (target 1, quiet), ConfigCommand use-stored (IDLE only),
  * DeviceInfo read back: the running set must be the stored one with g's

@@ -26,10 +26,10 @@ typedef struct {
     uint32_t tick_hz;
     int sensor; /* -1: the firmware's configuration; 0: none; 1: accelerometer */
     plant_options plant;
-    uint32_t pwm_counts;       /* 0: exact Q0.16 duties; else the timer's counts per period */
-    unsigned background_every; /* ticks between app_poll() calls */
-    const track_params *track; /* the track with its gates (track.h); NULL: none (the gates read clear) */
-    uint32_t instance;         /* which simulated node (hal_board_uid: one id per instance) */
+    uint32_t pwm_counts;        /* 0: exact Q0.16 duties; else the timer's counts per period */
+    unsigned background_every;  /* ticks between app_poll() calls */
+    const track_params *track;  /* the track with its gates (track.h); NULL: none (the gates read clear) */
+    uint32_t instance;          /* which simulated node (hal_board_uid: one id per instance) */
     const bands_options *bands; /* the set with its multi-motion bands (model/bands.h); NULL: none */
 } sim_options;
 

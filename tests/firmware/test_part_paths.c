@@ -327,12 +327,9 @@ int main(void)
     bands_250_260.f_hi_hz = 260;
     bands_250_260.n_steps = 2;
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_steady_points),
-        cmocka_unit_test(test_issue_paths),
-        cmocka_unit_test(test_set_speed_lands),
-        cmocka_unit_test(test_issue_paths_bands),
-        cmocka_unit_test(test_set_speed_lands_bands),
-        cmocka_unit_test(test_set_speed_ways),
+        cmocka_unit_test(test_steady_points),         cmocka_unit_test(test_issue_paths),
+        cmocka_unit_test(test_set_speed_lands),       cmocka_unit_test(test_issue_paths_bands),
+        cmocka_unit_test(test_set_speed_lands_bands), cmocka_unit_test(test_set_speed_ways),
         cmocka_unit_test(test_set_speed_ways_bands),
     };
     return cmocka_run_group_tests_name("part_paths", tests, NULL, NULL);
