@@ -13,6 +13,7 @@
 #include <cmocka.h>
 
 #include "firmware/app/coeff_set.h"
+#include "firmware/store/coeff_bounds.h"
 #include "firmware/store/config_store.h"
 #include "host-sim/plant/coeffs_runtime.h"
 #include "host-sim/hal/sim_hw.h"
@@ -258,7 +259,7 @@ static void e_magic(uint8_t *b)
 }
 static void e_version(uint8_t *b)
 {
-    wr(b, 4, 2);
+    wr(b, 4, 3);
 }
 static void e_len(uint8_t *b)
 {
@@ -411,7 +412,7 @@ static void test_refusals(void **unused)
     refused("one payload bit flipped (CRC)", e_payload_bit, 0, COEFF_BAD_CRC);
     refused("one header bit flipped (header CRC)", e_header_bit, 0, COEFF_BAD_HEADER_CRC);
     refused("magic", e_magic, 1, COEFF_BAD_MAGIC);
-    refused("format version 2", e_version, 1, COEFF_BAD_VERSION);
+    refused("format version 3", e_version, 1, COEFF_BAD_VERSION);
     refused("payload length", e_len, 1, COEFF_BAD_LENGTH);
     refused("0 modes", e_modes0, 1, COEFF_BAD_MODES);
     refused("5 modes", e_modes5, 1, COEFF_BAD_MODES);
@@ -452,6 +453,151 @@ static void test_refusals(void **unused)
     assert_int_equal(check(good, sizeof good, 40000), COEFF_OK);
 }
 
+/* ---- the multi-motion bands (coeff_bounds.h) ---- */
+
+/* band word k of the payload */
+static uint32_t bw(uint32_t k)
+{
+    return pw_off(COEFF_SET_W_BANDS + k);
+}
+/* step s's band j, word w (0 kind, 1 lo, 2 hi) */
+static uint32_t bandw(uint32_t st, uint32_t j, uint32_t w)
+{
+    return bw(4 + 3 * (COEFF_SET_BAND_SLOTS * st + j) + w);
+}
+static void e_bands_steps5(uint8_t *b)
+{
+    wr(b, bw(0), 5);
+}
+static void e_bands_f0(uint8_t *b)
+{
+    wr(b, bw(1), 0);
+}
+static void e_bands_f_last(uint8_t *b)
+{
+    wr(b, bw(2), 100000); /* the second step beyond f_ref */
+}
+static void e_bands_step0(uint8_t *b)
+{
+    wr(b, bw(2), 0); /* two steps at one frequency */
+}
+static void e_bands_e(uint8_t *b)
+{
+    wr(b, bw(3), 32768);
+}
+static void e_bands_kind(uint8_t *b)
+{
+    wr(b, bandw(0, 0, 0), 3);
+}
+static void e_bands_lo_hi(uint8_t *b)
+{
+    wr(b, bandw(0, 0, 1), rd(b, bandw(0, 0, 2)));
+}
+static void e_bands_lo_min(uint8_t *b)
+{
+    wr(b, bandw(0, 0, 1), COEFF_BAND_G2_MIN - 1);
+}
+static void e_bands_hi_max(uint8_t *b)
+{
+    wr(b, bandw(0, 0, 2), rd(b, pw_off(COEFF_SET_W_SCALARS + 6)) + 1); /* beyond gamma2_max */
+}
+static void e_bands_unused(uint8_t *b)
+{
+    wr(b, bandw(0, COEFF_SET_BAND_SLOTS - 1, 1), 1000); /* an unused slot's lo */
+}
+static void e_bands_unused_step(uint8_t *b)
+{
+    wr(b, bandw(COEFF_SET_BAND_STEPS - 1, 0, 0), 1); /* a band in a step beyond n_steps */
+}
+static void e_bands_order(uint8_t *b)
+{
+    /* the second band below the first */
+    wr(b, bandw(0, 1, 0), 1);
+    wr(b, bandw(0, 1, 1), rd(b, bandw(0, 0, 1)) - 1);
+    wr(b, bandw(0, 1, 2), rd(b, bandw(0, 0, 1)));
+}
+static void e_bands_none_f(uint8_t *b)
+{
+    /* no steps, but a frequency */
+    for (uint32_t k = 0; k < COEFF_SET_BAND_WORDS; k++) {
+        wr(b, bw(k), 0);
+    }
+    wr(b, bw(1), 25000);
+}
+
+/* A set with its bands (the paper's feeder, e = 0.3: a bounce beside the
+ * table's motion from Gamma 1.69) at 250 and 300 Hz: accepted, read back
+ * field for field; each band word out of its bounds refused; a version 1
+ * blob (no bands) still accepted, its bands read as none. CPU: ~1 s (the
+ * bands' search, 2 x 0.4 s). */
+static void test_bands(void **unused)
+{
+    (void)unused;
+    feeder_params p = load("model/params/chao2007.ini");
+    static codegen_coeffs c;
+    codegen_options o;
+    codegen_default_options(&o);
+    char err[256];
+    assert_int_equal(codegen_compute(&p, &o, &c, NULL, err, sizeof err), 0);
+    bands_options bo;
+    bands_default_options(&bo);
+    bo.f_lo_hz = 250;
+    bo.f_hi_hz = 300;
+    bo.n_steps = 2;
+    assert_int_equal(codegen_add_bands(&p, &bo, &c, err, sizeof err), 0);
+    assert_int_equal(c.bands.n_steps, 2);
+    assert_int_equal(c.bands.band[0][0].kind, CG_BAND_BOUNCE);
+    /* from the period-1 bounce's threshold, pi 0.7 / 1.3 = 1.692 (Gamma^2 2.862), less a grid step */
+    double lo = c.bands.band[0][0].lo_g2_q16 / 65536.0;
+    printf("  bands at 250 Hz:");
+    for (int j = 0; j < CG_BAND_SLOTS && c.bands.band[0][j].kind; j++) {
+        printf(" kind %d Gamma^2 %.3f..%.3f", c.bands.band[0][j].kind, c.bands.band[0][j].lo_g2_q16 / 65536.0,
+               c.bands.band[0][j].hi_g2_q16 / 65536.0);
+    }
+    printf("\n");
+    assert_true(lo > 2.75 && lo <= 2.862);
+    codegen_blob(&c, 0, 0, good);
+    assert_int_equal(check(good, sizeof good, 40000), COEFF_OK);
+    static fw_coeffs out, rt;
+    coeffs_convert(&c, &rt);
+    coeff_src s;
+    coeff_src_mem(&s, good, sizeof good);
+    assert_int_equal(coeff_blob_parse(&s, 40000, &out, NULL), COEFF_OK);
+    assert_memory_equal(&out.bands, &rt.bands, sizeof out.bands);
+    refused("bands: 5 steps", e_bands_steps5, 1, COEFF_BAD_BANDS);
+    refused("bands: first step at 0 Hz", e_bands_f0, 1, COEFF_BAD_BANDS);
+    refused("bands: last step beyond f_ref", e_bands_f_last, 1, COEFF_BAD_BANDS);
+    refused("bands: two steps 0 Hz apart", e_bands_step0, 1, COEFF_BAD_BANDS);
+    refused("bands: restitution 1.0", e_bands_e, 1, COEFF_BAD_BANDS);
+    refused("bands: kind 3", e_bands_kind, 1, COEFF_BAD_BANDS);
+    refused("bands: lo = hi", e_bands_lo_hi, 1, COEFF_BAD_BANDS);
+    refused("bands: lo below Gamma^2 0.01", e_bands_lo_min, 1, COEFF_BAD_BANDS);
+    refused("bands: hi beyond gamma2_max", e_bands_hi_max, 1, COEFF_BAD_BANDS);
+    refused("bands: an unused slot not 0", e_bands_unused, 1, COEFF_BAD_BANDS);
+    refused("bands: a band in a step beyond n_steps", e_bands_unused_step, 1, COEFF_BAD_BANDS);
+    refused("bands: not sorted by lo", e_bands_order, 1, COEFF_BAD_BANDS);
+    refused("bands: no steps but a frequency", e_bands_none_f, 1, COEFF_BAD_BANDS);
+    /* version 1: the same without the bands */
+    static uint8_t v1[COEFF_SET_V1_BYTES];
+    memcpy(v1, good, sizeof v1);
+    wr(v1, 4, COEFF_SET_VERSION_NO_BANDS);
+    wr(v1, 12, COEFF_SET_V1_PAYLOAD_BYTES);
+    wr(v1, 16, cfg_store_crc32(0, v1 + COEFF_SET_HEADER_BYTES, COEFF_SET_V1_PAYLOAD_BYTES));
+    wr(v1, 28, cfg_store_crc32(0, v1, 28));
+    assert_int_equal(check(v1, sizeof v1, 40000), COEFF_OK);
+    assert_int_equal(check(v1, sizeof v1 + 4, 40000), COEFF_BAD_LENGTH);
+    assert_int_equal(check(good, COEFF_SET_V1_BYTES, 40000), COEFF_BAD_LENGTH); /* a v2 header, v1 bytes */
+    coeff_src_mem(&s, v1, sizeof v1);
+    memset(&out, 0x5A, sizeof out);
+    assert_int_equal(coeff_blob_parse(&s, 40000, &out, NULL), COEFF_OK);
+    assert_int_equal(out.bands.n_steps, 0);
+    assert_int_equal(out.bands.band[0][0].kind, 0);
+    printf("  a version 1 blob (%u bytes, no bands): accepted, no bands\n", (unsigned)sizeof v1);
+    /* the plain set back for the tests after */
+    feeder_params q = load("model/params/chao2007.ini");
+    make(&q, 40000, good, NULL);
+}
+
 /* A refusal by parse leaves the check-only path's promise: check never
  * writes; parse writes only a buffer the caller does not run. */
 static void test_parse_refusal_no_check_write(void **unused)
@@ -477,6 +623,7 @@ int main(void)
         cmocka_unit_test(test_damped_generation),
         cmocka_unit_test(test_builtin_id),
         cmocka_unit_test(test_refusals),
+        cmocka_unit_test(test_bands),
         cmocka_unit_test(test_parse_refusal_no_check_write),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
