@@ -15,6 +15,7 @@
 
 #include "firmware/app.h"
 #include "firmware/app/coeff_set.h"
+#include "firmware/base/bytes.h"
 #include "firmware/store/coeff_store.h"
 #include "firmware/store/config.h"
 #include "firmware/store/config_store.h"
@@ -170,6 +171,45 @@ static void test_upload_activate_persist(void **unused)
     assert_runs(true, 0xA, res_a);
     printf("  set 0xA (%.2f Hz) uploaded in 6-byte pieces, activated, kept across resets; built-in %.2f Hz\n",
            res_a / 100.0, builtin_res / 100.0);
+}
+
+/* A version 1 blob (no bands) stored, activated and run: its bands
+ * programmed 0 (none), read back as sent (its own length); then a
+ * version 2 one over it. CPU: well under 1 s (no codegen). */
+static void test_version1_blob(void **unused)
+{
+    (void)unused;
+    boot(false);
+    static uint8_t v1[COEFF_SET_V1_BYTES];
+    memcpy(v1, set_b, sizeof v1);
+    uint8_t w[4];
+    le_put32(w, COEFF_SET_VERSION_NO_BANDS);
+    memcpy(v1 + 4, w, 4);
+    le_put32(w, COEFF_SET_V1_PAYLOAD_BYTES);
+    memcpy(v1 + 12, w, 4);
+    le_put32(w, cfg_store_crc32(0, v1 + COEFF_SET_HEADER_BYTES, COEFF_SET_V1_PAYLOAD_BYTES));
+    memcpy(v1 + 16, w, 4);
+    le_put32(w, cfg_store_crc32(0, v1, 28));
+    memcpy(v1 + 28, w, 4);
+    assert_int_equal(upload(v1, sizeof v1, 64), FW_OK);
+    assert_int_equal(coeff_set_activate(), FW_OK);
+    assert_runs(true, 0xB, res_b);
+    assert_int_equal(control()->c->bands.n_steps, 0);
+    assert_int_equal(control()->c->bands.band[0][0].kind, 0);
+    coeff_src src;
+    assert_true(coeff_store_find(&src, true) >= 0);
+    assert_int_equal(src.len, COEFF_SET_V1_BYTES);
+    static uint8_t back[COEFF_SET_V1_BYTES];
+    coeff_blob_read(&src, 0, back, sizeof back);
+    assert_memory_equal(back, v1, sizeof v1);
+    boot(true);
+    assert_runs(true, 0xB, res_b);
+    /* a version 2 one over it (outputs off: the store writes the other slot) */
+    assert_int_equal(upload(set_c, sizeof set_c, 64), FW_OK);
+    assert_int_equal(coeff_set_activate(), FW_OK);
+    assert_runs(true, 0xC, res_c);
+    printf("  a version 1 blob (%u bytes): stored, activated, run with no bands, read back as sent\n",
+           (unsigned)sizeof v1);
 }
 
 static void test_sink_refusals(void **unused)
@@ -685,6 +725,7 @@ int main(void)
     setvbuf(stdout, NULL, _IOLBF, 0);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_upload_activate_persist),
+        cmocka_unit_test(test_version1_blob),
         cmocka_unit_test(test_sink_refusals),
         cmocka_unit_test(test_activation_only_idle),
         cmocka_unit_test(test_runs_in_place),
