@@ -48,8 +48,16 @@
  *     part caught in a long bounce lands on). The latch drops below
  *     Gamma 0.5 (APPROACH_G2_REST, the part rests), after the way's hold
  *     and when the drive stops.
- * Inside a band the commissioning found (not stored yet: docs/control.md,
- * "What the firmware would need from commissioning") is not flagged.
+ * With the commissioning's bands (coeffs.h fw_bands; docs/control.md, "The
+ * multi-motion bands"): the way goes down only when the path from the
+ * present point meets a band (from above, or after a bounce), and only to
+ * 1/8 below the lowest band at the frequency (held until the estimated
+ * part rested: above lift-off, one rest); a set point inside a band raises
+ * the flag at once when the part may carry another motion there (reached
+ * from above or after a bounce; approach_begin, approach_set_drive), until
+ * the part is below the lowest band, the way has rested it, or the drive
+ * stops; the undetermined latch holds only inside a band. A set without
+ * bands (n_steps 0): as above.
  *
  * Calling contexts: all BACKGROUND (regulator.c; app.c every ms). */
 #ifndef FW_APPROACH_H

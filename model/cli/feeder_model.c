@@ -38,7 +38,7 @@ static const subcommand CMDS[] = {
     {"fit", cmd_fit, "--sweep SWEEP.csv --out FITTED.ini [--plot SWEEP.png]   fit the beam to a sweep"},
     {"fit-speed", cmd_fit_speed, "--voltage V --freq F --speed-mm-s S --out OUT.ini [--parameter tilt|restitution]"},
     {"codegen", cmd_codegen,
-     "--out FILE | --blob FILE [--set-id ID] [--tick-hz N] [--sensor-noise S] [--process-noise V]   firmware coefficients (header, or a coefficient set)"},
+     "--out FILE | --blob FILE [--set-id ID] [--tick-hz N] [--sensor-noise S] [--process-noise V] [--bands F_LO,F_HI,N]   firmware coefficients (header, or a coefficient set; with the multi-motion bands)"},
 };
 
 static void usage(FILE *out)

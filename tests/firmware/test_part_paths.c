@@ -18,7 +18,12 @@
  *    motion: within 5 % of 10 mm/s, the flag down;
  *  - the way's choices: from below on a part that rests once a cycle
  *    straight up (no dip); from above down to Gamma 0.5 and up again; a
- *    SetDrive in the middle of the way ends it (open loop at its voltage). */
+ *    SetDrive in the middle of the way ends it (open loop at its voltage);
+ *  - the same on a set with its multi-motion bands (model/bands.h): every
+ *    miss flagged, the flag down below the bands and up at once on a
+ *    SetDrive into one, the way down only below the lowest band; the
+ *    paper's feeder with its bands at 150 and 230 V as without.
+ * CPU: about 4 s in all (the bands' search 0.6 s once). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -41,12 +46,14 @@ static const char *BOUNCY = "tests/params/plants-speed/plant-restitution-0.6.ini
 static const bands_options *BANDS;
 static bands_options bands_250_260;
 
+static const char *PARAMS; /* NULL: the bouncy plant */
+
 static void boot_seed(uint64_t seed)
 {
     sim_options o;
     sim_default_options(&o);
-    o.params = BOUNCY;
-    o.plant_params = BOUNCY;
+    o.params = PARAMS ? PARAMS : BOUNCY;
+    o.plant_params = o.params;
     o.plant.noise_lsb = 1;
     o.bands = BANDS;
     if (seed) {
@@ -320,6 +327,28 @@ static void test_set_speed_ways_bands(void **unused)
     BANDS = NULL;
 }
 
+/* The paper's feeder (e = 0.3) on a set with its bands (from Gamma 1.68:
+ * 230 V / 250 Hz lies on the lowest one's edge): at 150 and 230 V from
+ * rest the estimate as without them, the flag down. CPU: ~0.5 s. */
+static void test_paper_bands(void **unused)
+{
+    (void)unused;
+    PARAMS = "model/params/chao2007.ini";
+    BANDS = &bands_250_260;
+    static const double volts[] = {150, 230};
+    for (size_t i = 0; i < 2; i++) {
+        double vt, ve;
+        steady(volts[i], 250, &vt, &ve);
+        bool flag = multi_motion();
+        printf("  the paper's feeder, bands on: %.0f V / 250 Hz: true %.3f mm/s, estimated %.3f (%+.2f %%)%s\n",
+               volts[i], vt, ve, 100 * (ve - vt) / vt, flag ? ", multi-motion" : "");
+        assert_true(fabs(ve - vt) <= 0.005 * vt + 0.05);
+        assert_false(flag);
+    }
+    PARAMS = NULL;
+    BANDS = NULL;
+}
+
 int main(void)
 {
     bands_default_options(&bands_250_260);
@@ -330,7 +359,7 @@ int main(void)
         cmocka_unit_test(test_steady_points),         cmocka_unit_test(test_issue_paths),
         cmocka_unit_test(test_set_speed_lands),       cmocka_unit_test(test_issue_paths_bands),
         cmocka_unit_test(test_set_speed_lands_bands), cmocka_unit_test(test_set_speed_ways),
-        cmocka_unit_test(test_set_speed_ways_bands),
+        cmocka_unit_test(test_set_speed_ways_bands),  cmocka_unit_test(test_paper_bands),
     };
     return cmocka_run_group_tests_name("part_paths", tests, NULL, NULL);
 }
