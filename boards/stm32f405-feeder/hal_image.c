@@ -39,7 +39,10 @@
 enum {
     SLOT_BYTES = 128 * 1024,
     SLOT_A_SECTOR = 5,
-    ERASE_WDG_MS = 6000, /* beyond flash.c's bounded wait for a 128 KiB erase (4 s) */
+    /* beyond the datasheet's 2 s for a 128 KiB erase; flash.c's BSY wait
+     * (8 s) is never reached: the CPU stalls fetching from the bank being
+     * erased, so the watchdog cuts an erase that never ends first */
+    ERASE_WDG_MS = 6000,
 };
 #define SLOT_A_ADDR 0x08020000u
 #define SLOT_B_ADDR 0x08040000u
