@@ -7,7 +7,6 @@
 
 #include "firmware/app/supervisor.h"
 #include "firmware/base/status.h"
-#include "firmware/tick/drive.h"
 
 typedef enum { WAY_DIRECT = 0, WAY_DOWN = 1, WAY_HOLD = 2 } way_phase;
 

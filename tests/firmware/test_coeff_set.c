@@ -619,12 +619,9 @@ int main(void)
 {
     sim_hw_reset(false); /* links the board (the firmware library needs its hal) */
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_roundtrip),
-        cmocka_unit_test(test_damped_generation),
-        cmocka_unit_test(test_builtin_id),
-        cmocka_unit_test(test_refusals),
-        cmocka_unit_test(test_bands),
-        cmocka_unit_test(test_parse_refusal_no_check_write),
+        cmocka_unit_test(test_roundtrip),  cmocka_unit_test(test_damped_generation),
+        cmocka_unit_test(test_builtin_id), cmocka_unit_test(test_refusals),
+        cmocka_unit_test(test_bands),      cmocka_unit_test(test_parse_refusal_no_check_write),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
