@@ -28,13 +28,21 @@ typedef struct {
 
 static approach_data A;
 
+/* the running set's bands (approach_use_bands), or NULL: none */
+static const fw_bands *B;
+
+__attribute__((cold)) void approach_use_bands(const fw_bands *bands)
+{
+    B = bands != NULL && bands->n_steps != 0 ? bands : NULL;
+}
+
 /* ---- the commissioning's bands (coeffs.h fw_bands) ---- */
 
 /* The bands of the step nearest f_cHz, or NULL (a set without bands). */
 __attribute__((cold)) static const fw_band *bands_at(uint32_t f_cHz)
 {
-    const fw_bands *b = &tick_coeffs()->bands;
-    if (b->n_steps == 0) {
+    const fw_bands *b = B;
+    if (!b) {
         return NULL;
     }
     uint32_t k = 0;

@@ -80,6 +80,10 @@
 /* INIT. */
 void approach_init(void);
 
+/* INIT/BACKGROUND (coeff_set.c, whenever a set is installed): the running
+ * set's bands (coeff_set_bands), NULL or none: without. */
+void approach_use_bands(const fw_bands *bands);
+
 /* BACKGROUND: SetSpeed or SetAmplitude accepted, set_cum its amplitude
  * (0.01 um), meas_cum the platform amplitude measured now; way: a speed
  * while the drive runs (else straight there). */

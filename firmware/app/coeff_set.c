@@ -3,6 +3,7 @@
 
 #include <stddef.h>
 
+#include "firmware/app/approach.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/resonance.h"
 #include "firmware/base/assert.h"
@@ -33,6 +34,12 @@ static void install(const fw_coeffs *c)
      * loop's state (resonance.h, regulator.h) */
     resonance_reset();
     regulator_stop();
+}
+
+/* the running set's bands (coeff_set_bands) to the way (approach.h) */
+static void tell_bands(void)
+{
+    approach_use_bands(coeff_set_bands());
 }
 
 /* The stored set that may run: the newest (active_only: activated) valid
@@ -68,6 +75,7 @@ const fw_coeffs *coeff_set_boot(const fw_coeffs *builtin, bool *boot_fallback)
     if (boot_fallback) {
         *boot_fallback = S.boot_fallback;
     }
+    tell_bands();
     return S.stored ? S.stored : builtin;
 }
 
@@ -101,6 +109,7 @@ fw_status coeff_set_activate(void)
     S.stored = img;
     S.info = info;
     S.boot_fallback = false;
+    tell_bands();
     return FW_OK;
 }
 
@@ -117,7 +126,17 @@ fw_status coeff_set_use_builtin(void)
     }
     S.stored = NULL;
     S.boot_fallback = false;
+    tell_bands();
     return FW_OK;
+}
+
+const fw_bands *coeff_set_bands(void)
+{
+    const fw_coeffs *c = S.stored ? S.stored : S.builtin;
+    if (!c || (S.stored && !S.info.bands) || c->bands.n_steps == 0) {
+        return NULL; /* a version 1 set's image ends before them */
+    }
+    return &c->bands;
 }
 
 void coeff_set_active(coeff_active_info *a)

@@ -47,4 +47,9 @@ fw_status coeff_set_use_builtin(void);
 /* BACKGROUND: what runs. */
 void coeff_set_active(coeff_active_info *a);
 
+/* Any (BACKGROUND readers): the running set's multi-motion bands
+ * (coeffs.h fw_bands), or NULL: none (n_steps 0, or a stored set of blob
+ * version 1, whose image ends before them). */
+const fw_bands *coeff_set_bands(void);
+
 #endif

@@ -450,7 +450,8 @@ static coeff_status run(const coeff_src *s, uint32_t tick_hz, fw_coeffs *out, co
         fill(s, tick_hz, out);
     }
     if (info) {
-        *info = (coeff_blob_info){tick_hz, word_at(s, 20), crc, pw(s, COEFF_SET_W_SCALARS + SC_RES)};
+        *info = (coeff_blob_info){tick_hz, word_at(s, 20), crc, pw(s, COEFF_SET_W_SCALARS + SC_RES),
+                                  s->len == COEFF_SET_BYTES};
     }
     return COEFF_OK;
 }

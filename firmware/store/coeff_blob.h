@@ -148,6 +148,7 @@ typedef struct {
 /* What a valid blob's header says. */
 typedef struct {
     uint32_t tick_hz, set_id, crc, resonance_cHz;
+    bool bands; /* version 2: the set carries its bands (maybe none) */
 } coeff_blob_info;
 
 /* Any: a blob held in RAM (len bytes) as a source. */

@@ -16,12 +16,22 @@ enum {
     S_HDR = 8,  /* the blob's header, 32 bytes */
     S_IMG = 64, /* the fw_coeffs image, 8-aligned */
     IMG_BYTES = (int)((sizeof(fw_coeffs) + 3u) & ~(size_t)3u),
-    S_CRC = S_IMG + IMG_BYTES,
-    S_COMMIT = S_CRC + 4,
-    S_FLAGS = S_COMMIT + 4,
-    S_END = S_FLAGS + 4 * COEFF_STORE_FLAG_WORDS,
+    /* a version 1 set's image ends where the bands begin (coeffs.h) */
+    IMG_V1_BYTES = (int)offsetof(fw_coeffs, bands),
+    S_END = S_IMG + IMG_BYTES + 8 + 4 * COEFF_STORE_FLAG_WORDS,
 };
 _Static_assert((int)COEFF_STORE_RECORD_BYTES == (int)S_END, "coeff_store.h's record size");
+_Static_assert(offsetof(fw_coeffs, bands) % 4 == 0 &&
+                   offsetof(fw_coeffs, bands) + sizeof(fw_bands) == sizeof(fw_coeffs),
+               "the bands last, word-aligned");
+
+/* The record's tail, after its image: the CRC, the commit word and the
+ * activation words; a version 1 set's (an older firmware's record) right
+ * after its shorter image. */
+static uint32_t s_crc_of(uint32_t len)
+{
+    return (uint32_t)S_IMG + (uint32_t)(len == COEFF_SET_V1_BYTES ? IMG_V1_BYTES : IMG_BYTES);
+}
 
 /* The transfer in progress. */
 typedef struct {
@@ -47,12 +57,19 @@ static bool fits(void)
     return S_END <= hal_cset_slot_size();
 }
 
+/* slot's tail (s_crc_of its length word; unknown lengths as version 2) */
+static uint32_t s_crc(unsigned slot)
+{
+    return s_crc_of(word_at(slot, S_LEN));
+}
+
 static uint32_t record_crc(unsigned slot)
 {
     uint32_t crc = 0;
     uint8_t buf[64];
-    for (uint32_t off = 0; off < S_CRC; off += sizeof buf) {
-        uint32_t n = S_CRC - off < sizeof buf ? S_CRC - off : (uint32_t)sizeof buf;
+    const uint32_t crc_off = s_crc(slot);
+    for (uint32_t off = 0; off < crc_off; off += sizeof buf) {
+        uint32_t n = crc_off - off < sizeof buf ? crc_off - off : (uint32_t)sizeof buf;
         hal_cset_read(slot, off, buf, n);
         crc = crc32_update(crc, buf, n);
     }
@@ -63,10 +80,10 @@ static bool slot_valid(unsigned slot, uint32_t *seq)
 {
     uint32_t len = word_at(slot, S_LEN);
     if (!fits() || (len != COEFF_SET_BYTES && len != COEFF_SET_V1_BYTES) ||
-        word_at(slot, S_COMMIT) != COEFF_STORE_COMMIT) {
+        word_at(slot, s_crc_of(len) + 4u) != COEFF_STORE_COMMIT) {
         return false;
     }
-    if (record_crc(slot) != word_at(slot, S_CRC)) {
+    if (record_crc(slot) != word_at(slot, s_crc_of(len))) {
         return false;
     }
     *seq = word_at(slot, S_SEQ);
@@ -77,8 +94,9 @@ static bool slot_valid(unsigned slot, uint32_t *seq)
 static uint32_t toggles(unsigned slot)
 {
     uint32_t n = 0;
+    const uint32_t flags_off = s_crc(slot) + 8u;
     for (uint32_t k = 0; k < COEFF_STORE_FLAG_WORDS; k++) {
-        n += word_at(slot, S_FLAGS + 4 * k) != 0xFFFFFFFFu;
+        n += word_at(slot, flags_off + 4 * k) != 0xFFFFFFFFu;
     }
     return n;
 }
@@ -148,7 +166,7 @@ bool coeff_store_active_invalid(void)
 {
     for (unsigned s = 0; s < HAL_CSET_SLOTS; s++) {
         uint32_t seq;
-        if (fits() && word_at(s, S_COMMIT) == COEFF_STORE_COMMIT && slot_active(s) && !slot_valid(s, &seq)) {
+        if (fits() && word_at(s, s_crc(s) + 4u) == COEFF_STORE_COMMIT && slot_active(s) && !slot_valid(s, &seq)) {
             return true;
         }
     }
@@ -162,7 +180,7 @@ static int toggle(unsigned slot)
         return -1;
     }
     uint32_t zero = 0;
-    if (hal_cset_program(slot, S_FLAGS + 4u * n, &zero, 4) != 0) {
+    if (hal_cset_program(slot, s_crc(slot) + 8u + 4u * n, &zero, 4) != 0) {
         return -1;
     }
     return toggles(slot) == n + 1u ? 0 : -1;
@@ -181,20 +199,21 @@ static int rewrite_active(unsigned from, uint32_t seq)
         return -1;
     }
     uint32_t head = seq + 1u;
+    const uint32_t crc_off = s_crc(from), commit_off = crc_off + 4u, flags_off = crc_off + 8u;
     if (hal_cset_erase(to) != 0 || hal_cset_program(to, S_SEQ, &head, 4) != 0) {
         return -1;
     }
     uint8_t buf[64];
-    for (uint32_t off = S_LEN; off < S_CRC; off += sizeof buf) {
-        uint32_t n = S_CRC - off < sizeof buf ? S_CRC - off : (uint32_t)sizeof buf;
+    for (uint32_t off = S_LEN; off < crc_off; off += sizeof buf) {
+        uint32_t n = crc_off - off < sizeof buf ? crc_off - off : (uint32_t)sizeof buf;
         hal_cset_read(from, off, buf, n);
         if (hal_cset_program(to, off, buf, n) != 0) {
             return -1;
         }
     }
     uint32_t tail[2] = {record_crc(to), COEFF_STORE_COMMIT}, zero = 0;
-    if (hal_cset_program(to, S_CRC, &tail[0], 4) != 0 || hal_cset_program(to, S_FLAGS, &zero, 4) != 0 ||
-        hal_cset_program(to, S_COMMIT, &tail[1], 4) != 0) {
+    if (hal_cset_program(to, crc_off, &tail[0], 4) != 0 || hal_cset_program(to, flags_off, &zero, 4) != 0 ||
+        hal_cset_program(to, commit_off, &tail[1], 4) != 0) {
         return -1;
     }
     uint32_t got;
@@ -290,23 +309,15 @@ static fw_status sink_write(uint32_t offset, const uint8_t *data, uint32_t len)
 }
 
 /* The image's words that are not in the blob: the tick rate (from the
- * header), the firmware's own sine table, and a version 1 blob's bands
- * (none: 0). */
+ * header) and the firmware's own sine table. (A version 1 blob's record
+ * ends where the bands would begin: it has none, coeff_set_bands.) */
 static int program_rest(unsigned slot)
 {
     uint32_t tick = word_at(slot, S_HDR + 8);
     if (hal_cset_program(slot, (uint32_t)S_IMG + (uint32_t)offsetof(fw_coeffs, tick_hz), &tick, 4) != 0) {
         return -1;
     }
-    if (T.len == COEFF_SET_V1_BYTES) {
-        uint32_t zero = 0;
-        for (uint32_t k = 0; k < COEFF_SET_BAND_WORDS; k++) {
-            uint32_t at = (uint32_t)S_IMG + coeff_blob_image_off(COEFF_SET_W_BANDS + k);
-            if (hal_cset_program(slot, at, &zero, 4) != 0) {
-                return -1;
-            }
-        }
-    }
+
     const int16_t *sine = fw_coeffs_default.sine;
     for (uint32_t i = 0; i < FW_SINE_SIZE + 1; i += 2) {
         uint32_t lo = (uint16_t)sine[i], hi = i + 1 < FW_SINE_SIZE + 1 ? (uint16_t)sine[i + 1] : 0xFFFFu;
@@ -351,7 +362,9 @@ static fw_status sink_commit(void)
         return FW_STORAGE; /* read back wrong */
     }
     uint32_t tail[2] = {record_crc(T.slot), COEFF_STORE_COMMIT};
-    if (hal_cset_program(T.slot, S_CRC, &tail[0], 4) != 0 || hal_cset_program(T.slot, S_COMMIT, &tail[1], 4) != 0) {
+    const uint32_t crc_off = s_crc_of(T.len);
+    if (hal_cset_program(T.slot, crc_off, &tail[0], 4) != 0 ||
+        hal_cset_program(T.slot, crc_off + 4u, &tail[1], 4) != 0) {
         return FW_STORAGE;
     }
     uint32_t seq;

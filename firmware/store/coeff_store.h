@@ -6,7 +6,9 @@
  * A slot holds one record (byte offsets; 32-bit little-endian words):
  *   0            seq: +1 per set written (serial-number arithmetic)
  *   4            len: the blob's bytes (COEFF_SET_BYTES; a version 1 blob's
- *                COEFF_SET_V1_BYTES, its image's bands programmed 0)
+ *                COEFF_SET_V1_BYTES: its image ends where the bands begin,
+ *                and IMG below is offsetof(fw_coeffs, bands): the record
+ *                an older firmware wrote, kept across the update)
  *   8            the blob's 32-byte header, as sent
  *   40           reserved (erased)
  *   64           the set as a fw_coeffs image, which the control loop runs

@@ -129,13 +129,15 @@ typedef struct fw_coeffs {
     int32_t v_ref_um_s_q16;
     uint32_t phi[FW_PHI_SIZE];
 
-    /* The multi-motion bands commissioning found (read by the background
-     * only, firmware/app/approach.c; never by the tick). n_steps 0: none
-     * (a set of blob version 1, the built-in set): the firmware does what
-     * it did without them. */
-    fw_bands bands;
-
     int16_t sine[FW_SINE_SIZE + 1]; /* Q1.15, one extra entry for interpolation */
+
+    /* The multi-motion bands commissioning found (read by the background
+     * only, through coeff_set_bands: firmware/app/approach.c; never by the
+     * tick). Last, so that a set stored as version 1 (without them, by an
+     * older firmware) keeps its image's layout: its record ends where they
+     * begin (coeff_store.h), and it has none. n_steps 0: none (the
+     * built-in set): the firmware does what it did without them. */
+    fw_bands bands;
 } fw_coeffs;
 
 /* The build's coefficients (from the generated header). */

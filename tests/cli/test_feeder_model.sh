@@ -158,7 +158,7 @@ has_keys "$(cat "$T/cg.json")" set_id set_crc blob resonance_hz tick_hz
 id=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["set_id"])' "$T/cg.json")
 [ "$id" = 12648430 ] && ok || bad "codegen --set-id 0xC0FFEE gave id $id"
 size=$(wc -c <"$T/s.bin")
-[ "$size" = 8452 ] && ok || bad "blob of $size bytes"
+[ "$size" = 8660 ] && ok || bad "blob of $size bytes"
 magic=$(head -c 4 "$T/s.bin")
 [ "$magic" = FCS1 ] && ok || bad "blob magic '$magic'"
 # a stiff feeder (first mode 400 Hz): its third mode (10.7 kHz) is above the

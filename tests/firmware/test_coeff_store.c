@@ -173,9 +173,11 @@ static void test_upload_activate_persist(void **unused)
            res_a / 100.0, builtin_res / 100.0);
 }
 
-/* A version 1 blob (no bands) stored, activated and run: its bands
- * programmed 0 (none), read back as sent (its own length); then a
- * version 2 one over it. CPU: well under 1 s (no codegen). */
+/* A version 1 blob (no bands) stored, activated and run: its record laid
+ * out as an older firmware's (the tail right after the shorter image: a
+ * set stored before the bands survives the update), no bands, read back
+ * as sent (its own length); then a version 2 one over it. CPU: well
+ * under 1 s (no codegen). */
 static void test_version1_blob(void **unused)
 {
     (void)unused;
@@ -194,8 +196,7 @@ static void test_version1_blob(void **unused)
     assert_int_equal(upload(v1, sizeof v1, 64), FW_OK);
     assert_int_equal(coeff_set_activate(), FW_OK);
     assert_runs(true, 0xB, res_b);
-    assert_int_equal(control()->c->bands.n_steps, 0);
-    assert_int_equal(control()->c->bands.band[0][0].kind, 0);
+    assert_null(coeff_set_bands()); /* its record's tail lies where the bands would */
     coeff_src src;
     assert_true(coeff_store_find(&src, true) >= 0);
     assert_int_equal(src.len, COEFF_SET_V1_BYTES);
