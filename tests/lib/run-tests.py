@@ -8,8 +8,10 @@ is given, several at once, and prints what each took.
 Scheduling: each test has a cost, its wall time and CPU time (user + sys,
 its children included) as measured before: the last run's (--record, read
 back as the first --costs) or the tree's (tests/lib/test-costs.txt, as
-measured on the reference machine); a test not in either gets 10 s and half
-a core. The longest start first (the critical path), and a test starts
+measured on the reference machine); a test not in either (a new one) gets
+half a core and starts before every known one, as it may be the longest
+(its first run records its cost). Then the longest start first (the
+critical path), and a test starts
 while the cores it needs (CPU / wall: 0.2 for one that mostly waits in real
 time, up to 2 for QEMU beside QEMU) fit in --jobs (default: the machine's
 cores) beside those running. A test never waits for a free core when
@@ -133,7 +135,9 @@ def main():
             seen.add(t)
             tests.append(t)
     jobs = [Job(t, costs.get(t, DEFAULT_COST)) for t in tests]
-    pending = sorted(jobs, key=lambda j: -j.cost[0])
+    # unknown tests first (a new test's cost is a guess: starting it late
+    # could put a long one at the end), then the known ones longest first
+    pending = sorted(jobs, key=lambda j: (j.test in costs, -j.cost[0]))
     running, done = {}, []
     t_start = time.monotonic()
     loads, next_load = [], 0.0
