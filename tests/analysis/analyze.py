@@ -33,6 +33,9 @@ do not break it). EVA's list: file | function | kind | property | reason
 (property as EVA prints it, tmp_N written tmp_*).
 
 Options: --only TOOL[,TOOL]  run some tools only;
+         --shard K/N         clang-tidy on every N-th file only, from the
+                             K-th (1..N): make test runs the gates as
+                             several tests side by side (run-analysis.sh);
          --suggest           print each new finding as a baseline line (its
                              reason to be written: REASON);
          --files F...        analyse these files (with the host firmware's
@@ -50,7 +53,9 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-JOBS = 2
+# threads per tool: make test runs the gates as separate tests, one core
+# each, and its runner packs them (AN_JOBS=1: run-analysis.sh)
+JOBS = max(1, int(os.environ.get("AN_JOBS", "2")))
 
 TIDY_CHECKS = ",".join([
     "-*", "bugprone-*", "cert-*", "clang-analyzer-*", "readability-function-cognitive-complexity",
@@ -66,7 +71,11 @@ TIDY_CHECKS = ",".join([
 ])
 TIDY_CONFIG = "{CheckOptions: [{key: readability-function-cognitive-complexity.Threshold, value: 25}]}"
 CPPCHECK = ["cppcheck", "-q", "--std=c11", "--enable=warning,style,performance,portability",
-            "--inline-suppr", "--template={file}\t{line}\t{id}\t{message}", "-j%d" % JOBS]
+            # -j2 whatever JOBS says: cppcheck does its whole-program
+            # (ctu*) checks only with one job, and the baseline is for -j2
+            # (with -j1 ctuuninitvar reads the fault record's .noinit
+            # words, uninitialised by design, as a defect)
+            "--inline-suppr", "--template={file}\t{line}\t{id}\t{message}", "-j2"]
 
 
 def env_list(name):
@@ -103,7 +112,9 @@ def _inputs_digest(cmd):
     h = hashlib.sha256("\0".join(cmd).encode())
     files = set(srcs)
     if srcs:
-        r = run(["clang", "-MM", "-MG", "-w", "-ffreestanding"] + flags + srcs)
+        # gcc's -MM: the same list as clang's for these flags, at a tenth
+        # of the cost (0.01 s a file, clang 0.1 s: 20 s over the gate)
+        r = run(["gcc", "-MM", "-MG", "-w", "-ffreestanding"] + flags + srcs)
         files |= {f for f in r.stdout.replace("\\\n", " ").split() if not f.endswith(":") and os.path.isfile(f)}
         h.update(r.stdout.encode())
     for f in sorted(files):
@@ -122,7 +133,15 @@ def run_cached(cmd):
             rc, rest = fh.read().split("\n", 1)
         out, err = rest.split("\0", 1)
         return subprocess.CompletedProcess(cmd, int(rc), out, err)
+    t0 = os.times()
     r = run(cmd)
+    t1 = os.times()
+    # each run's CPU seconds (the children's user + sys), for finding the
+    # costly files and balancing the shards: build/analyze/costs.txt, one
+    # line per run (with one thread only: children of two would mix)
+    if JOBS == 1:
+        with open(os.path.join(d, "..", "costs.txt"), "a") as fh:
+            fh.write("%.2f %s %s\n" % (t1[2] + t1[3] - t0[2] - t0[3], cmd[0], next((a for a in cmd if a.endswith(".c")), "-")))
     if r.returncode in (0, 1):
         with open(path + ".tmp", "w") as fh:
             fh.write("%d\n%s\0%s" % (r.returncode, r.stdout, r.stderr))
@@ -173,13 +192,18 @@ def cppcheck(grps):
 TIDY_LINE = re.compile(r"^(/?[^:\s]+):(\d+):\d+: (warning|error): (.*) \[([^\]]+)\]$")
 
 
-def clang_tidy(grps):
+def clang_tidy(grps, shard=(1, 1)):
     jobs = []
     for name, files, flags, kind in grps:
         extra = ARM_CLANG if kind == "arm" else []
         for f in files:
             jobs.append(["clang-tidy", "-quiet", "--checks=" + TIDY_CHECKS, "--config=" + TIDY_CONFIG, f, "--"]
                         + flags + extra)
+    # a shard: the files by size, largest first (clang-tidy's cost grows
+    # with it), dealt out 1..N, N..1, 1..N, ... so the shards cost alike
+    k, n = shard
+    order = sorted(range(len(jobs)), key=lambda i: (-os.path.getsize(jobs[i][4]), i))
+    jobs = [jobs[i] for pos, i in enumerate(order) if (pos % n if pos // n % 2 == 0 else n - 1 - pos % n) == k - 1]
     out = []
     with ThreadPoolExecutor(JOBS) as ex:
         for r in ex.map(run_cached, jobs):
@@ -369,12 +393,17 @@ def dedupe(fs):
 
 
 def main(argv):
-    only, files, suggest = None, [], False
+    only, files, suggest, shard = None, [], False, (1, 1)
     args = argv[1:]
     while args:
         a = args.pop(0)
         if a == "--only":
             only = set(args.pop(0).split(","))
+        elif a == "--shard":
+            m = re.fullmatch(r"(\d+)/(\d+)", args.pop(0) if args else "")
+            if not m or not 1 <= int(m.group(1)) <= int(m.group(2)):
+                sys.exit("analyze.py: --shard K/N with 1 <= K <= N")
+            shard = (int(m.group(1)), int(m.group(2)))
         elif a == "--suggest":
             suggest = True
         elif a == "--files":
@@ -400,7 +429,7 @@ def main(argv):
             print("NEW " + str(fd))
             if suggest:
                 print("  baseline.txt: %s | %s | %s | %s | REASON" % (fd.tool, fd.file, fd.id, fd.msg))
-        if not files:
+        if not files and (tool != "clang-tidy" or shard == (1, 1)):  # a shard sees part of the findings
             for n, row in stale:
                 print("note: baseline.txt:%d (%s) matches no finding any more: remove it" % (n, " | ".join(row[:3])))
         summary.append((tool, nfiles, len(findings), len(ok), len(new), secs))
@@ -419,7 +448,7 @@ def main(argv):
         gate("cppcheck", fs, n, time.time() - t)
     if want("clang-tidy"):
         t = time.time()
-        fs, n = clang_tidy(grps)
+        fs, n = clang_tidy(grps, shard)
         gate("clang-tidy", fs, n, time.time() - t)
     if want("fanalyzer"):
         t = time.time()

@@ -1,10 +1,16 @@
 #!/bin/sh
-# run-analysis.sh - make test's entry for the static-analysis gate: make
-# analyze (tests/analysis/analysis.mk), which fails on any finding not in the
-# baselines. Every gate runs (cppcheck, clang-tidy, gcc -fanalyzer, the
-# stacks, EVA, the format); the MISRA addon's counts, information that
-# gates nothing, are make analyze's alone.
+# run-analysis.sh [TOOLS [--shard K/N]] - make test's entry for the
+# static-analysis gate: make analyze (tests/analysis/analysis.mk), which
+# fails on any finding not in the baselines. Without arguments every gate
+# runs (cppcheck, clang-tidy, gcc -fanalyzer, the stacks, EVA, the format);
+# the MISRA addon's counts, information that gates nothing, are make
+# analyze's alone. make test runs the gates as separate tests, each on one
+# core (AN_JOBS=1), so its runner packs them beside the rest of the suite
+# instead of one test holding the critical path: gate-*.sh, each a line
+# calling this script with its tools.
 cd "$(dirname "$0")/../.." || exit 2
+tools=${1:-cppcheck,clang-tidy,fanalyzer,stack,eva,format}
+[ $# -gt 0 ] && shift
 # Its own make, not the parent's jobserver (the inputs are built by then:
 # analysis.mk adds them to test-programs).
-MAKEFLAGS= MFLAGS= exec make -s --no-print-directory analyze ANALYZE_FLAGS="--only cppcheck,clang-tidy,fanalyzer,stack,eva,format"
+MAKEFLAGS= MFLAGS= AN_JOBS=${AN_JOBS:-1} exec make -s --no-print-directory analyze ANALYZE_FLAGS="--only $tools $*"
