@@ -24,14 +24,14 @@ test-programs: $(QNP2_SLCAN_TEST) $(QNP2_ELF) $(QEMU_IMAGES) $(QNP2_OUT)/feeder-
 # they share the generated coefficients; a rebuild only when the tree
 # changed, as for any target): test_qemu_boot.py's image that hangs before
 # its own watchdog start, test_qemu_update.sh's 9.9.0 (its bootloader and
-# factory image, security counter 1), 9.9.2 and 9.9.4 (counter 2), 9.9.3
-# (counter 1). The scripts build a missing one themselves when run alone.
+# factory image, security counter 1), 9.9.2 and 9.9.4 (counter 2); its
+# counter-1 image is 9.9.2's signed again (mkimage resign --counter 1), not
+# a build. The scripts build a missing one themselves when run alone.
 QEMU_VARIANT_MAKE = $(MAKE) --no-print-directory BOARD=$(QNP2) FW_OUT=$(1) VERSION=$(2) SECURITY_COUNTER=$(3) $(4) >/dev/null
 .PHONY: qemu-variants
 qemu-variants: $(QEMU_IMAGES)
 	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-wdg,0.0.1-wdg,0,FW_EXTRA_CFLAGS=-DFW_TEST_STALL_BEFORE_WATCHDOG $(BUILD)/qemu-wdg/feeder-b.bin)
 	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-s990,9.9.0,1,$(BUILD)/qemu-s990/boot.elf $(BUILD)/qemu-s990/feeder-factory.bin $(BUILD)/qemu-s990/feeder.update)
-	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-s992,9.9.2,2,$(BUILD)/qemu-s992/feeder.update $(BUILD)/qemu-s992/feeder-b.bin)
-	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-s993,9.9.3,1,$(BUILD)/qemu-s993/feeder.update $(BUILD)/qemu-s993/feeder.bin)
+	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-s992,9.9.2,2,$(BUILD)/qemu-s992/feeder.update $(BUILD)/qemu-s992/feeder-b.bin $(BUILD)/qemu-s992/feeder.bin)
 	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-s994,9.9.4,2,$(BUILD)/qemu-s994/feeder.update)
 test-programs: qemu-variants

@@ -18,10 +18,11 @@
 #      not 1; from there 9.9.2 (counter 2, K1) into slot B and a reset: it
 #      starts on trial, confirms from B; the minimum counter is now 2 and A's
 #      9.9.0 (counter 1) reads rejected: nothing can roll back to it;
-#   4. 9.9.3 (counter 1, K1): feederctl refuses it for its counter ("security
-#      counter 1 below the node's 2"), and sent raw the node refuses its
-#      first block (security-counter), not for a read-only slot: the target
-#      is slot A, writable;
+#   4. 9.9.2 at counter 1 (K1; its files signed again with the lower
+#      counter, mkimage resign --counter): feederctl refuses it for its
+#      counter ("security counter 1 below the node's 2"), and sent raw the
+#      node refuses its first block (security-counter), not for a read-only
+#      slot: the target is slot A, writable;
 #   5. 9.9.4 (counter 2) goes into A: feederctl names the slot and the
 #      version it erases before the first erase, the image starts on trial
 #      and confirms from A;
@@ -29,8 +30,9 @@
 #      vmax_dV 2000, set 77), `info --json` says key_id and
 #      security_counter.
 # Builds each variant once (FW_OUT=build/qemu-s99N, skipped when present):
-# 9.9.0 (with its bootloader and factory image), 9.9.2, 9.9.3, 9.9.4; the K2
-# file is 9.9.2's signed again (mkimage resign), not another build.
+# 9.9.0 (with its bootloader and factory image), 9.9.2, 9.9.4; the K2 file
+# and the counter-1 file are 9.9.2's signed again (mkimage resign), not
+# other builds (only their headers and signatures are under test).
 # Needs build/host/{feederctl,feeder-model,mkimage}; /usr/bin/python3 with
 # python3-can and python3-canmatrix; openssl.
 # Two flashes of a ~51 KiB image (QEMU's emulated USART is the limit:
@@ -50,10 +52,9 @@ build() { # build DIR VERSION COUNTER TARGETS...: one build of a variant (make
 	echo "---- build: $d (VERSION=$v SECURITY_COUNTER=$c)"
 	make -s BOARD=$B FW_OUT="$d" VERSION="$v" SECURITY_COUNTER="$c" "$@" >/dev/null || exit 1
 }
-S0=build/qemu-s990 S2=build/qemu-s992 S3=build/qemu-s993 S4=build/qemu-s994
+S0=build/qemu-s990 S2=build/qemu-s992 S4=build/qemu-s994
 build $S0 9.9.0 1 $S0/boot.elf $S0/feeder-factory.bin $S0/feeder.update
-build $S2 9.9.2 2 $S2/feeder.update $S2/feeder-b.bin
-build $S3 9.9.3 1 $S3/feeder.update $S3/feeder.bin
+build $S2 9.9.2 2 $S2/feeder.update $S2/feeder-b.bin $S2/feeder.bin
 build $S4 9.9.4 2 $S4/feeder.update
 for b in $FC $FM $MK; do [ -x $b ] || { echo "FAIL: $b not built (make $b)"; exit 1; }; done
 PY=/usr/bin/python3
@@ -74,6 +75,9 @@ step() { echo "---- $*"; }
 (umask 077 && openssl genpkey -algorithm ed25519 -out "$tmp/k2.pem") || exit 1
 $MK resign $S2/feeder.update --key "$tmp/k2.pem" -o "$tmp/k2.update" >/dev/null || exit 1
 $MK resign $S2/feeder-b.bin --key "$tmp/k2.pem" -o "$tmp/k2-b.bin" >/dev/null || exit 1
+# 9.9.2's files with security counter 1 (K1): below the node's 2 after step 3
+$MK resign $S2/feeder.update --key build/keys/dev-ed25519.pem --counter 1 -o "$tmp/c1.update" >/dev/null || exit 1
+$MK resign $S2/feeder.bin --key build/keys/dev-ed25519.pem --counter 1 -o "$tmp/c1.bin" >/dev/null || exit 1
 K1=$($MK key-id --key build/keys/dev-ed25519.pem)
 K2=$($MK key-id --key "$tmp/k2.pem")
 echo "K1 (the build's development key) $K1, K2 (made here) $K2"
@@ -82,7 +86,7 @@ port() { $PY -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); p
 SER=$(port)
 qemu-system-arm -M netduinoplus2 -nographic -kernel $S0/boot.elf \
 	-device "loader,file=$S0/feeder-factory.bin,addr=0x08020000,force-raw=on" -icount shift=3,sleep=off \
-	-serial "tcp:127.0.0.1:$SER,server,nowait" -monitor none >"$tmp/qemu.out" 2>&1 &
+	-serial "tcp:127.0.0.1:$SER,server,nowait,nodelay" -monitor none >"$tmp/qemu.out" 2>&1 &
 qpid=$!
 NODE=1
 # fc ARGS: feederctl on node $NODE, output in $tmp/out, $tmp/err (retried
@@ -168,13 +172,13 @@ show
 check --node 5 --version 9.9.2 --running B --slot B=confirmed:9.9.2 --slot A=rejected:9.9.0 \
 	--key-id "$K1" --security-counter 2 --param 0=5 --param 5=2000 --set-id 77 --set-crc "$SETCRC"
 
-step "4. 9.9.3 (counter 1): refused for its counter, not for a read-only slot"
-fc flash $S3/feeder.update
+step "4. 9.9.2 at counter 1: refused for its counter, not for a read-only slot"
+fc flash "$tmp/c1.update"
 rc=$?
 show
 [ "$rc" -eq 1 ] && grep -q "security counter 1 below the node's 2" "$tmp/out" "$tmp/err" &&
-	pass "feederctl flash: refused before a byte was sent (exit 1)" || fail "9.9.3: exit $rc"
-raw $S3/feeder.bin security-counter "9.9.3's image for slot A (the target, writable)"
+	pass "feederctl flash: refused before a byte was sent (exit 1)" || fail "counter 1: exit $rc"
+raw "$tmp/c1.bin" security-counter "the counter-1 image for slot A (the target, writable)"
 check --node 5 --version 9.9.2 --running B --slot A=rejected:9.9.0
 
 step "5. 9.9.4 (counter 2) into A"
