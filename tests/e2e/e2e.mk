@@ -78,8 +78,11 @@ test-programs: $(HOST_SIM) $(FEEDERCTL) $(E2E_HOST_SIM_STATIC) $(E2E_FEEDERCTL_S
 # test does not build it.
 QEMU_VARIANT = +@$(MAKE) --no-print-directory firmware BOARD=qemu-netduinoplus2 FW_OUT=$(BUILD)/$(1) $(2) >/dev/null
 .PHONY: qemu-v101 qemu-stall
+# (1.0.1: its update file only, which is all the test flashes: not the
+# bootloader, the factory and hex files of make firmware)
 qemu-v101: $(QEMU_IMAGES)
-	$(call QEMU_VARIANT,qemu-v101,VERSION=1.0.1)
+	+@$(MAKE) --no-print-directory BOARD=qemu-netduinoplus2 FW_OUT=$(BUILD)/qemu-v101 VERSION=1.0.1 \
+	  $(BUILD)/qemu-v101/feeder.update >/dev/null
 qemu-stall: $(QEMU_IMAGES)
 	$(call QEMU_VARIANT,qemu-stall,VERSION=1.0.2-stall FW_EXTRA_CFLAGS=-DFW_TEST_STALL_BEFORE_CONFIRM)
 test-programs: qemu-v101
