@@ -55,24 +55,32 @@ $(TWIN_CORE_TEST): $(HOST)/obj/tests/twin/test_twin_core.o $(TWIN_TEST_LIBS) | $
 
 # The update test's new version: the same firmware as VERSION=1.0.1, built
 # by the board's own rules into its own directory (after the default
-# build: they share the generated coefficients).
+# build: they share the generated coefficients). Its slot-B image only
+# (feeder-b.elf and .bin), which is all the twin's tests and bench use: not
+# make firmware's slot A, bootloader and hex files (101 compiles and three
+# LTO links against 68 and one).
 TWIN_V101 := $(BUILD)/twin-v101
 .PHONY: twin-v101
 twin-v101: $(F405_IMAGES)
-	@$(MAKE) --no-print-directory firmware BOARD=stm32f405-feeder VERSION=1.0.1 FW_OUT=$(TWIN_V101) >/dev/null
+	@$(MAKE) --no-print-directory BOARD=stm32f405-feeder VERSION=1.0.1 FW_OUT=$(TWIN_V101) $(TWIN_V101)/feeder-b.bin >/dev/null
 
 # and that image signed again with security counter 1 (the counter's test)
 $(TWIN_V101)/feeder-b-counter1.bin: twin-v101 $(MKIMAGE)
 	$(MKIMAGE) resign $(TWIN_V101)/feeder-b.bin --key $(SIGN_KEY) --counter 1 -o $@
 
 TWIN_TESTS := $(TWIN_MODELS_TEST) $(TWIN_CORE_TEST) $(TWIN_FEEDER_TEST)
-TEST_PROGRAMS += $(TWIN_TESTS)
+# test_twin_feeder runs inside test-twin-coverage.sh, which reads the
+# executed flash it writes: as two tests of the runner the coverage check
+# could start before the scenarios had written it (a race the runner's
+# order only made unlikely)
+TEST_PROGRAMS += $(TWIN_MODELS_TEST) $(TWIN_CORE_TEST)
 TEST_SCRIPTS += tests/twin/test-twin-tcp.sh tests/twin/test-twin-coverage.sh
-test-programs: $(F405_IMAGES) twin-v101 $(TWIN_V101)/feeder-b-counter1.bin $(TWIN) $(TWIN_SELFTEST_HEX)
+test-programs: $(TWIN_FEEDER_TEST) $(F405_IMAGES) twin-v101 $(TWIN_V101)/feeder-b-counter1.bin $(TWIN) \
+               $(TWIN_SELFTEST_HEX)
 
 .PHONY: test-twin
 test-twin: $(TWIN_TESTS) $(F405_IMAGES) twin-v101 $(TWIN) $(HOST_TOOLS)
-	@pass=0; fail=0; for t in $(TWIN_TESTS) tests/twin/test-twin-tcp.sh tests/twin/test-twin-coverage.sh; do \
+	@pass=0; fail=0; for t in $(TWIN_MODELS_TEST) $(TWIN_CORE_TEST) tests/twin/test-twin-tcp.sh tests/twin/test-twin-coverage.sh; do \
 	  echo "== $$t"; if $$t; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; done; \
 	echo "twin: $$pass passed, $$fail failed"; [ $$fail -eq 0 ]
 
