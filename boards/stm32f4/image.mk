@@ -29,7 +29,7 @@
 # the bootloader built in the same call embeds its public half, or
 # BOOT_PUBKEY (host-sim/mkimage/mkimage.mk), so one build's boot.elf and
 # feeder.update belong together. FW_EXTRA_CFLAGS is added to the
-# application's compiler flags (e.g. -DFW_TEST_STALL_BEFORE_CONFIRM); FW_OUT
+# application's compiler flags (e.g. -DFW_TEST_STALL_BEFORE_WATCHDOG); FW_OUT
 # puts the board's outputs and objects in another directory. A change of any
 # of these rebuilds what it goes into (a stamp per output directory).
 

@@ -227,12 +227,6 @@ static void confirm_poll(void)
         !drive_idle()) {
         return;
     }
-#ifdef FW_TEST_STALL_BEFORE_CONFIRM
-    /* the test build of an image that never confirms: the main loop stops
-     * here, the tick then sees it stall and the watchdog resets the board */
-    for (;;) {
-    }
-#else
     unsigned run = (unsigned)hal_image_running_slot();
     /* a refusal (the outputs came on meanwhile) is tried again next pass */
     if (hal_image_set_word(run, HAL_IMAGE_OFF_CONFIRM, HAL_IMAGE_CONFIRM) == 0) {
@@ -247,7 +241,6 @@ static void confirm_poll(void)
         forget(run);
         forget(1u - run); /* the other slot may read REJECTED now (below the minimum) */
     }
-#endif
 }
 
 void update_poll(void)

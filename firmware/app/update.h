@@ -28,9 +28,7 @@
  * fault or SUP_FLAG_DEGRADED is raised, no activated coefficient set was
  * refused at boot, at least one command addressed to it was accepted, and
  * the drive is IDLE (flash is programmed with the outputs off: a running
- * drive makes it wait). Built with -DFW_TEST_STALL_BEFORE_CONFIRM the main
- * loop stops there instead, for good (the watchdog test of a trial image
- * that never confirms).
+ * drive makes it wait).
  *
  * Contexts: update_init INIT; everything else BACKGROUND. Never the tick. */
 #ifndef FW_UPDATE_H

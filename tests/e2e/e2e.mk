@@ -72,17 +72,12 @@ test-programs: $(HOST_SIM) $(FEEDERCTL) $(E2E_HOST_SIM_STATIC) $(E2E_FEEDERCTL_S
 # The QEMU board's variant the tests flash, built once before the tests
 # start, by the board's own rules into its own directory (so two tests
 # never build one side by side): version N+1 (test-slcan-vm.sh's flash over
-# slcan0). A script run alone builds it itself. qemu-stall, the image that
-# stalls before it confirms itself, is for running by hand: no test of make
-# test flashes it (test_qemu_boot.py's hung trial is qemu-wdg's), so make
-# test does not build it.
-QEMU_VARIANT = +@$(MAKE) --no-print-directory firmware BOARD=qemu-netduinoplus2 FW_OUT=$(BUILD)/$(1) $(2) >/dev/null
-.PHONY: qemu-v101 qemu-stall
+# slcan0). A script run alone builds it itself. (The image that never
+# confirms, test_qemu_boot.py's hung trial, is qemu-wdg's.)
+.PHONY: qemu-v101
 # (1.0.1: its update file only, which is all the test flashes: not the
 # bootloader, the factory and hex files of make firmware)
 qemu-v101: $(QEMU_IMAGES)
 	+@$(MAKE) --no-print-directory BOARD=qemu-netduinoplus2 FW_OUT=$(BUILD)/qemu-v101 VERSION=1.0.1 \
 	  $(BUILD)/qemu-v101/feeder.update >/dev/null
-qemu-stall: $(QEMU_IMAGES)
-	$(call QEMU_VARIANT,qemu-stall,VERSION=1.0.2-stall FW_EXTRA_CFLAGS=-DFW_TEST_STALL_BEFORE_CONFIRM)
 test-programs: qemu-v101
