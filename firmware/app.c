@@ -17,6 +17,7 @@
 #include "firmware/app/regulator.h"
 #include "firmware/app/resonance.h"
 #include "firmware/app/sensor_check.h"
+#include "firmware/app/serial_addr.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/app/sweep.h"
 #include "firmware/app/update.h"
@@ -72,9 +73,10 @@ static bool transfer_may_write(void)
 
 /* ---- start ---- */
 
-/* The MCU's unique id, read once (hal_board_uid): DeviceInfo's serial.
- * `used`: nothing in the image reads it yet, and the twin's and QEMU's
- * tests read it in RAM, so the store must stay. */
+/* The MCU's unique id, read once (hal_board_uid): DeviceInfo's serial and
+ * NodeAssign's address (serial_addr.h). `used`: the twin's and QEMU's
+ * tests read it in RAM, so the store must stay whatever the optimiser
+ * sees. */
 __attribute__((used)) static uint8_t app_uid_bytes[HAL_UID_BYTES];
 
 const uint8_t *app_uid(void)
@@ -86,6 +88,7 @@ void app_init(void)
 {
     next_adapt = 0;
     hal_board_uid(app_uid_bytes);
+    serial_addr_init(app_uid_bytes);
     cfg_set_hooks(&config_hooks);
     bool loaded = cfg_init();
     io_init(); /* the machine's inputs as they are; outputs off (not ready) */

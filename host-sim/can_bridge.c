@@ -89,6 +89,8 @@ typedef struct {
     uint64_t win_start_ns, win_frames, win_bits;
     FILE *log; /* can_bridge_run's log, or NULL */
     unsigned last_state;
+    hal_can_filter filters[HAL_CAN_MAX_FILTERS]; /* the port's, as the controller's were */
+    unsigned nfilters;
 } bus_model;
 
 /* The arbitration field as a number: lower wins. Standard: 11-bit id, RTR,
@@ -257,6 +259,15 @@ static void log_state(bus_model *b, uint64_t now_ns)
 static int pump(bus_model *b, can_port *p, uint64_t now_ns, bridge_counts *c)
 {
     hal_can_frame f;
+    /* the controller restarted with other filters (a node renumbered by
+     * NodeAssign, a reset with another stored id): the port follows */
+    if (b->nfilters != g_hw.can_nfilters || memcmp(b->filters, g_hw.can_filters, sizeof b->filters) != 0) {
+        if (can_port_set_filters(p, g_hw.can_filters, g_hw.can_nfilters) != 0) {
+            return -1;
+        }
+        memcpy(b->filters, g_hw.can_filters, sizeof b->filters);
+        b->nfilters = g_hw.can_nfilters;
+    }
     /* bounded, so a host sending faster than it is parsed can not stall
      * the simulation (the rest waits in the port) */
     for (unsigned n = 0; n < BRIDGE_READ_PER_STEP && (b->paced || g_hw.rx.count < SIM_CAN_QUEUE); n++) {

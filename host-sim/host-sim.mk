@@ -77,8 +77,8 @@ FEEDERCTL_SRC := $(addprefix host-sim/feederctl/,commands.c help.c options.c ses
                    files.c wire_names.c slots.c upload.c sweep_client.c update_load.c coeff_gen.c \
                    cmd_drive.c cmd_status.c cmd_monitor.c cmd_info.c cmd_param.c cmd_sweep.c cmd_commission.c \
                    cmd_calibrate.c cmd_coeffs.c cmd_transfer.c cmd_flash.c cmd_recipe.c recipe_client.c \
-                   cmd_backup.c backup_file.c json_in.c explain.c)
-PROTO_CODEC_OBJ := $(HOST)/obj/firmware/proto/protocol.o
+                   cmd_backup.c backup_file.c json_in.c explain.c bus_scan.c cmd_nodes.c)
+PROTO_CODEC_OBJ := $(HOST)/obj/firmware/proto/protocol.o $(HOST)/obj/firmware/proto/assign.o
 FEEDERCTL_CMD_OBJ := $(FEEDERCTL_SRC:%.c=$(HOST)/obj/%.o) $(PROTO_CODEC_OBJ)
 FEEDERCTL_OBJ := $(FEEDERCTL_MAIN_SRC:%.c=$(HOST)/obj/%.o) $(FEEDERCTL_CMD_OBJ)
 FEEDERCTL_LIBS := $(FEEDERCTL_LIB) $(HOST)/libcanport.a $(FW_BOOT_HOST_LIB) $(FW_BASE_HOST_LIB) $(MODEL_LIB) \

@@ -9,6 +9,7 @@
 #include "firmware/app/regulator.h"
 #include "firmware/app/reports.h"
 #include "firmware/app/sensor_check.h"
+#include "firmware/app/serial_addr.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/app/sweep.h"
 #include "firmware/app/update.h"
@@ -29,6 +30,7 @@ typedef struct {
     uint32_t next_hb, next_status;
     uint32_t hb_period, status_period; /* ticks, as scheduled (0: Status off) */
     uint32_t bus_off_seen;             /* the driver's bus_off_count last seen */
+    uint32_t bitrate;                  /* the bit rate CAN runs at */
     protocol_stats st;
 } proto_state;
 
@@ -242,6 +244,43 @@ static fw_status do_recipe(const proto_msg *m)
     return r;
 }
 
+/* CAN at rate with the filters of this node's commands, the broadcast
+ * ones and NodeAssign (node 0 only: no feeder sends from node 0); the cmd
+ * range 0x10..0x1F (feeders' output) never reaches the handler. */
+static bool can_start(uint32_t rate)
+{
+    const hal_can_filter filters[3] = {
+        {.match = (uint16_t)proto_id(P.node, 0), .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT},
+        {.match = (uint16_t)proto_id(PROTO_NODE_BROADCAST, 0), .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT},
+        {.match = (uint16_t)proto_id(PROTO_NODE_BROADCAST, PROTO_NODE_ASSIGN), .mask = 0x7FFu},
+    };
+    P.bitrate = rate;
+    return hal_can_start(rate, filters, 3) == 0;
+}
+
+/* NodeAssign addressed to this node (serial_addr.h): the id stored
+ * (power-safe, the rest of the stored configuration as it was) and in use
+ * at once: the controller restarted with the new filters, the answer and a
+ * Heartbeat from the new id. Refused (from the old id, nothing changed):
+ * an id outside 1..63, the outputs on, a transfer writing or a reset on
+ * its way (WrongState), a flash error (Storage). */
+static fw_status do_node_assign(uint8_t node)
+{
+    if (transfer_receiving() || update_reset_pending()) {
+        return FW_WRONG_STATE;
+    }
+    fw_status r = cfg_save_node_id(node);
+    if (r != FW_OK) {
+        return r;
+    }
+    P.node = node;
+    proto_link_set_node(node);
+    P.st.can_started = can_start(P.bitrate);
+    P.next_hb = tick_count();
+    answer(PROTO_COMMAND_ACK, PROTO_NODE_ASSIGN, FW_OK);
+    return FW_OK;
+}
+
 /* Carries out a decoded command and sends its answer; or returns why not
  * (nothing done, nothing sent). */
 static fw_status execute(const proto_msg *m)
@@ -322,6 +361,8 @@ static fw_status execute(const proto_msg *m)
         return do_boot_command(m);
     case PROTO_RECIPE_COMMAND:
         return do_recipe(m);
+    case PROTO_NODE_ASSIGN: /* protocol_handle let only this node's Assign through */
+        return do_node_assign(m->u.node_assign.node);
     default: /* decoded, so a feeder -> host message, which protocol_handle ignores */
         return FW_UNKNOWN_COMMAND;
     }
@@ -332,14 +373,21 @@ void protocol_handle(const hal_can_frame *f)
     FW_ASSERT(f != 0);
     unsigned node = proto_id_node(f->id), cmd = proto_id_cmd(f->id);
     /* Not a command for us: stay silent (a feeder that answered another's
-     * output would start an endless exchange with a duplicate node id). */
+     * output would start an endless exchange with a duplicate node id).
+     * NodeAssign is a command only at node 0. */
+    bool assign = f->id == proto_id(PROTO_NODE_BROADCAST, PROTO_NODE_ASSIGN);
     if ((f->flags & HAL_CAN_FLAG_EXT) || f->id > 0x7FFu || (node != P.node && node != PROTO_NODE_BROADCAST) ||
-        cmd >= PROTO_TO_FEEDER_LIMIT) {
+        (cmd >= PROTO_TO_FEEDER_LIMIT && !assign)) {
         P.st.ignored++;
         return;
     }
     proto_msg m = {0}; /* every field defined, whatever the decoder fills */
     fw_status r = proto_decode(f, &m);
+    /* a Select, or an Assign for another serial: no answer */
+    if (r == FW_OK && assign && !serial_addr_match(&m.u.node_assign, tick_count(), P.ticks_per_ms)) {
+        P.st.ignored++;
+        return;
+    }
     if (r == FW_OK) {
         r = execute(&m);
     }
@@ -466,14 +514,7 @@ void protocol_init(void)
     P.next_hb = now;
     P.status_period = ms_ticks(cfg_get(CFG_STATUS_MS));
     P.next_status = now;
-    /* This node's commands and the broadcast ones; the cmd range 0x10..0x1F
-     * (feeders' output) never reaches the handler. */
-    const hal_can_filter filters[2] = {
-        {.match = (uint16_t)proto_id(P.node, 0), .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT},
-        {.match = (uint16_t)proto_id(PROTO_NODE_BROADCAST, 0), .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT},
-    };
-    P.st.can_started = hal_can_start((uint32_t)cfg_get(CFG_BITRATE), filters, 2) == 0 ||
-                       hal_can_start(500000u, filters, 2) == 0;
+    P.st.can_started = can_start((uint32_t)cfg_get(CFG_BITRATE)) || can_start(500000u);
     hal_can_status cs;
     hal_can_get_status(&cs);
     P.bus_off_seen = cs.bus_off_count;

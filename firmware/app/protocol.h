@@ -31,8 +31,9 @@ typedef struct {
 
 /* INIT, after cfg_init() and sup_init() (app_init). Reads the node id and
  * bit rate from the configuration (so a changed one takes effect here,
- * i.e. after save + reset), starts CAN with two acceptance filters (the
- * node's commands, the broadcast commands; falls back to 500 kbit/s if the
+ * i.e. after save + reset; or after a NodeAssign, which stores and applies
+ * a new one at once), starts CAN with three acceptance filters (the
+ * node's commands, the broadcast commands, NodeAssign; falls back to 500 kbit/s if the
  * configured rate fails), schedules the first Heartbeat and Status for the
  * first poll. Calling it again restarts the protocol as after a reset. */
 void protocol_init(void);
@@ -55,8 +56,10 @@ void protocol_poll(void);
  * (OutOfRange for a page that does not exist). Enable with Run = 1 is
  * refused with FaultActive while tick_supervising() is false (the tick
  * never started, or it saw the main loop stall). Frames outside the command range (0x10..
- * 0x1F: another feeder's output), for other nodes, or extended are ignored
- * without an answer, so two nodes never answer each other.
+ * 0x1F: another feeder's output; but NodeAssign, 0x1F at node 0), for
+ * other nodes, or extended are ignored without an answer, so two nodes
+ * never answer each other; so are a NodeAssign Select and an Assign for
+ * another serial (serial_addr.h).
  *
  * Command timeout: once armed by the first accepted SetDrive, Enable or
  * HeartbeatRequest (a board nobody commanded has nothing to time out, and

@@ -8,6 +8,7 @@
 #include "firmware/app/health.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"
+#include "firmware/app/serial_addr.h"
 #include "firmware/app/update.h"
 #include "firmware/boot/common/image_sig.h"
 #include "firmware/proto/link.h"
@@ -248,6 +249,10 @@ fw_status reports_info(uint8_t page)
         }
         break;
     }
+    case PROTO_INFO_SERIAL_A:
+    case PROTO_INFO_SERIAL_B:
+        serial_addr_info(g);
+        break;
     default: /* PROTO_INFO_SET_CRC */
         g->p.set_crc.resonance_cHz = a.resonance_cHz > 0xFFFFFFu ? 0xFFFFFFu : a.resonance_cHz;
         g->p.set_crc.crc = a.crc;

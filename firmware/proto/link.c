@@ -17,6 +17,12 @@ void proto_link_init(uint8_t node)
     L = (link_state){.node = node};
 }
 
+void proto_link_set_node(uint8_t node)
+{
+    FW_ASSERT(node >= PROTO_NODE_MIN && node <= PROTO_NODE_MAX);
+    L.node = node;
+}
+
 void proto_link_send(proto_msg *m)
 {
     FW_ASSERT(m != 0);

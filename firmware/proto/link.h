@@ -15,6 +15,10 @@
 /* INIT: send as node (1..63); the drop count from zero. */
 void proto_link_init(uint8_t node);
 
+/* BACKGROUND: send as node (1..63) from now on (a node renumbered by
+ * NodeAssign); the drop count goes on. */
+void proto_link_set_node(uint8_t node);
+
 /* BACKGROUND: sends *m from this node (m->node is set here). */
 void proto_link_send(proto_msg *m);
 

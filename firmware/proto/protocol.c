@@ -573,6 +573,8 @@ int proto_enc_info(const proto_info *g, uint8_t *d)
         le_put32(d + 4, g->p.set_crc.crc);
         return 0;
     case PROTO_INFO_KEY:
+    case PROTO_INFO_SERIAL_A: /* p.serial overlays p.key.id: 7 bytes, as they are */
+    case PROTO_INFO_SERIAL_B:
         for (unsigned i = 0; i < PROTO_INFO_KEY_BYTES; i++) {
             d[1 + i] = g->p.key.id[i];
         }
@@ -628,6 +630,8 @@ fw_status proto_dec_info(const uint8_t *d, proto_info *g)
         g->p.set_crc.crc = le_get32(d + 4);
         return FW_OK;
     case PROTO_INFO_KEY:
+    case PROTO_INFO_SERIAL_A:
+    case PROTO_INFO_SERIAL_B:
         for (unsigned i = 0; i < PROTO_INFO_KEY_BYTES; i++) {
             g->p.key.id[i] = d[1 + i];
         }
@@ -641,6 +645,7 @@ fw_status proto_dec_info(const uint8_t *d, proto_info *g)
         return FW_BAD_VALUE;
     }
 }
+
 
 int proto_enc_status_ext(const proto_status_ext *x, uint8_t *d)
 {

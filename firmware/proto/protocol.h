@@ -74,6 +74,10 @@
  *   0x1C  ReadData           <-    8   0: Segment u16, 2..7: the target's bytes
  *                                         (TransferControl Read's answer; the
  *                                         last segment zero-padded)
+ *  a node id by serial (app/serial_addr.h), to node 0 only:
+ *   0x1F  NodeAssign         ->    8   0: Op u8 (1 select, 2 assign), 1..7: the
+ *                                         serial's bytes 0..6 (select), or 1..5
+ *                                         bytes 7..11, 6: NewNode u8, 7 zero
  *  the recipes (app/recipes.h, store/recipe.h):
  *   0x0F  RecipeCommand      ->    8   0: Op (bits 0-3: PROTO_RECIPE_*), Slot
  *                                         (bits 4-7), 1..7: the op's fields
@@ -131,9 +135,17 @@ enum {
     PROTO_INFO_SLOT_B_VER_B = 12,
     PROTO_INFO_KEY = 13,      /* the board's signing key: its id's bytes 0..6 */
     PROTO_INFO_SECURITY = 14, /* the id's byte 7, the minimum security counter, the key's flags */
-    PROTO_INFO_PAGES = 15,
-    PROTO_INFO_PAGE_MASK = 0x0F, /* bits 4-7 of the page byte are reserved (zero) */
-    PROTO_INFO_TEXT = 7,         /* characters per text page (NUL-padded, not terminated) */
+    PROTO_INFO_SERIAL_A = 15, /* the serial (hal_board_uid, 12 bytes): bytes 0..6 */
+    PROTO_INFO_SERIAL_B = 16, /* bytes 7..11 and the pairing check of bytes 0..6 (u16 at 6) */
+    PROTO_INFO_PAGES = 17,
+    /* InfoRequest's page: bits 0-4 (bits 5-7 reserved, zero); a firmware
+     * of 15 pages had bits 0-3 and refused bit 4 (BadValue), so a host
+     * asks only for the pages the Identity page counts */
+    PROTO_INFO_PAGE_MASK = 0x1F,
+    PROTO_INFO_TEXT = 7, /* characters per text page (NUL-padded, not terminated) */
+    PROTO_SERIAL_BYTES = 12,  /* HAL_UID_BYTES */
+    PROTO_SERIAL_A_BYTES = 7, /* the serial's bytes on SERIAL_A, and NodeAssign Select's */
+    PROTO_SERIAL_B_BYTES = 5, /* on SERIAL_B and NodeAssign Assign */
 };
 /* DeviceInfo IDENTITY page, Mode */
 enum { PROTO_MODE_APPLICATION = 0, PROTO_MODE_BOOTLOADER = 1 };
@@ -187,6 +199,10 @@ typedef struct {
         struct {
             uint8_t id[PROTO_INFO_KEY_BYTES]; /* the key id's bytes 0..6 (all zero without a key) */
         } key;
+        /* SERIAL_A: the serial's bytes 0..6; SERIAL_B: bytes 7..11, then
+         * proto_serial_check of bytes 0..6, u16 little-endian (the codec
+         * copies the 7 bytes as KEY's, which it overlays) */
+        uint8_t serial[PROTO_INFO_KEY_BYTES];
         struct {
             uint8_t id_last;      /* the key id's byte 7 */
             uint32_t min_counter; /* the minimum security counter an image must carry */
@@ -236,6 +252,28 @@ enum {
     PROTO_ACTION_USE_STORED_COEFFS = 3,  /* IDLE only: activate the stored set (coeff_set_activate) */
     PROTO_ACTION_USE_BUILTIN_COEFFS = 4, /* IDLE only: back to the built-in set */
 };
+
+/* NodeAssign (0x1F, to node 0 only, id 0x01F: no feeder sends from node
+ * 0): a node id given by serial, as CANopen's LSS does, so that one of
+ * several nodes answering at one id (factory-fresh ones all start at 1) can
+ * be renumbered. Byte 0 the Op:
+ *   1 SELECT  1..7 the serial's bytes 0..6: a node whose bytes match is
+ *             selected, every other one deselected; no answer
+ *   2 ASSIGN  1..5 the serial's bytes 7..11, 6 the new node id (1..63),
+ *             7 zero: the node selected (within PROTO_ASSIGN_SELECT_MS)
+ *             whose bytes 7..11 match stores the id and answers from it
+ *             (CommandAck / CommandReject); every other one stays silent
+ * serial_addr.h has the rules. */
+enum {
+    PROTO_ASSIGN_SELECT = 1,
+    PROTO_ASSIGN_ASSIGN = 2,
+    PROTO_ASSIGN_SELECT_MS = 1000, /* a Select is good for this long */
+};
+typedef struct {
+    uint8_t op;                             /* PROTO_ASSIGN_* */
+    uint8_t serial[PROTO_SERIAL_A_BYTES];   /* SELECT: bytes 0..6; ASSIGN: bytes 7..11 in [0..4] */
+    uint8_t node;                           /* ASSIGN: the new node id (the firmware checks 1..63) */
+} proto_node_assign;
 
 typedef struct {
     uint8_t run;          /* PROTO_RUN_*: 0 ramp down and stop, 1 run, 2 leave as is */
@@ -485,6 +523,7 @@ typedef struct {
         proto_setpoint setpoint;         /* SetSpeed, SetAmplitude */
         proto_status_ext status_ext;
         proto_recipe recipe;
+        proto_node_assign node_assign; /* NodeAssign */
     } u;
 } proto_msg;
 
@@ -532,6 +571,11 @@ static inline int proto_boot_action(uint8_t byte, bool broadcast)
     bool all = (byte & ~(unsigned)PROTO_BOOT_ACTION_MASK) == PROTO_BOOT_ALL_NODES;
     return all == broadcast ? (int)(byte & PROTO_BOOT_ACTION_MASK) : -1;
 }
+
+/* DeviceInfo SERIAL_B's check: the low 16 bits of the CRC-32 of the
+ * serial's bytes 0..6 (SERIAL_A's), so that a host pairs the two pages of
+ * one node even when several nodes answer at one id. Pure. */
+uint16_t proto_serial_check(const uint8_t serial_a[PROTO_SERIAL_A_BYTES]);
 
 /* A standard data frame of cmd's message (proto_dlc(cmd) bytes of d) for
  * node: the identifier, the length, the data. cmd must be assigned. */

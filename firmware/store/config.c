@@ -178,3 +178,30 @@ fw_status cfg_save(void)
     }
     return cfg_store_save(words, 1 + CFG_COUNT) == 0 ? FW_OK : FW_STORAGE;
 }
+
+fw_status cfg_save_node_id(int32_t node)
+{
+    if (node < INFO[CFG_NODE_ID].min || node > INFO[CFG_NODE_ID].max) {
+        return FW_OUT_OF_RANGE;
+    }
+    if (!tick_outputs_off()) {
+        return FW_WRONG_STATE;
+    }
+    /* the stored record as it is (of whatever length), else the defaults:
+     * what a reset would load, with the new id */
+    uint32_t words[CFG_STORE_MAX_WORDS];
+    int n = cfg_store_load(words, CFG_STORE_MAX_WORDS);
+    if (n < 1 + CFG_NODE_ID + 1 || n > CFG_STORE_MAX_WORDS || words[0] != CFG_LAYOUT_VERSION) {
+        n = 1 + CFG_COUNT;
+        words[0] = CFG_LAYOUT_VERSION;
+        for (int i = 0; i < CFG_COUNT; i++) {
+            words[1 + i] = (uint32_t)cfg_default((cfg_index)i);
+        }
+    }
+    words[1 + CFG_NODE_ID] = (uint32_t)node;
+    if (cfg_store_save(words, (uint32_t)n) != 0) {
+        return FW_STORAGE;
+    }
+    values[CFG_NODE_ID] = node;
+    return FW_OK;
+}

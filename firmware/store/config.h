@@ -71,6 +71,14 @@ const cfg_info *cfg_describe(uint32_t index);
  * flash. FW_WRONG_STATE while running, FW_STORAGE on a flash error. */
 fw_status cfg_save(void);
 
+/* BACKGROUND, outputs off: stores node (CFG_NODE_ID's range) as the node
+ * id in the stored record, every other stored word unchanged (none
+ * stored: the defaults'), and sets it in RAM; the RAM's other parameters
+ * are not saved. Power-safe as cfg_save (the old record or the new one).
+ * FW_OUT_OF_RANGE, FW_WRONG_STATE while running, FW_STORAGE on a flash
+ * error: nothing changed. */
+fw_status cfg_save_node_id(int32_t node);
+
 /* Any. The default of parameter i: the table's (config_params.h), except
  * imax_mA, vbus_min_dV and vbus_max_dV, which the board supplies
  * (hal_adc_scales()). */

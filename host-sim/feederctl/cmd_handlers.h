@@ -22,6 +22,10 @@ int drive_run_setpoint(session *s, fc_call *c); /* a refusal names the limit it 
 int status_run(session *s, fc_call *c);
 int scan_run(session *s, fc_call *c);
 
+/* cmd_nodes.c: set-node (NodeAssign: a node id by serial) */
+int nodes_check_set(fc_call *c);
+int nodes_run_set(session *s, fc_call *c);
+
 /* cmd_monitor.c: monitor */
 int monitor_run(session *s, fc_call *c);
 

@@ -1,7 +1,9 @@
 /* cmd_status.c - status (one node's Heartbeat, Status and StatusExt, as
- * text or JSON) and scan (every node's Heartbeat). */
+ * text or JSON) and scan (every node's Heartbeat and serial, the ids
+ * several nodes answer at: bus_scan.h). */
 #include <stdio.h>
 
+#include "host-sim/feederctl/bus_scan.h"
 #include "host-sim/feederctl/cmd_handlers.h"
 #include "host-sim/feederctl/exit_status.h"
 #include "host-sim/feederctl/names.h"
@@ -94,8 +96,6 @@ int status_run(session *s, fc_call *c)
     return 0;
 }
 
-/* A broadcast HeartbeatRequest; every Heartbeat until the timeout, one
- * line per node in node order. */
 /* scan's details of one node: its version and board (DeviceInfo), the
  * recipe it has selected (-1 none). 0 or the exit status. */
 static int scan_details(session *s, unsigned node, char *ver, char *board, int *recipe)
@@ -125,13 +125,19 @@ static int scan_details(session *s, unsigned node, char *ver, char *board, int *
     return rc;
 }
 
-/* One node's line (the Heartbeat alone: scan stays one round trip), or
- * its object in j with its firmware, board and selected recipe. */
-static void scan_print(session *s, unsigned n, const proto_heartbeat *hb, json_out *j)
+/* A unique id's line (no round trip beyond the scan's), or its object in
+ * j with its firmware, board and selected recipe. */
+static void scan_print(session *s, unsigned n, const bus_node *bn, json_out *j)
 {
+    char serial[BUS_SERIAL_TEXT] = "?";
+    if (bn->serials == 1) {
+        bus_serial_text(bn->serial[0], serial);
+    }
+    const proto_heartbeat *hb = &bn->hb;
     if (!j) {
         char fb[160];
-        printf("node %u: %s, faults %s\n", n, name_state(hb->state), name_faults(hb->faults, fb, sizeof fb));
+        printf("node %u: %s, faults %s, serial %s\n", n, name_state(hb->state), name_faults(hb->faults, fb, sizeof fb),
+               serial);
         return;
     }
     char ver[OUT_TEXT_MAX] = "?", board[OUT_TEXT_MAX] = "?";
@@ -139,6 +145,8 @@ static void scan_print(session *s, unsigned n, const proto_heartbeat *hb, json_o
     bool details = scan_details(s, n, ver, board, &recipe) == 0;
     json_object(j, NULL);
     json_uint(j, "id", n);
+    json_str(j, "serial", bn->serials == 1 ? serial : NULL);
+    json_bool(j, "duplicate", false);
     json_str(j, "state", name_state(hb->state));
     fault_list(j, "fault_list", hb->faults, true);
     fault_list(j, "flag_list", hb->faults, false);
@@ -152,27 +160,42 @@ static void scan_print(session *s, unsigned n, const proto_heartbeat *hb, json_o
     json_end(j);
 }
 
+/* Several nodes at one id: their answers can not be told apart, only
+ * their serials; one entry per serial, what is not known null. */
+static void scan_print_duplicate(unsigned n, const bus_node *bn, json_out *j)
+{
+    unsigned kept = bn->serials < BUS_SERIALS_PER_ID ? bn->serials : BUS_SERIALS_PER_ID;
+    if (!j) {
+        printf("node %u: duplicate id: %u nodes answer, serials", n, bn->serials);
+        for (unsigned i = 0; i < kept; i++) {
+            char serial[BUS_SERIAL_TEXT];
+            bus_serial_text(bn->serial[i], serial);
+            printf("%s %s", i ? "," : "", serial);
+        }
+        printf("; give each its own id: set-node --serial S --node N\n");
+        return;
+    }
+    for (unsigned i = 0; i < kept; i++) {
+        char serial[BUS_SERIAL_TEXT];
+        bus_serial_text(bn->serial[i], serial);
+        json_object(j, NULL);
+        json_uint(j, "id", n);
+        json_str(j, "serial", serial);
+        json_bool(j, "duplicate", true);
+        json_null(j, "state");
+        json_null(j, "board");
+        json_null(j, "version");
+        json_null(j, "recipe");
+        json_end(j);
+    }
+}
+
 int scan_run(session *s, fc_call *c)
 {
-    proto_msg req = {.cmd = PROTO_HEARTBEAT_REQUEST, .node = PROTO_NODE_BROADCAST};
-    req.u.hb_request.heartbeat = 1;
-    int rc = session_send(s, &req);
+    static bus_view v;
+    int rc = bus_scan(s, &v);
     if (rc) {
         return rc;
-    }
-    double deadline = session_deadline(s);
-    proto_heartbeat seen[PROTO_NODE_MAX + 1];
-    bool have[PROTO_NODE_MAX + 1] = {false};
-    proto_msg m;
-    int r;
-    while ((r = session_recv(s, &m, deadline)) == 1) {
-        if (m.cmd == PROTO_HEARTBEAT && m.node >= PROTO_NODE_MIN) {
-            seen[m.node] = m.u.heartbeat;
-            have[m.node] = true;
-        }
-    }
-    if (r < 0) {
-        return session_failed(s);
     }
     int count = 0;
     bool json = opt_given(c->opt, OPT_JSON);
@@ -182,12 +205,23 @@ int scan_run(session *s, fc_call *c)
         json_array(&j, "nodes");
     }
     for (unsigned n = PROTO_NODE_MIN; n <= PROTO_NODE_MAX; n++) {
-        if (have[n]) {
-            scan_print(s, n, &seen[n], json ? &j : NULL);
+        if (v.id[n].seen) {
+            if (bus_duplicate(&v.id[n])) {
+                scan_print_duplicate(n, &v.id[n], json ? &j : NULL);
+            } else {
+                scan_print(s, n, &v.id[n], json ? &j : NULL);
+            }
             count++;
         }
     }
     if (json) {
+        json_end(&j);
+        json_array(&j, "duplicate_ids");
+        for (unsigned n = PROTO_NODE_MIN; n <= PROTO_NODE_MAX; n++) {
+            if (bus_duplicate(&v.id[n])) {
+                json_uint(&j, NULL, n);
+            }
+        }
         json_end(&j);
         json_end(&j);
     }

@@ -84,9 +84,23 @@ static const fc_cmd TABLE[] = {
      .takes = O(JSON),
      .flags = FC_BROADCAST | FC_ALL_NODES,
      .help = "the nodes that answer (Heartbeat)",
-     .detail = "--json: {nodes: [{id, state, fault_list, flag_list, board, version, recipe}]} (recipe null: none\n"
-               "selected since the node started).\n",
+     .detail = "One line per id: state, faults and serial (the MCU's unique id, 24 hex digits); an id several\n"
+               "nodes answer at (factory-fresh nodes all start at 1) is flagged 'duplicate id' with their serials:\n"
+               "give each its own with set-node. --json: {nodes: [{id, serial, duplicate, state, fault_list,\n"
+               "flag_list, board, version, recipe}], duplicate_ids: [...]}: one entry per serial at a duplicate id\n"
+               "(its state, board, version and recipe null: the answers there can not be told apart); recipe null:\n"
+               "none selected since the node started; serial null: a firmware without the serial pages.\n",
      .run = scan_run},
+    {.name = "set-node",
+     .needs = O(SERIAL) | O(NODE),
+     .flags = FC_ALL_NODES,
+     .help = "give the node with serial S the id N, stored (NodeAssign)",
+     .detail = "Works while several nodes answer at one id: only the node whose serial matches acts. The bus is\n"
+               "scanned first: a serial nobody answers with, or an id another node holds, is refused and nothing\n"
+               "sent. The node stores the id (power-safe; its other stored parameters unchanged, unsaved RAM\n"
+               "changes not saved) and answers from it at once; the drive must be stopped (wrong-state).\n",
+     .check = nodes_check_set,
+     .run = nodes_run_set},
     {.name = "diag", .takes = O(JSON), .help = "every Diag page: reset cause, tick, CAN, health", .run = diag_run},
     {.name = "info",
      .takes = O(JSON),

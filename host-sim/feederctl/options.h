@@ -42,6 +42,7 @@ typedef enum {
     OPT_KEEP_ALIVE,
     OPT_RESTART,
     OPT_NO_RESET,
+    OPT_SERIAL,
     OPT_COUNT
 } opt_id;
 

@@ -380,7 +380,7 @@ static void test_broadcast_and_key_pages(void **st)
     assert_int_equal(s.u.info.p.security.min_counter, C.min_counter);
     assert_int_equal(s.u.info.p.security.flags, PROTO_SEC_KEY);
     proto_msg z = ask(1, PROTO_INFO_REQUEST, 0);
-    assert_int_equal(z.u.info.p.identity.pages, PROTO_INFO_PAGES);
+    assert_int_equal(z.u.info.p.identity.pages, BOOT_INFO_PAGES); /* the bootloader has no serial pages */
 }
 
 int main(void)
