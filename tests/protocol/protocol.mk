@@ -3,7 +3,8 @@
 # fragments, whose variables it uses).
 #
 #   test_protocol*     cmocka: the codec (_codec), the handler and its rejects, the
-#                      command timeout, bus-off and periods (_link), Diag (_diag)
+#                      command timeout, bus-off and periods (_link), Diag (_diag),
+#                      the serial pages and NodeAssign (_serial)
 #   test_transfer*     cmocka: the block transfer (firmware/proto/transfer.c, its frames;
 #                      _host: host-sim/feederctl/transfer_host.c in process)
 #   proto-tool         the firmware's codec as a filter, for test_dbc.py
@@ -23,7 +24,8 @@ PROTO_SIM_LIBS := $(FEEDERCTL_LIB) $(SIM_LIBS)
 
 # the protocol's tests, one program per concern (tests/protocol/proto_sim.h
 # their common part)
-PROTO_TESTS := $(addprefix $(PROTO_BIN)/,test_protocol_codec test_protocol test_protocol_link test_protocol_diag)
+PROTO_TESTS := $(addprefix $(PROTO_BIN)/,test_protocol_codec test_protocol test_protocol_link test_protocol_diag \
+                                          test_protocol_serial)
 $(PROTO_TESTS): $(PROTO_BIN)/%: $(HOST)/obj/tests/protocol/%.o $(PROTO_SIM_LIBS)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(LINK_INPUTS) -lcmocka $(MODEL_LDLIBS) -o $@

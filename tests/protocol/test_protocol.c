@@ -1,6 +1,7 @@
 /* The CAN protocol's frame handler (firmware/app/protocol.c) on the
  * simulated board:
- *   - the acceptance filters (node and broadcast, commands only) and the
+ *   - the acceptance filters (node and broadcast, commands only, and
+ *     NodeAssign at node 0) and the
  *     node id taking effect after save + reset;
  *   - every command's answer, and every reject path: one CommandReject with
  *     its reason and the firmware's state (supervisor, drive, configuration,
@@ -27,14 +28,15 @@ static void test_filters_pass_only_our_commands(void **state)
     (void)state;
     boot();
     assert_int_equal(g_hw.can_bitrate, 500000);
-    assert_int_equal(g_hw.can_nfilters, 2);
+    assert_int_equal(g_hw.can_nfilters, 3);
     assert_int_equal(protocol_node(), 1);
     protocol_stats st;
     protocol_get_stats(&st);
     assert_true(st.can_started);
     for (uint32_t id = 0; id < 0x800; id++) {
         hal_can_frame f = {.id = id, .len = 0};
-        bool want = (proto_id_node(id) == 1 || proto_id_node(id) == 0) && proto_id_cmd(id) < 0x10;
+        /* and NodeAssign, at node 0 only (test_protocol_serial.c) */
+        bool want = ((proto_id_node(id) == 1 || proto_id_node(id) == 0) && proto_id_cmd(id) < 0x10) || id == 0x01F;
         bool got = sim_can_inject(&f);
         assert_int_equal(got, want);
         hal_can_frame x;
@@ -445,7 +447,7 @@ static void test_boot_command(void **state)
     /* identity: the board and the mode; both slots empty and writable,
      * the update goes into A (nothing to keep) */
     proto_info id = info_page(PROTO_INFO_IDENTITY);
-    assert_int_equal(id.p.identity.pages, 15);
+    assert_int_equal(id.p.identity.pages, PROTO_INFO_PAGES);
     assert_int_equal(id.p.identity.board_id, HAL_IMAGE_BOARD_HOST_SIM);
     assert_int_equal(id.p.identity.mode, PROTO_MODE_APPLICATION);
     proto_info a = info_page(PROTO_INFO_SLOT_A), b = info_page(PROTO_INFO_SLOT_B);
@@ -457,7 +459,7 @@ static void test_boot_command(void **state)
     for (unsigned i = 0; i < PROTO_INFO_TEXT; i++) {
         assert_int_equal(v.p.text[i], 0);
     }
-    hal_can_frame ir = {.id = proto_id(NODE, PROTO_INFO_REQUEST), .len = 1, .data = {15}};
+    hal_can_frame ir = {.id = proto_id(NODE, PROTO_INFO_REQUEST), .len = 1, .data = {PROTO_INFO_PAGES}};
     expect_reject_frame(&ir, FW_OUT_OF_RANGE);
     /* the board's key (host-sim's: the build's) and its minimum counter */
     uint8_t kid[HAL_IMAGE_KEY_ID_BYTES];

@@ -55,7 +55,9 @@ static const unsigned ALL_CMDS[] = {
     PROTO_TRANSFER_CONTROL, PROTO_TRANSFER_DATA, PROTO_TRANSFER_ACK, PROTO_SET_SPEED, PROTO_SET_AMPLITUDE,
     PROTO_STATUS_EXT, PROTO_INFO_REQUEST, PROTO_DEVICE_INFO, PROTO_BOOT_COMMAND,
     /* the recipes, the read-back */
-    PROTO_RECIPE_COMMAND, PROTO_RECIPE_INFO, PROTO_READ_DATA};
+    PROTO_RECIPE_COMMAND, PROTO_RECIPE_INFO, PROTO_READ_DATA,
+    /* a node id by serial */
+    PROTO_NODE_ASSIGN};
 #define NCMDS (sizeof ALL_CMDS / sizeof ALL_CMDS[0])
 
 static proto_msg random_msg(unsigned cmd)
@@ -229,6 +231,16 @@ static proto_msg random_msg(unsigned cmd)
         }
         break;
     }
+    case PROTO_NODE_ASSIGN: {
+        proto_node_assign *a = &m.u.node_assign;
+        a->op = (uint8_t)(1 + rnd() % 2);
+        unsigned n = a->op == PROTO_ASSIGN_SELECT ? PROTO_SERIAL_A_BYTES : PROTO_SERIAL_B_BYTES;
+        for (unsigned i = 0; i < n; i++) {
+            a->serial[i] = (uint8_t)rnd();
+        }
+        a->node = a->op == PROTO_ASSIGN_ASSIGN ? (uint8_t)rnd() : 0u;
+        break;
+    }
     case PROTO_READ_DATA:
     case PROTO_TRANSFER_DATA:
         m.u.xfer_data.segment = (uint16_t)rnd();
@@ -364,6 +376,11 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
         assert_int_equal(a->u.recipe.on_ms, b->u.recipe.on_ms);
         assert_int_equal(a->u.recipe.off_ms, b->u.recipe.off_ms);
         assert_int_equal(a->u.recipe.coeffs, b->u.recipe.coeffs);
+        break;
+    case PROTO_NODE_ASSIGN:
+        assert_int_equal(a->u.node_assign.op, b->u.node_assign.op);
+        assert_memory_equal(a->u.node_assign.serial, b->u.node_assign.serial, PROTO_SERIAL_A_BYTES);
+        assert_int_equal(a->u.node_assign.node, b->u.node_assign.node);
         break;
     case PROTO_READ_DATA:
     case PROTO_TRANSFER_DATA:
