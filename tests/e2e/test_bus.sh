@@ -10,8 +10,16 @@
 #    three objects with three different uids (and nothing else on stdout);
 #  - --nodes 2 --node 5: both at id 5 (factory-fresh feeders share one):
 #    both take the commands sent to node 5;
-#    --node 1,2 with --nodes 3 refused.
-# Usage: tests/e2e/test_bus.sh (needs build/host/host-sim, feederctl). ~8 s.
+#    --node 1,2 with --nodes 3 refused;
+#  - --nodes 3 --node 1 (three factory-fresh feeders at id 1): scan flags
+#    the duplicate id with three serials (text and JSON); set-node --serial
+#    renumbers exactly one (it answers from its new id, the other two stay
+#    at 1), twice, and scan then lists ids 1, 2 and 3 with no duplicate;
+#    an unknown serial, a malformed one, a node id out of range, an id
+#    another node holds, a running drive: each a clear error, and the bus
+#    unchanged.
+# Usage: tests/e2e/test_bus.sh (needs build/host/host-sim, feederctl).
+# ~12 s wall, about 2 CPU s (the feeders idle in real time).
 set -u
 cd "$(dirname "$0")/../.."
 HS=build/host/host-sim
@@ -126,6 +134,72 @@ assert all(o["state"] in ("ramping", "running") for o in a) and len(a) == 2, a
 assert a[0]["uid"] != a[1]["uid"]
 ' "$tmp/same.out" 2>/dev/null; then pass "--nodes 2 --node 5: both feeders at id 5 took the commands to node 5"; else
 		fail "--nodes 2 --node 5: $(head -c 300 "$tmp/same.out")"; fi
+fi
+# ---- three factory-fresh feeders at id 1: scan, renumbering by serial ----
+if start_sim fresh --nodes 3 --node 1 --seconds 40; then
+	C=(--can "slcan-tcp:127.0.0.1:$PORT" --timeout-ms 400)
+	scan=$("$FC" "${C[@]}" scan 2>&1)
+	serials=$(grep -o '[0-9a-f]\{24\}' <<<"$scan" | sort -u)
+	if grep -q '^node 1: duplicate id: 3 nodes answer' <<<"$scan" && [ "$(wc -l <<<"$serials")" -eq 3 ]; then
+		pass "scan flags id 1: three nodes, three serials"
+	else fail "scan of three feeders at id 1: $scan"; fi
+	if "$FC" "${C[@]}" scan --json | $PY -c '
+import json, sys
+o = json.load(sys.stdin)
+assert o["duplicate_ids"] == [1], o
+assert len(o["nodes"]) == 3 and all(n["id"] == 1 and n["duplicate"] for n in o["nodes"]), o
+assert len({n["serial"] for n in o["nodes"]}) == 3
+'; then pass "scan --json: duplicate_ids [1], one entry per serial"; else fail "scan --json at one id"; fi
+	s2=$(sed -n 2p <<<"$serials")
+	s3=$(sed -n 3p <<<"$serials")
+	# bad input: each a clear error, nothing changed
+	out=$("$FC" "${C[@]}" set-node --serial 0123456789abcdef01234567 --node 2 2>&1)
+	rc=$?
+	[ "$rc" -eq 3 ] && grep -q "no node with serial 0123456789abcdef01234567" <<<"$out" &&
+		pass "an unknown serial: exit 3, named" || fail "unknown serial: exit $rc: $out"
+	out=$("$FC" "${C[@]}" set-node --serial "${s2:0:23}x" --node 2 2>&1)
+	rc=$?
+	[ "$rc" -eq 2 ] && grep -q "expected 24 hex digits" <<<"$out" && pass "a malformed serial: exit 2" ||
+		fail "malformed serial: exit $rc: $out"
+	out=$("$FC" "${C[@]}" set-node --serial "$s2" --node 64 2>&1)
+	rc=$?
+	[ "$rc" -eq 2 ] && grep -q "expected 0..63" <<<"$out" && pass "node 64: exit 2" || fail "node 64: exit $rc: $out"
+	out=$("$FC" "${C[@]}" set-node --serial "$s2" --node 0 2>&1)
+	rc=$?
+	[ "$rc" -eq 2 ] && grep -q "1..63" <<<"$out" && pass "node 0: exit 2" || fail "node 0: exit $rc: $out"
+	after=$("$FC" "${C[@]}" scan 2>&1)
+	[ "$after" = "$scan" ] && pass "the refused set-node changed nothing" || fail "after the refusals: $after"
+	# renumber one, then another
+	out=$("$FC" "${C[@]}" set-node --serial "$s2" --node 2 2>&1)
+	rc=$?
+	[ "$rc" -eq 0 ] && grep -q "^node 2: serial $s2: was node 1, now node 2" <<<"$out" &&
+		pass "set-node renumbered $s2 to 2" || fail "set-node to 2: exit $rc: $out"
+	scan=$("$FC" "${C[@]}" scan 2>&1)
+	if grep -q '^node 1: duplicate id: 2 nodes answer' <<<"$scan" && grep -q "^node 2: idle.*serial $s2" <<<"$scan"; then
+		pass "exactly one moved: two left at id 1, $s2 at 2"
+	else fail "after one set-node: $scan"; fi
+	out=$("$FC" "${C[@]}" set-node --serial "$s3" --node 2 2>&1)
+	rc=$?
+	[ "$rc" -eq 1 ] && grep -q "node 2 is in use" <<<"$out" && pass "an id in use: refused" ||
+		fail "id in use: exit $rc: $out"
+	"$FC" "${C[@]}" --node 2 set-param cmd_timeout_ms 0 >/dev/null && "$FC" "${C[@]}" --node 2 set --voltage 60 \
+		--freq 250 >/dev/null && "$FC" "${C[@]}" --node 2 start >/dev/null 2>&1 || fail "start node 2"
+	out=$("$FC" "${C[@]}" set-node --serial "$s2" --node 9 2>&1)
+	rc=$?
+	[ "$rc" -eq 1 ] && grep -q "rejected: wrong-state" <<<"$out" && pass "a running node: wrong-state" ||
+		fail "set-node while running: exit $rc: $out"
+	"$FC" "${C[@]}" --node 2 stop >/dev/null 2>&1
+	out=$("$FC" "${C[@]}" set-node --serial "$s3" --node 3 2>&1) || fail "set-node to 3: $out"
+	if "$FC" "${C[@]}" scan --json | $PY -c '
+import json, sys
+o = json.load(sys.stdin)
+assert o["duplicate_ids"] == [], o
+ids = sorted(n["id"] for n in o["nodes"])
+assert ids == [1, 2, 3], ids
+assert all(not n["duplicate"] and n["board"] == "host-sim" for n in o["nodes"]), o
+'; then pass "scan --json then: ids 1, 2, 3, no duplicate"; else fail "scan --json after the renumbering"; fi
+	kill "$SIM_PID"
+	wait "$SIM_PID"
 fi
 out=$("$HS" --can slcan-tcp:127.0.0.1:0 --nodes 3 --node 1,2 --seconds 1 2>&1)
 rc=$?
