@@ -25,9 +25,10 @@
 #include "host-sim/feederctl/names.h"
 
 /* B48: 6 bytes, little-endian; L3: bits 0-2; NIB: the 4 bits from bit */
-typedef enum { U8, U16, S16, I32, U32, BIT, S8, B48, L3, NIB } ftype;
+/* LE16: 2 bytes little-endian at any offset */
+typedef enum { U8, U16, S16, I32, U32, BIT, S8, B48, L3, NIB, LE16 } ftype;
 
-enum { MAX_FIELDS = 96, ANY_PAGE = -1 };
+enum { MAX_FIELDS = 112, ANY_PAGE = -1 };
 
 typedef struct {
     const char *name;
@@ -74,6 +75,7 @@ typedef struct {
 #define RPAGES RN("Mode", mode, U8, 3), RN("Value", value, U16, 3), RN("Frequency_Hz", freq_cHz, U16, 3),       \
                RN("RampTime_ms", ramp_ms, U16, 3), RN("TrackMode", mode, U8, 4), RN("TrackOn_ms", on_ms, U16, 4), \
                RN("TrackOff_ms", off_ms, U16, 4), RN("Coeffs", coeffs, U8, 4)
+#define NA(n, i, op) {n, offsetof(proto_msg, u.node_assign.serial) + (i), U8, op, 0}
 /* clang-format on */
 
 static const layout LAYOUTS[] = {
@@ -197,7 +199,15 @@ static const layout LAYOUTS[] = {
       IN("KeyId6", key.id[6], U8, PROTO_INFO_KEY),
       IN("KeyId7", security.id_last, U8, PROTO_INFO_SECURITY),
       IN("SecurityCounter", security.min_counter, U32, PROTO_INFO_SECURITY),
-      {"KeyPresent", offsetof(proto_msg, u.info.p.security.flags), BIT, PROTO_INFO_SECURITY, 0}}},
+      {"KeyPresent", offsetof(proto_msg, u.info.p.security.flags), BIT, PROTO_INFO_SECURITY, 0},
+      /* the serial, its pages paired by the check */
+      IN("Serial0", serial[0], U8, PROTO_INFO_SERIAL_A), IN("Serial1", serial[1], U8, PROTO_INFO_SERIAL_A),
+      IN("Serial2", serial[2], U8, PROTO_INFO_SERIAL_A), IN("Serial3", serial[3], U8, PROTO_INFO_SERIAL_A),
+      IN("Serial4", serial[4], U8, PROTO_INFO_SERIAL_A), IN("Serial5", serial[5], U8, PROTO_INFO_SERIAL_A),
+      IN("Serial6", serial[6], U8, PROTO_INFO_SERIAL_A), IN("Serial7", serial[0], U8, PROTO_INFO_SERIAL_B),
+      IN("Serial8", serial[1], U8, PROTO_INFO_SERIAL_B), IN("Serial9", serial[2], U8, PROTO_INFO_SERIAL_B),
+      IN("Serial10", serial[3], U8, PROTO_INFO_SERIAL_B), IN("Serial11", serial[4], U8, PROTO_INFO_SERIAL_B),
+      IN("SerialCheck", serial[5], LE16, PROTO_INFO_SERIAL_B)}},
     /* the Action (bits 0-3) and its Form (bits 4-7: 0, or 0xA all nodes) */
     {PROTO_BOOT_COMMAND,
      {{"Action", offsetof(proto_msg, u.action), NIB, ANY_PAGE, 0},
@@ -206,6 +216,12 @@ static const layout LAYOUTS[] = {
      {F("Op", recipe.op, U8), RNAME, RPAGES, RN("WriteSlot", slot, U8, 5), RN("SaveSlot", slot, U8, 6),
       RN("SaveRampTime_ms", ramp_ms, U16, 6), RN("SelectSlot", slot, U8, 7), RN("DeleteSlot", slot, U8, 8),
       RN("ReadSlot", slot, U8, 9)}},
+    /* a node id by serial: multiplexed by Op (1 Select, 2 Assign) */
+    {PROTO_NODE_ASSIGN,
+     {F("Op", node_assign.op, U8), NA("Serial0", 0, 1), NA("Serial1", 1, 1), NA("Serial2", 2, 1), NA("Serial3", 3, 1),
+      NA("Serial4", 4, 1), NA("Serial5", 5, 1), NA("Serial6", 6, 1), NA("Serial7", 0, 2), NA("Serial8", 1, 2),
+      NA("Serial9", 2, 2), NA("Serial10", 3, 2), NA("Serial11", 4, 2),
+      {"NewNode", offsetof(proto_msg, u.node_assign.node), U8, 2, 0}}},
     {PROTO_RECIPE_INFO,
      {F("Page", recipe.op, U8),
       F("Slot", recipe.slot, U8),
@@ -256,6 +272,8 @@ static long long get_field(const proto_msg *m, const field *f)
         return *(const uint8_t *)p & 7u;
     case NIB:
         return (*(const uint8_t *)p >> f->bit) & 15u;
+    case LE16:
+        return ((const uint8_t *)p)[0] | ((const uint8_t *)p)[1] << 8;
     case B48: {
         long long v = 0;
         for (int i = 5; i >= 0; i--) {
@@ -302,6 +320,13 @@ static int set_field(proto_msg *m, const field *f, long long v)
             return -1;
         }
         *(uint32_t *)p = (uint32_t)v;
+        return 0;
+    case LE16:
+        if (v < 0 || v > 0xFFFF) {
+            return -1;
+        }
+        ((uint8_t *)p)[0] = (uint8_t)v;
+        ((uint8_t *)p)[1] = (uint8_t)(v >> 8);
         return 0;
     case B48:
         if (v < 0 || v > 0xFFFFFFFFFFFFLL) {
@@ -441,6 +466,7 @@ static void do_decode(char *args)
               : m.cmd == PROTO_TRANSFER_CONTROL                             ? m.u.xfer_control.op
               : m.cmd == PROTO_DEVICE_INFO                                  ? m.u.info.page
               : m.cmd == PROTO_RECIPE_COMMAND || m.cmd == PROTO_RECIPE_INFO ? m.u.recipe.op
+              : m.cmd == PROTO_NODE_ASSIGN                                  ? m.u.node_assign.op
                                                                             : ANY_PAGE;
     for (int k = 0; k < MAX_FIELDS && l->f[k].name; k++) {
         if (l->f[k].page == ANY_PAGE || l->f[k].page == mux) {

@@ -155,7 +155,10 @@ def main():
         f = frames.get(name)
         if not f:
             continue
-        check(f.arbitration_id.id == (1 << 5) | cmd, f"{name}: id 0x{f.arbitration_id.id:X} = (1 << 5) | 0x{cmd:X}")
+        # node 1's, but NodeAssign: it exists at node 0 only
+        node = 0 if name == "NodeAssign" else 1
+        check(f.arbitration_id.id == (node << 5) | cmd,
+              f"{name}: id 0x{f.arbitration_id.id:X} = ({node} << 5) | 0x{cmd:X}")
         check(not f.arbitration_id.extended, f"{name}: standard id")
         check(f.size == dlc, f"{name}: length {f.size} = {dlc}")
         check(sorted(s.name for s in f.signals) == sorted(sigs),
@@ -239,10 +242,10 @@ def main():
     info = frames.get("DeviceInfo")
     if check(info is not None and info.is_multiplexed, "DeviceInfo is multiplexed"):
         pages = {v for v, _ in mux_groups(info, msgs["DeviceInfo"][2])}
-        check(pages == set(range(15)), f"DeviceInfo pages {sorted(pages)}")
+        check(pages == set(range(17)), f"DeviceInfo pages {sorted(pages)}")
         want = {0: "Identity", 1: "VersionA", 2: "VersionB", 3: "BoardA", 4: "BoardB", 5: "Set", 6: "SetCrc",
                 7: "SlotA", 8: "SlotB", 9: "SlotAVersionA", 10: "SlotAVersionB", 11: "SlotBVersionA",
-                12: "SlotBVersionB", 13: "Key", 14: "Security"}
+                12: "SlotBVersionB", 13: "Key", 14: "Security", 15: "SerialA", 16: "SerialB"}
         check(dict(info.signal_by_name("Page").values) == want, "DeviceInfo.Page table")
         check(dict(frames["InfoRequest"].signal_by_name("Page").values) == want, "InfoRequest.Page table")
         check(dict(info.signal_by_name("StoredState").values) == {0: "None", 1: "Valid", 2: "Active", 3: "Writing"},
@@ -259,6 +262,17 @@ def main():
                            ("0E00000000000200", "security flag bit 1"), ("0E00000000000001", "security byte 7")):
             ans = tool.ask(f"decode {did} {data}")
             check(ans == "reject 10", f"DeviceInfo {what} ({data}): '{ans}' (want BadValue)")
+    # NodeAssign: at node 0, multiplexed by Op, its table; reserved bytes
+    # and an unknown Op refused by the codec
+    na = frames.get("NodeAssign")
+    if check(na is not None and na.is_multiplexed, "NodeAssign is multiplexed by Op"):
+        check(na.arbitration_id.id == 0x01F, "NodeAssign is identifier 0x01F (node 0)")
+        check(dict(na.signal_by_name("Op").values) == {1: "Select", 2: "Assign"}, "NodeAssign.Op table")
+        check({v for v, _ in mux_groups(na, msgs["NodeAssign"][2])} == {1, 2}, "NodeAssign: Select and Assign")
+        for data, what in (("0000000000000000", "op 0"), ("0300000000000000", "op 3"),
+                           ("0200000000000501", "Assign's byte 7")):
+            ans = tool.ask(f"decode 31 {data}")
+            check(ans == "reject 10", f"NodeAssign {what} ({data}): '{ans}' (want BadValue)")
     # BootCommand, its Action and Form tables; a Form other than 0 and 0xA
     # refused by the codec
     bc = frames.get("BootCommand")
@@ -338,7 +352,7 @@ def both_ways(tool, rnd, name, f, mux, sigs):
         phys = {s.name: decimal.Decimal(raw[s.name]) * s.factor + s.offset for s in active}
         data = bytes(f.encode({s.name: s.phys2raw(phys[s.name]) for s in active}))
         ans = tool.ask(f"decode {f.arbitration_id.id} {data.hex().upper()}")
-        want = "ok 1 " + name + "".join(f" {n}={raw[n]}" for n in sigs)
+        want = f"ok {f.arbitration_id.id >> 5} " + name + "".join(f" {n}={raw[n]}" for n in sigs)
         if not check(ans == want, f"{name} {raw}: canmatrix {data.hex()} -> firmware '{ans}', want '{want}'"):
             break
         # the firmware encodes (node N), canmatrix decodes (node 1's id)
@@ -347,7 +361,7 @@ def both_ways(tool, rnd, name, f, mux, sigs):
         if not check(len(parts) == 3 and parts[0] == "ok", f"{name} {raw}: firmware encode '{ans}'"):
             break
         fid, fdata = int(parts[1]), bytes.fromhex(parts[2])
-        check(fid == (node << 5) | (f.arbitration_id.id - 32), f"{name} node {node}: id {fid}")
+        check(fid == (node << 5) | (f.arbitration_id.id & 0x1F), f"{name} node {node}: id {fid}")
         check(fdata == data, f"{name} {raw}: firmware bytes {fdata.hex()} = canmatrix {data.hex()}")
         dec = f.decode(fdata)
         got = {n: int(d.raw_value) for n, d in dec.items()}
