@@ -3,12 +3,30 @@
  * page: why the last run ended, the tick's timing, the CAN controller, the
  * frames lost, the set-up's results), as text or JSON. */
 #include <stdio.h>
+#include <string.h>
 
+#include "host-sim/feederctl/bus_scan.h"
 #include "host-sim/feederctl/cmd_handlers.h"
 #include "host-sim/feederctl/output.h"
 #include "host-sim/feederctl/request.h"
 #include "host-sim/feederctl/slots.h"
 #include "host-sim/feederctl/wire_names.h"
+
+/* The serial from pages 15 and 16 into out; false if the node has no such
+ * pages (an older firmware, the bootloader) or they do not pair. */
+static bool info_serial(const proto_info p[PROTO_INFO_PAGES], char out[BUS_SERIAL_TEXT])
+{
+    const proto_info *a = &p[PROTO_INFO_SERIAL_A], *b = &p[PROTO_INFO_SERIAL_B];
+    if (a->page != PROTO_INFO_SERIAL_A || b->page != PROTO_INFO_SERIAL_B ||
+        proto_serial_check(a->p.serial) != (b->p.serial[5] | b->p.serial[6] << 8)) {
+        return false;
+    }
+    uint8_t serial[PROTO_SERIAL_BYTES];
+    memcpy(serial, a->p.serial, PROTO_SERIAL_A_BYTES);
+    memcpy(serial + PROTO_SERIAL_A_BYTES, b->p.serial, PROTO_SERIAL_B_BYTES);
+    bus_serial_text(serial, out);
+    return true;
+}
 
 static void info_json(unsigned node, const proto_info p[PROTO_INFO_PAGES], const char *ver, const char *board)
 {
@@ -19,6 +37,8 @@ static void info_json(unsigned node, const proto_info p[PROTO_INFO_PAGES], const
     json_str(&j, "version", ver);
     json_str(&j, "firmware_version", ver);
     json_str(&j, "board", board);
+    char serial[BUS_SERIAL_TEXT];
+    json_str(&j, "serial", info_serial(p, serial) ? serial : NULL);
     json_uint(&j, "tick_hz", p[PROTO_INFO_IDENTITY].p.identity.tick_hz);
     json_str(&j, "set_source", (st->p.set.flags & PROTO_SET_STORED) ? "stored" : "built-in");
     json_uint(&j, "set_id", st->p.set.set_id);
@@ -53,6 +73,10 @@ int info_run(session *s, fc_call *c)
     const proto_info *st = &p[PROTO_INFO_SET], *sc = &p[PROTO_INFO_SET_CRC];
     printf("node %u: firmware %s on %s, tick %lu Hz\n", s->node, ver, board,
            (unsigned long)p[PROTO_INFO_IDENTITY].p.identity.tick_hz);
+    char serial[BUS_SERIAL_TEXT];
+    if (info_serial(p, serial)) {
+        printf("node %u: serial %s\n", s->node, serial);
+    }
     printf("node %u: coefficient set: %s, id 0x%08lX, CRC 0x%08lX, resonance %.2f Hz%s; stored set: %s\n", s->node,
            (st->p.set.flags & PROTO_SET_STORED) ? "stored" : "built-in", (unsigned long)st->p.set.set_id,
            (unsigned long)sc->p.set_crc.crc, sc->p.set_crc.resonance_cHz / 100.0,

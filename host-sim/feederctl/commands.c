@@ -105,8 +105,9 @@ static const fc_cmd TABLE[] = {
     {.name = "info",
      .takes = O(JSON),
      .help = "firmware, board, tick rate, coefficient set, image slots",
-     .detail = "--json: version, board, tick_hz, set_source, set_id, set_crc, resonance_hz, stored_set, board_id,\n"
-               "mode, active_slot, slots[{slot, version, crc, state, commit, running, writable, target}].\n",
+     .detail = "--json: version, board, serial (the MCU's unique id; null: a node without the serial pages),\n"
+               "tick_hz, set_source, set_id, set_crc, resonance_hz, stored_set, board_id, mode, active_slot,\n"
+               "slots[{slot, version, crc, state, commit, running, writable, target}].\n",
      .run = info_run},
     /* ---- the configuration ---- */
     {.name = "get",

@@ -3,7 +3,9 @@
 # feederctl over the board's SLCAN adapter (USART1 on a TCP port):
 #   1. info: tick 40000 Hz, board qemu-netduinoplus2 (cut to 14), the
 #      built-in set running with the id codegen gives the build's parameters
-#      (feeder-model codegen --blob --json: set_crc), nothing stored;
+#      (feeder-model codegen --blob --json: set_crc), nothing stored; the
+#      serial (DeviceInfo pages 15, 16) the board's hal_board_uid gives
+#      without a launcher's instance: "QEMU", eight zero bytes;
 #   2. use-stored-coeffs with nothing stored: rejected, bad-data;
 #   3. upload-coeffs of a set for a heavier platform (283.86 Hz), then
 #      use-stored-coeffs, info: the stored set runs with its id and
@@ -36,6 +38,7 @@ want_id=$($PY -c 'import json, sys; print("0x%08X" % json.load(open(sys.argv[1])
 if app_info; then
 	grep -q "^node 1: firmware 0.0.0-dev on qemu-netduinop, tick 40000 Hz$" "$tmp/out" &&
 		grep -q "^node 1: coefficient set: built-in, id $want_id, CRC $want_id, resonance 330.00 Hz; stored set: none$" "$tmp/out" &&
+		grep -q "^node 1: serial 51454d550000000000000000$" "$tmp/out" &&
 		pass "info: $(tr '\n' ' ' <"$tmp/out")" || fail "info: $(cat "$tmp/out")"
 else
 	fail "info: no answer: $(cat "$tmp/out" "$tmp/err")"
