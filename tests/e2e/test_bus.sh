@@ -19,7 +19,7 @@
 #    another node holds, a running drive: each a clear error, and the bus
 #    unchanged.
 # Usage: tests/e2e/test_bus.sh (needs build/host/host-sim, feederctl).
-# ~12 s wall, about 2 CPU s (the feeders idle in real time).
+# ~19 s wall, about 4 CPU s (the feeders idle in real time).
 set -u
 cd "$(dirname "$0")/../.."
 HS=build/host/host-sim
