@@ -646,7 +646,6 @@ fw_status proto_dec_info(const uint8_t *d, proto_info *g)
     }
 }
 
-
 int proto_enc_status_ext(const proto_status_ext *x, uint8_t *d)
 {
     if (x->mode > 2 || (x->flags & ~PROTO_STATUS_EXT_FLAGS_MASK)) {

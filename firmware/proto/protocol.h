@@ -142,7 +142,7 @@ enum {
      * of 15 pages had bits 0-3 and refused bit 4 (BadValue), so a host
      * asks only for the pages the Identity page counts */
     PROTO_INFO_PAGE_MASK = 0x1F,
-    PROTO_INFO_TEXT = 7, /* characters per text page (NUL-padded, not terminated) */
+    PROTO_INFO_TEXT = 7,      /* characters per text page (NUL-padded, not terminated) */
     PROTO_SERIAL_BYTES = 12,  /* HAL_UID_BYTES */
     PROTO_SERIAL_A_BYTES = 7, /* the serial's bytes on SERIAL_A, and NodeAssign Select's */
     PROTO_SERIAL_B_BYTES = 5, /* on SERIAL_B and NodeAssign Assign */
@@ -270,9 +270,9 @@ enum {
     PROTO_ASSIGN_SELECT_MS = 1000, /* a Select is good for this long */
 };
 typedef struct {
-    uint8_t op;                             /* PROTO_ASSIGN_* */
-    uint8_t serial[PROTO_SERIAL_A_BYTES];   /* SELECT: bytes 0..6; ASSIGN: bytes 7..11 in [0..4] */
-    uint8_t node;                           /* ASSIGN: the new node id (the firmware checks 1..63) */
+    uint8_t op;                           /* PROTO_ASSIGN_* */
+    uint8_t serial[PROTO_SERIAL_A_BYTES]; /* SELECT: bytes 0..6; ASSIGN: bytes 7..11 in [0..4] */
+    uint8_t node;                         /* ASSIGN: the new node id (the firmware checks 1..63) */
 } proto_node_assign;
 
 typedef struct {

@@ -22,9 +22,9 @@ enum {
 };
 
 typedef struct {
-    bool seen;                 /* a Heartbeat (or any serial page) came from this id */
-    proto_heartbeat hb;        /* the last Heartbeat (one node's of several at a duplicate id) */
-    unsigned serials;          /* distinct serials paired at this id */
+    bool seen;          /* a Heartbeat (or any serial page) came from this id */
+    proto_heartbeat hb; /* the last Heartbeat (one node's of several at a duplicate id) */
+    unsigned serials;   /* distinct serials paired at this id */
     uint8_t serial[BUS_SERIALS_PER_ID][PROTO_SERIAL_BYTES];
     unsigned halves_a, halves_b; /* serial pages seen (a node of an older firmware sends none) */
 } bus_node;

@@ -53,8 +53,9 @@ int nodes_run_set(session *s, fc_call *c)
     }
     unsigned at = bus_find(&v, serial), node = c->node;
     if (!at) {
-        return fc_fail(EXIT_NO_ANSWER, "set-node: no node with serial %s answered within %d ms ('scan' lists the serials)",
-                       text, s->timeout_ms);
+        return fc_fail(EXIT_NO_ANSWER,
+                       "set-node: no node with serial %s answered within %d ms ('scan' lists the serials)", text,
+                       s->timeout_ms);
     }
     const bus_node *there = &v.id[node];
     bool other = there->seen && (node != at || bus_duplicate(there)) &&
