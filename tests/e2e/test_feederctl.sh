@@ -197,7 +197,7 @@ run 0 "${C[@]}" status && grep -q "running, faults config-reset, last reject wro
 run 0 "${C[@]}" get vmax_dV && grep -q "^node 1: vmax_dV = 2500 (0.1 V)$" "$tmp/out" && pass "get vmax_dV: $(cat "$tmp/out")"
 run 0 "${C[@]}" get 4 && grep -q "^node 1: cmd_timeout_ms = 0 " "$tmp/out" && pass "get 4: $(cat "$tmp/out")"
 run 0 "${C[@]}" set-param status_ms 10 && grep -q "^node 1: status_ms = 10 " "$tmp/out" && pass "set-param status_ms 10: $(cat "$tmp/out")"
-run 0 "${C[@]}" --timeout-ms 3000 scan && grep -q "^node 1: running, faults config-reset$" "$tmp/out" && [ "$(wc -l <"$tmp/out")" -eq 1 ] &&
+run 0 "${C[@]}" --timeout-ms 3000 scan && grep -q "^node 1: running, faults config-reset, serial 4853494d0000000000000001$" "$tmp/out" && [ "$(wc -l <"$tmp/out")" -eq 1 ] &&
 	pass "scan: $(cat "$tmp/out")"
 run 0 "${C[@]}" status # keep-alive: the monitor only listens
 # 40 rows (0.4 s of Status frames: within the 1 s command timeout)
@@ -332,7 +332,7 @@ C5=(--can "$CAN")
 grep -q "node 5, 500000 bit/s" "$tmp/hs5.out" || fail "host-sim --node 5: $(cat "$tmp/hs5.out")"
 run 0 "${C5[@]}" --node 5 status && grep -q "^node 5: idle" "$tmp/out" && pass "host-sim --node 5: $(cat "$tmp/out")"
 run 3 "${C5[@]}" status && pass "node 1 on host-sim --node 5: no answer (exit 3)"
-run 0 "${C5[@]}" scan && grep -qx "node 5: idle, faults config-reset" "$tmp/out" && pass "scan: $(cat "$tmp/out")"
+run 0 "${C5[@]}" scan && grep -qx "node 5: idle, faults config-reset, serial 4853494d0000000000000001" "$tmp/out" && pass "scan: $(cat "$tmp/out")"
 tl_stop hs5
 
 # ---- slcan-pty ----------------------------------------------------------------------
