@@ -18,6 +18,9 @@ int nodes_check_set(fc_call *c)
     if (bus_serial_parse(text, serial) != 0) {
         return usage_error("set-node: --serial: expected 24 hex digits (as scan prints it), got '%s'", text);
     }
+    if (!c->opt->val[OPT_NODE]) {
+        return usage_error("set-node: needs --node N, the new id (1..63), and --serial S");
+    }
     if (c->node < PROTO_NODE_MIN) {
         return usage_error("set-node: --node: the new id is 1..63 (0 is the broadcast address)");
     }

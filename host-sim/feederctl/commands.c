@@ -92,10 +92,11 @@ static const fc_cmd TABLE[] = {
                "none selected since the node started; serial null: a firmware without the serial pages.\n",
      .run = scan_run},
     {.name = "set-node",
-     .needs = O(SERIAL) | O(NODE),
+     .needs = O(SERIAL), /* and --node N, the new id: a session option (nodes_check_set) */
      .flags = FC_ALL_NODES,
      .help = "give the node with serial S the id N, stored (NodeAssign)",
-     .detail = "Works while several nodes answer at one id: only the node whose serial matches acts. The bus is\n"
+     .detail = "--node N is the new id (1..63), required; the frames go to node 0 (NodeAssign). Works while\n"
+               "several nodes answer at one id: only the node whose serial matches acts. The bus is\n"
                "scanned first: a serial nobody answers with, or an id another node holds, is refused and nothing\n"
                "sent. The node stores the id (power-safe; its other stored parameters unchanged, unsaved RAM\n"
                "changes not saved) and answers from it at once; the drive must be stopped (wrong-state).\n",

@@ -33,7 +33,7 @@ static const opt_info OPTS[OPT_COUNT] = {
     [OPT_KEEP_ALIVE] = {"--keep-alive", NULL, "keep a started drive alive (HeartbeatRequests)"},
     [OPT_RESTART] = {"--restart", NULL, "stop a running drive for the switch and start it again"},
     [OPT_NO_RESET] = {"--no-reset", NULL, "leave the new image pending (no reset)"},
-    [OPT_SERIAL] = {"--serial", "S", "a node's serial (its MCU's unique id): 24 hex digits, as scan prints it"},
+    [OPT_SERIAL] = {"--serial", "S", "a node's serial (its MCU's id): 24 hex digits, as scan prints it"},
 };
 
 const opt_info *opt_info_of(opt_id id)
