@@ -642,7 +642,7 @@ static void test_device_info(void **unused)
     assert_true(collect(PROTO_COMMAND_REJECT, &m));
     assert_int_equal(m.u.answer.command, PROTO_INFO_REQUEST);
     assert_int_equal(m.u.answer.reason, FW_OUT_OF_RANGE);
-    request(0x10);
+    request(0x20); /* bit 5: reserved (bit 4 is page 16 since the serial pages) */
     assert_true(collect(PROTO_COMMAND_REJECT, &m));
     assert_int_equal(m.u.answer.reason, FW_BAD_VALUE);
 }
