@@ -1,8 +1,11 @@
-/* assign.c - see protocol.h: the codec of a node's serial on the bus
+/* assign.c - see assign.h: the codec of a node's serial on the bus
  * (DeviceInfo SERIAL_B's pairing check) and of NodeAssign. Pure, shared
  * by the firmware and the host tools. */
+#include "firmware/proto/assign.h"
+
+#include <stdbool.h>
+
 #include "firmware/base/crc32.h"
-#include "firmware/proto/protocol.h"
 
 uint16_t proto_serial_check(const uint8_t serial_a[PROTO_SERIAL_A_BYTES])
 {

@@ -98,6 +98,7 @@
 
 #include "hal/hal_can.h"
 #include "firmware/base/status.h"
+#include "firmware/proto/assign.h"
 
 enum {
     PROTO_NODE_BROADCAST = 0,
@@ -142,10 +143,7 @@ enum {
      * of 15 pages had bits 0-3 and refused bit 4 (BadValue), so a host
      * asks only for the pages the Identity page counts */
     PROTO_INFO_PAGE_MASK = 0x1F,
-    PROTO_INFO_TEXT = 7,      /* characters per text page (NUL-padded, not terminated) */
-    PROTO_SERIAL_BYTES = 12,  /* HAL_UID_BYTES */
-    PROTO_SERIAL_A_BYTES = 7, /* the serial's bytes on SERIAL_A, and NodeAssign Select's */
-    PROTO_SERIAL_B_BYTES = 5, /* on SERIAL_B and NodeAssign Assign */
+    PROTO_INFO_TEXT = 7, /* characters per text page (NUL-padded, not terminated) */
 };
 /* DeviceInfo IDENTITY page, Mode */
 enum { PROTO_MODE_APPLICATION = 0, PROTO_MODE_BOOTLOADER = 1 };
@@ -252,28 +250,6 @@ enum {
     PROTO_ACTION_USE_STORED_COEFFS = 3,  /* IDLE only: activate the stored set (coeff_set_activate) */
     PROTO_ACTION_USE_BUILTIN_COEFFS = 4, /* IDLE only: back to the built-in set */
 };
-
-/* NodeAssign (0x1F, to node 0 only, id 0x01F: no feeder sends from node
- * 0): a node id given by serial, as CANopen's LSS does, so that one of
- * several nodes answering at one id (factory-fresh ones all start at 1) can
- * be renumbered. Byte 0 the Op:
- *   1 SELECT  1..7 the serial's bytes 0..6: a node whose bytes match is
- *             selected, every other one deselected; no answer
- *   2 ASSIGN  1..5 the serial's bytes 7..11, 6 the new node id (1..63),
- *             7 zero: the node selected (within PROTO_ASSIGN_SELECT_MS)
- *             whose bytes 7..11 match stores the id and answers from it
- *             (CommandAck / CommandReject); every other one stays silent
- * serial_addr.h has the rules. */
-enum {
-    PROTO_ASSIGN_SELECT = 1,
-    PROTO_ASSIGN_ASSIGN = 2,
-    PROTO_ASSIGN_SELECT_MS = 1000, /* a Select is good for this long */
-};
-typedef struct {
-    uint8_t op;                           /* PROTO_ASSIGN_* */
-    uint8_t serial[PROTO_SERIAL_A_BYTES]; /* SELECT: bytes 0..6; ASSIGN: bytes 7..11 in [0..4] */
-    uint8_t node;                         /* ASSIGN: the new node id (the firmware checks 1..63) */
-} proto_node_assign;
 
 typedef struct {
     uint8_t run;          /* PROTO_RUN_*: 0 ramp down and stop, 1 run, 2 leave as is */
@@ -571,11 +547,6 @@ static inline int proto_boot_action(uint8_t byte, bool broadcast)
     bool all = (byte & ~(unsigned)PROTO_BOOT_ACTION_MASK) == PROTO_BOOT_ALL_NODES;
     return all == broadcast ? (int)(byte & PROTO_BOOT_ACTION_MASK) : -1;
 }
-
-/* DeviceInfo SERIAL_B's check: the low 16 bits of the CRC-32 of the
- * serial's bytes 0..6 (SERIAL_A's), so that a host pairs the two pages of
- * one node even when several nodes answer at one id. Pure. */
-uint16_t proto_serial_check(const uint8_t serial_a[PROTO_SERIAL_A_BYTES]);
 
 /* A standard data frame of cmd's message (proto_dlc(cmd) bytes of d) for
  * node: the identifier, the length, the data. cmd must be assigned. */

@@ -15,7 +15,7 @@ typedef struct {
 
 static void add_serial(bus_node *n, const uint8_t *serial)
 {
-    for (unsigned i = 0; i < n->serials && i < BUS_SERIALS_PER_ID; i++) {
+    for (unsigned i = 0; i < bus_kept(n); i++) {
         if (memcmp(n->serial[i], serial, PROTO_SERIAL_BYTES) == 0) {
             return; /* the same node twice (another host scanning too) */
         }
@@ -102,10 +102,14 @@ int bus_scan(session *s, bus_view *v)
         bus_node *n = &v->id[id];
         pair(n, &h[id]);
         /* in serial order, whatever order they answered in */
-        qsort(n->serial, n->serials < BUS_SERIALS_PER_ID ? n->serials : BUS_SERIALS_PER_ID, PROTO_SERIAL_BYTES,
-              by_serial);
+        qsort(n->serial, bus_kept(n), PROTO_SERIAL_BYTES, by_serial);
     }
     return 0;
+}
+
+unsigned bus_kept(const bus_node *n)
+{
+    return n->serials < BUS_SERIALS_PER_ID ? n->serials : BUS_SERIALS_PER_ID;
 }
 
 bool bus_duplicate(const bus_node *n)
@@ -117,7 +121,7 @@ unsigned bus_find(const bus_view *v, const uint8_t serial[PROTO_SERIAL_BYTES])
 {
     for (unsigned id = PROTO_NODE_MIN; id <= PROTO_NODE_MAX; id++) {
         const bus_node *n = &v->id[id];
-        for (unsigned i = 0; i < n->serials && i < BUS_SERIALS_PER_ID; i++) {
+        for (unsigned i = 0; i < bus_kept(n); i++) {
             if (memcmp(n->serial[i], serial, PROTO_SERIAL_BYTES) == 0) {
                 return id;
             }
@@ -129,7 +133,7 @@ unsigned bus_find(const bus_view *v, const uint8_t serial[PROTO_SERIAL_BYTES])
 void bus_serial_text(const uint8_t serial[PROTO_SERIAL_BYTES], char out[BUS_SERIAL_TEXT])
 {
     for (unsigned i = 0; i < PROTO_SERIAL_BYTES; i++) {
-        snprintf(out + 2 * i, 3, "%02x", serial[i]);
+        snprintf(out + (size_t)2 * i, 3, "%02x", serial[i]);
     }
 }
 
@@ -149,11 +153,12 @@ static int hex_digit(char c)
 
 int bus_serial_parse(const char *text, uint8_t serial[PROTO_SERIAL_BYTES])
 {
-    if (strlen(text) != 2 * PROTO_SERIAL_BYTES) {
+    if (strlen(text) != (size_t)2 * PROTO_SERIAL_BYTES) {
         return -1;
     }
     for (unsigned i = 0; i < PROTO_SERIAL_BYTES; i++) {
-        int hi = hex_digit(text[2 * i]), lo = hex_digit(text[2 * i + 1]);
+        size_t at = (size_t)2 * i;
+        int hi = hex_digit(text[at]), lo = hex_digit(text[at + 1]);
         if (hi < 0 || lo < 0) {
             return -1;
         }

@@ -37,6 +37,9 @@ typedef struct {
  * exit status (the transport failed). */
 int bus_scan(session *s, bus_view *v);
 
+/* How many of n's serials are kept in n->serial (at most BUS_SERIALS_PER_ID). */
+unsigned bus_kept(const bus_node *n);
+
 /* Two or more distinct serials answer at id. */
 bool bus_duplicate(const bus_node *n);
 

@@ -164,7 +164,7 @@ static void scan_print(session *s, unsigned n, const bus_node *bn, json_out *j)
  * their serials; one entry per serial, what is not known null. */
 static void scan_print_duplicate(unsigned n, const bus_node *bn, json_out *j)
 {
-    unsigned kept = bn->serials < BUS_SERIALS_PER_ID ? bn->serials : BUS_SERIALS_PER_ID;
+    unsigned kept = bus_kept(bn);
     if (!j) {
         printf("node %u: duplicate id: %u nodes answer, serials", n, bn->serials);
         for (unsigned i = 0; i < kept; i++) {

@@ -182,12 +182,15 @@ static void handle_checked(const hal_can_frame *f)
     protocol_get_stats(&s1);
     take(&after);
     unsigned node = proto_id_node(f->id), cmd = proto_id_cmd(f->id);
+    /* NodeAssign (0x1F at node 0) is a command too; a Select, or an Assign
+     * for another serial, is ignored though it is for us */
+    bool assign = !(f->flags & HAL_CAN_FLAG_EXT) && f->id == proto_id(PROTO_NODE_BROADCAST, PROTO_NODE_ASSIGN);
     bool for_us = !(f->flags & HAL_CAN_FLAG_EXT) && f->id <= 0x7FF &&
-                  (node == protocol_node() || node == PROTO_NODE_BROADCAST) && cmd < PROTO_TO_FEEDER_LIMIT;
+                  (node == protocol_node() || node == PROTO_NODE_BROADCAST) && (cmd < PROTO_TO_FEEDER_LIMIT || assign);
     uint32_t ignored = s1.ignored - s0.ignored, rejected = s1.rejected - s0.rejected,
              accepted = s1.accepted - s0.accepted;
     CHECK(ignored + rejected + accepted == 1);
-    CHECK(ignored == !for_us);
+    CHECK(ignored == !for_us || (assign && ignored));
     if (!accepted) {
         CHECK(same(&before, &after));
     }

@@ -15,7 +15,9 @@
 
 /* ---- the machine's I/O: the EXTI driver and the outputs ---- */
 
-/* A static's address in the application (its ELF's symbol table). */
+/* A static's address in the application (its ELF's symbol table): NAME,
+ * or NAME.lto_priv.N where LTO's partitioning made it one (which happens
+ * as the image's other code changes). */
 static uint32_t app_symbol(const char *name)
 {
     char cmd[256], line[256];
@@ -26,7 +28,9 @@ static uint32_t app_symbol(const char *name)
     while (fgets(line, sizeof line, p)) {
         unsigned long a;
         char kind, sym[128];
-        if (sscanf(line, "%lx %c %127s", &a, &kind, sym) == 3 && !strcmp(sym, name)) {
+        size_t n = strlen(name);
+        if (sscanf(line, "%lx %c %127s", &a, &kind, sym) == 3 && !strncmp(sym, name, n) &&
+            (sym[n] == '\0' || !strncmp(sym + n, ".lto_priv.", 10))) {
             addr = (uint32_t)a;
         }
     }
