@@ -74,6 +74,10 @@
  *   0x1C  ReadData           <-    8   0: Segment u16, 2..7: the target's bytes
  *                                         (TransferControl Read's answer; the
  *                                         last segment zero-padded)
+ *  a node id by serial (app/serial_addr.h), to node 0 only:
+ *   0x1F  NodeAssign         ->    8   0: Op u8 (1 select, 2 assign), 1..7: the
+ *                                         serial's bytes 0..6 (select), or 1..5
+ *                                         bytes 7..11, 6: NewNode u8, 7 zero
  *  the recipes (app/recipes.h, store/recipe.h):
  *   0x0F  RecipeCommand      ->    8   0: Op (bits 0-3: PROTO_RECIPE_*), Slot
  *                                         (bits 4-7), 1..7: the op's fields
@@ -94,6 +98,7 @@
 
 #include "hal/hal_can.h"
 #include "firmware/base/status.h"
+#include "firmware/proto/assign.h"
 
 enum {
     PROTO_NODE_BROADCAST = 0,
@@ -131,9 +136,14 @@ enum {
     PROTO_INFO_SLOT_B_VER_B = 12,
     PROTO_INFO_KEY = 13,      /* the board's signing key: its id's bytes 0..6 */
     PROTO_INFO_SECURITY = 14, /* the id's byte 7, the minimum security counter, the key's flags */
-    PROTO_INFO_PAGES = 15,
-    PROTO_INFO_PAGE_MASK = 0x0F, /* bits 4-7 of the page byte are reserved (zero) */
-    PROTO_INFO_TEXT = 7,         /* characters per text page (NUL-padded, not terminated) */
+    PROTO_INFO_SERIAL_A = 15, /* the serial (hal_board_uid, 12 bytes): bytes 0..6 */
+    PROTO_INFO_SERIAL_B = 16, /* bytes 7..11 and the pairing check of bytes 0..6 (u16 at 6) */
+    PROTO_INFO_PAGES = 17,
+    /* InfoRequest's page: bits 0-4 (bits 5-7 reserved, zero); a firmware
+     * of 15 pages had bits 0-3 and refused bit 4 (BadValue), so a host
+     * asks only for the pages the Identity page counts */
+    PROTO_INFO_PAGE_MASK = 0x1F,
+    PROTO_INFO_TEXT = 7, /* characters per text page (NUL-padded, not terminated) */
 };
 /* DeviceInfo IDENTITY page, Mode */
 enum { PROTO_MODE_APPLICATION = 0, PROTO_MODE_BOOTLOADER = 1 };
@@ -187,6 +197,10 @@ typedef struct {
         struct {
             uint8_t id[PROTO_INFO_KEY_BYTES]; /* the key id's bytes 0..6 (all zero without a key) */
         } key;
+        /* SERIAL_A: the serial's bytes 0..6; SERIAL_B: bytes 7..11, then
+         * proto_serial_check of bytes 0..6, u16 little-endian (the codec
+         * copies the 7 bytes as KEY's, which it overlays) */
+        uint8_t serial[PROTO_INFO_KEY_BYTES];
         struct {
             uint8_t id_last;      /* the key id's byte 7 */
             uint32_t min_counter; /* the minimum security counter an image must carry */
@@ -485,6 +499,7 @@ typedef struct {
         proto_setpoint setpoint;         /* SetSpeed, SetAmplitude */
         proto_status_ext status_ext;
         proto_recipe recipe;
+        proto_node_assign node_assign; /* NodeAssign */
     } u;
 } proto_msg;
 
