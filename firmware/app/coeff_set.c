@@ -33,6 +33,7 @@ static void install(const fw_coeffs *c)
      * loop's state (resonance.h, regulator.h) */
     resonance_reset();
     regulator_stop();
+    regulator_set_changed();
 }
 
 /* The stored set that may run: the newest (active_only: activated) valid

@@ -3,6 +3,7 @@
 
 #include "firmware/base/assert.h"
 #include "firmware/app/approach.h"
+#include "firmware/app/coeff_set.h"
 #include "firmware/app/drive_limits.h"
 #include "firmware/app/resonance.h"
 #include "firmware/base/fixed.h"
@@ -30,24 +31,48 @@ typedef struct {
     uint32_t sat_ms;
     uint32_t implausible_ms;
     bool was_on; /* the drive has run since the loop started */
-    /* the speed table's strictly increasing prefix, per coefficient set */
-    const fw_coeffs *top_of;
-    uint32_t top;
 } reg_data;
 
 static reg_data G;
 
+/* The active set's speed table's strictly increasing prefix, cached by the
+ * set's identity (id and CRC: stored sets run in place from flash slots
+ * that are reused, so an address names no set) and dropped on install
+ * (regulator_set_changed). Any other table is scanned each call. */
+typedef struct {
+    bool valid;
+    const fw_coeffs *of;
+    uint32_t set_id, crc;
+    uint32_t top;
+} phi_cache;
+
+static phi_cache P;
+
+static uint32_t scan_top(const fw_coeffs *c)
+{
+    uint32_t i = 0;
+    while (i + 1 < FW_PHI_SIZE && c->phi[i + 1] > c->phi[i]) {
+        i++;
+    }
+    return i;
+}
+
 static uint32_t phi_top(const fw_coeffs *c)
 {
-    if (G.top_of != c) {
-        uint32_t i = 0;
-        while (i + 1 < FW_PHI_SIZE && c->phi[i + 1] > c->phi[i]) {
-            i++;
-        }
-        G.top = i;
-        G.top_of = c;
+    if (c != tick_coeffs()) {
+        return scan_top(c);
     }
-    return G.top;
+    coeff_active_info a;
+    coeff_set_active(&a);
+    if (!P.valid || P.of != c || P.set_id != a.set_id || P.crc != a.crc) {
+        P = (phi_cache){.valid = true, .of = c, .set_id = a.set_id, .crc = a.crc, .top = scan_top(c)};
+    }
+    return P.top;
+}
+
+void regulator_set_changed(void)
+{
+    P = (phi_cache){0};
 }
 
 bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t *amp_cum)
@@ -166,6 +191,7 @@ fw_status regulator_set_amplitude(uint32_t amp_cum, uint32_t f_cHz, uint32_t ram
 void regulator_init(void)
 {
     G = (reg_data){0};
+    regulator_set_changed();
 }
 
 void regulator_stop(void)

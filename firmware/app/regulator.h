@@ -92,6 +92,10 @@ fw_status regulator_set_amplitude(uint32_t amp_cum, uint32_t f_cHz, uint32_t ram
 /* INIT: open loop, nothing set. */
 void regulator_init(void);
 
+/* BACKGROUND: the active coefficient set changed (coeff_set.c's install):
+ * what the loop learnt from the old one (the speed table's prefix) goes. */
+void regulator_set_changed(void);
+
 /* BACKGROUND: back to open loop (SetDrive). */
 void regulator_stop(void);
 

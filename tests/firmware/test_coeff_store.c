@@ -15,6 +15,7 @@
 
 #include "firmware/app.h"
 #include "firmware/app/coeff_set.h"
+#include "firmware/app/regulator.h"
 #include "firmware/store/coeff_store.h"
 #include "firmware/store/config.h"
 #include "firmware/store/config_store.h"
@@ -229,6 +230,76 @@ static void test_sink_refusals(void **unused)
     assert_int_equal(s->begin(sizeof set_b, cfg_store_crc32(0, set_b, sizeof set_b)), FW_WRONG_STATE);
     assert_int_equal(g_hw.nvm_erases, erases);
     assert_int_equal(sup_enable(false), FW_OK);
+}
+
+/* The closed loop's speed inversion caches the speed table's increasing
+ * prefix. A second set activated from the same flash slot (the same
+ * address) whose table is flat from half its prefix on: the prefix is the new
+ * set's, never the old one's (which would divide by zero on the flat part,
+ * regulator_amp_for_speed). */
+static void wr32(uint8_t *b, uint32_t off, uint32_t v)
+{
+    b[off] = (uint8_t)v;
+    b[off + 1] = (uint8_t)(v >> 8);
+    b[off + 2] = (uint8_t)(v >> 16);
+    b[off + 3] = (uint8_t)(v >> 24);
+}
+
+static void test_regulator_prefix_per_set(void **unused)
+{
+    (void)unused;
+    boot(false);
+    assert_int_equal(upload(set_a, sizeof set_a, 8), FW_OK); /* slot 0 */
+    assert_int_equal(coeff_set_activate(), FW_OK);
+    const fw_coeffs *slot0 = control()->c;
+    assert_ptr_equal(slot0, coeff_store_image(0));
+    /* A's increasing prefix ends at top; B is A with phi[k..] = V for k =
+     * top / 2 and V the table value of a speed just beyond A's phi[k - 1]
+     * (increasing to k, flat after), resealed */
+    uint32_t top = 0;
+    while (top + 1 < FW_PHI_SIZE && slot0->phi[top + 1] > slot0->phi[top]) {
+        top++;
+    }
+    const uint32_t k = top / 2, f = 25000;
+    assert_true(k >= 8);
+    uint64_t den = ((uint64_t)(uint32_t)slot0->f_ref_cHz * (uint32_t)slot0->v_ref_um_s_q16) >> 16;
+    uint32_t s = 1;
+    uint64_t v = 0;
+    for (; s < 100000; s++) {
+        v = (((uint64_t)s * 10u * f) << 24) / den;
+        if (v > slot0->phi[k - 1]) {
+            break;
+        }
+    }
+    printf("set A: increasing to %u; B flat from %u at %llu (speed %.2f mm/s at %.0f Hz)\n", (unsigned)top, (unsigned)k,
+           (unsigned long long)v, s / 100.0, f / 100.0);
+    assert_true(v > slot0->phi[k - 1] && v < slot0->phi[top]);
+    uint32_t amp;
+    assert_true(regulator_amp_for_speed(slot0, s, f, &amp)); /* A's prefix cached */
+    static uint8_t set_flat[COEFF_SET_BYTES];
+    memcpy(set_flat, set_a, sizeof set_flat);
+    wr32(set_flat, 20, 0xF1A7u); /* another id */
+    for (uint32_t i = k; i < COEFF_SET_PHI; i++) {
+        wr32(set_flat, COEFF_SET_HEADER_BYTES + 4u * (COEFF_SET_W_PHI + i), (uint32_t)v);
+    }
+    wr32(set_flat, 16, cfg_store_crc32(0, set_flat + COEFF_SET_HEADER_BYTES, COEFF_SET_PAYLOAD_BYTES));
+    wr32(set_flat, 28, cfg_store_crc32(0, set_flat, 28));
+    /* back to the built-in set, then the flat set into A's slot */
+    assert_int_equal(coeff_set_use_builtin(), FW_OK);
+    unsigned tries = 0;
+    while (coeff_store_image(0)->phi[1023] != (uint32_t)v && tries++ < 4) {
+        assert_int_equal(upload(set_flat, sizeof set_flat, 8), FW_OK);
+    }
+    assert_int_equal(coeff_set_activate(), FW_OK);
+    assert_ptr_equal(control()->c, slot0); /* the same address, another set */
+    assert_int_equal(control()->c->phi[1023], (uint32_t)v);
+    coeff_active_info ai;
+    coeff_set_active(&ai);
+    printf("B (id 0x%x) runs from A's slot, %p\n", (unsigned)ai.set_id, (const void *)slot0);
+    /* at its table's top (phi[k]): possible, the new prefix's end */
+    assert_true(regulator_amp_for_speed(control()->c, s, f, &amp));
+    assert_true(amp > 0);
+    assert_false(regulator_amp_for_speed(control()->c, s + 1, f, &amp)); /* beyond it: refused */
 }
 
 /* The stored set runs in place: the image the control loop reads is, field
@@ -689,6 +760,7 @@ int main(void)
         cmocka_unit_test(test_activation_only_idle),
         cmocka_unit_test(test_runs_in_place),
         cmocka_unit_test(test_switch_tick_mid_command),
+        cmocka_unit_test(test_regulator_prefix_per_set),
         cmocka_unit_test(test_power_cut),
         cmocka_unit_test(test_power_cut_activation),
         cmocka_unit_test(test_many_switches),
