@@ -37,8 +37,8 @@ print()
 print("summary (host-sim --json: %s)" % sys.argv[1])
 print("  simulated %.3f s (%d ticks at %d Hz) at %.0f ns per tick with the trace written: %.0fx real time"
       % (s["seconds"], s["ticks"], s["tick_hz"], s["ns_per_tick"], 1e9 / s["ns_per_tick"] / s["tick_hz"]))
-note = " (nothing stored: defaults in use)" if "config-reset" in s["fault_names"] else ""
-print("  state %s, flags %s%s; drive %.1f V at %.2f Hz" % (s["state"], s["fault_names"], note, s["voltage_v"], s["freq_hz"]))
+note = ", notices config-reset (nothing stored: defaults in use)" if "config-reset" in s.get("notice_names", "") else ""
+print("  state %s, faults %s%s; drive %.1f V at %.2f Hz" % (s["state"], s["fault_names"], note, s["voltage_v"], s["freq_hz"]))
 print("                                 this run     model (steady)   paper")
 print("  time over 34 mm (s)           %8.3f     %8.4f          4.96 predicted, 5.01 measured"
       % (t, m["time_s"]))

@@ -309,8 +309,13 @@ void sup_get_status(sup_status *s)
     s->freq_cHz = drive_freq_of(v.inc, tick);
     s->target_voltage_dV = (uint16_t)drive_dv_of(v.amp_target);
     s->target_freq_cHz = sup.f_cHz;
-    s->amplitude_cum = transport_amplitude_cum(&v.est);
-    s->speed_cmm_s = transport_speed_cmm_s(&v.est);
+    /* outputs off (IDLE, FAULT): nothing drives the beam, the estimate is
+     * 0 (the observer's state at rest is the sensor's noise through the
+     * model, 0.15..6 um at 1 LSB; and a ring-down after a stop has no part
+     * moving it: the estimator's speed is its settled one) */
+    bool off = v.state == SUP_IDLE || v.state == SUP_FAULT;
+    s->amplitude_cum = off ? 0 : transport_amplitude_cum(&v.est);
+    s->speed_cmm_s = off ? 0 : transport_speed_cmm_s(&v.est);
     s->distance_um = transport_distance_um(&v.est, tick);
     s->part_stage = (uint8_t)v.est.stage;
     s->model_only = !v.sensor_use;

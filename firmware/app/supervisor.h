@@ -34,8 +34,8 @@ typedef struct {
     uint32_t freq_cHz;   /* applied (ramped) frequency, 0.01 Hz */
     uint16_t target_voltage_dV;
     uint32_t target_freq_cHz;
-    int32_t amplitude_cum;    /* observer's platform amplitude (beam normal), 0.01 um */
-    int32_t speed_cmm_s;      /* estimated part speed, 0.01 mm/s (signed) */
+    int32_t amplitude_cum;    /* observer's platform amplitude (beam normal), 0.01 um; 0 with the outputs off */
+    int32_t speed_cmm_s;      /* estimated part speed, 0.01 mm/s (signed); 0 with the outputs off */
     int32_t distance_um;      /* estimated distance moved since start, um */
     uint8_t part_stage;       /* transport.h: TRANSPORT_STICK/FLIGHT/IMPACT */
     uint16_t throw_number_q8; /* Gamma in Q8.8 */

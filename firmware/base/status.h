@@ -66,5 +66,9 @@ typedef enum {
 /* the part may be on a motion other than the table's: the estimate may
  * not be the part's (approach.h) */
 #define SUP_FLAG_MULTI_MOTION 0x8000u
+/* Notices: bits of the same word that report a condition, not a fault
+ * (nothing is wrong with the drive; the tools list them apart): no stored
+ * configuration yet, the defaults in use, as on every fresh board. */
+#define SUP_NOTICE_MASK       SUP_FLAG_CONFIG_RESET
 
 #endif

@@ -95,7 +95,7 @@ static void show(session *s, monitor *mo, const proto_msg *m)
             const proto_status *st = &mo->st;
             char fb[160];
             printf("%.4f,%u,%s,%s,%s,%.1f,%.2f,%.2f,%.2f\n", t, s->node, name_state(mo->hb.state),
-                   name_faults(mo->hb.faults, fb, sizeof fb), name_reject(mo->hb.last_reject), st->voltage_dV / 10.0,
+                   name_all_flags(mo->hb.faults, fb, sizeof fb), name_reject(mo->hb.last_reject), st->voltage_dV / 10.0,
                    st->freq_cHz / 100.0, st->amplitude_cum / 100.0, st->speed_cmm_s / 100.0);
         }
     } else if (m->cmd == PROTO_PARAM_VALUE && m->u.param.index == mo->timeout_index && mo->keep_alive) {

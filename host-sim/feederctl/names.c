@@ -77,7 +77,7 @@ int32_t parse_fault(const char *s)
     return -1;
 }
 
-const char *name_faults(uint16_t bits, char *buf, unsigned len)
+static const char *name_bits(uint16_t bits, char *buf, unsigned len)
 {
     buf[0] = '\0';
     size_t used = 0;
@@ -94,4 +94,19 @@ const char *name_faults(uint16_t bits, char *buf, unsigned len)
         snprintf(buf, len, "none");
     }
     return buf;
+}
+
+const char *name_faults(uint16_t bits, char *buf, unsigned len)
+{
+    return name_bits((uint16_t)(bits & ~SUP_NOTICE_MASK), buf, len);
+}
+
+const char *name_notices(uint16_t bits, char *buf, unsigned len)
+{
+    return name_bits((uint16_t)(bits & SUP_NOTICE_MASK), buf, len);
+}
+
+const char *name_all_flags(uint16_t bits, char *buf, unsigned len)
+{
+    return name_bits(bits, buf, len);
 }

@@ -153,9 +153,13 @@ void out_info_text(const proto_info *a, const proto_info *b, char out[OUT_TEXT_M
 
 void out_status_line(char *buf, size_t n, const proto_heartbeat *hb, const proto_status *st)
 {
-    char fb[160];
-    snprintf(buf, n, "%s, faults %s, last reject %s; %.1f V %.2f Hz, amplitude %.2f um, speed %.2f mm/s",
-             name_state(hb->state), name_faults(hb->faults, fb, sizeof fb),
+    char fb[160], nb[64] = "";
+    if (hb->faults & SUP_NOTICE_MASK) {
+        char names[48];
+        snprintf(nb, sizeof nb, ", notices %s", name_notices(hb->faults, names, sizeof names));
+    }
+    snprintf(buf, n, "%s, faults %s%s, last reject %s; %.1f V %.2f Hz, amplitude %.2f um, speed %.2f mm/s",
+             name_state(hb->state), name_faults(hb->faults, fb, sizeof fb), nb,
              hb->last_reject ? name_reject(hb->last_reject) : "none", st->voltage_dV / 10.0, st->freq_cHz / 100.0,
              st->amplitude_cum / 100.0, st->speed_cmm_s / 100.0);
 }

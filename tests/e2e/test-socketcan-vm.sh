@@ -128,7 +128,7 @@ echo "$out"
 out=$(F set --voltage 150 --freq 320); rc=$?
 [ "$rc" -eq 1 ] && [ "$out" = "node 1: set 150.0 V 320.00 Hz ramp 0 ms: rejected: out-of-range: 320.00 Hz is above fmax_cHz 310.00 Hz" ] || fail "rejection: $rc $out"
 echo "$out (exit $rc)"
-out=$(feederctl --can socketcan:vcan0 --timeout-ms $((300 * S)) scan) && [ "$out" = "node 1: running, faults config-reset" ] || fail "scan: $out"
+out=$(feederctl --can socketcan:vcan0 --timeout-ms $((300 * S)) scan) && [ "$out" = "node 1: running, faults none, notices config-reset" ] || fail "scan: $out"
 echo "scan: $out"
 out=$(F stop) && [ "$out" = "node 1: stop: accepted" ] || fail "stop: $out"
 echo "$out"

@@ -145,7 +145,7 @@ run 0 "${C[@]}" get cmd_timeout_ms && grep -q "^node 1: cmd_timeout_ms = 1000 " 
 run 0 "${C[@]}" set-param cmd_timeout_ms 0
 
 # ---- 2. a session -------------------------------------------------------------
-run 0 "${C[@]}" status && grep -q "^node 1: idle, faults config-reset, last reject none; 0.0 V" "$tmp/out" &&
+run 0 "${C[@]}" status && grep -q "^node 1: idle, faults none, notices config-reset, last reject none; 0.0 V" "$tmp/out" &&
 	pass "status: $(cat "$tmp/out")"
 run 0 "${C[@]}" diag && grep -q "^node 1: reset cause: power-on (fault exception 255 none" "$tmp/out" &&
 	grep -q "^node 1: tick: 0 overruns, worst 0 ns (not measured on this board); clock source fixed$" "$tmp/out" &&
@@ -193,11 +193,11 @@ run 1 "${C[@]}" set --voltage 150 --freq 320 && grep -q "rejected: out-of-range:
 run 1 "${C[@]}" set-param fmin_cHz 40000 && grep -q "rejected: out-of-range: fmin_cHz 40000 is not below fmax_cHz 31000$" "$tmp/out" && pass "set-param fmin_cHz 40000 (above f_max): $(cat "$tmp/out")"
 run 1 "${C[@]}" set-param fmax_cHz 20000 && grep -q "rejected: wrong-state$" "$tmp/out" && pass "set-param fmax_cHz below the running setpoint: $(cat "$tmp/out")"
 run 1 "${C[@]}" save && grep -q "^node 1: save: rejected: wrong-state$" "$tmp/out" && pass "save while running: $(cat "$tmp/out")"
-run 0 "${C[@]}" status && grep -q "running, faults config-reset, last reject wrong-state" "$tmp/out" && pass "the Heartbeat's last reject: $(cat "$tmp/out")"
+run 0 "${C[@]}" status && grep -q "running, faults none, notices config-reset, last reject wrong-state" "$tmp/out" && pass "the Heartbeat's last reject: $(cat "$tmp/out")"
 run 0 "${C[@]}" get vmax_dV && grep -q "^node 1: vmax_dV = 2500 (0.1 V)$" "$tmp/out" && pass "get vmax_dV: $(cat "$tmp/out")"
 run 0 "${C[@]}" get 4 && grep -q "^node 1: cmd_timeout_ms = 0 " "$tmp/out" && pass "get 4: $(cat "$tmp/out")"
 run 0 "${C[@]}" set-param status_ms 10 && grep -q "^node 1: status_ms = 10 " "$tmp/out" && pass "set-param status_ms 10: $(cat "$tmp/out")"
-run 0 "${C[@]}" --timeout-ms 3000 scan && grep -q "^node 1: running, faults config-reset$" "$tmp/out" && [ "$(wc -l <"$tmp/out")" -eq 1 ] &&
+run 0 "${C[@]}" --timeout-ms 3000 scan && grep -q "^node 1: running, faults none, notices config-reset$" "$tmp/out" && [ "$(wc -l <"$tmp/out")" -eq 1 ] &&
 	pass "scan: $(cat "$tmp/out")"
 run 0 "${C[@]}" status # keep-alive: the monitor only listens
 # 40 rows (0.4 s of Status frames: within the 1 s command timeout)
@@ -221,8 +221,8 @@ awk -v p="$period" 'BEGIN { exit !(p >= 9.9 && p <= 10.1) }' && pass "Status eve
 	fail "Status period after status_ms 10: $period ms of feeder time"
 run 0 "${C[@]}" status # keep-alive
 run 0 "${C[@]}" set-param status_ms 20
-monitor_until "$tmp/mon" "$tmp/err" '[ "$(grep -c " s  running, faults config-reset" "$tmp/mon")" -ge 3 ]'
-if [ "$rc" -eq 0 ] && [ "$(grep -c " s  running, faults config-reset" "$tmp/mon")" -ge 3 ]; then
+monitor_until "$tmp/mon" "$tmp/err" '[ "$(grep -c " s  running, faults none, notices config-reset" "$tmp/mon")" -ge 3 ]'
+if [ "$rc" -eq 0 ] && [ "$(grep -c " s  running, faults none, notices config-reset" "$tmp/mon")" -ge 3 ]; then
 	pass "monitor: $(wc -l <"$tmp/mon") lines (one per Heartbeat), e.g. '$(sed -n 2p "$tmp/mon")'"
 else
 	fail "monitor: exit $rc: $(cat "$tmp/mon" "$tmp/err")"
@@ -276,7 +276,7 @@ else
 	fail "command timeout: no stop 1 s after the last command in the bus log ('$after' s): $(tail -n +"$mark" "$LOG" | grep '^#')"
 fi
 run 0 "${C[@]}" status
-if grep -q "^node 1: \(stopping\|idle\), faults cmd-timeout,config-reset" "$tmp/out"; then
+if grep -q "^node 1: \(stopping\|idle\), faults cmd-timeout, notices config-reset" "$tmp/out"; then
 	pass "command timeout: cmd-timeout in the faults: $(cat "$tmp/out")"
 else
 	fail "no cmd-timeout fault: $(cat "$tmp/out")"
@@ -332,7 +332,7 @@ C5=(--can "$CAN")
 grep -q "node 5, 500000 bit/s" "$tmp/hs5.out" || fail "host-sim --node 5: $(cat "$tmp/hs5.out")"
 run 0 "${C5[@]}" --node 5 status && grep -q "^node 5: idle" "$tmp/out" && pass "host-sim --node 5: $(cat "$tmp/out")"
 run 3 "${C5[@]}" status && pass "node 1 on host-sim --node 5: no answer (exit 3)"
-run 0 "${C5[@]}" scan && grep -qx "node 5: idle, faults config-reset" "$tmp/out" && pass "scan: $(cat "$tmp/out")"
+run 0 "${C5[@]}" scan && grep -qx "node 5: idle, faults none, notices config-reset" "$tmp/out" && pass "scan: $(cat "$tmp/out")"
 tl_stop hs5
 
 # ---- slcan-pty ----------------------------------------------------------------------
@@ -341,7 +341,7 @@ tl_spawn pty "$HS" --can slcan-pty --seconds 3600 --port-file "$tmp/pty.path"
 PTY=
 tl_wait_file "$tmp/pty.path" pty && PTY=$(cat "$tmp/pty.path")
 if [ -n "$PTY" ] && run 0 --can "slcan-pty:$PTY" set --voltage 100 --freq 200 &&
-	run 0 --can "slcan-pty:$PTY" status && grep -q "^node 1: idle, faults config-reset" "$tmp/out"; then
+	run 0 --can "slcan-pty:$PTY" status && grep -q "^node 1: idle, faults none, notices config-reset" "$tmp/out"; then
 	pass "host-sim --can slcan-pty ($PTY), feederctl --can slcan-pty:$PTY: $(cat "$tmp/out")"
 else
 	fail "slcan-pty: $(cat "$tmp/pty.out" "$tmp/out" "$tmp/err" 2>/dev/null)"
