@@ -97,6 +97,9 @@ void app_init(void)
     resonance_reset(); /* nothing tracked yet: the open loop */
     regulator_init();
     approach_init();
+    coeff_active_info set;
+    coeff_set_active(&set);
+    regulator_set_changed(set.set_id, set.crc);
     /* the coefficient-set upload's sink (TransferControl target 1) */
     transfer_register(TRANSFER_TARGET_COEFFS, &coeff_store_sink);
     /* the firmware update's sink: the image into the inactive slot (update.h) */
@@ -131,7 +134,7 @@ void app_adapt_ms(void)
     /* the estimator's frequency factors; kappa and the sensor's
      * plausibility (the model comparison waits while a sweep runs) */
     uint32_t f_cHz = tick_adapt_frequency();
-    sensor_check_poll(f_cHz, sweep_active());
+    sensor_check_poll(f_cHz, sweep_active(), resonance_model_freq_cHz(f_cHz));
     sup_motion_check(); /* the motion limit, every ms */
     sweep_poll();       /* the identification sweep (sweep.h), every ms */
     /* the tracked resonance, its guard and the closed loop */

@@ -387,7 +387,8 @@ static int do_step(run_ctx *rc, const scn_step *st)
             if (bit < 0) {
                 return fprintf(stderr, "%s:%d: unknown fault '%s'\n", rc->scn_path, st->line, st->word), -1;
             }
-            if (bit ? !(s.faults & bit) : s.faults != 0) {
+            /* "none": no fault; a notice (config-reset) is not one */
+            if (bit ? !(s.faults & bit) : (s.faults & ~SUP_NOTICE_MASK) != 0) {
                 char buf[128];
                 rc->failures++;
                 fprintf(stderr, "%s:%d: at %.3f s: expect fault %s failed: faults are %s\n", rc->scn_path, st->line,
@@ -418,7 +419,10 @@ static int do_step(run_ctx *rc, const scn_step *st)
                          {"guard-limited", REG_FLAG_GUARD_LIMITED},
                          {"sensor-fallback", REG_FLAG_SENSOR_FALLBACK},
                          {"tracked", REG_FLAG_TRACKED_VALID},
+                         {"model-disagrees", REG_FLAG_MODEL_DISAGREES},
+                         {"plant-changed", REG_FLAG_PLANT_CHANGED},
                          {"none", 0}};
+            const int nflags = (int)(sizeof flags / sizeof flags[0]);
             if (!strcmp(w, "resonance")) {
                 double got = rg.resonance_cHz / 100.0;
                 check(rc, st, rel_ok(got, st->args[0], st->args[1]), got, st->args[0], "Hz");
@@ -441,20 +445,20 @@ static int do_step(run_ctx *rc, const scn_step *st)
                 }
             } else {
                 int k = 0;
-                while (k < 5 && strcmp(st->word, flags[k].name) != 0) {
+                while (k < nflags && strcmp(st->word, flags[k].name) != 0) {
                     k++;
                 }
-                if (k == 5) {
+                if (k == nflags) {
                     return fprintf(stderr,
                                    "%s:%d: unknown flag '%s' (saturated, guard-limited, sensor-fallback, "
-                                   "tracked, none)\n",
+                                   "tracked, model-disagrees, plant-changed, none)\n",
                                    rc->scn_path, st->line, st->word),
                            -1;
                 }
                 bool ok = flags[k].bit
                               ? (rg.flags & flags[k].bit) != 0
-                              : (rg.flags & (REG_FLAG_SATURATED | REG_FLAG_GUARD_LIMITED | REG_FLAG_SENSOR_FALLBACK)) ==
-                                    0;
+                              : (rg.flags & (REG_FLAG_SATURATED | REG_FLAG_GUARD_LIMITED | REG_FLAG_SENSOR_FALLBACK |
+                                             REG_FLAG_MODEL_DISAGREES | REG_FLAG_PLANT_CHANGED)) == 0;
                 if (!ok) {
                     rc->failures++;
                     fprintf(stderr, "%s:%d: at %.3f s: expect flag %s failed: flags 0x%x\n", rc->scn_path, st->line,
@@ -470,6 +474,10 @@ static int do_step(run_ctx *rc, const scn_step *st)
                 got = f.est_speed * 1e3;
             } else if (!strcmp(w, "true-speed")) {
                 got = f.true_speed * 1e3;
+            } else if (!strcmp(w, "reported-speed")) {
+                sup_status ss;
+                sup_get_status(&ss);
+                got = regulator_reported_speed(&ss) / 100.0; /* what Status carries now */
             } else if (!strcmp(w, "amplitude")) {
                 got = f.obs_amplitude * 1e6;
             } else if (!strcmp(w, "true-amplitude")) {
@@ -505,6 +513,7 @@ static void print_json(double ns, double reached, int failures)
     json_str(&j, "state", name_state(st.state));
     json_int(&j, "faults", st.faults);
     json_str(&j, "fault_names", name_faults(st.faults, fb, sizeof fb));
+    json_str(&j, "notice_names", name_notices(st.faults, fb, sizeof fb));
     json_bool(&j, "multi_motion", (st.faults & SUP_FLAG_MULTI_MOTION) != 0);
     json_num(&j, "true_amplitude_um", f.true_amplitude * 1e6);
     json_num(&j, "observer_amplitude_um", f.obs_amplitude * 1e6);
@@ -523,6 +532,10 @@ static void print_json(double ns, double reached, int failures)
     json_bool(&j, "saturated", (rg.flags & REG_FLAG_SATURATED) != 0);
     json_num(&j, "resonance_hz", rg.resonance_cHz / 100.0);
     json_bool(&j, "resonance_tracked", (rg.flags & REG_FLAG_TRACKED_VALID) != 0);
+    json_bool(&j, "sensor_fallback", (rg.flags & REG_FLAG_SENSOR_FALLBACK) != 0);
+    json_bool(&j, "model_disagrees", (rg.flags & REG_FLAG_MODEL_DISAGREES) != 0);
+    json_bool(&j, "plant_changed", (rg.flags & REG_FLAG_PLANT_CHANGED) != 0);
+    json_num(&j, "reported_speed_mm_s", regulator_reported_speed(&st) / 100.0);
     json_num(&j, "plant_stiffness_factor", sim_plant()->stiffness);
     machine_json(&j); /* the outputs, the inputs' counters, the uid; the track's figures */
     json_end(&j);
@@ -631,8 +644,10 @@ static int can_run(const can_run_args *a, unsigned instance, unsigned node, cons
     sup_status cs;
     sup_get_status(&cs);
     char cfb[160];
-    printf("state %s, faults %s, drive %.1f V at %.2f Hz\n", name_state(cs.state),
-           name_faults(cs.faults, cfb, sizeof cfb), cs.voltage_dV / 10.0, cs.freq_cHz / 100.0);
+    char cnb[64];
+    printf("state %s, faults %s, notices %s, drive %.1f V at %.2f Hz\n", name_state(cs.state),
+           name_faults(cs.faults, cfb, sizeof cfb), name_notices(cs.faults, cnb, sizeof cnb), cs.voltage_dV / 10.0,
+           cs.freq_cHz / 100.0);
     uint32_t slen;
     const uint8_t *sc = scratch_content(&slen);
     printf("scratch target: %u bytes, CRC-32 0x%08x, %u commits, %u aborts\n", (unsigned)slen,
@@ -939,8 +954,10 @@ int main(int argc, char **argv)
         char fb[160];
         printf("%.3f s simulated (%llu ticks at %u Hz) in %.3f s wall: %.1f ns per tick, %.0fx real time\n", run_s,
                (unsigned long long)sim_ticks(), control()->c->tick_hz, wall, ns, run_s / wall);
-        printf("state %s, faults %s, drive %.1f V at %.2f Hz\n", name_state(st.state),
-               name_faults(st.faults, fb, sizeof fb), st.voltage_dV / 10.0, st.freq_cHz / 100.0);
+        char nb[64];
+        printf("state %s, faults %s, notices %s, drive %.1f V at %.2f Hz\n", name_state(st.state),
+               name_faults(st.faults, fb, sizeof fb), name_notices(st.faults, nb, sizeof nb), st.voltage_dV / 10.0,
+               st.freq_cHz / 100.0);
         printf("over the last %.3f s:\n", f.window_s);
         printf("  platform amplitude  true %9.4f um   observer %9.4f um\n", f.true_amplitude * 1e6,
                f.obs_amplitude * 1e6);

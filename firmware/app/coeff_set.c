@@ -33,7 +33,15 @@ static void install(const fw_coeffs *c)
      * loop's state (resonance.h, regulator.h) */
     resonance_reset();
     regulator_stop();
-    regulator_set_changed();
+}
+
+/* The closed loop's cache of the set's speed table goes with the set
+ * (regulator.h), once the set's identity is the new one's. */
+static void announce(void)
+{
+    coeff_active_info a;
+    coeff_set_active(&a);
+    regulator_set_changed(a.set_id, a.crc);
 }
 
 /* The stored set that may run: the newest (active_only: activated) valid
@@ -102,6 +110,7 @@ fw_status coeff_set_activate(void)
     S.stored = img;
     S.info = info;
     S.boot_fallback = false;
+    announce();
     return FW_OK;
 }
 
@@ -118,6 +127,7 @@ fw_status coeff_set_use_builtin(void)
     }
     S.stored = NULL;
     S.boot_fallback = false;
+    announce();
     return FW_OK;
 }
 

@@ -6,6 +6,7 @@
 #include "firmware/app/coeff_set.h"
 #include "firmware/app/drive_limits.h"
 #include "firmware/app/resonance.h"
+#include "firmware/app/sensor_check.h"
 #include "firmware/base/fixed.h"
 #include "firmware/store/config.h"
 #include "firmware/tick/tick.h"
@@ -21,6 +22,13 @@
  * lock-in's lag at the slew limit costs less than a factor 1.5 at 40 V. */
 #define REG_PLAUSIBLE_MIN_DV 400u
 #define REG_IMPLAUSIBLE_MS   20u
+/* At the model envelope's edge this long, the frequency settled: the
+ * sensor and the model disagree. The edge is reached only when the PI wants
+ * more than the envelope for longer than its own settling (~16 ms); 100 ms
+ * lets a disturbance of the plant (a bus sag, a stiffness step) pass. */
+#define REG_EDGE_MS          100u
+
+typedef enum { REG_RUN = 0, REG_IMPLAUSIBLE = 1, REG_DISAGREE = 2 } reg_verdict;
 
 typedef struct {
     reg_mode mode;
@@ -30,23 +38,27 @@ typedef struct {
     uint32_t target_cum, measured_cum;
     uint32_t sat_ms;
     uint32_t implausible_ms;
-    bool was_on; /* the drive has run since the loop started */
+    uint32_t edge_ms; /* at the model envelope's edge (REG_EDGE_MS) */
+    bool reached;     /* the measured amplitude has been within 5 % of the target */
+    bool was_on;      /* the drive has run since the loop started */
 } reg_data;
 
 static reg_data G;
 
-/* The active set's speed table's strictly increasing prefix, cached by the
- * set's identity (id and CRC: stored sets run in place from flash slots
- * that are reused, so an address names no set) and dropped on install
- * (regulator_set_changed). Any other table is scanned each call. */
+/* The active set's speed table's strictly increasing prefix, cached for
+ * the set's identity (id and CRC, as coeff_set.c announces them on every
+ * install: stored sets run in place from flash slots that are reused, so
+ * an address names no set) and dropped on install (regulator_set_changed).
+ * Any other table is scanned each call. */
 typedef struct {
     bool valid;
     const fw_coeffs *of;
-    uint32_t set_id, crc;
+    uint32_t set_id, crc; /* the active set's, as announced */
     uint32_t top;
 } phi_cache;
 
 static phi_cache P;
+static uint32_t active_id, active_crc;
 
 static uint32_t scan_top(const fw_coeffs *c)
 {
@@ -62,17 +74,17 @@ static uint32_t phi_top(const fw_coeffs *c)
     if (c != tick_coeffs()) {
         return scan_top(c);
     }
-    coeff_active_info a;
-    coeff_set_active(&a);
-    if (!P.valid || P.of != c || P.set_id != a.set_id || P.crc != a.crc) {
-        P = (phi_cache){.valid = true, .of = c, .set_id = a.set_id, .crc = a.crc, .top = scan_top(c)};
+    if (!P.valid || P.of != c || P.set_id != active_id || P.crc != active_crc) {
+        P = (phi_cache){.valid = true, .of = c, .set_id = active_id, .crc = active_crc, .top = scan_top(c)};
     }
     return P.top;
 }
 
-void regulator_set_changed(void)
+void regulator_set_changed(uint32_t set_id, uint32_t crc)
 {
     P = (phi_cache){0};
+    active_id = set_id;
+    active_crc = crc;
 }
 
 bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t *amp_cum)
@@ -121,6 +133,61 @@ bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t 
     }
     *amp_cum = (uint32_t)a;
     return true;
+}
+
+uint32_t regulator_speed_for_amp(const fw_coeffs *c, uint32_t a_cum, uint32_t f_cHz)
+{
+    FW_ASSERT(c != 0);
+    if (a_cum == 0 || f_cHz < TRANSPORT_F_MIN_CHZ) {
+        return 0;
+    }
+    transport_state t;
+    transport_init(&t, c, f_cHz);
+    /* A^2 in 2^-48 m^2: (a_cum 1e-8 m)^2 2^48 = a_cum^2 * 0.0281475 */
+    uint64_t a2 = (uint64_t)a_cum * a_cum * 28147u / 1000000u;
+    uint64_t g2 = t.kw_q24 > 0 ? (a2 * (uint32_t)t.kw_q24) >> 24 : 0; /* Gamma^2, Q16 */
+    if (g2 <= 65536u) {
+        return 0; /* below lift-off */
+    }
+    if (g2 >= (uint64_t)(uint32_t)c->gamma2_max_q16) {
+        g2 = (uint32_t)c->gamma2_max_q16 - 1u; /* clamped to the table, as the estimator */
+    }
+    /* Phi by the table's linear interpolation, as transport_speed_tick */
+    uint64_t pos = ((g2 - 65536u) * (uint32_t)c->phi_index_scale) >> 16; /* Q16 index */
+    uint32_t idx = (uint32_t)(pos >> 16);
+    if (idx + 1u >= FW_PHI_SIZE) {
+        idx = FW_PHI_SIZE - 2u;
+        pos = ((uint64_t)idx << 16) | 0xFFFFu;
+    }
+    int64_t p0 = c->phi[idx], p1 = c->phi[idx + 1];
+    int64_t phi = p0 + (((p1 - p0) * (int64_t)(pos & 0xFFFFu)) >> 16); /* Q8.24 */
+    /* v = v_ref Phi f_ref / f, um/s; 0.01 mm/s = 10 um/s */
+    int64_t v = ((int64_t)c->v_ref_um_s_q16 * phi) >> 40; /* um/s */
+    int64_t cmm = v * c->f_ref_cHz / (int64_t)f_cHz / 10;
+    return cmm <= 0 ? 0 : cmm > UINT16_MAX ? UINT16_MAX : (uint32_t)cmm;
+}
+
+int32_t regulator_model_amp(const fw_coeffs *c, uint32_t a_cum, uint32_t f_cHz)
+{
+    FW_ASSERT(c != 0);
+    if (f_cHz < 100u || a_cum == 0) {
+        return 0;
+    }
+    /* the tracked model once the plant changed (resonance.h) */
+    uint32_t fe = c == tick_coeffs() ? resonance_model_freq_cHz(f_cHz) : f_cHz;
+    int64_t hr, hi;
+    observer_response_at(c, fe, &hr, &hi);
+    /* |H| below 2^31 per component (a checked set's table): squares fit */
+    uint64_t h = fx_isqrt64((uint64_t)(hr * hr) + (uint64_t)(hi * hi));
+    if (h == 0) {
+        return 0;
+    }
+    /* the amplitude per volt (0.01 um per V) is |H| * 94363.6 / f_cHz^2
+     * (|H| / 2^16 LSB_A per mV, LSB_A 2^-12 m/s^2, A = a / (2 pi f)^2):
+     * V (2^-10 mV) = A f^2 / |H| * 2^10 * 10^4 / 943636 (A f^2 < 2^47) */
+    uint64_t q = (uint64_t)a_cum * f_cHz * f_cHz / h;
+    uint64_t v = q > ((uint64_t)1 << 40) ? ((uint64_t)1 << 40) : q * 10240000u / 943636u;
+    return v > INT32_MAX ? INT32_MAX : (int32_t)v;
 }
 
 /* The loop holds what the accelerometer measures: it needs one the
@@ -172,6 +239,8 @@ static fw_status start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32_
     G.target_cum = a_cum;
     G.sat_ms = 0;
     G.implausible_ms = 0;
+    G.edge_ms = 0;
+    G.reached = false;
     G.was_on = on;
     G.flags = 0;
     approach_begin(a_cum, G.measured_cum, on && mode == REG_SPEED); /* the way (approach.h) */
@@ -191,7 +260,7 @@ fw_status regulator_set_amplitude(uint32_t amp_cum, uint32_t f_cHz, uint32_t ram
 void regulator_init(void)
 {
     G = (reg_data){0};
-    regulator_set_changed();
+    P = (phi_cache){0};
 }
 
 void regulator_stop(void)
@@ -201,8 +270,9 @@ void regulator_stop(void)
     G.setpoint = 0;
     G.f_cHz = 0;
     G.target_cum = 0;
-    G.flags &= (uint8_t) ~(REG_FLAG_SATURATED | REG_FLAG_SENSOR_FALLBACK);
+    G.flags &= (uint8_t) ~(REG_FLAG_SATURATED | REG_FLAG_SENSOR_FALLBACK | REG_FLAG_MODEL_DISAGREES);
     G.sat_ms = 0;
+    G.edge_ms = 0;
 }
 
 /* x (2^-10 mV) within 2 ms of slew (ahead) of the applied amplitude and
@@ -221,8 +291,23 @@ static int64_t drive_window(int64_t x, int64_t applied, int64_t ahead, int64_t v
     return x < 0 ? 0 : x;
 }
 
-/* Returns false if the sensor is not believed (REG_PLAUSIBLE_MIN_DV). */
-static bool regulate(const sup_status *st)
+/* x within the model's envelope [lo, hi] (vm 0: no model, no envelope);
+ * below only once the loop has a gain to work with (not at start-up). */
+static int64_t envelope(int64_t x, int64_t vm, int64_t lo, int64_t hi, bool startup)
+{
+    if (vm <= 0) {
+        return x;
+    }
+    if (x > hi) {
+        return hi;
+    }
+    return !startup && x < lo ? lo : x;
+}
+
+/* REG_IMPLAUSIBLE: the sensor is not believed (REG_PLAUSIBLE_MIN_DV);
+ * REG_DISAGREE: at the model envelope's edge for REG_EDGE_MS on a plant
+ * whose resonance has not moved. */
+static reg_verdict regulate(const sup_status *st)
 {
     tick_view tv;
     tick_snapshot(&tv);
@@ -243,7 +328,7 @@ static bool regulate(const sup_status *st)
     if (st->voltage_dV >= REG_PLAUSIBLE_MIN_DV && st->amplitude_cum > 0 &&
         (uint64_t)meas * 4u < (uint64_t)(uint32_t)st->amplitude_cum) {
         if (++G.implausible_ms >= REG_IMPLAUSIBLE_MS) {
-            return false;
+            return REG_IMPLAUSIBLE;
         }
     } else {
         G.implausible_ms = 0;
@@ -253,7 +338,12 @@ static bool regulate(const sup_status *st)
     int64_t ahead = drive_amp_per_ms() * 2; /* 2 ms of slew */
     int64_t vmax = (int64_t)cfg_get(CFG_VMAX_DV) * 100 << DRIVE_AMP_SHIFT;
     int64_t v = G.amp, p = 0;
-    if ((uint64_t)meas * 10u < set || du <= 0) {
+    /* the model's voltage for the setpoint, and the envelope around it */
+    int64_t vm = regulator_model_amp(c, set, f_cHz);
+    int64_t env = vm * cfg_get(CFG_MODEL_ENVELOPE_PERMILLE) / 1000;
+    int64_t lo = vm - env, hi = vm + env;
+    bool startup = (uint64_t)meas * 10u < set || du <= 0;
+    if (startup) {
         /* start-up: no gain measured yet; up at the slew limit */
         v = (int64_t)applied + ahead;
     } else {
@@ -263,6 +353,13 @@ static bool regulate(const sup_status *st)
         v += (vstar - v) >> REG_I_SHIFT;
         p = (vstar - v) >> REG_P_SHIFT;
     }
+    int64_t wanted = v;
+    v = envelope(v, vm, lo, hi, startup);
+    /* at the edge: the PI wants beyond it and the drive is there; judged
+     * at the target frequency only (within 0.1 %: through a ramp the beam and the
+     * lock-in lag the frequency, and the measured gain with them) */
+    bool settled = (uint64_t)(f_cHz > G.f_cHz ? f_cHz - G.f_cHz : G.f_cHz - f_cHz) * 1000u <= G.f_cHz;
+    bool edge = v != wanted && settled && (v >= hi ? applied >= hi - ahead : applied <= lo + ahead);
     bool capped = (st->faults & SUP_FLAG_MOTION_LIMIT) != 0;
     if (capped && v > G.amp) {
         v = G.amp; /* frozen upwards while the motion limit caps */
@@ -273,7 +370,7 @@ static bool regulate(const sup_status *st)
     G.amp = (int32_t)v;
     /* the output: the integral plus the proportional part, within the
      * same limits (the integral alone carries the state) */
-    int64_t out = v + p;
+    int64_t out = envelope(v + p, vm, lo, hi, startup);
     if (capped && out > v) {
         out = v;
     }
@@ -293,24 +390,65 @@ static bool regulate(const sup_status *st)
     } else {
         G.flags &= (uint8_t)~REG_FLAG_SATURATED;
     }
-    return true;
+    if ((uint64_t)meas * 100u >= (uint64_t)set * 95u && (uint64_t)meas * 100u <= (uint64_t)set * 105u) {
+        G.reached = true;
+    }
+    G.edge_ms = edge ? (G.edge_ms < REG_EDGE_MS ? G.edge_ms + 1 : G.edge_ms) : 0;
+    if (G.edge_ms < REG_EDGE_MS) {
+        G.flags &= (uint8_t)~REG_FLAG_MODEL_DISAGREES;
+        return REG_RUN;
+    }
+    G.flags |= REG_FLAG_MODEL_DISAGREES;
+    /* a moved resonance: the plant changed, the envelope follows its
+     * tracked model and the loop holds at its edge; an unmoved one: the
+     * magnitude the model does not explain is the sensor's */
+    return resonance_plant_moved_cHz() > 0 ? REG_RUN : REG_DISAGREE;
+}
+
+/* The sensor is not followed any more: open loop at the model's voltage
+ * for the setpoint at the target frequency (the drive ramps there at the
+ * slew limit), flagged. The voltage in effect if the model has none, or if
+ * the loop never reached its setpoint (a sensor judged wrong within the
+ * first ms of a start: what the model's voltage would do to this feeder
+ * has not been seen, and on a plant far from the model, one not
+ * commissioned, it may be several times the amplitude asked for). */
+static void fallback(uint8_t why)
+{
+    const fw_coeffs *c = tick_coeffs();
+    uint32_t a = G.target_cum, f = G.f_cHz;
+    if (G.mode == REG_SPEED) {
+        (void)regulator_amp_for_speed(c, G.setpoint, f, &a);
+    }
+    int32_t vm = G.reached ? regulator_model_amp(c, a, f) : 0;
+    regulator_stop();
+    if (vm > 0) {
+        (void)sup_regulate_amp(vm);
+    }
+    if (why & REG_FLAG_MODEL_DISAGREES) {
+        sensor_check_blame_gain(); /* the estimate on the model too */
+    }
+    G.flags |= (uint8_t)(REG_FLAG_SENSOR_FALLBACK | why);
 }
 
 void regulator_poll(void)
 {
     bool guard = sup_guard_limit();
     if (G.mode == REG_OPEN_LOOP) {
-        /* the accelerometer's amplitude for StatusExt, in open loop too */
+        /* the accelerometer's amplitude for StatusExt, in open loop too;
+         * none without the sensor or a drive frequency (at rest the lock-in
+         * at 0 Hz measures nothing: its noise over f^2 clips) */
         tick_view v;
         tick_snapshot(&v);
-        G.measured_cum = v.sensor_on
-                             ? sup_measured_amp_cum(v.dm_s, v.dm_c, drive_freq_of(v.inc, tick_coeffs()->tick_hz))
-                             : 0;
+        uint32_t f = drive_freq_of(v.inc, tick_coeffs()->tick_hz);
+        G.measured_cum = v.sensor_on && !tick_outputs_off() && f >= 100u ? sup_measured_amp_cum(v.dm_s, v.dm_c, f)
+                                                                         : REG_MEAS_NONE;
     }
     resonance_state rs;
     resonance_get(&rs);
-    G.flags = (uint8_t)((G.flags & ~(REG_FLAG_GUARD_LIMITED | REG_FLAG_TRACKED_VALID)) |
-                        (guard ? REG_FLAG_GUARD_LIMITED : 0u) | (rs.valid ? REG_FLAG_TRACKED_VALID : 0u));
+    bool moved = resonance_plant_moved_cHz() > 0;
+    G.flags = (uint8_t)((G.flags & ~(REG_FLAG_GUARD_LIMITED | REG_FLAG_TRACKED_VALID | REG_FLAG_PLANT_CHANGED)) |
+                        (guard ? REG_FLAG_GUARD_LIMITED : 0u) | (rs.valid ? REG_FLAG_TRACKED_VALID : 0u) |
+                        (moved ? REG_FLAG_PLANT_CHANGED : 0u));
     if (G.mode == REG_OPEN_LOOP) {
         return;
     }
@@ -331,16 +469,35 @@ void regulator_poll(void)
         return;
     }
     if (!sensor_usable(&st)) {
-        /* open loop, holding the voltage in effect */
-        regulator_stop();
-        G.flags |= REG_FLAG_SENSOR_FALLBACK;
+        fallback(0); /* judged faulty, or switched off */
         return;
     }
-    if (!regulate(&st)) {
-        /* the sensor is not believed: open loop, holding the voltage */
-        regulator_stop();
-        G.flags |= REG_FLAG_SENSOR_FALLBACK;
+    reg_verdict r = regulate(&st);
+    if (r != REG_RUN) {
+        fallback(r == REG_DISAGREE ? REG_FLAG_MODEL_DISAGREES : 0);
     }
+}
+
+int32_t regulator_reported_speed(const sup_status *st)
+{
+    if (!(G.flags & REG_FLAG_PLANT_CHANGED) || !(st->state == SUP_RAMPING || st->state == SUP_RUNNING)) {
+        return st->speed_cmm_s;
+    }
+    /* the plant changed: the estimator's model is the set's, which the
+     * plant no longer is; its speed table is still the part's: the speed
+     * at the amplitude measured (sensor trusted) or else at the tracked
+     * model's amplitude for the voltage applied */
+    const fw_coeffs *c = tick_coeffs();
+    uint32_t f = st->freq_cHz, a = 0;
+    if (!st->model_only && G.measured_cum != REG_MEAS_NONE) {
+        a = G.measured_cum;
+    } else {
+        int32_t per = regulator_model_amp(c, 10000u, f); /* 100 um */
+        tick_view v;
+        tick_snapshot(&v);
+        a = per > 0 && v.amp > 0 ? (uint32_t)((int64_t)v.amp * 10000 / per) : 0;
+    }
+    return (int32_t)regulator_speed_for_amp(c, a, f);
 }
 
 void regulator_get(reg_status *s)

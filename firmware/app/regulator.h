@@ -64,19 +64,39 @@ typedef enum { REG_OPEN_LOOP = 0, REG_SPEED = 1, REG_AMPLITUDE = 2 } reg_mode;
 #define REG_FLAG_GUARD_LIMITED   0x02u /* frequency target clamped at the tracked resonance's guard */
 #define REG_FLAG_SENSOR_FALLBACK 0x04u /* the sensor failed while regulating: open loop, voltage held */
 #define REG_FLAG_TRACKED_VALID   0x08u /* the tracked resonance is valid (resonance.h) */
+#define REG_FLAG_MODEL_DISAGREES 0x10u /* the loop reached the model envelope's edge: sensor and model disagree */
+#define REG_FLAG_PLANT_CHANGED   0x20u /* the tracked resonance moved from the set's: commission again */
+
+/* reg_status.measured_cum: no amplitude measured (no sensor, or the
+ * outputs off: no drive frequency the lock-in could measure at) */
+#define REG_MEAS_NONE UINT32_MAX
 
 typedef struct {
     reg_mode mode;
     uint8_t flags;          /* REG_FLAG_* */
     uint32_t setpoint;      /* 0.01 mm/s (speed) or 0.01 um (amplitude); 0 in open loop */
     uint32_t target_cum;    /* the amplitude held, 0.01 um */
-    uint32_t measured_cum;  /* the accelerometer's amplitude, 0.01 um */
+    uint32_t measured_cum;  /* the accelerometer's amplitude, 0.01 um; REG_MEAS_NONE: not available */
     uint32_t resonance_cHz; /* the tracked resonance (valid or not), else the set's */
 } reg_status;
 
 /* BACKGROUND. Pure: the platform amplitude (0.01 um) that moves the part at
  * speed_cmm_s at f_cHz; false if impossible (0, or beyond the table). */
 bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t *amp_cum);
+
+/* BACKGROUND (divides). Pure: the settled part speed (0.01 mm/s, >= 0)
+ * at platform amplitude a_cum (0.01 um) and f_cHz by the set's speed table
+ * (the estimator's Phi, without its filter and the bouncing part's own
+ * speed); 0 below lift-off. The inverse of regulator_amp_for_speed. */
+uint32_t regulator_speed_for_amp(const fw_coeffs *c, uint32_t a_cum, uint32_t f_cHz);
+
+/* BACKGROUND (divides). The voltage (2^-10 mV, drive.h) the active set's
+ * model c gives for a platform amplitude a_cum (0.01 um, as the
+ * accelerometer measures it) at f_cHz: A (2 pi f)^2 / |H(f)| (H the set's
+ * tabulated response, observer_response_at), |H| taken at f * res_set /
+ * res_tracked once the tracked resonance has moved (REG_FLAG_PLANT_CHANGED:
+ * the tracked model). 0 if none (f below 1 Hz, A 0, H 0); saturates. */
+int32_t regulator_model_amp(const fw_coeffs *c, uint32_t a_cum, uint32_t f_cHz);
 
 /* BACKGROUND. Start or change a closed loop. speed 0.01 mm/s / amplitude
  * 0.01 um, f_cHz as SetDrive (f_min..f_max, below the guard), ramp_ms for
@@ -92,9 +112,10 @@ fw_status regulator_set_amplitude(uint32_t amp_cum, uint32_t f_cHz, uint32_t ram
 /* INIT: open loop, nothing set. */
 void regulator_init(void);
 
-/* BACKGROUND: the active coefficient set changed (coeff_set.c's install):
- * what the loop learnt from the old one (the speed table's prefix) goes. */
-void regulator_set_changed(void);
+/* INIT, BACKGROUND: the active coefficient set is now the one of set_id
+ * and crc (coeff_set.c, on every install; app_init at boot): what the loop
+ * learnt from the old one (the speed table's prefix) goes. */
+void regulator_set_changed(uint32_t set_id, uint32_t crc);
 
 /* BACKGROUND: back to open loop (SetDrive). */
 void regulator_stop(void);
@@ -104,5 +125,13 @@ void regulator_poll(void);
 
 /* Any. */
 void regulator_get(reg_status *s);
+
+/* BACKGROUND (divides): the part speed to report (0.01 mm/s): the
+ * estimator's (st->speed_cmm_s) unless the plant changed
+ * (REG_FLAG_PLANT_CHANGED) while the drive runs; then the speed table's
+ * at the amplitude the accelerometer measures, or, with the sensor not
+ * used, at the tracked model's amplitude for the applied voltage (the
+ * estimator's own model is the set's, which the plant is no longer). */
+int32_t regulator_reported_speed(const sup_status *st);
 
 #endif

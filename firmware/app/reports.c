@@ -57,7 +57,7 @@ static void send_status(void)
     m.u.status.voltage_dV = s.voltage_dV;
     m.u.status.freq_cHz = sat_u16(s.freq_cHz);
     m.u.status.amplitude_cum = sat_u16(s.amplitude_cum);
-    m.u.status.speed_cmm_s = sat_s16(s.speed_cmm_s);
+    m.u.status.speed_cmm_s = sat_s16(regulator_reported_speed(&s));
     proto_link_send(&m);
 }
 
@@ -72,7 +72,9 @@ static void send_status_ext(void)
     m.u.status_ext.flags = (uint8_t)(r.flags & PROTO_STATUS_EXT_FLAGS_MASK);
     m.u.status_ext.resonance_cHz = sat_u16(r.resonance_cHz);
     m.u.status_ext.setpoint = sat_u16(r.setpoint);
-    m.u.status_ext.meas_amplitude_cum = sat_u16(r.measured_cum);
+    m.u.status_ext.meas_amplitude_cum = (uint16_t)(r.measured_cum == REG_MEAS_NONE         ? PROTO_MEAS_AMP_NONE
+                                                   : r.measured_cum >= PROTO_MEAS_AMP_NONE ? PROTO_MEAS_AMP_NONE - 1u
+                                                                                           : r.measured_cum);
     proto_link_send(&m);
 }
 

@@ -228,3 +228,24 @@ uint32_t resonance_guard_cHz(void)
     }
     return hold_cHz != 0 && hold_cHz < set ? hold_cHz : set;
 }
+
+uint32_t resonance_plant_moved_cHz(void)
+{
+    const fw_coeffs *c = tick_coeffs();
+    if (!R.valid || R.cHz == 0 || c->resonance_cHz <= 0) {
+        return 0;
+    }
+    uint64_t set = (uint32_t)c->resonance_cHz;
+    uint64_t d = R.cHz > set ? R.cHz - set : set - R.cHz;
+    return d * 1000u >= set * RESONANCE_PLANT_PERMILLE ? R.cHz : 0;
+}
+
+uint32_t resonance_model_freq_cHz(uint32_t f_cHz)
+{
+    uint32_t moved = resonance_plant_moved_cHz();
+    if (moved == 0) {
+        return f_cHz;
+    }
+    uint64_t fe = (uint64_t)f_cHz * (uint32_t)tick_coeffs()->resonance_cHz / moved;
+    return fe > UINT32_MAX ? UINT32_MAX : (uint32_t)fe;
+}

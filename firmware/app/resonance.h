@@ -102,4 +102,23 @@ void resonance_get(resonance_state *out);
  * guard to a set the feeder does not match. */
 uint32_t resonance_guard_cHz(void);
 
+/* The tracked resonance this far (1/1000) from the active set's: the
+ * plant's stiffness changed (a gain error of the sensor leaves the phase,
+ * and so the tracked resonance, alone); the tracker is within 0.5 % on a
+ * commissioned feeder (tests/scenarios/closed-loop-280.scn). */
+#define RESONANCE_PLANT_PERMILLE 15u
+
+/* BACKGROUND: the tracked resonance if it is valid and
+ * RESONANCE_PLANT_PERMILLE or more from the set's (the plant changed:
+ * commission again), else 0. */
+uint32_t resonance_plant_moved_cHz(void);
+
+/* BACKGROUND (divides): the frequency at which the set's model responds as
+ * the changed plant does at f_cHz: f * res_set / res_tracked once the plant
+ * moved, else f. A stiffness change by s moves the resonance by sqrt(s),
+ * and the tip acceleration per volt at f is then the set's at f / sqrt(s)
+ * (x' = F / (s k - m w^2): the same force, the same mass; the damping
+ * scales with the stiffness to first order): the tracked model. */
+uint32_t resonance_model_freq_cHz(uint32_t f_cHz);
+
 #endif

@@ -117,7 +117,33 @@ static void track_zero(void)
     tick_sensor_drift(sensor_check_drift_cc());
 }
 
-static sensor_reason judge(bool rail, const observer_ratio *r, bool model_hold, bool *good)
+/* |H(f)|^2 / |H(fm)|^2 in Q16 (the set's tabulated response): what
+ * turns the ratio measured / H(f) u into measured / (the tracked model's
+ * response) when the plant moved (fm: resonance_model_freq_cHz); 1 if fm
+ * is f. Clamped to 1/256..256. */
+static int64_t tracked_gain2_q16(uint32_t f_cHz, uint32_t fm_cHz)
+{
+    if (fm_cHz == f_cHz) {
+        return 65536;
+    }
+    const fw_coeffs *c = tick_coeffs();
+    int64_t ar, ai, br, bi;
+    observer_response_at(c, f_cHz, &ar, &ai);
+    observer_response_at(c, fm_cHz, &br, &bi);
+    /* each component below 2^31 (a checked set's table) */
+    uint64_t a2 = (uint64_t)(ar * ar) + (uint64_t)(ai * ai), b2 = (uint64_t)(br * br) + (uint64_t)(bi * bi);
+    while (a2 > ((uint64_t)1 << 40) || b2 > ((uint64_t)1 << 40)) {
+        a2 >>= 1;
+        b2 >>= 1;
+    }
+    if (b2 == 0) {
+        return 65536;
+    }
+    uint64_t g = (a2 << 16) / b2;
+    return g < 256u ? 256 : g > ((uint64_t)1 << 24) ? ((int64_t)1 << 24) : (int64_t)g;
+}
+
+static sensor_reason judge(bool rail, const observer_ratio *r, bool model_hold, int64_t g2_q16, bool *good)
 {
     *good = false;
     if (rail) {
@@ -144,14 +170,39 @@ static sensor_reason judge(bool rail, const observer_ratio *r, bool model_hold, 
         return SENSOR_BAD_SIGN;
     }
     int64_t mag2 = ((int64_t)(r->kr >> 15) * (r->kr >> 15) + (int64_t)(r->ki >> 15) * (r->ki >> 15));
-    if (mag2 < SENSOR_RATIO2_MIN || mag2 > SENSOR_RATIO2_MAX) {
+    /* explained by the set's model, or, once the plant moved, by the
+     * tracked one (mag2 < 2^33, g2 <= 2^24; a tracker's transient can only
+     * widen what is accepted, never raise a fault the set's model clears) */
+    int64_t tracked2 = mag2 * g2_q16 >> 16;
+    bool set_ok = mag2 >= SENSOR_RATIO2_MIN && mag2 <= SENSOR_RATIO2_MAX;
+    bool tracked_ok = g2_q16 != 65536 && tracked2 >= SENSOR_RATIO2_MIN && tracked2 <= SENSOR_RATIO2_MAX;
+    if (!set_ok && !tracked_ok) {
         return SENSOR_BAD_GAIN;
     }
     *good = true;
     return SENSOR_OK;
 }
 
-void sensor_check_poll(uint32_t f_cHz, bool model_hold)
+/* The sensor judged faulty: the observer on the model alone, the flag up. */
+static void latch(sensor_reason why)
+{
+    tick_sensor_trust(false, false);
+    S.faulted = true;
+    S.last_reason = why;
+    S.good_ms = 0;
+    sup_set_flag(SUP_FLAG_SENSOR_FAULT, true);
+}
+
+void sensor_check_blame_gain(void)
+{
+    tick_view v;
+    tick_snapshot(&v);
+    if (v.sensor_on && !S.faulted) {
+        latch(SENSOR_BAD_GAIN);
+    }
+}
+
+void sensor_check_poll(uint32_t f_cHz, bool model_hold, uint32_t model_f_cHz)
 {
     tick_view v;
     tick_snapshot(&v);
@@ -175,7 +226,8 @@ void sensor_check_poll(uint32_t f_cHz, bool model_hold)
     tick_snapshot(&v);
     noise_update(&v);
     bool good;
-    sensor_reason why = judge(v.sensor_at_rail, &r, model_hold, &good);
+    bool moved = model_f_cHz != f_cHz;
+    sensor_reason why = judge(v.sensor_at_rail, &r, model_hold, tracked_gain2_q16(f_cHz, model_f_cHz), &good);
     /* good only with the drive running: at rest a dead sensor looks like a still beam */
     good = good && !tick_outputs_off();
     S.reason = why;
@@ -184,12 +236,18 @@ void sensor_check_poll(uint32_t f_cHz, bool model_hold)
     S.good_ms = good ? (S.good_ms < UINT32_MAX ? S.good_ms + 1 : S.good_ms) : 0;
     if (!S.faulted) {
         if (S.bad_ms >= SENSOR_BAD_MS) {
-            tick_sensor_trust(false, false);
-            S.faulted = true;
-            S.last_reason = why;
-            S.good_ms = 0;
-            sup_set_flag(SUP_FLAG_SENSOR_FAULT, true);
+            latch(why);
         }
+        return;
+    }
+    if (S.last_reason == SENSOR_BAD_GAIN && moved && good_before >= SENSOR_GOOD_MS) {
+        /* a magnitude the set's model did not explain, on a plant whose
+         * resonance has since moved, that the tracked model does explain:
+         * the plant changed, not the sensor (plant-changed, regulator.h) */
+        tick_sensor_trust(true, false);
+        S.faulted = false;
+        S.bad_ms = 0;
+        sup_set_flag(SUP_FLAG_SENSOR_FAULT, false);
         return;
     }
     sup_status st;

@@ -104,8 +104,22 @@ void sensor_check_sample(void);
  * is trusted), the checks above, raises or re-raises
  * SUP_FLAG_SENSOR_FAULT, and tells the tick whether to use the sensor.
  * model_hold: the model comparison waits (an identification sweep runs or
- * ends, sweep_active(): the rail and the noise are judged alone). */
-void sensor_check_poll(uint32_t f_cHz, bool model_hold);
+ * ends, sweep_active(): the rail and the noise are judged alone).
+ * model_f_cHz: where the set's model responds as the plant does now
+ * (resonance_model_freq_cHz: f_cHz, or the tracked model's once the
+ * plant's resonance moved): the gain is judged against that response. A
+ * sensor-fault raised for its gain (SENSOR_BAD_GAIN) on a plant that has
+ * since moved is withdrawn once the tracked model explains the sensor for
+ * SENSOR_GOOD_MS: the plant changed, not the sensor. */
+void sensor_check_poll(uint32_t f_cHz, bool model_hold, uint32_t model_f_cHz);
+
+/* BACKGROUND: the closed loop found the sensor's magnitude at odds with
+ * the model beyond its envelope on a plant whose resonance has not moved
+ * (regulator.h): a gain error the +-30 % window let through. Raised as
+ * a sensor-fault of reason SENSOR_BAD_GAIN, as the check's own (the
+ * estimate on the model alone; cleared as any). Nothing if the sensor is
+ * off or already judged faulty. */
+void sensor_check_blame_gain(void);
 
 /* BACKGROUND: may the lock-in's phase be believed? False while the
  * sensor is at its rail, too noisy or of the wrong sign (judged now, or the

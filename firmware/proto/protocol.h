@@ -284,20 +284,27 @@ typedef struct {
     uint16_t ramp_ms;  /* the frequency's ramp, as SetDrive's */
 } proto_setpoint;
 
-/* StatusExt.Flags: REG_FLAG_* (regulator.h); bits 4-7 reserved */
-#define PROTO_STATUS_EXT_FLAGS_MASK 0x0Fu
+/* StatusExt.Flags: REG_FLAG_* (regulator.h); bits 6-7 reserved */
+#define PROTO_STATUS_EXT_FLAGS_MASK 0x3Fu
 #define PROTO_EXT_SATURATED         0x01u /* the setpoint is not reachable within the limits */
 #define PROTO_EXT_GUARD_LIMITED     0x02u /* the frequency is held at the resonance guard */
 #define PROTO_EXT_SENSOR_FALLBACK   0x04u /* the sensor failed while regulating: open loop */
 #define PROTO_EXT_TRACKED_VALID     0x08u /* Resonance_Hz is the tracked resonance (else the set's) */
+#define PROTO_EXT_MODEL_DISAGREES   0x10u /* the loop reached the model envelope's edge: sensor and model disagree */
+#define PROTO_EXT_PLANT_CHANGED     0x20u /* the tracked resonance moved from the set's: commission again */
+/* StatusExt.MeasAmplitude_um: not available (no sensor, or no drive
+ * frequency: outputs off); a measured value saturates one below */
+#define PROTO_MEAS_AMP_NONE         0xFFFFu
 /* StatusExt.Mode (regulator.h: reg_mode) */
 enum { PROTO_LOOP_OPEN = 0, PROTO_LOOP_SPEED = 1, PROTO_LOOP_AMPLITUDE = 2 };
 typedef struct {
     uint8_t mode;                /* reg_mode: 0 open loop, 1 speed, 2 amplitude */
-    uint8_t flags;               /* REG_FLAG_*: saturated, guard-limited, sensor fallback, tracked valid */
+    uint8_t flags;               /* REG_FLAG_*: saturated, guard-limited, sensor fallback, tracked valid,
+                                    model disagrees, plant changed */
     uint16_t resonance_cHz;      /* the resonance the guard protects (tracked if valid), 0.01 Hz */
     uint16_t setpoint;           /* 0.01 mm/s (speed) or 0.01 um (amplitude); 0 in open loop */
-    uint16_t meas_amplitude_cum; /* the accelerometer's platform amplitude, 0.01 um (saturates; 0 without the sensor) */
+    uint16_t meas_amplitude_cum; /* the accelerometer's platform amplitude, 0.01 um (saturates at 0xFFFE);
+                                    PROTO_MEAS_AMP_NONE: not available */
 } proto_status_ext;
 
 /* Diag: one page per frame. Counters saturate at their field. */

@@ -95,8 +95,7 @@ void observer_lockin_out(observer_state *o)
     o->du[1] = stage(o->du[1], o->du[0], sh);
 }
 
-/* The tabulated response at f, interpolated (Q16.16 LSB_A per mV). */
-static void response_at(const fw_coeffs *c, uint32_t f_cHz, int64_t *hr, int64_t *hi)
+void observer_response_at(const fw_coeffs *c, uint32_t f_cHz, int64_t *hr, int64_t *hi)
 {
     uint32_t i = f_cHz / (uint32_t)c->resp_step_cHz;
     uint32_t frac = ((f_cHz % (uint32_t)c->resp_step_cHz) << 16) / (uint32_t)c->resp_step_cHz;
@@ -165,7 +164,7 @@ void observer_adapt(observer_state *o, const fw_coeffs *c, uint32_t f_cHz, bool 
     o->demod_shift = demod_shift_for(c->tick_hz, f_cHz);
     /* predicted phasor P = H U (LSB_A, from Q16 H times mV) */
     int64_t hr, hi;
-    response_at(c, f_cHz, &hr, &hi);
+    observer_response_at(c, f_cHz, &hr, &hi);
     /* P = H U with U = du / 128 (the phasor of amp sin is amp; the
      * demodulation halves it, and the lock-in's products are halved once
      * more (x s >> 16), as is the measured phasor); both carry LOCKIN_BITS */

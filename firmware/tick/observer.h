@@ -142,6 +142,12 @@ void observer_lockin(observer_state *o, const drive_state *d, bool on, int32_t m
 */
 void observer_lockin_out(observer_state *o);
 
+/* BACKGROUND (divides): the set's tabulated steady response H(f) at f_cHz,
+ * interpolated, Q16.16 LSB_A per mV (real, imaginary; fw_coeffs resp; the
+ * table's last interval beyond its end). The model's own, kappa not
+ * applied: what the closed loop's envelope (regulator.h) is centred on. */
+void observer_response_at(const fw_coeffs *c, uint32_t f_cHz, int64_t *hr, int64_t *hi);
+
 /* The lock-in's measured response against the model's own, H(f) u. */
 typedef struct {
     bool valid;     /* the predicted acceleration is at least 0.5 m/s^2 */

@@ -19,7 +19,7 @@ static void fault_list(json_out *j, const char *key, uint16_t faults, bool latch
         uint16_t bit = (uint16_t)(1u << b);
         if ((faults & bit) && ((bit & SUP_FAULT_LATCHING) != 0) == latching) {
             char name[40];
-            json_str(j, NULL, name_faults(bit, name, sizeof name));
+            json_str(j, NULL, name_all_flags(bit, name, sizeof name));
         }
     }
     json_end(j);
@@ -39,6 +39,7 @@ static void print_json(unsigned node, const node_status *ns)
     json_str(&j, "mode", wire_loop_mode(ns->have_ext ? ex->mode : PROTO_LOOP_OPEN));
     json_uint(&j, "faults", hb->faults);
     json_str(&j, "fault_names", name_faults(hb->faults, fb, sizeof fb));
+    json_str(&j, "notice_names", name_notices(hb->faults, fb, sizeof fb));
     /* the part may be on another motion than the table's: the speed may not be its own */
     json_bool(&j, "multi_motion", (hb->faults & SUP_FLAG_MULTI_MOTION) != 0);
     fault_list(&j, "fault_list", hb->faults, true);
@@ -58,8 +59,14 @@ static void print_json(unsigned node, const node_status *ns)
         json_bool(&j, "saturated", ex->flags & PROTO_EXT_SATURATED);
         json_bool(&j, "guard_limited", ex->flags & PROTO_EXT_GUARD_LIMITED);
         json_bool(&j, "sensor_fallback", ex->flags & PROTO_EXT_SENSOR_FALLBACK);
+        json_bool(&j, "model_disagrees", ex->flags & PROTO_EXT_MODEL_DISAGREES);
+        json_bool(&j, "plant_changed", ex->flags & PROTO_EXT_PLANT_CHANGED);
         json_fixed(&j, "setpoint", 2, ex->setpoint / 100.0);
-        json_fixed(&j, "measured_amplitude_um", 2, ex->meas_amplitude_cum / 100.0);
+        if (ex->meas_amplitude_cum == PROTO_MEAS_AMP_NONE) {
+            json_null(&j, "measured_amplitude_um"); /* not available */
+        } else {
+            json_fixed(&j, "measured_amplitude_um", 2, ex->meas_amplitude_cum / 100.0);
+        }
     } else {
         json_null(&j, "resonance_hz");
         json_null(&j, "saturated");
@@ -84,12 +91,20 @@ int status_run(session *s, fc_call *c)
     /* the closed loop on a line of its own (the first line keeps its format for scripts) */
     if (ns.have_ext) {
         const proto_status_ext *ex = &ns.ex;
-        printf("node %u: loop %s, setpoint %.2f, measured amplitude %.2f um, resonance %.2f Hz%s%s%s%s\n", s->node,
-               wire_loop_mode(ex->mode), ex->setpoint / 100.0, ex->meas_amplitude_cum / 100.0,
-               ex->resonance_cHz / 100.0, (ex->flags & PROTO_EXT_TRACKED_VALID) ? " (tracked)" : " (coefficient set)",
+        char meas[32];
+        if (ex->meas_amplitude_cum == PROTO_MEAS_AMP_NONE) {
+            snprintf(meas, sizeof meas, "n/a");
+        } else {
+            snprintf(meas, sizeof meas, "%.2f um", ex->meas_amplitude_cum / 100.0);
+        }
+        printf("node %u: loop %s, setpoint %.2f, measured amplitude %s, resonance %.2f Hz%s%s%s%s%s%s\n", s->node,
+               wire_loop_mode(ex->mode), ex->setpoint / 100.0, meas, ex->resonance_cHz / 100.0,
+               (ex->flags & PROTO_EXT_TRACKED_VALID) ? " (tracked)" : " (coefficient set)",
                (ex->flags & PROTO_EXT_SATURATED) ? ", saturated" : "",
                (ex->flags & PROTO_EXT_GUARD_LIMITED) ? ", guard-limited" : "",
-               (ex->flags & PROTO_EXT_SENSOR_FALLBACK) ? ", sensor fallback" : "");
+               (ex->flags & PROTO_EXT_SENSOR_FALLBACK) ? ", sensor fallback" : "",
+               (ex->flags & PROTO_EXT_MODEL_DISAGREES) ? ", model disagrees" : "",
+               (ex->flags & PROTO_EXT_PLANT_CHANGED) ? ", plant changed (commission again)" : "");
     }
     return 0;
 }
@@ -130,8 +145,10 @@ static int scan_details(session *s, unsigned node, char *ver, char *board, int *
 static void scan_print(session *s, unsigned n, const proto_heartbeat *hb, json_out *j)
 {
     if (!j) {
-        char fb[160];
-        printf("node %u: %s, faults %s\n", n, name_state(hb->state), name_faults(hb->faults, fb, sizeof fb));
+        char fb[160], nb[64];
+        bool notices = (hb->faults & SUP_NOTICE_MASK) != 0;
+        printf("node %u: %s, faults %s%s%s\n", n, name_state(hb->state), name_faults(hb->faults, fb, sizeof fb),
+               notices ? ", notices " : "", notices ? name_notices(hb->faults, nb, sizeof nb) : "");
         return;
     }
     char ver[OUT_TEXT_MAX] = "?", board[OUT_TEXT_MAX] = "?";

@@ -43,6 +43,7 @@ static const form FORMS[] = {
     {"expect", "freq", 1, 2, 0},
     {"expect", "speed", 2, 3, 0},
     {"expect", "true-speed", 2, 3, 0},
+    {"expect", "reported-speed", 2, 2, 0},
     {"expect", "amplitude", 2, 3, 0},
     {"expect", "true-amplitude", 2, 3, 0},
     {"expect", "distance", 2, 2, 0},

@@ -33,6 +33,9 @@
  *   expect freq HZ [TOL]             applied frequency (default 0.01 Hz)
  *   expect speed MM_S TOL% [WINDOW_S]        estimated speed, mean over the window (default 0.5 s)
  *   expect true-speed MM_S TOL% [WINDOW_S]   the simulated part's mean speed
+ *   expect reported-speed MM_S TOL%          the speed Status reports now (the
+ *                                    estimator's, or the tracked model's once
+ *                                    the plant changed: regulator.h)
  *   expect amplitude UM TOL% [WINDOW_S]      observer amplitude (half peak-to-peak)
  *   expect true-amplitude UM TOL% [WINDOW_S] the simulated beam's
  *   expect distance MM TOL%          the simulated part's distance since t = 0

@@ -359,8 +359,14 @@ static void test_config_upgrade_keeps_values(void **unused)
         memcpy(g_hw.nvm, before, sizeof before);
         boot(true);
         g_hw.nvm_budget = b;
-        assert_int_equal(cfg_save(), FW_STORAGE);
+        fw_status r = cfg_save();
         g_hw.nvm_budget = -1;
+        if (r == FW_OK) {
+            /* the budget outlasted the save (erase and the whole record) */
+            assert_true(b >= SIM_NVM_SLOT_BYTES / 4 + CFG_COUNT);
+            break;
+        }
+        assert_int_equal(r, FW_STORAGE);
         boot(true);
         assert_old_values();
         cuts++;

@@ -18,6 +18,9 @@
  *  - the sensor switched off mid-run: open loop, voltage held, flagged;
  *    SetDrive: open loop;
  *  - a dead sensor (1 % of its gain): open loop, flagged, never near Vmax;
+ *  - at rest: no measured amplitude (not available), the estimate 0;
+ *  - the sensor's gain stepped to 0.72 and to 1.28: the voltage within the
+ *    model envelope, then model-disagrees, open loop at the model's voltage;
  *  - a tick at every interrupt-enable point (probability 1/2) inside
  *    SetSpeed, SetAmplitude and the loop's per-ms work, with a fault input
  *    appearing: never the outputs on with a fault latched, never a target
@@ -195,10 +198,12 @@ static void test_speed_280(void **state)
 {
     (void)state;
     check_speed(RES280, "280 Hz plant, commissioned");
-    /* not commissioned: its response is ~2.9x the stock model's, which the
-     * accelerometer's plausibility check (sensor_check.h) can not tell from
-     * a sensor gain error: sensor-fault, and the loop drops to open loop,
-     * voltage held, flagged (never a closed loop on a sensor in doubt) */
+    /* not commissioned: its response is ~2.9x the stock model's. At the
+     * start that is a sensor gain error to the check (sensor_check.h):
+     * sensor-fault within ms, the loop drops to open loop holding what it
+     * had (it never reached its setpoint: not the model's voltage); the
+     * tracked resonance then shows 280 Hz, 15 % from the set's: the plant,
+     * not the sensor (plant-changed), the fault withdrawn: commission it. */
     boot(RES280, 1);
     assert_int_equal(regulator_set_speed(1000, 25000, 0), FW_OK);
     assert_int_equal(sup_enable(true), FW_OK);
@@ -206,9 +211,10 @@ static void test_speed_280(void **state)
     sup_status st = status();
     printf("  280 Hz plant, stock coefficients: faults 0x%04x, loop mode %d, flags 0x%x, %.1f V\n", st.faults,
            (int)reg().mode, reg().flags, st.voltage_dV / 10.0);
-    assert_true(st.faults & SUP_FLAG_SENSOR_FAULT);
+    assert_false(st.faults & SUP_FLAG_SENSOR_FAULT);
     assert_true(reg().flags & REG_FLAG_SENSOR_FALLBACK);
-    assert_true(st.voltage_dV <= cfg_get(CFG_VMAX_DV));
+    assert_true(reg().flags & REG_FLAG_PLANT_CHANGED);
+    assert_true(st.voltage_dV <= 600);
 }
 
 static void check_amplitude(const char *plant_params, const char *name)
@@ -397,7 +403,97 @@ static void test_dead_sensor(void **state)
            rg.mode, rg.flags, vmax_seen / 10.0, status().voltage_dV / 10.0);
     assert_int_equal(rg.mode, REG_OPEN_LOOP);
     assert_true(rg.flags & REG_FLAG_SENSOR_FALLBACK);
-    assert_true(vmax_seen < 800);
+    assert_true(vmax_seen < 800); /* caught on the way up: held there, never the model's (it never reached) */
+}
+
+/* The model envelope: the model's voltage for a setpoint is the one the
+ * nominal feeder needs (feeder-model: 150 V gives 16.87 um at 250 Hz); a
+ * sensor whose gain drops to 0.72 (inside the check's window) can not drive
+ * the loop beyond the envelope's edge; at the edge, the resonance unmoved,
+ * the loop falls back to the model's voltage, flagged; the gain at 1.28
+ * likewise from below. */
+static void envelope_case(double gain)
+{
+    boot(NULL, 1);
+    const fw_coeffs *c = control()->c;
+    uint32_t a;
+    assert_true(regulator_amp_for_speed(c, 685, 25000, &a));
+    double vm = regulator_model_amp(c, a, 25000) / 1024.0 / 1000.0;
+    double env = cfg_get(CFG_MODEL_ENVELOPE_PERMILLE) / 1000.0;
+    assert_int_equal(regulator_set_speed(685, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
+    run_s(2.0);
+    double v0 = status().voltage_dV / 10.0;
+    double g = gain;
+    assert_int_equal(sim_inject_sensor("gain", 1, &g), 0);
+    double vhi = 0, vlo = 1e9;
+    double t_flag = -1;
+    for (int i = 0; i < 300; i++) {
+        run_s(0.01);
+        double v = status().voltage_dV / 10.0;
+        vhi = v > vhi ? v : vhi;
+        vlo = v < vlo ? v : vlo;
+        if (t_flag < 0 && (reg().flags & REG_FLAG_MODEL_DISAGREES)) {
+            t_flag = (i + 1) * 0.01;
+        }
+    }
+    reg_status rg = reg();
+    double ts = true_speed(1.0);
+    printf("  gain %.2f from 2 s: model %.1f V (loop had %.1f V), envelope +-%.0f %%: applied %.1f..%.1f V, "
+           "model-disagrees after %.2f s, flags 0x%x, then %.1f V, true speed %.2f mm/s (set 6.85)\n",
+           gain, vm, v0, env * 100, vlo, vhi, t_flag, rg.flags, status().voltage_dV / 10.0, ts);
+    assert_true(fabs(v0 - vm) < 0.02 * vm); /* the model is the nominal feeder's */
+    assert_true(vhi <= vm * (1 + env) + 0.5);
+    assert_true(vlo >= vm * (1 - env) - 0.5);
+    assert_true(t_flag > 0 && t_flag < 0.5);
+    assert_true(rg.flags & REG_FLAG_SENSOR_FALLBACK);
+    assert_true(status().faults & SUP_FLAG_SENSOR_FAULT);
+    assert_true(fabs(status().voltage_dV / 10.0 - vm) <= 0.2);
+    assert_true(fabs(ts - 6.85) < 0.05 * 6.85);
+}
+
+static void test_model_envelope(void **state)
+{
+    (void)state;
+    envelope_case(0.72);
+    envelope_case(1.28);
+}
+
+/* At rest (0 V, 0 Hz, outputs off) with 1 LSB of sensor noise: no
+ * measured amplitude (not available, never the lock-in's noise at 0 Hz
+ * over f^2, clipped: 655.35 um), the estimate 0; so again after a run and
+ * a stop. */
+static void test_idle_honest(void **state)
+{
+    (void)state;
+    boot(NULL, 1);
+    uint32_t worst_amp = 0;
+    int32_t worst_speed = 0;
+    bool meas_none = true;
+    for (int i = 0; i < 200; i++) {
+        run_s(0.01);
+        sup_status st = status();
+        worst_amp = (uint32_t)st.amplitude_cum > worst_amp ? (uint32_t)st.amplitude_cum : worst_amp;
+        worst_speed = abs(st.speed_cmm_s) > worst_speed ? abs(st.speed_cmm_s) : worst_speed;
+        meas_none = meas_none && reg().measured_cum == REG_MEAS_NONE;
+    }
+    printf("  idle 2 s, 1 LSB noise: estimated amplitude at most %.2f um, speed %.2f mm/s, measured %s\n",
+           worst_amp / 100.0, worst_speed / 100.0, meas_none ? "not available" : "REPORTED");
+    assert_int_equal(worst_amp, 0);
+    assert_int_equal(worst_speed, 0);
+    assert_true(meas_none);
+    /* running: measured; stopped: not available again, the estimate 0 */
+    assert_int_equal(sup_set_drive(1500, 25000, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
+    run_s(0.5);
+    assert_true(reg().measured_cum > 1500 && reg().measured_cum < 1900);
+    assert_true(status().amplitude_cum > 1500);
+    assert_int_equal(sup_enable(false), FW_OK);
+    run_s(0.5);
+    assert_int_equal(status().state, SUP_IDLE);
+    assert_int_equal(reg().measured_cum, REG_MEAS_NONE);
+    assert_int_equal(status().amplitude_cum, 0);
+    assert_int_equal(status().speed_cmm_s, 0);
 }
 
 /* ---- a tick arriving mid-command ---- */
@@ -491,7 +587,8 @@ int main(void)
         cmocka_unit_test(test_speed_nominal), cmocka_unit_test(test_speed_280),
         cmocka_unit_test(test_amplitude),     cmocka_unit_test(test_saturated_and_windup),
         cmocka_unit_test(test_refusals),      cmocka_unit_test(test_fallback_and_setdrive),
-        cmocka_unit_test(test_dead_sensor),   cmocka_unit_test(test_tick_interleavings),
+        cmocka_unit_test(test_dead_sensor),   cmocka_unit_test(test_model_envelope),
+        cmocka_unit_test(test_idle_honest),   cmocka_unit_test(test_tick_interleavings),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

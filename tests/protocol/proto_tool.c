@@ -151,6 +151,7 @@ static const layout LAYOUTS[] = {
     {PROTO_STATUS_EXT,
      {F("Mode", status_ext.mode, U8), FB("Saturated", status_ext.flags, 0), FB("GuardLimited", status_ext.flags, 1),
       FB("SensorFallback", status_ext.flags, 2), FB("ResonanceTracked", status_ext.flags, 3),
+      FB("ModelDisagrees", status_ext.flags, 4), FB("PlantChanged", status_ext.flags, 5),
       F("Resonance_Hz", status_ext.resonance_cHz, U16), F("Setpoint", status_ext.setpoint, U16),
       F("MeasAmplitude_um", status_ext.meas_amplitude_cum, U16)}},
     {PROTO_INFO_REQUEST, {F("Page", info_page, U8)}},
