@@ -26,6 +26,13 @@ $(SIM_TEST_BINS): $(TEST_BIN)/%: $(HOST)/obj/tests/%.o $(FEEDERCTL_LIB) $(SIM_LI
 TEST_PROGRAMS += $(SIM_TEST_BINS)
 TEST_SCRIPTS += tests/cli/test_host_sim.sh tests/scenarios/run-scenarios.sh
 
+# make soak-noise: the sensor's noise check at 5 LSB, 600 s of feeder time
+# at every grid point (test_sensor's test_noise_soak; make test runs it for
+# 5 s per point). ~2 min on one core.
+.PHONY: soak-noise
+soak-noise: $(TEST_BIN)/firmware/test_sensor
+	TEST_FILTER=test_noise_soak SENSOR_SOAK_S=600 $<
+
 # make bench: the tick on the host and host-sim against real time.
 BENCH_SIM := $(HOST)/bench/bench_sim
 $(BENCH_SIM): $(HOST)/obj/tests/bench/bench_sim.o $(SIM_LIBS)

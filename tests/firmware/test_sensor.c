@@ -399,6 +399,53 @@ static void test_inject_rejects_bad_arguments(void **unused)
     assert_memory_equal(&before, &sim_plant()->sensor, sizeof before);
 }
 
+/* The noise check at 5 LSB of noise (83 % of its threshold: 4 times the
+ * configured sensor_noise_ccount, 1.5 counts rms; the statistic is the
+ * mean |second difference| of the residual, low-passed over 16 ms), at
+ * every grid point, the beam driven: SENSOR_SOAK_S seconds per point (default 5 in make test; `make
+ * soak-noise` runs 600). Prints the statistic's largest value against its
+ * limit and any false sensor-fault; asserts none. */
+static void test_noise_soak(void **unused)
+{
+    (void)unused;
+    const char *env = getenv("SENSOR_SOAK_S");
+    double secs = env ? atof(env) : 5.0;
+    double lsb = getenv("SENSOR_SOAK_LSB") ? atof(getenv("SENSOR_SOAK_LSB")) : 5.0;
+    int points = 0, false_alarms = 0;
+    double total = 0, nmax = 0;
+    for (size_t i = 0; i < sizeof GRID_F / sizeof GRID_F[0]; i++) {
+        for (size_t j = 0; j < sizeof GRID_V / sizeof GRID_V[0]; j++) {
+            boot_part(NULL, 1, lsb, false);
+            start(GRID_V[j], GRID_F[i]);
+            double pmax = 0, t_flag = -1;
+            for (double t = 0; t < secs; t += 0.01) {
+                sim_run(400);
+                const sensor_check_state *sc = sensor_check_get();
+                if (t > 0.5) {
+                    pmax = fmax(pmax, (double)sc->noise / sc->noise_limit);
+                }
+                if (sensor_fault()) {
+                    t_flag = t;
+                    break;
+                }
+            }
+            printf("  %5.0f Hz %5.0f V: noise statistic at most %.3f of its limit%s", GRID_F[i], GRID_V[j], pmax,
+                   t_flag >= 0 ? "" : "\n");
+            if (t_flag >= 0) {
+                printf(", FALSE sensor-fault after %.2f s (reason %d)\n", t_flag, (int)sensor_check_get()->last_reason);
+                false_alarms++;
+            }
+            nmax = fmax(nmax, pmax);
+            points++;
+            total += t_flag >= 0 ? t_flag : secs;
+        }
+    }
+    printf("  %.1f LSB of noise, %.0f s per point: %d false sensor-faults at %d grid points (%.0f s simulated); "
+           "statistic at most %.3f of its limit\n",
+           lsb, secs, false_alarms, points, total, nmax);
+    assert_int_equal(false_alarms, 0);
+}
+
 int main(void)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
@@ -415,6 +462,7 @@ int main(void)
         cmocka_unit_test(test_inject_rejects_bad_arguments),
         cmocka_unit_test(test_no_false_alarm_nominal),
         cmocka_unit_test(test_no_false_alarm_stiffer),
+        cmocka_unit_test(test_noise_soak),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
