@@ -304,6 +304,21 @@ static int64_t envelope(int64_t x, int64_t vm, int64_t lo, int64_t hi, bool star
     return !startup && x < lo ? lo : x;
 }
 
+/* saturated: at the limit and more than 1 % short for REG_SAT_MS */
+static void saturated_update(bool at_limit, bool short_of)
+{
+    if (at_limit && short_of) {
+        G.sat_ms = G.sat_ms < REG_SAT_MS ? G.sat_ms + 1 : G.sat_ms;
+    } else {
+        G.sat_ms = 0;
+    }
+    if (G.sat_ms >= REG_SAT_MS) {
+        G.flags |= REG_FLAG_SATURATED;
+    } else {
+        G.flags &= (uint8_t)~REG_FLAG_SATURATED;
+    }
+}
+
 /* REG_IMPLAUSIBLE: the sensor is not believed (REG_PLAUSIBLE_MIN_DV);
  * REG_DISAGREE: at the model envelope's edge for REG_EDGE_MS on a plant
  * whose resonance has not moved. */
@@ -377,19 +392,7 @@ static reg_verdict regulate(const sup_status *st)
     out = drive_window(out, applied, ahead, vmax);
     (void)sup_regulate_amp((int32_t)out);
     /* saturated: at the limit and more than 1 % short for REG_SAT_MS */
-    bool short_of = (uint64_t)meas * 100u < (uint64_t)set * 99u;
-    if ((at_max || capped) && short_of) {
-        if (G.sat_ms < REG_SAT_MS) {
-            G.sat_ms++;
-        }
-    } else if (!short_of || !(at_max || capped)) {
-        G.sat_ms = 0;
-    }
-    if (G.sat_ms >= REG_SAT_MS) {
-        G.flags |= REG_FLAG_SATURATED;
-    } else {
-        G.flags &= (uint8_t)~REG_FLAG_SATURATED;
-    }
+    saturated_update(at_max || capped, (uint64_t)meas * 100u < (uint64_t)set * 99u);
     if ((uint64_t)meas * 100u >= (uint64_t)set * 95u && (uint64_t)meas * 100u <= (uint64_t)set * 105u) {
         G.reached = true;
     }
