@@ -464,8 +464,26 @@ int fit_beam(const feeder_params *base, const fit_point *pts, size_t n, fit_resu
         return -1;
     }
     if (resid > FIT_MAX_RESIDUAL) {
-        snprintf(err, errlen, "residual after the fit %.2f %% > %.0f %%: the sweep is too noisy or not this model's",
-                 100 * resid, 100 * FIT_MAX_RESIDUAL);
+        /* The solver stopped in a poor minimum: name what the model could
+         * not do where that is why (the resonance start says it), rather
+         * than blaming the sweep's noise. */
+        double r_lo = resonance_for(base, log(FIT_FACTOR_MIN)), r_hi = resonance_for(base, log(FIT_FACTOR_MAX));
+        double m_res = exp(xr[1]);
+        if (!have_res && isfinite(r_lo) && isfinite(r_hi)) {
+            snprintf(err, errlen,
+                     "the measured peak at %.1f Hz is outside %.1f..%.1f Hz, what BASE reaches with its leaf-spring "
+                     "stiffness factor in %.3g..%.3g (residual after the fit %.2f %%): not this kind of feeder",
+                     peak_hz, r_lo, r_hi, FIT_FACTOR_MIN, FIT_FACTOR_MAX, 100 * resid);
+        } else if (have_res && !(m_res >= FIT_FACTOR_MIN && m_res <= FIT_FACTOR_MAX)) {
+            snprintf(err, errlen,
+                     "moment per volt factor %.3g (the measured gain at the resonance) is outside %.3g..%.3g "
+                     "(residual after the fit %.2f %%): not this kind of feeder",
+                     m_res, FIT_FACTOR_MIN, FIT_FACTOR_MAX, 100 * resid);
+        } else {
+            snprintf(err, errlen,
+                     "residual after the fit %.2f %% > %.0f %%: the sweep is too noisy or not this model's", 100 * resid,
+                     100 * FIT_MAX_RESIDUAL);
+        }
         return -1;
     }
     feeder_params q = apply(base, best_x);

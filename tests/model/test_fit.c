@@ -363,6 +363,22 @@ static void refuses_bad_sweeps(void **state)
     bad[40] = pts[40]; /* the peak region stays recognisable */
     bad[40].gain_m_s2_per_V *= 3;
     assert_true(fit_refused(bad, n, "residual"));
+    /* a platform three times as heavy (a 200 Hz feeder): no leaf-spring
+     * stiffness within the factors puts BASE's resonance there, and the
+     * solver stops in a poor minimum; the refusal names that, not the
+     * sweep's noise (it said "residual 93 %: too noisy") */
+    {
+        feeder_params heavy = make_plant(200, 2.9, 1, 1);
+        static fit_point hp[FIT_MAX_POINTS];
+        size_t hn = sweep(&heavy, resonance(&heavy), NOISE_LSB, 25e-6, hp);
+        assert_true(fit_refused(hp, hn, "leaf-spring stiffness factor in 0.1..10"));
+        char herr[512];
+        feeder_params hbase = load_default();
+        fit_result hr;
+        assert_int_equal(fit_beam(&hbase, hp, hn, &hr, herr, sizeof herr), -1);
+        assert_null(strstr(herr, "too noisy"));
+        printf("  a 200 Hz feeder (platform x2.9): %s\n", herr);
+    }
     /* absurd: a feeder with 30 x the moment per volt */
     memcpy(bad, pts, sizeof pts[0] * n);
     for (size_t k = 0; k < n; k++) {
