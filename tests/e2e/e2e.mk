@@ -16,6 +16,7 @@
 #   test_bus.sh              the link as a bus: a monitor and commands on two connections, --nodes N
 #   test_commission.sh       feederctl commission on test plants, open loop after it
 #   test_commission_speed.sh feederctl calibrate-speed on the speed plants, SetSpeed after it
+#   test_commission_damped.sh feederctl commission on a plant of damping 0.30
 #   test-socketcan-vm.sh     one VM boot: host-sim on vcan0, cansend/candump and
 #                            feederctl --can socketcan:vcan0 (static binaries)
 #   test-slcan-vm.sh         one VM boot: slcand/slcan0 on a serial port wired to the
@@ -57,6 +58,8 @@ TEST_SCRIPTS += tests/e2e/test_bus.sh
 # three plants of tests/params/plants-speed/ (each about a minute of real
 # time, mostly waiting: make test runs them beside the rest)
 TEST_SCRIPTS += tests/e2e/test_commission.sh tests/e2e/test_commission_speed.sh
+# a plant of first-mode damping 0.30 commissioned over CAN (~15 s real time, ~2 s CPU)
+TEST_SCRIPTS += tests/e2e/test_commission_damped.sh
 # all five plants of tests/params/plants/, and the speed plants, in parallel
 .PHONY: test-commission-all
 test-commission-all: $(HOST_SIM) $(FEEDERCTL) $(FEEDER_MODEL)
