@@ -7,6 +7,8 @@
 
 static sensor_check_state S;
 
+#define SENSOR_NOISE_SHIFT 6 /* the noise statistic's filter: 1/64 per ms */
+
 /* Everything judged so far forgotten; the sensor's scale kept. */
 static void reset(void)
 {
@@ -77,12 +79,19 @@ static void noise_update(const tick_view *v)
         return;
     }
     uint32_t q = d / n;
-    int32_t mean = (int32_t)(q > (uint32_t)INT32_MAX / 2 ? (uint32_t)INT32_MAX / 2 : q);
-    int32_t nz = S.noise + (mean - S.noise) / 16;
-    /* within the hull of the means [0, INT32_MAX / 2] (a first-order
-     * filter); the clamp states it for Frama-C EVA, which widens the
-     * filter's state (BACKGROUND: no tick cost) */
-    S.noise = nz < 0 ? 0 : nz > INT32_MAX / 2 ? INT32_MAX / 2 : nz;
+    int64_t mean = q > (uint32_t)INT32_MAX / 2 ? INT32_MAX / 2 : (int64_t)q;
+    /* A first-order filter of 1/64 per ms (64 ms), its state with 6 bits
+     * below LSB_A (a large sensor gain leaves the limit at a few dozen
+     * LSB_A). Over 16 ms the statistic's spread at 5 counts of noise (83 %
+     * of the limit) was 5.5 % of the limit: a false fault every 71 s
+     * (make soak-noise); over 64 ms it is under 3 %. */
+    int64_t nz = S.noise_q6 + mean - (S.noise_q6 >> SENSOR_NOISE_SHIFT);
+    /* within the hull of the means [0, INT32_MAX / 2] << 6; the clamp
+     * states it for Frama-C EVA, which widens the filter's state
+     * (BACKGROUND: no tick cost) */
+    const int64_t top = (int64_t)(INT32_MAX / 2) << SENSOR_NOISE_SHIFT;
+    S.noise_q6 = nz < 0 ? 0 : nz > top ? top : nz;
+    S.noise = (int32_t)(S.noise_q6 >> SENSOR_NOISE_SHIFT);
 }
 
 void sensor_check_sample(void)

@@ -13,8 +13,9 @@
  *   noise far above its configured level (CFG_SENSOR_NOISE): the residual
  *     measured - predicted, second-differenced at 10 kHz (which removes the
  *     drive-frequency part the model leaves: (2 pi f 4 / tick_hz)^2, 3.6 %
- *     at 300 Hz), its mean magnitude above SENSOR_NOISE_FACTOR times what
- *     the configured noise gives.
+ *     at 300 Hz), its mean magnitude (low-passed over 64 ms) above
+ *     SENSOR_NOISE_FACTOR times what the configured noise gives (a noise
+ *     of 10 x the configured one is flagged in about 70 ms).
  * Any of these for SENSOR_BAD_MS raises SUP_FLAG_SENSOR_FAULT (about 30 ms
  * at 250 Hz: the lock-in's two stages of 6.4 ms, then the debounce), and
  * the observer runs on the model alone (as with sensor_mode 0; kappa back
@@ -79,7 +80,8 @@ typedef struct {
     int64_t res_sum; /* residual samples since the last poll (sensor_check_sample) */
     uint32_t res_n;
     int32_t cc_per_q4;   /* 0.01 count per LSB_A * 16, Q32 (fx_mulhi) */
-    int32_t noise;       /* mean |second difference|, low-passed (16 ms), LSB_A */
+    int32_t noise;       /* mean |second difference|, low-passed (64 ms), LSB_A */
+    int64_t noise_q6;    /* its filter's state, LSB_A / 64 */
     int32_t noise_limit; /* noise above this (LSB_A) is a fault */
     uint32_t noise_acc_last, noise_ticks_last;
     bool was_on;

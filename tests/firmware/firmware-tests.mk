@@ -28,7 +28,7 @@ TEST_SCRIPTS += tests/cli/test_host_sim.sh tests/scenarios/run-scenarios.sh
 
 # make soak-noise: the sensor's noise check at 5 LSB, 600 s of feeder time
 # at every grid point (test_sensor's test_noise_soak; make test runs it for
-# 5 s per point). ~2 min on one core.
+# 5 s per point). About 1 min of CPU (10 800 s of feeder time).
 .PHONY: soak-noise
 soak-noise: $(TEST_BIN)/firmware/test_sensor
 	TEST_FILTER=test_noise_soak SENSOR_SOAK_S=600 $<

@@ -401,10 +401,14 @@ static void test_inject_rejects_bad_arguments(void **unused)
 
 /* The noise check at 5 LSB of noise (83 % of its threshold: 4 times the
  * configured sensor_noise_ccount, 1.5 counts rms; the statistic is the
- * mean |second difference| of the residual, low-passed over 16 ms), at
- * every grid point, the beam driven: SENSOR_SOAK_S seconds per point (default 5 in make test; `make
- * soak-noise` runs 600). Prints the statistic's largest value against its
- * limit and any false sensor-fault; asserts none. */
+ * mean |second difference| of the residual, low-passed over 64 ms), at
+ * every grid point, the beam driven: SENSOR_SOAK_S seconds per point
+ * (default 5 in make test: 90 s of feeder time, under 1 s of CPU; `make
+ * soak-noise` runs 600, about 1 min of CPU). Prints the statistic's
+ * largest value, mean and spread against its limit and any false
+ * sensor-fault; asserts none, and that the statistic never reached its
+ * limit (low-passed over 16 ms it reached 1.024 within 5 s per point and
+ * latched a false sensor-fault at every point after 71 s). */
 static void test_noise_soak(void **unused)
 {
     (void)unused;
@@ -412,7 +416,7 @@ static void test_noise_soak(void **unused)
     double secs = env ? atof(env) : 5.0;
     double lsb = getenv("SENSOR_SOAK_LSB") ? atof(getenv("SENSOR_SOAK_LSB")) : 5.0;
     int points = 0, false_alarms = 0;
-    double total = 0, nmax = 0;
+    double total = 0, nmax = 0, sum = 0, sum2 = 0, nsamples = 0;
     for (size_t i = 0; i < sizeof GRID_F / sizeof GRID_F[0]; i++) {
         for (size_t j = 0; j < sizeof GRID_V / sizeof GRID_V[0]; j++) {
             boot_part(NULL, 1, lsb, false);
@@ -422,7 +426,11 @@ static void test_noise_soak(void **unused)
                 sim_run(400);
                 const sensor_check_state *sc = sensor_check_get();
                 if (t > 0.5) {
-                    pmax = fmax(pmax, (double)sc->noise / sc->noise_limit);
+                    double q = (double)sc->noise / sc->noise_limit;
+                    pmax = fmax(pmax, q);
+                    sum += q;
+                    sum2 += q * q;
+                    nsamples++;
                 }
                 if (sensor_fault()) {
                     t_flag = t;
@@ -440,10 +448,13 @@ static void test_noise_soak(void **unused)
             total += t_flag >= 0 ? t_flag : secs;
         }
     }
+    double mean = nsamples > 0 ? sum / nsamples : 0;
+    double sd = nsamples > 1 ? sqrt(fmax(0, sum2 / nsamples - mean * mean)) : 0;
     printf("  %.1f LSB of noise, %.0f s per point: %d false sensor-faults at %d grid points (%.0f s simulated); "
-           "statistic at most %.3f of its limit\n",
-           lsb, secs, false_alarms, points, total, nmax);
+           "statistic at most %.3f of its limit, mean %.3f, sd %.4f (every 10 ms)\n",
+           lsb, secs, false_alarms, points, total, nmax, mean, sd);
     assert_int_equal(false_alarms, 0);
+    assert_true(nmax < 1.0);
 }
 
 int main(void)
