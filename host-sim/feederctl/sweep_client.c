@@ -72,7 +72,7 @@ static int accepted(session *s)
             /* name the fault: a latched sensor fault is the usual cause */
             unsigned node = m.node;
             node_status ns;
-            if (req_status(s, &ns) == 0 && ns.hb.faults != 0) {
+            if (req_status(s, &ns) == 0 && (ns.hb.faults & ~SUP_NOTICE_MASK) != 0) {
                 char fb[160];
                 printf("node %u: sweep: rejected: %s (%s: clear it with clear-faults once the cause is fixed)\n", node,
                        name_reject(FW_FAULT_ACTIVE), name_faults(ns.hb.faults, fb, sizeof fb));

@@ -7,7 +7,9 @@
 #      voltage_V and one row per point on stdout, the result on stderr, the
 #      resonance within 0.5 % of the plant's 280 Hz, exit 0, the drive idle;
 #   3. refusals with their reason, exit 1: a voltage above sweep_vmax_dV,
-#      the sensor off (no-sensor).
+#      the sensor off (no-sensor);
+#   4. under a sensor fault (10 counts of noise): fault-active naming the
+#      sensor fault, exit 1 (a second host-sim, about 1 s).
 # Usage: tests/e2e/test_feederctl_sweep.sh. Prints PASS/FAIL lines; exits 0
 # if all pass.
 . "$(dirname "$0")/../lib/lib.sh"
@@ -95,5 +97,16 @@ run 0 "${C[@]}" set-param sensor_mode 0 &&
 	run 1 "${C[@]}" sweep && grep -q "^node 1: sweep: rejected: no-sensor$" "$tmp/out" &&
 	pass "sweep with sensor_mode 0: rejected no-sensor, exit 1"
 run 0 "${C[@]}" status && grep -q "^node 1: idle," "$tmp/out" && pass "nothing changed by the refusals"
+tl_stop hs
+
+# ---- 4. a sweep under a sensor fault names it ---------------------------------
+# (10 counts of accelerometer noise: sensor-fault at rest; the node answers
+# FaultActive and feederctl names the fault from its Heartbeat; the notice
+# config-reset, set on every fresh board, is not one)
+tl_host_sim noisy --seconds 120 --noise 10 || exit 1
+CN=(--can "$CAN" --timeout-ms 3000)
+tl_until '"$FC" "${CN[@]}" status 2>/dev/null | grep -q "faults sensor-fault"' noisy
+run 1 "${CN[@]}" sweep && grep -qx "node 1: sweep: rejected: fault-active (sensor-fault: clear it with clear-faults once the cause is fixed)" "$tmp/out" &&
+	pass "sweep with 10 counts of noise: $(cat "$tmp/out"), exit 1"
 
 tl_end
