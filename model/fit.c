@@ -481,8 +481,8 @@ int fit_beam(const feeder_params *base, const fit_point *pts, size_t n, fit_resu
                      m_res, FIT_FACTOR_MIN, FIT_FACTOR_MAX, 100 * resid);
         } else {
             snprintf(err, errlen,
-                     "residual after the fit %.2f %% > %.0f %%: the sweep is too noisy or not this model's", 100 * resid,
-                     100 * FIT_MAX_RESIDUAL);
+                     "residual after the fit %.2f %% > %.0f %%: the sweep is too noisy or not this model's",
+                     100 * resid, 100 * FIT_MAX_RESIDUAL);
         }
         return -1;
     }

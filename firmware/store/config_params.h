@@ -36,17 +36,18 @@ typedef enum {
     CFG_IMAX_MA = 13,       /* bridge current limit (software trip), mA */
     CFG_VBUS_MIN_DV = 14,   /* bus voltage window, 0.1 V */
     CFG_VBUS_MAX_DV = 15,
-    CFG_RES_GUARD_PERMILLE = 16,      /* frequency must stay below this fraction of the resonance */
-    CFG_AMP_MAX_CUM = 17,             /* motion limit: platform amplitude, 0.01 um (sup_motion_check) */
-    CFG_ACCEL_MAX = 18,               /* motion limit: platform acceleration amplitude, m/s^2 */
-    CFG_SENSOR_NOISE = 19,            /* the accelerometer's noise, 0.01 count rms (sensor_check.h:
+    CFG_RES_GUARD_PERMILLE = 16, /* frequency must stay below this fraction of the resonance */
+    CFG_AMP_MAX_CUM = 17,        /* motion limit: platform amplitude, 0.01 um (sup_motion_check) */
+    CFG_ACCEL_MAX = 18,          /* motion limit: platform acceleration amplitude, m/s^2 */
+    CFG_SENSOR_NOISE = 19,       /* the accelerometer's noise, 0.01 count rms (sensor_check.h:
                                    a residual far above it is a sensor fault) */
     CFG_SWEEP_VMAX_DV = 20,      /* the identification sweep's highest voltage, 0.1 V (sweep.h) */
     CFG_IO_DEBOUNCE_MS = 21,     /* the digital inputs' debounce time, ms (firmware/app/io.h) */
     CFG_TRACK_MODE = 22,         /* track control: 0 off, 1 one sensor at the track's end, 2 two-sensor level */
     CFG_TRACK_ON_MS = 23,        /* the track full this long: ramp down and stop, ms */
     CFG_TRACK_OFF_MS = 24,       /* the track free this long: ramp up again, ms */
-    CFG_MODEL_ENVELOPE_PERMILLE = 25, /* the closed loop's voltage within +- this of the model's (regulator.h) */
+    /* the closed loop's voltage within +- this of the model's (regulator.h) */
+    CFG_MODEL_ENVELOPE_PERMILLE = 25,
     CFG_COUNT
 } cfg_index;
 
@@ -93,7 +94,7 @@ typedef enum {
     X(CFG_IO_DEBOUNCE_MS, "io_debounce_ms", "ms", 0, 100, 5)                                       \
     X(CFG_TRACK_MODE, "track_mode", "0 off, 1 end sensor, 2 level", 0, 2, 0)                       \
     X(CFG_TRACK_ON_MS, "track_on_ms", "ms", 10, 60000, 1000)                                       \
-    X(CFG_TRACK_OFF_MS, "track_off_ms", "ms", 10, 60000, 1000)                                   \
+    X(CFG_TRACK_OFF_MS, "track_off_ms", "ms", 10, 60000, 1000)                                     \
     X(CFG_MODEL_ENVELOPE_PERMILLE, "model_envelope_permille", "1/1000 of the model's voltage", 20, 500, 150)
 
 /* sweep_vmax_dV (row 20): the identification sweep's highest voltage
