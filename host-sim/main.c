@@ -394,6 +394,17 @@ static int do_step(run_ctx *rc, const scn_step *st)
                 fprintf(stderr, "%s:%d: at %.3f s: expect fault %s failed: faults are %s\n", rc->scn_path, st->line,
                         sim_time(), st->word, name_faults(s.faults, buf, sizeof buf));
             }
+        } else if (!strcmp(w, "no-fault")) {
+            int32_t bit = parse_fault(st->word);
+            if (bit <= 0) {
+                return fprintf(stderr, "%s:%d: unknown fault '%s'\n", rc->scn_path, st->line, st->word), -1;
+            }
+            if (s.faults & bit) {
+                char buf[128];
+                rc->failures++;
+                fprintf(stderr, "%s:%d: at %.3f s: expect no-fault %s failed: bits set %s\n", rc->scn_path, st->line,
+                        sim_time(), st->word, name_all_flags(s.faults, buf, sizeof buf));
+            }
         } else if (!strcmp(w, "outputs")) {
             int want = !strcmp(st->word, "on");
             if (g_hw.enabled != want) {

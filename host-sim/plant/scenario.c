@@ -38,6 +38,7 @@ static const form FORMS[] = {
     {"expect", "reject", 0, 0, 1},
     {"expect", "state", 0, 0, 1},
     {"expect", "fault", 0, 0, 1},
+    {"expect", "no-fault", 0, 0, 1},
     {"expect", "outputs", 0, 0, 1},
     {"expect", "voltage", 1, 2, 0},
     {"expect", "freq", 1, 2, 0},

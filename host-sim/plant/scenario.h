@@ -28,6 +28,7 @@
  *   expect state NAME                idle, ramping, running, stopping, fault
  *   expect fault NAME                a fault/flag bit set: break, overcurrent, bus-low,
  *                                    bus-high, cmd-timeout, ...; "expect fault none"
+ *   expect no-fault NAME             that fault/flag bit clear (others may be set)
  *   expect outputs on|off
  *   expect voltage V [TOL]           applied (ramped) amplitude, V (TOL absolute, default 0.05)
  *   expect freq HZ [TOL]             applied frequency (default 0.01 Hz)
