@@ -3,7 +3,6 @@
 
 #include "firmware/base/assert.h"
 #include "firmware/app/approach.h"
-#include "firmware/app/coeff_set.h"
 #include "firmware/app/drive_limits.h"
 #include "firmware/app/resonance.h"
 #include "firmware/app/sensor_check.h"
