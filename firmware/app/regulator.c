@@ -318,6 +318,22 @@ static void saturated_update(bool at_limit, bool short_of)
     }
 }
 
+/* At the envelope's edge this ms (edge) or not: REG_DISAGREE once there
+ * for REG_EDGE_MS on a plant whose resonance has not moved. */
+static reg_verdict edge_verdict(bool edge)
+{
+    G.edge_ms = edge ? (G.edge_ms < REG_EDGE_MS ? G.edge_ms + 1 : G.edge_ms) : 0;
+    if (G.edge_ms < REG_EDGE_MS) {
+        G.flags &= (uint8_t)~REG_FLAG_MODEL_DISAGREES;
+        return REG_RUN;
+    }
+    G.flags |= REG_FLAG_MODEL_DISAGREES;
+    /* a moved resonance: the plant changed, the envelope follows its
+     * tracked model and the loop holds at its edge; an unmoved one: the
+     * magnitude the model does not explain is the sensor's */
+    return resonance_plant_moved_cHz() > 0 ? REG_RUN : REG_DISAGREE;
+}
+
 /* REG_IMPLAUSIBLE: the sensor is not believed (REG_PLAUSIBLE_MIN_DV);
  * REG_DISAGREE: at the model envelope's edge for REG_EDGE_MS on a plant
  * whose resonance has not moved. */
@@ -395,16 +411,7 @@ static reg_verdict regulate(const sup_status *st)
     if ((uint64_t)meas * 100u >= (uint64_t)set * 95u && (uint64_t)meas * 100u <= (uint64_t)set * 105u) {
         G.reached = true;
     }
-    G.edge_ms = edge ? (G.edge_ms < REG_EDGE_MS ? G.edge_ms + 1 : G.edge_ms) : 0;
-    if (G.edge_ms < REG_EDGE_MS) {
-        G.flags &= (uint8_t)~REG_FLAG_MODEL_DISAGREES;
-        return REG_RUN;
-    }
-    G.flags |= REG_FLAG_MODEL_DISAGREES;
-    /* a moved resonance: the plant changed, the envelope follows its
-     * tracked model and the loop holds at its edge; an unmoved one: the
-     * magnitude the model does not explain is the sensor's */
-    return resonance_plant_moved_cHz() > 0 ? REG_RUN : REG_DISAGREE;
+    return edge_verdict(edge);
 }
 
 /* The sensor is not followed any more: open loop at the model's voltage

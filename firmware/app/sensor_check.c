@@ -85,11 +85,12 @@ static void noise_update(const tick_view *v)
      * LSB_A). Over 16 ms the statistic's spread at 5 counts of noise (83 %
      * of the limit) was 5.5 % of the limit: a false fault every 71 s
      * (make soak-noise); over 64 ms it is under 3 %. */
-    int64_t nz = S.noise_q6 + mean - (S.noise_q6 >> SENSOR_NOISE_SHIFT);
-    /* within the hull of the means [0, INT32_MAX / 2] << 6; the clamp
-     * states it for Frama-C EVA, which widens the filter's state
+    /* within the hull of the means [0, INT32_MAX / 2] << 6; the clamps
+     * state it for Frama-C EVA, which widens the filter's state
      * (BACKGROUND: no tick cost) */
     const int64_t top = (int64_t)(INT32_MAX / 2) << SENSOR_NOISE_SHIFT;
+    int64_t prev = S.noise_q6 < 0 ? 0 : S.noise_q6 > top ? top : S.noise_q6;
+    int64_t nz = prev + mean - (prev >> SENSOR_NOISE_SHIFT);
     S.noise_q6 = nz < 0 ? 0 : nz > top ? top : nz;
     S.noise = (int32_t)(S.noise_q6 >> SENSOR_NOISE_SHIFT);
 }
