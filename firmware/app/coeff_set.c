@@ -42,6 +42,15 @@ static void tell_bands(void)
     approach_use_bands(coeff_set_bands());
 }
 
+/* The closed loop's cache of the set's speed table goes with the set
+ * (regulator.h), once the set's identity is the new one's. */
+static void announce(void)
+{
+    coeff_active_info a;
+    coeff_set_active(&a);
+    regulator_set_changed(a.set_id, a.crc);
+}
+
 /* The stored set that may run: the newest (active_only: activated) valid
  * record whose blob passes coeff_blob_check and whose image
  * coeff_blob_check_image; NULL if none. */
@@ -110,6 +119,7 @@ fw_status coeff_set_activate(void)
     S.info = info;
     S.boot_fallback = false;
     tell_bands();
+    announce();
     return FW_OK;
 }
 
@@ -127,6 +137,7 @@ fw_status coeff_set_use_builtin(void)
     S.stored = NULL;
     S.boot_fallback = false;
     tell_bands();
+    announce();
     return FW_OK;
 }
 

@@ -46,6 +46,8 @@ typedef enum {
     CFG_TRACK_MODE = 22,         /* track control: 0 off, 1 one sensor at the track's end, 2 two-sensor level */
     CFG_TRACK_ON_MS = 23,        /* the track full this long: ramp down and stop, ms */
     CFG_TRACK_OFF_MS = 24,       /* the track free this long: ramp up again, ms */
+    /* the closed loop's voltage within +- this of the model's (regulator.h) */
+    CFG_MODEL_ENVELOPE_PERMILLE = 25,
     CFG_COUNT
 } cfg_index;
 
@@ -92,7 +94,8 @@ typedef enum {
     X(CFG_IO_DEBOUNCE_MS, "io_debounce_ms", "ms", 0, 100, 5)                                       \
     X(CFG_TRACK_MODE, "track_mode", "0 off, 1 end sensor, 2 level", 0, 2, 0)                       \
     X(CFG_TRACK_ON_MS, "track_on_ms", "ms", 10, 60000, 1000)                                       \
-    X(CFG_TRACK_OFF_MS, "track_off_ms", "ms", 10, 60000, 1000)
+    X(CFG_TRACK_OFF_MS, "track_off_ms", "ms", 10, 60000, 1000)                                     \
+    X(CFG_MODEL_ENVELOPE_PERMILLE, "model_envelope_permille", "1/1000 of the model's voltage", 20, 500, 150)
 
 /* sweep_vmax_dV (row 20): the identification sweep's highest voltage
  * (sweep.h). The sweep may cross the resonance guard and f_max, so it is
