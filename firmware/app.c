@@ -19,6 +19,7 @@
 #include "firmware/app/sensor_check.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/app/sweep.h"
+#include "firmware/app/track_control.h"
 #include "firmware/app/update.h"
 #include "firmware/base/deadline.h"
 #include "firmware/proto/transfer.h"
@@ -103,6 +104,7 @@ void app_init(void)
     transfer_register(TRANSFER_TARGET_IMAGE, &update_image_sink);
     transfer_set_may_write(transfer_may_write);
     sup_init(&supervisor_hooks);
+    track_control_init(); /* the track's sensors as they are: nothing full yet */
     if (!loaded) {
         sup_set_flag(SUP_FLAG_CONFIG_RESET, true);
     }
@@ -141,12 +143,16 @@ void app_adapt_ms(void)
 }
 
 /* The ready output: on while the firmware supervises (its tick runs, the
- * main loop keeps its bound) and no fault is latched; off at any fault,
- * as it is off in reset or without power. */
+ * main loop keeps its bound), no fault is latched and no track sensor is
+ * stuck; off at any fault, as it is off in reset or without power. The
+ * track control (and the hopper) right after the inputs' edges. */
 static void io_ms(void)
 {
     io_poll();
-    bool ready = app_outputs_allowed() && tick_state() != SUP_FAULT;
+    track_control_poll();
+    track_control_status ts;
+    track_control_get(&ts);
+    bool ready = app_outputs_allowed() && tick_state() != SUP_FAULT && !ts.stuck;
     io_set_outputs(1u << HAL_IO_OUT_READY, ready ? 1u << HAL_IO_OUT_READY : 0u);
 }
 

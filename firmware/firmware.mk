@@ -36,7 +36,7 @@ FW_STORE_SRC := firmware/store/config.c firmware/store/config_store.c firmware/s
 FW_APP_SRC := firmware/app/supervisor.c firmware/app/limits.c firmware/app/drive_limits.c \
               firmware/app/sensor_check.c firmware/app/resonance.c firmware/app/regulator.c firmware/app/approach.c firmware/app/sweep.c \
               firmware/app/coeff_set.c firmware/app/update.c firmware/app/health.c firmware/app/reports.c \
-              firmware/app/protocol.c firmware/app/io.c firmware/app/recipes.c
+              firmware/app/protocol.c firmware/app/io.c firmware/app/recipes.c firmware/app/track_control.c
 FW_BASE_SRC := firmware/base/crc32.c firmware/base/sha512.c firmware/base/ed25519.c
 FW_BOOT_COMMON_SRC := firmware/boot/common/image.c firmware/boot/common/update_writer.c \
                       firmware/boot/common/image_sig.c firmware/boot/common/sec_counter.c

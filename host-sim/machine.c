@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "firmware/app/io.h"
+#include "firmware/app/track_control.h"
 #include "host-sim/hal/sim_hw.h"
 #include "host-sim/plant/sim.h"
 
@@ -139,6 +140,11 @@ void machine_json(json_writer *j)
     uint32_t out = hal_io_outputs();
     json_bool(j, "ready_output", (out >> HAL_IO_OUT_READY) & 1u);
     json_bool(j, "hopper_output", (out >> HAL_IO_OUT_HOPPER) & 1u);
+    track_control_status ts;
+    track_control_get(&ts);
+    json_bool(j, "track_full", ts.full);
+    json_bool(j, "track_sensor_stuck", ts.stuck);
+    json_int(j, "track_full_reports", (long)ts.full_events);
     io_stats s;
     io_get_stats(&s);
     json_int(j, "io_inputs", (long)s.levels);

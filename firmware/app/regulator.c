@@ -304,6 +304,14 @@ void regulator_poll(void)
         regulator_stop();
         return;
     }
+    if (sup_track_gated()) {
+        /* the track holds the drive (supervisor.h): the loop keeps its
+         * mode and setpoint and waits; it takes over from the applied
+         * amplitude (the start-up path) once the gate opens */
+        G.sat_ms = 0;
+        G.flags &= (uint8_t)~REG_FLAG_SATURATED;
+        return;
+    }
     if (!sensor_usable(&st)) {
         /* open loop, holding the voltage in effect */
         regulator_stop();

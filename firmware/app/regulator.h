@@ -48,6 +48,10 @@
  * drive's frequency target below the guard of the tracked resonance
  * (resonance.h) and REG_FLAG_GUARD_LIMITED says so.
  *
+ * While the track control holds the drive (sup_track_gated) the loop waits,
+ * its mode and setpoint kept, and takes over again from the amplitude
+ * applied then.
+ *
  * Calling contexts: all BACKGROUND (protocol.c, app.c). */
 #ifndef FW_REGULATOR_H
 #define FW_REGULATOR_H

@@ -8,6 +8,7 @@
 #include "firmware/app/health.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"
+#include "firmware/app/track_control.h"
 #include "firmware/app/update.h"
 #include "firmware/boot/common/image_sig.h"
 #include "firmware/proto/link.h"
@@ -33,6 +34,9 @@ void reports_heartbeat(uint8_t last_reject)
     sup_get_status(&s);
     proto_msg m = {.cmd = PROTO_HEARTBEAT};
     m.u.heartbeat.state = (uint8_t)s.state;
+    track_control_status ts;
+    track_control_get(&ts);
+    m.u.heartbeat.track_full = ts.full ? 1u : 0u;
     m.u.heartbeat.faults = s.faults;
     m.u.heartbeat.last_reject = last_reject;
     m.u.heartbeat.counter = hb_counter++;
@@ -69,7 +73,10 @@ static void send_status_ext(void)
     regulator_get(&r);
     proto_msg m = {.cmd = PROTO_STATUS_EXT};
     m.u.status_ext.mode = (uint8_t)r.mode;
-    m.u.status_ext.flags = (uint8_t)(r.flags & PROTO_STATUS_EXT_FLAGS_MASK);
+    track_control_status ts;
+    track_control_get(&ts);
+    m.u.status_ext.flags = (uint8_t)((r.flags & 0x0Fu) | (ts.full ? PROTO_EXT_TRACK_FULL : 0u) |
+                                     (ts.stuck ? PROTO_EXT_TRACK_STUCK : 0u));
     m.u.status_ext.resonance_cHz = sat_u16(r.resonance_cHz);
     m.u.status_ext.setpoint = sat_u16(r.setpoint);
     m.u.status_ext.meas_amplitude_cum = sat_u16(r.measured_cum);

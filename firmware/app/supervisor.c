@@ -17,6 +17,7 @@ typedef struct {
     uint32_t v_dV, f_cHz, ramp_ms;
     uint16_t motion;   /* SUP_FLAG_MOTION_LIMIT while the motion limit caps the drive */
     uint32_t timeouts; /* sup_command_timeout calls */
+    uint32_t gate;     /* the track's gate on the amplitude, 1/1000 (sup_track_gate) */
     /* the identification sweep: it holds the drive; the user's setpoint
      * kept aside meanwhile */
     bool sweep;
@@ -29,7 +30,15 @@ static sup_data sup;
 void sup_init(const sup_hooks *h)
 {
     FW_ASSERT(h != 0 && h->guard_cHz != 0);
-    sup = (sup_data){.h = h};
+    sup = (sup_data){.h = h, .gate = 1000};
+}
+
+/* The amplitude the drive runs at for v_dV: the setpoint through the
+ * track's gate (1000: the setpoint itself; no rounding then). */
+static int32_t gated_amp(uint32_t v_dV)
+{
+    int32_t a = drive_amp_of(v_dV);
+    return sup.gate >= 1000u ? a : (int32_t)((int64_t)a * sup.gate / 1000);
 }
 
 uint32_t sup_timeouts(void)
@@ -121,7 +130,7 @@ fw_status sup_set_drive(uint32_t voltage_dV, uint32_t freq_cHz, uint32_t ramp_ms
     /* the same setpoint again (the keep-alive) leaves a ramp in progress
      * alone: re-programming it would stretch it each time */
     bool same = sup.have_setpoint && sup.v_dV == voltage_dV && sup.f_cHz == freq_cHz;
-    r = tick_set_drive(same, drive_amp_of(voltage_dV), inc, ramp_ms, drive_slew());
+    r = tick_set_drive(same, gated_amp(voltage_dV), inc, ramp_ms, drive_slew());
     if (r != FW_OK) {
         return r;
     }
@@ -165,7 +174,7 @@ fw_status sup_enable(bool run)
     uint32_t inc = drive_inc_for(sup.f_cHz, c->tick_hz);
     transport_state est;
     transport_init(&est, c, sup.f_cHz);
-    return tick_start_drive(drive_amp_of(sup.v_dV), inc, sup.ramp_ms, &est, false, drive_slew());
+    return tick_start_drive(gated_amp(sup.v_dV), inc, sup.ramp_ms, &est, false, drive_slew());
 }
 
 fw_status sup_clear_faults(void)
@@ -260,7 +269,8 @@ void sup_motion_check(void)
     uint32_t f_cHz = drive_freq_of(v.inc, tick_coeffs()->tick_hz);
     uint32_t lim = motion_limit_cum(f_cHz);
     uint32_t a = motion_amplitude_cum(&v, f_cHz);
-    (void)tick_motion_limit(a, lim, MOTION_TRIP_PERMILLE, drive_amp_of(sup.v_dV), drive_amp_step(), &sup.motion);
+    int32_t set = sup.sweep ? drive_amp_of(sup.v_dV) : gated_amp(sup.v_dV);
+    (void)tick_motion_limit(a, lim, MOTION_TRIP_PERMILLE, set, drive_amp_step(), &sup.motion);
 }
 
 /* ---- for the closed loop and the tracked guard (regulator.c) ---- */
@@ -274,8 +284,8 @@ fw_status sup_regulate_amp(int32_t amp)
     if (amp > vmax) {
         amp = vmax;
     }
-    if (sup.sweep) {
-        return FW_WRONG_STATE;
+    if (sup.sweep || sup.gate < 1000u) {
+        return FW_WRONG_STATE; /* the sweep, or the track, holds the amplitude */
     }
     fw_status r = tick_regulate(amp, drive_amp_step(), drive_amp_per_ms(), sup.motion != 0);
     if (r == FW_OK) {
@@ -283,6 +293,31 @@ fw_status sup_regulate_amp(int32_t amp)
         sup.v_dV = drive_dv_up(amp);
     }
     return r;
+}
+
+/* ---- the track's gate (track.c) ---- */
+
+void sup_track_gate(uint32_t permille)
+{
+    FW_ASSERT(permille <= 1000u);
+    if (permille == sup.gate) {
+        return;
+    }
+    bool down = permille < sup.gate;
+    sup.gate = permille;
+    if (sup.sweep || !sup.have_setpoint) {
+        return; /* the sweep's own voltage; no setpoint: the next one is gated */
+    }
+    /* a running drive ramps at the amplitude slew; anything else (IDLE,
+     * STOPPING, FAULT: tick_regulate refuses) starts gated at its next
+     * Enable. Down is always allowed; up, the motion limit owns the target
+     * while it caps (it then rises towards the gated setpoint itself). */
+    (void)tick_regulate(gated_amp(sup.v_dV), drive_amp_step(), drive_amp_per_ms(), !down && sup.motion != 0);
+}
+
+bool sup_track_gated(void)
+{
+    return sup.gate < 1000u;
 }
 
 bool sup_guard_limit(void)

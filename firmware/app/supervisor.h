@@ -121,6 +121,27 @@ fw_status sup_regulate_amp(int32_t amp);
  * (the drive is held below it). */
 bool sup_guard_limit(void);
 
+/* ---- the track control's gate (track_control.c) ----
+ *
+ * The track control never touches the setpoint: it gates the amplitude
+ * the drive runs at. The drive's amplitude is the setpoint's (SetDrive's,
+ * the closed loop's last, a recipe's) times permille / 1000: 1000 passes
+ * it, 0 holds the drive at zero amplitude with the bridge on (the state
+ * stays RAMPING/RUNNING, the setpoint and the closed loop's mode are
+ * kept; the platform and the parts stand still). A change ramps the
+ * running drive at the amplitude slew limit; SetDrive, Enable and the
+ * motion limit's way back up all use the gated amplitude; the closed loop
+ * does not regulate while gated (sup_regulate_amp: wrong-state) and takes
+ * over again from the applied amplitude when the gate opens. The sweep is
+ * never gated. A stop, a fault or the command timeout act as ever: the
+ * gate does not start a stopped drive. */
+
+/* BACKGROUND. permille 0..1000 (asserted). */
+void sup_track_gate(uint32_t permille);
+
+/* BACKGROUND: the gate is below 1000 (the track holds the drive). */
+bool sup_track_gated(void);
+
 /* ---- wiring (app.c) ---- */
 
 /* What the supervisor needs from modules above it, registered by the

@@ -386,7 +386,8 @@ fw_status proto_dec_boot_command(const uint8_t *d, uint8_t *action)
 
 int proto_enc_heartbeat(const proto_heartbeat *h, uint8_t *d)
 {
-    d[0] = h->state;
+    /* State is 0..5 (sup_state, the bootloader's 5): bit 7 is TrackFull */
+    d[0] = (uint8_t)((h->state & 0x7Fu) | (h->track_full ? 0x80u : 0u));
     le_put16(d + 1, h->faults);
     d[3] = h->last_reject;
     d[4] = h->counter;
@@ -395,7 +396,8 @@ int proto_enc_heartbeat(const proto_heartbeat *h, uint8_t *d)
 
 fw_status proto_dec_heartbeat(const uint8_t *d, proto_heartbeat *h)
 {
-    h->state = d[0];
+    h->state = d[0] & 0x7Fu;
+    h->track_full = d[0] >> 7;
     h->faults = le_get16(d + 1);
     h->last_reject = d[3];
     h->counter = d[4];

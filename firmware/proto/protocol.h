@@ -39,7 +39,8 @@
  *                                         bootloader's); bits 4-7: 0, or 0xA
  *                                         the all-nodes form (node 0 only:
  *                                         proto_boot_action)) (update.h)
- *   0x10  Heartbeat          <-    5   0: State u8 (sup_state; 5: the bootloader),
+ *   0x10  Heartbeat          <-    5   0: State bits 0-6 (sup_state; 5: the
+ *                                         bootloader), bit 7 TrackFull,
  *                                         1: Faults u16, 3: LastReject u8, 4: Counter u8
  *   0x11  CommandReject      <-    2   0: Command u8 (the cmd), 1: Reason u8
  *   0x12  CommandAck         <-    1   0: Command u8
@@ -259,7 +260,8 @@ typedef struct {
 } proto_param;     /* SetParam, ParamValue; GetParam uses index only */
 
 typedef struct {
-    uint8_t state;       /* sup_state */
+    uint8_t state;       /* sup_state (0..5; byte 0's bits 0-6) */
+    uint8_t track_full;  /* 1: the track control holds the drive (byte 0's bit 7) */
     uint16_t faults;     /* SUP_FAULT_* | SUP_FLAG_* */
     uint8_t last_reject; /* fw_status of the last CommandReject; 0 none (cleared by ClearFaults) */
     uint8_t counter;     /* +1 per Heartbeat sent (wraps): lost ones show */
@@ -284,12 +286,15 @@ typedef struct {
     uint16_t ramp_ms;  /* the frequency's ramp, as SetDrive's */
 } proto_setpoint;
 
-/* StatusExt.Flags: REG_FLAG_* (regulator.h); bits 4-7 reserved */
-#define PROTO_STATUS_EXT_FLAGS_MASK 0x0Fu
+/* StatusExt.Flags: REG_FLAG_* (regulator.h) in bits 0-3; bits 6-7 the
+ * track control's (track_control.h); bits 4-5 reserved */
+#define PROTO_STATUS_EXT_FLAGS_MASK 0xCFu
 #define PROTO_EXT_SATURATED         0x01u /* the setpoint is not reachable within the limits */
 #define PROTO_EXT_GUARD_LIMITED     0x02u /* the frequency is held at the resonance guard */
 #define PROTO_EXT_SENSOR_FALLBACK   0x04u /* the sensor failed while regulating: open loop */
 #define PROTO_EXT_TRACKED_VALID     0x08u /* Resonance_Hz is the tracked resonance (else the set's) */
+#define PROTO_EXT_TRACK_FULL        0x40u /* the track is full: the track control holds the drive */
+#define PROTO_EXT_TRACK_STUCK       0x80u /* a track sensor is stuck (blocked for track_stuck_ms) */
 /* StatusExt.Mode (regulator.h: reg_mode) */
 enum { PROTO_LOOP_OPEN = 0, PROTO_LOOP_SPEED = 1, PROTO_LOOP_AMPLITUDE = 2 };
 typedef struct {

@@ -46,6 +46,11 @@ typedef enum {
     CFG_TRACK_MODE = 22,         /* track control: 0 off, 1 one sensor at the track's end, 2 two-sensor level */
     CFG_TRACK_ON_MS = 23,        /* the track full this long: ramp down and stop, ms */
     CFG_TRACK_OFF_MS = 24,       /* the track free this long: ramp up again, ms */
+    CFG_MODEL_ENVELOPE_PERMILLE = 25, /* another branch's row, repeated so the indices line up */
+    CFG_TRACK_LOW_PERMILLE = 26, /* the fraction of the set point's voltage held while the track is full (0: stop) */
+    CFG_HOPPER_ON_MS = 27,       /* the hopper's sensor free this long: the hopper runs, ms */
+    CFG_HOPPER_OFF_MS = 28,      /* the hopper's sensor blocked this long: the hopper stops, ms */
+    CFG_TRACK_STUCK_MS = 29,     /* a track sensor blocked this long with the drive on: stuck, ms (0 off) */
     CFG_COUNT
 } cfg_index;
 
@@ -92,7 +97,12 @@ typedef enum {
     X(CFG_IO_DEBOUNCE_MS, "io_debounce_ms", "ms", 0, 100, 5)                                       \
     X(CFG_TRACK_MODE, "track_mode", "0 off, 1 end sensor, 2 level", 0, 2, 0)                       \
     X(CFG_TRACK_ON_MS, "track_on_ms", "ms", 10, 60000, 1000)                                       \
-    X(CFG_TRACK_OFF_MS, "track_off_ms", "ms", 10, 60000, 1000)
+    X(CFG_TRACK_OFF_MS, "track_off_ms", "ms", 10, 60000, 1000)                                     \
+    X(CFG_MODEL_ENVELOPE_PERMILLE, "model_envelope_permille", "1/1000 of the model's voltage", 20, 500, 150) \
+    X(CFG_TRACK_LOW_PERMILLE, "track_low_permille", "1/1000 of the set point (0 stop)", 0, 900, 0)  \
+    X(CFG_HOPPER_ON_MS, "hopper_on_ms", "ms", 10, 60000, 2000)                                     \
+    X(CFG_HOPPER_OFF_MS, "hopper_off_ms", "ms", 10, 60000, 1000)                                   \
+    X(CFG_TRACK_STUCK_MS, "track_stuck_ms", "ms (0 off)", 0, 3600000, 60000)
 
 /* sweep_vmax_dV (row 20): the identification sweep's highest voltage
  * (sweep.h). The sweep may cross the resonance guard and f_max, so it is
@@ -107,6 +117,16 @@ typedef enum {
  * mode and timers (a part-presence sensor blocked for track_on_ms: the
  * track is full; free for track_off_ms: it feeds again); a recipe holds
  * them with its set point (store/recipe.h). Gaps shorter than the timer
- * restart it, so 10 ms is the least that still filters a passing part. */
+ * restart it, so 10 ms is the least that still filters a passing part.
+ * model_envelope_permille (row 25) is another branch's row, repeated here
+ * only so that rows 26.. keep their numbers; nothing in this branch reads it.
+ * track_low_permille, hopper_on_ms, hopper_off_ms, track_stuck_ms (rows
+ * 26-29, firmware/app/track_control.h): the drive held at this fraction of its set
+ * point's voltage while the track is full (0: ramped to zero; at most 0.9,
+ * a hold is a hold); the hopper's start and stop delays on its sensor; how
+ * long a track sensor may stay blocked with the drive on before it is
+ * judged stuck (0: never judged). They belong to the machine (its hopper,
+ * its sensors' places, its longest pause), not to a part type: a recipe
+ * does not hold them. */
 
 #endif

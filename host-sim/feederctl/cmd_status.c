@@ -42,7 +42,23 @@ static void print_json(unsigned node, const node_status *ns)
     /* the part may be on another motion than the table's: the speed may not be its own */
     json_bool(&j, "multi_motion", (hb->faults & SUP_FLAG_MULTI_MOTION) != 0);
     fault_list(&j, "fault_list", hb->faults, true);
-    fault_list(&j, "flag_list", hb->faults, false);
+    /* the track control's flags (Heartbeat bit, StatusExt bits 6-7) join the list */
+    json_array(&j, "flag_list");
+    for (unsigned b = 0; b < 16; b++) {
+        uint16_t bit = (uint16_t)(1u << b);
+        if ((hb->faults & bit) && !(bit & SUP_FAULT_LATCHING)) {
+            char name[40];
+            json_str(&j, NULL, name_faults(bit, name, sizeof name));
+        }
+    }
+    if (hb->track_full) {
+        json_str(&j, NULL, "track-full");
+    }
+    if (ns->have_ext && (ex->flags & PROTO_EXT_TRACK_STUCK)) {
+        json_str(&j, NULL, "track-sensor-stuck");
+    }
+    json_end(&j);
+    json_bool(&j, "track_full", hb->track_full != 0);
     if (hb->last_reject) {
         json_str(&j, "last_reject", name_reject(hb->last_reject));
     } else {
@@ -58,11 +74,13 @@ static void print_json(unsigned node, const node_status *ns)
         json_bool(&j, "saturated", ex->flags & PROTO_EXT_SATURATED);
         json_bool(&j, "guard_limited", ex->flags & PROTO_EXT_GUARD_LIMITED);
         json_bool(&j, "sensor_fallback", ex->flags & PROTO_EXT_SENSOR_FALLBACK);
+        json_bool(&j, "track_sensor_stuck", ex->flags & PROTO_EXT_TRACK_STUCK);
         json_fixed(&j, "setpoint", 2, ex->setpoint / 100.0);
         json_fixed(&j, "measured_amplitude_um", 2, ex->meas_amplitude_cum / 100.0);
     } else {
         json_null(&j, "resonance_hz");
         json_null(&j, "saturated");
+        json_null(&j, "track_sensor_stuck");
     }
     json_end(&j);
 }
@@ -90,6 +108,12 @@ int status_run(session *s, fc_call *c)
                (ex->flags & PROTO_EXT_SATURATED) ? ", saturated" : "",
                (ex->flags & PROTO_EXT_GUARD_LIMITED) ? ", guard-limited" : "",
                (ex->flags & PROTO_EXT_SENSOR_FALLBACK) ? ", sensor fallback" : "");
+    }
+    /* the track control, when it acts, on a line of its own */
+    bool stuck = ns.have_ext && (ns.ex.flags & PROTO_EXT_TRACK_STUCK);
+    if (ns.hb.track_full || stuck) {
+        printf("node %u: track full (the feeder held until the track is free)%s\n", s->node,
+               stuck ? ", track-sensor-stuck: a track sensor blocked for track_stuck_ms" : "");
     }
     return 0;
 }

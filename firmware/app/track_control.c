@@ -1,0 +1,101 @@
+/* track_control.c - see track_control.h. BACKGROUND only. */
+#include "firmware/app/track_control.h"
+
+#include "firmware/app/io.h"
+#include "firmware/app/supervisor.h"
+#include "firmware/store/config.h"
+#include "firmware/tick/tick.h"
+
+enum { GATES = 2 };
+
+typedef struct {
+    uint8_t level[GATES];    /* the debounced levels seen at the last poll */
+    uint32_t held_ms[GATES]; /* how long each has held its level (saturates) */
+    uint32_t stuck_ms[GATES]; /* blocked while the drive is on (saturates) */
+    uint8_t mode;
+    bool full, stuck, hopper;
+    uint32_t full_events, stuck_events;
+} track_data;
+
+static track_data T;
+
+static const uint8_t GATE_IN[GATES] = {HAL_IO_IN_GATE1, HAL_IO_IN_GATE2};
+
+void track_control_init(void)
+{
+    T = (track_data){0};
+    for (unsigned g = 0; g < GATES; g++) {
+        T.level[g] = io_level(GATE_IN[g]) ? 1u : 0u;
+    }
+    T.mode = (uint8_t)cfg_get(CFG_TRACK_MODE);
+}
+
+static uint32_t sat_inc(uint32_t x)
+{
+    return x < UINT32_MAX ? x + 1u : x;
+}
+
+void track_control_poll(void)
+{
+    sup_state st = tick_state();
+    bool on = st == SUP_RAMPING || st == SUP_RUNNING;
+    for (unsigned g = 0; g < GATES; g++) {
+        uint8_t l = io_level(GATE_IN[g]) ? 1u : 0u;
+        /* a debounced edge restarts the timer: a gap or a part shorter
+         * than it never completes it */
+        T.held_ms[g] = l != T.level[g] ? 0u : sat_inc(T.held_ms[g]);
+        T.level[g] = l;
+        T.stuck_ms[g] = !l ? 0u : on ? sat_inc(T.stuck_ms[g]) : T.stuck_ms[g];
+    }
+    uint32_t mode = (uint32_t)cfg_get(CFG_TRACK_MODE);
+    uint32_t on_ms = (uint32_t)cfg_get(CFG_TRACK_ON_MS), off_ms = (uint32_t)cfg_get(CFG_TRACK_OFF_MS);
+    /* the sensor that says full, and the one that says free */
+    unsigned hi = mode == 2u ? 1u : 0u;
+    bool was_full = T.full;
+    if (mode == 0u) {
+        T.full = false;
+    } else if (!T.full) {
+        T.full = T.level[hi] && T.held_ms[hi] >= on_ms;
+    } else {
+        T.full = !(!T.level[0] && T.held_ms[0] >= off_ms);
+    }
+    /* stuck: a sensor in use blocked too long with the drive on */
+    uint32_t stuck_lim = (uint32_t)cfg_get(CFG_TRACK_STUCK_MS);
+    bool stuck = false;
+    for (unsigned g = 0; mode != 0u && stuck_lim != 0u && g <= hi; g++) {
+        stuck |= T.stuck_ms[g] >= stuck_lim;
+    }
+    if (stuck && !T.stuck) {
+        T.stuck_events++;
+    }
+    T.stuck = stuck;
+    if (stuck) {
+        T.full = true; /* a jam at the sensor must not be fed more parts */
+    }
+    if (T.full && !was_full) {
+        T.full_events++;
+    }
+    T.mode = (uint8_t)mode;
+    sup_track_gate(T.full ? (uint32_t)cfg_get(CFG_TRACK_LOW_PERMILLE) : 1000u);
+    /* the hopper, on GATE1 with its own timers */
+    if (mode == 0u || !on || stuck) {
+        T.hopper = false;
+    } else if (!T.hopper) {
+        T.hopper = !T.level[0] && T.held_ms[0] >= (uint32_t)cfg_get(CFG_HOPPER_ON_MS);
+    } else {
+        T.hopper = !(T.level[0] && T.held_ms[0] >= (uint32_t)cfg_get(CFG_HOPPER_OFF_MS));
+    }
+    io_set_outputs(1u << HAL_IO_OUT_HOPPER, T.hopper ? 1u << HAL_IO_OUT_HOPPER : 0u);
+}
+
+void track_control_get(track_control_status *s)
+{
+    *s = (track_control_status){
+        .mode = T.mode,
+        .full = T.full,
+        .stuck = T.stuck,
+        .hopper = T.hopper,
+        .full_events = T.full_events,
+        .stuck_events = T.stuck_events,
+    };
+}
