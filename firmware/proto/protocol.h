@@ -261,10 +261,10 @@ typedef struct {
 
 typedef struct {
     uint8_t state;       /* sup_state (0..5; byte 0's bits 0-6) */
-    uint8_t track_full;  /* 1: the track control holds the drive (byte 0's bit 7) */
     uint16_t faults;     /* SUP_FAULT_* | SUP_FLAG_* */
     uint8_t last_reject; /* fw_status of the last CommandReject; 0 none (cleared by ClearFaults) */
     uint8_t counter;     /* +1 per Heartbeat sent (wraps): lost ones show */
+    uint8_t track_full;  /* 1: the track control holds the drive (byte 0's bit 7) */
 } proto_heartbeat;
 
 typedef struct {

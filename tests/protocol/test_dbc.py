@@ -291,7 +291,7 @@ def main():
               "StatusExt.Mode table")
         check(frames["StatusExt"].cycle_time == 20, "StatusExt every 20 ms (with Status)")
         # reserved bits and a mode that does not exist are refused by the codec
-        for data in ("0010000000000000", "0300000000000000", "0080000000000000"):
+        for data in ("0010000000000000", "0300000000000000", "0020000000000000"):
             ans = tool.ask(f"decode {frames['StatusExt'].arbitration_id.id} {data}")
             check(ans == "reject 10", f"StatusExt {data}: '{ans}' (want BadValue)")
 

@@ -90,7 +90,9 @@ static proto_msg random_msg(unsigned cmd)
         m.u.action = (uint8_t)((rnd() & 0x0Fu) | ((rnd() & 1u) ? PROTO_BOOT_ALL_NODES : 0u));
         break;
     case PROTO_HEARTBEAT:
-        m.u.heartbeat = (proto_heartbeat){(uint8_t)rnd(), (uint16_t)rnd(), (uint8_t)rnd(), (uint8_t)rnd()};
+        /* State's bits 0-6, TrackFull its bit 7 */
+        m.u.heartbeat = (proto_heartbeat){(uint8_t)(rnd() & 0x7Fu), (uint16_t)rnd(), (uint8_t)rnd(), (uint8_t)rnd(),
+                                          (uint8_t)(rnd() & 1u)};
         break;
     case PROTO_COMMAND_REJECT:
         m.u.answer = (proto_answer){(uint8_t)rnd(), (uint8_t)rnd()};
@@ -483,11 +485,19 @@ static void test_codec_byte_layout(void **state)
     f = frame_of(&en);
     assert_int_equal(f.data[0], 0x06);
     proto_msg hb = {.cmd = PROTO_HEARTBEAT, .node = 2};
-    hb.u.heartbeat = (proto_heartbeat){SUP_RUNNING, 0x0150, FW_NO_SETPOINT, 200};
+    hb.u.heartbeat = (proto_heartbeat){SUP_RUNNING, 0x0150, FW_NO_SETPOINT, 200, 0};
     f = frame_of(&hb);
     const uint8_t want_hb[] = {2, 0x50, 0x01, 7, 200};
     assert_int_equal(f.id, 0x50);
     assert_memory_equal(f.data, want_hb, 5);
+    /* TrackFull: State's bit 7, the state itself unchanged */
+    hb.u.heartbeat.track_full = 1;
+    f = frame_of(&hb);
+    assert_int_equal(f.data[0], 0x82);
+    proto_msg back;
+    assert_int_equal(proto_decode(&f, &back), FW_OK);
+    assert_int_equal(back.u.heartbeat.state, SUP_RUNNING);
+    assert_int_equal(back.u.heartbeat.track_full, 1);
 }
 
 static void test_codec_decode_errors(void **state)
