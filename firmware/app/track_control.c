@@ -9,8 +9,8 @@
 enum { GATES = 2 };
 
 typedef struct {
-    uint8_t level[GATES];    /* the debounced levels seen at the last poll */
-    uint32_t held_ms[GATES]; /* how long each has held its level (saturates) */
+    uint8_t level[GATES];     /* the debounced levels seen at the last poll */
+    uint32_t held_ms[GATES];  /* how long each has held its level (saturates) */
     uint32_t stuck_ms[GATES]; /* blocked while the drive is on (saturates) */
     uint8_t mode;
     bool full, stuck, hopper;

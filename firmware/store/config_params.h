@@ -46,7 +46,8 @@ typedef enum {
     CFG_TRACK_MODE = 22,         /* track control: 0 off, 1 one sensor at the track's end, 2 two-sensor level */
     CFG_TRACK_ON_MS = 23,        /* the track full this long: ramp down and stop, ms */
     CFG_TRACK_OFF_MS = 24,       /* the track free this long: ramp up again, ms */
-    CFG_MODEL_ENVELOPE_PERMILLE = 25, /* another branch's row, repeated so the indices line up */
+    /* the closed loop's voltage within +- this of the model's (regulator.h) */
+    CFG_MODEL_ENVELOPE_PERMILLE = 25,
     CFG_TRACK_LOW_PERMILLE = 26, /* the fraction of the set point's voltage held while the track is full (0: stop) */
     CFG_HOPPER_ON_MS = 27,       /* the hopper's sensor free this long: the hopper runs, ms */
     CFG_HOPPER_OFF_MS = 28,      /* the hopper's sensor blocked this long: the hopper stops, ms */
@@ -72,36 +73,36 @@ typedef enum {
  * 400 m/s^2 leave 27 % and 31 % above that, so normal operation never reaches them, and stay below the 100 um
  * the nominal beam reaches at its resonance at 250 V (the largest motion it
  * is designed for; a feeder 30 % heavier reaches 112 um at 250 V). */
-#define CFG_PARAMS(X)                                                                              \
-    X(CFG_NODE_ID, "node_id", "", 1, 63, 1)                                                        \
-    X(CFG_BITRATE, "bitrate", "bit/s", 125000, 1000000, 500000)                                    \
-    X(CFG_HEARTBEAT_MS, "heartbeat_ms", "ms", 10, 10000, 100)                                      \
-    X(CFG_STATUS_MS, "status_ms", "ms (0 off)", 0, 10000, 20)                                      \
-    X(CFG_CMD_TIMEOUT_MS, "cmd_timeout_ms", "ms (0 off)", 0, 60000, 1000)                          \
-    X(CFG_VMAX_DV, "vmax_dV", "0.1 V", 0, 3000, 2500)                                              \
-    X(CFG_FMIN_CHZ, "fmin_cHz", "0.01 Hz", 100, 50000, 6000)                                       \
-    X(CFG_FMAX_CHZ, "fmax_cHz", "0.01 Hz", 100, 50000, 31000)                                      \
-    X(CFG_SENSOR_MODE, "sensor_mode", "0 none, 1 accelerometer", 0, 1, 1)                          \
-    X(CFG_SENSOR_GAIN, "sensor_gain_mcount_per_m_s2", "0.001 count per m/s^2", 500, 1000000, 4000) \
-    X(CFG_SENSOR_OFFSET, "sensor_offset_ccount", "0.01 count", 0, 409500, 204800)                  \
-    X(CFG_SLEW_V_PER_S, "slew_V_per_s", "V/s", 1, 100000, 1000)                                    \
-    X(CFG_SLEW_HZ_PER_S, "slew_Hz_per_s", "Hz/s", 1, 10000, 200)                                   \
-    X(CFG_IMAX_MA, "imax_mA", "mA", 10, 20000, 1500)                                               \
-    X(CFG_VBUS_MIN_DV, "vbus_min_dV", "0.1 V", 0, 4000, 2600)                                      \
-    X(CFG_VBUS_MAX_DV, "vbus_max_dV", "0.1 V", 0, 4000, 3200)                                      \
-    X(CFG_RES_GUARD_PERMILLE, "res_guard_permille", "1/1000 of the resonance", 500, 990, 950)      \
-    X(CFG_AMP_MAX_CUM, "amp_max_cum", "0.01 um", 100, 50000, 10000)                                \
-    X(CFG_ACCEL_MAX, "accel_max_m_s2", "m/s^2", 10, 5000, 400)                                     \
-    X(CFG_SENSOR_NOISE, "sensor_noise_ccount", "0.01 count rms", 10, 100000, 150)                  \
-    X(CFG_SWEEP_VMAX_DV, "sweep_vmax_dV", "0.1 V", 10, 1000, 400)                                  \
-    X(CFG_IO_DEBOUNCE_MS, "io_debounce_ms", "ms", 0, 100, 5)                                       \
-    X(CFG_TRACK_MODE, "track_mode", "0 off, 1 end sensor, 2 level", 0, 2, 0)                       \
-    X(CFG_TRACK_ON_MS, "track_on_ms", "ms", 10, 60000, 1000)                                       \
-    X(CFG_TRACK_OFF_MS, "track_off_ms", "ms", 10, 60000, 1000)                                     \
+#define CFG_PARAMS(X)                                                                                        \
+    X(CFG_NODE_ID, "node_id", "", 1, 63, 1)                                                                  \
+    X(CFG_BITRATE, "bitrate", "bit/s", 125000, 1000000, 500000)                                              \
+    X(CFG_HEARTBEAT_MS, "heartbeat_ms", "ms", 10, 10000, 100)                                                \
+    X(CFG_STATUS_MS, "status_ms", "ms (0 off)", 0, 10000, 20)                                                \
+    X(CFG_CMD_TIMEOUT_MS, "cmd_timeout_ms", "ms (0 off)", 0, 60000, 1000)                                    \
+    X(CFG_VMAX_DV, "vmax_dV", "0.1 V", 0, 3000, 2500)                                                        \
+    X(CFG_FMIN_CHZ, "fmin_cHz", "0.01 Hz", 100, 50000, 6000)                                                 \
+    X(CFG_FMAX_CHZ, "fmax_cHz", "0.01 Hz", 100, 50000, 31000)                                                \
+    X(CFG_SENSOR_MODE, "sensor_mode", "0 none, 1 accelerometer", 0, 1, 1)                                    \
+    X(CFG_SENSOR_GAIN, "sensor_gain_mcount_per_m_s2", "0.001 count per m/s^2", 500, 1000000, 4000)           \
+    X(CFG_SENSOR_OFFSET, "sensor_offset_ccount", "0.01 count", 0, 409500, 204800)                            \
+    X(CFG_SLEW_V_PER_S, "slew_V_per_s", "V/s", 1, 100000, 1000)                                              \
+    X(CFG_SLEW_HZ_PER_S, "slew_Hz_per_s", "Hz/s", 1, 10000, 200)                                             \
+    X(CFG_IMAX_MA, "imax_mA", "mA", 10, 20000, 1500)                                                         \
+    X(CFG_VBUS_MIN_DV, "vbus_min_dV", "0.1 V", 0, 4000, 2600)                                                \
+    X(CFG_VBUS_MAX_DV, "vbus_max_dV", "0.1 V", 0, 4000, 3200)                                                \
+    X(CFG_RES_GUARD_PERMILLE, "res_guard_permille", "1/1000 of the resonance", 500, 990, 950)                \
+    X(CFG_AMP_MAX_CUM, "amp_max_cum", "0.01 um", 100, 50000, 10000)                                          \
+    X(CFG_ACCEL_MAX, "accel_max_m_s2", "m/s^2", 10, 5000, 400)                                               \
+    X(CFG_SENSOR_NOISE, "sensor_noise_ccount", "0.01 count rms", 10, 100000, 150)                            \
+    X(CFG_SWEEP_VMAX_DV, "sweep_vmax_dV", "0.1 V", 10, 1000, 400)                                            \
+    X(CFG_IO_DEBOUNCE_MS, "io_debounce_ms", "ms", 0, 100, 5)                                                 \
+    X(CFG_TRACK_MODE, "track_mode", "0 off, 1 end sensor, 2 level", 0, 2, 0)                                 \
+    X(CFG_TRACK_ON_MS, "track_on_ms", "ms", 10, 60000, 1000)                                                 \
+    X(CFG_TRACK_OFF_MS, "track_off_ms", "ms", 10, 60000, 1000)                                               \
     X(CFG_MODEL_ENVELOPE_PERMILLE, "model_envelope_permille", "1/1000 of the model's voltage", 20, 500, 150) \
-    X(CFG_TRACK_LOW_PERMILLE, "track_low_permille", "1/1000 of the set point (0 stop)", 0, 900, 0)  \
-    X(CFG_HOPPER_ON_MS, "hopper_on_ms", "ms", 10, 60000, 2000)                                     \
-    X(CFG_HOPPER_OFF_MS, "hopper_off_ms", "ms", 10, 60000, 1000)                                   \
+    X(CFG_TRACK_LOW_PERMILLE, "track_low_permille", "1/1000 of the set point (0 stop)", 0, 900, 0)           \
+    X(CFG_HOPPER_ON_MS, "hopper_on_ms", "ms", 10, 60000, 2000)                                               \
+    X(CFG_HOPPER_OFF_MS, "hopper_off_ms", "ms", 10, 60000, 1000)                                             \
     X(CFG_TRACK_STUCK_MS, "track_stuck_ms", "ms (0 off)", 0, 3600000, 60000)
 
 /* sweep_vmax_dV (row 20): the identification sweep's highest voltage
