@@ -182,7 +182,9 @@ void resonance_poll(void)
     uint32_t df = f_cHz > last_f_cHz ? f_cHz - last_f_cHz : last_f_cHz - f_cHz;
     last_f_cHz = f_cHz;
     uint32_t est = 0;
-    if (!on || st.state == SUP_STOPPING || df > RESONANCE_MAX_RAMP_CHZ_PER_MS ||
+    /* the track's hold ramps the amplitude down as a stop does: the
+     * lock-in's decaying phasor is no measurement (supervisor.h) */
+    if (!on || st.state == SUP_STOPPING || sup_track_gated() || df > RESONANCE_MAX_RAMP_CHZ_PER_MS ||
         !resonance_estimate(c, mr, mi, f_cHz, &est)) {
         /* not measurable now: the last value stands, the count restarts */
         R.good = 0;

@@ -18,7 +18,8 @@
  *    while full starts it held; SetSpeed keeps its loop through a hold;
  *    track_mode 0 while full releases it; a fault stays a fault;
  *  - a tick arriving in the middle of the gate's commit (the HAL's irq
- *    hook), one that latches a fault there: never overwritten;
+ *    hook), one that latches a fault there: never overwritten; the holds'
+ *    ramps down do not move the tracked resonance;
  *  - a stuck sensor: track-sensor-stuck after track_stuck_ms with the drive
  *    on, held, hopper and ready off; cleared when the sensor frees;
  *  - the hopper on GATE1's timers;
@@ -276,8 +277,15 @@ static void test_commands_while_full(void **state)
     assert_int_equal(applied_dV(), 0);
     /* SetDrive while full: the point it runs to once free */
     assert_int_equal(sup_set_drive(1200, 24000, 0), FW_OK);
-    ms(200);
+    ms(2000);
     assert_int_equal(applied_dV(), 0);
+    /* 2 s held at 0 V from the start: no resonance measured meanwhile
+     * (tests/scenarios/track-control.scn is the case that read 411 Hz
+     * for the 330 Hz plant before the tracking paused while gated) */
+    reg_status r0;
+    regulator_get(&r0);
+    printf("  the resonance the guard protects after 2 s held from Enable: %.2f Hz\n", r0.resonance_cHz / 100.0);
+    assert_true(r0.resonance_cHz > 32500 && r0.resonance_cHz < 33500);
     gate1(false);
     ms(400);
     assert_int_equal(applied_dV(), 1200);
@@ -366,6 +374,16 @@ static void test_tick_mid_update(void **state)
         assert_int_equal(applied_dV(), 1500);
     }
     assert_true(hook_calls > 100);
+    /* the holds' ramps down are no resonance measurement (a stop's are
+     * not either): the tracked resonance stays the plant's 330 Hz */
+    gate1(true);
+    ms(3000);
+    gate1(false);
+    ms(300);
+    reg_status r;
+    regulator_get(&r);
+    printf("  the resonance the guard protects after 4 holds (the last 3 s): %.2f Hz\n", r.resonance_cHz / 100.0);
+    assert_true(r.resonance_cHz > 32500 && r.resonance_cHz < 33500);
     /* a tick that latches a fault just before the gate's commit: the
      * commit sees FAULT (tick_regulate refuses) and changes nothing */
     gate1(true);
