@@ -25,6 +25,28 @@ static void fault_list(json_out *j, const char *key, uint16_t faults, bool latch
     json_end(j);
 }
 
+/* The flags as a JSON list: the Heartbeat's (not latching), then the
+ * track control's: track-full (the Heartbeat's State bit 7) and, when
+ * StatusExt said so, track-sensor-stuck. */
+static void flag_list(json_out *j, const proto_heartbeat *hb, bool stuck)
+{
+    json_array(j, "flag_list");
+    for (unsigned b = 0; b < 16; b++) {
+        uint16_t bit = (uint16_t)(1u << b);
+        if ((hb->faults & bit) && !(bit & SUP_FAULT_LATCHING)) {
+            char name[40];
+            json_str(j, NULL, name_faults(bit, name, sizeof name));
+        }
+    }
+    if (hb->track_full) {
+        json_str(j, NULL, "track-full");
+    }
+    if (stuck) {
+        json_str(j, NULL, "track-sensor-stuck");
+    }
+    json_end(j);
+}
+
 /* status --json: the keys a test compares with host-sim's JSON */
 static void print_json(unsigned node, const node_status *ns)
 {
@@ -42,22 +64,7 @@ static void print_json(unsigned node, const node_status *ns)
     /* the part may be on another motion than the table's: the speed may not be its own */
     json_bool(&j, "multi_motion", (hb->faults & SUP_FLAG_MULTI_MOTION) != 0);
     fault_list(&j, "fault_list", hb->faults, true);
-    /* the track control's flags (Heartbeat bit, StatusExt bits 6-7) join the list */
-    json_array(&j, "flag_list");
-    for (unsigned b = 0; b < 16; b++) {
-        uint16_t bit = (uint16_t)(1u << b);
-        if ((hb->faults & bit) && !(bit & SUP_FAULT_LATCHING)) {
-            char name[40];
-            json_str(&j, NULL, name_faults(bit, name, sizeof name));
-        }
-    }
-    if (hb->track_full) {
-        json_str(&j, NULL, "track-full");
-    }
-    if (ns->have_ext && (ex->flags & PROTO_EXT_TRACK_STUCK)) {
-        json_str(&j, NULL, "track-sensor-stuck");
-    }
-    json_end(&j);
+    flag_list(&j, hb, ns->have_ext && (ex->flags & PROTO_EXT_TRACK_STUCK));
     json_bool(&j, "track_full", hb->track_full != 0);
     if (hb->last_reject) {
         json_str(&j, "last_reject", name_reject(hb->last_reject));
@@ -165,7 +172,8 @@ static void scan_print(session *s, unsigned n, const proto_heartbeat *hb, json_o
     json_uint(j, "id", n);
     json_str(j, "state", name_state(hb->state));
     fault_list(j, "fault_list", hb->faults, true);
-    fault_list(j, "flag_list", hb->faults, false);
+    flag_list(j, hb, false);
+    json_bool(j, "track_full", hb->track_full != 0);
     json_str(j, "board", details ? board : NULL);
     json_str(j, "version", details ? ver : NULL);
     if (recipe >= 0) {

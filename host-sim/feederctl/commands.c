@@ -21,7 +21,7 @@ static const fc_cmd TABLE[] = {
     /* ---- the drive ---- */
     {.name = "status",
      .takes = O(JSON),
-     .help = "state, faults, drive, estimates, the closed loop",
+     .help = "state, faults, drive, estimates, the closed loop, the track",
      .detail = "--json: one object: state, mode, faults, fault_list and flag_list (the latching faults and\n"
                "the flags by name), last_reject (null: none), voltage_v, freq_hz, amplitude_um, speed_mm_s,\n"
                "resonance_hz, saturated, ... (null where the node sends no StatusExt).\n",
