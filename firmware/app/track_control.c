@@ -35,10 +35,9 @@ static uint32_t sat_inc(uint32_t x)
     return x < UINT32_MAX ? x + 1u : x;
 }
 
-void track_control_poll(void)
+/* The gates' timers from their debounced levels; on: the drive is on. */
+static void timers(bool on)
 {
-    sup_state st = tick_state();
-    bool on = st == SUP_RAMPING || st == SUP_RUNNING;
     for (unsigned g = 0; g < GATES; g++) {
         uint8_t l = io_level(GATE_IN[g]) ? 1u : 0u;
         /* a debounced edge restarts the timer: a gap or a part shorter
@@ -47,44 +46,62 @@ void track_control_poll(void)
         T.level[g] = l;
         T.stuck_ms[g] = !l ? 0u : on ? sat_inc(T.stuck_ms[g]) : T.stuck_ms[g];
     }
+}
+
+/* Full or free by mode: hi is the sensor that says full (GATE2 in mode
+ * 2), GATE1 the one that says free. */
+static bool judge_full(uint32_t mode, unsigned hi)
+{
+    if (mode == 0u) {
+        return false;
+    }
+    if (!T.full) {
+        return T.level[hi] && T.held_ms[hi] >= (uint32_t)cfg_get(CFG_TRACK_ON_MS);
+    }
+    return !(!T.level[0] && T.held_ms[0] >= (uint32_t)cfg_get(CFG_TRACK_OFF_MS));
+}
+
+/* A sensor in use (GATE1; GATE2 too in mode 2) blocked too long with
+ * the drive on. */
+static bool judge_stuck(uint32_t mode, unsigned hi)
+{
+    uint32_t lim = (uint32_t)cfg_get(CFG_TRACK_STUCK_MS);
+    bool stuck = false;
+    for (unsigned g = 0; mode != 0u && lim != 0u && g <= hi; g++) {
+        stuck |= T.stuck_ms[g] >= lim;
+    }
+    return stuck;
+}
+
+/* The hopper on GATE1 with its own timers. */
+static bool hopper(bool allowed)
+{
+    if (!allowed) {
+        return false;
+    }
+    if (!T.hopper) {
+        return !T.level[0] && T.held_ms[0] >= (uint32_t)cfg_get(CFG_HOPPER_ON_MS);
+    }
+    return !(T.level[0] && T.held_ms[0] >= (uint32_t)cfg_get(CFG_HOPPER_OFF_MS));
+}
+
+void track_control_poll(void)
+{
+    sup_state st = tick_state();
+    bool on = st == SUP_RAMPING || st == SUP_RUNNING;
+    timers(on);
     uint32_t mode = (uint32_t)cfg_get(CFG_TRACK_MODE);
-    uint32_t on_ms = (uint32_t)cfg_get(CFG_TRACK_ON_MS), off_ms = (uint32_t)cfg_get(CFG_TRACK_OFF_MS);
-    /* the sensor that says full, and the one that says free */
     unsigned hi = mode == 2u ? 1u : 0u;
     bool was_full = T.full;
-    if (mode == 0u) {
-        T.full = false;
-    } else if (!T.full) {
-        T.full = T.level[hi] && T.held_ms[hi] >= on_ms;
-    } else {
-        T.full = !(!T.level[0] && T.held_ms[0] >= off_ms);
-    }
-    /* stuck: a sensor in use blocked too long with the drive on */
-    uint32_t stuck_lim = (uint32_t)cfg_get(CFG_TRACK_STUCK_MS);
-    bool stuck = false;
-    for (unsigned g = 0; mode != 0u && stuck_lim != 0u && g <= hi; g++) {
-        stuck |= T.stuck_ms[g] >= stuck_lim;
-    }
-    if (stuck && !T.stuck) {
-        T.stuck_events++;
-    }
+    T.full = judge_full(mode, hi);
+    bool stuck = judge_stuck(mode, hi);
+    T.stuck_events += stuck && !T.stuck;
     T.stuck = stuck;
-    if (stuck) {
-        T.full = true; /* a jam at the sensor must not be fed more parts */
-    }
-    if (T.full && !was_full) {
-        T.full_events++;
-    }
+    T.full |= stuck; /* a jam at the sensor must not be fed more parts */
+    T.full_events += T.full && !was_full;
     T.mode = (uint8_t)mode;
     sup_track_gate(T.full ? (uint32_t)cfg_get(CFG_TRACK_LOW_PERMILLE) : 1000u);
-    /* the hopper, on GATE1 with its own timers */
-    if (mode == 0u || !on || stuck) {
-        T.hopper = false;
-    } else if (!T.hopper) {
-        T.hopper = !T.level[0] && T.held_ms[0] >= (uint32_t)cfg_get(CFG_HOPPER_ON_MS);
-    } else {
-        T.hopper = !(T.level[0] && T.held_ms[0] >= (uint32_t)cfg_get(CFG_HOPPER_OFF_MS));
-    }
+    T.hopper = hopper(mode != 0u && on && !stuck);
     io_set_outputs(1u << HAL_IO_OUT_HOPPER, T.hopper ? 1u << HAL_IO_OUT_HOPPER : 0u);
 }
 
