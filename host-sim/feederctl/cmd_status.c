@@ -27,6 +27,28 @@ static void fault_list(json_out *j, const char *key, uint16_t faults, bool latch
     json_end(j);
 }
 
+/* The flags as a JSON list: the Heartbeat's (not latching), then the
+ * track control's: track-full (the Heartbeat's State bit 7) and, when
+ * StatusExt said so, track-sensor-stuck. */
+static void flag_list(json_out *j, const proto_heartbeat *hb, bool stuck)
+{
+    json_array(j, "flag_list");
+    for (unsigned b = 0; b < 16; b++) {
+        uint16_t bit = (uint16_t)(1u << b);
+        if ((hb->faults & bit) && !(bit & SUP_FAULT_LATCHING)) {
+            char name[40];
+            json_str(j, NULL, name_faults(bit, name, sizeof name));
+        }
+    }
+    if (hb->track_full) {
+        json_str(j, NULL, "track-full");
+    }
+    if (stuck) {
+        json_str(j, NULL, "track-sensor-stuck");
+    }
+    json_end(j);
+}
+
 /* status --json: the keys a test compares with host-sim's JSON */
 static void print_json(unsigned node, const node_status *ns)
 {
@@ -45,7 +67,8 @@ static void print_json(unsigned node, const node_status *ns)
     /* the part may be on another motion than the table's: the speed may not be its own */
     json_bool(&j, "multi_motion", (hb->faults & SUP_FLAG_MULTI_MOTION) != 0);
     fault_list(&j, "fault_list", hb->faults, true);
-    fault_list(&j, "flag_list", hb->faults, false);
+    flag_list(&j, hb, ns->have_ext && (ex->flags & PROTO_EXT_TRACK_STUCK));
+    json_bool(&j, "track_full", hb->track_full != 0);
     if (hb->last_reject) {
         json_str(&j, "last_reject", name_reject(hb->last_reject));
     } else {
@@ -63,6 +86,7 @@ static void print_json(unsigned node, const node_status *ns)
         json_bool(&j, "sensor_fallback", ex->flags & PROTO_EXT_SENSOR_FALLBACK);
         json_bool(&j, "model_disagrees", ex->flags & PROTO_EXT_MODEL_DISAGREES);
         json_bool(&j, "plant_changed", ex->flags & PROTO_EXT_PLANT_CHANGED);
+        json_bool(&j, "track_sensor_stuck", ex->flags & PROTO_EXT_TRACK_STUCK);
         json_fixed(&j, "setpoint", 2, ex->setpoint / 100.0);
         if (ex->meas_amplitude_cum == PROTO_MEAS_AMP_NONE) {
             json_null(&j, "measured_amplitude_um"); /* not available */
@@ -72,6 +96,7 @@ static void print_json(unsigned node, const node_status *ns)
     } else {
         json_null(&j, "resonance_hz");
         json_null(&j, "saturated");
+        json_null(&j, "track_sensor_stuck");
     }
     json_end(&j);
 }
@@ -107,6 +132,12 @@ int status_run(session *s, fc_call *c)
                (ex->flags & PROTO_EXT_SENSOR_FALLBACK) ? ", sensor fallback" : "",
                (ex->flags & PROTO_EXT_MODEL_DISAGREES) ? ", model disagrees" : "",
                (ex->flags & PROTO_EXT_PLANT_CHANGED) ? ", plant changed (commission again)" : "");
+    }
+    /* the track control, when it acts, on a line of its own */
+    bool stuck = ns.have_ext && (ns.ex.flags & PROTO_EXT_TRACK_STUCK);
+    if (ns.hb.track_full || stuck) {
+        printf("node %u: track full (the feeder held until the track is free)%s\n", s->node,
+               stuck ? ", track-sensor-stuck: a track sensor blocked for track_stuck_ms" : "");
     }
     return 0;
 }
@@ -165,7 +196,8 @@ static void scan_print(session *s, unsigned n, const bus_node *bn, json_out *j)
     json_bool(j, "duplicate", false);
     json_str(j, "state", name_state(hb->state));
     fault_list(j, "fault_list", hb->faults, true);
-    fault_list(j, "flag_list", hb->faults, false);
+    flag_list(j, hb, false);
+    json_bool(j, "track_full", hb->track_full != 0);
     json_str(j, "board", details ? board : NULL);
     json_str(j, "version", details ? ver : NULL);
     if (recipe >= 0) {
