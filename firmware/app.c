@@ -10,6 +10,8 @@
 #include "firmware/app/approach.h"
 #include "firmware/app/coeff_set.h"
 #include "firmware/app/drive_limits.h"
+#include "firmware/app/feed_rate.h"
+#include "firmware/app/gate.h"
 #include "firmware/app/health.h"
 #include "firmware/app/io.h"
 #include "firmware/app/limits.h"
@@ -97,6 +99,8 @@ void app_init(void)
     resonance_reset(); /* nothing tracked yet: the open loop */
     regulator_init();
     approach_init();
+    gate_init(); /* the gates' edges (io's consumer), the stored correction */
+    feed_rate_init();
     /* the coefficient-set upload's sink (TransferControl target 1) */
     transfer_register(TRANSFER_TARGET_COEFFS, &coeff_store_sink);
     /* the firmware update's sink: the image into the inactive slot (update.h) */
@@ -137,6 +141,7 @@ void app_adapt_ms(void)
     /* the tracked resonance, its guard and the closed loop */
     resonance_poll();
     approach_poll(); /* the part's history, the multi-motion flag */
+    feed_rate_poll(); /* the gate count's outer loop, before the regulator takes its set point */
     regulator_poll();
 }
 
@@ -146,6 +151,7 @@ void app_adapt_ms(void)
 static void io_ms(void)
 {
     io_poll();
+    gate_poll();
     bool ready = app_outputs_allowed() && tick_state() != SUP_FAULT;
     io_set_outputs(1u << HAL_IO_OUT_READY, ready ? 1u << HAL_IO_OUT_READY : 0u);
 }

@@ -34,7 +34,7 @@ FW_PROTO_SRC := firmware/proto/protocol.c firmware/proto/link.c firmware/proto/t
 FW_STORE_SRC := firmware/store/config.c firmware/store/config_store.c firmware/store/coeff_blob.c firmware/store/coeff_loop.c \
                 firmware/store/coeff_store.c firmware/store/recipe.c
 FW_APP_SRC := firmware/app/supervisor.c firmware/app/limits.c firmware/app/drive_limits.c \
-              firmware/app/sensor_check.c firmware/app/resonance.c firmware/app/regulator.c firmware/app/approach.c firmware/app/sweep.c \
+              firmware/app/sensor_check.c firmware/app/resonance.c firmware/app/regulator.c firmware/app/approach.c firmware/app/gate.c firmware/app/feed_rate.c firmware/app/sweep.c \
               firmware/app/coeff_set.c firmware/app/update.c firmware/app/health.c firmware/app/reports.c \
               firmware/app/protocol.c firmware/app/io.c firmware/app/recipes.c
 FW_BASE_SRC := firmware/base/crc32.c firmware/base/sha512.c firmware/base/ed25519.c

@@ -3,6 +3,7 @@
  * hundred instructions a millisecond at most. */
 #include "firmware/app/approach.h"
 
+#include "firmware/app/gate.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/base/status.h"
 
@@ -95,6 +96,7 @@ __attribute__((cold)) void approach_poll(void)
     /* undetermined: came down from a bounce higher up (by more than 1/8
      * of the present Gamma^2: below 8/9 of the bounce's), the estimate on the table */
     bool undetermined = on && !bouncing && A.g2_bounce > 0 && g2 < A.g2_bounce - A.g2_bounce / 9;
-    bool flag = on && (A.differs_left != 0 || undetermined);
+    /* the gates see another motion than the model's (gate.h) */
+    bool flag = on && (A.differs_left != 0 || undetermined || gate_branch());
     sup_set_flag(SUP_FLAG_MULTI_MOTION, flag);
 }

@@ -4,6 +4,7 @@
 #include "firmware/base/assert.h"
 #include "firmware/app/approach.h"
 #include "firmware/app/drive_limits.h"
+#include "firmware/app/gate.h"
 #include "firmware/app/resonance.h"
 #include "firmware/base/fixed.h"
 #include "firmware/store/config.h"
@@ -120,7 +121,7 @@ static fw_status start(reg_mode mode, uint32_t setpoint, uint32_t f_cHz, uint32_
         return FW_WRONG_STATE;
     }
     uint32_t a_cum = setpoint;
-    if (mode == REG_SPEED && !regulator_amp_for_speed(tick_coeffs(), setpoint, f_cHz, &a_cum)) {
+    if (mode == REG_SPEED && !regulator_amp_for_speed(tick_coeffs(), gate_model_speed(setpoint), f_cHz, &a_cum)) {
         return FW_OUT_OF_RANGE;
     }
     if (a_cum == 0 || a_cum > (uint32_t)cfg_get(CFG_AMP_MAX_CUM)) {
@@ -161,6 +162,17 @@ fw_status regulator_set_speed(uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t ram
 fw_status regulator_set_amplitude(uint32_t amp_cum, uint32_t f_cHz, uint32_t ramp_ms)
 {
     return start(REG_AMPLITUDE, amp_cum, f_cHz, ramp_ms);
+}
+
+bool regulator_trim_speed(uint32_t speed_cmm_s)
+{
+    uint32_t a;
+    if (G.mode != REG_SPEED || !regulator_amp_for_speed(tick_coeffs(), gate_model_speed(speed_cmm_s), G.f_cHz, &a) ||
+        a > (uint32_t)cfg_get(CFG_AMP_MAX_CUM)) {
+        return false;
+    }
+    G.setpoint = speed_cmm_s;
+    return true;
 }
 
 void regulator_init(void)
@@ -208,7 +220,7 @@ static bool regulate(const sup_status *st)
      * amplitude moves with the frequency through a ramp) */
     if (G.mode == REG_SPEED) {
         uint32_t a;
-        if (regulator_amp_for_speed(c, G.setpoint, f_cHz, &a)) {
+        if (regulator_amp_for_speed(c, gate_model_speed(G.setpoint), f_cHz, &a)) {
             G.target_cum = a;
         }
     }

@@ -89,6 +89,12 @@ bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t 
 fw_status regulator_set_speed(uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t ramp_ms);
 fw_status regulator_set_amplitude(uint32_t amp_cum, uint32_t f_cHz, uint32_t ramp_ms);
 
+/* BACKGROUND: a new speed for a running speed loop, as the feed rate's
+ * outer loop moves it: the loop goes on (no new way, no new ramp). False
+ * (nothing changes) if the loop is not on speed or the speed is impossible
+ * at its frequency. */
+bool regulator_trim_speed(uint32_t speed_cmm_s);
+
 /* INIT: open loop, nothing set. */
 void regulator_init(void);
 

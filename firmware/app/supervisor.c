@@ -5,6 +5,7 @@
 #include "firmware/base/assert.h"
 #include "hal/hal_pwm.h"
 #include "firmware/app/drive_limits.h"
+#include "firmware/app/gate.h"
 #include "firmware/base/fixed.h"
 #include "firmware/store/config.h"
 #include "firmware/tick/tick.h"
@@ -310,7 +311,8 @@ void sup_get_status(sup_status *s)
     s->target_voltage_dV = (uint16_t)drive_dv_of(v.amp_target);
     s->target_freq_cHz = sup.f_cHz;
     s->amplitude_cum = transport_amplitude_cum(&v.est);
-    s->speed_cmm_s = transport_speed_cmm_s(&v.est);
+    /* the estimate as users read it: corrected by the gates (gate.h) */
+    s->speed_cmm_s = gate_corrected(transport_speed_cmm_s(&v.est));
     s->distance_um = transport_distance_um(&v.est, tick);
     s->part_stage = (uint8_t)v.est.stage;
     s->model_only = !v.sensor_use;

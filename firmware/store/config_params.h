@@ -46,6 +46,16 @@ typedef enum {
     CFG_TRACK_MODE = 22,         /* track control: 0 off, 1 one sensor at the track's end, 2 two-sensor level */
     CFG_TRACK_ON_MS = 23,        /* the track full this long: ramp down and stop, ms */
     CFG_TRACK_OFF_MS = 24,       /* the track free this long: ramp up again, ms */
+    CFG_RESERVED_25 = 25,        /* 25-29: taken by other branches (placeholders until they merge) */
+    CFG_RESERVED_26 = 26,
+    CFG_RESERVED_27 = 27,
+    CFG_RESERVED_28 = 28,
+    CFG_RESERVED_29 = 29,
+    CFG_GATE_DIST_DMM = 30,       /* the two gates' distance, 0.1 mm (0: no speed measured) */
+    CFG_GATE_TAU_S = 31,          /* the correction's time constant, s */
+    CFG_GATE_BOUND_PERMILLE = 32, /* the correction's bound B: k within [1/B, B], 1/1000 */
+    CFG_GATE_CORR_E4 = 33,        /* the correction k (the effective transport factor), 1/10000 */
+    CFG_RATE_PITCH_DMM = 34,      /* the parts' pitch, 0.1 mm (0: measured at the gates) */
     CFG_COUNT
 } cfg_index;
 
@@ -92,7 +102,17 @@ typedef enum {
     X(CFG_IO_DEBOUNCE_MS, "io_debounce_ms", "ms", 0, 100, 5)                                       \
     X(CFG_TRACK_MODE, "track_mode", "0 off, 1 end sensor, 2 level", 0, 2, 0)                       \
     X(CFG_TRACK_ON_MS, "track_on_ms", "ms", 10, 60000, 1000)                                       \
-    X(CFG_TRACK_OFF_MS, "track_off_ms", "ms", 10, 60000, 1000)
+    X(CFG_TRACK_OFF_MS, "track_off_ms", "ms", 10, 60000, 1000)                                     \
+    X(CFG_RESERVED_25, "reserved_25", "", 0, 0, 0)                                                 \
+    X(CFG_RESERVED_26, "reserved_26", "", 0, 0, 0)                                                 \
+    X(CFG_RESERVED_27, "reserved_27", "", 0, 0, 0)                                                 \
+    X(CFG_RESERVED_28, "reserved_28", "", 0, 0, 0)                                                 \
+    X(CFG_RESERVED_29, "reserved_29", "", 0, 0, 0)                                                 \
+    X(CFG_GATE_DIST_DMM, "gate_dist_dmm", "0.1 mm (0 none)", 0, 20000, 0)                          \
+    X(CFG_GATE_TAU_S, "gate_tau_s", "s", 1, 3600, 10)                                              \
+    X(CFG_GATE_BOUND_PERMILLE, "gate_bound_permille", "1/1000", 1000, 3000, 1500)                  \
+    X(CFG_GATE_CORR_E4, "gate_corr_e4", "1/10000", 3333, 30000, 10000)                             \
+    X(CFG_RATE_PITCH_DMM, "rate_pitch_dmm", "0.1 mm (0 measured)", 0, 10000, 0)
 
 /* sweep_vmax_dV (row 20): the identification sweep's highest voltage
  * (sweep.h). The sweep may cross the resonance guard and f_max, so it is
@@ -107,6 +127,11 @@ typedef enum {
  * mode and timers (a part-presence sensor blocked for track_on_ms: the
  * track is full; free for track_off_ms: it feeds again); a recipe holds
  * them with its set point (store/recipe.h). Gaps shorter than the timer
- * restart it, so 10 ms is the least that still filters a passing part. */
+ * restart it, so 10 ms is the least that still filters a passing part.
+ * gate_dist_dmm .. rate_pitch_dmm (rows 30-34): the gates' speed and the
+ * estimator's correction (firmware/app/gate.h), the feed rate's pitch
+ * (firmware/app/feed_rate.h). gate_corr_e4 is written by the firmware as
+ * the correction moves (so `save` stores it) and reset to 10000 by a new
+ * coefficient set. */
 
 #endif

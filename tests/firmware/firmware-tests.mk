@@ -10,7 +10,7 @@ SIM_TESTS := firmware/test_control firmware/test_drive firmware/test_config_stor
              firmware/test_sweep \
              firmware/test_resonance firmware/test_regulator \
              firmware/test_coeff_set firmware/test_coeff_store firmware/test_coeff_fit \
-             firmware/test_commissioned firmware/test_assert firmware/test_track firmware/test_io
+             firmware/test_commissioned firmware/test_assert firmware/test_track firmware/test_io firmware/test_gate
 SIM_TEST_BINS := $(SIM_TESTS:%=$(TEST_BIN)/%)
 
 # test_commissioned: commissioning in process (commission_sim.c: sweep,
