@@ -36,6 +36,7 @@
 #include "firmware/tick/control.h"
 #include "firmware/app/protocol.h"
 #include "firmware/proto/protocol.h"
+#include "firmware/app/feed_rate.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/app/sweep.h"
@@ -318,6 +319,15 @@ static int do_step(run_ctx *rc, const scn_step *st)
         } else {
             rc->last_reject = regulator_set_amplitude((uint32_t)llround(v * 100), (uint32_t)llround(f * 100),
                                                       (uint32_t)llround(r));
+        }
+    } else if (!strcmp(c, "set-rate")) {
+        /* as the SetFeedRate frame (0.01 parts/min) */
+        double v = st->args[0], f = st->args[1], r = st->nargs > 2 ? st->args[2] : 0;
+        if (v <= 0 || v > 600 || f <= 0 || f > 655.35 || r < 0 || r > 60000) {
+            rc->last_reject = FW_OUT_OF_RANGE;
+        } else {
+            rc->last_reject = feed_rate_set((uint32_t)llround(v * 100), (uint32_t)llround(f * 100),
+                                            (uint32_t)llround(r));
         }
     } else if (!strcmp(c, "start")) {
         rc->last_reject = sup_enable(true);

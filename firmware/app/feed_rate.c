@@ -83,20 +83,22 @@ void feed_rate_poll(void)
     sup_get_status(&st);
     uint32_t last_us;
     uint32_t n = gate_count(&last_us);
+    bool on = st.state == SUP_RUNNING || st.state == SUP_RAMPING;
+    bool inner_sat = (rs.flags & REG_FLAG_SATURATED) != 0;
     if (!R.counting) {
-        /* the count begins at the first passage seen with the drive RUNNING */
-        if (st.state == SUP_RUNNING && R.ref && n != R.n0) {
+        /* the count begins at the first passage seen with the drive on */
+        if (on && R.ref && n != R.n0) {
             R.counting = true;
             R.t0_us = last_us;
         }
         R.n0 = n;
-        R.ref = st.state == SUP_RUNNING;
+        R.ref = on;
+        R.saturated = inner_sat;
         return;
     }
     uint32_t now = hal_time_us();
     int64_t owed = (int64_t)R.set_cpm * (uint32_t)(now - R.t0_us) / 6000000 - (int64_t)(n - R.n0) * 1000;
     int64_t lim = (int64_t)R.set_cpm * FEED_RATE_TI_S * 1000 / 12000; /* R T_i / 120 parts, milli */
-    bool inner_sat = (rs.flags & REG_FLAG_SATURATED) != 0;
     bool held = false;
     if (inner_sat && owed > R.n_err_milli) {
         owed = R.n_err_milli; /* anti-windup: owe no more while the inner loop can not give it */

@@ -4,6 +4,7 @@
 #include "firmware/base/assert.h"
 #include "hal/hal_can.h"
 #include "firmware/app/coeff_set.h"
+#include "firmware/app/feed_rate.h"
 #include "firmware/app/limits.h"
 #include "firmware/app/recipes.h"
 #include "firmware/app/regulator.h"
@@ -266,6 +267,13 @@ static fw_status execute(const proto_msg *m)
             answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
         }
         return r;
+    case PROTO_SET_FEED_RATE: /* parts per minute (feed_rate.h) */
+        r = feed_rate_set(m->u.setpoint.value, m->u.setpoint.freq_cHz, m->u.setpoint.ramp_ms);
+        if (r == FW_OK) {
+            keep_alive();
+            answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
+        }
+        return r;
     case PROTO_ENABLE:
         r = do_enable(&m->u.enable);
         if (r == FW_OK) {
@@ -334,7 +342,7 @@ void protocol_handle(const hal_can_frame *f)
     /* Not a command for us: stay silent (a feeder that answered another's
      * output would start an endless exchange with a duplicate node id). */
     if ((f->flags & HAL_CAN_FLAG_EXT) || f->id > 0x7FFu || (node != P.node && node != PROTO_NODE_BROADCAST) ||
-        cmd >= PROTO_TO_FEEDER_LIMIT) {
+        (cmd >= PROTO_TO_FEEDER_LIMIT && !(cmd == PROTO_SET_FEED_RATE && node == P.node))) {
         P.st.ignored++;
         return;
     }
@@ -467,13 +475,15 @@ void protocol_init(void)
     P.status_period = ms_ticks(cfg_get(CFG_STATUS_MS));
     P.next_status = now;
     /* This node's commands and the broadcast ones; the cmd range 0x10..0x1F
-     * (feeders' output) never reaches the handler. */
-    const hal_can_filter filters[2] = {
+     * (feeders' output) never reaches the handler, but SetFeedRate (0x1D,
+     * the host's range being full), to this node only. */
+    const hal_can_filter filters[3] = {
         {.match = (uint16_t)proto_id(P.node, 0), .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT},
         {.match = (uint16_t)proto_id(PROTO_NODE_BROADCAST, 0), .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT},
+        {.match = (uint16_t)proto_id(P.node, PROTO_SET_FEED_RATE), .mask = 0x7FFu},
     };
-    P.st.can_started = hal_can_start((uint32_t)cfg_get(CFG_BITRATE), filters, 2) == 0 ||
-                       hal_can_start(500000u, filters, 2) == 0;
+    P.st.can_started = hal_can_start((uint32_t)cfg_get(CFG_BITRATE), filters, 3) == 0 ||
+                       hal_can_start(500000u, filters, 3) == 0;
     hal_can_status cs;
     hal_can_get_status(&cs);
     P.bus_off_seen = cs.bus_off_count;

@@ -5,6 +5,9 @@
 #include "hal/hal_can.h"
 #include "hal/hal_image.h"
 #include "firmware/app/coeff_set.h"
+#include "firmware/app/feed_rate.h"
+#include "firmware/app/gate.h"
+#include "firmware/store/config.h"
 #include "firmware/app/health.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"
@@ -76,10 +79,32 @@ static void send_status_ext(void)
     proto_link_send(&m);
 }
 
+/* the gates' counts and speed, the feed rate's state: with every Status
+ * while a feed rate runs or the gates are set up to measure (a node
+ * without gates sends what it always sent) */
+static void send_feed_rate(void)
+{
+    feed_rate_status fr;
+    feed_rate_get(&fr);
+    if (!(fr.flags & FEED_RATE_ACTIVE) && cfg_get(CFG_GATE_DIST_DMM) == 0) {
+        return;
+    }
+    gate_status g;
+    gate_get(&g);
+    proto_msg m = {.cmd = PROTO_FEED_RATE_STATUS};
+    m.u.feed_rate.per_min_c = sat_u16(g.per_min_c);
+    m.u.feed_rate.speed_cmm_s = sat_s16(g.speed_cmm_s);
+    m.u.feed_rate.corr_e4 = sat_u16(g.corr_e4);
+    m.u.feed_rate.flags = (uint8_t)(fr.flags & PROTO_FEED_RATE_FLAGS_MASK);
+    m.u.feed_rate.pitch_mm = (uint8_t)(g.pitch_dmm / 10u > 255u ? 255u : g.pitch_dmm / 10u);
+    proto_link_send(&m);
+}
+
 void reports_status(void)
 {
     send_status();
     send_status_ext(); /* with every Status */
+    send_feed_rate();
 }
 
 static uint16_t sat16(uint32_t v)

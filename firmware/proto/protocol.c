@@ -642,6 +642,32 @@ fw_status proto_dec_info(const uint8_t *d, proto_info *g)
     }
 }
 
+int proto_enc_feed_rate(const proto_feed_rate *x, uint8_t *d)
+{
+    if (x->flags & ~PROTO_FEED_RATE_FLAGS_MASK) {
+        return -1;
+    }
+    le_put16(d, x->per_min_c);
+    le_put16(d + 2, (uint16_t)x->speed_cmm_s);
+    le_put16(d + 4, x->corr_e4);
+    d[6] = x->flags;
+    d[7] = x->pitch_mm;
+    return 0;
+}
+
+fw_status proto_dec_feed_rate(const uint8_t *d, proto_feed_rate *x)
+{
+    if (d[6] & ~PROTO_FEED_RATE_FLAGS_MASK) {
+        return FW_BAD_VALUE;
+    }
+    x->per_min_c = le_get16(d);
+    x->speed_cmm_s = (int16_t)le_get16(d + 2);
+    x->corr_e4 = le_get16(d + 4);
+    x->flags = d[6];
+    x->pitch_mm = d[7];
+    return FW_OK;
+}
+
 int proto_enc_status_ext(const proto_status_ext *x, uint8_t *d)
 {
     if (x->mode > 2 || (x->flags & ~PROTO_STATUS_EXT_FLAGS_MASK)) {

@@ -284,6 +284,17 @@ typedef struct {
     uint16_t ramp_ms;  /* the frequency's ramp, as SetDrive's */
 } proto_setpoint;
 
+/* FeedRateStatus (feed_rate.h, gate.h): sent with each Status while a
+ * feed rate runs or the gates measure (gate_dist_dmm set) */
+#define PROTO_FEED_RATE_FLAGS_MASK 0x1Fu /* FEED_RATE_*: active, saturated, counting, branch, measuring */
+typedef struct {
+    uint16_t per_min_c;   /* parts per minute at the track-end gate, last 30 s, 0.01 */
+    int16_t speed_cmm_s;  /* the gates' speed, 0.01 mm/s; -1: none */
+    uint16_t corr_e4;     /* the estimator's correction k, 1/10000 */
+    uint8_t flags;        /* PROTO_FEED_RATE_FLAGS_MASK */
+    uint8_t pitch_mm;     /* the pitch in use, mm (saturates; 0 unknown) */
+} proto_feed_rate;
+
 /* StatusExt.Flags: REG_FLAG_* (regulator.h); bits 4-7 reserved */
 #define PROTO_STATUS_EXT_FLAGS_MASK 0x0Fu
 #define PROTO_EXT_SATURATED         0x01u /* the setpoint is not reachable within the limits */
@@ -484,6 +495,7 @@ typedef struct {
         proto_xfer_ack xfer_ack;         /* TransferAck */
         proto_setpoint setpoint;         /* SetSpeed, SetAmplitude */
         proto_status_ext status_ext;
+        proto_feed_rate feed_rate; /* FeedRateStatus */
         proto_recipe recipe;
     } u;
 } proto_msg;

@@ -59,14 +59,15 @@ int drive_check_set(fc_call *c)
 
 int drive_check_setpoint(fc_call *c)
 {
-    bool speed = c->cmd->code == PROTO_SET_SPEED;
-    const char *val = c->opt->val[speed ? OPT_MM_S : OPT_UM];
+    bool speed = c->cmd->code == PROTO_SET_SPEED, rate = c->cmd->code == PROTO_SET_FEED_RATE;
+    const char *val = c->opt->val[rate ? OPT_PER_MIN : speed ? OPT_MM_S : OPT_UM];
     double v, f;
     long r;
     int rc;
-    if (opt_double(val, &v) || v <= 0 || v > 655.35) {
-        return usage_error(speed ? "set-speed: --mm-s: expected a speed in (0, 655.35] mm/s, got '%s'"
-                                 : "set-amplitude: --um: expected an amplitude in (0, 655.35] um, got '%s'",
+    if (opt_double(val, &v) || v <= 0 || v > (rate ? 600 : 655.35)) {
+        return usage_error(rate    ? "set-rate: --per-min: expected a feed rate in (0, 600] parts/min, got '%s'"
+                           : speed ? "set-speed: --mm-s: expected a speed in (0, 655.35] mm/s, got '%s'"
+                                   : "set-amplitude: --um: expected an amplitude in (0, 655.35] um, got '%s'",
                            val);
     }
     if ((rc = freq(c, &f)) || (rc = ramp_ms(c, &r))) {
@@ -80,7 +81,7 @@ int drive_check_setpoint(fc_call *c)
         return usage_error("%s: a value is 0 at 0.01 resolution", c->cmd->name);
     }
     snprintf(c->what, sizeof c->what, "%s %.2f %s %.2f Hz ramp %ld ms", c->cmd->name, c->req.u.setpoint.value / 100.0,
-             speed ? "mm/s" : "um", c->req.u.setpoint.freq_cHz / 100.0, r);
+             rate ? "parts/min" : speed ? "mm/s" : "um", c->req.u.setpoint.freq_cHz / 100.0, r);
     return 0;
 }
 

@@ -44,6 +44,17 @@ static const fc_cmd TABLE[] = {
      .detail = "S (0, 655.35] mm/s at F Hz; R ramps the frequency.\n",
      .check = drive_check_setpoint,
      .run = drive_run_setpoint},
+    {.name = "set-rate",
+     .needs = O(PER_MIN) | O(FREQ),
+     .takes = O(RAMP_MS),
+     .code = PROTO_SET_FEED_RATE,
+     .help = "a feed rate in parts per minute (SetFeedRate)",
+     .detail = "R (0, 600] parts/min at F Hz; R ramps the frequency. The speed loop (set-speed's) is the inner\n"
+               "loop, the parts counted at the track-end gate the outer one; the pitch is rate_pitch_dmm or the\n"
+               "one the gates measure (gate_dist_dmm). Refused without a gate or a pitch (wrong-state);\n"
+               "'status' and FeedRateStatus say whether it is saturated.\n",
+     .check = drive_check_setpoint,
+     .run = drive_run_setpoint},
     {.name = "set-amplitude",
      .needs = O(UM) | O(FREQ),
      .takes = O(RAMP_MS),

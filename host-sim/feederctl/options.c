@@ -19,6 +19,7 @@ static const opt_info OPTS[OPT_COUNT] = {
     [OPT_RAMP_MS] = {"--ramp-ms", "R", "ramp time, 0..60000 ms (0: as fast as the slew limits allow)"},
     [OPT_MM_S] = {"--mm-s", "S", "part speed, mm/s"},
     [OPT_UM] = {"--um", "A", "platform amplitude, um"},
+    [OPT_PER_MIN] = {"--per-min", "R", "feed rate, parts per minute"},
     [OPT_FROM] = {"--from", "F0", "sweep start, Hz (default 0.6 x the resonance)"},
     [OPT_TO] = {"--to", "F1", "sweep end, Hz (default 1.4 x the resonance)"},
     [OPT_STEP] = {"--step", "S", "sweep step, Hz (default 1 % of the resonance)"},

@@ -31,6 +31,7 @@ typedef enum {
     OPT_VOLTAGE,
     OPT_MM_S,
     OPT_UM,
+    OPT_PER_MIN,
     OPT_FREQ,
     OPT_RAMP_MS,
     OPT_TARGET,

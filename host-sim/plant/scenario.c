@@ -55,6 +55,7 @@ static const form FORMS[] = {
     /* the closed loop, the tracked resonance, a plant that drifts */
     {"set-speed", NULL, 2, 3, 0},
     {"set-amplitude", NULL, 2, 3, 0},
+    {"set-rate", NULL, 2, 3, 0}, /* parts/min, Hz [, ramp ms] (firmware/app/feed_rate.h) */
     {"inject", "stiffness", 1, 1, 0},
     {"expect", "mode", 0, 0, 1},
     {"expect", "flag", 0, 0, 1},
