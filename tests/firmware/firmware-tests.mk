@@ -36,7 +36,14 @@ $(BENCH_SIM): $(HOST)/obj/tests/bench/bench_sim.o $(SIM_LIBS)
 bench-sim: $(BENCH_SIM)
 	$(BENCH_SIM)
 
-BENCH_TARGETS += bench-sim bench-cm4
+# make bench-gate: the gates' must-show on the restitution-0.6 feeder
+# (tests/firmware/test_gate.c with GATE_SOAK=1: 90 s and two more points,
+# set-rate 20/min; ~90 s of CPU, the bouncy part's plant is the cost).
+.PHONY: bench-gate
+bench-gate: $(TEST_BIN)/firmware/test_gate
+	GATE_SOAK=1 $(TEST_BIN)/firmware/test_gate
+
+BENCH_TARGETS += bench-sim bench-cm4 bench-gate
 
 # test_bounds_sets: 1000 random accepted coefficient sets on host-sim, the
 # firmware (every layer) built with UBSan: signed overflow or any other

@@ -2,23 +2,26 @@
  * gate.c), the estimator corrected by them, the feed-rate set point
  * (firmware/app/feed_rate.c), on host-sim's plant and track, feeder time.
  *
- *  - a feeder whose part restitution is 0.6 (the model's 0.3), two gates
- *    60 mm apart, 150 V / 250 Hz: the firmware's speed estimate within 3 %
- *    of the true speed after 90 s, and at 180 V / 240 Hz and
- *    170 V / 245 Hz; the correction stays within its bound;
- *  - set-rate 20 parts/min on that feeder: the rate delivered over the
- *    last 30 s within 3 %;
- *  - lying gates: GATE2 stuck, chattering, and a GATE2 that sees every
- *    other part only (each GATE1 part then has a neighbour one gap off to
- *    pair with wrongly): the correction never passes its bound, the
- *    chatter and the missing parts pair nothing wrong;
- *  - a power cut after `save` keeps the stored correction; a new
- *    coefficient set resets it.
+ *  - the model's error removed: on the restitution-0.1 feeder (make test;
+ *    the model +17 %) within 3 % after 30 s; on the restitution-0.6
+ *    feeder (GATE_SOAK=1; the model -27 %), two gates 60 mm apart,
+ *    150 V / 250 Hz, within 3 % after 90 s, then at 180 V / 240 Hz and
+ *    170 V / 245 Hz; a new coefficient set resets the correction;
+ *  - the gate's branch: the tilted feeder (2.25 x the model, beyond the
+ *    bound 1.5): the reported speed follows the gates, multi-motion up, k
+ *    at most the bound; the gates gone quiet end the branch;
+ *  - set-rate 20 parts/min: the rate delivered over the last 30 s within
+ *    3 % (the 0.1 feeder in make test, the 0.6 one in the soak); a rate
+ *    beyond vmax is `saturated`; SetDrive ends it;
+ *  - lying gates (bound 1.05, tighter than the truth): GATE2 stuck (only
+ *    the parts already between the gates pair), chattering at 50 Hz, both
+ *    blinking at the parts' rate (false pairs): k never passes the bound;
+ *  - a power cut after `save` keeps the stored correction.
  *
- * CPU: host-sim at 20 kHz (the tick's lowest rate; the estimator's speed
- * does not depend on it), about 0.06 s of CPU per feeder second: ~25 s of
- * feeder time in all is 10 s of feeder time per CPU second... the figures
- * the test prints say (one run: see docs/testing.md). */
+ * CPU (make test): ~1.5 s, host-sim at 20 kHz on the restitution-0.1 and
+ * tilted plants (their parts bounce little: 0.01..0.02 s of CPU per feeder
+ * second). GATE_SOAK=1 (make bench-gate): the restitution-0.6 feeder, ~90 s
+ * of CPU (its bouncing part is 0.6 s of CPU per feeder second). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
