@@ -140,7 +140,7 @@ void app_adapt_ms(void)
     sweep_poll();       /* the identification sweep (sweep.h), every ms */
     /* the tracked resonance, its guard and the closed loop */
     resonance_poll();
-    approach_poll(); /* the part's history, the multi-motion flag */
+    approach_poll();  /* the part's history, the multi-motion flag */
     feed_rate_poll(); /* the gate count's outer loop, before the regulator takes its set point */
     regulator_poll();
 }

@@ -6,10 +6,10 @@
 #include "firmware/tick/tick.h"
 #include "hal/hal_time.h"
 
-#define K_ONE            65536 /* k in Q16 */
-#define STALE_MIN_US     10000000u
-#define BRANCH_AGREE_SH  3 /* pairs beyond the bound agree within 1/8 */
-#define GATE_MAX_TRAVEL  600000000u /* 10 min: beyond, a queued passage is history */
+#define K_ONE           65536 /* k in Q16 */
+#define STALE_MIN_US    10000000u
+#define BRANCH_AGREE_SH 3          /* pairs beyond the bound agree within 1/8 */
+#define GATE_MAX_TRAVEL 600000000u /* 10 min: beyond, a queued passage is history */
 
 typedef struct {
     uint32_t t_us;
@@ -106,7 +106,7 @@ static void accept(uint32_t t1, uint32_t travel, int32_t dd_um, uint32_t d_um, u
 {
     int32_t v = (int32_t)((uint64_t)d_um * 100000u / travel); /* 0.01 mm/s: um/us * 1e5 */
     int32_t r = dd_um > 0 ? (int32_t)((((int64_t)d_um << 16) / dd_um) > INT32_MAX / 4 ? INT32_MAX / 4
-                                                                                          : ((int64_t)d_um << 16) / dd_um)
+                                                                                      : ((int64_t)d_um << 16) / dd_um)
                           : INT32_MAX / 4; /* the model says it stood: beyond any bound */
     for (unsigned i = GATE_BRANCH_PAIRS - 1; i > 0; i--) {
         S.v_cmm[i] = S.v_cmm[i - 1];

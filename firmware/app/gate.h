@@ -67,15 +67,15 @@ enum {
 };
 
 typedef struct {
-    uint32_t passages[2];   /* leading edges, GATE1 and GATE2, since init */
-    uint32_t pairs;         /* accepted pairs */
-    uint32_t rejected;      /* GATE1 passages not paired */
-    uint32_t per_min_c;     /* parts per minute at GATE1, 0.01 */
-    int32_t speed_cmm_s;    /* the gates' speed (last accepted pairs' mean), 0.01 mm/s; -1 none */
-    uint32_t pitch_dmm;     /* the pitch in use, 0.1 mm (parameter or measured; 0 unknown) */
-    uint32_t corr_e4;       /* k, 1/10000 */
-    bool branch;            /* the gate's branch */
-    bool measuring;         /* a pair accepted within the stale time */
+    uint32_t passages[2]; /* leading edges, GATE1 and GATE2, since init */
+    uint32_t pairs;       /* accepted pairs */
+    uint32_t rejected;    /* GATE1 passages not paired */
+    uint32_t per_min_c;   /* parts per minute at GATE1, 0.01 */
+    int32_t speed_cmm_s;  /* the gates' speed (last accepted pairs' mean), 0.01 mm/s; -1 none */
+    uint32_t pitch_dmm;   /* the pitch in use, 0.1 mm (parameter or measured; 0 unknown) */
+    uint32_t corr_e4;     /* k, 1/10000 */
+    bool branch;          /* the gate's branch */
+    bool measuring;       /* a pair accepted within the stale time */
 } gate_status;
 
 /* INIT, after cfg_init and io_init: k from the configuration; registers

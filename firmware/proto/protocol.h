@@ -288,11 +288,11 @@ typedef struct {
  * feed rate runs or the gates measure (gate_dist_dmm set) */
 #define PROTO_FEED_RATE_FLAGS_MASK 0x1Fu /* FEED_RATE_*: active, saturated, counting, branch, measuring */
 typedef struct {
-    uint16_t per_min_c;   /* parts per minute at the track-end gate, last 30 s, 0.01 */
-    int16_t speed_cmm_s;  /* the gates' speed, 0.01 mm/s; -1: none */
-    uint16_t corr_e4;     /* the estimator's correction k, 1/10000 */
-    uint8_t flags;        /* PROTO_FEED_RATE_FLAGS_MASK */
-    uint8_t pitch_mm;     /* the pitch in use, mm (saturates; 0 unknown) */
+    uint16_t per_min_c;  /* parts per minute at the track-end gate, last 30 s, 0.01 */
+    int16_t speed_cmm_s; /* the gates' speed, 0.01 mm/s; -1: none */
+    uint16_t corr_e4;    /* the estimator's correction k, 1/10000 */
+    uint8_t flags;       /* PROTO_FEED_RATE_FLAGS_MASK */
+    uint8_t pitch_mm;    /* the pitch in use, mm (saturates; 0 unknown) */
 } proto_feed_rate;
 
 /* StatusExt.Flags: REG_FLAG_* (regulator.h); bits 4-7 reserved */

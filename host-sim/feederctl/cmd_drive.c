@@ -81,7 +81,10 @@ int drive_check_setpoint(fc_call *c)
         return usage_error("%s: a value is 0 at 0.01 resolution", c->cmd->name);
     }
     snprintf(c->what, sizeof c->what, "%s %.2f %s %.2f Hz ramp %ld ms", c->cmd->name, c->req.u.setpoint.value / 100.0,
-             rate ? "parts/min" : speed ? "mm/s" : "um", c->req.u.setpoint.freq_cHz / 100.0, r);
+             rate    ? "parts/min"
+             : speed ? "mm/s"
+                     : "um",
+             c->req.u.setpoint.freq_cHz / 100.0, r);
     return 0;
 }
 

@@ -193,11 +193,12 @@ static void test_branch(void **state)
     double e = point(150, 250, 25, true);
     sup_status st;
     sup_get_status(&st);
-    printf("  tilted feeder: estimate %+.2f %% of the truth, k %.4f (bound 1.5), branch %d, multi-motion %d; CPU %.1f s\n",
-           100 * e, corr(), gate_branch(), (st.faults & SUP_FLAG_MULTI_MOTION) != 0, cpu_s(c0));
+    printf(
+        "  tilted feeder: estimate %+.2f %% of the truth, k %.4f (bound 1.5), branch %d, multi-motion %d; CPU %.1f s\n",
+        100 * e, corr(), gate_branch(), (st.faults & SUP_FLAG_MULTI_MOTION) != 0, cpu_s(c0));
     assert_true(gate_branch());
     assert_true(st.faults & SUP_FLAG_MULTI_MOTION);
-    assert_true(fabs(e) < 0.03);                  /* the reported speed follows the gate */
+    assert_true(fabs(e) < 0.03);                /* the reported speed follows the gate */
     assert_true(corr() <= 1.5 && corr() > 1.4); /* on its way to the bound, never past it */
     /* the gates go quiet (a stuck sensor): the branch ends after its stale time */
     assert_int_equal(sim_inject_gate(0, "clear", 0, NULL), 0);
