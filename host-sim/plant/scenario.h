@@ -17,6 +17,7 @@
  *                                    offset now, drifting at R m/s^2 per s), ok (all off)
  *   TIME set-speed MM_S HZ [RAMP_MS] SetSpeed: closed loop on the part speed (regulator.h)
  *   TIME set-amplitude UM HZ [RAMP_MS]  SetAmplitude: closed loop on the platform amplitude
+ *   TIME set-rate PER_MIN HZ [RAMP_MS]  SetFeedRate: parts per minute (feed_rate.h; needs --track)
  *   TIME inject stiffness FACTOR     the plant's stiffness times FACTOR from now (1 = the file's)
  *   TIME expect WHAT ...             a check; a failed one makes host-sim exit 1
  *   TIME end                         the run ends here
