@@ -43,7 +43,8 @@ LAYERS = [
     ("root", 6, ["firmware/app", "firmware/main"]),  # after app: firmware/app/ is app's
 ]
 # firmware/app/: each module uses only the ones before it.
-APP_ORDER = ["io", "limits", "drive_limits", "supervisor", "sensor_check", "resonance", "approach", "regulator", "sweep",
+APP_ORDER = ["io", "gate", "limits", "drive_limits", "supervisor", "sensor_check", "resonance", "approach", "regulator",
+             "feed_rate", "sweep",
              "coeff_set", "update", "health", "reports", "recipes", "protocol"]
 # What the bootloader and the host tools may include of firmware/.
 STORE_FORMAT = ["firmware/store/config_params.h", "firmware/store/config_store.h", "firmware/store/coeff_blob.h"]
