@@ -27,14 +27,16 @@ static void test_filters_pass_only_our_commands(void **state)
     (void)state;
     boot();
     assert_int_equal(g_hw.can_bitrate, 500000);
-    assert_int_equal(g_hw.can_nfilters, 2);
+    assert_int_equal(g_hw.can_nfilters, 3);
     assert_int_equal(protocol_node(), 1);
     protocol_stats st;
     protocol_get_stats(&st);
     assert_true(st.can_started);
     for (uint32_t id = 0; id < 0x800; id++) {
         hal_can_frame f = {.id = id, .len = 0};
-        bool want = (proto_id_node(id) == 1 || proto_id_node(id) == 0) && proto_id_cmd(id) < 0x10;
+        /* and SetFeedRate (0x1D, in the feeder's range), to this node only */
+        bool want = ((proto_id_node(id) == 1 || proto_id_node(id) == 0) && proto_id_cmd(id) < 0x10) ||
+                    id == proto_id(1, PROTO_SET_FEED_RATE);
         bool got = sim_can_inject(&f);
         assert_int_equal(got, want);
         hal_can_frame x;

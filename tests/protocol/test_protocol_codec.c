@@ -55,7 +55,9 @@ static const unsigned ALL_CMDS[] = {
     PROTO_TRANSFER_CONTROL, PROTO_TRANSFER_DATA, PROTO_TRANSFER_ACK, PROTO_SET_SPEED, PROTO_SET_AMPLITUDE,
     PROTO_STATUS_EXT, PROTO_INFO_REQUEST, PROTO_DEVICE_INFO, PROTO_BOOT_COMMAND,
     /* the recipes, the read-back */
-    PROTO_RECIPE_COMMAND, PROTO_RECIPE_INFO, PROTO_READ_DATA};
+    PROTO_RECIPE_COMMAND, PROTO_RECIPE_INFO, PROTO_READ_DATA,
+    /* the feed rate */
+    PROTO_SET_FEED_RATE, PROTO_FEED_RATE_STATUS};
 #define NCMDS (sizeof ALL_CMDS / sizeof ALL_CMDS[0])
 
 static proto_msg random_msg(unsigned cmd)
@@ -242,7 +244,12 @@ static proto_msg random_msg(unsigned cmd)
         break;
     case PROTO_SET_SPEED: /* the closed loop's setpoints */
     case PROTO_SET_AMPLITUDE:
+    case PROTO_SET_FEED_RATE:
         m.u.setpoint = (proto_setpoint){(uint16_t)rnd(), (uint16_t)rnd(), (uint16_t)rnd()};
+        break;
+    case PROTO_FEED_RATE_STATUS:
+        m.u.feed_rate = (proto_feed_rate){(uint16_t)rnd(), (int16_t)rnd(), (uint16_t)rnd(),
+                                          (uint8_t)(rnd() & PROTO_FEED_RATE_FLAGS_MASK), (uint8_t)rnd()};
         break;
     case PROTO_STATUS_EXT:
         m.u.status_ext = (proto_status_ext){(uint8_t)(rnd() % 3), (uint8_t)(rnd() & PROTO_STATUS_EXT_FLAGS_MASK),
@@ -378,8 +385,12 @@ static void assert_same_msg(const proto_msg *a, const proto_msg *b)
         assert_int_equal(a->u.xfer_ack.detail, b->u.xfer_ack.detail);
         assert_int_equal(a->u.xfer_ack.window, b->u.xfer_ack.window);
         break;
+    case PROTO_FEED_RATE_STATUS:
+        assert_memory_equal(&a->u.feed_rate, &b->u.feed_rate, sizeof a->u.feed_rate);
+        break;
     case PROTO_SET_SPEED: /* the closed loop's setpoints */
     case PROTO_SET_AMPLITUDE:
+    case PROTO_SET_FEED_RATE:
         assert_int_equal(a->u.setpoint.value, b->u.setpoint.value);
         assert_int_equal(a->u.setpoint.freq_cHz, b->u.setpoint.freq_cHz);
         assert_int_equal(a->u.setpoint.ramp_ms, b->u.setpoint.ramp_ms);
@@ -543,7 +554,7 @@ static void test_codec_decode_errors(void **state)
     assert_int_equal(proto_encode(&bad, &f), -1);
     bad = set_drive(64, 0, 0, 0);
     assert_int_equal(proto_encode(&bad, &f), -1);
-    bad.cmd = 0x1D; /* unassigned (0x0F is RecipeCommand now, 0x1C ReadData) */
+    bad.cmd = 0x1F; /* unassigned (0x1D is SetFeedRate now, 0x1E FeedRateStatus) */
     bad.node = 1;
     assert_int_equal(proto_encode(&bad, &f), -1);
     proto_msg dr = {.cmd = PROTO_DIAG_REQUEST, .node = 1, .u.diag_page = 16};
