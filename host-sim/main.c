@@ -519,7 +519,7 @@ static void print_json(double ns, double reached, int failures)
     json_num(&j, "true_amplitude_um", f.true_amplitude * 1e6);
     json_num(&j, "observer_amplitude_um", f.obs_amplitude * 1e6);
     json_num(&j, "true_speed_mm_s", f.true_speed * 1e3);
-    json_num(&j, "estimated_speed_mm_s", f.est_speed * 1e3); /* the model's, over the window */
+    json_num(&j, "estimated_speed_mm_s", f.est_speed * 1e3);     /* the model's, over the window */
     json_num(&j, "reported_speed_mm_s", st.speed_cmm_s / 100.0); /* Status' now: corrected by the gates */
     json_num(&j, "true_distance_mm", f.true_distance * 1e3);
     json_num(&j, "ns_per_tick", ns);
