@@ -183,7 +183,8 @@ static void handle_checked(const hal_can_frame *f)
     take(&after);
     unsigned node = proto_id_node(f->id), cmd = proto_id_cmd(f->id);
     bool for_us = !(f->flags & HAL_CAN_FLAG_EXT) && f->id <= 0x7FF &&
-                  (node == protocol_node() || node == PROTO_NODE_BROADCAST) && cmd < PROTO_TO_FEEDER_LIMIT;
+                  (((node == protocol_node() || node == PROTO_NODE_BROADCAST) && cmd < PROTO_TO_FEEDER_LIMIT) ||
+                   (node == protocol_node() && cmd == PROTO_SET_FEED_RATE));
     uint32_t ignored = s1.ignored - s0.ignored, rejected = s1.rejected - s0.rejected,
              accepted = s1.accepted - s0.accepted;
     CHECK(ignored + rejected + accepted == 1);

@@ -26,7 +26,11 @@ static uint32_t app_symbol(const char *name)
     while (fgets(line, sizeof line, p)) {
         unsigned long a;
         char kind, sym[128];
-        if (sscanf(line, "%lx %c %127s", &a, &kind, sym) == 3 && !strcmp(sym, name)) {
+        /* the name, or the name LTO gives a static it moves between its
+         * partitions ("Q.lto_priv.0"): which, the image's layout decides */
+        size_t len = strlen(name);
+        if (sscanf(line, "%lx %c %127s", &a, &kind, sym) == 3 && !strncmp(sym, name, len) &&
+            (sym[len] == 0 || !strncmp(sym + len, ".lto_priv.", 10))) {
             addr = (uint32_t)a;
         }
     }
