@@ -10,6 +10,8 @@
 #include "firmware/app/approach.h"
 #include "firmware/app/coeff_set.h"
 #include "firmware/app/drive_limits.h"
+#include "firmware/app/feed_rate.h"
+#include "firmware/app/gate.h"
 #include "firmware/app/health.h"
 #include "firmware/app/io.h"
 #include "firmware/app/limits.h"
@@ -104,6 +106,8 @@ void app_init(void)
     coeff_active_info set;
     coeff_set_active(&set);
     regulator_set_changed(set.set_id, set.crc);
+    gate_init(); /* the gates' edges (io's consumer), the stored correction */
+    feed_rate_init();
     /* the coefficient-set upload's sink (TransferControl target 1) */
     transfer_register(TRANSFER_TARGET_COEFFS, &coeff_store_sink);
     /* the firmware update's sink: the image into the inactive slot (update.h) */
@@ -144,7 +148,8 @@ void app_adapt_ms(void)
     sweep_poll();       /* the identification sweep (sweep.h), every ms */
     /* the tracked resonance, its guard and the closed loop */
     resonance_poll();
-    approach_poll(); /* the part's history, the multi-motion flag */
+    approach_poll();  /* the part's history, the multi-motion flag */
+    feed_rate_poll(); /* the gate count's outer loop, before the regulator takes its set point */
     regulator_poll();
 }
 
@@ -156,6 +161,7 @@ static void io_ms(void)
 {
     io_poll();
     track_control_poll();
+    gate_poll();
     track_control_status ts;
     track_control_get(&ts);
     bool ready = app_outputs_allowed() && tick_state() != SUP_FAULT && !ts.stuck;

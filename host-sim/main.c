@@ -36,6 +36,7 @@
 #include "firmware/tick/control.h"
 #include "firmware/app/protocol.h"
 #include "firmware/proto/protocol.h"
+#include "firmware/app/feed_rate.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/app/sweep.h"
@@ -319,6 +320,15 @@ static int do_step(run_ctx *rc, const scn_step *st)
             rc->last_reject = regulator_set_amplitude((uint32_t)llround(v * 100), (uint32_t)llround(f * 100),
                                                       (uint32_t)llround(r));
         }
+    } else if (!strcmp(c, "set-rate")) {
+        /* as the SetFeedRate frame (0.01 parts/min) */
+        double v = st->args[0], f = st->args[1], r = st->nargs > 2 ? st->args[2] : 0;
+        if (v <= 0 || v > 600 || f <= 0 || f > 655.35 || r < 0 || r > 60000) {
+            rc->last_reject = FW_OUT_OF_RANGE;
+        } else {
+            rc->last_reject = feed_rate_set((uint32_t)llround(v * 100), (uint32_t)llround(f * 100),
+                                            (uint32_t)llround(r));
+        }
     } else if (!strcmp(c, "start")) {
         rc->last_reject = sup_enable(true);
     } else if (!strcmp(c, "stop")) {
@@ -529,7 +539,8 @@ static void print_json(double ns, double reached, int failures)
     json_num(&j, "true_amplitude_um", f.true_amplitude * 1e6);
     json_num(&j, "observer_amplitude_um", f.obs_amplitude * 1e6);
     json_num(&j, "true_speed_mm_s", f.true_speed * 1e3);
-    json_num(&j, "estimated_speed_mm_s", f.est_speed * 1e3);
+    json_num(&j, "estimated_speed_mm_s", f.est_speed * 1e3);     /* the model's, over the window */
+    json_num(&j, "reported_speed_mm_s", st.speed_cmm_s / 100.0); /* Status' now: corrected by the gates */
     json_num(&j, "true_distance_mm", f.true_distance * 1e3);
     json_num(&j, "ns_per_tick", ns);
     json_num(&j, "window_s", f.window_s);

@@ -5,6 +5,7 @@
 
 #include <stddef.h>
 
+#include "firmware/app/gate.h"
 #include "firmware/app/supervisor.h"
 #include "firmware/base/status.h"
 
@@ -210,8 +211,9 @@ __attribute__((cold)) void approach_poll(void)
      * of the present Gamma^2: below 8/9 of the bounce's), the estimate on the table */
     bool undetermined = on && !bouncing && A.g2_bounce > 0 && g2 < A.g2_bounce - A.g2_bounce / 9;
     /* with bands: only inside one (elsewhere the motion is one), and a set
-     * point inside one at once (set_point) */
+     * point inside one at once (set_point); the gates seeing another motion
+     * than the model's (gate.h) anywhere */
     bool inside = bd == NULL || meets_band(bd, g2, g2);
-    bool flag = on && (A.differs_left != 0 || (undetermined && inside) || A.unsure);
+    bool flag = on && (A.differs_left != 0 || (undetermined && inside) || A.unsure || gate_branch());
     sup_set_flag(SUP_FLAG_MULTI_MOTION, flag);
 }

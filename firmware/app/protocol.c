@@ -7,6 +7,7 @@
 #include "hal/hal_can.h"
 #include "firmware/app/approach.h"
 #include "firmware/app/coeff_set.h"
+#include "firmware/app/feed_rate.h"
 #include "firmware/app/limits.h"
 #include "firmware/app/recipes.h"
 #include "firmware/app/regulator.h"
@@ -252,13 +253,17 @@ static fw_status do_recipe(const proto_msg *m)
  * range 0x10..0x1F (feeders' output) never reaches the handler. */
 static bool can_start(uint32_t rate)
 {
-    const hal_can_filter filters[3] = {
+    /* This node's commands and the broadcast ones; of the cmd range
+     * 0x10..0x1F (feeders' output) only NodeAssign at node 0 and
+     * SetFeedRate (0x1D, the host's range being full) to this node. */
+    const hal_can_filter filters[4] = {
         {.match = (uint16_t)proto_id(P.node, 0), .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT},
         {.match = (uint16_t)proto_id(PROTO_NODE_BROADCAST, 0), .mask = PROTO_NODE_MASK | PROTO_TO_FEEDER_LIMIT},
         {.match = (uint16_t)proto_id(PROTO_NODE_BROADCAST, PROTO_NODE_ASSIGN), .mask = 0x7FFu},
+        {.match = (uint16_t)proto_id(P.node, PROTO_SET_FEED_RATE), .mask = 0x7FFu},
     };
     P.bitrate = rate;
-    return hal_can_start(rate, filters, 3) == 0;
+    return hal_can_start(rate, filters, 4) == 0;
 }
 
 /* NodeAssign addressed to this node (serial_addr.h): the id stored
@@ -304,6 +309,13 @@ static fw_status execute(const proto_msg *m)
         r = m->cmd == PROTO_SET_SPEED
                 ? regulator_set_speed(m->u.setpoint.value, m->u.setpoint.freq_cHz, m->u.setpoint.ramp_ms)
                 : regulator_set_amplitude(m->u.setpoint.value, m->u.setpoint.freq_cHz, m->u.setpoint.ramp_ms);
+        if (r == FW_OK) {
+            keep_alive();
+            answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
+        }
+        return r;
+    case PROTO_SET_FEED_RATE: /* parts per minute (feed_rate.h) */
+        r = feed_rate_set(m->u.setpoint.value, m->u.setpoint.freq_cHz, m->u.setpoint.ramp_ms);
         if (r == FW_OK) {
             keep_alive();
             answer(PROTO_COMMAND_ACK, m->cmd, FW_OK);
@@ -381,7 +393,7 @@ void protocol_handle(const hal_can_frame *f)
      * NodeAssign is a command only at node 0. */
     bool assign = f->id == proto_id(PROTO_NODE_BROADCAST, PROTO_NODE_ASSIGN);
     if ((f->flags & HAL_CAN_FLAG_EXT) || f->id > 0x7FFu || (node != P.node && node != PROTO_NODE_BROADCAST) ||
-        (cmd >= PROTO_TO_FEEDER_LIMIT && !assign)) {
+        (cmd >= PROTO_TO_FEEDER_LIMIT && !assign && !(cmd == PROTO_SET_FEED_RATE && node == P.node))) {
         P.st.ignored++;
         return;
     }

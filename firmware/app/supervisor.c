@@ -5,6 +5,7 @@
 #include "firmware/base/assert.h"
 #include "hal/hal_pwm.h"
 #include "firmware/app/drive_limits.h"
+#include "firmware/app/gate.h"
 #include "firmware/base/fixed.h"
 #include "firmware/store/config.h"
 #include "firmware/tick/tick.h"
@@ -350,7 +351,8 @@ void sup_get_status(sup_status *s)
      * moving it: the estimator's speed is its settled one) */
     bool off = v.state == SUP_IDLE || v.state == SUP_FAULT;
     s->amplitude_cum = off ? 0 : transport_amplitude_cum(&v.est);
-    s->speed_cmm_s = off ? 0 : transport_speed_cmm_s(&v.est);
+    /* the estimate as users read it: corrected by the gates (gate.h) */
+    s->speed_cmm_s = off ? 0 : gate_corrected(transport_speed_cmm_s(&v.est));
     s->distance_um = transport_distance_um(&v.est, tick);
     s->part_stage = (uint8_t)v.est.stage;
     s->model_only = !v.sensor_use;

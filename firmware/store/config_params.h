@@ -48,10 +48,15 @@ typedef enum {
     CFG_TRACK_OFF_MS = 24,       /* the track free this long: ramp up again, ms */
     /* the closed loop's voltage within +- this of the model's (regulator.h) */
     CFG_MODEL_ENVELOPE_PERMILLE = 25,
-    CFG_TRACK_LOW_PERMILLE = 26, /* the fraction of the set point's voltage held while the track is full (0: stop) */
-    CFG_HOPPER_ON_MS = 27,       /* the hopper's sensor free this long: the hopper runs, ms */
-    CFG_HOPPER_OFF_MS = 28,      /* the hopper's sensor blocked this long: the hopper stops, ms */
-    CFG_TRACK_STUCK_MS = 29,     /* a track sensor blocked this long with the drive on: stuck, ms (0 off) */
+    CFG_TRACK_LOW_PERMILLE = 26,  /* the fraction of the set point's voltage held while the track is full (0: stop) */
+    CFG_HOPPER_ON_MS = 27,        /* the hopper's sensor free this long: the hopper runs, ms */
+    CFG_HOPPER_OFF_MS = 28,       /* the hopper's sensor blocked this long: the hopper stops, ms */
+    CFG_TRACK_STUCK_MS = 29,      /* a track sensor blocked this long with the drive on: stuck, ms (0 off) */
+    CFG_GATE_DIST_DMM = 30,       /* the two gates' distance, 0.1 mm (0: no speed measured) */
+    CFG_GATE_TAU_S = 31,          /* the correction's time constant, s */
+    CFG_GATE_BOUND_PERMILLE = 32, /* the correction's bound B: k within [1/B, B], 1/1000 */
+    CFG_GATE_CORR_E4 = 33,        /* the correction k (the effective transport factor), 1/10000 */
+    CFG_RATE_PITCH_DMM = 34,      /* the parts' pitch, 0.1 mm (0: measured at the gates) */
     CFG_COUNT
 } cfg_index;
 
@@ -103,7 +108,12 @@ typedef enum {
     X(CFG_TRACK_LOW_PERMILLE, "track_low_permille", "1/1000 of the set point (0 stop)", 0, 900, 0)           \
     X(CFG_HOPPER_ON_MS, "hopper_on_ms", "ms", 10, 60000, 2000)                                               \
     X(CFG_HOPPER_OFF_MS, "hopper_off_ms", "ms", 10, 60000, 1000)                                             \
-    X(CFG_TRACK_STUCK_MS, "track_stuck_ms", "ms (0 off)", 0, 3600000, 60000)
+    X(CFG_TRACK_STUCK_MS, "track_stuck_ms", "ms (0 off)", 0, 3600000, 60000)                                 \
+    X(CFG_GATE_DIST_DMM, "gate_dist_dmm", "0.1 mm (0 none)", 0, 20000, 0)                                    \
+    X(CFG_GATE_TAU_S, "gate_tau_s", "s", 1, 3600, 10)                                                        \
+    X(CFG_GATE_BOUND_PERMILLE, "gate_bound_permille", "1/1000", 1000, 3000, 1500)                            \
+    X(CFG_GATE_CORR_E4, "gate_corr_e4", "1/10000", 3333, 30000, 10000)                                       \
+    X(CFG_RATE_PITCH_DMM, "rate_pitch_dmm", "0.1 mm (0 measured)", 0, 10000, 0)
 
 /* sweep_vmax_dV (row 20): the identification sweep's highest voltage
  * (sweep.h). The sweep may cross the resonance guard and f_max, so it is
@@ -119,8 +129,8 @@ typedef enum {
  * track is full; free for track_off_ms: it feeds again); a recipe holds
  * them with its set point (store/recipe.h). Gaps shorter than the timer
  * restart it, so 10 ms is the least that still filters a passing part.
- * model_envelope_permille (row 25) is another branch's row, repeated here
- * only so that rows 26.. keep their numbers; nothing in this branch reads it.
+ * model_envelope_permille (row 25): the closed loop's envelope around the
+ * model's voltage for the set point (firmware/app/regulator.h).
  * track_low_permille, hopper_on_ms, hopper_off_ms, track_stuck_ms (rows
  * 26-29, firmware/app/track_control.h): the drive held at this fraction of its set
  * point's voltage while the track is full (0: ramped to zero; at most 0.9,
@@ -128,6 +138,12 @@ typedef enum {
  * long a track sensor may stay blocked with the drive on before it is
  * judged stuck (0: never judged). They belong to the machine (its hopper,
  * its sensors' places, its longest pause), not to a part type: a recipe
- * does not hold them. */
+ * does not hold them.
+ *
+ * gate_dist_dmm .. rate_pitch_dmm (rows 30-34): the gates' speed and the
+ * estimator's correction (firmware/app/gate.h), the feed rate's pitch
+ * (firmware/app/feed_rate.h). gate_corr_e4 is written by the firmware as
+ * the correction moves (so `save` stores it) and reset to 10000 by a new
+ * coefficient set. */
 
 #endif

@@ -35,8 +35,10 @@ static void test_filters_pass_only_our_commands(void **state)
     assert_true(st.can_started);
     for (uint32_t id = 0; id < 0x800; id++) {
         hal_can_frame f = {.id = id, .len = 0};
-        /* and NodeAssign, at node 0 only (test_protocol_serial.c) */
-        bool want = ((proto_id_node(id) == 1 || proto_id_node(id) == 0) && proto_id_cmd(id) < 0x10) || id == 0x01F;
+        /* and NodeAssign at node 0 only (test_protocol_serial.c), SetFeedRate
+         * (0x1D, in the feeder's range) to this node only */
+        bool want = ((proto_id_node(id) == 1 || proto_id_node(id) == 0) && proto_id_cmd(id) < 0x10) || id == 0x01F ||
+                    id == proto_id(1, PROTO_SET_FEED_RATE);
         bool got = sim_can_inject(&f);
         assert_int_equal(got, want);
         hal_can_frame x;
