@@ -398,7 +398,7 @@ void protocol_handle(const hal_can_frame *f)
         return;
     }
     proto_msg m = {0}; /* every field defined, whatever the decoder fills */
-    fw_status r = proto_decode(f, &m);
+    fw_status r = proto_decode_command(f, &m);
     /* a Select, or an Assign for another serial: no answer */
     if (r == FW_OK && assign && !serial_addr_match(&m.u.node_assign, tick_count(), P.ticks_per_ms)) {
         P.st.ignored++;

@@ -28,7 +28,7 @@ void proto_link_send(proto_msg *m)
     FW_ASSERT(m != 0);
     m->node = L.node;
     hal_can_frame f;
-    if (proto_encode(m, &f) != 0 || !hal_can_send(&f)) {
+    if (proto_encode_report(m, &f) != 0 || !hal_can_send(&f)) {
         L.dropped++;
     }
 }

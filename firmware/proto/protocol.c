@@ -841,7 +841,9 @@ fw_status proto_dec_recipe_info(const uint8_t *d, proto_recipe *r)
 
 /* ---- the dispatch ---- */
 
-int proto_encode(const proto_msg *m, hal_can_frame *f)
+/* reports_only: a node's half (proto_encode_report); a constant at each
+ * call, so the other half's coders are not linked where it is true */
+static inline int encode(const proto_msg *m, hal_can_frame *f, bool reports_only)
 {
     FW_ASSERT(m != 0 && f != 0);
     if (proto_dlc(m->cmd) < 0 || m->node > PROTO_NODE_MAX) {
@@ -850,9 +852,9 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
     uint8_t d[HAL_CAN_MAX_DLC] = {0};
     int rc;
     switch (m->cmd) {
-#define PROTO_MSG(c, name, id, type, member, fn, dlc) \
-    case c:                                           \
-        rc = proto_enc_##fn(&m->u.member, d);         \
+#define PROTO_MSG(c, name, id, type, member, fn, dlc)                                 \
+    case c:                                                                           \
+        rc = reports_only && PROTO_TO_NODE(c) ? -1 : proto_enc_##fn(&m->u.member, d); \
         break;
 #include "firmware/proto/messages.def"
 #undef PROTO_MSG
@@ -867,7 +869,18 @@ int proto_encode(const proto_msg *m, hal_can_frame *f)
     return 0;
 }
 
-fw_status proto_decode(const hal_can_frame *f, proto_msg *m)
+int proto_encode(const proto_msg *m, hal_can_frame *f)
+{
+    return encode(m, f, false);
+}
+
+int proto_encode_report(const proto_msg *m, hal_can_frame *f)
+{
+    return encode(m, f, true);
+}
+
+/* commands_only: a node's half (proto_decode_command), as encode's */
+static inline fw_status decode(const hal_can_frame *f, proto_msg *m, bool commands_only)
 {
     FW_ASSERT(f != 0 && m != 0);
     if ((f->flags & HAL_CAN_FLAG_EXT) || f->id > 0x7FFu) {
@@ -887,10 +900,20 @@ fw_status proto_decode(const hal_can_frame *f, proto_msg *m)
     switch (cmd) {
 #define PROTO_MSG(c, name, id, type, member, fn, dlc) \
     case c:                                           \
-        return proto_dec_##fn(f->data, &m->u.member);
+        return commands_only && !PROTO_TO_NODE(c) ? FW_UNKNOWN_COMMAND : proto_dec_##fn(f->data, &m->u.member);
 #include "firmware/proto/messages.def"
 #undef PROTO_MSG
     default:
         return FW_UNKNOWN_COMMAND; /* unreachable: proto_dlc said the cmd is assigned */
     }
+}
+
+fw_status proto_decode(const hal_can_frame *f, proto_msg *m)
+{
+    return decode(f, m, false);
+}
+
+fw_status proto_decode_command(const hal_can_frame *f, proto_msg *m)
+{
+    return decode(f, m, true);
 }

@@ -599,4 +599,16 @@ int proto_encode(const proto_msg *m, hal_can_frame *f);
  * Ranges (voltage, frequency, parameters) are the handler's business. */
 fw_status proto_decode(const hal_can_frame *f, proto_msg *m);
 
+/* The messages a node receives: the host's range (cmd < 0x10) and the two
+ * host -> feeder messages in the feeder's range (SetFeedRate, NodeAssign). */
+#define PROTO_TO_NODE(cmd) ((cmd) < PROTO_TO_FEEDER_LIMIT || (cmd) == PROTO_SET_FEED_RATE || (cmd) == PROTO_NODE_ASSIGN)
+
+/* A node's halves of the codec: proto_encode for the messages a node sends
+ * (else -1), proto_decode for the messages it receives (else
+ * FW_UNKNOWN_COMMAND). The same coders as proto_encode and proto_decode:
+ * the node's image links only the half it uses (about 1.5 KiB less on the
+ * Cortex-M4); the host tools use the whole codec. */
+int proto_encode_report(const proto_msg *m, hal_can_frame *f);
+fw_status proto_decode_command(const hal_can_frame *f, proto_msg *m);
+
 #endif

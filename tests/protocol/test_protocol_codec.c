@@ -596,12 +596,37 @@ static void test_codec_decode_errors(void **state)
     assert_int_equal(f.len, 3);
 }
 
+/* A node's halves: each message the way the node meets it and no other;
+ * the whole codec's frame for it, byte for byte. */
+static void test_codec_node_halves(void **st)
+{
+    (void)st;
+    for (size_t c = 0; c < NCMDS; c++) {
+        proto_msg m = random_msg(ALL_CMDS[c]), back;
+        hal_can_frame whole, half = {.id = 0x5A5, .len = 3};
+        assert_int_equal(proto_encode(&m, &whole), 0);
+        bool to_node = PROTO_TO_NODE(ALL_CMDS[c]);
+        assert_int_equal(proto_encode_report(&m, &half), to_node ? -1 : 0);
+        if (to_node) {
+            assert_int_equal(half.id, 0x5A5); /* untouched */
+            assert_int_equal(proto_decode_command(&whole, &back), FW_OK);
+            assert_int_equal(back.cmd, m.cmd);
+        } else {
+            assert_memory_equal(&half, &whole, sizeof whole);
+            assert_int_equal(proto_decode_command(&whole, &back), FW_UNKNOWN_COMMAND);
+        }
+    }
+    assert_true(PROTO_TO_NODE(PROTO_SET_FEED_RATE) && PROTO_TO_NODE(PROTO_NODE_ASSIGN) && PROTO_TO_NODE(PROTO_ENABLE));
+    assert_false(PROTO_TO_NODE(PROTO_HEARTBEAT) || PROTO_TO_NODE(PROTO_FEED_RATE_STATUS));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_codec_round_trips_every_message),
         cmocka_unit_test(test_codec_byte_layout),
         cmocka_unit_test(test_codec_decode_errors),
+        cmocka_unit_test(test_codec_node_halves),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
