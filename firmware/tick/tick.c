@@ -13,6 +13,12 @@
 #include "firmware/tick/control.h"
 #include "firmware/tick/shared.h"
 
+/* The functions marked BACKGROUND_ONLY run in the background (INIT, the
+ * 1 ms schedule, commands), never in control_tick: built for size as the
+ * background's modules are (this folder is built for speed, for
+ * control_tick). GCC's cold: optimised for size, placed apart. */
+#define BACKGROUND_ONLY __attribute__((cold))
+
 static control_ctx ctl;
 
 control_ctx *control(void)
@@ -37,7 +43,7 @@ static void sensor_forget(void)
     ctl.fe.meas_sum_ok = false; /* the next lock-in group starts whole */
 }
 
-void tick_init(const fw_coeffs *c, uint32_t main_loop_max)
+BACKGROUND_ONLY void tick_init(const fw_coeffs *c, uint32_t main_loop_max)
 {
     FW_ASSERT(c != 0 && c->tick_hz > 0 && c->n_modes >= 1 && c->n_modes <= FW_MAX_MODES && main_loop_max > 0);
     ctl = (control_ctx){0};
@@ -55,7 +61,7 @@ void tick_init(const fw_coeffs *c, uint32_t main_loop_max)
     ctl.beat_deadline = main_loop_max;
 }
 
-int tick_start(void)
+BACKGROUND_ONLY int tick_start(void)
 {
     ctl.started = hal_tick_start(ctl.c->tick_hz, control_tick) == 0;
     ctl.idle_us = hal_time_us();
@@ -207,7 +213,7 @@ bool tick_sensor_at_rail(void)
 
 /* ---- BACKGROUND's reads ---- */
 
-void tick_snapshot(tick_view *v)
+BACKGROUND_ONLY void tick_snapshot(tick_view *v)
 {
     FW_ASSERT(v != 0);
     uint32_t m = hal_irq_save();
@@ -264,7 +270,8 @@ static bool running(sup_state st)
  * allows 300 V). */
 #define AMP_TARGET_MAX 469762048
 
-static void program_ramp(int32_t amp_target, uint32_t inc_target, uint32_t ramp_ms, const tick_slew *slew)
+BACKGROUND_ONLY static void program_ramp(int32_t amp_target, uint32_t inc_target, uint32_t ramp_ms,
+                                         const tick_slew *slew)
 {
     FW_ASSERT(slew != 0 && amp_target >= 0 && amp_target <= AMP_TARGET_MAX);
     drive_state *d = &ctl.drive;
@@ -289,14 +296,14 @@ static void program_ramp(int32_t amp_target, uint32_t inc_target, uint32_t ramp_
 /* What refuses a start now: a latched fault, a fault input, the break, a
  * bus reciprocal still settling. Under the mask, so the answer holds when
  * the command commits. */
-static bool start_blocked(void)
+BACKGROUND_ONLY static bool start_blocked(void)
 {
     const guard_state *g = &ctl.guard;
     return g->state == SUP_FAULT || g->inputs != 0 || hal_pwm_break_latched() ||
            !drive_recip_matches(&ctl.drive, g->vbus_counts);
 }
 
-fw_status tick_set_drive(bool same, int32_t amp, uint32_t inc, uint32_t ramp_ms, const tick_slew *slew)
+BACKGROUND_ONLY fw_status tick_set_drive(bool same, int32_t amp, uint32_t inc, uint32_t ramp_ms, const tick_slew *slew)
 {
     uint32_t m = hal_irq_save();
     /* a tick may have latched a fault since the caller's checks */
@@ -313,8 +320,8 @@ fw_status tick_set_drive(bool same, int32_t amp, uint32_t inc, uint32_t ramp_ms,
     return FW_OK;
 }
 
-fw_status tick_start_drive(int32_t amp, uint32_t inc, uint32_t ramp_ms, const transport_state *est, bool idle_only,
-                           const tick_slew *slew)
+BACKGROUND_ONLY fw_status tick_start_drive(int32_t amp, uint32_t inc, uint32_t ramp_ms, const transport_state *est,
+                                           bool idle_only, const tick_slew *slew)
 {
     uint32_t m = hal_irq_save();
     /* the tick may have run since the caller's checks: state, fault
@@ -351,7 +358,7 @@ fw_status tick_start_drive(int32_t amp, uint32_t inc, uint32_t ramp_ms, const tr
     return on ? FW_OK : FW_FAULT_ACTIVE;
 }
 
-void tick_stop_drive(const tick_slew *slew)
+BACKGROUND_ONLY void tick_stop_drive(const tick_slew *slew)
 {
     uint32_t m = hal_irq_save();
     if (running(ctl.guard.state)) {
@@ -362,7 +369,7 @@ void tick_stop_drive(const tick_slew *slew)
     hal_irq_restore(m);
 }
 
-fw_status tick_sweep_step(uint32_t inc, const tick_slew *slew)
+BACKGROUND_ONLY fw_status tick_sweep_step(uint32_t inc, const tick_slew *slew)
 {
     uint32_t m = hal_irq_save();
     if (!running(ctl.guard.state)) {
@@ -376,7 +383,7 @@ fw_status tick_sweep_step(uint32_t inc, const tick_slew *slew)
     return FW_OK;
 }
 
-fw_status tick_clear_faults(void)
+BACKGROUND_ONLY fw_status tick_clear_faults(void)
 {
     uint32_t m = hal_irq_save();
     /* a tick since the caller's check may have seen a new fault input:
@@ -396,7 +403,7 @@ fw_status tick_clear_faults(void)
     return FW_OK;
 }
 
-void tick_set_flag(uint16_t flag, bool on)
+BACKGROUND_ONLY void tick_set_flag(uint16_t flag, bool on)
 {
     uint32_t m = hal_irq_save();
     if (on) {
@@ -416,7 +423,8 @@ void tick_set_flag(uint16_t flag, bool on)
     requires 0 <= amp <= 469762048;
     requires lim >= 1;
 */
-static int32_t motion_target(int32_t t, int32_t set, int32_t amp, uint32_t a, uint32_t lim, uint16_t *capping)
+BACKGROUND_ONLY static int32_t motion_target(int32_t t, int32_t set, int32_t amp, uint32_t a, uint32_t lim,
+                                             uint16_t *capping)
 {
     if (a > lim) {
         if (!*capping) {
@@ -441,7 +449,8 @@ static int32_t motion_target(int32_t t, int32_t set, int32_t amp, uint32_t a, ui
     return t + (int32_t)up;
 }
 
-bool tick_motion_limit(uint32_t a, uint32_t lim, uint32_t trip_permille, int32_t set, int32_t step, uint16_t *capping)
+BACKGROUND_ONLY bool tick_motion_limit(uint32_t a, uint32_t lim, uint32_t trip_permille, int32_t set, int32_t step,
+                                       uint16_t *capping)
 {
     FW_ASSERT(capping != 0 && lim >= 1 && set >= 0 && set <= AMP_TARGET_MAX && step >= 1);
     bool tripped = false;
@@ -477,7 +486,7 @@ bool tick_motion_limit(uint32_t a, uint32_t lim, uint32_t trip_permille, int32_t
     return tripped;
 }
 
-bool tick_guard_clamp(uint32_t inc_lim, uint32_t inc_set, bool limited, uint32_t inc_max, bool sweep)
+BACKGROUND_ONLY bool tick_guard_clamp(uint32_t inc_lim, uint32_t inc_set, bool limited, uint32_t inc_max, bool sweep)
 {
     FW_ASSERT(inc_max >= 1);
     uint32_t want = inc_set < inc_lim ? inc_set : inc_lim;
@@ -509,7 +518,7 @@ bool tick_guard_clamp(uint32_t inc_lim, uint32_t inc_set, bool limited, uint32_t
     return limited;
 }
 
-fw_status tick_regulate(int32_t amp, int32_t step, int64_t trim, bool capping)
+BACKGROUND_ONLY fw_status tick_regulate(int32_t amp, int32_t step, int64_t trim, bool capping)
 {
     FW_ASSERT(amp >= 0 && amp <= AMP_TARGET_MAX && step >= 1);
     uint32_t m = hal_irq_save();
@@ -536,7 +545,7 @@ fw_status tick_regulate(int32_t amp, int32_t step, int64_t trim, bool capping)
     return FW_OK;
 }
 
-void tick_configure(const tick_config *cfg)
+BACKGROUND_ONLY void tick_configure(const tick_config *cfg)
 {
     /* k at most 40960 * 2^16 / 500 (the least gain): the measurement's
      * bound (sensor_fe.h) */
@@ -560,7 +569,7 @@ void tick_configure(const tick_config *cfg)
     hal_irq_restore(m);
 }
 
-void tick_install(const fw_coeffs *c, const transport_state *est)
+BACKGROUND_ONLY void tick_install(const fw_coeffs *c, const transport_state *est)
 {
     FW_ASSERT(c != 0 && est != 0 && c->tick_hz == ctl.c->tick_hz && tick_state() == SUP_IDLE);
     uint32_t m = hal_irq_save();
@@ -571,7 +580,7 @@ void tick_install(const fw_coeffs *c, const transport_state *est)
     hal_irq_restore(m);
 }
 
-void tick_sensor_drift(int32_t drift_cc)
+BACKGROUND_ONLY void tick_sensor_drift(int32_t drift_cc)
 {
     int32_t zero = sensor_fe_zero(ctl.fe.offset_cc, drift_cc); /* offset_cc: BACKGROUND's own word */
     uint32_t m = hal_irq_save();
@@ -579,7 +588,7 @@ void tick_sensor_drift(int32_t drift_cc)
     hal_irq_restore(m);
 }
 
-void tick_sensor_trust(bool use, bool restart)
+BACKGROUND_ONLY void tick_sensor_trust(bool use, bool restart)
 {
     uint32_t m = hal_irq_save();
     observer_reset_kappa(&ctl.obs);
@@ -597,7 +606,7 @@ void tick_sensor_trust(bool use, bool restart)
 /* The frequency-dependent factors, computed outside the mask (they
  * divide) on a copy, and stored under it so the tick never sees half of
  * them. */
-uint32_t tick_adapt_frequency(void)
+BACKGROUND_ONLY uint32_t tick_adapt_frequency(void)
 {
     uint32_t f_cHz = drive_freq_of(shared_load(&ctl.drive.inc), ctl.c->tick_hz);
     uint32_t m = hal_irq_save();
@@ -616,7 +625,7 @@ uint32_t tick_adapt_frequency(void)
  * under the mask, so kappa comes from one consistent phasor; what
  * observer_adapt writes (kappa, the stage length: BACKGROUND is their only
  * writer) goes back under it. */
-void tick_adapt_kappa(uint32_t f_cHz, bool move_kappa, observer_ratio *r)
+BACKGROUND_ONLY void tick_adapt_kappa(uint32_t f_cHz, bool move_kappa, observer_ratio *r)
 {
     FW_ASSERT(r != 0);
     uint32_t m = hal_irq_save();
