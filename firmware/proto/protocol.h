@@ -302,7 +302,12 @@ typedef struct {
 
 /* FeedRateStatus (feed_rate.h, gate.h): sent with each Status while a
  * feed rate runs or the gates measure (gate_dist_dmm set) */
-#define PROTO_FEED_RATE_FLAGS_MASK 0x1Fu /* FEED_RATE_*: active, saturated, counting, branch, measuring */
+#define PROTO_FEED_RATE_FLAGS_MASK 0x1Fu /* FEED_RATE_* (feed_rate.h): */
+#define PROTO_FR_ACTIVE            0x01u /* a feed rate runs (SetFeedRate) */
+#define PROTO_FR_SATURATED         0x02u /* it is not reachable within the limits */
+#define PROTO_FR_COUNTING          0x04u /* the count has begun */
+#define PROTO_FR_BRANCH            0x08u /* the estimate follows the gates' branch (another motion than the model's) */
+#define PROTO_FR_MEASURING         0x10u /* the gates measure the speed */
 typedef struct {
     uint16_t per_min_c;  /* parts per minute at the track-end gate, last 30 s, 0.01 */
     int16_t speed_cmm_s; /* the gates' speed, 0.01 mm/s; -1: none */
@@ -601,7 +606,9 @@ fw_status proto_decode(const hal_can_frame *f, proto_msg *m);
 
 /* The messages a node receives: the host's range (cmd < 0x10) and the two
  * host -> feeder messages in the feeder's range (SetFeedRate, NodeAssign). */
-#define PROTO_TO_NODE(cmd) ((cmd) < PROTO_TO_FEEDER_LIMIT || (cmd) == PROTO_SET_FEED_RATE || (cmd) == PROTO_NODE_ASSIGN)
+#define PROTO_TO_NODE(cmd)                                                                                    \
+    ((unsigned)(cmd) < (unsigned)PROTO_TO_FEEDER_LIMIT || (unsigned)(cmd) == (unsigned)PROTO_SET_FEED_RATE || \
+     (unsigned)(cmd) == (unsigned)PROTO_NODE_ASSIGN)
 
 /* A node's halves of the codec: proto_encode for the messages a node sends
  * (else -1), proto_decode for the messages it receives (else

@@ -98,6 +98,23 @@ static void print_json(unsigned node, const node_status *ns)
         json_null(&j, "saturated");
         json_null(&j, "track_sensor_stuck");
     }
+    /* the gates and the feed rate (null: the node sends no FeedRateStatus) */
+    if (ns->have_fr) {
+        const proto_feed_rate *fr = &ns->fr;
+        json_fixed(&j, "parts_per_min", 2, fr->per_min_c / 100.0);
+        if (fr->speed_cmm_s < 0) {
+            json_null(&j, "gate_speed_mm_s");
+        } else {
+            json_fixed(&j, "gate_speed_mm_s", 2, fr->speed_cmm_s / 100.0);
+        }
+        json_fixed(&j, "gate_correction", 4, fr->corr_e4 / 10000.0);
+        json_bool(&j, "feed_rate_active", fr->flags & PROTO_FR_ACTIVE);
+        json_bool(&j, "feed_rate_saturated", fr->flags & PROTO_FR_SATURATED);
+        json_bool(&j, "gate_branch", fr->flags & PROTO_FR_BRANCH);
+    } else {
+        json_null(&j, "parts_per_min");
+        json_null(&j, "gate_speed_mm_s");
+    }
     json_end(&j);
 }
 
@@ -132,6 +149,18 @@ int status_run(session *s, fc_call *c)
                (ex->flags & PROTO_EXT_SENSOR_FALLBACK) ? ", sensor fallback" : "",
                (ex->flags & PROTO_EXT_MODEL_DISAGREES) ? ", model disagrees" : "",
                (ex->flags & PROTO_EXT_PLANT_CHANGED) ? ", plant changed (commission again)" : "");
+    }
+    /* the gates and the feed rate, when the node reports them */
+    if (ns.have_fr) {
+        const proto_feed_rate *fr = &ns.fr;
+        char gs[32] = "none";
+        if (fr->speed_cmm_s >= 0) {
+            snprintf(gs, sizeof gs, "%.2f mm/s", fr->speed_cmm_s / 100.0);
+        }
+        printf("node %u: gates %.2f parts/min, gate speed %s, correction %.4f%s%s%s\n", s->node, fr->per_min_c / 100.0,
+               gs, fr->corr_e4 / 10000.0, (fr->flags & PROTO_FR_ACTIVE) ? ", feed rate running" : "",
+               (fr->flags & PROTO_FR_SATURATED) ? ", saturated" : "",
+               (fr->flags & PROTO_FR_BRANCH) ? ", on the gates' branch (another motion than the model's)" : "");
     }
     /* the track control, when it acts, on a line of its own */
     bool stuck = ns.have_ext && (ns.ex.flags & PROTO_EXT_TRACK_STUCK);
@@ -183,8 +212,9 @@ static void scan_print(session *s, unsigned n, const bus_node *bn, json_out *j)
     if (!j) {
         char fb[160], nb[64];
         bool notices = (hb->faults & SUP_NOTICE_MASK) != 0;
-        printf("node %u: %s, faults %s%s%s, serial %s\n", n, name_state(hb->state), name_faults(hb->faults, fb, sizeof fb),
-               notices ? ", notices " : "", notices ? name_notices(hb->faults, nb, sizeof nb) : "", serial);
+        printf("node %u: %s, faults %s%s%s, serial %s\n", n, name_state(hb->state),
+               name_faults(hb->faults, fb, sizeof fb), notices ? ", notices " : "",
+               notices ? name_notices(hb->faults, nb, sizeof nb) : "", serial);
         return;
     }
     char ver[OUT_TEXT_MAX] = "?", board[OUT_TEXT_MAX] = "?";

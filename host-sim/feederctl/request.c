@@ -112,7 +112,9 @@ int req_heartbeat_status(session *s)
 
 int req_status(session *s, node_status *out)
 {
-    enum { HB = 1, ST = 2, EXT = 4 };
+    enum { HB = 1, ST = 2, EXT = 4, FR = 8 };
+    /* a few frames' time on the slowest link (SLCAN to the QEMU board) */
+    static const double REQ_FEED_RATE_GRACE_S = 0.1;
     int rc = req_heartbeat_status(s);
     if (rc) {
         return rc;
@@ -122,9 +124,13 @@ int req_status(session *s, node_status *out)
     memset(&ns, 0, sizeof ns);
     int have = 0, r = 0;
     proto_msg m;
-    while (have != (HB | ST | EXT) && (r = session_recv(s, &m, deadline)) == 1) {
+    while (have != (HB | ST | EXT | FR) && (r = session_recv(s, &m, deadline)) == 1) {
         if (m.node != s->node) {
             continue;
+        }
+        if (m.cmd == PROTO_FEED_RATE_STATUS) {
+            ns.fr = m.u.feed_rate;
+            have |= FR;
         }
         if (m.cmd == PROTO_HEARTBEAT) {
             ns.hb = m.u.heartbeat;
@@ -135,6 +141,10 @@ int req_status(session *s, node_status *out)
         } else if (m.cmd == PROTO_STATUS_EXT) {
             ns.ex = m.u.status_ext;
             have |= EXT;
+            double grace = session_now_s() + REQ_FEED_RATE_GRACE_S;
+            if ((have & (HB | ST)) == (HB | ST) && grace < deadline) {
+                deadline = grace; /* the Heartbeat and the Status are in */
+            }
         }
     }
     if ((have & (HB | ST)) != (HB | ST)) {
@@ -144,6 +154,7 @@ int req_status(session *s, node_status *out)
         return fc_fail(EXIT_NO_ANSWER, "status: no answer from node %u within %d ms", s->node, s->timeout_ms);
     }
     ns.have_ext = (have & EXT) != 0;
+    ns.have_fr = (have & FR) != 0;
     *out = ns;
     return 0;
 }

@@ -22,6 +22,10 @@ typedef struct {
     proto_status st;
     proto_status_ext ex;
     bool have_ext;
+    /* FeedRateStatus: sent after StatusExt while the gates measure or a
+     * feed rate runs */
+    proto_feed_rate fr;
+    bool have_fr;
 } node_status;
 
 /* The status once the answers are in: r the last session_recv's (< 0: the
@@ -46,7 +50,9 @@ int req_get_param(session *s, unsigned index, int32_t *value);
 int req_heartbeat_status(session *s);
 
 /* HeartbeatRequest, then the Heartbeat, the Status and, if the node sends
- * one with them, the StatusExt ("status: no answer ..." on a timeout). */
+ * them with it, the StatusExt and the FeedRateStatus ("status: no answer
+ * ..." on a timeout). The node sends FeedRateStatus right after StatusExt:
+ * once that is in, it is waited for REQ_FEED_RATE_GRACE_S more at most. */
 int req_status(session *s, node_status *out);
 
 /* One page of a paged answer: the DiagRequest or InfoRequest (req_cmd) for

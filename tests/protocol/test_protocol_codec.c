@@ -8,6 +8,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include "firmware/app/feed_rate.h"
 #include "tests/protocol/proto_sim.h"
 
 /* The wire values protocol.h names for the host tools (feederctl) are the
@@ -34,6 +35,10 @@ _Static_assert(SAME(PROTO_EXT_SATURATED, REG_FLAG_SATURATED) && SAME(PROTO_EXT_G
                    SAME(PROTO_EXT_MODEL_DISAGREES, REG_FLAG_MODEL_DISAGREES) &&
                    SAME(PROTO_EXT_PLANT_CHANGED, REG_FLAG_PLANT_CHANGED) && PROTO_STATUS_EXT_FLAGS_MASK == 0xFFu,
                "StatusExt.Flags");
+_Static_assert(SAME(PROTO_FR_ACTIVE, FEED_RATE_ACTIVE) && SAME(PROTO_FR_SATURATED, FEED_RATE_SATURATED) &&
+                   SAME(PROTO_FR_COUNTING, FEED_RATE_COUNTING) && SAME(PROTO_FR_BRANCH, FEED_RATE_BRANCH) &&
+                   SAME(PROTO_FR_MEASURING, FEED_RATE_MEASURING),
+               "FeedRateStatus.Flags");
 _Static_assert(SAME(PROTO_XFER_STATE_MAX, TRANSFER_ERROR), "TransferAck.State");
 _Static_assert(SAME(PROTO_STORED_NONE, COEFF_STORED_NONE) && SAME(PROTO_STORED_VALID, COEFF_STORED_VALID) &&
                    SAME(PROTO_STORED_ACTIVE, COEFF_STORED_ACTIVE) && SAME(PROTO_STORED_WRITING, COEFF_STORED_WRITING),
