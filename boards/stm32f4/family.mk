@@ -30,8 +30,9 @@ STM32F4_DIR := boards/stm32f4
 STM32F4_LDSCRIPTS := $(STM32F4_DIR)/stm32f405xg-memory.ld $(STM32F4_DIR)/sections.ld
 # The application's flags, without the optimisation (fw_opt, per source).
 # FW_ASSERT_FILE=0: a failed FW_ASSERT records its call site's address, not
-# a file name (firmware/base/assert.h: the strings would cost flash).
-STM32F4_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) -DFW_ASSERT_FILE=0 -g \
+# a file name (firmware/base/assert.h: the strings would cost flash);
+# FW_CFG_NAMES=0: the parameters' names stay with the tools (store/config.h).
+STM32F4_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) -DFW_ASSERT_FILE=0 -DFW_CFG_NAMES=0 -g \
                   -ffunction-sections -fdata-sections -fstack-usage -MMD -MP $(FW_EXTRA_CFLAGS)
 # memcpy & co and the start-up: GCC would turn their byte loops back into
 # calls (memcpy's own, and the reset handler's before .data exists); they

@@ -23,8 +23,14 @@
 #include "firmware/base/status.h"
 #include "firmware/store/config_params.h"
 
+/* FW_CFG_NAMES=0 (the boards' builds): the names are not in the image (the
+ * tools have them: host-sim/feederctl/param_names.c); name is then NULL. */
+#ifndef FW_CFG_NAMES
+#define FW_CFG_NAMES 1
+#endif
+
 typedef struct {
-    const char *name; /* for tools: "node_id", "vmax_dV", ... */
+    const char *name; /* for tools: "node_id", "vmax_dV", ...; NULL with FW_CFG_NAMES=0 */
     int32_t min, max, dflt;
 } cfg_info;
 

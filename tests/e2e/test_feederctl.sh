@@ -197,12 +197,20 @@ run 0 "${C[@]}" status && grep -q "running, faults none, notices config-reset, l
 run 0 "${C[@]}" get vmax_dV && grep -q "^node 1: vmax_dV = 2500 (0.1 V)$" "$tmp/out" && pass "get vmax_dV: $(cat "$tmp/out")"
 run 0 "${C[@]}" get 4 && grep -q "^node 1: cmd_timeout_ms = 0 " "$tmp/out" && pass "get 4: $(cat "$tmp/out")"
 # the gates' report (FeedRateStatus) once their distance is set; no part has passed
-run 0 "${C[@]}" set-param gate_dist_dmm 600 && run 0 "${C[@]}" status &&
-	grep -qx "node 1: gates 0.00 parts/min, gate speed none, correction 1.0000" "$tmp/out" && pass "status with the gates: $(sed -n 3p "$tmp/out")"
-run 0 "${C[@]}" status --json && grep -q '"parts_per_min": 0.00' "$tmp/out" && grep -q '"gate_speed_mm_s": null' "$tmp/out" &&
-	pass "status --json with the gates: parts_per_min, gate_speed_mm_s"
-run 0 "${C[@]}" set-param gate_dist_dmm 0 && run 0 "${C[@]}" status && ! grep -q "gates" "$tmp/out" && pass "no gates: no gate line"
-run 1 "${C[@]}" set-rate --per-min 20 --freq 320 && grep -q "rejected: out-of-range" "$tmp/out" && pass "set-rate at 320 Hz: $(cat "$tmp/out")"
+run 0 "${C[@]}" set-param gate_dist_dmm 600 && run 0 "${C[@]}" status
+grep -qx "node 1: gates 0.00 parts/min, gate speed none, correction 1.0000" "$tmp/out" && pass "status with the gates: $(sed -n 3p "$tmp/out")" ||
+	fail "status with the gates: $(cat "$tmp/out")"
+run 0 "${C[@]}" status --json
+grep -q '"parts_per_min": 0.00' "$tmp/out" && grep -q '"gate_speed_mm_s": null' "$tmp/out" &&
+	pass "status --json with the gates: parts_per_min, gate_speed_mm_s" || fail "status --json with the gates: $(cat "$tmp/out")"
+# (host-sim without --track: no gate input present, the pitch unknown)
+if run 1 "${C[@]}" set-rate --per-min 20 --freq 250 && grep -q "rejected: wrong-state" "$tmp/out"; then
+	pass "set-rate without a track-end gate: $(cat "$tmp/out")"
+else
+	fail "set-rate without a track-end gate: $(cat "$tmp/out")"
+fi
+run 0 "${C[@]}" set-param gate_dist_dmm 0 && run 0 "${C[@]}" status
+! grep -q "gates" "$tmp/out" && pass "no gates: no gate line" || fail "no gates, still a gate line: $(cat "$tmp/out")"
 run 0 "${C[@]}" set-param status_ms 10 && grep -q "^node 1: status_ms = 10 " "$tmp/out" && pass "set-param status_ms 10: $(cat "$tmp/out")"
 run 0 "${C[@]}" --timeout-ms 3000 scan && grep -q "^node 1: running, faults none, notices config-reset, serial 4853494d0000000000000001$" "$tmp/out" && [ "$(wc -l <"$tmp/out")" -eq 1 ] &&
 	pass "scan: $(cat "$tmp/out")"

@@ -28,7 +28,7 @@ static void test_filters_pass_only_our_commands(void **state)
     (void)state;
     boot();
     assert_int_equal(g_hw.can_bitrate, 500000);
-    assert_int_equal(g_hw.can_nfilters, 3);
+    assert_int_equal(g_hw.can_nfilters, 4); /* node, broadcast, NodeAssign, SetFeedRate */
     assert_int_equal(protocol_node(), 1);
     protocol_stats st;
     protocol_get_stats(&st);
