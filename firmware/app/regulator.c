@@ -45,46 +45,37 @@ typedef struct {
 
 static reg_data G;
 
-/* The active set's speed table's strictly increasing prefix, cached for
- * the set's identity (id and CRC, as coeff_set.c announces them on every
- * install: stored sets run in place from flash slots that are reused, so
- * an address names no set) and dropped on install (regulator_set_changed).
- * Any other table is scanned each call. */
-typedef struct {
-    bool valid;
-    const fw_coeffs *of;
-    uint32_t set_id, crc; /* the active set's, as announced */
+/* The active set's speed table's strictly increasing prefix, cached and
+ * dropped on every install (regulator_set_changed: coeff_set.c announces
+ * each one; stored sets run in place from flash slots that are reused, so
+ * an address alone names no set). Any other table is scanned each call. */
+static struct {
+    const fw_coeffs *of; /* 0: nothing cached */
     uint32_t top;
-} phi_cache;
+} P;
 
-static phi_cache P;
-static uint32_t active_id, active_crc;
-
-static uint32_t scan_top(const fw_coeffs *c)
+static uint32_t phi_top(const fw_coeffs *c)
 {
+    bool active = c == tick_coeffs();
+    if (active && P.of == c) {
+        return P.top;
+    }
     uint32_t i = 0;
     while (i + 1 < FW_PHI_SIZE && c->phi[i + 1] > c->phi[i]) {
         i++;
     }
+    if (active) {
+        P.of = c;
+        P.top = i;
+    }
     return i;
-}
-
-static uint32_t phi_top(const fw_coeffs *c)
-{
-    if (c != tick_coeffs()) {
-        return scan_top(c);
-    }
-    if (!P.valid || P.of != c || P.set_id != active_id || P.crc != active_crc) {
-        P = (phi_cache){.valid = true, .of = c, .set_id = active_id, .crc = active_crc, .top = scan_top(c)};
-    }
-    return P.top;
 }
 
 void regulator_set_changed(uint32_t set_id, uint32_t crc)
 {
-    P = (phi_cache){0};
-    active_id = set_id;
-    active_crc = crc;
+    (void)set_id;
+    (void)crc;
+    P.of = 0;
 }
 
 bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t *amp_cum)
@@ -163,7 +154,7 @@ uint32_t regulator_speed_for_amp(const fw_coeffs *c, uint32_t a_cum, uint32_t f_
     int64_t phi = p0 + (((p1 - p0) * (int64_t)(pos & 0xFFFFu)) >> 16); /* Q8.24 */
     /* v = v_ref Phi f_ref / f, um/s; 0.01 mm/s = 10 um/s */
     int64_t v = ((int64_t)c->v_ref_um_s_q16 * phi) >> 40; /* um/s */
-    int64_t cmm = v * c->f_ref_cHz / (int64_t)f_cHz / 10;
+    int64_t cmm = v * c->f_ref_cHz / ((int64_t)f_cHz * 10);
     return cmm <= 0 ? 0 : cmm > UINT16_MAX ? UINT16_MAX : (uint32_t)cmm;
 }
 
@@ -271,7 +262,7 @@ bool regulator_trim_speed(uint32_t speed_cmm_s)
 void regulator_init(void)
 {
     G = (reg_data){0};
-    P = (phi_cache){0};
+    P.of = 0;
 }
 
 void regulator_stop(void)

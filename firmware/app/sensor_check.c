@@ -79,19 +79,19 @@ static void noise_update(const tick_view *v)
         return;
     }
     uint32_t q = d / n;
-    int64_t mean = q > (uint32_t)INT32_MAX / 2 ? INT32_MAX / 2 : (int64_t)q;
     /* A first-order filter of 1/64 per ms (64 ms), its state with 6 bits
      * below LSB_A (a large sensor gain leaves the limit at a few dozen
      * LSB_A). Over 16 ms the statistic's spread at 5 counts of noise (83 %
      * of the limit) was 5.5 % of the limit: a false fault every 71 s
-     * (make soak-noise); over 64 ms it is under 3 %. */
-    /* within the hull of the means [0, INT32_MAX / 2] << 6; the clamps
-     * state it for Frama-C EVA, which widens the filter's state
-     * (BACKGROUND: no tick cost) */
-    const int64_t top = (int64_t)(INT32_MAX / 2) << SENSOR_NOISE_SHIFT;
-    int64_t prev = S.noise_q6 < 0 ? 0 : S.noise_q6 > top ? top : S.noise_q6;
-    int64_t nz = prev + mean - (prev >> SENSOR_NOISE_SHIFT);
-    S.noise_q6 = nz < 0 ? 0 : nz > top ? top : nz;
+     * (make soak-noise); over 64 ms it is under 3 %. The means within
+     * [0, INT32_MAX / 2], the state within their hull << 6 (prev - prev / 64
+     * + mean <= top): unsigned, no overflow. The clamp on the state states
+     * it for Frama-C EVA, which widens the filter's state (BACKGROUND: no
+     * tick cost). */
+    const uint64_t top = (uint64_t)(INT32_MAX / 2) << SENSOR_NOISE_SHIFT;
+    uint32_t mean = q > (uint32_t)INT32_MAX / 2 ? (uint32_t)INT32_MAX / 2 : q;
+    uint64_t prev = S.noise_q6 > top ? top : S.noise_q6;
+    S.noise_q6 = prev - (prev >> SENSOR_NOISE_SHIFT) + mean;
     S.noise = (int32_t)(S.noise_q6 >> SENSOR_NOISE_SHIFT);
 }
 
@@ -250,28 +250,28 @@ void sensor_check_poll(uint32_t f_cHz, bool model_hold, uint32_t model_f_cHz)
         }
         return;
     }
-    if (S.last_reason == SENSOR_BAD_GAIN && moved && good_before >= SENSOR_GOOD_MS) {
-        /* a magnitude the set's model did not explain, on a plant whose
-         * resonance has since moved, that the tracked model does explain:
-         * the plant changed, not the sensor (plant-changed, regulator.h) */
-        tick_sensor_trust(true, false);
-        S.faulted = false;
-        S.bad_ms = 0;
+    /* a magnitude the set's model did not explain, on a plant whose
+     * resonance has since moved, that the tracked model does explain: the
+     * plant changed, not the sensor (plant-changed, regulator.h) */
+    bool plant = S.last_reason == SENSOR_BAD_GAIN && moved && good_before >= SENSOR_GOOD_MS;
+    if (!plant) {
+        sup_status st;
+        sup_get_status(&st);
+        if (st.faults & SUP_FLAG_SENSOR_FAULT) {
+            return; /* not cleared */
+        }
+        if (good_before < SENSOR_GOOD_MS) {
+            sup_set_flag(SUP_FLAG_SENSOR_FAULT, true); /* cleared too early: still wrong */
+            return;
+        }
+    }
+    /* cleared and the sensor agrees again, or the plant changed: trusted,
+     * kappa from 1 */
+    tick_sensor_trust(true, false);
+    S.faulted = false;
+    S.bad_ms = 0;
+    if (plant) {
         sup_set_flag(SUP_FLAG_SENSOR_FAULT, false);
-        return;
-    }
-    sup_status st;
-    sup_get_status(&st);
-    if (st.faults & SUP_FLAG_SENSOR_FAULT) {
-        return; /* not cleared */
-    }
-    if (good_before >= SENSOR_GOOD_MS) {
-        /* cleared, and the sensor agrees again: trusted, kappa from 1 */
-        tick_sensor_trust(true, false);
-        S.faulted = false;
-        S.bad_ms = 0;
-    } else {
-        sup_set_flag(SUP_FLAG_SENSOR_FAULT, true); /* cleared too early: still wrong */
     }
 }
 

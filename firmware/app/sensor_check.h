@@ -81,7 +81,7 @@ typedef struct {
     uint32_t res_n;
     int32_t cc_per_q4;   /* 0.01 count per LSB_A * 16, Q32 (fx_mulhi) */
     int32_t noise;       /* mean |second difference|, low-passed (64 ms), LSB_A */
-    int64_t noise_q6;    /* its filter's state, LSB_A / 64 */
+    uint64_t noise_q6;   /* its filter's state, LSB_A / 64 */
     int32_t noise_limit; /* noise above this (LSB_A) is a fault */
     uint32_t noise_acc_last, noise_ticks_last;
     bool was_on;
