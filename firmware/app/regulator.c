@@ -278,8 +278,8 @@ void regulator_stop(void)
 }
 
 /* x (2^-10 mV) within 2 ms of slew (ahead) of the applied amplitude and
- * within 0..vmax. */
-static int64_t drive_window(int64_t x, int64_t applied, int64_t ahead, int64_t vmax)
+ * within 0..vmax (applied and vmax at most 300 V, ahead 200 V: 32 bits). */
+static int32_t drive_window(int32_t x, int32_t applied, int32_t ahead, int32_t vmax)
 {
     if (x > applied + ahead) {
         x = applied + ahead;
@@ -293,11 +293,11 @@ static int64_t drive_window(int64_t x, int64_t applied, int64_t ahead, int64_t v
     return x < 0 ? 0 : x;
 }
 
-/* x within the model's envelope [lo, hi] (vm 0: no model, no envelope);
+/* x within the model's envelope [lo, hi] (vm false: no model, no envelope);
  * below only once the loop has a gain to work with (not at start-up). */
-static int64_t envelope(int64_t x, int64_t vm, int64_t lo, int64_t hi, bool startup)
+static int32_t envelope(int32_t x, bool vm, int32_t lo, int32_t hi, bool startup)
 {
-    if (vm <= 0) {
+    if (!vm) {
         return x;
     }
     if (x > hi) {
@@ -368,31 +368,37 @@ static reg_verdict regulate(const sup_status *st)
     }
     /* a speed's way there first (approach.h) */
     uint32_t set = approach_target_cum(G.target_cum);
-    int64_t ahead = drive_amp_per_ms() * 2; /* 2 ms of slew */
-    int64_t vmax = (int64_t)cfg_get(CFG_VMAX_DV) * 100 << DRIVE_AMP_SHIFT;
-    int64_t v = G.amp, p = 0;
+    /* The voltages in 32 bits: applied and vmax at most 300 V (3.1e8), 2 ms
+     * of slew at most 200 V (2.0e8), the envelope's low edge below the
+     * model's voltage (an int32_t). What can exceed them, the PI's wish,
+     * its output and the envelope's high edge, is saturated to 32 bits
+     * (fx_sat64): every bound it meets is within them, so the outcome is
+     * the same. */
+    int32_t ahead = (int32_t)(drive_amp_per_ms() * 2); /* 2 ms of slew */
+    int32_t vmax = drive_amp_of((uint32_t)cfg_get(CFG_VMAX_DV));
+    int64_t x, p = 0;
     /* the model's voltage for the setpoint, and the envelope around it */
     int64_t vm = regulator_model_amp(c, set, f_cHz);
     int64_t env = vm * cfg_get(CFG_MODEL_ENVELOPE_PERMILLE) / 1000;
-    int64_t lo = vm - env, hi = vm + env;
+    int32_t lo = (int32_t)(vm - env), hi = fx_sat64(vm + env);
     bool startup = (uint64_t)meas * 10u < set || du <= 0;
     if (startup) {
         /* start-up: no gain measured yet; up at the slew limit */
-        v = (int64_t)applied + ahead;
+        x = (int64_t)applied + ahead;
     } else {
         /* the voltage that gives the setpoint at the gain measured now
          * (du: the command through the lock-in, amp * 4) */
         int64_t vstar = (int64_t)du / 4 * set / meas;
-        v += (vstar - v) >> REG_I_SHIFT;
-        p = (vstar - v) >> REG_P_SHIFT;
+        x = G.amp + ((vstar - G.amp) >> REG_I_SHIFT);
+        p = (vstar - x) >> REG_P_SHIFT;
     }
-    int64_t wanted = v;
-    v = envelope(v, vm, lo, hi, startup);
+    int32_t wanted = fx_sat64(x);
+    int32_t v = envelope(wanted, vm > 0, lo, hi, startup);
     /* at the edge: the PI wants beyond it and the drive is there; judged
      * at the target frequency only (within 0.1 %: through a ramp the beam and the
      * lock-in lag the frequency, and the measured gain with them) */
     bool settled = (uint64_t)(f_cHz > G.f_cHz ? f_cHz - G.f_cHz : G.f_cHz - f_cHz) * 1000u <= G.f_cHz;
-    bool edge = v != wanted && settled && (v >= hi ? applied >= hi - ahead : applied <= lo + ahead);
+    bool edge = v != wanted && settled && (v >= hi ? applied + ahead >= hi : applied - ahead <= lo);
     bool capped = (st->faults & SUP_FLAG_MOTION_LIMIT) != 0;
     if (capped && v > G.amp) {
         v = G.amp; /* frozen upwards while the motion limit caps */
@@ -400,15 +406,15 @@ static reg_verdict regulate(const sup_status *st)
     /* anti-windup: never more than 2 ms of slew from the applied voltage */
     v = drive_window(v, applied, ahead, vmax);
     bool at_max = v >= vmax;
-    G.amp = (int32_t)v;
+    G.amp = v;
     /* the output: the integral plus the proportional part, within the
      * same limits (the integral alone carries the state) */
-    int64_t out = envelope(v + p, vm, lo, hi, startup);
+    int32_t out = envelope(fx_sat64(v + p), vm > 0, lo, hi, startup);
     if (capped && out > v) {
         out = v;
     }
     out = drive_window(out, applied, ahead, vmax);
-    (void)sup_regulate_amp((int32_t)out);
+    (void)sup_regulate_amp(out);
     /* saturated: at the limit and more than 1 % short for REG_SAT_MS */
     saturated_update(at_max || capped, (uint64_t)meas * 100u < (uint64_t)set * 99u);
     if ((uint64_t)meas * 100u >= (uint64_t)set * 95u && (uint64_t)meas * 100u <= (uint64_t)set * 105u) {

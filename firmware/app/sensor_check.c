@@ -266,13 +266,12 @@ void sensor_check_poll(uint32_t f_cHz, bool model_hold, uint32_t model_f_cHz)
         }
     }
     /* cleared and the sensor agrees again, or the plant changed: trusted,
-     * kappa from 1 */
+     * kappa from 1, the flag down (already, if cleared: only this module
+     * raises it, and in BACKGROUND, as here) */
     tick_sensor_trust(true, false);
     S.faulted = false;
     S.bad_ms = 0;
-    if (plant) {
-        sup_set_flag(SUP_FLAG_SENSOR_FAULT, false);
-    }
+    sup_set_flag(SUP_FLAG_SENSOR_FAULT, false);
 }
 
 bool sensor_check_phase_ok(void)
