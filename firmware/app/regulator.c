@@ -150,10 +150,11 @@ uint32_t regulator_speed_for_amp(const fw_coeffs *c, uint32_t a_cum, uint32_t f_
         idx = FW_PHI_SIZE - 2u;
         pos = ((uint64_t)idx << 16) | 0xFFFFu;
     }
-    int64_t p0 = c->phi[idx], p1 = c->phi[idx + 1];
-    int64_t phi = p0 + (((p1 - p0) * (int64_t)(pos & 0xFFFFu)) >> 16); /* Q8.24 */
+    /* Phi < 128 (coeff_bounds.h): Q8.24 and its steps fit 32 bits */
+    int32_t p0 = (int32_t)c->phi[idx], p1 = (int32_t)c->phi[idx + 1];
+    int32_t phi = p0 + (int32_t)(fx_mul64(p1 - p0, (int32_t)(pos & 0xFFFFu)) >> 16); /* Q8.24 */
     /* v = v_ref Phi f_ref / f, um/s; 0.01 mm/s = 10 um/s */
-    int64_t v = ((int64_t)c->v_ref_um_s_q16 * phi) >> 40; /* um/s */
+    int64_t v = fx_mul64(c->v_ref_um_s_q16, phi) >> 40; /* um/s */
     int64_t cmm = v * c->f_ref_cHz / ((int64_t)f_cHz * 10);
     return cmm <= 0 ? 0 : cmm > UINT16_MAX ? UINT16_MAX : (uint32_t)cmm;
 }
