@@ -153,6 +153,11 @@ static int64_t tracked_gain2_q16(uint32_t f_cHz, uint32_t fm_cHz)
     return g < 256u ? 256 : g > ((uint64_t)1 << 24) ? ((int64_t)1 << 24) : (int64_t)g;
 }
 
+static bool ratio2_ok(int64_t mag2)
+{
+    return mag2 >= SENSOR_RATIO2_MIN && mag2 <= SENSOR_RATIO2_MAX;
+}
+
 static sensor_reason judge(bool rail, const observer_ratio *r, bool model_hold, int64_t g2_q16, bool *good)
 {
     *good = false;
@@ -183,10 +188,7 @@ static sensor_reason judge(bool rail, const observer_ratio *r, bool model_hold, 
     /* explained by the set's model, or, once the plant moved, by the
      * tracked one (mag2 < 2^33, g2 <= 2^24; a tracker's transient can only
      * widen what is accepted, never raise a fault the set's model clears) */
-    int64_t tracked2 = mag2 * g2_q16 >> 16;
-    bool set_ok = mag2 >= SENSOR_RATIO2_MIN && mag2 <= SENSOR_RATIO2_MAX;
-    bool tracked_ok = g2_q16 != 65536 && tracked2 >= SENSOR_RATIO2_MIN && tracked2 <= SENSOR_RATIO2_MAX;
-    if (!set_ok && !tracked_ok) {
+    if (!ratio2_ok(mag2) && !ratio2_ok(mag2 * g2_q16 >> 16)) { /* g2 1: the same test twice */
         return SENSOR_BAD_GAIN;
     }
     *good = true;
