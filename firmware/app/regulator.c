@@ -178,8 +178,10 @@ int32_t regulator_model_amp(const fw_coeffs *c, uint32_t a_cum, uint32_t f_cHz)
      * (|H| / 2^16 LSB_A per mV, LSB_A 2^-12 m/s^2, A = a / (2 pi f)^2):
      * V (2^-10 mV) = A f^2 / |H| * 2^10 * 10^4 / 943636 (A f^2 < 2^47) */
     uint64_t q = (uint64_t)a_cum * f_cHz * f_cHz / h;
-    uint64_t v = q > ((uint64_t)1 << 40) ? ((uint64_t)1 << 40) : q * 10240000u / 943636u;
-    return v > INT32_MAX ? INT32_MAX : (int32_t)v;
+    /* saturated from the smallest q whose voltage passes INT32_MAX,
+     * ceil(2^31 * 943636 / 10240000) */
+    const uint64_t q_sat = (((uint64_t)1 << 31) * 943636u + 10240000u - 1u) / 10240000u;
+    return q >= q_sat ? INT32_MAX : (int32_t)(q * 10240000u / 943636u);
 }
 
 /* The loop holds what the accelerometer measures: it needs one the
@@ -398,7 +400,7 @@ static reg_verdict regulate(const sup_status *st)
     /* at the edge: the PI wants beyond it and the drive is there; judged
      * at the target frequency only (within 0.1 %: through a ramp the beam and the
      * lock-in lag the frequency, and the measured gain with them) */
-    bool settled = (uint64_t)(f_cHz > G.f_cHz ? f_cHz - G.f_cHz : G.f_cHz - f_cHz) * 1000u <= G.f_cHz;
+    bool settled = (f_cHz > G.f_cHz ? f_cHz - G.f_cHz : G.f_cHz - f_cHz) * 1000u <= G.f_cHz; /* both <= fmax, 500 Hz */
     bool edge = v != wanted && settled && (v >= hi ? applied + ahead >= hi : applied - ahead <= lo);
     bool capped = (st->faults & SUP_FLAG_MOTION_LIMIT) != 0;
     if (capped && v > G.amp) {
