@@ -362,7 +362,7 @@ static reg_verdict regulate(const sup_status *st)
     uint32_t meas = sup_measured_amp_cum(dm_s, dm_c, f_cHz);
     G.measured_cum = meas;
     if (st->voltage_dV >= REG_PLAUSIBLE_MIN_DV && st->amplitude_cum > 0 &&
-        (uint64_t)meas * 4u < (uint64_t)(uint32_t)st->amplitude_cum) {
+        meas <= ((uint32_t)st->amplitude_cum - 1u) / 4u) { /* meas * 4 < amplitude, in 32 bits */
         if (++G.implausible_ms >= REG_IMPLAUSIBLE_MS) {
             return REG_IMPLAUSIBLE;
         }
@@ -384,7 +384,7 @@ static reg_verdict regulate(const sup_status *st)
     int64_t vm = regulator_model_amp(c, set, f_cHz);
     int64_t env = vm * cfg_get(CFG_MODEL_ENVELOPE_PERMILLE) / 1000;
     int32_t lo = (int32_t)(vm - env), hi = fx_sat64(vm + env);
-    bool startup = (uint64_t)meas * 10u < set || du <= 0;
+    bool startup = (set != 0 && meas <= (set - 1u) / 10u) || du <= 0; /* meas * 10 < set, in 32 bits */
     if (startup) {
         /* start-up: no gain measured yet; up at the slew limit */
         x = (int64_t)applied + ahead;
