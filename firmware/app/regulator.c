@@ -297,8 +297,10 @@ static int32_t drive_window(int32_t x, int32_t applied, int32_t ahead, int32_t v
 }
 
 /* x within the model's envelope [lo, hi] (vm false: no model, no envelope);
- * below only once the loop has a gain to work with (not at start-up). */
-static int32_t envelope(int32_t x, bool vm, int32_t lo, int32_t hi, bool startup)
+ * below only once the loop has a gain to work with (not at start-up).
+ * Called twice a poll: not inlined (32 bytes less; BACKGROUND, no tick
+ * cost). */
+__attribute__((noinline)) static int32_t envelope(int32_t x, bool vm, int32_t lo, int32_t hi, bool startup)
 {
     if (!vm) {
         return x;
