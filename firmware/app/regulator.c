@@ -45,46 +45,37 @@ typedef struct {
 
 static reg_data G;
 
-/* The active set's speed table's strictly increasing prefix, cached for
- * the set's identity (id and CRC, as coeff_set.c announces them on every
- * install: stored sets run in place from flash slots that are reused, so
- * an address names no set) and dropped on install (regulator_set_changed).
- * Any other table is scanned each call. */
-typedef struct {
-    bool valid;
-    const fw_coeffs *of;
-    uint32_t set_id, crc; /* the active set's, as announced */
+/* The active set's speed table's strictly increasing prefix, cached and
+ * dropped on every install (regulator_set_changed: coeff_set.c announces
+ * each one; stored sets run in place from flash slots that are reused, so
+ * an address alone names no set). Any other table is scanned each call. */
+static struct {
+    const fw_coeffs *of; /* 0: nothing cached */
     uint32_t top;
-} phi_cache;
+} P;
 
-static phi_cache P;
-static uint32_t active_id, active_crc;
-
-static uint32_t scan_top(const fw_coeffs *c)
+static uint32_t phi_top(const fw_coeffs *c)
 {
+    bool active = c == tick_coeffs();
+    if (active && P.of == c) {
+        return P.top;
+    }
     uint32_t i = 0;
     while (i + 1 < FW_PHI_SIZE && c->phi[i + 1] > c->phi[i]) {
         i++;
     }
+    if (active) {
+        P.of = c;
+        P.top = i;
+    }
     return i;
-}
-
-static uint32_t phi_top(const fw_coeffs *c)
-{
-    if (c != tick_coeffs()) {
-        return scan_top(c);
-    }
-    if (!P.valid || P.of != c || P.set_id != active_id || P.crc != active_crc) {
-        P = (phi_cache){.valid = true, .of = c, .set_id = active_id, .crc = active_crc, .top = scan_top(c)};
-    }
-    return P.top;
 }
 
 void regulator_set_changed(uint32_t set_id, uint32_t crc)
 {
-    P = (phi_cache){0};
-    active_id = set_id;
-    active_crc = crc;
+    (void)set_id;
+    (void)crc;
+    P.of = 0;
 }
 
 bool regulator_amp_for_speed(const fw_coeffs *c, uint32_t speed_cmm_s, uint32_t f_cHz, uint32_t *amp_cum)
@@ -159,11 +150,12 @@ uint32_t regulator_speed_for_amp(const fw_coeffs *c, uint32_t a_cum, uint32_t f_
         idx = FW_PHI_SIZE - 2u;
         pos = ((uint64_t)idx << 16) | 0xFFFFu;
     }
-    int64_t p0 = c->phi[idx], p1 = c->phi[idx + 1];
-    int64_t phi = p0 + (((p1 - p0) * (int64_t)(pos & 0xFFFFu)) >> 16); /* Q8.24 */
+    /* Phi < 128 (coeff_bounds.h): Q8.24 and its steps fit 32 bits */
+    int32_t p0 = (int32_t)c->phi[idx], p1 = (int32_t)c->phi[idx + 1];
+    int32_t phi = p0 + (int32_t)(fx_mul64(p1 - p0, (int32_t)(pos & 0xFFFFu)) >> 16); /* Q8.24 */
     /* v = v_ref Phi f_ref / f, um/s; 0.01 mm/s = 10 um/s */
-    int64_t v = ((int64_t)c->v_ref_um_s_q16 * phi) >> 40; /* um/s */
-    int64_t cmm = v * c->f_ref_cHz / (int64_t)f_cHz / 10;
+    int64_t v = fx_mul64(c->v_ref_um_s_q16, phi) >> 40; /* um/s */
+    int64_t cmm = v * c->f_ref_cHz / ((int64_t)f_cHz * 10);
     return cmm <= 0 ? 0 : cmm > UINT16_MAX ? UINT16_MAX : (uint32_t)cmm;
 }
 
@@ -186,8 +178,10 @@ int32_t regulator_model_amp(const fw_coeffs *c, uint32_t a_cum, uint32_t f_cHz)
      * (|H| / 2^16 LSB_A per mV, LSB_A 2^-12 m/s^2, A = a / (2 pi f)^2):
      * V (2^-10 mV) = A f^2 / |H| * 2^10 * 10^4 / 943636 (A f^2 < 2^47) */
     uint64_t q = (uint64_t)a_cum * f_cHz * f_cHz / h;
-    uint64_t v = q > ((uint64_t)1 << 40) ? ((uint64_t)1 << 40) : q * 10240000u / 943636u;
-    return v > INT32_MAX ? INT32_MAX : (int32_t)v;
+    /* saturated from the smallest q whose voltage passes INT32_MAX,
+     * ceil(2^31 * 943636 / 10240000) */
+    const uint64_t q_sat = (((uint64_t)1 << 31) * 943636u + 10240000u - 1u) / 10240000u;
+    return q >= q_sat ? INT32_MAX : (int32_t)(q * 10240000u / 943636u);
 }
 
 /* The loop holds what the accelerometer measures: it needs one the
@@ -271,7 +265,7 @@ bool regulator_trim_speed(uint32_t speed_cmm_s)
 void regulator_init(void)
 {
     G = (reg_data){0};
-    P = (phi_cache){0};
+    P.of = 0;
 }
 
 void regulator_stop(void)
@@ -287,8 +281,8 @@ void regulator_stop(void)
 }
 
 /* x (2^-10 mV) within 2 ms of slew (ahead) of the applied amplitude and
- * within 0..vmax. */
-static int64_t drive_window(int64_t x, int64_t applied, int64_t ahead, int64_t vmax)
+ * within 0..vmax (applied and vmax at most 300 V, ahead 200 V: 32 bits). */
+static int32_t drive_window(int32_t x, int32_t applied, int32_t ahead, int32_t vmax)
 {
     if (x > applied + ahead) {
         x = applied + ahead;
@@ -302,11 +296,13 @@ static int64_t drive_window(int64_t x, int64_t applied, int64_t ahead, int64_t v
     return x < 0 ? 0 : x;
 }
 
-/* x within the model's envelope [lo, hi] (vm 0: no model, no envelope);
- * below only once the loop has a gain to work with (not at start-up). */
-static int64_t envelope(int64_t x, int64_t vm, int64_t lo, int64_t hi, bool startup)
+/* x within the model's envelope [lo, hi] (vm false: no model, no envelope);
+ * below only once the loop has a gain to work with (not at start-up).
+ * Called twice a poll: not inlined (32 bytes less; BACKGROUND, no tick
+ * cost). */
+__attribute__((noinline)) static int32_t envelope(int32_t x, bool vm, int32_t lo, int32_t hi, bool startup)
 {
-    if (vm <= 0) {
+    if (!vm) {
         return x;
     }
     if (x > hi) {
@@ -368,7 +364,7 @@ static reg_verdict regulate(const sup_status *st)
     uint32_t meas = sup_measured_amp_cum(dm_s, dm_c, f_cHz);
     G.measured_cum = meas;
     if (st->voltage_dV >= REG_PLAUSIBLE_MIN_DV && st->amplitude_cum > 0 &&
-        (uint64_t)meas * 4u < (uint64_t)(uint32_t)st->amplitude_cum) {
+        meas <= ((uint32_t)st->amplitude_cum - 1u) / 4u) { /* meas * 4 < amplitude, in 32 bits */
         if (++G.implausible_ms >= REG_IMPLAUSIBLE_MS) {
             return REG_IMPLAUSIBLE;
         }
@@ -377,31 +373,37 @@ static reg_verdict regulate(const sup_status *st)
     }
     /* a speed's way there first (approach.h) */
     uint32_t set = approach_target_cum(G.target_cum);
-    int64_t ahead = drive_amp_per_ms() * 2; /* 2 ms of slew */
-    int64_t vmax = (int64_t)cfg_get(CFG_VMAX_DV) * 100 << DRIVE_AMP_SHIFT;
-    int64_t v = G.amp, p = 0;
+    /* The voltages in 32 bits: applied and vmax at most 300 V (3.1e8), 2 ms
+     * of slew at most 200 V (2.0e8), the envelope's low edge below the
+     * model's voltage (an int32_t). What can exceed them, the PI's wish,
+     * its output and the envelope's high edge, is saturated to 32 bits
+     * (fx_sat64): every bound it meets is within them, so the outcome is
+     * the same. */
+    int32_t ahead = (int32_t)(drive_amp_per_ms() * 2); /* 2 ms of slew */
+    int32_t vmax = drive_amp_of((uint32_t)cfg_get(CFG_VMAX_DV));
+    int64_t x, p = 0;
     /* the model's voltage for the setpoint, and the envelope around it */
     int64_t vm = regulator_model_amp(c, set, f_cHz);
     int64_t env = vm * cfg_get(CFG_MODEL_ENVELOPE_PERMILLE) / 1000;
-    int64_t lo = vm - env, hi = vm + env;
-    bool startup = (uint64_t)meas * 10u < set || du <= 0;
+    int32_t lo = (int32_t)(vm - env), hi = fx_sat64(vm + env);
+    bool startup = (set != 0 && meas <= (set - 1u) / 10u) || du <= 0; /* meas * 10 < set, in 32 bits */
     if (startup) {
         /* start-up: no gain measured yet; up at the slew limit */
-        v = (int64_t)applied + ahead;
+        x = (int64_t)applied + ahead;
     } else {
         /* the voltage that gives the setpoint at the gain measured now
          * (du: the command through the lock-in, amp * 4) */
         int64_t vstar = (int64_t)du / 4 * set / meas;
-        v += (vstar - v) >> REG_I_SHIFT;
-        p = (vstar - v) >> REG_P_SHIFT;
+        x = G.amp + ((vstar - G.amp) >> REG_I_SHIFT);
+        p = (vstar - x) >> REG_P_SHIFT;
     }
-    int64_t wanted = v;
-    v = envelope(v, vm, lo, hi, startup);
+    int32_t wanted = fx_sat64(x);
+    int32_t v = envelope(wanted, vm > 0, lo, hi, startup);
     /* at the edge: the PI wants beyond it and the drive is there; judged
      * at the target frequency only (within 0.1 %: through a ramp the beam and the
      * lock-in lag the frequency, and the measured gain with them) */
-    bool settled = (uint64_t)(f_cHz > G.f_cHz ? f_cHz - G.f_cHz : G.f_cHz - f_cHz) * 1000u <= G.f_cHz;
-    bool edge = v != wanted && settled && (v >= hi ? applied >= hi - ahead : applied <= lo + ahead);
+    bool settled = (f_cHz > G.f_cHz ? f_cHz - G.f_cHz : G.f_cHz - f_cHz) * 1000u <= G.f_cHz; /* both <= fmax, 500 Hz */
+    bool edge = v != wanted && settled && (v >= hi ? applied + ahead >= hi : applied - ahead <= lo);
     bool capped = (st->faults & SUP_FLAG_MOTION_LIMIT) != 0;
     if (capped && v > G.amp) {
         v = G.amp; /* frozen upwards while the motion limit caps */
@@ -409,15 +411,15 @@ static reg_verdict regulate(const sup_status *st)
     /* anti-windup: never more than 2 ms of slew from the applied voltage */
     v = drive_window(v, applied, ahead, vmax);
     bool at_max = v >= vmax;
-    G.amp = (int32_t)v;
+    G.amp = v;
     /* the output: the integral plus the proportional part, within the
      * same limits (the integral alone carries the state) */
-    int64_t out = envelope(v + p, vm, lo, hi, startup);
+    int32_t out = envelope(fx_sat64(v + p), vm > 0, lo, hi, startup);
     if (capped && out > v) {
         out = v;
     }
     out = drive_window(out, applied, ahead, vmax);
-    (void)sup_regulate_amp((int32_t)out);
+    (void)sup_regulate_amp(out);
     /* saturated: at the limit and more than 1 % short for REG_SAT_MS */
     saturated_update(at_max || capped, (uint64_t)meas * 100u < (uint64_t)set * 99u);
     if ((uint64_t)meas * 100u >= (uint64_t)set * 95u && (uint64_t)meas * 100u <= (uint64_t)set * 105u) {
