@@ -16,20 +16,17 @@ void serial_addr_init(const uint8_t uid[HAL_UID_BYTES])
     selected = false;
 }
 
+/* Both pages in one pass: the serial's bytes from 0 (SERIAL_A) or from
+ * PROTO_SERIAL_A_BYTES (SERIAL_B), SERIAL_B's last two the check (k 12, 13:
+ * its low, high byte). */
 void serial_addr_info(proto_info *g)
 {
-    if (g->page == PROTO_INFO_SERIAL_A) {
-        for (unsigned i = 0; i < PROTO_SERIAL_A_BYTES; i++) {
-            g->p.serial[i] = serial[i];
-        }
-        return;
-    }
-    for (unsigned i = 0; i < PROTO_SERIAL_B_BYTES; i++) {
-        g->p.serial[i] = serial[PROTO_SERIAL_A_BYTES + i];
-    }
+    unsigned from = g->page == PROTO_INFO_SERIAL_A ? 0u : PROTO_SERIAL_A_BYTES;
     uint16_t check = proto_serial_check(serial);
-    g->p.serial[PROTO_SERIAL_B_BYTES] = (uint8_t)check;
-    g->p.serial[PROTO_SERIAL_B_BYTES + 1] = (uint8_t)(check >> 8);
+    for (unsigned i = 0; i < PROTO_SERIAL_A_BYTES; i++) {
+        unsigned k = from + i; /* 0..13 */
+        g->p.serial[i] = k < HAL_UID_BYTES ? serial[k] : (uint8_t)(check >> (8u * (k - HAL_UID_BYTES)));
+    }
 }
 
 static bool same(const uint8_t *a, const uint8_t *b, unsigned n)
