@@ -133,10 +133,15 @@ __attribute__((cold)) void approach_set_drive(uint32_t v_dV, uint32_t f_cHz)
     /* the set point's Gamma^2 from the present one: the amplitude goes
      * with the voltage, Gamma^2 with A^2 f^4 (the response's change with
      * f neglected: a few % over a step; the live point decides once there) */
-    uint64_t q = ((uint64_t)f_cHz << 16) / f_now, r = ((uint64_t)v_dV << 16) / st.voltage_dV;
+    /* SetDrive accepted: f_cHz <= 50000 < 2^16 and v_dV <= 3000 (fmax_cHz's
+     * and vmax_dV's bounds, config_params.h), so both Q16 quotients are
+     * 32-bit divisions; q <= 4, r <= 16 (Q16: 2^18, 2^20), q^2 <= 2^20,
+     * q^4 and r^2 <= 2^24 */
+    uint32_t q = (f_cHz << 16) / f_now, r = (v_dV << 16) / st.voltage_dV;
     q = q < (4u << 16) ? q : (4u << 16);
     r = r < (16u << 16) ? r : (16u << 16);
-    uint64_t q4 = (((q * q) >> 16) * ((q * q) >> 16)) >> 16, r2 = (r * r) >> 16;
+    uint32_t q2 = (uint32_t)(((uint64_t)q * q) >> 16);
+    uint32_t q4 = (uint32_t)(((uint64_t)q2 * q2) >> 16), r2 = (uint32_t)(((uint64_t)r * r) >> 16);
     uint64_t g2 = ((((uint64_t)(uint32_t)(v.est.gamma2_q16 > 0 ? v.est.gamma2_q16 : 0) * r2) >> 16) * q4) >> 16;
     bool known;
     (void)set_point(g2 < INT32_MAX ? (int32_t)g2 : INT32_MAX, f_cHz, &known);
@@ -167,6 +172,12 @@ __attribute__((cold)) uint32_t approach_target_cum(uint32_t set_cum)
     return A.phase == WAY_DIRECT ? set_cum : A.phase == WAY_DOWN ? set_cum / 16u : A.low_cum;
 }
 
+/* A memory of ms milliseconds: restarted while now, else counted down to 0. */
+__attribute__((cold)) static uint32_t countdown(uint32_t left, bool now, uint32_t ms)
+{
+    return now ? ms : left - (left != 0);
+}
+
 __attribute__((cold)) void approach_poll(void)
 {
     tick_view v;
@@ -192,21 +203,15 @@ __attribute__((cold)) void approach_poll(void)
         A.g2_bounce = 0; /* at rest, or below the bounces: the part rests */
         A.unsure = false;
     }
+    A.bounce_left = countdown(A.bounce_left, bouncing, APPROACH_MEMORY_MS);
     if (bouncing) {
-        A.bounce_left = APPROACH_MEMORY_MS;
         A.g2_bounce = g2 > A.g2_bounce ? g2 : A.g2_bounce;
-    } else if (A.bounce_left != 0) {
-        A.bounce_left--;
     }
     /* another motion: a bounce carrying a speed unlike the table's (both
      * um/s Q8 within +-2^30: halved, the difference fits) */
     int32_t d = (e->vh_q8 >> 1) - (e->speed_table_q8 >> 1);
     int32_t tol = (e->speed_table_q8 >> (APPROACH_TOL_SHIFT + 1)) + APPROACH_TOL_CMM_S * 1280; /* Q8 um/s, halved */
-    if (bouncing && (d > tol || d < -tol)) {
-        A.differs_left = APPROACH_FLAG_HOLD_MS;
-    } else if (A.differs_left != 0) {
-        A.differs_left--;
-    }
+    A.differs_left = countdown(A.differs_left, bouncing && (d > tol || d < -tol), APPROACH_FLAG_HOLD_MS);
     /* undetermined: came down from a bounce higher up (by more than 1/8
      * of the present Gamma^2: below 8/9 of the bounce's), the estimate on the table */
     bool undetermined = on && !bouncing && A.g2_bounce > 0 && g2 < A.g2_bounce - A.g2_bounce / 9;
