@@ -30,9 +30,10 @@ void track_control_init(void)
     T.mode = (uint8_t)cfg_get(CFG_TRACK_MODE);
 }
 
-static uint32_t sat_inc(uint32_t x)
+/* x + 1 if up, saturating */
+static uint32_t sat_inc(uint32_t x, bool up)
 {
-    return x < UINT32_MAX ? x + 1u : x;
+    return x + (up && x != UINT32_MAX);
 }
 
 /* The gates' timers from their debounced levels; on: the drive is on. */
@@ -42,9 +43,9 @@ static void timers(bool on)
         uint8_t l = io_level(GATE_IN[g]) ? 1u : 0u;
         /* a debounced edge restarts the timer: a gap or a part shorter
          * than it never completes it */
-        T.held_ms[g] = l != T.level[g] ? 0u : sat_inc(T.held_ms[g]);
+        T.held_ms[g] = l != T.level[g] ? 0u : sat_inc(T.held_ms[g], true);
         T.level[g] = l;
-        T.stuck_ms[g] = !l ? 0u : on ? sat_inc(T.stuck_ms[g]) : T.stuck_ms[g];
+        T.stuck_ms[g] = l ? sat_inc(T.stuck_ms[g], on) : 0u;
     }
 }
 
@@ -102,7 +103,7 @@ void track_control_poll(void)
     T.mode = (uint8_t)mode;
     sup_track_gate(T.full ? (uint32_t)cfg_get(CFG_TRACK_LOW_PERMILLE) : 1000u);
     T.hopper = hopper(mode != 0u && on && !stuck);
-    io_set_outputs(1u << HAL_IO_OUT_HOPPER, T.hopper ? 1u << HAL_IO_OUT_HOPPER : 0u);
+    io_set_outputs(1u << HAL_IO_OUT_HOPPER, (uint32_t)T.hopper << HAL_IO_OUT_HOPPER);
 }
 
 void track_control_get(track_control_status *s)
