@@ -112,7 +112,7 @@ static void test_assign_renumbers_and_stores(void **state)
 {
     (void)state;
     boot();
-    assert_int_equal(g_hw.can_nfilters, 3);
+    assert_int_equal(g_hw.can_nfilters, 4); /* with SetFeedRate's (protocol.c can_start) */
     /* the filters: NodeAssign at node 0 only */
     hal_can_frame na = {.id = 0x01F, .len = 8};
     assert_true(sim_can_inject(&na));
