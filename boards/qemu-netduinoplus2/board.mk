@@ -11,7 +11,7 @@
 QNP2 := qemu-netduinoplus2
 # Not clock.c (no RCC under QEMU), flash.c / nvm.c (no flash interface), iwdg.c / watchdog.c
 # (no IWDG), timebase.c (TIM2 is the tick here), gpio.c (no GPIO model; nothing to route).
-QNP2_FAMILY_SRC := startup.c fault.c reset_cause.c core.c libc_mem.c image_header.c edge_in.c
+QNP2_FAMILY_SRC := startup.c fault.c reset_cause.c core.c libc_mem.c udivmod64.c image_header.c edge_in.c
 QNP2_SRC := hal_board.c tick/hal_tick.c hal_time.c tick/hal_adc.c hal_nvm.c hal_cset_nvm.c tick/hal_watchdog.c \
             hal_can.c slcan_dev.c hal_image.c ram_flash.c counter_ram.c iwdg_block.c hal_io.c
 QNP2_LD := qemu.ld slots.ld keep.ld

@@ -37,7 +37,8 @@ STM32F4_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_
 # memcpy & co and the start-up: GCC would turn their byte loops back into
 # calls (memcpy's own, and the reset handler's before .data exists); they
 # stay out of link-time optimisation too.
-STM32F4_NOLTO_SRC := $(STM32F4_DIR)/libc_mem.c $(STM32F4_DIR)/startup.c
+# udivmod64.c (__udivmoddi4) likewise: libgcc calls it after LTO has run.
+STM32F4_NOLTO_SRC := $(STM32F4_DIR)/libc_mem.c $(STM32F4_DIR)/startup.c $(STM32F4_DIR)/udivmod64.c
 stm32f4_nolto = $(if $(filter $(STM32F4_NOLTO_SRC),$(1)),-fno-tree-loop-distribute-patterns -fno-lto)
 # No C library and no start files: start-up, memcpy & co are ours; libgcc
 # only for integer helpers (no heap: nothing defines _sbrk).

@@ -13,7 +13,7 @@
 
 F405 := stm32f405-feeder
 F405_FAMILY_SRC := startup.c fault.c reset_cause.c core.c clock.c poll.c flash.c nvm.c cset_nvm.c iwdg.c \
-                   watchdog.c timebase.c gpio.c libc_mem.c image_header.c counter_flash.c edge_in.c
+                   watchdog.c timebase.c gpio.c libc_mem.c udivmod64.c image_header.c counter_flash.c edge_in.c
 F405_SRC := hal_board.c pins.c io.c tick/hal_tick.c tick/hal_adc.c hal_can.c tick/bridge_pwm.c adc_inj.c bxcan.c \
             bxcan_timing.c bxcan_filter.c hal_image.c
 F405_LD := feeder.ld slots.ld

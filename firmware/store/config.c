@@ -15,7 +15,7 @@
 #if FW_CFG_NAMES
 #define CFG_INFO_ROW(index, name, unit, min, max, dflt) [index] = {name, min, max, dflt},
 #else
-#define CFG_INFO_ROW(index, name, unit, min, max, dflt) [index] = {0, min, max, dflt},
+#define CFG_INFO_ROW(index, name, unit, min, max, dflt) [index] = {min, max, dflt},
 #endif
 static const cfg_info INFO[CFG_COUNT] = {CFG_PARAMS(CFG_INFO_ROW)};
 #undef CFG_INFO_ROW

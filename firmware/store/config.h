@@ -24,13 +24,15 @@
 #include "firmware/store/config_params.h"
 
 /* FW_CFG_NAMES=0 (the boards' builds): the names are not in the image (the
- * tools have them: host-sim/feederctl/param_names.c); name is then NULL. */
+ * tools have them: host-sim/feederctl/param_names.c), nor their field. */
 #ifndef FW_CFG_NAMES
 #define FW_CFG_NAMES 1
 #endif
 
 typedef struct {
-    const char *name; /* for tools: "node_id", "vmax_dV", ...; NULL with FW_CFG_NAMES=0 */
+#if FW_CFG_NAMES
+    const char *name; /* for tools: "node_id", "vmax_dV", ... */
+#endif
     int32_t min, max, dflt;
 } cfg_info;
 

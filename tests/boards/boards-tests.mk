@@ -39,8 +39,9 @@ BT_SRC_test_stm32f405_iwdg := $(BT_COMMON)/iwdg.c $(BT_COMMON)/poll.c
 BT_SRC_test_stm32f405_flash := $(BT_COMMON)/flash.c $(BT_COMMON)/poll.c
 BT_SRC_test_stm32f405_core := $(BT_COMMON)/clock.c $(BT_COMMON)/reset_cause.c $(BT_COMMON)/poll.c
 
+BT_SRC_test_udivmod64 := $(BT_COMMON)/udivmod64.c
 BT_TESTS := test_stm32f405_can_timing test_stm32f405_can_driver test_stm32f405_pwm \
-            test_stm32f405_iwdg test_stm32f405_flash test_stm32f405_core
+            test_stm32f405_iwdg test_stm32f405_flash test_stm32f405_core test_udivmod64
 BT_PROGRAMS := $(BT_TESTS:%=$(BT_BIN)/%)
 
 define bt_test_rule
