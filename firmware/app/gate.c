@@ -36,9 +36,8 @@ typedef struct {
     uint32_t last_pair_us;
     bool have_pair;
     int32_t v_cmm[GATE_BRANCH_PAIRS]; /* the last accepted pairs' speeds */
-    int32_t r_q16[GATE_BRANCH_PAIRS]; /* their ratios */
-    uint32_t nv;
-    uint32_t pitch_um; /* measured */
+    uint32_t nb;                      /* consecutive pairs beyond the bound (judged each at its time) */
+    uint32_t pitch_um;                /* measured */
     /* the correction */
     int32_t k_q16;
     int32_t k_cfg; /* the configuration's value as last written or read */
@@ -56,23 +55,40 @@ static int32_t model_dist_um(void)
     return transport_distance_um(&v.est, tick_coeffs()->tick_hz);
 }
 
-static int32_t bound_q16(void)
+/* The bound B in Q16 (permille 1000..3000: 65536..196608, 32 bits) and,
+ * through lo, 1/B = floor(2^32 / B): 2^32 - 1 = q B + r gives q, one more
+ * when r = B - 1 (B divides 2^32). */
+static int32_t bounds(int32_t *lo)
 {
-    return (int32_t)(((int64_t)cfg_get(CFG_GATE_BOUND_PERMILLE) << 16) / 1000);
+    uint32_t b = (uint32_t)cfg_get(CFG_GATE_BOUND_PERMILLE) * 65536u / 1000u;
+    uint32_t q = UINT32_MAX / b;
+    *lo = (int32_t)(q + (UINT32_MAX - q * b == b - 1u));
+    return (int32_t)b;
 }
 
 static int32_t clamp_k(int32_t k)
 {
-    int32_t b = bound_q16();
-    int32_t lo = (int32_t)(((int64_t)K_ONE << 16) / b);
+    int32_t lo, b = bounds(&lo);
     return k < lo ? lo : k > b ? b : k;
+}
+
+/* k (Q16) from and to 1/10000: gate_corr_e4 3333..30000 shifted is below
+ * 2^31; k at most B (196608) times 10000 below 2^31 too */
+static int32_t k_of_e4(int32_t e4)
+{
+    return clamp_k((int32_t)(((uint32_t)e4 << 16) / 10000u));
+}
+
+static uint32_t k_e4(void)
+{
+    return ((uint32_t)S.k_q16 * 10000u + K_ONE / 2) >> 16;
 }
 
 void gate_init(void)
 {
     S = (gate_state){0};
     S.k_cfg = cfg_get(CFG_GATE_CORR_E4);
-    S.k_q16 = clamp_k((int32_t)(((int64_t)S.k_cfg << 16) / 10000));
+    S.k_q16 = k_of_e4(S.k_cfg);
     S.set = tick_coeffs();
     io_set_consumer(gate_edge, 0);
 }
@@ -105,18 +121,14 @@ static uint32_t expected_us(uint32_t gap_us, uint32_t d_um)
 static void accept(uint32_t t1, uint32_t travel, int32_t dd_um, uint32_t d_um, uint32_t gap)
 {
     int32_t v = (int32_t)((uint64_t)d_um * 100000u / travel); /* 0.01 mm/s: um/us * 1e5 */
-    int32_t r = dd_um > 0 ? (int32_t)((((int64_t)d_um << 16) / dd_um) > INT32_MAX / 4 ? INT32_MAX / 4
-                                                                                      : ((int64_t)d_um << 16) / dd_um)
-                          : INT32_MAX / 4; /* the model says it stood: beyond any bound */
+    /* r = d / dd, Q16, at most INT32_MAX / 4; the model standing (dd <= 0)
+     * beyond any bound */
+    uint64_t r64 = dd_um > 0 ? ((uint64_t)d_um << 16) / (uint32_t)dd_um : INT32_MAX / 4;
+    int32_t r = r64 > INT32_MAX / 4 ? INT32_MAX / 4 : (int32_t)r64;
     for (unsigned i = GATE_BRANCH_PAIRS - 1; i > 0; i--) {
         S.v_cmm[i] = S.v_cmm[i - 1];
-        S.r_q16[i] = S.r_q16[i - 1];
     }
     S.v_cmm[0] = v;
-    S.r_q16[0] = r;
-    if (S.nv < GATE_BRANCH_PAIRS) {
-        S.nv++;
-    }
     uint32_t dt = S.have_pair ? t1 - S.last_pair_us : 0;
     S.have_pair = true;
     S.last_pair_us = t1;
@@ -127,9 +139,6 @@ static void accept(uint32_t t1, uint32_t travel, int32_t dd_um, uint32_t d_um, u
         uint32_t p = (uint32_t)((uint64_t)v * gap / 100000u);
         S.pitch_um = S.pitch_um ? S.pitch_um + (uint32_t)(((int32_t)p - (int32_t)S.pitch_um) / 8) : p;
     }
-    int32_t b = bound_q16();
-    int32_t lo = (int32_t)(((int64_t)K_ONE << 16) / b);
-    bool beyond = r > b || r < lo;
     /* k follows r (held within the bound) with the time constant: after a
      * pause (or at the first pair) by an eighth of the way only */
     uint32_t tau_us = (uint32_t)cfg_get(CFG_GATE_TAU_S) * 1000000u;
@@ -139,23 +148,33 @@ static void accept(uint32_t t1, uint32_t travel, int32_t dd_um, uint32_t d_um, u
     int32_t rc = clamp_k(r);
     int64_t step = ((int64_t)(rc - S.k_q16) * (int64_t)(dt / 1000u)) / (int64_t)(tau_us / 1000u);
     S.k_q16 = clamp_k((int32_t)(S.k_q16 + step));
-    if (!beyond) {
+    if (rc == r) {
+        /* within the bound */
         S.branch = false;
+        S.nb = 0;
         return;
     }
-    /* beyond the bound: the gate's branch once the last pairs agree */
-    if (S.nv < GATE_BRANCH_PAIRS) {
+    /* beyond the bound: the gate's branch once the last pairs, all beyond,
+     * agree */
+    if (++S.nb < GATE_BRANCH_PAIRS) {
         return;
     }
-    int32_t vmin = S.v_cmm[0], vmax = S.v_cmm[0];
-    bool all_beyond = true;
-    for (unsigned i = 0; i < GATE_BRANCH_PAIRS; i++) {
+    int32_t vmin = v, vmax = v;
+    for (unsigned i = 1; i < GATE_BRANCH_PAIRS; i++) {
         vmin = S.v_cmm[i] < vmin ? S.v_cmm[i] : vmin;
         vmax = S.v_cmm[i] > vmax ? S.v_cmm[i] : vmax;
-        all_beyond &= S.r_q16[i] > b || S.r_q16[i] < lo;
     }
-    if (all_beyond && vmax - vmin <= vmax >> BRANCH_AGREE_SH) {
+    if (vmax - vmin <= vmax >> BRANCH_AGREE_SH) {
         S.branch = true;
+    }
+}
+
+/* The oldest n queued GATE2 passages dropped. */
+static void pend_drop(uint32_t n)
+{
+    S.pend_n -= n;
+    for (uint32_t i = 0; i < S.pend_n; i++) {
+        S.pend[i] = S.pend[i + n];
     }
 }
 
@@ -173,9 +192,13 @@ static void pair(uint32_t t1, uint32_t gap, int32_t dist1)
     if (gap && gap / 2u < w) {
         w = gap / 2u;
     }
-    uint32_t best = GATE_PENDING, best_err = w;
+    /* the best partner; the leading ones too old to pair any more */
+    uint32_t best = GATE_PENDING, best_err = w, old = 0;
     for (uint32_t i = 0; i < S.pend_n; i++) {
         uint32_t travel = t1 - S.pend[i].t_us;
+        if (old == i && travel > exp + w) {
+            old++;
+        }
         if ((int32_t)travel <= 0) {
             continue;
         }
@@ -185,24 +208,14 @@ static void pair(uint32_t t1, uint32_t gap, int32_t dist1)
             best = i;
         }
     }
-    /* drop what can not pair any more: older than the best, or too old */
-    uint32_t keep_from = 0;
-    if (best < GATE_PENDING) {
-        keep_from = best + 1u;
-    } else {
-        while (keep_from < S.pend_n && t1 - S.pend[keep_from].t_us > exp + w) {
-            keep_from++;
-        }
-    }
-    passage got = best < GATE_PENDING ? S.pend[best] : (passage){0};
-    for (uint32_t i = keep_from; i < S.pend_n; i++) {
-        S.pend[i - keep_from] = S.pend[i];
-    }
-    S.pend_n -= keep_from;
     if (best == GATE_PENDING) {
+        pend_drop(old);
         S.rejected++;
         return;
     }
+    /* the partner and the older ones dropped */
+    passage got = S.pend[best];
+    pend_drop(best + 1u);
     accept(t1, t1 - got.t_us, dist1 - got.dist_um, d_um, gap);
 }
 
@@ -253,10 +266,7 @@ void gate_edge(void *ctx, const io_edge *e)
     }
     if (g == 1) {
         if (S.pend_n == GATE_PENDING) {
-            for (uint32_t i = 1; i < GATE_PENDING; i++) {
-                S.pend[i - 1] = S.pend[i];
-            }
-            S.pend_n--;
+            pend_drop(1);
         }
         S.pend[S.pend_n++] = (passage){S.lead_us[1], S.lead_dist[1]};
         return;
@@ -271,17 +281,17 @@ void gate_poll(void)
         S.set = tick_coeffs();
         S.k_q16 = K_ONE;
         S.branch = false;
-        S.nv = 0;
+        S.nb = 0;
         S.t_ref_us = 0;
     }
     int32_t kc = cfg_get(CFG_GATE_CORR_E4);
     if (kc != S.k_cfg) {
         /* written from outside: a restore, SetParam */
         S.k_cfg = kc;
-        S.k_q16 = clamp_k((int32_t)(((int64_t)kc << 16) / 10000));
+        S.k_q16 = k_of_e4(kc);
     }
     S.k_q16 = clamp_k(S.k_q16); /* the bound may have changed */
-    int32_t ke4 = (int32_t)(((int64_t)S.k_q16 * 10000 + K_ONE / 2) >> 16);
+    int32_t ke4 = (int32_t)k_e4();
     if (ke4 != S.k_cfg && cfg_set(CFG_GATE_CORR_E4, ke4) == FW_OK) {
         S.k_cfg = ke4;
     }
@@ -290,7 +300,7 @@ void gate_poll(void)
     if (S.have_pair && now - S.last_pair_us > stale) {
         S.branch = false;
         S.have_pair = false;
-        S.nv = 0;
+        S.nb = 0;
     }
 }
 
@@ -339,7 +349,7 @@ void gate_get(gate_status *s)
     s->rejected = S.rejected;
     s->speed_cmm_s = S.have_pair ? S.v_cmm[0] : -1;
     s->pitch_dmm = pitch_in_use_um() / 100u;
-    s->corr_e4 = (uint32_t)(((int64_t)S.k_q16 * 10000 + K_ONE / 2) >> 16);
+    s->corr_e4 = k_e4();
     s->branch = S.branch;
     s->measuring = S.have_pair;
     /* parts per minute over the window */
