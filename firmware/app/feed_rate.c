@@ -25,13 +25,6 @@ void feed_rate_init(void)
     R = (feed_rate_data){0};
 }
 
-static uint32_t pitch_dmm(void)
-{
-    gate_status g;
-    gate_get(&g);
-    return g.pitch_dmm;
-}
-
 /* 0.01 mm/s for rate_cpm at pitch_dmm, plus n_err over T_i */
 static uint32_t speed_for(uint32_t rate_cpm, uint32_t p_dmm, int32_t n_err_milli)
 {
@@ -48,7 +41,7 @@ fw_status feed_rate_set(uint32_t rate_cpm, uint32_t f_cHz, uint32_t ramp_ms)
     }
     io_stats io;
     io_get_stats(&io);
-    uint32_t p = pitch_dmm();
+    uint32_t p = gate_pitch_dmm();
     if (!(io.present & (1u << HAL_IO_IN_GATE1)) || p == 0) {
         return FW_WRONG_STATE;
     }
@@ -97,8 +90,11 @@ void feed_rate_poll(void)
         return;
     }
     uint32_t now = hal_time_us();
-    int64_t owed = (int64_t)R.set_cpm * (uint32_t)(now - R.t0_us) / 6000000 - (int64_t)(n - R.n0) * 1000;
-    int64_t lim = (int64_t)R.set_cpm * FEED_RATE_TI_S * 1000 / 12000; /* R T_i / 120 parts, milli */
+    /* parts due since t0, 1/1000: R dt / 60 s, below 2^32 (R <= 60000,
+     * dt < 2^32 us: 4.3e7) */
+    uint32_t due = (uint32_t)((uint64_t)R.set_cpm * (now - R.t0_us) / 6000000u);
+    int64_t owed = (int64_t)due - (int64_t)(n - R.n0) * 1000;
+    int32_t lim = (int32_t)(R.set_cpm * (FEED_RATE_TI_S * 1000u) / 12000u); /* R T_i / 120 parts, milli */
     bool held = false;
     if (inner_sat && owed > R.n_err_milli) {
         owed = R.n_err_milli; /* anti-windup: owe no more while the inner loop can not give it */
@@ -109,13 +105,15 @@ void feed_rate_poll(void)
         held = true;
     }
     if (held) {
-        /* forget what was not delivered: the count's origin moves */
-        int64_t n_at = (int64_t)R.set_cpm * (uint32_t)(now - R.t0_us) / 6000000 - owed;
-        R.n0 = n - (uint32_t)(n_at / 1000);
-        R.t0_us = now - (uint32_t)((n_at % 1000) * 6000000 / (int64_t)R.set_cpm);
+        /* forget what was not delivered: the count's origin moves; the
+         * parts counted at the new origin, 1/1000, are due - owed, within
+         * 0..due + lim (owed is held only below the unheld one, or at -lim) */
+        uint32_t n_at = due - (uint32_t)(int32_t)owed;
+        R.n0 = n - n_at / 1000u;
+        R.t0_us = now - (uint32_t)((uint64_t)(n_at % 1000u) * 6000000u / R.set_cpm);
     }
     R.n_err_milli = (int32_t)owed;
-    uint32_t p = pitch_dmm();
+    uint32_t p = gate_pitch_dmm();
     uint32_t v = speed_for(R.set_cpm, p ? p : 1u, R.n_err_milli);
     bool ok = regulator_trim_speed(v);
     if (ok) {
@@ -132,11 +130,9 @@ void feed_rate_poll(void)
 void feed_rate_get(feed_rate_status *s)
 {
     FW_ASSERT(s != 0);
-    gate_status g;
-    gate_get(&g);
     s->flags = (uint8_t)((R.active ? FEED_RATE_ACTIVE : 0u) | (R.active && R.saturated ? FEED_RATE_SATURATED : 0u) |
-                         (R.active && R.counting ? FEED_RATE_COUNTING : 0u) | (g.branch ? FEED_RATE_BRANCH : 0u) |
-                         (g.measuring ? FEED_RATE_MEASURING : 0u));
+                         (R.active && R.counting ? FEED_RATE_COUNTING : 0u) | (gate_branch() ? FEED_RATE_BRANCH : 0u) |
+                         (gate_measuring() ? FEED_RATE_MEASURING : 0u));
     s->set_cpm = R.active ? R.set_cpm : 0;
     s->speed_cmm = R.active ? R.speed_cmm : 0;
     s->n_err_milli = R.active ? R.n_err_milli : 0;

@@ -331,6 +331,16 @@ bool gate_branch(void)
     return S.branch;
 }
 
+bool gate_measuring(void)
+{
+    return S.have_pair;
+}
+
+uint32_t gate_pitch_dmm(void)
+{
+    return pitch_in_use_um() / 100u;
+}
+
 uint32_t gate_count(uint32_t *last_us)
 {
     if (last_us) {
@@ -348,7 +358,7 @@ void gate_get(gate_status *s)
     s->pairs = S.pairs;
     s->rejected = S.rejected;
     s->speed_cmm_s = S.have_pair ? S.v_cmm[0] : -1;
-    s->pitch_dmm = pitch_in_use_um() / 100u;
+    s->pitch_dmm = gate_pitch_dmm();
     s->corr_e4 = k_e4();
     s->branch = S.branch;
     s->measuring = S.have_pair;

@@ -99,6 +99,10 @@ uint32_t gate_model_speed(uint32_t true_cmm_s);
 
 bool gate_branch(void);
 
+/* BACKGROUND: gate_status' measuring and pitch_dmm, without the rest. */
+bool gate_measuring(void);
+uint32_t gate_pitch_dmm(void);
+
 /* BACKGROUND: the time of the latest GATE1 passage (hal_time_us) and the
  * count so far (the feed-rate loop's measure). */
 uint32_t gate_count(uint32_t *last_us);
