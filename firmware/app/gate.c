@@ -17,9 +17,9 @@ typedef struct {
 } passage;
 
 typedef struct {
-    /* each sensor: its last leading edge, blocked now, the gap before */
+    /* each sensor: its last leading edge, the gap before */
     uint32_t lead_us[2], gap_us[2];
-    bool have_lead[2], blocked[2], lead_bad[2];
+    bool have_lead[2], lead_bad[2];
     int32_t lead_dist[2];
     /* GATE1 passages in the window (ring) */
     uint32_t ring[GATE_RING];
@@ -27,10 +27,6 @@ typedef struct {
     /* GATE2 passages waiting for GATE1 */
     passage pend[GATE_PENDING];
     uint32_t pend_n;
-    /* the GATE1 passage waiting for its trailing edge to be judged */
-    bool judge;
-    uint32_t judge_t, judge_gap;
-    int32_t judge_dist;
     /* measurement */
     uint32_t t_ref_us; /* last accepted travel time, 0 none */
     uint32_t last_pair_us;
@@ -40,7 +36,7 @@ typedef struct {
     uint32_t pitch_um;                /* measured */
     /* the correction */
     int32_t k_q16;
-    int32_t k_cfg; /* the configuration's value as last written or read */
+    int32_t k_cfg; /* the configuration's value as last written or read (0 none: below its range) */
     bool branch;
     const fw_coeffs *set;
     uint32_t passages[2], pairs, rejected;
@@ -86,10 +82,9 @@ static uint32_t k_e4(void)
 
 void gate_init(void)
 {
+    /* no set and no k yet: gate_poll takes both (k from the configuration) */
     S = (gate_state){0};
-    S.k_cfg = cfg_get(CFG_GATE_CORR_E4);
-    S.k_q16 = k_of_e4(S.k_cfg);
-    S.set = tick_coeffs();
+    gate_poll();
     io_set_consumer(gate_edge, 0);
 }
 
@@ -237,7 +232,6 @@ void gate_edge(void *ctx, const io_edge *e)
     }
     unsigned g = e->input; /* 0 GATE1 (the end), 1 GATE2 */
     bool bad = (e->flags & IO_EDGE_LOST) != 0;
-    S.blocked[g] = e->level != 0;
     if (e->level) {
         S.gap_us[g] = S.have_lead[g] ? e->t_us - S.lead_us[g] : 0;
         if (S.gap_us[g] > GATE_MAX_TRAVEL) {
