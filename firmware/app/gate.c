@@ -178,8 +178,8 @@ static void pend_drop(uint32_t n)
 static void pair(uint32_t t1, uint32_t gap, int32_t dist1)
 {
     uint32_t d_um = (uint32_t)cfg_get(CFG_GATE_DIST_DMM) * 100u;
-    uint32_t exp = expected_us(gap, d_um);
-    if (d_um == 0 || exp == 0) {
+    uint32_t exp = d_um ? expected_us(gap, d_um) : 0;
+    if (exp == 0) {
         S.rejected++;
         return;
     }
@@ -251,7 +251,7 @@ void gate_edge(void *ctx, const io_edge *e)
         return;
     }
     uint32_t dur = e->t_us - S.lead_us[g], gap = S.gap_us[g];
-    if (gap && (uint64_t)dur * 4u > (uint64_t)gap * 3u) {
+    if (gap && dur > gap * 3u / 4u) { /* 3 gap below 2^32: gap <= GATE_MAX_TRAVEL */
         /* blocked for most of the gap: parts standing, touching */
         if (g == 0) {
             S.rejected++;
