@@ -37,7 +37,7 @@ FW_APP_SRC := firmware/app/supervisor.c firmware/app/limits.c firmware/app/drive
               firmware/app/sensor_check.c firmware/app/resonance.c firmware/app/regulator.c firmware/app/approach.c firmware/app/gate.c firmware/app/feed_rate.c firmware/app/sweep.c \
               firmware/app/coeff_set.c firmware/app/update.c firmware/app/health.c firmware/app/reports.c \
               firmware/app/protocol.c firmware/app/io.c firmware/app/recipes.c firmware/app/serial_addr.c firmware/app/track_control.c
-FW_BASE_SRC := firmware/base/crc32.c firmware/base/sha512.c firmware/base/ed25519.c
+FW_BASE_SRC := firmware/base/crc32.c firmware/base/fixed.c firmware/base/sha512.c firmware/base/ed25519.c
 FW_BOOT_COMMON_SRC := firmware/boot/common/image.c firmware/boot/common/update_writer.c \
                       firmware/boot/common/image_sig.c firmware/boot/common/sec_counter.c
 FW_BOOT_CORE_SRC := firmware/boot/core/boot_core.c firmware/boot/core/boot_config.c

@@ -25,7 +25,7 @@ void serial_addr_info(proto_info *g)
     uint16_t check = proto_serial_check(serial);
     for (unsigned i = 0; i < PROTO_SERIAL_A_BYTES; i++) {
         unsigned k = from + i; /* 0..13 */
-        g->p.serial[i] = k < HAL_UID_BYTES ? serial[k] : (uint8_t)(check >> (8u * (k - HAL_UID_BYTES)));
+        g->p.serial[i] = (uint8_t)(k < HAL_UID_BYTES ? serial[k] : check >> (8u * (k - HAL_UID_BYTES)));
     }
 }
 

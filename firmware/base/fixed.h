@@ -159,19 +159,8 @@ static inline int32_t fx_recip_step(int32_t r, int32_t x, int xr_shift)
 }
 
 /* floor(sqrt(x)), bit by bit: 32 iterations, no division. BACKGROUND
- * (about 200 instructions: not for the tick). */
-static inline uint64_t fx_isqrt64(uint64_t x)
-{
-    uint64_t r = 0;
-    for (uint64_t bit = (uint64_t)1 << 62; bit; bit >>= 2) {
-        if (x >= r + bit) {
-            x -= r + bit;
-            r = (r >> 1) + bit;
-        } else {
-            r >>= 1;
-        }
-    }
-    return r;
-}
+ * (about 200 instructions: not for the tick). Out of line (fixed.c): six
+ * modules call it, one copy in the image. */
+uint64_t fx_isqrt64(uint64_t x);
 
 #endif

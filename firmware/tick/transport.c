@@ -36,9 +36,8 @@ __attribute__((cold)) void transport_set_frequency(transport_state *t, const fw_
     t->kw_q24 = fx_mul(c->kw_ref_q24, u4, 30);
 }
 
-/* fx_isqrt64 once in the image for transport_init and
- * transport_amplitude_cum (BACKGROUND both) */
-__attribute__((noinline)) static uint64_t isqrt64(uint64_t x)
+/* for transport_init and transport_amplitude_cum (BACKGROUND both) */
+static uint64_t isqrt64(uint64_t x)
 {
     return fx_isqrt64(x);
 }
