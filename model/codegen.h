@@ -18,7 +18,7 @@
 
 enum {
     CG_MAX_MODES = 4,
-    CG_SINE_SIZE = 1024,
+    CG_SINE_SIZE = 256,
     CG_PHI_SIZE = 1024,
     CG_RESP_SIZE = 512,
     CG_LOCKIN_AVG = 4, /* the lock-in demodulates the mean of this many ticks' samples */

@@ -30,7 +30,7 @@
 
 enum {
     FW_MAX_MODES = 4,
-    FW_SINE_BITS = 10, /* 1024-entry sine table */
+    FW_SINE_BITS = 8, /* 256-entry sine table (drive.c: its error) */
     FW_SINE_SIZE = 1 << FW_SINE_BITS,
     FW_PHI_SIZE = 1024, /* entries of the speed table */
     FW_RESP_SIZE = 512, /* entries of the response table */

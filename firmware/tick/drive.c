@@ -44,8 +44,12 @@ void drive_zero(drive_state *d)
 }
 
 /* sine (and cosine, a quarter turn on) by table and linear interpolation:
- * 1024 entries, error < 5e-6 of full scale, below the Q1.15 rounding.
- * ph: 2^32 per turn. */
+ * 256 entries, error < (2 pi / 256)^2 / 8 = 7.5e-5 of full scale (2.5
+ * Q1.15 steps, plus half a step of the table's rounding): six times below
+ * the bridge's duty resolution (one count in 2100: TIM1 centre-aligned at
+ * 40 kHz from 168 MHz, bridge_pwm.c),
+ * so the beams see the same duties as with a finer table; 512 B of flash
+ * where 1024 entries took 2 KiB. ph: 2^32 per turn. */
 static inline void sincos_at(const fw_coeffs *c, uint32_t ph, int32_t *s, int32_t *co)
 {
     uint32_t i = ph >> (32 - FW_SINE_BITS);
