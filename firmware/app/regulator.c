@@ -403,7 +403,9 @@ static reg_verdict regulate(const sup_status *st)
      * at the target frequency only (within 0.1 %: through a ramp the beam and the
      * lock-in lag the frequency, and the measured gain with them) */
     bool settled = (f_cHz > G.f_cHz ? f_cHz - G.f_cHz : G.f_cHz - f_cHz) * 1000u <= G.f_cHz; /* both <= fmax, 500 Hz */
-    bool edge = v != wanted && settled && (v >= hi ? applied + ahead >= hi : applied - ahead <= lo);
+    /* an envelope beyond vmax is vmax's business (saturated), not the
+     * sensor's: the model itself says the setpoint is out of reach */
+    bool edge = v != wanted && settled && lo < vmax && (v >= hi ? applied + ahead >= hi : applied - ahead <= lo);
     bool capped = (st->faults & SUP_FLAG_MOTION_LIMIT) != 0;
     if (capped && v > G.amp) {
         v = G.amp; /* frozen upwards while the motion limit caps */

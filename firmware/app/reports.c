@@ -79,8 +79,9 @@ static void send_status_ext(void)
     m.u.status_ext.mode = (uint8_t)r.mode;
     track_control_status ts;
     track_control_get(&ts);
-    m.u.status_ext.flags = (uint8_t)((r.flags & (PROTO_STATUS_EXT_FLAGS_MASK & ~(PROTO_EXT_TRACK_FULL | PROTO_EXT_TRACK_STUCK))) | (ts.full ? PROTO_EXT_TRACK_FULL : 0u) |
-                                     (ts.stuck ? PROTO_EXT_TRACK_STUCK : 0u));
+    m.u.status_ext.flags = (uint8_t)((r.flags &
+                                      (PROTO_STATUS_EXT_FLAGS_MASK & ~(PROTO_EXT_TRACK_FULL | PROTO_EXT_TRACK_STUCK))) |
+                                     (ts.full ? PROTO_EXT_TRACK_FULL : 0u) | (ts.stuck ? PROTO_EXT_TRACK_STUCK : 0u));
     m.u.status_ext.resonance_cHz = sat_u16(r.resonance_cHz);
     m.u.status_ext.setpoint = sat_u16(r.setpoint);
     m.u.status_ext.meas_amplitude_cum = (uint16_t)(r.measured_cum == REG_MEAS_NONE         ? PROTO_MEAS_AMP_NONE

@@ -37,7 +37,7 @@ static void flag_list(json_out *j, const proto_heartbeat *hb, bool stuck)
         uint16_t bit = (uint16_t)(1u << b);
         if ((hb->faults & bit) && !(bit & SUP_FAULT_LATCHING)) {
             char name[40];
-            json_str(j, NULL, name_faults(bit, name, sizeof name));
+            json_str(j, NULL, name_all_flags(bit, name, sizeof name)); /* notices too (config-reset) */
         }
     }
     if (hb->track_full) {
@@ -118,6 +118,42 @@ static void print_json(unsigned node, const node_status *ns)
     json_end(&j);
 }
 
+/* the closed loop and, when the node reports them, the gates and the feed
+ * rate, each on a line of its own (the first line keeps its format for
+ * scripts) */
+static void print_loop_line(unsigned node, const node_status *ns)
+{
+    if (ns->have_ext) {
+        const proto_status_ext *ex = &ns->ex;
+        char meas[32];
+        if (ex->meas_amplitude_cum == PROTO_MEAS_AMP_NONE) {
+            snprintf(meas, sizeof meas, "n/a");
+        } else {
+            snprintf(meas, sizeof meas, "%.2f um", ex->meas_amplitude_cum / 100.0);
+        }
+        printf("node %u: loop %s, setpoint %.2f, measured amplitude %s, resonance %.2f Hz%s%s%s%s%s%s\n", node,
+               wire_loop_mode(ex->mode), ex->setpoint / 100.0, meas, ex->resonance_cHz / 100.0,
+               (ex->flags & PROTO_EXT_TRACKED_VALID) ? " (tracked)" : " (coefficient set)",
+               (ex->flags & PROTO_EXT_SATURATED) ? ", saturated" : "",
+               (ex->flags & PROTO_EXT_GUARD_LIMITED) ? ", guard-limited" : "",
+               (ex->flags & PROTO_EXT_SENSOR_FALLBACK) ? ", sensor fallback" : "",
+               (ex->flags & PROTO_EXT_MODEL_DISAGREES) ? ", model disagrees" : "",
+               (ex->flags & PROTO_EXT_PLANT_CHANGED) ? ", plant changed (commission again)" : "");
+    }
+    /* the gates and the feed rate, when the node reports them */
+    if (ns->have_fr) {
+        const proto_feed_rate *fr = &ns->fr;
+        char gs[32] = "none";
+        if (fr->speed_cmm_s >= 0) {
+            snprintf(gs, sizeof gs, "%.2f mm/s", fr->speed_cmm_s / 100.0);
+        }
+        printf("node %u: gates %.2f parts/min, gate speed %s, correction %.4f%s%s%s\n", node, fr->per_min_c / 100.0, gs,
+               fr->corr_e4 / 10000.0, (fr->flags & PROTO_FR_ACTIVE) ? ", feed rate running" : "",
+               (fr->flags & PROTO_FR_SATURATED) ? ", saturated" : "",
+               (fr->flags & PROTO_FR_BRANCH) ? ", on the gates' branch (another motion than the model's)" : "");
+    }
+}
+
 int status_run(session *s, fc_call *c)
 {
     node_status ns;
@@ -132,36 +168,7 @@ int status_run(session *s, fc_call *c)
     char line[OUT_STATUS_LINE_MAX];
     out_status_line(line, sizeof line, &ns.hb, &ns.st);
     printf("node %u: %s\n", s->node, line);
-    /* the closed loop on a line of its own (the first line keeps its format for scripts) */
-    if (ns.have_ext) {
-        const proto_status_ext *ex = &ns.ex;
-        char meas[32];
-        if (ex->meas_amplitude_cum == PROTO_MEAS_AMP_NONE) {
-            snprintf(meas, sizeof meas, "n/a");
-        } else {
-            snprintf(meas, sizeof meas, "%.2f um", ex->meas_amplitude_cum / 100.0);
-        }
-        printf("node %u: loop %s, setpoint %.2f, measured amplitude %s, resonance %.2f Hz%s%s%s%s%s%s\n", s->node,
-               wire_loop_mode(ex->mode), ex->setpoint / 100.0, meas, ex->resonance_cHz / 100.0,
-               (ex->flags & PROTO_EXT_TRACKED_VALID) ? " (tracked)" : " (coefficient set)",
-               (ex->flags & PROTO_EXT_SATURATED) ? ", saturated" : "",
-               (ex->flags & PROTO_EXT_GUARD_LIMITED) ? ", guard-limited" : "",
-               (ex->flags & PROTO_EXT_SENSOR_FALLBACK) ? ", sensor fallback" : "",
-               (ex->flags & PROTO_EXT_MODEL_DISAGREES) ? ", model disagrees" : "",
-               (ex->flags & PROTO_EXT_PLANT_CHANGED) ? ", plant changed (commission again)" : "");
-    }
-    /* the gates and the feed rate, when the node reports them */
-    if (ns.have_fr) {
-        const proto_feed_rate *fr = &ns.fr;
-        char gs[32] = "none";
-        if (fr->speed_cmm_s >= 0) {
-            snprintf(gs, sizeof gs, "%.2f mm/s", fr->speed_cmm_s / 100.0);
-        }
-        printf("node %u: gates %.2f parts/min, gate speed %s, correction %.4f%s%s%s\n", s->node, fr->per_min_c / 100.0,
-               gs, fr->corr_e4 / 10000.0, (fr->flags & PROTO_FR_ACTIVE) ? ", feed rate running" : "",
-               (fr->flags & PROTO_FR_SATURATED) ? ", saturated" : "",
-               (fr->flags & PROTO_FR_BRANCH) ? ", on the gates' branch (another motion than the model's)" : "");
-    }
+    print_loop_line(s->node, &ns);
     /* the track control, when it acts, on a line of its own */
     bool stuck = ns.have_ext && (ns.ex.flags & PROTO_EXT_TRACK_STUCK);
     if (ns.hb.track_full || stuck) {

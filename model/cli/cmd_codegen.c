@@ -69,10 +69,14 @@ int cmd_codegen(int argc, char **argv)
     if (bands_s) {
         bands_options bo;
         bands_default_options(&bo);
-        char tail;
-        if (sscanf(bands_s, "%lf,%lf,%d%c", &bo.f_lo_hz, &bo.f_hi_hz, &bo.n_steps, &tail) != 3) {
+        char *a = NULL, *b = NULL, *e = NULL;
+        bo.f_lo_hz = strtod(bands_s, &a);
+        bo.f_hi_hz = a != bands_s && *a == ',' ? strtod(a + 1, &b) : 0.0;
+        long n = a != bands_s && *a == ',' && b != a + 1 && *b == ',' ? strtol(b + 1, &e, 10) : 0;
+        if (n < 1 || n > 4 || e == b + 1 || *e != '\0') {
             return cli_fail("--bands: F_LO,F_HI,N (Hz, Hz, 1..4 steps)");
         }
+        bo.n_steps = (int)n;
         if (codegen_add_bands(&p, &bo, &c, err, sizeof err)) {
             return cli_fail(err);
         }

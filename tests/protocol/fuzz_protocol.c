@@ -186,7 +186,8 @@ static void handle_checked(const hal_can_frame *f)
      * for another serial, is ignored though it is for us */
     bool assign = !(f->flags & HAL_CAN_FLAG_EXT) && f->id == proto_id(PROTO_NODE_BROADCAST, PROTO_NODE_ASSIGN);
     bool for_us = !(f->flags & HAL_CAN_FLAG_EXT) && f->id <= 0x7FF &&
-                  (((node == protocol_node() || node == PROTO_NODE_BROADCAST) && (cmd < PROTO_TO_FEEDER_LIMIT || assign)) ||
+                  (((node == protocol_node() || node == PROTO_NODE_BROADCAST) &&
+                    (cmd < PROTO_TO_FEEDER_LIMIT || assign)) ||
                    (node == protocol_node() && cmd == PROTO_SET_FEED_RATE));
     uint32_t ignored = s1.ignored - s0.ignored, rejected = s1.rejected - s0.rejected,
              accepted = s1.accepted - s0.accepted;

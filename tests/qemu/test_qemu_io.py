@@ -33,7 +33,9 @@ def symbol(name):
     out = subprocess.run(["arm-none-eabi-nm", ELF], capture_output=True, text=True, check=True).stdout
     for line in out.splitlines():
         f = line.split()
-        if len(f) == 3 and f[2] == name:
+        # the name, or the one link-time optimisation gives a static it
+        # moves between its partitions ("Q.lto_priv.0")
+        if len(f) == 3 and (f[2] == name or f[2].startswith(name + ".lto_priv.")):
             return int(f[0], 16)
     raise SystemExit(f"FAIL: {name} not in {ELF}")
 
