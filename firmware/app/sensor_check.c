@@ -92,7 +92,7 @@ static void noise_update(const tick_view *v)
     uint32_t mean = q > (uint32_t)INT32_MAX / 2 ? (uint32_t)INT32_MAX / 2 : q;
     uint64_t prev = S.noise_q6 > top ? top : S.noise_q6;
     S.noise_q6 = prev - (prev >> SENSOR_NOISE_SHIFT) + mean;
-    S.noise = (int32_t)(S.noise_q6 >> SENSOR_NOISE_SHIFT);
+    S.noise = (int32_t)((S.noise_q6 > top ? top : S.noise_q6) >> SENSOR_NOISE_SHIFT); /* <= INT32_MAX / 2 */
 }
 
 void sensor_check_sample(void)
