@@ -201,9 +201,20 @@ static double find_separation(const part_state *p, const platform_motion *m, dou
     if (m->next_separation) {
         return m->next_separation(m, p->t, t_end, p->g);
     }
+    sep_ctx c = {m, p->g};
+    /* Already pulled down faster than g: the contact would have to pull,
+     * so the part leaves now, whatever the slope. A motion with steps in
+     * z'' (the simulator's beam under a held voltage: each tick's step
+     * moves z'' by the feedthrough) crosses -g at a step, where the slope
+     * within the period may be rising; the march below finds only the
+     * falling crossings within a period. */
+    double f, fp, scale;
+    sep_fn(&c, p->t, &f, &fp, &scale);
+    if (f < -zero_tol(scale, fp, p->t)) {
+        return p->t;
+    }
     double j3, j4;
     m->bounds(m, p->t, t_end, &j3, &j4);
-    sep_ctx c = {m, p->g};
     return march_first_zero(sep_fn, &c, p->t, t_end, j4);
 }
 
