@@ -338,8 +338,12 @@ BACKGROUND_ONLY fw_status tick_start_drive(int32_t amp, uint32_t inc, uint32_t r
         return FW_OK; /* already ramping or running */
     }
     if (st == SUP_IDLE) {
-        /* at zero amplitude the frequency may be set at once; the phase
-         * runs on continuously */
+        /* at zero amplitude the frequency may be set at once, and the
+         * phase starts at 0: the drive rises from a zero crossing of the
+         * sine, so a start from IDLE is the same whatever ran before (the
+         * part's motion at a point with more than one depends on the
+         * phase its drive began at) */
+        ctl.drive.phase = 0;
         ctl.drive.inc = inc;
         ctl.drive.inc_target = inc;
         int64_t distance = ctl.est.distance_acc;

@@ -147,9 +147,12 @@ fw_status tick_set_drive(bool same, int32_t amp, uint32_t inc, uint32_t ramp_ms,
  * ramp_ms. Refused with FW_FAULT_ACTIVE while a fault is latched or its
  * input active, the break latched, the bus reciprocal not settled for the
  * last bus sample, or the bridge can not be enabled. From IDLE the
- * frequency is set at once (zero amplitude) and est (transport_init's for
- * the frequency, computed by the caller) becomes the estimator, its
- * distance kept; from STOPPING the ramp goes back up. Already RAMPING or
+ * frequency is set at once (zero amplitude), the phase starts at 0 (the
+ * drive rises from a zero crossing of the sine with no voltage step, and
+ * the same start gives the same drive whatever ran before: a part's
+ * motion where it has more than one depends on the phase its drive began
+ * at), and est (transport_init's for the frequency, computed by the
+ * caller) becomes the estimator, its distance kept; from STOPPING the ramp goes back up. Already RAMPING or
  * RUNNING: FW_OK, nothing changes (idle_only: FW_WRONG_STATE, as for
  * STOPPING). */
 fw_status tick_start_drive(int32_t amp, uint32_t inc, uint32_t ramp_ms, const transport_state *est, bool idle_only,
