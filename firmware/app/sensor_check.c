@@ -228,7 +228,8 @@ void sensor_check_poll(uint32_t f_cHz, bool model_hold, uint32_t model_f_cHz)
     scale();
     track_zero();
     observer_ratio r;
-    tick_adapt_kappa(f_cHz, !S.faulted, &r);
+    /* kappa at the setpoint only (sensor_check.h) */
+    tick_adapt_kappa(f_cHz, !S.faulted && v.state == SUP_RUNNING, &r);
     if (r.valid) {
         S.ratio_r = r.kr;
         S.ratio_i = r.ki;

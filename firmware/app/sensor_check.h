@@ -103,7 +103,12 @@ void sensor_check_sample(void);
 
 /* BACKGROUND, once a millisecond (app_poll), with the drive frequency:
  * runs observer_adapt (tick_adapt_kappa: kappa moves only while the sensor
- * is trusted), the checks above, raises or re-raises
+ * is trusted and the drive is at its setpoint, RUNNING: the lock-in's
+ * ratio is against the model's STEADY response H(f) u, which a ramp's
+ * measured phasor lags, the model's own transient having the lag already:
+ * adapted during a start at the slew limit, kappa pulled the observer 2 %
+ * off the 300 Hz test plant's motion, enough to put the estimated part on
+ * another bounce than the part's), the checks above, raises or re-raises
  * SUP_FLAG_SENSOR_FAULT, and tells the tick whether to use the sensor.
  * model_hold: the model comparison waits (an identification sweep runs or
  * ends, sweep_active(): the rail and the noise are judged alone).

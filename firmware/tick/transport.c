@@ -244,7 +244,7 @@ void transport_speed_tick(transport_state *t, const fw_coeffs *c)
     int32_t v_q8 = (int32_t)(fx_mul64(v_ref_q8, t->inv_u_q24) >> 24);
     t->speed_table_q8 += (v_q8 - t->speed_table_q8) >> TRANSPORT_SPEED_FILTER_SHIFT;
     /* a bouncing part carries its own speed; else the table's motion */
-    int32_t v_est = transport_bouncing(t) && t->vh_q8 > v_q8 ? t->vh_q8 : v_q8;
+    int32_t v_est = transport_bouncing(t) ? t->vh_q8 : v_q8;
     t->speed_q8 += (v_est - t->speed_q8) >> TRANSPORT_SPEED_FILTER_SHIFT;
     /* the distance from the unfiltered speed: the filter's lag would
      * otherwise cost tau * (change in speed) of distance for good */
