@@ -40,10 +40,10 @@
  * table is exact for it, the start-up value, and the event model only
  * confirms which motion the part is on), and the horizontal velocity it
  * carries once it has been in the air for TRANSPORT_BOUNCE_CYCLES drive
- * cycles without resting (a bounce: exact, constant) and carries more than
- * the table gives (a bounce caught on the way up carries less, and where
- * it was caught is what the estimate knows least: the table is the better
- * bet; docs/control.md, "the part estimator"). Motions that rest
+ * cycles without resting (a bounce: exact, constant, whether above or
+ * below the table's: a bounce caught on the way up carries less, and the
+ * estimated part is caught where the part is once the observer follows the
+ * ramp, docs/control.md, "the part estimator"). Motions that rest
  * after many cycles in the air carry nearly the table's speed either way
  * (they spend nearly the whole period bouncing at it). The result is
  * low-pass filtered (time constant 256 ticks, 6.4 ms at 40 kHz).
