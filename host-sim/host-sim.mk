@@ -58,8 +58,9 @@ SCRATCH_SINK_OBJ := $(HOST)/obj/host-sim/scratch_sink.o
 
 # libcanport.a by its path: can.mk (CANPORT_LIB) is included after this file.
 HOST_SIM := $(HOST)/host-sim
-HOSTSIM_MAIN_OBJ := $(HOST)/obj/host-sim/main.o $(HOST)/obj/host-sim/can_bridge.o $(HOST)/obj/host-sim/machine.o $(HOST)/obj/host-sim/nodes.o \
-                    $(SCRATCH_SINK_OBJ)
+HOSTSIM_MAIN_SRC := $(addprefix host-sim/,main.c scenario_run.c scenario_expect.c can_run.c run_report.c can_bridge.c \
+                                             machine.c nodes.c)
+HOSTSIM_MAIN_OBJ := $(HOSTSIM_MAIN_SRC:%.c=$(HOST)/obj/%.o) $(SCRATCH_SINK_OBJ)
 $(HOSTSIM_MAIN_OBJ): $(FW_HOST_GEN)
 $(HOST_SIM): $(HOSTSIM_MAIN_OBJ) $(FEEDERCTL_LIB) $(SIM_LIBS) $(HOST)/libcanport.a
 	$(HOST_CC) $(LINK_INPUTS) $(MODEL_LDLIBS) -o $@

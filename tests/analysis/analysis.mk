@@ -67,7 +67,8 @@ export AN_HOST_KEY := $(HOST)/key
 export AN_FW_SRC := $(FIRMWARE_LIB_SRC)
 export AN_FW_MAIN := firmware/main.c
 # (with the image format, which on the host only the HALs link)
-export AN_HOSTSIM_SRC := $(HOSTSIM_SRC) host-sim/main.c host-sim/can_bridge.c host-sim/scratch_sink.c \
+export AN_HOSTSIM_SRC := $(HOSTSIM_SRC) host-sim/main.c host-sim/scenario_run.c host-sim/scenario_expect.c \
+                         host-sim/can_run.c host-sim/run_report.c host-sim/can_bridge.c host-sim/scratch_sink.c \
                          $(FEEDERCTL_MAIN_SRC) $(FEEDERCTL_SRC) $(filter-out $(FIRMWARE_LIB_SRC),$(FW_BOOT_COMMON_SRC)) \
                          $(TWIN_LIB_SRC) $(TWIN_DIR)/twin_main.c
 export AN_MODEL_SRC := $(MODEL_SRC) $(FEEDER_MODEL_SRC)
