@@ -30,7 +30,11 @@ FW_TICK_HZ ?= 40000
 
 FW_TICK_SRC := firmware/tick/tick.c firmware/tick/guard.c firmware/tick/drive.c firmware/tick/observer.c \
                firmware/tick/transport.c firmware/tick/coeffs.c
-FW_PROTO_SRC := firmware/proto/protocol.c firmware/proto/assign.c firmware/proto/link.c firmware/proto/transfer.c
+# the pure codec (protocol.h, messages.h): the table and its dispatch, the
+# coders by sender, NodeAssign's; the bootloader and the host tools link it too
+FW_PROTO_CODEC_SRC := firmware/proto/protocol.c firmware/proto/command_codec.c firmware/proto/report_codec.c \
+                      firmware/proto/recipe_codec.c firmware/proto/assign.c
+FW_PROTO_SRC := $(FW_PROTO_CODEC_SRC) firmware/proto/link.c firmware/proto/transfer.c
 FW_STORE_SRC := firmware/store/config.c firmware/store/config_store.c firmware/store/coeff_blob.c firmware/store/coeff_loop.c \
                 firmware/store/coeff_store.c firmware/store/recipe.c
 FW_APP_SRC := firmware/app/supervisor.c firmware/app/limits.c firmware/app/drive_limits.c \

@@ -23,7 +23,7 @@
 #   host-sim/mkimage/    the image tool (mkimage.mk)
 #
 # feederctl links neither the simulated HAL nor the firmware: only the
-# firmware's codec (firmware/proto/protocol.c), CRC-32 and the
+# firmware's codec (firmware/proto/, FW_PROTO_CODEC_SRC), CRC-32 and the
 # bootloader's image header parser (boot/common).
 
 CFLAGS_host-sim := -I$(HOST)/gen
@@ -67,7 +67,7 @@ $(HOST_SIM): $(HOSTSIM_MAIN_OBJ) $(FEEDERCTL_LIB) $(SIM_LIBS) $(HOST)/libcanport
 
 # feederctl: a command table (commands.c) and one file per command group
 # (cmd_*.c) over its shared pieces (options, session, request, output,
-# files, ...); the firmware's own codec (firmware/proto/protocol.c), names
+# files, ...); the firmware's own codec (FW_PROTO_CODEC_SRC), names
 # and parameters, the transports, the CRC-32, the bootloader's image header
 # parser (update files); commission and calibrate-speed fit and generate the
 # coefficient set in process (libfeedermodel, GSL). FEEDERCTL_CMD_OBJ, all
@@ -79,7 +79,7 @@ FEEDERCTL_SRC := $(addprefix host-sim/feederctl/,commands.c help.c options.c ses
                    cmd_drive.c cmd_status.c cmd_monitor.c cmd_info.c cmd_param.c cmd_sweep.c cmd_commission.c \
                    cmd_calibrate.c cmd_coeffs.c cmd_transfer.c cmd_flash.c cmd_recipe.c recipe_client.c \
                    cmd_backup.c backup_file.c json_in.c explain.c bus_scan.c cmd_nodes.c)
-PROTO_CODEC_OBJ := $(HOST)/obj/firmware/proto/protocol.o $(HOST)/obj/firmware/proto/assign.o
+PROTO_CODEC_OBJ := $(FW_PROTO_CODEC_SRC:%.c=$(HOST)/obj/%.o)
 FEEDERCTL_CMD_OBJ := $(FEEDERCTL_SRC:%.c=$(HOST)/obj/%.o) $(PROTO_CODEC_OBJ)
 FEEDERCTL_OBJ := $(FEEDERCTL_MAIN_SRC:%.c=$(HOST)/obj/%.o) $(FEEDERCTL_CMD_OBJ)
 FEEDERCTL_LIBS := $(FEEDERCTL_LIB) $(HOST)/libcanport.a $(FW_BOOT_HOST_LIB) $(FW_BASE_HOST_LIB) $(MODEL_LIB) \

@@ -51,7 +51,7 @@ STM32F4_LDFLAGS := $(ARM_CORTEX_M4) -nostartfiles -nostdlib -Wl,--gc-sections -W
 # transfer, the CRC-32, SHA-512 and Ed25519.
 STM32F4_BOOT_SRC := firmware/boot/core/boot_core.c firmware/boot/common/image.c firmware/boot/common/update_writer.c \
                     firmware/boot/common/image_sig.c firmware/boot/common/sec_counter.c $(STM32F4_DIR)/boot_cm4.c \
-                    $(STM32F4_DIR)/boot_key_block.c firmware/proto/protocol.c firmware/proto/assign.c firmware/proto/transfer.c \
+                    $(STM32F4_DIR)/boot_key_block.c $(FW_PROTO_CODEC_SRC) firmware/proto/transfer.c \
                     firmware/base/crc32.c firmware/base/sha512.c firmware/base/ed25519.c
 # -Os: the bootloader's budget is its sector (16 KiB); nothing in it is timed.
 # FW_ASSERT_TRAP: its assertions are UDF traps (base/assert.h), 2 bytes a site.

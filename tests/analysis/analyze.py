@@ -288,7 +288,8 @@ EVA_SRC = ["firmware/tick/tick.c", "firmware/tick/guard.c", "firmware/tick/drive
            "firmware/tick/transport.c", "firmware/tick/coeffs.c", "firmware/app/supervisor.c", "firmware/app/limits.c",
            "firmware/app/drive_limits.c", "firmware/store/config.c", "firmware/app.c", "firmware/app/sensor_check.c",
            "firmware/app/sweep.c", "firmware/app/resonance.c", "firmware/app/approach.c", "firmware/app/regulator.c", "firmware/proto/link.c",
-           "firmware/proto/protocol.c", "firmware/store/config_store.c", "firmware/base/fixed.c", "firmware/app/gate.c",
+           "firmware/proto/protocol.c", "firmware/proto/command_codec.c", "firmware/proto/report_codec.c",
+           "firmware/proto/recipe_codec.c", "firmware/store/config_store.c", "firmware/base/fixed.c", "firmware/app/gate.c",
            "firmware/app/feed_rate.c"]
 
 

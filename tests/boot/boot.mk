@@ -40,7 +40,7 @@ $(BOOT_TEST_BIN)/test_sec_counter: $(HOST)/obj/tests/boot/test_sec_counter.o $(H
 TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_sec_counter
 
 $(BOOT_TEST_BIN)/test_boot_core: $(HOST)/obj/tests/boot/test_boot_core.o $(HOST)/obj/firmware/boot/core/boot_core.o \
-                                 $(HOST)/obj/firmware/proto/protocol.o $(HOST)/obj/firmware/proto/assign.o $(HOST)/obj/firmware/proto/transfer.o \
+                                 $(FW_PROTO_CODEC_SRC:%.c=$(HOST)/obj/%.o) $(HOST)/obj/firmware/proto/transfer.o \
                                  $(BOOT_CORE_HOST_OBJ)
 	@mkdir -p $(@D)
 	$(HOST_CC) $^ -lcmocka -lcrypto -o $@
@@ -58,7 +58,7 @@ TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_transfer
 # built with clang; tests/protocol/fuzz-boot.sh (make test: short; make
 # fuzz-boot FUZZ_SECONDS=N, part of make fuzz).
 FUZZ_BOOT := $(HOST)/fuzz/fuzz_boot
-FUZZ_BOOT_SRC := tests/protocol/fuzz_boot.c firmware/boot/core/boot_core.c firmware/proto/protocol.c firmware/proto/assign.c \
+FUZZ_BOOT_SRC := tests/protocol/fuzz_boot.c firmware/boot/core/boot_core.c $(FW_PROTO_CODEC_SRC) \
                  firmware/proto/transfer.c $(BOOT_CORE_SRC)
 $(FUZZ_BOOT): $(FUZZ_BOOT_SRC) $(wildcard firmware/boot/*/*.h firmware/base/*.h firmware/proto/*.h firmware/proto/*.def hal/*.h tests/boot/*.h)
 	@mkdir -p $(@D)
