@@ -390,10 +390,13 @@ void protocol_handle(const hal_can_frame *f)
     unsigned node = proto_id_node(f->id), cmd = proto_id_cmd(f->id);
     /* Not a command for us: stay silent (a feeder that answered another's
      * output would start an endless exchange with a duplicate node id).
-     * NodeAssign is a command only at node 0. */
+     * Which cmds are commands at which id: messages.def's rule
+     * (protocol.h: PROTO_RX_ONE, PROTO_RX_ALL; NodeAssign only at node 0,
+     * SetFeedRate only at this node's id). */
     bool assign = f->id == proto_id(PROTO_NODE_BROADCAST, PROTO_NODE_ASSIGN);
     if ((f->flags & HAL_CAN_FLAG_EXT) || f->id > 0x7FFu || (node != P.node && node != PROTO_NODE_BROADCAST) ||
-        (cmd >= PROTO_TO_FEEDER_LIMIT && !assign && !(cmd == PROTO_SET_FEED_RATE && node == P.node))) {
+        (cmd >= PROTO_TO_FEEDER_LIMIT &&
+         (((unsigned)(node == P.node ? PROTO_RX_ONE : PROTO_RX_ALL) >> (cmd - PROTO_TO_FEEDER_LIMIT)) & 1u) == 0)) {
         P.st.ignored++;
         return;
     }

@@ -33,10 +33,23 @@ enum {
 
 /* The messages' identifiers (messages.def's rows). */
 typedef enum {
-#define PROTO_MSG(cmd, name, id, type, member, fn, dlc) id = cmd,
+#define PROTO_MSG(cmd, name, id, type, member, fn, dlc, to) id = cmd,
 #include "firmware/proto/messages.def"
 #undef PROTO_MSG
 } proto_cmd;
+
+/* Who receives a message, at which identifier (messages.def's to, as
+ * PROTO_TO_<to>): PROTO_AT_ONE, a command at one node's own id;
+ * PROTO_AT_ALL, a command at node 0 (to every node); neither, a feeder's
+ * report (the host receives it). */
+enum {
+    PROTO_AT_ONE = 1,
+    PROTO_AT_ALL = 2,
+    PROTO_TO_HOST = 0,
+    PROTO_TO_ONE = PROTO_AT_ONE,
+    PROTO_TO_ALL = PROTO_AT_ALL,
+    PROTO_TO_ONE_OR_ALL = PROTO_AT_ONE | PROTO_AT_ALL,
+};
 
 /* ---- device information (InfoRequest / DeviceInfo) ---- */
 /* InfoRequest.Page / DeviceInfo.Page */
@@ -459,8 +472,8 @@ typedef struct {
  * partly written). proto_dec_*: FW_OK, or FW_BAD_VALUE for a reserved bit
  * set or a value the field can not hold (*v then partly filled). Pure;
  * any context. */
-#define PROTO_MSG(cmd, name, id, type, member, fn, dlc) \
-    int proto_enc_##fn(const type *v, uint8_t *d);      \
+#define PROTO_MSG(cmd, name, id, type, member, fn, dlc, to) \
+    int proto_enc_##fn(const type *v, uint8_t *d);          \
     fw_status proto_dec_##fn(const uint8_t *d, type *v);
 #include "firmware/proto/messages.def"
 #undef PROTO_MSG

@@ -8,11 +8,19 @@
 
 /* ---- the table ---- */
 
+/* The host's range is commands to one node or to all (PROTO_RX_ONE and
+ * PROTO_RX_ALL take the whole range, so its rows must say so). */
+#define PROTO_MSG(c, name, id, type, member, fn, dlc, to)                                \
+    _Static_assert((c) >= PROTO_TO_FEEDER_LIMIT || PROTO_TO_##to == PROTO_TO_ONE_OR_ALL, \
+                   #name " is a command to one or all");
+#include "firmware/proto/messages.def"
+#undef PROTO_MSG
+
 int proto_dlc(unsigned cmd)
 {
     switch (cmd) {
-#define PROTO_MSG(c, name, id, type, member, fn, dlc) \
-    case c:                                           \
+#define PROTO_MSG(c, name, id, type, member, fn, dlc, to) \
+    case c:                                               \
         return dlc;
 #include "firmware/proto/messages.def"
 #undef PROTO_MSG
@@ -24,8 +32,8 @@ int proto_dlc(unsigned cmd)
 const char *proto_cmd_name(unsigned cmd)
 {
     switch (cmd) {
-#define PROTO_MSG(c, name, id, type, member, fn, dlc) \
-    case c:                                           \
+#define PROTO_MSG(c, name, id, type, member, fn, dlc, to) \
+    case c:                                               \
         return #name;
 #include "firmware/proto/messages.def"
 #undef PROTO_MSG
@@ -59,9 +67,9 @@ static inline int encode(const proto_msg *m, hal_can_frame *f, bool reports_only
     uint8_t d[HAL_CAN_MAX_DLC] = {0};
     int rc;
     switch (m->cmd) {
-#define PROTO_MSG(c, name, id, type, member, fn, dlc)                                 \
-    case c:                                                                           \
-        rc = reports_only && PROTO_TO_NODE(c) ? -1 : proto_enc_##fn(&m->u.member, d); \
+#define PROTO_MSG(c, name, id, type, member, fn, dlc, to)                                           \
+    case c:                                                                                         \
+        rc = reports_only && PROTO_TO_##to != PROTO_TO_HOST ? -1 : proto_enc_##fn(&m->u.member, d); \
         break;
 #include "firmware/proto/messages.def"
 #undef PROTO_MSG
@@ -105,9 +113,10 @@ static inline fw_status decode(const hal_can_frame *f, proto_msg *m, bool comman
     m->cmd = (uint8_t)cmd;
     m->node = (uint8_t)proto_id_node(f->id);
     switch (cmd) {
-#define PROTO_MSG(c, name, id, type, member, fn, dlc) \
-    case c:                                           \
-        return commands_only && !PROTO_TO_NODE(c) ? FW_UNKNOWN_COMMAND : proto_dec_##fn(f->data, &m->u.member);
+#define PROTO_MSG(c, name, id, type, member, fn, dlc, to)                           \
+    case c:                                                                         \
+        return commands_only && PROTO_TO_##to == PROTO_TO_HOST ? FW_UNKNOWN_COMMAND \
+                                                               : proto_dec_##fn(f->data, &m->u.member);
 #include "firmware/proto/messages.def"
 #undef PROTO_MSG
     default:

@@ -159,11 +159,34 @@ int proto_encode(const proto_msg *m, hal_can_frame *f);
  * Ranges (voltage, frequency, parameters) are the handler's business. */
 fw_status proto_decode(const hal_can_frame *f, proto_msg *m);
 
-/* The messages a node receives: the host's range (cmd < 0x10) and the two
- * host -> feeder messages in the feeder's range (SetFeedRate, NodeAssign). */
-#define PROTO_TO_NODE(cmd)                                                                                    \
-    ((unsigned)(cmd) < (unsigned)PROTO_TO_FEEDER_LIMIT || (unsigned)(cmd) == (unsigned)PROTO_SET_FEED_RATE || \
-     (unsigned)(cmd) == (unsigned)PROTO_NODE_ASSIGN)
+/* Which frames a node takes as commands: every cmd of the host's range
+ * (below 0x10: to one node's id or to node 0, where an unassigned cmd is a
+ * command too, answered UnknownCommand), and of the feeder's range
+ * (0x10..0x1F) the rows of messages.def whose to says so, at its own id
+ * (PROTO_RX_ONE) and at node 0 (PROTO_RX_ALL), bit cmd - 0x10. The one rule
+ * of what a node receives: its half of the codec (proto_decode_command)
+ * and its handler (firmware/app/protocol.c) apply it. */
+#define PROTO_RX_BIT(c, to, at) \
+    ((c) >= PROTO_TO_FEEDER_LIMIT && (PROTO_TO_##to & (at)) != 0 ? 1 << ((c) % PROTO_TO_FEEDER_LIMIT) : 0)
+enum {
+    PROTO_RX_ONE = 0
+#define PROTO_MSG(c, name, id, type, member, fn, dlc, to) | PROTO_RX_BIT(c, to, PROTO_AT_ONE)
+#include "firmware/proto/messages.def"
+#undef PROTO_MSG
+    ,
+    PROTO_RX_ALL = 0
+#define PROTO_MSG(c, name, id, type, member, fn, dlc, to) | PROTO_RX_BIT(c, to, PROTO_AT_ALL)
+#include "firmware/proto/messages.def"
+#undef PROTO_MSG
+};
+#undef PROTO_RX_BIT
+
+/* cmd (0..31) is a command at some identifier: the host's range (cmd below
+ * 0x10) and the feeder's-range commands (SetFeedRate, NodeAssign). */
+#define PROTO_TO_NODE(cmd)                                \
+    ((unsigned)(cmd) < (unsigned)PROTO_TO_FEEDER_LIMIT || \
+     ((unsigned)(cmd) <= (unsigned)PROTO_CMD_MASK &&      \
+      ((unsigned)(PROTO_RX_ONE | PROTO_RX_ALL) >> ((unsigned)(cmd) - (unsigned)PROTO_TO_FEEDER_LIMIT) & 1u) != 0))
 
 /* A node's halves of the codec: proto_encode for the messages a node sends
  * (else -1), proto_decode for the messages it receives (else
