@@ -12,26 +12,13 @@
 # too long; a restore while the drive runs.
 # Usage: tests/e2e/test_backup_restore.sh. Needs build/host/host-sim,
 # build/host/feederctl and build/host/feeder-model.
-set -u
-cd "$(dirname "$0")/../.."
-HS=build/host/host-sim
-FC=build/host/feederctl
-FM=build/host/feeder-model
+# Waits poll the node's state (tests/lib: no wall-clock bound a loaded
+# machine can break); about 4 CPU s.
+. "$(dirname "$0")/../lib/lib.sh"
 for b in "$HS" "$FC" "$FM"; do
 	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
-PY=/usr/bin/python3
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-	for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-	wait 2>/dev/null
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-pass() { echo "PASS: $*"; }
+tmp=$T
 run() {
 	local want=$1
 	shift
@@ -43,22 +30,15 @@ run() {
 	fi
 	return 0
 }
-start_sim() { # NAME: sets PORT
-	"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 300 >"$tmp/$1.out" 2>&1 &
-	pids+=($!)
-	PORT=
-	for _ in $(seq 200); do
-		PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$tmp/$1.out")
-		[ -n "$PORT" ] && return 0
-		sleep 0.05
-	done
-	echo "FAIL: host-sim did not start: $(cat "$tmp/$1.out")"
-	exit 1
+tl_host_sim a --seconds 300 || exit 1
+A=(--can "$CAN" --timeout-ms 3000)
+tl_host_sim b --seconds 300 || exit 1
+B=(--can "$CAN" --timeout-ms 3000)
+# status_is REGEX: node B's status line matches (output in $tmp/out)
+status_is() {
+	"$FC" "${B[@]}" status >"$tmp/out" 2>&1
+	grep -q "$1" "$tmp/out"
 }
-start_sim a
-A=(--can "slcan-tcp:127.0.0.1:$PORT" --timeout-ms 3000)
-start_sim b
-B=(--can "slcan-tcp:127.0.0.1:$PORT" --timeout-ms 3000)
 
 # ---- node A: configured -------------------------------------------------------
 # a coefficient set of its own (a feeder 5 % stiffer: not the built-in set)
@@ -133,15 +113,11 @@ same_as_b0 "the refused files"
 run 0 "${B[@]}" set-param cmd_timeout_ms 0
 run 0 "${B[@]}" set --voltage 100 --freq 250
 run 0 "${B[@]}" start
-sleep 0.3
+tl_until "status_is '^node 1: running'" b || fail "B never ran: $(cat "$tmp/out")"
 run 1 "${B[@]}" restore "$tmp/a.json" && grep -q "refused: the drive is" "$tmp/out" &&
 	pass "restore while running: $(cat "$tmp/out")"
 run 0 "${B[@]}" stop
-for _ in $(seq 100); do
-	"$FC" "${B[@]}" status >"$tmp/out" 2>&1
-	grep -q "^node 1: idle" "$tmp/out" && break
-	sleep 0.1
-done
+tl_until "status_is '^node 1: idle'" b || fail "B never idle after stop: $(cat "$tmp/out")"
 run 0 "${B[@]}" set-param cmd_timeout_ms 1000
 
 # ---- restore A's backup onto B: B is A ----------------------------------------
@@ -155,8 +131,4 @@ PYEOF
 run 0 "${B[@]}" info && grep -q "stored" "$tmp/out" && pass "B runs the stored set: $(grep -i set "$tmp/out" | head -1)"
 run 0 "${B[@]}" recipe list && grep -q "3 of 16" "$tmp/out" && pass "B's recipes: $(tr '\n' '|' <"$tmp/out")"
 
-if [ $failures -ne 0 ]; then
-	echo "FAIL: test_backup_restore: $failures failure(s)"
-	exit 1
-fi
-echo "PASS: test_backup_restore"
+tl_end

@@ -10,25 +10,13 @@
 #   3. selected while running: the drive ramps to the new point; deleted.
 # Usage: tests/e2e/test_recipes.sh. Needs build/host/host-sim and
 # build/host/feederctl. Prints PASS/FAIL lines; exits 0 if all pass.
-set -u
-cd "$(dirname "$0")/../.."
-HS=build/host/host-sim
-FC=build/host/feederctl
+# Waits poll the node's state (tests/lib: no wall-clock bound a loaded
+# machine can break); about 3 CPU s.
+. "$(dirname "$0")/../lib/lib.sh"
 for b in "$HS" "$FC"; do
 	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
-PY=/usr/bin/python3
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-	for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-	wait 2>/dev/null
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-pass() { echo "PASS: $*"; }
+tmp=$T
 
 # run WANT_RC feederctl-args...: output in $tmp/out, $tmp/err
 run() {
@@ -43,17 +31,14 @@ run() {
 	return 0
 }
 
-"$HS" --can slcan-tcp:127.0.0.1:0 --seconds 300 >"$tmp/hs.out" 2>&1 &
-pids+=($!)
-PORT=
-for _ in $(seq 200); do
-	PORT=$(sed -n 's/^host-sim: CAN on 127\.0\.0\.1:\([0-9]*\) (slcan-tcp).*/\1/p' "$tmp/hs.out")
-	[ -n "$PORT" ] && break
-	sleep 0.05
-done
-[ -n "$PORT" ] || { echo "FAIL: host-sim did not start: $(cat "$tmp/hs.out")"; exit 1; }
+tl_host_sim hs --seconds 300 || exit 1
 # a generous answer timeout: the machine may be busy
-C=(--can "slcan-tcp:127.0.0.1:$PORT" --timeout-ms 3000)
+C=(--can "$CAN" --timeout-ms 3000)
+# status_is REGEX: the node's status line matches (output in $tmp/out)
+status_is() {
+	"$FC" "${C[@]}" status >"$tmp/out" 2>&1
+	grep -q "$1" "$tmp/out"
+}
 
 # ---- 1. a fresh node: 16 empty slots; bad input ------------------------------
 run 0 "${C[@]}" recipe list && grep -q "^node 1: 0 of 16 recipe slots used$" "$tmp/out" &&
@@ -131,13 +116,7 @@ assert n["id"] == 1 and n["recipe"] == 0 and n["board"] == "host-sim" and n["ver
 assert n["state"] == "idle" and n["fault_list"] == [] and n["flag_list"] == ["config-reset"], n
 PYEOF
 run 0 "${C[@]}" start
-ok=0
-for _ in $(seq 100); do
-	"$FC" "${C[@]}" status >"$tmp/out" 2>&1
-	grep -q "^node 1: running.* 150.0 V 250.00 Hz" "$tmp/out" && { ok=1; break; }
-	sleep 0.1
-done
-[ $ok -eq 1 ] && pass "recipe 0 running: $(cat "$tmp/out")" || fail "recipe 0 never ran: $(cat "$tmp/out")"
+tl_until "status_is '^node 1: running.* 150.0 V 250.00 Hz'" hs && pass "recipe 0 running: $(cat "$tmp/out")" || fail "recipe 0 never ran: $(cat "$tmp/out")"
 run 1 "${C[@]}" recipe save 3 busy && grep -q "rejected: wrong-state (the drive must be stopped to write flash)" "$tmp/out" &&
 	pass "save while running: $(cat "$tmp/out")"
 run 0 "${C[@]}" status --json && cp "$tmp/out" "$tmp/status.json"
@@ -147,29 +126,15 @@ d = json.load(open(sys.argv[1]))
 assert d["last_reject"] == "wrong-state" and d["fault_list"] == [] and d["flag_list"] == ["config-reset"], d
 PYEOF
 run 0 "${C[@]}" recipe select 2
-ok=0
-for _ in $(seq 100); do
-	"$FC" "${C[@]}" status >"$tmp/out" 2>&1
-	grep -q "^node 1: running.* 120.0 V 240.00 Hz" "$tmp/out" && { ok=1; break; }
-	sleep 0.1
-done
-[ $ok -eq 1 ] && pass "recipe 2 selected while running: ramped to $(cat "$tmp/out")" ||
+tl_until "status_is '^node 1: running.* 120.0 V 240.00 Hz'" hs && pass "recipe 2 selected while running: ramped to $(cat "$tmp/out")" ||
 	fail "recipe 2 not reached: $(cat "$tmp/out")"
 run 0 "${C[@]}" recipe show 2 && grep -q "^node 1: recipe 2 (selected): 'ICs slow'" "$tmp/out" && pass "$(cat "$tmp/out")"
 run 1 "${C[@]}" recipe delete 2 && grep -q "wrong-state" "$tmp/out" && pass "delete while running: $(cat "$tmp/out")"
 run 0 "${C[@]}" stop
-for _ in $(seq 100); do
-	"$FC" "${C[@]}" status >"$tmp/out" 2>&1
-	grep -q "^node 1: idle" "$tmp/out" && break
-	sleep 0.1
-done
+tl_until "status_is '^node 1: idle'" hs || fail "never idle after stop: $(cat "$tmp/out")"
 run 0 "${C[@]}" recipe delete 2 && pass "$(cat "$tmp/out")"
 run 0 "${C[@]}" recipe list && grep -q "^node 1: 2 of 16 recipe slots used$" "$tmp/out" && ! grep -q "recipe 2:" "$tmp/out" &&
 	pass "after delete: $(tr '\n' '|' <"$tmp/out")"
 run 1 "${C[@]}" recipe select 2 && pass "deleted slot selected: $(cat "$tmp/out")"
 
-if [ $failures -ne 0 ]; then
-	echo "FAIL: test_recipes: $failures failure(s)"
-	exit 1
-fi
-echo "PASS: test_recipes"
+tl_end
