@@ -22,8 +22,10 @@
  *  - the same on a set with its multi-motion bands (model/bands.h): every
  *    miss flagged, the flag down below the bands and up at once on a
  *    SetDrive into one, the way down only below the lowest band; the
- *    paper's feeder with its bands at 150 and 230 V as without.
- * CPU: about 4 s in all (the bands' search 0.6 s once). */
+ *    paper's feeder with its bands at 150 and 230 V as without;
+ *  - a bounce caught on the way up from rest (the 300 Hz test plant at
+ *    180 V / 250 Hz from IDLE): the estimate the part's within 1 %.
+ * CPU: about 4.5 s in all (the bands' search 0.6 s once). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -327,6 +329,31 @@ static void test_set_speed_ways_bands(void **unused)
     BANDS = NULL;
 }
 
+/* A bounce caught on the way up from rest, a motion the drive decides
+ * (six noise seeds: the true part within 0.01 %): the 300 Hz test plant
+ * (e = 0.3, lightly damped), model = plant, SetDrive 180 V / 250 Hz from
+ * IDLE at the slew limit: the part is caught in a bounce during the ramp
+ * and keeps its speed. The estimated part must be caught where the part
+ * is (the observer's platform right during the ramp: kappa held while
+ * RAMPING, sensor_check.h); the table (the motion from rest at 180 V) is
+ * 6 % off. CPU: ~0.7 s. */
+static void test_caught_on_the_way_up(void **unused)
+{
+    (void)unused;
+    PARAMS = "tests/params/plants/plant-300hz-lightly-damped.ini";
+    double vt, ve;
+    steady(180, 250, &vt, &ve);
+    bool bouncing = transport_bouncing(&control()->est);
+    printf("  300 Hz plant, 180 V / 250 Hz from IDLE: true %.3f mm/s, estimated %.3f (%+.2f %%, the estimated part "
+           "%s), the table's %.3f (%+.2f %%)\n",
+           vt, ve, 100 * (ve - vt) / vt, bouncing ? "bouncing" : "resting", table_mm_s(),
+           100 * (table_mm_s() - vt) / vt);
+    assert_true(bouncing);
+    assert_true(fabs(ve - vt) <= 0.01 * vt);
+    assert_true(fabs(table_mm_s() - vt) > 0.05 * vt); /* a point where the table alone would miss */
+    PARAMS = NULL;
+}
+
 /* The paper's feeder (e = 0.3) on a set with its bands (from Gamma 1.68:
  * 230 V / 250 Hz lies on the lowest one's edge): at 150 and 230 V from
  * rest the estimate as without them, the flag down. CPU: ~0.5 s. */
@@ -360,6 +387,7 @@ int main(void)
         cmocka_unit_test(test_set_speed_lands),       cmocka_unit_test(test_issue_paths_bands),
         cmocka_unit_test(test_set_speed_lands_bands), cmocka_unit_test(test_set_speed_ways),
         cmocka_unit_test(test_set_speed_ways_bands),  cmocka_unit_test(test_paper_bands),
+        cmocka_unit_test(test_caught_on_the_way_up),
     };
     return cmocka_run_group_tests_name("part_paths", tests, NULL, NULL);
 }
