@@ -24,22 +24,31 @@
  *    SetDrive into one, the way down only below the lowest band; the
  *    paper's feeder with its bands at 150 and 230 V as without;
  *  - a bounce caught on the way up from rest (the 300 Hz test plant at
- *    180 V / 250 Hz from IDLE): the estimate the part's within 1 %.
- * CPU: about 4.5 s in all (the bands' search 0.6 s once). */
+ *    180 V / 250 Hz from IDLE): the estimate the part's within 1 %;
+ *  - the six paths with the two light gates on (gate.h, host-sim's track):
+ *    where the part moves past the gates the REPORTED speed (Status: the
+ *    corrected estimate, or the gate's branch) within 5 % (or 0.5 mm/s) of
+ *    the true part; where it stands (no gate events) the flag up (1.1 s of
+ *    CPU for 48 s of feeder time).
+ * CPU: about 5 s in all (the bands' search 0.6 s once). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <time.h>
 
 #include <cmocka.h>
 
 #include "firmware/tick/control.h"
 #include "firmware/app/approach.h"
+#include "firmware/app/gate.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"
+#include "firmware/store/config.h"
 #include "host-sim/plant/sim.h"
+#include "host-sim/plant/track.h"
 
 static const char *BOUNCY = "tests/params/plants-speed/plant-restitution-0.6.ini";
 
@@ -50,6 +59,9 @@ static bands_options bands_250_260;
 
 static const char *PARAMS; /* NULL: the bouncy plant */
 
+/* the track and its two gates (test_issue_paths_gates), or none (NULL) */
+static const track_params *TRACK;
+
 static void boot_seed(uint64_t seed)
 {
     sim_options o;
@@ -58,6 +70,7 @@ static void boot_seed(uint64_t seed)
     o.plant_params = o.params;
     o.plant.noise_lsb = 1;
     o.bands = BANDS;
+    o.track = TRACK;
     if (seed) {
         o.plant.seed = seed;
     }
@@ -210,6 +223,90 @@ static void test_issue_paths_bands(void **unused)
     assert_true(b->n_steps == 2);
     issue_paths();
     BANDS = NULL;
+}
+
+/* The six paths with the two light gates on (gate.h): host-sim's track
+ * (track.h) with parts 2 mm long at a 4 mm pitch and the gates 5 mm
+ * apart, so that a part at 2.6 mm/s (the slowest moving outcome) crosses
+ * from the upstream gate to the end one in 1.9 s and GATE_BRANCH_PAIRS
+ * pairs are in within the run (RUN_S after the change). Where the part
+ * moves past the gates, the reported speed (Status: the estimate times
+ * the correction, or the gate's branch speed where the gates disagree
+ * with it beyond the bound) is within 5 % (or 0.5 mm/s) of the true part
+ * over the last second; where the true part stands, the gates see
+ * nothing (a stalled part and an empty track look the same to a gate: no
+ * passage is all there is), the estimate stays as it is and the flag must
+ * be up. */
+enum { GATED_RUN_S = 7 };
+
+static void test_issue_paths_gates(void **unused)
+{
+    (void)unused;
+    static const track_params tk = {.length_mm = 60,
+                                    .pitch_mm = 4,
+                                    .part_length_mm = 2,
+                                    .gate_mm = 57,
+                                    .gate2_mm = 52,
+                                    .rate_per_min = 1200, /* takes every part */
+                                    .on_s = 5,
+                                    .off_s = 0};
+    static const double volts[] = {120, 140, 160};
+    static const uint32_t ramps[] = {0, 1000};
+    TRACK = &tk;
+    BANDS = NULL;
+    printf("  with the gates (5 mm apart, 4 mm pitch): from 200 V / 260 Hz (1 s) to V / 250 Hz; the last second of "
+           "%d s after the change:\n",
+           GATED_RUN_S);
+    printf("  %6s %8s %10s %10s %10s %7s %6s %-12s\n", "V", "ramp_ms", "true", "estimate", "reported", "branch",
+           "pairs", "flag");
+    int moving = 0, within = 0;
+    clock_t c0 = clock();
+    for (size_t r = 0; r < 2; r++) {
+        for (size_t i = 0; i < 3; i++) {
+            boot();
+            assert_int_equal(cfg_set(CFG_GATE_DIST_DMM, 50), FW_OK);
+            assert_int_equal(cfg_set(CFG_RATE_PITCH_DMM, 40), FW_OK);
+            assert_int_equal(sup_set_drive(2000, 26000, 0), FW_OK);
+            assert_int_equal(sup_enable(true), FW_OK);
+            run_s(1.0);
+            assert_int_equal(sup_set_drive((uint32_t)lround(volts[i] * 10), 25000, ramps[r]), FW_OK);
+            approach_set_drive((uint32_t)lround(volts[i] * 10), 25000);
+            run_s(GATED_RUN_S - 2.0);
+            gate_status g0; /* 2 s: longer than a pitch's passage at 2.6 mm/s (1.5 s) */
+            gate_get(&g0);
+            run_s(1.0);
+            double reported = 0;
+            for (int k = 0; k < 10; k++) {
+                run_s(0.1);
+                sup_status st;
+                sup_get_status(&st);
+                reported += st.speed_cmm_s / 1000.0; /* mm/s, the mean of 10 */
+            }
+            sim_figures fg;
+            sim_figures_over(1.0, &fg);
+            gate_status g;
+            gate_get(&g);
+            double vt = fg.true_speed * 1e3, ve = fg.est_speed * 1e3;
+            bool flag = multi_motion(), branch = gate_branch();
+            bool passing = g.passages[0] > g0.passages[0]; /* parts crossed the end gate in the last 2 s */
+            bool ok = fabs(reported - vt) <= fmax(0.05 * fabs(vt), 0.5);
+            printf("  %6.0f %8u %10.2f %10.2f %10.2f %7s %6u %-12s%s\n", volts[i], ramps[r], vt, ve, reported,
+                   branch ? "yes" : "-", g.pairs, flag ? "multi-motion" : "-",
+                   passing ? (ok ? "" : "  <- off") : "  (no gate events: the part stands)");
+            if (passing) {
+                moving++;
+                within += ok;
+                assert_true(ok);
+            } else {
+                assert_true(vt < 0.5); /* the gates see nothing only where the part stands */
+                assert_true(flag);
+            }
+        }
+    }
+    printf(
+        "  the part moving past the gates on %d of 6: the reported speed within 5 %% (or 0.5 mm/s) on %d; CPU %.1f s\n",
+        moving, within, (double)(clock() - c0) / CLOCKS_PER_SEC);
+    TRACK = NULL;
 }
 
 static void set_speed_lands(void)
@@ -387,7 +484,7 @@ int main(void)
         cmocka_unit_test(test_set_speed_lands),       cmocka_unit_test(test_issue_paths_bands),
         cmocka_unit_test(test_set_speed_lands_bands), cmocka_unit_test(test_set_speed_ways),
         cmocka_unit_test(test_set_speed_ways_bands),  cmocka_unit_test(test_paper_bands),
-        cmocka_unit_test(test_caught_on_the_way_up),
+        cmocka_unit_test(test_caught_on_the_way_up),  cmocka_unit_test(test_issue_paths_gates),
     };
     return cmocka_run_group_tests_name("part_paths", tests, NULL, NULL);
 }
