@@ -221,4 +221,8 @@ __attribute__((cold)) void approach_poll(void)
     bool inside = bd == NULL || meets_band(bd, g2, g2);
     bool flag = on && (A.differs_left != 0 || (undetermined && inside) || A.unsure || gate_branch());
     sup_set_flag(SUP_FLAG_MULTI_MOTION, flag);
+    /* came down out of a bounce higher up, the estimated part bouncing or
+     * not: the table's (the likelier motion) is reported, unless the gates
+     * measure (their pairs judge the estimate: gate.h) */
+    sup_report_table(on && inside && A.g2_bounce - A.g2_bounce / 9 > g2 && !gate_measuring());
 }

@@ -19,6 +19,7 @@ typedef struct {
     uint16_t motion;   /* SUP_FLAG_MOTION_LIMIT while the motion limit caps the drive */
     uint32_t timeouts; /* sup_command_timeout calls */
     uint32_t gate;     /* the track's gate on the amplitude, 1/1000 (sup_track_gate) */
+    bool likelier;     /* report the table's speed (sup_report_table) */
     /* the identification sweep: it holds the drive; the user's setpoint
      * kept aside meanwhile */
     bool sweep;
@@ -203,6 +204,11 @@ void sup_set_flag(uint16_t flag, bool on)
     tick_set_flag(flag, on);
 }
 
+void sup_report_table(bool on)
+{
+    sup.likelier = on;
+}
+
 /* ---- the motion limit (every ms) ---- */
 
 #define MOTION_TRIP_PERMILLE 1150u /* trip 15 % beyond the limit */
@@ -351,7 +357,11 @@ void sup_get_status(sup_status *s)
      * moving it: the estimator's speed is its settled one) */
     bool off = v.state == SUP_IDLE || v.state == SUP_FAULT;
     s->amplitude_cum = off ? 0 : transport_amplitude_cum(&v.est);
-    /* the estimate as users read it: corrected by the gates (gate.h) */
+    /* the estimate as users read it: the likelier motion's while the
+     * motion is undetermined (sup_report_table), corrected by the gates */
+    if (sup.likelier) {
+        v.est.speed_q8 = v.est.speed_table_q8;
+    }
     s->speed_cmm_s = off ? 0 : gate_corrected(transport_speed_cmm_s(&v.est));
     s->distance_um = transport_distance_um(&v.est, tick);
     s->part_stage = (uint8_t)v.est.stage;

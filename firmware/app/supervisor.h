@@ -76,6 +76,12 @@ void sup_command_timeout(void);
  * (SUP_FLAG_CAN_BUS_OFF, SUP_FLAG_CONFIG_RESET, SUP_FLAG_RESET_FAULT). */
 void sup_set_flag(uint16_t flag, bool on);
 
+/* BACKGROUND (approach_poll): while on, Status carries the table's speed
+ * (the motion from rest, the likelier one) instead of the estimated
+ * part's: after a change out of a long bounce, where which motion the
+ * part kept is undetermined (approach.h). */
+void sup_report_table(bool on);
+
 /* BACKGROUND, every millisecond (app_poll): the motion limit. The
  * platform amplitude A (0.01 um) against the limit L =
  * min(amp_max_cum, accel_max_m_s2 / (2 pi f)^2), f the applied frequency.
