@@ -7,11 +7,13 @@
  *    separation's speed, as the true part does): within 2 %;
  *  - the issue's six paths, from 200 V / 260 Hz to V / 250 Hz (120, 140,
  *    160 V; a fast change and a 1 s ramp): printed, the estimate against
- *    the true part and against the table alone. Which motion the part
+ *    the true part, against the table alone and what Status reports (the
+ *    table's while undetermined: approach.h). Which motion the part
  *    keeps there is decided in a chaotic transient (docs/control.md, "the part
  *    estimator"): no assertion on them but that the estimate is the table's
- *    where the estimated part rests, and that where the estimate misses the
- *    part by more than 5 % (or 0.5 mm/s) the multi-motion flag is up;
+ *    where the estimated part rests, and that where the estimate or the
+ *    reported speed misses the part by more than 5 % (or 0.5 mm/s) the
+ *    multi-motion flag is up;
  *  - SetSpeed 10 mm/s at 250 Hz after 200 V / 260 Hz (the change at 0.5,
  *    1, 1.5 and 2 s, two noise seeds): the way there (approach.h) drops
  *    below the bounces and climbs, so the true part lands on the table's
@@ -159,8 +161,9 @@ static void issue_paths(void)
     size_t n_volts = BANDS ? 4 : 3; /* with the bands also 100 V, below them: one motion */
     static const uint32_t ramps[] = {0, 1000};
     printf("  from 200 V / 260 Hz (1 s) to V / 250 Hz; the last second of 3 s after the change:\n");
-    printf("  %6s %8s %12s %12s %12s %-12s %s\n", "V", "ramp_ms", "true_mm_s", "est_mm_s", "table_mm_s", "flag", "");
-    int within = 0, within_table = 0;
+    printf("  %6s %8s %12s %12s %12s %12s %-12s %s\n", "V", "ramp_ms", "true_mm_s", "est_mm_s", "table_mm_s",
+           "reported", "flag", "");
+    int within = 0, within_table = 0, within_rep = 0;
     for (size_t r = 0; r < 2; r++) {
         for (size_t i = 0; i < n_volts; i++) {
             boot();
@@ -183,9 +186,16 @@ static void issue_paths(void)
             within += ok && i < 3;
             within_table += ok_tab && i < 3;
             bool flag = multi_motion();
-            printf("  %6.0f %8u %12.2f %12.2f %12.2f %-12s %s%s\n", volts[i], ramps[r], vt, ve, vtab,
-                   flag ? "multi-motion" : "-", bouncing ? "estimated part bouncing" : "estimated part resting",
-                   ok ? "" : "  <- off");
+            sup_status st; /* what Status carries: the likelier motion's while undetermined */
+            sup_get_status(&st);
+            bool ok_rep = fabs(st.speed_cmm_s / 100.0 - vt) <= fmax(0.05 * fabs(vt), 0.5);
+            within_rep += ok_rep && i < 3;
+            if (!ok_rep) {
+                assert_true(flag); /* a miss of what users read is never silent */
+            }
+            printf("  %6.0f %8u %12.2f %12.2f %12.2f %12.2f %-12s %s%s\n", volts[i], ramps[r], vt, ve, vtab,
+                   st.speed_cmm_s / 100.0, flag ? "multi-motion" : "-",
+                   bouncing ? "estimated part bouncing" : "estimated part resting", ok ? "" : "  <- off");
             if (!bouncing) {
                 assert_true(fabs(ve - vtab) <= 0.1);
             }
@@ -197,7 +207,8 @@ static void issue_paths(void)
             }
         }
     }
-    printf("  within 5 %% (or 0.5 mm/s): %d of 6 (the table alone: %d of 6)\n", within, within_table);
+    printf("  within 5 %% (or 0.5 mm/s): the estimate %d of 6, the reported %d of 6 (the table alone: %d of 6)\n",
+           within, within_rep, within_table);
 }
 
 static void test_issue_paths(void **unused)
