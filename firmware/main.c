@@ -8,5 +8,6 @@ int main(void)
     app_init();
     for (;;) {
         app_poll();
+        hal_board_idle(); /* until the next interrupt: a tick, a frame */
     }
 }

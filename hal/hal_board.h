@@ -65,6 +65,13 @@ enum {
 /* INIT or BACKGROUND (after hal_board_init). */
 uint32_t hal_clock_source(void);
 
+/* BACKGROUND, the main loop's only: waits until the next interrupt (the
+ * tick's comes every period, so at most one tick period), or returns at
+ * once on a board whose main loop must keep polling. An interrupt that
+ * came just before the wait delays the main loop's next pass by at most
+ * that period. */
+void hal_board_idle(void);
+
 /* Resets the MCU (after a configuration change that needs it). BACKGROUND.
  * Does not return on a board; host-sim records it and returns. */
 void hal_system_reset(void);

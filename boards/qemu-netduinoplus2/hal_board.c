@@ -33,6 +33,20 @@ void hal_board_init(void)
     qemu_can_init();
 }
 
+/* Sleeps until the next interrupt (WFI), as an idle Cortex-M does: the
+ * tick's (TIM2, or SysTick on the fall-back) every period, SysTick's 1 kHz
+ * watchdog clock, USART1's. Under QEMU, a sleeping core gives the host's
+ * core back (with -icount sleep=on, virtual time then follows the host's
+ * clock) and lets QEMU's I/O thread hand the serial line's next byte over
+ * at once. Without a tick (it could not start) the main loop keeps
+ * polling: its clock is then hal_time_us() (tick_idle_clock). */
+void hal_board_idle(void)
+{
+    if (qemu_diag.tick_source != QEMU_TICK_NONE) {
+        __asm volatile("wfi" ::: "memory");
+    }
+}
+
 /* QEMU's clocks are fixed (see above): nothing to fall back from. */
 uint32_t hal_clock_source(void)
 {

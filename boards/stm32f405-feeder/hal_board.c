@@ -63,6 +63,13 @@ void hal_board_init(void)
     feeder_io_init();
 }
 
+/* The main loop keeps polling here: the register-level twin, which runs
+ * this image, models no sleep mode (WFI), so a sleep would be code no
+ * test executes. Empty, it vanishes in the link (LTO). */
+void hal_board_idle(void)
+{
+}
+
 uint32_t hal_clock_source(void)
 {
     return stm32f4_clock_hal_source();
