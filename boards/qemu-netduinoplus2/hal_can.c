@@ -44,8 +44,7 @@ enum {
     RXQ_FRAMES = 16,  /* powers of two */
     TXQ_BYTES = 1024, /* ~46 standard 8-byte frame lines */
     RPL_BYTES = 64,
-    RX_BURST = 32, /* bytes handled per interrupt, each way */
-    TX_BURST = 64,
+    TX_BURST = 64, /* bytes written per interrupt */
 };
 _Static_assert((RXQ_FRAMES & (RXQ_FRAMES - 1)) == 0, "power of two");
 _Static_assert((TXQ_BYTES & (TXQ_BYTES - 1)) == 0, "power of two");
@@ -214,28 +213,37 @@ static int tx_byte(void)
     return c;
 }
 
+/* A byte for the wire is waiting. Checked before SR is read: under QEMU
+ * every read of SR wakes its I/O thread (the USART offers to take input),
+ * a host context switch for nothing when there is nothing to send. */
+static bool tx_pending(void)
+{
+    return tx_src != SRC_NONE || rpl_head != rpl_tail || txq_head != txq_tail;
+}
+
 void USART1_IRQHandler(void);
 void USART1_IRQHandler(void)
 {
     qemu_usart_regs *u = QEMU_USART1;
-    for (unsigned i = 0; i < RX_BURST && rpl_free() >= SLCAN_DEV_MAX_REPLY; i++) {
+    /* One byte per interrupt: USART1 holds one (no FIFO), and the next
+     * can not be there before this one is read. */
+    if (rpl_free() >= SLCAN_DEV_MAX_REPLY) {
         uint32_t sr = reg_rd(&u->SR);
         if (sr & USART_SR_ORE) {
             qemu_diag.usart_overruns++; /* cleared by the SR, DR read sequence */
         }
-        if (!(sr & USART_SR_RXNE)) {
-            break;
+        if (sr & USART_SR_RXNE) {
+            rx_byte((uint8_t)reg_rd(&u->DR));
         }
-        rx_byte((uint8_t)reg_rd(&u->DR));
     }
-    for (unsigned i = 0; i < TX_BURST && (reg_rd(&u->SR) & USART_SR_TXE); i++) {
+    for (unsigned i = 0; i < TX_BURST && tx_pending() && (reg_rd(&u->SR) & USART_SR_TXE); i++) {
         int c = tx_byte();
         if (c < 0) {
             break;
         }
         reg_wr(&u->DR, (uint32_t)c);
     }
-    bool more = tx_src != SRC_NONE || rpl_head != rpl_tail || txq_head != txq_tail;
+    bool more = tx_pending();
     uint32_t cr1 = USART_CR1_UE | USART_CR1_TE | USART_CR1_RE |
                    (rpl_free() >= SLCAN_DEV_MAX_REPLY ? USART_CR1_RXNEIE : 0u) | (more ? USART_CR1_TXEIE : 0u);
     if (reg_rd(&u->CR1) != cr1) {
