@@ -37,6 +37,9 @@
 
 enum {
     WAIT_UP_S = 10,     /* after Reset: the new image answers within */
+    WAIT_DOWN_S = 2,    /* an application's answer this soon after the ack and before
+                           the node was seen down (silent, or its bootloader) may
+                           be the one about to reset */
     WAIT_CONFIRM_S = 5, /* ... and confirms within (0.5 s of its tick, a command heard) */
     BOOT_STAY_S = 3,    /* the bootloader answering this long after its 300 ms window: it stays */
 };
@@ -115,14 +118,20 @@ static int info_retry(session *s, proto_info p[PROTO_INFO_PAGES], double deadlin
  * the pages as last read. 0, or the exit status. */
 static int wait_up(session *s, proto_info p[PROTO_INFO_PAGES], const char *what)
 {
-    sleep_s(0.1); /* the reset follows the ack within 50 ms */
-    double deadline = session_now_s() + WAIT_UP_S, boot_deadline = 0;
+    /* The reset follows the ack within 50 ms of the node's own time, which
+     * a busy host or an emulator may stretch beyond any wall-clock guess:
+     * an application answering before the node was seen down (no answer,
+     * or its bootloader's) counts only WAIT_DOWN_S after the ack. */
+    sleep_s(0.1);
+    double t0 = session_now_s(), deadline = t0 + WAIT_UP_S, boot_deadline = 0;
+    bool down = false;
     int r = 0;
     while (!session_interrupted() && session_now_s() < deadline) {
         r = probe(s);
-        if (r < 0 || r == 1) {
+        if (r < 0 || (r == 1 && (down || session_now_s() > t0 + WAIT_DOWN_S))) {
             break;
         }
+        down |= r != 1;
         if (r == 2) {
             if (boot_deadline == 0) {
                 boot_deadline = session_now_s() + BOOT_STAY_S;
