@@ -28,10 +28,16 @@ test-programs: $(QNP2_SLCAN_TEST) $(QNP2_ELF) $(QEMU_IMAGES) $(QNP2_OUT)/feeder-
 # counter-1 image is 9.9.2's signed again (mkimage resign --counter 1), not
 # a build. The scripts build a missing one themselves when run alone.
 QEMU_VARIANT_MAKE = $(MAKE) --no-print-directory BOARD=$(QNP2) FW_OUT=$(1) VERSION=$(2) SECURITY_COUNTER=$(3) $(4) >/dev/null
-.PHONY: qemu-variants
-qemu-variants: $(QEMU_IMAGES)
+# one target each, so that make -j builds them side by side (each sub-make
+# on the jobserver)
+.PHONY: qemu-variants qemu-variant-wdg qemu-variant-s990 qemu-variant-s992 qemu-variant-s994
+qemu-variants: qemu-variant-wdg qemu-variant-s990 qemu-variant-s992 qemu-variant-s994
+qemu-variant-wdg: $(QEMU_IMAGES)
 	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-wdg,0.0.1-wdg,0,FW_EXTRA_CFLAGS=-DFW_TEST_STALL_BEFORE_WATCHDOG $(BUILD)/qemu-wdg/feeder-b.bin)
+qemu-variant-s990: $(QEMU_IMAGES)
 	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-s990,9.9.0,1,$(BUILD)/qemu-s990/boot.elf $(BUILD)/qemu-s990/feeder-factory.bin $(BUILD)/qemu-s990/feeder.update)
+qemu-variant-s992: $(QEMU_IMAGES)
 	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-s992,9.9.2,2,$(BUILD)/qemu-s992/feeder.update $(BUILD)/qemu-s992/feeder-b.bin $(BUILD)/qemu-s992/feeder.bin)
+qemu-variant-s994: $(QEMU_IMAGES)
 	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-s994,9.9.4,2,$(BUILD)/qemu-s994/feeder.update)
 test-programs: qemu-variants

@@ -62,7 +62,7 @@ $(TWIN_CORE_TEST): $(HOST)/obj/tests/twin/test_twin_core.o $(TWIN_TEST_LIBS) | $
 TWIN_V101 := $(BUILD)/twin-v101
 .PHONY: twin-v101
 twin-v101: $(F405_IMAGES)
-	@$(MAKE) --no-print-directory BOARD=stm32f405-feeder VERSION=1.0.1 FW_OUT=$(TWIN_V101) $(TWIN_V101)/feeder-b.bin >/dev/null
+	+@$(MAKE) --no-print-directory BOARD=stm32f405-feeder VERSION=1.0.1 FW_OUT=$(TWIN_V101) $(TWIN_V101)/feeder-b.bin >/dev/null
 
 # and that image signed again with security counter 1 (the counter's test)
 $(TWIN_V101)/feeder-b-counter1.bin: twin-v101 $(MKIMAGE)
