@@ -47,6 +47,9 @@ FIRMWARE_SRC := $(FIRMWARE_LIB_SRC) firmware/main.c
 # The firmware's version string (DeviceInfo and the image header: make firmware VERSION=x.y.z).
 VERSION ?= 0.0.0-dev
 FW_VERSION_DEF := -DFW_VERSION='"$(VERSION)"'
+# the board images' sources that print VERSION (the others are built without
+# it: boards/stm32f4/family.mk)
+FW_VERSION_SRC := firmware/app/reports.c
 FIRMWARE_CFLAGS := -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF)
 
 $(BUILD)/%/gen/feeder_coeffs.h: $(FEEDER_MODEL) $(FW_PARAMS)

@@ -32,7 +32,10 @@ STM32F4_LDSCRIPTS := $(STM32F4_DIR)/stm32f405xg-memory.ld $(STM32F4_DIR)/section
 # FW_ASSERT_FILE=0: a failed FW_ASSERT records its call site's address, not
 # a file name (firmware/base/assert.h: the strings would cost flash);
 # FW_CFG_NAMES=0: the parameters' names stay with the tools (store/config.h).
-STM32F4_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) -DFW_ASSERT_FILE=0 -DFW_CFG_NAMES=0 -g \
+# VERSION goes only into the sources that print it (FW_VERSION_SRC), so an
+# image of another version (FW_OUT=dir VERSION=...) links the board's own
+# objects but theirs.
+STM32F4_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) -DFW_ASSERT_FILE=0 -DFW_CFG_NAMES=0 -g \
                   -ffunction-sections -fdata-sections -fstack-usage -MMD -MP $(FW_EXTRA_CFLAGS)
 # memcpy & co and the start-up: GCC would turn their byte loops back into
 # calls (memcpy's own, and the reset handler's before .data exists); they
@@ -77,17 +80,29 @@ $(1)_GEN := $$(BUILD)/$$($(1))/gen/feeder_coeffs.h
 # HAL reads the image format), the portable firmware
 $(1)_BOARD_SRC := $$(addprefix $$(STM32F4_DIR)/,$$($(1)_FAMILY_SRC)) $$(addprefix $$($(1)_DIR)/,$$($(1)_SRC)) \
                   firmware/boot/common/image.c
-$(1)_BOARD_OBJ := $$($(1)_BOARD_SRC:%.c=$$($(1)_OUT)/obj/%.o)
-$(1)_FW_OBJ := $$(FIRMWARE_SRC:%.c=$$($(1)_OUT)/obj/%.o)
+# The objects: the board's (in $(BUILD)/<board>/obj/) for an image that
+# differs from the board's own by its version and counter only (FW_OUT
+# without FW_EXTRA_CFLAGS), but for the sources the version goes into,
+# which are built for it in P_OUT; in P_OUT all of them when
+# FW_EXTRA_CFLAGS changes the flags.
+$(1)_OBJ_OUT := $$(if $$(FW_EXTRA_CFLAGS),$$($(1)_OUT),$$(BUILD)/$$($(1)))
+$(1)_BOARD_OBJ := $$($(1)_BOARD_SRC:%.c=$$($(1)_OBJ_OUT)/obj/%.o)
+# (in the sources' order: the link's order moves the image's layout)
+$(1)_FW_OBJ := $$(foreach f,$$(FIRMWARE_SRC:%.c=%.o),$$(if $$(filter $$(f),$$(FW_VERSION_SRC:%.c=%.o)),$$($(1)_OUT),$$($(1)_OBJ_OUT))/obj/$$(f))
 $(1)_CFLAGS := $$(STM32F4_CFLAGS)
 $(1)_CPPFLAGS := -I. -I$$(BUILD)/$$($(1))/gen
 $(1)_LDSCRIPTS := $$(addprefix $$($(1)_DIR)/,$$($(1)_LD)) $$(STM32F4_LDSCRIPTS)
 $(1)_LDFLAGS := $$(STM32F4_LDFLAGS) $$(FW_OPT) -L$$(STM32F4_DIR) -L$$($(1)_DIR) -T$$(firstword $$($(1)_LDSCRIPTS))
 $(1)_LDLIBS := -lgcc
 
-$$($(1)_OUT)/obj/%.o: %.c $$($(1)_OUT)/flags.stamp
+$$($(1)_OBJ_OUT)/obj/%.o: %.c $$($(1)_OBJ_OUT)/flags.stamp
 	@mkdir -p $$(@D)
 	$$(ARM_CC) $$($(1)_CFLAGS) $$(call fw_opt,$$<) $$(call stm32f4_nolto,$$<) $$($(1)_CPPFLAGS) -c $$< -o $$@
+# the version's sources (a rule of their own, as P_OUT may be P_OBJ_OUT)
+$$(FW_VERSION_SRC:%.c=$$($(1)_OUT)/obj/%.o): $$($(1)_OUT)/obj/%.o: %.c $$($(1)_OBJ_OUT)/flags.stamp $$($(1)_OUT)/version.stamp
+	@mkdir -p $$(@D)
+	$$(ARM_CC) $$($(1)_CFLAGS) $$(FW_VERSION_DEF) $$(call fw_opt,$$<) $$($(1)_CPPFLAGS) -c $$< -o $$@
+$$(eval $$(call flags_stamp,$$($(1)_OUT)/version.stamp,$$(FW_VERSION_DEF)))
 # the firmware includes the generated coefficients header
 $$($(1)_FW_OBJ) $$($(1)_BOARD_OBJ): | $$($(1)_GEN)
 
@@ -102,12 +117,13 @@ $$(eval $$(call boot_key_header,$$($(1)_OUT)))
 $$($(1)_OUT)/boot-obj/$$(STM32F4_DIR)/boot_key_block.o: $$($(1)_OUT)/key/boot_key_gen.h
 $(1)_BOOT_LDSCRIPTS := $$(addprefix $$($(1)_DIR)/,$$($(1)_BOOT_LD)) $$(STM32F4_LDSCRIPTS)
 $(1)_BOOT_LDFLAGS := $$(STM32F4_LDFLAGS) $$(BOOT_OPT) -L$$(STM32F4_DIR) -L$$($(1)_DIR) -T$$(firstword $$($(1)_BOOT_LDSCRIPTS))
-$$($(1)_OUT)/boot-obj/%.o: %.c $$($(1)_OUT)/flags.stamp
+$$($(1)_OUT)/boot-obj/%.o: %.c $$($(1)_OUT)/boot-flags.stamp
 	@mkdir -p $$(@D)
 	$$(ARM_CC) $$(BOOT_CFLAGS) $$(call stm32f4_nolto,$$<) $$($(1)_BOOT_CPPFLAGS) -c $$< -o $$@
 
-$$(eval $$(call flags_stamp,$$($(1)_OUT)/flags.stamp,$$($(1)_CFLAGS) $$(FW_OPT) $$(FW_SIZE_OPT) $$(FW_TICK_PATHS) \
-        $$($(1)_CPPFLAGS) $$(BOOT_CFLAGS)))
+$$(eval $$(call flags_stamp,$$($(1)_OBJ_OUT)/flags.stamp,$$($(1)_CFLAGS) $$(FW_OPT) $$(FW_SIZE_OPT) $$(FW_TICK_PATHS) \
+        $$($(1)_CPPFLAGS)))
+$$(eval $$(call flags_stamp,$$($(1)_OUT)/boot-flags.stamp,$$(BOOT_CFLAGS)))
 $$(eval $$(call boot_images,$(1),$$(word 1,$$($(1)_IMAGE)),$$(word 2,$$($(1)_IMAGE)),$$(word 3,$$($(1)_IMAGE)),$$(word 4,$$($(1)_IMAGE)),$$(word 5,$$($(1)_IMAGE))))
 
 BOARDS += $$($(1))
