@@ -31,10 +31,15 @@ $(AN)/host/obj/%.o: %.c $(FW_HOST_GEN)
 
 # ---- the ARM boards: board sources + firmware, without LTO, with the
 # family's flags (boards/stm32f4/family.mk) at the tick's optimisation ----
-# $(call an_board,P): the objects of board P (prefix) into $(AN)/<board>/
+# $(call an_board,P): the objects of board P (prefix) into $(AN)/<board>/;
+# the portable firmware's once, in the first board's directory: every board
+# compiles it with the family's flags and the same generated coefficients
+# (firmware.mk's one rule), so its diagnostics, stack sizes and call graph
+# are the same for each
+AN_FW_BOARD := $(firstword $(STM32F4_BOARDS))
 define an_board
 AN_$(1)_SRC := $$($(1)_BOARD_SRC) $$(FIRMWARE_SRC)
-AN_$(1)_OBJ := $$(AN_$(1)_SRC:%.c=$$(AN)/$$($(1))/obj/%.o)
+AN_$(1)_OBJ := $$($(1)_BOARD_SRC:%.c=$$(AN)/$$($(1))/obj/%.o) $$(FIRMWARE_SRC:%.c=$$(AN)/$$($(AN_FW_BOARD))/obj/%.o)
 AN_$(1)_CFLAGS := $$(call AN_NOWERROR,$$($(1)_CFLAGS)) $$(filter-out -flto,$$(FW_OPT)) -fstack-usage \
                   -fcallgraph-info=su -fanalyzer
 $$(AN)/$$($(1))/obj/%.o: %.c $$($(1)_GEN)
