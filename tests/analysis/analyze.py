@@ -194,9 +194,17 @@ TIDY_LINE = re.compile(r"^(/?[^:\s]+):(\d+):\d+: (warning|error): (.*) \[([^\]]+
 
 def clang_tidy(grps, shard=(1, 1)):
     jobs = []
+    # a file both STM32F4 boards build (the family's, the bootloader's
+    # portable part) once: their flags differ only in the board's generated
+    # headers, which are the same (one codegen rule, one signing key)
+    arm_seen = set()
     for name, files, flags, kind in grps:
         extra = ARM_CLANG if kind == "arm" else []
         for f in files:
+            if kind == "arm":
+                if f in arm_seen:
+                    continue
+                arm_seen.add(f)
             jobs.append(["clang-tidy", "-quiet", "--checks=" + TIDY_CHECKS, "--config=" + TIDY_CONFIG, f, "--"]
                         + flags + extra)
     # a shard: the files by size, largest first (clang-tidy's cost grows
