@@ -71,6 +71,8 @@ fuzz: fuzz-slcan
 
 # ---- make test ------------------------------------------------------------
 TEST_PROGRAMS += $(CAN_TESTS)
-TEST_SCRIPTS += tests/can/fuzz-slcan.sh tests/can/test_python_can.py tests/can/test-socketcan-vm.sh
+# (tests/can/test-socketcan-vm.sh's checks run in tests/e2e/test-socketcan-vm.sh's
+# VM boot: one boot for both)
+TEST_SCRIPTS += tests/can/fuzz-slcan.sh tests/can/test_python_can.py
 # What the scripts above run, built before the tests start (not run directly).
 test-programs: $(CAN_TESTS) $(SLCAN_ECHO) $(CAN_VM_TEST) $(FUZZ_SLCAN)

@@ -10,6 +10,10 @@
 #   2. by feederctl --can socketcan:vcan0 (static): status until the
 #      estimated speed settles near 6.8 mm/s, get/set-param, a rejection,
 #      scan, stop.
+# Before them, in the same boot, the socketcan:IFACE transport's own checks
+# (tests/can/socketcan-vm-checks.sh, can-vm-test against can-utils: what
+# tests/can/test-socketcan-vm.sh runs in a boot of its own), reported on a
+# line of their own: make test runs them here, one VM boot for both.
 # Usage: tests/e2e/test-socketcan-vm.sh [run-in-vm.sh options]
 # Needs build/host/static/host-sim and build/host/static/feederctl (make
 # test-programs) and the VM's packages (tests/vm/README.md).
@@ -24,17 +28,27 @@ set -u
 cd "$(dirname "$0")/../.."
 HS=build/host/static/host-sim
 FC=build/host/static/feederctl
-for b in "$HS" "$FC"; do
+CVT=build/host/tests/can/can-vm-test
+for b in "$HS" "$FC" "$CVT"; do
 	[ -x "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
 
 start=$(date +%s%N)
-tests/vm/run-in-vm.sh --timeout 900 "$@" --bin "$HS" --bin "$FC" --file model/params/chao2007.ini:/vm/params.ini - <<'VM'
+tests/vm/run-in-vm.sh --timeout 900 "$@" --bin "$HS" --bin "$FC" --bin "$CVT" --file model/params/chao2007.ini:/vm/params.ini \
+	--file tests/can/socketcan-vm-checks.sh:/vm/can-checks.sh - <<'VM'
 # --- runs inside the VM (busybox sh) ---
 set -u
 fail() { echo "FAIL: $*"; [ -f /tmp/hs.out ] && cat /tmp/hs.out; exit 1; }
 S=${VM_SLOWDOWN:-1}
 echo "VM_SLOWDOWN $S (the VM against the host: every wait below is scaled by it)"
+# the transport's own checks first, on vcan0 before host-sim opens it
+if sh /vm/can-checks.sh; then
+	echo "PASS: socketcan transport (can-vm-test against can-utils on vcan0)"
+	can_rc=0
+else
+	echo "FAIL: socketcan transport (can-vm-test against can-utils on vcan0)"
+	can_rc=1
+fi
 now_cs() { read -r up _ </proc/uptime; echo "${up%.*}${up#*.}"; }
 # waits until file $1 has a line matching the basic regex $2, for up to $3
 # seconds (default 5) times S
@@ -147,6 +161,7 @@ kill -TERM "$hs"
 wait "$hs" || fail "host-sim exit status $?"
 tail -2 /tmp/hs.out
 echo "all socketcan checks passed"
+exit "$can_rc"
 VM
 rc=$?
 ms=$((($(date +%s%N) - start) / 1000000))
