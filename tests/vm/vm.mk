@@ -21,3 +21,12 @@ vm-smoke:
 
 vm-prepare:
 	$(VM_RUN) $(VM_FLAGS) --prepare
+
+# make test: the VM's kernel and base initramfs prepared with the build (on
+# a fresh clone about 10 CPU s, and minutes of wall time under load, which
+# the first VM test paid on the suite's critical path); 0.6 s when cached.
+# Not fatal here: without them the VM tests fail and say why.
+.PHONY: vm-prepare-for-tests
+vm-prepare-for-tests:
+	@$(VM_RUN) $(VM_FLAGS) --prepare >/dev/null 2>&1 || echo "note: the test VM's cache could not be prepared (the VM tests will say why)"
+test-programs: vm-prepare-for-tests
