@@ -122,7 +122,11 @@ in_budget() { [ "$(now_cs)" -le "$end_cs" ]; }
 TMO=$((1000 * S)); [ "$TMO" -le 60000 ] || TMO=60000
 F() { feederctl --can "socketcan:$IF" --timeout-ms "$TMO" "$@"; }
 
-# 1. the serial wire: V until the adapter answers V<4 hex digits>
+# 1. the serial wire: V until the adapter answers V<4 hex digits>, each
+# V after a C: the board's adapter keeps its channel open across the MCU's
+# reset, as a USB adapter would, so a C that slcand sent while the board
+# was resetting (its USART off) may be lost, and the frames would stream
+# into the answers below; a host opening the line closes it first
 step_wire() {
 	stty -F "$TTY" raw -echo 115200 || fail "stty $TTY"
 	exec 3<>"$TTY"
@@ -130,7 +134,7 @@ step_wire() {
 	budget 5
 	until grep -q "V[0-9A-Fa-f]\{4\}$(printf '\r')" "/tmp/$IF.v"; do
 		in_budget || fail "no answer to V on $TTY: $(od -c "/tmp/$IF.v" | head -2)"
-		printf '\rV\r' >&3
+		printf '\rC\rV\r' >&3
 		(timeout 1 cat <&3 >>"/tmp/$IF.v"; true) 2>/dev/null # no "Terminated" from the shell
 	done
 	say "$TTY answers V: $(grep -o "V[0-9A-Fa-f]\{4\}" "/tmp/$IF.v" | tail -n 1)"
