@@ -36,12 +36,14 @@
 #include "host-sim/feederctl/wire_names.h"
 
 enum {
-    WAIT_UP_S = 10,     /* after Reset: the new image answers within */
-    WAIT_DOWN_S = 2,    /* an application's answer this soon after the ack and before
+    WAIT_UP_S = 10,      /* after Reset: the new image answers within */
+    WAIT_DOWN_S = 2,     /* an application's answer this soon after the ack and before
                            the node was seen down (silent, or its bootloader) may
                            be the one about to reset */
-    WAIT_CONFIRM_S = 5, /* ... and confirms within (0.5 s of its tick, a command heard) */
-    BOOT_STAY_S = 3,    /* the bootloader answering this long after its 300 ms window: it stays */
+    WAIT_CONFIRM_S = 20, /* ... and confirms within (0.5 s of its own tick, a command heard:
+                            its tick's time, which a loaded host or an emulator stretches
+                            far beyond 0.5 s of wall time; a real board takes 0.5 s) */
+    BOOT_STAY_S = 3,     /* the bootloader answering this long after its 300 ms window: it stays */
 };
 
 static update_file file;
