@@ -7,11 +7,13 @@
  *    separation's speed, as the true part does): within 2 %;
  *  - the issue's six paths, from 200 V / 260 Hz to V / 250 Hz (120, 140,
  *    160 V; a fast change and a 1 s ramp): printed, the estimate against
- *    the true part and against the table alone. Which motion the part
+ *    the true part, against the table alone and what Status reports (the
+ *    table's while undetermined: approach.h). Which motion the part
  *    keeps there is decided in a chaotic transient (docs/control.md, "the part
  *    estimator"): no assertion on them but that the estimate is the table's
- *    where the estimated part rests, and that where the estimate misses the
- *    part by more than 5 % (or 0.5 mm/s) the multi-motion flag is up;
+ *    where the estimated part rests, and that where the estimate or the
+ *    reported speed misses the part by more than 5 % (or 0.5 mm/s) the
+ *    multi-motion flag is up;
  *  - SetSpeed 10 mm/s at 250 Hz after 200 V / 260 Hz (the change at 0.5,
  *    1, 1.5 and 2 s, two noise seeds): the way there (approach.h) drops
  *    below the bounces and climbs, so the true part lands on the table's
@@ -24,22 +26,31 @@
  *    SetDrive into one, the way down only below the lowest band; the
  *    paper's feeder with its bands at 150 and 230 V as without;
  *  - a bounce caught on the way up from rest (the 300 Hz test plant at
- *    180 V / 250 Hz from IDLE): the estimate the part's within 1 %.
- * CPU: about 4.5 s in all (the bands' search 0.6 s once). */
+ *    180 V / 250 Hz from IDLE): the estimate the part's within 1 %;
+ *  - the six paths with the two light gates on (gate.h, host-sim's track):
+ *    where the part moves past the gates the REPORTED speed (Status: the
+ *    corrected estimate, or the gate's branch) within 5 % (or 0.5 mm/s) of
+ *    the true part; where it stands (no gate events) the flag up (1.1 s of
+ *    CPU for 48 s of feeder time).
+ * CPU: about 5 s in all (the bands' search 0.6 s once). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <time.h>
 
 #include <cmocka.h>
 
 #include "firmware/tick/control.h"
 #include "firmware/app/approach.h"
+#include "firmware/app/gate.h"
 #include "firmware/app/regulator.h"
 #include "firmware/app/supervisor.h"
+#include "firmware/store/config.h"
 #include "host-sim/plant/sim.h"
+#include "host-sim/plant/track.h"
 
 static const char *BOUNCY = "tests/params/plants-speed/plant-restitution-0.6.ini";
 
@@ -50,6 +61,9 @@ static bands_options bands_250_260;
 
 static const char *PARAMS; /* NULL: the bouncy plant */
 
+/* the track and its two gates (test_issue_paths_gates), or none (NULL) */
+static const track_params *TRACK;
+
 static void boot_seed(uint64_t seed)
 {
     sim_options o;
@@ -58,6 +72,7 @@ static void boot_seed(uint64_t seed)
     o.plant_params = o.params;
     o.plant.noise_lsb = 1;
     o.bands = BANDS;
+    o.track = TRACK;
     if (seed) {
         o.plant.seed = seed;
     }
@@ -146,8 +161,9 @@ static void issue_paths(void)
     size_t n_volts = BANDS ? 4 : 3; /* with the bands also 100 V, below them: one motion */
     static const uint32_t ramps[] = {0, 1000};
     printf("  from 200 V / 260 Hz (1 s) to V / 250 Hz; the last second of 3 s after the change:\n");
-    printf("  %6s %8s %12s %12s %12s %-12s %s\n", "V", "ramp_ms", "true_mm_s", "est_mm_s", "table_mm_s", "flag", "");
-    int within = 0, within_table = 0;
+    printf("  %6s %8s %12s %12s %12s %12s %-12s %s\n", "V", "ramp_ms", "true_mm_s", "est_mm_s", "table_mm_s",
+           "reported", "flag", "");
+    int within = 0, within_table = 0, within_rep = 0;
     for (size_t r = 0; r < 2; r++) {
         for (size_t i = 0; i < n_volts; i++) {
             boot();
@@ -170,9 +186,16 @@ static void issue_paths(void)
             within += ok && i < 3;
             within_table += ok_tab && i < 3;
             bool flag = multi_motion();
-            printf("  %6.0f %8u %12.2f %12.2f %12.2f %-12s %s%s\n", volts[i], ramps[r], vt, ve, vtab,
-                   flag ? "multi-motion" : "-", bouncing ? "estimated part bouncing" : "estimated part resting",
-                   ok ? "" : "  <- off");
+            sup_status st; /* what Status carries: the likelier motion's while undetermined */
+            sup_get_status(&st);
+            bool ok_rep = fabs(st.speed_cmm_s / 100.0 - vt) <= fmax(0.05 * fabs(vt), 0.5);
+            within_rep += ok_rep && i < 3;
+            if (!ok_rep) {
+                assert_true(flag); /* a miss of what users read is never silent */
+            }
+            printf("  %6.0f %8u %12.2f %12.2f %12.2f %12.2f %-12s %s%s\n", volts[i], ramps[r], vt, ve, vtab,
+                   st.speed_cmm_s / 100.0, flag ? "multi-motion" : "-",
+                   bouncing ? "estimated part bouncing" : "estimated part resting", ok ? "" : "  <- off");
             if (!bouncing) {
                 assert_true(fabs(ve - vtab) <= 0.1);
             }
@@ -184,7 +207,8 @@ static void issue_paths(void)
             }
         }
     }
-    printf("  within 5 %% (or 0.5 mm/s): %d of 6 (the table alone: %d of 6)\n", within, within_table);
+    printf("  within 5 %% (or 0.5 mm/s): the estimate %d of 6, the reported %d of 6 (the table alone: %d of 6)\n",
+           within, within_rep, within_table);
 }
 
 static void test_issue_paths(void **unused)
@@ -210,6 +234,90 @@ static void test_issue_paths_bands(void **unused)
     assert_true(b->n_steps == 2);
     issue_paths();
     BANDS = NULL;
+}
+
+/* The six paths with the two light gates on (gate.h): host-sim's track
+ * (track.h) with parts 2 mm long at a 4 mm pitch and the gates 5 mm
+ * apart, so that a part at 2.6 mm/s (the slowest moving outcome) crosses
+ * from the upstream gate to the end one in 1.9 s and GATE_BRANCH_PAIRS
+ * pairs are in within the run (RUN_S after the change). Where the part
+ * moves past the gates, the reported speed (Status: the estimate times
+ * the correction, or the gate's branch speed where the gates disagree
+ * with it beyond the bound) is within 5 % (or 0.5 mm/s) of the true part
+ * over the last second; where the true part stands, the gates see
+ * nothing (a stalled part and an empty track look the same to a gate: no
+ * passage is all there is), the estimate stays as it is and the flag must
+ * be up. */
+enum { GATED_RUN_S = 7 };
+
+static void test_issue_paths_gates(void **unused)
+{
+    (void)unused;
+    static const track_params tk = {.length_mm = 60,
+                                    .pitch_mm = 4,
+                                    .part_length_mm = 2,
+                                    .gate_mm = 57,
+                                    .gate2_mm = 52,
+                                    .rate_per_min = 1200, /* takes every part */
+                                    .on_s = 5,
+                                    .off_s = 0};
+    static const double volts[] = {120, 140, 160};
+    static const uint32_t ramps[] = {0, 1000};
+    TRACK = &tk;
+    BANDS = NULL;
+    printf("  with the gates (5 mm apart, 4 mm pitch): from 200 V / 260 Hz (1 s) to V / 250 Hz; the last second of "
+           "%d s after the change:\n",
+           GATED_RUN_S);
+    printf("  %6s %8s %10s %10s %10s %7s %6s %-12s\n", "V", "ramp_ms", "true", "estimate", "reported", "branch",
+           "pairs", "flag");
+    int moving = 0, within = 0;
+    clock_t c0 = clock();
+    for (size_t r = 0; r < 2; r++) {
+        for (size_t i = 0; i < 3; i++) {
+            boot();
+            assert_int_equal(cfg_set(CFG_GATE_DIST_DMM, 50), FW_OK);
+            assert_int_equal(cfg_set(CFG_RATE_PITCH_DMM, 40), FW_OK);
+            assert_int_equal(sup_set_drive(2000, 26000, 0), FW_OK);
+            assert_int_equal(sup_enable(true), FW_OK);
+            run_s(1.0);
+            assert_int_equal(sup_set_drive((uint32_t)lround(volts[i] * 10), 25000, ramps[r]), FW_OK);
+            approach_set_drive((uint32_t)lround(volts[i] * 10), 25000);
+            run_s(GATED_RUN_S - 2.0);
+            gate_status g0; /* 2 s: longer than a pitch's passage at 2.6 mm/s (1.5 s) */
+            gate_get(&g0);
+            run_s(1.0);
+            double reported = 0;
+            for (int k = 0; k < 10; k++) {
+                run_s(0.1);
+                sup_status st;
+                sup_get_status(&st);
+                reported += st.speed_cmm_s / 1000.0; /* mm/s, the mean of 10 */
+            }
+            sim_figures fg;
+            sim_figures_over(1.0, &fg);
+            gate_status g;
+            gate_get(&g);
+            double vt = fg.true_speed * 1e3, ve = fg.est_speed * 1e3;
+            bool flag = multi_motion(), branch = gate_branch();
+            bool passing = g.passages[0] > g0.passages[0]; /* parts crossed the end gate in the last 2 s */
+            bool ok = fabs(reported - vt) <= fmax(0.05 * fabs(vt), 0.5);
+            printf("  %6.0f %8u %10.2f %10.2f %10.2f %7s %6u %-12s%s\n", volts[i], ramps[r], vt, ve, reported,
+                   branch ? "yes" : "-", g.pairs, flag ? "multi-motion" : "-",
+                   passing ? (ok ? "" : "  <- off") : "  (no gate events: the part stands)");
+            if (passing) {
+                moving++;
+                within += ok;
+                assert_true(ok);
+            } else {
+                assert_true(vt < 0.5); /* the gates see nothing only where the part stands */
+                assert_true(flag);
+            }
+        }
+    }
+    printf(
+        "  the part moving past the gates on %d of 6: the reported speed within 5 %% (or 0.5 mm/s) on %d; CPU %.1f s\n",
+        moving, within, (double)(clock() - c0) / CLOCKS_PER_SEC);
+    TRACK = NULL;
 }
 
 static void set_speed_lands(void)
@@ -387,7 +495,7 @@ int main(void)
         cmocka_unit_test(test_set_speed_lands),       cmocka_unit_test(test_issue_paths_bands),
         cmocka_unit_test(test_set_speed_lands_bands), cmocka_unit_test(test_set_speed_ways),
         cmocka_unit_test(test_set_speed_ways_bands),  cmocka_unit_test(test_paper_bands),
-        cmocka_unit_test(test_caught_on_the_way_up),
+        cmocka_unit_test(test_caught_on_the_way_up),  cmocka_unit_test(test_issue_paths_gates),
     };
     return cmocka_run_group_tests_name("part_paths", tests, NULL, NULL);
 }
