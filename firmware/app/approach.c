@@ -25,6 +25,8 @@ typedef struct {
     int32_t g2_low;        /* the way's Gamma^2 (Q16): below the lowest band, else APPROACH_G2_REST */
     bool rested;           /* the estimated part rested while held (a low point above lift-off) */
     bool unsure;           /* a set point inside a band, reached from above or after a bounce */
+    bool came_down;        /* out of a bounce higher up (approach_poll: the table's speed reported) */
+    uint32_t pairs_at;     /* the gates' pair count when it came down */
 } approach_data;
 
 static approach_data A;
@@ -224,5 +226,12 @@ __attribute__((cold)) void approach_poll(void)
     /* came down out of a bounce higher up, the estimated part bouncing or
      * not: the table's (the likelier motion) is reported, unless the gates
      * measure (their pairs judge the estimate: gate.h) */
-    sup_report_table(on && inside && A.g2_bounce - A.g2_bounce / 9 > g2 && !gate_measuring());
+    bool came_down = on && inside && A.g2_bounce - A.g2_bounce / 9 > g2;
+    if (came_down && !A.came_down) {
+        A.pairs_at = gate_pairs();
+    }
+    A.came_down = came_down;
+    /* only a pair timed since it came down judges: one from before timed
+     * the motion it left (the gates count as measuring for 3 travel times) */
+    sup_report_table(came_down && !(gate_measuring() && gate_pairs() != A.pairs_at));
 }

@@ -49,9 +49,9 @@
  *     Gamma 0.5 (APPROACH_G2_REST, the part rests), after the way's hold
  *     and when the drive stops.
  * After a change out of a bounce higher up (the latch's condition, the
- * estimated part bouncing or not), while the gates do not measure,
- * Status reports the table's speed, the likelier motion
- * (sup_report_table).
+ * estimated part bouncing or not), until the gates time a pair after it
+ * (a pair from before timed the motion it left), Status reports the
+ * table's speed, the likelier motion (sup_report_table).
  * With the commissioning's bands (coeffs.h fw_bands; docs/control.md, "The
  * multi-motion bands"): the way goes down only when the path from the
  * present point meets a band (from above, or after a bounce), and only to

@@ -330,6 +330,11 @@ bool gate_measuring(void)
     return S.have_pair;
 }
 
+uint32_t gate_pairs(void)
+{
+    return S.pairs;
+}
+
 uint32_t gate_pitch_dmm(void)
 {
     return pitch_in_use_um() / 100u;

@@ -101,6 +101,8 @@ bool gate_branch(void);
 
 /* BACKGROUND: gate_status' measuring and pitch_dmm, without the rest. */
 bool gate_measuring(void);
+/* BACKGROUND: the pairs accepted so far (wraps). */
+uint32_t gate_pairs(void);
 uint32_t gate_pitch_dmm(void);
 
 /* BACKGROUND: the time of the latest GATE1 passage (hal_time_us) and the

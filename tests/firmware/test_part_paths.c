@@ -311,11 +311,15 @@ static void test_issue_paths_gates(void **unused)
             } else {
                 assert_true(vt < 0.5); /* the gates see nothing only where the part stands */
                 assert_true(flag);
+                /* and a pair from before the change does not vouch for the
+                 * estimated part's bounce: the table's speed is reported */
+                within += ok;
+                assert_true(ok);
             }
         }
     }
     printf(
-        "  the part moving past the gates on %d of 6: the reported speed within 5 %% (or 0.5 mm/s) on %d; CPU %.1f s\n",
+        "  the part moving past the gates on %d of 6: the reported speed within 5 %% (or 0.5 mm/s) on %d of 6; CPU %.1f s\n",
         moving, within, (double)(clock() - c0) / CLOCKS_PER_SEC);
     TRACK = NULL;
 }
