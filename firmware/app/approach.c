@@ -180,6 +180,18 @@ __attribute__((cold)) static uint32_t countdown(uint32_t left, bool now, uint32_
     return now ? ms : left - (left != 0);
 }
 
+/* came_down: out of a bounce higher up. Only a pair timed since then
+ * judges the estimate: one from before timed the motion the part left (the
+ * gates count as measuring for 3 travel times after their last pair). */
+static void report_likelier(bool came_down)
+{
+    if (came_down && !A.came_down) {
+        A.pairs_at = gate_pairs();
+    }
+    A.came_down = came_down;
+    sup_report_table(came_down && !(gate_measuring() && gate_pairs() != A.pairs_at));
+}
+
 __attribute__((cold)) void approach_poll(void)
 {
     tick_view v;
@@ -224,14 +236,7 @@ __attribute__((cold)) void approach_poll(void)
     bool flag = on && (A.differs_left != 0 || (undetermined && inside) || A.unsure || gate_branch());
     sup_set_flag(SUP_FLAG_MULTI_MOTION, flag);
     /* came down out of a bounce higher up, the estimated part bouncing or
-     * not: the table's (the likelier motion) is reported, unless the gates
-     * measure (their pairs judge the estimate: gate.h) */
-    bool came_down = on && inside && A.g2_bounce - A.g2_bounce / 9 > g2;
-    if (came_down && !A.came_down) {
-        A.pairs_at = gate_pairs();
-    }
-    A.came_down = came_down;
-    /* only a pair timed since it came down judges: one from before timed
-     * the motion it left (the gates count as measuring for 3 travel times) */
-    sup_report_table(came_down && !(gate_measuring() && gate_pairs() != A.pairs_at));
+     * not: the table's (the likelier motion) is reported, until a pair
+     * timed since then judges the estimate (gate.h) */
+    report_likelier(on && inside && A.g2_bounce - A.g2_bounce / 9 > g2);
 }
