@@ -41,6 +41,10 @@
 # build/host/host-sim and build/host/static/feederctl (make test-programs),
 # qemu-system-arm and the VM's packages (tests/vm/README.md).
 # Every wait inside the VM is a budget on this host times VM_SLOWDOWN.
+#
+# run-tests: cores 1.5 (the runner's hint: alone it takes 100 CPU s in 74 s
+# of wall, the VM's TCG, the board's QEMU and host-sim's real-time plant;
+# packed beside others host-sim fell behind the VM's budgets)
 . "$(dirname "$0")/../lib/lib.sh"
 ELF=build/qemu-netduinoplus2/feeder.elf
 FC=build/host/static/feederctl

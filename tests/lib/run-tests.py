@@ -77,11 +77,32 @@ def load_avg():
         return 0.0
 
 
+def cores_hint(test):
+    """A script's own statement of the cores it needs ("# run-tests: cores
+    N" in its first 40 lines), or None. For a test that paces in real time
+    on top of CPU-bound emulators (the SLCAN VM test: TCG, the board's QEMU
+    and host-sim's real-time plant), the recorded cost understates the
+    need: under contention its wall time stretches and CPU / wall falls,
+    so the runner would pack more beside it, and host-sim would fall
+    behind the wall clock the VM's budgets run on."""
+    try:
+        with open(os.path.join(ROOT, test), "r", errors="replace") as f:
+            for _, line in zip(range(40), f):
+                if line.startswith("# run-tests: cores "):
+                    return float(line.split()[3])
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
 class Job:
     def __init__(self, test, cost):
         self.test, self.cost = test, cost
         wall, cpu = cost
         self.need = min(2.0, max(0.2, cpu / wall if wall > 0 else 0.5))
+        hint = cores_hint(test) if not test.startswith("build/") else None
+        if hint is not None:
+            self.need = min(2.0, max(self.need, hint))
         self.pid = None
         self.t0 = self.wall = self.cpu = 0.0
         self.status = None
