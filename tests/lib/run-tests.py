@@ -79,7 +79,7 @@ def load_avg():
 
 def cores_hint(test):
     """A script's own statement of the cores it needs ("# run-tests: cores
-    N" in its first 40 lines), or None. For a test that paces in real time
+    N" in its first 100 lines), or None. For a test that paces in real time
     on top of CPU-bound emulators (the SLCAN VM test: TCG, the board's QEMU
     and host-sim's real-time plant), the recorded cost understates the
     need: under contention its wall time stretches and CPU / wall falls,
@@ -87,7 +87,7 @@ def cores_hint(test):
     behind the wall clock the VM's budgets run on."""
     try:
         with open(os.path.join(ROOT, test), "r", errors="replace") as f:
-            for _, line in zip(range(40), f):
+            for _, line in zip(range(100), f):
                 if line.startswith("# run-tests: cores "):
                     return float(line.split()[3])
     except (OSError, ValueError, IndexError):
