@@ -67,6 +67,18 @@ include $(STM32F4_DIR)/image.mk
 # Every board of the family (prefixes): the analysis builds each.
 STM32F4_BOARDS :=
 
+# $(call stm32f4_stamp,P,FILE,TEXT): board P's flags_stamp (mkimage.mk),
+# but in a variant's make (FW_OUT=dir BOARD=B with its VERSION,
+# SECURITY_COUNTER or FW_EXTRA_CFLAGS), which builds B's outputs only, the
+# other boards' stamps are left as their own builds wrote them. Rewritten
+# there, with the variant's VERSION or flags, they made the next plain make
+# rebuild those boards (make test's variants left build/stm32f405-feeder/
+# and build/qemu-netduinoplus2/ stamped 1.0.1: test-budgets.sh's make then
+# relinked both boards, and twin-v101's make compiled the F405 objects
+# again after qemu-wdg's had stamped them with its -D). (The key's stamp,
+# boot_key_header, is the build's key in every make.)
+stm32f4_stamp = $(if $(and $(FW_OUT),$(filter-out $(BOARD),$($(1)))),,$(eval $(call flags_stamp,$(2),$(3))))
+
 # $(call stm32f4_board,P)
 define stm32f4_board
 STM32F4_BOARDS += $(1)
@@ -102,7 +114,7 @@ $$($(1)_OBJ_OUT)/obj/%.o: %.c $$($(1)_OBJ_OUT)/flags.stamp
 $$(FW_VERSION_SRC:%.c=$$($(1)_OUT)/obj/%.o): $$($(1)_OUT)/obj/%.o: %.c $$($(1)_OBJ_OUT)/flags.stamp $$($(1)_OUT)/version.stamp
 	@mkdir -p $$(@D)
 	$$(ARM_CC) $$($(1)_CFLAGS) $$(FW_VERSION_DEF) $$(call fw_opt,$$<) $$($(1)_CPPFLAGS) -c $$< -o $$@
-$$(eval $$(call flags_stamp,$$($(1)_OUT)/version.stamp,$$(FW_VERSION_DEF)))
+$$(call stm32f4_stamp,$(1),$$($(1)_OUT)/version.stamp,$$(FW_VERSION_DEF))
 # the firmware includes the generated coefficients header
 $$($(1)_FW_OBJ) $$($(1)_BOARD_OBJ): | $$($(1)_GEN)
 
@@ -121,9 +133,9 @@ $$($(1)_OUT)/boot-obj/%.o: %.c $$($(1)_OUT)/boot-flags.stamp
 	@mkdir -p $$(@D)
 	$$(ARM_CC) $$(BOOT_CFLAGS) $$(call stm32f4_nolto,$$<) $$($(1)_BOOT_CPPFLAGS) -c $$< -o $$@
 
-$$(eval $$(call flags_stamp,$$($(1)_OBJ_OUT)/flags.stamp,$$($(1)_CFLAGS) $$(FW_OPT) $$(FW_SIZE_OPT) $$(FW_TICK_PATHS) \
-        $$($(1)_CPPFLAGS)))
-$$(eval $$(call flags_stamp,$$($(1)_OUT)/boot-flags.stamp,$$(BOOT_CFLAGS)))
+$$(call stm32f4_stamp,$(1),$$($(1)_OBJ_OUT)/flags.stamp,$$($(1)_CFLAGS) $$(FW_OPT) $$(FW_SIZE_OPT) $$(FW_TICK_PATHS) \
+        $$($(1)_CPPFLAGS))
+$$(call stm32f4_stamp,$(1),$$($(1)_OUT)/boot-flags.stamp,$$(BOOT_CFLAGS))
 $$(eval $$(call boot_images,$(1),$$(word 1,$$($(1)_IMAGE)),$$(word 2,$$($(1)_IMAGE)),$$(word 3,$$($(1)_IMAGE)),$$(word 4,$$($(1)_IMAGE)),$$(word 5,$$($(1)_IMAGE))))
 
 BOARDS += $$($(1))

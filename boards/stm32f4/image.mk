@@ -33,12 +33,12 @@
 # puts the board's outputs and objects in another directory. A change of any
 # of these rebuilds what it goes into (a stamp per output directory).
 
-# (flags_stamp and boot_key_header: host-sim/mkimage/mkimage.mk)
+# (stm32f4_stamp: family.mk; flags_stamp and boot_key_header: host-sim/mkimage/mkimage.mk)
 
 # $(call boot_images,P,BOARD_ID,SLOT_A,SIZE_A,SLOT_B,SIZE_B)
 define boot_images
 $(1)_SEAL = --board-id $(2) --version '$$(VERSION)' --counter $$(SECURITY_COUNTER) --key $$(SIGN_KEY)
-$$(eval $$(call flags_stamp,$$($(1)_OUT)/seal.stamp,$$(VERSION) $$(SECURITY_COUNTER) $$(SIGN_KEY)))
+$$(call stm32f4_stamp,$(1),$$($(1)_OUT)/seal.stamp,$$(VERSION) $$(SECURITY_COUNTER) $$(SIGN_KEY))
 
 $$($(1)_OUT)/feeder.elf: $$($(1)_BOARD_OBJ) $$($(1)_FW_OBJ) $$($(1)_LDSCRIPTS) $$(MKIMAGE) $$($(1)_OUT)/seal.stamp $$(SIGN_KEY)
 	$$(if $$(FIRMWARE_SRC),,$$(error $$@ needs the firmware: FIRMWARE_SRC is empty (firmware/firmware.mk)))
