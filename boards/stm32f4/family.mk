@@ -35,8 +35,11 @@ STM32F4_LDSCRIPTS := $(STM32F4_DIR)/stm32f405xg-memory.ld $(STM32F4_DIR)/section
 # VERSION goes only into the sources that print it (FW_VERSION_SRC), so an
 # image of another version (FW_OUT=dir VERSION=...) links the board's own
 # objects but theirs.
+# FW_EXTRA_CFLAGS (image.mk) goes into every source, or with FW_EXTRA_SRC=
+# only into those (a test variant whose -D one file reads: the rest is
+# the board's own objects, as for VERSION).
 STM32F4_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) -DFW_ASSERT_FILE=0 -DFW_CFG_NAMES=0 -g \
-                  -ffunction-sections -fdata-sections -fstack-usage -MMD -MP $(FW_EXTRA_CFLAGS)
+                  -ffunction-sections -fdata-sections -fstack-usage -MMD -MP $(if $(FW_EXTRA_SRC),,$(FW_EXTRA_CFLAGS))
 # memcpy & co and the start-up: GCC would turn their byte loops back into
 # calls (memcpy's own, and the reset handler's before .data exists); they
 # stay out of link-time optimisation too.
@@ -95,12 +98,15 @@ $(1)_BOARD_SRC := $$(addprefix $$(STM32F4_DIR)/,$$($(1)_FAMILY_SRC)) $$(addprefi
 # The objects: the board's (in $(BUILD)/<board>/obj/) for an image that
 # differs from the board's own by its version and counter only (FW_OUT
 # without FW_EXTRA_CFLAGS), but for the sources the version goes into,
-# which are built for it in P_OUT; in P_OUT all of them when
-# FW_EXTRA_CFLAGS changes the flags.
-$(1)_OBJ_OUT := $$(if $$(FW_EXTRA_CFLAGS),$$($(1)_OUT),$$(BUILD)/$$($(1)))
-$(1)_BOARD_OBJ := $$($(1)_BOARD_SRC:%.c=$$($(1)_OBJ_OUT)/obj/%.o)
+# which are built for it in P_OUT (P_OWN_SRC: with FW_EXTRA_SRC, those
+# too); in P_OUT all of them when FW_EXTRA_CFLAGS changes every source's
+# flags.
+$(1)_OWN_SRC := $$(FW_VERSION_SRC) $$(if $$(FW_EXTRA_CFLAGS),$$(FW_EXTRA_SRC))
+$(1)_OBJ_OUT := $$(if $$(and $$(FW_EXTRA_CFLAGS),$$(if $$(FW_EXTRA_SRC),,1)),$$($(1)_OUT),$$(BUILD)/$$($(1)))
 # (in the sources' order: the link's order moves the image's layout)
-$(1)_FW_OBJ := $$(foreach f,$$(FIRMWARE_SRC:%.c=%.o),$$(if $$(filter $$(f),$$(FW_VERSION_SRC:%.c=%.o)),$$($(1)_OUT),$$($(1)_OBJ_OUT))/obj/$$(f))
+$(1)_obj_of = $$(foreach f,$$(1),$$(if $$(filter $$(f),$$($(1)_OWN_SRC)),$$($(1)_OUT),$$($(1)_OBJ_OUT))/obj/$$(f:%.c=%.o))
+$(1)_BOARD_OBJ := $$(call $(1)_obj_of,$$($(1)_BOARD_SRC))
+$(1)_FW_OBJ := $$(call $(1)_obj_of,$$(FIRMWARE_SRC))
 $(1)_CFLAGS := $$(STM32F4_CFLAGS)
 $(1)_CPPFLAGS := -I. -I$$(BUILD)/$$($(1))/gen
 $(1)_LDSCRIPTS := $$(addprefix $$($(1)_DIR)/,$$($(1)_LD)) $$(STM32F4_LDSCRIPTS)
@@ -110,11 +116,14 @@ $(1)_LDLIBS := -lgcc
 $$($(1)_OBJ_OUT)/obj/%.o: %.c $$($(1)_OBJ_OUT)/flags.stamp
 	@mkdir -p $$(@D)
 	$$(ARM_CC) $$($(1)_CFLAGS) $$(call fw_opt,$$<) $$(call stm32f4_nolto,$$<) $$($(1)_CPPFLAGS) -c $$< -o $$@
-# the version's sources (a rule of their own, as P_OUT may be P_OBJ_OUT)
-$$(FW_VERSION_SRC:%.c=$$($(1)_OUT)/obj/%.o): $$($(1)_OUT)/obj/%.o: %.c $$($(1)_OBJ_OUT)/flags.stamp $$($(1)_OUT)/version.stamp
+# the version's sources and FW_EXTRA_SRC (a rule of their own, as P_OUT
+# may be P_OBJ_OUT)
+$$($(1)_OWN_SRC:%.c=$$($(1)_OUT)/obj/%.o): $$($(1)_OUT)/obj/%.o: %.c $$($(1)_OBJ_OUT)/flags.stamp $$($(1)_OUT)/version.stamp
 	@mkdir -p $$(@D)
-	$$(ARM_CC) $$($(1)_CFLAGS) $$(FW_VERSION_DEF) $$(call fw_opt,$$<) $$($(1)_CPPFLAGS) -c $$< -o $$@
-$$(call stm32f4_stamp,$(1),$$($(1)_OUT)/version.stamp,$$(FW_VERSION_DEF))
+	$$(ARM_CC) $$($(1)_CFLAGS) $$(if $$(filter $$<,$$(FW_VERSION_SRC)),$$(FW_VERSION_DEF)) \
+	    $$(if $$(filter $$<,$$(FW_EXTRA_SRC)),$$(FW_EXTRA_CFLAGS)) $$(call fw_opt,$$<) $$(call stm32f4_nolto,$$<) \
+	    $$($(1)_CPPFLAGS) -c $$< -o $$@
+$$(call stm32f4_stamp,$(1),$$($(1)_OUT)/version.stamp,$$(strip $$(FW_VERSION_DEF) $$(if $$(FW_EXTRA_SRC),$$(FW_EXTRA_CFLAGS) $$(FW_EXTRA_SRC))))
 # the firmware includes the generated coefficients header
 $$($(1)_FW_OBJ) $$($(1)_BOARD_OBJ): | $$($(1)_GEN)
 

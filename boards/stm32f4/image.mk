@@ -22,14 +22,16 @@
 #                           flash (make flash)
 #
 # make firmware BOARD=B [VERSION=x.y.z] [SECURITY_COUNTER=N] [SIGNING_KEY=FILE.pem]
-#               [BOOT_PUBKEY=FILE.pem] [FW_EXTRA_CFLAGS=...] [FW_OUT=dir]:
+#               [BOOT_PUBKEY=FILE.pem] [FW_EXTRA_CFLAGS=... [FW_EXTRA_SRC=...]] [FW_OUT=dir]:
 # VERSION (firmware/firmware.mk, 15 characters at most) goes into the
 # firmware's DeviceInfo and the header; SECURITY_COUNTER into the header;
 # every image is signed with SIGNING_KEY (default: the development key) and
 # the bootloader built in the same call embeds its public half, or
 # BOOT_PUBKEY (host-sim/mkimage/mkimage.mk), so one build's boot.elf and
 # feeder.update belong together. FW_EXTRA_CFLAGS is added to the
-# application's compiler flags (e.g. -DFW_TEST_STALL_BEFORE_WATCHDOG); FW_OUT
+# application's compiler flags (e.g. -DFW_TEST_STALL_BEFORE_WATCHDOG), of
+# every source or, with FW_EXTRA_SRC, of those only (the rest then the
+# board's own objects: name every source that reads the flags); FW_OUT
 # puts the board's outputs and objects in another directory. A change of any
 # of these rebuilds what it goes into (a stamp per output directory).
 

@@ -23,7 +23,8 @@ test-programs: $(QNP2_SLCAN_TEST) $(QNP2_ELF) $(QEMU_IMAGES) $(QNP2_OUT)/feeder-
 # the board's own rules into its own directory (after the default build:
 # they share the generated coefficients; a rebuild only when the tree
 # changed, as for any target): test_qemu_boot.py's image that hangs before
-# its own watchdog start, test_qemu_update.sh's 9.9.0 (its bootloader and
+# its own watchdog start (its -D only into firmware/app.c, the one source
+# that reads it: the board's other objects are shared), test_qemu_update.sh's 9.9.0 (its bootloader and
 # factory image, security counter 1), 9.9.2 and 9.9.4 (counter 2); its
 # counter-1 image is 9.9.2's signed again (mkimage resign --counter 1), not
 # a build. The scripts build a missing one themselves when run alone.
@@ -33,7 +34,7 @@ QEMU_VARIANT_MAKE = $(MAKE) --no-print-directory BOARD=$(QNP2) FW_OUT=$(1) VERSI
 .PHONY: qemu-variants qemu-variant-wdg qemu-variant-s990 qemu-variant-s992 qemu-variant-s994
 qemu-variants: qemu-variant-wdg qemu-variant-s990 qemu-variant-s992 qemu-variant-s994
 qemu-variant-wdg: $(QEMU_IMAGES)
-	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-wdg,0.0.1-wdg,0,FW_EXTRA_CFLAGS=-DFW_TEST_STALL_BEFORE_WATCHDOG $(BUILD)/qemu-wdg/feeder-b.bin)
+	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-wdg,0.0.1-wdg,0,FW_EXTRA_CFLAGS=-DFW_TEST_STALL_BEFORE_WATCHDOG FW_EXTRA_SRC=firmware/app.c $(BUILD)/qemu-wdg/feeder-b.bin)
 qemu-variant-s990: $(QEMU_IMAGES)
 	+@$(call QEMU_VARIANT_MAKE,$(BUILD)/qemu-s990,9.9.0,1,$(BUILD)/qemu-s990/boot.elf $(BUILD)/qemu-s990/feeder-factory.bin $(BUILD)/qemu-s990/feeder.update)
 qemu-variant-s992: $(QEMU_IMAGES)
