@@ -42,6 +42,14 @@ WARN := -Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conversion -Wstric
         -Wmissing-prototypes -Wformat=2 -Wundef
 # -I.: every include is written from the repository root ("firmware/base/fixed.h").
 HOST_CFLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -I. -O2 -g $(WARN) -MMD -MP
+# The test programs' own objects (tests/*.c, the boards' drivers built for
+# their tests, the UBSan firmware) without debug information: nobody runs
+# them under a debugger in make test, and -g is a third of their compile
+# time (tests/firmware/test_commissioned.c: 0.37 CPU s with -g, 0.24
+# without). TEST_DEBUG=-g puts it back (rebuild the objects: make clean).
+# The programs users run (build/host/host-sim, feederctl, feeder-model,
+# mkimage, twin) and the libraries they share with the tests keep -g.
+TEST_DEBUG ?=
 HOST_LDLIBS := -lm
 # A program's linker inputs: its objects, then its archives in the order of
 # its prerequisites. Each archive calls only the ones after it (the layers,

@@ -3,7 +3,7 @@
 # Every C test is one program tests/<kind>/test_<name>.c linked with the
 # libraries it names below; `make test` builds them all and runs each.
 
-TEST_CFLAGS := -std=c11 -D_XOPEN_SOURCE=700 -I. -O2 -g $(WARN) -Wno-missing-prototypes -MMD -MP
+TEST_CFLAGS := -std=c11 -D_XOPEN_SOURCE=700 -I. -O2 $(TEST_DEBUG) $(WARN) -Wno-missing-prototypes -MMD -MP
 TEST_BIN := $(HOST)/tests
 
 $(HOST)/obj/tests/%.o: tests/%.c

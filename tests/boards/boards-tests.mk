@@ -17,7 +17,7 @@ BT_OBJ := $(HOST)/tests/boards/obj
 BT_CPPFLAGS := -DSTM32F4_HOST_TEST -I.
 # Drivers: the host's strict flags. Tests: the same, less -Wmissing-prototypes
 # (the fake register hooks and the test cases need no header).
-BT_DRV_CFLAGS := -std=c11 -D_XOPEN_SOURCE=700 -O2 -g $(WARN) -MMD -MP
+BT_DRV_CFLAGS := -std=c11 -D_XOPEN_SOURCE=700 -O2 $(TEST_DEBUG) $(WARN) -MMD -MP
 BT_TEST_CFLAGS := $(BT_DRV_CFLAGS) -Wno-missing-prototypes
 
 $(BT_OBJ)/boards/%.o: boards/%.c

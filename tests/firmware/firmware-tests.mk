@@ -55,7 +55,9 @@ BENCH_TARGETS += bench-sim bench-cm4 bench-gate
 
 # test_bounds_sets: 1000 random accepted coefficient sets on host-sim, the
 # firmware (every layer) built with UBSan: signed overflow or any other
-# undefined behaviour aborts the test (-fno-sanitize-recover).
+# undefined behaviour aborts the test (-fno-sanitize-recover). Without -g
+# (TEST_DEBUG): UBSan's report names the file, line and column from its own
+# data, not from the debug information.
 UBSAN_FLAGS := -fsanitize=undefined,signed-integer-overflow -fno-sanitize-recover=all
 UBSAN_OBJ := $(HOST)/ubsan
 UBSAN_FW_OBJ := $(FIRMWARE_LIB_SRC:%.c=$(UBSAN_OBJ)/%.o)
@@ -66,7 +68,7 @@ $(UBSAN_OBJ)/tests/%.o: tests/%.c
 	$(HOST_CC) $(TEST_CFLAGS) $(UBSAN_FLAGS) -c $< -o $@
 $(UBSAN_OBJ)/firmware/%.o: firmware/%.c
 	@mkdir -p $(@D)
-	$(HOST_CC) $(HOST_CFLAGS) $(CFLAGS_firmware) $(UBSAN_FLAGS) -c $< -o $@
+	$(HOST_CC) $(filter-out -g,$(HOST_CFLAGS)) $(TEST_DEBUG) $(CFLAGS_firmware) $(UBSAN_FLAGS) -c $< -o $@
 # the sanitised objects first: the archives' own copies of them are never pulled
 $(BOUNDS_SETS_TEST): $(UBSAN_OBJ)/tests/firmware/test_bounds_sets.o $(UBSAN_FW_OBJ) $(SIM_LIBS)
 	@mkdir -p $(@D)
