@@ -22,11 +22,12 @@
 MKIMAGE := $(HOST)/mkimage
 MKIMAGE_SRC := host-sim/mkimage/mkimage.c firmware/boot/common/image.c firmware/boot/common/image_sig.c \
                firmware/base/crc32.c firmware/base/sha512.c firmware/base/ed25519.c host-sim/hal/fw_assert_host.c
-$(MKIMAGE): $(MKIMAGE_SRC) firmware/base/assert.h firmware/boot/common/image.h firmware/boot/common/image_sig.h \
-            firmware/boot/common/update_file.h firmware/boot/common/boot_key.h hal/hal_image.h firmware/base/crc32.h \
-            firmware/base/sha512.h firmware/base/ed25519.h
+# Linked from the host objects host-sim's libraries are made of (the
+# Makefile's host rule: the firmware's modules freestanding, as in
+# libfwbase.a and libfwboot.a), not compiled again from the sources.
+$(MKIMAGE): $(MKIMAGE_SRC:%.c=$(HOST)/obj/%.o)
 	@mkdir -p $(@D)
-	$(HOST_CC) $(filter-out -MMD -MP,$(HOST_CFLAGS)) $(MKIMAGE_SRC) -lcrypto -o $@
+	$(HOST_CC) $^ -lcrypto -o $@
 HOST_TOOLS += $(MKIMAGE)
 
 DEV_SIGNING_KEY := $(BUILD)/keys/dev-ed25519.pem

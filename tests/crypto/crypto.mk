@@ -32,19 +32,20 @@
 CRYPTO_SRC := firmware/base/sha512.c firmware/base/ed25519.c
 CRYPTO_HDR := firmware/base/sha512.h firmware/base/ed25519.h
 CRYPTO_OUT := $(HOST)/crypto
-CRYPTO_HOST_CFLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g $(WARN) -I. -MMD -MP
-CRYPTO_HOST_OBJ := $(CRYPTO_SRC:%.c=$(CRYPTO_OUT)/obj/%.o)
+# (the tests' own objects without -g: TEST_DEBUG, the top-level Makefile)
+CRYPTO_HOST_CFLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -O2 $(TEST_DEBUG) $(WARN) -I. -MMD -MP
+# the modules as the firmware compiles them for the host (freestanding):
+# host-sim's objects themselves, built once (the Makefile's host rule; the
+# same flags but the generated-header path and the version, which these
+# two do not read)
+CRYPTO_HOST_OBJ := $(CRYPTO_SRC:%.c=$(HOST)/obj/%.o)
 
-# the modules as the firmware compiles them: freestanding
-$(CRYPTO_OUT)/obj/firmware/%.o: firmware/%.c
-	@mkdir -p $(@D)
-	$(HOST_CC) $(CRYPTO_HOST_CFLAGS) -ffreestanding -c $< -o $@
 $(CRYPTO_OUT)/obj/tests/%.o: tests/%.c
 	@mkdir -p $(@D)
 	$(HOST_CC) $(CRYPTO_HOST_CFLAGS) -Wno-missing-prototypes -c $< -o $@
 
 CRYPTO_TEST_SHA := $(CRYPTO_OUT)/test_sha512
-$(CRYPTO_TEST_SHA): $(CRYPTO_OUT)/obj/tests/crypto/test_sha512.o $(CRYPTO_OUT)/obj/firmware/base/sha512.o
+$(CRYPTO_TEST_SHA): $(CRYPTO_OUT)/obj/tests/crypto/test_sha512.o $(HOST)/obj/firmware/base/sha512.o
 	$(HOST_CC) $^ -lcmocka -lcrypto -o $@
 TEST_PROGRAMS += $(CRYPTO_TEST_SHA)
 
@@ -54,7 +55,7 @@ $(CRYPTO_TEST_ED): $(CRYPTO_OUT)/obj/tests/crypto/test_ed25519.o $(CRYPTO_HOST_O
 
 # (ed25519.c is included by the test itself, its static functions tested)
 CRYPTO_TEST_FIELD := $(CRYPTO_OUT)/test_ed25519_field
-$(CRYPTO_TEST_FIELD): $(CRYPTO_OUT)/obj/tests/crypto/test_ed25519_field.o $(CRYPTO_OUT)/obj/firmware/base/sha512.o
+$(CRYPTO_TEST_FIELD): $(CRYPTO_OUT)/obj/tests/crypto/test_ed25519_field.o $(HOST)/obj/firmware/base/sha512.o
 	$(HOST_CC) $^ -lcmocka -lcrypto -lsodium -o $@
 TEST_PROGRAMS += $(CRYPTO_TEST_ED) $(CRYPTO_TEST_FIELD)
 
