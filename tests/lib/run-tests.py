@@ -14,8 +14,13 @@ half a core and starts before every known one, as it may be the longest
 critical path), and a test starts
 while the cores it needs (CPU / wall: 0.2 for one that mostly waits in real
 time, up to 2 for QEMU beside QEMU) fit in --jobs (default: the machine's
-cores) beside those running. A test never waits for a free core when
-nothing else runs.
+cores) beside those running. A test that does not fit keeps its place:
+a later one starts before it only if it fits beside it or ends (by its
+cost) before the cores it waits for are free (backfilling). A test never
+waits for a free core when nothing else runs.
+
+At the end: the cores the tests left idle (their CPU spread over their
+wall), in all, in the first minute and after the last start (the tail).
 
 Each test's stdout and stderr go to DIR/<test>.log (build/test-logs/),
 whole; a line per test as it ends, the logs of the failed ones at the end,
@@ -131,6 +136,18 @@ def start(job, log_dir):
         os.close(null)
 
 
+def free_at(running, room, now):
+    """When (monotonic, by the recorded costs) the running tests' needs
+    will have fallen to ROOM cores: the blocked test's reservation."""
+    used = sum(j.need for j in running)
+    for end, need in sorted((max(now, j.t0 + j.cost[0]), j.need) for j in running):
+        if used <= room + 1e-9:
+            return now
+        used -= need
+        now = end
+    return now
+
+
 def kill_group(pid, sig):
     try:
         os.killpg(pid, sig)
@@ -173,10 +190,21 @@ def main():
     try:
         while pending or running:
             # start what fits: in order, but a test that does not fit lets
-            # the next (smaller) one try
+            # the next (smaller) one try, if that one does not delay it: it
+            # fits beside the first blocked test's reservation, or ends
+            # (by its cost) before the running ones free the blocked one's
+            # cores (backfilling). Without the reservation a test that
+            # needs 1.5 cores waited behind ever new small ones to the end.
             used = sum(j.need for j in running.values())
+            blocked, reserve_at = None, 0.0
+            now = time.monotonic()
             for job in list(pending):
                 if running and used + job.need > a.jobs + 1e-9:
+                    if blocked is None:
+                        blocked, reserve_at = job, free_at(running.values(), a.jobs - job.need, now)
+                    continue
+                if (blocked is not None and used + job.need > a.jobs - blocked.need + 1e-9
+                        and now + job.cost[0] > reserve_at):
                     continue
                 pending.remove(job)
                 start(job, a.log_dir)
@@ -242,6 +270,7 @@ def main():
     print("---- %.1f s wall for the tests, %.1f s CPU (%.2f cores busy on average); load average %.2f .. %.2f "
           "(mean %.2f) while they ran" % (total, cpu, cpu / total if total > 0 else 0, min(loads), max(loads),
                                            sum(loads) / len(loads)))
+    print(idle_report([j for j in done if j.wall > 0], t_start, total, a.jobs))
     if a.record and not interrupted:
         try:
             tmp = a.record + ".tmp"
@@ -264,6 +293,34 @@ def main():
         print("failed:" + "".join(" " + j.test for j in failed) + (" (%d not run)" % not_run if not_run else ""))
         return 1
     return 0
+
+
+def idle_report(done, t_start, total, cores):
+    """The cores the tests left idle: each test's CPU spread evenly over its
+    wall, summed per interval, against --jobs. In all, in the first 60 s,
+    and in the tail: from the last test's start (nothing left to start)
+    to the end, where only the longest ones still run. An estimate (a test
+    is not evenly busy), but it says whether the order wastes the end."""
+    if not done or total <= 0:
+        return "---- cores idle: no test ran"
+    spans = [(j.t0 - t_start, j.t0 - t_start + j.wall, j.cpu / j.wall) for j in done]
+    edges = sorted(set([0.0, total] + [t for a, b, _ in spans for t in (a, b) if 0.0 <= t <= total]))
+    last_start = max(a for a, _, _ in spans)
+
+    def idle_in(lo, hi):
+        s = 0.0
+        for x0, x1 in zip(edges, edges[1:]):
+            a, b = max(x0, lo), min(x1, hi)
+            if b <= a:
+                continue
+            busy = sum(r for s0, s1, r in spans if s0 <= a and s1 >= b)
+            s += max(0.0, cores - busy) * (b - a)
+        return s
+
+    return ("---- cores idle (each test's CPU spread over its wall, against %.0f cores): %.0f core-s in all; "
+            "%.0f in the first 60 s; %.0f in the last %.0f s (after the last test started)" %
+            (cores, idle_in(0.0, total), idle_in(0.0, min(60.0, total)), idle_in(last_start, total),
+             total - last_start))
 
 
 def describe(j):
