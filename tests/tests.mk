@@ -10,6 +10,24 @@ $(HOST)/obj/tests/%.o: tests/%.c
 	@mkdir -p $(@D)
 	$(HOST_CC) $(TEST_CFLAGS) -c $< -o $@
 
+# The fuzzers (libFuzzer with ASan and UBSan: tests/protocol/fuzz_protocol.c,
+# fuzz_boot.c, tests/crypto/fuzz_ed25519.c, tests/can/fuzz_slcan.c): each
+# source compiled once, into $(FUZZ_OBJ), for every fuzzer that links it
+# (the firmware's codecs, transfer, image and crypto were compiled by two
+# or three of them, each in one serial clang call), the -fsanitize=fuzzer
+# link in each fragment. One flag set for all, so one ignorelist
+# (tests/protocol/fuzz-ubsan-ignore.txt) for all.
+FUZZ_CC ?= clang
+FUZZ_OBJ := $(HOST)/fuzz/obj
+FUZZ_IGNORE := tests/protocol/fuzz-ubsan-ignore.txt
+FUZZ_LDFLAGS := -fsanitize=fuzzer,address,undefined
+FUZZ_CFLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer-no-link,address,undefined \
+               -fno-sanitize-recover=all -fsanitize-ignorelist=$(FUZZ_IGNORE) $(WARN) -Wno-missing-prototypes \
+               -I. -I$(HOST)/gen -I$(HOST)/key -MMD -MP
+$(FUZZ_OBJ)/%.o: %.c $(FUZZ_IGNORE) | $(FW_HOST_GEN) $(HOST)/key/boot_key_gen.h
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -c $< -o $@
+
 # model tests
 MODEL_TESTS := model/test_modeshape model/test_beam model/test_transport model/test_follow model/test_params model/test_fit regression/test_paper
 MODEL_TEST_BINS := $(MODEL_TESTS:%=$(TEST_BIN)/%)

@@ -56,10 +56,10 @@ $(CAN_VM_TEST): $(HOST)/obj/tests/can/can_vm_test.o $(CANPORT_LIB)
 FUZZ_CC ?= clang
 FUZZ_SLCAN := $(HOST)/fuzz/fuzz_slcan
 FUZZ_SECONDS ?= 300
-$(FUZZ_SLCAN): tests/can/fuzz_slcan.c $(CAN_CODEC_SRC) host-sim/can/slcan.h host-sim/can/slcan_adapter.h
+# (its objects: tests/tests.mk's FUZZ_OBJ rule)
+$(FUZZ_SLCAN): $(addprefix $(FUZZ_OBJ)/,$(patsubst %.c,%.o,tests/can/fuzz_slcan.c $(CAN_CODEC_SRC)))
 	@mkdir -p $(@D)
-	$(FUZZ_CC) -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
-	  $(WARN) -Wno-missing-prototypes -I. tests/can/fuzz_slcan.c $(CAN_CODEC_SRC) -o $@
+	$(FUZZ_CC) $(FUZZ_LDFLAGS) $^ -o $@
 
 .PHONY: fuzz-slcan fuzz
 fuzz-slcan: $(FUZZ_SLCAN)

@@ -60,10 +60,10 @@ TEST_PROGRAMS += $(BOOT_TEST_BIN)/test_boot_transfer
 FUZZ_BOOT := $(HOST)/fuzz/fuzz_boot
 FUZZ_BOOT_SRC := tests/protocol/fuzz_boot.c firmware/boot/core/boot_core.c $(FW_PROTO_CODEC_SRC) \
                  firmware/proto/transfer.c $(BOOT_CORE_SRC)
-$(FUZZ_BOOT): $(FUZZ_BOOT_SRC) $(wildcard firmware/boot/*/*.h firmware/base/*.h firmware/proto/*.h firmware/proto/*.def hal/*.h tests/boot/*.h)
+# (its objects: tests/tests.mk's FUZZ_OBJ rule, shared with fuzz_protocol)
+$(FUZZ_BOOT): $(FUZZ_BOOT_SRC:%.c=$(FUZZ_OBJ)/%.o)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \
-	  -fno-sanitize-recover=all $(WARN) -Wno-missing-prototypes -I. $(FUZZ_BOOT_SRC) -lcrypto -o $@
+	$(FUZZ_CC) $(FUZZ_LDFLAGS) $^ -lcrypto -o $@
 
 .PHONY: fuzz-boot
 fuzz-boot: $(FUZZ_BOOT)

@@ -80,10 +80,10 @@ FUZZ_CC ?= clang
 FUZZ_SECONDS ?= 300
 FUZZ_ED25519 := $(HOST)/fuzz/fuzz_ed25519
 FUZZ_ED25519_SRC := tests/crypto/fuzz_ed25519.c $(CRYPTO_SRC)
-$(FUZZ_ED25519): $(FUZZ_ED25519_SRC) $(CRYPTO_HDR) tests/crypto/crypto_ref.h
+# (its objects: tests/tests.mk's FUZZ_OBJ rule, shared with the other fuzzers)
+$(FUZZ_ED25519): $(FUZZ_ED25519_SRC:%.c=$(FUZZ_OBJ)/%.o)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \
-	  -fno-sanitize-recover=all $(WARN) -Wno-missing-prototypes -I. $(FUZZ_ED25519_SRC) -lsodium -lcrypto -o $@
+	$(FUZZ_CC) $(FUZZ_LDFLAGS) $^ -lsodium -lcrypto -o $@
 
 .PHONY: fuzz-ed25519
 fuzz-ed25519: $(FUZZ_ED25519)

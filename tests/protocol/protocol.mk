@@ -55,12 +55,11 @@ FUZZ_PROTOCOL_SRC := tests/protocol/fuzz_protocol.c host-sim/hal/hal_sim.c host-
                      host-sim/hal/fw_assert_host.c firmware/boot/common/image.c \
                      $(FIRMWARE_LIB_SRC)
 FUZZ_SECONDS ?= 300
-FUZZ_PROTOCOL_IGNORE := tests/protocol/fuzz-ubsan-ignore.txt
-$(FUZZ_PROTOCOL): $(FUZZ_PROTOCOL_SRC) $(FW_HOST_GEN) $(HOST)/key/boot_key_gen.h $(FUZZ_PROTOCOL_IGNORE) $(wildcard firmware/*.h firmware/*/*.h firmware/boot/*/*.h hal/*.h host-sim/hal/sim_hw.h)
+# (its objects: tests/tests.mk's FUZZ_OBJ rule, with the ignorelist
+# FUZZ_IGNORE = tests/protocol/fuzz-ubsan-ignore.txt)
+$(FUZZ_PROTOCOL): $(FUZZ_PROTOCOL_SRC:%.c=$(FUZZ_OBJ)/%.o)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \
-	  -fno-sanitize-recover=all -fsanitize-ignorelist=$(FUZZ_PROTOCOL_IGNORE) $(WARN) -Wno-missing-prototypes \
-	  -I. -I$(HOST)/gen -I$(HOST)/key $(FUZZ_PROTOCOL_SRC) -o $@
+	$(FUZZ_CC) $(FUZZ_LDFLAGS) $^ -o $@
 
 .PHONY: fuzz-protocol
 fuzz-protocol: $(FUZZ_PROTOCOL)
