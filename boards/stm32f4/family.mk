@@ -61,8 +61,9 @@ STM32F4_BOOT_SRC := firmware/boot/core/boot_core.c firmware/boot/common/image.c 
                     firmware/base/crc32.c firmware/base/sha512.c firmware/base/ed25519.c
 # -Os: the bootloader's budget is its sector (16 KiB); nothing in it is timed.
 # FW_ASSERT_TRAP: its assertions are UDF traps (base/assert.h), 2 bytes a site.
+# VERSION goes into boot_main.c only (the one that reads it: the template).
 BOOT_OPT := -Os -flto
-BOOT_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) $(FW_VERSION_DEF) -DFW_ASSERT_FILE=0 -DFW_ASSERT_TRAP $(BOOT_OPT) -g \
+BOOT_CFLAGS := $(ARM_CORTEX_M4) -std=c11 -ffreestanding $(WARN) -DFW_ASSERT_FILE=0 -DFW_ASSERT_TRAP $(BOOT_OPT) -g \
                -ffunction-sections -fdata-sections -fstack-usage -MMD -MP
 
 include $(STM32F4_DIR)/image.mk
@@ -131,20 +132,31 @@ $$($(1)_FW_OBJ) $$($(1)_BOARD_OBJ): | $$($(1)_GEN)
 $(1)_BOOT_SRC := $$($(1)_DIR)/boot/boot_main.c $$(STM32F4_BOOT_SRC) $$($(1)_BOOT_FW_SRC) \
                  $$(addprefix $$(STM32F4_DIR)/,$$($(1)_BOOT_FAMILY_SRC)) \
                  $$(addprefix $$($(1)_DIR)/,$$($(1)_BOOT_SRC))
-$(1)_BOOT_OBJ := $$($(1)_BOOT_SRC:%.c=$$($(1)_OUT)/boot-obj/%.o)
+# Its objects: the board's (in $(BUILD)/<board>/boot-obj/), but for the
+# sources the version or the key goes into (P_BOOT_OWN_SRC: boot_main.c
+# prints VERSION, the key block embeds the build's key), built in P_OUT: a
+# variant's bootloader (FW_OUT=dir VERSION=...) compiles two files, not all.
+$(1)_BOOT_OWN_SRC := $$($(1)_DIR)/boot/boot_main.c $$(STM32F4_DIR)/boot_key_block.c
+$(1)_BOOT_OBJ := $$(foreach f,$$($(1)_BOOT_SRC),$$(if $$(filter $$(f),$$($(1)_BOOT_OWN_SRC)),$$($(1)_OUT),$$(BUILD)/$$($(1)))/boot-obj/$$(f:%.c=%.o))
 # the key block's initialisers, generated for the build's key (mkimage.mk)
 $(1)_BOOT_CPPFLAGS := -I. -I$$($(1)_OUT)/key
 $$(eval $$(call boot_key_header,$$($(1)_OUT)))
 $$($(1)_OUT)/boot-obj/$$(STM32F4_DIR)/boot_key_block.o: $$($(1)_OUT)/key/boot_key_gen.h
 $(1)_BOOT_LDSCRIPTS := $$(addprefix $$($(1)_DIR)/,$$($(1)_BOOT_LD)) $$(STM32F4_LDSCRIPTS)
 $(1)_BOOT_LDFLAGS := $$(STM32F4_LDFLAGS) $$(BOOT_OPT) -L$$(STM32F4_DIR) -L$$($(1)_DIR) -T$$(firstword $$($(1)_BOOT_LDSCRIPTS))
-$$($(1)_OUT)/boot-obj/%.o: %.c $$($(1)_OUT)/boot-flags.stamp
+$$(BUILD)/$$($(1))/boot-obj/%.o: %.c $$(BUILD)/$$($(1))/boot-flags.stamp
 	@mkdir -p $$(@D)
-	$$(ARM_CC) $$(BOOT_CFLAGS) $$(call stm32f4_nolto,$$<) $$($(1)_BOOT_CPPFLAGS) -c $$< -o $$@
+	$$(ARM_CC) $$(BOOT_CFLAGS) $$(call stm32f4_nolto,$$<) -I. -c $$< -o $$@
+# (a rule of their own, as P_OUT may be $(BUILD)/<board>)
+$$($(1)_BOOT_OWN_SRC:%.c=$$($(1)_OUT)/boot-obj/%.o): $$($(1)_OUT)/boot-obj/%.o: %.c $$(BUILD)/$$($(1))/boot-flags.stamp \
+        $$($(1)_OUT)/boot-version.stamp
+	@mkdir -p $$(@D)
+	$$(ARM_CC) $$(BOOT_CFLAGS) $$(FW_VERSION_DEF) $$(call stm32f4_nolto,$$<) $$($(1)_BOOT_CPPFLAGS) -c $$< -o $$@
 
 $$(call stm32f4_stamp,$(1),$$($(1)_OBJ_OUT)/flags.stamp,$$($(1)_CFLAGS) $$(FW_OPT) $$(FW_SIZE_OPT) $$(FW_TICK_PATHS) \
         $$($(1)_CPPFLAGS))
-$$(call stm32f4_stamp,$(1),$$($(1)_OUT)/boot-flags.stamp,$$(BOOT_CFLAGS))
+$$(call stm32f4_stamp,$(1),$$(BUILD)/$$($(1))/boot-flags.stamp,$$(BOOT_CFLAGS))
+$$(call stm32f4_stamp,$(1),$$($(1)_OUT)/boot-version.stamp,$$(FW_VERSION_DEF))
 $$(eval $$(call boot_images,$(1),$$(word 1,$$($(1)_IMAGE)),$$(word 2,$$($(1)_IMAGE)),$$(word 3,$$($(1)_IMAGE)),$$(word 4,$$($(1)_IMAGE)),$$(word 5,$$($(1)_IMAGE))))
 
 BOARDS += $$($(1))
