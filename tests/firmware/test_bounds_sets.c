@@ -230,9 +230,36 @@ static void configure(int point)
     }
 }
 
-static void test_random_accepted_sets(void **unused)
+/* Run the set installed at one worst point (configure's) for TICKS ticks
+ * at drive_dV just below the guard, and fail unless every state stays
+ * inside its stated bound; the maxima are merged into all. */
+static void run_checked(int set_no, int point, int32_t drive_dV, maxima *all)
 {
-    (void)unused;
+    configure(point);
+    assert_int_equal(sup_set_drive(drive_dV, point / 2 ? 32660 : 31340, 0), FW_OK);
+    assert_int_equal(sup_enable(true), FW_OK);
+    maxima m = {0};
+    for (int k = 0; k < TICKS; k++) {
+        sim_run(1);
+        sample(&m);
+    }
+    assert_true(sup_enable(false) == FW_OK);
+    long *a = &all->x, *b = &m.x;
+    for (size_t i = 0; i < sizeof m / sizeof(long); i++) {
+        a[i] = b[i] > a[i] ? b[i] : a[i];
+    }
+    if (m.x >= B_X || m.cx >= B_CX || m.u >= B_U || m.inno >= B_INNO || m.lockin >= B_LOCKIN || m.du > B_DU ||
+        m.ydot >= B_YDOT || m.speed >= B_SPEED || m.zl >= B_ZL || m.kp >= B_KP) {
+        fprintf(stderr,
+                "set %d (point %d, %d dV): |x| %ld |cx| %ld |u| %ld |resid| %ld |dm| %ld du %ld |ydot| %ld"
+                " |speed| %ld |z_launch| %ld |k_prev| %ld\n",
+                set_no, point, (int)drive_dV, m.x, m.cx, m.u, m.inno, m.lockin, m.du, m.ydot, m.speed, m.zl, m.kp);
+        fail();
+    }
+}
+
+static void sim_start(void)
+{
     sim_options o;
     sim_default_options(&o);
     o.plant.bus_V = 320;
@@ -241,6 +268,12 @@ static void test_random_accepted_sets(void **unused)
         fprintf(stderr, "sim_init: %s\n", err);
         fail();
     }
+}
+
+static void test_random_accepted_sets(void **unused)
+{
+    (void)unused;
+    sim_start();
     static fw_coeffs base, set;
     base = *control()->c;
     assert_int_equal(check_set(&base), COEFF_OK);
@@ -261,28 +294,8 @@ static void test_random_accepted_sets(void **unused)
             printf("  set %d, point %d: b1 %d b2 %d lp %d lq %d kq %d\n", accepted, point, set.mode[0].b1,
                    set.mode[0].b2, set.mode[0].lp, set.mode[0].lq, set.mode[0].kq);
         }
-        configure(point);
         /* 300 V just below the guard: 0.95 (313.4 Hz) or 0.99 (326.6 Hz) */
-        assert_int_equal(sup_set_drive(3000, point / 2 ? 32660 : 31340, 0), FW_OK);
-        assert_int_equal(sup_enable(true), FW_OK);
-        maxima m = {0};
-        for (int k = 0; k < TICKS; k++) {
-            sim_run(1);
-            sample(&m);
-        }
-        assert_true(sup_enable(false) == FW_OK);
-        long *a = &all.x, *b = &m.x;
-        for (size_t i = 0; i < sizeof m / sizeof(long); i++) {
-            a[i] = b[i] > a[i] ? b[i] : a[i];
-        }
-        if (m.x >= B_X || m.cx >= B_CX || m.u >= B_U || m.inno >= B_INNO || m.lockin >= B_LOCKIN || m.du > B_DU ||
-            m.ydot >= B_YDOT || m.speed >= B_SPEED || m.zl >= B_ZL || m.kp >= B_KP) {
-            fprintf(stderr,
-                    "set %d (point %d): |x| %ld |cx| %ld |u| %ld |resid| %ld |dm| %ld du %ld |ydot| %ld |speed| %ld"
-                    " |z_launch| %ld |k_prev| %ld\n",
-                    accepted, point, m.x, m.cx, m.u, m.inno, m.lockin, m.du, m.ydot, m.speed, m.zl, m.kp);
-            fail();
-        }
+        run_checked(accepted, point, 3000, &all);
     }
     printf("  %d sets drawn, %d accepted and run (0.1 s each at 300 V below the guard, sensor on/off); refused:"
            " matrix %d gain %d table %d scalar %d\n",
@@ -293,11 +306,43 @@ static void test_random_accepted_sets(void **unused)
            all.x, B_X, all.cx, all.u, all.inno, all.lockin, all.du, B_DU, all.ydot, all.speed, all.zl, all.kp);
 }
 
+/* The review's case: the built-in set with every mode's Kalman gain lp
+ * doubled and lq = 0. It was said to pass its 2^28 bound at 250 V near
+ * the resonance and then overflow int32. The corrected-loop check now
+ * judges it (its A (I - L C) is stable: radius 0.982, so it is accepted);
+ * accepted or not, a set the check lets through must keep every state
+ * inside its bound at every worst point, at 250 V and at 300 V. */
+static void test_review_set_lp_doubled(void **unused)
+{
+    (void)unused;
+    sim_start();
+    static fw_coeffs set;
+    set = *control()->c;
+    for (int i = 0; i < FW_MAX_MODES; i++) {
+        set.mode[i].lp *= 2;
+        set.mode[i].lq = 0;
+    }
+    coeff_status st = check_set(&set);
+    printf("  lp doubled, lq = 0: check %s\n", st == COEFF_OK ? "accepts it" : "refuses it");
+    if (st != COEFF_OK) {
+        return;
+    }
+    assert_int_equal(sim_use_coeffs(&set), 0);
+    maxima all = {0};
+    for (int point = 0; point < 4; point++) {
+        run_checked(0, point, 2500, &all);
+        run_checked(0, point, 3000, &all);
+    }
+    printf("  largest: |x| %ld (2^28 %ld) |u| %ld (2^23) |resid| %ld (2^27) |ydot| %ld (2^23)\n", all.x, B_X, all.u,
+           all.inno, all.ydot);
+}
+
 int main(void)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_random_accepted_sets),
+        cmocka_unit_test(test_review_set_lp_doubled),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
