@@ -44,9 +44,9 @@ $(BENCH_SIM): $(HOST)/obj/tests/bench/bench_sim.o $(SIM_LIBS)
 bench-sim: $(BENCH_SIM)
 	$(BENCH_SIM)
 
-# make bench-gate: the gates' must-show on the restitution-0.6 feeder
+# make bench-gate: the gates' figures on the restitution-0.6 feeder alone
 # (tests/firmware/test_gate.c with GATE_SOAK=1: 90 s and two more points,
-# set-rate 20/min; ~90 s of CPU, the bouncy part's plant is the cost).
+# set-rate 20/min; ~4.5 s of CPU; make test runs and asserts them too).
 .PHONY: bench-gate
 bench-gate: $(TEST_BIN)/firmware/test_gate
 	GATE_SOAK=1 $(TEST_BIN)/firmware/test_gate
