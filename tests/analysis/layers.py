@@ -103,22 +103,24 @@ def scan(root):
 
 
 def nm(objs):
-    """{object: (defined symbols, referenced symbols)} (global ones)."""
-    out = {}
-    for o in objs:
-        r = subprocess.run(["nm", "-P", o], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        if r.returncode != 0:
-            sys.exit("layers: nm %s: %s" % (o, r.stderr.strip()))
-        defs, refs = set(), set()
-        for line in r.stdout.splitlines():
-            p = line.split()
-            if len(p) < 2:
-                continue
-            if p[1] == "U":
-                refs.add(p[0])
-            elif p[1] in "TDBRCGSV":
-                defs.add(p[0])
-        out[o] = (defs, refs)
+    """{object: (defined symbols, referenced symbols)} (global ones), from
+    one nm for all the objects (a process each cost 3 CPU s)."""
+    out = {o: (set(), set()) for o in objs}
+    if not objs:
+        return out
+    r = subprocess.run(["nm", "-P", "-A"] + list(objs), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        sys.exit("layers: nm: %s" % r.stderr.strip())
+    for line in r.stdout.splitlines():
+        o, _, rest = line.partition(": ")
+        p = rest.split()
+        if o not in out or len(p) < 2:
+            continue
+        defs, refs = out[o]
+        if p[1] == "U":
+            refs.add(p[0])
+        elif p[1] in "TDBRCGSV":
+            defs.add(p[0])
     return out
 
 
