@@ -6,25 +6,33 @@
 # formatting check with a line clang-format would write otherwise. stack.py
 # must name each defect of a planted call graph, and layers.py each planted
 # back-edge, circle and reach of a copy of the tree
-# (tests/analysis/planted/layers/README).
+# (tests/analysis/planted/layers/README). Each tool runs once, on the
+# planted copy and the unchanged file side by side. CPU: about 3 s cold.
 set -u
 cd "$(dirname "$0")/../.." || exit 2
+# the interpreter itself: python3 on the PATH may be a version manager's
+# shim that costs half a CPU second a call
+PY=$(python3 -c 'import sys; print(sys.executable)') || exit 2
 out=build/analyze/planted
 mkdir -p "$out"
 cat firmware/tick/transport.c tests/analysis/planted/defect.inc > "$out/transport.c"
-tools=cppcheck,clang-tidy,fanalyzer
 fail=0
 
-if python3 tests/analysis/analyze.py --only $tools --files firmware/tick/transport.c > "$out/clean.txt" 2>&1; then
-    echo "ok: firmware/tick/transport.c passes the gate"
-else
-    echo "FAIL: the unchanged firmware/tick/transport.c fails the gate:"; cat "$out/clean.txt"; fail=1
-fi
-
-if python3 tests/analysis/analyze.py --only $tools --files "$out/transport.c" > "$out/planted.txt" 2>&1; then
+# One run of the three tools that must catch the defects, on the unchanged
+# file and the planted copy side by side: it must fail, every new finding
+# must be in the copy (so the unchanged file passes the same gate), and each
+# tool must name its defect.
+if $PY tests/analysis/analyze.py --only cppcheck,clang-tidy,fanalyzer --files firmware/tick/transport.c "$out/transport.c" \
+        > "$out/planted.txt" 2>&1; then
     echo "FAIL: the gate passed a planted defect:"; cat "$out/planted.txt"; fail=1
 else
     echo "ok: the gate fails on the planted defect"
+fi
+if grep "^NEW " "$out/planted.txt" | grep -v "^NEW [a-z-]*: $out/transport.c:" | grep -q .; then
+    echo "FAIL: the unchanged firmware/tick/transport.c fails the gate (or a tool failed):"
+    grep "^NEW " "$out/planted.txt" | grep -v "^NEW [a-z-]*: $out/transport.c:"; fail=1
+else
+    echo "ok: firmware/tick/transport.c passes the gate"
 fi
 # each tool names it (the check ids these versions use)
 for want in "cppcheck: $out/transport.c:.*\[[a-zA-Z]*[Uu]ninitvar\]" \
@@ -39,18 +47,17 @@ for want in "cppcheck: $out/transport.c:.*\[[a-zA-Z]*[Uu]ninitvar\]" \
 done
 [ $fail -eq 0 ] || { echo "--- gate output:"; cat "$out/planted.txt"; }
 
-# the formatting check: firmware/tick/transport.c passes it, a copy with one
-# line as clang-format would not write it must fail it, named
-if python3 tests/analysis/analyze.py --only format --files firmware/tick/transport.c > "$out/format-clean.txt" 2>&1; then
-    echo "ok: firmware/tick/transport.c passes the formatting check"
-else
-    echo "FAIL: the unchanged firmware/tick/transport.c fails the formatting check:"; cat "$out/format-clean.txt"; fail=1
-fi
+# the formatting check, the same way: firmware/tick/transport.c passes it, a
+# copy with one line as clang-format would not write it fails it, named
 { cat firmware/tick/transport.c; printf 'int32_t transport_planted_fmt(int32_t a);\nint32_t transport_planted_fmt(int32_t a) { if (a>0) { return a; } return -a; }\n'; } \
     > "$out/transport_fmt.c"
-if python3 tests/analysis/analyze.py --only format --files "$out/transport_fmt.c" > "$out/format-planted.txt" 2>&1; then
+if $PY tests/analysis/analyze.py --only format --files firmware/tick/transport.c "$out/transport_fmt.c" \
+        > "$out/format-planted.txt" 2>&1; then
     echo "FAIL: the formatting check passed a file clang-format would change:"; cat "$out/format-planted.txt"; fail=1
+elif grep "^NEW " "$out/format-planted.txt" | grep -v "^NEW format: $out/transport_fmt.c:" | grep -q .; then
+    echo "FAIL: the unchanged firmware/tick/transport.c fails the formatting check:"; cat "$out/format-planted.txt"; fail=1
 elif grep -q "^NEW format: $out/transport_fmt.c:[0-9]*: \[clang-format\]" "$out/format-planted.txt"; then
+    echo "ok: firmware/tick/transport.c passes the formatting check"
     echo "ok: named: $(grep "^NEW format:" "$out/format-planted.txt" | head -1)"
 else
     echo "FAIL: the formatting check failed without naming $out/transport_fmt.c:"; cat "$out/format-planted.txt"; fail=1
@@ -58,7 +65,7 @@ fi
 
 # the stack checker on a planted call graph (tests/analysis/planted/stack/)
 cp tests/analysis/planted/stack/planted.ci "$out/planted.ci"
-if python3 tests/analysis/stack.py stm32f405-feeder boards/stm32f405-feeder/feeder.ld "$out/planted.o" \
+if $PY tests/analysis/stack.py stm32f405-feeder boards/stm32f405-feeder/feeder.ld "$out/planted.o" \
         > "$out/stack.txt" 2>&1; then
     echo "FAIL: stack.py passed the planted call graph"; cat "$out/stack.txt"; fail=1
 fi
@@ -81,7 +88,7 @@ if [ -z "$objs" ]; then # run alone: the host objects whose source still exists
         [ -f "${s%.o}.c" ] && objs="$objs $o"
     done
 fi
-if python3 tests/analysis/layers.py --objects $objs > "$out/layers-clean.txt" 2>&1; then
+if $PY tests/analysis/layers.py --objects $objs > "$out/layers-clean.txt" 2>&1; then
     echo "ok: the tree passes the layer check"
 else
     echo "FAIL: the tree fails the layer check:"; cat "$out/layers-clean.txt"; fail=1
@@ -93,7 +100,7 @@ printf '#include "firmware/app/limits.h"\n' >> "$lt/firmware/store/config.c"
 printf '#include "firmware/tick/control.h"\n' >> "$lt/firmware/app/supervisor.c"
 printf '#include "firmware/store/config.h"\n' >> "$lt/firmware/boot/core/boot_config.c"
 gcc -std=c11 -c tests/analysis/planted/layers/back_edge.c -o "$lt/obj/firmware/tick/back_edge.o"
-if python3 tests/analysis/layers.py --root "$lt" --objects $objs "$lt/obj/firmware/tick/back_edge.o" \
+if $PY tests/analysis/layers.py --root "$lt" --objects $objs "$lt/obj/firmware/tick/back_edge.o" \
         > "$out/layers-planted.txt" 2>&1; then
     echo "FAIL: the layer check passed planted back-edges"; cat "$out/layers-planted.txt"; fail=1
 else
