@@ -33,9 +33,10 @@ do not break it). EVA's list: file | function | kind | property | reason
 (property as EVA prints it, tmp_N written tmp_*).
 
 Options: --only TOOL[,TOOL]  run some tools only;
-         --shard K/N         clang-tidy on every N-th file only, from the
-                             K-th (1..N): make test runs the gates as
-                             several tests side by side (run-analysis.sh);
+         --shard K/N         clang-tidy on the K-th of N parts (1..N) of
+                             the files, dealt out by expected cost: make
+                             test runs the gates as several tests side by
+                             side (run-analysis.sh);
          --suggest           print each new finding as a baseline line (its
                              reason to be written: REASON);
          --files F...        analyse these files (with the host firmware's
@@ -100,28 +101,65 @@ def run(cmd, **kw):
 
 # ---- a cache of tool runs: make test runs this every time, and unchanged
 # inputs give the same findings. The key is the command and the contents of
-# every C file it names with every header those include (clang -MM with
-# the command's -I/-D flags, so a header change reruns only the files that
-# include it). build/analyze/cache/.
+# every C file it names with every header those include (found as the
+# preprocessor would with the command's -I flags, so a header change reruns
+# only the files that include it). build/analyze/cache/.
+INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]*([<"])([^">]+)[">]', re.M)
+_includes_of = {}
+
+
+def _includes(path):
+    if path not in _includes_of:
+        with open(path, errors="replace") as fh:
+            _includes_of[path] = INCLUDE.findall(fh.read())
+    return _includes_of[path]
+
+
+def _deps(files, flags):
+    """{file: [the project headers it includes, directly or not]}: each
+    #include "x" looked up beside its includer, then in the -I directories,
+    each #include <x> in the -I directories (a system header is not in the
+    key, as gcc -MM leaves it out). Every #include counts whatever #if it
+    is under: a key with a header too many only reruns a file needlessly.
+    (gcc -MM cost 7 CPU s over the gate even with one run for all the
+    files of a group, this a tenth of a second.)"""
+    dirs = [a[2:] for a in flags if a.startswith("-I") and len(a) > 2]
+    out = {}
+    for f in files:
+        seen, todo = set(), [f]
+        while todo:
+            p = todo.pop()
+            for kind, name in _includes(p):
+                for d in ([os.path.dirname(p)] if kind == '"' else []) + dirs:
+                    q = os.path.normpath(os.path.join(d, name))
+                    if os.path.isfile(q):
+                        if q not in seen:
+                            seen.add(q)
+                            todo.append(q)
+                        break
+        out[f] = sorted(seen)
+    return out
+
+
+def _digest(parts, paths):
+    h = hashlib.sha256("\0".join(parts).encode())
+    for f in sorted(set(paths)):
+        h.update(f.encode())
+        with open(f, "rb") as fh:
+            h.update(fh.read())
+    return h.hexdigest()
+
+
 def _inputs_digest(cmd):
     srcs = [a for a in cmd if a.endswith(".c") and os.path.isfile(a)]
     flags = [a for a in cmd if a.startswith(("-I", "-D"))]
     for a in cmd:
         if a.startswith("-cpp-extra-args="):
             flags += [f for f in a.split("=", 1)[1].split() if f.startswith(("-I", "-D"))]
-    h = hashlib.sha256("\0".join(cmd).encode())
     files = set(srcs)
-    if srcs:
-        # gcc's -MM: the same list as clang's for these flags, at a tenth
-        # of the cost (0.01 s a file, clang 0.1 s: 20 s over the gate)
-        r = run(["gcc", "-MM", "-MG", "-w", "-ffreestanding"] + flags + srcs)
-        files |= {f for f in r.stdout.replace("\\\n", " ").split() if not f.endswith(":") and os.path.isfile(f)}
-        h.update(r.stdout.encode())
-    for f in sorted(files):
-        h.update(f.encode())
-        with open(f, "rb") as fh:
-            h.update(fh.read())
-    return h.hexdigest()
+    for deps in _deps(srcs, flags).values():
+        files |= set(deps)
+    return _digest(cmd, files)
 
 
 def run_cached(cmd):
@@ -173,7 +211,11 @@ ARM_CLANG = ["--target=arm-none-eabi", "-mcpu=cortex-m4", "-mthumb", "-mfloat-ab
 
 def cppcheck(grps):
     out, nfiles = [], 0
+    arm_seen = set()  # a file both STM32F4 boards build once, as clang-tidy's
     for name, files, flags, kind in grps:
+        if kind == "arm":
+            files = [f for f in files if f not in arm_seen]
+            arm_seen.update(files)
         if not files:
             continue
         nfiles += len(files)
@@ -191,6 +233,67 @@ def cppcheck(grps):
 
 TIDY_LINE = re.compile(r"^(/?[^:\s]+):(\d+):\d+: (warning|error): (.*) \[([^\]]+)\]$")
 
+def tidy_batch(checks, files, flags):
+    """clang-tidy on the files, each file's findings cached apart: {file:
+    [finding lines]}. Without the static analyzer several files in one
+    process (its start-up and the libraries' page faults cost more than a
+    small file's checks)."""
+    d = os.path.join(os.environ.get("AN_DIR", "build/analyze"), "cache")
+    os.makedirs(d, exist_ok=True)
+    deps = _deps(files, flags)
+    keys = {f: os.path.join(d, "tidy-" + _digest(["clang-tidy", checks, TIDY_CONFIG, f] + flags, [f] + deps[f]))
+            for f in files}
+    out, todo = {}, []
+    for f in files:
+        if os.path.exists(keys[f]):
+            with open(keys[f]) as fh:
+                out[f] = fh.read().splitlines()
+        else:
+            todo.append(f)
+    # the files not cached: with the static analyzer one process each (it
+    # keeps state from one file to the next: some checkers' function
+    # descriptions, static, hold the first file's identifiers, so in one
+    # process with several files valist.Uninitialized reported every
+    # va_start'ed va_list of the later files, and a checker matching a
+    # library call by name could miss it silently); without it JOBS
+    # processes at most, each on a part of the files
+    if ",-clang-analyzer-*" in checks:
+        parts = [todo[i::JOBS] for i in range(min(JOBS, len(todo)))]
+    else:
+        parts = [[f] for f in todo]
+
+    def one(part):
+        t0 = os.times()
+        r = run(["clang-tidy", "-quiet", "--checks=" + checks, "--config=" + TIDY_CONFIG] + part + ["--"] + flags)
+        t1 = os.times()
+        if JOBS == 1:  # each run's CPU (children's user + sys): build/analyze/costs.txt
+            with open(os.path.join(d, "..", "costs.txt"), "a") as fh:
+                fh.write("%.2f clang-tidy %d files from %s\n" % (t1[2] + t1[3] - t0[2] - t0[3], len(part), part[0]))
+        got = {os.path.normpath(f): [] for f in part}
+        for line in r.stdout.splitlines():
+            m = TIDY_LINE.match(line)
+            if m:
+                g = os.path.normpath(os.path.relpath(m.group(1)))
+                # (a line in a file not on the command line, say a .c
+                # another includes: with the first file's, still reported)
+                got[g if g in got else os.path.normpath(part[0])].append(line)
+        res = {f: got[os.path.normpath(f)] for f in part}
+        if r.returncode in (0, 1):
+            for f in part:
+                with open(keys[f] + ".tmp", "w") as fh:
+                    fh.write("".join(l + "\n" for l in res[f]))
+                os.replace(keys[f] + ".tmp", keys[f])
+        if r.returncode not in (0, 1):  # (not cached above)
+            res[part[0]] = res[part[0]] + ["%s:0:0: error: clang-tidy failed (%d): %s [tool-output]"
+                                           % (part[0], r.returncode,
+                                              (r.stderr.strip() or "no output")[-200:].replace("\n", " "))]
+        return res
+
+    with ThreadPoolExecutor(max(1, min(JOBS, len(parts)))) as ex:
+        for res in ex.map(one, parts):
+            out.update(res)
+    return out
+
 
 def clang_tidy(grps, shard=(1, 1)):
     jobs = []
@@ -205,22 +308,28 @@ def clang_tidy(grps, shard=(1, 1)):
                 if f in arm_seen:
                     continue
                 arm_seen.add(f)
-            jobs.append(["clang-tidy", "-quiet", "--checks=" + TIDY_CHECKS, "--config=" + TIDY_CONFIG, f, "--"]
-                        + flags + extra)
-    # a shard: the files by size, largest first (clang-tidy's cost grows
-    # with it), dealt out 1..N, N..1, 1..N, ... so the shards cost alike
+            # (clang-tidy's cost grows with the file: a shard's weight)
+            jobs.append((os.path.getsize(f), f, TIDY_CHECKS, tuple(flags + extra)))
+    # a shard: the files by weight, heaviest first, each to the lightest
+    # shard so far, so the shards cost alike
     k, n = shard
-    order = sorted(range(len(jobs)), key=lambda i: (-os.path.getsize(jobs[i][4]), i))
-    jobs = [jobs[i] for pos, i in enumerate(order) if (pos % n if pos // n % 2 == 0 else n - 1 - pos % n) == k - 1]
+    load = [0] * n
+    mine = []
+    for w, f, checks, flags in sorted(jobs, key=lambda j: (-j[0], j[1])):
+        i = load.index(min(load))
+        load[i] += w
+        if i == k - 1:
+            mine.append((f, checks, flags))
+    batches = {}
+    for f, checks, flags in mine:
+        batches.setdefault((checks, flags), []).append(f)
     out = []
-    with ThreadPoolExecutor(JOBS) as ex:
-        for r in ex.map(run_cached, jobs):
-            for line in r.stdout.splitlines():
+    for (checks, flags), files in sorted(batches.items()):
+        for f, lines in tidy_batch(checks, files, list(flags)).items():
+            for line in lines:
                 m = TIDY_LINE.match(line)
-                if m:
-                    out.append(Finding("clang-tidy", os.path.relpath(m.group(1)), m.group(2), m.group(5),
-                                       m.group(4)))
-    return out, len(jobs)
+                out.append(Finding("clang-tidy", os.path.relpath(m.group(1)), m.group(2), m.group(5), m.group(4)))
+    return out, len(mine)
 
 
 GCC_LINE = re.compile(r"^([^:\s]+):(\d+):\d+: (warning|error): (.*?)(?: \[(-W[^\]]+)\])?$")
