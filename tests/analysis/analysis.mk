@@ -113,10 +113,9 @@ analyze-inputs: $(AN_INPUTS)
 analyze: analyze-inputs
 	python3 tests/analysis/analyze.py $(ANALYZE_FLAGS)
 
-# make test: the gate (run-analysis.sh calls make analyze) as six tests that
-# run side by side, each on one core (clang-tidy, 150 CPU s, in four
-# shards; EVA; the rest), and its self-test (a planted defect the gate must
-# name).
-TEST_SCRIPTS += $(addprefix tests/analysis/gate-,static.sh eva.sh tidy-1.sh tidy-2.sh tidy-3.sh tidy-4.sh) \
+# make test: the gate (run-analysis.sh calls make analyze) as four tests that
+# run side by side, each on one core (clang-tidy in two shards; EVA; the
+# rest), and its self-test (a planted defect the gate must name).
+TEST_SCRIPTS += $(addprefix tests/analysis/gate-,static.sh eva.sh tidy-1.sh tidy-2.sh) \
                 tests/analysis/test-planted.sh
 test-programs: analyze-inputs

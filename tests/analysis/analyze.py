@@ -12,7 +12,8 @@ in AN_* environment variables (from the fragments that build them).
                tools' reach); never baselined
   cppcheck     firmware (host and 32-bit ARM platform), hal, boards, host-sim, model
   clang-tidy   the same files with the real builds' flags (.clang-tidy-like
-               options below)
+               options below), clang's static analyzer on the code that
+               ships and host-sim's HAL only (TIDY_ANALYZED)
   fanalyzer    the diagnostics of the -fanalyzer builds (host firmware, both
                ARM board images), read from each object's .log
   stack        tests/analysis/stack.py per board image and per bootloader
@@ -233,6 +234,21 @@ def cppcheck(grps):
 
 TIDY_LINE = re.compile(r"^(/?[^:\s]+):(\d+):\d+: (warning|error): (.*) \[([^\]]+)\]$")
 
+# What clang-tidy runs where (docs/testing.md, "What is analysed by what"):
+# clang's static analyzer (clang-analyzer-*, 95 % of clang-tidy's time) on
+# the code that ships or runs it: firmware/, boards/ and host-sim's HAL,
+# which runs the firmware in host-sim and the tests. The host tools (the
+# twin, feederctl, the plant, the CAN transports, the model) get the other
+# checks (bugprone-*, cert-*, the cognitive complexity): there the analyzer
+# found nothing the other checks did not (cert-flp30-c names the float loop
+# counters its FloatLoopCounter did) at 70 % of clang-tidy's cost.
+TIDY_ANALYZED = ("firmware/", "boards/", "host-sim/hal/")
+
+
+def tidy_deep(path, only_files):
+    return bool(only_files) or os.path.normpath(path).startswith(TIDY_ANALYZED)
+
+
 def tidy_batch(checks, files, flags):
     """clang-tidy on the files, each file's findings cached apart: {file:
     [finding lines]}. Without the static analyzer several files in one
@@ -295,7 +311,7 @@ def tidy_batch(checks, files, flags):
     return out
 
 
-def clang_tidy(grps, shard=(1, 1)):
+def clang_tidy(grps, shard=(1, 1), only_files=()):
     jobs = []
     # a file both STM32F4 boards build (the family's, the bootloader's
     # portable part) once: their flags differ only in the board's generated
@@ -308,8 +324,11 @@ def clang_tidy(grps, shard=(1, 1)):
                 if f in arm_seen:
                     continue
                 arm_seen.add(f)
-            # (clang-tidy's cost grows with the file: a shard's weight)
-            jobs.append((os.path.getsize(f), f, TIDY_CHECKS, tuple(flags + extra)))
+            deep = tidy_deep(f, only_files)
+            checks = TIDY_CHECKS if deep else TIDY_CHECKS + ",-clang-analyzer-*"
+            # the analyzer's cost grows with the file, the other checks'
+            # hardly (a shard's weight)
+            jobs.append((os.path.getsize(f) * (20 if deep else 1), f, checks, tuple(flags + extra)))
     # a shard: the files by weight, heaviest first, each to the lightest
     # shard so far, so the shards cost alike
     k, n = shard
@@ -567,7 +586,7 @@ def main(argv):
         gate("cppcheck", fs, n, time.time() - t)
     if want("clang-tidy"):
         t = time.time()
-        fs, n = clang_tidy(grps, shard)
+        fs, n = clang_tidy(grps, shard, files)
         gate("clang-tidy", fs, n, time.time() - t)
     if want("fanalyzer"):
         t = time.time()

@@ -1,6 +1,6 @@
 #!/bin/sh
-# gate-tidy-1.sh - make test: clang-tidy, shard 1 of 4 (every fourth file of
-# the gate's list, from file 1), one of the static-analysis gate's tests
-# (run-analysis.sh). CPU: about 40 s cold (the four: clang-tidy's whole
-# cost), about 1 s with the cache warm.
-exec "$(dirname "$0")/run-analysis.sh" clang-tidy --shard 1/4
+# gate-tidy-1.sh - make test: clang-tidy, shard 1 of 2 (half the gate's
+# files by their expected cost, analyze.py --shard), one of the
+# static-analysis gate's tests (run-analysis.sh). CPU: about 25 s cold (the
+# two: clang-tidy's whole cost), about 1 s with the cache warm.
+exec "$(dirname "$0")/run-analysis.sh" clang-tidy --shard 1/2
