@@ -109,9 +109,13 @@ AN_INPUTS := $(AN_OBJS) $(AN_LINK_OBJ) $(FW_HOST_GEN) \
 
 .PHONY: analyze analyze-inputs
 analyze-inputs: $(AN_INPUTS)
-# ANALYZE_FLAGS=--suggest: each new finding also as a baseline line
+# ANALYZE_FLAGS=--suggest: each new finding also as a baseline line.
+# AN_PYTHON: the interpreter (run-analysis.sh: Debian's, as make test's
+# runner; python3 on the PATH may be a version manager's shim, half a CPU
+# second a call)
+AN_PYTHON ?= python3
 analyze: analyze-inputs
-	python3 tests/analysis/analyze.py $(ANALYZE_FLAGS)
+	$(AN_PYTHON) tests/analysis/analyze.py $(ANALYZE_FLAGS)
 
 # make test: the gate (run-analysis.sh calls make analyze) as four tests that
 # run side by side, each on one core (clang-tidy in two shards; EVA; the

@@ -13,4 +13,9 @@ tools=${1:-cppcheck,clang-tidy,fanalyzer,stack,eva,format}
 [ $# -gt 0 ] && shift
 # Its own make, not the parent's jobserver (the inputs are built by then:
 # analysis.mk adds them to test-programs).
-MAKEFLAGS= MFLAGS= AN_JOBS=${AN_JOBS:-1} exec make -s --no-print-directory analyze ANALYZE_FLAGS="--only $tools $*"
+# Debian's python3, as make test's runner (the one on the PATH may be a
+# version manager's shim: half a CPU second a call).
+py=/usr/bin/python3
+[ -x "$py" ] || py=python3
+MAKEFLAGS= MFLAGS= AN_JOBS=${AN_JOBS:-1} exec make -s --no-print-directory analyze AN_PYTHON="$py" \
+    ANALYZE_FLAGS="--only $tools $*"

@@ -10,9 +10,10 @@
 # planted copy and the unchanged file side by side. CPU: about 3 s cold.
 set -u
 cd "$(dirname "$0")/../.." || exit 2
-# the interpreter itself: python3 on the PATH may be a version manager's
-# shim that costs half a CPU second a call
-PY=$(python3 -c 'import sys; print(sys.executable)') || exit 2
+# Debian's python3, as make test's runner (the one on the PATH may be a
+# version manager's shim: half a CPU second a call)
+PY=/usr/bin/python3
+[ -x "$PY" ] || PY=python3
 out=build/analyze/planted
 mkdir -p "$out"
 cat firmware/tick/transport.c tests/analysis/planted/defect.inc > "$out/transport.c"
