@@ -70,6 +70,11 @@ TIDY_CHECKS = ",".join([
     "-cert-err33-c",
     # Annex K (memcpy_s & co): not in glibc, not in a freestanding build.
     "-clang-analyzer-security.insecureAPI.DeprecatedOrUnsafeBufferHandling",
+    # CERT's names for bugprone checks already on (clang-tidy registers the
+    # same check, same options, under each: it ran three times, a third of
+    # the host tools' clang-tidy time): each once, by its bugprone name.
+    "-cert-dcl37-c", "-cert-dcl51-cpp",  # bugprone-reserved-identifier
+    "-cert-exp42-c", "-cert-flp37-c",  # bugprone-suspicious-memory-comparison
 ])
 TIDY_CONFIG = "{CheckOptions: [{key: readability-function-cognitive-complexity.Threshold, value: 25}]}"
 CPPCHECK = ["cppcheck", "-q", "--std=c11", "--enable=warning,style,performance,portability",
