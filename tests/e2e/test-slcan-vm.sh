@@ -35,6 +35,12 @@
 #      running.
 # The steps are functions run per target from STEPS (see "Adding a step"
 # at the end of tests/vm/README.md).
+# The board's QEMU burns a core for every wall second it runs (-icount
+# sleep=off: its guest never idles), so it starts stopped (-S: listening on
+# its port, no instruction run) and runs only through the board's steps:
+# the VM prints @@board-run before them (this script says 'cont' on the
+# monitor) and @@board-done after them ('quit'), not through the VM's boot
+# (~16 s) and the host-sim half.
 #
 # Usage: tests/e2e/test-slcan-vm.sh [run-in-vm.sh options]
 # Needs: the image (make firmware BOARD=qemu-netduinoplus2),
@@ -85,7 +91,7 @@ esac
 say "board: $qemu_cmd"
 mkfifo "$TMP/monitor"
 # shellcheck disable=SC2086 # the command line from make, split as make's shell would
-$qemu_cmd <"$TMP/monitor" >"$TMP/arm.log" 2>&1 &
+$qemu_cmd -S <"$TMP/monitor" >"$TMP/arm.log" 2>&1 &
 arm_pid=$!
 exec 7>"$TMP/monitor" # the monitor's stdin stays open until 'quit'
 
@@ -98,9 +104,7 @@ kill -0 "$arm_pid" 2>/dev/null || { echo "FAIL: the board's QEMU stopped: $(cat 
 
 # ttyS3: a TCP client of USART1 (reconnect: it retries if QEMU is not
 # listening yet); ttyS4: host-sim's pty as a host serial line.
-tests/vm/run-in-vm.sh --timeout 900 "$@" --bin "$FC" --file "$N1/feeder.update:/vm/feeder-v101.update" \
-	--serial "socket,host=127.0.0.1,port=$port,reconnect=1" \
-	--serial "serial,path=$pty" - <<'VM'
+cat >"$TMP/vm.sh" <<'VM'
 # --- runs inside the VM (busybox sh) ---
 set -u
 S=${VM_SLOWDOWN:-1}
@@ -318,19 +322,48 @@ for target in "board /dev/ttyS3 slcan0" "host-sim /dev/ttyS4 slcan1"; do
 	set -- $target
 	T=$1 TTY=$2 IF=$3
 	echo "== $T: $TTY -> $IF"
+	[ "$T" = board ] && echo "@@board-run" # the host starts the stopped board
 	for s in $STEPS; do
 		t0=$(sed 's/ .*//' /proc/uptime)
 		"step_$s"
 		say "step $s done ($(awk -v a="$t0" -v b="$(sed 's/ .*//' /proc/uptime)" 'BEGIN { printf "%.1f", b - a }') s in the VM)"
 	done
+	slcan_close
+	[ "$T" = board ] && echo "@@board-done" # ... and ends it
 done
-
-for IF in slcan0 slcan1; do slcan_close; done
 echo "all slcan checks passed"
 VM
+# The VM's lines pass through; @@board-run and @@board-done start and end
+# the board's QEMU (its monitor, fd 7).
+board_ran=0 board_alive=1
+mkfifo "$TMP/vm.out"
+tests/vm/run-in-vm.sh --timeout 900 "$@" --bin "$FC" --file "$N1/feeder.update:/vm/feeder-v101.update" \
+	--serial "socket,host=127.0.0.1,port=$port,reconnect=1" \
+	--serial "serial,path=$pty" "$TMP/vm.sh" >"$TMP/vm.out" &
+vm_pid=$!
+while IFS= read -r line; do
+	case $line in
+	@@board-run)
+		echo cont >&7
+		board_ran=1
+		say "board: 'cont' (its QEMU runs from here)"
+		;;
+	@@board-done)
+		kill -0 "$arm_pid" 2>/dev/null || board_alive=0
+		echo quit >&7 2>/dev/null
+		TL_WAIT_S=5 tl_until "! kill -0 $arm_pid 2>/dev/null" || kill "$arm_pid" 2>/dev/null
+		exec 7>&- # (no 'quit' again at the exit: nobody would read it)
+		arm_pid=""
+		say "board: 'quit' (the board's steps are done)"
+		;;
+	*) printf '%s\n' "$line" ;;
+	esac
+done <"$TMP/vm.out"
+wait "$vm_pid"
 rc=$?
 ms=$((($(date +%s%N) - start) / 1000000))
-kill -0 "$arm_pid" 2>/dev/null || { echo "FAIL: the board's QEMU stopped during the test: $(tail -n 5 "$TMP/arm.log")"; rc=1; }
+[ "$board_ran" = 1 ] || { echo "FAIL: the VM never reached the board's steps"; rc=1; }
+[ "$board_alive" = 1 ] || { echo "FAIL: the board's QEMU stopped during its steps: $(tail -n 5 "$TMP/arm.log")"; rc=1; }
 tl_alive hs || { echo "FAIL: host-sim stopped during the test: $(tail -n 5 "$T/hs.out" "$T/hs.err")"; rc=1; }
 if [ "$rc" -eq 0 ]; then
 	echo "PASS: slcand/slcan0 in the VM to the QEMU STM32 image and to host-sim --can slcan-pty ($((ms / 1000)).$((ms % 1000 / 100)) s)"
