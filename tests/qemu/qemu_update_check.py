@@ -6,6 +6,8 @@ does. The flashing stays `feederctl flash` (the shell script); QEMU's
 chardev takes one client at a time, so this connects, checks, disconnects.
 
   qemu_update_check.py --port P --node N [expectations...]
+  qemu_update_check.py --serve     (one such argument list per line of stdin,
+                                    each answered by its lines and "@@rc N")
 
 Waits (up to --wait-s wall seconds) for the application's Heartbeat (not the
 bootloader's, State 5), reopening the adapter as a reset closes it; then
@@ -47,12 +49,23 @@ class Fail(Exception):
     pass
 
 
+_DB = None
+
+
+def load_db():
+    """python-can and the DBC, loaded once per process (--serve keeps them)."""
+    global _DB
+    if _DB is None:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            import canmatrix.formats
+            _DB = canmatrix.formats.loadp_flat(DBC)
+    return _DB
+
+
 class Node:
     def __init__(self, port, node, wait_s):
         import can
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            import canmatrix.formats
-            self.db = canmatrix.formats.loadp_flat(DBC)
+        self.db = load_db()
         self.can, self.node = can, node
         self.by_cmd = {f.arbitration_id.id & 0x1F: f for f in self.db.frames}
         self.bus = None
@@ -142,7 +155,7 @@ class Node:
         return s.split(b"\0", 1)[0].decode(errors="replace")
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--port", type=int, required=True)
     ap.add_argument("--node", type=int, default=1)
@@ -158,7 +171,7 @@ def main():
     ap.add_argument("--print-tick", action="store_true")
     ap.add_argument("--key-id")
     ap.add_argument("--security-counter", type=int)
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     failures = []
 
     def check(cond, what):
@@ -263,5 +276,21 @@ def main():
     return 1 if failures else 0
 
 
+def serve():
+    """--serve: one check per line of stdin (the arguments above, shell-quoted),
+    its lines on stdout, then "@@rc N" (its exit status): python-can and the
+    DBC are loaded once for all of a test's checks, not once per check (about
+    1 s each, which the QEMU board under test burns a core through)."""
+    import shlex
+    load_db()
+    for line in sys.stdin:
+        try:
+            rc = main(shlex.split(line))
+        except SystemExit as e:  # argparse's errors
+            rc = e.code if isinstance(e.code, int) else 2
+        print(f"@@rc {rc}", flush=True)
+    return 0
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(serve() if sys.argv[1:] == ["--serve"] else main())

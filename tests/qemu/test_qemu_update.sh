@@ -62,6 +62,7 @@ tmp=$(mktemp -d)
 qpid=
 cleanup() {
 	[ -n "$qpid" ] && kill "$qpid" 2>/dev/null
+	[ -n "${CHK_PID:-}" ] && kill "$CHK_PID" 2>/dev/null
 	wait 2>/dev/null
 	rm -rf "$tmp"
 }
@@ -110,12 +111,21 @@ ok() {
 	"$@" || rc=$?
 	[ "$rc" -eq 0 ] && pass "$what: $(tr '\n' ' ' <"$tmp/out")" || fail "$what: exit $rc: $(cat "$tmp/out" "$tmp/err")"
 }
-# check ARGS: the node checked with python-can (its lines printed)
+# check ARGS: the node checked with python-can (its lines printed), by one
+# qemu_update_check.py --serve for the whole test: python-can and the DBC
+# loaded once, not per check (~1 s each, through which QEMU burns a core)
+coproc CHK { exec $PY tests/qemu/qemu_update_check.py --serve 2>&1; }
 check() {
 	echo "  python-can: qemu_update_check.py $*"
-	$PY tests/qemu/qemu_update_check.py --port "$SER" "$@" >"$tmp/check" 2>&1
-	local rc=$?
+	local rc=99 line
+	: >"$tmp/check"
+	echo "--port $SER $*" >&"${CHK[1]}"
+	while IFS= read -r -t 300 line <&"${CHK[0]}"; do
+		case $line in "@@rc "*) rc=${line#@@rc }; break ;; esac
+		echo "$line" >>"$tmp/check"
+	done
 	sed 's/^/  /' "$tmp/check"
+	[ "$rc" = 99 ] && echo "  qemu_update_check.py --serve gave no status (ended?)"
 	[ "$rc" -eq 0 ] || fail "python-can checks ($*)"
 	return "$rc"
 }
