@@ -18,7 +18,8 @@
 #   test_commission_speed.sh feederctl calibrate-speed on the speed plants, SetSpeed after it
 #   test_commission_damped.sh feederctl commission on a plant of damping 0.30
 #   test-socketcan-vm.sh     one VM boot: host-sim on vcan0, cansend/candump and
-#                            feederctl --can socketcan:vcan0 (static binaries)
+#                            feederctl --can socketcan:vcan0 (static binaries);
+#                            make test runs its checks in test-slcan-vm.sh's boot
 #   test-slcan-vm.sh         one VM boot: slcand/slcan0 on a serial port wired to the
 #                            QEMU STM32 image's USART1 and slcan1 to host-sim --can
 #                            slcan-pty; cansend/candump and feederctl through the
@@ -43,7 +44,9 @@ $(E2E_FEEDERCTL_STATIC): $(FEEDERCTL_OBJ) $(FEEDERCTL_LIBS)
 	$(HOST_CC) -static $(LINK_INPUTS) $(MODEL_LDLIBS) $(HOST_LDLIBS) -Wl,--no-warnings -o $@
 
 TEST_SCRIPTS += tests/e2e/test_recipes.sh tests/e2e/test_backup_restore.sh tests/e2e/test_feederctl.sh tests/e2e/test_feederctl_sweep.sh tests/e2e/test_feederctl_upload.sh tests/e2e/test_flash.sh \
-                tests/e2e/test_can_pacing.py tests/e2e/test_python_can_e2e.py tests/e2e/test-socketcan-vm.sh
+                tests/e2e/test_can_pacing.py tests/e2e/test_python_can_e2e.py
+# (test-socketcan-vm.sh's checks, tests/e2e/socketcan-vm-steps.sh, run in
+# test-slcan-vm.sh's VM boot: one boot of the test VM for both)
 # SocketCAN all the way to the image (the image under qemu-system-arm,
 # host-sim, one VM boot; needs $(QNP2_ELF), built by test-programs). The
 # suite's longest test: its flash of 1.0.1 into slot B, 7 581 frames through

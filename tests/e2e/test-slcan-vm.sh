@@ -35,6 +35,11 @@
 #      running.
 # The steps are functions run per target from STEPS (see "Adding a step"
 # at the end of tests/vm/README.md).
+# Then, in the same boot, tests/e2e/test-socketcan-vm.sh's checks
+# (tests/e2e/socketcan-vm-steps.sh: the socketcan transport's, and host-sim
+# on vcan0 with can-utils and feederctl), reported on lines of their own:
+# make test runs them here, one VM boot (~6.5 CPU s) for the three VM tests
+# (test-socketcan-vm.sh, tests/can/test-socketcan-vm.sh alone boot their own).
 # The board's QEMU burns a core for every wall second it runs (-icount
 # sleep=off: its guest never idles), so it starts stopped (-S: listening on
 # its port, no instruction run) and runs only through the board's steps:
@@ -54,10 +59,12 @@
 . "$(dirname "$0")/../lib/lib.sh"
 ELF=build/qemu-netduinoplus2/feeder.elf
 FC=build/host/static/feederctl
+HS_STATIC=build/host/static/host-sim   # the socketcan checks' (in the VM)
+CVT=build/host/tests/can/can-vm-test
 # version N+1 for the flash step: built by make test-programs (e2e.mk's
 # qemu-v101); when the script runs alone, here
 N1=build/qemu-v101
-for b in "$ELF" "$HS" "$FC"; do
+for b in "$ELF" "$HS" "$FC" "$HS_STATIC" "$CVT"; do
 	[ -e "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
 [ -e $N1/feeder.update ] || env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -j2 qemu-v101 >/dev/null ||
@@ -318,26 +325,39 @@ step_flash() {
 # The steps, in order, for each target. A step is a function of the
 # target's TTY and IF; append new ones here.
 STEPS="wire slcand periodic cansend feederctl reopen flash"
-for target in "board /dev/ttyS3 slcan0" "host-sim /dev/ttyS4 slcan1"; do
-	set -- $target
-	T=$1 TTY=$2 IF=$3
-	echo "== $T: $TTY -> $IF"
-	[ "$T" = board ] && echo "@@board-run" # the host starts the stopped board
-	for s in $STEPS; do
-		t0=$(sed 's/ .*//' /proc/uptime)
-		"step_$s"
-		say "step $s done ($(awk -v a="$t0" -v b="$(sed 's/ .*//' /proc/uptime)" 'BEGIN { printf "%.1f", b - a }') s in the VM)"
+# (a subshell: a failed step ends the SLCAN checks, not the socketcan ones)
+(
+	for target in "board /dev/ttyS3 slcan0" "host-sim /dev/ttyS4 slcan1"; do
+		set -- $target
+		T=$1 TTY=$2 IF=$3
+		echo "== $T: $TTY -> $IF"
+		[ "$T" = board ] && echo "@@board-run" # the host starts the stopped board
+		for s in $STEPS; do
+			t0=$(sed 's/ .*//' /proc/uptime)
+			"step_$s"
+			say "step $s done ($(awk -v a="$t0" -v b="$(sed 's/ .*//' /proc/uptime)" 'BEGIN { printf "%.1f", b - a }') s in the VM)"
+		done
+		slcan_close
+		[ "$T" = board ] && echo "@@board-done" # ... and ends it
 	done
-	slcan_close
-	[ "$T" = board ] && echo "@@board-done" # ... and ends it
-done
-echo "all slcan checks passed"
+	echo "all slcan checks passed"
+)
+slcan_rc=$?
+echo "@@board-done" # (if a board step failed: the host ends it now)
+echo "@@slcan-rc $slcan_rc"
+echo "== socketcan: tests/e2e/socketcan-vm-steps.sh (test-socketcan-vm.sh's checks, this boot)"
+sh /vm/socketcan-steps.sh
+sc_rc=$?
+echo "@@socketcan-rc $sc_rc"
+[ "$slcan_rc" -eq 0 ] && [ "$sc_rc" -eq 0 ]
 VM
 # The VM's lines pass through; @@board-run and @@board-done start and end
 # the board's QEMU (its monitor, fd 7).
-board_ran=0 board_alive=1
+board_ran=0 board_alive=1 slcan_rc="" sc_rc=""
 mkfifo "$TMP/vm.out"
 tests/vm/run-in-vm.sh --timeout 900 "$@" --bin "$FC" --file "$N1/feeder.update:/vm/feeder-v101.update" \
+	--bin "$HS_STATIC" --bin "$CVT" --file model/params/chao2007.ini:/vm/params.ini \
+	--file tests/can/socketcan-vm-checks.sh:/vm/can-checks.sh --file tests/e2e/socketcan-vm-steps.sh:/vm/socketcan-steps.sh \
 	--serial "socket,host=127.0.0.1,port=$port,reconnect=1" \
 	--serial "serial,path=$pty" "$TMP/vm.sh" >"$TMP/vm.out" &
 vm_pid=$!
@@ -348,7 +368,10 @@ while IFS= read -r line; do
 		board_ran=1
 		say "board: 'cont' (its QEMU runs from here)"
 		;;
+	@@slcan-rc*) slcan_rc=${line#@@slcan-rc } ;;
+	@@socketcan-rc*) sc_rc=${line#@@socketcan-rc } ;;
 	@@board-done)
+		[ -n "$arm_pid" ] || continue # (ended already)
 		kill -0 "$arm_pid" 2>/dev/null || board_alive=0
 		echo quit >&7 2>/dev/null
 		TL_WAIT_S=5 tl_until "! kill -0 $arm_pid 2>/dev/null" || kill "$arm_pid" 2>/dev/null
@@ -365,9 +388,17 @@ ms=$((($(date +%s%N) - start) / 1000000))
 [ "$board_ran" = 1 ] || { echo "FAIL: the VM never reached the board's steps"; rc=1; }
 [ "$board_alive" = 1 ] || { echo "FAIL: the board's QEMU stopped during its steps: $(tail -n 5 "$TMP/arm.log")"; rc=1; }
 tl_alive hs || { echo "FAIL: host-sim stopped during the test: $(tail -n 5 "$T/hs.out" "$T/hs.err")"; rc=1; }
+# each half on a line of its own (the VM's status covers both)
+if [ "$sc_rc" = 0 ]; then
+	echo "PASS: host-sim on vcan0 with can-utils and feederctl in the VM (test-socketcan-vm.sh's checks, this boot)"
+else
+	echo "FAIL: host-sim on vcan0 in the VM (test-socketcan-vm.sh's checks: status '${sc_rc:-none}')"
+	rc=1
+fi
+[ "$slcan_rc" = 0 ] || rc=1
 if [ "$rc" -eq 0 ]; then
 	echo "PASS: slcand/slcan0 in the VM to the QEMU STM32 image and to host-sim --can slcan-pty ($((ms / 1000)).$((ms % 1000 / 100)) s)"
 else
-	echo "FAIL: slcan in the VM (exit status $rc)"
+	echo "FAIL: slcan in the VM (exit status $rc, the SLCAN checks' '${slcan_rc:-none}')"
 fi
 exit "$rc"
