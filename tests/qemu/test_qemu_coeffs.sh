@@ -20,6 +20,25 @@ for b in "$QEMU_BOOT" "$QEMU_FACTORY" "$FC" "$FM"; do
 	[ -e "$b" ] || { echo "FAIL: $b not built (make $b)"; exit 1; }
 done
 tmp=$T
+# The sets first (feeder-model, python): the board's QEMU (-icount
+# sleep=off) burns a core for every wall second it runs, so it starts after
+# them. The built-in set's id, and the heavier platform's set (step 3).
+"$FM" codegen --params model/params/chao2007.ini --tick-hz 40000 --blob "$tmp/builtin.bin" --json >"$tmp/cg.json" ||
+	fail "feeder-model codegen --blob"
+want_id=$($PY -c 'import json, sys; print("0x%08X" % json.load(open(sys.argv[1]))["set_crc"])' "$tmp/cg.json")
+cp model/params/chao2007.ini "$tmp/heavy.ini"
+$PY - "$tmp/heavy.ini" <<'PYEOF'
+import re, sys
+p = sys.argv[1]
+s = open(p).read()
+m = re.search(r"^(\s*platform_g\s*=\s*)([0-9.eE+-]+)", s, re.M)
+if not m:
+    sys.exit("no platform_g in the parameter file")
+s = s[:m.start(2)] + repr(float(m.group(2)) * 1.4) + s[m.end(2):]
+open(p, "w").write(s)
+PYEOF
+"$FM" codegen --params "$tmp/heavy.ini" --tick-hz 40000 --blob "$tmp/heavy.bin" --set-id 0x00C0FFEE >/dev/null ||
+	fail "feeder-model codegen --blob (heavy)"
 tl_qemu board || exit 1
 C=(--can "$CAN" --timeout-ms 5000)
 # fc ARGS: feederctl, output in $tmp/out and $tmp/err; its exit status
@@ -32,9 +51,6 @@ info() { fc info "$@"; }
 app_info() { tl_until 'info && grep -q ": firmware " "$tmp/out"' board; }
 
 # ---- 1. info ----
-"$FM" codegen --params model/params/chao2007.ini --tick-hz 40000 --blob "$tmp/builtin.bin" --json >"$tmp/cg.json" ||
-	fail "feeder-model codegen --blob"
-want_id=$($PY -c 'import json, sys; print("0x%08X" % json.load(open(sys.argv[1]))["set_crc"])' "$tmp/cg.json")
 if app_info; then
 	grep -q "^node 1: firmware 0.0.0-dev on qemu-netduinop, tick 40000 Hz$" "$tmp/out" &&
 		grep -q "^node 1: coefficient set: built-in, id $want_id, CRC $want_id, resonance 330.00 Hz; stored set: none$" "$tmp/out" &&
@@ -51,19 +67,6 @@ rc=$?
 	fail "use-stored-coeffs, nothing stored: exit $rc: $(cat "$tmp/out")"
 
 # ---- 3. upload, activate, reset ----
-cp model/params/chao2007.ini "$tmp/heavy.ini"
-$PY - "$tmp/heavy.ini" <<'PYEOF'
-import re, sys
-p = sys.argv[1]
-s = open(p).read()
-m = re.search(r"^(\s*platform_g\s*=\s*)([0-9.eE+-]+)", s, re.M)
-if not m:
-    sys.exit("no platform_g in the parameter file")
-s = s[:m.start(2)] + repr(float(m.group(2)) * 1.4) + s[m.end(2):]
-open(p, "w").write(s)
-PYEOF
-"$FM" codegen --params "$tmp/heavy.ini" --tick-hz 40000 --blob "$tmp/heavy.bin" --set-id 0x00C0FFEE >/dev/null ||
-	fail "feeder-model codegen --blob (heavy)"
 fc upload-coeffs "$tmp/heavy.bin"
 rc=$?
 if [ "$rc" -eq 4 ] && grep -q "no block transfer" "$tmp/err"; then
