@@ -53,9 +53,11 @@
 # qemu-system-arm and the VM's packages (tests/vm/README.md).
 # Every wait inside the VM is a budget on this host times VM_SLOWDOWN.
 #
-# run-tests: cores 1.5 (the runner's hint: alone it takes 100 CPU s in 74 s
+# run-tests: cores 1.5 (the runner's hint: alone it took 100 CPU s in 74 s
 # of wall, the VM's TCG, the board's QEMU and host-sim's real-time plant;
-# packed beside others host-sim fell behind the VM's budgets)
+# packed beside others host-sim fell behind the VM's budgets; with the
+# socketcan checks and the board's QEMU only through its steps: 87 CPU s in
+# 213 s on a busy machine, VM_SLOWDOWN 32)
 . "$(dirname "$0")/../lib/lib.sh"
 ELF=build/qemu-netduinoplus2/feeder.elf
 FC=build/host/static/feederctl
