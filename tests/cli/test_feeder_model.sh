@@ -8,7 +8,7 @@ B=${FEEDER_MODEL:-build/host/feeder-model}
 # has_keys JSON KEY...: the object parses and has every key
 has_keys() {
     json=$1; shift
-    if printf '%s' "$json" | python3 -c '
+    if printf '%s' "$json" | $PY -c '
 import json, sys
 o = json.load(sys.stdin)
 missing = [k for k in sys.argv[1:] if k not in o]
@@ -51,7 +51,7 @@ has_keys "$("$B" transport --amplitude-um 17 --freq 250 --json)" speed_mm_s thro
 has_keys "$("$B" traverse --length-mm 34 --voltage 150 --freq 250 --json)" time_s speed_mm_s
 
 # modes --modes N gives N frequencies
-n=$("$B" modes --modes 5 --json | python3 -c 'import json,sys; print(len(json.load(sys.stdin)["modes_hz"]))')
+n=$("$B" modes --modes 5 --json | $PY -c 'import json,sys; print(len(json.load(sys.stdin)["modes_hz"]))')
 [ "$n" = 5 ] && ok || bad "modes --modes 5 gave $n"
 
 # frf --csv: header plus N rows
@@ -63,7 +63,7 @@ rows=$("$B" frf --from 50 --to 400 --points 7 --csv | wc -l)
     --out "$T/cal.ini" --json >"$T/cal.json" && ok || bad "calibrate failed"
 has_keys "$(cat "$T/cal.json")" leaf_spring_stiffness_factor moment_per_volt_factor
 v=$("$B" speed --voltage 150 --freq 250 --params "$T/cal.ini" --json |
-    python3 -c 'import json,sys; print(round(json.load(sys.stdin)["speed_mm_s"], 6))')
+    $PY -c 'import json,sys; print(round(json.load(sys.stdin)["speed_mm_s"], 6))')
 [ "$v" = 6.85 ] && ok || bad "calibrated speed $v"
 
 # ---- fit, fit-speed, sweep ----
@@ -71,7 +71,7 @@ v=$("$B" speed --voltage 150 --freq 250 --params "$T/cal.ini" --json |
 sed -e 's/^platform_g = .*/platform_g = 130/' -e 's/^leaf_spring_stiffness_factor = .*/leaf_spring_stiffness_factor = 18/' \
     -e 's/^moment_per_volt_factor = .*/moment_per_volt_factor = 0.9/' -e 's/^rayleigh_b_s = .*/rayleigh_b_s = 9e-5/' \
     model/params/chao2007.ini >"$T/plant.ini"
-plant_res=$("$B" modes --params "$T/plant.ini" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["resonance_hz"])')
+plant_res=$("$B" modes --params "$T/plant.ini" --json | $PY -c 'import json,sys; print(json.load(sys.stdin)["resonance_hz"])')
 "$B" sweep --params "$T/plant.ini" --from 165 --to 380 --points 80 >"$T/sweep.csv" && ok || bad "sweep failed"
 [ "$(head -1 "$T/sweep.csv")" = "freq_hz,gain_m_s2_per_V,phase_deg" ] && ok || bad "sweep header $(head -1 "$T/sweep.csv")"
 "$B" fit --sweep "$T/sweep.csv" --out "$T/fit.ini" --plot "$T/sweep.png" --json >"$T/fit.json" && ok || bad "fit failed: $(cat "$T/fit.json")"
@@ -79,14 +79,14 @@ has_keys "$(cat "$T/fit.json")" sweep_peak_hz fitted_resonance_hz leaf_spring_st
     residual stiffness_ratio_sigma moment_ratio_sigma damping_ratio_factor_sigma
 [ -s "$T/sweep.png" ] && ok || bad "fit --plot wrote no PNG"
 # the fitted file loads and has the plant's resonance (within 0.5 %)
-fit_res=$("$B" modes --params "$T/fit.ini" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["resonance_hz"])')
-python3 -c "import sys; sys.exit(0 if abs($fit_res / $plant_res - 1) < 0.005 else 1)" && ok ||
+fit_res=$("$B" modes --params "$T/fit.ini" --json | $PY -c 'import json,sys; print(json.load(sys.stdin)["resonance_hz"])')
+$PY -c "import sys; sys.exit(0 if abs($fit_res / $plant_res - 1) < 0.005 else 1)" && ok ||
     bad "fitted resonance $fit_res, plant $plant_res"
 grep -q "^# Fitted by: feeder-model fit --params .* --sweep $T/sweep.csv" "$T/fit.ini" && ok || bad "fit header"
 grep -q "^# Residual: " "$T/fit.ini" && ok || bad "fit header: no residual"
 # the fitted file generates firmware coefficients at the fitted resonance
 "$B" codegen --params "$T/fit.ini" --out "$T/coeffs.c" >/dev/null && ok || bad "codegen on the fitted file"
-want=$(python3 -c "print(round($fit_res * 100))")
+want=$($PY -c "print(round($fit_res * 100))")
 grep -q "resonance_cHz = $want," "$T/coeffs.c" && ok || bad "codegen resonance: $(grep -o 'resonance_cHz = [0-9]*' "$T/coeffs.c"), want $want"
 # reproducible: the same sweep gives the same file
 "$B" fit --sweep "$T/sweep.csv" --out "$T/fit2.ini" >/dev/null && cmp -s "$T/fit.ini" "$T/fit2.ini" && ok || bad "fit not reproducible"
@@ -130,19 +130,19 @@ sweep_refused cols "cols.csv:7: more than 3 columns"
 
 # fit-speed: a tilted plant's timed speed gives its tilt back
 sed 's/^tilt_deg = 15/tilt_deg = 18/' model/params/chao2007.ini >"$T/tilted.ini"
-S=$("$B" speed --params "$T/tilted.ini" --voltage 150 --freq 250 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
+S=$("$B" speed --params "$T/tilted.ini" --voltage 150 --freq 250 --json | $PY -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
 "$B" fit-speed --voltage 150 --freq 250 --speed-mm-s "$S" --out "$T/speed.ini" --json >"$T/speed.json" && ok || bad "fit-speed failed"
 has_keys "$(cat "$T/speed.json")" parameter value speed_mm_s base_speed_mm_s
-t=$(python3 -c 'import json,sys; print(round(json.load(open(sys.argv[1]))["value"], 3))' "$T/speed.json")
+t=$($PY -c 'import json,sys; print(round(json.load(open(sys.argv[1]))["value"], 3))' "$T/speed.json")
 [ "$t" = 18.0 ] && ok || bad "fit-speed tilt $t"
-v=$("$B" speed --params "$T/speed.ini" --voltage 180 --freq 240 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
-w=$("$B" speed --params "$T/tilted.ini" --voltage 180 --freq 240 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
-python3 -c "import sys; sys.exit(0 if abs($v / $w - 1) < 0.05 else 1)" && ok || bad "fit-speed: $v against $w mm/s at 180 V 240 Hz"
+v=$("$B" speed --params "$T/speed.ini" --voltage 180 --freq 240 --json | $PY -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
+w=$("$B" speed --params "$T/tilted.ini" --voltage 180 --freq 240 --json | $PY -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
+$PY -c "import sys; sys.exit(0 if abs($v / $w - 1) < 0.05 else 1)" && ok || bad "fit-speed: $v against $w mm/s at 180 V 240 Hz"
 # --parameter restitution: a plant with restitution 0.6 gives 0.6 back
 sed 's/^restitution = 0.3/restitution = 0.6/' model/params/chao2007.ini >"$T/bouncy.ini"
-S=$("$B" speed --params "$T/bouncy.ini" --voltage 150 --freq 250 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
+S=$("$B" speed --params "$T/bouncy.ini" --voltage 150 --freq 250 --json | $PY -c 'import json,sys; print(json.load(sys.stdin)["speed_mm_s"])')
 e=$("$B" fit-speed --voltage 150 --freq 250 --speed-mm-s "$S" --out "$T/e.ini" --parameter restitution --json |
-    python3 -c 'import json,sys; print(round(json.load(sys.stdin)["value"], 4))')
+    $PY -c 'import json,sys; print(round(json.load(sys.stdin)["value"], 4))')
 [ "$e" = 0.6 ] && ok || bad "fit-speed --parameter restitution gave $e"
 grep -q "^restitution = 0.6" "$T/e.ini" && ok || bad "fit-speed restitution not in the file"
 # codegen --blob (coefficient sets): the file, the id, refusals
@@ -155,7 +155,7 @@ refused codegen --blob "$T/s.bin" --tick-hz 10000
 [ ! -e "$T/s.bin" ] && ok || bad "a refused codegen --blob left a file"
 "$B" codegen --blob "$T/s.bin" --set-id 0xC0FFEE --json >"$T/cg.json" && ok || bad "codegen --blob failed"
 has_keys "$(cat "$T/cg.json")" set_id set_crc blob resonance_hz tick_hz
-id=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["set_id"])' "$T/cg.json")
+id=$($PY -c 'import json,sys; print(json.load(open(sys.argv[1]))["set_id"])' "$T/cg.json")
 [ "$id" = 12648430 ] && ok || bad "codegen --set-id 0xC0FFEE gave id $id"
 size=$(wc -c <"$T/s.bin")
 [ "$size" = 8660 ] && ok || bad "blob of $size bytes"
@@ -172,14 +172,14 @@ magic=$(head -c 4 "$T/s.bin")
 BOUNCY=tests/params/plants-speed/plant-restitution-0.6.ini
 has_keys "$("$B" speed --voltage 150 --freq 250 --json)" motions multi_motion
 # the paper's part at its operating point: one motion, no line about more
-m=$("$B" speed --voltage 150 --freq 250 --json | python3 -c '
+m=$("$B" speed --voltage 150 --freq 250 --json | $PY -c '
 import json, sys
 o = json.load(sys.stdin)
 print(o["multi_motion"], len(o["motions"]), o["motions"][0]["motion"], o["motions"][0]["speed_mm_s"] == o["speed_mm_s"])')
 [ "$m" = "False 1 rests True" ] && ok || bad "speed 150 V on the paper's feeder: $m"
 "$B" speed --voltage 150 --freq 250 | grep -q "more than one motion" && bad "speed 150 V: a second motion printed" || ok
 # the bouncy part at 140 V / 250 Hz: resting at 2.65 mm/s, or bouncing once a cycle
-m=$("$B" speed --params "$BOUNCY" --voltage 140 --freq 250 --json | python3 -c '
+m=$("$B" speed --params "$BOUNCY" --voltage 140 --freq 250 --json | $PY -c '
 import json, sys
 o = json.load(sys.stdin)
 b = o["motions"][1]
@@ -194,7 +194,7 @@ print(o["multi_motion"], len(o["motions"]), b["motion"], b["speed_mm_s"], b["per
 has_keys "$(cat "$T/hyst.json")" freq_hz from_v to_v step_v tol_mm_s settle_cycles dwell_cycles turn \
     turn_entered_bounce points bands plot
 [ -s "$T/hyst.png" ] && ok || bad "hysteresis --plot wrote no PNG"
-m=$(python3 -c '
+m=$($PY -c '
 import json, sys
 o = json.load(open(sys.argv[1]))
 pts = o["points"]
@@ -210,7 +210,7 @@ print(len(pts), keys, len(band), round(float(at[120]["up"]["speed_mm_s"]), 2), a
 "$B" hysteresis --params "$BOUNCY" --freq 250 --from 100 --to 200 --step 2 >"$T/hyst.txt" &&
     grep -q "^  108.000 .. 200.000 V: up 0.0000 .. 24.9276 mm/s, down 24.9273 .. 24.9273 mm/s" "$T/hyst.txt" && ok || bad "hysteresis text: $(tail -3 "$T/hyst.txt")"
 # the paper's feeder over its working range up to 230 V: no band (150 V included)
-m=$("$B" hysteresis --freq 250 --from 100 --to 230 --step 2 --json | python3 -c '
+m=$("$B" hysteresis --freq 250 --from 100 --to 230 --step 2 --json | $PY -c '
 import json, sys
 o = json.load(sys.stdin)
 print(len(o["bands"]), [p["up"]["speed_mm_s"] == p["down"]["speed_mm_s"] for p in o["points"] if p["voltage_v"] == 150])')
