@@ -69,6 +69,8 @@ enum { BRIDGE_HOST_QUEUE = 32 };
 /* frames taken from the port per step of the bridge (0.25 ms): 4 M/s, far
  * above any bus, and a bound on the step's work */
 enum { BRIDGE_READ_PER_STEP = 1024 };
+/* the longest sleep ahead of the clock (see can_bridge_run) */
+enum { BRIDGE_SLEEP_MS = 5 };
 
 typedef struct {
     hal_can_frame f;
@@ -254,9 +256,11 @@ static void log_state(bus_model *b, uint64_t now_ns)
 
 /* Port -> the bus (paced) or straight to the controller's receive queue
  * (socketcan: only as much as it has room for, the rest waits in the
- * port's buffer); then the bus, or the transmit queue -> port. Returns -1 if
- * the port failed. */
-static int pump(bus_model *b, can_port *p, uint64_t now_ns, bridge_counts *c)
+ * port's buffer); then the bus, or the transmit queue -> port. *input: the
+ * port may hold frames (its fd was readable, or it was not drained): read
+ * it, and clear it once the port has none left. Returns -1 if the port
+ * failed. */
+static int pump(bus_model *b, can_port *p, uint64_t now_ns, bridge_counts *c, int *input)
 {
     hal_can_frame f;
     /* the controller restarted with other filters (a node renumbered by
@@ -270,12 +274,13 @@ static int pump(bus_model *b, can_port *p, uint64_t now_ns, bridge_counts *c)
     }
     /* bounded, so a host sending faster than it is parsed can not stall
      * the simulation (the rest waits in the port) */
-    for (unsigned n = 0; n < BRIDGE_READ_PER_STEP && (b->paced || g_hw.rx.count < SIM_CAN_QUEUE); n++) {
+    for (unsigned n = 0; *input && n < BRIDGE_READ_PER_STEP && (b->paced || g_hw.rx.count < SIM_CAN_QUEUE); n++) {
         int r = can_port_recv(p, &f, 0);
         if (r < 0) {
             return -1;
         }
         if (r == 0) {
+            *input = 0; /* drained: nothing more until the fd is readable */
             break;
         }
         if (b->paced) {
@@ -379,6 +384,15 @@ int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, const
      * bus (a frame takes 0.1..0.27 ms at 500 kbit/s) */
     const uint64_t chunk = b.paced ? (hz / 4000u ? hz / 4000u : 1u) : hz / 1000u;
     const uint64_t max_behind = hz / 10u; /* 100 ms */
+    /* Ahead of the clock the bridge sleeps until BRIDGE_SLEEP_MS of ticks
+     * are due, or a frame arrives, then runs them step by step (each step
+     * pumped in feeder time as before): ~200 wake-ups a second instead of
+     * one per millisecond, and the port read only when its fd says so. The
+     * node's own frames of those ticks reach the host up to that much later
+     * in wall time (their feeder time is the same); a host frame wakes the
+     * bridge at once, as before. */
+    const uint64_t sleep_ticks = hz / 1000u * BRIDGE_SLEEP_MS;
+    int input = 1; /* the port may hold frames (pump) */
     const uint64_t k0 = sim_ticks();
     const uint64_t end = seconds > 0 ? k0 + (uint64_t)llround(seconds * hz) : UINT64_MAX;
 #define NOW_NS() ((sim_ticks() - k0) * 1000000000ull / hz)
@@ -386,7 +400,7 @@ int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, const
     bridge_counts c = {0};
     int rc = 0;
     while (!stop_requested && sim_ticks() < end) {
-        if (pump(&b, p, NOW_NS(), &c) != 0) {
+        if (pump(&b, p, NOW_NS(), &c, &input) != 0) {
             snprintf(err, errlen, "%s", can_port_error(p));
             rc = -1;
             break;
@@ -415,15 +429,20 @@ int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, const
             sim_run(n);
             continue;
         }
-        /* ahead of the clock: sleep until the next step of ticks is due,
-         * or a frame arrives */
-        double next = (double)(k + chunk - k0) / hz;
+        /* ahead of the clock: sleep until sleep_ticks are due (not past
+         * the end), or a frame arrives */
+        uint64_t wake = k + sleep_ticks < end ? k + sleep_ticks : end;
+        double next = (double)(wake - k0) / hz;
         int ms = (int)ceil((next - elapsed) * 1000.0);
         struct pollfd pfd = {.fd = can_port_fd(p), .events = POLLIN};
-        poll(&pfd, 1, ms < 0 ? 0 : ms > 10 ? 10 : ms);
+        int pr = poll(&pfd, 1, ms < 0 ? 0 : ms > 10 ? 10 : ms);
+        if (pr != 0) { /* readable, or an error (EINTR included): read to see */
+            input = 1;
+        }
     }
-    (void)pump(&b, p, NOW_NS(), &c); /* what the last ticks sent */
-    if (b.paced) {                   /* what is still queued goes out as the bus would carry it */
+    input = 1;
+    (void)pump(&b, p, NOW_NS(), &c, &input); /* what the last ticks sent */
+    if (b.paced) {                           /* what is still queued goes out as the bus would carry it */
         bus_advance(&b, p, UINT64_MAX, &c);
     }
 #undef NOW_NS
