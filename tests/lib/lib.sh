@@ -103,7 +103,8 @@ tl_spawn() {
 	echo $! >"$T/$tl_n.pid"
 }
 tl_pid() { cat "$T/$1.pid"; }
-tl_alive() { [ -f "$T/$1.pid" ] && kill -0 "$(cat "$T/$1.pid")" 2>/dev/null; }
+# (read, not cat: tl_until asks every 20 ms)
+tl_alive() { [ -f "$T/$1.pid" ] && read -r tl_ap <"$T/$1.pid" && kill -0 "$tl_ap" 2>/dev/null; }
 tl_stop() {
 	[ -f "$T/$1.pid" ] || return 0
 	tl_p=$(cat "$T/$1.pid")
@@ -168,11 +169,15 @@ tl_qemu() {
 tl_monitor() { $TL_PY monitor "$T/$1.mon" "$2"; }
 tl_free_port() { $TL_PY free-port; }
 
-tl_feeder_now() { $TL_PY feeder-now "$1"; }
+# (feeder_clock.py: a Python without testlib.py's imports or site, and a wait that
+# sleeps until near its end: these run a few hundred times a test)
+TL_CLOCK="$PY -I -S $TL_ROOT/tests/lib/feeder_clock.py"
+tl_feeder_now() { $TL_CLOCK now "$1"; }
 tl_feeder_wait() {
 	if [ -n "${3:-}" ]; then
-		$TL_PY feeder-wait "$1" "$2" "$(tl_pid "$3")"
+		read -r tl_fp 2>/dev/null <"$T/$3.pid" || return 1 # (stopped)
+		$TL_CLOCK wait "$1" "$2" "$tl_fp"
 	else
-		$TL_PY feeder-wait "$1" "$2"
+		$TL_CLOCK wait "$1" "$2"
 	fi
 }

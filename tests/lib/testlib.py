@@ -78,45 +78,11 @@ def wait_until(pred, seconds=WAIT_S, alive=None):
         time.sleep(0.02)
 
 
-def feeder_now(log):
-    """The feeder time (s) of the last complete line of host-sim's
-    --can-log: a frame ("0.123456 n>h 033#...") or a state change
-    ("# 0.123700 state idle"); 0 before the first."""
-    try:
-        with open(log, "rb") as f:
-            f.seek(0, os.SEEK_END)
-            size = f.tell()
-            f.seek(max(0, size - 1024))
-            tail = f.read()
-    except OSError:
-        return 0.0
-    t = 0.0
-    # the last three complete lines (after the last newline: one being written)
-    for line in tail.split(b"\n")[-4:-1]:
-        f = line.split()
-        try:
-            v = float(f[1] if f[:1] == [b"#"] else f[0])
-        except (IndexError, ValueError):
-            continue
-        t = max(t, v)
-    return t
-
-
-def feeder_wait(log, seconds, pid=None, budget=WAIT_S):
-    """Until seconds more of feeder time have passed in host-sim's --can-log
-    (False if the budget ran out or the process pid ended first)."""
-    end = feeder_now(log) + seconds
-
-    def alive():
-        if pid is None:
-            return True
-        try:
-            os.kill(pid, 0)
-            return True
-        except OSError:
-            return False
-
-    return wait_until(lambda: feeder_now(log) >= end, budget, alive) is not None
+# feeder_now(log), feeder_wait(log, s, pid=None, budget): feeder_clock.py's
+# (a module of its own, so lib.sh's waits start a Python without this
+# file's imports)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from feeder_clock import feeder_now, feeder_wait  # noqa: E402
 
 
 def free_port():
