@@ -197,6 +197,41 @@ static int within_bounds(const codegen_coeffs *c, char *err, size_t errlen)
     return bands_within_bounds(&c->bands, c->f_ref_cHz, c->gamma2_max_q16, err, errlen);
 }
 
+/* The speed table Phi(sqrt(G2)), G2 uniform in 1..g2max, Q8.24: a pure
+ * function of g2max and e (~0.3 s: the throws whose part never comes to
+ * rest are followed for 10 000 cycles), so the last table is kept and
+ * handed out again for the same two numbers (bit for bit: a test, a fit or
+ * a commissioning run generates many sets on one part). 1, or 0 with err
+ * set (nothing kept). Host tools are single-threaded. */
+static int phi_table(double g2max, double e, uint32_t *phi, char *err, size_t errlen)
+{
+    static struct {
+        int valid;
+        double g2max, e;
+        uint32_t phi[CG_PHI_SIZE];
+    } last;
+    if (last.valid && memcmp(&last.g2max, &g2max, sizeof g2max) == 0 && memcmp(&last.e, &e, sizeof e) == 0) {
+        memcpy(phi, last.phi, sizeof last.phi);
+        return 1;
+    }
+    last.valid = 0;
+    for (int i = 0; i < CG_PHI_SIZE; i++) {
+        double G2 = 1 + (g2max - 1) * i / (CG_PHI_SIZE - 1);
+        double v = transport_phi(sqrt(G2), e);
+        double q = nearbyint(v * 16777216.0);
+        if (!(q >= 0 && q < 4294967296.0)) {
+            snprintf(err, errlen, "codegen: Phi(%.4g) = %.6g out of Q8.24", sqrt(G2), v);
+            return 0;
+        }
+        last.phi[i] = (uint32_t)q;
+    }
+    last.g2max = g2max;
+    last.e = e;
+    last.valid = 1;
+    memcpy(phi, last.phi, sizeof last.phi);
+    return 1;
+}
+
 int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_coeffs *c, codegen_report *rep, char *err,
                     size_t errlen)
 {
@@ -381,15 +416,8 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
         fit32(g * cot / wr * 1e6 * 65536, &c->v_ref_um_s_q16, "v_ref", err, errlen)) {
         return -1;
     }
-    for (int i = 0; i < CG_PHI_SIZE; i++) {
-        double G2 = 1 + (g2max - 1) * i / (CG_PHI_SIZE - 1);
-        double phi = transport_phi(sqrt(G2), p->restitution);
-        double q = nearbyint(phi * 16777216.0);
-        if (!(q >= 0 && q < 4294967296.0)) {
-            snprintf(err, errlen, "codegen: Phi(%.4g) = %.6g out of Q8.24", sqrt(G2), phi);
-            return -1;
-        }
-        c->phi[i] = (uint32_t)q;
+    if (!phi_table(g2max, p->restitution, c->phi, err, errlen)) {
+        return -1;
     }
     for (int i = 0; i <= CG_SINE_SIZE; i++) {
         c->sine[i] = (int16_t)nearbyint(32767.0 * sin(2 * PI * i / CG_SINE_SIZE));
