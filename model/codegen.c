@@ -203,18 +203,28 @@ static int within_bounds(const codegen_coeffs *c, char *err, size_t errlen)
  * handed out again for the same two numbers (bit for bit: a test, a fit or
  * a commissioning run generates many sets on one part). 1, or 0 with err
  * set (nothing kept). Host tools are single-threaded. */
+static struct {
+    int valid;
+    double g2max, e;
+    uint32_t phi[CG_PHI_SIZE];
+} phi_last;
+
+void codegen_phi_known(double g2max, double e, const uint32_t *phi)
+{
+    memcpy(phi_last.phi, phi, sizeof phi_last.phi);
+    phi_last.g2max = g2max;
+    phi_last.e = e;
+    phi_last.valid = 1;
+}
+
 static int phi_table(double g2max, double e, uint32_t *phi, char *err, size_t errlen)
 {
-    static struct {
-        int valid;
-        double g2max, e;
-        uint32_t phi[CG_PHI_SIZE];
-    } last;
-    if (last.valid && memcmp(&last.g2max, &g2max, sizeof g2max) == 0 && memcmp(&last.e, &e, sizeof e) == 0) {
-        memcpy(phi, last.phi, sizeof last.phi);
+    if (phi_last.valid && memcmp(&phi_last.g2max, &g2max, sizeof g2max) == 0 &&
+        memcmp(&phi_last.e, &e, sizeof e) == 0) {
+        memcpy(phi, phi_last.phi, sizeof phi_last.phi);
         return 1;
     }
-    last.valid = 0;
+    phi_last.valid = 0;
     for (int i = 0; i < CG_PHI_SIZE; i++) {
         double G2 = 1 + (g2max - 1) * i / (CG_PHI_SIZE - 1);
         double v = transport_phi(sqrt(G2), e);
@@ -223,12 +233,12 @@ static int phi_table(double g2max, double e, uint32_t *phi, char *err, size_t er
             snprintf(err, errlen, "codegen: Phi(%.4g) = %.6g out of Q8.24", sqrt(G2), v);
             return 0;
         }
-        last.phi[i] = (uint32_t)q;
+        phi_last.phi[i] = (uint32_t)q;
     }
-    last.g2max = g2max;
-    last.e = e;
-    last.valid = 1;
-    memcpy(phi, last.phi, sizeof last.phi);
+    phi_last.g2max = g2max;
+    phi_last.e = e;
+    phi_last.valid = 1;
+    memcpy(phi, phi_last.phi, sizeof phi_last.phi);
     return 1;
 }
 
@@ -419,6 +429,8 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
     if (!phi_table(g2max, p->restitution, c->phi, err, errlen)) {
         return -1;
     }
+    c->phi_g2max = g2max;
+    c->phi_e = p->restitution;
     for (int i = 0; i <= CG_SINE_SIZE; i++) {
         c->sine[i] = (int16_t)nearbyint(32767.0 * sin(2 * PI * i / CG_SINE_SIZE));
     }
@@ -441,6 +453,8 @@ int codegen_write_header(FILE *f, const codegen_coeffs *c, const char *note)
     fprintf(f, "#ifndef FEEDER_COEFFS_GEN_H\n#define FEEDER_COEFFS_GEN_H\n\n");
     fprintf(f, "#define FEEDER_GEN_TICK_HZ %lu\n#define FEEDER_GEN_N_MODES %lu\n\n", (unsigned long)c->tick_hz,
             (unsigned long)c->n_modes);
+    /* the speed table's g2max and e, exact (codegen_phi_known) */
+    fprintf(f, "#define FEEDER_GEN_PHI_G2MAX %a\n#define FEEDER_GEN_PHI_E %a\n\n", c->phi_g2max, c->phi_e);
     fprintf(f, "#define FEEDER_COEFFS_INIT { \\\n");
     fprintf(f, "    .tick_hz = %lu, .n_modes = %lu, \\\n", (unsigned long)c->tick_hz, (unsigned long)c->n_modes);
     fprintf(f, "    .mode = {");

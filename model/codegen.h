@@ -57,7 +57,16 @@ typedef struct {
     uint32_t phi[CG_PHI_SIZE];
     codegen_bands bands; /* none (n_steps 0) unless codegen_add_bands */
     int16_t sine[CG_SINE_SIZE + 1];
+    double phi_g2max, phi_e; /* what phi[] is a function of (codegen_phi_known) */
 } codegen_coeffs;
+
+/* The speed table for g2max and e, known already: the build's own
+ * (codegen_write_header writes FEEDER_GEN_PHI_G2MAX and _E beside it, the
+ * table in FEEDER_COEFFS_INIT), so a program linked with that header need
+ * not compute it again (~0.3 s) when a set of its part is generated.
+ * codegen_compute hands out the last table it computed or was given for
+ * the same two numbers (bit for bit). Host tools are single-threaded. */
+void codegen_phi_known(double g2max, double e, const uint32_t *phi);
 
 /* After codegen_compute: the multi-motion bands of p's part (bands.h)
  * into c, within the firmware's bounds. 0, or -1 with the reason. */

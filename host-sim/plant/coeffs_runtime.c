@@ -3,6 +3,8 @@
 
 #include <string.h>
 
+#include "feeder_coeffs.h" /* the build's own set (build/host/gen): its speed table */
+
 _Static_assert((int)CG_MAX_MODES == (int)FW_MAX_MODES && (int)CG_SINE_SIZE == (int)FW_SINE_SIZE &&
                    (int)CG_PHI_SIZE == (int)FW_PHI_SIZE && (int)CG_RESP_SIZE == (int)FW_RESP_SIZE &&
                    (int)CG_LOCKIN_AVG == (int)FW_LOCKIN_AVG && (int)CG_W_SHIFT == (int)FW_W_SHIFT &&
@@ -47,6 +49,15 @@ int coeffs_for(const feeder_params *p, uint32_t tick_hz, fw_coeffs *out, char *e
     static uint32_t last_tick;
     static int have;
     if (!have || last_tick != tick_hz || memcmp(&last_p, p, sizeof *p) != 0) {
+        if (!have) {
+            /* the built-in set's speed table (~0.3 s to compute), computed
+             * by the same code when this program was built: codegen hands
+             * it out for a part with the same restitution and table extent
+             * (most runs), bit for bit what it would compute */
+            static const fw_coeffs builtin = FEEDER_COEFFS_INIT;
+            _Static_assert(sizeof builtin.phi == sizeof c.phi, "the speed tables mirror each other");
+            codegen_phi_known(FEEDER_GEN_PHI_G2MAX, FEEDER_GEN_PHI_E, builtin.phi);
+        }
         codegen_options o;
         codegen_default_options(&o);
         o.tick_hz = tick_hz;
