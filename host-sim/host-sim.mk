@@ -84,6 +84,8 @@ FEEDERCTL_CMD_OBJ := $(FEEDERCTL_SRC:%.c=$(HOST)/obj/%.o) $(PROTO_CODEC_OBJ)
 FEEDERCTL_OBJ := $(FEEDERCTL_MAIN_SRC:%.c=$(HOST)/obj/%.o) $(FEEDERCTL_CMD_OBJ)
 FEEDERCTL_LIBS := $(FEEDERCTL_LIB) $(HOST)/libcanport.a $(FW_BOOT_HOST_LIB) $(FW_BASE_HOST_LIB) $(MODEL_LIB) \
                   $(FW_ASSERT_HOST_LIB)
+# (coeff_gen.c: the built-in set's speed table, from the generated header)
+$(HOST)/obj/host-sim/feederctl/coeff_gen.o: $(FW_HOST_GEN)
 $(FEEDERCTL): $(FEEDERCTL_OBJ) $(FEEDERCTL_LIBS)
 	$(HOST_CC) $(LINK_INPUTS) $(MODEL_LDLIBS) $(HOST_LDLIBS) -o $@
 

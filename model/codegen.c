@@ -455,6 +455,14 @@ int codegen_write_header(FILE *f, const codegen_coeffs *c, const char *note)
             (unsigned long)c->n_modes);
     /* the speed table's g2max and e, exact (codegen_phi_known) */
     fprintf(f, "#define FEEDER_GEN_PHI_G2MAX %a\n#define FEEDER_GEN_PHI_E %a\n\n", c->phi_g2max, c->phi_e);
+    /* the speed table alone too: a host tool that links no firmware takes
+     * it (codegen_phi_known); FEEDER_COEFFS_INIT's .phi is this */
+    fprintf(f, "#define FEEDER_GEN_PHI_INIT {");
+    for (int i = 0; i < CG_PHI_SIZE; i++) {
+        fprintf(f, "%s%luu%s", i ? "," : "", (unsigned long)c->phi[i],
+                (i % 8 == 7 && i + 1 < CG_PHI_SIZE) ? " \\\n      " : "");
+    }
+    fprintf(f, "}\n\n");
     fprintf(f, "#define FEEDER_COEFFS_INIT { \\\n");
     fprintf(f, "    .tick_hz = %lu, .n_modes = %lu, \\\n", (unsigned long)c->tick_hz, (unsigned long)c->n_modes);
     fprintf(f, "    .mode = {");
@@ -479,15 +487,11 @@ int codegen_write_header(FILE *f, const codegen_coeffs *c, const char *note)
     fprintf(f, "    .kw_ref_q24 = %ld, .f_ref_cHz = %ld, \\\n", (long)c->kw_ref_q24, (long)c->f_ref_cHz);
     fprintf(f, "    .gamma2_max_q16 = %ld, .phi_index_scale = %ld, .v_ref_um_s_q16 = %ld, \\\n",
             (long)c->gamma2_max_q16, (long)c->phi_index_scale, (long)c->v_ref_um_s_q16);
-    fprintf(f, "    .phi = {");
-    for (int i = 0; i < CG_PHI_SIZE; i++) {
-        fprintf(f, "%s%luu%s", i ? "," : "", (unsigned long)c->phi[i],
-                (i % 8 == 7 && i + 1 < CG_PHI_SIZE) ? " \\\n      " : "");
-    }
+    fprintf(f, "    .phi = FEEDER_GEN_PHI_INIT");
     const codegen_bands *bd = &c->bands;
     fprintf(
         f,
-        "}, \\\n    .bands = {.n_steps = %lu, .f_first_cHz = %ld, .f_step_cHz = %ld, .restitution_q15 = %ld, .band = {",
+        ", \\\n    .bands = {.n_steps = %lu, .f_first_cHz = %ld, .f_step_cHz = %ld, .restitution_q15 = %ld, .band = {",
         (unsigned long)bd->n_steps, (long)bd->f_first_cHz, (long)bd->f_step_cHz, (long)bd->restitution_q15);
     for (int k = 0; k < CG_BAND_STEPS; k++) {
         for (int j = 0; j < CG_BAND_SLOTS; j++) {

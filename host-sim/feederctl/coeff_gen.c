@@ -7,6 +7,7 @@
 #include "firmware/proto/transfer.h"
 #include "firmware/store/config_params.h"
 #include "model/beam.h"
+#include "feeder_coeffs.h" /* the build's own set (build/host/gen): its speed table */
 #include "host-sim/feederctl/exit_status.h"
 #include "host-sim/feederctl/files.h"
 #include "host-sim/feederctl/names.h"
@@ -66,6 +67,15 @@ int gen_set_for(session *s, const feeder_params *p, uint32_t tick_hz, gen_set *g
     bo.f_lo_hz = fmin / 100.0;
     bo.f_hi_hz = fmax / 100.0;
     bo.n_steps = fmax > fmin ? 2 : 1;
+    static int seeded;
+    if (!seeded) {
+        /* the built-in set's speed table, computed by the same code when
+         * feederctl was built: codegen hands it out for a part with the
+         * same restitution and table extent, bit for bit (~0.3 s a set) */
+        static const uint32_t builtin_phi[CG_PHI_SIZE] = FEEDER_GEN_PHI_INIT;
+        codegen_phi_known(FEEDER_GEN_PHI_G2MAX, FEEDER_GEN_PHI_E, builtin_phi);
+        seeded = 1;
+    }
     if (codegen_compute(p, &o, &c, &rep, err, sizeof err) || codegen_add_bands(p, &bo, &c, err, sizeof err)) {
         return fc_fail(EXIT_REJECTED, "no coefficient set for a %lu Hz tick: %s; nothing uploaded",
                        (unsigned long)tick_hz, err);

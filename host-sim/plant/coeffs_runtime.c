@@ -54,9 +54,8 @@ int coeffs_for(const feeder_params *p, uint32_t tick_hz, fw_coeffs *out, char *e
              * by the same code when this program was built: codegen hands
              * it out for a part with the same restitution and table extent
              * (most runs), bit for bit what it would compute */
-            static const fw_coeffs builtin = FEEDER_COEFFS_INIT;
-            _Static_assert(sizeof builtin.phi == sizeof c.phi, "the speed tables mirror each other");
-            codegen_phi_known(FEEDER_GEN_PHI_G2MAX, FEEDER_GEN_PHI_E, builtin.phi);
+            static const uint32_t builtin_phi[CG_PHI_SIZE] = FEEDER_GEN_PHI_INIT;
+            codegen_phi_known(FEEDER_GEN_PHI_G2MAX, FEEDER_GEN_PHI_E, builtin_phi);
         }
         codegen_options o;
         codegen_default_options(&o);
