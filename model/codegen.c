@@ -197,6 +197,51 @@ static int within_bounds(const codegen_coeffs *c, char *err, size_t errlen)
     return bands_within_bounds(&c->bands, c->f_ref_cHz, c->gamma2_max_q16, err, errlen);
 }
 
+/* The speed table Phi(sqrt(G2)), G2 uniform in 1..g2max, Q8.24: a pure
+ * function of g2max and e (~0.3 s: the throws whose part never comes to
+ * rest are followed for 10 000 cycles), so the last table is kept and
+ * handed out again for the same two numbers (bit for bit: a test, a fit or
+ * a commissioning run generates many sets on one part). 1, or 0 with err
+ * set (nothing kept). Host tools are single-threaded. */
+static struct {
+    int valid;
+    double g2max, e;
+    uint32_t phi[CG_PHI_SIZE];
+} phi_last;
+
+void codegen_phi_known(double g2max, double e, const uint32_t *phi)
+{
+    memcpy(phi_last.phi, phi, sizeof phi_last.phi);
+    phi_last.g2max = g2max;
+    phi_last.e = e;
+    phi_last.valid = 1;
+}
+
+static int phi_table(double g2max, double e, uint32_t *phi, char *err, size_t errlen)
+{
+    if (phi_last.valid && memcmp(&phi_last.g2max, &g2max, sizeof g2max) == 0 &&
+        memcmp(&phi_last.e, &e, sizeof e) == 0) {
+        memcpy(phi, phi_last.phi, sizeof phi_last.phi);
+        return 1;
+    }
+    phi_last.valid = 0;
+    for (int i = 0; i < CG_PHI_SIZE; i++) {
+        double G2 = 1 + (g2max - 1) * i / (CG_PHI_SIZE - 1);
+        double v = transport_phi(sqrt(G2), e);
+        double q = nearbyint(v * 16777216.0);
+        if (!(q >= 0 && q < 4294967296.0)) {
+            snprintf(err, errlen, "codegen: Phi(%.4g) = %.6g out of Q8.24", sqrt(G2), v);
+            return 0;
+        }
+        phi_last.phi[i] = (uint32_t)q;
+    }
+    phi_last.g2max = g2max;
+    phi_last.e = e;
+    phi_last.valid = 1;
+    memcpy(phi, phi_last.phi, sizeof phi_last.phi);
+    return 1;
+}
+
 int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_coeffs *c, codegen_report *rep, char *err,
                     size_t errlen)
 {
@@ -381,16 +426,11 @@ int codegen_compute(const feeder_params *p, const codegen_options *o, codegen_co
         fit32(g * cot / wr * 1e6 * 65536, &c->v_ref_um_s_q16, "v_ref", err, errlen)) {
         return -1;
     }
-    for (int i = 0; i < CG_PHI_SIZE; i++) {
-        double G2 = 1 + (g2max - 1) * i / (CG_PHI_SIZE - 1);
-        double phi = transport_phi(sqrt(G2), p->restitution);
-        double q = nearbyint(phi * 16777216.0);
-        if (!(q >= 0 && q < 4294967296.0)) {
-            snprintf(err, errlen, "codegen: Phi(%.4g) = %.6g out of Q8.24", sqrt(G2), phi);
-            return -1;
-        }
-        c->phi[i] = (uint32_t)q;
+    if (!phi_table(g2max, p->restitution, c->phi, err, errlen)) {
+        return -1;
     }
+    c->phi_g2max = g2max;
+    c->phi_e = p->restitution;
     for (int i = 0; i <= CG_SINE_SIZE; i++) {
         c->sine[i] = (int16_t)nearbyint(32767.0 * sin(2 * PI * i / CG_SINE_SIZE));
     }
@@ -413,6 +453,16 @@ int codegen_write_header(FILE *f, const codegen_coeffs *c, const char *note)
     fprintf(f, "#ifndef FEEDER_COEFFS_GEN_H\n#define FEEDER_COEFFS_GEN_H\n\n");
     fprintf(f, "#define FEEDER_GEN_TICK_HZ %lu\n#define FEEDER_GEN_N_MODES %lu\n\n", (unsigned long)c->tick_hz,
             (unsigned long)c->n_modes);
+    /* the speed table's g2max and e, exact (codegen_phi_known) */
+    fprintf(f, "#define FEEDER_GEN_PHI_G2MAX %a\n#define FEEDER_GEN_PHI_E %a\n\n", c->phi_g2max, c->phi_e);
+    /* the speed table alone too: a host tool that links no firmware takes
+     * it (codegen_phi_known); FEEDER_COEFFS_INIT's .phi is this */
+    fprintf(f, "#define FEEDER_GEN_PHI_INIT {");
+    for (int i = 0; i < CG_PHI_SIZE; i++) {
+        fprintf(f, "%s%luu%s", i ? "," : "", (unsigned long)c->phi[i],
+                (i % 8 == 7 && i + 1 < CG_PHI_SIZE) ? " \\\n      " : "");
+    }
+    fprintf(f, "}\n\n");
     fprintf(f, "#define FEEDER_COEFFS_INIT { \\\n");
     fprintf(f, "    .tick_hz = %lu, .n_modes = %lu, \\\n", (unsigned long)c->tick_hz, (unsigned long)c->n_modes);
     fprintf(f, "    .mode = {");
@@ -437,15 +487,11 @@ int codegen_write_header(FILE *f, const codegen_coeffs *c, const char *note)
     fprintf(f, "    .kw_ref_q24 = %ld, .f_ref_cHz = %ld, \\\n", (long)c->kw_ref_q24, (long)c->f_ref_cHz);
     fprintf(f, "    .gamma2_max_q16 = %ld, .phi_index_scale = %ld, .v_ref_um_s_q16 = %ld, \\\n",
             (long)c->gamma2_max_q16, (long)c->phi_index_scale, (long)c->v_ref_um_s_q16);
-    fprintf(f, "    .phi = {");
-    for (int i = 0; i < CG_PHI_SIZE; i++) {
-        fprintf(f, "%s%luu%s", i ? "," : "", (unsigned long)c->phi[i],
-                (i % 8 == 7 && i + 1 < CG_PHI_SIZE) ? " \\\n      " : "");
-    }
+    fprintf(f, "    .phi = FEEDER_GEN_PHI_INIT");
     const codegen_bands *bd = &c->bands;
     fprintf(
         f,
-        "}, \\\n    .bands = {.n_steps = %lu, .f_first_cHz = %ld, .f_step_cHz = %ld, .restitution_q15 = %ld, .band = {",
+        ", \\\n    .bands = {.n_steps = %lu, .f_first_cHz = %ld, .f_step_cHz = %ld, .restitution_q15 = %ld, .band = {",
         (unsigned long)bd->n_steps, (long)bd->f_first_cHz, (long)bd->f_step_cHz, (long)bd->restitution_q15);
     for (int k = 0; k < CG_BAND_STEPS; k++) {
         for (int j = 0; j < CG_BAND_SLOTS; j++) {
