@@ -40,12 +40,23 @@ for i in $(seq 1 100); do
 done
 [ -n "$port" ] || { fail "the twin printed no port: $(cat "$tmp/out" "$tmp/err")"; exit 1; }
 CAN="--can slcan-tcp:127.0.0.1:$port --timeout-ms 10000"
-sleep 1.5 # the bootloader's window and the application's start, in wall time
 
+# The bootloader's window and the application's start take 0.6 s of the
+# board's time, which a loaded machine stretches without bound, and a
+# request sent while the bootloader hands over to the application is lost
+# as on a real bus (the bxCAN is set up again). So ask until the
+# application answers (at most 60 times, 1 s each), not after a guess.
+i=0
+while [ $i -lt 60 ]; do
+	# shellcheck disable=SC2086
+	"$FC" --can slcan-tcp:127.0.0.1:$port --timeout-ms 1000 info >"$tmp/info" 2>&1 &&
+		grep -q 'slot A: confirmed.*running' "$tmp/info" && break
+	i=$((i + 1))
+done
 # shellcheck disable=SC2086
 if "$FC" $CAN info >"$tmp/info" 2>&1; then
 	grep -q 'firmware 0.0.0-dev on stm32f405-feed' "$tmp/info" && grep -q 'slot A: confirmed.*running' "$tmp/info" &&
-		pass "feederctl info: $(head -1 "$tmp/info")" || fail "feederctl info: $(cat "$tmp/info")"
+		pass "feederctl info: $(head -1 "$tmp/info") (after $i early asks)" || fail "feederctl info: $(cat "$tmp/info")"
 else
 	fail "feederctl info: $(cat "$tmp/info")"
 fi
