@@ -391,7 +391,7 @@ int can_bridge_run(const char *spec, double seconds, FILE *out, FILE *log, const
      * node's own frames of those ticks reach the host up to that much later
      * in wall time (their feeder time is the same); a host frame wakes the
      * bridge at once, as before. */
-    const uint64_t sleep_ticks = hz / 1000u * BRIDGE_SLEEP_MS;
+    const uint64_t sleep_ticks = (uint64_t)(hz / 1000u) * BRIDGE_SLEEP_MS;
     int input = 1; /* the port may hold frames (pump) */
     const uint64_t k0 = sim_ticks();
     const uint64_t end = seconds > 0 ? k0 + (uint64_t)llround(seconds * hz) : UINT64_MAX;

@@ -219,8 +219,8 @@ void codegen_phi_known(double g2max, double e, const uint32_t *phi)
 
 static int phi_table(double g2max, double e, uint32_t *phi, char *err, size_t errlen)
 {
-    if (phi_last.valid && memcmp(&phi_last.g2max, &g2max, sizeof g2max) == 0 &&
-        memcmp(&phi_last.e, &e, sizeof e) == 0) {
+    /* the same two numbers (a NaN never matches: computed again) */
+    if (phi_last.valid && phi_last.g2max == g2max && phi_last.e == e) {
         memcpy(phi, phi_last.phi, sizeof phi_last.phi);
         return 1;
     }
