@@ -2,8 +2,8 @@
 #
 #   make analyze   the firmware's layers (tests/analysis/layers.py: the
 #                  include and link graphs, their circles and forbidden
-#                  edges), cppcheck, clang-tidy, gcc -fanalyzer (host and
-#                  both ARM boards), the worst-case stack depth per board
+#                  edges), cppcheck, clang-tidy, gcc -fanalyzer (both ARM
+#                  boards), the worst-case stack depth per board
 #                  image and per bootloader against its budget, Frama-C EVA
 #                  on the tick path, every C file formatted as
 #                  .clang-format says; prints
@@ -22,12 +22,9 @@
 AN := $(BUILD)/analyze
 AN_NOWERROR = $(filter-out -Werror -MMD -MP,$(1))
 
-# ---- host: the firmware as host-sim and the tests compile it ----
-AN_HOST_FW_OBJ := $(FIRMWARE_LIB_SRC:%.c=$(AN)/host/obj/%.o)
-$(AN)/host/obj/%.o: %.c $(FW_HOST_GEN)
-	@mkdir -p $(@D)
-	$(HOST_CC) $(call AN_NOWERROR,$(HOST_CFLAGS)) $(CFLAGS_firmware) -fanalyzer -c $< -o $@ 2> $@.log \
-	  || { cat $@.log >&2; exit 1; }
+# (No host build of the firmware under -fanalyzer: every source of it is
+# analysed in the ARM boards' build below, the code that ships; the host
+# one found nothing those did not and cost ~12 CPU s of every make test.)
 
 # ---- the ARM boards: board sources + firmware, without LTO, with the
 # family's flags (boards/stm32f4/family.mk) at the tick's optimisation ----
@@ -61,7 +58,7 @@ $$(AN)/$$($(1))/boot-obj/%.o: %.c $$($(1)_OUT)/key/boot_key_gen.h
 endef
 $(foreach b,$(STM32F4_BOARDS),$(eval $(call an_boot,$(b))))
 
-AN_OBJS := $(AN_HOST_FW_OBJ) $(foreach b,$(STM32F4_BOARDS),$(AN_$(b)_OBJ) $(AN_$(b)_BOOT_OBJ))
+AN_OBJS := $(foreach b,$(STM32F4_BOARDS),$(AN_$(b)_OBJ) $(AN_$(b)_BOOT_OBJ))
 
 # What analyze.py analyses and with which flags: from the fragments that
 # build them, so the lists can not drift from the real builds.
@@ -89,7 +86,6 @@ export AN_CAN_FLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -D_X
 export AN_ARM_FLAGS := -std=c11 -ffreestanding
 export AN_F405_OBJS := $(AN_F405_OBJ)
 export AN_QNP2_OBJS := $(AN_QNP2_OBJ)
-export AN_HOST_FW_OBJS := $(AN_HOST_FW_OBJ)
 export AN_F405_LD := $(firstword $(F405_LDSCRIPTS))
 export AN_QNP2_LD := $(firstword $(QNP2_LDSCRIPTS))
 export AN_F405_BOOT_OBJS := $(AN_F405_BOOT_OBJ)

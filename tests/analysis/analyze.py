@@ -598,7 +598,7 @@ def main(argv):
         if files:
             fs, n = fanalyzer_files(files, grps[0][2]), len(files)
         else:
-            objs = env_list("AN_HOST_FW_OBJS") + env_list("AN_F405_OBJS") + env_list("AN_QNP2_OBJS")
+            objs = env_list("AN_F405_OBJS") + env_list("AN_QNP2_OBJS")
             fs, n = fanalyzer(objs), len(objs)
         gate("fanalyzer", fs, n, time.time() - t)
     if want("stack") and not files:
