@@ -53,11 +53,13 @@
 # qemu-system-arm and the VM's packages (tests/vm/README.md).
 # Every wait inside the VM is a budget on this host times VM_SLOWDOWN.
 #
-# run-tests: cores 1.5 (the runner's hint: alone it took 100 CPU s in 74 s
-# of wall, the VM's TCG, the board's QEMU and host-sim's real-time plant;
-# packed beside others host-sim fell behind the VM's budgets; with the
-# socketcan checks and the board's QEMU only through its steps: 87 CPU s in
-# 213 s on a busy machine, VM_SLOWDOWN 32)
+# run-tests: cores 1.15 (the runner's hint: what it uses, the VM's TCG, the
+# board's QEMU through the board's steps and host-sim's real-time plant: 83
+# CPU s in 73 s of wall on an idle machine, fresh clone; a cost recorded
+# under contention understates it, and packed beside more than it leaves
+# room for, host-sim fell behind the VM's budgets. At 1.5 it did not fit
+# beside test_qemu_update.sh, so it ran after it, the suite's tail, with a
+# third of a core idle)
 . "$(dirname "$0")/../lib/lib.sh"
 ELF=build/qemu-netduinoplus2/feeder.elf
 FC=build/host/static/feederctl
