@@ -533,8 +533,8 @@ void boot_main(const boot_board *b, uint32_t node)
             b->reset(); /* the check failed: decide again from reset */
             return;
         }
-        if (b->idle && !ctx.staying && !transfer_receiving()) {
-            b->idle(); /* the window only: see boot_board.idle */
+        if (b->idle && (!ctx.staying || transfer_receiving())) {
+            b->idle(); /* the window and a transfer: see boot_board.idle */
         }
     }
 }

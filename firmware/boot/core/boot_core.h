@@ -92,11 +92,16 @@ typedef struct {
      * clock jump to the next event: the 300 ms window passes in a few wall
      * milliseconds (the application starts at once; a host catches the
      * window by sending BootCommand Stay from before the reset on,
-     * tests/qemu/test_qemu_boot.py, as it would on a real bus). Staying,
-     * the loop polls: a sleeping bootloader's virtual clock would race
-     * ahead of the host, its Heartbeats filling the adapter's queue and a
-     * transfer's 1 s timeout passing while the host's next window is on
-     * its way */
+     * tests/qemu/test_qemu_boot.py, as it would on a real bus). Staying
+     * with no transfer, the loop polls: a sleeping bootloader's virtual
+     * clock would race ahead of the host, its Heartbeats filling the
+     * adapter's queue (feederctl boot-stay then heard no answer). During
+     * a transfer it sleeps again, as the application does: each window
+     * arrives faster (QEMU hands the serial line's bytes over between
+     * sleeps; polling, the CPU's time slices end only at the next timer
+     * event) and the transfer's 1 s timeout runs from its last accepted
+     * frame, as in the application (52 016 bytes into slot B: 34.9 s and
+     * 17.9 CPU s of QEMU instead of 50.9 s and 28.4 s) */
     void (*idle)(void);
     void (*reset)(void); /* the chip's reset; does not return on a board */
     /* NULL: an image starts through a reset (step 1 above, from reset
