@@ -100,17 +100,25 @@ AN_LINK_OBJ := $(sort $(FIRMWARE_LIB_SRC:%.c=$(HOST)/obj/%.o) $(FW_BOOT_COMMON_S
 $(AN_LINK_OBJ): $(FW_HOST_GEN)
 export AN_LINK_OBJS := $(AN_LINK_OBJ)
 
-AN_INPUTS := $(AN_OBJS) $(AN_LINK_OBJ) $(FW_HOST_GEN) \
-             $(foreach b,$(STM32F4_BOARDS),$($(b)_GEN) $($(b)_OUT)/key/boot_key_gen.h) $(HOST)/key/boot_key_gen.h
+AN_SHARED_INPUTS := $(AN_LINK_OBJ) $(FW_HOST_GEN) \
+                    $(foreach b,$(STM32F4_BOARDS),$($(b)_GEN) $($(b)_OUT)/key/boot_key_gen.h) $(HOST)/key/boot_key_gen.h
+AN_INPUTS := $(AN_OBJS) $(AN_SHARED_INPUTS)
+# The -fanalyzer/stack builds (~26 CPU s cold) only where those tools run:
+# a plain `make analyze` builds them; make test's gates each run `make
+# analyze --only ...`, and only gate-static's tools read them, so it builds
+# them inside the suite (filling the cores its runner leaves idle) instead
+# of the build before it; no two gates build the same objects.
+AN_WANTS_OBJS := $(if $(filter --files,$(ANALYZE_FLAGS)),,$(if $(filter --only,$(ANALYZE_FLAGS)),$(if $(or $(findstring fanalyzer,$(ANALYZE_FLAGS)),$(findstring stack,$(ANALYZE_FLAGS))),1),1))
 
-.PHONY: analyze analyze-inputs
+.PHONY: analyze analyze-inputs analyze-shared-inputs
 analyze-inputs: $(AN_INPUTS)
+analyze-shared-inputs: $(AN_SHARED_INPUTS)
 # ANALYZE_FLAGS=--suggest: each new finding also as a baseline line.
 # AN_PYTHON: the interpreter (run-analysis.sh: Debian's, as make test's
 # runner; python3 on the PATH may be a version manager's shim, half a CPU
 # second a call)
 AN_PYTHON ?= python3
-analyze: analyze-inputs
+analyze: $(if $(AN_WANTS_OBJS),analyze-inputs,analyze-shared-inputs)
 	$(AN_PYTHON) tests/analysis/analyze.py $(ANALYZE_FLAGS)
 
 # make test: the gate (run-analysis.sh calls make analyze) as four tests that
@@ -118,4 +126,4 @@ analyze: analyze-inputs
 # rest), and its self-test (a planted defect the gate must name).
 TEST_SCRIPTS += $(addprefix tests/analysis/gate-,static.sh eva.sh tidy-1.sh tidy-2.sh) \
                 tests/analysis/test-planted.sh
-test-programs: analyze-inputs
+test-programs: analyze-shared-inputs

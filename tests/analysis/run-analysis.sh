@@ -11,8 +11,9 @@
 cd "$(dirname "$0")/../.." || exit 2
 tools=${1:-cppcheck,clang-tidy,fanalyzer,stack,eva,format}
 [ $# -gt 0 ] && shift
-# Its own make, not the parent's jobserver (the inputs are built by then:
-# analysis.mk adds them to test-programs).
+# Its own make, not the parent's jobserver (the inputs every gate reads are
+# built by then: analysis.mk adds them to test-programs; the -fanalyzer
+# objects only the gate whose tools read them builds, analysis.mk).
 # Debian's python3, as make test's runner (the one on the PATH may be a
 # version manager's shim: half a CPU second a call).
 py=/usr/bin/python3

@@ -22,11 +22,8 @@ vm-smoke:
 vm-prepare:
 	$(VM_RUN) $(VM_FLAGS) --prepare
 
-# make test: the VM's kernel and base initramfs prepared with the build (on
-# a fresh clone about 10 CPU s, and minutes of wall time under load, which
-# the first VM test paid on the suite's critical path); 0.6 s when cached.
-# Not fatal here: without them the VM tests fail and say why.
-.PHONY: vm-prepare-for-tests
-vm-prepare-for-tests:
-	@$(VM_RUN) $(VM_FLAGS) --prepare >/dev/null 2>&1 || echo "note: the test VM's cache could not be prepared (the VM tests will say why)"
-test-programs: vm-prepare-for-tests
+# make test: the VM's kernel and base initramfs are prepared by the VM
+# test itself (run-in-vm.sh prepares before every boot; about 10 CPU s on a
+# fresh clone, 0.6 s when cached): it starts first and ends long before the
+# suite, so the preparation fills cores the runner leaves idle instead of
+# lengthening the build before it. `make vm-prepare` fills the cache alone.
