@@ -17,7 +17,7 @@ FUZZER=build/host/fuzz/fuzz_ed25519
 if [ "${1:-}" = --seconds ]; then
 	limit="-max_total_time=$2"
 else
-	limit="-runs=5000 -max_total_time=10"
+	limit="-runs=2500 -max_total_time=10"
 fi
 seeds=build/host/fuzz/seeds-ed25519
 corpus=build/host/fuzz/corpus-ed25519

@@ -46,7 +46,7 @@ bench-sim: $(BENCH_SIM)
 
 # make bench-gate: the gates' figures on the restitution-0.6 feeder alone
 # (tests/firmware/test_gate.c with GATE_SOAK=1: 90 s and two more points,
-# set-rate 20/min; ~4.5 s of CPU; make test runs and asserts them too).
+# set-rate 20/min, each asserted within 3 %; ~4.5 s of CPU).
 .PHONY: bench-gate
 bench-gate: $(TEST_BIN)/firmware/test_gate
 	GATE_SOAK=1 $(TEST_BIN)/firmware/test_gate

@@ -4,24 +4,24 @@
  *
  *  - the model's error removed: on the restitution-0.1 feeder (make test;
  *    the model +17 %) within 3 % after 30 s; on the restitution-0.6
- *    feeder (the model -27 %), two gates 60 mm apart,
+ *    feeder (GATE_SOAK=1; the model -27 %), two gates 60 mm apart,
  *    150 V / 250 Hz, within 3 % after 90 s, then at 180 V / 240 Hz and
  *    170 V / 245 Hz; a new coefficient set resets the correction;
  *  - the gate's branch: the tilted feeder (2.25 x the model, beyond the
  *    bound 1.5): the reported speed follows the gates, multi-motion up, k
  *    at most the bound; the gates gone quiet end the branch;
  *  - set-rate 20 parts/min: the rate delivered over the last 30 s within
- *    3 % (on both feeders); a rate
+ *    3 % (the 0.1 feeder in make test, the 0.6 one in the soak); a rate
  *    beyond vmax is `saturated`; SetDrive ends it;
  *  - lying gates (bound 1.05, tighter than the truth): GATE2 stuck (only
  *    the parts already between the gates pair), chattering at 50 Hz, both
  *    blinking at the parts' rate (false pairs): k never passes the bound;
  *  - a power cut after `save` keeps the stored correction.
  *
- * CPU (make test): ~7 s, host-sim at 20 kHz: ~2.5 s on the restitution-0.1
- * and tilted plants, then ~4.5 s for the restitution-0.6 feeder's 270 s
- * (correction and feed rate: the issue's figures). GATE_SOAK=1 (make
- * bench-gate) runs only the latter, for its printed figures. */
+ * CPU (make test): ~2.5 s, host-sim at 20 kHz on the restitution-0.1 and
+ * tilted plants. GATE_SOAK=1 (make bench-gate, which fails on a miss like
+ * any test): the restitution-0.6 feeder's 270 s, the issue's figures, ~4.5
+ * s of CPU. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -122,7 +122,7 @@ static double point(double v, double f, double s, bool first)
     return (est - v_true) / v_true;
 }
 
-static bool soak; /* the restitution-0.6 feeder's group (after the others; alone with GATE_SOAK=1) */
+static bool soak; /* GATE_SOAK=1 (make bench-gate): the restitution-0.6 feeder's figures */
 
 static double cpu_s(clock_t c0)
 {
@@ -320,11 +320,5 @@ int main(void)
         cmocka_unit_test(test_correction),
         cmocka_unit_test(test_feed_rate),
     };
-    if (soak) { /* make bench-gate: the restitution-0.6 feeder's figures alone */
-        return cmocka_run_group_tests(soaks, NULL, NULL);
-    }
-    /* make test: both feeders, the restitution-0.6 one asserted too */
-    int failed = cmocka_run_group_tests(all, NULL, NULL);
-    soak = true;
-    return failed + cmocka_run_group_tests(soaks, NULL, NULL);
+    return soak ? cmocka_run_group_tests(soaks, NULL, NULL) : cmocka_run_group_tests(all, NULL, NULL);
 }

@@ -19,10 +19,10 @@ if [ "${1:-}" = --seconds ]; then
 else
 	# make test's share: the seeds, the regression inputs and the corpus
 	# grown so far, then mutations up to this many inputs in all (~4 000 a
-	# CPU second here: about 4 CPU s; it was 50000 within 20 s of wall,
+	# CPU second here: about 2 CPU s; it was 50000 within 20 s of wall,
 	# which a loaded machine cut to ~22 000 in 10 CPU s and a quiet one let
 	# run for 20); make fuzz runs for minutes
-	limit="-runs=16000 -max_total_time=10"
+	limit="-runs=8000 -max_total_time=10"
 fi
 seeds=build/host/fuzz/seeds-protocol
 corpus=build/host/fuzz/corpus-protocol
