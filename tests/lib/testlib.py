@@ -23,8 +23,8 @@ there, or when its budget (generous: a loaded machine) is spent.
                            --can-log, and a wait in it
 
 As a command (for lib.sh): testlib.py free-port | qemu-port MONITOR |
-monitor MONITOR COMMAND | feeder-now LOG | feeder-wait LOG SECONDS [PID]. Runs under Debian's /usr/bin/python3 and any
-other Python 3.
+monitor MONITOR COMMAND (the feeder's clock: feeder_clock.py now | wait).
+Runs under Debian's /usr/bin/python3 and any other Python 3.
 """
 import os
 import re
@@ -266,13 +266,8 @@ def main(argv):
         print(qemu_port(argv[1]))
     elif len(argv) == 3 and argv[0] == "monitor":
         print(monitor_command(argv[1], argv[2]))
-    elif len(argv) == 2 and argv[0] == "feeder-now":
-        print("%.6f" % feeder_now(argv[1]))
-    elif len(argv) in (3, 4) and argv[0] == "feeder-wait":
-        return 0 if feeder_wait(argv[1], float(argv[2]), int(argv[3]) if len(argv) == 4 else None) else 1
     else:
-        print("usage: testlib.py free-port | qemu-port MONITOR | monitor MONITOR COMMAND | feeder-now LOG | "
-              "feeder-wait LOG SECONDS [PID]", file=sys.stderr)
+        print("usage: testlib.py free-port | qemu-port MONITOR | monitor MONITOR COMMAND", file=sys.stderr)
         return 2
     return 0
 
